@@ -1,0 +1,41 @@
+#include "cli.hpp"
+
+#include <exception>
+#include <ostream>
+#include <stdexcept>
+
+namespace palp::app {
+
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CommandContext ctx{out, err};
+  CLI::App app{"palpate: tissue stiffness mapping with a continuum robot's intrinsic force sensing",
+               "palpate"};
+  app.set_version_flag("--version", std::string(PALP_VERSION));
+  app.require_subcommand(1);
+  register_core_commands(app, ctx);
+  register_device_commands(app, ctx);
+  register_scan_commands(app, ctx);
+  register_map_commands(app, ctx);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e, out, err);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e, out, err);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e, out, err);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e, err, err);
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {
+    // Bad values reaching the model (out-of-range angles, bad config) are usage errors.
+    err << "palpate: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  return ctx.exit_code;
+}
+
+}  // namespace palp::app

@@ -1,0 +1,42 @@
+#pragma once
+// The palpate command line: one CLI11 app, subcommand families registered from
+// their own cmd_*.cpp files so that each family stays small.
+
+#include <iosfwd>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace palp::app {
+
+// Exit codes shared by every subcommand.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;      // unexpected internal failure
+inline constexpr int kExitUsage = 2;        // bad arguments or configuration
+inline constexpr int kExitDevice = 3;       // unreachable device, timeout, alarm
+inline constexpr int kExitInterrupted = 130;  // SIGINT
+
+// What a subcommand callback sees. A callback writes results to `out`, diagnostics
+// to `err`, and stores its exit code in `exit_code`.
+struct CommandContext {
+  std::ostream& out;
+  std::ostream& err;
+  int exit_code = kExitOk;
+};
+
+// Thrown by a command for bad input after CLI11's own parsing (e.g. a value out of
+// range); run() prints it and exits with kExitUsage. The message names the flag.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
+void register_device_commands(CLI::App& app, CommandContext& ctx);  // sim, stage, robot
+void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scan, scans, show, export
+void register_map_commands(CLI::App& app, CommandContext& ctx);     // map, compare
+
+// Parses argv and runs the chosen subcommand; returns the process exit code.
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+}  // namespace palp::app

@@ -1,0 +1,8 @@
+#include "cli.hpp"
+
+namespace palp::app {
+
+// Placeholder until the issue that owns these subcommands lands.
+void register_map_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+
+}  // namespace palp::app

@@ -1,0 +1,1 @@
+#include "palp/core/notation.hpp"

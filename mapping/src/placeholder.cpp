@@ -1,0 +1,1 @@
+namespace palp::mapping { int mapping_placeholder_ = 0; }

@@ -1,0 +1,1 @@
+namespace palp::storage { int storage_placeholder_ = 0; }

@@ -1,0 +1,56 @@
+# Test suites mirror the module folders; each folder is one GoogleTest executable.
+# tests/app holds the end-to-end tests that drive the palpate program on simulated devices.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(palp_test_support INTERFACE)
+target_include_directories(palp_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(palp_test_support INTERFACE Eigen3::Eigen GTest::gtest GTest::gmock)
+target_compile_definitions(palp_test_support INTERFACE
+  PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
+  PALP_PALPATE_EXE="$<TARGET_FILE:palpate>")
+
+function(palp_add_suite name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} palp_test_support GTest::gtest_main palp_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+if(PALP_BUILD_TESTS)
+  palp_add_suite(palp_core_tests core palp::core)
+  palp_add_suite(palp_devices_tests devices palp::devices)
+  palp_add_suite(palp_storage_tests storage palp::storage)
+  palp_add_suite(palp_mapping_tests mapping palp::mapping)
+  palp_add_suite(palp_app_tests app palp::app)
+  if(TARGET palp_app_tests)
+    add_dependencies(palp_app_tests palpate)
+  endif()
+endif()
+
+if(PALP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  if(bench_sources)
+    add_executable(palp_bench ${bench_sources})
+    target_link_libraries(palp_bench PRIVATE palp::app benchmark::benchmark_main palp_warnings)
+    target_compile_definitions(palp_bench PRIVATE PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures")
+  endif()
+endif()
+
+# libFuzzer targets: one executable per tests/fuzz/fuzz_*.cpp (clang only).
+if(PALP_FUZZ)
+  add_custom_target(fuzz_targets)
+  file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+  foreach(src ${fuzz_sources})
+    get_filename_component(fuzz_name ${src} NAME_WE)
+    add_executable(${fuzz_name} ${src})
+    target_compile_options(${fuzz_name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${fuzz_name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${fuzz_name} PRIVATE palp::devices)
+    add_dependencies(fuzz_targets ${fuzz_name})
+  endforeach()
+endif()
