@@ -4,5 +4,5 @@ file(GLOB PALP_DEVICES_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src
 add_library(palp_devices ${PALP_DEVICES_SOURCES})
 add_library(palp::devices ALIAS palp_devices)
 target_include_directories(palp_devices PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_devices PUBLIC palp::core Boost::headers Threads::Threads
-                      PRIVATE palp_warnings tomlplusplus::tomlplusplus fmt::fmt)
+target_link_libraries(palp_devices PUBLIC palp::core Boost::headers Threads::Threads tomlplusplus::tomlplusplus
+                      PRIVATE palp_warnings fmt::fmt)

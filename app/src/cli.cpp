@@ -14,6 +14,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   app.require_subcommand(1);
   register_core_commands(app, ctx);
   register_device_commands(app, ctx);
+  register_sim_command(app, ctx);
   register_scan_commands(app, ctx);
   register_map_commands(app, ctx);
   try {

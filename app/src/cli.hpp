@@ -32,7 +32,8 @@ class UsageError : public std::runtime_error {
 };
 
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
-void register_device_commands(CLI::App& app, CommandContext& ctx);  // sim, stage, robot
+void register_device_commands(CLI::App& app, CommandContext& ctx);  // stage, robot
+void register_sim_command(CLI::App& app, CommandContext& ctx);      // sim
 void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scan, scans, show, export
 void register_map_commands(CLI::App& app, CommandContext& ctx);     // map, compare
 
