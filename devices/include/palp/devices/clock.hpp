@@ -33,4 +33,24 @@ class SteadyClock final : public Clock {
 
 std::shared_ptr<Clock> make_steady_clock();
 
+// A clock that only moves when told: sleep_for(d) advances now() by d at once. For unit
+// tests of drivers (no real waiting); the simulator has its own clocks.
+class ManualClock final : public Clock {
+ public:
+  Duration now() const override { return now_; }
+  void sleep_for(Duration d) override {
+    if (d > Duration::zero()) now_ += d;
+    total_slept_ += d > Duration::zero() ? d : Duration::zero();
+    ++sleeps_;
+  }
+  void advance(Duration d) { now_ += d; }
+  Duration total_slept() const { return total_slept_; }
+  int sleeps() const { return sleeps_; }
+
+ private:
+  Duration now_{0};
+  Duration total_slept_{0};
+  int sleeps_ = 0;
+};
+
 }  // namespace palp::devices

@@ -1,0 +1,176 @@
+#pragma once
+// Driver for one GRBL 1.1 controller over a LineTransport. Used for the XYZ stage
+// (Stage) and for the robot's actuation unit (ActuatorUnit). Works against real GRBL 1.1
+// firmware and the simulator's emulator alike.
+//
+// What goes on the wire (simulated emulators must accept exactly this):
+//   connect:      0x18, wait for "Grbl 1.1x [...]" banner; then "$X" or "$H" per
+//                 boot-alarm policy if the controller is locked; then "$$".
+//   move_to:      "G90 G53 G1 X.. Y.. Z.. F.."   (absolute, machine coordinates = MPos)
+//   move_by:      "G91 G1 X.. Y.. Z.. F.."       (relative)
+//   completion:   SyncMode::kDwell: "G4 P0" and wait for its ok (the ok comes once the
+//                 planner has drained); SyncMode::kPoll: clock.sleep_for(poll period)
+//                 then '?' and read "<...>" until Idle (never faster than 5 Hz).
+//   status:       '?' -> "<...>";  home: "$H"; unlock: "$X"; jog: "$J=G91 X.. F..";
+//                 jog cancel 0x85; feed hold '!'; resume '~'; emergency stop 0x18.
+// Numbers have 3 decimals. All waits for physical time go through the Clock; reads use
+// transport timeouts derived from the expected physical duration.
+//
+// Threading: not thread-safe; one owner calls it. emergency_stop() may be called from
+// the same thread only (a signal handler should set a flag the owner checks).
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "palp/devices/clock.hpp"
+#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/transport.hpp"
+
+namespace palp::devices {
+
+// What connect() does when the controller comes up in alarm (homing enabled, or an
+// alarm before the connection): send "$X", send "$H", or fail with kAlarm.
+enum class BootAlarmPolicy { kUnlock, kHome, kRefuse };
+// How a move's completion is awaited.
+enum class SyncMode { kDwell, kPoll };
+// Where the reachable machine coordinates lie for travel $13x = T:
+//   kPositive [0, T] (HOMING_FORCE_SET_ORIGIN, the simulated stage), kNegative [-T, 0]
+//   (GRBL's default after homing), kCentered [-T/2, T/2] (the simulated actuators).
+enum class TravelSpan { kPositive, kNegative, kCentered };
+
+BootAlarmPolicy parse_boot_alarm_policy(std::string_view text);  // "unlock"|"home"|"refuse", throws invalid_argument
+
+struct GrblControllerOptions {
+  std::string device = "stage";                  // name in errors
+  BootAlarmPolicy boot_alarm = BootAlarmPolicy::kUnlock;
+  SyncMode sync = SyncMode::kDwell;
+  TravelSpan travel_span = TravelSpan::kPositive;
+  bool check_limits = true;                      // refuse out-of-travel targets (kLimit)
+  std::chrono::milliseconds reset_timeout{3000};     // banner after 0x18
+  std::chrono::milliseconds command_timeout{2000};   // ok/error for a non-motion line
+  std::chrono::milliseconds status_timeout{1000};    // report after '?'
+  std::chrono::milliseconds poll_period{200};        // kPoll: clamped to >= 200 ms (5 Hz)
+  std::chrono::milliseconds homing_timeout{60000};
+  // Motion timeout = factor * trapezoidal duration + margin.
+  double motion_timeout_factor = 2.0;
+  std::chrono::milliseconds motion_timeout_margin{2000};
+};
+
+// Per-axis target; unset axes are not moved.
+struct AxisTargets {
+  std::optional<double> x_mm, y_mm, z_mm;
+  std::optional<double>& operator[](int axis) { return axis == 0 ? x_mm : (axis == 1 ? y_mm : z_mm); }
+  const std::optional<double>& operator[](int axis) const { return axis == 0 ? x_mm : (axis == 1 ? y_mm : z_mm); }
+  bool empty() const { return !x_mm && !y_mm && !z_mm; }
+  static AxisTargets all(const AxisValues& v) { return {v[0], v[1], v[2]}; }
+};
+
+// One status snapshot with the machine position resolved (WPos + remembered WCO).
+struct GrblSnapshot {
+  GrblStatus status;
+  AxisValues mpos_mm{0.0, 0.0, 0.0};
+};
+
+class GrblController {
+ public:
+  GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+                 GrblControllerOptions options = {});
+  ~GrblController();
+  GrblController(const GrblController&) = delete;
+  GrblController& operator=(const GrblController&) = delete;
+
+  // Soft reset, banner, boot-alarm policy, `$$`. Tolerates error:7, settings dumps and
+  // unknown pushes at boot. kTimeout (no banner), kAlarm (policy kRefuse), kProtocol
+  // (not GRBL 1.1, e.g. a 0.9 banner).
+  Status connect();
+  const GrblSettings& settings() const { return settings_; }
+  const std::string& banner() const { return banner_; }
+  const GrblControllerOptions& options() const { return options_; }
+  // Reachable machine-coordinate range of an axis (from $13x and the TravelSpan).
+  std::pair<double, double> travel_range_mm(int axis) const;
+
+  // One '?' and its report.
+  Expected<GrblSnapshot> status();
+  // Machine position (MPos) in mm.
+  Expected<AxisValues> position_mm();
+
+  // Moves (G1 at `feed_mm_per_min`) and waits for completion. kLimit before sending if
+  // a target is outside the travel or the feed is not in (0, max rate of moved axes];
+  // kPositionLost after an emergency stop until homed; kDeviceError/kAlarm from GRBL;
+  // kTimeout if not done within the derived motion timeout. Throws invalid_argument for
+  // non-finite values.
+  Status move_to(const AxisTargets& target_mm, double feed_mm_per_min);
+  Status move_by(const AxisTargets& delta_mm, double feed_mm_per_min);
+  // Waits until the planner is empty (per SyncMode) within `timeout`.
+  Status wait_until_idle(std::chrono::nanoseconds timeout);
+
+  // One line, simple mode: sends it and waits for its ok (error:N -> kDeviceError,
+  // ALARM -> kAlarm). For `$x=val` setting writes and anything not streamed.
+  Status send_command(std::string_view line, std::chrono::nanoseconds timeout);
+  Status send_command(std::string_view line) { return send_command(line, options_.command_timeout); }
+  // Several lines with character counting (<= 127 bytes unanswered in GRBL's buffer).
+  // Stops sending at the first error:N, collects the answers of lines already sent, and
+  // returns that error. Does not wait for motion to finish (call wait_until_idle).
+  Status stream(const std::vector<std::string>& lines, std::chrono::nanoseconds timeout_per_line);
+
+  // "$H" (kDeviceError code 5 if homing is disabled); clears position lost.
+  Status home();
+  // "$X": leaves alarm (position stays lost after an emergency stop).
+  Status unlock();
+  // "$J=G91 ..." relative jog at feed; returns once accepted (jogs run asynchronously).
+  // error:15 (jog exceeds travel) -> kDeviceError code 15; limits also checked first.
+  Status jog(const AxisTargets& delta_mm, double feed_mm_per_min);
+  Status jog_cancel();
+  Status feed_hold();
+  Status resume();
+  // Soft reset (0x18) now, then waits for the banner. The position is lost (kPositionLost
+  // for moves) until home() succeeds or clear_position_lost() is called.
+  Status emergency_stop();
+  bool position_lost() const { return position_lost_; }
+  // The operator confirms the position (e.g. re-referenced by hand).
+  void clear_position_lost() { position_lost_ = false; }
+
+  // Last report seen (from polling or any interleaved push), if any.
+  const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }
+  const std::optional<AxisValues>& last_wco_mm() const { return last_wco_; }
+  // Messages ([MSG:..]) and unknown lines seen, newest last (bounded history).
+  const std::vector<std::string>& messages() const { return messages_; }
+  // Trapezoidal duration of a straight move of `distance_mm` at feed, with acceleration.
+  static double move_duration_s(double distance_mm, double feed_mm_per_min, double accel_mm_per_s2);
+
+  LineTransport& transport() { return *transport_; }
+  Clock& clock() { return *clock_; }
+
+ private:
+  Status check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
+                    double feed_mm_per_min) const;
+  std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
+  Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
+  Status wait_for_banner(std::chrono::nanoseconds timeout);
+  // Reads one line and handles pushes; returns the classified answer (ok/error) if the
+  // line was one, otherwise nullopt with the push processed.
+  Expected<std::optional<GrblLine>> read_and_dispatch(std::chrono::nanoseconds timeout, std::string* storage);
+  void note_push(const GrblLine& line, const std::string& text);
+  DeviceError err(DeviceErrorKind kind, std::string message, int code = 0) const;
+  Status read_settings();
+  Status handle_boot_alarm();
+
+  std::unique_ptr<LineTransport> transport_;
+  std::shared_ptr<Clock> clock_;
+  GrblControllerOptions options_;
+  GrblSettings settings_;
+  std::string banner_;
+  std::optional<GrblSnapshot> last_;
+  std::optional<AxisValues> last_wco_;
+  std::optional<int> pending_alarm_;   // ALARM:N seen and not yet reported
+  bool booted_locked_ = false;         // connect saw an alarm / '$X' message
+  bool position_lost_ = false;
+  bool reset_seen_ = false;            // unexpected banner
+  std::optional<AxisValues> commanded_mm_;  // last target, used when status is unavailable
+  std::vector<std::string> messages_;
+};
+
+}  // namespace palp::devices

@@ -1,0 +1,95 @@
+#pragma once
+// Driver for the 3-channel streaming load-cell board. grams = (counts - offset) * gain,
+// per channel; load cells read tau_i in grams-force, compression/push positive (as the
+// paper's tau, Eq. (13)/(15)); a negative gain flips a cell mounted the other way.
+//
+// Fresh readings: average() first drains stale buffered input, then N times
+// clock.sleep_for(sample_period) and reads one line, so an instant simulated clock makes
+// the simulated board emit exactly one reading per wait.
+
+#include <array>
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "palp/core/types.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/load_cell_protocol.hpp"
+#include "palp/devices/transport.hpp"
+
+namespace palp::devices {
+
+struct LoadCellCalibration {
+  double offset_counts = 0.0;
+  double gain_g_per_count = 1.0;
+};
+
+struct LoadCellOptions {
+  std::string device = "loadcells";
+  std::chrono::nanoseconds sample_period = std::chrono::microseconds(12500);  // 80 Hz
+  // No complete reading within this (wall-clock transport wait) -> kStale.
+  std::chrono::milliseconds read_timeout{500};
+  // Raw counts at or beyond these are saturated (HX711: 24-bit two's complement).
+  std::int32_t adc_min = -8388608;
+  std::int32_t adc_max = 8388607;
+  // This many identical consecutive raw readings (all three channels) -> kStale.
+  int stale_repeat_limit = 50;
+  // Lines that fail to parse in a row before kProtocol (single garbage lines are skipped).
+  int max_invalid_lines = 20;
+  std::array<LoadCellCalibration, 3> calibration{};
+};
+
+struct LoadCellAverage {
+  int samples = 0;
+  core::Vector3 mean_counts = core::Vector3::Zero();
+  core::Vector3 mean_g = core::Vector3::Zero();   // calibrated
+  core::Vector3 std_g = core::Vector3::Zero();    // sample standard deviation (n-1)
+  core::Vector3 mean_n() const;                   // grams-force -> N
+  core::Vector3 std_n() const;
+};
+
+class LoadCellBoard {
+ public:
+  LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, LoadCellOptions options = {});
+
+  // Waits for the first valid reading (skipping info lines; remembers the rate line).
+  // kStale if nothing arrives within read_timeout.
+  Status connect();
+  // The next reading as it arrives (skips info/garbage lines). kStale (no line within
+  // read_timeout, or a repeated reading beyond the limit), kSaturated (a channel at an ADC
+  // limit; the error names the channel), kProtocol (only garbage).
+  Expected<RawCounts> read_raw();
+  // Drains stale input, then N x (sleep_for(sample_period), read_raw()). Throws
+  // invalid_argument for n < 1 (n == 1 gives std 0).
+  Expected<LoadCellAverage> average(int n);
+  // offset_i = mean counts of N fresh readings (gains unchanged).
+  Status tare(int n);
+  // With the channel tared and a known mass on it: gain = mass / (mean - offset). kProtocol
+  // if the mean does not differ from the offset. Returns the new gain.
+  Expected<double> calibrate_gain(int channel, double known_mass_g, int n);
+
+  const std::array<LoadCellCalibration, 3>& calibration() const { return options_.calibration; }
+  void set_calibration(const std::array<LoadCellCalibration, 3>& c) { options_.calibration = c; }
+  core::Vector3 to_grams(const RawCounts& counts) const;
+  const std::string& info() const { return info_; }     // "# palpate-hx711x3 1.0 rate=80"
+  std::optional<double> reported_rate_hz() const;
+  const LoadCellOptions& options() const { return options_; }
+  LineTransport& transport() { return *transport_; }
+
+ private:
+  DeviceError err(DeviceErrorKind kind, std::string message) const;
+
+  std::unique_ptr<LineTransport> transport_;
+  std::shared_ptr<Clock> clock_;
+  LoadCellOptions options_;
+  std::string info_;
+  std::optional<RawCounts> last_raw_;
+  int repeats_ = 0;
+};
+
+Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(std::string_view uri, LoadCellOptions options = {},
+                                                              std::shared_ptr<Clock> clock = nullptr);
+
+}  // namespace palp::devices
