@@ -1,0 +1,151 @@
+#pragma once
+// Motion of a three-axis GRBL machine (the XYZ stage, or the robot's actuation unit), as a
+// function of simulated time. Not thread-safe by itself: World serialises access.
+//
+// Model:
+// - each queued line is a straight block from rest to rest with a trapezoidal speed profile
+//   along the path (GRBL blends junctions; we stop at each block, which is conservative
+//   for timing and exact for 1 mm raster steps). The block's speed is min(feed, per-axis max
+//   rates scaled to the direction), its acceleration min over axes of a_i / |u_i|;
+// - blocks run back to back; a dwell is a block that does not move;
+// - feed hold decelerates along the path at the block's acceleration and keeps the rest
+//   queued; resume replans the remainder from rest;
+// - homing moves all axes to home_mm at the homing feed, then the machine is homed;
+// - a target outside travel with soft limits on: the queue is flushed, motion stops where it
+//   is, ALARM:2 (position kept). A jog outside travel is refused (error:15), no alarm;
+// - an injected alarm (schedule_alarm) stops motion dead at a chosen fraction of a chosen
+//   move, with its code; position_lost() (needs homing, like a hard limit);
+// - soft reset while moving: ALARM:3, position lost; while idle: nothing changes.
+// All times are simulated times (Clock::Duration since the clock's epoch). Queries at a
+// time before the last command are answered for the time of the last command; queries
+// never change the state, so the result does not depend on how often one asks.
+
+#include <cstddef>
+#include <deque>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "palp/devices/clock.hpp"
+#include "palp/devices/sim/world_config.hpp"
+
+namespace palp::devices::sim {
+
+using Duration = Clock::Duration;
+
+// GRBL states the model can be in (Door, Check, Sleep are the emulator's business).
+enum class StageState { kIdle, kRun, kHold, kJog, kHome, kAlarm };
+const char* to_string(StageState state);  // "Idle", "Run", "Hold", "Jog", "Home", "Alarm"
+
+enum class MoveKind { kFeed, kRapid, kJog };
+
+enum class MoveResult {
+  kQueued,
+  kSoftLimitAlarm,  // target outside travel: ALARM:2 raised (feed / rapid)
+  kJogOutOfTravel,  // jog target outside travel: refused, answer error:15
+  kLocked,          // in alarm: the emulator answers error:9
+  kBadFeed,         // feed <= 0 or not finite for a feed/jog move (error:22 in GRBL)
+};
+
+// An injected alarm: fires when the `move_index`-th motion block started after scheduling
+// (0 = the next one, or the one running now) has covered `fraction` of its length.
+struct AlarmFault {
+  int code = 1;               // ALARM:N reported
+  int move_index = 0;
+  double fraction = 0.5;      // in [0, 1]
+  bool position_lost = true;  // hard-limit-like: needs homing afterwards
+};
+
+struct StageStatus {
+  StageState state = StageState::kIdle;
+  bool hold_complete = false;        // Hold:0 (stopped) vs Hold:1 (decelerating)
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();   // MPos
+  Eigen::Vector3d velocity_mm_per_s = Eigen::Vector3d::Zero();
+  double feed_mm_per_min = 0.0;      // current speed along the path
+  std::size_t planned_blocks = 0;    // blocks not finished, running one included
+  int alarm_code = 0;                // when state == kAlarm
+  bool position_lost = false;
+  bool homed = false;
+};
+
+class StageModel {
+ public:
+  StageModel(AxesConfig config, std::string name);  // validates (ConfigError "<name>.<key>")
+
+  // --- commands at simulated time t (t is non-decreasing across calls) -------------------
+  // feed_mm_per_min is ignored for kRapid (max rates).
+  MoveResult queue_move(Duration t, const Eigen::Vector3d& target_mm, double feed_mm_per_min, MoveKind kind);
+  void queue_dwell(Duration t, Duration dwell);
+  void feed_hold(Duration t);
+  void resume(Duration t);          // cycle start after a hold; no-op otherwise
+  void jog_cancel(Duration t);      // decelerate and flush all jog blocks
+  MoveResult home(Duration t);      // clears an alarm, starts homing (kLocked never)
+  void unlock(Duration t);          // $X: clears the alarm, position stays (maybe lost)
+  void soft_reset(Duration t);      // stop dead, flush; ALARM:3 + position lost if moving
+  void raise_alarm(Duration t, int code, bool position_lost);  // now, stops dead
+  void schedule_alarm(Duration t, const AlarmFault& fault);
+
+  // --- queries (do not change state) ------------------------------------------------------
+  StageStatus status(Duration t) const;
+  Eigen::Vector3d position_mm(Duration t) const;
+  Eigen::Vector3d velocity_mm_per_s(Duration t) const;
+  // Time at which all queued motion ends (planner drained, or the scheduled alarm fires);
+  // t itself when idle. Infinite (Duration::max()) while held.
+  Duration motion_end_time(Duration t) const;
+  // The alarm that fired in (since, t]: code and time, for the emulator's ALARM:N push.
+  struct AlarmEvent { int code; Duration time; };
+  std::optional<AlarmEvent> alarm_event(Duration t) const;
+
+  const AxesConfig& config() const { return config_; }
+  const std::string& name() const { return name_; }
+  // Time to run a block from rest to rest (for planners and tests).
+  Duration block_duration(const Eigen::Vector3d& from_mm, const Eigen::Vector3d& to_mm, double feed_mm_per_min,
+                          MoveKind kind) const;
+
+ private:
+  struct Profile;  // defined in the .cpp
+  struct Block {
+    enum class Type { kMove, kDwell, kHome } type = Type::kMove;
+    MoveKind kind = MoveKind::kFeed;
+    Eigen::Vector3d start_mm = Eigen::Vector3d::Zero();
+    Eigen::Vector3d target_mm = Eigen::Vector3d::Zero();
+    double speed_mm_per_s = 0.0;
+    double accel_mm_per_s2 = 0.0;
+    Duration dwell{0};
+    // Timing (valid when scheduled): start time and initial speed (non-zero after hold).
+    bool scheduled = false;
+    Duration t0{0};
+    double v0_mm_per_s = 0.0;
+    double s0_mm = 0.0;        // path length already covered before t0 (after a resume)
+    std::optional<AlarmFault> fault;  // armed fault for this block
+  };
+
+  void retire(Duration t);                // drop blocks finished by t, apply their effects
+  void reschedule(Duration from);         // time every block back to back from `from`
+  void stop_dead(Duration t);             // freeze at the current position, flush
+  Duration block_end(const Block& b) const;
+  Eigen::Vector3d block_position(const Block& b, Duration t) const;
+  Eigen::Vector3d block_velocity(const Block& b, Duration t) const;
+  double block_path_length(const Block& b) const;
+  Duration fault_time(const Block& b) const;
+  bool inside_travel(const Eigen::Vector3d& p_mm) const;
+  void limits_for(const Eigen::Vector3d& dir, double& max_speed_mm_per_s, double& accel_mm_per_s2) const;
+
+  AxesConfig config_;
+  std::string name_;
+  Eigen::Vector3d rest_mm_;       // position when no block is active
+  std::deque<Block> blocks_;
+  Duration last_command_{0};
+  bool held_ = false;
+  Duration hold_time_{0};
+  Eigen::Vector3d hold_rest_mm_;  // where a completed hold stopped
+  Duration hold_stop_time_{0};
+  int alarm_code_ = 0;
+  Duration alarm_time_{0};
+  bool position_lost_ = false;
+  bool homed_ = false;
+  std::deque<AlarmFault> pending_faults_;  // not yet bound to a block
+  int blocks_started_since_fault_ = 0;
+};
+
+}  // namespace palp::devices::sim

@@ -1,0 +1,141 @@
+#pragma once
+// The simulated world: one clock, the XYZ stage carrying the phantom, the robot whose
+// actuation unit is a second three-axis machine, and the load cells. Thread-safe: the
+// simulated servers (GRBL emulators, load-cell stream) call it from their own threads;
+// every method locks one mutex (never held while waiting on the clock).
+//
+// Who uses what:
+//   GRBL emulator   queue_move / queue_dwell / feed_hold / resume / jog_cancel / home /
+//                   unlock / soft_reset / status / motion_end_time / finish_motion /
+//                   take_alarm, for Unit::kStage and Unit::kActuators (mm, mm/min).
+//   load-cell server load_cell_period, load_cell_sample(k) (one line per sample index k
+//                   once clock().now() >= k * period), or read_load_cells() (now).
+//   fault injection inject_load_cell_fault / clear_load_cell_faults / schedule_alarm.
+//   tests, scan acceptance  ground truth: contact(), tau_true_n(), psi(), tip_in_stage_mm(),
+//                   stage_xy_over_sample_mm(), inclusion_stage_xy_mm(), phantom().
+//
+// Physics at time t: q(t) from the actuators -> psi (core::configuration_from_joints) ->
+// tip T (core::tip_pose) -> into the stage frame by X_SB -> into the sample frame K by the
+// stage position(t) and phantom.origin_mm -> sphere/phantom contact (Hertz + Dimitriadis +
+// Coulomb friction with the relative velocity) -> F_T_B = R_BS F_K (K is parallel to S),
+// W_T_B = [F_T_B; 0] -> tau = core::actuation_forces(psi, W_T_B) (Eq. (15)) -> load cells.
+// Everything is a function of (t, commands, seed): the same query at the same time gives
+// the same answer.
+
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "palp/core/types.hpp"
+#include "palp/devices/sim/clock.hpp"
+#include "palp/devices/sim/load_cell_model.hpp"
+#include "palp/devices/sim/phantom.hpp"
+#include "palp/devices/sim/robot_model.hpp"
+#include "palp/devices/sim/stage_model.hpp"
+#include "palp/devices/sim/world_config.hpp"
+
+namespace palp::devices::sim {
+
+enum class Unit { kStage, kActuators };
+const char* to_string(Unit unit);  // "stage", "actuators"
+
+struct LoadCellReading {
+  std::int64_t sample_index = 0;
+  Duration time{0};
+  Counts counts{};
+};
+
+// Ground truth of the contact at one instant.
+struct ContactTruth {
+  Duration time{0};
+  core::Configuration psi;
+  Eigen::Vector3d q_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d stage_mm = Eigen::Vector3d::Zero();   // stage MPos
+  Eigen::Vector3d p_ST_S_mm = Eigen::Vector3d::Zero();  // tip in the stage frame
+  Eigen::Vector3d p_KT_K_mm = Eigen::Vector3d::Zero();  // tip in the sample frame
+  PhantomContact contact;                               // in K (parallel to S)
+  Eigen::Vector3d F_T_B = Eigen::Vector3d::Zero();      // force on the tip, base frame, N
+  Eigen::Vector3d normal_B = Eigen::Vector3d::UnitZ();  // surface normal in B
+  Eigen::Vector3d tau_n = Eigen::Vector3d::Zero();      // Eq. (15), no pretension/noise
+};
+
+class World {
+ public:
+  // Validates the config (ConfigError). `clock`: share an existing one; null creates a
+  // SimClock from config.clock.
+  explicit World(WorldConfig config, std::shared_ptr<SimClock> clock = nullptr);
+
+  const WorldConfig& config() const { return config_; }
+  const std::shared_ptr<SimClock>& clock() const { return clock_; }
+  Duration now() const { return clock_->now(); }   // simulated elapsed time
+
+  // --- the two GRBL machines (mm, mm/min), at clock().now() -----------------------------
+  MoveResult queue_move(Unit unit, const Eigen::Vector3d& target_mm, double feed_mm_per_min, MoveKind kind);
+  void queue_dwell(Unit unit, Duration dwell);
+  void feed_hold(Unit unit);
+  void resume(Unit unit);
+  void jog_cancel(Unit unit);
+  MoveResult home(Unit unit);
+  void unlock(Unit unit);
+  void soft_reset(Unit unit);
+  StageStatus status(Unit unit) const;
+  // When the queued motion ends (see StageModel::motion_end_time); Duration::max() if held.
+  Duration motion_end_time(Unit unit) const;
+  // Let the queued motion finish: instant clock -> advance it to motion_end_time; other
+  // modes -> wait for simulated time to get there (at most `wall_timeout`). Returns true
+  // if the motion ended (false while held or on timeout).
+  bool finish_motion(Unit unit, std::chrono::steady_clock::duration wall_timeout = std::chrono::seconds(60));
+  // An alarm raised by the model (soft limit, injected, reset while moving) that has not
+  // been reported yet: returned once, so the emulator pushes exactly one ALARM:N.
+  std::optional<int> take_alarm(Unit unit);
+
+  // --- load cells -----------------------------------------------------------------------
+  Duration load_cell_period() const;
+  LoadCellReading read_load_cells();                    // sample index of now, physics at now
+  // Sample k: physics at max(k * period, time of the last command), noise of index k.
+  LoadCellReading load_cell_sample(std::int64_t k);
+
+  // --- faults ---------------------------------------------------------------------------
+  void inject_load_cell_fault(int channel, LoadCellFault fault);  // channel 0..2
+  void clear_load_cell_faults();
+  void schedule_alarm(Unit unit, const AlarmFault& fault);
+  void raise_alarm(Unit unit, int code, bool position_lost);      // at once
+
+  // --- ground truth ---------------------------------------------------------------------
+  ContactTruth contact() const;                 // now
+  ContactTruth contact_at(Duration t) const;
+  core::Configuration psi() const;
+  Eigen::Vector3d tau_true_n() const;           // Eq. (15) at now, no pretension/noise
+  Eigen::Vector3d tip_in_stage_mm() const;      // p_ST_S at now (depends on q only)
+  // Stage MPos x, y at which the tip is above the sample point (x_K, y_K), for the current q:
+  // MPos_xy = p_ST_xy - origin_xy - p_K_xy.
+  Eigen::Vector2d stage_xy_over_sample_mm(const Eigen::Vector2d& p_K_mm) const;
+  std::vector<Eigen::Vector2d> inclusion_stage_xy_mm() const;   // each ball's centre
+  // Stage Z at which the tip sphere just touches the surface at stage (x, y), current q.
+  double contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const;
+  const Phantom& phantom() const { return phantom_; }
+  const RobotModel& robot() const { return robot_; }
+  const LoadCellModel& load_cells() const { return load_cells_; }
+
+ private:
+  StageModel& unit(Unit u) { return u == Unit::kStage ? stage_ : actuators_; }
+  const StageModel& unit(Unit u) const { return u == Unit::kStage ? stage_ : actuators_; }
+  ContactTruth contact_locked(Duration t) const;
+  Duration last_command_time() const;
+  void note_command(Duration t);
+
+  WorldConfig config_;
+  std::shared_ptr<SimClock> clock_;
+  mutable std::mutex mutex_;
+  StageModel stage_;
+  StageModel actuators_;
+  Phantom phantom_;
+  RobotModel robot_;
+  LoadCellModel load_cells_;
+  Duration last_command_{0};
+  std::array<Duration, 2> alarm_reported_{Duration{-1}, Duration{-1}};
+};
+
+}  // namespace palp::devices::sim
