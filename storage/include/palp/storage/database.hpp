@@ -1,0 +1,66 @@
+#pragma once
+// The scan database file: opening it safely and bringing its schema up to date.
+//
+// Opening never damages a file that is not ours: an existing file is first opened
+// read-only and checked (SQLite header, application_id, user_version, quick_check);
+// only then is it reopened read-write and migrated. A file from a newer palpate, a
+// corrupt file, a foreign SQLite file or a locked one raises StorageError and is left
+// byte-identical. New files get WAL journaling, foreign keys ON and a busy timeout.
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <SQLiteCpp/Database.h>
+
+namespace palp::storage {
+
+// Written to PRAGMA application_id so that a palpate database can be told from any
+// other SQLite file: the ASCII bytes "PALP".
+inline constexpr int kApplicationId = 0x50414C50;
+
+struct OpenOptions {
+  enum class Mode {
+    kCreateOrMigrate,  // create the file if absent; migrate an older schema (scan, map)
+    kExisting,         // the file must exist; migrate an older schema
+    kReadOnly,         // the file must exist at the current or an older version; no writes
+  };
+  Mode mode = Mode::kCreateOrMigrate;
+  std::chrono::milliseconds busy_timeout{5000};
+  // false: synchronous=NORMAL (WAL): every committed transaction survives a process crash
+  // (kill -9); a power cut may lose the last few. true: synchronous=FULL, one fsync per
+  // commit, also safe against power loss.
+  bool sync_full = false;
+};
+
+class Database {
+ public:
+  // Throws StorageError (see storage_error.hpp).
+  static Database open(const std::filesystem::path& path, const OpenOptions& options = {});
+
+  Database(Database&&) noexcept;
+  Database& operator=(Database&&) noexcept;
+  ~Database();
+
+  SQLite::Database& sql() { return *db_; }
+  const std::filesystem::path& path() const { return path_; }
+  bool read_only() const { return read_only_; }
+  int schema_version();  // PRAGMA user_version
+
+ private:
+  Database(std::unique_ptr<SQLite::Database> db, std::filesystem::path path, bool read_only);
+  std::unique_ptr<SQLite::Database> db_;
+  std::filesystem::path path_;
+  bool read_only_ = false;
+};
+
+// The schema version this build writes and understands.
+int latest_schema_version();
+
+// Applies the ordered migrations from the database's user_version up to `target`,
+// each in its own transaction together with its user_version bump. Exposed so tests
+// can build a database at an older version. Throws StorageError.
+void migrate(SQLite::Database& db, const std::string& path, int target);
+
+}  // namespace palp::storage

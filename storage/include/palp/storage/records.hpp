@@ -1,0 +1,135 @@
+#pragma once
+// Plain records stored in and read from the scan database. Units are in the field
+// names (mm, g, N, N/mm, rad, s) as in the table columns. A measurement that does not
+// exist (no contact, safety stop) is NaN in memory and NULL in the database.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+
+namespace palp::storage {
+
+inline constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
+
+enum class ScanStatus { kRunning, kComplete, kInterrupted, kFailed };
+const char* to_string(ScanStatus status);            // "running", "complete", ...
+ScanStatus scan_status_from_string(const std::string& text);  // throws std::invalid_argument
+
+// Bits of SampleRecord::flags. Stable values: they are stored in the database.
+namespace sample_flags {
+inline constexpr std::uint32_t kSafetyLimit = 1u << 0;   // force above the safety limit, retracted
+inline constexpr std::uint32_t kNoContact = 1u << 1;     // surface not found within the search range
+inline constexpr std::uint32_t kDeviceError = 1u << 2;   // a device failed during this point
+inline constexpr std::uint32_t kHighResidual = 1u << 3;  // the wrench fit disagrees with the prior
+inline constexpr std::uint32_t kSaturated = 1u << 4;     // a load cell reading at its range limit
+inline constexpr std::uint32_t kAll = (1u << 5) - 1;
+// Names in bit order, for summaries and exports ("safety_limit", "no_contact", ...).
+inline constexpr std::array<const char*, 5> kNames = {"safety_limit", "no_contact", "device_error",
+                                                      "high_residual", "saturated"};
+}  // namespace sample_flags
+
+// What the caller supplies to start a scan.
+struct NewScan {
+  std::string operator_name;
+  std::string sample_name;
+  std::string notes;
+  std::string strategy = "raster";  // "raster" | "adaptive"
+  std::string config_text;          // the full TOML text the scan ran with
+  std::string software_version;
+  std::int64_t planned_points = 0;  // grid points in the plan (for progress and listings)
+};
+
+struct ScanRecord {
+  std::int64_t id = 0;
+  std::string uuid;           // random version-4 UUID, stable across copies of the file
+  std::string started_at;     // UTC, ISO 8601 with milliseconds: 2026-12-12T05:21:33.123Z
+  std::string finished_at;    // empty while running
+  ScanStatus status = ScanStatus::kRunning;
+  std::string operator_name;
+  std::string sample_name;
+  std::string notes;
+  std::string strategy;
+  std::string config_text;
+  std::string config_hash;    // config_hash(config_text), see hash.hpp
+  std::string software_version;
+  std::int64_t planned_points = 0;
+};
+
+struct ScanListing {
+  ScanRecord scan;
+  std::int64_t sample_count = 0;
+};
+
+struct GridIndex {
+  int ix = 0;
+  int iy = 0;
+  friend bool operator==(const GridIndex&, const GridIndex&) = default;
+  friend auto operator<=>(const GridIndex&, const GridIndex&) = default;
+};
+
+// One probed grid point.
+struct SampleRecord {
+  std::int64_t id = 0;      // assigned by insert_sample
+  std::int64_t scan_id = 0;
+  int ix = 0;               // grid column (x) index
+  int iy = 0;               // grid row (y) index
+  double x_mm = kMissing;   // stage position (S) of the probed point
+  double y_mm = kMissing;
+  double contact_z_mm = kMissing;   // stage Z where contact was detected
+  double depth_mm = kMissing;       // indentation actually applied from contact
+  std::array<double, 3> tau_before_g{kMissing, kMissing, kMissing};   // out of contact (tare)
+  std::array<double, 3> tau_contact_g{kMissing, kMissing, kMissing};  // averaged, indented
+  double theta_l_rad = kMissing;    // psi = [theta_L, delta] held while probing
+  double delta_rad = kMissing;
+  std::array<double, 3> force_n{kMissing, kMissing, kMissing};  // sensed force F_T_B (N)
+  double normal_force_n = kMissing;
+  double stiffness_n_per_mm = kMissing;
+  double residual = kMissing;       // consistency of the wrench estimate (N m)
+  std::uint32_t flags = 0;          // sample_flags bits
+  std::int64_t probe_order = 0;     // 0-based order in which the point was probed/chosen
+  std::string strategy = "raster";
+  double started_s = kMissing;      // session clock (simulated or physical) at start/end of the cycle
+  double finished_s = kMissing;
+  std::string recorded_at;          // UTC wall time of the insert (set by insert_sample)
+};
+
+enum class EventLevel { kDebug, kInfo, kWarning, kError };
+const char* to_string(EventLevel level);
+EventLevel event_level_from_string(const std::string& text);  // throws std::invalid_argument
+
+struct EventRecord {
+  std::int64_t id = 0;
+  std::optional<std::int64_t> scan_id;  // empty for events not tied to a scan
+  std::string time;                     // UTC ISO 8601 with milliseconds
+  EventLevel level = EventLevel::kInfo;
+  std::string kind;                     // short machine-readable tag: "start", "tare", "resume", ...
+  std::string message;
+};
+
+// A rendered stiffness map (image and grid files written by the map code).
+struct MapRecord {
+  std::int64_t id = 0;
+  std::int64_t scan_id = 0;
+  std::string kind = "stiffness";  // "stiffness", or "posterior_std" for an adaptive scan
+  double resolution_mm = 0.1;
+  std::string image_path;
+  std::string grid_csv_path;
+  std::string grid_raw_path;       // float32 raw or TIFF, may be empty
+  std::string created_at;          // set by store_map
+};
+
+struct PeakRecord {
+  std::int64_t id = 0;
+  std::int64_t map_id = 0;
+  int rank = 0;                    // 1 = strongest
+  double x_mm = 0.0;
+  double y_mm = 0.0;
+  double stiffness_n_per_mm = 0.0;
+  double prominence_n_per_mm = 0.0;
+  double area_mm2 = 0.0;
+  double diameter_mm = 0.0;
+};
+
+}  // namespace palp::storage

@@ -1,0 +1,58 @@
+#pragma once
+// Reads and writes scans, samples, events, maps and peaks. Every write is its own
+// transaction, committed before the call returns, so a process killed at any moment
+// loses nothing that a call reported as stored.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "palp/storage/database.hpp"
+#include "palp/storage/records.hpp"
+
+namespace palp::storage {
+
+class Repository {
+ public:
+  explicit Repository(Database& db);  // the Database must outlive the repository
+
+  // Starts a scan in status "running"; returns its id. The config hash is computed here.
+  std::int64_t create_scan(const NewScan& scan);
+  // Sets the status; complete/interrupted/failed also set finished_at (now), running clears it
+  // (a resumed scan). Throws StorageError(kNoSuchRecord) for an unknown id.
+  void set_status(std::int64_t scan_id, ScanStatus status);
+  std::optional<ScanRecord> get_scan(std::int64_t scan_id);
+  std::optional<ScanRecord> find_scan_by_uuid(const std::string& uuid);
+  // Newest first.
+  std::vector<ScanListing> list_scans();
+
+  // Inserts and commits one sample; returns its id. A second sample for the same scan and
+  // grid point throws StorageError(kDuplicate) and stores nothing; an unknown scan id
+  // throws StorageError(kConstraint) (foreign key).
+  std::int64_t insert_sample(const SampleRecord& sample);
+  // In probe order.
+  std::vector<SampleRecord> list_samples(std::int64_t scan_id);
+  std::int64_t count_samples(std::int64_t scan_id);
+  // Grid points that already have a sample (for resume), sorted by (ix, iy).
+  std::vector<GridIndex> completed_points(std::int64_t scan_id);
+
+  std::int64_t log_event(std::optional<std::int64_t> scan_id, EventLevel level,
+                         const std::string& kind, const std::string& message);
+  std::vector<EventRecord> list_events(std::int64_t scan_id);
+
+  // Stores a map and its peaks in one transaction; returns the map id.
+  std::int64_t store_map(const MapRecord& map, const std::vector<PeakRecord>& peaks);
+  std::vector<MapRecord> list_maps(std::int64_t scan_id);  // oldest first
+  std::vector<PeakRecord> list_peaks(std::int64_t map_id);  // by rank
+
+ private:
+  Database& db_;
+};
+
+// UTC now as ISO 8601 with milliseconds, e.g. 2026-12-12T05:21:33.123Z.
+std::string utc_now_iso8601();
+// A random version-4 UUID in its canonical 36-character form.
+std::string random_uuid_v4();
+
+}  // namespace palp::storage

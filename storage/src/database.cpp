@@ -1,0 +1,192 @@
+#include "palp/storage/database.hpp"
+
+#include <sqlite3.h>
+
+#include <array>
+#include <cstring>
+#include <fstream>
+#include <system_error>
+
+#include <SQLiteCpp/Statement.h>
+#include <SQLiteCpp/Transaction.h>
+#include <fmt/format.h>
+
+#include "palp/storage/storage_error.hpp"
+#include "schema.hpp"
+#include "sqlite_errors.hpp"
+
+namespace palp::storage {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Kind = StorageError::Kind;
+
+// Every SQLite 3 database file starts with these 16 bytes.
+constexpr char kSqliteMagic[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f',
+                                   'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+
+int pragma_int(SQLite::Database& db, const char* pragma) {
+  return db.execAndGet(std::string("PRAGMA ") + pragma).getInt();
+}
+
+// True when the file looks like an SQLite database (or is empty: SQLite treats a
+// zero-length file as an empty database). Throws StorageError for anything else.
+bool check_sqlite_header(const fs::path& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) {
+    throw StorageError(Kind::kOther, path.string(), SQLITE_CANTOPEN, SQLITE_CANTOPEN,
+                       fmt::format("{}: cannot read: {}", path.string(), ec.message()));
+  }
+  if (size == 0) return false;
+  std::ifstream in(path, std::ios::binary);
+  std::array<char, 16> head{};
+  in.read(head.data(), head.size());
+  if (in.gcount() != static_cast<std::streamsize>(head.size()) ||
+      std::memcmp(head.data(), kSqliteMagic, sizeof kSqliteMagic) != 0) {
+    throw StorageError(Kind::kNotADatabase, path.string(), SQLITE_NOTADB, SQLITE_NOTADB,
+                       fmt::format("{}: not an SQLite database (left untouched)", path.string()));
+  }
+  return true;
+}
+
+// Read-only look at an existing file, before anything may write to it.
+struct Inspection {
+  int application_id = 0;
+  int user_version = 0;
+  bool has_tables = false;
+};
+
+Inspection inspect(const fs::path& path, const OpenOptions& options) {
+  const std::string p = path.string();
+  try {
+    SQLite::Database ro(p, SQLite::OPEN_READONLY);
+    ro.setBusyTimeout(static_cast<int>(options.busy_timeout.count()));
+    Inspection info;
+    info.application_id = pragma_int(ro, "application_id");
+    info.user_version = pragma_int(ro, "user_version");
+    info.has_tables = ro.execAndGet("SELECT count(*) FROM sqlite_master").getInt() > 0;
+    if (info.application_id != kApplicationId && info.has_tables) {
+      throw StorageError(Kind::kNotADatabase, p, SQLITE_NOTADB, SQLITE_NOTADB,
+                         fmt::format("{}: an SQLite file but not a palpate database "
+                                     "(application_id {:#x}); left untouched",
+                                     p, static_cast<unsigned>(info.application_id)));
+    }
+    if (info.user_version > latest_schema_version()) {
+      throw StorageError(Kind::kNewerVersion, p, SQLITE_OK, SQLITE_OK,
+                         fmt::format("{}: schema version {} is newer than this palpate knows ({}); "
+                                     "use a newer palpate (file left untouched)",
+                                     p, info.user_version, latest_schema_version()));
+    }
+    const std::string check = ro.execAndGet("PRAGMA quick_check(1)").getString();
+    if (check != "ok") {
+      throw StorageError(Kind::kCorrupt, p, SQLITE_CORRUPT, SQLITE_CORRUPT,
+                         fmt::format("{}: database is malformed ({}); left untouched", p, check));
+    }
+    return info;
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, p, "checking the database");
+  }
+}
+
+void configure_connection(SQLite::Database& db, const OpenOptions& options, bool writable) {
+  db.setBusyTimeout(static_cast<int>(options.busy_timeout.count()));
+  db.exec("PRAGMA foreign_keys = ON");
+  if (!writable) return;
+  // Fail now, clearly, if another process holds the write lock beyond the busy timeout
+  // (switching the journal mode would otherwise just report the old mode).
+  db.exec("BEGIN IMMEDIATE");
+  db.exec("COMMIT");
+  const std::string mode = db.execAndGet("PRAGMA journal_mode = WAL").getString();
+  if (mode != "wal") {
+    throw StorageError(Kind::kOther, db.getFilename(), SQLITE_OK, SQLITE_OK,
+                       fmt::format("{}: cannot switch to WAL journaling (got '{}')",
+                                   db.getFilename(), mode));
+  }
+  db.exec(options.sync_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
+}
+
+}  // namespace
+
+int latest_schema_version() { return static_cast<int>(detail::migrations().size()); }
+
+void migrate(SQLite::Database& db, const std::string& path, int target) {
+  const auto& steps = detail::migrations();
+  if (target < 0 || target > static_cast<int>(steps.size())) {
+    throw std::invalid_argument(fmt::format("migrate: target version {} outside [0, {}]", target,
+                                            steps.size()));
+  }
+  try {
+    for (;;) {
+      // Take the write lock before reading the version, so two processes opening the same
+      // file cannot both apply one migration.
+      SQLite::Transaction txn(db, SQLite::TransactionBehavior::IMMEDIATE);
+      const int current = pragma_int(db, "user_version");
+      if (current >= target) return;  // txn rolls back: nothing to do
+      db.exec(std::string(steps[static_cast<std::size_t>(current)]));
+      db.exec(fmt::format("PRAGMA user_version = {}", current + 1));
+      txn.commit();
+    }
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, path, "migrating the schema");
+  }
+}
+
+Database Database::open(const fs::path& path, const OpenOptions& options) {
+  const std::string p = path.string();
+  std::error_code ec;
+  const bool exists = fs::exists(path, ec);
+  bool fresh = !exists;
+  if (!exists) {
+    if (options.mode != OpenOptions::Mode::kCreateOrMigrate) {
+      throw StorageError(Kind::kNotFound, p, SQLITE_CANTOPEN, SQLITE_CANTOPEN,
+                         fmt::format("{}: no such database", p));
+    }
+  } else {
+    if (check_sqlite_header(path)) {
+      const Inspection info = inspect(path, options);
+      fresh = !info.has_tables && info.user_version == 0;
+    }
+    if (fresh && options.mode != OpenOptions::Mode::kCreateOrMigrate) {
+      throw StorageError(Kind::kNotADatabase, p, SQLITE_NOTADB, SQLITE_NOTADB,
+                         fmt::format("{}: an empty file, not a palpate database", p));
+    }
+  }
+
+  const bool read_only = options.mode == OpenOptions::Mode::kReadOnly;
+  // An existing file is never opened with OPEN_CREATE: if it vanished meanwhile we fail
+  // rather than make a new one somewhere the caller did not expect.
+  const int flags = read_only ? SQLite::OPEN_READONLY
+                    : exists  ? SQLite::OPEN_READWRITE
+                              : SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE;
+  try {
+    auto db = std::make_unique<SQLite::Database>(p, flags);
+    configure_connection(*db, options, !read_only);
+    if (read_only) {
+      const int version = pragma_int(*db, "user_version");
+      if (version != latest_schema_version()) {
+        throw StorageError(Kind::kOther, p, SQLITE_OK, SQLITE_OK,
+                           fmt::format("{}: schema version {} needs migrating to {}; open it "
+                                       "for writing once",
+                                       p, version, latest_schema_version()));
+      }
+    } else {
+      migrate(*db, p, latest_schema_version());
+    }
+    return Database(std::move(db), path, read_only);
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, p, fresh ? "creating the database" : "opening the database");
+  }
+}
+
+Database::Database(std::unique_ptr<SQLite::Database> db, fs::path path, bool read_only)
+    : db_(std::move(db)), path_(std::move(path)), read_only_(read_only) {}
+Database::Database(Database&&) noexcept = default;
+Database& Database::operator=(Database&&) noexcept = default;
+Database::~Database() = default;
+
+int Database::schema_version() { return pragma_int(*db_, "user_version"); }
+
+}  // namespace palp::storage

@@ -1,1 +1,0 @@
-namespace palp::storage { int storage_placeholder_ = 0; }

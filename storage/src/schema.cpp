@@ -1,0 +1,103 @@
+#include "schema.hpp"
+
+namespace palp::storage::detail {
+
+namespace {
+
+// Version 1: scan sessions (issue 4). Times are UTC ISO 8601 text; measurements that do
+// not exist are NULL. Units are in the column names.
+constexpr std::string_view kV1 = R"sql(
+PRAGMA application_id = 1346456656;
+CREATE TABLE scans (
+  id               INTEGER PRIMARY KEY AUTOINCREMENT,
+  uuid             TEXT NOT NULL UNIQUE,
+  started_at       TEXT NOT NULL,
+  finished_at      TEXT,
+  status           TEXT NOT NULL CHECK (status IN ('running', 'complete', 'interrupted', 'failed')),
+  operator         TEXT NOT NULL DEFAULT '',
+  sample           TEXT NOT NULL DEFAULT '',
+  notes            TEXT NOT NULL DEFAULT '',
+  strategy         TEXT NOT NULL DEFAULT 'raster',
+  config_text      TEXT NOT NULL,
+  config_hash      TEXT NOT NULL,
+  software_version TEXT NOT NULL,
+  planned_points   INTEGER NOT NULL DEFAULT 0 CHECK (planned_points >= 0)
+);
+CREATE TABLE samples (
+  id                 INTEGER PRIMARY KEY,
+  scan_id            INTEGER NOT NULL REFERENCES scans(id) ON DELETE CASCADE,
+  ix                 INTEGER NOT NULL CHECK (ix >= 0),
+  iy                 INTEGER NOT NULL CHECK (iy >= 0),
+  x_mm               REAL,
+  y_mm               REAL,
+  contact_z_mm       REAL,
+  depth_mm           REAL,
+  tau_before_1_g     REAL,
+  tau_before_2_g     REAL,
+  tau_before_3_g     REAL,
+  tau_contact_1_g    REAL,
+  tau_contact_2_g    REAL,
+  tau_contact_3_g    REAL,
+  theta_l_rad        REAL,
+  delta_rad          REAL,
+  force_x_n          REAL,
+  force_y_n          REAL,
+  force_z_n          REAL,
+  normal_force_n     REAL,
+  stiffness_n_per_mm REAL,
+  residual           REAL,
+  flags              INTEGER NOT NULL DEFAULT 0 CHECK (flags >= 0),
+  probe_order        INTEGER NOT NULL CHECK (probe_order >= 0),
+  strategy           TEXT NOT NULL DEFAULT 'raster',
+  started_s          REAL,
+  finished_s         REAL,
+  recorded_at        TEXT NOT NULL,
+  UNIQUE (scan_id, ix, iy)
+);
+CREATE INDEX samples_by_order ON samples (scan_id, probe_order);
+CREATE TABLE events (
+  id      INTEGER PRIMARY KEY,
+  scan_id INTEGER REFERENCES scans(id) ON DELETE CASCADE,
+  time    TEXT NOT NULL,
+  level   TEXT NOT NULL CHECK (level IN ('debug', 'info', 'warning', 'error')),
+  kind    TEXT NOT NULL,
+  message TEXT NOT NULL
+);
+CREATE INDEX events_by_scan ON events (scan_id, id);
+)sql";
+
+// Version 2: stiffness maps and their peaks (issue 5).
+constexpr std::string_view kV2 = R"sql(
+CREATE TABLE maps (
+  id            INTEGER PRIMARY KEY,
+  scan_id       INTEGER NOT NULL REFERENCES scans(id) ON DELETE CASCADE,
+  kind          TEXT NOT NULL DEFAULT 'stiffness',
+  resolution_mm REAL NOT NULL CHECK (resolution_mm > 0),
+  image_path    TEXT NOT NULL,
+  grid_csv_path TEXT NOT NULL DEFAULT '',
+  grid_raw_path TEXT NOT NULL DEFAULT '',
+  created_at    TEXT NOT NULL
+);
+CREATE INDEX maps_by_scan ON maps (scan_id, id);
+CREATE TABLE peaks (
+  id                  INTEGER PRIMARY KEY,
+  map_id              INTEGER NOT NULL REFERENCES maps(id) ON DELETE CASCADE,
+  rank                INTEGER NOT NULL CHECK (rank >= 1),
+  x_mm                REAL NOT NULL,
+  y_mm                REAL NOT NULL,
+  stiffness_n_per_mm  REAL NOT NULL,
+  prominence_n_per_mm REAL NOT NULL,
+  area_mm2            REAL NOT NULL,
+  diameter_mm         REAL NOT NULL,
+  UNIQUE (map_id, rank)
+);
+)sql";
+
+}  // namespace
+
+const std::vector<std::string_view>& migrations() {
+  static const std::vector<std::string_view> all = {kV1, kV2};
+  return all;
+}
+
+}  // namespace palp::storage::detail

@@ -1,0 +1,248 @@
+// Opening, schema, migrations, and refusing files that are not ours.
+
+#include <sqlite3.h>
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include <SQLiteCpp/Database.h>
+
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/storage_error.hpp"
+#include "temp_dir.hpp"
+
+namespace palp::storage {
+namespace {
+
+using testing::read_bytes;
+using testing::TempDir;
+using testing::write_bytes;
+
+int pragma(SQLite::Database& db, const std::string& name) {
+  return db.execAndGet("PRAGMA " + name).getInt();
+}
+
+std::string sqlite_string(SQLite::Database& db, const std::string& sql) {
+  return db.execAndGet(sql).getString();
+}
+
+bool has_table(SQLite::Database& db, const std::string& name) {
+  SQLite::Statement st(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?");
+  st.bind(1, name);
+  st.executeStep();
+  return st.getColumn(0).getInt() == 1;
+}
+
+// Builds a database, closes it (so its WAL is checkpointed into the main file) and
+// returns the main file's bytes.
+std::string make_closed_database(const std::filesystem::path& path) {
+  {
+    Database db = Database::open(path);
+    Repository repo(db);
+    NewScan scan;
+    scan.config_text = "x = 1";
+    repo.create_scan(scan);
+  }
+  return read_bytes(path);
+}
+
+TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+  EXPECT_EQ(latest_schema_version(), 2);
+  EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
+  EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
+  EXPECT_GT(pragma(db.sql(), "busy_timeout"), 0);
+  for (const char* table : {"scans", "samples", "events", "maps", "peaks"}) {
+    EXPECT_TRUE(has_table(db.sql(), table)) << table;
+  }
+}
+
+TEST(Database, BusyTimeoutComesFromOptions) {
+  TempDir dir;
+  OpenOptions options;
+  options.busy_timeout = std::chrono::milliseconds(1234);
+  Database db = Database::open(dir / "a.db", options);
+  EXPECT_EQ(pragma(db.sql(), "busy_timeout"), 1234);
+}
+
+TEST(Database, ReopeningKeepsDataAndVersion) {
+  TempDir dir;
+  const auto path = dir / "a.db";
+  make_closed_database(path);
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  Repository repo(db);
+  EXPECT_EQ(repo.list_scans().size(), 1u);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+}
+
+TEST(Database, MigratesFromVersionOneKeepingData) {
+  TempDir dir;
+  const auto path = dir / "old.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 1);
+    ASSERT_EQ(pragma(raw, "user_version"), 1);
+    ASSERT_FALSE(has_table(raw, "maps"));
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, config_text, config_hash, software_version) "
+        "VALUES ('u-1', '2026-01-01T00:00:00.000Z', 'interrupted', 'a = 1', 'h', '0.0.1')");
+    raw.exec(
+        "INSERT INTO samples (scan_id, ix, iy, stiffness_n_per_mm, probe_order, recorded_at) "
+        "VALUES (1, 3, 4, 0.25, 0, '2026-01-01T00:00:01.000Z')");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), 2);
+  EXPECT_TRUE(has_table(db.sql(), "maps"));
+  EXPECT_TRUE(has_table(db.sql(), "peaks"));
+  Repository repo(db);
+  const auto scan = repo.get_scan(1);
+  ASSERT_TRUE(scan.has_value());
+  EXPECT_EQ(scan->uuid, "u-1");
+  EXPECT_EQ(scan->status, ScanStatus::kInterrupted);
+  const auto samples = repo.list_samples(1);
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_EQ(samples[0].ix, 3);
+  EXPECT_DOUBLE_EQ(samples[0].stiffness_n_per_mm, 0.25);
+  EXPECT_TRUE(std::isnan(samples[0].depth_mm));  // NULL reads back as missing
+}
+
+TEST(Database, MigrateRejectsTargetOutsideKnownVersions) {
+  TempDir dir;
+  SQLite::Database raw((dir / "a.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+  EXPECT_THROW(migrate(raw, "a.db", latest_schema_version() + 1), std::invalid_argument);
+  EXPECT_THROW(migrate(raw, "a.db", -1), std::invalid_argument);
+}
+
+TEST(Database, EmptyExistingFileBecomesADatabase) {
+  TempDir dir;
+  const auto path = dir / "empty.db";
+  write_bytes(path, "");
+  Database db = Database::open(path);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+}
+
+TEST(Database, MissingFileWithExistingModeIsNotFoundAndNotCreated) {
+  TempDir dir;
+  const auto path = dir / "nope.db";
+  try {
+    Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNotFound);
+    EXPECT_EQ(e.path(), path.string());
+    EXPECT_EQ(e.sqlite_code(), SQLITE_CANTOPEN);
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST(Database, NewerVersionIsRefusedAndFileLeftByteIdentical) {
+  TempDir dir;
+  const auto path = dir / "new.db";
+  make_closed_database(path);
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE);
+    raw.exec("PRAGMA user_version = 99");
+  }
+  const std::string before = read_bytes(path);
+  try {
+    Database::open(path);
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNewerVersion);
+    EXPECT_EQ(e.path(), path.string());
+    EXPECT_NE(std::string(e.what()).find("99"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_bytes(path), before);
+}
+
+TEST(Database, TextFileIsNotADatabaseAndLeftByteIdentical) {
+  TempDir dir;
+  const auto path = dir / "notes.txt";
+  const std::string text = "these are my notes, not a database\n";
+  write_bytes(path, text);
+  try {
+    Database::open(path);
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNotADatabase);
+    EXPECT_EQ(e.sqlite_code(), SQLITE_NOTADB);
+    EXPECT_EQ(e.path(), path.string());
+  }
+  EXPECT_EQ(read_bytes(path), text);
+}
+
+TEST(Database, ForeignSqliteFileIsRefusedAndLeftByteIdentical) {
+  TempDir dir;
+  const auto path = dir / "other.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    raw.exec("CREATE TABLE accounts (id INTEGER PRIMARY KEY, name TEXT)");
+    raw.exec("INSERT INTO accounts (name) VALUES ('alice')");
+  }
+  const std::string before = read_bytes(path);
+  try {
+    Database::open(path);
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNotADatabase);
+  }
+  EXPECT_EQ(read_bytes(path), before);
+}
+
+TEST(Database, MalformedFileIsCorruptAndLeftByteIdentical) {
+  TempDir dir;
+  const auto path = dir / "bad.db";
+  std::string bytes = make_closed_database(path);
+  const std::size_t page = 4096;
+  ASSERT_GT(bytes.size(), 3 * page);
+  // Keep the 100-byte header (so it still looks like ours) and smash the table pages.
+  for (std::size_t i = page; i < bytes.size(); ++i) bytes[i] = static_cast<char>(0xA5);
+  write_bytes(path, bytes);
+  try {
+    Database::open(path);
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kCorrupt) << e.what();
+    EXPECT_EQ(e.path(), path.string());
+  }
+  EXPECT_EQ(read_bytes(path), bytes);
+}
+
+TEST(Database, LockedFileGivesLockedErrorWithBusyCodeAndIsLeftByteIdentical) {
+  TempDir dir;
+  const auto path = dir / "locked.db";
+  const std::string before = make_closed_database(path);
+  SQLite::Database holder(path.string(), SQLite::OPEN_READWRITE);
+  holder.exec("BEGIN EXCLUSIVE");
+  OpenOptions options;
+  options.busy_timeout = std::chrono::milliseconds(50);
+  try {
+    Database::open(path, options);
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kLocked) << e.what();
+    EXPECT_EQ(e.sqlite_code(), SQLITE_BUSY);
+    EXPECT_EQ(e.path(), path.string());
+  }
+  holder.exec("ROLLBACK");
+  EXPECT_EQ(read_bytes(path), before);
+}
+
+TEST(Database, ReadOnlyModeRefusesWrites) {
+  TempDir dir;
+  const auto path = dir / "a.db";
+  make_closed_database(path);
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kReadOnly});
+  EXPECT_TRUE(db.read_only());
+  Repository repo(db);
+  EXPECT_EQ(repo.list_scans().size(), 1u);
+  EXPECT_THROW(repo.create_scan(NewScan{}), StorageError);
+}
+
+}  // namespace
+}  // namespace palp::storage
