@@ -1,0 +1,527 @@
+#include "palp/devices/grbl_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace palp::devices {
+namespace {
+
+using std::chrono::duration_cast;
+using std::chrono::milliseconds;
+using std::chrono::nanoseconds;
+using WallClock = std::chrono::steady_clock;
+
+constexpr std::size_t kMessageHistory = 64;
+constexpr double kLimitEpsilonMm = 1e-6;
+constexpr char kAxisNames[3] = {'X', 'Y', 'Z'};
+constexpr milliseconds kMinPollPeriod{200};  // never poll faster than 5 Hz
+
+std::string seconds_text(nanoseconds d) { return fmt::format("{:.1f} s", std::chrono::duration<double>(d).count()); }
+
+nanoseconds remaining_until(WallClock::time_point deadline) {
+  return std::max(duration_cast<nanoseconds>(deadline - WallClock::now()), nanoseconds::zero());
+}
+
+void require_finite(const AxisTargets& t, const char* what) {
+  for (int i = 0; i < 3; ++i)
+    if (t[i] && !std::isfinite(*t[i]))
+      throw std::invalid_argument(fmt::format("{} {} is not a finite number", what, kAxisNames[i]));
+}
+
+std::string axis_words(const AxisTargets& t) {
+  std::string words;
+  for (int i = 0; i < 3; ++i)
+    if (t[i]) words += fmt::format(" {}{}", kAxisNames[i], format_grbl_number(*t[i]));
+  return words;
+}
+
+void require_line_fits(std::string_view line) {
+  if (line.find('\n') != std::string_view::npos || line.size() + 1 > kGrblMaxLineLength)
+    throw std::invalid_argument(fmt::format("GRBL line '{}' is longer than {} characters or has a newline", line,
+                                            kGrblMaxLineLength - 1));
+}
+
+}  // namespace
+
+BootAlarmPolicy parse_boot_alarm_policy(std::string_view text) {
+  if (text == "unlock") return BootAlarmPolicy::kUnlock;
+  if (text == "home") return BootAlarmPolicy::kHome;
+  if (text == "refuse") return BootAlarmPolicy::kRefuse;
+  throw std::invalid_argument("boot alarm policy '" + std::string(text) + "' is not unlock, home or refuse");
+}
+
+GrblController::GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+                               GrblControllerOptions options)
+    : transport_(std::move(transport)), clock_(std::move(clock)), options_(std::move(options)) {
+  if (!transport_) throw std::invalid_argument("GrblController: null transport");
+  if (!clock_) clock_ = make_steady_clock();
+  options_.poll_period = std::max(options_.poll_period, kMinPollPeriod);
+}
+
+GrblController::~GrblController() = default;
+
+DeviceError GrblController::err(DeviceErrorKind kind, std::string message, int code) const {
+  return make_error(kind, options_.device, std::move(message), code);
+}
+
+void GrblController::note_push(const GrblLine& line, const std::string& text) {
+  const auto remember = [this](const std::string& t) {
+    if (messages_.size() >= kMessageHistory) messages_.erase(messages_.begin());
+    messages_.push_back(t);
+  };
+  switch (line.kind) {
+    case GrblLineKind::kStatus: {
+      auto st = parse_grbl_status(text);
+      if (!st) {
+        remember(text);
+        break;
+      }
+      if (st->wco_mm) last_wco_ = st->wco_mm;
+      if (auto m = machine_position_mm(*st, last_wco_)) last_ = GrblSnapshot{*st, *m};
+      break;
+    }
+    case GrblLineKind::kAlarm:
+      pending_alarm_ = line.code;
+      booted_locked_ = true;
+      if (line.code == 1 || line.code == 3) position_lost_ = true;  // GRBL: position likely lost
+      commanded_mm_.reset();
+      remember(text);
+      break;
+    case GrblLineKind::kBanner:
+      banner_ = text;
+      reset_seen_ = true;
+      commanded_mm_.reset();
+      break;
+    case GrblLineKind::kMessage:
+      if (line.body.find("unlock") != std::string_view::npos || line.body.find("Reset to continue") != std::string_view::npos)
+        booted_locked_ = true;
+      remember(text);
+      break;
+    case GrblLineKind::kSetting:
+      if (auto s = parse_grbl_setting(text)) settings_.apply(s->first, s->second);
+      break;
+    default:
+      remember(text);  // [GC:..], [VER:..], unknown lines: tolerated, kept for diagnostics
+      break;
+  }
+}
+
+Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout, std::string* storage) {
+  auto got = transport_->read_line(timeout);
+  if (!got) {
+    DeviceError e = got.error();
+    e.device = options_.device;
+    return e;
+  }
+  *storage = std::move(*got);
+  const GrblLine line = classify_grbl_line(*storage);
+  if (line.kind == GrblLineKind::kOk || line.kind == GrblLineKind::kError) return std::optional<GrblLine>(line);
+  note_push(line, *storage);
+  return std::optional<GrblLine>();
+}
+
+// Waits for the answer to `line` (already written or about to be). Alarms end the wait at
+// once: GRBL flushes its buffers on an alarm, so the answer may never come.
+Status GrblController::send_and_wait_ok(std::string_view line, nanoseconds timeout) {
+  require_line_fits(line);
+  const bool leaves_alarm = line == "$X" || line == "$H";
+  if (pending_alarm_ && !leaves_alarm) {
+    const int code = *pending_alarm_;
+    pending_alarm_.reset();
+    return grbl_alarm(code, options_.device, fmt::format("raised earlier; '{}' not sent", line));
+  }
+  if (leaves_alarm) pending_alarm_.reset();
+  if (auto w = transport_->write_line(line); !w) {
+    DeviceError e = w.error();
+    e.device = options_.device;
+    return e;
+  }
+  reset_seen_ = false;
+  const auto deadline = WallClock::now() + timeout;
+  std::string text;
+  while (true) {
+    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    if (!r) {
+      if (r.error().kind == DeviceErrorKind::kTimeout)
+        return err(DeviceErrorKind::kTimeout, fmt::format("no reply to '{}' within {}", line, seconds_text(timeout)));
+      return r.error();
+    }
+    if (pending_alarm_) {
+      const int code = *pending_alarm_;
+      pending_alarm_.reset();
+      transport_->drain();  // whatever GRBL still says belongs to the flushed commands
+      return grbl_alarm(code, options_.device, fmt::format("while waiting for '{}'", line));
+    }
+    if (reset_seen_) {
+      position_lost_ = true;
+      return err(DeviceErrorKind::kProtocol, fmt::format("controller reset unexpectedly while waiting for '{}'", line));
+    }
+    if (!r->has_value()) continue;
+    if ((*r)->kind == GrblLineKind::kOk) return ok();
+    return grbl_error((*r)->code, options_.device, line);
+  }
+}
+
+Status GrblController::send_command(std::string_view line, nanoseconds timeout) { return send_and_wait_ok(line, timeout); }
+
+Status GrblController::wait_for_banner(nanoseconds timeout) {
+  const auto deadline = WallClock::now() + timeout;
+  std::string text;
+  reset_seen_ = false;
+  while (true) {
+    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    if (!r) {
+      if (r.error().kind == DeviceErrorKind::kTimeout)
+        return err(DeviceErrorKind::kTimeout,
+                   fmt::format("no GRBL banner within {} after soft reset (is this a GRBL 1.1 controller?)",
+                               seconds_text(timeout)));
+      return r.error();
+    }
+    if (reset_seen_) break;
+    // ok / error:N (error:7 on a fresh EEPROM) before the banner belong to nothing we sent.
+  }
+  if (banner_.rfind("Grbl 1.1", 0) != 0)
+    return err(DeviceErrorKind::kProtocol, fmt::format("banner '{}': GRBL 1.1 required", banner_));
+  reset_seen_ = false;
+  return ok();
+}
+
+Status GrblController::read_settings() {
+  if (auto w = transport_->write_line("$$"); !w) return w.error();
+  const auto deadline = WallClock::now() + options_.command_timeout;
+  std::string text;
+  while (true) {
+    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    if (!r) {
+      if (r.error().kind == DeviceErrorKind::kTimeout)
+        return err(DeviceErrorKind::kTimeout, "no complete reply to '$$' within " + seconds_text(options_.command_timeout));
+      return r.error();
+    }
+    if (!r->has_value()) continue;  // settings lines are applied by note_push
+    if ((*r)->kind == GrblLineKind::kOk) return ok();
+    if ((*r)->code == 7) continue;  // settings read failure at boot: defaults restored, tolerated
+    return grbl_error((*r)->code, options_.device, "$$");
+  }
+}
+
+Status GrblController::handle_boot_alarm() {
+  switch (options_.boot_alarm) {
+    case BootAlarmPolicy::kUnlock: return unlock();
+    case BootAlarmPolicy::kHome: return home();
+    case BootAlarmPolicy::kRefuse: break;
+  }
+  const int code = pending_alarm_.value_or(0);
+  pending_alarm_.reset();
+  return err(DeviceErrorKind::kAlarm,
+             code > 0 ? fmt::format("controller is in ALARM:{} ({}) and the boot alarm policy is 'refuse'", code,
+                                    grbl_alarm_meaning(code))
+                      : "controller boots locked (homing enabled) and the boot alarm policy is 'refuse'",
+             code);
+}
+
+Status GrblController::connect() {
+  transport_->drain();
+  booted_locked_ = false;
+  pending_alarm_.reset();
+  commanded_mm_.reset();
+  last_.reset();
+  if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w.error();
+  if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
+  if (auto s = read_settings(); !s) return s;
+  auto st = status();
+  if (!st) return st.error();
+  if (booted_locked_ || st->status.state == GrblState::kAlarm) {
+    if (auto a = handle_boot_alarm(); !a) return a;
+  }
+  return ok();
+}
+
+std::pair<double, double> GrblController::travel_range_mm(int axis) const {
+  const double t = settings_.max_travel_mm[static_cast<std::size_t>(axis)];
+  switch (options_.travel_span) {
+    case TravelSpan::kPositive: return {0.0, t};
+    case TravelSpan::kNegative: return {-t, 0.0};
+    case TravelSpan::kCentered: return {-t / 2.0, t / 2.0};
+  }
+  return {0.0, t};
+}
+
+Expected<GrblSnapshot> GrblController::status() {
+  if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) {
+    DeviceError e = w.error();
+    e.device = options_.device;
+    return e;
+  }
+  const auto deadline = WallClock::now() + options_.status_timeout;
+  std::string text;
+  while (true) {
+    auto got = transport_->read_line(remaining_until(deadline));
+    if (!got) {
+      if (got.error().kind == DeviceErrorKind::kTimeout)
+        return err(DeviceErrorKind::kTimeout, "no status report within " + seconds_text(options_.status_timeout));
+      DeviceError e = got.error();
+      e.device = options_.device;
+      return e;
+    }
+    const GrblLine line = classify_grbl_line(*got);
+    if (line.kind != GrblLineKind::kStatus) {
+      if (line.kind != GrblLineKind::kOk && line.kind != GrblLineKind::kError) note_push(line, *got);
+      continue;
+    }
+    auto st = parse_grbl_status(*got);
+    if (!st) {
+      DeviceError e = st.error();
+      e.device = options_.device;
+      return e;
+    }
+    if (st->wco_mm) last_wco_ = st->wco_mm;
+    auto m = machine_position_mm(*st, last_wco_);
+    if (!m) return err(DeviceErrorKind::kProtocol, "status report has WPos but no WCO was seen yet: '" + *got + "'");
+    last_ = GrblSnapshot{*st, *m};
+    return *last_;
+  }
+}
+
+Expected<AxisValues> GrblController::position_mm() {
+  auto s = status();
+  if (!s) return s.error();
+  return s->mpos_mm;
+}
+
+double GrblController::move_duration_s(double distance_mm, double feed_mm_per_min, double accel_mm_per_s2) {
+  const double d = std::abs(distance_mm);
+  if (d == 0.0) return 0.0;
+  const double v = feed_mm_per_min / 60.0;
+  const double a = accel_mm_per_s2 > 0.0 ? accel_mm_per_s2 : 1e9;
+  // Trapezoid: accelerate to v, cruise, decelerate; a triangle if v is never reached.
+  if (d >= v * v / a) return d / v + v / a;
+  return 2.0 * std::sqrt(d / a);
+}
+
+nanoseconds GrblController::motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const {
+  double dist2 = 0.0;
+  double accel = 1e9;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double d = to[i] - from[i];
+    dist2 += d * d;
+    if (std::abs(d) > 0.0) accel = std::min(accel, settings_.acceleration_mm_per_s2[i]);
+  }
+  const double t = move_duration_s(std::sqrt(dist2), feed, accel);
+  return duration_cast<nanoseconds>(std::chrono::duration<double>(options_.motion_timeout_factor * t)) +
+         options_.motion_timeout_margin;
+}
+
+Status GrblController::check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
+                                  double feed_mm_per_min) const {
+  if (!std::isfinite(feed_mm_per_min) || feed_mm_per_min <= 0.0)
+    return err(DeviceErrorKind::kLimit, fmt::format("feed {} mm/min is not positive", feed_mm_per_min));
+  double max_rate = 1e300;
+  for (int i = 0; i < 3; ++i) {
+    if (!moved[i]) continue;
+    const auto ui = static_cast<std::size_t>(i);
+    if (options_.check_limits) {
+      const auto [lo, hi] = travel_range_mm(i);
+      if (to[ui] < lo - kLimitEpsilonMm || to[ui] > hi + kLimitEpsilonMm)
+        return err(DeviceErrorKind::kLimit, fmt::format("{} target {:.3f} mm is outside the travel [{:.3f}, {:.3f}] mm",
+                                                        kAxisNames[i], to[ui], lo, hi));
+    }
+    if (to[ui] != from[ui]) max_rate = std::min(max_rate, settings_.max_rate_mm_per_min[ui]);
+  }
+  if (options_.check_limits && feed_mm_per_min > max_rate + 1e-9)
+    return err(DeviceErrorKind::kLimit,
+               fmt::format("feed {:.1f} mm/min exceeds the max rate {:.1f} mm/min", feed_mm_per_min, max_rate));
+  return ok();
+}
+
+Status GrblController::move_to(const AxisTargets& target_mm, double feed_mm_per_min) {
+  require_finite(target_mm, "target");
+  if (target_mm.empty()) return ok();
+  if (position_lost_)
+    return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
+  AxisValues from{};
+  if (commanded_mm_) {
+    from = *commanded_mm_;
+  } else {
+    auto p = position_mm();
+    if (!p) return p.error();
+    from = *p;
+  }
+  AxisValues to = from;
+  for (std::size_t i = 0; i < 3; ++i)
+    if (target_mm[static_cast<int>(i)]) to[i] = *target_mm[static_cast<int>(i)];
+  if (auto c = check_move(from, to, target_mm, feed_mm_per_min); !c) return c;
+  const std::string line = "G90 G53 G1" + axis_words(target_mm) + " F" + format_grbl_number(feed_mm_per_min);
+  commanded_mm_.reset();
+  if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
+  if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+  commanded_mm_ = to;
+  return ok();
+}
+
+Status GrblController::move_by(const AxisTargets& delta_mm, double feed_mm_per_min) {
+  require_finite(delta_mm, "distance");
+  if (delta_mm.empty()) return ok();
+  if (position_lost_)
+    return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
+  AxisValues from{};
+  if (commanded_mm_) {
+    from = *commanded_mm_;
+  } else {
+    auto p = position_mm();
+    if (!p) return p.error();
+    from = *p;
+  }
+  AxisValues to = from;
+  for (std::size_t i = 0; i < 3; ++i)
+    if (delta_mm[static_cast<int>(i)]) to[i] += *delta_mm[static_cast<int>(i)];
+  if (auto c = check_move(from, to, delta_mm, feed_mm_per_min); !c) return c;
+  const std::string line = "G91 G1" + axis_words(delta_mm) + " F" + format_grbl_number(feed_mm_per_min);
+  commanded_mm_.reset();
+  if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
+  if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+  commanded_mm_ = to;
+  return ok();
+}
+
+Status GrblController::wait_until_idle(nanoseconds timeout) {
+  if (options_.sync == SyncMode::kDwell) {
+    auto s = send_and_wait_ok("G4 P0", timeout);
+    if (!s && s.error().kind == DeviceErrorKind::kTimeout)
+      return err(DeviceErrorKind::kTimeout, "motion not finished within " + seconds_text(timeout) + " (no ok to 'G4 P0')");
+    return s;
+  }
+  const auto start = clock_->now();
+  while (true) {
+    clock_->sleep_for(options_.poll_period);
+    auto st = status();
+    if (!st) return st.error();
+    if (pending_alarm_) {
+      const int code = *pending_alarm_;
+      pending_alarm_.reset();
+      return grbl_alarm(code, options_.device, "during motion");
+    }
+    if (st->status.state == GrblState::kIdle) return ok();
+    if (st->status.state == GrblState::kAlarm)
+      return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
+    if (clock_->now() - start > timeout)
+      return err(DeviceErrorKind::kTimeout, fmt::format("motion not finished within {} (state {})", seconds_text(timeout),
+                                                        to_string(st->status.state)));
+  }
+}
+
+Status GrblController::stream(const std::vector<std::string>& lines, nanoseconds timeout_per_line) {
+  for (const auto& l : lines) require_line_fits(l);
+  if (pending_alarm_) {
+    const int code = *pending_alarm_;
+    pending_alarm_.reset();
+    return grbl_alarm(code, options_.device, "raised earlier; stream not sent");
+  }
+  commanded_mm_.reset();
+  std::deque<std::pair<std::size_t, const std::string*>> in_flight;  // bytes incl. '\n', line
+  std::size_t buffered = 0;
+  std::optional<DeviceError> first_error;
+  std::string text;
+  const auto await_one = [&]() -> Status {
+    const auto deadline = WallClock::now() + timeout_per_line;
+    while (true) {
+      auto r = read_and_dispatch(remaining_until(deadline), &text);
+      if (!r) {
+        if (r.error().kind == DeviceErrorKind::kTimeout)
+          return err(DeviceErrorKind::kTimeout, fmt::format("no reply to streamed '{}' within {}",
+                                                            *in_flight.front().second, seconds_text(timeout_per_line)));
+        return r.error();
+      }
+      if (pending_alarm_) {
+        const int code = *pending_alarm_;
+        pending_alarm_.reset();
+        transport_->drain();
+        return grbl_alarm(code, options_.device, "while streaming");
+      }
+      if (!r->has_value()) continue;
+      const auto [bytes, sent] = in_flight.front();
+      in_flight.pop_front();
+      buffered -= bytes;
+      if ((*r)->kind == GrblLineKind::kError && !first_error)
+        first_error = grbl_error((*r)->code, options_.device, *sent);
+      return ok();
+    }
+  };
+  for (const auto& l : lines) {
+    if (first_error) break;  // after an error: stop sending; buffered lines still run
+    const std::size_t bytes = l.size() + 1;
+    while (!in_flight.empty() && buffered + bytes > kGrblRxBufferBytes)
+      if (auto s = await_one(); !s) return s;
+    if (first_error) break;
+    if (auto w = transport_->write_line(l); !w) return w.error();
+    in_flight.emplace_back(bytes, &l);
+    buffered += bytes;
+  }
+  while (!in_flight.empty())
+    if (auto s = await_one(); !s) return s;
+  if (first_error) return *first_error;
+  return ok();
+}
+
+Status GrblController::home() {
+  auto s = send_and_wait_ok("$H", options_.homing_timeout);
+  if (!s) return s;
+  position_lost_ = false;
+  commanded_mm_.reset();
+  return ok();
+}
+
+Status GrblController::unlock() {
+  auto s = send_and_wait_ok("$X", options_.command_timeout);
+  commanded_mm_.reset();
+  return s;
+}
+
+Status GrblController::jog(const AxisTargets& delta_mm, double feed_mm_per_min) {
+  require_finite(delta_mm, "jog distance");
+  if (delta_mm.empty()) return ok();
+  AxisValues from{};
+  if (commanded_mm_) {
+    from = *commanded_mm_;
+  } else {
+    auto p = position_mm();
+    if (!p) return p.error();
+    from = *p;
+  }
+  AxisValues to = from;
+  for (std::size_t i = 0; i < 3; ++i)
+    if (delta_mm[static_cast<int>(i)]) to[i] += *delta_mm[static_cast<int>(i)];
+  if (!position_lost_) {
+    if (auto c = check_move(from, to, delta_mm, feed_mm_per_min); !c) return c;
+  }
+  commanded_mm_.reset();  // a jog runs asynchronously and may be cancelled
+  return send_and_wait_ok("$J=G91" + axis_words(delta_mm) + " F" + format_grbl_number(feed_mm_per_min),
+                          options_.command_timeout);
+}
+
+Status GrblController::jog_cancel() {
+  commanded_mm_.reset();
+  return transport_->write_byte(grbl_rt::kJogCancel);
+}
+
+Status GrblController::feed_hold() {
+  commanded_mm_.reset();
+  return transport_->write_byte(grbl_rt::kFeedHold);
+}
+
+Status GrblController::resume() { return transport_->write_byte(grbl_rt::kCycleStart); }
+
+Status GrblController::emergency_stop() {
+  position_lost_ = true;
+  commanded_mm_.reset();
+  if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w;
+  auto b = wait_for_banner(options_.reset_timeout);
+  pending_alarm_.reset();  // ALARM:3 is the expected consequence, reported as position lost
+  return b;
+}
+
+}  // namespace palp::devices
