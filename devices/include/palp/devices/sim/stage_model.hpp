@@ -93,7 +93,11 @@ class StageModel {
   // t itself when idle. Infinite (Duration::max()) while held.
   Duration motion_end_time(Duration t) const;
   // The alarm that fired in (since, t]: code and time, for the emulator's ALARM:N push.
-  struct AlarmEvent { int code; Duration time; };
+  struct AlarmEvent {
+    int code = 0;
+    Duration time{0};
+    unsigned serial = 0;  // increases with every alarm, so each is reported once
+  };
   std::optional<AlarmEvent> alarm_event(Duration t) const;
 
   const AxesConfig& config() const { return config_; }
@@ -103,49 +107,50 @@ class StageModel {
                           MoveKind kind) const;
 
  private:
-  struct Profile;  // defined in the .cpp
   struct Block {
     enum class Type { kMove, kDwell, kHome } type = Type::kMove;
     MoveKind kind = MoveKind::kFeed;
     Eigen::Vector3d start_mm = Eigen::Vector3d::Zero();
     Eigen::Vector3d target_mm = Eigen::Vector3d::Zero();
-    double speed_mm_per_s = 0.0;
+    double speed_mm_per_s = 0.0;  // cruise speed limit
     double accel_mm_per_s2 = 0.0;
     Duration dwell{0};
-    // Timing (valid when scheduled): start time and initial speed (non-zero after hold).
-    bool scheduled = false;
+    bool scheduled = false;       // t0 valid (not waiting behind a hold)
     Duration t0{0};
-    double v0_mm_per_s = 0.0;
-    double s0_mm = 0.0;        // path length already covered before t0 (after a resume)
-    std::optional<AlarmFault> fault;  // armed fault for this block
+    double v0_mm_per_s = 0.0;     // initial speed (non-zero only for a hold's deceleration)
+    std::optional<double> fault_s_mm;  // armed injected alarm at this path length
+    int fault_code = 0;
+    bool fault_position_lost = false;
+  };
+  struct Fault {
+    Duration time{0};
+    const Block* block = nullptr;
   };
 
-  void retire(Duration t);                // drop blocks finished by t, apply their effects
-  void reschedule(Duration from);         // time every block back to back from `from`
-  void stop_dead(Duration t);             // freeze at the current position, flush
-  Duration block_end(const Block& b) const;
-  Eigen::Vector3d block_position(const Block& b, Duration t) const;
-  Eigen::Vector3d block_velocity(const Block& b, Duration t) const;
-  double block_path_length(const Block& b) const;
-  Duration fault_time(const Block& b) const;
+  void retire(Duration t);
+  void stop_dead(Duration t);
+  void latch_alarm(Duration t, int code, bool position_lost);
+  void schedule_from(Duration t);  // time unscheduled blocks back to back, from t at the earliest
+  void bind_fault(Block& b, const AlarmFault& f, Duration t) const;
+  const Block* active_block(Duration t) const;
+  std::optional<Fault> first_fault() const;
+  Duration scheduled_end() const;  // end of the last scheduled block (or last command)
+  Eigen::Vector3d queue_end_mm() const;
   bool inside_travel(const Eigen::Vector3d& p_mm) const;
-  void limits_for(const Eigen::Vector3d& dir, double& max_speed_mm_per_s, double& accel_mm_per_s2) const;
+  void limits_for(const Eigen::Vector3d& unit_dir, double& max_speed_mm_per_s, double& accel_mm_per_s2) const;
 
   AxesConfig config_;
   std::string name_;
-  Eigen::Vector3d rest_mm_;       // position when no block is active
+  Eigen::Vector3d rest_mm_ = Eigen::Vector3d::Zero();  // position when no block is active
   std::deque<Block> blocks_;
   Duration last_command_{0};
   bool held_ = false;
-  Duration hold_time_{0};
-  Eigen::Vector3d hold_rest_mm_;  // where a completed hold stopped
-  Duration hold_stop_time_{0};
-  int alarm_code_ = 0;
+  int alarm_code_ = 0;     // latched alarm
   Duration alarm_time_{0};
+  unsigned alarm_serial_ = 0;
   bool position_lost_ = false;
   bool homed_ = false;
-  std::deque<AlarmFault> pending_faults_;  // not yet bound to a block
-  int blocks_started_since_fault_ = 0;
+  std::deque<AlarmFault> pending_faults_;  // move_index counted from the next queued block
 };
 
 }  // namespace palp::devices::sim

@@ -123,8 +123,7 @@ class World {
   StageModel& unit(Unit u) { return u == Unit::kStage ? stage_ : actuators_; }
   const StageModel& unit(Unit u) const { return u == Unit::kStage ? stage_ : actuators_; }
   ContactTruth contact_locked(Duration t) const;
-  Duration last_command_time() const;
-  void note_command(Duration t);
+  Duration note_command();  // now, remembered as the time of the last command
 
   WorldConfig config_;
   std::shared_ptr<SimClock> clock_;
@@ -135,7 +134,7 @@ class World {
   RobotModel robot_;
   LoadCellModel load_cells_;
   Duration last_command_{0};
-  std::array<Duration, 2> alarm_reported_{Duration{-1}, Duration{-1}};
+  std::array<unsigned, 2> alarm_reported_{0, 0};  // serial of the last alarm returned by take_alarm
 };
 
 }  // namespace palp::devices::sim

@@ -63,7 +63,7 @@
 // | noise.load_cell_g                     | 10                 | g        | uniform noise half-width per reading (paper: +-10 g), >= 0 |
 // | noise.drift_g                         | 2                  | g        | slow drift amplitude per channel, >= 0 |
 // | noise.drift_period_s                  | 600                | s        | drift period, > 0 |
-// | noise.seed                            | seed               | -        | |
+// | noise.seed                            | seed + 1           | -        | |
 //
 // With the defaults the robot held at theta_L = 60 deg, delta = 0 has its tip at about
 // (95, 40, 40) mm in S; the phantom's untilted surface touches the tip sphere at stage
@@ -171,7 +171,7 @@ struct NoiseConfig {
   double load_cell_g = 10.0;
   double drift_g = 2.0;
   double drift_period_s = 600.0;
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 2;  // the TOML default is simulator.seed + 1
 
   void validate(const std::string& prefix) const;
 };

@@ -1,0 +1,197 @@
+#include "palp/devices/sim/world.hpp"
+
+#include "palp/core/notation.hpp"
+
+namespace palp::devices::sim {
+namespace {
+
+Eigen::Vector3d vec(const Array3& a) { return {a[0], a[1], a[2]}; }
+
+}  // namespace
+
+const char* to_string(Unit unit) { return unit == Unit::kStage ? "stage" : "actuators"; }
+
+World::World(WorldConfig config, std::shared_ptr<SimClock> clock)
+    : config_((config.validate(), std::move(config))),
+      clock_(clock ? std::move(clock) : std::make_shared<SimClock>(config_.clock.mode, config_.clock.factor)),
+      stage_(config_.stage, "simulator.stage"),
+      actuators_(config_.actuators, "simulator.actuators"),
+      phantom_(config_.phantom),
+      robot_(config_.robot),
+      load_cells_(config_.load_cells, config_.noise) {}
+
+Duration World::note_command() {
+  const Duration t = std::max(clock_->now(), last_command_);
+  last_command_ = t;
+  return t;
+}
+
+MoveResult World::queue_move(Unit u, const Eigen::Vector3d& target_mm, double feed, MoveKind kind) {
+  std::lock_guard lock(mutex_);
+  return unit(u).queue_move(note_command(), target_mm, feed, kind);
+}
+void World::queue_dwell(Unit u, Duration dwell) {
+  std::lock_guard lock(mutex_);
+  unit(u).queue_dwell(note_command(), dwell);
+}
+void World::feed_hold(Unit u) {
+  std::lock_guard lock(mutex_);
+  unit(u).feed_hold(note_command());
+}
+void World::resume(Unit u) {
+  std::lock_guard lock(mutex_);
+  unit(u).resume(note_command());
+}
+void World::jog_cancel(Unit u) {
+  std::lock_guard lock(mutex_);
+  unit(u).jog_cancel(note_command());
+}
+MoveResult World::home(Unit u) {
+  std::lock_guard lock(mutex_);
+  return unit(u).home(note_command());
+}
+void World::unlock(Unit u) {
+  std::lock_guard lock(mutex_);
+  unit(u).unlock(note_command());
+}
+void World::soft_reset(Unit u) {
+  std::lock_guard lock(mutex_);
+  unit(u).soft_reset(note_command());
+}
+void World::raise_alarm(Unit u, int code, bool position_lost) {
+  std::lock_guard lock(mutex_);
+  unit(u).raise_alarm(note_command(), code, position_lost);
+}
+void World::schedule_alarm(Unit u, const AlarmFault& fault) {
+  std::lock_guard lock(mutex_);
+  unit(u).schedule_alarm(note_command(), fault);
+}
+
+StageStatus World::status(Unit u) const {
+  std::lock_guard lock(mutex_);
+  return unit(u).status(clock_->now());
+}
+
+Duration World::motion_end_time(Unit u) const {
+  std::lock_guard lock(mutex_);
+  return unit(u).motion_end_time(clock_->now());
+}
+
+bool World::finish_motion(Unit u, std::chrono::steady_clock::duration wall_timeout) {
+  const Duration end = motion_end_time(u);
+  if (end == Duration::max()) return false;
+  if (clock_->advance_to(end)) return true;
+  return clock_->wait_until(end, wall_timeout);
+}
+
+std::optional<int> World::take_alarm(Unit u) {
+  std::lock_guard lock(mutex_);
+  const auto event = unit(u).alarm_event(clock_->now());
+  auto& reported = alarm_reported_[u == Unit::kStage ? 0 : 1];
+  if (!event || event->serial == reported) return std::nullopt;
+  reported = event->serial;
+  return event->code;
+}
+
+Duration World::load_cell_period() const { return load_cells_.period(); }
+
+LoadCellReading World::read_load_cells() {
+  std::lock_guard lock(mutex_);
+  const Duration t = clock_->now();
+  const std::int64_t k = load_cells_.sample_index(t);
+  return {k, t, load_cells_.counts(contact_locked(t).tau_n, k, t)};
+}
+
+LoadCellReading World::load_cell_sample(std::int64_t k) {
+  std::lock_guard lock(mutex_);
+  const Duration t = std::max(load_cells_.sample_time(k), last_command_);
+  return {k, load_cells_.sample_time(k), load_cells_.counts(contact_locked(t).tau_n, k, t)};
+}
+
+void World::inject_load_cell_fault(int channel, LoadCellFault fault) {
+  std::lock_guard lock(mutex_);
+  const Duration t = clock_->now();
+  const std::int64_t k = load_cells_.sample_index(t);
+  const Counts now_counts = load_cells_.counts(contact_locked(t).tau_n, k, t);
+  if (channel < 0 || channel > 2) {
+    load_cells_.set_fault(channel, fault, 0);  // throws std::out_of_range
+  }
+  load_cells_.set_fault(channel, fault, now_counts[static_cast<std::size_t>(channel)]);
+}
+
+void World::clear_load_cell_faults() {
+  std::lock_guard lock(mutex_);
+  load_cells_.clear_faults();
+}
+
+ContactTruth World::contact_locked(Duration t) const {
+  ContactTruth c;
+  c.time = t;
+  c.stage_mm = stage_.position_mm(t);
+  c.q_mm = actuators_.position_mm(t);
+  const Eigen::Vector3d q_m = c.q_mm * core::kMetresPerMillimetre;
+  c.psi = robot_.configuration(q_m);
+  const Eigen::Vector3d p_ST_S = robot_.p_ST_S(q_m);
+  c.p_ST_S_mm = p_ST_S / core::kMetresPerMillimetre;
+  // K is parallel to S and fixed to the carriage: p_KT_K = p_ST_S - (MPos + origin).
+  const Eigen::Vector3d p_SK_S_mm = c.stage_mm + vec(config_.phantom.origin_mm);
+  c.p_KT_K_mm = c.p_ST_S_mm - p_SK_S_mm;
+  // Velocity of the tip relative to the sample (friction direction): the stage's velocity
+  // analytically, the tip's from the actuator velocity through the kinematics.
+  Eigen::Vector3d v_tip_S = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d qdot_mm_per_s = actuators_.velocity_mm_per_s(t);
+  if (qdot_mm_per_s.squaredNorm() > 0) {
+    constexpr double h = 1e-4;  // s
+    const Eigen::Vector3d q2_m = (c.q_mm + qdot_mm_per_s * h) * core::kMetresPerMillimetre;
+    v_tip_S = (robot_.p_ST_S(q2_m) - p_ST_S) / h;
+  }
+  const Eigen::Vector3d v_rel_S = v_tip_S - stage_.velocity_mm_per_s(t) * core::kMetresPerMillimetre;
+  c.contact = phantom_.contact(c.p_KT_K_mm * core::kMetresPerMillimetre, robot_.tip_radius_m(), v_rel_S);
+  const Eigen::Matrix3d& R_BS = robot_.X_BS().linear();
+  c.F_T_B = R_BS * c.contact.force_K;
+  c.normal_B = R_BS * c.contact.normal_K;
+  core::Vector6 W_T_B = core::Vector6::Zero();
+  W_T_B.head<3>() = c.F_T_B;  // contact at T, no moment (the paper's point-contact model)
+  c.tau_n = robot_.actuation_forces_n(c.psi, W_T_B);  // Eq. (15)
+  return c;
+}
+
+ContactTruth World::contact() const {
+  std::lock_guard lock(mutex_);
+  return contact_locked(clock_->now());
+}
+
+ContactTruth World::contact_at(Duration t) const {
+  std::lock_guard lock(mutex_);
+  return contact_locked(std::max(t, last_command_));
+}
+
+core::Configuration World::psi() const { return contact().psi; }
+Eigen::Vector3d World::tau_true_n() const { return contact().tau_n; }
+Eigen::Vector3d World::tip_in_stage_mm() const { return contact().p_ST_S_mm; }
+
+Eigen::Vector2d World::stage_xy_over_sample_mm(const Eigen::Vector2d& p_K_mm) const {
+  const Eigen::Vector3d tip = tip_in_stage_mm();
+  return tip.head<2>() - Eigen::Vector2d(config_.phantom.origin_mm[0], config_.phantom.origin_mm[1]) - p_K_mm;
+}
+
+std::vector<Eigen::Vector2d> World::inclusion_stage_xy_mm() const {
+  std::vector<Eigen::Vector2d> out;
+  for (const auto& b : config_.phantom.inclusions) out.push_back(stage_xy_over_sample_mm({b.x_mm, b.y_mm}));
+  return out;
+}
+
+double World::contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const {
+  const Eigen::Vector3d tip = tip_in_stage_mm();
+  const Eigen::Vector3d o = vec(config_.phantom.origin_mm);
+  const Eigen::Vector3d n = phantom_.surface_normal_K();
+  const double R_mm = robot_.tip_radius_m() / core::kMetresPerMillimetre;
+  const double h0_mm = phantom_.surface_height_m(0, 0) / core::kMetresPerMillimetre;
+  const double cx = tip.x() - o.x() - stage_xy_mm.x();
+  const double cy = tip.y() - o.y() - stage_xy_mm.y();
+  // Sphere touches the plane: (c_K - p0) . n = R, p0 = (0, 0, h0).
+  const double cz = h0_mm + (R_mm - n.x() * cx - n.y() * cy) / n.z();
+  return tip.z() - o.z() - cz;
+}
+
+}  // namespace palp::devices::sim
