@@ -1,5 +1,9 @@
 #include "palp/devices/device_error.hpp"
 
+#include <string_view>
+
+#include <fmt/format.h>
+
 namespace palp::devices {
 
 const char* to_string(DeviceErrorKind kind) {
@@ -20,14 +24,9 @@ const char* to_string(DeviceErrorKind kind) {
 }
 
 std::string DeviceError::describe() const {
-  std::string s = device.empty() ? std::string("device") : device;
-  s += ": ";
-  s += to_string(kind);
-  if (!message.empty()) {
-    s += ": ";
-    s += message;
-  }
-  return s;
+  const std::string_view name = device.empty() ? std::string_view("device") : std::string_view(device);
+  if (message.empty()) return fmt::format("{}: {}", name, to_string(kind));
+  return fmt::format("{}: {}: {}", name, to_string(kind), message);
 }
 
 }  // namespace palp::devices
