@@ -17,7 +17,8 @@ struct TipPose {
 };
 
 // Throws std::invalid_argument if psi is not finite or theta_L is outside
-// [params.theta_L_min_rad, kTheta0 + pi/2].
+// [params.theta_L_min_rad, kTheta0 + pi/2]. The functions below also validate params
+// (RobotParameters::validate) and psi, and throw the same way.
 void validate_configuration(const RobotParameters& params, const Configuration& psi);
 
 // delta_i = delta + (i - 1) beta, Eq. (36).
@@ -30,11 +31,15 @@ Vector3 joint_positions(const RobotParameters& params, const Configuration& psi)
 Vector3 backbone_lengths(const RobotParameters& params, const Configuration& psi);
 
 // Direct kinematics from q, Eqs. (3)-(4), using all three q_i in a least-squares
-// sense (robust where one Delta_i is near zero), inverting the calibration (33).
-// theta_L is returned in [.., kTheta0] (bending side); at straight delta is 0.
+// sense (robust where one Delta_i is near zero, and blind to a common-mode offset of q),
+// inverting the calibration (33). (theta_L, delta) and (2 theta_0 - theta_L, delta + pi)
+// give the same q in the nominal model; the bending side is returned: kappa theta_L -
+// theta_c <= theta_0 (theta_L <= kTheta0 when nominal), delta in (-pi, pi], and delta = 0
+// at straight.
 Configuration configuration_from_joints(const RobotParameters& params, const Vector3& q_m);
 
-// Tip pose, Eqs. (39)-(40), continuous at straight.
+// Tip pose, Eqs. (39)-(40), continuous at straight. R_BE = Rz(-delta) Ry(theta_0 - theta_L);
+// R_BG = R_BE Rz(delta), whose angular velocity is J_x_psi's angular rows, Eq. (42).
 TipPose tip_pose(const RobotParameters& params, const Configuration& psi);
 
 // J_x_psi (6x2), Eq. (6), linear rows in m/rad; the limit (7) and a series
