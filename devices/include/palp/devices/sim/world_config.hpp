@@ -30,7 +30,7 @@
 // |   actuators.homing_enabled/soft_limits| false / true       | -        | |
 // | phantom.origin_mm                     | [0, 0, 0]          | mm       | sample corner (frame K origin) on the carriage, in S at MPos 0 |
 // | phantom.size_mm                       | [90, 35]           | mm       | block size along K's x and y, > 0 |
-// | phantom.thickness_mm                  | 10                 | mm       | block thickness at its centre, > 0 |
+// | phantom.thickness_mm                  | 15                 | mm       | block thickness at its centre, > 0 |
 // | phantom.tilt_x_deg                    | 0                  | deg      | surface rises along +x by tan(tilt_x), |tilt| < 30 |
 // | phantom.tilt_y_deg                    | 0                  | deg      | surface rises along +y by tan(tilt_y), |tilt| < 30 |
 // | phantom.youngs_modulus_kpa            | 90                 | kPa      | silicone E (Ecoflex 00-50 ~ 90), > 0 |
@@ -67,7 +67,7 @@
 //
 // With the defaults the robot held at theta_L = 60 deg, delta = 0 has its tip at about
 // (95, 40, 40) mm in S; the phantom's untilted surface touches the tip sphere at stage
-// Z ~ 28.5 mm; the sample point under the tip is p_K_xy = p_ST_xy - origin_xy - MPos_xy.
+// Z ~ 23.5 mm; the sample point under the tip is p_K_xy = p_ST_xy - origin_xy - MPos_xy.
 
 #include <array>
 #include <cstdint>
@@ -122,7 +122,7 @@ struct ModulusFieldConfig {
 struct PhantomConfig {
   Array3 origin_mm{0.0, 0.0, 0.0};
   std::array<double, 2> size_mm{90.0, 35.0};
-  double thickness_mm = 10.0;
+  double thickness_mm = 15.0;
   double tilt_x_deg = 0.0;
   double tilt_y_deg = 0.0;
   double youngs_modulus_kpa = 90.0;
@@ -191,7 +191,7 @@ struct WorldConfig {
 };
 
 // The paper's Experiment II strip (the content of fixtures/sim_world.toml): a 90 x 35 x
-// 10 mm Ecoflex-00-50-like block, balls of 6.34, 9.51, 12.69 mm with tops 0.5 mm deep,
+// 15 mm Ecoflex-00-50-like block (15 mm: the 12.69 mm ball must fit), balls of 6.34, 9.51, 12.69 mm with tops 0.5 mm deep,
 // centred on y = 17.5 mm at x = 20, 45, 70 mm in K. The 80 x 25 mm region of interest is
 // K's [5, 85] x [5, 30], i.e. stage MPos [10, 90] x [10, 35] with the default mount; the
 // balls are under the tip at MPos (75, 22.5), (50, 22.5), (25, 22.5).
