@@ -309,7 +309,11 @@ nanoseconds GrblController::motion_timeout(const AxisValues& from, const AxisVal
   for (std::size_t i = 0; i < 3; ++i) {
     const double d = to[i] - from[i];
     dist2 += d * d;
-    if (std::abs(d) > 0.0) accel = std::min(accel, settings_.acceleration_mm_per_s2[i]);
+    if (std::abs(d) > 0.0) {
+      accel = std::min(accel, settings_.acceleration_mm_per_s2[i]);
+      // GRBL silently caps the feed at the slowest moved axis' $11x rate.
+      if (settings_.max_rate_mm_per_min[i] > 0.0) feed = std::min(feed, settings_.max_rate_mm_per_min[i]);
+    }
   }
   const double t = move_duration_s(std::sqrt(dist2), feed, accel);
   return duration_cast<nanoseconds>(std::chrono::duration<double>(options_.motion_timeout_factor * t)) +
@@ -320,21 +324,15 @@ Status GrblController::check_move(const AxisValues& from, const AxisValues& to, 
                                   double feed_mm_per_min) const {
   if (!std::isfinite(feed_mm_per_min) || feed_mm_per_min <= 0.0)
     return err(DeviceErrorKind::kLimit, fmt::format("feed {} mm/min is not positive", feed_mm_per_min));
-  double max_rate = 1e300;
+  (void)from;
   for (int i = 0; i < 3; ++i) {
-    if (!moved[i]) continue;
+    if (!moved[i] || !options_.check_limits) continue;
     const auto ui = static_cast<std::size_t>(i);
-    if (options_.check_limits) {
-      const auto [lo, hi] = travel_range_mm(i);
-      if (to[ui] < lo - kLimitEpsilonMm || to[ui] > hi + kLimitEpsilonMm)
-        return err(DeviceErrorKind::kLimit, fmt::format("{} target {:.3f} mm is outside the travel [{:.3f}, {:.3f}] mm",
-                                                        kAxisNames[i], to[ui], lo, hi));
-    }
-    if (to[ui] != from[ui]) max_rate = std::min(max_rate, settings_.max_rate_mm_per_min[ui]);
+    const auto [lo, hi] = travel_range_mm(i);
+    if (to[ui] < lo - kLimitEpsilonMm || to[ui] > hi + kLimitEpsilonMm)
+      return err(DeviceErrorKind::kLimit, fmt::format("{} target {:.3f} mm is outside the travel [{:.3f}, {:.3f}] mm",
+                                                      kAxisNames[i], to[ui], lo, hi));
   }
-  if (options_.check_limits && feed_mm_per_min > max_rate + 1e-9)
-    return err(DeviceErrorKind::kLimit,
-               fmt::format("feed {:.1f} mm/min exceeds the max rate {:.1f} mm/min", feed_mm_per_min, max_rate));
   return ok();
 }
 

@@ -182,9 +182,6 @@ TEST(GrblController, LimitsCheckedBeforeSending) {
   EXPECT_NE(a.error().message.find("Y target 150.500"), std::string::npos);
   AxisTargets z;
   z.z_mm = 10.0;
-  auto fast = rig.grbl->move_to(z, 600.0);  // $112 = 500 mm/min
-  ASSERT_FALSE(fast);
-  EXPECT_EQ(fast.error().kind, DeviceErrorKind::kLimit);
   auto zero = rig.grbl->move_to(z, 0.0);
   ASSERT_FALSE(zero);
   EXPECT_EQ(zero.error().kind, DeviceErrorKind::kLimit);

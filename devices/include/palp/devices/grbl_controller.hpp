@@ -98,7 +98,8 @@ class GrblController {
   Expected<AxisValues> position_mm();
 
   // Moves (G1 at `feed_mm_per_min`) and waits for completion. kLimit before sending if
-  // a target is outside the travel or the feed is not in (0, max rate of moved axes];
+  // a target is outside the travel or the feed is not positive (a feed above an axis'
+  // $11x max rate is capped by GRBL itself, and the motion timeout accounts for it);
   // kPositionLost after an emergency stop until homed; kDeviceError/kAlarm from GRBL;
   // kTimeout if not done within the derived motion timeout. Throws invalid_argument for
   // non-finite values.
