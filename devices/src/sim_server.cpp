@@ -1,0 +1,330 @@
+#include "palp/devices/sim/sim_server.hpp"
+
+#include <algorithm>
+#include <array>
+#include <deque>
+#include <mutex>
+#include <stdexcept>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/write.hpp>
+
+namespace palp::devices::sim {
+
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+
+namespace {
+
+struct Server;
+
+// One accepted host connection. Lives on the io thread only.
+struct Connection : std::enable_shared_from_this<Connection> {
+  Connection(SimTcpServers::Impl& impl, Server& server, tcp::socket socket);
+  void start();
+  void pump();
+  void shutdown();
+
+ private:
+  struct Delayed {
+    std::chrono::steady_clock::time_point release;
+    std::string bytes;
+    bool drop = false;
+  };
+  void do_read();
+  void deliver(DevicePort::Io io);
+  void enqueue(std::string bytes, bool drop);
+  void flush();
+  void arm_delay_timer();
+
+ public:
+  SimTcpServers::Impl& impl;
+  Server& server;
+  tcp::socket socket;
+  asio::steady_timer delay_timer;
+  DevicePort::Session session = 0;
+  std::array<char, 4096> buffer{};
+  std::string pending;
+  std::string inflight;
+  std::deque<Delayed> delayed;
+  bool writing = false;
+  bool timer_armed = false;
+  bool close_after_flush = false;
+  bool closed = false;
+};
+
+struct Server {
+  DevicePort* port = nullptr;
+  std::string name;
+  tcp::acceptor acceptor;
+  std::uint16_t bound_port = 0;
+  std::vector<std::shared_ptr<Connection>> connections;
+
+  Server(asio::io_context& io, DevicePort* p) : port(p), name(p->name()), acceptor(io) {}
+};
+
+}  // namespace
+
+struct SimTcpServers::Impl {
+  Impl(std::shared_ptr<SimClock> c, SimServerOptions o)
+      : clock(std::move(c)), options(std::move(o)), work(asio::make_work_guard(io)) {}
+
+  asio::io_context io;
+  std::shared_ptr<SimClock> clock;
+  SimServerOptions options;
+  asio::executor_work_guard<asio::io_context::executor_type> work;
+  std::vector<std::unique_ptr<Server>> servers;
+  std::thread io_thread;
+  std::thread ticker;
+  std::atomic<bool> stopping{false};
+  std::atomic<Duration::rep> next_event{Duration::max().count()};
+  std::atomic<bool> pump_posted{false};
+  std::atomic<std::size_t> open_count{0};
+
+  void accept(Server& s) {
+    s.acceptor.async_accept([this, &s](const boost::system::error_code& ec, tcp::socket socket) {
+      if (ec || stopping) return;
+      boost::system::error_code opt_ec;
+      socket.set_option(tcp::no_delay(true), opt_ec);
+      // One host per device: the newcomer takes the port over.
+      const auto previous = s.connections;
+      for (auto& c : previous) c->shutdown();
+      s.connections.clear();
+      auto c = std::make_shared<Connection>(*this, s, std::move(socket));
+      ++open_count;
+      s.connections.push_back(c);
+      c->start();
+      recompute_next();
+      accept(s);
+    });
+  }
+
+  void remove(Server& s, Connection* c) {
+    s.connections.erase(std::remove_if(s.connections.begin(), s.connections.end(),
+                                       [c](const std::shared_ptr<Connection>& p) { return p.get() == c; }),
+                        s.connections.end());
+  }
+
+  void pump_all() {
+    pump_posted = false;
+    for (auto& s : servers) {
+      const auto conns = s->connections;  // pump may remove
+      for (auto& c : conns) c->pump();
+    }
+    recompute_next();
+  }
+
+  void recompute_next() {
+    Duration best = Duration::max();
+    for (auto& s : servers) {
+      if (s->connections.empty()) continue;
+      if (const auto t = s->port->next_event()) best = std::min(best, *t);
+    }
+    next_event = best.count();
+  }
+
+  void tick_loop() {
+    Duration last_posted = Duration::min();
+    while (!stopping) {
+      const Duration next{next_event.load()};
+      if (next == last_posted && clock->now() >= next) {
+        // The pump has not moved the event yet: do not spin.
+        clock->wait_until(clock->now() + std::chrono::hours(24), std::chrono::milliseconds(1));
+        last_posted = Duration::min();
+        continue;
+      }
+      // (SimClock converts t to wall time: keep it finite.)
+      clock->wait_until(std::min(next, clock->now() + std::chrono::hours(24)), std::chrono::milliseconds(5));
+      if (stopping) break;
+      if (clock->now() >= next && !pump_posted.exchange(true)) {
+        last_posted = next;
+        asio::post(io, [this] { pump_all(); });
+      }
+    }
+  }
+
+  void close_all() {
+    for (auto& s : servers) {
+      boost::system::error_code ec;
+      s->acceptor.close(ec);
+      const auto conns = s->connections;
+      for (auto& c : conns) c->shutdown();
+      s->connections.clear();
+    }
+  }
+};
+
+namespace {
+
+Connection::Connection(SimTcpServers::Impl& i, Server& s, tcp::socket sock)
+    : impl(i), server(s), socket(std::move(sock)), delay_timer(socket.get_executor()) {}
+
+void Connection::start() {
+  DevicePort::Io io;
+  session = server.port->open(io);
+  deliver(std::move(io));
+  do_read();
+}
+
+void Connection::do_read() {
+  if (closed) return;
+  socket.async_read_some(asio::buffer(buffer), [self = shared_from_this()](const boost::system::error_code& ec,
+                                                                            std::size_t n) {
+    if (self->closed) return;
+    if (ec) {
+      self->shutdown();
+      return;
+    }
+    self->deliver(self->server.port->write(self->session, std::string_view(self->buffer.data(), n)));
+    self->impl.recompute_next();
+    self->do_read();
+  });
+}
+
+void Connection::pump() {
+  if (closed) return;
+  if (!server.port->is_current(session)) {
+    shutdown();
+    return;
+  }
+  deliver(server.port->poll(session));
+}
+
+void Connection::deliver(DevicePort::Io io) {
+  if (io.delay.count() > 0 || !delayed.empty()) {
+    if (!io.out.empty() || io.drop) {
+      delayed.push_back({std::chrono::steady_clock::now() + io.delay, std::move(io.out), io.drop});
+    }
+    arm_delay_timer();
+    return;
+  }
+  enqueue(std::move(io.out), io.drop);
+}
+
+void Connection::enqueue(std::string bytes, bool drop) {
+  if (closed) return;
+  if (pending.size() + bytes.size() <= impl.options.max_pending_output) {
+    if (pending.empty()) {
+      pending.swap(bytes);
+    } else {
+      pending += bytes;
+    }
+  }
+  if (drop) close_after_flush = true;
+  flush();
+}
+
+void Connection::flush() {
+  if (writing || closed) return;
+  if (pending.empty()) {
+    if (close_after_flush) shutdown();
+    return;
+  }
+  inflight.swap(pending);
+  pending.clear();
+  writing = true;
+  asio::async_write(socket, asio::buffer(inflight),
+                    [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
+                      self->writing = false;
+                      self->inflight.clear();
+                      if (self->closed) return;
+                      if (ec) {
+                        self->shutdown();
+                        return;
+                      }
+                      self->flush();
+                    });
+}
+
+void Connection::arm_delay_timer() {
+  if (delayed.empty() || timer_armed || closed) return;
+  timer_armed = true;
+  delay_timer.expires_at(delayed.front().release);
+  delay_timer.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+    self->timer_armed = false;
+    if (ec || self->closed) return;
+    const auto now = std::chrono::steady_clock::now();
+    while (!self->delayed.empty() && self->delayed.front().release <= now) {
+      Delayed d = std::move(self->delayed.front());
+      self->delayed.pop_front();
+      self->enqueue(std::move(d.bytes), d.drop);
+    }
+    self->arm_delay_timer();
+  });
+}
+
+void Connection::shutdown() {
+  if (closed) return;
+  closed = true;
+  server.port->close(session);
+  boost::system::error_code ec;
+  socket.shutdown(tcp::socket::shutdown_both, ec);
+  socket.close(ec);
+  delay_timer.cancel();
+  --impl.open_count;
+  impl.remove(server, this);
+}
+
+}  // namespace
+
+SimTcpServers::SimTcpServers(std::vector<Endpoint> endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options)
+    : impl_(std::make_unique<Impl>(std::move(clock), std::move(options))) {
+  const auto address = asio::ip::make_address(impl_->options.host);
+  for (const auto& e : endpoints) {
+    if (!e.port) throw std::invalid_argument("SimTcpServers: null device port");
+    auto s = std::make_unique<Server>(impl_->io, e.port);
+    boost::system::error_code ec;
+    const tcp::endpoint ep(address, e.requested_port);
+    s->acceptor.open(ep.protocol(), ec);
+    if (!ec) s->acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
+    if (!ec) s->acceptor.bind(ep, ec);
+    if (!ec) s->acceptor.listen(asio::socket_base::max_listen_connections, ec);
+    if (ec) {
+      throw std::runtime_error("simulator: cannot listen for " + s->name + " on " + impl_->options.host + ":" +
+                               std::to_string(e.requested_port) + ": " + ec.message());
+    }
+    s->bound_port = s->acceptor.local_endpoint().port();
+    impl_->servers.push_back(std::move(s));
+  }
+  for (auto& s : impl_->servers) impl_->accept(*s);
+  running_ = true;
+  impl_->io_thread = std::thread([impl = impl_.get()] { impl->io.run(); });
+  impl_->ticker = std::thread([impl = impl_.get()] { impl->tick_loop(); });
+}
+
+SimTcpServers::~SimTcpServers() { stop(); }
+
+void SimTcpServers::stop() {
+  if (!running_.exchange(false)) return;
+  impl_->stopping = true;
+  impl_->clock->interrupt_waiters();
+  if (impl_->ticker.joinable()) impl_->ticker.join();
+  asio::post(impl_->io, [impl = impl_.get()] { impl->close_all(); });
+  impl_->work.reset();
+  if (impl_->io_thread.joinable()) impl_->io_thread.join();
+}
+
+std::uint16_t SimTcpServers::port(const std::string& device) const {
+  for (const auto& s : impl_->servers) {
+    if (s->name == device) return s->bound_port;
+  }
+  throw std::invalid_argument("simulator: no TCP server for device '" + device + "'");
+}
+
+std::string SimTcpServers::uri(const std::string& device) const {
+  return "tcp://" + impl_->options.host + ":" + std::to_string(port(device));
+}
+
+std::vector<std::string> SimTcpServers::devices() const {
+  std::vector<std::string> names;
+  for (const auto& s : impl_->servers) names.push_back(s->name);
+  return names;
+}
+
+std::size_t SimTcpServers::open_connections() const { return impl_->open_count.load(); }
+
+}  // namespace palp::devices::sim

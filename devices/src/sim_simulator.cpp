@@ -1,0 +1,147 @@
+#include "palp/devices/sim/simulator.hpp"
+
+#include <stdexcept>
+
+#include "palp/core/config_error.hpp"
+#include "palp/devices/sim/in_process_transport.hpp"
+#include "palp/devices/sim/world_config_toml.hpp"
+#include "palp/devices/transport_factory.hpp"
+
+namespace palp::devices::sim {
+
+SimulatorConfig simulator_config_from_toml(const toml::table& simulator_table, const std::string& prefix) {
+  SimulatorConfig c;
+  // The world reader rejects unknown keys: hand it the table without `faults`.
+  toml::table world_table = simulator_table;
+  world_table.erase("faults");
+  c.world = world_config_from_toml(world_table, prefix);
+  if (const auto* node = simulator_table.get("faults")) {
+    const auto* faults = node->as_table();
+    if (!faults) throw core::ConfigError(prefix + ".faults", "must be a table");
+    c.faults = fault_config_from_toml(*faults, prefix + ".faults");
+  }
+  return c;
+}
+
+SimulatorConfig simulator_config_from_file(const std::string& path) {
+  toml::table file;
+  try {
+    file = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw core::ConfigError(path, std::string(e.description()) + " (line " +
+                                      std::to_string(e.source().begin.line) + ")");
+  }
+  const auto* node = file.get("simulator");
+  if (!node) {
+    SimulatorConfig c;
+    c.world.validate();
+    return c;
+  }
+  const auto* t = node->as_table();
+  if (!t) throw core::ConfigError("simulator", "must be a table");
+  return simulator_config_from_toml(*t, "simulator");
+}
+
+Simulator::Simulator(SimulatorConfig config, std::shared_ptr<SimClock> clock) : config_(std::move(config)) {
+  world_ = std::make_unique<World>(config_.world, std::move(clock));
+  stage_ = std::make_unique<GrblPort>(kStage, *world_, Unit::kStage, config_.stage_grbl);
+  actuators_ = std::make_unique<GrblPort>(kActuators, *world_, Unit::kActuators, config_.actuators_grbl);
+  load_cells_ = std::make_unique<LoadCellPort>(kLoadCells, *world_);
+  set_faults(kStage, config_.faults.stage);
+  set_faults(kActuators, config_.faults.actuators);
+  set_load_cell_faults(config_.faults.loadcells);
+}
+
+std::unique_ptr<Simulator> Simulator::from_file(const std::string& path) {
+  return std::make_unique<Simulator>(simulator_config_from_file(path));
+}
+
+Simulator::~Simulator() {
+  uninstall_sim_backend();
+  stop_tcp();
+}
+
+DevicePort& Simulator::port(std::string_view device) {
+  if (device == kStage) return *stage_;
+  if (device == kActuators) return *actuators_;
+  if (device == kLoadCells) return *load_cells_;
+  throw std::invalid_argument("simulator: unknown device '" + std::string(device) +
+                              "' (expected stage, actuators or loadcells)");
+}
+
+GrblPort& Simulator::grbl_port(std::string_view device) {
+  if (device == kStage) return *stage_;
+  if (device == kActuators) return *actuators_;
+  throw std::invalid_argument("simulator: '" + std::string(device) + "' is not a GRBL device (stage or actuators)");
+}
+
+std::unique_ptr<LineTransport> Simulator::open_transport(std::string_view device, TransportOptions options) {
+  DevicePort& p = port(device);
+  return std::make_unique<InProcessTransport>(p, clock(), std::move(options));
+}
+
+void Simulator::start_tcp(std::uint16_t stage_port, std::uint16_t actuators_port, std::uint16_t loadcells_port) {
+  if (servers_) return;
+  servers_ = std::make_unique<SimTcpServers>(
+      std::vector<SimTcpServers::Endpoint>{{stage_.get(), stage_port},
+                                           {actuators_.get(), actuators_port},
+                                           {load_cells_.get(), loadcells_port}},
+      clock());
+}
+
+void Simulator::stop_tcp() {
+  if (!servers_) return;
+  servers_->stop();
+  servers_.reset();
+}
+
+std::string Simulator::tcp_uri(std::string_view device) const {
+  if (!servers_) throw std::logic_error("simulator: TCP servers are not running");
+  return servers_->uri(std::string(device));
+}
+
+std::uint16_t Simulator::tcp_port(std::string_view device) const {
+  if (!servers_) throw std::logic_error("simulator: TCP servers are not running");
+  return servers_->port(std::string(device));
+}
+
+std::size_t Simulator::open_tcp_connections() const { return servers_ ? servers_->open_connections() : 0; }
+
+void Simulator::install_sim_backend() {
+  SimBackend b;
+  b.open = [this](const DeviceUri& uri, const TransportOptions& options) -> Expected<std::unique_ptr<LineTransport>> {
+    const std::string name = uri.sim_target.empty() ? options.device : uri.sim_target;
+    if (name != kStage && name != kActuators && name != kLoadCells) {
+      return make_error(DeviceErrorKind::kConnectFailed, options.device,
+                        "'" + uri.text + "': the simulator has no device '" + name +
+                            "' (stage, actuators, loadcells)");
+    }
+    return open_transport(name, options);
+  };
+  std::weak_ptr<SimClock> weak = clock();
+  b.clock = [weak]() -> std::shared_ptr<Clock> { return weak.lock(); };
+  devices::install_sim_backend(std::move(b));
+  backend_installed_ = true;
+}
+
+void Simulator::uninstall_sim_backend() {
+  if (!backend_installed_) return;
+  devices::install_sim_backend(SimBackend{});
+  backend_installed_ = false;
+}
+
+void Simulator::set_faults(std::string_view device, const GrblFaults& faults) {
+  grbl_port(device).with_emulator([&](GrblEmulator& e) { e.set_faults(faults); });
+}
+
+void Simulator::set_load_cell_faults(const LoadCellFaults& faults) {
+  load_cells_->with_emulator([&](LoadCellEmulator& e) { e.set_faults(faults); });
+}
+
+void Simulator::clear_faults() {
+  set_faults(kStage, GrblFaults{});
+  set_faults(kActuators, GrblFaults{});
+  set_load_cell_faults(LoadCellFaults{});
+}
+
+}  // namespace palp::devices::sim

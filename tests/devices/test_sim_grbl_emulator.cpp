@@ -1,0 +1,358 @@
+// GRBL 1.1h emulator, byte level: what a host reads back for what it writes.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <regex>
+#include <string>
+
+#include "palp/devices/sim/grbl_emulator.hpp"
+#include "palp/devices/sim/world.hpp"
+
+namespace palp::devices::sim {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr const char* kBanner = "\r\nGrbl 1.1h ['$' for help]\r\n";
+constexpr const char* kUnlock = "[MSG:'$H'|'$X' to unlock]\r\n";
+
+WorldConfig instant_config() {
+  WorldConfig c;
+  c.clock.mode = ClockMode::kInstant;
+  return c;
+}
+
+struct Rig {
+  explicit Rig(WorldConfig c = instant_config(), GrblEmulatorOptions o = {})
+      : world(std::move(c)), emu(world, Unit::kStage, o) {}
+  std::string send(std::string_view bytes) {
+    emu.receive(bytes);
+    return emu.take_output();
+  }
+  std::string status() { return send("?"); }
+  void let_time_pass(Duration d) { world.clock()->sleep_for(d); }
+  World world;
+  GrblEmulator emu;
+};
+
+TEST(SimGrblEmulator, PowerUpPrintsTheBanner) {
+  Rig rig;
+  EXPECT_EQ(rig.emu.take_output(), kBanner);
+  rig.emu.connect();
+  EXPECT_EQ(rig.emu.take_output(), kBanner);
+}
+
+TEST(SimGrblEmulator, HomingEnabledBootsLockedInAlarm) {
+  WorldConfig c = instant_config();
+  c.stage.homing_enabled = true;
+  Rig rig(c);
+  EXPECT_EQ(rig.emu.take_output(), std::string(kBanner) + kUnlock);
+  EXPECT_EQ(rig.send("G0 X1\n"), "error:9\r\n");
+  EXPECT_EQ(rig.status().substr(0, 7), "<Alarm|");
+  EXPECT_EQ(rig.send("$X\n"), "[MSG:Caution: Unlocked]\r\nok\r\n");
+  EXPECT_EQ(rig.status().substr(0, 6), "<Idle|");
+}
+
+TEST(SimGrblEmulator, EveryLineGetsOneAnswerEmptyOnesToo) {
+  Rig rig;
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("\n"), "ok\r\n");
+  EXPECT_EQ(rig.send("G21\nG90\n"), "ok\r\nok\r\n");
+  // '\r' and '\n' both end a line: CRLF answers twice, like real GRBL.
+  EXPECT_EQ(rig.send("G21\r\n"), "ok\r\nok\r\n");
+  // Split across reads: the answer comes with the line end.
+  EXPECT_EQ(rig.send("G9"), "");
+  EXPECT_EQ(rig.send("1\n"), "ok\r\n");
+  // Comments and whitespace vanish; lower case is raised.
+  EXPECT_EQ(rig.send("g91 (relative) ; rest\n"), "ok\r\n");
+}
+
+TEST(SimGrblEmulator, LinesOver79CharactersAreError11) {
+  Rig rig;
+  rig.emu.take_output();
+  auto line_of = [](std::size_t n) {
+    std::string s = "G4P0.";
+    s += std::string(n - s.size(), '0');
+    return s;
+  };
+  ASSERT_EQ(line_of(79).size(), 79u);
+  EXPECT_EQ(rig.send(line_of(79) + "\n"), "ok\r\n");
+  EXPECT_EQ(rig.send(line_of(80) + "\n"), "error:11\r\n");
+  // Spaces are not counted (they never reach the line buffer).
+  EXPECT_EQ(rig.send("G4 " + std::string(100, ' ') + "P0\n"), "ok\r\n");
+}
+
+TEST(SimGrblEmulator, ReceiveBufferKeeps127BytesAndDropsTheRest) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send(std::string(200, 'A'));
+  EXPECT_EQ(rig.emu.rx_buffered(), 127u);
+  EXPECT_EQ(rig.emu.rx_dropped(), 73u);
+  // Real-time bytes never enter the buffer, even when it is full.
+  EXPECT_EQ(rig.status().substr(0, 6), "<Idle|");
+  // The line end does not fit either: the host is stuck until it resets.
+  EXPECT_EQ(rig.send("\n"), "");
+  EXPECT_EQ(rig.emu.rx_dropped(), 74u);
+  EXPECT_EQ(rig.send("\x18"), kBanner);
+  EXPECT_EQ(rig.emu.rx_buffered(), 0u);
+}
+
+TEST(SimGrblEmulator, StatusReportFieldsAndRefreshCounters) {
+  GrblEmulatorOptions o;
+  o.status_mask = 3;  // MPos + buffer state
+  Rig rig(instant_config(), o);
+  rig.emu.take_output();
+  EXPECT_EQ(rig.status(), "<Idle|MPos:50.000,25.000,0.000|Bf:15,128|FS:0,0|Pn:Z|WCO:0.000,0.000,0.000>\r\n");
+  EXPECT_EQ(rig.status(), "<Idle|MPos:50.000,25.000,0.000|Bf:15,128|FS:0,0|Pn:Z|Ov:100,100,100>\r\n");
+  int wco = 0;
+  for (int i = 0; i < 20; ++i) wco += rig.status().find("|WCO:") != std::string::npos;
+  EXPECT_EQ(wco, 2);  // every 10th report while idle
+  EXPECT_EQ(rig.send("$10=0\n"), "ok\r\n");
+  EXPECT_NE(rig.status().find("|WPos:50.000,25.000,0.000|FS:0,0"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, RelativeMoveRunsAndDwellAnswersWhenDrained) {
+  Rig rig;
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("G91 G1 X1 F600\n"), "ok\r\n");
+  const Duration t0 = rig.world.now();
+  EXPECT_EQ(rig.status().substr(0, 5), "<Run|");
+  // G4 P0 only answers once the planner has drained; an instant clock jumps there.
+  EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
+  const Duration took = rig.world.now() - t0;
+  EXPECT_GT(took, 90ms);   // 1 mm at 10 mm/s plus acceleration
+  EXPECT_LT(took, 200ms);
+  EXPECT_EQ(rig.status().substr(0, 29), "<Idle|MPos:51.000,25.000,0.00");
+  // Absolute, machine coordinates, as the driver sends them.
+  EXPECT_EQ(rig.send("G90 G53 G1 X10 Y5.5 Z2 F1200\nG4 P0\n"), "ok\r\nok\r\n");
+  EXPECT_NE(rig.status().find("MPos:10.000,5.500,2.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, StatusPollAfterSleepingSeesTheMoveDone) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G0 Y-5\n");
+  EXPECT_EQ(rig.status().substr(0, 5), "<Run|");
+  rig.let_time_pass(2s);
+  EXPECT_EQ(rig.status().substr(0, 29), "<Idle|MPos:50.000,20.000,0.00");
+}
+
+TEST(SimGrblEmulator, LinesWaitBehindABlockedDwell) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G1 X2 F60\n");  // 2 s
+  // With a real-time clock the dwell would hold back the next line; instant moves on.
+  EXPECT_EQ(rig.send("G4 P0\nG4 P0.5\n"), "ok\r\nok\r\n");
+  EXPECT_FALSE(rig.emu.waiting_for_motion());
+}
+
+TEST(SimGrblEmulator, RealtimeClockDwellWaitsForTime) {
+  WorldConfig c;
+  c.clock.mode = ClockMode::kScaled;
+  c.clock.factor = 100.0;  // 100 simulated s per wall s
+  Rig rig(c);
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("G91 G1 X1 F600\nG4 P0\nG21\n"), "ok\r\n");
+  EXPECT_TRUE(rig.emu.waiting_for_motion());
+  const auto next = rig.emu.next_event();
+  ASSERT_TRUE(next.has_value());
+  ASSERT_TRUE(rig.world.clock()->wait_until(*next, 5s));
+  rig.emu.advance();
+  EXPECT_EQ(rig.emu.take_output(), "ok\r\nok\r\n");
+}
+
+TEST(SimGrblEmulator, SoftLimitRaisesAlarm2AndHaltsUntilReset) {
+  Rig rig;
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("G90 G1 X500 F600\n"), "ALARM:2\r\n[MSG:Reset to continue]\r\n");
+  EXPECT_TRUE(rig.emu.critical_halt());
+  EXPECT_EQ(rig.send("$X\n"), "");  // ignored until reset
+  EXPECT_EQ(rig.status().substr(0, 7), "<Alarm|");
+  EXPECT_EQ(rig.send("\x18"), std::string(kBanner) + kUnlock);
+  EXPECT_EQ(rig.send("G0 X1\n"), "error:9\r\n");
+  EXPECT_EQ(rig.send("$X\n"), "[MSG:Caution: Unlocked]\r\nok\r\n");
+  EXPECT_EQ(rig.send("G0 X1\n"), "ok\r\n");
+}
+
+TEST(SimGrblEmulator, ResetWhileMovingIsAlarm3AndLocks) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G1 X10 F600\n");
+  rig.let_time_pass(200ms);
+  EXPECT_EQ(rig.send("\x18"), std::string("ALARM:3\r\n") + kBanner + kUnlock);
+  EXPECT_EQ(rig.send("G0 X1\n"), "error:9\r\n");
+  const std::string st = rig.status();
+  EXPECT_EQ(st.substr(0, 7), "<Alarm|");
+  EXPECT_EQ(st.find("MPos:50.000"), std::string::npos);  // stopped part way
+}
+
+TEST(SimGrblEmulator, ResetWhileIdleKeepsStateAndPosition) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G0 X3\nG4 P0\n");
+  EXPECT_EQ(rig.send("\x18"), kBanner);
+  EXPECT_NE(rig.status().find("MPos:53.000,25.000,0.000"), std::string::npos);
+  // The parser's modes are reset (G90 again).
+  EXPECT_NE(rig.send("$G\n").find("G90"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, HoldThenResume) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G1 X10 F600\n");
+  rig.let_time_pass(300ms);
+  rig.send("!");
+  EXPECT_EQ(rig.status().substr(0, 8), "<Hold:1|");
+  rig.let_time_pass(1s);
+  const std::string held = rig.status();
+  EXPECT_EQ(held.substr(0, 8), "<Hold:0|");
+  rig.let_time_pass(1s);
+  EXPECT_EQ(rig.status().substr(11, 6), held.substr(11, 6));  // not moving
+  rig.send("~");
+  EXPECT_EQ(rig.status().substr(0, 5), "<Run|");
+  EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
+  EXPECT_NE(rig.status().find("MPos:60.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, JogRunsCancelsAndRespectsTravel) {
+  Rig rig;
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("$J=G91 X5 F300\n"), "ok\r\n");
+  EXPECT_EQ(rig.status().substr(0, 5), "<Jog|");
+  EXPECT_EQ(rig.send("G0 X1\n"), "error:9\r\n");  // G-code locked while jogging
+  rig.let_time_pass(200ms);
+  rig.send("\x85");
+  rig.let_time_pass(1s);
+  const std::string st = rig.status();
+  EXPECT_EQ(st.substr(0, 6), "<Idle|");
+  EXPECT_EQ(st.find("MPos:55.000"), std::string::npos);  // cancelled before the end
+  EXPECT_EQ(rig.send("$J=G91 X1000 F300\n"), "error:15\r\n");
+  EXPECT_EQ(rig.send("$J=G91 X1\n"), "error:22\r\n");
+  EXPECT_EQ(rig.send("$J=G91 G1 X1 F100\n"), "error:16\r\n");
+  EXPECT_EQ(rig.send("$JG91X1F100\n"), "error:3\r\n");
+  // The jog does not change the parser's distance mode.
+  EXPECT_NE(rig.send("$G\n").find("G90"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, HomingDisabledIsError5EnabledHomes) {
+  {
+    Rig rig;
+    rig.emu.take_output();
+    EXPECT_EQ(rig.send("$H\n"), "error:5\r\n");
+  }
+  WorldConfig c = instant_config();
+  c.stage.homing_enabled = true;
+  Rig rig(c);
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("$H\n"), "ok\r\n");
+  EXPECT_NE(rig.status().find("<Idle|MPos:0.000,0.000,0.000"), std::string::npos);
+  EXPECT_GT(rig.world.now(), 1s);  // homing took its time
+}
+
+TEST(SimGrblEmulator, SettingsDumpBuildInfoAndParserState) {
+  Rig rig;
+  rig.emu.take_output();
+  const std::string dump = rig.send("$$\n");
+  EXPECT_NE(dump.find("$0=10\r\n"), std::string::npos);
+  EXPECT_NE(dump.find("$22=0\r\n"), std::string::npos);
+  EXPECT_NE(dump.find("$110=3000.000\r\n"), std::string::npos);
+  EXPECT_NE(dump.find("$122=100.000\r\n"), std::string::npos);
+  EXPECT_NE(dump.find("$130=100.000\r\n$131=50.000\r\n$132=40.000\r\nok\r\n"), std::string::npos);
+  EXPECT_EQ(rig.send("$I\n"), "[VER:1.1h.20190830:]\r\n[OPT:V,15,128]\r\nok\r\n");
+  EXPECT_EQ(rig.send("$G\n"), "[GC:G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0]\r\nok\r\n");
+  rig.send("G91 G1 F750\n");
+  EXPECT_EQ(rig.send("$G\n"), "[GC:G1 G54 G17 G21 G91 G94 M5 M9 T0 F750 S0]\r\nok\r\n");
+  EXPECT_EQ(rig.send("$110=500\n"), "ok\r\n");
+  EXPECT_NE(rig.send("$$\n").find("$110=500.000"), std::string::npos);
+  EXPECT_EQ(rig.send("$999=1\n"), "error:3\r\n");
+  EXPECT_EQ(rig.send("$110=-5\n"), "error:4\r\n");
+  EXPECT_EQ(rig.send("$20=1\n"), "error:10\r\n");  // soft limits need homing
+}
+
+TEST(SimGrblEmulator, GcodeErrorCodes) {
+  Rig rig;
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("G1 X1\n"), "error:22\r\n");   // no feed yet
+  EXPECT_EQ(rig.send("G0 X1 X2\n"), "error:25\r\n");
+  EXPECT_EQ(rig.send("G0 G1 X1\n"), "error:21\r\n");
+  EXPECT_EQ(rig.send("G5 X1\n"), "error:20\r\n");
+  EXPECT_EQ(rig.send("1\n"), "error:1\r\n");
+  EXPECT_EQ(rig.send("GX\n"), "error:2\r\n");
+  EXPECT_EQ(rig.send("G4\n"), "error:28\r\n");
+  EXPECT_EQ(rig.send("G80 X1\n"), "error:31\r\n");
+  EXPECT_EQ(rig.send("G1.5 X1\n"), "error:23\r\n");
+  EXPECT_EQ(rig.send("F-1\n"), "error:4\r\n");
+  EXPECT_EQ(rig.send("G0 X1 I2\n"), "error:36\r\n");
+}
+
+TEST(SimGrblEmulator, FullPlannerHoldsBackTheOk) {
+  WorldConfig c;
+  c.clock.mode = ClockMode::kScaled;
+  c.clock.factor = 1.0;
+  GrblEmulatorOptions o;
+  o.status_mask = 3;
+  Rig rig(c, o);
+  rig.emu.take_output();
+  std::string out;
+  for (int i = 0; i < 16; ++i) out += rig.send("G91 G1 X0.1 F60\n");
+  std::size_t oks = 0;
+  for (std::size_t p = out.find("ok"); p != std::string::npos; p = out.find("ok", p + 1)) ++oks;
+  EXPECT_EQ(oks, 15u);
+  EXPECT_TRUE(rig.emu.waiting_for_motion());
+  EXPECT_NE(rig.status().find("|Bf:0,"), std::string::npos);
+  rig.send("\x18");  // don't wait in a unit test
+}
+
+TEST(SimGrblEmulator, StateSurvivesReconnect) {
+  Rig rig;
+  rig.send("G91 G0 X-2\nG4 P0\n");
+  rig.send("G9");  // partial line, lost on reconnect
+  rig.emu.connect();
+  EXPECT_EQ(rig.emu.take_output(), kBanner);
+  EXPECT_EQ(rig.send("1\n"), "error:1\r\n");  // "G9" was dropped: "1" alone has no letter
+  EXPECT_NE(rig.status().find("MPos:48.000,25.000,0.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, InjectedErrorSilenceGarbageAndDrop) {
+  Rig rig;
+  rig.emu.take_output();
+  GrblFaults f;
+  f.error_match = LinePattern("^G1");
+  f.error_code = 33;
+  f.silent_match = LinePattern("P7");
+  rig.emu.set_faults(f);
+  EXPECT_EQ(rig.send("G1 X1 F100\n"), "error:33\r\n");
+  EXPECT_EQ(rig.send("G1 X1 F100\n"), "ok\r\n");  // one-shot
+  EXPECT_EQ(rig.send("G4 P7\n"), "");
+  EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
+
+  GrblFaults g;
+  g.garbage_every_lines = 2;
+  g.drop_after_lines = 3;
+  rig.emu.set_faults(g);
+  rig.emu.connect();
+  rig.emu.take_output();
+  EXPECT_EQ(rig.send("\n"), "ok\r\n");
+  EXPECT_EQ(rig.send("\n"), std::string(kDefaultGarbage) + "ok\r\n");
+  EXPECT_FALSE(rig.emu.take_disconnect_request());
+  EXPECT_EQ(rig.send("\n"), "ok\r\n");
+  EXPECT_TRUE(rig.emu.take_disconnect_request());
+}
+
+TEST(SimGrblEmulator, InjectedAlarmDuringAMove) {
+  Rig rig;
+  rig.emu.take_output();
+  GrblFaults f;
+  f.alarm_on_move = 1;
+  f.alarm_code = 1;
+  rig.emu.set_faults(f);
+  EXPECT_EQ(rig.send("G91 G1 X4 F600\n"), "ok\r\n");
+  // The dwell never gets its ok: the alarm comes first.
+  EXPECT_EQ(rig.send("G4 P0\n"), "ALARM:1\r\n[MSG:Reset to continue]\r\n");
+  EXPECT_EQ(rig.status().substr(0, 7), "<Alarm|");
+  EXPECT_EQ(rig.send("\x18"), std::string(kBanner) + kUnlock);
+}
+
+}  // namespace
+}  // namespace palp::devices::sim
