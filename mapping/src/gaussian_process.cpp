@@ -150,10 +150,14 @@ void GaussianProcess::set_hyperparameters(const GpHyperparameters& hyperparamete
   refactor();
 }
 
-void GaussianProcess::set_mean(double mean) {
+void GaussianProcess::set_mean(double mean) { set_hyperparameters(hyperparameters_, mean); }
+
+void GaussianProcess::set_hyperparameters(const GpHyperparameters& hyperparameters, double mean) {
+  check_hyperparameters(hyperparameters);
   if (!std::isfinite(mean)) {
     throw std::invalid_argument("Gaussian process: mean must be finite, got " + std::to_string(mean));
   }
+  hyperparameters_ = hyperparameters;
   mean_ = mean;
   refactor();
 }

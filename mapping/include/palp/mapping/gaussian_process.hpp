@@ -90,6 +90,7 @@ class GaussianProcess {
   // Both refactor (the factor depends on them).
   void set_hyperparameters(const GpHyperparameters& hyperparameters);
   void set_mean(double mean);
+  void set_hyperparameters(const GpHyperparameters& hyperparameters, double mean);  // one refactor
   // Fits the hyperparameters (and the mean if asked) to the current data, starting from the
   // current ones, applies them and returns the fit.
   GpFitResult fit(const GpFitOptions& options);
