@@ -15,6 +15,11 @@ StiffnessMap build_stiffness_map(StiffnessGrid grid, const MapOptions& options) 
 
 HeatmapOverlay overlay_of(const StiffnessMap& map) { return HeatmapOverlay::of(map.grid, map.peaks); }
 
+HeatmapOptions heatmap_options_for(const StiffnessMap& map, HeatmapOptions options) {
+  if (!options.contour_min) options.contour_min = map.background.threshold_n_per_mm;
+  return options;
+}
+
 MapFiles map_file_names(const std::filesystem::path& image) {
   std::filesystem::path stem = image;
   stem.replace_extension();
@@ -34,7 +39,7 @@ MapFiles map_file_names(const std::filesystem::path& image) {
 
 MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image, const HeatmapOptions& options) {
   const MapFiles files = map_file_names(image);
-  write_png(files.image, render_heatmap(map.field, overlay_of(map), options));
+  write_png(files.image, render_heatmap(map.field, overlay_of(map), heatmap_options_for(map, options)));
   write_field_csv(files.field_csv, map.field);
   write_grid_csv(files.grid_csv, map.grid);
   write_field_raw(files.field_raw, map.field, "N/mm");

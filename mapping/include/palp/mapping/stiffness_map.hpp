@@ -34,6 +34,10 @@ struct StiffnessMap {
 // Heatmap layers for this map: its peaks and masked points.
 [[nodiscard]] HeatmapOverlay overlay_of(const StiffnessMap& map);
 
+// options, with iso-lines only above the map's background threshold unless options set a
+// contour_min (iso-lines through the noisy background would only draw its texture).
+[[nodiscard]] HeatmapOptions heatmap_options_for(const StiffnessMap& map, HeatmapOptions options);
+
 struct MapFiles {
   std::filesystem::path image;       // <stem>.png
   std::filesystem::path field_csv;   // <stem>_map.csv     (interpolated field, wide)
@@ -45,7 +49,7 @@ struct MapFiles {
 // File names derived from the image path (its extension replaced).
 [[nodiscard]] MapFiles map_file_names(const std::filesystem::path& image);
 
-// Renders and writes the image and the three data files; returns their paths. Throws
+// Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths. Throws
 // std::runtime_error naming a file that cannot be written.
 MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image, const HeatmapOptions& options);
 
