@@ -1,8 +1,372 @@
+// `palpate stage ...` and `palpate robot ...`: talk to the XYZ stage and to the robot
+// (actuation unit + load-cell board) directly. Units at this edge: mm, mm/min, degrees,
+// grams-force. Device failures: one line naming the device and the cause, exit 3.
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/core/robot_parameters.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/devices/stage.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::app {
+namespace {
 
-// Placeholder until the issue that owns these subcommands lands.
-void register_device_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+using devices::DeviceError;
+using nlohmann::json;
+
+int device_failure(CommandContext& ctx, const DeviceError& e) {
+  ctx.err << "palpate: " << e.describe() << "\n";
+  return kExitDevice;
+}
+
+// ---------------------------------------------------------------------------- stage
+
+struct StageFlags {
+  std::string uri;
+  bool json = false;
+  std::string boot_alarm = "unlock";
+  std::string sync = "dwell";
+  std::optional<double> x, y, z;
+  bool relative = false;
+  double feed_mm_per_min = 600.0;
+};
+
+void add_stage_common(CLI::App& cmd, StageFlags& f) {
+  cmd.add_option("--stage", f.uri, "stage URI: tcp://HOST:PORT, serial:///dev/ttyUSB0?baud=115200, or sim")
+      ->required();
+  cmd.add_flag("--json", f.json, "print one JSON object");
+  cmd.add_option("--boot-alarm", f.boot_alarm, "if the controller boots in alarm: unlock, home or refuse")
+      ->check(CLI::IsMember({"unlock", "home", "refuse"}))
+      ->capture_default_str();
+  cmd.add_option("--sync", f.sync, "wait for motion by dwell (G4 P0) or poll (status at 5 Hz)")
+      ->check(CLI::IsMember({"dwell", "poll"}))
+      ->capture_default_str();
+}
+
+void add_axes(CLI::App& cmd, StageFlags& f, const char* what) {
+  cmd.add_option("--x", f.x, fmt::format("X {} (mm)", what));
+  cmd.add_option("--y", f.y, fmt::format("Y {} (mm)", what));
+  cmd.add_option("--z", f.z, fmt::format("Z {} (mm)", what));
+  cmd.add_option("--feed", f.feed_mm_per_min, "feed rate (mm/min)")->capture_default_str();
+}
+
+devices::StageOptions stage_options(const StageFlags& f) {
+  devices::StageOptions o;
+  o.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
+  o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
+  o.default_feed_mm_per_min = f.feed_mm_per_min;
+  return o;
+}
+
+devices::AxisTargets targets_of(const StageFlags& f, const char* command) {
+  devices::AxisTargets t;
+  t.x_mm = f.x;
+  t.y_mm = f.y;
+  t.z_mm = f.z;
+  if (t.empty()) throw UsageError(fmt::format("{}: give at least one of --x, --y, --z", command));
+  if (!(f.feed_mm_per_min > 0.0)) throw UsageError(fmt::format("--feed {} must be positive", f.feed_mm_per_min));
+  return t;
+}
+
+void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, const devices::GrblSnapshot& s,
+                        bool as_json) {
+  const auto& m = s.mpos_mm;
+  if (as_json) {
+    json j{{"state", devices::to_string(s.status.state)},
+           {"mpos_mm", {m[0], m[1], m[2]}},
+           {"position_lost", grbl.position_lost()},
+           {"banner", grbl.banner()}};
+    if (s.status.substate >= 0) j["substate"] = s.status.substate;
+    if (grbl.last_wco_mm()) {
+      const auto& w = *grbl.last_wco_mm();
+      j["wco_mm"] = {w[0], w[1], w[2]};
+    }
+    if (s.status.feed_mm_per_min) j["feed_mm_per_min"] = *s.status.feed_mm_per_min;
+    if (!s.status.pins.empty()) j["pins"] = s.status.pins;
+    ctx.out << j.dump() << "\n";
+  } else {
+    ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::to_string(s.status.state), m[0], m[1], m[2],
+                           grbl.position_lost() ? " (position lost)" : "");
+  }
+}
+
+// Opens and connects the stage; on failure reports it and returns null.
+std::unique_ptr<devices::Stage> connect_stage(CommandContext& ctx, const StageFlags& f) {
+  auto stage = devices::open_stage(f.uri, stage_options(f));
+  if (!stage) {
+    ctx.exit_code = device_failure(ctx, stage.error());
+    return nullptr;
+  }
+  return std::move(*stage);
+}
+
+// Runs an action on a connected stage, then prints its status.
+template <typename Action>
+void with_stage(CommandContext& ctx, const StageFlags& f, Action action) {
+  auto stage = connect_stage(ctx, f);
+  if (!stage) return;
+  auto& grbl = stage->controller();
+  if (auto s = action(grbl); !s) {
+    ctx.exit_code = device_failure(ctx, s.error());
+    return;
+  }
+  auto st = grbl.status();
+  if (!st) {
+    ctx.exit_code = device_failure(ctx, st.error());
+    return;
+  }
+  print_stage_status(ctx, grbl, *st, f.json);
+  ctx.exit_code = kExitOk;
+}
+
+void register_stage(CLI::App& app, CommandContext& ctx) {
+  auto flags = std::make_shared<StageFlags>();
+  auto* stage = app.add_subcommand("stage", "XYZ stage (GRBL 1.1): status, move, home, unlock, jog, stop");
+  stage->require_subcommand(1);
+
+  auto* status = stage->add_subcommand("status", "print the machine state and position (MPos, mm)");
+  add_stage_common(*status, *flags);
+  status->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController&) { return devices::ok(); }); });
+
+  auto* move = stage->add_subcommand("move", "move (absolute machine coordinates, or --relative) and wait until done");
+  add_stage_common(*move, *flags);
+  add_axes(*move, *flags, "target");
+  move->add_flag("--relative", flags->relative, "--x/--y/--z are distances from the current position");
+  move->callback([&ctx, flags] {
+    const auto t = targets_of(*flags, "move");
+    with_stage(ctx, *flags, [&](devices::GrblController& g) {
+      return flags->relative ? g.move_by(t, flags->feed_mm_per_min) : g.move_to(t, flags->feed_mm_per_min);
+    });
+  });
+
+  auto* home = stage->add_subcommand("home", "run the homing cycle ($H)");
+  add_stage_common(*home, *flags);
+  home->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController& g) { return g.home(); }); });
+
+  auto* unlock = stage->add_subcommand("unlock", "leave the alarm state ($X)");
+  add_stage_common(*unlock, *flags);
+  unlock->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController& g) { return g.unlock(); }); });
+
+  auto* jog = stage->add_subcommand("jog", "jog by --x/--y/--z mm ($J=), returns when the jog is accepted");
+  add_stage_common(*jog, *flags);
+  add_axes(*jog, *flags, "distance");
+  jog->callback([&ctx, flags] {
+    const auto t = targets_of(*flags, "jog");
+    with_stage(ctx, *flags, [&](devices::GrblController& g) { return g.jog(t, flags->feed_mm_per_min); });
+  });
+
+  auto* stop = stage->add_subcommand("stop", "emergency stop: soft reset now (the position is lost until homed)");
+  stop->add_option("--stage", flags->uri, "stage URI")->required();
+  stop->add_flag("--json", flags->json, "print one JSON object");
+  stop->callback([&ctx, flags] {
+    // No connect (it would reset and read settings first): open and reset at once.
+    devices::TransportOptions topts;
+    topts.device = "stage";
+    const auto uri = devices::parse_device_uri(flags->uri);
+    auto t = devices::open_transport(uri, topts);
+    if (!t) {
+      ctx.exit_code = device_failure(ctx, t.error());
+      return;
+    }
+    devices::GrblControllerOptions o = devices::StageOptions::default_grbl();
+    devices::GrblController grbl(std::move(*t), devices::clock_for(uri), o);
+    if (auto s = grbl.emergency_stop(); !s) {
+      ctx.exit_code = device_failure(ctx, s.error());
+      return;
+    }
+    if (flags->json) {
+      ctx.out << json{{"stopped", true}, {"position_lost", true}}.dump() << "\n";
+    } else {
+      ctx.out << "stage stopped (soft reset); position lost until homed\n";
+    }
+    ctx.exit_code = kExitOk;
+  });
+}
+
+// ---------------------------------------------------------------------------- robot
+
+struct RobotFlags {
+  std::string actuators_uri;
+  std::string loadcells_uri;
+  bool json = false;
+  std::string boot_alarm = "unlock";
+  int samples = 16;
+  double theta_deg = 90.0;
+  double delta_deg = 0.0;
+  double feed_mm_per_min = 120.0;
+  double length_mm = 50.0;
+  double kappa = 1.0;
+  double theta_c_deg = 0.0;
+  std::vector<double> offsets_counts{0.0, 0.0, 0.0};
+  std::vector<double> gains_g_per_count{1.0, 1.0, 1.0};
+};
+
+void add_robot_common(CLI::App& cmd, RobotFlags& f) {
+  cmd.add_option("--actuators", f.actuators_uri, "actuation unit URI (GRBL: X,Y,Z = backbones 1,2,3)")->required();
+  cmd.add_option("--loadcells", f.loadcells_uri, "load-cell board URI")->required();
+  cmd.add_flag("--json", f.json, "print one JSON object");
+  cmd.add_option("--boot-alarm", f.boot_alarm, "if the actuators boot in alarm: unlock, home or refuse")
+      ->check(CLI::IsMember({"unlock", "home", "refuse"}))
+      ->capture_default_str();
+  cmd.add_option("--samples", f.samples, "load-cell readings to average")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd.add_option("--length-mm", f.length_mm, "backbone length L (Table II: 50)")->capture_default_str();
+  cmd.add_option("--kappa", f.kappa, "calibration gain of Eq. (32)")->capture_default_str();
+  cmd.add_option("--theta-c-deg", f.theta_c_deg, "calibration offset of Eq. (32)")->capture_default_str();
+  cmd.add_option("--offsets", f.offsets_counts, "load-cell offsets, counts (3 values)")->expected(3)->delimiter(',');
+  cmd.add_option("--gains", f.gains_g_per_count, "load-cell gains, g/count (3 values)")->expected(3)->delimiter(',');
+}
+
+std::unique_ptr<devices::Robot> connect_robot(CommandContext& ctx, const RobotFlags& f) {
+  core::RobotParameters params = core::table_ii_parameters();
+  params.length_m = core::mm_to_m(f.length_mm);
+  params.kappa = f.kappa;
+  params.theta_c_rad = core::deg_to_rad(f.theta_c_deg);
+  params.validate();
+  devices::ActuatorUnitOptions ao;
+  ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
+  ao.default_feed_mm_per_min = f.feed_mm_per_min;
+  devices::LoadCellOptions lo;
+  for (std::size_t i = 0; i < 3; ++i) lo.calibration[i] = {f.offsets_counts[i], f.gains_g_per_count[i]};
+  auto robot = devices::open_robot(f.actuators_uri, f.loadcells_uri, params, ao, lo);
+  if (!robot) {
+    ctx.exit_code = device_failure(ctx, robot.error());
+    return nullptr;
+  }
+  return std::move(*robot);
+}
+
+json vec_json(const core::Vector3& v) { return json::array({v(0), v(1), v(2)}); }
+
+void print_tau(CommandContext& ctx, const devices::TauReading& t, bool as_json) {
+  if (as_json) {
+    ctx.out << json{{"tau_g", vec_json(t.tau_g)}, {"std_g", vec_json(t.std_g)}, {"samples", t.samples}}.dump() << "\n";
+  } else {
+    ctx.out << fmt::format("tau_g = [{:.2f}, {:.2f}, {:.2f}]  std_g = [{:.2f}, {:.2f}, {:.2f}]  (n = {})\n", t.tau_g(0),
+                           t.tau_g(1), t.tau_g(2), t.std_g(0), t.std_g(1), t.std_g(2), t.samples);
+  }
+}
+
+void register_robot(CLI::App& app, CommandContext& ctx) {
+  auto flags = std::make_shared<RobotFlags>();
+  auto* robot = app.add_subcommand("robot", "continuum robot: actuation unit + load cells (status, set, read, tare)");
+  robot->require_subcommand(1);
+
+  auto* status = robot->add_subcommand("status", "print q (mm), psi (deg) from the actuators and tau (g)");
+  add_robot_common(*status, *flags);
+  status->callback([&ctx, flags] {
+    auto r = connect_robot(ctx, *flags);
+    if (!r) return;
+    auto q = r->actuators().joint_positions_m();
+    if (!q) {
+      ctx.exit_code = device_failure(ctx, q.error());
+      return;
+    }
+    auto psi = r->configuration();
+    if (!psi) {
+      ctx.exit_code = device_failure(ctx, psi.error());
+      return;
+    }
+    auto tau = r->read_tau(flags->samples);
+    if (!tau) {
+      ctx.exit_code = device_failure(ctx, tau.error());
+      return;
+    }
+    const core::Vector3 q_mm = *q * 1000.0;
+    const double theta = core::rad_to_deg(psi->theta_L_rad);
+    const double delta = core::rad_to_deg(psi->delta_rad);
+    if (flags->json) {
+      ctx.out << json{{"q_mm", vec_json(q_mm)}, {"theta_deg", theta}, {"delta_deg", delta},
+                      {"tau_g", vec_json(tau->tau_g)}, {"std_g", vec_json(tau->std_g)}}
+                     .dump()
+              << "\n";
+    } else {
+      ctx.out << fmt::format("q_mm = [{:.3f}, {:.3f}, {:.3f}]  theta = {:.2f} deg  delta = {:.2f} deg\n", q_mm(0),
+                             q_mm(1), q_mm(2), theta, delta);
+      print_tau(ctx, *tau, false);
+    }
+    ctx.exit_code = kExitOk;
+  });
+
+  auto* set = robot->add_subcommand("set", "move the robot to psi = (theta_L, delta) and wait until done");
+  add_robot_common(*set, *flags);
+  set->add_option("--theta-deg", flags->theta_deg, "theta_L (deg; 90 = straight)")->required();
+  set->add_option("--delta-deg", flags->delta_deg, "bending-plane angle delta (deg)")->required();
+  set->add_option("--feed", flags->feed_mm_per_min, "actuator feed rate (mm/min)")->capture_default_str();
+  set->callback([&ctx, flags] {
+    if (!(flags->feed_mm_per_min > 0.0)) throw UsageError(fmt::format("--feed {} must be positive", flags->feed_mm_per_min));
+    const core::Configuration psi{core::deg_to_rad(flags->theta_deg), core::deg_to_rad(flags->delta_deg)};
+    auto r = connect_robot(ctx, *flags);
+    if (!r) return;
+    if (auto s = r->set_configuration(psi, flags->feed_mm_per_min); !s) {
+      ctx.exit_code = device_failure(ctx, s.error());
+      return;
+    }
+    auto q = r->actuators().joint_positions_m();
+    if (!q) {
+      ctx.exit_code = device_failure(ctx, q.error());
+      return;
+    }
+    const core::Vector3 q_mm = *q * 1000.0;
+    if (flags->json) {
+      ctx.out << json{{"theta_deg", flags->theta_deg}, {"delta_deg", flags->delta_deg}, {"q_mm", vec_json(q_mm)}}.dump()
+              << "\n";
+    } else {
+      ctx.out << fmt::format("psi = ({:.2f}, {:.2f}) deg  q_mm = [{:.3f}, {:.3f}, {:.3f}]\n", flags->theta_deg,
+                             flags->delta_deg, q_mm(0), q_mm(1), q_mm(2));
+    }
+    ctx.exit_code = kExitOk;
+  });
+
+  auto* read = robot->add_subcommand("read", "average --samples fresh load-cell readings: tau (g) and std (g)");
+  add_robot_common(*read, *flags);
+  read->callback([&ctx, flags] {
+    auto r = connect_robot(ctx, *flags);
+    if (!r) return;
+    auto tau = r->read_tau(flags->samples);
+    if (!tau) {
+      ctx.exit_code = device_failure(ctx, tau.error());
+      return;
+    }
+    print_tau(ctx, *tau, flags->json);
+    ctx.exit_code = kExitOk;
+  });
+
+  auto* tare = robot->add_subcommand("tare", "zero the load cells; prints the offsets (counts) for --offsets");
+  add_robot_common(*tare, *flags);
+  tare->callback([&ctx, flags] {
+    auto r = connect_robot(ctx, *flags);
+    if (!r) return;
+    if (auto s = r->tare(flags->samples); !s) {
+      ctx.exit_code = device_failure(ctx, s.error());
+      return;
+    }
+    const auto& c = r->load_cells().calibration();
+    if (flags->json) {
+      ctx.out << json{{"offsets_counts", {c[0].offset_counts, c[1].offset_counts, c[2].offset_counts}}}.dump() << "\n";
+    } else {
+      ctx.out << fmt::format("offsets (counts): {:.1f},{:.1f},{:.1f}\n", c[0].offset_counts, c[1].offset_counts,
+                             c[2].offset_counts);
+    }
+    ctx.exit_code = kExitOk;
+  });
+}
+
+}  // namespace
+
+void register_device_commands(CLI::App& app, CommandContext& ctx) {
+  register_stage(app, ctx);
+  register_robot(app, ctx);
+}
 
 }  // namespace palp::app
