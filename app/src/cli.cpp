@@ -4,6 +4,8 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "palp/storage/storage_error.hpp"
+
 namespace palp::app {
 
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
@@ -16,6 +18,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   register_device_commands(app, ctx);
   register_sim_command(app, ctx);
   register_scan_commands(app, ctx);
+  register_scan_run_command(app, ctx);
   register_map_commands(app, ctx);
   try {
     app.parse(argc, argv);
@@ -31,6 +34,9 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
+  } catch (const palp::storage::StorageError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitStorage;
   } catch (const std::invalid_argument& e) {
     // Bad values reaching the model (out-of-range angles, bad config) are usage errors.
     err << "palpate: " << e.what() << "\n";

@@ -14,6 +14,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;      // unexpected internal failure
 inline constexpr int kExitUsage = 2;        // bad arguments or configuration
 inline constexpr int kExitDevice = 3;       // unreachable device, timeout, alarm
+inline constexpr int kExitStorage = 4;      // database newer, corrupt, locked or unwritable
 inline constexpr int kExitInterrupted = 130;  // SIGINT
 
 // What a subcommand callback sees. A callback writes results to `out`, diagnostics
@@ -34,7 +35,8 @@ class UsageError : public std::runtime_error {
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
 void register_device_commands(CLI::App& app, CommandContext& ctx);  // stage, robot
 void register_sim_command(CLI::App& app, CommandContext& ctx);      // sim
-void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scan, scans, show, export
+void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scans, show, export
+void register_scan_run_command(CLI::App& app, CommandContext& ctx);  // scan (and --resume)
 void register_map_commands(CLI::App& app, CommandContext& ctx);     // map, compare
 
 // Parses argv and runs the chosen subcommand; returns the process exit code.

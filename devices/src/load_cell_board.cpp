@@ -28,6 +28,9 @@ DeviceError LoadCellBoard::err(DeviceErrorKind kind, std::string message) const 
 Status LoadCellBoard::connect() {
   last_raw_.reset();
   repeats_ = 0;
+  // Let one sample period pass first, so that a board on an instant simulated clock has
+  // a reading to send (a real board streams anyway).
+  clock_->sleep_for(options_.sample_period);
   auto r = read_raw();
   if (!r) return r.error();
   return ok();

@@ -1,0 +1,250 @@
+// `palpate scan`: the product's main job. Opens the devices a config names (or the
+// in-process simulator), records a scan in the database, probes every grid point, and
+// makes the stiffness map at the end.
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "cli.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/mapping/auto_configuration.hpp"
+#include "palp/mapping/planner.hpp"
+#include "palp/mapping/rig_factory.hpp"
+#include "palp/mapping/scan_config.hpp"
+#include "palp/mapping/scan_session.hpp"
+#include "palp/mapping/sequence_factory.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "scan_map.hpp"
+
+namespace palp::app {
+namespace {
+
+// SIGINT/SIGTERM ask the session to stop between motions; it then retracts and marks
+// the scan interrupted.
+std::atomic<bool> g_stop_requested{false};
+std::atomic<int> g_stop_signal{0};
+
+extern "C" void request_stop(int signal_number) {
+  g_stop_signal.store(signal_number);
+  g_stop_requested.store(true);
+}
+
+class StopSignalScope {
+ public:
+  StopSignalScope() {
+    g_stop_requested.store(false);
+    g_stop_signal.store(0);
+    struct sigaction action {};
+    action.sa_handler = request_stop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignalScope() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignalScope(const StopSignalScope&) = delete;
+  StopSignalScope& operator=(const StopSignalScope&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+std::string format_duration(double seconds) {
+  if (!(seconds >= 0.0) || seconds > 1e7) return "--:--";
+  const auto s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60);
+  return fmt::format("{}:{:02}", s / 60, s % 60);
+}
+
+// A progress bar on a terminal; otherwise a plain line every few seconds.
+class ProgressReporter {
+ public:
+  ProgressReporter(std::ostream& err, bool terminal) : err_(err), terminal_(terminal) {}
+
+  void update(const mapping::ScanProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!started_) {
+      started_ = true;
+      start_ = now;
+      first_done_ = p.done - 1;
+      last_print_ = now - std::chrono::hours(1);
+    }
+    const double wall_s = std::chrono::duration<double>(now - start_).count();
+    const int probed = p.done - first_done_;
+    const double rate = wall_s > 0.0 ? probed / wall_s : 0.0;
+    const double eta = rate > 0.0 ? (p.planned - p.done) / rate : -1.0;
+    const std::string last = std::isnan(p.last_stiffness_n_per_mm)
+                                 ? std::string("flagged")
+                                 : fmt::format("{:.3f} N/mm", p.last_stiffness_n_per_mm);
+    if (terminal_) {
+      if (now - last_print_ < std::chrono::milliseconds(100) && p.done != p.planned) return;
+      const int width = 30;
+      const int filled = p.planned > 0 ? std::min(width, width * p.done / p.planned) : 0;
+      err_ << fmt::format("\r[{}{}] {}/{} {:.1f} pt/s ETA {} last {}   ", std::string(filled, '#'),
+                          std::string(width - filled, '.'), p.done, p.planned, rate, format_duration(eta), last)
+           << std::flush;
+      dirty_ = true;
+    } else {
+      if (now - last_print_ < std::chrono::seconds(5) && p.done != p.planned) return;
+      err_ << fmt::format("palpate: {}/{} points, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
+                          p.planned, rate, format_duration(eta), last, format_duration(p.physical_elapsed_s));
+    }
+    last_print_ = now;
+  }
+
+  void finish() {
+    if (terminal_ && dirty_) err_ << "\n";
+    dirty_ = false;
+  }
+
+ private:
+  std::ostream& err_;
+  bool terminal_;
+  bool started_ = false;
+  bool dirty_ = false;
+  int first_done_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_print_;
+};
+
+struct ScanOptions {
+  std::string config_path;
+  std::optional<std::int64_t> resume_id;
+  std::string db_path = "palpate.db";
+  bool no_map = false;
+  std::string map_out;
+  bool quiet = false;
+};
+
+int run_scan(const ScanOptions& opt, CommandContext& ctx) {
+  // Everything that can be wrong with the input is checked before a device or the
+  // database is touched: nothing is written for a bad config.
+  std::optional<storage::Database> db;
+  std::optional<storage::Repository> repo;
+  std::int64_t scan_id = 0;
+  std::optional<mapping::ScanConfig> config;
+  if (opt.resume_id) {
+    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
+    repo.emplace(*db);
+    const auto scan = repo->get_scan(*opt.resume_id);
+    if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
+    if (scan->status == storage::ScanStatus::kComplete) {
+      throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
+    }
+    config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
+    scan_id = scan->id;
+  } else {
+    config.emplace(mapping::load_scan_config(opt.config_path));
+  }
+  const mapping::ScanPlan plan = mapping::plan_scan(*config);
+  const core::Configuration psi = config->robot.configuration
+                                      ? *config->robot.configuration
+                                      : mapping::best_sensing_configuration(config->robot.parameters,
+                                                                            config->geometry.contact_normal_B);
+
+  if (config->devices.all_simulated()) {
+    ctx.err << "palpate: no devices configured: using the built-in simulator\n";
+  }
+  auto opened = mapping::open_rig(*config);
+  if (!opened) {
+    ctx.err << "palpate: " << opened.error().describe() << "\n";
+    if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
+    return kExitDevice;
+  }
+
+  if (!db) {
+    db.emplace(storage::Database::open(opt.db_path));
+    repo.emplace(*db);
+    storage::NewScan scan;
+    scan.operator_name = config->scan.operator_name;
+    scan.sample_name = config->scan.sample_name;
+    scan.notes = config->scan.notes;
+    scan.strategy = mapping::to_string(config->scan.strategy);
+    scan.config_text = config->text;
+    scan.software_version = PALP_VERSION;
+    scan.planned_points = static_cast<std::int64_t>(plan.points.size());
+    scan_id = repo->create_scan(scan);
+    repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
+                    fmt::format("{} points planned, config {}", plan.points.size(), config->source));
+  }
+  ctx.out << fmt::format("scan {} {} ({} points, {})", scan_id, opt.resume_id ? "resumed" : "started",
+                         plan.points.size(), mapping::to_string(config->scan.strategy))
+          << std::endl;
+
+  auto sequence = mapping::make_probe_sequence(*config, plan);
+  mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
+  ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
+  mapping::ScanResult result;
+  {
+    StopSignalScope signals;
+    result = session.run(*sequence, psi, g_stop_requested, [&](const mapping::ScanProgress& p) {
+      if (!opt.quiet) progress.update(p);
+    });
+  }
+  progress.finish();
+
+  const auto status = repo->get_scan(scan_id)->status;
+  ctx.out << fmt::format("scan {} {}: {} samples, {} this run, physical duration {:.1f} s", scan_id,
+                         storage::to_string(status), result.total_samples, result.probed_this_run,
+                         result.physical_duration_s)
+          << std::endl;
+  switch (result.end) {
+    case mapping::ScanEnd::kComplete: break;
+    case mapping::ScanEnd::kInterrupted:
+      ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
+                             scan_id, scan_id, opt.db_path);
+      return kExitInterrupted;
+    case mapping::ScanEnd::kDeviceFailure:
+      ctx.err << "palpate: " << result.error->describe() << "\n";
+      ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
+                             scan_id, scan_id, opt.db_path);
+      return kExitDevice;
+    case mapping::ScanEnd::kSafetyAbort:
+      ctx.err << fmt::format("palpate: scan {} failed: force above the safety limit ({} g)\n", scan_id,
+                             config->probe.safety_force_limit_g);
+      return kExitFailure;
+  }
+
+  if (!opt.no_map) {
+    MapRequest request;
+    request.scan_id = scan_id;
+    request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
+    if (!opt.map_out.empty()) request.image = opt.map_out;
+    const MapReport report = make_scan_map(*repo, request);
+    print_map_report(report, ctx.out);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
+  auto opt = std::make_shared<ScanOptions>();
+  CLI::App* scan = app.add_subcommand("scan", "Run a scan: probe every grid point, store samples, make the map");
+  auto* config = scan->add_option("--config", opt->config_path, "Scan configuration (TOML)")->check(CLI::ExistingFile);
+  auto* resume = scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
+  config->excludes(resume);
+  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str();
+  scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
+  scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
+  scan->add_flag("--quiet", opt->quiet, "No progress output");
+  scan->callback([opt, &ctx, config, resume]() {
+    if (config->count() == 0 && resume->count() == 0) throw UsageError("scan: --config FILE or --resume ID is required");
+    ctx.exit_code = run_scan(*opt, ctx);
+  });
+}
+
+}  // namespace palp::app

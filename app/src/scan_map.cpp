@@ -1,0 +1,93 @@
+#include "scan_map.hpp"
+
+#include <cmath>
+#include <ostream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "palp/mapping/colormap.hpp"
+#include "palp/mapping/scan_config.hpp"
+#include "palp/mapping/stiffness_map.hpp"
+
+namespace palp::app {
+
+MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
+  const auto scan = repository.get_scan(request.scan_id);
+  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
+  const auto samples = repository.list_samples(scan->id);
+  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan->id));
+  // The grid geometry comes from the config the scan ran with, so points never probed
+  // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
+  const mapping::ScanConfig config = mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
+  mapping::FieldGeometry geometry;
+  geometry.nx = config.region.nx();
+  geometry.ny = config.region.ny();
+  geometry.x0_mm = config.region.origin_mm[0];
+  geometry.y0_mm = config.region.origin_mm[1];
+  geometry.step_mm = config.region.step_mm;
+
+  std::vector<mapping::GridRecord> records;
+  records.reserve(samples.size());
+  for (const auto& s : samples) {
+    records.push_back({s.ix, s.iy, s.stiffness_n_per_mm, s.flags != 0 || !std::isfinite(s.stiffness_n_per_mm)});
+  }
+  mapping::MapOptions map_options;
+  map_options.resolution_mm = request.resolution_mm;
+  const mapping::StiffnessMap map =
+      mapping::build_stiffness_map(mapping::StiffnessGrid::from_records(geometry, records), map_options);
+
+  mapping::HeatmapOptions heatmap;
+  heatmap.colormap = mapping::parse_colormap(request.colormap);
+  heatmap.title = mapping::map_title(scan->sample_name, std::to_string(scan->id), scan->started_at.substr(0, 10));
+  std::filesystem::path image = request.image;
+  if (image.empty()) {
+    image = request.default_directory / fmt::format("scan_{}.png", scan->id);
+  }
+  const mapping::MapFiles files = mapping::write_map_files(map, image, heatmap);
+
+  storage::MapRecord record;
+  record.scan_id = scan->id;
+  record.kind = "stiffness";
+  record.resolution_mm = request.resolution_mm;
+  record.image_path = files.image.string();
+  record.grid_csv_path = files.field_csv.string();
+  record.grid_raw_path = files.field_raw.string();
+  std::vector<storage::PeakRecord> peaks;
+  for (std::size_t i = 0; i < map.peaks.size(); ++i) {
+    const auto& p = map.peaks[i];
+    storage::PeakRecord r;
+    r.rank = static_cast<int>(i) + 1;
+    r.x_mm = p.x_mm;
+    r.y_mm = p.y_mm;
+    r.stiffness_n_per_mm = p.stiffness_n_per_mm;
+    r.prominence_n_per_mm = p.prominence_n_per_mm;
+    r.area_mm2 = p.area_mm2;
+    r.diameter_mm = p.diameter_mm;
+    peaks.push_back(r);
+  }
+  MapReport report;
+  report.map_id = repository.store_map(record, peaks);
+  report.image = files.image;
+  report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
+  report.peaks = mapping::peaks_json(map.peaks);
+  return report;
+}
+
+void print_map_report(const MapReport& report, std::ostream& out) {
+  out << "map " << report.image.string() << "\n";
+  if (report.peaks.empty()) {
+    out << "no peaks above the background\n";
+    return;
+  }
+  out << fmt::format("{:>4} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "peak", "x_mm", "y_mm", "k_N_per_mm",
+                     "prom_N_per_mm", "diam_mm");
+  int rank = 1;
+  for (const auto& p : report.peaks) {
+    out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.at("x_mm").get<double>(),
+                       p.at("y_mm").get<double>(), p.at("stiffness_n_per_mm").get<double>(),
+                       p.at("prominence_n_per_mm").get<double>(), p.at("diameter_mm").get<double>());
+  }
+}
+
+}  // namespace palp::app

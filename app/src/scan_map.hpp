@@ -1,0 +1,39 @@
+#pragma once
+// Making the stiffness map of a stored scan: shared by `palpate map` and the end of
+// `palpate scan`.
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "palp/storage/repository.hpp"
+
+namespace palp::app {
+
+struct MapRequest {
+  std::int64_t scan_id = 0;
+  std::filesystem::path image;      // empty: scan_<ID>.png in default_directory
+  std::filesystem::path default_directory = ".";  // the database's folder
+  double resolution_mm = 0.1;
+  std::string colormap = "viridis";
+};
+
+struct MapReport {
+  std::int64_t map_id = 0;
+  std::filesystem::path image;
+  std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
+  nlohmann::json peaks = nlohmann::json::array();  // strongest first, see peaks_json
+};
+
+// Builds the map from the scan's samples, writes the image and grid files, stores the map
+// and its peaks. Throws std::invalid_argument for a scan without samples or a bad option.
+MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
+
+// Human-readable: the image path and one line per peak.
+void print_map_report(const MapReport& report, std::ostream& out);
+
+}  // namespace palp::app

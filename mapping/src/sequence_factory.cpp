@@ -1,0 +1,24 @@
+#include "palp/mapping/sequence_factory.hpp"
+
+#include <stdexcept>
+
+#include "palp/core/config_error.hpp"
+
+namespace palp::mapping {
+
+std::unique_ptr<ProbeSequence> make_probe_sequence(const ScanConfig& config, const ScanPlan& plan) {
+  switch (config.scan.strategy) {
+    case Strategy::kRaster: {
+      std::vector<GridIndex> order;
+      order.reserve(plan.points.size());
+      for (const auto& p : plan.points) order.push_back({p.ix, p.iy});
+      return std::make_unique<FixedOrderSequence>(std::move(order));
+    }
+    case Strategy::kAdaptive:
+      // Wired up by the adaptive strategy (issue 6).
+      throw core::ConfigError("scan.strategy", "\"adaptive\" is not available yet");
+  }
+  throw std::logic_error("unknown strategy");
+}
+
+}  // namespace palp::mapping
