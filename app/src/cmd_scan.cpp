@@ -1,8 +1,463 @@
+// Scan-session commands: plan (no device), scans, show, export (the database).
+// The `scan` command itself (probe cycle, resume) lives in cmd_scan_run.cpp.
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
+#include "palp/mapping/planner.hpp"
+#include "palp/mapping/scan_config.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/storage_error.hpp"
 
 namespace palp::app {
 
-// Placeholder until the issue that owns these subcommands lands.
-void register_scan_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+namespace {
+
+using nlohmann::json;
+using storage::SampleRecord;
+using storage::StorageError;
+
+constexpr const char* kDefaultDb = "palpate.db";
+
+// Storage failures become one line on stderr naming the file: a missing database is a
+// bad --db argument (exit 2); a file that is not ours, newer, corrupt or locked is a
+// storage failure (exit 4), and the file is left as it was.
+void run_guarded(CommandContext& ctx, const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const StorageError& e) {
+    if (e.kind() == StorageError::Kind::kNotFound) {
+      ctx.err << "palpate: --db: " << e.what() << "\n";
+      ctx.exit_code = kExitUsage;
+    } else {
+      ctx.err << "palpate: " << e.what() << "\n";
+      ctx.exit_code = kExitStorage;
+    }
+  }
+}
+
+storage::Database open_existing(const std::string& path) {
+  storage::OpenOptions options;
+  options.mode = storage::OpenOptions::Mode::kExisting;
+  return storage::Database::open(path, options);
+}
+
+// A scan named by its numeric id or its UUID.
+storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {
+  const bool numeric = !id.empty() && std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c); });
+  std::optional<storage::ScanRecord> scan;
+  if (numeric && id.size() < 19) {
+    scan = repo.get_scan(std::stoll(id));
+  } else {
+    scan = repo.find_scan_by_uuid(id);
+  }
+  if (!scan) throw UsageError(fmt::format("ID: no scan '{}' in {}", id, db));
+  return *scan;
+}
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string format_duration(double seconds) {
+  const auto total = static_cast<long long>(std::llround(seconds));
+  const long long h = total / 3600;
+  const long long m = (total % 3600) / 60;
+  const long long s = total % 60;
+  if (h > 0) return fmt::format("{}h {:02}m {:02}s", h, m, s);
+  if (m > 0) return fmt::format("{}m {:02}s", m, s);
+  return fmt::format("{:.1f} s", seconds);
+}
+
+// ---------------------------------------------------------------------------- plan
+
+void print_plan(CommandContext& ctx, const std::string& path, const mapping::ScanConfig& cfg,
+                const mapping::ScanPlan& plan, bool as_json) {
+  const auto& d = plan.duration;
+  if (as_json) {
+    json j = {
+        {"config", path},
+        {"strategy", mapping::to_string(cfg.scan.strategy)},
+        {"simulated", cfg.devices.simulated},
+        {"points", static_cast<long long>(plan.points.size())},
+        {"nx", plan.nx},
+        {"ny", plan.ny},
+        {"step_mm", plan.step_mm},
+        {"bounding_box",
+         {{"x_min_mm", plan.bounds.x_min_mm},
+          {"x_max_mm", plan.bounds.x_max_mm},
+          {"y_min_mm", plan.bounds.y_min_mm},
+          {"y_max_mm", plan.bounds.y_max_mm}}},
+        {"lateral_travel_mm", plan.lateral_travel_mm},
+        {"tares", plan.tares},
+        {"estimated_seconds", d.total_s},
+        {"per_point_seconds", d.per_point_s},
+        {"breakdown_seconds",
+         {{"lateral", d.lateral_s}, {"search", d.search_s}, {"indent", d.indent_s}, {"retract", d.retract_s},
+          {"tare", d.tare_s}}},
+    };
+    ctx.out << j.dump() << "\n";
+    return;
+  }
+  ctx.out << fmt::format("plan of {} ({}, {})\n", path, mapping::to_string(cfg.scan.strategy),
+                         cfg.devices.simulated ? "in-process simulator" : "real devices");
+  ctx.out << fmt::format("  grid       {} x {} = {} points at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
+                         plan.points.size(), plan.step_mm);
+  ctx.out << fmt::format("  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm (stage)\n", plan.bounds.x_min_mm,
+                         plan.bounds.x_max_mm, plan.bounds.y_min_mm, plan.bounds.y_max_mm);
+  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {} readings, tare {} ({} tares)\n",
+                         cfg.probe.depth_mm, cfg.probe.clearance_mm, cfg.probe.readings,
+                         mapping::to_string(cfg.tare.policy), plan.tares);
+  ctx.out << fmt::format("  estimate   {} ({:.2f} s per point)\n", format_duration(d.total_s), d.per_point_s);
+  ctx.out << fmt::format("             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "
+                         "tare {:.0f} s\n",
+                         d.lateral_s, d.search_s, d.indent_s, d.retract_s, d.tare_s);
+}
+
+void register_plan(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string config;
+    bool json = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("plan", "Print the grid, bounding box and estimated duration of a scan "
+                                             "configuration (touches no device)");
+  cmd->add_option("--config", opts->config, "scan configuration (TOML)")->required()->check(CLI::ExistingFile);
+  cmd->add_flag("--json", opts->json, "print one JSON object");
+  cmd->callback([opts, &ctx] {
+    const mapping::ScanConfig cfg = mapping::load_scan_config(opts->config);  // ConfigError: exit 2
+    print_plan(ctx, opts->config, cfg, mapping::plan_scan(cfg), opts->json);
+  });
+}
+
+// --------------------------------------------------------------------------- scans
+
+json scan_json(const storage::ScanRecord& s) {
+  return {{"id", s.id},
+          {"uuid", s.uuid},
+          {"status", storage::to_string(s.status)},
+          {"started_at", s.started_at},
+          {"finished_at", s.finished_at.empty() ? json(nullptr) : json(s.finished_at)},
+          {"operator", s.operator_name},
+          {"sample", s.sample_name},
+          {"notes", s.notes},
+          {"strategy", s.strategy},
+          {"planned_points", s.planned_points},
+          {"config_hash", s.config_hash},
+          {"software_version", s.software_version}};
+}
+
+void register_scans(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string db = kDefaultDb;
+    bool json = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("scans", "List the scans in a database, newest first");
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_flag("--json", opts->json, "print one JSON object");
+  cmd->callback([opts, &ctx] {
+    run_guarded(ctx, [&] {
+      storage::Database db = open_existing(opts->db);
+      storage::Repository repo(db);
+      const auto scans = repo.list_scans();
+      if (opts->json) {
+        json list = json::array();
+        for (const auto& l : scans) {
+          json j = scan_json(l.scan);
+          j["samples"] = l.sample_count;
+          list.push_back(std::move(j));
+        }
+        ctx.out << json{{"database", opts->db}, {"scans", list}}.dump() << "\n";
+        return;
+      }
+      if (scans.empty()) {
+        ctx.out << fmt::format("no scans in {}\n", opts->db);
+        return;
+      }
+      ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "STATUS", "STARTED",
+                             "SAMPLES", "STRATEGY", "SAMPLE");
+      for (const auto& l : scans) {
+        ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id, l.scan.uuid.substr(0, 8),
+                               storage::to_string(l.scan.status), l.scan.started_at,
+                               fmt::format("{}/{}", l.sample_count, l.scan.planned_points), l.scan.strategy,
+                               l.scan.sample_name);
+      }
+    });
+  });
+}
+
+// ---------------------------------------------------------------------------- show
+
+struct SampleSummary {
+  std::size_t valid = 0;    // finite stiffness and no flag
+  std::size_t flagged = 0;  // any flag
+  double min = NAN;
+  double median = NAN;
+  double max = NAN;
+  std::vector<std::pair<std::string, std::size_t>> flag_counts;  // per flag, in bit order
+};
+
+SampleSummary summarize(const std::vector<SampleRecord>& samples) {
+  SampleSummary s;
+  std::vector<double> k;
+  for (const auto& name : storage::sample_flags::kNames) s.flag_counts.emplace_back(name, 0);
+  for (const auto& r : samples) {
+    if (r.flags != 0) ++s.flagged;
+    for (std::size_t bit = 0; bit < s.flag_counts.size(); ++bit) {
+      if (r.flags & (1u << bit)) ++s.flag_counts[bit].second;
+    }
+    if (r.flags == 0 && std::isfinite(r.stiffness_n_per_mm)) k.push_back(r.stiffness_n_per_mm);
+  }
+  s.valid = k.size();
+  if (!k.empty()) {
+    std::sort(k.begin(), k.end());
+    s.min = k.front();
+    s.max = k.back();
+    const std::size_t mid = k.size() / 2;
+    s.median = k.size() % 2 == 1 ? k[mid] : 0.5 * (k[mid - 1] + k[mid]);
+  }
+  return s;
+}
+
+void register_show(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string id;
+    std::string db = kDefaultDb;
+    bool json = false;
+    bool config_text = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("show", "Show one scan: its record, sample count, stiffness summary, maps "
+                                             "and peaks");
+  cmd->add_option("ID", opts->id, "scan id or UUID")->required();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_flag("--json", opts->json, "print one JSON object");
+  cmd->add_flag("--config-text", opts->config_text, "print only the configuration the scan ran with");
+  cmd->callback([opts, &ctx] {
+    run_guarded(ctx, [&] {
+      storage::Database db = open_existing(opts->db);
+      storage::Repository repo(db);
+      const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
+      if (opts->config_text) {
+        ctx.out << scan.config_text;
+        if (!scan.config_text.empty() && scan.config_text.back() != '\n') ctx.out << "\n";
+        return;
+      }
+      const auto samples = repo.list_samples(scan.id);
+      const SampleSummary sum = summarize(samples);
+      const auto maps = repo.list_maps(scan.id);
+      if (opts->json) {
+        json flags = json::object();
+        for (const auto& [name, n] : sum.flag_counts) flags[name] = n;
+        json map_list = json::array();
+        for (const auto& m : maps) {
+          json peaks = json::array();
+          for (const auto& p : repo.list_peaks(m.id)) {
+            peaks.push_back({{"rank", p.rank},
+                             {"x_mm", p.x_mm},
+                             {"y_mm", p.y_mm},
+                             {"stiffness_n_per_mm", p.stiffness_n_per_mm},
+                             {"prominence_n_per_mm", p.prominence_n_per_mm},
+                             {"area_mm2", p.area_mm2},
+                             {"diameter_mm", p.diameter_mm}});
+          }
+          map_list.push_back({{"id", m.id},
+                              {"kind", m.kind},
+                              {"resolution_mm", m.resolution_mm},
+                              {"image", m.image_path},
+                              {"grid_csv", m.grid_csv_path},
+                              {"grid_raw", m.grid_raw_path},
+                              {"created_at", m.created_at},
+                              {"peaks", peaks}});
+        }
+        json j = {{"scan", scan_json(scan)},
+                  {"samples", samples.size()},
+                  {"summary",
+                   {{"valid_samples", sum.valid},
+                    {"flagged_samples", sum.flagged},
+                    {"stiffness_n_per_mm",
+                     {{"min", number_or_null(sum.min)},
+                      {"median", number_or_null(sum.median)},
+                      {"max", number_or_null(sum.max)}}},
+                    {"flags", flags}}},
+                  {"maps", map_list}};
+        ctx.out << j.dump() << "\n";
+        return;
+      }
+      ctx.out << fmt::format("scan {} ({})\n", scan.id, scan.uuid);
+      ctx.out << fmt::format("  status      {}\n", storage::to_string(scan.status));
+      ctx.out << fmt::format("  sample      {}\n", scan.sample_name);
+      ctx.out << fmt::format("  operator    {}\n", scan.operator_name);
+      if (!scan.notes.empty()) ctx.out << fmt::format("  notes       {}\n", scan.notes);
+      ctx.out << fmt::format("  started     {}\n", scan.started_at);
+      ctx.out << fmt::format("  finished    {}\n", scan.finished_at.empty() ? "-" : scan.finished_at);
+      ctx.out << fmt::format("  strategy    {}\n", scan.strategy);
+      ctx.out << fmt::format("  samples     {} of {} planned ({} valid, {} flagged)\n", samples.size(),
+                             scan.planned_points, sum.valid, sum.flagged);
+      if (sum.valid > 0) {
+        ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min, sum.median,
+                               sum.max);
+      }
+      for (const auto& [name, n] : sum.flag_counts) {
+        if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);
+      }
+      ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
+      for (const auto& m : maps) {
+        ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm, m.image_path);
+        for (const auto& p : repo.list_peaks(m.id)) {
+          ctx.out << fmt::format("    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} N/mm, prominence {:.4f} N/mm, "
+                                 "diameter {:.2f} mm\n",
+                                 p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
+        }
+      }
+    });
+  });
+}
+
+// -------------------------------------------------------------------------- export
+
+// One exported column: its name (with units) and how to read it from a sample.
+struct Column {
+  const char* name;
+  std::function<json(const SampleRecord&)> value;
+};
+
+const std::vector<Column>& export_columns() {
+  static const std::vector<Column> columns = [] {
+    std::vector<Column> c;
+    const auto real = [&c](const char* name, double SampleRecord::*field) {
+      c.push_back({name, [field](const SampleRecord& s) { return number_or_null(s.*field); }});
+    };
+    const auto element = [&c](const char* name, std::array<double, 3> SampleRecord::*field, std::size_t i) {
+      c.push_back({name, [field, i](const SampleRecord& s) { return number_or_null((s.*field)[i]); }});
+    };
+    c.push_back({"probe_order", [](const SampleRecord& s) { return json(s.probe_order); }});
+    c.push_back({"ix", [](const SampleRecord& s) { return json(s.ix); }});
+    c.push_back({"iy", [](const SampleRecord& s) { return json(s.iy); }});
+    real("x_mm", &SampleRecord::x_mm);
+    real("y_mm", &SampleRecord::y_mm);
+    real("contact_z_mm", &SampleRecord::contact_z_mm);
+    real("depth_mm", &SampleRecord::depth_mm);
+    element("tau_before_1_g", &SampleRecord::tau_before_g, 0);
+    element("tau_before_2_g", &SampleRecord::tau_before_g, 1);
+    element("tau_before_3_g", &SampleRecord::tau_before_g, 2);
+    element("tau_contact_1_g", &SampleRecord::tau_contact_g, 0);
+    element("tau_contact_2_g", &SampleRecord::tau_contact_g, 1);
+    element("tau_contact_3_g", &SampleRecord::tau_contact_g, 2);
+    real("theta_l_rad", &SampleRecord::theta_l_rad);
+    real("delta_rad", &SampleRecord::delta_rad);
+    element("force_x_n", &SampleRecord::force_n, 0);
+    element("force_y_n", &SampleRecord::force_n, 1);
+    element("force_z_n", &SampleRecord::force_n, 2);
+    real("normal_force_n", &SampleRecord::normal_force_n);
+    real("stiffness_n_per_mm", &SampleRecord::stiffness_n_per_mm);
+    real("residual", &SampleRecord::residual);
+    c.push_back({"flags", [](const SampleRecord& s) { return json(s.flags); }});
+    c.push_back({"strategy", [](const SampleRecord& s) { return json(s.strategy); }});
+    real("started_s", &SampleRecord::started_s);
+    real("finished_s", &SampleRecord::finished_s);
+    c.push_back({"recorded_at", [](const SampleRecord& s) { return json(s.recorded_at); }});
+    return c;
+  }();
+  return columns;
+}
+
+// CSV cell: numbers in shortest round-trip form, missing values empty, text quoted if needed.
+std::string csv_cell(const json& v) {
+  if (v.is_null()) return "";
+  if (v.is_string()) {
+    const std::string s = v.get<std::string>();
+    if (s.find_first_of(",\"\n") == std::string::npos) return s;
+    std::string quoted = "\"";
+    for (char c : s) quoted += (c == '"') ? std::string("\"\"") : std::string(1, c);
+    return quoted + "\"";
+  }
+  if (v.is_number_float()) return fmt::format("{}", v.get<double>());
+  return v.dump();
+}
+
+void write_csv(std::ostream& out, const std::vector<SampleRecord>& samples) {
+  const auto& cols = export_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i].name;
+  out << "\n";
+  for (const auto& s : samples) {
+    for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << csv_cell(cols[i].value(s));
+    out << "\n";
+  }
+}
+
+void write_json(std::ostream& out, const storage::ScanRecord& scan, const std::vector<SampleRecord>& samples) {
+  const auto& cols = export_columns();
+  json names = json::array();
+  for (const auto& c : cols) names.push_back(c.name);
+  json rows = json::array();
+  for (const auto& s : samples) {
+    json row = json::object();
+    for (const auto& c : cols) row[c.name] = c.value(s);
+    rows.push_back(std::move(row));
+  }
+  out << json{{"scan", scan_json(scan)}, {"columns", names}, {"samples", rows}}.dump() << "\n";
+}
+
+void register_export(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string id;
+    std::string format;
+    std::string out;
+    std::string db = kDefaultDb;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("export", "Write the samples of a scan as CSV or JSON (units in the column "
+                                               "names)");
+  cmd->add_option("ID", opts->id, "scan id or UUID")->required();
+  cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
+  cmd->add_option("--out", opts->out, "output file (default: standard output)");
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->callback([opts, &ctx] {
+    run_guarded(ctx, [&] {
+      storage::Database db = open_existing(opts->db);
+      storage::Repository repo(db);
+      const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
+      const auto samples = repo.list_samples(scan.id);
+      std::ofstream file;
+      if (!opts->out.empty()) {
+        file.open(opts->out, std::ios::binary | std::ios::trunc);
+        if (!file) throw UsageError(fmt::format("--out: cannot write '{}'", opts->out));
+      }
+      std::ostream& out = opts->out.empty() ? ctx.out : file;
+      if (opts->format == "csv") {
+        write_csv(out, samples);
+      } else {
+        write_json(out, scan, samples);
+      }
+      out.flush();
+      if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
+      if (!opts->out.empty()) {
+        ctx.err << fmt::format("wrote {} samples of scan {} to {}\n", samples.size(), scan.id, opts->out);
+      }
+    });
+  });
+}
+
+}  // namespace
+
+void register_scan_commands(CLI::App& app, CommandContext& ctx) {
+  register_plan(app, ctx);
+  register_scans(app, ctx);
+  register_show(app, ctx);
+  register_export(app, ctx);
+}
 
 }  // namespace palp::app
