@@ -37,14 +37,13 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
   return options;
 }
 
-devices::Expected<OpenedRig> open_rig(const ScanConfig& config) {
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock) {
   OpenedRig rig;
-  std::shared_ptr<devices::Clock> clock;
   if (uses_sim(config.devices)) {
     rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
     rig.simulator->install_sim_backend();
     clock = rig.simulator->clock();
-  } else {
+  } else if (!clock) {
     clock = devices::make_steady_clock();
   }
   rig.clock = clock;

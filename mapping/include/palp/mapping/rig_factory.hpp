@@ -33,7 +33,9 @@ struct OpenedRig {
 devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 
 // Connects stage, actuators and load cells. Device failures come back as the error
-// (naming the device); a malformed URI throws core::ConfigError.
-devices::Expected<OpenedRig> open_rig(const ScanConfig& config);
+// (naming the device); a malformed URI throws core::ConfigError. `clock` times devices
+// reached by URI (default: the wall clock); pass a simulator's clock when its servers
+// are reached over loopback TCP from the same process (tests, benchmarks).
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock = nullptr);
 
 }  // namespace palp::mapping
