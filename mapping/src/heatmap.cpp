@@ -226,7 +226,8 @@ void draw_colorbar(cv::Mat& img, const Frame& f, const Range& range, const Ticks
   put_text_vertical(img, label, {bar.x + bar.width + 10 + widest + 22, bar.y + bar.height / 2}, kLabelScale);
 }
 
-void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, bool contours) {
+void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, const std::vector<double>& levels,
+                 const Ticks& ticks) {
   int x = f.map.x;
   const int y = f.map.y + f.map.height + 84;
   if (!overlay.peaks.empty()) {
@@ -249,9 +250,13 @@ void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, bo
     put_text(img, text, {x + 24, y}, kTickScale, 1, kInk);
     x += 24 + text_size(text, kTickScale, 1).width + 30;
   }
-  if (contours) {
+  if (!levels.empty()) {
     cv::line(img, {x, y - 6}, {x + 22, y - 6}, kBlack, 1, cv::LINE_AA);
-    put_text(img, "iso-lines at the colorbar ticks", {x + 30, y}, kTickScale, 1, kInk);
+    const std::string text =
+        levels.size() == 1 ? "iso-line at " + format_tick(levels.front(), ticks.decimals)
+                           : fmt::format("iso-lines every {} from {} to {}", format_tick(ticks.step, ticks.decimals),
+                                         format_tick(levels.front(), ticks.decimals), format_tick(levels.back(), ticks.decimals));
+    put_text(img, text, {x + 30, y}, kTickScale, 1, kInk);
   }
 }
 
@@ -345,7 +350,7 @@ cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay, 
   draw_peaks(img, f, overlay.peaks);
   draw_axes(img, f, g.x0_mm, g.x0_mm + extent_x, g.y0_mm, g.y0_mm + extent_y);
   draw_colorbar(img, f, range, bar_ticks, lut, options.colorbar_label);
-  draw_legend(img, f, overlay, !levels.empty());
+  draw_legend(img, f, overlay, levels, bar_ticks);
   if (!options.title.empty()) put_text(img, options.title, {kMarginLeft, 38}, kTitleScale, 2, kInk);
   return img;
 }

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Dense>
+
 #include "palp/core/config_error.hpp"
 
 namespace palp::mapping {
@@ -56,18 +58,14 @@ class Components {
   std::vector<int> peak_;
 };
 
-// Area (in samples) of the 8-connected region around `start` with values >= level.
-int region_samples(const ScalarField& map, int start, double level, std::vector<int>& stack, std::vector<char>& seen) {
+// The 8-connected region around `start` with values >= level (sample indices into region).
+void collect_region(const ScalarField& map, int start, double level, std::vector<int>& region, std::vector<char>& seen) {
   const FieldGeometry& g = map.geometry;
-  std::fill(seen.begin(), seen.end(), 0);
-  stack.clear();
-  stack.push_back(start);
+  region.clear();
+  region.push_back(start);
   seen[static_cast<std::size_t>(start)] = 1;
-  int count = 0;
-  while (!stack.empty()) {
-    const int i = stack.back();
-    stack.pop_back();
-    ++count;
+  for (std::size_t next = 0; next < region.size(); ++next) {
+    const int i = region[next];
     const int ix = i % g.nx;
     const int iy = i / g.nx;
     for (int dy = -1; dy <= 1; ++dy) {
@@ -78,44 +76,56 @@ int region_samples(const ScalarField& map, int start, double level, std::vector<
         const auto j = map.index(jx, jy);
         if (seen[j] || map.values[j] < level) continue;
         seen[j] = 1;
-        stack.push_back(static_cast<int>(j));
+        region.push_back(static_cast<int>(j));
       }
     }
   }
-  return count;
+  for (const int i : region) seen[static_cast<std::size_t>(i)] = 0;  // ready for the next region
 }
 
-// Least-squares quadratic a + b x + c y + d x^2 + e x y + f y^2 through the 3 x 3 samples around
-// an interior maximum (x, y in samples); returns the offset of its stationary point (clamped to
-// one sample) and the value there.
-struct Refinement {
-  double dx = 0.0, dy = 0.0, value = 0.0;
+// Sub-sample location of a maximum: the stationary point of the least-squares quadratic surface
+// a + b x + c y + d x^2 + e x y + f y^2 through the samples of its top (x, y in samples relative
+// to the maximum). Fitting the whole top rather than the 3 x 3 neighbourhood averages out the
+// noise of the measurement grid that the spline passes through, and handles flattened tops. If the
+// fit has no maximum inside the top's bounding box, the top's (value - level)-weighted centroid.
+struct Location {
+  double x = 0.0, y = 0.0;  // samples, relative to the maximum sample
 };
 
-Refinement refine_quadratic(const ScalarField& map, int ix, int iy) {
-  Refinement r;
-  r.value = map.at(ix, iy);
-  const FieldGeometry& g = map.geometry;
-  if (ix < 1 || iy < 1 || ix + 1 >= g.nx || iy + 1 >= g.ny) return r;
-  double a = 0, b = 0, c = 0, d = 0, e = 0, f = 0;
-  for (int y = -1; y <= 1; ++y) {
-    for (int x = -1; x <= 1; ++x) {
-      const double v = map.at(ix + x, iy + y);
-      a += v * (5.0 / 9.0 - (x * x + y * y) / 3.0);
-      b += v * x / 6.0;
-      c += v * y / 6.0;
-      d += v * (x * x - 2.0 / 3.0) / 2.0;
-      e += v * x * y / 4.0;
-      f += v * (y * y - 2.0 / 3.0) / 2.0;
-    }
+Location locate_top(const ScalarField& map, int peak, const std::vector<int>& top, double level) {
+  const int nx = map.geometry.nx;
+  const int px = peak % nx, py = peak / nx;
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+  double wsum = 0.0, cx = 0.0, cy = 0.0;
+  int min_x = 0, max_x = 0, min_y = 0, max_y = 0;
+  for (const int i : top) {
+    const int x = i % nx - px, y = i / nx - py;
+    const double v = map.values[static_cast<std::size_t>(i)];
+    Eigen::Matrix<double, 6, 1> basis;
+    basis << 1.0, x, y, double(x) * x, double(x) * y, double(y) * y;
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(basis);
+    rhs += v * basis;
+    const double w = v - level;
+    wsum += w;
+    cx += w * x;
+    cy += w * y;
+    min_x = std::min(min_x, x), max_x = std::max(max_x, x), min_y = std::min(min_y, y), max_y = std::max(max_y, y);
   }
-  // Stationary point: [2d e; e 2f] [x; y] = -[b; c]; only for a maximum (negative definite).
+  Location centroid;
+  if (wsum > 0.0) centroid = {cx / wsum, cy / wsum};
+  if (top.size() < 9) return centroid;
+  const Eigen::Matrix<double, 6, 6> full = normal.selfadjointView<Eigen::Lower>();
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(full);
+  if (ldlt.info() != Eigen::Success) return centroid;
+  const Eigen::Matrix<double, 6, 1> q = ldlt.solve(rhs);
+  const double b = q[1], c = q[2], d = q[3], e = q[4], f = q[5];
+  // Stationary point: [2d e; e 2f] [x; y] = -[b; c]; a maximum needs a negative definite Hessian.
   const double det = 4.0 * d * f - e * e;
-  if (!(d < 0.0 && det > 0.0)) return r;
-  r.dx = std::clamp((-2.0 * f * b + e * c) / det, -1.0, 1.0);
-  r.dy = std::clamp((-2.0 * d * c + e * b) / det, -1.0, 1.0);
-  r.value = a + b * r.dx + c * r.dy + d * r.dx * r.dx + e * r.dx * r.dy + f * r.dy * r.dy;
-  return r;
+  if (!(d < 0.0 && det > 0.0)) return centroid;
+  const Location fit{(-2.0 * f * b + e * c) / det, (-2.0 * d * c + e * b) / det};
+  if (fit.x < min_x || fit.x > max_x || fit.y < min_y || fit.y > max_y) return centroid;
+  return fit;
 }
 
 }  // namespace
@@ -210,7 +220,7 @@ std::vector<Peak> find_peaks(const ScalarField& map, const PeakOptions& options)
                                           options.min_prominence_n_per_mm});
   const double sample_area_mm2 = g.step_mm * g.step_mm;
   std::vector<Peak> peaks;
-  std::vector<int> stack;
+  std::vector<int> region;
   std::vector<char> seen(v.size(), 0);
   for (const int m : maxima) {
     const double height = v[static_cast<std::size_t>(m)];
@@ -220,13 +230,16 @@ std::vector<Peak> find_peaks(const ScalarField& map, const PeakOptions& options)
     if (height <= bg.threshold_n_per_mm || prom < min_prominence || prom <= 0.0) continue;
     if (options.exclude_edge_peaks && (g.nx > 1 && (ix == 0 || ix == g.nx - 1))) continue;
     if (options.exclude_edge_peaks && (g.ny > 1 && (iy == 0 || iy == g.ny - 1))) continue;
-    const Refinement r = refine_quadratic(map, ix, iy);
+    const double top_level = height - 0.25 * prom;
+    collect_region(map, m, top_level, region, seen);
+    const Location at = locate_top(map, m, region, top_level);
     Peak p;
-    p.x_mm = g.x_mm(ix) + r.dx * g.step_mm;
-    p.y_mm = g.y_mm(iy) + r.dy * g.step_mm;
-    p.stiffness_n_per_mm = std::max(height, r.value);
+    p.x_mm = g.x_mm(ix) + at.x * g.step_mm;
+    p.y_mm = g.y_mm(iy) + at.y * g.step_mm;
+    p.stiffness_n_per_mm = height;
     p.prominence_n_per_mm = prom;
-    p.area_mm2 = region_samples(map, m, height - 0.5 * prom, stack, seen) * sample_area_mm2;
+    collect_region(map, m, height - 0.5 * prom, region, seen);
+    p.area_mm2 = static_cast<double>(region.size()) * sample_area_mm2;
     p.diameter_mm = 2.0 * std::sqrt(p.area_mm2 / std::numbers::pi);
     peaks.push_back(p);
   }

@@ -62,7 +62,7 @@ TEST(Heatmap, LayoutIsPaperSized) {
 TEST(Heatmap, WritesADecodableImageWithTitleColorbarContoursPeaksAndMaskedCells) {
   const StiffnessMap map = sample_map();
   ASSERT_EQ(map.peaks.size(), 3u);
-  const HeatmapOptions options = titled();
+  const HeatmapOptions options = heatmap_options_for(map, titled());
   const cv::Mat img = render_heatmap(map.field, overlay_of(map), options);
   const HeatmapLayout l = heatmap_layout(map.field.geometry, options);
   ASSERT_EQ(img.size(), l.image);

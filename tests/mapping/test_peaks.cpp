@@ -49,6 +49,27 @@ TEST(Peaks, FindsThreeBumpsWithLocationAndSizeOrder) {
   }
 }
 
+TEST(Peaks, FlatToppedNoisyBumpIsLocatedAtItsCentre) {
+  // A saturated inclusion (a plateau 5 mm across) under texture and 3 % sensor noise: the
+  // maximum sample lands anywhere on the plateau, the fit over the top finds the centre.
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    FieldRecipe r;
+    r.seed = seed;
+    r.noise_fraction = 0.03;
+    ScalarField f = make_field(r);
+    const double cx = 41.3, cy = 12.6;
+    for (int iy = 0; iy < f.geometry.ny; ++iy) {
+      for (int ix = 0; ix < f.geometry.nx; ++ix) {
+        const double d2 = std::pow(f.geometry.x_mm(ix) - cx, 2) + std::pow(f.geometry.y_mm(iy) - cy, 2);
+        f.at(ix, iy) += 0.6 * std::min(1.0, 1.5 * std::exp(-d2 / (2.0 * 9.0)));
+      }
+    }
+    const std::vector<Peak> peaks = find_peaks(upsample_bicubic(f, 0.1));
+    ASSERT_EQ(peaks.size(), 1u) << "seed " << seed;
+    EXPECT_LT(std::hypot(peaks[0].x_mm - cx, peaks[0].y_mm - cy), 0.3) << "seed " << seed << " at " << peaks[0].x_mm << ", " << peaks[0].y_mm;
+  }
+}
+
 TEST(Peaks, NoiseAloneGivesNoPeak) {
   for (unsigned seed = 1; seed <= 20; ++seed) {
     FieldRecipe r;

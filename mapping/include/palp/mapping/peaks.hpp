@@ -12,8 +12,10 @@
 // around it above peak - prominence / 2 (background + prominence / 2 for an isolated bump: the
 // region at half height), reported as area and equivalent diameter 2 sqrt(area / pi).
 //
-// The location is refined below the sample spacing by a least-squares quadratic surface through
-// the 3 x 3 samples around the maximum.
+// The location is refined below the sample spacing by the maximum of a least-squares quadratic
+// surface fitted to the peak's top (its connected region above peak - prominence / 4), which
+// averages out measurement noise and copes with flattened tops; the reported stiffness is the
+// map's value at the maximum sample.
 
 #include <vector>
 
