@@ -18,7 +18,7 @@ double tube_second_moment_m4(double outer_m, double inner_m) {
 
 std::string str(double value) {
   std::ostringstream s;
-  s.precision(17);
+  s.precision(12);
   s << value;
   return s.str();
 }
