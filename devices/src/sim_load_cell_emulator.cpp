@@ -25,10 +25,13 @@ void LoadCellEmulator::connect() {
   out_.clear();
   out_ += info_line();
   out_ += "\r\n";
-  next_k_ = index_of(world_.now()) + 1;
+  // The board streams all the time: a host that opens the port gets a reading within a
+  // period; here at once (the current sample), then one per elapsed period.
+  next_k_ = index_of(world_.now());
   sent_ = 0;
   connected_ = true;
   disconnect_request_ = false;
+  advance();
 }
 
 void LoadCellEmulator::disconnect() {

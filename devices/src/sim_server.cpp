@@ -118,6 +118,15 @@ struct SimTcpServers::Impl {
     recompute_next();
   }
 
+  void pump_others(const Connection* except) {
+    for (auto& s : servers) {
+      const auto conns = s->connections;
+      for (auto& c : conns) {
+        if (c.get() != except) c->pump();
+      }
+    }
+  }
+
   void recompute_next() {
     Duration best = Duration::max();
     for (auto& s : servers) {
@@ -179,7 +188,13 @@ void Connection::do_read() {
       self->shutdown();
       return;
     }
-    self->deliver(self->server.port->write(self->session, std::string_view(self->buffer.data(), n)));
+    const Duration before = self->impl.clock->now();
+    DevicePort::Io io = self->server.port->write(self->session, std::string_view(self->buffer.data(), n));
+    // A line that moved an instant clock (G4 finishing a move): let the other devices
+    // catch up (load-cell readings of the elapsed time) before this answer goes out, so
+    // that a host draining the load cells after the `ok` finds them already there.
+    if (self->impl.clock->now() != before) self->impl.pump_others(self.get());
+    self->deliver(std::move(io));
     self->impl.recompute_next();
     self->do_read();
   });

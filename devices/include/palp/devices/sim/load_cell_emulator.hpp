@@ -1,6 +1,6 @@
 #pragma once
 // The 3-channel load-cell board (HX711-style) as a host sees it: on connect it prints
-// "# palpate-hx711x3 1.0 rate=80", then one line "a,b,c\r\n" of raw counts per sample
+// "# palpate-hx711x3 1.0 rate=80" and the current reading, then one line "a,b,c\r\n" of raw counts per sample
 // period of simulated time, values from the World's load-cell model (sample k is the
 // reading at time k * period). Bytes sent to the board are ignored.
 //
@@ -27,7 +27,8 @@ class LoadCellEmulator {
 
   explicit LoadCellEmulator(World& world);
 
-  // A host opened the port: prints the info line; readings start with the next sample.
+  // A host opened the port: prints the info line and the current sample; then one
+  // reading per elapsed period.
   void connect();
   void disconnect();
   void receive(std::string_view bytes);  // ignored, as by the board
