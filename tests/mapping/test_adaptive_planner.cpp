@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include "palp/mapping/adaptive_planner.hpp"
+#include "palp/mapping/peaks.hpp"
+#include "palp/mapping/scalar_field.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -124,31 +126,35 @@ std::vector<FoundPeak> local_peaks(const Eigen::MatrixXd& map, double step_mm) {
   return peaks;
 }
 
-struct RunResult {
-  int probes = 0;
-  int budget = 0;
+// The map's own peak finder (peaks.hpp) on the posterior mean.
+std::vector<FoundPeak> map_peaks(const Eigen::MatrixXd& map, double step_mm) {
+  FieldGeometry geometry;
+  geometry.nx = static_cast<int>(map.rows());
+  geometry.ny = static_cast<int>(map.cols());
+  geometry.step_mm = step_mm;
+  ScalarField field(geometry);
+  for (int iy = 0; iy < geometry.ny; ++iy) {
+    for (int ix = 0; ix < geometry.nx; ++ix) {
+      field.at(ix, iy) = map(ix, iy);
+    }
+  }
+  std::vector<FoundPeak> out;
+  for (const Peak& p : find_peaks(field)) {
+    out.push_back({p.x_mm, p.y_mm});
+  }
+  return out;
+}
+
+struct Score {
   double max_error_mm = 0.0;
   int missed = 0;
   int false_peaks = 0;
 };
 
-RunResult run_adaptive(const Phantom& phantom, unsigned noise_seed, AdaptivePlannerOptions options = {}) {
-  const CandidateGrid grid{81, 26, 1.0};
-  AdaptivePlanner planner(grid, options);
-  std::mt19937 rng(noise_seed);
-  std::normal_distribution<double> noise(0.0, phantom.noise_n_per_mm);
-  RunResult r;
-  for (int guard = 0; guard < grid.size(); ++guard) {
-    const std::optional<GridIndex> next = planner.next();
-    if (!next) break;
-    EXPECT_FALSE(planner.probed(*next));
-    planner.observe(*next, phantom.stiffness(next->ix * grid.step_mm, next->iy * grid.step_mm) + noise(rng));
-  }
-  r.probes = planner.probes();
-  r.budget = planner.budget();
-  const std::vector<FoundPeak> peaks = local_peaks(planner.posterior_mean_n_per_mm(), grid.step_mm);
+Score score(const std::vector<Bump>& bumps, const std::vector<FoundPeak>& peaks) {
+  Score r;
   std::vector<bool> used(peaks.size(), false);
-  for (const Bump& b : phantom.bumps) {
+  for (const Bump& b : bumps) {
     double best = 1e9;
     std::size_t best_k = peaks.size();
     for (std::size_t k = 0; k < peaks.size(); ++k) {
@@ -169,14 +175,50 @@ RunResult run_adaptive(const Phantom& phantom, unsigned noise_seed, AdaptivePlan
   return r;
 }
 
+struct RunResult {
+  int probes = 0;
+  int budget = 0;
+  double max_error_mm = 0.0;
+  int missed = 0;
+  int false_peaks = 0;
+  Score map_finder;  // the same with peaks.hpp
+};
+
+RunResult run_adaptive(const Phantom& phantom, unsigned noise_seed, AdaptivePlannerOptions options = {}) {
+  const CandidateGrid grid{81, 26, 1.0};
+  AdaptivePlanner planner(grid, options);
+  std::mt19937 rng(noise_seed);
+  std::normal_distribution<double> noise(0.0, phantom.noise_n_per_mm);
+  RunResult r;
+  for (int guard = 0; guard < grid.size(); ++guard) {
+    const std::optional<GridIndex> next = planner.next();
+    if (!next) break;
+    EXPECT_FALSE(planner.probed(*next));
+    planner.observe(*next, phantom.stiffness(next->ix * grid.step_mm, next->iy * grid.step_mm) + noise(rng));
+  }
+  r.probes = planner.probes();
+  r.budget = planner.budget();
+  const Eigen::MatrixXd mean = planner.posterior_mean_n_per_mm();
+  const Score local = score(phantom.bumps, local_peaks(mean, grid.step_mm));
+  r.max_error_mm = local.max_error_mm;
+  r.missed = local.missed;
+  r.false_peaks = local.false_peaks;
+  r.map_finder = score(phantom.bumps, map_peaks(mean, grid.step_mm));
+  return r;
+}
+
 void expect_found(const Phantom& phantom, const RunResult& r) {
   EXPECT_LE(r.probes, r.budget);
   EXPECT_LE(r.probes, 81 * 26 / 4);
   EXPECT_EQ(r.missed, 0);
   EXPECT_LE(r.max_error_mm, 1.0);
   EXPECT_EQ(r.false_peaks, 0);
-  std::printf("  %zu bumps: %d probes, max error %.2f mm, %d missed, %d false\n", phantom.bumps.size(), r.probes,
-              r.max_error_mm, r.missed, r.false_peaks);
+  EXPECT_EQ(r.map_finder.missed, 0);
+  EXPECT_LE(r.map_finder.max_error_mm, 1.0);
+  EXPECT_EQ(r.map_finder.false_peaks, 0);
+  std::printf("  %zu bumps: %d probes, max error %.2f mm, %d missed, %d false; peaks.hpp: %.2f mm, %d missed, %d false\n",
+              phantom.bumps.size(), r.probes, r.max_error_mm, r.missed, r.false_peaks, r.map_finder.max_error_mm,
+              r.map_finder.missed, r.map_finder.false_peaks);
 }
 
 TEST(AdaptivePlanner, FindsThePaperLikeInclusionsWithAQuarterOfTheProbes) {
@@ -198,6 +240,7 @@ TEST(AdaptivePlanner, UniformPhantomGivesNoPeak) {
   const Phantom phantom;  // background and noise only
   const RunResult r = run_adaptive(phantom, 7);
   EXPECT_EQ(r.false_peaks, 0);
+  EXPECT_EQ(r.map_finder.false_peaks, 0);
   EXPECT_LE(r.probes, r.budget);
 }
 
