@@ -1,8 +1,133 @@
+// `palpate sim`: the simulated stage, actuators and load cells on loopback TCP ports.
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <thread>
+
 #include "cli.hpp"
+#include "palp/core/config_error.hpp"
+#include "palp/devices/sim/simulator.hpp"
 
 namespace palp::app {
+namespace {
 
-// Placeholder until the simulator lands.
-void register_sim_command(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+namespace sim = palp::devices::sim;
+
+std::atomic<int> g_sim_signal{0};
+
+extern "C" void sim_request_stop(int signal_number) { g_sim_signal.store(signal_number); }
+
+// Installs SIGINT/SIGTERM handlers for the lifetime of the command, restores them after.
+class SimSignalScope {
+ public:
+  SimSignalScope() {
+    g_sim_signal.store(0);
+    struct sigaction action {};
+    action.sa_handler = sim_request_stop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~SimSignalScope() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SimSignalScope(const SimSignalScope&) = delete;
+  SimSignalScope& operator=(const SimSignalScope&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// "realtime", "instant" or "scaled:F" (F > 0 simulated seconds per wall second).
+sim::ClockConfig parse_clock_flag(const std::string& text) {
+  sim::ClockConfig c;
+  if (text.rfind("scaled:", 0) == 0) {
+    const std::string f = text.substr(7);
+    std::size_t used = 0;
+    double factor = 0;
+    try {
+      factor = std::stod(f, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != f.size() || !(factor > 0) || factor > 1e6) {
+      throw UsageError("--clock: bad factor in '" + text + "' (expected scaled:F with 0 < F <= 1e6)");
+    }
+    c.mode = sim::ClockMode::kScaled;
+    c.factor = factor;
+    return c;
+  }
+  if (text == "realtime") {
+    c.mode = sim::ClockMode::kRealtime;
+    return c;
+  }
+  if (text == "instant") {
+    c.mode = sim::ClockMode::kInstant;
+    return c;
+  }
+  throw UsageError("--clock: '" + text + "' is not realtime, instant or scaled:F");
+}
+
+struct SimFlags {
+  std::string config;
+  std::optional<double> max_seconds;
+  std::optional<std::string> clock;
+};
+
+int run_sim(const SimFlags& f, CommandContext& ctx) {
+  if (f.max_seconds && !(*f.max_seconds >= 0)) throw UsageError("--max-seconds: must be >= 0");
+  std::optional<sim::ClockConfig> clock;
+  if (f.clock) clock = parse_clock_flag(*f.clock);
+  sim::SimulatorConfig config;
+  try {
+    config = sim::simulator_config_from_file(f.config);
+  } catch (const core::ConfigError& e) {
+    throw UsageError("--config " + f.config + ": " + e.what());
+  }
+  if (clock) config.world.clock = *clock;
+
+  SimSignalScope signals;
+  sim::Simulator simulator(config);
+  try {
+    simulator.start_tcp();
+  } catch (const std::runtime_error& e) {
+    ctx.err << "palpate sim: " << e.what() << "\n";
+    return kExitDevice;
+  }
+  for (const char* device : {sim::kStage, sim::kActuators, sim::kLoadCells}) {
+    ctx.out << device << " " << simulator.tcp_uri(device) << std::endl;  // flushed: scripts wait for it
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto limit = f.max_seconds ? std::optional(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                         std::chrono::duration<double>(*f.max_seconds)))
+                                   : std::nullopt;
+  while (g_sim_signal.load() == 0) {
+    if (limit && std::chrono::steady_clock::now() - start >= *limit) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  simulator.stop_tcp();
+  return g_sim_signal.load() == SIGINT ? kExitInterrupted : kExitOk;
+}
+
+}  // namespace
+
+void register_sim_command(CLI::App& app, CommandContext& ctx) {
+  auto flags = std::make_shared<SimFlags>();
+  CLI::App* cmd = app.add_subcommand(
+      "sim", "Run the simulated stage, actuators and load cells on 127.0.0.1 TCP ports (OS-chosen); prints one "
+             "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM or --max-seconds");
+  cmd->add_option("--config", flags->config, "TOML file with a [simulator] table (and [simulator.faults])")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--max-seconds", flags->max_seconds, "stop by itself after this many wall-clock seconds");
+  cmd->add_option("--clock", flags->clock, "realtime | scaled:F | instant (overrides [simulator.clock])");
+  cmd->callback([flags, &ctx] { ctx.exit_code = run_sim(*flags, ctx); });
+}
 
 }  // namespace palp::app
