@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <random>
 
 #include "palp/devices/sim/phantom.hpp"
@@ -73,6 +74,15 @@ TEST(PeaksOnSimulatedPhantom, PaperStripGivesThreeRankedPeaks) {
       expect_three_balls(scan(phantom, noise, seed), phantom, "noise " + std::to_string(noise) + " seed " + std::to_string(seed), 0.3);
     }
   }
+}
+
+TEST(PeaksOnSimulatedPhantom, MapFilesOfThePaperStrip) {
+  const StiffnessMap map = scan(Phantom(paper_strip(1, true)), 0.03, 1);
+  HeatmapOptions options;
+  options.title = map_title("paper phantom (simulated truth + 3 % noise)", "0", "2026-01-01");
+  const MapFiles files = write_map_files(map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
+  const cv::Mat img = cv::imread(files.image.string());
+  EXPECT_EQ(img.size(), heatmap_layout(map.field.geometry, options).image);
 }
 
 TEST(PeaksOnSimulatedPhantom, UniformStripGivesNone) {
