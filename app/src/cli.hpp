@@ -37,7 +37,8 @@ void register_device_commands(CLI::App& app, CommandContext& ctx);  // stage, ro
 void register_sim_command(CLI::App& app, CommandContext& ctx);      // sim
 void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scans, show, export
 void register_scan_run_command(CLI::App& app, CommandContext& ctx);  // scan (and --resume)
-void register_map_commands(CLI::App& app, CommandContext& ctx);     // map, compare
+void register_map_commands(CLI::App& app, CommandContext& ctx);     // map
+void register_compare_command(CLI::App& app, CommandContext& ctx);  // compare (raster vs adaptive)
 
 // Parses argv and runs the chosen subcommand; returns the process exit code.
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
