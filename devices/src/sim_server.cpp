@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <stdexcept>
@@ -84,6 +85,8 @@ struct SimTcpServers::Impl {
   std::atomic<Duration::rep> next_event{Duration::max().count()};
   std::atomic<bool> pump_posted{false};
   std::atomic<std::size_t> open_count{0};
+  std::mutex stop_mutex;
+  std::condition_variable stop_cv;
 
   void accept(Server& s) {
     s.acceptor.async_accept([this, &s](const boost::system::error_code& ec, tcp::socket socket) {
@@ -140,6 +143,13 @@ struct SimTcpServers::Impl {
     Duration last_posted = Duration::min();
     while (!stopping) {
       const Duration next{next_event.load()};
+      if (next == Duration::max() && clock->mode() == ClockMode::kInstant) {
+        // Nothing scheduled: do not wake on every jump of the instant clock (one per
+        // finished move); look again shortly for a new connection's events.
+        std::unique_lock lock(stop_mutex);
+        stop_cv.wait_for(lock, std::chrono::milliseconds(2), [this] { return stopping.load(); });
+        continue;
+      }
       if (next == last_posted && clock->now() >= next) {
         // The pump has not moved the event yet: do not spin.
         clock->wait_until(clock->now() + std::chrono::hours(24), std::chrono::milliseconds(1));
@@ -315,7 +325,11 @@ SimTcpServers::~SimTcpServers() { stop(); }
 
 void SimTcpServers::stop() {
   if (!running_.exchange(false)) return;
-  impl_->stopping = true;
+  {
+    std::lock_guard lock(impl_->stop_mutex);
+    impl_->stopping = true;
+  }
+  impl_->stop_cv.notify_all();
   impl_->clock->interrupt_waiters();
   if (impl_->ticker.joinable()) impl_->ticker.join();
   asio::post(impl_->io, [impl = impl_.get()] { impl->close_all(); });
