@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 
+#include "palp/mapping/opencv.hpp"
+
 #include "palp/core/config_error.hpp"
 
 namespace palp::mapping {
@@ -134,6 +136,7 @@ void PeakOptions::validate() const {
   auto check = [](double v, const char* key) {
     if (!std::isfinite(v) || v < 0.0) throw core::ConfigError(key, "must be finite and >= 0, got " + std::to_string(v));
   };
+  check(smoothing_mm, "smoothing_mm");
   check(background_k_mad, "background_k_mad");
   check(min_prominence_k_mad, "min_prominence_k_mad");
   check(min_prominence_fraction, "min_prominence_fraction");
@@ -153,8 +156,21 @@ Background estimate_background(const ScalarField& map, double k_mad) {
   return bg;
 }
 
-std::vector<Peak> find_peaks(const ScalarField& map, const PeakOptions& options) {
+ScalarField smoothed(const ScalarField& map, double sigma_mm) {
+  ScalarField out = map;
+  if (sigma_mm <= 0.0) return out;
+  const FieldGeometry& g = map.geometry;
+  const double sigma_px = sigma_mm / g.step_mm;
+  const cv::Mat src(g.ny, g.nx, CV_64F, const_cast<double*>(map.values.data()));
+  cv::Mat dst(g.ny, g.nx, CV_64F, out.values.data());
+  cv::GaussianBlur(src, dst, cv::Size(0, 0), sigma_px, sigma_px, cv::BORDER_REPLICATE);
+  return out;
+}
+
+std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& options) {
   options.validate();
+  check_map(measured);
+  const ScalarField map = smoothed(measured, options.smoothing_mm);
   const Background bg = estimate_background(map, options.background_k_mad);
   const FieldGeometry& g = map.geometry;
   const std::vector<double>& v = map.values;
@@ -236,7 +252,9 @@ std::vector<Peak> find_peaks(const ScalarField& map, const PeakOptions& options)
     Peak p;
     p.x_mm = g.x_mm(ix) + at.x * g.step_mm;
     p.y_mm = g.y_mm(iy) + at.y * g.step_mm;
-    p.stiffness_n_per_mm = height;
+    const int lx = std::clamp(static_cast<int>(std::lround((p.x_mm - g.x0_mm) / g.step_mm)), 0, g.nx - 1);
+    const int ly = std::clamp(static_cast<int>(std::lround((p.y_mm - g.y0_mm) / g.step_mm)), 0, g.ny - 1);
+    p.stiffness_n_per_mm = measured.at(lx, ly);
     p.prominence_n_per_mm = prom;
     collect_region(map, m, height - 0.5 * prom, region, seen);
     p.area_mm2 = static_cast<double>(region.size()) * sample_area_mm2;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/bicubic_spline.hpp"
@@ -33,9 +34,16 @@ TEST(Peaks, FindsThreeBumpsWithLocationAndSizeOrder) {
       }
       ASSERT_NE(nearest, nullptr);
       EXPECT_LT(best, 0.2) << "bump at " << b.x_mm << ", " << b.y_mm << " seed " << seed;
-      // Half-height region of a Gaussian: the FWHM circle, diameter 2 sqrt(2 ln 2) sigma.
-      EXPECT_NEAR(nearest->diameter_mm, 2.0 * std::sqrt(2.0 * std::log(2.0)) * b.sigma_mm, 0.1 * 2.355 * b.sigma_mm);
-      EXPECT_NEAR(nearest->prominence_n_per_mm, b.amplitude_n_per_mm, 0.15 * b.amplitude_n_per_mm);
+      // Detection smooths by a Gaussian of s = 1 mm: the bump becomes a Gaussian of variance
+      // sigma^2 + s^2 and height A sigma^2 / (sigma^2 + s^2). Its half-height region is the FWHM
+      // circle, diameter 2 sqrt(2 ln 2) sqrt(sigma^2 + s^2).
+      const double s2 = std::pow(PeakOptions{}.smoothing_mm, 2);
+      const double width = std::sqrt(b.sigma_mm * b.sigma_mm + s2);
+      EXPECT_NEAR(nearest->diameter_mm, 2.0 * std::sqrt(2.0 * std::log(2.0)) * width, 0.1 * 2.355 * width);
+      const double height = b.amplitude_n_per_mm * b.sigma_mm * b.sigma_mm / (width * width);
+      EXPECT_NEAR(nearest->prominence_n_per_mm, height, 0.15 * height);
+      // The stiffness is the unsmoothed map's: background plus (nearly) the full amplitude.
+      EXPECT_NEAR(nearest->stiffness_n_per_mm, 0.2 + b.amplitude_n_per_mm, 0.1);
       EXPECT_NEAR(nearest->area_mm2, std::numbers::pi * std::pow(0.5 * nearest->diameter_mm, 2), 1e-9);
     }
     // Ranked by width: sort the peaks by x (bumps are placed left to right in growing width).
@@ -88,6 +96,26 @@ TEST(Peaks, NoiseAloneGivesNoPeak) {
   }
 }
 
+TEST(Peaks, RoughInclusionIsOnePeakAtTheDetectionScale) {
+  // An inclusion whose top is as rough as the probe spacing (every grid point +-25 % of the
+  // bump's height): one peak at the default detection scale, many without smoothing.
+  FieldRecipe r = three_bumps(3);
+  r.bumps = {{40.0, 12.0, 0.4, 3.0}};
+  ScalarField f = make_field(r);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  for (int iy = 0; iy < f.geometry.ny; ++iy) {
+    for (int ix = 0; ix < f.geometry.nx; ++ix) {
+      if (std::hypot(ix - 40.0, iy - 12.0) < 5.0) f.at(ix, iy) += u(rng);
+    }
+  }
+  const ScalarField map = upsample_bicubic(f, 0.1);
+  const std::vector<Peak> peaks = find_peaks(map);
+  ASSERT_EQ(peaks.size(), 1u);
+  EXPECT_LT(std::hypot(peaks[0].x_mm - 40.0, peaks[0].y_mm - 12.0), 0.5);
+  EXPECT_GT(find_peaks(map, PeakOptions{.smoothing_mm = 0.0}).size(), 1u);
+}
+
 TEST(Peaks, ConstantFieldGivesNoPeak) {
   const ScalarField flat(FieldGeometry{50, 20, 0.0, 0.0, 0.1}, 0.25);
   EXPECT_TRUE(find_peaks(flat).empty());
@@ -115,7 +143,7 @@ TEST(Peaks, ProminenceOfAShoulderIsMeasuredFromItsSaddle) {
   r.noise_fraction = 0.0;
   r.texture_fraction = 0.0;
   r.bumps = {{30.0, 12.0, 1.0, 3.0}, {38.0, 12.0, 0.4, 1.5}};
-  const std::vector<Peak> all = find_peaks(interpolated(r), PeakOptions{.min_prominence_fraction = 0.0, .min_prominence_n_per_mm = 0.05});
+  const std::vector<Peak> all = find_peaks(interpolated(r), PeakOptions{.smoothing_mm = 0.0, .min_prominence_fraction = 0.0, .min_prominence_n_per_mm = 0.05});
   ASSERT_EQ(all.size(), 2u);
   EXPECT_NEAR(all[0].x_mm, 30.0, 0.2);
   EXPECT_NEAR(all[0].prominence_n_per_mm, 1.0, 0.05);
@@ -146,6 +174,7 @@ TEST(Peaks, BackgroundIsRobustToInclusions) {
 
 TEST(Peaks, RejectsBadOptionsAndMaps) {
   const ScalarField f = interpolated(three_bumps());
+  EXPECT_THROW((void)find_peaks(f, PeakOptions{.smoothing_mm = -1.0}), core::ConfigError);
   EXPECT_THROW((void)find_peaks(f, PeakOptions{.background_k_mad = -1.0}), core::ConfigError);
   EXPECT_THROW((void)find_peaks(f, PeakOptions{.min_prominence_fraction = std::nan("")}), core::ConfigError);
   ScalarField bad = f;

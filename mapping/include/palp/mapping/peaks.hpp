@@ -1,6 +1,10 @@
 #pragma once
 // Stiffness peaks (candidate inclusions) of an interpolated map.
 //
+// Everything below is measured on the map smoothed at PeakOptions::smoothing_mm (which widens a
+// bump of width s to sqrt(s^2 + smoothing^2) and lowers it accordingly); the reported stiffness is
+// the unsmoothed map's value at the peak's location.
+//
 // Background: the median of the map, with a robust spread sigma = 1.4826 * MAD (the median
 // absolute deviation, scaled to a standard deviation for Gaussian noise). A peak is a local maximum
 // (8-neighbourhood) above median + k_mad * sigma whose prominence passes every threshold below.
@@ -24,6 +28,11 @@
 namespace palp::mapping {
 
 struct PeakOptions {
+  // Detection scale: peaks are sought in the map smoothed by a Gaussian of this standard
+  // deviation (0: none). Probed maps are rough on the scale of the probe spacing (contact depth
+  // quantisation, sensor noise, roughest over the stiff inclusions), and each bump of that
+  // roughness would otherwise be a peak of its own.
+  double smoothing_mm = 1.0;
   // Peaks must rise above median + background_k_mad * sigma_mad.
   double background_k_mad = 5.0;
   // Prominence thresholds, all must hold. Pure noise on a ~2000-point grid peaks near 4 sigma, so
