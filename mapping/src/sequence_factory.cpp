@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "palp/core/config_error.hpp"
+#include "palp/mapping/adaptive_sequence.hpp"
 
 namespace palp::mapping {
 
@@ -15,8 +15,7 @@ std::unique_ptr<ProbeSequence> make_probe_sequence(const ScanConfig& config, con
       return std::make_unique<FixedOrderSequence>(std::move(order));
     }
     case Strategy::kAdaptive:
-      // Wired up by the adaptive strategy (issue 6).
-      throw core::ConfigError("scan.strategy", "\"adaptive\" is not available yet");
+      return make_adaptive_sequence(config);
   }
   throw std::logic_error("unknown strategy");
 }

@@ -1,0 +1,23 @@
+#pragma once
+// The peaks of a stored scan's map, behind a narrow header: planner.hpp and stiffness_grid.hpp
+// both define palp::mapping::GridPoint, so compare.cpp (which needs the planner) must not see
+// the map headers.
+
+#include <span>
+#include <vector>
+
+#include "palp/mapping/peaks.hpp"
+#include "palp/mapping/probe_sequence.hpp"
+#include "palp/mapping/scan_config.hpp"
+#include "palp/storage/records.hpp"
+
+namespace palp::mapping::detail {
+
+// build_scan_maps(config, samples).stiffness.peaks (adaptive_map.hpp); for an adaptive scan whose
+// strategy object is still at hand (`live`, the sequence that ran it), its posterior is used
+// directly instead of replaying the samples (the same result, since the planner is
+// deterministic, at half the cost).
+[[nodiscard]] std::vector<Peak> scan_map_peaks(const ScanConfig& config, std::span<const storage::SampleRecord> samples,
+                                               ProbeSequence* live = nullptr);
+
+}  // namespace palp::mapping::detail
