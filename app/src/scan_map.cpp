@@ -3,9 +3,11 @@
 #include <cmath>
 #include <ostream>
 #include <stdexcept>
+#include <string_view>
 
 #include <fmt/format.h>
 
+#include "palp/mapping/adaptive_map.hpp"
 #include "palp/mapping/colormap.hpp"
 #include "palp/mapping/scan_config.hpp"
 #include "palp/mapping/stiffness_map.hpp"
@@ -20,26 +22,19 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
   const mapping::ScanConfig config = mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
-  mapping::FieldGeometry geometry;
-  geometry.nx = config.region.nx();
-  geometry.ny = config.region.ny();
-  geometry.x0_mm = config.region.origin_mm[0];
-  geometry.y0_mm = config.region.origin_mm[1];
-  geometry.step_mm = config.region.step_mm;
-
-  std::vector<mapping::GridRecord> records;
-  records.reserve(samples.size());
-  for (const auto& s : samples) {
-    records.push_back({s.ix, s.iy, s.stiffness_n_per_mm, s.flags != 0 || !std::isfinite(s.stiffness_n_per_mm)});
-  }
   mapping::MapOptions map_options;
   map_options.resolution_mm = request.resolution_mm;
-  const mapping::StiffnessMap map =
-      mapping::build_stiffness_map(mapping::StiffnessGrid::from_records(geometry, records), map_options);
+  // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior
+  // mean on the same grid (model output everywhere, nothing masked), rebuilt by replaying the
+  // samples in probe order, plus the posterior std image below (adaptive_map.hpp).
+  mapping::ScanMaps maps = mapping::build_scan_maps(config, samples, map_options);
+  const mapping::StiffnessMap& map = maps.stiffness;
 
   mapping::HeatmapOptions heatmap;
   heatmap.colormap = mapping::parse_colormap(request.colormap);
   heatmap.title = mapping::map_title(scan->sample_name, std::to_string(scan->id), scan->started_at.substr(0, 10));
+  const std::string title_tail = heatmap.title.substr(std::string_view("Stiffness map").size());
+  if (maps.posterior) heatmap.title = "Stiffness map (posterior mean)" + title_tail;
   std::filesystem::path image = request.image;
   if (image.empty()) {
     image = request.default_directory / fmt::format("scan_{}.png", scan->id);
@@ -71,11 +66,33 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   report.image = files.image;
   report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
   report.peaks = mapping::peaks_json(map.peaks);
+
+  if (maps.posterior) {
+    mapping::HeatmapOptions std_heatmap = heatmap;
+    std_heatmap.title = "Posterior std" + title_tail;
+    std::filesystem::path std_image = files.image;
+    std_image.replace_extension();
+    std_image += "_std.png";
+    const mapping::PosteriorStdFiles std_files =
+        mapping::write_posterior_std_files(*maps.posterior, std_image, request.resolution_mm, std_heatmap);
+    storage::MapRecord std_record;
+    std_record.scan_id = scan->id;
+    std_record.kind = "posterior_std";
+    std_record.resolution_mm = request.resolution_mm;
+    std_record.image_path = std_files.image.string();
+    std_record.grid_csv_path = std_files.field_csv.string();
+    std_record.grid_raw_path = std_files.field_raw.string();
+    report.posterior_std_map_id = repository.store_map(std_record, {});
+    report.posterior_std_image = std_files.image;
+    report.data_files.insert(report.data_files.end(),
+                             {std_files.field_csv, std_files.field_raw, std_files.field_raw_header});
+  }
   return report;
 }
 
 void print_map_report(const MapReport& report, std::ostream& out) {
   out << "map " << report.image.string() << "\n";
+  if (!report.posterior_std_image.empty()) out << "posterior std " << report.posterior_std_image.string() << "\n";
   if (report.peaks.empty()) {
     out << "no peaks above the background\n";
     return;

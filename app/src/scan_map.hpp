@@ -27,6 +27,9 @@ struct MapReport {
   std::filesystem::path image;
   std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
   nlohmann::json peaks = nlohmann::json::array();  // strongest first, see peaks_json
+  // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
+  std::int64_t posterior_std_map_id = 0;
+  std::filesystem::path posterior_std_image;
 };
 
 // Builds the map from the scan's samples, writes the image and grid files, stores the map

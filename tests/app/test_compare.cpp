@@ -1,0 +1,117 @@
+// `palpate compare`: raster against adaptive on one simulated phantom, as a table and as JSON;
+// bad input exits 2 naming the key, with nothing on stdout.
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_cli_scan_support.hpp"
+
+namespace palp::app {
+namespace {
+
+using testing::run_cli;
+using testing::ScratchDir;
+using testing::slurp;
+
+const std::string kFixtures = PALP_FIXTURES_DIR;
+const std::string kSmall = kFixtures + "/adaptive_small_phantom.toml";
+
+TEST(CompareCommand, JsonHasBothStrategiesWithTheAgreedKeys) {
+  const auto r = run_cli({"compare", "--config", kSmall, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);  // one object, nothing else on stdout
+  for (const char* strategy : {"raster", "adaptive"}) {
+    ASSERT_TRUE(j.contains(strategy)) << r.out;
+    const auto& s = j.at(strategy);
+    for (const char* key : {"probes", "duration_s", "peaks_found", "max_error_mm", "false_peaks", "missed"}) {
+      EXPECT_TRUE(s.contains(key)) << strategy << " lacks " << key;
+    }
+    EXPECT_EQ(s.at("balls").get<int>(), 2);
+    EXPECT_EQ(s.at("errors_mm").size(), 2u);
+    EXPECT_EQ(s.at("peaks").size(), s.at("peaks_found").get<std::size_t>());
+  }
+  const auto& raster = j.at("raster");
+  const auto& adaptive = j.at("adaptive");
+  EXPECT_EQ(raster.at("probes").get<int>(), 31 * 13);
+  EXPECT_LE(4 * adaptive.at("probes").get<int>(), raster.at("probes").get<int>());
+  EXPECT_GT(adaptive.at("probes").get<int>(), 0);
+  // Simulated physical time: the raster takes minutes on a real rig, the adaptive scan a fraction.
+  EXPECT_GT(raster.at("duration_s").get<double>(), 60.0);
+  EXPECT_LT(adaptive.at("duration_s").get<double>(), 0.5 * raster.at("duration_s").get<double>());
+  for (const auto* s : {&raster, &adaptive}) {
+    EXPECT_EQ(s->at("missed").get<int>(), 0);
+    EXPECT_EQ(s->at("false_peaks").get<int>(), 0);
+    EXPECT_EQ(s->at("peaks_found").get<int>(), 2);
+    EXPECT_LE(s->at("max_error_mm").get<double>(), 1.0);
+  }
+}
+
+TEST(CompareCommand, TablePrintsBothStrategiesAndEveryBall) {
+  ScratchDir dir;
+  const std::string db = dir.file("kept.db");
+  const auto r = run_cli({"compare", "--config", kSmall, "--db", db});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("strategy"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nraster "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nadaptive "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("% of the probes"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n1 "), std::string::npos) << r.out;  // ball rows
+  EXPECT_NE(r.out.find("\n2 "), std::string::npos) << r.out;
+  // --db keeps both scans, complete, each with its own strategy.
+  const auto scans = run_cli({"scans", "--db", db, "--json"});
+  ASSERT_EQ(scans.code, 0) << scans.err;
+  EXPECT_NE(scans.out.find("raster"), std::string::npos) << scans.out;
+  EXPECT_NE(scans.out.find("adaptive"), std::string::npos) << scans.out;
+}
+
+TEST(CompareCommand, BadInputExitsTwoNamingTheProblem) {
+  ScratchDir dir;
+  {
+    const auto r = run_cli({"compare"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty());
+  }
+  {
+    const std::string bad = dir.file("bad_adaptive.toml");
+    std::ofstream(bad) << slurp(kSmall) << "\nthreshold = 3\n";  // lands in [adaptive]
+    const auto r = run_cli({"compare", "--config", bad});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("adaptive.threshold"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  {
+    const std::string tcp = dir.file("tcp.toml");
+    std::ofstream(tcp) << R"([devices]
+stage = "tcp://127.0.0.1:1"
+actuators = "tcp://127.0.0.1:2"
+loadcells = "tcp://127.0.0.1:3"
+
+[simulator]
+seed = 1
+
+[region]
+origin_mm = [60, 15]
+size_mm = [10, 5]
+safe_z_mm = 15
+)";
+    const auto r = run_cli({"compare", "--config", tcp});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("devices"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+}
+
+TEST(CompareCommand, HelpNamesTheFlags) {
+  const auto r = run_cli({"compare", "--help"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("--config"), std::string::npos);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace palp::app
