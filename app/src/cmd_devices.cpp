@@ -1,8 +1,12 @@
 // `palpate stage ...` and `palpate robot ...`: talk to the XYZ stage and to the robot
 // (actuation unit + load-cell board) directly. Units at this edge: mm, mm/min, degrees,
-// grams-force. Device failures: one line naming the device and the cause, exit 3.
+// grams-force. Device failures: one line naming the device and the cause, exit 3. A target
+// outside the travel the controller reports is refused before anything is sent (kLimit):
+// the device is fine and the request is wrong, so that is a usage error, exit 2.
+// `sim` URIs get a simulator of the paper's rig inside this one process (BuiltInSimulator).
 
 #include <array>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -15,7 +19,9 @@
 #include "cli.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/robot_parameters.hpp"
+#include "palp/core/config_error.hpp"
 #include "palp/devices/robot.hpp"
+#include "palp/devices/sim/simulator.hpp"
 #include "palp/devices/stage.hpp"
 #include "palp/devices/transport_factory.hpp"
 
@@ -25,30 +31,92 @@ namespace {
 using devices::DeviceError;
 using nlohmann::json;
 
-int device_failure(CommandContext& ctx, const DeviceError& e) {
+constexpr const char* kExitCodesFooter =
+    "Exit status: 0 done; 2 bad arguments, or a target outside the travel the controller reports (refused "
+    "before anything is sent: the device is fine, the request is not); 3 device failure (unreachable, refused, "
+    "timeout, error:N, alarm), one line naming the device and the cause.\n"
+    "URI 'sim': a simulator of the paper's rig (the world of fixtures/sim_world.toml, instant clock) built into this "
+    "one command; its state is NOT kept between commands. For a simulator that persists, run 'palpate sim' and "
+    "pass the tcp:// URIs it prints.\n";
+
+// `hint` names the flags that set the refused request (for kLimit).
+int device_failure(CommandContext& ctx, const DeviceError& e, const char* hint = nullptr) {
+  if (e.kind == devices::DeviceErrorKind::kLimit) {
+    ctx.err << "palpate: " << e.describe() << (hint ? fmt::format(" (refused before sending; check {})", hint) : "")
+            << "\n";
+    return kExitUsage;
+  }
   ctx.err << "palpate: " << e.describe() << "\n";
   return kExitDevice;
 }
+
+devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text) {
+  try {
+    return devices::parse_device_uri(text);
+  } catch (const core::ConfigError& e) {
+    throw UsageError(fmt::format("{} {}: {}", flag, text, e.reason()));
+  }
+}
+
+// For the lifetime of one command: if a device URI is `sim` and no simulator backend is
+// installed yet (an embedding program or test may have installed its own), runs the
+// paper's world in-process on an instant clock and installs it as the `sim` backend.
+// Declare it before the devices: their transports must close before it goes.
+class BuiltInSimulator {
+ public:
+  BuiltInSimulator(CommandContext& ctx, std::initializer_list<const devices::DeviceUri*> uris) {
+    bool wants_sim = false;
+    for (const auto* u : uris) wants_sim = wants_sim || u->scheme == devices::DeviceUri::Scheme::kSim;
+    if (!wants_sim || devices::has_sim_backend()) return;
+    devices::sim::SimulatorConfig config;
+    config.world = devices::sim::paper_world_config();
+    config.world.clock.mode = devices::sim::ClockMode::kInstant;  // moves and readings need no waiting
+    simulator_ = std::make_unique<devices::sim::Simulator>(config);
+    simulator_->install_sim_backend();
+    ctx.err << "palpate: using the built-in simulator (paper world, instant clock); its state is not kept "
+               "between commands\n";
+  }
+  BuiltInSimulator(const BuiltInSimulator&) = delete;
+  BuiltInSimulator& operator=(const BuiltInSimulator&) = delete;
+
+ private:
+  std::unique_ptr<devices::sim::Simulator> simulator_;
+};
 
 // ---------------------------------------------------------------------------- stage
 
 struct StageFlags {
   std::string uri;
   bool json = false;
-  std::string boot_alarm = "unlock";
+  std::optional<std::string> boot_alarm;  // default per command: "report" for status, else "unlock"
   std::string sync = "dwell";
   std::optional<double> x, y, z;
   bool relative = false;
   double feed_mm_per_min = 600.0;
 };
 
-void add_stage_common(CLI::App& cmd, StageFlags& f) {
-  cmd.add_option("--stage", f.uri, "stage URI: tcp://HOST:PORT, serial:///dev/ttyUSB0?baud=115200, or sim")
-      ->required();
+constexpr const char* kStageUriHelp =
+    "stage URI: tcp://HOST:PORT, serial:///dev/ttyUSB0?baud=115200, or sim (built-in simulator, state not kept "
+    "between commands)";
+
+void add_stage_uri(CLI::App& cmd, StageFlags& f) {
+  cmd.add_option("--stage", f.uri, kStageUriHelp)->required();
   cmd.add_flag("--json", f.json, "print one JSON object");
-  cmd.add_option("--boot-alarm", f.boot_alarm, "if the controller boots in alarm: unlock, home or refuse")
-      ->check(CLI::IsMember({"unlock", "home", "refuse"}))
-      ->capture_default_str();
+  cmd.footer(kExitCodesFooter);
+}
+
+void add_stage_common(CLI::App& cmd, StageFlags& f, bool status_command) {
+  add_stage_uri(cmd, f);
+  if (status_command) {
+    cmd.add_option("--boot-alarm", f.boot_alarm,
+                   "if the controller is locked in alarm: report (default: print state Alarm, position_lost true, "
+                   "change nothing), unlock, home, or refuse (exit 3)")
+        ->check(CLI::IsMember({"report", "unlock", "home", "refuse"}));
+  } else {
+    cmd.add_option("--boot-alarm", f.boot_alarm,
+                   "if the controller is locked in alarm: unlock (default), home or refuse (exit 3)")
+        ->check(CLI::IsMember({"unlock", "home", "refuse"}));
+  }
   cmd.add_option("--sync", f.sync, "wait for motion by dwell (G4 P0) or poll (status at 5 Hz)")
       ->check(CLI::IsMember({"dwell", "poll"}))
       ->capture_default_str();
@@ -61,9 +129,9 @@ void add_axes(CLI::App& cmd, StageFlags& f, const char* what) {
   cmd.add_option("--feed", f.feed_mm_per_min, "feed rate (mm/min)")->capture_default_str();
 }
 
-devices::StageOptions stage_options(const StageFlags& f) {
+devices::StageOptions stage_options(const StageFlags& f, const std::string& boot_alarm) {
   devices::StageOptions o;
-  o.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
+  o.grbl.boot_alarm = devices::parse_boot_alarm_policy(boot_alarm);
   o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
   o.default_feed_mm_per_min = f.feed_mm_per_min;
   return o;
@@ -79,13 +147,17 @@ devices::AxisTargets targets_of(const StageFlags& f, const char* command) {
   return t;
 }
 
+// After a reset GRBL does not repeat the alarm code; a controller still locked in alarm
+// (stopped while moving, hard limit, homing required) has no trusted position until homed
+// or unlocked, so that is reported as position lost too.
 void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, const devices::GrblSnapshot& s,
                         bool as_json) {
   const auto& m = s.mpos_mm;
+  const bool lost = grbl.position_lost() || s.status.state == devices::GrblState::kAlarm;
   if (as_json) {
     json j{{"state", devices::to_string(s.status.state)},
            {"mpos_mm", {m[0], m[1], m[2]}},
-           {"position_lost", grbl.position_lost()},
+           {"position_lost", lost},
            {"banner", grbl.banner()}};
     if (s.status.substate >= 0) j["substate"] = s.status.substate;
     if (grbl.last_wco_mm()) {
@@ -97,28 +169,40 @@ void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, cons
     ctx.out << j.dump() << "\n";
   } else {
     ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::to_string(s.status.state), m[0], m[1], m[2],
-                           grbl.position_lost() ? " (position lost)" : "");
+                           lost ? " (position lost: home or unlock)" : "");
   }
 }
 
-// Opens and connects the stage; on failure reports it and returns null.
-std::unique_ptr<devices::Stage> connect_stage(CommandContext& ctx, const StageFlags& f) {
-  auto stage = devices::open_stage(f.uri, stage_options(f));
-  if (!stage) {
-    ctx.exit_code = device_failure(ctx, stage.error());
-    return nullptr;
-  }
-  return std::move(*stage);
-}
-
-// Runs an action on a connected stage, then prints its status.
+// Opens the stage and connects. `action` runs on the connected controller (null for a
+// plain status); then the status is printed.
 template <typename Action>
-void with_stage(CommandContext& ctx, const StageFlags& f, Action action) {
-  auto stage = connect_stage(ctx, f);
-  if (!stage) return;
-  auto& grbl = stage->controller();
+void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_boot_alarm, const char* hint,
+                Action action) {
+  const auto uri = parse_uri_flag("--stage", f.uri);
+  const std::string policy = f.boot_alarm.value_or(default_boot_alarm);
+  const bool report_alarm = policy == "report";
+  BuiltInSimulator sim(ctx, {&uri});
+  devices::TransportOptions topts;
+  topts.device = "stage";
+  auto transport = devices::open_transport(uri, topts);
+  if (!transport) {
+    ctx.exit_code = device_failure(ctx, transport.error());
+    return;
+  }
+  devices::Stage stage(std::move(*transport), devices::clock_for(uri), stage_options(f, report_alarm ? "refuse" : policy));
+  auto& grbl = stage.controller();
+  if (auto c = stage.connect(); !c) {
+    // "report": the refused boot alarm is the answer, from the status connect() just read.
+    if (report_alarm && c.error().kind == devices::DeviceErrorKind::kAlarm && grbl.last_snapshot()) {
+      print_stage_status(ctx, grbl, *grbl.last_snapshot(), f.json);
+      ctx.exit_code = kExitOk;
+      return;
+    }
+    ctx.exit_code = device_failure(ctx, c.error());
+    return;
+  }
   if (auto s = action(grbl); !s) {
-    ctx.exit_code = device_failure(ctx, s.error());
+    ctx.exit_code = device_failure(ctx, s.error(), hint);
     return;
   }
   auto st = grbl.status();
@@ -134,46 +218,61 @@ void register_stage(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<StageFlags>();
   auto* stage = app.add_subcommand("stage", "XYZ stage (GRBL 1.1): status, move, home, unlock, jog, stop");
   stage->require_subcommand(1);
+  stage->footer(kExitCodesFooter);
+  constexpr const char* kAxesHint = "--x/--y/--z";
 
-  auto* status = stage->add_subcommand("status", "print the machine state and position (MPos, mm)");
-  add_stage_common(*status, *flags);
-  status->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController&) { return devices::ok(); }); });
+  auto* status = stage->add_subcommand(
+      "status", "print the machine state and position (MPos, mm); note that connecting soft-resets the controller");
+  add_stage_common(*status, *flags, true);
+  status->callback([&ctx, flags] {
+    with_stage(ctx, *flags, "report", nullptr, [](devices::GrblController&) { return devices::ok(); });
+  });
 
-  auto* move = stage->add_subcommand("move", "move (absolute machine coordinates, or --relative) and wait until done");
-  add_stage_common(*move, *flags);
+  auto* move = stage->add_subcommand(
+      "move", "move (absolute machine coordinates, or --relative) and wait until done; a target outside the "
+              "controller's travel is refused before sending (exit 2)");
+  add_stage_common(*move, *flags, false);
   add_axes(*move, *flags, "target");
   move->add_flag("--relative", flags->relative, "--x/--y/--z are distances from the current position");
   move->callback([&ctx, flags] {
     const auto t = targets_of(*flags, "move");
-    with_stage(ctx, *flags, [&](devices::GrblController& g) {
+    with_stage(ctx, *flags, "unlock", kAxesHint, [&](devices::GrblController& g) {
       return flags->relative ? g.move_by(t, flags->feed_mm_per_min) : g.move_to(t, flags->feed_mm_per_min);
     });
   });
 
-  auto* home = stage->add_subcommand("home", "run the homing cycle ($H)");
-  add_stage_common(*home, *flags);
-  home->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController& g) { return g.home(); }); });
+  auto* home = stage->add_subcommand("home", "run the homing cycle ($H; needs homing enabled, $22=1)");
+  add_stage_common(*home, *flags, false);
+  home->callback([&ctx, flags] {
+    with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.home(); });
+  });
 
-  auto* unlock = stage->add_subcommand("unlock", "leave the alarm state ($X)");
-  add_stage_common(*unlock, *flags);
-  unlock->callback([&ctx, flags] { with_stage(ctx, *flags, [](devices::GrblController& g) { return g.unlock(); }); });
+  auto* unlock = stage->add_subcommand("unlock", "leave the alarm state ($X); the position is then trusted as is");
+  add_stage_common(*unlock, *flags, false);
+  unlock->callback([&ctx, flags] {
+    with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.unlock(); });
+  });
 
-  auto* jog = stage->add_subcommand("jog", "jog by --x/--y/--z mm ($J=), returns when the jog is accepted");
-  add_stage_common(*jog, *flags);
+  auto* jog = stage->add_subcommand(
+      "jog", "jog by --x/--y/--z mm ($J=), returns when the jog is accepted (it keeps running; 'stage stop' ends it)");
+  add_stage_common(*jog, *flags, false);
   add_axes(*jog, *flags, "distance");
   jog->callback([&ctx, flags] {
     const auto t = targets_of(*flags, "jog");
-    with_stage(ctx, *flags, [&](devices::GrblController& g) { return g.jog(t, flags->feed_mm_per_min); });
+    with_stage(ctx, *flags, "unlock", kAxesHint,
+               [&](devices::GrblController& g) { return g.jog(t, flags->feed_mm_per_min); });
   });
 
-  auto* stop = stage->add_subcommand("stop", "emergency stop: soft reset now (the position is lost until homed)");
-  stop->add_option("--stage", flags->uri, "stage URI")->required();
-  stop->add_flag("--json", flags->json, "print one JSON object");
+  auto* stop = stage->add_subcommand(
+      "stop", "emergency stop: soft reset now; stopped while moving, the controller stays locked in alarm and a "
+              "following status reports the position lost until homed (or unlocked)");
+  add_stage_uri(*stop, *flags);
   stop->callback([&ctx, flags] {
     // No connect (it would reset and read settings first): open and reset at once.
+    const auto uri = parse_uri_flag("--stage", flags->uri);
+    BuiltInSimulator sim(ctx, {&uri});
     devices::TransportOptions topts;
     topts.device = "stage";
-    const auto uri = devices::parse_device_uri(flags->uri);
     auto t = devices::open_transport(uri, topts);
     if (!t) {
       ctx.exit_code = device_failure(ctx, t.error());
@@ -213,8 +312,12 @@ struct RobotFlags {
 };
 
 void add_robot_common(CLI::App& cmd, RobotFlags& f) {
-  cmd.add_option("--actuators", f.actuators_uri, "actuation unit URI (GRBL: X,Y,Z = backbones 1,2,3)")->required();
-  cmd.add_option("--loadcells", f.loadcells_uri, "load-cell board URI")->required();
+  cmd.add_option("--actuators", f.actuators_uri,
+                 "actuation unit URI (GRBL: X,Y,Z = backbones 1,2,3): tcp://, serial:// or sim (built-in "
+                 "simulator, state not kept between commands)")
+      ->required();
+  cmd.add_option("--loadcells", f.loadcells_uri, "load-cell board URI: tcp://, serial:// or sim")->required();
+  cmd.footer(kExitCodesFooter);
   cmd.add_flag("--json", f.json, "print one JSON object");
   cmd.add_option("--boot-alarm", f.boot_alarm, "if the actuators boot in alarm: unlock, home or refuse")
       ->check(CLI::IsMember({"unlock", "home", "refuse"}))
@@ -227,23 +330,37 @@ void add_robot_common(CLI::App& cmd, RobotFlags& f) {
   cmd.add_option("--gains", f.gains_g_per_count, "load-cell gains, g/count (3 values)")->expected(3)->delimiter(',');
 }
 
-std::unique_ptr<devices::Robot> connect_robot(CommandContext& ctx, const RobotFlags& f) {
+// The robot and, for `sim` URIs, the simulator it talks to (declared first: destroyed last).
+struct ConnectedRobot {
+  std::unique_ptr<BuiltInSimulator> sim;
+  std::unique_ptr<devices::Robot> robot;
+  devices::Robot* operator->() const { return robot.get(); }
+  explicit operator bool() const { return robot != nullptr; }
+};
+
+ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   core::RobotParameters params = core::table_ii_parameters();
   params.length_m = core::mm_to_m(f.length_mm);
   params.kappa = f.kappa;
   params.theta_c_rad = core::deg_to_rad(f.theta_c_deg);
   params.validate();
+  const auto actuators_uri = parse_uri_flag("--actuators", f.actuators_uri);
+  const auto loadcells_uri = parse_uri_flag("--loadcells", f.loadcells_uri);
   devices::ActuatorUnitOptions ao;
   ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
   ao.default_feed_mm_per_min = f.feed_mm_per_min;
   devices::LoadCellOptions lo;
   for (std::size_t i = 0; i < 3; ++i) lo.calibration[i] = {f.offsets_counts[i], f.gains_g_per_count[i]};
+  ConnectedRobot connected;
+  connected.sim = std::make_unique<BuiltInSimulator>(ctx, std::initializer_list<const devices::DeviceUri*>{
+                                                              &actuators_uri, &loadcells_uri});
   auto robot = devices::open_robot(f.actuators_uri, f.loadcells_uri, params, ao, lo);
   if (!robot) {
     ctx.exit_code = device_failure(ctx, robot.error());
-    return nullptr;
+    return connected;
   }
-  return std::move(*robot);
+  connected.robot = std::move(*robot);
+  return connected;
 }
 
 json vec_json(const core::Vector3& v) { return json::array({v(0), v(1), v(2)}); }
@@ -261,6 +378,7 @@ void register_robot(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<RobotFlags>();
   auto* robot = app.add_subcommand("robot", "continuum robot: actuation unit + load cells (status, set, read, tare)");
   robot->require_subcommand(1);
+  robot->footer(kExitCodesFooter);
 
   auto* status = robot->add_subcommand("status", "print q (mm), psi (deg) from the actuators and tau (g)");
   add_robot_common(*status, *flags);
@@ -309,7 +427,7 @@ void register_robot(CLI::App& app, CommandContext& ctx) {
     auto r = connect_robot(ctx, *flags);
     if (!r) return;
     if (auto s = r->set_configuration(psi, flags->feed_mm_per_min); !s) {
-      ctx.exit_code = device_failure(ctx, s.error());
+      ctx.exit_code = device_failure(ctx, s.error(), "--theta-deg/--delta-deg");
       return;
     }
     auto q = r->actuators().joint_positions_m();
