@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Dense>
 
 #include "palp/mapping/opencv.hpp"
 
@@ -85,49 +84,25 @@ void collect_region(const ScalarField& map, int start, double level, std::vector
   for (const int i : region) seen[static_cast<std::size_t>(i)] = 0;  // ready for the next region
 }
 
-// Sub-sample location of a maximum: the stationary point of the least-squares quadratic surface
-// a + b x + c y + d x^2 + e x y + f y^2 through the samples of its top (x, y in samples relative
-// to the maximum). Fitting the whole top rather than the 3 x 3 neighbourhood averages out the
-// noise of the measurement grid that the spline passes through, and handles flattened tops. If the
-// fit has no maximum inside the top's bounding box, the top's (value - level)-weighted centroid.
+// Sub-sample location of a peak: the centroid of its region (the connected region above half
+// prominence that also gives its size). Every sample of the region counts alike, so the location
+// depends on the region's outline only, not on the shape of its top: a plateau (a thin layer over
+// a large inclusion saturates the contact stiffness) or a top sloping across it moves a maximum or
+// a fitted quadratic's vertex by millimetres but leaves the outline where it was, and the outline
+// at half height sits on the steep flanks, where noise moves it least.
 struct Location {
-  double x = 0.0, y = 0.0;  // samples, relative to the maximum sample
+  double x_mm = 0.0, y_mm = 0.0;
 };
 
-Location locate_top(const ScalarField& map, int peak, const std::vector<int>& top, double level) {
-  const int nx = map.geometry.nx;
-  const int px = peak % nx, py = peak / nx;
-  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-  double wsum = 0.0, cx = 0.0, cy = 0.0;
-  int min_x = 0, max_x = 0, min_y = 0, max_y = 0;
-  for (const int i : top) {
-    const int x = i % nx - px, y = i / nx - py;
-    const double v = map.values[static_cast<std::size_t>(i)];
-    Eigen::Matrix<double, 6, 1> basis;
-    basis << 1.0, x, y, double(x) * x, double(x) * y, double(y) * y;
-    normal.selfadjointView<Eigen::Lower>().rankUpdate(basis);
-    rhs += v * basis;
-    const double w = v - level;
-    wsum += w;
-    cx += w * x;
-    cy += w * y;
-    min_x = std::min(min_x, x), max_x = std::max(max_x, x), min_y = std::min(min_y, y), max_y = std::max(max_y, y);
+Location region_centroid(const ScalarField& map, const std::vector<int>& region) {
+  const FieldGeometry& g = map.geometry;
+  double sx = 0.0, sy = 0.0;
+  for (const int i : region) {
+    sx += i % g.nx;
+    sy += i / g.nx;
   }
-  Location centroid;
-  if (wsum > 0.0) centroid = {cx / wsum, cy / wsum};
-  if (top.size() < 9) return centroid;
-  const Eigen::Matrix<double, 6, 6> full = normal.selfadjointView<Eigen::Lower>();
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(full);
-  if (ldlt.info() != Eigen::Success) return centroid;
-  const Eigen::Matrix<double, 6, 1> q = ldlt.solve(rhs);
-  const double b = q[1], c = q[2], d = q[3], e = q[4], f = q[5];
-  // Stationary point: [2d e; e 2f] [x; y] = -[b; c]; a maximum needs a negative definite Hessian.
-  const double det = 4.0 * d * f - e * e;
-  if (!(d < 0.0 && det > 0.0)) return centroid;
-  const Location fit{(-2.0 * f * b + e * c) / det, (-2.0 * d * c + e * b) / det};
-  if (fit.x < min_x || fit.x > max_x || fit.y < min_y || fit.y > max_y) return centroid;
-  return fit;
+  const double n = static_cast<double>(region.size());
+  return {g.x0_mm + sx / n * g.step_mm, g.y0_mm + sy / n * g.step_mm};
 }
 
 }  // namespace
@@ -175,6 +150,18 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   const FieldGeometry& g = map.geometry;
   const std::vector<double>& v = map.values;
 
+  const double min_prominence = std::max({options.min_prominence_k_mad * bg.sigma_mad_n_per_mm,
+                                          options.min_prominence_fraction * std::abs(bg.median_n_per_mm),
+                                          options.min_prominence_n_per_mm});
+  auto reported = [&](int m, double prom) {
+    const int ix = m % g.nx;
+    const int iy = m / g.nx;
+    if (v[static_cast<std::size_t>(m)] <= bg.threshold_n_per_mm || prom < min_prominence || prom <= 0.0) return false;
+    if (options.exclude_edge_peaks && (g.nx > 1 && (ix == 0 || ix == g.nx - 1))) return false;
+    if (options.exclude_edge_peaks && (g.ny > 1 && (iy == 0 || iy == g.ny - 1))) return false;
+    return true;
+  };
+
   // Flood from the top down over the samples above the background level.
   std::vector<int> order;
   order.reserve(v.size() / 2 + 1);
@@ -188,6 +175,11 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   Components comp(v.size());
   std::vector<int> maxima;
   std::vector<double> prominence(v.size(), 0.0);
+  // Per maximum: the highest saddle at which its component swallowed one holding a reported
+  // peak; its own region must stay above it or it would take in that peak. Per root: whether
+  // its component holds a reported peak (other than its own top, whose prominence is not final).
+  std::vector<double> absorbed_at(v.size(), -std::numeric_limits<double>::infinity());
+  std::vector<char> holds_reported(v.size(), 0);
   int roots[8];
   for (const int i : order) {
     const int ix = i % g.nx;
@@ -222,6 +214,11 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
       if (roots[k] == best) continue;
       const int pk = comp.peak(roots[k]);
       prominence[static_cast<std::size_t>(pk)] = v[static_cast<std::size_t>(pk)] - v[static_cast<std::size_t>(i)];
+      if (holds_reported[static_cast<std::size_t>(roots[k])] || reported(pk, prominence[static_cast<std::size_t>(pk)])) {
+        auto& level = absorbed_at[static_cast<std::size_t>(comp.peak(best))];
+        level = std::max(level, v[static_cast<std::size_t>(i)]);
+        holds_reported[static_cast<std::size_t>(best)] = 1;
+      }
       comp.attach(roots[k], best);
     }
     comp.attach(i, best);
@@ -231,9 +228,6 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
     if (comp.peak(comp.root(m)) == m) prominence[static_cast<std::size_t>(m)] = v[static_cast<std::size_t>(m)] - bg.median_n_per_mm;
   }
 
-  const double min_prominence = std::max({options.min_prominence_k_mad * bg.sigma_mad_n_per_mm,
-                                          options.min_prominence_fraction * std::abs(bg.median_n_per_mm),
-                                          options.min_prominence_n_per_mm});
   const double sample_area_mm2 = g.step_mm * g.step_mm;
   std::vector<Peak> peaks;
   std::vector<int> region;
@@ -241,22 +235,21 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   for (const int m : maxima) {
     const double height = v[static_cast<std::size_t>(m)];
     const double prom = prominence[static_cast<std::size_t>(m)];
-    const int ix = m % g.nx;
-    const int iy = m / g.nx;
-    if (height <= bg.threshold_n_per_mm || prom < min_prominence || prom <= 0.0) continue;
-    if (options.exclude_edge_peaks && (g.nx > 1 && (ix == 0 || ix == g.nx - 1))) continue;
-    if (options.exclude_edge_peaks && (g.ny > 1 && (iy == 0 || iy == g.ny - 1))) continue;
-    const double top_level = height - 0.25 * prom;
-    collect_region(map, m, top_level, region, seen);
-    const Location at = locate_top(map, m, region, top_level);
+    if (!reported(m, prom)) continue;
+    // Half prominence, but above any saddle to another reported peak (an isolated maximum's
+    // prominence reaches down to the background, past the saddles to its lower neighbours).
+    const double level = std::max(height - 0.5 * prom,
+                                  std::nextafter(absorbed_at[static_cast<std::size_t>(m)],
+                                                 std::numeric_limits<double>::infinity()));
+    collect_region(map, m, level, region, seen);
+    const Location at = region_centroid(map, region);
     Peak p;
-    p.x_mm = g.x_mm(ix) + at.x * g.step_mm;
-    p.y_mm = g.y_mm(iy) + at.y * g.step_mm;
+    p.x_mm = at.x_mm;
+    p.y_mm = at.y_mm;
     const int lx = std::clamp(static_cast<int>(std::lround((p.x_mm - g.x0_mm) / g.step_mm)), 0, g.nx - 1);
     const int ly = std::clamp(static_cast<int>(std::lround((p.y_mm - g.y0_mm) / g.step_mm)), 0, g.ny - 1);
     p.stiffness_n_per_mm = measured.at(lx, ly);
     p.prominence_n_per_mm = prom;
-    collect_region(map, m, height - 0.5 * prom, region, seen);
     p.area_mm2 = static_cast<double>(region.size()) * sample_area_mm2;
     p.diameter_mm = 2.0 * std::sqrt(p.area_mm2 / std::numbers::pi);
     peaks.push_back(p);

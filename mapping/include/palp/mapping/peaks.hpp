@@ -14,12 +14,19 @@
 // its region joins the region of a higher maximum, or minus the background level if it never
 // does. For an isolated bump this is peak - background. The size of a peak is the connected region
 // around it above peak - prominence / 2 (background + prominence / 2 for an isolated bump: the
-// region at half height), reported as area and equivalent diameter 2 sqrt(area / pi).
+// region at half height), kept above the saddle to any other reported peak (the strongest peak's
+// prominence reaches down to the background, and its half level can lie below the saddle to a
+// close neighbour), reported as area and equivalent diameter 2 sqrt(area / pi).
 //
-// The location is refined below the sample spacing by the maximum of a least-squares quadratic
-// surface fitted to the peak's top (its connected region above peak - prominence / 4), which
-// averages out measurement noise and copes with flattened tops; the reported stiffness is the
-// map's value at the maximum sample.
+// The location is the centroid of that region, every sample counting alike: it depends on the
+// region's outline at half height, on the steep flanks where noise moves it least, not on the
+// shape of the top. A maximum or a quadratic fitted over the top wanders over a plateau (a thin
+// layer over a large inclusion saturates the contact stiffness) and follows a top that slopes.
+// The reported stiffness is the unsmoothed map's value at the location.
+//
+// Under a tilted surface the stiffness maximum over a buried ball sits above the ball's point
+// nearest the surface, about R_ball * tan(tilt) off the ball's axis (0.4 mm for a 12.7 mm ball
+// under 3.6 deg): the map reports where the tissue is stiff, not where the ball's centre is.
 
 #include <vector>
 
