@@ -5,6 +5,10 @@
 // palp::core::ConfigError with the full dotted key ("adaptive.seed_spacing_mm"). Every key is
 // optional; the defaults were tuned on the simulator (paper phantom and seeded random phantoms
 // with balls of 5-13 mm, tops 0.5-2 mm deep: tests/mapping/test_adaptive_session_acceptance.cpp).
+// Seed spacing: a 5 mm ball 2 mm deep rises above the texture only within about 2 mm of its
+// centre. At the 25% budget both 4 and 5 mm lattices find every ball (the acquisition fills the
+// gaps), even with such balls at the centres of 5 mm lattice cells; at 15% the 5 mm lattice
+// misses them and the 4 mm one does not, so 4 mm (168 seeds on 81 x 26) is the default margin.
 //
 // | key                                 | default    | unit   | meaning |
 // |-------------------------------------|------------|--------|---------|
