@@ -43,11 +43,14 @@ Clock::Duration SimClock::now() const {
 void SimClock::sleep_for(Duration d) {
   if (d <= Duration::zero()) return;
   if (mode_ == ClockMode::kInstant) {
+    Duration now;
     {
       std::lock_guard lock(mutex_);
       instant_now_ += d;
+      now = instant_now_;
     }
     cv_.notify_all();
+    notify_listeners(now);
     return;
   }
   std::this_thread::sleep_for(std::chrono::duration<double>(std::chrono::duration<double>(d).count() / factor_));
@@ -55,12 +58,32 @@ void SimClock::sleep_for(Duration d) {
 
 bool SimClock::advance_to(Duration t) {
   if (mode_ != ClockMode::kInstant) return false;
+  Duration now;
   {
     std::lock_guard lock(mutex_);
     if (t > instant_now_) instant_now_ = t;
+    now = instant_now_;
   }
   cv_.notify_all();
+  notify_listeners(now);
   return true;
+}
+
+std::uint64_t SimClock::add_advance_listener(AdvanceListener listener) {
+  std::lock_guard lock(listeners_mutex_);
+  const std::uint64_t id = next_listener_id_++;
+  listeners_.emplace(id, std::move(listener));
+  return id;
+}
+
+void SimClock::remove_advance_listener(std::uint64_t id) {
+  std::lock_guard lock(listeners_mutex_);
+  listeners_.erase(id);
+}
+
+void SimClock::notify_listeners(Duration now) {
+  std::lock_guard lock(listeners_mutex_);
+  for (auto& [id, listener] : listeners_) listener(now);
 }
 
 bool SimClock::wait_until(Duration t, std::chrono::steady_clock::duration wall_timeout) {

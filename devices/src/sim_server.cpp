@@ -84,6 +84,7 @@ struct SimTcpServers::Impl {
   std::atomic<bool> stopping{false};
   std::atomic<Duration::rep> next_event{Duration::max().count()};
   std::atomic<bool> pump_posted{false};
+  std::uint64_t advance_listener = 0;
   std::atomic<std::size_t> open_count{0};
   std::mutex stop_mutex;
   std::condition_variable stop_cv;
@@ -139,30 +140,38 @@ struct SimTcpServers::Impl {
     next_event = best.count();
   }
 
+  // Waits until simulated time moves past `now` (instant clock: the next sleep_for of a
+  // host, which is what a host does right before it wants the next reading), or at most
+  // `wall` on a wall-driven clock, or until stop.
+  void wait_for_clock_step(Duration now, std::chrono::microseconds wall) {
+    if (clock->mode() == ClockMode::kInstant) {
+      clock->wait_until(now + Duration(1), wall);
+      return;
+    }
+    std::unique_lock lock(stop_mutex);
+    stop_cv.wait_for(lock, wall, [this] { return stopping.load(); });
+  }
+
+  // Posts a pump whenever simulated time reaches the next scheduled output (a load-cell
+  // reading, a status refresh). In instant mode the wake-up comes from the clock itself,
+  // so a host that sleeps one sample period gets its reading without a wall-clock delay.
   void tick_loop() {
-    Duration last_posted = Duration::min();
     while (!stopping) {
+      const Duration now = clock->now();
       const Duration next{next_event.load()};
-      if (next == Duration::max() && clock->mode() == ClockMode::kInstant) {
-        // Nothing scheduled: do not wake on every jump of the instant clock (one per
-        // finished move); look again shortly for a new connection's events.
-        std::unique_lock lock(stop_mutex);
-        stop_cv.wait_for(lock, std::chrono::milliseconds(2), [this] { return stopping.load(); });
+      if (now >= next) {
+        if (!pump_posted.exchange(true)) asio::post(io, [this] { pump_all(); });
+        // Until the pump has moved next_event on, wake at the next step of the clock.
+        wait_for_clock_step(now, std::chrono::microseconds(500));
         continue;
       }
-      if (next == last_posted && clock->now() >= next) {
-        // The pump has not moved the event yet: do not spin.
-        clock->wait_until(clock->now() + std::chrono::hours(24), std::chrono::milliseconds(1));
-        last_posted = Duration::min();
+      if (next == Duration::max()) {
+        // Nothing scheduled: look again when time moves or a connection may have come.
+        wait_for_clock_step(now, std::chrono::milliseconds(2));
         continue;
       }
       // (SimClock converts t to wall time: keep it finite.)
-      clock->wait_until(std::min(next, clock->now() + std::chrono::hours(24)), std::chrono::milliseconds(5));
-      if (stopping) break;
-      if (clock->now() >= next && !pump_posted.exchange(true)) {
-        last_posted = next;
-        asio::post(io, [this] { pump_all(); });
-      }
+      clock->wait_until(std::min(next, now + std::chrono::hours(24)), std::chrono::milliseconds(5));
     }
   }
 
@@ -319,12 +328,21 @@ SimTcpServers::SimTcpServers(std::vector<Endpoint> endpoints, std::shared_ptr<Si
   running_ = true;
   impl_->io_thread = std::thread([impl = impl_.get()] { impl->io.run(); });
   impl_->ticker = std::thread([impl = impl_.get()] { impl->tick_loop(); });
+  if (impl_->clock->mode() == ClockMode::kInstant) {
+    // A host's sleep_for posts the pump directly: no hand-off through the ticker.
+    impl_->advance_listener = impl_->clock->add_advance_listener([impl = impl_.get()](Duration now) {
+      if (!impl->stopping && now >= Duration{impl->next_event.load()} && !impl->pump_posted.exchange(true)) {
+        asio::post(impl->io, [impl] { impl->pump_all(); });
+      }
+    });
+  }
 }
 
 SimTcpServers::~SimTcpServers() { stop(); }
 
 void SimTcpServers::stop() {
   if (!running_.exchange(false)) return;
+  if (impl_->advance_listener) impl_->clock->remove_advance_listener(impl_->advance_listener);
   {
     std::lock_guard lock(impl_->stop_mutex);
     impl_->stopping = true;

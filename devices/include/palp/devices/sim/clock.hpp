@@ -12,6 +12,9 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -49,6 +52,15 @@ class SimClock final : public Clock {
   // Wakes every thread in wait_until (they return now() >= t). For server shutdown.
   void interrupt_waiters();
 
+  // Instant mode: called with the new time on the advancing thread, right after every
+  // sleep_for/advance_to, so a simulated server can answer without a thread hand-off
+  // through a waiting ticker. Listeners must be quick and must not call back into the
+  // clock's listener functions. Returns an id for remove_advance_listener, which waits
+  // for a running call to finish.
+  using AdvanceListener = std::function<void(Duration now)>;
+  std::uint64_t add_advance_listener(AdvanceListener listener);
+  void remove_advance_listener(std::uint64_t id);
+
   ClockMode mode() const { return mode_; }
   double factor() const { return factor_; }
 
@@ -60,6 +72,11 @@ class SimClock final : public Clock {
   std::condition_variable cv_;
   Duration instant_now_{0};
   unsigned long interrupt_generation_ = 0;
+
+  void notify_listeners(Duration now);
+  std::mutex listeners_mutex_;
+  std::map<std::uint64_t, AdvanceListener> listeners_;
+  std::uint64_t next_listener_id_ = 1;
 };
 
 }  // namespace palp::devices::sim
