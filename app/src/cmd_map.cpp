@@ -1,8 +1,142 @@
+// `palpate map ID`: the stiffness map of a stored scan (image, grid files, peaks stored with
+// the scan), made by the same code as the end of `palpate scan` (scan_map.hpp).
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
+#include "palp/mapping/colormap.hpp"
+#include "palp/mapping/scan_config.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/storage_error.hpp"
+#include "scan_map.hpp"
 
 namespace palp::app {
+namespace {
 
-// Placeholder until the issue that owns these subcommands lands.
-void register_map_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+// Finer than this the field (and the time to fit it) grows without showing anything new: the
+// probe spacing is 1 mm and the tip is 3 mm wide.
+constexpr double kFinestResolutionMm = 0.02;
+
+struct MapCommandOptions {
+  std::string id;
+  std::string db = "palpate.db";
+  std::string out;
+  double resolution_mm = 0.1;
+  std::string colormap = "viridis";
+  bool json = false;
+};
+
+// Everything checkable without the database, so that a bad flag never opens it.
+void check_flags(const MapCommandOptions& o) {
+  if (!std::isfinite(o.resolution_mm) || o.resolution_mm < kFinestResolutionMm) {
+    throw UsageError(fmt::format("--resolution-mm: must be at least {:g} mm, got {:g}", kFinestResolutionMm,
+                                 o.resolution_mm));
+  }
+  try {
+    (void)mapping::parse_colormap(o.colormap);
+  } catch (const std::invalid_argument&) {
+    throw UsageError(fmt::format("--colormap: unknown colormap '{}' (choose one of {})", o.colormap,
+                                 mapping::colormap_choices()));
+  }
+  if (!o.out.empty()) {
+    const std::filesystem::path out(o.out);
+    if (out.extension() != ".png") throw UsageError(fmt::format("--out: '{}' must name a .png file", o.out));
+    const std::filesystem::path folder = out.parent_path().empty() ? std::filesystem::path(".") : out.parent_path();
+    if (!std::filesystem::is_directory(folder)) {
+      throw UsageError(fmt::format("--out: folder '{}' does not exist", folder.string()));
+    }
+  }
+}
+
+// A scan named by its numeric id or its UUID.
+storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {
+  const bool numeric = !id.empty() && id.size() < 19 &&
+                       std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  const std::optional<storage::ScanRecord> scan = numeric ? repo.get_scan(std::stoll(id)) : repo.find_scan_by_uuid(id);
+  if (!scan) throw UsageError(fmt::format("ID: no scan '{}' in {}", id, db));
+  return *scan;
+}
+
+nlohmann::json report_json(const storage::ScanRecord& scan, const MapReport& report) {
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& f : report.data_files) files.push_back(f.string());
+  return {{"scan_id", scan.id},    {"map_id", report.map_id}, {"image", report.image.string()},
+          {"data_files", files}, {"peaks", report.peaks}};
+}
+
+void run_map(const MapCommandOptions& o, CommandContext& ctx) {
+  check_flags(o);
+  storage::OpenOptions open;
+  open.mode = storage::OpenOptions::Mode::kExisting;
+  storage::Database db = [&] {
+    try {
+      return storage::Database::open(o.db, open);
+    } catch (const storage::StorageError& e) {
+      if (e.kind() == storage::StorageError::Kind::kNotFound) throw UsageError(fmt::format("--db: {}", e.what()));
+      throw;  // not ours, newer, corrupt, locked: exit 4 (cli.cpp)
+    }
+  }();
+  storage::Repository repo(db);
+  const storage::ScanRecord scan = find_scan(repo, o.id, o.db);
+  if (repo.count_samples(scan.id) == 0) throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
+  const mapping::ScanConfig config = mapping::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  if (o.resolution_mm > config.region.step_mm) {
+    throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
+                                 config.region.step_mm, o.resolution_mm));
+  }
+
+  MapRequest request;
+  request.scan_id = scan.id;
+  request.image = o.out;
+  request.default_directory = std::filesystem::absolute(o.db).parent_path();
+  request.resolution_mm = o.resolution_mm;
+  request.colormap = o.colormap;
+  MapReport report;
+  try {
+    report = make_scan_map(repo, request);
+  } catch (const storage::StorageError&) {
+    throw;
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    // An image or grid file that cannot be written (a full disk, a read-only folder).
+    ctx.err << "palpate: " << e.what() << "\n";
+    ctx.exit_code = kExitStorage;
+    return;
+  }
+  if (o.json) {
+    ctx.out << report_json(scan, report).dump() << "\n";
+  } else {
+    print_map_report(report, ctx.out);
+  }
+}
+
+}  // namespace
+
+void register_map_commands(CLI::App& app, CommandContext& ctx) {
+  auto o = std::make_shared<MapCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "map", "Make the stiffness map of a stored scan: PNG image, grid files (CSV, float32), peaks stored with the scan");
+  cmd->add_option("ID", o->id, "scan id or UUID")->required();
+  cmd->add_option("--db", o->db, "scan database")->capture_default_str();
+  cmd->add_option("--out", o->out, "image path (.png; default: scan_<ID>.png beside the database); the grid files "
+                                   "take its name with _map.csv, _grid.csv, _map.f32");
+  cmd->add_option("--resolution-mm", o->resolution_mm, "spline evaluation step (mm)")->capture_default_str();
+  cmd->add_option("--colormap", o->colormap, "colormap: " + mapping::colormap_choices())->capture_default_str();
+  cmd->add_flag("--json", o->json, "print one JSON object: image, data files and peaks (strongest first)");
+  cmd->callback([o, &ctx] { run_map(*o, ctx); });
+}
 
 }  // namespace palp::app
