@@ -211,8 +211,8 @@ TEST_F(DeviceCli, StageUnlockLeavesTheAlarm) {
 
 TEST_F(DeviceCli, StageJogRunsOnAndStopLosesThePositionUntilHomed) {
   start(homing_world());
-  // 20 mm at 300 mm/min: 4 s simulated, 0.8 s wall; the jog is accepted at once.
-  const json jog = stage_json("jog", {"--x", "20", "--feed", "300"});
+  // 30 mm at 150 mm/min: 12 s simulated, 2.4 s wall; the jog is accepted at once.
+  const json jog = stage_json("jog", {"--x", "30", "--feed", "150"});
   EXPECT_EQ(jog.at("state"), "Jog");
   EXPECT_EQ(sim_->world().status(sim::Unit::kStage).state, sim::StageState::kJog);
 
@@ -220,7 +220,7 @@ TEST_F(DeviceCli, StageJogRunsOnAndStopLosesThePositionUntilHomed) {
   EXPECT_TRUE(stopped.at("stopped").get<bool>());
   const double x_stop = stage_truth_mm().x();
   EXPECT_GT(x_stop, 8.0 - 1e-9);
-  EXPECT_LT(x_stop, 28.0);  // stopped before the end of the jog
+  EXPECT_LT(x_stop, 20.0);  // stopped long before the end of the jog (38)
   EXPECT_NE(sim_->world().status(sim::Unit::kStage).state, sim::StageState::kJog);
 
   for (int i = 0; i < 2; ++i) {  // every following status, not only the first
