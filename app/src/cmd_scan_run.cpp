@@ -150,13 +150,16 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     config.emplace(mapping::load_scan_config(opt.config_path));
   }
   const mapping::ScanPlan plan = mapping::plan_scan(*config);
+  auto sequence = mapping::make_probe_sequence(*config, plan);
   const core::Configuration psi = config->robot.configuration
                                       ? *config->robot.configuration
                                       : mapping::best_sensing_configuration(config->robot.parameters,
                                                                             config->geometry.contact_normal_B);
 
-  if (config->devices.all_simulated()) {
+  if (!config->devices.named) {
     ctx.err << "palpate: no devices configured: using the built-in simulator\n";
+  } else if (config->devices.all_simulated()) {
+    ctx.err << "palpate: using the built-in simulator\n";
   }
   auto opened = mapping::open_rig(*config);
   if (!opened) {
@@ -175,16 +178,15 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan.strategy = mapping::to_string(config->scan.strategy);
     scan.config_text = config->text;
     scan.software_version = PALP_VERSION;
-    scan.planned_points = static_cast<std::int64_t>(plan.points.size());
+    scan.planned_points = sequence->planned_points();
     scan_id = repo->create_scan(scan);
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
-                    fmt::format("{} points planned, config {}", plan.points.size(), config->source));
+                    fmt::format("{} points planned, config {}", sequence->planned_points(), config->source));
   }
   ctx.out << fmt::format("scan {} {} ({} points, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         plan.points.size(), mapping::to_string(config->scan.strategy))
+                         sequence->planned_points(), mapping::to_string(config->scan.strategy))
           << std::endl;
 
-  auto sequence = mapping::make_probe_sequence(*config, plan);
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
   ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
   mapping::ScanResult result;

@@ -1,7 +1,6 @@
 #pragma once
-// The peaks of a stored scan's map, behind a narrow header: planner.hpp and stiffness_grid.hpp
-// both define palp::mapping::GridPoint, so compare.cpp (which needs the planner) must not see
-// the map headers.
+// The peaks of a stored scan's map, behind a narrow header, so that compare.cpp (which runs
+// scans) does not pull in the map and rendering headers.
 
 #include <span>
 #include <vector>

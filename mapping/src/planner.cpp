@@ -7,10 +7,10 @@
 
 namespace palp::mapping {
 
-std::vector<GridPoint> serpentine_grid(const RegionConfig& region) {
+std::vector<PlannedPoint> serpentine_grid(const RegionConfig& region) {
   const int nx = region.nx();
   const int ny = region.ny();
-  std::vector<GridPoint> points;
+  std::vector<PlannedPoint> points;
   points.reserve(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny));
   for (int iy = 0; iy < ny; ++iy) {
     for (int k = 0; k < nx; ++k) {
@@ -68,8 +68,8 @@ ScanPlan plan_scan(const ScanConfig& config) {
   const double rapid = std::numeric_limits<double>::infinity();  // capped by each axis' max rate
   DurationEstimate& d = plan.duration;
   for (std::size_t i = 1; i < plan.points.size(); ++i) {
-    const GridPoint& a = plan.points[i - 1];
-    const GridPoint& b = plan.points[i];
+    const PlannedPoint& a = plan.points[i - 1];
+    const PlannedPoint& b = plan.points[i];
     plan.lateral_travel_mm += std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     d.lateral_s += stage_move_s({a.x_mm, a.y_mm, 0.0}, {b.x_mm, b.y_mm, 0.0}, stage, rapid);
   }

@@ -10,7 +10,9 @@
 #include "palp/core/config_error.hpp"
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/devices/sim/simulator.hpp"
 #include "palp/devices/sim/world_config_toml.hpp"
+#include "palp/mapping/adaptive_config.hpp"
 #include "palp/devices/uri.hpp"
 #include "scan_config_reader.hpp"
 
@@ -48,6 +50,7 @@ DevicesConfig read_devices(ConfigTable t, int& simulated_count) {
       first_real = name;
     }
   }
+  d.named = t.present();
   t.finish();
   d.simulated = simulated_count == 3;
   if (simulated_count != 0 && simulated_count != 3) {
@@ -340,7 +343,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.devices = read_devices(ConfigTable(top.table("devices"), "devices"), simulated);
   if (const toml::table* sim = top.table("simulator")) {
     cfg.simulator_table = *sim;
-    cfg.world = devices::sim::world_config_from_toml(*sim, "simulator");
+    // The whole [simulator] table, [simulator.faults] included, as the simulator reads it.
+    cfg.world = devices::sim::simulator_config_from_toml(*sim, "simulator").world;
   } else if (simulated > 0) {
     cfg.world = devices::sim::world_config_from_toml(toml::table{}, "simulator");
   }
@@ -356,6 +360,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.scan = read_session(ConfigTable(top.table("scan"), "scan"));
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
   top.finish();
+  // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
+  (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);
   return cfg;
 }
 

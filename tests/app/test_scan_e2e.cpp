@@ -135,7 +135,7 @@ TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
 // table to world_config_from_toml, which rejects `faults` ("simulator.faults: unknown key",
 // exit 2), although open_rig reads it through simulator_config_from_toml. Enable once the
 // config parser accepts [simulator.faults].
-TEST(ScanE2E, DISABLED_InjectedStageDisconnectExitsThreeAndResumeCompletes) {
+TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
   // The fault is part of the stored config, so every resumed run (a fresh simulator)
   // drops again after as many lines: each run makes progress, the scan still completes.
   const std::string text = fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 500\n";

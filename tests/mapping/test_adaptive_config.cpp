@@ -152,10 +152,10 @@ safe_z_mm = 20
   EXPECT_EQ(r->planned_points(), 2106);
 }
 
-TEST(AdaptiveConfig, FactoryRejectsABadTableWithItsKey) {
-  const ScanConfig config = parse_scan_config(std::string(kScan) + "\n[adaptive]\nseed_spacing = 4\n", "bad.toml");
+TEST(AdaptiveConfig, ScanConfigRejectsABadTableWithItsKey) {
+  // Refused while the scan config is read, so `plan` and `scan` stop before any device.
   try {
-    (void)make_probe_sequence(config, plan_scan(config));
+    (void)parse_scan_config(std::string(kScan) + "\n[adaptive]\nseed_spacing = 4\n", "bad.toml");
     ADD_FAILURE() << "no error";
   } catch (const core::ConfigError& e) {
     EXPECT_EQ(e.key(), "adaptive.seed_spacing");

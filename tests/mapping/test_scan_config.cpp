@@ -119,7 +119,7 @@ notes = "n"
 strategy = "adaptive"
 [adaptive]
 budget_fraction = 0.25
-seed_pattern = "grid"
+seed_spacing_mm = 5
 )";
   const ScanConfig c = parse_scan_config(text);
   EXPECT_DOUBLE_EQ(c.robot.parameters.length_m, 0.055);
@@ -138,7 +138,7 @@ seed_pattern = "grid"
   EXPECT_EQ(c.scan.strategy, Strategy::kAdaptive);
   ASSERT_TRUE(c.adaptive.has_value());
   EXPECT_DOUBLE_EQ((*c.adaptive)["budget_fraction"].value_or(0.0), 0.25);
-  EXPECT_EQ((*c.adaptive)["seed_pattern"].value_or(std::string()), "grid");
+  EXPECT_DOUBLE_EQ((*c.adaptive)["seed_spacing_mm"].value_or(0.0), 5.0);
 }
 
 TEST(ScanConfig, ConfigurationAutoStringIsAccepted) {

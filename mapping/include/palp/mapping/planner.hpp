@@ -22,7 +22,7 @@
 
 namespace palp::mapping {
 
-struct GridPoint {
+struct PlannedPoint {
   int ix = 0;
   int iy = 0;
   double x_mm = 0.0;  // stage MPos
@@ -50,7 +50,7 @@ struct ScanPlan {
   int nx = 0;
   int ny = 0;
   double step_mm = 1.0;
-  std::vector<GridPoint> points;  // in probe order
+  std::vector<PlannedPoint> points;  // in probe order
   BoundingBox bounds;
   double lateral_travel_mm = 0.0;  // XY path length through the points
   int tares = 0;
@@ -58,7 +58,7 @@ struct ScanPlan {
 };
 
 // nx * ny points, row iy = 0 first; even rows go +x, odd rows -x.
-std::vector<GridPoint> serpentine_grid(const RegionConfig& region);
+std::vector<PlannedPoint> serpentine_grid(const RegionConfig& region);
 
 // Time to move `distance_mm` from rest to rest with a trapezoidal (or triangular) speed
 // profile limited by `max_rate_mm_per_min` and `acceleration_mm_per_s2`.

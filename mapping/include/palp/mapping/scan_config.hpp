@@ -86,6 +86,7 @@ struct DevicesConfig {
   std::string actuators = "sim";
   std::string loadcells = "sim";
   bool simulated = true;  // all three are the in-process simulator (mixing is refused)
+  bool named = false;     // the file has a [devices] table (else the simulator by default)
   bool all_simulated() const { return simulated; }
 };
 
