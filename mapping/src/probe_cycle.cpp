@@ -25,8 +25,6 @@ constexpr int kSearchLeadSteps = 6;
 // How often the search backs off when it starts already in contact (surface higher than
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
-// Search readings below this fraction of the contact threshold are noise to the surface fit.
-constexpr double kHertzFloorFraction = 0.25;
 
 std::chrono::nanoseconds seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
@@ -36,31 +34,6 @@ double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<dou
 
 std::array<double, 3> to_grams(const core::Vector3& tau_N) {
   return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)), core::newtons_to_grams(tau_N(2))};
-}
-
-// Where the force-indentation curve of the search starts (the untouched surface): a
-// spherical tip on soft tissue follows Hertz, F = (4/3) E* sqrt(R) d^(3/2), so F^(2/3) is
-// linear in the stage Z and its zero is the surface (the contact-point estimate of
-// indentation testing). Fitted to the search readings between a noise floor and the
-// threshold crossing; empty if they do not determine a line.
-std::optional<double> hertz_zero_force_z(const std::vector<std::pair<double, double>>& z_force, double floor_N) {
-  double n = 0, sz = 0, sy = 0, szz = 0, szy = 0;
-  for (const auto& [z, f] : z_force) {
-    if (f < floor_N) continue;
-    const double y = std::cbrt(f * f);
-    n += 1;
-    sz += z;
-    sy += y;
-    szz += z * z;
-    szy += z * y;
-  }
-  if (n < 3) return std::nullopt;
-  const double den = n * szz - sz * sz;
-  if (!(std::abs(den) > 0.0)) return std::nullopt;
-  const double a = (n * szy - sz * sy) / den;
-  if (!(a > 0.0)) return std::nullopt;
-  const double b = (sy - a * sz) / n;
-  return -b / a;
 }
 
 double travel_feed(devices::Stage& stage) {
@@ -144,7 +117,7 @@ Status ProbeCycle::retract() {
 }
 
 Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm, double* contact_z_mm,
-                                                              double* crossing_z_mm, ForceReading* at_contact) {
+                                                              ForceReading* at_contact) {
   const ProbeConfig& probe = config_.probe;
   const int search_readings = std::min(probe.readings, kMaxSearchReadings);
   const double threshold_N = core::grams_to_newtons(probe.contact_threshold_g);
@@ -164,7 +137,6 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
     }
     double z_prev = start;
     double f_prev = first->normal_N;
-    std::vector<std::pair<double, double>> curve{{start, first->normal_N}};
     const double z_end = std::min(start + probe.search_range_mm, z_max);
     while (z_prev + probe.approach_step_mm <= z_end + 1e-9) {
       const double z = z_prev + probe.approach_step_mm;
@@ -173,19 +145,9 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
       if (!r) return r.error();
       if (r->saturated) return SearchResult::kSaturated;
       if (over_safety_limit(*r)) return SearchResult::kSafety;
-      curve.emplace_back(z, r->normal_N);
       if (r->normal_N >= threshold_N) {
         const double fraction = std::clamp((threshold_N - f_prev) / std::max(r->normal_N - f_prev, 1e-12), 0.0, 1.0);
-        *crossing_z_mm = z_prev + fraction * (z - z_prev);
-        const auto surface = hertz_zero_force_z(curve, kHertzFloorFraction * threshold_N);
-        if (surface && *surface <= *crossing_z_mm && *surface >= start - probe.clearance_mm) {
-          *contact_z_mm = *surface;
-          threshold_depth_mm_ = *crossing_z_mm - *surface;
-        } else {
-          // Too few readings on the curve (the search started close to the threshold): the
-          // surface lies as far above the crossing as it did at the last fitted point.
-          *contact_z_mm = *crossing_z_mm - threshold_depth_mm_.value_or(0.0);
-        }
+        *contact_z_mm = z_prev + fraction * (z - z_prev);
         *at_contact = *r;
         return SearchResult::kContact;
       }
@@ -221,9 +183,8 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
   const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
   const double start_z = last_contact_z_mm_ ? *last_contact_z_mm_ - lead_mm : config_.region.safe_z_mm;
   double contact_z = 0.0;
-  double crossing_z = 0.0;  // the threshold crossing, deeper than the surface on soft tissue
   ForceReading at_contact;
-  auto found = search_contact(start_z, &contact_z, &crossing_z, &at_contact);
+  auto found = search_contact(start_z, &contact_z, &at_contact);
   if (!found) return found.error();
 
   auto finish = [&](std::uint32_t flag) -> Expected<ProbeOutcome> {

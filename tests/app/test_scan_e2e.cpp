@@ -18,10 +18,14 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"
+#include "sim_truth.hpp"
 #include "test_scan_e2e_support.hpp"
 
 namespace palp::app {
 namespace {
+
+// probe.contact_threshold_g of fixtures/test_one_ball.toml.
+constexpr double kOneBallThresholdG = 3.0;
 
 namespace fs = std::filesystem;
 using testing::fixture;
@@ -131,10 +135,6 @@ TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
   EXPECT_EQ(both.code, 2) << "--config and --resume exclude each other";
 }
 
-// DISABLED: parse_scan_config (mapping/src/scan_config.cpp) hands the whole [simulator]
-// table to world_config_from_toml, which rejects `faults` ("simulator.faults: unknown key",
-// exit 2), although open_rig reads it through simulator_config_from_toml. Enable once the
-// config parser accepts [simulator.faults].
 TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
   // The fault is part of the stored config, so every resumed run (a fresh simulator)
   // drops again after as many lines: each run makes progress, the scan still completes.
@@ -205,7 +205,11 @@ TEST(ScanE2E, ExecutableScansSimulatedServersOverLoopbackTcp) {
   storage::Repository repo(database);
   for (const auto& s : repo.list_samples(1)) {
     EXPECT_EQ(s.flags, 0u);
-    EXPECT_NEAR(s.contact_z_mm, sim.world().contact_stage_z_mm({s.x_mm, s.y_mm}), 0.3);
+    // Contact is the threshold crossing: past the untouched surface by at most the
+    // threshold's indentation of the soft background (less over the stiffer ball).
+    const Eigen::Vector2d xy(s.x_mm, s.y_mm);
+    EXPECT_GE(s.contact_z_mm, sim.world().contact_stage_z_mm(xy) - 0.05);
+    EXPECT_LE(s.contact_z_mm, palp::testing::expected_contact_z_mm(sim.world(), xy, kOneBallThresholdG) + 0.08);
     EXPECT_GT(s.stiffness_n_per_mm, 0.05);
   }
 }

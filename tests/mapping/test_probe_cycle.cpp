@@ -13,6 +13,7 @@ namespace palp::mapping {
 namespace {
 
 using testing::edit;
+using testing::expected_contact_z_mm;
 using testing::read_fixture;
 using testing::ScanHarness;
 namespace flags = storage::sample_flags;
@@ -50,8 +51,8 @@ TEST(ProbeCycle, ContactHeightMatchesTheFlatSurface) {
   for (const auto& [x, y] : {std::pair{81.0, 18.5}, {81.0, 24.5}, {60.0, 15.0}, {60.0, 30.0}}) {
     const ProbeOutcome o = f.probe(0, 0, x, y);
     ASSERT_EQ(o.sample.flags, 0u) << x << ", " << y;
-    const double truth = f.h.world().contact_stage_z_mm({x, y});
-    EXPECT_NEAR(o.sample.contact_z_mm, truth, 0.1) << "at stage (" << x << ", " << y << ")";
+    const double truth = expected_contact_z_mm(f.h.world(), {x, y}, f.h.config().probe.contact_threshold_g);
+    EXPECT_NEAR(o.sample.contact_z_mm, truth, 0.08) << "at stage (" << x << ", " << y << ")";
   }
 }
 
@@ -67,8 +68,8 @@ TEST(ProbeCycle, TiltedSurfaceIsFoundByTheSearch) {
     if ((xy - ball_xy(f.h.world())).norm() < 5.0) continue;  // background only: the ball stiffens
     const ProbeOutcome o = f.probe(p.ix, p.iy, p.x_mm, p.y_mm, false);
     ASSERT_EQ(o.sample.flags, 0u) << p.x_mm << ", " << p.y_mm;
-    const double truth = f.h.world().contact_stage_z_mm(xy);
-    EXPECT_NEAR(o.sample.contact_z_mm, truth, 0.1) << "at stage (" << p.x_mm << ", " << p.y_mm << ")";
+    const double truth = expected_contact_z_mm(f.h.world(), xy, f.h.config().probe.contact_threshold_g);
+    EXPECT_NEAR(o.sample.contact_z_mm, truth, 0.08) << "at stage (" << p.x_mm << ", " << p.y_mm << ")";
     lowest = std::min(lowest, truth);
     highest = std::max(highest, truth);
   }

@@ -100,7 +100,8 @@ TEST(ScanSession, TiltedSurfaceIsFollowedAcrossTheGrid) {
     ASSERT_EQ(s.flags, 0u);
     const Eigen::Vector2d xy(s.x_mm, s.y_mm);
     if ((xy - ball).norm() < 5.0) continue;  // the ball's thin layer bends the force curve
-    EXPECT_NEAR(s.contact_z_mm, h.world().contact_stage_z_mm(xy), 0.15) << "at (" << s.x_mm << ", " << s.y_mm << ")";
+    EXPECT_NEAR(s.contact_z_mm, testing::expected_contact_z_mm(h.world(), xy, h.config().probe.contact_threshold_g), 0.1)
+        << "at (" << s.x_mm << ", " << s.y_mm << ")";
     ++checked;
   }
   EXPECT_GE(checked, 6);
@@ -150,7 +151,7 @@ TEST(ScanSession, NeverTarePolicyStoresNoBaseline) {
 }
 
 TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
-  ScanHarness h(edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 12"));
+  ScanHarness h(edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25"));
   const ScanResult r = h.run();
   EXPECT_EQ(r.end, ScanEnd::kComplete);
   EXPECT_EQ(h.status(), storage::ScanStatus::kComplete);
@@ -176,7 +177,7 @@ TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
 }
 
 TEST(ScanSession, SafetyLimitAbortEndsTheScanFailed) {
-  std::string text = edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 12");
+  std::string text = edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25");
   text = edit(text, "on_safety_limit = \"skip\"", "on_safety_limit = \"abort\"");
   ScanHarness h(text);
   const ScanResult r = h.run();

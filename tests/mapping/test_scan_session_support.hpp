@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
+#include "sim_truth.hpp"
 #include "palp/mapping/planner.hpp"
 #include "palp/mapping/rig_factory.hpp"
 #include "palp/mapping/scan_config.hpp"
@@ -133,6 +134,8 @@ class ScanHarness {
 };
 
 // Every grid point of the plan has exactly one sample.
+using palp::testing::expected_contact_z_mm;
+
 inline void expect_one_sample_per_point(const std::vector<storage::SampleRecord>& samples, const ScanPlan& plan) {
   std::set<storage::GridIndex> seen;
   for (const auto& s : samples) {

@@ -5,13 +5,15 @@
 // frictionless point-contact prior along the known normal, stiffness = normal force /
 // depth, retraction.
 //
-// Contact is detected where the sensed normal force crosses the contact threshold
-// (interpolated linearly between the last search step below it and the first above). On
-// soft tissue that crossing is well past the surface (Hertz: 8 g needs ~0.5 mm of a
-// 1.5 mm tip in 90 kPa silicone), so the contact height is the zero of a Hertz fit
-// F^(2/3) ~ z to the search readings before the crossing (the contact-point estimate of
-// indentation testing), and the probe depth is measured from the surface. Every point
-// uses the same definition, so stiffness values compare.
+// Contact is the stage Z where the sensed normal force crosses the contact threshold,
+// interpolated linearly between the last search step below it and the first above, and
+// the probe depth is measured from there (issue 4). On soft tissue the crossing lies a
+// little past the untouched surface (Hertz: 3 g needs ~0.27 mm of a 1.5 mm tip in 90 kPa
+// silicone), so keep the threshold just above the sensing noise. The crossing is where the
+// force rises fastest, so it is located far more precisely than an extrapolated zero-force
+// point (a Hertz fit F^(2/3) ~ z to the few low-force search readings was tried: it
+// scattered the depth, and so the stiffness, about five times more). Every point uses the
+// same definition, so stiffness values compare.
 //
 // Stage convention (scan_config.hpp): +Z presses the sample into the tip; "up" in this
 // file means towards the tip (+Z), retracting is -Z.
@@ -74,8 +76,7 @@ class ProbeCycle {
   devices::Expected<ForceReading> read_force(int readings);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
-  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm, double* crossing_z_mm,
-                                                 ForceReading* at_contact);
+  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm, ForceReading* at_contact);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
 
@@ -89,9 +90,6 @@ class ProbeCycle {
   core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
   bool position_known_ = false;
   std::optional<double> last_contact_z_mm_;
-  // How far past the surface the threshold crossing was at the last point whose surface
-  // was fitted (soft tissue needs some indentation to reach the threshold).
-  std::optional<double> threshold_depth_mm_;
   std::optional<core::Vector3> tare_tau_N_;
 };
 
