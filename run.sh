@@ -32,7 +32,8 @@ install_dependencies() {
 configure() {
   local dir=$1; shift
   local launcher=()
-  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # ccache with paths relative to the checkout, so another clone reuses the cache.
+  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache) && export CCACHE_BASEDIR="$here"
   cmake -S "$here" -B "$dir" -G Ninja "${launcher[@]}" "$@" >/dev/null
 }
 

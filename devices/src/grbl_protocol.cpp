@@ -1,5 +1,7 @@
 #include "palp/devices/grbl_protocol.hpp"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -329,14 +331,14 @@ const char* grbl_alarm_meaning(int code) {
 }
 
 DeviceError grbl_error(int code, std::string device, std::string_view command) {
-  std::string msg = "error:" + std::to_string(code) + " (" + grbl_error_meaning(code) + ")";
-  if (!command.empty()) msg += " in reply to '" + std::string(command) + "'";
+  std::string msg = fmt::format("error:{} ({})", code, grbl_error_meaning(code));
+  if (!command.empty()) msg += fmt::format(" in reply to '{}'", command);
   return make_error(DeviceErrorKind::kDeviceError, std::move(device), std::move(msg), code);
 }
 
 DeviceError grbl_alarm(int code, std::string device, std::string_view context) {
-  std::string msg = "ALARM:" + std::to_string(code) + " (" + grbl_alarm_meaning(code) + ")";
-  if (!context.empty()) msg += " " + std::string(context);
+  std::string msg = fmt::format("ALARM:{} ({})", code, grbl_alarm_meaning(code));
+  if (!context.empty()) msg += fmt::format(" {}", context);
   return make_error(DeviceErrorKind::kAlarm, std::move(device), std::move(msg), code);
 }
 
