@@ -338,32 +338,16 @@ Status GrblController::check_move(const AxisValues& from, const AxisValues& to, 
 
 Status GrblController::move_to(const AxisTargets& target_mm, double feed_mm_per_min) {
   require_finite(target_mm, "target");
-  if (target_mm.empty()) return ok();
-  if (position_lost_)
-    return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
-  AxisValues from{};
-  if (commanded_mm_) {
-    from = *commanded_mm_;
-  } else {
-    auto p = position_mm();
-    if (!p) return p.error();
-    from = *p;
-  }
-  AxisValues to = from;
-  for (std::size_t i = 0; i < 3; ++i)
-    if (target_mm[static_cast<int>(i)]) to[i] = *target_mm[static_cast<int>(i)];
-  if (auto c = check_move(from, to, target_mm, feed_mm_per_min); !c) return c;
-  const std::string line = "G90 G53 G1" + axis_words(target_mm) + " F" + format_grbl_number(feed_mm_per_min);
-  commanded_mm_.reset();
-  if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
-  if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
-  commanded_mm_ = to;
-  return ok();
+  return move(target_mm, false, feed_mm_per_min);
 }
 
 Status GrblController::move_by(const AxisTargets& delta_mm, double feed_mm_per_min) {
   require_finite(delta_mm, "distance");
-  if (delta_mm.empty()) return ok();
+  return move(delta_mm, true, feed_mm_per_min);
+}
+
+Status GrblController::move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min) {
+  if (words_mm.empty()) return ok();
   if (position_lost_)
     return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
   AxisValues from{};
@@ -375,10 +359,12 @@ Status GrblController::move_by(const AxisTargets& delta_mm, double feed_mm_per_m
     from = *p;
   }
   AxisValues to = from;
-  for (std::size_t i = 0; i < 3; ++i)
-    if (delta_mm[static_cast<int>(i)]) to[i] += *delta_mm[static_cast<int>(i)];
-  if (auto c = check_move(from, to, delta_mm, feed_mm_per_min); !c) return c;
-  const std::string line = "G91 G1" + axis_words(delta_mm) + " F" + format_grbl_number(feed_mm_per_min);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (const auto& w = words_mm[static_cast<int>(i)]) to[i] = relative ? to[i] + *w : *w;
+  }
+  if (auto c = check_move(from, to, words_mm, feed_mm_per_min); !c) return c;
+  const std::string line =
+      (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" + format_grbl_number(feed_mm_per_min);
   commanded_mm_.reset();
   if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
   if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;

@@ -3,6 +3,8 @@
 
 #include "palp/devices/sim/grbl_emulator.hpp"
 
+#include "sim_grbl_number.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -363,44 +365,6 @@ void GrblEmulator::try_unblock() {
 
 // ---- system commands (system_execute_line) ---------------------------------------------------
 
-namespace {
-
-// read_float of GRBL: [+-]digits[.digits], no exponent. Advances i; false if no digits.
-bool read_float(const std::string& s, std::size_t& i, double& value) {
-  std::size_t j = i;
-  bool negative = false;
-  if (j < s.size() && (s[j] == '-' || s[j] == '+')) {
-    negative = s[j] == '-';
-    ++j;
-  }
-  double v = 0;
-  bool digits = false;
-  bool dot = false;
-  double scale = 1;
-  for (; j < s.size(); ++j) {
-    const char c = s[j];
-    if (c >= '0' && c <= '9') {
-      digits = true;
-      if (dot) {
-        scale /= 10;
-        v += (c - '0') * scale;
-      } else {
-        v = v * 10 + (c - '0');
-      }
-    } else if (c == '.' && !dot) {
-      dot = true;
-    } else {
-      break;
-    }
-  }
-  if (!digits) return false;
-  value = negative ? -v : v;
-  i = j;
-  return true;
-}
-
-}  // namespace
-
 int GrblEmulator::execute_system(const std::string& line) {
   const StageStatus st = world_.status(unit_);
   const bool idle = !locked(st) && st.state == StageState::kIdle;
@@ -472,10 +436,10 @@ int GrblEmulator::execute_system(const std::string& line) {
   std::size_t i = 1;
   double parameter = 0;
   double value = 0;
-  if (!read_float(line, i, parameter)) return 2;
+  if (!read_grbl_float(line, i, parameter)) return 2;
   if (i >= line.size() || line[i] != '=') return 3;
   ++i;
-  if (!read_float(line, i, value)) return 2;
+  if (!read_grbl_float(line, i, value)) return 2;
   if (i != line.size() || parameter > 255 || parameter != std::floor(parameter)) return 3;
   return write_setting(static_cast<int>(parameter), value);
 }

@@ -7,6 +7,8 @@
 
 #include "palp/devices/sim/grbl_emulator.hpp"
 
+#include "sim_grbl_number.hpp"
+
 namespace palp::devices::sim {
 namespace {
 
@@ -40,38 +42,6 @@ struct Parsed {
   bool arc_or_l_words = false;    // I J K L R
 };
 
-bool read_number(const std::string& s, std::size_t& i, double& value) {
-  std::size_t j = i;
-  bool negative = false;
-  if (j < s.size() && (s[j] == '-' || s[j] == '+')) {
-    negative = s[j] == '-';
-    ++j;
-  }
-  double v = 0;
-  double scale = 1;
-  bool digits = false;
-  bool dot = false;
-  for (; j < s.size(); ++j) {
-    const char c = s[j];
-    if (c >= '0' && c <= '9') {
-      digits = true;
-      if (dot) {
-        scale /= 10;
-        v += (c - '0') * scale;
-      } else {
-        v = v * 10 + (c - '0');
-      }
-    } else if (c == '.' && !dot) {
-      dot = true;
-    } else {
-      break;
-    }
-  }
-  if (!digits) return false;
-  value = negative ? -v : v;
-  i = j;
-  return true;
-}
 
 // Returns 0 or a GRBL status code.
 int parse_block(const std::string& line, Parsed& b) {
@@ -89,7 +59,7 @@ int parse_block(const std::string& line, Parsed& b) {
     if (letter < 'A' || letter > 'Z') return kExpectedLetter;
     ++i;
     double value = 0;
-    if (!read_number(line, i, value)) return kBadNumber;
+    if (!read_grbl_float(line, i, value)) return kBadNumber;
     const int int_value = static_cast<int>(std::trunc(value));
     const int mantissa = static_cast<int>(std::lround(100 * (value - int_value)));
     if (letter == 'G') {

@@ -146,6 +146,8 @@ class GrblController {
   Clock& clock() { return *clock_; }
 
  private:
+  // One G1 move: absolute in machine coordinates (G90 G53) or relative (G91), then waits.
+  Status move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
   Status check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
                     double feed_mm_per_min) const;
   std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
