@@ -11,6 +11,9 @@
 namespace palp::devices {
 namespace {
 
+// Dwell sync: GRBL answers a zero dwell only once every queued motion has finished.
+constexpr std::string_view kDwellSync = "G4 P0";
+
 using std::chrono::duration_cast;
 using std::chrono::milliseconds;
 using std::chrono::nanoseconds;
@@ -128,6 +131,11 @@ Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds 
 // Waits for the answer to `line` (already written or about to be). Alarms end the wait at
 // once: GRBL flushes its buffers on an alarm, so the answer may never come.
 Status GrblController::send_and_wait_ok(std::string_view line, nanoseconds timeout) {
+  if (auto s = send_line(line); !s) return s;
+  return await_ok(line, timeout);
+}
+
+Status GrblController::send_line(std::string_view line) {
   require_line_fits(line);
   const bool leaves_alarm = line == "$X" || line == "$H";
   if (pending_alarm_ && !leaves_alarm) {
@@ -142,6 +150,10 @@ Status GrblController::send_and_wait_ok(std::string_view line, nanoseconds timeo
     return e;
   }
   reset_seen_ = false;
+  return ok();
+}
+
+Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
   const auto deadline = WallClock::now() + timeout;
   std::string text;
   while (true) {
@@ -366,18 +378,36 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   const std::string line =
       (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" + format_grbl_number(feed_mm_per_min);
   commanded_mm_.reset();
-  if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
-  if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+  if (options_.sync == SyncMode::kDwell) {
+    // The move and its dwell go out together (both fit GRBL's 127-byte buffer): one round
+    // trip instead of two. The dwell's ok comes when the planner has drained.
+    if (auto s = send_line(line); !s) return s;
+    if (auto s = send_line(kDwellSync); !s) return s;
+    if (auto s = await_ok(line, options_.command_timeout); !s) {
+      // error:N for the move: its dwell still answers; consume that so replies stay paired.
+      if (s.error().kind == DeviceErrorKind::kDeviceError) (void)await_ok(kDwellSync, options_.command_timeout);
+      return s;
+    }
+    if (auto w = await_dwell(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+  } else {
+    if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
+    if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+  }
   commanded_mm_ = to;
   return ok();
 }
 
+Status GrblController::await_dwell(nanoseconds timeout) {
+  auto s = await_ok(kDwellSync, timeout);
+  if (!s && s.error().kind == DeviceErrorKind::kTimeout)
+    return err(DeviceErrorKind::kTimeout, "motion not finished within " + seconds_text(timeout) + " (no ok to 'G4 P0')");
+  return s;
+}
+
 Status GrblController::wait_until_idle(nanoseconds timeout) {
   if (options_.sync == SyncMode::kDwell) {
-    auto s = send_and_wait_ok("G4 P0", timeout);
-    if (!s && s.error().kind == DeviceErrorKind::kTimeout)
-      return err(DeviceErrorKind::kTimeout, "motion not finished within " + seconds_text(timeout) + " (no ok to 'G4 P0')");
-    return s;
+    if (auto s = send_line(kDwellSync); !s) return s;
+    return await_dwell(timeout);
   }
   const auto start = clock_->now();
   while (true) {

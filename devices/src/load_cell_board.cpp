@@ -1,5 +1,7 @@
 #include "palp/devices/load_cell_board.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -94,8 +96,13 @@ Expected<LoadCellAverage> LoadCellBoard::average(int n) {
   transport_->drain();  // readings buffered before this call are stale
   core::Vector3 mean = core::Vector3::Zero();
   core::Vector3 m2 = core::Vector3::Zero();
+  // Wait for a batch of periods, then read the batch: the board streams on regardless, so
+  // this is the same wait on a real board, and a simulated board on an instant clock
+  // answers a whole batch at once instead of one hand-off per reading. Batches stay well
+  // inside the simulated board's backlog.
+  constexpr int kBatch = 32;
   for (int k = 1; k <= n; ++k) {
-    clock_->sleep_for(options_.sample_period);
+    if ((k - 1) % kBatch == 0) clock_->sleep_for(options_.sample_period * std::min(kBatch, n - k + 1));
     auto r = read_raw();
     if (!r) return r.error();
     const core::Vector3 x((*r)[0], (*r)[1], (*r)[2]);

@@ -219,7 +219,10 @@ TEST(GrblController, ErrorReplyIsTypedWithCode) {
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kDeviceError);
   EXPECT_EQ(s.error().code, 20);
   EXPECT_NE(s.error().message.find("unsupported or invalid g-code"), std::string::npos);
-  EXPECT_EQ(rig.fake->count_written("G4 P0"), 0u);
+  // The dwell went out with the move (one round trip); its reply was consumed, so the
+  // next command's reply is its own.
+  EXPECT_EQ(rig.fake->count_written("G4 P0"), 1u);
+  EXPECT_TRUE(rig.grbl->send_command("G21")) << "replies stay paired after a refused move";
 }
 
 TEST(GrblController, InterleavedPushesMergedAndSplitResponses) {

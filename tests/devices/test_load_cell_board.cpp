@@ -51,7 +51,7 @@ TEST(LoadCellBoard, ConnectSkipsInfoLine) {
   EXPECT_DOUBLE_EQ(*b.board->reported_rate_hz(), 80.0);
 }
 
-TEST(LoadCellBoard, AverageDrainsStaleReadingsAndWaitsPerSample) {
+TEST(LoadCellBoard, AverageDrainsStaleReadingsAndWaitsForTheSamples) {
   LoadCellOptions o;
   o.calibration[0] = {100.0, 0.5};
   o.calibration[1] = {0.0, -2.0};  // a cell mounted the other way round
@@ -68,7 +68,8 @@ TEST(LoadCellBoard, AverageDrainsStaleReadingsAndWaitsPerSample) {
   EXPECT_NEAR(a->std_g(1), 20.0, 1e-9);    // std counts 10 * |-2|
   EXPECT_DOUBLE_EQ(a->std_g(2), 0.0);
   EXPECT_NEAR(a->mean_n()(0), 50.0 * 9.80665e-3, 1e-12);
-  EXPECT_EQ(b.clock->sleeps(), 3);
+  // One wait for the three sample periods, then the three readings.
+  EXPECT_EQ(b.clock->sleeps(), 1);
   EXPECT_EQ(b.clock->total_slept(), 3 * std::chrono::nanoseconds(12500000));
   EXPECT_THROW((void)b.board->average(0), std::invalid_argument);
 }

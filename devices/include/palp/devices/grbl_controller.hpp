@@ -152,6 +152,10 @@ class GrblController {
                     double feed_mm_per_min) const;
   std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
   Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
+  // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
+  Status send_line(std::string_view line);
+  Status await_ok(std::string_view line, std::chrono::nanoseconds timeout);
+  Status await_dwell(std::chrono::nanoseconds timeout);
   Status wait_for_banner(std::chrono::nanoseconds timeout);
   // Reads one line and handles pushes; returns the classified answer (ok/error) if the
   // line was one, otherwise nullopt with the push processed.

@@ -3,9 +3,9 @@
 // per channel; load cells read tau_i in grams-force, compression/push positive (as the
 // paper's tau, Eq. (13)/(15)); a negative gain flips a cell mounted the other way.
 //
-// Fresh readings: average() first drains stale buffered input, then N times
-// clock.sleep_for(sample_period) and reads one line, so an instant simulated clock makes
-// the simulated board emit exactly one reading per wait.
+// Fresh readings: average() first drains stale buffered input, then waits
+// clock.sleep_for(k * sample_period) and reads those k lines, in batches of up to 32, so an
+// instant simulated clock makes the simulated board emit exactly the readings waited for.
 
 #include <array>
 #include <chrono>
