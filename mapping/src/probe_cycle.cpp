@@ -21,7 +21,7 @@ namespace flags = storage::sample_flags;
 // see the threshold crossing; the indented measurement averages probe.readings.
 constexpr int kMaxSearchReadings = 4;
 // How far below the predicted contact a search starts, in search steps.
-constexpr int kSearchLeadSteps = 6;
+constexpr int kSearchLeadSteps = 3;
 // How often the search backs off when it starts already in contact (surface higher than
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;

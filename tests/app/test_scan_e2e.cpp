@@ -138,7 +138,7 @@ TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
 TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
   // The fault is part of the stored config, so every resumed run (a fresh simulator)
   // drops again after as many lines: each run makes progress, the scan still completes.
-  const std::string text = fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 500\n";
+  const std::string text = fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
   ScratchDir dir;
   const std::string config = dir.file("drop.toml");
   write_text(config, text);

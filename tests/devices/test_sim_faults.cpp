@@ -182,12 +182,18 @@ TEST(SimFaults, LoadCellFaults) {
   LoadCellFaults saturated;
   saturated.saturated_channel = 2;
   sim.set_load_cell_faults(saturated);
-  expect_error([&] { return b.average(5); }, DeviceErrorKind::kSaturated, 1s);
+  {
+    SCOPED_TRACE("saturated");
+    expect_error([&] { return b.average(5); }, DeviceErrorKind::kSaturated, 1s);
+  }
 
   LoadCellFaults stuck;
   stuck.stuck = true;
   sim.set_load_cell_faults(stuck);
-  expect_error([&] { return b.average(30); }, DeviceErrorKind::kStale, 1s);
+  {
+    SCOPED_TRACE("stuck");
+    expect_error([&] { return b.average(30); }, DeviceErrorKind::kStale, 1s);
+  }
 
   sim.set_load_cell_faults(LoadCellFaults{});
   ASSERT_TRUE(b.average(5).has_value());
@@ -196,13 +202,23 @@ TEST(SimFaults, LoadCellFaults) {
   silent.silent_after_lines = 1;
   sim.set_load_cell_faults(silent);
   ASSERT_TRUE(b.transport().reconnect().has_value());
-  expect_error([&] { return b.average(5); }, DeviceErrorKind::kStale, 1s);
+  // As a driver does after connecting: wait for the first reading, so that the board has
+  // taken the new connection before the simulated clock jumps ahead.
+  ASSERT_TRUE(b.connect().has_value());
+  {
+    SCOPED_TRACE("silent");
+    expect_error([&] { return b.average(5); }, DeviceErrorKind::kStale, 1s);
+  }
 
   LoadCellFaults drop;
   drop.drop_after_lines = 3;
   sim.set_load_cell_faults(drop);
   ASSERT_TRUE(b.transport().reconnect().has_value());
-  expect_error([&] { return b.average(10); }, DeviceErrorKind::kDisconnected, 1s);
+  ASSERT_TRUE(b.connect().has_value());
+  {
+    SCOPED_TRACE("drop");
+    expect_error([&] { return b.average(10); }, DeviceErrorKind::kDisconnected, 1s);
+  }
 }
 
 TEST(SimFaults, FaultsFromTheConfigFile) {
