@@ -175,6 +175,25 @@ struct SimTcpServers::Impl {
     }
   }
 
+  // Runs the io_context. With an instant clock a host answers within microseconds, so after
+  // each burst of work the thread polls for a short while before it blocks: the next
+  // request is then served without the wake-up of a sleeping thread (tens of microseconds
+  // on a VM), which is most of a simulated scan's host time over loopback.
+  void serve() {
+    if (clock->mode() != ClockMode::kInstant) {
+      io.run();
+      return;
+    }
+    constexpr auto kSpin = std::chrono::microseconds(200);
+    while (!io.stopped()) {
+      if (io.run_one() == 0) break;  // blocks until work (or the io_context stops)
+      auto until = std::chrono::steady_clock::now() + kSpin;
+      while (std::chrono::steady_clock::now() < until && !io.stopped()) {
+        if (io.poll() > 0) until = std::chrono::steady_clock::now() + kSpin;
+      }
+    }
+  }
+
   void close_all() {
     for (auto& s : servers) {
       boost::system::error_code ec;
@@ -326,7 +345,7 @@ SimTcpServers::SimTcpServers(std::vector<Endpoint> endpoints, std::shared_ptr<Si
   }
   for (auto& s : impl_->servers) impl_->accept(*s);
   running_ = true;
-  impl_->io_thread = std::thread([impl = impl_.get()] { impl->io.run(); });
+  impl_->io_thread = std::thread([impl = impl_.get()] { impl->serve(); });
   impl_->ticker = std::thread([impl = impl_.get()] { impl->tick_loop(); });
   if (impl_->clock->mode() == ClockMode::kInstant) {
     // A host's sleep_for posts the pump directly: no hand-off through the ticker.
