@@ -62,8 +62,13 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
         EXPECT_TRUE(points.insert({s.ix, s.iy}).second) << "duplicate after kill " << kills;
         committed_before_kills.insert(s.id);
       }
-      // A killed run leaves the scan "running" (nothing could mark it); resume accepts it.
-      EXPECT_NE(scan_status(db, 1), "complete");
+      // The kill can land after the last sample was committed and the scan marked complete
+      // (while the process exits): then there is nothing left to resume.
+      if (scan_status(db, 1) == "complete") {
+        final_code = 0;
+        break;
+      }
+      // Otherwise a killed run leaves the scan "running" (nothing could mark it); resume accepts it.
       continue;
     }
     final_code = code;
