@@ -60,9 +60,4 @@ std::optional<Duration> DevicePort::next_event() const {
   return do_next_event();
 }
 
-GrblPort::GrblPort(std::string name, World& world, Unit unit, GrblEmulatorOptions options)
-    : DevicePort(std::move(name)), emulator_(world, unit, options) {}
-
-LoadCellPort::LoadCellPort(std::string name, World& world) : DevicePort(std::move(name)), emulator_(world) {}
-
 }  // namespace palp::devices::sim

@@ -75,6 +75,24 @@ LinePattern get_pattern(const toml::node& node, const std::string& key) {
 
 constexpr std::int64_t kMaxCount = 1'000'000'000;
 
+// The keys every simulated device shares (connection drops, garbage, delays); true if
+// `name` was one of them.
+template <typename Faults>
+bool read_stream_fault(std::string_view name, const toml::node& node, const std::string& key, Faults& f) {
+  if (name == "drop_after_lines") {
+    f.drop_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
+  } else if (name == "garbage_every_lines") {
+    f.garbage_every_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
+  } else if (name == "garbage") {
+    f.garbage = get_string(node, key);
+  } else if (name == "response_delay_ms") {
+    f.response_delay = std::chrono::milliseconds(get_int(node, key, 0, 600'000));
+  } else {
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& prefix) {
@@ -82,15 +100,8 @@ GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& pr
   for (const auto& [k, node] : table) {
     const std::string key = key_of(prefix, k.str());
     const std::string_view name = k.str();
-    if (name == "drop_after_lines") {
-      f.drop_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "garbage_every_lines") {
-      f.garbage_every_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "garbage") {
-      f.garbage = get_string(node, key);
-    } else if (name == "response_delay_ms") {
-      f.response_delay = std::chrono::milliseconds(get_int(node, key, 0, 600'000));
-    } else if (name == "silent_match") {
+    if (read_stream_fault(name, node, key, f)) continue;
+    if (name == "silent_match") {
       f.silent_match = get_pattern(node, key);
     } else if (name == "silent_count") {
       f.silent_count = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
@@ -118,15 +129,8 @@ LoadCellFaults load_cell_faults_from_toml(const toml::table& table, const std::s
   for (const auto& [k, node] : table) {
     const std::string key = key_of(prefix, k.str());
     const std::string_view name = k.str();
-    if (name == "drop_after_lines") {
-      f.drop_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "garbage_every_lines") {
-      f.garbage_every_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "garbage") {
-      f.garbage = get_string(node, key);
-    } else if (name == "response_delay_ms") {
-      f.response_delay = std::chrono::milliseconds(get_int(node, key, 0, 600'000));
-    } else if (name == "silent_after_lines") {
+    if (read_stream_fault(name, node, key, f)) continue;
+    if (name == "silent_after_lines") {
       f.silent_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
     } else if (name == "stuck") {
       f.stuck = get_bool(node, key);

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "palp/devices/sim/grbl_emulator.hpp"
 #include "palp/devices/sim/load_cell_emulator.hpp"
@@ -65,9 +66,15 @@ class DevicePort {
   Session next_id_ = 1;
 };
 
-class GrblPort final : public DevicePort {
+// A DevicePort serving one emulator (GrblEmulator, LoadCellEmulator): the port's hooks
+// forward to the emulator's functions of the same names.
+template <typename Emulator>
+class EmulatorPort final : public DevicePort {
  public:
-  GrblPort(std::string name, World& world, Unit unit, GrblEmulatorOptions options = {});
+  // `args` construct the emulator (e.g. world, unit, options).
+  template <typename... Args>
+  explicit EmulatorPort(std::string name, Args&&... args)
+      : DevicePort(std::move(name)), emulator_(std::forward<Args>(args)...) {}
   // Runs f(emulator) under the port's lock (faults, introspection in tests).
   template <typename F>
   auto with_emulator(F&& f) {
@@ -85,29 +92,10 @@ class GrblPort final : public DevicePort {
   bool do_take_disconnect_request() override { return emulator_.take_disconnect_request(); }
   std::chrono::milliseconds do_response_delay() const override { return emulator_.faults().response_delay; }
 
-  GrblEmulator emulator_;
+  Emulator emulator_;
 };
 
-class LoadCellPort final : public DevicePort {
- public:
-  LoadCellPort(std::string name, World& world);
-  template <typename F>
-  auto with_emulator(F&& f) {
-    std::lock_guard lock(mutex_);
-    return f(emulator_);
-  }
-
- private:
-  void do_connect() override { emulator_.connect(); }
-  void do_disconnect() override { emulator_.disconnect(); }
-  void do_receive(std::string_view bytes) override { emulator_.receive(bytes); }
-  void do_advance() override { emulator_.advance(); }
-  std::optional<Duration> do_next_event() const override { return emulator_.next_event(); }
-  std::string do_take_output() override { return emulator_.take_output(); }
-  bool do_take_disconnect_request() override { return emulator_.take_disconnect_request(); }
-  std::chrono::milliseconds do_response_delay() const override { return emulator_.faults().response_delay; }
-
-  LoadCellEmulator emulator_;
-};
+using GrblPort = EmulatorPort<GrblEmulator>;
+using LoadCellPort = EmulatorPort<LoadCellEmulator>;
 
 }  // namespace palp::devices::sim
