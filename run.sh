@@ -58,8 +58,10 @@ case "$cmd" in
     build_release
     # Device code under AddressSanitizer and UndefinedBehaviorSanitizer.
     configure build/asan -DCMAKE_BUILD_TYPE=Debug -DPALP_SANITIZE=ON -DPALP_BUILD_BENCH=OFF
-    cmake --build build/asan -j "$jobs" --target palp_devices_tests
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build/asan/tests/palp_devices_tests --gtest_brief=1
+    cmake --build build/asan -j "$jobs" --target palp_devices_tests palp_sim_tests
+    for suite in palp_devices_tests palp_sim_tests; do
+      ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build/asan/tests/$suite --gtest_brief=1
+    done
     # libFuzzer runs of the device line parsers, about 20 s each.
     configure build/fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
       -DPALP_FUZZ=ON -DPALP_BUILD_TESTS=OFF -DPALP_BUILD_BENCH=OFF

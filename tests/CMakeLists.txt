@@ -3,10 +3,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(palp_test_support INTERFACE)
-target_include_directories(palp_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(palp_test_support INTERFACE Eigen3::Eigen GTest::gtest GTest::gmock)
-target_compile_definitions(palp_test_support INTERFACE
+# Test doubles and helpers shared by the suites (a scripted transport, scratch folders,
+# matrix comparison, simulator ground truth).
+file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(palp_test_support STATIC ${support_sources})
+target_include_directories(palp_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(palp_test_support PUBLIC palp::devices Eigen3::Eigen GTest::gtest GTest::gmock
+                      PRIVATE palp_warnings)
+target_compile_definitions(palp_test_support PUBLIC
   PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
   PALP_PALPATE_EXE="$<TARGET_FILE:palpate>")
 
@@ -23,8 +27,11 @@ endfunction()
 if(PALP_BUILD_TESTS)
   palp_add_suite(palp_core_tests core palp::core)
   palp_add_suite(palp_devices_tests devices palp::devices)
+  palp_add_suite(palp_sim_tests devices/sim palp::devices_sim)
   palp_add_suite(palp_storage_tests storage palp::storage)
-  palp_add_suite(palp_mapping_tests mapping palp::mapping)
+  palp_add_suite(palp_field_tests mapping/field palp::field)
+  palp_add_suite(palp_adaptive_tests mapping/adaptive palp::adaptive)
+  palp_add_suite(palp_scan_tests mapping/scan palp::scan)
   palp_add_suite(palp_app_tests app palp::app)
   if(TARGET palp_app_tests)
     add_dependencies(palp_app_tests palpate)
@@ -36,8 +43,9 @@ if(PALP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
   if(bench_sources)
     add_executable(palp_bench ${bench_sources})
-    target_link_libraries(palp_bench PRIVATE palp::app benchmark::benchmark_main palp_warnings)
+    target_link_libraries(palp_bench PRIVATE palp::app palp_test_support benchmark::benchmark_main palp_warnings)
     target_compile_definitions(palp_bench PRIVATE PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures")
+    target_include_directories(palp_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   endif()
 endif()
 
@@ -53,4 +61,12 @@ if(PALP_FUZZ)
     target_link_libraries(${fuzz_name} PRIVATE palp::devices)
     add_dependencies(fuzz_targets ${fuzz_name})
   endforeach()
+endif()
+
+# The include graph follows the layering (core <- devices <- devices/sim; storage;
+# field <- adaptive <- scan <- app); the check itself is tested on synthetic trees.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.py ${PROJECT_SOURCE_DIR})
+  add_test(NAME layering_check_fails_on_violations COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/test_check_layers.py)
 endif()

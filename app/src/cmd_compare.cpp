@@ -14,8 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "palp/mapping/compare.hpp"
-#include "palp/mapping/scan_config.hpp"
+#include "palp/mapping/scan/compare.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 

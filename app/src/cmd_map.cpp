@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "palp/mapping/colormap.hpp"
-#include "palp/mapping/scan_config.hpp"
+#include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"

@@ -7,10 +7,10 @@
 
 #include <fmt/format.h>
 
-#include "palp/mapping/adaptive_map.hpp"
-#include "palp/mapping/colormap.hpp"
-#include "palp/mapping/scan_config.hpp"
-#include "palp/mapping/stiffness_map.hpp"
+#include "palp/mapping/scan/adaptive_map.hpp"
+#include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/field/stiffness_map.hpp"
 
 namespace palp::app {
 

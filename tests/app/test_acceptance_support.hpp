@@ -16,11 +16,11 @@
 #include <Eigen/Core>
 
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/planner.hpp"
-#include "palp/mapping/rig_factory.hpp"
-#include "palp/mapping/scan_config.hpp"
-#include "palp/mapping/scan_session.hpp"
-#include "palp/mapping/sequence_factory.hpp"
+#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scan_map.hpp"

@@ -12,9 +12,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "palp/mapping/colormap.hpp"
-#include "palp/mapping/heatmap.hpp"
-#include "palp/mapping/opencv.hpp"
+#include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/field/heatmap.hpp"
+#include "palp/mapping/field/opencv.hpp"
 #include "test_cli_scan_support.hpp"
 
 namespace palp::app {

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan_config.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"

@@ -10,8 +10,8 @@
 #include <benchmark/benchmark.h>
 
 #include "palp/core/notation.hpp"
-#include "palp/mapping/adaptive_planner.hpp"
-#include "palp/mapping/gaussian_process.hpp"
+#include "palp/mapping/adaptive/adaptive_planner.hpp"
+#include "palp/mapping/adaptive/gaussian_process.hpp"
 
 namespace {
 

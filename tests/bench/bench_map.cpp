@@ -4,11 +4,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../mapping/synthetic_fields.hpp"
-#include "palp/mapping/bicubic_spline.hpp"
-#include "palp/mapping/heatmap.hpp"
-#include "palp/mapping/peaks.hpp"
-#include "palp/mapping/stiffness_map.hpp"
+#include "synthetic_fields.hpp"
+#include "palp/mapping/field/bicubic_spline.hpp"
+#include "palp/mapping/field/heatmap.hpp"
+#include "palp/mapping/field/peaks.hpp"
+#include "palp/mapping/field/stiffness_map.hpp"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "palp/devices/fake_transport.hpp"
+#include "fake_transport.hpp"
 #include "palp/devices/grbl_protocol.hpp"
 
 namespace palp::devices::testing {

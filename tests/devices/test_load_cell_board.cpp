@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "palp/devices/fake_transport.hpp"
+#include "fake_transport.hpp"
 #include "palp/devices/load_cell_board.hpp"
 
 namespace palp::devices {

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "palp/devices/fake_transport.hpp"
+#include "fake_transport.hpp"
 #include "palp/devices/transport.hpp"
 
 namespace palp::devices {

@@ -1,0 +1,14 @@
+#pragma once
+// A point of a scan's grid by its column (x) and row (y) index; index (0, 0) is the region's
+// origin. Ordered, so that sets of probed points are cheap.
+
+namespace palp::mapping {
+
+struct GridIndex {
+  int ix = 0;
+  int iy = 0;
+  friend bool operator==(const GridIndex&, const GridIndex&) = default;
+  friend auto operator<=>(const GridIndex&, const GridIndex&) = default;
+};
+
+}  // namespace palp::mapping

@@ -1,0 +1,71 @@
+#pragma once
+// Raster against adaptive on one simulated phantom: each strategy runs a whole scan through the
+// ordinary session (in-process simulator, instant clock, a scratch database), its map is made
+// as `palpate map` makes it, and its peaks are scored against the simulator's ground truth (the
+// balls' centres in stage XY).
+//
+// Scoring: balls and peaks are paired greedily, nearest first, each used once, only closer than
+// false_beyond_mm. A ball is found when its pair is within found_within_mm, otherwise missed. A
+// peak left unpaired is false (farther than false_beyond_mm from every ball, or a second peak on
+// a ball that already has one: either would be read as another inclusion).
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "palp/mapping/field/peaks.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/storage/repository.hpp"
+
+namespace palp::mapping {
+
+struct PeakMatchOptions {
+  double found_within_mm = 1.0;
+  double false_beyond_mm = 3.0;
+};
+
+struct PeakScore {
+  int peaks_found = 0;         // peaks of the map
+  int balls = 0;
+  int found = 0;               // balls with a peak within found_within_mm
+  int missed = 0;              // balls - found
+  int false_peaks = 0;
+  double max_error_mm = 0.0;   // largest ball-to-peak distance over paired balls (0 if none)
+  std::vector<std::optional<double>> errors_mm;  // per ball, empty when unpaired
+};
+
+[[nodiscard]] PeakScore score_peaks(std::span<const Peak> peaks, std::span<const Eigen::Vector2d> balls_stage_xy_mm,
+                                    const PeakMatchOptions& options = {});
+
+struct StrategyRun {
+  Strategy strategy = Strategy::kRaster;
+  ScanEnd end = ScanEnd::kComplete;
+  int probes = 0;
+  double duration_s = 0.0;  // simulated physical duration of the scan
+  double host_s = 0.0;      // wall time on this computer (scan and map)
+  std::vector<Peak> peaks;
+  std::vector<Eigen::Vector2d> balls_stage_xy_mm;  // ground truth
+  PeakScore score;
+};
+
+// `config` with scan.strategy set and the simulator's clock made instant, text included (the
+// stored config describes what ran). Throws core::ConfigError if the devices are not all the
+// in-process simulator.
+[[nodiscard]] ScanConfig simulated_variant(const ScanConfig& config, Strategy strategy);
+
+// Runs one scan of `config` (see simulated_variant) into `repository` and scores its map.
+// Throws std::runtime_error if the simulator cannot be opened or the scan does not complete.
+[[nodiscard]] StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy,
+                                                 storage::Repository& repository,
+                                                 const PeakMatchOptions& match = {});
+
+// {"probes", "duration_s", "host_s", "peaks_found", "max_error_mm", "false_peaks", "missed",
+//  "balls", "errors_mm": [per ball, null when unpaired], "peaks": [...]}
+[[nodiscard]] nlohmann::json to_json(const StrategyRun& run);
+
+}  // namespace palp::mapping

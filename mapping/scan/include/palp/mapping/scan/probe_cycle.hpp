@@ -1,0 +1,96 @@
+#pragma once
+// One probe of one grid point (issue 4, "Probe cycle"): lateral move at clearance, tare
+// out of contact when asked, contact search, indentation by the probe depth from contact,
+// settling, averaged readings, the contact wrench from the intrinsic sensor with the
+// frictionless point-contact prior along the known normal, stiffness = normal force /
+// depth, retraction.
+//
+// Contact is the stage Z where the sensed normal force crosses the contact threshold,
+// interpolated linearly between the last search step below it and the first above, and
+// the probe depth is measured from there (issue 4). On soft tissue the crossing lies a
+// little past the untouched surface (Hertz: 3 g needs ~0.27 mm of a 1.5 mm tip in 90 kPa
+// silicone), so keep the threshold just above the sensing noise. The crossing is where the
+// force rises fastest, so it is located far more precisely than an extrapolated zero-force
+// point (a Hertz fit F^(2/3) ~ z to the few low-force search readings was tried: it
+// scattered the depth, and so the stiffness, about five times more). Every point uses the
+// same definition, so stiffness values compare.
+//
+// Stage convention (scan_config.hpp): +Z presses the sample into the tip; "up" in this
+// file means towards the tip (+Z), retracting is -Z.
+
+#include <memory>
+#include <optional>
+
+#include "palp/core/force_sensor.hpp"
+#include "palp/core/types.hpp"
+#include "palp/core/wrench_prior.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/device_error.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/devices/stage.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/storage/records.hpp"
+
+namespace palp::mapping {
+
+// What one probe measured. Flags use storage::sample_flags.
+struct ProbeOutcome {
+  storage::SampleRecord sample;  // everything but scan_id, probe_order, strategy
+  bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
+};
+
+// The stage and robot a probe cycle drives, and the clock that times it.
+struct Rig {
+  devices::Stage& stage;
+  devices::Robot& robot;
+  devices::Clock& clock;
+};
+
+class ProbeCycle {
+ public:
+  // `psi` is the configuration the robot holds while probing (already set).
+  ProbeCycle(const ScanConfig& config, Rig rig, const core::Configuration& psi);
+
+  // Probes grid point (ix, iy) at stage (x_mm, y_mm). `tare` asks for a fresh baseline
+  // tau out of contact before the search. Device failures come back as the error; the
+  // stage is retracted first where it still answers.
+  devices::Expected<ProbeOutcome> probe(int ix, int iy, double x_mm, double y_mm, bool tare);
+
+  // Moves the stage to the clearance height (retract), e.g. after an interruption.
+  devices::Status retract();
+
+  // The stage Z where the next search starts from: the last contact (or the region's safe Z).
+  std::optional<double> last_contact_z_mm() const { return last_contact_z_mm_; }
+  const std::optional<core::Vector3>& tare_tau_N() const { return tare_tau_N_; }
+
+ private:
+  struct ForceReading {
+    core::Vector3 tau_N = core::Vector3::Zero();
+    core::Vector3 F_T_B = core::Vector3::Zero();  // sensed force on the tip
+    double normal_N = 0.0;                         // along the contact normal
+    double residual = 0.0;
+    bool saturated = false;
+  };
+  enum class SearchResult { kContact, kNoContact, kSafety, kSaturated };
+
+  devices::Expected<ForceReading> read_force(int readings);
+  devices::Status move_z(double z_mm, double feed_mm_per_min);
+  devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
+  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm, ForceReading* at_contact);
+  bool over_safety_limit(const ForceReading& r) const;
+  double clearance_z_mm() const;
+
+  const ScanConfig& config_;
+  Rig rig_;
+  core::Configuration psi_;
+  core::IntrinsicForceSensor sensor_;
+  core::WrenchPrior prior_;
+  core::Vector3 normal_B_;
+  double travel_feed_mm_per_min_;
+  core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
+  bool position_known_ = false;
+  std::optional<double> last_contact_z_mm_;
+  std::optional<core::Vector3> tare_tau_N_;
+};
+
+}  // namespace palp::mapping

@@ -1,0 +1,41 @@
+#pragma once
+// Opens the devices a scan configuration names: real ones by URI (serial://, tcp://),
+// or the in-process simulator (`sim`, the default when [devices] names none). The
+// returned rig owns everything it opened, the simulator included.
+
+#include <functional>
+#include <memory>
+
+#include "palp/devices/clock.hpp"
+#include "palp/devices/device_error.hpp"
+#include "palp/devices/load_cell_board.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/devices/stage.hpp"
+#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+
+namespace palp::devices::sim {
+class Simulator;
+}
+
+namespace palp::mapping {
+
+struct OpenedRig {
+  std::shared_ptr<devices::Clock> clock;
+  std::shared_ptr<devices::sim::Simulator> simulator;  // set when any device is `sim`
+  std::unique_ptr<devices::Stage> stage;
+  std::unique_ptr<devices::Robot> robot;
+
+  Rig rig() { return {*stage, *robot, *clock}; }
+};
+
+// Load-cell driver options from the configuration (calibration, rate, ADC range).
+devices::LoadCellOptions load_cell_options(const ScanConfig& config);
+
+// Connects stage, actuators and load cells. Device failures come back as the error
+// (naming the device); a malformed URI throws core::ConfigError. `clock` times devices
+// reached by URI (default: the wall clock); pass a simulator's clock when its servers
+// are reached over loopback TCP from the same process (tests, benchmarks).
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock = nullptr);
+
+}  // namespace palp::mapping

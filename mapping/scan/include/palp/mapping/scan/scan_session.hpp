@@ -1,0 +1,64 @@
+#pragma once
+// A scan session: probes the points of a ProbeSequence one by one with a ProbeCycle,
+// commits each sample before the next probe starts, logs events, and ends with the scan
+// marked complete, interrupted (operator stop, device failure) or failed (safety abort).
+// Resuming replays the stored samples into the sequence first, so the completed points
+// are skipped and an adaptive strategy sees what it saw before.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "palp/devices/device_error.hpp"
+#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/probe_sequence.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/storage/repository.hpp"
+
+namespace palp::mapping {
+
+struct ScanProgress {
+  int done = 0;        // points with a stored sample
+  int planned = 0;
+  double last_stiffness_n_per_mm = storage::kMissing;
+  double physical_elapsed_s = 0.0;  // session clock (simulated time for a simulator)
+};
+
+enum class ScanEnd { kComplete, kInterrupted, kDeviceFailure, kSafetyAbort };
+const char* to_string(ScanEnd end);
+
+struct ScanResult {
+  ScanEnd end = ScanEnd::kComplete;
+  int probed_this_run = 0;
+  int total_samples = 0;
+  double physical_duration_s = 0.0;            // session clock time of this run
+  std::optional<devices::DeviceError> error;   // for kDeviceFailure
+};
+
+class ScanSession {
+ public:
+  using ProgressCallback = std::function<void(const ScanProgress&)>;
+
+  ScanSession(const ScanConfig& config, Rig rig, storage::Repository& repository, std::int64_t scan_id);
+
+  // Sets psi on the robot, replays stored samples into `sequence`, probes until the
+  // sequence ends, `stop` becomes true, a device fails, or the safety policy aborts.
+  // Sets the scan's status accordingly. Storage errors propagate (StorageError).
+  ScanResult run(ProbeSequence& sequence, const core::Configuration& psi, const std::atomic<bool>& stop,
+                 const ProgressCallback& on_progress = {});
+
+ private:
+  void log(storage::EventLevel level, const std::string& kind, const std::string& message);
+
+  const ScanConfig& config_;
+  Rig rig_;
+  storage::Repository& repository_;
+  std::int64_t scan_id_;
+};
+
+// The stage position (mm) of grid point (ix, iy) of the region.
+std::pair<double, double> grid_point_mm(const RegionConfig& region, int ix, int iy);
+
+}  // namespace palp::mapping

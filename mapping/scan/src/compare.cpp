@@ -1,0 +1,148 @@
+#include "palp/mapping/scan/compare.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "palp/core/config_error.hpp"
+#include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/scan/auto_configuration.hpp"
+#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/scan/sequence_factory.hpp"
+#include "compare_maps.hpp"
+
+namespace palp::mapping {
+namespace {
+
+toml::table& subtable(toml::table& parent, const char* name) {
+  if (!parent.contains(name)) parent.insert(name, toml::table{});
+  toml::table* t = parent[name].as_table();
+  if (!t) throw core::ConfigError(name, "must be a table");
+  return *t;
+}
+
+}  // namespace
+
+PeakScore score_peaks(std::span<const Peak> peaks, std::span<const Eigen::Vector2d> balls_stage_xy_mm,
+                      const PeakMatchOptions& options) {
+  PeakScore s;
+  s.peaks_found = static_cast<int>(peaks.size());
+  s.balls = static_cast<int>(balls_stage_xy_mm.size());
+  s.errors_mm.assign(balls_stage_xy_mm.size(), std::nullopt);
+  struct Pair {
+    double distance_mm;
+    std::size_t ball;
+    std::size_t peak;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t b = 0; b < balls_stage_xy_mm.size(); ++b) {
+    for (std::size_t p = 0; p < peaks.size(); ++p) {
+      const double d = (Eigen::Vector2d(peaks[p].x_mm, peaks[p].y_mm) - balls_stage_xy_mm[b]).norm();
+      if (d <= options.false_beyond_mm) pairs.push_back({d, b, p});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return a.distance_mm != b.distance_mm ? a.distance_mm < b.distance_mm
+                                          : (a.ball != b.ball ? a.ball < b.ball : a.peak < b.peak);
+  });
+  std::vector<bool> peak_used(peaks.size(), false);
+  for (const Pair& pr : pairs) {
+    if (s.errors_mm[pr.ball] || peak_used[pr.peak]) continue;
+    s.errors_mm[pr.ball] = pr.distance_mm;
+    peak_used[pr.peak] = true;
+    s.max_error_mm = std::max(s.max_error_mm, pr.distance_mm);
+    if (pr.distance_mm <= options.found_within_mm) ++s.found;
+  }
+  s.missed = s.balls - s.found;
+  s.false_peaks = static_cast<int>(std::count(peak_used.begin(), peak_used.end(), false));
+  return s;
+}
+
+ScanConfig simulated_variant(const ScanConfig& config, Strategy strategy) {
+  if (!config.devices.all_simulated()) {
+    throw core::ConfigError("devices", "compare runs on the in-process simulator: every device must be \"sim\"");
+  }
+  toml::table root;
+  try {
+    root = toml::parse(config.text, config.source);
+  } catch (const toml::parse_error& e) {
+    throw core::ConfigError(config.source, e.description().data());
+  }
+  subtable(root, "scan").insert_or_assign("strategy", std::string(to_string(strategy)));
+  subtable(subtable(root, "simulator"), "clock").insert_or_assign("mode", std::string("instant"));
+  std::ostringstream text;
+  text << "# " << config.source << ", strategy \"" << to_string(strategy) << "\", instant simulated clock\n"
+       << toml::toml_formatter(root) << "\n";
+  return parse_scan_config(text.str(), fmt::format("{} ({})", config.source, to_string(strategy)));
+}
+
+StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, storage::Repository& repository,
+                                   const PeakMatchOptions& match) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ScanConfig cfg = simulated_variant(config, strategy);
+  const ScanPlan plan = plan_scan(cfg);
+  const core::Configuration psi =
+      cfg.robot.configuration ? *cfg.robot.configuration
+                              : best_sensing_configuration(cfg.robot.parameters, cfg.geometry.contact_normal_B);
+  auto opened = open_rig(cfg);
+  if (!opened) throw std::runtime_error("simulator: " + opened.error().describe());
+  StrategyRun run;
+  run.strategy = strategy;
+
+  storage::NewScan scan;
+  scan.operator_name = cfg.scan.operator_name;
+  scan.sample_name = cfg.scan.sample_name;
+  scan.notes = cfg.scan.notes;
+  scan.strategy = to_string(strategy);
+  scan.config_text = cfg.text;
+  scan.software_version = "compare";
+  auto sequence = make_probe_sequence(cfg, plan);
+  scan.planned_points = sequence->planned_points();
+  const std::int64_t scan_id = repository.create_scan(scan);
+  ScanSession session(cfg, opened->rig(), repository, scan_id);
+  const std::atomic<bool> stop{false};
+  const ScanResult result = session.run(*sequence, psi, stop);
+  run.end = result.end;
+  // The balls' stage XY depend on the robot's pose (the tip's place): read them now that the
+  // session holds psi, not at power-up (straight robot).
+  run.balls_stage_xy_mm = opened->simulator->world().inclusion_stage_xy_mm();
+  if (result.end != ScanEnd::kComplete) {
+    throw std::runtime_error(fmt::format("{} scan did not complete: {}{}", to_string(strategy), to_string(result.end),
+                                         result.error ? ": " + result.error->describe() : std::string()));
+  }
+  run.probes = result.total_samples;
+  run.duration_s = result.physical_duration_s;
+  const auto samples = repository.list_samples(scan_id);
+  run.peaks = detail::scan_map_peaks(cfg, samples, sequence.get());
+  run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+nlohmann::json to_json(const StrategyRun& run) {
+  nlohmann::json errors = nlohmann::json::array();
+  for (const auto& e : run.score.errors_mm) errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
+  nlohmann::json peaks = nlohmann::json::array();
+  for (const Peak& p : run.peaks) {
+    peaks.push_back({{"x_mm", p.x_mm}, {"y_mm", p.y_mm}, {"stiffness_n_per_mm", p.stiffness_n_per_mm},
+                     {"prominence_n_per_mm", p.prominence_n_per_mm}, {"diameter_mm", p.diameter_mm}});
+  }
+  return {{"probes", run.probes},
+          {"duration_s", run.duration_s},
+          {"host_s", run.host_s},
+          {"peaks_found", run.score.peaks_found},
+          {"max_error_mm", run.score.max_error_mm},
+          {"false_peaks", run.score.false_peaks},
+          {"missed", run.score.missed},
+          {"balls", run.score.balls},
+          {"errors_mm", errors},
+          {"peaks", peaks}};
+}
+
+}  // namespace palp::mapping

@@ -1,0 +1,225 @@
+#include "palp/mapping/scan/probe_cycle.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "palp/core/notation.hpp"
+
+namespace palp::mapping {
+namespace {
+
+using devices::DeviceErrorKind;
+using devices::Expected;
+using devices::Status;
+namespace flags = storage::sample_flags;
+
+// The search reads fewer load-cell samples per step than the measurement: it only has to
+// see the threshold crossing; the indented measurement averages probe.readings.
+constexpr int kMaxSearchReadings = 4;
+// How far below the predicted contact a search starts, in search steps.
+constexpr int kSearchLeadSteps = 3;
+// How often the search backs off when it starts already in contact (surface higher than
+// predicted, e.g. a tilted sample).
+constexpr int kMaxBackoffs = 4;
+
+std::chrono::nanoseconds seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
+}
+
+double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+
+std::array<double, 3> to_grams(const core::Vector3& tau_N) {
+  return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)), core::newtons_to_grams(tau_N(2))};
+}
+
+double travel_feed(devices::Stage& stage) {
+  const auto& rates = stage.controller().settings().max_rate_mm_per_min;
+  return std::min(rates[0], rates[1]);
+}
+
+}  // namespace
+
+ProbeCycle::ProbeCycle(const ScanConfig& config, Rig rig, const core::Configuration& psi)
+    : config_(config),
+      rig_(rig),
+      psi_(psi),
+      sensor_(config.robot.parameters),
+      prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
+      normal_B_(config.geometry.contact_normal_B.normalized()),
+      travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
+
+double ProbeCycle::clearance_z_mm() const {
+  if (last_contact_z_mm_) return *last_contact_z_mm_ - config_.probe.clearance_mm;
+  return config_.region.safe_z_mm;
+}
+
+Expected<ProbeCycle::ForceReading> ProbeCycle::read_force(int readings) {
+  auto tau = rig_.robot.read_tau(readings);
+  if (!tau) {
+    if (tau.error().kind == DeviceErrorKind::kSaturated) {
+      ForceReading r;
+      r.saturated = true;
+      return r;
+    }
+    return tau.error();
+  }
+  ForceReading r;
+  r.tau_N = tau->tau_N;
+  // Eq. (16)-(20) with the frictionless point-contact prior along the known normal; the
+  // baseline tau measured out of contact at the same psi (tare) replaces grad E.
+  const core::SensedWrench w = sensor_.sense(psi_, r.tau_N, prior_, tare_tau_N_);
+  r.F_T_B = w.force_B();
+  r.normal_N = normal_B_.dot(r.F_T_B);
+  r.residual = w.residual;
+  return r;
+}
+
+bool ProbeCycle::over_safety_limit(const ForceReading& r) const {
+  return core::newtons_to_grams(r.F_T_B.norm()) > config_.probe.safety_force_limit_g;
+}
+
+Status ProbeCycle::move_z(double z_mm, double feed_mm_per_min) {
+  core::Vector3 target = position_mm_;
+  target(2) = z_mm;
+  auto s = rig_.stage.move_to(target * core::kMetresPerMillimetre, feed_mm_per_min);
+  if (!s) return s;
+  position_mm_ = target;
+  return devices::ok();
+}
+
+Status ProbeCycle::move_xy_at(double x_mm, double y_mm, double z_mm) {
+  if (!position_known_) {
+    auto p = rig_.stage.position_m();
+    if (!p) return p.error();
+    position_mm_ = *p / core::kMetresPerMillimetre;
+    position_known_ = true;
+  }
+  // Retract first, then travel, so a lateral move never drags the tip through the sample.
+  if (position_mm_(2) > z_mm) {
+    if (auto s = move_z(z_mm, travel_feed_mm_per_min_); !s) return s;
+  }
+  const core::Vector3 target(x_mm, y_mm, z_mm);
+  auto s = rig_.stage.move_to(target * core::kMetresPerMillimetre, travel_feed_mm_per_min_);
+  if (!s) return s;
+  position_mm_ = target;
+  return devices::ok();
+}
+
+Status ProbeCycle::retract() {
+  if (!position_known_) return devices::ok();
+  const double z = clearance_z_mm();
+  if (position_mm_(2) <= z) return devices::ok();
+  return move_z(z, travel_feed_mm_per_min_);
+}
+
+Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm, double* contact_z_mm,
+                                                              ForceReading* at_contact) {
+  const ProbeConfig& probe = config_.probe;
+  const int search_readings = std::min(probe.readings, kMaxSearchReadings);
+  const double threshold_N = core::grams_to_newtons(probe.contact_threshold_g);
+  const double z_max = rig_.stage.travel_m().second(2) / core::kMetresPerMillimetre;
+
+  double start = start_z_mm;
+  for (int backoff = 0; backoff <= kMaxBackoffs; ++backoff) {
+    if (auto s = move_z(start, travel_feed_mm_per_min_); !s) return s.error();
+    auto first = read_force(search_readings);
+    if (!first) return first.error();
+    if (first->saturated) return SearchResult::kSaturated;
+    if (over_safety_limit(*first)) return SearchResult::kSafety;
+    if (first->normal_N >= threshold_N) {
+      // Already in contact: the surface is higher than predicted. Back off and restart.
+      start -= probe.clearance_mm;
+      continue;
+    }
+    double z_prev = start;
+    double f_prev = first->normal_N;
+    const double z_end = std::min(start + probe.search_range_mm, z_max);
+    while (z_prev + probe.approach_step_mm <= z_end + 1e-9) {
+      const double z = z_prev + probe.approach_step_mm;
+      if (auto s = move_z(z, probe.approach_feed_mm_per_min); !s) return s.error();
+      auto r = read_force(search_readings);
+      if (!r) return r.error();
+      if (r->saturated) return SearchResult::kSaturated;
+      if (over_safety_limit(*r)) return SearchResult::kSafety;
+      if (r->normal_N >= threshold_N) {
+        const double fraction = std::clamp((threshold_N - f_prev) / std::max(r->normal_N - f_prev, 1e-12), 0.0, 1.0);
+        *contact_z_mm = z_prev + fraction * (z - z_prev);
+        *at_contact = *r;
+        return SearchResult::kContact;
+      }
+      z_prev = z;
+      f_prev = r->normal_N;
+    }
+    return SearchResult::kNoContact;
+  }
+  return SearchResult::kNoContact;
+}
+
+Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
+  const ProbeConfig& probe = config_.probe;
+  ProbeOutcome out;
+  storage::SampleRecord& s = out.sample;
+  s.ix = ix;
+  s.iy = iy;
+  s.x_mm = x_mm;
+  s.y_mm = y_mm;
+  s.theta_l_rad = psi_.theta_L_rad;
+  s.delta_rad = psi_.delta_rad;
+  s.started_s = elapsed_s(rig_.clock);
+
+  if (auto st = move_xy_at(x_mm, y_mm, clearance_z_mm()); !st) return st.error();
+
+  if (tare || (config_.tare.policy != TarePolicy::kNever && !tare_tau_N_)) {
+    auto baseline = rig_.robot.read_tau(config_.tare.readings);
+    if (!baseline) return baseline.error();
+    tare_tau_N_ = baseline->tau_N;
+  }
+  if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
+
+  const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
+  const double start_z = last_contact_z_mm_ ? *last_contact_z_mm_ - lead_mm : config_.region.safe_z_mm;
+  double contact_z = 0.0;
+  ForceReading at_contact;
+  auto found = search_contact(start_z, &contact_z, &at_contact);
+  if (!found) return found.error();
+
+  auto finish = [&](std::uint32_t flag) -> Expected<ProbeOutcome> {
+    s.flags |= flag;
+    if (flag == flags::kSafetyLimit && probe.on_safety_limit == SafetyPolicy::kAbort) out.abort_scan = true;
+    if (auto st = retract(); !st) return st.error();
+    s.finished_s = elapsed_s(rig_.clock);
+    return out;
+  };
+  switch (*found) {
+    case SearchResult::kNoContact: return finish(flags::kNoContact);
+    case SearchResult::kSafety: return finish(flags::kSafetyLimit);
+    case SearchResult::kSaturated: return finish(flags::kSaturated);
+    case SearchResult::kContact: break;
+  }
+  s.contact_z_mm = contact_z;
+  last_contact_z_mm_ = contact_z;
+
+  // Indent by the probe depth from contact, settle, measure.
+  if (auto st = move_z(contact_z + probe.depth_mm, probe.approach_feed_mm_per_min); !st) return st.error();
+  rig_.clock.sleep_for(seconds(probe.settle_s));
+  auto r = read_force(probe.readings);
+  if (!r) return r.error();
+  if (r->saturated) return finish(flags::kSaturated);
+  if (over_safety_limit(*r)) return finish(flags::kSafetyLimit);
+
+  s.depth_mm = probe.depth_mm;
+  s.tau_contact_g = to_grams(r->tau_N);
+  s.force_n = {r->F_T_B(0), r->F_T_B(1), r->F_T_B(2)};
+  s.normal_force_n = r->normal_N;
+  s.stiffness_n_per_mm = r->normal_N / probe.depth_mm;
+  s.residual = r->residual;
+  if (auto st = retract(); !st) return st.error();
+  s.finished_s = elapsed_s(rig_.clock);
+  return out;
+}
+
+}  // namespace palp::mapping

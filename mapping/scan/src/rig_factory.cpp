@@ -1,0 +1,61 @@
+#include "palp/mapping/scan/rig_factory.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "palp/devices/sim/simulator.hpp"
+#include "palp/devices/transport_factory.hpp"
+
+namespace palp::mapping {
+namespace {
+
+bool uses_sim(const DevicesConfig& d) { return d.stage == "sim" || d.actuators == "sim" || d.loadcells == "sim"; }
+
+devices::sim::SimulatorConfig simulator_config(const ScanConfig& config) {
+  if (config.simulator_table) return devices::sim::simulator_config_from_toml(*config.simulator_table, "simulator");
+  devices::sim::SimulatorConfig sim;
+  if (config.world) sim.world = *config.world;
+  return sim;
+}
+
+}  // namespace
+
+devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
+  devices::LoadCellOptions options;
+  options.sample_period = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(1.0 / config.loadcells.rate_hz));
+  for (int i = 0; i < 3; ++i) {
+    options.calibration[i].gain_g_per_count = config.loadcells.gain_g_per_count[i];
+    options.calibration[i].offset_counts = config.loadcells.offset_counts[i];
+  }
+  if (config.world) {
+    // The simulated board's A/D range, so saturation is detected where it happens.
+    const int bits = config.world->load_cells.adc_bits;
+    options.adc_max = static_cast<std::int32_t>((std::int64_t{1} << (bits - 1)) - 1);
+    options.adc_min = static_cast<std::int32_t>(-(std::int64_t{1} << (bits - 1)));
+  }
+  return options;
+}
+
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock) {
+  OpenedRig rig;
+  if (uses_sim(config.devices)) {
+    rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
+    rig.simulator->install_sim_backend();
+    clock = rig.simulator->clock();
+  } else if (!clock) {
+    clock = devices::make_steady_clock();
+  }
+  rig.clock = clock;
+
+  auto stage = devices::open_stage(config.devices.stage, {}, clock);
+  if (!stage) return stage.error();
+  rig.stage = std::move(*stage);
+  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters, {},
+                                   load_cell_options(config), clock);
+  if (!robot) return robot.error();
+  rig.robot = std::move(*robot);
+  return rig;
+}
+
+}  // namespace palp::mapping

@@ -1,0 +1,377 @@
+#include "palp/mapping/scan/scan_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include "palp/core/config_error.hpp"
+#include "palp/core/kinematics.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/devices/sim/simulator.hpp"
+#include "palp/devices/sim/world_config_toml.hpp"
+#include "palp/mapping/scan/adaptive_config.hpp"
+#include "palp/devices/uri.hpp"
+#include "scan_config_reader.hpp"
+
+namespace palp::mapping {
+
+namespace {
+
+using core::ConfigError;
+using detail::ConfigTable;
+using detail::Range;
+
+// Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
+constexpr double kGridTolerance = 1e-9;
+
+int grid_count(double size_mm, double step_mm) {
+  return static_cast<int>(std::floor(size_mm / step_mm + kGridTolerance)) + 1;
+}
+
+DevicesConfig read_devices(ConfigTable t, int& simulated_count) {
+  DevicesConfig d;
+  simulated_count = 0;
+  std::string first_real;
+  for (auto [name, uri] : {std::pair{"stage", &d.stage}, std::pair{"actuators", &d.actuators},
+                           std::pair{"loadcells", &d.loadcells}}) {
+    *uri = t.string(name, "sim");
+    devices::DeviceUri parsed;
+    try {
+      parsed = devices::parse_device_uri(*uri);
+    } catch (const ConfigError& e) {
+      throw ConfigError(t.key(name), e.what());
+    }
+    if (parsed.scheme == devices::DeviceUri::Scheme::kSim) {
+      ++simulated_count;
+    } else if (first_real.empty()) {
+      first_real = name;
+    }
+  }
+  d.named = t.present();
+  t.finish();
+  d.simulated = simulated_count == 3;
+  if (simulated_count != 0 && simulated_count != 3) {
+    throw ConfigError(t.key(first_real),
+                      "cannot mix real devices with the in-process simulator: name all three "
+                      "devices, or none");
+  }
+  return d;
+}
+
+StageLimits read_stage(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world,
+                       bool stage_simulated) {
+  if (t.present() && stage_simulated) {
+    throw ConfigError(t.prefix(), "not allowed with the simulated stage (devices.stage = \"sim\"): "
+                                  "set simulator.stage instead");
+  }
+  StageLimits s;
+  if (world) {
+    s.min_mm = world->stage.min_mm;
+    s.max_mm = world->stage.max_mm;
+    s.max_rate_mm_per_min = world->stage.max_rate_mm_per_min;
+    s.acceleration_mm_per_s2 = world->stage.acceleration_mm_per_s2;
+    if (!t.present()) return s;
+  }
+  const bool need = !world;
+  if (need) {
+    s.min_mm = t.required_numbers<3>("min_mm", Range::any());
+    s.max_mm = t.required_numbers<3>("max_mm", Range::any());
+  } else {
+    s.min_mm = t.numbers<3>("min_mm", Range::any()).value_or(s.min_mm);
+    s.max_mm = t.numbers<3>("max_mm", Range::any()).value_or(s.max_mm);
+  }
+  s.max_rate_mm_per_min = t.numbers<3>("max_rate_mm_per_min", Range::positive()).value_or(s.max_rate_mm_per_min);
+  s.acceleration_mm_per_s2 =
+      t.numbers<3>("acceleration_mm_per_s2", Range::positive()).value_or(s.acceleration_mm_per_s2);
+  t.finish();
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(s.max_mm[i] > s.min_mm[i])) {
+      throw ConfigError(fmt::format("{}[{}]", t.key("max_mm"), i),
+                        fmt::format("must be above stage.min_mm[{}] ({:g}), got {:g}", i, s.min_mm[i], s.max_mm[i]));
+    }
+  }
+  return s;
+}
+
+LoadCellCalibration read_loadcells(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world) {
+  LoadCellCalibration c;
+  if (world) {
+    c.rate_hz = world->load_cells.rate_hz;
+    c.gain_g_per_count = world->load_cells.gain_g_per_count;
+    c.offset_counts = world->load_cells.offset_counts;
+  }
+  c.rate_hz = t.number("rate_hz", c.rate_hz, {0.0, 1000.0, true, false});
+  if (world) {
+    c.gain_g_per_count = t.numbers<3>("gain_g_per_count", Range::any()).value_or(c.gain_g_per_count);
+    c.offset_counts = t.numbers<3>("offset_counts", Range::any()).value_or(c.offset_counts);
+  } else {
+    c.gain_g_per_count = t.required_numbers<3>("gain_g_per_count", Range::any());
+    c.offset_counts = t.required_numbers<3>("offset_counts", Range::any());
+  }
+  t.finish();
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (c.gain_g_per_count[i] == 0.0) {
+      throw ConfigError(fmt::format("{}[{}]", t.key("gain_g_per_count"), i), "must not be zero");
+    }
+  }
+  return c;
+}
+
+RobotSetup read_robot(ConfigTable t) {
+  RobotSetup r;
+  core::RobotParameters& p = r.parameters;
+  const auto mm = [&](const char* name, double& field_m) {
+    field_m = core::mm_to_m(t.number(name, core::m_to_mm(field_m), Range::positive()));
+  };
+  mm("length_mm", p.length_m);
+  mm("pitch_radius_mm", p.pitch_radius_m);
+  p.division_angle_rad = core::deg_to_rad(
+      t.number("division_angle_deg", core::rad_to_deg(p.division_angle_rad), {0.0, 180.0, true, true}));
+  p.youngs_modulus_primary_pa = 1e9 * t.number("youngs_modulus_primary_gpa", p.youngs_modulus_primary_pa / 1e9,
+                                               Range::positive());
+  p.youngs_modulus_secondary_pa = 1e9 * t.number("youngs_modulus_secondary_gpa",
+                                                 p.youngs_modulus_secondary_pa / 1e9, Range::positive());
+  mm("outer_diameter_primary_mm", p.outer_diameter_primary_m);
+  mm("inner_diameter_primary_mm", p.inner_diameter_primary_m);
+  mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m);
+  mm("inner_diameter_secondary_mm", p.inner_diameter_secondary_m);
+  p.kappa = t.number("kappa", p.kappa, Range::positive());
+  p.theta_c_rad = core::deg_to_rad(t.number("theta_c_deg", core::rad_to_deg(p.theta_c_rad), {-90.0, 90.0}));
+  p.theta_L_min_rad =
+      core::deg_to_rad(t.number("theta_l_min_deg", core::rad_to_deg(p.theta_L_min_rad), {0.0, 90.0, false, true}));
+  if (p.inner_diameter_primary_m >= p.outer_diameter_primary_m) {
+    throw ConfigError(t.key("inner_diameter_primary_mm"), "must be below robot.outer_diameter_primary_mm");
+  }
+  if (p.inner_diameter_secondary_m >= p.outer_diameter_secondary_m) {
+    throw ConfigError(t.key("inner_diameter_secondary_mm"), "must be below robot.outer_diameter_secondary_mm");
+  }
+  try {
+    p.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(t.prefix(), e.what());
+  }
+
+  if (const toml::node* n = t.node("configuration")) {
+    if (const auto text = n->value_exact<std::string>()) {
+      if (*text != "auto") {
+        throw ConfigError(t.key("configuration"),
+                          fmt::format("must be \"auto\" or a table with theta_deg and delta_deg, got \"{}\"", *text));
+      }
+    } else if (const toml::table* ct = n->as_table()) {
+      ConfigTable c(ct, t.key("configuration"));
+      const double theta_deg = c.required_number("theta_deg", {0.0, 180.0});
+      const double delta_deg = c.required_number("delta_deg", {-360.0, 360.0});
+      c.finish();
+      if (std::abs(theta_deg - 90.0) < 2.0) {
+        throw ConfigError(c.key("theta_deg"),
+                          fmt::format("{:g} is within 2 deg of the straight configuration (90), where only one "
+                                      "force direction is sensible",
+                                      theta_deg));
+      }
+      r.configuration = core::Configuration{core::deg_to_rad(theta_deg), core::deg_to_rad(delta_deg)};
+      try {
+        core::validate_configuration(p, *r.configuration);
+      } catch (const std::invalid_argument& e) {
+        throw ConfigError(c.key("theta_deg"), e.what());
+      }
+    } else {
+      throw ConfigError(t.key("configuration"),
+                        fmt::format("must be \"auto\" or a table, got {}", detail::type_name(*n)));
+    }
+  }
+  t.finish();
+  return r;
+}
+
+GeometryConfig read_geometry(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world) {
+  GeometryConfig g;
+  const Range angle{-360.0, 360.0};
+  if (world) {
+    g.stage_rpy_deg = t.numbers<3>("stage_rpy_deg", angle).value_or(world->robot.mount.rpy_deg);
+    g.stage_origin_mm = t.numbers<3>("stage_origin_mm", Range::any()).value_or(world->robot.mount.translation_mm);
+  } else {
+    g.stage_rpy_deg = t.required_numbers<3>("stage_rpy_deg", angle);
+    g.stage_origin_mm = t.required_numbers<3>("stage_origin_mm", Range::any());
+  }
+  if (const auto n = t.numbers<3>("contact_normal", Range::any())) {
+    const core::Vector3 v((*n)[0], (*n)[1], (*n)[2]);
+    if (!(v.norm() > 1e-9)) throw ConfigError(t.key("contact_normal"), "must not be the zero vector");
+    g.contact_normal_B = v.normalized();
+  } else {
+    // The sample's top face looks along +Z_S (stage +Z presses it into the tip).
+    g.contact_normal_B = g.R_BS() * core::Vector3::UnitZ();
+  }
+  t.finish();
+  return g;
+}
+
+RegionConfig read_region(ConfigTable t, const StageLimits& stage) {
+  RegionConfig r;
+  r.origin_mm = t.required_numbers<2>("origin_mm", Range::any());
+  r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative());
+  r.step_mm = t.number("step_mm", r.step_mm, {0.05, 50.0});
+  r.safe_z_mm = t.required_number("safe_z_mm", Range::any());
+  t.finish();
+  static constexpr const char* kAxis[] = {"x", "y"};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double lo = r.origin_mm[i];
+    const int n = grid_count(r.size_mm[i], r.step_mm);
+    const double hi = lo + (n - 1) * r.step_mm;
+    if (lo < stage.min_mm[i] || lo > stage.max_mm[i]) {
+      throw ConfigError(fmt::format("{}[{}]", t.key("origin_mm"), i),
+                        fmt::format("{} = {:g} mm is outside the stage's travel [{:g}, {:g}] mm", kAxis[i], lo,
+                                    stage.min_mm[i], stage.max_mm[i]));
+    }
+    if (hi > stage.max_mm[i]) {
+      throw ConfigError(fmt::format("{}[{}]", t.key("size_mm"), i),
+                        fmt::format("the region reaches {} = {:g} mm, beyond the stage's travel [{:g}, {:g}] mm",
+                                    kAxis[i], hi, stage.min_mm[i], stage.max_mm[i]));
+    }
+  }
+  if (r.safe_z_mm < stage.min_mm[2] || r.safe_z_mm > stage.max_mm[2]) {
+    throw ConfigError(t.key("safe_z_mm"), fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm",
+                                                     r.safe_z_mm, stage.min_mm[2], stage.max_mm[2]));
+  }
+  return r;
+}
+
+ProbeConfig read_probe(ConfigTable t, const StageLimits& stage) {
+  ProbeConfig p;
+  p.clearance_mm = t.number("clearance_mm", p.clearance_mm, {0.0, 50.0, true, false});
+  p.approach_feed_mm_per_min = t.number("approach_feed_mm_per_min", p.approach_feed_mm_per_min, Range::positive());
+  p.approach_step_mm = t.number("approach_step_mm", p.approach_step_mm, Range::positive());
+  p.search_range_mm = t.number("search_range_mm", p.search_range_mm, {0.0, 100.0, true, false});
+  p.contact_threshold_g = t.number("contact_threshold_g", p.contact_threshold_g, Range::positive());
+  p.depth_mm = t.number("depth_mm", p.depth_mm, {0.0, 5.0, true, false});
+  p.settle_s = t.number("settle_s", p.settle_s, {0.0, 60.0});
+  p.readings = t.integer("readings", p.readings, 1, 1000);
+  p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, Range::positive());
+  p.on_safety_limit = t.choice("on_safety_limit", "skip", {"skip", "abort"}) == "abort" ? SafetyPolicy::kAbort
+                                                                                          : SafetyPolicy::kSkip;
+  t.finish();
+  if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
+    throw ConfigError(t.key("approach_feed_mm_per_min"),
+                      fmt::format("{:g} is above the stage's Z max rate {:g} mm/min", p.approach_feed_mm_per_min,
+                                  stage.max_rate_mm_per_min[2]));
+  }
+  if (p.approach_step_mm > p.clearance_mm) {
+    throw ConfigError(t.key("approach_step_mm"), fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)",
+                                                            p.approach_step_mm, p.clearance_mm));
+  }
+  if (p.safety_force_limit_g <= p.contact_threshold_g) {
+    throw ConfigError(t.key("safety_force_limit_g"),
+                      fmt::format("{:g} g must be above probe.contact_threshold_g ({:g} g)", p.safety_force_limit_g,
+                                  p.contact_threshold_g));
+  }
+  return p;
+}
+
+TareConfig read_tare(ConfigTable t) {
+  TareConfig c;
+  const std::string policy = t.choice("policy", "every_row", {"every_point", "every_row", "once", "never"});
+  c.policy = policy == "every_point" ? TarePolicy::kEveryPoint
+             : policy == "every_row" ? TarePolicy::kEveryRow
+             : policy == "once"      ? TarePolicy::kOnce
+                                     : TarePolicy::kNever;
+  c.readings = t.integer("readings", c.readings, 1, 1000);
+  t.finish();
+  return c;
+}
+
+SessionConfig read_session(ConfigTable t) {
+  SessionConfig s;
+  s.operator_name = t.string("operator", "");
+  s.sample_name = t.string("sample", "");
+  s.notes = t.string("notes", "");
+  s.strategy = t.choice("strategy", "raster", {"raster", "adaptive"}) == "adaptive" ? Strategy::kAdaptive
+                                                                                    : Strategy::kRaster;
+  t.finish();
+  return s;
+}
+
+}  // namespace
+
+core::Matrix3 GeometryConfig::R_BS() const {
+  using Eigen::AngleAxisd;
+  const double roll = core::deg_to_rad(stage_rpy_deg[0]);
+  const double pitch = core::deg_to_rad(stage_rpy_deg[1]);
+  const double yaw = core::deg_to_rad(stage_rpy_deg[2]);
+  return (AngleAxisd(yaw, core::Vector3::UnitZ()) * AngleAxisd(pitch, core::Vector3::UnitY()) *
+          AngleAxisd(roll, core::Vector3::UnitX()))
+      .toRotationMatrix();
+}
+
+core::Vector3 GeometryConfig::p_BS_B() const {
+  return core::Vector3(stage_origin_mm[0], stage_origin_mm[1], stage_origin_mm[2]) * core::kMetresPerMillimetre;
+}
+
+int RegionConfig::nx() const { return grid_count(size_mm[0], step_mm); }
+int RegionConfig::ny() const { return grid_count(size_mm[1], step_mm); }
+
+const char* to_string(SafetyPolicy policy) { return policy == SafetyPolicy::kAbort ? "abort" : "skip"; }
+
+const char* to_string(TarePolicy policy) {
+  switch (policy) {
+    case TarePolicy::kEveryPoint: return "every_point";
+    case TarePolicy::kEveryRow: return "every_row";
+    case TarePolicy::kOnce: return "once";
+    case TarePolicy::kNever: return "never";
+  }
+  return "never";
+}
+
+const char* to_string(Strategy strategy) { return strategy == Strategy::kAdaptive ? "adaptive" : "raster"; }
+
+ScanConfig parse_scan_config(std::string text, std::string source) {
+  ScanConfig cfg;
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw ConfigError(fmt::format("{}:{}:{}", source, where.line, where.column),
+                      fmt::format("TOML syntax error: {}", e.description()));
+  }
+  cfg.text = std::move(text);
+  cfg.source = std::move(source);
+
+  ConfigTable top(&root, "");
+  int simulated = 0;
+  cfg.devices = read_devices(ConfigTable(top.table("devices"), "devices"), simulated);
+  if (const toml::table* sim = top.table("simulator")) {
+    cfg.simulator_table = *sim;
+    // The whole [simulator] table, [simulator.faults] included, as the simulator reads it.
+    cfg.world = devices::sim::simulator_config_from_toml(*sim, "simulator").world;
+  } else if (simulated > 0) {
+    cfg.world = devices::sim::world_config_from_toml(toml::table{}, "simulator");
+  }
+  cfg.stage = read_stage(ConfigTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated);
+  cfg.loadcells = read_loadcells(ConfigTable(top.table("loadcells"), "loadcells"), cfg.world);
+  cfg.robot = read_robot(ConfigTable(top.table("robot"), "robot"));
+  cfg.geometry = read_geometry(ConfigTable(top.table("geometry"), "geometry"), cfg.world);
+  const toml::table* region = top.table("region");
+  if (!region) throw ConfigError("region", "required table is missing");
+  cfg.region = read_region(ConfigTable(region, "region"), cfg.stage);
+  cfg.probe = read_probe(ConfigTable(top.table("probe"), "probe"), cfg.stage);
+  cfg.tare = read_tare(ConfigTable(top.table("tare"), "tare"));
+  cfg.scan = read_session(ConfigTable(top.table("scan"), "scan"));
+  if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
+  top.finish();
+  // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
+  (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);
+  return cfg;
+}
+
+ScanConfig load_scan_config(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path.string(), "cannot open the configuration file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw ConfigError(path.string(), "cannot read the configuration file");
+  return parse_scan_config(buffer.str(), path.string());
+}
+
+}  // namespace palp::mapping

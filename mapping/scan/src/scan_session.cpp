@@ -1,0 +1,134 @@
+#include "palp/mapping/scan/scan_session.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "palp/core/notation.hpp"
+
+namespace palp::mapping {
+namespace {
+
+double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+
+}  // namespace
+
+const char* to_string(ScanEnd end) {
+  switch (end) {
+    case ScanEnd::kComplete: return "complete";
+    case ScanEnd::kInterrupted: return "interrupted";
+    case ScanEnd::kDeviceFailure: return "device failure";
+    case ScanEnd::kSafetyAbort: return "safety abort";
+  }
+  return "unknown";
+}
+
+std::pair<double, double> grid_point_mm(const RegionConfig& region, int ix, int iy) {
+  return {region.origin_mm[0] + ix * region.step_mm, region.origin_mm[1] + iy * region.step_mm};
+}
+
+ScanSession::ScanSession(const ScanConfig& config, Rig rig, storage::Repository& repository, std::int64_t scan_id)
+    : config_(config), rig_(rig), repository_(repository), scan_id_(scan_id) {}
+
+void ScanSession::log(storage::EventLevel level, const std::string& kind, const std::string& message) {
+  repository_.log_event(scan_id_, level, kind, message);
+}
+
+ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& psi, const std::atomic<bool>& stop,
+                            const ProgressCallback& on_progress) {
+  using storage::EventLevel;
+  ScanResult result;
+  const double t0 = elapsed_s(rig_.clock);
+
+  // Resume: every stored sample, in probe order, goes back into the sequence.
+  const auto stored = repository_.list_samples(scan_id_);
+  for (const auto& s : stored) sequence.observe({s.ix, s.iy}, s.stiffness_n_per_mm);
+  std::int64_t order = stored.empty() ? 0 : stored.back().probe_order + 1;
+  int done = static_cast<int>(stored.size());
+  if (!stored.empty()) log(EventLevel::kInfo, "resume", fmt::format("resuming with {} stored samples", done));
+  repository_.set_status(scan_id_, storage::ScanStatus::kRunning);
+
+  auto fail = [&](ScanEnd end, const devices::DeviceError* error, ProbeCycle* cycle) {
+    if (cycle) {
+      // Leave the tip out of the sample if the stage still answers.
+      if (auto s = cycle->retract(); !s) log(EventLevel::kWarning, "retract", s.error().describe());
+    }
+    result.end = end;
+    if (error) {
+      result.error = *error;
+      log(EventLevel::kError, "device", error->describe());
+    }
+    repository_.set_status(scan_id_, end == ScanEnd::kSafetyAbort ? storage::ScanStatus::kFailed
+                                                                   : storage::ScanStatus::kInterrupted);
+  };
+
+  auto set = rig_.robot.set_configuration(psi);
+  if (!set) {
+    fail(ScanEnd::kDeviceFailure, &set.error(), nullptr);
+    result.total_samples = done;
+    return result;
+  }
+  log(EventLevel::kInfo, "configuration",
+      fmt::format("holding theta_L = {:.2f} deg, delta = {:.2f} deg", core::rad_to_deg(psi.theta_L_rad),
+                  core::rad_to_deg(psi.delta_rad)));
+
+  ProbeCycle cycle(config_, rig_, psi);
+  bool tared_once = false;
+  ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
+  while (true) {
+    if (stop.load()) {
+      log(EventLevel::kWarning, "stop", "stopped by the operator");
+      fail(ScanEnd::kInterrupted, nullptr, &cycle);
+      break;
+    }
+    const auto point = sequence.next();
+    if (!point) {
+      repository_.set_status(scan_id_, storage::ScanStatus::kComplete);
+      log(EventLevel::kInfo, "complete", fmt::format("{} samples", done));
+      result.end = ScanEnd::kComplete;
+      break;
+    }
+    bool tare = false;
+    switch (config_.tare.policy) {
+      case TarePolicy::kEveryPoint: tare = true; break;
+      case TarePolicy::kEveryRow: tare = !tared_once || sequence.starts_row(*point); break;
+      case TarePolicy::kOnce: tare = !tared_once; break;
+      case TarePolicy::kNever: tare = false; break;
+    }
+    const auto [x_mm, y_mm] = grid_point_mm(config_.region, point->ix, point->iy);
+    auto outcome = cycle.probe(point->ix, point->iy, x_mm, y_mm, tare);
+    if (!outcome) {
+      fail(ScanEnd::kDeviceFailure, &outcome.error(), &cycle);
+      break;
+    }
+    if (tare) tared_once = true;
+    storage::SampleRecord sample = outcome->sample;
+    sample.scan_id = scan_id_;
+    sample.probe_order = order++;
+    sample.strategy = sequence.strategy_name();
+    repository_.insert_sample(sample);  // committed before the next probe starts
+    ++done;
+    ++result.probed_this_run;
+    sequence.observe(*point, sample.stiffness_n_per_mm);
+    if (sample.flags != 0) {
+      log(EventLevel::kWarning, "flagged",
+          fmt::format("point ({}, {}) flags {:#x}", sample.ix, sample.iy, sample.flags));
+    }
+    progress.done = done;
+    progress.last_stiffness_n_per_mm = sample.stiffness_n_per_mm;
+    progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
+    if (on_progress) on_progress(progress);
+    if (outcome->abort_scan) {
+      log(EventLevel::kError, "safety", fmt::format("force above {} g at ({}, {}): scan aborted",
+                                                    config_.probe.safety_force_limit_g, sample.ix, sample.iy));
+      fail(ScanEnd::kSafetyAbort, nullptr, &cycle);
+      break;
+    }
+  }
+  result.total_samples = done;
+  result.physical_duration_s = elapsed_s(rig_.clock) - t0;
+  return result;
+}
+
+}  // namespace palp::mapping

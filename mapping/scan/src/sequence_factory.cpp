@@ -1,0 +1,23 @@
+#include "palp/mapping/scan/sequence_factory.hpp"
+
+#include <stdexcept>
+
+#include "palp/mapping/scan/adaptive_sequence.hpp"
+
+namespace palp::mapping {
+
+std::unique_ptr<ProbeSequence> make_probe_sequence(const ScanConfig& config, const ScanPlan& plan) {
+  switch (config.scan.strategy) {
+    case Strategy::kRaster: {
+      std::vector<GridIndex> order;
+      order.reserve(plan.points.size());
+      for (const auto& p : plan.points) order.push_back({p.ix, p.iy});
+      return std::make_unique<FixedOrderSequence>(std::move(order));
+    }
+    case Strategy::kAdaptive:
+      return make_adaptive_sequence(config);
+  }
+  throw std::logic_error("unknown strategy");
+}
+
+}  // namespace palp::mapping

@@ -1,1 +1,0 @@
-namespace palp::mapping { int mapping_placeholder_ = 0; }

@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Fails when a source file includes a header of a layer above its own, or a library its
+layer must not use. The layers, lowest first:
+
+  core            kinematics, statics, sensing           Eigen only
+  devices         drivers over transports                core, Boost.Asio
+  devices/sim     the physics simulator and emulators    devices, toml++
+  storage         SQLite schema and repositories         SQLiteCpp
+  mapping/field   map making                             core, OpenCV
+  mapping/adaptive adaptive sampling                     field, Eigen
+  mapping/scan    config, planners, probe cycle, sessions all of the above
+  app             the palpate program                    everything
+
+Usage: check_layers.py SOURCE_ROOT. Prints every violation and exits 1 if there is one.
+"""
+import pathlib
+import re
+import sys
+
+# Room of a source file, by its folder (longest prefix wins).
+ROOMS = {
+    "core": "core",
+    "devices": "devices",
+    "devices/sim": "sim",
+    "storage": "storage",
+    "mapping/field": "field",
+    "mapping/adaptive": "adaptive",
+    "mapping/scan": "scan",
+    "app": "app",
+}
+
+# Room of an included project header, by its include path.
+HEADER_ROOMS = [
+    ("palp/devices/sim/", "sim"),
+    ("palp/devices/", "devices"),
+    ("palp/core/", "core"),
+    ("palp/storage/", "storage"),
+    ("palp/mapping/field/", "field"),
+    ("palp/mapping/adaptive/", "adaptive"),
+    ("palp/mapping/scan/", "scan"),
+]
+
+ALLOWED = {
+    "core": {"core"},
+    "devices": {"devices", "core"},
+    "sim": {"sim", "devices", "core"},
+    "storage": {"storage"},
+    "field": {"field", "core"},
+    "adaptive": {"adaptive", "field", "core"},
+    "scan": {"scan", "adaptive", "field", "devices", "sim", "storage", "core"},
+    "app": {"app", "scan", "adaptive", "field", "devices", "sim", "storage", "core"},
+}
+
+# Third-party headers a room must not include.
+FORBIDDEN_LIBRARIES = {
+    "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
+    "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
+    "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "scan": ["CLI/"],
+    "app": [],
+}
+
+INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
+
+
+def room_of_file(relative: str):
+    best = None
+    for folder, room in ROOMS.items():
+        if relative == folder or relative.startswith(folder + "/"):
+            if best is None or len(folder) > len(best[0]):
+                best = (folder, room)
+    return best[1] if best else None
+
+
+def room_of_header(include: str):
+    for prefix, room in HEADER_ROOMS:
+        if include.startswith(prefix):
+            return room
+    return None
+
+
+def main() -> int:
+    root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ".").resolve()
+    violations = []
+    checked = 0
+    for path in sorted(root.rglob("*")):
+        if path.suffix not in (".cpp", ".hpp", ".h") or "build" in path.relative_to(root).parts[:1]:
+            continue
+        relative = path.relative_to(root).as_posix()
+        room = room_of_file(relative)
+        if room is None:
+            continue
+        checked += 1
+        for number, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+            match = INCLUDE.match(line)
+            if not match:
+                continue
+            header = match.group(1)
+            target = room_of_header(header)
+            if target is not None and target not in ALLOWED[room]:
+                violations.append(f"{relative}:{number}: {room} must not include {header} ({target} is above it)")
+            for library in FORBIDDEN_LIBRARIES[room]:
+                if header.startswith(library):
+                    violations.append(f"{relative}:{number}: {room} must not use {header}")
+    for v in violations:
+        print(v)
+    print(f"check_layers: {checked} files, {len(violations)} violations")
+    return 1 if violations or checked == 0 else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+#!/usr/bin/env python3
+"""The layering check must be able to fail: a core file that includes a device header, and a
+driver that includes toml++, are both reported; a clean tree passes."""
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+CHECK = pathlib.Path(__file__).with_name("check_layers.py")
+
+
+def run(tree: dict) -> subprocess.CompletedProcess:
+    with tempfile.TemporaryDirectory() as root:
+        for name, text in tree.items():
+            path = pathlib.Path(root, name)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+        return subprocess.run([sys.executable, str(CHECK), root], capture_output=True, text=True)
+
+
+clean = run({"core/src/a.cpp": '#include "palp/core/a.hpp"\n#include <Eigen/Core>\n',
+             "mapping/scan/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n'})
+assert clean.returncode == 0, clean.stdout
+
+upward = run({"core/src/a.cpp": '#include "palp/devices/stage.hpp"\n'})
+assert upward.returncode == 1 and "core must not include palp/devices/stage.hpp" in upward.stdout, upward.stdout
+
+library = run({"devices/src/d.cpp": "#include <toml++/toml.hpp>\n"})
+assert library.returncode == 1 and "devices must not use toml++/toml.hpp" in library.stdout, library.stdout
+
+sideways = run({"mapping/field/src/f.cpp": '#include "palp/mapping/adaptive/gp_kernel.hpp"\n'})
+assert sideways.returncode == 1, sideways.stdout
+print("test_check_layers: 4 passed, 0 failed")

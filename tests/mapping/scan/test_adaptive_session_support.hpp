@@ -1,0 +1,98 @@
+#pragma once
+// An adaptive scan on the in-process simulator for the tests: a fixture's config, its rig, a
+// scratch database and a scan record, with the session run by run().
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "palp/mapping/scan/adaptive_sequence.hpp"
+#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+
+namespace palp::mapping::adaptive_testing {
+
+inline std::string fixture_text(const std::string& name) {
+  std::ifstream in(std::filesystem::path(PALP_FIXTURES_DIR) / name);
+  if (!in) throw std::runtime_error("missing fixture " + name);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A folder of its own under the temp directory, removed at the end.
+class ScratchFolder {
+ public:
+  ScratchFolder() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / fmt::format("palp-adaptive-test-{:08x}{:08x}", rd(), rd());
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchFolder(const ScratchFolder&) = delete;
+  ScratchFolder& operator=(const ScratchFolder&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+class SimulatedScan {
+ public:
+  explicit SimulatedScan(const std::string& config_text)
+      : config_(parse_scan_config(config_text, "test")),
+        db_(storage::Database::open(folder_.path() / "scan.db")),
+        repo_(db_) {
+    storage::NewScan scan;
+    scan.strategy = to_string(config_.scan.strategy);
+    scan.config_text = config_.text;
+    scan.planned_points = make_adaptive_sequence(config_)->planned_points();
+    scan_id_ = repo_.create_scan(scan);
+    open();
+  }
+
+  // A fresh rig on a fresh simulator (what a new process after a crash would get).
+  void open() {
+    auto opened = open_rig(config_);
+    if (!opened) throw std::runtime_error(opened.error().describe());
+    rig_.emplace(std::move(*opened));
+  }
+
+  // Runs the session until the sequence ends or `stop_after` samples are stored in all.
+  ScanResult run(ProbeSequence& sequence, std::optional<int> stop_after = std::nullopt) {
+    std::atomic<bool> stop{false};
+    ScanSession session(config_, rig_->rig(), repo_, scan_id_);
+    return session.run(sequence, *config_.robot.configuration, stop, [&](const ScanProgress& p) {
+      if (stop_after && p.done >= *stop_after) stop.store(true);
+    });
+  }
+
+  const ScanConfig& config() const { return config_; }
+  storage::Repository& repo() { return repo_; }
+  std::int64_t scan_id() const { return scan_id_; }
+  OpenedRig& rig() { return *rig_; }
+  const std::filesystem::path& folder() const { return folder_.path(); }
+
+ private:
+  ScratchFolder folder_;
+  ScanConfig config_;
+  storage::Database db_;
+  storage::Repository repo_;
+  std::int64_t scan_id_ = 0;
+  std::optional<OpenedRig> rig_;
+};
+
+}  // namespace palp::mapping::adaptive_testing

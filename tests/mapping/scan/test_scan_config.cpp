@@ -1,0 +1,296 @@
+// The scan configuration: defaults, the fixtures, and every bad-config case.
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "palp/core/config_error.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+
+namespace palp::mapping {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kFixtures = PALP_FIXTURES_DIR;
+
+constexpr const char* kMinimal = R"(
+[region]
+origin_mm = [10, 10]
+size_mm = [20, 10]
+safe_z_mm = 20
+)";
+
+core::ConfigError expect_config_error(const std::string& text) {
+  try {
+    parse_scan_config(text, "test.toml");
+  } catch (const core::ConfigError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected ConfigError for:\n" << text;
+  return core::ConfigError("", "");
+}
+
+TEST(ScanConfig, MinimalFileTakesDocumentedDefaults) {
+  const ScanConfig c = parse_scan_config(kMinimal, "minimal");
+  EXPECT_EQ(c.text, kMinimal);
+  EXPECT_EQ(c.source, "minimal");
+  EXPECT_TRUE(c.devices.simulated);
+  EXPECT_EQ(c.devices.stage, "sim");
+  ASSERT_TRUE(c.world.has_value());
+  EXPECT_FALSE(c.simulator_table.has_value());
+  EXPECT_FALSE(c.adaptive.has_value());
+  // Stage limits and load-cell calibration come from the simulated world.
+  EXPECT_EQ(c.stage.max_mm, c.world->stage.max_mm);
+  EXPECT_EQ(c.stage.acceleration_mm_per_s2, c.world->stage.acceleration_mm_per_s2);
+  EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, c.world->load_cells.rate_hz);
+  EXPECT_EQ(c.geometry.stage_rpy_deg, c.world->robot.mount.rpy_deg);
+  // Robot: Table II.
+  EXPECT_DOUBLE_EQ(c.robot.parameters.length_m, 0.050);
+  EXPECT_DOUBLE_EQ(c.robot.parameters.pitch_radius_m, 0.003);
+  EXPECT_DOUBLE_EQ(c.robot.parameters.kappa, 1.0);
+  EXPECT_FALSE(c.robot.configuration.has_value());  // auto
+  EXPECT_DOUBLE_EQ(c.region.step_mm, 1.0);
+  EXPECT_EQ(c.region.nx(), 21);
+  EXPECT_EQ(c.region.ny(), 11);
+  EXPECT_DOUBLE_EQ(c.probe.depth_mm, 0.5);
+  EXPECT_DOUBLE_EQ(c.probe.clearance_mm, 2.0);
+  EXPECT_DOUBLE_EQ(c.probe.approach_feed_mm_per_min, 60.0);
+  EXPECT_DOUBLE_EQ(c.probe.contact_threshold_g, 5.0);
+  EXPECT_DOUBLE_EQ(c.probe.settle_s, 0.2);
+  EXPECT_EQ(c.probe.readings, 8);
+  EXPECT_DOUBLE_EQ(c.probe.safety_force_limit_g, 500.0);
+  EXPECT_EQ(c.probe.on_safety_limit, SafetyPolicy::kSkip);
+  EXPECT_EQ(c.tare.policy, TarePolicy::kEveryRow);
+  EXPECT_EQ(c.tare.readings, 16);
+  EXPECT_EQ(c.scan.strategy, Strategy::kRaster);
+  EXPECT_EQ(c.scan.operator_name, "");
+}
+
+TEST(ScanConfig, DefaultContactNormalIsStageZInBaseFrame) {
+  const ScanConfig c = parse_scan_config(kMinimal);
+  const core::Vector3 expected = c.geometry.R_BS() * core::Vector3::UnitZ();
+  EXPECT_NEAR((c.geometry.contact_normal_B - expected).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(c.geometry.contact_normal_B.norm(), 1.0, 1e-12);
+  // The simulator's default mount (rpy [0, -90, 0]) turns stage +Z into base -X.
+  EXPECT_NEAR(c.geometry.contact_normal_B.x(), -1.0, 1e-12);
+}
+
+TEST(ScanConfig, RotationIsYawPitchRollAboutFixedAxes) {
+  GeometryConfig g;
+  g.stage_rpy_deg = {90.0, 0.0, 0.0};  // roll about x: y -> z
+  EXPECT_NEAR((g.R_BS() * core::Vector3::UnitY() - core::Vector3::UnitZ()).norm(), 0.0, 1e-12);
+  g.stage_rpy_deg = {0.0, 0.0, 90.0};  // yaw about z: x -> y
+  EXPECT_NEAR((g.R_BS() * core::Vector3::UnitX() - core::Vector3::UnitY()).norm(), 0.0, 1e-12);
+  g.stage_rpy_deg = {90.0, 0.0, 90.0};  // Rz Rx: y -> z first, z stays
+  EXPECT_NEAR((g.R_BS() * core::Vector3::UnitY() - core::Vector3::UnitZ()).norm(), 0.0, 1e-12);
+  g.stage_origin_mm = {1.0, -2.0, 3.0};
+  EXPECT_NEAR((g.p_BS_B() - core::Vector3(0.001, -0.002, 0.003)).norm(), 0.0, 1e-15);
+}
+
+TEST(ScanConfig, ExplicitValuesAreRead) {
+  const std::string text = std::string(kMinimal) + R"(
+[robot]
+length_mm = 55
+kappa = 1.169
+theta_c_deg = 15.21
+[robot.configuration]
+theta_deg = 60
+delta_deg = -30
+[geometry]
+contact_normal = [0, 0, 2]
+[probe]
+depth_mm = 0.75
+on_safety_limit = "abort"
+readings = 4
+[tare]
+policy = "every_point"
+[scan]
+operator = "ada"
+sample = "strip"
+notes = "n"
+strategy = "adaptive"
+[adaptive]
+budget_fraction = 0.25
+seed_spacing_mm = 5
+)";
+  const ScanConfig c = parse_scan_config(text);
+  EXPECT_DOUBLE_EQ(c.robot.parameters.length_m, 0.055);
+  EXPECT_DOUBLE_EQ(c.robot.parameters.kappa, 1.169);
+  EXPECT_NEAR(c.robot.parameters.theta_c_rad, core::deg_to_rad(15.21), 1e-15);
+  ASSERT_TRUE(c.robot.configuration.has_value());
+  EXPECT_NEAR(c.robot.configuration->theta_L_rad, core::deg_to_rad(60.0), 1e-15);
+  EXPECT_NEAR(c.robot.configuration->delta_rad, core::deg_to_rad(-30.0), 1e-15);
+  EXPECT_NEAR((c.geometry.contact_normal_B - core::Vector3::UnitZ()).norm(), 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(c.probe.depth_mm, 0.75);
+  EXPECT_EQ(c.probe.on_safety_limit, SafetyPolicy::kAbort);
+  EXPECT_EQ(c.probe.readings, 4);
+  EXPECT_EQ(c.tare.policy, TarePolicy::kEveryPoint);
+  EXPECT_EQ(c.scan.operator_name, "ada");
+  EXPECT_EQ(c.scan.sample_name, "strip");
+  EXPECT_EQ(c.scan.strategy, Strategy::kAdaptive);
+  ASSERT_TRUE(c.adaptive.has_value());
+  EXPECT_DOUBLE_EQ((*c.adaptive)["budget_fraction"].value_or(0.0), 0.25);
+  EXPECT_DOUBLE_EQ((*c.adaptive)["seed_spacing_mm"].value_or(0.0), 5.0);
+}
+
+TEST(ScanConfig, ConfigurationAutoStringIsAccepted) {
+  const ScanConfig c = parse_scan_config(std::string(kMinimal) + "[robot]\nconfiguration = \"auto\"\n");
+  EXPECT_FALSE(c.robot.configuration.has_value());
+}
+
+TEST(ScanConfig, RealDevicesNeedStageGeometryAndLoadCellsAndGetNoWorld) {
+  const std::string text = std::string(kMinimal) + R"(
+[devices]
+stage = "serial:///dev/ttyUSB0?baud=115200"
+actuators = "tcp://127.0.0.1:5024"
+loadcells = "tcp://127.0.0.1:5025"
+[stage]
+min_mm = [0, 0, 0]
+max_mm = [200, 100, 50]
+max_rate_mm_per_min = [800, 800, 400]
+acceleration_mm_per_s2 = [20, 20, 10]
+[loadcells]
+rate_hz = 10
+gain_g_per_count = [0.25, 0.25, 0.25]
+offset_counts = [100, -50, 3]
+[geometry]
+stage_rpy_deg = [0, -90, 0]
+stage_origin_mm = [50, -40, -47]
+)";
+  const ScanConfig c = parse_scan_config(text);
+  EXPECT_FALSE(c.devices.simulated);
+  EXPECT_FALSE(c.world.has_value());
+  EXPECT_DOUBLE_EQ(c.stage.max_mm[0], 200.0);
+  EXPECT_DOUBLE_EQ(c.stage.max_rate_mm_per_min[2], 400.0);
+  EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, 10.0);
+  EXPECT_DOUBLE_EQ(c.loadcells.offset_counts[1], -50.0);
+  EXPECT_DOUBLE_EQ(c.geometry.stage_origin_mm[2], -47.0);
+}
+
+TEST(ScanConfig, TcpDevicesWithSimulatorTableTakeTheWorldsDefaults) {
+  // Simulated servers over loopback TCP: the world in [simulator] describes the devices.
+  const std::string text = std::string(kMinimal) + R"(
+[devices]
+stage = "tcp://127.0.0.1:5023"
+actuators = "tcp://127.0.0.1:5024"
+loadcells = "tcp://127.0.0.1:5025"
+[simulator.stage]
+max_mm = [120, 60, 40]
+)";
+  const ScanConfig c = parse_scan_config(text);
+  EXPECT_FALSE(c.devices.simulated);
+  ASSERT_TRUE(c.world.has_value());
+  ASSERT_TRUE(c.simulator_table.has_value());
+  EXPECT_DOUBLE_EQ(c.stage.max_mm[0], 120.0);
+}
+
+TEST(ScanConfig, GridCountToleratesFloatingPointSteps) {
+  RegionConfig r;
+  r.size_mm = {80.0, 25.0};
+  r.step_mm = 0.1;
+  EXPECT_EQ(r.nx(), 801);
+  EXPECT_EQ(r.ny(), 251);
+  r.step_mm = 3.0;  // 80 / 3 = 26.67: the last point stays inside the region
+  EXPECT_EQ(r.nx(), 27);
+  r.size_mm = {0.0, 0.0};
+  EXPECT_EQ(r.nx(), 1);
+}
+
+TEST(ScanConfig, FixturesParseWithTheExpectedWorld) {
+  for (const char* name : {"paper_phantom.toml", "uniform_phantom.toml", "tilted_phantom.toml"}) {
+    SCOPED_TRACE(name);
+    const ScanConfig c = load_scan_config(kFixtures / name);
+    EXPECT_EQ(c.region.nx(), 81);
+    EXPECT_EQ(c.region.ny(), 26);
+    EXPECT_DOUBLE_EQ(c.probe.depth_mm, 0.5);
+    EXPECT_TRUE(c.devices.simulated);
+    ASSERT_TRUE(c.world.has_value());
+    ASSERT_TRUE(c.robot.configuration.has_value());
+    EXPECT_FALSE(c.text.empty());
+  }
+  const ScanConfig paper = load_scan_config(kFixtures / "paper_phantom.toml");
+  ASSERT_EQ(paper.world->phantom.inclusions.size(), 3u);
+  std::vector<double> diameters;
+  for (const auto& b : paper.world->phantom.inclusions) {
+    diameters.push_back(b.diameter_mm);
+    EXPECT_DOUBLE_EQ(b.depth_mm, 0.5);
+  }
+  EXPECT_EQ(diameters, (std::vector<double>{6.34, 9.51, 12.69}));
+  EXPECT_TRUE(load_scan_config(kFixtures / "uniform_phantom.toml").world->phantom.inclusions.empty());
+  const ScanConfig tilted = load_scan_config(kFixtures / "tilted_phantom.toml");
+  EXPECT_EQ(tilted.world->phantom.inclusions.size(), 3u);
+  EXPECT_GE(std::abs(tilted.world->phantom.tilt_x_deg), 2.0);
+  EXPECT_LE(std::abs(tilted.world->phantom.tilt_x_deg), 5.0);
+}
+
+TEST(ScanConfig, UnreadableFileNamesThePath) {
+  try {
+    load_scan_config("/nonexistent/palpate.toml");
+    FAIL() << "expected ConfigError";
+  } catch (const core::ConfigError& e) {
+    EXPECT_EQ(e.key(), "/nonexistent/palpate.toml");
+  }
+}
+
+TEST(ScanConfig, UnknownKeyIsNamedWithItsFullDottedPath) {
+  const auto e = expect_config_error(std::string(kMinimal) + "[robot.configuration]\ntheta_deg = 60\ndelta_deg = 0\nphi_deg = 1\n");
+  EXPECT_EQ(e.key(), "robot.configuration.phi_deg");
+  EXPECT_EQ(e.reason(), "unknown key");
+}
+
+// Every file in fixtures/bad_configs starts with "# expect: KEY | REASON FRAGMENT".
+struct BadCase {
+  fs::path path;
+  std::string key;
+  std::string reason;
+};
+
+std::vector<BadCase> bad_cases() {
+  std::vector<BadCase> cases;
+  for (const auto& entry : fs::directory_iterator(kFixtures / "bad_configs")) {
+    if (entry.path().extension() != ".toml") continue;
+    std::ifstream in(entry.path());
+    std::string first;
+    std::getline(in, first);
+    const std::string tag = "# expect: ";
+    EXPECT_EQ(first.rfind(tag, 0), 0u) << entry.path() << " lacks an expect line";
+    const std::string rest = first.substr(std::min(first.size(), tag.size()));
+    const auto bar = rest.find(" | ");
+    EXPECT_NE(bar, std::string::npos) << entry.path();
+    cases.push_back({entry.path(), rest.substr(0, bar), bar == std::string::npos ? "" : rest.substr(bar + 3)});
+  }
+  std::sort(cases.begin(), cases.end(), [](const BadCase& a, const BadCase& b) { return a.path < b.path; });
+  return cases;
+}
+
+TEST(ScanConfig, EveryBadConfigFixtureFailsWithItsKeyAndReason) {
+  const auto cases = bad_cases();
+  ASSERT_GE(cases.size(), 35u);
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.path.filename().string());
+    try {
+      load_scan_config(c.path);
+      ADD_FAILURE() << "no ConfigError";
+    } catch (const core::ConfigError& e) {
+      // Syntax errors are keyed by "<path>:<line>:<column>".
+      const std::string key = e.key();
+      const bool key_ok = key == c.key || (key.size() > c.key.size() &&
+                                           key.compare(key.size() - c.key.size(), c.key.size(), c.key) == 0 &&
+                                           key[key.size() - c.key.size() - 1] == '/');
+      EXPECT_TRUE(key_ok) << "key '" << key << "', expected '" << c.key << "' (" << e.what() << ")";
+      EXPECT_NE(e.reason().find(c.reason), std::string::npos)
+          << "reason '" << e.reason() << "' lacks '" << c.reason << "'";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace palp::mapping
