@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <array>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <system_error>
@@ -50,6 +51,38 @@ bool check_sqlite_header(const fs::path& path) {
                        fmt::format("{}: not an SQLite database (left untouched)", path.string()));
   }
   return true;
+}
+
+// The application_id field of an SQLite header (bytes 68..71, big-endian).
+std::uint32_t header_application_id(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 72> head{};
+  in.read(reinterpret_cast<char*>(head.data()), head.size());
+  if (in.gcount() != static_cast<std::streamsize>(head.size())) return 0;
+  return (std::uint32_t{head[68]} << 24) | (std::uint32_t{head[69]} << 16) | (std::uint32_t{head[70]} << 8) |
+         std::uint32_t{head[71]};
+}
+
+// A process killed inside a write transaction in rollback-journal mode (creating a new file
+// is one) leaves a hot journal beside the file. Only a connection that may write can roll it
+// back, and until then every read-only look fails. So when the file is ours (palpate's
+// application_id, or none yet: a file being created), open it read-write once and let SQLite
+// roll the journal back; a foreign file is left as it is.
+void roll_back_hot_journal(const fs::path& path, const OpenOptions& options) {
+  fs::path journal = path;
+  journal += "-journal";
+  std::error_code ec;
+  if (!fs::exists(journal, ec) || fs::file_size(journal, ec) == 0 || ec) return;
+  const std::uint32_t id = header_application_id(path);
+  if (id != 0 && id != static_cast<std::uint32_t>(kApplicationId)) return;
+  const std::string p = path.string();
+  try {
+    SQLite::Database rw(p, SQLite::OPEN_READWRITE);
+    rw.setBusyTimeout(static_cast<int>(options.busy_timeout.count()));
+    rw.exec("SELECT count(*) FROM sqlite_master");
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, p, "rolling back an unfinished transaction (hot journal)");
+  }
 }
 
 // Read-only look at an existing file, before anything may write to it.
@@ -119,16 +152,17 @@ void migrate(SQLite::Database& db, const std::string& path, int target) {
                                             steps.size()));
   }
   try {
-    for (;;) {
-      // Take the write lock before reading the version, so two processes opening the same
-      // file cannot both apply one migration.
-      SQLite::Transaction txn(db, SQLite::TransactionBehavior::IMMEDIATE);
-      const int current = pragma_int(db, "user_version");
-      if (current >= target) return;  // txn rolls back: nothing to do
-      db.exec(std::string(steps[static_cast<std::size_t>(current)]));
-      db.exec(fmt::format("PRAGMA user_version = {}", current + 1));
-      txn.commit();
+    // One transaction for every step, taken before the version is read: a crash leaves the
+    // old schema or the new one, never a half-made file, and two processes opening the same
+    // file cannot both apply a step.
+    SQLite::Transaction txn(db, SQLite::TransactionBehavior::IMMEDIATE);
+    const int current = pragma_int(db, "user_version");
+    if (current >= target) return;  // txn rolls back: nothing to do
+    for (int version = current; version < target; ++version) {
+      db.exec(std::string(steps[static_cast<std::size_t>(version)]));
     }
+    db.exec(fmt::format("PRAGMA user_version = {}", target));
+    txn.commit();
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(e, path, "migrating the schema");
   }
@@ -145,6 +179,8 @@ Database Database::open(const fs::path& path, const OpenOptions& options) {
                          fmt::format("{}: no such database", p));
     }
   } else {
+    roll_back_hot_journal(path, options);
+    fresh = true;  // a zero-length file is an empty database to SQLite
     if (check_sqlite_header(path)) {
       const Inspection info = inspect(path, options);
       fresh = !info.has_tables && info.user_version == 0;

@@ -246,3 +246,78 @@ TEST(Database, ReadOnlyModeRefusesWrites) {
 
 }  // namespace
 }  // namespace palp::storage
+
+namespace palp::storage {
+namespace {
+
+// Copies a database in the middle of a write transaction that has spilled pages to the main
+// file: the copy has a hot journal, as a process killed there would leave. `application_id` 0
+// is a file killed while being created.
+void make_hot_journal_copy(const std::filesystem::path& source, const std::filesystem::path& copy,
+                           int application_id) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(source.string().c_str(), &db), SQLITE_OK);
+  const std::string setup = "PRAGMA journal_mode = DELETE; PRAGMA cache_size = 2; PRAGMA application_id = " +
+                            std::to_string(application_id) + "; CREATE TABLE before_crash (x);";
+  ASSERT_EQ(sqlite3_exec(db, application_id == 0 ? "PRAGMA journal_mode = DELETE; PRAGMA cache_size = 2;"
+                                                 : setup.c_str(),
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db,
+                         "BEGIN; CREATE TABLE t (b); "
+                         "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < 400) "
+                         "INSERT INTO t SELECT randomblob(600) FROM n;",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  std::filesystem::path journal = source;
+  journal += "-journal";
+  ASSERT_TRUE(std::filesystem::exists(journal));
+  std::filesystem::path copy_journal = copy;
+  copy_journal += "-journal";
+  std::filesystem::copy_file(source, copy);
+  std::filesystem::copy_file(journal, copy_journal);
+  sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+}
+
+TEST(Database, FileKilledWhileBeingCreatedIsRolledBackAndCreated) {
+  TempDir dir;
+  make_hot_journal_copy(dir / "live.db", dir / "crashed.db", 0);
+  ASSERT_GT(std::filesystem::file_size(dir / "crashed.db"), 0u);
+  // Read-only commands see an empty file rather than failing on the journal...
+  OpenOptions read_only;
+  read_only.mode = OpenOptions::Mode::kReadOnly;
+  try {
+    (void)Database::open(dir / "crashed.db", read_only);
+    FAIL() << "an empty file opened as a palpate database";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNotADatabase) << e.what();
+    EXPECT_NE(std::string(e.what()).find("an empty file"), std::string::npos) << e.what();
+  }
+  // ...and a writing command creates the database.
+  Database db = Database::open(dir / "crashed.db");
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+  EXPECT_FALSE(std::filesystem::exists(dir / "crashed.db-journal"));
+}
+
+TEST(Database, HotJournalOfAForeignFileIsLeftAlone) {
+  TempDir dir;
+  make_hot_journal_copy(dir / "live.db", dir / "foreign.db", 0x12345678);
+  const std::string before = read_bytes(dir / "foreign.db");
+  EXPECT_THROW((void)Database::open(dir / "foreign.db"), StorageError);
+  EXPECT_EQ(read_bytes(dir / "foreign.db"), before);
+  EXPECT_TRUE(std::filesystem::exists(dir / "foreign.db-journal"));
+}
+
+TEST(Database, MigrationFromVersionZeroIsOneTransaction) {
+  TempDir dir;
+  SQLite::Database raw((dir / "a.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+  raw.exec("CREATE TABLE scans (oops)");  // the first step's CREATE TABLE scans fails
+  raw.exec("PRAGMA user_version = 0");
+  EXPECT_THROW(migrate(raw, (dir / "a.db").string(), latest_schema_version()), StorageError);
+  EXPECT_EQ(pragma(raw, "user_version"), 0);
+  EXPECT_FALSE(has_table(raw, "samples"));  // nothing of the failed migration stayed
+}
+
+}  // namespace
+}  // namespace palp::storage

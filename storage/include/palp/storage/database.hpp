@@ -5,7 +5,9 @@
 // read-only and checked (SQLite header, application_id, user_version, quick_check);
 // only then is it reopened read-write and migrated. A file from a newer palpate, a
 // corrupt file, a foreign SQLite file or a locked one raises StorageError and is left
-// byte-identical. New files get WAL journaling, foreign keys ON and a busy timeout.
+// byte-identical. New files get WAL journaling, foreign keys ON and a busy timeout, and
+// their whole schema in one transaction. A hot journal left by a process killed while
+// writing a palpate file is rolled back before the file is looked at.
 
 #include <chrono>
 #include <filesystem>
@@ -58,8 +60,8 @@ class Database {
 // The schema version this build writes and understands.
 int latest_schema_version();
 
-// Applies the ordered migrations from the database's user_version up to `target`,
-// each in its own transaction together with its user_version bump. Exposed so tests
+// Applies the ordered migrations from the database's user_version up to `target`, all in
+// one transaction together with the user_version bump. Exposed so tests
 // can build a database at an older version. Throws StorageError.
 void migrate(SQLite::Database& db, const std::string& path, int target);
 
