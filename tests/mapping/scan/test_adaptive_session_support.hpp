@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "scratch_dir.hpp"
 #include "palp/mapping/scan/adaptive_sequence.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -30,25 +31,7 @@ inline std::string fixture_text(const std::string& name) {
   return s.str();
 }
 
-// A folder of its own under the temp directory, removed at the end.
-class ScratchFolder {
- public:
-  ScratchFolder() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / fmt::format("palp-adaptive-test-{:08x}{:08x}", rd(), rd());
-    std::filesystem::create_directories(path_);
-  }
-  ~ScratchFolder() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  ScratchFolder(const ScratchFolder&) = delete;
-  ScratchFolder& operator=(const ScratchFolder&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+using ScratchFolder = ::palp::testing::ScratchDir;
 
 class SimulatedScan {
  public:

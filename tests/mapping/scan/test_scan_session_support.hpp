@@ -20,6 +20,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scratch_dir.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "sim_truth.hpp"
 #include "palp/mapping/scan/planner.hpp"
@@ -49,26 +50,7 @@ inline std::string edit(std::string text, const std::string& from, const std::st
   return text;
 }
 
-class TempFolder {
- public:
-  TempFolder() {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("palp_scan_session_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempFolder(const TempFolder&) = delete;
-  TempFolder& operator=(const TempFolder&) = delete;
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using TempFolder = ::palp::testing::ScratchDir;
 
 // One scan: config, simulated rig, database, a scan row. `reopen_rig()` gives a fresh
 // simulator (as a new process would have) for resume tests.
