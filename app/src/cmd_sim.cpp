@@ -8,6 +8,8 @@
 #include <string>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "cli.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
@@ -74,6 +76,18 @@ sim::ClockConfig parse_clock_flag(const std::string& text) {
   throw UsageError("--clock: '" + text + "' is not realtime, instant or scaled:F");
 }
 
+std::string clock_name(const sim::ClockConfig& c) {
+  switch (c.mode) {
+    case sim::ClockMode::kRealtime:
+      return "realtime";
+    case sim::ClockMode::kInstant:
+      return "instant";
+    case sim::ClockMode::kScaled:
+      return fmt::format("scaled:{}", c.factor);
+  }
+  return "unknown";
+}
+
 struct SimFlags {
   std::string config;
   std::optional<double> max_seconds;
@@ -90,7 +104,15 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
   } catch (const core::ConfigError& e) {
     throw UsageError("--config " + f.config + ": " + e.what());
   }
-  if (clock) config.world.clock = *clock;
+  if (clock) {
+    config.world.clock = *clock;
+  } else if (config.world.clock.mode == sim::ClockMode::kInstant) {
+    // An instant clock moves only when a host sleeps on it, which a host in another process
+    // cannot do: its load cells would never deliver a reading. Served, the world runs in
+    // real time unless --clock asks for instant explicitly.
+    config.world.clock = sim::ClockConfig{};
+    config.world.clock.mode = sim::ClockMode::kRealtime;
+  }
 
   SimSignalScope signals;
   sim::Simulator simulator(config);
@@ -103,6 +125,7 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
   for (const char* device : {sim::kStage, sim::kActuators, sim::kLoadCells}) {
     ctx.out << device << " " << simulator.tcp_uri(device) << std::endl;  // flushed: scripts wait for it
   }
+  ctx.out << "clock " << clock_name(config.world.clock) << std::endl;
   const auto start = std::chrono::steady_clock::now();
   const auto limit = f.max_seconds ? std::optional(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                          std::chrono::duration<double>(*f.max_seconds)))
@@ -126,7 +149,9 @@ void register_sim_command(CLI::App& app, CommandContext& ctx) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-seconds", flags->max_seconds, "stop by itself after this many wall-clock seconds");
-  cmd->add_option("--clock", flags->clock, "realtime | scaled:F | instant (overrides [simulator.clock])");
+  cmd->add_option("--clock", flags->clock,
+                  "realtime | scaled:F | instant (overrides [simulator.clock]; an instant clock in the config is "
+                  "served as realtime, since hosts in other processes cannot advance it)");
   cmd->callback([flags, &ctx] { ctx.exit_code = run_sim(*flags, ctx); });
 }
 

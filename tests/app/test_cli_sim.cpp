@@ -114,10 +114,11 @@ class PalpateChild {
 };
 
 struct DeviceLines {
+  std::string clock;  // "realtime", "instant" or "scaled:F"
   std::string stage, actuators, loadcells;
 };
 
-// Reads and checks the three lines `palpate sim` prints first.
+// Reads and checks the three device lines `palpate sim` prints first, and the clock line.
 DeviceLines read_device_lines(PalpateChild& child) {
   DeviceLines d;
   const std::regex line_re(R"(^(stage|actuators|loadcells) (tcp://127\.0\.0\.1:([0-9]{1,5}))$)");
@@ -135,6 +136,9 @@ DeviceLines read_device_lines(PalpateChild& child) {
     EXPECT_LT(port, 65536);
     (expected == "stage" ? d.stage : expected == "actuators" ? d.actuators : d.loadcells) = m[2].str();
   }
+  const auto clock = child.read_line(std::chrono::seconds(5));
+  EXPECT_TRUE(clock.has_value()) << "no 'clock' line";
+  if (clock && clock->rfind("clock ", 0) == 0) d.clock = clock->substr(6);
   return d;
 }
 
@@ -164,6 +168,32 @@ TEST(CliSim, ServesTheThreeDevicesAndStopsByItself) {
   EXPECT_FALSE(child.read_line(std::chrono::milliseconds(100)).has_value());  // nothing more on stdout
   // The servers are gone with it.
   EXPECT_EQ(run_cli({"stage", "status", "--stage", d.stage}).code, 3);
+}
+
+// The README's example: a world whose clock is instant, served without --clock. Its hosts are
+// other processes, which cannot advance an instant clock, so it is served in real time and
+// says so; the load cells then deliver readings.
+TEST(CliSim, AnInstantWorldIsServedInRealTimeSoOtherProcessesGetReadings) {
+  PalpateChild child({"sim", "--config", kWorld, "--max-seconds", "20"});
+  ASSERT_TRUE(child.started());
+  const DeviceLines d = read_device_lines(child);
+  ASSERT_FALSE(d.loadcells.empty());
+  EXPECT_EQ(d.clock, "realtime");
+  const CliResult rd = run_cli({"robot", "read", "--actuators", d.actuators, "--loadcells", d.loadcells, "--json"});
+  ASSERT_EQ(rd.code, 0) << rd.err;
+  EXPECT_EQ(json::parse(rd.out).at("tau_g").size(), 3u);
+  child.send(SIGTERM);
+  EXPECT_TRUE(child.wait_exit(std::chrono::seconds(5)).has_value());
+}
+
+TEST(CliSim, AnExplicitClockIsServedAsAsked) {
+  PalpateChild child({"sim", "--config", kWorld, "--max-seconds", "20", "--clock", "scaled:4"});
+  ASSERT_TRUE(child.started());
+  const DeviceLines d = read_device_lines(child);
+  ASSERT_FALSE(d.stage.empty());
+  EXPECT_EQ(d.clock, "scaled:4");
+  child.send(SIGTERM);
+  EXPECT_TRUE(child.wait_exit(std::chrono::seconds(5)).has_value());
 }
 
 void expect_signal_stops_it(int signal_number, int expected_code) {

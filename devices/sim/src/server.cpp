@@ -1,6 +1,9 @@
 #include "palp/devices/sim/sim_server.hpp"
 
+#include <sys/socket.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <array>
 #include <condition_variable>
 #include <deque>
@@ -29,6 +32,9 @@ struct Connection : std::enable_shared_from_this<Connection> {
   void start();
   void pump();
   void shutdown();
+  // False once the host has closed its end or the connection broke, even before the
+  // pending read has reported it.
+  bool peer_alive();
 
  private:
   struct Delayed {
@@ -64,6 +70,7 @@ struct Server {
   tcp::acceptor acceptor;
   std::uint16_t bound_port = 0;
   std::vector<std::shared_ptr<Connection>> connections;
+  std::atomic<std::size_t> refused{0};  // newcomers closed while a host held the device
 
   Server(asio::io_context& io, DevicePort* p) : port(p), name(p->name()), acceptor(io) {}
 };
@@ -94,10 +101,21 @@ struct SimTcpServers::Impl {
       if (ec || stopping) return;
       boost::system::error_code opt_ec;
       socket.set_option(tcp::no_delay(true), opt_ec);
-      // One host per device: the newcomer takes the port over.
+      // One host per device, as on a serial port: while a live host holds the device a
+      // newcomer is closed at once, so it can neither steal the port nor reset the device
+      // under a running scan. A host that has gone (its close not yet seen) gives way.
       const auto previous = s.connections;
-      for (auto& c : previous) c->shutdown();
-      s.connections.clear();
+      for (auto& c : previous) {
+        if (!c->peer_alive()) c->shutdown();
+      }
+      if (!s.connections.empty()) {
+        ++s.refused;
+        boost::system::error_code close_ec;
+        socket.shutdown(tcp::socket::shutdown_both, close_ec);
+        socket.close(close_ec);
+        accept(s);
+        return;
+      }
       auto c = std::make_shared<Connection>(*this, s, std::move(socket));
       ++open_count;
       s.connections.push_back(c);
@@ -310,6 +328,15 @@ void Connection::arm_delay_timer() {
   });
 }
 
+bool Connection::peer_alive() {
+  if (closed) return false;
+  char byte = 0;
+  const ssize_t n = ::recv(socket.native_handle(), &byte, 1, MSG_PEEK | MSG_DONTWAIT);
+  if (n > 0) return true;
+  if (n == 0) return false;  // orderly close
+  return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
+}
+
 void Connection::shutdown() {
   if (closed) return;
   closed = true;
@@ -392,5 +419,12 @@ std::vector<std::string> SimTcpServers::devices() const {
 }
 
 std::size_t SimTcpServers::open_connections() const { return impl_->open_count.load(); }
+
+std::size_t SimTcpServers::refused_connections(const std::string& device) const {
+  for (const auto& s : impl_->servers) {
+    if (s->name == device) return s->refused.load();
+  }
+  throw std::invalid_argument("no simulated device named '" + device + "'");
+}
 
 }  // namespace palp::devices::sim

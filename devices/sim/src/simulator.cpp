@@ -107,6 +107,11 @@ std::uint16_t Simulator::tcp_port(std::string_view device) const {
 
 std::size_t Simulator::open_tcp_connections() const { return servers_ ? servers_->open_connections() : 0; }
 
+std::size_t Simulator::refused_tcp_connections(std::string_view device) const {
+  if (!servers_) throw std::logic_error("refused_tcp_connections: the TCP servers are not running");
+  return servers_->refused_connections(std::string(device));
+}
+
 void Simulator::install_sim_backend() {
   SimBackend b;
   b.open = [this](const DeviceUri& uri, const TransportOptions& options) -> Expected<std::unique_ptr<LineTransport>> {

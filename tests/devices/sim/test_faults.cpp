@@ -103,6 +103,7 @@ TEST(SimFaults, SlowAnswersBeyondTheTimeoutAreTimeouts) {
   // A delay within the timeout only slows things down.
   f.response_delay = 50ms;
   sim.set_faults(kStage, f);
+  s.reset();  // one host per device: the first lets go before the second connects
   auto again = open_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
   ASSERT_TRUE(again.has_value()) << again.error().describe();
   EXPECT_TRUE((*again)->controller().send_command("G21").has_value());

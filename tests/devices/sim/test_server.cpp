@@ -75,7 +75,7 @@ TEST(SimServer, GrblBytesOverTcp) {
   EXPECT_EQ(line(*t), "ok");
 }
 
-TEST(SimServer, StateIsKeptAcrossConnectionsAndANewHostTakesOver) {
+TEST(SimServer, ASecondHostIsRefusedWhileOneHoldsTheDeviceAndStateIsKeptAcrossConnections) {
   Simulator sim(instant());
   sim.start_tcp();
   auto a = tcp(sim, kStage);
@@ -85,15 +85,33 @@ TEST(SimServer, StateIsKeptAcrossConnectionsAndANewHostTakesOver) {
   EXPECT_EQ(line(*a), "ok");
   ASSERT_TRUE(a->write_line("G4 P0").has_value());
   EXPECT_EQ(line(*a), "ok");
-  auto b = tcp(sim, kStage);
-  ASSERT_TRUE(b);
-  EXPECT_EQ(line(*b), "Grbl 1.1h ['$' for help]");
-  ASSERT_TRUE(b->write_byte('?').has_value());
-  EXPECT_NE(line(*b).find("MPos:50.000,21.000,0.000"), std::string::npos);
-  // The first host has lost the port.
-  auto r = a->read_line(1000ms);
-  ASSERT_FALSE(r.has_value());
-  EXPECT_EQ(r.error().kind, DeviceErrorKind::kDisconnected);
+  // A second host while the first is connected: closed at once, no banner, no reset.
+  {
+    auto b = tcp(sim, kStage);
+    ASSERT_TRUE(b);
+    auto r = b->read_line(1000ms);
+    ASSERT_FALSE(r.has_value());
+    EXPECT_EQ(r.error().kind, DeviceErrorKind::kDisconnected);
+  }
+  EXPECT_EQ(sim.refused_tcp_connections(kStage), 1u);
+  // The first host still has the device, undisturbed.
+  ASSERT_TRUE(a->write_byte('?').has_value());
+  EXPECT_NE(line(*a).find("MPos:50.000,21.000,0.000"), std::string::npos);
+  // Once it has gone, the next host gets the device with its state kept.
+  a.reset();
+  std::unique_ptr<TcpTransport> c;
+  for (int attempt = 0; attempt < 50 && !c; ++attempt) {
+    TransportOptions o;
+    o.device = kStage;
+    auto t = TcpTransport::connect("127.0.0.1", sim.tcp_port(kStage), o);
+    if (!t) continue;
+    std::unique_ptr<TcpTransport> candidate = std::move(*t);
+    auto banner = candidate->read_line(1000ms);
+    if (banner && *banner == "Grbl 1.1h ['$' for help]") c = std::move(candidate);
+  }
+  ASSERT_TRUE(c) << "the device stayed busy after its host closed";
+  ASSERT_TRUE(c->write_byte('?').has_value());
+  EXPECT_NE(line(*c).find("MPos:50.000,21.000,0.000"), std::string::npos);
 }
 
 TEST(SimServer, LoadCellStreamFollowsSimulatedTime) {

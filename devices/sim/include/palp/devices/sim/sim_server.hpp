@@ -3,7 +3,8 @@
 // 127.0.0.1, port chosen by the OS (or given), all served by one background io thread;
 // a second thread sleeps on the simulated clock and wakes the io thread when a device has
 // something to do at a simulated time (a load-cell sample, a move ending in real time).
-// One host per device at a time (a newer connection takes the device over). TCP_NODELAY.
+// One host per device at a time, as on a serial port: a connection that comes while a live
+// host holds the device is closed at once (the running host is not disturbed). TCP_NODELAY.
 //
 // stop() (and the destructor) closes every socket and joins both threads.
 
@@ -46,6 +47,8 @@ class SimTcpServers {
   std::vector<std::string> devices() const;
   // Open connections right now (sockets accepted and not yet closed).
   std::size_t open_connections() const;
+  // Connections to `device` closed on arrival because another host held it.
+  std::size_t refused_connections(const std::string& device) const;
   void stop();
   bool running() const { return running_; }
 

@@ -81,6 +81,8 @@ class Simulator {
   std::string tcp_uri(std::string_view device) const;
   std::uint16_t tcp_port(std::string_view device) const;
   std::size_t open_tcp_connections() const;
+  // Connections to `device` closed on arrival because another host held it.
+  std::size_t refused_tcp_connections(std::string_view device) const;
 
   // Makes `sim`, `sim:stage`, ... URIs (palp::devices::open_transport) open in-process
   // transports to this simulator, and clock_for() return its clock.
