@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -19,22 +20,25 @@ namespace palp::storage {
 
 namespace {
 
+// Parameters are bound by name and columns read by name, so that adding a column to a
+// statement cannot shift the values of the others.
+
 // NaN means "no value" in memory and NULL in the table.
-void bind_real(SQLite::Statement& st, int index, double value) {
+void bind_real(SQLite::Statement& st, const char* name, double value) {
   if (std::isnan(value)) {
-    st.bind(index);
+    st.bind(name);
   } else {
-    st.bind(index, value);
+    st.bind(name, value);
   }
 }
 
-double column_real(const SQLite::Statement& st, int index) {
-  const SQLite::Column c = st.getColumn(index);
+double column_real(const SQLite::Statement& st, const char* name) {
+  const SQLite::Column c = st.getColumn(name);
   return c.isNull() ? kMissing : c.getDouble();
 }
 
-std::string column_text(const SQLite::Statement& st, int index) {
-  const SQLite::Column c = st.getColumn(index);
+std::string column_text(const SQLite::Statement& st, const char* name) {
+  const SQLite::Column c = st.getColumn(name);
   return c.isNull() ? std::string() : c.getString();
 }
 
@@ -44,19 +48,19 @@ constexpr const char* kScanColumns =
 
 ScanRecord read_scan(const SQLite::Statement& st) {
   ScanRecord r;
-  r.id = st.getColumn(0).getInt64();
-  r.uuid = column_text(st, 1);
-  r.started_at = column_text(st, 2);
-  r.finished_at = column_text(st, 3);
-  r.status = scan_status_from_string(column_text(st, 4));
-  r.operator_name = column_text(st, 5);
-  r.sample_name = column_text(st, 6);
-  r.notes = column_text(st, 7);
-  r.strategy = column_text(st, 8);
-  r.config_text = column_text(st, 9);
-  r.config_hash = column_text(st, 10);
-  r.software_version = column_text(st, 11);
-  r.planned_points = st.getColumn(12).getInt64();
+  r.id = st.getColumn("id").getInt64();
+  r.uuid = column_text(st, "uuid");
+  r.started_at = column_text(st, "started_at");
+  r.finished_at = column_text(st, "finished_at");
+  r.status = scan_status_from_string(column_text(st, "status"));
+  r.operator_name = column_text(st, "operator");
+  r.sample_name = column_text(st, "sample");
+  r.notes = column_text(st, "notes");
+  r.strategy = column_text(st, "strategy");
+  r.config_text = column_text(st, "config_text");
+  r.config_hash = column_text(st, "config_hash");
+  r.software_version = column_text(st, "software_version");
+  r.planned_points = st.getColumn("planned_points").getInt64();
   return r;
 }
 
@@ -66,32 +70,44 @@ constexpr const char* kSampleColumns =
     "force_x_n, force_y_n, force_z_n, normal_force_n, stiffness_n_per_mm, residual, flags, "
     "probe_order, strategy, started_s, finished_s, recorded_at";
 
+// The per-axis columns of a sample, as named in the samples table and as its parameters.
+constexpr std::array<const char*, 3> kTauBeforeColumns = {"tau_before_1_g", "tau_before_2_g",
+                                                          "tau_before_3_g"};
+constexpr std::array<const char*, 3> kTauContactColumns = {"tau_contact_1_g", "tau_contact_2_g",
+                                                           "tau_contact_3_g"};
+constexpr std::array<const char*, 3> kForceColumns = {"force_x_n", "force_y_n", "force_z_n"};
+constexpr std::array<const char*, 3> kTauBeforeParameters = {":tau_before_1_g", ":tau_before_2_g",
+                                                             ":tau_before_3_g"};
+constexpr std::array<const char*, 3> kTauContactParameters = {
+    ":tau_contact_1_g", ":tau_contact_2_g", ":tau_contact_3_g"};
+constexpr std::array<const char*, 3> kForceParameters = {":force_x_n", ":force_y_n", ":force_z_n"};
+
 SampleRecord read_sample(const SQLite::Statement& st) {
   SampleRecord s;
-  s.id = st.getColumn(0).getInt64();
-  s.scan_id = st.getColumn(1).getInt64();
-  s.ix = st.getColumn(2).getInt();
-  s.iy = st.getColumn(3).getInt();
-  s.x_mm = column_real(st, 4);
-  s.y_mm = column_real(st, 5);
-  s.contact_z_mm = column_real(st, 6);
-  s.depth_mm = column_real(st, 7);
-  for (int i = 0; i < 3; ++i) {
-    s.tau_before_g[static_cast<std::size_t>(i)] = column_real(st, 8 + i);
-    s.tau_contact_g[static_cast<std::size_t>(i)] = column_real(st, 11 + i);
+  s.id = st.getColumn("id").getInt64();
+  s.scan_id = st.getColumn("scan_id").getInt64();
+  s.ix = st.getColumn("ix").getInt();
+  s.iy = st.getColumn("iy").getInt();
+  s.x_mm = column_real(st, "x_mm");
+  s.y_mm = column_real(st, "y_mm");
+  s.contact_z_mm = column_real(st, "contact_z_mm");
+  s.depth_mm = column_real(st, "depth_mm");
+  for (std::size_t i = 0; i < 3; ++i) {
+    s.tau_before_g[i] = column_real(st, kTauBeforeColumns[i]);
+    s.tau_contact_g[i] = column_real(st, kTauContactColumns[i]);
   }
-  s.theta_l_rad = column_real(st, 14);
-  s.delta_rad = column_real(st, 15);
-  for (int i = 0; i < 3; ++i) s.force_n[static_cast<std::size_t>(i)] = column_real(st, 16 + i);
-  s.normal_force_n = column_real(st, 19);
-  s.stiffness_n_per_mm = column_real(st, 20);
-  s.residual = column_real(st, 21);
-  s.flags = static_cast<std::uint32_t>(st.getColumn(22).getInt64());
-  s.probe_order = st.getColumn(23).getInt64();
-  s.strategy = column_text(st, 24);
-  s.started_s = column_real(st, 25);
-  s.finished_s = column_real(st, 26);
-  s.recorded_at = column_text(st, 27);
+  s.theta_l_rad = column_real(st, "theta_l_rad");
+  s.delta_rad = column_real(st, "delta_rad");
+  for (std::size_t i = 0; i < 3; ++i) s.force_n[i] = column_real(st, kForceColumns[i]);
+  s.normal_force_n = column_real(st, "normal_force_n");
+  s.stiffness_n_per_mm = column_real(st, "stiffness_n_per_mm");
+  s.residual = column_real(st, "residual");
+  s.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
+  s.probe_order = st.getColumn("probe_order").getInt64();
+  s.strategy = column_text(st, "strategy");
+  s.started_s = column_real(st, "started_s");
+  s.finished_s = column_real(st, "finished_s");
+  s.recorded_at = column_text(st, "recorded_at");
   return s;
 }
 
@@ -125,17 +141,18 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
     SQLite::Statement st(db_.sql(),
                          "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
                          "config_text, config_hash, software_version, planned_points) "
-                         "VALUES (?, ?, 'running', ?, ?, ?, ?, ?, ?, ?, ?)");
-    st.bind(1, random_uuid_v4());
-    st.bind(2, utc_now_iso8601());
-    st.bind(3, scan.operator_name);
-    st.bind(4, scan.sample_name);
-    st.bind(5, scan.notes);
-    st.bind(6, scan.strategy);
-    st.bind(7, scan.config_text);
-    st.bind(8, config_hash(scan.config_text));
-    st.bind(9, scan.software_version);
-    st.bind(10, static_cast<int64_t>(scan.planned_points));
+                         "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
+                         ":config_text, :config_hash, :software_version, :planned_points)");
+    st.bind(":uuid", random_uuid_v4());
+    st.bind(":started_at", utc_now_iso8601());
+    st.bind(":operator", scan.operator_name);
+    st.bind(":sample", scan.sample_name);
+    st.bind(":notes", scan.notes);
+    st.bind(":strategy", scan.strategy);
+    st.bind(":config_text", scan.config_text);
+    st.bind(":config_hash", config_hash(scan.config_text));
+    st.bind(":software_version", scan.software_version);
+    st.bind(":planned_points", static_cast<int64_t>(scan.planned_points));
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {
@@ -145,14 +162,14 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
 
 void Repository::set_status(std::int64_t scan_id, ScanStatus status) {
   try {
-    SQLite::Statement st(db_.sql(), "UPDATE scans SET status = ?, finished_at = ? WHERE id = ?");
-    st.bind(1, to_string(status));
+    SQLite::Statement st(db_.sql(), "UPDATE scans SET status = :status, finished_at = :finished_at WHERE id = :scan_id");
+    st.bind(":status", to_string(status));
     if (status == ScanStatus::kRunning) {
-      st.bind(2);
+      st.bind(":finished_at");
     } else {
-      st.bind(2, utc_now_iso8601());
+      st.bind(":finished_at", utc_now_iso8601());
     }
-    st.bind(3, static_cast<int64_t>(scan_id));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     if (st.exec() == 0) {
       throw StorageError(StorageError::Kind::kNoSuchRecord, db_.path().string(), SQLITE_OK, SQLITE_OK,
                          fmt::format("{}: no scan with id {}", db_.path().string(), scan_id));
@@ -164,8 +181,8 @@ void Repository::set_status(std::int64_t scan_id, ScanStatus status) {
 
 std::optional<ScanRecord> Repository::get_scan(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE id = ?", kScanColumns));
-    st.bind(1, static_cast<int64_t>(scan_id));
+    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE id = :scan_id", kScanColumns));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     if (!st.executeStep()) return std::nullopt;
     return read_scan(st);
   } catch (const SQLite::Exception& e) {
@@ -175,8 +192,8 @@ std::optional<ScanRecord> Repository::get_scan(std::int64_t scan_id) {
 
 std::optional<ScanRecord> Repository::find_scan_by_uuid(const std::string& uuid) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE uuid = ?", kScanColumns));
-    st.bind(1, uuid);
+    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE uuid = :uuid", kScanColumns));
+    st.bind(":uuid", uuid);
     if (!st.executeStep()) return std::nullopt;
     return read_scan(st);
   } catch (const SQLite::Exception& e) {
@@ -188,11 +205,11 @@ std::vector<ScanListing> Repository::list_scans() {
   try {
     SQLite::Statement st(db_.sql(),
                          fmt::format("SELECT {}, (SELECT count(*) FROM samples WHERE samples.scan_id = "
-                                     "scans.id) FROM scans ORDER BY id DESC",
+                                     "scans.id) AS sample_count FROM scans ORDER BY id DESC",
                                      kScanColumns));
     std::vector<ScanListing> out;
     while (st.executeStep()) {
-      out.push_back({read_scan(st), st.getColumn(13).getInt64()});
+      out.push_back({read_scan(st), st.getColumn("sample_count").getInt64()});
     }
     return out;
   } catch (const SQLite::Exception& e) {
@@ -210,31 +227,34 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
         "theta_l_rad, delta_rad, force_x_n, force_y_n, force_z_n, normal_force_n, "
         "stiffness_n_per_mm, residual, flags, probe_order, strategy, started_s, finished_s, "
-        "recorded_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
-        "?, ?, ?, ?)");
-    st.bind(1, static_cast<int64_t>(s.scan_id));
-    st.bind(2, s.ix);
-    st.bind(3, s.iy);
-    bind_real(st, 4, s.x_mm);
-    bind_real(st, 5, s.y_mm);
-    bind_real(st, 6, s.contact_z_mm);
-    bind_real(st, 7, s.depth_mm);
-    for (int i = 0; i < 3; ++i) {
-      bind_real(st, 8 + i, s.tau_before_g[static_cast<std::size_t>(i)]);
-      bind_real(st, 11 + i, s.tau_contact_g[static_cast<std::size_t>(i)]);
+        "recorded_at) VALUES (:scan_id, :ix, :iy, :x_mm, :y_mm, :contact_z_mm, :depth_mm, "
+        ":tau_before_1_g, :tau_before_2_g, :tau_before_3_g, :tau_contact_1_g, :tau_contact_2_g, "
+        ":tau_contact_3_g, :theta_l_rad, :delta_rad, :force_x_n, :force_y_n, :force_z_n, "
+        ":normal_force_n, :stiffness_n_per_mm, :residual, :flags, :probe_order, :strategy, "
+        ":started_s, :finished_s, :recorded_at)");
+    st.bind(":scan_id", static_cast<int64_t>(s.scan_id));
+    st.bind(":ix", s.ix);
+    st.bind(":iy", s.iy);
+    bind_real(st, ":x_mm", s.x_mm);
+    bind_real(st, ":y_mm", s.y_mm);
+    bind_real(st, ":contact_z_mm", s.contact_z_mm);
+    bind_real(st, ":depth_mm", s.depth_mm);
+    for (std::size_t i = 0; i < 3; ++i) {
+      bind_real(st, kTauBeforeParameters[i], s.tau_before_g[i]);
+      bind_real(st, kTauContactParameters[i], s.tau_contact_g[i]);
     }
-    bind_real(st, 14, s.theta_l_rad);
-    bind_real(st, 15, s.delta_rad);
-    for (int i = 0; i < 3; ++i) bind_real(st, 16 + i, s.force_n[static_cast<std::size_t>(i)]);
-    bind_real(st, 19, s.normal_force_n);
-    bind_real(st, 20, s.stiffness_n_per_mm);
-    bind_real(st, 21, s.residual);
-    st.bind(22, static_cast<int64_t>(s.flags));
-    st.bind(23, static_cast<int64_t>(s.probe_order));
-    st.bind(24, s.strategy);
-    bind_real(st, 25, s.started_s);
-    bind_real(st, 26, s.finished_s);
-    st.bind(27, s.recorded_at.empty() ? utc_now_iso8601() : s.recorded_at);
+    bind_real(st, ":theta_l_rad", s.theta_l_rad);
+    bind_real(st, ":delta_rad", s.delta_rad);
+    for (std::size_t i = 0; i < 3; ++i) bind_real(st, kForceParameters[i], s.force_n[i]);
+    bind_real(st, ":normal_force_n", s.normal_force_n);
+    bind_real(st, ":stiffness_n_per_mm", s.stiffness_n_per_mm);
+    bind_real(st, ":residual", s.residual);
+    st.bind(":flags", static_cast<int64_t>(s.flags));
+    st.bind(":probe_order", static_cast<int64_t>(s.probe_order));
+    st.bind(":strategy", s.strategy);
+    bind_real(st, ":started_s", s.started_s);
+    bind_real(st, ":finished_s", s.finished_s);
+    st.bind(":recorded_at", s.recorded_at.empty() ? utc_now_iso8601() : s.recorded_at);
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {
@@ -246,10 +266,10 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
 
 std::vector<SampleRecord> Repository::list_samples(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM samples WHERE scan_id = ? "
+    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM samples WHERE scan_id = :scan_id "
                                                 "ORDER BY probe_order, id",
                                                 kSampleColumns));
-    st.bind(1, static_cast<int64_t>(scan_id));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<SampleRecord> out;
     while (st.executeStep()) out.push_back(read_sample(st));
     return out;
@@ -260,10 +280,10 @@ std::vector<SampleRecord> Repository::list_samples(std::int64_t scan_id) {
 
 std::int64_t Repository::count_samples(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), "SELECT count(*) FROM samples WHERE scan_id = ?");
-    st.bind(1, static_cast<int64_t>(scan_id));
+    SQLite::Statement st(db_.sql(), "SELECT count(*) AS sample_count FROM samples WHERE scan_id = :scan_id");
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     st.executeStep();
-    return st.getColumn(0).getInt64();
+    return st.getColumn("sample_count").getInt64();
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(e, db_.path().string(), "counting samples");
   }
@@ -271,10 +291,12 @@ std::int64_t Repository::count_samples(std::int64_t scan_id) {
 
 std::vector<GridIndex> Repository::completed_points(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), "SELECT ix, iy FROM samples WHERE scan_id = ? ORDER BY ix, iy");
-    st.bind(1, static_cast<int64_t>(scan_id));
+    SQLite::Statement st(db_.sql(), "SELECT ix, iy FROM samples WHERE scan_id = :scan_id ORDER BY ix, iy");
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<GridIndex> out;
-    while (st.executeStep()) out.push_back({st.getColumn(0).getInt(), st.getColumn(1).getInt()});
+    while (st.executeStep()) {
+      out.push_back({st.getColumn("ix").getInt(), st.getColumn("iy").getInt()});
+    }
     return out;
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(e, db_.path().string(), "listing completed grid points");
@@ -285,16 +307,17 @@ std::int64_t Repository::log_event(std::optional<std::int64_t> scan_id, EventLev
                                    const std::string& kind, const std::string& message) {
   try {
     SQLite::Statement st(db_.sql(),
-                         "INSERT INTO events (scan_id, time, level, kind, message) VALUES (?, ?, ?, ?, ?)");
+                         "INSERT INTO events (scan_id, time, level, kind, message) "
+                         "VALUES (:scan_id, :time, :level, :kind, :message)");
     if (scan_id) {
-      st.bind(1, static_cast<int64_t>(*scan_id));
+      st.bind(":scan_id", static_cast<int64_t>(*scan_id));
     } else {
-      st.bind(1);
+      st.bind(":scan_id");
     }
-    st.bind(2, utc_now_iso8601());
-    st.bind(3, to_string(level));
-    st.bind(4, kind);
-    st.bind(5, message);
+    st.bind(":time", utc_now_iso8601());
+    st.bind(":level", to_string(level));
+    st.bind(":kind", kind);
+    st.bind(":message", message);
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {
@@ -305,18 +328,18 @@ std::int64_t Repository::log_event(std::optional<std::int64_t> scan_id, EventLev
 std::vector<EventRecord> Repository::list_events(std::int64_t scan_id) {
   try {
     SQLite::Statement st(db_.sql(),
-                         "SELECT id, scan_id, time, level, kind, message FROM events WHERE scan_id = ? "
-                         "ORDER BY id");
-    st.bind(1, static_cast<int64_t>(scan_id));
+                         "SELECT id, scan_id, time, level, kind, message FROM events "
+                         "WHERE scan_id = :scan_id ORDER BY id");
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<EventRecord> out;
     while (st.executeStep()) {
       EventRecord e;
-      e.id = st.getColumn(0).getInt64();
-      e.scan_id = st.getColumn(1).getInt64();
-      e.time = column_text(st, 2);
-      e.level = event_level_from_string(column_text(st, 3));
-      e.kind = column_text(st, 4);
-      e.message = column_text(st, 5);
+      e.id = st.getColumn("id").getInt64();
+      e.scan_id = st.getColumn("scan_id").getInt64();
+      e.time = column_text(st, "time");
+      e.level = event_level_from_string(column_text(st, "level"));
+      e.kind = column_text(st, "kind");
+      e.message = column_text(st, "message");
       out.push_back(std::move(e));
     }
     return out;
@@ -330,29 +353,31 @@ std::int64_t Repository::store_map(const MapRecord& map, const std::vector<PeakR
     SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement st(db_.sql(),
                          "INSERT INTO maps (scan_id, kind, resolution_mm, image_path, grid_csv_path, "
-                         "grid_raw_path, created_at) VALUES (?, ?, ?, ?, ?, ?, ?)");
-    st.bind(1, static_cast<int64_t>(map.scan_id));
-    st.bind(2, map.kind);
-    st.bind(3, map.resolution_mm);
-    st.bind(4, map.image_path);
-    st.bind(5, map.grid_csv_path);
-    st.bind(6, map.grid_raw_path);
-    st.bind(7, utc_now_iso8601());
+                         "grid_raw_path, created_at) VALUES (:scan_id, :kind, :resolution_mm, :image_path, "
+                         ":grid_csv_path, :grid_raw_path, :created_at)");
+    st.bind(":scan_id", static_cast<int64_t>(map.scan_id));
+    st.bind(":kind", map.kind);
+    st.bind(":resolution_mm", map.resolution_mm);
+    st.bind(":image_path", map.image_path);
+    st.bind(":grid_csv_path", map.grid_csv_path);
+    st.bind(":grid_raw_path", map.grid_raw_path);
+    st.bind(":created_at", utc_now_iso8601());
     st.exec();
     const std::int64_t map_id = db_.sql().getLastInsertRowid();
     SQLite::Statement pk(db_.sql(),
                          "INSERT INTO peaks (map_id, rank, x_mm, y_mm, stiffness_n_per_mm, "
-                         "prominence_n_per_mm, area_mm2, diameter_mm) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+                         "prominence_n_per_mm, area_mm2, diameter_mm) VALUES (:map_id, :rank, :x_mm, :y_mm, "
+                         ":stiffness_n_per_mm, :prominence_n_per_mm, :area_mm2, :diameter_mm)");
     for (const PeakRecord& p : peaks) {
       pk.reset();
-      pk.bind(1, static_cast<int64_t>(map_id));
-      pk.bind(2, p.rank);
-      pk.bind(3, p.x_mm);
-      pk.bind(4, p.y_mm);
-      pk.bind(5, p.stiffness_n_per_mm);
-      pk.bind(6, p.prominence_n_per_mm);
-      pk.bind(7, p.area_mm2);
-      pk.bind(8, p.diameter_mm);
+      pk.bind(":map_id", static_cast<int64_t>(map_id));
+      pk.bind(":rank", p.rank);
+      pk.bind(":x_mm", p.x_mm);
+      pk.bind(":y_mm", p.y_mm);
+      pk.bind(":stiffness_n_per_mm", p.stiffness_n_per_mm);
+      pk.bind(":prominence_n_per_mm", p.prominence_n_per_mm);
+      pk.bind(":area_mm2", p.area_mm2);
+      pk.bind(":diameter_mm", p.diameter_mm);
       pk.exec();
     }
     txn.commit();
@@ -366,19 +391,19 @@ std::vector<MapRecord> Repository::list_maps(std::int64_t scan_id) {
   try {
     SQLite::Statement st(db_.sql(),
                          "SELECT id, scan_id, kind, resolution_mm, image_path, grid_csv_path, "
-                         "grid_raw_path, created_at FROM maps WHERE scan_id = ? ORDER BY id");
-    st.bind(1, static_cast<int64_t>(scan_id));
+                         "grid_raw_path, created_at FROM maps WHERE scan_id = :scan_id ORDER BY id");
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<MapRecord> out;
     while (st.executeStep()) {
       MapRecord m;
-      m.id = st.getColumn(0).getInt64();
-      m.scan_id = st.getColumn(1).getInt64();
-      m.kind = column_text(st, 2);
-      m.resolution_mm = st.getColumn(3).getDouble();
-      m.image_path = column_text(st, 4);
-      m.grid_csv_path = column_text(st, 5);
-      m.grid_raw_path = column_text(st, 6);
-      m.created_at = column_text(st, 7);
+      m.id = st.getColumn("id").getInt64();
+      m.scan_id = st.getColumn("scan_id").getInt64();
+      m.kind = column_text(st, "kind");
+      m.resolution_mm = st.getColumn("resolution_mm").getDouble();
+      m.image_path = column_text(st, "image_path");
+      m.grid_csv_path = column_text(st, "grid_csv_path");
+      m.grid_raw_path = column_text(st, "grid_raw_path");
+      m.created_at = column_text(st, "created_at");
       out.push_back(std::move(m));
     }
     return out;
@@ -391,20 +416,20 @@ std::vector<PeakRecord> Repository::list_peaks(std::int64_t map_id) {
   try {
     SQLite::Statement st(db_.sql(),
                          "SELECT id, map_id, rank, x_mm, y_mm, stiffness_n_per_mm, prominence_n_per_mm, "
-                         "area_mm2, diameter_mm FROM peaks WHERE map_id = ? ORDER BY rank");
-    st.bind(1, static_cast<int64_t>(map_id));
+                         "area_mm2, diameter_mm FROM peaks WHERE map_id = :map_id ORDER BY rank");
+    st.bind(":map_id", static_cast<int64_t>(map_id));
     std::vector<PeakRecord> out;
     while (st.executeStep()) {
       PeakRecord p;
-      p.id = st.getColumn(0).getInt64();
-      p.map_id = st.getColumn(1).getInt64();
-      p.rank = st.getColumn(2).getInt();
-      p.x_mm = st.getColumn(3).getDouble();
-      p.y_mm = st.getColumn(4).getDouble();
-      p.stiffness_n_per_mm = st.getColumn(5).getDouble();
-      p.prominence_n_per_mm = st.getColumn(6).getDouble();
-      p.area_mm2 = st.getColumn(7).getDouble();
-      p.diameter_mm = st.getColumn(8).getDouble();
+      p.id = st.getColumn("id").getInt64();
+      p.map_id = st.getColumn("map_id").getInt64();
+      p.rank = st.getColumn("rank").getInt();
+      p.x_mm = st.getColumn("x_mm").getDouble();
+      p.y_mm = st.getColumn("y_mm").getDouble();
+      p.stiffness_n_per_mm = st.getColumn("stiffness_n_per_mm").getDouble();
+      p.prominence_n_per_mm = st.getColumn("prominence_n_per_mm").getDouble();
+      p.area_mm2 = st.getColumn("area_mm2").getDouble();
+      p.diameter_mm = st.getColumn("diameter_mm").getDouble();
       out.push_back(p);
     }
     return out;
