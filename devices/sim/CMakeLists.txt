@@ -5,4 +5,4 @@ add_library(palp_devices_sim ${PALP_SIM_SOURCES})
 add_library(palp::devices_sim ALIAS palp_devices_sim)
 target_include_directories(palp_devices_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(palp_devices_sim PUBLIC palp::devices tomlplusplus::tomlplusplus
-                      PRIVATE palp_warnings fmt::fmt)
+                      PRIVATE palp::config palp_warnings fmt::fmt)

@@ -6,4 +6,4 @@ add_library(palp::scan ALIAS palp_scan)
 target_include_directories(palp_scan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(palp_scan PUBLIC palp::adaptive palp::field palp::devices palp::devices_sim palp::storage
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-                      PRIVATE palp_warnings fmt::fmt)
+                      PRIVATE palp::config palp_warnings fmt::fmt)

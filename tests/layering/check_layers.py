@@ -4,7 +4,8 @@ layer must not use. The layers, lowest first:
 
   core            kinematics, statics, sensing           Eigen only
   devices         drivers over transports                core, Boost.Asio
-  devices/sim     the physics simulator and emulators    devices, toml++
+  devices/config  strict TOML tables                     core, toml++
+  devices/sim     the physics simulator and emulators    devices, config, toml++
   storage         SQLite schema and repositories         SQLiteCpp
   mapping/field   map making                             core, OpenCV
   mapping/adaptive adaptive sampling                     field, Eigen
@@ -21,6 +22,7 @@ import sys
 ROOMS = {
     "core": "core",
     "devices": "devices",
+    "devices/config": "config",
     "devices/sim": "sim",
     "storage": "storage",
     "mapping/field": "field",
@@ -34,6 +36,7 @@ HEADER_ROOMS = [
     ("palp/devices/sim/", "sim"),
     ("palp/devices/", "devices"),
     ("palp/core/", "core"),
+    ("palp/config/", "config"),
     ("palp/storage/", "storage"),
     ("palp/mapping/field/", "field"),
     ("palp/mapping/adaptive/", "adaptive"),
@@ -43,18 +46,20 @@ HEADER_ROOMS = [
 ALLOWED = {
     "core": {"core"},
     "devices": {"devices", "core"},
-    "sim": {"sim", "devices", "core"},
+    "config": {"config", "core"},
+    "sim": {"sim", "config", "devices", "core"},
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan": {"scan", "adaptive", "field", "devices", "sim", "storage", "core"},
-    "app": {"app", "scan", "adaptive", "field", "devices", "sim", "storage", "core"},
+    "scan": {"scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "app": {"app", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
 }
 
 # Third-party headers a room must not include.
 FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "config": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
     "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""The layering check must be able to fail: a core file that includes a device header, and a
-driver that includes toml++, are both reported; a clean tree passes."""
+"""The layering check must be able to fail: a core file that includes a device header, a
+driver that includes toml++, and the config reader or a driver reaching past their rooms are
+all reported; a clean tree passes."""
 import pathlib
 import subprocess
 import sys
@@ -19,7 +20,9 @@ def run(tree: dict) -> subprocess.CompletedProcess:
 
 
 clean = run({"core/src/a.cpp": '#include "palp/core/a.hpp"\n#include <Eigen/Core>\n',
-             "mapping/scan/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n'})
+             "mapping/scan/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n',
+             "devices/sim/src/w.cpp": '#include "palp/config/strict_table.hpp"\n',
+             "devices/config/src/c.cpp": '#include "palp/core/config_error.hpp"\n#include <toml++/toml.h>\n'})
 assert clean.returncode == 0, clean.stdout
 
 upward = run({"core/src/a.cpp": '#include "palp/devices/stage.hpp"\n'})
@@ -28,6 +31,13 @@ assert upward.returncode == 1 and "core must not include palp/devices/stage.hpp"
 library = run({"devices/src/d.cpp": "#include <toml++/toml.hpp>\n"})
 assert library.returncode == 1 and "devices must not use toml++/toml.hpp" in library.stdout, library.stdout
 
+config_up = run({"devices/config/src/c.cpp": '#include "palp/devices/transport.hpp"\n'})
+assert config_up.returncode == 1 and "config must not include palp/devices/transport.hpp" in config_up.stdout, \
+    config_up.stdout
+
+driver_config = run({"devices/src/d.cpp": '#include "palp/config/strict_table.hpp"\n'})
+assert driver_config.returncode == 1, driver_config.stdout
+
 sideways = run({"mapping/field/src/f.cpp": '#include "palp/mapping/adaptive/gp_kernel.hpp"\n'})
 assert sideways.returncode == 1, sideways.stdout
-print("test_check_layers: 4 passed, 0 failed")
+print("test_check_layers: 6 passed, 0 failed")

@@ -2,14 +2,14 @@
 
 #include <fmt/format.h>
 
+#include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "scan_config_reader.hpp"
 
 namespace palp::mapping {
 
-using detail::ConfigTable;
-using detail::Range;
+using config::Range;
+using config::StrictTable;
 
 AdaptivePlannerOptions default_adaptive_options() {
   AdaptivePlannerOptions o;
@@ -19,7 +19,7 @@ AdaptivePlannerOptions default_adaptive_options() {
 
 AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double grid_step_mm) {
   AdaptivePlannerOptions o = default_adaptive_options();
-  ConfigTable t(table, "adaptive");
+  StrictTable t(table, "adaptive");
   o.budget_fraction = t.number("budget_fraction", o.budget_fraction, {0.0, 1.0, true, false});
   o.stop_max_std_n_per_mm = t.number("stop_max_std_n_per_mm", Range::positive());
   o.seed_spacing_mm = t.number("seed_spacing_mm", o.seed_spacing_mm, {0.0, 50.0, true, false});

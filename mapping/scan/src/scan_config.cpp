@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
@@ -14,15 +15,14 @@
 #include "palp/devices/sim/world_config_toml.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
 #include "palp/devices/uri.hpp"
-#include "scan_config_reader.hpp"
 
 namespace palp::mapping {
 
 namespace {
 
 using core::ConfigError;
-using detail::ConfigTable;
-using detail::Range;
+using config::Range;
+using config::StrictTable;
 
 // Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
 constexpr double kGridTolerance = 1e-9;
@@ -31,7 +31,7 @@ int grid_count(double size_mm, double step_mm) {
   return static_cast<int>(std::floor(size_mm / step_mm + kGridTolerance)) + 1;
 }
 
-DevicesConfig read_devices(ConfigTable t, int& simulated_count) {
+DevicesConfig read_devices(StrictTable t, int& simulated_count) {
   DevicesConfig d;
   simulated_count = 0;
   std::string first_real;
@@ -61,7 +61,7 @@ DevicesConfig read_devices(ConfigTable t, int& simulated_count) {
   return d;
 }
 
-StageLimits read_stage(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world,
+StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldConfig>& world,
                        bool stage_simulated) {
   if (t.present() && stage_simulated) {
     throw ConfigError(t.prefix(), "not allowed with the simulated stage (devices.stage = \"sim\"): "
@@ -96,7 +96,7 @@ StageLimits read_stage(ConfigTable t, const std::optional<devices::sim::WorldCon
   return s;
 }
 
-LoadCellCalibration read_loadcells(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world) {
+LoadCellCalibration read_loadcells(StrictTable t, const std::optional<devices::sim::WorldConfig>& world) {
   LoadCellCalibration c;
   if (world) {
     c.rate_hz = world->load_cells.rate_hz;
@@ -120,7 +120,7 @@ LoadCellCalibration read_loadcells(ConfigTable t, const std::optional<devices::s
   return c;
 }
 
-RobotSetup read_robot(ConfigTable t) {
+RobotSetup read_robot(StrictTable t) {
   RobotSetup r;
   core::RobotParameters& p = r.parameters;
   const auto mm = [&](const char* name, double& field_m) {
@@ -161,7 +161,7 @@ RobotSetup read_robot(ConfigTable t) {
                           fmt::format("must be \"auto\" or a table with theta_deg and delta_deg, got \"{}\"", *text));
       }
     } else if (const toml::table* ct = n->as_table()) {
-      ConfigTable c(ct, t.key("configuration"));
+      StrictTable c(ct, t.key("configuration"));
       const double theta_deg = c.required_number("theta_deg", {0.0, 180.0});
       const double delta_deg = c.required_number("delta_deg", {-360.0, 360.0});
       c.finish();
@@ -179,14 +179,14 @@ RobotSetup read_robot(ConfigTable t) {
       }
     } else {
       throw ConfigError(t.key("configuration"),
-                        fmt::format("must be \"auto\" or a table, got {}", detail::type_name(*n)));
+                        fmt::format("must be \"auto\" or a table, got {}", config::type_name(*n)));
     }
   }
   t.finish();
   return r;
 }
 
-GeometryConfig read_geometry(ConfigTable t, const std::optional<devices::sim::WorldConfig>& world) {
+GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::WorldConfig>& world) {
   GeometryConfig g;
   const Range angle{-360.0, 360.0};
   if (world) {
@@ -208,7 +208,7 @@ GeometryConfig read_geometry(ConfigTable t, const std::optional<devices::sim::Wo
   return g;
 }
 
-RegionConfig read_region(ConfigTable t, const StageLimits& stage) {
+RegionConfig read_region(StrictTable t, const StageLimits& stage) {
   RegionConfig r;
   r.origin_mm = t.required_numbers<2>("origin_mm", Range::any());
   r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative());
@@ -238,7 +238,7 @@ RegionConfig read_region(ConfigTable t, const StageLimits& stage) {
   return r;
 }
 
-ProbeConfig read_probe(ConfigTable t, const StageLimits& stage) {
+ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   ProbeConfig p;
   p.clearance_mm = t.number("clearance_mm", p.clearance_mm, {0.0, 50.0, true, false});
   p.approach_feed_mm_per_min = t.number("approach_feed_mm_per_min", p.approach_feed_mm_per_min, Range::positive());
@@ -269,7 +269,7 @@ ProbeConfig read_probe(ConfigTable t, const StageLimits& stage) {
   return p;
 }
 
-TareConfig read_tare(ConfigTable t) {
+TareConfig read_tare(StrictTable t) {
   TareConfig c;
   const std::string policy = t.choice("policy", "every_row", {"every_point", "every_row", "once", "never"});
   c.policy = policy == "every_point" ? TarePolicy::kEveryPoint
@@ -281,7 +281,7 @@ TareConfig read_tare(ConfigTable t) {
   return c;
 }
 
-SessionConfig read_session(ConfigTable t) {
+SessionConfig read_session(StrictTable t) {
   SessionConfig s;
   s.operator_name = t.string("operator", "");
   s.sample_name = t.string("sample", "");
@@ -338,9 +338,9 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.text = std::move(text);
   cfg.source = std::move(source);
 
-  ConfigTable top(&root, "");
+  StrictTable top(&root, "");
   int simulated = 0;
-  cfg.devices = read_devices(ConfigTable(top.table("devices"), "devices"), simulated);
+  cfg.devices = read_devices(StrictTable(top.table("devices"), "devices"), simulated);
   if (const toml::table* sim = top.table("simulator")) {
     cfg.simulator_table = *sim;
     // The whole [simulator] table, [simulator.faults] included, as the simulator reads it.
@@ -348,16 +348,16 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   } else if (simulated > 0) {
     cfg.world = devices::sim::world_config_from_toml(toml::table{}, "simulator");
   }
-  cfg.stage = read_stage(ConfigTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated);
-  cfg.loadcells = read_loadcells(ConfigTable(top.table("loadcells"), "loadcells"), cfg.world);
-  cfg.robot = read_robot(ConfigTable(top.table("robot"), "robot"));
-  cfg.geometry = read_geometry(ConfigTable(top.table("geometry"), "geometry"), cfg.world);
+  cfg.stage = read_stage(StrictTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated);
+  cfg.loadcells = read_loadcells(StrictTable(top.table("loadcells"), "loadcells"), cfg.world);
+  cfg.robot = read_robot(StrictTable(top.table("robot"), "robot"));
+  cfg.geometry = read_geometry(StrictTable(top.table("geometry"), "geometry"), cfg.world);
   const toml::table* region = top.table("region");
   if (!region) throw ConfigError("region", "required table is missing");
-  cfg.region = read_region(ConfigTable(region, "region"), cfg.stage);
-  cfg.probe = read_probe(ConfigTable(top.table("probe"), "probe"), cfg.stage);
-  cfg.tare = read_tare(ConfigTable(top.table("tare"), "tare"));
-  cfg.scan = read_session(ConfigTable(top.table("scan"), "scan"));
+  cfg.region = read_region(StrictTable(region, "region"), cfg.stage);
+  cfg.probe = read_probe(StrictTable(top.table("probe"), "probe"), cfg.stage);
+  cfg.tare = read_tare(StrictTable(top.table("tare"), "tare"));
+  cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
