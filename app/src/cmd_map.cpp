@@ -16,6 +16,7 @@
 
 #include "cli.hpp"
 #include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
@@ -265,13 +266,14 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         for (const auto& m : maps) {
           json peaks = json::array();
           for (const auto& p : repo.list_peaks(m.id)) {
-            peaks.push_back({{"rank", p.rank},
-                             {"x_mm", p.x_mm},
-                             {"y_mm", p.y_mm},
-                             {"stiffness_n_per_mm", p.stiffness_n_per_mm},
-                             {"prominence_n_per_mm", p.prominence_n_per_mm},
-                             {"area_mm2", p.area_mm2},
-                             {"diameter_mm", p.diameter_mm}});
+            json peak = mapping::Peak{.x_mm = p.x_mm,
+                                      .y_mm = p.y_mm,
+                                      .stiffness_n_per_mm = p.stiffness_n_per_mm,
+                                      .prominence_n_per_mm = p.prominence_n_per_mm,
+                                      .area_mm2 = p.area_mm2,
+                                      .diameter_mm = p.diameter_mm};
+            peak["rank"] = p.rank;
+            peaks.push_back(std::move(peak));
           }
           map_list.push_back({{"id", m.id},
                               {"kind", m.kind},

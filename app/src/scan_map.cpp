@@ -65,7 +65,7 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   report.map_id = repository.store_map(record, peaks);
   report.image = files.image;
   report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
-  report.peaks = mapping::peaks_json(map.peaks);
+  report.peaks = map.peaks;
 
   if (maps.posterior) {
     mapping::HeatmapOptions std_heatmap = heatmap;
@@ -100,10 +100,9 @@ void print_map_report(const MapReport& report, std::ostream& out) {
   out << fmt::format("{:>4} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "peak", "x_mm", "y_mm", "k_N_per_mm",
                      "prom_N_per_mm", "diam_mm");
   int rank = 1;
-  for (const auto& p : report.peaks) {
-    out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.at("x_mm").get<double>(),
-                       p.at("y_mm").get<double>(), p.at("stiffness_n_per_mm").get<double>(),
-                       p.at("prominence_n_per_mm").get<double>(), p.at("diameter_mm").get<double>());
+  for (const mapping::Peak& p : report.peaks) {
+    out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.x_mm, p.y_mm,
+                       p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
   }
 }
 

@@ -8,8 +8,7 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "palp/mapping/field/peak_json.hpp"
 #include "palp/storage/repository.hpp"
 
 namespace palp::app {
@@ -26,7 +25,7 @@ struct MapReport {
   std::int64_t map_id = 0;
   std::filesystem::path image;
   std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
-  nlohmann::json peaks = nlohmann::json::array();  // strongest first, see peaks_json
+  std::vector<mapping::Peak> peaks;  // strongest first; `nlohmann::json j = peaks;` for output
   // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
   std::int64_t posterior_std_map_id = 0;
   std::filesystem::path posterior_std_image;

@@ -26,7 +26,7 @@ constexpr double kLocationToleranceMm = 0.5;
 void expect_balls_found(const SimulatedScan& scan, const std::string& what) {
   ASSERT_EQ(scan.end, mapping::ScanEnd::kComplete) << what;
   ASSERT_EQ(scan.balls.size(), 3u) << what << ": the fixture has the paper's three balls";
-  EXPECT_EQ(scan.map.peaks.size(), 3u) << what << ": peaks " << scan.map.peaks.dump();
+  EXPECT_EQ(scan.map.peaks.size(), 3u) << what << ": peaks " << nlohmann::json(scan.map.peaks).dump();
   const auto matches = match_balls(scan);
   std::set<std::size_t> used;
   for (std::size_t i = 0; i < matches.size(); ++i) {
@@ -63,7 +63,7 @@ TEST(AcceptanceMap, UniformPhantomGivesNoPeak) {
   const SimulatedScan scan = run_simulated_scan("uniform_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
   ASSERT_EQ(scan.end, mapping::ScanEnd::kComplete);
   EXPECT_TRUE(scan.balls.empty());
-  EXPECT_TRUE(scan.map.peaks.empty()) << scan.map.peaks.dump();
+  EXPECT_TRUE(scan.map.peaks.empty()) << nlohmann::json(scan.map.peaks).dump();
 }
 
 TEST(AcceptanceMap, TiltedPhantomGivesTheSameAsTheFlatOne) {

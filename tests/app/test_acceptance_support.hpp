@@ -90,9 +90,8 @@ inline std::vector<PeakMatch> match_balls(const SimulatedScan& scan) {
     PeakMatch m;
     for (std::size_t i = 0; i < scan.map.peaks.size(); ++i) {
       const auto& p = scan.map.peaks[i];
-      const double d = std::hypot(p.at("x_mm").get<double>() - b.stage_xy_mm.x(),
-                                  p.at("y_mm").get<double>() - b.stage_xy_mm.y());
-      if (d < m.error_mm) m = {d, p.at("diameter_mm").get<double>(), i};
+      const double d = std::hypot(p.x_mm - b.stage_xy_mm.x(), p.y_mm - b.stage_xy_mm.y());
+      if (d < m.error_mm) m = {d, p.diameter_mm, i};
     }
     out.push_back(m);
   }

@@ -57,8 +57,8 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   EXPECT_GT(again.posterior_std_map_id, again.map_id);
   ASSERT_EQ(again.peaks.size(), peaks.size());
   for (std::size_t i = 0; i < peaks.size(); ++i) {
-    EXPECT_NEAR(again.peaks[i].at("x_mm").get<double>(), peaks[i].x_mm, 1e-9);
-    EXPECT_NEAR(again.peaks[i].at("y_mm").get<double>(), peaks[i].y_mm, 1e-9);
+    EXPECT_NEAR(again.peaks[i].x_mm, peaks[i].x_mm, 1e-9);
+    EXPECT_NEAR(again.peaks[i].y_mm, peaks[i].y_mm, 1e-9);
   }
   EXPECT_EQ(repo.list_maps(1).size(), 4u);
 }

@@ -46,17 +46,4 @@ MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& i
   return files;
 }
 
-nlohmann::json peaks_json(const std::vector<Peak>& peaks) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const Peak& p : peaks) {
-    out.push_back({{"x_mm", p.x_mm},
-                   {"y_mm", p.y_mm},
-                   {"stiffness_n_per_mm", p.stiffness_n_per_mm},
-                   {"prominence_n_per_mm", p.prominence_n_per_mm},
-                   {"area_mm2", p.area_mm2},
-                   {"diameter_mm", p.diameter_mm}});
-  }
-  return out;
-}
-
 }  // namespace palp::mapping

@@ -11,6 +11,7 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/auto_configuration.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
@@ -128,11 +129,9 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, 
 nlohmann::json to_json(const StrategyRun& run) {
   nlohmann::json errors = nlohmann::json::array();
   for (const auto& e : run.score.errors_mm) errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
-  nlohmann::json peaks = nlohmann::json::array();
-  for (const Peak& p : run.peaks) {
-    peaks.push_back({{"x_mm", p.x_mm}, {"y_mm", p.y_mm}, {"stiffness_n_per_mm", p.stiffness_n_per_mm},
-                     {"prominence_n_per_mm", p.prominence_n_per_mm}, {"diameter_mm", p.diameter_mm}});
-  }
+  // The comparison reports where each peak is, how strong and how wide; not its area.
+  nlohmann::json peaks = run.peaks;
+  for (auto& p : peaks) p.erase("area_mm2");
   return {{"probes", run.probes},
           {"duration_s", run.duration_s},
           {"host_s", run.host_s},

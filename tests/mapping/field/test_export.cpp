@@ -118,7 +118,7 @@ TEST(StiffnessMapPipeline, WritesImageAndDataFilesAndDescribesPeaks) {
   EXPECT_FALSE(cv::imread(files.image.string()).empty());
   EXPECT_EQ(read_field_raw(files.field_raw).values.size(), map.field.values.size());
 
-  const nlohmann::json peaks = peaks_json(map.peaks);
+  const nlohmann::json peaks = map.peaks;
   ASSERT_TRUE(peaks.is_array());
   ASSERT_EQ(peaks.size(), 3u);
   for (const char* key : {"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "area_mm2", "diameter_mm"}) {

@@ -2,14 +2,13 @@
 // From a scan's grid records to the map and its files in two calls, so that commands stay thin:
 //   auto map = build_stiffness_map(StiffnessGrid::from_records(geometry, records), options);
 //   auto files = write_map_files(map, "scan_7.png", heatmap_options);
-// and peaks_json(map.peaks) for --json output.
+// and `nlohmann::json j = map.peaks;` for --json output (peak_json.hpp).
 
 #include <filesystem>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "palp/mapping/field/heatmap.hpp"
+#include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/field/peaks.hpp"
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_grid.hpp"
@@ -52,8 +51,5 @@ struct MapFiles {
 // Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths. Throws
 // std::runtime_error naming a file that cannot be written.
 MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image, const HeatmapOptions& options);
-
-// [{"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "area_mm2", "diameter_mm"}, ...]
-[[nodiscard]] nlohmann::json peaks_json(const std::vector<Peak>& peaks);
 
 }  // namespace palp::mapping
