@@ -103,10 +103,11 @@ struct ParameterFlags {
     p.pitch_radius_m = core::mm_to_m(pitch_radius_mm);
     p.kappa = kappa;
     p.theta_c_rad = core::deg_to_rad(theta_c_deg);
-    p.youngs_modulus_secondary_pa = youngs_modulus_gpa * 1e9;
+    p.youngs_modulus_secondary_pa = core::gpa_to_pa(youngs_modulus_gpa);
     p.outer_diameter_secondary_m = core::mm_to_m(outer_diameter_mm);
     p.inner_diameter_secondary_m = core::mm_to_m(inner_diameter_mm);
-    p.youngs_modulus_primary_pa = (primary_youngs->count() ? primary_youngs_modulus_gpa : youngs_modulus_gpa) * 1e9;
+    p.youngs_modulus_primary_pa =
+        core::gpa_to_pa(primary_youngs->count() ? primary_youngs_modulus_gpa : youngs_modulus_gpa);
     p.outer_diameter_primary_m =
         core::mm_to_m(primary_outer->count() ? primary_outer_diameter_mm : outer_diameter_mm);
     p.inner_diameter_primary_m =
@@ -232,7 +233,7 @@ struct AnalyzeCommand {
         screws.push_back({{"pitch_mm", s.infinite_pitch ? json("inf") : json(core::m_to_mm(s.pitch_m))},
                           {"infinite_pitch", s.infinite_pitch},
                           {"direction", json_vector(s.direction_B)},
-                          {"point_mm", json_vector(s.point_B_m / core::kMetresPerMillimetre)}});
+                          {"point_mm", json_vector(core::m_to_mm(s.point_B_m))}});
       }
       const json j = {
           {"theta_deg", config.theta_deg},
@@ -246,7 +247,7 @@ struct AnalyzeCommand {
           {"V_x", json_matrix(a.V_x)},
           {"sensible_screws", screws},
           {"insensible_basis", json_matrix(a.insensible_basis)},
-          {"tip_position_mm", json_vector(pose.p_BT_B / core::kMetresPerMillimetre)},
+          {"tip_position_mm", json_vector(core::m_to_mm(pose.p_BT_B))},
           {"force_noise_gain", {{"x", json_number(gains(0))}, {"y", json_number(gains(1))}, {"z", json_number(gains(2))}}},
       };
       ctx.out << j.dump() << "\n";
@@ -270,13 +271,13 @@ struct AnalyzeCommand {
       } else {
         out << fmt::format("  u{}: pitch {:.4f} mm, direction {}, point on axis {} mm\n", i + 1,
                            tidy(core::m_to_mm(s.pitch_m), 4), format_vector(s.direction_B),
-                           format_vector(s.point_B_m / core::kMetresPerMillimetre));
+                           format_vector(core::m_to_mm(s.point_B_m)));
       }
     }
     out << "\n";
     print_matrix(out, "Insensible basis (Nul(J_x_psi^T), Eq. 30):", a.insensible_basis);
     out << "\n"
-        << "Tip position: " << format_vector(pose.p_BT_B / core::kMetresPerMillimetre, 3) << " mm\n"
+        << "Tip position: " << format_vector(core::m_to_mm(pose.p_BT_B), 3) << " mm\n"
         << fmt::format("Force noise gain (tip force std per unit joint-force noise): x {:.4f}, y {:.4f}, z {:.4f}\n",
                        gains(0), gains(1), gains(2));
   }

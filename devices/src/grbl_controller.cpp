@@ -8,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include "palp/core/notation.hpp"
+
 namespace palp::devices {
 namespace {
 
@@ -308,7 +310,7 @@ Expected<AxisValues> GrblController::position_mm() {
 double GrblController::move_duration_s(double distance_mm, double feed_mm_per_min, double accel_mm_per_s2) {
   const double d = std::abs(distance_mm);
   if (d == 0.0) return 0.0;
-  const double v = feed_mm_per_min / 60.0;
+  const double v = core::per_min_to_per_s(feed_mm_per_min);
   const double a = accel_mm_per_s2 > 0.0 ? accel_mm_per_s2 : 1e9;
   // Trapezoid: accelerate to v, cruise, decelerate; a triangle if v is never reached.
   if (d >= v * v / a) return d / v + v / a;

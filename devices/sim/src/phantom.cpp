@@ -50,7 +50,7 @@ double Phantom::field(double x, double y) const {
 
 double Phantom::modulus_pa(double x, double y) const {
   // Clamped so that an extreme draw never gives a non-physical modulus.
-  return config_.youngs_modulus_kpa * 1e3 * std::max(0.2, 1.0 + field(x, y));
+  return core::kpa_to_pa(config_.youngs_modulus_kpa) * std::max(0.2, 1.0 + field(x, y));
 }
 
 double Phantom::layer_thickness_m(double x, double y) const {

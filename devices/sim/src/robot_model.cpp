@@ -20,9 +20,8 @@ RobotModel::RobotModel(const RobotConfig& config) {
   params_.validate();
   tip_radius_m_ = core::mm_to_m(config.tip_radius_mm);
   X_BS_.linear() = rotation_from_rpy_deg(config.mount.rpy_deg);
-  X_BS_.translation() = Eigen::Vector3d(config.mount.translation_mm[0], config.mount.translation_mm[1],
-                                        config.mount.translation_mm[2]) *
-                        core::kMetresPerMillimetre;
+  X_BS_.translation() = core::mm_to_m(Eigen::Vector3d(config.mount.translation_mm[0], config.mount.translation_mm[1],
+                                                      config.mount.translation_mm[2]));
 }
 
 core::Configuration RobotModel::configuration(const Eigen::Vector3d& q_m) const {

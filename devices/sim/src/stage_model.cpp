@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "palp/core/notation.hpp"
+
 namespace palp::devices::sim {
 namespace {
 
@@ -124,7 +126,7 @@ void StageModel::limits_for(const Eigen::Vector3d& u, double& vmax, double& amax
   for (int i = 0; i < 3; ++i) {
     const double c = std::abs(u[i]);
     if (c < 1e-12) continue;
-    vmax = std::min(vmax, config_.max_rate_mm_per_min[i] / 60.0 / c);
+    vmax = std::min(vmax, core::per_min_to_per_s(config_.max_rate_mm_per_min[i]) / c);
     amax = std::min(amax, config_.acceleration_mm_per_s2[i] / c);
   }
 }
@@ -135,7 +137,7 @@ Duration StageModel::block_duration(const Eigen::Vector3d& from, const Eigen::Ve
   if (L < kMinLength_mm) return Duration::zero();
   double vmax, amax;
   limits_for((to - from) / L, vmax, amax);
-  const double v = kind == MoveKind::kRapid ? vmax : std::min(vmax, feed / 60.0);
+  const double v = kind == MoveKind::kRapid ? vmax : std::min(vmax, core::per_min_to_per_s(feed));
   return from_seconds(Profile(0.0, v, amax, L).duration());
 }
 
@@ -196,7 +198,7 @@ StageStatus StageModel::status(Duration t) const {
   StageStatus s;
   s.position_mm = position_mm(t);
   s.velocity_mm_per_s = velocity_mm_per_s(t);
-  s.feed_mm_per_min = s.velocity_mm_per_s.norm() * 60.0;
+  s.feed_mm_per_min = core::per_s_to_per_min(s.velocity_mm_per_s.norm());
   s.homed = homed_;
   s.position_lost = position_lost_;
   const auto f = first_fault();
@@ -339,7 +341,7 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
   const double L = path_length(b);
   if (L < kMinLength_mm) return MoveResult::kQueued;  // GRBL drops zero-length blocks
   limits_for((target - b.start_mm) / L, b.speed_mm_per_s, b.accel_mm_per_s2);
-  if (kind != MoveKind::kRapid) b.speed_mm_per_s = std::min(b.speed_mm_per_s, feed / 60.0);
+  if (kind != MoveKind::kRapid) b.speed_mm_per_s = std::min(b.speed_mm_per_s, core::per_min_to_per_s(feed));
   if (!inside) {
     // No soft limits: the machine runs into the hard limit where the path leaves travel.
     double s_exit = L;
@@ -459,7 +461,7 @@ MoveResult StageModel::home(Duration t) {
     return MoveResult::kQueued;
   }
   limits_for((b.target_mm - b.start_mm) / L, b.speed_mm_per_s, b.accel_mm_per_s2);
-  b.speed_mm_per_s = std::min(b.speed_mm_per_s, config_.homing_feed_mm_per_min / 60.0);
+  b.speed_mm_per_s = std::min(b.speed_mm_per_s, core::per_min_to_per_s(config_.homing_feed_mm_per_min));
   blocks_.push_back(b);
   schedule_from(t);
   return MoveResult::kQueued;

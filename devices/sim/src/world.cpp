@@ -129,10 +129,10 @@ ContactTruth World::contact_locked(Duration t) const {
   c.time = t;
   c.stage_mm = stage_.position_mm(t);
   c.q_mm = actuators_.position_mm(t);
-  const Eigen::Vector3d q_m = c.q_mm * core::kMetresPerMillimetre;
+  const Eigen::Vector3d q_m = core::mm_to_m(c.q_mm);
   c.psi = robot_.configuration(q_m);
   const Eigen::Vector3d p_ST_S = robot_.p_ST_S(q_m);
-  c.p_ST_S_mm = p_ST_S / core::kMetresPerMillimetre;
+  c.p_ST_S_mm = core::m_to_mm(p_ST_S);
   // K is parallel to S and fixed to the carriage: p_KT_K = p_ST_S - (MPos + origin).
   const Eigen::Vector3d p_SK_S_mm = c.stage_mm + vec(config_.phantom.origin_mm);
   c.p_KT_K_mm = c.p_ST_S_mm - p_SK_S_mm;
@@ -142,11 +142,11 @@ ContactTruth World::contact_locked(Duration t) const {
   const Eigen::Vector3d qdot_mm_per_s = actuators_.velocity_mm_per_s(t);
   if (qdot_mm_per_s.squaredNorm() > 0) {
     constexpr double h = 1e-4;  // s
-    const Eigen::Vector3d q2_m = (c.q_mm + qdot_mm_per_s * h) * core::kMetresPerMillimetre;
+    const Eigen::Vector3d q2_m = core::mm_to_m(c.q_mm + qdot_mm_per_s * h);
     v_tip_S = (robot_.p_ST_S(q2_m) - p_ST_S) / h;
   }
-  const Eigen::Vector3d v_rel_S = v_tip_S - stage_.velocity_mm_per_s(t) * core::kMetresPerMillimetre;
-  c.contact = phantom_.contact(c.p_KT_K_mm * core::kMetresPerMillimetre, robot_.tip_radius_m(), v_rel_S);
+  const Eigen::Vector3d v_rel_S = v_tip_S - core::mm_to_m(stage_.velocity_mm_per_s(t));
+  c.contact = phantom_.contact(core::mm_to_m(c.p_KT_K_mm), robot_.tip_radius_m(), v_rel_S);
   const Eigen::Matrix3d& R_BS = robot_.X_BS().linear();
   c.F_T_B = R_BS * c.contact.force_K;
   c.normal_B = R_BS * c.contact.normal_K;
@@ -185,8 +185,8 @@ double World::contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const {
   const Eigen::Vector3d tip = tip_in_stage_mm();
   const Eigen::Vector3d o = vec(config_.phantom.origin_mm);
   const Eigen::Vector3d n = phantom_.surface_normal_K();
-  const double R_mm = robot_.tip_radius_m() / core::kMetresPerMillimetre;
-  const double h0_mm = phantom_.surface_height_m(0, 0) / core::kMetresPerMillimetre;
+  const double R_mm = core::m_to_mm(robot_.tip_radius_m());
+  const double h0_mm = core::m_to_mm(phantom_.surface_height_m(0, 0));
   const double cx = tip.x() - o.x() - stage_xy_mm.x();
   const double cy = tip.y() - o.y() - stage_xy_mm.y();
   // Sphere touches the plane: (c_K - p0) . n = R, p0 = (0, 0, h0).

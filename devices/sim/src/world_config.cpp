@@ -104,8 +104,8 @@ core::RobotParameters RobotConfig::parameters() const {
   core::RobotParameters rp = core::table_ii_parameters();
   rp.length_m = core::mm_to_m(length_mm);
   rp.pitch_radius_m = core::mm_to_m(pitch_radius_mm);
-  rp.youngs_modulus_primary_pa = youngs_modulus_gpa * 1e9;
-  rp.youngs_modulus_secondary_pa = youngs_modulus_gpa * 1e9;
+  rp.youngs_modulus_primary_pa = core::gpa_to_pa(youngs_modulus_gpa);
+  rp.youngs_modulus_secondary_pa = core::gpa_to_pa(youngs_modulus_gpa);
   rp.outer_diameter_primary_m = core::mm_to_m(backbone_outer_diameter_mm);
   rp.inner_diameter_primary_m = core::mm_to_m(backbone_inner_diameter_mm);
   rp.outer_diameter_secondary_m = core::mm_to_m(backbone_outer_diameter_mm);

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "palp/core/notation.hpp"
+
 namespace palp::mapping {
 
 std::vector<PlannedPoint> serpentine_grid(const RegionConfig& region) {
@@ -27,7 +29,7 @@ double trapezoidal_move_s(double distance_mm, double max_rate_mm_per_min, double
   }
   const double d = std::abs(distance_mm);
   if (d == 0.0) return 0.0;
-  const double v = max_rate_mm_per_min / 60.0;  // mm/s
+  const double v = core::per_min_to_per_s(max_rate_mm_per_min);  // mm/s
   const double a = acceleration_mm_per_s2;
   const double ramp_distance = v * v / a;      // accelerating plus braking
   if (d <= ramp_distance) return 2.0 * std::sqrt(d / a);  // triangular: never reaches v

@@ -85,7 +85,7 @@ bool ProbeCycle::over_safety_limit(const ForceReading& r) const {
 Status ProbeCycle::move_z(double z_mm, double feed_mm_per_min) {
   core::Vector3 target = position_mm_;
   target(2) = z_mm;
-  auto s = rig_.stage.move_to(target * core::kMetresPerMillimetre, feed_mm_per_min);
+  auto s = rig_.stage.move_to(core::mm_to_m(target), feed_mm_per_min);
   if (!s) return s;
   position_mm_ = target;
   return devices::ok();
@@ -95,7 +95,7 @@ Status ProbeCycle::move_xy_at(double x_mm, double y_mm, double z_mm) {
   if (!position_known_) {
     auto p = rig_.stage.position_m();
     if (!p) return p.error();
-    position_mm_ = *p / core::kMetresPerMillimetre;
+    position_mm_ = core::m_to_mm(*p);
     position_known_ = true;
   }
   // Retract first, then travel, so a lateral move never drags the tip through the sample.
@@ -103,7 +103,7 @@ Status ProbeCycle::move_xy_at(double x_mm, double y_mm, double z_mm) {
     if (auto s = move_z(z_mm, travel_feed_mm_per_min_); !s) return s;
   }
   const core::Vector3 target(x_mm, y_mm, z_mm);
-  auto s = rig_.stage.move_to(target * core::kMetresPerMillimetre, travel_feed_mm_per_min_);
+  auto s = rig_.stage.move_to(core::mm_to_m(target), travel_feed_mm_per_min_);
   if (!s) return s;
   position_mm_ = target;
   return devices::ok();
@@ -121,7 +121,7 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
   const ProbeConfig& probe = config_.probe;
   const int search_readings = std::min(probe.readings, kMaxSearchReadings);
   const double threshold_N = core::grams_to_newtons(probe.contact_threshold_g);
-  const double z_max = rig_.stage.travel_m().second(2) / core::kMetresPerMillimetre;
+  const double z_max = core::m_to_mm(rig_.stage.travel_m().second(2));
 
   double start = start_z_mm;
   for (int backoff = 0; backoff <= kMaxBackoffs; ++backoff) {

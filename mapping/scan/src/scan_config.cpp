@@ -130,10 +130,10 @@ RobotSetup read_robot(StrictTable t) {
   mm("pitch_radius_mm", p.pitch_radius_m);
   p.division_angle_rad = core::deg_to_rad(
       t.number("division_angle_deg", core::rad_to_deg(p.division_angle_rad), {0.0, 180.0, true, true}));
-  p.youngs_modulus_primary_pa = 1e9 * t.number("youngs_modulus_primary_gpa", p.youngs_modulus_primary_pa / 1e9,
-                                               Range::positive());
-  p.youngs_modulus_secondary_pa = 1e9 * t.number("youngs_modulus_secondary_gpa",
-                                                 p.youngs_modulus_secondary_pa / 1e9, Range::positive());
+  p.youngs_modulus_primary_pa = core::gpa_to_pa(
+      t.number("youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), Range::positive()));
+  p.youngs_modulus_secondary_pa = core::gpa_to_pa(
+      t.number("youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), Range::positive()));
   mm("outer_diameter_primary_mm", p.outer_diameter_primary_m);
   mm("inner_diameter_primary_mm", p.inner_diameter_primary_m);
   mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m);
@@ -305,7 +305,7 @@ core::Matrix3 GeometryConfig::R_BS() const {
 }
 
 core::Vector3 GeometryConfig::p_BS_B() const {
-  return core::Vector3(stage_origin_mm[0], stage_origin_mm[1], stage_origin_mm[2]) * core::kMetresPerMillimetre;
+  return core::mm_to_m(core::Vector3(stage_origin_mm[0], stage_origin_mm[1], stage_origin_mm[2]));
 }
 
 int RegionConfig::nx() const { return grid_count(size_mm[0], step_mm); }

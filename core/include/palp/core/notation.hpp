@@ -34,6 +34,8 @@
 
 #include <numbers>
 
+#include <Eigen/Core>
+
 namespace palp::core {
 
 // theta_0: the tangent angle at the base disk. The robot is straight when theta_L = theta_0.
@@ -43,12 +45,32 @@ inline constexpr double kTheta0 = std::numbers::pi / 2.0;
 inline constexpr double kNewtonsPerGramForce = 9.80665e-3;
 
 inline constexpr double kMetresPerMillimetre = 1e-3;
+inline constexpr double kSecondsPerMinute = 60.0;
 
+// Angles, forces, lengths, moduli and rates are converted through these, so that a
+// quantity converted in two places gives the same bits in both.
 inline constexpr double deg_to_rad(double deg) { return deg * std::numbers::pi / 180.0; }
 inline constexpr double rad_to_deg(double rad) { return rad * 180.0 / std::numbers::pi; }
 inline constexpr double grams_to_newtons(double g) { return g * kNewtonsPerGramForce; }
 inline constexpr double newtons_to_grams(double n) { return n / kNewtonsPerGramForce; }
 inline constexpr double mm_to_m(double mm) { return mm * kMetresPerMillimetre; }
 inline constexpr double m_to_mm(double m) { return m / kMetresPerMillimetre; }
+inline constexpr double kpa_to_pa(double kpa) { return kpa * 1e3; }
+inline constexpr double gpa_to_pa(double gpa) { return gpa * 1e9; }
+inline constexpr double pa_to_gpa(double pa) { return pa / 1e9; }
+// A rate per minute as a rate per second and back (feeds: mm/min <-> mm/s).
+inline constexpr double per_min_to_per_s(double per_min) { return per_min / kSecondsPerMinute; }
+inline constexpr double per_s_to_per_min(double per_s) { return per_s * kSecondsPerMinute; }
+
+// Points, displacements and velocities convert element by element, with the scalars'
+// arithmetic; the result is evaluated (never an expression referring to a temporary).
+template <typename Derived>
+typename Derived::PlainObject mm_to_m(const Eigen::MatrixBase<Derived>& mm) {
+  return mm * kMetresPerMillimetre;
+}
+template <typename Derived>
+typename Derived::PlainObject m_to_mm(const Eigen::MatrixBase<Derived>& m) {
+  return m / kMetresPerMillimetre;
+}
 
 }  // namespace palp::core

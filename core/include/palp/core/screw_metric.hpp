@@ -5,11 +5,12 @@
 // palpate does the same: twists with linear rows in mm/rad, wrenches with forces in N and
 // moments in N mm. Power is preserved up to the factor 1000: J_mm^T W_mm = 1000 J^T W.
 
+#include "palp/core/notation.hpp"
 #include "palp/core/types.hpp"
 
 namespace palp::core {
 
-inline constexpr double kScrewLengthUnit_m = 1e-3;  // the paper's millimetre
+inline constexpr double kScrewLengthUnit_m = kMetresPerMillimetre;  // the paper's millimetre
 
 // J_x_psi with its linear rows in mm/rad (Table III units).
 inline Matrix62 twist_jacobian_to_screw_units(const Matrix62& J_x_psi) {
