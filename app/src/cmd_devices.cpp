@@ -400,7 +400,7 @@ void register_robot(CLI::App& app, CommandContext& ctx) {
       ctx.exit_code = device_failure(ctx, tau.error());
       return;
     }
-    const core::Vector3 q_mm = *q * 1000.0;
+    const core::Vector3 q_mm = core::m_to_mm(*q);
     const double theta = core::rad_to_deg(psi->theta_L_rad);
     const double delta = core::rad_to_deg(psi->delta_rad);
     if (flags->json) {
@@ -435,7 +435,7 @@ void register_robot(CLI::App& app, CommandContext& ctx) {
       ctx.exit_code = device_failure(ctx, q.error());
       return;
     }
-    const core::Vector3 q_mm = *q * 1000.0;
+    const core::Vector3 q_mm = core::m_to_mm(*q);
     if (flags->json) {
       ctx.out << json{{"theta_deg", flags->theta_deg}, {"delta_deg", flags->delta_deg}, {"q_mm", vec_json(q_mm)}}.dump()
               << "\n";
