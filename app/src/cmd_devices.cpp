@@ -20,9 +20,11 @@
 #include "palp/core/notation.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/config_error.hpp"
+#include "palp/devices/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/stage.hpp"
 #include "palp/devices/transport_factory.hpp"
 
 namespace palp::app {
@@ -129,8 +131,8 @@ void add_axes(CLI::App& cmd, StageFlags& f, const char* what) {
   cmd.add_option("--feed", f.feed_mm_per_min, "feed rate (mm/min)")->capture_default_str();
 }
 
-devices::StageOptions stage_options(const StageFlags& f, const std::string& boot_alarm) {
-  devices::StageOptions o;
+devices::GrblStageOptions stage_options(const StageFlags& f, const std::string& boot_alarm) {
+  devices::GrblStageOptions o;
   o.grbl.boot_alarm = devices::parse_boot_alarm_policy(boot_alarm);
   o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
   o.default_feed_mm_per_min = f.feed_mm_per_min;
@@ -189,7 +191,7 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
     ctx.exit_code = device_failure(ctx, transport.error());
     return;
   }
-  devices::Stage stage(std::move(*transport), devices::clock_for(uri), stage_options(f, report_alarm ? "refuse" : policy));
+  devices::GrblStage stage(std::move(*transport), devices::clock_for(uri), stage_options(f, report_alarm ? "refuse" : policy));
   auto& grbl = stage.controller();
   if (auto c = stage.connect(); !c) {
     // "report": the refused boot alarm is the answer, from the status connect() just read.
@@ -278,7 +280,7 @@ void register_stage(CLI::App& app, CommandContext& ctx) {
       ctx.exit_code = device_failure(ctx, t.error());
       return;
     }
-    devices::GrblControllerOptions o = devices::StageOptions::default_grbl();
+    devices::GrblControllerOptions o = devices::GrblStageOptions::default_grbl();
     devices::GrblController grbl(std::move(*t), devices::clock_for(uri), o);
     if (auto s = grbl.emergency_stop(); !s) {
       ctx.exit_code = device_failure(ctx, s.error());
@@ -346,7 +348,7 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   params.validate();
   const auto actuators_uri = parse_uri_flag("--actuators", f.actuators_uri);
   const auto loadcells_uri = parse_uri_flag("--loadcells", f.loadcells_uri);
-  devices::ActuatorUnitOptions ao;
+  devices::GrblActuationUnitOptions ao;
   ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
   ao.default_feed_mm_per_min = f.feed_mm_per_min;
   devices::LoadCellOptions lo;
@@ -354,12 +356,18 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   ConnectedRobot connected;
   connected.sim = std::make_unique<BuiltInSimulator>(ctx, std::initializer_list<const devices::DeviceUri*>{
                                                               &actuators_uri, &loadcells_uri});
-  auto robot = devices::open_robot(f.actuators_uri, f.loadcells_uri, params, ao, lo);
-  if (!robot) {
-    ctx.exit_code = device_failure(ctx, robot.error());
+  // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
+  auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao);
+  if (!actuators) {
+    ctx.exit_code = device_failure(ctx, actuators.error());
     return connected;
   }
-  connected.robot = std::move(*robot);
+  auto cells = devices::open_load_cell_board(f.loadcells_uri, lo);
+  if (!cells) {
+    ctx.exit_code = device_failure(ctx, cells.error());
+    return connected;
+  }
+  connected.robot = std::make_unique<devices::Robot>(std::move(*actuators), std::move(*cells), params);
   return connected;
 }
 

@@ -7,13 +7,9 @@
 
 #include <fmt/format.h>
 
-#include "palp/core/notation.hpp"
 #include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
-
-core::Vector3 LoadCellAverage::mean_n() const { return mean_g * core::kNewtonsPerGramForce; }
-core::Vector3 LoadCellAverage::std_n() const { return std_g * core::kNewtonsPerGramForce; }
 
 LoadCellBoard::LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                              LoadCellOptions options)

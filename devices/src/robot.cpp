@@ -7,7 +7,7 @@
 
 namespace palp::devices {
 
-Robot::Robot(std::unique_ptr<ActuatorUnit> actuators, std::unique_ptr<LoadCellBoard> load_cells,
+Robot::Robot(std::unique_ptr<ActuationUnit> actuators, std::unique_ptr<LoadCells> load_cells,
              core::RobotParameters params)
     : actuators_(std::move(actuators)), load_cells_(std::move(load_cells)), params_(std::move(params)) {
   if (!actuators_ || !load_cells_) throw std::invalid_argument("Robot: actuators and load cells are required");
@@ -29,7 +29,7 @@ Status Robot::set_configuration(const core::Configuration& psi, double feed_mm_p
 }
 
 Status Robot::set_configuration(const core::Configuration& psi) {
-  return set_configuration(psi, actuators_->options().default_feed_mm_per_min);
+  return set_configuration(psi, actuators_->default_feed_mm_per_min());
 }
 
 Expected<core::Configuration> Robot::configuration() {
@@ -51,15 +51,5 @@ Expected<TauReading> Robot::read_tau(int n) {
 }
 
 Status Robot::tare(int n) { return load_cells_->tare(n); }
-
-Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
-                                            core::RobotParameters params, ActuatorUnitOptions actuator_options,
-                                            LoadCellOptions load_cell_options, std::shared_ptr<Clock> clock) {
-  auto act = open_actuator_unit(actuators_uri, std::move(actuator_options), clock);
-  if (!act) return act.error();
-  auto cells = open_load_cell_board(loadcells_uri, std::move(load_cell_options), clock);
-  if (!cells) return cells.error();
-  return std::make_unique<Robot>(std::move(*act), std::move(*cells), std::move(params));
-}
 
 }  // namespace palp::devices

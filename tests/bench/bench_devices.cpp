@@ -5,23 +5,23 @@
 #include <stdexcept>
 
 #include "palp/core/notation.hpp"
+#include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/stage.hpp"
 
 namespace {
 
 namespace sim = palp::devices::sim;
 
-// One relative move plus its completion (G4 P0 dwell sync) through the real Stage driver
+// One relative move plus its completion (G4 P0 dwell sync) through the real GrblStage driver
 // over loopback TCP, against the instant-clock simulator. Target: > 5,000 moves/s.
 void BM_StageMoveSync(benchmark::State& state) {
   sim::SimulatorConfig config;
   config.world.clock.mode = sim::ClockMode::kInstant;
   sim::Simulator simulator(config);
   simulator.start_tcp();
-  palp::devices::StageOptions options;
+  palp::devices::GrblStageOptions options;
   options.grbl.sync = palp::devices::SyncMode::kDwell;
-  auto stage = palp::devices::open_stage(simulator.tcp_uri(sim::kStage), options, simulator.clock());
+  auto stage = palp::devices::open_grbl_stage(simulator.tcp_uri(sim::kStage), options, simulator.clock());
   if (!stage) {
     state.SkipWithError(stage.error().describe().c_str());
     return;

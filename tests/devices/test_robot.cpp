@@ -1,11 +1,13 @@
-// Stage, ActuatorUnit and Robot against scripted GRBL / load-cell fakes.
+// GrblStage, GrblActuationUnit and Robot against scripted GRBL / load-cell fakes.
 
 #include <gtest/gtest.h>
 
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/devices/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/devices/stage.hpp"
 #include "test_grbl_fake.hpp"
 
 namespace palp::devices {
@@ -17,7 +19,7 @@ using Chunk = FakeTransport::Chunk;
 TEST(Stage, MetresAtTheApiMillimetresOnTheWire) {
   auto fake = testing::make_grbl_fake("stage", "<Idle|MPos:12.500,3.000,1.000|FS:0,0>\r\n");
   FakeTransport* f = fake.get();
-  Stage stage(std::move(fake), std::make_shared<ManualClock>());
+  GrblStage stage(std::move(fake), std::make_shared<ManualClock>());
   ASSERT_TRUE(stage.connect());
   auto p = stage.position_m();
   ASSERT_TRUE(p);
@@ -36,7 +38,7 @@ TEST(Stage, MetresAtTheApiMillimetresOnTheWire) {
 TEST(ActuatorUnit, BackbonesAreXyzInMillimetres) {
   auto fake = testing::make_grbl_fake("actuators", "<Idle|MPos:-1.000,0.500,0.250|FS:0,0>\r\n");
   FakeTransport* f = fake.get();
-  ActuatorUnit unit(std::move(fake), std::make_shared<ManualClock>());
+  GrblActuationUnit unit(std::move(fake), std::make_shared<ManualClock>());
   ASSERT_TRUE(unit.connect());
   auto q = unit.joint_positions_m();
   ASSERT_TRUE(q);
@@ -67,7 +69,7 @@ struct RobotRig {
     c->push({"# palpate-hx711x3 1.0 rate=80\r\n", "0,0,0\r\n"});
     LoadCellOptions lo;
     for (auto& cal : lo.calibration) cal.gain_g_per_count = 0.1;
-    robot = std::make_unique<Robot>(std::make_unique<ActuatorUnit>(std::move(a), clock),
+    robot = std::make_unique<Robot>(std::make_unique<GrblActuationUnit>(std::move(a), clock),
                                     std::make_unique<LoadCellBoard>(std::move(c), clock, lo), params);
   }
 };

@@ -36,9 +36,9 @@ std::array<double, 3> to_grams(const core::Vector3& tau_N) {
   return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)), core::newtons_to_grams(tau_N(2))};
 }
 
-double travel_feed(devices::Stage& stage) {
-  const auto& rates = stage.controller().settings().max_rate_mm_per_min;
-  return std::min(rates[0], rates[1]);
+double travel_feed(const devices::Positioner& stage) {
+  const core::Vector3 rates = stage.max_rate_mm_per_min();
+  return std::min(rates(0), rates(1));
 }
 
 }  // namespace

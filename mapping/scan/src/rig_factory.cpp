@@ -3,8 +3,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "palp/devices/device_factory.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/transport_factory.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -48,10 +48,10 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   }
   rig.clock = clock;
 
-  auto stage = devices::open_stage(config.devices.stage, {}, clock);
+  auto stage = devices::open_positioner(config.devices.stage, clock);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);
-  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters, {},
+  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters,
                                    load_cell_options(config), clock);
   if (!robot) return robot.error();
   rig.robot = std::move(*robot);

@@ -8,7 +8,7 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/stage.hpp"
+#include "palp/devices/grbl_stage.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -22,8 +22,8 @@ SimulatorConfig instant() {
   return c;
 }
 
-StageOptions quick_stage() {
-  StageOptions o;
+GrblStageOptions quick_stage() {
+  GrblStageOptions o;
   o.grbl.command_timeout = 300ms;
   o.grbl.status_timeout = 300ms;
   o.grbl.reset_timeout = 500ms;
@@ -31,8 +31,8 @@ StageOptions quick_stage() {
   return o;
 }
 
-std::unique_ptr<Stage> stage(Simulator& sim) {
-  auto s = open_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
+std::unique_ptr<GrblStage> stage(Simulator& sim) {
+  auto s = open_grbl_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
   EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().describe());
   return s ? std::move(*s) : nullptr;
 }
@@ -103,7 +103,7 @@ TEST(SimFaults, SlowAnswersBeyondTheTimeoutAreTimeouts) {
   // A delay within the timeout only slows things down.
   f.response_delay = 50ms;
   sim.set_faults(kStage, f);
-  auto again = open_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
+  auto again = open_grbl_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
   ASSERT_TRUE(again.has_value()) << again.error().describe();
   EXPECT_TRUE((*again)->controller().send_command("G21").has_value());
 }
@@ -161,9 +161,9 @@ TEST(SimFaults, AlarmDuringAMoveIsAnAlarm) {
 TEST(SimFaults, SoftLimitAlarmWhenTheDriverDoesNotCheck) {
   Simulator sim(instant());
   sim.start_tcp();
-  StageOptions o = quick_stage();
+  GrblStageOptions o = quick_stage();
   o.grbl.check_limits = false;
-  auto s = open_stage(sim.tcp_uri(kStage), o, sim.clock());
+  auto s = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
   ASSERT_TRUE(s.has_value());
   auto r = (*s)->move_to(mm(500, 10, 0), 600.0);
   ASSERT_FALSE(r.has_value());
@@ -234,7 +234,7 @@ TEST(SimFaults, FaultsFromTheConfigFile) {
   Simulator sim(c);
   sim.start_tcp();
   // connect() reads `$$`: the injected error:3 fails it.
-  auto s = open_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
+  auto s = open_grbl_stage(sim.tcp_uri(kStage), quick_stage(), sim.clock());
   ASSERT_FALSE(s.has_value());
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kDeviceError);
   EXPECT_EQ(s.error().code, 3);

@@ -1,4 +1,4 @@
-// The real drivers (GrblController/Stage, LoadCellBoard, Robot) against the simulated
+// The real drivers (GrblController/GrblStage, LoadCellBoard, Robot) against the simulated
 // devices over loopback TCP, on an instant clock shared with the driver.
 
 #include <gtest/gtest.h>
@@ -7,9 +7,11 @@
 #include <cmath>
 
 #include "palp/core/notation.hpp"
+#include "palp/devices/device_factory.hpp"
+#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/stage.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -23,12 +25,12 @@ SimulatorConfig config(bool homing = false) {
   return c;
 }
 
-std::unique_ptr<Stage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy = BootAlarmPolicy::kUnlock,
+std::unique_ptr<GrblStage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy = BootAlarmPolicy::kUnlock,
                                       SyncMode sync = SyncMode::kDwell) {
-  StageOptions o;
+  GrblStageOptions o;
   o.grbl.boot_alarm = policy;
   o.grbl.sync = sync;
-  auto s = open_stage(sim.tcp_uri(kStage), o, sim.clock());
+  auto s = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
   EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().describe());
   return s ? std::move(*s) : nullptr;
 }
@@ -81,9 +83,9 @@ TEST(SimIntegration, BootAlarmPolicies) {
   Simulator sim(config(true));
   sim.start_tcp();
   {
-    StageOptions o;
+    GrblStageOptions o;
     o.grbl.boot_alarm = BootAlarmPolicy::kRefuse;
-    auto s = open_stage(sim.tcp_uri(kStage), o, sim.clock());
+    auto s = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
     ASSERT_FALSE(s.has_value());
     EXPECT_EQ(s.error().kind, DeviceErrorKind::kAlarm);
   }
@@ -170,8 +172,7 @@ TEST(SimIntegration, RobotSetReadTare) {
   Simulator sim(config());
   sim.start_tcp();
   const auto params = sim.config().world.robot.parameters();
-  auto robot = open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, {}, cell_options(sim),
-                          sim.clock());
+  auto robot = open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, cell_options(sim), sim.clock());
   ASSERT_TRUE(robot.has_value()) << robot.error().describe();
   auto& r = **robot;
   const core::Configuration psi{core::deg_to_rad(60.0), 0.0};
@@ -195,7 +196,7 @@ TEST(SimIntegration, RobotSetReadTare) {
 TEST(SimIntegration, InProcessSimUriGivesTheSameDevices) {
   Simulator sim(config());
   sim.install_sim_backend();
-  auto stage = open_stage("sim");
+  auto stage = open_grbl_stage("sim");
   ASSERT_TRUE(stage.has_value()) << stage.error().describe();
   ASSERT_TRUE((*stage)->move_by(core::Vector3(0, 0, core::mm_to_m(4.0))).has_value());
   EXPECT_NEAR(world_stage_mm(sim).z(), 4.0, 1e-9);

@@ -1,7 +1,7 @@
 #pragma once
 // Driver for one GRBL 1.1 controller over a LineTransport. Used for the XYZ stage
-// (Stage) and for the robot's actuation unit (ActuatorUnit). Works against real GRBL 1.1
-// firmware and the simulator's emulator alike.
+// (GrblStage) and for the robot's actuation unit (GrblActuationUnit). Works against real
+// GRBL 1.1 firmware and the simulator's emulator alike.
 //
 // What goes on the wire (simulated emulators must accept exactly this):
 //   connect:      0x18, wait for "Grbl 1.1x [...]" banner; then "$X" or "$H" per

@@ -1,7 +1,6 @@
 #pragma once
-// Driver for the 3-channel streaming load-cell board. grams = (counts - offset) * gain,
-// per channel; load cells read tau_i in grams-force, compression/push positive (as the
-// paper's tau, Eq. (13)/(15)); a negative gain flips a cell mounted the other way.
+// Driver for the 3-channel streaming load-cell board ("# palpate-hx711x3"), the LoadCells
+// of this rig (load_cells.hpp). A negative gain flips a cell mounted the other way.
 //
 // Fresh readings: average() first drains stale buffered input, then waits
 // clock.sleep_for(k * sample_period) and reads those k lines, in batches of up to 32, so an
@@ -17,14 +16,10 @@
 #include "palp/core/types.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/load_cell_protocol.hpp"
+#include "palp/devices/load_cells.hpp"
 #include "palp/devices/transport.hpp"
 
 namespace palp::devices {
-
-struct LoadCellCalibration {
-  double offset_counts = 0.0;
-  double gain_g_per_count = 1.0;
-};
 
 struct LoadCellOptions {
   std::string device = "loadcells";
@@ -41,36 +36,27 @@ struct LoadCellOptions {
   std::array<LoadCellCalibration, 3> calibration{};
 };
 
-struct LoadCellAverage {
-  int samples = 0;
-  core::Vector3 mean_counts = core::Vector3::Zero();
-  core::Vector3 mean_g = core::Vector3::Zero();   // calibrated
-  core::Vector3 std_g = core::Vector3::Zero();    // sample standard deviation (n-1)
-  core::Vector3 mean_n() const;                   // grams-force -> N
-  core::Vector3 std_n() const;
-};
-
-class LoadCellBoard {
+class LoadCellBoard final : public LoadCells {
  public:
   LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, LoadCellOptions options = {});
 
   // Waits for the first valid reading (skipping info lines; remembers the rate line).
   // kStale if nothing arrives within read_timeout.
-  Status connect();
+  Status connect() override;
   // The next reading as it arrives (skips info/garbage lines). kStale (no line within
   // read_timeout, or a repeated reading beyond the limit), kSaturated (a channel at an ADC
   // limit; the error names the channel), kProtocol (only garbage).
   Expected<RawCounts> read_raw();
   // Drains stale input, then N x (sleep_for(sample_period), read_raw()). Throws
   // invalid_argument for n < 1 (n == 1 gives std 0).
-  Expected<LoadCellAverage> average(int n);
+  Expected<LoadCellAverage> average(int n) override;
   // offset_i = mean counts of N fresh readings (gains unchanged).
-  Status tare(int n);
+  Status tare(int n) override;
   // With the channel tared and a known mass on it: gain = mass / (mean - offset). kProtocol
   // if the mean does not differ from the offset. Returns the new gain.
   Expected<double> calibrate_gain(int channel, double known_mass_g, int n);
 
-  const std::array<LoadCellCalibration, 3>& calibration() const { return options_.calibration; }
+  const std::array<LoadCellCalibration, 3>& calibration() const override { return options_.calibration; }
   void set_calibration(const std::array<LoadCellCalibration, 3>& c) { options_.calibration = c; }
   core::Vector3 to_grams(const RawCounts& counts) const;
   const std::string& info() const { return info_; }     // "# palpate-hx711x3 1.0 rate=80"

@@ -1,15 +1,15 @@
 #pragma once
 // The continuum robot as one device: the actuation unit sets psi through core's
 // calibrated inverse kinematics (Eq. (1)-(2), (33)); the load cells give tau (Eq. (13)/(15)).
+// Built on the capability interfaces only; device_factory.hpp opens the rig's drivers.
 
 #include <memory>
 #include <optional>
-#include <string_view>
 
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/types.hpp"
-#include "palp/devices/actuator_unit.hpp"
-#include "palp/devices/load_cell_board.hpp"
+#include "palp/devices/actuation_unit.hpp"
+#include "palp/devices/load_cells.hpp"
 
 namespace palp::devices {
 
@@ -24,7 +24,7 @@ struct TauReading {
 class Robot {
  public:
   // Throws invalid_argument (from RobotParameters::validate) for bad parameters.
-  Robot(std::unique_ptr<ActuatorUnit> actuators, std::unique_ptr<LoadCellBoard> load_cells,
+  Robot(std::unique_ptr<ActuationUnit> actuators, std::unique_ptr<LoadCells> load_cells,
         core::RobotParameters params);
 
   // Connects both devices (actuators first).
@@ -43,20 +43,14 @@ class Robot {
   Status tare(int n);
 
   const core::RobotParameters& parameters() const { return params_; }
-  ActuatorUnit& actuators() { return *actuators_; }
-  LoadCellBoard& load_cells() { return *load_cells_; }
+  ActuationUnit& actuators() { return *actuators_; }
+  LoadCells& load_cells() { return *load_cells_; }
 
  private:
-  std::unique_ptr<ActuatorUnit> actuators_;
-  std::unique_ptr<LoadCellBoard> load_cells_;
+  std::unique_ptr<ActuationUnit> actuators_;
+  std::unique_ptr<LoadCells> load_cells_;
   core::RobotParameters params_;
   std::optional<core::Configuration> commanded_;
 };
-
-// Opens and connects both devices. Throws core::ConfigError on a malformed URI.
-Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
-                                            core::RobotParameters params, ActuatorUnitOptions actuator_options = {},
-                                            LoadCellOptions load_cell_options = {},
-                                            std::shared_ptr<Clock> clock = nullptr);
 
 }  // namespace palp::devices

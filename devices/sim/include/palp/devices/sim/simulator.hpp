@@ -5,7 +5,7 @@
 //
 //   auto sim = Simulator::from_file("fixtures/sim_world.toml");     // [simulator] + faults
 //   sim->start_tcp();                        // stage/actuators/loadcells on 127.0.0.1:0
-//   auto stage = open_stage(sim->tcp_uri("stage"), {}, sim->clock());
+//   auto stage = open_grbl_stage(sim->tcp_uri("stage"), {}, sim->clock());
 //   // or in-process, no sockets:
 //   sim->install_sim_backend();              // "sim" URIs now resolve to this simulator
 //   auto robot = open_robot("sim", "sim", params);

@@ -26,8 +26,8 @@
 #include "palp/core/wrench_prior.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
+#include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/devices/stage.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
 
@@ -39,9 +39,10 @@ struct ProbeOutcome {
   bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
 };
 
-// The stage and robot a probe cycle drives, and the clock that times it.
+// The stage and robot a probe cycle drives, and the clock that times it. Capabilities
+// only: any controller family behind them probes the same way.
 struct Rig {
-  devices::Stage& stage;
+  devices::Positioner& stage;
   devices::Robot& robot;
   devices::Clock& clock;
 };

@@ -9,8 +9,8 @@
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
 #include "palp/devices/load_cell_board.hpp"
+#include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/devices/stage.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
@@ -23,7 +23,7 @@ namespace palp::mapping {
 struct OpenedRig {
   std::shared_ptr<devices::Clock> clock;
   std::shared_ptr<devices::sim::Simulator> simulator;  // set when any device is `sim`
-  std::unique_ptr<devices::Stage> stage;
+  std::unique_ptr<devices::Positioner> stage;
   std::unique_ptr<devices::Robot> robot;
 
   Rig rig() { return {*stage, *robot, *clock}; }

@@ -1,25 +1,25 @@
-#include "palp/devices/stage.hpp"
+#include "palp/devices/grbl_stage.hpp"
 
 #include "palp/core/notation.hpp"
 #include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
-Stage::Stage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, StageOptions options)
+GrblStage::GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, GrblStageOptions options)
     : options_(std::move(options)), grbl_(std::move(transport), std::move(clock), options_.grbl) {}
 
-Expected<core::Vector3> Stage::position_m() {
+Expected<core::Vector3> GrblStage::position_m() {
   auto p = grbl_.position_mm();
   if (!p) return p.error();
   return core::Vector3(core::mm_to_m((*p)[0]), core::mm_to_m((*p)[1]), core::mm_to_m((*p)[2]));
 }
 
-Status Stage::move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
+Status GrblStage::move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
   return grbl_.move_to(AxisTargets::all({core::m_to_mm(p_S_m.x()), core::m_to_mm(p_S_m.y()), core::m_to_mm(p_S_m.z())}),
                        feed_mm_per_min);
 }
 
-Status Stage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
+Status GrblStage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
   AxisTargets d;
   // Axes that do not move are left out of the G-code line.
   for (int i = 0; i < 3; ++i)
@@ -27,7 +27,7 @@ Status Stage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
   return grbl_.move_by(d, feed_mm_per_min);
 }
 
-std::pair<core::Vector3, core::Vector3> Stage::travel_m() const {
+std::pair<core::Vector3, core::Vector3> GrblStage::travel_m() const {
   core::Vector3 lo, hi;
   for (int i = 0; i < 3; ++i) {
     const auto [a, b] = grbl_.travel_range_mm(i);
@@ -37,13 +37,19 @@ std::pair<core::Vector3, core::Vector3> Stage::travel_m() const {
   return {lo, hi};
 }
 
-Expected<std::unique_ptr<Stage>> open_stage(std::string_view uri, StageOptions options, std::shared_ptr<Clock> clock) {
+core::Vector3 GrblStage::max_rate_mm_per_min() const {
+  const auto& rates = grbl_.settings().max_rate_mm_per_min;
+  return {rates[0], rates[1], rates[2]};
+}
+
+Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options,
+                                                     std::shared_ptr<Clock> clock) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
   auto t = open_transport(parsed, topts);
   if (!t) return t.error();
-  auto stage = std::make_unique<Stage>(std::move(*t), clock_for(parsed, std::move(clock)), std::move(options));
+  auto stage = std::make_unique<GrblStage>(std::move(*t), clock_for(parsed, std::move(clock)), std::move(options));
   if (auto c = stage->connect(); !c) return c.error();
   return stage;
 }

@@ -1,34 +1,35 @@
-#include "palp/devices/actuator_unit.hpp"
+#include "palp/devices/grbl_actuation_unit.hpp"
 
 #include "palp/core/notation.hpp"
 #include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
-ActuatorUnit::ActuatorUnit(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
-                           ActuatorUnitOptions options)
+GrblActuationUnit::GrblActuationUnit(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+                                     GrblActuationUnitOptions options)
     : options_(std::move(options)), grbl_(std::move(transport), std::move(clock), options_.grbl) {}
 
-Expected<core::Vector3> ActuatorUnit::joint_positions_m() {
+Expected<core::Vector3> GrblActuationUnit::joint_positions_m() {
   auto p = grbl_.position_mm();
   if (!p) return p.error();
   // Axis X, Y, Z = backbone 1, 2, 3; axis position = q_i (Eq. (1)/(33)).
   return core::Vector3(core::mm_to_m((*p)[0]), core::mm_to_m((*p)[1]), core::mm_to_m((*p)[2]));
 }
 
-Status ActuatorUnit::set_joint_positions_m(const core::Vector3& q_m, double feed_mm_per_min) {
+Status GrblActuationUnit::set_joint_positions_m(const core::Vector3& q_m, double feed_mm_per_min) {
   return grbl_.move_to(AxisTargets::all({core::m_to_mm(q_m(0)), core::m_to_mm(q_m(1)), core::m_to_mm(q_m(2))}),
                        feed_mm_per_min);
 }
 
-Expected<std::unique_ptr<ActuatorUnit>> open_actuator_unit(std::string_view uri, ActuatorUnitOptions options,
-                                                            std::shared_ptr<Clock> clock) {
+Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(std::string_view uri,
+                                                                      GrblActuationUnitOptions options,
+                                                                      std::shared_ptr<Clock> clock) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
   auto t = open_transport(parsed, topts);
   if (!t) return t.error();
-  auto unit = std::make_unique<ActuatorUnit>(std::move(*t), clock_for(parsed, std::move(clock)), std::move(options));
+  auto unit = std::make_unique<GrblActuationUnit>(std::move(*t), clock_for(parsed, std::move(clock)), std::move(options));
   if (auto c = unit->connect(); !c) return c.error();
   return unit;
 }

@@ -1,0 +1,31 @@
+#pragma once
+// Opens a rig's devices by URI and hands them out as capabilities (positioner.hpp,
+// robot.hpp), so code above the devices never names a controller family. Which driver
+// serves a device is decided here: GRBL 1.1 for the stage and the actuation unit, the
+// streaming board for the load cells. Code that needs a family's specifics (the
+// `palpate stage` command and its $$ settings, jog, ...) opens that family's class itself.
+
+#include <memory>
+#include <string_view>
+
+#include "palp/core/robot_parameters.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/device_error.hpp"
+#include "palp/devices/load_cell_board.hpp"
+#include "palp/devices/positioner.hpp"
+#include "palp/devices/robot.hpp"
+
+namespace palp::devices {
+
+// Opens and connects the stage. Clock: the simulator's for `sim`, else `clock` (steady
+// when null). Throws core::ConfigError on a malformed URI; device failures come back as
+// the error.
+Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock = nullptr);
+
+// Opens and connects both robot devices (actuators first). Throws core::ConfigError on a
+// malformed URI, invalid_argument for bad parameters (RobotParameters::validate).
+Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
+                                            core::RobotParameters params, LoadCellOptions load_cell_options = {},
+                                            std::shared_ptr<Clock> clock = nullptr);
+
+}  // namespace palp::devices
