@@ -8,8 +8,9 @@
 
 namespace palp::app {
 
-int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CommandContext ctx{out, err};
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+        const devices::TransportOpener* opener) {
+  CommandContext ctx{out, err, kExitOk, opener};
   CLI::App app{"palpate: tissue stiffness mapping with a continuum robot's intrinsic force sensing",
                "palpate"};
   app.set_version_flag("--version", std::string(PALP_VERSION));

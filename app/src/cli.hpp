@@ -7,6 +7,10 @@
 
 #include <CLI/CLI.hpp>
 
+namespace palp::devices {
+class TransportOpener;
+}
+
 namespace palp::app {
 
 // Exit codes shared by every subcommand.
@@ -23,6 +27,9 @@ struct CommandContext {
   std::ostream& out;
   std::ostream& err;
   int exit_code = kExitOk;
+  // Opens the device URIs of `stage` and `robot`: an embedding program's (e.g. a test's
+  // simulator), or null: serial:// and tcp://, and `sim` as a simulator built into the command.
+  const devices::TransportOpener* opener = nullptr;
 };
 
 // Thrown by a command for bad input after CLI11's own parsing (e.g. a value out of
@@ -40,7 +47,9 @@ void register_scan_run_command(CLI::App& app, CommandContext& ctx);  // scan (an
 void register_map_commands(CLI::App& app, CommandContext& ctx);     // map
 void register_compare_command(CLI::App& app, CommandContext& ctx);  // compare (raster vs adaptive)
 
-// Parses argv and runs the chosen subcommand; returns the process exit code.
-int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+// Parses argv and runs the chosen subcommand; returns the process exit code. `opener`:
+// see CommandContext::opener.
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+        const devices::TransportOpener* opener = nullptr);
 
 }  // namespace palp::app

@@ -60,29 +60,36 @@ devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text) {
   }
 }
 
-// For the lifetime of one command: if a device URI is `sim` and no simulator backend is
-// installed yet (an embedding program or test may have installed its own), runs the
-// paper's world in-process on an instant clock and installs it as the `sim` backend.
+// For the lifetime of one command: the opener of its device URIs. The embedding program's
+// (ctx.opener) if it passed one; otherwise, if a device URI is `sim`, the paper's world runs
+// in-process on an instant clock and serves it; otherwise the default opener.
 // Declare it before the devices: their transports must close before it goes.
 class BuiltInSimulator {
  public:
   BuiltInSimulator(CommandContext& ctx, std::initializer_list<const devices::DeviceUri*> uris) {
+    if (ctx.opener) {
+      opener_ = ctx.opener;
+      return;
+    }
     bool wants_sim = false;
     for (const auto* u : uris) wants_sim = wants_sim || u->scheme == devices::DeviceUri::Scheme::kSim;
-    if (!wants_sim || devices::has_sim_backend()) return;
+    if (!wants_sim) return;
     devices::sim::SimulatorConfig config;
     config.world = devices::sim::paper_world_config();
     config.world.clock.mode = devices::sim::ClockMode::kInstant;  // moves and readings need no waiting
     simulator_ = std::make_unique<devices::sim::Simulator>(config);
-    simulator_->install_sim_backend();
+    opener_ = &simulator_->opener();
     ctx.err << "palpate: using the built-in simulator (paper world, instant clock); its state is not kept "
                "between commands\n";
   }
   BuiltInSimulator(const BuiltInSimulator&) = delete;
   BuiltInSimulator& operator=(const BuiltInSimulator&) = delete;
 
+  const devices::TransportOpener& opener() const { return *opener_; }
+
  private:
   std::unique_ptr<devices::sim::Simulator> simulator_;
+  const devices::TransportOpener* opener_ = &devices::default_transport_opener();
 };
 
 // ---------------------------------------------------------------------------- stage
@@ -186,12 +193,13 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
   BuiltInSimulator sim(ctx, {&uri});
   devices::TransportOptions topts;
   topts.device = "stage";
-  auto transport = devices::open_transport(uri, topts);
+  auto transport = sim.opener().open(uri, topts);
   if (!transport) {
     ctx.exit_code = device_failure(ctx, transport.error());
     return;
   }
-  devices::GrblStage stage(std::move(*transport), devices::clock_for(uri), stage_options(f, report_alarm ? "refuse" : policy));
+  devices::GrblStage stage(std::move(*transport), sim.opener().clock_for(uri),
+                           stage_options(f, report_alarm ? "refuse" : policy));
   auto& grbl = stage.controller();
   if (auto c = stage.connect(); !c) {
     // "report": the refused boot alarm is the answer, from the status connect() just read.
@@ -275,13 +283,13 @@ void register_stage(CLI::App& app, CommandContext& ctx) {
     BuiltInSimulator sim(ctx, {&uri});
     devices::TransportOptions topts;
     topts.device = "stage";
-    auto t = devices::open_transport(uri, topts);
+    auto t = sim.opener().open(uri, topts);
     if (!t) {
       ctx.exit_code = device_failure(ctx, t.error());
       return;
     }
     devices::GrblControllerOptions o = devices::GrblStageOptions::default_grbl();
-    devices::GrblController grbl(std::move(*t), devices::clock_for(uri), o);
+    devices::GrblController grbl(std::move(*t), sim.opener().clock_for(uri), o);
     if (auto s = grbl.emergency_stop(); !s) {
       ctx.exit_code = device_failure(ctx, s.error());
       return;
@@ -357,12 +365,12 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   connected.sim = std::make_unique<BuiltInSimulator>(ctx, std::initializer_list<const devices::DeviceUri*>{
                                                               &actuators_uri, &loadcells_uri});
   // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
-  auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao);
+  auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
   if (!actuators) {
     ctx.exit_code = device_failure(ctx, actuators.error());
     return connected;
   }
-  auto cells = devices::open_load_cell_board(f.loadcells_uri, lo);
+  auto cells = devices::open_load_cell_board(f.loadcells_uri, lo, nullptr, connected.sim->opener());
   if (!cells) {
     ctx.exit_code = device_failure(ctx, cells.error());
     return connected;

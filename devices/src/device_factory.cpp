@@ -5,18 +5,19 @@
 
 namespace palp::devices {
 
-Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock) {
-  auto stage = open_grbl_stage(uri, {}, std::move(clock));
+Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock,
+                                                      const TransportOpener& opener) {
+  auto stage = open_grbl_stage(uri, {}, std::move(clock), opener);
   if (!stage) return stage.error();
   return std::unique_ptr<Positioner>(std::move(*stage));
 }
 
 Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
                                             core::RobotParameters params, LoadCellOptions load_cell_options,
-                                            std::shared_ptr<Clock> clock) {
-  auto act = open_grbl_actuation_unit(actuators_uri, {}, clock);
+                                            std::shared_ptr<Clock> clock, const TransportOpener& opener) {
+  auto act = open_grbl_actuation_unit(actuators_uri, {}, clock, opener);
   if (!act) return act.error();
-  auto cells = open_load_cell_board(loadcells_uri, std::move(load_cell_options), clock);
+  auto cells = open_load_cell_board(loadcells_uri, std::move(load_cell_options), clock, opener);
   if (!cells) return cells.error();
   return std::make_unique<Robot>(std::move(*act), std::move(*cells), std::move(params));
 }

@@ -1,7 +1,6 @@
 #include "palp/devices/grbl_stage.hpp"
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
@@ -43,13 +42,14 @@ core::Vector3 GrblStage::max_rate_mm_per_min() const {
 }
 
 Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options,
-                                                     std::shared_ptr<Clock> clock) {
+                                                     std::shared_ptr<Clock> clock, const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
-  auto t = open_transport(parsed, topts);
+  auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto stage = std::make_unique<GrblStage>(std::move(*t), clock_for(parsed, std::move(clock)), std::move(options));
+  auto stage =
+      std::make_unique<GrblStage>(std::move(*t), opener.clock_for(parsed, std::move(clock)), std::move(options));
   if (auto c = stage->connect(); !c) return c.error();
   return stage;
 }

@@ -450,8 +450,15 @@ TEST_F(DeviceCli, EverySubcommandHasHelp) {
 
 // ---------------------------------------------------------------------------- built-in sim
 
+// Whether a `sim` URI resolves with no simulator of its own (it would through process state).
+bool sim_resolves_without_a_simulator() {
+  devices::TransportOptions o;
+  o.device = "stage";
+  return devices::default_transport_opener().open("sim", o).has_value();
+}
+
 TEST(DeviceCliBuiltInSim, StageSimRunsTheBuiltInSimulatorForOneCommand) {
-  ASSERT_FALSE(devices::has_sim_backend());
+  ASSERT_FALSE(sim_resolves_without_a_simulator());
   const CliResult st = run_cli({"stage", "status", "--stage", "sim", "--json"});
   ASSERT_EQ(st.code, 0) << st.err;
   EXPECT_NE(st.err.find("built-in simulator"), std::string::npos) << st.err;
@@ -469,11 +476,11 @@ TEST(DeviceCliBuiltInSim, StageSimRunsTheBuiltInSimulatorForOneCommand) {
   const json again = json::parse(run_cli({"stage", "status", "--stage", "sim", "--json"}).out);
   EXPECT_NEAR(again["mpos_mm"][0].get<double>(), 50.0, 1e-3);
   EXPECT_EQ(run_cli({"stage", "stop", "--stage", "sim"}).code, 0);
-  EXPECT_FALSE(devices::has_sim_backend());  // uninstalled after each command
+  EXPECT_FALSE(sim_resolves_without_a_simulator());  // nothing left behind by a command
 }
 
 TEST(DeviceCliBuiltInSim, RobotSimReadsPretensionAndFollowsSet) {
-  ASSERT_FALSE(devices::has_sim_backend());
+  ASSERT_FALSE(sim_resolves_without_a_simulator());
   const CliResult rd = run_cli({"robot", "read", "--actuators", "sim", "--loadcells", "sim", "--json"});
   ASSERT_EQ(rd.code, 0) << rd.err;
   EXPECT_NE(rd.err.find("built-in simulator"), std::string::npos);
@@ -486,17 +493,15 @@ TEST(DeviceCliBuiltInSim, RobotSimReadsPretensionAndFollowsSet) {
   const Eigen::Vector3d q_mm = core::joint_positions(core::table_ii_parameters(), deg(60, 0)) * 1000.0;
   const json s = json::parse(set.out);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(s["q_mm"][i].get<double>(), q_mm(i), 1e-3);
-  EXPECT_FALSE(devices::has_sim_backend());
+  EXPECT_FALSE(sim_resolves_without_a_simulator());
 }
 
 TEST(DeviceCliBuiltInSim, AnInstalledBackendIsUsedInstead) {
   sim::Simulator s(scaled_paper_world());
-  s.install_sim_backend();
-  const CliResult mv = run_cli({"stage", "move", "--stage", "sim", "--y", "7", "--json"});
+  const CliResult mv = run_cli({"stage", "move", "--stage", "sim", "--y", "7", "--json"}, &s.opener());
   ASSERT_EQ(mv.code, 0) << mv.err;
   EXPECT_EQ(mv.err.find("built-in simulator"), std::string::npos) << mv.err;
   EXPECT_NEAR(s.world().status(sim::Unit::kStage).position_mm.y(), 7.0, 1e-6);
-  s.uninstall_sim_backend();
 }
 
 }  // namespace

@@ -21,14 +21,15 @@ struct CliResult {
   std::string err;
 };
 
-inline CliResult run_cli(std::vector<std::string> args) {
+// `opener`: the device opener an embedding program passes (palp::app::run).
+inline CliResult run_cli(std::vector<std::string> args, const devices::TransportOpener* opener = nullptr) {
   args.insert(args.begin(), "palpate");
   std::vector<const char*> argv;
   for (const auto& a : args) argv.push_back(a.c_str());
   std::ostringstream out;
   std::ostringstream err;
   CliResult r;
-  r.code = palp::app::run(static_cast<int>(argv.size()), argv.data(), out, err);
+  r.code = palp::app::run(static_cast<int>(argv.size()), argv.data(), out, err, opener);
   r.out = out.str();
   r.err = err.str();
   return r;

@@ -59,13 +59,18 @@ TEST(DeviceUri, RejectsBadUrisNamingThem) {
 }
 
 TEST(TransportFactory, SimWithoutBackendIsConnectFailed) {
-  install_sim_backend({});
   TransportOptions o;
   o.device = "stage";
   auto t = open_transport("sim", o);
   ASSERT_FALSE(t);
   EXPECT_EQ(t.error().kind, DeviceErrorKind::kConnectFailed);
   EXPECT_EQ(t.error().device, "stage");
+  auto direct = default_transport_opener().open("sim", o);
+  ASSERT_FALSE(direct);
+  EXPECT_EQ(direct.error().kind, DeviceErrorKind::kConnectFailed);
+  // Without a simulator, a `sim` device runs on the caller's clock.
+  const auto fallback = make_steady_clock();
+  EXPECT_EQ(default_transport_opener().clock_for(parse_device_uri("sim"), fallback), fallback);
 }
 
 TEST(TransportFactory, SerialMissingPortIsConnectFailed) {

@@ -5,9 +5,36 @@
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/in_process_transport.hpp"
 #include "palp/devices/sim/world_config_toml.hpp"
-#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices::sim {
+namespace {
+
+class SimTransportOpener final : public TransportOpener {
+ public:
+  explicit SimTransportOpener(Simulator& sim) : sim_(sim) {}
+
+ private:
+  Expected<std::unique_ptr<LineTransport>> do_open(const DeviceUri& uri,
+                                                   const TransportOptions& options) const override {
+    if (uri.scheme != DeviceUri::Scheme::kSim) return default_transport_opener().open(uri, options);
+    const std::string name = uri.sim_target.empty() ? options.device : uri.sim_target;
+    if (name != kStage && name != kActuators && name != kLoadCells) {
+      return make_error(DeviceErrorKind::kConnectFailed, options.device,
+                        "'" + uri.text + "': the simulator has no device '" + name +
+                            "' (stage, actuators, loadcells)");
+    }
+    return sim_.open_transport(name, options);
+  }
+
+  std::shared_ptr<Clock> do_clock(const DeviceUri& uri) const override {
+    if (uri.scheme != DeviceUri::Scheme::kSim) return nullptr;
+    return sim_.clock();
+  }
+
+  Simulator& sim_;
+};
+
+}  // namespace
 
 SimulatorConfig simulator_config_from_toml(const toml::table& simulator_table, const std::string& prefix) {
   SimulatorConfig c;
@@ -47,6 +74,7 @@ Simulator::Simulator(SimulatorConfig config, std::shared_ptr<SimClock> clock) : 
   stage_ = std::make_unique<GrblPort>(kStage, *world_, Unit::kStage, config_.stage_grbl);
   actuators_ = std::make_unique<GrblPort>(kActuators, *world_, Unit::kActuators, config_.actuators_grbl);
   load_cells_ = std::make_unique<LoadCellPort>(kLoadCells, *world_);
+  opener_ = std::make_unique<SimTransportOpener>(*this);
   set_faults(kStage, config_.faults.stage);
   set_faults(kActuators, config_.faults.actuators);
   set_load_cell_faults(config_.faults.loadcells);
@@ -56,10 +84,7 @@ std::unique_ptr<Simulator> Simulator::from_file(const std::string& path) {
   return std::make_unique<Simulator>(simulator_config_from_file(path));
 }
 
-Simulator::~Simulator() {
-  uninstall_sim_backend();
-  stop_tcp();
-}
+Simulator::~Simulator() { stop_tcp(); }
 
 DevicePort& Simulator::port(std::string_view device) {
   if (device == kStage) return *stage_;
@@ -106,29 +131,6 @@ std::uint16_t Simulator::tcp_port(std::string_view device) const {
 }
 
 std::size_t Simulator::open_tcp_connections() const { return servers_ ? servers_->open_connections() : 0; }
-
-void Simulator::install_sim_backend() {
-  SimBackend b;
-  b.open = [this](const DeviceUri& uri, const TransportOptions& options) -> Expected<std::unique_ptr<LineTransport>> {
-    const std::string name = uri.sim_target.empty() ? options.device : uri.sim_target;
-    if (name != kStage && name != kActuators && name != kLoadCells) {
-      return make_error(DeviceErrorKind::kConnectFailed, options.device,
-                        "'" + uri.text + "': the simulator has no device '" + name +
-                            "' (stage, actuators, loadcells)");
-    }
-    return open_transport(name, options);
-  };
-  std::weak_ptr<SimClock> weak = clock();
-  b.clock = [weak]() -> std::shared_ptr<Clock> { return weak.lock(); };
-  devices::install_sim_backend(std::move(b));
-  backend_installed_ = true;
-}
-
-void Simulator::uninstall_sim_backend() {
-  if (!backend_installed_) return;
-  devices::install_sim_backend(SimBackend{});
-  backend_installed_ = false;
-}
 
 void Simulator::set_faults(std::string_view device, const GrblFaults& faults) {
   grbl_port(device).with_emulator([&](GrblEmulator& e) { e.set_faults(faults); });

@@ -41,18 +41,20 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   OpenedRig rig;
   if (uses_sim(config.devices)) {
     rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
-    rig.simulator->install_sim_backend();
     clock = rig.simulator->clock();
   } else if (!clock) {
     clock = devices::make_steady_clock();
   }
   rig.clock = clock;
+  // `sim` URIs reach this rig's own simulator, whatever else runs in the process.
+  const devices::TransportOpener& opener =
+      rig.simulator ? rig.simulator->opener() : devices::default_transport_opener();
 
-  auto stage = devices::open_positioner(config.devices.stage, clock);
+  auto stage = devices::open_positioner(config.devices.stage, clock, opener);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);
   auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters,
-                                   load_cell_options(config), clock);
+                                   load_cell_options(config), clock, opener);
   if (!robot) return robot.error();
   rig.robot = std::move(*robot);
   return rig;

@@ -195,16 +195,43 @@ TEST(SimIntegration, RobotSetReadTare) {
 
 TEST(SimIntegration, InProcessSimUriGivesTheSameDevices) {
   Simulator sim(config());
-  sim.install_sim_backend();
-  auto stage = open_grbl_stage("sim");
+  auto stage = open_grbl_stage("sim", {}, nullptr, sim.opener());
   ASSERT_TRUE(stage.has_value()) << stage.error().describe();
   ASSERT_TRUE((*stage)->move_by(core::Vector3(0, 0, core::mm_to_m(4.0))).has_value());
   EXPECT_NEAR(world_stage_mm(sim).z(), 4.0, 1e-9);
-  auto cells = open_load_cell_board("sim", cell_options(sim));
+  auto cells = open_load_cell_board("sim", cell_options(sim), nullptr, sim.opener());
   ASSERT_TRUE(cells.has_value()) << cells.error().describe();
   ASSERT_TRUE((*cells)->average(10).has_value());
   stage->reset();
   cells->reset();
+}
+
+TEST(SimIntegration, TwoSimulatorsInOneProcessEachServeTheirOwnSimUris) {
+  auto first = std::make_unique<Simulator>(config());
+  Simulator second(config());
+  auto a = open_grbl_stage("sim", {}, nullptr, first->opener());
+  auto b = open_grbl_stage("sim", {}, nullptr, second.opener());
+  ASSERT_TRUE(a.has_value()) << a.error().describe();
+  ASSERT_TRUE(b.has_value()) << b.error().describe();
+  ASSERT_TRUE((*a)->move_to(core::Vector3(core::mm_to_m(10.0), 0, 0), 1200.0).has_value());
+  ASSERT_TRUE((*b)->move_to(core::Vector3(core::mm_to_m(20.0), 0, 0), 1200.0).has_value());
+  EXPECT_NEAR(world_stage_mm(*first).x(), 10.0, 1e-9);
+  EXPECT_NEAR(world_stage_mm(second).x(), 20.0, 1e-9);
+  // Each device waits on its own simulator's clock.
+  EXPECT_EQ(first->opener().clock_for(parse_device_uri("sim")).get(), first->clock().get());
+  EXPECT_EQ(second.opener().clock_for(parse_device_uri("sim")).get(), second.clock().get());
+
+  // The first one going away leaves the second one's `sim` URIs working.
+  a->reset();
+  first.reset();
+  const double z0_mm = world_stage_mm(second).z();
+  ASSERT_TRUE((*b)->move_by(core::Vector3(0, 0, core::mm_to_m(3.0)), 600.0).has_value());
+  EXPECT_NEAR(world_stage_mm(second).z(), z0_mm + 3.0, 1e-9);
+  auto again = open_load_cell_board("sim", cell_options(second), nullptr, second.opener());
+  ASSERT_TRUE(again.has_value()) << again.error().describe();
+  EXPECT_TRUE((*again)->average(5).has_value());
+  again->reset();
+  b->reset();
 }
 
 }  // namespace

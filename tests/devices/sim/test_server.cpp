@@ -117,30 +117,30 @@ TEST(SimServer, LoadCellStreamFollowsSimulatedTime) {
 
 TEST(SimServer, InProcessTransportAndSimUri) {
   Simulator sim(instant());
-  sim.install_sim_backend();
+  const TransportOpener& opener = sim.opener();
   TransportOptions o;
   o.device = "stage";
-  auto t = open_transport("sim", o);
+  auto t = opener.open("sim", o);
   ASSERT_TRUE(t.has_value());
   EXPECT_EQ((*t)->address(), "sim:stage");
   EXPECT_EQ(line(**t), "Grbl 1.1h ['$' for help]");
   ASSERT_TRUE((*t)->write_line("$J=G91 Z2 F600").has_value());
   EXPECT_EQ(line(**t), "ok");
-  EXPECT_EQ(clock_for(parse_device_uri("sim")).get(), sim.clock().get());
-  auto lc = open_transport("sim:loadcells", o);
+  EXPECT_EQ(opener.clock_for(parse_device_uri("sim")).get(), sim.clock().get());
+  auto lc = opener.open("sim:loadcells", o);
   ASSERT_TRUE(lc.has_value());
   EXPECT_EQ(line(**lc), "# palpate-hx711x3 1.0 rate=80");
   line(**lc);
   sim.clock()->sleep_for(3 * sim.world().load_cell_period());
   const auto drained = (*lc)->drain();
   EXPECT_EQ(drained.size(), 3u);
-  auto bad = open_transport("sim:nothing", o);
+  auto bad = opener.open("sim:nothing", o);
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.error().kind, DeviceErrorKind::kConnectFailed);
   t->reset();
   lc->reset();
-  sim.uninstall_sim_backend();
-  EXPECT_FALSE(has_sim_backend());
+  // The simulator's opener is no process state: the default opener still has no `sim`.
+  EXPECT_FALSE(open_transport("sim", o).has_value());
 }
 
 TEST(SimServer, ScaledClockDwellAnswersAfterTheMove) {

@@ -14,18 +14,21 @@
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
-// Opens and connects the stage. Clock: the simulator's for `sim`, else `clock` (steady
-// when null). Throws core::ConfigError on a malformed URI; device failures come back as
-// the error.
-Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock = nullptr);
+// Opens (through `opener`) and connects the stage. Clock: the opener's for the device (a
+// simulator's for `sim`), else `clock` (steady when null). Throws core::ConfigError on a
+// malformed URI; device failures come back as the error.
+Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock = nullptr,
+                                                      const TransportOpener& opener = default_transport_opener());
 
 // Opens and connects both robot devices (actuators first). Throws core::ConfigError on a
 // malformed URI, invalid_argument for bad parameters (RobotParameters::validate).
 Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
                                             core::RobotParameters params, LoadCellOptions load_cell_options = {},
-                                            std::shared_ptr<Clock> clock = nullptr);
+                                            std::shared_ptr<Clock> clock = nullptr,
+                                            const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -11,6 +11,7 @@
 #include "palp/devices/actuation_unit.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
@@ -51,8 +52,9 @@ class GrblActuationUnit final : public ActuationUnit {
   GrblController grbl_;
 };
 
-Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(std::string_view uri,
-                                                                      GrblActuationUnitOptions options = {},
-                                                                      std::shared_ptr<Clock> clock = nullptr);
+// As open_grbl_stage (grbl_stage.hpp), for device "actuators".
+Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(
+    std::string_view uri, GrblActuationUnitOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -12,6 +12,7 @@
 #include "palp/devices/clock.hpp"
 #include "palp/devices/grbl_controller.hpp"
 #include "palp/devices/positioner.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
@@ -57,10 +58,11 @@ class GrblStage final : public Positioner {
   GrblController grbl_;
 };
 
-// Opens the transport named by `uri` (device "stage") and connects. Clock: the
-// simulator's for `sim`, else `clock` (steady when null). Throws core::ConfigError on a
-// malformed URI; device failures come back as the error.
+// Opens the transport `opener` makes of `uri` (device "stage") and connects. Clock: the
+// opener's for the device (a simulator's for `sim`), else `clock` (steady when null).
+// Throws core::ConfigError on a malformed URI; device failures come back as the error.
 Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options = {},
-                                                     std::shared_ptr<Clock> clock = nullptr);
+                                                     std::shared_ptr<Clock> clock = nullptr,
+                                                     const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -18,6 +18,7 @@
 #include "palp/devices/load_cell_protocol.hpp"
 #include "palp/devices/load_cells.hpp"
 #include "palp/devices/transport.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices {
 
@@ -75,7 +76,9 @@ class LoadCellBoard final : public LoadCells {
   int repeats_ = 0;
 };
 
-Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(std::string_view uri, LoadCellOptions options = {},
-                                                              std::shared_ptr<Clock> clock = nullptr);
+// As open_grbl_stage (grbl_stage.hpp), for device "loadcells".
+Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(
+    std::string_view uri, LoadCellOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

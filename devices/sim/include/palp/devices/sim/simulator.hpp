@@ -1,19 +1,18 @@
 #pragma once
 // The whole simulator: one World (physics, clock), a GRBL 1.1 emulator for the stage and
 // one for the actuation unit, the load-cell board emulator, optional loopback TCP servers,
-// in-process transports, and the `sim` URI backend.
+// in-process transports, and an opener that resolves `sim` URIs to them.
 //
 //   auto sim = Simulator::from_file("fixtures/sim_world.toml");     // [simulator] + faults
 //   sim->start_tcp();                        // stage/actuators/loadcells on 127.0.0.1:0
 //   auto stage = open_grbl_stage(sim->tcp_uri("stage"), {}, sim->clock());
-//   // or in-process, no sockets:
-//   sim->install_sim_backend();              // "sim" URIs now resolve to this simulator
-//   auto robot = open_robot("sim", "sim", params);
+//   // or in-process, no sockets: "sim" URIs opened through sim->opener() reach this simulator
+//   auto robot = open_robot("sim", "sim", params, {}, nullptr, sim->opener());
 //
 // Device names: "stage", "actuators", "loadcells" (kStage, kActuators, kLoadCells).
-// Destroying the Simulator stops the servers (joins their threads, closes every socket)
-// and removes the sim backend if it installed it. Every transport it handed out must be
-// destroyed before it.
+// Destroying the Simulator stops the servers (joins their threads, closes every socket).
+// Every transport it handed out must be destroyed before it. Simulators share no state:
+// several in one process each serve their own devices.
 
 #include <memory>
 #include <optional>
@@ -29,6 +28,7 @@
 #include "palp/devices/sim/world.hpp"
 #include "palp/devices/sim/world_config.hpp"
 #include "palp/devices/transport.hpp"
+#include "palp/devices/transport_factory.hpp"
 
 namespace palp::devices::sim {
 
@@ -82,10 +82,10 @@ class Simulator {
   std::uint16_t tcp_port(std::string_view device) const;
   std::size_t open_tcp_connections() const;
 
-  // Makes `sim`, `sim:stage`, ... URIs (palp::devices::open_transport) open in-process
-  // transports to this simulator, and clock_for() return its clock.
-  void install_sim_backend();
-  void uninstall_sim_backend();
+  // Opens `sim`, `sim:stage`, ... URIs as in-process transports to this simulator (the
+  // device named by TransportOptions::device, or the URI's target) and times them on its
+  // clock; other URIs go to default_transport_opener(). Lives as long as the simulator.
+  const TransportOpener& opener() const { return *opener_; }
 
   // Faults from test code (replace the device's current faults).
   void set_faults(std::string_view device, const GrblFaults& faults);  // "stage" or "actuators"
@@ -101,7 +101,7 @@ class Simulator {
   std::unique_ptr<GrblPort> actuators_;
   std::unique_ptr<LoadCellPort> load_cells_;
   std::unique_ptr<SimTcpServers> servers_;
-  bool backend_installed_ = false;
+  std::unique_ptr<TransportOpener> opener_;
 };
 
 }  // namespace palp::devices::sim
