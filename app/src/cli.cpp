@@ -16,7 +16,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   app.set_version_flag("--version", std::string(PALP_VERSION));
   app.require_subcommand(1);
   register_core_commands(app, ctx);
-  register_device_commands(app, ctx);
+  register_stage_command(app, ctx);
+  register_robot_command(app, ctx);
   register_sim_command(app, ctx);
   register_scan_commands(app, ctx);
   register_scan_run_command(app, ctx);

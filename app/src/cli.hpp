@@ -40,7 +40,8 @@ class UsageError : public std::runtime_error {
 };
 
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
-void register_device_commands(CLI::App& app, CommandContext& ctx);  // stage, robot
+void register_stage_command(CLI::App& app, CommandContext& ctx);    // stage
+void register_robot_command(CLI::App& app, CommandContext& ctx);    // robot
 void register_sim_command(CLI::App& app, CommandContext& ctx);      // sim
 void register_scan_commands(CLI::App& app, CommandContext& ctx);    // plan, scans, show, export
 void register_scan_run_command(CLI::App& app, CommandContext& ctx);  // scan (and --resume)
