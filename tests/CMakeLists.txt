@@ -3,8 +3,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Test doubles and helpers shared by the suites (a scripted transport, scratch folders,
-# matrix comparison, simulator ground truth).
+# Test doubles and helpers shared by the suites (a scripted transport, fakes of the device
+# capabilities, scratch folders, matrix comparison, simulator ground truth).
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(palp_test_support STATIC ${support_sources})
 target_include_directories(palp_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)

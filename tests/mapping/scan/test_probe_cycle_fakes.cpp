@@ -1,0 +1,139 @@
+// ProbeCycle on test doubles of the capability interfaces (tests/support): no controller
+// protocol and no simulator, only a Positioner, a Robot over an ActuationUnit and
+// LoadCells, and a Clock. The sample is a linear spring along the contact normal,
+// F_T_B = k (z - z_surface) n for stage z past the surface, and the load cells read the
+// actuation forces that hold psi under it (Eq. (15)), so what the cycle finds is exact.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "fake_actuation_unit.hpp"
+#include "fake_load_cells.hpp"
+#include "fake_positioner.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/core/robot_parameters.hpp"
+#include "palp/core/statics.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/mapping/scan/auto_configuration.hpp"
+#include "palp/mapping/scan/probe_cycle.hpp"
+
+namespace palp::mapping {
+namespace {
+
+using devices::DeviceErrorKind;
+using devices::FakeActuationUnit;
+using devices::FakeLoadCells;
+using devices::FakePositioner;
+namespace flags = storage::sample_flags;
+
+struct SpringRig {
+  double surface_z_mm;
+  double k_n_per_mm;
+  ScanConfig config;
+  core::Configuration psi;
+  FakePositioner stage{core::Vector3::Zero(), core::Vector3(0.1, 0.1, 0.03), core::Vector3(1000.0, 800.0, 400.0)};
+  devices::ManualClock clock;
+  std::unique_ptr<devices::Robot> robot;
+
+  SpringRig(double surface_z, double k) : surface_z_mm(surface_z), k_n_per_mm(k) {
+    config.robot.parameters = core::table_ii_parameters();
+    config.geometry.contact_normal_B = core::Vector3(0.0, 0.6, 0.8);
+    psi = best_sensing_configuration(config.robot.parameters, config.geometry.contact_normal_B);
+    config.robot.configuration = psi;
+    config.region.safe_z_mm = 5.0;
+    config.tare.policy = TarePolicy::kOnce;
+    auto cells = std::make_unique<FakeLoadCells>([this] { return tau_N(); });
+    robot = std::make_unique<devices::Robot>(std::make_unique<FakeActuationUnit>(), std::move(cells),
+                                             config.robot.parameters);
+    if (!robot->set_configuration(psi)) throw std::runtime_error("set_configuration");
+  }
+
+  core::Vector3 F_T_B() const {
+    const double penetration_mm = std::max(0.0, core::m_to_mm(stage.p_S_m().z()) - surface_z_mm);
+    return k_n_per_mm * penetration_mm * config.geometry.contact_normal_B;
+  }
+  // The actuation forces that hold psi under the spring's force, plus a pretension (common
+  // mode, which the sensing ignores).
+  core::Vector3 tau_N() const {
+    core::Vector6 W_T_B = core::Vector6::Zero();
+    W_T_B.head<3>() = F_T_B();
+    return core::actuation_forces(config.robot.parameters, psi, W_T_B) + core::Vector3::Constant(2.0);
+  }
+  Rig rig() { return {stage, *robot, clock}; }
+  double threshold_n() const { return core::grams_to_newtons(config.probe.contact_threshold_g); }
+};
+
+TEST(ProbeCycleOnFakes, FindsTheSpringSurfaceAndItsStiffness) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  const auto& s = out->sample;
+  EXPECT_EQ(s.flags, 0u);
+  // Linear force: the interpolated threshold crossing is exact.
+  const double contact_z = 12.0 + r.threshold_n() / 0.4;
+  EXPECT_NEAR(s.contact_z_mm, contact_z, 1e-6);
+  EXPECT_DOUBLE_EQ(s.depth_mm, r.config.probe.depth_mm);
+  // Measured at contact + depth: F = threshold + k depth.
+  EXPECT_NEAR(s.stiffness_n_per_mm, 0.4 + r.threshold_n() / r.config.probe.depth_mm, 1e-6);
+  EXPECT_NEAR(s.normal_force_n, r.threshold_n() + 0.4 * r.config.probe.depth_mm, 1e-6);
+  // The instant fakes take no time: the session clock only moved by the settling wait.
+  EXPECT_NEAR(s.finished_s - s.started_s, r.config.probe.settle_s, 1e-9);
+  // Retracted to clearance above the contact, at the grid point.
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().x()), 40.0, 1e-9);
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().z()), contact_z - r.config.probe.clearance_mm, 1e-9);
+}
+
+TEST(ProbeCycleOnFakes, MovesAtThePositionersRatesAndNeverDragsThroughTheSample) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  ASSERT_TRUE(cycle.probe(0, 0, 40.0, 30.0, true));
+  ASSERT_TRUE(cycle.probe(1, 0, 42.0, 30.0, false));
+  const double travel_feed = 800.0;  // min of the positioner's X and Y max rates
+  double x_mm = 0.0;
+  double z_mm = 0.0;
+  int lateral = 0;
+  for (const auto& m : r.stage.moves()) {
+    const double to_x = core::m_to_mm(m.target_m.x());
+    const double to_z = core::m_to_mm(m.target_m.z());
+    if (to_x != x_mm) {
+      ++lateral;
+      EXPECT_DOUBLE_EQ(m.feed_mm_per_min, travel_feed);
+      EXPECT_LT(z_mm, 12.0) << "lateral move from inside the sample";
+      EXPECT_LT(to_z, 12.0) << "lateral move into the sample";
+    }
+    if (to_z > 12.0) {
+      EXPECT_DOUBLE_EQ(m.feed_mm_per_min, r.config.probe.approach_feed_mm_per_min);
+    }
+    x_mm = to_x;
+    z_mm = to_z;
+  }
+  EXPECT_EQ(lateral, 2);
+  EXPECT_NEAR(x_mm, 42.0, 1e-9);
+}
+
+TEST(ProbeCycleOnFakes, SafetyLimitRetractsAndFlags) {
+  SpringRig r(12.01, 200.0);  // the first step past the surface already pushes > 500 g
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_EQ(out->sample.flags, flags::kSafetyLimit);
+  EXPECT_FALSE(out->abort_scan);  // on_safety_limit = "skip"
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm, 1e-9);
+}
+
+TEST(ProbeCycleOnFakes, PositionerFailureComesBackTyped) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  r.stage.fail_next(devices::make_error(DeviceErrorKind::kDisconnected, "stage", "link down"));
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_FALSE(out);
+  EXPECT_EQ(out.error().kind, DeviceErrorKind::kDisconnected);
+  EXPECT_EQ(out.error().device, "stage");
+}
+
+}  // namespace
+}  // namespace palp::mapping

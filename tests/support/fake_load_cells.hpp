@@ -1,0 +1,42 @@
+#pragma once
+// A LoadCells test double: noise-free cells whose raw reading (counts, one count per
+// gram-force) is whatever `tau_N` returns when read, e.g. a function of a fake stage's
+// position. Calibration applies as on the real board: grams = (counts - offset) * gain.
+// Failures can be scripted for the next average().
+
+#include <array>
+#include <functional>
+#include <optional>
+#include <utility>
+
+#include "palp/devices/load_cells.hpp"
+
+namespace palp::devices {
+
+class FakeLoadCells final : public LoadCells {
+ public:
+  using Source = std::function<core::Vector3()>;  // the true actuation forces tau (N) now
+
+  explicit FakeLoadCells(Source tau_N) : tau_N_(std::move(tau_N)) {}
+
+  Status connect() override;
+  Expected<LoadCellAverage> average(int n) override;
+  Status tare(int n) override;
+  const std::array<LoadCellCalibration, 3>& calibration() const override { return calibration_; }
+
+  void set_calibration(const std::array<LoadCellCalibration, 3>& c) { calibration_ = c; }
+  // The next average() fails with `e` (once).
+  void fail_next(DeviceError e) { fail_next_ = std::move(e); }
+  // Readings averaged so far (sum of n over successful average() and tare() calls).
+  int readings() const { return readings_; }
+
+ private:
+  core::Vector3 counts() const;
+
+  Source tau_N_;
+  std::array<LoadCellCalibration, 3> calibration_{};
+  std::optional<DeviceError> fail_next_;
+  int readings_ = 0;
+};
+
+}  // namespace palp::devices
