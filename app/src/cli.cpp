@@ -8,14 +8,16 @@
 
 namespace palp::app {
 
-int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CommandContext ctx{out, err};
+int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+        const devices::TransportOpener* opener) {
+  CommandContext ctx{out, err, kExitOk, opener};
   CLI::App app{"palpate: tissue stiffness mapping with a continuum robot's intrinsic force sensing",
                "palpate"};
   app.set_version_flag("--version", std::string(PALP_VERSION));
   app.require_subcommand(1);
   register_core_commands(app, ctx);
-  register_device_commands(app, ctx);
+  register_stage_command(app, ctx);
+  register_robot_command(app, ctx);
   register_sim_command(app, ctx);
   register_scan_commands(app, ctx);
   register_scan_run_command(app, ctx);

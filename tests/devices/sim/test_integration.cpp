@@ -1,4 +1,4 @@
-// The real drivers (GrblController/Stage, LoadCellBoard, Robot) against the simulated
+// The real drivers (GrblController/GrblStage, LoadCellBoard, Robot) against the simulated
 // devices over loopback TCP, on an instant clock shared with the driver.
 
 #include <gtest/gtest.h>
@@ -7,9 +7,11 @@
 #include <cmath>
 
 #include "palp/core/notation.hpp"
+#include "palp/devices/device_factory.hpp"
+#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/stage.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -23,12 +25,12 @@ SimulatorConfig config(bool homing = false) {
   return c;
 }
 
-std::unique_ptr<Stage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy = BootAlarmPolicy::kUnlock,
+std::unique_ptr<GrblStage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy = BootAlarmPolicy::kUnlock,
                                       SyncMode sync = SyncMode::kDwell) {
-  StageOptions o;
+  GrblStageOptions o;
   o.grbl.boot_alarm = policy;
   o.grbl.sync = sync;
-  auto s = open_stage(sim.tcp_uri(kStage), o, sim.clock());
+  auto s = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
   EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().describe());
   return s ? std::move(*s) : nullptr;
 }
@@ -81,9 +83,9 @@ TEST(SimIntegration, BootAlarmPolicies) {
   Simulator sim(config(true));
   sim.start_tcp();
   {
-    StageOptions o;
+    GrblStageOptions o;
     o.grbl.boot_alarm = BootAlarmPolicy::kRefuse;
-    auto s = open_stage(sim.tcp_uri(kStage), o, sim.clock());
+    auto s = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
     ASSERT_FALSE(s.has_value());
     EXPECT_EQ(s.error().kind, DeviceErrorKind::kAlarm);
   }
@@ -170,8 +172,7 @@ TEST(SimIntegration, RobotSetReadTare) {
   Simulator sim(config());
   sim.start_tcp();
   const auto params = sim.config().world.robot.parameters();
-  auto robot = open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, {}, cell_options(sim),
-                          sim.clock());
+  auto robot = open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, cell_options(sim), sim.clock());
   ASSERT_TRUE(robot.has_value()) << robot.error().describe();
   auto& r = **robot;
   const core::Configuration psi{core::deg_to_rad(60.0), 0.0};
@@ -194,16 +195,43 @@ TEST(SimIntegration, RobotSetReadTare) {
 
 TEST(SimIntegration, InProcessSimUriGivesTheSameDevices) {
   Simulator sim(config());
-  sim.install_sim_backend();
-  auto stage = open_stage("sim");
+  auto stage = open_grbl_stage("sim", {}, nullptr, sim.opener());
   ASSERT_TRUE(stage.has_value()) << stage.error().describe();
   ASSERT_TRUE((*stage)->move_by(core::Vector3(0, 0, core::mm_to_m(4.0))).has_value());
   EXPECT_NEAR(world_stage_mm(sim).z(), 4.0, 1e-9);
-  auto cells = open_load_cell_board("sim", cell_options(sim));
+  auto cells = open_load_cell_board("sim", cell_options(sim), nullptr, sim.opener());
   ASSERT_TRUE(cells.has_value()) << cells.error().describe();
   ASSERT_TRUE((*cells)->average(10).has_value());
   stage->reset();
   cells->reset();
+}
+
+TEST(SimIntegration, TwoSimulatorsInOneProcessEachServeTheirOwnSimUris) {
+  auto first = std::make_unique<Simulator>(config());
+  Simulator second(config());
+  auto a = open_grbl_stage("sim", {}, nullptr, first->opener());
+  auto b = open_grbl_stage("sim", {}, nullptr, second.opener());
+  ASSERT_TRUE(a.has_value()) << a.error().describe();
+  ASSERT_TRUE(b.has_value()) << b.error().describe();
+  ASSERT_TRUE((*a)->move_to(core::Vector3(core::mm_to_m(10.0), 0, 0), 1200.0).has_value());
+  ASSERT_TRUE((*b)->move_to(core::Vector3(core::mm_to_m(20.0), 0, 0), 1200.0).has_value());
+  EXPECT_NEAR(world_stage_mm(*first).x(), 10.0, 1e-9);
+  EXPECT_NEAR(world_stage_mm(second).x(), 20.0, 1e-9);
+  // Each device waits on its own simulator's clock.
+  EXPECT_EQ(first->opener().clock_for(parse_device_uri("sim")).get(), first->clock().get());
+  EXPECT_EQ(second.opener().clock_for(parse_device_uri("sim")).get(), second.clock().get());
+
+  // The first one going away leaves the second one's `sim` URIs working.
+  a->reset();
+  first.reset();
+  const double z0_mm = world_stage_mm(second).z();
+  ASSERT_TRUE((*b)->move_by(core::Vector3(0, 0, core::mm_to_m(3.0)), 600.0).has_value());
+  EXPECT_NEAR(world_stage_mm(second).z(), z0_mm + 3.0, 1e-9);
+  auto again = open_load_cell_board("sim", cell_options(second), nullptr, second.opener());
+  ASSERT_TRUE(again.has_value()) << again.error().describe();
+  EXPECT_TRUE((*again)->average(5).has_value());
+  again->reset();
+  b->reset();
 }
 
 }  // namespace
