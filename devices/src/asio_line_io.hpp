@@ -1,19 +1,19 @@
 #pragma once
-// Private: the Boost.Asio machinery shared by TcpTransport and SerialTransport. Each
-// blocking step runs one async operation on a private io_context with run_for(deadline);
-// on expiry the operation is cancelled and its handler drained, so a read past its
-// deadline is a kTimeout and never a hang.
+// Private: the Boost.Asio machinery shared by TcpTransport and SerialTransport, i.e. the
+// two FramedTransport primitives over an Asio stream. Each blocking step runs one async
+// operation on a private io_context until its deadline; on expiry the operation is
+// cancelled and its handler drained, so an operation past its deadline is a kTimeout (or
+// an empty read) and never a hang.
 
 #include <array>
 #include <chrono>
 #include <optional>
 #include <string>
-#include <vector>
 
+#include <boost/asio/error.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
-#include <boost/asio/error.hpp>
 
 #include "palp/devices/transport.hpp"
 
@@ -22,7 +22,9 @@ namespace palp::devices::detail {
 template <typename Stream>
 class AsioLineIo {
  public:
-  explicit AsioLineIo(const TransportOptions& options) : options_(options), framer_(options.max_line_length) {}
+  using TimePoint = FramedTransport::TimePoint;
+
+  explicit AsioLineIo(const TransportOptions& options) : options_(options) {}
   virtual ~AsioLineIo() = default;
 
   boost::asio::io_context& io() { return io_; }
@@ -46,18 +48,20 @@ class AsioLineIo {
     return false;
   }
 
-  Status write_bytes(const std::string& bytes, const std::string& what) {
-    if (!is_open()) return make_error(DeviceErrorKind::kDisconnected, device(), "not connected (writing " + what + ")");
+  // FramedTransport::send. A failed write closes the stream.
+  Status write_bytes(std::string_view bytes, TimePoint deadline) {
     bool done = false;
     boost::system::error_code result;
-    boost::asio::async_write(*stream_, boost::asio::buffer(bytes), [&](const boost::system::error_code& ec, std::size_t) {
-      result = ec;
-      done = true;
-    });
-    if (!run_until(done, options_.write_timeout)) {
+    boost::asio::async_write(*stream_, boost::asio::buffer(bytes.data(), bytes.size()),
+                             [&](const boost::system::error_code& ec, std::size_t) {
+                               result = ec;
+                               done = true;
+                             });
+    if (!run_until(done, until(deadline))) {
       close();
-      return make_error(DeviceErrorKind::kTimeout, device(), "write of " + what + " did not complete within " +
-                                                                 std::to_string(options_.write_timeout.count()) + " ms");
+      return make_error(DeviceErrorKind::kTimeout, device(),
+                        "write of " + FramedTransport::describe_write(bytes) + " did not complete within " +
+                            std::to_string(options_.write_timeout.count()) + " ms");
     }
     if (result) {
       close();
@@ -66,34 +70,26 @@ class AsioLineIo {
     return ok();
   }
 
-  Expected<std::string> read_line(std::chrono::nanoseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (true) {
-      if (framer_.has_line()) return framer_.pop();
-      if (!is_open()) return make_error(DeviceErrorKind::kDisconnected, device(), "connection closed");
-      const auto remaining = deadline - std::chrono::steady_clock::now();
-      const auto got = read_some(std::chrono::duration_cast<std::chrono::nanoseconds>(remaining));
-      if (!got) return got.error();
-      if (*got == 0) {
-        if (framer_.has_line()) return framer_.pop();
-        return make_error(DeviceErrorKind::kTimeout, device(),
-                          "no complete line within " +
-                              std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) +
-                              " ms" + (framer_.partial().empty() ? "" : " (partial: '" + framer_.partial() + "')"));
-      }
+  // FramedTransport::receive: one read_some. kDisconnected on EOF or error (the stream
+  // is closed then).
+  Status read_some(std::string& out, TimePoint deadline) {
+    bool done = false;
+    boost::system::error_code result;
+    std::size_t n = 0;
+    stream_->async_read_some(boost::asio::buffer(buf_), [&](const boost::system::error_code& ec, std::size_t bytes) {
+      result = ec;
+      n = bytes;
+      done = true;
+    });
+    const bool completed = run_until(done, until(deadline));
+    out.append(buf_.data(), n);
+    if (!completed || result == boost::asio::error::operation_aborted) return ok();
+    if (result) {
+      const std::string why = result == boost::asio::error::eof ? "peer closed the connection" : result.message();
+      close();
+      return make_error(DeviceErrorKind::kDisconnected, device(), why);
     }
-  }
-
-  std::vector<std::string> drain() {
-    // Bounded: at most a few buffers' worth of reads (a streaming board cannot outrun it).
-    for (int i = 0; i < 64 && is_open(); ++i) {
-      const auto got = read_some(std::chrono::nanoseconds::zero());
-      if (!got || *got == 0) break;
-    }
-    std::vector<std::string> lines;
-    while (framer_.has_line()) lines.push_back(framer_.pop());
-    framer_.clear();
-    return lines;
+    return ok();
   }
 
   void close() {
@@ -102,7 +98,6 @@ class AsioLineIo {
       stream_->close(ignored);  // close errors carry no information worth reporting
     }
     stream_.reset();
-    framer_.clear();
   }
 
  protected:
@@ -113,39 +108,13 @@ class AsioLineIo {
     }
   }
 
-  // Bytes read (0: nothing within the timeout); kDisconnected on EOF or error.
-  Expected<std::size_t> read_some(std::chrono::nanoseconds timeout) {
-    bool done = false;
-    boost::system::error_code result;
-    std::size_t n = 0;
-    stream_->async_read_some(boost::asio::buffer(buf_), [&](const boost::system::error_code& ec, std::size_t bytes) {
-      result = ec;
-      n = bytes;
-      done = true;
-    });
-    const bool completed = run_until(done, timeout);
-    if (n > 0) framer_.feed(std::string_view(buf_.data(), n));
-    if (!completed || result == boost::asio::error::operation_aborted) return n;
-    if (result) {
-      const std::string why = result == boost::asio::error::eof ? "peer closed the connection" : result.message();
-      close_keep_lines();
-      return make_error(DeviceErrorKind::kDisconnected, device(), why);
-    }
-    return n;
-  }
-
-  void close_keep_lines() {
-    if (stream_) {
-      boost::system::error_code ignored;
-      stream_->close(ignored);
-    }
-    stream_.reset();
+  static std::chrono::nanoseconds until(TimePoint deadline) {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - std::chrono::steady_clock::now());
   }
 
   TransportOptions options_;
   boost::asio::io_context io_;
   std::optional<Stream> stream_;
-  LineFramer framer_;
   std::array<char, 4096> buf_{};
 };
 

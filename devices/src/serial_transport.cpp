@@ -47,26 +47,22 @@ Expected<std::unique_ptr<SerialTransport>> SerialTransport::open(const SerialSet
                                                                  const TransportOptions& options) {
   auto impl = std::make_unique<Impl>(settings, options);
   if (auto st = impl->open(); !st) return st.error();
-  return std::unique_ptr<SerialTransport>(new SerialTransport(std::move(impl)));
+  return std::unique_ptr<SerialTransport>(new SerialTransport(std::move(impl), options));
 }
 
-SerialTransport::SerialTransport(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-SerialTransport::~SerialTransport() { impl_->close(); }
+SerialTransport::SerialTransport(std::unique_ptr<Impl> impl, const TransportOptions& options)
+    : FramedTransport(options), impl_(std::move(impl)) {}
+SerialTransport::~SerialTransport() { close(); }
 
-Status SerialTransport::write_line(std::string_view line) {
-  std::string bytes(line);
-  bytes += '\n';
-  return impl_->write_bytes(bytes, "'" + std::string(line) + "'");
+Status SerialTransport::send(std::string_view bytes, TimePoint deadline) {
+  auto st = impl_->write_bytes(bytes, deadline);
+  if (!st) close();  // a failed link keeps no stale input
+  return st;
 }
-Status SerialTransport::write_byte(std::uint8_t byte) {
-  return impl_->write_bytes(std::string(1, static_cast<char>(byte)), "real-time byte " + std::to_string(byte));
-}
-Expected<std::string> SerialTransport::read_line(std::chrono::nanoseconds timeout) { return impl_->read_line(timeout); }
-std::vector<std::string> SerialTransport::drain() { return impl_->drain(); }
-void SerialTransport::close() { impl_->close(); }
-Status SerialTransport::reconnect() { return impl_->open(); }
+Status SerialTransport::receive(std::string& out, TimePoint deadline) { return impl_->read_some(out, deadline); }
+Status SerialTransport::open_link() { return impl_->open(); }
+void SerialTransport::close_link() { impl_->close(); }
 bool SerialTransport::is_open() const { return impl_->is_open(); }
 std::string SerialTransport::address() const { return impl_->address(); }
-const std::string& SerialTransport::device() const { return impl_->device(); }
 
 }  // namespace palp::devices

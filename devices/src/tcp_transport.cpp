@@ -64,26 +64,22 @@ Expected<std::unique_ptr<TcpTransport>> TcpTransport::connect(const std::string&
                                                               const TransportOptions& options) {
   auto impl = std::make_unique<Impl>(host, port, options);
   if (auto st = impl->open(); !st) return st.error();
-  return std::unique_ptr<TcpTransport>(new TcpTransport(std::move(impl)));
+  return std::unique_ptr<TcpTransport>(new TcpTransport(std::move(impl), options));
 }
 
-TcpTransport::TcpTransport(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-TcpTransport::~TcpTransport() { impl_->close(); }
+TcpTransport::TcpTransport(std::unique_ptr<Impl> impl, const TransportOptions& options)
+    : FramedTransport(options), impl_(std::move(impl)) {}
+TcpTransport::~TcpTransport() { close(); }
 
-Status TcpTransport::write_line(std::string_view line) {
-  std::string bytes(line);
-  bytes += '\n';
-  return impl_->write_bytes(bytes, "'" + std::string(line) + "'");
+Status TcpTransport::send(std::string_view bytes, TimePoint deadline) {
+  auto st = impl_->write_bytes(bytes, deadline);
+  if (!st) close();  // a failed link keeps no stale input
+  return st;
 }
-Status TcpTransport::write_byte(std::uint8_t byte) {
-  return impl_->write_bytes(std::string(1, static_cast<char>(byte)), "real-time byte " + std::to_string(byte));
-}
-Expected<std::string> TcpTransport::read_line(std::chrono::nanoseconds timeout) { return impl_->read_line(timeout); }
-std::vector<std::string> TcpTransport::drain() { return impl_->drain(); }
-void TcpTransport::close() { impl_->close(); }
-Status TcpTransport::reconnect() { return impl_->open(); }
+Status TcpTransport::receive(std::string& out, TimePoint deadline) { return impl_->read_some(out, deadline); }
+Status TcpTransport::open_link() { return impl_->open(); }
+void TcpTransport::close_link() { impl_->close(); }
 bool TcpTransport::is_open() const { return impl_->is_open(); }
 std::string TcpTransport::address() const { return impl_->address(); }
-const std::string& TcpTransport::device() const { return impl_->device(); }
 
 }  // namespace palp::devices

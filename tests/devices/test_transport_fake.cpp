@@ -59,6 +59,16 @@ TEST(FakeTransport, DelaysAreFakeTimeAndSplitsReassemble) {
   EXPECT_EQ(t.elapsed(), 100ms);
 }
 
+TEST(FakeTransport, TrickledBytesDoNotExtendTheDeadline) {
+  FakeTransport t;
+  for (int i = 0; i < 100; ++i) t.push(FakeTransport::Chunk{"x", 3ms});  // never a line end
+  auto r = t.read_line(20ms);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
+  EXPECT_EQ(t.elapsed(), 20ms);       // the call ended at its deadline
+  EXPECT_EQ(t.pending_chunks(), 94u);  // six bytes came within it, the rest still trickles
+}
+
 TEST(FakeTransport, DisconnectDeliversBufferedThenFails) {
   FakeTransport t;
   t.push({FakeTransport::Chunk{"a\nb\n"}, FakeTransport::Chunk::drop()});

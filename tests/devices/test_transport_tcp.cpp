@@ -105,6 +105,7 @@ ServerReply script(const std::string& line) {
     return {{all}};
   }
   if (line == "garbage") return {{std::string("\x00\xff\x7f", 3) + std::string(1000, 'g') + "\r\n", "o\x01k\r\n"}};
+  if (line == "trickle") return {std::vector<std::string>(150, "x")};  // one byte every 2 ms, no line end
   if (line == "bye") return {{"bye\n"}, true};
   return {{"echo:" + line + "\n"}};
 }
@@ -144,6 +145,20 @@ TEST(TcpTransport, ReadPastDeadlineIsTypedTimeout) {
   // The link still works after a timeout.
   ASSERT_TRUE(t->write_line("again"));
   EXPECT_EQ(*t->read_line(2s), "echo:again");
+}
+
+TEST(TcpTransport, TrickledBytesDoNotExtendTheDeadline) {
+  ScriptedServer server("", script);
+  auto t = connect_to(server);
+  ASSERT_TRUE(t);
+  ASSERT_TRUE(t->write_line("trickle"));
+  const auto start = std::chrono::steady_clock::now();
+  auto r = t->read_line(50ms);
+  const auto took = std::chrono::steady_clock::now() - start;
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
+  EXPECT_GE(took, 45ms);
+  EXPECT_LT(took, 250ms);  // the trickle goes on for 300 ms
 }
 
 TEST(TcpTransport, RealTimeByteHasNoNewline) {

@@ -5,8 +5,19 @@
 
 namespace palp::devices {
 
+namespace {
+
+TransportOptions fake_options(std::string device, std::size_t max_line_length) {
+  TransportOptions o;
+  o.device = std::move(device);
+  o.max_line_length = max_line_length;
+  return o;
+}
+
+}  // namespace
+
 FakeTransport::FakeTransport(std::string device, std::size_t max_line_length)
-    : device_(std::move(device)), framer_(max_line_length) {}
+    : FramedTransport(fake_options(std::move(device), max_line_length)) {}
 
 FakeTransport& FakeTransport::expect_line(std::string line, Reply reply) {
   rules_.push_back(Rule{false, std::move(line), 0, std::move(reply), true, false});
@@ -83,95 +94,55 @@ void FakeTransport::answer(const std::string& written, bool realtime) {
   unmatched_.push_back(written);
 }
 
-Status FakeTransport::write_line(std::string_view line) {
-  if (!open_) return make_error(DeviceErrorKind::kDisconnected, device_, "write on a closed link");
+Status FakeTransport::send(std::string_view bytes, TimePoint /*deadline: writes never block*/) {
   if (writes_left_) {
     if (*writes_left_ == 0) {
       open_ = false;
-      return make_error(DeviceErrorKind::kDisconnected, device_, "connection lost while writing");
+      return make_error(DeviceErrorKind::kDisconnected, device(), "connection lost while writing");
     }
     --*writes_left_;
   }
-  std::string text(line);
-  written_lines_.push_back(text);
-  written_bytes_ += text;
-  written_bytes_ += '\n';
-  answer(text, false);
+  written_bytes_.append(bytes);
+  if (!bytes.empty() && bytes.back() == '\n') {
+    std::string line(bytes.substr(0, bytes.size() - 1));
+    written_lines_.push_back(line);
+    answer(line, false);
+  } else {
+    for (const char c : bytes) answer(std::string(1, c), true);
+  }
   return ok();
 }
 
-Status FakeTransport::write_byte(std::uint8_t byte) {
-  if (!open_) return make_error(DeviceErrorKind::kDisconnected, device_, "write on a closed link");
-  if (writes_left_) {
-    if (*writes_left_ == 0) {
-      open_ = false;
-      return make_error(DeviceErrorKind::kDisconnected, device_, "connection lost while writing");
-    }
-    --*writes_left_;
+Status FakeTransport::receive(std::string& out, TimePoint deadline) {
+  const auto remaining = std::max(deadline - now(), std::chrono::nanoseconds{0});
+  if (incoming_.empty() || incoming_.front().delay > remaining) {
+    if (!incoming_.empty()) incoming_.front().delay -= remaining;
+    elapsed_ += remaining;
+    return ok();
   }
-  const std::string text(1, static_cast<char>(byte));
-  written_bytes_ += text;
-  answer(text, true);
-  return ok();
-}
-
-Expected<std::string> FakeTransport::read_line(std::chrono::nanoseconds timeout) {
-  auto remaining = std::max(timeout, std::chrono::nanoseconds{0});
-  while (true) {
-    if (framer_.has_line()) return framer_.pop();
-    if (!open_) return make_error(DeviceErrorKind::kDisconnected, device_, "connection closed");
-    if (incoming_.empty()) {
-      elapsed_ += remaining;
-      return make_error(DeviceErrorKind::kTimeout, device_, "no complete line (fake)");
-    }
-    Chunk& next = incoming_.front();
-    if (next.delay > remaining) {
-      next.delay -= remaining;
-      elapsed_ += remaining;
-      return make_error(DeviceErrorKind::kTimeout, device_, "no complete line (fake)");
-    }
-    remaining -= next.delay;
-    elapsed_ += next.delay;
-    next.delay = std::chrono::nanoseconds{0};
-    if (next.disconnect) {
-      incoming_.pop_front();
-      open_ = false;
-      continue;
-    }
-    framer_.feed(next.bytes);
-    incoming_.pop_front();
-  }
-}
-
-void FakeTransport::feed_due() {
+  elapsed_ += incoming_.front().delay;
+  incoming_.front().delay = std::chrono::nanoseconds{0};
+  // Everything that has arrived by now is readable at once; a drop comes after its data.
   while (!incoming_.empty() && incoming_.front().delay <= std::chrono::nanoseconds{0}) {
     if (incoming_.front().disconnect) {
+      if (!out.empty()) return ok();
       incoming_.pop_front();
       open_ = false;
-      return;
+      return make_error(DeviceErrorKind::kDisconnected, device(), "connection closed");
     }
-    framer_.feed(incoming_.front().bytes);
+    out += incoming_.front().bytes;
     incoming_.pop_front();
   }
+  return ok();
 }
 
-std::vector<std::string> FakeTransport::drain() {
-  std::vector<std::string> out;
-  if (open_) feed_due();
-  while (framer_.has_line()) out.push_back(framer_.pop());
-  framer_.clear();
-  return out;
-}
-
-void FakeTransport::close() {
+void FakeTransport::close_link() {
   open_ = false;
-  framer_.clear();
   incoming_.clear();
 }
 
-Status FakeTransport::reconnect() {
-  close();
-  if (refuse_reconnect_) return make_error(DeviceErrorKind::kConnectFailed, device_, "connection refused (fake)");
+Status FakeTransport::open_link() {
+  if (refuse_reconnect_) return make_error(DeviceErrorKind::kConnectFailed, device(), "connection refused (fake)");
   open_ = true;
   writes_left_.reset();
   ++reconnects_;

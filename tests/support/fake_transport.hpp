@@ -2,8 +2,9 @@
 // A scripted LineTransport for unit tests: no sockets, no threads, no real sleeping.
 //
 // Incoming bytes are queued as chunks; each chunk may carry a delay (in the fake's own
-// time, which advances only while read_line waits) or a disconnect. Chunks are fed to the
-// LineFramer one at a time, so split and merged lines behave as on a real link.
+// time, which advances only while read_line waits) or a disconnect. A read takes every
+// chunk that has arrived by then, so split and merged lines behave as on a real link;
+// read_line's deadline is measured in the fake's time.
 //
 //   FakeTransport fake("stage");
 //   fake.on_byte(0x18, "\r\nGrbl 1.1h ['$' for help]\r\n");      // soft reset -> banner
@@ -28,7 +29,7 @@
 
 namespace palp::devices {
 
-class FakeTransport final : public LineTransport {
+class FakeTransport final : public FramedTransport {
  public:
   struct Chunk {
     std::string bytes;
@@ -68,15 +69,8 @@ class FakeTransport final : public LineTransport {
   FakeTransport& refuse_reconnect(bool refuse);
 
   // LineTransport
-  Status write_line(std::string_view line) override;
-  Status write_byte(std::uint8_t byte) override;
-  Expected<std::string> read_line(std::chrono::nanoseconds timeout) override;
-  std::vector<std::string> drain() override;
-  void close() override;
-  Status reconnect() override;
   bool is_open() const override { return open_; }
-  std::string address() const override { return "fake://" + device_; }
-  const std::string& device() const override { return device_; }
+  std::string address() const override { return "fake://" + device(); }
 
   // What the driver wrote: lines (without '\n') in order, and every byte including
   // real-time bytes and newlines.
@@ -101,11 +95,13 @@ class FakeTransport final : public LineTransport {
     bool used = false;
   };
   void answer(const std::string& written, bool realtime);
-  // Feeds due chunks (delay already elapsed) into the framer; returns false on disconnect.
-  void feed_due();
+  // FramedTransport
+  Status send(std::string_view bytes, TimePoint deadline) override;
+  Status receive(std::string& out, TimePoint deadline) override;
+  Status open_link() override;
+  void close_link() override;
+  TimePoint now() const override { return TimePoint{} + elapsed_; }
 
-  std::string device_;
-  LineFramer framer_;
   std::deque<Chunk> incoming_;
   std::vector<Rule> rules_;
   Responder responder_;

@@ -15,7 +15,7 @@ struct SerialSettings {
   FlowControl flow = FlowControl::kNone;
 };
 
-class SerialTransport final : public LineTransport {
+class SerialTransport final : public FramedTransport {
  public:
   // kConnectFailed naming the port and the OS reason (no such device, permission, busy).
   static Expected<std::unique_ptr<SerialTransport>> open(const SerialSettings& settings,
@@ -24,20 +24,18 @@ class SerialTransport final : public LineTransport {
   SerialTransport(const SerialTransport&) = delete;
   SerialTransport& operator=(const SerialTransport&) = delete;
 
-  Status write_line(std::string_view line) override;
-  Status write_byte(std::uint8_t byte) override;
-  Expected<std::string> read_line(std::chrono::nanoseconds timeout) override;
-  std::vector<std::string> drain() override;
-  void close() override;
-  Status reconnect() override;
   bool is_open() const override;
   std::string address() const override;
-  const std::string& device() const override;
 
   struct Impl;
 
  private:
-  explicit SerialTransport(std::unique_ptr<Impl> impl);
+  SerialTransport(std::unique_ptr<Impl> impl, const TransportOptions& options);
+  Status send(std::string_view bytes, TimePoint deadline) override;
+  Status receive(std::string& out, TimePoint deadline) override;
+  Status open_link() override;
+  void close_link() override;
+
   std::unique_ptr<Impl> impl_;
 };
 

@@ -8,7 +8,7 @@
 
 namespace palp::devices {
 
-class TcpTransport final : public LineTransport {
+class TcpTransport final : public FramedTransport {
  public:
   // Resolves and connects within options.connect_timeout; kConnectFailed (refused,
   // unreachable, unresolvable) or kTimeout naming host:port.
@@ -18,20 +18,18 @@ class TcpTransport final : public LineTransport {
   TcpTransport(const TcpTransport&) = delete;
   TcpTransport& operator=(const TcpTransport&) = delete;
 
-  Status write_line(std::string_view line) override;
-  Status write_byte(std::uint8_t byte) override;
-  Expected<std::string> read_line(std::chrono::nanoseconds timeout) override;
-  std::vector<std::string> drain() override;
-  void close() override;
-  Status reconnect() override;
   bool is_open() const override;
   std::string address() const override;
-  const std::string& device() const override;
 
   struct Impl;
 
  private:
-  explicit TcpTransport(std::unique_ptr<Impl> impl);
+  TcpTransport(std::unique_ptr<Impl> impl, const TransportOptions& options);
+  Status send(std::string_view bytes, TimePoint deadline) override;
+  Status receive(std::string& out, TimePoint deadline) override;
+  Status open_link() override;
+  void close_link() override;
+
   std::unique_ptr<Impl> impl_;
 };
 

@@ -67,7 +67,8 @@ class LineTransport {
   // Sends one byte without newline (GRBL real-time commands: '?', '!', '~', 0x18, 0x85).
   virtual Status write_byte(std::uint8_t byte) = 0;
   // Next complete line (terminator stripped). kTimeout if none is complete within
-  // `timeout` (zero: only what is already buffered or readable without waiting),
+  // `timeout` (zero: only what is already buffered or readable without waiting); the
+  // timeout is a deadline for the whole call, however the peer trickles bytes.
   // kDisconnected if the peer closed or the transport is closed.
   virtual Expected<std::string> read_line(std::chrono::nanoseconds timeout) = 0;
   // Non-blocking: reads whatever is readable now and discards every buffered line and
@@ -82,6 +83,48 @@ class LineTransport {
   virtual std::string address() const = 0;
   // Device name used in errors ("stage", ...).
   virtual const std::string& device() const = 0;
+};
+
+// The LineTransport a concrete link derives from: framing, the line and byte writes,
+// read_line, drain, close and reconnect are written here once, over two primitives of
+// the link (send bytes by a deadline, receive some bytes by a deadline) and its
+// open/close. Every blocking call ends by its deadline, however the peer trickles bytes.
+class FramedTransport : public LineTransport {
+ public:
+  using TimePoint = std::chrono::steady_clock::time_point;
+
+  Status write_line(std::string_view line) final;
+  Status write_byte(std::uint8_t byte) final;
+  Expected<std::string> read_line(std::chrono::nanoseconds timeout) final;
+  std::vector<std::string> drain() final;
+  void close() final;
+  Status reconnect() final;
+  const std::string& device() const final { return options_.device; }
+
+  // "'LINE'" for a line written by write_line, "real-time byte N" for a byte: for errors.
+  static std::string describe_write(std::string_view bytes);
+
+ protected:
+  explicit FramedTransport(TransportOptions options);
+
+  // Sends all of `bytes` (a line with its '\n', or one real-time byte) by `deadline`:
+  // kTimeout or kDisconnected otherwise. Called only while is_open().
+  virtual Status send(std::string_view bytes, TimePoint deadline) = 0;
+  // Waits until bytes arrive or `deadline` passes and appends what arrived to `out`
+  // (nothing at the deadline); a deadline already past only takes what is readable now.
+  // kDisconnected when the peer closed or the link failed. Called only while is_open().
+  virtual Status receive(std::string& out, TimePoint deadline) = 0;
+  // Opens the link (after close_link()); buffered input is already dropped.
+  virtual Status open_link() = 0;
+  virtual void close_link() = 0;
+  // The time deadlines are measured in: wall time for real links (a scripted fake
+  // substitutes its own).
+  virtual TimePoint now() const { return std::chrono::steady_clock::now(); }
+
+ private:
+  TransportOptions options_;
+  LineFramer framer_;
+  std::string received_;  // scratch buffer of receive()
 };
 
 }  // namespace palp::devices

@@ -19,7 +19,7 @@
 
 namespace palp::devices::sim {
 
-class InProcessTransport final : public LineTransport {
+class InProcessTransport final : public FramedTransport {
  public:
   // Connects at once (the device prints its greeting). `port` must outlive the transport.
   InProcessTransport(DevicePort& port, std::shared_ptr<SimClock> clock, TransportOptions options = {});
@@ -27,35 +27,30 @@ class InProcessTransport final : public LineTransport {
   InProcessTransport(const InProcessTransport&) = delete;
   InProcessTransport& operator=(const InProcessTransport&) = delete;
 
-  Status write_line(std::string_view line) override;
-  Status write_byte(std::uint8_t byte) override;
-  Expected<std::string> read_line(std::chrono::nanoseconds timeout) override;
-  std::vector<std::string> drain() override;
-  void close() override;
-  Status reconnect() override;
   bool is_open() const override { return open_; }
   std::string address() const override { return "sim:" + port_.name(); }
-  const std::string& device() const override { return options_.device; }
 
  private:
-  using WallTime = std::chrono::steady_clock::time_point;
   struct Delayed {
-    WallTime release;
+    TimePoint release;
     std::string bytes;
     bool drop = false;
   };
-  Status send(std::string_view bytes);
+  Status send(std::string_view bytes, TimePoint deadline) override;
+  Status receive(std::string& out, TimePoint deadline) override;
+  Status open_link() override;
+  void close_link() override;
+
   void absorb(DevicePort::Io io);
   void release_due();
   DeviceError disconnected(const std::string& what) const;
 
   DevicePort& port_;
   std::shared_ptr<SimClock> clock_;
-  TransportOptions options_;
-  LineFramer framer_;
   DevicePort::Session session_ = 0;
   bool open_ = false;
   bool dropped_ = false;  // the device closed the connection (fault or takeover)
+  std::string arrived_;   // output delivered and not yet received
   std::deque<Delayed> delayed_;
 };
 
