@@ -273,71 +273,74 @@ void GrblSettings::apply(int number, double value) {
 }
 
 const char* grbl_error_meaning(int code) {
-  switch (code) {
-    case 1: return "G-code words consist of a letter and a value; letter was not found";
-    case 2: return "numeric value format is not valid or missing an expected value";
-    case 3: return "'$' system command was not recognized or supported";
-    case 4: return "negative value received for an expected positive value";
-    case 5: return "homing cycle is not enabled via settings";
-    case 6: return "minimum step pulse time must be greater than 3 usec";
-    case 7: return "EEPROM read failed; reset and restored to default values";
-    case 8: return "'$' command cannot be used unless Grbl is idle";
-    case 9: return "G-code locked out during alarm or jog state";
-    case 10: return "soft limits cannot be enabled without homing also enabled";
-    case 11: return "max characters per line exceeded; line was not processed";
-    case 12: return "'$' setting value exceeds the maximum step rate supported";
-    case 13: return "safety door detected as opened and door state initiated";
-    case 14: return "build info or startup line exceeded EEPROM line length limit";
-    case 15: return "jog target exceeds machine travel; command ignored";
-    case 16: return "jog command with no '=' or contains prohibited g-code";
-    case 17: return "laser mode requires PWM output";
-    case 20: return "unsupported or invalid g-code command found in block";
-    case 21: return "more than one g-code command from same modal group found in block";
-    case 22: return "feed rate has not yet been set or is undefined";
-    case 23: return "g-code command in block requires an integer value";
-    case 24: return "two g-code commands that both require the use of the XYZ axis words were detected";
-    case 25: return "a g-code word was repeated in the block";
-    case 26: return "a g-code command implicitly or explicitly requires XYZ axis words but none were detected";
-    case 27: return "N line number value is not within the valid range of 1 - 9,999,999";
-    case 28: return "a g-code command was sent, but is missing some required P or L value words";
-    case 29: return "system only supports six work coordinate systems G54-G59";
-    case 30: return "G53 only allowed with G0 and G1 motion modes";
-    case 31: return "axis words found in block when no command or current modal state uses them";
-    case 32: return "G2 and G3 arcs require at least one in-plane axis word";
-    case 33: return "motion command target is invalid";
-    case 34: return "arc radius value is invalid";
-    case 35: return "G2 and G3 arcs require at least one in-plane offset word";
-    case 36: return "unused value words found in block";
-    case 37: return "G43.1 dynamic tool length offset is not assigned to configured tool length axis";
-    case 38: return "tool number greater than max supported value";
+  switch (static_cast<GrblError>(code)) {
+    case GrblError::kExpectedCommandLetter: return "G-code words consist of a letter and a value; letter was not found";
+    case GrblError::kBadNumberFormat: return "numeric value format is not valid or missing an expected value";
+    case GrblError::kInvalidStatement: return "'$' system command was not recognized or supported";
+    case GrblError::kNegativeValue: return "negative value received for an expected positive value";
+    case GrblError::kSettingDisabled: return "homing cycle is not enabled via settings";
+    case GrblError::kSettingStepPulseMin: return "minimum step pulse time must be greater than 3 usec";
+    case GrblError::kSettingReadFail: return "EEPROM read failed; reset and restored to default values";
+    case GrblError::kIdleError: return "'$' command cannot be used unless Grbl is idle";
+    case GrblError::kSystemGcLock: return "G-code locked out during alarm or jog state";
+    case GrblError::kSoftLimitError: return "soft limits cannot be enabled without homing also enabled";
+    case GrblError::kOverflow: return "max characters per line exceeded; line was not processed";
+    case GrblError::kMaxStepRateExceeded: return "'$' setting value exceeds the maximum step rate supported";
+    case GrblError::kCheckDoor: return "safety door detected as opened and door state initiated";
+    case GrblError::kLineLengthExceeded: return "build info or startup line exceeded EEPROM line length limit";
+    case GrblError::kTravelExceeded: return "jog target exceeds machine travel; command ignored";
+    case GrblError::kInvalidJogCommand: return "jog command with no '=' or contains prohibited g-code";
+    case GrblError::kSettingDisabledLaser: return "laser mode requires PWM output";
+    case GrblError::kGcodeUnsupportedCommand: return "unsupported or invalid g-code command found in block";
+    case GrblError::kGcodeModalGroupViolation: return "more than one g-code command from same modal group found in block";
+    case GrblError::kGcodeUndefinedFeedRate: return "feed rate has not yet been set or is undefined";
+    case GrblError::kGcodeCommandValueNotInteger: return "g-code command in block requires an integer value";
+    case GrblError::kGcodeAxisCommandConflict: return "two g-code commands that both require the use of the XYZ axis words were detected";
+    case GrblError::kGcodeWordRepeated: return "a g-code word was repeated in the block";
+    case GrblError::kGcodeNoAxisWords: return "a g-code command implicitly or explicitly requires XYZ axis words but none were detected";
+    case GrblError::kGcodeInvalidLineNumber: return "N line number value is not within the valid range of 1 - 9,999,999";
+    case GrblError::kGcodeValueWordMissing: return "a g-code command was sent, but is missing some required P or L value words";
+    case GrblError::kGcodeUnsupportedCoordSys: return "system only supports six work coordinate systems G54-G59";
+    case GrblError::kGcodeG53InvalidMotionMode: return "G53 only allowed with G0 and G1 motion modes";
+    case GrblError::kGcodeAxisWordsExist: return "axis words found in block when no command or current modal state uses them";
+    case GrblError::kGcodeNoAxisWordsInPlane: return "G2 and G3 arcs require at least one in-plane axis word";
+    case GrblError::kGcodeInvalidTarget: return "motion command target is invalid";
+    case GrblError::kGcodeArcRadiusError: return "arc radius value is invalid";
+    case GrblError::kGcodeNoOffsetsInPlane: return "G2 and G3 arcs require at least one in-plane offset word";
+    case GrblError::kGcodeUnusedWords: return "unused value words found in block";
+    case GrblError::kGcodeG43DynamicAxisError: return "G43.1 dynamic tool length offset is not assigned to configured tool length axis";
+    case GrblError::kGcodeMaxValueExceeded: return "tool number greater than max supported value";
     default: return "unknown error code";
   }
 }
 
 const char* grbl_alarm_meaning(int code) {
-  switch (code) {
-    case 1: return "hard limit triggered; position likely lost, re-homing recommended";
-    case 2: return "soft limit: motion target exceeds machine travel; position retained";
-    case 3: return "reset while in motion; position likely lost, re-homing recommended";
-    case 4: return "probe fail: probe not in the expected initial state";
-    case 5: return "probe fail: probe did not contact the workpiece";
-    case 6: return "homing fail: reset during active homing cycle";
-    case 7: return "homing fail: safety door opened during homing cycle";
-    case 8: return "homing fail: pull-off failed to clear the limit switch";
-    case 9: return "homing fail: could not find the limit switch";
-    case 10: return "homing fail: could not find the second limit switch (dual axis)";
+  switch (static_cast<GrblAlarm>(code)) {
+    case GrblAlarm::kHardLimit: return "hard limit triggered; position likely lost, re-homing recommended";
+    case GrblAlarm::kSoftLimit: return "soft limit: motion target exceeds machine travel; position retained";
+    case GrblAlarm::kAbortCycle: return "reset while in motion; position likely lost, re-homing recommended";
+    case GrblAlarm::kProbeFailInitial: return "probe fail: probe not in the expected initial state";
+    case GrblAlarm::kProbeFailContact: return "probe fail: probe did not contact the workpiece";
+    case GrblAlarm::kHomingFailReset: return "homing fail: reset during active homing cycle";
+    case GrblAlarm::kHomingFailDoor: return "homing fail: safety door opened during homing cycle";
+    case GrblAlarm::kHomingFailPulloff: return "homing fail: pull-off failed to clear the limit switch";
+    case GrblAlarm::kHomingFailApproach: return "homing fail: could not find the limit switch";
+    case GrblAlarm::kHomingFailDualApproach: return "homing fail: could not find the second limit switch (dual axis)";
     default: return "unknown alarm code";
   }
 }
 
+std::string format_grbl_error(int code) { return "error:" + std::to_string(code); }
+std::string format_grbl_alarm(int code) { return "ALARM:" + std::to_string(code); }
+
 DeviceError grbl_error(int code, std::string device, std::string_view command) {
-  std::string msg = fmt::format("error:{} ({})", code, grbl_error_meaning(code));
+  std::string msg = fmt::format("{} ({})", format_grbl_error(code), grbl_error_meaning(code));
   if (!command.empty()) msg += fmt::format(" in reply to '{}'", command);
   return make_error(DeviceErrorKind::kDeviceError, std::move(device), std::move(msg), code);
 }
 
 DeviceError grbl_alarm(int code, std::string device, std::string_view context) {
-  std::string msg = fmt::format("ALARM:{} ({})", code, grbl_alarm_meaning(code));
+  std::string msg = fmt::format("{} ({})", format_grbl_alarm(code), grbl_alarm_meaning(code));
   if (!context.empty()) msg += fmt::format(" {}", context);
   return make_error(DeviceErrorKind::kAlarm, std::move(device), std::move(msg), code);
 }

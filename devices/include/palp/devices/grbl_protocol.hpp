@@ -1,7 +1,7 @@
 #pragma once
 // GRBL 1.1 host protocol: classification of every incoming line, the status report,
-// the `$$` settings dump, and the error:N / ALARM:N tables (gnea/grbl doc/markdown/
-// interface.md; facts in shared/reference/grbl-1.1-host.md). Pure functions, no I/O:
+// the `$$` settings dump, and the error:N / ALARM:N tables (gnea/grbl 1.1h report.h and
+// doc/markdown/interface.md). Pure functions, no I/O:
 // the fuzz target tests/fuzz/fuzz_grbl_line.cpp drives them with arbitrary bytes.
 
 #include <array>
@@ -89,6 +89,68 @@ struct GrblSettings {
   void apply(int number, double value);             // updates values and the named fields
   bool has(int number) const { return values.count(number) != 0; }
 };
+
+// The numbers GRBL 1.1h answers with in "error:N" (report.h STATUS_*). 18 and 19 are unused.
+enum class GrblError : int {
+  kExpectedCommandLetter = 1,
+  kBadNumberFormat = 2,
+  kInvalidStatement = 3,
+  kNegativeValue = 4,
+  kSettingDisabled = 5,  // e.g. $H with homing disabled
+  kSettingStepPulseMin = 6,
+  kSettingReadFail = 7,  // EEPROM read failed at boot: defaults restored
+  kIdleError = 8,        // '$' command that needs Idle
+  kSystemGcLock = 9,     // G-code locked out during alarm or jog
+  kSoftLimitError = 10,
+  kOverflow = 11,  // line longer than the line buffer
+  kMaxStepRateExceeded = 12,
+  kCheckDoor = 13,
+  kLineLengthExceeded = 14,
+  kTravelExceeded = 15,  // jog target outside the travel
+  kInvalidJogCommand = 16,
+  kSettingDisabledLaser = 17,
+  kGcodeUnsupportedCommand = 20,
+  kGcodeModalGroupViolation = 21,
+  kGcodeUndefinedFeedRate = 22,
+  kGcodeCommandValueNotInteger = 23,
+  kGcodeAxisCommandConflict = 24,
+  kGcodeWordRepeated = 25,
+  kGcodeNoAxisWords = 26,
+  kGcodeInvalidLineNumber = 27,
+  kGcodeValueWordMissing = 28,
+  kGcodeUnsupportedCoordSys = 29,
+  kGcodeG53InvalidMotionMode = 30,
+  kGcodeAxisWordsExist = 31,
+  kGcodeNoAxisWordsInPlane = 32,
+  kGcodeInvalidTarget = 33,
+  kGcodeArcRadiusError = 34,
+  kGcodeNoOffsetsInPlane = 35,
+  kGcodeUnusedWords = 36,
+  kGcodeG43DynamicAxisError = 37,
+  kGcodeMaxValueExceeded = 38,
+};
+
+// The numbers GRBL 1.1h pushes in "ALARM:N" (report.h ALARM_*).
+enum class GrblAlarm : int {
+  kHardLimit = 1,  // position likely lost
+  kSoftLimit = 2,  // target outside the travel; position kept
+  kAbortCycle = 3,  // reset while in motion; position likely lost
+  kProbeFailInitial = 4,
+  kProbeFailContact = 5,
+  kHomingFailReset = 6,
+  kHomingFailDoor = 7,
+  kHomingFailPulloff = 8,
+  kHomingFailApproach = 9,
+  kHomingFailDualApproach = 10,
+};
+
+// The number on the wire: "error:N" / "ALARM:N".
+constexpr int grbl_code(GrblError e) { return static_cast<int>(e); }
+constexpr int grbl_code(GrblAlarm a) { return static_cast<int>(a); }
+
+// "error:N" and "ALARM:N" as GRBL prints them (without the line end).
+std::string format_grbl_error(int code);
+std::string format_grbl_alarm(int code);
 
 // Meanings of GRBL 1.1 error and alarm codes ("unknown error code" for others).
 const char* grbl_error_meaning(int code);
