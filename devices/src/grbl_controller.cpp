@@ -5,6 +5,7 @@
 #include <deque>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -72,6 +73,17 @@ DeviceError GrblController::err(DeviceErrorKind kind, std::string message, int c
   return make_error(kind, options_.device, std::move(message), code);
 }
 
+DeviceError GrblController::relabel(DeviceError e) const {
+  e.device = options_.device;
+  return e;
+}
+
+int GrblController::take_pending_alarm() { return std::exchange(pending_alarm_, std::nullopt).value_or(0); }
+
+DeviceError GrblController::take_alarm(std::string_view context) {
+  return grbl_alarm(take_pending_alarm(), options_.device, context);
+}
+
 void GrblController::note_push(const GrblLine& line, const std::string& text) {
   const auto remember = [this](const std::string& t) {
     if (messages_.size() >= kMessageHistory) messages_.erase(messages_.begin());
@@ -116,11 +128,7 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
 
 Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout, std::string* storage) {
   auto got = transport_->read_line(timeout);
-  if (!got) {
-    DeviceError e = got.error();
-    e.device = options_.device;
-    return e;
-  }
+  if (!got) return relabel(got.error());
   *storage = std::move(*got);
   const GrblLine line = classify_grbl_line(*storage);
   if (line.kind == GrblLineKind::kOk || line.kind == GrblLineKind::kError) return std::optional<GrblLine>(line);
@@ -138,17 +146,9 @@ Status GrblController::send_and_wait_ok(std::string_view line, nanoseconds timeo
 Status GrblController::send_line(std::string_view line) {
   require_line_fits(line);
   const bool leaves_alarm = line == "$X" || line == "$H";
-  if (pending_alarm_ && !leaves_alarm) {
-    const int code = *pending_alarm_;
-    pending_alarm_.reset();
-    return grbl_alarm(code, options_.device, fmt::format("raised earlier; '{}' not sent", line));
-  }
+  if (pending_alarm_ && !leaves_alarm) return take_alarm(fmt::format("raised earlier; '{}' not sent", line));
   if (leaves_alarm) pending_alarm_.reset();
-  if (auto w = transport_->write_line(line); !w) {
-    DeviceError e = w.error();
-    e.device = options_.device;
-    return e;
-  }
+  if (auto w = transport_->write_line(line); !w) return relabel(w.error());
   reset_seen_ = false;
   return ok();
 }
@@ -164,10 +164,8 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
       return r.error();
     }
     if (pending_alarm_) {
-      const int code = *pending_alarm_;
-      pending_alarm_.reset();
       transport_->drain();  // whatever GRBL still says belongs to the flushed commands
-      return grbl_alarm(code, options_.device, fmt::format("while waiting for '{}'", line));
+      return take_alarm(fmt::format("while waiting for '{}'", line));
     }
     if (reset_seen_) {
       position_lost_ = true;
@@ -227,8 +225,7 @@ Status GrblController::handle_boot_alarm() {
     case BootAlarmPolicy::kHome: return home();
     case BootAlarmPolicy::kRefuse: break;
   }
-  const int code = pending_alarm_.value_or(0);
-  pending_alarm_.reset();
+  const int code = take_pending_alarm();
   return err(DeviceErrorKind::kAlarm,
              code > 0 ? fmt::format("controller is in ALARM:{} ({}) and the boot alarm policy is 'refuse'", code,
                                     grbl_alarm_meaning(code))
@@ -264,11 +261,7 @@ std::pair<double, double> GrblController::travel_range_mm(int axis) const {
 }
 
 Expected<GrblSnapshot> GrblController::status() {
-  if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) {
-    DeviceError e = w.error();
-    e.device = options_.device;
-    return e;
-  }
+  if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) return relabel(w.error());
   const auto deadline = WallClock::now() + options_.status_timeout;
   std::string text;
   while (true) {
@@ -276,9 +269,7 @@ Expected<GrblSnapshot> GrblController::status() {
     if (!got) {
       if (got.error().kind == DeviceErrorKind::kTimeout)
         return err(DeviceErrorKind::kTimeout, "no status report within " + seconds_text(options_.status_timeout));
-      DeviceError e = got.error();
-      e.device = options_.device;
-      return e;
+      return relabel(got.error());
     }
     const GrblLine line = classify_grbl_line(*got);
     if (line.kind != GrblLineKind::kStatus) {
@@ -286,11 +277,7 @@ Expected<GrblSnapshot> GrblController::status() {
       continue;
     }
     auto st = parse_grbl_status(*got);
-    if (!st) {
-      DeviceError e = st.error();
-      e.device = options_.device;
-      return e;
-    }
+    if (!st) return relabel(st.error());
     if (st->wco_mm) last_wco_ = st->wco_mm;
     auto m = machine_position_mm(*st, last_wco_);
     if (!m) return err(DeviceErrorKind::kProtocol, "status report has WPos but no WCO was seen yet: '" + *got + "'");
@@ -414,11 +401,7 @@ Status GrblController::wait_until_idle(nanoseconds timeout) {
     clock_->sleep_for(options_.poll_period);
     auto st = status();
     if (!st) return st.error();
-    if (pending_alarm_) {
-      const int code = *pending_alarm_;
-      pending_alarm_.reset();
-      return grbl_alarm(code, options_.device, "during motion");
-    }
+    if (pending_alarm_) return take_alarm("during motion");
     if (st->status.state == GrblState::kIdle) return ok();
     if (st->status.state == GrblState::kAlarm)
       return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
@@ -430,11 +413,7 @@ Status GrblController::wait_until_idle(nanoseconds timeout) {
 
 Status GrblController::stream(const std::vector<std::string>& lines, nanoseconds timeout_per_line) {
   for (const auto& l : lines) require_line_fits(l);
-  if (pending_alarm_) {
-    const int code = *pending_alarm_;
-    pending_alarm_.reset();
-    return grbl_alarm(code, options_.device, "raised earlier; stream not sent");
-  }
+  if (pending_alarm_) return take_alarm("raised earlier; stream not sent");
   commanded_mm_.reset();
   std::deque<std::pair<std::size_t, const std::string*>> in_flight;  // bytes incl. '\n', line
   std::size_t buffered = 0;
@@ -451,10 +430,8 @@ Status GrblController::stream(const std::vector<std::string>& lines, nanoseconds
         return r.error();
       }
       if (pending_alarm_) {
-        const int code = *pending_alarm_;
-        pending_alarm_.reset();
         transport_->drain();
-        return grbl_alarm(code, options_.device, "while streaming");
+        return take_alarm("while streaming");
       }
       if (!r->has_value()) continue;
       const auto [bytes, sent] = in_flight.front();

@@ -162,6 +162,12 @@ class GrblController {
   Expected<std::optional<GrblLine>> read_and_dispatch(std::chrono::nanoseconds timeout, std::string* storage);
   void note_push(const GrblLine& line, const std::string& text);
   DeviceError err(DeviceErrorKind kind, std::string message, int code = 0) const;
+  // A transport or parser error, named after this controller's device.
+  DeviceError relabel(DeviceError e) const;
+  // The pending ALARM:N code (0: none), cleared: an alarm is reported once only.
+  int take_pending_alarm();
+  // The pending alarm, taken, as a kAlarm error with `context`.
+  DeviceError take_alarm(std::string_view context);
   Status read_settings();
   Status handle_boot_alarm();
 
