@@ -103,7 +103,8 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
     case GrblLineKind::kAlarm:
       pending_alarm_ = line.code;
       booted_locked_ = true;
-      if (line.code == 1 || line.code == 3) position_lost_ = true;  // GRBL: position likely lost
+      if (line.code == grbl_code(GrblAlarm::kHardLimit) || line.code == grbl_code(GrblAlarm::kAbortCycle))
+        position_lost_ = true;  // GRBL: position likely lost
       commanded_mm_.reset();
       remember(text);
       break;
@@ -214,7 +215,7 @@ Status GrblController::read_settings() {
     }
     if (!r->has_value()) continue;  // settings lines are applied by note_push
     if ((*r)->kind == GrblLineKind::kOk) return ok();
-    if ((*r)->code == 7) continue;  // settings read failure at boot: defaults restored, tolerated
+    if ((*r)->code == grbl_code(GrblError::kSettingReadFail)) continue;  // at boot: defaults restored, tolerated
     return grbl_error((*r)->code, options_.device, "$$");
   }
 }
@@ -227,8 +228,8 @@ Status GrblController::handle_boot_alarm() {
   }
   const int code = take_pending_alarm();
   return err(DeviceErrorKind::kAlarm,
-             code > 0 ? fmt::format("controller is in ALARM:{} ({}) and the boot alarm policy is 'refuse'", code,
-                                    grbl_alarm_meaning(code))
+             code > 0 ? fmt::format("controller is in {} ({}) and the boot alarm policy is 'refuse'",
+                                    format_grbl_alarm(code), grbl_alarm_meaning(code))
                       : "controller boots locked (homing enabled) and the boot alarm policy is 'refuse'",
              code);
 }

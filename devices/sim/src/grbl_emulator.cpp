@@ -14,6 +14,8 @@
 namespace palp::devices::sim {
 namespace {
 
+using enum GrblError;  // the error:N answers
+
 constexpr const char* kBanner = "\r\nGrbl 1.1h ['$' for help]\r\n";
 constexpr const char* kUnlockMessage = "[MSG:'$H'|'$X' to unlock]\r\n";
 // Planner-full lines re-check this often (simulated time): World answers status only at now.
@@ -59,7 +61,10 @@ GrblEmulator::GrblEmulator(World& world, Unit unit, GrblEmulatorOptions options)
   }
   boot_locked_ = c.homing_enabled;  // HOMING_INIT_LOCK
   reset_parser();
-  if (options_.eeprom_restored_at_boot) emit("error:7\r\n[MSG:Restoring defaults]\r\n");
+  if (options_.eeprom_restored_at_boot) {
+    emit(format_grbl_error(grbl_code(kSettingReadFail)));
+    emit("\r\n[MSG:Restoring defaults]\r\n");
+  }
   banner();
 }
 
@@ -200,7 +205,10 @@ void GrblEmulator::soft_reset() {
                       (before.state == StageState::kHold && !before.hold_complete);
   world_.soft_reset(unit_);
   (void)world_.take_alarm(unit_);  // ALARM:3 is printed here, in GRBL's order
-  if (moving) emit("ALARM:3\r\n");
+  if (moving) {
+    emit(format_grbl_alarm(grbl_code(GrblAlarm::kAbortCycle)));
+    emit("\r\n");
+  }
   rx_.clear();
   blocked_ = Block::kNone;
   pending_move_.reset();
@@ -228,13 +236,11 @@ void GrblEmulator::poll_alarm() {
 }
 
 void GrblEmulator::enter_alarm(int code) {
-  emit("ALARM:");
-  std::string n = std::to_string(code);
-  n += "\r\n";
-  emit(n);
+  emit(format_grbl_alarm(code));
+  emit("\r\n");
   blocked_ = Block::kNone;  // the waiting line never gets its answer (mc_reset aborts it)
   pending_move_.reset();
-  if (code == 1 || code == 2) {
+  if (code == grbl_code(GrblAlarm::kHardLimit) || code == grbl_code(GrblAlarm::kSoftLimit)) {
     // Hard/soft limit: GRBL's critical-event loop until the host resets.
     emit("[MSG:Reset to continue]\r\n");
     critical_ = true;
@@ -292,7 +298,7 @@ void GrblEmulator::execute_line(const std::string& raw) {
 
   int status = 0;
   if (overflow) {
-    status = 11;
+    status = grbl_code(kOverflow);
   } else if (line.empty()) {
     status = 0;
   } else if (line[0] == '$') {
@@ -300,7 +306,7 @@ void GrblEmulator::execute_line(const std::string& raw) {
   } else {
     const StageStatus st = world_.status(unit_);
     if (locked(st) || st.state == StageState::kJog) {
-      status = 9;
+      status = grbl_code(kSystemGcLock);
     } else {
       status = execute_gcode(line, false);
     }
@@ -315,8 +321,8 @@ void GrblEmulator::answer(int status) {
   if (status == 0) {
     emit("ok\r\n");
   } else {
-    std::string s = "error:" + std::to_string(status) + "\r\n";
-    emit(s);
+    emit(format_grbl_error(status));
+    emit("\r\n");
   }
   if (fault_state_.drop_due(faults_)) disconnect_request_ = true;
 }
@@ -375,19 +381,19 @@ int GrblEmulator::execute_system(const std::string& line) {
   }
   const char c = line[1];
   if (c == 'J') {
-    if (!(idle || st.state == StageState::kJog) || alarm) return 8;
-    if (line.size() < 3 || line[2] != '=') return 3;
+    if (!(idle || st.state == StageState::kJog) || alarm) return grbl_code(kIdleError);
+    if (line.size() < 3 || line[2] != '=') return grbl_code(kInvalidStatement);
     return execute_gcode(line.substr(3), true);
   }
   if (c == '$' || c == 'G' || c == 'C' || c == 'X') {
-    if (line.size() != 2) return 3;
+    if (line.size() != 2) return grbl_code(kInvalidStatement);
     switch (c) {
       case '$':
-        if (st.state == StageState::kRun || st.state == StageState::kHold) return 8;
+        if (st.state == StageState::kRun || st.state == StageState::kHold) return grbl_code(kIdleError);
         report_settings();
         return 0;
       case 'G': report_gcode_modes(); return 0;
-      case 'C': return 3;  // check mode is not emulated
+      case 'C': return grbl_code(kInvalidStatement);  // check mode is not emulated
       case 'X':
         if (alarm) {
           world_.unlock(unit_);
@@ -395,20 +401,20 @@ int GrblEmulator::execute_system(const std::string& line) {
           emit("[MSG:Caution: Unlocked]\r\n");
         }
         return 0;
-      default: return 3;
+      default: return grbl_code(kInvalidStatement);
     }
   }
-  if (!(idle || alarm)) return 8;
+  if (!(idle || alarm)) return grbl_code(kIdleError);
   switch (c) {
     case '#':
-      if (line.size() != 2) return 3;
+      if (line.size() != 2) return grbl_code(kInvalidStatement);
       report_parameters();
       return 0;
     case 'H': {
-      if (!homing_enabled()) return 5;
-      if (line.size() != 2) return 3;
+      if (!homing_enabled()) return grbl_code(kSettingDisabled);
+      if (line.size() != 2) return grbl_code(kInvalidStatement);
       const MoveResult r = world_.home(unit_);
-      if (r != MoveResult::kQueued) return 9;
+      if (r != MoveResult::kQueued) return grbl_code(kSystemGcLock);
       boot_locked_ = false;
       blocked_ = Block::kHoming;
       return kDeferred;
@@ -425,31 +431,31 @@ int GrblEmulator::execute_system(const std::string& line) {
         return 0;
       }
       if (line.size() >= 4 && (line[2] == '0' || line[2] == '1') && line[3] == '=') return 0;
-      return 3;
+      return grbl_code(kInvalidStatement);
     case 'R':
       if (line == "$RST=$" || line == "$RST=#" || line == "$RST=*") return 0;
-      return 3;
+      return grbl_code(kInvalidStatement);
     case 'S':
-      return 3;  // sleep is not emulated
+      return grbl_code(kInvalidStatement);  // sleep is not emulated
     default: break;
   }
   std::size_t i = 1;
   double parameter = 0;
   double value = 0;
-  if (!read_grbl_float(line, i, parameter)) return 2;
-  if (i >= line.size() || line[i] != '=') return 3;
+  if (!read_grbl_float(line, i, parameter)) return grbl_code(kBadNumberFormat);
+  if (i >= line.size() || line[i] != '=') return grbl_code(kInvalidStatement);
   ++i;
-  if (!read_grbl_float(line, i, value)) return 2;
-  if (i != line.size() || parameter > 255 || parameter != std::floor(parameter)) return 3;
+  if (!read_grbl_float(line, i, value)) return grbl_code(kBadNumberFormat);
+  if (i != line.size() || parameter > 255 || parameter != std::floor(parameter)) return grbl_code(kInvalidStatement);
   return write_setting(static_cast<int>(parameter), value);
 }
 
 int GrblEmulator::write_setting(int number, double value) {
-  if (value < 0) return 4;
-  if (!settings_.count(number)) return 3;
+  if (value < 0) return grbl_code(kNegativeValue);
+  if (!settings_.count(number)) return grbl_code(kInvalidStatement);
   if (integer_setting(number)) value = std::trunc(value);
-  if (number == 20 && value != 0 && !homing_enabled()) return 10;
-  if (number == 0 && value < 3) return 6;
+  if (number == 20 && value != 0 && !homing_enabled()) return grbl_code(kSoftLimitError);
+  if (number == 0 && value < 3) return grbl_code(kSettingStepPulseMin);
   settings_[number] = value;
   if (number == 22 && value == 0) settings_[20] = 0;  // settings.c: homing off forces soft limits off
   // Motion constants stay those of the World's model; the values are kept for $$.

@@ -8,26 +8,12 @@
 #include "palp/devices/sim/grbl_emulator.hpp"
 
 #include "grbl_number.hpp"
+#include "palp/devices/grbl_protocol.hpp"
 
 namespace palp::devices::sim {
 namespace {
 
-// GRBL status codes used here.
-constexpr int kExpectedLetter = 1;
-constexpr int kBadNumber = 2;
-constexpr int kNegativeValue = 4;
-constexpr int kInvalidJog = 16;
-constexpr int kUnsupported = 20;
-constexpr int kModalViolation = 21;
-constexpr int kUndefinedFeed = 22;
-constexpr int kNotInteger = 23;
-constexpr int kWordRepeated = 25;
-constexpr int kNoAxisWords = 26;
-constexpr int kInvalidLineNumber = 27;
-constexpr int kValueWordMissing = 28;
-constexpr int kG53InvalidMotion = 30;
-constexpr int kAxisWordsExist = 31;
-constexpr int kUnusedWords = 36;
+using enum GrblError;  // the error:N answers
 
 struct Parsed {
   std::optional<int> motion;      // group 1: 0, 1, 80
@@ -56,64 +42,64 @@ int parse_block(const std::string& line, Parsed& b) {
   };
   while (i < line.size()) {
     const char letter = line[i];
-    if (letter < 'A' || letter > 'Z') return kExpectedLetter;
+    if (letter < 'A' || letter > 'Z') return grbl_code(kExpectedCommandLetter);
     ++i;
     double value = 0;
-    if (!read_grbl_float(line, i, value)) return kBadNumber;
+    if (!read_grbl_float(line, i, value)) return grbl_code(kBadNumberFormat);
     const int int_value = static_cast<int>(std::trunc(value));
     const int mantissa = static_cast<int>(std::lround(100 * (value - int_value)));
     if (letter == 'G') {
       if (mantissa != 0) {
         if (int_value == 38 || int_value == 43 || int_value == 59 || int_value == 28 || int_value == 30 ||
             int_value == 92) {
-          return kUnsupported;
+          return grbl_code(kGcodeUnsupportedCommand);
         }
-        return kNotInteger;
+        return grbl_code(kGcodeCommandValueNotInteger);
       }
       switch (int_value) {
         case 0: case 1: case 80:
-          if (!group(1)) return kModalViolation;
+          if (!group(1)) return grbl_code(kGcodeModalGroupViolation);
           b.motion = int_value;
           break;
         case 4: case 53:
-          if (!group(0)) return kModalViolation;
+          if (!group(0)) return grbl_code(kGcodeModalGroupViolation);
           b.non_modal = int_value;
           break;
         case 90: case 91:
-          if (!group(3)) return kModalViolation;
+          if (!group(3)) return grbl_code(kGcodeModalGroupViolation);
           b.distance = int_value;
           break;
         case 20: case 21:
-          if (!group(6)) return kModalViolation;
+          if (!group(6)) return grbl_code(kGcodeModalGroupViolation);
           b.units = int_value;
           break;
-        case 17: if (!group(2)) return kModalViolation; b.other_g = true; break;
-        case 94: if (!group(5)) return kModalViolation; b.other_g = true; break;
-        case 40: if (!group(7)) return kModalViolation; b.other_g = true; break;
-        case 49: if (!group(8)) return kModalViolation; b.other_g = true; break;
-        case 54: if (!group(12)) return kModalViolation; b.other_g = true; break;
-        case 61: if (!group(13)) return kModalViolation; b.other_g = true; break;
-        default: return kUnsupported;  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
+        case 17: if (!group(2)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        case 94: if (!group(5)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        case 40: if (!group(7)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        case 49: if (!group(8)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        case 54: if (!group(12)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        case 61: if (!group(13)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
+        default: return grbl_code(kGcodeUnsupportedCommand);  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
       }
     } else if (letter == 'M') {
-      if (mantissa != 0) return kNotInteger;
+      if (mantissa != 0) return grbl_code(kGcodeCommandValueNotInteger);
       b.m_words = true;
       switch (int_value) {
         case 2: case 30:
-          if (!group(14)) return kModalViolation;
+          if (!group(14)) return grbl_code(kGcodeModalGroupViolation);
           b.program_end = true;
           break;
         case 3: case 4: case 5:
-          if (!group(15)) return kModalViolation;
+          if (!group(15)) return grbl_code(kGcodeModalGroupViolation);
           break;
         case 7: case 8: case 9:
-          if (!group(16)) return kModalViolation;
+          if (!group(16)) return grbl_code(kGcodeModalGroupViolation);
           break;
-        default: return kUnsupported;  // M0/M1 pauses and the rest are not emulated
+        default: return grbl_code(kGcodeUnsupportedCommand);  // M0/M1 pauses and the rest are not emulated
       }
     } else {
       const unsigned bit = 1u << (letter - 'A');
-      if (words_seen & bit) return kWordRepeated;
+      if (words_seen & bit) return grbl_code(kGcodeWordRepeated);
       words_seen |= bit;
       switch (letter) {
         case 'F': b.f = value; break;
@@ -124,10 +110,10 @@ int parse_block(const std::string& line, Parsed& b) {
         case 'Z': b.axis[2] = value; break;
         case 'S': case 'T': break;
         case 'I': case 'J': case 'K': case 'L': case 'R': b.arc_or_l_words = true; break;
-        default: return kUnsupported;
+        default: return grbl_code(kGcodeUnsupportedCommand);
       }
       if (value < 0 && (letter == 'F' || letter == 'N' || letter == 'P' || letter == 'S' || letter == 'T')) {
-        return kNegativeValue;
+        return grbl_code(kNegativeValue);
       }
     }
   }
@@ -139,7 +125,7 @@ int parse_block(const std::string& line, Parsed& b) {
 int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
   Parsed b;
   if (const int e = parse_block(line, b); e != 0) return e;
-  if (b.n && *b.n > 9999999) return kInvalidLineNumber;
+  if (b.n && *b.n > 9999999) return grbl_code(kGcodeInvalidLineNumber);
   const bool axis_words = b.axis[0] || b.axis[1] || b.axis[2];
 
   // The parser's position follows the machine once nothing is planned (after a hold,
@@ -164,10 +150,11 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
 
   if (jog) {
     // jog_execute: distance/units/G53 and F/N/XYZ only; the parser's modes stay untouched.
-    if (b.motion || b.m_words || b.other_g || b.program_end || b.p || b.arc_or_l_words) return kInvalidJog;
-    if (b.non_modal && *b.non_modal != 53) return kInvalidJog;
-    if (!b.f) return kUndefinedFeed;
-    if (!axis_words) return kNoAxisWords;
+    if (b.motion || b.m_words || b.other_g || b.program_end || b.p || b.arc_or_l_words)
+      return grbl_code(kInvalidJogCommand);
+    if (b.non_modal && *b.non_modal != 53) return grbl_code(kInvalidJogCommand);
+    if (!b.f) return grbl_code(kGcodeUndefinedFeedRate);
+    if (!axis_words) return grbl_code(kGcodeNoAxisWords);
     PendingMove m{target_of(relative), *b.f * unit, MoveKind::kJog};
     if (st.planned_blocks >= kPlannerBlocks) {
       blocked_ = Block::kPlannerFull;
@@ -178,14 +165,14 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
     return queue_motion(m);
   }
 
-  if (b.arc_or_l_words) return kUnusedWords;
-  if (b.p && !(b.non_modal && *b.non_modal == 4)) return kUnusedWords;
+  if (b.arc_or_l_words) return grbl_code(kGcodeUnusedWords);
+  if (b.p && !(b.non_modal && *b.non_modal == 4)) return grbl_code(kGcodeUnusedWords);
   const int motion = b.motion ? *b.motion : parser_.motion;
-  if (machine_coords && !(motion == 0 || motion == 1)) return kG53InvalidMotion;
-  if (motion == 80 && axis_words) return kAxisWordsExist;
-  if (b.non_modal && *b.non_modal == 4 && !b.p) return kValueWordMissing;
+  if (machine_coords && !(motion == 0 || motion == 1)) return grbl_code(kGcodeG53InvalidMotionMode);
+  if (motion == 80 && axis_words) return grbl_code(kGcodeAxisWordsExist);
+  if (b.non_modal && *b.non_modal == 4 && !b.p) return grbl_code(kGcodeValueWordMissing);
   const double feed = b.f ? *b.f * unit : parser_.feed_mm_per_min;
-  if (motion == 1 && axis_words && feed <= 0) return kUndefinedFeed;
+  if (motion == 1 && axis_words && feed <= 0) return grbl_code(kGcodeUndefinedFeedRate);
 
   std::optional<PendingMove> move;
   if (axis_words && (motion == 0 || motion == 1)) {
@@ -232,13 +219,13 @@ int GrblEmulator::queue_motion(const PendingMove& m) {
       return 0;
     case MoveResult::kSoftLimitAlarm:
       (void)world_.take_alarm(unit_);
-      enter_alarm(2);
+      enter_alarm(grbl_code(GrblAlarm::kSoftLimit));
       return kNoAnswer;
-    case MoveResult::kJogOutOfTravel: return 15;
-    case MoveResult::kLocked: return 9;
-    case MoveResult::kBadFeed: return kUndefinedFeed;
+    case MoveResult::kJogOutOfTravel: return grbl_code(kTravelExceeded);
+    case MoveResult::kLocked: return grbl_code(kSystemGcLock);
+    case MoveResult::kBadFeed: return grbl_code(kGcodeUndefinedFeedRate);
   }
-  return kUnsupported;
+  return grbl_code(kGcodeUnsupportedCommand);
 }
 
 }  // namespace palp::devices::sim

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "palp/devices/grbl_protocol.hpp"
+
 namespace palp::devices::sim {
 namespace {
 
@@ -328,7 +330,7 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
   if (!inside && kind == MoveKind::kJog) return MoveResult::kJogOutOfTravel;
   if (!inside && config_.soft_limits) {
     stop_dead(t);
-    latch_alarm(t, 2, false);
+    latch_alarm(t, grbl_code(GrblAlarm::kSoftLimit), false);
     return MoveResult::kSoftLimitAlarm;
   }
   Block b;
@@ -350,7 +352,7 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
       s_exit = std::min(s_exit, std::max(0.0, (bound - b.start_mm[i]) / u[i]));
     }
     b.fault_s_mm = s_exit;
-    b.fault_code = 1;
+    b.fault_code = grbl_code(GrblAlarm::kHardLimit);
     b.fault_position_lost = true;
   }
   if (!pending_faults_.empty() && !b.fault_s_mm) {
@@ -475,7 +477,7 @@ void StageModel::soft_reset(Duration t) {
   const Block* a = active_block(t);
   const bool moving = alarm_code_ == 0 && a && a->type != Block::Type::kDwell;
   stop_dead(t);
-  if (moving) latch_alarm(t, 3, true);
+  if (moving) latch_alarm(t, grbl_code(GrblAlarm::kAbortCycle), true);
 }
 
 void StageModel::raise_alarm(Duration t, int code, bool position_lost) {
