@@ -3,10 +3,42 @@
 #include <exception>
 #include <ostream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::app {
+
+DeviceFailure::DeviceFailure(devices::DeviceError error, std::string hint)
+    : std::runtime_error(error.describe()), error_(std::move(error)), hint_(std::move(hint)) {}
+
+int report_exception(std::ostream& err) {
+  try {
+    throw;
+  } catch (const UsageError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const DeviceFailure& e) {
+    if (e.error().kind == devices::DeviceErrorKind::kLimit) {
+      err << "palpate: " << e.what()
+          << (e.hint().empty() ? "" : " (refused before sending; check " + e.hint() + ")") << "\n";
+      return kExitUsage;
+    }
+    err << "palpate: " << e.what() << "\n";
+    return kExitDevice;
+  } catch (const palp::storage::StorageError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitStorage;
+  } catch (const std::invalid_argument& e) {
+    // Bad values reaching the model (out-of-range angles, bad config) are usage errors.
+    err << "palpate: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    err << "palpate: internal error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
 
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
         const devices::TransportOpener* opener) {
@@ -34,16 +66,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   } catch (const CLI::ParseError& e) {
     app.exit(e, err, err);
     return kExitUsage;
-  } catch (const UsageError& e) {
-    err << "palpate: " << e.what() << "\n";
-    return kExitUsage;
-  } catch (const palp::storage::StorageError& e) {
-    err << "palpate: " << e.what() << "\n";
-    return kExitStorage;
-  } catch (const std::invalid_argument& e) {
-    // Bad values reaching the model (out-of-range angles, bad config) are usage errors.
-    err << "palpate: " << e.what() << "\n";
-    return kExitUsage;
+  } catch (...) {
+    return report_exception(err);
   }
   return ctx.exit_code;
 }

@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "palp/devices/device_error.hpp"
+
 namespace palp::devices {
 class TransportOpener;
 }
@@ -38,6 +40,27 @@ class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Thrown by a command when a device failed (unreachable, refused, timeout, error:N, alarm);
+// run() prints one line naming the device and the cause and exits with kExitDevice. A target
+// the controller's travel refuses before anything is sent (kLimit) is the request's fault,
+// not the device's: kExitUsage, with `hint` naming the flags that set it.
+class DeviceFailure : public std::runtime_error {
+ public:
+  explicit DeviceFailure(devices::DeviceError error, std::string hint = {});
+  const devices::DeviceError& error() const { return error_; }
+  const std::string& hint() const { return hint_; }
+
+ private:
+  devices::DeviceError error_;
+  std::string hint_;
+};
+
+// The exit code of the exception being handled, after printing it to `err`: usage errors
+// (UsageError, CLI11's, bad values reaching the model) 2, device failures 3, storage errors 4;
+// anything else is a fault of palpate itself (a broken invariant such as a null transport),
+// reported as an internal error with kExitFailure, never as the user's mistake.
+int report_exception(std::ostream& err);
 
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
 void register_stage_command(CLI::App& app, CommandContext& ctx);    // stage

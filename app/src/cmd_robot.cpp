@@ -86,12 +86,12 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
   auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
   if (!actuators) {
-    ctx.exit_code = device_failure(ctx, actuators.error());
+    throw DeviceFailure(actuators.error());
     return connected;
   }
   auto cells = devices::open_load_cell_board(f.loadcells_uri, lo, nullptr, connected.sim->opener());
   if (!cells) {
-    ctx.exit_code = device_failure(ctx, cells.error());
+    throw DeviceFailure(cells.error());
     return connected;
   }
   connected.robot = std::make_unique<devices::Robot>(std::move(*actuators), std::move(*cells), params);
@@ -124,18 +124,15 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     if (!r) return;
     auto q = r->actuators().joint_positions_m();
     if (!q) {
-      ctx.exit_code = device_failure(ctx, q.error());
-      return;
+      throw DeviceFailure(q.error());
     }
     auto psi = r->configuration();
     if (!psi) {
-      ctx.exit_code = device_failure(ctx, psi.error());
-      return;
+      throw DeviceFailure(psi.error());
     }
     auto tau = r->read_tau(flags->samples);
     if (!tau) {
-      ctx.exit_code = device_failure(ctx, tau.error());
-      return;
+      throw DeviceFailure(tau.error());
     }
     const core::Vector3 q_mm = core::m_to_mm(*q);
     const double theta = core::rad_to_deg(psi->theta_L_rad);
@@ -164,13 +161,11 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     auto r = connect_robot(ctx, *flags);
     if (!r) return;
     if (auto s = r->set_configuration(psi, flags->feed_mm_per_min); !s) {
-      ctx.exit_code = device_failure(ctx, s.error(), "--theta-deg/--delta-deg");
-      return;
+      throw DeviceFailure(s.error(), "--theta-deg/--delta-deg");
     }
     auto q = r->actuators().joint_positions_m();
     if (!q) {
-      ctx.exit_code = device_failure(ctx, q.error());
-      return;
+      throw DeviceFailure(q.error());
     }
     const core::Vector3 q_mm = core::m_to_mm(*q);
     if (flags->json) {
@@ -190,8 +185,7 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     if (!r) return;
     auto tau = r->read_tau(flags->samples);
     if (!tau) {
-      ctx.exit_code = device_failure(ctx, tau.error());
-      return;
+      throw DeviceFailure(tau.error());
     }
     print_tau(ctx, *tau, flags->json);
     ctx.exit_code = kExitOk;
@@ -203,8 +197,7 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     auto r = connect_robot(ctx, *flags);
     if (!r) return;
     if (auto s = r->tare(flags->samples); !s) {
-      ctx.exit_code = device_failure(ctx, s.error());
-      return;
+      throw DeviceFailure(s.error());
     }
     const auto& c = r->load_cells().calibration();
     if (flags->json) {

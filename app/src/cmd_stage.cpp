@@ -123,8 +123,7 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
   topts.device = "stage";
   auto transport = sim.opener().open(uri, topts);
   if (!transport) {
-    ctx.exit_code = device_failure(ctx, transport.error());
-    return;
+    throw DeviceFailure(transport.error());
   }
   devices::GrblStage stage(std::move(*transport), sim.opener().clock_for(uri),
                            stage_options(f, report_alarm ? "refuse" : policy));
@@ -136,17 +135,14 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
       ctx.exit_code = kExitOk;
       return;
     }
-    ctx.exit_code = device_failure(ctx, c.error());
-    return;
+    throw DeviceFailure(c.error());
   }
   if (auto s = action(grbl); !s) {
-    ctx.exit_code = device_failure(ctx, s.error(), hint);
-    return;
+    throw DeviceFailure(s.error(), hint ? hint : "");
   }
   auto st = grbl.status();
   if (!st) {
-    ctx.exit_code = device_failure(ctx, st.error());
-    return;
+    throw DeviceFailure(st.error());
   }
   print_stage_status(ctx, grbl, *st, f.json);
   ctx.exit_code = kExitOk;
@@ -215,14 +211,12 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
     topts.device = "stage";
     auto t = sim.opener().open(uri, topts);
     if (!t) {
-      ctx.exit_code = device_failure(ctx, t.error());
-      return;
+      throw DeviceFailure(t.error());
     }
     devices::GrblControllerOptions o = devices::GrblStageOptions::default_grbl();
     devices::GrblController grbl(std::move(*t), sim.opener().clock_for(uri), o);
     if (auto s = grbl.emergency_stop(); !s) {
-      ctx.exit_code = device_failure(ctx, s.error());
-      return;
+      throw DeviceFailure(s.error());
     }
     if (flags->json) {
       ctx.out << json{{"stopped", true}, {"position_lost", true}}.dump() << "\n";

@@ -9,16 +9,6 @@
 
 namespace palp::app {
 
-int device_failure(CommandContext& ctx, const devices::DeviceError& e, const char* hint) {
-  if (e.kind == devices::DeviceErrorKind::kLimit) {
-    ctx.err << "palpate: " << e.describe() << (hint ? fmt::format(" (refused before sending; check {})", hint) : "")
-            << "\n";
-    return kExitUsage;
-  }
-  ctx.err << "palpate: " << e.describe() << "\n";
-  return kExitDevice;
-}
-
 devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text) {
   try {
     return devices::parse_device_uri(text);

@@ -28,10 +28,6 @@ inline constexpr const char* kExitCodesFooter =
     "one command; its state is NOT kept between commands. For a simulator that persists, run 'palpate sim' and "
     "pass the tcp:// URIs it prints.\n";
 
-// Prints the failure and returns its exit code. `hint` names the flags that set the
-// refused request (for kLimit).
-int device_failure(CommandContext& ctx, const devices::DeviceError& e, const char* hint = nullptr);
-
 // A device URI flag; a malformed URI is a UsageError naming the flag.
 devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text);
 

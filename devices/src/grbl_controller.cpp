@@ -64,7 +64,7 @@ BootAlarmPolicy parse_boot_alarm_policy(std::string_view text) {
 GrblController::GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                                GrblControllerOptions options)
     : transport_(std::move(transport)), clock_(std::move(clock)), options_(std::move(options)) {
-  if (!transport_) throw std::invalid_argument("GrblController: null transport");
+  if (!transport_) throw std::logic_error("GrblController: null transport");
   if (!clock_) clock_ = make_steady_clock();
   options_.poll_period = std::max(options_.poll_period, kMinPollPeriod);
 }

@@ -12,7 +12,7 @@ namespace palp::devices {
 LoadCellBoard::LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                              LoadCellOptions options)
     : transport_(std::move(transport)), clock_(std::move(clock)), options_(std::move(options)) {
-  if (!transport_) throw std::invalid_argument("LoadCellBoard: null transport");
+  if (!transport_) throw std::logic_error("LoadCellBoard: null transport");
   if (!clock_) clock_ = make_steady_clock();
   if (options_.adc_min >= options_.adc_max) throw std::invalid_argument("LoadCellBoard: adc_min must be below adc_max");
 }

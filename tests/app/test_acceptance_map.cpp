@@ -1,4 +1,4 @@
-// Issue 5's acceptance, measured on the simulator: full raster scans of the three phantom
+// The map's acceptance, measured on the simulator: full raster scans of the three phantom
 // fixtures (as `palpate scan` runs them), mapped by make_scan_map and scored against the
 // simulator's ground truth in stage XY.
 //   paper phantom:   exactly three peaks, each within 0.5 mm of its ball's centre, diameters

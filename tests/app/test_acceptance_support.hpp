@@ -69,7 +69,7 @@ inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::f
     const auto centres = world.inclusion_stage_xy_mm();
     const auto& inclusions = world.phantom().config().inclusions;
     for (std::size_t i = 0; i < centres.size(); ++i) result.balls.push_back({centres[i], inclusions[i].diameter_mm});
-  }  // the simulator goes before the map is made, as in `palpate scan` it no longer matters
+  }  // the simulator goes before the map is made, as in `palpate scan`
   MapRequest request;
   request.scan_id = result.scan_id;
   request.image = image;
