@@ -4,7 +4,7 @@ namespace palp::storage::detail {
 
 namespace {
 
-// Version 1: scan sessions (issue 4). Times are UTC ISO 8601 text; measurements that do
+// Version 1: scan sessions. Times are UTC ISO 8601 text; measurements that do
 // not exist are NULL. Units are in the column names.
 constexpr std::string_view kV1 = R"sql(
 PRAGMA application_id = 1346456656;
@@ -66,7 +66,7 @@ CREATE TABLE events (
 CREATE INDEX events_by_scan ON events (scan_id, id);
 )sql";
 
-// Version 2: stiffness maps and their peaks (issue 5).
+// Version 2: stiffness maps and their peaks.
 constexpr std::string_view kV2 = R"sql(
 CREATE TABLE maps (
   id            INTEGER PRIMARY KEY,

@@ -96,7 +96,7 @@ TEST(SimIntegration, BootAlarmPolicies) {
     ASSERT_TRUE(s->move_by(core::Vector3(core::mm_to_m(2.0), 0, 0), 600.0).has_value());
   }
   {
-    // Reconnecting after homing: no longer locked, position kept.
+    // Reconnecting after homing: unlocked, position kept.
     auto s = stage_over_tcp(sim, BootAlarmPolicy::kRefuse);
     ASSERT_TRUE(s);
     auto p = s->position_m();

@@ -10,7 +10,7 @@ namespace palp::core {
 double elastic_energy(const RobotParameters& params, const Configuration& psi);
 
 // grad E with respect to psi (N m per rad), Eq. (14) / corrected Eq. (35)
-// (see shared/reference/paper-notes.md: the printed (35) has a typo).
+// (the printed (35) carries one factor (theta_L - theta_0) too many: docs/model.md).
 Vector2 elastic_energy_gradient(const RobotParameters& params, const Configuration& psi);
 
 // Residual of the equilibrium (13): J_q^T tau + J_x^T W_e - grad E (N m).
