@@ -64,7 +64,9 @@ FORBIDDEN_LIBRARIES = {
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
-    "scan": ["CLI/"],
+    # The scan drives devices through their capability interfaces only: a new controller family
+    # is a new driver and emulator, never an edit of the scan.
+    "scan": ["CLI/", "palp/devices/grbl_"],
     "app": [],
 }
 

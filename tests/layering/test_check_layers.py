@@ -40,4 +40,7 @@ assert driver_config.returncode == 1, driver_config.stdout
 
 sideways = run({"mapping/field/src/f.cpp": '#include "palp/mapping/adaptive/gp_kernel.hpp"\n'})
 assert sideways.returncode == 1, sideways.stdout
-print("test_check_layers: 6 passed, 0 failed")
+grbl_in_scan = run({"mapping/scan/src/s.cpp": '#include "palp/devices/grbl_stage.hpp"\n'})
+assert grbl_in_scan.returncode == 1 and "scan must not use palp/devices/grbl_stage.hpp" in grbl_in_scan.stdout, \
+    grbl_in_scan.stdout
+print("test_check_layers: 7 passed, 0 failed")
