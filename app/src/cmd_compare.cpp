@@ -3,6 +3,7 @@
 // into a scratch database (or --db FILE to keep them); each map's peaks are scored against the
 // simulator's ball centres (mapping/compare.hpp).
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -49,7 +50,7 @@ class ScratchDirectory {
 };
 
 std::string hms(double seconds) {
-  const auto s = static_cast<long>(seconds + 0.5);
+  const long s = std::lround(seconds);
   return fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60);
 }
 

@@ -2,6 +2,7 @@
 // in-process simulator), records a scan in the database, probes every grid point, and
 // makes the stiffness map at the end.
 
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -64,7 +65,7 @@ class StopSignalScope {
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0.0) || seconds > 1e7) return "--:--";
-  const auto s = static_cast<long>(seconds + 0.5);
+  const long s = std::lround(seconds);
   if (s >= 3600) return fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60);
   return fmt::format("{}:{:02}", s / 60, s % 60);
 }

@@ -14,12 +14,12 @@ Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std:
 
 Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
                                             core::RobotParameters params, LoadCellOptions load_cell_options,
-                                            std::shared_ptr<Clock> clock, const TransportOpener& opener) {
+                                            const std::shared_ptr<Clock>& clock, const TransportOpener& opener) {
   auto act = open_grbl_actuation_unit(actuators_uri, {}, clock, opener);
   if (!act) return act.error();
   auto cells = open_load_cell_board(loadcells_uri, std::move(load_cell_options), clock, opener);
   if (!cells) return cells.error();
-  return std::make_unique<Robot>(std::move(*act), std::move(*cells), std::move(params));
+  return std::make_unique<Robot>(std::move(*act), std::move(*cells), params);
 }
 
 }  // namespace palp::devices

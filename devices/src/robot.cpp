@@ -9,7 +9,7 @@ namespace palp::devices {
 
 Robot::Robot(std::unique_ptr<ActuationUnit> actuators, std::unique_ptr<LoadCells> load_cells,
              core::RobotParameters params)
-    : actuators_(std::move(actuators)), load_cells_(std::move(load_cells)), params_(std::move(params)) {
+    : actuators_(std::move(actuators)), load_cells_(std::move(load_cells)), params_(params) {
   if (!actuators_ || !load_cells_) throw std::logic_error("Robot: actuators and load cells are required");
   params_.validate();
 }

@@ -351,7 +351,7 @@ void Connection::shutdown() {
 
 }  // namespace
 
-SimTcpServers::SimTcpServers(std::vector<Endpoint> endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options)
+SimTcpServers::SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options)
     : impl_(std::make_unique<Impl>(std::move(clock), std::move(options))) {
   const auto address = asio::ip::make_address(impl_->options.host);
   for (const auto& e : endpoints) {

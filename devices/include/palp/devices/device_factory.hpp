@@ -28,7 +28,7 @@ Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std:
 // malformed URI, invalid_argument for bad parameters (RobotParameters::validate).
 Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
                                             core::RobotParameters params, LoadCellOptions load_cell_options = {},
-                                            std::shared_ptr<Clock> clock = nullptr,
+                                            const std::shared_ptr<Clock>& clock = nullptr,
                                             const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

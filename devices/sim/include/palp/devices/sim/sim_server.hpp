@@ -23,7 +23,7 @@ namespace palp::devices::sim {
 struct SimServerOptions {
   std::string host = "127.0.0.1";  // loopback only
   // A connection whose host does not read has its output dropped beyond this.
-  std::size_t max_pending_output = 256 * 1024;
+  std::size_t max_pending_output = std::size_t{256} * 1024;
 };
 
 class SimTcpServers {
@@ -35,7 +35,7 @@ class SimTcpServers {
 
   // Binds and starts serving; throws std::runtime_error naming the device if a port
   // cannot be bound. The ports and the clock must outlive the servers.
-  SimTcpServers(std::vector<Endpoint> endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options = {});
+  SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options = {});
   ~SimTcpServers();
   SimTcpServers(const SimTcpServers&) = delete;
   SimTcpServers& operator=(const SimTcpServers&) = delete;

@@ -8,7 +8,8 @@ struct GridIndex {
   int ix = 0;
   int iy = 0;
   friend bool operator==(const GridIndex&, const GridIndex&) = default;
-  friend auto operator<=>(const GridIndex&, const GridIndex&) = default;
+  // clang-tidy 14 reads the defaulted comparison as a comparison with a literal 0.
+  friend auto operator<=>(const GridIndex&, const GridIndex&) = default;  // NOLINT(modernize-use-nullptr)
 };
 
 }  // namespace palp::mapping
