@@ -20,7 +20,8 @@ bool LinePattern::matches(std::string_view line) const {
 
 bool GrblFaults::any() const {
   return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 || !silent_match.empty() ||
-         !error_match.empty() || alarm_on_move != 0;
+         !error_match.empty() || alarm_on_move != 0 || !hold_match.empty() || feed_override != 100 ||
+         rapid_override != 100;
 }
 
 bool LoadCellFaults::any() const {
@@ -117,6 +118,20 @@ GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& pr
       f.alarm_code = static_cast<int>(get_int(node, key, 1, 255));
     } else if (name == "alarm_fraction") {
       f.alarm_fraction = get_double(node, key, 0.0, 1.0);
+    } else if (name == "hold_match") {
+      f.hold_match = get_pattern(node, key);
+    } else if (name == "hold_count") {
+      f.hold_count = static_cast<std::size_t>(get_int(node, key, 1, kMaxCount));
+    } else if (name == "hold_delay_ms") {
+      f.hold_delay = std::chrono::milliseconds(get_int(node, key, 0, 3'600'000));
+    } else if (name == "hold_release_ms") {
+      f.hold_release = std::chrono::milliseconds(get_int(node, key, 0, 3'600'000));
+    } else if (name == "feed_override") {
+      f.feed_override = static_cast<int>(get_int(node, key, 10, 200));
+    } else if (name == "rapid_override") {
+      f.rapid_override = static_cast<int>(get_int(node, key, 25, 100));
+      if (f.rapid_override != 25 && f.rapid_override != 50 && f.rapid_override != 100)
+        throw ConfigError(key, "must be 25, 50 or 100");
     } else {
       throw ConfigError(key, "unknown key");
     }

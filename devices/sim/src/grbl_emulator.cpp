@@ -93,6 +93,7 @@ void GrblEmulator::disconnect() {
 
 void GrblEmulator::receive(std::string_view bytes) {
   poll_alarm();
+  operator_events();
   for (const char ch : bytes) {
     const auto b = static_cast<std::uint8_t>(ch);
     if (b == '?' || b == '!' || b == '~' || b == 0x18 || b >= 0x80) {
@@ -113,6 +114,7 @@ void GrblEmulator::run() {
   auto& clock = *world_.clock();
   for (int guard = 0; guard < 1'000'000; ++guard) {
     poll_alarm();
+    operator_events();
     try_unblock();
     process_lines();
     if (blocked_ == Block::kNone || disconnect_request_) break;
@@ -140,6 +142,14 @@ bool GrblEmulator::take_disconnect_request() {
 void GrblEmulator::set_faults(GrblFaults faults) {
   faults_ = std::move(faults);
   fault_state_ = GrblFaultState{};
+  hold_matches_ = 0;
+  hold_at_.reset();
+  release_at_.reset();
+  const auto [feed, rapid] = world_.overrides(unit_);
+  if (faults_.feed_override != feed || faults_.rapid_override != rapid) {
+    world_.set_overrides(unit_, faults_.feed_override, faults_.rapid_override);
+    ov_counter_ = 0;
+  }
   if (faults_.alarm_on_move != 0) {
     AlarmFault f;
     f.code = faults_.alarm_code;
@@ -162,7 +172,30 @@ std::optional<Duration> GrblEmulator::next_event() const {
   const StageStatus st = world_.status(unit_);
   if (st.planned_blocks > 0 || st.state == StageState::kHome) consider(world_.motion_end_time(unit_));
   if (blocked_ == Block::kPlannerFull) consider(now + kPlannerPoll);
+  if (hold_at_) consider(std::max(now, *hold_at_));
+  if (release_at_) consider(std::max(now, *release_at_));
   return best;
+}
+
+bool GrblEmulator::held() const { return world_.status(unit_).state == StageState::kHold; }
+
+void GrblEmulator::operator_events() {
+  if (critical_) return;
+  const Duration now = world_.now();
+  if (hold_at_ && now >= *hold_at_) {
+    hold_at_.reset();
+    realtime('!');
+    if (faults_.hold_release > Duration::zero()) release_at_ = now + faults_.hold_release;
+  }
+  if (release_at_ && now >= *release_at_) {
+    const StageStatus st = world_.status(unit_);
+    if (st.state == StageState::kHold && !st.hold_complete) {
+      release_at_ = now + kPlannerPoll;  // the button only works once stopped
+    } else {
+      release_at_.reset();
+      realtime('~');
+    }
+  }
 }
 
 // ---- real-time bytes -----------------------------------------------------------------------
@@ -189,13 +222,43 @@ void GrblEmulator::realtime(std::uint8_t byte) {
       }
       break;
     case '~':
-      world_.resume(unit_);
+      // Cycle start only when the hold is complete (protocol_exec_rt_system).
+      if (st.state == StageState::kHold && st.hold_complete) world_.resume(unit_);
       break;
     case grbl_rt::kJogCancel:
       if (st.state == StageState::kJog) world_.jog_cancel(unit_);
       break;
-    default: break;  // safety door (no door fitted), overrides (fixed 100 %), unknown: ignored
+    default:
+      override_byte(byte);  // safety door (no door fitted) and unknown bytes: ignored
+      break;
   }
+}
+
+void GrblEmulator::override_byte(std::uint8_t byte) {
+  auto [feed, rapid] = world_.overrides(unit_);
+  int spindle = spindle_override_;
+  switch (byte) {
+    case 0x90: feed = 100; break;
+    case 0x91: feed += 10; break;
+    case 0x92: feed -= 10; break;
+    case 0x93: feed += 1; break;
+    case 0x94: feed -= 1; break;
+    case 0x95: rapid = 100; break;
+    case 0x96: rapid = 50; break;
+    case 0x97: rapid = 25; break;
+    case 0x99: spindle = 100; break;
+    case 0x9A: spindle += 10; break;
+    case 0x9B: spindle -= 10; break;
+    case 0x9C: spindle += 1; break;
+    case 0x9D: spindle -= 1; break;
+    default: return;
+  }
+  feed = std::clamp(feed, 10, 200);
+  spindle = std::clamp(spindle, 10, 200);
+  const auto before = world_.overrides(unit_);
+  if (before.first != feed || before.second != rapid) world_.set_overrides(unit_, feed, rapid);
+  if (before.first != feed || before.second != rapid || spindle != spindle_override_) ov_counter_ = 0;
+  spindle_override_ = spindle;
 }
 
 void GrblEmulator::soft_reset() {
@@ -215,6 +278,11 @@ void GrblEmulator::soft_reset() {
   critical_ = false;
   wco_counter_ = 0;
   ov_counter_ = 0;
+  hold_at_.reset();
+  release_at_.reset();
+  // A reset restores the overrides to 100 %; an operator keeping the knob turned sets it again.
+  world_.set_overrides(unit_, faults_.feed_override, faults_.rapid_override);
+  spindle_override_ = 100;
   reset_parser();
   banner();
 }
@@ -255,7 +323,7 @@ void GrblEmulator::enter_alarm(int code) {
 // ---- lines -----------------------------------------------------------------------------------
 
 void GrblEmulator::process_lines() {
-  while (!critical_ && blocked_ == Block::kNone && !disconnect_request_) {
+  while (!critical_ && blocked_ == Block::kNone && !disconnect_request_ && !held()) {
     const auto end = rx_.find_first_of("\r\n");
     if (end == std::string::npos) return;
     std::string raw = rx_.substr(0, end);
@@ -290,6 +358,10 @@ void GrblEmulator::execute_line(const std::string& raw) {
     }
   }
 
+  if (!faults_.hold_match.empty() && hold_matches_ < faults_.hold_count && faults_.hold_match.matches(raw) &&
+      ++hold_matches_ == faults_.hold_count) {
+    hold_at_ = world_.now() + faults_.hold_delay;
+  }
   switch (fault_state_.on_line(faults_, raw)) {
     case GrblFaultState::Action::kSilent: return;
     case GrblFaultState::Action::kError: answer(faults_.error_code); return;
@@ -332,6 +404,8 @@ void GrblEmulator::emit(std::string_view text) { out_.append(text); }
 void GrblEmulator::try_unblock() {
   if (blocked_ == Block::kNone) return;
   const StageStatus st = world_.status(unit_);
+  // Held: the main loop is suspended; only homing (which ignores a hold) goes on.
+  if (st.state == StageState::kHold && blocked_ != Block::kHoming) return;
   switch (blocked_) {
     case Block::kDwell: {
       if (st.planned_blocks != 0) return;
@@ -510,7 +584,8 @@ void GrblEmulator::report_status() {
     --ov_counter_;
   } else {
     ov_counter_ = busy ? 19 : 9;
-    s += "|Ov:100,100,100";
+    const auto [feed, rapid] = world_.overrides(unit_);
+    s += "|Ov:" + std::to_string(feed) + ',' + std::to_string(rapid) + ',' + std::to_string(spindle_override_);
   }
   s += ">\r\n";
   emit(s);

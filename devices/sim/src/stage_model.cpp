@@ -130,6 +130,24 @@ void StageModel::limits_for(const Eigen::Vector3d& u, double& vmax, double& amax
     vmax = std::min(vmax, core::per_min_to_per_s(config_.max_rate_mm_per_min[i]) / c);
     amax = std::min(amax, config_.acceleration_mm_per_s2[i] / c);
   }
+  // s(t) -> s(t / k): speeds scale by 1/k, accelerations by 1/k^2.
+  const double k = config_.motion_time_scale;
+  vmax /= k;
+  amax /= k * k;
+}
+
+double StageModel::feed_speed(double feed_mm_per_min) const {
+  return core::per_min_to_per_s(feed_mm_per_min) / config_.motion_time_scale;
+}
+
+double StageModel::effective_speed(const Block& b) const {
+  if (b.type != Block::Type::kMove || b.decelerating) return b.speed_mm_per_s;
+  switch (b.kind) {
+    case MoveKind::kRapid: return b.nominal_mm_per_s * rapid_override_ / 100.0;
+    case MoveKind::kFeed: return std::min(b.nominal_mm_per_s * feed_override_ / 100.0, b.rapid_cap_mm_per_s);
+    case MoveKind::kJog: return b.nominal_mm_per_s;
+  }
+  return b.speed_mm_per_s;
 }
 
 Duration StageModel::block_duration(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double feed,
@@ -138,7 +156,7 @@ Duration StageModel::block_duration(const Eigen::Vector3d& from, const Eigen::Ve
   if (L < kMinLength_mm) return Duration::zero();
   double vmax, amax;
   limits_for((to - from) / L, vmax, amax);
-  const double v = kind == MoveKind::kRapid ? vmax : std::min(vmax, core::per_min_to_per_s(feed));
+  const double v = kind == MoveKind::kRapid ? vmax : std::min(vmax, feed_speed(feed));
   return from_seconds(Profile(0.0, v, amax, L).duration());
 }
 
@@ -215,7 +233,7 @@ StageStatus StageModel::status(Duration t) const {
   const Block* active = active_block(t);
   if (held_) {
     s.state = StageState::kHold;
-    s.hold_complete = active == nullptr;
+    s.hold_complete = active == nullptr || active->type != Block::Type::kMove;
     return s;
   }
   if (!active) {
@@ -304,6 +322,7 @@ void StageModel::schedule_from(Duration t) {
       continue;
     }
     if (held_) break;
+    b.speed_mm_per_s = effective_speed(b);
     b.scheduled = true;
     b.t0 = next;
     next = end_of(b);
@@ -341,8 +360,10 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
   b.target_mm = target;
   const double L = path_length(b);
   if (L < kMinLength_mm) return MoveResult::kQueued;  // GRBL drops zero-length blocks
-  limits_for((target - b.start_mm) / L, b.speed_mm_per_s, b.accel_mm_per_s2);
-  if (kind != MoveKind::kRapid) b.speed_mm_per_s = std::min(b.speed_mm_per_s, core::per_min_to_per_s(feed));
+  limits_for((target - b.start_mm) / L, b.rapid_cap_mm_per_s, b.accel_mm_per_s2);
+  b.nominal_mm_per_s = b.rapid_cap_mm_per_s;
+  if (kind != MoveKind::kRapid) b.nominal_mm_per_s = std::min(b.rapid_cap_mm_per_s, feed_speed(feed));
+  b.speed_mm_per_s = b.nominal_mm_per_s;
   if (!inside) {
     // No soft limits: the machine runs into the hard limit where the path leaves travel.
     double s_exit = L;
@@ -382,7 +403,11 @@ void StageModel::queue_dwell(Duration t, Duration dwell) {
 
 void StageModel::feed_hold(Duration t) {
   retire(t);
-  if (held_ || alarm_code_ != 0 || blocks_.empty()) return;
+  if (held_ || alarm_code_ != 0) return;
+  if (blocks_.empty()) {
+    held_ = true;  // GRBL: a hold while idle is complete at once
+    return;
+  }
   Block& front = blocks_.front();
   if (front.type == Block::Type::kHome) return;  // homing ignores feed hold
   held_ = true;
@@ -405,12 +430,14 @@ void StageModel::feed_hold(Duration t) {
   decel.target_mm = front.start_mm + u * s_stop;
   decel.v0_mm_per_s = v_h;
   decel.speed_mm_per_s = v_h;
+  decel.decelerating = true;
   decel.t0 = t;
   decel.scheduled = true;
   decel.fault_s_mm.reset();
   Block rest = front;
   rest.start_mm = decel.target_mm;
   rest.v0_mm_per_s = 0;
+  rest.decelerating = false;
   rest.scheduled = false;
   rest.fault_s_mm.reset();
   if (front.fault_s_mm) {
@@ -425,8 +452,40 @@ void StageModel::feed_hold(Duration t) {
 
 void StageModel::resume(Duration t) {
   retire(t);
-  if (!held_) return;
+  const Block* active = active_block(t);
+  if (!held_ || (active && active->type == Block::Type::kMove)) return;  // still decelerating: GRBL ignores it
   held_ = false;
+  schedule_from(t);
+}
+
+void StageModel::set_overrides(Duration t, int feed_percent, int rapid_percent) {
+  retire(t);
+  feed_percent = std::clamp(feed_percent, 10, 200);
+  rapid_percent = rapid_percent >= 100 ? 100 : (rapid_percent >= 50 ? 50 : 25);
+  if (feed_percent == feed_override_ && rapid_percent == rapid_override_) return;
+  feed_override_ = feed_percent;
+  rapid_override_ = rapid_percent;
+  if (alarm_code_ != 0 || blocks_.empty() || held_) return;  // a held queue is replanned at resume
+  for (std::size_t i = 1; i < blocks_.size(); ++i) blocks_[i].scheduled = false;
+  Block& front = blocks_.front();
+  const double speed = effective_speed(front);
+  if (front.type == Block::Type::kMove && front.scheduled && !front.decelerating && t >= front.t0 && t < end_of(front) &&
+      speed != front.speed_mm_per_s) {
+    const double L = path_length(front);
+    const Profile prof = profile_of(front);
+    const double tau = seconds(t - front.t0);
+    const double s_done = prof.s(tau);
+    if (L - s_done > kMinLength_mm) {
+      const Eigen::Vector3d u = (front.target_mm - front.start_mm) / L;
+      Block rest = front;
+      rest.start_mm = front.start_mm + u * s_done;
+      rest.speed_mm_per_s = speed;
+      rest.v0_mm_per_s = std::min(prof.v(tau), speed);
+      rest.t0 = t;
+      if (front.fault_s_mm) rest.fault_s_mm = std::max(0.0, *front.fault_s_mm - s_done);
+      front = rest;
+    }
+  }
   schedule_from(t);
 }
 
@@ -462,7 +521,7 @@ MoveResult StageModel::home(Duration t) {
     return MoveResult::kQueued;
   }
   limits_for((b.target_mm - b.start_mm) / L, b.speed_mm_per_s, b.accel_mm_per_s2);
-  b.speed_mm_per_s = std::min(b.speed_mm_per_s, core::per_min_to_per_s(config_.homing_feed_mm_per_min));
+  b.speed_mm_per_s = std::min(b.speed_mm_per_s, feed_speed(config_.homing_feed_mm_per_min));
   blocks_.push_back(b);
   schedule_from(t);
   return MoveResult::kQueued;

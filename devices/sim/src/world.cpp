@@ -42,6 +42,14 @@ void World::resume(Unit u) {
   std::lock_guard lock(mutex_);
   unit(u).resume(note_command());
 }
+void World::set_overrides(Unit u, int feed_percent, int rapid_percent) {
+  std::lock_guard lock(mutex_);
+  unit(u).set_overrides(note_command(), feed_percent, rapid_percent);
+}
+std::pair<int, int> World::overrides(Unit u) const {
+  std::lock_guard lock(mutex_);
+  return {unit(u).feed_override(), unit(u).rapid_override()};
+}
 void World::jog_cancel(Unit u) {
   std::lock_guard lock(mutex_);
   unit(u).jog_cancel(note_command());

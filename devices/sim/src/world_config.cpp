@@ -59,6 +59,7 @@ void AxesConfig::validate(const std::string& p) const {
             fmt::format("axis {} value {} outside travel [{}, {}]", i, home_mm[i], min_mm[i], max_mm[i]));
   }
   positive(homing_feed_mm_per_min, p + ".homing_feed_mm_per_min");
+  in_range(motion_time_scale, 1.0, 100.0, p + ".motion_time_scale");
 }
 
 void PhantomConfig::validate(const std::string& p) const {

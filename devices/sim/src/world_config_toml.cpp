@@ -51,6 +51,7 @@ void read_axes(const toml::table& t, const std::string& p, AxesConfig& c) {
   c.homing_feed_mm_per_min = r.number("homing_feed_mm_per_min").value_or(c.homing_feed_mm_per_min);
   c.homing_enabled = r.boolean("homing_enabled").value_or(c.homing_enabled);
   c.soft_limits = r.boolean("soft_limits").value_or(c.soft_limits);
+  c.motion_time_scale = r.number("motion_time_scale").value_or(c.motion_time_scale);
   r.finish();
 }
 

@@ -215,6 +215,124 @@ TEST(SimGrblEmulator, HoldThenResume) {
   EXPECT_NE(rig.status().find("MPos:60.000"), std::string::npos);
 }
 
+TEST(SimGrblEmulator, CycleStartIsIgnoredWhileDeceleratingAndNoLineRunsWhileHeld) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G1 X10 F600\n");
+  rig.let_time_pass(300ms);
+  rig.send("!");
+  EXPECT_EQ(rig.status().substr(0, 8), "<Hold:1|");
+  rig.send("~");  // GRBL resumes only a complete hold
+  EXPECT_EQ(rig.status().substr(0, 8), "<Hold:1|");
+  rig.let_time_pass(1s);
+  const std::string held = rig.status();
+  ASSERT_EQ(held.substr(0, 8), "<Hold:0|");
+  // The dwell waits behind the hold: no ok, no motion, however long the hold lasts.
+  EXPECT_EQ(rig.send("G4 P0\n"), "");
+  rig.let_time_pass(5s);
+  EXPECT_EQ(rig.send("G21\n"), "");
+  EXPECT_EQ(rig.status().substr(0, 30), held.substr(0, 30));
+  // Cycle start: the rest of the move runs, then both lines answer.
+  EXPECT_EQ(rig.send("~"), "ok\r\nok\r\n");
+  EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, HoldWhileIdleIsCompleteAtOnceAndKeepsTheNextMove) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("!");
+  EXPECT_EQ(rig.status().substr(0, 8), "<Hold:0|");
+  EXPECT_EQ(rig.send("G91 G0 X1\n"), "");
+  rig.let_time_pass(2s);
+  EXPECT_NE(rig.status().find("<Hold:0|MPos:50.000,25.000,0.000"), std::string::npos);
+  EXPECT_EQ(rig.send("~"), "ok\r\n");
+  EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
+  EXPECT_NE(rig.status().find("<Idle|MPos:51.000,25.000,0.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, TheOperatorsHoldDelaysTheDwellsOk) {
+  Rig rig;
+  rig.emu.take_output();
+  GrblFaults f;
+  f.hold_match = LinePattern("X10");
+  f.hold_delay = 300ms;
+  f.hold_release = 4s;
+  rig.emu.set_faults(f);
+  const Duration t0 = rig.world.now();
+  EXPECT_EQ(rig.send("G91 G1 X10 F600\nG4 P0\n"), "ok\r\nok\r\n");
+  const Duration took = rig.world.now() - t0;
+  EXPECT_GT(took, 1s + 4s);  // the move plus the hold
+  EXPECT_LT(took, 1s + 4s + 300ms);
+  EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
+}
+
+namespace {
+
+// Simulated time from a line to the ok of the dwell after it.
+Duration timed(Rig& rig, const std::string& line) {
+  const Duration t0 = rig.world.now();
+  EXPECT_EQ(rig.send(line + "\nG4 P0\n"), "ok\r\nok\r\n");
+  return rig.world.now() - t0;
+}
+double secs_of(Duration d) { return std::chrono::duration<double>(d).count(); }
+
+}  // namespace
+
+TEST(SimGrblEmulator, FeedOverridesChangeTheDurationNotTheEnd) {
+  Rig rig;
+  rig.emu.take_output();
+  const double full = secs_of(timed(rig, "G91 G1 X20 F600"));  // 2 s + 50 ms of ramps
+  EXPECT_NEAR(full, 2.05, 0.01);
+  for (int i = 0; i < 5; ++i) rig.send("\x92");  // -10 % five times
+  // Ov comes in the next report after a change (or the one after, when that one has WCO).
+  const std::string st = rig.status() + rig.status();
+  EXPECT_NE(st.find("|Ov:50,100,100"), std::string::npos) << st;
+  EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X20 F600")), 4.0 + 0.025, 0.01);
+  EXPECT_NE(rig.status().find("MPos:90.000,25.000,0.000"), std::string::npos);
+  rig.send("\x90\x93\x93\x94");  // 100 %, +1, +1, -1
+  EXPECT_NE((rig.status() + rig.status()).find("|Ov:101,100,100"), std::string::npos);
+  for (int i = 0; i < 20; ++i) rig.send("\x92");
+  EXPECT_NE((rig.status() + rig.status()).find("|Ov:10,100,100"), std::string::npos);  // clamped
+  for (int i = 0; i < 30; ++i) rig.send("\x91");
+  EXPECT_NE((rig.status() + rig.status()).find("|Ov:200,100,100"), std::string::npos);
+  EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X-20 F600")), 1.0 + 0.1, 0.01);  // 20 mm/s
+  // Changed half way through a move: the move still ends on its target.
+  rig.send("\x90");
+  rig.send("G91 G1 X-20 F600\n");
+  rig.let_time_pass(1s);
+  for (int i = 0; i < 5; ++i) rig.send("\x92");
+  const double mixed = secs_of(timed(rig, "G21")) + 1.0;
+  EXPECT_GT(mixed, full + 0.9);
+  EXPECT_LT(mixed, full + 1.1);
+  EXPECT_NE(rig.status().find("MPos:50.000,25.000,0.000"), std::string::npos);
+  // Rapids: 25 % of the max rate; feed moves ignore the rapid override.
+  rig.send("\x90\x97");
+  EXPECT_NE((rig.status() + rig.status()).find("|Ov:100,25,100"), std::string::npos);
+  EXPECT_NEAR(secs_of(timed(rig, "G91 G0 X20")), 20.0 / 12.5 + 12.5 / 200.0, 0.01);
+  EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X-20 F600")), 2.05, 0.01);
+  // A reset restores 100 %.
+  rig.send("\x18");
+  EXPECT_NE((rig.status() + rig.status()).find("|Ov:100,100,100"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, MotionTimeScaleSlowsMotionButNotDwells) {
+  WorldConfig slow = instant_config();
+  slow.stage.motion_time_scale = 3.0;
+  Rig fast_rig;
+  Rig slow_rig(slow);
+  fast_rig.emu.take_output();
+  slow_rig.emu.take_output();
+  for (const char* line : {"G91 G1 X1 F600", "G91 G1 X-7 Y3 F1500", "G91 G0 Z5"}) {
+    EXPECT_NEAR(secs_of(timed(slow_rig, line)), 3.0 * secs_of(timed(fast_rig, line)), 1e-3) << line;
+  }
+  EXPECT_EQ(slow_rig.status().substr(0, 29), fast_rig.status().substr(0, 29));  // same end point
+  EXPECT_NEAR(secs_of(timed(slow_rig, "G4 P0.5")), 0.5, 1e-3);
+  // The status reports the speed the machine really makes.
+  slow_rig.send("G91 G1 X10 F600\n");
+  slow_rig.let_time_pass(1s);
+  EXPECT_NE(slow_rig.status().find("|FS:200,0"), std::string::npos);
+}
+
 TEST(SimGrblEmulator, JogRunsCancelsAndRespectsTravel) {
   Rig rig;
   rig.emu.take_output();

@@ -22,6 +22,12 @@
 //   | alarm_on_move       | int >=0 | the Nth move block started from now (1-based) raises ALARM (0 off) |
 //   | alarm_code          | int >0  | ALARM:N (default 1, hard limit: position lost) |
 //   | alarm_fraction      | float   | fraction of that move covered when it fires, [0, 1] (default 0.5) |
+//   | hold_match          | string  | regex: the operator presses feed hold after a matching line ... |
+//   | hold_count          | int >=0 | ... at its Nth match (default 1; one-shot) |
+//   | hold_delay_ms       | int >=0 | ... this long (simulated) after the line arrived (default 0) |
+//   | hold_release_ms     | int >=0 | and cycle start this long (simulated) after the hold (0: never, the host must send '~') |
+//   | feed_override       | int     | the operator keeps the feed override at N % (set again after every reset), [10, 200] (default 100) |
+//   | rapid_override      | int     | the same for the rapid override: 25, 50 or 100 (default 100) |
 //
 //   [simulator.faults.loadcells]
 //   | key                 | type    | meaning |
@@ -77,6 +83,12 @@ struct GrblFaults {
   std::size_t alarm_on_move = 0;
   int alarm_code = 1;
   double alarm_fraction = 0.5;
+  LinePattern hold_match;
+  std::size_t hold_count = 1;
+  std::chrono::milliseconds hold_delay{0};
+  std::chrono::milliseconds hold_release{0};
+  int feed_override = 100;
+  int rapid_override = 100;
 
   bool any() const;
 };

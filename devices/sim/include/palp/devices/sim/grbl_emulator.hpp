@@ -18,8 +18,15 @@
 //   Alarm when homing is enabled, with "[MSG:'$H'|'$X' to unlock]"; ALARM:3 when reset
 //   while moving; ALARM:1/2 (hard/soft limit) halt everything except '?' and 0x18 until
 //   a reset ("[MSG:Reset to continue]").
-// - status "<State|MPos:x,y,z|Bf:b,r|FS:f,s|Pn:..|WCO:x,y,z|Ov:100,100,100>" with WCO and
-//   Ov every 10th (idle) / 30th and 20th (busy) report, Bf when $10 has bit 1 set.
+// - status "<State|MPos:x,y,z|Bf:b,r|FS:f,s|Pn:..|WCO:x,y,z|Ov:f,r,s>" with WCO and
+//   Ov every 10th (idle) / 30th and 20th (busy) report (Ov in the next one after an
+//   override changed), Bf when $10 has bit 1 set.
+// - feed hold '!': Hold:1 while decelerating, Hold:0 once stopped (at once when idle); while
+//   held no line is parsed (protocol_exec_rt_suspend), so a G4 or a full planner answers
+//   only after the resume. Cycle start '~' acts only at Hold:0 (ignored during Hold:1).
+// - overrides: 0x90 feed 100 %, 0x91/0x92 +-10 %, 0x93/0x94 +-1 % (10..200 %); 0x95/0x96/0x97
+//   rapid 100/50/25 %; 0x99..0x9D the same for the spindle (reported only, no spindle).
+// - an operator pressing feed hold and cycle start (GrblFaults::hold_match and friends).
 //
 // Motion goes through the World (thread-safe) for one Unit; time is the World's clock.
 // With an instant clock, a line that waits for motion (G4, $H, full planner) advances the
@@ -110,6 +117,7 @@ class GrblEmulator {
   static constexpr int kNoAnswer = -2;  // an alarm took the line's place
 
   void realtime(std::uint8_t byte);
+  void override_byte(std::uint8_t byte);
   void soft_reset();
   void run();  // advance + process until nothing more can happen now
   void process_lines();
@@ -128,6 +136,8 @@ class GrblEmulator {
   void poll_alarm();
   void enter_alarm(int code);
   void try_unblock();
+  void operator_events();  // the operator's scheduled hold / cycle start
+  bool held() const;
   void reset_parser();
   bool locked(const StageStatus& st) const { return boot_locked_ || st.state == StageState::kAlarm; }
   bool homing_enabled() const;
@@ -152,6 +162,10 @@ class GrblEmulator {
   std::size_t lines_received_ = 0;
   int wco_counter_ = 0;
   int ov_counter_ = 0;
+  int spindle_override_ = 100;
+  std::size_t hold_matches_ = 0;
+  std::optional<Duration> hold_at_;     // the operator presses feed hold then
+  std::optional<Duration> release_at_;  // ... and cycle start then
 };
 
 }  // namespace palp::devices::sim

@@ -9,7 +9,15 @@
 //   rates scaled to the direction), its acceleration min over axes of a_i / |u_i|;
 // - blocks run back to back; a dwell is a block that does not move;
 // - feed hold decelerates along the path at the block's acceleration and keeps the rest
-//   queued; resume replans the remainder from rest;
+//   queued; resume replans the remainder from rest. A hold while idle holds at once
+//   (Hold:0): nothing queued starts until resume. Resume is refused while decelerating;
+// - feed and rapid overrides (percent) scale the cruise speed of feed and rapid blocks
+//   (jogs and homing ignore them, as GRBL's planner does); a feed block never exceeds the
+//   axes' max rates. A change replans the running block from where it is at the new speed
+//   (the speed steps to the new one when lower), then the blocks after it: the path and the
+//   end points stay, only the timing changes;
+// - AxesConfig::motion_time_scale k slows all motion down k times (speeds / k,
+//   accelerations / k^2), as a controller slower than its settings;
 // - homing moves all axes to home_mm at the homing feed, then the machine is homed;
 // - a target outside travel with soft limits on: the queue is flushed, motion stops where it
 //   is, ALARM:2 (position kept). A jog outside travel is refused (error:15), no alarm;
@@ -77,7 +85,11 @@ class StageModel {
   MoveResult queue_move(Duration t, const Eigen::Vector3d& target_mm, double feed_mm_per_min, MoveKind kind);
   void queue_dwell(Duration t, Duration dwell);
   void feed_hold(Duration t);
-  void resume(Duration t);          // cycle start after a hold; no-op otherwise
+  void resume(Duration t);          // cycle start once the hold is complete; no-op otherwise
+  // Feed override in [10, 200] %, rapid override in {25, 50, 100} % (clamped).
+  void set_overrides(Duration t, int feed_percent, int rapid_percent);
+  int feed_override() const { return feed_override_; }
+  int rapid_override() const { return rapid_override_; }
   void jog_cancel(Duration t);      // decelerate and flush all jog blocks
   MoveResult home(Duration t);      // clears an alarm, starts homing (kLocked never)
   void unlock(Duration t);          // $X: clears the alarm, position stays (maybe lost)
@@ -112,7 +124,10 @@ class StageModel {
     MoveKind kind = MoveKind::kFeed;
     Eigen::Vector3d start_mm = Eigen::Vector3d::Zero();
     Eigen::Vector3d target_mm = Eigen::Vector3d::Zero();
-    double speed_mm_per_s = 0.0;  // cruise speed limit
+    double speed_mm_per_s = 0.0;  // cruise speed limit (overrides applied)
+    double nominal_mm_per_s = 0.0;  // cruise speed before overrides
+    double rapid_cap_mm_per_s = 0.0;  // max-rate limit along the direction
+    bool decelerating = false;    // a hold's stopping ramp: overrides leave it alone
     double accel_mm_per_s2 = 0.0;
     Duration dwell{0};
     bool scheduled = false;       // t0 valid (not waiting behind a hold)
@@ -138,6 +153,8 @@ class StageModel {
   Eigen::Vector3d queue_end_mm() const;
   bool inside_travel(const Eigen::Vector3d& p_mm) const;
   void limits_for(const Eigen::Vector3d& unit_dir, double& max_speed_mm_per_s, double& accel_mm_per_s2) const;
+  double feed_speed(double feed_mm_per_min) const;  // mm/s, the time scale applied
+  double effective_speed(const Block& b) const;      // cruise speed with the overrides
 
   AxesConfig config_;
   std::string name_;
@@ -145,6 +162,8 @@ class StageModel {
   std::deque<Block> blocks_;
   Duration last_command_{0};
   bool held_ = false;
+  int feed_override_ = 100;
+  int rapid_override_ = 100;
   int alarm_code_ = 0;     // latched alarm
   Duration alarm_time_{0};
   unsigned alarm_serial_ = 0;

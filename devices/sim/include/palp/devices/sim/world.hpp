@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -76,6 +77,9 @@ class World {
   void queue_dwell(Unit unit, Duration dwell);
   void feed_hold(Unit unit);
   void resume(Unit unit);
+  // Feed / rapid override in percent (StageModel::set_overrides), and their values.
+  void set_overrides(Unit unit, int feed_percent, int rapid_percent);
+  std::pair<int, int> overrides(Unit unit) const;
   void jog_cancel(Unit unit);
   MoveResult home(Unit unit);
   void unlock(Unit unit);

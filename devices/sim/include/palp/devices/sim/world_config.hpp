@@ -21,6 +21,7 @@
 // | stage.homing_feed_mm_per_min          | 1000               | mm/min   | homing speed, > 0 |
 // | stage.homing_enabled                  | false              | -        | $22: boot locked in alarm until $H/$X (the emulator uses it) |
 // | stage.soft_limits                     | true               | -        | $20: a target outside travel raises ALARM:2 |
+// | stage.motion_time_scale               | 1                  | -        | motion takes this many times longer than rates/accelerations say, [1, 100] |
 // | actuators.*                           | see below          |          | same keys, the robot's actuation GRBL (X,Y,Z = q1,q2,q3) |
 // |   actuators.min_mm / max_mm           | [-6]*3 / [6]*3     | mm       | |
 // |   actuators.max_rate_mm_per_min       | [600]*3            | mm/min   | |
@@ -97,6 +98,9 @@ struct AxesConfig {
   double homing_feed_mm_per_min = 1000.0;
   bool homing_enabled = false;
   bool soft_limits = true;
+  // Motion takes this many times longer than the rates and accelerations above say (the
+  // host build of GRBL runs its steppers slower than real time); dwells are not scaled.
+  double motion_time_scale = 1.0;
 
   // Throws palp::core::ConfigError("<prefix>.<key>", reason).
   void validate(const std::string& prefix) const;
