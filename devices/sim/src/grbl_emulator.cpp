@@ -117,9 +117,11 @@ void GrblEmulator::run() {
     operator_events();
     try_unblock();
     process_lines();
-    if (blocked_ == Block::kNone || disconnect_request_) break;
+    // A line waiting behind a hold waits for motion too: for the operator's cycle start.
+    const bool held_line = held() && rx_.find_first_of("\r\n") != std::string::npos;
+    if ((blocked_ == Block::kNone && !held_line) || disconnect_request_) break;
     try_unblock();  // the line that just blocked may already be free to go on
-    if (blocked_ == Block::kNone) continue;
+    if (blocked_ == Block::kNone && !held_line) continue;
     if (clock.mode() != ClockMode::kInstant) break;
     const auto t = next_event();
     if (!t || *t <= clock.now()) break;
