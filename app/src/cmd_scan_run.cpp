@@ -25,42 +25,10 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scan_map.hpp"
+#include "stop_signals.hpp"
 
 namespace palp::app {
 namespace {
-
-// SIGINT/SIGTERM ask the session to stop between motions; it then retracts and marks
-// the scan interrupted.
-std::atomic<bool> g_stop_requested{false};
-std::atomic<int> g_stop_signal{0};
-
-extern "C" void request_stop(int signal_number) {
-  g_stop_signal.store(signal_number);
-  g_stop_requested.store(true);
-}
-
-class StopSignalScope {
- public:
-  StopSignalScope() {
-    g_stop_requested.store(false);
-    g_stop_signal.store(0);
-    struct sigaction action {};
-    action.sa_handler = request_stop;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignalScope() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignalScope(const StopSignalScope&) = delete;
-  StopSignalScope& operator=(const StopSignalScope&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0.0) || seconds > 1e7) return "--:--";
@@ -192,7 +160,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   mapping::ScanResult result;
   {
     StopSignalScope signals;
-    result = session.run(*sequence, psi, g_stop_requested, [&](const mapping::ScanProgress& p) {
+    result = session.run(*sequence, psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
       if (!opt.quiet) progress.update(p);
     });
   }

@@ -13,38 +13,12 @@
 #include "cli.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "stop_signals.hpp"
 
 namespace palp::app {
 namespace {
 
 namespace sim = palp::devices::sim;
-
-std::atomic<int> g_sim_signal{0};
-
-extern "C" void sim_request_stop(int signal_number) { g_sim_signal.store(signal_number); }
-
-// Installs SIGINT/SIGTERM handlers for the lifetime of the command, restores them after.
-class SimSignalScope {
- public:
-  SimSignalScope() {
-    g_sim_signal.store(0);
-    struct sigaction action {};
-    action.sa_handler = sim_request_stop;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~SimSignalScope() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SimSignalScope(const SimSignalScope&) = delete;
-  SimSignalScope& operator=(const SimSignalScope&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
 
 // "realtime", "instant" or "scaled:F" (F > 0 simulated seconds per wall second).
 sim::ClockConfig parse_clock_flag(const std::string& text) {
@@ -114,7 +88,7 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
     config.world.clock.mode = sim::ClockMode::kRealtime;
   }
 
-  SimSignalScope signals;
+  StopSignalScope signals;
   sim::Simulator simulator(config);
   try {
     simulator.start_tcp();
@@ -130,12 +104,12 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
   const auto limit = f.max_seconds ? std::optional(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                          std::chrono::duration<double>(*f.max_seconds)))
                                    : std::nullopt;
-  while (g_sim_signal.load() == 0) {
+  while (!StopSignalScope::requested().load()) {
     if (limit && std::chrono::steady_clock::now() - start >= *limit) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   simulator.stop_tcp();
-  return g_sim_signal.load() == SIGINT ? kExitInterrupted : kExitOk;
+  return StopSignalScope::signal_number() == SIGINT ? kExitInterrupted : kExitOk;
 }
 
 }  // namespace
@@ -144,7 +118,7 @@ void register_sim_command(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<SimFlags>();
   CLI::App* cmd = app.add_subcommand(
       "sim", "Run the simulated stage, actuators and load cells on 127.0.0.1 TCP ports (OS-chosen); prints one "
-             "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM or --max-seconds");
+             "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM/SIGHUP or --max-seconds");
   cmd->add_option("--config", flags->config, "TOML file with a [simulator] table (and [simulator.faults])")
       ->required()
       ->check(CLI::ExistingFile);

@@ -25,6 +25,8 @@ constexpr int kSearchLeadSteps = 3;
 // How often the search backs off when it starts already in contact (surface higher than
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
+// Settling sleeps in slices this long, so that a stop request is seen within one of them.
+constexpr double kSettleSliceS = 0.05;
 
 std::chrono::nanoseconds seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
@@ -125,6 +127,7 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
 
   double start = start_z_mm;
   for (int backoff = 0; backoff <= kMaxBackoffs; ++backoff) {
+    if (stop_requested()) return SearchResult::kStopped;
     if (auto s = move_z(start, travel_feed_mm_per_min_); !s) return s.error();
     auto first = read_force(search_readings);
     if (!first) return first.error();
@@ -138,8 +141,14 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
     double z_prev = start;
     double f_prev = first->normal_N;
     const double z_end = std::min(start + probe.search_range_mm, z_max);
-    while (z_prev + probe.approach_step_mm <= z_end + 1e-9) {
+    // The range bounds the number of steps, whatever the step: a step too small to change
+    // z in floating point ends the search instead of repeating the same position forever.
+    const double steps = std::ceil((z_end - start) / probe.approach_step_mm);
+    const long long max_steps = std::isfinite(steps) ? static_cast<long long>(std::clamp(steps, 0.0, 1e15)) : 0;
+    for (long long step = 0; step < max_steps && z_prev + probe.approach_step_mm <= z_end + 1e-9; ++step) {
+      if (stop_requested()) return SearchResult::kStopped;
       const double z = z_prev + probe.approach_step_mm;
+      if (!(z > z_prev)) break;
       if (auto s = move_z(z, probe.approach_feed_mm_per_min); !s) return s.error();
       auto r = read_force(search_readings);
       if (!r) return r.error();
@@ -157,6 +166,17 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
     return SearchResult::kNoContact;
   }
   return SearchResult::kNoContact;
+}
+
+bool ProbeCycle::settle(double seconds_to_wait) {
+  double left = seconds_to_wait;
+  while (left > 0.0) {
+    if (stop_requested()) return false;
+    const double slice = std::min(left, kSettleSliceS);
+    rig_.clock.sleep_for(seconds(slice));
+    left -= slice;
+  }
+  return !stop_requested();
 }
 
 Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
@@ -198,6 +218,11 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
     case SearchResult::kNoContact: return finish(flags::kNoContact);
     case SearchResult::kSafety: return finish(flags::kSafetyLimit);
     case SearchResult::kSaturated: return finish(flags::kSaturated);
+    case SearchResult::kStopped: {
+      out.stopped = true;
+      if (auto st = retract(); !st) return st.error();
+      return out;
+    }
     case SearchResult::kContact: break;
   }
   s.contact_z_mm = contact_z;
@@ -205,7 +230,11 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
 
   // Indent by the probe depth from contact, settle, measure.
   if (auto st = move_z(contact_z + probe.depth_mm, probe.approach_feed_mm_per_min); !st) return st.error();
-  rig_.clock.sleep_for(seconds(probe.settle_s));
+  if (!settle(probe.settle_s)) {
+    out.stopped = true;
+    if (auto st = retract(); !st) return st.error();
+    return out;
+  }
   auto r = read_force(probe.readings);
   if (!r) return r.error();
   if (r->saturated) return finish(flags::kSaturated);

@@ -74,6 +74,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
                   core::rad_to_deg(psi.delta_rad)));
 
   ProbeCycle cycle(config_, rig_, psi);
+  cycle.set_stop_request(&stop);
   bool tared_once = false;
   ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
   while (true) {
@@ -100,6 +101,11 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
     auto outcome = cycle.probe(point->ix, point->iy, x_mm, y_mm, tare);
     if (!outcome) {
       fail(ScanEnd::kDeviceFailure, &outcome.error(), &cycle);
+      break;
+    }
+    if (outcome->stopped) {
+      log(EventLevel::kWarning, "stop", "stopped by the operator during a probe; the point is probed again on resume");
+      fail(ScanEnd::kInterrupted, nullptr, &cycle);
       break;
     }
     if (tare) tared_once = true;

@@ -18,6 +18,7 @@
 // Stage convention (scan_config.hpp): +Z presses the sample into the tip; "up" in this
 // file means towards the tip (+Z), retracting is -Z.
 
+#include <atomic>
 #include <memory>
 #include <optional>
 
@@ -37,6 +38,7 @@ namespace palp::mapping {
 struct ProbeOutcome {
   storage::SampleRecord sample;  // everything but scan_id, probe_order, strategy
   bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
+  bool stopped = false;          // the stop request came mid-probe: nothing measured, tip retracted
 };
 
 // The stage and robot a probe cycle drives, and the clock that times it. Capabilities
@@ -57,6 +59,10 @@ class ProbeCycle {
   // stage is retracted first where it still answers.
   devices::Expected<ProbeOutcome> probe(int ix, int iy, double x_mm, double y_mm, bool tare);
 
+  // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
+  // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
+  void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+
   // Moves the stage to the clearance height (retract), e.g. after an interruption.
   devices::Status retract();
 
@@ -72,7 +78,10 @@ class ProbeCycle {
     double residual = 0.0;
     bool saturated = false;
   };
-  enum class SearchResult { kContact, kNoContact, kSafety, kSaturated };
+  enum class SearchResult { kContact, kNoContact, kSafety, kSaturated, kStopped };
+  bool stop_requested() const { return stop_ && stop_->load(); }
+  // Sleeps on the rig clock in short slices so that a stop request ends the wait; false if stopped.
+  bool settle(double seconds);
 
   devices::Expected<ForceReading> read_force(int readings);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
@@ -92,6 +101,7 @@ class ProbeCycle {
   bool position_known_ = false;
   std::optional<double> last_contact_z_mm_;
   std::optional<core::Vector3> tare_tau_N_;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 }  // namespace palp::mapping

@@ -1,0 +1,133 @@
+// Every loop of a probe ends: the contact search after its range whatever the step, and
+// the search and the settling as soon as the stop request (SIGINT/SIGTERM/SIGHUP in
+// `palpate scan`) is set, with the tip retracted and nothing measured.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "fake_actuation_unit.hpp"
+#include "fake_load_cells.hpp"
+#include "fake_positioner.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/core/robot_parameters.hpp"
+#include "palp/core/statics.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/mapping/scan/auto_configuration.hpp"
+#include "palp/mapping/scan/probe_cycle.hpp"
+
+namespace palp::mapping {
+namespace {
+
+using devices::FakeActuationUnit;
+using devices::FakeLoadCells;
+using devices::FakePositioner;
+namespace flags = storage::sample_flags;
+
+// A linear spring along the contact normal past surface_z_mm (see test_probe_cycle_fakes.cpp).
+struct SpringRig {
+  double surface_z_mm;
+  double k_n_per_mm = 0.4;
+  ScanConfig config;
+  core::Configuration psi;
+  FakePositioner stage{core::Vector3::Zero(), core::Vector3(0.1, 0.1, 0.03), core::Vector3(1000.0, 800.0, 400.0)};
+  devices::ManualClock clock;
+  std::unique_ptr<devices::Robot> robot;
+
+  explicit SpringRig(double surface_z) : surface_z_mm(surface_z) {
+    config.robot.parameters = core::table_ii_parameters();
+    config.geometry.contact_normal_B = core::Vector3(0.0, 0.6, 0.8);
+    psi = best_sensing_configuration(config.robot.parameters, config.geometry.contact_normal_B);
+    config.robot.configuration = psi;
+    config.region.safe_z_mm = 5.0;
+    config.tare.policy = TarePolicy::kOnce;
+    auto cells = std::make_unique<FakeLoadCells>([this] { return tau_N(); });
+    robot = std::make_unique<devices::Robot>(std::make_unique<FakeActuationUnit>(), std::move(cells),
+                                             config.robot.parameters);
+    if (!robot->set_configuration(psi)) throw std::runtime_error("set_configuration");
+  }
+  core::Vector3 tau_N() const {
+    const double penetration_mm = std::max(0.0, core::m_to_mm(stage.p_S_m().z()) - surface_z_mm);
+    core::Vector6 W_T_B = core::Vector6::Zero();
+    W_T_B.head<3>() = k_n_per_mm * penetration_mm * config.geometry.contact_normal_B;
+    return core::actuation_forces(config.robot.parameters, psi, W_T_B) + core::Vector3::Constant(2.0);
+  }
+  Rig rig() { return {stage, *robot, clock}; }
+};
+
+// Sets `flag` after `delay` on a thread of its own.
+class DelayedStop {
+ public:
+  DelayedStop(std::atomic<bool>& flag, std::chrono::milliseconds delay)
+      : thread_([&flag, delay] {
+          std::this_thread::sleep_for(delay);
+          flag.store(true);
+        }) {}
+  ~DelayedStop() { thread_.join(); }
+
+ private:
+  std::thread thread_;
+};
+
+TEST(ProbeCycleStop, AStepTooSmallToMoveZEndsTheSearchAsNoContact) {
+  SpringRig r(25.0);  // beyond the search range: no contact
+  r.config.probe.approach_step_mm = 1e-200;
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_FALSE(out->stopped);
+  EXPECT_EQ(out->sample.flags, flags::kNoContact);
+}
+
+TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
+  SpringRig r(25.0);
+  r.config.probe.approach_step_mm = 1e-12;  // 1e13 steps through the range
+  std::atomic<bool> stop{false};
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  cycle.set_stop_request(&stop);
+  devices::Expected<ProbeOutcome> out = devices::DeviceError{};
+  {
+    DelayedStop stopper(stop, std::chrono::milliseconds(50));
+    out = cycle.probe(0, 0, 40.0, 30.0, true);
+  }
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_TRUE(out->stopped);
+  EXPECT_LE(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm + 1e-6);
+}
+
+TEST(ProbeCycleStop, AStopRequestEndsTheSettling) {
+  SpringRig r(12.0);
+  r.config.probe.settle_s = 1e6;  // on a wall clock: the stop must end it
+  auto wall = devices::make_steady_clock();
+  std::atomic<bool> stop{false};
+  ProbeCycle cycle(r.config, Rig{r.stage, *r.robot, *wall}, r.psi);
+  cycle.set_stop_request(&stop);
+  devices::Expected<ProbeOutcome> out = devices::DeviceError{};
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    DelayedStop stopper(stop, std::chrono::milliseconds(100));
+    out = cycle.probe(0, 0, 40.0, 30.0, true);
+  }
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_TRUE(out->stopped);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+  EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0);  // out of the sample
+}
+
+TEST(ProbeCycleStop, AStopRequestSetBeforeTheProbeMeasuresNothing) {
+  SpringRig r(12.0);
+  std::atomic<bool> stop{true};
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  cycle.set_stop_request(&stop);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_TRUE(out->stopped);
+}
+
+}  // namespace
+}  // namespace palp::mapping
