@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "palp/storage/storage_error.hpp"
+#include "scan_map.hpp"
 
 namespace palp::app {
 
@@ -37,6 +38,9 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
+  } catch (const NothingToMapError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitFailure;
   } catch (const palp::storage::StorageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitStorage;

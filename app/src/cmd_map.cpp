@@ -111,6 +111,8 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     throw;
   } catch (const std::invalid_argument&) {
     throw;
+  } catch (const NothingToMapError&) {
+    throw;
   } catch (const std::runtime_error& e) {
     // An image or grid file that cannot be written (a full disk, a read-only folder).
     ctx.err << "palpate: " << e.what() << "\n";

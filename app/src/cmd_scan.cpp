@@ -21,6 +21,7 @@
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::app {
@@ -66,6 +67,7 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
     scan = repo.find_scan_by_uuid(id);
   }
   if (!scan) throw UsageError(fmt::format("ID: no scan '{}' in {}", id, db));
+  scan->status = storage::live_status(db, *scan);
   return *scan;
 }
 
@@ -172,7 +174,8 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
     run_guarded(ctx, [&] {
       storage::Database db = open_existing(opts->db);
       storage::Repository repo(db);
-      const auto scans = repo.list_scans();
+      auto scans = repo.list_scans();
+      for (auto& l : scans) l.scan.status = storage::live_status(opts->db, l.scan);
       if (opts->json) {
         json list = json::array();
         for (const auto& l : scans) {

@@ -10,6 +10,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -24,6 +25,8 @@
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
+#include "palp/storage/storage_error.hpp"
 #include "scan_map.hpp"
 #include "stop_signals.hpp"
 
@@ -95,7 +98,64 @@ struct ScanOptions {
   bool no_map = false;
   std::string map_out;
   bool quiet = false;
+  // With --resume: the devices' URIs now (a restarted `palpate sim`, a renumbered port).
+  std::optional<std::string> stage_uri;
+  std::optional<std::string> actuators_uri;
+  std::optional<std::string> loadcells_uri;
 };
+
+// Takes the scan's run lock, or refuses: one process drives a scan.
+storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan_id) {
+  storage::RunLockHolder who;
+  auto lock = storage::ScanRunLock::try_acquire(db_path, scan_id, &who);
+  if (lock) return std::move(*lock);
+  if (who.pid > 0) throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
+  throw UsageError(fmt::format("scan {} is being run by another process", scan_id));
+}
+
+// Points the stored config at the devices' new URIs; returns one line per change.
+std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const ScanOptions& opt) {
+  std::vector<std::string> changes;
+  const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
+    if (!now || *now == uri) return;
+    if (now->empty()) throw UsageError(fmt::format("--{}: empty device URI", name));
+    changes.push_back(fmt::format("{} {} -> {}", name, uri, *now));
+    uri = *now;
+  };
+  apply("stage", devices.stage, opt.stage_uri);
+  apply("actuators", devices.actuators, opt.actuators_uri);
+  apply("loadcells", devices.loadcells, opt.loadcells_uri);
+  const int sims = (devices.stage == "sim") + (devices.actuators == "sim") + (devices.loadcells == "sim");
+  if (sims != 0 && sims != 3) {
+    throw UsageError("--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
+  }
+  devices.simulated = sims == 3;
+  if (!changes.empty()) devices.named = true;
+  return changes;
+}
+
+// The database failed mid-scan (a lock held past the busy timeout, a full disk): the
+// session has retracted the tip. Marks the scan interrupted if the database lets it now;
+// if not, the run lock, released when this process ends, makes it show as interrupted.
+int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
+                    const std::string& db_path, CommandContext& ctx) {
+  ctx.err << "palpate: " << e.what() << "\n";
+  bool marked = false;
+  try {
+    repo.set_status(scan_id, storage::ScanStatus::kInterrupted);
+    marked = true;
+    repo.log_event(scan_id, storage::EventLevel::kError, "storage", e.what());
+  } catch (const storage::StorageError&) {
+  }
+  if (!marked) {
+    ctx.err << fmt::format("palpate: scan {} could not be marked interrupted; it shows as interrupted once this "
+                           "process has ended\n",
+                           scan_id);
+  }
+  ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id,
+                         scan_id, db_path);
+  return kExitStorage;
+}
 
 int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   // Everything that can be wrong with the input is checked before a device or the
@@ -104,16 +164,31 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   std::optional<storage::Repository> repo;
   std::int64_t scan_id = 0;
   std::optional<mapping::ScanConfig> config;
+  std::optional<storage::ScanRunLock> run_lock;
+  std::vector<std::string> device_changes;
   if (opt.resume_id) {
     db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
     repo.emplace(*db);
     const auto scan = repo->get_scan(*opt.resume_id);
     if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
     if (scan->status == storage::ScanStatus::kComplete) {
+      if (repo->list_maps(scan->id).empty()) {
+        throw UsageError(fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
+                                     scan->id, scan->id, opt.db_path));
+      }
       throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
     }
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
     scan_id = scan->id;
+    device_changes = move_devices(config->devices, opt);
+    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
+    if (scan->status == storage::ScanStatus::kRunning) {
+      repo->log_event(scan_id, storage::EventLevel::kWarning, "resume",
+                      "left running by a process that ended without marking it; taken over");
+    }
+    for (const auto& change : device_changes) {
+      repo->log_event(scan_id, storage::EventLevel::kInfo, "devices", "device moved: " + change);
+    }
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
   }
@@ -148,6 +223,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan.software_version = PALP_VERSION;
     scan.planned_points = sequence->planned_points();
     scan_id = repo->create_scan(scan);
+    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
                     fmt::format("{} points planned, config {}", sequence->planned_points(), config->source));
   }
@@ -158,11 +234,14 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
   ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
   mapping::ScanResult result;
-  {
+  try {
     StopSignalScope signals;
     result = session.run(*sequence, psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
       if (!opt.quiet) progress.update(p);
     });
+  } catch (const storage::StorageError& e) {
+    progress.finish();
+    return storage_failure(e, *repo, scan_id, opt.db_path, ctx);
   }
   progress.finish();
 
@@ -211,6 +290,11 @@ void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
   scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
   scan->add_flag("--quiet", opt->quiet, "No progress output");
+  scan->add_option("--stage", opt->stage_uri, "With --resume: the stage's URI now, if it moved")->needs(resume);
+  scan->add_option("--actuators", opt->actuators_uri, "With --resume: the actuators' URI now, if they moved")
+      ->needs(resume);
+  scan->add_option("--loadcells", opt->loadcells_uri, "With --resume: the load cells' URI now, if they moved")
+      ->needs(resume);
   scan->callback([opt, &ctx, config, resume]() {
     if (config->count() == 0 && resume->count() == 0) throw UsageError("scan: --config FILE or --resume ID is required");
     ctx.exit_code = run_scan(*opt, ctx);

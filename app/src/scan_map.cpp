@@ -1,5 +1,6 @@
 #include "scan_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <ostream>
 #include <stdexcept>
@@ -19,6 +20,21 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
   const auto samples = repository.list_samples(scan->id);
   if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan->id));
+  const auto measured = [](const storage::SampleRecord& s) { return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm); };
+  if (std::none_of(samples.begin(), samples.end(), measured)) {
+    const bool no_contact = std::all_of(samples.begin(), samples.end(), [](const storage::SampleRecord& s) {
+      return (s.flags & storage::sample_flags::kNoContact) != 0;
+    });
+    if (no_contact) {
+      throw NothingToMapError(fmt::format(
+          "scan {}: no contact found at any of its {} points: check region.safe_z_mm and probe.search_range_mm "
+          "against the sample height (the stage Z where the tip meets the sample)",
+          scan->id, samples.size()));
+    }
+    throw NothingToMapError(fmt::format("scan {}: every one of its {} points is flagged: nothing to map (see palpate "
+                                        "show {})",
+                                        scan->id, samples.size(), scan->id));
+  }
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
   const mapping::ScanConfig config = mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,16 @@ struct MapReport {
   std::filesystem::path posterior_std_image;
 };
 
+// A scan with samples but not one measured point (every point flagged, e.g. no contact
+// anywhere): nothing to map. The CLI reports it as a failure of the scan, not of the arguments.
+class NothingToMapError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Builds the map from the scan's samples, writes the image and grid files, stores the map
-// and its peaks. Throws std::invalid_argument for a scan without samples or a bad option.
+// and its peaks. Throws std::invalid_argument for a scan without samples or a bad option,
+// NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
 
 // Human-readable: the image path and one line per peak.

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "palp/core/notation.hpp"
+#include "palp/storage/storage_error.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -77,60 +78,67 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
   cycle.set_stop_request(&stop);
   bool tared_once = false;
   ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
-  while (true) {
-    if (stop.load()) {
-      log(EventLevel::kWarning, "stop", "stopped by the operator");
-      fail(ScanEnd::kInterrupted, nullptr, &cycle);
-      break;
+  try {
+    while (true) {
+      if (stop.load()) {
+        log(EventLevel::kWarning, "stop", "stopped by the operator");
+        fail(ScanEnd::kInterrupted, nullptr, &cycle);
+        break;
+      }
+      const auto point = sequence.next();
+      if (!point) {
+        repository_.set_status(scan_id_, storage::ScanStatus::kComplete);
+        log(EventLevel::kInfo, "complete", fmt::format("{} samples", done));
+        result.end = ScanEnd::kComplete;
+        break;
+      }
+      bool tare = false;
+      switch (config_.tare.policy) {
+        case TarePolicy::kEveryPoint: tare = true; break;
+        case TarePolicy::kEveryRow: tare = !tared_once || sequence.starts_row(*point); break;
+        case TarePolicy::kOnce: tare = !tared_once; break;
+        case TarePolicy::kNever: tare = false; break;
+      }
+      const auto [x_mm, y_mm] = grid_point_mm(config_.region, point->ix, point->iy);
+      auto outcome = cycle.probe(point->ix, point->iy, x_mm, y_mm, tare);
+      if (!outcome) {
+        fail(ScanEnd::kDeviceFailure, &outcome.error(), &cycle);
+        break;
+      }
+      if (outcome->stopped) {
+        log(EventLevel::kWarning, "stop", "stopped by the operator during a probe; the point is probed again on resume");
+        fail(ScanEnd::kInterrupted, nullptr, &cycle);
+        break;
+      }
+      if (tare) tared_once = true;
+      storage::SampleRecord sample = outcome->sample;
+      sample.scan_id = scan_id_;
+      sample.probe_order = order++;
+      sample.strategy = sequence.strategy_name();
+      repository_.insert_sample(sample);  // committed before the next probe starts
+      ++done;
+      ++result.probed_this_run;
+      sequence.observe(*point, sample.stiffness_n_per_mm);
+      if (sample.flags != 0) {
+        log(EventLevel::kWarning, "flagged",
+            fmt::format("point ({}, {}) flags {:#x}", sample.ix, sample.iy, sample.flags));
+      }
+      progress.done = done;
+      progress.last_stiffness_n_per_mm = sample.stiffness_n_per_mm;
+      progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
+      if (on_progress) on_progress(progress);
+      if (outcome->abort_scan) {
+        log(EventLevel::kError, "safety", fmt::format("force above {} g at ({}, {}): scan aborted",
+                                                      config_.probe.safety_force_limit_g, sample.ix, sample.iy));
+        fail(ScanEnd::kSafetyAbort, nullptr, &cycle);
+        break;
+      }
     }
-    const auto point = sequence.next();
-    if (!point) {
-      repository_.set_status(scan_id_, storage::ScanStatus::kComplete);
-      log(EventLevel::kInfo, "complete", fmt::format("{} samples", done));
-      result.end = ScanEnd::kComplete;
-      break;
-    }
-    bool tare = false;
-    switch (config_.tare.policy) {
-      case TarePolicy::kEveryPoint: tare = true; break;
-      case TarePolicy::kEveryRow: tare = !tared_once || sequence.starts_row(*point); break;
-      case TarePolicy::kOnce: tare = !tared_once; break;
-      case TarePolicy::kNever: tare = false; break;
-    }
-    const auto [x_mm, y_mm] = grid_point_mm(config_.region, point->ix, point->iy);
-    auto outcome = cycle.probe(point->ix, point->iy, x_mm, y_mm, tare);
-    if (!outcome) {
-      fail(ScanEnd::kDeviceFailure, &outcome.error(), &cycle);
-      break;
-    }
-    if (outcome->stopped) {
-      log(EventLevel::kWarning, "stop", "stopped by the operator during a probe; the point is probed again on resume");
-      fail(ScanEnd::kInterrupted, nullptr, &cycle);
-      break;
-    }
-    if (tare) tared_once = true;
-    storage::SampleRecord sample = outcome->sample;
-    sample.scan_id = scan_id_;
-    sample.probe_order = order++;
-    sample.strategy = sequence.strategy_name();
-    repository_.insert_sample(sample);  // committed before the next probe starts
-    ++done;
-    ++result.probed_this_run;
-    sequence.observe(*point, sample.stiffness_n_per_mm);
-    if (sample.flags != 0) {
-      log(EventLevel::kWarning, "flagged",
-          fmt::format("point ({}, {}) flags {:#x}", sample.ix, sample.iy, sample.flags));
-    }
-    progress.done = done;
-    progress.last_stiffness_n_per_mm = sample.stiffness_n_per_mm;
-    progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
-    if (on_progress) on_progress(progress);
-    if (outcome->abort_scan) {
-      log(EventLevel::kError, "safety", fmt::format("force above {} g at ({}, {}): scan aborted",
-                                                    config_.probe.safety_force_limit_g, sample.ix, sample.iy));
-      fail(ScanEnd::kSafetyAbort, nullptr, &cycle);
-      break;
-    }
+  } catch (const storage::StorageError&) {
+    // The database failed (busy past its timeout, disk full): the tip leaves the sample
+    // before the error reaches the caller, who marks the scan interrupted if it can.
+    [[maybe_unused]] auto retracted = cycle.retract();
+    throw;
   }
   result.total_samples = done;
   result.physical_duration_s = elapsed_s(rig_.clock) - t0;

@@ -1,0 +1,272 @@
+// How a scan session ends and how it is taken up again, with the real executable as a
+// child: SIGHUP ends it like SIGTERM; a running scan holds a run lock that refuses a second
+// driver and dies with its process; a database failure mid-scan marks the scan
+// interrupted when it can and names the resume; a resume can point at devices that moved;
+// a scan that found no contact anywhere says so.
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <SQLiteCpp/Database.h>
+#include <SQLiteCpp/Statement.h>
+
+#include "palp/devices/sim/simulator.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
+
+namespace palp::app {
+namespace {
+
+using testing::Child;
+using testing::fixture;
+using testing::replace_once;
+using testing::run_cli;
+using testing::run_exe;
+using testing::scan_status;
+using testing::ScratchDir;
+using testing::stored_samples;
+using testing::write_text;
+
+const std::string kFixtures = PALP_FIXTURES_DIR;
+
+// A `palpate scan` child of fixtures/test_kill_resume.toml (a few seconds of wall time),
+// waited for until it has committed `samples` samples.
+class RunningScan {
+ public:
+  RunningScan(const ScratchDir& dir, const std::string& db, std::vector<std::string> extra = {})
+      : child_(args(db, extra), dir.file("child.out"), dir.file("child.err")), err_path_(dir.file("child.err")) {}
+
+  static std::vector<std::string> args(const std::string& db, const std::vector<std::string>& extra) {
+    std::vector<std::string> a{PALP_PALPATE_EXE, "scan", "--db", db, "--no-map", "--quiet"};
+    if (extra.empty()) {
+      a.insert(a.end(), {"--config", kFixtures + "/test_kill_resume.toml"});
+    } else {
+      a.insert(a.end(), extra.begin(), extra.end());
+    }
+    return a;
+  }
+
+  // True once `samples` samples of scan 1 are stored (bounded wait).
+  bool wait_for_samples(const std::string& db, std::size_t samples) {
+    for (int i = 0; i < 2000 && child_.running(); ++i) {
+      try {
+        if (!scan_status(db, 1).empty() && stored_samples(db, 1).size() >= samples) return true;
+      } catch (const SQLite::Exception&) {
+        // the database is being created
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      if (child_.wait_for(std::chrono::milliseconds(0)) != -1) return false;
+    }
+    return false;
+  }
+  Child& child() { return child_; }
+  std::string err() const { return testing::read_text(err_path_); }
+
+ private:
+  Child child_;
+  std::string err_path_;
+};
+
+TEST(ScanSessions, SighupEndsAScanLikeSigterm) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  RunningScan scan(dir, db);
+  ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
+  ::kill(scan.child().pid(), SIGHUP);
+  const int code = scan.child().wait_for(std::chrono::seconds(20));
+  EXPECT_EQ(code, 130) << scan.err();
+  EXPECT_EQ(scan_status(db, 1), "interrupted");
+  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+}
+
+TEST(ScanSessions, ASecondDriverOfARunningScanIsRefusedNamingThePid) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  RunningScan scan(dir, db);
+  ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
+  const std::size_t before = stored_samples(db, 1).size();
+  const auto second = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("second"),
+                              std::chrono::seconds(30));
+  EXPECT_EQ(second.code, 2) << second.err;
+  EXPECT_NE(second.err.find("scan 1 is being run by pid " + std::to_string(scan.child().pid()) + " since "),
+            std::string::npos)
+      << second.err;
+  // The running scan shows as running while its process lives.
+  const auto listed = run_cli({"scans", "--db", db});
+  EXPECT_NE(listed.out.find("running"), std::string::npos) << listed.out;
+  EXPECT_GE(stored_samples(db, 1).size(), before);
+  EXPECT_EQ(scan.child().wait_for(std::chrono::seconds(60)), 0) << scan.err();
+  EXPECT_EQ(scan_status(db, 1), "complete");
+}
+
+TEST(ScanSessions, AScanLeftRunningByADeadProcessShowsInterruptedAndResumes) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  {
+    RunningScan scan(dir, db);
+    ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
+    ASSERT_EQ(scan.child().kill9(), 128 + SIGKILL);
+  }
+  ASSERT_EQ(scan_status(db, 1), "running");  // nothing could mark it
+  const auto listed = run_cli({"scans", "--db", db});
+  ASSERT_EQ(listed.code, 0) << listed.err;
+  EXPECT_NE(listed.out.find("interrupted"), std::string::npos) << listed.out;
+  EXPECT_EQ(listed.out.find("running"), std::string::npos) << listed.out;
+  const auto json = run_cli({"scans", "--db", db, "--json"});
+  EXPECT_NE(json.out.find("\"status\":\"interrupted\""), std::string::npos) << json.out;
+  const auto shown = run_cli({"show", "1", "--db", db});
+  EXPECT_NE(shown.out.find("status      interrupted"), std::string::npos) << shown.out;
+  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("resume"),
+                               std::chrono::seconds(60));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(scan_status(db, 1), "complete");
+  EXPECT_EQ(stored_samples(db, 1).size(), 60u);
+}
+
+// Holds SQLite's write lock on `db` (as another program would) until destroyed.
+class WriteLockHolder {
+ public:
+  explicit WriteLockHolder(const std::string& db) : db_(db, SQLite::OPEN_READWRITE) {
+    db_.setBusyTimeout(10000);
+    db_.exec("BEGIN EXCLUSIVE");
+  }
+  ~WriteLockHolder() { db_.exec("ROLLBACK"); }
+
+ private:
+  SQLite::Database db_;
+};
+
+TEST(ScanSessions, ADatabaseFailureMidScanMarksItInterruptedWhenTheDatabaseAllows) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  RunningScan scan(dir, db);
+  ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
+  int code = -1;
+  {
+    // Longer than the busy timeout (5 s), released while the scan retries marking the scan.
+    WriteLockHolder lock(db);
+    code = scan.child().wait_for(std::chrono::milliseconds(7000));
+  }
+  if (code == -1) code = scan.child().wait_for(std::chrono::seconds(20));
+  EXPECT_EQ(code, 4) << scan.err();
+  EXPECT_EQ(scan_status(db, 1), "interrupted") << scan.err();
+  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+}
+
+TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  RunningScan scan(dir, db);
+  ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
+  int code = -1;
+  {
+    WriteLockHolder lock(db);
+    code = scan.child().wait_for(std::chrono::seconds(30));
+  }
+  EXPECT_EQ(code, 4) << scan.err();
+  EXPECT_NE(scan.err().find("could not be marked interrupted"), std::string::npos) << scan.err();
+  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+  EXPECT_EQ(scan_status(db, 1), "running");
+  const auto listed = run_cli({"scans", "--db", db});
+  EXPECT_NE(listed.out.find("interrupted"), std::string::npos) << listed.out;
+  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("resume"),
+                               std::chrono::seconds(60));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(stored_samples(db, 1).size(), 60u);
+}
+
+// The one-ball world served over TCP with a scaled clock (see test_scan_e2e.cpp).
+devices::sim::SimulatorConfig tcp_world() {
+  std::string text = fixture("test_one_ball.toml");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text += "\n[simulator.load_cells]\nrate_hz = 250\n";
+  const toml::table table = toml::parse(text);
+  return devices::sim::simulator_config_from_toml(*table["simulator"].as_table(), "simulator");
+}
+
+std::string tcp_config(const devices::sim::Simulator& sim) {
+  std::string text = fixture("test_one_ball.toml");
+  text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim.tcp_uri(devices::sim::kStage) + "\"");
+  text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
+  text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
+  text = replace_once(text, "size_mm = [10, 6]", "size_mm = [4, 2]");  // 3 x 2 points
+  text += "\n[simulator.load_cells]\nrate_hz = 250\n";
+  return text;
+}
+
+TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  {
+    devices::sim::Simulator first(tcp_world());
+    first.start_tcp();
+    const std::string config = dir.file("tcp.toml");
+    write_text(config, tcp_config(first));
+    devices::sim::LoadCellFaults drop;
+    drop.drop_after_lines = 150;  // a few points into the scan
+    first.set_load_cell_faults(drop);
+    const auto r = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
+    ASSERT_EQ(r.code, 3) << r.err;
+    first.stop_tcp();
+  }
+  ASSERT_EQ(scan_status(db, 1), "interrupted");
+  devices::sim::Simulator moved(tcp_world());  // a restarted `palpate sim`: new ports
+  moved.start_tcp();
+  const auto stale = run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"});
+  EXPECT_EQ(stale.code, 3) << stale.err;
+  const auto resumed = run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet", "--stage",
+                                moved.tcp_uri(devices::sim::kStage), "--actuators",
+                                moved.tcp_uri(devices::sim::kActuators), "--loadcells",
+                                moved.tcp_uri(devices::sim::kLoadCells)});
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(scan_status(db, 1), "complete");
+  EXPECT_EQ(stored_samples(db, 1).size(), 6u);
+  storage::Database database = storage::Database::open(db, {storage::OpenOptions::Mode::kReadOnly});
+  storage::Repository repo(database);
+  int moves = 0;
+  for (const auto& e : repo.list_events(1)) {
+    if (e.kind == "devices" && e.message.find(moved.tcp_uri(devices::sim::kStage)) != std::string::npos) ++moves;
+  }
+  EXPECT_EQ(moves, 1);
+  // Device URIs are for a resume only.
+  const auto no_resume = run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--stage", "sim"});
+  EXPECT_EQ(no_resume.code, 2) << no_resume.err;
+}
+
+TEST(ScanSessions, AScanThatFoundNoContactAnywhereSaysSoAndExitsOne) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  std::string text = fixture("test_one_ball.toml");
+  text = replace_once(text, "safe_z_mm = 22", "safe_z_mm = 10");
+  text = replace_once(text, "search_range_mm = 15", "search_range_mm = 2");  // ends 12 mm below the surface
+  const std::string config = dir.file("far.toml");
+  write_text(config, text);
+  const auto r = run_cli({"scan", "--config", config, "--db", db, "--map-out", dir.file("map.png")});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.out.find("scan 1 complete"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("no contact found at any"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("safe_z_mm"), std::string::npos) << r.err;
+  const auto map = run_cli({"map", "1", "--db", db});
+  EXPECT_EQ(map.code, 1) << map.err;
+  EXPECT_NE(map.err.find("no contact found at any"), std::string::npos) << map.err;
+}
+
+TEST(ScanSessions, ResumeOfACompleteScanWithoutAMapSuggestsPalpateMap) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  ASSERT_EQ(run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"}).code, 0);
+  const auto r = run_cli({"scan", "--resume", "1", "--db", db});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("palpate map 1"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace palp::app
