@@ -204,9 +204,21 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   } else if (config->devices.all_simulated()) {
     ctx.err << "palpate: using the built-in simulator\n";
   }
-  auto opened = mapping::open_rig(*config);
+  // A resumed scan's remaining points are positions in the frame it started in: a stage
+  // that lost its position (reset, power cycle) is homed, never just unlocked.
+  devices::PositionerOpenOptions stage_options;
+  stage_options.home_if_locked = opt.resume_id.has_value();
+  auto opened = mapping::open_rig(*config, nullptr, stage_options);
   if (!opened) {
     ctx.err << "palpate: " << opened.error().describe() << "\n";
+    const auto kind = opened.error().kind;
+    const bool unhomed = kind == devices::DeviceErrorKind::kAlarm || kind == devices::DeviceErrorKind::kDeviceError ||
+                         kind == devices::DeviceErrorKind::kPositionLost;
+    if (opt.resume_id && opened.error().device == "stage" && unhomed) {
+      ctx.err << fmt::format("palpate: the stage lost its position and could not be homed: home it "
+                             "(palpate stage home --stage {}), then resume\n",
+                             config->devices.stage);
+    }
     if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
     return kExitDevice;
   }

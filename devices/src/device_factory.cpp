@@ -6,8 +6,10 @@
 namespace palp::devices {
 
 Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock,
-                                                      const TransportOpener& opener) {
-  auto stage = open_grbl_stage(uri, {}, std::move(clock), opener);
+                                                      const TransportOpener& opener, PositionerOpenOptions options) {
+  GrblStageOptions grbl;
+  if (options.home_if_locked) grbl.grbl.boot_alarm = BootAlarmPolicy::kHome;
+  auto stage = open_grbl_stage(uri, grbl, std::move(clock), opener);
   if (!stage) return stage.error();
   return std::unique_ptr<Positioner>(std::move(*stage));
 }

@@ -241,6 +241,63 @@ TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
   EXPECT_EQ(no_resume.code, 2) << no_resume.err;
 }
 
+// A world whose stage boots locked in alarm (homing enabled, $22=1) or not.
+devices::sim::SimulatorConfig homing_world(bool homing_enabled) {
+  std::string text = fixture("test_one_ball.toml");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text = replace_once(text, "[simulator.stage]\n",
+                      std::string("[simulator.stage]\nhoming_enabled = ") + (homing_enabled ? "true" : "false") + "\n");
+  text += "\n[simulator.load_cells]\nrate_hz = 250\n";
+  const toml::table table = toml::parse(text);
+  return devices::sim::simulator_config_from_toml(*table["simulator"].as_table(), "simulator");
+}
+
+// Scan 1 of `db`, interrupted a few points in against a stage that boots locked.
+void interrupted_scan(const ScratchDir& dir, const std::string& db) {
+  devices::sim::Simulator first(homing_world(true));
+  first.start_tcp();
+  const std::string config = dir.file("tcp.toml");
+  write_text(config, tcp_config(first));
+  devices::sim::LoadCellFaults drop;
+  drop.drop_after_lines = 150;
+  first.set_load_cell_faults(drop);
+  const auto r = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
+  ASSERT_EQ(r.code, 3) << r.err;
+  first.stop_tcp();
+}
+
+std::vector<std::string> resume_at(const devices::sim::Simulator& sim, const std::string& db) {
+  return {"scan", "--resume", "1", "--db", db, "--no-map", "--quiet", "--stage", sim.tcp_uri(devices::sim::kStage),
+          "--actuators", sim.tcp_uri(devices::sim::kActuators), "--loadcells", sim.tcp_uri(devices::sim::kLoadCells)};
+}
+
+TEST(ScanSessions, AResumeHomesAStageThatLostItsPosition) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  interrupted_scan(dir, db);
+  devices::sim::Simulator restarted(homing_world(true));  // boots in alarm: position unknown
+  restarted.start_tcp();
+  const auto r = run_cli(resume_at(restarted, db));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(restarted.world().status(devices::sim::Unit::kStage).homed) << "resumed without homing";
+  EXPECT_EQ(stored_samples(db, 1).size(), 6u);
+}
+
+TEST(ScanSessions, AResumeRefusesAStageThatLostItsPositionAndCannotHome) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  interrupted_scan(dir, db);
+  devices::sim::Simulator restarted(homing_world(true));
+  restarted.start_tcp();
+  // Homing disabled after the boot: the controller is locked and $H is refused.
+  restarted.stage().with_emulator([](devices::sim::GrblEmulator& e) { e.receive("$22=0\n"); });
+  const std::size_t before = stored_samples(db, 1).size();
+  const auto r = run_cli(resume_at(restarted, db));
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("palpate stage home"), std::string::npos) << r.err;
+  EXPECT_EQ(stored_samples(db, 1).size(), before);
+}
+
 TEST(ScanSessions, AScanThatFoundNoContactAnywhereSaysSoAndExitsOne) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");

@@ -37,7 +37,8 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
   return options;
 }
 
-devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock) {
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock,
+                                      devices::PositionerOpenOptions stage_options) {
   OpenedRig rig;
   if (uses_sim(config.devices)) {
     rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
@@ -50,7 +51,7 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   const devices::TransportOpener& opener =
       rig.simulator ? rig.simulator->opener() : devices::default_transport_opener();
 
-  auto stage = devices::open_positioner(config.devices.stage, clock, opener);
+  auto stage = devices::open_positioner(config.devices.stage, clock, opener, stage_options);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);
   auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters,

@@ -18,11 +18,20 @@
 
 namespace palp::devices {
 
+// What connecting a stage does when the controller comes up locked (in alarm: it was
+// reset, powered up with homing enabled, or stopped by a limit), i.e. its position is not
+// known. Unlocking trusts the position as it is; a resumed scan homes instead, since
+// its remaining points are positions in the frame the scan started in.
+struct PositionerOpenOptions {
+  bool home_if_locked = false;  // home (fails if homing is disabled) instead of unlocking
+};
+
 // Opens (through `opener`) and connects the stage. Clock: the opener's for the device (a
 // simulator's for `sim`), else `clock` (steady when null). Throws core::ConfigError on a
 // malformed URI; device failures come back as the error.
 Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock = nullptr,
-                                                      const TransportOpener& opener = default_transport_opener());
+                                                      const TransportOpener& opener = default_transport_opener(),
+                                                      PositionerOpenOptions options = {});
 
 // Opens and connects both robot devices (actuators first). Throws core::ConfigError on a
 // malformed URI, invalid_argument for bad parameters (RobotParameters::validate).

@@ -8,6 +8,7 @@
 
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
+#include "palp/devices/device_factory.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
@@ -35,7 +36,9 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 // Connects stage, actuators and load cells. Device failures come back as the error
 // (naming the device); a malformed URI throws core::ConfigError. `clock` times devices
 // reached by URI (default: the wall clock); pass a simulator's clock when its servers
-// are reached over loopback TCP from the same process (tests, benchmarks).
-devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock = nullptr);
+// are reached over loopback TCP from the same process (tests, benchmarks). `stage`: what
+// to do with a stage that comes up locked (a resume homes it).
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock = nullptr,
+                                      devices::PositionerOpenOptions stage = {});
 
 }  // namespace palp::mapping
