@@ -90,7 +90,10 @@ TEST(ScanSessions, SighupEndsAScanLikeSigterm) {
 TEST(ScanSessions, ASecondDriverOfARunningScanIsRefusedNamingThePid) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  RunningScan scan(dir, db);
+  // Three times the fixture's rows, so that the scan is still running while refused.
+  const std::string config = dir.file("long.toml");
+  write_text(config, replace_once(fixture("test_kill_resume.toml"), "size_mm = [9, 5]", "size_mm = [9, 17]"));
+  RunningScan scan(dir, db, {"--config", config});
   ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
   const std::size_t before = stored_samples(db, 1).size();
   const auto second = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("second"),
