@@ -26,8 +26,8 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
-#include "palp/storage/storage_error.hpp"
 #include "scan_map.hpp"
+#include "scan_run_guards.hpp"
 #include "stop_signals.hpp"
 
 namespace palp::app {
@@ -98,64 +98,11 @@ struct ScanOptions {
   bool no_map = false;
   std::string map_out;
   bool quiet = false;
-  // With --resume: the devices' URIs now (a restarted `palpate sim`, a renumbered port).
+  // With --resume: the devices' URIs now (see DeviceUris).
   std::optional<std::string> stage_uri;
   std::optional<std::string> actuators_uri;
   std::optional<std::string> loadcells_uri;
 };
-
-// Takes the scan's run lock, or refuses: one process drives a scan.
-storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan_id) {
-  storage::RunLockHolder who;
-  auto lock = storage::ScanRunLock::try_acquire(db_path, scan_id, &who);
-  if (lock) return std::move(*lock);
-  if (who.pid > 0) throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
-  throw UsageError(fmt::format("scan {} is being run by another process", scan_id));
-}
-
-// Points the stored config at the devices' new URIs; returns one line per change.
-std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const ScanOptions& opt) {
-  std::vector<std::string> changes;
-  const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
-    if (!now || *now == uri) return;
-    if (now->empty()) throw UsageError(fmt::format("--{}: empty device URI", name));
-    changes.push_back(fmt::format("{} {} -> {}", name, uri, *now));
-    uri = *now;
-  };
-  apply("stage", devices.stage, opt.stage_uri);
-  apply("actuators", devices.actuators, opt.actuators_uri);
-  apply("loadcells", devices.loadcells, opt.loadcells_uri);
-  const int sims = (devices.stage == "sim") + (devices.actuators == "sim") + (devices.loadcells == "sim");
-  if (sims != 0 && sims != 3) {
-    throw UsageError("--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
-  }
-  devices.simulated = sims == 3;
-  if (!changes.empty()) devices.named = true;
-  return changes;
-}
-
-// The database failed mid-scan (a lock held past the busy timeout, a full disk): the
-// session has retracted the tip. Marks the scan interrupted if the database lets it now;
-// if not, the run lock, released when this process ends, makes it show as interrupted.
-int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
-                    const std::string& db_path, CommandContext& ctx) {
-  ctx.err << "palpate: " << e.what() << "\n";
-  bool marked = false;
-  try {
-    repo.set_status(scan_id, storage::ScanStatus::kInterrupted);
-    marked = true;
-    repo.log_event(scan_id, storage::EventLevel::kError, "storage", e.what());
-  } catch (const storage::StorageError&) {
-  }
-  if (!marked) {
-    ctx.err << fmt::format("palpate: scan {} could not be marked interrupted; it shows as interrupted once this "
-                           "process has ended\n",
-                           scan_id);
-  }
-  ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id,
-                         scan_id, db_path);
-  return kExitStorage;
-}
 
 int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   // Everything that can be wrong with the input is checked before a device or the
@@ -180,7 +127,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     }
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
     scan_id = scan->id;
-    device_changes = move_devices(config->devices, opt);
+    device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
     if (scan->status == storage::ScanStatus::kRunning) {
       repo->log_event(scan_id, storage::EventLevel::kWarning, "resume",
