@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "palp/storage/storage_error.hpp"
+#include "scan_map.hpp"
 
 namespace palp::app {
 
@@ -19,6 +20,9 @@ int report_exception(std::ostream& err) {
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
+  } catch (const NothingToMapError& e) {
+    err << "palpate: " << e.what() << "\n";
+    return kExitFailure;
   } catch (const DeviceFailure& e) {
     if (e.error().kind == devices::DeviceErrorKind::kLimit) {
       err << "palpate: " << e.what()

@@ -11,6 +11,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -25,43 +26,13 @@
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
 #include "scan_map.hpp"
+#include "scan_run_guards.hpp"
+#include "stop_signals.hpp"
 
 namespace palp::app {
 namespace {
-
-// SIGINT/SIGTERM ask the session to stop between motions; it then retracts and marks
-// the scan interrupted.
-std::atomic<bool> g_stop_requested{false};
-std::atomic<int> g_stop_signal{0};
-
-extern "C" void request_stop(int signal_number) {
-  g_stop_signal.store(signal_number);
-  g_stop_requested.store(true);
-}
-
-class StopSignalScope {
- public:
-  StopSignalScope() {
-    g_stop_requested.store(false);
-    g_stop_signal.store(0);
-    struct sigaction action {};
-    action.sa_handler = request_stop;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignalScope() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignalScope(const StopSignalScope&) = delete;
-  StopSignalScope& operator=(const StopSignalScope&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0.0) || seconds > 1e7) return "--:--";
@@ -128,6 +99,10 @@ struct ScanOptions {
   bool no_map = false;
   std::string map_out;
   bool quiet = false;
+  // With --resume: the devices' URIs now (see DeviceUris).
+  std::optional<std::string> stage_uri;
+  std::optional<std::string> actuators_uri;
+  std::optional<std::string> loadcells_uri;
 };
 
 int run_scan(const ScanOptions& opt, CommandContext& ctx) {
@@ -137,16 +112,31 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   std::optional<storage::Repository> repo;
   std::int64_t scan_id = 0;
   std::optional<mapping::ScanConfig> config;
+  std::optional<storage::ScanRunLock> run_lock;
+  std::vector<std::string> device_changes;
   if (opt.resume_id) {
     db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
     repo.emplace(*db);
     const auto scan = repo->get_scan(*opt.resume_id);
     if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
     if (scan->status == storage::ScanStatus::kComplete) {
+      if (repo->list_maps(scan->id).empty()) {
+        throw UsageError(fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
+                                     scan->id, scan->id, opt.db_path));
+      }
       throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
     }
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
     scan_id = scan->id;
+    device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
+    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
+    if (scan->status == storage::ScanStatus::kRunning) {
+      repo->log_event(scan_id, storage::EventLevel::kWarning, "resume",
+                      "left running by a process that ended without marking it; taken over");
+    }
+    for (const auto& change : device_changes) {
+      repo->log_event(scan_id, storage::EventLevel::kInfo, "devices", "device moved: " + change);
+    }
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
   }
@@ -162,9 +152,21 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   } else if (config->devices.all_simulated()) {
     ctx.err << "palpate: using the built-in simulator\n";
   }
-  auto opened = mapping::open_rig(*config);
+  // A resumed scan's remaining points are positions in the frame it started in: a stage
+  // that lost its position (reset, power cycle) is homed, never just unlocked.
+  devices::PositionerOpenOptions stage_options;
+  stage_options.home_if_locked = opt.resume_id.has_value();
+  auto opened = mapping::open_rig(*config, nullptr, stage_options);
   if (!opened) {
     ctx.err << "palpate: " << opened.error().describe() << "\n";
+    const auto kind = opened.error().kind;
+    const bool unhomed = kind == devices::DeviceErrorKind::kAlarm || kind == devices::DeviceErrorKind::kDeviceError ||
+                         kind == devices::DeviceErrorKind::kPositionLost;
+    if (opt.resume_id && opened.error().device == "stage" && unhomed) {
+      ctx.err << fmt::format("palpate: the stage lost its position and could not be homed: home it "
+                             "(palpate stage home --stage {}), then resume\n",
+                             config->devices.stage);
+    }
     if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
     return kExitDevice;
   }
@@ -181,6 +183,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan.software_version = PALP_VERSION;
     scan.planned_points = sequence->planned_points();
     scan_id = repo->create_scan(scan);
+    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
                     fmt::format("{} points planned, config {}", sequence->planned_points(), config->source));
   }
@@ -191,11 +194,14 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
   ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
   mapping::ScanResult result;
-  {
+  try {
     StopSignalScope signals;
-    result = session.run(*sequence, psi, g_stop_requested, [&](const mapping::ScanProgress& p) {
+    result = session.run(*sequence, psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
       if (!opt.quiet) progress.update(p);
     });
+  } catch (const storage::StorageError& e) {
+    progress.finish();
+    return storage_failure(e, *repo, scan_id, opt.db_path, ctx);
   }
   progress.finish();
 
@@ -244,6 +250,11 @@ void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
   scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
   scan->add_flag("--quiet", opt->quiet, "No progress output");
+  scan->add_option("--stage", opt->stage_uri, "With --resume: the stage's URI now, if it moved")->needs(resume);
+  scan->add_option("--actuators", opt->actuators_uri, "With --resume: the actuators' URI now, if they moved")
+      ->needs(resume);
+  scan->add_option("--loadcells", opt->loadcells_uri, "With --resume: the load cells' URI now, if they moved")
+      ->needs(resume);
   scan->callback([opt, &ctx, config, resume]() {
     if (config->count() == 0 && resume->count() == 0) throw UsageError("scan: --config FILE or --resume ID is required");
     ctx.exit_code = run_scan(*opt, ctx);
