@@ -50,6 +50,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(NLopt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)

@@ -12,7 +12,7 @@ jobs=${PALP_JOBS:-2}
 packages=(cmake ninja-build g++ clang libclang-rt-14-dev ccache pkg-config
   libeigen3-dev libboost-dev libsqlite3-dev libsqlitecpp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
-  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libnlopt-cxx-dev
   libgtest-dev libgmock-dev libbenchmark-dev)
 
 install_dependencies() {

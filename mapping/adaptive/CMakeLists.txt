@@ -4,4 +4,4 @@ file(GLOB PALP_ADAPTIVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sr
 add_library(palp_adaptive ${PALP_ADAPTIVE_SOURCES})
 add_library(palp::adaptive ALIAS palp_adaptive)
 target_include_directories(palp_adaptive PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_adaptive PUBLIC palp::field PRIVATE palp_warnings fmt::fmt)
+target_link_libraries(palp_adaptive PUBLIC palp::field PRIVATE palp_warnings fmt::fmt NLopt::nlopt)

@@ -44,7 +44,7 @@ GpFitOptions AdaptivePlannerOptions::default_fit_options() {
   fit.isotropic = true;
   fit.fit_mean = false;
   fit.restarts = 3;
-  fit.max_iterations = 40;
+  fit.max_evaluations = 40;
   fit.length_scale_min_m = core::mm_to_m(1.0);
   fit.length_scale_max_m = core::mm_to_m(30.0);
   return fit;

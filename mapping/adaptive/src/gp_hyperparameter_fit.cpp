@@ -1,13 +1,13 @@
 // Type-II maximum likelihood for the GP hyperparameters (R&W Sec. 5.4.1): maximise the log
 // marginal likelihood over log length scale(s), log signal and noise variances and optionally
-// the constant mean, inside a box, with a projected L-BFGS ascent and backtracking line search,
-// restarted from a few deterministic starting points.
+// the constant mean, inside a box, with NLopt's bounded L-BFGS, restarted from a few
+// deterministic starting points.
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <functional>
 #include <limits>
+#include <nlopt.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,105 +31,50 @@ struct BoxAscentResult {
   int evaluations = 0;
 };
 
-// Gradient components that would push a variable sitting on its bound outwards are zeroed.
-Eigen::VectorXd projected_gradient(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& lo,
-                                   const Eigen::VectorXd& hi) {
-  Eigen::VectorXd pg = g;
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    if ((x(i) <= lo(i) && g(i) < 0.0) || (x(i) >= hi(i) && g(i) > 0.0)) {
-      pg(i) = 0.0;
-    }
+// One bounded L-BFGS ascent: NLopt's LD_LBFGS (Luksan's limited-memory variable metric with
+// simple bounds). Where the likelihood cannot be evaluated the objective is the lowest finite
+// value with a zero gradient, so that the line search backs off; should NLopt then give up,
+// the best point evaluated stands.
+BoxAscentResult maximise_in_box(const Objective& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lo,
+                                const Eigen::VectorXd& hi, int max_evaluations) {
+  const auto n = static_cast<unsigned>(x0.size());
+  struct Context {
+    const Objective* f;
+    BoxAscentResult best;
+  } context{&f, {}};
+  context.best.x = x0.cwiseMax(lo).cwiseMin(hi);
+  nlopt::opt opt(nlopt::LD_LBFGS, n);
+  opt.set_lower_bounds(std::vector<double>(lo.data(), lo.data() + lo.size()));
+  opt.set_upper_bounds(std::vector<double>(hi.data(), hi.data() + hi.size()));
+  opt.set_vector_storage(6);  // L-BFGS memory
+  opt.set_ftol_rel(1e-10);
+  opt.set_maxeval(max_evaluations);
+  opt.set_max_objective(
+      [](unsigned dim, const double* x, double* grad, void* data) -> double {
+        auto& c = *static_cast<Context*>(data);
+        const Eigen::Map<const Eigen::VectorXd> xv(x, dim);
+        const Evaluation e = (*c.f)(xv);
+        ++c.best.evaluations;
+        if (!std::isfinite(e.value)) {
+          if (grad != nullptr) std::fill(grad, grad + dim, 0.0);
+          return -std::numeric_limits<double>::max();
+        }
+        if (grad != nullptr) Eigen::Map<Eigen::VectorXd>(grad, dim) = e.gradient;
+        if (e.value > c.best.value) {
+          c.best.value = e.value;
+          c.best.x = xv;
+        }
+        return e.value;
+      },
+      &context);
+  std::vector<double> x(context.best.x.data(), context.best.x.data() + n);
+  double value = 0.0;
+  try {
+    opt.optimize(x, value);
+  } catch (const std::runtime_error&) {
+    // roundoff-limited, or a line search that failed next to where the likelihood is undefined
   }
-  return pg;
-}
-
-BoxAscentResult maximise_in_box(const Objective& f, Eigen::VectorXd x, const Eigen::VectorXd& lo,
-                                const Eigen::VectorXd& hi, int max_iterations) {
-  constexpr int kMemory = 6;
-  constexpr double kMaxStep = 2.0;  // in log units: a factor e^2 per iteration at most
-  x = x.cwiseMax(lo).cwiseMin(hi);
-  BoxAscentResult out;
-  Evaluation current = f(x);
-  ++out.evaluations;
-  if (!std::isfinite(current.value)) {
-    out.x = x;
-    return out;
-  }
-  std::deque<Eigen::VectorXd> s_hist;
-  std::deque<Eigen::VectorXd> y_hist;
-  for (int iteration = 0; iteration < max_iterations; ++iteration) {
-    const Eigen::VectorXd pg = projected_gradient(x, current.gradient, lo, hi);
-    if (pg.lpNorm<Eigen::Infinity>() < 1e-6) {
-      break;
-    }
-    // L-BFGS two-loop recursion on -f (so y = -(g_new - g_old) has positive curvature).
-    Eigen::VectorXd d = pg;
-    std::vector<double> rho(s_hist.size());
-    std::vector<double> a(s_hist.size());
-    for (int i = static_cast<int>(s_hist.size()) - 1; i >= 0; --i) {
-      rho[i] = 1.0 / y_hist[i].dot(s_hist[i]);
-      a[i] = rho[i] * s_hist[i].dot(d);
-      d -= a[i] * y_hist[i];
-    }
-    if (!s_hist.empty()) {
-      d *= s_hist.back().dot(y_hist.back()) / y_hist.back().squaredNorm();
-    }
-    for (std::size_t i = 0; i < s_hist.size(); ++i) {
-      const double b = rho[i] * y_hist[i].dot(d);
-      d += s_hist[i] * (a[i] - b);
-    }
-    for (Eigen::Index i = 0; i < d.size(); ++i) {
-      if (pg(i) == 0.0 && current.gradient(i) != 0.0) {
-        d(i) = 0.0;  // blocked by its bound
-      }
-    }
-    if (!(d.dot(pg) > 0.0)) {
-      d = pg;  // not an ascent direction: fall back to the gradient and forget the history
-      s_hist.clear();
-      y_hist.clear();
-    }
-    if (s_hist.empty()) {
-      d /= std::max(1.0, d.lpNorm<Eigen::Infinity>());
-    }
-    if (d.lpNorm<Eigen::Infinity>() > kMaxStep) {
-      d *= kMaxStep / d.lpNorm<Eigen::Infinity>();
-    }
-    bool accepted = false;
-    Eigen::VectorXd x_new;
-    Evaluation next;
-    for (double t = 1.0; t > 1e-8; t *= 0.5) {
-      x_new = (x + t * d).cwiseMax(lo).cwiseMin(hi);
-      next = f(x_new);
-      ++out.evaluations;
-      // Armijo condition along the projected path.
-      if (std::isfinite(next.value) && next.value >= current.value + 1e-4 * pg.dot(x_new - x)) {
-        accepted = true;
-        break;
-      }
-    }
-    if (!accepted) {
-      break;
-    }
-    const Eigen::VectorXd s = x_new - x;
-    const Eigen::VectorXd y = current.gradient - next.gradient;
-    const double previous_value = current.value;
-    x = x_new;
-    current = next;
-    if (s.dot(y) > 1e-12 * s.norm() * y.norm()) {
-      s_hist.push_back(s);
-      y_hist.push_back(y);
-      if (static_cast<int>(s_hist.size()) > kMemory) {
-        s_hist.pop_front();
-        y_hist.pop_front();
-      }
-    }
-    if (std::abs(current.value - previous_value) < 1e-10 * (1.0 + std::abs(current.value))) {
-      break;
-    }
-  }
-  out.x = x;
-  out.value = current.value;
-  return out;
+  return context.best;
 }
 
 double sample_variance(const Eigen::Ref<const Eigen::VectorXd>& values) {
@@ -153,7 +98,7 @@ GpFitResult fit_hyperparameters(KernelType kernel, const Eigen::Ref<const Points
   if (!(options.length_scale_min_m > 0.0 && options.length_scale_min_m <= options.length_scale_max_m) ||
       !(options.signal_variance_min_rel > 0.0 && options.signal_variance_min_rel <= options.signal_variance_max_rel) ||
       !(options.noise_variance_min_rel > 0.0 && options.noise_variance_min_rel <= options.noise_variance_max_rel) ||
-      options.restarts < 1 || options.max_iterations < 1) {
+      options.restarts < 1 || options.max_evaluations < 1) {
     throw std::invalid_argument("fit_hyperparameters: inconsistent bounds or counts in GpFitOptions");
   }
   const double var = sample_variance(values);
@@ -236,7 +181,7 @@ GpFitResult fit_hyperparameters(KernelType kernel, const Eigen::Ref<const Points
   best.log_marginal_likelihood = -std::numeric_limits<double>::infinity();
   int evaluations = 0;
   for (const Eigen::VectorXd& start : starts) {
-    const BoxAscentResult r = maximise_in_box(objective, start, lo, hi, options.max_iterations);
+    const BoxAscentResult r = maximise_in_box(objective, start, lo, hi, options.max_evaluations);
     evaluations += r.evaluations;
     if (r.value > best.log_marginal_likelihood) {
       best.log_marginal_likelihood = r.value;

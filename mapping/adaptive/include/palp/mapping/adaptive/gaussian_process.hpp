@@ -53,7 +53,7 @@ struct GpFitOptions {
   bool isotropic = true;   // one length scale for x and y
   bool fit_mean = false;   // otherwise the mean given to the fit is kept
   int restarts = 3;        // starting points: the given hyperparameters, then a log-spaced sweep
-  int max_iterations = 60; // per start
+  int max_evaluations = 60;  // likelihood evaluations per start
   double length_scale_min_m = 0.5e-3;
   double length_scale_max_m = 50e-3;
   // Variance bounds relative to the sample variance of the values (scale-free).
