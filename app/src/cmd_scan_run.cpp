@@ -15,13 +15,10 @@
 #include <unistd.h>
 
 #include "cli.hpp"
-#include "palp/core/notation.hpp"
-#include "palp/mapping/scan/auto_configuration.hpp"
-#include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/scan_start.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scan_map.hpp"
@@ -149,12 +146,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
   }
-  const mapping::ScanPlan plan = mapping::plan_scan(*config);
-  auto sequence = mapping::make_probe_sequence(*config, plan);
-  const core::Configuration psi = config->robot.configuration
-                                      ? *config->robot.configuration
-                                      : mapping::best_sensing_configuration(config->robot.parameters,
-                                                                            config->geometry.contact_normal_B);
+  const mapping::ScanStart start = mapping::prepare_scan(*config);
+  mapping::ProbeSequence& sequence = *start.sequence;
 
   if (!config->devices.named) {
     ctx.err << "palpate: no devices configured: using the built-in simulator\n";
@@ -171,20 +164,12 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   if (!db) {
     db.emplace(storage::Database::open(opt.db_path));
     repo.emplace(*db);
-    storage::NewScan scan;
-    scan.operator_name = config->scan.operator_name;
-    scan.sample_name = config->scan.sample_name;
-    scan.notes = config->scan.notes;
-    scan.strategy = mapping::to_string(config->scan.strategy);
-    scan.config_text = config->text;
-    scan.software_version = PALP_VERSION;
-    scan.planned_points = sequence->planned_points();
-    scan_id = repo->create_scan(scan);
+    scan_id = mapping::create_scan_row(*repo, *config, sequence, PALP_VERSION);
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
-                    fmt::format("{} points planned, config {}", sequence->planned_points(), config->source));
+                    fmt::format("{} points planned, config {}", sequence.planned_points(), config->source));
   }
   ctx.out << fmt::format("scan {} {} ({} points, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         sequence->planned_points(), mapping::to_string(config->scan.strategy))
+                         sequence.planned_points(), mapping::to_string(config->scan.strategy))
           << std::endl;
 
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
@@ -192,7 +177,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   mapping::ScanResult result;
   {
     StopSignalScope signals;
-    result = session.run(*sequence, psi, g_stop_requested, [&](const mapping::ScanProgress& p) {
+    result = session.run(sequence, start.psi, g_stop_requested, [&](const mapping::ScanProgress& p) {
       if (!opt.quiet) progress.update(p);
     });
   }

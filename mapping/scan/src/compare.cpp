@@ -11,10 +11,8 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/auto_configuration.hpp"
-#include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/scan_start.hpp"
 #include "compare_maps.hpp"
 
 namespace palp::mapping {
@@ -86,28 +84,16 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, 
                                    const PeakMatchOptions& match) {
   const auto t0 = std::chrono::steady_clock::now();
   const ScanConfig cfg = simulated_variant(config, strategy);
-  const ScanPlan plan = plan_scan(cfg);
-  const core::Configuration psi =
-      cfg.robot.configuration ? *cfg.robot.configuration
-                              : best_sensing_configuration(cfg.robot.parameters, cfg.geometry.contact_normal_B);
+  const ScanStart start = prepare_scan(cfg);
   auto opened = open_rig(cfg);
   if (!opened) throw std::runtime_error("simulator: " + opened.error().describe());
   StrategyRun run;
   run.strategy = strategy;
 
-  storage::NewScan scan;
-  scan.operator_name = cfg.scan.operator_name;
-  scan.sample_name = cfg.scan.sample_name;
-  scan.notes = cfg.scan.notes;
-  scan.strategy = to_string(strategy);
-  scan.config_text = cfg.text;
-  scan.software_version = "compare";
-  auto sequence = make_probe_sequence(cfg, plan);
-  scan.planned_points = sequence->planned_points();
-  const std::int64_t scan_id = repository.create_scan(scan);
+  const std::int64_t scan_id = create_scan_row(repository, cfg, *start.sequence, "compare");
   ScanSession session(cfg, opened->rig(), repository, scan_id);
   const std::atomic<bool> stop{false};
-  const ScanResult result = session.run(*sequence, psi, stop);
+  const ScanResult result = session.run(*start.sequence, start.psi, stop);
   run.end = result.end;
   // The balls' stage XY depend on the robot's pose (the tip's place): read them now that the
   // session holds psi, not at power-up (straight robot).
@@ -119,7 +105,7 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, 
   run.probes = result.total_samples;
   run.duration_s = result.physical_duration_s;
   const auto samples = repository.list_samples(scan_id);
-  run.peaks = detail::scan_map_peaks(cfg, samples, sequence.get());
+  run.peaks = detail::scan_map_peaks(cfg, samples, start.sequence.get());
   run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
