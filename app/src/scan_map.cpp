@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/field/colormap.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -26,7 +27,7 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   map_options.resolution_mm = request.resolution_mm;
   // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior
   // mean on the same grid (model output everywhere, nothing masked), rebuilt by replaying the
-  // samples in probe order, plus the posterior std image below (adaptive_map.hpp).
+  // samples in probe order, plus the posterior std image below (posterior_maps.hpp).
   mapping::ScanMaps maps = mapping::build_scan_maps(config, samples, map_options);
   const mapping::StiffnessMap& map = maps.stiffness;
 

@@ -97,7 +97,8 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
   const ScanMaps maps = build_scan_maps(scan.config(), samples);
   ASSERT_TRUE(maps.posterior.has_value());
   // The replayed posterior equals the live strategy's.
-  const AdaptivePosterior live = posterior_of(sequence->planner(), scan.config().region, probes_of(samples));
+  const AdaptivePosterior live =
+      posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
   for (std::size_t i = 0; i < live.mean_n_per_mm.values.size(); ++i) {
     ASSERT_NEAR(maps.posterior->mean_n_per_mm.values[i], live.mean_n_per_mm.values[i], 1e-9);
     ASSERT_NEAR(maps.posterior->std_n_per_mm.values[i], live.std_n_per_mm.values[i], 1e-9);
@@ -134,7 +135,8 @@ TEST(AdaptiveSession, StdImageMarksTheProbedPoints) {
   const auto sequence = make_adaptive_sequence(scan.config());
   ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
   const auto samples = scan.repo().list_samples(scan.scan_id());
-  const AdaptivePosterior posterior = posterior_of(sequence->planner(), scan.config().region, probes_of(samples));
+  const AdaptivePosterior posterior =
+      posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
   HeatmapOptions options;
   options.title = "Posterior std: test";
   const cv::Mat img = render_posterior_std(posterior, 0.1, options);

@@ -1,79 +1,27 @@
 #pragma once
-// The maps of an adaptive scan. The adaptive strategy probes only part of the grid, so its map
-// is the model's answer rather than the measurements: the Gaussian-process posterior mean on
-// the scan's whole grid (every point is model output, so nothing is hatched as missing), upsampled
-// and searched for peaks exactly like a raster's map, and a second image of the posterior standard
-// deviation with the probed points marked, which shows where the model is sure and why.
-//
-// The posterior is rebuilt by replaying the stored samples, in probe order, into the strategy the
-// scan's configuration describes: the same updates and refits the scan itself ran, so the map of
-// a stored scan (`palpate map ID`) equals the one made at the end of `palpate scan`.
+// The maps of a stored scan. An adaptive scan's map is its posterior (posterior_maps.hpp),
+// rebuilt by replaying the stored samples, in probe order, into the strategy the scan's
+// configuration describes: the same updates and refits the scan itself ran, so the map of a
+// stored scan (`palpate map ID`) equals the one made at the end of `palpate scan`.
 
-#include <filesystem>
 #include <optional>
 #include <span>
-#include <vector>
 
-#include "palp/mapping/adaptive/adaptive_planner.hpp"
-#include "palp/mapping/field/heatmap.hpp"
-#include "palp/mapping/field/opencv.hpp"
+#include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/scalar_field.hpp"
-#include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/field/stiffness_grid.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
 
 namespace palp::mapping {
-
-// One stored probe result, as the session fed it to the strategy (a non-finite stiffness is a
-// flagged point without a value).
-struct ProbeRecord {
-  int ix = 0;
-  int iy = 0;
-  double stiffness_n_per_mm = 0.0;
-};
-
-struct AdaptivePosterior {
-  ScalarField mean_n_per_mm;  // on the scan grid (region origin and step)
-  ScalarField std_n_per_mm;   // of the latent field, >= 0
-  std::vector<ProbeRecord> probes;  // in probe order
-};
 
 // Throws core::ConfigError for a bad [adaptive] table and std::invalid_argument for no
 // samples, a sample outside the grid or a point probed twice.
 [[nodiscard]] AdaptivePosterior adaptive_posterior(const ScanConfig& config,
                                                    std::span<const ProbeRecord> probes_in_order);
 
-// The posterior of a planner that has seen exactly `probes_in_order` (a live scan's strategy:
-// no replay needed).
-[[nodiscard]] AdaptivePosterior posterior_of(AdaptivePlanner& planner, const RegionConfig& region,
-                                             std::span<const ProbeRecord> probes_in_order);
-
 // The scan's field geometry (region origin, step, nx x ny).
 [[nodiscard]] FieldGeometry region_geometry(const RegionConfig& region);
-
-// The posterior mean as a complete grid, upsampled at options.resolution_mm, with its peaks.
-[[nodiscard]] StiffnessMap posterior_mean_map(const AdaptivePosterior& posterior, const MapOptions& options = {});
-
-// The posterior std upsampled at resolution_mm (bicubic, clipped at 0).
-[[nodiscard]] ScalarField posterior_std_field(const AdaptivePosterior& posterior, double resolution_mm);
-
-// The std image: `options` with the colorbar labelled as a std, no iso-lines, and every probed
-// point marked (white dot; flagged points as a red cross).
-[[nodiscard]] cv::Mat render_posterior_std(const AdaptivePosterior& posterior, double resolution_mm,
-                                           HeatmapOptions options);
-
-struct PosteriorStdFiles {
-  std::filesystem::path image;       // <stem>.png
-  std::filesystem::path field_csv;   // <stem>_map.csv
-  std::filesystem::path field_raw;   // <stem>_map.f32 (+ .json header)
-  std::filesystem::path field_raw_header;
-};
-
-// Renders and writes the std image and its upsampled field (CSV and float32). Throws
-// std::runtime_error naming a file that cannot be written.
-PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior, const std::filesystem::path& image,
-                                            double resolution_mm, const HeatmapOptions& options);
 
 // The maps of a stored scan of either strategy, from its configuration and its samples in probe
 // order (as Repository::list_samples returns them).
