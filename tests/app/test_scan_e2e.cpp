@@ -241,9 +241,6 @@ TEST(ScanE2E, TcpDisconnectExitsThreeThenResumeReconnects) {
 // `palpate sim` as a separate process serving the world, `palpate scan` against it.
 TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   ScratchDir dir;
-  if (run_exe({"sim", "--help"}, dir.file("help")).code != 0) {
-    GTEST_SKIP() << "palpate has no `sim` command yet (app/src/cmd_sim.cpp is a placeholder)";
-  }
   std::string world = fixture("test_one_ball.toml");
   world = replace_once(world, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   world += "\n[simulator.load_cells]\nrate_hz = 250\n";
