@@ -332,11 +332,9 @@ nanoseconds GrblController::motion_timeout(const AxisValues& from, const AxisVal
          options_.motion_timeout_margin;
 }
 
-Status GrblController::check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
-                                  double feed_mm_per_min) const {
+Status GrblController::check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const {
   if (!std::isfinite(feed_mm_per_min) || feed_mm_per_min <= 0.0)
     return err(DeviceErrorKind::kLimit, fmt::format("feed {} mm/min is not positive", feed_mm_per_min));
-  (void)from;
   for (int i = 0; i < 3; ++i) {
     if (!moved[i] || !options_.check_limits) continue;
     const auto ui = static_cast<std::size_t>(i);
@@ -374,7 +372,7 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   for (std::size_t i = 0; i < 3; ++i) {
     if (const auto& w = words_mm[static_cast<int>(i)]) to[i] = relative ? to[i] + *w : *w;
   }
-  if (auto c = check_move(from, to, words_mm, feed_mm_per_min); !c) return c;
+  if (auto c = check_move(to, words_mm, feed_mm_per_min); !c) return c;
   const std::string line =
       (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" + format_grbl_number(feed_mm_per_min);
   commanded_mm_.reset();
@@ -510,7 +508,7 @@ Status GrblController::jog(const AxisTargets& delta_mm, double feed_mm_per_min) 
   for (std::size_t i = 0; i < 3; ++i)
     if (delta_mm[static_cast<int>(i)]) to[i] += *delta_mm[static_cast<int>(i)];
   if (!position_lost_) {
-    if (auto c = check_move(from, to, delta_mm, feed_mm_per_min); !c) return c;
+    if (auto c = check_move(to, delta_mm, feed_mm_per_min); !c) return c;
   }
   commanded_mm_.reset();  // a jog runs asynchronously and may be cancelled
   return send_and_wait_ok("$J=G91" + axis_words(delta_mm) + " F" + format_grbl_number(feed_mm_per_min),

@@ -148,8 +148,7 @@ class GrblController {
  private:
   // One G1 move: absolute in machine coordinates (G90 G53) or relative (G91), then waits.
   Status move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
-  Status check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
-                    double feed_mm_per_min) const;
+  Status check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const;
   std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
   Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
   // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
