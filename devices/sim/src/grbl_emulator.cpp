@@ -259,7 +259,6 @@ void GrblEmulator::process_lines() {
 }
 
 void GrblEmulator::execute_line(const std::string& raw) {
-  ++lines_received_;
   // protocol_main_loop: drop whitespace/control bytes, '/', comments; upcase; count.
   std::string line;
   line.reserve(raw.size());

@@ -161,11 +161,6 @@ ContactTruth World::contact() const {
   return contact_locked(clock_->now());
 }
 
-ContactTruth World::contact_at(Duration t) const {
-  std::lock_guard lock(mutex_);
-  return contact_locked(std::max(t, last_command_));
-}
-
 core::Configuration World::psi() const { return contact().psi; }
 Eigen::Vector3d World::tau_true_n() const { return contact().tau_n; }
 Eigen::Vector3d World::tip_in_stage_mm() const { return contact().p_ST_S_mm; }

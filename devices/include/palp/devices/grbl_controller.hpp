@@ -128,11 +128,9 @@ class GrblController {
   Status feed_hold();
   Status resume();
   // Soft reset (0x18) now, then waits for the banner. The position is lost (kPositionLost
-  // for moves) until home() succeeds or clear_position_lost() is called.
+  // for moves) until home() succeeds.
   Status emergency_stop();
   bool position_lost() const { return position_lost_; }
-  // The operator confirms the position (e.g. re-referenced by hand).
-  void clear_position_lost() { position_lost_ = false; }
 
   // Last report seen (from polling or any interleaved push), if any.
   const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }

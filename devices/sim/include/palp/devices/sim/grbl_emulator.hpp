@@ -87,9 +87,7 @@ class GrblEmulator {
   Unit unit() const { return unit_; }
   std::size_t rx_buffered() const { return rx_.size(); }
   std::size_t rx_dropped() const { return rx_dropped_; }
-  std::size_t lines_received() const { return lines_received_; }
   bool critical_halt() const { return critical_; }
-  bool boot_locked() const { return boot_locked_; }
   const std::map<int, double>& settings() const { return settings_; }
 
  private:
@@ -149,7 +147,6 @@ class GrblEmulator {
   bool critical_ = false;                    // ALARM:1/2: halt until reset
   bool boot_locked_ = false;
   bool disconnect_request_ = false;
-  std::size_t lines_received_ = 0;
   int wco_counter_ = 0;
   int ov_counter_ = 0;
 };

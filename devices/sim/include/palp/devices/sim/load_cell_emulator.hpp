@@ -46,7 +46,6 @@ class LoadCellEmulator {
   void set_faults(LoadCellFaults faults);
 
   Duration period() const { return period_; }
-  std::size_t readings_sent() const { return sent_; }  // on this connection
   std::string info_line() const;
 
  private:

@@ -105,7 +105,6 @@ class World {
 
   // --- ground truth ---------------------------------------------------------------------
   ContactTruth contact() const;                 // now
-  ContactTruth contact_at(Duration t) const;
   core::Configuration psi() const;
   Eigen::Vector3d tau_true_n() const;           // Eq. (15) at now, no pretension/noise
   Eigen::Vector3d tip_in_stage_mm() const;      // p_ST_S at now (depends on q only)

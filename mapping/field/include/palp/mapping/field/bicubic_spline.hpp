@@ -82,7 +82,6 @@ class SplineUpsampler {
   // resolution.
   SplineUpsampler(const FieldGeometry& grid, double resolution_mm);
 
-  [[nodiscard]] const FieldGeometry& grid_geometry() const { return grid_; }
   [[nodiscard]] const FieldGeometry& output_geometry() const { return out_; }
 
   // Fits the spline through grid.values and writes it at the output samples into out (resized

@@ -59,8 +59,6 @@ class ProbeCycle {
   // Moves the stage to the clearance height (retract), e.g. after an interruption.
   devices::Status retract();
 
-  // The stage Z where the next search starts from: the last contact (or the region's safe Z).
-  std::optional<double> last_contact_z_mm() const { return last_contact_z_mm_; }
   const std::optional<core::Vector3>& tare_tau_N() const { return tare_tau_N_; }
 
  private:
