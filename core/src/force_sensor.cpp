@@ -33,7 +33,7 @@ Eigen::Matrix<double, K, 1> solve_psd(const Eigen::Matrix<double, K, K>& M, cons
 
 // The weighted least squares of Eq. (19) in the null space of J^T: with an orthonormal
 // basis B of Nul(J^T), W_isb = B z where (B^T S_e B) z = B^T S_e (W_se - W_sb). (The
-// printed closed form (20) is garbled; see shared/reference/paper-notes.md.)
+// printed closed form (20) is garbled.)
 template <int K>
 Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e, const Vector6& W_se_minus_W_sb) {
   const Eigen::Matrix<double, 6, K> B = range.template null_basis<K>();

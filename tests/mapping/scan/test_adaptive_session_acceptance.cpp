@@ -1,4 +1,4 @@
-// Issue 6 acceptance on the simulator: the adaptive strategy, through the ordinary session and
+// Acceptance on the simulator: the adaptive strategy, through the ordinary session and
 // the map's own peak finder, finds every inclusion within 1 mm with no false peak using at most
 // 25% of the raster's probes, on the paper phantom, five seeded random phantoms (two to four
 // balls of 5-13 mm, tops 0.5-2 mm deep) and the hardest hand-made case (fixtures/

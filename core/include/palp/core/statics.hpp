@@ -9,8 +9,8 @@ namespace palp::core {
 // Elastic energy E (J), Eq. (10) with L_i from (33).
 double elastic_energy(const RobotParameters& params, const Configuration& psi);
 
-// grad E with respect to psi (N m per rad), Eq. (14) / corrected Eq. (35)
-// (see shared/reference/paper-notes.md: the printed (35) has a typo).
+// grad E with respect to psi (N m per rad), Eq. (14) / Eq. (35) corrected (the printed (35)
+// has a typo).
 Vector2 elastic_energy_gradient(const RobotParameters& params, const Configuration& psi);
 
 // Residual of the equilibrium (13): J_q^T tau + J_x^T W_e - grad E (N m).

@@ -1,5 +1,5 @@
 #pragma once
-// One probe of one grid point (issue 4, "Probe cycle"): lateral move at clearance, tare
+// One probe of one grid point: lateral move at clearance, tare
 // out of contact when asked, contact search, indentation by the probe depth from contact,
 // settling, averaged readings, the contact wrench from the intrinsic sensor with the
 // frictionless point-contact prior along the known normal, stiffness = normal force /
@@ -7,7 +7,7 @@
 //
 // Contact is the stage Z where the sensed normal force crosses the contact threshold,
 // interpolated linearly between the last search step below it and the first above, and
-// the probe depth is measured from there (issue 4). On soft tissue the crossing lies a
+// the probe depth is measured from there. On soft tissue the crossing lies a
 // little past the untouched surface (Hertz: 3 g needs ~0.27 mm of a 1.5 mm tip in 90 kPa
 // silicone), so keep the threshold just above the sensing noise. The crossing is where the
 // force rises fastest, so it is located far more precisely than an extrapolated zero-force
