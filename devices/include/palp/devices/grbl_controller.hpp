@@ -128,11 +128,9 @@ class GrblController {
   Status feed_hold();
   Status resume();
   // Soft reset (0x18) now, then waits for the banner. The position is lost (kPositionLost
-  // for moves) until home() succeeds or clear_position_lost() is called.
+  // for moves) until home() succeeds.
   Status emergency_stop();
   bool position_lost() const { return position_lost_; }
-  // The operator confirms the position (e.g. re-referenced by hand).
-  void clear_position_lost() { position_lost_ = false; }
 
   // Last report seen (from polling or any interleaved push), if any.
   const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }
@@ -148,8 +146,7 @@ class GrblController {
  private:
   // One G1 move: absolute in machine coordinates (G90 G53) or relative (G91), then waits.
   Status move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
-  Status check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
-                    double feed_mm_per_min) const;
+  Status check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const;
   std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
   Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
   // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
