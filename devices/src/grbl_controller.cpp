@@ -58,7 +58,8 @@ BootAlarmPolicy parse_boot_alarm_policy(std::string_view text) {
   if (text == "unlock") return BootAlarmPolicy::kUnlock;
   if (text == "home") return BootAlarmPolicy::kHome;
   if (text == "refuse") return BootAlarmPolicy::kRefuse;
-  throw std::invalid_argument("boot alarm policy '" + std::string(text) + "' is not unlock, home or refuse");
+  if (text == "report") return BootAlarmPolicy::kReport;
+  throw std::invalid_argument("boot alarm policy '" + std::string(text) + "' is not unlock, home, refuse or report");
 }
 
 GrblController::GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
@@ -99,7 +100,10 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
         break;
       }
       if (st->wco_mm) last_wco_ = st->wco_mm;
-      if (auto m = machine_position_mm(*st, last_wco_)) last_ = GrblSnapshot{*st, *m};
+      if (auto m = machine_position_mm(*st, last_wco_)) {
+        last_ = GrblSnapshot{*st, *m};
+        ++reports_seen_;
+      }
       break;
     }
     case GrblLineKind::kAlarm:
@@ -222,10 +226,18 @@ Status GrblController::read_settings() {
   }
 }
 
+Status GrblController::ensure_settings() {
+  if (settings_read_) return ok();
+  if (auto s = read_settings(); !s) return s;
+  settings_read_ = true;
+  return ok();
+}
+
 Status GrblController::handle_boot_alarm() {
   switch (options_.boot_alarm) {
     case BootAlarmPolicy::kUnlock: return unlock();
     case BootAlarmPolicy::kHome: return home();
+    case BootAlarmPolicy::kReport: return ok();
     case BootAlarmPolicy::kRefuse: break;
   }
   const int code = take_pending_alarm();
@@ -236,18 +248,57 @@ Status GrblController::handle_boot_alarm() {
              code);
 }
 
+Expected<GrblSnapshot> GrblController::probe() {
+  auto st = status();
+  if (!st && st.error().kind == DeviceErrorKind::kTimeout && reset_seen_) st = status();
+  return st;
+}
+
 Status GrblController::connect() {
-  transport_->drain();
   booted_locked_ = false;
   pending_alarm_.reset();
   commanded_mm_.reset();
   last_.reset();
-  if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w.error();
-  if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
-  if (auto s = read_settings(); !s) return s;
-  auto st = status();
-  if (!st) return st.error();
-  if (booted_locked_ || st->status.state == GrblState::kAlarm) {
+  reset_seen_ = false;
+  settings_read_ = false;
+  // What the controller said before we asked (a boot banner, its unlock message) tells
+  // how it came up; answers to nothing we sent are dropped.
+  for (const auto& text : transport_->drain()) {
+    const GrblLine line = classify_grbl_line(text);
+    if (line.kind != GrblLineKind::kOk && line.kind != GrblLineKind::kError) note_push(line, text);
+  }
+  std::optional<GrblSnapshot> seen;
+  if (!options_.reset_on_connect) {
+    auto st = probe();
+    if (st) {
+      seen = *st;
+    } else if (st.error().kind != DeviceErrorKind::kTimeout) {
+      return st.error();
+    }
+  }
+  if (!seen) {
+    // Asked to, or nothing answers '?': reset and wait for the banner.
+    booted_locked_ = false;
+    pending_alarm_.reset();
+    transport_->drain();
+    if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w.error();
+    if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
+  } else if (reset_seen_) {
+    if (banner_.rfind("Grbl 1.1", 0) != 0)
+      return err(DeviceErrorKind::kProtocol, fmt::format("banner '{}': GRBL 1.1 required", banner_));
+    reset_seen_ = false;
+  }
+  // GRBL refuses `$$` during a cycle or hold (error:8): read it before the first motion.
+  const bool busy = seen && (seen->status.state == GrblState::kRun || seen->status.state == GrblState::kHold);
+  if (!busy) {
+    if (auto s = ensure_settings(); !s) return s;
+  }
+  if (!seen) {
+    auto st = status();
+    if (!st) return st.error();
+    seen = *st;
+  }
+  if (booted_locked_ || seen->status.state == GrblState::kAlarm) {
     if (auto a = handle_boot_alarm(); !a) return a;
   }
   return ok();
@@ -305,23 +356,6 @@ double GrblController::move_duration_s(double distance_mm, double feed_mm_per_mi
   return 2.0 * std::sqrt(d / a);
 }
 
-nanoseconds GrblController::motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const {
-  double dist2 = 0.0;
-  double accel = 1e9;
-  for (std::size_t i = 0; i < 3; ++i) {
-    const double d = to[i] - from[i];
-    dist2 += d * d;
-    if (std::abs(d) > 0.0) {
-      accel = std::min(accel, settings_.acceleration_mm_per_s2[i]);
-      // GRBL silently caps the feed at the slowest moved axis' $11x rate.
-      if (settings_.max_rate_mm_per_min[i] > 0.0) feed = std::min(feed, settings_.max_rate_mm_per_min[i]);
-    }
-  }
-  const double t = move_duration_s(std::sqrt(dist2), feed, accel);
-  return duration_cast<nanoseconds>(std::chrono::duration<double>(options_.motion_timeout_factor * t)) +
-         options_.motion_timeout_margin;
-}
-
 Status GrblController::check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
                                   double feed_mm_per_min) const {
   if (!std::isfinite(feed_mm_per_min) || feed_mm_per_min <= 0.0)
@@ -352,6 +386,7 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   if (words_mm.empty()) return ok();
   if (position_lost_)
     return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
+  if (auto s = ensure_settings(); !s) return s;
   AxisValues from{};
   if (commanded_mm_) {
     from = *commanded_mm_;
@@ -378,39 +413,102 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
       if (s.error().kind == DeviceErrorKind::kDeviceError) (void)await_ok(kDwellSync, options_.command_timeout);
       return s;
     }
-    if (auto w = await_dwell(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+    if (auto w = await_dwell(options_.stall_timeout); !w) return w;
   } else {
     if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
-    if (auto w = wait_until_idle(motion_timeout(from, to, feed_mm_per_min)); !w) return w;
+    if (auto w = wait_until_idle(options_.stall_timeout); !w) return w;
   }
   commanded_mm_ = to;
   return ok();
 }
 
-Status GrblController::await_dwell(nanoseconds timeout) {
-  auto s = await_ok(kDwellSync, timeout);
-  if (!s && s.error().kind == DeviceErrorKind::kTimeout)
-    return err(DeviceErrorKind::kTimeout, "motion not finished within " + seconds_text(timeout) + " (no ok to 'G4 P0')");
-  return s;
+Status GrblController::judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm, int& stalled_polls,
+                                      nanoseconds stall_timeout) {
+  if (pending_alarm_) return take_alarm("during motion");
+  const GrblState state = s.status.state;
+  if (state == GrblState::kAlarm) return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
+  // A hold (or an open door) is the operator's: it waits as long as they do.
+  const bool held = state == GrblState::kHold || state == GrblState::kDoor;
+  const bool moved = !last_mm || *last_mm != s.mpos_mm;
+  last_mm = s.mpos_mm;
+  if (held || moved) {
+    stalled_polls = 0;
+    return ok();
+  }
+  ++stalled_polls;
+  const nanoseconds still = options_.poll_period * stalled_polls;
+  if (still < stall_timeout) return ok();
+  return err(DeviceErrorKind::kTimeout,
+             fmt::format("motion stalled: position X={:.3f} Y={:.3f} Z={:.3f} mm unchanged for {} (state {})",
+                         s.mpos_mm[0], s.mpos_mm[1], s.mpos_mm[2], seconds_text(still), to_string(state)));
 }
 
-Status GrblController::wait_until_idle(nanoseconds timeout) {
+Status GrblController::await_dwell(nanoseconds stall_timeout) {
+  std::optional<AxisValues> last_mm;
+  int stalled_polls = 0;
+  std::string text;
+  // Reads until `deadline`: ok (the dwell's) ends the wait, a new report is judged.
+  const auto read_until = [&](WallClock::time_point deadline, bool want_report) -> Expected<bool> {
+    const std::size_t reports = reports_seen_;
+    while (true) {
+      auto r = read_and_dispatch(remaining_until(deadline), &text);
+      if (!r) {
+        if (r.error().kind == DeviceErrorKind::kTimeout) return false;
+        return r.error();
+      }
+      if (pending_alarm_) {
+        transport_->drain();
+        return take_alarm(fmt::format("while waiting for '{}'", kDwellSync));
+      }
+      if (reset_seen_) {
+        position_lost_ = true;
+        return err(DeviceErrorKind::kProtocol,
+                   fmt::format("controller reset unexpectedly while waiting for '{}'", kDwellSync));
+      }
+      if (r->has_value()) {
+        if ((*r)->kind == GrblLineKind::kOk) return true;
+        return grbl_error((*r)->code, options_.device, kDwellSync);
+      }
+      if (want_report && reports_seen_ != reports) return false;
+    }
+  };
+  while (true) {
+    auto done = read_until(WallClock::now() + options_.poll_period, false);
+    if (!done) return done.error();
+    if (*done) return ok();
+    if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) return relabel(w.error());
+    const std::size_t reports = reports_seen_;
+    done = read_until(WallClock::now() + options_.status_timeout, true);
+    if (!done) return done.error();
+    if (*done) return ok();
+    if (reports_seen_ == reports)
+      return err(DeviceErrorKind::kTimeout,
+                 fmt::format("motion not finished and no status report within {} (controller not answering '?')",
+                             seconds_text(options_.status_timeout)));
+    if (auto p = judge_progress(*last_, last_mm, stalled_polls, stall_timeout); !p) return p;
+  }
+}
+
+Status GrblController::wait_until_idle(nanoseconds stall_timeout) {
   if (options_.sync == SyncMode::kDwell) {
     if (auto s = send_line(kDwellSync); !s) return s;
-    return await_dwell(timeout);
+    return await_dwell(stall_timeout);
   }
-  const auto start = clock_->now();
+  std::optional<AxisValues> last_mm;
+  int stalled_polls = 0;
   while (true) {
     clock_->sleep_for(options_.poll_period);
     auto st = status();
-    if (!st) return st.error();
+    if (!st) {
+      if (st.error().kind == DeviceErrorKind::kTimeout)
+        return err(DeviceErrorKind::kTimeout,
+                   fmt::format("motion not finished and no status report within {} (controller not answering '?')",
+                               seconds_text(options_.status_timeout)));
+      return st.error();
+    }
     if (pending_alarm_) return take_alarm("during motion");
     if (st->status.state == GrblState::kIdle) return ok();
-    if (st->status.state == GrblState::kAlarm)
-      return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
-    if (clock_->now() - start > timeout)
-      return err(DeviceErrorKind::kTimeout, fmt::format("motion not finished within {} (state {})", seconds_text(timeout),
-                                                        to_string(st->status.state)));
+    if (auto p = judge_progress(*st, last_mm, stalled_polls, stall_timeout); !p) return p;
   }
 }
 
@@ -478,6 +576,7 @@ Status GrblController::unlock() {
 Status GrblController::jog(const AxisTargets& delta_mm, double feed_mm_per_min) {
   require_finite(delta_mm, "jog distance");
   if (delta_mm.empty()) return ok();
+  if (auto s = ensure_settings(); !s) return s;
   AxisValues from{};
   if (commanded_mm_) {
     from = *commanded_mm_;

@@ -32,7 +32,9 @@ struct Rig {
 };
 
 TEST(GrblController, ConnectResetsWaitsForBannerAndReadsSettings) {
-  Rig rig;
+  GrblControllerOptions o;
+  o.reset_on_connect = true;
+  Rig rig(make_grbl_fake(), o);
   auto s = rig.grbl->connect();
   ASSERT_TRUE(s) << s.error().describe();
   EXPECT_EQ(rig.fake->written_bytes(), std::string("\x18$$\n?", 5));
@@ -105,6 +107,7 @@ TEST(GrblController, BootAlarmCodeIsReported) {
   fake->expect_byte(grbl_rt::kSoftReset, {kBanner + "ALARM:1\r\n[MSG:Reset to continue]\r\n"});
   GrblControllerOptions o;
   o.boot_alarm = BootAlarmPolicy::kRefuse;
+  o.reset_on_connect = true;
   Rig rig(std::move(fake), o);
   auto s = rig.grbl->connect();
   ASSERT_FALSE(s);
@@ -267,25 +270,10 @@ TEST(GrblController, AlarmDuringMoveThenPositionLostUntilHomed) {
   EXPECT_TRUE(rig.grbl->move_to(t, 600.0));
 }
 
-TEST(GrblController, MotionTimeoutDerivedFromDistanceFeedAndAcceleration) {
+TEST(GrblController, MoveDurationIsTrapezoidal) {
   EXPECT_NEAR(GrblController::move_duration_s(10.0, 600.0, 50.0), 1.2, 1e-12);            // trapezoid
   EXPECT_NEAR(GrblController::move_duration_s(1.0, 600.0, 50.0), 2.0 * std::sqrt(0.02), 1e-12);  // triangle
   EXPECT_EQ(GrblController::move_duration_s(0.0, 600.0, 50.0), 0.0);
-  // 10 mm at 600 mm/min, 50 mm/s^2: 1.2 s -> timeout 2 * 1.2 s + 2 s = 4.4 s.
-  for (auto [delay, should_pass] : {std::pair{4s, true}, std::pair{5s, false}}) {
-    auto fake = make_grbl_fake();
-    fake->expect_line("G4 P0", {Chunk{"ok\r\n", delay}});
-    Rig rig(std::move(fake));
-    rig.connect();
-    AxisTargets t;
-    t.x_mm = 10.0;
-    auto s = rig.grbl->move_to(t, 600.0);
-    EXPECT_EQ(static_cast<bool>(s), should_pass) << delay.count();
-    if (!s) {
-      EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-      EXPECT_NE(s.error().message.find("4.4 s"), std::string::npos) << s.error().message;
-    }
-  }
 }
 
 TEST(GrblController, PollingSyncSleepsThroughClockAtMost5Hz) {
@@ -320,7 +308,6 @@ TEST(GrblController, PollingSyncSleepsThroughClockAtMost5Hz) {
 TEST(GrblController, PollingTimeoutUsesTheClock) {
   GrblControllerOptions o;
   o.sync = SyncMode::kPoll;
-  o.motion_timeout_margin = 0ms;
   Rig rig(make_grbl_fake("stage", "<Run|MPos:0,0,0|FS:600,0>\r\n"), o);
   ASSERT_TRUE(rig.grbl->connect());
   auto s = rig.grbl->wait_until_idle(1s);

@@ -27,7 +27,7 @@ GrblStageOptions quick_stage() {
   o.grbl.command_timeout = 300ms;
   o.grbl.status_timeout = 300ms;
   o.grbl.reset_timeout = 500ms;
-  o.grbl.motion_timeout_margin = 300ms;
+  o.grbl.stall_timeout = 600ms;
   return o;
 }
 

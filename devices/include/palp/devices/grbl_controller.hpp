@@ -4,17 +4,25 @@
 // GRBL 1.1 firmware and the simulator's emulator alike.
 //
 // What goes on the wire (simulated emulators must accept exactly this):
-//   connect:      0x18, wait for "Grbl 1.1x [...]" banner; then "$X" or "$H" per
-//                 boot-alarm policy if the controller is locked; then "$$".
+//   connect:      '?' and its report: the state is learnt without touching the controller
+//                 (a banner read on the way means it has just booted, e.g. a board that
+//                 resets when its port opens). 0x18 and the "Grbl 1.1x [...]" banner only
+//                 when asked (reset_on_connect) or when '?' gets no report; then "$X" or
+//                 "$H" per boot-alarm policy if the controller is locked; then "$$"
+//                 (deferred to the first motion while the controller runs or holds).
 //   move_to:      "G90 G53 G1 X.. Y.. Z.. F.."   (absolute, machine coordinates = MPos)
 //   move_by:      "G91 G1 X.. Y.. Z.. F.."       (relative)
 //   completion:   SyncMode::kDwell: "G4 P0" and wait for its ok (the ok comes once the
-//                 planner has drained); SyncMode::kPoll: clock.sleep_for(poll period)
-//                 then '?' and read "<...>" until Idle (never faster than 5 Hz).
+//                 planner has drained), with '?' every poll period meanwhile;
+//                 SyncMode::kPoll: clock.sleep_for(poll period) then '?' and read "<...>"
+//                 until Idle (never faster than 5 Hz).
 //   status:       '?' -> "<...>";  home: "$H"; unlock: "$X"; jog: "$J=G91 X.. F..";
 //                 jog cancel 0x85; feed hold '!'; resume '~'; emergency stop 0x18.
-// Numbers have 3 decimals. All waits for physical time go through the Clock; reads use
-// transport timeouts derived from the expected physical duration.
+// Numbers have 3 decimals. A move is waited for as long as it progresses: the reports
+// show the position changing, or a hold (the operator's decision). It times out only when
+// the position stays put outside a hold for stall_timeout, or when '?' goes unanswered for
+// status_timeout; a timeout leaves the controller as it is (no reset). Stall time is
+// counted in poll periods, so it holds for real links and scripted ones alike.
 //
 // Threading: not thread-safe; one owner calls it. emergency_stop() may be called from
 // the same thread only (a signal handler should set a flag the owner checks).
@@ -33,7 +41,8 @@ namespace palp::devices {
 
 // What connect() does when the controller comes up in alarm (homing enabled, or an
 // alarm before the connection): send "$X", send "$H", or fail with kAlarm.
-enum class BootAlarmPolicy { kUnlock, kHome, kRefuse };
+// kReport connects and leaves the alarm as it is, for commands that only look.
+enum class BootAlarmPolicy { kUnlock, kHome, kRefuse, kReport };
 // How a move's completion is awaited.
 enum class SyncMode { kDwell, kPoll };
 // Where the reachable machine coordinates lie for travel $13x = T:
@@ -41,7 +50,8 @@ enum class SyncMode { kDwell, kPoll };
 //   (GRBL's default after homing), kCentered [-T/2, T/2] (the simulated actuators).
 enum class TravelSpan { kPositive, kNegative, kCentered };
 
-BootAlarmPolicy parse_boot_alarm_policy(std::string_view text);  // "unlock"|"home"|"refuse", throws invalid_argument
+// "unlock"|"home"|"refuse"|"report", throws invalid_argument.
+BootAlarmPolicy parse_boot_alarm_policy(std::string_view text);
 
 struct GrblControllerOptions {
   std::string device = "stage";                  // name in errors
@@ -49,14 +59,15 @@ struct GrblControllerOptions {
   SyncMode sync = SyncMode::kDwell;
   TravelSpan travel_span = TravelSpan::kPositive;
   bool check_limits = true;                      // refuse out-of-travel targets (kLimit)
+  // Soft reset (0x18) on connect even if the controller answers '?': aborts its job.
+  bool reset_on_connect = false;
   std::chrono::milliseconds reset_timeout{3000};     // banner after 0x18
   std::chrono::milliseconds command_timeout{2000};   // ok/error for a non-motion line
-  std::chrono::milliseconds status_timeout{1000};    // report after '?'
-  std::chrono::milliseconds poll_period{200};        // kPoll: clamped to >= 200 ms (5 Hz)
+  std::chrono::milliseconds status_timeout{1000};    // report after '?': else not answering
+  std::chrono::milliseconds poll_period{200};        // status polls while moving; >= 200 ms (5 Hz)
+  // A move times out when its position stays unchanged outside a hold this long.
+  std::chrono::milliseconds stall_timeout{5000};
   std::chrono::milliseconds homing_timeout{60000};
-  // Motion timeout = factor * trapezoidal duration + margin.
-  double motion_timeout_factor = 2.0;
-  std::chrono::milliseconds motion_timeout_margin{2000};
 };
 
 // Per-axis target; unset axes are not moved.
@@ -82,9 +93,10 @@ class GrblController {
   GrblController(const GrblController&) = delete;
   GrblController& operator=(const GrblController&) = delete;
 
-  // Soft reset, banner, boot-alarm policy, `$$`. Tolerates error:7, settings dumps and
-  // unknown pushes at boot. kTimeout (no banner), kAlarm (policy kRefuse), kProtocol
-  // (not GRBL 1.1, e.g. a 0.9 banner).
+  // '?' (or, per reset_on_connect or without a report, soft reset and banner), boot-alarm
+  // policy, `$$`. Tolerates error:7, settings dumps and unknown pushes at boot. kTimeout
+  // (no report and no banner), kAlarm (policy kRefuse), kProtocol (not GRBL 1.1, e.g. a
+  // 0.9 banner or report).
   Status connect();
   const GrblSettings& settings() const { return settings_; }
   const std::string& banner() const { return banner_; }
@@ -99,14 +111,16 @@ class GrblController {
 
   // Moves (G1 at `feed_mm_per_min`) and waits for completion. kLimit before sending if
   // a target is outside the travel or the feed is not positive (a feed above an axis'
-  // $11x max rate is capped by GRBL itself, and the motion timeout accounts for it);
+  // $11x max rate is capped by GRBL itself);
   // kPositionLost after an emergency stop until homed; kDeviceError/kAlarm from GRBL;
-  // kTimeout if not done within the derived motion timeout. Throws invalid_argument for
-  // non-finite values.
+  // kTimeout if the move stalls or the controller stops answering (header comment).
+  // Throws invalid_argument for non-finite values.
   Status move_to(const AxisTargets& target_mm, double feed_mm_per_min);
   Status move_by(const AxisTargets& delta_mm, double feed_mm_per_min);
-  // Waits until the planner is empty (per SyncMode) within `timeout`.
-  Status wait_until_idle(std::chrono::nanoseconds timeout);
+  // Waits until the planner is empty (per SyncMode) while the motion progresses; kTimeout
+  // when the position stays unchanged outside a hold for `stall_timeout`.
+  Status wait_until_idle(std::chrono::nanoseconds stall_timeout);
+  Status wait_until_idle() { return wait_until_idle(options_.stall_timeout); }
 
   // One line, simple mode: sends it and waits for its ok (error:N -> kDeviceError,
   // ALARM -> kAlarm). For `$x=val` setting writes and anything not streamed.
@@ -150,12 +164,22 @@ class GrblController {
   Status move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
   Status check_move(const AxisValues& from, const AxisValues& to, const AxisTargets& moved,
                     double feed_mm_per_min) const;
-  std::chrono::nanoseconds motion_timeout(const AxisValues& from, const AxisValues& to, double feed) const;
   Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
   // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
   Status send_line(std::string_view line);
   Status await_ok(std::string_view line, std::chrono::nanoseconds timeout);
-  Status await_dwell(std::chrono::nanoseconds timeout);
+  // The dwell's ok, with a '?' every poll period while it is outstanding.
+  Status await_dwell(std::chrono::nanoseconds stall_timeout);
+  // One status report judged for progress: counts polls with an unchanged position
+  // outside a hold into `stalled_polls`; kTimeout once they reach `stall_timeout`,
+  // kAlarm in alarm.
+  Status judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm, int& stalled_polls,
+                        std::chrono::nanoseconds stall_timeout);
+  // The report of '?', once more if a banner came first (a controller that has just
+  // booted may have missed the first).
+  Expected<GrblSnapshot> probe();
+  // `$$` unless already read; deferred by connect() while the controller runs.
+  Status ensure_settings();
   Status wait_for_banner(std::chrono::nanoseconds timeout);
   // Reads one line and handles pushes; returns the classified answer (ok/error) if the
   // line was one, otherwise nullopt with the push processed.
@@ -182,6 +206,8 @@ class GrblController {
   bool booted_locked_ = false;         // connect saw an alarm / '$X' message
   bool position_lost_ = false;
   bool reset_seen_ = false;            // unexpected banner
+  bool settings_read_ = false;
+  std::size_t reports_seen_ = 0;       // status reports dispatched as pushes
   std::optional<AxisValues> commanded_mm_;  // last target, used when status is unavailable
   std::vector<std::string> messages_;
 };

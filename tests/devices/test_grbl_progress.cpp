@@ -1,0 +1,236 @@
+// A move is waited for while it progresses, and a controller is looked at without being
+// touched: scripted GRBL peers that are slower than their settings, held by the operator,
+// stalled, silent, or just booted.
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include <fmt/format.h>
+
+#include "palp/devices/grbl_controller.hpp"
+#include "test_grbl_fake.hpp"
+
+namespace palp::devices {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::kBanner;
+using testing::kIdleReport;
+using testing::kSettingsDump;
+using Chunk = FakeTransport::Chunk;
+using Reply = FakeTransport::Reply;
+
+// The report for poll number `n` (1 = connect's '?'); `done` answers the dwell with ok
+// after that report.
+struct Script {
+  std::function<std::string(int n)> report;
+  std::function<bool(int n)> done = [](int) { return false; };
+};
+
+std::string run_report(const char* state, double x) {
+  return fmt::format("<{}|MPos:{:.3f},0.000,0.000|FS:600,0>\r\n", state, x);
+}
+
+std::unique_ptr<FakeTransport> scripted(const Script& script, int* polls) {
+  auto fake = std::make_unique<FakeTransport>("stage");
+  fake->on_byte(grbl_rt::kSoftReset, {kBanner});
+  fake->on_line("$$", {kSettingsDump});
+  fake->responder([script, polls](const std::string& w, bool realtime) -> std::optional<Reply> {
+    if (!realtime) return w == "G4 P0" ? Reply{} : Reply{"ok\r\n"};
+    if (w != "?") return std::nullopt;
+    ++*polls;
+    std::string r = script.report(*polls);
+    if (script.done(*polls)) r += "ok\r\n";
+    return Reply{r};
+  });
+  return fake;
+}
+
+struct Rig {
+  FakeTransport* fake = nullptr;
+  std::shared_ptr<ManualClock> clock = std::make_shared<ManualClock>();
+  std::unique_ptr<GrblController> grbl;
+  int polls = 0;
+
+  Rig(const Script& script, GrblControllerOptions o = {}) {
+    auto f = scripted(script, &polls);
+    fake = f.get();
+    grbl = std::make_unique<GrblController>(std::move(f), clock, o);
+    auto s = grbl->connect();
+    EXPECT_TRUE(s) << s.error().describe();
+    fake->clear_written();
+  }
+  Status move_x(double x_mm) {
+    AxisTargets t;
+    t.x_mm = x_mm;
+    return grbl->move_to(t, 600.0);
+  }
+};
+
+// 10 mm at 600 mm/min and 50 mm/s^2 plans as 1.2 s; this peer takes 30 s and reports
+// Run with the position creeping forward the whole time.
+TEST(GrblProgress, SlowMoveThatProgressesIsWaitedFor) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    constexpr int kLast = 150;  // 150 polls of 200 ms
+    Script script;
+    script.report = [](int n) {
+      if (n <= 2) return std::string(kIdleReport);
+      return n < kLast ? run_report("Run", 10.0 * n / kLast) : run_report("Idle", 10.0);
+    };
+    script.done = [](int n) { return n >= kLast; };
+    GrblControllerOptions o;
+    o.sync = sync;
+    Rig rig(script, o);
+    auto s = rig.move_x(10.0);
+    ASSERT_TRUE(s) << s.error().describe();
+    EXPECT_EQ(rig.polls, kLast);
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  }
+}
+
+TEST(GrblProgress, FrozenPositionInRunIsAStallTimeoutWithoutReset) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    Script script;
+    script.report = [](int n) { return n <= 2 ? std::string(kIdleReport) : run_report("Run", 2.5); };
+    GrblControllerOptions o;
+    o.sync = sync;
+    o.stall_timeout = 3s;
+    Rig rig(script, o);
+    auto s = rig.move_x(10.0);
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
+    EXPECT_NE(s.error().message.find("stalled"), std::string::npos) << s.error().message;
+    EXPECT_NE(s.error().message.find("3.0 s"), std::string::npos) << s.error().message;
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+    // One report to start from, then 3 s of 200 ms polls with the position unchanged.
+    EXPECT_EQ(rig.polls, 2 + 1 + 15);
+  }
+}
+
+TEST(GrblProgress, LongHoldIsWaitedForThenResumes) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    // Moving for polls 3..9, held (position frozen) for polls 10..609 (two minutes), then
+    // moving again and done at poll 620.
+    Script script;
+    script.report = [](int n) {
+      if (n <= 2) return std::string(kIdleReport);
+      if (n < 10) return run_report("Run", 0.1 * n);
+      if (n < 610) return run_report(n < 12 ? "Hold:1" : "Hold:0", 1.0);
+      if (n < 620) return run_report("Run", 1.0 + 0.5 * (n - 609));
+      return run_report("Idle", 10.0);
+    };
+    script.done = [](int n) { return n >= 620; };
+    GrblControllerOptions o;
+    o.sync = sync;
+    o.stall_timeout = 2s;
+    Rig rig(script, o);
+    auto s = rig.move_x(10.0);
+    ASSERT_TRUE(s) << s.error().describe();
+    EXPECT_EQ(rig.polls, 620);
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  }
+}
+
+TEST(GrblProgress, SilentControllerIsATimeoutWithoutReset) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    Script script;
+    script.report = [](int n) { return n <= 3 ? run_report(n <= 2 ? "Idle" : "Run", 0.1 * n) : std::string(); };
+    GrblControllerOptions o;
+    o.sync = sync;
+    Rig rig(script, o);
+    auto s = rig.move_x(10.0);
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
+    EXPECT_NE(s.error().message.find("not answering"), std::string::npos) << s.error().message;
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  }
+}
+
+// ---- connect: looking does not touch --------------------------------------------------------
+
+TEST(GrblConnect, AnsweringControllerIsNotReset) {
+  auto fake = testing::make_grbl_fake("stage", "<Jog|MPos:3.000,0.000,0.000|FS:100,0>\r\n");
+  auto* f = fake.get();
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>());
+  auto s = grbl.connect();
+  ASSERT_TRUE(s) << s.error().describe();
+  EXPECT_EQ(f->count_written_byte(grbl_rt::kSoftReset), 0u);
+  EXPECT_EQ(f->written_bytes(), "?$$\n");
+  ASSERT_TRUE(grbl.last_snapshot());
+  EXPECT_EQ(grbl.last_snapshot()->status.state, GrblState::kJog);
+  EXPECT_DOUBLE_EQ(grbl.settings().max_travel_mm[1], 150.0);
+}
+
+TEST(GrblConnect, RunningControllerIsNotAskedForSettingsUntilItMoves) {
+  auto fake = testing::make_grbl_fake("stage", "<Run|MPos:3.000,0.000,0.000|FS:100,0>\r\n");
+  auto* f = fake.get();
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>());
+  ASSERT_TRUE(grbl.connect());
+  EXPECT_EQ(f->written_bytes(), "?");  // `$$` in a cycle would be error:8
+}
+
+TEST(GrblConnect, ResetOnConnectResets) {
+  auto fake = testing::make_grbl_fake();
+  auto* f = fake.get();
+  GrblControllerOptions o;
+  o.reset_on_connect = true;
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>(), o);
+  ASSERT_TRUE(grbl.connect());
+  EXPECT_EQ(f->count_written_byte(grbl_rt::kSoftReset), 1u);
+  EXPECT_EQ(grbl.banner(), "Grbl 1.1h ['$' for help]");
+}
+
+TEST(GrblConnect, ControllerThatDoesNotAnswerIsReset) {
+  auto fake = std::make_unique<FakeTransport>("stage");
+  auto* f = fake.get();
+  bool reset = false;
+  fake->on_line("$$", {kSettingsDump});
+  fake->responder([&reset](const std::string& w, bool realtime) -> std::optional<Reply> {
+    if (!realtime) return Reply{"ok\r\n"};
+    if (w == "\x18") {
+      reset = true;
+      return Reply{kBanner};
+    }
+    if (w == "?" && reset) return Reply{kIdleReport};
+    return Reply{};  // a wedged controller: '?' unanswered until reset
+  });
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>());
+  auto s = grbl.connect();
+  ASSERT_TRUE(s) << s.error().describe();
+  EXPECT_EQ(f->count_written_byte(grbl_rt::kSoftReset), 1u);
+  EXPECT_EQ(f->written_bytes(), std::string("?\x18$$\n?", 6));
+}
+
+// A board that resets when its port opens: the banner arrives, and the first '?' went to
+// its bootloader. The driver reads the banner, asks again, and applies the boot-alarm
+// policy to the lock the banner announced, without a reset of its own.
+TEST(GrblConnect, BootBannerIsReadAndItsAlarmHandled) {
+  auto fake = std::make_unique<FakeTransport>("stage");
+  auto* f = fake.get();
+  fake->push(Chunk{kBanner + "[MSG:'$H'|'$X' to unlock]\r\n", 500ms});
+  fake->expect_byte('?', {});  // lost in the bootloader
+  fake->on_byte('?', {"<Alarm|MPos:0.000,0.000,0.000|FS:0,0>\r\n"});
+  fake->on_line("$$", {"$22=1\r\n$130=200\r\nok\r\n"});
+  fake->on_line("$X", {"[MSG:Caution: Unlocked]\r\nok\r\n"});
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>());
+  auto s = grbl.connect();
+  ASSERT_TRUE(s) << s.error().describe();
+  EXPECT_EQ(f->count_written_byte(grbl_rt::kSoftReset), 0u);
+  EXPECT_EQ(f->count_written("$X"), 1u);
+  EXPECT_EQ(grbl.banner(), "Grbl 1.1h ['$' for help]");
+}
+
+TEST(GrblConnect, ReportPolicyLeavesTheAlarm) {
+  auto fake = testing::make_grbl_fake("stage", "<Alarm|MPos:0.000,0.000,0.000|FS:0,0>\r\n");
+  auto* f = fake.get();
+  GrblControllerOptions o;
+  o.boot_alarm = BootAlarmPolicy::kReport;
+  GrblController grbl(std::move(fake), std::make_shared<ManualClock>(), o);
+  ASSERT_TRUE(grbl.connect());
+  EXPECT_EQ(f->written_bytes(), "?$$\n");
+  EXPECT_EQ(grbl.last_snapshot()->status.state, GrblState::kAlarm);
+}
+
+}  // namespace
+}  // namespace palp::devices
