@@ -4,6 +4,7 @@
 
 #include <initializer_list>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -28,7 +29,8 @@ struct RobotFlags {
   std::string actuators_uri;
   std::string loadcells_uri;
   bool json = false;
-  std::string boot_alarm = "unlock";
+  std::optional<std::string> boot_alarm;  // default per command: "report" where it only looks, else "unlock"
+  bool reset = false;
   int samples = 16;
   double theta_deg = 90.0;
   double delta_deg = 0.0;
@@ -40,7 +42,9 @@ struct RobotFlags {
   std::vector<double> gains_g_per_count{1.0, 1.0, 1.0};
 };
 
-void add_robot_common(CLI::App& cmd, RobotFlags& f) {
+// `looks_only`: status, read and tare change nothing on the actuators, so an alarm is
+// reported as it is unless --boot-alarm says otherwise.
+void add_robot_common(CLI::App& cmd, RobotFlags& f, bool looks_only) {
   cmd.add_option("--actuators", f.actuators_uri,
                  "actuation unit URI (GRBL: X,Y,Z = backbones 1,2,3): tcp://, serial:// or sim (built-in "
                  "simulator, state not kept between commands)")
@@ -48,9 +52,17 @@ void add_robot_common(CLI::App& cmd, RobotFlags& f) {
   cmd.add_option("--loadcells", f.loadcells_uri, "load-cell board URI: tcp://, serial:// or sim")->required();
   cmd.footer(kExitCodesFooter);
   cmd.add_flag("--json", f.json, "print one JSON object");
-  cmd.add_option("--boot-alarm", f.boot_alarm, "if the actuators boot in alarm: unlock, home or refuse")
-      ->check(CLI::IsMember({"unlock", "home", "refuse"}))
-      ->capture_default_str();
+  if (looks_only) {
+    cmd.add_option("--boot-alarm", f.boot_alarm,
+                   "if the actuators are locked in alarm: report (default: leave them locked), unlock, home or refuse")
+        ->check(CLI::IsMember({"report", "unlock", "home", "refuse"}));
+  } else {
+    cmd.add_option("--boot-alarm", f.boot_alarm, "if the actuators are locked in alarm: unlock (default), home or refuse")
+        ->check(CLI::IsMember({"unlock", "home", "refuse"}));
+  }
+  cmd.add_flag("--reset", f.reset,
+               "soft-reset the actuators' controller on connect; without it the state is learnt with '?' and the "
+               "controller is reset only if it does not answer");
   cmd.add_option("--samples", f.samples, "load-cell readings to average")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd.add_option("--length-mm", f.length_mm, "backbone length L (Table II: 50)")->capture_default_str();
   cmd.add_option("--kappa", f.kappa, "calibration gain of Eq. (32)")->capture_default_str();
@@ -67,7 +79,7 @@ struct ConnectedRobot {
   explicit operator bool() const { return robot != nullptr; }
 };
 
-ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
+ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f, bool looks_only) {
   core::RobotParameters params = core::table_ii_parameters();
   params.length_m = core::mm_to_m(f.length_mm);
   params.kappa = f.kappa;
@@ -76,7 +88,8 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f) {
   const auto actuators_uri = parse_uri_flag("--actuators", f.actuators_uri);
   const auto loadcells_uri = parse_uri_flag("--loadcells", f.loadcells_uri);
   devices::GrblActuationUnitOptions ao;
-  ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm);
+  ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm.value_or(looks_only ? "report" : "unlock"));
+  ao.grbl.reset_on_connect = f.reset;
   ao.default_feed_mm_per_min = f.feed_mm_per_min;
   devices::LoadCellOptions lo;
   for (std::size_t i = 0; i < 3; ++i) lo.calibration[i] = {f.offsets_counts[i], f.gains_g_per_count[i]};
@@ -118,9 +131,9 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
   robot->footer(kExitCodesFooter);
 
   auto* status = robot->add_subcommand("status", "print q (mm), psi (deg) from the actuators and tau (g)");
-  add_robot_common(*status, *flags);
+  add_robot_common(*status, *flags, true);
   status->callback([&ctx, flags] {
-    auto r = connect_robot(ctx, *flags);
+    auto r = connect_robot(ctx, *flags, true);
     if (!r) return;
     auto q = r->actuators().joint_positions_m();
     if (!q) {
@@ -154,14 +167,14 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
   });
 
   auto* set = robot->add_subcommand("set", "move the robot to psi = (theta_L, delta) and wait until done");
-  add_robot_common(*set, *flags);
+  add_robot_common(*set, *flags, false);
   set->add_option("--theta-deg", flags->theta_deg, "theta_L (deg; 90 = straight)")->required();
   set->add_option("--delta-deg", flags->delta_deg, "bending-plane angle delta (deg)")->required();
   set->add_option("--feed", flags->feed_mm_per_min, "actuator feed rate (mm/min)")->capture_default_str();
   set->callback([&ctx, flags] {
     if (!(flags->feed_mm_per_min > 0.0)) throw UsageError(fmt::format("--feed {} must be positive", flags->feed_mm_per_min));
     const core::Configuration psi{core::deg_to_rad(flags->theta_deg), core::deg_to_rad(flags->delta_deg)};
-    auto r = connect_robot(ctx, *flags);
+    auto r = connect_robot(ctx, *flags, false);
     if (!r) return;
     if (auto s = r->set_configuration(psi, flags->feed_mm_per_min); !s) {
       ctx.exit_code = device_failure(ctx, s.error(), "--theta-deg/--delta-deg");
@@ -184,9 +197,9 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
   });
 
   auto* read = robot->add_subcommand("read", "average --samples fresh load-cell readings: tau (g) and std (g)");
-  add_robot_common(*read, *flags);
+  add_robot_common(*read, *flags, true);
   read->callback([&ctx, flags] {
-    auto r = connect_robot(ctx, *flags);
+    auto r = connect_robot(ctx, *flags, true);
     if (!r) return;
     auto tau = r->read_tau(flags->samples);
     if (!tau) {
@@ -198,9 +211,9 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
   });
 
   auto* tare = robot->add_subcommand("tare", "zero the load cells; prints the offsets (counts) for --offsets");
-  add_robot_common(*tare, *flags);
+  add_robot_common(*tare, *flags, true);
   tare->callback([&ctx, flags] {
-    auto r = connect_robot(ctx, *flags);
+    auto r = connect_robot(ctx, *flags, true);
     if (!r) return;
     if (auto s = r->tare(flags->samples); !s) {
       ctx.exit_code = device_failure(ctx, s.error());

@@ -27,6 +27,7 @@ struct StageFlags {
   bool json = false;
   std::optional<std::string> boot_alarm;  // default per command: "report" for status, else "unlock"
   std::string sync = "dwell";
+  bool reset = false;
   std::optional<double> x, y, z;
   bool relative = false;
   double feed_mm_per_min = 600.0;
@@ -54,6 +55,9 @@ void add_stage_common(CLI::App& cmd, StageFlags& f, bool status_command) {
                    "if the controller is locked in alarm: unlock (default), home or refuse (exit 3)")
         ->check(CLI::IsMember({"unlock", "home", "refuse"}));
   }
+  cmd.add_flag("--reset", f.reset,
+               "soft-reset the controller on connect (aborts whatever it is doing); without it the state is "
+               "learnt with '?' and the controller is reset only if it does not answer");
   cmd.add_option("--sync", f.sync, "wait for motion by dwell (G4 P0) or poll (status at 5 Hz)")
       ->check(CLI::IsMember({"dwell", "poll"}))
       ->capture_default_str();
@@ -70,6 +74,7 @@ devices::GrblStageOptions stage_options(const StageFlags& f, const std::string& 
   devices::GrblStageOptions o;
   o.grbl.boot_alarm = devices::parse_boot_alarm_policy(boot_alarm);
   o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
+  o.grbl.reset_on_connect = f.reset;
   o.default_feed_mm_per_min = f.feed_mm_per_min;
   return o;
 }
@@ -162,7 +167,8 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   constexpr const char* kAxesHint = "--x/--y/--z";
 
   auto* status = stage->add_subcommand(
-      "status", "print the machine state and position (MPos, mm); note that connecting soft-resets the controller");
+      "status", "print the machine state and position (MPos, mm); changes nothing on the controller (no reset, no "
+                "unlock) unless --reset or --boot-alarm say so");
   add_stage_common(*status, *flags, true);
   status->callback([&ctx, flags] {
     with_stage(ctx, *flags, "report", nullptr, [](devices::GrblController&) { return devices::ok(); });

@@ -10,6 +10,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "palp/core/kinematics.hpp"
@@ -237,6 +238,34 @@ TEST_F(DeviceCli, StageJogRunsOnAndStopLosesThePositionUntilHomed) {
   EXPECT_FALSE(st.at("position_lost").get<bool>());
 }
 
+// Looking does not touch: a status after a jog sees the jog still running and does not
+// stop it; --reset is the way to reset on connect.
+TEST_F(DeviceCli, StageStatusDuringAJogLeavesItRunning) {
+  // 30 mm at 150 mm/min: 12 s simulated, 2.4 s wall.
+  EXPECT_EQ(stage_json("jog", {"--x", "30", "--feed", "150"}).at("state"), "Jog");
+  const json first = stage_json("status");
+  EXPECT_EQ(first.at("state"), "Jog");
+  EXPECT_FALSE(first.at("position_lost").get<bool>());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const json second = stage_json("status");
+  EXPECT_EQ(second.at("state"), "Jog");
+  EXPECT_GT(second.at("mpos_mm")[0].get<double>(), first.at("mpos_mm")[0].get<double>());
+  EXPECT_EQ(sim_->world().status(sim::Unit::kStage).state, sim::StageState::kJog);
+
+  const json reset = stage_json("status", {"--reset"});
+  EXPECT_EQ(reset.at("state"), "Alarm");  // reset while jogging: ALARM:3, position lost
+  EXPECT_TRUE(reset.at("position_lost").get<bool>());
+  EXPECT_NE(sim_->world().status(sim::Unit::kStage).state, sim::StageState::kJog);
+}
+
+TEST_F(DeviceCli, RobotReadDoesNotUnlockTheActuators) {
+  sim::SimulatorConfig c = scaled_paper_world();
+  c.world.actuators.homing_enabled = true;  // boots locked
+  start(c);
+  EXPECT_EQ(robot("read").code, 0);
+  EXPECT_EQ(sim_->world().status(sim::Unit::kActuators).state, sim::StageState::kAlarm);
+}
+
 TEST_F(DeviceCli, StageStopWhileIdleKeepsThePosition) {
   stage_json("move", {"--x", "30"});
   EXPECT_TRUE(stage_json("stop").at("position_lost").get<bool>());  // the driver cannot know
@@ -372,7 +401,7 @@ TEST_F(DeviceCli, SilentStageTimesOutWithinTheMotionTimeout) {
   const double elapsed = seconds_since(t0);
   EXPECT_EQ(r.code, 3);
   expect_one_error_line(r, "stage", "timeout");
-  // Motion timeout = 2 x duration (about 0.04 s) + 2 s margin.
+  // '?' keeps answering Idle with the position unchanged: a stall after the 2 s stall timeout.
   EXPECT_GE(elapsed, 2.0);
   EXPECT_LT(elapsed, 3.5);
 }

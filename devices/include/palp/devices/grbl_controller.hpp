@@ -66,7 +66,7 @@ struct GrblControllerOptions {
   std::chrono::milliseconds status_timeout{1000};    // report after '?': else not answering
   std::chrono::milliseconds poll_period{200};        // status polls while moving; >= 200 ms (5 Hz)
   // A move times out when its position stays unchanged outside a hold this long.
-  std::chrono::milliseconds stall_timeout{5000};
+  std::chrono::milliseconds stall_timeout{2000};
   std::chrono::milliseconds homing_timeout{60000};
 };
 
