@@ -288,8 +288,10 @@ Status GrblController::connect() {
       return err(DeviceErrorKind::kProtocol, fmt::format("banner '{}': GRBL 1.1 required", banner_));
     reset_seen_ = false;
   }
-  // GRBL refuses `$$` during a cycle or hold (error:8): read it before the first motion.
-  const bool busy = seen && (seen->status.state == GrblState::kRun || seen->status.state == GrblState::kHold);
+  // GRBL refuses `$$` during a cycle or hold (error:8) and ignores it in a critical alarm
+  // (hard limit: "Reset to continue"): then it is read before the first motion.
+  const bool busy = seen && (seen->status.state == GrblState::kRun || seen->status.state == GrblState::kHold ||
+                             seen->status.state == GrblState::kAlarm);
   if (!busy) {
     if (auto s = ensure_settings(); !s) return s;
   }
@@ -300,6 +302,8 @@ Status GrblController::connect() {
   }
   if (booted_locked_ || seen->status.state == GrblState::kAlarm) {
     if (auto a = handle_boot_alarm(); !a) return a;
+    if (options_.boot_alarm == BootAlarmPolicy::kUnlock || options_.boot_alarm == BootAlarmPolicy::kHome)
+      return ensure_settings();
   }
   return ok();
 }

@@ -263,7 +263,9 @@ TEST_F(DeviceCli, RobotReadDoesNotUnlockTheActuators) {
   c.world.actuators.homing_enabled = true;  // boots locked
   start(c);
   EXPECT_EQ(robot("read").code, 0);
-  EXPECT_EQ(sim_->world().status(sim::Unit::kActuators).state, sim::StageState::kAlarm);
+  // Still locked: a command told to refuse a locked controller refuses.
+  const CliResult set = robot("set", {"--theta-deg", "90", "--delta-deg", "0", "--boot-alarm", "refuse"});
+  EXPECT_EQ(set.code, 3) << set.err;
 }
 
 TEST_F(DeviceCli, StageStopWhileIdleKeepsThePosition) {

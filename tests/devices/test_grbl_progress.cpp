@@ -228,7 +228,7 @@ TEST(GrblConnect, ReportPolicyLeavesTheAlarm) {
   o.boot_alarm = BootAlarmPolicy::kReport;
   GrblController grbl(std::move(fake), std::make_shared<ManualClock>(), o);
   ASSERT_TRUE(grbl.connect());
-  EXPECT_EQ(f->written_bytes(), "?$$\n");
+  EXPECT_EQ(f->written_bytes(), "?");  // `$$` waits for the first motion (after a hard limit it goes unanswered)
   EXPECT_EQ(grbl.last_snapshot()->status.state, GrblState::kAlarm);
 }
 
