@@ -31,13 +31,8 @@ class SlowFirmware : public testing::TestWithParam<Case> {};
 
 TEST_P(SlowFirmware, MoveAndSyncComeThroughOnTheTarget) {
   const Case c = GetParam();
-  // The driver gives a move 2 x its planned duration + 2 s: 2 mm at 300 mm/min plans
-  // 0.43 s, so it allows 2.9 s, and a controller 8 times slower needs 3.4 s. It must keep
-  // waiting while the controller reports progress (the driver's wait on progress).
-  if (c.factor > 6.0) {
-    GTEST_SKIP() << "needs the stage driver to wait on progress (Run with a changing position) instead of "
-                    "timing a move out after 2 x its planned duration + 2 s";
-  }
+  // 2 mm at 300 mm/min plans 0.43 s; a controller 8 times slower needs 3.4 s. The driver
+  // keeps waiting while the controller reports progress, however long the move takes.
   SimulatorConfig config;
   config.world.clock.mode = c.sync == SyncMode::kDwell ? ClockMode::kRealtime : ClockMode::kInstant;
   config.world.stage.motion_time_scale = c.factor;
