@@ -46,7 +46,8 @@ class SimSignalScope {
   struct sigaction old_term_ {};
 };
 
-// "realtime", "instant" or "scaled:F" (F > 0 simulated seconds per wall second).
+// "realtime", "instant" or "scaled:F" (F simulated seconds per wall second, in the range a
+// config's simulator.clock.factor has).
 sim::ClockConfig parse_clock_flag(const std::string& text) {
   sim::ClockConfig c;
   if (text.rfind("scaled:", 0) == 0) {
@@ -58,8 +59,9 @@ sim::ClockConfig parse_clock_flag(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != f.size() || !(factor > 0) || factor > 1e6) {
-      throw UsageError("--clock: bad factor in '" + text + "' (expected scaled:F with 0 < F <= 1e6)");
+    if (used != f.size() || !(factor >= sim::kMinClockFactor && factor <= sim::kMaxClockFactor)) {
+      throw UsageError(fmt::format("--clock: bad factor in '{}' (expected scaled:F with {:g} <= F <= {:g})", text,
+                                   sim::kMinClockFactor, sim::kMaxClockFactor));
     }
     c.mode = sim::ClockMode::kScaled;
     c.factor = factor;

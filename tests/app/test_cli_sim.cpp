@@ -233,6 +233,23 @@ TEST(CliSim, BadArgumentsExit2WithNothingOnStdout) {
   EXPECT_NE(run_cli({"sim", "--config", kWorld, "--clock", "scaled:0"}).err.find("--clock"), std::string::npos);
 }
 
+// A clock that would take years of wall time per simulated second is refused, as in a config.
+TEST(CliSim, AbsurdClockFactorsExit2) {
+  const std::vector<std::vector<std::string>> cases{
+      {"sim", "--config", kWorld, "--max-seconds", "1", "--clock", "scaled:1e-300"},
+      {"sim", "--config", kWorld, "--max-seconds", "1", "--clock", "scaled:0.0009"},
+      {"sim", "--config", std::string(PALP_FIXTURES_DIR) + "/bad_configs/clock_factor_tiny.toml", "--max-seconds",
+       "1"},
+  };
+  for (const auto& args : cases) {
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << args[2] << "\n" << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  EXPECT_NE(run_cli(cases[0]).err.find("--clock"), std::string::npos);
+  EXPECT_NE(run_cli(cases[2]).err.find("simulator.clock.factor"), std::string::npos);
+}
+
 TEST(CliSim, HelpDescribesTheDeviceLines) {
   const CliResult r = run_cli({"sim", "--help"});
   EXPECT_EQ(r.code, 0);

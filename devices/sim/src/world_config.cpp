@@ -7,6 +7,7 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/devices/motion_limits.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -27,6 +28,9 @@ void in_range(double v, double lo, double hi, const std::string& key) {
 void all_finite(const Array3& a, const std::string& key) {
   for (double v : a) require(finite(v), key, "must be finite numbers");
 }
+void all_in_range(const Array3& a, double lo, double hi, const std::string& key) {
+  for (double v : a) in_range(v, lo, hi, key);
+}
 
 }  // namespace
 
@@ -45,20 +49,21 @@ AxesConfig default_actuators_config() {
 }
 
 void AxesConfig::validate(const std::string& p) const {
-  all_finite(min_mm, p + ".min_mm");
-  all_finite(max_mm, p + ".max_mm");
+  all_in_range(min_mm, -kGrblMaxPositionMm, kGrblMaxPositionMm, p + ".min_mm");
+  all_in_range(max_mm, -kGrblMaxPositionMm, kGrblMaxPositionMm, p + ".max_mm");
   all_finite(initial_mm, p + ".initial_mm");
   all_finite(home_mm, p + ".home_mm");
+  all_in_range(max_rate_mm_per_min, kGrblMinFeedMmPerMin, kGrblMaxFeedMmPerMin, p + ".max_rate_mm_per_min");
+  all_in_range(acceleration_mm_per_s2, kGrblMinAccelerationMmPerS2, kGrblMaxAccelerationMmPerS2,
+               p + ".acceleration_mm_per_s2");
   for (int i = 0; i < 3; ++i) {
     require(max_mm[i] > min_mm[i], p + ".max_mm", fmt::format("axis {} max {} must exceed min {}", i, max_mm[i], min_mm[i]));
-    positive(max_rate_mm_per_min[i], p + ".max_rate_mm_per_min");
-    positive(acceleration_mm_per_s2[i], p + ".acceleration_mm_per_s2");
     require(initial_mm[i] >= min_mm[i] && initial_mm[i] <= max_mm[i], p + ".initial_mm",
             fmt::format("axis {} value {} outside travel [{}, {}]", i, initial_mm[i], min_mm[i], max_mm[i]));
     require(home_mm[i] >= min_mm[i] && home_mm[i] <= max_mm[i], p + ".home_mm",
             fmt::format("axis {} value {} outside travel [{}, {}]", i, home_mm[i], min_mm[i], max_mm[i]));
   }
-  positive(homing_feed_mm_per_min, p + ".homing_feed_mm_per_min");
+  in_range(homing_feed_mm_per_min, kGrblMinFeedMmPerMin, kGrblMaxFeedMmPerMin, p + ".homing_feed_mm_per_min");
 }
 
 void PhantomConfig::validate(const std::string& p) const {
@@ -132,8 +137,7 @@ void RobotConfig::validate(const std::string& p) const {
 }
 
 void LoadCellConfig::validate(const std::string& p) const {
-  require(finite(rate_hz) && rate_hz > 0 && rate_hz <= 1000, p + ".rate_hz",
-          fmt::format("must be in (0, 1000], got {}", rate_hz));
+  in_range(rate_hz, kLoadCellMinRateHz, kLoadCellMaxRateHz, p + ".rate_hz");
   require(adc_bits >= 8 && adc_bits <= 24, p + ".adc_bits", fmt::format("must be in [8, 24], got {}", adc_bits));
   for (double g : gain_g_per_count) require(finite(g) && g != 0.0, p + ".gain_g_per_count", "must be finite and non-zero");
   all_finite(offset_counts, p + ".offset_counts");
@@ -147,7 +151,7 @@ void NoiseConfig::validate(const std::string& p) const {
 }
 
 void WorldConfig::validate(const std::string& p) const {
-  require(finite(clock.factor) && clock.factor > 0, p + ".clock.factor", fmt::format("must be > 0, got {}", clock.factor));
+  in_range(clock.factor, kMinClockFactor, kMaxClockFactor, p + ".clock.factor");
   stage.validate(p + ".stage");
   actuators.validate(p + ".actuators");
   phantom.validate(p + ".phantom");

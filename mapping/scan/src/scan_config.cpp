@@ -1,5 +1,6 @@
 #include "palp/mapping/scan/scan_config.hpp"
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -27,9 +28,24 @@ using config::StrictTable;
 // Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
 constexpr double kGridTolerance = 1e-9;
 
-int grid_count(double size_mm, double step_mm) {
-  return static_cast<int>(std::floor(size_mm / step_mm + kGridTolerance)) + 1;
+// In floating point, so that any size can be checked before it is turned into an int.
+double grid_count_exact(double size_mm, double step_mm) { return std::floor(size_mm / step_mm + kGridTolerance) + 1.0; }
+
+int grid_count(double size_mm, double step_mm) { return static_cast<int>(grid_count_exact(size_mm, step_mm)); }
+
+const Range kPosition{-devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm};
+const Range kFeed{devices::kGrblMinFeedMmPerMin, devices::kGrblMaxFeedMmPerMin};
+const Range kAcceleration{devices::kGrblMinAccelerationMmPerS2, devices::kGrblMaxAccelerationMmPerS2};
+
+// A distance the stage is asked to move in one go: a step below its resolution is no move at
+// all (a contact search in such steps would never advance).
+void require_resolvable(const StrictTable& t, const char* name, double mm) {
+  if (mm < kStageResolutionMm) {
+    throw ConfigError(t.key(name), fmt::format("{:g} mm is below the stage's resolution of {:g} mm", mm,
+                                               kStageResolutionMm));
+  }
 }
+
 
 DevicesConfig read_devices(StrictTable t, int& simulated_count) {
   DevicesConfig d;
@@ -77,15 +93,14 @@ StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldCon
   }
   const bool need = !world;
   if (need) {
-    s.min_mm = t.required_numbers<3>("min_mm", Range::any());
-    s.max_mm = t.required_numbers<3>("max_mm", Range::any());
+    s.min_mm = t.required_numbers<3>("min_mm", kPosition);
+    s.max_mm = t.required_numbers<3>("max_mm", kPosition);
   } else {
-    s.min_mm = t.numbers<3>("min_mm", Range::any()).value_or(s.min_mm);
-    s.max_mm = t.numbers<3>("max_mm", Range::any()).value_or(s.max_mm);
+    s.min_mm = t.numbers<3>("min_mm", kPosition).value_or(s.min_mm);
+    s.max_mm = t.numbers<3>("max_mm", kPosition).value_or(s.max_mm);
   }
-  s.max_rate_mm_per_min = t.numbers<3>("max_rate_mm_per_min", Range::positive()).value_or(s.max_rate_mm_per_min);
-  s.acceleration_mm_per_s2 =
-      t.numbers<3>("acceleration_mm_per_s2", Range::positive()).value_or(s.acceleration_mm_per_s2);
+  s.max_rate_mm_per_min = t.numbers<3>("max_rate_mm_per_min", kFeed).value_or(s.max_rate_mm_per_min);
+  s.acceleration_mm_per_s2 = t.numbers<3>("acceleration_mm_per_s2", kAcceleration).value_or(s.acceleration_mm_per_s2);
   t.finish();
   for (std::size_t i = 0; i < 3; ++i) {
     if (!(s.max_mm[i] > s.min_mm[i])) {
@@ -103,7 +118,7 @@ LoadCellCalibration read_loadcells(StrictTable t, const std::optional<devices::s
     c.gain_g_per_count = world->load_cells.gain_g_per_count;
     c.offset_counts = world->load_cells.offset_counts;
   }
-  c.rate_hz = t.number("rate_hz", c.rate_hz, {0.0, 1000.0, true, false});
+  c.rate_hz = t.number("rate_hz", c.rate_hz, {devices::kLoadCellMinRateHz, devices::kLoadCellMaxRateHz});
   if (world) {
     c.gain_g_per_count = t.numbers<3>("gain_g_per_count", Range::any()).value_or(c.gain_g_per_count);
     c.offset_counts = t.numbers<3>("offset_counts", Range::any()).value_or(c.offset_counts);
@@ -216,10 +231,11 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage) {
   r.safe_z_mm = t.required_number("safe_z_mm", Range::any());
   t.finish();
   static constexpr const char* kAxis[] = {"x", "y"};
+  std::array<double, 2> count{};
   for (std::size_t i = 0; i < 2; ++i) {
     const double lo = r.origin_mm[i];
-    const int n = grid_count(r.size_mm[i], r.step_mm);
-    const double hi = lo + (n - 1) * r.step_mm;
+    count[i] = grid_count_exact(r.size_mm[i], r.step_mm);
+    const double hi = lo + (count[i] - 1.0) * r.step_mm;
     if (lo < stage.min_mm[i] || lo > stage.max_mm[i]) {
       throw ConfigError(fmt::format("{}[{}]", t.key("origin_mm"), i),
                         fmt::format("{} = {:g} mm is outside the stage's travel [{:g}, {:g}] mm", kAxis[i], lo,
@@ -231,6 +247,15 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage) {
                                     kAxis[i], hi, stage.min_mm[i], stage.max_mm[i]));
     }
   }
+  // Inside a bounded travel at a bounded step, each count fits a long long, and so does nx * ny.
+  const auto nx = static_cast<long long>(count[0]);
+  const auto ny = static_cast<long long>(count[1]);
+  if (nx * ny > kMaxGridPoints) {
+    throw ConfigError(t.key("size_mm"),
+                      fmt::format("{} x {} = {} grid points, more than the maximum of {} (a smaller region or a "
+                                  "larger region.step_mm)",
+                                  nx, ny, nx * ny, kMaxGridPoints));
+  }
   if (r.safe_z_mm < stage.min_mm[2] || r.safe_z_mm > stage.max_mm[2]) {
     throw ConfigError(t.key("safe_z_mm"), fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm",
                                                      r.safe_z_mm, stage.min_mm[2], stage.max_mm[2]));
@@ -241,11 +266,15 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage) {
 ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   ProbeConfig p;
   p.clearance_mm = t.number("clearance_mm", p.clearance_mm, {0.0, 50.0, true, false});
-  p.approach_feed_mm_per_min = t.number("approach_feed_mm_per_min", p.approach_feed_mm_per_min, Range::positive());
+  require_resolvable(t, "clearance_mm", p.clearance_mm);
+  p.approach_feed_mm_per_min = t.number("approach_feed_mm_per_min", p.approach_feed_mm_per_min, kFeed);
   p.approach_step_mm = t.number("approach_step_mm", p.approach_step_mm, Range::positive());
+  require_resolvable(t, "approach_step_mm", p.approach_step_mm);
   p.search_range_mm = t.number("search_range_mm", p.search_range_mm, {0.0, 100.0, true, false});
+  require_resolvable(t, "search_range_mm", p.search_range_mm);
   p.contact_threshold_g = t.number("contact_threshold_g", p.contact_threshold_g, Range::positive());
   p.depth_mm = t.number("depth_mm", p.depth_mm, {0.0, 5.0, true, false});
+  require_resolvable(t, "depth_mm", p.depth_mm);
   p.settle_s = t.number("settle_s", p.settle_s, {0.0, 60.0});
   p.readings = t.integer("readings", p.readings, 1, 1000);
   p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, Range::positive());

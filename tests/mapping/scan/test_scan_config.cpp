@@ -246,6 +246,68 @@ TEST(ScanConfig, UnknownKeyIsNamedWithItsFullDottedPath) {
   EXPECT_EQ(e.reason(), "unknown key");
 }
 
+// A large simulated stage, so that only the grid-point bound limits the region.
+std::string large_stage_region(int width_mm, int height_mm) {
+  return "[region]\norigin_mm = [0, 0]\nsize_mm = [" + std::to_string(width_mm) + ", " + std::to_string(height_mm) +
+         "]\nsafe_z_mm = 20\n[simulator.stage]\nmax_mm = [20000, 20000, 40]\n";
+}
+
+TEST(ScanConfig, GridPointsAreBoundedByTheDocumentedMaximum) {
+  ASSERT_EQ(kMaxGridPoints, 4'000'000);
+  // 2000 x 2000 points at 1 mm: exactly the maximum.
+  const ScanConfig at_max = parse_scan_config(large_stage_region(1999, 1999));
+  EXPECT_EQ(static_cast<long long>(at_max.region.nx()) * at_max.region.ny(), kMaxGridPoints);
+  const auto over = expect_config_error(large_stage_region(2000, 1999));
+  EXPECT_EQ(over.key(), "region.size_mm");
+  EXPECT_NE(over.reason().find("2001 x 2000 = 4002000 grid points, more than the maximum of 4000000"),
+            std::string::npos)
+      << over.reason();
+  // Counts whose product is beyond any int are refused, not wrapped around.
+  const auto huge = expect_config_error(
+      "[region]\norigin_mm = [0, 0]\nsize_mm = [99999, 99999]\nstep_mm = 0.05\nsafe_z_mm = 20\n"
+      "[simulator.stage]\nmax_mm = [100000, 100000, 40]\n");
+  EXPECT_EQ(huge.key(), "region.size_mm");
+  EXPECT_NE(huge.reason().find("more than the maximum"), std::string::npos) << huge.reason();
+}
+
+TEST(ScanConfig, MotionStepsBelowTheStageResolutionAreRefused) {
+  ASSERT_DOUBLE_EQ(kStageResolutionMm, 0.001);
+  for (const char* key : {"approach_step_mm", "depth_mm", "clearance_mm", "search_range_mm"}) {
+    SCOPED_TRACE(key);
+    const auto e = expect_config_error(std::string(kMinimal) + "[probe]\n" + key + " = 0.0009\n");
+    EXPECT_EQ(e.key(), std::string("probe.") + key);
+    EXPECT_NE(e.reason().find("below the stage's resolution of 0.001 mm"), std::string::npos) << e.reason();
+  }
+  // The resolution itself is a valid step.
+  const ScanConfig c = parse_scan_config(std::string(kMinimal) + "[probe]\napproach_step_mm = 0.001\n");
+  EXPECT_DOUBLE_EQ(c.probe.approach_step_mm, 0.001);
+}
+
+TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"[probe]\napproach_feed_mm_per_min = 0.5\n", "probe.approach_feed_mm_per_min"},
+      {"[loadcells]\nrate_hz = 0.5\n", "loadcells.rate_hz"},
+      {"[simulator.load_cells]\nrate_hz = 0.5\n", "simulator.load_cells.rate_hz"},
+      {"[simulator.clock]\nmode = \"scaled\"\nfactor = 0.0009\n", "simulator.clock.factor"},
+      {"[simulator.clock]\nmode = \"scaled\"\nfactor = 2e6\n", "simulator.clock.factor"},
+      {"[simulator.stage]\nmax_rate_mm_per_min = [3000, 3000, 200000]\n", "simulator.stage.max_rate_mm_per_min"},
+      {"[simulator.stage]\nacceleration_mm_per_s2 = [0.5, 200, 100]\n", "simulator.stage.acceleration_mm_per_s2"},
+      {"[simulator.stage]\nhoming_feed_mm_per_min = 0.5\n", "simulator.stage.homing_feed_mm_per_min"},
+      {"[simulator.actuators]\nmin_mm = [-1e6, -6, -6]\n", "simulator.actuators.min_mm"},
+  };
+  for (const auto& [table, key] : cases) {
+    SCOPED_TRACE(table);
+    EXPECT_EQ(expect_config_error(std::string(kMinimal) + table).key(), key);
+  }
+  // The ends of the ranges are valid.
+  const ScanConfig c = parse_scan_config(std::string(kMinimal) +
+                                         "[probe]\napproach_feed_mm_per_min = 1\n[loadcells]\nrate_hz = 1000\n"
+                                         "[simulator.clock]\nmode = \"scaled\"\nfactor = 0.001\n");
+  EXPECT_DOUBLE_EQ(c.probe.approach_feed_mm_per_min, 1.0);
+  EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, 1000.0);
+  EXPECT_DOUBLE_EQ(c.world->clock.factor, 0.001);
+}
+
 // Every file in fixtures/bad_configs starts with "# expect: KEY | REASON FRAGMENT".
 struct BadCase {
   fs::path path;

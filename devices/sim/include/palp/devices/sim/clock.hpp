@@ -26,6 +26,11 @@ namespace palp::devices::sim {
 
 enum class ClockMode { kRealtime, kScaled, kInstant };
 
+// The scaled clock's factor (simulated seconds per wall second), in every config and flag: a
+// thousandth of real time is already a slow-motion test; beyond a million, instant is exact.
+inline constexpr double kMinClockFactor = 1e-3;
+inline constexpr double kMaxClockFactor = 1e6;
+
 // "realtime", "scaled", "instant"; parse throws std::invalid_argument naming the value.
 const char* to_string(ClockMode mode);
 ClockMode parse_clock_mode(std::string_view text);

@@ -11,14 +11,14 @@
 // |---------------------------------------|--------------------|----------|---------|
 // | seed                                  | 1                  | -        | master seed (modulus field, noise) unless overridden below |
 // | clock.mode                            | "instant"          | -        | "realtime", "scaled" or "instant" |
-// | clock.factor                          | 1.0                | -        | simulated s per wall s (scaled mode), > 0 |
-// | stage.min_mm                          | [0, 0, 0]          | mm       | travel lower limits X, Y, Z (MPos, stage frame S) |
-// | stage.max_mm                          | [100, 50, 40]      | mm       | travel upper limits (> min) |
-// | stage.max_rate_mm_per_min             | [3000, 3000, 1200] | mm/min   | max rate per axis ($110-$112), > 0 |
-// | stage.acceleration_mm_per_s2          | [200, 200, 100]    | mm/s^2   | acceleration per axis ($120-$122), > 0 |
+// | clock.factor                          | 1.0                | -        | simulated s per wall s (scaled mode), [0.001, 1e6] |
+// | stage.min_mm                          | [0, 0, 0]          | mm       | travel lower limits X, Y, Z (MPos, stage frame S), [-1e5, 1e5] |
+// | stage.max_mm                          | [100, 50, 40]      | mm       | travel upper limits (> min), [-1e5, 1e5] |
+// | stage.max_rate_mm_per_min             | [3000, 3000, 1200] | mm/min   | max rate per axis ($110-$112), [1, 100000] |
+// | stage.acceleration_mm_per_s2          | [200, 200, 100]    | mm/s^2   | acceleration per axis ($120-$122), [1, 100000] |
 // | stage.initial_mm                      | [50, 25, 0]        | mm       | position at power-up (inside travel) |
 // | stage.home_mm                         | [0, 0, 0]          | mm       | position reached by homing (inside travel) |
-// | stage.homing_feed_mm_per_min          | 1000               | mm/min   | homing speed, > 0 |
+// | stage.homing_feed_mm_per_min          | 1000               | mm/min   | homing speed, [1, 100000] |
 // | stage.homing_enabled                  | false              | -        | $22: boot locked in alarm until $H/$X (the emulator uses it) |
 // | stage.soft_limits                     | true               | -        | $20: a target outside travel raises ALARM:2 |
 // | actuators.*                           | see below          |          | same keys, the robot's actuation GRBL (X,Y,Z = q1,q2,q3) |
@@ -55,7 +55,7 @@
 // | robot.tip_radius_mm                   | 1.5                | mm       | rigid sphere centred at the tip point T, > 0 |
 // | robot.mount.rpy_deg                   | [0, -90, 0]        | deg      | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
 // | robot.mount.translation_mm            | [52.8, -40, -47.3] | mm       | p_BS_B: origin of S in B |
-// | load_cells.rate_hz                    | 80                 | Hz       | readings per second, in (0, 1000] |
+// | load_cells.rate_hz                    | 80                 | Hz       | readings per second, [1, 1000] |
 // | load_cells.adc_bits                   | 12                 | bit      | signed counts in [-2^(b-1), 2^(b-1) - 1], 8..24 |
 // | load_cells.gain_g_per_count           | [1, 1, 1]          | g/count  | counts = tau_g / gain + offset, != 0 |
 // | load_cells.offset_counts              | [0, 0, 0]          | count    | |

@@ -17,10 +17,10 @@
 // | devices.actuators                    | "sim"                   | URI       | the robot's actuation unit (GRBL, X/Y/Z = backbones 1-3) |
 // | devices.loadcells                    | "sim"                   | URI       | the three-channel load-cell board |
 // | simulator.*                          | see sim/world_config.hpp|           | the simulated world (phantom, true robot, stage, noise) |
-// | stage.min_mm / stage.max_mm          | world's stage / required| mm        | travel of X, Y, Z (MPos); not allowed with a `sim` stage (set simulator.stage) |
-// | stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, > 0 |
-// | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, > 0 |
-// | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, (0, 1000] |
+// | stage.min_mm / stage.max_mm          | world's stage / required| mm        | travel of X, Y, Z (MPos), [-100000, 100000]; not allowed with a `sim` stage (set simulator.stage) |
+// | stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, [1, 100000] |
+// | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, [1, 100000] |
+// | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, [1, 1000] |
 // | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts - offset) * gain, != 0 |
 // | loadcells.offset_counts              | world's / required      | count     | |
 // | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II) |
@@ -42,15 +42,15 @@
 // | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B |
 // | geometry.contact_normal              | R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip); normalised, not zero |
 // | region.origin_mm                     | (required)              | mm        | [x, y] stage MPos of grid point (0, 0) |
-// | region.size_mm                       | (required)              | mm        | [width, height] >= 0; nx = floor(width / step) + 1 |
+// | region.size_mm                       | (required)              | mm        | [width, height] >= 0; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
 // | region.step_mm                       | 1.0                     | mm        | grid step, [0.05, 50] |
 // | region.safe_z_mm                     | (required)              | mm        | stage Z known to be clear of the sample: first lateral moves and first search start here |
-// | probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact height for lateral moves, (0, 50] |
-// | probe.approach_feed_mm_per_min       | 60                      | mm/min    | contact search and indentation feed, (0, stage Z max rate] |
-// | probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0, clearance_mm] |
-// | probe.search_range_mm                | 10                      | mm        | search beyond the start before flagging no_contact, (0, 100] |
+// | probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact height for lateral moves, (0, 50], >= 0.001 (the stage's resolution) |
+// | probe.approach_feed_mm_per_min       | 60                      | mm/min    | contact search and indentation feed, [1, stage Z max rate] |
+// | probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0, clearance_mm], >= 0.001 |
+// | probe.search_range_mm                | 10                      | mm        | search beyond the start before flagging no_contact, (0, 100], >= 0.001 |
 // | probe.contact_threshold_g            | 5                       | g         | sensed normal force that means contact, > 0 |
-// | probe.depth_mm                       | 0.5                     | mm        | indentation from contact, (0, 5] |
+// | probe.depth_mm                       | 0.5                     | mm        | indentation from contact, (0, 5], >= 0.001 |
 // | probe.settle_s                       | 0.2                     | s         | wait after indenting, [0, 60] |
 // | probe.readings                       | 8                       | -         | load-cell readings averaged, [1, 1000] |
 // | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g |
@@ -74,12 +74,21 @@
 
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/types.hpp"
+#include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/world_config.hpp"
 
 namespace palp::mapping {
 
 using Array2 = std::array<double, 2>;
 using Array3 = std::array<double, 3>;
+
+// The most grid points (nx * ny) a region may have: 2000 x 2000, about two months of probing
+// at the paper's 1.4 s a point, and a plan of about 100 MB. A larger region is refused
+// (region.size_mm) before anything is planned or written.
+inline constexpr long long kMaxGridPoints = 4'000'000;
+// No motion step or distance of the probe cycle (probe.approach_step_mm, depth_mm,
+// clearance_mm, search_range_mm) may be below what the stage can move.
+inline constexpr double kStageResolutionMm = devices::kGrblResolutionMm;
 
 struct DevicesConfig {
   std::string stage = "sim";
