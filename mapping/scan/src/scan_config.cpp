@@ -46,6 +46,30 @@ void require_resolvable(const StrictTable& t, const char* name, double mm) {
   }
 }
 
+// Text shown in listings, image titles and terminals, where a control character would act
+// (an escape sequence) or vanish (NUL). Notes may hold tabs and line breaks.
+std::string plain_text(StrictTable& t, const char* name, bool multiline) {
+  const std::string text = t.string(name, "");
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    unsigned code = c;
+    bool control = c < 0x20 || c == 0x7f;
+    // C1 controls U+0080..U+009F (TOML text is valid UTF-8: C2 80..C2 9F).
+    if (c == 0xc2 && i + 1 < text.size()) {
+      const auto next = static_cast<unsigned char>(text[i + 1]);
+      if (next >= 0x80 && next <= 0x9f) {
+        control = true;
+        code = next;
+      }
+    }
+    if (multiline && (c == '\t' || c == '\n')) control = false;
+    if (control) {
+      throw ConfigError(t.key(name), fmt::format("must not contain a control character (U+{:04X} at byte {}){}", code,
+                                                 i, multiline ? "; tabs and line breaks are allowed" : ""));
+    }
+  }
+  return text;
+}
 
 DevicesConfig read_devices(StrictTable t, int& simulated_count) {
   DevicesConfig d;
@@ -312,9 +336,9 @@ TareConfig read_tare(StrictTable t) {
 
 SessionConfig read_session(StrictTable t) {
   SessionConfig s;
-  s.operator_name = t.string("operator", "");
-  s.sample_name = t.string("sample", "");
-  s.notes = t.string("notes", "");
+  s.operator_name = plain_text(t, "operator", false);
+  s.sample_name = plain_text(t, "sample", false);
+  s.notes = plain_text(t, "notes", true);
   s.strategy = t.choice("strategy", "raster", {"raster", "adaptive"}) == "adaptive" ? Strategy::kAdaptive
                                                                                     : Strategy::kRaster;
   t.finish();

@@ -308,6 +308,29 @@ TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
   EXPECT_DOUBLE_EQ(c.world->clock.factor, 0.001);
 }
 
+TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"operator = \"a\\u0000b\"", "scan.operator"},
+      {"sample = \"a\\u001bb\"", "scan.sample"},
+      {"sample = \"tab\\there\"", "scan.sample"},
+      {"operator = \"a\\nb\"", "scan.operator"},
+      {"notes = \"a\\u007fb\"", "scan.notes"},
+      {"notes = \"a\\u0085b\"", "scan.notes"},  // C1 control (NEL)
+      {"notes = \"a\\rb\"", "scan.notes"},
+  };
+  for (const auto& [line, key] : bad) {
+    SCOPED_TRACE(line);
+    const auto e = expect_config_error(std::string(kMinimal) + "[scan]\n" + line + "\n");
+    EXPECT_EQ(e.key(), key);
+    EXPECT_NE(e.reason().find("control character"), std::string::npos) << e.reason();
+  }
+  // Notes may hold tabs and lines; any printable text (UTF-8 included) is fine everywhere.
+  const ScanConfig c = parse_scan_config(std::string(kMinimal) +
+                                         "[scan]\noperator = \"Zoë Ångström\"\nnotes = \"a\\tb\\nc\"\n");
+  EXPECT_EQ(c.scan.operator_name, "Zoë Ångström");
+  EXPECT_EQ(c.scan.notes, "a\tb\nc");
+}
+
 // Every file in fixtures/bad_configs starts with "# expect: KEY | REASON FRAGMENT".
 struct BadCase {
   fs::path path;

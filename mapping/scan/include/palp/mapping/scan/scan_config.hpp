@@ -57,9 +57,9 @@
 // | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
 // | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
 // | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
-// | scan.operator                        | ""                      | -         | who runs the scan |
-// | scan.sample                          | ""                      | -         | sample name (image title, listings) |
-// | scan.notes                           | ""                      | -         | free text |
+// | scan.operator                        | ""                      | -         | who runs the scan (no control characters) |
+// | scan.sample                          | ""                      | -         | sample name (image title, listings; no control characters) |
+// | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
 // | scan.strategy                        | "raster"                | -         | "raster" or "adaptive" |
 // | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
 //
