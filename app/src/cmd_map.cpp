@@ -21,6 +21,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "output_folder.hpp"
 #include "scan_map.hpp"
 
 namespace palp::app {
@@ -54,10 +55,7 @@ void check_flags(const MapCommandOptions& o) {
   if (!o.out.empty()) {
     const std::filesystem::path out(o.out);
     if (out.extension() != ".png") throw UsageError(fmt::format("--out: '{}' must name a .png file", o.out));
-    const std::filesystem::path folder = out.parent_path().empty() ? std::filesystem::path(".") : out.parent_path();
-    if (!std::filesystem::is_directory(folder)) {
-      throw UsageError(fmt::format("--out: folder '{}' does not exist", folder.string()));
-    }
+    check_output_file("--out", out);
   }
 }
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <optional>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 
 #include <fmt/format.h>
@@ -24,6 +25,7 @@
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "output_folder.hpp"
 #include "scan_map.hpp"
 
 namespace palp::app {
@@ -136,6 +138,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   std::optional<storage::Repository> repo;
   std::int64_t scan_id = 0;
   std::optional<mapping::ScanConfig> config;
+  if (!opt.no_map && !opt.map_out.empty()) check_output_file("--map-out", opt.map_out);
   if (opt.resume_id) {
     db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
     repo.emplace(*db);
@@ -225,8 +228,20 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     request.scan_id = scan_id;
     request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
     if (!opt.map_out.empty()) request.image = opt.map_out;
-    const MapReport report = make_scan_map(*repo, request);
-    print_map_report(report, ctx.out);
+    try {
+      const MapReport report = make_scan_map(*repo, request);
+      print_map_report(report, ctx.out);
+    } catch (const std::runtime_error& e) {
+      // A file that cannot be written (a full disk) or a map that cannot be stored: the scan
+      // itself is stored and complete, and only its map is missing.
+      std::string out;
+      if (!opt.map_out.empty()) out = " --out " + std::filesystem::path(opt.map_out).replace_extension(".png").string();
+      ctx.err << "palpate: " << e.what() << "\n";
+      ctx.err << fmt::format("palpate: scan {} is complete, but its map was not made; make it with: palpate map {} "
+                             "--db {}{}\n",
+                             scan_id, scan_id, opt.db_path, out);
+      return kExitStorage;
+    }
   }
   return kExitOk;
 }

@@ -3,7 +3,9 @@
 // scan end-to-end and kill-and-resume tests.
 
 #include <fcntl.h>
+#include <grp.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,11 +44,25 @@ inline std::string replace_once(std::string text, const std::string& from, const
   return text;
 }
 
+// How a child runs, besides its arguments.
+struct ChildSetup {
+  // RLIMIT_FSIZE in bytes (negative: none): a write beyond it fails with EFBIG, as on a full
+  // disk (SIGXFSZ is ignored, so the program sees the error).
+  long long file_size_limit = -1;
+  // Run as this user and group (negative: as the test): permission bits bind an unprivileged
+  // user, whereas root ignores them.
+  long long uid = -1;
+};
+
+// The exit code of a child whose setup failed (e.g. it may not change its user).
+inline constexpr int kChildSetupFailed = 126;
+
 // A running child; the destructor kills it (SIGKILL) if it is still running.
 class Child {
  public:
   // stdout and stderr go to the given files.
-  Child(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path) {
+  Child(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path,
+        const ChildSetup& setup = {}) {
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -58,6 +74,16 @@ class Child {
       if (out < 0 || err < 0) ::_exit(127);
       ::dup2(out, STDOUT_FILENO);
       ::dup2(err, STDERR_FILENO);
+      if (setup.file_size_limit >= 0) {
+        ::signal(SIGXFSZ, SIG_IGN);
+        const rlimit limit{static_cast<rlim_t>(setup.file_size_limit), static_cast<rlim_t>(setup.file_size_limit)};
+        if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(kChildSetupFailed);
+      }
+      if (setup.uid >= 0) {
+        const auto id = static_cast<uid_t>(setup.uid);
+        if (::geteuid() == 0 && ::setgroups(0, nullptr) != 0) ::_exit(kChildSetupFailed);
+        if (::setgid(static_cast<gid_t>(id)) != 0 || ::setuid(id) != 0) ::_exit(kChildSetupFailed);
+      }
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }
@@ -121,14 +147,14 @@ struct ExeResult {
 
 // Runs palpate to completion (bounded) and returns its exit code and output.
 inline ExeResult run_exe(const std::vector<std::string>& args, const std::string& scratch_prefix,
-                         std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
+                         std::chrono::milliseconds timeout = std::chrono::seconds(60), const ChildSetup& setup = {}) {
   std::vector<std::string> full{PALP_PALPATE_EXE};
   full.insert(full.end(), args.begin(), args.end());
   const std::string out = scratch_prefix + ".out";
   const std::string err = scratch_prefix + ".err";
   ExeResult r;
   {
-    Child child(full, out, err);
+    Child child(full, out, err, setup);
     r.code = child.wait_for(timeout);
   }
   r.out = read_text(out);

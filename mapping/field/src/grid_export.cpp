@@ -8,7 +8,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
+
+#include "atomic_file.hpp"
 
 namespace palp::mapping {
 
@@ -18,17 +21,6 @@ constexpr const char* kCorner = "y_mm\\x_mm";
 
 std::runtime_error file_error(const std::filesystem::path& path, const std::string& what) {
   return std::runtime_error(path.string() + ": " + what);
-}
-
-std::ofstream open_out(const std::filesystem::path& path, std::ios::openmode mode = std::ios::out) {
-  std::ofstream out(path, mode | std::ios::trunc);
-  if (!out) throw file_error(path, "cannot open for writing");
-  return out;
-}
-
-void finish(std::ofstream& out, const std::filesystem::path& path) {
-  out.close();
-  if (!out) throw file_error(path, "write failed");
 }
 
 std::vector<double> parse_row(const std::string& line, const std::filesystem::path& path, int line_no, bool skip_first) {
@@ -99,9 +91,7 @@ void write_field_csv(const std::filesystem::path& path, const ScalarField& field
     for (int ix = 0; ix < g.nx; ++ix) fmt::format_to(std::back_inserter(buf), ",{:.7g}", row[ix]);
     buf.push_back('\n');
   }
-  std::ofstream out = open_out(path);
-  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-  finish(out, path);
+  detail::write_file_atomically(path, std::string_view(buf.data(), buf.size()), "map file");
 }
 
 ScalarField read_field_csv(const std::filesystem::path& path) {
@@ -150,9 +140,7 @@ void write_grid_csv(const std::filesystem::path& path, const StiffnessGrid& grid
                      grid.filled().at(ix, iy), state_name(grid.state(ix, iy)));
     }
   }
-  std::ofstream out = open_out(path);
-  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-  finish(out, path);
+  detail::write_file_atomically(path, std::string_view(buf.data(), buf.size()), "grid file");
 }
 
 std::filesystem::path raw_sidecar_path(const std::filesystem::path& data) {
@@ -168,9 +156,8 @@ void write_field_raw(const std::filesystem::path& data, const ScalarField& field
   for (std::size_t i = 0; i < words.size(); ++i) {
     words[i] = to_little(std::bit_cast<std::uint32_t>(static_cast<float>(field.values[i])));
   }
-  std::ofstream out = open_out(data, std::ios::out | std::ios::binary);
-  out.write(reinterpret_cast<const char*>(words.data()), static_cast<std::streamsize>(words.size() * 4));
-  finish(out, data);
+  detail::write_file_atomically(data, std::string_view(reinterpret_cast<const char*>(words.data()), words.size() * 4),
+                                "map file");
 
   const nlohmann::json header = {
       {"format", "palpate-field"},
@@ -186,10 +173,7 @@ void write_field_raw(const std::filesystem::path& data, const ScalarField& field
       {"step_mm", g.step_mm},
       {"units", units},
   };
-  const std::filesystem::path side = raw_sidecar_path(data);
-  std::ofstream hs = open_out(side);
-  hs << header.dump(2) << '\n';
-  finish(hs, side);
+  detail::write_file_atomically(raw_sidecar_path(data), header.dump(2) + '\n', "map file");
 }
 
 ScalarField read_field_raw(const std::filesystem::path& data) {

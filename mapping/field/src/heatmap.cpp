@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <stdexcept>
+#include <string_view>
 
+#include "atomic_file.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/field/contours.hpp"
 #include "palp/mapping/field/ticks.hpp"
@@ -360,10 +361,8 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
   if (image.empty() || !cv::imencode(".png", image, bytes)) {
     throw std::runtime_error("cannot encode the image for " + path.string());
   }
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) throw std::runtime_error("cannot write image " + path.string());
+  detail::write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+                                "image");
 }
 
 }  // namespace palp::mapping

@@ -11,7 +11,9 @@
 //   (x fastest), nx * ny * 4 bytes, and a JSON sidecar `<file>.json` with nx, ny, x0_mm, y0_mm,
 //   step_mm, units, dtype, byte_order and layout (e.g. `numpy.fromfile(f, "<f4").reshape(ny, nx)`).
 //
-// Writers and readers throw std::runtime_error naming the file (and line) on any failure.
+// Writers and readers throw std::runtime_error naming the file (and line) on any failure. A
+// writer replaces its file only once the new one is complete (a temporary file beside it, then
+// a rename): a full disk never leaves a truncated file.
 
 #include <filesystem>
 #include <string>

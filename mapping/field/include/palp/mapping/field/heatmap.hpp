@@ -62,7 +62,8 @@ struct HeatmapLayout {
 [[nodiscard]] cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay,
                                      const HeatmapOptions& options);
 
-// Writes any image as PNG; throws std::runtime_error naming the path if it cannot.
+// Writes any image as PNG, whole or not at all (a temporary file beside it, then a rename);
+// throws std::runtime_error naming the path if it cannot.
 void write_png(const std::filesystem::path& path, const cv::Mat& image);
 
 }  // namespace palp::mapping

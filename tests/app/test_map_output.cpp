@@ -1,0 +1,127 @@
+// Where the map goes: `palpate scan --map-out` checks its folder before the scan starts; image
+// and grid files are written whole or not at all; a map that cannot be written after a complete
+// scan leaves the scan complete and says how to make it again; `palpate map` on a full disk
+// leaves no truncated file behind.
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
+
+namespace palp::app {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ChildSetup;
+using testing::CliResult;
+using testing::run_cli;
+using testing::run_exe;
+using testing::ScratchDir;
+
+const std::string kFixtures = PALP_FIXTURES_DIR;
+const std::string kOneBall = kFixtures + "/test_one_ball.toml";
+
+// The unprivileged user a test runs palpate as when it runs as root (which ignores
+// permission bits); -1: the test's own user is bound by them already.
+long long unprivileged_user() { return ::geteuid() == 0 ? 65534 : -1; }
+
+std::set<std::string> names_in(const fs::path& folder) {
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
+  return names;
+}
+
+TEST(MapOutput, ScanRefusesAMapFolderThatDoesNotExistBeforeScanning) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  testing::write_text(dir.file("a_file"), "not a folder");
+  for (const std::string& image : {dir.file("no_such_folder/x.png"), dir.file("a_file/x.png")}) {
+    SCOPED_TRACE(image);
+    const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", image, "--quiet"});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_FALSE(fs::exists(db)) << "nothing is written for a bad --map-out";
+  }
+  // An image path that is itself a folder.
+  fs::create_directory(dir / "taken.png");
+  const CliResult r =
+      run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("taken.png"), "--quiet"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(db));
+}
+
+TEST(MapOutput, ScanRefusesAReadOnlyMapFolderBeforeScanning) {
+  ScratchDir dir;
+  fs::permissions(dir.path(), fs::perms::all);  // the database's folder: writable by anyone
+  const fs::path read_only = dir / "read_only";
+  fs::create_directory(read_only);
+  fs::permissions(read_only, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                                 fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  const std::string db = dir.file("scan.db");
+  const auto r = run_exe({"scan", "--config", kOneBall, "--db", db, "--map-out", (read_only / "x.png").string(),
+                          "--quiet"},
+                         dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = unprivileged_user()});
+  if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(db)) << "nothing is written for a read-only --map-out";
+  EXPECT_TRUE(fs::is_empty(read_only));
+}
+
+TEST(MapOutput, AMapThatCannotBeWrittenAfterTheScanKeepsTheScanComplete) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  // The field CSV's name is taken by a folder: the map fails after the whole scan is stored.
+  fs::create_directory(dir / "x_map.csv");
+  const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("x.png"), "--quiet"});
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.out.find("scan 1 complete: 24 samples"), std::string::npos) << r.out;
+  EXPECT_EQ(testing::scan_status(db, 1), "complete");
+  EXPECT_NE(r.err.find("scan 1 is complete"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("x_map.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("palpate map 1 --db " + db), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_directory(dir / "x_map.csv"));
+  for (const auto& name : names_in(dir.path())) {
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << "a temporary file was left behind: " << name;
+  }
+  // The map can be made once the way is clear.
+  fs::remove(dir / "x_map.csv");
+  const CliResult again = run_cli({"map", "1", "--db", db, "--out", dir.file("x.png")});
+  EXPECT_EQ(again.code, 0) << again.err;
+  EXPECT_TRUE(fs::exists(dir / "x_map.csv"));
+}
+
+TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
+  ScratchDir dir;
+  const std::string db = dir.file("scan.db");
+  ASSERT_EQ(run_cli({"scan", "--config", kOneBall, "--db", db, "--no-map", "--quiet"}).code, 0);
+  const fs::path maps = dir / "maps";
+  fs::create_directory(maps);
+  // Writes beyond 64 KB fail as on a full disk: the database is only read before the image
+  // (about 500 KB) is written.
+  const auto r = run_exe({"map", "1", "--db", db, "--out", (maps / "m.png").string()}, dir.file("map"),
+                         std::chrono::seconds(60), ChildSetup{.file_size_limit = 64 * 1024});
+  ASSERT_NE(r.code, testing::kChildSetupFailed);
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.err.find("m.png"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_empty(maps)) << "left behind: " << *names_in(maps).begin();
+  // Nothing was recorded, and the map is made once there is room.
+  const CliResult ok = run_cli({"map", "1", "--db", db, "--out", (maps / "m.png").string()});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(names_in(maps), (std::set<std::string>{"m.png", "m_grid.csv", "m_map.csv", "m_map.f32",
+                                                    "m_map.f32.json"}));
+}
+
+}  // namespace
+}  // namespace palp::app
