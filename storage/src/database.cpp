@@ -1,11 +1,15 @@
 #include "palp/storage/database.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <array>
+#include <cctype>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <system_error>
 
 #include <SQLiteCpp/Statement.h>
@@ -85,6 +89,61 @@ void roll_back_hot_journal(const fs::path& path, const OpenOptions& options) {
   }
 }
 
+fs::path folder_of(const fs::path& path) { return path.parent_path().empty() ? fs::path(".") : path.parent_path(); }
+
+// Why a write to the database would be refused by the medium or the permissions, or nothing.
+// SQLite writes the file and, beside it, a new file, a WAL database's -wal and -shm files and
+// any journal: so the folder must be writable too. access() also answers for a read-only file
+// system and an immutable file, which bind root as well. A folder that does not exist is left
+// to SQLite to report.
+std::optional<std::string> why_unwritable(const fs::path& path, bool exists) {
+  const fs::path folder = folder_of(path);
+  if (::access(folder.c_str(), W_OK | X_OK) != 0 && errno != ENOENT) {
+    return fmt::format("its folder {} is read-only ({})", folder.string(), std::strerror(errno));
+  }
+  if (exists && ::access(path.c_str(), W_OK) != 0) {
+    return fmt::format("the file is read-only ({})", std::strerror(errno));
+  }
+  return std::nullopt;
+}
+
+[[noreturn]] void throw_read_only(const std::string& path, const std::string& why) {
+  throw StorageError(Kind::kReadOnly, path, SQLITE_READONLY, SQLITE_READONLY,
+                     fmt::format("{}: cannot write the database: {}", path, why));
+}
+
+bool non_empty_file(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0 && !ec;
+}
+
+// "file:/abs/path?immutable=1", every byte outside [A-Za-z0-9/._~-] percent-encoded.
+std::string immutable_uri(const fs::path& path) {
+  std::string uri = "file:";
+  for (const unsigned char c : fs::absolute(path).string()) {
+    if (std::isalnum(c) || c == '/' || c == '.' || c == '_' || c == '~' || c == '-') {
+      uri += static_cast<char>(c);
+    } else {
+      uri += fmt::format("%{:02X}", static_cast<unsigned>(c));
+    }
+  }
+  return uri + "?immutable=1";
+}
+
+// A read-only connection. A WAL database needs its -shm file, which SQLite cannot create in a
+// read-only folder; a closed database there (no -wal left to replay) is then read as immutable:
+// nothing on such a medium can change it.
+std::unique_ptr<SQLite::Database> open_read_only(const fs::path& path) {
+  const std::string p = path.string();
+  fs::path wal = path;
+  wal += "-wal";
+  const bool folder_writable = ::access(folder_of(path).c_str(), W_OK | X_OK) == 0;
+  if (!folder_writable && !non_empty_file(wal)) {
+    return std::make_unique<SQLite::Database>(immutable_uri(path), SQLite::OPEN_READONLY | SQLite::OPEN_URI);
+  }
+  return std::make_unique<SQLite::Database>(p, SQLite::OPEN_READONLY);
+}
+
 // Read-only look at an existing file, before anything may write to it.
 struct Inspection {
   int application_id = 0;
@@ -95,7 +154,8 @@ struct Inspection {
 Inspection inspect(const fs::path& path, const OpenOptions& options) {
   const std::string p = path.string();
   try {
-    SQLite::Database ro(p, SQLite::OPEN_READONLY);
+    const std::unique_ptr<SQLite::Database> connection = open_read_only(path);
+    SQLite::Database& ro = *connection;
     ro.setBusyTimeout(static_cast<int>(options.busy_timeout.count()));
     Inspection info;
     info.application_id = pragma_int(ro, "application_id");
@@ -168,6 +228,48 @@ void migrate(SQLite::Database& db, const std::string& path, int target) {
   }
 }
 
+namespace {
+
+// An empty palpate database in memory: what an empty file (or one without a table) reads as.
+std::unique_ptr<SQLite::Database> empty_database(const std::string& path) {
+  auto db = std::make_unique<SQLite::Database>(":memory:", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+  migrate(*db, path, latest_schema_version());
+  return db;
+}
+
+}  // namespace
+
+Database Database::open_for_reading(const fs::path& path, const OpenOptions& options) {
+  const std::string p = path.string();
+  const std::optional<std::string> unwritable = why_unwritable(path, true);
+  Inspection info;
+  bool fresh = true;  // a zero-length file is an empty database to SQLite
+  if (!unwritable) roll_back_hot_journal(path, options);
+  if (check_sqlite_header(path)) {
+    info = inspect(path, options);
+    fresh = !info.has_tables && info.user_version == 0;
+  }
+  try {
+    if (fresh) return Database(empty_database(p), path, true);
+    if (!unwritable) {
+      // Where the file can be written it is opened as a writer would (an older schema is
+      // migrated), so that the last connection to close checkpoints the WAL and removes it.
+      OpenOptions existing = options;
+      existing.mode = OpenOptions::Mode::kExisting;
+      return open(path, existing);
+    }
+    if (info.user_version < latest_schema_version()) {
+      throw_read_only(p, fmt::format("{}, and its schema version {} needs migrating to {}", *unwritable,
+                                     info.user_version, latest_schema_version()));
+    }
+    auto db = open_read_only(path);
+    configure_connection(*db, options, false);
+    return Database(std::move(db), path, true);
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, p, "opening the database");
+  }
+}
+
 Database Database::open(const fs::path& path, const OpenOptions& options) {
   const std::string p = path.string();
   std::error_code ec;
@@ -178,7 +280,12 @@ Database Database::open(const fs::path& path, const OpenOptions& options) {
       throw StorageError(Kind::kNotFound, p, SQLITE_CANTOPEN, SQLITE_CANTOPEN,
                          fmt::format("{}: no such database", p));
     }
-  } else {
+  }
+  if (exists && options.mode == OpenOptions::Mode::kRead) return open_for_reading(path, options);
+  if (options.mode != OpenOptions::Mode::kReadOnly) {
+    if (const auto why = why_unwritable(path, exists)) throw_read_only(p, *why);
+  }
+  if (exists) {
     roll_back_hot_journal(path, options);
     fresh = true;  // a zero-length file is an empty database to SQLite
     if (check_sqlite_header(path)) {
@@ -198,7 +305,7 @@ Database Database::open(const fs::path& path, const OpenOptions& options) {
                     : exists  ? SQLite::OPEN_READWRITE
                               : SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE;
   try {
-    auto db = std::make_unique<SQLite::Database>(p, flags);
+    auto db = read_only ? open_read_only(path) : std::make_unique<SQLite::Database>(p, flags);
     configure_connection(*db, options, !read_only);
     if (read_only) {
       const int version = pragma_int(*db, "user_version");
@@ -215,6 +322,11 @@ Database Database::open(const fs::path& path, const OpenOptions& options) {
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(e, p, fresh ? "creating the database" : "opening the database");
   }
+}
+
+void Database::check_writable(const fs::path& path) {
+  std::error_code ec;
+  if (const auto why = why_unwritable(path, fs::exists(path, ec))) throw_read_only(path.string(), *why);
 }
 
 Database::Database(std::unique_ptr<SQLite::Database> db, fs::path path, bool read_only)

@@ -13,6 +13,7 @@ StorageError::Kind kind_from_sqlite(int code, int extended_code) {
     case SQLITE_CORRUPT: return StorageError::Kind::kCorrupt;
     case SQLITE_NOTADB: return StorageError::Kind::kNotADatabase;
     case SQLITE_CANTOPEN: return StorageError::Kind::kNotFound;
+    case SQLITE_READONLY: return StorageError::Kind::kReadOnly;
     case SQLITE_CONSTRAINT:
       return (extended_code == SQLITE_CONSTRAINT_UNIQUE || extended_code == SQLITE_CONSTRAINT_PRIMARYKEY)
                  ? StorageError::Kind::kDuplicate

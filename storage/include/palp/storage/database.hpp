@@ -27,6 +27,7 @@ struct OpenOptions {
     kCreateOrMigrate,  // create the file if absent; migrate an older schema (scan, map)
     kExisting,         // the file must exist; migrate an older schema
     kReadOnly,         // the file must exist at the current or an older version; no writes
+    kRead,             // reading commands (scans, show, export): see Database::open
   };
   Mode mode = Mode::kCreateOrMigrate;
   std::chrono::milliseconds busy_timeout{5000};
@@ -38,8 +39,19 @@ struct OpenOptions {
 
 class Database {
  public:
-  // Throws StorageError (see storage_error.hpp).
+  // Throws StorageError (see storage_error.hpp). Writing modes first check that the file and
+  // its folder can be written (a read-only medium or folder: StorageError::Kind::kReadOnly,
+  // the message says "read-only"). Mode::kRead, for commands that only read, works wherever
+  // the file can be read: an empty file (or one without a table) reads as an empty palpate
+  // database and is not touched; a file that can be written is opened as kExisting would; on a
+  // read-only medium the file is opened read-only (a closed WAL database there as immutable,
+  // since its -shm file cannot be created), and an older schema, which would need migrating,
+  // is refused as read-only.
   static Database open(const std::filesystem::path& path, const OpenOptions& options = {});
+  // The check the writing modes make, for a caller that wants to refuse early (before it
+  // starts work that ends in a write): throws StorageError::Kind::kReadOnly when the file (if
+  // it exists) or its folder cannot be written.
+  static void check_writable(const std::filesystem::path& path);
 
   Database(Database&&) noexcept;
   Database& operator=(Database&&) noexcept;
@@ -52,6 +64,7 @@ class Database {
 
  private:
   Database(std::unique_ptr<SQLite::Database> db, std::filesystem::path path, bool read_only);
+  static Database open_for_reading(const std::filesystem::path& path, const OpenOptions& options);
   std::unique_ptr<SQLite::Database> db_;
   std::filesystem::path path_;
   bool read_only_ = false;

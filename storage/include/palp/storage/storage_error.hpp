@@ -20,6 +20,7 @@ class StorageError : public std::runtime_error {
     kDuplicate,      // a unique constraint (one sample per scan and grid point) was violated
     kConstraint,     // another constraint (foreign key, check)
     kNoSuchRecord,   // e.g. a scan id that does not exist
+    kReadOnly,       // a write the medium or the permissions forbid (the file or its folder)
     kOther,
   };
 
