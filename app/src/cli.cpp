@@ -3,10 +3,20 @@
 #include <exception>
 #include <ostream>
 #include <stdexcept>
+#include <string>
 
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::app {
+
+CLI::Validator database_path_check() {
+  return CLI::Validator([](const std::string& value) { return value.empty() ? std::string("must not be empty") : ""; },
+                        "FILE");
+}
+
+std::string counted(long long count, const std::string& singular, const std::string& plural) {
+  return std::to_string(count) + " " + (count == 1 ? singular : plural.empty() ? singular + "s" : plural);
+}
 
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CommandContext ctx{out, err};

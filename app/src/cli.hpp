@@ -32,6 +32,13 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The --db option's check: a database path is never empty (SQLite would take "" for a private
+// temporary database, and nothing the user asked for would be read or kept).
+CLI::Validator database_path_check();
+
+// "1 point", "2 points": `count` and the noun, plural unless the count is one.
+std::string counted(long long count, const std::string& singular, const std::string& plural = "");
+
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
 void register_device_commands(CLI::App& app, CommandContext& ctx);  // stage, robot
 void register_sim_command(CLI::App& app, CommandContext& ctx);      // sim

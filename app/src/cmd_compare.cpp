@@ -120,7 +120,8 @@ void register_compare_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--config", opt->config_path, "Scan configuration with a [simulator] phantom (TOML)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--db", opt->db_path, "Keep both scans in this database (default: a scratch one, removed)");
+  cmd->add_option("--db", opt->db_path, "Keep both scans in this database (default: a scratch one, removed)")
+      ->check(database_path_check());
   cmd->add_flag("--json", opt->json, "One JSON object with keys raster and adaptive");
   cmd->callback([opt, &ctx]() { ctx.exit_code = run_compare(*opt, ctx); });
 }

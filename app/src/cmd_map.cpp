@@ -75,26 +75,35 @@ nlohmann::json report_json(const storage::ScanRecord& scan, const MapReport& rep
           {"data_files", files}, {"peaks", report.peaks}};
 }
 
+storage::Database open_database(const std::string& path, storage::OpenOptions::Mode mode) {
+  storage::OpenOptions open;
+  open.mode = mode;
+  try {
+    return storage::Database::open(path, open);
+  } catch (const storage::StorageError& e) {
+    if (e.kind() == storage::StorageError::Kind::kNotFound) throw UsageError(fmt::format("--db: {}", e.what()));
+    throw;  // not ours, newer, corrupt, locked, read-only: exit 4 (cli.cpp)
+  }
+}
+
 void run_map(const MapCommandOptions& o, CommandContext& ctx) {
   check_flags(o);
-  storage::OpenOptions open;
-  open.mode = storage::OpenOptions::Mode::kExisting;
-  storage::Database db = [&] {
-    try {
-      return storage::Database::open(o.db, open);
-    } catch (const storage::StorageError& e) {
-      if (e.kind() == storage::StorageError::Kind::kNotFound) throw UsageError(fmt::format("--db: {}", e.what()));
-      throw;  // not ours, newer, corrupt, locked: exit 4 (cli.cpp)
-    }
-  }();
-  storage::Repository repo(db);
-  const storage::ScanRecord scan = find_scan(repo, o.id, o.db);
-  if (repo.count_samples(scan.id) == 0) throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
+  // The scan is looked up by reading only, so that a bad ID (an empty file has no scan) writes
+  // nothing; the map is then stored through a connection that may write.
+  storage::ScanRecord scan;
+  {
+    storage::Database reader = open_database(o.db, storage::OpenOptions::Mode::kRead);
+    storage::Repository repo(reader);
+    scan = find_scan(repo, o.id, o.db);
+    if (repo.count_samples(scan.id) == 0) throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
+  }
   const mapping::ScanConfig config = mapping::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
   if (o.resolution_mm > config.region.step_mm) {
     throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
                                  config.region.step_mm, o.resolution_mm));
   }
+  storage::Database db = open_database(o.db, storage::OpenOptions::Mode::kExisting);
+  storage::Repository repo(db);
 
   MapRequest request;
   request.scan_id = scan.id;
@@ -129,7 +138,7 @@ void register_map_commands(CLI::App& app, CommandContext& ctx) {
   CLI::App* cmd = app.add_subcommand(
       "map", "Make the stiffness map of a stored scan: PNG image, grid files (CSV, float32), peaks stored with the scan");
   cmd->add_option("ID", o->id, "scan id or UUID")->required();
-  cmd->add_option("--db", o->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", o->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_option("--out", o->out, "image path (.png; default: scan_<ID>.png beside the database); the grid files "
                                    "take its name with _map.csv, _grid.csv, _map.f32");
   cmd->add_option("--resolution-mm", o->resolution_mm, "spline evaluation step (mm)")->capture_default_str();

@@ -50,9 +50,11 @@ void run_guarded(CommandContext& ctx, const std::function<void()>& body) {
   }
 }
 
-storage::Database open_existing(const std::string& path) {
+// These commands only read: they work on a read-only medium, and an empty file is an empty
+// database to them.
+storage::Database open_for_reading(const std::string& path) {
   storage::OpenOptions options;
-  options.mode = storage::OpenOptions::Mode::kExisting;
+  options.mode = storage::OpenOptions::Mode::kRead;
   return storage::Database::open(path, options);
 }
 
@@ -166,11 +168,11 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("scans", "List the scans in a database, newest first");
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const auto scans = repo.list_scans();
       if (opts->json) {
@@ -243,12 +245,12 @@ void register_show(CLI::App& app, CommandContext& ctx) {
   CLI::App* cmd = app.add_subcommand("show", "Show one scan: its record, sample count, stiffness summary, maps "
                                              "and peaks");
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->add_flag("--config-text", opts->config_text, "print only the configuration the scan ran with");
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
       if (opts->config_text) {
@@ -426,10 +428,10 @@ void register_export(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
   cmd->add_option("--out", opts->out, "output file (default: standard output)");
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
       const auto samples = repo.list_samples(scan.id);

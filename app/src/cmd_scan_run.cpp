@@ -140,13 +140,17 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   std::optional<mapping::ScanConfig> config;
   if (!opt.no_map && !opt.map_out.empty()) check_output_file("--map-out", opt.map_out);
   if (opt.resume_id) {
-    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
-    repo.emplace(*db);
-    const auto scan = repo->get_scan(*opt.resume_id);
+    // Looked up by reading only: a scan that is not there (an empty file has none) writes nothing.
+    const auto scan = [&] {
+      storage::Database reader = storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kRead});
+      return storage::Repository(reader).get_scan(*opt.resume_id);
+    }();
     if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
     if (scan->status == storage::ScanStatus::kComplete) {
       throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
     }
+    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
+    repo.emplace(*db);
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
     scan_id = scan->id;
   } else {
@@ -159,6 +163,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
                                       : mapping::best_sensing_configuration(config->robot.parameters,
                                                                             config->geometry.contact_normal_B);
 
+  // A database on a read-only medium is refused before any device is touched.
+  if (!db) storage::Database::check_writable(opt.db_path);
   if (!config->devices.named) {
     ctx.err << "palpate: no devices configured: using the built-in simulator\n";
   } else if (config->devices.all_simulated()) {
@@ -254,7 +260,7 @@ void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
   auto* config = scan->add_option("--config", opt->config_path, "Scan configuration (TOML)")->check(CLI::ExistingFile);
   auto* resume = scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
   config->excludes(resume);
-  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str();
+  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str()->check(database_path_check());
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
   scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
   scan->add_flag("--quiet", opt->quiet, "No progress output");

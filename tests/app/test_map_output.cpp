@@ -3,9 +3,6 @@
 // scan leaves the scan complete and says how to make it again; `palpate map` on a full disk
 // leaves no truncated file behind.
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <filesystem>
 #include <set>
@@ -16,6 +13,7 @@
 
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
+#include "unprivileged.hpp"
 
 namespace palp::app {
 namespace {
@@ -29,10 +27,6 @@ using testing::ScratchDir;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 const std::string kOneBall = kFixtures + "/test_one_ball.toml";
-
-// The unprivileged user a test runs palpate as when it runs as root (which ignores
-// permission bits); -1: the test's own user is bound by them already.
-long long unprivileged_user() { return ::geteuid() == 0 ? 65534 : -1; }
 
 std::set<std::string> names_in(const fs::path& folder) {
   std::set<std::string> names;
@@ -66,12 +60,11 @@ TEST(MapOutput, ScanRefusesAReadOnlyMapFolderBeforeScanning) {
   fs::permissions(dir.path(), fs::perms::all);  // the database's folder: writable by anyone
   const fs::path read_only = dir / "read_only";
   fs::create_directory(read_only);
-  fs::permissions(read_only, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
-                                 fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  ::palp::testing::make_read_only(read_only);
   const std::string db = dir.file("scan.db");
   const auto r = run_exe({"scan", "--config", kOneBall, "--db", db, "--map-out", (read_only / "x.png").string(),
                           "--quiet"},
-                         dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = unprivileged_user()});
+                         dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = ::palp::testing::unprivileged_user()});
   if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;

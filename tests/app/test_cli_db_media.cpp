@@ -1,0 +1,155 @@
+// --db on every command that takes it: an empty value is named; a database on a read-only
+// medium can be read, and writing to it says the medium is read-only; an empty file is an
+// empty palpate database to every command.
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
+#include "unprivileged.hpp"
+
+namespace palp::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::ChildSetup;
+using testing::CliResult;
+using testing::ExeResult;
+using testing::run_cli;
+using testing::ScratchDir;
+
+const std::string kFixtures = PALP_FIXTURES_DIR;
+const std::string kOneBall = kFixtures + "/test_one_ball.toml";
+
+std::set<std::string> names_in(const fs::path& folder) {
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
+  return names;
+}
+
+TEST(CliDb, AnEmptyDbValueIsNamedByEveryCommand) {
+  const std::vector<std::vector<std::string>> commands{
+      {"scans", "--db", ""},
+      {"scans", "--db", "", "--json"},
+      {"show", "1", "--db", ""},
+      {"export", "1", "--format", "csv", "--db", ""},
+      {"map", "1", "--db", ""},
+      {"scan", "--config", kOneBall, "--db", "", "--quiet", "--no-map"},
+      {"scan", "--resume", "1", "--db", ""},
+      {"compare", "--config", kOneBall, "--db", ""},
+  };
+  for (const auto& args : commands) {
+    SCOPED_TRACE(args.front());
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--db: must not be empty"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+}
+
+TEST(CliDb, AnEmptyFileIsAnEmptyDatabaseToEveryCommand) {
+  ScratchDir dir;
+  const std::string empty = dir.file("empty.db");
+  testing::write_text(empty, "");
+  CliResult r = run_cli({"scans", "--db", empty});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "no scans in " + empty + "\n");
+  r = run_cli({"scans", "--db", empty, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(json::parse(r.out).at("scans").empty()) << r.out;
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"show", "1", "--db", empty},
+           {"export", "1", "--format", "csv", "--db", empty},
+           {"map", "1", "--db", empty},
+           {"scan", "--resume", "1", "--db", empty}}) {
+    SCOPED_TRACE(args.front());
+    r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("no scan"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  EXPECT_EQ(fs::file_size(empty), 0u) << "looking at an empty file does not write it";
+  EXPECT_EQ(names_in(dir.path()), std::set<std::string>{"empty.db"});
+  // A scan makes it a palpate database.
+  r = run_cli({"scan", "--config", kOneBall, "--db", empty, "--quiet", "--no-map"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = run_cli({"scans", "--db", empty, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out).at("scans").size(), 1u);
+}
+
+// A closed database (one complete scan) in a folder the palpate under test cannot write.
+class ReadOnlyMedia : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::permissions(dir_.path(), fs::perms::all);  // the scratch folder: writable by anyone
+    fs::create_directory(media_);
+    const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db(), "--quiet", "--no-map"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_EQ(names_in(media_), std::set<std::string>{"scan.db"});
+    before_ = testing::read_text(db());
+    ::palp::testing::make_read_only(media_);
+  }
+  ExeResult run(const std::vector<std::string>& args) {
+    return testing::run_exe(args, dir_.file("run"), std::chrono::seconds(60),
+                            ChildSetup{.uid = ::palp::testing::unprivileged_user()});
+  }
+  std::string db() const { return (media_ / "scan.db").string(); }
+  void expect_untouched() {
+    EXPECT_EQ(names_in(media_), std::set<std::string>{"scan.db"});
+    EXPECT_EQ(testing::read_text(db()), before_);
+  }
+
+  ScratchDir dir_;
+  fs::path media_ = dir_ / "media";
+  std::string before_;
+};
+
+TEST_F(ReadOnlyMedia, ReadingCommandsWork) {
+  ExeResult r = run({"scans", "--db", db()});
+  if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("24/24"), std::string::npos) << r.out;
+  r = run({"scans", "--db", db(), "--json"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = run({"show", "1", "--db", db()});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("24 of 24 planned"), std::string::npos) << r.out;
+  r = run({"export", "1", "--format", "csv", "--db", db()});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 25) << r.out;
+  expect_untouched();
+}
+
+TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
+  const std::string out_folder = dir_.file("maps");
+  fs::create_directory(out_folder);
+  fs::permissions(out_folder, fs::perms::all);
+  const std::vector<std::vector<std::string>> commands{
+      {"scan", "--config", kOneBall, "--db", db(), "--quiet"},
+      {"scan", "--config", kOneBall, "--db", (media_ / "new.db").string(), "--quiet"},
+      {"map", "1", "--db", db(), "--out", out_folder + "/m.png"},
+  };
+  for (const auto& args : commands) {
+    SCOPED_TRACE(args.front() + " " + args[3]);
+    const ExeResult r = run(args);
+    if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("read-only"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  EXPECT_TRUE(fs::is_empty(out_folder));
+  expect_untouched();
+}
+
+}  // namespace
+}  // namespace palp::app
