@@ -115,13 +115,13 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
   }
   ctx.out << fmt::format("plan of {} ({}, {})\n", path, mapping::to_string(cfg.scan.strategy),
                          cfg.devices.simulated ? "in-process simulator" : "real devices");
-  ctx.out << fmt::format("  grid       {} x {} = {} points at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
-                         plan.points.size(), plan.step_mm);
+  ctx.out << fmt::format("  grid       {} x {} = {} at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
+                         counted(static_cast<long long>(plan.points.size()), "point"), plan.step_mm);
   ctx.out << fmt::format("  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm (stage)\n", plan.bounds.x_min_mm,
                          plan.bounds.x_max_mm, plan.bounds.y_min_mm, plan.bounds.y_max_mm);
-  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {} readings, tare {} ({} tares)\n",
-                         cfg.probe.depth_mm, cfg.probe.clearance_mm, cfg.probe.readings,
-                         mapping::to_string(cfg.tare.policy), plan.tares);
+  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n", cfg.probe.depth_mm,
+                         cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
+                         mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
   ctx.out << fmt::format("  estimate   {} ({:.2f} s per point)\n", format_duration(d.total_s), d.per_point_s);
   ctx.out << fmt::format("             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "
                          "tare {:.0f} s\n",
@@ -449,7 +449,8 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       out.flush();
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
       if (!opts->out.empty()) {
-        ctx.err << fmt::format("wrote {} samples of scan {} to {}\n", samples.size(), scan.id, opts->out);
+        ctx.err << fmt::format("wrote {} of scan {} to {}\n", counted(static_cast<long long>(samples.size()), "sample"),
+                               scan.id, opts->out);
       }
     });
   });

@@ -101,8 +101,9 @@ class ProgressReporter {
       dirty_ = true;
     } else {
       if (now - last_print_ < std::chrono::seconds(5) && p.done != p.planned) return;
-      err_ << fmt::format("palpate: {}/{} points, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
-                          p.planned, rate, format_duration(eta), last, format_duration(p.physical_elapsed_s));
+      err_ << fmt::format("palpate: {}/{} {}, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
+                          p.planned, p.planned == 1 ? "point" : "points", rate, format_duration(eta), last,
+                          format_duration(p.physical_elapsed_s));
     }
     last_print_ = now;
   }
@@ -190,10 +191,11 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan.planned_points = sequence->planned_points();
     scan_id = repo->create_scan(scan);
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
-                    fmt::format("{} points planned, config {}", sequence->planned_points(), config->source));
+                    fmt::format("{} planned, config {}", counted(sequence->planned_points(), "point"),
+                                config->source));
   }
-  ctx.out << fmt::format("scan {} {} ({} points, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         sequence->planned_points(), mapping::to_string(config->scan.strategy))
+  ctx.out << fmt::format("scan {} {} ({}, {})", scan_id, opt.resume_id ? "resumed" : "started",
+                         counted(sequence->planned_points(), "point"), mapping::to_string(config->scan.strategy))
           << std::endl;
 
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
@@ -208,8 +210,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   progress.finish();
 
   const auto status = repo->get_scan(scan_id)->status;
-  ctx.out << fmt::format("scan {} {}: {} samples, {} this run, physical duration {:.1f} s", scan_id,
-                         storage::to_string(status), result.total_samples, result.probed_this_run,
+  ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
+                         storage::to_string(status), counted(result.total_samples, "sample"), result.probed_this_run,
                          result.physical_duration_s)
           << std::endl;
   switch (result.end) {

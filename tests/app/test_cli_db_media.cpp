@@ -1,6 +1,6 @@
 // --db on every command that takes it: an empty value is named; a database on a read-only
 // medium can be read, and writing to it says the medium is read-only; an empty file is an
-// empty palpate database to every command.
+// empty palpate database to every command. And counts read "1 point", not "1 points".
 
 #include <algorithm>
 #include <chrono>
@@ -149,6 +149,29 @@ TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
   }
   EXPECT_TRUE(fs::is_empty(out_folder));
   expect_untouched();
+}
+
+TEST(CliPlurals, OneOfAnythingIsSingular) {
+  ScratchDir dir;
+  const std::string config = dir.file("one_point.toml");
+  testing::write_text(config, testing::replace_once(testing::fixture("test_one_ball.toml"), "size_mm = [10, 6]",
+                                                    "size_mm = [0, 0]"));
+  CliResult r = run_cli({"plan", "--config", config});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 x 1 = 1 point at"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(1 tare)"), std::string::npos) << r.out;
+  const std::string db = dir.file("scan.db");
+  r = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(1 point, raster)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1 sample, 1 this run"), std::string::npos) << r.out;
+  r = run_cli({"export", "1", "--format", "csv", "--db", db, "--out", dir.file("one.csv")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("wrote 1 sample of scan 1"), std::string::npos) << r.err;
+  for (const std::string& text : {r.out, r.err}) {
+    EXPECT_EQ(text.find("1 points"), std::string::npos) << text;
+    EXPECT_EQ(text.find("1 samples"), std::string::npos) << text;
+  }
 }
 
 }  // namespace

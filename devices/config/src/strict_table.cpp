@@ -154,7 +154,7 @@ std::optional<std::array<double, N>> StrictTable::checked_numbers(const std::str
   const std::string expected = fmt::format("an array of {} numbers", N);
   const auto* arr = n->as_array();
   if (!arr) throw ConfigError(key(name), wrong_type(expected, type_name(*n)));
-  if (arr->size() != N) throw ConfigError(key(name), wrong_type(expected, fmt::format("{} elements", arr->size())));
+  if (arr->size() != N) throw ConfigError(key(name), wrong_type(expected, fmt::format("{} element{}", arr->size(), arr->size() == 1 ? "" : "s")));
   std::array<double, N> out{};
   for (std::size_t i = 0; i < N; ++i) {
     const std::string element = fmt::format("{}[{}]", key(name), i);

@@ -111,7 +111,7 @@ ScalarField read_field_csv(const std::filesystem::path& path) {
     if (line.empty() || line == "\r") continue;
     const std::vector<double> row = parse_row(line, path, line_no, false);
     if (row.size() != xs.size() + 1) {
-      throw file_error(path, fmt::format("line {}: {} values, expected {}", line_no, row.size() - 1, xs.size()));
+      throw file_error(path, fmt::format("line {}: {} value{}, expected {}", line_no, row.size() - 1, row.size() == 2 ? "" : "s", xs.size()));
     }
     ys.push_back(row.front());
     values.insert(values.end(), row.begin() + 1, row.end());

@@ -85,7 +85,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
     const auto point = sequence.next();
     if (!point) {
       repository_.set_status(scan_id_, storage::ScanStatus::kComplete);
-      log(EventLevel::kInfo, "complete", fmt::format("{} samples", done));
+      log(EventLevel::kInfo, "complete", fmt::format("{} sample{}", done, done == 1 ? "" : "s"));
       result.end = ScanEnd::kComplete;
       break;
     }

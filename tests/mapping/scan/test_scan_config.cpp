@@ -331,6 +331,12 @@ TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
   EXPECT_EQ(c.scan.notes, "a\tb\nc");
 }
 
+TEST(ScanConfig, AnArrayOfOneElementIsCountedInTheSingular) {
+  const auto e = expect_config_error("[region]\norigin_mm = [1]\nsize_mm = [2, 2]\nsafe_z_mm = 20\n");
+  EXPECT_EQ(e.key(), "region.origin_mm");
+  EXPECT_EQ(e.reason(), "must be an array of 2 numbers, got 1 element");
+}
+
 // Every file in fixtures/bad_configs starts with "# expect: KEY | REASON FRAGMENT".
 struct BadCase {
   fs::path path;
