@@ -102,6 +102,12 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
                                  config.region.step_mm, o.resolution_mm));
   }
+  if (map_value_count(config.region, o.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+    throw UsageError(fmt::format("--resolution-mm: the map of scan {} at {:g} mm would have {:.0f} values, more "
+                                 "than the {} a map may have; use {:g} mm or coarser",
+                                 scan.id, o.resolution_mm, map_value_count(config.region, o.resolution_mm),
+                                 kMaxMapValues, finest_map_resolution_mm(config.region)));
+  }
   storage::Database db = open_database(o.db, storage::OpenOptions::Mode::kExisting);
   storage::Repository repo(db);
 

@@ -236,6 +236,14 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     request.scan_id = scan_id;
     request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
     if (!opt.map_out.empty()) request.image = opt.map_out;
+    if (map_value_count(config->region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+      // Making it would exhaust the memory after the scan is safely stored.
+      ctx.err << fmt::format("palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
+                             "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
+                             scan_id, request.resolution_mm, kMaxMapValues, scan_id, opt.db_path,
+                             finest_map_resolution_mm(config->region));
+      return kExitStorage;
+    }
     try {
       const MapReport report = make_scan_map(*repo, request);
       print_map_report(report, ctx.out);

@@ -14,6 +14,22 @@
 
 namespace palp::app {
 
+double map_value_count(const mapping::RegionConfig& region, double resolution_mm) {
+  // Samples at 0, r, 2r, ... up to the last grid point along each axis (bicubic_spline.hpp).
+  const auto along = [&](int knots) { return std::floor((knots - 1) * region.step_mm / resolution_mm + 1e-9) + 1.0; };
+  return along(region.nx()) * along(region.ny());
+}
+
+double finest_map_resolution_mm(const mapping::RegionConfig& region) {
+  for (double decade = 0.01; decade < region.step_mm; decade *= 10.0) {
+    for (const double mantissa : {2.0, 5.0, 10.0}) {
+      const double r = decade * mantissa;
+      if (r < region.step_mm && map_value_count(region, r) <= static_cast<double>(kMaxMapValues)) return r;
+    }
+  }
+  return region.step_mm;
+}
+
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
   const auto scan = repository.get_scan(request.scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
@@ -22,6 +38,12 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
   const mapping::ScanConfig config = mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
+  if (map_value_count(config.region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+    throw std::invalid_argument(fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
+                                            "{:g} mm or coarser",
+                                            scan->id, request.resolution_mm, kMaxMapValues,
+                                            finest_map_resolution_mm(config.region)));
+  }
   mapping::MapOptions map_options;
   map_options.resolution_mm = request.resolution_mm;
   // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior

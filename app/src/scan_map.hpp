@@ -9,9 +9,21 @@
 #include <vector>
 
 #include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/repository.hpp"
 
 namespace palp::app {
+
+// The most values a map may have: 20 million, 160 MB as doubles and a few times that while it
+// is fitted, searched for peaks and written (a 447 x 447 mm scan at the default 0.1 mm). A finer
+// map of a larger scan is refused, naming a resolution that fits.
+inline constexpr long long kMaxMapValues = 20'000'000;
+
+// How many values the map of `region` has at `resolution_mm` (as the spline samples it).
+[[nodiscard]] double map_value_count(const mapping::RegionConfig& region, double resolution_mm);
+// The finest of 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, ... mm (and at last the grid step itself)
+// at which the map of `region` has at most kMaxMapValues values.
+[[nodiscard]] double finest_map_resolution_mm(const mapping::RegionConfig& region);
 
 struct MapRequest {
   std::int64_t scan_id = 0;
@@ -32,7 +44,8 @@ struct MapReport {
 };
 
 // Builds the map from the scan's samples, writes the image and grid files, stores the map
-// and its peaks. Throws std::invalid_argument for a scan without samples or a bad option.
+// and its peaks. Throws std::invalid_argument for a scan without samples, a bad option or a
+// map of more than kMaxMapValues values.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
 
 // Human-readable: the image path and one line per peak.

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scan_map.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 #include "unprivileged.hpp"
@@ -114,6 +115,49 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_EQ(names_in(maps), (std::set<std::string>{"m.png", "m_grid.csv", "m_map.csv", "m_map.f32",
                                                     "m_map.f32.json"}));
+}
+
+// test_one_ball's world on a stage of `stage_mm` square, probing a region of `region_mm`
+// square at 50 mm, with a one-step contact search (most points find no surface: flagged).
+std::string wide_scan_config(const std::string& stage_mm, const std::string& region_mm) {
+  std::string text = testing::fixture("test_one_ball.toml");
+  text = testing::replace_once(text, "origin_mm = [71, 18.5]\nsize_mm = [10, 6]\nstep_mm = 2",
+                               "origin_mm = [0, 0]\nsize_mm = [" + region_mm + ", " + region_mm + "]\nstep_mm = 50");
+  text = testing::replace_once(text, "approach_step_mm = 0.05\nsearch_range_mm = 15",
+                               "approach_step_mm = 1\nsearch_range_mm = 1");
+  text = testing::replace_once(text, "policy = \"every_row\"", "policy = \"once\"");
+  text = testing::replace_once(text, "max_mm = [100, 50, 40]", "max_mm = [" + stage_mm + ", " + stage_mm + ", 40]");
+  return text + "\n[adaptive]\nseed_spacing_mm = 50\n";  // its default, 4 mm, is below this step
+}
+
+TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
+  ASSERT_EQ(kMaxMapValues, 20'000'000);
+  ScratchDir dir;
+  const std::string config = dir.file("wide.toml");
+  testing::write_text(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm
+  const std::string db = dir.file("scan.db");
+  ASSERT_EQ(run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 0);
+  // At 0.02 mm: 7501 x 7501 values.
+  const CliResult r = run_cli({"map", "1", "--db", db, "--resolution-mm", "0.02", "--out", dir.file("m.png")});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--resolution-mm"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("56265001 values"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("use 0.05 mm or coarser"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "m.png"));
+}
+
+TEST(MapOutput, AScanWhoseMapWouldNotFitEndsCompleteWithTheResolutionToUse) {
+  ScratchDir dir;
+  const std::string config = dir.file("huge.toml");
+  testing::write_text(config, wide_scan_config("5000", "4500"));  // 91 x 91 points over 4.5 m
+  const std::string db = dir.file("scan.db");
+  const CliResult r = run_cli({"scan", "--config", config, "--db", db, "--quiet"});
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_EQ(testing::scan_status(db, 1), "complete");
+  EXPECT_NE(r.err.find("scan 1 is complete, but its map at 0.1 mm would have more than 20000000 values"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("palpate map 1 --db " + db + " --resolution-mm 2"), std::string::npos) << r.err;
 }
 
 }  // namespace
