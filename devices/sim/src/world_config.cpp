@@ -28,6 +28,12 @@ void in_range(double v, double lo, double hi, const std::string& key) {
 void all_finite(const Array3& a, const std::string& key) {
   for (double v : a) require(finite(v), key, "must be finite numbers");
 }
+// The lower bounds below keep the models' arithmetic finite: sin(t / period) of a vanishing
+// period, v / sqrt(v^2 + v0^2) at rest for a vanishing v0, and a modulus field's wave numbers
+// 1 / correlation all overflow to NaN long before such values would mean anything.
+void at_least(double v, double lo, const std::string& key) {
+  require(finite(v) && v >= lo, key, fmt::format("must be at least {}, got {}", lo, v));
+}
 void all_in_range(const Array3& a, double lo, double hi, const std::string& key) {
   for (double v : a) in_range(v, lo, hi, key);
 }
@@ -76,10 +82,10 @@ void PhantomConfig::validate(const std::string& p) const {
   positive(youngs_modulus_kpa, p + ".youngs_modulus_kpa");
   in_range(poisson_ratio, 0.0, 0.5, p + ".poisson_ratio");
   non_negative(friction_coefficient, p + ".friction_coefficient");
-  positive(friction_velocity_mm_per_s, p + ".friction_velocity_mm_per_s");
+  at_least(friction_velocity_mm_per_s, 1e-6, p + ".friction_velocity_mm_per_s");
   positive(thin_layer_chi_max, p + ".thin_layer_chi_max");
   in_range(modulus_field.relative_std, 0.0, 0.3, p + ".modulus_field.relative_std");
-  positive(modulus_field.correlation_mm, p + ".modulus_field.correlation_mm");
+  at_least(modulus_field.correlation_mm, 0.01, p + ".modulus_field.correlation_mm");
   require(modulus_field.modes >= 1 && modulus_field.modes <= 4096, p + ".modulus_field.modes",
           fmt::format("must be in [1, 4096], got {}", modulus_field.modes));
   // The top plane must stay above the bottom over the whole footprint.
@@ -147,7 +153,7 @@ void LoadCellConfig::validate(const std::string& p) const {
 void NoiseConfig::validate(const std::string& p) const {
   non_negative(load_cell_g, p + ".load_cell_g");
   non_negative(drift_g, p + ".drift_g");
-  positive(drift_period_s, p + ".drift_period_s");
+  at_least(drift_period_s, 1.0, p + ".drift_period_s");
 }
 
 void WorldConfig::validate(const std::string& p) const {

@@ -294,6 +294,10 @@ TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
       {"[simulator.stage]\nacceleration_mm_per_s2 = [0.5, 200, 100]\n", "simulator.stage.acceleration_mm_per_s2"},
       {"[simulator.stage]\nhoming_feed_mm_per_min = 0.5\n", "simulator.stage.homing_feed_mm_per_min"},
       {"[simulator.actuators]\nmin_mm = [-1e6, -6, -6]\n", "simulator.actuators.min_mm"},
+      // Values that would turn the simulated readings into NaN.
+      {"[simulator.noise]\ndrift_period_s = 1e-300\n", "simulator.noise.drift_period_s"},
+      {"[simulator.phantom]\nfriction_velocity_mm_per_s = 1e-300\n", "simulator.phantom.friction_velocity_mm_per_s"},
+      {"[simulator.phantom.modulus_field]\ncorrelation_mm = 1e-310\n", "simulator.phantom.modulus_field.correlation_mm"},
   };
   for (const auto& [table, key] : cases) {
     SCOPED_TRACE(table);

@@ -36,10 +36,10 @@
 // | phantom.youngs_modulus_kpa            | 90                 | kPa      | silicone E (Ecoflex 00-50 ~ 90), > 0 |
 // | phantom.poisson_ratio                 | 0.5                | -        | nu in [0, 0.5] |
 // | phantom.friction_coefficient          | 0.3                | -        | Coulomb mu, >= 0 |
-// | phantom.friction_velocity_mm_per_s    | 0.01               | mm/s     | regularisation of sign(v): mu F_n v/sqrt(v^2+v0^2), > 0 |
+// | phantom.friction_velocity_mm_per_s    | 0.01               | mm/s     | regularisation of sign(v): mu F_n v/sqrt(v^2+v0^2), >= 1e-6 |
 // | phantom.thin_layer_chi_max            | 1.2                | -        | smooth saturation of chi = sqrt(R d)/h (Dimitriadis fit valid to ~1), > 0 |
 // | phantom.modulus_field.relative_std    | 0.03               | -        | std of E / E0 - 1, in [0, 0.3] |
-// | phantom.modulus_field.correlation_mm  | 3                  | mm       | Gaussian correlation length, > 0 |
+// | phantom.modulus_field.correlation_mm  | 3                  | mm       | Gaussian correlation length, >= 0.01 |
 // | phantom.modulus_field.modes           | 64                 | -        | random Fourier modes, 1..4096 |
 // | phantom.modulus_field.seed            | seed               | -        | |
 // | [[phantom.inclusions]] x_mm, y_mm     | (required)         | mm       | ball centre in K (inside the block) |
@@ -62,7 +62,7 @@
 // | load_cells.pretension_g               | 200                | g        | common-mode pretension on the three backbones |
 // | noise.load_cell_g                     | 10                 | g        | uniform noise half-width per reading (paper: +-10 g), >= 0 |
 // | noise.drift_g                         | 2                  | g        | slow drift amplitude per channel, >= 0 |
-// | noise.drift_period_s                  | 600                | s        | drift period, > 0 |
+// | noise.drift_period_s                  | 600                | s        | drift period, >= 1 |
 // | noise.seed                            | seed + 1           | -        | |
 //
 // With the defaults the robot held at theta_L = 60 deg, delta = 0 has its tip at about
