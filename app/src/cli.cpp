@@ -44,6 +44,15 @@ int report_exception(std::ostream& err) {
   }
 }
 
+CLI::Validator database_path_check() {
+  return CLI::Validator([](const std::string& value) { return value.empty() ? std::string("must not be empty") : ""; },
+                        "FILE");
+}
+
+std::string counted(long long count, const std::string& singular, const std::string& plural) {
+  return std::to_string(count) + " " + (count == 1 ? singular : plural.empty() ? singular + "s" : plural);
+}
+
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
         const devices::TransportOpener* opener) {
   CommandContext ctx{out, err, kExitOk, opener};

@@ -62,6 +62,13 @@ class DeviceFailure : public std::runtime_error {
 // reported as an internal error with kExitFailure, never as the user's mistake.
 int report_exception(std::ostream& err);
 
+// The --db option's check: a database path is never empty (SQLite would take "" for a private
+// temporary database, and nothing the user asked for would be read or kept).
+CLI::Validator database_path_check();
+
+// "1 point", "2 points": `count` and the noun, plural unless the count is one.
+std::string counted(long long count, const std::string& singular, const std::string& plural = "");
+
 void register_core_commands(CLI::App& app, CommandContext& ctx);    // analyze, statics, sense
 void register_stage_command(CLI::App& app, CommandContext& ctx);    // stage
 void register_robot_command(CLI::App& app, CommandContext& ctx);    // robot

@@ -51,9 +51,11 @@ void run_guarded(CommandContext& ctx, const std::function<void()>& body) {
   }
 }
 
-storage::Database open_existing(const std::string& path) {
+// These commands only read: they work on a read-only medium, and an empty file is an empty
+// database to them.
+storage::Database open_for_reading(const std::string& path) {
   storage::OpenOptions options;
-  options.mode = storage::OpenOptions::Mode::kExisting;
+  options.mode = storage::OpenOptions::Mode::kRead;
   return storage::Database::open(path, options);
 }
 
@@ -115,13 +117,13 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
   }
   ctx.out << fmt::format("plan of {} ({}, {})\n", path, mapping::to_string(cfg.scan.strategy),
                          cfg.devices.simulated ? "in-process simulator" : "real devices");
-  ctx.out << fmt::format("  grid       {} x {} = {} points at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
-                         plan.points.size(), plan.step_mm);
+  ctx.out << fmt::format("  grid       {} x {} = {} at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
+                         counted(static_cast<long long>(plan.points.size()), "point"), plan.step_mm);
   ctx.out << fmt::format("  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm (stage)\n", plan.bounds.x_min_mm,
                          plan.bounds.x_max_mm, plan.bounds.y_min_mm, plan.bounds.y_max_mm);
-  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {} readings, tare {} ({} tares)\n",
-                         cfg.probe.depth_mm, cfg.probe.clearance_mm, cfg.probe.readings,
-                         mapping::to_string(cfg.tare.policy), plan.tares);
+  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n", cfg.probe.depth_mm,
+                         cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
+                         mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
   ctx.out << fmt::format("  estimate   {} ({:.2f} s per point)\n", format_duration(d.total_s), d.per_point_s);
   ctx.out << fmt::format("             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "
                          "tare {:.0f} s\n",
@@ -168,11 +170,11 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("scans", "List the scans in a database, newest first");
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       auto scans = repo.list_scans();
       for (auto& l : scans) l.scan.status = storage::live_status(opts->db, l.scan);
@@ -246,12 +248,12 @@ void register_show(CLI::App& app, CommandContext& ctx) {
   CLI::App* cmd = app.add_subcommand("show", "Show one scan: its record, sample count, stiffness summary, maps "
                                              "and peaks");
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->add_flag("--config-text", opts->config_text, "print only the configuration the scan ran with");
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
       if (opts->config_text) {
@@ -429,10 +431,10 @@ void register_export(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
   cmd->add_option("--out", opts->out, "output file (default: standard output)");
-  cmd->add_option("--db", opts->db, "scan database")->capture_default_str();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
-      storage::Database db = open_existing(opts->db);
+      storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
       const auto samples = repo.list_samples(scan.id);
@@ -450,7 +452,8 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       out.flush();
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
       if (!opts->out.empty()) {
-        ctx.err << fmt::format("wrote {} samples of scan {} to {}\n", samples.size(), scan.id, opts->out);
+        ctx.err << fmt::format("wrote {} of scan {} to {}\n", counted(static_cast<long long>(samples.size()), "sample"),
+                               scan.id, opts->out);
       }
     });
   });

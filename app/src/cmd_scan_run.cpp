@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
+#include "output_folder.hpp"
 #include "scan_map.hpp"
 #include "scan_run_guards.hpp"
 #include "stop_signals.hpp"
@@ -68,8 +70,9 @@ class ProgressReporter {
       dirty_ = true;
     } else {
       if (now - last_print_ < std::chrono::seconds(5) && p.done != p.planned) return;
-      err_ << fmt::format("palpate: {}/{} points, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
-                          p.planned, rate, format_duration(eta), last, format_duration(p.physical_elapsed_s));
+      err_ << fmt::format("palpate: {}/{} {}, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
+                          p.planned, p.planned == 1 ? "point" : "points", rate, format_duration(eta), last,
+                          format_duration(p.physical_elapsed_s));
     }
     last_print_ = now;
   }
@@ -109,20 +112,29 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   std::optional<storage::Repository> repo;
   std::int64_t scan_id = 0;
   std::optional<mapping::ScanConfig> config;
+  if (!opt.no_map && !opt.map_out.empty()) check_output_file("--map-out", opt.map_out);
   std::optional<storage::ScanRunLock> run_lock;
   std::vector<std::string> device_changes;
   if (opt.resume_id) {
-    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
-    repo.emplace(*db);
-    const auto scan = repo->get_scan(*opt.resume_id);
+    // Looked up by reading only: a scan that is not there (an empty file has none) writes nothing.
+    bool has_map = false;
+    const auto scan = [&] {
+      storage::Database reader = storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kRead});
+      storage::Repository lookup(reader);
+      auto found = lookup.get_scan(*opt.resume_id);
+      if (found) has_map = !lookup.list_maps(found->id).empty();
+      return found;
+    }();
     if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
     if (scan->status == storage::ScanStatus::kComplete) {
-      if (repo->list_maps(scan->id).empty()) {
+      if (!has_map) {
         throw UsageError(fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
                                      scan->id, scan->id, opt.db_path));
       }
       throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
     }
+    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
+    repo.emplace(*db);
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
     scan_id = scan->id;
     device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
@@ -140,6 +152,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   const mapping::ScanStart start = mapping::prepare_scan(*config);
   mapping::ProbeSequence& sequence = *start.sequence;
 
+  // A database on a read-only medium is refused before any device is touched.
+  if (!db) storage::Database::check_writable(opt.db_path);
   if (!config->devices.named) {
     ctx.err << "palpate: no devices configured: using the built-in simulator\n";
   } else if (config->devices.all_simulated()) {
@@ -170,10 +184,11 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan_id = mapping::create_scan_row(*repo, *config, sequence, PALP_VERSION);
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
     repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
-                    fmt::format("{} points planned, config {}", sequence.planned_points(), config->source));
+                    fmt::format("{} planned, config {}", counted(sequence.planned_points(), "point"),
+                                config->source));
   }
-  ctx.out << fmt::format("scan {} {} ({} points, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         sequence.planned_points(), mapping::to_string(config->scan.strategy))
+  ctx.out << fmt::format("scan {} {} ({}, {})", scan_id, opt.resume_id ? "resumed" : "started",
+                         counted(sequence.planned_points(), "point"), mapping::to_string(config->scan.strategy))
           << std::endl;
 
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
@@ -191,8 +206,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   progress.finish();
 
   const auto status = repo->get_scan(scan_id)->status;
-  ctx.out << fmt::format("scan {} {}: {} samples, {} this run, physical duration {:.1f} s", scan_id,
-                         storage::to_string(status), result.total_samples, result.probed_this_run,
+  ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
+                         storage::to_string(status), counted(result.total_samples, "sample"), result.probed_this_run,
                          result.physical_duration_s)
           << std::endl;
   switch (result.end) {
@@ -217,8 +232,30 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     request.scan_id = scan_id;
     request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
     if (!opt.map_out.empty()) request.image = opt.map_out;
-    const MapReport report = make_scan_map(*repo, request);
-    print_map_report(report, ctx.out);
+    if (map_value_count(config->region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+      // Making it would exhaust the memory after the scan is safely stored.
+      ctx.err << fmt::format("palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
+                             "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
+                             scan_id, request.resolution_mm, kMaxMapValues, scan_id, opt.db_path,
+                             finest_map_resolution_mm(config->region));
+      return kExitStorage;
+    }
+    try {
+      const MapReport report = make_scan_map(*repo, request);
+      print_map_report(report, ctx.out);
+    } catch (const NothingToMapError&) {
+      throw;  // the scan found no contact anywhere: cli.cpp says so, exit 1
+    } catch (const std::runtime_error& e) {
+      // A file that cannot be written (a full disk) or a map that cannot be stored: the scan
+      // itself is stored and complete, and only its map is missing.
+      std::string out;
+      if (!opt.map_out.empty()) out = " --out " + std::filesystem::path(opt.map_out).replace_extension(".png").string();
+      ctx.err << "palpate: " << e.what() << "\n";
+      ctx.err << fmt::format("palpate: scan {} is complete, but its map was not made; make it with: palpate map {} "
+                             "--db {}{}\n",
+                             scan_id, scan_id, opt.db_path, out);
+      return kExitStorage;
+    }
   }
   return kExitOk;
 }
@@ -231,7 +268,7 @@ void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
   auto* config = scan->add_option("--config", opt->config_path, "Scan configuration (TOML)")->check(CLI::ExistingFile);
   auto* resume = scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
   config->excludes(resume);
-  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str();
+  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str()->check(database_path_check());
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
   scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
   scan->add_flag("--quiet", opt->quiet, "No progress output");
