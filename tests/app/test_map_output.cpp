@@ -25,15 +25,10 @@ using testing::CliResult;
 using testing::run_cli;
 using testing::run_exe;
 using testing::ScratchDir;
+using ::palp::testing::names_in;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 const std::string kOneBall = kFixtures + "/test_one_ball.toml";
-
-std::set<std::string> names_in(const fs::path& folder) {
-  std::set<std::string> names;
-  for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
-  return names;
-}
 
 TEST(MapOutput, ScanRefusesAMapFolderThatDoesNotExistBeforeScanning) {
   ScratchDir dir;

@@ -38,11 +38,7 @@ void make_closed_database(const fs::path& path) {
   repo.create_scan(scan);
 }
 
-std::set<std::string> names_in(const fs::path& folder) {
-  std::set<std::string> names;
-  for (const auto& entry : fs::directory_iterator(folder)) names.insert(entry.path().filename().string());
-  return names;
-}
+using ::palp::testing::names_in;
 
 // 0: the scan was listed; 1: a wrong count; 2: StorageError.
 int count_scans_is_one(const fs::path& path) {

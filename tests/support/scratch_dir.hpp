@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <system_error>
 
@@ -35,5 +36,12 @@ class ScratchDir {
  private:
   std::filesystem::path path_;
 };
+
+// The names of the entries of `folder` (what a command left behind there).
+inline std::set<std::string> names_in(const std::filesystem::path& folder) {
+  std::set<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) names.insert(entry.path().filename().string());
+  return names;
+}
 
 }  // namespace palp::testing
