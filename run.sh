@@ -9,7 +9,7 @@ cd "$(dirname "$0")"
 here=$(pwd)
 jobs=${PALP_JOBS:-2}
 
-packages=(cmake ninja-build g++ clang libclang-rt-14-dev ccache pkg-config
+packages=(cmake ninja-build g++ clang libclang-rt-14-dev clang-format clang-tidy ccache pkg-config
   libeigen3-dev libboost-dev libsqlite3-dev libsqlitecpp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libnlopt-cxx-dev
@@ -26,6 +26,17 @@ install_dependencies() {
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+# Every C++ file against .clang-format (about a second for the whole tree).
+check_format() {
+  local bad
+  bad=$(git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run 2>&1 | grep -o '^[^:]*:[0-9]*' | sort -u | head -20 || true)
+  if [ -n "$bad" ]; then
+    echo "run.sh: not formatted as .clang-format says (fix: clang-format -i FILE):" >&2
+    echo "$bad" >&2
+    exit 1
+  fi
 }
 
 # configure DIR [cmake args...]
@@ -55,6 +66,7 @@ case "$cmd" in
     ;;
   test)
     install_dependencies
+    check_format
     build_release
     # Device code under AddressSanitizer and UndefinedBehaviorSanitizer.
     configure build/asan -DCMAKE_BUILD_TYPE=Debug -DPALP_SANITIZE=ON -DPALP_BUILD_BENCH=OFF

@@ -54,9 +54,12 @@ std::string hms(double seconds) {
   return fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60);
 }
 
-std::string error_cell(const std::optional<double>& e) { return e ? fmt::format("{:.2f}", *e) : std::string("-"); }
+std::string error_cell(const std::optional<double>& e) {
+  return e ? fmt::format("{:.2f}", *e) : std::string("-");
+}
 
-void print_table(const mapping::StrategyRun& raster, const mapping::StrategyRun& adaptive, std::ostream& out) {
+void print_table(const mapping::StrategyRun& raster, const mapping::StrategyRun& adaptive,
+                 std::ostream& out) {
   out << fmt::format("{:<9} {:>7} {:>10} {:>11} {:>6} {:>6} {:>7} {:>6} {:>13}\n", "strategy", "probes",
                      "duration", "duration_s", "peaks", "found", "missed", "false", "max_error_mm");
   for (const auto* r : {&raster, &adaptive}) {
@@ -117,7 +120,8 @@ int run_compare(const CompareOptions& opt, CommandContext& ctx) {
 void register_compare_command(CLI::App& app, CommandContext& ctx) {
   auto opt = std::make_shared<CompareOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "compare", "Raster against adaptive on the same simulated phantom: probes, duration, peaks, location errors");
+      "compare",
+      "Raster against adaptive on the same simulated phantom: probes, duration, peaks, location errors");
   cmd->add_option("--config", opt->config_path, "Scan configuration with a [simulator] phantom (TOML)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -29,7 +29,8 @@ using core::Vector3;
 using core::Vector6;
 using nlohmann::json;
 
-constexpr double kGramMillimetresPerNewtonMetre = 1.0 / (core::kNewtonsPerGramForce * core::kMetresPerMillimetre);
+constexpr double kGramMillimetresPerNewtonMetre =
+    1.0 / (core::kNewtonsPerGramForce * core::kMetresPerMillimetre);
 
 // Robot parameter flags, the same on every model subcommand (Table II defaults).
 struct ParameterFlags {
@@ -55,7 +56,8 @@ struct ParameterFlags {
         ->capture_default_str();
     cmd.add_option("--kappa", kappa, "calibration gain of Eq. (32) (1 = nominal; the paper's rig: 1.169)")
         ->capture_default_str();
-    cmd.add_option("--theta-c-deg", theta_c_deg, "calibration offset of Eq. (32) (0 = nominal; the paper's rig: 15.21)")
+    cmd.add_option("--theta-c-deg", theta_c_deg,
+                   "calibration offset of Eq. (32) (0 = nominal; the paper's rig: 15.21)")
         ->capture_default_str();
     cmd.add_option("--youngs-modulus-gpa", youngs_modulus_gpa, "Young's modulus E of the backbones")
         ->capture_default_str();
@@ -63,8 +65,9 @@ struct ParameterFlags {
         ->capture_default_str();
     cmd.add_option("--inner-diameter-mm", inner_diameter_mm, "inner diameter of the backbone tubes")
         ->capture_default_str();
-    primary_youngs = cmd.add_option("--primary-youngs-modulus-gpa", primary_youngs_modulus_gpa,
-                                    "Young's modulus of the primary backbone (default: --youngs-modulus-gpa)");
+    primary_youngs =
+        cmd.add_option("--primary-youngs-modulus-gpa", primary_youngs_modulus_gpa,
+                       "Young's modulus of the primary backbone (default: --youngs-modulus-gpa)");
     primary_outer = cmd.add_option("--primary-outer-diameter-mm", primary_outer_diameter_mm,
                                    "outer diameter of the primary backbone (default: --outer-diameter-mm)");
     primary_inner = cmd.add_option("--primary-inner-diameter-mm", primary_inner_diameter_mm,
@@ -184,14 +187,15 @@ void print_matrix(std::ostream& out, const std::string& title, const Eigen::Matr
   out << title << "\n";
   for (Eigen::Index i = 0; i < M.rows(); ++i) {
     out << "  [";
-    for (Eigen::Index j = 0; j < M.cols(); ++j) out << fmt::format(" {:>{}.{}f}", tidy(M(i, j), precision), precision + 5, precision);
+    for (Eigen::Index j = 0; j < M.cols(); ++j)
+      out << fmt::format(" {:>{}.{}f}", tidy(M(i, j), precision), precision + 5, precision);
     out << " ]\n";
   }
 }
 
 std::string format_vector(const Vector3& v, int precision = 4) {
-  return fmt::format("[{:.{}f}, {:.{}f}, {:.{}f}]", tidy(v(0), precision), precision, tidy(v(1), precision), precision,
-                     tidy(v(2), precision), precision);
+  return fmt::format("[{:.{}f}, {:.{}f}, {:.{}f}]", tidy(v(0), precision), precision, tidy(v(1), precision),
+                     precision, tidy(v(2), precision), precision);
 }
 
 Vector6 wrench_from_edge_units(const Vector3& force_g, const Vector3& moment_gmm) {
@@ -208,8 +212,8 @@ json wrench_json(const Vector6& W) {
 
 std::string configuration_line(const ConfigurationFlags& c, const RobotParameters& p) {
   return fmt::format("theta_L = {} deg, delta = {} deg, L = {} mm, r = {} mm, kappa = {}, theta_c = {} deg",
-                     c.theta_deg, c.delta_deg, core::m_to_mm(p.length_m), core::m_to_mm(p.pitch_radius_m), p.kappa,
-                     core::rad_to_deg(p.theta_c_rad));
+                     c.theta_deg, c.delta_deg, core::m_to_mm(p.length_m), core::m_to_mm(p.pitch_radius_m),
+                     p.kappa, core::rad_to_deg(p.theta_c_rad));
 }
 
 // --- analyze -------------------------------------------------------------------------
@@ -248,7 +252,8 @@ struct AnalyzeCommand {
           {"sensible_screws", screws},
           {"insensible_basis", json_matrix(a.insensible_basis)},
           {"tip_position_mm", json_vector(core::m_to_mm(pose.p_BT_B))},
-          {"force_noise_gain", {{"x", json_number(gains(0))}, {"y", json_number(gains(1))}, {"z", json_number(gains(2))}}},
+          {"force_noise_gain",
+           {{"x", json_number(gains(0))}, {"y", json_number(gains(1))}, {"z", json_number(gains(2))}}},
       };
       ctx.out << j.dump() << "\n";
       return;
@@ -267,7 +272,8 @@ struct AnalyzeCommand {
     for (std::size_t i = 0; i < a.sensible_screws.size(); ++i) {
       const core::Screw& s = a.sensible_screws[i];
       if (s.infinite_pitch) {
-        out << fmt::format("  u{}: pure moment (infinite pitch) about {}\n", i + 1, format_vector(s.direction_B));
+        out << fmt::format("  u{}: pure moment (infinite pitch) about {}\n", i + 1,
+                           format_vector(s.direction_B));
       } else {
         out << fmt::format("  u{}: pitch {:.4f} mm, direction {}, point on axis {} mm\n", i + 1,
                            tidy(core::m_to_mm(s.pitch_m), 4), format_vector(s.direction_B),
@@ -278,8 +284,9 @@ struct AnalyzeCommand {
     print_matrix(out, "Insensible basis (Nul(J_x_psi^T), Eq. 30):", a.insensible_basis);
     out << "\n"
         << "Tip position: " << format_vector(core::m_to_mm(pose.p_BT_B), 3) << " mm\n"
-        << fmt::format("Force noise gain (tip force std per unit joint-force noise): x {:.4f}, y {:.4f}, z {:.4f}\n",
-                       gains(0), gains(1), gains(2));
+        << fmt::format(
+               "Force noise gain (tip force std per unit joint-force noise): x {:.4f}, y {:.4f}, z {:.4f}\n",
+               gains(0), gains(1), gains(2));
   }
 };
 
@@ -311,8 +318,8 @@ struct StaticsCommand {
     ctx.out << "Actuation forces holding " << configuration_line(config, p) << "\n"
             << "under the tip force " << format_vector(to_vector3(force_g), 3) << " g and moment "
             << format_vector(to_vector3(moment_gmm), 3) << " g*mm (Eq. 15):\n"
-            << fmt::format("  tau_1 = {:>12.6f} g\n  tau_2 = {:>12.6f} g\n  tau_3 = {:>12.6f} g\n", tau_g(0), tau_g(1),
-                           tau_g(2));
+            << fmt::format("  tau_1 = {:>12.6f} g\n  tau_2 = {:>12.6f} g\n  tau_3 = {:>12.6f} g\n", tau_g(0),
+                           tau_g(1), tau_g(2));
   }
 };
 
@@ -364,16 +371,11 @@ struct SenseCommand {
     const Vector3 force_g = s.force_B() / core::kNewtonsPerGramForce;
     const Vector3 moment_gmm = s.moment_B() * kGramMillimetresPerNewtonMetre;
     if (as_json) {
-      const json j = {{"theta_deg", config.theta_deg},
-                      {"delta_deg", config.delta_deg},
-                      {"prior", wrench_prior.name()},
-                      {"tared", tare_N.has_value()},
-                      {"force_g", json_vector(force_g)},
-                      {"moment_gmm", json_vector(moment_gmm)},
-                      {"residual", residual_gmm},
-                      {"residual_unit", "g*mm"},
-                      {"sensible", wrench_json(s.W_sb_B)},
-                      {"insensible", wrench_json(s.W_isb_B)}};
+      const json j = {{"theta_deg", config.theta_deg},     {"delta_deg", config.delta_deg},
+                      {"prior", wrench_prior.name()},      {"tared", tare_N.has_value()},
+                      {"force_g", json_vector(force_g)},   {"moment_gmm", json_vector(moment_gmm)},
+                      {"residual", residual_gmm},          {"residual_unit", "g*mm"},
+                      {"sensible", wrench_json(s.W_sb_B)}, {"insensible", wrench_json(s.W_isb_B)}};
       ctx.out << j.dump() << "\n";
       return;
     }
@@ -381,9 +383,11 @@ struct SenseCommand {
             << "prior " << wrench_prior.name() << (tare_N ? ", tared" : "") << " (Eqs. 16-20):\n"
             << "  force     " << format_vector(force_g, 6) << " g\n"
             << "  moment    " << format_vector(moment_gmm, 6) << " g*mm\n"
-            << fmt::format("  residual  {:.3g} g*mm (consistency of the prior with the joint forces)\n", residual_gmm)
+            << fmt::format("  residual  {:.3g} g*mm (consistency of the prior with the joint forces)\n",
+                           residual_gmm)
             << "  sensible part   force " << format_vector(s.W_sb_B.head<3>() / core::kNewtonsPerGramForce, 6)
-            << " g, moment " << format_vector(s.W_sb_B.tail<3>() * kGramMillimetresPerNewtonMetre, 6) << " g*mm\n";
+            << " g, moment " << format_vector(s.W_sb_B.tail<3>() * kGramMillimetresPerNewtonMetre, 6)
+            << " g*mm\n";
   }
 };
 
@@ -400,14 +404,15 @@ void register_core_commands(CLI::App& app, CommandContext& ctx) {
   {
     auto command = std::make_shared<AnalyzeCommand>();
     CLI::App* cmd = app.add_subcommand(
-        "analyze", "SVD and screw analysis of J_x_psi at one configuration: sensible and insensible wrenches");
+        "analyze",
+        "SVD and screw analysis of J_x_psi at one configuration: sensible and insensible wrenches");
     command->config.add_to(*cmd);
     attach(*cmd, ctx, command);
   }
   {
     auto command = std::make_shared<StaticsCommand>();
-    CLI::App* cmd =
-        app.add_subcommand("statics", "actuation forces tau (grams-force) that hold a configuration under a tip wrench");
+    CLI::App* cmd = app.add_subcommand(
+        "statics", "actuation forces tau (grams-force) that hold a configuration under a tip wrench");
     command->config.add_to(*cmd);
     cmd->add_option("--force-g", command->force_g, "tip force FX FY FZ in grams-force, frame B")
         ->required()
@@ -422,9 +427,12 @@ void register_core_commands(CLI::App& app, CommandContext& ctx) {
     CLI::App* cmd = app.add_subcommand(
         "sense", "intrinsic force sensing: the tip wrench from the backbone forces tau (grams-force)");
     command->config.add_to(*cmd);
-    cmd->add_option("--tau-g", command->tau_g, "actuation forces T1 T2 T3 in grams-force")->required()->expected(3);
-    cmd->add_option("--tare-g", command->tare_g,
-                    "baseline forces A B C (grams-force) at the same configuration out of contact: replaces grad E")
+    cmd->add_option("--tau-g", command->tau_g, "actuation forces T1 T2 T3 in grams-force")
+        ->required()
+        ->expected(3);
+    cmd->add_option(
+           "--tare-g", command->tare_g,
+           "baseline forces A B C (grams-force) at the same configuration out of contact: replaces grad E")
         ->expected(3);
     cmd->add_option("--prior", command->prior,
                     "a priori knowledge: xy-plane (force in the base XY-plane, no moment; the paper's), "

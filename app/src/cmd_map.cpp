@@ -15,13 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "output_folder.hpp"
 #include "palp/mapping/field/colormap.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "output_folder.hpp"
 #include "scan_map.hpp"
 
 namespace palp::app {
@@ -61,9 +61,11 @@ void check_flags(const MapCommandOptions& o) {
 
 // A scan named by its numeric id or its UUID.
 storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {
-  const bool numeric = !id.empty() && id.size() < 19 &&
-                       std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
-  const std::optional<storage::ScanRecord> scan = numeric ? repo.get_scan(std::stoll(id)) : repo.find_scan_by_uuid(id);
+  const bool numeric =
+      !id.empty() && id.size() < 19 &&
+      std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  const std::optional<storage::ScanRecord> scan =
+      numeric ? repo.get_scan(std::stoll(id)) : repo.find_scan_by_uuid(id);
   if (!scan) throw UsageError(fmt::format("ID: no scan '{}' in {}", id, db));
   return *scan;
 }
@@ -71,8 +73,11 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
 nlohmann::json report_json(const storage::ScanRecord& scan, const MapReport& report) {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& f : report.data_files) files.push_back(f.string());
-  return {{"scan_id", scan.id},    {"map_id", report.map_id}, {"image", report.image.string()},
-          {"data_files", files}, {"peaks", report.peaks}};
+  return {{"scan_id", scan.id},
+          {"map_id", report.map_id},
+          {"image", report.image.string()},
+          {"data_files", files},
+          {"peaks", report.peaks}};
 }
 
 storage::Database open_database(const std::string& path, storage::OpenOptions::Mode mode) {
@@ -81,7 +86,8 @@ storage::Database open_database(const std::string& path, storage::OpenOptions::M
   try {
     return storage::Database::open(path, open);
   } catch (const storage::StorageError& e) {
-    if (e.kind() == storage::StorageError::Kind::kNotFound) throw UsageError(fmt::format("--db: {}", e.what()));
+    if (e.kind() == storage::StorageError::Kind::kNotFound)
+      throw UsageError(fmt::format("--db: {}", e.what()));
     throw;  // not ours, newer, corrupt, locked, read-only: exit 4 (cli.cpp)
   }
 }
@@ -95,18 +101,21 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     storage::Database reader = open_database(o.db, storage::OpenOptions::Mode::kRead);
     storage::Repository repo(reader);
     scan = find_scan(repo, o.id, o.db);
-    if (repo.count_samples(scan.id) == 0) throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
+    if (repo.count_samples(scan.id) == 0)
+      throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
   }
-  const mapping::ScanConfig config = mapping::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  const mapping::ScanConfig config =
+      mapping::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
   if (o.resolution_mm > config.region.step_mm) {
     throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
                                  config.region.step_mm, o.resolution_mm));
   }
   if (map_value_count(config.region, o.resolution_mm) > static_cast<double>(kMaxMapValues)) {
-    throw UsageError(fmt::format("--resolution-mm: the map of scan {} at {:g} mm would have {:.0f} values, more "
-                                 "than the {} a map may have; use {:g} mm or coarser",
-                                 scan.id, o.resolution_mm, map_value_count(config.region, o.resolution_mm),
-                                 kMaxMapValues, finest_map_resolution_mm(config.region)));
+    throw UsageError(
+        fmt::format("--resolution-mm: the map of scan {} at {:g} mm would have {:.0f} values, more "
+                    "than the {} a map may have; use {:g} mm or coarser",
+                    scan.id, o.resolution_mm, map_value_count(config.region, o.resolution_mm), kMaxMapValues,
+                    finest_map_resolution_mm(config.region)));
   }
   storage::Database db = open_database(o.db, storage::OpenOptions::Mode::kExisting);
   storage::Repository repo(db);
@@ -143,14 +152,17 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
 
 void register_map_commands(CLI::App& app, CommandContext& ctx) {
   auto o = std::make_shared<MapCommandOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "map", "Make the stiffness map of a stored scan: PNG image, grid files (CSV, float32), peaks stored with the scan");
+  CLI::App* cmd = app.add_subcommand("map",
+                                     "Make the stiffness map of a stored scan: PNG image, grid files (CSV, "
+                                     "float32), peaks stored with the scan");
   cmd->add_option("ID", o->id, "scan id or UUID")->required();
   cmd->add_option("--db", o->db, "scan database")->capture_default_str()->check(database_path_check());
-  cmd->add_option("--out", o->out, "image path (.png; default: scan_<ID>.png beside the database); the grid files "
-                                   "take its name with _map.csv, _grid.csv, _map.f32");
+  cmd->add_option("--out", o->out,
+                  "image path (.png; default: scan_<ID>.png beside the database); the grid files "
+                  "take its name with _map.csv, _grid.csv, _map.f32");
   cmd->add_option("--resolution-mm", o->resolution_mm, "spline evaluation step (mm)")->capture_default_str();
-  cmd->add_option("--colormap", o->colormap, "colormap: " + mapping::colormap_choices())->capture_default_str();
+  cmd->add_option("--colormap", o->colormap, "colormap: " + mapping::colormap_choices())
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: image, data files and peaks (strongest first)");
   cmd->callback([o, &ctx] { run_map(*o, ctx); });
 }

@@ -54,21 +54,30 @@ void add_robot_common(CLI::App& cmd, RobotFlags& f, bool looks_only) {
   cmd.add_flag("--json", f.json, "print one JSON object");
   if (looks_only) {
     cmd.add_option("--boot-alarm", f.boot_alarm,
-                   "if the actuators are locked in alarm: report (default: leave them locked), unlock, home or refuse")
+                   "if the actuators are locked in alarm: report (default: leave them locked), unlock, home "
+                   "or refuse")
         ->check(CLI::IsMember({"report", "unlock", "home", "refuse"}));
   } else {
-    cmd.add_option("--boot-alarm", f.boot_alarm, "if the actuators are locked in alarm: unlock (default), home or refuse")
+    cmd.add_option("--boot-alarm", f.boot_alarm,
+                   "if the actuators are locked in alarm: unlock (default), home or refuse")
         ->check(CLI::IsMember({"unlock", "home", "refuse"}));
   }
-  cmd.add_flag("--reset", f.reset,
-               "soft-reset the actuators' controller on connect; without it the state is learnt with '?' and the "
-               "controller is reset only if it does not answer");
-  cmd.add_option("--samples", f.samples, "load-cell readings to average")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd.add_flag(
+      "--reset", f.reset,
+      "soft-reset the actuators' controller on connect; without it the state is learnt with '?' and the "
+      "controller is reset only if it does not answer");
+  cmd.add_option("--samples", f.samples, "load-cell readings to average")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   cmd.add_option("--length-mm", f.length_mm, "backbone length L (Table II: 50)")->capture_default_str();
   cmd.add_option("--kappa", f.kappa, "calibration gain of Eq. (32)")->capture_default_str();
   cmd.add_option("--theta-c-deg", f.theta_c_deg, "calibration offset of Eq. (32)")->capture_default_str();
-  cmd.add_option("--offsets", f.offsets_counts, "load-cell offsets, counts (3 values)")->expected(3)->delimiter(',');
-  cmd.add_option("--gains", f.gains_g_per_count, "load-cell gains, g/count (3 values)")->expected(3)->delimiter(',');
+  cmd.add_option("--offsets", f.offsets_counts, "load-cell offsets, counts (3 values)")
+      ->expected(3)
+      ->delimiter(',');
+  cmd.add_option("--gains", f.gains_g_per_count, "load-cell gains, g/count (3 values)")
+      ->expected(3)
+      ->delimiter(',');
 }
 
 // The robot and, for `sim` URIs, the simulator it talks to (declared first: destroyed last).
@@ -88,14 +97,15 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f, bool look
   const auto actuators_uri = parse_uri_flag("--actuators", f.actuators_uri);
   const auto loadcells_uri = parse_uri_flag("--loadcells", f.loadcells_uri);
   devices::GrblActuationUnitOptions ao;
-  ao.grbl.boot_alarm = devices::parse_boot_alarm_policy(f.boot_alarm.value_or(looks_only ? "report" : "unlock"));
+  ao.grbl.boot_alarm =
+      devices::parse_boot_alarm_policy(f.boot_alarm.value_or(looks_only ? "report" : "unlock"));
   ao.grbl.reset_on_connect = f.reset;
   ao.default_feed_mm_per_min = f.feed_mm_per_min;
   devices::LoadCellOptions lo;
   for (std::size_t i = 0; i < 3; ++i) lo.calibration[i] = {f.offsets_counts[i], f.gains_g_per_count[i]};
   ConnectedRobot connected;
-  connected.sim = std::make_unique<BuiltInSimulator>(ctx, std::initializer_list<const devices::DeviceUri*>{
-                                                              &actuators_uri, &loadcells_uri});
+  connected.sim = std::make_unique<BuiltInSimulator>(
+      ctx, std::initializer_list<const devices::DeviceUri*>{&actuators_uri, &loadcells_uri});
   // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
   auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
   if (!actuators) {
@@ -115,10 +125,11 @@ json vec_json(const core::Vector3& v) { return json::array({v(0), v(1), v(2)}); 
 
 void print_tau(CommandContext& ctx, const devices::TauReading& t, bool as_json) {
   if (as_json) {
-    ctx.out << json{{"tau_g", vec_json(t.tau_g)}, {"std_g", vec_json(t.std_g)}, {"samples", t.samples}}.dump() << "\n";
+    ctx.out << json{{"tau_g", vec_json(t.tau_g)}, {"std_g", vec_json(t.std_g)}, {"samples", t.samples}}.dump()
+            << "\n";
   } else {
-    ctx.out << fmt::format("tau_g = [{:.2f}, {:.2f}, {:.2f}]  std_g = [{:.2f}, {:.2f}, {:.2f}]  (n = {})\n", t.tau_g(0),
-                           t.tau_g(1), t.tau_g(2), t.std_g(0), t.std_g(1), t.std_g(2), t.samples);
+    ctx.out << fmt::format("tau_g = [{:.2f}, {:.2f}, {:.2f}]  std_g = [{:.2f}, {:.2f}, {:.2f}]  (n = {})\n",
+                           t.tau_g(0), t.tau_g(1), t.tau_g(2), t.std_g(0), t.std_g(1), t.std_g(2), t.samples);
   }
 }
 
@@ -126,7 +137,8 @@ void print_tau(CommandContext& ctx, const devices::TauReading& t, bool as_json) 
 
 void register_robot_command(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<RobotFlags>();
-  auto* robot = app.add_subcommand("robot", "continuum robot: actuation unit + load cells (status, set, read, tare)");
+  auto* robot =
+      app.add_subcommand("robot", "continuum robot: actuation unit + load cells (status, set, read, tare)");
   robot->require_subcommand(1);
   robot->footer(kExitCodesFooter);
 
@@ -151,13 +163,16 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     const double theta = core::rad_to_deg(psi->theta_L_rad);
     const double delta = core::rad_to_deg(psi->delta_rad);
     if (flags->json) {
-      ctx.out << json{{"q_mm", vec_json(q_mm)}, {"theta_deg", theta}, {"delta_deg", delta},
-                      {"tau_g", vec_json(tau->tau_g)}, {"std_g", vec_json(tau->std_g)}}
+      ctx.out << json{{"q_mm", vec_json(q_mm)},
+                      {"theta_deg", theta},
+                      {"delta_deg", delta},
+                      {"tau_g", vec_json(tau->tau_g)},
+                      {"std_g", vec_json(tau->std_g)}}
                      .dump()
               << "\n";
     } else {
-      ctx.out << fmt::format("q_mm = [{:.3f}, {:.3f}, {:.3f}]  theta = {:.2f} deg  delta = {:.2f} deg\n", q_mm(0),
-                             q_mm(1), q_mm(2), theta, delta);
+      ctx.out << fmt::format("q_mm = [{:.3f}, {:.3f}, {:.3f}]  theta = {:.2f} deg  delta = {:.2f} deg\n",
+                             q_mm(0), q_mm(1), q_mm(2), theta, delta);
       print_tau(ctx, *tau, false);
     }
     ctx.exit_code = kExitOk;
@@ -169,7 +184,8 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
   set->add_option("--delta-deg", flags->delta_deg, "bending-plane angle delta (deg)")->required();
   set->add_option("--feed", flags->feed_mm_per_min, "actuator feed rate (mm/min)")->capture_default_str();
   set->callback([&ctx, flags] {
-    if (!(flags->feed_mm_per_min > 0.0)) throw UsageError(fmt::format("--feed {} must be positive", flags->feed_mm_per_min));
+    if (!(flags->feed_mm_per_min > 0.0))
+      throw UsageError(fmt::format("--feed {} must be positive", flags->feed_mm_per_min));
     const core::Configuration psi{core::deg_to_rad(flags->theta_deg), core::deg_to_rad(flags->delta_deg)};
     auto r = connect_robot(ctx, *flags, false);
     if (!r) return;
@@ -182,16 +198,20 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     }
     const core::Vector3 q_mm = core::m_to_mm(*q);
     if (flags->json) {
-      ctx.out << json{{"theta_deg", flags->theta_deg}, {"delta_deg", flags->delta_deg}, {"q_mm", vec_json(q_mm)}}.dump()
+      ctx.out << json{{"theta_deg", flags->theta_deg},
+                      {"delta_deg", flags->delta_deg},
+                      {"q_mm", vec_json(q_mm)}}
+                     .dump()
               << "\n";
     } else {
-      ctx.out << fmt::format("psi = ({:.2f}, {:.2f}) deg  q_mm = [{:.3f}, {:.3f}, {:.3f}]\n", flags->theta_deg,
-                             flags->delta_deg, q_mm(0), q_mm(1), q_mm(2));
+      ctx.out << fmt::format("psi = ({:.2f}, {:.2f}) deg  q_mm = [{:.3f}, {:.3f}, {:.3f}]\n",
+                             flags->theta_deg, flags->delta_deg, q_mm(0), q_mm(1), q_mm(2));
     }
     ctx.exit_code = kExitOk;
   });
 
-  auto* read = robot->add_subcommand("read", "average --samples fresh load-cell readings: tau (g) and std (g)");
+  auto* read =
+      robot->add_subcommand("read", "average --samples fresh load-cell readings: tau (g) and std (g)");
   add_robot_common(*read, *flags, true);
   read->callback([&ctx, flags] {
     auto r = connect_robot(ctx, *flags, true);
@@ -204,7 +224,8 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     ctx.exit_code = kExitOk;
   });
 
-  auto* tare = robot->add_subcommand("tare", "zero the load cells; prints the offsets (counts) for --offsets");
+  auto* tare =
+      robot->add_subcommand("tare", "zero the load cells; prints the offsets (counts) for --offsets");
   add_robot_common(*tare, *flags, true);
   tare->callback([&ctx, flags] {
     auto r = connect_robot(ctx, *flags, true);
@@ -214,10 +235,11 @@ void register_robot_command(CLI::App& app, CommandContext& ctx) {
     }
     const auto& c = r->load_cells().calibration();
     if (flags->json) {
-      ctx.out << json{{"offsets_counts", {c[0].offset_counts, c[1].offset_counts, c[2].offset_counts}}}.dump() << "\n";
+      ctx.out << json{{"offsets_counts", {c[0].offset_counts, c[1].offset_counts, c[2].offset_counts}}}.dump()
+              << "\n";
     } else {
-      ctx.out << fmt::format("offsets (counts): {:.1f},{:.1f},{:.1f}\n", c[0].offset_counts, c[1].offset_counts,
-                             c[2].offset_counts);
+      ctx.out << fmt::format("offsets (counts): {:.1f},{:.1f},{:.1f}\n", c[0].offset_counts,
+                             c[1].offset_counts, c[2].offset_counts);
     }
     ctx.exit_code = kExitOk;
   });

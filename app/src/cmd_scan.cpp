@@ -61,7 +61,8 @@ storage::Database open_for_reading(const std::string& path) {
 
 // A scan named by its numeric id or its UUID.
 storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {
-  const bool numeric = !id.empty() && std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c); });
+  const bool numeric =
+      !id.empty() && std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c); });
   std::optional<storage::ScanRecord> scan;
   if (numeric && id.size() < 19) {
     scan = repo.get_scan(std::stoll(id));
@@ -109,7 +110,10 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
         {"estimated_seconds", d.total_s},
         {"per_point_seconds", d.per_point_s},
         {"breakdown_seconds",
-         {{"lateral", d.lateral_s}, {"search", d.search_s}, {"indent", d.indent_s}, {"retract", d.retract_s},
+         {{"lateral", d.lateral_s},
+          {"search", d.search_s},
+          {"indent", d.indent_s},
+          {"retract", d.retract_s},
           {"tare", d.tare_s}}},
     };
     ctx.out << j.dump() << "\n";
@@ -121,13 +125,14 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
                          counted(static_cast<long long>(plan.points.size()), "point"), plan.step_mm);
   ctx.out << fmt::format("  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm (stage)\n", plan.bounds.x_min_mm,
                          plan.bounds.x_max_mm, plan.bounds.y_min_mm, plan.bounds.y_max_mm);
-  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n", cfg.probe.depth_mm,
-                         cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
+  ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n",
+                         cfg.probe.depth_mm, cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
                          mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
   ctx.out << fmt::format("  estimate   {} ({:.2f} s per point)\n", format_duration(d.total_s), d.per_point_s);
-  ctx.out << fmt::format("             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "
-                         "tare {:.0f} s\n",
-                         d.lateral_s, d.search_s, d.indent_s, d.retract_s, d.tare_s);
+  ctx.out << fmt::format(
+      "             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "
+      "tare {:.0f} s\n",
+      d.lateral_s, d.search_s, d.indent_s, d.retract_s, d.tare_s);
 }
 
 void register_plan(CLI::App& app, CommandContext& ctx) {
@@ -136,9 +141,12 @@ void register_plan(CLI::App& app, CommandContext& ctx) {
     bool json = false;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("plan", "Print the grid, bounding box and estimated duration of a scan "
-                                             "configuration (touches no device)");
-  cmd->add_option("--config", opts->config, "scan configuration (TOML)")->required()->check(CLI::ExistingFile);
+  CLI::App* cmd = app.add_subcommand("plan",
+                                     "Print the grid, bounding box and estimated duration of a scan "
+                                     "configuration (touches no device)");
+  cmd->add_option("--config", opts->config, "scan configuration (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->callback([opts, &ctx] {
     const mapping::ScanConfig cfg = mapping::load_scan_config(opts->config);  // ConfigError: exit 2
@@ -192,11 +200,11 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
         ctx.out << fmt::format("no scans in {}\n", opts->db);
         return;
       }
-      ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "STATUS", "STARTED",
-                             "SAMPLES", "STRATEGY", "SAMPLE");
+      ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "STATUS",
+                             "STARTED", "SAMPLES", "STRATEGY", "SAMPLE");
       for (const auto& l : scans) {
-        ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id, l.scan.uuid.substr(0, 8),
-                               storage::to_string(l.scan.status), l.scan.started_at,
+        ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id,
+                               l.scan.uuid.substr(0, 8), storage::to_string(l.scan.status), l.scan.started_at,
                                fmt::format("{}/{}", l.sample_count, l.scan.planned_points), l.scan.strategy,
                                l.scan.sample_name);
       }
@@ -245,8 +253,9 @@ void register_show(CLI::App& app, CommandContext& ctx) {
     bool config_text = false;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("show", "Show one scan: its record, sample count, stiffness summary, maps "
-                                             "and peaks");
+  CLI::App* cmd = app.add_subcommand("show",
+                                     "Show one scan: its record, sample count, stiffness summary, maps "
+                                     "and peaks");
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->add_flag("--json", opts->json, "print one JSON object");
@@ -314,19 +323,21 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       ctx.out << fmt::format("  samples     {} of {} planned ({} valid, {} flagged)\n", samples.size(),
                              scan.planned_points, sum.valid, sum.flagged);
       if (sum.valid > 0) {
-        ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min, sum.median,
-                               sum.max);
+        ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min,
+                               sum.median, sum.max);
       }
       for (const auto& [name, n] : sum.flag_counts) {
         if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);
       }
       ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
       for (const auto& m : maps) {
-        ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm, m.image_path);
+        ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
+                               m.image_path);
         for (const auto& p : repo.list_peaks(m.id)) {
-          ctx.out << fmt::format("    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} N/mm, prominence {:.4f} N/mm, "
-                                 "diameter {:.2f} mm\n",
-                                 p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
+          ctx.out << fmt::format(
+              "    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} N/mm, prominence {:.4f} N/mm, "
+              "diameter {:.2f} mm\n",
+              p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
         }
       }
     });
@@ -405,7 +416,8 @@ void write_csv(std::ostream& out, const std::vector<SampleRecord>& samples) {
   }
 }
 
-void write_json(std::ostream& out, const storage::ScanRecord& scan, const std::vector<SampleRecord>& samples) {
+void write_json(std::ostream& out, const storage::ScanRecord& scan,
+                const std::vector<SampleRecord>& samples) {
   const auto& cols = export_columns();
   json names = json::array();
   for (const auto& c : cols) names.push_back(c.name);
@@ -426,8 +438,9 @@ void register_export(CLI::App& app, CommandContext& ctx) {
     std::string db = kDefaultDb;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("export", "Write the samples of a scan as CSV or JSON (units in the column "
-                                               "names)");
+  CLI::App* cmd = app.add_subcommand("export",
+                                     "Write the samples of a scan as CSV or JSON (units in the column "
+                                     "names)");
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
   cmd->add_option("--out", opts->out, "output file (default: standard output)");
@@ -452,8 +465,8 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       out.flush();
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
       if (!opts->out.empty()) {
-        ctx.err << fmt::format("wrote {} of scan {} to {}\n", counted(static_cast<long long>(samples.size()), "sample"),
-                               scan.id, opts->out);
+        ctx.err << fmt::format("wrote {} of scan {} to {}\n",
+                               counted(static_cast<long long>(samples.size()), "sample"), scan.id, opts->out);
       }
     });
   });

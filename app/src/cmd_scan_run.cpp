@@ -2,9 +2,9 @@
 // in-process simulator), records a scan in the database, probes every grid point, and
 // makes the stiffness map at the end.
 
-#include <cmath>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "output_folder.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
@@ -25,7 +26,6 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
-#include "output_folder.hpp"
 #include "scan_map.hpp"
 #include "scan_run_guards.hpp"
 #include "stop_signals.hpp"
@@ -65,7 +65,8 @@ class ProgressReporter {
       const int width = 30;
       const int filled = p.planned > 0 ? std::min(width, width * p.done / p.planned) : 0;
       err_ << fmt::format("\r[{}{}] {}/{} {:.1f} pt/s ETA {} last {}   ", std::string(filled, '#'),
-                          std::string(width - filled, '.'), p.done, p.planned, rate, format_duration(eta), last)
+                          std::string(width - filled, '.'), p.done, p.planned, rate, format_duration(eta),
+                          last)
            << std::flush;
       dirty_ = true;
     } else {
@@ -128,8 +129,9 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
     if (scan->status == storage::ScanStatus::kComplete) {
       if (!has_map) {
-        throw UsageError(fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
-                                     scan->id, scan->id, opt.db_path));
+        throw UsageError(
+            fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
+                        scan->id, scan->id, opt.db_path));
       }
       throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
     }
@@ -167,12 +169,14 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   if (!opened) {
     ctx.err << "palpate: " << opened.error().describe() << "\n";
     const auto kind = opened.error().kind;
-    const bool unhomed = kind == devices::DeviceErrorKind::kAlarm || kind == devices::DeviceErrorKind::kDeviceError ||
+    const bool unhomed = kind == devices::DeviceErrorKind::kAlarm ||
+                         kind == devices::DeviceErrorKind::kDeviceError ||
                          kind == devices::DeviceErrorKind::kPositionLost;
     if (opt.resume_id && opened.error().device == "stage" && unhomed) {
-      ctx.err << fmt::format("palpate: the stage lost its position and could not be homed: home it "
-                             "(palpate stage home --stage {}), then resume\n",
-                             config->devices.stage);
+      ctx.err << fmt::format(
+          "palpate: the stage lost its position and could not be homed: home it "
+          "(palpate stage home --stage {}), then resume\n",
+          config->devices.stage);
     }
     if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
     return kExitDevice;
@@ -183,12 +187,13 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     repo.emplace(*db);
     scan_id = mapping::create_scan_row(*repo, *config, sequence, PALP_VERSION);
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-    repo->log_event(scan_id, storage::EventLevel::kInfo, "start",
-                    fmt::format("{} planned, config {}", counted(sequence.planned_points(), "point"),
-                                config->source));
+    repo->log_event(
+        scan_id, storage::EventLevel::kInfo, "start",
+        fmt::format("{} planned, config {}", counted(sequence.planned_points(), "point"), config->source));
   }
   ctx.out << fmt::format("scan {} {} ({}, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         counted(sequence.planned_points(), "point"), mapping::to_string(config->scan.strategy))
+                         counted(sequence.planned_points(), "point"),
+                         mapping::to_string(config->scan.strategy))
           << std::endl;
 
   mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
@@ -196,9 +201,10 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   mapping::ScanResult result;
   try {
     StopSignalScope signals;
-    result = session.run(sequence, start.psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
-      if (!opt.quiet) progress.update(p);
-    });
+    result =
+        session.run(sequence, start.psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
+          if (!opt.quiet) progress.update(p);
+        });
   } catch (const storage::StorageError& e) {
     progress.finish();
     return storage_failure(e, *repo, scan_id, opt.db_path, ctx);
@@ -207,19 +213,21 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
 
   const auto status = repo->get_scan(scan_id)->status;
   ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
-                         storage::to_string(status), counted(result.total_samples, "sample"), result.probed_this_run,
-                         result.physical_duration_s)
+                         storage::to_string(status), counted(result.total_samples, "sample"),
+                         result.probed_this_run, result.physical_duration_s)
           << std::endl;
   switch (result.end) {
     case mapping::ScanEnd::kComplete: break;
     case mapping::ScanEnd::kInterrupted:
-      ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
-                             scan_id, scan_id, opt.db_path);
+      ctx.err << fmt::format(
+          "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
+          opt.db_path);
       return kExitInterrupted;
     case mapping::ScanEnd::kDeviceFailure:
       ctx.err << "palpate: " << result.error->describe() << "\n";
-      ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
-                             scan_id, scan_id, opt.db_path);
+      ctx.err << fmt::format(
+          "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
+          opt.db_path);
       return kExitDevice;
     case mapping::ScanEnd::kSafetyAbort:
       ctx.err << fmt::format("palpate: scan {} failed: force above the safety limit ({} g)\n", scan_id,
@@ -234,10 +242,11 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     if (!opt.map_out.empty()) request.image = opt.map_out;
     if (map_value_count(config->region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
       // Making it would exhaust the memory after the scan is safely stored.
-      ctx.err << fmt::format("palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
-                             "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
-                             scan_id, request.resolution_mm, kMaxMapValues, scan_id, opt.db_path,
-                             finest_map_resolution_mm(config->region));
+      ctx.err << fmt::format(
+          "palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
+          "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
+          scan_id, request.resolution_mm, kMaxMapValues, scan_id, opt.db_path,
+          finest_map_resolution_mm(config->region));
       return kExitStorage;
     }
     try {
@@ -249,11 +258,13 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
       // A file that cannot be written (a full disk) or a map that cannot be stored: the scan
       // itself is stored and complete, and only its map is missing.
       std::string out;
-      if (!opt.map_out.empty()) out = " --out " + std::filesystem::path(opt.map_out).replace_extension(".png").string();
+      if (!opt.map_out.empty())
+        out = " --out " + std::filesystem::path(opt.map_out).replace_extension(".png").string();
       ctx.err << "palpate: " << e.what() << "\n";
-      ctx.err << fmt::format("palpate: scan {} is complete, but its map was not made; make it with: palpate map {} "
-                             "--db {}{}\n",
-                             scan_id, scan_id, opt.db_path, out);
+      ctx.err << fmt::format(
+          "palpate: scan {} is complete, but its map was not made; make it with: palpate map {} "
+          "--db {}{}\n",
+          scan_id, scan_id, opt.db_path, out);
       return kExitStorage;
     }
   }
@@ -264,21 +275,28 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
 
 void register_scan_run_command(CLI::App& app, CommandContext& ctx) {
   auto opt = std::make_shared<ScanOptions>();
-  CLI::App* scan = app.add_subcommand("scan", "Run a scan: probe every grid point, store samples, make the map");
-  auto* config = scan->add_option("--config", opt->config_path, "Scan configuration (TOML)")->check(CLI::ExistingFile);
-  auto* resume = scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
+  CLI::App* scan =
+      app.add_subcommand("scan", "Run a scan: probe every grid point, store samples, make the map");
+  auto* config =
+      scan->add_option("--config", opt->config_path, "Scan configuration (TOML)")->check(CLI::ExistingFile);
+  auto* resume =
+      scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
   config->excludes(resume);
-  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")->capture_default_str()->check(database_path_check());
+  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")
+      ->capture_default_str()
+      ->check(database_path_check());
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");
   scan->add_option("--map-out", opt->map_out, "Map image path (default: scan_<ID>.png beside the database)");
   scan->add_flag("--quiet", opt->quiet, "No progress output");
-  scan->add_option("--stage", opt->stage_uri, "With --resume: the stage's URI now, if it moved")->needs(resume);
+  scan->add_option("--stage", opt->stage_uri, "With --resume: the stage's URI now, if it moved")
+      ->needs(resume);
   scan->add_option("--actuators", opt->actuators_uri, "With --resume: the actuators' URI now, if they moved")
       ->needs(resume);
   scan->add_option("--loadcells", opt->loadcells_uri, "With --resume: the load cells' URI now, if they moved")
       ->needs(resume);
   scan->callback([opt, &ctx, config, resume]() {
-    if (config->count() == 0 && resume->count() == 0) throw UsageError("scan: --config FILE or --resume ID is required");
+    if (config->count() == 0 && resume->count() == 0)
+      throw UsageError("scan: --config FILE or --resume ID is required");
     ctx.exit_code = run_scan(*opt, ctx);
   });
 }

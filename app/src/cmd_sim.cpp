@@ -34,8 +34,8 @@ sim::ClockConfig parse_clock_flag(const std::string& text) {
       used = 0;
     }
     if (used != f.size() || !(factor >= sim::kMinClockFactor && factor <= sim::kMaxClockFactor)) {
-      throw UsageError(fmt::format("--clock: bad factor in '{}' (expected scaled:F with {:g} <= F <= {:g})", text,
-                                   sim::kMinClockFactor, sim::kMaxClockFactor));
+      throw UsageError(fmt::format("--clock: bad factor in '{}' (expected scaled:F with {:g} <= F <= {:g})",
+                                   text, sim::kMinClockFactor, sim::kMaxClockFactor));
     }
     c.mode = sim::ClockMode::kScaled;
     c.factor = factor;
@@ -54,12 +54,9 @@ sim::ClockConfig parse_clock_flag(const std::string& text) {
 
 std::string clock_name(const sim::ClockConfig& c) {
   switch (c.mode) {
-    case sim::ClockMode::kRealtime:
-      return "realtime";
-    case sim::ClockMode::kInstant:
-      return "instant";
-    case sim::ClockMode::kScaled:
-      return fmt::format("scaled:{}", c.factor);
+    case sim::ClockMode::kRealtime: return "realtime";
+    case sim::ClockMode::kInstant: return "instant";
+    case sim::ClockMode::kScaled: return fmt::format("scaled:{}", c.factor);
   }
   return "unknown";
 }
@@ -103,9 +100,10 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
   }
   ctx.out << "clock " << clock_name(config.world.clock) << std::endl;
   const auto start = std::chrono::steady_clock::now();
-  const auto limit = f.max_seconds ? std::optional(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                         std::chrono::duration<double>(*f.max_seconds)))
-                                   : std::nullopt;
+  const auto limit = f.max_seconds
+                         ? std::optional(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                               std::chrono::duration<double>(*f.max_seconds)))
+                         : std::nullopt;
   while (!StopSignalScope::requested().load()) {
     if (limit && std::chrono::steady_clock::now() - start >= *limit) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -119,15 +117,18 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
 void register_sim_command(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<SimFlags>();
   CLI::App* cmd = app.add_subcommand(
-      "sim", "Run the simulated stage, actuators and load cells on 127.0.0.1 TCP ports (OS-chosen); prints one "
-             "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM/SIGHUP or --max-seconds");
+      "sim",
+      "Run the simulated stage, actuators and load cells on 127.0.0.1 TCP ports (OS-chosen); prints one "
+      "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM/SIGHUP or "
+      "--max-seconds");
   cmd->add_option("--config", flags->config, "TOML file with a [simulator] table (and [simulator.faults])")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-seconds", flags->max_seconds, "stop by itself after this many wall-clock seconds");
-  cmd->add_option("--clock", flags->clock,
-                  "realtime | scaled:F | instant (overrides [simulator.clock]; an instant clock in the config is "
-                  "served as realtime, since hosts in other processes cannot advance it)");
+  cmd->add_option(
+      "--clock", flags->clock,
+      "realtime | scaled:F | instant (overrides [simulator.clock]; an instant clock in the config is "
+      "served as realtime, since hosts in other processes cannot advance it)");
   cmd->callback([flags, &ctx] { ctx.exit_code = run_sim(*flags, ctx); });
 }
 

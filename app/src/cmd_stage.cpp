@@ -34,7 +34,8 @@ struct StageFlags {
 };
 
 constexpr const char* kStageUriHelp =
-    "stage URI: tcp://HOST:PORT, serial:///dev/ttyUSB0?baud=115200, or sim (built-in simulator, state not kept "
+    "stage URI: tcp://HOST:PORT, serial:///dev/ttyUSB0?baud=115200, or sim (built-in simulator, state not "
+    "kept "
     "between commands)";
 
 void add_stage_uri(CLI::App& cmd, StageFlags& f) {
@@ -46,9 +47,10 @@ void add_stage_uri(CLI::App& cmd, StageFlags& f) {
 void add_stage_common(CLI::App& cmd, StageFlags& f, bool status_command) {
   add_stage_uri(cmd, f);
   if (status_command) {
-    cmd.add_option("--boot-alarm", f.boot_alarm,
-                   "if the controller is locked in alarm: report (default: print state Alarm, position_lost true, "
-                   "change nothing), unlock, home, or refuse (exit 3)")
+    cmd.add_option(
+           "--boot-alarm", f.boot_alarm,
+           "if the controller is locked in alarm: report (default: print state Alarm, position_lost true, "
+           "change nothing), unlock, home, or refuse (exit 3)")
         ->check(CLI::IsMember({"report", "unlock", "home", "refuse"}));
   } else {
     cmd.add_option("--boot-alarm", f.boot_alarm,
@@ -85,7 +87,8 @@ devices::AxisTargets targets_of(const StageFlags& f, const char* command) {
   t.y_mm = f.y;
   t.z_mm = f.z;
   if (t.empty()) throw UsageError(fmt::format("{}: give at least one of --x, --y, --z", command));
-  if (!(f.feed_mm_per_min > 0.0)) throw UsageError(fmt::format("--feed {} must be positive", f.feed_mm_per_min));
+  if (!(f.feed_mm_per_min > 0.0))
+    throw UsageError(fmt::format("--feed {} must be positive", f.feed_mm_per_min));
   return t;
 }
 
@@ -110,8 +113,8 @@ void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, cons
     if (!s.status.pins.empty()) j["pins"] = s.status.pins;
     ctx.out << j.dump() << "\n";
   } else {
-    ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::to_string(s.status.state), m[0], m[1], m[2],
-                           lost ? " (position lost: home or unlock)" : "");
+    ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::to_string(s.status.state), m[0],
+                           m[1], m[2], lost ? " (position lost: home or unlock)" : "");
   }
 }
 
@@ -163,16 +166,18 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   constexpr const char* kAxesHint = "--x/--y/--z";
 
   auto* status = stage->add_subcommand(
-      "status", "print the machine state and position (MPos, mm); changes nothing on the controller (no reset, no "
-                "unlock) unless --reset or --boot-alarm say so");
+      "status",
+      "print the machine state and position (MPos, mm); changes nothing on the controller (no reset, no "
+      "unlock) unless --reset or --boot-alarm say so");
   add_stage_common(*status, *flags, true);
   status->callback([&ctx, flags] {
     with_stage(ctx, *flags, "report", nullptr, [](devices::GrblController&) { return devices::ok(); });
   });
 
   auto* move = stage->add_subcommand(
-      "move", "move (absolute machine coordinates, or --relative) and wait until done; a target outside the "
-              "controller's travel is refused before sending (exit 2)");
+      "move",
+      "move (absolute machine coordinates, or --relative) and wait until done; a target outside the "
+      "controller's travel is refused before sending (exit 2)");
   add_stage_common(*move, *flags, false);
   add_axes(*move, *flags, "target");
   move->add_flag("--relative", flags->relative, "--x/--y/--z are distances from the current position");
@@ -189,14 +194,16 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
     with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.home(); });
   });
 
-  auto* unlock = stage->add_subcommand("unlock", "leave the alarm state ($X); the position is then trusted as is");
+  auto* unlock =
+      stage->add_subcommand("unlock", "leave the alarm state ($X); the position is then trusted as is");
   add_stage_common(*unlock, *flags, false);
   unlock->callback([&ctx, flags] {
     with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.unlock(); });
   });
 
-  auto* jog = stage->add_subcommand(
-      "jog", "jog by --x/--y/--z mm ($J=), returns when the jog is accepted (it keeps running; 'stage stop' ends it)");
+  auto* jog = stage->add_subcommand("jog",
+                                    "jog by --x/--y/--z mm ($J=), returns when the jog is accepted (it keeps "
+                                    "running; 'stage stop' ends it)");
   add_stage_common(*jog, *flags, false);
   add_axes(*jog, *flags, "distance");
   jog->callback([&ctx, flags] {
@@ -206,8 +213,9 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   });
 
   auto* stop = stage->add_subcommand(
-      "stop", "emergency stop: soft reset now; stopped while moving, the controller stays locked in alarm and a "
-              "following status reports the position lost until homed (or unlocked)");
+      "stop",
+      "emergency stop: soft reset now; stopped while moving, the controller stays locked in alarm and a "
+      "following status reports the position lost until homed (or unlocked)");
   add_stage_uri(*stop, *flags);
   stop->callback([&ctx, flags] {
     // No connect (it would reset and read settings first): open and reset at once.

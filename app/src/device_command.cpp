@@ -17,7 +17,8 @@ devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text) {
   }
 }
 
-BuiltInSimulator::BuiltInSimulator(CommandContext& ctx, std::initializer_list<const devices::DeviceUri*> uris) {
+BuiltInSimulator::BuiltInSimulator(CommandContext& ctx,
+                                   std::initializer_list<const devices::DeviceUri*> uris) {
   if (ctx.opener) {
     opener_ = ctx.opener;
     return;

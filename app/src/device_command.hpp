@@ -22,10 +22,13 @@ namespace palp::app {
 
 inline constexpr const char* kExitCodesFooter =
     "Exit status: 0 done; 2 bad arguments, or a target outside the travel the controller reports (refused "
-    "before anything is sent: the device is fine, the request is not); 3 device failure (unreachable, refused, "
+    "before anything is sent: the device is fine, the request is not); 3 device failure (unreachable, "
+    "refused, "
     "timeout, error:N, alarm), one line naming the device and the cause.\n"
-    "URI 'sim': a simulator of the paper's rig (the world of fixtures/sim_world.toml, instant clock) built into this "
-    "one command; its state is NOT kept between commands. For a simulator that persists, run 'palpate sim' and "
+    "URI 'sim': a simulator of the paper's rig (the world of fixtures/sim_world.toml, instant clock) built "
+    "into this "
+    "one command; its state is NOT kept between commands. For a simulator that persists, run 'palpate sim' "
+    "and "
     "pass the tcp:// URIs it prints.\n";
 
 // A device URI flag; a malformed URI is a UsageError naming the flag.

@@ -17,12 +17,15 @@ void check_output_file(const std::string& flag, const std::filesystem::path& fil
   const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   std::error_code ec;
   const fs::file_status status = fs::status(folder, ec);
-  if (!fs::exists(status)) throw UsageError(fmt::format("{}: folder '{}' does not exist", flag, folder.string()));
-  if (!fs::is_directory(status)) throw UsageError(fmt::format("{}: '{}' is not a folder", flag, folder.string()));
+  if (!fs::exists(status))
+    throw UsageError(fmt::format("{}: folder '{}' does not exist", flag, folder.string()));
+  if (!fs::is_directory(status))
+    throw UsageError(fmt::format("{}: '{}' is not a folder", flag, folder.string()));
   // access() also answers for a read-only file system and an immutable folder, which bind root.
   if (::access(folder.c_str(), W_OK | X_OK) != 0) {
     const int error = errno;
-    throw UsageError(fmt::format("{}: folder '{}' is not writable ({})", flag, folder.string(), std::strerror(error)));
+    throw UsageError(
+        fmt::format("{}: folder '{}' is not writable ({})", flag, folder.string(), std::strerror(error)));
   }
   if (fs::is_directory(fs::status(file, ec))) {
     throw UsageError(fmt::format("{}: '{}' is a folder, not a file", flag, file.string()));

@@ -9,16 +9,18 @@
 #include <fmt/format.h>
 
 #include "palp/mapping/adaptive/posterior_maps.hpp"
-#include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/field/colormap.hpp"
-#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/adaptive_map.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 
 namespace palp::app {
 
 double map_value_count(const mapping::RegionConfig& region, double resolution_mm) {
   // Samples at 0, r, 2r, ... up to the last grid point along each axis (bicubic_spline.hpp).
-  const auto along = [&](int knots) { return std::floor((knots - 1) * region.step_mm / resolution_mm + 1e-9) + 1.0; };
+  const auto along = [&](int knots) {
+    return std::floor((knots - 1) * region.step_mm / resolution_mm + 1e-9) + 1.0;
+  };
   return along(region.nx()) * along(region.ny());
 }
 
@@ -37,29 +39,34 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
   const auto samples = repository.list_samples(scan->id);
   if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan->id));
-  const auto measured = [](const storage::SampleRecord& s) { return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm); };
+  const auto measured = [](const storage::SampleRecord& s) {
+    return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm);
+  };
   if (std::none_of(samples.begin(), samples.end(), measured)) {
     const bool no_contact = std::all_of(samples.begin(), samples.end(), [](const storage::SampleRecord& s) {
       return (s.flags & storage::sample_flags::kNoContact) != 0;
     });
     if (no_contact) {
-      throw NothingToMapError(fmt::format(
-          "scan {}: no contact found at any of its {} points: check region.safe_z_mm and probe.search_range_mm "
-          "against the sample height (the stage Z where the tip meets the sample)",
-          scan->id, samples.size()));
+      throw NothingToMapError(
+          fmt::format("scan {}: no contact found at any of its {} points: check region.safe_z_mm and "
+                      "probe.search_range_mm "
+                      "against the sample height (the stage Z where the tip meets the sample)",
+                      scan->id, samples.size()));
     }
-    throw NothingToMapError(fmt::format("scan {}: every one of its {} points is flagged: nothing to map (see palpate "
-                                        "show {})",
-                                        scan->id, samples.size(), scan->id));
+    throw NothingToMapError(
+        fmt::format("scan {}: every one of its {} points is flagged: nothing to map (see palpate "
+                    "show {})",
+                    scan->id, samples.size(), scan->id));
   }
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
-  const mapping::ScanConfig config = mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
+  const mapping::ScanConfig config =
+      mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
   if (map_value_count(config.region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
-    throw std::invalid_argument(fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
-                                            "{:g} mm or coarser",
-                                            scan->id, request.resolution_mm, kMaxMapValues,
-                                            finest_map_resolution_mm(config.region)));
+    throw std::invalid_argument(
+        fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
+                    "{:g} mm or coarser",
+                    scan->id, request.resolution_mm, kMaxMapValues, finest_map_resolution_mm(config.region)));
   }
   mapping::MapOptions map_options;
   map_options.resolution_mm = request.resolution_mm;
@@ -71,7 +78,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
 
   mapping::HeatmapOptions heatmap;
   heatmap.colormap = mapping::parse_colormap(request.colormap);
-  heatmap.title = mapping::map_title(scan->sample_name, std::to_string(scan->id), scan->started_at.substr(0, 10));
+  heatmap.title =
+      mapping::map_title(scan->sample_name, std::to_string(scan->id), scan->started_at.substr(0, 10));
   const std::string title_tail = heatmap.title.substr(std::string_view("Stiffness map").size());
   if (maps.posterior) heatmap.title = "Stiffness map (posterior mean)" + title_tail;
   std::filesystem::path image = request.image;
@@ -131,7 +139,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
 
 void print_map_report(const MapReport& report, std::ostream& out) {
   out << "map " << report.image.string() << "\n";
-  if (!report.posterior_std_image.empty()) out << "posterior std " << report.posterior_std_image.string() << "\n";
+  if (!report.posterior_std_image.empty())
+    out << "posterior std " << report.posterior_std_image.string() << "\n";
   if (report.peaks.empty()) {
     out << "no peaks above the background\n";
     return;

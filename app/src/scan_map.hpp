@@ -28,7 +28,7 @@ inline constexpr long long kMaxMapValues = 20'000'000;
 
 struct MapRequest {
   std::int64_t scan_id = 0;
-  std::filesystem::path image;      // empty: scan_<ID>.png in default_directory
+  std::filesystem::path image;                    // empty: scan_<ID>.png in default_directory
   std::filesystem::path default_directory = ".";  // the database's folder
   double resolution_mm = 0.1;
   std::string colormap = "viridis";
@@ -38,7 +38,7 @@ struct MapReport {
   std::int64_t map_id = 0;
   std::filesystem::path image;
   std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
-  std::vector<mapping::Peak> peaks;  // strongest first; `nlohmann::json j = peaks;` for output
+  std::vector<mapping::Peak> peaks;               // strongest first; `nlohmann::json j = peaks;` for output
   // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
   std::int64_t posterior_std_map_id = 0;
   std::filesystem::path posterior_std_image;

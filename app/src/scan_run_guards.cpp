@@ -10,7 +10,8 @@ storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan
   storage::RunLockHolder who;
   auto lock = storage::ScanRunLock::try_acquire(db_path, scan_id, &who);
   if (lock) return std::move(*lock);
-  if (who.pid > 0) throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
+  if (who.pid > 0)
+    throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
   throw UsageError(fmt::format("scan {} is being run by another process", scan_id));
 }
 
@@ -27,7 +28,8 @@ std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const Dev
   apply("loadcells", devices.loadcells, opt.loadcells);
   const int sims = (devices.stage == "sim") + (devices.actuators == "sim") + (devices.loadcells == "sim");
   if (sims != 0 && sims != 3) {
-    throw UsageError("--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
+    throw UsageError(
+        "--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
   }
   devices.simulated = sims == 3;
   if (!changes.empty()) devices.named = true;
@@ -48,12 +50,13 @@ int storage_failure(const storage::StorageError& e, storage::Repository& repo, s
   } catch (const storage::StorageError&) {
   }
   if (!marked) {
-    ctx.err << fmt::format("palpate: scan {} could not be marked interrupted; it shows as interrupted once this "
-                           "process has ended\n",
-                           scan_id);
+    ctx.err << fmt::format(
+        "palpate: scan {} could not be marked interrupted; it shows as interrupted once this "
+        "process has ended\n",
+        scan_id);
   }
-  ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id,
-                         scan_id, db_path);
+  ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
+                         scan_id, scan_id, db_path);
   return kExitStorage;
 }
 

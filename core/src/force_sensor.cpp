@@ -16,7 +16,8 @@ namespace {
 // Solves M z = rhs for a symmetric positive semi-definite M; where the prior leaves some
 // insensible directions unweighted, M is singular and the minimum-norm z is taken.
 template <int K>
-Eigen::Matrix<double, K, 1> solve_psd(const Eigen::Matrix<double, K, K>& M, const Eigen::Matrix<double, K, 1>& rhs) {
+Eigen::Matrix<double, K, 1> solve_psd(const Eigen::Matrix<double, K, K>& M,
+                                      const Eigen::Matrix<double, K, 1>& rhs) {
   const Eigen::LDLT<Eigen::Matrix<double, K, K>> ldlt(M);
   const auto D = ldlt.vectorD();
   const double d_max = D.cwiseAbs().maxCoeff();
@@ -35,7 +36,8 @@ Eigen::Matrix<double, K, 1> solve_psd(const Eigen::Matrix<double, K, K>& M, cons
 // basis B of Nul(J^T), W_isb = B z where (B^T S_e B) z = B^T S_e (W_se - W_sb). (The
 // printed closed form (20) is garbled; docs/model.md gives the derivation.)
 template <int K>
-Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e, const Vector6& W_se_minus_W_sb) {
+Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e,
+                        const Vector6& W_se_minus_W_sb) {
   const Eigen::Matrix<double, 6, K> B = range.template null_basis<K>();
   const Eigen::Matrix<double, 6, K> SB = S_e * B;
   const Eigen::Matrix<double, K, K> M = B.transpose() * SB;
@@ -45,12 +47,10 @@ Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e,
 
 Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e, const Vector6& d) {
   switch (range.rank()) {
-    case 2:
-      return insensible_part<4>(range, S_e, d);
+    case 2: return insensible_part<4>(range, S_e, d);
     case 1:  // straight configuration: Nul(J^T) is 5-D
       return insensible_part<5>(range, S_e, d);
-    default:
-      return insensible_part<6>(range, S_e, d);
+    default: return insensible_part<6>(range, S_e, d);
   }
 }
 
@@ -58,7 +58,8 @@ Vector6 insensible_part(const detail::ColumnSpace<6>& range, const Matrix6& S_e,
 
 IntrinsicForceSensor::IntrinsicForceSensor(RobotParameters params) : params_(params) { params_.validate(); }
 
-SensedWrench IntrinsicForceSensor::sense(const Configuration& psi, const Vector3& tau_N, const WrenchPrior& prior,
+SensedWrench IntrinsicForceSensor::sense(const Configuration& psi, const Vector3& tau_N,
+                                         const WrenchPrior& prior,
                                          const std::optional<Vector3>& tau_tare_N) const {
   validate_configuration(params_, psi);
   if (!tau_N.allFinite() || (tau_tare_N && !tau_tare_N->allFinite())) {
@@ -79,9 +80,7 @@ SensedWrench IntrinsicForceSensor::sense(const Configuration& psi, const Vector3
   SensedWrench out;
   out.W_sb_B = wrench_from_screw_units(W_sb_screw);
   switch (prior.kind()) {
-    case WrenchPrior::Kind::kNone:
-      out.W_s_B = out.W_sb_B;
-      break;
+    case WrenchPrior::Kind::kNone: out.W_s_B = out.W_sb_B; break;
     case WrenchPrior::Kind::kWeighted: {
       const Vector6 W_isb_screw = insensible_part(range, prior.S_e_screw(), prior.W_se_screw() - W_sb_screw);
       out.W_isb_B = wrench_from_screw_units(W_isb_screw);
@@ -95,7 +94,8 @@ SensedWrench IntrinsicForceSensor::sense(const Configuration& psi, const Vector3
       const double aa = a.squaredNorm();
       const double f = aa > 1e-24 * params_.length_m * params_.length_m ? a.dot(b) / aa : 0.0;
       out.W_s_B.head<3>() = n * f;
-      out.W_isb_B = wrench_from_screw_units(range.project_onto_transpose_null(wrench_to_screw_units(out.W_s_B)));
+      out.W_isb_B =
+          wrench_from_screw_units(range.project_onto_transpose_null(wrench_to_screw_units(out.W_s_B)));
       break;
     }
   }

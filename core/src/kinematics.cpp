@@ -104,7 +104,8 @@ TipPose tip_pose(const RobotParameters& params, const Configuration& psi) {
 Matrix62 twist_jacobian(const RobotParameters& params, const Configuration& psi) {
   params.validate();
   validate_configuration(params, psi);
-  return detail::twist_jacobian_from(params, psi.theta_L_rad, std::cos(psi.delta_rad), std::sin(psi.delta_rad));
+  return detail::twist_jacobian_from(params, psi.theta_L_rad, std::cos(psi.delta_rad),
+                                     std::sin(psi.delta_rad));
 }
 
 Matrix32 joint_jacobian(const RobotParameters& params, const Configuration& psi) {

@@ -40,7 +40,8 @@ BackboneTrig backbone_trig(const RobotParameters& params, double cos_delta, doub
   return t;
 }
 
-Matrix62 twist_jacobian_from(const RobotParameters& params, double theta_L, double cos_delta, double sin_delta) {
+Matrix62 twist_jacobian_from(const RobotParameters& params, double theta_L, double cos_delta,
+                             double sin_delta) {
   const double eps = theta_L - kTheta0;
   const ArcTerms a = arc_terms(eps);
   const double L = params.length_m;
@@ -50,7 +51,8 @@ Matrix62 twist_jacobian_from(const RobotParameters& params, double theta_L, doub
   Matrix62 J;
   // Eq. (6); at eps = 0 the series give the limit (7).
   J.col(0) << L * cos_delta * a.dg, -L * sin_delta * a.dg, L * a.dh, -sin_delta, -cos_delta, 0.0;
-  J.col(1) << -L * sin_delta * a.g, -L * cos_delta * a.g, 0.0, cos_delta * c_th, -sin_delta * c_th, s_th_minus_1;
+  J.col(1) << -L * sin_delta * a.g, -L * cos_delta * a.g, 0.0, cos_delta * c_th, -sin_delta * c_th,
+      s_th_minus_1;
   return J;
 }
 
@@ -87,7 +89,8 @@ ModelTerms evaluate_model(const RobotParameters& params, const Configuration& ps
   const double cd = std::cos(psi.delta_rad);
   const double sd = std::sin(psi.delta_rad);
   const BackboneTrig trig = backbone_trig(params, cd, sd);
-  return {twist_jacobian_from(params, psi.theta_L_rad, cd, sd), joint_jacobian_from(params, psi.theta_L_rad, trig),
+  return {twist_jacobian_from(params, psi.theta_L_rad, cd, sd),
+          joint_jacobian_from(params, psi.theta_L_rad, trig),
           energy_gradient_from(params, psi.theta_L_rad, trig)};
 }
 

@@ -32,7 +32,8 @@ struct ModelTerms {
 // Assumes params validated and psi within range.
 ModelTerms evaluate_model(const RobotParameters& params, const Configuration& psi);
 
-Matrix62 twist_jacobian_from(const RobotParameters& params, double theta_L, double cos_delta, double sin_delta);
+Matrix62 twist_jacobian_from(const RobotParameters& params, double theta_L, double cos_delta,
+                             double sin_delta);
 Matrix32 joint_jacobian_from(const RobotParameters& params, double theta_L, const BackboneTrig& trig);
 Vector2 energy_gradient_from(const RobotParameters& params, double theta_L, const BackboneTrig& trig);
 

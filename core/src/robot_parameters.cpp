@@ -32,15 +32,16 @@ void require_positive(const char* key, double value) {
 void require_tube(const char* outer_key, double outer_m, const char* inner_key, double inner_m) {
   require_positive(outer_key, outer_m);
   if (!std::isfinite(inner_m) || inner_m < 0.0 || inner_m >= outer_m) {
-    throw ConfigError(inner_key, "must be in [0, " + std::string(outer_key) + " = " + str(outer_m) + "), got " +
-                                     str(inner_m));
+    throw ConfigError(inner_key, "must be in [0, " + std::string(outer_key) + " = " + str(outer_m) +
+                                     "), got " + str(inner_m));
   }
 }
 
 }  // namespace
 
 double RobotParameters::bending_stiffness_primary_nm2() const {
-  return youngs_modulus_primary_pa * tube_second_moment_m4(outer_diameter_primary_m, inner_diameter_primary_m);
+  return youngs_modulus_primary_pa *
+         tube_second_moment_m4(outer_diameter_primary_m, inner_diameter_primary_m);
 }
 
 double RobotParameters::bending_stiffness_secondary_nm2() const {

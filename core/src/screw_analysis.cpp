@@ -92,8 +92,8 @@ ScrewAnalysis analyze_screws(const RobotParameters& params, const Configuration&
   a.U_x << a.sensible_basis, a.insensible_basis;
 
   for (int i = 0; i < a.rank; ++i) a.sensible_screws.push_back(screw_from_wrench(a.sensible_basis.col(i)));
-  a.condition_number = a.rank == 2 ? a.singular_values(0) / a.singular_values(1)
-                                   : std::numeric_limits<double>::infinity();
+  a.condition_number =
+      a.rank == 2 ? a.singular_values(0) / a.singular_values(1) : std::numeric_limits<double>::infinity();
   return a;
 }
 

@@ -76,16 +76,18 @@ class AsioLineIo {
     bool done = false;
     boost::system::error_code result;
     std::size_t n = 0;
-    stream_->async_read_some(boost::asio::buffer(buf_), [&](const boost::system::error_code& ec, std::size_t bytes) {
-      result = ec;
-      n = bytes;
-      done = true;
-    });
+    stream_->async_read_some(boost::asio::buffer(buf_),
+                             [&](const boost::system::error_code& ec, std::size_t bytes) {
+                               result = ec;
+                               n = bytes;
+                               done = true;
+                             });
     const bool completed = run_until(done, until(deadline));
     out.append(buf_.data(), n);
     if (!completed || result == boost::asio::error::operation_aborted) return ok();
     if (result) {
-      const std::string why = result == boost::asio::error::eof ? "peer closed the connection" : result.message();
+      const std::string why =
+          result == boost::asio::error::eof ? "peer closed the connection" : result.message();
       close();
       return make_error(DeviceErrorKind::kDisconnected, device(), why);
     }

@@ -16,8 +16,9 @@ Expected<core::Vector3> GrblActuationUnit::joint_positions_m() {
 }
 
 Status GrblActuationUnit::set_joint_positions_m(const core::Vector3& q_m, double feed_mm_per_min) {
-  return grbl_.move_to(AxisTargets::all({core::m_to_mm(q_m(0)), core::m_to_mm(q_m(1)), core::m_to_mm(q_m(2))}),
-                       feed_mm_per_min);
+  return grbl_.move_to(
+      AxisTargets::all({core::m_to_mm(q_m(0)), core::m_to_mm(q_m(1)), core::m_to_mm(q_m(2))}),
+      feed_mm_per_min);
 }
 
 Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(std::string_view uri,

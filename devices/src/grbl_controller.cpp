@@ -27,7 +27,9 @@ constexpr double kLimitEpsilonMm = 1e-6;
 constexpr char kAxisNames[3] = {'X', 'Y', 'Z'};
 constexpr milliseconds kMinPollPeriod{200};  // never poll faster than 5 Hz
 
-std::string seconds_text(nanoseconds d) { return fmt::format("{:.1f} s", std::chrono::duration<double>(d).count()); }
+std::string seconds_text(nanoseconds d) {
+  return fmt::format("{:.1f} s", std::chrono::duration<double>(d).count());
+}
 
 nanoseconds remaining_until(WallClock::time_point deadline) {
   return std::max(duration_cast<nanoseconds>(deadline - WallClock::now()), nanoseconds::zero());
@@ -48,8 +50,8 @@ std::string axis_words(const AxisTargets& t) {
 
 void require_line_fits(std::string_view line) {
   if (line.find('\n') != std::string_view::npos || line.size() + 1 > kGrblMaxLineLength)
-    throw std::invalid_argument(fmt::format("GRBL line '{}' is longer than {} characters or has a newline", line,
-                                            kGrblMaxLineLength - 1));
+    throw std::invalid_argument(fmt::format("GRBL line '{}' is longer than {} characters or has a newline",
+                                            line, kGrblMaxLineLength - 1));
 }
 
 }  // namespace
@@ -59,7 +61,8 @@ BootAlarmPolicy parse_boot_alarm_policy(std::string_view text) {
   if (text == "home") return BootAlarmPolicy::kHome;
   if (text == "refuse") return BootAlarmPolicy::kRefuse;
   if (text == "report") return BootAlarmPolicy::kReport;
-  throw std::invalid_argument("boot alarm policy '" + std::string(text) + "' is not unlock, home, refuse or report");
+  throw std::invalid_argument("boot alarm policy '" + std::string(text) +
+                              "' is not unlock, home, refuse or report");
 }
 
 GrblController::GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
@@ -120,7 +123,8 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
       commanded_mm_.reset();
       break;
     case GrblLineKind::kMessage:
-      if (line.body.find("unlock") != std::string_view::npos || line.body.find("Reset to continue") != std::string_view::npos)
+      if (line.body.find("unlock") != std::string_view::npos ||
+          line.body.find("Reset to continue") != std::string_view::npos)
         booted_locked_ = true;
       remember(text);
       break;
@@ -133,12 +137,14 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
   }
 }
 
-Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout, std::string* storage) {
+Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout,
+                                                                    std::string* storage) {
   auto got = transport_->read_line(timeout);
   if (!got) return relabel(got.error());
   *storage = std::move(*got);
   const GrblLine line = classify_grbl_line(*storage);
-  if (line.kind == GrblLineKind::kOk || line.kind == GrblLineKind::kError) return std::optional<GrblLine>(line);
+  if (line.kind == GrblLineKind::kOk || line.kind == GrblLineKind::kError)
+    return std::optional<GrblLine>(line);
   note_push(line, *storage);
   return std::optional<GrblLine>();
 }
@@ -167,7 +173,8 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
     auto r = read_and_dispatch(remaining_until(deadline), &text);
     if (!r) {
       if (r.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kTimeout, fmt::format("no reply to '{}' within {}", line, seconds_text(timeout)));
+        return err(DeviceErrorKind::kTimeout,
+                   fmt::format("no reply to '{}' within {}", line, seconds_text(timeout)));
       return r.error();
     }
     if (pending_alarm_) {
@@ -176,7 +183,8 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
     }
     if (reset_seen_) {
       position_lost_ = true;
-      return err(DeviceErrorKind::kProtocol, fmt::format("controller reset unexpectedly while waiting for '{}'", line));
+      return err(DeviceErrorKind::kProtocol,
+                 fmt::format("controller reset unexpectedly while waiting for '{}'", line));
     }
     if (!r->has_value()) continue;
     if ((*r)->kind == GrblLineKind::kOk) return ok();
@@ -184,7 +192,9 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
   }
 }
 
-Status GrblController::send_command(std::string_view line, nanoseconds timeout) { return send_and_wait_ok(line, timeout); }
+Status GrblController::send_command(std::string_view line, nanoseconds timeout) {
+  return send_and_wait_ok(line, timeout);
+}
 
 Status GrblController::wait_for_banner(nanoseconds timeout) {
   const auto deadline = WallClock::now() + timeout;
@@ -216,12 +226,14 @@ Status GrblController::read_settings() {
     auto r = read_and_dispatch(remaining_until(deadline), &text);
     if (!r) {
       if (r.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kTimeout, "no complete reply to '$$' within " + seconds_text(options_.command_timeout));
+        return err(DeviceErrorKind::kTimeout,
+                   "no complete reply to '$$' within " + seconds_text(options_.command_timeout));
       return r.error();
     }
     if (!r->has_value()) continue;  // settings lines are applied by note_push
     if ((*r)->kind == GrblLineKind::kOk) return ok();
-    if ((*r)->code == grbl_code(GrblError::kSettingReadFail)) continue;  // at boot: defaults restored, tolerated
+    if ((*r)->code == grbl_code(GrblError::kSettingReadFail))
+      continue;  // at boot: defaults restored, tolerated
     return grbl_error((*r)->code, options_.device, "$$");
   }
 }
@@ -290,8 +302,9 @@ Status GrblController::connect() {
   }
   // GRBL refuses `$$` during a cycle or hold (error:8) and ignores it in a critical alarm
   // (hard limit: "Reset to continue"): then it is read before the first motion.
-  const bool busy = seen && (seen->status.state == GrblState::kRun || seen->status.state == GrblState::kHold ||
-                             seen->status.state == GrblState::kAlarm);
+  const bool busy =
+      seen && (seen->status.state == GrblState::kRun || seen->status.state == GrblState::kHold ||
+               seen->status.state == GrblState::kAlarm);
   if (!busy) {
     if (auto s = ensure_settings(); !s) return s;
   }
@@ -326,7 +339,8 @@ Expected<GrblSnapshot> GrblController::status() {
     auto got = transport_->read_line(remaining_until(deadline));
     if (!got) {
       if (got.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kTimeout, "no status report within " + seconds_text(options_.status_timeout));
+        return err(DeviceErrorKind::kTimeout,
+                   "no status report within " + seconds_text(options_.status_timeout));
       return relabel(got.error());
     }
     const GrblLine line = classify_grbl_line(*got);
@@ -338,7 +352,9 @@ Expected<GrblSnapshot> GrblController::status() {
     if (!st) return relabel(st.error());
     if (st->wco_mm) last_wco_ = st->wco_mm;
     auto m = machine_position_mm(*st, last_wco_);
-    if (!m) return err(DeviceErrorKind::kProtocol, "status report has WPos but no WCO was seen yet: '" + *got + "'");
+    if (!m)
+      return err(DeviceErrorKind::kProtocol,
+                 "status report has WPos but no WCO was seen yet: '" + *got + "'");
     last_ = GrblSnapshot{*st, *m};
     return *last_;
   }
@@ -360,7 +376,8 @@ double GrblController::move_duration_s(double distance_mm, double feed_mm_per_mi
   return 2.0 * std::sqrt(d / a);
 }
 
-Status GrblController::check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const {
+Status GrblController::check_move(const AxisValues& to, const AxisTargets& moved,
+                                  double feed_mm_per_min) const {
   if (!std::isfinite(feed_mm_per_min) || feed_mm_per_min <= 0.0)
     return err(DeviceErrorKind::kLimit, fmt::format("feed {} mm/min is not positive", feed_mm_per_min));
   for (int i = 0; i < 3; ++i) {
@@ -368,8 +385,9 @@ Status GrblController::check_move(const AxisValues& to, const AxisTargets& moved
     const auto ui = static_cast<std::size_t>(i);
     const auto [lo, hi] = travel_range_mm(i);
     if (to[ui] < lo - kLimitEpsilonMm || to[ui] > hi + kLimitEpsilonMm)
-      return err(DeviceErrorKind::kLimit, fmt::format("{} target {:.3f} mm is outside the travel [{:.3f}, {:.3f}] mm",
-                                                      kAxisNames[i], to[ui], lo, hi));
+      return err(DeviceErrorKind::kLimit,
+                 fmt::format("{} target {:.3f} mm is outside the travel [{:.3f}, {:.3f}] mm", kAxisNames[i],
+                             to[ui], lo, hi));
   }
   return ok();
 }
@@ -402,8 +420,8 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     if (const auto& w = words_mm[static_cast<int>(i)]) to[i] = relative ? to[i] + *w : *w;
   }
   if (auto c = check_move(to, words_mm, feed_mm_per_min); !c) return c;
-  const std::string line =
-      (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" + format_grbl_number(feed_mm_per_min);
+  const std::string line = (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" +
+                           format_grbl_number(feed_mm_per_min);
   commanded_mm_.reset();
   if (options_.sync == SyncMode::kDwell) {
     // The move and its dwell go out together (both fit GRBL's 127-byte buffer): one round
@@ -412,7 +430,8 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     if (auto s = send_line(kDwellSync); !s) return s;
     if (auto s = await_ok(line, options_.command_timeout); !s) {
       // error:N for the move: its dwell still answers; consume that so replies stay paired.
-      if (s.error().kind == DeviceErrorKind::kDeviceError) (void)await_ok(kDwellSync, options_.command_timeout);
+      if (s.error().kind == DeviceErrorKind::kDeviceError)
+        (void)await_ok(kDwellSync, options_.command_timeout);
       return s;
     }
     if (auto w = await_dwell(options_.stall_timeout); !w) return w;
@@ -424,11 +443,12 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   return ok();
 }
 
-Status GrblController::judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm, int& stalled_polls,
-                                      nanoseconds stall_timeout) {
+Status GrblController::judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm,
+                                      int& stalled_polls, nanoseconds stall_timeout) {
   if (pending_alarm_) return take_alarm("during motion");
   const GrblState state = s.status.state;
-  if (state == GrblState::kAlarm) return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
+  if (state == GrblState::kAlarm)
+    return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
   // A hold (or an open door) is the operator's: it waits as long as they do.
   const bool held = state == GrblState::kHold || state == GrblState::kDoor;
   const bool moved = !last_mm || *last_mm != s.mpos_mm;
@@ -484,9 +504,10 @@ Status GrblController::await_dwell(nanoseconds stall_timeout) {
     if (!done) return done.error();
     if (*done) return ok();
     if (reports_seen_ == reports)
-      return err(DeviceErrorKind::kTimeout,
-                 fmt::format("motion not finished and no status report within {} (controller not answering '?')",
-                             seconds_text(options_.status_timeout)));
+      return err(
+          DeviceErrorKind::kTimeout,
+          fmt::format("motion not finished and no status report within {} (controller not answering '?')",
+                      seconds_text(options_.status_timeout)));
     if (auto p = judge_progress(*last_, last_mm, stalled_polls, stall_timeout); !p) return p;
   }
 }
@@ -503,9 +524,10 @@ Status GrblController::wait_until_idle(nanoseconds stall_timeout) {
     auto st = status();
     if (!st) {
       if (st.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kTimeout,
-                   fmt::format("motion not finished and no status report within {} (controller not answering '?')",
-                               seconds_text(options_.status_timeout)));
+        return err(
+            DeviceErrorKind::kTimeout,
+            fmt::format("motion not finished and no status report within {} (controller not answering '?')",
+                        seconds_text(options_.status_timeout)));
       return st.error();
     }
     if (pending_alarm_) return take_alarm("during motion");
@@ -528,8 +550,9 @@ Status GrblController::stream(const std::vector<std::string>& lines, nanoseconds
       auto r = read_and_dispatch(remaining_until(deadline), &text);
       if (!r) {
         if (r.error().kind == DeviceErrorKind::kTimeout)
-          return err(DeviceErrorKind::kTimeout, fmt::format("no reply to streamed '{}' within {}",
-                                                            *in_flight.front().second, seconds_text(timeout_per_line)));
+          return err(DeviceErrorKind::kTimeout,
+                     fmt::format("no reply to streamed '{}' within {}", *in_flight.front().second,
+                                 seconds_text(timeout_per_line)));
         return r.error();
       }
       if (pending_alarm_) {

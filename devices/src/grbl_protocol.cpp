@@ -90,7 +90,8 @@ const char* to_string(GrblLineKind kind) {
 GrblLine classify_grbl_line(std::string_view line) {
   // Tolerate stray spaces around the line (some USB bridges pad).
   while (!line.empty() && (line.front() == ' ' || line.front() == '\t')) line.remove_prefix(1);
-  while (!line.empty() && (line.back() == ' ' || line.back() == '\t' || line.back() == '\r')) line.remove_suffix(1);
+  while (!line.empty() && (line.back() == ' ' || line.back() == '\t' || line.back() == '\r'))
+    line.remove_suffix(1);
   GrblLine out;
   out.body = line;
   if (line == "ok") {
@@ -126,15 +127,24 @@ GrblLine classify_grbl_line(std::string_view line) {
     const auto colon = inner.find(':');
     const std::string_view tag = inner.substr(0, colon);
     out.body = colon == std::string_view::npos ? inner : inner.substr(colon + 1);
-    if (tag == "MSG") out.kind = GrblLineKind::kMessage;
-    else if (tag == "GC") out.kind = GrblLineKind::kGcodeState;
-    else if (tag == "PRB") out.kind = GrblLineKind::kProbe;
-    else if (tag == "VER") out.kind = GrblLineKind::kVersion;
-    else if (tag == "OPT") out.kind = GrblLineKind::kOptions;
-    else if (tag == "HLP") out.kind = GrblLineKind::kHelp;
-    else if (tag == "echo") out.kind = GrblLineKind::kEcho;
-    else if (colon != std::string_view::npos) out.kind = GrblLineKind::kFeedback;
-    else out.body = line;
+    if (tag == "MSG")
+      out.kind = GrblLineKind::kMessage;
+    else if (tag == "GC")
+      out.kind = GrblLineKind::kGcodeState;
+    else if (tag == "PRB")
+      out.kind = GrblLineKind::kProbe;
+    else if (tag == "VER")
+      out.kind = GrblLineKind::kVersion;
+    else if (tag == "OPT")
+      out.kind = GrblLineKind::kOptions;
+    else if (tag == "HLP")
+      out.kind = GrblLineKind::kHelp;
+    else if (tag == "echo")
+      out.kind = GrblLineKind::kEcho;
+    else if (colon != std::string_view::npos)
+      out.kind = GrblLineKind::kFeedback;
+    else
+      out.body = line;
     return out;
   }
   if (line.size() >= 3 && line.front() == '$') {
@@ -184,16 +194,26 @@ Expected<GrblStatus> parse_grbl_status(std::string_view line) {
   const std::string_view state_field = fields[0];
   const auto colon = state_field.find(':');
   const std::string_view name = state_field.substr(0, colon);
-  if (name == "Idle") st.state = GrblState::kIdle;
-  else if (name == "Run") st.state = GrblState::kRun;
-  else if (name == "Hold") st.state = GrblState::kHold;
-  else if (name == "Jog") st.state = GrblState::kJog;
-  else if (name == "Alarm") st.state = GrblState::kAlarm;
-  else if (name == "Door") st.state = GrblState::kDoor;
-  else if (name == "Check") st.state = GrblState::kCheck;
-  else if (name == "Home") st.state = GrblState::kHome;
-  else if (name == "Sleep") st.state = GrblState::kSleep;
-  else return protocol(line, "unknown machine state '" + std::string(name.substr(0, 20)) + "'");
+  if (name == "Idle")
+    st.state = GrblState::kIdle;
+  else if (name == "Run")
+    st.state = GrblState::kRun;
+  else if (name == "Hold")
+    st.state = GrblState::kHold;
+  else if (name == "Jog")
+    st.state = GrblState::kJog;
+  else if (name == "Alarm")
+    st.state = GrblState::kAlarm;
+  else if (name == "Door")
+    st.state = GrblState::kDoor;
+  else if (name == "Check")
+    st.state = GrblState::kCheck;
+  else if (name == "Home")
+    st.state = GrblState::kHome;
+  else if (name == "Sleep")
+    st.state = GrblState::kSleep;
+  else
+    return protocol(line, "unknown machine state '" + std::string(name.substr(0, 20)) + "'");
   if (colon != std::string_view::npos) {
     long sub = 0;
     if (!parse_int(state_field.substr(colon + 1), sub) || sub < 0 || sub > 9)
@@ -224,7 +244,8 @@ Expected<GrblStatus> parse_grbl_status(std::string_view line) {
     } else if (key == "Ov") {
       std::array<long, 3> v{};
       if (!parse_ints(value, v, 3)) return protocol(line, "bad Ov values");
-      st.overrides_pct = std::array<int, 3>{static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2])};
+      st.overrides_pct =
+          std::array<int, 3>{static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2])};
     } else if (key == "FS") {
       const auto parts = split(value, ',');
       double feed = 0, speed = 0;
@@ -243,7 +264,8 @@ Expected<GrblStatus> parse_grbl_status(std::string_view line) {
   return st;
 }
 
-std::optional<AxisValues> machine_position_mm(const GrblStatus& status, const std::optional<AxisValues>& last_wco_mm) {
+std::optional<AxisValues> machine_position_mm(const GrblStatus& status,
+                                              const std::optional<AxisValues>& last_wco_mm) {
   if (status.mpos_mm) return status.mpos_mm;
   const auto& wco = status.wco_mm ? status.wco_mm : last_wco_mm;
   if (!status.wpos_mm || !wco) return std::nullopt;
@@ -264,17 +286,24 @@ std::optional<std::pair<int, double>> parse_grbl_setting(std::string_view line) 
 
 void GrblSettings::apply(int number, double value) {
   values[number] = value;
-  if (number >= 130 && number <= 132) max_travel_mm[number - 130] = value;
-  else if (number >= 110 && number <= 112) max_rate_mm_per_min[number - 110] = value;
-  else if (number >= 120 && number <= 122) acceleration_mm_per_s2[number - 120] = value;
-  else if (number == 10) status_report_mask = static_cast<int>(value);
-  else if (number == 22) homing_enabled = value != 0.0;
-  else if (number == 20) soft_limits = value != 0.0;
+  if (number >= 130 && number <= 132)
+    max_travel_mm[number - 130] = value;
+  else if (number >= 110 && number <= 112)
+    max_rate_mm_per_min[number - 110] = value;
+  else if (number >= 120 && number <= 122)
+    acceleration_mm_per_s2[number - 120] = value;
+  else if (number == 10)
+    status_report_mask = static_cast<int>(value);
+  else if (number == 22)
+    homing_enabled = value != 0.0;
+  else if (number == 20)
+    soft_limits = value != 0.0;
 }
 
 const char* grbl_error_meaning(int code) {
   switch (static_cast<GrblError>(code)) {
-    case GrblError::kExpectedCommandLetter: return "G-code words consist of a letter and a value; letter was not found";
+    case GrblError::kExpectedCommandLetter:
+      return "G-code words consist of a letter and a value; letter was not found";
     case GrblError::kBadNumberFormat: return "numeric value format is not valid or missing an expected value";
     case GrblError::kInvalidStatement: return "'$' system command was not recognized or supported";
     case GrblError::kNegativeValue: return "negative value received for an expected positive value";
@@ -287,28 +316,37 @@ const char* grbl_error_meaning(int code) {
     case GrblError::kOverflow: return "max characters per line exceeded; line was not processed";
     case GrblError::kMaxStepRateExceeded: return "'$' setting value exceeds the maximum step rate supported";
     case GrblError::kCheckDoor: return "safety door detected as opened and door state initiated";
-    case GrblError::kLineLengthExceeded: return "build info or startup line exceeded EEPROM line length limit";
+    case GrblError::kLineLengthExceeded:
+      return "build info or startup line exceeded EEPROM line length limit";
     case GrblError::kTravelExceeded: return "jog target exceeds machine travel; command ignored";
     case GrblError::kInvalidJogCommand: return "jog command with no '=' or contains prohibited g-code";
     case GrblError::kSettingDisabledLaser: return "laser mode requires PWM output";
     case GrblError::kGcodeUnsupportedCommand: return "unsupported or invalid g-code command found in block";
-    case GrblError::kGcodeModalGroupViolation: return "more than one g-code command from same modal group found in block";
+    case GrblError::kGcodeModalGroupViolation:
+      return "more than one g-code command from same modal group found in block";
     case GrblError::kGcodeUndefinedFeedRate: return "feed rate has not yet been set or is undefined";
     case GrblError::kGcodeCommandValueNotInteger: return "g-code command in block requires an integer value";
-    case GrblError::kGcodeAxisCommandConflict: return "two g-code commands that both require the use of the XYZ axis words were detected";
+    case GrblError::kGcodeAxisCommandConflict:
+      return "two g-code commands that both require the use of the XYZ axis words were detected";
     case GrblError::kGcodeWordRepeated: return "a g-code word was repeated in the block";
-    case GrblError::kGcodeNoAxisWords: return "a g-code command implicitly or explicitly requires XYZ axis words but none were detected";
-    case GrblError::kGcodeInvalidLineNumber: return "N line number value is not within the valid range of 1 - 9,999,999";
-    case GrblError::kGcodeValueWordMissing: return "a g-code command was sent, but is missing some required P or L value words";
-    case GrblError::kGcodeUnsupportedCoordSys: return "system only supports six work coordinate systems G54-G59";
+    case GrblError::kGcodeNoAxisWords:
+      return "a g-code command implicitly or explicitly requires XYZ axis words but none were detected";
+    case GrblError::kGcodeInvalidLineNumber:
+      return "N line number value is not within the valid range of 1 - 9,999,999";
+    case GrblError::kGcodeValueWordMissing:
+      return "a g-code command was sent, but is missing some required P or L value words";
+    case GrblError::kGcodeUnsupportedCoordSys:
+      return "system only supports six work coordinate systems G54-G59";
     case GrblError::kGcodeG53InvalidMotionMode: return "G53 only allowed with G0 and G1 motion modes";
-    case GrblError::kGcodeAxisWordsExist: return "axis words found in block when no command or current modal state uses them";
+    case GrblError::kGcodeAxisWordsExist:
+      return "axis words found in block when no command or current modal state uses them";
     case GrblError::kGcodeNoAxisWordsInPlane: return "G2 and G3 arcs require at least one in-plane axis word";
     case GrblError::kGcodeInvalidTarget: return "motion command target is invalid";
     case GrblError::kGcodeArcRadiusError: return "arc radius value is invalid";
     case GrblError::kGcodeNoOffsetsInPlane: return "G2 and G3 arcs require at least one in-plane offset word";
     case GrblError::kGcodeUnusedWords: return "unused value words found in block";
-    case GrblError::kGcodeG43DynamicAxisError: return "G43.1 dynamic tool length offset is not assigned to configured tool length axis";
+    case GrblError::kGcodeG43DynamicAxisError:
+      return "G43.1 dynamic tool length offset is not assigned to configured tool length axis";
     case GrblError::kGcodeMaxValueExceeded: return "tool number greater than max supported value";
     default: return "unknown error code";
   }
@@ -325,7 +363,8 @@ const char* grbl_alarm_meaning(int code) {
     case GrblAlarm::kHomingFailDoor: return "homing fail: safety door opened during homing cycle";
     case GrblAlarm::kHomingFailPulloff: return "homing fail: pull-off failed to clear the limit switch";
     case GrblAlarm::kHomingFailApproach: return "homing fail: could not find the limit switch";
-    case GrblAlarm::kHomingFailDualApproach: return "homing fail: could not find the second limit switch (dual axis)";
+    case GrblAlarm::kHomingFailDualApproach:
+      return "homing fail: could not find the second limit switch (dual axis)";
     default: return "unknown alarm code";
   }
 }

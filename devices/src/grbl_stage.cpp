@@ -4,7 +4,8 @@
 
 namespace palp::devices {
 
-GrblStage::GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, GrblStageOptions options)
+GrblStage::GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+                     GrblStageOptions options)
     : options_(std::move(options)), grbl_(std::move(transport), std::move(clock), options_.grbl) {}
 
 Expected<core::Vector3> GrblStage::position_m() {
@@ -14,8 +15,9 @@ Expected<core::Vector3> GrblStage::position_m() {
 }
 
 Status GrblStage::move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
-  return grbl_.move_to(AxisTargets::all({core::m_to_mm(p_S_m.x()), core::m_to_mm(p_S_m.y()), core::m_to_mm(p_S_m.z())}),
-                       feed_mm_per_min);
+  return grbl_.move_to(
+      AxisTargets::all({core::m_to_mm(p_S_m.x()), core::m_to_mm(p_S_m.y()), core::m_to_mm(p_S_m.z())}),
+      feed_mm_per_min);
 }
 
 Status GrblStage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
@@ -42,14 +44,15 @@ core::Vector3 GrblStage::max_rate_mm_per_min() const {
 }
 
 Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options,
-                                                     std::shared_ptr<Clock> clock, const TransportOpener& opener) {
+                                                     std::shared_ptr<Clock> clock,
+                                                     const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
   auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto stage =
-      std::make_unique<GrblStage>(std::move(*t), opener.clock_for(parsed, std::move(clock)), std::move(options));
+  auto stage = std::make_unique<GrblStage>(std::move(*t), opener.clock_for(parsed, std::move(clock)),
+                                           std::move(options));
   if (auto c = stage->connect(); !c) return c.error();
   return stage;
 }

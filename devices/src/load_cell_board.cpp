@@ -14,7 +14,8 @@ LoadCellBoard::LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shar
     : transport_(std::move(transport)), clock_(std::move(clock)), options_(std::move(options)) {
   if (!transport_) throw std::logic_error("LoadCellBoard: null transport");
   if (!clock_) clock_ = make_steady_clock();
-  if (options_.adc_min >= options_.adc_max) throw std::invalid_argument("LoadCellBoard: adc_min must be below adc_max");
+  if (options_.adc_min >= options_.adc_max)
+    throw std::invalid_argument("LoadCellBoard: adc_min must be below adc_max");
 }
 
 DeviceError LoadCellBoard::err(DeviceErrorKind kind, std::string message) const {
@@ -36,12 +37,14 @@ Expected<RawCounts> LoadCellBoard::read_raw() {
   const auto deadline = std::chrono::steady_clock::now() + options_.read_timeout;
   int invalid = 0;
   while (true) {
-    const auto left = std::max(std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - std::chrono::steady_clock::now()),
-                               std::chrono::nanoseconds::zero());
+    const auto left = std::max(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - std::chrono::steady_clock::now()),
+        std::chrono::nanoseconds::zero());
     auto got = transport_->read_line(left);
     if (!got) {
       if (got.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kStale, fmt::format("no reading within {} ms", options_.read_timeout.count()));
+        return err(DeviceErrorKind::kStale,
+                   fmt::format("no reading within {} ms", options_.read_timeout.count()));
       DeviceError e = got.error();
       e.device = options_.device;
       return e;
@@ -54,20 +57,21 @@ Expected<RawCounts> LoadCellBoard::read_raw() {
     if (line.kind == LoadCellLineKind::kInvalid) {
       // Single garbled lines happen on serial links; a board that only sends garbage is wrong.
       if (++invalid >= options_.max_invalid_lines)
-        return err(DeviceErrorKind::kProtocol, fmt::format("{} unparsable lines in a row, last '{}'", invalid,
-                                                           got->substr(0, 80)));
+        return err(DeviceErrorKind::kProtocol,
+                   fmt::format("{} unparsable lines in a row, last '{}'", invalid, got->substr(0, 80)));
       continue;
     }
     for (std::size_t i = 0; i < 3; ++i) {
       if (line.counts[i] <= options_.adc_min || line.counts[i] >= options_.adc_max)
         return err(DeviceErrorKind::kSaturated,
-                   fmt::format("load cell {} at the ADC limit ({} counts, range {}..{})", i + 1, line.counts[i],
-                               options_.adc_min, options_.adc_max));
+                   fmt::format("load cell {} at the ADC limit ({} counts, range {}..{})", i + 1,
+                               line.counts[i], options_.adc_min, options_.adc_max));
     }
     if (last_raw_ && *last_raw_ == line.counts) {
       if (++repeats_ >= options_.stale_repeat_limit)
-        return err(DeviceErrorKind::kStale, fmt::format("identical reading {},{},{} repeated {} times (stuck board?)",
-                                                        line.counts[0], line.counts[1], line.counts[2], repeats_ + 1));
+        return err(DeviceErrorKind::kStale,
+                   fmt::format("identical reading {},{},{} repeated {} times (stuck board?)", line.counts[0],
+                               line.counts[1], line.counts[2], repeats_ + 1));
     } else {
       repeats_ = 0;
     }
@@ -119,22 +123,26 @@ Expected<LoadCellAverage> LoadCellBoard::average(int n) {
 Status LoadCellBoard::tare(int n) {
   auto a = average(n);
   if (!a) return a.error();
-  for (std::size_t i = 0; i < 3; ++i) options_.calibration[i].offset_counts = a->mean_counts(static_cast<int>(i));
+  for (std::size_t i = 0; i < 3; ++i)
+    options_.calibration[i].offset_counts = a->mean_counts(static_cast<int>(i));
   return ok();
 }
 
 Expected<double> LoadCellBoard::calibrate_gain(int channel, double known_mass_g, int n) {
-  if (channel < 0 || channel > 2) throw std::invalid_argument(fmt::format("load-cell channel {} is not 0, 1 or 2", channel));
+  if (channel < 0 || channel > 2)
+    throw std::invalid_argument(fmt::format("load-cell channel {} is not 0, 1 or 2", channel));
   if (!std::isfinite(known_mass_g) || known_mass_g == 0.0)
-    throw std::invalid_argument(fmt::format("calibration mass {} g must be finite and non-zero", known_mass_g));
+    throw std::invalid_argument(
+        fmt::format("calibration mass {} g must be finite and non-zero", known_mass_g));
   auto a = average(n);
   if (!a) return a.error();
   auto& c = options_.calibration[static_cast<std::size_t>(channel)];
   const double delta = a->mean_counts(channel) - c.offset_counts;
   if (std::abs(delta) < 1.0)
-    return err(DeviceErrorKind::kProtocol,
-               fmt::format("load cell {} does not respond to the {} g mass (mean {:.1f} counts, offset {:.1f})",
-                           channel + 1, known_mass_g, a->mean_counts(channel), c.offset_counts));
+    return err(
+        DeviceErrorKind::kProtocol,
+        fmt::format("load cell {} does not respond to the {} g mass (mean {:.1f} counts, offset {:.1f})",
+                    channel + 1, known_mass_g, a->mean_counts(channel), c.offset_counts));
   c.gain_g_per_count = known_mass_g / delta;
   return c.gain_g_per_count;
 }
@@ -149,8 +157,8 @@ Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(std::string_view u
   topts.device = options.device;
   auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto board =
-      std::make_unique<LoadCellBoard>(std::move(*t), opener.clock_for(parsed, std::move(clock)), std::move(options));
+  auto board = std::make_unique<LoadCellBoard>(std::move(*t), opener.clock_for(parsed, std::move(clock)),
+                                               std::move(options));
   if (auto c = board->connect(); !c) return c.error();
   return board;
 }

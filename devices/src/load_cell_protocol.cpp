@@ -57,7 +57,8 @@ std::optional<double> parse_load_cell_rate_hz(std::string_view info) {
 }
 
 std::string format_load_cell_line(const RawCounts& counts) {
-  return std::to_string(counts[0]) + "," + std::to_string(counts[1]) + "," + std::to_string(counts[2]) + "\r\n";
+  return std::to_string(counts[0]) + "," + std::to_string(counts[1]) + "," + std::to_string(counts[2]) +
+         "\r\n";
 }
 
 }  // namespace palp::devices

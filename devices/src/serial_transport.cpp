@@ -12,7 +12,8 @@ struct SerialTransport::Impl : detail::AsioLineIo<serial_port> {
   Impl(SerialSettings s, const TransportOptions& o) : AsioLineIo(o), settings(std::move(s)) {}
 
   std::string address() const {
-    return "serial://" + settings.path + "?baud=" + std::to_string(settings.baud) + "&flow=" + to_string(settings.flow);
+    return "serial://" + settings.path + "?baud=" + std::to_string(settings.baud) +
+           "&flow=" + to_string(settings.flow);
   }
 
   Status open() {
@@ -35,7 +36,8 @@ struct SerialTransport::Impl : detail::AsioLineIo<serial_port> {
     if (!ec) stream_->set_option(serial_port::flow_control(flow), ec);
     if (ec) {
       close();
-      return make_error(DeviceErrorKind::kConnectFailed, device(), address() + ": cannot configure port: " + ec.message());
+      return make_error(DeviceErrorKind::kConnectFailed, device(),
+                        address() + ": cannot configure port: " + ec.message());
     }
     return ok();
   }
@@ -59,7 +61,9 @@ Status SerialTransport::send(std::string_view bytes, TimePoint deadline) {
   if (!st) close();  // a failed link keeps no stale input
   return st;
 }
-Status SerialTransport::receive(std::string& out, TimePoint deadline) { return impl_->read_some(out, deadline); }
+Status SerialTransport::receive(std::string& out, TimePoint deadline) {
+  return impl_->read_some(out, deadline);
+}
 Status SerialTransport::open_link() { return impl_->open(); }
 void SerialTransport::close_link() { impl_->close(); }
 bool SerialTransport::is_open() const { return impl_->is_open(); }

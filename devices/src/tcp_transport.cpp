@@ -10,7 +10,8 @@ namespace palp::devices {
 using boost::asio::ip::tcp;
 
 struct TcpTransport::Impl : detail::AsioLineIo<tcp::socket> {
-  Impl(std::string h, std::uint16_t p, const TransportOptions& o) : AsioLineIo(o), host(std::move(h)), port(p) {}
+  Impl(std::string h, std::uint16_t p, const TransportOptions& o)
+      : AsioLineIo(o), host(std::move(h)), port(p) {}
 
   std::string address() const { return "tcp://" + host + ":" + std::to_string(port); }
 
@@ -32,19 +33,21 @@ struct TcpTransport::Impl : detail::AsioLineIo<tcp::socket> {
                            });
     if (!run_until(done, options().connect_timeout))
       return make_error(DeviceErrorKind::kTimeout, device(), "resolving " + host + " timed out");
-    if (result) return make_error(DeviceErrorKind::kConnectFailed, device(), address() + ": " + result.message());
+    if (result)
+      return make_error(DeviceErrorKind::kConnectFailed, device(), address() + ": " + result.message());
 
     stream_.emplace(io());
     done = false;
-    boost::asio::async_connect(*stream_, endpoints, [&](const boost::system::error_code& ec, const tcp::endpoint&) {
-      result = ec;
-      done = true;
-    });
+    boost::asio::async_connect(*stream_, endpoints,
+                               [&](const boost::system::error_code& ec, const tcp::endpoint&) {
+                                 result = ec;
+                                 done = true;
+                               });
     if (!run_until(done, options().connect_timeout)) {
       close();
       return make_error(DeviceErrorKind::kTimeout, device(),
-                        address() + ": connect timed out after " + std::to_string(options().connect_timeout.count()) +
-                            " ms");
+                        address() + ": connect timed out after " +
+                            std::to_string(options().connect_timeout.count()) + " ms");
     }
     if (result) {
       close();

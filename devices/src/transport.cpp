@@ -71,7 +71,8 @@ Status FramedTransport::write_line(std::string_view line) {
   bytes.append(line);
   bytes.push_back('\n');
   if (!is_open())
-    return make_error(DeviceErrorKind::kDisconnected, device(), "not connected (writing " + describe_write(bytes) + ")");
+    return make_error(DeviceErrorKind::kDisconnected, device(),
+                      "not connected (writing " + describe_write(bytes) + ")");
   return send(bytes, now() + options_.write_timeout);
 }
 
@@ -79,7 +80,8 @@ Status FramedTransport::write_byte(std::uint8_t byte) {
   const char c = static_cast<char>(byte);
   const std::string_view bytes(&c, 1);
   if (!is_open())
-    return make_error(DeviceErrorKind::kDisconnected, device(), "not connected (writing " + describe_write(bytes) + ")");
+    return make_error(DeviceErrorKind::kDisconnected, device(),
+                      "not connected (writing " + describe_write(bytes) + ")");
   return send(bytes, now() + options_.write_timeout);
 }
 

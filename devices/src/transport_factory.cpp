@@ -25,7 +25,8 @@ class DefaultTransportOpener final : public TransportOpener {
         return make_error(DeviceErrorKind::kConnectFailed, options.device,
                           "'" + uri.text + "': no in-process simulator is running");
     }
-    return make_error(DeviceErrorKind::kConnectFailed, options.device, "'" + uri.text + "': unsupported scheme");
+    return make_error(DeviceErrorKind::kConnectFailed, options.device,
+                      "'" + uri.text + "': unsupported scheme");
   }
 
   std::shared_ptr<Clock> do_clock(const DeviceUri& /*uri*/) const override { return nullptr; }
@@ -38,7 +39,8 @@ Expected<std::unique_ptr<LineTransport>> TransportOpener::open(std::string_view 
   return open(parse_device_uri(uri), options);
 }
 
-std::shared_ptr<Clock> TransportOpener::clock_for(const DeviceUri& uri, std::shared_ptr<Clock> fallback) const {
+std::shared_ptr<Clock> TransportOpener::clock_for(const DeviceUri& uri,
+                                                  std::shared_ptr<Clock> fallback) const {
   if (auto own = do_clock(uri)) return own;
   return fallback ? fallback : make_steady_clock();
 }
@@ -48,11 +50,13 @@ const TransportOpener& default_transport_opener() {
   return opener;
 }
 
-Expected<std::unique_ptr<LineTransport>> open_transport(const DeviceUri& uri, const TransportOptions& options) {
+Expected<std::unique_ptr<LineTransport>> open_transport(const DeviceUri& uri,
+                                                        const TransportOptions& options) {
   return default_transport_opener().open(uri, options);
 }
 
-Expected<std::unique_ptr<LineTransport>> open_transport(std::string_view uri, const TransportOptions& options) {
+Expected<std::unique_ptr<LineTransport>> open_transport(std::string_view uri,
+                                                        const TransportOptions& options) {
   return default_transport_opener().open(uri, options);
 }
 

@@ -35,10 +35,14 @@ void parse_serial_query(std::string_view uri, std::string_view query, DeviceUri&
         fail(uri, "baud '" + std::string(value) + "' is not a baud rate (50..4000000)");
       d.baud = static_cast<unsigned>(baud);
     } else if (key == "flow") {
-      if (value == "none") d.flow = FlowControl::kNone;
-      else if (value == "hardware") d.flow = FlowControl::kHardware;
-      else if (value == "software") d.flow = FlowControl::kSoftware;
-      else fail(uri, "flow '" + std::string(value) + "' is not none, hardware or software");
+      if (value == "none")
+        d.flow = FlowControl::kNone;
+      else if (value == "hardware")
+        d.flow = FlowControl::kHardware;
+      else if (value == "software")
+        d.flow = FlowControl::kSoftware;
+      else
+        fail(uri, "flow '" + std::string(value) + "' is not none, hardware or software");
     } else {
       fail(uri, "unknown query key '" + std::string(key) + "' (known: baud, flow)");
     }

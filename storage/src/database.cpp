@@ -89,7 +89,9 @@ void roll_back_hot_journal(const fs::path& path, const OpenOptions& options) {
   }
 }
 
-fs::path folder_of(const fs::path& path) { return path.parent_path().empty() ? fs::path(".") : path.parent_path(); }
+fs::path folder_of(const fs::path& path) {
+  return path.parent_path().empty() ? fs::path(".") : path.parent_path();
+}
 
 // Why a write to the database would be refused by the medium or the permissions, or nothing.
 // SQLite writes the file and, beside it, a new file, a WAL database's -wal and -shm files and
@@ -195,8 +197,7 @@ void configure_connection(SQLite::Database& db, const OpenOptions& options, bool
   const std::string mode = db.execAndGet("PRAGMA journal_mode = WAL").getString();
   if (mode != "wal") {
     throw StorageError(Kind::kOther, db.getFilename(), SQLITE_OK, SQLITE_OK,
-                       fmt::format("{}: cannot switch to WAL journaling (got '{}')",
-                                   db.getFilename(), mode));
+                       fmt::format("{}: cannot switch to WAL journaling (got '{}')", db.getFilename(), mode));
   }
   db.exec(options.sync_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
 }
@@ -208,8 +209,8 @@ int latest_schema_version() { return static_cast<int>(detail::migrations().size(
 void migrate(SQLite::Database& db, const std::string& path, int target) {
   const auto& steps = detail::migrations();
   if (target < 0 || target > static_cast<int>(steps.size())) {
-    throw std::invalid_argument(fmt::format("migrate: target version {} outside [0, {}]", target,
-                                            steps.size()));
+    throw std::invalid_argument(
+        fmt::format("migrate: target version {} outside [0, {}]", target, steps.size()));
   }
   try {
     // One transaction for every step, taken before the version is read: a crash leaves the

@@ -78,8 +78,8 @@ constexpr std::array<const char*, 3> kTauContactColumns = {"tau_contact_1_g", "t
 constexpr std::array<const char*, 3> kForceColumns = {"force_x_n", "force_y_n", "force_z_n"};
 constexpr std::array<const char*, 3> kTauBeforeParameters = {":tau_before_1_g", ":tau_before_2_g",
                                                              ":tau_before_3_g"};
-constexpr std::array<const char*, 3> kTauContactParameters = {
-    ":tau_contact_1_g", ":tau_contact_2_g", ":tau_contact_3_g"};
+constexpr std::array<const char*, 3> kTauContactParameters = {":tau_contact_1_g", ":tau_contact_2_g",
+                                                              ":tau_contact_3_g"};
 constexpr std::array<const char*, 3> kForceParameters = {":force_x_n", ":force_y_n", ":force_z_n"};
 
 SampleRecord read_sample(const SQLite::Statement& st) {
@@ -130,8 +130,8 @@ std::string random_uuid_v4() {
   std::uint64_t lo = rng();
   hi = (hi & 0xFFFFFFFFFFFF0FFFULL) | 0x0000000000004000ULL;  // version 4
   lo = (lo & 0x3FFFFFFFFFFFFFFFULL) | 0x8000000000000000ULL;  // RFC 4122 variant
-  return fmt::format("{:08x}-{:04x}-{:04x}-{:04x}-{:012x}", hi >> 32, (hi >> 16) & 0xFFFF,
-                     hi & 0xFFFF, lo >> 48, lo & 0xFFFFFFFFFFFFULL);
+  return fmt::format("{:08x}-{:04x}-{:04x}-{:04x}-{:012x}", hi >> 32, (hi >> 16) & 0xFFFF, hi & 0xFFFF,
+                     lo >> 48, lo & 0xFFFFFFFFFFFFULL);
 }
 
 Repository::Repository(Database& db) : db_(db) {}
@@ -162,7 +162,8 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
 
 void Repository::set_status(std::int64_t scan_id, ScanStatus status) {
   try {
-    SQLite::Statement st(db_.sql(), "UPDATE scans SET status = :status, finished_at = :finished_at WHERE id = :scan_id");
+    SQLite::Statement st(db_.sql(),
+                         "UPDATE scans SET status = :status, finished_at = :finished_at WHERE id = :scan_id");
     st.bind(":status", to_string(status));
     if (status == ScanStatus::kRunning) {
       st.bind(":finished_at");
@@ -258,9 +259,9 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(),
-                           fmt::format("storing the sample of scan {} at grid point ({}, {})",
-                                       s.scan_id, s.ix, s.iy));
+    detail::rethrow_sqlite(
+        e, db_.path().string(),
+        fmt::format("storing the sample of scan {} at grid point ({}, {})", s.scan_id, s.ix, s.iy));
   }
 }
 

@@ -46,7 +46,8 @@ RunLockHolder read_record(int fd, std::int64_t scan_id) {
 }
 
 StorageError lock_error(const std::string& path, const std::string& what) {
-  return StorageError(StorageError::Kind::kOther, path, 0, 0, fmt::format("{}: {}: {}", path, what, std::strerror(errno)));
+  return StorageError(StorageError::Kind::kOther, path, 0, 0,
+                      fmt::format("{}: {}: {}", path, what, std::strerror(errno)));
 }
 
 }  // namespace
@@ -73,7 +74,8 @@ std::optional<ScanRunLock> ScanRunLock::try_acquire(const std::string& db_path, 
   std::string record = fmt::format("pid {} since {}\n", static_cast<long>(::getpid()), utc_now_iso8601());
   record.resize(static_cast<std::size_t>(kRecordBytes) - 1, ' ');
   record.push_back('\n');
-  if (::pwrite(fd, record.data(), record.size(), record_offset(scan_id)) != static_cast<ssize_t>(record.size())) {
+  if (::pwrite(fd, record.data(), record.size(), record_offset(scan_id)) !=
+      static_cast<ssize_t>(record.size())) {
     ::close(fd);
     throw lock_error(path, "cannot write the run lock");
   }
@@ -90,7 +92,9 @@ std::optional<RunLockHolder> ScanRunLock::holder(const std::string& db_path, std
   return out;
 }
 
-ScanRunLock::ScanRunLock(ScanRunLock&& other) noexcept : fd_(other.fd_), scan_id_(other.scan_id_) { other.fd_ = -1; }
+ScanRunLock::ScanRunLock(ScanRunLock&& other) noexcept : fd_(other.fd_), scan_id_(other.scan_id_) {
+  other.fd_ = -1;
+}
 
 ScanRunLock& ScanRunLock::operator=(ScanRunLock&& other) noexcept {
   if (this != &other) {

@@ -25,9 +25,9 @@ StorageError::Kind kind_from_sqlite(int code, int extended_code) {
 void rethrow_sqlite(const SQLite::Exception& e, const std::string& path, const std::string& doing) {
   const int code = e.getErrorCode();
   const int extended = e.getExtendedErrorCode();
-  throw StorageError(kind_from_sqlite(code, extended), path, code, extended,
-                     fmt::format("{}: {} failed: {} (SQLite code {}, extended {})", path, doing,
-                                 e.what(), code, extended));
+  throw StorageError(
+      kind_from_sqlite(code, extended), path, code, extended,
+      fmt::format("{}: {} failed: {} (SQLite code {}, extended {})", path, doing, e.what(), code, extended));
 }
 
 }  // namespace palp::storage::detail

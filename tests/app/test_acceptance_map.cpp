@@ -32,10 +32,10 @@ void expect_balls_found(const SimulatedScan& scan, const std::string& what) {
   for (std::size_t i = 0; i < matches.size(); ++i) {
     const Ball& b = scan.balls[i];
     const PeakMatch& m = matches[i];
-    std::cout << fmt::format("[ figures  ] {}: ball {:.2f} mm at stage ({:.2f}, {:.2f}): peak {} error {:.3f} mm, "
-                             "diameter {:.2f} mm\n",
-                             what, b.diameter_mm, b.stage_xy_mm.x(), b.stage_xy_mm.y(), m.peak + 1, m.error_mm,
-                             m.diameter_mm);
+    std::cout << fmt::format(
+        "[ figures  ] {}: ball {:.2f} mm at stage ({:.2f}, {:.2f}): peak {} error {:.3f} mm, "
+        "diameter {:.2f} mm\n",
+        what, b.diameter_mm, b.stage_xy_mm.x(), b.stage_xy_mm.y(), m.peak + 1, m.error_mm, m.diameter_mm);
     EXPECT_LT(m.error_mm, kLocationToleranceMm) << what << ": ball of " << b.diameter_mm << " mm";
     used.insert(m.peak);
   }
@@ -43,8 +43,9 @@ void expect_balls_found(const SimulatedScan& scan, const std::string& what) {
   // Diameters in the balls' size order.
   std::vector<std::size_t> by_size(scan.balls.size());
   std::iota(by_size.begin(), by_size.end(), 0);
-  std::sort(by_size.begin(), by_size.end(),
-            [&](std::size_t a, std::size_t b) { return scan.balls[a].diameter_mm < scan.balls[b].diameter_mm; });
+  std::sort(by_size.begin(), by_size.end(), [&](std::size_t a, std::size_t b) {
+    return scan.balls[a].diameter_mm < scan.balls[b].diameter_mm;
+  });
   for (std::size_t k = 1; k < by_size.size(); ++k) {
     EXPECT_LT(matches[by_size[k - 1]].diameter_mm, matches[by_size[k]].diameter_mm)
         << what << ": peak of the " << scan.balls[by_size[k - 1]].diameter_mm << " mm ball vs the "
@@ -54,13 +55,15 @@ void expect_balls_found(const SimulatedScan& scan, const std::string& what) {
 
 TEST(AcceptanceMap, PaperPhantomGivesThreePeaksOnTheBalls) {
   ScratchDir folder;
-  const SimulatedScan scan = run_simulated_scan("paper_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
+  const SimulatedScan scan =
+      run_simulated_scan("paper_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
   expect_balls_found(scan, "paper phantom");
 }
 
 TEST(AcceptanceMap, UniformPhantomGivesNoPeak) {
   ScratchDir folder;
-  const SimulatedScan scan = run_simulated_scan("uniform_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
+  const SimulatedScan scan =
+      run_simulated_scan("uniform_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
   ASSERT_EQ(scan.end, mapping::ScanEnd::kComplete);
   EXPECT_TRUE(scan.balls.empty());
   EXPECT_TRUE(scan.map.peaks.empty()) << nlohmann::json(scan.map.peaks).dump();
@@ -68,7 +71,8 @@ TEST(AcceptanceMap, UniformPhantomGivesNoPeak) {
 
 TEST(AcceptanceMap, TiltedPhantomGivesTheSameAsTheFlatOne) {
   ScratchDir folder;
-  const SimulatedScan scan = run_simulated_scan("tilted_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
+  const SimulatedScan scan =
+      run_simulated_scan("tilted_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
   expect_balls_found(scan, "tilted phantom");
 }
 

@@ -44,9 +44,11 @@ struct SimulatedScan {
 // `image`.
 inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::filesystem::path& db,
                                         const std::filesystem::path& image) {
-  const mapping::ScanConfig config = mapping::load_scan_config(std::string(PALP_FIXTURES_DIR) + "/" + fixture);
+  const mapping::ScanConfig config =
+      mapping::load_scan_config(std::string(PALP_FIXTURES_DIR) + "/" + fixture);
   const mapping::ScanPlan plan = mapping::plan_scan(config);
-  if (!config.robot.configuration) throw std::runtime_error(fixture + ": the acceptance fixtures fix the configuration");
+  if (!config.robot.configuration)
+    throw std::runtime_error(fixture + ": the acceptance fixtures fix the configuration");
   SimulatedScan result;
   storage::Database database = storage::Database::open(db.string());
   storage::Repository repo(database);
@@ -68,7 +70,8 @@ inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::f
     const auto& world = opened->simulator->world();
     const auto centres = world.inclusion_stage_xy_mm();
     const auto& inclusions = world.phantom().config().inclusions;
-    for (std::size_t i = 0; i < centres.size(); ++i) result.balls.push_back({centres[i], inclusions[i].diameter_mm});
+    for (std::size_t i = 0; i < centres.size(); ++i)
+      result.balls.push_back({centres[i], inclusions[i].diameter_mm});
   }  // the simulator goes before the map is made, as in `palpate scan`
   MapRequest request;
   request.scan_id = result.scan_id;

@@ -56,12 +56,18 @@ void expect_rows_near(const json& actual, const std::vector<std::vector<double>>
 }
 
 TEST(CliCore, AnalyzeReproducesTableIIIThroughTheCli) {
-  const json j = run_json({"analyze", "--theta-deg", "30", "--delta-deg", "45", "--length-mm", "55", "--json"});
-  for (const char* key : {"J_x_psi", "singular_values", "U_x", "sensible_screws", "insensible_basis", "V_x"}) {
+  const json j =
+      run_json({"analyze", "--theta-deg", "30", "--delta-deg", "45", "--length-mm", "55", "--json"});
+  for (const char* key :
+       {"J_x_psi", "singular_values", "U_x", "sensible_screws", "insensible_basis", "V_x"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   expect_rows_near(j["J_x_psi"],
-                   {{-14.4304, -18.5690}, {14.4304, -18.5690}, {17.1741, 0}, {-0.7071, 0.6124}, {-0.7071, -0.6124},
+                   {{-14.4304, -18.5690},
+                    {14.4304, -18.5690},
+                    {17.1741, 0},
+                    {-0.7071, 0.6124},
+                    {-0.7071, -0.6124},
                     {0, -0.5000}},
                    0.5e-4);
   EXPECT_NEAR(j["singular_values"][0].get<double>(), 26.6912, 0.5e-4);
@@ -85,12 +91,14 @@ TEST(CliCore, AnalyzeReproducesTableIIIThroughTheCli) {
 }
 
 TEST(CliCore, AnalyzeStraightCaseIsRankOne) {
-  const json j = run_json({"analyze", "--theta-deg", "90", "--delta-deg", "45", "--length-mm", "55", "--json"});
+  const json j =
+      run_json({"analyze", "--theta-deg", "90", "--delta-deg", "45", "--length-mm", "55", "--json"});
   EXPECT_NEAR(j["singular_values"][0].get<double>(), 27.5182, 0.5e-4);
   EXPECT_EQ(j["singular_values"][1].get<double>(), 0.0);
   EXPECT_EQ(j["rank"].get<int>(), 1);
   EXPECT_EQ(j["sensible_screws"].size(), 1u);
-  expect_rows_near(j["J_x_psi"], {{-19.4454, 0}, {19.4454, 0}, {0, 0}, {-0.7071, 0}, {-0.7071, 0}, {0, 0}}, 0.5e-4);
+  expect_rows_near(j["J_x_psi"], {{-19.4454, 0}, {19.4454, 0}, {0, 0}, {-0.7071, 0}, {-0.7071, 0}, {0, 0}},
+                   0.5e-4);
 }
 
 TEST(CliCore, AnalyzeHumanOutputShowsTheMatrices) {
@@ -104,8 +112,16 @@ TEST(CliCore, AnalyzeHumanOutputShowsTheMatrices) {
 // statics then sense with the matching prior returns the applied force to 1e-6 g.
 void expect_round_trip(const std::vector<double>& force_g, const std::vector<std::string>& prior_args,
                        const std::vector<std::string>& params = {}) {
-  std::vector<std::string> statics{"statics", "--theta-deg", "45", "--delta-deg", "135", "--json", "--force-g",
-                                   exact(force_g[0]), exact(force_g[1]), exact(force_g[2])};
+  std::vector<std::string> statics{"statics",
+                                   "--theta-deg",
+                                   "45",
+                                   "--delta-deg",
+                                   "135",
+                                   "--json",
+                                   "--force-g",
+                                   exact(force_g[0]),
+                                   exact(force_g[1]),
+                                   exact(force_g[2])};
   statics.insert(statics.end(), params.begin(), params.end());
   const json s = run_json(statics);
   ASSERT_TRUE(s.contains("tau_g"));
@@ -126,16 +142,18 @@ void expect_round_trip(const std::vector<double>& force_g, const std::vector<std
 TEST(CliCore, StaticsThenSenseRoundTripsWithEachPrior) {
   expect_round_trip({34.47, 29.55, 0.0}, {"--prior", "xy-plane"});
   expect_round_trip({34.47, 29.55, 0.0}, {});  // xy-plane is the default
-  expect_round_trip({20.0, 0.0, 10.0}, {"--prior", "point-friction", "--normal", "0", "0", "1", "--tangent", "1", "0", "0"});
+  expect_round_trip({20.0, 0.0, 10.0},
+                    {"--prior", "point-friction", "--normal", "0", "0", "1", "--tangent", "1", "0", "0"});
   expect_round_trip({12.0, 0.0, 16.0}, {"--prior", "normal", "--normal", "3", "0", "4"});
   expect_round_trip({25.0, -10.0, 0.0}, {"--prior", "xy-plane"},
                     {"--kappa", "1.169", "--theta-c-deg", "15.21", "--length-mm", "55"});
 }
 
 TEST(CliCore, TareCancelsTheBaseline) {
-  const json base = run_json({"statics", "--theta-deg", "60", "--delta-deg", "0", "--force-g", "0", "0", "0", "--json"});
-  const json loaded =
-      run_json({"statics", "--theta-deg", "60", "--delta-deg", "0", "--force-g", "15.37", "-1.02", "0", "--json"});
+  const json base =
+      run_json({"statics", "--theta-deg", "60", "--delta-deg", "0", "--force-g", "0", "0", "0", "--json"});
+  const json loaded = run_json(
+      {"statics", "--theta-deg", "60", "--delta-deg", "0", "--force-g", "15.37", "-1.02", "0", "--json"});
   std::vector<std::string> sense{"sense", "--theta-deg", "60", "--delta-deg", "0", "--json", "--tau-g"};
   // The loaded reading with a common pretension of 100 g, tared with the same pretension.
   for (const json& t : loaded["tau_g"]) sense.push_back(exact(t.get<double>() + 100.0));
@@ -147,7 +165,8 @@ TEST(CliCore, TareCancelsTheBaseline) {
 }
 
 TEST(CliCore, StaticsWithMomentChangesTau) {
-  const json a = run_json({"statics", "--theta-deg", "45", "--delta-deg", "10", "--force-g", "0", "0", "0", "--json"});
+  const json a =
+      run_json({"statics", "--theta-deg", "45", "--delta-deg", "10", "--force-g", "0", "0", "0", "--json"});
   const json b = run_json({"statics", "--theta-deg", "45", "--delta-deg", "10", "--force-g", "0", "0", "0",
                            "--moment-gmm", "100", "0", "0", "--json"});
   EXPECT_GT(std::abs(a["tau_g"][0].get<double>() - b["tau_g"][0].get<double>()), 1e-3);
@@ -164,21 +183,26 @@ TEST(CliCore, BadInputExitsTwoNamingTheFlagWithNothingOnStdout) {
       {{"analyze", "--theta-deg", "200", "--delta-deg", "0"}, "--theta-deg"},
       {{"analyze", "--theta-deg", "nan", "--delta-deg", "0"}, "--theta-deg"},
       {{"analyze", "--theta-deg", "30", "--delta-deg", "inf"}, "--delta-deg"},
-      {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--pitch-radius-mm", "40"}, "--pitch-radius-mm 40"},
+      {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--pitch-radius-mm", "40"},
+       "--pitch-radius-mm 40"},
       {{"analyze", "--delta-deg", "0"}, "--theta-deg"},
       {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--length-mm", "-5"}, "--length-mm -5"},
-      {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--inner-diameter-mm", "1.0"}, "--inner-diameter-mm 1"},
+      {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--inner-diameter-mm", "1.0"},
+       "--inner-diameter-mm 1"},
       {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--primary-inner-diameter-mm", "2"},
        "--primary-inner-diameter-mm 2"},
       {{"analyze", "--theta-deg", "30", "--delta-deg", "0", "--kappa", "zero"}, "--kappa"},
       {{"statics", "--theta-deg", "30", "--delta-deg", "0", "--force-g", "1", "2"}, "--force-g"},
       {{"statics", "--theta-deg", "30", "--delta-deg", "0", "--force-g", "1", "x", "3"}, "--force-g"},
-      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior", "normal"}, "--normal"},
-      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior", "sideways"}, "--prior"},
-      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior", "point-friction",
-        "--normal", "0", "0", "1", "--tangent", "0", "1", "1"},
+      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior", "normal"},
+       "--normal"},
+      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior", "sideways"},
+       "--prior"},
+      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--prior",
+        "point-friction", "--normal", "0", "0", "1", "--tangent", "0", "1", "1"},
        "--tangent"},
-      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--tare-g", "1"}, "--tare-g"},
+      {{"sense", "--theta-deg", "30", "--delta-deg", "0", "--tau-g", "1", "2", "3", "--tare-g", "1"},
+       "--tare-g"},
   };
   for (const BadCase& c : cases) {
     const Result r = run_palpate(c.args);

@@ -21,12 +21,12 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using ::palp::testing::names_in;
 using testing::ChildSetup;
 using testing::CliResult;
 using testing::ExeResult;
 using testing::run_cli;
 using testing::ScratchDir;
-using ::palp::testing::names_in;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 const std::string kOneBall = kFixtures + "/test_one_ball.toml";
@@ -61,11 +61,11 @@ TEST(CliDb, AnEmptyFileIsAnEmptyDatabaseToEveryCommand) {
   r = run_cli({"scans", "--db", empty, "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(json::parse(r.out).at("scans").empty()) << r.out;
-  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
-           {"show", "1", "--db", empty},
-           {"export", "1", "--format", "csv", "--db", empty},
-           {"map", "1", "--db", empty},
-           {"scan", "--resume", "1", "--db", empty}}) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{"show", "1", "--db", empty},
+                                             {"export", "1", "--format", "csv", "--db", empty},
+                                             {"map", "1", "--db", empty},
+                                             {"scan", "--resume", "1", "--db", empty}}) {
     SCOPED_TRACE(args.front());
     r = run_cli(args);
     EXPECT_EQ(r.code, 2) << r.err;
@@ -138,7 +138,8 @@ TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
   for (const auto& args : commands) {
     SCOPED_TRACE(args.front() + " " + args[3]);
     const ExeResult r = run(args);
-    if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
+    if (r.code == testing::kChildSetupFailed)
+      GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
     EXPECT_EQ(r.code, 4) << r.err;
     EXPECT_NE(r.err.find("read-only"), std::string::npos) << r.err;
     EXPECT_TRUE(r.out.empty()) << r.out;
@@ -150,8 +151,8 @@ TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
 TEST(CliPlurals, OneOfAnythingIsSingular) {
   ScratchDir dir;
   const std::string config = dir.file("one_point.toml");
-  testing::write_text(config, testing::replace_once(testing::fixture("test_one_ball.toml"), "size_mm = [10, 6]",
-                                                    "size_mm = [0, 0]"));
+  testing::write_text(config, testing::replace_once(testing::fixture("test_one_ball.toml"),
+                                                    "size_mm = [10, 6]", "size_mm = [0, 0]"));
   CliResult r = run_cli({"plan", "--config", config});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("1 x 1 = 1 point at"), std::string::npos) << r.out;

@@ -76,7 +76,8 @@ class DeviceCli : public ::testing::Test {
     return r.code == 0 ? json::parse(r.out) : json{};
   }
   CliResult robot(const std::string& command, std::vector<std::string> args = {}) {
-    args.insert(args.begin(), {"robot", command, "--actuators", actuators_uri_, "--loadcells", loadcells_uri_});
+    args.insert(args.begin(),
+                {"robot", command, "--actuators", actuators_uri_, "--loadcells", loadcells_uri_});
     return run_cli(args);
   }
   json robot_json(const std::string& command, std::vector<std::string> args = {}) {
@@ -91,7 +92,8 @@ class DeviceCli : public ::testing::Test {
   static void expect_mpos(const json& j, const Eigen::Vector3d& expected_mm, double tol_mm) {
     ASSERT_TRUE(j.contains("mpos_mm")) << j.dump();
     ASSERT_EQ(j["mpos_mm"].size(), 3u);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(j["mpos_mm"][i].get<double>(), expected_mm(i), tol_mm) << "axis " << i;
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(j["mpos_mm"][i].get<double>(), expected_mm(i), tol_mm) << "axis " << i;
   }
 
   std::unique_ptr<sim::Simulator> sim_;
@@ -166,7 +168,8 @@ TEST_F(DeviceCli, StageMoveOutsideTravelIsAUsageErrorAndNothingMoves) {
   EXPECT_NEAR(truth.x(), 50.0, 1e-9);
   EXPECT_NEAR(truth.y(), 25.0, 1e-9);
   EXPECT_NEAR(truth.z(), 0.0, 1e-9);
-  EXPECT_NE(run_cli({"stage", "move", "--help"}).out.find("refused before sending (exit 2)"), std::string::npos);
+  EXPECT_NE(run_cli({"stage", "move", "--help"}).out.find("refused before sending (exit 2)"),
+            std::string::npos);
 }
 
 sim::SimulatorConfig homing_world() {
@@ -430,17 +433,17 @@ TEST_F(DeviceCli, ActuatorFaultAndSilentLoadCellsExit3NamingTheDevice) {
 TEST_F(DeviceCli, BadArgumentsExit2WithNothingOnStdout) {
   const std::vector<std::vector<std::string>> cases{
       {"stage"},
-      {"stage", "status"},                                               // --stage missing
-      {"stage", "move", "--stage", stage_uri_},                          // no axis
+      {"stage", "status"},                       // --stage missing
+      {"stage", "move", "--stage", stage_uri_},  // no axis
       {"stage", "move", "--stage", stage_uri_, "--x", "1", "--feed", "-5"},
       {"stage", "move", "--stage", stage_uri_, "--x", "abc"},
       {"stage", "jog", "--stage", stage_uri_},
       {"stage", "status", "--stage", stage_uri_, "--boot-alarm", "maybe"},
       {"stage", "home", "--stage", stage_uri_, "--boot-alarm", "report"},  // report is for status only
-      {"stage", "status", "--stage", "tcp://127.0.0.1"},                 // no port
+      {"stage", "status", "--stage", "tcp://127.0.0.1"},                   // no port
       {"stage", "status", "--stage", "ftp://x"},
       {"stage", "frobnicate", "--stage", stage_uri_},
-      {"robot", "read", "--actuators", actuators_uri_},                  // --loadcells missing
+      {"robot", "read", "--actuators", actuators_uri_},  // --loadcells missing
       {"robot", "set", "--actuators", actuators_uri_, "--loadcells", loadcells_uri_, "--theta-deg", "60"},
       {"robot", "set", "--actuators", actuators_uri_, "--loadcells", loadcells_uri_, "--theta-deg", "60",
        "--delta-deg", "0", "--feed", "0"},
@@ -456,7 +459,8 @@ TEST_F(DeviceCli, BadArgumentsExit2WithNothingOnStdout) {
     EXPECT_TRUE(r.out.empty()) << joined << "\n" << r.out;
     EXPECT_FALSE(r.err.empty()) << joined;
   }
-  EXPECT_NE(run_cli({"stage", "status", "--stage", "tcp://127.0.0.1"}).err.find("--stage"), std::string::npos);
+  EXPECT_NE(run_cli({"stage", "status", "--stage", "tcp://127.0.0.1"}).err.find("--stage"),
+            std::string::npos);
   EXPECT_NE(run_cli({"stage", "move", "--stage", stage_uri_, "--x", "1", "--feed", "-5"}).err.find("--feed"),
             std::string::npos);
   // Nothing moved.
@@ -517,9 +521,8 @@ TEST(DeviceCliBuiltInSim, RobotSimReadsPretensionAndFollowsSet) {
   EXPECT_NE(rd.err.find("built-in simulator"), std::string::npos);
   const json j = json::parse(rd.out);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(j["tau_g"][i].get<double>(), 200.0, 10.0);  // straight: pretension
-  const CliResult set =
-      run_cli({"robot", "set", "--actuators", "sim", "--loadcells", "sim", "--theta-deg", "60", "--delta-deg", "0",
-               "--json"});
+  const CliResult set = run_cli({"robot", "set", "--actuators", "sim", "--loadcells", "sim", "--theta-deg",
+                                 "60", "--delta-deg", "0", "--json"});
   ASSERT_EQ(set.code, 0) << set.err;
   const Eigen::Vector3d q_mm = core::joint_positions(core::table_ii_parameters(), deg(60, 0)) * 1000.0;
   const json s = json::parse(set.out);

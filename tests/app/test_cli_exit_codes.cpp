@@ -35,8 +35,8 @@ TEST(CliExitCodes, UsageErrorsAreTwo) {
 }
 
 TEST(CliExitCodes, DeviceFailuresAreThreeAndNameTheDevice) {
-  const auto [code, text] =
-      report(DeviceFailure(devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no answer to '?'")));
+  const auto [code, text] = report(
+      DeviceFailure(devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no answer to '?'")));
   EXPECT_EQ(code, kExitDevice);
   EXPECT_NE(text.find("stage"), std::string::npos) << text;
   EXPECT_NE(text.find("no answer to '?'"), std::string::npos) << text;
@@ -44,9 +44,9 @@ TEST(CliExitCodes, DeviceFailuresAreThreeAndNameTheDevice) {
 }
 
 TEST(CliExitCodes, ATargetRefusedBeforeSendingIsTheRequestsFault) {
-  const auto [code, text] =
-      report(DeviceFailure(devices::make_error(devices::DeviceErrorKind::kLimit, "stage", "x 500 outside [0, 100]"),
-                           "--x/--y/--z"));
+  const auto [code, text] = report(
+      DeviceFailure(devices::make_error(devices::DeviceErrorKind::kLimit, "stage", "x 500 outside [0, 100]"),
+                    "--x/--y/--z"));
   EXPECT_EQ(code, kExitUsage);
   EXPECT_NE(text.find("check --x/--y/--z"), std::string::npos) << text;
 }

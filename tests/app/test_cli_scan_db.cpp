@@ -69,8 +69,13 @@ struct Fixture {
     storage::MapRecord map;
     map.scan_id = first;
     map.image_path = "map.png";
-    repo.store_map(map, {storage::PeakRecord{.rank = 1, .x_mm = 11.0, .y_mm = 20.5, .stiffness_n_per_mm = 0.5,
-                                             .prominence_n_per_mm = 0.3, .area_mm2 = 3.0, .diameter_mm = 2.0}});
+    repo.store_map(map, {storage::PeakRecord{.rank = 1,
+                                             .x_mm = 11.0,
+                                             .y_mm = 20.5,
+                                             .stiffness_n_per_mm = 0.5,
+                                             .prominence_n_per_mm = 0.3,
+                                             .area_mm2 = 3.0,
+                                             .diameter_mm = 2.0}});
     s.sample_name = "strip B";
     second = repo.create_scan(s);
     repo.set_status(second, storage::ScanStatus::kInterrupted);
@@ -207,9 +212,9 @@ TEST(CliExport, CsvHasUnitsInHeaderAndOneRowPerSample) {
   std::string header;
   std::getline(in, header);
   const auto cols = split(header, ',');
-  for (const char* name : {"ix", "iy", "x_mm", "y_mm", "contact_z_mm", "depth_mm", "tau_before_1_g",
-                           "tau_contact_3_g", "force_x_n", "normal_force_n", "stiffness_n_per_mm", "flags",
-                           "probe_order"}) {
+  for (const char* name :
+       {"ix", "iy", "x_mm", "y_mm", "contact_z_mm", "depth_mm", "tau_before_1_g", "tau_contact_3_g",
+        "force_x_n", "normal_force_n", "stiffness_n_per_mm", "flags", "probe_order"}) {
     EXPECT_NE(std::find(cols.begin(), cols.end(), name), cols.end()) << name;
   }
   const auto col = [&](const char* name) {

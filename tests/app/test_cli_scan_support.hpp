@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "scratch_dir.hpp"
 #include "cli.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::app::testing {
 

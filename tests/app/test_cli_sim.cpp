@@ -157,7 +157,8 @@ TEST(CliSim, ServesTheThreeDevicesAndStopsByItself) {
   EXPECT_EQ(j.at("state"), "Idle");
   ASSERT_EQ(j.at("mpos_mm").size(), 3u);
   EXPECT_NEAR(j["mpos_mm"][0].get<double>(), 50.0, 1e-3);  // initial_mm of sim_world.toml
-  const CliResult rd = run_cli({"robot", "read", "--actuators", d.actuators, "--loadcells", d.loadcells, "--json"});
+  const CliResult rd =
+      run_cli({"robot", "read", "--actuators", d.actuators, "--loadcells", d.loadcells, "--json"});
   ASSERT_EQ(rd.code, 0) << rd.err;
   EXPECT_EQ(json::parse(rd.out).at("tau_g").size(), 3u);
 
@@ -179,7 +180,8 @@ TEST(CliSim, AnInstantWorldIsServedInRealTimeSoOtherProcessesGetReadings) {
   const DeviceLines d = read_device_lines(child);
   ASSERT_FALSE(d.loadcells.empty());
   EXPECT_EQ(d.clock, "realtime");
-  const CliResult rd = run_cli({"robot", "read", "--actuators", d.actuators, "--loadcells", d.loadcells, "--json"});
+  const CliResult rd =
+      run_cli({"robot", "read", "--actuators", d.actuators, "--loadcells", d.loadcells, "--json"});
   ASSERT_EQ(rd.code, 0) << rd.err;
   EXPECT_EQ(json::parse(rd.out).at("tau_g").size(), 3u);
   child.send(SIGTERM);
@@ -230,7 +232,8 @@ TEST(CliSim, BadArgumentsExit2WithNothingOnStdout) {
     EXPECT_TRUE(r.out.empty()) << args.back() << "\n" << r.out;
     EXPECT_FALSE(r.err.empty()) << args.back();
   }
-  EXPECT_NE(run_cli({"sim", "--config", kWorld, "--clock", "scaled:0"}).err.find("--clock"), std::string::npos);
+  EXPECT_NE(run_cli({"sim", "--config", kWorld, "--clock", "scaled:0"}).err.find("--clock"),
+            std::string::npos);
 }
 
 // A clock that would take years of wall time per simulated second is refused, as in a config.
@@ -238,8 +241,8 @@ TEST(CliSim, AbsurdClockFactorsExit2) {
   const std::vector<std::vector<std::string>> cases{
       {"sim", "--config", kWorld, "--max-seconds", "1", "--clock", "scaled:1e-300"},
       {"sim", "--config", kWorld, "--max-seconds", "1", "--clock", "scaled:0.0009"},
-      {"sim", "--config", std::string(PALP_FIXTURES_DIR) + "/bad_configs/clock_factor_tiny.toml", "--max-seconds",
-       "1"},
+      {"sim", "--config", std::string(PALP_FIXTURES_DIR) + "/bad_configs/clock_factor_tiny.toml",
+       "--max-seconds", "1"},
   };
   for (const auto& args : cases) {
     const CliResult r = run_cli(args);

@@ -22,8 +22,8 @@ using testing::ScratchDir;
 TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   ScratchDir dir;
   const std::string db_path = dir.file("adaptive.db");
-  const auto r = run_cli({"scan", "--config", std::string(PALP_FIXTURES_DIR) + "/adaptive_small_phantom.toml", "--db",
-                          db_path, "--quiet"});
+  const auto r = run_cli({"scan", "--config", std::string(PALP_FIXTURES_DIR) + "/adaptive_small_phantom.toml",
+                          "--db", db_path, "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("adaptive"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("100 samples"), std::string::npos) << r.out;

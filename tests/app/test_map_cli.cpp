@@ -31,8 +31,8 @@ class MapCommand : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new ScratchDir;
-    scan_ = new CliResult(run_cli({"scan", "--config", kFixtures + "/paper_phantom.toml", "--db", db(), "--map-out",
-                                   scan_image(), "--quiet"}));
+    scan_ = new CliResult(run_cli({"scan", "--config", kFixtures + "/paper_phantom.toml", "--db", db(),
+                                   "--map-out", scan_image(), "--quiet"}));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -108,7 +108,8 @@ TEST_F(MapCommand, JsonNamesTheImageAndThePeaksStrongestFirst) {
   ASSERT_EQ(peaks.size(), 3u) << "the paper phantom's three balls";
   double previous = 1e300;
   for (const auto& p : peaks) {
-    for (const char* key : {"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "diameter_mm", "area_mm2"}) {
+    for (const char* key :
+         {"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "diameter_mm", "area_mm2"}) {
       ASSERT_TRUE(p.contains(key) && p.at(key).is_number()) << key << " in " << p;
     }
     EXPECT_LE(p.at("prominence_n_per_mm").get<double>(), previous);
@@ -178,7 +179,9 @@ TEST_F(MapCommand, ResolutionAndColormapChangeTheOutput) {
   ASSERT_EQ(a.size(), b.size());
   EXPECT_GT(cv::norm(a, b, cv::NORM_L1), 0.0) << "another colormap draws other colours";
   // The field CSV has one value per 0.5 mm instead of per 0.1 mm: far fewer bytes.
-  const auto csv = [](const CliResult& r) { return json::parse(r.out).at("data_files")[0].get<std::string>(); };
+  const auto csv = [](const CliResult& r) {
+    return json::parse(r.out).at("data_files")[0].get<std::string>();
+  };
   EXPECT_LT(std::filesystem::file_size(csv(coarse)) * 5, std::filesystem::file_size(csv(viridis)));
 }
 
@@ -186,7 +189,8 @@ TEST_F(MapCommand, BadArgumentsExitTwoNamingTheFlag) {
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--resolution-mm", "0"}), "--resolution-mm");
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--resolution-mm", "-1"}), "--resolution-mm");
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--resolution-mm", "nan"}), "--resolution-mm");
-  expect_usage_error(run_cli({"map", "1", "--db", db(), "--resolution-mm", "1.5"}), "--resolution-mm");  // > 1 mm step
+  expect_usage_error(run_cli({"map", "1", "--db", db(), "--resolution-mm", "1.5"}),
+                     "--resolution-mm");  // > 1 mm step
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--colormap", "jet"}), "--colormap");
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--out", file("no_such_folder/map.png")}), "--out");
   expect_usage_error(run_cli({"map", "1", "--db", db(), "--out", file("map.jpg")}), "--out");
@@ -200,7 +204,8 @@ TEST_F(MapCommand, BadArgumentsExitTwoNamingTheFlag) {
 
 TEST_F(MapCommand, AFileThatIsNotADatabaseExitsFour) {
   const std::string junk = file("junk.db");
-  std::ofstream(junk) << "this is not an SQLite database, just text that is long enough to have a header page";
+  std::ofstream(junk)
+      << "this is not an SQLite database, just text that is long enough to have a header page";
   const CliResult r = run_cli({"map", "1", "--db", junk});
   EXPECT_EQ(r.code, 4) << r.err;
   EXPECT_TRUE(r.out.empty());

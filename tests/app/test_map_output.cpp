@@ -20,12 +20,12 @@ namespace palp::app {
 namespace {
 
 namespace fs = std::filesystem;
+using ::palp::testing::names_in;
 using testing::ChildSetup;
 using testing::CliResult;
 using testing::run_cli;
 using testing::run_exe;
 using testing::ScratchDir;
-using ::palp::testing::names_in;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 const std::string kOneBall = kFixtures + "/test_one_ball.toml";
@@ -58,9 +58,9 @@ TEST(MapOutput, ScanRefusesAReadOnlyMapFolderBeforeScanning) {
   fs::create_directory(read_only);
   ::palp::testing::make_read_only(read_only);
   const std::string db = dir.file("scan.db");
-  const auto r = run_exe({"scan", "--config", kOneBall, "--db", db, "--map-out", (read_only / "x.png").string(),
-                          "--quiet"},
-                         dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = ::palp::testing::unprivileged_user()});
+  const auto r = run_exe(
+      {"scan", "--config", kOneBall, "--db", db, "--map-out", (read_only / "x.png").string(), "--quiet"},
+      dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = ::palp::testing::unprivileged_user()});
   if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
@@ -73,7 +73,8 @@ TEST(MapOutput, AMapThatCannotBeWrittenAfterTheScanKeepsTheScanComplete) {
   const std::string db = dir.file("scan.db");
   // The field CSV's name is taken by a folder: the map fails after the whole scan is stored.
   fs::create_directory(dir / "x_map.csv");
-  const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("x.png"), "--quiet"});
+  const CliResult r =
+      run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("x.png"), "--quiet"});
   EXPECT_EQ(r.code, 4) << r.err;
   EXPECT_NE(r.out.find("scan 1 complete: 24 samples"), std::string::npos) << r.out;
   EXPECT_EQ(testing::scan_status(db, 1), "complete");
@@ -108,20 +109,22 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
   // Nothing was recorded, and the map is made once there is room.
   const CliResult ok = run_cli({"map", "1", "--db", db, "--out", (maps / "m.png").string()});
   EXPECT_EQ(ok.code, 0) << ok.err;
-  EXPECT_EQ(names_in(maps), (std::set<std::string>{"m.png", "m_grid.csv", "m_map.csv", "m_map.f32",
-                                                    "m_map.f32.json"}));
+  EXPECT_EQ(names_in(maps),
+            (std::set<std::string>{"m.png", "m_grid.csv", "m_map.csv", "m_map.f32", "m_map.f32.json"}));
 }
 
 // test_one_ball's world on a stage of `stage_mm` square, probing a region of `region_mm`
 // square at 50 mm, with a one-step contact search (most points find no surface: flagged).
 std::string wide_scan_config(const std::string& stage_mm, const std::string& region_mm) {
   std::string text = testing::fixture("test_one_ball.toml");
-  text = testing::replace_once(text, "origin_mm = [71, 18.5]\nsize_mm = [10, 6]\nstep_mm = 2",
-                               "origin_mm = [0, 0]\nsize_mm = [" + region_mm + ", " + region_mm + "]\nstep_mm = 50");
+  text = testing::replace_once(
+      text, "origin_mm = [71, 18.5]\nsize_mm = [10, 6]\nstep_mm = 2",
+      "origin_mm = [0, 0]\nsize_mm = [" + region_mm + ", " + region_mm + "]\nstep_mm = 50");
   text = testing::replace_once(text, "approach_step_mm = 0.05\nsearch_range_mm = 15",
                                "approach_step_mm = 1\nsearch_range_mm = 1");
   text = testing::replace_once(text, "policy = \"every_row\"", "policy = \"once\"");
-  text = testing::replace_once(text, "max_mm = [100, 50, 40]", "max_mm = [" + stage_mm + ", " + stage_mm + ", 40]");
+  text = testing::replace_once(text, "max_mm = [100, 50, 40]",
+                               "max_mm = [" + stage_mm + ", " + stage_mm + ", 40]");
   return text + "\n[adaptive]\nseed_spacing_mm = 50\n";  // its default, 4 mm, is below this step
 }
 
@@ -133,7 +136,8 @@ TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
   const std::string db = dir.file("scan.db");
   ASSERT_EQ(run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 0);
   // At 0.02 mm: 7501 x 7501 values.
-  const CliResult r = run_cli({"map", "1", "--db", db, "--resolution-mm", "0.02", "--out", dir.file("m.png")});
+  const CliResult r =
+      run_cli({"map", "1", "--db", db, "--resolution-mm", "0.02", "--out", dir.file("m.png")});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("--resolution-mm"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("56265001 values"), std::string::npos) << r.err;

@@ -17,8 +17,8 @@
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
-#include "test_cli_scan_support.hpp"
 #include "sim_truth.hpp"
+#include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
 namespace palp::app {
@@ -32,9 +32,9 @@ using testing::fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::run_exe;
+using testing::scan_status;
 using testing::ScratchDir;
 using testing::stored_samples;
-using testing::scan_status;
 using testing::write_text;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
@@ -52,7 +52,8 @@ TEST(ScanE2E, SmallFixtureScansAndMaps) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
   const std::string png = dir.file("map.png");
-  const auto r = run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--map-out", png});
+  const auto r =
+      run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--map-out", png});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("scan 1 started (24 points, raster)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("scan 1 complete: 24 samples"), std::string::npos) << r.out;
@@ -83,7 +84,8 @@ TEST(ScanE2E, MapOfAWiderGridFindsTheBall) {
 TEST(ScanE2E, NoMapWritesOnlyTheDatabase) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  const auto r = run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"});
+  const auto r =
+      run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out.find("map "), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir.file("scan_1.png")));
@@ -121,7 +123,10 @@ TEST(ScanE2E, EveryBadConfigExitsTwoNamesTheKeyAndWritesNothing) {
 TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  ASSERT_EQ(run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"}).code, 0);
+  ASSERT_EQ(
+      run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"})
+          .code,
+      0);
   const std::string before = testing::read_text(db);
   const auto r = run_cli({"scan", "--resume", "1", "--db", db});
   EXPECT_EQ(r.code, 2);
@@ -131,14 +136,16 @@ TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
   const auto unknown = run_cli({"scan", "--resume", "7", "--db", db});
   EXPECT_EQ(unknown.code, 2);
   EXPECT_NE(unknown.err.find("--resume"), std::string::npos) << unknown.err;
-  const auto both = run_cli({"scan", "--resume", "1", "--config", kFixtures + "/test_one_ball.toml", "--db", db});
+  const auto both =
+      run_cli({"scan", "--resume", "1", "--config", kFixtures + "/test_one_ball.toml", "--db", db});
   EXPECT_EQ(both.code, 2) << "--config and --resume exclude each other";
 }
 
 TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
   // The fault is part of the stored config, so every resumed run (a fresh simulator)
   // drops again after as many lines: each run makes progress, the scan still completes.
-  const std::string text = fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
+  const std::string text =
+      fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
   ScratchDir dir;
   const std::string config = dir.file("drop.toml");
   write_text(config, text);
@@ -170,8 +177,10 @@ TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
 std::string tcp_config(const devices::sim::Simulator& sim) {
   std::string text = fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim.tcp_uri(devices::sim::kStage) + "\"");
-  text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
-  text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
+  text = replace_once(text, "actuators = \"sim\"",
+                      "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
+  text = replace_once(text, "loadcells = \"sim\"",
+                      "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [4, 2]");  // 3 x 2 points
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   return text;
@@ -181,7 +190,8 @@ std::string tcp_config(const devices::sim::Simulator& sim) {
 // child's drivers use the wall clock) and 250 Hz load cells.
 devices::sim::SimulatorConfig tcp_world() {
   std::string text = fixture("test_one_ball.toml");
-  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
+                      "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   const toml::table table = toml::parse(text);
   return devices::sim::simulator_config_from_toml(*table["simulator"].as_table(), "simulator");
@@ -209,7 +219,8 @@ TEST(ScanE2E, ExecutableScansSimulatedServersOverLoopbackTcp) {
     // threshold's indentation of the soft background (less over the stiffer ball).
     const Eigen::Vector2d xy(s.x_mm, s.y_mm);
     EXPECT_GE(s.contact_z_mm, sim.world().contact_stage_z_mm(xy) - 0.05);
-    EXPECT_LE(s.contact_z_mm, palp::testing::expected_contact_z_mm(sim.world(), xy, kOneBallThresholdG) + 0.08);
+    EXPECT_LE(s.contact_z_mm,
+              palp::testing::expected_contact_z_mm(sim.world(), xy, kOneBallThresholdG) + 0.08);
     EXPECT_GT(s.stiffness_n_per_mm, 0.05);
   }
 }
@@ -242,7 +253,8 @@ TEST(ScanE2E, TcpDisconnectExitsThreeThenResumeReconnects) {
 TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   ScratchDir dir;
   std::string world = fixture("test_one_ball.toml");
-  world = replace_once(world, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  world = replace_once(world, "[simulator.clock]\nmode = \"instant\"",
+                       "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   world += "\n[simulator.load_cells]\nrate_hz = 250\n";
   write_text(dir.file("world.toml"), world);
   testing::Child sim({PALP_PALPATE_EXE, "sim", "--config", dir.file("world.toml"), "--max-seconds", "60"},
@@ -253,7 +265,8 @@ TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (uris.size() < 3 && std::chrono::steady_clock::now() < deadline) {
     const std::string out = testing::read_text(dir.file("sim.out"));
-    for (std::sregex_iterator it(out.begin(), out.end(), line), end; it != end; ++it) uris[(*it)[1]] = (*it)[2];
+    for (std::sregex_iterator it(out.begin(), out.end(), line), end; it != end; ++it)
+      uris[(*it)[1]] = (*it)[2];
     if (uris.size() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_EQ(uris.size(), 3u) << testing::read_text(dir.file("sim.err"));
@@ -262,11 +275,13 @@ TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + uris["actuators"] + "\"");
   text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + uris["loadcells"] + "\"");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [4, 2]");
-  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
+                      "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   write_text(dir.file("scan.toml"), text);
-  const auto r = run_exe({"scan", "--config", dir.file("scan.toml"), "--db", dir.file("scan.db"), "--no-map", "--quiet"},
-                         dir.file("scan"), std::chrono::seconds(60));
+  const auto r =
+      run_exe({"scan", "--config", dir.file("scan.toml"), "--db", dir.file("scan.db"), "--no-map", "--quiet"},
+              dir.file("scan"), std::chrono::seconds(60));
   EXPECT_EQ(r.code, 0) << r.err;
   expect_one_per_point(stored_samples(dir.file("scan.db"), 1), 3, 2);
   const int sim_code = sim.stop();

@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -35,7 +35,9 @@ inline void write_text(const std::string& path, const std::string& text) {
   out << text;
 }
 
-inline std::string fixture(const std::string& name) { return read_text(std::string(PALP_FIXTURES_DIR) + "/" + name); }
+inline std::string fixture(const std::string& name) {
+  return read_text(std::string(PALP_FIXTURES_DIR) + "/" + name);
+}
 
 inline std::string replace_once(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -76,7 +78,8 @@ class Child {
       ::dup2(err, STDERR_FILENO);
       if (setup.file_size_limit >= 0) {
         ::signal(SIGXFSZ, SIG_IGN);
-        const rlimit limit{static_cast<rlim_t>(setup.file_size_limit), static_cast<rlim_t>(setup.file_size_limit)};
+        const rlimit limit{static_cast<rlim_t>(setup.file_size_limit),
+                           static_cast<rlim_t>(setup.file_size_limit)};
         if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(kChildSetupFailed);
       }
       if (setup.uid >= 0) {
@@ -147,7 +150,8 @@ struct ExeResult {
 
 // Runs palpate to completion (bounded) and returns its exit code and output.
 inline ExeResult run_exe(const std::vector<std::string>& args, const std::string& scratch_prefix,
-                         std::chrono::milliseconds timeout = std::chrono::seconds(60), const ChildSetup& setup = {}) {
+                         std::chrono::milliseconds timeout = std::chrono::seconds(60),
+                         const ChildSetup& setup = {}) {
   std::vector<std::string> full{PALP_PALPATE_EXE};
   full.insert(full.end(), args.begin(), args.end());
   const std::string out = scratch_prefix + ".out";
@@ -175,7 +179,8 @@ inline std::vector<StoredSample> stored_samples(const std::string& db_path, std:
   SQLite::Statement q(db, "SELECT id, ix, iy FROM samples WHERE scan_id = ? ORDER BY probe_order");
   q.bind(1, static_cast<std::int64_t>(scan_id));
   std::vector<StoredSample> out;
-  while (q.executeStep()) out.push_back({q.getColumn(0).getInt64(), q.getColumn(1).getInt(), q.getColumn(2).getInt()});
+  while (q.executeStep())
+    out.push_back({q.getColumn(0).getInt64(), q.getColumn(1).getInt(), q.getColumn(2).getInt()});
   return out;
 }
 

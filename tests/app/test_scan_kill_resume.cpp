@@ -3,8 +3,8 @@
 // or duplicated; the scan ends with exactly one sample per grid point.
 
 #include <chrono>
-#include <cstdio>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 #include <set>
@@ -21,8 +21,8 @@ namespace palp::app {
 namespace {
 
 using testing::Child;
-using testing::ScratchDir;
 using testing::scan_status;
+using testing::ScratchDir;
 using testing::stored_samples;
 
 // fixtures/test_kill_resume.toml: 10 x 6 points, simulator clock scaled so that a whole
@@ -51,7 +51,8 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
     Child child(args, dir.file("run.out"), dir.file("run.err"));
     // The last runs are left to finish, so the loop ends even if the kills come early.
     const bool kill_this_run = run < 8;
-    const int code = child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng)) : std::chrono::seconds(60));
+    const int code =
+        child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng)) : std::chrono::seconds(60));
     if (code == -1 && kill_this_run) {
       ASSERT_EQ(child.kill9(), 128 + SIGKILL);
       ++kills;
@@ -87,7 +88,8 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
   }
   EXPECT_EQ(samples.size(), static_cast<std::size_t>(kNx * kNy));
   EXPECT_EQ(points.size(), static_cast<std::size_t>(kNx * kNy));
-  for (const std::int64_t id : committed_before_kills) EXPECT_EQ(ids.count(id), 1u) << "sample " << id << " lost";
+  for (const std::int64_t id : committed_before_kills)
+    EXPECT_EQ(ids.count(id), 1u) << "sample " << id << " lost";
   EXPECT_GT(committed_before_kills.size(), 0u);
   std::printf("kill -9: %d kills, %zu samples committed before them, %zu at the end\n", kills,
               committed_before_kills.size(), samples.size());

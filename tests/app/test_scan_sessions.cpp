@@ -42,7 +42,8 @@ const std::string kFixtures = PALP_FIXTURES_DIR;
 class RunningScan {
  public:
   RunningScan(const ScratchDir& dir, const std::string& db, std::vector<std::string> extra = {})
-      : child_(args(db, extra), dir.file("child.out"), dir.file("child.err")), err_path_(dir.file("child.err")) {}
+      : child_(args(db, extra), dir.file("child.out"), dir.file("child.err")),
+        err_path_(dir.file("child.err")) {}
 
   static std::vector<std::string> args(const std::string& db, const std::vector<std::string>& extra) {
     std::vector<std::string> a{PALP_PALPATE_EXE, "scan", "--db", db, "--no-map", "--quiet"};
@@ -96,8 +97,8 @@ TEST(ScanSessions, ASecondDriverOfARunningScanIsRefusedNamingThePid) {
   RunningScan scan(dir, db, {"--config", config});
   ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
   const std::size_t before = stored_samples(db, 1).size();
-  const auto second = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("second"),
-                              std::chrono::seconds(30));
+  const auto second = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
+                              dir.file("second"), std::chrono::seconds(30));
   EXPECT_EQ(second.code, 2) << second.err;
   EXPECT_NE(second.err.find("scan 1 is being run by pid " + std::to_string(scan.child().pid()) + " since "),
             std::string::npos)
@@ -127,8 +128,8 @@ TEST(ScanSessions, AScanLeftRunningByADeadProcessShowsInterruptedAndResumes) {
   EXPECT_NE(json.out.find("\"status\":\"interrupted\""), std::string::npos) << json.out;
   const auto shown = run_cli({"show", "1", "--db", db});
   EXPECT_NE(shown.out.find("status      interrupted"), std::string::npos) << shown.out;
-  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("resume"),
-                               std::chrono::seconds(60));
+  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
+                               dir.file("resume"), std::chrono::seconds(60));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_EQ(scan_status(db, 1), "complete");
   EXPECT_EQ(stored_samples(db, 1).size(), 60u);
@@ -180,8 +181,8 @@ TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
   EXPECT_EQ(scan_status(db, 1), "running");
   const auto listed = run_cli({"scans", "--db", db});
   EXPECT_NE(listed.out.find("interrupted"), std::string::npos) << listed.out;
-  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"}, dir.file("resume"),
-                               std::chrono::seconds(60));
+  const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
+                               dir.file("resume"), std::chrono::seconds(60));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_EQ(stored_samples(db, 1).size(), 60u);
 }
@@ -189,7 +190,8 @@ TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
 // The one-ball world served over TCP with a scaled clock (see test_scan_e2e.cpp).
 devices::sim::SimulatorConfig tcp_world() {
   std::string text = fixture("test_one_ball.toml");
-  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
+                      "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   const toml::table table = toml::parse(text);
   return devices::sim::simulator_config_from_toml(*table["simulator"].as_table(), "simulator");
@@ -198,8 +200,10 @@ devices::sim::SimulatorConfig tcp_world() {
 std::string tcp_config(const devices::sim::Simulator& sim) {
   std::string text = fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim.tcp_uri(devices::sim::kStage) + "\"");
-  text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
-  text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
+  text = replace_once(text, "actuators = \"sim\"",
+                      "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
+  text = replace_once(text, "loadcells = \"sim\"",
+                      "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [4, 2]");  // 3 x 2 points
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   return text;
@@ -225,10 +229,10 @@ TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
   moved.start_tcp();
   const auto stale = run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"});
   EXPECT_EQ(stale.code, 3) << stale.err;
-  const auto resumed = run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet", "--stage",
-                                moved.tcp_uri(devices::sim::kStage), "--actuators",
-                                moved.tcp_uri(devices::sim::kActuators), "--loadcells",
-                                moved.tcp_uri(devices::sim::kLoadCells)});
+  const auto resumed =
+      run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet", "--stage",
+               moved.tcp_uri(devices::sim::kStage), "--actuators", moved.tcp_uri(devices::sim::kActuators),
+               "--loadcells", moved.tcp_uri(devices::sim::kLoadCells)});
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_EQ(scan_status(db, 1), "complete");
   EXPECT_EQ(stored_samples(db, 1).size(), 6u);
@@ -236,20 +240,24 @@ TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
   storage::Repository repo(database);
   int moves = 0;
   for (const auto& e : repo.list_events(1)) {
-    if (e.kind == "devices" && e.message.find(moved.tcp_uri(devices::sim::kStage)) != std::string::npos) ++moves;
+    if (e.kind == "devices" && e.message.find(moved.tcp_uri(devices::sim::kStage)) != std::string::npos)
+      ++moves;
   }
   EXPECT_EQ(moves, 1);
   // Device URIs are for a resume only.
-  const auto no_resume = run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--stage", "sim"});
+  const auto no_resume =
+      run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--stage", "sim"});
   EXPECT_EQ(no_resume.code, 2) << no_resume.err;
 }
 
 // A world whose stage boots locked in alarm (homing enabled, $22=1) or not.
 devices::sim::SimulatorConfig homing_world(bool homing_enabled) {
   std::string text = fixture("test_one_ball.toml");
-  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"", "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
-  text = replace_once(text, "[simulator.stage]\n",
-                      std::string("[simulator.stage]\nhoming_enabled = ") + (homing_enabled ? "true" : "false") + "\n");
+  text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
+                      "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
+  text = replace_once(
+      text, "[simulator.stage]\n",
+      std::string("[simulator.stage]\nhoming_enabled = ") + (homing_enabled ? "true" : "false") + "\n");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
   const toml::table table = toml::parse(text);
   return devices::sim::simulator_config_from_toml(*table["simulator"].as_table(), "simulator");
@@ -270,8 +278,19 @@ void interrupted_scan(const ScratchDir& dir, const std::string& db) {
 }
 
 std::vector<std::string> resume_at(const devices::sim::Simulator& sim, const std::string& db) {
-  return {"scan", "--resume", "1", "--db", db, "--no-map", "--quiet", "--stage", sim.tcp_uri(devices::sim::kStage),
-          "--actuators", sim.tcp_uri(devices::sim::kActuators), "--loadcells", sim.tcp_uri(devices::sim::kLoadCells)};
+  return {"scan",
+          "--resume",
+          "1",
+          "--db",
+          db,
+          "--no-map",
+          "--quiet",
+          "--stage",
+          sim.tcp_uri(devices::sim::kStage),
+          "--actuators",
+          sim.tcp_uri(devices::sim::kActuators),
+          "--loadcells",
+          sim.tcp_uri(devices::sim::kLoadCells)};
 }
 
 TEST(ScanSessions, AResumeHomesAStageThatLostItsPosition) {
@@ -322,7 +341,10 @@ TEST(ScanSessions, AScanThatFoundNoContactAnywhereSaysSoAndExitsOne) {
 TEST(ScanSessions, ResumeOfACompleteScanWithoutAMapSuggestsPalpateMap) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  ASSERT_EQ(run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"}).code, 0);
+  ASSERT_EQ(
+      run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"})
+          .code,
+      0);
   const auto r = run_cli({"scan", "--resume", "1", "--db", db});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("palpate map 1"), std::string::npos) << r.err;

@@ -36,7 +36,8 @@ void BM_StageMoveSync(benchmark::State& state) {
     step = -step;  // stay inside the travel
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["moves_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["moves_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StageMoveSync)->Unit(benchmark::kMicrosecond)->MinTime(1.0)->UseRealTime();
 

@@ -4,11 +4,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "synthetic_fields.hpp"
 #include "palp/mapping/field/bicubic_spline.hpp"
 #include "palp/mapping/field/heatmap.hpp"
 #include "palp/mapping/field/peaks.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "synthetic_fields.hpp"
 
 namespace {
 
@@ -44,7 +44,8 @@ StiffnessMap realistic_map() {
   const ScalarField raw = testing::make_field(testing::three_bumps());
   std::vector<GridRecord> records;
   for (int iy = 0; iy < raw.geometry.ny; ++iy) {
-    for (int ix = 0; ix < raw.geometry.nx; ++ix) records.push_back({ix, iy, raw.at(ix, iy), ix == 30 && iy == 5});
+    for (int ix = 0; ix < raw.geometry.nx; ++ix)
+      records.push_back({ix, iy, raw.at(ix, iy), ix == 30 && iy == 5});
   }
   return build_stiffness_map(StiffnessGrid::from_records(raw.geometry, records));
 }

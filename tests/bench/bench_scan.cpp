@@ -44,7 +44,8 @@ std::string replace_once(std::string text, const std::string& from, const std::s
 void BM_ScanPaperPhantom(benchmark::State& state) {
   const std::string fixture = read_file(std::string(PALP_FIXTURES_DIR) + "/paper_phantom.toml");
   const mapping::ScanConfig world_config = mapping::parse_scan_config(fixture, "paper_phantom.toml");
-  const auto folder = std::filesystem::temp_directory_path() / ("palp_bench_scan_" + std::to_string(::getpid()));
+  const auto folder =
+      std::filesystem::temp_directory_path() / ("palp_bench_scan_" + std::to_string(::getpid()));
   std::filesystem::create_directories(folder);
   double physical_s = 0.0;
   int points = 0;
@@ -57,8 +58,10 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     sim->start_tcp();
     std::string text = fixture;
     text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim->tcp_uri(devices::sim::kStage) + "\"");
-    text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + sim->tcp_uri(devices::sim::kActuators) + "\"");
-    text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + sim->tcp_uri(devices::sim::kLoadCells) + "\"");
+    text = replace_once(text, "actuators = \"sim\"",
+                        "actuators = \"" + sim->tcp_uri(devices::sim::kActuators) + "\"");
+    text = replace_once(text, "loadcells = \"sim\"",
+                        "loadcells = \"" + sim->tcp_uri(devices::sim::kLoadCells) + "\"");
     const mapping::ScanConfig config = mapping::parse_scan_config(text, "bench");
     const mapping::ScanPlan plan = mapping::plan_scan(config);
     const auto db_path = folder / ("scan_" + std::to_string(runs) + ".db");
@@ -83,7 +86,8 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     const std::atomic<bool> stop{false};
     const mapping::ScanResult result = session.run(*sequence, *config.robot.configuration, stop);
     host_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (result.end != mapping::ScanEnd::kComplete || result.total_samples != static_cast<int>(plan.points.size())) {
+    if (result.end != mapping::ScanEnd::kComplete ||
+        result.total_samples != static_cast<int>(plan.points.size())) {
       state.SkipWithError("scan did not complete");
       break;
     }

@@ -59,8 +59,8 @@ TEST_P(RoundTrip, PointContactWithFriction) {
     const Vector3 n_n = random_unit(rng);
     const Vector3 n_t = n_n.cross(random_unit(rng)).normalized();
     const Vector6 W = pure_force(c(rng) * n_t + c(rng) * n_n);
-    const SensedWrench s =
-        sensor.sense(psi, actuation_forces(params(), psi, W), WrenchPrior::point_contact_with_friction(n_n, n_t));
+    const SensedWrench s = sensor.sense(psi, actuation_forces(params(), psi, W),
+                                        WrenchPrior::point_contact_with_friction(n_n, n_t));
     // Random planes can nearly contain an insensible force direction, where the prior
     // barely determines it (condition ~1e7): hence 1e-7 N rather than rounding level.
     EXPECT_MATRIX_NEAR(s.W_s_B, W, 1e-7);
@@ -76,7 +76,8 @@ TEST_P(RoundTrip, FrictionlessNormal) {
     const Configuration psi = random_bent_configuration(rng);
     const Vector3 n = random_unit(rng);
     const Vector6 W = pure_force(c(rng) * n);
-    const SensedWrench s = sensor.sense(psi, actuation_forces(params(), psi, W), WrenchPrior::frictionless_normal(n));
+    const SensedWrench s =
+        sensor.sense(psi, actuation_forces(params(), psi, W), WrenchPrior::frictionless_normal(n));
     EXPECT_MATRIX_NEAR(s.W_s_B, W, 1e-9);
     EXPECT_LT(s.residual, 1e-12);
   }
@@ -136,8 +137,8 @@ TEST(ForceSensor, InvariantToCommonModeTension) {
   for (int k = 0; k < 50; ++k) {
     const Configuration psi = random_bent_configuration(rng);
     const Vector3 tau(n(rng), n(rng), n(rng));
-    for (const WrenchPrior& prior : {WrenchPrior::none(), WrenchPrior::xy_plane(),
-                                     WrenchPrior::frictionless_normal(Vector3::UnitX())}) {
+    for (const WrenchPrior& prior :
+         {WrenchPrior::none(), WrenchPrior::xy_plane(), WrenchPrior::frictionless_normal(Vector3::UnitX())}) {
       const SensedWrench a = sensor.sense(psi, tau, prior);
       const SensedWrench b = sensor.sense(psi, tau + Vector3::Constant(3.7), prior);
       ASSERT_GT(a.W_s_B.norm(), 1e-3);
@@ -218,8 +219,8 @@ TEST(ForceSensor, TableIVAccuracyUnderJointNoise) {
         }
         const Vector2 mean_abs_error_g = abs_error_sum_g / kTrials;
         EXPECT_LT(mean_abs_error_g.maxCoeff(), 1.2)
-            << "theta_L " << rad_to_deg(c.psi.theta_L_rad) << " delta " << rad_to_deg(c.psi.delta_rad) << " force "
-            << f_g.transpose() << " mean |error| " << mean_abs_error_g.transpose();
+            << "theta_L " << rad_to_deg(c.psi.theta_L_rad) << " delta " << rad_to_deg(c.psi.delta_rad)
+            << " force " << f_g.transpose() << " mean |error| " << mean_abs_error_g.transpose();
         // The noise really reaches the estimate (the test can fail).
         EXPECT_GT(mean_abs_error_g.maxCoeff(), 0.05);
       }
@@ -232,7 +233,8 @@ TEST(ForceSensor, RejectsBadInput) {
   EXPECT_THROW(sensor.sense({-1.0, 0.0}, Vector3::Zero(), WrenchPrior::none()), std::invalid_argument);
   EXPECT_THROW(sensor.sense({1.0, 0.0}, Vector3(0, NAN, 0), WrenchPrior::none()), std::invalid_argument);
   EXPECT_THROW(WrenchPrior::frictionless_normal(Vector3(1, 1, 0)), std::invalid_argument);
-  EXPECT_THROW(WrenchPrior::point_contact_with_friction(Vector3::UnitZ(), Vector3(0, 0.6, 0.8)), std::invalid_argument);
+  EXPECT_THROW(WrenchPrior::point_contact_with_friction(Vector3::UnitZ(), Vector3(0, 0.6, 0.8)),
+               std::invalid_argument);
   Matrix6 asym = Matrix6::Identity();
   asym(0, 1) = 1.0;
   EXPECT_THROW(WrenchPrior::weighted(asym, Vector6::Zero()), std::invalid_argument);

@@ -32,12 +32,14 @@ TEST(Kinematics, TableIIIJacobianCaseStudy2) {
   const Matrix62 J_mm = twist_jacobian_to_screw_units(
       twist_jacobian(table_iii_parameters(), {deg_to_rad(30.0), deg_to_rad(45.0)}));
   Matrix62 expected;
-  expected << -14.4304, -18.5690, 14.4304, -18.5690, 17.1741, 0, -0.7071, 0.6124, -0.7071, -0.6124, 0, -0.5000;
+  expected << -14.4304, -18.5690, 14.4304, -18.5690, 17.1741, 0, -0.7071, 0.6124, -0.7071, -0.6124, 0,
+      -0.5000;
   EXPECT_MATRIX_NEAR(J_mm, expected, 0.5e-4);
 }
 
 TEST(Kinematics, TableIIIJacobianStraightCaseStudy1) {
-  const Matrix62 J_mm = twist_jacobian_to_screw_units(twist_jacobian(table_iii_parameters(), {kTheta0, deg_to_rad(45.0)}));
+  const Matrix62 J_mm =
+      twist_jacobian_to_screw_units(twist_jacobian(table_iii_parameters(), {kTheta0, deg_to_rad(45.0)}));
   Matrix62 expected = Matrix62::Zero();
   expected.col(0) << -19.4454, 19.4454, 0, -0.7071, -0.7071, 0;
   EXPECT_MATRIX_NEAR(J_mm, expected, 0.5e-4);
@@ -86,15 +88,19 @@ void expect_jacobian_matches_pose(const RobotParameters& p, const Configuration&
     const Matrix3 dR = (tp.R_BG - tm.R_BG) / (2 * h);
     fd.block<3, 1>(3, j) = vee(dR * R.transpose());
   }
-  EXPECT_MATRIX_NEAR(J.topRows<3>(), fd.topRows<3>(), 1e-9) << "theta_L " << psi.theta_L_rad << " delta " << psi.delta_rad;
-  EXPECT_MATRIX_NEAR(J.bottomRows<3>(), fd.bottomRows<3>(), 1e-8) << "theta_L " << psi.theta_L_rad << " delta " << psi.delta_rad;
+  EXPECT_MATRIX_NEAR(J.topRows<3>(), fd.topRows<3>(), 1e-9)
+      << "theta_L " << psi.theta_L_rad << " delta " << psi.delta_rad;
+  EXPECT_MATRIX_NEAR(J.bottomRows<3>(), fd.bottomRows<3>(), 1e-8)
+      << "theta_L " << psi.theta_L_rad << " delta " << psi.delta_rad;
 }
 
 TEST(Kinematics, TwistJacobianMatchesFiniteDifferencesOfThePose) {
   std::mt19937 rng(7);
-  for (int k = 0; k < 50; ++k) expect_jacobian_matches_pose(table_ii_parameters(), random_bent_configuration(rng));
+  for (int k = 0; k < 50; ++k)
+    expect_jacobian_matches_pose(table_ii_parameters(), random_bent_configuration(rng));
   // Near and at straight (the series), across the seam, and bent past straight.
-  for (double theta : {kTheta0, kTheta0 + 1e-4, kTheta0 - 0.049, kTheta0 - 0.051, kTheta0 + 0.7, 0.0 + 1e-3}) {
+  for (double theta :
+       {kTheta0, kTheta0 + 1e-4, kTheta0 - 0.049, kTheta0 - 0.051, kTheta0 + 0.7, 0.0 + 1e-3}) {
     expect_jacobian_matches_pose(table_ii_parameters(), {theta, 1.1});
   }
 }
@@ -124,7 +130,8 @@ TEST(Kinematics, JointJacobianMatchesFiniteDifferencesOfJointPositions) {
         plus(j) += h;
         minus(j) -= h;
         fd.col(j) = (joint_positions(p, Configuration::from_vector(plus)) -
-                     joint_positions(p, Configuration::from_vector(minus))) / (2 * h);
+                     joint_positions(p, Configuration::from_vector(minus))) /
+                    (2 * h);
       }
       EXPECT_MATRIX_NEAR(joint_jacobian(p, psi), fd, 1e-10);
     }
@@ -143,8 +150,10 @@ TEST(Kinematics, JointPositionsFollowEquationOne) {
   // Calibrated (33): the commanded angle is kappa theta_L - theta_c.
   const RobotParameters c = calibrated_parameters();
   const Vector3 qc = joint_positions(c, psi);
-  EXPECT_NEAR(qc(0), c.pitch_radius_m * std::cos(psi.delta_rad) * (c.kappa * psi.theta_L_rad - c.theta_c_rad - kTheta0),
-              1e-15);
+  EXPECT_NEAR(
+      qc(0),
+      c.pitch_radius_m * std::cos(psi.delta_rad) * (c.kappa * psi.theta_L_rad - c.theta_c_rad - kTheta0),
+      1e-15);
 }
 
 TEST(Kinematics, DirectKinematicsInvertsInverseKinematics) {

@@ -85,7 +85,8 @@ TEST(ScrewAnalysis, SensibleScrewsReproduceTheirWrenches) {
       const double k_s = u.head<3>().norm();
       // Eq. (31): u = k [n; r_o x n + lambda n], lengths in mm.
       Vector6 rebuilt;
-      rebuilt << k_s * s.direction_B, k_s * (s.point_B_m * 1e3).cross(s.direction_B) + k_s * s.pitch_m * 1e3 * s.direction_B;
+      rebuilt << k_s * s.direction_B,
+          k_s * (s.point_B_m * 1e3).cross(s.direction_B) + k_s * s.pitch_m * 1e3 * s.direction_B;
       EXPECT_MATRIX_NEAR(rebuilt, u, 1e-12);
       EXPECT_NEAR(s.point_B_m.dot(s.direction_B), 0.0, 1e-15);  // the foot of the axis
     }
@@ -121,7 +122,8 @@ TEST(ScrewAnalysis, InsensibleWrenchesAreReciprocalToSensibleTwists) {
     ASSERT_GT(W_isb.norm(), 1e-6);  // non-trivial
     EXPECT_MATRIX_NEAR((a.sensible_basis.transpose() * W_isb).eval(), Vector2::Zero(), 1e-12 * W_isb.norm());
     // and W_sb lies in the sensible space.
-    EXPECT_MATRIX_NEAR((a.insensible_basis.transpose() * W_sb).eval(), Eigen::Vector4d::Zero(), 1e-12 * W_sb.norm());
+    EXPECT_MATRIX_NEAR((a.insensible_basis.transpose() * W_sb).eval(), Eigen::Vector4d::Zero(),
+                       1e-12 * W_sb.norm());
   }
 }
 
@@ -138,7 +140,8 @@ TEST(ScrewAnalysis, ForceNoiseGainMatchesMonteCarlo) {
   double sum = 0, sum2 = 0;
   constexpr int kTrials = 20000;
   for (int k = 0; k < kTrials; ++k) {
-    const double f = sensor.sense(psi, tau0 + Vector3(noise(rng), noise(rng), noise(rng)), prior).force_B().dot(u);
+    const double f =
+        sensor.sense(psi, tau0 + Vector3(noise(rng), noise(rng), noise(rng)), prior).force_B().dot(u);
     sum += f;
     sum2 += f * f;
   }

@@ -3,8 +3,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <new>
 #include <vector>
 
@@ -50,7 +50,10 @@ TEST(SenseAllocation, SenseDoesNotAllocate) {
   EXPECT_TRUE(std::isfinite(sink));
   // The counter works: a vector allocates.
   g_counting = true;
-  { std::vector<int> v(10); sink += v.size(); }
+  {
+    std::vector<int> v(10);
+    sink += v.size();
+  }
   g_counting = false;
   EXPECT_GT(g_allocations, 0);
 }

@@ -23,7 +23,8 @@ Vector2 energy_gradient_by_finite_differences(const RobotParameters& p, const Co
     Vector2 plus = psi.as_vector(), minus = psi.as_vector();
     plus(j) += h;
     minus(j) -= h;
-    fd(j) = (elastic_energy(p, Configuration::from_vector(plus)) - elastic_energy(p, Configuration::from_vector(minus))) /
+    fd(j) = (elastic_energy(p, Configuration::from_vector(plus)) -
+             elastic_energy(p, Configuration::from_vector(minus))) /
             (2 * h);
   }
   return fd;
@@ -69,7 +70,8 @@ TEST(Statics, BendingStiffnessIsTableII) {
 
 TEST(Statics, EnergyVanishesWhenStraight) {
   EXPECT_EQ(elastic_energy(table_ii_parameters(), {kTheta0, 0.4}), 0.0);
-  EXPECT_MATRIX_NEAR(elastic_energy_gradient(calibrated_parameters(), {kTheta0, 0.4}), Vector2::Zero(), 1e-15);
+  EXPECT_MATRIX_NEAR(elastic_energy_gradient(calibrated_parameters(), {kTheta0, 0.4}), Vector2::Zero(),
+                     1e-15);
 }
 
 TEST(Statics, ActuationForcesSatisfyEquilibrium) {

@@ -231,7 +231,8 @@ TEST(GrblController, ErrorReplyIsTypedWithCode) {
 TEST(GrblController, InterleavedPushesMergedAndSplitResponses) {
   auto fake = make_grbl_fake();
   fake->expect_line("G90 G53 G1 X1.000 F100.000",
-                    {"[MSG:Pgm End]\r\n<Run|MPos:0.5", "00,0.000,0.000|FS:100,0|WCO:0.000,0.000,0.000>\r\n[GC:G1 G54]\r\n$0=10\r\n"
+                    {"[MSG:Pgm End]\r\n<Run|MPos:0.5",
+                     "00,0.000,0.000|FS:100,0|WCO:0.000,0.000,0.000>\r\n[GC:G1 G54]\r\n$0=10\r\n"
                      ">G21:ok\r\nsomething new\r\no",
                      "k\r\n"});
   fake->expect_line("G4 P0", {"<Run|MPos:0.900,0,0|FS:100,0>\r\nok\r\n<Idle|MPos:1,0,0|FS:0,0>\r\n"});
@@ -271,7 +272,7 @@ TEST(GrblController, AlarmDuringMoveThenPositionLostUntilHomed) {
 }
 
 TEST(GrblController, MoveDurationIsTrapezoidal) {
-  EXPECT_NEAR(GrblController::move_duration_s(10.0, 600.0, 50.0), 1.2, 1e-12);            // trapezoid
+  EXPECT_NEAR(GrblController::move_duration_s(10.0, 600.0, 50.0), 1.2, 1e-12);                   // trapezoid
   EXPECT_NEAR(GrblController::move_duration_s(1.0, 600.0, 50.0), 2.0 * std::sqrt(0.02), 1e-12);  // triangle
   EXPECT_EQ(GrblController::move_duration_s(0.0, 600.0, 50.0), 0.0);
 }
@@ -502,7 +503,8 @@ TEST(GrblController, NoReplyIsTimeoutNamingTheLine) {
   auto s = rig.grbl->send_command("$I", 300ms);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-  EXPECT_NE(s.error().describe().find("stage: timeout: no reply to '$I'"), std::string::npos) << s.error().describe();
+  EXPECT_NE(s.error().describe().find("stage: timeout: no reply to '$I'"), std::string::npos)
+      << s.error().describe();
   EXPECT_THROW((void)rig.grbl->send_command(std::string(90, 'G')), std::invalid_argument);
 }
 

@@ -115,7 +115,8 @@ TEST(GrblDeadlines, ConnectThatNeverCompletesIsAConnectTimeout) {
   const auto took = Wall::now() - t0;
   ASSERT_FALSE(stage);
   const auto& e = stage.error();
-  if (e.kind != DeviceErrorKind::kTimeout) GTEST_SKIP() << "this kernel completed the connect: " << e.describe();
+  if (e.kind != DeviceErrorKind::kTimeout)
+    GTEST_SKIP() << "this kernel completed the connect: " << e.describe();
   EXPECT_NE(e.message.find("connect timed out"), std::string::npos) << e.describe();
   EXPECT_EQ(e.message.find("banner"), std::string::npos) << e.describe();
   EXPECT_LT(took, TransportOptions{}.connect_timeout + 1s);

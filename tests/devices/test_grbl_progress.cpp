@@ -135,7 +135,9 @@ TEST(GrblProgress, LongHoldIsWaitedForThenResumes) {
 TEST(GrblProgress, SilentControllerIsATimeoutWithoutReset) {
   for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
     Script script;
-    script.report = [](int n) { return n <= 3 ? run_report(n <= 2 ? "Idle" : "Run", 0.1 * n) : std::string(); };
+    script.report = [](int n) {
+      return n <= 3 ? run_report(n <= 2 ? "Idle" : "Run", 0.1 * n) : std::string();
+    };
     GrblControllerOptions o;
     o.sync = sync;
     Rig rig(script, o);
@@ -228,7 +230,8 @@ TEST(GrblConnect, ReportPolicyLeavesTheAlarm) {
   o.boot_alarm = BootAlarmPolicy::kReport;
   GrblController grbl(std::move(fake), std::make_shared<ManualClock>(), o);
   ASSERT_TRUE(grbl.connect());
-  EXPECT_EQ(f->written_bytes(), "?");  // `$$` waits for the first motion (after a hard limit it goes unanswered)
+  EXPECT_EQ(f->written_bytes(),
+            "?");  // `$$` waits for the first motion (after a hard limit it goes unanswered)
   EXPECT_EQ(grbl.last_snapshot()->status.state, GrblState::kAlarm);
 }
 

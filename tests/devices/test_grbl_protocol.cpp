@@ -19,10 +19,12 @@ TEST(GrblClassify, EveryResponseAndPushKind) {
       {"error:20", GrblLineKind::kError, 20, "20"},
       {"error: Expected command letter", GrblLineKind::kError, -1, " Expected command letter"},
       {"ALARM:1", GrblLineKind::kAlarm, 1, "1"},
-      {"<Idle|MPos:0.000,0.000,0.000|FS:0,0>", GrblLineKind::kStatus, 0, "Idle|MPos:0.000,0.000,0.000|FS:0,0"},
+      {"<Idle|MPos:0.000,0.000,0.000|FS:0,0>", GrblLineKind::kStatus, 0,
+       "Idle|MPos:0.000,0.000,0.000|FS:0,0"},
       {"Grbl 1.1h ['$' for help]", GrblLineKind::kBanner, 0, "1.1h ['$' for help]"},
       {"[MSG:'$H'|'$X' to unlock]", GrblLineKind::kMessage, 0, "'$H'|'$X' to unlock"},
-      {"[GC:G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0]", GrblLineKind::kGcodeState, 0, "G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0"},
+      {"[GC:G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0]", GrblLineKind::kGcodeState, 0,
+       "G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0"},
       {"[PRB:0.000,0.000,1.492:1]", GrblLineKind::kProbe, 0, "0.000,0.000,1.492:1"},
       {"[VER:1.1h.20190830:]", GrblLineKind::kVersion, 0, "1.1h.20190830:"},
       {"[OPT:V,15,128]", GrblLineKind::kOptions, 0, "V,15,128"},
@@ -46,7 +48,8 @@ TEST(GrblClassify, EveryResponseAndPushKind) {
 }
 
 TEST(GrblStatus, MposWithOptionalFieldsInAnyOrder) {
-  auto s = parse_grbl_status("<Run|MPos:10.500,-2.000,0.125|Ov:100,50,120|Bf:15,127|FS:600,0|Pn:XZP|Ln:42|WCO:1.000,2.000,3.000>");
+  auto s = parse_grbl_status(
+      "<Run|MPos:10.500,-2.000,0.125|Ov:100,50,120|Bf:15,127|FS:600,0|Pn:XZP|Ln:42|WCO:1.000,2.000,3.000>");
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(s->state, GrblState::kRun);
   ASSERT_TRUE(s->mpos_mm);
@@ -95,9 +98,10 @@ TEST(GrblStatus, RefusesGrbl09AndMalformedReports) {
   ASSERT_FALSE(old);
   EXPECT_EQ(old.error().kind, DeviceErrorKind::kProtocol);
   EXPECT_NE(old.error().message.find("0.9"), std::string::npos);
-  for (const char* bad : {"<Idle>", "<Dancing|MPos:0,0,0>", "<Idle|MPos:0,0>", "<Idle|MPos:a,b,c>", "<Idle|MPos:nan,0,0>",
-                          "<Idle|MPos:0,0,0|Bf:x>", "<Hold:x|MPos:0,0,0>", "Idle|MPos:0,0,0", "<Idle|WCO:0,0,0>",
-                          "<Idle|MPos:0,0,0|FS:1>", "<Idle|MPos:0,0,0|junk>"}) {
+  for (const char* bad :
+       {"<Idle>", "<Dancing|MPos:0,0,0>", "<Idle|MPos:0,0>", "<Idle|MPos:a,b,c>", "<Idle|MPos:nan,0,0>",
+        "<Idle|MPos:0,0,0|Bf:x>", "<Hold:x|MPos:0,0,0>", "Idle|MPos:0,0,0", "<Idle|WCO:0,0,0>",
+        "<Idle|MPos:0,0,0|FS:1>", "<Idle|MPos:0,0,0|junk>"}) {
     auto s = parse_grbl_status(bad);
     EXPECT_FALSE(s) << bad;
     if (!s) {
@@ -108,7 +112,8 @@ TEST(GrblStatus, RefusesGrbl09AndMalformedReports) {
 
 TEST(GrblSettings, ParsesDumpLines) {
   GrblSettings s;
-  for (const char* l : {"$10=0", "$22=1", "$20=1", "$110=800.000", "$121=30.5", "$132=45.000 (z max travel, mm)"}) {
+  for (const char* l :
+       {"$10=0", "$22=1", "$20=1", "$110=800.000", "$121=30.5", "$132=45.000 (z max travel, mm)"}) {
     auto p = parse_grbl_setting(l);
     ASSERT_TRUE(p) << l;
     s.apply(p->first, p->second);

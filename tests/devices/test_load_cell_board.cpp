@@ -23,7 +23,8 @@ TEST(LoadCellLine, ParsesReadingsInfoAndRejectsJunk) {
   EXPECT_EQ(info.text, "palpate-hx711x3 1.0 rate=80");
   EXPECT_DOUBLE_EQ(*parse_load_cell_rate_hz(info.text), 80.0);
   EXPECT_FALSE(parse_load_cell_rate_hz("rate=fast"));
-  for (const char* bad : {"", "1,2", "1,2,3,4", "a,b,c", "1,,3", "99999999999,0,0", "1.5,2,3", "1 2 3", ",1,2"})
+  for (const char* bad :
+       {"", "1,2", "1,2,3,4", "a,b,c", "1,,3", "99999999999,0,0", "1.5,2,3", "1 2 3", ",1,2"})
     EXPECT_EQ(parse_load_cell_line(bad).kind, LoadCellLineKind::kInvalid) << bad;
   EXPECT_EQ(format_load_cell_line({1, -2, 3}), "1,-2,3\r\n");
 }
@@ -62,10 +63,10 @@ TEST(LoadCellBoard, AverageDrainsStaleReadingsAndWaitsForTheSamples) {
   ASSERT_TRUE(a) << a.error().describe();
   EXPECT_EQ(a->samples, 3);
   EXPECT_DOUBLE_EQ(a->mean_counts(0), 200.0);
-  EXPECT_DOUBLE_EQ(a->mean_g(0), 50.0);    // (200 - 100) * 0.5
-  EXPECT_DOUBLE_EQ(a->mean_g(1), -40.0);   // 20 * -2
-  EXPECT_NEAR(a->std_g(0), 50.0, 1e-9);    // std counts 100 * 0.5
-  EXPECT_NEAR(a->std_g(1), 20.0, 1e-9);    // std counts 10 * |-2|
+  EXPECT_DOUBLE_EQ(a->mean_g(0), 50.0);   // (200 - 100) * 0.5
+  EXPECT_DOUBLE_EQ(a->mean_g(1), -40.0);  // 20 * -2
+  EXPECT_NEAR(a->std_g(0), 50.0, 1e-9);   // std counts 100 * 0.5
+  EXPECT_NEAR(a->std_g(1), 20.0, 1e-9);   // std counts 10 * |-2|
   EXPECT_DOUBLE_EQ(a->std_g(2), 0.0);
   EXPECT_NEAR(a->mean_n()(0), 50.0 * 9.80665e-3, 1e-12);
   // One wait for the three sample periods, then the three readings.

@@ -49,7 +49,8 @@ TEST(FakeTransport, RepliesToLinesAndBytes) {
 
 TEST(FakeTransport, DelaysAreFakeTimeAndSplitsReassemble) {
   FakeTransport t;
-  t.push({FakeTransport::Chunk{"o", 0ms}, FakeTransport::Chunk{"k\r", 100ms}, FakeTransport::Chunk{"\n", 0ms}});
+  t.push(
+      {FakeTransport::Chunk{"o", 0ms}, FakeTransport::Chunk{"k\r", 100ms}, FakeTransport::Chunk{"\n", 0ms}});
   auto r = t.read_line(60ms);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
@@ -65,7 +66,7 @@ TEST(FakeTransport, TrickledBytesDoNotExtendTheDeadline) {
   auto r = t.read_line(20ms);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
-  EXPECT_EQ(t.elapsed(), 20ms);       // the call ended at its deadline
+  EXPECT_EQ(t.elapsed(), 20ms);        // the call ended at its deadline
   EXPECT_EQ(t.pending_chunks(), 94u);  // six bytes came within it, the rest still trickles
 }
 

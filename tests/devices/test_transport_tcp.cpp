@@ -29,7 +29,8 @@ class ScriptedServer {
   using Handler = std::function<ServerReply(const std::string& line)>;
 
   ScriptedServer(std::string greeting, Handler handler)
-      : greeting_(std::move(greeting)), handler_(std::move(handler)),
+      : greeting_(std::move(greeting)),
+        handler_(std::move(handler)),
         acceptor_(io_, tcp::endpoint(asio::ip::address_v4::loopback(), 0)) {
     accept();
     thread_ = std::thread([this] { io_.run_for(20s); });
@@ -50,14 +51,16 @@ class ScriptedServer {
     }
     void read() {
       auto self = shared_from_this();
-      asio::async_read_until(socket, buffer, '\n', [self](const boost::system::error_code& ec, std::size_t n) {
-        if (ec) return;
-        std::string line(asio::buffers_begin(self->buffer.data()), asio::buffers_begin(self->buffer.data()) + n - 1);
-        self->buffer.consume(n);
-        ServerReply reply = self->server.handler_(line);
-        if (!self->send(reply)) return;
-        self->read();
-      });
+      asio::async_read_until(socket, buffer, '\n',
+                             [self](const boost::system::error_code& ec, std::size_t n) {
+                               if (ec) return;
+                               std::string line(asio::buffers_begin(self->buffer.data()),
+                                                asio::buffers_begin(self->buffer.data()) + n - 1);
+                               self->buffer.consume(n);
+                               ServerReply reply = self->server.handler_(line);
+                               if (!self->send(reply)) return;
+                               self->read();
+                             });
     }
     bool send(const ServerReply& reply) {
       boost::system::error_code ec;
@@ -104,7 +107,8 @@ ServerReply script(const std::string& line) {
     for (int i = 0; i < 1000; ++i) all += "line" + std::to_string(i) + "\r\n";
     return {{all}};
   }
-  if (line == "garbage") return {{std::string("\x00\xff\x7f", 3) + std::string(1000, 'g') + "\r\n", "o\x01k\r\n"}};
+  if (line == "garbage")
+    return {{std::string("\x00\xff\x7f", 3) + std::string(1000, 'g') + "\r\n", "o\x01k\r\n"}};
   if (line == "trickle") return {std::vector<std::string>(150, "x")};  // one byte every 2 ms, no line end
   if (line == "bye") return {{"bye\n"}, true};
   return {{"echo:" + line + "\n"}};

@@ -20,9 +20,7 @@ using testing::read_bytes;
 using testing::TempDir;
 using testing::write_bytes;
 
-int pragma(SQLite::Database& db, const std::string& name) {
-  return db.execAndGet("PRAGMA " + name).getInt();
-}
+int pragma(SQLite::Database& db, const std::string& name) { return db.execAndGet("PRAGMA " + name).getInt(); }
 
 std::string sqlite_string(SQLite::Database& db, const std::string& sql) {
   return db.execAndGet(sql).getString();
@@ -259,10 +257,11 @@ void make_hot_journal_copy(const std::filesystem::path& source, const std::files
   ASSERT_EQ(sqlite3_open(source.string().c_str(), &db), SQLITE_OK);
   const std::string setup = "PRAGMA journal_mode = DELETE; PRAGMA cache_size = 2; PRAGMA application_id = " +
                             std::to_string(application_id) + "; CREATE TABLE before_crash (x);";
-  ASSERT_EQ(sqlite3_exec(db, application_id == 0 ? "PRAGMA journal_mode = DELETE; PRAGMA cache_size = 2;"
-                                                 : setup.c_str(),
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
+  ASSERT_EQ(
+      sqlite3_exec(
+          db, application_id == 0 ? "PRAGMA journal_mode = DELETE; PRAGMA cache_size = 2;" : setup.c_str(),
+          nullptr, nullptr, nullptr),
+      SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(db,
                          "BEGIN; CREATE TABLE t (b); "
                          "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < 400) "

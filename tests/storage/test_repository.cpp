@@ -77,11 +77,10 @@ TEST(Repository, CreateScanStoresEverythingAsRunning) {
   EXPECT_EQ(scan->software_version, "0.1.0");
   EXPECT_EQ(scan->planned_points, 12);
   EXPECT_TRUE(scan->finished_at.empty());
-  EXPECT_TRUE(std::regex_match(scan->uuid,
-                               std::regex("[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")))
+  EXPECT_TRUE(std::regex_match(
+      scan->uuid, std::regex("[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")))
       << scan->uuid;
-  EXPECT_TRUE(std::regex_match(scan->started_at,
-                               std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")))
+  EXPECT_TRUE(std::regex_match(scan->started_at, std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")))
       << scan->started_at;
   const auto by_uuid = repo.find_scan_by_uuid(scan->uuid);
   ASSERT_TRUE(by_uuid.has_value());
@@ -339,10 +338,20 @@ TEST(Repository, MapsAndPeaksRoundTrip) {
   map.grid_csv_path = "/tmp/map.csv";
   map.grid_raw_path = "/tmp/map.f32";
   std::vector<PeakRecord> peaks = {
-      {.rank = 1, .x_mm = 10.5, .y_mm = 12.0, .stiffness_n_per_mm = 0.9, .prominence_n_per_mm = 0.5,
-       .area_mm2 = 30.0, .diameter_mm = 6.2},
-      {.rank = 2, .x_mm = 40.0, .y_mm = 12.5, .stiffness_n_per_mm = 0.8, .prominence_n_per_mm = 0.4,
-       .area_mm2 = 20.0, .diameter_mm = 5.0},
+      {.rank = 1,
+       .x_mm = 10.5,
+       .y_mm = 12.0,
+       .stiffness_n_per_mm = 0.9,
+       .prominence_n_per_mm = 0.5,
+       .area_mm2 = 30.0,
+       .diameter_mm = 6.2},
+      {.rank = 2,
+       .x_mm = 40.0,
+       .y_mm = 12.5,
+       .stiffness_n_per_mm = 0.8,
+       .prominence_n_per_mm = 0.4,
+       .area_mm2 = 20.0,
+       .diameter_mm = 5.0},
   };
   const auto map_id = repo.store_map(map, peaks);
   const auto maps = repo.list_maps(id);

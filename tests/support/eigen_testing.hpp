@@ -5,8 +5,8 @@
 #include <sstream>
 #include <string>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 namespace palp::testing {
 
@@ -15,8 +15,8 @@ template <typename A, typename B>
                                         const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
                                         double tolerance) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
-    return ::testing::AssertionFailure() << a_expr << " is " << a.rows() << "x" << a.cols() << " but " << b_expr
-                                         << " is " << b.rows() << "x" << b.cols();
+    return ::testing::AssertionFailure() << a_expr << " is " << a.rows() << "x" << a.cols() << " but "
+                                         << b_expr << " is " << b.rows() << "x" << b.cols();
   }
   const double max_diff = (a.template cast<double>() - b.template cast<double>()).cwiseAbs().maxCoeff();
   if (max_diff <= tolerance && a.allFinite() && b.allFinite()) {
@@ -25,7 +25,10 @@ template <typename A, typename B>
   const Eigen::IOFormat fmt(Eigen::FullPrecision, 0, ", ", "\n", "  [", "]");
   std::ostringstream msg;
   msg << "max |" << a_expr << " - " << b_expr << "| = " << max_diff << " > " << tolerance << "\n"
-      << a_expr << " =\n" << a.format(fmt) << "\n" << b_expr << " =\n" << b.format(fmt);
+      << a_expr << " =\n"
+      << a.format(fmt) << "\n"
+      << b_expr << " =\n"
+      << b.format(fmt);
   return ::testing::AssertionFailure() << msg.str();
 }
 

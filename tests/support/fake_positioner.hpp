@@ -21,10 +21,11 @@ class FakePositioner final : public Positioner {
   struct Move {
     core::Vector3 target_m = core::Vector3::Zero();  // absolute, frame S
     double feed_mm_per_min = 0.0;
-    bool relative = false;                           // asked for as move_by
+    bool relative = false;  // asked for as move_by
   };
 
-  FakePositioner(const core::Vector3& min_m, const core::Vector3& max_m, const core::Vector3& max_rate_mm_per_min,
+  FakePositioner(const core::Vector3& min_m, const core::Vector3& max_m,
+                 const core::Vector3& max_rate_mm_per_min,
                  const core::Vector3& start_m = core::Vector3::Zero());
 
   // Positioner

@@ -63,7 +63,8 @@ FakeTransport& FakeTransport::refuse_reconnect(bool refuse) {
 void FakeTransport::answer(const std::string& written, bool realtime) {
   const auto matches = [&](const Rule& r) {
     return r.realtime == realtime &&
-           (realtime ? written.size() == 1 && static_cast<std::uint8_t>(written[0]) == r.byte : r.line == written);
+           (realtime ? written.size() == 1 && static_cast<std::uint8_t>(written[0]) == r.byte
+                     : r.line == written);
   };
   const Reply* reply = nullptr;
   for (auto& r : rules_) {
@@ -142,7 +143,8 @@ void FakeTransport::close_link() {
 }
 
 Status FakeTransport::open_link() {
-  if (refuse_reconnect_) return make_error(DeviceErrorKind::kConnectFailed, device(), "connection refused (fake)");
+  if (refuse_reconnect_)
+    return make_error(DeviceErrorKind::kConnectFailed, device(), "connection refused (fake)");
   open_ = true;
   writes_left_.reset();
   ++reconnects_;
@@ -155,7 +157,8 @@ std::size_t FakeTransport::count_written(const std::string& line) const {
 }
 
 std::size_t FakeTransport::count_written_byte(std::uint8_t byte) const {
-  return static_cast<std::size_t>(std::count(written_bytes_.begin(), written_bytes_.end(), static_cast<char>(byte)));
+  return static_cast<std::size_t>(
+      std::count(written_bytes_.begin(), written_bytes_.end(), static_cast<char>(byte)));
 }
 
 void FakeTransport::clear_written() {

@@ -36,8 +36,9 @@ class FakeTransport final : public FramedTransport {
     std::chrono::nanoseconds delay{0};  // fake time between the previous chunk and this one
     bool disconnect = false;            // the link drops when this chunk is reached
     Chunk() = default;
-    Chunk(std::string b, std::chrono::nanoseconds d = std::chrono::nanoseconds{0}) : bytes(std::move(b)), delay(d) {}  // NOLINT
-    Chunk(const char* b) : bytes(b) {}  // NOLINT(implicit)
+    Chunk(std::string b, std::chrono::nanoseconds d = std::chrono::nanoseconds{0})
+        : bytes(std::move(b)), delay(d) {}  // NOLINT
+    Chunk(const char* b) : bytes(b) {}      // NOLINT(implicit)
     static Chunk drop(std::chrono::nanoseconds d = std::chrono::nanoseconds{0}) {
       Chunk c;
       c.delay = d;

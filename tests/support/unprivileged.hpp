@@ -47,8 +47,8 @@ inline int run_unprivileged(const std::function<int()>& body) {
 // chmod 0555: readable and searchable, not writable (for the unprivileged child).
 inline void make_read_only(const std::filesystem::path& p) {
   namespace fs = std::filesystem;
-  fs::permissions(p, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
-                         fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(p, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                         fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
 }
 
 }  // namespace palp::testing

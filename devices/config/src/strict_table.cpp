@@ -17,7 +17,9 @@ bool Range::contains(double v) const {
 }
 
 std::string Range::describe() const {
-  const auto bound = [](double b) { return std::abs(b) >= 1e299 ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{:g}", b); };
+  const auto bound = [](double b) {
+    return std::abs(b) >= 1e299 ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{:g}", b);
+  };
   return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", bound(lo), bound(hi), hi_open ? ")" : "]");
 }
 
@@ -70,7 +72,8 @@ double StrictTable::to_number(const toml::node& n, const std::string& full_key) 
   return v;
 }
 
-std::optional<double> StrictTable::checked_number(const std::string& name, const std::optional<Range>& range) {
+std::optional<double> StrictTable::checked_number(const std::string& name,
+                                                  const std::optional<Range>& range) {
   const toml::node* n = node(name);
   if (!n) return std::nullopt;
   const double v = to_number(*n, key(name));
@@ -80,7 +83,9 @@ std::optional<double> StrictTable::checked_number(const std::string& name, const
   return v;
 }
 
-std::optional<double> StrictTable::number(const std::string& name) { return checked_number(name, std::nullopt); }
+std::optional<double> StrictTable::number(const std::string& name) {
+  return checked_number(name, std::nullopt);
+}
 
 std::optional<double> StrictTable::number(const std::string& name, Range range) {
   return checked_number(name, range);
@@ -107,7 +112,8 @@ std::optional<std::int64_t> StrictTable::int64(const std::string& name) {
 std::optional<int> StrictTable::integer(const std::string& name, int lo, int hi) {
   const auto v = int64(name);
   if (!v) return std::nullopt;
-  if (*v < lo || *v > hi) throw ConfigError(key(name), fmt::format("must be in [{}, {}], got {}", lo, hi, *v));
+  if (*v < lo || *v > hi)
+    throw ConfigError(key(name), fmt::format("must be in [{}, {}], got {}", lo, hi, *v));
   return static_cast<int>(*v);
 }
 
@@ -154,7 +160,9 @@ std::optional<std::array<double, N>> StrictTable::checked_numbers(const std::str
   const std::string expected = fmt::format("an array of {} numbers", N);
   const auto* arr = n->as_array();
   if (!arr) throw ConfigError(key(name), wrong_type(expected, type_name(*n)));
-  if (arr->size() != N) throw ConfigError(key(name), wrong_type(expected, fmt::format("{} element{}", arr->size(), arr->size() == 1 ? "" : "s")));
+  if (arr->size() != N)
+    throw ConfigError(key(name), wrong_type(expected, fmt::format("{} element{}", arr->size(),
+                                                                  arr->size() == 1 ? "" : "s")));
   std::array<double, N> out{};
   for (std::size_t i = 0; i < N; ++i) {
     const std::string element = fmt::format("{}[{}]", key(name), i);

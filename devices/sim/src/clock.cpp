@@ -25,7 +25,9 @@ ClockMode parse_clock_mode(std::string_view text) {
 }
 
 SimClock::SimClock(ClockMode mode, double factor)
-    : mode_(mode), factor_(mode == ClockMode::kRealtime ? 1.0 : factor), epoch_(std::chrono::steady_clock::now()) {
+    : mode_(mode),
+      factor_(mode == ClockMode::kRealtime ? 1.0 : factor),
+      epoch_(std::chrono::steady_clock::now()) {
   if (!(std::isfinite(factor_) && factor_ > 0.0)) {
     throw std::invalid_argument("clock factor must be > 0, got " + std::to_string(factor));
   }
@@ -53,7 +55,8 @@ void SimClock::sleep_for(Duration d) {
     notify_listeners(now);
     return;
   }
-  std::this_thread::sleep_for(std::chrono::duration<double>(std::chrono::duration<double>(d).count() / factor_));
+  std::this_thread::sleep_for(
+      std::chrono::duration<double>(std::chrono::duration<double>(d).count() / factor_));
 }
 
 bool SimClock::advance_to(Duration t) {
@@ -91,7 +94,8 @@ bool SimClock::wait_until(Duration t, std::chrono::steady_clock::duration wall_t
   std::unique_lock lock(mutex_);
   const unsigned long generation = interrupt_generation_;
   if (mode_ == ClockMode::kInstant) {
-    cv_.wait_until(lock, wall_deadline, [&] { return instant_now_ >= t || interrupt_generation_ != generation; });
+    cv_.wait_until(lock, wall_deadline,
+                   [&] { return instant_now_ >= t || interrupt_generation_ != generation; });
     return instant_now_ >= t;
   }
   // Wall-clock driven: wait for the wall instant that maps to t (or the deadline).

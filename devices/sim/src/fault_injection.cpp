@@ -19,28 +19,30 @@ bool LinePattern::matches(std::string_view line) const {
 }
 
 bool GrblFaults::any() const {
-  return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 || !silent_match.empty() ||
-         !error_match.empty() || alarm_on_move != 0 || !hold_match.empty() || feed_override != 100 ||
-         rapid_override != 100;
+  return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 ||
+         !silent_match.empty() || !error_match.empty() || alarm_on_move != 0 || !hold_match.empty() ||
+         feed_override != 100 || rapid_override != 100;
 }
 
 bool LoadCellFaults::any() const {
-  return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 || silent_after_lines != 0 ||
-         stuck || saturated_channel != 0;
+  return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 ||
+         silent_after_lines != 0 || stuck || saturated_channel != 0;
 }
 
 namespace {
 
 using core::ConfigError;
 
-std::string key_of(const std::string& prefix, std::string_view key) { return prefix + "." + std::string(key); }
+std::string key_of(const std::string& prefix, std::string_view key) {
+  return prefix + "." + std::string(key);
+}
 
 std::int64_t get_int(const toml::node& node, const std::string& key, std::int64_t lo, std::int64_t hi) {
   const auto v = node.value<std::int64_t>();
   if (!node.is_integer() || !v) throw ConfigError(key, "expected an integer");
   if (*v < lo || *v > hi) {
-    throw ConfigError(key, "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]: " +
-                               std::to_string(*v));
+    throw ConfigError(
+        key, "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]: " + std::to_string(*v));
   }
   return *v;
 }
@@ -192,7 +194,8 @@ GrblFaultState::Action GrblFaultState::on_line(GrblFaults& faults, std::string_v
 std::string GrblFaultState::before_answer(const GrblFaults& faults) {
   ++answered_;
   ++answers_total_;
-  if (faults.garbage_every_lines != 0 && answers_total_ % faults.garbage_every_lines == 0) return faults.garbage;
+  if (faults.garbage_every_lines != 0 && answers_total_ % faults.garbage_every_lines == 0)
+    return faults.garbage;
   return {};
 }
 

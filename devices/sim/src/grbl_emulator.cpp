@@ -40,7 +40,8 @@ void append_axes(std::string& s, const Eigen::Vector3d& v) {
 }
 
 bool busy_state(StageState st) {
-  return st == StageState::kRun || st == StageState::kHold || st == StageState::kJog || st == StageState::kHome;
+  return st == StageState::kRun || st == StageState::kHold || st == StageState::kJog ||
+         st == StageState::kHome;
 }
 
 }  // namespace
@@ -48,11 +49,28 @@ bool busy_state(StageState st) {
 GrblEmulator::GrblEmulator(World& world, Unit unit, GrblEmulatorOptions options)
     : world_(world), unit_(unit), options_(options) {
   const AxesConfig& c = unit == Unit::kStage ? world.config().stage : world.config().actuators;
-  settings_ = {{0, 10},   {1, 25},     {2, 0},      {3, 0},     {4, 0},      {5, 0},      {6, 0},
-               {10, static_cast<double>(options.status_mask)},   {11, 0.010}, {12, 0.002}, {13, 0},
-               {20, c.soft_limits ? 1.0 : 0.0},   {21, 0},     {22, c.homing_enabled ? 1.0 : 0.0},
-               {23, 0},   {24, 25.0},  {25, c.homing_feed_mm_per_min},    {26, 250},   {27, 1.0},
-               {30, 1000}, {31, 0},    {32, 0}};
+  settings_ = {{0, 10},
+               {1, 25},
+               {2, 0},
+               {3, 0},
+               {4, 0},
+               {5, 0},
+               {6, 0},
+               {10, static_cast<double>(options.status_mask)},
+               {11, 0.010},
+               {12, 0.002},
+               {13, 0},
+               {20, c.soft_limits ? 1.0 : 0.0},
+               {21, 0},
+               {22, c.homing_enabled ? 1.0 : 0.0},
+               {23, 0},
+               {24, 25.0},
+               {25, c.homing_feed_mm_per_min},
+               {26, 250},
+               {27, 1.0},
+               {30, 1000},
+               {31, 0},
+               {32, 0}};
   for (int i = 0; i < 3; ++i) {
     settings_[100 + i] = 250.0;
     settings_[110 + i] = c.max_rate_mm_per_min[static_cast<std::size_t>(i)];
@@ -205,12 +223,8 @@ void GrblEmulator::operator_events() {
 void GrblEmulator::realtime(std::uint8_t byte) {
   poll_alarm();
   switch (byte) {
-    case '?':
-      report_status();
-      return;
-    case 0x18:
-      soft_reset();
-      return;
+    case '?': report_status(); return;
+    case 0x18: soft_reset(); return;
     default: break;
   }
   if (critical_) return;  // only '?' and reset act in the critical-event loop
@@ -510,8 +524,7 @@ int GrblEmulator::execute_system(const std::string& line) {
     case 'R':
       if (line == "$RST=$" || line == "$RST=#" || line == "$RST=*") return 0;
       return grbl_code(kInvalidStatement);
-    case 'S':
-      return grbl_code(kInvalidStatement);  // sleep is not emulated
+    case 'S': return grbl_code(kInvalidStatement);  // sleep is not emulated
     default: break;
   }
   std::size_t i = 1;
@@ -521,7 +534,8 @@ int GrblEmulator::execute_system(const std::string& line) {
   if (i >= line.size() || line[i] != '=') return grbl_code(kInvalidStatement);
   ++i;
   if (!read_grbl_float(line, i, value)) return grbl_code(kBadNumberFormat);
-  if (i != line.size() || parameter > 255 || parameter != std::floor(parameter)) return grbl_code(kInvalidStatement);
+  if (i != line.size() || parameter > 255 || parameter != std::floor(parameter))
+    return grbl_code(kInvalidStatement);
   return write_setting(static_cast<int>(parameter), value);
 }
 
@@ -586,7 +600,8 @@ void GrblEmulator::report_status() {
   } else {
     ov_counter_ = busy ? 19 : 9;
     const auto [feed, rapid] = world_.overrides(unit_);
-    s += "|Ov:" + std::to_string(feed) + ',' + std::to_string(rapid) + ',' + std::to_string(spindle_override_);
+    s +=
+        "|Ov:" + std::to_string(feed) + ',' + std::to_string(rapid) + ',' + std::to_string(spindle_override_);
   }
   s += ">\r\n";
   emit(s);

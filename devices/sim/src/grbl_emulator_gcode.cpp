@@ -16,18 +16,17 @@ namespace {
 using enum GrblError;  // the error:N answers
 
 struct Parsed {
-  std::optional<int> motion;      // group 1: 0, 1, 80
-  std::optional<int> non_modal;   // group 0: 4, 53
-  std::optional<int> distance;    // group 3: 90, 91
-  std::optional<int> units;       // group 6: 20, 21
-  bool other_g = false;           // G17/G40/G49/G54/G61/G94 and friends (no effect here)
-  bool program_end = false;       // M2 / M30
-  bool m_words = false;           // any M
+  std::optional<int> motion;     // group 1: 0, 1, 80
+  std::optional<int> non_modal;  // group 0: 4, 53
+  std::optional<int> distance;   // group 3: 90, 91
+  std::optional<int> units;      // group 6: 20, 21
+  bool other_g = false;          // G17/G40/G49/G54/G61/G94 and friends (no effect here)
+  bool program_end = false;      // M2 / M30
+  bool m_words = false;          // any M
   std::array<std::optional<double>, 3> axis;
   std::optional<double> f, p, n;
-  bool arc_or_l_words = false;    // I J K L R
+  bool arc_or_l_words = false;  // I J K L R
 };
-
 
 // Returns 0 or a GRBL status code.
 int parse_block(const std::string& line, Parsed& b) {
@@ -57,42 +56,71 @@ int parse_block(const std::string& line, Parsed& b) {
         return grbl_code(kGcodeCommandValueNotInteger);
       }
       switch (int_value) {
-        case 0: case 1: case 80:
+        case 0:
+        case 1:
+        case 80:
           if (!group(1)) return grbl_code(kGcodeModalGroupViolation);
           b.motion = int_value;
           break;
-        case 4: case 53:
+        case 4:
+        case 53:
           if (!group(0)) return grbl_code(kGcodeModalGroupViolation);
           b.non_modal = int_value;
           break;
-        case 90: case 91:
+        case 90:
+        case 91:
           if (!group(3)) return grbl_code(kGcodeModalGroupViolation);
           b.distance = int_value;
           break;
-        case 20: case 21:
+        case 20:
+        case 21:
           if (!group(6)) return grbl_code(kGcodeModalGroupViolation);
           b.units = int_value;
           break;
-        case 17: if (!group(2)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        case 94: if (!group(5)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        case 40: if (!group(7)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        case 49: if (!group(8)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        case 54: if (!group(12)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        case 61: if (!group(13)) return grbl_code(kGcodeModalGroupViolation); b.other_g = true; break;
-        default: return grbl_code(kGcodeUnsupportedCommand);  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
+        case 17:
+          if (!group(2)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        case 94:
+          if (!group(5)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        case 40:
+          if (!group(7)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        case 49:
+          if (!group(8)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        case 54:
+          if (!group(12)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        case 61:
+          if (!group(13)) return grbl_code(kGcodeModalGroupViolation);
+          b.other_g = true;
+          break;
+        default:
+          return grbl_code(kGcodeUnsupportedCommand);  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
       }
     } else if (letter == 'M') {
       if (mantissa != 0) return grbl_code(kGcodeCommandValueNotInteger);
       b.m_words = true;
       switch (int_value) {
-        case 2: case 30:
+        case 2:
+        case 30:
           if (!group(14)) return grbl_code(kGcodeModalGroupViolation);
           b.program_end = true;
           break;
-        case 3: case 4: case 5:
+        case 3:
+        case 4:
+        case 5:
           if (!group(15)) return grbl_code(kGcodeModalGroupViolation);
           break;
-        case 7: case 8: case 9:
+        case 7:
+        case 8:
+        case 9:
           if (!group(16)) return grbl_code(kGcodeModalGroupViolation);
           break;
         default: return grbl_code(kGcodeUnsupportedCommand);  // M0/M1 pauses and the rest are not emulated
@@ -108,8 +136,13 @@ int parse_block(const std::string& line, Parsed& b) {
         case 'X': b.axis[0] = value; break;
         case 'Y': b.axis[1] = value; break;
         case 'Z': b.axis[2] = value; break;
-        case 'S': case 'T': break;
-        case 'I': case 'J': case 'K': case 'L': case 'R': b.arc_or_l_words = true; break;
+        case 'S':
+        case 'T': break;
+        case 'I':
+        case 'J':
+        case 'K':
+        case 'L':
+        case 'R': b.arc_or_l_words = true; break;
         default: return grbl_code(kGcodeUnsupportedCommand);
       }
       if (value < 0 && (letter == 'F' || letter == 'N' || letter == 'P' || letter == 'S' || letter == 'T')) {
@@ -193,7 +226,8 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
 
   if (b.non_modal && *b.non_modal == 4) {
     // mc_dwell: protocol_buffer_synchronize, then P seconds; a move in the block comes after.
-    if (*b.p > 0) world_.queue_dwell(unit_, std::chrono::duration_cast<Duration>(std::chrono::duration<double>(*b.p)));
+    if (*b.p > 0)
+      world_.queue_dwell(unit_, std::chrono::duration_cast<Duration>(std::chrono::duration<double>(*b.p)));
     pending_move_ = move;
     blocked_ = Block::kDwell;
     if (b.program_end) reset_parser();
@@ -214,9 +248,7 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
 int GrblEmulator::queue_motion(const PendingMove& m) {
   const MoveResult r = world_.queue_move(unit_, m.target_mm, m.feed_mm_per_min, m.kind);
   switch (r) {
-    case MoveResult::kQueued:
-      parser_.position_mm = m.target_mm;
-      return 0;
+    case MoveResult::kQueued: parser_.position_mm = m.target_mm; return 0;
     case MoveResult::kSoftLimitAlarm:
       (void)world_.take_alarm(unit_);
       enter_alarm(grbl_code(GrblAlarm::kSoftLimit));

@@ -4,7 +4,8 @@
 
 namespace palp::devices::sim {
 
-InProcessTransport::InProcessTransport(DevicePort& port, std::shared_ptr<SimClock> clock, TransportOptions options)
+InProcessTransport::InProcessTransport(DevicePort& port, std::shared_ptr<SimClock> clock,
+                                       TransportOptions options)
     : FramedTransport(std::move(options)), port_(port), clock_(std::move(clock)) {
   (void)open_link();
 }
@@ -67,7 +68,8 @@ Status InProcessTransport::receive(std::string& out, TimePoint deadline) {
     // simulated event (or, on an instant clock, someone else moving the clock).
     auto wake = deadline;
     if (!delayed_.empty()) wake = std::min(wake, delayed_.front().release);
-    const auto wall_budget = std::min<std::chrono::steady_clock::duration>(wake - now, std::chrono::milliseconds(2));
+    const auto wall_budget =
+        std::min<std::chrono::steady_clock::duration>(wake - now, std::chrono::milliseconds(2));
     const auto next = dropped_ ? std::nullopt : port_.next_event();
     if (next && *next > clock_->now()) {
       clock_->wait_until(std::min(*next, clock_->now() + std::chrono::hours(24)), wall_budget);

@@ -54,7 +54,8 @@ void LoadCellEmulator::advance() {
     const LoadCellReading r = world_.load_cell_sample(next_k_);
     ++sent_;
     ++sent_total_;
-    if (faults_.garbage_every_lines != 0 && sent_total_ % faults_.garbage_every_lines == 0) out_ += faults_.garbage;
+    if (faults_.garbage_every_lines != 0 && sent_total_ % faults_.garbage_every_lines == 0)
+      out_ += faults_.garbage;
     out_ += format_load_cell_line(RawCounts{r.counts[0], r.counts[1], r.counts[2]});
     if (faults_.drop_after_lines != 0 && sent_ >= faults_.drop_after_lines) {
       faults_.drop_after_lines = 0;  // one-shot: a reconnect streams again

@@ -16,7 +16,8 @@ Phantom::Phantom(const PhantomConfig& config) : config_(config) {
   slope_x_ = std::tan(core::deg_to_rad(config_.tilt_x_deg));
   slope_y_ = std::tan(core::deg_to_rad(config_.tilt_y_deg));
   for (const auto& b : config_.inclusions) {
-    inclusions_.push_back({{mm_to_m(b.x_mm), mm_to_m(b.y_mm)}, mm_to_m(b.diameter_mm) / 2, mm_to_m(b.depth_mm)});
+    inclusions_.push_back(
+        {{mm_to_m(b.x_mm), mm_to_m(b.y_mm)}, mm_to_m(b.diameter_mm) / 2, mm_to_m(b.depth_mm)});
   }
   // Random Fourier modes: wave vectors ~ N(0, 1/l^2) per component give the Gaussian
   // covariance sigma^2 exp(-r^2 / (2 l^2)) (spectral representation of a stationary field).
@@ -39,7 +40,9 @@ double Phantom::surface_height_m(double x, double y) const {
          slope_y_ * (y - mm_to_m(config_.size_mm[1]) / 2);
 }
 
-Eigen::Vector3d Phantom::surface_normal_K() const { return Eigen::Vector3d(-slope_x_, -slope_y_, 1.0).normalized(); }
+Eigen::Vector3d Phantom::surface_normal_K() const {
+  return Eigen::Vector3d(-slope_x_, -slope_y_, 1.0).normalized();
+}
 
 double Phantom::field(double x, double y) const {
   if (modes_.empty() || config_.modulus_field.relative_std == 0.0) return 0.0;
@@ -122,7 +125,8 @@ PhantomContact Phantom::contact(const Eigen::Vector3d& c, double radius, const E
   // Coulomb friction opposing the sphere's sliding velocity in the tangent plane.
   const Eigen::Vector3d v_t = v - v.dot(n) * n;
   const double v0 = mm_to_m(config_.friction_velocity_mm_per_s);
-  out.friction_force_K = -config_.friction_coefficient * out.normal_force_n * v_t / std::sqrt(v_t.squaredNorm() + v0 * v0);
+  out.friction_force_K =
+      -config_.friction_coefficient * out.normal_force_n * v_t / std::sqrt(v_t.squaredNorm() + v0 * v0);
   out.force_K = out.normal_force_n * n + out.friction_force_K;
   return out;
 }

@@ -30,7 +30,7 @@ class Rng {
   explicit Rng(std::uint64_t seed) : state_(seed) {}
   std::uint64_t next() { return splitmix64(state_++ * 0x9E3779B97F4A7C15ull + 1); }
   double uniform() { return to_unit(next()); }
-  double normal() {  // Box-Muller
+  double normal() {                     // Box-Muller
     const double u1 = 1.0 - uniform();  // (0, 1]
     const double u2 = uniform();
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);

@@ -20,8 +20,8 @@ RobotModel::RobotModel(const RobotConfig& config) {
   params_.validate();
   tip_radius_m_ = core::mm_to_m(config.tip_radius_mm);
   X_BS_.linear() = rotation_from_rpy_deg(config.mount.rpy_deg);
-  X_BS_.translation() = core::mm_to_m(Eigen::Vector3d(config.mount.translation_mm[0], config.mount.translation_mm[1],
-                                                      config.mount.translation_mm[2]));
+  X_BS_.translation() = core::mm_to_m(Eigen::Vector3d(
+      config.mount.translation_mm[0], config.mount.translation_mm[1], config.mount.translation_mm[2]));
 }
 
 core::Configuration RobotModel::configuration(const Eigen::Vector3d& q_m) const {
@@ -34,7 +34,8 @@ Eigen::Vector3d RobotModel::p_BT_B(const Eigen::Vector3d& q_m) const {
 
 Eigen::Vector3d RobotModel::p_ST_S(const Eigen::Vector3d& q_m) const { return X_BS_.inverse() * p_BT_B(q_m); }
 
-Eigen::Vector3d RobotModel::actuation_forces_n(const core::Configuration& psi, const core::Vector6& W_T_B) const {
+Eigen::Vector3d RobotModel::actuation_forces_n(const core::Configuration& psi,
+                                               const core::Vector6& W_T_B) const {
   return core::actuation_forces(params_, psi, W_T_B);  // Eq. (15)
 }
 

@@ -3,8 +3,8 @@
 #include <sys/socket.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <array>
+#include <cerrno>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -237,23 +237,23 @@ void Connection::start() {
 
 void Connection::do_read() {
   if (closed) return;
-  socket.async_read_some(asio::buffer(buffer), [self = shared_from_this()](const boost::system::error_code& ec,
-                                                                            std::size_t n) {
-    if (self->closed) return;
-    if (ec) {
-      self->shutdown();
-      return;
-    }
-    const Duration before = self->impl.clock->now();
-    DevicePort::Io io = self->server.port->write(self->session, std::string_view(self->buffer.data(), n));
-    // A line that moved an instant clock (G4 finishing a move): let the other devices
-    // catch up (load-cell readings of the elapsed time) before this answer goes out, so
-    // that a host draining the load cells after the `ok` finds them already there.
-    if (self->impl.clock->now() != before) self->impl.pump_others(self.get());
-    self->deliver(std::move(io));
-    self->impl.recompute_next();
-    self->do_read();
-  });
+  socket.async_read_some(
+      asio::buffer(buffer), [self = shared_from_this()](const boost::system::error_code& ec, std::size_t n) {
+        if (self->closed) return;
+        if (ec) {
+          self->shutdown();
+          return;
+        }
+        const Duration before = self->impl.clock->now();
+        DevicePort::Io io = self->server.port->write(self->session, std::string_view(self->buffer.data(), n));
+        // A line that moved an instant clock (G4 finishing a move): let the other devices
+        // catch up (load-cell readings of the elapsed time) before this answer goes out, so
+        // that a host draining the load cells after the `ok` finds them already there.
+        if (self->impl.clock->now() != before) self->impl.pump_others(self.get());
+        self->deliver(std::move(io));
+        self->impl.recompute_next();
+        self->do_read();
+      });
 }
 
 void Connection::pump() {
@@ -351,7 +351,8 @@ void Connection::shutdown() {
 
 }  // namespace
 
-SimTcpServers::SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options)
+SimTcpServers::SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock,
+                             SimServerOptions options)
     : impl_(std::make_unique<Impl>(std::move(clock), std::move(options))) {
   const auto address = asio::ip::make_address(impl_->options.host);
   for (const auto& e : endpoints) {
@@ -364,8 +365,8 @@ SimTcpServers::SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared
     if (!ec) s->acceptor.bind(ep, ec);
     if (!ec) s->acceptor.listen(asio::socket_base::max_listen_connections, ec);
     if (ec) {
-      throw std::runtime_error("simulator: cannot listen for " + s->name + " on " + impl_->options.host + ":" +
-                               std::to_string(e.requested_port) + ": " + ec.message());
+      throw std::runtime_error("simulator: cannot listen for " + s->name + " on " + impl_->options.host +
+                               ":" + std::to_string(e.requested_port) + ": " + ec.message());
     }
     s->bound_port = s->acceptor.local_endpoint().port();
     impl_->servers.push_back(std::move(s));

@@ -19,9 +19,9 @@ class SimTransportOpener final : public TransportOpener {
     if (uri.scheme != DeviceUri::Scheme::kSim) return default_transport_opener().open(uri, options);
     const std::string name = uri.sim_target.empty() ? options.device : uri.sim_target;
     if (name != kStage && name != kActuators && name != kLoadCells) {
-      return make_error(DeviceErrorKind::kConnectFailed, options.device,
-                        "'" + uri.text + "': the simulator has no device '" + name +
-                            "' (stage, actuators, loadcells)");
+      return make_error(
+          DeviceErrorKind::kConnectFailed, options.device,
+          "'" + uri.text + "': the simulator has no device '" + name + "' (stage, actuators, loadcells)");
     }
     return sim_.open_transport(name, options);
   }
@@ -55,8 +55,8 @@ SimulatorConfig simulator_config_from_file(const std::string& path) {
   try {
     file = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    throw core::ConfigError(path, std::string(e.description()) + " (line " +
-                                      std::to_string(e.source().begin.line) + ")");
+    throw core::ConfigError(
+        path, std::string(e.description()) + " (line " + std::to_string(e.source().begin.line) + ")");
   }
   const auto* node = file.get("simulator");
   if (!node) {
@@ -97,7 +97,8 @@ DevicePort& Simulator::port(std::string_view device) {
 GrblPort& Simulator::grbl_port(std::string_view device) {
   if (device == kStage) return *stage_;
   if (device == kActuators) return *actuators_;
-  throw std::invalid_argument("simulator: '" + std::string(device) + "' is not a GRBL device (stage or actuators)");
+  throw std::invalid_argument("simulator: '" + std::string(device) +
+                              "' is not a GRBL device (stage or actuators)");
 }
 
 std::unique_ptr<LineTransport> Simulator::open_transport(std::string_view device, TransportOptions options) {
@@ -105,7 +106,8 @@ std::unique_ptr<LineTransport> Simulator::open_transport(std::string_view device
   return std::make_unique<InProcessTransport>(p, clock(), std::move(options));
 }
 
-void Simulator::start_tcp(std::uint16_t stage_port, std::uint16_t actuators_port, std::uint16_t loadcells_port) {
+void Simulator::start_tcp(std::uint16_t stage_port, std::uint16_t actuators_port,
+                          std::uint16_t loadcells_port) {
   if (servers_) return;
   servers_ = std::make_unique<SimTcpServers>(
       std::vector<SimTcpServers::Endpoint>{{stage_.get(), stage_port},

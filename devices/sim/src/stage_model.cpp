@@ -82,16 +82,22 @@ const char* to_string(StageState state) {
 namespace {
 
 template <typename B>
-double path_length(const B& b) { return (b.target_mm - b.start_mm).norm(); }
+double path_length(const B& b) {
+  return (b.target_mm - b.start_mm).norm();
+}
 template <typename B>
-Profile profile_of(const B& b) { return Profile(b.v0_mm_per_s, b.speed_mm_per_s, b.accel_mm_per_s2, path_length(b)); }
+Profile profile_of(const B& b) {
+  return Profile(b.v0_mm_per_s, b.speed_mm_per_s, b.accel_mm_per_s2, path_length(b));
+}
 template <typename B>
 Duration block_len(const B& b) {
   if (b.dwell > Duration::zero()) return b.dwell;
   return from_seconds(profile_of(b).duration());
 }
 template <typename B>
-Duration end_of(const B& b) { return b.t0 + block_len(b); }
+Duration end_of(const B& b) {
+  return b.t0 + block_len(b);
+}
 template <typename B>
 Eigen::Vector3d position_in(const B& b, Duration t) {
   const double L = path_length(b);
@@ -189,7 +195,9 @@ Duration StageModel::scheduled_end() const {
   return end;
 }
 
-Eigen::Vector3d StageModel::queue_end_mm() const { return blocks_.empty() ? rest_mm_ : blocks_.back().target_mm; }
+Eigen::Vector3d StageModel::queue_end_mm() const {
+  return blocks_.empty() ? rest_mm_ : blocks_.back().target_mm;
+}
 
 Eigen::Vector3d StageModel::position_mm(Duration t) const {
   t = std::max(t, last_command_);
@@ -247,9 +255,12 @@ StageStatus StageModel::status(Duration t) const {
     }
     return s;
   }
-  if (active->type == Block::Type::kHome) s.state = StageState::kHome;
-  else if (active->kind == MoveKind::kJog) s.state = StageState::kJog;
-  else s.state = StageState::kRun;
+  if (active->type == Block::Type::kHome)
+    s.state = StageState::kHome;
+  else if (active->kind == MoveKind::kJog)
+    s.state = StageState::kJog;
+  else
+    s.state = StageState::kRun;
   return s;
 }
 
@@ -269,7 +280,8 @@ Duration StageModel::motion_end_time(Duration t) const {
 std::optional<StageModel::AlarmEvent> StageModel::alarm_event(Duration t) const {
   t = std::max(t, last_command_);
   if (alarm_code_ != 0) return AlarmEvent{alarm_code_, alarm_time_, alarm_serial_};
-  if (const auto f = first_fault(); f && f->time <= t) return AlarmEvent{f->block->fault_code, f->time, alarm_serial_ + 1};
+  if (const auto f = first_fault(); f && f->time <= t)
+    return AlarmEvent{f->block->fault_code, f->time, alarm_serial_ + 1};
   return std::nullopt;
 }
 
@@ -442,8 +454,10 @@ void StageModel::feed_hold(Duration t) {
   rest.fault_s_mm.reset();
   if (front.fault_s_mm) {
     const double fs = *front.fault_s_mm;
-    if (fs <= s_stop) decel.fault_s_mm = std::max(0.0, fs - s_h);
-    else rest.fault_s_mm = fs - s_stop;
+    if (fs <= s_stop)
+      decel.fault_s_mm = std::max(0.0, fs - s_h);
+    else
+      rest.fault_s_mm = fs - s_stop;
   }
   blocks_.pop_front();
   if (L - s_stop > kMinLength_mm) blocks_.push_front(rest);
@@ -453,7 +467,8 @@ void StageModel::feed_hold(Duration t) {
 void StageModel::resume(Duration t) {
   retire(t);
   const Block* active = active_block(t);
-  if (!held_ || (active && active->type == Block::Type::kMove)) return;  // still decelerating: GRBL ignores it
+  if (!held_ || (active && active->type == Block::Type::kMove))
+    return;  // still decelerating: GRBL ignores it
   held_ = false;
   schedule_from(t);
 }
@@ -469,8 +484,8 @@ void StageModel::set_overrides(Duration t, int feed_percent, int rapid_percent) 
   for (std::size_t i = 1; i < blocks_.size(); ++i) blocks_[i].scheduled = false;
   Block& front = blocks_.front();
   const double speed = effective_speed(front);
-  if (front.type == Block::Type::kMove && front.scheduled && !front.decelerating && t >= front.t0 && t < end_of(front) &&
-      speed != front.speed_mm_per_s) {
+  if (front.type == Block::Type::kMove && front.scheduled && !front.decelerating && t >= front.t0 &&
+      t < end_of(front) && speed != front.speed_mm_per_s) {
     const double L = path_length(front);
     const Profile prof = profile_of(front);
     const double tau = seconds(t - front.t0);

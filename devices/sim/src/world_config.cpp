@@ -18,7 +18,9 @@ void require(bool ok, const std::string& key, const std::string& reason) {
   if (!ok) throw ConfigError(key, reason);
 }
 bool finite(double v) { return std::isfinite(v); }
-void positive(double v, const std::string& key) { require(finite(v) && v > 0.0, key, fmt::format("must be > 0, got {}", v)); }
+void positive(double v, const std::string& key) {
+  require(finite(v) && v > 0.0, key, fmt::format("must be > 0, got {}", v));
+}
 void non_negative(double v, const std::string& key) {
   require(finite(v) && v >= 0.0, key, fmt::format("must be >= 0, got {}", v));
 }
@@ -63,7 +65,8 @@ void AxesConfig::validate(const std::string& p) const {
   all_in_range(acceleration_mm_per_s2, kGrblMinAccelerationMmPerS2, kGrblMaxAccelerationMmPerS2,
                p + ".acceleration_mm_per_s2");
   for (int i = 0; i < 3; ++i) {
-    require(max_mm[i] > min_mm[i], p + ".max_mm", fmt::format("axis {} max {} must exceed min {}", i, max_mm[i], min_mm[i]));
+    require(max_mm[i] > min_mm[i], p + ".max_mm",
+            fmt::format("axis {} max {} must exceed min {}", i, max_mm[i], min_mm[i]));
     require(initial_mm[i] >= min_mm[i] && initial_mm[i] <= max_mm[i], p + ".initial_mm",
             fmt::format("axis {} value {} outside travel [{}, {}]", i, initial_mm[i], min_mm[i], max_mm[i]));
     require(home_mm[i] >= min_mm[i] && home_mm[i] <= max_mm[i], p + ".home_mm",
@@ -92,23 +95,28 @@ void PhantomConfig::validate(const std::string& p) const {
   // The top plane must stay above the bottom over the whole footprint.
   const double rise = std::abs(std::tan(core::deg_to_rad(tilt_x_deg))) * size_mm[0] / 2 +
                       std::abs(std::tan(core::deg_to_rad(tilt_y_deg))) * size_mm[1] / 2;
-  require(rise < thickness_mm, p + ".tilt_x_deg", fmt::format("the tilted surface leaves the block (rise {} mm >= "
-                                                              "thickness {} mm)", rise, thickness_mm));
+  require(rise < thickness_mm, p + ".tilt_x_deg",
+          fmt::format("the tilted surface leaves the block (rise {} mm >= "
+                      "thickness {} mm)",
+                      rise, thickness_mm));
   for (std::size_t i = 0; i < inclusions.size(); ++i) {
     const auto& b = inclusions[i];
     const std::string k = fmt::format("{}.inclusions[{}]", p, i);
     positive(b.diameter_mm, k + ".diameter_mm");
     non_negative(b.depth_mm, k + ".depth_mm");
     const double r = b.diameter_mm / 2;
-    require(finite(b.x_mm) && b.x_mm - r >= 0 && b.x_mm + r <= size_mm[0], k + ".x_mm",
-            fmt::format("ball [{}, {}] must lie inside the block [0, {}]", b.x_mm - r, b.x_mm + r, size_mm[0]));
-    require(finite(b.y_mm) && b.y_mm - r >= 0 && b.y_mm + r <= size_mm[1], k + ".y_mm",
-            fmt::format("ball [{}, {}] must lie inside the block [0, {}]", b.y_mm - r, b.y_mm + r, size_mm[1]));
-    const double local_thickness = thickness_mm + std::tan(core::deg_to_rad(tilt_x_deg)) * (b.x_mm - size_mm[0] / 2) +
+    require(
+        finite(b.x_mm) && b.x_mm - r >= 0 && b.x_mm + r <= size_mm[0], k + ".x_mm",
+        fmt::format("ball [{}, {}] must lie inside the block [0, {}]", b.x_mm - r, b.x_mm + r, size_mm[0]));
+    require(
+        finite(b.y_mm) && b.y_mm - r >= 0 && b.y_mm + r <= size_mm[1], k + ".y_mm",
+        fmt::format("ball [{}, {}] must lie inside the block [0, {}]", b.y_mm - r, b.y_mm + r, size_mm[1]));
+    const double local_thickness = thickness_mm +
+                                   std::tan(core::deg_to_rad(tilt_x_deg)) * (b.x_mm - size_mm[0] / 2) +
                                    std::tan(core::deg_to_rad(tilt_y_deg)) * (b.y_mm - size_mm[1] / 2);
     require(b.depth_mm + b.diameter_mm <= local_thickness, k + ".depth_mm",
-            fmt::format("depth + diameter = {} mm exceeds the local thickness {} mm", b.depth_mm + b.diameter_mm,
-                        local_thickness));
+            fmt::format("depth + diameter = {} mm exceeds the local thickness {} mm",
+                        b.depth_mm + b.diameter_mm, local_thickness));
   }
 }
 
@@ -135,7 +143,8 @@ void RobotConfig::validate(const std::string& p) const {
   require(finite(backbone_inner_diameter_mm) && backbone_inner_diameter_mm >= 0 &&
               backbone_inner_diameter_mm < backbone_outer_diameter_mm,
           p + ".backbone_inner_diameter_mm",
-          fmt::format("must be in [0, outer diameter {}), got {}", backbone_outer_diameter_mm, backbone_inner_diameter_mm));
+          fmt::format("must be in [0, outer diameter {}), got {}", backbone_outer_diameter_mm,
+                      backbone_inner_diameter_mm));
   positive(kappa, p + ".kappa");
   in_range(theta_c_deg, -90.0, 90.0, p + ".theta_c_deg");
   positive(tip_radius_mm, p + ".tip_radius_mm");
@@ -145,8 +154,10 @@ void RobotConfig::validate(const std::string& p) const {
 
 void LoadCellConfig::validate(const std::string& p) const {
   in_range(rate_hz, kLoadCellMinRateHz, kLoadCellMaxRateHz, p + ".rate_hz");
-  require(adc_bits >= 8 && adc_bits <= 24, p + ".adc_bits", fmt::format("must be in [8, 24], got {}", adc_bits));
-  for (double g : gain_g_per_count) require(finite(g) && g != 0.0, p + ".gain_g_per_count", "must be finite and non-zero");
+  require(adc_bits >= 8 && adc_bits <= 24, p + ".adc_bits",
+          fmt::format("must be in [8, 24], got {}", adc_bits));
+  for (double g : gain_g_per_count)
+    require(finite(g) && g != 0.0, p + ".gain_g_per_count", "must be finite and non-zero");
   all_finite(offset_counts, p + ".offset_counts");
   require(finite(pretension_g), p + ".pretension_g", "must be finite");
 }

@@ -65,7 +65,8 @@ void read_phantom(const toml::table& t, const std::string& p, PhantomConfig& c) 
   c.youngs_modulus_kpa = r.number("youngs_modulus_kpa").value_or(c.youngs_modulus_kpa);
   c.poisson_ratio = r.number("poisson_ratio").value_or(c.poisson_ratio);
   c.friction_coefficient = r.number("friction_coefficient").value_or(c.friction_coefficient);
-  c.friction_velocity_mm_per_s = r.number("friction_velocity_mm_per_s").value_or(c.friction_velocity_mm_per_s);
+  c.friction_velocity_mm_per_s =
+      r.number("friction_velocity_mm_per_s").value_or(c.friction_velocity_mm_per_s);
   c.thin_layer_chi_max = r.number("thin_layer_chi_max").value_or(c.thin_layer_chi_max);
   if (const auto* f = r.table("modulus_field")) {
     StrictTable fr = reader(*f, r.key("modulus_field"));
@@ -104,8 +105,10 @@ void read_robot(const toml::table& t, const std::string& p, RobotConfig& c) {
   c.length_mm = r.number("length_mm").value_or(c.length_mm);
   c.pitch_radius_mm = r.number("pitch_radius_mm").value_or(c.pitch_radius_mm);
   c.youngs_modulus_gpa = r.number("youngs_modulus_gpa").value_or(c.youngs_modulus_gpa);
-  c.backbone_outer_diameter_mm = r.number("backbone_outer_diameter_mm").value_or(c.backbone_outer_diameter_mm);
-  c.backbone_inner_diameter_mm = r.number("backbone_inner_diameter_mm").value_or(c.backbone_inner_diameter_mm);
+  c.backbone_outer_diameter_mm =
+      r.number("backbone_outer_diameter_mm").value_or(c.backbone_outer_diameter_mm);
+  c.backbone_inner_diameter_mm =
+      r.number("backbone_inner_diameter_mm").value_or(c.backbone_inner_diameter_mm);
   c.kappa = r.number("kappa").value_or(c.kappa);
   c.theta_c_deg = r.number("theta_c_deg").value_or(c.theta_c_deg);
   c.tip_radius_mm = r.number("tip_radius_mm").value_or(c.tip_radius_mm);

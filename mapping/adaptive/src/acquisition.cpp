@@ -31,8 +31,9 @@ void check_size(const CandidateGrid& grid, Eigen::Index size, const char* what) 
 
 void CandidateGrid::validate() const {
   if (nx < 1 || ny < 1 || !std::isfinite(step_mm) || step_mm <= 0.0) {
-    throw std::invalid_argument("candidate grid must have nx, ny >= 1 and step_mm > 0, got " + std::to_string(nx) +
-                                " x " + std::to_string(ny) + " at " + std::to_string(step_mm) + " mm");
+    throw std::invalid_argument("candidate grid must have nx, ny >= 1 and step_mm > 0, got " +
+                                std::to_string(nx) + " x " + std::to_string(ny) + " at " +
+                                std::to_string(step_mm) + " mm");
   }
 }
 
@@ -89,22 +90,24 @@ Eigen::VectorXd acquisition_scores(const CandidateGrid& grid, const Eigen::Ref<c
   const int radius = static_cast<int>(std::lround(options.peak_window_mm / grid.step_mm));
   const Eigen::VectorXd local_max = window_max(grid, mean, radius);
   const Eigen::ArrayXd level = options.straddle_z * std_dev.array() - (mean.array() - threshold).abs();
-  const Eigen::ArrayXd peak = (mean.array() > threshold)
-                                  .select(mean.array() + options.peak_kappa * std_dev.array() - local_max.array(),
-                                          -std::numeric_limits<double>::infinity());
+  const Eigen::ArrayXd peak =
+      (mean.array() > threshold)
+          .select(mean.array() + options.peak_kappa * std_dev.array() - local_max.array(),
+                  -std::numeric_limits<double>::infinity());
   return level.max(peak).matrix();
 }
 
-std::optional<Eigen::Index> select_candidate(const CandidateGrid& grid, const Eigen::Ref<const Eigen::VectorXd>& scores,
+std::optional<Eigen::Index> select_candidate(const CandidateGrid& grid,
+                                             const Eigen::Ref<const Eigen::VectorXd>& scores,
                                              const Eigen::Ref<const Eigen::VectorXd>& std_dev,
-                                             const std::vector<bool>& probed, std::optional<Eigen::Index> current,
+                                             const std::vector<bool>& probed,
+                                             std::optional<Eigen::Index> current,
                                              const AcquisitionOptions& options) {
   check_size(grid, scores.size(), "scores");
   check_size(grid, std_dev.size(), "std");
   check_size(grid, static_cast<Eigen::Index>(probed.size()), "probed mask");
   const double diagonal_mm = std::hypot(grid.nx - 1, grid.ny - 1) * grid.step_mm;
-  const double per_mm =
-      diagonal_mm > 0.0 ? options.travel_penalty * std_dev.maxCoeff() / diagonal_mm : 0.0;
+  const double per_mm = diagonal_mm > 0.0 ? options.travel_penalty * std_dev.maxCoeff() / diagonal_mm : 0.0;
   std::optional<Eigen::Index> best;
   double best_value = -std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < grid.size(); ++i) {

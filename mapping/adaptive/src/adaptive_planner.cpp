@@ -54,7 +54,8 @@ AdaptivePlanner::AdaptivePlanner(const CandidateGrid& grid, const AdaptivePlanne
     : grid_(grid),
       options_(options),
       gp_(options.kernel,
-          {core::mm_to_m(options.initial_length_scale_mm), core::mm_to_m(options.initial_length_scale_mm), 1.0, 1e-2},
+          {core::mm_to_m(options.initial_length_scale_mm), core::mm_to_m(options.initial_length_scale_mm),
+           1.0, 1e-2},
           0.0),
       posterior_((grid.validate(), grid_points_m(grid))) {
   require(std::isfinite(options.seed_spacing_mm) && options.seed_spacing_mm >= grid.step_mm,
@@ -64,9 +65,11 @@ AdaptivePlanner::AdaptivePlanner(const CandidateGrid& grid, const AdaptivePlanne
   require(!options.stop_max_std_n_per_mm || *options.stop_max_std_n_per_mm > 0.0,
           "stop_max_std_n_per_mm must be > 0");
   require(options.refit_every >= 1, "refit_every must be >= 1, got " + std::to_string(options.refit_every));
-  require(options.max_fit_points >= 2, "max_fit_points must be >= 2, got " + std::to_string(options.max_fit_points));
+  require(options.max_fit_points >= 2,
+          "max_fit_points must be >= 2, got " + std::to_string(options.max_fit_points));
   require(options.initial_length_scale_mm > 0.0, "initial_length_scale_mm must be > 0");
-  budget_ = std::max(1, static_cast<int>(std::floor(options.budget_fraction * static_cast<double>(grid.size()))));
+  budget_ =
+      std::max(1, static_cast<int>(std::floor(options.budget_fraction * static_cast<double>(grid.size()))));
   probed_.assign(static_cast<std::size_t>(grid.size()), false);
   const int spacing = std::max(1, static_cast<int>(std::lround(options.seed_spacing_mm / grid.step_mm)));
   const std::vector<int> xs = lattice(grid.nx, spacing);
@@ -97,7 +100,7 @@ bool AdaptivePlanner::probed(GridIndex index) const { return probed_[static_cast
 void AdaptivePlanner::mark_probed(GridIndex index) {
   const Eigen::Index i = flat(index);
   require(!probed_[static_cast<std::size_t>(i)], "grid point (" + std::to_string(index.ix) + ", " +
-                                                      std::to_string(index.iy) + ") was already probed");
+                                                     std::to_string(index.iy) + ") was already probed");
   probed_[static_cast<std::size_t>(i)] = true;
   order_.push_back(index);
   if (pending_ && *pending_ == index) {
@@ -140,7 +143,8 @@ LevelThreshold AdaptivePlanner::level_threshold() const {
   if (observed_values_.empty()) {
     return {};
   }
-  const Eigen::Map<const Eigen::VectorXd> y(observed_values_.data(), static_cast<Eigen::Index>(observed_values_.size()));
+  const Eigen::Map<const Eigen::VectorXd> y(observed_values_.data(),
+                                            static_cast<Eigen::Index>(observed_values_.size()));
   return robust_level_threshold(y, options_.acquisition);
 }
 
@@ -182,7 +186,8 @@ GaussianProcess AdaptivePlanner::make_model() const {
   for (std::size_t k = 0; k < observed_.size(); ++k) {
     x.row(static_cast<Eigen::Index>(k)) = position_m(observed_[k]).transpose();
   }
-  const Eigen::Map<const Eigen::VectorXd> y(observed_values_.data(), static_cast<Eigen::Index>(observed_values_.size()));
+  const Eigen::Map<const Eigen::VectorXd> y(observed_values_.data(),
+                                            static_cast<Eigen::Index>(observed_values_.size()));
   if (!observed_values_.empty()) {
     // Start from the data's own scale so that the first fit begins somewhere sensible.
     GpHyperparameters h = gp.hyperparameters();

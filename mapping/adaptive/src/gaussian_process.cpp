@@ -39,9 +39,10 @@ void check_hyperparameters(const GpHyperparameters& h) {
   if (!positive(h.length_scale_x_m) || !positive(h.length_scale_y_m) || !positive(h.signal_variance) ||
       !positive(h.noise_variance)) {
     throw std::invalid_argument("Gaussian process: hyperparameters must be finite and > 0 (length scales " +
-                                std::to_string(h.length_scale_x_m) + ", " + std::to_string(h.length_scale_y_m) +
-                                " m, signal variance " + std::to_string(h.signal_variance) +
-                                ", noise variance " + std::to_string(h.noise_variance) + ")");
+                                std::to_string(h.length_scale_x_m) + ", " +
+                                std::to_string(h.length_scale_y_m) + " m, signal variance " +
+                                std::to_string(h.signal_variance) + ", noise variance " +
+                                std::to_string(h.noise_variance) + ")");
   }
 }
 
@@ -223,7 +224,8 @@ GpPrediction GaussianProcess::predict(const Eigen::Ref<const PointsM>& points_m)
   const Eigen::MatrixXd k_xp = kernel().matrix(points_m_.topRows(n_), points_m);
   const Eigen::MatrixXd v = cholesky_factor().triangularView<Eigen::Lower>().solve(k_xp);
   out.mean = (v.transpose() * beta()).array() + mean_;
-  out.variance = (hyperparameters_.signal_variance - v.colwise().squaredNorm().array()).cwiseMax(0.0).matrix();
+  out.variance =
+      (hyperparameters_.signal_variance - v.colwise().squaredNorm().array()).cwiseMax(0.0).matrix();
   return out;
 }
 

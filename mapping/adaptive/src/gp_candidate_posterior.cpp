@@ -52,7 +52,8 @@ void CandidatePosterior::rebuild(const GaussianProcess& gp) {
   gp.cholesky_factor().transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(k_cx);
   v_transposed_.leftCols(n) = k_cx;
   mean_ = (k_cx * gp.beta()).array() + gp.mean();
-  variance_ = (gp.hyperparameters().signal_variance - k_cx.rowwise().squaredNorm().array()).cwiseMax(0.0).matrix();
+  variance_ =
+      (gp.hyperparameters().signal_variance - k_cx.rowwise().squaredNorm().array()).cwiseMax(0.0).matrix();
 }
 
 }  // namespace palp::mapping

@@ -88,16 +88,19 @@ double sample_variance(const Eigen::Ref<const Eigen::VectorXd>& values) {
 }  // namespace
 
 GpFitResult fit_hyperparameters(KernelType kernel, const Eigen::Ref<const PointsM>& points_m,
-                                const Eigen::Ref<const Eigen::VectorXd>& values, const GpHyperparameters& initial,
-                                double initial_mean, const GpFitOptions& options) {
+                                const Eigen::Ref<const Eigen::VectorXd>& values,
+                                const GpHyperparameters& initial, double initial_mean,
+                                const GpFitOptions& options) {
   if (points_m.rows() != values.size() || points_m.rows() < 2) {
     throw std::invalid_argument("fit_hyperparameters: needs at least 2 points with one value each, got " +
-                                std::to_string(points_m.rows()) + " points and " + std::to_string(values.size()) +
-                                " values");
+                                std::to_string(points_m.rows()) + " points and " +
+                                std::to_string(values.size()) + " values");
   }
   if (!(options.length_scale_min_m > 0.0 && options.length_scale_min_m <= options.length_scale_max_m) ||
-      !(options.signal_variance_min_rel > 0.0 && options.signal_variance_min_rel <= options.signal_variance_max_rel) ||
-      !(options.noise_variance_min_rel > 0.0 && options.noise_variance_min_rel <= options.noise_variance_max_rel) ||
+      !(options.signal_variance_min_rel > 0.0 &&
+        options.signal_variance_min_rel <= options.signal_variance_max_rel) ||
+      !(options.noise_variance_min_rel > 0.0 &&
+        options.noise_variance_min_rel <= options.noise_variance_max_rel) ||
       options.restarts < 1 || options.max_evaluations < 1) {
     throw std::invalid_argument("fit_hyperparameters: inconsistent bounds or counts in GpFitOptions");
   }

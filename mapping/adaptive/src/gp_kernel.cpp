@@ -21,10 +21,8 @@ void require_positive(double value, const char* name) {
 
 std::string_view to_string(KernelType type) {
   switch (type) {
-    case KernelType::squared_exponential:
-      return "squared_exponential";
-    case KernelType::matern52:
-      return "matern52";
+    case KernelType::squared_exponential: return "squared_exponential";
+    case KernelType::matern52: return "matern52";
   }
   return "unknown";
 }
@@ -76,7 +74,8 @@ GpKernel::Derivatives GpKernel::derivatives(double dx_m, double dy_m) const {
   return d;
 }
 
-Eigen::MatrixXd GpKernel::matrix(const Eigen::Ref<const PointsM>& a_m, const Eigen::Ref<const PointsM>& b_m) const {
+Eigen::MatrixXd GpKernel::matrix(const Eigen::Ref<const PointsM>& a_m,
+                                 const Eigen::Ref<const PointsM>& b_m) const {
   const Eigen::ArrayXd ax = a_m.col(0).array() / length_scale_x_m_;
   const Eigen::ArrayXd ay = a_m.col(1).array() / length_scale_y_m_;
   const Eigen::ArrayXd bx = b_m.col(0).array() / length_scale_x_m_;
@@ -94,7 +93,8 @@ Eigen::MatrixXd GpKernel::matrix(const Eigen::Ref<const PointsM>& a_m, const Eig
   return (signal_variance_ * (1.0 + r5 + r5.square() / 3.0) * (-r5).exp()).matrix();
 }
 
-Eigen::VectorXd GpKernel::column(const Eigen::Ref<const PointsM>& points_m, const Eigen::Vector2d& b_m) const {
+Eigen::VectorXd GpKernel::column(const Eigen::Ref<const PointsM>& points_m,
+                                 const Eigen::Vector2d& b_m) const {
   const Eigen::ArrayXd q = ((points_m.col(0).array() - b_m.x()) / length_scale_x_m_).square() +
                            ((points_m.col(1).array() - b_m.y()) / length_scale_y_m_).square();
   if (type_ == KernelType::squared_exponential) {

@@ -50,7 +50,8 @@ ScalarField posterior_std_field(const AdaptivePosterior& posterior, double resol
   return f;
 }
 
-cv::Mat render_posterior_std(const AdaptivePosterior& posterior, double resolution_mm, HeatmapOptions options) {
+cv::Mat render_posterior_std(const AdaptivePosterior& posterior, double resolution_mm,
+                             HeatmapOptions options) {
   options.colorbar_label = "posterior std (N/mm)";
   options.contours = false;
   options.contour_min.reset();
@@ -66,8 +67,9 @@ cv::Mat render_posterior_std(const AdaptivePosterior& posterior, double resoluti
   return img;
 }
 
-PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior, const std::filesystem::path& image,
-                                            double resolution_mm, const HeatmapOptions& options) {
+PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior,
+                                            const std::filesystem::path& image, double resolution_mm,
+                                            const HeatmapOptions& options) {
   const MapFiles names = map_file_names(image);
   PosteriorStdFiles files{names.image, names.field_csv, names.field_raw, names.field_raw_header};
   write_png(files.image, render_posterior_std(posterior, resolution_mm, options));

@@ -36,7 +36,8 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
   if (fd < 0) {
     const int error = errno;
     // Nothing was created; a file of that name from elsewhere is not ours to remove.
-    throw std::runtime_error(fmt::format("cannot write {} {}: {}", what, path.string(), std::strerror(error)));
+    throw std::runtime_error(
+        fmt::format("cannot write {} {}: {}", what, path.string(), std::strerror(error)));
   }
   std::size_t done = 0;
   while (done < bytes.size()) {

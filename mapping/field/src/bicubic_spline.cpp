@@ -23,7 +23,8 @@ Hermite hermite(double u, int order) {
     case 1: return {6 * u2 - 6 * u, -6 * u2 + 6 * u, 3 * u2 - 4 * u + 1, 3 * u2 - 2 * u};
     case 2: return {12 * u - 6, -12 * u + 6, 6 * u - 4, 6 * u - 2};
     case 3: return {12, -12, 6, 6};
-    default: throw std::invalid_argument("spline derivative order must be 0..3, got " + std::to_string(order));
+    default:
+      throw std::invalid_argument("spline derivative order must be 0..3, got " + std::to_string(order));
   }
 }
 
@@ -31,7 +32,7 @@ Hermite hermite(double u, int order) {
 // given order, in the Sample layout (slope weights already multiplied by the step).
 CubicSplineAxis::Sample axis_weights(int n, double step, double t, int order) {
   CubicSplineAxis::Sample s;
-  if (n == 1) {  // constant along this axis
+  if (n == 1) {                 // constant along this axis
     (void)hermite(0.0, order);  // rejects a bad order as on other axes
     s.w0 = order == 0 ? 1.0 : 0.0;
     return s;
@@ -59,7 +60,8 @@ void require_positive(double v, const char* name) {
 
 CubicSplineAxis::CubicSplineAxis(int n_knots, double step, double resolution)
     : n_(n_knots), step_(step), resolution_(resolution) {
-  if (n_knots < 1) throw std::invalid_argument("spline needs at least 1 knot, got " + std::to_string(n_knots));
+  if (n_knots < 1)
+    throw std::invalid_argument("spline needs at least 1 knot, got " + std::to_string(n_knots));
   require_positive(step, "spline step");
   require_positive(resolution, "spline resolution");
 
@@ -149,7 +151,8 @@ void CubicSplineAxis::evaluate(const double* y, const double* m, double* out) co
 BicubicSpline::BicubicSpline(const ScalarField& grid) : f_(grid), fx_(grid), fy_(grid), fxy_(grid) {
   const FieldGeometry& g = grid.geometry;
   g.validate();
-  if (grid.values.size() != g.size()) throw std::invalid_argument("spline grid values do not match its geometry");
+  if (grid.values.size() != g.size())
+    throw std::invalid_argument("spline grid values do not match its geometry");
   const CubicSplineAxis ax(g.nx, g.step_mm, g.step_mm);
   const CubicSplineAxis ay(g.ny, g.step_mm, g.step_mm);
   for (int iy = 0; iy < g.ny; ++iy) ax.slopes(f_.row(iy), fx_.row(iy));

@@ -6,7 +6,8 @@ namespace palp::mapping {
 
 namespace {
 
-constexpr std::array<std::string_view, 6> kNames = {"viridis", "magma", "inferno", "plasma", "cividis", "gray"};
+constexpr std::array<std::string_view, 6> kNames = {"viridis", "magma",   "inferno",
+                                                    "plasma",  "cividis", "gray"};
 
 ColormapLut make_lut(Colormap map) {
   ColormapLut lut{};
@@ -31,7 +32,8 @@ Colormap parse_colormap(std::string_view name) {
   for (std::size_t i = 0; i < kNames.size(); ++i) {
     if (kNames[i] == name) return static_cast<Colormap>(i);
   }
-  throw std::invalid_argument("unknown colormap '" + std::string(name) + "' (choose one of " + colormap_choices() + ")");
+  throw std::invalid_argument("unknown colormap '" + std::string(name) + "' (choose one of " +
+                              colormap_choices() + ")");
 }
 
 std::string_view colormap_name(Colormap map) { return kNames[static_cast<std::size_t>(map)]; }

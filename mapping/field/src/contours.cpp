@@ -11,7 +11,8 @@ void iso_segments(const ScalarField& field, double level, std::vector<Segment>& 
     const double y = g.y_mm(iy);
     for (int ix = 0; ix + 1 < g.nx; ++ix) {
       const double v00 = lo[ix], v10 = lo[ix + 1], v01 = hi[ix], v11 = hi[ix + 1];
-      const int code = (v00 >= level ? 1 : 0) | (v10 >= level ? 2 : 0) | (v11 >= level ? 4 : 0) | (v01 >= level ? 8 : 0);
+      const int code =
+          (v00 >= level ? 1 : 0) | (v10 >= level ? 2 : 0) | (v11 >= level ? 4 : 0) | (v01 >= level ? 8 : 0);
       if (code == 0 || code == 15) continue;
       const double x = g.x_mm(ix);
       // Crossing points on the four cell edges (only the ones used are meaningful).
@@ -23,12 +24,18 @@ void iso_segments(const ScalarField& field, double level, std::vector<Segment>& 
         out.push_back({a.first, a.second, b.first, b.second});
       };
       switch (code) {
-        case 1: case 14: emit(left(), bottom()); break;
-        case 2: case 13: emit(bottom(), right()); break;
-        case 3: case 12: emit(left(), right()); break;
-        case 4: case 11: emit(right(), top()); break;
-        case 6: case 9: emit(bottom(), top()); break;
-        case 7: case 8: emit(left(), top()); break;
+        case 1:
+        case 14: emit(left(), bottom()); break;
+        case 2:
+        case 13: emit(bottom(), right()); break;
+        case 3:
+        case 12: emit(left(), right()); break;
+        case 4:
+        case 11: emit(right(), top()); break;
+        case 6:
+        case 9: emit(bottom(), top()); break;
+        case 7:
+        case 8: emit(left(), top()); break;
         case 5: {  // v00 and v11 above
           if (0.25 * (v00 + v10 + v01 + v11) >= level) {
             emit(bottom(), right());

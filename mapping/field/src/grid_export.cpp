@@ -1,10 +1,10 @@
 #include "palp/mapping/field/grid_export.hpp"
 
+#include <fmt/format.h>
 #include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -23,7 +23,8 @@ std::runtime_error file_error(const std::filesystem::path& path, const std::stri
   return std::runtime_error(path.string() + ": " + what);
 }
 
-std::vector<double> parse_row(const std::string& line, const std::filesystem::path& path, int line_no, bool skip_first) {
+std::vector<double> parse_row(const std::string& line, const std::filesystem::path& path, int line_no,
+                              bool skip_first) {
   std::vector<double> out;
   std::size_t pos = 0;
   bool first = true;
@@ -111,7 +112,8 @@ ScalarField read_field_csv(const std::filesystem::path& path) {
     if (line.empty() || line == "\r") continue;
     const std::vector<double> row = parse_row(line, path, line_no, false);
     if (row.size() != xs.size() + 1) {
-      throw file_error(path, fmt::format("line {}: {} value{}, expected {}", line_no, row.size() - 1, row.size() == 2 ? "" : "s", xs.size()));
+      throw file_error(path, fmt::format("line {}: {} value{}, expected {}", line_no, row.size() - 1,
+                                         row.size() == 2 ? "" : "s", xs.size()));
     }
     ys.push_back(row.front());
     values.insert(values.end(), row.begin() + 1, row.end());
@@ -136,8 +138,8 @@ void write_grid_csv(const std::filesystem::path& path, const StiffnessGrid& grid
   fmt::format_to(std::back_inserter(buf), "ix,iy,x_mm,y_mm,stiffness_n_per_mm,state\n");
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
-      fmt::format_to(std::back_inserter(buf), "{},{},{:.10g},{:.10g},{:.7g},{}\n", ix, iy, g.x_mm(ix), g.y_mm(iy),
-                     grid.filled().at(ix, iy), state_name(grid.state(ix, iy)));
+      fmt::format_to(std::back_inserter(buf), "{},{},{:.10g},{:.10g},{:.7g},{}\n", ix, iy, g.x_mm(ix),
+                     g.y_mm(iy), grid.filled().at(ix, iy), state_name(grid.state(ix, iy)));
     }
   }
   detail::write_file_atomically(path, std::string_view(buf.data(), buf.size()), "grid file");
@@ -156,8 +158,8 @@ void write_field_raw(const std::filesystem::path& data, const ScalarField& field
   for (std::size_t i = 0; i < words.size(); ++i) {
     words[i] = to_little(std::bit_cast<std::uint32_t>(static_cast<float>(field.values[i])));
   }
-  detail::write_file_atomically(data, std::string_view(reinterpret_cast<const char*>(words.data()), words.size() * 4),
-                                "map file");
+  detail::write_file_atomically(
+      data, std::string_view(reinterpret_cast<const char*>(words.data()), words.size() * 4), "map file");
 
   const nlohmann::json header = {
       {"format", "palpate-field"},
@@ -203,8 +205,10 @@ ScalarField read_field_raw(const std::filesystem::path& data) {
   if (!in) throw file_error(data, "cannot open for reading");
   std::vector<std::uint32_t> words(g.size());
   in.read(reinterpret_cast<char*>(words.data()), static_cast<std::streamsize>(words.size() * 4));
-  if (in.gcount() != static_cast<std::streamsize>(words.size() * 4) || in.peek() != std::char_traits<char>::eof()) {
-    throw file_error(data, fmt::format("size does not match the header's {} x {} float32 values", g.nx, g.ny));
+  if (in.gcount() != static_cast<std::streamsize>(words.size() * 4) ||
+      in.peek() != std::char_traits<char>::eof()) {
+    throw file_error(data,
+                     fmt::format("size does not match the header's {} x {} float32 values", g.nx, g.ny));
   }
   ScalarField field(g);
   for (std::size_t i = 0; i < words.size(); ++i) field.values[i] = std::bit_cast<float>(to_little(words[i]));

@@ -1,8 +1,8 @@
 #include "palp/mapping/field/heatmap.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <stdexcept>
 #include <string_view>
 
@@ -58,7 +58,8 @@ void put_text_vertical(cv::Mat& img, const std::string& text, cv::Point center, 
   cv::Rect where(center.x - rotated.cols / 2, center.y - rotated.rows / 2, rotated.cols, rotated.rows);
   const cv::Rect clipped = where & cv::Rect(0, 0, img.cols, img.rows);
   if (clipped.empty()) return;
-  rotated(cv::Rect(clipped.x - where.x, clipped.y - where.y, clipped.width, clipped.height)).copyTo(img(clipped));
+  rotated(cv::Rect(clipped.x - where.x, clipped.y - where.y, clipped.width, clipped.height))
+      .copyTo(img(clipped));
 }
 
 // Field coordinates (mm) to image pixels (continuous, pixel centres at integers).
@@ -94,7 +95,8 @@ Range value_range(const ScalarField& field, const HeatmapOptions& options) {
 }
 
 // The field, bilinearly resampled at every map pixel centre, through the colormap.
-void paint_field(cv::Mat& img, const Frame& f, const ScalarField& field, const Range& range, const ColormapLut& lut) {
+void paint_field(cv::Mat& img, const Frame& f, const ScalarField& field, const Range& range,
+                 const ColormapLut& lut) {
   const FieldGeometry& g = field.geometry;
   const int w = f.map.width;
   const int h = f.map.height;
@@ -127,7 +129,8 @@ void paint_field(cv::Mat& img, const Frame& f, const ScalarField& field, const R
   }
 }
 
-void draw_contours(cv::Mat& img, const Frame& f, const ScalarField& field, const std::vector<double>& levels) {
+void draw_contours(cv::Mat& img, const Frame& f, const ScalarField& field,
+                   const std::vector<double>& levels) {
   cv::Mat roi = img(f.map);
   const cv::Point2d offset(f.map.x, f.map.y);
   std::vector<Segment> segments;
@@ -158,8 +161,9 @@ void draw_masked(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay) {
   for (const GridPoint& p : overlay.masked) {
     const double x = overlay.grid.x_mm(p.ix), y = overlay.grid.y_mm(p.iy);
     const cv::Point2d a = f.to_px(x - half, y + half), b = f.to_px(x + half, y - half);
-    cv::Rect cell(cv::Point(static_cast<int>(std::lround(a.x + 0.5)), static_cast<int>(std::lround(a.y + 0.5))),
-                  cv::Point(static_cast<int>(std::lround(b.x + 0.5)), static_cast<int>(std::lround(b.y + 0.5))));
+    cv::Rect cell(
+        cv::Point(static_cast<int>(std::lround(a.x + 0.5)), static_cast<int>(std::lround(a.y + 0.5))),
+        cv::Point(static_cast<int>(std::lround(b.x + 0.5)), static_cast<int>(std::lround(b.y + 0.5))));
     cell &= f.map;
     draw_hatch(img, cell, kWhite);
   }
@@ -207,12 +211,14 @@ void draw_axes(cv::Mat& img, const Frame& f, double x_lo, double x_hi, double y_
   put_text_vertical(img, "y (mm)", {m.x - 70, m.y + m.height / 2}, kLabelScale);
 }
 
-void draw_colorbar(cv::Mat& img, const Frame& f, const Range& range, const Ticks& ticks, const ColormapLut& lut,
-                   const std::string& label) {
-  const cv::Rect bar(f.map.x + f.map.width + kColorbarGap, f.map.y, kColorbarWidth, f.map.height);  // = layout.colorbar
+void draw_colorbar(cv::Mat& img, const Frame& f, const Range& range, const Ticks& ticks,
+                   const ColormapLut& lut, const std::string& label) {
+  const cv::Rect bar(f.map.x + f.map.width + kColorbarGap, f.map.y, kColorbarWidth,
+                     f.map.height);  // = layout.colorbar
   for (int r = 0; r < bar.height; ++r) {
     const double v = range.hi - (r + 0.5) / bar.height * (range.hi - range.lo);
-    img(cv::Rect(bar.x, bar.y + r, bar.width, 1)).setTo(cv::Scalar(lut[static_cast<std::size_t>(range.index(v))]));
+    img(cv::Rect(bar.x, bar.y + r, bar.width, 1))
+        .setTo(cv::Scalar(lut[static_cast<std::size_t>(range.index(v))]));
   }
   cv::rectangle(img, {bar.x - 1, bar.y - 1, bar.width + 2, bar.height + 2}, kInk, 1);
   int widest = 0;
@@ -227,8 +233,8 @@ void draw_colorbar(cv::Mat& img, const Frame& f, const Range& range, const Ticks
   put_text_vertical(img, label, {bar.x + bar.width + 10 + widest + 22, bar.y + bar.height / 2}, kLabelScale);
 }
 
-void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, const std::vector<double>& levels,
-                 const Ticks& ticks) {
+void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay,
+                 const std::vector<double>& levels, const Ticks& ticks) {
   int x = f.map.x;
   const int y = f.map.y + f.map.height + 84;
   if (!overlay.peaks.empty()) {
@@ -241,8 +247,9 @@ void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, co
     x += 24 + text_size(text, kTickScale, 1).width + 30;
   }
   if (!overlay.masked.empty()) {
-    const std::size_t flagged = static_cast<std::size_t>(std::count_if(
-        overlay.masked.begin(), overlay.masked.end(), [](const GridPoint& p) { return p.state == PointState::flagged; }));
+    const std::size_t flagged = static_cast<std::size_t>(
+        std::count_if(overlay.masked.begin(), overlay.masked.end(),
+                      [](const GridPoint& p) { return p.state == PointState::flagged; }));
     const cv::Rect box(x, y - 14, 16, 16);
     img(box).setTo(cv::Scalar(150, 150, 150));
     draw_hatch(img, box, kWhite);
@@ -253,10 +260,11 @@ void draw_legend(cv::Mat& img, const Frame& f, const HeatmapOverlay& overlay, co
   }
   if (!levels.empty()) {
     cv::line(img, {x, y - 6}, {x + 22, y - 6}, kBlack, 1, cv::LINE_AA);
-    const std::string text =
-        levels.size() == 1 ? "iso-line at " + format_tick(levels.front(), ticks.decimals)
-                           : fmt::format("iso-lines every {} from {} to {}", format_tick(ticks.step, ticks.decimals),
-                                         format_tick(levels.front(), ticks.decimals), format_tick(levels.back(), ticks.decimals));
+    const std::string text = levels.size() == 1 ? "iso-line at " + format_tick(levels.front(), ticks.decimals)
+                                                : fmt::format("iso-lines every {} from {} to {}",
+                                                              format_tick(ticks.step, ticks.decimals),
+                                                              format_tick(levels.front(), ticks.decimals),
+                                                              format_tick(levels.back(), ticks.decimals));
     put_text(img, text, {x + 30, y}, kTickScale, 1, kInk);
   }
 }
@@ -316,10 +324,12 @@ std::string map_title(const std::string& sample, const std::string& scan_id, con
   return title;
 }
 
-cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay, const HeatmapOptions& options) {
+cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay,
+                       const HeatmapOptions& options) {
   options.validate();
   field.geometry.validate();
-  if (field.values.size() != field.geometry.size()) throw std::invalid_argument("heatmap: field values do not match its geometry");
+  if (field.values.size() != field.geometry.size())
+    throw std::invalid_argument("heatmap: field values do not match its geometry");
   if (!std::all_of(field.values.begin(), field.values.end(), [](double v) { return std::isfinite(v); })) {
     throw std::invalid_argument("heatmap: field has a non-finite value");
   }
@@ -343,7 +353,8 @@ cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay, 
   std::vector<double> levels;
   if (options.contours) {
     for (const double v : bar_ticks.values) {
-      if (v > range.lo && v < range.hi && (!options.contour_min || v >= *options.contour_min)) levels.push_back(v);
+      if (v > range.lo && v < range.hi && (!options.contour_min || v >= *options.contour_min))
+        levels.push_back(v);
     }
     draw_contours(img, f, field, levels);
   }
@@ -361,8 +372,8 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
   if (image.empty() || !cv::imencode(".png", image, bytes)) {
     throw std::runtime_error("cannot encode the image for " + path.string());
   }
-  detail::write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
-                                "image");
+  detail::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), "image");
 }
 
 }  // namespace palp::mapping

@@ -28,7 +28,8 @@ double median_of(std::vector<double> v) {
 
 void check_map(const ScalarField& map) {
   map.geometry.validate();
-  if (map.values.size() != map.geometry.size()) throw std::invalid_argument("peak finder: map values do not match its geometry");
+  if (map.values.size() != map.geometry.size())
+    throw std::invalid_argument("peak finder: map values do not match its geometry");
   for (const double v : map.values) {
     if (!std::isfinite(v)) throw std::invalid_argument("peak finder: map has a non-finite value");
   }
@@ -52,7 +53,9 @@ class Components {
     return i;
   }
   [[nodiscard]] int peak(int root) const { return peak_[static_cast<std::size_t>(root)]; }
-  void attach(int child_root, int parent_root) { parent_[static_cast<std::size_t>(child_root)] = parent_root; }
+  void attach(int child_root, int parent_root) {
+    parent_[static_cast<std::size_t>(child_root)] = parent_root;
+  }
 
  private:
   std::vector<int> parent_;
@@ -60,7 +63,8 @@ class Components {
 };
 
 // The 8-connected region around `start` with values >= level (sample indices into region).
-void collect_region(const ScalarField& map, int start, double level, std::vector<int>& region, std::vector<char>& seen) {
+void collect_region(const ScalarField& map, int start, double level, std::vector<int>& region,
+                    std::vector<char>& seen) {
   const FieldGeometry& g = map.geometry;
   region.clear();
   region.push_back(start);
@@ -109,7 +113,8 @@ Location region_centroid(const ScalarField& map, const std::vector<int>& region)
 
 void PeakOptions::validate() const {
   auto check = [](double v, const char* key) {
-    if (!std::isfinite(v) || v < 0.0) throw core::ConfigError(key, "must be finite and >= 0, got " + std::to_string(v));
+    if (!std::isfinite(v) || v < 0.0)
+      throw core::ConfigError(key, "must be finite and >= 0, got " + std::to_string(v));
   };
   check(smoothing_mm, "smoothing_mm");
   check(background_k_mad, "background_k_mad");
@@ -156,7 +161,8 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   auto reported = [&](int m, double prom) {
     const int ix = m % g.nx;
     const int iy = m / g.nx;
-    if (v[static_cast<std::size_t>(m)] <= bg.threshold_n_per_mm || prom < min_prominence || prom <= 0.0) return false;
+    if (v[static_cast<std::size_t>(m)] <= bg.threshold_n_per_mm || prom < min_prominence || prom <= 0.0)
+      return false;
     if (options.exclude_edge_peaks && (g.nx > 1 && (ix == 0 || ix == g.nx - 1))) return false;
     if (options.exclude_edge_peaks && (g.ny > 1 && (iy == 0 || iy == g.ny - 1))) return false;
     return true;
@@ -213,8 +219,10 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
     for (int k = 0; k < n_roots; ++k) {
       if (roots[k] == best) continue;
       const int pk = comp.peak(roots[k]);
-      prominence[static_cast<std::size_t>(pk)] = v[static_cast<std::size_t>(pk)] - v[static_cast<std::size_t>(i)];
-      if (holds_reported[static_cast<std::size_t>(roots[k])] || reported(pk, prominence[static_cast<std::size_t>(pk)])) {
+      prominence[static_cast<std::size_t>(pk)] =
+          v[static_cast<std::size_t>(pk)] - v[static_cast<std::size_t>(i)];
+      if (holds_reported[static_cast<std::size_t>(roots[k])] ||
+          reported(pk, prominence[static_cast<std::size_t>(pk)])) {
         auto& level = absorbed_at[static_cast<std::size_t>(comp.peak(best))];
         level = std::max(level, v[static_cast<std::size_t>(i)]);
         holds_reported[static_cast<std::size_t>(best)] = 1;
@@ -225,7 +233,8 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   }
   for (const int m : maxima) {
     // Never joined a higher maximum: measured against the background.
-    if (comp.peak(comp.root(m)) == m) prominence[static_cast<std::size_t>(m)] = v[static_cast<std::size_t>(m)] - bg.median_n_per_mm;
+    if (comp.peak(comp.root(m)) == m)
+      prominence[static_cast<std::size_t>(m)] = v[static_cast<std::size_t>(m)] - bg.median_n_per_mm;
   }
 
   const double sample_area_mm2 = g.step_mm * g.step_mm;
@@ -238,9 +247,9 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
     if (!reported(m, prom)) continue;
     // Half prominence, but above any saddle to another reported peak (an isolated maximum's
     // prominence reaches down to the background, past the saddles to its lower neighbours).
-    const double level = std::max(height - 0.5 * prom,
-                                  std::nextafter(absorbed_at[static_cast<std::size_t>(m)],
-                                                 std::numeric_limits<double>::infinity()));
+    const double level = std::max(
+        height - 0.5 * prom,
+        std::nextafter(absorbed_at[static_cast<std::size_t>(m)], std::numeric_limits<double>::infinity()));
     collect_region(map, m, level, region, seen);
     const Location at = region_centroid(map, region);
     Peak p;
@@ -258,7 +267,8 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
     return a.prominence_n_per_mm > b.prominence_n_per_mm ||
            (a.prominence_n_per_mm == b.prominence_n_per_mm && a.stiffness_n_per_mm > b.stiffness_n_per_mm);
   });
-  if (peaks.size() > static_cast<std::size_t>(options.max_peaks)) peaks.resize(static_cast<std::size_t>(options.max_peaks));
+  if (peaks.size() > static_cast<std::size_t>(options.max_peaks))
+    peaks.resize(static_cast<std::size_t>(options.max_peaks));
   return peaks;
 }
 

@@ -4,8 +4,8 @@
 
 namespace palp::mapping {
 
-void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options, double grid_step_mm,
-                      std::span<const PointMark> marks) {
+void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options,
+                      double grid_step_mm, std::span<const PointMark> marks) {
   // The same mm -> pixel mapping as render_heatmap (y up, pixel centres at +0.5).
   const HeatmapLayout layout = heatmap_layout(field, options);
   const double y_top_mm = field.y0_mm + layout.map.height / layout.px_per_mm_y;

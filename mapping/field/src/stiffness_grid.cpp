@@ -14,7 +14,8 @@ std::string point_name(int ix, int iy) { return "(" + std::to_string(ix) + ", " 
 
 }  // namespace
 
-StiffnessGrid StiffnessGrid::from_records(const FieldGeometry& geometry, std::span<const GridRecord> records) {
+StiffnessGrid StiffnessGrid::from_records(const FieldGeometry& geometry,
+                                          std::span<const GridRecord> records) {
   StiffnessGrid grid;
   grid.filled_ = ScalarField(geometry, 0.0);
   grid.state_.assign(geometry.size(), PointState::missing);
@@ -23,7 +24,8 @@ StiffnessGrid StiffnessGrid::from_records(const FieldGeometry& geometry, std::sp
   for (const GridRecord& r : records) {
     if (!geometry.contains(r.ix, r.iy)) {
       throw std::invalid_argument("grid record " + point_name(r.ix, r.iy) + " lies outside the " +
-                                  std::to_string(geometry.nx) + " x " + std::to_string(geometry.ny) + " grid");
+                                  std::to_string(geometry.nx) + " x " + std::to_string(geometry.ny) +
+                                  " grid");
     }
     const std::size_t i = grid.filled_.index(r.ix, r.iy);
     if (seen[i]) throw std::invalid_argument("two grid records for point " + point_name(r.ix, r.iy));
@@ -62,7 +64,8 @@ void fill_masked_harmonic(ScalarField& field, const std::vector<bool>& known) {
     if (!known[i]) unknown_index[i] = n_unknown++;
   }
   if (n_unknown == 0) return;
-  if (n_unknown == static_cast<int>(g.size())) throw std::invalid_argument("cannot fill a field with no known point");
+  if (n_unknown == static_cast<int>(g.size()))
+    throw std::invalid_argument("cannot fill a field with no known point");
 
   // Graph Laplacian restricted to the unknowns: deg * u_i - sum(unknown neighbours) = sum(known
   // neighbours). Symmetric positive definite because every connected hole touches a known point.
@@ -94,7 +97,8 @@ void fill_masked_harmonic(ScalarField& field, const std::vector<bool>& known) {
   Eigen::SparseMatrix<double> laplacian(n_unknown, n_unknown);
   laplacian.setFromTriplets(triplets.begin(), triplets.end());
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
-  if (solver.info() != Eigen::Success) throw std::runtime_error("harmonic fill: Laplacian factorisation failed");
+  if (solver.info() != Eigen::Success)
+    throw std::runtime_error("harmonic fill: Laplacian factorisation failed");
   const Eigen::VectorXd u = solver.solve(rhs);
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (unknown_index[i] >= 0) field.values[i] = u[unknown_index[i]];

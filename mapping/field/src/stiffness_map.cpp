@@ -37,7 +37,8 @@ MapFiles map_file_names(const std::filesystem::path& image) {
   return f;
 }
 
-MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image, const HeatmapOptions& options) {
+MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image,
+                         const HeatmapOptions& options) {
   const MapFiles files = map_file_names(image);
   write_png(files.image, render_heatmap(map.field, overlay_of(map), heatmap_options_for(map, options)));
   write_field_csv(files.field_csv, map.field);

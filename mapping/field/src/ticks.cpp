@@ -1,7 +1,7 @@
 #include "palp/mapping/field/ticks.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <stdexcept>
 
 namespace palp::mapping {

@@ -39,7 +39,8 @@ ScanMaps build_scan_maps(const ScanConfig& config, std::span<const storage::Samp
   std::vector<GridRecord> records;
   records.reserve(samples.size());
   for (const auto& s : samples) {
-    records.push_back({s.ix, s.iy, s.stiffness_n_per_mm, s.flags != 0 || !std::isfinite(s.stiffness_n_per_mm)});
+    records.push_back(
+        {s.ix, s.iy, s.stiffness_n_per_mm, s.flags != 0 || !std::isfinite(s.stiffness_n_per_mm)});
   }
   return {build_stiffness_map(StiffnessGrid::from_records(region_geometry(config.region), records), options),
           std::nullopt};

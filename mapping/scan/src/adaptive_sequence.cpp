@@ -23,7 +23,9 @@ bool AdaptiveSequence::starts_row(const GridIndex& /*point*/) const {
   return planner_.probes() % planner_.grid().nx == 0;
 }
 
-CandidateGrid candidate_grid(const RegionConfig& region) { return {region.nx(), region.ny(), region.step_mm}; }
+CandidateGrid candidate_grid(const RegionConfig& region) {
+  return {region.nx(), region.ny(), region.step_mm};
+}
 
 std::unique_ptr<AdaptiveSequence> make_adaptive_sequence(const ScanConfig& config) {
   return std::make_unique<AdaptiveSequence>(candidate_grid(config.region),

@@ -10,7 +10,8 @@
 
 namespace palp::mapping {
 
-core::Configuration best_sensing_configuration(const core::RobotParameters& params, const core::Vector3& normal_B) {
+core::Configuration best_sensing_configuration(const core::RobotParameters& params,
+                                               const core::Vector3& normal_B) {
   if (!(normal_B.norm() > 0.0)) throw std::invalid_argument("geometry.contact_normal: must not be zero");
   const core::Vector3 u = normal_B.normalized();
   const double theta_lo = std::max(params.theta_L_min_rad, core::deg_to_rad(10.0));

@@ -9,12 +9,12 @@
 
 #include <fmt/format.h>
 
+#include "compare_maps.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
-#include "compare_maps.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -65,7 +65,8 @@ PeakScore score_peaks(std::span<const Peak> peaks, std::span<const Eigen::Vector
 
 ScanConfig simulated_variant(const ScanConfig& config, Strategy strategy) {
   if (!config.devices.all_simulated()) {
-    throw core::ConfigError("devices", "compare runs on the in-process simulator: every device must be \"sim\"");
+    throw core::ConfigError("devices",
+                            "compare runs on the in-process simulator: every device must be \"sim\"");
   }
   toml::table root;
   try {
@@ -81,8 +82,8 @@ ScanConfig simulated_variant(const ScanConfig& config, Strategy strategy) {
   return parse_scan_config(text.str(), fmt::format("{} ({})", config.source, to_string(strategy)));
 }
 
-StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, storage::Repository& repository,
-                                   const PeakMatchOptions& match) {
+StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy,
+                                   storage::Repository& repository, const PeakMatchOptions& match) {
   const auto t0 = std::chrono::steady_clock::now();
   const ScanConfig cfg = simulated_variant(config, strategy);
   const ScanStart start = prepare_scan(cfg);
@@ -100,7 +101,8 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, 
   // session holds psi, not at power-up (straight robot).
   run.balls_stage_xy_mm = opened->simulator->world().inclusion_stage_xy_mm();
   if (result.end != ScanEnd::kComplete) {
-    throw std::runtime_error(fmt::format("{} scan did not complete: {}{}", to_string(strategy), to_string(result.end),
+    throw std::runtime_error(fmt::format("{} scan did not complete: {}{}", to_string(strategy),
+                                         to_string(result.end),
                                          result.error ? ": " + result.error->describe() : std::string()));
   }
   run.probes = result.total_samples;
@@ -114,7 +116,8 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy, 
 
 nlohmann::json to_json(const StrategyRun& run) {
   nlohmann::json errors = nlohmann::json::array();
-  for (const auto& e : run.score.errors_mm) errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
+  for (const auto& e : run.score.errors_mm)
+    errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
   // The comparison reports where each peak is, how strong and how wide; not its area.
   nlohmann::json peaks = run.peaks;
   for (auto& p : peaks) p.erase("area_mm2");

@@ -11,7 +11,8 @@ std::vector<Peak> scan_map_peaks(const ScanConfig& config, std::span<const stora
     std::vector<ProbeRecord> probes;
     probes.reserve(samples.size());
     for (const auto& s : samples) probes.push_back({s.ix, s.iy, s.stiffness_n_per_mm});
-    return posterior_mean_map(posterior_of(adaptive->planner(), region_geometry(config.region), probes)).peaks;
+    return posterior_mean_map(posterior_of(adaptive->planner(), region_geometry(config.region), probes))
+        .peaks;
   }
   return build_scan_maps(config, samples).stiffness.peaks;
 }

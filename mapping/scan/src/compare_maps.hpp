@@ -16,7 +16,8 @@ namespace palp::mapping::detail {
 // strategy object is still at hand (`live`, the sequence that ran it), its posterior is used
 // directly instead of replaying the samples (the same result, since the planner is
 // deterministic, at half the cost).
-[[nodiscard]] std::vector<Peak> scan_map_peaks(const ScanConfig& config, std::span<const storage::SampleRecord> samples,
+[[nodiscard]] std::vector<Peak> scan_map_peaks(const ScanConfig& config,
+                                               std::span<const storage::SampleRecord> samples,
                                                ProbeSequence* live = nullptr);
 
 }  // namespace palp::mapping::detail

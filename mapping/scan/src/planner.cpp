@@ -17,7 +17,8 @@ std::vector<PlannedPoint> serpentine_grid(const RegionConfig& region) {
   for (int iy = 0; iy < ny; ++iy) {
     for (int k = 0; k < nx; ++k) {
       const int ix = (iy % 2 == 0) ? k : nx - 1 - k;
-      points.push_back({ix, iy, region.origin_mm[0] + ix * region.step_mm, region.origin_mm[1] + iy * region.step_mm});
+      points.push_back(
+          {ix, iy, region.origin_mm[0] + ix * region.step_mm, region.origin_mm[1] + iy * region.step_mm});
     }
   }
   return points;
@@ -31,12 +32,13 @@ double trapezoidal_move_s(double distance_mm, double max_rate_mm_per_min, double
   if (d == 0.0) return 0.0;
   const double v = core::per_min_to_per_s(max_rate_mm_per_min);  // mm/s
   const double a = acceleration_mm_per_s2;
-  const double ramp_distance = v * v / a;      // accelerating plus braking
+  const double ramp_distance = v * v / a;                 // accelerating plus braking
   if (d <= ramp_distance) return 2.0 * std::sqrt(d / a);  // triangular: never reaches v
   return 2.0 * v / a + (d - ramp_distance) / v;
 }
 
-double stage_move_s(const Array3& from_mm, const Array3& to_mm, const StageLimits& stage, double feed_mm_per_min) {
+double stage_move_s(const Array3& from_mm, const Array3& to_mm, const StageLimits& stage,
+                    double feed_mm_per_min) {
   double t = 0.0;
   for (std::size_t i = 0; i < 3; ++i) {
     const double rate = std::min(feed_mm_per_min, stage.max_rate_mm_per_min[i]);
@@ -64,8 +66,8 @@ ScanPlan plan_scan(const ScanConfig& config) {
   plan.ny = region.ny();
   plan.step_mm = region.step_mm;
   plan.points = serpentine_grid(region);
-  plan.bounds = {region.origin_mm[0], region.origin_mm[0] + (plan.nx - 1) * region.step_mm, region.origin_mm[1],
-                 region.origin_mm[1] + (plan.ny - 1) * region.step_mm};
+  plan.bounds = {region.origin_mm[0], region.origin_mm[0] + (plan.nx - 1) * region.step_mm,
+                 region.origin_mm[1], region.origin_mm[1] + (plan.ny - 1) * region.step_mm};
 
   const double rapid = std::numeric_limits<double>::infinity();  // capped by each axis' max rate
   DurationEstimate& d = plan.duration;

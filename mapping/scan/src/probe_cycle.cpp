@@ -35,7 +35,8 @@ std::chrono::nanoseconds seconds(double s) {
 double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
 
 std::array<double, 3> to_grams(const core::Vector3& tau_N) {
-  return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)), core::newtons_to_grams(tau_N(2))};
+  return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)),
+          core::newtons_to_grams(tau_N(2))};
 }
 
 double travel_feed(const devices::Positioner& stage) {
@@ -144,7 +145,8 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
     // The range bounds the number of steps, whatever the step: a step too small to change
     // z in floating point ends the search instead of repeating the same position forever.
     const double steps = std::ceil((z_end - start) / probe.approach_step_mm);
-    const long long max_steps = std::isfinite(steps) ? static_cast<long long>(std::clamp(steps, 0.0, 1e15)) : 0;
+    const long long max_steps =
+        std::isfinite(steps) ? static_cast<long long>(std::clamp(steps, 0.0, 1e15)) : 0;
     for (long long step = 0; step < max_steps && z_prev + probe.approach_step_mm <= z_end + 1e-9; ++step) {
       if (stop_requested()) return SearchResult::kStopped;
       const double z = z_prev + probe.approach_step_mm;
@@ -155,7 +157,8 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
       if (r->saturated) return SearchResult::kSaturated;
       if (over_safety_limit(*r)) return SearchResult::kSafety;
       if (r->normal_N >= threshold_N) {
-        const double fraction = std::clamp((threshold_N - f_prev) / std::max(r->normal_N - f_prev, 1e-12), 0.0, 1.0);
+        const double fraction =
+            std::clamp((threshold_N - f_prev) / std::max(r->normal_N - f_prev, 1e-12), 0.0, 1.0);
         *contact_z_mm = z_prev + fraction * (z - z_prev);
         *at_contact = *r;
         return SearchResult::kContact;

@@ -10,7 +10,9 @@ std::optional<GridIndex> FixedOrderSequence::next() {
   return order_[cursor_];
 }
 
-void FixedOrderSequence::observe(const GridIndex& point, double /*stiffness_n_per_mm*/) { done_.insert(point); }
+void FixedOrderSequence::observe(const GridIndex& point, double /*stiffness_n_per_mm*/) {
+  done_.insert(point);
+}
 
 bool FixedOrderSequence::starts_row(const GridIndex& point) const {
   // The session asks about the point next() just gave: answer from the cursor.

@@ -9,10 +9,13 @@
 namespace palp::mapping {
 namespace {
 
-bool uses_sim(const DevicesConfig& d) { return d.stage == "sim" || d.actuators == "sim" || d.loadcells == "sim"; }
+bool uses_sim(const DevicesConfig& d) {
+  return d.stage == "sim" || d.actuators == "sim" || d.loadcells == "sim";
+}
 
 devices::sim::SimulatorConfig simulator_config(const ScanConfig& config) {
-  if (config.simulator_table) return devices::sim::simulator_config_from_toml(*config.simulator_table, "simulator");
+  if (config.simulator_table)
+    return devices::sim::simulator_config_from_toml(*config.simulator_table, "simulator");
   devices::sim::SimulatorConfig sim;
   if (config.world) sim.world = *config.world;
   return sim;
@@ -54,8 +57,8 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   auto stage = devices::open_positioner(config.devices.stage, clock, opener, stage_options);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);
-  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells, config.robot.parameters,
-                                   load_cell_options(config), clock, opener);
+  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+                                   config.robot.parameters, load_cell_options(config), clock, opener);
   if (!robot) return robot.error();
   rig.robot = std::move(*robot);
   return rig;

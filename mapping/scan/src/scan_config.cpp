@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 #include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
@@ -14,24 +14,28 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/devices/sim/world_config_toml.hpp"
-#include "palp/mapping/scan/adaptive_config.hpp"
 #include "palp/devices/uri.hpp"
+#include "palp/mapping/scan/adaptive_config.hpp"
 
 namespace palp::mapping {
 
 namespace {
 
-using core::ConfigError;
 using config::Range;
 using config::StrictTable;
+using core::ConfigError;
 
 // Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
 constexpr double kGridTolerance = 1e-9;
 
 // In floating point, so that any size can be checked before it is turned into an int.
-double grid_count_exact(double size_mm, double step_mm) { return std::floor(size_mm / step_mm + kGridTolerance) + 1.0; }
+double grid_count_exact(double size_mm, double step_mm) {
+  return std::floor(size_mm / step_mm + kGridTolerance) + 1.0;
+}
 
-int grid_count(double size_mm, double step_mm) { return static_cast<int>(grid_count_exact(size_mm, step_mm)); }
+int grid_count(double size_mm, double step_mm) {
+  return static_cast<int>(grid_count_exact(size_mm, step_mm));
+}
 
 const Range kPosition{-devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm};
 const Range kFeed{devices::kGrblMinFeedMmPerMin, devices::kGrblMaxFeedMmPerMin};
@@ -64,8 +68,9 @@ std::string plain_text(StrictTable& t, const char* name, bool multiline) {
     }
     if (multiline && (c == '\t' || c == '\n')) control = false;
     if (control) {
-      throw ConfigError(t.key(name), fmt::format("must not contain a control character (U+{:04X} at byte {}){}", code,
-                                                 i, multiline ? "; tabs and line breaks are allowed" : ""));
+      throw ConfigError(t.key(name),
+                        fmt::format("must not contain a control character (U+{:04X} at byte {}){}", code, i,
+                                    multiline ? "; tabs and line breaks are allowed" : ""));
     }
   }
   return text;
@@ -104,8 +109,9 @@ DevicesConfig read_devices(StrictTable t, int& simulated_count) {
 StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldConfig>& world,
                        bool stage_simulated) {
   if (t.present() && stage_simulated) {
-    throw ConfigError(t.prefix(), "not allowed with the simulated stage (devices.stage = \"sim\"): "
-                                  "set simulator.stage instead");
+    throw ConfigError(t.prefix(),
+                      "not allowed with the simulated stage (devices.stage = \"sim\"): "
+                      "set simulator.stage instead");
   }
   StageLimits s;
   if (world) {
@@ -124,12 +130,14 @@ StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldCon
     s.max_mm = t.numbers<3>("max_mm", kPosition).value_or(s.max_mm);
   }
   s.max_rate_mm_per_min = t.numbers<3>("max_rate_mm_per_min", kFeed).value_or(s.max_rate_mm_per_min);
-  s.acceleration_mm_per_s2 = t.numbers<3>("acceleration_mm_per_s2", kAcceleration).value_or(s.acceleration_mm_per_s2);
+  s.acceleration_mm_per_s2 =
+      t.numbers<3>("acceleration_mm_per_s2", kAcceleration).value_or(s.acceleration_mm_per_s2);
   t.finish();
   for (std::size_t i = 0; i < 3; ++i) {
     if (!(s.max_mm[i] > s.min_mm[i])) {
-      throw ConfigError(fmt::format("{}[{}]", t.key("max_mm"), i),
-                        fmt::format("must be above stage.min_mm[{}] ({:g}), got {:g}", i, s.min_mm[i], s.max_mm[i]));
+      throw ConfigError(
+          fmt::format("{}[{}]", t.key("max_mm"), i),
+          fmt::format("must be above stage.min_mm[{}] ({:g}), got {:g}", i, s.min_mm[i], s.max_mm[i]));
     }
   }
   return s;
@@ -169,23 +177,24 @@ RobotSetup read_robot(StrictTable t) {
   mm("pitch_radius_mm", p.pitch_radius_m);
   p.division_angle_rad = core::deg_to_rad(
       t.number("division_angle_deg", core::rad_to_deg(p.division_angle_rad), {0.0, 180.0, true, true}));
-  p.youngs_modulus_primary_pa = core::gpa_to_pa(
-      t.number("youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), Range::positive()));
-  p.youngs_modulus_secondary_pa = core::gpa_to_pa(
-      t.number("youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), Range::positive()));
+  p.youngs_modulus_primary_pa = core::gpa_to_pa(t.number(
+      "youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), Range::positive()));
+  p.youngs_modulus_secondary_pa = core::gpa_to_pa(t.number(
+      "youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), Range::positive()));
   mm("outer_diameter_primary_mm", p.outer_diameter_primary_m);
   mm("inner_diameter_primary_mm", p.inner_diameter_primary_m);
   mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m);
   mm("inner_diameter_secondary_mm", p.inner_diameter_secondary_m);
   p.kappa = t.number("kappa", p.kappa, Range::positive());
   p.theta_c_rad = core::deg_to_rad(t.number("theta_c_deg", core::rad_to_deg(p.theta_c_rad), {-90.0, 90.0}));
-  p.theta_L_min_rad =
-      core::deg_to_rad(t.number("theta_l_min_deg", core::rad_to_deg(p.theta_L_min_rad), {0.0, 90.0, false, true}));
+  p.theta_L_min_rad = core::deg_to_rad(
+      t.number("theta_l_min_deg", core::rad_to_deg(p.theta_L_min_rad), {0.0, 90.0, false, true}));
   if (p.inner_diameter_primary_m >= p.outer_diameter_primary_m) {
     throw ConfigError(t.key("inner_diameter_primary_mm"), "must be below robot.outer_diameter_primary_mm");
   }
   if (p.inner_diameter_secondary_m >= p.outer_diameter_secondary_m) {
-    throw ConfigError(t.key("inner_diameter_secondary_mm"), "must be below robot.outer_diameter_secondary_mm");
+    throw ConfigError(t.key("inner_diameter_secondary_mm"),
+                      "must be below robot.outer_diameter_secondary_mm");
   }
   try {
     p.validate();
@@ -196,8 +205,9 @@ RobotSetup read_robot(StrictTable t) {
   if (const toml::node* n = t.node("configuration")) {
     if (const auto text = n->value_exact<std::string>()) {
       if (*text != "auto") {
-        throw ConfigError(t.key("configuration"),
-                          fmt::format("must be \"auto\" or a table with theta_deg and delta_deg, got \"{}\"", *text));
+        throw ConfigError(
+            t.key("configuration"),
+            fmt::format("must be \"auto\" or a table with theta_deg and delta_deg, got \"{}\"", *text));
       }
     } else if (const toml::table* ct = n->as_table()) {
       StrictTable c(ct, t.key("configuration"));
@@ -205,10 +215,11 @@ RobotSetup read_robot(StrictTable t) {
       const double delta_deg = c.required_number("delta_deg", {-360.0, 360.0});
       c.finish();
       if (std::abs(theta_deg - 90.0) < 2.0) {
-        throw ConfigError(c.key("theta_deg"),
-                          fmt::format("{:g} is within 2 deg of the straight configuration (90), where only one "
-                                      "force direction is sensible",
-                                      theta_deg));
+        throw ConfigError(
+            c.key("theta_deg"),
+            fmt::format("{:g} is within 2 deg of the straight configuration (90), where only one "
+                        "force direction is sensible",
+                        theta_deg));
       }
       r.configuration = core::Configuration{core::deg_to_rad(theta_deg), core::deg_to_rad(delta_deg)};
       try {
@@ -230,7 +241,8 @@ GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::Wo
   const Range angle{-360.0, 360.0};
   if (world) {
     g.stage_rpy_deg = t.numbers<3>("stage_rpy_deg", angle).value_or(world->robot.mount.rpy_deg);
-    g.stage_origin_mm = t.numbers<3>("stage_origin_mm", Range::any()).value_or(world->robot.mount.translation_mm);
+    g.stage_origin_mm =
+        t.numbers<3>("stage_origin_mm", Range::any()).value_or(world->robot.mount.translation_mm);
   } else {
     g.stage_rpy_deg = t.required_numbers<3>("stage_rpy_deg", angle);
     g.stage_origin_mm = t.required_numbers<3>("stage_origin_mm", Range::any());
@@ -262,27 +274,30 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage) {
     const double hi = lo + (count[i] - 1.0) * r.step_mm;
     if (lo < stage.min_mm[i] || lo > stage.max_mm[i]) {
       throw ConfigError(fmt::format("{}[{}]", t.key("origin_mm"), i),
-                        fmt::format("{} = {:g} mm is outside the stage's travel [{:g}, {:g}] mm", kAxis[i], lo,
-                                    stage.min_mm[i], stage.max_mm[i]));
+                        fmt::format("{} = {:g} mm is outside the stage's travel [{:g}, {:g}] mm", kAxis[i],
+                                    lo, stage.min_mm[i], stage.max_mm[i]));
     }
     if (hi > stage.max_mm[i]) {
-      throw ConfigError(fmt::format("{}[{}]", t.key("size_mm"), i),
-                        fmt::format("the region reaches {} = {:g} mm, beyond the stage's travel [{:g}, {:g}] mm",
-                                    kAxis[i], hi, stage.min_mm[i], stage.max_mm[i]));
+      throw ConfigError(
+          fmt::format("{}[{}]", t.key("size_mm"), i),
+          fmt::format("the region reaches {} = {:g} mm, beyond the stage's travel [{:g}, {:g}] mm", kAxis[i],
+                      hi, stage.min_mm[i], stage.max_mm[i]));
     }
   }
   // Inside a bounded travel at a bounded step, each count fits a long long, and so does nx * ny.
   const auto nx = static_cast<long long>(count[0]);
   const auto ny = static_cast<long long>(count[1]);
   if (nx * ny > kMaxGridPoints) {
-    throw ConfigError(t.key("size_mm"),
-                      fmt::format("{} x {} = {} grid points, more than the maximum of {} (a smaller region or a "
-                                  "larger region.step_mm)",
-                                  nx, ny, nx * ny, kMaxGridPoints));
+    throw ConfigError(
+        t.key("size_mm"),
+        fmt::format("{} x {} = {} grid points, more than the maximum of {} (a smaller region or a "
+                    "larger region.step_mm)",
+                    nx, ny, nx * ny, kMaxGridPoints));
   }
   if (r.safe_z_mm < stage.min_mm[2] || r.safe_z_mm > stage.max_mm[2]) {
-    throw ConfigError(t.key("safe_z_mm"), fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm",
-                                                     r.safe_z_mm, stage.min_mm[2], stage.max_mm[2]));
+    throw ConfigError(t.key("safe_z_mm"),
+                      fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm", r.safe_z_mm,
+                                  stage.min_mm[2], stage.max_mm[2]));
   }
   return r;
 }
@@ -303,21 +318,22 @@ ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   p.readings = t.integer("readings", p.readings, 1, 1000);
   p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, Range::positive());
   p.on_safety_limit = t.choice("on_safety_limit", "skip", {"skip", "abort"}) == "abort" ? SafetyPolicy::kAbort
-                                                                                          : SafetyPolicy::kSkip;
+                                                                                        : SafetyPolicy::kSkip;
   t.finish();
   if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
     throw ConfigError(t.key("approach_feed_mm_per_min"),
-                      fmt::format("{:g} is above the stage's Z max rate {:g} mm/min", p.approach_feed_mm_per_min,
-                                  stage.max_rate_mm_per_min[2]));
+                      fmt::format("{:g} is above the stage's Z max rate {:g} mm/min",
+                                  p.approach_feed_mm_per_min, stage.max_rate_mm_per_min[2]));
   }
   if (p.approach_step_mm > p.clearance_mm) {
-    throw ConfigError(t.key("approach_step_mm"), fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)",
-                                                            p.approach_step_mm, p.clearance_mm));
+    throw ConfigError(t.key("approach_step_mm"),
+                      fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)", p.approach_step_mm,
+                                  p.clearance_mm));
   }
   if (p.safety_force_limit_g <= p.contact_threshold_g) {
     throw ConfigError(t.key("safety_force_limit_g"),
-                      fmt::format("{:g} g must be above probe.contact_threshold_g ({:g} g)", p.safety_force_limit_g,
-                                  p.contact_threshold_g));
+                      fmt::format("{:g} g must be above probe.contact_threshold_g ({:g} g)",
+                                  p.safety_force_limit_g, p.contact_threshold_g));
   }
   return p;
 }

@@ -29,15 +29,16 @@ std::pair<double, double> grid_point_mm(const RegionConfig& region, int ix, int 
   return {region.origin_mm[0] + ix * region.step_mm, region.origin_mm[1] + iy * region.step_mm};
 }
 
-ScanSession::ScanSession(const ScanConfig& config, Rig rig, storage::Repository& repository, std::int64_t scan_id)
+ScanSession::ScanSession(const ScanConfig& config, Rig rig, storage::Repository& repository,
+                         std::int64_t scan_id)
     : config_(config), rig_(rig), repository_(repository), scan_id_(scan_id) {}
 
 void ScanSession::log(storage::EventLevel level, const std::string& kind, const std::string& message) {
   repository_.log_event(scan_id_, level, kind, message);
 }
 
-ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& psi, const std::atomic<bool>& stop,
-                            const ProgressCallback& on_progress) {
+ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& psi,
+                            const std::atomic<bool>& stop, const ProgressCallback& on_progress) {
   using storage::EventLevel;
   ScanResult result;
   const double t0 = elapsed_s(rig_.clock);
@@ -61,7 +62,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
       log(EventLevel::kError, "device", error->describe());
     }
     repository_.set_status(scan_id_, end == ScanEnd::kSafetyAbort ? storage::ScanStatus::kFailed
-                                                                   : storage::ScanStatus::kInterrupted);
+                                                                  : storage::ScanStatus::kInterrupted);
   };
 
   auto set = rig_.robot.set_configuration(psi);
@@ -106,7 +107,8 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
         break;
       }
       if (outcome->stopped) {
-        log(EventLevel::kWarning, "stop", "stopped by the operator during a probe; the point is probed again on resume");
+        log(EventLevel::kWarning, "stop",
+            "stopped by the operator during a probe; the point is probed again on resume");
         fail(ScanEnd::kInterrupted, nullptr, &cycle);
         break;
       }
@@ -128,8 +130,9 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
       progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
       if (on_progress) on_progress(progress);
       if (outcome->abort_scan) {
-        log(EventLevel::kError, "safety", fmt::format("force above {} g at ({}, {}): scan aborted",
-                                                      config_.probe.safety_force_limit_g, sample.ix, sample.iy));
+        log(EventLevel::kError, "safety",
+            fmt::format("force above {} g at ({}, {}): scan aborted", config_.probe.safety_force_limit_g,
+                        sample.ix, sample.iy));
         fail(ScanEnd::kSafetyAbort, nullptr, &cycle);
         break;
       }

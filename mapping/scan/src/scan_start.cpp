@@ -22,8 +22,8 @@ ScanStart prepare_scan(const ScanConfig& config) {
   return start;
 }
 
-std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& config, const ProbeSequence& sequence,
-                             std::string_view software_version) {
+std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& config,
+                             const ProbeSequence& sequence, std::string_view software_version) {
   storage::NewScan scan;
   scan.operator_name = config.scan.operator_name;
   scan.sample_name = config.scan.sample_name;

@@ -14,8 +14,7 @@ std::unique_ptr<ProbeSequence> make_probe_sequence(const ScanConfig& config, con
       for (const auto& p : plan.points) order.push_back({p.ix, p.iy});
       return std::make_unique<FixedOrderSequence>(std::move(order));
     }
-    case Strategy::kAdaptive:
-      return make_adaptive_sequence(config);
+    case Strategy::kAdaptive: return make_adaptive_sequence(config);
   }
   throw std::logic_error("unknown strategy");
 }

@@ -60,7 +60,7 @@ TEST(SimClock, ScaledRunsFasterThanTheWall) {
   EXPECT_GE(clock.now(), Clock::Duration(2s));
   EXPECT_GE(wall, 2ms);
   EXPECT_LT(wall, 1s);
-  EXPECT_FALSE(clock.advance_to(Clock::Duration(1000s)));  // only instant mode jumps
+  EXPECT_FALSE(clock.advance_to(Clock::Duration(1000s)));                // only instant mode jumps
   EXPECT_TRUE(clock.wait_until(clock.now() + Clock::Duration(1s), 2s));  // ~1 ms of wall time
 }
 

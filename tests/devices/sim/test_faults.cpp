@@ -6,9 +6,9 @@
 #include <chrono>
 
 #include "palp/core/notation.hpp"
+#include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/grbl_stage.hpp"
 
 namespace palp::devices::sim {
 namespace {

@@ -121,7 +121,7 @@ TEST(SimGrblEmulator, RelativeMoveRunsAndDwellAnswersWhenDrained) {
   // G4 P0 only answers once the planner has drained; an instant clock jumps there.
   EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
   const Duration took = rig.world.now() - t0;
-  EXPECT_GT(took, 90ms);   // 1 mm at 10 mm/s plus acceleration
+  EXPECT_GT(took, 90ms);  // 1 mm at 10 mm/s plus acceleration
   EXPECT_LT(took, 200ms);
   EXPECT_EQ(rig.status().substr(0, 29), "<Idle|MPos:51.000,25.000,0.00");
   // Absolute, machine coordinates, as the driver sends them.
@@ -391,7 +391,7 @@ TEST(SimGrblEmulator, SettingsDumpBuildInfoAndParserState) {
 TEST(SimGrblEmulator, GcodeErrorCodes) {
   Rig rig;
   rig.emu.take_output();
-  EXPECT_EQ(rig.send("G1 X1\n"), "error:22\r\n");   // no feed yet
+  EXPECT_EQ(rig.send("G1 X1\n"), "error:22\r\n");  // no feed yet
   EXPECT_EQ(rig.send("G0 X1 X2\n"), "error:25\r\n");
   EXPECT_EQ(rig.send("G0 G1 X1\n"), "error:21\r\n");
   EXPECT_EQ(rig.send("G5 X1\n"), "error:20\r\n");

@@ -26,7 +26,7 @@ SimulatorConfig config(bool homing = false) {
 }
 
 std::unique_ptr<GrblStage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy = BootAlarmPolicy::kUnlock,
-                                      SyncMode sync = SyncMode::kDwell) {
+                                          SyncMode sync = SyncMode::kDwell) {
   GrblStageOptions o;
   o.grbl.boot_alarm = policy;
   o.grbl.sync = sync;
@@ -55,8 +55,9 @@ TEST(SimIntegration, StageConnectsMovesAndReportsStatus) {
   EXPECT_EQ(stage->controller().settings().max_travel_mm[0], 100.0);
   ASSERT_TRUE(stage->move_by(core::Vector3(core::mm_to_m(1.0), 0, 0), 600.0).has_value());
   EXPECT_NEAR(world_stage_mm(sim).x(), 51.0, 1e-9);
-  ASSERT_TRUE(stage->move_to(core::Vector3(core::mm_to_m(20.0), core::mm_to_m(10.0), core::mm_to_m(5.0)), 1200.0)
-                  .has_value());
+  ASSERT_TRUE(
+      stage->move_to(core::Vector3(core::mm_to_m(20.0), core::mm_to_m(10.0), core::mm_to_m(5.0)), 1200.0)
+          .has_value());
   EXPECT_NEAR((world_stage_mm(sim) - Eigen::Vector3d(20, 10, 5)).norm(), 0.0, 1e-9);
   auto st = stage->controller().status();
   ASSERT_TRUE(st.has_value());
@@ -172,7 +173,8 @@ TEST(SimIntegration, RobotSetReadTare) {
   Simulator sim(config());
   sim.start_tcp();
   const auto params = sim.config().world.robot.parameters();
-  auto robot = open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, cell_options(sim), sim.clock());
+  auto robot =
+      open_robot(sim.tcp_uri(kActuators), sim.tcp_uri(kLoadCells), params, cell_options(sim), sim.clock());
   ASSERT_TRUE(robot.has_value()) << robot.error().describe();
   auto& r = **robot;
   const core::Configuration psi{core::deg_to_rad(60.0), 0.0};

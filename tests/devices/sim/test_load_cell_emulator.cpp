@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "palp/devices/load_cell_protocol.hpp"
 #include "palp/core/config_error.hpp"
+#include "palp/devices/load_cell_protocol.hpp"
 #include "palp/devices/sim/load_cell_emulator.hpp"
 
 namespace palp::devices::sim {
@@ -67,7 +67,8 @@ TEST(SimLoadCellEmulator, ReadingsAreTheWorldsSamples) {
   const auto l = rig.after(1);
   ASSERT_EQ(l.size(), 1u);
   const auto expected = rig.world.load_cell_sample(1).counts;  // sample k at k * period
-  EXPECT_EQ(l[0], format_load_cell_line(RawCounts{expected[0], expected[1], expected[2]}).substr(0, l[0].size()));
+  EXPECT_EQ(l[0],
+            format_load_cell_line(RawCounts{expected[0], expected[1], expected[2]}).substr(0, l[0].size()));
 }
 
 TEST(SimLoadCellEmulator, LongJumpKeepsOnlyTheNewestBacklog) {
@@ -151,7 +152,8 @@ TEST(SimLoadCellEmulator, FaultTableFromToml) {
   EXPECT_EQ(c.loadcells.saturated_channel, 3);
   EXPECT_EQ(c.loadcells.silent_after_lines, 7u);
   EXPECT_THROW(fault_config_from_toml(toml::parse("[stage]\nnope = 1\n")), core::ConfigError);
-  EXPECT_THROW(fault_config_from_toml(toml::parse("[loadcells]\nsaturated_channel = 4\n")), core::ConfigError);
+  EXPECT_THROW(fault_config_from_toml(toml::parse("[loadcells]\nsaturated_channel = 4\n")),
+               core::ConfigError);
   EXPECT_THROW(fault_config_from_toml(toml::parse("[stage]\nerror_match = \"(\"\n")), core::ConfigError);
   EXPECT_THROW(fault_config_from_toml(toml::parse("[printer]\n")), core::ConfigError);
 }

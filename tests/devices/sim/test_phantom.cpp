@@ -52,7 +52,8 @@ TEST(Phantom, NormalForceIsHertzTimesTheThinLayerFactor) {
   const Phantom p(plain());
   const double R = 1.5e-3, d = 0.5e-3, h = 15e-3;
   const double chi = std::sqrt(R * d) / h;
-  const double expected = Phantom::hertz_force_n(120e3, R, d) * Phantom::dimitriadis_factor(Phantom::saturate_chi(chi, 1.2));
+  const double expected =
+      Phantom::hertz_force_n(120e3, R, d) * Phantom::dimitriadis_factor(Phantom::saturate_chi(chi, 1.2));
   EXPECT_NEAR(p.normal_force_n(30e-3, 10e-3, d, R), expected, 1e-12);
   EXPECT_NEAR(p.stiffness_n_per_m(30e-3, 10e-3, d, R), expected / d, 1e-9);
 }
@@ -85,7 +86,8 @@ TEST(Phantom, TiltChangesSurfaceHeightAndNormal) {
   const double dx = 10e-3, dy = 5e-3;
   EXPECT_NEAR(p.surface_height_m(45e-3, 17.5e-3), 15e-3, 1e-12);  // through the centre
   EXPECT_NEAR(p.surface_height_m(45e-3 + dx, 17.5e-3 + dy) - p.surface_height_m(45e-3, 17.5e-3),
-              std::tan(3.0 * std::numbers::pi / 180) * dx - std::tan(2.0 * std::numbers::pi / 180) * dy, 1e-12);
+              std::tan(3.0 * std::numbers::pi / 180) * dx - std::tan(2.0 * std::numbers::pi / 180) * dy,
+              1e-12);
   const Eigen::Vector3d n = p.surface_normal_K();
   EXPECT_NEAR(n.norm(), 1.0, 1e-12);
   EXPECT_LT(n.x(), 0.0);
@@ -127,8 +129,8 @@ TEST(Phantom, RandomModulusFieldStatisticsAndSeed) {
       const double f = p.field(x, y);
       sum += f;
       sum2 += f * f;
-      cross_near += f * p.field(x + 0.6e-3, y);   // 0.2 l: correlation exp(-0.02)
-      cross_far += f * p.field(x + 15e-3, y);     // 5 l: ~0
+      cross_near += f * p.field(x + 0.6e-3, y);  // 0.2 l: correlation exp(-0.02)
+      cross_far += f * p.field(x + 15e-3, y);    // 5 l: ~0
       ++n;
     }
   }

@@ -121,7 +121,7 @@ TEST(SimServer, LoadCellStreamFollowsSimulatedTime) {
   ASSERT_TRUE(t);
   EXPECT_EQ(line(*t), "# palpate-hx711x3 1.0 rate=80");
   EXPECT_EQ(parse_load_cell_line(line(*t)).kind, LoadCellLineKind::kReading);  // the current one
-  EXPECT_FALSE(t->read_line(50ms).has_value());  // time stands still: no more
+  EXPECT_FALSE(t->read_line(50ms).has_value());                                // time stands still: no more
   const auto period = sim.world().load_cell_period();
   for (int i = 0; i < 5; ++i) {
     sim.clock()->sleep_for(period);

@@ -45,7 +45,8 @@ TEST(StageModel, TrapezoidalProfileOfASingleAxisMove) {
 TEST(StageModel, ShortMoveIsATriangleAndDiagonalRespectsEveryAxis) {
   StageModel stage(test_axes(), "stage");
   // 0.5 mm: peak speed sqrt(a L) = sqrt(50), duration 2 sqrt(L / a).
-  EXPECT_NEAR(to_s(stage.block_duration({0, 0, 0}, {0.5, 0, 0}, 6000, MoveKind::kFeed)), 2 * std::sqrt(0.5 / 100), 1e-9);
+  EXPECT_NEAR(to_s(stage.block_duration({0, 0, 0}, {0.5, 0, 0}, 6000, MoveKind::kFeed)),
+              2 * std::sqrt(0.5 / 100), 1e-9);
   // Z alone is limited to 10 mm/s and 50 mm/s^2 even when a rapid is asked.
   const double tz = to_s(stage.block_duration({0, 0, 0}, {0, 0, 10}, 0, MoveKind::kRapid));
   EXPECT_NEAR(tz, 10.0 / 10.0 + 10.0 / 50.0, 1e-9);
@@ -173,7 +174,8 @@ TEST(StageModel, JogCancelStopsTheJog) {
 
 TEST(StageModel, QueriesDoNotChangeTheAnswer) {
   StageModel a(test_axes(), "stage"), b(test_axes(), "stage");
-  for (auto* s : {&a, &b}) ASSERT_EQ(s->queue_move(Duration::zero(), {37, 31, 3}, 900, MoveKind::kFeed), MoveResult::kQueued);
+  for (auto* s : {&a, &b})
+    ASSERT_EQ(s->queue_move(Duration::zero(), {37, 31, 3}, 900, MoveKind::kFeed), MoveResult::kQueued);
   for (int i = 0; i < 1000; ++i) (void)a.status(Duration(std::chrono::milliseconds(i)));
   EXPECT_MATRIX_NEAR(a.position_mm(secs(1.234)), b.position_mm(secs(1.234)), 0.0);
   EXPECT_EQ(a.motion_end_time(Duration::zero()), b.motion_end_time(Duration::zero()));

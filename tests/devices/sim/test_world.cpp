@@ -33,7 +33,8 @@ WorldConfig quiet_paper_world() {
 
 // Moves the actuators to the probing configuration and waits (instant clock).
 void hold_probe_configuration(World& world) {
-  const Vector3d q_mm = core::joint_positions(world.robot().parameters(), kProbePsi) / core::kMetresPerMillimetre;
+  const Vector3d q_mm =
+      core::joint_positions(world.robot().parameters(), kProbePsi) / core::kMetresPerMillimetre;
   ASSERT_EQ(world.queue_move(Unit::kActuators, q_mm, 300, MoveKind::kFeed), MoveResult::kQueued);
   ASSERT_TRUE(world.finish_motion(Unit::kActuators));
 }
@@ -74,8 +75,9 @@ TEST(WorldConfigToml, ErrorsNameTheFullKey) {
   EXPECT_EQ(key_of("[simulator.clock]\nmode = 'fast'\n"), "simulator.clock.mode");
   EXPECT_EQ(key_of("[simulator]\nbogus = 1\n"), "simulator.bogus");
   EXPECT_EQ(key_of("[simulator.load_cells]\nadc_bits = 40\n"), "simulator.load_cells.adc_bits");
-  EXPECT_EQ(key_of("[[simulator.phantom.inclusions]]\nx_mm = 1\ny_mm = 10\ndiameter_mm = 6\ndepth_mm = 0.5\n"),
-            "simulator.phantom.inclusions[0].x_mm");
+  EXPECT_EQ(
+      key_of("[[simulator.phantom.inclusions]]\nx_mm = 1\ny_mm = 10\ndiameter_mm = 6\ndepth_mm = 0.5\n"),
+      "simulator.phantom.inclusions[0].x_mm");
   EXPECT_EQ(key_of("[[simulator.phantom.inclusions]]\nx_mm = 20\ny_mm = 10\ndiameter_mm = 6\n"),
             "simulator.phantom.inclusions[0].depth_mm");
   EXPECT_EQ(key_of("[simulator.robot.mount]\nrpy_deg = [0, 'a', 0]\n"), "simulator.robot.mount.rpy_deg[1]");
@@ -165,7 +167,8 @@ TEST(World, SensorRecoversTheNormalForceWithinNoise) {
     move_stage(world, {xy.x(), xy.y(), z0 + 0.5});
     const ContactTruth truth = world.contact();
     const Vector3d tau = average_tau(40);
-    const auto sensed = sensor.sense(world.psi(), tau, core::WrenchPrior::frictionless_normal(truth.normal_B), tare);
+    const auto sensed =
+        sensor.sense(world.psi(), tau, core::WrenchPrior::frictionless_normal(truth.normal_B), tare);
     const double estimated_g = core::newtons_to_grams(sensed.force_B().dot(truth.normal_B));
     const double true_g = core::newtons_to_grams(truth.contact.normal_force_n);
     EXPECT_NEAR(estimated_g, true_g, 2.5) << "at stage " << xy.transpose();

@@ -93,7 +93,8 @@ TEST(Acquisition, TravelBreaksTies) {
 
 TEST(Acquisition, WindowMaxMatchesBruteForce) {
   const CandidateGrid g{9, 7, 1.0};
-  const Eigen::VectorXd v = field(g, [](int ix, int iy) { return std::sin(1.7 * ix) * std::cos(0.9 * iy + ix); });
+  const Eigen::VectorXd v =
+      field(g, [](int ix, int iy) { return std::sin(1.7 * ix) * std::cos(0.9 * iy + ix); });
   const int r = 2;
   const Eigen::VectorXd fast = window_max(g, v, r);
   Eigen::VectorXd brute(g.size());

@@ -216,9 +216,11 @@ void expect_found(const Phantom& phantom, const RunResult& r) {
   EXPECT_EQ(r.map_finder.missed, 0);
   EXPECT_LE(r.map_finder.max_error_mm, 1.0);
   EXPECT_EQ(r.map_finder.false_peaks, 0);
-  std::printf("  %zu bumps: %d probes, max error %.2f mm, %d missed, %d false; peaks.hpp: %.2f mm, %d missed, %d false\n",
-              phantom.bumps.size(), r.probes, r.max_error_mm, r.missed, r.false_peaks, r.map_finder.max_error_mm,
-              r.map_finder.missed, r.map_finder.false_peaks);
+  std::printf(
+      "  %zu bumps: %d probes, max error %.2f mm, %d missed, %d false; peaks.hpp: %.2f mm, %d missed, %d "
+      "false\n",
+      phantom.bumps.size(), r.probes, r.max_error_mm, r.missed, r.false_peaks, r.map_finder.max_error_mm,
+      r.map_finder.missed, r.map_finder.false_peaks);
 }
 
 TEST(AdaptivePlanner, FindsThePaperLikeInclusionsWithAQuarterOfTheProbes) {

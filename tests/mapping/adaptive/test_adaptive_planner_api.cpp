@@ -16,7 +16,8 @@ const CandidateGrid kGrid{31, 16, 1.0};
 double field(GridIndex p) {
   const double dx = p.ix - 12.3;
   const double dy = p.iy - 7.6;
-  return 0.3 + 0.8 * std::exp(-(dx * dx + dy * dy) / (2.0 * 2.5 * 2.5)) + 0.01 * std::sin(7.0 * p.ix + 3.0 * p.iy);
+  return 0.3 + 0.8 * std::exp(-(dx * dx + dy * dy) / (2.0 * 2.5 * 2.5)) +
+         0.01 * std::sin(7.0 * p.ix + 3.0 * p.iy);
 }
 
 std::vector<GridIndex> run(AdaptivePlanner& planner, int max_steps) {

@@ -5,8 +5,8 @@
 #include <numbers>
 #include <random>
 
-#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
+#include <Eigen/Cholesky>
 
 #include "eigen_testing.hpp"
 #include "palp/mapping/adaptive/gaussian_process.hpp"
@@ -54,8 +54,8 @@ TEST(GpKernel, KnownValues) {
               3.0 * (1.0 + std::sqrt(5.0) * r + 5.0 / 3.0) * std::exp(-std::sqrt(5.0) * r), 1e-14);
   // Anisotropic: a step of one length scale along either axis gives the same covariance.
   const GpKernel ard(KernelType::squared_exponential, 1e-3, 4e-3, 1.0);
-  EXPECT_NEAR(ard(Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-3, 0)), ard(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 4e-3)),
-              1e-15);
+  EXPECT_NEAR(ard(Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-3, 0)),
+              ard(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 4e-3)), 1e-15);
 }
 
 TEST(GpKernel, MatrixMatchesPairwiseAndColumn) {
@@ -80,15 +80,17 @@ TEST(GpKernel, LengthScaleDerivativesMatchFiniteDifferences) {
   const double ly = 3.5e-3;
   const double h = 1e-6;
   for (KernelType type : kKernels) {
-    for (const Eigen::Vector2d& d : {Eigen::Vector2d(1e-3, -2e-3), Eigen::Vector2d(4e-3, 0.5e-3),
-                                     Eigen::Vector2d(1e-9, 0.0)}) {
+    for (const Eigen::Vector2d& d :
+         {Eigen::Vector2d(1e-3, -2e-3), Eigen::Vector2d(4e-3, 0.5e-3), Eigen::Vector2d(1e-9, 0.0)}) {
       const GpKernel k(type, lx, ly, 1.3);
       const auto value = [&](double log_lx, double log_ly) {
         return GpKernel(type, std::exp(log_lx), std::exp(log_ly), 1.3).derivatives(d.x(), d.y()).value;
       };
       const GpKernel::Derivatives an = k.derivatives(d.x(), d.y());
-      const double fd_x = (value(std::log(lx) + h, std::log(ly)) - value(std::log(lx) - h, std::log(ly))) / (2 * h);
-      const double fd_y = (value(std::log(lx), std::log(ly) + h) - value(std::log(lx), std::log(ly) - h)) / (2 * h);
+      const double fd_x =
+          (value(std::log(lx) + h, std::log(ly)) - value(std::log(lx) - h, std::log(ly))) / (2 * h);
+      const double fd_y =
+          (value(std::log(lx), std::log(ly) + h) - value(std::log(lx), std::log(ly) - h)) / (2 * h);
       EXPECT_NEAR(an.d_log_length_x, fd_x, 1e-8) << to_string(type);
       EXPECT_NEAR(an.d_log_length_y, fd_y, 1e-8) << to_string(type);
     }
@@ -119,7 +121,8 @@ TEST(GaussianProcess, OneObservationMatchesClosedForm) {
       const double kq = k(q.row(i).transpose(), x);
       // mean = m + k (s2 + n2)^-1 (y - m),  var = s2 - k^2 / (s2 + n2)
       EXPECT_NEAR(pred.mean(i), m + kq / (h.signal_variance + h.noise_variance) * (y - m), 1e-12);
-      EXPECT_NEAR(pred.variance(i), h.signal_variance - kq * kq / (h.signal_variance + h.noise_variance), 1e-12);
+      EXPECT_NEAR(pred.variance(i), h.signal_variance - kq * kq / (h.signal_variance + h.noise_variance),
+                  1e-12);
     }
     // log N(y; m, s2 + n2)
     const double s = h.signal_variance + h.noise_variance;
@@ -219,13 +222,15 @@ TEST(GaussianProcess, LogLikelihoodGradientMatchesFiniteDifferences) {
   const PointsM x = random_points_m(30, 15e-3, 10);
   const Eigen::VectorXd y = sample_field(KernelType::matern52, {3e-3, 3e-3, 0.6, 0.02}, 0.4, x, 11);
   for (KernelType type : kKernels) {
-    const Eigen::Matrix<double, 5, 1> theta(std::log(2.5e-3), std::log(4e-3), std::log(0.8), std::log(0.03), 0.35);
+    const Eigen::Matrix<double, 5, 1> theta(std::log(2.5e-3), std::log(4e-3), std::log(0.8), std::log(0.03),
+                                            0.35);
     const auto lml = [&](const Eigen::Matrix<double, 5, 1>& t) {
       const GpHyperparameters h{std::exp(t(0)), std::exp(t(1)), std::exp(t(2)), std::exp(t(3))};
       return log_marginal_likelihood(type, x, y, h, t(4), false).value;
     };
     const GpHyperparameters h{std::exp(theta(0)), std::exp(theta(1)), std::exp(theta(2)), std::exp(theta(3))};
-    const Eigen::Matrix<double, 5, 1> analytic = log_marginal_likelihood(type, x, y, h, theta(4), true).gradient;
+    const Eigen::Matrix<double, 5, 1> analytic =
+        log_marginal_likelihood(type, x, y, h, theta(4), true).gradient;
     Eigen::Matrix<double, 5, 1> numeric;
     const double step = 1e-5;
     for (int j = 0; j < 5; ++j) {

@@ -23,9 +23,7 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-ScalarField sample_field() {
-  return upsample_bicubic(testing::make_field(testing::three_bumps(2)), 0.5);
-}
+ScalarField sample_field() { return upsample_bicubic(testing::make_field(testing::three_bumps(2)), 0.5); }
 
 TEST(GridExport, FieldCsvRoundTrips) {
   ScalarField f = sample_field();
@@ -40,7 +38,8 @@ TEST(GridExport, FieldCsvRoundTrips) {
   EXPECT_NEAR(back.geometry.y0_mm, -3.0, 1e-9);
   EXPECT_NEAR(back.geometry.step_mm, 0.5, 1e-9);
   ASSERT_EQ(back.values.size(), f.values.size());
-  for (std::size_t i = 0; i < f.values.size(); ++i) EXPECT_NEAR(back.values[i], f.values[i], 1e-6 * std::abs(f.values[i]));
+  for (std::size_t i = 0; i < f.values.size(); ++i)
+    EXPECT_NEAR(back.values[i], f.values[i], 1e-6 * std::abs(f.values[i]));
   // Header: the corner cell, then x positions.
   const std::string text = slurp(p);
   EXPECT_EQ(text.rfind("y_mm\\x_mm,12.5,13,13.5,", 0), 0u) << text.substr(0, 60);
@@ -59,13 +58,14 @@ TEST(GridExport, RawFloat32RoundTripsWithItsSidecar) {
   const ScalarField back = read_field_raw(p);
   EXPECT_EQ(back.geometry.nx, f.geometry.nx);
   EXPECT_DOUBLE_EQ(back.geometry.step_mm, f.geometry.step_mm);
-  for (std::size_t i = 0; i < f.values.size(); ++i) EXPECT_FLOAT_EQ(static_cast<float>(back.values[i]), static_cast<float>(f.values[i]));
+  for (std::size_t i = 0; i < f.values.size(); ++i)
+    EXPECT_FLOAT_EQ(static_cast<float>(back.values[i]), static_cast<float>(f.values[i]));
 }
 
 TEST(GridExport, GridCsvListsEveryPointWithItsState) {
   const FieldGeometry g{3, 2, 5.0, 6.0, 1.0};
-  const std::vector<GridRecord> records = {{0, 0, 0.2, false}, {1, 0, 0.3, true}, {2, 0, 0.4, false},
-                                           {0, 1, 0.5, false}, {2, 1, 0.6, false}};
+  const std::vector<GridRecord> records = {
+      {0, 0, 0.2, false}, {1, 0, 0.3, true}, {2, 0, 0.4, false}, {0, 1, 0.5, false}, {2, 1, 0.6, false}};
   const fs::path p = temp("palp_grid.csv");
   write_grid_csv(p, StiffnessGrid::from_records(g, records));
   std::istringstream lines(slurp(p));
@@ -112,7 +112,8 @@ TEST(StiffnessMapPipeline, WritesImageAndDataFilesAndDescribesPeaks) {
   const MapFiles files = write_map_files(map, temp("palp_scan_3.png"), HeatmapOptions{});
   EXPECT_EQ(files.field_csv.filename(), "palp_scan_3_map.csv");
   EXPECT_EQ(files.field_raw_header.filename(), "palp_scan_3_map.f32.json");
-  for (const fs::path& p : {files.image, files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header}) {
+  for (const fs::path& p :
+       {files.image, files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header}) {
     EXPECT_TRUE(fs::exists(p)) << p;
   }
   EXPECT_FALSE(cv::imread(files.image.string()).empty());
@@ -121,12 +122,14 @@ TEST(StiffnessMapPipeline, WritesImageAndDataFilesAndDescribesPeaks) {
   const nlohmann::json peaks = map.peaks;
   ASSERT_TRUE(peaks.is_array());
   ASSERT_EQ(peaks.size(), 3u);
-  for (const char* key : {"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "area_mm2", "diameter_mm"}) {
+  for (const char* key :
+       {"x_mm", "y_mm", "stiffness_n_per_mm", "prominence_n_per_mm", "area_mm2", "diameter_mm"}) {
     EXPECT_TRUE(peaks[0].contains(key)) << key;
   }
   EXPECT_DOUBLE_EQ(peaks[1].at("x_mm").get<double>(), map.peaks[1].x_mm);
   // Iso-lines only above the background unless asked otherwise.
-  EXPECT_DOUBLE_EQ(*heatmap_options_for(map, HeatmapOptions{}).contour_min, map.background.threshold_n_per_mm);
+  EXPECT_DOUBLE_EQ(*heatmap_options_for(map, HeatmapOptions{}).contour_min,
+                   map.background.threshold_n_per_mm);
   HeatmapOptions all_lines;
   all_lines.contour_min = -1.0;
   EXPECT_DOUBLE_EQ(*heatmap_options_for(map, all_lines).contour_min, -1.0);

@@ -49,14 +49,16 @@ TEST(StiffnessGrid, HarmonicFillIsExactForAPlaneAroundAnInteriorHole) {
   const StiffnessGrid grid = StiffnessGrid::from_records(g, records);
   EXPECT_EQ(grid.masked_count(), 5 * 4);
   for (int iy = 2; iy <= 5; ++iy) {
-    for (int ix = 3; ix <= 7; ++ix) EXPECT_NEAR(grid.filled().at(ix, iy), plane(ix, iy), 1e-12) << ix << "," << iy;
+    for (int ix = 3; ix <= 7; ++ix)
+      EXPECT_NEAR(grid.filled().at(ix, iy), plane(ix, iy), 1e-12) << ix << "," << iy;
   }
 }
 
 TEST(StiffnessGrid, FillObeysTheMaximumPrincipleAtAFlaggedPeak) {
   // A flagged point at the top of a bump must not be filled with a value above its neighbours.
   const FieldGeometry g{7, 7, 0.0, 0.0, 1.0};
-  auto records = all_records(g, [](double x, double y) { return 1.0 / (1.0 + (x - 3) * (x - 3) + (y - 3) * (y - 3)); });
+  auto records =
+      all_records(g, [](double x, double y) { return 1.0 / (1.0 + (x - 3) * (x - 3) + (y - 3) * (y - 3)); });
   records[3 * 7 + 3].flagged = true;
   const StiffnessGrid grid = StiffnessGrid::from_records(g, records);
   const double fill = grid.filled().at(3, 3);
@@ -90,7 +92,8 @@ TEST(StiffnessGrid, RejectsBadInput) {
   const std::vector<GridRecord> only_flagged = {{1, 1, 1.0, true}};
   EXPECT_THROW((void)StiffnessGrid::from_records(g, only_flagged), std::invalid_argument);
   EXPECT_THROW((void)StiffnessGrid::from_records(FieldGeometry{0, 2, 0, 0, 1}, twice), std::invalid_argument);
-  EXPECT_THROW((void)StiffnessGrid::from_records(FieldGeometry{3, 2, 0, 0, -1}, twice), std::invalid_argument);
+  EXPECT_THROW((void)StiffnessGrid::from_records(FieldGeometry{3, 2, 0, 0, -1}, twice),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -102,7 +102,8 @@ TEST(Heatmap, WritesADecodableImageWithTitleColorbarContoursPeaksAndMaskedCells)
   for (const Peak& p : map.peaks) {
     const int px = l.map.x + static_cast<int>(p.x_mm * l.px_per_mm_x);
     const int py = l.map.y + static_cast<int>((25.0 - p.y_mm) * l.px_per_mm_y);
-    EXPECT_GT(differing_pixels(img, unmarked, cv::Rect(px - 12, py - 12, 24, 24)), 40) << "peak at " << p.x_mm;
+    EXPECT_GT(differing_pixels(img, unmarked, cv::Rect(px - 12, py - 12, 24, 24)), 40)
+        << "peak at " << p.x_mm;
   }
 
   // Masked cells: hatched, i.e. changed from the plain field, at (30, 5) and (50, 20).
@@ -112,7 +113,8 @@ TEST(Heatmap, WritesADecodableImageWithTitleColorbarContoursPeaksAndMaskedCells)
   for (const auto& [x, y] : {std::pair{30.0, 5.0}, std::pair{50.0, 20.0}}) {
     const int px = l.map.x + static_cast<int>(x * l.px_per_mm_x);
     const int py = l.map.y + static_cast<int>((25.0 - y) * l.px_per_mm_y);
-    EXPECT_GT(differing_pixels(img, clean, cv::Rect(px - 6, py - 6, 12, 12)), 20) << "masked cell " << x << ", " << y;
+    EXPECT_GT(differing_pixels(img, clean, cv::Rect(px - 6, py - 6, 12, 12)), 20)
+        << "masked cell " << x << ", " << y;
   }
 }
 
@@ -152,7 +154,8 @@ TEST(Heatmap, RejectsBadOptionsAndFields) {
 }
 
 TEST(Heatmap, TitleNamesSampleScanAndDate) {
-  EXPECT_EQ(map_title("paper phantom", "7", "2024-05-01"), "Stiffness map: paper phantom - scan 7 - 2024-05-01");
+  EXPECT_EQ(map_title("paper phantom", "7", "2024-05-01"),
+            "Stiffness map: paper phantom - scan 7 - 2024-05-01");
   EXPECT_EQ(map_title("", "7", ""), "Stiffness map: scan 7");
 }
 

@@ -74,7 +74,8 @@ TEST(Peaks, FlatToppedNoisyBumpIsLocatedAtItsCentre) {
     }
     const std::vector<Peak> peaks = find_peaks(upsample_bicubic(f, 0.1));
     ASSERT_EQ(peaks.size(), 1u) << "seed " << seed;
-    EXPECT_LT(std::hypot(peaks[0].x_mm - cx, peaks[0].y_mm - cy), 0.3) << "seed " << seed << " at " << peaks[0].x_mm << ", " << peaks[0].y_mm;
+    EXPECT_LT(std::hypot(peaks[0].x_mm - cx, peaks[0].y_mm - cy), 0.3)
+        << "seed " << seed << " at " << peaks[0].x_mm << ", " << peaks[0].y_mm;
   }
 }
 
@@ -128,7 +129,8 @@ TEST(Peaks, RampRunningOutOfTheRegionIsNoPeak) {
   ScalarField f = make_field(r);
   for (int iy = 0; iy < f.geometry.ny; ++iy) {
     // Stiffening steeply towards the right edge (a thinning sample), flat elsewhere.
-    for (int ix = 0; ix < f.geometry.nx; ++ix) f.at(ix, iy) += 0.3 * std::exp((f.geometry.x_mm(ix) - 80.0) / 3.0);
+    for (int ix = 0; ix < f.geometry.nx; ++ix)
+      f.at(ix, iy) += 0.3 * std::exp((f.geometry.x_mm(ix) - 80.0) / 3.0);
   }
   EXPECT_TRUE(find_peaks(upsample_bicubic(f, 0.1)).empty());
   PeakOptions keep_edges;
@@ -143,7 +145,9 @@ TEST(Peaks, ProminenceOfAShoulderIsMeasuredFromItsSaddle) {
   r.noise_fraction = 0.0;
   r.texture_fraction = 0.0;
   r.bumps = {{30.0, 12.0, 1.0, 3.0}, {38.0, 12.0, 0.4, 1.5}};
-  const std::vector<Peak> all = find_peaks(interpolated(r), PeakOptions{.smoothing_mm = 0.0, .min_prominence_fraction = 0.0, .min_prominence_n_per_mm = 0.05});
+  const std::vector<Peak> all = find_peaks(
+      interpolated(r),
+      PeakOptions{.smoothing_mm = 0.0, .min_prominence_fraction = 0.0, .min_prominence_n_per_mm = 0.05});
   ASSERT_EQ(all.size(), 2u);
   EXPECT_NEAR(all[0].x_mm, 30.0, 0.2);
   EXPECT_NEAR(all[0].prominence_n_per_mm, 1.0, 0.05);

@@ -64,7 +64,8 @@ TEST(PeakLocation, SlopingPlateauIsLocatedAtItsCentreNotItsHighSide) {
     add_plateau(f, cx, cy, 4.0, 1.0, 0.6, 0.02);
     const std::vector<Peak> peaks = find_peaks(upsample_bicubic(f, 0.1));
     ASSERT_EQ(peaks.size(), 1u) << "seed " << seed;
-    EXPECT_LT(distance(peaks[0], cx, cy), 0.3) << "seed " << seed << " at " << peaks[0].x_mm << ", " << peaks[0].y_mm;
+    EXPECT_LT(distance(peaks[0], cx, cy), 0.3)
+        << "seed " << seed << " at " << peaks[0].x_mm << ", " << peaks[0].y_mm;
   }
 }
 

@@ -53,7 +53,8 @@ TEST(BicubicSpline, InterpolatesTheGridValuesExactly) {
   const ScalarField grid = random_grid(g, 7);
   const BicubicSpline spline(grid);
   for (int iy = 0; iy < g.ny; ++iy) {
-    for (int ix = 0; ix < g.nx; ++ix) EXPECT_NEAR(spline.value(g.x_mm(ix), g.y_mm(iy)), grid.at(ix, iy), 1e-12);
+    for (int ix = 0; ix < g.nx; ++ix)
+      EXPECT_NEAR(spline.value(g.x_mm(ix), g.y_mm(iy)), grid.at(ix, iy), 1e-12);
   }
   // The upsampled field at the knots (every 10th sample at 0.1 mm).
   const ScalarField fine = upsample_bicubic(grid, 0.1);
@@ -80,7 +81,8 @@ TEST(BicubicSpline, ReproducesABicubicPolynomial) {
     double worst = 0.0;
     for (int iy = 0; iy < fine.geometry.ny; ++iy) {
       for (int ix = 0; ix < fine.geometry.nx; ++ix) {
-        worst = std::max(worst, std::abs(fine.at(ix, iy) - p(fine.geometry.x_mm(ix), fine.geometry.y_mm(iy))));
+        worst =
+            std::max(worst, std::abs(fine.at(ix, iy) - p(fine.geometry.x_mm(ix), fine.geometry.y_mm(iy))));
       }
     }
     EXPECT_LT(worst, 1e-9);
@@ -104,7 +106,8 @@ TEST(BicubicSpline, DerivativesOfABicubicAreExact) {
   EXPECT_NEAR(spline.derivative(x, y, 3, 0), pxxx, 1e-8);
   // First derivative against a central difference.
   const double h = 1e-6;
-  EXPECT_NEAR(spline.derivative(x, y, 1, 0), (spline.value(x + h, y) - spline.value(x - h, y)) / (2 * h), 1e-6);
+  EXPECT_NEAR(spline.derivative(x, y, 1, 0), (spline.value(x + h, y) - spline.value(x - h, y)) / (2 * h),
+              1e-6);
 }
 
 TEST(BicubicSpline, FirstAndSecondDerivativesAreContinuousAcrossKnots) {
@@ -119,7 +122,8 @@ TEST(BicubicSpline, FirstAndSecondDerivativesAreContinuousAcrossKnots) {
           << "d^" << order << "/dx^" << order << " at knot x = " << x;
       EXPECT_NEAR(spline.derivative(x - e, y, order, 1), spline.derivative(x + e, y, order, 1), 1e-6);
     }
-    third_jump = std::max(third_jump, std::abs(spline.derivative(x - e, y, 3, 0) - spline.derivative(x + e, y, 3, 0)));
+    third_jump =
+        std::max(third_jump, std::abs(spline.derivative(x - e, y, 3, 0) - spline.derivative(x + e, y, 3, 0)));
   }
   for (int k = 1; k + 1 < g.ny; ++k) {
     const double x = 4.7, y = k;

@@ -138,7 +138,8 @@ TEST(AdaptiveConfig, FactoryBuildsTheAdaptiveSequenceFromTheScanConfig) {
   EXPECT_EQ(sequence->planned_points(), 81 * 26 / 4);  // floor(0.25 * 2106)
   EXPECT_NE(dynamic_cast<AdaptiveSequence*>(sequence.get()), nullptr);
 
-  const ScanConfig tenth = parse_scan_config(std::string(kScan) + "\n[adaptive]\nbudget_fraction = 0.1\n", "a.toml");
+  const ScanConfig tenth =
+      parse_scan_config(std::string(kScan) + "\n[adaptive]\nbudget_fraction = 0.1\n", "a.toml");
   EXPECT_EQ(make_probe_sequence(tenth, plan_scan(tenth))->planned_points(), 210);
 
   const ScanConfig raster = parse_scan_config(R"(
@@ -146,7 +147,8 @@ TEST(AdaptiveConfig, FactoryBuildsTheAdaptiveSequenceFromTheScanConfig) {
 origin_mm = [10, 10]
 size_mm = [80, 25]
 safe_z_mm = 20
-)", "raster.toml");
+)",
+                                              "raster.toml");
   const auto r = make_probe_sequence(raster, plan_scan(raster));
   EXPECT_STREQ(r->strategy_name(), "raster");
   EXPECT_EQ(r->planned_points(), 2106);

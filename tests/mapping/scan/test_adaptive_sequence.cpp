@@ -93,8 +93,8 @@ TEST(AdaptiveSequence, FlaggedPointIsSkippedNotModelled) {
   EXPECT_EQ(static_cast<int>(order.size()), s.planned_points());  // skipped points count against the budget
   EXPECT_EQ(std::set<GridIndex>(order.begin(), order.end()).size(), order.size());  // never chosen again
   EXPECT_EQ(s.planner().model().size(), s.planned_points() - 2);  // the two flagged ones are not modelled
-  EXPECT_THROW(s.observe(first, 0.2), std::invalid_argument);       // already probed
-  EXPECT_THROW(s.observe({31, 0}, 0.2), std::invalid_argument);     // outside the grid
+  EXPECT_THROW(s.observe(first, 0.2), std::invalid_argument);     // already probed
+  EXPECT_THROW(s.observe({31, 0}, 0.2), std::invalid_argument);   // outside the grid
 }
 
 TEST(AdaptiveSequence, StartsARowEveryNxProbes) {
@@ -118,12 +118,15 @@ TEST(AdaptiveSequence, ReplayingAPrefixContinuesIdentically) {
   const int seeds = full.planner().seed_count();
   for (const int k : {1, seeds - 1, seeds, seeds + 1, seeds + 13, static_cast<int>(order.size()) - 1}) {
     AdaptiveSequence resumed(kGrid, options());
-    for (int i = 0; i < k; ++i) resumed.observe(order[static_cast<std::size_t>(i)], value(order[static_cast<std::size_t>(i)]));
+    for (int i = 0; i < k; ++i)
+      resumed.observe(order[static_cast<std::size_t>(i)], value(order[static_cast<std::size_t>(i)]));
     std::vector<GridIndex> rest = run_to_end(resumed, value);
     std::vector<GridIndex> whole(order.begin(), order.begin() + k);
     whole.insert(whole.end(), rest.begin(), rest.end());
     EXPECT_EQ(whole, order) << "resumed after " << k << " probes";
-    EXPECT_LT((resumed.planner().posterior_mean_n_per_mm() - full.planner().posterior_mean_n_per_mm()).cwiseAbs().maxCoeff(),
+    EXPECT_LT((resumed.planner().posterior_mean_n_per_mm() - full.planner().posterior_mean_n_per_mm())
+                  .cwiseAbs()
+                  .maxCoeff(),
               1e-9);
   }
 }

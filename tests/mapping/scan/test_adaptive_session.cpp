@@ -51,7 +51,8 @@ TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
   EXPECT_EQ(scan.repo().get_scan(scan.scan_id())->status, storage::ScanStatus::kComplete);
   // The stored order is the strategy's own.
   const std::vector<GridIndex>& order = sequence->planner().order();
-  for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_EQ((GridIndex{samples[i].ix, samples[i].iy}), order[i]);
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    EXPECT_EQ((GridIndex{samples[i].ix, samples[i].iy}), order[i]);
 }
 
 TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
@@ -83,7 +84,8 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
   const auto samples = scan.repo().list_samples(scan.scan_id());
   ASSERT_EQ(samples.size(), 100u);
   expect_one_sample_per_point_in_order(samples);
-  EXPECT_EQ((GridIndex{samples[static_cast<std::size_t>(stop_at)].ix, samples[static_cast<std::size_t>(stop_at)].iy}),
+  EXPECT_EQ((GridIndex{samples[static_cast<std::size_t>(stop_at)].ix,
+                       samples[static_cast<std::size_t>(stop_at)].iy}),
             live_next);
 }
 
@@ -112,7 +114,8 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
   ASSERT_EQ(maps.stiffness.peaks.size(), balls.size());
   for (const auto& b : balls) {
     double best = 1e9;
-    for (const auto& p : maps.stiffness.peaks) best = std::min(best, std::hypot(p.x_mm - b.x(), p.y_mm - b.y()));
+    for (const auto& p : maps.stiffness.peaks)
+      best = std::min(best, std::hypot(p.x_mm - b.x(), p.y_mm - b.y()));
     EXPECT_LT(best, 1.0) << "ball at " << b.transpose();
   }
   // The std is small where probed and larger in the gaps between probes.

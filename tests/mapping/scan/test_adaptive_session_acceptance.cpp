@@ -24,10 +24,12 @@ StrategyRun run_adaptive(const std::string& config_text, const std::string& labe
   storage::Repository repo(db);
   const ScanConfig config = parse_scan_config(config_text, label);
   StrategyRun run = run_simulated_strategy(config, Strategy::kAdaptive, repo);
-  std::printf("  %-28s %d balls: %d probes (%.1f%% of %d), %.0f s simulated, max error %.2f mm, %d missed, %d false\n",
-              label.c_str(), run.score.balls, run.probes, 100.0 * run.probes / (config.region.nx() * config.region.ny()),
-              config.region.nx() * config.region.ny(), run.duration_s, run.score.max_error_mm, run.score.missed,
-              run.score.false_peaks);
+  std::printf(
+      "  %-28s %d balls: %d probes (%.1f%% of %d), %.0f s simulated, max error %.2f mm, %d missed, %d "
+      "false\n",
+      label.c_str(), run.score.balls, run.probes,
+      100.0 * run.probes / (config.region.nx() * config.region.ny()), config.region.nx() * config.region.ny(),
+      run.duration_s, run.score.max_error_mm, run.score.missed, run.score.false_peaks);
   return run;
 }
 
@@ -50,8 +52,9 @@ TEST_P(AdaptiveAcceptance, EveryInclusionWithinOneMillimetreNoFalsePeakAQuarterO
 }
 
 INSTANTIATE_TEST_SUITE_P(Simulator, AdaptiveAcceptance,
-                         ::testing::Values("paper_phantom.toml", "random_phantom_1.toml", "random_phantom_2.toml",
-                                           "random_phantom_3.toml", "random_phantom_4.toml", "random_phantom_5.toml",
+                         ::testing::Values("paper_phantom.toml", "random_phantom_1.toml",
+                                           "random_phantom_2.toml", "random_phantom_3.toml",
+                                           "random_phantom_4.toml", "random_phantom_5.toml",
                                            "adaptive_deep_phantom.toml"),
                          [](const ::testing::TestParamInfo<const char*>& info) {
                            std::string name = info.param;
@@ -62,8 +65,9 @@ INSTANTIATE_TEST_SUITE_P(Simulator, AdaptiveAcceptance,
 TEST(AdaptiveAcceptanceControl, TooSmallABudgetMissesTheDeepBalls) {
   // The acceptance above is not automatic: with 5% of the raster (fewer probes than the seed
   // lattice) the weak deep balls are not located.
-  const StrategyRun run = run_adaptive(fixture_text("adaptive_deep_phantom.toml") + "\n[adaptive]\nbudget_fraction = 0.05\n",
-                                       "deep phantom, 5% budget");
+  const StrategyRun run =
+      run_adaptive(fixture_text("adaptive_deep_phantom.toml") + "\n[adaptive]\nbudget_fraction = 0.05\n",
+                   "deep phantom, 5% budget");
   EXPECT_TRUE(run.score.missed > 0 || run.score.false_peaks > 0 || run.score.max_error_mm > 1.0);
 }
 

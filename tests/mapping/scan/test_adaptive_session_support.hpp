@@ -13,13 +13,13 @@
 
 #include <fmt/format.h>
 
-#include "scratch_dir.hpp"
 #include "palp/mapping/scan/adaptive_sequence.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::mapping::adaptive_testing {
 

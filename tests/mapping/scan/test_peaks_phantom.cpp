@@ -21,7 +21,8 @@ using devices::sim::PhantomConfig;
 constexpr double kTipRadiusM = 1.5e-3;
 constexpr double kDepthM = 0.5e-3;
 
-PhantomConfig paper_strip(std::uint64_t seed, bool with_balls, double tilt_x_deg = 0.0, double tilt_y_deg = 0.0) {
+PhantomConfig paper_strip(std::uint64_t seed, bool with_balls, double tilt_x_deg = 0.0,
+                          double tilt_y_deg = 0.0) {
   PhantomConfig c;
   c.modulus_field.seed = seed;
   c.tilt_x_deg = tilt_x_deg;
@@ -43,14 +44,16 @@ StiffnessMap scan(const Phantom& phantom, double noise_fraction, unsigned seed) 
   std::vector<GridRecord> records;
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
-      const double k = phantom.stiffness_n_per_m(g.x_mm(ix) / 1000.0, g.y_mm(iy) / 1000.0, kDepthM, kTipRadiusM) / 1000.0;
+      const double k =
+          phantom.stiffness_n_per_m(g.x_mm(ix) / 1000.0, g.y_mm(iy) / 1000.0, kDepthM, kTipRadiusM) / 1000.0;
       records.push_back({ix, iy, k + noise_fraction * background * noise(rng), false});
     }
   }
   return build_stiffness_map(StiffnessGrid::from_records(g, records));
 }
 
-void expect_three_balls(const StiffnessMap& map, const Phantom& phantom, const std::string& what, double tolerance_mm) {
+void expect_three_balls(const StiffnessMap& map, const Phantom& phantom, const std::string& what,
+                        double tolerance_mm) {
   ASSERT_EQ(map.peaks.size(), 3u) << what;
   std::vector<double> diameters;
   for (const auto& ball : phantom.config().inclusions) {
@@ -71,7 +74,8 @@ TEST(PeaksOnSimulatedPhantom, PaperStripGivesThreeRankedPeaks) {
   for (const double noise : {0.0, 0.03, 0.08}) {
     for (unsigned seed = 1; seed <= 3; ++seed) {
       const Phantom phantom(paper_strip(seed, true));
-      expect_three_balls(scan(phantom, noise, seed), phantom, "noise " + std::to_string(noise) + " seed " + std::to_string(seed), 0.3);
+      expect_three_balls(scan(phantom, noise, seed), phantom,
+                         "noise " + std::to_string(noise) + " seed " + std::to_string(seed), 0.3);
     }
   }
 }
@@ -80,7 +84,8 @@ TEST(PeaksOnSimulatedPhantom, MapFilesOfThePaperStrip) {
   const StiffnessMap map = scan(Phantom(paper_strip(1, true)), 0.03, 1);
   HeatmapOptions options;
   options.title = map_title("paper phantom (simulated truth + 3 % noise)", "0", "2026-01-01");
-  const MapFiles files = write_map_files(map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
+  const MapFiles files =
+      write_map_files(map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
   const cv::Mat img = cv::imread(files.image.string());
   EXPECT_EQ(img.size(), heatmap_layout(map.field.geometry, options).image);
 }
@@ -101,7 +106,8 @@ TEST(PeaksOnSimulatedPhantom, TiltedStripBehavesLikeTheFlatOne) {
   for (unsigned seed = 1; seed <= 3; ++seed) {
     const Phantom phantom(paper_strip(seed, true, 3.0, 2.0));
     expect_three_balls(scan(phantom, 0.03, seed), phantom, "tilted, seed " + std::to_string(seed), 0.5);
-    EXPECT_TRUE(scan(Phantom(paper_strip(seed, false, 3.0, 2.0)), 0.03, seed).peaks.empty()) << "seed " << seed;
+    EXPECT_TRUE(scan(Phantom(paper_strip(seed, false, 3.0, 2.0)), 0.03, seed).peaks.empty())
+        << "seed " << seed;
   }
 }
 

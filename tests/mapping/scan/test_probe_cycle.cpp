@@ -96,8 +96,8 @@ TEST(ProbeCycle, StiffnessOverTheBallIsClearlyAboveTheBackground) {
 
 TEST(ProbeCycle, ForceLimitRetractsAndFlags) {
   // The ball pushes back ~0.65 N (66 g) at 0.5 mm, the background ~0.22 N (23 g).
-  const std::string text = edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400",
-                                "safety_force_limit_g = 40");
+  const std::string text =
+      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 40");
   CycleFixture f(text);
   const Eigen::Vector2d ball = ball_xy(f.h.world());
   const ProbeOutcome o = f.probe(2, 2, ball.x(), ball.y());
@@ -115,8 +115,8 @@ TEST(ProbeCycle, ForceLimitRetractsAndFlags) {
 }
 
 TEST(ProbeCycle, ForceLimitWithAbortPolicyAsksToAbort) {
-  std::string text = edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400",
-                          "safety_force_limit_g = 40");
+  std::string text =
+      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 40");
   text = edit(text, "on_safety_limit = \"skip\"", "on_safety_limit = \"abort\"");
   CycleFixture f(text);
   const Eigen::Vector2d ball = ball_xy(f.h.world());
@@ -151,7 +151,8 @@ TEST(ProbeCycle, TareStoresTheBaselineOutOfContact) {
   }
   // In contact the backbones carry more than the tare (the tissue pushes on the tip).
   double change = 0.0;
-  for (std::size_t i = 0; i < 3; ++i) change += std::abs(o.sample.tau_contact_g[i] - o.sample.tau_before_g[i]);
+  for (std::size_t i = 0; i < 3; ++i)
+    change += std::abs(o.sample.tau_contact_g[i] - o.sample.tau_before_g[i]);
   EXPECT_GT(change, 5.0);
 }
 

@@ -34,7 +34,8 @@ struct SpringRig {
   double k_n_per_mm;
   ScanConfig config;
   core::Configuration psi;
-  FakePositioner stage{core::Vector3::Zero(), core::Vector3(0.1, 0.1, 0.03), core::Vector3(1000.0, 800.0, 400.0)};
+  FakePositioner stage{core::Vector3::Zero(), core::Vector3(0.1, 0.1, 0.03),
+                       core::Vector3(1000.0, 800.0, 400.0)};
   devices::ManualClock clock;
   std::unique_ptr<devices::Robot> robot;
 

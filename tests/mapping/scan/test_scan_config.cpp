@@ -241,15 +241,16 @@ TEST(ScanConfig, UnreadableFileNamesThePath) {
 }
 
 TEST(ScanConfig, UnknownKeyIsNamedWithItsFullDottedPath) {
-  const auto e = expect_config_error(std::string(kMinimal) + "[robot.configuration]\ntheta_deg = 60\ndelta_deg = 0\nphi_deg = 1\n");
+  const auto e = expect_config_error(std::string(kMinimal) +
+                                     "[robot.configuration]\ntheta_deg = 60\ndelta_deg = 0\nphi_deg = 1\n");
   EXPECT_EQ(e.key(), "robot.configuration.phi_deg");
   EXPECT_EQ(e.reason(), "unknown key");
 }
 
 // A large simulated stage, so that only the grid-point bound limits the region.
 std::string large_stage_region(int width_mm, int height_mm) {
-  return "[region]\norigin_mm = [0, 0]\nsize_mm = [" + std::to_string(width_mm) + ", " + std::to_string(height_mm) +
-         "]\nsafe_z_mm = 20\n[simulator.stage]\nmax_mm = [20000, 20000, 40]\n";
+  return "[region]\norigin_mm = [0, 0]\nsize_mm = [" + std::to_string(width_mm) + ", " +
+         std::to_string(height_mm) + "]\nsafe_z_mm = 20\n[simulator.stage]\nmax_mm = [20000, 20000, 40]\n";
 }
 
 TEST(ScanConfig, GridPointsAreBoundedByTheDocumentedMaximum) {
@@ -290,23 +291,28 @@ TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
       {"[simulator.load_cells]\nrate_hz = 0.5\n", "simulator.load_cells.rate_hz"},
       {"[simulator.clock]\nmode = \"scaled\"\nfactor = 0.0009\n", "simulator.clock.factor"},
       {"[simulator.clock]\nmode = \"scaled\"\nfactor = 2e6\n", "simulator.clock.factor"},
-      {"[simulator.stage]\nmax_rate_mm_per_min = [3000, 3000, 200000]\n", "simulator.stage.max_rate_mm_per_min"},
-      {"[simulator.stage]\nacceleration_mm_per_s2 = [0.5, 200, 100]\n", "simulator.stage.acceleration_mm_per_s2"},
+      {"[simulator.stage]\nmax_rate_mm_per_min = [3000, 3000, 200000]\n",
+       "simulator.stage.max_rate_mm_per_min"},
+      {"[simulator.stage]\nacceleration_mm_per_s2 = [0.5, 200, 100]\n",
+       "simulator.stage.acceleration_mm_per_s2"},
       {"[simulator.stage]\nhoming_feed_mm_per_min = 0.5\n", "simulator.stage.homing_feed_mm_per_min"},
       {"[simulator.actuators]\nmin_mm = [-1e6, -6, -6]\n", "simulator.actuators.min_mm"},
       // Values that would turn the simulated readings into NaN.
       {"[simulator.noise]\ndrift_period_s = 1e-300\n", "simulator.noise.drift_period_s"},
-      {"[simulator.phantom]\nfriction_velocity_mm_per_s = 1e-300\n", "simulator.phantom.friction_velocity_mm_per_s"},
-      {"[simulator.phantom.modulus_field]\ncorrelation_mm = 1e-310\n", "simulator.phantom.modulus_field.correlation_mm"},
+      {"[simulator.phantom]\nfriction_velocity_mm_per_s = 1e-300\n",
+       "simulator.phantom.friction_velocity_mm_per_s"},
+      {"[simulator.phantom.modulus_field]\ncorrelation_mm = 1e-310\n",
+       "simulator.phantom.modulus_field.correlation_mm"},
   };
   for (const auto& [table, key] : cases) {
     SCOPED_TRACE(table);
     EXPECT_EQ(expect_config_error(std::string(kMinimal) + table).key(), key);
   }
   // The ends of the ranges are valid.
-  const ScanConfig c = parse_scan_config(std::string(kMinimal) +
-                                         "[probe]\napproach_feed_mm_per_min = 1\n[loadcells]\nrate_hz = 1000\n"
-                                         "[simulator.clock]\nmode = \"scaled\"\nfactor = 0.001\n");
+  const ScanConfig c =
+      parse_scan_config(std::string(kMinimal) +
+                        "[probe]\napproach_feed_mm_per_min = 1\n[loadcells]\nrate_hz = 1000\n"
+                        "[simulator.clock]\nmode = \"scaled\"\nfactor = 0.001\n");
   EXPECT_DOUBLE_EQ(c.probe.approach_feed_mm_per_min, 1.0);
   EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, 1000.0);
   EXPECT_DOUBLE_EQ(c.world->clock.factor, 0.001);
@@ -360,7 +366,8 @@ std::vector<BadCase> bad_cases() {
     const std::string rest = first.substr(std::min(first.size(), tag.size()));
     const auto bar = rest.find(" | ");
     EXPECT_NE(bar, std::string::npos) << entry.path();
-    cases.push_back({entry.path(), rest.substr(0, bar), bar == std::string::npos ? "" : rest.substr(bar + 3)});
+    cases.push_back(
+        {entry.path(), rest.substr(0, bar), bar == std::string::npos ? "" : rest.substr(bar + 3)});
   }
   std::sort(cases.begin(), cases.end(), [](const BadCase& a, const BadCase& b) { return a.path < b.path; });
   return cases;

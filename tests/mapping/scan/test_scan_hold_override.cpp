@@ -71,7 +71,8 @@ TEST(ScanOverrides, FeedAt50And150PercentChangeTheDurationNotTheSamples) {
   slow.feed_override = 50;
   const Scan half = scan_with(slow);
   expect_same_samples(base, half);
-  EXPECT_GT(half.result.physical_duration_s, base.result.physical_duration_s + 5.0);  // settles and readings do not slow down
+  EXPECT_GT(half.result.physical_duration_s,
+            base.result.physical_duration_s + 5.0);  // settles and readings do not slow down
 
   devices::sim::GrblFaults fast;
   fast.feed_override = 150;
@@ -91,11 +92,13 @@ TEST(ScanHold, AHoldMidScanPausesItAndCycleStartContinuesIt) {
     hold.hold_release = 20s;
     const Scan held = scan_with(hold);
     expect_same_samples(base, held);
-    EXPECT_GT(held.result.physical_duration_s, base.result.physical_duration_s + 19.0) << "the hold lasted 20 s";
+    EXPECT_GT(held.result.physical_duration_s, base.result.physical_duration_s + 19.0)
+        << "the hold lasted 20 s";
     // The held probe is the one that took 20 s longer; its value is its undisturbed one.
-    const auto longest = std::max_element(held.samples.begin(), held.samples.end(), [](const auto& a, const auto& b) {
-      return a.second.finished_s - a.second.started_s < b.second.finished_s - b.second.started_s;
-    });
+    const auto longest =
+        std::max_element(held.samples.begin(), held.samples.end(), [](const auto& a, const auto& b) {
+          return a.second.finished_s - a.second.started_s < b.second.finished_s - b.second.started_s;
+        });
     EXPECT_GT(longest->second.finished_s - longest->second.started_s, 20.0);
   }
 }

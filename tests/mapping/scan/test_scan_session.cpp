@@ -86,7 +86,8 @@ TEST(ScanSession, StiffnessOverTheInclusionIsClearlyAboveTheBackground) {
   }
   ASSERT_GE(n_over, 1);
   ASSERT_GE(n_background, 4);
-  EXPECT_GT(over_min, 2.0 * background_max) << "over " << over_min << " N/mm, background up to " << background_max;
+  EXPECT_GT(over_min, 2.0 * background_max)
+      << "over " << over_min << " N/mm, background up to " << background_max;
 }
 
 TEST(ScanSession, TiltedSurfaceIsFollowedAcrossTheGrid) {
@@ -100,7 +101,8 @@ TEST(ScanSession, TiltedSurfaceIsFollowedAcrossTheGrid) {
     ASSERT_EQ(s.flags, 0u);
     const Eigen::Vector2d xy(s.x_mm, s.y_mm);
     if ((xy - ball).norm() < 5.0) continue;  // the ball's thin layer bends the force curve
-    EXPECT_NEAR(s.contact_z_mm, testing::expected_contact_z_mm(h.world(), xy, h.config().probe.contact_threshold_g), 0.1)
+    EXPECT_NEAR(s.contact_z_mm,
+                testing::expected_contact_z_mm(h.world(), xy, h.config().probe.contact_threshold_g), 0.1)
         << "at (" << s.x_mm << ", " << s.y_mm << ")";
     ++checked;
   }
@@ -151,7 +153,8 @@ TEST(ScanSession, NeverTarePolicyStoresNoBaseline) {
 }
 
 TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
-  ScanHarness h(edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25"));
+  ScanHarness h(
+      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25"));
   const ScanResult r = h.run();
   EXPECT_EQ(r.end, ScanEnd::kComplete);
   EXPECT_EQ(h.status(), storage::ScanStatus::kComplete);
@@ -177,7 +180,8 @@ TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
 }
 
 TEST(ScanSession, SafetyLimitAbortEndsTheScanFailed) {
-  std::string text = edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25");
+  std::string text =
+      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25");
   text = edit(text, "on_safety_limit = \"skip\"", "on_safety_limit = \"abort\"");
   ScanHarness h(text);
   const ScanResult r = h.run();
@@ -186,7 +190,8 @@ TEST(ScanSession, SafetyLimitAbortEndsTheScanFailed) {
   const auto samples = h.samples();
   ASSERT_FALSE(samples.empty());
   EXPECT_LT(samples.size(), 24u);
-  EXPECT_NE(samples.back().flags & flags::kSafetyLimit, 0u) << "the last sample is the one that hit the limit";
+  EXPECT_NE(samples.back().flags & flags::kSafetyLimit, 0u)
+      << "the last sample is the one that hit the limit";
   for (std::size_t i = 0; i + 1 < samples.size(); ++i) EXPECT_EQ(samples[i].flags, 0u);
   EXPECT_LT(h.stage_z_mm(), samples.back().contact_z_mm) << "retracted";
   EXPECT_FALSE(h.world().contact().contact.in_contact);
@@ -220,7 +225,8 @@ TEST(ScanSession, StopInterruptsAndResumeCompletesWithoutDuplicates) {
     EXPECT_EQ(after[i].id, before[i].id);
     EXPECT_DOUBLE_EQ(after[i].stiffness_n_per_mm, before[i].stiffness_n_per_mm);
   }
-  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].probe_order, static_cast<std::int64_t>(i));
+  for (std::size_t i = 0; i < after.size(); ++i)
+    EXPECT_EQ(after[i].probe_order, static_cast<std::int64_t>(i));
   const auto events = h.repo().list_events(h.scan_id());
   EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "resume"; }));
 }

@@ -20,9 +20,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scratch_dir.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "sim_truth.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -30,6 +28,8 @@
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "scratch_dir.hpp"
+#include "sim_truth.hpp"
 
 namespace palp::mapping::testing {
 
@@ -45,7 +45,8 @@ inline std::string read_fixture(const std::string& name) {
 inline std::string edit(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
   if (at == std::string::npos) throw std::runtime_error("fixture text not found: " + from);
-  if (text.find(from, at + 1) != std::string::npos) throw std::runtime_error("fixture text not unique: " + from);
+  if (text.find(from, at + 1) != std::string::npos)
+    throw std::runtime_error("fixture text not unique: " + from);
   text.replace(at, from.size(), to);
   return text;
 }
@@ -118,13 +119,15 @@ class ScanHarness {
 // Every grid point of the plan has exactly one sample.
 using palp::testing::expected_contact_z_mm;
 
-inline void expect_one_sample_per_point(const std::vector<storage::SampleRecord>& samples, const ScanPlan& plan) {
+inline void expect_one_sample_per_point(const std::vector<storage::SampleRecord>& samples,
+                                        const ScanPlan& plan) {
   std::set<storage::GridIndex> seen;
   for (const auto& s : samples) {
     EXPECT_TRUE(seen.insert({s.ix, s.iy}).second) << "duplicate sample at (" << s.ix << ", " << s.iy << ")";
   }
   EXPECT_EQ(samples.size(), plan.points.size());
-  for (const auto& p : plan.points) EXPECT_EQ(seen.count({p.ix, p.iy}), 1u) << "no sample at (" << p.ix << ", " << p.iy << ")";
+  for (const auto& p : plan.points)
+    EXPECT_EQ(seen.count({p.ix, p.iy}), 1u) << "no sample at (" << p.ix << ", " << p.iy << ")";
 }
 
 }  // namespace palp::mapping::testing

@@ -11,7 +11,7 @@
 namespace palp::core {
 
 struct SensedWrench {
-  Vector6 W_s_B = Vector6::Zero();    // sensed wrench at T, Eq. (17)-(18), [N; N m]
+  Vector6 W_s_B = Vector6::Zero();  // sensed wrench at T, Eq. (17)-(18), [N; N m]
   // Sensible part (J_x^T)^+ (grad E - J_q^T tau): the minimum-norm wrench (in the screw
   // metric of screw_metric.hpp) that explains the joint forces, Eq. (17) with eta = 0.
   Vector6 W_sb_B = Vector6::Zero();

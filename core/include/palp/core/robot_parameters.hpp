@@ -6,8 +6,8 @@
 namespace palp::core {
 
 struct RobotParameters {
-  double length_m = 0.050;              // L, primary backbone (Table II; 0.055 reproduces Table III)
-  double pitch_radius_m = 0.003;        // r
+  double length_m = 0.050;        // L, primary backbone (Table II; 0.055 reproduces Table III)
+  double pitch_radius_m = 0.003;  // r
   double division_angle_rad = 2.0943951023931953;  // beta = 2 pi / 3
   double youngs_modulus_primary_pa = 62e9;         // E_p
   double youngs_modulus_secondary_pa = 62e9;       // E_s

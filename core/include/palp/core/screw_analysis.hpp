@@ -29,7 +29,7 @@ struct ScrewAnalysis {
   Matrix6 U_x = Matrix6::Identity();          // Eq. (23), left singular vectors of J_x_psi_mm
   Vector2 singular_values = Vector2::Zero();  // d1 >= d2, of J_x_psi_mm (mm/rad)
   Matrix2 V_x = Matrix2::Identity();
-  int rank = 0;                               // 1 at the straight configuration
+  int rank = 0;  // 1 at the straight configuration
   // U_x columns 1..2, with signs such that u_i = J v_i / d_i and each v_i has its
   // largest entry positive (this reproduces Table III's signs). At rank 1 column 2 is the
   // limit of the second sensible direction as the robot straightens (insensible there).

@@ -29,14 +29,15 @@ struct PositionerOpenOptions {
 // Opens (through `opener`) and connects the stage. Clock: the opener's for the device (a
 // simulator's for `sim`), else `clock` (steady when null). Throws core::ConfigError on a
 // malformed URI; device failures come back as the error.
-Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock = nullptr,
-                                                      const TransportOpener& opener = default_transport_opener(),
-                                                      PositionerOpenOptions options = {});
+Expected<std::unique_ptr<Positioner>> open_positioner(
+    std::string_view uri, std::shared_ptr<Clock> clock = nullptr,
+    const TransportOpener& opener = default_transport_opener(), PositionerOpenOptions options = {});
 
 // Opens and connects both robot devices (actuators first). Throws core::ConfigError on a
 // malformed URI, invalid_argument for bad parameters (RobotParameters::validate).
 Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std::string_view loadcells_uri,
-                                            core::RobotParameters params, LoadCellOptions load_cell_options = {},
+                                            core::RobotParameters params,
+                                            LoadCellOptions load_cell_options = {},
                                             const std::shared_ptr<Clock>& clock = nullptr,
                                             const TransportOpener& opener = default_transport_opener());
 

@@ -54,17 +54,17 @@ enum class TravelSpan { kPositive, kNegative, kCentered };
 BootAlarmPolicy parse_boot_alarm_policy(std::string_view text);
 
 struct GrblControllerOptions {
-  std::string device = "stage";                  // name in errors
+  std::string device = "stage";  // name in errors
   BootAlarmPolicy boot_alarm = BootAlarmPolicy::kUnlock;
   SyncMode sync = SyncMode::kDwell;
   TravelSpan travel_span = TravelSpan::kPositive;
-  bool check_limits = true;                      // refuse out-of-travel targets (kLimit)
+  bool check_limits = true;  // refuse out-of-travel targets (kLimit)
   // Soft reset (0x18) on connect even if the controller answers '?': aborts its job.
   bool reset_on_connect = false;
-  std::chrono::milliseconds reset_timeout{3000};     // banner after 0x18
-  std::chrono::milliseconds command_timeout{2000};   // ok/error for a non-motion line
-  std::chrono::milliseconds status_timeout{1000};    // report after '?': else not answering
-  std::chrono::milliseconds poll_period{200};        // status polls while moving; >= 200 ms (5 Hz)
+  std::chrono::milliseconds reset_timeout{3000};    // banner after 0x18
+  std::chrono::milliseconds command_timeout{2000};  // ok/error for a non-motion line
+  std::chrono::milliseconds status_timeout{1000};   // report after '?': else not answering
+  std::chrono::milliseconds poll_period{200};       // status polls while moving; >= 200 ms (5 Hz)
   // A move times out when its position stays unchanged outside a hold this long.
   std::chrono::milliseconds stall_timeout{2000};
   std::chrono::milliseconds homing_timeout{60000};
@@ -74,7 +74,9 @@ struct GrblControllerOptions {
 struct AxisTargets {
   std::optional<double> x_mm, y_mm, z_mm;
   std::optional<double>& operator[](int axis) { return axis == 0 ? x_mm : (axis == 1 ? y_mm : z_mm); }
-  const std::optional<double>& operator[](int axis) const { return axis == 0 ? x_mm : (axis == 1 ? y_mm : z_mm); }
+  const std::optional<double>& operator[](int axis) const {
+    return axis == 0 ? x_mm : (axis == 1 ? y_mm : z_mm);
+  }
   bool empty() const { return !x_mm && !y_mm && !z_mm; }
   static AxisTargets all(const AxisValues& v) { return {v[0], v[1], v[2]}; }
 };
@@ -199,12 +201,12 @@ class GrblController {
   std::string banner_;
   std::optional<GrblSnapshot> last_;
   std::optional<AxisValues> last_wco_;
-  std::optional<int> pending_alarm_;   // ALARM:N seen and not yet reported
-  bool booted_locked_ = false;         // connect saw an alarm / '$X' message
+  std::optional<int> pending_alarm_;  // ALARM:N seen and not yet reported
+  bool booted_locked_ = false;        // connect saw an alarm / '$X' message
   bool position_lost_ = false;
-  bool reset_seen_ = false;            // unexpected banner
+  bool reset_seen_ = false;  // unexpected banner
   bool settings_read_ = false;
-  std::size_t reports_seen_ = 0;       // status reports dispatched as pushes
+  std::size_t reports_seen_ = 0;            // status reports dispatched as pushes
   std::optional<AxisValues> commanded_mm_;  // last target, used when status is unavailable
   std::vector<std::string> messages_;
 };

@@ -17,22 +17,22 @@ namespace palp::devices {
 using AxisValues = std::array<double, 3>;  // X, Y, Z
 
 enum class GrblLineKind {
-  kOk,            // "ok": answers one command
-  kError,         // "error:N": answers one command (code = N)
-  kAlarm,         // "ALARM:N" push (code = N)
-  kStatus,        // "<...>" status report push
-  kBanner,        // "Grbl 1.1h ['$' for help]" after power-up and every reset
-  kMessage,       // "[MSG:...]"
-  kGcodeState,    // "[GC:...]"
-  kProbe,         // "[PRB:x,y,z:0|1]"
-  kVersion,       // "[VER:...]"
-  kOptions,       // "[OPT:...]"
-  kHelp,          // "[HLP:...]"
-  kEcho,          // "[echo:...]"
-  kFeedback,      // any other "[...:...]" (G54..G92, TLO, ...)
-  kSetting,       // "$N=value"
-  kStartupEcho,   // ">...:ok" startup line executed
-  kUnknown,       // anything else (tolerated, ignored by the driver)
+  kOk,           // "ok": answers one command
+  kError,        // "error:N": answers one command (code = N)
+  kAlarm,        // "ALARM:N" push (code = N)
+  kStatus,       // "<...>" status report push
+  kBanner,       // "Grbl 1.1h ['$' for help]" after power-up and every reset
+  kMessage,      // "[MSG:...]"
+  kGcodeState,   // "[GC:...]"
+  kProbe,        // "[PRB:x,y,z:0|1]"
+  kVersion,      // "[VER:...]"
+  kOptions,      // "[OPT:...]"
+  kHelp,         // "[HLP:...]"
+  kEcho,         // "[echo:...]"
+  kFeedback,     // any other "[...:...]" (G54..G92, TLO, ...)
+  kSetting,      // "$N=value"
+  kStartupEcho,  // ">...:ok" startup line executed
+  kUnknown,      // anything else (tolerated, ignored by the driver)
 };
 
 struct GrblLine {
@@ -50,14 +50,14 @@ const char* to_string(GrblState state);  // "Idle", "Run", ... (without substate
 
 struct GrblStatus {
   GrblState state = GrblState::kIdle;
-  int substate = -1;                   // Hold:0/1, Door:0..3; -1 if absent
-  std::optional<AxisValues> mpos_mm;   // as reported (one of mpos/wpos is always set)
+  int substate = -1;                  // Hold:0/1, Door:0..3; -1 if absent
+  std::optional<AxisValues> mpos_mm;  // as reported (one of mpos/wpos is always set)
   std::optional<AxisValues> wpos_mm;
-  std::optional<AxisValues> wco_mm;    // only in the reports that carry WCO
-  std::optional<int> planner_blocks;   // Bf:blocks,bytes
+  std::optional<AxisValues> wco_mm;   // only in the reports that carry WCO
+  std::optional<int> planner_blocks;  // Bf:blocks,bytes
   std::optional<int> rx_bytes;
-  std::optional<long> line_number;     // Ln:
-  std::string pins;                    // Pn: (empty if absent)
+  std::optional<long> line_number;                  // Ln:
+  std::string pins;                                 // Pn: (empty if absent)
   std::optional<std::array<int, 3>> overrides_pct;  // Ov:feed,rapid,spindle
   std::optional<double> feed_mm_per_min;            // FS: or F:
   std::optional<double> spindle_rpm;                // FS: second value
@@ -71,22 +71,23 @@ Expected<GrblStatus> parse_grbl_status(std::string_view line);
 
 // Machine position from a report: MPos, or WPos + WCO (the report's or `last_wco_mm`).
 // nullopt if the report has WPos but no WCO is known.
-std::optional<AxisValues> machine_position_mm(const GrblStatus& status, const std::optional<AxisValues>& last_wco_mm);
+std::optional<AxisValues> machine_position_mm(const GrblStatus& status,
+                                              const std::optional<AxisValues>& last_wco_mm);
 
 // "$130=200.000" -> {130, 200.0}; nullopt if the line is not a numeric setting.
 std::optional<std::pair<int, double>> parse_grbl_setting(std::string_view line);
 
 // The settings a driver needs, from a `$$` dump (GRBL defaults if a line is missing).
 struct GrblSettings {
-  std::map<int, double> values;                     // every $N seen
-  AxisValues max_travel_mm{200.0, 200.0, 200.0};    // $130..$132
+  std::map<int, double> values;                         // every $N seen
+  AxisValues max_travel_mm{200.0, 200.0, 200.0};        // $130..$132
   AxisValues max_rate_mm_per_min{500.0, 500.0, 500.0};  // $110..$112
   AxisValues acceleration_mm_per_s2{10.0, 10.0, 10.0};  // $120..$122
-  int status_report_mask = 1;                       // $10 (bit 0 set: MPos reported)
-  bool homing_enabled = false;                      // $22
-  bool soft_limits = false;                         // $20
+  int status_report_mask = 1;                           // $10 (bit 0 set: MPos reported)
+  bool homing_enabled = false;                          // $22
+  bool soft_limits = false;                             // $20
 
-  void apply(int number, double value);             // updates values and the named fields
+  void apply(int number, double value);  // updates values and the named fields
   bool has(int number) const { return values.count(number) != 0; }
 };
 
@@ -132,8 +133,8 @@ enum class GrblError : int {
 
 // The numbers GRBL 1.1h pushes in "ALARM:N" (report.h ALARM_*).
 enum class GrblAlarm : int {
-  kHardLimit = 1,  // position likely lost
-  kSoftLimit = 2,  // target outside the travel; position kept
+  kHardLimit = 1,   // position likely lost
+  kSoftLimit = 2,   // target outside the travel; position kept
   kAbortCycle = 3,  // reset while in motion; position likely lost
   kProbeFailInitial = 4,
   kProbeFailContact = 5,

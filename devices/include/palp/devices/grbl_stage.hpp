@@ -30,7 +30,8 @@ struct GrblStageOptions {
 
 class GrblStage final : public Positioner {
  public:
-  GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, GrblStageOptions options = {});
+  GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+            GrblStageOptions options = {});
 
   // Soft reset, banner, boot-alarm policy, `$$` (GrblController::connect).
   Status connect() override { return grbl_.connect(); }
@@ -61,8 +62,8 @@ class GrblStage final : public Positioner {
 // Opens the transport `opener` makes of `uri` (device "stage") and connects. Clock: the
 // opener's for the device (a simulator's for `sim`), else `clock` (steady when null).
 // Throws core::ConfigError on a malformed URI; device failures come back as the error.
-Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options = {},
-                                                     std::shared_ptr<Clock> clock = nullptr,
-                                                     const TransportOpener& opener = default_transport_opener());
+Expected<std::unique_ptr<GrblStage>> open_grbl_stage(
+    std::string_view uri, GrblStageOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -39,7 +39,8 @@ struct LoadCellOptions {
 
 class LoadCellBoard final : public LoadCells {
  public:
-  LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock, LoadCellOptions options = {});
+  LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
+                LoadCellOptions options = {});
 
   // Waits for the first valid reading (skipping info lines; remembers the rate line).
   // kStale if nothing arrives within read_timeout.
@@ -60,7 +61,7 @@ class LoadCellBoard final : public LoadCells {
   const std::array<LoadCellCalibration, 3>& calibration() const override { return options_.calibration; }
   void set_calibration(const std::array<LoadCellCalibration, 3>& c) { options_.calibration = c; }
   core::Vector3 to_grams(const RawCounts& counts) const;
-  const std::string& info() const { return info_; }     // "# palpate-hx711x3 1.0 rate=80"
+  const std::string& info() const { return info_; }  // "# palpate-hx711x3 1.0 rate=80"
   std::optional<double> reported_rate_hz() const;
   const LoadCellOptions& options() const { return options_; }
   LineTransport& transport() { return *transport_; }

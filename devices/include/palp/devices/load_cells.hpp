@@ -25,9 +25,9 @@ struct LoadCellCalibration {
 struct LoadCellAverage {
   int samples = 0;
   core::Vector3 mean_counts = core::Vector3::Zero();
-  core::Vector3 mean_g = core::Vector3::Zero();   // calibrated
-  core::Vector3 std_g = core::Vector3::Zero();    // sample standard deviation (n-1)
-  core::Vector3 mean_n() const;                   // grams-force -> N
+  core::Vector3 mean_g = core::Vector3::Zero();  // calibrated
+  core::Vector3 std_g = core::Vector3::Zero();   // sample standard deviation (n-1)
+  core::Vector3 mean_n() const;                  // grams-force -> N
   core::Vector3 std_n() const;
 };
 

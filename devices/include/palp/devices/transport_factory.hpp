@@ -45,7 +45,9 @@ class TransportOpener {
 const TransportOpener& default_transport_opener();
 
 // default_transport_opener().open(uri, options).
-Expected<std::unique_ptr<LineTransport>> open_transport(const DeviceUri& uri, const TransportOptions& options);
-Expected<std::unique_ptr<LineTransport>> open_transport(std::string_view uri, const TransportOptions& options);
+Expected<std::unique_ptr<LineTransport>> open_transport(const DeviceUri& uri,
+                                                        const TransportOptions& options);
+Expected<std::unique_ptr<LineTransport>> open_transport(std::string_view uri,
+                                                        const TransportOptions& options);
 
 }  // namespace palp::devices

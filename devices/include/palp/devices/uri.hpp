@@ -13,7 +13,7 @@ enum class FlowControl { kNone, kHardware, kSoftware };
 struct DeviceUri {
   enum class Scheme { kSerial, kTcp, kSim };
   Scheme scheme = Scheme::kSim;
-  std::string text;         // the URI as given
+  std::string text;  // the URI as given
   // tcp
   std::string host;
   std::uint16_t port = 0;

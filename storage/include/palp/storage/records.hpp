@@ -14,7 +14,7 @@ namespace palp::storage {
 inline constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
 enum class ScanStatus { kRunning, kComplete, kInterrupted, kFailed };
-const char* to_string(ScanStatus status);            // "running", "complete", ...
+const char* to_string(ScanStatus status);                     // "running", "complete", ...
 ScanStatus scan_status_from_string(const std::string& text);  // throws std::invalid_argument
 
 // Bits of SampleRecord::flags. Stable values: they are stored in the database.
@@ -43,16 +43,16 @@ struct NewScan {
 
 struct ScanRecord {
   std::int64_t id = 0;
-  std::string uuid;           // random version-4 UUID, stable across copies of the file
-  std::string started_at;     // UTC, ISO 8601 with milliseconds: 2026-12-12T05:21:33.123Z
-  std::string finished_at;    // empty while running
+  std::string uuid;         // random version-4 UUID, stable across copies of the file
+  std::string started_at;   // UTC, ISO 8601 with milliseconds: 2026-12-12T05:21:33.123Z
+  std::string finished_at;  // empty while running
   ScanStatus status = ScanStatus::kRunning;
   std::string operator_name;
   std::string sample_name;
   std::string notes;
   std::string strategy;
   std::string config_text;
-  std::string config_hash;    // config_hash(config_text), see hash.hpp
+  std::string config_hash;  // config_hash(config_text), see hash.hpp
   std::string software_version;
   std::int64_t planned_points = 0;
 };
@@ -71,28 +71,28 @@ struct GridIndex {
 
 // One probed grid point.
 struct SampleRecord {
-  std::int64_t id = 0;      // assigned by insert_sample
+  std::int64_t id = 0;  // assigned by insert_sample
   std::int64_t scan_id = 0;
-  int ix = 0;               // grid column (x) index
-  int iy = 0;               // grid row (y) index
-  double x_mm = kMissing;   // stage position (S) of the probed point
+  int ix = 0;              // grid column (x) index
+  int iy = 0;              // grid row (y) index
+  double x_mm = kMissing;  // stage position (S) of the probed point
   double y_mm = kMissing;
-  double contact_z_mm = kMissing;   // stage Z where contact was detected
-  double depth_mm = kMissing;       // indentation actually applied from contact
+  double contact_z_mm = kMissing;  // stage Z where contact was detected
+  double depth_mm = kMissing;      // indentation actually applied from contact
   std::array<double, 3> tau_before_g{kMissing, kMissing, kMissing};   // out of contact (tare)
   std::array<double, 3> tau_contact_g{kMissing, kMissing, kMissing};  // averaged, indented
-  double theta_l_rad = kMissing;    // psi = [theta_L, delta] held while probing
+  double theta_l_rad = kMissing;  // psi = [theta_L, delta] held while probing
   double delta_rad = kMissing;
   std::array<double, 3> force_n{kMissing, kMissing, kMissing};  // sensed force F_T_B (N)
   double normal_force_n = kMissing;
   double stiffness_n_per_mm = kMissing;
-  double residual = kMissing;       // consistency of the wrench estimate (N m)
-  std::uint32_t flags = 0;          // sample_flags bits
-  std::int64_t probe_order = 0;     // 0-based order in which the point was probed/chosen
+  double residual = kMissing;    // consistency of the wrench estimate (N m)
+  std::uint32_t flags = 0;       // sample_flags bits
+  std::int64_t probe_order = 0;  // 0-based order in which the point was probed/chosen
   std::string strategy = "raster";
-  double started_s = kMissing;      // session clock (simulated or physical) at start/end of the cycle
+  double started_s = kMissing;  // session clock (simulated or physical) at start/end of the cycle
   double finished_s = kMissing;
-  std::string recorded_at;          // UTC wall time of the insert (set by insert_sample)
+  std::string recorded_at;  // UTC wall time of the insert (set by insert_sample)
 };
 
 enum class EventLevel { kDebug, kInfo, kWarning, kError };
@@ -104,7 +104,7 @@ struct EventRecord {
   std::optional<std::int64_t> scan_id;  // empty for events not tied to a scan
   std::string time;                     // UTC ISO 8601 with milliseconds
   EventLevel level = EventLevel::kInfo;
-  std::string kind;                     // short machine-readable tag: "start", "tare", "resume", ...
+  std::string kind;  // short machine-readable tag: "start", "tare", "resume", ...
   std::string message;
 };
 
@@ -116,14 +116,14 @@ struct MapRecord {
   double resolution_mm = 0.1;
   std::string image_path;
   std::string grid_csv_path;
-  std::string grid_raw_path;       // float32 raw or TIFF, may be empty
-  std::string created_at;          // set by store_map
+  std::string grid_raw_path;  // float32 raw or TIFF, may be empty
+  std::string created_at;     // set by store_map
 };
 
 struct PeakRecord {
   std::int64_t id = 0;
   std::int64_t map_id = 0;
-  int rank = 0;                    // 1 = strongest
+  int rank = 0;  // 1 = strongest
   double x_mm = 0.0;
   double y_mm = 0.0;
   double stiffness_n_per_mm = 0.0;

@@ -37,13 +37,13 @@ class Repository {
   // Grid points that already have a sample (for resume), sorted by (ix, iy).
   std::vector<GridIndex> completed_points(std::int64_t scan_id);
 
-  std::int64_t log_event(std::optional<std::int64_t> scan_id, EventLevel level,
-                         const std::string& kind, const std::string& message);
+  std::int64_t log_event(std::optional<std::int64_t> scan_id, EventLevel level, const std::string& kind,
+                         const std::string& message);
   std::vector<EventRecord> list_events(std::int64_t scan_id);
 
   // Stores a map and its peaks in one transaction; returns the map id.
   std::int64_t store_map(const MapRecord& map, const std::vector<PeakRecord>& peaks);
-  std::vector<MapRecord> list_maps(std::int64_t scan_id);  // oldest first
+  std::vector<MapRecord> list_maps(std::int64_t scan_id);   // oldest first
   std::vector<PeakRecord> list_peaks(std::int64_t map_id);  // by rank
 
  private:

@@ -12,15 +12,15 @@ class StorageError : public std::runtime_error {
  public:
   // What went wrong, for callers that react differently (the CLI maps these onto exit codes).
   enum class Kind {
-    kNotFound,       // the file does not exist and the caller did not ask to create it
-    kNotADatabase,   // the file exists but is not an SQLite database, or not a palpate one
-    kNewerVersion,   // PRAGMA user_version is above what this build knows
-    kCorrupt,        // SQLite reports the file malformed (SQLITE_CORRUPT, quick_check)
-    kLocked,         // another connection holds a lock beyond the busy timeout
-    kDuplicate,      // a unique constraint (one sample per scan and grid point) was violated
-    kConstraint,     // another constraint (foreign key, check)
-    kNoSuchRecord,   // e.g. a scan id that does not exist
-    kReadOnly,       // a write the medium or the permissions forbid (the file or its folder)
+    kNotFound,      // the file does not exist and the caller did not ask to create it
+    kNotADatabase,  // the file exists but is not an SQLite database, or not a palpate one
+    kNewerVersion,  // PRAGMA user_version is above what this build knows
+    kCorrupt,       // SQLite reports the file malformed (SQLITE_CORRUPT, quick_check)
+    kLocked,        // another connection holds a lock beyond the busy timeout
+    kDuplicate,     // a unique constraint (one sample per scan and grid point) was violated
+    kConstraint,    // another constraint (foreign key, check)
+    kNoSuchRecord,  // e.g. a scan id that does not exist
+    kReadOnly,      // a write the medium or the permissions forbid (the file or its folder)
     kOther,
   };
 
@@ -29,7 +29,7 @@ class StorageError : public std::runtime_error {
 
   Kind kind() const { return kind_; }
   const std::string& path() const { return path_; }
-  int sqlite_code() const { return sqlite_code_; }               // e.g. SQLITE_BUSY (5)
+  int sqlite_code() const { return sqlite_code_; }                    // e.g. SQLITE_BUSY (5)
   int sqlite_extended_code() const { return sqlite_extended_code_; }  // e.g. SQLITE_CONSTRAINT_UNIQUE
 
  private:

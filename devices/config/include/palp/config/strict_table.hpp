@@ -81,7 +81,8 @@ class StrictTable {
   double to_number(const toml::node& n, const std::string& full_key) const;
   std::optional<double> checked_number(const std::string& name, const std::optional<Range>& range);
   template <std::size_t N>
-  std::optional<std::array<double, N>> checked_numbers(const std::string& name, const std::optional<Range>& range);
+  std::optional<std::array<double, N>> checked_numbers(const std::string& name,
+                                                       const std::optional<Range>& range);
   // "must be <expected>", followed by ", got <found>" when the wording names what was found.
   std::string wrong_type(const std::string& expected, const std::string& found) const;
 

@@ -25,9 +25,9 @@ class DevicePort {
   using Session = std::uint64_t;
   // What one call produced for the host.
   struct Io {
-    std::string out;                      // bytes to deliver
-    std::chrono::milliseconds delay{0};   // a slow-response fault: deliver after this (wall)
-    bool drop = false;                    // close the connection after delivering `out`
+    std::string out;                     // bytes to deliver
+    std::chrono::milliseconds delay{0};  // a slow-response fault: deliver after this (wall)
+    bool drop = false;                   // close the connection after delivering `out`
   };
 
   virtual ~DevicePort() = default;

@@ -100,10 +100,10 @@ class GrblEmulator {
  private:
   enum class Block { kNone, kDwell, kHoming, kPlannerFull };
   struct ParserState {
-    int motion = 0;              // 0 = G0, 1 = G1, 80 = G80
-    bool inches = false;         // G20
-    bool relative = false;       // G91
-    double feed_mm_per_min = 0;  // F, always in mm/min (0 = not set yet)
+    int motion = 0;                                         // 0 = G0, 1 = G1, 80 = G80
+    bool inches = false;                                    // G20
+    bool relative = false;                                  // G91
+    double feed_mm_per_min = 0;                             // F, always in mm/min (0 = not set yet)
     Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // last commanded target
   };
   struct PendingMove {
@@ -151,7 +151,7 @@ class GrblEmulator {
   std::size_t rx_dropped_ = 0;
   std::string out_;
   Block blocked_ = Block::kNone;
-  std::string pending_line_;                // kPlannerFull: the line to run again
+  std::string pending_line_;  // kPlannerFull: the line to run again
   bool pending_jog_ = false;
   std::optional<PendingMove> pending_move_;  // kDwell: a move in the same block as G4
   bool critical_ = false;                    // ALARM:1/2: halt until reset

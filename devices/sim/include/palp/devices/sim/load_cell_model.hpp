@@ -30,9 +30,9 @@ class LoadCellModel {
  public:
   LoadCellModel(const LoadCellConfig& config, const NoiseConfig& noise);  // validates
 
-  Clock::Duration period() const;                                 // 1 / rate
-  std::int64_t sample_index(Clock::Duration t) const;             // floor(t * rate)
-  Clock::Duration sample_time(std::int64_t k) const;              // k / rate
+  Clock::Duration period() const;                      // 1 / rate
+  std::int64_t sample_index(Clock::Duration t) const;  // floor(t * rate)
+  Clock::Duration sample_time(std::int64_t k) const;   // k / rate
 
   // Grams-force the cells see for true actuation forces tau_N at sample k (time t):
   // tau_g + pretension + noise_k + drift(t); no quantisation.

@@ -36,14 +36,14 @@ struct Inclusion {
 // Result of a contact evaluation, all expressed in K (axes parallel to the stage frame S).
 struct PhantomContact {
   bool in_contact = false;
-  double penetration_m = 0.0;                        // d >= 0
-  Eigen::Vector3d normal_K = Eigen::Vector3d::UnitZ();  // outward unit normal of the surface
-  Eigen::Vector2d point_K_m = Eigen::Vector2d::Zero();  // contact point's x, y
-  double modulus_pa = 0.0;                           // local E
-  double layer_thickness_m = 0.0;                    // local h
-  double chi = 0.0;                                  // sqrt(R d)/h before saturation
-  double thin_layer_factor = 1.0;                    // f(chi_eff)
-  double normal_force_n = 0.0;                       // F_n >= 0
+  double penetration_m = 0.0;                                  // d >= 0
+  Eigen::Vector3d normal_K = Eigen::Vector3d::UnitZ();         // outward unit normal of the surface
+  Eigen::Vector2d point_K_m = Eigen::Vector2d::Zero();         // contact point's x, y
+  double modulus_pa = 0.0;                                     // local E
+  double layer_thickness_m = 0.0;                              // local h
+  double chi = 0.0;                                            // sqrt(R d)/h before saturation
+  double thin_layer_factor = 1.0;                              // f(chi_eff)
+  double normal_force_n = 0.0;                                 // F_n >= 0
   Eigen::Vector3d friction_force_K = Eigen::Vector3d::Zero();  // on the sphere
   Eigen::Vector3d force_K = Eigen::Vector3d::Zero();           // total force on the sphere
 };
@@ -68,17 +68,20 @@ class Phantom {
   // --- contact -------------------------------------------------------------------------
   // A rigid sphere of radius R centred at c_K (sample frame), moving relative to the
   // sample with velocity v_K (sphere minus surface; friction opposes it).
-  PhantomContact contact(const Eigen::Vector3d& c_K_m, double radius_m, const Eigen::Vector3d& v_K_m_per_s) const;
+  PhantomContact contact(const Eigen::Vector3d& c_K_m, double radius_m,
+                         const Eigen::Vector3d& v_K_m_per_s) const;
 
   // Pure functions of the model, exposed for tests.
   static double hertz_force_n(double reduced_modulus_pa, double radius_m, double depth_m);
-  static double dimitriadis_factor(double chi);             // the polynomial, no saturation
+  static double dimitriadis_factor(double chi);  // the polynomial, no saturation
   static double saturate_chi(double chi, double chi_max);
 
   const PhantomConfig& config() const { return config_; }
 
  private:
-  struct Mode { double kx, ky, phase; };
+  struct Mode {
+    double kx, ky, phase;
+  };
   PhantomConfig config_;
   std::vector<Inclusion> inclusions_;
   std::vector<Mode> modes_;

@@ -22,7 +22,7 @@ class RobotModel {
   explicit RobotModel(const RobotConfig& config);  // validates
 
   const core::RobotParameters& parameters() const { return params_; }
-  const Eigen::Isometry3d& X_BS() const { return X_BS_; }   // stage frame in base frame
+  const Eigen::Isometry3d& X_BS() const { return X_BS_; }  // stage frame in base frame
   Eigen::Isometry3d X_SB() const { return X_BS_.inverse(); }
   double tip_radius_m() const { return tip_radius_m_; }
 

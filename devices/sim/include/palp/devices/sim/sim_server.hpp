@@ -35,7 +35,8 @@ class SimTcpServers {
 
   // Binds and starts serving; throws std::runtime_error naming the device if a port
   // cannot be bound. The ports and the clock must outlive the servers.
-  SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock, SimServerOptions options = {});
+  SimTcpServers(const std::vector<Endpoint>& endpoints, std::shared_ptr<SimClock> clock,
+                SimServerOptions options = {});
   ~SimTcpServers();
   SimTcpServers(const SimTcpServers&) = delete;
   SimTcpServers& operator=(const SimTcpServers&) = delete;

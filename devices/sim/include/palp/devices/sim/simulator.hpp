@@ -45,7 +45,8 @@ struct SimulatorConfig {
 
 // Reads [simulator] (world keys: sim/world_config.hpp) and [simulator.faults]
 // (sim/fault_injection.hpp). Throws core::ConfigError naming the key.
-SimulatorConfig simulator_config_from_toml(const toml::table& simulator_table, const std::string& prefix = "simulator");
+SimulatorConfig simulator_config_from_toml(const toml::table& simulator_table,
+                                           const std::string& prefix = "simulator");
 // A file without [simulator] gives the defaults. Throws ConfigError (key = path on parse errors).
 SimulatorConfig simulator_config_from_file(const std::string& path);
 
@@ -74,7 +75,8 @@ class Simulator {
 
   // Loopback TCP servers for the three devices (port 0: OS-chosen). Idempotent.
   // Throws std::runtime_error if a port cannot be bound.
-  void start_tcp(std::uint16_t stage_port = 0, std::uint16_t actuators_port = 0, std::uint16_t loadcells_port = 0);
+  void start_tcp(std::uint16_t stage_port = 0, std::uint16_t actuators_port = 0,
+                 std::uint16_t loadcells_port = 0);
   void stop_tcp();
   bool tcp_running() const { return servers_ != nullptr; }
   // "tcp://127.0.0.1:PORT" / the port; throws std::logic_error when TCP is not running.

@@ -58,7 +58,7 @@ enum class MoveResult {
 // An injected alarm: fires when the `move_index`-th motion block started after scheduling
 // (0 = the next one, or the one running now) has covered `fraction` of its length.
 struct AlarmFault {
-  int code = 1;               // ALARM:N reported
+  int code = 1;  // ALARM:N reported
   int move_index = 0;
   double fraction = 0.5;      // in [0, 1]
   bool position_lost = true;  // hard-limit-like: needs homing afterwards
@@ -66,12 +66,12 @@ struct AlarmFault {
 
 struct StageStatus {
   StageState state = StageState::kIdle;
-  bool hold_complete = false;        // Hold:0 (stopped) vs Hold:1 (decelerating)
-  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();   // MPos
+  bool hold_complete = false;                             // Hold:0 (stopped) vs Hold:1 (decelerating)
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // MPos
   Eigen::Vector3d velocity_mm_per_s = Eigen::Vector3d::Zero();
-  double feed_mm_per_min = 0.0;      // current speed along the path
-  std::size_t planned_blocks = 0;    // blocks not finished, running one included
-  int alarm_code = 0;                // when state == kAlarm
+  double feed_mm_per_min = 0.0;    // current speed along the path
+  std::size_t planned_blocks = 0;  // blocks not finished, running one included
+  int alarm_code = 0;              // when state == kAlarm
   bool position_lost = false;
   bool homed = false;
 };
@@ -85,15 +85,15 @@ class StageModel {
   MoveResult queue_move(Duration t, const Eigen::Vector3d& target_mm, double feed_mm_per_min, MoveKind kind);
   void queue_dwell(Duration t, Duration dwell);
   void feed_hold(Duration t);
-  void resume(Duration t);          // cycle start once the hold is complete; no-op otherwise
+  void resume(Duration t);  // cycle start once the hold is complete; no-op otherwise
   // Feed override in [10, 200] %, rapid override in {25, 50, 100} % (clamped).
   void set_overrides(Duration t, int feed_percent, int rapid_percent);
   int feed_override() const { return feed_override_; }
   int rapid_override() const { return rapid_override_; }
-  void jog_cancel(Duration t);      // decelerate and flush all jog blocks
-  MoveResult home(Duration t);      // clears an alarm, starts homing (kLocked never)
-  void unlock(Duration t);          // $X: clears the alarm, position stays (maybe lost)
-  void soft_reset(Duration t);      // stop dead, flush; ALARM:3 + position lost if moving
+  void jog_cancel(Duration t);  // decelerate and flush all jog blocks
+  MoveResult home(Duration t);  // clears an alarm, starts homing (kLocked never)
+  void unlock(Duration t);      // $X: clears the alarm, position stays (maybe lost)
+  void soft_reset(Duration t);  // stop dead, flush; ALARM:3 + position lost if moving
   void raise_alarm(Duration t, int code, bool position_lost);  // now, stops dead
   void schedule_alarm(Duration t, const AlarmFault& fault);
 
@@ -115,8 +115,8 @@ class StageModel {
   const AxesConfig& config() const { return config_; }
   const std::string& name() const { return name_; }
   // Time to run a block from rest to rest (for planners and tests).
-  Duration block_duration(const Eigen::Vector3d& from_mm, const Eigen::Vector3d& to_mm, double feed_mm_per_min,
-                          MoveKind kind) const;
+  Duration block_duration(const Eigen::Vector3d& from_mm, const Eigen::Vector3d& to_mm,
+                          double feed_mm_per_min, MoveKind kind) const;
 
  private:
   struct Block {
@@ -124,15 +124,15 @@ class StageModel {
     MoveKind kind = MoveKind::kFeed;
     Eigen::Vector3d start_mm = Eigen::Vector3d::Zero();
     Eigen::Vector3d target_mm = Eigen::Vector3d::Zero();
-    double speed_mm_per_s = 0.0;  // cruise speed limit (overrides applied)
-    double nominal_mm_per_s = 0.0;  // cruise speed before overrides
+    double speed_mm_per_s = 0.0;      // cruise speed limit (overrides applied)
+    double nominal_mm_per_s = 0.0;    // cruise speed before overrides
     double rapid_cap_mm_per_s = 0.0;  // max-rate limit along the direction
-    bool decelerating = false;    // a hold's stopping ramp: overrides leave it alone
+    bool decelerating = false;        // a hold's stopping ramp: overrides leave it alone
     double accel_mm_per_s2 = 0.0;
     Duration dwell{0};
-    bool scheduled = false;       // t0 valid (not waiting behind a hold)
+    bool scheduled = false;  // t0 valid (not waiting behind a hold)
     Duration t0{0};
-    double v0_mm_per_s = 0.0;     // initial speed (non-zero only for a hold's deceleration)
+    double v0_mm_per_s = 0.0;          // initial speed (non-zero only for a hold's deceleration)
     std::optional<double> fault_s_mm;  // armed injected alarm at this path length
     int fault_code = 0;
     bool fault_position_lost = false;
@@ -154,7 +154,7 @@ class StageModel {
   bool inside_travel(const Eigen::Vector3d& p_mm) const;
   void limits_for(const Eigen::Vector3d& unit_dir, double& max_speed_mm_per_s, double& accel_mm_per_s2) const;
   double feed_speed(double feed_mm_per_min) const;  // mm/s, the time scale applied
-  double effective_speed(const Block& b) const;      // cruise speed with the overrides
+  double effective_speed(const Block& b) const;     // cruise speed with the overrides
 
   AxesConfig config_;
   std::string name_;
@@ -164,7 +164,7 @@ class StageModel {
   bool held_ = false;
   int feed_override_ = 100;
   int rapid_override_ = 100;
-  int alarm_code_ = 0;     // latched alarm
+  int alarm_code_ = 0;  // latched alarm
   Duration alarm_time_{0};
   unsigned alarm_serial_ = 0;
   bool position_lost_ = false;

@@ -70,7 +70,7 @@ class World {
 
   const WorldConfig& config() const { return config_; }
   const std::shared_ptr<SimClock>& clock() const { return clock_; }
-  Duration now() const { return clock_->now(); }   // simulated elapsed time
+  Duration now() const { return clock_->now(); }  // simulated elapsed time
 
   // --- the two GRBL machines (mm, mm/min), at clock().now() -----------------------------
   MoveResult queue_move(Unit unit, const Eigen::Vector3d& target_mm, double feed_mm_per_min, MoveKind kind);
@@ -97,7 +97,7 @@ class World {
 
   // --- load cells -----------------------------------------------------------------------
   Duration load_cell_period() const;
-  LoadCellReading read_load_cells();                    // sample index of now, physics at now
+  LoadCellReading read_load_cells();  // sample index of now, physics at now
   // Sample k: physics at max(k * period, time of the last command), noise of index k.
   LoadCellReading load_cell_sample(std::int64_t k);
 
@@ -105,17 +105,17 @@ class World {
   void inject_load_cell_fault(int channel, LoadCellFault fault);  // channel 0..2
   void clear_load_cell_faults();
   void schedule_alarm(Unit unit, const AlarmFault& fault);
-  void raise_alarm(Unit unit, int code, bool position_lost);      // at once
+  void raise_alarm(Unit unit, int code, bool position_lost);  // at once
 
   // --- ground truth ---------------------------------------------------------------------
-  ContactTruth contact() const;                 // now
+  ContactTruth contact() const;  // now
   core::Configuration psi() const;
-  Eigen::Vector3d tau_true_n() const;           // Eq. (15) at now, no pretension/noise
-  Eigen::Vector3d tip_in_stage_mm() const;      // p_ST_S at now (depends on q only)
+  Eigen::Vector3d tau_true_n() const;       // Eq. (15) at now, no pretension/noise
+  Eigen::Vector3d tip_in_stage_mm() const;  // p_ST_S at now (depends on q only)
   // Stage MPos x, y at which the tip is above the sample point (x_K, y_K), for the current q:
   // MPos_xy = p_ST_xy - origin_xy - p_K_xy.
   Eigen::Vector2d stage_xy_over_sample_mm(const Eigen::Vector2d& p_K_mm) const;
-  std::vector<Eigen::Vector2d> inclusion_stage_xy_mm() const;   // each ball's centre
+  std::vector<Eigen::Vector2d> inclusion_stage_xy_mm() const;  // each ball's centre
   // Stage Z at which the tip sphere just touches the surface at stage (x, y), current q.
   double contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const;
   const Phantom& phantom() const { return phantom_; }

@@ -55,14 +55,15 @@ struct LevelThreshold {
 
 // Max of values over the square window of half-width radius_cells around each point (clipped
 // at the grid's edges), separably: O(size * radius).
-[[nodiscard]] Eigen::VectorXd window_max(const CandidateGrid& grid, const Eigen::Ref<const Eigen::VectorXd>& values,
-                                         int radius_cells);
+[[nodiscard]] Eigen::VectorXd window_max(const CandidateGrid& grid,
+                                         const Eigen::Ref<const Eigen::VectorXd>& values, int radius_cells);
 
 // The score of every candidate (no travel penalty, no mask). Throws std::invalid_argument if
 // mean or std do not have grid.size() entries.
-[[nodiscard]] Eigen::VectorXd acquisition_scores(const CandidateGrid& grid, const Eigen::Ref<const Eigen::VectorXd>& mean,
-                                                 const Eigen::Ref<const Eigen::VectorXd>& std_dev, double threshold,
-                                                 const AcquisitionOptions& options);
+[[nodiscard]] Eigen::VectorXd acquisition_scores(const CandidateGrid& grid,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& mean,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& std_dev,
+                                                 double threshold, const AcquisitionOptions& options);
 
 // The best candidate that is not probed: highest score minus the travel penalty from the
 // current position (if known). std::nullopt when every candidate is probed.

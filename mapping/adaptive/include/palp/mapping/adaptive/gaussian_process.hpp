@@ -44,15 +44,16 @@ struct GpLogLikelihood {
 
 // Throws std::invalid_argument for mismatched sizes or no points, std::runtime_error if K cannot
 // be factorised even with the largest jitter (1e-2 signal_variance).
-[[nodiscard]] GpLogLikelihood log_marginal_likelihood(KernelType kernel, const Eigen::Ref<const PointsM>& points_m,
+[[nodiscard]] GpLogLikelihood log_marginal_likelihood(KernelType kernel,
+                                                      const Eigen::Ref<const PointsM>& points_m,
                                                       const Eigen::Ref<const Eigen::VectorXd>& values,
                                                       const GpHyperparameters& hyperparameters, double mean,
                                                       bool with_gradient);
 
 struct GpFitOptions {
-  bool isotropic = true;   // one length scale for x and y
-  bool fit_mean = false;   // otherwise the mean given to the fit is kept
-  int restarts = 3;        // starting points: the given hyperparameters, then a log-spaced sweep
+  bool isotropic = true;     // one length scale for x and y
+  bool fit_mean = false;     // otherwise the mean given to the fit is kept
+  int restarts = 3;          // starting points: the given hyperparameters, then a log-spaced sweep
   int max_evaluations = 60;  // likelihood evaluations per start
   double length_scale_min_m = 0.5e-3;
   double length_scale_max_m = 50e-3;

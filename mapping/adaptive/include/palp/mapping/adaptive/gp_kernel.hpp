@@ -44,7 +44,8 @@ class GpKernel {
   [[nodiscard]] Eigen::MatrixXd matrix(const Eigen::Ref<const PointsM>& a_m,
                                        const Eigen::Ref<const PointsM>& b_m) const;
   // Covariance between every row of points_m and one point: a column vector.
-  [[nodiscard]] Eigen::VectorXd column(const Eigen::Ref<const PointsM>& points_m, const Eigen::Vector2d& b_m) const;
+  [[nodiscard]] Eigen::VectorXd column(const Eigen::Ref<const PointsM>& points_m,
+                                       const Eigen::Vector2d& b_m) const;
 
   // k and its derivatives with respect to log l_x and log l_y for one offset (dx, dy) in
   // metres. The derivative with respect to log s2 is k itself.

@@ -25,8 +25,8 @@ struct ProbeRecord {
 };
 
 struct AdaptivePosterior {
-  ScalarField mean_n_per_mm;  // on the scan grid (region origin and step)
-  ScalarField std_n_per_mm;   // of the latent field, >= 0
+  ScalarField mean_n_per_mm;        // on the scan grid (region origin and step)
+  ScalarField std_n_per_mm;         // of the latent field, >= 0
   std::vector<ProbeRecord> probes;  // in probe order
 };
 
@@ -37,7 +37,8 @@ struct AdaptivePosterior {
                                              std::span<const ProbeRecord> probes_in_order);
 
 // The posterior mean as a complete grid, upsampled at options.resolution_mm, with its peaks.
-[[nodiscard]] StiffnessMap posterior_mean_map(const AdaptivePosterior& posterior, const MapOptions& options = {});
+[[nodiscard]] StiffnessMap posterior_mean_map(const AdaptivePosterior& posterior,
+                                              const MapOptions& options = {});
 
 // The posterior std upsampled at resolution_mm (bicubic, clipped at 0).
 [[nodiscard]] ScalarField posterior_std_field(const AdaptivePosterior& posterior, double resolution_mm);
@@ -48,15 +49,16 @@ struct AdaptivePosterior {
                                            HeatmapOptions options);
 
 struct PosteriorStdFiles {
-  std::filesystem::path image;       // <stem>.png
-  std::filesystem::path field_csv;   // <stem>_map.csv
-  std::filesystem::path field_raw;   // <stem>_map.f32 (+ .json header)
+  std::filesystem::path image;      // <stem>.png
+  std::filesystem::path field_csv;  // <stem>_map.csv
+  std::filesystem::path field_raw;  // <stem>_map.f32 (+ .json header)
   std::filesystem::path field_raw_header;
 };
 
 // Renders and writes the std image and its upsampled field (CSV and float32). Throws
 // std::runtime_error naming a file that cannot be written.
-PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior, const std::filesystem::path& image,
-                                            double resolution_mm, const HeatmapOptions& options);
+PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior,
+                                            const std::filesystem::path& image, double resolution_mm,
+                                            const HeatmapOptions& options);
 
 }  // namespace palp::mapping

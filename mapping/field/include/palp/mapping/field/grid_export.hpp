@@ -30,7 +30,8 @@ void write_grid_csv(const std::filesystem::path& path, const StiffnessGrid& grid
 
 // The sidecar of raw file `data` is `data` with ".json" appended.
 [[nodiscard]] std::filesystem::path raw_sidecar_path(const std::filesystem::path& data);
-void write_field_raw(const std::filesystem::path& data, const ScalarField& field, const std::string& units = "N/mm");
+void write_field_raw(const std::filesystem::path& data, const ScalarField& field,
+                     const std::string& units = "N/mm");
 [[nodiscard]] ScalarField read_field_raw(const std::filesystem::path& data);
 
 }  // namespace palp::mapping

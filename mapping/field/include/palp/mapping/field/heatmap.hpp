@@ -20,13 +20,13 @@ namespace palp::mapping {
 
 struct HeatmapOptions {
   Colormap colormap = Colormap::viridis;
-  std::string title;                              // see map_title()
+  std::string title;  // see map_title()
   std::string colorbar_label = "stiffness (N/mm)";
-  int map_width_px = 1200;                        // width of the map area; height keeps the aspect
-  int max_map_height_px = 800;                    // tall regions are scaled down to fit this
-  bool contours = true;                           // iso-lines at the colorbar's tick values
-  std::optional<double> contour_min;              // no iso-line below this (e.g. the background)
-  std::optional<double> value_min, value_max;     // colour range; default the field's range
+  int map_width_px = 1200;                     // width of the map area; height keeps the aspect
+  int max_map_height_px = 800;                 // tall regions are scaled down to fit this
+  bool contours = true;                        // iso-lines at the colorbar's tick values
+  std::optional<double> contour_min;           // no iso-line below this (e.g. the background)
+  std::optional<double> value_min, value_max;  // colour range; default the field's range
 
   // Throws palp::core::ConfigError naming the key for sizes outside 200..4000 px or an empty or
   // inverted value range.
@@ -35,16 +35,17 @@ struct HeatmapOptions {
 
 // What is drawn over the field.
 struct HeatmapOverlay {
-  std::vector<Peak> peaks;          // numbered 1, 2, ... in this order
-  FieldGeometry grid;               // the measurement grid the masked points refer to
-  std::vector<GridPoint> masked;    // hatched cells of grid.step_mm around each point
+  std::vector<Peak> peaks;        // numbered 1, 2, ... in this order
+  FieldGeometry grid;             // the measurement grid the masked points refer to
+  std::vector<GridPoint> masked;  // hatched cells of grid.step_mm around each point
 
   // Peaks and masked points of one map.
   static HeatmapOverlay of(const StiffnessGrid& grid, std::vector<Peak> peaks);
 };
 
 // "Stiffness map: <sample> - scan <scan id> - <date>", leaving out empty parts.
-[[nodiscard]] std::string map_title(const std::string& sample, const std::string& scan_id, const std::string& date);
+[[nodiscard]] std::string map_title(const std::string& sample, const std::string& scan_id,
+                                    const std::string& date);
 
 // Where things go in the image (pixels), from the field's extent and the options.
 struct HeatmapLayout {
@@ -57,8 +58,8 @@ struct HeatmapLayout {
 };
 [[nodiscard]] HeatmapLayout heatmap_layout(const FieldGeometry& field, const HeatmapOptions& options);
 
-// BGR 8-bit image of heatmap_layout(field.geometry, options).image size. Throws std::invalid_argument for an empty or non-finite field, or (via
-// validate) bad options.
+// BGR 8-bit image of heatmap_layout(field.geometry, options).image size. Throws std::invalid_argument for an
+// empty or non-finite field, or (via validate) bad options.
 [[nodiscard]] cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay,
                                      const HeatmapOptions& options);
 

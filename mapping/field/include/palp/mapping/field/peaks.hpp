@@ -46,10 +46,10 @@ struct PeakOptions {
   // 6 sigma leaves a margin. The relative one keeps a very smooth uniform phantom (tiny MAD) from
   // yielding peaks of its few-percent texture: inclusions are several times stiffer than the
   // background, hand-mixed silicone varies by a few percent.
-  double min_prominence_k_mad = 6.0;        // prominence >= this * sigma_mad
-  double min_prominence_fraction = 0.25;    // prominence >= this * |median|
-  double min_prominence_n_per_mm = 0.0;     // absolute floor
-  int max_peaks = 32;                       // strongest kept
+  double min_prominence_k_mad = 6.0;      // prominence >= this * sigma_mad
+  double min_prominence_fraction = 0.25;  // prominence >= this * |median|
+  double min_prominence_n_per_mm = 0.0;   // absolute floor
+  int max_peaks = 32;                     // strongest kept
   // A maximum on the map's outermost row or column is a ramp running out of the region (a
   // stiffness gradient, a tilted or thinning sample), not a bump: not reported.
   bool exclude_edge_peaks = true;

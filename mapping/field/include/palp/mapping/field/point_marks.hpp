@@ -18,7 +18,7 @@ struct PointMark {
 // Draws each mark on `image`, a render_heatmap(field, ..., options) image: a white dot with a
 // black rim, or a red cross where flagged, sized from the spacing of the marked points
 // (grid_step_mm), in render_heatmap's mm -> pixel mapping.
-void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options, double grid_step_mm,
-                      std::span<const PointMark> marks);
+void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options,
+                      double grid_step_mm, std::span<const PointMark> marks);
 
 }  // namespace palp::mapping

@@ -19,7 +19,9 @@ struct FieldGeometry {
   [[nodiscard]] double y_mm(int iy) const { return y0_mm + iy * step_mm; }
   [[nodiscard]] double width_mm() const { return (nx - 1) * step_mm; }
   [[nodiscard]] double height_mm() const { return (ny - 1) * step_mm; }
-  [[nodiscard]] std::size_t size() const { return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny); }
+  [[nodiscard]] std::size_t size() const {
+    return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny);
+  }
   [[nodiscard]] bool contains(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx && iy < ny; }
 
   // Throws std::invalid_argument unless nx, ny >= 1 and step_mm is finite and > 0.
@@ -37,7 +39,8 @@ struct ScalarField {
   [[nodiscard]] double& at(int ix, int iy) { return values[index(ix, iy)]; }
   [[nodiscard]] double at(int ix, int iy) const { return values[index(ix, iy)]; }
   [[nodiscard]] std::size_t index(int ix, int iy) const {
-    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(geometry.nx) + static_cast<std::size_t>(ix);
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(geometry.nx) +
+           static_cast<std::size_t>(ix);
   }
   [[nodiscard]] const double* row(int iy) const { return values.data() + index(0, iy); }
   [[nodiscard]] double* row(int iy) { return values.data() + index(0, iy); }

@@ -21,10 +21,10 @@ struct MapOptions {
 };
 
 struct StiffnessMap {
-  StiffnessGrid grid;          // measured values and mask, masked points filled
-  ScalarField field;           // bicubic spline of grid.filled() every resolution_mm
-  Background background;       // of field
-  std::vector<Peak> peaks;     // of field, strongest first
+  StiffnessGrid grid;       // measured values and mask, masked points filled
+  ScalarField field;        // bicubic spline of grid.filled() every resolution_mm
+  Background background;    // of field
+  std::vector<Peak> peaks;  // of field, strongest first
 };
 
 // Throws std::invalid_argument (bad resolution) or palp::core::ConfigError (bad peak options).
@@ -38,18 +38,19 @@ struct StiffnessMap {
 [[nodiscard]] HeatmapOptions heatmap_options_for(const StiffnessMap& map, HeatmapOptions options);
 
 struct MapFiles {
-  std::filesystem::path image;       // <stem>.png
-  std::filesystem::path field_csv;   // <stem>_map.csv     (interpolated field, wide)
-  std::filesystem::path grid_csv;    // <stem>_grid.csv    (measurement grid with states, long)
-  std::filesystem::path field_raw;   // <stem>_map.f32     (float32) + <stem>_map.f32.json
+  std::filesystem::path image;      // <stem>.png
+  std::filesystem::path field_csv;  // <stem>_map.csv     (interpolated field, wide)
+  std::filesystem::path grid_csv;   // <stem>_grid.csv    (measurement grid with states, long)
+  std::filesystem::path field_raw;  // <stem>_map.f32     (float32) + <stem>_map.f32.json
   std::filesystem::path field_raw_header;
 };
 
 // File names derived from the image path (its extension replaced).
 [[nodiscard]] MapFiles map_file_names(const std::filesystem::path& image);
 
-// Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths. Throws
-// std::runtime_error naming a file that cannot be written.
-MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image, const HeatmapOptions& options);
+// Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths.
+// Throws std::runtime_error naming a file that cannot be written.
+MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image,
+                         const HeatmapOptions& options);
 
 }  // namespace palp::mapping

@@ -30,7 +30,8 @@ struct ScanMaps {
                            // adaptive: the posterior mean (nothing masked)
   std::optional<AdaptivePosterior> posterior;  // adaptive scans only
 };
-[[nodiscard]] ScanMaps build_scan_maps(const ScanConfig& config, std::span<const storage::SampleRecord> samples,
+[[nodiscard]] ScanMaps build_scan_maps(const ScanConfig& config,
+                                       std::span<const storage::SampleRecord> samples,
                                        const MapOptions& options = {});
 
 }  // namespace palp::mapping

@@ -11,6 +11,7 @@ namespace palp::mapping {
 // Searches theta_L over [max(theta_L_min, 10 deg), 80 deg] and delta over a full turn on
 // a 2.5 deg grid, then refines around the best cell. Throws std::invalid_argument for a
 // zero normal.
-core::Configuration best_sensing_configuration(const core::RobotParameters& params, const core::Vector3& normal_B);
+core::Configuration best_sensing_configuration(const core::RobotParameters& params,
+                                               const core::Vector3& normal_B);
 
 }  // namespace palp::mapping

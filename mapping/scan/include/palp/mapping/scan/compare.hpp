@@ -30,16 +30,17 @@ struct PeakMatchOptions {
 };
 
 struct PeakScore {
-  int peaks_found = 0;         // peaks of the map
+  int peaks_found = 0;  // peaks of the map
   int balls = 0;
-  int found = 0;               // balls with a peak within found_within_mm
-  int missed = 0;              // balls - found
+  int found = 0;   // balls with a peak within found_within_mm
+  int missed = 0;  // balls - found
   int false_peaks = 0;
-  double max_error_mm = 0.0;   // largest ball-to-peak distance over paired balls (0 if none)
+  double max_error_mm = 0.0;  // largest ball-to-peak distance over paired balls (0 if none)
   std::vector<std::optional<double>> errors_mm;  // per ball, empty when unpaired
 };
 
-[[nodiscard]] PeakScore score_peaks(std::span<const Peak> peaks, std::span<const Eigen::Vector2d> balls_stage_xy_mm,
+[[nodiscard]] PeakScore score_peaks(std::span<const Peak> peaks,
+                                    std::span<const Eigen::Vector2d> balls_stage_xy_mm,
                                     const PeakMatchOptions& options = {});
 
 struct StrategyRun {

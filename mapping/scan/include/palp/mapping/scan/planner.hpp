@@ -37,9 +37,9 @@ struct BoundingBox {
 };
 
 struct DurationEstimate {
-  double lateral_s = 0.0;   // moves between points
-  double search_s = 0.0;    // contact search
-  double indent_s = 0.0;    // indentation, settling and readings
+  double lateral_s = 0.0;  // moves between points
+  double search_s = 0.0;   // contact search
+  double indent_s = 0.0;   // indentation, settling and readings
   double retract_s = 0.0;
   double tare_s = 0.0;
   double total_s = 0.0;

@@ -72,7 +72,7 @@ class ProbeCycle {
   struct ForceReading {
     core::Vector3 tau_N = core::Vector3::Zero();
     core::Vector3 F_T_B = core::Vector3::Zero();  // sensed force on the tip
-    double normal_N = 0.0;                         // along the contact normal
+    double normal_N = 0.0;                        // along the contact normal
     double residual = 0.0;
     bool saturated = false;
   };
@@ -84,7 +84,8 @@ class ProbeCycle {
   devices::Expected<ForceReading> read_force(int readings);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
-  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm, ForceReading* at_contact);
+  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
+                                                 ForceReading* at_contact);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
 

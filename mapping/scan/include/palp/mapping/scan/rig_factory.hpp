@@ -38,7 +38,8 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 // reached by URI (default: the wall clock); pass a simulator's clock when its servers
 // are reached over loopback TCP from the same process (tests, benchmarks). `stage`: what
 // to do with a stage that comes up locked (a resume homes it).
-devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock = nullptr,
+devices::Expected<OpenedRig> open_rig(const ScanConfig& config,
+                                      std::shared_ptr<devices::Clock> clock = nullptr,
                                       devices::PositionerOpenOptions stage = {});
 
 }  // namespace palp::mapping

@@ -20,7 +20,7 @@
 namespace palp::mapping {
 
 struct ScanProgress {
-  int done = 0;        // points with a stored sample
+  int done = 0;  // points with a stored sample
   int planned = 0;
   double last_stiffness_n_per_mm = storage::kMissing;
   double physical_elapsed_s = 0.0;  // session clock (simulated time for a simulator)
@@ -33,8 +33,8 @@ struct ScanResult {
   ScanEnd end = ScanEnd::kComplete;
   int probed_this_run = 0;
   int total_samples = 0;
-  double physical_duration_s = 0.0;            // session clock time of this run
-  std::optional<devices::DeviceError> error;   // for kDeviceFailure
+  double physical_duration_s = 0.0;           // session clock time of this run
+  std::optional<devices::DeviceError> error;  // for kDeviceFailure
 };
 
 class ScanSession {

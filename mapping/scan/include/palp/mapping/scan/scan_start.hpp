@@ -27,7 +27,7 @@ ScanStart prepare_scan(const ScanConfig& config);
 
 // Records a new scan of config, status "running", planned for the sequence's points; returns
 // its id.
-std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& config, const ProbeSequence& sequence,
-                             std::string_view software_version);
+std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& config,
+                             const ProbeSequence& sequence, std::string_view software_version);
 
 }  // namespace palp::mapping
