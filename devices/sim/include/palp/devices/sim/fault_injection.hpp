@@ -25,10 +25,9 @@
 //   | hold_match          | string  | regex: the operator presses feed hold after a matching line ... |
 //   | hold_count          | int >=0 | ... at its Nth match (default 1; one-shot) |
 //   | hold_delay_ms       | int >=0 | ... this long (simulated) after the line arrived (default 0) |
-//   | hold_release_ms     | int >=0 | and cycle start this long (simulated) after the hold (0: never, the
-//   host must send '~') | | feed_override       | int     | the operator keeps the feed override at N % (set
-//   again after every reset), [10, 200] (default 100) | | rapid_override      | int     | the same for the
-//   rapid override: 25, 50 or 100 (default 100) |
+//   | hold_release_ms     | int >=0 | and cycle start this long (simulated) after the hold (0: never, the host must send '~') |
+//   | feed_override       | int     | the operator keeps the feed override at N % (set again after every reset), [10, 200] (default 100) |
+//   | rapid_override      | int     | the same for the rapid override: 25, 50 or 100 (default 100) |
 //
 //   [simulator.faults.loadcells]
 //   | key                 | type    | meaning |

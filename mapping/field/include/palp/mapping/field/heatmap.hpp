@@ -58,8 +58,8 @@ struct HeatmapLayout {
 };
 [[nodiscard]] HeatmapLayout heatmap_layout(const FieldGeometry& field, const HeatmapOptions& options);
 
-// BGR 8-bit image of heatmap_layout(field.geometry, options).image size. Throws std::invalid_argument for an
-// empty or non-finite field, or (via validate) bad options.
+// BGR 8-bit image of heatmap_layout(field.geometry, options).image size. Throws std::invalid_argument for an empty or non-finite field, or (via
+// validate) bad options.
 [[nodiscard]] cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay,
                                      const HeatmapOptions& options);
 

@@ -48,8 +48,8 @@ struct MapFiles {
 // File names derived from the image path (its extension replaced).
 [[nodiscard]] MapFiles map_file_names(const std::filesystem::path& image);
 
-// Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths.
-// Throws std::runtime_error naming a file that cannot be written.
+// Renders (with heatmap_options_for) and writes the image and the three data files; returns their paths. Throws
+// std::runtime_error naming a file that cannot be written.
 MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image,
                          const HeatmapOptions& options);
 

@@ -13,62 +13,55 @@
 //
 // | key                                  | default                 | unit      | meaning |
 // |--------------------------------------|-------------------------|-----------|---------|
-// | devices.stage                        | "sim"                   | URI       | XYZ stage:
-// `serial:///dev/ttyUSB0?baud=115200`, `tcp://host:port` or `sim` | | devices.actuators                    |
-// "sim"                   | URI       | the robot's actuation unit (GRBL, X/Y/Z = backbones 1-3) | |
-// devices.loadcells                    | "sim"                   | URI       | the three-channel load-cell
-// board | | simulator.*                          | see sim/world_config.hpp|           | the simulated world
-// (phantom, true robot, stage, noise) | | stage.min_mm / stage.max_mm          | world's stage / required| mm
-// | travel of X, Y, Z (MPos), [-100000, 100000]; not allowed with a `sim` stage (set simulator.stage) | |
-// stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, [1, 100000] |
-// | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, [1, 100000]
-// | | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, [1,
-// 1000] | | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts -
-// offset) * gain, != 0 | | loadcells.offset_counts              | world's / required      | count     | | |
-// robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II)
-// | | robot.pitch_radius_mm                | 3                       | mm        | r | |
-// robot.division_angle_deg             | 120                     | deg       | beta | |
-// robot.youngs_modulus_primary_gpa     | 62                      | GPa       | E_p | |
-// robot.youngs_modulus_secondary_gpa   | 62                      | GPa       | E_s | |
-// robot.outer_diameter_primary_mm      | 0.889                   | mm        | d_op | |
-// robot.inner_diameter_primary_mm      | 0.762                   | mm        | d_ip | |
-// robot.outer_diameter_secondary_mm    | 0.889                   | mm        | d_os | |
-// robot.inner_diameter_secondary_mm    | 0.762                   | mm        | d_is | | robot.kappa | 1.0 | -
-// | calibration, Eqs. (32)-(33) (paper's rig: 1.169) | | robot.theta_c_deg                    | 0 | deg |
-// calibration theta_c (paper's rig: 15.21) | | robot.theta_l_min_deg                | 0 | deg       | most
-// bent theta_L accepted | | robot.configuration                  | "auto"                  | -         |
-// "auto" (best sensing for the contact normal), or a table: | | robot.configuration.theta_deg        |
-// (required in the table) | deg       | theta_L held while probing, [theta_l_min_deg, 180], not within 2 deg
-// of 90 (straight: rank 1) | | robot.configuration.delta_deg        | (required in the table) | deg       |
-// delta, [-360, 360] | | geometry.stage_rpy_deg               | world's mount / required| deg       | R_BS =
-// Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B | | geometry.stage_origin_mm             |
-// world's mount / required| mm        | p_BS_B: origin of S in B | | geometry.contact_normal              |
-// R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip);
-// normalised, not zero | | region.origin_mm                     | (required)              | mm        | [x,
-// y] stage MPos of grid point (0, 0) | | region.size_mm                       | (required)              | mm
-// | [width, height] >= 0; nx = floor(width / step) + 1; nx * ny <= 4,000,000 | | region.step_mm | 1.0 | mm |
-// grid step, [0.05, 50] | | region.safe_z_mm                     | (required)              | mm        |
-// stage Z known to be clear of the sample: first lateral moves and first search start here | |
-// probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact
-// height for lateral moves, (0, 50], >= 0.001 (the stage's resolution) | | probe.approach_feed_mm_per_min |
-// 60                      | mm/min    | contact search and indentation feed, [1, stage Z max rate] | |
-// probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0,
-// clearance_mm], >= 0.001 | | probe.search_range_mm                | 10                      | mm        |
-// search beyond the start before flagging no_contact, (0, 100], >= 0.001 | | probe.contact_threshold_g | 5 |
-// g         | sensed normal force that means contact, > 0 | | probe.depth_mm                       | 0.5 | mm
-// | indentation from contact, (0, 5], >= 0.001 | | probe.settle_s                       | 0.2 | s         |
-// wait after indenting, [0, 60] | | probe.readings                       | 8                       | - |
-// load-cell readings averaged, [1, 1000] | | probe.safety_force_limit_g           | 500                     |
-// g         | any sensed force above it stops, retracts, flags, > contact_threshold_g | |
-// probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on)
-// or "abort" (end the scan as failed) | | tare.policy                          | "every_row"             | -
-// | "every_point", "every_row", "once" or "never" | | tare.readings                        | 16 | -         |
-// readings averaged for a tare, [1, 1000] | | scan.operator                        | "" | -         | who
-// runs the scan (no control characters) | | scan.sample                          | ""                      |
-// -         | sample name (image title, listings; no control characters) | | scan.notes | "" | -         |
-// free text (tabs and line breaks, no other control characters) | | scan.strategy                        |
-// "raster"                | -         | "raster" or "adaptive" | | adaptive.*                           |
-// (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
+// | devices.stage                        | "sim"                   | URI       | XYZ stage: `serial:///dev/ttyUSB0?baud=115200`, `tcp://host:port` or `sim` |
+// | devices.actuators                    | "sim"                   | URI       | the robot's actuation unit (GRBL, X/Y/Z = backbones 1-3) |
+// | devices.loadcells                    | "sim"                   | URI       | the three-channel load-cell board |
+// | simulator.*                          | see sim/world_config.hpp|           | the simulated world (phantom, true robot, stage, noise) |
+// | stage.min_mm / stage.max_mm          | world's stage / required| mm        | travel of X, Y, Z (MPos), [-100000, 100000]; not allowed with a `sim` stage (set simulator.stage) |
+// | stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, [1, 100000] |
+// | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, [1, 100000] |
+// | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, [1, 1000] |
+// | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts - offset) * gain, != 0 |
+// | loadcells.offset_counts              | world's / required      | count     | |
+// | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II) |
+// | robot.pitch_radius_mm                | 3                       | mm        | r |
+// | robot.division_angle_deg             | 120                     | deg       | beta |
+// | robot.youngs_modulus_primary_gpa     | 62                      | GPa       | E_p |
+// | robot.youngs_modulus_secondary_gpa   | 62                      | GPa       | E_s |
+// | robot.outer_diameter_primary_mm      | 0.889                   | mm        | d_op |
+// | robot.inner_diameter_primary_mm      | 0.762                   | mm        | d_ip |
+// | robot.outer_diameter_secondary_mm    | 0.889                   | mm        | d_os |
+// | robot.inner_diameter_secondary_mm    | 0.762                   | mm        | d_is |
+// | robot.kappa                          | 1.0                     | -         | calibration, Eqs. (32)-(33) (paper's rig: 1.169) |
+// | robot.theta_c_deg                    | 0                       | deg       | calibration theta_c (paper's rig: 15.21) |
+// | robot.theta_l_min_deg                | 0                       | deg       | most bent theta_L accepted |
+// | robot.configuration                  | "auto"                  | -         | "auto" (best sensing for the contact normal), or a table: |
+// | robot.configuration.theta_deg        | (required in the table) | deg       | theta_L held while probing, [theta_l_min_deg, 180], not within 2 deg of 90 (straight: rank 1) |
+// | robot.configuration.delta_deg        | (required in the table) | deg       | delta, [-360, 360] |
+// | geometry.stage_rpy_deg               | world's mount / required| deg       | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
+// | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B |
+// | geometry.contact_normal              | R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip); normalised, not zero |
+// | region.origin_mm                     | (required)              | mm        | [x, y] stage MPos of grid point (0, 0) |
+// | region.size_mm                       | (required)              | mm        | [width, height] >= 0; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
+// | region.step_mm                       | 1.0                     | mm        | grid step, [0.05, 50] |
+// | region.safe_z_mm                     | (required)              | mm        | stage Z known to be clear of the sample: first lateral moves and first search start here |
+// | probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact height for lateral moves, (0, 50], >= 0.001 (the stage's resolution) |
+// | probe.approach_feed_mm_per_min       | 60                      | mm/min    | contact search and indentation feed, [1, stage Z max rate] |
+// | probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0, clearance_mm], >= 0.001 |
+// | probe.search_range_mm                | 10                      | mm        | search beyond the start before flagging no_contact, (0, 100], >= 0.001 |
+// | probe.contact_threshold_g            | 5                       | g         | sensed normal force that means contact, > 0 |
+// | probe.depth_mm                       | 0.5                     | mm        | indentation from contact, (0, 5], >= 0.001 |
+// | probe.settle_s                       | 0.2                     | s         | wait after indenting, [0, 60] |
+// | probe.readings                       | 8                       | -         | load-cell readings averaged, [1, 1000] |
+// | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g |
+// | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
+// | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
+// | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
+// | scan.operator                        | ""                      | -         | who runs the scan (no control characters) |
+// | scan.sample                          | ""                      | -         | sample name (image title, listings; no control characters) |
+// | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
+// | scan.strategy                        | "raster"                | -         | "raster" or "adaptive" |
+// | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
 //
 // "world's / X": from the simulated world when there is one, else X ("required": no default).
 
