@@ -1,6 +1,6 @@
 #pragma once
-// Householder QR of a tall N x 2 matrix A (Eigen's, on fixed sizes: no allocation). It
-// gives everything the model needs from A:
+// Householder QR of a tall N x 2 matrix A (Eigen's reflectors, on fixed sizes: no
+// allocation). It gives everything the model needs from A:
 //   (A^T)^+ b                 the minimum-norm solution of A^T x = b (Eqs. (14), (15), (17)),
 //   (I - (A^T)^+ A^T) x       the projection onto Nul(A^T) (Eqs. (14), (17)),
 //   an orthonormal basis of Nul(A^T) (Eq. (30)).
@@ -10,7 +10,7 @@
 // singular vectors in.
 
 #include <Eigen/Core>
-#include <Eigen/QR>
+#include <Eigen/Householder>
 #include <algorithm>
 #include <cmath>
 
@@ -25,15 +25,18 @@ class ColumnSpace {
   // Columns whose remaining part is below rank_tolerance times the larger column norm
   // count as dependent.
   explicit ColumnSpace(const MatrixN2& A, double rank_tolerance = 1e-12) {
-    const Eigen::HouseholderQR<MatrixN2> qr(A);
-    const MatrixN2& QR = qr.matrixQR();
-    r00_ = QR(0, 0);
-    r01_ = QR(0, 1);
-    r11_ = QR(1, 1);
-    v_[0] << 1.0, QR.col(0).template tail<N - 1>();
-    v_[1] << 0.0, 1.0, QR.col(1).template tail<N - 2>();
-    tau_[0] = qr.hCoeffs()(0);
-    tau_[1] = qr.hCoeffs()(1);
+    // The two reflectors of Eigen's HouseholderQR, made with the same makeHouseholder
+    // on fixed-size segments: HouseholderQR<MatrixN2> itself walks run-time sized
+    // blocks and makes the sensing hot path slower than this whole factorisation.
+    Eigen::Matrix<double, N - 1, 1> essential0;
+    A.col(0).makeHouseholder(essential0, tau_[0], r00_);
+    v_[0] << 1.0, essential0;
+    VectorN a1 = A.col(1);
+    reflect(0, a1);
+    r01_ = a1(0);
+    Eigen::Matrix<double, N - 2, 1> essential1;
+    a1.template tail<N - 1>().makeHouseholder(essential1, tau_[1], r11_);
+    v_[1] << 0.0, 1.0, essential1;
     const double scale = std::max(std::abs(r00_), std::hypot(r01_, r11_));
     if (scale == 0.0) {
       rank_ = 0;
