@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 
 namespace palp::devices::sim {
@@ -31,151 +32,84 @@ bool LoadCellFaults::any() const {
 
 namespace {
 
+using config::StrictTable;
 using core::ConfigError;
 
-std::string key_of(const std::string& prefix, std::string_view key) {
-  return prefix + "." + std::string(key);
+constexpr int kMaxCount = 1'000'000'000;
+
+std::size_t count(StrictTable& r, const std::string& name, std::size_t fallback, int lo = 0) {
+  return static_cast<std::size_t>(r.integer(name, static_cast<int>(fallback), lo, kMaxCount));
 }
 
-std::int64_t get_int(const toml::node& node, const std::string& key, std::int64_t lo, std::int64_t hi) {
-  const auto v = node.value<std::int64_t>();
-  if (!node.is_integer() || !v) throw ConfigError(key, "expected an integer");
-  if (*v < lo || *v > hi) {
-    throw ConfigError(
-        key, "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]: " + std::to_string(*v));
-  }
-  return *v;
+std::chrono::milliseconds millis(StrictTable& r, const std::string& name, std::chrono::milliseconds fallback,
+                                 int hi) {
+  return std::chrono::milliseconds(r.integer(name, static_cast<int>(fallback.count()), 0, hi));
 }
 
-double get_double(const toml::node& node, const std::string& key, double lo, double hi) {
-  const auto v = node.value<double>();
-  if (!(node.is_floating_point() || node.is_integer()) || !v) throw ConfigError(key, "expected a number");
-  if (!(*v >= lo && *v <= hi)) throw ConfigError(key, "out of range: " + std::to_string(*v));
-  return *v;
-}
-
-std::string get_string(const toml::node& node, const std::string& key) {
-  const auto v = node.value<std::string>();
-  if (!node.is_string() || !v) throw ConfigError(key, "expected a string");
-  return *v;
-}
-
-bool get_bool(const toml::node& node, const std::string& key) {
-  const auto v = node.value<bool>();
-  if (!node.is_boolean() || !v) throw ConfigError(key, "expected true or false");
-  return *v;
-}
-
-LinePattern get_pattern(const toml::node& node, const std::string& key) {
+LinePattern pattern(StrictTable& r, const std::string& name, const LinePattern& fallback) {
+  const auto text = r.string(name);
+  if (!text) return fallback;
   try {
-    return LinePattern(get_string(node, key));
-  } catch (const ConfigError&) {
-    throw;
+    return LinePattern(*text);
   } catch (const std::invalid_argument& e) {
-    throw ConfigError(key, e.what());
+    throw ConfigError(r.key(name), e.what());
   }
 }
 
-constexpr std::int64_t kMaxCount = 1'000'000'000;
-
-// The keys every simulated device shares (connection drops, garbage, delays); true if
-// `name` was one of them.
+// The keys every simulated device shares: connection drops, garbage, delays.
 template <typename Faults>
-bool read_stream_fault(std::string_view name, const toml::node& node, const std::string& key, Faults& f) {
-  if (name == "drop_after_lines") {
-    f.drop_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-  } else if (name == "garbage_every_lines") {
-    f.garbage_every_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-  } else if (name == "garbage") {
-    f.garbage = get_string(node, key);
-  } else if (name == "response_delay_ms") {
-    f.response_delay = std::chrono::milliseconds(get_int(node, key, 0, 600'000));
-  } else {
-    return false;
-  }
-  return true;
+void read_stream_faults(StrictTable& r, Faults& f) {
+  f.drop_after_lines = count(r, "drop_after_lines", f.drop_after_lines);
+  f.garbage_every_lines = count(r, "garbage_every_lines", f.garbage_every_lines);
+  f.garbage = r.string("garbage", f.garbage);
+  f.response_delay = millis(r, "response_delay_ms", f.response_delay, 600'000);
 }
 
 }  // namespace
 
 GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& prefix) {
+  StrictTable r(&table, prefix, config::TypeErrors::kExpectedOnly);
   GrblFaults f;
-  for (const auto& [k, node] : table) {
-    const std::string key = key_of(prefix, k.str());
-    const std::string_view name = k.str();
-    if (read_stream_fault(name, node, key, f)) continue;
-    if (name == "silent_match") {
-      f.silent_match = get_pattern(node, key);
-    } else if (name == "silent_count") {
-      f.silent_count = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "error_match") {
-      f.error_match = get_pattern(node, key);
-    } else if (name == "error_code") {
-      f.error_code = static_cast<int>(get_int(node, key, 1, 255));
-    } else if (name == "error_count") {
-      f.error_count = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "alarm_on_move") {
-      f.alarm_on_move = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "alarm_code") {
-      f.alarm_code = static_cast<int>(get_int(node, key, 1, 255));
-    } else if (name == "alarm_fraction") {
-      f.alarm_fraction = get_double(node, key, 0.0, 1.0);
-    } else if (name == "hold_match") {
-      f.hold_match = get_pattern(node, key);
-    } else if (name == "hold_count") {
-      f.hold_count = static_cast<std::size_t>(get_int(node, key, 1, kMaxCount));
-    } else if (name == "hold_delay_ms") {
-      f.hold_delay = std::chrono::milliseconds(get_int(node, key, 0, 3'600'000));
-    } else if (name == "hold_release_ms") {
-      f.hold_release = std::chrono::milliseconds(get_int(node, key, 0, 3'600'000));
-    } else if (name == "feed_override") {
-      f.feed_override = static_cast<int>(get_int(node, key, 10, 200));
-    } else if (name == "rapid_override") {
-      f.rapid_override = static_cast<int>(get_int(node, key, 25, 100));
-      if (f.rapid_override != 25 && f.rapid_override != 50 && f.rapid_override != 100)
-        throw ConfigError(key, "must be 25, 50 or 100");
-    } else {
-      throw ConfigError(key, "unknown key");
-    }
-  }
+  read_stream_faults(r, f);
+  f.silent_match = pattern(r, "silent_match", f.silent_match);
+  f.silent_count = count(r, "silent_count", f.silent_count);
+  f.error_match = pattern(r, "error_match", f.error_match);
+  f.error_code = r.integer("error_code", f.error_code, 1, 255);
+  f.error_count = count(r, "error_count", f.error_count);
+  f.alarm_on_move = count(r, "alarm_on_move", f.alarm_on_move);
+  f.alarm_code = r.integer("alarm_code", f.alarm_code, 1, 255);
+  f.alarm_fraction = r.number("alarm_fraction", f.alarm_fraction, config::Range{0.0, 1.0});
+  f.hold_match = pattern(r, "hold_match", f.hold_match);
+  f.hold_count = count(r, "hold_count", f.hold_count, 1);
+  f.hold_delay = millis(r, "hold_delay_ms", f.hold_delay, 3'600'000);
+  f.hold_release = millis(r, "hold_release_ms", f.hold_release, 3'600'000);
+  f.feed_override = r.integer("feed_override", f.feed_override, 10, 200);
+  f.rapid_override = r.integer("rapid_override", f.rapid_override, 25, 100);
+  if (f.rapid_override != 25 && f.rapid_override != 50 && f.rapid_override != 100)
+    throw ConfigError(r.key("rapid_override"), "must be 25, 50 or 100");
+  r.finish();
   return f;
 }
 
 LoadCellFaults load_cell_faults_from_toml(const toml::table& table, const std::string& prefix) {
+  StrictTable r(&table, prefix, config::TypeErrors::kExpectedOnly);
   LoadCellFaults f;
-  for (const auto& [k, node] : table) {
-    const std::string key = key_of(prefix, k.str());
-    const std::string_view name = k.str();
-    if (read_stream_fault(name, node, key, f)) continue;
-    if (name == "silent_after_lines") {
-      f.silent_after_lines = static_cast<std::size_t>(get_int(node, key, 0, kMaxCount));
-    } else if (name == "stuck") {
-      f.stuck = get_bool(node, key);
-    } else if (name == "saturated_channel") {
-      f.saturated_channel = static_cast<int>(get_int(node, key, 0, 3));
-    } else {
-      throw ConfigError(key, "unknown key");
-    }
-  }
+  read_stream_faults(r, f);
+  f.silent_after_lines = count(r, "silent_after_lines", f.silent_after_lines);
+  f.stuck = r.boolean("stuck").value_or(f.stuck);
+  f.saturated_channel = r.integer("saturated_channel", f.saturated_channel, 0, 3);
+  r.finish();
   return f;
 }
 
 FaultConfig fault_config_from_toml(const toml::table& table, const std::string& prefix) {
+  StrictTable r(&table, prefix, config::TypeErrors::kExpectedOnly);
   FaultConfig config;
-  for (const auto& [k, node] : table) {
-    const std::string key = key_of(prefix, k.str());
-    const auto* sub = node.as_table();
-    if (!sub) throw ConfigError(key, "expected a table");
-    if (k.str() == "stage") {
-      config.stage = grbl_faults_from_toml(*sub, key);
-    } else if (k.str() == "actuators") {
-      config.actuators = grbl_faults_from_toml(*sub, key);
-    } else if (k.str() == "loadcells") {
-      config.loadcells = load_cell_faults_from_toml(*sub, key);
-    } else {
-      throw ConfigError(key, "unknown device (expected stage, actuators or loadcells)");
-    }
-  }
+  if (const auto* t = r.table("stage")) config.stage = grbl_faults_from_toml(*t, r.key("stage"));
+  if (const auto* t = r.table("actuators")) config.actuators = grbl_faults_from_toml(*t, r.key("actuators"));
+  if (const auto* t = r.table("loadcells"))
+    config.loadcells = load_cell_faults_from_toml(*t, r.key("loadcells"));
+  r.finish();
   return config;
 }
 

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <string>
+#include <utility>
 
+#include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
@@ -242,6 +245,31 @@ TEST(SimFaults, FaultsFromTheConfigFile) {
   auto b = open_load_cell_board(sim.tcp_uri(kLoadCells), quick_cells(sim), sim.clock());
   ASSERT_FALSE(b.has_value());
   EXPECT_EQ(b.error().kind, DeviceErrorKind::kSaturated);
+}
+
+// Each bad [faults] entry names its dotted key; the simulator never starts half-configured.
+TEST(SimFaults, BadFaultKeysNameTheKey) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"[faults.stage]\nerror_cod = 3", "faults.stage.error_cod: unknown key"},
+      {"[faults.stage]\nerror_code = 0", "faults.stage.error_code: must be in [1, 255], got 0"},
+      {"[faults.stage]\nrapid_override = 30", "faults.stage.rapid_override: must be 25, 50 or 100"},
+      {"[faults.stage]\nhold_match = \"(\"", "faults.stage.hold_match: bad fault pattern"},
+      {"[faults.stage]\nresponse_delay_ms = 1.5", "faults.stage.response_delay_ms: must be an integer"},
+      {"[faults.loadcells]\nstuck = 1", "faults.loadcells.stuck: must be true or false"},
+      {"[faults.loadcells]\nsaturated_channel = 4", "faults.loadcells.saturated_channel: must be in [0, 3]"},
+      {"[faults.robot]\nstuck = true", "faults.robot: unknown key"},
+      {"[faults]\nstage = 1", "faults.stage: must be a table"},
+  };
+  for (const auto& [text, expected] : cases) {
+    const auto table = toml::parse(text);
+    try {
+      (void)simulator_config_from_toml(table);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const core::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos)
+          << e.what() << "\nwanted: " << expected;
+    }
+  }
 }
 
 }  // namespace
