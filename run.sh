@@ -39,6 +39,17 @@ check_format() {
   fi
 }
 
+# clang-tidy (.clang-tidy) on the C++ sources the newest commit changed; the headers they
+# include are checked with them. Needs build/release's compile_commands.json.
+check_tidy() {
+  git rev-parse -q --verify HEAD~1 >/dev/null || { echo "run.sh: tidy: no parent commit to compare with"; return 0; }
+  local files
+  files=$(git diff --name-only --diff-filter=d HEAD~1 HEAD -- '*.cpp' | grep -v '^tests/fuzz/' || true)
+  [ -z "$files" ] && { echo "run.sh: tidy: the newest commit changes no C++ source"; return 0; }
+  echo "run.sh: tidy on $(echo "$files" | wc -l) changed source(s)"
+  echo "$files" | xargs -P "$jobs" -n 1 clang-tidy -p build/release --quiet
+}
+
 # configure DIR [cmake args...]
 configure() {
   local dir=$1; shift
@@ -68,6 +79,7 @@ case "$cmd" in
     install_dependencies
     check_format
     build_release
+    check_tidy
     # Device code under AddressSanitizer and UndefinedBehaviorSanitizer.
     configure build/asan -DCMAKE_BUILD_TYPE=Debug -DPALP_SANITIZE=ON -DPALP_BUILD_BENCH=OFF
     cmake --build build/asan -j "$jobs" --target palp_devices_tests palp_sim_tests
