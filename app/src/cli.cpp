@@ -6,8 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "map_report.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "scan_map.hpp"
 
 namespace palp::app {
 
@@ -20,7 +20,7 @@ int report_exception(std::ostream& err) {
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
-  } catch (const NothingToMapError& e) {
+  } catch (const mapping::NothingToMapError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitFailure;
   } catch (const DeviceFailure& e) {

@@ -1,5 +1,5 @@
 // `palpate map ID`: the stiffness map of a stored scan (image, grid files, peaks stored with
-// the scan), made by the same code as the end of `palpate scan` (scan_map.hpp).
+// the scan), made by the same code as the end of `palpate scan` (palp/mapping/scan/scan_map.hpp).
 
 #include <algorithm>
 #include <cctype>
@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "map_report.hpp"
 #include "output_folder.hpp"
 #include "palp/mapping/field/colormap.hpp"
 #include "palp/mapping/field/peak_json.hpp"
@@ -22,7 +23,6 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "scan_map.hpp"
 
 namespace palp::app {
 namespace {
@@ -70,7 +70,7 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
   return *scan;
 }
 
-nlohmann::json report_json(const storage::ScanRecord& scan, const MapReport& report) {
+nlohmann::json report_json(const storage::ScanRecord& scan, const mapping::MapReport& report) {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& f : report.data_files) files.push_back(f.string());
   return {{"scan_id", scan.id},
@@ -110,30 +110,31 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
                                  config.region.step_mm, o.resolution_mm));
   }
-  if (map_value_count(config.region, o.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+  if (mapping::map_value_count(config.region, o.resolution_mm) >
+      static_cast<double>(mapping::kMaxMapValues)) {
     throw UsageError(
         fmt::format("--resolution-mm: the map of scan {} at {:g} mm would have {:.0f} values, more "
                     "than the {} a map may have; use {:g} mm or coarser",
-                    scan.id, o.resolution_mm, map_value_count(config.region, o.resolution_mm), kMaxMapValues,
-                    finest_map_resolution_mm(config.region)));
+                    scan.id, o.resolution_mm, mapping::map_value_count(config.region, o.resolution_mm),
+                    mapping::kMaxMapValues, mapping::finest_map_resolution_mm(config.region)));
   }
   storage::Database db = open_database(o.db, storage::OpenOptions::Mode::kExisting);
   storage::Repository repo(db);
 
-  MapRequest request;
+  mapping::MapRequest request;
   request.scan_id = scan.id;
   request.image = o.out;
   request.default_directory = std::filesystem::absolute(o.db).parent_path();
   request.resolution_mm = o.resolution_mm;
   request.colormap = o.colormap;
-  MapReport report;
+  mapping::MapReport report;
   try {
-    report = make_scan_map(repo, request);
+    report = mapping::make_scan_map(repo, request);
   } catch (const storage::StorageError&) {
     throw;
   } catch (const std::invalid_argument&) {
     throw;
-  } catch (const NothingToMapError&) {
+  } catch (const mapping::NothingToMapError&) {
     throw;
   } catch (const std::runtime_error& e) {
     // An image or grid file that cannot be written (a full disk, a read-only folder).

@@ -19,6 +19,7 @@
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_export.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -74,8 +75,6 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
   return *scan;
 }
 
-json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 std::string format_duration(double seconds) {
   const auto total = static_cast<long long>(std::llround(seconds));
   const long long h = total / 3600;
@@ -92,30 +91,8 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
                 const mapping::ScanPlan& plan, bool as_json) {
   const auto& d = plan.duration;
   if (as_json) {
-    json j = {
-        {"config", path},
-        {"strategy", mapping::to_string(cfg.scan.strategy)},
-        {"simulated", cfg.devices.simulated},
-        {"points", static_cast<long long>(plan.points.size())},
-        {"nx", plan.nx},
-        {"ny", plan.ny},
-        {"step_mm", plan.step_mm},
-        {"bounding_box",
-         {{"x_min_mm", plan.bounds.x_min_mm},
-          {"x_max_mm", plan.bounds.x_max_mm},
-          {"y_min_mm", plan.bounds.y_min_mm},
-          {"y_max_mm", plan.bounds.y_max_mm}}},
-        {"lateral_travel_mm", plan.lateral_travel_mm},
-        {"tares", plan.tares},
-        {"estimated_seconds", d.total_s},
-        {"per_point_seconds", d.per_point_s},
-        {"breakdown_seconds",
-         {{"lateral", d.lateral_s},
-          {"search", d.search_s},
-          {"indent", d.indent_s},
-          {"retract", d.retract_s},
-          {"tare", d.tare_s}}},
-    };
+    json j = mapping::plan_json(cfg, plan);
+    j["config"] = path;
     ctx.out << j.dump() << "\n";
     return;
   }
@@ -156,21 +133,6 @@ void register_plan(CLI::App& app, CommandContext& ctx) {
 
 // --------------------------------------------------------------------------- scans
 
-json scan_json(const storage::ScanRecord& s) {
-  return {{"id", s.id},
-          {"uuid", s.uuid},
-          {"status", storage::to_string(s.status)},
-          {"started_at", s.started_at},
-          {"finished_at", s.finished_at.empty() ? json(nullptr) : json(s.finished_at)},
-          {"operator", s.operator_name},
-          {"sample", s.sample_name},
-          {"notes", s.notes},
-          {"strategy", s.strategy},
-          {"planned_points", s.planned_points},
-          {"config_hash", s.config_hash},
-          {"software_version", s.software_version}};
-}
-
 void register_scans(CLI::App& app, CommandContext& ctx) {
   struct Options {
     std::string db = kDefaultDb;
@@ -189,7 +151,7 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
       if (opts->json) {
         json list = json::array();
         for (const auto& l : scans) {
-          json j = scan_json(l.scan);
+          json j = mapping::scan_json(l.scan);
           j["samples"] = l.sample_count;
           list.push_back(std::move(j));
         }
@@ -298,15 +260,15 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                               {"created_at", m.created_at},
                               {"peaks", peaks}});
         }
-        json j = {{"scan", scan_json(scan)},
+        json j = {{"scan", mapping::scan_json(scan)},
                   {"samples", samples.size()},
                   {"summary",
                    {{"valid_samples", sum.valid},
                     {"flagged_samples", sum.flagged},
                     {"stiffness_n_per_mm",
-                     {{"min", number_or_null(sum.min)},
-                      {"median", number_or_null(sum.median)},
-                      {"max", number_or_null(sum.max)}}},
+                     {{"min", mapping::number_or_null(sum.min)},
+                      {"median", mapping::number_or_null(sum.median)},
+                      {"max", mapping::number_or_null(sum.max)}}},
                     {"flags", flags}}},
                   {"maps", map_list}};
         ctx.out << j.dump() << "\n";
@@ -346,90 +308,6 @@ void register_show(CLI::App& app, CommandContext& ctx) {
 
 // -------------------------------------------------------------------------- export
 
-// One exported column: its name (with units) and how to read it from a sample.
-struct Column {
-  const char* name;
-  std::function<json(const SampleRecord&)> value;
-};
-
-const std::vector<Column>& export_columns() {
-  static const std::vector<Column> columns = [] {
-    std::vector<Column> c;
-    const auto real = [&c](const char* name, double SampleRecord::*field) {
-      c.push_back({name, [field](const SampleRecord& s) { return number_or_null(s.*field); }});
-    };
-    const auto element = [&c](const char* name, std::array<double, 3> SampleRecord::*field, std::size_t i) {
-      c.push_back({name, [field, i](const SampleRecord& s) { return number_or_null((s.*field)[i]); }});
-    };
-    c.push_back({"probe_order", [](const SampleRecord& s) { return json(s.probe_order); }});
-    c.push_back({"ix", [](const SampleRecord& s) { return json(s.ix); }});
-    c.push_back({"iy", [](const SampleRecord& s) { return json(s.iy); }});
-    real("x_mm", &SampleRecord::x_mm);
-    real("y_mm", &SampleRecord::y_mm);
-    real("contact_z_mm", &SampleRecord::contact_z_mm);
-    real("depth_mm", &SampleRecord::depth_mm);
-    element("tau_before_1_g", &SampleRecord::tau_before_g, 0);
-    element("tau_before_2_g", &SampleRecord::tau_before_g, 1);
-    element("tau_before_3_g", &SampleRecord::tau_before_g, 2);
-    element("tau_contact_1_g", &SampleRecord::tau_contact_g, 0);
-    element("tau_contact_2_g", &SampleRecord::tau_contact_g, 1);
-    element("tau_contact_3_g", &SampleRecord::tau_contact_g, 2);
-    real("theta_l_rad", &SampleRecord::theta_l_rad);
-    real("delta_rad", &SampleRecord::delta_rad);
-    element("force_x_n", &SampleRecord::force_n, 0);
-    element("force_y_n", &SampleRecord::force_n, 1);
-    element("force_z_n", &SampleRecord::force_n, 2);
-    real("normal_force_n", &SampleRecord::normal_force_n);
-    real("stiffness_n_per_mm", &SampleRecord::stiffness_n_per_mm);
-    real("residual", &SampleRecord::residual);
-    c.push_back({"flags", [](const SampleRecord& s) { return json(s.flags); }});
-    c.push_back({"strategy", [](const SampleRecord& s) { return json(s.strategy); }});
-    real("started_s", &SampleRecord::started_s);
-    real("finished_s", &SampleRecord::finished_s);
-    c.push_back({"recorded_at", [](const SampleRecord& s) { return json(s.recorded_at); }});
-    return c;
-  }();
-  return columns;
-}
-
-// CSV cell: numbers in shortest round-trip form, missing values empty, text quoted if needed.
-std::string csv_cell(const json& v) {
-  if (v.is_null()) return "";
-  if (v.is_string()) {
-    const std::string s = v.get<std::string>();
-    if (s.find_first_of(",\"\n") == std::string::npos) return s;
-    std::string quoted = "\"";
-    for (char c : s) quoted += (c == '"') ? std::string("\"\"") : std::string(1, c);
-    return quoted + "\"";
-  }
-  if (v.is_number_float()) return fmt::format("{}", v.get<double>());
-  return v.dump();
-}
-
-void write_csv(std::ostream& out, const std::vector<SampleRecord>& samples) {
-  const auto& cols = export_columns();
-  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i].name;
-  out << "\n";
-  for (const auto& s : samples) {
-    for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << csv_cell(cols[i].value(s));
-    out << "\n";
-  }
-}
-
-void write_json(std::ostream& out, const storage::ScanRecord& scan,
-                const std::vector<SampleRecord>& samples) {
-  const auto& cols = export_columns();
-  json names = json::array();
-  for (const auto& c : cols) names.push_back(c.name);
-  json rows = json::array();
-  for (const auto& s : samples) {
-    json row = json::object();
-    for (const auto& c : cols) row[c.name] = c.value(s);
-    rows.push_back(std::move(row));
-  }
-  out << json{{"scan", scan_json(scan)}, {"columns", names}, {"samples", rows}}.dump() << "\n";
-}
-
 void register_export(CLI::App& app, CommandContext& ctx) {
   struct Options {
     std::string id;
@@ -458,9 +336,9 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       }
       std::ostream& out = opts->out.empty() ? ctx.out : file;
       if (opts->format == "csv") {
-        write_csv(out, samples);
+        mapping::write_samples_csv(out, samples);
       } else {
-        write_json(out, scan, samples);
+        mapping::write_samples_json(out, scan, samples);
       }
       out.flush();
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));

@@ -18,15 +18,16 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "map_report.hpp"
 #include "output_folder.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_run.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
-#include "scan_map.hpp"
 #include "scan_run_guards.hpp"
 #include "stop_signals.hpp"
 
@@ -141,13 +142,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan_id = scan->id;
     device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-    if (scan->status == storage::ScanStatus::kRunning) {
-      repo->log_event(scan_id, storage::EventLevel::kWarning, "resume",
-                      "left running by a process that ended without marking it; taken over");
-    }
-    for (const auto& change : device_changes) {
-      repo->log_event(scan_id, storage::EventLevel::kInfo, "devices", "device moved: " + change);
-    }
+    mapping::record_resume(*repo, *scan, device_changes);
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
   }
@@ -161,11 +156,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   } else if (config->devices.all_simulated()) {
     ctx.err << "palpate: using the built-in simulator\n";
   }
-  // A resumed scan's remaining points are positions in the frame it started in: a stage
-  // that lost its position (reset, power cycle) is homed, never just unlocked.
-  devices::PositionerOpenOptions stage_options;
-  stage_options.home_if_locked = opt.resume_id.has_value();
-  auto opened = mapping::open_rig(*config, nullptr, stage_options);
+  auto opened = mapping::open_rig(*config, nullptr, mapping::stage_open_options(opt.resume_id.has_value()));
   if (!opened) {
     ctx.err << "palpate: " << opened.error().describe() << "\n";
     const auto kind = opened.error().kind;
@@ -185,11 +176,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   if (!db) {
     db.emplace(storage::Database::open(opt.db_path));
     repo.emplace(*db);
-    scan_id = mapping::create_scan_row(*repo, *config, sequence, PALP_VERSION);
+    scan_id = mapping::record_new_scan(*repo, *config, sequence, PALP_VERSION);
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-    repo->log_event(
-        scan_id, storage::EventLevel::kInfo, "start",
-        fmt::format("{} planned, config {}", counted(sequence.planned_points(), "point"), config->source));
   }
   ctx.out << fmt::format("scan {} {} ({}, {})", scan_id, opt.resume_id ? "resumed" : "started",
                          counted(sequence.planned_points(), "point"),
@@ -236,23 +224,24 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   }
 
   if (!opt.no_map) {
-    MapRequest request;
+    mapping::MapRequest request;
     request.scan_id = scan_id;
     request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
     if (!opt.map_out.empty()) request.image = opt.map_out;
-    if (map_value_count(config->region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+    if (mapping::map_value_count(config->region, request.resolution_mm) >
+        static_cast<double>(mapping::kMaxMapValues)) {
       // Making it would exhaust the memory after the scan is safely stored.
       ctx.err << fmt::format(
           "palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
           "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
-          scan_id, request.resolution_mm, kMaxMapValues, scan_id, opt.db_path,
-          finest_map_resolution_mm(config->region));
+          scan_id, request.resolution_mm, mapping::kMaxMapValues, scan_id, opt.db_path,
+          mapping::finest_map_resolution_mm(config->region));
       return kExitStorage;
     }
     try {
-      const MapReport report = make_scan_map(*repo, request);
+      const mapping::MapReport report = mapping::make_scan_map(*repo, request);
       print_map_report(report, ctx.out);
-    } catch (const NothingToMapError&) {
+    } catch (const mapping::NothingToMapError&) {
       throw;  // the scan found no contact anywhere: cli.cpp says so, exit 1
     } catch (const std::runtime_error& e) {
       // A file that cannot be written (a full disk) or a map that cannot be stored: the scan

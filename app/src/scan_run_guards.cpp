@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "palp/mapping/scan/scan_run.hpp"
+
 namespace palp::app {
 
 storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan_id) {
@@ -42,13 +44,7 @@ std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const Dev
 int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
                     const std::string& db_path, CommandContext& ctx) {
   ctx.err << "palpate: " << e.what() << "\n";
-  bool marked = false;
-  try {
-    repo.set_status(scan_id, storage::ScanStatus::kInterrupted);
-    marked = true;
-    repo.log_event(scan_id, storage::EventLevel::kError, "storage", e.what());
-  } catch (const storage::StorageError&) {
-  }
+  const bool marked = mapping::mark_interrupted_after_storage_failure(repo, scan_id, e.what());
   if (!marked) {
     ctx.err << fmt::format(
         "palpate: scan {} could not be marked interrupted; it shows as interrupted once this "

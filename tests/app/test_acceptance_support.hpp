@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "map_report.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
@@ -23,7 +24,6 @@
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
-#include "scan_map.hpp"
 #include "test_cli_scan_support.hpp"  // ScratchDir
 
 namespace palp::app::testing {
@@ -37,7 +37,7 @@ struct SimulatedScan {
   std::int64_t scan_id = 0;
   mapping::ScanEnd end = mapping::ScanEnd::kComplete;
   std::vector<Ball> balls;  // in the fixture's order
-  MapReport map;
+  mapping::MapReport map;
 };
 
 // Runs `fixture` (a file in PALP_FIXTURES_DIR) into a new database `db` and writes the map to
@@ -73,10 +73,10 @@ inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::f
     for (std::size_t i = 0; i < centres.size(); ++i)
       result.balls.push_back({centres[i], inclusions[i].diameter_mm});
   }  // the simulator goes before the map is made, as in `palpate scan`
-  MapRequest request;
+  mapping::MapRequest request;
   request.scan_id = result.scan_id;
   request.image = image;
-  result.map = make_scan_map(repo, request);
+  result.map = mapping::make_scan_map(repo, request);
   return result;
 }
 

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include "map_report.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
-#include "scan_map.hpp"
 #include "test_cli_scan_support.hpp"
 
 namespace palp::app {
@@ -48,10 +48,10 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   EXPECT_TRUE(repo.list_peaks(posterior_std.id).empty());
 
   // Again from the database, as `palpate map ID` does: the replayed posterior gives the same peaks.
-  MapRequest request;
+  mapping::MapRequest request;
   request.scan_id = 1;
   request.image = dir.file("again.png");
-  const MapReport again = make_scan_map(repo, request);
+  const mapping::MapReport again = mapping::make_scan_map(repo, request);
   EXPECT_EQ(again.posterior_std_image.filename(), "again_std.png");
   EXPECT_TRUE(std::filesystem::exists(again.posterior_std_image));
   EXPECT_GT(again.posterior_std_map_id, again.map_id);

@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scan_map.hpp"
+#include "map_report.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 #include "unprivileged.hpp"
@@ -129,7 +129,7 @@ std::string wide_scan_config(const std::string& stage_mm, const std::string& reg
 }
 
 TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
-  ASSERT_EQ(kMaxMapValues, 20'000'000);
+  ASSERT_EQ(mapping::kMaxMapValues, 20'000'000);
   ScratchDir dir;
   const std::string config = dir.file("wide.toml");
   testing::write_text(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -35,6 +36,17 @@ ScanSession::ScanSession(const ScanConfig& config, Rig rig, storage::Repository&
 
 void ScanSession::log(storage::EventLevel level, const std::string& kind, const std::string& message) {
   repository_.log_event(scan_id_, level, kind, message);
+  if (on_event_) on_event_(level, kind, message);
+}
+
+devices::Status ScanSession::hold_while_paused(const std::atomic<bool>& stop, ProbeCycle& cycle) {
+  if (!pause_ || !pause_->load() || stop.load()) return devices::Done{};
+  if (auto s = cycle.retract(); !s) return s;
+  log(storage::EventLevel::kInfo, "pause", "paused by the operator; the tip is retracted");
+  // An operator's hold has no deadline; the stop request (or a signal setting it) ends it.
+  while (pause_->load() && !stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (!stop.load()) log(storage::EventLevel::kInfo, "resume", "resumed by the operator");
+  return devices::Done{};
 }
 
 ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& psi,
@@ -81,6 +93,10 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
   ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
   try {
     while (true) {
+      if (auto held = hold_while_paused(stop, cycle); !held) {
+        fail(ScanEnd::kDeviceFailure, &held.error(), nullptr);
+        break;
+      }
       if (stop.load()) {
         log(EventLevel::kWarning, "stop", "stopped by the operator");
         fail(ScanEnd::kInterrupted, nullptr, &cycle);
@@ -128,6 +144,12 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
       progress.done = done;
       progress.last_stiffness_n_per_mm = sample.stiffness_n_per_mm;
       progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
+      progress.ix = sample.ix;
+      progress.iy = sample.iy;
+      progress.x_mm = sample.x_mm;
+      progress.y_mm = sample.y_mm;
+      progress.normal_force_n = sample.normal_force_n;
+      progress.flags = sample.flags;
       if (on_progress) on_progress(progress);
       if (outcome->abort_scan) {
         log(EventLevel::kError, "safety",

@@ -24,6 +24,13 @@ struct ScanProgress {
   int planned = 0;
   double last_stiffness_n_per_mm = storage::kMissing;
   double physical_elapsed_s = 0.0;  // session clock (simulated time for a simulator)
+  // The sample just stored (after the first probe of a run): where, what it measured.
+  int ix = -1;
+  int iy = -1;
+  double x_mm = storage::kMissing;
+  double y_mm = storage::kMissing;
+  double normal_force_n = storage::kMissing;
+  std::uint32_t flags = 0;
 };
 
 enum class ScanEnd { kComplete, kInterrupted, kDeviceFailure, kSafetyAbort };
@@ -40,6 +47,9 @@ struct ScanResult {
 class ScanSession {
  public:
   using ProgressCallback = std::function<void(const ScanProgress&)>;
+  // Called with every event the session logs, after it is stored.
+  using EventCallback =
+      std::function<void(storage::EventLevel level, const std::string& kind, const std::string& message)>;
 
   ScanSession(const ScanConfig& config, Rig rig, storage::Repository& repository, std::int64_t scan_id);
 
@@ -49,13 +59,23 @@ class ScanSession {
   ScanResult run(ProbeSequence& sequence, const core::Configuration& psi, const std::atomic<bool>& stop,
                  const ProgressCallback& on_progress = {});
 
+  // While `pause` is set, the session finishes the probe in progress, retracts and holds
+  // between points (logging "pause" and "resume"); a stop request ends the hold. Must outlive
+  // the session.
+  void set_pause_request(const std::atomic<bool>* pause) { pause_ = pause; }
+  void set_event_listener(EventCallback listener) { on_event_ = std::move(listener); }
+
  private:
   void log(storage::EventLevel level, const std::string& kind, const std::string& message);
+  // Retracts and waits while the pause request is set; a failed retraction is the error.
+  devices::Status hold_while_paused(const std::atomic<bool>& stop, ProbeCycle& cycle);
 
   const ScanConfig& config_;
   Rig rig_;
   storage::Repository& repository_;
   std::int64_t scan_id_;
+  const std::atomic<bool>* pause_ = nullptr;
+  EventCallback on_event_;
 };
 
 // The stage position (mm) of grid point (ix, iy) of the region.

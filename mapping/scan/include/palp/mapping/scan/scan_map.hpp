@@ -1,10 +1,11 @@
 #pragma once
-// Making the stiffness map of a stored scan: shared by `palpate map` and the end of
-// `palpate scan`.
+// Making the stiffness map of a stored scan: shared by `palpate map`, the end of a scan run
+// (`palpate scan`, the console) and the console's map images.
 
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,7 +14,7 @@
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/repository.hpp"
 
-namespace palp::app {
+namespace palp::mapping {
 
 // The most values a map may have: 20 million, 160 MB as doubles and a few times that while it
 // is fitted, searched for peaks and written (a 447 x 447 mm scan at the default 0.1 mm). A finer
@@ -21,10 +22,10 @@ namespace palp::app {
 inline constexpr long long kMaxMapValues = 20'000'000;
 
 // How many values the map of `region` has at `resolution_mm` (as the spline samples it).
-[[nodiscard]] double map_value_count(const mapping::RegionConfig& region, double resolution_mm);
+[[nodiscard]] double map_value_count(const RegionConfig& region, double resolution_mm);
 // The finest of 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, ... mm (and at last the grid step itself)
 // at which the map of `region` has at most kMaxMapValues values.
-[[nodiscard]] double finest_map_resolution_mm(const mapping::RegionConfig& region);
+[[nodiscard]] double finest_map_resolution_mm(const RegionConfig& region);
 
 struct MapRequest {
   std::int64_t scan_id = 0;
@@ -38,7 +39,7 @@ struct MapReport {
   std::int64_t map_id = 0;
   std::filesystem::path image;
   std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
-  std::vector<mapping::Peak> peaks;               // strongest first; `nlohmann::json j = peaks;` for output
+  std::vector<Peak> peaks;                        // strongest first; `nlohmann::json j = peaks;` for output
   // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
   std::int64_t posterior_std_map_id = 0;
   std::filesystem::path posterior_std_image;
@@ -56,7 +57,12 @@ class NothingToMapError : public std::runtime_error {
 // map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
 
-// Human-readable: the image path and one line per peak.
-void print_map_report(const MapReport& report, std::ostream& out);
+// The same stiffness map of `scan` from `samples` (its samples so far, in probe order) as PNG
+// bytes, written and stored nowhere: the console's live and history views. Throws as
+// make_scan_map does.
+std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
+                                               const std::vector<storage::SampleRecord>& samples,
+                                               double resolution_mm = 0.1,
+                                               const std::string& colormap = "viridis");
 
-}  // namespace palp::app
+}  // namespace palp::mapping

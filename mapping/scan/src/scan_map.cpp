@@ -1,4 +1,4 @@
-#include "scan_map.hpp"
+#include "palp/mapping/scan/scan_map.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,13 +10,14 @@
 
 #include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/field/opencv.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
-namespace palp::app {
+namespace palp::mapping {
 
-double map_value_count(const mapping::RegionConfig& region, double resolution_mm) {
+double map_value_count(const RegionConfig& region, double resolution_mm) {
   // Samples at 0, r, 2r, ... up to the last grid point along each axis (bicubic_spline.hpp).
   const auto along = [&](int knots) {
     return std::floor((knots - 1) * region.step_mm / resolution_mm + 1e-9) + 1.0;
@@ -24,7 +25,7 @@ double map_value_count(const mapping::RegionConfig& region, double resolution_mm
   return along(region.nx()) * along(region.ny());
 }
 
-double finest_map_resolution_mm(const mapping::RegionConfig& region) {
+double finest_map_resolution_mm(const RegionConfig& region) {
   for (double decade = 0.01; decade < region.step_mm; decade *= 10.0) {
     for (const double mantissa : {2.0, 5.0, 10.0}) {
       const double r = decade * mantissa;
@@ -34,11 +35,19 @@ double finest_map_resolution_mm(const mapping::RegionConfig& region) {
   return region.step_mm;
 }
 
-MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
-  const auto scan = repository.get_scan(request.scan_id);
-  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
-  const auto samples = repository.list_samples(scan->id);
-  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan->id));
+namespace {
+
+// The maps of a scan from its stored samples and the config it ran with, and the heatmap
+// options that title them.
+struct BuiltMaps {
+  ScanMaps maps;
+  HeatmapOptions heatmap;
+  std::string title_tail;  // " - <sample> - scan <id> - <date>"
+};
+
+BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
+                     double resolution_mm, const std::string& colormap) {
+  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan.id));
   const auto measured = [](const storage::SampleRecord& s) {
     return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm);
   };
@@ -51,42 +60,65 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
           fmt::format("scan {}: no contact found at any of its {} points: check region.safe_z_mm and "
                       "probe.search_range_mm "
                       "against the sample height (the stage Z where the tip meets the sample)",
-                      scan->id, samples.size()));
+                      scan.id, samples.size()));
     }
     throw NothingToMapError(
         fmt::format("scan {}: every one of its {} points is flagged: nothing to map (see palpate "
                     "show {})",
-                    scan->id, samples.size(), scan->id));
+                    scan.id, samples.size(), scan.id));
   }
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
-  const mapping::ScanConfig config =
-      mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
-  if (map_value_count(config.region, request.resolution_mm) > static_cast<double>(kMaxMapValues)) {
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  if (map_value_count(config.region, resolution_mm) > static_cast<double>(kMaxMapValues)) {
     throw std::invalid_argument(
         fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
                     "{:g} mm or coarser",
-                    scan->id, request.resolution_mm, kMaxMapValues, finest_map_resolution_mm(config.region)));
+                    scan.id, resolution_mm, kMaxMapValues, finest_map_resolution_mm(config.region)));
   }
-  mapping::MapOptions map_options;
-  map_options.resolution_mm = request.resolution_mm;
+  MapOptions map_options;
+  map_options.resolution_mm = resolution_mm;
+  BuiltMaps built;
   // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior
   // mean on the same grid (model output everywhere, nothing masked), rebuilt by replaying the
-  // samples in probe order, plus the posterior std image below (posterior_maps.hpp).
-  mapping::ScanMaps maps = mapping::build_scan_maps(config, samples, map_options);
-  const mapping::StiffnessMap& map = maps.stiffness;
+  // samples in probe order, plus the posterior std image (posterior_maps.hpp).
+  built.maps = build_scan_maps(config, samples, map_options);
+  built.heatmap.colormap = parse_colormap(colormap);
+  built.heatmap.title = map_title(scan.sample_name, std::to_string(scan.id), scan.started_at.substr(0, 10));
+  built.title_tail = built.heatmap.title.substr(std::string_view("Stiffness map").size());
+  if (built.maps.posterior) built.heatmap.title = "Stiffness map (posterior mean)" + built.title_tail;
+  return built;
+}
 
-  mapping::HeatmapOptions heatmap;
-  heatmap.colormap = mapping::parse_colormap(request.colormap);
-  heatmap.title =
-      mapping::map_title(scan->sample_name, std::to_string(scan->id), scan->started_at.substr(0, 10));
-  const std::string title_tail = heatmap.title.substr(std::string_view("Stiffness map").size());
-  if (maps.posterior) heatmap.title = "Stiffness map (posterior mean)" + title_tail;
+}  // namespace
+
+std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
+                                               const std::vector<storage::SampleRecord>& samples,
+                                               double resolution_mm, const std::string& colormap) {
+  const BuiltMaps built = build_maps(scan, samples, resolution_mm, colormap);
+  const StiffnessMap& map = built.maps.stiffness;
+  const cv::Mat image = render_heatmap(map.field, overlay_of(map), heatmap_options_for(map, built.heatmap));
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", image, png)) {
+    throw std::runtime_error(fmt::format("the map image of scan {} could not be encoded", scan.id));
+  }
+  return png;
+}
+
+MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
+  const auto scan = repository.get_scan(request.scan_id);
+  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
+  const auto samples = repository.list_samples(scan->id);
+  BuiltMaps built = build_maps(*scan, samples, request.resolution_mm, request.colormap);
+  ScanMaps& maps = built.maps;
+  const StiffnessMap& map = maps.stiffness;
+  const HeatmapOptions& heatmap = built.heatmap;
+  const std::string& title_tail = built.title_tail;
   std::filesystem::path image = request.image;
   if (image.empty()) {
     image = request.default_directory / fmt::format("scan_{}.png", scan->id);
   }
-  const mapping::MapFiles files = mapping::write_map_files(map, image, heatmap);
+  const MapFiles files = write_map_files(map, image, heatmap);
 
   storage::MapRecord record;
   record.scan_id = scan->id;
@@ -115,13 +147,13 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   report.peaks = map.peaks;
 
   if (maps.posterior) {
-    mapping::HeatmapOptions std_heatmap = heatmap;
+    HeatmapOptions std_heatmap = heatmap;
     std_heatmap.title = "Posterior std" + title_tail;
     std::filesystem::path std_image = files.image;
     std_image.replace_extension();
     std_image += "_std.png";
-    const mapping::PosteriorStdFiles std_files =
-        mapping::write_posterior_std_files(*maps.posterior, std_image, request.resolution_mm, std_heatmap);
+    const PosteriorStdFiles std_files =
+        write_posterior_std_files(*maps.posterior, std_image, request.resolution_mm, std_heatmap);
     storage::MapRecord std_record;
     std_record.scan_id = scan->id;
     std_record.kind = "posterior_std";
@@ -137,21 +169,4 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   return report;
 }
 
-void print_map_report(const MapReport& report, std::ostream& out) {
-  out << "map " << report.image.string() << "\n";
-  if (!report.posterior_std_image.empty())
-    out << "posterior std " << report.posterior_std_image.string() << "\n";
-  if (report.peaks.empty()) {
-    out << "no peaks above the background\n";
-    return;
-  }
-  out << fmt::format("{:>4} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "peak", "x_mm", "y_mm", "k_N_per_mm",
-                     "prom_N_per_mm", "diam_mm");
-  int rank = 1;
-  for (const mapping::Peak& p : report.peaks) {
-    out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.x_mm, p.y_mm,
-                       p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
-  }
-}
-
-}  // namespace palp::app
+}  // namespace palp::mapping

@@ -1,0 +1,93 @@
+// Pausing a scan session: the probe in progress finishes, the tip is retracted and the session
+// holds between points until resumed (or stopped), and every event it logs reaches its listener.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "palp/mapping/scan/probe_sequence.hpp"
+#include "palp/mapping/scan/sequence_factory.hpp"
+#include "test_scan_session_support.hpp"
+
+namespace palp::mapping {
+namespace {
+
+using testing::read_fixture;
+using testing::ScanHarness;
+
+TEST(ScanSessionPause, HoldsRetractedBetweenPointsUntilResumed) {
+  ScanHarness h(read_fixture("test_one_ball.toml"));
+  auto sequence = make_probe_sequence(h.config(), h.plan());
+  ScanSession session(h.config(), h.rig(), h.repo(), h.scan_id());
+  std::atomic<bool> stop{false};
+  std::atomic<bool> pause{false};
+  session.set_pause_request(&pause);
+  std::vector<std::string> heard;  // on the session's thread
+  std::atomic<bool> holding{false};
+  session.set_event_listener([&](storage::EventLevel, const std::string& kind, const std::string&) {
+    heard.push_back(kind);
+    if (kind == "pause") holding.store(true);
+  });
+  int held_at = -1;
+  bool in_contact_while_paused = true;
+  std::thread operator_thread;
+  const ScanResult r = session.run(*sequence, h.psi(), stop, [&](const ScanProgress& p) {
+    if (p.done == 5) {
+      pause.store(true);
+      held_at = p.done;
+      operator_thread = std::thread([&] {
+        // Once the session holds (it logged "pause"), it touches neither devices nor database:
+        // the tip is out, nothing more is probed; then it resumes.
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+        while (std::chrono::steady_clock::now() < deadline && !holding.load())
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        in_contact_while_paused = h.world().contact().contact.in_contact;
+        EXPECT_EQ(h.repo().count_samples(h.scan_id()), 5) << "probed while paused";
+        pause.store(false);
+      });
+    }
+  });
+  operator_thread.join();
+  EXPECT_EQ(held_at, 5);
+  EXPECT_FALSE(in_contact_while_paused) << "the tip stays in the sample while paused";
+  EXPECT_EQ(r.end, ScanEnd::kComplete);
+  EXPECT_EQ(r.total_samples, 24);
+  const auto pause_at = std::find(heard.begin(), heard.end(), "pause");
+  ASSERT_NE(pause_at, heard.end());
+  EXPECT_NE(std::find(pause_at, heard.end(), "resume"), heard.end());
+  EXPECT_EQ(heard.back(), "complete");
+  const auto stored = h.repo().list_events(h.scan_id());
+  EXPECT_EQ(stored.size(), heard.size());  // the listener hears what is stored, nothing else
+}
+
+TEST(ScanSessionPause, AStopEndsTheHoldInterrupted) {
+  ScanHarness h(read_fixture("test_one_ball.toml"));
+  auto sequence = make_probe_sequence(h.config(), h.plan());
+  ScanSession session(h.config(), h.rig(), h.repo(), h.scan_id());
+  std::atomic<bool> stop{false};
+  std::atomic<bool> pause{false};
+  session.set_pause_request(&pause);
+  std::thread stopper;
+  const ScanResult r = session.run(*sequence, h.psi(), stop, [&](const ScanProgress& p) {
+    if (p.done == 3) {
+      pause.store(true);
+      stopper = std::thread([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        stop.store(true);
+      });
+    }
+  });
+  stopper.join();
+  EXPECT_EQ(r.end, ScanEnd::kInterrupted);
+  EXPECT_EQ(r.total_samples, 3);
+  EXPECT_EQ(h.status(), storage::ScanStatus::kInterrupted);
+}
+
+}  // namespace
+}  // namespace palp::mapping
