@@ -57,6 +57,7 @@ add_subdirectory(core)
 add_subdirectory(devices)
 add_subdirectory(storage)
 add_subdirectory(mapping)
+add_subdirectory(app/console)
 add_subdirectory(app)
 
 if(PALP_BUILD_TESTS OR PALP_BUILD_BENCH OR PALP_FUZZ)

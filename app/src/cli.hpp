@@ -77,6 +77,7 @@ void register_scan_commands(CLI::App& app, CommandContext& ctx);     // plan, sc
 void register_scan_run_command(CLI::App& app, CommandContext& ctx);  // scan (and --resume)
 void register_map_commands(CLI::App& app, CommandContext& ctx);      // map
 void register_compare_command(CLI::App& app, CommandContext& ctx);   // compare (raster vs adaptive)
+void register_serve_command(CLI::App& app, CommandContext& ctx);     // serve (the operator console)
 
 // Parses argv and runs the chosen subcommand; returns the process exit code. `opener`:
 // see CommandContext::opener.

@@ -10,6 +10,7 @@ layer must not use. The layers, lowest first:
   mapping/field   map making                             core, OpenCV
   mapping/adaptive adaptive sampling                     field, Eigen
   mapping/scan    config, planners, probe cycle, sessions all of the above
+  app/console     the operator console (HTTP, WebSocket) scan, storage, field, devices, Boost.Beast
   app             the palpate program                    everything
 
 Usage: check_layers.py SOURCE_ROOT. Prints every violation and exits 1 if there is one.
@@ -29,6 +30,7 @@ ROOMS = {
     "mapping/adaptive": "adaptive",
     "mapping/scan": "scan",
     "app": "app",
+    "app/console": "console",
 }
 
 # Room of an included project header, by its include path.
@@ -41,6 +43,7 @@ HEADER_ROOMS = [
     ("palp/mapping/field/", "field"),
     ("palp/mapping/adaptive/", "adaptive"),
     ("palp/mapping/scan/", "scan"),
+    ("palp/console/", "console"),
 ]
 
 ALLOWED = {
@@ -52,7 +55,10 @@ ALLOWED = {
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
     "scan": {"scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
-    "app": {"app", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    # The console drives the rig through the scan's rig and the device interfaces, never a
+    # simulator or a driver family directly.
+    "console": {"console", "scan", "adaptive", "field", "devices", "config", "storage", "core"},
+    "app": {"app", "console", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
 }
 
 # Third-party headers a room must not include.
@@ -67,6 +73,7 @@ FORBIDDEN_LIBRARIES = {
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
     "scan": ["CLI/", "palp/devices/grbl_"],
+    "console": ["CLI/", "palp/devices/grbl_", "palp/devices/sim/"],
     "app": [],
 }
 

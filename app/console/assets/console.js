@@ -1,0 +1,352 @@
+// The palpate operator console: talks to the API of `palpate serve` (same origin) and listens
+// to its WebSocket /api/live. No library, no network beyond this server.
+'use strict';
+
+const $ = (id) => document.getElementById(id);
+const clientId = sessionStorage.getItem('palpateClient') ||
+  (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2));
+sessionStorage.setItem('palpateClient', clientId);
+
+const state = { scanId: null, runState: null, region: null, samples: [], forces: [], rig: {},
+  selected: null, ended: {} };
+
+async function api(method, path, body, contentType) {
+  const headers = { 'X-Palpate-Client': clientId };
+  if (body !== undefined) headers['Content-Type'] = contentType || 'application/json';
+  const r = await fetch(path, { method, headers, body, credentials: 'same-origin' });
+  const text = await r.text();
+  let data = null;
+  try { data = text ? JSON.parse(text) : null; } catch (e) { data = { error: text }; }
+  if (!r.ok) {
+    const err = new Error((data && data.error) || r.statusText);
+    err.status = r.status; err.key = data && data.key;
+    throw err;
+  }
+  return data;
+}
+
+function fmtTime(s) {
+  if (s === null || s === undefined || !isFinite(s)) return '--:--';
+  s = Math.round(s);
+  const h = Math.floor(s / 3600), m = Math.floor(s / 60) % 60, sec = s % 60;
+  return (h ? h + ':' + String(m).padStart(2, '0') : m) + ':' + String(sec).padStart(2, '0');
+}
+
+function message(text) { $('run-message').textContent = text || ''; }
+
+function showAlarm(text) {
+  $('alarm-text').textContent = text;
+  $('alarm').hidden = false;
+}
+$('btn-ack').onclick = () => { $('alarm').hidden = true; };
+
+// ---- rig panel
+function renderRig(rig) {
+  state.rig = rig;
+  $('rig-state').textContent = rig.state || '-';
+  const p = rig.position_mm;
+  $('rig-position').textContent = p ? p.map((v) => v === null ? '?' : v.toFixed(2)).join(', ') + ' mm' : '-';
+  const c = rig.configuration_deg;
+  $('rig-configuration').textContent = c ? `theta_L ${c.theta_L.toFixed(1)}°, delta ${c.delta.toFixed(1)}°` : '-';
+  const d = rig.devices;
+  $('rig-devices').textContent = d ? `stage ${d.stage}, actuators ${d.actuators}, load cells ${d.loadcells}` +
+    (rig.error ? ' — ' + rig.error : '') : (rig.error || 'none open');
+  const idle = !rig.scan_id && rig.devices && ['idle', 'alarm', 'position lost'].includes(rig.state);
+  document.querySelectorAll('[data-jog]').forEach((b) => { b.disabled = !idle || rig.state !== 'idle'; });
+  $('btn-home').disabled = !idle;
+  $('btn-unlock').disabled = !idle;
+  if (rig.scan_id && state.scanId !== rig.scan_id) { state.scanId = rig.scan_id; }
+  // The live socket has the last word on a scan's state: a poll answered just before it
+  // ended must not bring it back.
+  if (rig.scan_id && !state.ended[rig.scan_id]) setRunState(rig.state);
+}
+
+function drawForces() {
+  const cv = $('force-chart'), g = cv.getContext('2d');
+  g.clearRect(0, 0, cv.width, cv.height);
+  const f = state.forces.slice(-80);
+  if (!f.length) return;
+  const max = Math.max(0.01, ...f.map(Math.abs));
+  g.strokeStyle = '#2563eb'; g.beginPath();
+  f.forEach((v, i) => {
+    const x = (i / 79) * (cv.width - 4) + 2, y = cv.height - 4 - (Math.abs(v) / max) * (cv.height - 16);
+    i ? g.lineTo(x, y) : g.moveTo(x, y);
+  });
+  g.stroke();
+  g.fillStyle = '#111'; g.fillText(max.toFixed(2) + ' N', 4, 10);
+  $('rig-force').textContent = f[f.length - 1].toFixed(3) + ' N (last probe)';
+}
+
+async function pollRig() {
+  try { renderRig(await api('GET', '/api/rig')); } catch (e) { /* the socket status shows it */ }
+}
+
+document.querySelectorAll('[data-jog]').forEach((b) => {
+  b.onclick = async () => {
+    const [axis, sign] = b.dataset.jog.split(',');
+    const step = Number($('jog-step').value) * Number(sign);
+    const body = { x_mm: 0, y_mm: 0, z_mm: 0, feed_mm_per_min: 600 };
+    body[axis + '_mm'] = step;
+    try { renderRig(await api('POST', '/api/rig/jog', JSON.stringify(body))); markControl(true); }
+    catch (e) { controlError(e); }
+  };
+});
+$('btn-home').onclick = async () => { try { renderRig(await api('POST', '/api/rig/home', '')); } catch (e) { controlError(e); } };
+$('btn-unlock').onclick = async () => { try { renderRig(await api('POST', '/api/rig/unlock', '')); } catch (e) { controlError(e); } };
+$('btn-estop').onclick = async () => {
+  try { await api('POST', '/api/rig/estop', ''); showAlarm('Emergency stop: the stage lost its position; home it before the next scan.'); }
+  catch (e) { showAlarm('Emergency stop failed: ' + e.message); }
+};
+
+function markControl(on) {
+  $('control').textContent = on ? 'in control' : 'watching';
+  $('control').className = 'badge ' + (on ? 'on' : '');
+}
+function controlError(e) {
+  if (e.status === 409 && /another client/.test(e.message)) markControl(false);
+  message(e.message + (e.key ? ` (${e.key})` : ''));
+}
+
+// ---- run panel
+$('config-file').onchange = async (ev) => {
+  const f = ev.target.files[0];
+  if (f) $('config-text').value = await f.text();
+};
+
+$('btn-plan').onclick = async () => {
+  message('');
+  try {
+    const p = await api('POST', '/api/plan', $('config-text').value, 'application/toml');
+    const b = p.bounding_box;
+    $('plan').innerHTML = `<b>${p.points}</b> points (${p.nx} × ${p.ny} at ${p.step_mm} mm, ${p.strategy}),
+      region x ${b.x_min_mm}..${b.x_max_mm} mm, y ${b.y_min_mm}..${b.y_max_mm} mm,
+      estimated <b>${fmtTime(p.estimated_seconds)}</b> (${p.per_point_seconds.toFixed(2)} s per point)`;
+    drawPlan(p);
+  } catch (e) { $('plan').textContent = ''; message(e.message); }
+};
+
+function drawPlan(p) {
+  const cv = $('plan-canvas'), g = cv.getContext('2d');
+  cv.hidden = false;
+  g.clearRect(0, 0, cv.width, cv.height);
+  const t = p.stage_travel_mm, w = (t.max[0] - t.min[0]) || 1, h = (t.max[1] - t.min[1]) || 1;
+  const s = Math.min((cv.width - 10) / w, (cv.height - 10) / h);
+  const X = (x) => 5 + (x - t.min[0]) * s, Y = (y) => cv.height - 5 - (y - t.min[1]) * s;
+  g.strokeStyle = '#9ca3af'; g.strokeRect(X(t.min[0]), Y(t.max[1]), w * s, h * s);
+  const b = p.bounding_box;
+  g.fillStyle = '#2563eb55'; g.strokeStyle = '#2563eb';
+  g.fillRect(X(b.x_min_mm), Y(b.y_max_mm), Math.max(2, (b.x_max_mm - b.x_min_mm) * s), Math.max(2, (b.y_max_mm - b.y_min_mm) * s));
+  g.fillStyle = '#111'; g.fillText('stage travel ' + w + ' × ' + h + ' mm', 8, 14);
+}
+
+$('btn-start').onclick = async () => {
+  message('');
+  try {
+    const r = await api('POST', '/api/scans', $('config-text').value, 'application/toml');
+    markControl(true);
+    startLive(r.id);
+  } catch (e) { controlError(e); }
+};
+$('btn-pause').onclick = () => control('pause');
+$('btn-resume').onclick = () => control('resume');
+$('btn-stop').onclick = () => control('stop');
+
+async function control(action, id) {
+  id = id || state.scanId;
+  if (!id) return;
+  message('');
+  try {
+    const r = await api('POST', `/api/scans/${id}/${action}`, '');
+    markControl(true);
+    if (action === 'resume' && r.id !== state.liveId) startLive(r.id);
+  } catch (e) { controlError(e); }
+}
+
+// ---- live view
+async function startLive(id) {
+  state.scanId = id; state.liveId = id; state.samples = [];
+  $('live-scan').textContent = 'scan ' + id;
+  $('events').innerHTML = '';
+  try {
+    const d = await api('GET', `/api/scans/${id}`);
+    const cfg = d.config_text;
+    state.region = parseRegion(cfg);
+    $('events').innerHTML = '';  // the stored events, then the live ones
+    (d.events || []).forEach((e) => addEvent(e));
+  } catch (e) { state.region = null; }
+  setRunState('running');
+  drawLive();
+  refreshHistory();
+}
+
+// origin_mm, size_mm and step_mm of [region], enough to draw the grid.
+function parseRegion(text) {
+  const sec = /\[region\]([\s\S]*?)(\n\[|$)/.exec(text || '');
+  if (!sec) return null;
+  const num = (k) => { const m = new RegExp(k + '\\s*=\\s*([-0-9.eE+]+)').exec(sec[1]); return m ? Number(m[1]) : null; };
+  const arr = (k) => { const m = new RegExp(k + '\\s*=\\s*\\[([^\\]]*)\\]').exec(sec[1]); return m ? m[1].split(',').map(Number) : null; };
+  const origin = arr('origin_mm'), size = arr('size_mm'), step = num('step_mm');
+  return origin && size && step ? { origin, size, step } : null;
+}
+
+function colour(t) {  // viridis-like ramp
+  const stops = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
+  t = Math.max(0, Math.min(1, t)) * (stops.length - 1);
+  const i = Math.min(stops.length - 2, Math.floor(t)), f = t - i;
+  const c = stops[i].map((v, k) => Math.round(v + (stops[i + 1][k] - v) * f));
+  return `rgb(${c[0]},${c[1]},${c[2]})`;
+}
+
+function drawLive() {
+  const cv = $('live-canvas'), g = cv.getContext('2d');
+  g.clearRect(0, 0, cv.width, cv.height);
+  const r = state.region;
+  if (!r) return;
+  const s = Math.min((cv.width - 40) / (r.size[0] || 1), (cv.height - 40) / (r.size[1] || 1));
+  const X = (x) => 20 + (x - r.origin[0]) * s, Y = (y) => cv.height - 20 - (y - r.origin[1]) * s;
+  g.strokeStyle = '#d1d5db';
+  g.strokeRect(X(r.origin[0]), Y(r.origin[1] + r.size[1]), r.size[0] * s, r.size[1] * s);
+  const ks = state.samples.filter((p) => p.flags === 0 && p.stiffness_n_per_mm !== null).map((p) => p.stiffness_n_per_mm);
+  const lo = Math.min(...ks), hi = Math.max(...ks);
+  const cell = Math.max(4, r.step * s * 0.9);
+  for (const p of state.samples) {
+    const x = X(p.x_mm), y = Y(p.y_mm);
+    if (p.flags !== 0 || p.stiffness_n_per_mm === null) {
+      g.strokeStyle = '#dc2626'; g.beginPath();
+      g.moveTo(x - 4, y - 4); g.lineTo(x + 4, y + 4); g.moveTo(x + 4, y - 4); g.lineTo(x - 4, y + 4); g.stroke();
+    } else {
+      g.fillStyle = colour(hi > lo ? (p.stiffness_n_per_mm - lo) / (hi - lo) : 0.5);
+      g.fillRect(x - cell / 2, y - cell / 2, cell, cell);
+    }
+  }
+  if (ks.length) { g.fillStyle = '#111'; g.fillText(`k ${lo.toFixed(3)} .. ${hi.toFixed(3)} N/mm`, 4, 12); }
+}
+
+function setRunState(s) {
+  state.runState = s;
+  const b = $('run-state');
+  b.textContent = s || '';
+  b.className = 'badge ' + ({ running: 'on', paused: 'warn', complete: 'on', interrupted: 'warn', failed: 'bad' }[s] || '');
+  const active = s === 'running' || s === 'paused';
+  $('btn-pause').disabled = s !== 'running';
+  $('btn-resume').disabled = s !== 'paused';
+  $('btn-stop').disabled = !active;
+  $('btn-start').disabled = active;
+}
+
+function addEvent(e, list) {
+  const li = document.createElement('li');
+  li.className = e.level;
+  li.textContent = `${e.at ? e.at.slice(11, 19) + ' ' : ''}${e.level} ${e.kind}: ${e.message}`;
+  const ol = list || $('events');
+  ol.appendChild(li);
+  ol.scrollTop = ol.scrollHeight;
+}
+
+function onLive(m) {
+  if (m.scan_id && m.scan_id !== state.liveId && (m.type === 'sample' || m.type === 'progress')) {
+    startLive(m.scan_id);  // a scan started by another client of this console
+  }
+  switch (m.type) {
+    case 'sample':
+      for (const p of m.samples) {
+        state.samples.push(p);
+        if (p.normal_force_n !== null) state.forces.push(p.normal_force_n);
+      }
+      if (m.samples.length) {
+        const last = m.samples[m.samples.length - 1];
+        $('rig-position').textContent = `${last.x_mm.toFixed(2)}, ${last.y_mm.toFixed(2)} mm (last probe)`;
+      }
+      drawLive(); drawForces();
+      break;
+    case 'progress': {
+      const pct = m.planned ? (100 * m.done / m.planned) : 0;
+      $('progress-bar').style.width = pct.toFixed(1) + '%';
+      $('progress-text').textContent = `${m.done} / ${m.planned} points, ${m.points_per_s.toFixed(2)} points/s, ` +
+        `ETA ${fmtTime(m.eta_s)}, physical time ${fmtTime(m.physical_elapsed_s)}`;
+      break;
+    }
+    case 'state':
+      if (['complete', 'interrupted', 'failed'].includes(m.state)) state.ended[m.scan_id] = true;
+      else delete state.ended[m.scan_id];
+      if (m.scan_id === state.liveId) setRunState(m.state);
+      if (['complete', 'interrupted', 'failed'].includes(m.state)) { refreshHistory(); pollRig(); }
+      if (m.state === 'interrupted') message(`scan ${m.scan_id} interrupted: resume it from the history`);
+      break;
+    case 'alarm': showAlarm(`scan ${m.scan_id}: ${m.kind}: ${m.message}`); break;
+    case 'event': m.events.forEach((e) => addEvent(e)); break;
+    case 'map':
+      if (m.samples > 0) $('live-map').src = `/api/scans/${m.scan_id}/map.png?n=${m.samples}`;
+      break;
+  }
+}
+
+let socket = null;
+function connect() {
+  const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/api/live';
+  socket = new WebSocket(url);
+  socket.onopen = () => { $('connection').textContent = 'connected'; $('connection').className = 'badge on'; };
+  socket.onmessage = (ev) => { try { onLive(JSON.parse(ev.data)); } catch (e) { /* not ours */ } };
+  socket.onclose = () => {
+    $('connection').textContent = 'disconnected'; $('connection').className = 'badge bad';
+    setTimeout(connect, 2000);
+  };
+}
+
+// ---- history
+async function refreshHistory() {
+  let d;
+  try { d = await api('GET', '/api/scans'); } catch (e) { return; }
+  const tb = $('history-table').querySelector('tbody');
+  tb.innerHTML = '';
+  for (const s of d.scans) {
+    const tr = document.createElement('tr');
+    tr.dataset.id = s.id;
+    if (state.selected === s.id) tr.className = 'selected';
+    [s.id, s.status, s.sample, s.operator, s.started_at.replace('T', ' ').slice(0, 19),
+      `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
+      const td = document.createElement('td'); td.textContent = v; tr.appendChild(td);
+    });
+    tr.onclick = () => showScan(s.id);
+    tb.appendChild(tr);
+  }
+  if (d.running_here && !state.liveId) startLive(d.running_here);
+}
+$('btn-refresh').onclick = refreshHistory;
+
+async function showScan(id) {
+  state.selected = id;
+  document.querySelectorAll('#history-table tbody tr').forEach((tr) => {
+    tr.className = Number(tr.dataset.id) === id ? 'selected' : '';
+  });
+  const d = await api('GET', `/api/scans/${id}`);
+  const s = d.scan;
+  $('scan-detail').hidden = false;
+  $('detail-title').textContent = `Scan ${s.id}: ${s.sample || '(no sample name)'}, ${s.status}, ${d.samples} of ${s.planned_points} points`;
+  $('dl-csv').href = `/api/scans/${id}/samples?format=csv`;
+  $('dl-json').href = `/api/scans/${id}/samples?format=json`;
+  $('dl-png').href = `/api/scans/${id}/map.png`;
+  $('detail-map').src = d.samples > 0 ? `/api/scans/${id}/map.png?n=${d.samples}` : '';
+  const pb = $('peaks-table').querySelector('tbody');
+  pb.innerHTML = '';
+  const stiff = (d.maps || []).filter((m) => m.kind === 'stiffness').pop();
+  for (const p of (stiff ? stiff.peaks : [])) {
+    const tr = document.createElement('tr');
+    [p.rank, p.x_mm.toFixed(2), p.y_mm.toFixed(2), p.stiffness_n_per_mm.toFixed(3), p.prominence_n_per_mm.toFixed(3),
+      p.diameter_mm.toFixed(2)].forEach((v) => { const td = document.createElement('td'); td.textContent = v; tr.appendChild(td); });
+    pb.appendChild(tr);
+  }
+  $('detail-config').textContent = d.config_text;
+  const ev = $('detail-events'); ev.innerHTML = '';
+  (d.events || []).forEach((e) => addEvent(e, ev));
+  const resumable = s.status === 'interrupted';
+  $('btn-detail-resume').hidden = !resumable;
+  $('btn-detail-resume').onclick = () => control('resume', id);
+}
+
+setRunState(null);
+connect();
+pollRig();
+refreshHistory();
+setInterval(pollRig, 2000);
+setInterval(refreshHistory, 5000);

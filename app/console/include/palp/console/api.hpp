@@ -1,0 +1,58 @@
+#pragma once
+// The console's requests and answers, apart from the network: the HTTP server hands each
+// request here (api.cpp routes it), so every rule (token, ids, limits, control) is checked in
+// one place. Paths select built-in assets or database records; none names a file.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "palp/console/control_lease.hpp"
+#include "palp/console/scan_controller.hpp"
+
+namespace palp::console {
+
+struct ApiRequest {
+  std::string method;  // "GET", "POST", ...
+  std::string target;  // path and query, as sent
+  std::string body;
+  std::string authorization;  // the Authorization header
+  std::string cookie;         // the Cookie header
+  std::string client;         // the X-Palpate-Client header (the page's random id)
+};
+
+struct ApiResponse {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+};
+
+// The built-in page files, by path ("/index.html", "/console.js", ...).
+const std::map<std::string, std::string_view, std::less<>>& embedded_assets();
+
+class Api {
+ public:
+  Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease);
+
+  // With a token: the Authorization bearer or the palpate_token cookie carries it.
+  bool authorized(const ApiRequest& request) const;
+  ApiResponse handle(const ApiRequest& request);
+
+ private:
+  ApiResponse get(const std::string& path, const std::map<std::string, std::string>& query,
+                  const ApiRequest& request);
+  ApiResponse post(const std::string& path, const ApiRequest& request);
+
+  std::string db_path_;
+  std::string token_;
+  ScanController& controller_;
+  ControlLease& lease_;
+};
+
+// "a%20b" -> "a b"; invalid escapes are kept as they are.
+std::string percent_decode(const std::string& text);
+
+}  // namespace palp::console

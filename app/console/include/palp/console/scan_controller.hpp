@@ -1,0 +1,107 @@
+#pragma once
+// The rig and the scan run by the console. One worker thread owns the devices (they are not
+// thread-safe): it runs the scan's session (the same ScanSession, rows and events as
+// `palpate scan`) and the rig commands, and polls the idle stage for the rig panel. Requests
+// never wait on a device, except start and resume, which answer once the scan has started.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <future>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "palp/console/live_hub.hpp"
+#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+
+namespace palp::console {
+
+// A request the controller refuses: the HTTP status to answer with, and for a bad config
+// its dotted key.
+class ControlError : public std::runtime_error {
+ public:
+  ControlError(int http_status, const std::string& message, std::string key = {})
+      : std::runtime_error(message), http_status_(http_status), key_(std::move(key)) {}
+  int http_status() const { return http_status_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  int http_status_;
+  std::string key_;
+};
+
+class ScanController {
+ public:
+  ScanController(std::string db_path, std::string software_version, LiveHub& hub,
+                 std::optional<std::string> rig_config_path = std::nullopt);
+  // Stops a running scan (left interrupted, tip retracted) and joins the worker.
+  ~ScanController();
+  ScanController(const ScanController&) = delete;
+  ScanController& operator=(const ScanController&) = delete;
+
+  // Parses `config_text` with the strict scan-config reader (400 naming the key), refuses
+  // while a scan runs (409), opens the config's devices (502 if they fail), records the scan
+  // and starts its session. Returns the new scan's id once it runs.
+  std::int64_t start(const std::string& config_text);
+  // Resumes the paused running scan `id`, or continues an interrupted one (as `palpate scan
+  // --resume`). 404 unknown, 409 complete, running elsewhere, or another scan running.
+  std::int64_t resume(std::int64_t id);
+  // The running scan `id` (409 if it is not the one running here).
+  void pause(std::int64_t id);
+  void stop(std::int64_t id);
+
+  // Rig commands (409 while a scan runs or with no rig open; 502 for a device failure).
+  void jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min);
+  void home();
+  void unlock();
+  // Always accepted: stops a running scan at once (the probe ends, the tip is retracted),
+  // then stops the stage (its position is lost until homed).
+  void emergency_stop();
+
+  // {"state": "idle|running|paused|stopping|no rig|alarm|position lost|disconnected", "scan_id",
+  //  "position_mm": [x, y, z], "configuration_deg": {...}, "devices": {...},
+  //  "tip_force_n": last sensed normal force, "error": last device error}
+  nlohmann::json rig_status() const;
+  std::optional<std::int64_t> running_scan() const;
+
+ private:
+  // Runs `job` on the worker and waits for it (its exceptions come back here).
+  void on_worker(std::function<void()> job);
+  void post(std::function<void()> job);
+  void worker_loop();
+  void poll_idle_rig();
+  void open_rig_for(const mapping::ScanConfig& config, bool resume);
+  std::int64_t launch(mapping::ScanConfig config, std::optional<std::int64_t> resume_id);
+  void require_idle_rig(const char* what) const;
+
+  std::string db_path_;
+  std::string version_;
+  LiveHub& hub_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> jobs_;
+  bool quit_ = false;
+
+  // Owned by the worker thread.
+  std::optional<mapping::ScanConfig> rig_config_;
+  std::optional<mapping::OpenedRig> rig_;
+
+  // Shared state (mutex_).
+  std::optional<std::int64_t> running_;
+  bool launching_ = false;  // a start or resume is opening its devices
+  nlohmann::json status_ = nlohmann::json::object();
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> pause_{false};
+  std::thread worker_;
+};
+
+}  // namespace palp::console

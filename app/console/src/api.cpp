@@ -1,0 +1,373 @@
+#include "palp/console/api.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <mutex>
+#include <optional>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "palp/core/config_error.hpp"
+#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_export.hpp"
+#include "palp/mapping/scan/scan_map.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
+#include "palp/storage/storage_error.hpp"
+
+namespace palp::console {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kCookieName = "palpate_token";
+
+ApiResponse json_response(int status, const json& j) { return {status, "application/json", j.dump(), {}}; }
+
+ApiResponse error(int status, const std::string& message, const std::string& key = {}) {
+  json j = {{"error", message}};
+  if (!key.empty()) j["key"] = key;
+  return json_response(status, j);
+}
+
+// Comparing every byte whatever the first difference, so the time taken does not tell how much
+// of a guessed token was right.
+bool same_secret(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < std::max(a.size(), b.size()); ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned char>(x ^ y);
+  }
+  return diff == 0;
+}
+
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(path);
+  while (std::getline(in, part, '/')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+std::map<std::string, std::string> parse_query(const std::string& query) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(query);
+  std::string pair;
+  while (std::getline(in, pair, '&')) {
+    const auto eq = pair.find('=');
+    if (eq == std::string::npos) {
+      out[percent_decode(pair)] = "";
+    } else {
+      out[percent_decode(pair.substr(0, eq))] = percent_decode(pair.substr(eq + 1));
+    }
+  }
+  return out;
+}
+
+// A scan id: 1 to 18 digits (anything else is no scan of ours).
+std::optional<std::int64_t> parse_id(const std::string& text) {
+  if (text.empty() || text.size() > 18) return std::nullopt;
+  if (!std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
+    return std::nullopt;
+  return std::stoll(text);
+}
+
+std::string content_type_of(std::string_view name) {
+  const auto ends = [&](std::string_view ext) {
+    return name.size() >= ext.size() && name.substr(name.size() - ext.size()) == ext;
+  };
+  if (ends(".html")) return "text/html; charset=utf-8";
+  if (ends(".js")) return "text/javascript; charset=utf-8";
+  if (ends(".css")) return "text/css; charset=utf-8";
+  if (ends(".png")) return "image/png";
+  if (ends(".svg")) return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+// The maps rendered for GET map.png, by scan and sample count: a page refreshing the live map
+// of a scan that has not moved costs nothing.
+class MapCache {
+ public:
+  std::optional<std::string> find(std::int64_t scan_id, std::size_t samples) {
+    std::lock_guard lock(mutex_);
+    for (const auto& e : entries_) {
+      if (e.scan_id == scan_id && e.samples == samples) return e.png;
+    }
+    return std::nullopt;
+  }
+  void put(std::int64_t scan_id, std::size_t samples, std::string png) {
+    std::lock_guard lock(mutex_);
+    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan_id; });
+    if (entries_.size() >= 8) entries_.erase(entries_.begin());
+    entries_.push_back({scan_id, samples, std::move(png)});
+  }
+
+ private:
+  struct Entry {
+    std::int64_t scan_id;
+    std::size_t samples;
+    std::string png;
+  };
+  std::mutex mutex_;
+  std::vector<Entry> entries_;
+};
+
+MapCache& map_cache() {
+  static MapCache cache;
+  return cache;
+}
+
+}  // namespace
+
+std::string percent_decode(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '%' && i + 2 < text.size() && std::isxdigit(static_cast<unsigned char>(text[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(text[i + 2]))) {
+      out += static_cast<char>(std::stoi(text.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else if (c == '+') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease)
+    : db_path_(std::move(db_path)), token_(std::move(token)), controller_(controller), lease_(lease) {}
+
+bool Api::authorized(const ApiRequest& request) const {
+  if (token_.empty()) return true;
+  const std::string bearer = "Bearer ";
+  if (request.authorization.rfind(bearer, 0) == 0 &&
+      same_secret(request.authorization.substr(bearer.size()), token_))
+    return true;
+  std::istringstream cookies(request.cookie);
+  std::string cookie;
+  while (std::getline(cookies, cookie, ';')) {
+    const auto start = cookie.find_first_not_of(' ');
+    if (start == std::string::npos) continue;
+    cookie = cookie.substr(start);
+    const std::string prefix = std::string(kCookieName) + "=";
+    if (cookie.rfind(prefix, 0) == 0 && same_secret(cookie.substr(prefix.size()), token_)) return true;
+  }
+  return false;
+}
+
+ApiResponse Api::handle(const ApiRequest& request) {
+  const auto question = request.target.find('?');
+  const std::string path = request.target.substr(0, question);
+  const auto query =
+      parse_query(question == std::string::npos ? std::string() : request.target.substr(question + 1));
+  try {
+    if (path == "/login") {
+      const auto token = query.find("token");
+      if (token_.empty() || (token != query.end() && same_secret(token->second, token_))) {
+        ApiResponse r{303, "text/plain", "logged in\n", {{"Location", "/"}}};
+        if (!token_.empty()) {
+          r.headers.emplace_back("Set-Cookie", fmt::format("{}={}; Path=/; HttpOnly; SameSite=Strict",
+                                                           kCookieName, token->second));
+        }
+        return r;
+      }
+      return error(401, "wrong or missing token");
+    }
+    if (!authorized(request)) {
+      ApiResponse r = error(401,
+                            "this console needs its token: open /login?token=TOKEN or send "
+                            "Authorization: Bearer TOKEN");
+      r.headers.emplace_back("WWW-Authenticate", "Bearer");
+      return r;
+    }
+    if (!request.client.empty()) lease_.touch(request.client);
+    if (request.method == "GET") return get(path, query, request);
+    if (request.method == "POST") return post(path, request);
+    return error(405, fmt::format("method {} is not allowed", request.method));
+  } catch (const ControlError& e) {
+    return error(e.http_status(), e.what(), e.key());
+  } catch (const core::ConfigError& e) {
+    return error(400, e.what(), e.key());
+  } catch (const json::exception& e) {
+    return error(400, fmt::format("bad JSON: {}", e.what()));
+  } catch (const std::invalid_argument& e) {
+    return error(400, e.what());
+  } catch (const storage::StorageError& e) {
+    return error(500, e.what());
+  } catch (const std::exception& e) {
+    // A fault of the console itself: the request fails visibly, the server keeps serving.
+    return error(500, fmt::format("internal error: {}", e.what()));
+  }
+}
+
+ApiResponse Api::get(const std::string& path, const std::map<std::string, std::string>& query,
+                     const ApiRequest&) {
+  const auto parts = split_path(path);
+  if (parts.empty() || parts[0] != "api") {
+    const std::string name = path == "/" ? "/index.html" : path;
+    const auto& assets = embedded_assets();
+    const auto asset = assets.find(name);
+    if (asset == assets.end()) return error(404, "no such page");
+    return {200, content_type_of(name), std::string(asset->second), {{"Cache-Control", "no-cache"}}};
+  }
+  if (parts.size() == 2 && parts[1] == "rig") return json_response(200, controller_.rig_status());
+  if (parts.size() < 2 || parts[1] != "scans") return error(404, "no such API path");
+
+  // The database is read as the reading commands read it: an absent file has no scans.
+  std::optional<storage::Database> db;
+  try {
+    db.emplace(storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead}));
+  } catch (const storage::StorageError& e) {
+    if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
+  }
+  if (parts.size() == 2) {
+    json list = json::array();
+    if (db) {
+      storage::Repository repo(*db);
+      for (auto& l : repo.list_scans()) {
+        l.scan.status = storage::live_status(db_path_, l.scan);
+        json j = mapping::scan_json(l.scan);
+        j["samples"] = l.sample_count;
+        list.push_back(std::move(j));
+      }
+    }
+    return json_response(200, {{"scans", list},
+                               {"running_here", controller_.running_scan() ? json(*controller_.running_scan())
+                                                                           : json(nullptr)}});
+  }
+  const auto id = parse_id(parts[2]);
+  if (!id || !db) return error(404, fmt::format("no scan '{}'", parts[2]));
+  storage::Repository repo(*db);
+  auto scan = repo.get_scan(*id);
+  if (!scan) return error(404, fmt::format("no scan {}", *id));
+  scan->status = storage::live_status(db_path_, *scan);
+
+  if (parts.size() == 3) {
+    json events = json::array();
+    for (const auto& e : repo.list_events(scan->id)) {
+      events.push_back(
+          {{"at", e.time}, {"level", storage::to_string(e.level)}, {"kind", e.kind}, {"message", e.message}});
+    }
+    json maps = json::array();
+    for (const auto& m : repo.list_maps(scan->id)) {
+      json peaks = json::array();
+      for (const auto& p : repo.list_peaks(m.id)) {
+        peaks.push_back({{"rank", p.rank},
+                         {"x_mm", p.x_mm},
+                         {"y_mm", p.y_mm},
+                         {"stiffness_n_per_mm", p.stiffness_n_per_mm},
+                         {"prominence_n_per_mm", p.prominence_n_per_mm},
+                         {"diameter_mm", p.diameter_mm}});
+      }
+      maps.push_back({{"id", m.id},
+                      {"kind", m.kind},
+                      {"resolution_mm", m.resolution_mm},
+                      {"created_at", m.created_at},
+                      {"peaks", peaks}});
+    }
+    return json_response(200, {{"scan", mapping::scan_json(*scan)},
+                               {"samples", repo.count_samples(scan->id)},
+                               {"events", events},
+                               {"maps", maps},
+                               {"config_text", scan->config_text}});
+  }
+  if (parts.size() == 4 && parts[3] == "samples") {
+    const auto format = query.find("format");
+    const std::string f = format == query.end() ? "json" : format->second;
+    const auto samples = repo.list_samples(scan->id);
+    std::ostringstream out;
+    if (f == "csv") {
+      mapping::write_samples_csv(out, samples);
+    } else if (f == "json") {
+      mapping::write_samples_json(out, *scan, samples);
+    } else {
+      return error(400, fmt::format("format: '{}' is not csv or json", f), "format");
+    }
+    return {200,
+            f == "csv" ? "text/csv; charset=utf-8" : "application/json",
+            out.str(),
+            {{"Content-Disposition", fmt::format("attachment; filename=\"scan_{}.{}\"", scan->id, f)}}};
+  }
+  if (parts.size() == 4 && parts[3] == "map.png") {
+    const auto samples = repo.list_samples(scan->id);
+    if (auto cached = map_cache().find(scan->id, samples.size()))
+      return {200, "image/png", std::move(*cached), {{"Cache-Control", "no-cache"}}};
+    try {
+      const auto png = mapping::render_scan_map_png(*scan, samples);
+      std::string bytes(png.begin(), png.end());
+      map_cache().put(scan->id, samples.size(), bytes);
+      return {200, "image/png", std::move(bytes), {{"Cache-Control", "no-cache"}}};
+    } catch (const mapping::NothingToMapError& e) {
+      return error(404, e.what());
+    } catch (const std::invalid_argument& e) {
+      return error(404, e.what());  // no samples yet
+    }
+  }
+  return error(404, "no such API path");
+}
+
+ApiResponse Api::post(const std::string& path, const ApiRequest& request) {
+  const auto parts = split_path(path);
+  if (parts.size() < 2 || parts[0] != "api") return error(404, "no such API path");
+  if (parts.size() == 2 && parts[1] == "plan") {
+    const mapping::ScanConfig config = mapping::parse_scan_config(request.body, "POST /api/plan");
+    return json_response(200, mapping::plan_json(config, mapping::plan_scan(config)));
+  }
+  // The emergency stop is anyone's; everything else is the controlling client's.
+  if (parts.size() == 3 && parts[1] == "rig" && parts[2] == "estop") {
+    controller_.emergency_stop();
+    return json_response(200, {{"stopped", true}});
+  }
+  if (!lease_.claim(request.client))
+    return error(409, "another client controls the rig: this one can watch only");
+  if (parts.size() == 2 && parts[1] == "control") return json_response(200, {{"controller", true}});
+  if (parts.size() == 2 && parts[1] == "scans") {
+    const std::int64_t id = controller_.start(request.body);
+    return json_response(201, {{"id", id}});
+  }
+  if (parts.size() == 4 && parts[1] == "scans") {
+    const auto id = parse_id(parts[2]);
+    if (!id) return error(404, fmt::format("no scan '{}'", parts[2]));
+    if (parts[3] == "pause") {
+      controller_.pause(*id);
+      return json_response(200, {{"id", *id}, {"state", "pausing"}});
+    }
+    if (parts[3] == "resume") {
+      return json_response(200, {{"id", controller_.resume(*id)}, {"state", "running"}});
+    }
+    if (parts[3] == "stop") {
+      controller_.stop(*id);
+      return json_response(200, {{"id", *id}, {"state", "stopping"}});
+    }
+    return error(404, "no such API path");
+  }
+  if (parts.size() == 3 && parts[1] == "rig") {
+    if (parts[2] == "jog") {
+      const json j = json::parse(request.body);
+      if (!j.is_object()) return error(400, "jog: the body must be a JSON object");
+      controller_.jog_mm(j.value("x_mm", 0.0), j.value("y_mm", 0.0), j.value("z_mm", 0.0),
+                         j.value("feed_mm_per_min", 600.0));
+      return json_response(200, controller_.rig_status());
+    }
+    if (parts[2] == "home") {
+      controller_.home();
+      return json_response(200, controller_.rig_status());
+    }
+    if (parts[2] == "unlock") {
+      controller_.unlock();
+      return json_response(200, controller_.rig_status());
+    }
+  }
+  return error(404, "no such API path");
+}
+
+}  // namespace palp::console

@@ -1,0 +1,410 @@
+#include "palp/console/scan_controller.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "palp/core/config_error.hpp"
+#include "palp/core/notation.hpp"
+#include "palp/mapping/scan/scan_export.hpp"
+#include "palp/mapping/scan/scan_map.hpp"
+#include "palp/mapping/scan/scan_run.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/mapping/scan/scan_start.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
+#include "palp/storage/storage_error.hpp"
+
+namespace palp::console {
+namespace {
+
+using nlohmann::json;
+using SteadyClock = std::chrono::steady_clock;
+
+constexpr auto kIdlePollPeriod = std::chrono::seconds(1);
+
+std::string rig_state_of(const devices::DeviceError& e) {
+  switch (e.kind) {
+    case devices::DeviceErrorKind::kAlarm: return "alarm";
+    case devices::DeviceErrorKind::kPositionLost: return "position lost";
+    case devices::DeviceErrorKind::kDisconnected:
+    case devices::DeviceErrorKind::kConnectFailed:
+    case devices::DeviceErrorKind::kTimeout: return "disconnected";
+    default: return "error";
+  }
+}
+
+mapping::ScanConfig parse_config(const std::string& text, const std::string& source) {
+  try {
+    return mapping::parse_scan_config(text, source);
+  } catch (const core::ConfigError& e) {
+    throw ControlError(400, e.what(), e.key());
+  } catch (const std::invalid_argument& e) {
+    throw ControlError(400, e.what());
+  }
+}
+
+json devices_json(const mapping::DevicesConfig& d) {
+  return {{"stage", d.stage}, {"actuators", d.actuators}, {"loadcells", d.loadcells}};
+}
+
+}  // namespace
+
+ScanController::ScanController(std::string db_path, std::string software_version, LiveHub& hub,
+                               std::optional<std::string> rig_config_path)
+    : db_path_(std::move(db_path)), version_(std::move(software_version)), hub_(hub) {
+  status_ = {{"state", "no rig"}};
+  worker_ = std::thread([this] { worker_loop(); });
+  if (rig_config_path) {
+    const mapping::ScanConfig config = mapping::load_scan_config(*rig_config_path);  // ConfigError
+    post([this, config] {
+      try {
+        open_rig_for(config, false);
+      } catch (const ControlError& e) {
+        std::lock_guard lock(mutex_);
+        status_["error"] = e.what();
+      }
+    });
+  }
+}
+
+ScanController::~ScanController() {
+  stop_.store(true);
+  pause_.store(false);
+  {
+    std::lock_guard lock(mutex_);
+    quit_ = true;
+  }
+  wake_.notify_all();
+  worker_.join();
+}
+
+void ScanController::post(std::function<void()> job) {
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  wake_.notify_all();
+}
+
+void ScanController::on_worker(std::function<void()> job) {
+  auto task = std::make_shared<std::packaged_task<void()>>(std::move(job));
+  auto done = task->get_future();
+  post([task] { (*task)(); });
+  done.get();
+}
+
+void ScanController::worker_loop() {
+  while (true) {
+    std::function<void()> job;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait_for(lock, kIdlePollPeriod, [this] { return quit_ || !jobs_.empty(); });
+      if (quit_) break;
+      if (!jobs_.empty()) {
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
+    }
+    if (job) {
+      job();
+    } else {
+      poll_idle_rig();
+    }
+  }
+  // Jobs still queued (a start racing the shutdown) are abandoned: their futures report it.
+  std::lock_guard lock(mutex_);
+  jobs_.clear();
+}
+
+void ScanController::poll_idle_rig() {
+  if (!rig_) return;
+  json update;
+  auto p = rig_->stage->position_m();
+  if (p) {
+    update["state"] = "idle";
+    update["position_mm"] = {core::m_to_mm((*p)[0]), core::m_to_mm((*p)[1]), core::m_to_mm((*p)[2])};
+    update["error"] = nullptr;
+  } else {
+    update["state"] = rig_state_of(p.error());
+    update["error"] = p.error().describe();
+  }
+  if (auto psi = rig_->robot->configuration()) {
+    update["configuration_deg"] = {{"theta_L", core::rad_to_deg(psi->theta_L_rad)},
+                                   {"delta", core::rad_to_deg(psi->delta_rad)}};
+  }
+  std::lock_guard lock(mutex_);
+  if (running_) return;
+  for (auto it = update.begin(); it != update.end(); ++it) status_[it.key()] = it.value();
+}
+
+void ScanController::open_rig_for(const mapping::ScanConfig& config, bool resume) {
+  rig_.reset();  // a serial port is opened by one owner at a time
+  rig_config_.reset();
+  auto opened = mapping::open_rig(config, nullptr, mapping::stage_open_options(resume));
+  if (!opened) {
+    std::lock_guard lock(mutex_);
+    status_ = {{"state", rig_state_of(opened.error())},
+               {"error", opened.error().describe()},
+               {"devices", devices_json(config.devices)}};
+    throw ControlError(502, opened.error().describe());
+  }
+  rig_.emplace(std::move(*opened));
+  rig_config_ = config;
+  std::lock_guard lock(mutex_);
+  status_ = {
+      {"state", "idle"}, {"devices", devices_json(config.devices)}, {"simulated", config.devices.simulated}};
+}
+
+std::optional<std::int64_t> ScanController::running_scan() const {
+  std::lock_guard lock(mutex_);
+  return running_;
+}
+
+json ScanController::rig_status() const {
+  std::lock_guard lock(mutex_);
+  json j = status_;
+  j["scan_id"] = running_ ? json(*running_) : json(nullptr);
+  if (running_) j["state"] = stop_.load() ? "stopping" : pause_.load() ? "paused" : "running";
+  return j;
+}
+
+std::int64_t ScanController::start(const std::string& config_text) {
+  mapping::ScanConfig config = parse_config(config_text, "POST /api/scans");
+  return launch(std::move(config), std::nullopt);
+}
+
+std::int64_t ScanController::resume(std::int64_t id) {
+  {
+    std::lock_guard lock(mutex_);
+    if (running_ && *running_ == id) {
+      pause_.store(false);
+      return id;
+    }
+  }
+  std::optional<storage::ScanRecord> scan;
+  try {
+    storage::Database reader = storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead});
+    storage::Repository lookup(reader);
+    scan = lookup.get_scan(id);
+  } catch (const storage::StorageError& e) {
+    if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
+  }
+  if (!scan) throw ControlError(404, fmt::format("no scan {}", id));
+  if (scan->status == storage::ScanStatus::kComplete)
+    throw ControlError(409, fmt::format("scan {} is already complete", id));
+  mapping::ScanConfig config = parse_config(scan->config_text, fmt::format("scan {}", id));
+  return launch(std::move(config), id);
+}
+
+std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<std::int64_t> resume_id) {
+  mapping::ScanStart plan = mapping::prepare_scan(config);  // ConfigError: 400 (Api)
+  {
+    std::lock_guard lock(mutex_);
+    if (running_) throw ControlError(409, fmt::format("scan {} is running", *running_));
+    // A second start while the first opens its devices is refused too, never queued.
+    if (launching_) throw ControlError(409, "another scan is starting");
+    launching_ = true;
+  }
+  auto started = std::make_shared<std::promise<std::int64_t>>();
+  auto started_future = started->get_future();
+  post([this, config = std::move(config), plan = std::make_shared<mapping::ScanStart>(std::move(plan)),
+        resume_id, started]() mutable {
+    std::optional<storage::Database> db;
+    std::optional<storage::Repository> repo;
+    std::optional<storage::ScanRunLock> run_lock;
+    std::int64_t id = 0;
+    try {
+      if (resume_id) {
+        db.emplace(storage::Database::open(db_path_, {storage::OpenOptions::Mode::kExisting}));
+        repo.emplace(*db);
+        const auto scan = repo->get_scan(*resume_id);
+        if (!scan) throw ControlError(404, fmt::format("no scan {}", *resume_id));
+        storage::RunLockHolder who;
+        run_lock = storage::ScanRunLock::try_acquire(db_path_, *resume_id, &who);
+        if (!run_lock)
+          throw ControlError(409, fmt::format("scan {} is being run by pid {}", *resume_id, who.pid));
+        id = *resume_id;
+        open_rig_for(config, true);
+        mapping::record_resume(*repo, *scan, {});
+      } else {
+        storage::Database::check_writable(db_path_);
+        open_rig_for(config, false);
+        db.emplace(storage::Database::open(db_path_));
+        repo.emplace(*db);
+        id = mapping::record_new_scan(*repo, config, *plan->sequence, version_);
+        run_lock = storage::ScanRunLock::try_acquire(db_path_, id, nullptr);
+        if (!run_lock) throw ControlError(409, fmt::format("scan {} is being run by another process", id));
+      }
+      stop_.store(false);
+      pause_.store(false);
+      std::lock_guard lock(mutex_);
+      running_ = id;
+      launching_ = false;
+    } catch (...) {
+      {
+        std::lock_guard lock(mutex_);
+        launching_ = false;
+      }
+      started->set_exception(std::current_exception());
+      return;
+    }
+    started->set_value(id);
+    hub_.state(id, "running");
+    {
+      std::lock_guard lock(mutex_);
+      status_["configuration_deg"] = {{"theta_L", core::rad_to_deg(plan->psi.theta_L_rad)},
+                                      {"delta", core::rad_to_deg(plan->psi.delta_rad)}};
+    }
+
+    mapping::ScanSession session(config, rig_->rig(), *repo, id);
+    session.set_pause_request(&pause_);
+    session.set_event_listener(
+        [this, id](storage::EventLevel level, const std::string& kind, const std::string& message) {
+          hub_.event(id, storage::utc_now_iso8601(), storage::to_string(level), kind, message);
+          if (level == storage::EventLevel::kError) hub_.alarm(id, kind, message);
+          if (kind == "pause") hub_.state(id, "paused");
+          if (kind == "resume") hub_.state(id, "running");
+        });
+    const auto wall_start = SteadyClock::now();
+    auto last_map = wall_start;
+    bool map_announced = false;
+    int first_done = -1;
+    mapping::ScanResult result;
+    try {
+      result = session.run(*plan->sequence, plan->psi, stop_, [&](const mapping::ScanProgress& p) {
+        const auto now = SteadyClock::now();
+        if (first_done < 0) first_done = p.done - 1;
+        const double wall_s = std::chrono::duration<double>(now - wall_start).count();
+        const double rate = wall_s > 0.0 ? (p.done - first_done) / wall_s : 0.0;
+        hub_.sample(id, {{"ix", p.ix},
+                         {"iy", p.iy},
+                         {"x_mm", p.x_mm},
+                         {"y_mm", p.y_mm},
+                         {"stiffness_n_per_mm", mapping::number_or_null(p.last_stiffness_n_per_mm)},
+                         {"normal_force_n", mapping::number_or_null(p.normal_force_n)},
+                         {"flags", p.flags}});
+        hub_.progress(id, {{"done", p.done},
+                           {"planned", p.planned},
+                           {"physical_elapsed_s", p.physical_elapsed_s},
+                           {"wall_elapsed_s", wall_s},
+                           {"points_per_s", rate},
+                           {"eta_s", rate > 0.0 ? json((p.planned - p.done) / rate) : json(nullptr)}});
+        std::lock_guard lock(mutex_);
+        status_["position_mm"] = {p.x_mm, p.y_mm, nullptr};
+        status_["tip_force_n"] = mapping::number_or_null(p.normal_force_n);
+        // The first map once a few points are in, then one every few seconds.
+        if ((!map_announced && p.done >= 4) || now - last_map > std::chrono::seconds(3)) {
+          map_announced = true;
+          last_map = now;
+          hub_.map_ready(id, p.done);
+        }
+      });
+    } catch (const storage::StorageError& e) {
+      // The session has retracted the tip; the scan is marked interrupted if the database
+      // lets it now, else the released run lock makes it show so.
+      mapping::mark_interrupted_after_storage_failure(*repo, id, e.what());
+      hub_.alarm(id, "storage", e.what());
+      result.end = mapping::ScanEnd::kInterrupted;
+    }
+    if (result.end == mapping::ScanEnd::kComplete) {
+      mapping::MapRequest request;
+      request.scan_id = id;
+      request.default_directory = std::filesystem::absolute(db_path_).parent_path();
+      try {
+        mapping::make_scan_map(*repo, request);
+      } catch (const std::exception& e) {
+        // The scan itself is stored and complete; only its map is missing (palpate map ID).
+        repo->log_event(id, storage::EventLevel::kWarning, "map", e.what());
+        hub_.event(id, storage::utc_now_iso8601(), "warning", "map", e.what());
+      }
+    }
+    std::string final_state = "interrupted";
+    try {
+      if (auto s = repo->get_scan(id)) final_state = storage::to_string(s->status);
+    } catch (const storage::StorageError&) {
+    }
+    hub_.map_ready(id, result.total_samples);
+    {
+      std::lock_guard lock(mutex_);
+      running_.reset();
+    }
+    pause_.store(false);
+    hub_.state(id, final_state);
+  });
+  if (started_future.wait_for(std::chrono::minutes(2)) != std::future_status::ready)
+    throw ControlError(504, "the devices did not come up within 2 minutes");
+  return started_future.get();
+}
+
+void ScanController::pause(std::int64_t id) {
+  std::lock_guard lock(mutex_);
+  if (!running_ || *running_ != id) throw ControlError(409, fmt::format("scan {} is not running here", id));
+  pause_.store(true);
+}
+
+void ScanController::stop(std::int64_t id) {
+  std::lock_guard lock(mutex_);
+  if (!running_ || *running_ != id) throw ControlError(409, fmt::format("scan {} is not running here", id));
+  stop_.store(true);
+  pause_.store(false);
+}
+
+void ScanController::require_idle_rig(const char* what) const {
+  std::lock_guard lock(mutex_);
+  if (running_) throw ControlError(409, fmt::format("{}: scan {} is running", what, *running_));
+}
+
+void ScanController::jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min) {
+  require_idle_rig("jog");
+  for (const double d : {dx_mm, dy_mm, dz_mm, feed_mm_per_min}) {
+    if (!std::isfinite(d)) throw ControlError(400, "jog: every distance and the feed must be finite numbers");
+  }
+  if (std::abs(dx_mm) > 50 || std::abs(dy_mm) > 50 || std::abs(dz_mm) > 10)
+    throw ControlError(400, "jog: at most 50 mm in x and y and 10 mm in z at a time");
+  if (feed_mm_per_min <= 0) throw ControlError(400, "jog: feed_mm_per_min must be positive");
+  on_worker([&] {
+    if (!rig_) throw ControlError(409, "jog: no rig is open");
+    const core::Vector3 d_S_m(core::mm_to_m(dx_mm), core::mm_to_m(dy_mm), core::mm_to_m(dz_mm));
+    if (auto s = rig_->stage->move_by(d_S_m, feed_mm_per_min); !s)
+      throw ControlError(502, s.error().describe());
+    poll_idle_rig();
+  });
+}
+
+void ScanController::home() {
+  require_idle_rig("home");
+  on_worker([&] {
+    if (!rig_) throw ControlError(409, "home: no rig is open");
+    if (auto s = rig_->stage->home(); !s) throw ControlError(502, s.error().describe());
+    poll_idle_rig();
+  });
+}
+
+void ScanController::unlock() {
+  require_idle_rig("unlock");
+  on_worker([&] {
+    if (!rig_) throw ControlError(409, "unlock: no rig is open");
+    if (auto s = rig_->stage->unlock(); !s) throw ControlError(502, s.error().describe());
+    poll_idle_rig();
+  });
+}
+
+void ScanController::emergency_stop() {
+  stop_.store(true);
+  pause_.store(false);
+  // Queued behind the scan's job: it runs once the session has ended (retracted).
+  post([this] {
+    if (!rig_) return;
+    if (auto s = rig_->stage->emergency_stop(); !s) {
+      std::lock_guard lock(mutex_);
+      status_["error"] = s.error().describe();
+    }
+    poll_idle_rig();
+  });
+}
+
+}  // namespace palp::console

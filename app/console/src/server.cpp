@@ -1,0 +1,338 @@
+// The network side of the console (Boost.Beast): the listener, one HTTP session per
+// connection (each request handed to Api), the WebSocket /api/live clients, the timer that
+// flushes the live events. Two I/O threads; the scan and the devices run on the controller's.
+
+#include "palp/console/server.hpp"
+
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include <utility>  // before Boost.Asio, whose awaitable.hpp uses std::exchange without it
+
+#include <fmt/format.h>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include "palp/console/api.hpp"
+#include "palp/console/control_lease.hpp"
+#include "palp/console/live_hub.hpp"
+#include "palp/console/scan_controller.hpp"
+
+namespace palp::console {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+constexpr auto kRequestTimeout = std::chrono::seconds(30);
+constexpr std::size_t kHeaderLimitBytes = 16 * 1024;
+
+struct Shared {
+  Api& api;
+  LiveHub& hub;
+  const ServerOptions& options;
+};
+
+class WsSession : public LiveClient, public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket socket, Shared shared)
+      : ws_(std::move(socket)), shared_(shared), queue_(shared.options.live_queue_messages) {}
+
+  void accept(http::request<http::string_body> request) {
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.read_message_max(4096);
+    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
+      if (ec) return;
+      self->shared_.hub.subscribe(self);
+      self->read();
+    });
+  }
+
+  bool offer(const LiveMessage& message) override {
+    if (closed_.load() || !queue_.push(message)) return false;
+    net::post(ws_.get_executor(), [self = shared_from_this()] { self->write_next(); });
+    return true;
+  }
+
+  void drop() override {
+    closed_.store(true);
+    net::post(ws_.get_executor(), [self = shared_from_this()] {
+      beast::error_code ignored;
+      beast::get_lowest_layer(self->ws_).socket().close(ignored);
+    });
+  }
+
+ private:
+  // What clients send is read and ignored; a read error is the client leaving.
+  void read() {
+    ws_.async_read(incoming_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        self->closed_.store(true);
+        self->shared_.hub.unsubscribe(self.get());
+        return;
+      }
+      self->incoming_.consume(self->incoming_.size());
+      self->read();
+    });
+  }
+
+  void write_next() {
+    if (writing_ || closed_.load()) return;
+    auto message = queue_.pop();
+    if (!message) return;
+    writing_ = true;
+    ws_.text(true);
+    ws_.async_write(net::buffer(**message),
+                    [self = shared_from_this(), message](beast::error_code ec, std::size_t) {
+                      self->writing_ = false;
+                      if (ec) {
+                        self->closed_.store(true);
+                        return;
+                      }
+                      self->write_next();
+                    });
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Shared shared_;
+  BoundedQueue queue_;
+  beast::flat_buffer incoming_;
+  bool writing_ = false;  // on the session's strand only
+  std::atomic<bool> closed_{false};
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket socket, Shared shared) : stream_(std::move(socket)), shared_(shared) {}
+
+  void read() {
+    parser_.emplace();
+    parser_->body_limit(shared_.options.body_limit_bytes);
+    parser_->header_limit(kHeaderLimitBytes);
+    stream_.expires_after(kRequestTimeout);
+    http::async_read(stream_, buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
+  }
+
+ private:
+  void on_read(beast::error_code ec) {
+    if (ec == http::error::body_limit) {
+      ApiResponse r{
+          413,
+          "application/json",
+          fmt::format(R"({{"error":"request body larger than {} bytes"}})", shared_.options.body_limit_bytes),
+          {}};
+      send(std::move(r), false);
+      return;
+    }
+    if (ec) {
+      // A client that went away, a timeout or a malformed request: the connection ends.
+      beast::error_code ignored;
+      stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
+      return;
+    }
+    http::request<http::string_body> request = parser_->release();
+    ApiRequest api_request;
+    api_request.method = std::string(request.method_string());
+    api_request.target = std::string(request.target());
+    api_request.authorization = std::string(request[http::field::authorization]);
+    api_request.cookie = std::string(request[http::field::cookie]);
+    api_request.client = std::string(request["X-Palpate-Client"]);
+
+    if (websocket::is_upgrade(request)) {
+      const std::string path = api_request.target.substr(0, api_request.target.find('?'));
+      if (path != "/api/live") {
+        send({404, "application/json", R"({"error":"the live events are at /api/live"})", {}}, false);
+        return;
+      }
+      if (!shared_.api.authorized(api_request)) {
+        send({401, "application/json", R"({"error":"this console needs its token"})", {}}, false);
+        return;
+      }
+      stream_.expires_never();
+      std::make_shared<WsSession>(stream_.release_socket(), shared_)->accept(std::move(request));
+      return;
+    }
+    api_request.body = std::move(request.body());
+    send(shared_.api.handle(api_request), request.keep_alive());
+  }
+
+  void send(ApiResponse r, bool keep_alive) {
+    auto response =
+        std::make_shared<http::response<http::string_body>>(static_cast<http::status>(r.status), 11);
+    response->set(http::field::server, "palpate");
+    response->set(http::field::content_type, r.content_type);
+    response->set("X-Content-Type-Options", "nosniff");
+    for (const auto& [name, value] : r.headers) response->set(name, value);
+    response->body() = std::move(r.body);
+    response->keep_alive(keep_alive);
+    response->prepare_payload();
+    stream_.expires_after(kRequestTimeout);
+    http::async_write(stream_, *response,
+                      [self = shared_from_this(), response, keep_alive](beast::error_code ec, std::size_t) {
+                        if (ec) return;
+                        if (!keep_alive) {
+                          self->close_after_draining();
+                          return;
+                        }
+                        self->read();
+                      });
+  }
+
+  // Ends the connection after the answer: what the client still sends (the rest of a body too
+  // large to read) is read and discarded for a while first, since closing a socket with unread
+  // data resets the connection, and the client might lose the answer.
+  void close_after_draining() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    stream_.expires_after(std::chrono::seconds(5));
+    drain_.resize(16 * 1024);
+    stream_.async_read_some(net::buffer(drain_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+                              self->drained_ += n;
+                              if (ec || self->drained_ > kDrainLimitBytes)
+                                return;  // the socket closes with the session
+                              self->close_after_draining();
+                            });
+  }
+
+  static constexpr std::size_t kDrainLimitBytes = 8 * 1024 * 1024;
+  beast::tcp_stream stream_;
+  Shared shared_;
+  beast::flat_buffer buffer_;
+  std::vector<char> drain_;
+  std::size_t drained_ = 0;
+  std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+}  // namespace
+
+ListenAddress parse_listen_address(const std::string& text) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
+    throw std::invalid_argument(fmt::format("--listen: '{}' is not HOST:PORT (e.g. 127.0.0.1:8080)", text));
+  std::string host = text.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  const std::string port_text = text.substr(colon + 1);
+  if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoi(port_text) > 65535)
+    throw std::invalid_argument(fmt::format("--listen: '{}' is not a port number (0 to 65535)", port_text));
+  boost::system::error_code ec;
+  net::ip::make_address(host, ec);
+  if (ec) throw std::invalid_argument(fmt::format("--listen: '{}' is not an IP address", host));
+  return {host, static_cast<std::uint16_t>(std::stoi(port_text))};
+}
+
+bool is_loopback_host(const std::string& host) {
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(host, ec);
+  return !ec && address.is_loopback();
+}
+
+struct Server::Impl {
+  explicit Impl(ServerOptions o)
+      : options(std::move(o)),
+        controller(options.db_path, options.software_version, hub, options.rig_config_path),
+        api(options.db_path, options.token, controller, lease),
+        acceptor(io),
+        flush_timer(io) {
+    const tcp::endpoint endpoint(net::ip::make_address(options.listen.host), options.listen.port);
+    acceptor.open(endpoint.protocol());
+    acceptor.set_option(net::socket_base::reuse_address(true));
+    acceptor.bind(endpoint);
+    acceptor.listen(net::socket_base::max_listen_connections);
+    bound_port = acceptor.local_endpoint().port();
+    accept();
+    schedule_flush();
+    for (int i = 0; i < 2; ++i) threads.emplace_back([this] { io.run(); });
+  }
+
+  ~Impl() { shutdown(); }
+
+  void shutdown() {
+    if (stopped.exchange(true)) return;
+    net::post(io, [this] {
+      beast::error_code ignored;
+      acceptor.close(ignored);
+      flush_timer.cancel();
+    });
+    io.stop();
+    for (auto& t : threads) t.join();
+    hub.clear();
+  }
+
+  void accept() {
+    acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
+      if (ec) {
+        if (ec == net::error::operation_aborted) return;
+      } else {
+        std::make_shared<HttpSession>(std::move(socket), Shared{api, hub, options})->read();
+      }
+      accept();
+    });
+  }
+
+  void schedule_flush() {
+    flush_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(options.live_period_s)));
+    flush_timer.async_wait([this](beast::error_code ec) {
+      if (ec) return;
+      hub.flush();
+      schedule_flush();
+    });
+  }
+
+  ServerOptions options;
+  LiveHub hub;
+  ControlLease lease;
+  ScanController controller;
+  Api api;
+  net::io_context io;
+  tcp::acceptor acceptor;
+  net::steady_timer flush_timer;
+  std::vector<std::thread> threads;
+  std::atomic<bool> stopped{false};
+  std::uint16_t bound_port = 0;
+};
+
+Server::Server(ServerOptions options) {
+  if (!is_loopback_host(options.listen.host) && options.token.empty()) {
+    throw std::invalid_argument(
+        fmt::format("--listen {}: a console reachable from other computers needs a token (--token or "
+                    "PALPATE_TOKEN)",
+                    options.listen.host));
+  }
+  impl_ = std::make_unique<Impl>(std::move(options));
+}
+
+Server::~Server() = default;
+
+std::uint16_t Server::port() const { return impl_->bound_port; }
+
+std::string Server::url() const {
+  const std::string& host = impl_->options.listen.host;
+  const bool v6 = host.find(':') != std::string::npos;
+  return fmt::format("http://{}{}{}:{}/", v6 ? "[" : "", host, v6 ? "]" : "", port());
+}
+
+void Server::wait(const std::atomic<bool>& stop) const {
+  while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+}
+
+void Server::stop() { impl_->shutdown(); }
+
+}  // namespace palp::console

@@ -1,0 +1,74 @@
+// `palpate serve`: the operator console (app/console) on this computer, until SIGINT, SIGTERM
+// or SIGHUP.
+
+#include <cstdlib>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "cli.hpp"
+#include "palp/console/server.hpp"
+#include "stop_signals.hpp"
+
+namespace palp::app {
+namespace {
+
+struct ServeOptions {
+  std::string db_path = "palpate.db";
+  std::string listen = "127.0.0.1:8080";
+  std::string token;
+  std::optional<std::string> rig_config;
+};
+
+int run_serve(const ServeOptions& opt, CommandContext& ctx) {
+  console::ServerOptions options;
+  options.db_path = opt.db_path;
+  try {
+    options.listen = console::parse_listen_address(opt.listen);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  options.token = opt.token;
+  if (options.token.empty()) {
+    if (const char* env = std::getenv("PALPATE_TOKEN")) options.token = env;
+  }
+  if (!console::is_loopback_host(options.listen.host) && options.token.empty()) {
+    throw UsageError(fmt::format(
+        "--listen {}: a console reachable from other computers needs a token: --token T or PALPATE_TOKEN",
+        opt.listen));
+  }
+  options.rig_config_path = opt.rig_config;
+  options.software_version = PALP_VERSION;
+  StopSignalScope signals;
+  console::Server server(std::move(options));
+  ctx.out << "palpate console at " << server.url() << std::endl;
+  server.wait(StopSignalScope::requested());
+  ctx.err << "palpate: stopping the console\n";
+  server.stop();
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_serve_command(CLI::App& app, CommandContext& ctx) {
+  auto opt = std::make_shared<ServeOptions>();
+  CLI::App* serve = app.add_subcommand(
+      "serve", "Serve the operator console (web page and API) to run and watch scans from a browser");
+  serve->add_option("--db", opt->db_path, "Scan database (SQLite)")
+      ->capture_default_str()
+      ->check(database_path_check());
+  serve->add_option("--listen", opt->listen, "Address and port (port 0: a free one)")->capture_default_str();
+  serve->add_option("--token", opt->token,
+                    "Token every request must carry (required for a non-loopback address; default "
+                    "$PALPATE_TOKEN)");
+  serve
+      ->add_option("--config", opt->rig_config,
+                   "Scan configuration whose devices the rig panel opens at start")
+      ->check(CLI::ExistingFile);
+  serve->callback([opt, &ctx]() { ctx.exit_code = run_serve(*opt, ctx); });
+}
+
+}  // namespace palp::app

@@ -1,0 +1,132 @@
+#pragma once
+// A small blocking HTTP and WebSocket client for the console tests (Boost.Beast), talking to a
+// server on the loopback interface.
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include <utility>  // before Boost.Asio, whose awaitable.hpp uses std::exchange without it
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+namespace palp::console::testing {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+struct Reply {
+  int status = 0;
+  std::string body;
+  std::map<std::string, std::string> headers;
+  std::string header(const std::string& name) const {
+    auto it = headers.find(name);
+    return it == headers.end() ? std::string() : it->second;
+  }
+};
+
+struct RequestOptions {
+  std::string body;
+  std::string content_type = "application/toml";
+  std::string authorization;
+  std::string cookie;
+  std::string client = "test-client";
+};
+
+inline RequestOptions as_client(std::string client) {
+  RequestOptions o;
+  o.client = std::move(client);
+  return o;
+}
+inline RequestOptions with_authorization(std::string authorization) {
+  RequestOptions o;
+  o.authorization = std::move(authorization);
+  return o;
+}
+inline RequestOptions with_cookie(std::string cookie) {
+  RequestOptions o;
+  o.cookie = std::move(cookie);
+  return o;
+}
+
+inline Reply request(std::uint16_t port, http::verb method, const std::string& target,
+                     const RequestOptions& o = {}) {
+  net::io_context io;
+  beast::tcp_stream stream(io);
+  stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+  stream.expires_after(std::chrono::seconds(60));
+  http::request<http::string_body> req(method, target, 11);
+  req.set(http::field::host, "127.0.0.1");
+  if (!o.authorization.empty()) req.set(http::field::authorization, o.authorization);
+  if (!o.cookie.empty()) req.set(http::field::cookie, o.cookie);
+  if (!o.client.empty()) req.set("X-Palpate-Client", o.client);
+  if (method == http::verb::post) {
+    req.set(http::field::content_type, o.content_type);
+    req.body() = o.body;
+    req.prepare_payload();
+  }
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(64 * 1024 * 1024);
+  http::read(stream, buffer, parser);
+  auto res = parser.release();
+  Reply reply;
+  reply.status = static_cast<int>(res.result_int());
+  reply.body = res.body();
+  for (const auto& field : res) reply.headers[std::string(field.name_string())] = std::string(field.value());
+  beast::error_code ignored;
+  stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
+  return reply;
+}
+
+inline Reply get(std::uint16_t port, const std::string& target, const RequestOptions& o = {}) {
+  return request(port, http::verb::get, target, o);
+}
+inline Reply post(std::uint16_t port, const std::string& target, const std::string& body,
+                  RequestOptions o = {}) {
+  o.body = body;
+  return request(port, http::verb::post, target, o);
+}
+
+// A WebSocket client of /api/live.
+class LiveSocket {
+ public:
+  explicit LiveSocket(std::uint16_t port, const std::string& authorization = {}) : ws_(io_) {
+    beast::get_lowest_layer(ws_).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    ws_.set_option(websocket::stream_base::decorator([authorization](websocket::request_type& req) {
+      if (!authorization.empty()) req.set(http::field::authorization, authorization);
+    }));
+    ws_.handshake("127.0.0.1", "/api/live");
+  }
+  // The next message, or nothing within `timeout`.
+  std::optional<std::string> read(std::chrono::milliseconds timeout) {
+    beast::get_lowest_layer(ws_).expires_after(timeout);
+    beast::flat_buffer buffer;
+    beast::error_code ec;
+    ws_.read(buffer, ec);
+    if (ec) return std::nullopt;
+    return beast::buffers_to_string(buffer.data());
+  }
+
+ private:
+  net::io_context io_;
+  websocket::stream<beast::tcp_stream> ws_;
+};
+
+}  // namespace palp::console::testing

@@ -1,0 +1,313 @@
+// The console's API against a real server on a loopback port the OS picks: the token, unknown
+// ids, path traversal, body limits, bad JSON and TOML, clients that leave mid-stream, a second
+// controller, and scans started, paused, resumed and stopped through it on the simulator.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "http_client.hpp"
+#include "palp/console/server.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "scratch_dir.hpp"
+
+namespace palp::console {
+namespace {
+
+using nlohmann::json;
+using namespace palp::console::testing;
+using palp::testing::ScratchDir;
+
+std::string fixture(const std::string& name) {
+  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+ServerOptions options_for(const ScratchDir& dir, const std::string& token = {}) {
+  ServerOptions o;
+  o.db_path = dir.file("console.db");
+  o.listen = {"127.0.0.1", 0};
+  o.token = token;
+  o.software_version = "test";
+  return o;
+}
+
+// Polls GET /api/scans/ID until its status is `status` (or the deadline).
+json wait_for_status(std::uint16_t port, std::int64_t id, const std::string& status,
+                     std::chrono::seconds deadline = std::chrono::seconds(120)) {
+  const auto end = std::chrono::steady_clock::now() + deadline;
+  json scan;
+  while (std::chrono::steady_clock::now() < end) {
+    const Reply r = get(port, "/api/scans/" + std::to_string(id));
+    if (r.status == 200) {
+      scan = json::parse(r.body);
+      if (scan["scan"]["status"] == status && !(status == "complete" && scan["maps"].empty())) return scan;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ADD_FAILURE() << "scan " << id << " never became " << status << ": " << scan.dump();
+  return scan;
+}
+
+std::vector<std::string> event_kinds(const json& scan) {
+  std::vector<std::string> kinds;
+  for (const auto& e : scan["events"]) kinds.push_back(e["kind"]);
+  return kinds;
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+TEST(ConsoleServer, PicksAFreePortAndServesThePage) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  ASSERT_NE(server.port(), 0);
+  EXPECT_EQ(server.url(), "http://127.0.0.1:" + std::to_string(server.port()) + "/");
+  const Reply page = get(server.port(), "/");
+  EXPECT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("palpate console"), std::string::npos);
+  EXPECT_EQ(get(server.port(), "/console.js").header("Content-Type"), "text/javascript; charset=utf-8");
+  const Reply scans = get(server.port(), "/api/scans");
+  EXPECT_EQ(scans.status, 200);
+  EXPECT_EQ(json::parse(scans.body)["scans"].size(), 0u);     // no database yet: no scans
+  EXPECT_FALSE(std::filesystem::exists(dir / "console.db"));  // reading created nothing
+}
+
+TEST(ConsoleServer, RefusesAnAddressBeyondLoopbackWithoutAToken) {
+  ScratchDir dir;
+  ServerOptions o = options_for(dir);
+  o.listen.host = "0.0.0.0";
+  EXPECT_THROW(Server{o}, std::invalid_argument);
+  EXPECT_TRUE(is_loopback_host("127.0.0.1"));
+  EXPECT_TRUE(is_loopback_host("::1"));
+  EXPECT_FALSE(is_loopback_host("0.0.0.0"));
+  EXPECT_FALSE(is_loopback_host("192.168.1.20"));
+  EXPECT_EQ(parse_listen_address("127.0.0.1:0").port, 0);
+  EXPECT_THROW(parse_listen_address("localhost"), std::invalid_argument);
+  EXPECT_THROW(parse_listen_address("127.0.0.1:99999"), std::invalid_argument);
+}
+
+TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
+  ScratchDir dir;
+  Server server(options_for(dir, "s3cret"));
+  const auto port = server.port();
+  EXPECT_EQ(get(port, "/").status, 401);
+  EXPECT_EQ(get(port, "/api/scans").status, 401);
+  EXPECT_EQ(get(port, "/api/rig").status, 401);
+  EXPECT_EQ(post(port, "/api/scans", fixture("test_one_ball.toml")).status, 401);
+  EXPECT_EQ(post(port, "/api/rig/estop", "").status, 401);
+  EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer wrong")).status, 401);
+  EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer s3cret")).status, 200);
+  EXPECT_EQ(get(port, "/login?token=wrong").status, 401);
+  const Reply login = get(port, "/login?token=s3cret");
+  EXPECT_EQ(login.status, 303);
+  const std::string cookie = login.header("Set-Cookie");
+  ASSERT_NE(cookie.find("palpate_token=s3cret"), std::string::npos);
+  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
+  EXPECT_EQ(get(port, "/", with_cookie("palpate_token=s3cret")).status, 200);
+  EXPECT_EQ(get(port, "/", with_cookie("other=1; palpate_token=nope")).status, 401);
+  EXPECT_THROW(LiveSocket{port}, beast::system_error);  // the WebSocket too
+  LiveSocket allowed(port, "Bearer s3cret");
+}
+
+TEST(ConsoleServer, UnknownIdsAndPathsAre404AndNoPathReachesAFile) {
+  ScratchDir dir;
+  {
+    storage::Database db = storage::Database::open(dir.file("console.db"));  // an empty database
+  }
+  Server server(options_for(dir));
+  const auto port = server.port();
+  for (const std::string target :
+       {"/api/scans/999", "/api/scans/abc", "/api/scans/1/map.png", "/api/scans/1/samples?format=csv",
+        "/api/scans/-1", "/api/scans/99999999999999999999", "/api/nothing", "/nothing.html"}) {
+    EXPECT_EQ(get(port, target).status, 404) << target;
+  }
+  for (const std::string target :
+       {"/../../../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/api/scans/../../../etc/passwd",
+        "/console.js/../../../../etc/passwd", "/..%2f..%2f..%2fetc%2fpasswd", "//etc/passwd",
+        "/api/scans/1/../../../../etc/passwd"}) {
+    const Reply r = get(port, target);
+    EXPECT_EQ(r.status, 404) << target;
+    EXPECT_EQ(r.body.find("root:"), std::string::npos) << target;
+  }
+  EXPECT_EQ(get(port, "/api/scans").status, 200);
+}
+
+TEST(ConsoleServer, OversizedBodiesAre413AndBadInputIs400WithTheKey) {
+  ScratchDir dir;
+  ServerOptions o = options_for(dir);
+  o.body_limit_bytes = 4096;
+  Server server(o);
+  const auto port = server.port();
+  EXPECT_EQ(post(port, "/api/scans", std::string(100000, '#')).status, 413);
+  EXPECT_EQ(get(port, "/api/scans").status, 200);  // still serving
+
+  const Reply bad_toml = post(port, "/api/scans", "[region\norigin_mm = ");
+  EXPECT_EQ(bad_toml.status, 400);
+  std::string config = fixture("test_one_ball.toml");
+  config.replace(config.find("depth_mm = 0.5"), 14, "depht_mm = 0.5");
+  const Reply unknown_key = post(port, "/api/scans", config);
+  EXPECT_EQ(unknown_key.status, 400);
+  EXPECT_EQ(json::parse(unknown_key.body)["key"], "probe.depht_mm") << unknown_key.body;
+  const Reply plan_bad = post(port, "/api/plan", config);
+  EXPECT_EQ(plan_bad.status, 400);
+  EXPECT_EQ(post(port, "/api/rig/jog", "{not json").status, 400);
+  EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": "far"})").status, 400);
+  EXPECT_FALSE(std::filesystem::exists(dir / "console.db"));  // nothing written for bad input
+
+  const Reply plan = post(port, "/api/plan", fixture("test_one_ball.toml"));
+  ASSERT_EQ(plan.status, 200) << plan.body;
+  EXPECT_EQ(json::parse(plan.body)["points"], 24);
+}
+
+TEST(ConsoleServer, RunsAScanAsTheCliDoesAndClientsLeavingMidStreamLoseNothing) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  LiveSocket live(port);
+  const Reply started = post(port, "/api/scans", fixture("test_one_ball.toml"));
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  const json scan = wait_for_status(port, id, "complete");
+  EXPECT_EQ(scan["samples"], 24);
+  const auto kinds = event_kinds(scan);
+  EXPECT_TRUE(contains(kinds, "start"));
+  EXPECT_TRUE(contains(kinds, "configuration"));
+  EXPECT_TRUE(contains(kinds, "complete"));
+  ASSERT_FALSE(scan["maps"].empty());  // the map made at the end, as `palpate scan` makes it
+  EXPECT_EQ(scan["maps"][0]["kind"], "stiffness");
+  EXPECT_TRUE(std::filesystem::exists(dir / ("scan_" + std::to_string(id) + ".png")));
+
+  // The live socket saw the samples and the end.
+  bool saw_sample = false, saw_complete = false;
+  for (int i = 0; i < 200 && !saw_complete; ++i) {
+    const auto m = live.read(std::chrono::seconds(5));
+    if (!m) break;
+    const json j = json::parse(*m);
+    if (j["type"] == "sample") saw_sample = true;
+    if (j["type"] == "state" && j["state"] == "complete") saw_complete = true;
+  }
+  EXPECT_TRUE(saw_sample);
+  EXPECT_TRUE(saw_complete);
+
+  const Reply csv = get(port, "/api/scans/" + std::to_string(id) + "/samples?format=csv");
+  ASSERT_EQ(csv.status, 200);
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 25);
+  EXPECT_EQ(csv.body.rfind("probe_order,ix,iy,x_mm", 0), 0u);
+  const Reply samples = get(port, "/api/scans/" + std::to_string(id) + "/samples?format=json");
+  EXPECT_EQ(json::parse(samples.body)["samples"].size(), 24u);
+  EXPECT_EQ(get(port, "/api/scans/" + std::to_string(id) + "/samples?format=xml").status, 400);
+  const Reply png = get(port, "/api/scans/" + std::to_string(id) + "/map.png");
+  ASSERT_EQ(png.status, 200);
+  EXPECT_EQ(png.body.substr(1, 3), "PNG");
+
+  // Clients that go away: one mid-request, one after reading a few bytes of a reply.
+  for (int i = 0; i < 5; ++i) {
+    net::io_context io;
+    tcp::socket half(io);
+    half.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    net::write(
+        half,
+        net::buffer(std::string("POST /api/scans HTTP/1.1\r\nHost: x\r\nContent-Length: 5000\r\n\r\nabc")));
+    half.close();
+    tcp::socket reader(io);
+    reader.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    net::write(reader, net::buffer("GET /api/scans/" + std::to_string(id) +
+                                   "/samples?format=json HTTP/1.1\r\nHost: x\r\n\r\n"));
+    char few[16];
+    net::read(reader, net::buffer(few));
+    reader.close();
+  }
+  EXPECT_EQ(get(port, "/api/scans/" + std::to_string(id) + "/samples?format=csv").body, csv.body);
+  storage::Database db = storage::Database::open(dir.file("console.db"), {storage::OpenOptions::Mode::kRead});
+  EXPECT_EQ(storage::Repository(db).count_samples(id), 24);  // nothing lost
+}
+
+TEST(ConsoleServer, PausesResumesStopsAndResumesAnInterruptedScanWithOneController) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  const Reply started = post(port, "/api/scans", fixture("test_kill_resume.toml"), as_client("A"));
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  const std::string base = "/api/scans/" + std::to_string(id);
+
+  EXPECT_EQ(post(port, "/api/scans", fixture("test_one_ball.toml"), as_client("A")).status, 409);
+  // Another client watches, and may not control.
+  EXPECT_EQ(post(port, base + "/pause", "", as_client("B")).status, 409);
+  EXPECT_EQ(post(port, base + "/stop", "", as_client("B")).status, 409);
+  EXPECT_EQ(get(port, "/api/rig", as_client("B")).status, 200);
+
+  ASSERT_EQ(post(port, base + "/pause", "", as_client("A")).status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused");
+  const auto paused_at = json::parse(get(port, base).body)["samples"].get<int>();
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  EXPECT_EQ(json::parse(get(port, base).body)["samples"].get<int>(), paused_at);  // held
+  EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": 1})", as_client("A")).status,
+            409);  // not while a scan runs
+  ASSERT_EQ(post(port, base + "/resume", "", as_client("A")).status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  ASSERT_EQ(post(port, base + "/stop", "", as_client("A")).status, 200);
+  json scan = wait_for_status(port, id, "interrupted");
+  const int stopped_at = scan["samples"];
+  EXPECT_LT(stopped_at, 60);
+  auto kinds = event_kinds(scan);
+  EXPECT_TRUE(contains(kinds, "pause"));
+  EXPECT_TRUE(contains(kinds, "resume"));
+  EXPECT_TRUE(contains(kinds, "stop"));
+
+  // The interrupted scan resumes (as palpate scan --resume) and completes, every point once.
+  const Reply resumed = post(port, base + "/resume", "", as_client("A"));
+  ASSERT_EQ(resumed.status, 200) << resumed.body;
+  scan = wait_for_status(port, id, "complete");
+  EXPECT_EQ(scan["samples"], 60);
+  EXPECT_EQ(post(port, base + "/resume", "", as_client("A")).status, 409);  // complete
+  EXPECT_EQ(post(port, "/api/scans/77/resume", "", as_client("A")).status, 404);
+  // Idle now: the rig answers jogs from the controller.
+  const Reply jog = post(port, "/api/rig/jog", R"({"x_mm": 1, "feed_mm_per_min": 600})", as_client("A"));
+  EXPECT_EQ(jog.status, 200) << jog.body;
+}
+
+TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const std::string command = std::string(PALP_PALPATE_EXE) + " scan --quiet --no-map --config " +
+                              PALP_FIXTURES_DIR + "/test_one_ball.toml --db " + dir.file("console.db") +
+                              " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const json list = json::parse(get(server.port(), "/api/scans").body)["scans"];
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["status"], "complete");
+  EXPECT_EQ(list[0]["samples"], 24);
+}
+
+TEST(ConsoleServer, StopsCleanlyWhileAScanRuns) {
+  ScratchDir dir;
+  std::int64_t id = 0;
+  {
+    Server server(options_for(dir));
+    const Reply started = post(server.port(), "/api/scans", fixture("test_kill_resume.toml"));
+    ASSERT_EQ(started.status, 201);
+    id = json::parse(started.body)["id"];
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  storage::Database db = storage::Database::open(dir.file("console.db"), {storage::OpenOptions::Mode::kRead});
+  EXPECT_EQ(storage::Repository(db).get_scan(id)->status, storage::ScanStatus::kInterrupted);
+}
+
+}  // namespace
+}  // namespace palp::console
