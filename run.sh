@@ -13,7 +13,8 @@ packages=(cmake ninja-build g++ clang libclang-rt-14-dev clang-format clang-tidy
   libeigen3-dev libboost-dev libsqlite3-dev libsqlitecpp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libnlopt-cxx-dev
-  libgtest-dev libgmock-dev libbenchmark-dev)
+  libgtest-dev libgmock-dev libbenchmark-dev
+  chromium chromium-driver python3-selenium)
 
 install_dependencies() {
   local missing=()

@@ -80,3 +80,11 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.py ${PROJECT_SOURCE_DIR})
   add_test(NAME layering_check_fails_on_violations COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/test_check_layers.py)
 endif()
+
+# The operator console in headless Chromium (Selenium), with the Debian packages run.sh installs.
+if(PALP_BUILD_TESTS AND EXISTS /usr/bin/python3)
+  add_test(NAME console_browser
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_test.py $<TARGET_FILE:palpate>
+                   ${PROJECT_SOURCE_DIR}/fixtures/test_kill_resume.toml ${CMAKE_BINARY_DIR}/console.png)
+  set_tests_properties(console_browser PROPERTIES TIMEOUT 300)
+endif()

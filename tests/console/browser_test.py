@@ -1,0 +1,199 @@
+#!/usr/bin/python3
+"""The operator console in a real browser (headless Chromium driven by Selenium): start a scan
+of a small simulated fixture from the page, watch progress and map appear, pause, resume, stop,
+find the scan in the history, open its map and download its CSV; and with a token, the page and
+the API answer 401 until it is given. Takes the README's screenshot on the way.
+
+Usage: browser_test.py PALPATE FIXTURE SCREENSHOT
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.common.exceptions import StaleElementReferenceException
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support import expected_conditions as EC
+from selenium.webdriver.support.ui import WebDriverWait
+
+PALPATE, FIXTURE, SCREENSHOT = sys.argv[1:4]
+DEADLINE_S = 60
+
+
+class Console:
+    """`palpate serve` on a free loopback port, stopped with SIGTERM."""
+
+    def __init__(self, folder, *args):
+        self.process = subprocess.Popen(
+            [PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.process.stdout.readline()
+        match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
+        if not match:
+            self.process.kill()
+            raise AssertionError(f"no URL printed: {line!r} {self.process.stderr.read()}")
+        self.url = match.group(1)
+
+    def stop(self):
+        self.process.terminate()
+        code = self.process.wait(timeout=30)
+        assert code == 0, f"palpate serve exited {code}: {self.process.stderr.read()}"
+
+
+def status_of(url, headers=None):
+    try:
+        with urllib.request.urlopen(urllib.request.Request(url, headers=headers or {}), timeout=10) as r:
+            return r.status
+    except urllib.error.HTTPError as e:
+        return e.code
+
+
+def browser(downloads):
+    options = webdriver.ChromeOptions()
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--window-size=1400,1300", "--no-first-run", "--disable-extensions"):
+        options.add_argument(arg)
+    options.add_experimental_option("prefs", {"download.default_directory": downloads,
+                                              "download.prompt_for_download": False})
+    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    driver.execute_cdp_cmd("Page.setDownloadBehavior", {"behavior": "allow", "downloadPath": downloads})
+    return driver
+
+
+def wait_for(driver, condition, what, timeout=DEADLINE_S):
+    try:
+        return WebDriverWait(driver, timeout, poll_frequency=0.2).until(condition)
+    except Exception:
+        raise AssertionError(f"timed out waiting for {what}; page says: "
+                             f"{driver.find_element(By.TAG_NAME, 'body').text[:2000]}")
+
+
+def click_fresh(driver, locator, attempts=10):
+    """Clicks the element `locator` finds, finding it again if the page re-rendered it."""
+    for _ in range(attempts):
+        try:
+            driver.find_element(*locator).click()
+            return
+        except StaleElementReferenceException:
+            time.sleep(0.1)
+    raise AssertionError(f"{locator} kept being re-rendered")
+
+
+def text_of(driver, element_id):
+    return driver.find_element(By.ID, element_id).text
+
+
+def done_points(driver):
+    m = re.match(r"(\d+) / (\d+) points", text_of(driver, "progress-text"))
+    return (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+
+
+def run_scan_from_the_page(folder, downloads):
+    console = Console(folder)
+    driver = browser(downloads)
+    try:
+        driver.get(console.url)
+        wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
+        with open(FIXTURE) as f:
+            config = f.read()
+        area = driver.find_element(By.ID, "config-text")
+        driver.execute_script("arguments[0].value = arguments[1];", area, config)
+        driver.find_element(By.ID, "btn-plan").click()
+        wait_for(driver, lambda d: "points" in text_of(d, "plan"), "the plan")
+        assert "60" in text_of(driver, "plan"), text_of(driver, "plan")
+
+        driver.find_element(By.ID, "btn-start").click()
+        wait_for(driver, lambda d: done_points(d)[0] >= 3, "progress")
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('live-map'); return i.complete && i.naturalWidth > 0;"),
+            "the live map image")
+        driver.save_screenshot(SCREENSHOT)
+
+        driver.find_element(By.ID, "btn-pause").click()
+        wait_for(driver, lambda d: text_of(d, "run-state") == "paused", "paused")
+        held = done_points(driver)[0]
+        time.sleep(1.0)
+        assert done_points(driver)[0] <= held + 1, "the scan kept probing while paused"
+        driver.find_element(By.ID, "btn-resume").click()
+        wait_for(driver, lambda d: text_of(d, "run-state") == "running", "running again")
+        wait_for(driver, lambda d: done_points(d)[0] > held + 1, "progress after resume")
+        driver.find_element(By.ID, "btn-stop").click()
+        wait_for(driver, lambda d: text_of(d, "run-state") == "interrupted", "interrupted")
+        events = text_of(driver, "events")
+        for kind in ("pause", "resume", "stop"):
+            assert f" {kind}:" in events, events
+
+        # The history lists it; its map and CSV download.
+        driver.find_element(By.ID, "btn-refresh").click()
+        row_selector = (By.CSS_SELECTOR, "#history-table tbody tr[data-id='1']")
+        wait_for(driver, lambda d: "interrupted" in d.find_element(*row_selector).text,
+                 "the interrupted scan in the history")
+        click_fresh(driver, row_selector)
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
+            "the scan's map in the history")
+        assert not driver.find_element(By.ID, "btn-detail-resume").get_attribute("hidden")
+        driver.find_element(By.ID, "dl-csv").click()
+        csv = os.path.join(downloads, "scan_1.csv")
+        deadline = time.time() + DEADLINE_S
+        while not os.path.exists(csv) and time.time() < deadline:
+            time.sleep(0.2)
+        assert os.path.exists(csv), os.listdir(downloads)
+        with open(csv) as f:
+            lines = f.read().splitlines()
+        assert lines[0].startswith("probe_order,ix,iy,x_mm"), lines[0]
+        assert len(lines) - 1 == done_points(driver)[0] or len(lines) > 3, len(lines)
+        with urllib.request.urlopen(console.url + "api/scans/1") as r:
+            scan = json.load(r)
+        assert scan["scan"]["status"] == "interrupted"
+        assert scan["samples"] == len(lines) - 1, (scan["samples"], len(lines))
+    finally:
+        driver.quit()
+        console.stop()
+
+
+def token_is_required(folder, downloads):
+    env = {k: v for k, v in os.environ.items() if k != "PALPATE_TOKEN"}
+    refused = subprocess.run([PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "0.0.0.0:0"],
+                             env=env, capture_output=True, text=True, timeout=30)
+    assert refused.returncode == 2, (refused.returncode, refused.stderr)
+    assert "token" in refused.stderr, refused.stderr
+    console = Console(folder, "--token", "bench-secret")
+    driver = browser(downloads)
+    try:
+        assert status_of(console.url) == 401
+        assert status_of(console.url + "api/scans") == 401
+        assert status_of(console.url + "api/scans", {"Authorization": "Bearer bench-secret"}) == 200
+        driver.get(console.url)
+        assert "token" in driver.find_element(By.TAG_NAME, "body").text
+        driver.get(console.url + "login?token=bench-secret")
+        wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the page after login")
+    finally:
+        driver.quit()
+        console.stop()
+
+
+def main():
+    work = tempfile.mkdtemp(prefix="palp_browser_")
+    try:
+        for test in (run_scan_from_the_page, token_is_required):
+            folder = os.path.join(work, test.__name__)
+            downloads = os.path.join(folder, "downloads")
+            os.makedirs(downloads)
+            test(folder, downloads)
+            print(f"{test.__name__}: passed")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
