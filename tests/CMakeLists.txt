@@ -32,6 +32,10 @@ if(PALP_BUILD_TESTS)
   palp_add_suite(palp_field_tests mapping/field palp::field)
   palp_add_suite(palp_adaptive_tests mapping/adaptive palp::adaptive)
   palp_add_suite(palp_scan_tests mapping/scan palp::scan)
+  palp_add_suite(palp_console_tests console palp::console Boost::headers)
+  if(TARGET palp_console_tests)
+    add_dependencies(palp_console_tests palpate)
+  endif()
   palp_add_suite(palp_app_tests app palp::app)
   if(TARGET palp_app_tests)
     add_dependencies(palp_app_tests palpate)
@@ -75,4 +79,12 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME layering COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.py ${PROJECT_SOURCE_DIR})
   add_test(NAME layering_check_fails_on_violations COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering/test_check_layers.py)
+endif()
+
+# The operator console in headless Chromium (Selenium), with the Debian packages run.sh installs.
+if(PALP_BUILD_TESTS AND EXISTS /usr/bin/python3)
+  add_test(NAME console_browser
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_test.py $<TARGET_FILE:palpate>
+                   ${PROJECT_SOURCE_DIR}/fixtures/test_kill_resume.toml ${CMAKE_BINARY_DIR}/console.png)
+  set_tests_properties(console_browser PROPERTIES TIMEOUT 300)
 endif()

@@ -6,8 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "map_report.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "scan_map.hpp"
 
 namespace palp::app {
 
@@ -20,7 +20,7 @@ int report_exception(std::ostream& err) {
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
-  } catch (const NothingToMapError& e) {
+  } catch (const mapping::NothingToMapError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitFailure;
   } catch (const DeviceFailure& e) {
@@ -68,6 +68,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   register_scan_run_command(app, ctx);
   register_map_commands(app, ctx);
   register_compare_command(app, ctx);
+  register_serve_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
