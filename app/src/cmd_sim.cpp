@@ -95,7 +95,7 @@ int run_sim(const SimFlags& f, CommandContext& ctx) {
     ctx.err << "palpate sim: " << e.what() << "\n";
     return kExitDevice;
   }
-  for (const char* device : {sim::kStage, sim::kActuators, sim::kLoadCells}) {
+  for (const char* device : {sim::kStage, sim::kActuators, sim::kLoadCells, sim::kWeights}) {
     ctx.out << device << " " << simulator.tcp_uri(device) << std::endl;  // flushed: scripts wait for it
   }
   ctx.out << "clock " << clock_name(config.world.clock) << std::endl;
@@ -118,9 +118,9 @@ void register_sim_command(CLI::App& app, CommandContext& ctx) {
   auto flags = std::make_shared<SimFlags>();
   CLI::App* cmd = app.add_subcommand(
       "sim",
-      "Run the simulated stage, actuators and load cells on 127.0.0.1 TCP ports (OS-chosen); prints one "
-      "line per device ('stage tcp://127.0.0.1:PORT') and serves until SIGINT/SIGTERM/SIGHUP or "
-      "--max-seconds");
+      "Run the simulated stage, actuators, load cells and weights pulley on 127.0.0.1 TCP ports "
+      "(OS-chosen); prints one line per device ('stage tcp://127.0.0.1:PORT') and serves until "
+      "SIGINT/SIGTERM/SIGHUP or --max-seconds");
   cmd->add_option("--config", flags->config, "TOML file with a [simulator] table (and [simulator.faults])")
       ->required()
       ->check(CLI::ExistingFile);

@@ -115,14 +115,14 @@ class PalpateChild {
 
 struct DeviceLines {
   std::string clock;  // "realtime", "instant" or "scaled:F"
-  std::string stage, actuators, loadcells;
+  std::string stage, actuators, loadcells, weights;
 };
 
-// Reads and checks the three device lines `palpate sim` prints first, and the clock line.
+// Reads and checks the four device lines `palpate sim` prints first, and the clock line.
 DeviceLines read_device_lines(PalpateChild& child) {
   DeviceLines d;
-  const std::regex line_re(R"(^(stage|actuators|loadcells) (tcp://127\.0\.0\.1:([0-9]{1,5}))$)");
-  const std::vector<std::string> names{"stage", "actuators", "loadcells"};
+  const std::regex line_re(R"(^(stage|actuators|loadcells|weights) (tcp://127\.0\.0\.1:([0-9]{1,5}))$)");
+  const std::vector<std::string> names{"stage", "actuators", "loadcells", "weights"};
   for (const std::string& expected : names) {
     const auto line = child.read_line(std::chrono::seconds(5));
     EXPECT_TRUE(line.has_value()) << "no '" << expected << "' line";
@@ -134,7 +134,10 @@ DeviceLines read_device_lines(PalpateChild& child) {
     const int port = std::stoi(m[3].str());
     EXPECT_GT(port, 0);
     EXPECT_LT(port, 65536);
-    (expected == "stage" ? d.stage : expected == "actuators" ? d.actuators : d.loadcells) = m[2].str();
+    (expected == "stage"       ? d.stage
+     : expected == "actuators" ? d.actuators
+     : expected == "loadcells" ? d.loadcells
+                               : d.weights) = m[2].str();
   }
   const auto clock = child.read_line(std::chrono::seconds(5));
   EXPECT_TRUE(clock.has_value()) << "no 'clock' line";

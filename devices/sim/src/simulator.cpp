@@ -18,10 +18,10 @@ class SimTransportOpener final : public TransportOpener {
                                                    const TransportOptions& options) const override {
     if (uri.scheme != DeviceUri::Scheme::kSim) return default_transport_opener().open(uri, options);
     const std::string name = uri.sim_target.empty() ? options.device : uri.sim_target;
-    if (name != kStage && name != kActuators && name != kLoadCells) {
-      return make_error(
-          DeviceErrorKind::kConnectFailed, options.device,
-          "'" + uri.text + "': the simulator has no device '" + name + "' (stage, actuators, loadcells)");
+    if (name != kStage && name != kActuators && name != kLoadCells && name != kWeights) {
+      return make_error(DeviceErrorKind::kConnectFailed, options.device,
+                        "'" + uri.text + "': the simulator has no device '" + name +
+                            "' (stage, actuators, loadcells, weights)");
     }
     return sim_.open_transport(name, options);
   }
@@ -74,6 +74,7 @@ Simulator::Simulator(SimulatorConfig config, std::shared_ptr<SimClock> clock) : 
   stage_ = std::make_unique<GrblPort>(kStage, *world_, Unit::kStage, config_.stage_grbl);
   actuators_ = std::make_unique<GrblPort>(kActuators, *world_, Unit::kActuators, config_.actuators_grbl);
   load_cells_ = std::make_unique<LoadCellPort>(kLoadCells, *world_);
+  weights_ = std::make_unique<PulleyPort>(kWeights, *world_);
   opener_ = std::make_unique<SimTransportOpener>(*this);
   set_faults(kStage, config_.faults.stage);
   set_faults(kActuators, config_.faults.actuators);
@@ -90,8 +91,9 @@ DevicePort& Simulator::port(std::string_view device) {
   if (device == kStage) return *stage_;
   if (device == kActuators) return *actuators_;
   if (device == kLoadCells) return *load_cells_;
+  if (device == kWeights) return *weights_;
   throw std::invalid_argument("simulator: unknown device '" + std::string(device) +
-                              "' (expected stage, actuators or loadcells)");
+                              "' (expected stage, actuators, loadcells or weights)");
 }
 
 GrblPort& Simulator::grbl_port(std::string_view device) {
@@ -107,12 +109,13 @@ std::unique_ptr<LineTransport> Simulator::open_transport(std::string_view device
 }
 
 void Simulator::start_tcp(std::uint16_t stage_port, std::uint16_t actuators_port,
-                          std::uint16_t loadcells_port) {
+                          std::uint16_t loadcells_port, std::uint16_t weights_port) {
   if (servers_) return;
   servers_ = std::make_unique<SimTcpServers>(
       std::vector<SimTcpServers::Endpoint>{{stage_.get(), stage_port},
                                            {actuators_.get(), actuators_port},
-                                           {load_cells_.get(), loadcells_port}},
+                                           {load_cells_.get(), loadcells_port},
+                                           {weights_.get(), weights_port}},
       clock());
 }
 

@@ -1,5 +1,7 @@
 #include "palp/devices/sim/world.hpp"
 
+#include <stdexcept>
+
 #include "palp/core/notation.hpp"
 
 namespace palp::devices::sim {
@@ -116,6 +118,18 @@ LoadCellReading World::load_cell_sample(std::int64_t k) {
   return {k, load_cells_.sample_time(k), load_cells_.counts(contact_locked(t).tau_n, k, t)};
 }
 
+void World::set_tip_load(const Eigen::Vector3d& F_load_T_B) {
+  if (!F_load_T_B.allFinite()) throw std::invalid_argument("tip load: the force must be finite");
+  std::lock_guard lock(mutex_);
+  note_command();
+  F_load_T_B_ = F_load_T_B;
+}
+
+Eigen::Vector3d World::tip_load() const {
+  std::lock_guard lock(mutex_);
+  return F_load_T_B_;
+}
+
 void World::inject_load_cell_fault(int channel, LoadCellFault fault) {
   std::lock_guard lock(mutex_);
   const Duration t = clock_->now();
@@ -158,8 +172,11 @@ ContactTruth World::contact_locked(Duration t) const {
   const Eigen::Matrix3d& R_BS = robot_.X_BS().linear();
   c.F_T_B = R_BS * c.contact.force_K;
   c.normal_B = R_BS * c.contact.normal_K;
+  c.F_load_T_B = F_load_T_B_;
   core::Vector6 W_T_B = core::Vector6::Zero();
-  W_T_B.head<3>() = c.F_T_B;  // contact at T, no moment (the paper's point-contact model)
+  // Contact at T and the pulley's thread tied at T: pure forces, no moment (the paper's
+  // point-contact model and its Experiment I).
+  W_T_B.head<3>() = c.F_T_B + c.F_load_T_B;
   c.tau_n = robot_.actuation_forces_n(c.psi, W_T_B);  // Eq. (15)
   return c;
 }

@@ -1,5 +1,5 @@
 #pragma once
-// One simulated device as its connections see it: an emulator (GRBL or load-cell board)
+// One simulated device as its connections see it: an emulator (GRBL, load-cell board, pulley)
 // behind a mutex, with at most one host connected at a time (a serial port has one
 // owner; a newer connection takes the port over and the older one reads as dropped).
 // The TCP servers and the in-process transports both talk to a DevicePort, so the bytes
@@ -17,6 +17,7 @@
 
 #include "palp/devices/sim/grbl_emulator.hpp"
 #include "palp/devices/sim/load_cell_emulator.hpp"
+#include "palp/devices/sim/pulley_emulator.hpp"
 
 namespace palp::devices::sim {
 
@@ -97,5 +98,6 @@ class EmulatorPort final : public DevicePort {
 
 using GrblPort = EmulatorPort<GrblEmulator>;
 using LoadCellPort = EmulatorPort<LoadCellEmulator>;
+using PulleyPort = EmulatorPort<PulleyEmulator>;
 
 }  // namespace palp::devices::sim

@@ -1,6 +1,7 @@
 #pragma once
 // The whole simulator: one World (physics, clock), a GRBL 1.1 emulator for the stage and
-// one for the actuation unit, the load-cell board emulator, optional loopback TCP servers,
+// one for the actuation unit, the load-cell board emulator, the pulley that hangs weights on
+// the tip (pulley_emulator.hpp), optional loopback TCP servers,
 // in-process transports, and an opener that resolves `sim` URIs to them.
 //
 //   auto sim = Simulator::from_file("fixtures/sim_world.toml");     // [simulator] + faults
@@ -9,7 +10,8 @@
 //   // or in-process, no sockets: "sim" URIs opened through sim->opener() reach this simulator
 //   auto robot = open_robot("sim", "sim", params, {}, nullptr, sim->opener());
 //
-// Device names: "stage", "actuators", "loadcells" (kStage, kActuators, kLoadCells).
+// Device names: "stage", "actuators", "loadcells", "weights" (kStage, kActuators, kLoadCells,
+// kWeights).
 // Destroying the Simulator stops the servers (joins their threads, closes every socket).
 // Every transport it handed out must be destroyed before it. Simulators share no state:
 // several in one process each serve their own devices.
@@ -35,6 +37,7 @@ namespace palp::devices::sim {
 inline constexpr const char* kStage = "stage";
 inline constexpr const char* kActuators = "actuators";
 inline constexpr const char* kLoadCells = "loadcells";
+inline constexpr const char* kWeights = "weights";
 
 struct SimulatorConfig {
   WorldConfig world;
@@ -66,6 +69,7 @@ class Simulator {
   GrblPort& stage() { return *stage_; }
   GrblPort& actuators() { return *actuators_; }
   LoadCellPort& load_cells() { return *load_cells_; }
+  PulleyPort& weights() { return *weights_; }
   // By name; throws std::invalid_argument for an unknown device.
   DevicePort& port(std::string_view device);
 
@@ -73,10 +77,10 @@ class Simulator {
   // std::invalid_argument for an unknown device.
   std::unique_ptr<LineTransport> open_transport(std::string_view device, TransportOptions options = {});
 
-  // Loopback TCP servers for the three devices (port 0: OS-chosen). Idempotent.
+  // Loopback TCP servers for the four devices (port 0: OS-chosen). Idempotent.
   // Throws std::runtime_error if a port cannot be bound.
   void start_tcp(std::uint16_t stage_port = 0, std::uint16_t actuators_port = 0,
-                 std::uint16_t loadcells_port = 0);
+                 std::uint16_t loadcells_port = 0, std::uint16_t weights_port = 0);
   void stop_tcp();
   bool tcp_running() const { return servers_ != nullptr; }
   // "tcp://127.0.0.1:PORT" / the port; throws std::logic_error when TCP is not running.
@@ -104,6 +108,7 @@ class Simulator {
   std::unique_ptr<GrblPort> stage_;
   std::unique_ptr<GrblPort> actuators_;
   std::unique_ptr<LoadCellPort> load_cells_;
+  std::unique_ptr<PulleyPort> weights_;
   std::unique_ptr<SimTcpServers> servers_;
   std::unique_ptr<TransportOpener> opener_;
 };

@@ -11,6 +11,7 @@
 //   load-cell server load_cell_period, load_cell_sample(k) (one line per sample index k
 //                   once clock().now() >= k * period), or read_load_cells() (now).
 //   fault injection inject_load_cell_fault / clear_load_cell_faults / schedule_alarm.
+//   pulley          set_tip_load / tip_load (weights hung on the tip, PulleyEmulator).
 //   tests, scan acceptance  ground truth: contact(), tau_true_n(), psi(), tip_in_stage_mm(),
 //                   stage_xy_over_sample_mm(), inclusion_stage_xy_mm(), phantom().
 //
@@ -18,7 +19,8 @@
 // tip T (core::tip_pose) -> into the stage frame by X_SB -> into the sample frame K by the
 // stage position(t) and phantom.origin_mm -> sphere/phantom contact (Hertz + Dimitriadis +
 // Coulomb friction with the relative velocity) -> F_T_B = R_BS F_K (K is parallel to S),
-// W_T_B = [F_T_B; 0] -> tau = core::actuation_forces(psi, W_T_B) (Eq. (15)) -> load cells.
+// W_T_B = [F_T_B + F_load_T_B; 0] (F_load_T_B: weights hung on the tip through a pulley)
+// -> tau = core::actuation_forces(psi, W_T_B) (Eq. (15)) -> load cells.
 // Everything is a function of (t, commands, seed): the same query at the same time gives
 // the same answer.
 
@@ -53,13 +55,14 @@ struct ContactTruth {
   Duration time{0};
   core::Configuration psi;
   Eigen::Vector3d q_mm = Eigen::Vector3d::Zero();
-  Eigen::Vector3d stage_mm = Eigen::Vector3d::Zero();   // stage MPos
-  Eigen::Vector3d p_ST_S_mm = Eigen::Vector3d::Zero();  // tip in the stage frame
-  Eigen::Vector3d p_KT_K_mm = Eigen::Vector3d::Zero();  // tip in the sample frame
-  PhantomContact contact;                               // in K (parallel to S)
-  Eigen::Vector3d F_T_B = Eigen::Vector3d::Zero();      // force on the tip, base frame, N
-  Eigen::Vector3d normal_B = Eigen::Vector3d::UnitZ();  // surface normal in B
-  Eigen::Vector3d tau_n = Eigen::Vector3d::Zero();      // Eq. (15), no pretension/noise
+  Eigen::Vector3d stage_mm = Eigen::Vector3d::Zero();    // stage MPos
+  Eigen::Vector3d p_ST_S_mm = Eigen::Vector3d::Zero();   // tip in the stage frame
+  Eigen::Vector3d p_KT_K_mm = Eigen::Vector3d::Zero();   // tip in the sample frame
+  PhantomContact contact;                                // in K (parallel to S)
+  Eigen::Vector3d F_T_B = Eigen::Vector3d::Zero();       // contact force on the tip, base frame, N
+  Eigen::Vector3d F_load_T_B = Eigen::Vector3d::Zero();  // the pulley's pure force on the tip, N
+  Eigen::Vector3d normal_B = Eigen::Vector3d::UnitZ();   // surface normal in B
+  Eigen::Vector3d tau_n = Eigen::Vector3d::Zero();       // Eq. (15), no pretension/noise
 };
 
 class World {
@@ -101,6 +104,13 @@ class World {
   // Sample k: physics at max(k * period, time of the last command), noise of index k.
   LoadCellReading load_cell_sample(std::int64_t k);
 
+  // --- weights hung on the tip through a pulley -----------------------------------------
+  // A pure force at the tip point T, in the base frame (N), from now on, in addition to any
+  // contact force: the load cells see it through Eq. (15) like any other tip wrench.
+  // Throws std::invalid_argument for a non-finite force.
+  void set_tip_load(const Eigen::Vector3d& F_load_T_B);
+  Eigen::Vector3d tip_load() const;
+
   // --- faults ---------------------------------------------------------------------------
   void inject_load_cell_fault(int channel, LoadCellFault fault);  // channel 0..2
   void clear_load_cell_faults();
@@ -137,6 +147,7 @@ class World {
   RobotModel robot_;
   LoadCellModel load_cells_;
   Duration last_command_{0};
+  Eigen::Vector3d F_load_T_B_ = Eigen::Vector3d::Zero();
   std::array<unsigned, 2> alarm_reported_{0, 0};  // serial of the last alarm returned by take_alarm
 };
 

@@ -1,0 +1,75 @@
+#include "palp/devices/pulley_loader.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "palp/core/notation.hpp"
+#include "palp/devices/uri.hpp"
+
+namespace palp::devices {
+namespace {
+
+constexpr std::string_view kGreeting = "# palpate-pulley";
+constexpr int kMaxSkippedLines = 20;
+
+std::string format_number(double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6f", v);
+  return buffer;
+}
+
+}  // namespace
+
+PulleyLoader::PulleyLoader(std::unique_ptr<LineTransport> transport, PulleyOptions options)
+    : transport_(std::move(transport)), options_(std::move(options)) {
+  if (!transport_) throw std::logic_error("PulleyLoader: a transport is required");
+}
+
+Status PulleyLoader::connect() {
+  for (int i = 0; i < kMaxSkippedLines; ++i) {
+    auto line = transport_->read_line(options_.reply_timeout);
+    if (!line) return line.error();
+    if (line->rfind(kGreeting, 0) == 0) return ok();
+  }
+  return make_error(DeviceErrorKind::kProtocol, options_.device,
+                    "no '# palpate-pulley' greeting: not a pulley at " + transport_->address());
+}
+
+Status PulleyLoader::command(const std::string& line) {
+  if (auto w = transport_->write_line(line); !w) return w;
+  for (int i = 0; i < kMaxSkippedLines; ++i) {
+    auto reply = transport_->read_line(options_.reply_timeout);
+    if (!reply) return reply.error();
+    if (*reply == "ok") return ok();
+    if (reply->rfind("error:", 0) == 0)
+      return make_error(DeviceErrorKind::kDeviceError, options_.device, "'" + line + "': " + *reply);
+    if (reply->rfind("#", 0) == 0) continue;  // information
+    return make_error(DeviceErrorKind::kProtocol, options_.device,
+                      "'" + line + "': unexpected answer '" + *reply + "'");
+  }
+  return make_error(DeviceErrorKind::kProtocol, options_.device, "'" + line + "': no answer among the lines");
+}
+
+Status PulleyLoader::apply(double mass_g, double direction_rad) {
+  if (!std::isfinite(mass_g) || mass_g < 0.0 || !std::isfinite(direction_rad))
+    throw std::invalid_argument("pulley: load " + std::to_string(mass_g) + " g at " +
+                                std::to_string(direction_rad) + " rad is not a load");
+  return command("LOAD " + format_number(mass_g) + " " + format_number(core::rad_to_deg(direction_rad)));
+}
+
+Status PulleyLoader::remove() { return command("UNLOAD"); }
+
+Expected<std::unique_ptr<PulleyLoader>> open_pulley_loader(std::string_view uri, PulleyOptions options,
+                                                           const TransportOpener& opener) {
+  const DeviceUri parsed = parse_device_uri(uri);
+  TransportOptions topts;
+  topts.device = options.device;
+  auto t = opener.open(parsed, topts);
+  if (!t) return t.error();
+  auto loader = std::make_unique<PulleyLoader>(std::move(*t), std::move(options));
+  if (auto c = loader->connect(); !c) return c.error();
+  return loader;
+}
+
+}  // namespace palp::devices
