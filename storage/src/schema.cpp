@@ -93,10 +93,51 @@ CREATE TABLE peaks (
 );
 )sql";
 
+// Version 3: validations of the intrinsic force sensing against known tip loads (the paper's
+// Experiment I), one row per load and configuration with the averages over the repeats. The
+// calibration ids say which calibration records were in force (NULL: the config's own values).
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE validations (
+  id                        INTEGER PRIMARY KEY,
+  created_at                TEXT NOT NULL,
+  operator                  TEXT NOT NULL DEFAULT '',
+  software_version          TEXT NOT NULL,
+  config_text               TEXT NOT NULL,
+  plan_text                 TEXT NOT NULL,
+  weights                   TEXT NOT NULL,
+  kinematics_calibration_id INTEGER,
+  loadcells_calibration_id  INTEGER,
+  model_kappa               REAL NOT NULL,
+  model_theta_c_deg         REAL NOT NULL,
+  repeats                   INTEGER NOT NULL CHECK (repeats >= 1),
+  error_mean_g              REAL NOT NULL,
+  error_std_g               REAL NOT NULL,
+  image_path                TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE validation_rows (
+  id            INTEGER PRIMARY KEY,
+  validation_id INTEGER NOT NULL REFERENCES validations(id) ON DELETE CASCADE,
+  row_index     INTEGER NOT NULL CHECK (row_index >= 0),
+  theta_deg     REAL NOT NULL,
+  delta_deg     REAL NOT NULL,
+  direction_deg REAL NOT NULL,
+  load_g        REAL NOT NULL,
+  actual_x_g    REAL NOT NULL,
+  actual_y_g    REAL NOT NULL,
+  sensed_x_g    REAL NOT NULL,
+  sensed_y_g    REAL NOT NULL,
+  error_x_g     REAL NOT NULL,
+  error_y_g     REAL NOT NULL,
+  spread_x_g    REAL NOT NULL,
+  spread_y_g    REAL NOT NULL,
+  UNIQUE (validation_id, row_index)
+);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3};
   return all;
 }
 

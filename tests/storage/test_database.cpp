@@ -50,7 +50,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   TempDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 2);
+  EXPECT_EQ(latest_schema_version(), 3);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
@@ -94,9 +94,11 @@ TEST(Database, MigratesFromVersionOneKeepingData) {
         "VALUES (1, 3, 4, 0.25, 0, '2026-01-01T00:00:01.000Z')");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 2);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   EXPECT_TRUE(has_table(db.sql(), "maps"));
   EXPECT_TRUE(has_table(db.sql(), "peaks"));
+  EXPECT_TRUE(has_table(db.sql(), "validations"));
+  EXPECT_TRUE(has_table(db.sql(), "validation_rows"));
   Repository repo(db);
   const auto scan = repo.get_scan(1);
   ASSERT_TRUE(scan.has_value());
