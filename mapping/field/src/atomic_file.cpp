@@ -1,4 +1,4 @@
-#include "atomic_file.hpp"
+#include "palp/mapping/field/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "atomic_file.hpp"
+#include "palp/mapping/field/atomic_file.hpp"
 
 namespace palp::mapping {
 

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "atomic_file.hpp"
 #include "palp/core/config_error.hpp"
+#include "palp/mapping/field/atomic_file.hpp"
 #include "palp/mapping/field/contours.hpp"
 #include "palp/mapping/field/ticks.hpp"
 

@@ -3,7 +3,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "palp/core/config_error.hpp"
 #include "palp/devices/device_factory.hpp"
+#include "palp/devices/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace palp::mapping {
@@ -62,6 +64,43 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   if (!robot) return robot.error();
   rig.robot = std::move(*robot);
   return rig;
+}
+
+std::string default_weights(const ScanConfig& config) {
+  return uses_sim(config.devices) ? "sim" : kOperatorWeights;
+}
+
+devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& config,
+                                                             const std::string& weights) {
+  ValidationDevices out;
+  if (weights == "sim" && !uses_sim(config.devices))
+    throw core::ConfigError("--weights",
+                            "'sim' is the built-in simulator's pulley, but the devices are not simulated");
+  if (weights != kOperatorWeights) {
+    try {
+      (void)devices::parse_device_uri(weights);  // a malformed URI is refused before anything opens
+    } catch (const core::ConfigError& e) {
+      throw core::ConfigError("--weights", e.what());
+    }
+  }
+  if (uses_sim(config.devices)) {
+    out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
+    out.clock = out.simulator->clock();
+  } else {
+    out.clock = devices::make_steady_clock();
+  }
+  const devices::TransportOpener& opener =
+      out.simulator ? out.simulator->opener() : devices::default_transport_opener();
+  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+                                   config.robot.parameters, load_cell_options(config), out.clock, opener);
+  if (!robot) return robot.error();
+  out.robot = std::move(*robot);
+  if (weights != kOperatorWeights) {
+    auto pulley = devices::open_pulley_loader(weights, {}, opener);
+    if (!pulley) return pulley.error();
+    out.loader = std::move(*pulley);
+  }
+  return out;
 }
 
 }  // namespace palp::mapping

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
@@ -12,6 +13,7 @@
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
+#include "palp/devices/tip_loader.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
@@ -41,5 +43,27 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 devices::Expected<OpenedRig> open_rig(const ScanConfig& config,
                                       std::shared_ptr<devices::Clock> clock = nullptr,
                                       devices::PositionerOpenOptions stage = {});
+
+// The devices of a validation (`palpate validate`): the robot, and who hangs the weights.
+struct ValidationDevices {
+  std::shared_ptr<devices::Clock> clock;
+  std::shared_ptr<devices::sim::Simulator> simulator;  // set when the devices are `sim`
+  std::unique_ptr<devices::Robot> robot;
+  std::unique_ptr<devices::TipLoader> loader;  // null for kOperatorWeights: the caller supplies one
+};
+
+// Weights hung by hand by the operator, who confirms each at a prompt.
+inline constexpr const char* kOperatorWeights = "operator";
+
+// Who hangs the weights when nobody says: the simulator's pulley for simulated devices, else
+// the operator.
+std::string default_weights(const ScanConfig& config);
+
+// Connects the actuators and the load cells and, unless `weights` is kOperatorWeights, the
+// pulley at `weights` (`sim`: the in-process simulator's; tcp://: a `palpate sim`'s, ...).
+// Throws core::ConfigError("--weights", ...) for `sim` weights on a rig whose devices are not
+// the simulator, and for a malformed URI; device failures come back as the error.
+devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& config,
+                                                             const std::string& weights);
 
 }  // namespace palp::mapping

@@ -1,0 +1,35 @@
+#pragma once
+// A validation as the database keeps it (storage/validation_repository.hpp).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/validation.hpp"
+#include "palp/storage/validation_repository.hpp"
+
+namespace palp::mapping {
+
+// The calibration records the model and load-cell values of `config` came from. This is the
+// one place a validation asks it; today a configuration carries its values itself, so none
+// is in force and both are empty (NULL in the table).
+struct CalibrationsInForce {
+  std::optional<std::int64_t> kinematics;
+  std::optional<std::int64_t> loadcells;
+};
+CalibrationsInForce calibration_ids_in_force(const ScanConfig& config, storage::Database& db);
+
+std::vector<storage::ValidationRowRecord> validation_row_records(const std::vector<ValidationRow>& rows);
+
+// Everything but the id, the time and the image path.
+storage::ValidationRecord validation_record(const ScanConfig& config, const ValidationPlan& plan,
+                                            const ValidationSummary& summary, const std::string& weights,
+                                            const CalibrationsInForce& calibrations,
+                                            const std::string& software_version);
+
+// Rows read back from the database, for printing a stored validation.
+std::vector<ValidationRow> validation_rows(const std::vector<storage::ValidationRowRecord>& records);
+
+}  // namespace palp::mapping
