@@ -1,0 +1,261 @@
+// `palpate validate` (the paper's Experiment I) and `palpate validations`, end to end: on the
+// in-process simulator, over TCP to simulated devices, without a terminal, and interrupted.
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "test_cli_scan_support.hpp"
+
+namespace palp::app {
+namespace {
+
+using nlohmann::json;
+using testing::CliResult;
+using testing::run_cli;
+using testing::ScratchDir;
+using testing::slurp;
+
+const std::string kCalibrated = std::string(PALP_FIXTURES_DIR) + "/validate_calibrated.toml";
+const std::string kNominal = std::string(PALP_FIXTURES_DIR) + "/validate_nominal.toml";
+
+// The palpate executable with stdin from /dev/null (no terminal) and its output in files.
+class Child {
+ public:
+  Child(std::vector<std::string> args, const ScratchDir& dir)
+      : out_(dir.file("child.out")), err_(dir.file("child.err")) {
+    args.insert(args.begin(), PALP_PALPATE_EXE);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int in = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+    const int out = ::open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::dup2(in, STDIN_FILENO);
+      ::dup2(out, STDOUT_FILENO);
+      ::dup2(err, STDERR_FILENO);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    ::close(in);
+    ::close(out);
+    ::close(err);
+  }
+  ~Child() {
+    if (pid_ > 0 && !status_) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  void signal(int sig) const { ::kill(pid_, sig); }
+  // The exit code, or nullopt if it is still running after `timeout`.
+  std::optional<int> wait(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!status_) {
+      int st = 0;
+      if (::waitpid(pid_, &st, WNOHANG) == pid_) {
+        status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        break;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return status_;
+  }
+  std::string err() const { return slurp(err_); }
+  std::string out() const { return slurp(out_); }
+
+ private:
+  std::string out_;
+  std::string err_;
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+};
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+json validate_json(const std::string& config, const ScratchDir& dir, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args{"validate", "--config", config, "--db", dir.file("v.db"), "--json"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const CliResult r = run_cli(args);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return r.code == 0 ? json::parse(r.out) : json::object();
+}
+
+TEST(ValidateCli, ACalibratedModelIsWithinThePapersFiguresAndIsStored) {
+  ScratchDir dir;
+  const json j = validate_json(kCalibrated, dir);
+  ASSERT_TRUE(j.contains("rows"));
+  ASSERT_EQ(j["rows"].size(), 18u);
+  for (const auto& row : j["rows"]) {
+    for (const char* key : {"theta_deg", "delta_deg"}) EXPECT_TRUE(row.at(key).is_number());
+    for (const char* key : {"actual_g", "sensed_g", "error_g"}) ASSERT_EQ(row.at(key).size(), 2u) << key;
+  }
+  EXPECT_EQ(j["rows"][0]["theta_deg"], 60.0);
+  EXPECT_NEAR(j["rows"][0]["actual_g"][0].get<double>(), 5.39, 0.005);  // Table IV's first row
+  EXPECT_NEAR(j["rows"][0]["actual_g"][1].get<double>(), -0.36, 0.005);
+  EXPECT_LE(std::abs(j.at("error_mean_g").get<double>()), 0.34);
+  EXPECT_LE(j.at("error_std_g").get<double>(), 0.83);
+  EXPECT_EQ(j.at("validation_id"), 1);
+  EXPECT_TRUE(j.at("kinematics_calibration_id").is_null());
+  EXPECT_TRUE(j.at("loadcells_calibration_id").is_null());
+  const std::string image = j.at("image");
+  EXPECT_EQ(std::filesystem::path(image).filename(), "validation_1.png");
+  EXPECT_EQ(slurp(image).substr(1, 3), "PNG");
+
+  const CliResult list = run_cli({"validations", "--db", dir.file("v.db"), "--json"});
+  ASSERT_EQ(list.code, 0) << list.err;
+  const json l = json::parse(list.out);
+  ASSERT_EQ(l["validations"].size(), 1u);
+  EXPECT_EQ(l["validations"][0]["rows"], 18);
+  EXPECT_EQ(l["validations"][0]["error_std_g"], j["error_std_g"]);
+  EXPECT_DOUBLE_EQ(l["validations"][0]["model"]["kappa"].get<double>(), 1.169);
+}
+
+TEST(ValidateCli, PrintsATableLikeTableIv) {
+  ScratchDir dir;
+  const CliResult r = run_cli(
+      {"validate", "--config", kCalibrated, "--db", dir.file("v.db"), "--image", dir.file("fig13.png")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* text : {"theta_L = 60 deg, delta = 0 deg", "theta_L = 30 deg, delta = -90 deg",
+                           "theta_L = 45 deg, delta = 135 deg", "actual force", "sensed average",
+                           "error (actual - sensed) over 36 components", "fig13.png"}) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  }
+  EXPECT_NE(r.out.find("    5.39    -0.36"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "fig13.png"));
+  const CliResult list = run_cli({"validations", "--db", dir.file("v.db")});
+  EXPECT_NE(list.out.find("fig13.png"), std::string::npos) << list.out;
+}
+
+TEST(ValidateCli, TheNominalModelOfTheMiscalibratedRobotReportsAClearlyLargerError) {
+  ScratchDir dir;
+  const json calibrated = validate_json(kCalibrated, dir);
+  const json nominal = validate_json(kNominal, dir);
+  ASSERT_TRUE(nominal.contains("error_std_g"));
+  const double c =
+      std::hypot(calibrated["error_mean_g"].get<double>(), calibrated["error_std_g"].get<double>());
+  const double n = std::hypot(nominal["error_mean_g"].get<double>(), nominal["error_std_g"].get<double>());
+  EXPECT_GT(n, 3.0 * c) << "calibrated " << c << ", nominal " << n;
+  EXPECT_GT(nominal["error_std_g"].get<double>(), 0.83);
+  EXPECT_DOUBLE_EQ(nominal["model"]["kappa"].get<double>(), 1.0);
+  EXPECT_EQ(nominal["validation_id"], 2);
+}
+
+TEST(ValidateCli, ABadPlanIsRefusedNamingTheKeyBeforeAnythingIsWritten) {
+  ScratchDir dir;
+  write(dir.file("plan.toml"),
+        "repeats = 0\n[[configurations]]\ntheta_deg = 60\ndelta_deg = 0\ndirection_deg = 0\n");
+  const CliResult r = run_cli(
+      {"validate", "--config", kCalibrated, "--plan", dir.file("plan.toml"), "--db", dir.file("v.db")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("repeats"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
+  const CliResult image = run_cli({"validate", "--config", kCalibrated, "--db", dir.file("v.db"), "--image",
+                                   dir.file("missing/fig.png")});
+  EXPECT_EQ(image.code, 2);
+  EXPECT_NE(image.err.find("--image"), std::string::npos) << image.err;
+  const CliResult weights =
+      run_cli({"validate", "--config", kCalibrated, "--db", dir.file("v.db"), "--weights", "bogus://x"});
+  EXPECT_EQ(weights.code, 2);
+  EXPECT_NE(weights.err.find("--weights"), std::string::npos) << weights.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
+}
+
+TEST(ValidateCli, TheOperatorsWeightsNeedATerminalOrYes) {
+  ScratchDir dir;
+  Child child({"validate", "--config", kCalibrated, "--weights", "operator", "--db", dir.file("v.db")}, dir);
+  EXPECT_EQ(child.wait(std::chrono::seconds(30)), 2);
+  EXPECT_NE(child.err().find("--yes"), std::string::npos) << child.err();
+  EXPECT_NE(child.err().find("not a terminal"), std::string::npos) << child.err();
+  EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
+
+  // With --yes the instructions are printed and taken as done: nobody hangs anything on the
+  // simulator here, so the sensed force stays near zero and the error is the load itself.
+  write(
+      dir.file("plan.toml"),
+      "repeats = 1\nloads_g = [20]\n[[configurations]]\ntheta_deg = 60\ndelta_deg = 0\ndirection_deg = 0\n");
+  Child yes({"validate", "--config", kCalibrated, "--weights", "operator", "--yes", "--plan",
+             dir.file("plan.toml"), "--db", dir.file("v.db"), "--json"},
+            dir);
+  ASSERT_EQ(yes.wait(std::chrono::seconds(60)), 0) << yes.err();
+  EXPECT_NE(yes.err().find("hang 20 g in total on the pulley"), std::string::npos) << yes.err();
+  const json j = json::parse(yes.out());
+  EXPECT_NEAR(j["rows"][0]["error_g"][0].get<double>(), 20.0, 1.5);
+}
+
+// Simulated devices in this process, served over loopback TCP in real time, and a config
+// that names them (the [simulator] table gives the load cells' calibration).
+struct TcpRig {
+  explicit TcpRig(const ScratchDir& dir) {
+    const mapping::ScanConfig fixture = mapping::load_scan_config(kCalibrated);
+    devices::sim::SimulatorConfig config =
+        devices::sim::simulator_config_from_toml(*fixture.simulator_table, "simulator");
+    config.world.clock.mode = devices::sim::ClockMode::kRealtime;
+    sim = std::make_unique<devices::sim::Simulator>(config);
+    sim->start_tcp();
+    std::string text = slurp(kCalibrated);
+    const std::string devices = "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"\n";
+    text.replace(text.find(devices), devices.size(),
+                 "stage = \"" + sim->tcp_uri("stage") + "\"\nactuators = \"" + sim->tcp_uri("actuators") +
+                     "\"\nloadcells = \"" + sim->tcp_uri("loadcells") + "\"\n");
+    config_path = dir.file("tcp.toml");
+    write(config_path, text);
+  }
+  std::unique_ptr<devices::sim::Simulator> sim;
+  std::string config_path;
+};
+
+TEST(ValidateCli, WorksWithTheDevicesOfASimulatorOverTcp) {
+  ScratchDir dir;
+  TcpRig rig(dir);
+  write(dir.file("plan.toml"),
+        "repeats = 2\nreadings = 8\ntare_readings = 16\nsettle_s = 0.1\nloads_g = [15.4, 45.4]\n"
+        "[[configurations]]\ntheta_deg = 45\ndelta_deg = 135\ndirection_deg = 40.6\n");
+  const json j = validate_json(rig.config_path, dir,
+                               {"--plan", dir.file("plan.toml"), "--weights", rig.sim->tcp_uri("weights")});
+  ASSERT_EQ(j["rows"].size(), 2u);
+  EXPECT_LT(std::abs(j["rows"][1]["error_g"][0].get<double>()), 1.5);
+  EXPECT_LT(std::abs(j["rows"][1]["error_g"][1].get<double>()), 1.5);
+  EXPECT_EQ(rig.sim->world().tip_load(), Eigen::Vector3d::Zero());
+}
+
+TEST(ValidateCli, SigintTakesTheWeightsOffStoresNothingAndExits130) {
+  ScratchDir dir;
+  TcpRig rig(dir);
+  Child child({"validate", "--config", rig.config_path, "--weights", rig.sim->tcp_uri("weights"), "--db",
+               dir.file("v.db")},
+              dir);
+  // Wait until a weight hangs (the default plan takes about a minute in real time).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (rig.sim->world().tip_load().norm() == 0.0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_GT(rig.sim->world().tip_load().norm(), 0.0) << child.err();
+  child.signal(SIGINT);
+  EXPECT_EQ(child.wait(std::chrono::seconds(20)), 130) << child.err();
+  EXPECT_NE(child.err().find("interrupted; nothing stored"), std::string::npos) << child.err();
+  EXPECT_EQ(rig.sim->world().tip_load(), Eigen::Vector3d::Zero());
+  const CliResult list = run_cli({"validations", "--db", dir.file("v.db"), "--json"});
+  if (list.code == 0) EXPECT_TRUE(json::parse(list.out)["validations"].empty()) << list.out;
+  for (const auto& name : ::palp::testing::names_in(dir.path()))
+    EXPECT_EQ(name.find("validation_"), std::string::npos) << name;
+}
+
+}  // namespace
+}  // namespace palp::app
