@@ -27,13 +27,19 @@ PulleyLoader::PulleyLoader(std::unique_ptr<LineTransport> transport, PulleyOptio
 }
 
 Status PulleyLoader::connect() {
+  std::string first;  // the first line that was not the greeting, for the error
   for (int i = 0; i < kMaxSkippedLines; ++i) {
     auto line = transport_->read_line(options_.reply_timeout);
-    if (!line) return line.error();
+    if (!line) {
+      if (first.empty() || line.error().kind != DeviceErrorKind::kTimeout) return line.error();
+      break;
+    }
     if (line->rfind(kGreeting, 0) == 0) return ok();
+    if (first.empty()) first = *line;
   }
   return make_error(DeviceErrorKind::kProtocol, options_.device,
-                    "no '# palpate-pulley' greeting: not a pulley at " + transport_->address());
+                    "no '# palpate-pulley' greeting from " + transport_->address() + " (it sent '" + first +
+                        "'): not a pulley");
 }
 
 Status PulleyLoader::command(const std::string& line) {

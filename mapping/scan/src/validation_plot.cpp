@@ -130,7 +130,8 @@ std::string render_validation_plot(const std::vector<ValidationRow>& rows, const
   put_text(img, fmt::format("{:.2f} +- {:.2f} g", summary.error_mean_g, summary.error_std_g), {lx, ly}, 0.55);
 
   std::vector<uchar> png;
-  if (!cv::imencode(".png", img, png)) throw std::runtime_error("validation plot: PNG encoding failed");
+  if (!cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, 9}))
+    throw std::runtime_error("validation plot: PNG encoding failed");
   return std::string(png.begin(), png.end());
 }
 

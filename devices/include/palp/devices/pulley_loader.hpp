@@ -23,7 +23,8 @@ class PulleyLoader final : public TipLoader {
  public:
   PulleyLoader(std::unique_ptr<LineTransport> transport, PulleyOptions options = {});
 
-  // Waits for the greeting; kProtocol for another device, kTimeout for silence.
+  // Waits for the greeting; kProtocol for another device (lines, but no greeting), kTimeout for
+  // silence.
   Status connect();
   // kDeviceError for an `error:` answer (the message carries it), kProtocol for garbage.
   Status apply(double mass_g, double direction_rad) override;
