@@ -121,8 +121,10 @@ class Procedure {
   // True (and the outcome untouched) when the step succeeded.
   static bool check(const devices::Status& s, ValidationOutcome& out) {
     if (s) return true;
-    out.end = ValidationEnd::kDeviceFailure;
-    out.error = s.error();
+    // A wait the operator's stop request ended (a prompt) is an interruption, not a failure.
+    out.end = s.error().kind == devices::DeviceErrorKind::kInterrupted ? ValidationEnd::kInterrupted
+                                                                       : ValidationEnd::kDeviceFailure;
+    if (out.end == ValidationEnd::kDeviceFailure) out.error = s.error();
     return false;
   }
 

@@ -110,6 +110,42 @@ TEST(Validation, AStopTakesTheWeightsOffAndReturnsNothing) {
   EXPECT_EQ(devices->simulator->world().tip_load(), Eigen::Vector3d::Zero());
 }
 
+// Whoever hangs the weights may fail or be stopped at any step: the weights come off.
+class ScriptedLoader final : public devices::TipLoader {
+ public:
+  explicit ScriptedLoader(devices::DeviceErrorKind fail_with) : fail_with_(fail_with) {}
+  devices::Status apply(double, double) override {
+    if (++applied_ == 3) return devices::make_error(fail_with_, "weights", "scripted");
+    return devices::ok();
+  }
+  devices::Status remove() override {
+    ++removed_;
+    return devices::ok();
+  }
+  int applied_ = 0;
+  int removed_ = 0;
+
+ private:
+  devices::DeviceErrorKind fail_with_;
+};
+
+TEST(Validation, AFailingOrStoppedLoaderEndsItWithTheWeightsOff) {
+  for (const auto kind : {devices::DeviceErrorKind::kTimeout, devices::DeviceErrorKind::kInterrupted}) {
+    auto devices = open_validation_devices(config_with_seed("validate_calibrated.toml", 1), "sim");
+    ASSERT_TRUE(devices.has_value());
+    ScriptedLoader loader(kind);
+    const std::atomic<bool> stop{false};
+    const ValidationOutcome out =
+        run_validation(table_iv_plan(), {*devices->robot, loader, *devices->clock}, stop);
+    EXPECT_EQ(out.end, kind == devices::DeviceErrorKind::kTimeout ? ValidationEnd::kDeviceFailure
+                                                                  : ValidationEnd::kInterrupted);
+    EXPECT_EQ(out.error.has_value(), kind == devices::DeviceErrorKind::kTimeout);
+    EXPECT_TRUE(out.rows.empty());
+    EXPECT_EQ(loader.applied_, 3);
+    EXPECT_EQ(loader.removed_, 2);  // before the first configuration, and after the failure
+  }
+}
+
 TEST(Validation, ConfigurationsOutsideTheRobotsRangeAreRefusedBeforeAnythingMoves) {
   ScanConfig config = config_with_seed("validate_calibrated.toml", 1);
   config.robot.parameters.theta_L_min_rad = core::deg_to_rad(40.0);
