@@ -184,11 +184,13 @@ inline std::vector<StoredSample> stored_samples(const std::string& db_path, std:
   return out;
 }
 
-// "" when the database or the scan does not exist (yet).
+// "" when the database or the scan does not exist (yet): a process killed while it created the
+// file leaves it without tables.
 inline std::string scan_status(const std::string& db_path, std::int64_t scan_id) {
   if (!std::filesystem::exists(db_path)) return "";
   SQLite::Database db(db_path, SQLite::OPEN_READONLY);
   db.setBusyTimeout(5000);
+  if (!db.tableExists("scans")) return "";
   SQLite::Statement q(db, "SELECT status FROM scans WHERE id = ?");
   q.bind(1, static_cast<std::int64_t>(scan_id));
   if (!q.executeStep()) return "";
