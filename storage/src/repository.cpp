@@ -44,7 +44,21 @@ std::string column_text(const SQLite::Statement& st, const char* name) {
 
 constexpr const char* kScanColumns =
     "id, uuid, started_at, finished_at, status, operator, sample, notes, strategy, config_text, "
-    "config_hash, software_version, planned_points";
+    "config_hash, software_version, planned_points, kinematics_calibration_id, loadcells_calibration_id";
+
+std::optional<std::int64_t> column_id(const SQLite::Statement& st, const char* name) {
+  const SQLite::Column c = st.getColumn(name);
+  if (c.isNull()) return std::nullopt;
+  return c.getInt64();
+}
+
+void bind_id(SQLite::Statement& st, const char* name, const std::optional<std::int64_t>& id) {
+  if (id) {
+    st.bind(name, static_cast<int64_t>(*id));
+  } else {
+    st.bind(name);
+  }
+}
 
 ScanRecord read_scan(const SQLite::Statement& st) {
   ScanRecord r;
@@ -61,6 +75,8 @@ ScanRecord read_scan(const SQLite::Statement& st) {
   r.config_hash = column_text(st, "config_hash");
   r.software_version = column_text(st, "software_version");
   r.planned_points = st.getColumn("planned_points").getInt64();
+  r.kinematics_calibration_id = column_id(st, "kinematics_calibration_id");
+  r.loadcells_calibration_id = column_id(st, "loadcells_calibration_id");
   return r;
 }
 
@@ -138,11 +154,14 @@ Repository::Repository(Database& db) : db_(db) {}
 
 std::int64_t Repository::create_scan(const NewScan& scan) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
-                         "config_text, config_hash, software_version, planned_points) "
-                         "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
-                         ":config_text, :config_hash, :software_version, :planned_points)");
+    SQLite::Statement st(
+        db_.sql(),
+        "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
+        "config_text, config_hash, software_version, planned_points, kinematics_calibration_id, "
+        "loadcells_calibration_id) "
+        "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
+        ":config_text, :config_hash, :software_version, :planned_points, "
+        ":kinematics_calibration_id, :loadcells_calibration_id)");
     st.bind(":uuid", random_uuid_v4());
     st.bind(":started_at", utc_now_iso8601());
     st.bind(":operator", scan.operator_name);
@@ -153,6 +172,8 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
     st.bind(":config_hash", config_hash(scan.config_text));
     st.bind(":software_version", scan.software_version);
     st.bind(":planned_points", static_cast<int64_t>(scan.planned_points));
+    bind_id(st, ":kinematics_calibration_id", scan.kinematics_calibration_id);
+    bind_id(st, ":loadcells_calibration_id", scan.loadcells_calibration_id);
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {

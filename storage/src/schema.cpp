@@ -93,10 +93,31 @@ CREATE TABLE peaks (
 );
 )sql";
 
+// Version 3: calibrations of a rig (the robot's kinematics, the load cells, the sample's
+// registration), and the calibrations each scan ran with. The values, their fit quality and
+// the raw measurements are JSON objects, so that a kind can grow fields without a migration;
+// `rig` names the rig they belong to (calibrations of one rig never apply to another).
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE calibrations (
+  id                INTEGER PRIMARY KEY AUTOINCREMENT,
+  kind              TEXT NOT NULL CHECK (kind IN ('kinematics', 'loadcells', 'registration')),
+  created_at        TEXT NOT NULL,
+  operator          TEXT NOT NULL DEFAULT '',
+  software_version  TEXT NOT NULL,
+  rig               TEXT NOT NULL,
+  values_json       TEXT NOT NULL CHECK (json_valid(values_json)),
+  quality_json      TEXT NOT NULL CHECK (json_valid(quality_json)),
+  measurements_json TEXT NOT NULL CHECK (json_valid(measurements_json))
+);
+CREATE INDEX calibrations_by_kind_and_rig ON calibrations (kind, rig, id);
+ALTER TABLE scans ADD COLUMN kinematics_calibration_id INTEGER REFERENCES calibrations(id);
+ALTER TABLE scans ADD COLUMN loadcells_calibration_id INTEGER REFERENCES calibrations(id);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3};
   return all;
 }
 

@@ -50,12 +50,12 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   TempDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 2);
+  EXPECT_EQ(latest_schema_version(), 3);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
   EXPECT_GT(pragma(db.sql(), "busy_timeout"), 0);
-  for (const char* table : {"scans", "samples", "events", "maps", "peaks"}) {
+  for (const char* table : {"scans", "samples", "events", "maps", "peaks", "calibrations"}) {
     EXPECT_TRUE(has_table(db.sql(), table)) << table;
   }
 }
@@ -94,7 +94,7 @@ TEST(Database, MigratesFromVersionOneKeepingData) {
         "VALUES (1, 3, 4, 0.25, 0, '2026-01-01T00:00:01.000Z')");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 2);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   EXPECT_TRUE(has_table(db.sql(), "maps"));
   EXPECT_TRUE(has_table(db.sql(), "peaks"));
   Repository repo(db);

@@ -39,6 +39,9 @@ struct NewScan {
   std::string config_text;          // the full TOML text the scan ran with
   std::string software_version;
   std::int64_t planned_points = 0;  // grid points in the plan (for progress and listings)
+  // The calibration records the scan runs with (calibration_repository.hpp), if any.
+  std::optional<std::int64_t> kinematics_calibration_id;
+  std::optional<std::int64_t> loadcells_calibration_id;
 };
 
 struct ScanRecord {
@@ -55,6 +58,8 @@ struct ScanRecord {
   std::string config_hash;  // config_hash(config_text), see hash.hpp
   std::string software_version;
   std::int64_t planned_points = 0;
+  std::optional<std::int64_t> kinematics_calibration_id;
+  std::optional<std::int64_t> loadcells_calibration_id;
 };
 
 struct ScanListing {

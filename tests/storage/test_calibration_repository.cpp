@@ -1,0 +1,157 @@
+// Calibration records: storing, reading, the latest of a kind for a rig, the migration that
+// adds them to an older database, and the scans' calibration ids.
+
+#include <gtest/gtest.h>
+
+#include <SQLiteCpp/Database.h>
+
+#include "palp/storage/calibration_repository.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/storage_error.hpp"
+#include "temp_dir.hpp"
+
+namespace palp::storage {
+namespace {
+
+using testing::read_bytes;
+using testing::TempDir;
+
+NewCalibration kinematics(const std::string& rig, double kappa) {
+  NewCalibration c;
+  c.kind = CalibrationKind::kKinematics;
+  c.operator_name = "ana";
+  c.software_version = "1.2.3";
+  c.rig = rig;
+  c.values_json = "{\"kappa\":" + std::to_string(kappa) + ",\"theta_c_deg\":15.2}";
+  c.quality_json = "{\"rms_deg\":0.2,\"r_squared\":0.999}";
+  c.measurements_json = "{\"poses\":[{\"desired_deg\":90,\"measured_deg\":90.1}]}";
+  return c;
+}
+
+TEST(CalibrationRepository, InsertedRecordReadsBackWhole) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  CalibrationRepository repo(db);
+  const std::int64_t id = repo.insert(kinematics("bench-1", 1.169));
+  const auto got = repo.get(id);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->id, id);
+  EXPECT_EQ(got->kind, CalibrationKind::kKinematics);
+  EXPECT_EQ(got->operator_name, "ana");
+  EXPECT_EQ(got->software_version, "1.2.3");
+  EXPECT_EQ(got->rig, "bench-1");
+  EXPECT_EQ(got->values_json, kinematics("bench-1", 1.169).values_json);
+  EXPECT_EQ(got->quality_json, "{\"rms_deg\":0.2,\"r_squared\":0.999}");
+  EXPECT_NE(got->measurements_json.find("measured_deg"), std::string::npos);
+  EXPECT_EQ(got->created_at.size(), 24u) << got->created_at;
+  EXPECT_FALSE(repo.get(id + 1).has_value());
+}
+
+TEST(CalibrationRepository, LatestIsTheNewestOfThatKindForThatRig) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  CalibrationRepository repo(db);
+  const auto first = repo.insert(kinematics("bench-1", 1.1));
+  const auto other_rig = repo.insert(kinematics("bench-2", 1.3));
+  NewCalibration cells;
+  cells.kind = CalibrationKind::kLoadCells;
+  cells.software_version = "1";
+  cells.rig = "bench-1";
+  const auto cells_id = repo.insert(cells);
+  EXPECT_EQ(repo.latest(CalibrationKind::kKinematics, "bench-1")->id, first);
+  const auto second = repo.insert(kinematics("bench-1", 1.2));
+  EXPECT_EQ(repo.latest(CalibrationKind::kKinematics, "bench-1")->id, second);
+  EXPECT_EQ(repo.latest(CalibrationKind::kKinematics, "bench-2")->id, other_rig);
+  EXPECT_EQ(repo.latest(CalibrationKind::kLoadCells, "bench-1")->id, cells_id);
+  EXPECT_FALSE(repo.latest(CalibrationKind::kLoadCells, "bench-2").has_value());
+  EXPECT_FALSE(repo.latest(CalibrationKind::kRegistration, "bench-1").has_value());
+  const auto all = repo.list();
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all.front().id, second);  // newest first
+  EXPECT_EQ(all.back().id, first);
+}
+
+TEST(CalibrationRepository, InvalidJsonOrNoRigStoresNothing) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  CalibrationRepository repo(db);
+  NewCalibration bad = kinematics("bench-1", 1.0);
+  bad.values_json = "{kappa: 1";
+  try {
+    repo.insert(bad);
+    FAIL() << "invalid JSON stored";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint) << e.what();
+  }
+  NewCalibration no_rig = kinematics("", 1.0);
+  EXPECT_THROW(repo.insert(no_rig), StorageError);
+  EXPECT_TRUE(repo.list().empty());
+}
+
+TEST(CalibrationRepository, KindNamesRoundTripAndUnknownIsRefused) {
+  for (const auto kind :
+       {CalibrationKind::kKinematics, CalibrationKind::kLoadCells, CalibrationKind::kRegistration}) {
+    EXPECT_EQ(calibration_kind_from_string(to_string(kind)), kind);
+  }
+  EXPECT_THROW(calibration_kind_from_string("gains"), std::invalid_argument);
+}
+
+TEST(CalibrationRepository, ScanKeepsTheCalibrationIdsItRanWith) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  CalibrationRepository calibrations(db);
+  Repository repo(db);
+  const auto kin = calibrations.insert(kinematics("bench-1", 1.169));
+  NewScan scan;
+  scan.config_text = "x = 1";
+  scan.kinematics_calibration_id = kin;
+  const auto with = repo.create_scan(scan);
+  const auto without = repo.create_scan(NewScan{});
+  EXPECT_EQ(repo.get_scan(with)->kinematics_calibration_id, kin);
+  EXPECT_FALSE(repo.get_scan(with)->loadcells_calibration_id.has_value());
+  EXPECT_FALSE(repo.get_scan(without)->kinematics_calibration_id.has_value());
+  // A calibration id that does not exist is refused (foreign key).
+  NewScan dangling;
+  dangling.loadcells_calibration_id = kin + 100;
+  EXPECT_THROW(repo.create_scan(dangling), StorageError);
+}
+
+TEST(CalibrationRepository, VersionTwoDatabaseUpgradesKeepingItsScans) {
+  TempDir dir;
+  const auto path = dir / "v2.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 2);
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, config_text, config_hash, software_version) "
+        "VALUES ('u-1', '2026-01-01T00:00:00.000Z', 'complete', 'a = 1', 'h', '0.0.1')");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+  Repository repo(db);
+  const auto scan = repo.get_scan(1);
+  ASSERT_TRUE(scan.has_value());
+  EXPECT_EQ(scan->uuid, "u-1");
+  EXPECT_FALSE(scan->kinematics_calibration_id.has_value());
+  CalibrationRepository calibrations(db);
+  EXPECT_TRUE(calibrations.list().empty());
+  EXPECT_GT(calibrations.insert(kinematics("bench-1", 1.0)), 0);
+}
+
+TEST(CalibrationRepository, VersionTwoDatabaseOpenedReadOnlyIsRefusedAndLeftUntouched) {
+  TempDir dir;
+  const auto path = dir / "v2.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    raw.exec("PRAGMA journal_mode = DELETE");
+    migrate(raw, path.string(), 2);
+    raw.exec("PRAGMA application_id = 1346456656");
+  }
+  const std::string before = read_bytes(path);
+  EXPECT_THROW((void)Database::open(path, {.mode = OpenOptions::Mode::kReadOnly}), StorageError);
+  EXPECT_EQ(read_bytes(path), before);
+}
+
+}  // namespace
+}  // namespace palp::storage
