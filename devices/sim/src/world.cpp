@@ -1,5 +1,9 @@
 #include "palp/devices/sim/world.hpp"
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "palp/core/notation.hpp"
 
 namespace palp::devices::sim {
@@ -107,24 +111,45 @@ LoadCellReading World::read_load_cells() {
   std::lock_guard lock(mutex_);
   const Duration t = clock_->now();
   const std::int64_t k = load_cells_.sample_index(t);
-  return {k, t, load_cells_.counts(contact_locked(t).tau_n, k, t)};
+  return {k, t, load_cells_.counts(cell_load_n(contact_locked(t)), k, t)};
 }
 
 LoadCellReading World::load_cell_sample(std::int64_t k) {
   std::lock_guard lock(mutex_);
   const Duration t = std::max(load_cells_.sample_time(k), last_command_);
-  return {k, load_cells_.sample_time(k), load_cells_.counts(contact_locked(t).tau_n, k, t)};
+  return {k, load_cells_.sample_time(k), load_cells_.counts(cell_load_n(contact_locked(t)), k, t)};
 }
 
 void World::inject_load_cell_fault(int channel, LoadCellFault fault) {
   std::lock_guard lock(mutex_);
   const Duration t = clock_->now();
   const std::int64_t k = load_cells_.sample_index(t);
-  const Counts now_counts = load_cells_.counts(contact_locked(t).tau_n, k, t);
+  const Counts now_counts = load_cells_.counts(cell_load_n(contact_locked(t)), k, t);
   if (channel < 0 || channel > 2) {
     load_cells_.set_fault(channel, fault, 0);  // throws std::out_of_range
   }
   load_cells_.set_fault(channel, fault, now_counts[static_cast<std::size_t>(channel)]);
+}
+
+void World::hang_mass(int channel, double mass_g) {
+  if (channel < 0 || channel > 2)
+    throw std::out_of_range("load cell channel " + std::to_string(channel) + " (0..2)");
+  if (!std::isfinite(mass_g) || mass_g < 0.0) {
+    throw std::invalid_argument("hung mass must be >= 0 g, got " + std::to_string(mass_g));
+  }
+  std::lock_guard lock(mutex_);
+  note_command();
+  hung_mass_g_[static_cast<std::size_t>(channel)] = mass_g;
+}
+
+std::array<double, 3> World::hung_masses_g() const {
+  std::lock_guard lock(mutex_);
+  return hung_mass_g_;
+}
+
+Eigen::Vector3d World::cell_load_n(const ContactTruth& c) const {
+  return c.tau_n +
+         core::grams_to_newtons(1.0) * Eigen::Vector3d(hung_mass_g_[0], hung_mass_g_[1], hung_mass_g_[2]);
 }
 
 void World::clear_load_cell_faults() {

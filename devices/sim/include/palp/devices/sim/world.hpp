@@ -22,6 +22,7 @@
 // Everything is a function of (t, commands, seed): the same query at the same time gives
 // the same answer.
 
+#include <array>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -101,6 +102,13 @@ class World {
   // Sample k: physics at max(k * period, time of the last command), noise of index k.
   LoadCellReading load_cell_sample(std::int64_t k);
 
+  // A known mass hung on backbone `channel` (0..2) for the load-cell calibration: the cell
+  // sees its weight (grams-force) on top of the robot's actuation force; 0 takes it off.
+  // Throws std::out_of_range for another channel, std::invalid_argument for a mass that is
+  // negative or not finite.
+  void hang_mass(int channel, double mass_g);
+  std::array<double, 3> hung_masses_g() const;
+
   // --- faults ---------------------------------------------------------------------------
   void inject_load_cell_fault(int channel, LoadCellFault fault);  // channel 0..2
   void clear_load_cell_faults();
@@ -136,7 +144,11 @@ class World {
   Phantom phantom_;
   RobotModel robot_;
   LoadCellModel load_cells_;
+  // tau_n plus the weight of the hung masses: what the cells are loaded with.
+  Eigen::Vector3d cell_load_n(const ContactTruth& c) const;
+
   Duration last_command_{0};
+  std::array<double, 3> hung_mass_g_{0.0, 0.0, 0.0};
   std::array<unsigned, 2> alarm_reported_{0, 0};  // serial of the last alarm returned by take_alarm
 };
 
