@@ -68,6 +68,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   register_scan_run_command(app, ctx);
   register_map_commands(app, ctx);
   register_compare_command(app, ctx);
+  register_calibration_commands(app, ctx);
+  register_calibrate_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

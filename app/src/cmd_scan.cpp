@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "database_command.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -31,33 +32,6 @@ namespace {
 using nlohmann::json;
 using storage::SampleRecord;
 using storage::StorageError;
-
-constexpr const char* kDefaultDb = "palpate.db";
-
-// Storage failures become one line on stderr naming the file: a missing database is a
-// bad --db argument (exit 2); a file that is not ours, newer, corrupt or locked is a
-// storage failure (exit 4), and the file is left as it was.
-void run_guarded(CommandContext& ctx, const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const StorageError& e) {
-    if (e.kind() == StorageError::Kind::kNotFound) {
-      ctx.err << "palpate: --db: " << e.what() << "\n";
-      ctx.exit_code = kExitUsage;
-    } else {
-      ctx.err << "palpate: " << e.what() << "\n";
-      ctx.exit_code = kExitStorage;
-    }
-  }
-}
-
-// These commands only read: they work on a read-only medium, and an empty file is an empty
-// database to them.
-storage::Database open_for_reading(const std::string& path) {
-  storage::OpenOptions options;
-  options.mode = storage::OpenOptions::Mode::kRead;
-  return storage::Database::open(path, options);
-}
 
 // A scan named by its numeric id or its UUID.
 storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {
@@ -168,7 +142,19 @@ json scan_json(const storage::ScanRecord& s) {
           {"strategy", s.strategy},
           {"planned_points", s.planned_points},
           {"config_hash", s.config_hash},
-          {"software_version", s.software_version}};
+          {"software_version", s.software_version},
+          {"calibrations",
+           {{"kinematics", s.kinematics_calibration_id ? json(*s.kinematics_calibration_id) : json(nullptr)},
+            {"loadcells", s.loadcells_calibration_id ? json(*s.loadcells_calibration_id) : json(nullptr)}}}};
+}
+
+// "kinematics 3, loadcells -": the calibration records a scan ran with.
+std::string calibration_ids_text(const storage::ScanRecord& s) {
+  const auto id = [](const std::optional<std::int64_t>& v) {
+    return v ? std::to_string(*v) : std::string("-");
+  };
+  return fmt::format("kinematics {}, loadcells {}", id(s.kinematics_calibration_id),
+                     id(s.loadcells_calibration_id));
 }
 
 void register_scans(CLI::App& app, CommandContext& ctx) {
@@ -330,6 +316,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);
       }
       ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
+      ctx.out << fmt::format("  calibration {}\n", calibration_ids_text(scan));
       for (const auto& m : maps) {
         ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
                                m.image_path);

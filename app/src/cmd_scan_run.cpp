@@ -19,10 +19,12 @@
 
 #include "cli.hpp"
 #include "output_folder.hpp"
+#include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
+#include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -138,6 +140,12 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
     repo.emplace(*db);
     config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
+    {
+      // The calibrations it started with, whatever is latest now.
+      storage::CalibrationRepository calibrations(*db);
+      mapping::apply_stored_calibrations(*config, calibrations, scan->kinematics_calibration_id,
+                                         scan->loadcells_calibration_id, opt.db_path);
+    }
     scan_id = scan->id;
     device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
@@ -150,6 +158,17 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     }
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
+    if (config->calibration.kinematics.selected() || config->calibration.loadcells.selected()) {
+      // Looked up by reading only, before any device or write: a missing record is a config error.
+      std::error_code ec;
+      if (std::filesystem::exists(opt.db_path, ec)) {
+        storage::Database reader = storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kRead});
+        storage::CalibrationRepository calibrations(reader);
+        mapping::apply_calibrations(*config, &calibrations, opt.db_path);
+      } else {
+        mapping::apply_calibrations(*config, nullptr, opt.db_path);
+      }
+    }
   }
   const mapping::ScanStart start = mapping::prepare_scan(*config);
   mapping::ProbeSequence& sequence = *start.sequence;

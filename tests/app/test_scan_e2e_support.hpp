@@ -54,6 +54,8 @@ struct ChildSetup {
   // Run as this user and group (negative: as the test): permission bits bind an unprivileged
   // user, whereas root ignores them.
   long long uid = -1;
+  // Standard input from /dev/null (not a terminal, whatever the test runs under).
+  bool null_stdin = false;
 };
 
 // The exit code of a child whose setup failed (e.g. it may not change its user).
@@ -76,6 +78,10 @@ class Child {
       if (out < 0 || err < 0) ::_exit(127);
       ::dup2(out, STDOUT_FILENO);
       ::dup2(err, STDERR_FILENO);
+      if (setup.null_stdin) {
+        const int in = ::open("/dev/null", O_RDONLY);
+        if (in < 0 || ::dup2(in, STDIN_FILENO) < 0) ::_exit(kChildSetupFailed);
+      }
       if (setup.file_size_limit >= 0) {
         ::signal(SIGXFSZ, SIG_IGN);
         const rlimit limit{static_cast<rlim_t>(setup.file_size_limit),
@@ -189,6 +195,8 @@ inline std::string scan_status(const std::string& db_path, std::int64_t scan_id)
   if (!std::filesystem::exists(db_path)) return "";
   SQLite::Database db(db_path, SQLite::OPEN_READONLY);
   db.setBusyTimeout(5000);
+  // A process killed while creating the file leaves it without its tables.
+  if (!db.tableExists("scans")) return "";
   SQLite::Statement q(db, "SELECT status FROM scans WHERE id = ?");
   q.bind(1, static_cast<std::int64_t>(scan_id));
   if (!q.executeStep()) return "";

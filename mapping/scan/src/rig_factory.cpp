@@ -64,4 +64,23 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   return rig;
 }
 
+devices::Expected<OpenedRobot> open_robot_only(const ScanConfig& config,
+                                               std::shared_ptr<devices::Clock> clock) {
+  OpenedRobot out;
+  if (config.devices.actuators == "sim" || config.devices.loadcells == "sim") {
+    out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
+    clock = out.simulator->clock();
+  } else if (!clock) {
+    clock = devices::make_steady_clock();
+  }
+  out.clock = clock;
+  const devices::TransportOpener& opener =
+      out.simulator ? out.simulator->opener() : devices::default_transport_opener();
+  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+                                   config.robot.parameters, load_cell_options(config), clock, opener);
+  if (!robot) return robot.error();
+  out.robot = std::move(*robot);
+  return out;
+}
+
 }  // namespace palp::mapping

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -392,6 +393,62 @@ const char* to_string(TarePolicy policy) {
   return "never";
 }
 
+namespace {
+
+CalibrationChoice read_choice(StrictTable& t, const char* name) {
+  CalibrationChoice c;
+  const toml::node* n = t.node(name);
+  if (!n) return c;
+  if (const auto text = n->value_exact<std::string>()) {
+    if (*text != "latest") {
+      throw ConfigError(t.key(name),
+                        fmt::format("must be \"latest\" or a calibration id, got \"{}\"", *text));
+    }
+    c.mode = CalibrationChoice::Mode::kLatest;
+  } else if (const auto id = n->value_exact<std::int64_t>()) {
+    if (*id < 1) throw ConfigError(t.key(name), fmt::format("a calibration id is at least 1, got {}", *id));
+    c.mode = CalibrationChoice::Mode::kId;
+    c.id = *id;
+  } else {
+    throw ConfigError(t.key(name),
+                      fmt::format("must be \"latest\" or a calibration id, got {}", config::type_name(*n)));
+  }
+  return c;
+}
+
+// The calibration given in one place: a record choice and explicit values of the same
+// calibration would leave the reader guessing which one the scan used.
+void refuse_conflict(const toml::table& root, const char* choice_key, const char* table,
+                     std::initializer_list<const char*> keys) {
+  const toml::table* t = root[table].as_table();
+  if (!t) return;
+  for (const char* key : keys) {
+    if (t->contains(key)) {
+      throw ConfigError(choice_key,
+                        fmt::format("conflicts with {}.{}: give this calibration either as a record "
+                                    "([calibration]) or as values, not both",
+                                    table, key));
+    }
+  }
+}
+
+CalibrationConfig read_calibration(StrictTable t, const toml::table& root) {
+  CalibrationConfig c;
+  if (t.has("rig")) c.rig = plain_text(t, "rig", false);
+  if (c.rig.empty()) throw ConfigError(t.key("rig"), "must not be empty");
+  c.kinematics = read_choice(t, "kinematics");
+  c.loadcells = read_choice(t, "loadcells");
+  t.finish();
+  if (c.kinematics.selected())
+    refuse_conflict(root, "calibration.kinematics", "robot", {"kappa", "theta_c_deg"});
+  if (c.loadcells.selected()) {
+    refuse_conflict(root, "calibration.loadcells", "loadcells", {"gain_g_per_count", "offset_counts"});
+  }
+  return c;
+}
+
+}  // namespace
+
 const char* to_string(Strategy strategy) { return strategy == Strategy::kAdaptive ? "adaptive" : "raster"; }
 
 ScanConfig parse_scan_config(std::string text, std::string source) {
@@ -427,6 +484,7 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.probe = read_probe(StrictTable(top.table("probe"), "probe"), cfg.stage);
   cfg.tare = read_tare(StrictTable(top.table("tare"), "tare"));
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
+  cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.

@@ -32,6 +32,8 @@ std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& 
   scan.config_text = config.text;
   scan.software_version = std::string(software_version);
   scan.planned_points = sequence.planned_points();
+  scan.kinematics_calibration_id = config.calibration.kinematics_id;
+  scan.loadcells_calibration_id = config.calibration.loadcells_id;
   return repository.create_scan(scan);
 }
 

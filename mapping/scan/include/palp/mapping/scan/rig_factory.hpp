@@ -30,6 +30,16 @@ struct OpenedRig {
   Rig rig() { return {*stage, *robot, *clock}; }
 };
 
+// The robot alone (actuators and load cells), for procedures that need no stage (the
+// calibrations). Same rules as open_rig.
+struct OpenedRobot {
+  std::shared_ptr<devices::Clock> clock;
+  std::shared_ptr<devices::sim::Simulator> simulator;  // set when a robot device is `sim`
+  std::unique_ptr<devices::Robot> robot;
+};
+devices::Expected<OpenedRobot> open_robot_only(const ScanConfig& config,
+                                               std::shared_ptr<devices::Clock> clock = nullptr);
+
 // Load-cell driver options from the configuration (calibration, rate, ADC range).
 devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 

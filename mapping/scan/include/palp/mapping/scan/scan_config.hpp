@@ -73,6 +73,7 @@
 // "world's / X": from the simulated world when there is one, else X ("required": no default).
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -176,6 +177,27 @@ struct SessionConfig {
   Strategy strategy = Strategy::kRaster;
 };
 
+// Which calibration record ([calibration] kinematics / loadcells) a scan runs with.
+struct CalibrationChoice {
+  enum class Mode { kNone, kLatest, kId };
+  Mode mode = Mode::kNone;  // kNone: the [robot] / [loadcells] values as written
+  std::int64_t id = 0;      // for kId
+  bool selected() const { return mode != Mode::kNone; }
+};
+
+// [calibration]: rig (the name the records were stored under), kinematics and loadcells
+// ("latest" or a record id). A choice and explicit values of the same calibration
+// (robot.kappa / robot.theta_c_deg, loadcells.gain_g_per_count / loadcells.offset_counts)
+// are refused as a conflict: the calibration is given in one place. The ids are filled in by
+// apply_calibrations (calibration_choice.hpp) once the records are looked up.
+struct CalibrationConfig {
+  std::string rig = "default";
+  CalibrationChoice kinematics;
+  CalibrationChoice loadcells;
+  std::optional<std::int64_t> kinematics_id;  // the record applied, once resolved
+  std::optional<std::int64_t> loadcells_id;
+};
+
 struct ScanConfig {
   std::string text;    // the file's exact text
   std::string source;  // file path or a label, for messages
@@ -191,6 +213,7 @@ struct ScanConfig {
   ProbeConfig probe;
   TareConfig tare;
   SessionConfig scan;
+  CalibrationConfig calibration;
   std::optional<toml::table> adaptive;  // the raw [adaptive] table, if given
 };
 

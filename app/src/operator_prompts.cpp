@@ -1,0 +1,78 @@
+#include "operator_prompts.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "palp/core/notation.hpp"
+
+namespace palp::app {
+namespace {
+
+devices::DeviceError stopped_by_operator() {
+  return devices::make_error(devices::DeviceErrorKind::kInterrupted, "operator", "stopped; nothing stored");
+}
+
+}  // namespace
+
+bool stdin_is_terminal() { return isatty(STDIN_FILENO) == 1; }
+
+devices::Expected<double> PromptAngleReader::actual_theta_L_rad(const core::Configuration& desired, int index,
+                                                                int count) {
+  for (;;) {
+    out_ << fmt::format(
+                "pose {}/{}: theta_L {:.2f} deg, delta {:.1f} deg commanded; measured theta_L in deg "
+                "(q to stop): ",
+                index + 1, count, core::rad_to_deg(desired.theta_L_rad), core::rad_to_deg(desired.delta_rad))
+         << std::flush;
+    std::string line;
+    if (stop_.load() || !std::getline(in_, line) || stop_.load()) return stopped_by_operator();
+    const auto b = line.find_first_not_of(" \t\r");
+    const auto e = line.find_last_not_of(" \t\r");
+    const std::string t = b == std::string::npos ? "" : line.substr(b, e - b + 1);
+    if (t == "q") return stopped_by_operator();
+    char* end = nullptr;
+    errno = 0;
+    const double v = std::strtod(t.c_str(), &end);
+    if (!t.empty() && end == t.c_str() + t.size() && errno == 0 && std::isfinite(v) && v > -90.0 &&
+        v <= 180.0) {
+      return core::deg_to_rad(v);
+    }
+    out_ << fmt::format("'{}' is not an angle in degrees in (-90, 180]; again\n", t);
+  }
+}
+
+devices::Status OperatorWeights::confirmed(const std::string& request) {
+  if (stop_.load()) return stopped_by_operator();
+  if (!confirm_) {
+    out_ << request << "\n" << std::flush;
+    return devices::ok();
+  }
+  out_ << request << "; press Enter when done (q to stop): " << std::flush;
+  std::string line;
+  if (!std::getline(in_, line) || stop_.load() || line.find('q') != std::string::npos)
+    return stopped_by_operator();
+  return devices::ok();
+}
+
+devices::Status OperatorWeights::hang(int channel, double mass_g) {
+  return confirmed(fmt::format("hang {:g} g on backbone {}", mass_g, channel + 1));
+}
+
+devices::Status OperatorWeights::remove(int channel) {
+  // Always asked for, even after a stop: the mass must come off.
+  const bool ask = confirm_ && !stop_.load();
+  out_ << fmt::format("take the mass off backbone {}", channel + 1)
+       << (ask ? "; press Enter when done: " : "\n") << std::flush;
+  if (!ask) return devices::ok();
+  std::string line;
+  std::getline(in_, line);
+  return devices::ok();
+}
+
+}  // namespace palp::app
