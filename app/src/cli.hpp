@@ -79,6 +79,8 @@ void register_map_commands(CLI::App& app, CommandContext& ctx);       // map
 void register_compare_command(CLI::App& app, CommandContext& ctx);    // compare (raster vs adaptive)
 void register_validate_commands(CLI::App& app, CommandContext& ctx);  // validate, validations
 void register_serve_command(CLI::App& app, CommandContext& ctx);      // serve (the operator console)
+void register_calibration_commands(CLI::App& app, CommandContext& ctx);  // calibrations, calibration show
+void register_calibrate_command(CLI::App& app, CommandContext& ctx);     // calibrate kinematics|loadcells
 
 // Parses argv and runs the chosen subcommand; returns the process exit code. `opener`:
 // see CommandContext::opener.

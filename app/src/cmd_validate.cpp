@@ -16,6 +16,7 @@
 #include "cli.hpp"
 #include "operator_tip_loader.hpp"
 #include "output_folder.hpp"
+#include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/validation.hpp"
@@ -46,7 +47,8 @@ struct ValidateOptions {
 int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   // Everything that can be wrong with the input is refused before a device or the database
   // is touched.
-  const mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
+  mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
+  mapping::apply_calibrations_from_file(config, opt.db_path);
   const mapping::ValidationPlan plan =
       opt.plan_path.empty() ? mapping::table_iv_plan() : mapping::load_validation_plan(opt.plan_path);
   const std::string weights = opt.weights ? *opt.weights : mapping::default_weights(config);
@@ -92,7 +94,7 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   }
 
   storage::Database db = storage::Database::open(opt.db_path);
-  const mapping::CalibrationsInForce calibrations = mapping::calibration_ids_in_force(config, db);
+  const mapping::CalibrationsInForce calibrations = mapping::calibration_ids_in_force(config);
   const storage::ValidationRecord record =
       mapping::validation_record(config, plan, outcome.summary, weights, calibrations, PALP_VERSION);
   const std::string title = fmt::format("Force sensing, model kappa {:g}, theta_c {:g} deg",

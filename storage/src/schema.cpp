@@ -93,10 +93,31 @@ CREATE TABLE peaks (
 );
 )sql";
 
-// Version 3: validations of the intrinsic force sensing against known tip loads (the paper's
+// Version 3: calibrations of a rig (the robot's kinematics, the load cells, the sample's
+// registration), and the calibrations each scan ran with. The values, their fit quality and
+// the raw measurements are JSON objects, so that a kind can grow fields without a migration;
+// `rig` names the rig they belong to (calibrations of one rig never apply to another).
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE calibrations (
+  id                INTEGER PRIMARY KEY AUTOINCREMENT,
+  kind              TEXT NOT NULL CHECK (kind IN ('kinematics', 'loadcells', 'registration')),
+  created_at        TEXT NOT NULL,
+  operator          TEXT NOT NULL DEFAULT '',
+  software_version  TEXT NOT NULL,
+  rig               TEXT NOT NULL,
+  values_json       TEXT NOT NULL CHECK (json_valid(values_json)),
+  quality_json      TEXT NOT NULL CHECK (json_valid(quality_json)),
+  measurements_json TEXT NOT NULL CHECK (json_valid(measurements_json))
+);
+CREATE INDEX calibrations_by_kind_and_rig ON calibrations (kind, rig, id);
+ALTER TABLE scans ADD COLUMN kinematics_calibration_id INTEGER REFERENCES calibrations(id);
+ALTER TABLE scans ADD COLUMN loadcells_calibration_id INTEGER REFERENCES calibrations(id);
+)sql";
+
+// Version 4: validations of the intrinsic force sensing against known tip loads (the paper's
 // Experiment I), one row per load and configuration with the averages over the repeats. The
 // calibration ids say which calibration records were in force (NULL: the config's own values).
-constexpr std::string_view kV3 = R"sql(
+constexpr std::string_view kV4 = R"sql(
 CREATE TABLE validations (
   id                        INTEGER PRIMARY KEY,
   created_at                TEXT NOT NULL,
@@ -105,8 +126,8 @@ CREATE TABLE validations (
   config_text               TEXT NOT NULL,
   plan_text                 TEXT NOT NULL,
   weights                   TEXT NOT NULL,
-  kinematics_calibration_id INTEGER,
-  loadcells_calibration_id  INTEGER,
+  kinematics_calibration_id INTEGER REFERENCES calibrations(id),
+  loadcells_calibration_id  INTEGER REFERENCES calibrations(id),
   model_kappa               REAL NOT NULL,
   model_theta_c_deg         REAL NOT NULL,
   repeats                   INTEGER NOT NULL CHECK (repeats >= 1),
@@ -137,7 +158,7 @@ CREATE TABLE validation_rows (
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4};
   return all;
 }
 

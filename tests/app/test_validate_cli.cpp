@@ -158,6 +158,32 @@ TEST(ValidateCli, TheNominalModelOfTheMiscalibratedRobotReportsAClearlyLargerErr
   EXPECT_EQ(nominal["validation_id"], 2);
 }
 
+// The operator's sequence on a miscalibrated rig: validate (clearly wrong), calibrate the
+// kinematics (the simulated tracker), validate with that record: back within the paper's figures,
+// and the validation says which record it ran with.
+TEST(ValidateCli, AfterCalibratingTheKinematicsTheErrorIsBackWithinThePapersFigures) {
+  ScratchDir dir;
+  const json before = validate_json(kNominal, dir);
+  ASSERT_TRUE(before.contains("error_std_g"));
+  EXPECT_GT(before["error_std_g"].get<double>(), 0.83);
+
+  const CliResult cal =
+      run_cli({"calibrate", "kinematics", "--config", kNominal, "--db", dir.file("v.db"), "--json"});
+  ASSERT_EQ(cal.code, 0) << cal.err;
+  const json fit = json::parse(cal.out);
+  EXPECT_NEAR(fit["kappa"].get<double>(), 1.169, 0.01);
+  EXPECT_NEAR(fit["theta_c_deg"].get<double>(), 15.21, 0.3);
+
+  const json after =
+      validate_json(std::string(PALP_FIXTURES_DIR) + "/validate_recorded_calibration.toml", dir);
+  ASSERT_TRUE(after.contains("error_std_g"));
+  EXPECT_LE(std::abs(after["error_mean_g"].get<double>()), 0.34);
+  EXPECT_LE(after["error_std_g"].get<double>(), 0.83);
+  EXPECT_EQ(after["kinematics_calibration_id"], fit["calibration_id"]);
+  EXPECT_NEAR(after["model"]["kappa"].get<double>(), fit["kappa"].get<double>(), 1e-9);
+  EXPECT_TRUE(before["kinematics_calibration_id"].is_null());
+}
+
 TEST(ValidateCli, ABadPlanIsRefusedNamingTheKeyBeforeAnythingIsWritten) {
   ScratchDir dir;
   write(dir.file("plan.toml"),

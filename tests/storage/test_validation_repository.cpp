@@ -105,7 +105,7 @@ TEST(ValidationRepository, AVersionTwoDatabaseGainsTheTables) {
         "VALUES ('u-1', '2026-01-01T00:00:00.000Z', 'complete', 'a = 1', 'h', '0.0.1')");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 3);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   EXPECT_EQ(count(db.sql(), "scans"), 1);
   ValidationRepository repo(db);
   EXPECT_TRUE(repo.list_validations().empty());

@@ -44,7 +44,10 @@ json scan_json(const storage::ScanRecord& s) {
           {"strategy", s.strategy},
           {"planned_points", s.planned_points},
           {"config_hash", s.config_hash},
-          {"software_version", s.software_version}};
+          {"software_version", s.software_version},
+          {"calibrations",
+           {{"kinematics", s.kinematics_calibration_id ? json(*s.kinematics_calibration_id) : json(nullptr)},
+            {"loadcells", s.loadcells_calibration_id ? json(*s.loadcells_calibration_id) : json(nullptr)}}}};
 }
 
 const std::vector<Column>& export_columns() {

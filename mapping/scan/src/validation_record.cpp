@@ -4,8 +4,8 @@
 
 namespace palp::mapping {
 
-CalibrationsInForce calibration_ids_in_force(const ScanConfig& /*config*/, storage::Database& /*db*/) {
-  return {};
+CalibrationsInForce calibration_ids_in_force(const ScanConfig& config) {
+  return {config.calibration.kinematics_id, config.calibration.loadcells_id};
 }
 
 std::vector<storage::ValidationRowRecord> validation_row_records(const std::vector<ValidationRow>& rows) {

@@ -24,6 +24,7 @@
 // Everything is a function of (t, commands, seed): the same query at the same time gives
 // the same answer.
 
+#include <array>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -111,6 +112,13 @@ class World {
   void set_tip_load(const Eigen::Vector3d& F_load_T_B);
   Eigen::Vector3d tip_load() const;
 
+  // A known mass hung on backbone `channel` (0..2) for the load-cell calibration: the cell
+  // sees its weight (grams-force) on top of the robot's actuation force; 0 takes it off.
+  // Throws std::out_of_range for another channel, std::invalid_argument for a mass that is
+  // negative or not finite.
+  void hang_mass(int channel, double mass_g);
+  std::array<double, 3> hung_masses_g() const;
+
   // --- faults ---------------------------------------------------------------------------
   void inject_load_cell_fault(int channel, LoadCellFault fault);  // channel 0..2
   void clear_load_cell_faults();
@@ -146,8 +154,12 @@ class World {
   Phantom phantom_;
   RobotModel robot_;
   LoadCellModel load_cells_;
+  // tau_n plus the weight of the hung masses: what the cells are loaded with.
+  Eigen::Vector3d cell_load_n(const ContactTruth& c) const;
+
   Duration last_command_{0};
   Eigen::Vector3d F_load_T_B_ = Eigen::Vector3d::Zero();
+  std::array<double, 3> hung_mass_g_{0.0, 0.0, 0.0};
   std::array<unsigned, 2> alarm_reported_{0, 0};  // serial of the last alarm returned by take_alarm
 };
 

@@ -12,14 +12,14 @@
 
 namespace palp::mapping {
 
-// The calibration records the model and load-cell values of `config` came from. This is the
-// one place a validation asks it; today a configuration carries its values itself, so none
-// is in force and both are empty (NULL in the table).
+// The calibration records the model and load-cell values of `config` came from, once
+// apply_calibrations has looked them up; empty (NULL in the table) for values written in the
+// config itself.
 struct CalibrationsInForce {
   std::optional<std::int64_t> kinematics;
   std::optional<std::int64_t> loadcells;
 };
-CalibrationsInForce calibration_ids_in_force(const ScanConfig& config, storage::Database& db);
+CalibrationsInForce calibration_ids_in_force(const ScanConfig& config);
 
 std::vector<storage::ValidationRowRecord> validation_row_records(const std::vector<ValidationRow>& rows);
 
