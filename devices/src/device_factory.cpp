@@ -10,6 +10,7 @@ Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std:
                                                       PositionerOpenOptions options) {
   GrblStageOptions grbl;
   if (options.home_if_locked) grbl.grbl.boot_alarm = BootAlarmPolicy::kHome;
+  grbl.grbl.reset_on_connect = options.reset_on_connect;
   auto stage = open_grbl_stage(uri, grbl, std::move(clock), opener);
   if (!stage) return stage.error();
   return std::unique_ptr<Positioner>(std::move(*stage));

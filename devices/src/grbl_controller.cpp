@@ -104,7 +104,7 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
       }
       if (st->wco_mm) last_wco_ = st->wco_mm;
       if (auto m = machine_position_mm(*st, last_wco_)) {
-        last_ = GrblSnapshot{*st, *m};
+        note_snapshot(GrblSnapshot{*st, *m});
         ++reports_seen_;
       }
       break;
@@ -135,6 +135,34 @@ void GrblController::note_push(const GrblLine& line, const std::string& text) {
       remember(text);  // [GC:..], [VER:..], unknown lines: tolerated, kept for diagnostics
       break;
   }
+}
+
+void GrblController::note_snapshot(const GrblSnapshot& snapshot) {
+  last_ = snapshot;
+  const GrblState state = snapshot.status.state;
+  set_held(state == GrblState::kHold || state == GrblState::kDoor);
+}
+
+void GrblController::set_held(bool held) {
+  if (held == held_) return;
+  held_ = held;
+  if (held) ++holds_seen_;
+  if (hold_observer_) hold_observer_->on_hold_changed(held);
+}
+
+Status GrblController::abandon_held_move() {
+  // At Hold:0 no step is being generated, so GRBL's reset keeps the position and raises no
+  // alarm: the rest of the move (and the dwell behind it) is dropped. An ALARM:3 anyway
+  // (the controller was still moving) marks the position lost, as for any reset in motion.
+  commanded_mm_.reset();
+  transport_->drain();
+  if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return relabel(w.error());
+  if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
+  set_held(false);
+  if (take_pending_alarm() != 0) position_lost_ = true;
+  return err(DeviceErrorKind::kInterrupted,
+             position_lost_ ? "move abandoned during a feed hold; the controller reported the position lost"
+                            : "move abandoned during a feed hold (the rest cancelled, position kept)");
 }
 
 Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout,
@@ -187,6 +215,44 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
                  fmt::format("controller reset unexpectedly while waiting for '{}'", line));
     }
     if (!r->has_value()) continue;
+    if ((*r)->kind == GrblLineKind::kOk) return ok();
+    return grbl_error((*r)->code, options_.device, line);
+  }
+}
+
+Status GrblController::await_motion_ok(std::string_view line) {
+  auto deadline = WallClock::now() + options_.command_timeout;
+  std::string text;
+  while (true) {
+    const auto tick = std::min(deadline, WallClock::now() + options_.poll_period);
+    auto r = read_and_dispatch(remaining_until(tick), &text);
+    if (!r) {
+      if (r.error().kind != DeviceErrorKind::kTimeout) return r.error();
+      if (WallClock::now() >= deadline)
+        return err(DeviceErrorKind::kTimeout,
+                   fmt::format("no reply to '{}' within {}", line, seconds_text(options_.command_timeout)));
+      if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) return relabel(w.error());
+      continue;
+    }
+    if (pending_alarm_) {
+      transport_->drain();
+      return take_alarm(fmt::format("while waiting for '{}'", line));
+    }
+    if (reset_seen_) {
+      position_lost_ = true;
+      return err(DeviceErrorKind::kProtocol,
+                 fmt::format("controller reset unexpectedly while waiting for '{}'", line));
+    }
+    if (!r->has_value()) {
+      // A report: while held, the line waits for the operator's cycle start.
+      if (held_) {
+        deadline = WallClock::now() + options_.command_timeout;
+        if (stop_requested() && last_ && last_->status.state == GrblState::kHold &&
+            last_->status.substate == 0)
+          return abandon_held_move();
+      }
+      continue;
+    }
     if ((*r)->kind == GrblLineKind::kOk) return ok();
     return grbl_error((*r)->code, options_.device, line);
   }
@@ -271,6 +337,8 @@ Status GrblController::connect() {
   pending_alarm_.reset();
   commanded_mm_.reset();
   last_.reset();
+  holds_seen_ = 0;
+  held_ = false;
   reset_seen_ = false;
   settings_read_ = false;
   // What the controller said before we asked (a boot banner, its unlock message) tells
@@ -355,7 +423,7 @@ Expected<GrblSnapshot> GrblController::status() {
     if (!m)
       return err(DeviceErrorKind::kProtocol,
                  "status report has WPos but no WCO was seen yet: '" + *got + "'");
-    last_ = GrblSnapshot{*st, *m};
+    note_snapshot(GrblSnapshot{*st, *m});
     return *last_;
   }
 }
@@ -428,7 +496,7 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     // trip instead of two. The dwell's ok comes when the planner has drained.
     if (auto s = send_line(line); !s) return s;
     if (auto s = send_line(kDwellSync); !s) return s;
-    if (auto s = await_ok(line, options_.command_timeout); !s) {
+    if (auto s = await_motion_ok(line); !s) {
       // error:N for the move: its dwell still answers; consume that so replies stay paired.
       if (s.error().kind == DeviceErrorKind::kDeviceError)
         (void)await_ok(kDwellSync, options_.command_timeout);
@@ -436,7 +504,8 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     }
     if (auto w = await_dwell(options_.stall_timeout); !w) return w;
   } else {
-    if (auto s = send_and_wait_ok(line, options_.command_timeout); !s) return s;
+    if (auto s = send_line(line); !s) return s;
+    if (auto s = await_motion_ok(line); !s) return s;
     if (auto w = wait_until_idle(options_.stall_timeout); !w) return w;
   }
   commanded_mm_ = to;
@@ -451,6 +520,8 @@ Status GrblController::judge_progress(const GrblSnapshot& s, std::optional<AxisV
     return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");
   // A hold (or an open door) is the operator's: it waits as long as they do.
   const bool held = state == GrblState::kHold || state == GrblState::kDoor;
+  // A stop while held: once the hold has stopped the motion (Hold:0), the move is given up.
+  if (state == GrblState::kHold && s.status.substate == 0 && stop_requested()) return abandon_held_move();
   const bool moved = !last_mm || *last_mm != s.mpos_mm;
   last_mm = s.mpos_mm;
   if (held || moved) {

@@ -28,6 +28,12 @@ Status GrblStage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
   return grbl_.move_by(d, feed_mm_per_min);
 }
 
+Expected<bool> GrblStage::poll_hold() {
+  auto st = grbl_.status();
+  if (!st) return st.error();
+  return grbl_.held();
+}
+
 std::pair<core::Vector3, core::Vector3> GrblStage::travel_m() const {
   core::Vector3 lo, hi;
   for (int i = 0; i < 3; ++i) {

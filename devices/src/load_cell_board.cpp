@@ -8,6 +8,12 @@
 #include <fmt/format.h>
 
 namespace palp::devices {
+namespace {
+
+// A wait for readings is sliced this finely while a stop may come (a batch at 1 Hz lasts 32 s).
+constexpr std::chrono::milliseconds kStopSlice{50};
+
+}  // namespace
 
 LoadCellBoard::LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                              LoadCellOptions options)
@@ -20,6 +26,20 @@ LoadCellBoard::LoadCellBoard(std::unique_ptr<LineTransport> transport, std::shar
 
 DeviceError LoadCellBoard::err(DeviceErrorKind kind, std::string message) const {
   return make_error(kind, options_.device, std::move(message));
+}
+
+bool LoadCellBoard::wait(std::chrono::nanoseconds d) {
+  if (!stop_) {
+    clock_->sleep_for(d);
+    return true;
+  }
+  while (d > std::chrono::nanoseconds::zero()) {
+    if (stop_requested()) return false;
+    const auto slice = std::min<std::chrono::nanoseconds>(d, kStopSlice);
+    clock_->sleep_for(slice);
+    d -= slice;
+  }
+  return !stop_requested();
 }
 
 Status LoadCellBoard::connect() {
@@ -99,8 +119,13 @@ Expected<LoadCellAverage> LoadCellBoard::average(int n) {
   // answers a whole batch at once instead of one hand-off per reading. Batches stay well
   // inside the simulated board's backlog.
   constexpr int kBatch = 32;
+  const auto interrupted = [&](int k) {
+    return err(DeviceErrorKind::kInterrupted, fmt::format("stopped after {} of {} readings", k - 1, n));
+  };
   for (int k = 1; k <= n; ++k) {
-    if ((k - 1) % kBatch == 0) clock_->sleep_for(options_.sample_period * std::min(kBatch, n - k + 1));
+    if (stop_requested()) return interrupted(k);
+    if ((k - 1) % kBatch == 0 && !wait(options_.sample_period * std::min(kBatch, n - k + 1)))
+      return interrupted(k);
     auto r = read_raw();
     if (!r) return r.error();
     const core::Vector3 x((*r)[0], (*r)[1], (*r)[2]);

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <functional>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -128,6 +130,102 @@ TEST(GrblProgress, LongHoldIsWaitedForThenResumes) {
     auto s = rig.move_x(10.0);
     ASSERT_TRUE(s) << s.error().describe();
     EXPECT_EQ(rig.polls, 620);
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  }
+}
+
+struct HoldLog final : HoldObserver {
+  std::vector<bool> changes;
+  void on_hold_changed(bool held) override { changes.push_back(held); }
+};
+
+// Moving for polls 3..5, held (Hold:1 decelerating, then Hold:0) from poll 6 until
+// `release` (never if 0), then moving again and done 5 polls later.
+Script held_move(int release) {
+  Script script;
+  script.report = [release](int n) {
+    if (n <= 2) return std::string(kIdleReport);
+    if (n < 6) return run_report("Run", 0.1 * n);
+    if (release == 0 || n < release) return run_report(n < 8 ? "Hold:1" : "Hold:0", 0.7);
+    if (n < release + 5) return run_report("Run", 0.7 + 0.5 * (n - release + 1));
+    return run_report("Idle", 10.0);
+  };
+  script.done = [release](int n) { return release != 0 && n >= release + 5; };
+  return script;
+}
+
+TEST(GrblProgress, AHoldIsCountedOnceAndToldToTheObserver) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    GrblControllerOptions o;
+    o.sync = sync;
+    Rig rig(held_move(40), o);
+    HoldLog log;
+    rig.grbl->set_hold_observer(&log);
+    const std::atomic<bool> stop{false};
+    rig.grbl->set_stop_request(&stop);
+    EXPECT_EQ(rig.grbl->holds_seen(), 0u);
+    auto s = rig.move_x(10.0);
+    ASSERT_TRUE(s) << s.error().describe();
+    EXPECT_EQ(rig.grbl->holds_seen(), 1u) << "Hold:1 and Hold:0 are one hold";
+    EXPECT_EQ(log.changes, (std::vector<bool>{true, false}));
+    EXPECT_FALSE(rig.grbl->held());
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  }
+}
+
+TEST(GrblProgress, AStopDuringAHoldGivesTheMoveUpOnceStoppedKeepingThePosition) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    GrblControllerOptions o;
+    o.sync = sync;
+    std::atomic<bool> stop{false};
+    Script script = held_move(0);  // the operator never releases
+    std::size_t resets_while_decelerating = 99;
+    Rig rig(script, o);
+    HoldLog log;
+    rig.grbl->set_hold_observer(&log);
+    rig.grbl->set_stop_request(&stop);
+    // The stop comes while the hold still decelerates (Hold:1): the move is given up only
+    // once the controller stands still (Hold:0), when GRBL's reset keeps the position.
+    rig.fake->responder([&](const std::string& w, bool realtime) -> std::optional<Reply> {
+      if (!realtime) return w == "G4 P0" ? Reply{} : Reply{"ok\r\n"};
+      if (w != "?") return std::nullopt;
+      ++rig.polls;
+      if (rig.polls == 6) stop = true;
+      if (rig.polls == 8) resets_while_decelerating = rig.fake->count_written_byte(grbl_rt::kSoftReset);
+      return Reply{script.report(rig.polls)};
+    });
+    auto s = rig.move_x(10.0);
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().kind, DeviceErrorKind::kInterrupted) << s.error().describe();
+    EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 1u);
+    EXPECT_EQ(resets_while_decelerating, 0u) << "not while decelerating";
+    EXPECT_FALSE(rig.grbl->position_lost());
+    EXPECT_EQ(log.changes, (std::vector<bool>{true, false}));
+  }
+}
+
+// GRBL parses no line while held: a move sent during a hold (pressed while the stage stood
+// still) gets its ok only after cycle start, which may be minutes later.
+TEST(GrblProgress, AMoveSentDuringAHoldWaitsForTheReleaseInsteadOfTimingOut) {
+  for (const SyncMode sync : {SyncMode::kDwell, SyncMode::kPoll}) {
+    GrblControllerOptions o;
+    o.sync = sync;
+    constexpr int kRelease = 60;  // 12 s of polls, far beyond command_timeout (2 s)
+    Rig rig(held_move(0), o);
+    bool line_answered = false;
+    rig.fake->responder([&](const std::string& w, bool realtime) -> std::optional<Reply> {
+      if (!realtime) return Reply{};  // neither the move nor its dwell is parsed while held
+      if (w != "?") return std::nullopt;
+      ++rig.polls;
+      if (rig.polls < kRelease) return Reply{run_report("Hold:0", 0.0)};
+      std::string r = run_report("Idle", 10.0);
+      if (!line_answered) r += sync == SyncMode::kDwell ? "ok\r\nok\r\n" : "ok\r\n";
+      line_answered = true;
+      return Reply{r};
+    });
+    auto s = rig.move_x(10.0);
+    ASSERT_TRUE(s) << s.error().describe();
+    EXPECT_GE(rig.polls, kRelease);
     EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
   }
 }

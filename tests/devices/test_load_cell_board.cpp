@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <vector>
 
 #include "fake_transport.hpp"
 #include "palp/devices/load_cell_board.hpp"
@@ -94,6 +96,66 @@ TEST(LoadCellBoard, TareAndKnownMassCalibration) {
   ASSERT_FALSE(none);
   EXPECT_EQ(none.error().kind, DeviceErrorKind::kProtocol);
   EXPECT_THROW((void)b.board->calibrate_gain(3, 50.0, 1), std::invalid_argument);
+}
+
+// A clock that raises a stop request once `stop_at` of its time has passed.
+class StoppingClock final : public Clock {
+ public:
+  StoppingClock(std::atomic<bool>& stop, Duration stop_at) : stop_(stop), stop_at_(stop_at) {}
+  Duration now() const override { return now_; }
+  void sleep_for(Duration d) override {
+    now_ += d;
+    if (now_ >= stop_at_) stop_ = true;
+  }
+
+ private:
+  std::atomic<bool>& stop_;
+  Duration stop_at_;
+  Duration now_{0};
+};
+
+std::vector<RawCounts> varying_readings(int n) {
+  std::vector<RawCounts> r;
+  for (int i = 0; i < n; ++i) r.push_back({100 + i, -i, 7});
+  return r;
+}
+
+TEST(LoadCellBoard, AStopEndsAnAverageBetweenReadings) {
+  // 80 Hz: the first batch of 32 readings waits 0.4 s; the stop comes during the wait for
+  // the second batch, so the average ends there, with what it had read said.
+  std::atomic<bool> stop{false};
+  auto clock = std::make_shared<StoppingClock>(stop, 450ms);
+  auto f = std::make_unique<FakeTransport>("loadcells");
+  FakeTransport* fake = f.get();
+  LoadCellBoard board(std::move(f), clock);
+  for (const auto& r : varying_readings(60)) fake->push(Chunk{format_load_cell_line(r), 1ms});
+  board.set_stop_request(&stop);
+  auto a = board.average(40);
+  ASSERT_FALSE(a);
+  EXPECT_EQ(a.error().kind, DeviceErrorKind::kInterrupted);
+  EXPECT_NE(a.error().message.find("after 32 of 40 readings"), std::string::npos) << a.error().message;
+  EXPECT_LE(clock->now(), 450ms + 50ms) << "stopped within a slice of the wait";
+  // Without the stop the board reads on.
+  stop = false;
+  board.set_stop_request(nullptr);
+  for (const auto& r : varying_readings(3)) fake->push(Chunk{format_load_cell_line(r), 1ms});
+  EXPECT_TRUE(board.average(3));
+}
+
+TEST(LoadCellBoard, AStopCutsALongWaitForReadingsShort) {
+  // 1 Hz: one batch of 32 readings is a 32 s wait; a stop 2 s into it ends it there.
+  std::atomic<bool> stop{false};
+  auto clock = std::make_shared<StoppingClock>(stop, 2s);
+  LoadCellOptions o;
+  o.sample_period = 1s;
+  auto f = std::make_unique<FakeTransport>("loadcells");
+  LoadCellBoard board(std::move(f), clock, o);
+  board.set_stop_request(&stop);
+  auto a = board.average(32);
+  ASSERT_FALSE(a);
+  EXPECT_EQ(a.error().kind, DeviceErrorKind::kInterrupted);
+  EXPECT_NE(a.error().message.find("after 0 of 32 readings"), std::string::npos) << a.error().message;
+  EXPECT_LE(clock->now(), 2s + 50ms);
 }
 
 TEST(LoadCellBoard, SaturationNamesTheChannel) {

@@ -23,6 +23,8 @@ class FakeLoadCells final : public LoadCells {
   Expected<LoadCellAverage> average(int n) override;
   Status tare(int n) override;
   const std::array<LoadCellCalibration, 3>& calibration() const override { return calibration_; }
+  // A stop set before a call (or by the source while reading) ends it with kInterrupted.
+  void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
 
   void set_calibration(const std::array<LoadCellCalibration, 3>& c) { calibration_ = c; }
   // The next average() fails with `e` (once).
@@ -37,6 +39,7 @@ class FakeLoadCells final : public LoadCells {
   std::array<LoadCellCalibration, 3> calibration_{};
   std::optional<DeviceError> fail_next_;
   int readings_ = 0;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 }  // namespace palp::devices

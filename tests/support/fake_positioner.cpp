@@ -29,6 +29,13 @@ Status FakePositioner::move(const core::Vector3& target_m, double feed_mm_per_mi
     if (target_m(i) < min_m_(i) || target_m(i) > max_m_(i))
       return make_error(DeviceErrorKind::kLimit, "stage", "target outside the travel");
   }
+  if (held_) {
+    if (stop_ && stop_->load()) {
+      operator_release();  // the held move is cancelled, the hold with it
+      return make_error(DeviceErrorKind::kInterrupted, "stage", "move abandoned during a feed hold");
+    }
+    operator_release();
+  }
   moves_.push_back({target_m, feed_mm_per_min, relative});
   p_S_m_ = target_m;
   if (on_moved_) on_moved_(p_S_m_);
@@ -46,15 +53,33 @@ Status FakePositioner::move_by(const core::Vector3& d_S_m, double feed_mm_per_mi
 Status FakePositioner::feed_hold() {
   if (auto e = take_failure()) return *e;
   ++feed_holds_;
-  held_ = true;
+  operator_hold();
   return ok();
 }
 
 Status FakePositioner::resume() {
   if (auto e = take_failure()) return *e;
   ++resumes_;
-  held_ = false;
+  operator_release();
   return ok();
+}
+
+Expected<bool> FakePositioner::poll_hold() {
+  if (auto e = take_failure()) return *e;
+  return held_;
+}
+
+void FakePositioner::operator_hold() {
+  if (held_) return;
+  held_ = true;
+  ++holds_seen_;
+  if (observer_) observer_->on_hold_changed(true);
+}
+
+void FakePositioner::operator_release() {
+  if (!held_) return;
+  held_ = false;
+  if (observer_) observer_->on_hold_changed(false);
 }
 
 Status FakePositioner::home() {

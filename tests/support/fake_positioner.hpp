@@ -40,6 +40,17 @@ class FakePositioner final : public Positioner {
   Status home() override;
   Status unlock() override;
   Status emergency_stop() override;
+  std::uint64_t holds_seen() const override { return holds_seen_; }
+  Expected<bool> poll_hold() override;
+  void set_hold_observer(HoldObserver* observer) override { observer_ = observer; }
+  void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
+
+  // The operator presses feed hold / cycle start (e.g. from on_moved, i.e. during a move):
+  // counted and told to the observer as a controller's report would be. A move asked for
+  // while held runs once the operator releases, which this fake does at once (observer
+  // told), unless a stop is requested: then the move is abandoned (kInterrupted, not moved).
+  void operator_hold();
+  void operator_release();
 
   // Called after every completed move with the new position.
   void on_moved(std::function<void(const core::Vector3& p_S_m)> f) { on_moved_ = std::move(f); }
@@ -68,6 +79,9 @@ class FakePositioner final : public Positioner {
   int connects_ = 0, feed_holds_ = 0, resumes_ = 0, homes_ = 0, unlocks_ = 0, emergency_stops_ = 0;
   bool held_ = false;
   bool position_lost_ = false;
+  std::uint64_t holds_seen_ = 0;
+  HoldObserver* observer_ = nullptr;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 }  // namespace palp::devices

@@ -109,7 +109,14 @@ void GrblEmulator::disconnect() {
   out_.clear();
 }
 
+void GrblEmulator::end_seen_pause() {
+  if (!pause_seen_) return;
+  operator_pause_ = false;
+  pause_seen_ = false;
+}
+
 void GrblEmulator::receive(std::string_view bytes) {
+  end_seen_pause();
   poll_alarm();
   operator_events();
   for (const char ch : bytes) {
@@ -141,6 +148,8 @@ void GrblEmulator::run() {
     try_unblock();  // the line that just blocked may already be free to go on
     if (blocked_ == Block::kNone && !held_line) continue;
     if (clock.mode() != ClockMode::kInstant) break;
+    // The operator's hold or cycle start stays visible until the host has asked '?'.
+    if (operator_pause_) break;
     const auto t = next_event();
     if (!t || *t <= clock.now()) break;
     clock.advance_to(*t);
@@ -165,6 +174,8 @@ void GrblEmulator::set_faults(GrblFaults faults) {
   hold_matches_ = 0;
   hold_at_.reset();
   release_at_.reset();
+  operator_pause_ = false;
+  pause_seen_ = false;
   const auto [feed, rapid] = world_.overrides(unit_);
   if (faults_.feed_override != feed || faults_.rapid_override != rapid) {
     world_.set_overrides(unit_, faults_.feed_override, faults_.rapid_override);
@@ -205,6 +216,8 @@ void GrblEmulator::operator_events() {
   if (hold_at_ && now >= *hold_at_) {
     hold_at_.reset();
     realtime('!');
+    operator_pause_ = true;
+    pause_seen_ = false;
     if (faults_.hold_release > Duration::zero()) release_at_ = now + faults_.hold_release;
   }
   if (release_at_ && now >= *release_at_) {
@@ -214,6 +227,8 @@ void GrblEmulator::operator_events() {
     } else {
       release_at_.reset();
       realtime('~');
+      operator_pause_ = true;
+      pause_seen_ = false;
     }
   }
 }
@@ -222,8 +237,14 @@ void GrblEmulator::operator_events() {
 
 void GrblEmulator::realtime(std::uint8_t byte) {
   poll_alarm();
+  fprintf(stderr, "DBG rt %02x t=%.3f state=%d pause=%d seen=%d\n", byte,
+          std::chrono::duration<double>(world_.now()).count(), (int)world_.status(unit_).state,
+          operator_pause_, pause_seen_);
   switch (byte) {
-    case '?': report_status(); return;
+    case '?':
+      report_status();
+      if (operator_pause_) pause_seen_ = true;
+      return;
     case 0x18: soft_reset(); return;
     default: break;
   }
@@ -296,6 +317,8 @@ void GrblEmulator::soft_reset() {
   ov_counter_ = 0;
   hold_at_.reset();
   release_at_.reset();
+  operator_pause_ = false;
+  pause_seen_ = false;
   // A reset restores the overrides to 100 %; an operator keeping the knob turned sets it again.
   world_.set_overrides(unit_, faults_.feed_override, faults_.rapid_override);
   spindle_override_ = 100;

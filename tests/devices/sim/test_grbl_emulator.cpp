@@ -259,11 +259,40 @@ TEST(SimGrblEmulator, TheOperatorsHoldDelaysTheDwellsOk) {
   f.hold_release = 4s;
   rig.emu.set_faults(f);
   const Duration t0 = rig.world.now();
-  EXPECT_EQ(rig.send("G91 G1 X10 F600\nG4 P0\n"), "ok\r\nok\r\n");
+  // On an instant clock the press stops the clock until the host asks '?': a polling host
+  // sees the hold and its end, as on a real controller.
+  EXPECT_EQ(rig.send("G91 G1 X10 F600\nG4 P0\n"), "ok\r\n");
+  EXPECT_EQ(rig.world.now() - t0, 300ms);
+  EXPECT_EQ(rig.send(""), "");  // no host poll: the clock stays
+  EXPECT_EQ(rig.world.now() - t0, 300ms);
+  EXPECT_EQ(rig.status().substr(0, 8), "<Hold:1|");
+  EXPECT_EQ(rig.world.now() - t0, 300ms) << "read at the time it was seen";
+  EXPECT_EQ(rig.send(""), "");                  // the host comes back: the clock goes on
+  EXPECT_EQ(rig.world.now() - t0, 300ms + 4s);  // cycle start pressed: stopped again
+  EXPECT_EQ(rig.status().substr(0, 5), "<Run|");
+  EXPECT_EQ(rig.send(""), "ok\r\n") << "the dwell answers once the move is done";
   const Duration took = rig.world.now() - t0;
   EXPECT_GT(took, 1s + 4s);  // the move plus the hold
   EXPECT_LT(took, 1s + 4s + 300ms);
   EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
+}
+
+TEST(SimGrblEmulator, ResetAtACompleteHoldKeepsThePositionWithoutAnAlarm) {
+  Rig rig;
+  rig.emu.take_output();
+  rig.send("G91 G1 X10 F600\n");
+  rig.let_time_pass(300ms);
+  rig.send("!");
+  rig.let_time_pass(1s);
+  const std::string held = rig.status();
+  ASSERT_EQ(held.substr(0, 8), "<Hold:0|");
+  // mc_reset raises ALARM:3 only while steps are generated: not at Hold:0.
+  EXPECT_EQ(rig.send("\x18"), kBanner);
+  const std::string after = rig.status();
+  EXPECT_EQ(after.substr(0, 6), "<Idle|") << after;
+  EXPECT_EQ(after.substr(6, 24), held.substr(8, 24)) << "the position where the hold stopped";
+  EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
+  EXPECT_EQ(rig.status().substr(6, 24), held.substr(8, 24)) << "the rest of the move is gone";
 }
 
 namespace {

@@ -24,6 +24,9 @@ namespace palp::devices {
 // its remaining points are positions in the frame the scan started in.
 struct PositionerOpenOptions {
   bool home_if_locked = false;  // home (fails if homing is disabled) instead of unlocking
+  // Soft-reset the controller on connect even though it answers (aborts whatever it runs;
+  // its position may be lost): for a controller known to be left in a bad state.
+  bool reset_on_connect = false;
 };
 
 // Opens (through `opener`) and connects the stage. Clock: the opener's for the device (a

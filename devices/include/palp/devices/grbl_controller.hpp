@@ -23,11 +23,17 @@
 // the position stays put outside a hold for stall_timeout, or when '?' goes unanswered for
 // status_timeout; a timeout leaves the controller as it is (no reset). Stall time is
 // counted in poll periods, so it holds for real links and scripted ones alike.
+// Holds are counted from every report, polled or pushed (holds_seen, HoldObserver). With a
+// stop request set, a held move is abandoned once the hold is complete (Hold:0): 0x18
+// then, which GRBL 1.1 takes without an alarm and without losing the position when no step
+// is being generated (mc_reset), and the move ends with kInterrupted.
 //
 // Threading: not thread-safe; one owner calls it. emergency_stop() may be called from
 // the same thread only (a signal handler should set a flag the owner checks).
 
+#include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -35,6 +41,7 @@
 
 #include "palp/devices/clock.hpp"
 #include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/positioner.hpp"
 #include "palp/devices/transport.hpp"
 
 namespace palp::devices {
@@ -148,6 +155,15 @@ class GrblController {
   Status emergency_stop();
   bool position_lost() const { return position_lost_; }
 
+  // Holds (Hold or Door states) reported since connect(), each counted once.
+  std::uint64_t holds_seen() const { return holds_seen_; }
+  // Held at the last report seen.
+  bool held() const { return held_; }
+  // Told of each hold and its end; null: nobody. Must outlive its registration.
+  void set_hold_observer(HoldObserver* observer) { hold_observer_ = observer; }
+  // While *stop is true, a move held at Hold:0 is abandoned (header comment). Null: never.
+  void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+
   // Last report seen (from polling or any interleaved push), if any.
   const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }
   const std::optional<AxisValues>& last_wco_mm() const { return last_wco_; }
@@ -167,6 +183,11 @@ class GrblController {
   // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
   Status send_line(std::string_view line);
   Status await_ok(std::string_view line, std::chrono::nanoseconds timeout);
+  // The ok of a motion line. GRBL parses no line while held, so a line sent during a hold
+  // is answered only after cycle start: it asks '?' every poll period, waits on while the
+  // reports show a hold (a stop gives the move up at Hold:0), else times out after
+  // command_timeout.
+  Status await_motion_ok(std::string_view line);
   // The dwell's ok, with a '?' every poll period while it is outstanding.
   Status await_dwell(std::chrono::nanoseconds stall_timeout);
   // One status report judged for progress: counts polls with an unchanged position
@@ -193,6 +214,12 @@ class GrblController {
   DeviceError take_alarm(std::string_view context);
   Status read_settings();
   Status handle_boot_alarm();
+  // Every report goes through here: hold counting and the observer.
+  void note_snapshot(const GrblSnapshot& snapshot);
+  void set_held(bool held);
+  bool stop_requested() const { return stop_ && stop_->load(); }
+  // Cancels a move held at Hold:0 (soft reset, banner) and returns kInterrupted.
+  Status abandon_held_move();
 
   std::unique_ptr<LineTransport> transport_;
   std::shared_ptr<Clock> clock_;
@@ -209,6 +236,10 @@ class GrblController {
   std::size_t reports_seen_ = 0;            // status reports dispatched as pushes
   std::optional<AxisValues> commanded_mm_;  // last target, used when status is unavailable
   std::vector<std::string> messages_;
+  std::uint64_t holds_seen_ = 0;
+  bool held_ = false;
+  HoldObserver* hold_observer_ = nullptr;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 }  // namespace palp::devices

@@ -50,6 +50,11 @@ class GrblStage final : public Positioner {
   Status home() override { return grbl_.home(); }
   Status unlock() override { return grbl_.unlock(); }
   Status emergency_stop() override { return grbl_.emergency_stop(); }
+  std::uint64_t holds_seen() const override { return grbl_.holds_seen(); }
+  // '?' and its report.
+  Expected<bool> poll_hold() override;
+  void set_hold_observer(HoldObserver* observer) override { grbl_.set_hold_observer(observer); }
+  void set_stop_request(const std::atomic<bool>* stop) override { grbl_.set_stop_request(stop); }
 
   GrblController& controller() { return grbl_; }
   const GrblStageOptions& options() const { return options_; }

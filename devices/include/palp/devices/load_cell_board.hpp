@@ -54,6 +54,7 @@ class LoadCellBoard final : public LoadCells {
   Expected<LoadCellAverage> average(int n) override;
   // offset_i = mean counts of N fresh readings (gains unchanged).
   Status tare(int n) override;
+  void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
   // With the channel tared and a known mass on it: gain = mass / (mean - offset). kProtocol
   // if the mean does not differ from the offset. Returns the new gain.
   Expected<double> calibrate_gain(int channel, double known_mass_g, int n);
@@ -68,6 +69,9 @@ class LoadCellBoard final : public LoadCells {
 
  private:
   DeviceError err(DeviceErrorKind kind, std::string message) const;
+  bool stop_requested() const { return stop_ && stop_->load(); }
+  // Lets `d` pass on the clock, in slices while a stop request is registered; false if stopped.
+  bool wait(std::chrono::nanoseconds d);
 
   std::unique_ptr<LineTransport> transport_;
   std::shared_ptr<Clock> clock_;
@@ -75,6 +79,7 @@ class LoadCellBoard final : public LoadCells {
   std::string info_;
   std::optional<RawCounts> last_raw_;
   int repeats_ = 0;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 // As open_grbl_stage (grbl_stage.hpp), for device "loadcells".

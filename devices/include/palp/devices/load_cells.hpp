@@ -11,6 +11,7 @@
 // Threading: not thread-safe; one owner calls it.
 
 #include <array>
+#include <atomic>
 
 #include "palp/core/types.hpp"
 #include "palp/devices/device_error.hpp"
@@ -43,6 +44,10 @@ class LoadCells {
   // offset_i = mean counts of n fresh readings (gains unchanged).
   virtual Status tare(int n) = 0;
   virtual const std::array<LoadCellCalibration, 3>& calibration() const = 0;
+  // While *stop is true, average() and tare() end between two readings (and within a wait
+  // for readings) with kInterrupted, nothing averaged. Null: never. Must outlive its
+  // registration.
+  virtual void set_stop_request(const std::atomic<bool>* stop) = 0;
 };
 
 }  // namespace palp::devices

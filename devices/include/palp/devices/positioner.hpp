@@ -8,14 +8,32 @@
 // outside travel_m() or a feed that is not positive (refused before anything moves),
 // kPositionLost after an emergency stop until homed, kTimeout, kDisconnected, ...
 //
+// Feed hold: the operator's (a button, or '!' from another sender) is theirs to end with
+// cycle start. A move waits through it however long it lasts; holds_seen() and a
+// HoldObserver let the caller tell that one came (to pause its own work, or measure again
+// what the hold interrupted). With a stop request set, a move held by the operator is
+// abandoned once the stage stands still: the rest of the move is cancelled, the position
+// kept, and the move ends with kInterrupted.
+//
 // Threading: not thread-safe; one owner calls it.
 
+#include <atomic>
+#include <cstdint>
 #include <utility>
 
 #include "palp/core/types.hpp"
 #include "palp/devices/device_error.hpp"
 
 namespace palp::devices {
+
+// Told of feed holds as the controller reports them, from inside the Positioner's calls (a
+// move waiting through a hold, a status query). It must not call back into the Positioner.
+class HoldObserver {
+ public:
+  virtual ~HoldObserver() = default;
+  // The controller reported a hold (true) or its end (false).
+  virtual void on_hold_changed(bool held) = 0;
+};
 
 class Positioner {
  public:
@@ -44,6 +62,17 @@ class Positioner {
   virtual Status unlock() = 0;
   // Stops at once; the position is lost until home().
   virtual Status emergency_stop() = 0;
+
+  // Holds the controller has reported since connect(), each counted once however long it lasts.
+  virtual std::uint64_t holds_seen() const = 0;
+  // Asks the controller now whether it is held (a hold of a stage standing still shows only
+  // when asked); a new hold seen here counts in holds_seen() and reaches the observer.
+  virtual Expected<bool> poll_hold() = 0;
+  // Null: nobody is told. The observer must outlive its registration.
+  virtual void set_hold_observer(HoldObserver* observer) = 0;
+  // While *stop is true, a held move is abandoned (header comment). Null: never. Must
+  // outlive its registration.
+  virtual void set_stop_request(const std::atomic<bool>* stop) = 0;
 };
 
 }  // namespace palp::devices

@@ -3,6 +3,7 @@
 // calibrated inverse kinematics (Eq. (1)-(2), (33)); the load cells give tau (Eq. (13)/(15)).
 // Built on the capability interfaces only; device_factory.hpp opens the rig's drivers.
 
+#include <atomic>
 #include <memory>
 #include <optional>
 
@@ -41,6 +42,8 @@ class Robot {
   Expected<TauReading> read_tau(int n);
   // Zeroes the load cells (N fresh readings).
   Status tare(int n);
+  // While *stop is true, read_tau() and tare() end mid-average with kInterrupted (LoadCells).
+  void set_stop_request(const std::atomic<bool>* stop) { load_cells_->set_stop_request(stop); }
 
   const core::RobotParameters& parameters() const { return params_; }
   ActuationUnit& actuators() { return *actuators_; }

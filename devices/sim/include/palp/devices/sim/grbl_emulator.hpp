@@ -26,7 +26,10 @@
 //   only after the resume. Cycle start '~' acts only at Hold:0 (ignored during Hold:1).
 // - overrides: 0x90 feed 100 %, 0x91/0x92 +-10 %, 0x93/0x94 +-1 % (10..200 %); 0x95/0x96/0x97
 //   rapid 100/50/25 %; 0x99..0x9D the same for the spindle (reported only, no spindle).
-// - an operator pressing feed hold and cycle start (GrblFaults::hold_match and friends).
+// - an operator pressing feed hold and cycle start (GrblFaults::hold_match and friends). On
+//   an instant clock the clock stops at each press until the host has asked '?' and sends
+//   again, so a host polling while it waits sees the hold and its end at their times, as it
+//   would on a real controller.
 //
 // Motion goes through the World (thread-safe) for one Unit; time is the World's clock.
 // With an instant clock, a line that waits for motion (G4, $H, full planner) advances the
@@ -163,6 +166,14 @@ class GrblEmulator {
   std::size_t hold_matches_ = 0;
   std::optional<Duration> hold_at_;     // the operator presses feed hold then
   std::optional<Duration> release_at_;  // ... and cycle start then
+  // Instant clock: an operator's hold or cycle start has just happened, and the clock is not
+  // moved on past it until the host has asked '?' and sends again (a real hold lasts as long
+  // in the host's time as in the controller's, so a polling host always sees it, and reads
+  // the clock of the moment it saw it). advance() alone, as a transport's poll, does not
+  // count: it may run before the host has read the report.
+  bool operator_pause_ = false;
+  bool pause_seen_ = false;  // '?' reported the paused state: the clock goes on at the next receive()
+  void end_seen_pause();
 };
 
 }  // namespace palp::devices::sim
