@@ -46,6 +46,15 @@ class ProgressReporter {
   ProgressReporter(std::ostream& err, bool terminal) : err_(err), terminal_(terminal) {}
 
   void update(const mapping::ScanProgress& p) {
+    if (p.paused != paused_) {
+      // A hold and its end are said at once, whatever the pace of the other lines.
+      paused_ = p.paused;
+      finish();
+      err_ << (p.paused ? "palpate: paused (feed hold): cycle start on the controller continues the scan\n"
+                        : "palpate: resumed\n")
+           << std::flush;
+      return;
+    }
     const auto now = std::chrono::steady_clock::now();
     if (!started_) {
       started_ = true;
@@ -88,6 +97,7 @@ class ProgressReporter {
   bool terminal_;
   bool started_ = false;
   bool dirty_ = false;
+  bool paused_ = false;
   int first_done_ = 0;
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_print_;

@@ -25,6 +25,7 @@ void check(const palp::mapping::ScanConfig& c) {
   if (!(c.probe.approach_step_mm >= palp::mapping::kStageResolutionMm)) std::abort();
   if (!(c.probe.depth_mm >= palp::mapping::kStageResolutionMm)) std::abort();
   if (!(c.loadcells.rate_hz > 0.0)) std::abort();
+  if (!(c.scan.max_hold_s >= 0.0 && c.scan.max_hold_s <= palp::mapping::kMaxHoldLimitS)) std::abort();
   if (points > kPlannedPointsChecked) return;
   const palp::mapping::ScanPlan plan = palp::mapping::plan_scan(c);
   if (static_cast<long long>(plan.points.size()) != points) std::abort();

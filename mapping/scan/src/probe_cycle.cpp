@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -85,35 +86,54 @@ bool ProbeCycle::over_safety_limit(const ForceReading& r) const {
   return core::newtons_to_grams(r.F_T_B.norm()) > config_.probe.safety_force_limit_g;
 }
 
+Status ProbeCycle::moved(Status s) {
+  if (!s && s.error().kind == DeviceErrorKind::kInterrupted) position_stale_ = true;
+  return s;
+}
+
 Status ProbeCycle::move_z(double z_mm, double feed_mm_per_min) {
   core::Vector3 target = position_mm_;
   target(2) = z_mm;
-  auto s = rig_.stage.move_to(core::mm_to_m(target), feed_mm_per_min);
+  auto s = moved(rig_.stage.move_to(core::mm_to_m(target), feed_mm_per_min));
   if (!s) return s;
   position_mm_ = target;
   return devices::ok();
 }
 
 Status ProbeCycle::move_xy_at(double x_mm, double y_mm, double z_mm) {
-  if (!position_known_) {
+  if (!position_known_ || position_stale_) {
     auto p = rig_.stage.position_m();
     if (!p) return p.error();
     position_mm_ = core::m_to_mm(*p);
     position_known_ = true;
+    position_stale_ = false;
   }
   // Retract first, then travel, so a lateral move never drags the tip through the sample.
   if (position_mm_(2) > z_mm) {
     if (auto s = move_z(z_mm, travel_feed_mm_per_min_); !s) return s;
   }
   const core::Vector3 target(x_mm, y_mm, z_mm);
-  auto s = rig_.stage.move_to(core::mm_to_m(target), travel_feed_mm_per_min_);
+  auto s = moved(rig_.stage.move_to(core::mm_to_m(target), travel_feed_mm_per_min_));
   if (!s) return s;
   position_mm_ = target;
   return devices::ok();
 }
 
 Status ProbeCycle::retract() {
+  auto s = retract_once();
+  // A retract held by the operator and given up for a stop: the stage stands free now.
+  if (!s && s.error().kind == DeviceErrorKind::kInterrupted) s = retract_once();
+  return s;
+}
+
+Status ProbeCycle::retract_once() {
   if (!position_known_) return devices::ok();
+  if (position_stale_) {
+    auto p = rig_.stage.position_m();
+    if (!p) return p.error();
+    position_mm_ = core::m_to_mm(*p);
+    position_stale_ = false;
+  }
   const double z = clearance_z_mm();
   if (position_mm_(2) <= z) return devices::ok();
   return move_z(z, travel_feed_mm_per_min_);
@@ -182,7 +202,35 @@ bool ProbeCycle::settle(double seconds_to_wait) {
   return !stop_requested();
 }
 
+Expected<ProbeOutcome> ProbeCycle::stopped_outcome() {
+  ProbeOutcome out;
+  out.stopped = true;
+  if (auto st = retract(); !st) return st.error();
+  return out;
+}
+
 Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
+  const double started_s = elapsed_s(rig_.clock);
+  for (int remeasured = 0;; ++remeasured) {
+    bool held = false;
+    auto out = probe_once(ix, iy, x_mm, y_mm, tare, &held);
+    if (!out) {
+      // The devices gave up a wait for the stop (a held move, an average cut short).
+      if (out.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return stopped_outcome();
+      return out.error();
+    }
+    if (out->stopped || !held) {
+      out->sample.started_s = started_s;
+      out->remeasured = remeasured;
+      return out;
+    }
+    // Each new attempt follows an operator's hold and its release, so this ends with them.
+    if (stop_requested()) return stopped_outcome();
+  }
+}
+
+Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, double y_mm, bool tare,
+                                              bool* held) {
   const ProbeConfig& probe = config_.probe;
   ProbeOutcome out;
   storage::SampleRecord& s = out.sample;
@@ -232,6 +280,7 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
   last_contact_z_mm_ = contact_z;
 
   // Indent by the probe depth from contact, settle, measure.
+  const std::uint64_t holds_before = rig_.stage.holds_seen();
   if (auto st = move_z(contact_z + probe.depth_mm, probe.approach_feed_mm_per_min); !st) return st.error();
   if (!settle(probe.settle_s)) {
     out.stopped = true;
@@ -240,6 +289,14 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
   }
   auto r = read_force(probe.readings);
   if (!r) return r.error();
+  if (auto still_held = rig_.stage.poll_hold(); !still_held) return still_held.error();
+  if (rig_.stage.holds_seen() != holds_before) {
+    // The indentation or the settling was interrupted: measure again (the retract waits
+    // for the operator's cycle start).
+    *held = true;
+    if (auto st = retract(); !st) return st.error();
+    return out;
+  }
   if (r->saturated) return finish(flags::kSaturated);
   if (over_safety_limit(*r)) return finish(flags::kSafetyLimit);
 

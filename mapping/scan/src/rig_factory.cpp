@@ -54,6 +54,7 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
   const devices::TransportOpener& opener =
       rig.simulator ? rig.simulator->opener() : devices::default_transport_opener();
 
+  stage_options.reset_on_connect = stage_options.reset_on_connect || config.devices.stage_reset_on_connect;
   auto stage = devices::open_positioner(config.devices.stage, clock, opener, stage_options);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);

@@ -107,11 +107,17 @@ DevicesConfig read_devices(StrictTable t, int& simulated_count) {
 }
 
 StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldConfig>& world,
-                       bool stage_simulated) {
-  if (t.present() && stage_simulated) {
-    throw ConfigError(t.prefix(),
-                      "not allowed with the simulated stage (devices.stage = \"sim\"): "
-                      "set simulator.stage instead");
+                       bool stage_simulated, bool* reset_on_connect) {
+  *reset_on_connect = t.boolean("reset_on_connect").value_or(false);
+  if (stage_simulated) {
+    // The simulated stage's travel and rates are the world's: one place to set them.
+    for (const char* limit : {"min_mm", "max_mm", "max_rate_mm_per_min", "acceleration_mm_per_s2"}) {
+      if (t.has(limit)) {
+        throw ConfigError(t.key(limit),
+                          "not allowed with the simulated stage (devices.stage = \"sim\"): "
+                          "set simulator.stage instead");
+      }
+    }
   }
   StageLimits s;
   if (world) {
@@ -119,7 +125,10 @@ StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldCon
     s.max_mm = world->stage.max_mm;
     s.max_rate_mm_per_min = world->stage.max_rate_mm_per_min;
     s.acceleration_mm_per_s2 = world->stage.acceleration_mm_per_s2;
-    if (!t.present()) return s;
+    if (!t.present() || stage_simulated) {
+      t.finish();
+      return s;
+    }
   }
   const bool need = !world;
   if (need) {
@@ -357,6 +366,7 @@ SessionConfig read_session(StrictTable t) {
   s.notes = plain_text(t, "notes", true);
   s.strategy = t.choice("strategy", "raster", {"raster", "adaptive"}) == "adaptive" ? Strategy::kAdaptive
                                                                                     : Strategy::kRaster;
+  s.max_hold_s = t.number("max_hold_s", s.max_hold_s, Range{0.0, kMaxHoldLimitS});
   t.finish();
   return s;
 }
@@ -417,7 +427,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   } else if (simulated > 0) {
     cfg.world = devices::sim::world_config_from_toml(toml::table{}, "simulator");
   }
-  cfg.stage = read_stage(StrictTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated);
+  cfg.stage = read_stage(StrictTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated,
+                         &cfg.devices.stage_reset_on_connect);
   cfg.loadcells = read_loadcells(StrictTable(top.table("loadcells"), "loadcells"), cfg.world);
   cfg.robot = read_robot(StrictTable(top.table("robot"), "robot"));
   cfg.geometry = read_geometry(StrictTable(top.table("geometry"), "geometry"), cfg.world);

@@ -2,16 +2,39 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <utility>
 
 #include <fmt/format.h>
 
 #include "palp/core/notation.hpp"
+#include "palp/mapping/scan/hold_watch.hpp"
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::mapping {
 namespace {
 
 double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+
+// The session's hold watch and stop request on the devices, for as long as it runs.
+class DeviceHooks {
+ public:
+  DeviceHooks(Rig rig, devices::HoldObserver* watch, const std::atomic<bool>* stop) : rig_(rig) {
+    rig_.stage.set_hold_observer(watch);
+    rig_.stage.set_stop_request(stop);
+    rig_.robot.set_stop_request(stop);
+  }
+  ~DeviceHooks() {
+    rig_.stage.set_hold_observer(nullptr);
+    rig_.stage.set_stop_request(nullptr);
+    rig_.robot.set_stop_request(nullptr);
+  }
+  DeviceHooks(const DeviceHooks&) = delete;
+  DeviceHooks& operator=(const DeviceHooks&) = delete;
+
+ private:
+  Rig rig_;
+};
 
 }  // namespace
 
@@ -75,14 +98,47 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
       fmt::format("holding theta_L = {:.2f} deg, delta = {:.2f} deg", core::rad_to_deg(psi.theta_L_rad),
                   core::rad_to_deg(psi.delta_rad)));
 
-  ProbeCycle cycle(config_, rig_, psi);
-  cycle.set_stop_request(&stop);
   bool tared_once = false;
   ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
+  // Told from inside the stage's calls: a database failure is kept and raised once the
+  // stage call has returned, so that the driver is never left mid-exchange.
+  std::exception_ptr hold_log_failure;
+  HoldWatch watch(rig_.clock, config_.scan.max_hold_s, [&](bool held, double held_for_s) {
+    progress.paused = held;
+    progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
+    try {
+      if (held) {
+        log(EventLevel::kInfo, "hold", "paused (feed hold)");
+      } else {
+        log(EventLevel::kInfo, "hold", fmt::format("resumed after a hold of {:.1f} s", held_for_s));
+      }
+    } catch (const storage::StorageError&) {
+      if (!hold_log_failure) hold_log_failure = std::current_exception();
+    }
+    if (on_progress) on_progress(progress);
+  });
+  const auto raise_hold_log_failure = [&] {
+    if (hold_log_failure) std::rethrow_exception(std::exchange(hold_log_failure, nullptr));
+  };
+  const auto stop_for_hold = [&] {
+    log(EventLevel::kWarning, "hold",
+        fmt::format("held for {:.1f} s, longer than scan.max_hold_s = {:g} s: the scan stops here",
+                    watch.last_hold_s(), watch.max_hold_s()));
+  };
+  DeviceHooks hooks(rig_, &watch, &stop);
+  ProbeCycle cycle(config_, rig_, psi);
+  cycle.set_stop_request(&stop);
+  cycle.set_hold_stop(&watch.too_long());
   try {
     while (true) {
+      raise_hold_log_failure();
       if (stop.load()) {
         log(EventLevel::kWarning, "stop", "stopped by the operator");
+        fail(ScanEnd::kInterrupted, nullptr, &cycle);
+        break;
+      }
+      if (watch.too_long().load()) {
+        stop_for_hold();
         fail(ScanEnd::kInterrupted, nullptr, &cycle);
         break;
       }
@@ -102,15 +158,26 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
       }
       const auto [x_mm, y_mm] = grid_point_mm(config_.region, point->ix, point->iy);
       auto outcome = cycle.probe(point->ix, point->iy, x_mm, y_mm, tare);
+      raise_hold_log_failure();
       if (!outcome) {
         fail(ScanEnd::kDeviceFailure, &outcome.error(), &cycle);
         break;
       }
       if (outcome->stopped) {
-        log(EventLevel::kWarning, "stop",
-            "stopped by the operator during a probe; the point is probed again on resume");
+        if (!stop.load() && watch.too_long().load()) {
+          stop_for_hold();
+          log(EventLevel::kWarning, "stop", "the point in progress is probed again on resume");
+        } else {
+          log(EventLevel::kWarning, "stop",
+              "stopped by the operator during a probe; the point is probed again on resume");
+        }
         fail(ScanEnd::kInterrupted, nullptr, &cycle);
         break;
+      }
+      if (outcome->remeasured > 0) {
+        log(EventLevel::kInfo, "hold",
+            fmt::format("point ({}, {}) measured again: a feed hold came during its indentation or readings",
+                        point->ix, point->iy));
       }
       if (tare) tared_once = true;
       storage::SampleRecord sample = outcome->sample;
@@ -126,6 +193,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
             fmt::format("point ({}, {}) flags {:#x}", sample.ix, sample.iy, sample.flags));
       }
       progress.done = done;
+      progress.paused = watch.held();
       progress.last_stiffness_n_per_mm = sample.stiffness_n_per_mm;
       progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
       if (on_progress) on_progress(progress);

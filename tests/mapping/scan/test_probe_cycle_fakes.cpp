@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <functional>
 #include <memory>
 
 #include "fake_actuation_unit.hpp"
@@ -38,6 +40,7 @@ struct SpringRig {
                        core::Vector3(1000.0, 800.0, 400.0)};
   devices::ManualClock clock;
   std::unique_ptr<devices::Robot> robot;
+  std::function<void()> on_read;  // called at every load-cell average
 
   SpringRig(double surface_z, double k) : surface_z_mm(surface_z), k_n_per_mm(k) {
     config.robot.parameters = core::table_ii_parameters();
@@ -46,7 +49,10 @@ struct SpringRig {
     config.robot.configuration = psi;
     config.region.safe_z_mm = 5.0;
     config.tare.policy = TarePolicy::kOnce;
-    auto cells = std::make_unique<FakeLoadCells>([this] { return tau_N(); });
+    auto cells = std::make_unique<FakeLoadCells>([this] {
+      if (on_read) on_read();
+      return tau_N();
+    });
     robot = std::make_unique<devices::Robot>(std::make_unique<FakeActuationUnit>(), std::move(cells),
                                              config.robot.parameters);
     if (!robot->set_configuration(psi)) throw std::runtime_error("set_configuration");
@@ -134,6 +140,83 @@ TEST(ProbeCycleOnFakes, PositionerFailureComesBackTyped) {
   ASSERT_FALSE(out);
   EXPECT_EQ(out.error().kind, DeviceErrorKind::kDisconnected);
   EXPECT_EQ(out.error().device, "stage");
+}
+
+// The indentation target of SpringRig(12, 0.4): contact (threshold crossing) + depth.
+double indentation_z_mm(const SpringRig& r) { return 12.0 + r.threshold_n() / 0.4 + r.config.probe.depth_mm; }
+
+bool is_indentation(const SpringRig& r, const core::Vector3& p_S_m) {
+  return std::abs(core::m_to_mm(p_S_m.z()) - indentation_z_mm(r)) < 1e-6;
+}
+
+TEST(ProbeCycleOnFakes, AHoldDuringTheIndentationMeasuresThePointAgain) {
+  SpringRig undisturbed(12.0, 0.4);
+  ProbeCycle plain(undisturbed.config, undisturbed.rig(), undisturbed.psi);
+  const auto expected = plain.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(expected);
+
+  SpringRig r(12.0, 0.4);
+  int indentations = 0;
+  r.stage.on_moved([&](const core::Vector3& p_S_m) {
+    if (is_indentation(r, p_S_m) && ++indentations == 1)
+      r.stage.operator_hold();  // released at the next move
+  });
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_EQ(out->remeasured, 1);
+  EXPECT_EQ(indentations, 2) << "indented again after the hold";
+  EXPECT_EQ(r.stage.holds_seen(), 1u);
+  EXPECT_NEAR(out->sample.stiffness_n_per_mm, expected->sample.stiffness_n_per_mm, 1e-9);
+  EXPECT_NEAR(out->sample.contact_z_mm, expected->sample.contact_z_mm, 1e-9);
+  EXPECT_EQ(out->sample.flags, 0u);
+}
+
+TEST(ProbeCycleOnFakes, AHoldDuringTheLateralMoveDoesNotMeasureAgain) {
+  SpringRig r(12.0, 0.4);
+  bool pressed = false;
+  r.stage.on_moved([&](const core::Vector3&) {
+    if (!pressed) r.stage.operator_hold();
+    pressed = true;
+  });
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_EQ(out->remeasured, 0);
+  EXPECT_EQ(r.stage.holds_seen(), 1u);
+}
+
+TEST(ProbeCycleOnFakes, AStopDuringAHoldEndsTheProbeRetracted) {
+  SpringRig r(12.0, 0.4);
+  std::atomic<bool> stop{false};
+  r.stage.set_stop_request(&stop);
+  r.stage.on_moved([&](const core::Vector3& p_S_m) {
+    if (!is_indentation(r, p_S_m)) return;
+    r.stage.operator_hold();
+    stop = true;  // Ctrl-C while held: the retract is given up once, then runs unheld
+  });
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  cycle.set_stop_request(&stop);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_TRUE(out->stopped);
+  EXPECT_FALSE(r.stage.held());
+  EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0) << "retracted out of the sample";
+}
+
+TEST(ProbeCycleOnFakes, AStopDuringTheReadingsEndsTheProbeRetracted) {
+  SpringRig r(12.0, 0.4);
+  std::atomic<bool> stop{false};
+  r.robot->set_stop_request(&stop);
+  r.on_read = [&] {
+    if (is_indentation(r, r.stage.p_S_m())) stop = true;  // mid-average, while indented
+  };
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  cycle.set_stop_request(&stop);
+  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(out) << out.error().describe();
+  EXPECT_TRUE(out->stopped);
+  EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0);
 }
 
 }  // namespace

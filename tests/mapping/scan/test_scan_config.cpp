@@ -394,5 +394,37 @@ TEST(ScanConfig, EveryBadConfigFixtureFailsWithItsKeyAndReason) {
   }
 }
 
+TEST(ScanConfig, StageResetOnConnectIsOffByDefaultAndABoolean) {
+  EXPECT_FALSE(parse_scan_config(kMinimal).devices.stage_reset_on_connect);
+  // Allowed with the simulated stage too: it is how the driver connects, not a limit.
+  const ScanConfig on = parse_scan_config(std::string(kMinimal) + "[stage]\nreset_on_connect = true\n");
+  EXPECT_TRUE(on.devices.stage_reset_on_connect);
+  EXPECT_EQ(on.stage.max_mm, on.world->stage.max_mm);
+  const ScanConfig off = parse_scan_config(std::string(kMinimal) + "[stage]\nreset_on_connect = false\n");
+  EXPECT_FALSE(off.devices.stage_reset_on_connect);
+  for (const char* bad : {"\"yes\"", "1", "[true]"}) {
+    const auto e = expect_config_error(std::string(kMinimal) + "[stage]\nreset_on_connect = " + bad + "\n");
+    EXPECT_EQ(e.key(), "stage.reset_on_connect") << bad;
+  }
+  // The simulated stage's limits still come from [simulator.stage] only, named by key.
+  const auto limit = expect_config_error(
+      std::string(kMinimal) + "[stage]\nreset_on_connect = true\nmax_rate_mm_per_min = [1, 1, 1]\n");
+  EXPECT_EQ(limit.key(), "stage.max_rate_mm_per_min");
+  const auto unknown = expect_config_error(std::string(kMinimal) + "[stage]\nreset_on_conect = true\n");
+  EXPECT_EQ(unknown.key(), "stage.reset_on_conect");
+}
+
+TEST(ScanConfig, MaxHoldIsBoundedSeconds) {
+  EXPECT_DOUBLE_EQ(parse_scan_config(kMinimal).scan.max_hold_s, 300.0);
+  EXPECT_DOUBLE_EQ(parse_scan_config(std::string(kMinimal) + "[scan]\nmax_hold_s = 0\n").scan.max_hold_s,
+                   0.0);
+  EXPECT_DOUBLE_EQ(parse_scan_config(std::string(kMinimal) + "[scan]\nmax_hold_s = 86400\n").scan.max_hold_s,
+                   86400.0);
+  for (const char* bad : {"-1", "86401", "1e300", "nan", "\"long\""}) {
+    const auto e = expect_config_error(std::string(kMinimal) + "[scan]\nmax_hold_s = " + bad + "\n");
+    EXPECT_EQ(e.key(), "scan.max_hold_s") << bad;
+  }
+}
+
 }  // namespace
 }  // namespace palp::mapping

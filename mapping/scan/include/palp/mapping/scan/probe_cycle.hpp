@@ -15,6 +15,11 @@
 // and so the stiffness, about five times more). Every point uses the
 // same definition, so stiffness values compare.
 //
+// A feed hold reported between the start of the indentation and the end of the readings
+// (the stage asked once more after them, since a stage standing still shows a hold only
+// when asked) makes the probe start over at its lateral position once the hold is
+// released: a sample whose indentation or settling was interrupted is never stored.
+//
 // Stage convention (scan_config.hpp): +Z presses the sample into the tip; "up" in this
 // file means towards the tip (+Z), retracting is -Z.
 
@@ -39,6 +44,7 @@ struct ProbeOutcome {
   storage::SampleRecord sample;  // everything but scan_id, probe_order, strategy
   bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
   bool stopped = false;          // the stop request came mid-probe: nothing measured, tip retracted
+  int remeasured = 0;            // times the probe started over after a feed hold (header comment)
 };
 
 // The stage and robot a probe cycle drives, and the clock that times it. Capabilities
@@ -62,6 +68,8 @@ class ProbeCycle {
   // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
   // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+  // A second flag that stops the probe the same way (a feed hold that lasted too long).
+  void set_hold_stop(const std::atomic<bool>* stop) { hold_stop_ = stop; }
 
   // Moves the stage to the clearance height (retract), e.g. after an interruption.
   devices::Status retract();
@@ -77,7 +85,15 @@ class ProbeCycle {
     bool saturated = false;
   };
   enum class SearchResult { kContact, kNoContact, kSafety, kSaturated, kStopped };
-  bool stop_requested() const { return stop_ && stop_->load(); }
+  bool stop_requested() const { return (stop_ && stop_->load()) || (hold_stop_ && hold_stop_->load()); }
+  // One attempt; `held` is set when a hold came during the indentation or the readings
+  // (then nothing was measured and the tip is retracted).
+  devices::Expected<ProbeOutcome> probe_once(int ix, int iy, double x_mm, double y_mm, bool tare, bool* held);
+  // The outcome of a probe ended by a stop request, retracted.
+  devices::Expected<ProbeOutcome> stopped_outcome();
+  // A move that did not complete leaves the stage somewhere on its way.
+  devices::Status moved(devices::Status s);
+  devices::Status retract_once();
   // Sleeps on the rig clock in short slices so that a stop request ends the wait; false if stopped.
   bool settle(double seconds);
 
@@ -101,6 +117,8 @@ class ProbeCycle {
   std::optional<double> last_contact_z_mm_;
   std::optional<core::Vector3> tare_tau_N_;
   const std::atomic<bool>* stop_ = nullptr;
+  const std::atomic<bool>* hold_stop_ = nullptr;
+  bool position_stale_ = false;  // a move ended early (abandoned in a hold): ask the stage
 };
 
 }  // namespace palp::mapping

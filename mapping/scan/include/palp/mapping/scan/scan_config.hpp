@@ -103,6 +103,9 @@ struct DevicesConfig {
   std::string loadcells = "sim";
   bool simulated = true;  // all three are the in-process simulator (mixing is refused)
   bool named = false;     // the file has a [devices] table (else the simulator by default)
+  // stage.reset_on_connect: soft-reset the stage when connecting (aborts whatever it runs);
+  // by default the driver learns its state with '?' and leaves it as it is.
+  bool stage_reset_on_connect = false;
   bool all_simulated() const { return simulated; }
 };
 
@@ -169,11 +172,16 @@ struct TareConfig {
   int readings = 16;
 };
 
+// The longest scan.max_hold_s: a day.
+inline constexpr double kMaxHoldLimitS = 86400.0;
+
 struct SessionConfig {
   std::string operator_name;
   std::string sample_name;
   std::string notes;
   Strategy strategy = Strategy::kRaster;
+  // A feed hold longer than this ends the scan (interrupted, resumable) once it is released.
+  double max_hold_s = 300.0;
 };
 
 struct ScanConfig {

@@ -4,6 +4,12 @@
 // marked complete, interrupted (operator stop, device failure) or failed (safety abort).
 // Resuming replays the stored samples into the sequence first, so the completed points
 // are skipped and an adaptive strategy sees what it saw before.
+//
+// Feed holds (hold_watch.hpp): the events log (kind "hold") and the progress callback
+// (ScanProgress::paused) say "paused (feed hold)" when one begins and "resumed" when it
+// ends; a probe whose indentation or readings a hold interrupted is measured again
+// (probe_cycle.hpp); a hold longer than scan.max_hold_s ends the scan, interrupted, once
+// released. A stop during a hold gives the held move up (positioner.hpp) and retracts.
 
 #include <atomic>
 #include <cstdint>
@@ -24,6 +30,7 @@ struct ScanProgress {
   int planned = 0;
   double last_stiffness_n_per_mm = storage::kMissing;
   double physical_elapsed_s = 0.0;  // session clock (simulated time for a simulator)
+  bool paused = false;              // the stage is in a feed hold (told when it begins and ends)
 };
 
 enum class ScanEnd { kComplete, kInterrupted, kDeviceFailure, kSafetyAbort };
