@@ -69,16 +69,16 @@ CLI::Validator database_path_check();
 // "1 point", "2 points": `count` and the noun, plural unless the count is one.
 std::string counted(long long count, const std::string& singular, const std::string& plural = "");
 
-void register_core_commands(CLI::App& app, CommandContext& ctx);      // analyze, statics, sense
-void register_stage_command(CLI::App& app, CommandContext& ctx);      // stage
-void register_robot_command(CLI::App& app, CommandContext& ctx);      // robot
-void register_sim_command(CLI::App& app, CommandContext& ctx);        // sim
-void register_scan_commands(CLI::App& app, CommandContext& ctx);      // plan, scans, show, export
-void register_scan_run_command(CLI::App& app, CommandContext& ctx);   // scan (and --resume)
-void register_map_commands(CLI::App& app, CommandContext& ctx);       // map
-void register_compare_command(CLI::App& app, CommandContext& ctx);    // compare (raster vs adaptive)
-void register_validate_commands(CLI::App& app, CommandContext& ctx);  // validate, validations
-void register_serve_command(CLI::App& app, CommandContext& ctx);      // serve (the operator console)
+void register_core_commands(CLI::App& app, CommandContext& ctx);         // analyze, statics, sense
+void register_stage_command(CLI::App& app, CommandContext& ctx);         // stage
+void register_robot_command(CLI::App& app, CommandContext& ctx);         // robot
+void register_sim_command(CLI::App& app, CommandContext& ctx);           // sim
+void register_scan_commands(CLI::App& app, CommandContext& ctx);         // plan, scans, show, export
+void register_scan_run_command(CLI::App& app, CommandContext& ctx);      // scan (and --resume)
+void register_map_commands(CLI::App& app, CommandContext& ctx);          // map
+void register_compare_command(CLI::App& app, CommandContext& ctx);       // compare (raster vs adaptive)
+void register_validate_commands(CLI::App& app, CommandContext& ctx);     // validate, validations
+void register_serve_command(CLI::App& app, CommandContext& ctx);         // serve (the operator console)
 void register_calibration_commands(CLI::App& app, CommandContext& ctx);  // calibrations, calibration show
 void register_calibrate_command(CLI::App& app, CommandContext& ctx);     // calibrate kinematics|loadcells
 

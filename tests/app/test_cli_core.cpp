@@ -23,6 +23,7 @@ struct Result {
 
 Result run_palpate(const std::vector<std::string>& args) {
   std::vector<const char*> argv{"palpate"};
+  argv.reserve(args.size() + 1);
   for (const std::string& a : args) argv.push_back(a.c_str());
   std::ostringstream out, err;
   Result r;

@@ -26,6 +26,7 @@ struct CliResult {
 inline CliResult run_cli(std::vector<std::string> args, const devices::TransportOpener* opener = nullptr) {
   args.insert(args.begin(), "palpate");
   std::vector<const char*> argv;
+  argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(a.c_str());
   std::ostringstream out;
   std::ostringstream err;

@@ -39,6 +39,7 @@ class PalpateChild {
     // Everything the child needs is prepared before fork: only exec-safe calls after it.
     args_.insert(args_.begin(), PALP_PALPATE_EXE);
     std::vector<char*> argv;
+    argv.reserve(args_.size() + 1);
     for (auto& a : args_) argv.push_back(a.data());
     argv.push_back(nullptr);
     const int null_fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);

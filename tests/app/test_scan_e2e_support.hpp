@@ -68,6 +68,7 @@ class Child {
   Child(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path,
         const ChildSetup& setup = {}) {
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     pid_ = ::fork();
@@ -115,13 +116,14 @@ class Child {
   int wait_for(std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (true) {
+      if (reaped_) return exit_code_;  // asked again after it ended
       int status = 0;
       const pid_t r = ::waitpid(pid_, &status, WNOHANG);
       if (r == pid_) {
         reaped_ = true;
-        if (WIFEXITED(status)) return WEXITSTATUS(status);
-        if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-        return -2;
+        exit_code_ =
+            WIFEXITED(status) ? WEXITSTATUS(status) : (WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -2);
+        return exit_code_;
       }
       if (std::chrono::steady_clock::now() >= deadline) return -1;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -139,6 +141,7 @@ class Child {
   }
 
   int kill9() {
+    if (reaped_) return exit_code_;  // its pid may belong to another process by now
     ::kill(pid_, SIGKILL);
     return wait_for(std::chrono::milliseconds(5000));
   }
@@ -146,6 +149,7 @@ class Child {
  private:
   pid_t pid_ = -1;
   bool reaped_ = false;
+  int exit_code_ = -1;
 };
 
 struct ExeResult {

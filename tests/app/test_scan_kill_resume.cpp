@@ -51,8 +51,17 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
     Child child(args, dir.file("run.out"), dir.file("run.err"));
     // The last runs are left to finish, so the loop ends even if the kills come early.
     const bool kill_this_run = run < 8;
+    // Every other killed run is first let commit a sample, so that kills land mid-scan even when
+    // a loaded machine takes longer than the random delays to start a process.
+    if (kill_this_run && run % 2 == 1) {
+      const std::size_t before = scan_status(db, 1).empty() ? 0 : stored_samples(db, 1).size();
+      for (int waited = 0; waited < 1500 && child.wait_for(std::chrono::milliseconds(20)) == -1; ++waited) {
+        if (!scan_status(db, 1).empty() && stored_samples(db, 1).size() > before) break;
+      }
+    }
     const int code =
-        child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng)) : std::chrono::seconds(60));
+        child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng) / (run % 2 == 1 ? 3 : 1))
+                                     : std::chrono::seconds(60));
     if (code == -1 && kill_this_run) {
       ASSERT_EQ(child.kill9(), 128 + SIGKILL);
       ++kills;

@@ -40,6 +40,7 @@ class Child {
       : out_(dir.file("child.out")), err_(dir.file("child.err")) {
     args.insert(args.begin(), PALP_PALPATE_EXE);
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     const int in = ::open("/dev/null", O_RDONLY | O_CLOEXEC);

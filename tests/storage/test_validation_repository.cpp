@@ -1,5 +1,5 @@
 // Validations are stored whole, with their rows, in one transaction; the calibration ids are
-// NULL when none was in force; a database of the previous version gains the tables.
+// NULL when none was in force and must name stored calibrations otherwise; a database of the previous version gains the tables.
 
 #include <gtest/gtest.h>
 
@@ -7,6 +7,7 @@
 
 #include <stdexcept>
 
+#include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "palp/storage/validation_repository.hpp"
@@ -66,15 +67,30 @@ TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
   EXPECT_DOUBLE_EQ(rows[0].spread_y_g, 0.2);
   EXPECT_TRUE(db.sql().execAndGet("SELECT kinematics_calibration_id IS NULL FROM validations").getInt());
 
+  CalibrationRepository calibrations(db);
+  NewCalibration kinematics;
+  kinematics.kind = CalibrationKind::kKinematics;
+  kinematics.software_version = "0.1.0";
+  kinematics.rig = "bench";
+  NewCalibration cells = kinematics;
+  cells.kind = CalibrationKind::kLoadCells;
+  const std::int64_t kinematics_id = calibrations.insert(kinematics);
+  const std::int64_t cells_id = calibrations.insert(cells);
   ValidationRecord with_ids = example_validation();
-  with_ids.kinematics_calibration_id = 4;
-  with_ids.loadcells_calibration_id = 5;
+  with_ids.kinematics_calibration_id = kinematics_id;
+  with_ids.loadcells_calibration_id = cells_id;
   const std::int64_t second = repo.store_validation(with_ids, example_rows());
-  EXPECT_EQ(repo.get_validation(second)->kinematics_calibration_id, 4);
-  EXPECT_EQ(repo.get_validation(second)->loadcells_calibration_id, 5);
+  EXPECT_EQ(repo.get_validation(second)->kinematics_calibration_id, kinematics_id);
+  EXPECT_EQ(repo.get_validation(second)->loadcells_calibration_id, cells_id);
   const auto list = repo.list_validations();
   ASSERT_EQ(list.size(), 2u);
   EXPECT_EQ(list[0].id, second);  // newest first
+
+  // A calibration that is not in the database is refused, and nothing of it is stored.
+  ValidationRecord unknown = example_validation();
+  unknown.kinematics_calibration_id = cells_id + 100;
+  EXPECT_THROW(repo.store_validation(unknown, example_rows()), StorageError);
+  EXPECT_EQ(repo.list_validations().size(), 2u);
 }
 
 TEST(ValidationRepository, AFailureWhilePlacingTheImageStoresNothing) {
