@@ -1,9 +1,7 @@
 // `palpate validate` (the paper's Experiment I) and `palpate validations`, end to end: on the
 // in-process simulator, over TCP to simulated devices, without a terminal, and interrupted.
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -12,7 +10,6 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -20,6 +17,7 @@
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
 
 namespace palp::app {
 namespace {
@@ -37,56 +35,23 @@ const std::string kNominal = std::string(PALP_FIXTURES_DIR) + "/validate_nominal
 class Child {
  public:
   Child(std::vector<std::string> args, const ScratchDir& dir)
-      : out_(dir.file("child.out")), err_(dir.file("child.err")) {
-    args.insert(args.begin(), PALP_PALPATE_EXE);
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int in = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-    const int out = ::open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(in, STDIN_FILENO);
-      ::dup2(out, STDOUT_FILENO);
-      ::dup2(err, STDERR_FILENO);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
-    }
-    ::close(in);
-    ::close(out);
-    ::close(err);
-  }
-  ~Child() {
-    if (pid_ > 0 && !status_) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int sig) const { ::kill(pid_, sig); }
-  // The exit code, or nullopt if it is still running after `timeout`.
-  std::optional<int> wait(std::chrono::seconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!status_) {
-      int st = 0;
-      if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-        status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-        break;
-      }
-      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return status_;
-  }
+      : out_(dir.file("child.out")),
+        err_(dir.file("child.err")),
+        child_(with_exe(std::move(args)), out_, err_, {.null_stdin = true}) {}
+  void signal(int sig) const { ::kill(child_.pid(), sig); }
+  // The exit code, or -1 if it is still running after `timeout`.
+  int wait(std::chrono::seconds timeout) { return child_.wait_for(timeout); }
   std::string err() const { return slurp(err_); }
   std::string out() const { return slurp(out_); }
 
  private:
+  static std::vector<std::string> with_exe(std::vector<std::string> args) {
+    args.insert(args.begin(), PALP_PALPATE_EXE);
+    return args;
+  }
   std::string out_;
   std::string err_;
-  pid_t pid_ = -1;
-  std::optional<int> status_;
+  testing::Child child_;
 };
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }

@@ -7,6 +7,7 @@
 
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
+#include "stoppable_wait.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -16,20 +17,6 @@ bool stopped(const std::atomic<bool>* stop) { return stop && stop->load(); }
 devices::DeviceError interrupted() {
   return devices::make_error(devices::DeviceErrorKind::kInterrupted, "calibration",
                              "kinematic calibration stopped; nothing stored");
-}
-
-// Waits `seconds` on the rig clock in slices, so a stop ends the wait; false if stopped.
-bool settle(devices::Clock& clock, double seconds, const std::atomic<bool>* stop) {
-  using std::chrono::duration;
-  const auto slice = std::chrono::duration_cast<devices::Clock::Duration>(duration<double>(0.05));
-  auto left = std::chrono::duration_cast<devices::Clock::Duration>(duration<double>(seconds));
-  while (left > devices::Clock::Duration::zero()) {
-    if (stopped(stop)) return false;
-    const auto step = std::min(left, slice);
-    clock.sleep_for(step);
-    left -= step;
-  }
-  return !stopped(stop);
 }
 
 }  // namespace
@@ -109,7 +96,7 @@ devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(devices:
       failure = moved.error();
       break;
     }
-    if (!settle(clock, options.settle_s, options.stop)) {
+    if (!detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); })) {
       failure = interrupted();
       break;
     }

@@ -3,12 +3,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
 
+#include "palp/config/config_file.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 
@@ -97,12 +97,7 @@ std::vector<KinematicPoint> parse_kinematic_measurements(const std::string& text
 }
 
 std::vector<KinematicPoint> load_kinematic_measurements(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw core::ConfigError(path.string(), "cannot open the measurements file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw core::ConfigError(path.string(), "cannot read the measurements file");
-  return parse_kinematic_measurements(buffer.str(), path.string());
+  return parse_kinematic_measurements(config::read_config_file(path, "measurements file"), path.string());
 }
 
 }  // namespace palp::mapping

@@ -8,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include "stoppable_wait.hpp"
+
 namespace palp::mapping {
 namespace {
 
@@ -16,19 +18,6 @@ bool stopped(const std::atomic<bool>* stop) { return stop && stop->load(); }
 devices::DeviceError interrupted() {
   return devices::make_error(devices::DeviceErrorKind::kInterrupted, "calibration",
                              "load-cell calibration stopped; nothing stored");
-}
-
-bool settle(devices::Clock& clock, double seconds, const std::atomic<bool>* stop) {
-  using std::chrono::duration;
-  const auto slice = std::chrono::duration_cast<devices::Clock::Duration>(duration<double>(0.05));
-  auto left = std::chrono::duration_cast<devices::Clock::Duration>(duration<double>(seconds));
-  while (left > devices::Clock::Duration::zero()) {
-    if (stopped(stop)) return false;
-    const auto step = std::min(left, slice);
-    clock.sleep_for(step);
-    left -= step;
-  }
-  return !stopped(stop);
 }
 
 struct CountStats {
@@ -87,7 +76,7 @@ devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
       return hung.error();
     }
     devices::Expected<CountStats> loaded = interrupted();
-    if (settle(clock, options.settle_s, options.stop)) {
+    if (detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); })) {
       loaded = read_counts(cells, ch, options.readings, options.stop);
     }
     auto removed = weights.remove(ch);
@@ -108,7 +97,8 @@ devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
     out.loaded_counts = loaded->mean;
     out.gain_g_per_count = options.mass_g / change;
     out.noise_g = tare->std * std::abs(out.gain_g_per_count);
-    if (!settle(clock, options.settle_s, options.stop)) return interrupted();
+    if (!detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); }))
+      return interrupted();
   }
   return result;
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "palp/core/notation.hpp"
+#include "stoppable_wait.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -26,12 +27,6 @@ constexpr int kSearchLeadSteps = 3;
 // How often the search backs off when it starts already in contact (surface higher than
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
-// Settling sleeps in slices this long, so that a stop request is seen within one of them.
-constexpr double kSettleSliceS = 0.05;
-
-std::chrono::nanoseconds seconds(double s) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
-}
 
 double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
 
@@ -192,14 +187,7 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
 }
 
 bool ProbeCycle::settle(double seconds_to_wait) {
-  double left = seconds_to_wait;
-  while (left > 0.0) {
-    if (stop_requested()) return false;
-    const double slice = std::min(left, kSettleSliceS);
-    rig_.clock.sleep_for(seconds(slice));
-    left -= slice;
-  }
-  return !stop_requested();
+  return detail::wait_unless_stopped(rig_.clock, seconds_to_wait, [this] { return stop_requested(); });
 }
 
 Expected<ProbeOutcome> ProbeCycle::stopped_outcome() {

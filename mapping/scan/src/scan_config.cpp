@@ -2,13 +2,12 @@
 
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <Eigen/Geometry>
 
+#include "palp/config/config_file.hpp"
 #include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/kinematics.hpp"
@@ -504,12 +503,7 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
 }
 
 ScanConfig load_scan_config(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path.string(), "cannot open the configuration file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw ConfigError(path.string(), "cannot read the configuration file");
-  return parse_scan_config(buffer.str(), path.string());
+  return parse_scan_config(config::read_config_file(path, "configuration file"), path.string());
 }
 
 }  // namespace palp::mapping

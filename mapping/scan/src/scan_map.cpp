@@ -90,6 +90,20 @@ BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage:
   return built;
 }
 
+// The database row of map files written for `scan_id` (stiffness or posterior std files).
+template <typename Files>
+storage::MapRecord map_record(std::int64_t scan_id, const char* kind, double resolution_mm,
+                              const Files& files) {
+  storage::MapRecord record;
+  record.scan_id = scan_id;
+  record.kind = kind;
+  record.resolution_mm = resolution_mm;
+  record.image_path = files.image.string();
+  record.grid_csv_path = files.field_csv.string();
+  record.grid_raw_path = files.field_raw.string();
+  return record;
+}
+
 }  // namespace
 
 std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
@@ -120,13 +134,7 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   }
   const MapFiles files = write_map_files(map, image, heatmap);
 
-  storage::MapRecord record;
-  record.scan_id = scan->id;
-  record.kind = "stiffness";
-  record.resolution_mm = request.resolution_mm;
-  record.image_path = files.image.string();
-  record.grid_csv_path = files.field_csv.string();
-  record.grid_raw_path = files.field_raw.string();
+  const storage::MapRecord record = map_record(scan->id, "stiffness", request.resolution_mm, files);
   std::vector<storage::PeakRecord> peaks;
   for (std::size_t i = 0; i < map.peaks.size(); ++i) {
     const auto& p = map.peaks[i];
@@ -154,14 +162,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     std_image += "_std.png";
     const PosteriorStdFiles std_files =
         write_posterior_std_files(*maps.posterior, std_image, request.resolution_mm, std_heatmap);
-    storage::MapRecord std_record;
-    std_record.scan_id = scan->id;
-    std_record.kind = "posterior_std";
-    std_record.resolution_mm = request.resolution_mm;
-    std_record.image_path = std_files.image.string();
-    std_record.grid_csv_path = std_files.field_csv.string();
-    std_record.grid_raw_path = std_files.field_raw.string();
-    report.posterior_std_map_id = repository.store_map(std_record, {});
+    report.posterior_std_map_id =
+        repository.store_map(map_record(scan->id, "posterior_std", request.resolution_mm, std_files), {});
     report.posterior_std_image = std_files.image;
     report.data_files.insert(report.data_files.end(),
                              {std_files.field_csv, std_files.field_raw, std_files.field_raw_header});

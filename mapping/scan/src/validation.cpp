@@ -11,12 +11,12 @@
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/wrench_prior.hpp"
+#include "stoppable_wait.hpp"
 
 namespace palp::mapping {
 namespace {
 
 // Settling sleeps in slices this long, so that a stop request is seen within one of them.
-constexpr double kSettleSliceS = 0.05;
 
 core::Configuration configuration_of(const ValidationConfiguration& c) {
   return {core::deg_to_rad(c.theta_deg), core::deg_to_rad(c.delta_deg)};
@@ -107,15 +107,7 @@ class Procedure {
   }
 
   bool settle() {
-    double left = plan_.settle_s;
-    while (left > 0.0) {
-      if (stop_.load()) return false;
-      const double slice = std::min(left, kSettleSliceS);
-      rig_.clock.sleep_for(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(slice)));
-      left -= slice;
-    }
-    return !stop_.load();
+    return detail::wait_unless_stopped(rig_.clock, plan_.settle_s, [this] { return stop_.load(); });
   }
 
   // True (and the outcome untouched) when the step succeeded.

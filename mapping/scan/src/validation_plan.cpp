@@ -1,12 +1,11 @@
 #include "palp/mapping/scan/validation_plan.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "palp/config/config_file.hpp"
 #include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 
@@ -123,12 +122,7 @@ ValidationPlan parse_validation_plan(std::string text, std::string source) {
 }
 
 ValidationPlan load_validation_plan(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path.string(), "cannot open the plan file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw ConfigError(path.string(), "cannot read the plan file");
-  return parse_validation_plan(buffer.str(), path.string());
+  return parse_validation_plan(config::read_config_file(path, "plan file"), path.string());
 }
 
 }  // namespace palp::mapping

@@ -1,0 +1,29 @@
+#pragma once
+// A wait on the rig's clock that a stop request ends: the procedures' settles (probe cycle,
+// calibrations, validation) all wait this way, so a SIGINT is seen within one slice.
+
+#include <algorithm>
+#include <chrono>
+
+#include "palp/devices/clock.hpp"
+
+namespace palp::mapping::detail {
+
+inline constexpr double kStopCheckSliceS = 0.05;
+
+// Waits `seconds` on `clock` in slices of kStopCheckSliceS; false as soon as `stopped()` is
+// true, before, during or at the end of the wait.
+template <typename StopPredicate>
+bool wait_unless_stopped(devices::Clock& clock, double seconds, StopPredicate&& stopped) {
+  double left = seconds;
+  while (left > 0.0) {
+    if (stopped()) return false;
+    const double slice = std::min(left, kStopCheckSliceS);
+    clock.sleep_for(
+        std::chrono::duration_cast<devices::Clock::Duration>(std::chrono::duration<double>(slice)));
+    left -= slice;
+  }
+  return !stopped();
+}
+
+}  // namespace palp::mapping::detail
