@@ -32,7 +32,6 @@ namespace {
 
 using nlohmann::json;
 using storage::SampleRecord;
-using storage::StorageError;
 
 // A scan named by its numeric id or its UUID.
 storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, const std::string& db) {

@@ -40,7 +40,7 @@ Expected<std::unique_ptr<LineTransport>> TransportOpener::open(std::string_view 
 }
 
 std::shared_ptr<Clock> TransportOpener::clock_for(const DeviceUri& uri,
-                                                  std::shared_ptr<Clock> fallback) const {
+                                                  const std::shared_ptr<Clock>& fallback) const {
   if (auto own = do_clock(uri)) return own;
   return fallback ? fallback : make_steady_clock();
 }

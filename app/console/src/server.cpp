@@ -39,7 +39,7 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
 constexpr auto kRequestTimeout = std::chrono::seconds(30);
-constexpr std::size_t kHeaderLimitBytes = 16 * 1024;
+constexpr std::size_t kHeaderLimitBytes = std::size_t{16} * 1024;
 
 struct Shared {
   Api& api;
@@ -52,7 +52,7 @@ class WsSession : public LiveClient, public std::enable_shared_from_this<WsSessi
   WsSession(tcp::socket socket, Shared shared)
       : ws_(std::move(socket)), shared_(shared), queue_(shared.options.live_queue_messages) {}
 
-  void accept(http::request<http::string_body> request) {
+  void accept(const http::request<http::string_body>& request) {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.read_message_max(4096);
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
@@ -164,7 +164,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return;
       }
       stream_.expires_never();
-      std::make_shared<WsSession>(stream_.release_socket(), shared_)->accept(std::move(request));
+      std::make_shared<WsSession>(stream_.release_socket(), shared_)->accept(request);
       return;
     }
     api_request.body = std::move(request.body());
@@ -200,7 +200,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
     stream_.expires_after(std::chrono::seconds(5));
-    drain_.resize(16 * 1024);
+    drain_.resize(std::size_t{16} * 1024);
     stream_.async_read_some(net::buffer(drain_),
                             [self = shared_from_this()](beast::error_code ec, std::size_t n) {
                               self->drained_ += n;
@@ -210,7 +210,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                             });
   }
 
-  static constexpr std::size_t kDrainLimitBytes = 8 * 1024 * 1024;
+  static constexpr std::size_t kDrainLimitBytes = std::size_t{8} * 1024 * 1024;
   beast::tcp_stream stream_;
   Shared shared_;
   beast::flat_buffer buffer_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 
@@ -99,7 +100,10 @@ CubicSplineAxis::CubicSplineAxis(int n_knots, double step, double resolution)
 }
 
 double CubicSplineAxis::rhs(const double* y, int i, int stride) const {
-  auto d = [&](int k) { return (y[(k + 1) * stride] - y[k * stride]) / step_; };
+  auto d = [&](int k) {
+    return (y[static_cast<std::ptrdiff_t>(k + 1) * stride] - y[static_cast<std::ptrdiff_t>(k) * stride]) /
+           step_;
+  };
   if (n_ == 1) return 0.0;
   if (n_ == 2) return d(0);
   if (n_ == 3) {

@@ -102,8 +102,10 @@ Location region_centroid(const ScalarField& map, const std::vector<int>& region)
   const FieldGeometry& g = map.geometry;
   double sx = 0.0, sy = 0.0;
   for (const int i : region) {
-    sx += i % g.nx;
-    sy += i / g.nx;
+    const int column = i % g.nx;
+    const int row = i / g.nx;
+    sx += column;
+    sy += row;
   }
   const double n = static_cast<double>(region.size());
   return {g.x0_mm + sx / n * g.step_mm, g.y0_mm + sy / n * g.step_mm};

@@ -112,7 +112,7 @@ std::string render_validation_plot(const std::vector<ValidationRow>& rows, const
   const int lx = kMarginLeft + kPlotSidePx + 20;
   int ly = kMarginTop + 12;
   for (std::size_t i = 0; i < configurations.size(); ++i) {
-    const cv::Scalar c = kColours[i % kColours.size()];
+    const cv::Scalar& c = kColours[i % kColours.size()];
     cv::circle(img, {lx + 8, ly - 5}, 7, c, 2, cv::LINE_AA);
     put_text(img, fmt::format("theta {:g}, delta {:g}", configurations[i].first, configurations[i].second),
              {lx + 24, ly}, 0.45);

@@ -27,7 +27,8 @@ class TransportOpener {
   // The clock drivers of this device must wait on: the device's own (a simulator's for
   // `sim`), otherwise `fallback` (a SteadyClock when null). Note: a simulator reached over
   // tcp:// runs on its own clock; use a real clock (or the sim's real-time mode) with it.
-  std::shared_ptr<Clock> clock_for(const DeviceUri& uri, std::shared_ptr<Clock> fallback = nullptr) const;
+  std::shared_ptr<Clock> clock_for(const DeviceUri& uri,
+                                   const std::shared_ptr<Clock>& fallback = nullptr) const;
 
  protected:
   TransportOpener() = default;

@@ -36,9 +36,9 @@ struct ServerOptions {
   // rig is the one of the last scan started here.
   std::optional<std::string> rig_config_path;
   std::string software_version = "unknown";
-  std::size_t body_limit_bytes = 256 * 1024;  // larger request bodies get 413
-  std::size_t live_queue_messages = 64;       // a WebSocket client this far behind is dropped
-  double live_period_s = 0.25;                // live events are pushed at most this often
+  std::size_t body_limit_bytes = std::size_t{256} * 1024;  // larger request bodies get 413
+  std::size_t live_queue_messages = 64;                    // a WebSocket client this far behind is dropped
+  double live_period_s = 0.25;                             // live events are pushed at most this often
 };
 
 class Server {
