@@ -177,6 +177,19 @@ Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds 
   return std::optional<GrblLine>();
 }
 
+// Reads the next line by `deadline`, asking '?' every poll period meanwhile. The host build
+// of GRBL reads the rest of a write only when the host writes again, and a UGS-style sender
+// polls anyway: a controller that answers late is then seen answering, not timed out.
+Expected<std::optional<GrblLine>> GrblController::read_asking(WallClock::time_point deadline,
+                                                              std::string* storage) {
+  while (true) {
+    const auto tick = std::min(deadline, WallClock::now() + options_.poll_period);
+    auto r = read_and_dispatch(remaining_until(tick), storage);
+    if (r || r.error().kind != DeviceErrorKind::kTimeout || WallClock::now() >= deadline) return r;
+    if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) return relabel(w.error());
+  }
+}
+
 // Waits for the answer to `line` (already written or about to be). Alarms end the wait at
 // once: GRBL flushes its buffers on an alarm, so the answer may never come.
 Status GrblController::send_and_wait_ok(std::string_view line, nanoseconds timeout) {
@@ -198,7 +211,7 @@ Status GrblController::await_ok(std::string_view line, nanoseconds timeout) {
   const auto deadline = WallClock::now() + timeout;
   std::string text;
   while (true) {
-    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    auto r = read_asking(deadline, &text);
     if (!r) {
       if (r.error().kind == DeviceErrorKind::kTimeout)
         return err(DeviceErrorKind::kTimeout,
@@ -267,7 +280,7 @@ Status GrblController::wait_for_banner(nanoseconds timeout) {
   std::string text;
   reset_seen_ = false;
   while (true) {
-    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    auto r = read_asking(deadline, &text);
     if (!r) {
       if (r.error().kind == DeviceErrorKind::kTimeout)
         return err(DeviceErrorKind::kTimeout,
@@ -289,7 +302,7 @@ Status GrblController::read_settings() {
   const auto deadline = WallClock::now() + options_.command_timeout;
   std::string text;
   while (true) {
-    auto r = read_and_dispatch(remaining_until(deadline), &text);
+    auto r = read_asking(deadline, &text);
     if (!r) {
       if (r.error().kind == DeviceErrorKind::kTimeout)
         return err(DeviceErrorKind::kTimeout,
@@ -618,7 +631,7 @@ Status GrblController::stream(const std::vector<std::string>& lines, nanoseconds
   const auto await_one = [&]() -> Status {
     const auto deadline = WallClock::now() + timeout_per_line;
     while (true) {
-      auto r = read_and_dispatch(remaining_until(deadline), &text);
+      auto r = read_asking(deadline, &text);
       if (!r) {
         if (r.error().kind == DeviceErrorKind::kTimeout)
           return err(DeviceErrorKind::kTimeout,

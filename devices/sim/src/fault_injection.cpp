@@ -22,7 +22,7 @@ bool LinePattern::matches(std::string_view line) const {
 bool GrblFaults::any() const {
   return drop_after_lines != 0 || garbage_every_lines != 0 || response_delay.count() != 0 ||
          !silent_match.empty() || !error_match.empty() || alarm_on_move != 0 || !hold_match.empty() ||
-         feed_override != 100 || rapid_override != 100;
+         feed_override != 100 || rapid_override != 100 || input_lags_a_write;
 }
 
 bool LoadCellFaults::any() const {
@@ -87,6 +87,7 @@ GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& pr
   f.rapid_override = r.integer("rapid_override", f.rapid_override, 25, 100);
   if (f.rapid_override != 25 && f.rapid_override != 50 && f.rapid_override != 100)
     throw ConfigError(r.key("rapid_override"), "must be 25, 50 or 100");
+  f.input_lags_a_write = r.boolean("input_lags_a_write").value_or(f.input_lags_a_write);
   r.finish();
   return f;
 }

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "palp/devices/grbl_protocol.hpp"
 
@@ -96,6 +97,7 @@ void GrblEmulator::connect() {
   rx_.clear();
   blocked_ = Block::kNone;
   pending_move_.reset();
+  lagging_input_.clear();
   disconnect_request_ = false;
   fault_state_.on_connect();
   banner();
@@ -106,6 +108,7 @@ void GrblEmulator::disconnect() {
   rx_.clear();
   blocked_ = Block::kNone;
   pending_move_.reset();
+  lagging_input_.clear();
   out_.clear();
 }
 
@@ -116,6 +119,15 @@ void GrblEmulator::end_seen_pause() {
 }
 
 void GrblEmulator::receive(std::string_view bytes) {
+  // The host build of GRBL polls its stdin with select() and reads it with getchar(): the
+  // first getchar() pulls the whole write into stdio's buffer, where select() no longer sees
+  // the rest until the host writes again.
+  std::string lagged;
+  if (faults_.input_lags_a_write && !bytes.empty()) {
+    lagged = std::exchange(lagging_input_, std::string(bytes.substr(1)));
+    lagged.push_back(bytes.front());
+    bytes = lagged;
+  }
   end_seen_pause();
   poll_alarm();
   operator_events();
@@ -237,9 +249,6 @@ void GrblEmulator::operator_events() {
 
 void GrblEmulator::realtime(std::uint8_t byte) {
   poll_alarm();
-  fprintf(stderr, "DBG rt %02x t=%.3f state=%d pause=%d seen=%d\n", byte,
-          std::chrono::duration<double>(world_.now()).count(), (int)world_.status(unit_).state,
-          operator_pause_, pause_seen_);
   switch (byte) {
     case '?':
       report_status();

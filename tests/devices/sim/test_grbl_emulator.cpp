@@ -277,6 +277,25 @@ TEST(SimGrblEmulator, TheOperatorsHoldDelaysTheDwellsOk) {
   EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
 }
 
+TEST(SimGrblEmulator, InputLagsAWriteAsInTheHostBuildOfGrbl) {
+  Rig rig;
+  rig.emu.take_output();
+  GrblFaults f;
+  f.input_lags_a_write = true;
+  rig.emu.set_faults(f);
+  EXPECT_EQ(rig.send("G4 P0\n"), "") << "only the 'G' is read";
+  rig.let_time_pass(1s);
+  rig.emu.advance();
+  EXPECT_EQ(rig.emu.take_output(), "") << "the rest waits, however long";
+  const std::string next = rig.send("?");  // the next write lets it in
+  EXPECT_NE(next.find("ok\r\n"), std::string::npos) << next;
+  EXPECT_NE(next.find("<Idle|MPos:"), std::string::npos) << next;
+  // One byte at a time, nothing lags.
+  std::string answer;
+  for (const char c : std::string("G4 P0\n")) answer += rig.send(std::string(1, c));
+  EXPECT_EQ(answer, "ok\r\n");
+}
+
 TEST(SimGrblEmulator, ResetAtACompleteHoldKeepsThePositionWithoutAnAlarm) {
   Rig rig;
   rig.emu.take_output();

@@ -55,6 +55,38 @@ TEST_P(SlowFirmware, MoveAndSyncComeThroughOnTheTarget) {
   EXPECT_NEAR(core::m_to_mm((*p)(0)), 52.0, 1e-3);
 }
 
+// The host build of GRBL reads the rest of a write only when the host writes again: '$$' and
+// a move's dwell are answered once the driver next asks '?'. Connecting, reading the status
+// and moving work, and nothing resets the controller.
+class InputLagsAWrite : public testing::TestWithParam<SyncMode> {};
+
+TEST_P(InputLagsAWrite, ConnectStatusAndMoveComeThrough) {
+  SimulatorConfig config;
+  config.world.clock.mode = ClockMode::kRealtime;
+  config.world.stage.motion_time_scale = 3.0;
+  config.faults.stage.input_lags_a_write = true;
+  Simulator sim(config);
+  sim.start_tcp();
+  GrblStageOptions o;
+  o.grbl.sync = GetParam();
+  auto stage = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
+  ASSERT_TRUE(stage.has_value()) << stage.error().describe();
+  const auto p0 = (*stage)->position_m();
+  ASSERT_TRUE(p0.has_value()) << p0.error().describe();
+  const auto moved = (*stage)->move_by(core::Vector3(core::mm_to_m(1.0), core::mm_to_m(0.5), 0), 300.0);
+  ASSERT_TRUE(moved.has_value()) << moved.error().describe();
+  EXPECT_EQ(sim.world().status(Unit::kStage).state, StageState::kIdle);
+  const auto p = (*stage)->position_m();
+  ASSERT_TRUE(p.has_value()) << p.error().describe();
+  EXPECT_NEAR(core::m_to_mm((*p)(0) - (*p0)(0)), 1.0, 1e-3);
+  EXPECT_NEAR(core::m_to_mm((*p)(1) - (*p0)(1)), 0.5, 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Sync, InputLagsAWrite, testing::Values(SyncMode::kDwell, SyncMode::kPoll),
+                         [](const testing::TestParamInfo<SyncMode>& info) {
+                           return std::string(info.param == SyncMode::kDwell ? "Dwell" : "Poll");
+                         });
+
 INSTANTIATE_TEST_SUITE_P(Factors, SlowFirmware,
                          testing::Values(Case{1.0, SyncMode::kDwell}, Case{3.0, SyncMode::kDwell},
                                          Case{8.0, SyncMode::kDwell}, Case{1.0, SyncMode::kPoll},

@@ -204,6 +204,8 @@ class GrblController {
   // Reads one line and handles pushes; returns the classified answer (ok/error) if the
   // line was one, otherwise nullopt with the push processed.
   Expected<std::optional<GrblLine>> read_and_dispatch(std::chrono::nanoseconds timeout, std::string* storage);
+  Expected<std::optional<GrblLine>> read_asking(std::chrono::steady_clock::time_point deadline,
+                                                std::string* storage);
   void note_push(const GrblLine& line, const std::string& text);
   DeviceError err(DeviceErrorKind kind, std::string message, int code = 0) const;
   // A transport or parser error, named after this controller's device.

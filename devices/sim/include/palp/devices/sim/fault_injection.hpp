@@ -28,6 +28,7 @@
 //   | hold_release_ms     | int >=0 | and cycle start this long (simulated) after the hold (0: never, the host must send '~') |
 //   | feed_override       | int     | the operator keeps the feed override at N % (set again after every reset), [10, 200] (default 100) |
 //   | rapid_override      | int     | the same for the rapid override: 25, 50 or 100 (default 100) |
+//   | input_lags_a_write  | bool    | of each write from the host only its first byte is read at once, the rest when the host next writes (the host build of GRBL) |
 //
 //   [simulator.faults.loadcells]
 //   | key                 | type    | meaning |
@@ -89,6 +90,7 @@ struct GrblFaults {
   std::chrono::milliseconds hold_release{0};
   int feed_override = 100;
   int rapid_override = 100;
+  bool input_lags_a_write = false;
 
   bool any() const;
 };

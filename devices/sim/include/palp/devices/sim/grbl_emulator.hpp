@@ -153,6 +153,7 @@ class GrblEmulator {
   std::string rx_;
   std::size_t rx_dropped_ = 0;
   std::string out_;
+  std::string lagging_input_;  // input_lags_a_write: bytes received but not yet read
   Block blocked_ = Block::kNone;
   std::string pending_line_;  // kPlannerFull: the line to run again
   bool pending_jog_ = false;
