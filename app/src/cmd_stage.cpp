@@ -16,6 +16,7 @@
 #include "device_command.hpp"
 #include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/transport_factory.hpp"
+#include "stop_signals.hpp"
 
 namespace palp::app {
 namespace {
@@ -31,6 +32,7 @@ struct StageFlags {
   std::optional<double> x, y, z;
   bool relative = false;
   double feed_mm_per_min = 600.0;
+  bool stop_on_signal = false;  // SIGINT/SIGTERM/SIGHUP hold the move and cancel it, position kept
 };
 
 constexpr const char* kStageUriHelp =
@@ -77,6 +79,7 @@ devices::GrblStageOptions stage_options(const StageFlags& f, const std::string& 
   o.grbl.boot_alarm = devices::parse_boot_alarm_policy(boot_alarm);
   o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
   o.grbl.reset_on_connect = f.reset;
+  o.grbl.hold_on_stop = f.stop_on_signal;
   o.default_feed_mm_per_min = f.feed_mm_per_min;
   return o;
 }
@@ -145,8 +148,20 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
     }
     throw DeviceFailure(c.error());
   }
+  std::optional<StopSignalScope> signals;
+  if (f.stop_on_signal) {
+    signals.emplace();
+    grbl.set_stop_request(&StopSignalScope::requested());
+  }
   if (auto s = action(grbl); !s) {
-    throw DeviceFailure(s.error(), hint ? hint : "");
+    if (s.error().kind != devices::DeviceErrorKind::kInterrupted)
+      throw DeviceFailure(s.error(), hint ? hint : "");
+    // Stopped by a signal: held, then cancelled at Hold:0; where it stopped is the answer.
+    ctx.err << "palpate: " << s.error().describe() << "\n";
+    grbl.set_stop_request(nullptr);
+    if (auto st = grbl.status()) print_stage_status(ctx, grbl, *st, f.json);
+    ctx.exit_code = kExitInterrupted;
+    return;
   }
   auto st = grbl.status();
   if (!st) {
@@ -177,12 +192,14 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   auto* move = stage->add_subcommand(
       "move",
       "move (absolute machine coordinates, or --relative) and wait until done; a target outside the "
-      "controller's travel is refused before sending (exit 2)");
+      "controller's travel is refused before sending (exit 2); Ctrl-C (or SIGTERM/SIGHUP) holds the move, "
+      "cancels the rest with the position kept, and exits 130");
   add_stage_common(*move, *flags, false);
   add_axes(*move, *flags, "target");
   move->add_flag("--relative", flags->relative, "--x/--y/--z are distances from the current position");
   move->callback([&ctx, flags] {
     const auto t = targets_of(*flags, "move");
+    flags->stop_on_signal = true;
     with_stage(ctx, *flags, "unlock", kAxesHint, [&](devices::GrblController& g) {
       return flags->relative ? g.move_by(t, flags->feed_mm_per_min) : g.move_to(t, flags->feed_mm_per_min);
     });

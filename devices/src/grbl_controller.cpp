@@ -244,6 +244,7 @@ Status GrblController::await_motion_ok(std::string_view line) {
       if (WallClock::now() >= deadline)
         return err(DeviceErrorKind::kTimeout,
                    fmt::format("no reply to '{}' within {}", line, seconds_text(options_.command_timeout)));
+      if (auto h = hold_if_stop_requested(); !h) return h;
       if (auto w = transport_->write_byte(grbl_rt::kStatusQuery); !w) return relabel(w.error());
       continue;
     }
@@ -504,6 +505,7 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   const std::string line = (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" +
                            format_grbl_number(feed_mm_per_min);
   commanded_mm_.reset();
+  stop_hold_sent_ = false;
   if (options_.sync == SyncMode::kDwell) {
     // The move and its dwell go out together (both fit GRBL's 127-byte buffer): one round
     // trip instead of two. The dwell's ok comes when the planner has drained.
@@ -521,13 +523,29 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     if (auto s = await_motion_ok(line); !s) return s;
     if (auto w = wait_until_idle(options_.stall_timeout); !w) return w;
   }
+  if (stop_hold_sent_) {
+    // The move ended before the hold took: GRBL then sits in a hold while idle.
+    auto st = status();
+    if (!st) return st.error();
+    if (st->status.state == GrblState::kHold) {
+      if (auto w = transport_->write_byte(grbl_rt::kCycleStart); !w) return relabel(w.error());
+    }
+  }
   commanded_mm_ = to;
+  return ok();
+}
+
+Status GrblController::hold_if_stop_requested() {
+  if (!options_.hold_on_stop || stop_hold_sent_ || !stop_requested()) return ok();
+  stop_hold_sent_ = true;
+  if (auto w = transport_->write_byte(grbl_rt::kFeedHold); !w) return relabel(w.error());
   return ok();
 }
 
 Status GrblController::judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm,
                                       int& stalled_polls, nanoseconds stall_timeout) {
   if (pending_alarm_) return take_alarm("during motion");
+  if (auto h = hold_if_stop_requested(); !h) return h;
   const GrblState state = s.status.state;
   if (state == GrblState::kAlarm)
     return err(DeviceErrorKind::kAlarm, "controller entered alarm state during motion");

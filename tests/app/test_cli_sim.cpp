@@ -220,6 +220,38 @@ TEST(CliSim, SigtermStopsItEarlyWithExit0) { expect_signal_stops_it(SIGTERM, 0);
 
 TEST(CliSim, SigintStopsItWithExit130) { expect_signal_stops_it(SIGINT, 130); }
 
+// Ctrl-C during `palpate stage move` (a long one, served in real time): the move is held,
+// the rest cancelled at Hold:0 (no alarm, position kept), the command exits 130 with where it
+// stopped, and the stage answers afterwards with that position.
+TEST(CliSim, SigintDuringAStageMoveHoldsItAndKeepsThePosition) {
+  PalpateChild sim({"sim", "--config", kWorld, "--max-seconds", "60", "--clock", "realtime"});
+  ASSERT_TRUE(sim.started());
+  const DeviceLines d = read_device_lines(sim);
+  ASSERT_FALSE(d.stage.empty());
+  // 30 mm at 300 mm/min: six seconds.
+  PalpateChild move({"stage", "move", "--stage", d.stage, "--x", "80", "--feed", "300", "--json"});
+  ASSERT_TRUE(move.started());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  move.send(SIGINT);
+  const auto code = move.wait_exit(std::chrono::seconds(5));
+  ASSERT_TRUE(code.has_value()) << "stage move ignored SIGINT";
+  EXPECT_EQ(*code, 130);
+  const auto line = move.read_line(std::chrono::seconds(1));
+  ASSERT_TRUE(line.has_value()) << "no status after the stop";
+  const json stopped = json::parse(*line);
+  EXPECT_EQ(stopped.at("state"), "Idle");
+  EXPECT_FALSE(stopped.at("position_lost").get<bool>());
+  const double x_mm = stopped["mpos_mm"][0].get<double>();
+  EXPECT_GT(x_mm, 50.5);
+  EXPECT_LT(x_mm, 79.0);
+  const CliResult st = run_cli({"stage", "status", "--stage", d.stage, "--json"});
+  ASSERT_EQ(st.code, 0) << st.err;
+  const json after = json::parse(st.out);
+  EXPECT_EQ(after.at("state"), "Idle");
+  EXPECT_FALSE(after.at("position_lost").get<bool>());
+  EXPECT_NEAR(after["mpos_mm"][0].get<double>(), x_mm, 1e-3);
+}
+
 TEST(CliSim, BadArgumentsExit2WithNothingOnStdout) {
   const std::vector<std::vector<std::string>> cases{
       {"sim"},

@@ -204,6 +204,41 @@ TEST(GrblProgress, AStopDuringAHoldGivesTheMoveUpOnceStoppedKeepingThePosition) 
   }
 }
 
+// hold_on_stop: the hold went out just as the move ended, so GRBL sits in a hold while idle;
+// the driver releases it with cycle start and the move counts as done.
+TEST(GrblProgress, AStopHoldThatCameAfterTheMoveEndedIsReleased) {
+  GrblControllerOptions o;
+  o.sync = SyncMode::kDwell;
+  o.hold_on_stop = true;
+  std::atomic<bool> stop{false};
+  Script script;
+  script.report = [](int) { return std::string(kIdleReport); };
+  Rig rig(script, o);
+  rig.grbl->set_stop_request(&stop);
+  bool hold_pressed = false;
+  rig.fake->responder([&](const std::string& w, bool realtime) -> std::optional<Reply> {
+    if (!realtime) return w == "G4 P0" ? Reply{} : Reply{"ok\r\n"};
+    if (w == "!") {
+      hold_pressed = true;
+      return Reply{"ok\r\n"};  // the dwell's: the move had just ended
+    }
+    if (w == "~") {
+      hold_pressed = false;
+      return Reply{};
+    }
+    if (w != "?") return std::nullopt;
+    stop = true;  // from the first poll of the move on
+    if (hold_pressed) return Reply{run_report("Hold:0", 10.0)};
+    return Reply{run_report("Run", 9.0 + 0.1 * ++rig.polls)};
+  });
+  auto s = rig.move_x(10.0);
+  ASSERT_TRUE(s) << s.error().describe();
+  EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kFeedHold), 1u);
+  EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kCycleStart), 1u);
+  EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
+  EXPECT_FALSE(hold_pressed);
+}
+
 // GRBL parses no line while held: a move sent during a hold (pressed while the stage stood
 // still) gets its ok only after cycle start, which may be minutes later.
 TEST(GrblProgress, AMoveSentDuringAHoldWaitsForTheReleaseInsteadOfTimingOut) {

@@ -68,6 +68,9 @@ struct GrblControllerOptions {
   bool check_limits = true;  // refuse out-of-travel targets (kLimit)
   // Soft reset (0x18) on connect even if the controller answers '?': aborts its job.
   bool reset_on_connect = false;
+  // A stop request (set_stop_request) during a move presses feed hold; the move is given up
+  // at Hold:0 with the position kept (kInterrupted). Off: the move runs to its end first.
+  bool hold_on_stop = false;
   std::chrono::milliseconds reset_timeout{3000};    // banner after 0x18
   std::chrono::milliseconds command_timeout{2000};  // ok/error for a non-motion line
   std::chrono::milliseconds status_timeout{1000};   // report after '?': else not answering
@@ -220,6 +223,7 @@ class GrblController {
   void note_snapshot(const GrblSnapshot& snapshot);
   void set_held(bool held);
   bool stop_requested() const { return stop_ && stop_->load(); }
+  Status hold_if_stop_requested();
   // Cancels a move held at Hold:0 (soft reset, banner) and returns kInterrupted.
   Status abandon_held_move();
 
@@ -240,6 +244,7 @@ class GrblController {
   std::vector<std::string> messages_;
   std::uint64_t holds_seen_ = 0;
   bool held_ = false;
+  bool stop_hold_sent_ = false;  // hold_on_stop: this move's feed hold went out
   HoldObserver* hold_observer_ = nullptr;
   const std::atomic<bool>* stop_ = nullptr;
 };
