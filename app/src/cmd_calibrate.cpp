@@ -17,8 +17,10 @@
 
 #include "cli.hpp"
 #include "database_command.hpp"
+#include "device_command.hpp"
 #include "operator_prompts.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/devices/pulley_loader.hpp"
 #include "palp/devices/sim/calibration_weights.hpp"
 #include "palp/devices/sim/optical_tracker.hpp"
 #include "palp/devices/sim/simulator.hpp"
@@ -224,6 +226,7 @@ void register_kinematics(CLI::App& parent, CommandContext& ctx) {
 struct LoadCellsOptions {
   CommonOptions common;
   double mass_g = 0.0;
+  std::optional<std::string> weights;  // who hangs the masses: sim, operator, or a pulley's URI
   bool yes = false;
   int readings = 400;
   double settle_s = 1.0;
@@ -261,12 +264,21 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   const mapping::ScanConfig config = load_config(opt.common);
   storage::Database::check_writable(opt.common.db);
   const bool simulated = config.devices.loadcells == "sim";
-  if (!simulated && !opt.yes && !stdin_is_terminal()) {
+  const std::string weights_uri = opt.weights.value_or(simulated ? "sim" : mapping::kOperatorWeights);
+  const bool by_operator = weights_uri == mapping::kOperatorWeights;
+  if (weights_uri.empty()) throw UsageError("--weights: must not be empty");
+  if (weights_uri == "sim" && !simulated)
+    throw UsageError("--weights sim: the built-in simulator hangs the masses only on simulated load cells");
+  if (!by_operator && weights_uri != "sim") (void)parse_uri_flag("--weights", weights_uri);
+  if (by_operator && !opt.yes && !stdin_is_terminal()) {
     throw UsageError(
         "calibrate loadcells: no terminal to confirm each mass on: give --yes (the masses are hung as "
-        "asked, without confirming)");
+        "asked, without confirming), or --weights URI for a pulley that hangs them");
   }
-  const auto o = origin(opt.common, config, simulated ? "simulator" : "operator");
+  const auto o = origin(opt.common, config,
+                        weights_uri == "sim" ? "simulator"
+                        : by_operator        ? "operator"
+                                             : "pulley " + weights_uri);
   mapping::LoadCellCalibrationOptions options;
   options.mass_g = opt.mass_g;
   options.readings = opt.readings;
@@ -276,10 +288,14 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
   std::unique_ptr<devices::CalibrationWeights> weights;
-  if (opened.simulator) {
+  if (weights_uri == "sim" && opened.simulator) {
     weights = std::make_unique<devices::sim::SimulatedWeights>(opened.simulator->world());
-  } else {
+  } else if (by_operator) {
     weights = std::make_unique<OperatorWeights>(std::cin, ctx.err, StopSignalScope::requested(), !opt.yes);
+  } else {
+    auto pulley = devices::open_pulley_loader(weights_uri);
+    if (!pulley) throw DeviceFailure(pulley.error());
+    weights = std::move(*pulley);
   }
   auto result =
       mapping::run_load_cell_calibration(opened.robot->load_cells(), *weights, *opened.clock, options);
@@ -295,6 +311,10 @@ void register_load_cells(CLI::App& parent, CommandContext& ctx) {
       "loadcells",
       "Per channel: tare (offset), then a known mass on that backbone (gain g/count), and the reading noise");
   add_common(*cmd, opt->common);
+  cmd->add_option(
+      "--weights", opt->weights,
+      "who hangs the masses: 'operator' (by hand, confirmed at a prompt), or a pulley's URI ('sim', "
+      "tcp://... of palpate sim); default: 'sim' with simulated load cells, else 'operator'");
   cmd->add_option("--mass-g", opt->mass_g, "the known mass hung on each backbone in turn (g)")
       ->required()
       ->check(CLI::Range(0.001, 100000.0));

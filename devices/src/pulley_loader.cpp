@@ -66,6 +66,19 @@ Status PulleyLoader::apply(double mass_g, double direction_rad) {
 
 Status PulleyLoader::remove() { return command("UNLOAD"); }
 
+Status PulleyLoader::hang(int channel, double mass_g) {
+  if (channel < 0 || channel > 2 || !std::isfinite(mass_g) || mass_g < 0.0)
+    throw std::invalid_argument("pulley: " + std::to_string(mass_g) + " g on backbone index " +
+                                std::to_string(channel) + " is not a load");
+  return command("HANG " + std::to_string(channel + 1) + " " + format_number(mass_g));
+}
+
+Status PulleyLoader::remove(int channel) {
+  if (channel < 0 || channel > 2)
+    throw std::invalid_argument("pulley: backbone index " + std::to_string(channel) + " outside 0..2");
+  return command("UNHANG " + std::to_string(channel + 1));
+}
+
 Expected<std::unique_ptr<PulleyLoader>> open_pulley_loader(std::string_view uri, PulleyOptions options,
                                                            const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);

@@ -19,7 +19,9 @@
 #include <thread>
 #include <vector>
 
+#include "scratch_dir.hpp"
 #include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
 
 namespace palp::app {
 namespace {
@@ -250,6 +252,34 @@ TEST(CliSim, SigintDuringAStageMoveHoldsItAndKeepsThePosition) {
   EXPECT_EQ(after.at("state"), "Idle");
   EXPECT_FALSE(after.at("position_lost").get<bool>());
   EXPECT_NEAR(after["mpos_mm"][0].get<double>(), x_mm, 1e-3);
+}
+
+// `calibrate loadcells` against the TCP devices of `palpate sim`: its pulley hangs the masses
+// (--weights), and the gains come out as the simulated board's true ones.
+TEST(CliSim, CalibrateLoadCellsOverTcpHasThePulleyHangTheMasses) {
+  const std::string rig = std::string(PALP_FIXTURES_DIR) + "/paper_rig.toml";
+  PalpateChild sim({"sim", "--config", rig, "--max-seconds", "60", "--clock", "realtime"});
+  ASSERT_TRUE(sim.started());
+  const DeviceLines d = read_device_lines(sim);
+  ASSERT_FALSE(d.weights.empty());
+  testing::ScratchDir dir;
+  const CliResult r = run_cli({"calibrate", "loadcells", "--config", rig, "--db", dir.file("c.db"),
+                               "--actuators", d.actuators, "--loadcells", d.loadcells, "--weights", d.weights,
+                               "--mass-g", "500", "--readings", "80", "--settle-s", "0.2", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  const double truth[3] = {0.52, 0.47, 0.61};  // [simulator.loadcells] of paper_rig.toml
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(j["gain_g_per_count"][i].get<double>(), truth[i], 0.01 * truth[i]) << i;
+  // Without the pulley and without a terminal, nobody hangs the masses: refused, naming --weights.
+  testing::ChildSetup no_terminal;
+  no_terminal.null_stdin = true;
+  const auto no_one =
+      testing::run_exe({"calibrate", "loadcells", "--config", rig, "--db", dir.file("c.db"), "--actuators",
+                        d.actuators, "--loadcells", d.loadcells, "--mass-g", "500"},
+                       dir.file("n"), std::chrono::seconds(30), no_terminal);
+  EXPECT_EQ(no_one.code, 2);
+  EXPECT_NE(no_one.err.find("--weights"), std::string::npos) << no_one.err;
 }
 
 TEST(CliSim, BadArgumentsExit2WithNothingOnStdout) {

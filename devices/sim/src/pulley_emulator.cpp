@@ -37,7 +37,9 @@ std::string PulleyEmulator::answer(const std::string& line) {
     load_g_ = 0.0;
     return "ok";
   }
-  if (command != "LOAD") return "error: unknown command '" + line + "' (LOAD <g> <deg>, UNLOAD, ?)";
+  if (command == "HANG" || command == "UNHANG") return answer_backbone(command, in, line);
+  if (command != "LOAD")
+    return "error: unknown command '" + line + "' (LOAD <g> <deg>, UNLOAD, HANG <ch> <g>, UNHANG <ch>, ?)";
   double grams = 0.0;
   double direction_deg = 0.0;
   std::string rest;
@@ -51,6 +53,22 @@ std::string PulleyEmulator::answer(const std::string& line) {
   world_.set_tip_load(Eigen::Vector3d(force_n * std::cos(phi), force_n * std::sin(phi), 0.0));
   load_g_ = grams;
   direction_deg_ = direction_deg;
+  return "ok";
+}
+
+std::string PulleyEmulator::answer_backbone(const std::string& command, std::istringstream& in,
+                                            const std::string& line) {
+  const bool hang = command == "HANG";
+  int channel = 0;
+  double grams = 0.0;
+  std::string rest;
+  if (!(in >> channel) || (hang && !(in >> grams)) || (in >> rest))
+    return "error: expected '" + std::string(hang ? "HANG <ch> <g>" : "UNHANG <ch>") + "', got '" + line +
+           "'";
+  if (channel < 1 || channel > 3) return fmt::format("error: backbone {} outside 1..3", channel);
+  if (!std::isfinite(grams) || grams < 0.0 || grams > kMaxLoadG)
+    return fmt::format("error: mass {} g outside [0, {:g}]", grams, kMaxLoadG);
+  world_.hang_mass(channel - 1, grams);
   return "ok";
 }
 

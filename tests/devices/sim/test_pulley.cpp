@@ -93,6 +93,31 @@ TEST(Pulley, TheDriverReportsTheDevicesErrorAndRefusesAnotherDevice) {
   EXPECT_EQ(c.error().kind, DeviceErrorKind::kProtocol);
 }
 
+// For the load-cell calibration the same rig hangs a known mass on one backbone.
+TEST(Pulley, HangsAMassOnOneBackboneAndTakesItOff) {
+  Simulator sim(instant());
+  auto loader = connect(sim);
+  ASSERT_TRUE(loader);
+  CalibrationWeights& weights = *loader;
+  ASSERT_TRUE(weights.hang(1, 200.0).has_value());
+  EXPECT_EQ(sim.world().hung_masses_g(), (std::array<double, 3>{0.0, 200.0, 0.0}));
+  EXPECT_EQ(sim.world().tip_load(), Eigen::Vector3d::Zero()) << "not at the tip";
+  ASSERT_TRUE(weights.remove(1).has_value());
+  EXPECT_EQ(sim.world().hung_masses_g(), (std::array<double, 3>{0.0, 0.0, 0.0}));
+  EXPECT_THROW((void)weights.hang(3, 10.0), std::invalid_argument);
+  EXPECT_THROW((void)weights.hang(0, -1.0), std::invalid_argument);
+  auto t = sim.open_transport(kWeights);
+  ASSERT_EQ(*t->read_line(std::chrono::seconds(1)), "# palpate-pulley 1.0");
+  for (const char* bad : {"HANG 0 5", "HANG 4 5", "HANG 2", "HANG 2 -1", "HANG 2 5000", "HANG 2 5 9",
+                          "UNHANG", "UNHANG 4", "UNHANG 1 2"}) {
+    ASSERT_TRUE(t->write_line(bad).has_value());
+    const auto reply = t->read_line(std::chrono::seconds(1));
+    ASSERT_TRUE(reply.has_value()) << bad;
+    EXPECT_EQ(reply->rfind("error:", 0), 0u) << bad << " -> " << *reply;
+  }
+  EXPECT_EQ(sim.world().hung_masses_g(), (std::array<double, 3>{0.0, 0.0, 0.0}));
+}
+
 TEST(Pulley, ServedOverTcpLikeTheOtherDevices) {
   Simulator sim(instant());
   sim.start_tcp();

@@ -1,13 +1,15 @@
 #pragma once
-// Driver for a pulley that hangs weights on the tip on command ("# palpate-pulley 1.0", the
-// line protocol of the simulator's pulley, sim/pulley_emulator.hpp): `LOAD <g> <deg>` and
-// `UNLOAD`, each answered `ok` or `error: <why>`.
+// Driver for a pulley rig that hangs weights on command ("# palpate-pulley 1.0", the line
+// protocol of the simulator's pulley, sim/pulley_emulator.hpp): on the tip (`LOAD <g> <deg>`,
+// `UNLOAD`) for the force validation, and on one backbone (`HANG <ch> <g>`, `UNHANG <ch>`) for
+// the load-cell calibration, each answered `ok` or `error: <why>`.
 
 #include <chrono>
 #include <memory>
 #include <string>
 #include <string_view>
 
+#include "palp/devices/calibration_weights.hpp"
 #include "palp/devices/tip_loader.hpp"
 #include "palp/devices/transport.hpp"
 #include "palp/devices/transport_factory.hpp"
@@ -19,7 +21,7 @@ struct PulleyOptions {
   std::chrono::milliseconds reply_timeout{2000};  // wall clock, per command
 };
 
-class PulleyLoader final : public TipLoader {
+class PulleyLoader final : public TipLoader, public CalibrationWeights {
  public:
   PulleyLoader(std::unique_ptr<LineTransport> transport, PulleyOptions options = {});
 
@@ -29,6 +31,9 @@ class PulleyLoader final : public TipLoader {
   // kDeviceError for an `error:` answer (the message carries it), kProtocol for garbage.
   Status apply(double mass_g, double direction_rad) override;
   Status remove() override;
+  // `channel` 0..2 (backbones 1..3); throws std::invalid_argument outside it or for a bad mass.
+  Status hang(int channel, double mass_g) override;
+  Status remove(int channel) override;
 
  private:
   Status command(const std::string& line);

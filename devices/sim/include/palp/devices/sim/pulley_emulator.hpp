@@ -7,16 +7,21 @@
 //   on connect         "# palpate-pulley 1.0"
 //   LOAD <g> <deg>     hang <g> grams (in total, 0..kMaxLoadG) pulling the tip along
 //                      (cos deg, sin deg, 0) in B -> "ok"
-//   UNLOAD             take every weight off -> "ok"
-//   ?                  "load <g> <deg>" (what hangs now)
+//   UNLOAD             take the tip's weights off -> "ok"
+//   HANG <ch> <g>      hang <g> grams (0..kMaxLoadG) on backbone <ch> (1..3), for the
+//                      load-cell calibration -> "ok"
+//   UNHANG <ch>        take the mass off backbone <ch> -> "ok"
+//   ?                  "load <g> <deg>" (what hangs at the tip now)
 //   anything else      "error: <why>"
 //
 // The World applies the force as a pure tip force (World::set_tip_load), so the load cells
-// see it through the true robot's statics with the same noise and drift as during a scan.
+// see it through the true robot's statics with the same noise and drift as during a scan; a
+// mass on a backbone is World::hang_mass, what the operator hangs to calibrate the cells.
 // Not thread-safe: its DevicePort serialises calls.
 
 #include <chrono>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
 
@@ -51,6 +56,7 @@ class PulleyEmulator {
 
  private:
   std::string answer(const std::string& line);
+  std::string answer_backbone(const std::string& command, std::istringstream& in, const std::string& line);
 
   World& world_;
   PulleyFaults faults_;
