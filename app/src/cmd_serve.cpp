@@ -21,6 +21,7 @@ struct ServeOptions {
   std::string listen = "127.0.0.1:8080";
   std::string token;
   std::optional<std::string> rig_config;
+  std::optional<std::string> configs_dir;
 };
 
 int run_serve(const ServeOptions& opt, CommandContext& ctx) {
@@ -41,6 +42,7 @@ int run_serve(const ServeOptions& opt, CommandContext& ctx) {
         opt.listen));
   }
   options.rig_config_path = opt.rig_config;
+  options.configs_dir = opt.configs_dir;
   options.software_version = PALP_VERSION;
   StopSignalScope signals;
   console::Server server(std::move(options));
@@ -68,6 +70,11 @@ void register_serve_command(CLI::App& app, CommandContext& ctx) {
       ->add_option("--config", opt->rig_config,
                    "Scan configuration whose devices the rig panel opens at start")
       ->check(CLI::ExistingFile);
+  serve
+      ->add_option("--configs", opt->configs_dir,
+                   "Folder of scan configurations (*.toml) the page offers to pick from (default: none; "
+                   "paste or upload)")
+      ->check(CLI::ExistingDirectory);
   serve->callback([opt, &ctx]() { ctx.exit_code = run_serve(*opt, ctx); });
 }
 

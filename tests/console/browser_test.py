@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The operator console in a real browser (headless Chromium driven by Selenium): start a scan
-of a small simulated fixture from the page, watch progress and map appear, pause, resume, stop,
+of a small simulated fixture picked from the console's configuration folder, watch progress and map appear, pause, resume, stop,
 find the scan in the history, open its map and download its CSV; and with a token, the page and
 the API answer 401 until it is given. Takes the README's screenshot on the way.
 
@@ -22,7 +22,7 @@ from selenium.webdriver.chrome.service import Service
 from selenium.common.exceptions import StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support import expected_conditions as EC
-from selenium.webdriver.support.ui import WebDriverWait
+from selenium.webdriver.support.ui import Select, WebDriverWait
 
 PALPATE, FIXTURE, SCREENSHOT = sys.argv[1:4]
 DEADLINE_S = 60
@@ -97,15 +97,22 @@ def done_points(driver):
 
 
 def run_scan_from_the_page(folder, downloads):
-    console = Console(folder)
+    # The configuration comes from the console's folder, picked by name on the page.
+    configs = os.path.join(folder, "configs")
+    os.makedirs(configs)
+    shutil.copy(FIXTURE, os.path.join(configs, "small_scan.toml"))
+    console = Console(folder, "--configs", configs)
     driver = browser(downloads)
     try:
         driver.get(console.url)
         wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
         with open(FIXTURE) as f:
             config = f.read()
-        area = driver.find_element(By.ID, "config-text")
-        driver.execute_script("arguments[0].value = arguments[1];", area, config)
+        wait_for(driver, lambda d: "small_scan.toml" in [o.text for o in Select(
+            d.find_element(By.ID, "config-pick")).options], "the configuration folder's list")
+        Select(driver.find_element(By.ID, "config-pick")).select_by_visible_text("small_scan.toml")
+        wait_for(driver, lambda d: d.find_element(By.ID, "config-text").get_property("value") == config,
+                 "the picked configuration's text")
         driver.find_element(By.ID, "btn-plan").click()
         wait_for(driver, lambda d: "points" in text_of(d, "plan"), "the plan")
         assert "60" in text_of(driver, "plan"), text_of(driver, "plan")

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "http_client.hpp"
+#include "palp/console/config_folder.hpp"
 #include "palp/console/server.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
@@ -144,6 +145,59 @@ TEST(ConsoleServer, UnknownIdsAndPathsAre404AndNoPathReachesAFile) {
     EXPECT_EQ(r.body.find("root:"), std::string::npos) << target;
   }
   EXPECT_EQ(get(port, "/api/scans").status, 200);
+}
+
+// The configuration folder (--configs): the page lists its *.toml files and loads one by
+// name; nothing else in or beyond the folder is reachable, and the text is the file's.
+TEST(ConsoleServer, ConfigFolderListsItsTomlFilesAndServesOnlyThose) {
+  ScratchDir dir;
+  const std::string folder = dir.file("configs");
+  std::filesystem::create_directories(folder + "/nested");
+  const std::string text = fixture("test_kill_resume.toml");
+  for (const std::string name :
+       {"b_scan.toml", "a-rig_2.toml", ".hidden.toml", "notes.txt", "nested/c.toml"}) {
+    std::ofstream(folder + "/" + name) << text;
+  }
+  std::filesystem::create_directories(folder + "/dir.toml");
+  std::ofstream(dir.file("outside.toml")) << "secret = 1\n";
+  ServerOptions o = options_for(dir);
+  o.configs_dir = folder;
+  Server server(o);
+  const auto port = server.port();
+  const Reply list = get(port, "/api/configs");
+  ASSERT_EQ(list.status, 200) << list.body;
+  const json l = json::parse(list.body);
+  EXPECT_EQ(l["configs"], (json{"a-rig_2.toml", "b_scan.toml"}));
+  EXPECT_EQ(l["folder"], folder);
+  const Reply one = get(port, "/api/configs/b_scan.toml");
+  ASSERT_EQ(one.status, 200) << one.body;
+  EXPECT_EQ(json::parse(one.body)["text"], text);
+  EXPECT_EQ(json::parse(get(port, "/api/configs/a-rig_2.toml").body)["name"], "a-rig_2.toml");
+  for (const std::string target :
+       {"/api/configs/.hidden.toml", "/api/configs/notes.txt", "/api/configs/dir.toml", "/api/configs/nested",
+        "/api/configs/nested%2Fc.toml", "/api/configs/..%2Foutside.toml", "/api/configs/../outside.toml",
+        "/api/configs/%2E%2E%2Foutside.toml", "/api/configs/missing.toml", "/api/configs/b_scan.toml/x"}) {
+    const Reply r = get(port, target);
+    EXPECT_EQ(r.status, 404) << target << " " << r.body;
+    EXPECT_EQ(r.body.find("secret"), std::string::npos) << target;
+  }
+  // A file grown past the limit after listing is refused with its name, and the server goes on.
+  std::ofstream(folder + "/b_scan.toml") << std::string(console::kMaxConfigFileBytes + 1, '#');
+  const Reply big = get(port, "/api/configs/b_scan.toml");
+  EXPECT_EQ(big.status, 500);
+  EXPECT_NE(big.body.find("b_scan.toml"), std::string::npos) << big.body;
+  EXPECT_EQ(get(port, "/api/configs").status, 200);
+}
+
+TEST(ConsoleServer, WithoutAConfigFolderNothingIsListed) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const Reply list = get(server.port(), "/api/configs");
+  ASSERT_EQ(list.status, 200);
+  const json l = json::parse(list.body);
+  EXPECT_TRUE(l["folder"].is_null());
+  EXPECT_TRUE(l["configs"].empty());
+  EXPECT_EQ(get(server.port(), "/api/configs/test_kill_resume.toml").status, 404);
 }
 
 TEST(ConsoleServer, OversizedBodiesAre413AndBadInputIs400WithTheKey) {

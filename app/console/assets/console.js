@@ -108,6 +108,30 @@ function controlError(e) {
 }
 
 // ---- run panel
+async function loadConfigFolder() {
+  try {
+    const d = await api('GET', '/api/configs');
+    const pick = $('config-pick');
+    for (const name of d.configs) {
+      const o = document.createElement('option');
+      o.value = name; o.textContent = name;
+      pick.appendChild(o);
+    }
+    $('config-pick-row').hidden = !d.folder;
+    if (d.folder) pick.title = d.folder;
+  } catch (e) { message(e.message); }
+}
+
+$('config-pick').onchange = async (ev) => {
+  const name = ev.target.value;
+  if (!name) return;
+  try {
+    const d = await api('GET', '/api/configs/' + encodeURIComponent(name));
+    $('config-text').value = d.text;
+    message('');
+  } catch (e) { message(e.message); }
+};
+
 $('config-file').onchange = async (ev) => {
   const f = ev.target.files[0];
   if (f) $('config-text').value = await f.text();
@@ -350,3 +374,4 @@ pollRig();
 refreshHistory();
 setInterval(pollRig, 2000);
 setInterval(refreshHistory, 5000);
+loadConfigFolder();

@@ -143,8 +143,13 @@ std::string percent_decode(const std::string& text) {
   return out;
 }
 
-Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease)
-    : db_path_(std::move(db_path)), token_(std::move(token)), controller_(controller), lease_(lease) {}
+Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
+         ConfigFolder configs)
+    : db_path_(std::move(db_path)),
+      token_(std::move(token)),
+      controller_(controller),
+      lease_(lease),
+      configs_(std::move(configs)) {}
 
 bool Api::authorized(const ApiRequest& request) const {
   if (token_.empty()) return true;
@@ -220,6 +225,17 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
     return {200, content_type_of(name), std::string(asset->second), {{"Cache-Control", "no-cache"}}};
   }
   if (parts.size() == 2 && parts[1] == "rig") return json_response(200, controller_.rig_status());
+  if (parts.size() == 2 && parts[1] == "configs") {
+    return json_response(200,
+                         {{"folder", configs_.configured() ? json(configs_.dir().string()) : json(nullptr)},
+                          {"configs", configs_.list()}});
+  }
+  if (parts.size() == 3 && parts[1] == "configs") {
+    const std::string name = percent_decode(parts[2]);
+    auto text = configs_.read(name);
+    if (!text) return error(404, fmt::format("no configuration '{}' in the console's folder", name));
+    return json_response(200, {{"name", name}, {"text", std::move(*text)}});
+  }
   if (parts.size() < 2 || parts[1] != "scans") return error(404, "no such API path");
 
   // The database is read as the reading commands read it: an absent file has no scans.

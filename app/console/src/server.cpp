@@ -247,7 +247,8 @@ struct Server::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
         controller(options.db_path, options.software_version, hub, options.rig_config_path),
-        api(options.db_path, options.token, controller, lease),
+        api(options.db_path, options.token, controller, lease,
+            options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder()),
         acceptor(io),
         flush_timer(io) {
     const tcp::endpoint endpoint(net::ip::make_address(options.listen.host), options.listen.port);

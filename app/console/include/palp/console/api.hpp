@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "palp/console/config_folder.hpp"
 #include "palp/console/control_lease.hpp"
 #include "palp/console/scan_controller.hpp"
 
@@ -35,7 +36,8 @@ const std::map<std::string, std::string_view, std::less<>>& embedded_assets();
 
 class Api {
  public:
-  Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease);
+  Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
+      ConfigFolder configs = {});
 
   // With a token: the Authorization bearer or the palpate_token cookie carries it.
   bool authorized(const ApiRequest& request) const;
@@ -50,6 +52,7 @@ class Api {
   std::string token_;
   ScanController& controller_;
   ControlLease& lease_;
+  ConfigFolder configs_;
 };
 
 // "a%20b" -> "a b"; invalid escapes are kept as they are.

@@ -35,6 +35,8 @@ struct ServerOptions {
   // Devices of this scan configuration are opened at start for the rig panel; without it the
   // rig is the one of the last scan started here.
   std::optional<std::string> rig_config_path;
+  // The folder whose *.toml files the page offers to pick (GET /api/configs); none: paste only.
+  std::optional<std::string> configs_dir;
   std::string software_version = "unknown";
   std::size_t body_limit_bytes = std::size_t{256} * 1024;  // larger request bodies get 413
   std::size_t live_queue_messages = 64;                    // a WebSocket client this far behind is dropped
