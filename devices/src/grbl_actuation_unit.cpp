@@ -23,15 +23,15 @@ Status GrblActuationUnit::set_joint_positions_m(const core::Vector3& q_m, double
 
 Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(std::string_view uri,
                                                                       GrblActuationUnitOptions options,
-                                                                      std::shared_ptr<Clock> clock,
+                                                                      const std::shared_ptr<Clock>& clock,
                                                                       const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
   auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto unit = std::make_unique<GrblActuationUnit>(std::move(*t), opener.clock_for(parsed, std::move(clock)),
-                                                  std::move(options));
+  auto unit =
+      std::make_unique<GrblActuationUnit>(std::move(*t), opener.clock_for(parsed, clock), std::move(options));
   if (auto c = unit->connect(); !c) return c.error();
   return unit;
 }

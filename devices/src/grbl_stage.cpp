@@ -50,15 +50,15 @@ core::Vector3 GrblStage::max_rate_mm_per_min() const {
 }
 
 Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblStageOptions options,
-                                                     std::shared_ptr<Clock> clock,
+                                                     const std::shared_ptr<Clock>& clock,
                                                      const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.grbl.device;
   auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto stage = std::make_unique<GrblStage>(std::move(*t), opener.clock_for(parsed, std::move(clock)),
-                                           std::move(options));
+  auto stage =
+      std::make_unique<GrblStage>(std::move(*t), opener.clock_for(parsed, clock), std::move(options));
   if (auto c = stage->connect(); !c) return c.error();
   return stage;
 }

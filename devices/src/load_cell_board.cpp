@@ -175,15 +175,15 @@ Expected<double> LoadCellBoard::calibrate_gain(int channel, double known_mass_g,
 std::optional<double> LoadCellBoard::reported_rate_hz() const { return parse_load_cell_rate_hz(info_); }
 
 Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(std::string_view uri, LoadCellOptions options,
-                                                              std::shared_ptr<Clock> clock,
+                                                              const std::shared_ptr<Clock>& clock,
                                                               const TransportOpener& opener) {
   const DeviceUri parsed = parse_device_uri(uri);
   TransportOptions topts;
   topts.device = options.device;
   auto t = opener.open(parsed, topts);
   if (!t) return t.error();
-  auto board = std::make_unique<LoadCellBoard>(std::move(*t), opener.clock_for(parsed, std::move(clock)),
-                                               std::move(options));
+  auto board =
+      std::make_unique<LoadCellBoard>(std::move(*t), opener.clock_for(parsed, clock), std::move(options));
   if (auto c = board->connect(); !c) return c.error();
   return board;
 }

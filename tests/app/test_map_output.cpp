@@ -101,7 +101,7 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
   // Writes beyond 64 KB fail as on a full disk: the database is only read before the image
   // (about 500 KB) is written.
   const auto r = run_exe({"map", "1", "--db", db, "--out", (maps / "m.png").string()}, dir.file("map"),
-                         std::chrono::seconds(60), ChildSetup{.file_size_limit = 64 * 1024});
+                         std::chrono::seconds(60), ChildSetup{.file_size_limit = 64LL * 1024});
   ASSERT_NE(r.code, testing::kChildSetupFailed);
   EXPECT_EQ(r.code, 4) << r.err;
   EXPECT_NE(r.err.find("m.png"), std::string::npos) << r.err;

@@ -54,7 +54,8 @@ class GrblActuationUnit final : public ActuationUnit {
 
 // As open_grbl_stage (grbl_stage.hpp), for device "actuators".
 Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(
-    std::string_view uri, GrblActuationUnitOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    std::string_view uri, GrblActuationUnitOptions options = {},
+    const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -68,7 +68,7 @@ class GrblStage final : public Positioner {
 // opener's for the device (a simulator's for `sim`), else `clock` (steady when null).
 // Throws core::ConfigError on a malformed URI; device failures come back as the error.
 Expected<std::unique_ptr<GrblStage>> open_grbl_stage(
-    std::string_view uri, GrblStageOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    std::string_view uri, GrblStageOptions options = {}, const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices

@@ -84,7 +84,7 @@ class LoadCellBoard final : public LoadCells {
 
 // As open_grbl_stage (grbl_stage.hpp), for device "loadcells".
 Expected<std::unique_ptr<LoadCellBoard>> open_load_cell_board(
-    std::string_view uri, LoadCellOptions options = {}, std::shared_ptr<Clock> clock = nullptr,
+    std::string_view uri, LoadCellOptions options = {}, const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener());
 
 }  // namespace palp::devices
