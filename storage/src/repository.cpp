@@ -44,7 +44,8 @@ std::string column_text(const SQLite::Statement& st, const char* name) {
 
 constexpr const char* kScanColumns =
     "id, uuid, started_at, finished_at, status, operator, sample, notes, strategy, config_text, "
-    "config_hash, software_version, planned_points, kinematics_calibration_id, loadcells_calibration_id";
+    "config_hash, software_version, planned_points, kinematics_calibration_id, loadcells_calibration_id, "
+    "registration_calibration_id";
 
 std::optional<std::int64_t> column_id(const SQLite::Statement& st, const char* name) {
   const SQLite::Column c = st.getColumn(name);
@@ -77,11 +78,13 @@ ScanRecord read_scan(const SQLite::Statement& st) {
   r.planned_points = st.getColumn("planned_points").getInt64();
   r.kinematics_calibration_id = column_id(st, "kinematics_calibration_id");
   r.loadcells_calibration_id = column_id(st, "loadcells_calibration_id");
+  r.registration_calibration_id = column_id(st, "registration_calibration_id");
   return r;
 }
 
 constexpr const char* kSampleColumns =
-    "id, scan_id, ix, iy, x_mm, y_mm, contact_z_mm, depth_mm, tau_before_1_g, tau_before_2_g, "
+    "id, scan_id, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, depth_mm, tau_before_1_g, "
+    "tau_before_2_g, "
     "tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, theta_l_rad, delta_rad, "
     "force_x_n, force_y_n, force_z_n, normal_force_n, stiffness_n_per_mm, residual, flags, "
     "probe_order, strategy, started_s, finished_s, recorded_at";
@@ -106,6 +109,8 @@ SampleRecord read_sample(const SQLite::Statement& st) {
   s.iy = st.getColumn("iy").getInt();
   s.x_mm = column_real(st, "x_mm");
   s.y_mm = column_real(st, "y_mm");
+  s.stage_x_mm = column_real(st, "stage_x_mm");
+  s.stage_y_mm = column_real(st, "stage_y_mm");
   s.contact_z_mm = column_real(st, "contact_z_mm");
   s.depth_mm = column_real(st, "depth_mm");
   for (std::size_t i = 0; i < 3; ++i) {
@@ -158,10 +163,10 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
         db_.sql(),
         "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
         "config_text, config_hash, software_version, planned_points, kinematics_calibration_id, "
-        "loadcells_calibration_id) "
+        "loadcells_calibration_id, registration_calibration_id) "
         "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
         ":config_text, :config_hash, :software_version, :planned_points, "
-        ":kinematics_calibration_id, :loadcells_calibration_id)");
+        ":kinematics_calibration_id, :loadcells_calibration_id, :registration_calibration_id)");
     st.bind(":uuid", random_uuid_v4());
     st.bind(":started_at", utc_now_iso8601());
     st.bind(":operator", scan.operator_name);
@@ -174,6 +179,7 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
     st.bind(":planned_points", static_cast<int64_t>(scan.planned_points));
     bind_id(st, ":kinematics_calibration_id", scan.kinematics_calibration_id);
     bind_id(st, ":loadcells_calibration_id", scan.loadcells_calibration_id);
+    bind_id(st, ":registration_calibration_id", scan.registration_calibration_id);
     st.exec();
     return db_.sql().getLastInsertRowid();
   } catch (const SQLite::Exception& e) {
@@ -245,11 +251,13 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
     // exec() returns, before the next probe starts.
     SQLite::Statement st(
         db_.sql(),
-        "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, contact_z_mm, depth_mm, tau_before_1_g, "
+        "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, depth_mm, "
+        "tau_before_1_g, "
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
         "theta_l_rad, delta_rad, force_x_n, force_y_n, force_z_n, normal_force_n, "
         "stiffness_n_per_mm, residual, flags, probe_order, strategy, started_s, finished_s, "
-        "recorded_at) VALUES (:scan_id, :ix, :iy, :x_mm, :y_mm, :contact_z_mm, :depth_mm, "
+        "recorded_at) VALUES (:scan_id, :ix, :iy, :x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :contact_z_mm, "
+        ":depth_mm, "
         ":tau_before_1_g, :tau_before_2_g, :tau_before_3_g, :tau_contact_1_g, :tau_contact_2_g, "
         ":tau_contact_3_g, :theta_l_rad, :delta_rad, :force_x_n, :force_y_n, :force_z_n, "
         ":normal_force_n, :stiffness_n_per_mm, :residual, :flags, :probe_order, :strategy, "
@@ -259,6 +267,8 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
     st.bind(":iy", s.iy);
     bind_real(st, ":x_mm", s.x_mm);
     bind_real(st, ":y_mm", s.y_mm);
+    bind_real(st, ":stage_x_mm", s.stage_x_mm);
+    bind_real(st, ":stage_y_mm", s.stage_y_mm);
     bind_real(st, ":contact_z_mm", s.contact_z_mm);
     bind_real(st, ":depth_mm", s.depth_mm);
     for (std::size_t i = 0; i < 3; ++i) {

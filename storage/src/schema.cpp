@@ -155,10 +155,20 @@ CREATE TABLE validation_rows (
 );
 )sql";
 
+// Version 5: the sample's registration. A scan run with a registration record plans and
+// stores its points in sample coordinates (x_mm, y_mm: frame K); the stage position each was
+// probed at is kept beside them (stage_x_mm, stage_y_mm). NULL stage coordinates (every
+// sample of an older or unregistered scan) mean x_mm, y_mm are the stage's.
+constexpr std::string_view kV5 = R"sql(
+ALTER TABLE scans ADD COLUMN registration_calibration_id INTEGER REFERENCES calibrations(id);
+ALTER TABLE samples ADD COLUMN stage_x_mm REAL;
+ALTER TABLE samples ADD COLUMN stage_y_mm REAL;
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5};
   return all;
 }
 

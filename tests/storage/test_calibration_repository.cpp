@@ -1,6 +1,8 @@
 // Calibration records: storing, reading, the latest of a kind for a rig, the migration that
 // adds them to an older database, and the scans' calibration ids.
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
@@ -151,6 +153,74 @@ TEST(CalibrationRepository, VersionTwoDatabaseOpenedReadOnlyIsRefusedAndLeftUnto
   const std::string before = read_bytes(path);
   EXPECT_THROW((void)Database::open(path, {.mode = OpenOptions::Mode::kReadOnly}), StorageError);
   EXPECT_EQ(read_bytes(path), before);
+}
+
+TEST(CalibrationRepository, RegisteredScanKeepsItsRegistrationAndEachSamplesStagePosition) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  CalibrationRepository calibrations(db);
+  Repository repo(db);
+  NewCalibration reg;
+  reg.kind = CalibrationKind::kRegistration;
+  reg.software_version = "1.2.3";
+  reg.rig = "bench-1";
+  reg.values_json = R"({"origin_mm":[95.0,40.0],"rotation_deg":180.0})";
+  reg.quality_json = R"({"rms_mm":0.1,"residuals_mm":[0.1,0.1],"marks":2})";
+  reg.measurements_json = R"({"theta_deg":60,"delta_deg":0,"marks":[]})";
+  const auto id = calibrations.insert(reg);
+  const auto back = calibrations.latest(CalibrationKind::kRegistration, "bench-1");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->id, id);
+  EXPECT_EQ(back->values_json, reg.values_json);
+  EXPECT_EQ(back->measurements_json, reg.measurements_json);
+
+  NewScan scan;
+  scan.config_text = "x = 1";
+  scan.registration_calibration_id = id;
+  const auto with = repo.create_scan(scan);
+  EXPECT_EQ(repo.get_scan(with)->registration_calibration_id, id);
+  EXPECT_FALSE(repo.get_scan(repo.create_scan(NewScan{}))->registration_calibration_id.has_value());
+  SampleRecord s;
+  s.scan_id = with;
+  s.x_mm = 20.0;
+  s.y_mm = 17.5;
+  s.stage_x_mm = 75.0;
+  s.stage_y_mm = 22.5;
+  repo.insert_sample(s);
+  const auto samples = repo.list_samples(with);
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_DOUBLE_EQ(samples[0].x_mm, 20.0);
+  EXPECT_DOUBLE_EQ(samples[0].stage_x_mm, 75.0);
+  EXPECT_DOUBLE_EQ(samples[0].stage_y_mm, 22.5);
+  NewScan dangling;
+  dangling.registration_calibration_id = id + 100;
+  EXPECT_THROW(repo.create_scan(dangling), StorageError);
+}
+
+TEST(CalibrationRepository, VersionFourDatabaseUpgradesWithItsSamplesInStageCoordinates) {
+  TempDir dir;
+  const auto path = dir / "v4.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 4);
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, config_text, config_hash, software_version) "
+        "VALUES ('u-1', '2026-01-01T00:00:00.000Z', 'complete', 'a = 1', 'h', '0.0.1')");
+    raw.exec(
+        "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, probe_order, recorded_at) "
+        "VALUES (1, 0, 0, 10.0, 12.0, 0, '2026-01-01T00:00:01.000Z')");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), 5);
+  Repository repo(db);
+  const auto scan = repo.get_scan(1);
+  ASSERT_TRUE(scan.has_value());
+  EXPECT_FALSE(scan->registration_calibration_id.has_value());
+  const auto samples = repo.list_samples(1);
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_DOUBLE_EQ(samples[0].x_mm, 10.0);
+  EXPECT_TRUE(std::isnan(samples[0].stage_x_mm));  // unregistered: x_mm is the stage's
+  EXPECT_TRUE(std::isnan(samples[0].stage_y_mm));
 }
 
 }  // namespace

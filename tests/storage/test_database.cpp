@@ -50,7 +50,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   TempDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 4);
+  EXPECT_EQ(latest_schema_version(), 5);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);

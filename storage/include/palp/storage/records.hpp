@@ -42,6 +42,8 @@ struct NewScan {
   // The calibration records the scan runs with (calibration_repository.hpp), if any.
   std::optional<std::int64_t> kinematics_calibration_id;
   std::optional<std::int64_t> loadcells_calibration_id;
+  // With a registration the scan's coordinates are the sample's (frame K), else the stage's.
+  std::optional<std::int64_t> registration_calibration_id;
 };
 
 struct ScanRecord {
@@ -60,6 +62,7 @@ struct ScanRecord {
   std::int64_t planned_points = 0;
   std::optional<std::int64_t> kinematics_calibration_id;
   std::optional<std::int64_t> loadcells_calibration_id;
+  std::optional<std::int64_t> registration_calibration_id;  // set: x_mm, y_mm are the sample's
 };
 
 struct ScanListing {
@@ -78,10 +81,16 @@ struct GridIndex {
 struct SampleRecord {
   std::int64_t id = 0;  // assigned by insert_sample
   std::int64_t scan_id = 0;
-  int ix = 0;              // grid column (x) index
-  int iy = 0;              // grid row (y) index
-  double x_mm = kMissing;  // stage position (S) of the probed point
+  int ix = 0;  // grid column (x) index
+  int iy = 0;  // grid row (y) index
+  // The probed point in the scan's coordinates: the sample's (frame K) when the scan has a
+  // registration, else the stage position (S).
+  double x_mm = kMissing;
   double y_mm = kMissing;
+  // The stage position (S) it was probed at; missing (NULL) for a scan without a
+  // registration, whose x_mm, y_mm are that position.
+  double stage_x_mm = kMissing;
+  double stage_y_mm = kMissing;
   double contact_z_mm = kMissing;  // stage Z where contact was detected
   double depth_mm = kMissing;      // indentation actually applied from contact
   std::array<double, 3> tau_before_g{kMissing, kMissing, kMissing};   // out of contact (tare)
