@@ -186,7 +186,8 @@ void draw_peaks(cv::Mat& img, const Frame& f, const std::vector<Peak>& peaks) {
   }
 }
 
-void draw_axes(cv::Mat& img, const Frame& f, double x_lo, double x_hi, double y_lo, double y_hi) {
+void draw_axes(cv::Mat& img, const Frame& f, double x_lo, double x_hi, double y_lo, double y_hi,
+               const std::string& frame) {
   const cv::Rect& m = f.map;
   cv::rectangle(img, {m.x - 1, m.y - 1, m.width + 2, m.height + 2}, kInk, 1);
   const Ticks tx = nice_ticks(x_lo, x_hi, std::max(2, m.width / 110));
@@ -205,7 +206,7 @@ void draw_axes(cv::Mat& img, const Frame& f, double x_lo, double x_hi, double y_
     const cv::Size s = text_size(label, kTickScale, 1);
     put_text(img, label, {m.x - 11 - s.width, py + s.height / 2}, kTickScale, 1, kInk);
   }
-  const std::string xl = "x (mm)";
+  const std::string xl = frame.empty() ? std::string("x (mm)") : "x (mm), " + frame;
   const cv::Size s = text_size(xl, kLabelScale, 1);
   put_text(img, xl, {m.x + (m.width - s.width) / 2, m.y + m.height + 56}, kLabelScale, 1, kInk);
   put_text_vertical(img, "y (mm)", {m.x - 70, m.y + m.height / 2}, kLabelScale);
@@ -360,7 +361,7 @@ cv::Mat render_heatmap(const ScalarField& field, const HeatmapOverlay& overlay,
   }
   draw_masked(img, f, overlay);
   draw_peaks(img, f, overlay.peaks);
-  draw_axes(img, f, g.x0_mm, g.x0_mm + extent_x, g.y0_mm, g.y0_mm + extent_y);
+  draw_axes(img, f, g.x0_mm, g.x0_mm + extent_x, g.y0_mm, g.y0_mm + extent_y, options.frame_label);
   draw_colorbar(img, f, range, bar_ticks, lut, options.colorbar_label);
   draw_legend(img, f, overlay, levels, bar_ticks);
   if (!options.title.empty()) put_text(img, options.title, {kMarginLeft, 38}, kTitleScale, 2, kInk);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/mapping/scan/scan_start.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -93,7 +95,83 @@ void apply_load_cells(ScanConfig& config, const storage::CalibrationRecord& r) {
   }
 }
 
+json pair(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+Eigen::Vector2d read_pair(const json& j, const char* name) {
+  const json& v = j.at(name);
+  if (!v.is_array() || v.size() != 2) throw std::invalid_argument(fmt::format("{} is not 2 numbers", name));
+  const Eigen::Vector2d out(v.at(0).get<double>(), v.at(1).get<double>());
+  if (!out.allFinite()) throw std::invalid_argument(fmt::format("{} is not finite", name));
+  return out;
+}
+
+// The tip's place over the stage depends on the robot's configuration: a registration made
+// at another one would put every point off by the difference.
+constexpr double kSameConfigurationTolRad = 1e-4;
+
+void apply_registration(ScanConfig& config, const storage::CalibrationRecord& r) {
+  read_registration(r, config.calibration);
+  const core::Configuration psi = choose_probing_configuration(config);
+  const core::Configuration& at = *config.calibration.registration_psi;
+  if (std::abs(psi.theta_L_rad - at.theta_L_rad) > kSameConfigurationTolRad ||
+      std::abs(std::remainder(psi.delta_rad - at.delta_rad, 2.0 * std::numbers::pi)) >
+          kSameConfigurationTolRad) {
+    throw core::ConfigError(
+        "calibration.registration",
+        fmt::format(
+            "registration {} was made with the robot at theta_L = {:.2f} deg, delta = {:.2f} deg, but "
+            "this scan probes at theta_L = {:.2f} deg, delta = {:.2f} deg: register again with this "
+            "configuration",
+            r.id, core::rad_to_deg(at.theta_L_rad), core::rad_to_deg(at.delta_rad),
+            core::rad_to_deg(psi.theta_L_rad), core::rad_to_deg(psi.delta_rad)));
+  }
+  check_region_in_travel(config.region, config.stage, config.calibration);
+}
+
 }  // namespace
+
+void read_registration(const storage::CalibrationRecord& r, CalibrationConfig& calibration) {
+  try {
+    const json v = json::parse(r.values_json);
+    const json m = json::parse(r.measurements_json);
+    core::SampleRegistration frame;
+    frame.p_origin_S_m = core::mm_to_m(read_pair(v, "origin_mm"));
+    frame.theta_rad = core::deg_to_rad(v.at("rotation_deg").get<double>());
+    if (!std::isfinite(frame.theta_rad)) throw std::invalid_argument("rotation_deg is not finite");
+    core::Configuration psi;
+    psi.theta_L_rad = core::deg_to_rad(m.at("theta_deg").get<double>());
+    psi.delta_rad = core::deg_to_rad(m.at("delta_deg").get<double>());
+    calibration.sample_frame = frame;
+    calibration.registration_psi = psi;
+    calibration.registration_id = r.id;
+  } catch (const std::exception& e) {
+    throw core::ConfigError("calibration.registration",
+                            fmt::format("calibration {} has unusable values: {}", r.id, e.what()));
+  }
+}
+
+storage::NewCalibration registration_record(const RegistrationResult& result, const RecordOrigin& origin) {
+  storage::NewCalibration c = base(CalibrationKind::kRegistration, origin);
+  const core::SampleRegistration& f = result.fit.registration;
+  c.values_json = json{{"origin_mm", pair(core::m_to_mm(f.p_origin_S_m))},
+                       {"rotation_deg", core::rad_to_deg(f.theta_rad)}}
+                      .dump();
+  json residuals = json::array();
+  for (double r : result.fit.residuals_m) residuals.push_back(core::m_to_mm(r));
+  c.quality_json = json{{"rms_mm", core::m_to_mm(result.fit.rms_m)},
+                        {"residuals_mm", residuals},
+                        {"marks", result.fit.marks}}
+                       .dump();
+  json marks = json::array();
+  for (const auto& m : result.marks)
+    marks.push_back({{"sample_mm", pair(m.sample_mm)}, {"stage_mm", pair(m.stage_mm)}});
+  c.measurements_json = json{
+      {"source", origin.source},
+      {"theta_deg", core::rad_to_deg(result.psi.theta_L_rad)},
+      {"delta_deg", core::rad_to_deg(result.psi.delta_rad)},
+      {"marks", marks}}.dump();
+  return c;
+}
 
 storage::NewCalibration kinematics_record(const KinematicCalibrationResult& result,
                                           const RecordOrigin& origin) {
@@ -147,11 +225,17 @@ void apply_calibrations(ScanConfig& config, storage::CalibrationRepository* repo
     apply_load_cells(config, find(repository, c.loadcells, CalibrationKind::kLoadCells, c.rig,
                                   "calibration.loadcells", database));
   }
+  // Last: it checks the probing configuration, which the kinematics can change ("auto").
+  if (c.registration.selected()) {
+    apply_registration(config, find(repository, c.registration, CalibrationKind::kRegistration, c.rig,
+                                    "calibration.registration", database));
+  }
 }
 
 void apply_stored_calibrations(ScanConfig& config, storage::CalibrationRepository& repository,
                                std::optional<std::int64_t> kinematics_id,
-                               std::optional<std::int64_t> loadcells_id, const std::string& database) {
+                               std::optional<std::int64_t> loadcells_id,
+                               std::optional<std::int64_t> registration_id, const std::string& database) {
   const std::string& rig = config.calibration.rig;
   if (kinematics_id) {
     apply_kinematics(config, find(&repository, {CalibrationChoice::Mode::kId, *kinematics_id},
@@ -161,10 +245,17 @@ void apply_stored_calibrations(ScanConfig& config, storage::CalibrationRepositor
     apply_load_cells(config, find(&repository, {CalibrationChoice::Mode::kId, *loadcells_id},
                                   CalibrationKind::kLoadCells, rig, "calibration.loadcells", database));
   }
+  if (registration_id) {
+    apply_registration(config,
+                       find(&repository, {CalibrationChoice::Mode::kId, *registration_id},
+                            CalibrationKind::kRegistration, rig, "calibration.registration", database));
+  }
 }
 
 void apply_calibrations_from_file(ScanConfig& config, const std::string& database) {
-  if (!config.calibration.kinematics.selected() && !config.calibration.loadcells.selected()) return;
+  if (!config.calibration.kinematics.selected() && !config.calibration.loadcells.selected() &&
+      !config.calibration.registration.selected())
+    return;
   std::error_code ec;
   if (!std::filesystem::exists(database, ec)) {
     apply_calibrations(config, nullptr, database);

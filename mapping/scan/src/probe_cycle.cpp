@@ -226,11 +226,17 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   s.iy = iy;
   s.x_mm = x_mm;
   s.y_mm = y_mm;
+  // The point is the sample's with a registration: the stage goes where it lies.
+  const Array2 stage_xy = stage_xy_mm(config_.calibration, x_mm, y_mm);
+  if (config_.calibration.sample_frame) {
+    s.stage_x_mm = stage_xy[0];
+    s.stage_y_mm = stage_xy[1];
+  }
   s.theta_l_rad = psi_.theta_L_rad;
   s.delta_rad = psi_.delta_rad;
   s.started_s = elapsed_s(rig_.clock);
 
-  if (auto st = move_xy_at(x_mm, y_mm, clearance_z_mm()); !st) return st.error();
+  if (auto st = move_xy_at(stage_xy[0], stage_xy[1], clearance_z_mm()); !st) return st.error();
 
   if (tare || (config_.tare.policy != TarePolicy::kNever && !tare_tau_N_)) {
     auto baseline = rig_.robot.read_tau(config_.tare.readings);

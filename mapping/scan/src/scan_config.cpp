@@ -268,7 +268,9 @@ GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::Wo
   return g;
 }
 
-RegionConfig read_region(StrictTable t, const StageLimits& stage) {
+// `in_stage_frame` false: the region is the sample's (a registration), checked against the
+// travel once the registration is known (check_region_in_travel).
+RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_frame) {
   RegionConfig r;
   r.origin_mm = t.required_numbers<2>("origin_mm", Range::any());
   r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative());
@@ -280,6 +282,12 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage) {
   for (std::size_t i = 0; i < 2; ++i) {
     const double lo = r.origin_mm[i];
     count[i] = grid_count_exact(r.size_mm[i], r.step_mm);
+    if (!in_stage_frame) {
+      // Bounded as a travel would bound it, so that the counts below fit a long long.
+      if (count[i] > static_cast<double>(kMaxGridPoints))
+        count[i] = static_cast<double>(kMaxGridPoints) + 1.0;
+      continue;
+    }
     const double hi = lo + (count[i] - 1.0) * r.step_mm;
     if (lo < stage.min_mm[i] || lo > stage.max_mm[i]) {
       throw ConfigError(fmt::format("{}[{}]", t.key("origin_mm"), i),
@@ -447,6 +455,7 @@ CalibrationConfig read_calibration(StrictTable t, const toml::table& root) {
   if (c.rig.empty()) throw ConfigError(t.key("rig"), "must not be empty");
   c.kinematics = read_choice(t, "kinematics");
   c.loadcells = read_choice(t, "loadcells");
+  c.registration = read_choice(t, "registration");
   t.finish();
   if (c.kinematics.selected())
     refuse_conflict(root, "calibration.kinematics", "robot", {"kappa", "theta_c_deg"});
@@ -457,6 +466,39 @@ CalibrationConfig read_calibration(StrictTable t, const toml::table& root) {
 }
 
 }  // namespace
+
+Array2 stage_xy_mm(const CalibrationConfig& calibration, double x_mm, double y_mm) {
+  if (!calibration.sample_frame) return {x_mm, y_mm};
+  const Eigen::Vector2d s =
+      core::m_to_mm(calibration.sample_frame->stage_xy_m(core::mm_to_m(Eigen::Vector2d(x_mm, y_mm))));
+  return {s.x(), s.y()};
+}
+
+void check_region_in_travel(const RegionConfig& region, const StageLimits& stage,
+                            const CalibrationConfig& calibration) {
+  static constexpr const char* kAxis[] = {"x", "y"};
+  const double hi_x = region.origin_mm[0] + (region.nx() - 1) * region.step_mm;
+  const double hi_y = region.origin_mm[1] + (region.ny() - 1) * region.step_mm;
+  if (!calibration.sample_frame) return;  // read_region checked it
+  // Registered: the region is the sample's; its corners must land inside the travel.
+  const std::array<Array2, 4> corners = {Array2{region.origin_mm[0], region.origin_mm[1]},
+                                         Array2{hi_x, region.origin_mm[1]}, Array2{region.origin_mm[0], hi_y},
+                                         Array2{hi_x, hi_y}};
+  for (const Array2& c : corners) {
+    const Array2 s = stage_xy_mm(calibration, c[0], c[1]);
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (s[i] < stage.min_mm[i] - 1e-9 || s[i] > stage.max_mm[i] + 1e-9) {
+        throw ConfigError(
+            "region.size_mm",
+            fmt::format(
+                "the region's corner at sample ({:g}, {:g}) mm is at stage {} = {:g} mm with registration "
+                "{}, outside the stage's travel [{:g}, {:g}] mm",
+                c[0], c[1], kAxis[i], s[i], calibration.registration_id.value_or(0), stage.min_mm[i],
+                stage.max_mm[i]));
+      }
+    }
+  }
+}
 
 const char* to_string(Strategy strategy) { return strategy == Strategy::kAdaptive ? "adaptive" : "raster"; }
 
@@ -490,7 +532,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.geometry = read_geometry(StrictTable(top.table("geometry"), "geometry"), cfg.world);
   const toml::table* region = top.table("region");
   if (!region) throw ConfigError("region", "required table is missing");
-  cfg.region = read_region(StrictTable(region, "region"), cfg.stage);
+  const toml::node* registration = root["calibration"]["registration"].node();
+  cfg.region = read_region(StrictTable(region, "region"), cfg.stage, registration == nullptr);
   cfg.probe = read_probe(StrictTable(top.table("probe"), "probe"), cfg.stage);
   cfg.tare = read_tare(StrictTable(top.table("tare"), "tare"));
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));

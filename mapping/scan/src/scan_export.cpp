@@ -47,7 +47,10 @@ json scan_json(const storage::ScanRecord& s) {
           {"software_version", s.software_version},
           {"calibrations",
            {{"kinematics", s.kinematics_calibration_id ? json(*s.kinematics_calibration_id) : json(nullptr)},
-            {"loadcells", s.loadcells_calibration_id ? json(*s.loadcells_calibration_id) : json(nullptr)}}}};
+            {"loadcells", s.loadcells_calibration_id ? json(*s.loadcells_calibration_id) : json(nullptr)},
+            {"registration",
+             s.registration_calibration_id ? json(*s.registration_calibration_id) : json(nullptr)}}},
+          {"coordinates", s.registration_calibration_id ? "sample" : "stage"}};
 }
 
 const std::vector<Column>& export_columns() {
@@ -64,6 +67,8 @@ const std::vector<Column>& export_columns() {
     c.push_back({"iy", [](const SampleRecord& s) { return json(s.iy); }});
     real("x_mm", &SampleRecord::x_mm);
     real("y_mm", &SampleRecord::y_mm);
+    real("stage_x_mm", &SampleRecord::stage_x_mm);
+    real("stage_y_mm", &SampleRecord::stage_y_mm);
     real("contact_z_mm", &SampleRecord::contact_z_mm);
     real("depth_mm", &SampleRecord::depth_mm);
     element("tau_before_1_g", &SampleRecord::tau_before_g, 0);

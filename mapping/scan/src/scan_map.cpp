@@ -87,6 +87,7 @@ BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage:
   built.heatmap.title = map_title(scan.sample_name, std::to_string(scan.id), scan.started_at.substr(0, 10));
   built.title_tail = built.heatmap.title.substr(std::string_view("Stiffness map").size());
   if (built.maps.posterior) built.heatmap.title = "Stiffness map (posterior mean)" + built.title_tail;
+  built.heatmap.frame_label = coordinates_label(scan);
   return built;
 }
 
@@ -105,6 +106,13 @@ storage::MapRecord map_record(std::int64_t scan_id, const char* kind, double res
 }
 
 }  // namespace
+
+std::string coordinates_label(const storage::ScanRecord& scan) {
+  if (scan.registration_calibration_id) {
+    return fmt::format("sample coordinates (registration {})", *scan.registration_calibration_id);
+  }
+  return "stage coordinates (unregistered)";
+}
 
 std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
                                                const std::vector<storage::SampleRecord>& samples,

@@ -34,6 +34,7 @@ std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& 
   scan.planned_points = sequence.planned_points();
   scan.kinematics_calibration_id = config.calibration.kinematics_id;
   scan.loadcells_calibration_id = config.calibration.loadcells_id;
+  scan.registration_calibration_id = config.calibration.registration_id;
   return repository.create_scan(scan);
 }
 

@@ -22,6 +22,9 @@ struct HeatmapOptions {
   Colormap colormap = Colormap::viridis;
   std::string title;  // see map_title()
   std::string colorbar_label = "stiffness (N/mm)";
+  // The coordinates the axes are in, after the x axis' "x (mm), ": e.g. "sample coordinates
+  // (registration 3)"; empty: "x (mm)" alone.
+  std::string frame_label;
   int map_width_px = 1200;                     // width of the map area; height keeps the aspect
   int max_map_height_px = 800;                 // tall regions are scaled down to fit this
   bool contours = true;                        // iso-lines at the colorbar's tick values

@@ -41,7 +41,7 @@
 // | geometry.stage_rpy_deg               | world's mount / required| deg       | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
 // | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B |
 // | geometry.contact_normal              | R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip); normalised, not zero |
-// | region.origin_mm                     | (required)              | mm        | [x, y] stage MPos of grid point (0, 0) |
+// | region.origin_mm                     | (required)              | mm        | [x, y] of grid point (0, 0): stage MPos, or sample coordinates with a registration (below) |
 // | region.size_mm                       | (required)              | mm        | [width, height] >= 0; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
 // | region.step_mm                       | 1.0                     | mm        | grid step, [0.05, 50] |
 // | region.safe_z_mm                     | (required)              | mm        | stage Z known to be clear of the sample: first lateral moves and first search start here |
@@ -57,6 +57,10 @@
 // | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
 // | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
 // | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
+// | calibration.rig                      | "default"               | -         | the rig's name the calibration records were stored under |
+// | calibration.kinematics               | (none)                  | -         | "latest" or a record id: kappa, theta_c from `palpate calibrate kinematics` |
+// | calibration.loadcells                | (none)                  | -         | "latest" or a record id: gains, offsets from `palpate calibrate loadcells` |
+// | calibration.registration             | (none)                  | -         | "latest" or a record id from `palpate register`: the region, the samples and the maps are in sample coordinates |
 // | scan.operator                        | ""                      | -         | who runs the scan (no control characters) |
 // | scan.sample                          | ""                      | -         | sample name (image title, listings; no control characters) |
 // | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
@@ -74,6 +78,7 @@
 #include <toml++/toml.h>
 
 #include "palp/core/robot_parameters.hpp"
+#include "palp/core/sample_registration.hpp"
 #include "palp/core/types.hpp"
 #include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/world_config.hpp"
@@ -191,13 +196,35 @@ struct CalibrationChoice {
 // (robot.kappa / robot.theta_c_deg, loadcells.gain_g_per_count / loadcells.offset_counts)
 // are refused as a conflict: the calibration is given in one place. The ids are filled in by
 // apply_calibrations (calibration_choice.hpp) once the records are looked up.
+//
+// registration: the sample's registration record (`palpate register`). With one, the region
+// is in sample coordinates (frame K, mm from the sample's origin): the grid is planned on the
+// sample, each point is reached at the stage position the registration gives, and samples,
+// maps and peaks are in sample coordinates. Its region is checked against the stage's travel
+// once the record is applied.
 struct CalibrationConfig {
   std::string rig = "default";
   CalibrationChoice kinematics;
   CalibrationChoice loadcells;
+  CalibrationChoice registration;
   std::optional<std::int64_t> kinematics_id;  // the record applied, once resolved
   std::optional<std::int64_t> loadcells_id;
+  std::optional<std::int64_t> registration_id;
+  // The registration applied: sample coordinates -> stage position.
+  std::optional<core::SampleRegistration> sample_frame;
+  // The robot's configuration the registration was made with (the tip's place over the
+  // stage depends on it): a scan must probe with it.
+  std::optional<core::Configuration> registration_psi;
 };
+
+// The stage position (mm) at which the scan probes its point (x_mm, y_mm): through the
+// registration when there is one, else the point itself.
+Array2 stage_xy_mm(const CalibrationConfig& calibration, double x_mm, double y_mm);
+
+// With a registration: throws core::ConfigError(region.size_mm) when a grid corner of the
+// sample's region lies outside the stage's travel. (Without one, parsing checked it.)
+void check_region_in_travel(const RegionConfig& region, const StageLimits& stage,
+                            const CalibrationConfig& calibration);
 
 struct ScanConfig {
   std::string text;    // the file's exact text

@@ -45,6 +45,10 @@ struct MapReport {
   std::filesystem::path posterior_std_image;
 };
 
+// The coordinates a scan's samples, maps and peaks are in: "sample coordinates (registration
+// N)" for a scan run with a registration, else "stage coordinates (unregistered)".
+std::string coordinates_label(const storage::ScanRecord& scan);
+
 // A scan with samples but not one measured point (every point flagged, e.g. no contact
 // anywhere): nothing to map. The CLI reports it as a failure of the scan, not of the arguments.
 class NothingToMapError : public std::runtime_error {
