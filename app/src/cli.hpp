@@ -81,6 +81,7 @@ void register_validate_commands(CLI::App& app, CommandContext& ctx);     // vali
 void register_serve_command(CLI::App& app, CommandContext& ctx);         // serve (the operator console)
 void register_calibration_commands(CLI::App& app, CommandContext& ctx);  // calibrations, calibration show
 void register_calibrate_command(CLI::App& app, CommandContext& ctx);     // calibrate kinematics|loadcells
+void register_register_command(CLI::App& app, CommandContext& ctx);      // register (the sample's frame)
 
 // Parses argv and runs the chosen subcommand; returns the process exit code. `opener`:
 // see CommandContext::opener.

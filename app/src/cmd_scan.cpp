@@ -21,6 +21,7 @@
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_export.hpp"
+#include "palp/mapping/scan/scan_map.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -111,8 +112,8 @@ std::string calibration_ids_text(const storage::ScanRecord& s) {
   const auto id = [](const std::optional<std::int64_t>& v) {
     return v ? std::to_string(*v) : std::string("-");
   };
-  return fmt::format("kinematics {}, loadcells {}", id(s.kinematics_calibration_id),
-                     id(s.loadcells_calibration_id));
+  return fmt::format("kinematics {}, loadcells {}, registration {}", id(s.kinematics_calibration_id),
+                     id(s.loadcells_calibration_id), id(s.registration_calibration_id));
 }
 
 void register_scans(CLI::App& app, CommandContext& ctx) {
@@ -275,6 +276,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       }
       ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
       ctx.out << fmt::format("  calibration {}\n", calibration_ids_text(scan));
+      ctx.out << fmt::format("  coordinates {}\n", mapping::coordinates_label(scan));
       for (const auto& m : maps) {
         ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
                                m.image_path);

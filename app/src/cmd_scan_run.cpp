@@ -155,7 +155,8 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
       // The calibrations it started with, whatever is latest now.
       storage::CalibrationRepository calibrations(*db);
       mapping::apply_stored_calibrations(*config, calibrations, scan->kinematics_calibration_id,
-                                         scan->loadcells_calibration_id, opt.db_path);
+                                         scan->loadcells_calibration_id, scan->registration_calibration_id,
+                                         opt.db_path);
     }
     scan_id = scan->id;
     device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});

@@ -9,6 +9,8 @@
 #include <ostream>
 
 #include "palp/devices/calibration_weights.hpp"
+#include "palp/devices/mark_sighter.hpp"
+#include "palp/devices/positioner.hpp"
 #include "palp/mapping/scan/kinematic_calibration.hpp"
 
 namespace palp::app {
@@ -43,6 +45,23 @@ class OperatorWeights final : public devices::CalibrationWeights {
   std::ostream& out_;
   const std::atomic<bool>& stop_;
   bool confirm_;
+};
+
+// The operator sighting a mark for the registration: asked to bring the tip over each mark,
+// jogging the stage from the prompt ("x 1.5", "y -0.2": mm through the stage's driver, at
+// the travel feed) until the mark is under the tip, then Enter.
+class PromptMarkSighter final : public devices::MarkSighter {
+ public:
+  PromptMarkSighter(std::istream& in, std::ostream& out, const std::atomic<bool>& stop,
+                    devices::Positioner& stage)
+      : in_(in), out_(out), stop_(stop), stage_(stage) {}
+  devices::Status place_tip_over(const Eigen::Vector2d& p_K_m, int index, int count) override;
+
+ private:
+  std::istream& in_;
+  std::ostream& out_;
+  const std::atomic<bool>& stop_;
+  devices::Positioner& stage_;
 };
 
 }  // namespace palp::app

@@ -8,11 +8,13 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/scan_export.hpp"
 #include "palp/mapping/scan/scan_map.hpp"
 #include "palp/mapping/scan/scan_run.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
+#include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -174,6 +176,12 @@ json ScanController::rig_status() const {
 
 std::int64_t ScanController::start(const std::string& config_text) {
   mapping::ScanConfig config = parse_config(config_text, "POST /api/scans");
+  // The calibration records it chooses ([calibration]), looked up by reading only.
+  try {
+    mapping::apply_calibrations_from_file(config, db_path_);
+  } catch (const core::ConfigError& e) {
+    throw ControlError(400, e.what(), e.key());
+  }
   return launch(std::move(config), std::nullopt);
 }
 
@@ -197,6 +205,16 @@ std::int64_t ScanController::resume(std::int64_t id) {
   if (scan->status == storage::ScanStatus::kComplete)
     throw ControlError(409, fmt::format("scan {} is already complete", id));
   mapping::ScanConfig config = parse_config(scan->config_text, fmt::format("scan {}", id));
+  try {
+    // The calibrations it started with, whatever is latest now.
+    storage::Database reader = storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead});
+    storage::CalibrationRepository calibrations(reader);
+    mapping::apply_stored_calibrations(config, calibrations, scan->kinematics_calibration_id,
+                                       scan->loadcells_calibration_id, scan->registration_calibration_id,
+                                       db_path_);
+  } catch (const core::ConfigError& e) {
+    throw ControlError(400, e.what(), e.key());
+  }
   return launch(std::move(config), id);
 }
 
