@@ -42,13 +42,17 @@ RegistrationResult half_turn(double theta_deg = 60.0) {
   return fit_registration_marks({{{0, 0}, {95, 40}}, {{90, 0}, {5, 40}}, {{0, 35}, {95, 5}}}, psi);
 }
 
+RecordOrigin test_origin() {
+  RecordOrigin o;
+  o.software_version = "t";
+  return o;
+}
+
 struct Records {
   TempFolder folder;
   storage::Database db = storage::Database::open(folder / "r.db");
   storage::CalibrationRepository repo{db};
-  std::int64_t add(const RegistrationResult& r) {
-    return repo.insert(registration_record(r, {.rig = "default", .software_version = "t"}));
-  }
+  std::int64_t add(const RegistrationResult& r) { return repo.insert(registration_record(r, test_origin())); }
 };
 
 TEST(RegistrationConfig, ChoiceIsReadAndBadOnesNameTheKey) {
@@ -124,7 +128,7 @@ TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
   Records r;
   KinematicCalibrationResult k;
   k.fit.points = 3;
-  const auto kin = r.repo.insert(kinematics_record(k, {.rig = "default", .software_version = "t"}));
+  const auto kin = r.repo.insert(kinematics_record(k, test_origin()));
   ScanConfig config = parse_scan_config(
       edit(registered_text(), "registration = \"latest\"", "registration = " + std::to_string(kin)), "t");
   try {
@@ -145,7 +149,7 @@ TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
 
 TEST(RegistrationConfig, RecordRoundTripsItsValues) {
   const RegistrationResult fit = half_turn();
-  const storage::NewCalibration rec = registration_record(fit, {.rig = "default", .software_version = "t"});
+  const storage::NewCalibration rec = registration_record(fit, test_origin());
   EXPECT_EQ(rec.kind, storage::CalibrationKind::kRegistration);
   storage::CalibrationRecord stored;
   stored.id = 7;
