@@ -74,8 +74,10 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
                          cfg.devices.simulated ? "in-process simulator" : "real devices");
   ctx.out << fmt::format("  grid       {} x {} = {} at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
                          counted(static_cast<long long>(plan.points.size()), "point"), plan.step_mm);
-  ctx.out << fmt::format("  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm (stage)\n", plan.bounds.x_min_mm,
-                         plan.bounds.x_max_mm, plan.bounds.y_min_mm, plan.bounds.y_max_mm);
+  ctx.out << fmt::format(
+      "  region     x {:g} .. {:g} mm, y {:g} .. {:g} mm ({})\n", plan.bounds.x_min_mm, plan.bounds.x_max_mm,
+      plan.bounds.y_min_mm, plan.bounds.y_max_mm,
+      cfg.calibration.registration.selected() ? "sample, through the registration" : "stage");
   ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n",
                          cfg.probe.depth_mm, cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
                          mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
