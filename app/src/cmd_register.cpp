@@ -76,6 +76,7 @@ std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping:
     throw UsageError("register: give the sample coordinates of the marks: --mark X,Y (at least twice)");
   }
   std::vector<Eigen::Vector2d> marks_m;
+  marks_m.reserve(marks.size());
   for (const auto& k : marks) marks_m.push_back(core::mm_to_m(k));
   core::check_registration_marks(marks_m);  // refused before anything moves
   return marks;
