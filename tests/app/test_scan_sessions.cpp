@@ -41,7 +41,7 @@ const std::string kFixtures = PALP_FIXTURES_DIR;
 // waited for until it has committed `samples` samples.
 class RunningScan {
  public:
-  RunningScan(const ScratchDir& dir, const std::string& db, std::vector<std::string> extra = {})
+  RunningScan(const ScratchDir& dir, const std::string& db, const std::vector<std::string>& extra = {})
       : child_(args(db, extra), dir.file("child.out"), dir.file("child.err")),
         err_path_(dir.file("child.err")) {}
 

@@ -156,7 +156,7 @@ TEST(ConsoleServer, ConfigFolderListsItsTomlFilesAndServesOnlyThose) {
   const std::string text = fixture("test_kill_resume.toml");
   for (const std::string name :
        {"b_scan.toml", "a-rig_2.toml", ".hidden.toml", "notes.txt", "nested/c.toml"}) {
-    std::ofstream(folder + "/" + name) << text;
+    std::ofstream(std::filesystem::path(folder) / name) << text;
   }
   std::filesystem::create_directories(folder + "/dir.toml");
   std::ofstream(dir.file("outside.toml")) << "secret = 1\n";

@@ -16,6 +16,7 @@ namespace {
 // Actual angles of a robot with (kappa, theta_c) commanded nominally: Eq. (32) solved.
 std::vector<double> actual_of(const std::vector<double>& desired, double kappa, double theta_c) {
   std::vector<double> out;
+  out.reserve(desired.size());
   for (double d : desired) out.push_back((d + theta_c) / kappa);
   return out;
 }

@@ -21,6 +21,7 @@ using Eigen::Vector2d;
 
 std::vector<Vector2d> stage_of(const SampleRegistration& truth, const std::vector<Vector2d>& marks) {
   std::vector<Vector2d> out;
+  out.reserve(marks.size());
   for (const auto& k : marks) out.push_back(truth.stage_xy_m(k));
   return out;
 }

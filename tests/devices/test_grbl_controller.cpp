@@ -20,7 +20,7 @@ struct Rig {
   std::shared_ptr<ManualClock> clock = std::make_shared<ManualClock>();
   std::unique_ptr<GrblController> grbl;
 
-  explicit Rig(std::unique_ptr<FakeTransport> f = make_grbl_fake(), GrblControllerOptions o = {}) {
+  explicit Rig(std::unique_ptr<FakeTransport> f = make_grbl_fake(), const GrblControllerOptions& o = {}) {
     fake = f.get();
     grbl = std::make_unique<GrblController>(std::move(f), clock, o);
   }
@@ -356,8 +356,7 @@ TEST(GrblController, StreamingKeepsAtMost127BytesUnanswered) {
   BufferWatch* w = watch.get();
   GrblController grbl(std::move(watch), std::make_shared<ManualClock>());
   ASSERT_TRUE(grbl.connect());
-  std::vector<std::string> lines;
-  for (int i = 0; i < 20; ++i) lines.push_back("G91 G1 X0.100 Y0.100 Z0.100 F500.000");  // 37 + 1 bytes
+  const std::vector<std::string> lines(20, "G91 G1 X0.100 Y0.100 Z0.100 F500.000");  // 37 + 1 bytes each
   auto s = grbl.stream(lines, 1s);
   ASSERT_TRUE(s) << s.error().describe();
   EXPECT_EQ(w->fake().count_written(lines[0]), 20u);

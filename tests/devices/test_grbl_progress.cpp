@@ -55,7 +55,7 @@ struct Rig {
   std::unique_ptr<GrblController> grbl;
   int polls = 0;
 
-  Rig(const Script& script, GrblControllerOptions o = {}) {
+  Rig(const Script& script, const GrblControllerOptions& o = {}) {
     auto f = scripted(script, &polls);
     fake = f.get();
     grbl = std::make_unique<GrblController>(std::move(f), clock, o);

@@ -35,7 +35,7 @@ struct Board {
   FakeTransport* fake = nullptr;
   std::shared_ptr<ManualClock> clock = std::make_shared<ManualClock>();
   std::unique_ptr<LoadCellBoard> board;
-  explicit Board(LoadCellOptions o = {}) {
+  explicit Board(const LoadCellOptions& o = {}) {
     auto f = std::make_unique<FakeTransport>("loadcells");
     fake = f.get();
     board = std::make_unique<LoadCellBoard>(std::move(f), clock, o);
@@ -116,6 +116,7 @@ class StoppingClock final : public Clock {
 
 std::vector<RawCounts> varying_readings(int n) {
   std::vector<RawCounts> r;
+  r.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) r.push_back({100 + i, -i, 7});
   return r;
 }

@@ -33,6 +33,7 @@ void expect_one_sample_per_point_in_order(const std::vector<storage::SampleRecor
 
 std::vector<ProbeRecord> probes_of(const std::vector<storage::SampleRecord>& samples) {
   std::vector<ProbeRecord> out;
+  out.reserve(samples.size());
   for (const auto& s : samples) out.push_back({s.ix, s.iy, s.stiffness_n_per_mm});
   return out;
 }

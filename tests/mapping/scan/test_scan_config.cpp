@@ -383,7 +383,7 @@ TEST(ScanConfig, EveryBadConfigFixtureFailsWithItsKeyAndReason) {
       ADD_FAILURE() << "no ConfigError";
     } catch (const core::ConfigError& e) {
       // Syntax errors are keyed by "<path>:<line>:<column>".
-      const std::string key = e.key();
+      const std::string& key = e.key();
       const bool key_ok = key == c.key || (key.size() > c.key.size() &&
                                            key.compare(key.size() - c.key.size(), c.key.size(), c.key) == 0 &&
                                            key[key.size() - c.key.size() - 1] == '/');

@@ -74,6 +74,7 @@ struct GridIndex {
   int ix = 0;
   int iy = 0;
   friend bool operator==(const GridIndex&, const GridIndex&) = default;
+  // NOLINTNEXTLINE(modernize-use-nullptr): tidy sees the synthesized comparison with 0
   friend auto operator<=>(const GridIndex&, const GridIndex&) = default;
 };
 
