@@ -12,8 +12,6 @@
 namespace palp::mapping {
 namespace {
 
-bool stopped(const std::atomic<bool>* stop) { return stop && stop->load(); }
-
 devices::DeviceError interrupted() {
   return devices::make_error(devices::DeviceErrorKind::kInterrupted, "calibration",
                              "kinematic calibration stopped; nothing stored");
@@ -86,7 +84,7 @@ devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(devices:
   std::optional<devices::DeviceError> failure;
   const int count = static_cast<int>(options.poses.size());
   for (int i = 0; i < count && !failure; ++i) {
-    if (stopped(options.stop)) {
+    if (detail::stop_requested(options.stop)) {
       failure = interrupted();
       break;
     }
@@ -96,7 +94,8 @@ devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(devices:
       failure = moved.error();
       break;
     }
-    if (!detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); })) {
+    if (!detail::wait_unless_stopped(clock, options.settle_s,
+                                     [&] { return detail::stop_requested(options.stop); })) {
       failure = interrupted();
       break;
     }

@@ -13,8 +13,6 @@
 namespace palp::mapping {
 namespace {
 
-bool stopped(const std::atomic<bool>* stop) { return stop && stop->load(); }
-
 devices::DeviceError interrupted() {
   return devices::make_error(devices::DeviceErrorKind::kInterrupted, "calibration",
                              "load-cell calibration stopped; nothing stored");
@@ -35,7 +33,7 @@ devices::Expected<CountStats> read_counts(devices::LoadCells& cells, int channel
   constexpr int kChunk = 20;
   double count = 0.0, mean = 0.0, m2 = 0.0;  // Chan et al.'s pairwise combination
   for (int done = 0; done < n;) {
-    if (stopped(stop)) return interrupted();
+    if (detail::stop_requested(stop)) return interrupted();
     const int k = std::min(kChunk, n - done);
     auto avg = cells.average(k);
     if (!avg) return avg.error();
@@ -76,7 +74,8 @@ devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
       return hung.error();
     }
     devices::Expected<CountStats> loaded = interrupted();
-    if (detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); })) {
+    if (detail::wait_unless_stopped(clock, options.settle_s,
+                                    [&] { return detail::stop_requested(options.stop); })) {
       loaded = read_counts(cells, ch, options.readings, options.stop);
     }
     auto removed = weights.remove(ch);
@@ -97,7 +96,8 @@ devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
     out.loaded_counts = loaded->mean;
     out.gain_g_per_count = options.mass_g / change;
     out.noise_g = tare->std * std::abs(out.gain_g_per_count);
-    if (!detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); }))
+    if (!detail::wait_unless_stopped(clock, options.settle_s,
+                                     [&] { return detail::stop_requested(options.stop); }))
       return interrupted();
   }
   return result;

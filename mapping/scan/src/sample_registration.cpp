@@ -9,8 +9,6 @@
 namespace palp::mapping {
 namespace {
 
-bool stopped(const std::atomic<bool>* stop) { return stop && stop->load(); }
-
 devices::DeviceError interrupted() {
   return devices::make_error(devices::DeviceErrorKind::kInterrupted, "registration",
                              "sample registration stopped; nothing stored");
@@ -50,7 +48,7 @@ devices::Expected<RegistrationResult> run_sample_registration(devices::Positione
   for (const auto& k : options.marks_mm) marks_m.push_back(core::mm_to_m(k));
   core::check_registration_marks(marks_m);
   stage.set_stop_request(options.stop);
-  if (stopped(options.stop)) return interrupted();
+  if (detail::stop_requested(options.stop)) return interrupted();
   if (auto s = robot.set_configuration(options.psi); !s) return failed(s.error());
   // Lift clear of the sample before anyone moves the stage sideways.
   auto here = stage.position_m();
@@ -63,17 +61,18 @@ devices::Expected<RegistrationResult> run_sample_registration(devices::Positione
   std::vector<RegistrationMark> marks;
   const int count = static_cast<int>(options.marks_mm.size());
   for (int i = 0; i < count; ++i) {
-    if (stopped(options.stop)) return interrupted();
+    if (detail::stop_requested(options.stop)) return interrupted();
     const Eigen::Vector2d& k_mm = options.marks_mm[static_cast<std::size_t>(i)];
     if (auto s = sighter.place_tip_over(core::mm_to_m(k_mm), i, count); !s) return failed(s.error());
-    if (!detail::wait_unless_stopped(clock, options.settle_s, [&] { return stopped(options.stop); })) {
+    if (!detail::wait_unless_stopped(clock, options.settle_s,
+                                     [&] { return detail::stop_requested(options.stop); })) {
       return interrupted();
     }
     auto p = stage.position_m();
     if (!p) return failed(p.error());
     marks.push_back({k_mm, core::m_to_mm(Eigen::Vector2d(p->head<2>()))});
   }
-  if (stopped(options.stop)) return interrupted();
+  if (detail::stop_requested(options.stop)) return interrupted();
   return fit_registration_marks(std::move(marks), options.psi);
 }
 

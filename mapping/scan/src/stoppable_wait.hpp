@@ -3,6 +3,7 @@
 // calibrations, validation) all wait this way, so a SIGINT is seen within one slice.
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 
 #include "palp/devices/clock.hpp"
@@ -10,6 +11,9 @@
 namespace palp::mapping::detail {
 
 inline constexpr double kStopCheckSliceS = 0.05;
+
+// A procedure's optional stop flag (null: it cannot be stopped).
+inline bool stop_requested(const std::atomic<bool>* stop) { return stop && stop->load(); }
 
 // Waits `seconds` on `clock` in slices of kStopCheckSliceS; false as soon as `stopped()` is
 // true, before, during or at the end of the wait.
