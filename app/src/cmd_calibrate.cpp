@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "calibration_command.hpp"
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "device_command.hpp"
@@ -83,19 +84,7 @@ mapping::ScanConfig load_config(const CommonOptions& o) {
 }
 
 mapping::RecordOrigin origin(const CommonOptions& o, const mapping::ScanConfig& config, std::string source) {
-  mapping::RecordOrigin r;
-  r.rig = o.rig.value_or(config.calibration.rig);
-  if (r.rig.empty()) throw UsageError("--rig: must not be empty");
-  r.operator_name = o.operator_name.value_or(config.scan.operator_name);
-  r.software_version = PALP_VERSION;
-  r.source = std::move(source);
-  return r;
-}
-
-std::int64_t store(const std::string& db_path, const storage::NewCalibration& record) {
-  storage::Database db = storage::Database::open(db_path);
-  storage::CalibrationRepository repo(db);
-  return repo.insert(record);
+  return record_origin(o.rig, o.operator_name, config, std::move(source));
 }
 
 mapping::OpenedRobot open_robot(const mapping::ScanConfig& config) {
@@ -155,7 +144,7 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
     // The operator's measurements: no device is touched.
     auto result = mapping::fit_kinematic_points(mapping::load_kinematic_measurements(*opt.measurements));
     const auto o = origin(opt.common, config, *opt.measurements);
-    const std::int64_t id = store(opt.common.db, mapping::kinematics_record(result, o));
+    const std::int64_t id = store_calibration(opt.common.db, mapping::kinematics_record(result, o));
     print_kinematics(ctx, result, id, o, opt.common.json);
     return kExitOk;
   }
@@ -188,7 +177,7 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
   }
   auto result = mapping::run_kinematic_calibration(*opened.robot, *opened.clock, *reader, options);
   if (!result) return failed(result.error(), ctx);
-  const std::int64_t id = store(opt.common.db, mapping::kinematics_record(*result, o));
+  const std::int64_t id = store_calibration(opt.common.db, mapping::kinematics_record(*result, o));
   print_kinematics(ctx, *result, id, o, opt.common.json);
   return kExitOk;
 }
@@ -300,7 +289,7 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   auto result =
       mapping::run_load_cell_calibration(opened.robot->load_cells(), *weights, *opened.clock, options);
   if (!result) return failed(result.error(), ctx);
-  const std::int64_t id = store(opt.common.db, mapping::load_cells_record(*result, o));
+  const std::int64_t id = store_calibration(opt.common.db, mapping::load_cells_record(*result, o));
   print_load_cells(ctx, *result, id, o, opt.common.json);
   return kExitOk;
 }

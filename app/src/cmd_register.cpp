@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "calibration_command.hpp"
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "operator_prompts.hpp"
@@ -84,13 +85,7 @@ std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping:
 
 mapping::RecordOrigin origin(const RegisterOptions& o, const mapping::ScanConfig& config,
                              std::string source) {
-  mapping::RecordOrigin r;
-  r.rig = o.rig.value_or(config.calibration.rig);
-  if (r.rig.empty()) throw UsageError("--rig: must not be empty");
-  r.operator_name = o.operator_name.value_or(config.scan.operator_name);
-  r.software_version = PALP_VERSION;
-  r.source = std::move(source);
-  return r;
+  return record_origin(o.rig, o.operator_name, config, std::move(source));
 }
 
 void print(CommandContext& ctx, const mapping::RegistrationResult& r, std::int64_t id,
@@ -135,12 +130,6 @@ void print(CommandContext& ctx, const mapping::RegistrationResult& r, std::int64
           << "); the region is then in sample coordinates\n";
 }
 
-std::int64_t store(const std::string& db_path, const storage::NewCalibration& record) {
-  storage::Database db = storage::Database::open(db_path);
-  storage::CalibrationRepository repo(db);
-  return repo.insert(record);
-}
-
 int run_register(const RegisterOptions& opt, CommandContext& ctx) {
   mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
   // The rig's other calibrations (a calibrated kinematics moves the tip), not a previous
@@ -163,7 +152,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
       marks.push_back({marks_mm[i], parse_pair("--stage-mm", opt.stage_mm[i])});
     const auto result = mapping::fit_registration_marks(std::move(marks), psi);
     const auto o = origin(opt, config, "--stage-mm");
-    const std::int64_t id = store(opt.db, mapping::registration_record(result, o));
+    const std::int64_t id = store_calibration(opt.db, mapping::registration_record(result, o));
     print(ctx, result, id, o, opt.json);
     return kExitOk;
   }
@@ -203,7 +192,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
     }
     throw DeviceFailure(result.error());
   }
-  const std::int64_t id = store(opt.db, mapping::registration_record(*result, o));
+  const std::int64_t id = store_calibration(opt.db, mapping::registration_record(*result, o));
   print(ctx, *result, id, o, opt.json);
   return kExitOk;
 }
