@@ -118,7 +118,9 @@ std::optional<Eigen::Index> select_candidate(const CandidateGrid& grid,
     if (current) {
       const double dx_mm = (grid.ix(i) - grid.ix(*current)) * grid.step_mm;
       const double dy_mm = (grid.iy(i) - grid.iy(*current)) * grid.step_mm;
-      value -= per_mm * std::hypot(dx_mm, dy_mm);
+      // Grid distances are small and never overflow, so the plain root serves; std::hypot's
+      // overflow guard costs about as much as the rest of this loop.
+      value -= per_mm * std::sqrt(dx_mm * dx_mm + dy_mm * dy_mm);
     }
     if (!best || value > best_value) {
       best = i;
