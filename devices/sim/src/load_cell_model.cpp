@@ -31,6 +31,11 @@ std::int64_t LoadCellModel::sample_index(Clock::Duration t) const {
 
 Clock::Duration LoadCellModel::sample_time(std::int64_t k) const { return period() * k; }
 
+Clock::Duration LoadCellModel::latency() const {
+  return std::chrono::duration_cast<Clock::Duration>(
+      std::chrono::duration<double, std::milli>(config_.latency_ms));
+}
+
 std::int32_t LoadCellModel::adc_min() const { return -(std::int32_t{1} << (config_.adc_bits - 1)); }
 std::int32_t LoadCellModel::adc_max() const { return (std::int32_t{1} << (config_.adc_bits - 1)) - 1; }
 

@@ -111,12 +111,15 @@ LoadCellReading World::read_load_cells() {
   std::lock_guard lock(mutex_);
   const Duration t = clock_->now();
   const std::int64_t k = load_cells_.sample_index(t);
-  return {k, t, load_cells_.counts(cell_load_n(contact_locked(t)), k, t)};
+  const Duration shown = std::max(t - load_cells_.latency(), last_command_);
+  return {k, t, load_cells_.counts(cell_load_n(contact_locked(shown)), k, shown)};
 }
 
 LoadCellReading World::load_cell_sample(std::int64_t k) {
   std::lock_guard lock(mutex_);
-  const Duration t = std::max(load_cells_.sample_time(k), last_command_);
+  // The physics of latency() earlier, but never from before the last command: the models
+  // hold no history behind it (a reading due right after a command shows the state it met).
+  const Duration t = std::max(load_cells_.sample_time(k) - load_cells_.latency(), last_command_);
   return {k, load_cells_.sample_time(k), load_cells_.counts(cell_load_n(contact_locked(t)), k, t)};
 }
 
@@ -207,6 +210,13 @@ ContactTruth World::contact_locked(Duration t) const {
 ContactTruth World::contact() const {
   std::lock_guard lock(mutex_);
   return contact_locked(clock_->now());
+}
+
+ContactTruth World::contact_at(Duration t) const {
+  std::lock_guard lock(mutex_);
+  if (t < last_command_ || t > clock_->now())
+    throw std::invalid_argument("world: the truth is known from the last command until now only");
+  return contact_locked(t);
 }
 
 core::Configuration World::psi() const { return contact().psi; }

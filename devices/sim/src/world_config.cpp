@@ -154,6 +154,7 @@ void RobotConfig::validate(const std::string& p) const {
 
 void LoadCellConfig::validate(const std::string& p) const {
   in_range(rate_hz, kLoadCellMinRateHz, kLoadCellMaxRateHz, p + ".rate_hz");
+  in_range(latency_ms, 0.0, 1000.0, p + ".latency_ms");
   require(adc_bits >= 8 && adc_bits <= 24, p + ".adc_bits",
           fmt::format("must be in [8, 24], got {}", adc_bits));
   for (double g : gain_g_per_count)

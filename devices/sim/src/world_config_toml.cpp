@@ -124,6 +124,7 @@ void read_robot(const toml::table& t, const std::string& p, RobotConfig& c) {
 void read_load_cells(const toml::table& t, const std::string& p, LoadCellConfig& c) {
   StrictTable r = reader(t, p);
   c.rate_hz = r.number("rate_hz").value_or(c.rate_hz);
+  c.latency_ms = r.number("latency_ms").value_or(c.latency_ms);
   c.adc_bits = r.integer("adc_bits", c.adc_bits, 8, 24);
   c.gain_g_per_count = r.numbers<3>("gain_g_per_count").value_or(c.gain_g_per_count);
   c.offset_counts = r.numbers<3>("offset_counts").value_or(c.offset_counts);

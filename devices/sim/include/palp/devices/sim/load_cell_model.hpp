@@ -33,6 +33,8 @@ class LoadCellModel {
   Clock::Duration period() const;                      // 1 / rate
   std::int64_t sample_index(Clock::Duration t) const;  // floor(t * rate)
   Clock::Duration sample_time(std::int64_t k) const;   // k / rate
+  // How long before its sample time the force a reading shows acted (load_cells.latency_ms).
+  Clock::Duration latency() const;
 
   // Grams-force the cells see for true actuation forces tau_N at sample k (time t):
   // tau_g + pretension + noise_k + drift(t); no quantisation.

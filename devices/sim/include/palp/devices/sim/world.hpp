@@ -101,8 +101,8 @@ class World {
 
   // --- load cells -----------------------------------------------------------------------
   Duration load_cell_period() const;
-  LoadCellReading read_load_cells();  // sample index of now, physics at now
-  // Sample k: physics at max(k * period, time of the last command), noise of index k.
+  LoadCellReading read_load_cells();  // sample index of now, physics as load_cell_sample
+  // Sample k: physics at max(k * period - latency, time of the last command), noise of index k.
   LoadCellReading load_cell_sample(std::int64_t k);
 
   // --- weights hung on the tip through a pulley -----------------------------------------
@@ -127,6 +127,9 @@ class World {
 
   // --- ground truth ---------------------------------------------------------------------
   ContactTruth contact() const;  // now
+  // At a time between the last command and now (the models keep no earlier history; throws
+  // std::invalid_argument outside that span).
+  ContactTruth contact_at(Duration t) const;
   core::Configuration psi() const;
   Eigen::Vector3d tau_true_n() const;       // Eq. (15) at now, no pretension/noise
   Eigen::Vector3d tip_in_stage_mm() const;  // p_ST_S at now (depends on q only)

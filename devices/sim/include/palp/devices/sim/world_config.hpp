@@ -57,6 +57,7 @@
 // | robot.mount.rpy_deg                   | [0, -90, 0]        | deg      | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
 // | robot.mount.translation_mm            | [52.8, -40, -47.3] | mm       | p_BS_B: origin of S in B |
 // | load_cells.rate_hz                    | 80                 | Hz       | readings per second, [1, 1000] |
+// | load_cells.latency_ms                 | 20                 | ms       | a reading leaves the board this long after the force it shows (HX711 filter settling plus serial), [0, 1000] |
 // | load_cells.adc_bits                   | 12                 | bit      | signed counts in [-2^(b-1), 2^(b-1) - 1], 8..24 |
 // | load_cells.gain_g_per_count           | [1, 1, 1]          | g/count  | counts = tau_g / gain + offset, != 0 |
 // | load_cells.offset_counts              | [0, 0, 0]          | count    | |
@@ -163,6 +164,7 @@ struct RobotConfig {
 
 struct LoadCellConfig {
   double rate_hz = 80.0;
+  double latency_ms = 20.0;
   int adc_bits = 12;
   Array3 gain_g_per_count{1.0, 1.0, 1.0};
   Array3 offset_counts{0.0, 0.0, 0.0};
