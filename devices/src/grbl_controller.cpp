@@ -484,11 +484,11 @@ Status GrblController::move_by(const AxisTargets& delta_mm, double feed_mm_per_m
   return move(delta_mm, true, feed_mm_per_min);
 }
 
-Status GrblController::move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min) {
-  if (words_mm.empty()) return ok();
+Expected<GrblController::MoveLine> GrblController::plan_move(const AxisTargets& words_mm, bool relative,
+                                                             double feed_mm_per_min) {
   if (position_lost_)
     return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
-  if (auto s = ensure_settings(); !s) return s;
+  if (auto s = ensure_settings(); !s) return s.error();
   AxisValues from{};
   if (commanded_mm_) {
     from = *commanded_mm_;
@@ -497,13 +497,22 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
     if (!p) return p.error();
     from = *p;
   }
-  AxisValues to = from;
+  MoveLine m{"", from};
   for (std::size_t i = 0; i < 3; ++i) {
-    if (const auto& w = words_mm[static_cast<int>(i)]) to[i] = relative ? to[i] + *w : *w;
+    if (const auto& w = words_mm[static_cast<int>(i)]) m.to_mm[i] = relative ? m.to_mm[i] + *w : *w;
   }
-  if (auto c = check_move(to, words_mm, feed_mm_per_min); !c) return c;
-  const std::string line = (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" +
-                           format_grbl_number(feed_mm_per_min);
+  if (auto c = check_move(m.to_mm, words_mm, feed_mm_per_min); !c) return c.error();
+  m.line = (relative ? "G91 G1" : "G90 G53 G1") + axis_words(words_mm) + " F" +
+           format_grbl_number(feed_mm_per_min);
+  return m;
+}
+
+Status GrblController::move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min) {
+  if (words_mm.empty()) return ok();
+  auto planned = plan_move(words_mm, relative, feed_mm_per_min);
+  if (!planned) return planned.error();
+  const std::string& line = planned->line;
+  const AxisValues to = planned->to_mm;
   commanded_mm_.reset();
   stop_hold_sent_ = false;
   if (options_.sync == SyncMode::kDwell) {
@@ -533,6 +542,64 @@ Status GrblController::move(const AxisTargets& words_mm, bool relative, double f
   }
   commanded_mm_ = to;
   return ok();
+}
+
+Status GrblController::start_move_to(const AxisTargets& target_mm, double feed_mm_per_min) {
+  if (target_mm.empty()) return ok();
+  auto planned = plan_move(target_mm, false, feed_mm_per_min);
+  if (!planned) return planned.error();
+  // Where the motion ends is known only from the reports from here on.
+  commanded_mm_.reset();
+  stop_hold_sent_ = false;
+  if (auto s = send_line(planned->line); !s) return s;
+  return await_motion_ok(planned->line);
+}
+
+Status GrblController::halt() {
+  auto first = status();
+  if (!first) return first.error();
+  if (first->status.state == GrblState::kIdle) return ok();
+  if (first->status.state == GrblState::kAlarm) return take_alarm("while halting");
+  commanded_mm_.reset();
+  if (auto w = transport_->write_byte(grbl_rt::kFeedHold); !w) return relabel(w.error());
+  // Deceleration takes v / a (tens of milliseconds); poll faster than a move's progress polls.
+  const auto poll = std::min<nanoseconds>(options_.poll_period, std::chrono::milliseconds(20));
+  std::optional<AxisValues> last_mm;
+  nanoseconds unchanged{0};
+  while (true) {
+    clock_->sleep_for(poll);
+    auto st = status();
+    if (!st) return st.error();
+    if (pending_alarm_ || st->status.state == GrblState::kAlarm) return take_alarm("while halting");
+    if (st->status.state == GrblState::kIdle) {
+      // The move ended before the hold took: GRBL sits in a hold while idle only if it saw
+      // the '!' with motion left; an idle report means there is nothing to drop.
+      set_held(false);
+      return ok();
+    }
+    if (st->status.state == GrblState::kHold && st->status.substate == 0) {
+      transport_->drain();
+      if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return relabel(w.error());
+      if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
+      set_held(false);
+      if (take_pending_alarm() != 0) {
+        position_lost_ = true;
+        return err(DeviceErrorKind::kPositionLost, "halted, but the controller reported the position lost");
+      }
+      return ok();
+    }
+    // A deadline that never fires while the stage still reports progress.
+    if (last_mm && *last_mm == st->mpos_mm) {
+      unchanged += poll;
+      if (unchanged >= options_.stall_timeout)
+        return err(DeviceErrorKind::kTimeout,
+                   fmt::format("feed hold did not complete within {} of unchanged reports (state {})",
+                               seconds_text(options_.stall_timeout), to_string(st->status.state)));
+    } else {
+      unchanged = nanoseconds::zero();
+    }
+    last_mm = st->mpos_mm;
+  }
 }
 
 Status GrblController::hold_if_stop_requested() {

@@ -20,6 +20,34 @@ Status GrblStage::move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
       feed_mm_per_min);
 }
 
+Status GrblStage::start_move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
+  return grbl_.start_move_to(
+      AxisTargets::all({core::m_to_mm(p_S_m.x()), core::m_to_mm(p_S_m.y()), core::m_to_mm(p_S_m.z())}),
+      feed_mm_per_min);
+}
+
+Expected<StageReport> GrblStage::report() {
+  const auto asked = grbl_.clock().now();
+  auto st = grbl_.status();
+  if (!st) return st.error();
+  const auto answered = grbl_.clock().now();
+  StageReport r;
+  r.time = asked + (answered - asked) / 2;
+  const auto& mm = st->mpos_mm;
+  r.p_SO_S = core::Vector3(core::mm_to_m(mm[0]), core::mm_to_m(mm[1]), core::mm_to_m(mm[2]));
+  switch (st->status.state) {
+    case GrblState::kIdle: r.motion = StageReport::Motion::kIdle; break;
+    case GrblState::kRun:
+    case GrblState::kJog:
+    case GrblState::kHome: r.motion = StageReport::Motion::kMoving; break;
+    case GrblState::kHold:
+    case GrblState::kDoor: r.motion = StageReport::Motion::kHeld; break;
+    case GrblState::kAlarm: r.motion = StageReport::Motion::kAlarm; break;
+    default: r.motion = StageReport::Motion::kOther; break;
+  }
+  return r;
+}
+
 Status GrblStage::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
   AxisTargets d;
   // Axes that do not move are left out of the G-code line.

@@ -54,7 +54,16 @@ Status LoadCellBoard::connect() {
 }
 
 Expected<RawCounts> LoadCellBoard::read_raw() {
-  const auto deadline = std::chrono::steady_clock::now() + options_.read_timeout;
+  auto r = read_raw_within(options_.read_timeout);
+  if (!r) return r.error();
+  if (!*r)
+    return err(DeviceErrorKind::kStale,
+               fmt::format("no reading within {} ms", options_.read_timeout.count()));
+  return **r;
+}
+
+Expected<std::optional<RawCounts>> LoadCellBoard::read_raw_within(std::chrono::nanoseconds wall_timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + wall_timeout;
   int invalid = 0;
   while (true) {
     const auto left = std::max(
@@ -62,9 +71,7 @@ Expected<RawCounts> LoadCellBoard::read_raw() {
         std::chrono::nanoseconds::zero());
     auto got = transport_->read_line(left);
     if (!got) {
-      if (got.error().kind == DeviceErrorKind::kTimeout)
-        return err(DeviceErrorKind::kStale,
-                   fmt::format("no reading within {} ms", options_.read_timeout.count()));
+      if (got.error().kind == DeviceErrorKind::kTimeout) return std::optional<RawCounts>{};
       DeviceError e = got.error();
       e.device = options_.device;
       return e;
@@ -96,7 +103,40 @@ Expected<RawCounts> LoadCellBoard::read_raw() {
       repeats_ = 0;
     }
     last_raw_ = line.counts;
-    return line.counts;
+    return std::optional<RawCounts>{line.counts};
+  }
+}
+
+Status LoadCellBoard::start_stream() {
+  transport_->drain();
+  return ok();
+}
+
+Expected<StampedLoadCellReading> LoadCellBoard::next_reading() {
+  // Asking in slices of an eighth of a period stamps each reading within that of its arrival,
+  // on a wall clock and on a simulated one alike (whose board emits a reading only once the
+  // clock has passed its time).
+  const auto slice =
+      std::max<std::chrono::nanoseconds>(options_.sample_period / 8, std::chrono::microseconds(50));
+  const auto silence_limit =
+      std::max<std::chrono::nanoseconds>(options_.read_timeout, 8 * options_.sample_period);
+  const auto wall_deadline = std::chrono::steady_clock::now() + options_.read_timeout;
+  const auto rig_start = clock_->now();
+  while (true) {
+    if (stop_requested()) return err(DeviceErrorKind::kInterrupted, "stopped while streaming readings");
+    auto r = read_raw_within(std::chrono::nanoseconds::zero());
+    if (!r) return r.error();
+    if (*r) {
+      StampedLoadCellReading s;
+      s.tau_g = to_grams(**r);
+      s.arrived = clock_->now();
+      s.acted = s.arrived - options_.latency;
+      return s;
+    }
+    if (clock_->now() - rig_start >= silence_limit || std::chrono::steady_clock::now() >= wall_deadline)
+      return err(DeviceErrorKind::kStale,
+                 fmt::format("no reading within {} ms", options_.read_timeout.count()));
+    clock_->sleep_for(slice);
   }
 }
 
@@ -111,7 +151,6 @@ core::Vector3 LoadCellBoard::to_grams(const RawCounts& counts) const {
 
 Expected<LoadCellAverage> LoadCellBoard::average(int n) {
   if (n < 1) throw std::invalid_argument(fmt::format("load-cell sample count {} must be at least 1", n));
-  transport_->drain();  // readings buffered before this call are stale
   core::Vector3 mean = core::Vector3::Zero();
   core::Vector3 m2 = core::Vector3::Zero();
   // Wait for a batch of periods, then read the batch: the board streams on regardless, so
@@ -122,6 +161,10 @@ Expected<LoadCellAverage> LoadCellBoard::average(int n) {
   const auto interrupted = [&](int k) {
     return err(DeviceErrorKind::kInterrupted, fmt::format("stopped after {} of {} readings", k - 1, n));
   };
+  // Readings buffered before this call, or arriving within the latency after it, show the
+  // force from before the call.
+  if (options_.latency > std::chrono::nanoseconds::zero() && !wait(options_.latency)) return interrupted(1);
+  transport_->drain();
   for (int k = 1; k <= n; ++k) {
     if (stop_requested()) return interrupted(k);
     if ((k - 1) % kBatch == 0 && !wait(options_.sample_period * std::min(kBatch, n - k + 1)))

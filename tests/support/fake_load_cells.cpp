@@ -26,6 +26,18 @@ Expected<LoadCellAverage> FakeLoadCells::average(int n) {
   return a;
 }
 
+Expected<StampedLoadCellReading> FakeLoadCells::next_reading() {
+  if (auto e = std::exchange(fail_next_, std::nullopt)) return *e;
+  if (stop_ && stop_->load()) return make_error(DeviceErrorKind::kInterrupted, "loadcells", "stopped");
+  StampedLoadCellReading r;
+  const core::Vector3 c = counts();
+  for (int i = 0; i < 3; ++i)
+    r.tau_g(i) = (c(i) - calibration_[i].offset_counts) * calibration_[i].gain_g_per_count;
+  r.arrived = std::chrono::microseconds(12500) * ++streamed_;
+  r.acted = r.arrived;
+  return r;
+}
+
 Status FakeLoadCells::tare(int n) {
   auto a = average(n);
   if (!a) return a.error();

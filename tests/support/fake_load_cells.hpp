@@ -5,6 +5,7 @@
 // Failures can be scripted for the next average().
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <utility>
@@ -23,6 +24,9 @@ class FakeLoadCells final : public LoadCells {
   Expected<LoadCellAverage> average(int n) override;
   Status tare(int n) override;
   const std::array<LoadCellCalibration, 3>& calibration() const override { return calibration_; }
+  // A stream of the source's value, one reading every 12.5 ms of its own count (no clock).
+  Status start_stream() override { return ok(); }
+  Expected<StampedLoadCellReading> next_reading() override;
   // A stop set before a call (or by the source while reading) ends it with kInterrupted.
   void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
 
@@ -39,6 +43,7 @@ class FakeLoadCells final : public LoadCells {
   std::array<LoadCellCalibration, 3> calibration_{};
   std::optional<DeviceError> fail_next_;
   int readings_ = 0;
+  std::int64_t streamed_ = 0;
   const std::atomic<bool>* stop_ = nullptr;
 };
 

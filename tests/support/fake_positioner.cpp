@@ -46,6 +46,24 @@ Status FakePositioner::move_to(const core::Vector3& p_S_m, double feed_mm_per_mi
   return move(p_S_m, feed_mm_per_min, false);
 }
 
+Status FakePositioner::start_move_to(const core::Vector3& p_S_m, double feed_mm_per_min) {
+  return move(p_S_m, feed_mm_per_min, false);
+}
+
+Expected<StageReport> FakePositioner::report() {
+  if (auto e = take_failure()) return *e;
+  StageReport r;
+  r.motion = held_ ? StageReport::Motion::kHeld : StageReport::Motion::kIdle;
+  r.p_SO_S = p_S_m_;
+  return r;
+}
+
+Status FakePositioner::halt() {
+  if (auto e = take_failure()) return *e;
+  ++halts_;
+  return ok();
+}
+
 Status FakePositioner::move_by(const core::Vector3& d_S_m, double feed_mm_per_min) {
   return move(p_S_m_ + d_S_m, feed_mm_per_min, true);
 }

@@ -33,6 +33,10 @@ class FakePositioner final : public Positioner {
   Expected<core::Vector3> position_m() override;
   Status move_to(const core::Vector3& p_S_m, double feed_mm_per_min) override;
   Status move_by(const core::Vector3& d_S_m, double feed_mm_per_min) override;
+  // A started move is over at once, as every move of this fake: report() says Idle there.
+  Status start_move_to(const core::Vector3& p_S_m, double feed_mm_per_min) override;
+  Expected<StageReport> report() override;
+  Status halt() override;
   std::pair<core::Vector3, core::Vector3> travel_m() const override { return {min_m_, max_m_}; }
   core::Vector3 max_rate_mm_per_min() const override { return max_rate_mm_per_min_; }
   Status feed_hold() override;
@@ -65,6 +69,7 @@ class FakePositioner final : public Positioner {
   int homes() const { return homes_; }
   int unlocks() const { return unlocks_; }
   int emergency_stops() const { return emergency_stops_; }
+  int halts() const { return halts_; }
   bool held() const { return held_; }
   bool position_lost() const { return position_lost_; }
 
@@ -76,6 +81,7 @@ class FakePositioner final : public Positioner {
   std::function<void(const core::Vector3&)> on_moved_;
   std::optional<DeviceError> fail_next_;
   std::vector<Move> moves_;
+  int halts_ = 0;
   int connects_ = 0, feed_holds_ = 0, resumes_ = 0, homes_ = 0, unlocks_ = 0, emergency_stops_ = 0;
   bool held_ = false;
   bool position_lost_ = false;

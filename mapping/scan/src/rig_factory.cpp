@@ -29,6 +29,8 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
   devices::LoadCellOptions options;
   options.sample_period = std::chrono::duration_cast<std::chrono::nanoseconds>(
       std::chrono::duration<double>(1.0 / config.loadcells.rate_hz));
+  options.latency = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double, std::milli>(config.loadcells.latency_ms));
   for (int i = 0; i < 3; ++i) {
     options.calibration[i].gain_g_per_count = config.loadcells.gain_g_per_count[i];
     options.calibration[i].offset_counts = config.loadcells.offset_counts[i];

@@ -156,10 +156,12 @@ LoadCellCalibration read_loadcells(StrictTable t, const std::optional<devices::s
   LoadCellCalibration c;
   if (world) {
     c.rate_hz = world->load_cells.rate_hz;
+    c.latency_ms = world->load_cells.latency_ms;
     c.gain_g_per_count = world->load_cells.gain_g_per_count;
     c.offset_counts = world->load_cells.offset_counts;
   }
   c.rate_hz = t.number("rate_hz", c.rate_hz, {devices::kLoadCellMinRateHz, devices::kLoadCellMaxRateHz});
+  c.latency_ms = t.number("latency_ms", c.latency_ms, {0.0, 1000.0});
   if (world) {
     c.gain_g_per_count = t.numbers<3>("gain_g_per_count", Range::any()).value_or(c.gain_g_per_count);
     c.offset_counts = t.numbers<3>("offset_counts", Range::any()).value_or(c.offset_counts);

@@ -81,8 +81,9 @@ const Scan& undisturbed() {
 
 // Same points, same flags, and values within the noise of the readings: the load cells'
 // noise depends on when a reading is taken, so a scan that ran at another pace reads other
-// noise, and the contact found by the 0.05 mm search steps moves by up to about a step
-// (which moves the stiffness at 0.5 mm depth by up to ~20 %). Their mean stays put.
+// noise, and the contact found by the 0.05 mm search steps moves by up to about two steps
+// (0.10 mm seen over seeds 1-6 of this world, with and without load-cell latency), which moves
+// the stiffness at 0.5 mm depth by up to ~30 %. Their mean stays put.
 void expect_same_samples(const Scan& a, const Scan& b) {
   ASSERT_EQ(a.samples.size(), b.samples.size());
   double sum_a = 0.0;
@@ -93,8 +94,8 @@ void expect_same_samples(const Scan& a, const Scan& b) {
     const auto& y = it->second;
     const std::string where = "(" + std::to_string(index.ix) + ", " + std::to_string(index.iy) + ")";
     EXPECT_EQ(x.flags, y.flags) << where;
-    EXPECT_NEAR(x.contact_z_mm, y.contact_z_mm, 0.075) << where;
-    EXPECT_NEAR(x.stiffness_n_per_mm, y.stiffness_n_per_mm, 0.2 * std::abs(x.stiffness_n_per_mm)) << where;
+    EXPECT_NEAR(x.contact_z_mm, y.contact_z_mm, 0.11) << where;
+    EXPECT_NEAR(x.stiffness_n_per_mm, y.stiffness_n_per_mm, 0.3 * std::abs(x.stiffness_n_per_mm)) << where;
     sum_a += x.stiffness_n_per_mm;
     sum_b += y.stiffness_n_per_mm;
   }

@@ -129,6 +129,17 @@ class GrblController {
   // Throws invalid_argument for non-finite values.
   Status move_to(const AxisTargets& target_mm, double feed_mm_per_min);
   Status move_by(const AxisTargets& delta_mm, double feed_mm_per_min);
+  // Sends the move (G1, absolute, machine coordinates) and returns once GRBL has taken it
+  // into its planner (its ok), without waiting for the motion: for work done while the stage
+  // moves (sliding palpation). The caller follows it with status() and, to end it early,
+  // halt(). Refuses as move_to does before sending anything.
+  Status start_move_to(const AxisTargets& target_mm, double feed_mm_per_min);
+  // Ends the motion in progress at once and keeps the position: feed hold ('!'), status polls
+  // (sleeping on the clock between them) until Hold:0, then a soft reset drops the rest of
+  // the move. Ok when the stage stands still with its position kept; kPositionLost if the
+  // controller reported it lost; kTimeout if the reports stop changing without reaching
+  // Hold:0 for stall_timeout. Idle already: ok, nothing sent.
+  Status halt();
   // Waits until the planner is empty (per SyncMode) while the motion progresses; kTimeout
   // when the position stays unchanged outside a hold for `stall_timeout`.
   Status wait_until_idle(std::chrono::nanoseconds stall_timeout);
@@ -181,6 +192,12 @@ class GrblController {
  private:
   // One G1 move: absolute in machine coordinates (G90 G53) or relative (G91), then waits.
   Status move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
+  struct MoveLine {
+    std::string line;
+    AxisValues to_mm;
+  };
+  // The G-code line of a move and where it ends, after the checks done before sending.
+  Expected<MoveLine> plan_move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
   Status check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const;
   Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
   // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.

@@ -41,6 +41,10 @@ class GrblStage final : public Positioner {
   Status move_to(const core::Vector3& p_S_m) { return move_to(p_S_m, options_.default_feed_mm_per_min); }
   Status move_by(const core::Vector3& d_S_m, double feed_mm_per_min) override;
   Status move_by(const core::Vector3& d_S_m) { return move_by(d_S_m, options_.default_feed_mm_per_min); }
+  Status start_move_to(const core::Vector3& p_S_m, double feed_mm_per_min) override;
+  // '?' and its report; Run/Jog/Home are kMoving, Hold/Door kHeld.
+  Expected<StageReport> report() override;
+  Status halt() override { return grbl_.halt(); }
   // From $130-$132 and the TravelSpan.
   std::pair<core::Vector3, core::Vector3> travel_m() const override;
   // $110-$112.

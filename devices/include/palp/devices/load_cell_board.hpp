@@ -25,6 +25,9 @@ namespace palp::devices {
 struct LoadCellOptions {
   std::string device = "loadcells";
   std::chrono::nanoseconds sample_period = std::chrono::microseconds(12500);  // 80 Hz
+  // A reading arrives this long after the force it shows (the converter's filter, the link):
+  // average() lets it pass before it counts readings, so none shows the time before the call.
+  std::chrono::nanoseconds latency{0};
   // No complete reading within this (wall-clock transport wait) -> kStale.
   std::chrono::milliseconds read_timeout{500};
   // Raw counts at or beyond these are saturated (HX711: 24-bit two's complement).
@@ -49,11 +52,16 @@ class LoadCellBoard final : public LoadCells {
   // read_timeout, or a repeated reading beyond the limit), kSaturated (a channel at an ADC
   // limit; the error names the channel), kProtocol (only garbage).
   Expected<RawCounts> read_raw();
-  // Drains stale input, then N x (sleep_for(sample_period), read_raw()). Throws
+  // Waits out the latency, drains stale input, then N x (sleep_for(sample_period), read_raw()). Throws
   // invalid_argument for n < 1 (n == 1 gives std 0).
   Expected<LoadCellAverage> average(int n) override;
   // offset_i = mean counts of N fresh readings (gains unchanged).
   Status tare(int n) override;
+  Status start_stream() override;
+  // Polls without waiting on the transport and sleeps an eighth of a period on the clock
+  // between polls; kStale after read_timeout (wall or rig time, at least 8 periods) without
+  // a reading, kInterrupted on a stop request.
+  Expected<StampedLoadCellReading> next_reading() override;
   void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
   // With the channel tared and a known mass on it: gain = mass / (mean - offset). kProtocol
   // if the mean does not differ from the offset. Returns the new gain.
@@ -69,6 +77,8 @@ class LoadCellBoard final : public LoadCells {
 
  private:
   DeviceError err(DeviceErrorKind kind, std::string message) const;
+  // The next reading within `wall_timeout` (nullopt: none came), with the checks of read_raw.
+  Expected<std::optional<RawCounts>> read_raw_within(std::chrono::nanoseconds wall_timeout);
   bool stop_requested() const { return stop_ && stop_->load(); }
   // Lets `d` pass on the clock, in slices while a stop request is registered; false if stopped.
   bool wait(std::chrono::nanoseconds d);

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 
 #include "palp/core/types.hpp"
 #include "palp/devices/device_error.hpp"
@@ -32,6 +33,14 @@ struct LoadCellAverage {
   core::Vector3 std_n() const;
 };
 
+// One reading of a stream, calibrated, with the rig clock's time (devices/clock.hpp).
+struct StampedLoadCellReading {
+  core::Vector3 tau_g = core::Vector3::Zero();
+  std::chrono::nanoseconds arrived{0};  // when it was read
+  std::chrono::nanoseconds acted{0};    // when the force it shows acted: arrived minus the latency
+  core::Vector3 tau_n() const;          // grams-force -> N
+};
+
 class LoadCells {
  public:
   virtual ~LoadCells() = default;
@@ -44,6 +53,11 @@ class LoadCells {
   // offset_i = mean counts of n fresh readings (gains unchanged).
   virtual Status tare(int n) = 0;
   virtual const std::array<LoadCellCalibration, 3>& calibration() const = 0;
+  // Streaming, for work done while the robot slides: start_stream() drops what is buffered,
+  // then each next_reading() returns the next reading as it arrives, stamped (kStale when
+  // none comes).
+  virtual Status start_stream() = 0;
+  virtual Expected<StampedLoadCellReading> next_reading() = 0;
   // While *stop is true, average() and tare() end between two readings (and within a wait
   // for readings) with kInterrupted, nothing averaged. Null: never. Must outlive its
   // registration.

@@ -18,6 +18,7 @@
 // Threading: not thread-safe; one owner calls it.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <utility>
 
@@ -35,6 +36,16 @@ class HoldObserver {
   virtual void on_hold_changed(bool held) = 0;
 };
 
+// What the stage reported at one instant, for following a move while it runs.
+struct StageReport {
+  enum class Motion { kIdle, kMoving, kHeld, kAlarm, kOther };
+  Motion motion = Motion::kIdle;
+  core::Vector3 p_SO_S = core::Vector3::Zero();  // metres, frame S
+  // Rig clock (devices/clock.hpp) midway between the request and the reply: the instant
+  // the position was most likely sampled.
+  std::chrono::nanoseconds time{0};
+};
+
 class Positioner {
  public:
   virtual ~Positioner() = default;
@@ -48,6 +59,15 @@ class Positioner {
   virtual Status move_to(const core::Vector3& p_S_m, double feed_mm_per_min) = 0;
   // Relative move by d_S_m (metres); axes with a zero component do not move. Waits until done.
   virtual Status move_by(const core::Vector3& d_S_m, double feed_mm_per_min) = 0;
+  // Absolute move to p_S_m that returns once the controller has accepted it, while it
+  // runs: the caller follows it with report() and may end it early with halt(). Refused
+  // before anything moves as move_to is.
+  virtual Status start_move_to(const core::Vector3& p_S_m, double feed_mm_per_min) = 0;
+  // The controller's state and position now, stamped with the rig clock.
+  virtual Expected<StageReport> report() = 0;
+  // Stops the motion in progress as fast as the axes decelerate, keeps the position and
+  // drops the rest of the move (a safety stop that needs no homing after it).
+  virtual Status halt() = 0;
   // Reachable range per axis in metres: {min, max}.
   virtual std::pair<core::Vector3, core::Vector3> travel_m() const = 0;
   // Fastest feed per axis (X, Y, Z) in mm/min; a faster request is capped to it.

@@ -21,6 +21,7 @@
 // | stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, [1, 100000] |
 // | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, [1, 100000] |
 // | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, [1, 1000] |
+// | loadcells.latency_ms                 | world's / 20            | ms        | how long after the force a reading arrives (HX711 at 80 Hz: about 20), [0, 1000]; readings younger than it are not averaged, sliding readings are placed back by it |
 // | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts - offset) * gain, != 0 |
 // | loadcells.offset_counts              | world's / required      | count     | |
 // | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II) |
@@ -117,6 +118,7 @@ struct StageLimits {
 
 struct LoadCellCalibration {
   double rate_hz = 80.0;
+  double latency_ms = 20.0;
   Array3 gain_g_per_count{1.0, 1.0, 1.0};
   Array3 offset_counts{0.0, 0.0, 0.0};
 };
