@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "palp/core/notation.hpp"
 #include "stoppable_wait.hpp"
 
@@ -186,6 +188,72 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
   return SearchResult::kNoContact;
 }
 
+Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, double stage_y_mm, bool tare,
+                                                        std::optional<double> predicted_contact_z_mm,
+                                                        double* contact_z_mm, ForceReading* at_contact) {
+  const ProbeConfig& probe = config_.probe;
+  double travel_z = clearance_z_mm();
+  if (predicted_contact_z_mm) {
+    const double z_min = core::m_to_mm(rig_.stage.travel_m().first(2));
+    travel_z = std::max(std::min(travel_z, *predicted_contact_z_mm - probe.clearance_mm), z_min);
+  }
+  if (auto st = move_xy_at(stage_x_mm, stage_y_mm, travel_z); !st) return st.error();
+
+  if (tare || (config_.tare.policy != TarePolicy::kNever && !tare_tau_N_)) {
+    auto baseline = rig_.robot.read_tau(config_.tare.readings);
+    if (!baseline) return baseline.error();
+    tare_tau_N_ = baseline->tau_N;
+  }
+
+  const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
+  const std::optional<double> expected = predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
+  const double start_z = expected ? *expected - lead_mm : config_.region.safe_z_mm;
+  return search_contact(start_z, contact_z_mm, at_contact);
+}
+
+Expected<std::optional<double>> ProbeCycle::find_contact(double x_mm, double y_mm, bool tare,
+                                                         std::optional<double> predicted_contact_z_mm) {
+  const auto interrupted = [this]() -> Expected<std::optional<double>> {
+    if (auto st = retract(); !st) return st.error();
+    return devices::make_error(DeviceErrorKind::kInterrupted, "probe", "contact search stopped, retracted");
+  };
+  double contact_z = 0.0;
+  ForceReading at_contact;
+  auto found = approach(x_mm, y_mm, tare, predicted_contact_z_mm, &contact_z, &at_contact);
+  if (!found) {
+    if (found.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return interrupted();
+    return found.error();
+  }
+  std::optional<double> result;
+  switch (*found) {
+    case SearchResult::kStopped: return interrupted();
+    case SearchResult::kSafety:
+    case SearchResult::kSaturated: {
+      if (auto st = retract(); !st) return st.error();
+      if (*found == SearchResult::kSaturated) {
+        return devices::make_error(
+            DeviceErrorKind::kSaturated, "loadcells",
+            fmt::format("saturated during the contact search at stage ({:g}, {:g}) mm", x_mm, y_mm));
+      }
+      return devices::make_error(
+          DeviceErrorKind::kLimit, "probe",
+          fmt::format("sensed force over probe.safety_force_limit_g = {:g} g during the contact search at "
+                      "stage ({:g}, {:g}) mm; retracted",
+                      config_.probe.safety_force_limit_g, x_mm, y_mm));
+    }
+    case SearchResult::kNoContact: break;
+    case SearchResult::kContact:
+      last_contact_z_mm_ = contact_z;
+      result = contact_z;
+      break;
+  }
+  if (auto st = retract(); !st) {
+    if (st.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return interrupted();
+    return st.error();
+  }
+  return result;
+}
+
 bool ProbeCycle::settle(double seconds_to_wait) {
   return detail::wait_unless_stopped(rig_.clock, seconds_to_wait, [this] { return stop_requested(); });
 }
@@ -236,21 +304,11 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   s.delta_rad = psi_.delta_rad;
   s.started_s = elapsed_s(rig_.clock);
 
-  if (auto st = move_xy_at(stage_xy[0], stage_xy[1], clearance_z_mm()); !st) return st.error();
-
-  if (tare || (config_.tare.policy != TarePolicy::kNever && !tare_tau_N_)) {
-    auto baseline = rig_.robot.read_tau(config_.tare.readings);
-    if (!baseline) return baseline.error();
-    tare_tau_N_ = baseline->tau_N;
-  }
-  if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
-
-  const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
-  const double start_z = last_contact_z_mm_ ? *last_contact_z_mm_ - lead_mm : config_.region.safe_z_mm;
   double contact_z = 0.0;
   ForceReading at_contact;
-  auto found = search_contact(start_z, &contact_z, &at_contact);
+  auto found = approach(stage_xy[0], stage_xy[1], tare, std::nullopt, &contact_z, &at_contact);
   if (!found) return found.error();
+  if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
 
   auto finish = [&](std::uint32_t flag) -> Expected<ProbeOutcome> {
     s.flags |= flag;

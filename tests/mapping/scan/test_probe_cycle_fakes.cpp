@@ -10,6 +10,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "fake_actuation_unit.hpp"
 #include "fake_load_cells.hpp"
@@ -217,6 +218,101 @@ TEST(ProbeCycleOnFakes, AStopDuringTheReadingsEndsTheProbeRetracted) {
   ASSERT_TRUE(out) << out.error().describe();
   EXPECT_TRUE(out->stopped);
   EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0);
+}
+
+}  // namespace
+}  // namespace palp::mapping
+
+namespace palp::mapping {
+namespace {
+
+// find_contact: the probe's search without the indentation.
+
+double max_commanded_z_mm(const FakePositioner& stage) {
+  double z = -1e9;
+  for (const auto& m : stage.moves()) z = std::max(z, core::m_to_mm(m.target_m.z()));
+  return z;
+}
+
+TEST(ProbeCycleFindContact, FindsTheSpringSurfaceWithoutIndenting) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto z = cycle.find_contact(40.0, 30.0, true);
+  ASSERT_TRUE(z) << z.error().describe();
+  ASSERT_TRUE(z->has_value());
+  const double contact_z = 12.0 + r.threshold_n() / 0.4;
+  EXPECT_NEAR(**z, contact_z, 1e-6);
+  // Never further than the search step that crossed the threshold: no indentation.
+  EXPECT_LE(max_commanded_z_mm(r.stage), contact_z + r.config.probe.approach_step_mm + 1e-9);
+  EXPECT_TRUE(cycle.tare_tau_N().has_value());
+  // Retracted to clearance above the contact, at the point.
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().x()), 40.0, 1e-9);
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().z()), contact_z - r.config.probe.clearance_mm, 1e-9);
+}
+
+TEST(ProbeCycleFindContact, NoSurfaceWithinTheSearchRangeIsEmpty) {
+  SpringRig r(25.0, 0.4);  // safe_z 5 + search range 10 stops short of it
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto z = cycle.find_contact(40.0, 30.0, true);
+  ASSERT_TRUE(z) << z.error().describe();
+  EXPECT_FALSE(z->has_value());
+  EXPECT_LE(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm + 1e-9);
+}
+
+TEST(ProbeCycleFindContact, APredictionLowersTheLateralMoveAndStartsTheSearchBelowIt) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  ASSERT_TRUE(cycle.find_contact(40.0, 30.0, true));
+  const std::size_t before = r.stage.moves().size();
+  auto z = cycle.find_contact(50.0, 30.0, false, 9.0);  // predicted 3 mm nearer than the last
+  ASSERT_TRUE(z && z->has_value());
+  EXPECT_NEAR(**z, 12.0 + r.threshold_n() / 0.4, 1e-6);
+  // The move to x = 50 went at 1 mm (clearance) below the prediction, not below the last contact.
+  bool lateral_seen = false;
+  for (std::size_t i = before; i < r.stage.moves().size(); ++i) {
+    const auto& m = r.stage.moves()[i];
+    if (std::abs(core::m_to_mm(m.target_m.x()) - 50.0) < 1e-9 && !lateral_seen) {
+      lateral_seen = true;
+      EXPECT_NEAR(core::m_to_mm(m.target_m.z()), 9.0 - r.config.probe.clearance_mm, 1e-9);
+    }
+  }
+  EXPECT_TRUE(lateral_seen);
+}
+
+TEST(ProbeCycleFindContact, TheSafetyLimitEndsItRetractedWithATypedError) {
+  SpringRig r(12.01, 200.0);  // the first step past the surface already pushes > 500 g
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  auto z = cycle.find_contact(40.0, 30.0, true);
+  ASSERT_FALSE(z);
+  EXPECT_EQ(z.error().kind, DeviceErrorKind::kLimit);
+  EXPECT_NE(z.error().message.find("probe.safety_force_limit_g = 500"), std::string::npos)
+      << z.error().describe();
+  EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm, 1e-9);
+}
+
+TEST(ProbeCycleFindContact, AStopRequestEndsItRetractedAsInterrupted) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  ASSERT_TRUE(cycle.find_contact(40.0, 30.0, true));
+  std::atomic<bool> stop{false};
+  cycle.set_stop_request(&stop);
+  int reads = 0;
+  r.on_read = [&] {
+    if (++reads == 3) stop.store(true);  // mid-search
+  };
+  auto z = cycle.find_contact(42.0, 30.0, false);
+  ASSERT_FALSE(z);
+  EXPECT_EQ(z.error().kind, DeviceErrorKind::kInterrupted);
+  EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0);
+}
+
+TEST(ProbeCycleFindContact, PositionerFailureComesBackTyped) {
+  SpringRig r(12.0, 0.4);
+  ProbeCycle cycle(r.config, r.rig(), r.psi);
+  r.stage.fail_next(devices::make_error(DeviceErrorKind::kDisconnected, "stage", "link down"));
+  auto z = cycle.find_contact(40.0, 30.0, true);
+  ASSERT_FALSE(z);
+  EXPECT_EQ(z.error().kind, DeviceErrorKind::kDisconnected);
 }
 
 }  // namespace

@@ -65,6 +65,17 @@ class ProbeCycle {
   // stage is retracted first where it still answers.
   devices::Expected<ProbeOutcome> probe(int ix, int iy, double x_mm, double y_mm, bool tare);
 
+  // The stage Z of contact at stage (x_mm, y_mm), without indenting: the same lateral move
+  // at clearance, tare and contact search as probe(), then the retraction. Empty: no contact
+  // within probe.search_range_mm. A prediction of the contact (e.g. extrapolated from the
+  // neighbours of a coarse lattice, where a tilted surface changes more between points than
+  // the clearance) lowers the lateral move to clearance_mm below it when that is lower, and
+  // starts the search just below it. The stop request ends it retracted with
+  // DeviceErrorKind::kInterrupted; a sensed force over probe.safety_force_limit_g during the
+  // search ends it retracted with kLimit, a saturated load cell with kSaturated.
+  devices::Expected<std::optional<double>> find_contact(double x_mm, double y_mm, bool tare,
+                                                        std::optional<double> predicted_contact_z_mm = {});
+
   // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
   // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
@@ -102,6 +113,11 @@ class ProbeCycle {
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
   devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
                                                  ForceReading* at_contact);
+  // The lateral move at clearance to stage (x, y), the tare when asked (or when the policy
+  // wants a first one) and the contact search: what probe() and find_contact() share.
+  devices::Expected<SearchResult> approach(double stage_x_mm, double stage_y_mm, bool tare,
+                                           std::optional<double> predicted_contact_z_mm, double* contact_z_mm,
+                                           ForceReading* at_contact);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
 
