@@ -1,0 +1,188 @@
+#include "palp/mapping/scan/surface_registration.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "stoppable_wait.hpp"
+
+namespace palp::mapping {
+namespace {
+
+// Contacts within this many lattice steps of the next point predict its height.
+constexpr double kPredictionRadiusSteps = 2.5;
+// At most this many no-contact points are named in a failure message.
+constexpr int kNamedMisses = 5;
+
+devices::DeviceError interrupted() {
+  return devices::make_error(devices::DeviceErrorKind::kInterrupted, "surface registration",
+                             "surface registration stopped; nothing fitted");
+}
+
+// The stop request on the devices, for as long as the procedure runs.
+class StopHooks {
+ public:
+  StopHooks(Rig rig, const std::atomic<bool>* stop) : rig_(rig) {
+    rig_.stage.set_stop_request(stop);
+    rig_.robot.set_stop_request(stop);
+  }
+  ~StopHooks() {
+    rig_.stage.set_stop_request(nullptr);
+    rig_.robot.set_stop_request(nullptr);
+  }
+  StopHooks(const StopHooks&) = delete;
+  StopHooks& operator=(const StopHooks&) = delete;
+  StopHooks(StopHooks&&) = delete;
+  StopHooks& operator=(StopHooks&&) = delete;
+
+ private:
+  Rig rig_;
+};
+
+// ceil(size / step) equal intervals (at least one unless the size is 0), so both edges are in.
+int intervals(double size_mm, double step_mm) {
+  if (size_mm <= 0.0) return 0;
+  // A size that is a multiple of the step up to rounding gets no extra interval.
+  return std::max(1, static_cast<int>(std::ceil(size_mm / step_mm - 1e-9)));
+}
+
+double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+
+// A plane through the contacts found near (x, y), or nothing when fewer than 3 off one line.
+std::optional<double> predicted_contact(std::span<const LatticeContact> done, double x_mm, double y_mm,
+                                        double radius_mm) {
+  std::vector<SurfacePoint> near;
+  for (const auto& c : done) {
+    if (!c.contact_z_mm) continue;
+    if (std::hypot(c.stage_x_mm - x_mm, c.stage_y_mm - y_mm) <= radius_mm)
+      near.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+  }
+  if (near.size() < 3) return std::nullopt;
+  const FittedSurface plane =
+      FittedSurface::fit(near, {.min_spline_points = std::numeric_limits<int>::max()});
+  return plane.height_mm(x_mm, y_mm);
+}
+
+bool tare_at(TarePolicy policy, std::size_t index, bool row_start) {
+  switch (policy) {
+    case TarePolicy::kEveryPoint: return true;
+    case TarePolicy::kEveryRow: return row_start;
+    case TarePolicy::kOnce: return index == 0;
+    case TarePolicy::kNever: return false;
+  }
+  return false;
+}
+
+}  // namespace
+
+void SurfaceRegistrationOptions::validate() const {
+  if (!(registration_step_mm >= 0.5 && registration_step_mm <= 200.0)) {
+    throw std::invalid_argument(
+        fmt::format("continuous.registration_step_mm = {}: must be in [0.5, 200] mm", registration_step_mm));
+  }
+}
+
+int SurfaceRegistration::contacts() const {
+  return static_cast<int>(
+      std::count_if(lattice.begin(), lattice.end(), [](const auto& c) { return !c.no_contact(); }));
+}
+
+std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
+                                                 const CalibrationConfig& calibration,
+                                                 const SurfaceRegistrationOptions& options) {
+  options.validate();
+  const int nx = intervals(region.size_mm[0], options.registration_step_mm);
+  const int ny = intervals(region.size_mm[1], options.registration_step_mm);
+  const double dx = nx > 0 ? region.size_mm[0] / nx : 0.0;
+  const double dy = ny > 0 ? region.size_mm[1] / ny : 0.0;
+  std::vector<LatticeContact> lattice;
+  lattice.reserve(static_cast<std::size_t>(nx + 1) * static_cast<std::size_t>(ny + 1));
+  for (int iy = 0; iy <= ny; ++iy) {
+    for (int k = 0; k <= nx; ++k) {
+      const int ix = iy % 2 == 0 ? k : nx - k;
+      LatticeContact c;
+      c.ix = ix;
+      c.iy = iy;
+      // The far edge exactly, not origin + n * (size / n) with its rounding.
+      c.x_mm = ix == nx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + ix * dx;
+      c.y_mm = iy == ny ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + iy * dy;
+      const Array2 stage = stage_xy_mm(calibration, c.x_mm, c.y_mm);
+      c.stage_x_mm = stage[0];
+      c.stage_y_mm = stage[1];
+      lattice.push_back(c);
+    }
+  }
+  return lattice;
+}
+
+devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config, Rig rig,
+                                                        const core::Configuration& psi,
+                                                        const SurfaceRegistrationOptions& options,
+                                                        const std::atomic<bool>* stop) {
+  std::vector<LatticeContact> lattice = registration_lattice(config.region, config.calibration, options);
+  const double started_s = elapsed_s(rig.clock);
+  const StopHooks hooks(rig, stop);
+  if (detail::stop_requested(stop)) return interrupted();
+  if (auto s = rig.robot.set_configuration(psi); !s) {
+    if (s.error().kind == devices::DeviceErrorKind::kInterrupted) return interrupted();
+    return s.error();
+  }
+  ProbeCycle cycle(config, rig, psi);
+  cycle.set_stop_request(stop);
+  // A device failure mid-lattice: retract where the stage still answers, report the failure.
+  const auto failed = [&](const devices::DeviceError& e) -> devices::Expected<SurfaceRegistration> {
+    if (e.kind == devices::DeviceErrorKind::kInterrupted && detail::stop_requested(stop)) {
+      (void)cycle.retract();  // best effort: the stop is what the caller must hear about
+      return interrupted();
+    }
+    (void)cycle.retract();  // best effort: the original failure is the one reported
+    return e;
+  };
+
+  const double radius_mm = kPredictionRadiusSteps * options.registration_step_mm;
+  for (std::size_t i = 0; i < lattice.size(); ++i) {
+    if (detail::stop_requested(stop)) {
+      if (auto st = cycle.retract(); !st) return failed(st.error());
+      return interrupted();
+    }
+    LatticeContact& c = lattice[i];
+    const bool row_start = i == 0 || lattice[i - 1].iy != c.iy;
+    const std::optional<double> predicted = predicted_contact(
+        std::span<const LatticeContact>(lattice.data(), i), c.stage_x_mm, c.stage_y_mm, radius_mm);
+    auto found =
+        cycle.find_contact(c.stage_x_mm, c.stage_y_mm, tare_at(config.tare.policy, i, row_start), predicted);
+    if (!found) return failed(found.error());
+    c.contact_z_mm = *found;
+  }
+  if (auto st = cycle.retract(); !st) return failed(st.error());
+  if (detail::stop_requested(stop)) return interrupted();
+
+  std::vector<SurfacePoint> points;
+  std::string misses;
+  int missed = 0;
+  for (const auto& c : lattice) {
+    if (c.contact_z_mm) {
+      points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+    } else if (++missed <= kNamedMisses) {
+      misses += fmt::format("{}({:g}, {:g})", misses.empty() ? "" : ", ", c.stage_x_mm, c.stage_y_mm);
+    }
+  }
+  if (points.size() < 3) {
+    throw SurfaceRegistrationFailed(fmt::format(
+        "surface registration: {} of {} lattice points found contact within probe.search_range_mm = {:g} mm "
+        "(none at stage {}{}); the surface fit needs at least 3",
+        points.size(), lattice.size(), config.probe.search_range_mm, misses,
+        missed > kNamedMisses ? ", ..." : ""));
+  }
+  FittedSurface surface = FittedSurface::fit(points);
+  return SurfaceRegistration{std::move(lattice), std::move(surface), elapsed_s(rig.clock) - started_s};
+}
+
+}  // namespace palp::mapping

@@ -1,0 +1,269 @@
+// register_surface on the simulator, checked against the simulated world's truth (read by
+// the tests only): a flat and a tilted paper phantom, lattice points off the sample flagged
+// while the fit goes on, too few contacts refused, the stop request and a device failure.
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "palp/mapping/scan/surface_registration.hpp"
+#include "test_scan_session_support.hpp"
+
+namespace palp::mapping {
+namespace {
+
+using testing::edit;
+using testing::expected_contact_z_mm;
+using testing::read_fixture;
+using testing::ScanHarness;
+
+// Forwards to the simulated stage; after `after_moves` moves it sets `stop`, or makes every
+// later move fail with a timeout.
+class CountingStage final : public devices::Positioner {
+ public:
+  enum class Then { kStop, kTimeout };
+  CountingStage(devices::Positioner& inner, int after_moves, Then then, std::atomic<bool>* stop)
+      : inner_(inner), after_(after_moves), then_(then), stop_(stop) {}
+
+  devices::Status connect() override { return inner_.connect(); }
+  devices::Expected<core::Vector3> position_m() override { return inner_.position_m(); }
+  devices::Status move_to(const core::Vector3& p_S_m, double feed) override {
+    if (++moves_ > after_) {
+      if (then_ == Then::kTimeout)
+        return devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no reply (test)");
+      stop_->store(true);
+    }
+    const bool lateral = (p_S_m.head<2>() - last_target_m_.head<2>()).norm() > 1e-9;
+    last_target_m_ = p_S_m;
+    auto done = inner_.move_to(p_S_m, feed);
+    if (lateral && in_contact && in_contact()) ++lateral_moves_in_contact_;
+    return done;
+  }
+  devices::Status move_by(const core::Vector3& d_S_m, double feed) override {
+    return inner_.move_by(d_S_m, feed);
+  }
+  std::pair<core::Vector3, core::Vector3> travel_m() const override { return inner_.travel_m(); }
+  core::Vector3 max_rate_mm_per_min() const override { return inner_.max_rate_mm_per_min(); }
+  devices::Status feed_hold() override { return inner_.feed_hold(); }
+  devices::Status resume() override { return inner_.resume(); }
+  devices::Status home() override { return inner_.home(); }
+  devices::Status unlock() override { return inner_.unlock(); }
+  devices::Status emergency_stop() override { return inner_.emergency_stop(); }
+  std::uint64_t holds_seen() const override { return inner_.holds_seen(); }
+  devices::Expected<bool> poll_hold() override { return inner_.poll_hold(); }
+  void set_hold_observer(devices::HoldObserver* observer) override { inner_.set_hold_observer(observer); }
+  void set_stop_request(const std::atomic<bool>* stop) override { inner_.set_stop_request(stop); }
+  int moves() const { return moves_; }
+  // Lateral moves that ended with the tip touching the sample: it was dragged through it.
+  int lateral_moves_in_contact() const { return lateral_moves_in_contact_; }
+  std::function<bool()> in_contact;  // the truth, when set
+
+ private:
+  devices::Positioner& inner_;
+  int after_;
+  Then then_;
+  std::atomic<bool>* stop_;
+  int moves_ = 0;
+  int lateral_moves_in_contact_ = 0;
+  core::Vector3 last_target_m_ = core::Vector3::Constant(std::nan(""));
+};
+
+// Stage positions more than `margin_mm` beyond every ball's edge: there the contact offset
+// is the background's (a ball 0.5 mm under the surface stiffens the first touch).
+bool clear_of_balls(devices::sim::World& world, double x, double y, double margin_mm) {
+  const auto balls = world.inclusion_stage_xy_mm();
+  const auto& inclusions = world.config().phantom.inclusions;
+  for (std::size_t i = 0; i < balls.size(); ++i) {
+    if ((balls[i] - Eigen::Vector2d(x, y)).norm() < 0.5 * inclusions[i].diameter_mm + margin_mm) return false;
+  }
+  return true;
+}
+
+SurfaceRegistration registered(ScanHarness& h, const SurfaceRegistrationOptions& options = {}) {
+  const std::atomic<bool> never{false};
+  auto r = register_surface(h.config(), h.rig(), h.psi(), options, &never);
+  if (!r) throw std::runtime_error(r.error().describe());
+  return std::move(*r);
+}
+
+// The contact heights and the fitted surface against the simulator's contact definition
+// (sim_truth.hpp) away from the balls. 0.08 mm is the probe cycle's own contact accuracy
+// (test_probe_cycle.cpp: +-10 g of noise on a 3 g threshold, 0.05 mm steps; here up to
+// 0.07 mm); the smoothed fit stays within the same bound at and between the lattice points
+// (measured 0.035 to 0.07 mm, depending on how much smoothing cross-validation finds in 36
+// noisy heights).
+void expect_surface_matches_truth(ScanHarness& h, const SurfaceRegistration& r) {
+  const double threshold_g = h.config().probe.contact_threshold_g;
+  int compared = 0;
+  for (const auto& c : r.lattice) {
+    if (c.no_contact() || !clear_of_balls(h.world(), c.stage_x_mm, c.stage_y_mm, 3.0)) continue;
+    const double truth = expected_contact_z_mm(h.world(), {c.stage_x_mm, c.stage_y_mm}, threshold_g);
+    EXPECT_NEAR(*c.contact_z_mm, truth, 0.08) << "lattice (" << c.ix << ", " << c.iy << ")";
+    EXPECT_NEAR(r.surface.height_mm(c.stage_x_mm, c.stage_y_mm), truth, 0.08);
+    ++compared;
+  }
+  EXPECT_GE(compared, 10);
+  int between = 0;
+  for (double x = 12.5; x < 90.0; x += 5.0) {
+    for (double y = 12.0; y < 35.0; y += 5.0) {
+      if (!clear_of_balls(h.world(), x, y, 4.0)) continue;
+      EXPECT_NEAR(r.surface.height_mm(x, y), expected_contact_z_mm(h.world(), {x, y}, threshold_g), 0.08)
+          << "between lattice points at (" << x << ", " << y << ")";
+      ++between;
+    }
+  }
+  EXPECT_GE(between, 20);
+}
+
+TEST(SurfaceRegistration, TheLatticeSpansTheRegionEdgesIncluded) {
+  RegionConfig region;
+  region.origin_mm = {10.0, 10.0};
+  region.size_mm = {80.0, 25.0};  // 25 is no multiple of 10: 3 intervals of 8.33 mm
+  const auto lattice = registration_lattice(region, {}, {});
+  ASSERT_EQ(lattice.size(), 9u * 4u);
+  EXPECT_DOUBLE_EQ(lattice.front().x_mm, 10.0);
+  EXPECT_DOUBLE_EQ(lattice.front().y_mm, 10.0);
+  EXPECT_DOUBLE_EQ(lattice[8].x_mm, 90.0);
+  EXPECT_DOUBLE_EQ(lattice[9].x_mm, 90.0) << "serpentine: the second row starts where the first ended";
+  EXPECT_DOUBLE_EQ(lattice[9].y_mm, 10.0 + 25.0 / 3.0);
+  EXPECT_DOUBLE_EQ(lattice.back().y_mm, 35.0);
+  EXPECT_DOUBLE_EQ(lattice.back().x_mm, 10.0) << "four rows: the last runs along -x";
+  for (std::size_t i = 1; i < lattice.size(); ++i) {
+    const double step =
+        std::hypot(lattice[i].x_mm - lattice[i - 1].x_mm, lattice[i].y_mm - lattice[i - 1].y_mm);
+    EXPECT_LE(step, 10.0 + 1e-12);
+  }
+  region.size_mm = {0.0, 20.0};  // one column
+  EXPECT_EQ(registration_lattice(region, {}, {}).size(), 3u);
+}
+
+TEST(SurfaceRegistration, OptionsAreValidatedWithTheKey) {
+  for (const double bad : {0.0, 0.4, 201.0, std::nan("")}) {
+    try {
+      SurfaceRegistrationOptions{.registration_step_mm = bad}.validate();
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("continuous.registration_step_mm = "), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_NO_THROW(SurfaceRegistrationOptions{}.validate());
+}
+
+TEST(SurfaceRegistration, FlatPaperPhantomMatchesTheTruth) {
+  ScanHarness h(read_fixture("paper_phantom.toml"));
+  const SurfaceRegistration r = registered(h);
+  ASSERT_EQ(r.lattice.size(), 36u);
+  EXPECT_EQ(r.contacts(), 36);
+  EXPECT_EQ(r.surface.kind(), SurfaceKind::kSpline);
+  EXPECT_EQ(r.surface.points(), 36);
+  expect_surface_matches_truth(h, r);
+  EXPECT_LT(r.surface.residual_rms_mm(), 0.05);
+  EXPECT_GT(r.elapsed_s, 1.0) << "36 searches take rig time";
+  // Retracted at the end: nothing touches the tip.
+  EXPECT_FALSE(h.world().contact().contact.in_contact);
+}
+
+TEST(SurfaceRegistration, TiltedPhantomGivesTheTiltAndTheHeights) {
+  // Steeper than the fixture's: 8 deg along x is 1.3 mm of height between lattice columns,
+  // more than the 1 mm clearance, so the lateral moves must follow the prediction.
+  const std::string text = edit(read_fixture("tilted_phantom.toml"), "tilt_x_deg = 2", "tilt_x_deg = 8");
+  ScanHarness h(text);
+  std::atomic<bool> never{false};
+  CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &never);
+  stage.in_contact = [&] { return h.world().contact().contact.in_contact; };
+  auto registration =
+      register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
+  ASSERT_TRUE(registration) << registration.error().describe();
+  const SurfaceRegistration& r = *registration;
+  EXPECT_EQ(r.contacts(), 36);
+  EXPECT_EQ(stage.lateral_moves_in_contact(), 0) << "a lateral move dragged the tip through the sample";
+  expect_surface_matches_truth(h, r);
+  // The slope, from the truth at two points clear of the balls.
+  const auto slope = [&](double x0, double x1, double y0, double y1) {
+    return (h.world().contact_stage_z_mm({x1, y1}) - h.world().contact_stage_z_mm({x0, y0})) /
+           std::hypot(x1 - x0, y1 - y0);
+  };
+  const Eigen::Vector2d truth(slope(30.0, 35.0, 33.0, 33.0), slope(32.0, 32.0, 30.0, 34.0));
+  const Eigen::Vector2d g = r.surface.gradient(32.0, 32.0);
+  EXPECT_GT(std::abs(truth.x()), 0.1) << "the tilt must show";
+  EXPECT_NEAR(g.x(), truth.x(), 0.005);
+  EXPECT_NEAR(g.y(), truth.y(), 0.005);
+  EXPECT_FALSE(h.world().contact().contact.in_contact);
+}
+
+TEST(SurfaceRegistration, PointsOffTheSampleAreFlaggedAndTheFitGoesOn) {
+  // Stage x = 99 puts the tip beyond the strip's end: the last lattice column touches nothing.
+  std::string text = edit(read_fixture("paper_phantom.toml"), "size_mm = [80, 25]", "size_mm = [89, 25]");
+  // A short search from just below the surface (contact near 23.5 mm), so a miss costs little.
+  text = edit(text, "search_range_mm = 15", "search_range_mm = 3");
+  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 22");
+  ScanHarness h(text);
+  const SurfaceRegistration r = registered(h);
+  ASSERT_EQ(r.lattice.size(), 10u * 4u);
+  int flagged = 0;
+  for (const auto& c : r.lattice) {
+    EXPECT_EQ(c.no_contact(), c.stage_x_mm > 98.0)
+        << "at stage (" << c.stage_x_mm << ", " << c.stage_y_mm << ")";
+    flagged += c.no_contact() ? 1 : 0;
+  }
+  EXPECT_EQ(flagged, 4);
+  EXPECT_EQ(r.contacts(), 36);
+  EXPECT_EQ(r.surface.points(), 36);
+  expect_surface_matches_truth(h, r);
+}
+
+TEST(SurfaceRegistration, TooFewContactsAreRefusedRetracted) {
+  std::string text = edit(read_fixture("paper_phantom.toml"), "origin_mm = [10, 10]", "origin_mm = [98, 10]");
+  text = edit(text, "size_mm = [80, 25]", "size_mm = [1, 25]");
+  text = edit(text, "search_range_mm = 15", "search_range_mm = 3");
+  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 22");  // 3 mm reach the surface on the sample
+  ScanHarness h(text);
+  const std::atomic<bool> never{false};
+  try {
+    (void)register_surface(h.config(), h.rig(), h.psi(), {}, &never);
+    ADD_FAILURE() << "no exception";
+  } catch (const SurfaceRegistrationFailed& e) {
+    EXPECT_NE(std::string(e.what()).find("0 of 8 lattice points"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("probe.search_range_mm = 3"), std::string::npos) << e.what();
+  }
+  EXPECT_LE(h.stage_z_mm(), h.config().region.safe_z_mm + 1e-6);
+}
+
+TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
+  ScanHarness h(read_fixture("paper_phantom.toml"));
+  std::atomic<bool> stop{false};
+  CountingStage stage(h.rig().stage, 40, CountingStage::Then::kStop, &stop);
+  const Rig rig{stage, h.rig().robot, h.rig().clock};
+  auto r = register_surface(h.config(), rig, h.psi(), {}, &stop);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kInterrupted) << r.error().describe();
+  EXPECT_LT(stage.moves(), 60) << "the search ends within a few moves of the stop";
+  EXPECT_FALSE(h.world().contact().contact.in_contact);
+  // A stop already set moves nothing.
+  CountingStage idle(h.rig().stage, 1000, CountingStage::Then::kStop, &stop);
+  auto again = register_surface(h.config(), Rig{idle, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop);
+  ASSERT_FALSE(again);
+  EXPECT_EQ(again.error().kind, devices::DeviceErrorKind::kInterrupted);
+  EXPECT_EQ(idle.moves(), 0);
+}
+
+TEST(SurfaceRegistration, ADeviceFailureComesBackTyped) {
+  ScanHarness h(read_fixture("paper_phantom.toml"));
+  std::atomic<bool> unused{false};
+  CountingStage stage(h.rig().stage, 30, CountingStage::Then::kTimeout, &unused);
+  const std::atomic<bool> never{false};
+  auto r = register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kTimeout) << r.error().describe();
+}
+
+}  // namespace
+}  // namespace palp::mapping
