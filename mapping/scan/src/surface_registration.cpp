@@ -26,26 +26,6 @@ devices::DeviceError interrupted() {
                              "surface registration stopped; nothing fitted");
 }
 
-// The stop request on the devices, for as long as the procedure runs.
-class StopHooks {
- public:
-  StopHooks(Rig rig, const std::atomic<bool>* stop) : rig_(rig) {
-    rig_.stage.set_stop_request(stop);
-    rig_.robot.set_stop_request(stop);
-  }
-  ~StopHooks() {
-    rig_.stage.set_stop_request(nullptr);
-    rig_.robot.set_stop_request(nullptr);
-  }
-  StopHooks(const StopHooks&) = delete;
-  StopHooks& operator=(const StopHooks&) = delete;
-  StopHooks(StopHooks&&) = delete;
-  StopHooks& operator=(StopHooks&&) = delete;
-
- private:
-  Rig rig_;
-};
-
 // ceil(size / step) equal intervals (at least one unless the size is 0), so both edges are in.
 int intervals(double size_mm, double step_mm) {
   if (size_mm <= 0.0) return 0;
@@ -128,7 +108,11 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
                                                         const std::atomic<bool>* stop) {
   std::vector<LatticeContact> lattice = registration_lattice(config.region, config.calibration, options);
   const double started_s = elapsed_s(rig.clock);
-  const StopHooks hooks(rig, stop);
+  // The devices' own waits (a move, an average of readings) end on the same request. Left set
+  // afterwards, as a caller's session sets the same one (and there is no asking the devices
+  // for the one they had).
+  rig.stage.set_stop_request(stop);
+  rig.robot.set_stop_request(stop);
   if (detail::stop_requested(stop)) return interrupted();
   if (auto s = rig.robot.set_configuration(psi); !s) {
     if (s.error().kind == devices::DeviceErrorKind::kInterrupted) return interrupted();

@@ -75,6 +75,10 @@ class CountingStage final : public devices::Positioner {
   core::Vector3 last_target_m_ = core::Vector3::Constant(std::nan(""));
 };
 
+// The stop request the procedure leaves set on the devices must outlive them: a flag of the
+// whole test program, or one declared before the harness.
+const std::atomic<bool> kNever{false};
+
 // Stage positions more than `margin_mm` beyond every ball's edge: there the contact offset
 // is the background's (a ball 0.5 mm under the surface stiffens the first touch).
 bool clear_of_balls(devices::sim::World& world, double x, double y, double margin_mm) {
@@ -87,8 +91,7 @@ bool clear_of_balls(devices::sim::World& world, double x, double y, double margi
 }
 
 SurfaceRegistration registered(ScanHarness& h, const SurfaceRegistrationOptions& options = {}) {
-  const std::atomic<bool> never{false};
-  auto r = register_surface(h.config(), h.rig(), h.psi(), options, &never);
+  auto r = register_surface(h.config(), h.rig(), h.psi(), options, &kNever);
   if (!r) throw std::runtime_error(r.error().describe());
   return std::move(*r);
 }
@@ -175,8 +178,8 @@ TEST(SurfaceRegistration, TiltedPhantomGivesTheTiltAndTheHeights) {
   // Steeper than the fixture's: 8 deg along x is 1.3 mm of height between lattice columns,
   // more than the 1 mm clearance, so the lateral moves must follow the prediction.
   const std::string text = edit(read_fixture("tilted_phantom.toml"), "tilt_x_deg = 2", "tilt_x_deg = 8");
-  ScanHarness h(text);
   std::atomic<bool> never{false};
+  ScanHarness h(text);
   CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &never);
   stage.in_contact = [&] { return h.world().contact().contact.in_contact; };
   auto registration =
@@ -226,9 +229,8 @@ TEST(SurfaceRegistration, TooFewContactsAreRefusedRetracted) {
   text = edit(text, "search_range_mm = 15", "search_range_mm = 3");
   text = edit(text, "safe_z_mm = 15", "safe_z_mm = 22");  // 3 mm reach the surface on the sample
   ScanHarness h(text);
-  const std::atomic<bool> never{false};
   try {
-    (void)register_surface(h.config(), h.rig(), h.psi(), {}, &never);
+    (void)register_surface(h.config(), h.rig(), h.psi(), {}, &kNever);
     ADD_FAILURE() << "no exception";
   } catch (const SurfaceRegistrationFailed& e) {
     EXPECT_NE(std::string(e.what()).find("0 of 8 lattice points"), std::string::npos) << e.what();
@@ -238,8 +240,8 @@ TEST(SurfaceRegistration, TooFewContactsAreRefusedRetracted) {
 }
 
 TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
-  ScanHarness h(read_fixture("paper_phantom.toml"));
   std::atomic<bool> stop{false};
+  ScanHarness h(read_fixture("paper_phantom.toml"));
   CountingStage stage(h.rig().stage, 40, CountingStage::Then::kStop, &stop);
   const Rig rig{stage, h.rig().robot, h.rig().clock};
   auto r = register_surface(h.config(), rig, h.psi(), {}, &stop);
@@ -256,11 +258,10 @@ TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
 }
 
 TEST(SurfaceRegistration, ADeviceFailureComesBackTyped) {
-  ScanHarness h(read_fixture("paper_phantom.toml"));
   std::atomic<bool> unused{false};
+  ScanHarness h(read_fixture("paper_phantom.toml"));
   CountingStage stage(h.rig().stage, 30, CountingStage::Then::kTimeout, &unused);
-  const std::atomic<bool> never{false};
-  auto r = register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
+  auto r = register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &kNever);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kTimeout) << r.error().describe();
 }

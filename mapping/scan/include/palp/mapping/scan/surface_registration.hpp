@@ -75,7 +75,8 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
                                                  const CalibrationConfig& calibration,
                                                  const SurfaceRegistrationOptions& options);
 
-// Runs the procedure over config.region with the robot at `psi` (set here). Tares as
+// Runs the procedure over config.region with the robot at `psi` (set here), with `stop` set as
+// the stage's and the robot's stop request (and left set: it must outlive them). Tares as
 // config.tare.policy says (every_point: each point; every_row: each lattice row; once: the
 // first point). The stop request ends it retracted with DeviceErrorKind::kInterrupted and
 // nothing fitted; device failures come back as the error (the stage retracted first where it
