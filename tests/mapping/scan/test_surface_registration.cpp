@@ -49,6 +49,11 @@ class CountingStage final : public devices::Positioner {
   devices::Status move_by(const core::Vector3& d_S_m, double feed) override {
     return inner_.move_by(d_S_m, feed);
   }
+  devices::Status start_move_to(const core::Vector3& p_S_m, double feed) override {
+    return inner_.start_move_to(p_S_m, feed);
+  }
+  devices::Expected<devices::StageReport> report() override { return inner_.report(); }
+  devices::Status halt() override { return inner_.halt(); }
   std::pair<core::Vector3, core::Vector3> travel_m() const override { return inner_.travel_m(); }
   core::Vector3 max_rate_mm_per_min() const override { return inner_.max_rate_mm_per_min(); }
   devices::Status feed_hold() override { return inner_.feed_hold(); }
