@@ -12,6 +12,7 @@
 
 #include "palp/core/notation.hpp"
 #include "palp/core/wrench_prior.hpp"
+#include "palp/mapping/field/reading_bins.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
 #include "palp/mapping/scan/sliding_segment.hpp"
 #include "test_scan_session_support.hpp"
@@ -158,6 +159,44 @@ TEST(SlidingSegment, TheFrictionPriorSeparatesNormalForceAndFrictionInBothDirect
     // Friction opposes the tip's motion over the sample: positive along n_t both ways.
     EXPECT_NEAR(e.mu, 0.3, 0.06);
   }
+}
+
+// Where along a row the binned normal force peaks: the parabola through the largest bin and
+// its neighbours.
+double peak_x_mm(const SlidingOutcome& out, double x0_mm, double x1_mm, double y_mm) {
+  const FieldGeometry row{static_cast<int>(std::lround((x1_mm - x0_mm) / 0.5)) + 1, 1, x0_mm, y_mm, 0.5};
+  ReadingBins bins(row, 0.5);
+  for (const SlidingReading& r : out.readings) {
+    const core::Vector3 p_mm = core::m_to_mm(r.p_SO_S);
+    bins.add(p_mm.x(), y_mm, r.normal_N);
+  }
+  int best = 1;
+  for (int i = 1; i + 1 < row.nx; ++i) {
+    if (bins.mean(i, 0) > bins.mean(best, 0)) best = i;
+  }
+  const double a = bins.mean(best - 1, 0), b = bins.mean(best, 0), c = bins.mean(best + 1, 0);
+  const double offset = 0.5 * (a - c) / (a - 2.0 * b + c);
+  return row.x_mm(best) + offset * row.step_mm;
+}
+
+TEST(SlidingSegment, ABallShowsWhereItIsWhicheverWayTheRowRuns) {
+  // Over the 6.34 mm ball: forth and back at 10 mm/s the 20 ms latency would shift the peak
+  // by 0.2 mm each way if the readings were not placed back by it.
+  SlideFixture f(fixture());
+  const auto balls = f.h.world().inclusion_stage_xy_mm();
+  ASSERT_EQ(balls.size(), 3u);
+  const Eigen::Vector2d ball = balls[0];
+  const double x0 = ball.x() - 10.0;
+  const double x1 = ball.x() + 10.0;
+  f.probe_at(x0, ball.y());
+  f.press_at(x0, ball.y());
+  const SlidingOutcome forth = f.slide_to(x1, SlidingOptions{}, ball.y());
+  const SlidingOutcome back = f.slide_to(x0, SlidingOptions{}, ball.y());
+  const double peak_forth = peak_x_mm(forth, x0, x1, ball.y());
+  const double peak_back = peak_x_mm(back, x0, x1, ball.y());
+  EXPECT_NEAR(peak_forth, ball.x(), 0.5);
+  EXPECT_NEAR(peak_back, ball.x(), 0.5);
+  EXPECT_NEAR(peak_forth, peak_back, 0.25) << "the two directions must agree";
 }
 
 TEST(SlidingSegment, TheForceLimitHaltsTheStageAtOnceAndKeepsItsPosition) {
