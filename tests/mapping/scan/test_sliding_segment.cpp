@@ -185,7 +185,7 @@ TEST(SlidingSegment, ABallShowsWhereItIsWhicheverWayTheRowRuns) {
   SlideFixture f(fixture());
   const auto balls = f.h.world().inclusion_stage_xy_mm();
   ASSERT_EQ(balls.size(), 3u);
-  const Eigen::Vector2d ball = balls[0];
+  const Eigen::Vector2d& ball = balls[0];
   const double x0 = ball.x() - 10.0;
   const double x1 = ball.x() + 10.0;
   f.probe_at(x0, ball.y());
