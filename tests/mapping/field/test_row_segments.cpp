@@ -99,6 +99,34 @@ TEST(RowSegments, ACurvedRowIsSplitUnderTheBound) {
             segment_row(s, 0.0, 90.0, 22.0, 0.4, {.max_depth_error_mm = 0.05}).size());
 }
 
+TEST(RowSegments, AColumnAlongYIsSplitUnderTheBoundToo) {
+  // The ridge of the test above turned to run along x: curved along y.
+  const auto ridge = [](double x, double y) {
+    const double u = (y - 20.0) / 8.0;
+    return 24.0 + 0.01 * x + 0.05 * y - 1.0 * std::exp(-u * u);
+  };
+  const FittedSurface s = fit_lattice(ridge);
+  const auto w = segment_line(s, 33.0, 2.0, 33.0, 38.0, 0.5);
+  ASSERT_GT(w.size(), 3u);
+  double worst = 0.0;
+  for (std::size_t k = 0; k + 1 < w.size(); ++k) {
+    EXPECT_DOUBLE_EQ(w[k].x_mm, 33.0);
+    EXPECT_GT(w[k + 1].y_mm, w[k].y_mm) << "waypoints run from the start to the end";
+    for (int i = 0; i <= 1000; ++i) {
+      const double t = i / 1000.0;
+      const double y = w[k].y_mm + t * (w[k + 1].y_mm - w[k].y_mm);
+      const double z = w[k].z_mm + t * (w[k + 1].z_mm - w[k].z_mm);
+      worst = std::max(worst, std::abs(s.height_mm(33.0, y) + 0.5 - z));
+    }
+  }
+  EXPECT_LE(worst, 0.05 + 1e-4);
+  EXPECT_DOUBLE_EQ(w.front().y_mm, 2.0);
+  EXPECT_DOUBLE_EQ(w.back().y_mm, 38.0);
+  // A level column is one segment.
+  EXPECT_EQ(segment_line(fit_lattice([](double, double) { return 24.0; }), 5.0, 0.0, 5.0, 40.0, 0.5).size(),
+            2u);
+}
+
 std::string message_of(double x0, double x1, double y, double depth, const RowSegmentOptions& o = {}) {
   const FittedSurface s = fit_lattice([](double, double) { return 24.0; });
   try {

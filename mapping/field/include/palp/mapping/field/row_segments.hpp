@@ -45,6 +45,11 @@ struct RowWaypoint {
 std::vector<RowWaypoint> segment_row(const FittedSurface& surface, double x0_mm, double x1_mm, double y_mm,
                                      double depth_mm, const RowSegmentOptions& options = {});
 
+// The same for any straight line in the XY plane, from (x0, y0) to (x1, y1): rows along y
+// are columns of the grid.
+std::vector<RowWaypoint> segment_line(const FittedSurface& surface, double x0_mm, double y0_mm, double x1_mm,
+                                      double y1_mm, double depth_mm, const RowSegmentOptions& options = {});
+
 // The largest depth error of the straight move from a to b (both on the offset surface),
 // sampled every sample_step_mm: what segment_row bounds.
 double segment_depth_error_mm(const FittedSurface& surface, const RowWaypoint& a, const RowWaypoint& b,
