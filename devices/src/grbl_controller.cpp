@@ -165,8 +165,28 @@ Status GrblController::abandon_held_move() {
                             : "move abandoned during a feed hold (the rest cancelled, position kept)");
 }
 
+bool GrblController::take_emergency_request() {
+  if (!emergency_ || !emergency_->load()) {
+    emergency_handled_ = false;
+    return false;
+  }
+  return !std::exchange(emergency_handled_, true);
+}
+
+DeviceError GrblController::emergency_abort(std::string_view during) {
+  // The reset's own wait for the banner reads through here again; the request is handled.
+  auto s = emergency_stop();
+  if (!s) return relabel(s.error());
+  return err(DeviceErrorKind::kPositionLost,
+             fmt::format("emergency stop {}: the controller was reset at once; position lost, home before "
+                         "moving",
+                         during));
+}
+
 Expected<std::optional<GrblLine>> GrblController::read_and_dispatch(nanoseconds timeout,
                                                                     std::string* storage) {
+  // Every wait for the controller passes here at least once per poll period.
+  if (take_emergency_request()) return emergency_abort("while waiting for the controller");
   auto got = transport_->read_line(timeout);
   if (!got) return relabel(got.error());
   *storage = std::move(*got);
@@ -486,6 +506,7 @@ Status GrblController::move_by(const AxisTargets& delta_mm, double feed_mm_per_m
 
 Status GrblController::move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min) {
   if (words_mm.empty()) return ok();
+  if (take_emergency_request()) return emergency_abort("before a move");
   if (position_lost_)
     return err(DeviceErrorKind::kPositionLost, "position lost (emergency stop or alarm); home before moving");
   if (auto s = ensure_settings(); !s) return s;
@@ -623,6 +644,7 @@ Status GrblController::wait_until_idle(nanoseconds stall_timeout) {
   int stalled_polls = 0;
   while (true) {
     clock_->sleep_for(options_.poll_period);
+    if (take_emergency_request()) return emergency_abort("during motion");
     auto st = status();
     if (!st) {
       if (st.error().kind == DeviceErrorKind::kTimeout)
@@ -736,6 +758,8 @@ Status GrblController::feed_hold() {
 Status GrblController::resume() { return transport_->write_byte(grbl_rt::kCycleStart); }
 
 Status GrblController::emergency_stop() {
+  // This reset answers any emergency request standing now.
+  if (emergency_ && emergency_->load()) emergency_handled_ = true;
   position_lost_ = true;
   commanded_mm_.reset();
   if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w;

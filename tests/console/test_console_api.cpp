@@ -336,6 +336,47 @@ TEST(ConsoleServer, PausesResumesStopsAndResumesAnInterruptedScanWithOneControll
   EXPECT_EQ(jog.status, 200) << jog.body;
 }
 
+// The emergency stop reaches the stage from inside the scan's current call: the scan ends
+// interrupted at once (no further probe), the stage has lost its position, and the rig says so
+// until it is homed.
+TEST(ConsoleServer, EmergencyStopDuringAScanStopsTheStageAndInterruptsTheScan) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  const Reply started = post(port, "/api/scans", fixture("test_kill_resume.toml"), as_client("A"));
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  const std::string base = "/api/scans/" + std::to_string(id);
+  while (json::parse(get(port, base).body)["samples"].get<int>() < 3)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // Anyone may press it, the watching client too.
+  const Reply pressed = post(port, "/api/rig/estop", "", as_client("B"));
+  ASSERT_EQ(pressed.status, 200) << pressed.body;
+  const int samples_at_press = json::parse(get(port, base).body)["samples"];
+  const json scan = wait_for_status(port, id, "interrupted", std::chrono::seconds(20));
+  EXPECT_LE(scan["samples"].get<int>(), samples_at_press + 1) << "it went on probing";
+  bool lost = false;
+  for (const auto& e : scan["events"]) {
+    if (e["message"].get<std::string>().find("position lost") != std::string::npos) lost = true;
+  }
+  EXPECT_TRUE(lost) << scan["events"].dump();
+  json rig;
+  for (int i = 0; i < 100; ++i) {
+    rig = json::parse(get(port, "/api/rig").body);
+    if (rig["scan_id"].is_null() && rig["state"] == "position lost") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(rig["state"], "position lost") << rig.dump();
+  EXPECT_TRUE(rig["scan_id"].is_null());
+  // Nothing moves until homed: a jog is refused by the stage.
+  EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": 1})", as_client("A")).status, 502);
+  // Unlocking leaves the alarm, not the lost position (this simulated stage has no homing).
+  const Reply unlocked = post(port, "/api/rig/unlock", "", as_client("A"));
+  EXPECT_EQ(unlocked.status, 200) << unlocked.body;
+  EXPECT_EQ(json::parse(unlocked.body)["state"], "position lost") << unlocked.body;
+  EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": 1})", as_client("A")).status, 502);
+}
+
 TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {
   ScratchDir dir;
   Server server(options_for(dir));

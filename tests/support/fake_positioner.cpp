@@ -23,6 +23,10 @@ Expected<core::Vector3> FakePositioner::position_m() {
 
 Status FakePositioner::move(const core::Vector3& target_m, double feed_mm_per_min, bool relative) {
   if (auto e = take_failure()) return *e;
+  if (emergency_ && emergency_->load() && !position_lost_) {
+    ++emergency_stops_;
+    position_lost_ = true;
+  }
   if (position_lost_) return make_error(DeviceErrorKind::kPositionLost, "stage", "position lost: home first");
   if (!(feed_mm_per_min > 0.0)) return make_error(DeviceErrorKind::kLimit, "stage", "feed must be positive");
   for (int i = 0; i < 3; ++i) {

@@ -44,6 +44,8 @@ class FakePositioner final : public Positioner {
   Expected<bool> poll_hold() override;
   void set_hold_observer(HoldObserver* observer) override { observer_ = observer; }
   void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
+  // A move asked for while *request is true stops the stage first (emergency_stop(), counted).
+  void set_emergency_request(const std::atomic<bool>* request) override { emergency_ = request; }
 
   // The operator presses feed hold / cycle start (e.g. from on_moved, i.e. during a move):
   // counted and told to the observer as a controller's report would be. A move asked for
@@ -82,6 +84,7 @@ class FakePositioner final : public Positioner {
   std::uint64_t holds_seen_ = 0;
   HoldObserver* observer_ = nullptr;
   const std::atomic<bool>* stop_ = nullptr;
+  const std::atomic<bool>* emergency_ = nullptr;
 };
 
 }  // namespace palp::devices

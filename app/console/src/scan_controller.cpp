@@ -127,7 +127,8 @@ void ScanController::poll_idle_rig() {
   json update;
   auto p = rig_->stage->position_m();
   if (p) {
-    update["state"] = "idle";
+    std::lock_guard lock(mutex_);
+    update["state"] = position_lost_ ? "position lost" : "idle";
     update["position_mm"] = {core::m_to_mm((*p)[0]), core::m_to_mm((*p)[1]), core::m_to_mm((*p)[2])};
     update["error"] = nullptr;
   } else {
@@ -155,8 +156,10 @@ void ScanController::open_rig_for(const mapping::ScanConfig& config, bool resume
     throw ControlError(502, opened.error().describe());
   }
   rig_.emplace(std::move(*opened));
+  rig_->stage->set_emergency_request(&emergency_);
   rig_config_ = config;
   std::lock_guard lock(mutex_);
+  position_lost_ = false;  // a new connection: the controller says what it knows
   status_ = {
       {"state", "idle"}, {"devices", devices_json(config.devices)}, {"simulated", config.devices.simulated}};
 }
@@ -170,7 +173,12 @@ json ScanController::rig_status() const {
   std::lock_guard lock(mutex_);
   json j = status_;
   j["scan_id"] = running_ ? json(*running_) : json(nullptr);
-  if (running_) j["state"] = stop_.load() ? "stopping" : pause_.load() ? "paused" : "running";
+  if (running_) {
+    j["state"] = emergency_.load() ? "position lost"
+                 : stop_.load()    ? "stopping"
+                 : pause_.load()   ? "paused"
+                                   : "running";
+  }
   return j;
 }
 
@@ -398,6 +406,10 @@ void ScanController::home() {
   on_worker([&] {
     if (!rig_) throw ControlError(409, "home: no rig is open");
     if (auto s = rig_->stage->home(); !s) throw ControlError(502, s.error().describe());
+    {
+      std::lock_guard lock(mutex_);
+      position_lost_ = false;
+    }
     poll_idle_rig();
   });
 }
@@ -412,15 +424,26 @@ void ScanController::unlock() {
 }
 
 void ScanController::emergency_stop() {
+  // The driver sees the request from inside its wait and resets the controller itself: the
+  // devices are written by the worker thread only.
+  emergency_.store(true);
   stop_.store(true);
   pause_.store(false);
-  // Queued behind the scan's job: it runs once the session has ended (retracted).
+  {
+    std::lock_guard lock(mutex_);
+    position_lost_ = true;
+    status_["state"] = "position lost";
+  }
+  // Behind the scan's job: once the session has ended, or at once when idle, the stage is
+  // stopped (again: a reset of a stage already stopped changes nothing) and the request lowered.
   post([this] {
-    if (!rig_) return;
-    if (auto s = rig_->stage->emergency_stop(); !s) {
-      std::lock_guard lock(mutex_);
-      status_["error"] = s.error().describe();
+    if (rig_) {
+      if (auto s = rig_->stage->emergency_stop(); !s) {
+        std::lock_guard lock(mutex_);
+        status_["error"] = s.error().describe();
+      }
     }
+    emergency_.store(false);
     poll_idle_rig();
   });
 }

@@ -78,6 +78,47 @@ TEST_P(StopDuringAMove, WithoutHoldOnStopTheMoveRunsToItsEnd) {
   EXPECT_FALSE(o.position_lost);
 }
 
+// The console's emergency stop: the request comes from another thread in the middle of a long
+// move; the driver resets the controller from inside its wait, so the stage stops dead long
+// before the target and the call returns at once with the position lost.
+TEST_P(StopDuringAMove, AnEmergencyRequestStopsTheStageAtOnce) {
+  SimulatorConfig config;
+  config.world.clock.mode = ClockMode::kRealtime;
+  Simulator sim(config);
+  sim.start_tcp();
+  GrblStageOptions o;
+  o.grbl.sync = GetParam();
+  auto stage = open_grbl_stage(sim.tcp_uri(kStage), o, sim.clock());
+  ASSERT_TRUE(stage.has_value()) << stage.error().describe();
+  std::atomic<bool> emergency{false};
+  (*stage)->set_emergency_request(&emergency);
+  const double start_mm = sim.world().status(Unit::kStage).position_mm.x();
+  // 20 mm at 300 mm/min: four seconds; the request comes after half a second.
+  std::chrono::steady_clock::time_point pressed;
+  std::thread presser([&] {
+    std::this_thread::sleep_for(500ms);
+    pressed = std::chrono::steady_clock::now();
+    emergency = true;
+  });
+  const Status moved = (*stage)->move_by(core::Vector3(core::mm_to_m(20.0), 0, 0), 300.0);
+  const auto returned = std::chrono::steady_clock::now();
+  presser.join();
+  ASSERT_FALSE(moved);
+  EXPECT_EQ(moved.error().kind, DeviceErrorKind::kPositionLost) << moved.error().describe();
+  EXPECT_LT(returned - pressed, 1s) << "the move returned long after the request";
+  const double x_mm = sim.world().status(Unit::kStage).position_mm.x();
+  EXPECT_GT(x_mm, start_mm + 1.0) << "it had moved";
+  EXPECT_LT(x_mm, start_mm + 8.0) << "it stopped well before the target";
+  EXPECT_TRUE((*stage)->controller().position_lost());
+  // It stays stopped: the next move is refused without moving, until homed.
+  const Status next = (*stage)->move_by(core::Vector3(core::mm_to_m(1.0), 0, 0), 600.0);
+  ASSERT_FALSE(next);
+  EXPECT_EQ(next.error().kind, DeviceErrorKind::kPositionLost);
+  EXPECT_EQ(sim.world().status(Unit::kStage).position_mm.x(), x_mm);
+  emergency = false;
+  EXPECT_FALSE((*stage)->move_by(core::Vector3(core::mm_to_m(1.0), 0, 0), 600.0)) << "lost until homed";
+}
+
 INSTANTIATE_TEST_SUITE_P(Sync, StopDuringAMove, testing::Values(SyncMode::kDwell, SyncMode::kPoll),
                          [](const testing::TestParamInfo<SyncMode>& info) {
                            return std::string(info.param == SyncMode::kDwell ? "Dwell" : "Poll");

@@ -28,8 +28,14 @@
 // then, which GRBL 1.1 takes without an alarm and without losing the position when no step
 // is being generated (mc_reset), and the move ends with kInterrupted.
 //
+// An emergency request (set_emergency_request) is checked before every read of the controller's
+// answers, so within a poll period of any wait (a move, its completion, a command's ok): 0x18
+// then and there, the stage stops dead, and the call ends with kPositionLost (the position
+// stays lost until home()). One reset per request: later moves fail with kPositionLost.
+//
 // Threading: not thread-safe; one owner calls it. emergency_stop() may be called from
-// the same thread only (a signal handler should set a flag the owner checks).
+// the same thread only; another thread (a signal handler, the console's requests) sets the
+// emergency request flag, which the owner acts on.
 
 #include <atomic>
 #include <chrono>
@@ -166,6 +172,10 @@ class GrblController {
   void set_hold_observer(HoldObserver* observer) { hold_observer_ = observer; }
   // While *stop is true, a move held at Hold:0 is abandoned (header comment). Null: never.
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+  // When *request becomes true, the wait in progress (or the next call that waits) sends the
+  // soft reset at once and fails with kPositionLost (header comment). Null: never. Must
+  // outlive its registration.
+  void set_emergency_request(const std::atomic<bool>* request) { emergency_ = request; }
 
   // Last report seen (from polling or any interleaved push), if any.
   const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }
@@ -226,6 +236,10 @@ class GrblController {
   Status hold_if_stop_requested();
   // Cancels a move held at Hold:0 (soft reset, banner) and returns kInterrupted.
   Status abandon_held_move();
+  // True once per raising of the emergency request (re-armed when it is lowered).
+  bool take_emergency_request();
+  // The emergency stop an emergency request asks for, from inside `during`: kPositionLost.
+  DeviceError emergency_abort(std::string_view during);
 
   std::unique_ptr<LineTransport> transport_;
   std::shared_ptr<Clock> clock_;
@@ -247,6 +261,8 @@ class GrblController {
   bool stop_hold_sent_ = false;  // hold_on_stop: this move's feed hold went out
   HoldObserver* hold_observer_ = nullptr;
   const std::atomic<bool>* stop_ = nullptr;
+  const std::atomic<bool>* emergency_ = nullptr;
+  bool emergency_handled_ = false;  // this raising of *emergency_ has had its reset
 };
 
 }  // namespace palp::devices

@@ -55,6 +55,9 @@ class GrblStage final : public Positioner {
   Expected<bool> poll_hold() override;
   void set_hold_observer(HoldObserver* observer) override { grbl_.set_hold_observer(observer); }
   void set_stop_request(const std::atomic<bool>* stop) override { grbl_.set_stop_request(stop); }
+  void set_emergency_request(const std::atomic<bool>* request) override {
+    grbl_.set_emergency_request(request);
+  }
 
   GrblController& controller() { return grbl_; }
   const GrblStageOptions& options() const { return options_; }

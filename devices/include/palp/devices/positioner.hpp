@@ -73,6 +73,10 @@ class Positioner {
   // While *stop is true, a held move is abandoned (header comment). Null: never. Must
   // outlive its registration.
   virtual void set_stop_request(const std::atomic<bool>* stop) = 0;
+  // When *request becomes true (from any thread), the call in progress stops the stage at once,
+  // as emergency_stop() does, and fails with kPositionLost; so does the next call that moves.
+  // Null: never. Must outlive its registration.
+  virtual void set_emergency_request(const std::atomic<bool>* request) = 0;
 };
 
 }  // namespace palp::devices

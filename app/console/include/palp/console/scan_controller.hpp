@@ -62,8 +62,10 @@ class ScanController {
   void jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min);
   void home();
   void unlock();
-  // Always accepted: stops a running scan at once (the probe ends, the tip is retracted),
-  // then stops the stage (its position is lost until homed).
+  // Always accepted, never waits: the stage driver resets the controller from inside the call
+  // it is in (a scan's move, a jog), so the stage stops dead within a poll period; a running
+  // scan ends interrupted (its retract refused: the position is lost), and the rig reports
+  // "position lost" until homed. An idle stage is stopped by the worker.
   void emergency_stop();
 
   // {"state": "idle|running|paused|stopping|no rig|alarm|position lost|disconnected", "scan_id",
@@ -101,6 +103,8 @@ class ScanController {
   nlohmann::json status_ = nlohmann::json::object();
   std::atomic<bool> stop_{false};
   std::atomic<bool> pause_{false};
+  std::atomic<bool> emergency_{false};  // the stage driver's emergency request
+  bool position_lost_ = false;          // since an emergency stop, until homed
   std::thread worker_;
 };
 
