@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """The operator console in a real browser (headless Chromium driven by Selenium): start a scan
 of a small simulated fixture picked from the console's configuration folder, watch progress and map appear, pause, resume, stop,
-find the scan in the history, open its map and download its CSV; and with a token, the page and
+find the scan in the history, open its map and download its CSV; compare two scans' maps at
+one colour scale; and with a token, the page and
 the API answer 401 until it is given. Takes the README's screenshot on the way.
 
 Usage: browser_test.py PALPATE FIXTURE SCREENSHOT
@@ -119,6 +120,10 @@ def run_scan_from_the_page(folder, downloads):
 
         driver.find_element(By.ID, "btn-start").click()
         wait_for(driver, lambda d: done_points(d)[0] >= 3, "progress")
+        # The rig panel's force strip chart has the probes' forces in it.
+        wait_for(driver, lambda d: int(d.find_element(By.ID, "force-chart").get_attribute("data-points")) >= 2,
+                 "the tip force strip chart's points")
+        assert re.match(r"\d+\.\d{3} N", text_of(driver, "rig-force")), text_of(driver, "rig-force")
         wait_for(driver, lambda d: d.execute_script(
             "const i = document.getElementById('live-map'); return i.complete && i.naturalWidth > 0;"),
             "the live map image")
@@ -167,6 +172,47 @@ def run_scan_from_the_page(folder, downloads):
         console.stop()
 
 
+def compare_two_scans(folder, downloads):
+    # Two scans by `palpate scan` (the second of a phantom twice as stiff), compared on the page.
+    one_ball = os.path.join(os.path.dirname(FIXTURE), "test_one_ball.toml")
+    with open(one_ball) as f:
+        stiffer = f.read().replace("youngs_modulus_kpa = 90", "youngs_modulus_kpa = 180")
+    stiffer_path = os.path.join(folder, "stiffer.toml")
+    with open(stiffer_path, "w") as f:
+        f.write(stiffer)
+    for config in (one_ball, stiffer_path):
+        subprocess.run([PALPATE, "scan", "--quiet", "--no-map", "--config", config,
+                        "--db", os.path.join(folder, "console.db")], check=True, capture_output=True, timeout=120)
+    console = Console(folder)
+    driver = browser(downloads)
+    try:
+        driver.get(console.url)
+        for scan_id in (1, 2):
+            wait_for(driver, lambda d: d.find_elements(By.CSS_SELECTOR, f".compare-pick[data-id='{scan_id}']"),
+                     f"scan {scan_id} in the history")
+            click_fresh(driver, (By.CSS_SELECTOR, f".compare-pick[data-id='{scan_id}']"))
+        wait_for(driver, lambda d: d.find_element(By.ID, "btn-compare").is_enabled(), "the compare button")
+        driver.find_element(By.ID, "btn-compare").click()
+        for which in ("compare-a", "compare-b"):
+            wait_for(driver, lambda d: d.execute_script(
+                f"const i = document.getElementById('{which}'); return i.complete && i.naturalWidth > 0;"),
+                f"the {which} map image")
+        with urllib.request.urlopen(console.url + "api/compare?a=1&b=2") as r:
+            compared = json.load(r)
+        range_element = driver.find_element(By.ID, "compare-range")
+        lo, hi = float(range_element.get_attribute("data-min")), float(range_element.get_attribute("data-max"))
+        assert (lo, hi) == (compared["common"]["value_min_n_per_mm"], compared["common"]["value_max_n_per_mm"])
+        assert lo == min(compared["a"]["value_min_n_per_mm"], compared["b"]["value_min_n_per_mm"]), compared
+        assert hi == max(compared["a"]["value_max_n_per_mm"], compared["b"]["value_max_n_per_mm"]), compared
+        assert f"{lo:.3f} .. {hi:.3f} N/mm" in range_element.text, range_element.text
+        for which in ("a", "b"):  # each image drawn at the common range
+            src = driver.find_element(By.ID, "compare-" + which).get_attribute("src")
+            assert src.endswith(compared[which]["map"]) and "min=" in src and "max=" in src, (src, compared)
+    finally:
+        driver.quit()
+        console.stop()
+
+
 def token_is_required(folder, downloads):
     env = {k: v for k, v in os.environ.items() if k != "PALPATE_TOKEN"}
     refused = subprocess.run([PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "0.0.0.0:0"],
@@ -191,7 +237,7 @@ def token_is_required(folder, downloads):
 def main():
     work = tempfile.mkdtemp(prefix="palp_browser_")
     try:
-        for test in (run_scan_from_the_page, token_is_required):
+        for test in (run_scan_from_the_page, compare_two_scans, token_is_required):
             folder = os.path.join(work, test.__name__)
             downloads = os.path.join(folder, "downloads")
             os.makedirs(downloads)

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -375,6 +376,98 @@ TEST(ConsoleServer, EmergencyStopDuringAScanStopsTheStageAndInterruptsTheScan) {
   EXPECT_EQ(unlocked.status, 200) << unlocked.body;
   EXPECT_EQ(json::parse(unlocked.body)["state"], "position lost") << unlocked.body;
   EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": 1})", as_client("A")).status, 502);
+}
+
+std::string exact(double v) {
+  std::ostringstream out;
+  out << std::setprecision(17) << v;
+  return out.str();
+}
+
+// "min max" as the map's X-Palpate-Value-Range header states it.
+std::pair<double, double> range_header(const Reply& r) {
+  std::istringstream in(r.header("X-Palpate-Value-Range"));
+  std::pair<double, double> range{0.0, 0.0};
+  in >> range.first >> range.second;
+  return range;
+}
+
+std::int64_t run_to_completion(std::uint16_t port, const std::string& config) {
+  const Reply started = post(port, "/api/scans", config);
+  EXPECT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  wait_for_status(port, id, "complete");
+  return id;
+}
+
+// Two scans side by side: GET /api/compare gives each map's value range and the range covering
+// both, and map.png draws each at that range (?min=&max=, checked, part of the image cache's key).
+TEST(ConsoleServer, ComparesTwoScansMapsAtOneColourScale) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  std::string stiffer = fixture("test_one_ball.toml");
+  stiffer.replace(stiffer.find("youngs_modulus_kpa = 90"), 23, "youngs_modulus_kpa = 180");
+  const std::int64_t a = run_to_completion(port, fixture("test_one_ball.toml"));
+  const std::int64_t b = run_to_completion(port, stiffer);
+  const std::string as = std::to_string(a), bs = std::to_string(b);
+
+  const Reply compared = get(port, "/api/compare?a=" + as + "&b=" + bs);
+  ASSERT_EQ(compared.status, 200) << compared.body;
+  const json c = json::parse(compared.body);
+  const double a_min = c["a"]["value_min_n_per_mm"], a_max = c["a"]["value_max_n_per_mm"];
+  const double b_min = c["b"]["value_min_n_per_mm"], b_max = c["b"]["value_max_n_per_mm"];
+  EXPECT_LT(a_max, b_max) << "the stiffer phantom maps higher";
+  const double lo = c["common"]["value_min_n_per_mm"], hi = c["common"]["value_max_n_per_mm"];
+  EXPECT_EQ(lo, std::min(a_min, b_min));
+  EXPECT_EQ(hi, std::max(a_max, b_max));
+  EXPECT_EQ(c["a"]["id"], a);
+  EXPECT_EQ(c["b"]["samples"], 24);
+
+  // Each map's own range is what its image reports; drawn at the common range it differs from
+  // its own-range image, and asking for its own range gives that image byte for byte.
+  const Reply own_a = get(port, "/api/scans/" + as + "/map.png");
+  ASSERT_EQ(own_a.status, 200);
+  EXPECT_EQ(range_header(own_a), std::pair(a_min, a_max));
+  const Reply common_a = get(port, c["a"]["map"].get<std::string>());
+  const Reply common_b = get(port, c["b"]["map"].get<std::string>());
+  ASSERT_EQ(common_a.status, 200) << common_a.body;
+  ASSERT_EQ(common_b.status, 200) << common_b.body;
+  EXPECT_EQ(common_a.body.substr(1, 3), "PNG");
+  EXPECT_EQ(common_b.body.substr(1, 3), "PNG");
+  EXPECT_NE(common_a.body, own_a.body) << "the common range was not applied";
+  EXPECT_NE(common_a.body, common_b.body);
+  const Reply own_range =
+      get(port, "/api/scans/" + as + "/map.png?min=" + exact(a_min) + "&max=" + exact(a_max));
+  ASSERT_EQ(own_range.status, 200) << own_range.body;
+  EXPECT_EQ(own_range.body, own_a.body);
+  EXPECT_EQ(get(port, "/api/scans/" + as + "/map.png?min=" + exact(lo) + "&max=" + exact(hi)).body,
+            common_a.body);
+
+  // Bad ranges and comparisons: 400 naming the parameter, 404 for an unknown scan.
+  const std::string map = "/api/scans/" + as + "/map.png";
+  for (const auto& [query, key] :
+       std::vector<std::pair<std::string, std::string>>{{"?min=abc&max=1", "min"},
+                                                        {"?min=0&max=", "max"},
+                                                        {"?min=nan&max=1", "min"},
+                                                        {"?min=0&max=inf", "max"},
+                                                        {"?min=1e999&max=2", "min"},
+                                                        {"?min=0.5", "max"},
+                                                        {"?max=0.5", "min"},
+                                                        {"?min=2&max=1", "max"},
+                                                        {"?min=1&max=1", "max"}}) {
+    const Reply r = get(port, map + query);
+    EXPECT_EQ(r.status, 400) << query << " " << r.body;
+    if (r.status == 400) EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+  }
+  for (const auto& [query, key] : std::vector<std::pair<std::string, std::string>>{
+           {"?a=" + as, "b"}, {"?b=" + bs, "a"}, {"?a=x&b=" + bs, "a"}, {"?a=" + as + "&b=-2", "b"}}) {
+    const Reply r = get(port, "/api/compare" + query);
+    EXPECT_EQ(r.status, 400) << query << " " << r.body;
+    if (r.status == 400) EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+  }
+  EXPECT_EQ(get(port, "/api/compare?a=" + as + "&b=999").status, 404);
+  EXPECT_EQ(get(port, "/api/compare?a=" + as + "&b=" + bs).body, compared.body);  // still serving
 }
 
 TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {

@@ -8,7 +8,7 @@ const clientId = sessionStorage.getItem('palpateClient') ||
 sessionStorage.setItem('palpateClient', clientId);
 
 const state = { scanId: null, runState: null, region: null, samples: [], forces: [], rig: {},
-  selected: null, ended: {} };
+  selected: null, ended: {}, compare: [] };
 
 async function api(method, path, body, contentType) {
   const headers = { 'X-Palpate-Client': clientId };
@@ -61,20 +61,27 @@ function renderRig(rig) {
   if (rig.scan_id && !state.ended[rig.scan_id]) setRunState(rig.state);
 }
 
+// The sensed normal force of each probe, as a strip chart of the last minute.
+const kForceWindowS = 60;
 function drawForces() {
   const cv = $('force-chart'), g = cv.getContext('2d');
   g.clearRect(0, 0, cv.width, cv.height);
-  const f = state.forces.slice(-80);
+  const now = performance.now() / 1000;
+  state.forces = state.forces.filter((p) => p.t >= now - kForceWindowS);
+  const f = state.forces;
+  cv.dataset.points = String(f.length);
+  g.strokeStyle = '#e5e7eb'; g.beginPath(); g.moveTo(2, cv.height - 4); g.lineTo(cv.width - 2, cv.height - 4); g.stroke();
+  g.fillStyle = '#6b7280'; g.fillText(`last ${kForceWindowS} s`, cv.width - 60, cv.height - 6);
   if (!f.length) return;
-  const max = Math.max(0.01, ...f.map(Math.abs));
-  g.strokeStyle = '#2563eb'; g.beginPath();
-  f.forEach((v, i) => {
-    const x = (i / 79) * (cv.width - 4) + 2, y = cv.height - 4 - (Math.abs(v) / max) * (cv.height - 16);
-    i ? g.lineTo(x, y) : g.moveTo(x, y);
-  });
+  const max = Math.max(0.01, ...f.map((p) => Math.abs(p.f)));
+  const X = (t) => 2 + (1 - (now - t) / kForceWindowS) * (cv.width - 4);
+  const Y = (v) => cv.height - 4 - (Math.abs(v) / max) * (cv.height - 16);
+  g.strokeStyle = '#2563eb'; g.fillStyle = '#2563eb'; g.beginPath();
+  f.forEach((p, i) => { i ? g.lineTo(X(p.t), Y(p.f)) : g.moveTo(X(p.t), Y(p.f)); });
   g.stroke();
+  f.forEach((p) => g.fillRect(X(p.t) - 1.5, Y(p.f) - 1.5, 3, 3));
   g.fillStyle = '#111'; g.fillText(max.toFixed(2) + ' N', 4, 10);
-  $('rig-force').textContent = f[f.length - 1].toFixed(3) + ' N (last probe)';
+  $('rig-force').textContent = Math.abs(f[f.length - 1].f).toFixed(3) + ' N (last probe)';
 }
 
 async function pollRig() {
@@ -275,7 +282,7 @@ function onLive(m) {
     case 'sample':
       for (const p of m.samples) {
         state.samples.push(p);
-        if (p.normal_force_n !== null) state.forces.push(p.normal_force_n);
+        if (p.normal_force_n !== null) state.forces.push({ t: performance.now() / 1000, f: p.normal_force_n });
       }
       if (m.samples.length) {
         const last = m.samples[m.samples.length - 1];
@@ -331,12 +338,47 @@ async function refreshHistory() {
       `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
       const td = document.createElement('td'); td.textContent = v; tr.appendChild(td);
     });
+    const pick = document.createElement('input');
+    pick.type = 'checkbox'; pick.className = 'compare-pick'; pick.dataset.id = s.id;
+    pick.checked = state.compare.includes(s.id);
+    pick.onclick = (ev) => { ev.stopPropagation(); toggleCompare(s.id, pick.checked); };
+    const td = document.createElement('td'); td.appendChild(pick); tr.insertBefore(td, tr.firstChild);
     tr.onclick = () => showScan(s.id);
     tb.appendChild(tr);
   }
+  $('btn-compare').disabled = state.compare.length !== 2;
   if (d.running_here && !state.liveId) startLive(d.running_here);
 }
 $('btn-refresh').onclick = refreshHistory;
+
+// ---- two scans' maps side by side, at the colour range covering both
+function toggleCompare(id, on) {
+  state.compare = state.compare.filter((x) => x !== id);
+  if (on) state.compare.push(id);
+  while (state.compare.length > 2) state.compare.shift();  // the two ticked last
+  document.querySelectorAll('.compare-pick').forEach((c) => { c.checked = state.compare.includes(Number(c.dataset.id)); });
+  $('btn-compare').disabled = state.compare.length !== 2;
+}
+
+$('btn-compare').onclick = async () => {
+  const [a, b] = state.compare;
+  let d;
+  try { d = await api('GET', `/api/compare?a=${a}&b=${b}`); } catch (e) { message(e.message); return; }
+  const lo = d.common.value_min_n_per_mm, hi = d.common.value_max_n_per_mm;
+  $('compare-view').hidden = false;
+  $('compare-title').textContent = `Scans ${a} and ${b} at one colour scale`;
+  const range = $('compare-range');
+  range.dataset.min = String(lo); range.dataset.max = String(hi);
+  range.textContent = `stiffness ${lo.toFixed(3)} .. ${hi.toFixed(3)} N/mm, common to both maps`;
+  const cv = $('compare-legend'), g = cv.getContext('2d');
+  for (let x = 0; x < cv.width; ++x) { g.fillStyle = colour(x / (cv.width - 1)); g.fillRect(x, 0, 1, cv.height); }
+  for (const which of ['a', 'b']) {
+    const s = d[which];
+    $('compare-' + which).src = s.map;
+    $('compare-' + which + '-caption').textContent =
+      `scan ${s.id}: ${s.samples} samples, its own range ${s.value_min_n_per_mm.toFixed(3)} .. ${s.value_max_n_per_mm.toFixed(3)} N/mm`;
+  }
+};
 
 async function showScan(id) {
   state.selected = id;
@@ -373,5 +415,6 @@ connect();
 pollRig();
 refreshHistory();
 setInterval(pollRig, 2000);
+setInterval(drawForces, 1000);  // the strip chart scrolls on between samples
 setInterval(refreshHistory, 5000);
 loadConfigFolder();

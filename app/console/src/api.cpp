@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -91,37 +94,141 @@ std::string content_type_of(std::string_view name) {
   return "application/octet-stream";
 }
 
-// The maps rendered for GET map.png, by scan and sample count: a page refreshing the live map
-// of a scan that has not moved costs nothing.
+// A colour range asked for (?min=&max=), in N/mm; none: the map's own.
+struct ColourRange {
+  std::optional<double> min, max;
+  bool operator==(const ColourRange&) const = default;
+};
+
+// The maps rendered for GET map.png, by scan, sample count and colour range: a page refreshing
+// the live map of a scan that has not moved, or the compare view, costs nothing.
 class MapCache {
  public:
-  std::optional<std::string> find(std::int64_t scan_id, std::size_t samples) {
+  std::optional<mapping::MapImage> find(std::int64_t scan_id, std::size_t samples, const ColourRange& range) {
     std::lock_guard lock(mutex_);
     for (const auto& e : entries_) {
-      if (e.scan_id == scan_id && e.samples == samples) return e.png;
+      if (e.scan_id == scan_id && e.samples == samples && e.range == range) return e.image;
     }
     return std::nullopt;
   }
-  void put(std::int64_t scan_id, std::size_t samples, std::string png) {
+  // The map's own value range from any image of it with these samples.
+  std::optional<std::pair<double, double>> field_range(std::int64_t scan_id, std::size_t samples) {
     std::lock_guard lock(mutex_);
-    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan_id; });
-    if (entries_.size() >= 8) entries_.erase(entries_.begin());
-    entries_.push_back({scan_id, samples, std::move(png)});
+    for (const auto& e : entries_) {
+      if (e.scan_id == scan_id && e.samples == samples)
+        return std::pair{e.image.field_min_n_per_mm, e.image.field_max_n_per_mm};
+    }
+    return std::nullopt;
+  }
+  void put(std::int64_t scan_id, std::size_t samples, const ColourRange& range, mapping::MapImage image) {
+    std::lock_guard lock(mutex_);
+    // Images of older samples of this scan are stale.
+    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan_id && e.samples != samples; });
+    if (entries_.size() >= kEntries) entries_.erase(entries_.begin());
+    entries_.push_back({scan_id, samples, range, std::move(image)});
   }
 
  private:
+  static constexpr std::size_t kEntries = 16;
   struct Entry {
     std::int64_t scan_id;
     std::size_t samples;
-    std::string png;
+    ColourRange range;
+    mapping::MapImage image;
   };
   std::mutex mutex_;
   std::vector<Entry> entries_;
 };
 
+// A finite number in a query parameter, or a 400 naming it.
+std::optional<double> query_number(const std::map<std::string, std::string>& query, const std::string& name) {
+  const auto it = query.find(name);
+  if (it == query.end()) return std::nullopt;
+  const std::string& text = it->second;
+  char* end = nullptr;
+  const double v = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+    throw ControlError(400, fmt::format("{}: '{}' is not a finite number", name, text), name);
+  return v;
+}
+
+// ?min=A&max=B: both or neither, A < B.
+ColourRange colour_range_of(const std::map<std::string, std::string>& query) {
+  ColourRange r{query_number(query, "min"), query_number(query, "max")};
+  if (r.min.has_value() != r.max.has_value()) {
+    const char* missing = r.min ? "max" : "min";
+    throw ControlError(400, fmt::format("{}: a colour range needs both min and max", missing), missing);
+  }
+  if (r.min && !(*r.max > *r.min))
+    throw ControlError(400, fmt::format("max: {} must exceed min {}", *r.max, *r.min), "max");
+  return r;
+}
+
 MapCache& map_cache() {
   static MapCache cache;
   return cache;
+}
+
+mapping::MapImage map_image(const storage::ScanRecord& scan,
+                            const std::vector<storage::SampleRecord>& samples, const ColourRange& range) {
+  if (auto cached = map_cache().find(scan.id, samples.size(), range)) return std::move(*cached);
+  mapping::MapImageOptions options;
+  options.value_min_n_per_mm = range.min;
+  options.value_max_n_per_mm = range.max;
+  mapping::MapImage image = mapping::render_scan_map_image(scan, samples, options);
+  map_cache().put(scan.id, samples.size(), range, image);
+  return image;
+}
+
+// GET /api/compare?a=ID&b=ID: each scan's map value range, the range covering both, and the
+// two map images drawn at that common range.
+ApiResponse compare_maps(std::optional<storage::Database>& db,
+                         const std::map<std::string, std::string>& query) {
+  json out;
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -lo;
+  std::map<std::string, std::int64_t> ids;
+  for (const std::string which : {"a", "b"}) {
+    const auto it = query.find(which);
+    if (it == query.end())
+      return error(400, fmt::format("{}: the id of a scan to compare is missing", which), which);
+    const auto id = parse_id(it->second);
+    if (!id) return error(400, fmt::format("{}: '{}' is not a scan id", which, it->second), which);
+    if (!db) return error(404, fmt::format("{}: no scan {}", which, *id), which);
+    storage::Repository repo(*db);
+    const std::optional<storage::ScanRecord> scan = repo.get_scan(*id);
+    if (!scan) return error(404, fmt::format("{}: no scan {}", which, *id), which);
+    const auto samples = repo.list_samples(*id);
+    std::pair<double, double> range;
+    try {
+      if (auto known = map_cache().field_range(*id, samples.size())) {
+        range = *known;
+      } else {
+        const mapping::MapImage image = map_image(*scan, samples, {});
+        range = {image.field_min_n_per_mm, image.field_max_n_per_mm};
+      }
+    } catch (const mapping::NothingToMapError& e) {
+      return error(404, fmt::format("{}: {}", which, e.what()), which);
+    } catch (const std::invalid_argument& e) {
+      return error(404, fmt::format("{}: {}", which, e.what()), which);  // no samples yet
+    }
+    out[which] = json{{"id", *id},
+                      {"samples", static_cast<std::int64_t>(samples.size())},
+                      {"value_min_n_per_mm", range.first},
+                      {"value_max_n_per_mm", range.second}};
+    ids[which] = *id;
+    lo = std::min(lo, range.first);
+    hi = std::max(hi, range.second);
+  }
+  if (!(hi > lo)) {  // two flat maps of one value: a small band around it, as a flat map is drawn
+    const double pad = std::max(1e-9, 0.01 * std::abs(lo));
+    lo -= pad;
+    hi += pad;
+  }
+  out["common"] = {{"value_min_n_per_mm", lo}, {"value_max_n_per_mm", hi}};
+  for (const auto& [which, id] : ids)
+    out[which]["map"] = fmt::format("/api/scans/{}/map.png?min={}&max={}", id, lo, hi);
+  return json_response(200, out);
 }
 
 }  // namespace
@@ -236,7 +343,8 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
     if (!text) return error(404, fmt::format("no configuration '{}' in the console's folder", name));
     return json_response(200, {{"name", name}, {"text", std::move(*text)}});
   }
-  if (parts.size() < 2 || parts[1] != "scans") return error(404, "no such API path");
+  const bool compare = parts.size() == 2 && parts[1] == "compare";
+  if (parts.size() < 2 || (parts[1] != "scans" && !compare)) return error(404, "no such API path");
 
   // The database is read as the reading commands read it: an absent file has no scans.
   std::optional<storage::Database> db;
@@ -245,6 +353,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
   } catch (const storage::StorageError& e) {
     if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
   }
+  if (compare) return compare_maps(db, query);
   if (parts.size() == 2) {
     json list = json::array();
     if (db) {
@@ -314,14 +423,16 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
             {{"Content-Disposition", fmt::format("attachment; filename=\"scan_{}.{}\"", scan->id, f)}}};
   }
   if (parts.size() == 4 && parts[3] == "map.png") {
+    const ColourRange range = colour_range_of(query);
     const auto samples = repo.list_samples(scan->id);
-    if (auto cached = map_cache().find(scan->id, samples.size()))
-      return {200, "image/png", std::move(*cached), {{"Cache-Control", "no-cache"}}};
     try {
-      const auto png = mapping::render_scan_map_png(*scan, samples);
-      std::string bytes(png.begin(), png.end());
-      map_cache().put(scan->id, samples.size(), bytes);
-      return {200, "image/png", std::move(bytes), {{"Cache-Control", "no-cache"}}};
+      mapping::MapImage image = map_image(*scan, samples, range);
+      return {200,
+              "image/png",
+              std::string(image.png.begin(), image.png.end()),
+              {{"Cache-Control", "no-cache"},
+               {"X-Palpate-Value-Range",
+                fmt::format("{} {}", image.field_min_n_per_mm, image.field_max_n_per_mm)}}};
     } catch (const mapping::NothingToMapError& e) {
       return error(404, e.what());
     } catch (const std::invalid_argument& e) {

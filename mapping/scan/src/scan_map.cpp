@@ -114,17 +114,22 @@ std::string coordinates_label(const storage::ScanRecord& scan) {
   return "stage coordinates (unregistered)";
 }
 
-std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
-                                               const std::vector<storage::SampleRecord>& samples,
-                                               double resolution_mm, const std::string& colormap) {
-  const BuiltMaps built = build_maps(scan, samples, resolution_mm, colormap);
+MapImage render_scan_map_image(const storage::ScanRecord& scan,
+                               const std::vector<storage::SampleRecord>& samples,
+                               const MapImageOptions& options) {
+  BuiltMaps built = build_maps(scan, samples, options.resolution_mm, options.colormap);
   const StiffnessMap& map = built.maps.stiffness;
+  built.heatmap.value_min = options.value_min_n_per_mm;
+  built.heatmap.value_max = options.value_max_n_per_mm;
   const cv::Mat image = render_heatmap(map.field, overlay_of(map), heatmap_options_for(map, built.heatmap));
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", image, png)) {
+  MapImage out;  // the field is not empty: render_heatmap refuses an empty one
+  const auto [lo, hi] = std::minmax_element(map.field.values.begin(), map.field.values.end());
+  out.field_min_n_per_mm = *lo;
+  out.field_max_n_per_mm = *hi;
+  if (!cv::imencode(".png", image, out.png)) {
     throw std::runtime_error(fmt::format("the map image of scan {} could not be encoded", scan.id));
   }
-  return png;
+  return out;
 }
 
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {

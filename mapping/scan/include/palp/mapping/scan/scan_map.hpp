@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -61,12 +62,27 @@ class NothingToMapError : public std::runtime_error {
 // map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
 
+// How the console draws a map image: the colour range unset is the map's own; set, it is one
+// range shared by several images (maps compared side by side), in N/mm.
+struct MapImageOptions {
+  double resolution_mm = 0.1;
+  std::string colormap = "viridis";
+  std::optional<double> value_min_n_per_mm, value_max_n_per_mm;
+};
+
+struct MapImage {
+  std::vector<unsigned char> png;
+  // The map's own value range, whatever colour range it was drawn with.
+  double field_min_n_per_mm = 0.0;
+  double field_max_n_per_mm = 0.0;
+};
+
 // The same stiffness map of `scan` from `samples` (its samples so far, in probe order) as PNG
-// bytes, written and stored nowhere: the console's live and history views. Throws as
-// make_scan_map does.
-std::vector<unsigned char> render_scan_map_png(const storage::ScanRecord& scan,
-                                               const std::vector<storage::SampleRecord>& samples,
-                                               double resolution_mm = 0.1,
-                                               const std::string& colormap = "viridis");
+// bytes, written and stored nowhere: the console's live, history and compare views. Throws as
+// make_scan_map does, and core::ConfigError ("value range") for a colour range that is not
+// finite or not increasing.
+MapImage render_scan_map_image(const storage::ScanRecord& scan,
+                               const std::vector<storage::SampleRecord>& samples,
+                               const MapImageOptions& options = {});
 
 }  // namespace palp::mapping
