@@ -107,19 +107,35 @@ inline Reply post(std::uint16_t port, const std::string& target, const std::stri
 // A WebSocket client of /api/live.
 class LiveSocket {
  public:
-  explicit LiveSocket(std::uint16_t port, const std::string& authorization = {}) : ws_(io_) {
+  // receive_buffer_bytes > 0: the socket's receive buffer (SO_RCVBUF) set that small before it
+  // connects, for a client that stops reading and has the server's data back up at once.
+  explicit LiveSocket(std::uint16_t port, const std::string& authorization = {}, int receive_buffer_bytes = 0)
+      : ws_(io_) {
+    if (receive_buffer_bytes > 0) {
+      auto& socket = beast::get_lowest_layer(ws_).socket();
+      socket.open(tcp::v4());
+      socket.set_option(net::socket_base::receive_buffer_size(receive_buffer_bytes));
+    }
     beast::get_lowest_layer(ws_).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
     ws_.set_option(websocket::stream_base::decorator([authorization](websocket::request_type& req) {
       if (!authorization.empty()) req.set(http::field::authorization, authorization);
     }));
     ws_.handshake("127.0.0.1", "/api/live");
   }
-  // The next message, or nothing within `timeout`.
+  // The next message, or nothing within `timeout` (or once the connection is gone).
   std::optional<std::string> read(std::chrono::milliseconds timeout) {
+    beast::error_code ec;
+    return read(timeout, ec);
+  }
+  // The same, telling why nothing came: beast::error::timeout, or the connection's end.
+  // Asynchronous underneath: the stream's expiry applies to asynchronous operations only.
+  std::optional<std::string> read(std::chrono::milliseconds timeout, beast::error_code& ec) {
     beast::get_lowest_layer(ws_).expires_after(timeout);
     beast::flat_buffer buffer;
-    beast::error_code ec;
-    ws_.read(buffer, ec);
+    ws_.async_read(buffer, [&ec](beast::error_code e, std::size_t) { ec = e; });
+    io_.restart();
+    io_.run();
+    beast::get_lowest_layer(ws_).expires_never();
     if (ec) return std::nullopt;
     return beast::buffers_to_string(buffer.data());
   }

@@ -164,7 +164,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return;
       }
       stream_.expires_never();
-      std::make_shared<WsSession>(stream_.release_socket(), shared_)->accept(request);
+      tcp::socket socket = stream_.release_socket();
+      beast::error_code ignored;  // a socket that refuses the size keeps the kernel's
+      socket.set_option(net::socket_base::send_buffer_size(shared_.options.live_send_buffer_bytes), ignored);
+      std::make_shared<WsSession>(std::move(socket), shared_)->accept(request);
       return;
     }
     api_request.body = std::move(request.body());

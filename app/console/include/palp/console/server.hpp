@@ -40,7 +40,11 @@ struct ServerOptions {
   std::string software_version = "unknown";
   std::size_t body_limit_bytes = std::size_t{256} * 1024;  // larger request bodies get 413
   std::size_t live_queue_messages = 64;                    // a WebSocket client this far behind is dropped
-  double live_period_s = 0.25;                             // live events are pushed at most this often
+  // The kernel's send buffer of each WebSocket (SO_SNDBUF): small, so that a client that stops
+  // reading backs up into its queue, and is dropped, within seconds rather than once megabytes
+  // of socket buffer have filled. Far above what the live events need per round trip.
+  int live_send_buffer_bytes = 16 * 1024;
+  double live_period_s = 0.25;  // live events are pushed at most this often
 };
 
 class Server {
