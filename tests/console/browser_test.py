@@ -2,7 +2,7 @@
 """The operator console in a real browser (headless Chromium driven by Selenium): start a scan
 of a small simulated fixture picked from the console's configuration folder, watch progress and map appear, pause, resume, stop,
 find the scan in the history, open its map and download its CSV; compare two scans' maps at
-one colour scale; and with a token, the page and
+one colour scale; watch an adaptive scan's probe order and posterior std; and with a token, the page and
 the API answer 401 until it is given. Takes the README's screenshot on the way.
 
 Usage: browser_test.py PALPATE FIXTURE SCREENSHOT
@@ -213,6 +213,38 @@ def compare_two_scans(folder, downloads):
         console.stop()
 
 
+def adaptive_live_view(folder, downloads):
+    # An adaptive scan started from the page: the live view shows its probe order and its
+    # posterior std image.
+    configs = os.path.join(folder, "configs")
+    os.makedirs(configs)
+    shutil.copy(os.path.join(os.path.dirname(FIXTURE), "adaptive_small_phantom.toml"),
+                os.path.join(configs, "adaptive.toml"))
+    console = Console(folder, "--configs", configs)
+    driver = browser(downloads)
+    try:
+        driver.get(console.url)
+        wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
+        wait_for(driver, lambda d: "adaptive.toml" in [o.text for o in Select(
+            d.find_element(By.ID, "config-pick")).options], "the configuration folder's list")
+        Select(driver.find_element(By.ID, "config-pick")).select_by_visible_text("adaptive.toml")
+        wait_for(driver, lambda d: "strategy = \"adaptive\"" in d.find_element(By.ID, "config-text").get_property("value"),
+                 "the picked configuration's text")
+        driver.find_element(By.ID, "btn-start").click()
+        wait_for(driver, lambda d: int(d.find_element(By.ID, "live-canvas").get_attribute("data-probes")) >= 10,
+                 "the probed points in the live view")
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('live-std'); return i.complete && i.naturalWidth > 0;"),
+            "the posterior std image")
+        assert driver.find_element(By.ID, "live-std-figure").is_displayed()
+        with urllib.request.urlopen(console.url + "api/scans/1/posterior") as r:
+            posterior = json.load(r)
+        assert len(posterior["probes"]) >= 10, len(posterior["probes"])
+    finally:
+        driver.quit()
+        console.stop()
+
+
 def token_is_required(folder, downloads):
     env = {k: v for k, v in os.environ.items() if k != "PALPATE_TOKEN"}
     refused = subprocess.run([PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "0.0.0.0:0"],
@@ -237,7 +269,7 @@ def token_is_required(folder, downloads):
 def main():
     work = tempfile.mkdtemp(prefix="palp_browser_")
     try:
-        for test in (run_scan_from_the_page, compare_two_scans, token_is_required):
+        for test in (run_scan_from_the_page, compare_two_scans, adaptive_live_view, token_is_required):
             folder = os.path.join(work, test.__name__)
             downloads = os.path.join(folder, "downloads")
             os.makedirs(downloads)

@@ -356,11 +356,9 @@ TEST(ConsoleServer, EmergencyStopDuringAScanStopsTheStageAndInterruptsTheScan) {
   const int samples_at_press = json::parse(get(port, base).body)["samples"];
   const json scan = wait_for_status(port, id, "interrupted", std::chrono::seconds(20));
   EXPECT_LE(scan["samples"].get<int>(), samples_at_press + 1) << "it went on probing";
-  bool lost = false;
-  for (const auto& e : scan["events"]) {
-    if (e["message"].get<std::string>().find("position lost") != std::string::npos) lost = true;
-  }
-  EXPECT_TRUE(lost) << scan["events"].dump();
+  // The events record the emergency stop (and, when it came during a stage move, the move
+  // that ended with the position lost).
+  EXPECT_TRUE(contains(event_kinds(scan), "estop")) << scan["events"].dump();
   json rig;
   for (int i = 0; i < 100; ++i) {
     rig = json::parse(get(port, "/api/rig").body);
@@ -458,16 +456,79 @@ TEST(ConsoleServer, ComparesTwoScansMapsAtOneColourScale) {
                                                         {"?min=1&max=1", "max"}}) {
     const Reply r = get(port, map + query);
     EXPECT_EQ(r.status, 400) << query << " " << r.body;
-    if (r.status == 400) EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+    if (r.status == 400) {
+      EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+    }
   }
   for (const auto& [query, key] : std::vector<std::pair<std::string, std::string>>{
            {"?a=" + as, "b"}, {"?b=" + bs, "a"}, {"?a=x&b=" + bs, "a"}, {"?a=" + as + "&b=-2", "b"}}) {
     const Reply r = get(port, "/api/compare" + query);
     EXPECT_EQ(r.status, 400) << query << " " << r.body;
-    if (r.status == 400) EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+    if (r.status == 400) {
+      EXPECT_EQ(json::parse(r.body)["key"], key) << query;
+    }
   }
   EXPECT_EQ(get(port, "/api/compare?a=" + as + "&b=999").status, 404);
   EXPECT_EQ(get(port, "/api/compare?a=" + as + "&b=" + bs).body, compared.body);  // still serving
+}
+
+// The live view of an adaptive scan: its posterior std (an image, and the values on the grid)
+// from the samples stored so far; the std is small where the strategy probed. A raster scan
+// has none.
+TEST(ConsoleServer, AnAdaptiveScansPosteriorStdIsServedAndSmallWhereItProbed) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  const Reply started = post(port, "/api/scans", fixture("adaptive_small_phantom.toml"));
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::string base = "/api/scans/" + json::parse(started.body)["id"].dump();
+  // While it runs (or once it is done), as soon as samples are in.
+  Reply live_std;
+  for (int i = 0; i < 600 && live_std.status != 200; ++i) {
+    live_std = get(port, base + "/std.png");
+    if (live_std.status != 200) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(live_std.status, 200) << live_std.body;
+  EXPECT_EQ(live_std.body.substr(1, 3), "PNG");
+  const json scan = wait_for_status(port, json::parse(started.body)["id"], "complete");
+
+  const Reply posterior = get(port, base + "/posterior");
+  ASSERT_EQ(posterior.status, 200) << posterior.body;
+  const json p = json::parse(posterior.body);
+  const int nx = p["nx"], ny = p["ny"];
+  EXPECT_EQ(nx, 31);
+  EXPECT_EQ(ny, 13);
+  ASSERT_EQ(p["std_n_per_mm"].size(), static_cast<std::size_t>(nx * ny));
+  ASSERT_EQ(p["probes"].size(), scan["samples"].get<std::size_t>());
+  std::vector<bool> probed(static_cast<std::size_t>(nx * ny), false);
+  for (std::size_t i = 0; i < p["probes"].size(); ++i) {
+    const json& probe = p["probes"][i];
+    EXPECT_EQ(probe["order"], i);
+    const auto ix = probe["ix"].get<std::size_t>(), iy = probe["iy"].get<std::size_t>();
+    probed[iy * static_cast<std::size_t>(nx) + ix] = true;
+  }
+  double at_probes = 0.0, elsewhere = 0.0;
+  int n_probes = 0, n_elsewhere = 0;
+  for (std::size_t k = 0; k < probed.size(); ++k) {
+    const double s = p["std_n_per_mm"][k];
+    EXPECT_GE(s, 0.0);
+    (probed[k] ? at_probes : elsewhere) += s;
+    ++(probed[k] ? n_probes : n_elsewhere);
+  }
+  ASSERT_GT(n_probes, 0);
+  ASSERT_GT(n_elsewhere, 0);
+  EXPECT_LT(at_probes / n_probes, 0.5 * (elsewhere / n_elsewhere))
+      << "std at the probes " << at_probes / n_probes << ", elsewhere " << elsewhere / n_elsewhere;
+  EXPECT_EQ(get(port, base + "/std.png").status, 200);
+
+  // A raster scan has no posterior; an unknown scan none either.
+  const Reply raster = post(port, "/api/scans", fixture("test_one_ball.toml"));
+  ASSERT_EQ(raster.status, 201) << raster.body;
+  const std::int64_t raster_id = json::parse(raster.body)["id"];
+  wait_for_status(port, raster_id, "complete");
+  EXPECT_EQ(get(port, "/api/scans/" + std::to_string(raster_id) + "/std.png").status, 404);
+  EXPECT_EQ(get(port, "/api/scans/" + std::to_string(raster_id) + "/posterior").status, 404);
+  EXPECT_EQ(get(port, "/api/scans/999/std.png").status, 404);
 }
 
 TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {

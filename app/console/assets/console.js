@@ -195,13 +195,16 @@ async function control(action, id) {
 
 // ---- live view
 async function startLive(id) {
-  state.scanId = id; state.liveId = id; state.samples = [];
+  state.scanId = id; state.liveId = id; state.samples = []; state.adaptive = false;
+  $('live-std-figure').hidden = true;
   $('live-scan').textContent = 'scan ' + id;
   $('events').innerHTML = '';
   try {
     const d = await api('GET', `/api/scans/${id}`);
     const cfg = d.config_text;
     state.region = parseRegion(cfg);
+    state.adaptive = d.scan.strategy === 'adaptive';
+    if (state.adaptive && d.samples > 0) showStd(id, d.samples);
     $('events').innerHTML = '';  // the stored events, then the live ones
     (d.events || []).forEach((e) => addEvent(e));
   } catch (e) { state.region = null; }
@@ -251,6 +254,21 @@ function drawLive() {
     }
   }
   if (ks.length) { g.fillStyle = '#111'; g.fillText(`k ${lo.toFixed(3)} .. ${hi.toFixed(3)} N/mm`, 4, 12); }
+  cv.dataset.probes = String(state.samples.length);
+  if (!state.adaptive || !state.samples.length) return;
+  // The adaptive strategy's choices: the path through the probed points, each numbered.
+  g.strokeStyle = '#11182780'; g.beginPath();
+  state.samples.forEach((p, i) => { i ? g.lineTo(X(p.x_mm), Y(p.y_mm)) : g.moveTo(X(p.x_mm), Y(p.y_mm)); });
+  g.stroke();
+  g.font = '8px sans-serif'; g.fillStyle = '#111';
+  state.samples.forEach((p, i) => g.fillText(String(i + 1), X(p.x_mm) + 2, Y(p.y_mm) - 2));
+  g.font = '10px sans-serif';
+}
+
+// The posterior std of the adaptive scan's samples so far.
+function showStd(id, samples) {
+  $('live-std-figure').hidden = false;
+  $('live-std').src = `/api/scans/${id}/std.png?n=${samples}`;
 }
 
 function setRunState(s) {
@@ -308,6 +326,7 @@ function onLive(m) {
     case 'event': m.events.forEach((e) => addEvent(e)); break;
     case 'map':
       if (m.samples > 0) $('live-map').src = `/api/scans/${m.scan_id}/map.png?n=${m.samples}`;
+      if (m.samples > 0 && state.adaptive && m.scan_id === state.liveId) showStd(m.scan_id, m.samples);
       break;
   }
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -167,6 +168,62 @@ ColourRange colour_range_of(const std::map<std::string, std::string>& query) {
 MapCache& map_cache() {
   static MapCache cache;
   return cache;
+}
+
+// The posteriors of adaptive scans for GET std.png and posterior, by scan and sample count
+// (each is a replay of the scan's samples into its Gaussian process).
+class PosteriorCache {
+ public:
+  std::shared_ptr<const mapping::PosteriorImage> get(const storage::ScanRecord& scan,
+                                                     const std::vector<storage::SampleRecord>& samples) {
+    {
+      std::lock_guard lock(mutex_);
+      for (const auto& e : entries_) {
+        if (e.scan_id == scan.id && e.samples == samples.size()) return e.image;
+      }
+    }
+    auto image =
+        std::make_shared<const mapping::PosteriorImage>(mapping::render_scan_posterior_image(scan, samples));
+    std::lock_guard lock(mutex_);
+    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan.id; });
+    if (entries_.size() >= kEntries) entries_.erase(entries_.begin());
+    entries_.push_back({scan.id, samples.size(), image});
+    return image;
+  }
+
+ private:
+  static constexpr std::size_t kEntries = 4;
+  struct Entry {
+    std::int64_t scan_id;
+    std::size_t samples;
+    std::shared_ptr<const mapping::PosteriorImage> image;
+  };
+  std::mutex mutex_;
+  std::vector<Entry> entries_;
+};
+
+PosteriorCache& posterior_cache() {
+  static PosteriorCache cache;
+  return cache;
+}
+
+// The posterior on the scan's grid, row-major (values[iy * nx + ix]), and the probes in order.
+json posterior_json(const mapping::AdaptivePosterior& p) {
+  const auto& g = p.std_n_per_mm.geometry;
+  json probes = json::array();
+  for (std::size_t i = 0; i < p.probes.size(); ++i) {
+    probes.push_back({{"order", i},
+                      {"ix", p.probes[i].ix},
+                      {"iy", p.probes[i].iy},
+                      {"stiffness_n_per_mm", mapping::number_or_null(p.probes[i].stiffness_n_per_mm)}});
+  }
+  return {{"nx", g.nx},
+          {"ny", g.ny},
+          {"origin_mm", {g.x0_mm, g.y0_mm}},
+          {"step_mm", g.step_mm},
+          {"std_n_per_mm", p.std_n_per_mm.values},
+          {"mean_n_per_mm", p.mean_n_per_mm.values},
+          {"probes", probes}};
 }
 
 mapping::MapImage map_image(const storage::ScanRecord& scan,
@@ -421,6 +478,21 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
             f == "csv" ? "text/csv; charset=utf-8" : "application/json",
             out.str(),
             {{"Content-Disposition", fmt::format("attachment; filename=\"scan_{}.{}\"", scan->id, f)}}};
+  }
+  if (parts.size() == 4 && (parts[3] == "std.png" || parts[3] == "posterior")) {
+    const auto samples = repo.list_samples(scan->id);
+    try {
+      const auto posterior = posterior_cache().get(*scan, samples);
+      if (parts[3] == "posterior") return json_response(200, posterior_json(posterior->posterior));
+      return {200,
+              "image/png",
+              std::string(posterior->png.begin(), posterior->png.end()),
+              {{"Cache-Control", "no-cache"}}};
+    } catch (const mapping::NothingToMapError& e) {
+      return error(404, e.what());
+    } catch (const std::invalid_argument& e) {
+      return error(404, e.what());  // a raster scan, or no samples yet
+    }
   }
   if (parts.size() == 4 && parts[3] == "map.png") {
     const ColourRange range = colour_range_of(query);

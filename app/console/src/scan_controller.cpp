@@ -336,6 +336,21 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
       hub_.alarm(id, "storage", e.what());
       result.end = mapping::ScanEnd::kInterrupted;
     }
+    if (emergency_.load()) {
+      // The driver reset the stage inside the call the session was in, or the session ended
+      // between stage calls: either way the stage is stopped now, and the scan's events say so.
+      const auto stopped = rig_->stage->emergency_stop();
+      const std::string message =
+          stopped ? "emergency stop: the stage controller was reset; its position is lost until homed"
+                  : "emergency stop: " + stopped.error().describe();
+      try {
+        repo->log_event(id, storage::EventLevel::kError, "estop", message);
+      } catch (const storage::StorageError& e) {
+        hub_.alarm(id, "storage", e.what());
+      }
+      hub_.event(id, storage::utc_now_iso8601(), "error", "estop", message);
+      hub_.alarm(id, "estop", message);
+    }
     if (result.end == mapping::ScanEnd::kComplete) {
       mapping::MapRequest request;
       request.scan_id = id;

@@ -132,6 +132,28 @@ MapImage render_scan_map_image(const storage::ScanRecord& scan,
   return out;
 }
 
+PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
+                                           const std::vector<storage::SampleRecord>& samples,
+                                           double resolution_mm) {
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  if (config.scan.strategy != Strategy::kAdaptive) {
+    throw NotAdaptiveError(fmt::format("scan {} is a raster scan: it has no posterior", scan.id));
+  }
+  BuiltMaps built = build_maps(scan, samples, resolution_mm, "viridis");
+  if (!built.maps.posterior) {
+    throw NotAdaptiveError(fmt::format("scan {} has no posterior", scan.id));
+  }
+  HeatmapOptions options = built.heatmap;
+  options.title = "Posterior std" + built.title_tail;
+  const cv::Mat image = render_posterior_std(*built.maps.posterior, resolution_mm, options);
+  PosteriorImage out;
+  if (!cv::imencode(".png", image, out.png)) {
+    throw std::runtime_error(fmt::format("the posterior std image of scan {} could not be encoded", scan.id));
+  }
+  out.posterior = std::move(*built.maps.posterior);
+  return out;
+}
+
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
   const auto scan = repository.get_scan(request.scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));

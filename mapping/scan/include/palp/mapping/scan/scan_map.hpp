@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/repository.hpp"
@@ -84,5 +85,21 @@ struct MapImage {
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
                                const std::vector<storage::SampleRecord>& samples,
                                const MapImageOptions& options = {});
+
+// An adaptive scan's Gaussian-process posterior from `samples` (its samples so far, in probe
+// order), as its std image (the probed points marked) and the posterior on the scan's grid: the
+// console's live view of an adaptive scan. Throws NotAdaptiveError for a raster scan, else as
+// render_scan_map_image does.
+struct PosteriorImage {
+  std::vector<unsigned char> png;
+  AdaptivePosterior posterior;
+};
+class NotAdaptiveError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
+                                           const std::vector<storage::SampleRecord>& samples,
+                                           double resolution_mm = 0.1);
 
 }  // namespace palp::mapping
