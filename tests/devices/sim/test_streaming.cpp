@@ -2,6 +2,7 @@
 // clock: a move that runs while the host works (start_move_to, report), a halt that keeps the
 // position, and load-cell readings streamed one by one with their arrival stamped.
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 
@@ -90,6 +91,24 @@ TEST(SimStreaming, HaltStopsAMoveEarlyAndKeepsThePosition) {
   ASSERT_TRUE(s.move_by(mm(-1, 0, 0), 600).has_value()) << "no homing needed after a halt";
   // A halt with nothing moving sends nothing and succeeds.
   ASSERT_TRUE(s.halt().has_value());
+}
+
+TEST(SimStreaming, AnEmergencyRequestReachesAStartedMoveAtTheNextReport) {
+  Simulator sim(instant_world(20.0));
+  auto stage = open_grbl_stage("sim", {}, nullptr, sim.opener());
+  ASSERT_TRUE(stage.has_value()) << stage.error().describe();
+  auto& s = **stage;
+  std::atomic<bool> emergency{false};
+  s.set_emergency_request(&emergency);
+  ASSERT_TRUE(s.start_move_to(mm(90, 25, 0), 600).has_value());
+  sim.clock()->sleep_for(300ms);
+  emergency = true;
+  auto r = s.report();
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().kind, DeviceErrorKind::kPositionLost);
+  sim.clock()->sleep_for(2s);
+  EXPECT_LT(sim.world().status(Unit::kStage).position_mm.x(), 54.0) << "stopped where it was, not at 90";
+  EXPECT_TRUE(s.controller().position_lost());
 }
 
 TEST(SimStreaming, StreamedReadingsAreStampedOnArrivalAndPlacedBackByTheLatency) {

@@ -65,6 +65,9 @@ class CountingStage final : public devices::Positioner {
   devices::Expected<bool> poll_hold() override { return inner_.poll_hold(); }
   void set_hold_observer(devices::HoldObserver* observer) override { inner_.set_hold_observer(observer); }
   void set_stop_request(const std::atomic<bool>* stop) override { inner_.set_stop_request(stop); }
+  void set_emergency_request(const std::atomic<bool>* request) override {
+    inner_.set_emergency_request(request);
+  }
   int moves() const { return moves_; }
   // Lateral moves that ended with the tip touching the sample: it was dragged through it.
   int lateral_moves_in_contact() const { return lateral_moves_in_contact_; }
