@@ -6,8 +6,10 @@
 
 namespace palp::mapping {
 
-ReadingBins::ReadingBins(const FieldGeometry& grid, double along_bin_mm)
-    : grid_(grid), along_bin_mm_(along_bin_mm) {
+const char* to_string(RowAxis axis) { return axis == RowAxis::kX ? "x" : "y"; }
+
+ReadingBins::ReadingBins(const FieldGeometry& grid, double along_bin_mm, RowAxis along)
+    : grid_(grid), along_bin_mm_(along_bin_mm), along_(along) {
   grid_.validate();
   if (!std::isfinite(along_bin_mm) || along_bin_mm <= 0.0 || along_bin_mm > grid.step_mm)
     throw std::invalid_argument("along-row bin must be in (0, step " + std::to_string(grid.step_mm) +
@@ -31,8 +33,10 @@ bool ReadingBins::add(double x_mm, double y_mm, double value) {
   if (ix < 0 || iy < 0 || ix >= grid_.nx || iy >= grid_.ny) return false;
   // Inclusive edges, with a little slack for positions that land on them in floating point.
   constexpr double kSlack = 1e-9;
-  if (std::abs(u - ix) * grid_.step_mm > 0.5 * along_bin_mm_ + kSlack) return false;
-  if (std::abs(v - iy) > 0.5 + kSlack) return false;
+  const double along = along_ == RowAxis::kX ? u - ix : v - iy;
+  const double across = along_ == RowAxis::kX ? v - iy : u - ix;
+  if (std::abs(along) * grid_.step_mm > 0.5 * along_bin_mm_ + kSlack) return false;
+  if (std::abs(across) > 0.5 + kSlack) return false;
   Bin& b =
       bins_[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_.nx) + static_cast<std::size_t>(ix)];
   ++b.count;

@@ -30,6 +30,13 @@ TEST(ReadingBins, EachReadingGoesToThePointWhoseBinHoldsIt) {
   EXPECT_EQ(bins.count(2, 1), 0);
 }
 
+TEST(ReadingBins, LinesAlongYHaveTheirBinsAlongY) {
+  ReadingBins bins(kGrid, 0.5, RowAxis::kY);
+  EXPECT_TRUE(bins.add(11.45, 21.2, 1.0));  // within half a step across, a quarter mm along
+  EXPECT_FALSE(bins.add(11.0, 21.4, 1.0));  // between two bins along y
+  EXPECT_EQ(bins.count(1, 1), 1);
+}
+
 TEST(ReadingBins, SpreadKeepsItsPrecisionOverALargeOffset) {
   ReadingBins bins(kGrid, 1.0);
   for (int i = 0; i < 1000; ++i) ASSERT_TRUE(bins.add(12.0, 21.0, 1e9 + (i % 2 == 0 ? 0.1 : -0.1)));

@@ -1,7 +1,7 @@
 #pragma once
-// Readings taken while sliding, gathered onto a scan's grid: the grid's rows run along x, one
-// row every step in y; each grid point collects the readings of its row that lie within half
-// an along-row bin of it in x (the bin is narrower than the step by default, so that a value
+// Readings taken while sliding, gathered onto a scan's grid: the sliding lines run along x (one
+// every step in y) or along y (one every step in x); each grid point collects the readings of
+// its line that lie within half an along-line bin of it (the bin is narrower than the step by default, so that a value
 // is a local mean and not blurred over the whole step). Per point: count, mean and spread
 // (sample standard deviation), Welford's update so a large offset loses nothing.
 //
@@ -17,11 +17,15 @@
 
 namespace palp::mapping {
 
+// The stage axis the sliding lines run along.
+enum class RowAxis { kX, kY };
+const char* to_string(RowAxis axis);  // "x", "y"
+
 class ReadingBins {
  public:
   // Throws std::invalid_argument for an invalid geometry or an along-row bin that is not in
   // (0, step].
-  ReadingBins(const FieldGeometry& grid, double along_bin_mm);
+  ReadingBins(const FieldGeometry& grid, double along_bin_mm, RowAxis along = RowAxis::kX);
 
   // Adds one reading at (x_mm, y_mm) to the point whose bin holds it; false (nothing added)
   // when it lies in no bin: between two bins, off the rows' half step, outside the grid, or
@@ -47,6 +51,7 @@ class ReadingBins {
 
   FieldGeometry grid_;
   double along_bin_mm_;
+  RowAxis along_;
   std::vector<Bin> bins_;
 };
 
