@@ -54,20 +54,22 @@ std::size_t StageTrack::interval(double t_s) const {
   return std::clamp<std::size_t>(after, 1, points_.size() - 1) - 1;
 }
 
+StageTrack::Piece StageTrack::piece(double t_s) const {
+  const std::size_t i = interval(t_s);
+  const double h = points_[i + 1].t_s - points_[i].t_s;
+  return {i, h, (t_s - points_[i].t_s) / h};
+}
+
 core::Vector3 StageTrack::position_at(std::chrono::nanoseconds time) const {
   if (points_.empty()) throw std::logic_error("stage track: no report");
   const double t = seconds(time);
   if (points_.size() == 1 || t <= points_.front().t_s) return points_.front().p;
   if (t >= points_.back().t_s) return points_.back().p;
-  const std::size_t i = interval(t);
-  const Point& a = points_[i];
-  const Point& b = points_[i + 1];
-  const double h = b.t_s - a.t_s;
-  const double s = (t - a.t_s) / h;
+  const auto [i, h, s] = piece(t);
   const double s2 = s * s;
   const double s3 = s2 * s;
-  return (2 * s3 - 3 * s2 + 1) * a.p + (s3 - 2 * s2 + s) * h * slope(i) + (-2 * s3 + 3 * s2) * b.p +
-         (s3 - s2) * h * slope(i + 1);
+  return (2 * s3 - 3 * s2 + 1) * points_[i].p + (s3 - 2 * s2 + s) * h * slope(i) +
+         (-2 * s3 + 3 * s2) * points_[i + 1].p + (s3 - s2) * h * slope(i + 1);
 }
 
 core::Vector3 StageTrack::velocity_at(std::chrono::nanoseconds time) const {
@@ -75,15 +77,11 @@ core::Vector3 StageTrack::velocity_at(std::chrono::nanoseconds time) const {
   const double t = seconds(time);
   if (points_.size() == 1 || t <= points_.front().t_s || t >= points_.back().t_s)
     return core::Vector3::Zero();
-  const std::size_t i = interval(t);
-  const Point& a = points_[i];
-  const Point& b = points_[i + 1];
-  const double h = b.t_s - a.t_s;
-  const double s = (t - a.t_s) / h;
+  const auto [i, h, s] = piece(t);
   const double s2 = s * s;
-  // d/dt of the Hermite form above.
-  return ((6 * s2 - 6 * s) * a.p + (-6 * s2 + 6 * s) * b.p) / h + (3 * s2 - 4 * s + 1) * slope(i) +
-         (3 * s2 - 2 * s) * slope(i + 1);
+  // d/dt of position_at's Hermite form.
+  return ((6 * s2 - 6 * s) * points_[i].p + (-6 * s2 + 6 * s) * points_[i + 1].p) / h +
+         (3 * s2 - 4 * s + 1) * slope(i) + (3 * s2 - 2 * s) * slope(i + 1);
 }
 
 }  // namespace palp::mapping

@@ -40,6 +40,13 @@ class StageTrack {
   [[nodiscard]] core::Vector3 slope(std::size_t i) const;
   // The interval [i, i + 1] containing t_s, with t_s inside the track's span.
   [[nodiscard]] std::size_t interval(double t_s) const;
+  // That interval, its length h (s) and where t_s lies in it, s in [0, 1].
+  struct Piece {
+    std::size_t i;
+    double h;
+    double s;
+  };
+  [[nodiscard]] Piece piece(double t_s) const;
 
   std::vector<Point> points_;
 };
