@@ -13,6 +13,7 @@
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
 
@@ -114,23 +115,71 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy,
   return run;
 }
 
-nlohmann::json to_json(const StrategyRun& run) {
+ContinuousRun run_simulated_continuous(const ScanConfig& config, const ContinuousOptions& options,
+                                       const PeakMatchOptions& match) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ScanConfig cfg = simulated_variant(config, Strategy::kRaster);
+  const ScanStart start = prepare_scan(cfg);
+  auto opened = open_rig(cfg);
+  if (!opened) throw std::runtime_error("simulator: " + opened.error().describe());
+  const Rig rig = opened->rig();
+  if (auto s = rig.robot.set_configuration(start.psi); !s)
+    throw std::runtime_error("continuous: " + s.error().describe());
+  auto result = run_continuous(cfg, rig, start.psi, options, nullptr);
+  if (!result) throw std::runtime_error("continuous scan did not complete: " + result.error().describe());
+  if (result->aborted) throw std::runtime_error("continuous scan aborted at the force limit");
+  ContinuousRun run;
+  run.balls_stage_xy_mm = opened->simulator->world().inclusion_stage_xy_mm();
+  run.samples = static_cast<int>(result->readings());
+  run.lines = static_cast<int>(result->lines.size());
+  run.axis = result->axis;
+  run.duration_s = result->duration_s;
+  run.registration_s = result->registration_s;
+  const FieldGeometry grid{cfg.region.nx(), cfg.region.ny(), cfg.region.origin_mm[0], cfg.region.origin_mm[1],
+                           cfg.region.step_mm};
+  const ContinuousBins bins = bin_continuous(*result, grid, options.bin_mm, cfg.probe.depth_mm);
+  run.peaks = build_stiffness_map(StiffnessGrid::from_records(grid, bins.stiffness.records())).peaks;
+  run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+namespace {
+
+nlohmann::json score_json(const PeakScore& score, const std::vector<Peak>& found) {
   nlohmann::json errors = nlohmann::json::array();
-  for (const auto& e : run.score.errors_mm)
-    errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
+  for (const auto& e : score.errors_mm) errors.push_back(e ? nlohmann::json(*e) : nlohmann::json(nullptr));
   // The comparison reports where each peak is, how strong and how wide; not its area.
-  nlohmann::json peaks = run.peaks;
+  nlohmann::json peaks = found;
   for (auto& p : peaks) p.erase("area_mm2");
-  return {{"probes", run.probes},
-          {"duration_s", run.duration_s},
-          {"host_s", run.host_s},
-          {"peaks_found", run.score.peaks_found},
-          {"max_error_mm", run.score.max_error_mm},
-          {"false_peaks", run.score.false_peaks},
-          {"missed", run.score.missed},
-          {"balls", run.score.balls},
+  return {{"peaks_found", score.peaks_found},
+          {"max_error_mm", score.max_error_mm},
+          {"false_peaks", score.false_peaks},
+          {"missed", score.missed},
+          {"balls", score.balls},
           {"errors_mm", errors},
           {"peaks", peaks}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const ContinuousRun& run) {
+  nlohmann::json j = score_json(run.score, run.peaks);
+  j["samples"] = run.samples;
+  j["lines"] = run.lines;
+  j["row_axis"] = to_string(run.axis);
+  j["duration_s"] = run.duration_s;
+  j["registration_s"] = run.registration_s;
+  j["host_s"] = run.host_s;
+  return j;
+}
+
+nlohmann::json to_json(const StrategyRun& run) {
+  nlohmann::json j = score_json(run.score, run.peaks);
+  j["probes"] = run.probes;
+  j["duration_s"] = run.duration_s;
+  j["host_s"] = run.host_s;
+  return j;
 }
 
 }  // namespace palp::mapping

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "palp/mapping/field/peaks.hpp"
+#include "palp/mapping/scan/continuous_scan.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_session.hpp"
 #include "palp/storage/repository.hpp"
@@ -64,6 +65,28 @@ struct StrategyRun {
 [[nodiscard]] StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy,
                                                  storage::Repository& repository,
                                                  const PeakMatchOptions& match = {});
+
+// Continuous palpation of the same phantom (continuous_scan.hpp): the procedure on the simulated
+// variant of `config`, its readings binned onto the config's grid and mapped as a raster's
+// samples are, the peaks scored the same way. Throws std::runtime_error if the simulator cannot
+// be opened or the procedure does not complete.
+struct ContinuousRun {
+  int samples = 0;  // load-cell readings placed on the map
+  int lines = 0;
+  RowAxis axis = RowAxis::kX;
+  double duration_s = 0.0;      // simulated physical duration, registration included
+  double registration_s = 0.0;  // of it, the surface registration
+  double host_s = 0.0;
+  std::vector<Peak> peaks;
+  std::vector<Eigen::Vector2d> balls_stage_xy_mm;
+  PeakScore score;
+};
+[[nodiscard]] ContinuousRun run_simulated_continuous(const ScanConfig& config,
+                                                     const ContinuousOptions& options = {},
+                                                     const PeakMatchOptions& match = {});
+// As to_json(StrategyRun), with "samples", "lines", "row_axis" and "registration_s" instead of
+// "probes".
+[[nodiscard]] nlohmann::json to_json(const ContinuousRun& run);
 
 // {"probes", "duration_s", "host_s", "peaks_found", "max_error_mm", "false_peaks", "missed",
 //  "balls", "errors_mm": [per ball, null when unpaired], "peaks": [...]}
