@@ -1,5 +1,6 @@
-// `palpate compare`: raster against adaptive on one simulated phantom, as a table and as JSON;
-// bad input exits 2 naming the key, with nothing on stdout.
+// `palpate compare`: strategies on one simulated phantom (raster and adaptive by default,
+// continuous palpation when asked), as a table and as JSON; bad input exits 2 naming the key or
+// the flag, with nothing on stdout.
 
 #include <filesystem>
 #include <fstream>
@@ -59,6 +60,7 @@ TEST(CompareCommand, TablePrintsBothStrategiesAndEveryBall) {
   EXPECT_NE(r.out.find("\nraster "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\nadaptive "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("% of the probes"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("adaptive/raster"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\n1 "), std::string::npos) << r.out;  // ball rows
   EXPECT_NE(r.out.find("\n2 "), std::string::npos) << r.out;
   // --db keeps both scans, complete, each with its own strategy.
@@ -106,11 +108,42 @@ safe_z_mm = 15
   }
 }
 
+TEST(CompareCommand, ContinuousPalpationInATenthOfTheRastersTime) {
+  const auto r = run_cli({"compare", "--config", kFixtures + "/paper_phantom.toml", "--strategies",
+                          "raster,continuous", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j.contains("adaptive")) << "only the strategies asked for";
+  const auto& raster = j.at("raster");
+  const auto& continuous = j.at("continuous");
+  for (const char* key : {"samples", "duration_s", "peaks_found", "max_error_mm", "false_peaks", "missed"}) {
+    EXPECT_TRUE(continuous.contains(key)) << "continuous lacks " << key;
+  }
+  EXPECT_FALSE(continuous.contains("probes"));
+  EXPECT_EQ(raster.at("probes").get<int>(), 81 * 26);
+  EXPECT_GT(continuous.at("samples").get<int>(), 81 * 26) << "several readings a grid point";
+  EXPECT_LE(continuous.at("duration_s").get<double>(), 0.1 * raster.at("duration_s").get<double>());
+  EXPECT_EQ(continuous.at("peaks_found").get<int>(), 3);
+  EXPECT_EQ(continuous.at("missed").get<int>(), 0);
+  EXPECT_EQ(continuous.at("false_peaks").get<int>(), 0);
+  EXPECT_LE(continuous.at("max_error_mm").get<double>(), 0.5);
+}
+
+TEST(CompareCommand, BadStrategiesExitTwoNamingTheFlag) {
+  for (const char* list : {"raster,bogus", "raster,raster", ""}) {
+    const auto r = run_cli({"compare", "--config", kSmall, "--strategies", list});
+    EXPECT_EQ(r.code, 2) << list;
+    EXPECT_NE(r.err.find("--strategies"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+}
+
 TEST(CompareCommand, HelpNamesTheFlags) {
   const auto r = run_cli({"compare", "--help"});
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("--config"), std::string::npos);
   EXPECT_NE(r.out.find("--json"), std::string::npos);
+  EXPECT_NE(r.out.find("--strategies"), std::string::npos);
 }
 
 }  // namespace
