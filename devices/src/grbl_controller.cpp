@@ -150,7 +150,7 @@ void GrblController::set_held(bool held) {
   if (hold_observer_) hold_observer_->on_hold_changed(held);
 }
 
-Status GrblController::abandon_held_move() {
+Status GrblController::drop_held_motion() {
   // At Hold:0 no step is being generated, so GRBL's reset keeps the position and raises no
   // alarm: the rest of the move (and the dwell behind it) is dropped. An ALARM:3 anyway
   // (the controller was still moving) marks the position lost, as for any reset in motion.
@@ -160,6 +160,11 @@ Status GrblController::abandon_held_move() {
   if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
   set_held(false);
   if (take_pending_alarm() != 0) position_lost_ = true;
+  return ok();
+}
+
+Status GrblController::abandon_held_move() {
+  if (auto d = drop_held_motion(); !d) return d;
   return err(DeviceErrorKind::kInterrupted,
              position_lost_ ? "move abandoned during a feed hold; the controller reported the position lost"
                             : "move abandoned during a feed hold (the rest cancelled, position kept)");
@@ -601,14 +606,9 @@ Status GrblController::halt() {
       return ok();
     }
     if (st->status.state == GrblState::kHold && st->status.substate == 0) {
-      transport_->drain();
-      if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return relabel(w.error());
-      if (auto b = wait_for_banner(options_.reset_timeout); !b) return b;
-      set_held(false);
-      if (take_pending_alarm() != 0) {
-        position_lost_ = true;
+      if (auto d = drop_held_motion(); !d) return d;
+      if (position_lost_)
         return err(DeviceErrorKind::kPositionLost, "halted, but the controller reported the position lost");
-      }
       return ok();
     }
     // A deadline that never fires while the stage still reports progress.

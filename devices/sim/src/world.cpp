@@ -107,19 +107,23 @@ std::optional<int> World::take_alarm(Unit u) {
 
 Duration World::load_cell_period() const { return load_cells_.period(); }
 
+Duration World::shown_time_locked(Duration sample_time) const {
+  // The physics of latency() earlier, but never from before the last command: the models
+  // hold no history behind it (a reading due right after a command shows the state it met).
+  return std::max(sample_time - load_cells_.latency(), last_command_);
+}
+
 LoadCellReading World::read_load_cells() {
   std::lock_guard lock(mutex_);
   const Duration t = clock_->now();
   const std::int64_t k = load_cells_.sample_index(t);
-  const Duration shown = std::max(t - load_cells_.latency(), last_command_);
+  const Duration shown = shown_time_locked(t);
   return {k, t, load_cells_.counts(cell_load_n(contact_locked(shown)), k, shown)};
 }
 
 LoadCellReading World::load_cell_sample(std::int64_t k) {
   std::lock_guard lock(mutex_);
-  // The physics of latency() earlier, but never from before the last command: the models
-  // hold no history behind it (a reading due right after a command shows the state it met).
-  const Duration t = std::max(load_cells_.sample_time(k) - load_cells_.latency(), last_command_);
+  const Duration t = shown_time_locked(load_cells_.sample_time(k));
   return {k, load_cells_.sample_time(k), load_cells_.counts(cell_load_n(contact_locked(t)), k, t)};
 }
 

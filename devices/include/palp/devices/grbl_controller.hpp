@@ -251,7 +251,10 @@ class GrblController {
   void set_held(bool held);
   bool stop_requested() const { return stop_ && stop_->load(); }
   Status hold_if_stop_requested();
-  // Cancels a move held at Hold:0 (soft reset, banner) and returns kInterrupted.
+  // Drops the motion held at Hold:0 (soft reset, banner), keeping the position unless the
+  // controller reports it lost.
+  Status drop_held_motion();
+  // Cancels a move held at Hold:0 (drop_held_motion) and returns kInterrupted.
   Status abandon_held_move();
   // True once per raising of the emergency request (re-armed when it is lowered).
   bool take_emergency_request();

@@ -147,6 +147,8 @@ class World {
   StageModel& unit(Unit u) { return u == Unit::kStage ? stage_ : actuators_; }
   const StageModel& unit(Unit u) const { return u == Unit::kStage ? stage_ : actuators_; }
   ContactTruth contact_locked(Duration t) const;
+  // When the physics a load-cell reading due at sample_time shows happened.
+  Duration shown_time_locked(Duration sample_time) const;
   Duration note_command();  // now, remembered as the time of the last command
 
   WorldConfig config_;
