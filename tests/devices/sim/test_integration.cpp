@@ -12,6 +12,7 @@
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "sim_load_cell_options.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -37,15 +38,7 @@ std::unique_ptr<GrblStage> stage_over_tcp(Simulator& sim, BootAlarmPolicy policy
 
 Eigen::Vector3d world_stage_mm(Simulator& sim) { return sim.world().status(Unit::kStage).position_mm; }
 
-LoadCellOptions cell_options(Simulator& sim) {
-  LoadCellOptions o;
-  const int bits = sim.config().world.load_cells.adc_bits;
-  o.adc_min = -(1 << (bits - 1));
-  o.adc_max = (1 << (bits - 1)) - 1;
-  o.sample_period = std::chrono::duration_cast<std::chrono::nanoseconds>(sim.world().load_cell_period());
-  o.read_timeout = 300ms;
-  return o;
-}
+LoadCellOptions cell_options(Simulator& sim) { return palp::testing::sim_load_cell_options(sim); }
 
 TEST(SimIntegration, StageConnectsMovesAndReportsStatus) {
   Simulator sim(config());

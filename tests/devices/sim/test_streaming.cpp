@@ -12,6 +12,7 @@
 #include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "sim_load_cell_options.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -26,14 +27,7 @@ SimulatorConfig instant_world(double latency_ms) {
 }
 
 LoadCellOptions cell_options(Simulator& sim, std::chrono::nanoseconds latency) {
-  LoadCellOptions o;
-  const int bits = sim.config().world.load_cells.adc_bits;
-  o.adc_min = -(1 << (bits - 1));
-  o.adc_max = (1 << (bits - 1)) - 1;
-  o.sample_period = std::chrono::duration_cast<std::chrono::nanoseconds>(sim.world().load_cell_period());
-  o.read_timeout = 300ms;
-  o.latency = latency;
-  return o;
+  return palp::testing::sim_load_cell_options(sim, latency);
 }
 
 core::Vector3 mm(double x, double y, double z) { return core::mm_to_m(core::Vector3(x, y, z)); }
