@@ -14,6 +14,7 @@
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_start.hpp"
 
@@ -135,8 +136,7 @@ ContinuousRun run_simulated_continuous(const ScanConfig& config, const Continuou
   run.axis = result->axis;
   run.duration_s = result->duration_s;
   run.registration_s = result->registration_s;
-  const FieldGeometry grid{cfg.region.nx(), cfg.region.ny(), cfg.region.origin_mm[0], cfg.region.origin_mm[1],
-                           cfg.region.step_mm};
+  const FieldGeometry grid = region_geometry(cfg.region);
   const ContinuousBins bins = bin_continuous(*result, grid, options.bin_mm, cfg.probe.depth_mm);
   run.peaks = build_stiffness_map(StiffnessGrid::from_records(grid, bins.stiffness.records())).peaks;
   run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);

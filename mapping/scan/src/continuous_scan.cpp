@@ -131,12 +131,15 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
     return rig.stage.move_to(core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_clear))),
                              travel_feed);
   };
+  // Lifts, then moves clear above (x, y).
+  const auto clear_above = [&](double x_mm, double y_mm) -> Status {
+    if (auto s = lift(); !s) return s;
+    const double z_clear = fit.height_mm(x_mm, y_mm) - clearance;
+    return rig.stage.move_to(core::mm_to_m(core::Vector3(x_mm, y_mm, z_clear)), travel_feed);
+  };
   // Puts the tip down at a line's first waypoint from clear above it.
   const auto put_down = [&](const RowWaypoint& w) -> Status {
-    const double z_clear = fit.height_mm(w.x_mm, w.y_mm) - clearance;
-    if (auto s = lift(); !s) return s;
-    if (auto s = rig.stage.move_to(core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, z_clear)), travel_feed); !s)
-      return s;
+    if (auto s = clear_above(w.x_mm, w.y_mm); !s) return s;
     return rig.stage.move_to(mm_point(w), config.probe.approach_feed_mm_per_min);
   };
   const auto fail = [&](const devices::DeviceError& e) -> Expected<ContinuousResult> {
@@ -148,13 +151,7 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
   // The baseline out of contact at psi, above the first line's start, as a probe's tare.
   std::optional<core::Vector3> tare;
   {
-    const auto& first = lines.front();
-    const double z_clear = fit.height_mm(first.x0_mm, first.y0_mm) - clearance;
-    if (auto s = lift(); !s) return fail(s.error());
-    if (auto s =
-            rig.stage.move_to(core::mm_to_m(core::Vector3(first.x0_mm, first.y0_mm, z_clear)), travel_feed);
-        !s)
-      return fail(s.error());
+    if (auto s = clear_above(lines.front().x0_mm, lines.front().y0_mm); !s) return fail(s.error());
     auto tau = rig.robot.read_tau(config.tare.readings);
     if (!tau) return fail(tau.error());
     tare = tau->tau_N;

@@ -10,6 +10,7 @@
 
 #include "palp/core/notation.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/scan/compare.hpp"
 #include "palp/mapping/scan/continuous_scan.hpp"
 #include "test_scan_session_support.hpp"
@@ -19,10 +20,6 @@ namespace {
 
 using testing::read_fixture;
 using testing::ScanHarness;
-
-FieldGeometry grid_of(const RegionConfig& r) {
-  return {r.nx(), r.ny(), r.origin_mm[0], r.origin_mm[1], r.step_mm};
-}
 
 TEST(ContinuousScan, RowsRunAcrossTheBendingPlane) {
   // theta 60 deg, delta 0 bends the robot in its base's x-z plane; stage x is the base's z.
@@ -59,7 +56,7 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
   EXPECT_FALSE(r->stopped);
   for (const auto& line : r->lines) EXPECT_FALSE(line.over_limit) << "line " << line.index;
 
-  const FieldGeometry grid = grid_of(h.config().region);
+  const FieldGeometry grid = region_geometry(h.config().region);
   const ContinuousBins bins = bin_continuous(*r, grid, options.bin_mm, h.config().probe.depth_mm);
   const auto records = bins.stiffness.records();
   EXPECT_EQ(records.size(), grid.size()) << "every grid point has readings";
