@@ -4,7 +4,6 @@
 
 #include <array>
 #include <chrono>
-#include <cmath>
 #include <ctime>
 #include <random>
 
@@ -14,33 +13,16 @@
 
 #include "palp/storage/hash.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "sql_values.hpp"
 #include "sqlite_errors.hpp"
 
 namespace palp::storage {
 
 namespace {
 
-// Parameters are bound by name and columns read by name, so that adding a column to a
-// statement cannot shift the values of the others.
-
-// NaN means "no value" in memory and NULL in the table.
-void bind_real(SQLite::Statement& st, const char* name, double value) {
-  if (std::isnan(value)) {
-    st.bind(name);
-  } else {
-    st.bind(name, value);
-  }
-}
-
-double column_real(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  return c.isNull() ? kMissing : c.getDouble();
-}
-
-std::string column_text(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  return c.isNull() ? std::string() : c.getString();
-}
+using detail::bind_real;
+using detail::column_real;
+using detail::column_text;
 
 constexpr const char* kScanColumns =
     "id, uuid, started_at, finished_at, status, operator, sample, notes, strategy, config_text, "
