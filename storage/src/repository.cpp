@@ -215,11 +215,15 @@ std::vector<ScanListing> Repository::list_scans() {
   try {
     SQLite::Statement st(db_.sql(),
                          fmt::format("SELECT {}, (SELECT count(*) FROM samples WHERE samples.scan_id = "
-                                     "scans.id) AS sample_count FROM scans ORDER BY id DESC",
+                                     "scans.id) AS sample_count, (SELECT count(*) FROM readings JOIN "
+                                     "scan_lines ON readings.line_id = scan_lines.id WHERE "
+                                     "scan_lines.scan_id = scans.id) AS reading_count FROM scans "
+                                     "ORDER BY id DESC",
                                      kScanColumns));
     std::vector<ScanListing> out;
     while (st.executeStep()) {
-      out.push_back({read_scan(st), st.getColumn("sample_count").getInt64()});
+      out.push_back(
+          {read_scan(st), st.getColumn("sample_count").getInt64(), st.getColumn("reading_count").getInt64()});
     }
     return out;
   } catch (const SQLite::Exception& e) {

@@ -165,10 +165,67 @@ ALTER TABLE samples ADD COLUMN stage_x_mm REAL;
 ALTER TABLE samples ADD COLUMN stage_y_mm REAL;
 )sql";
 
+// Version 6: continuous (sliding) palpation. The surface registration's lattice contacts are
+// stored once per scan, so that a resumed scan refits the surface without probing again
+// (contact_z_mm NULL: no contact found there, flagged). Each slid line is one scan_lines row
+// stored together with all its readings in one transaction: a line either has its row and
+// every reading or neither, and a resume redoes exactly the lines without a row. Readings
+// carry the scan coordinates (x_mm, y_mm: the sample's with a registration, else the
+// stage's) and the stage position beside them, as samples do; forces are the sensed tip
+// force F_T_B and its normal and friction components.
+constexpr std::string_view kV6 = R"sql(
+CREATE TABLE surface_contacts (
+  id           INTEGER PRIMARY KEY,
+  scan_id      INTEGER NOT NULL REFERENCES scans(id) ON DELETE CASCADE,
+  point_order  INTEGER NOT NULL CHECK (point_order >= 0),
+  ix           INTEGER NOT NULL CHECK (ix >= 0),
+  iy           INTEGER NOT NULL CHECK (iy >= 0),
+  x_mm         REAL NOT NULL,
+  y_mm         REAL NOT NULL,
+  stage_x_mm   REAL NOT NULL,
+  stage_y_mm   REAL NOT NULL,
+  contact_z_mm REAL,
+  UNIQUE (scan_id, point_order)
+);
+CREATE TABLE scan_lines (
+  id          INTEGER PRIMARY KEY,
+  scan_id     INTEGER NOT NULL REFERENCES scans(id) ON DELETE CASCADE,
+  line_index  INTEGER NOT NULL CHECK (line_index >= 0),
+  axis        TEXT NOT NULL CHECK (axis IN ('x', 'y')),
+  segments    INTEGER NOT NULL CHECK (segments >= 0),
+  flags       INTEGER NOT NULL DEFAULT 0 CHECK (flags >= 0),
+  started_s   REAL,
+  finished_s  REAL,
+  recorded_at TEXT NOT NULL,
+  UNIQUE (scan_id, line_index)
+);
+CREATE TABLE readings (
+  id               INTEGER PRIMARY KEY,
+  line_id          INTEGER NOT NULL REFERENCES scan_lines(id) ON DELETE CASCADE,
+  time_s           REAL NOT NULL,
+  x_mm             REAL NOT NULL,
+  y_mm             REAL NOT NULL,
+  stage_x_mm       REAL NOT NULL,
+  stage_y_mm       REAL NOT NULL,
+  stage_z_mm       REAL NOT NULL,
+  tau_1_g          REAL NOT NULL,
+  tau_2_g          REAL NOT NULL,
+  tau_3_g          REAL NOT NULL,
+  force_x_n        REAL NOT NULL,
+  force_y_n        REAL NOT NULL,
+  force_z_n        REAL NOT NULL,
+  normal_force_n   REAL NOT NULL,
+  friction_force_n REAL NOT NULL,
+  residual         REAL NOT NULL,
+  flags            INTEGER NOT NULL DEFAULT 0 CHECK (flags >= 0)
+);
+CREATE INDEX readings_by_line ON readings (line_id, id);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6};
   return all;
 }
 

@@ -211,7 +211,7 @@ TEST(CalibrationRepository, VersionFourDatabaseUpgradesWithItsSamplesInStageCoor
         "VALUES (1, 0, 0, 10.0, 12.0, 0, '2026-01-01T00:00:01.000Z')");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 5);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   Repository repo(db);
   const auto scan = repo.get_scan(1);
   ASSERT_TRUE(scan.has_value());

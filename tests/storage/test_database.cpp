@@ -50,12 +50,13 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   TempDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 5);
+  EXPECT_EQ(latest_schema_version(), 6);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
   EXPECT_GT(pragma(db.sql(), "busy_timeout"), 0);
-  for (const char* table : {"scans", "samples", "events", "maps", "peaks", "calibrations"}) {
+  for (const char* table : {"scans", "samples", "events", "maps", "peaks", "calibrations", "validations",
+                            "surface_contacts", "scan_lines", "readings"}) {
     EXPECT_TRUE(has_table(db.sql(), table)) << table;
   }
 }
@@ -109,6 +110,52 @@ TEST(Database, MigratesFromVersionOneKeepingData) {
   EXPECT_EQ(samples[0].ix, 3);
   EXPECT_DOUBLE_EQ(samples[0].stiffness_n_per_mm, 0.25);
   EXPECT_TRUE(std::isnan(samples[0].depth_mm));  // NULL reads back as missing
+}
+
+TEST(Database, MigratesFromVersionFiveKeepingScansAndAddingContinuousTables) {
+  TempDir dir;
+  const auto path = dir / "v5.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 5);
+    ASSERT_EQ(pragma(raw, "user_version"), 5);
+    ASSERT_FALSE(has_table(raw, "scan_lines"));
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, config_text, config_hash, software_version) "
+        "VALUES ('u-5', '2026-06-01T00:00:00.000Z', 'interrupted', 'a = 5', 'h', '0.0.5')");
+    raw.exec(
+        "INSERT INTO samples (scan_id, ix, iy, x_mm, stage_x_mm, probe_order, recorded_at) "
+        "VALUES (1, 2, 1, 10.5, 70.5, 0, '2026-06-01T00:00:01.000Z')");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), 6);
+  for (const char* table : {"surface_contacts", "scan_lines", "readings"}) {
+    EXPECT_TRUE(has_table(db.sql(), table)) << table;
+  }
+  EXPECT_EQ(sqlite_string(db.sql(),
+                          "SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = 'readings'"),
+            "readings_by_line");
+  Repository repo(db);
+  const auto scans = repo.list_scans();
+  ASSERT_EQ(scans.size(), 1u);
+  EXPECT_EQ(scans[0].scan.uuid, "u-5");
+  EXPECT_EQ(scans[0].scan.status, ScanStatus::kInterrupted);
+  EXPECT_EQ(scans[0].sample_count, 1);
+  EXPECT_EQ(scans[0].reading_count, 0);
+  const auto samples = repo.list_samples(1);
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_DOUBLE_EQ(samples[0].stage_x_mm, 70.5);
+  // The migrated file takes lines for its old scan.
+  LineRecord line;
+  line.scan_id = 1;
+  ReadingRecord reading;
+  reading.time_s = reading.x_mm = reading.y_mm = 1.0;
+  reading.stage_x_mm = reading.stage_y_mm = reading.stage_z_mm = 2.0;
+  reading.tau_g = {3.0, 3.0, 3.0};
+  reading.force_n = {4.0, 4.0, 4.0};
+  reading.normal_force_n = reading.friction_force_n = reading.residual = 5.0;
+  repo.insert_line(line, {reading});
+  EXPECT_EQ(repo.count_readings(1), 1);
 }
 
 TEST(Database, MigrateRejectsTargetOutsideKnownVersions) {

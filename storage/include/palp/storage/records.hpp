@@ -24,10 +24,11 @@ inline constexpr std::uint32_t kNoContact = 1u << 1;     // surface not found wi
 inline constexpr std::uint32_t kDeviceError = 1u << 2;   // a device failed during this point
 inline constexpr std::uint32_t kHighResidual = 1u << 3;  // the wrench fit disagrees with the prior
 inline constexpr std::uint32_t kSaturated = 1u << 4;     // a load cell reading at its range limit
-inline constexpr std::uint32_t kAll = (1u << 5) - 1;
+inline constexpr std::uint32_t kFeedHold = 1u << 5;  // read while the stage stood in a feed hold, not sliding
+inline constexpr std::uint32_t kAll = (1u << 6) - 1;
 // Names in bit order, for summaries and exports ("safety_limit", "no_contact", ...).
-inline constexpr std::array<const char*, 5> kNames = {"safety_limit", "no_contact", "device_error",
-                                                      "high_residual", "saturated"};
+inline constexpr std::array<const char*, 6> kNames = {"safety_limit",  "no_contact", "device_error",
+                                                      "high_residual", "saturated",  "feed_hold"};
 }  // namespace sample_flags
 
 // What the caller supplies to start a scan.
@@ -35,7 +36,7 @@ struct NewScan {
   std::string operator_name;
   std::string sample_name;
   std::string notes;
-  std::string strategy = "raster";  // "raster" | "adaptive"
+  std::string strategy = "raster";  // "raster" | "adaptive" | "continuous"
   std::string config_text;          // the full TOML text the scan ran with
   std::string software_version;
   std::int64_t planned_points = 0;  // grid points in the plan (for progress and listings)
@@ -68,6 +69,7 @@ struct ScanRecord {
 struct ScanListing {
   ScanRecord scan;
   std::int64_t sample_count = 0;
+  std::int64_t reading_count = 0;  // readings of a continuous scan, over all its lines
 };
 
 struct GridIndex {
@@ -108,6 +110,58 @@ struct SampleRecord {
   double started_s = kMissing;  // session clock (simulated or physical) at start/end of the cycle
   double finished_s = kMissing;
   std::string recorded_at;  // UTC wall time of the insert (set by insert_sample)
+};
+
+// One point of a continuous scan's surface registration lattice, as searched.
+struct SurfaceContactRecord {
+  std::int64_t id = 0;  // assigned by store_surface_contacts
+  std::int64_t scan_id = 0;
+  int point_order = 0;  // 0-based order in which the lattice was searched
+  int ix = 0;           // lattice column (x) index
+  int iy = 0;           // lattice row (y) index
+  // The lattice point in the scan's coordinates (the sample's, frame K, with a registration,
+  // else the stage's) and the stage position (S) the search ran at.
+  double x_mm = kMissing;
+  double y_mm = kMissing;
+  double stage_x_mm = kMissing;
+  double stage_y_mm = kMissing;
+  double contact_z_mm = kMissing;  // stage Z at contact; missing (NULL): no contact found there
+};
+
+// One slid line of a continuous scan: a grid column (axis "y") or row (axis "x"), stored with
+// all its readings in one transaction (insert_line).
+struct LineRecord {
+  std::int64_t id = 0;  // assigned by insert_line
+  std::int64_t scan_id = 0;
+  int line_index = 0;           // 0-based grid column (axis "y") or row (axis "x") index
+  std::string axis = "x";       // the stage axis the tip slid along: "x" | "y"
+  int segments = 0;             // sliding segments the line was cut into
+  std::uint32_t flags = 0;      // sample_flags bits: kSafetyLimit when a segment tripped the force limit
+  double started_s = kMissing;  // session clock (simulated or physical) at start/end of the line
+  double finished_s = kMissing;
+  std::string recorded_at;         // UTC wall time of the insert (set by insert_line)
+  std::int64_t reading_count = 0;  // filled by list_lines
+};
+
+// One load-cell reading taken while the tip slid along a line. Every value is required.
+struct ReadingRecord {
+  std::int64_t id = 0;       // assigned by insert_line
+  std::int64_t line_id = 0;  // set by insert_line
+  int line_index = 0;        // the line's index, filled when read back
+  double time_s = kMissing;  // session clock when the force acted
+  // The tip's point in the scan's coordinates (the sample's, frame K, with a registration,
+  // else the stage's), and the stage position (S) then.
+  double x_mm = kMissing;
+  double y_mm = kMissing;
+  double stage_x_mm = kMissing;
+  double stage_y_mm = kMissing;
+  double stage_z_mm = kMissing;
+  std::array<double, 3> tau_g{kMissing, kMissing, kMissing};    // actuation forces (calibrated) then
+  std::array<double, 3> force_n{kMissing, kMissing, kMissing};  // sensed force F_T_B (N)
+  double normal_force_n = kMissing;                             // F_T_B along the surface normal
+  double friction_force_n = kMissing;                           // F_T_B along the sliding direction
+  double residual = kMissing;                                   // consistency of the wrench estimate (N m)
+  std::uint32_t flags = 0;                                      // sample_flags bits
 };
 
 enum class EventLevel { kDebug, kInfo, kWarning, kError };

@@ -1,7 +1,7 @@
 #pragma once
-// Reads and writes scans, samples, events, maps and peaks. Every write is its own
-// transaction, committed before the call returns, so a process killed at any moment
-// loses nothing that a call reported as stored.
+// Reads and writes scans, samples, events, maps and peaks, and the surface contacts, lines
+// and readings of continuous scans. Every write is its own transaction, committed before the
+// call returns, so a process killed at any moment loses nothing that a call reported as stored.
 
 #include <cstdint>
 #include <optional>
@@ -40,6 +40,29 @@ class Repository {
   std::int64_t log_event(std::optional<std::int64_t> scan_id, EventLevel level, const std::string& kind,
                          const std::string& message);
   std::vector<EventRecord> list_events(std::int64_t scan_id);
+
+  // Continuous scans (reading_repository.cpp). A resumed scan refits its surface from the
+  // stored contacts and redoes exactly the lines that have no row.
+  //
+  // Stores a scan's surface registration lattice in one transaction, under `scan_id` (the
+  // records' scan_id is ignored). A scan that already has contacts throws
+  // StorageError(kDuplicate) and stores nothing; an unknown scan throws
+  // StorageError(kConstraint). A non-finite position, or an infinite contact_z_mm, throws
+  // std::invalid_argument naming the field before anything is written.
+  void store_surface_contacts(std::int64_t scan_id, const std::vector<SurfaceContactRecord>& contacts);
+  // By point_order.
+  std::vector<SurfaceContactRecord> list_surface_contacts(std::int64_t scan_id);
+  // Stores a line and all its readings in one transaction (the readings' ids and line_id are
+  // ignored); returns the line id. A second line with the same scan and line_index throws
+  // StorageError(kDuplicate) and stores nothing; an unknown scan throws
+  // StorageError(kConstraint). A non-finite reading value throws std::invalid_argument naming
+  // the field and the reading before anything is written.
+  std::int64_t insert_line(const LineRecord& line, const std::vector<ReadingRecord>& readings);
+  // In the order stored, each with its reading_count.
+  std::vector<LineRecord> list_lines(std::int64_t scan_id);
+  // Line by line in the order stored, each line's in the order given; line_index filled.
+  std::vector<ReadingRecord> list_readings(std::int64_t scan_id);
+  std::int64_t count_readings(std::int64_t scan_id);
 
   // Stores a map and its peaks in one transaction; returns the map id.
   std::int64_t store_map(const MapRecord& map, const std::vector<PeakRecord>& peaks);

@@ -1,0 +1,299 @@
+// The continuous-scan part of Repository: the surface registration's lattice contacts, and
+// the slid lines with their readings.
+
+#include <sqlite3.h>
+
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <SQLiteCpp/Statement.h>
+#include <SQLiteCpp/Transaction.h>
+#include <fmt/format.h>
+
+#include "palp/storage/repository.hpp"
+#include "palp/storage/storage_error.hpp"
+#include "sql_values.hpp"
+#include "sqlite_errors.hpp"
+
+namespace palp::storage {
+
+namespace {
+
+using detail::bind_real;
+using detail::column_real;
+using detail::column_text;
+
+constexpr const char* kContactColumns =
+    "id, scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm";
+
+constexpr const char* kLineColumns =
+    "id, scan_id, line_index, axis, segments, flags, started_s, finished_s, recorded_at";
+
+// Qualified: the readings are read joined with their lines.
+constexpr const char* kReadingColumns =
+    "readings.id AS id, readings.line_id AS line_id, scan_lines.line_index AS line_index, time_s, "
+    "x_mm, y_mm, stage_x_mm, stage_y_mm, stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, "
+    "force_y_n, force_z_n, normal_force_n, friction_force_n, residual, readings.flags AS flags";
+
+constexpr std::array<const char*, 3> kTauColumns = {"tau_1_g", "tau_2_g", "tau_3_g"};
+constexpr std::array<const char*, 3> kTauParameters = {":tau_1_g", ":tau_2_g", ":tau_3_g"};
+constexpr std::array<const char*, 3> kForceColumns = {"force_x_n", "force_y_n", "force_z_n"};
+constexpr std::array<const char*, 3> kForceParameters = {":force_x_n", ":force_y_n", ":force_z_n"};
+
+// A record's value for a NOT NULL column: NaN would be bound as NULL and infinity stored as
+// if measured, so either is refused before anything is written.
+void require_finite(double value, const char* field, const std::string& what) {
+  if (!std::isfinite(value)) {
+    throw std::invalid_argument(fmt::format("{}: {} must be finite, got {}", what, field, value));
+  }
+}
+
+void check_contact(const SurfaceContactRecord& c, std::int64_t scan_id) {
+  const std::string what = fmt::format("surface contact {} of scan {} (lattice point ({}, {}))",
+                                       c.point_order, scan_id, c.ix, c.iy);
+  require_finite(c.x_mm, "x_mm", what);
+  require_finite(c.y_mm, "y_mm", what);
+  require_finite(c.stage_x_mm, "stage_x_mm", what);
+  require_finite(c.stage_y_mm, "stage_y_mm", what);
+  if (std::isinf(c.contact_z_mm)) {
+    throw std::invalid_argument(
+        fmt::format("{}: contact_z_mm must be finite or missing (no contact), got {}", what, c.contact_z_mm));
+  }
+}
+
+void check_reading(const ReadingRecord& r, std::size_t index, const LineRecord& line) {
+  const std::string what =
+      fmt::format("reading {} of line {} of scan {}", index, line.line_index, line.scan_id);
+  require_finite(r.time_s, "time_s", what);
+  require_finite(r.x_mm, "x_mm", what);
+  require_finite(r.y_mm, "y_mm", what);
+  require_finite(r.stage_x_mm, "stage_x_mm", what);
+  require_finite(r.stage_y_mm, "stage_y_mm", what);
+  require_finite(r.stage_z_mm, "stage_z_mm", what);
+  constexpr std::array<const char*, 3> kTauFields = {"tau_g[0]", "tau_g[1]", "tau_g[2]"};
+  constexpr std::array<const char*, 3> kForceFields = {"force_n[0]", "force_n[1]", "force_n[2]"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    require_finite(r.tau_g[i], kTauFields[i], what);
+    require_finite(r.force_n[i], kForceFields[i], what);
+  }
+  require_finite(r.normal_force_n, "normal_force_n", what);
+  require_finite(r.friction_force_n, "friction_force_n", what);
+  require_finite(r.residual, "residual", what);
+}
+
+SurfaceContactRecord read_contact(const SQLite::Statement& st) {
+  SurfaceContactRecord c;
+  c.id = st.getColumn("id").getInt64();
+  c.scan_id = st.getColumn("scan_id").getInt64();
+  c.point_order = st.getColumn("point_order").getInt();
+  c.ix = st.getColumn("ix").getInt();
+  c.iy = st.getColumn("iy").getInt();
+  c.x_mm = column_real(st, "x_mm");
+  c.y_mm = column_real(st, "y_mm");
+  c.stage_x_mm = column_real(st, "stage_x_mm");
+  c.stage_y_mm = column_real(st, "stage_y_mm");
+  c.contact_z_mm = column_real(st, "contact_z_mm");
+  return c;
+}
+
+LineRecord read_line(const SQLite::Statement& st) {
+  LineRecord l;
+  l.id = st.getColumn("id").getInt64();
+  l.scan_id = st.getColumn("scan_id").getInt64();
+  l.line_index = st.getColumn("line_index").getInt();
+  l.axis = column_text(st, "axis");
+  l.segments = st.getColumn("segments").getInt();
+  l.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
+  l.started_s = column_real(st, "started_s");
+  l.finished_s = column_real(st, "finished_s");
+  l.recorded_at = column_text(st, "recorded_at");
+  return l;
+}
+
+ReadingRecord read_reading(const SQLite::Statement& st) {
+  ReadingRecord r;
+  r.id = st.getColumn("id").getInt64();
+  r.line_id = st.getColumn("line_id").getInt64();
+  r.line_index = st.getColumn("line_index").getInt();
+  r.time_s = column_real(st, "time_s");
+  r.x_mm = column_real(st, "x_mm");
+  r.y_mm = column_real(st, "y_mm");
+  r.stage_x_mm = column_real(st, "stage_x_mm");
+  r.stage_y_mm = column_real(st, "stage_y_mm");
+  r.stage_z_mm = column_real(st, "stage_z_mm");
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.tau_g[i] = column_real(st, kTauColumns[i]);
+    r.force_n[i] = column_real(st, kForceColumns[i]);
+  }
+  r.normal_force_n = column_real(st, "normal_force_n");
+  r.friction_force_n = column_real(st, "friction_force_n");
+  r.residual = column_real(st, "residual");
+  r.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
+  return r;
+}
+
+}  // namespace
+
+void Repository::store_surface_contacts(std::int64_t scan_id,
+                                        const std::vector<SurfaceContactRecord>& contacts) {
+  for (const SurfaceContactRecord& c : contacts) check_contact(c, scan_id);
+  try {
+    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
+    // Checked, not left to the unique key: contacts stored again with other point orders
+    // would otherwise mix two registrations.
+    SQLite::Statement existing(
+        db_.sql(), "SELECT count(*) AS contact_count FROM surface_contacts WHERE scan_id = :scan_id");
+    existing.bind(":scan_id", static_cast<int64_t>(scan_id));
+    existing.executeStep();
+    if (const std::int64_t n = existing.getColumn("contact_count").getInt64(); n > 0) {
+      throw StorageError(
+          StorageError::Kind::kDuplicate, db_.path().string(), SQLITE_CONSTRAINT, SQLITE_CONSTRAINT_UNIQUE,
+          fmt::format("{}: storing the surface contacts of scan {} failed: it already has {} contacts",
+                      db_.path().string(), scan_id, n));
+    }
+    SQLite::Statement st(
+        db_.sql(),
+        "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, "
+        "stage_y_mm, contact_z_mm) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, "
+        ":stage_x_mm, :stage_y_mm, :contact_z_mm)");
+    for (const SurfaceContactRecord& c : contacts) {
+      st.reset();
+      st.bind(":scan_id", static_cast<int64_t>(scan_id));
+      st.bind(":point_order", c.point_order);
+      st.bind(":ix", c.ix);
+      st.bind(":iy", c.iy);
+      st.bind(":x_mm", c.x_mm);
+      st.bind(":y_mm", c.y_mm);
+      st.bind(":stage_x_mm", c.stage_x_mm);
+      st.bind(":stage_y_mm", c.stage_y_mm);
+      bind_real(st, ":contact_z_mm", c.contact_z_mm);
+      st.exec();
+    }
+    txn.commit();
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(),
+                           fmt::format("storing the surface contacts of scan {}", scan_id));
+  }
+}
+
+std::vector<SurfaceContactRecord> Repository::list_surface_contacts(std::int64_t scan_id) {
+  try {
+    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM surface_contacts WHERE scan_id = :scan_id "
+                                                "ORDER BY point_order",
+                                                kContactColumns));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
+    std::vector<SurfaceContactRecord> out;
+    while (st.executeStep()) out.push_back(read_contact(st));
+    return out;
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(), "listing surface contacts");
+  }
+}
+
+std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<ReadingRecord>& readings) {
+  for (std::size_t i = 0; i < readings.size(); ++i) check_reading(readings[i], i, line);
+  try {
+    // The line row and its readings commit together: a process killed before the commit
+    // leaves neither, so a resume redoes the line whole.
+    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
+    SQLite::Statement st(db_.sql(),
+                         "INSERT INTO scan_lines (scan_id, line_index, axis, segments, flags, started_s, "
+                         "finished_s, recorded_at) VALUES (:scan_id, :line_index, :axis, :segments, :flags, "
+                         ":started_s, :finished_s, :recorded_at)");
+    st.bind(":scan_id", static_cast<int64_t>(line.scan_id));
+    st.bind(":line_index", line.line_index);
+    st.bind(":axis", line.axis);
+    st.bind(":segments", line.segments);
+    st.bind(":flags", static_cast<int64_t>(line.flags));
+    bind_real(st, ":started_s", line.started_s);
+    bind_real(st, ":finished_s", line.finished_s);
+    st.bind(":recorded_at", line.recorded_at.empty() ? utc_now_iso8601() : line.recorded_at);
+    st.exec();
+    const std::int64_t line_id = db_.sql().getLastInsertRowid();
+    SQLite::Statement rd(db_.sql(),
+                         "INSERT INTO readings (line_id, time_s, x_mm, y_mm, stage_x_mm, stage_y_mm, "
+                         "stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, force_y_n, force_z_n, "
+                         "normal_force_n, friction_force_n, residual, flags) VALUES (:line_id, :time_s, "
+                         ":x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :stage_z_mm, :tau_1_g, :tau_2_g, "
+                         ":tau_3_g, :force_x_n, :force_y_n, :force_z_n, :normal_force_n, "
+                         ":friction_force_n, :residual, :flags)");
+    for (const ReadingRecord& r : readings) {
+      rd.reset();
+      rd.bind(":line_id", static_cast<int64_t>(line_id));
+      rd.bind(":time_s", r.time_s);
+      rd.bind(":x_mm", r.x_mm);
+      rd.bind(":y_mm", r.y_mm);
+      rd.bind(":stage_x_mm", r.stage_x_mm);
+      rd.bind(":stage_y_mm", r.stage_y_mm);
+      rd.bind(":stage_z_mm", r.stage_z_mm);
+      for (std::size_t i = 0; i < 3; ++i) {
+        rd.bind(kTauParameters[i], r.tau_g[i]);
+        rd.bind(kForceParameters[i], r.force_n[i]);
+      }
+      rd.bind(":normal_force_n", r.normal_force_n);
+      rd.bind(":friction_force_n", r.friction_force_n);
+      rd.bind(":residual", r.residual);
+      rd.bind(":flags", static_cast<int64_t>(r.flags));
+      rd.exec();
+    }
+    txn.commit();
+    return line_id;
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(),
+                           fmt::format("storing line {} of scan {} ({} readings)", line.line_index,
+                                       line.scan_id, readings.size()));
+  }
+}
+
+std::vector<LineRecord> Repository::list_lines(std::int64_t scan_id) {
+  try {
+    SQLite::Statement st(
+        db_.sql(), fmt::format("SELECT {}, (SELECT count(*) FROM readings WHERE readings.line_id = "
+                               "scan_lines.id) AS reading_count FROM scan_lines WHERE scan_id = :scan_id "
+                               "ORDER BY id",
+                               kLineColumns));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
+    std::vector<LineRecord> out;
+    while (st.executeStep()) {
+      LineRecord l = read_line(st);
+      l.reading_count = st.getColumn("reading_count").getInt64();
+      out.push_back(std::move(l));
+    }
+    return out;
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(), "listing lines");
+  }
+}
+
+std::vector<ReadingRecord> Repository::list_readings(std::int64_t scan_id) {
+  try {
+    SQLite::Statement st(
+        db_.sql(), fmt::format("SELECT {} FROM readings JOIN scan_lines ON readings.line_id = scan_lines.id "
+                               "WHERE scan_lines.scan_id = :scan_id ORDER BY scan_lines.id, readings.id",
+                               kReadingColumns));
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
+    std::vector<ReadingRecord> out;
+    while (st.executeStep()) out.push_back(read_reading(st));
+    return out;
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(), "listing readings");
+  }
+}
+
+std::int64_t Repository::count_readings(std::int64_t scan_id) {
+  try {
+    SQLite::Statement st(
+        db_.sql(),
+        "SELECT count(*) AS reading_count FROM readings JOIN scan_lines ON readings.line_id = "
+        "scan_lines.id WHERE scan_lines.scan_id = :scan_id");
+    st.bind(":scan_id", static_cast<int64_t>(scan_id));
+    st.executeStep();
+    return st.getColumn("reading_count").getInt64();
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(), "counting readings");
+  }
+}
+
+}  // namespace palp::storage
