@@ -80,6 +80,7 @@ ReadingRecord example_reading(int line, int k) {
 
 std::vector<ReadingRecord> example_readings(int line, int n) {
   std::vector<ReadingRecord> out;
+  out.reserve(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) out.push_back(example_reading(line, k));
   return out;
 }
