@@ -244,7 +244,9 @@ TEST(ValidateCli, SigintTakesTheWeightsOffStoresNothingAndExits130) {
   EXPECT_NE(child.err().find("interrupted; nothing stored"), std::string::npos) << child.err();
   EXPECT_EQ(rig.sim->world().tip_load(), Eigen::Vector3d::Zero());
   const CliResult list = run_cli({"validations", "--db", dir.file("v.db"), "--json"});
-  if (list.code == 0) EXPECT_TRUE(json::parse(list.out)["validations"].empty()) << list.out;
+  if (list.code == 0) {
+    EXPECT_TRUE(json::parse(list.out)["validations"].empty()) << list.out;
+  }
   for (const auto& name : ::palp::testing::names_in(dir.path()))
     EXPECT_EQ(name.find("validation_"), std::string::npos) << name;
 }
