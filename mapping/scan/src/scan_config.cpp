@@ -1,5 +1,6 @@
 #include "palp/mapping/scan/scan_config.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <initializer_list>
@@ -374,11 +375,24 @@ SessionConfig read_session(StrictTable t) {
   s.operator_name = plain_text(t, "operator", false);
   s.sample_name = plain_text(t, "sample", false);
   s.notes = plain_text(t, "notes", true);
-  s.strategy = t.choice("strategy", "raster", {"raster", "adaptive"}) == "adaptive" ? Strategy::kAdaptive
-                                                                                    : Strategy::kRaster;
+  const std::string strategy = t.choice("strategy", "raster", {"raster", "adaptive", "continuous"});
+  s.strategy = strategy == "adaptive"     ? Strategy::kAdaptive
+               : strategy == "continuous" ? Strategy::kContinuous
+                                          : Strategy::kRaster;
   s.max_hold_s = t.number("max_hold_s", s.max_hold_s, Range{0.0, kMaxHoldLimitS});
   t.finish();
   return s;
+}
+
+ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region) {
+  ContinuousConfig c;
+  c.speed_mm_per_s = t.number("speed_mm_per_s", c.speed_mm_per_s, {0.0, 100.0, true, false});
+  // A bin wider than the step would give one reading to two grid points.
+  c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {0.0, region.step_mm, true, false});
+  c.registration_step_mm = t.number("registration_step_mm", c.registration_step_mm, Range{0.5, 200.0});
+  c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {0.0, 5.0, true, false});
+  t.finish();
+  return c;
 }
 
 }  // namespace
@@ -476,6 +490,13 @@ Array2 stage_xy_mm(const CalibrationConfig& calibration, double x_mm, double y_m
   return {s.x(), s.y()};
 }
 
+Array2 scan_xy_mm(const CalibrationConfig& calibration, double stage_x_mm, double stage_y_mm) {
+  if (!calibration.sample_frame) return {stage_x_mm, stage_y_mm};
+  const Eigen::Vector2d k = core::m_to_mm(
+      calibration.sample_frame->sample_xy_m(core::mm_to_m(Eigen::Vector2d(stage_x_mm, stage_y_mm))));
+  return {k.x(), k.y()};
+}
+
 void check_region_in_travel(const RegionConfig& region, const StageLimits& stage,
                             const CalibrationConfig& calibration) {
   static constexpr const char* kAxis[] = {"x", "y"};
@@ -502,7 +523,14 @@ void check_region_in_travel(const RegionConfig& region, const StageLimits& stage
   }
 }
 
-const char* to_string(Strategy strategy) { return strategy == Strategy::kAdaptive ? "adaptive" : "raster"; }
+const char* to_string(Strategy strategy) {
+  switch (strategy) {
+    case Strategy::kRaster: return "raster";
+    case Strategy::kAdaptive: return "adaptive";
+    case Strategy::kContinuous: return "continuous";
+  }
+  return "raster";
+}
 
 ScanConfig parse_scan_config(std::string text, std::string source) {
   ScanConfig cfg;
@@ -541,6 +569,7 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
   cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
+  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region);
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
   (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);

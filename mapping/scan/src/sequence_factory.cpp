@@ -8,7 +8,9 @@ namespace palp::mapping {
 
 std::unique_ptr<ProbeSequence> make_probe_sequence(const ScanConfig& config, const ScanPlan& plan) {
   switch (config.scan.strategy) {
-    case Strategy::kRaster: {
+    // A continuous scan slides along the raster's lines; its sequence is the grid it maps.
+    case Strategy::kRaster:
+    case Strategy::kContinuous: {
       std::vector<GridIndex> order;
       order.reserve(plan.points.size());
       for (const auto& p : plan.points) order.push_back({p.ix, p.iy});

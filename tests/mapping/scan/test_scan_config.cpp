@@ -426,5 +426,46 @@ TEST(ScanConfig, MaxHoldIsBoundedSeconds) {
   }
 }
 
+TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
+  const ScanConfig plain = parse_scan_config(kMinimal);
+  EXPECT_EQ(plain.scan.strategy, Strategy::kRaster);
+  EXPECT_DOUBLE_EQ(plain.continuous.speed_mm_per_s, 15.0);
+  EXPECT_DOUBLE_EQ(plain.continuous.bin_mm, 0.5);
+  EXPECT_DOUBLE_EQ(plain.continuous.registration_step_mm, 10.0);
+  EXPECT_DOUBLE_EQ(plain.continuous.max_depth_error_mm, 0.05);
+  const ScanConfig c = parse_scan_config(std::string(kMinimal) +
+                                         "[scan]\nstrategy = \"continuous\"\n"
+                                         "[continuous]\nspeed_mm_per_s = 5\nbin_mm = 1\n"
+                                         "registration_step_mm = 4\nmax_depth_error_mm = 0.02\n");
+  EXPECT_EQ(c.scan.strategy, Strategy::kContinuous);
+  EXPECT_STREQ(to_string(c.scan.strategy), "continuous");
+  EXPECT_DOUBLE_EQ(c.continuous.speed_mm_per_s, 5.0);
+  EXPECT_DOUBLE_EQ(c.continuous.bin_mm, 1.0);
+  EXPECT_DOUBLE_EQ(c.continuous.registration_step_mm, 4.0);
+  EXPECT_DOUBLE_EQ(c.continuous.max_depth_error_mm, 0.02);
+  // A grid finer than the default bin gets the step as its bin.
+  const ScanConfig fine = parse_scan_config(
+      std::string(kMinimal).replace(std::string(kMinimal).find("safe_z_mm"), 0, "step_mm = 0.2\n"));
+  EXPECT_DOUBLE_EQ(fine.continuous.bin_mm, 0.2);
+  const std::vector<std::pair<std::string, std::string>> bad = {{"speed_mm_per_s", "0"},
+                                                                {"speed_mm_per_s", "101"},
+                                                                {"speed_mm_per_s", "nan"},
+                                                                {"bin_mm", "0"},
+                                                                {"bin_mm", "1.5"},
+                                                                {"registration_step_mm", "0.4"},
+                                                                {"registration_step_mm", "201"},
+                                                                {"max_depth_error_mm", "0"},
+                                                                {"max_depth_error_mm", "6"},
+                                                                {"speed_mm_per_s", "\"fast\""}};
+  for (const auto& [key, value] : bad) {
+    const auto e = expect_config_error(std::string(kMinimal) + "[continuous]\n" + key + " = " + value + "\n");
+    EXPECT_EQ(e.key(), "continuous." + key) << value;
+  }
+  EXPECT_EQ(expect_config_error(std::string(kMinimal) + "[continuous]\nspeed = 5\n").key(),
+            "continuous.speed");
+  EXPECT_EQ(expect_config_error(std::string(kMinimal) + "[scan]\nstrategy = \"sliding\"\n").key(),
+            "scan.strategy");
+}
+
 }  // namespace
 }  // namespace palp::mapping

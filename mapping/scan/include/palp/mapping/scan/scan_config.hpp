@@ -65,8 +65,12 @@
 // | scan.operator                        | ""                      | -         | who runs the scan (no control characters) |
 // | scan.sample                          | ""                      | -         | sample name (image title, listings; no control characters) |
 // | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
-// | scan.strategy                        | "raster"                | -         | "raster" or "adaptive" |
+// | scan.strategy                        | "raster"                | -         | "raster", "adaptive" or "continuous" (sliding palpation, continuous_scan.hpp) |
 // | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
+// | continuous.speed_mm_per_s            | 15                      | mm/s      | sliding speed along the lines, (0, 100] (capped at the stage's X/Y max rate) |
+// | continuous.bin_mm                    | 0.5                     | mm        | along-line bin of the map: a grid point's value is the mean of the readings within half a bin, (0, region.step_mm] |
+// | continuous.registration_step_mm      | 10                      | mm        | largest spacing of the surface registration's contact lattice, [0.5, 200] |
+// | continuous.max_depth_error_mm        | 0.05                    | mm        | lines are split into straight segments until the fitted surface departs from each by at most this, (0, 5] |
 //
 // "world's / X": from the simulated world when there is one, else X ("required": no default).
 
@@ -149,7 +153,7 @@ struct RegionConfig {
 
 enum class SafetyPolicy { kSkip, kAbort };
 enum class TarePolicy { kEveryPoint, kEveryRow, kOnce, kNever };
-enum class Strategy { kRaster, kAdaptive };
+enum class Strategy { kRaster, kAdaptive, kContinuous };
 
 const char* to_string(SafetyPolicy policy);
 const char* to_string(TarePolicy policy);
@@ -183,6 +187,15 @@ struct SessionConfig {
   Strategy strategy = Strategy::kRaster;
   // A feed hold longer than this ends the scan (interrupted, resumable) once it is released.
   double max_hold_s = 300.0;
+};
+
+// [continuous]: the sliding-palpation strategy's options (read whatever the strategy, so that a
+// bad value is refused before anything runs).
+struct ContinuousConfig {
+  double speed_mm_per_s = 15.0;
+  double bin_mm = 0.5;
+  double registration_step_mm = 10.0;
+  double max_depth_error_mm = 0.05;
 };
 
 // Which calibration record ([calibration] kinematics / loadcells) a scan runs with.
@@ -222,6 +235,8 @@ struct CalibrationConfig {
 // The stage position (mm) at which the scan probes its point (x_mm, y_mm): through the
 // registration when there is one, else the point itself.
 Array2 stage_xy_mm(const CalibrationConfig& calibration, double x_mm, double y_mm);
+// Its inverse: the scan's coordinates (the sample's with a registration) of a stage position.
+Array2 scan_xy_mm(const CalibrationConfig& calibration, double stage_x_mm, double stage_y_mm);
 
 // With a registration: throws core::ConfigError(region.size_mm) when a grid corner of the
 // sample's region lies outside the stage's travel. (Without one, parsing checked it.)
@@ -245,6 +260,7 @@ struct ScanConfig {
   SessionConfig scan;
   CalibrationConfig calibration;
   std::optional<toml::table> adaptive;  // the raw [adaptive] table, if given
+  ContinuousConfig continuous;
 };
 
 // Throws core::ConfigError. Syntax errors: key "<source>:<line>:<column>".
