@@ -116,10 +116,10 @@ StrategyRun run_simulated_strategy(const ScanConfig& config, Strategy strategy,
   return run;
 }
 
-ContinuousRun run_simulated_continuous(const ScanConfig& config, const ContinuousOptions& options,
-                                       const PeakMatchOptions& match) {
+ContinuousRun run_simulated_continuous(const ScanConfig& config, const PeakMatchOptions& match) {
   const auto t0 = std::chrono::steady_clock::now();
   const ScanConfig cfg = simulated_variant(config, Strategy::kRaster);
+  const ContinuousOptions options = continuous_options(cfg);
   const ScanStart start = prepare_scan(cfg);
   auto opened = open_rig(cfg);
   if (!opened) throw std::runtime_error("simulator: " + opened.error().describe());

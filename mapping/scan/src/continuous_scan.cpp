@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 #include <fmt/format.h>
 #include <Eigen/SVD>
@@ -21,13 +22,15 @@ double seconds(std::chrono::nanoseconds t) { return std::chrono::duration<double
 
 core::Vector3 mm_point(const RowWaypoint& w) { return core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, w.z_mm)); }
 
-// One line of the grid along the row axis, in the serpentine direction.
+// One line of the grid along the row axis, in the serpentine direction; ends in the region's
+// coordinates (the sample's with a registration) and on the stage.
 struct Line {
   int index = 0;
-  double x0_mm = 0.0, y0_mm = 0.0, x1_mm = 0.0, y1_mm = 0.0;
+  Array2 from{}, to{};            // region coordinates, mm
+  Array2 from_S_mm{}, to_S_mm{};  // stage, mm
 };
 
-std::vector<Line> grid_lines(const RegionConfig& region, RowAxis axis) {
+std::vector<Line> grid_lines(const RegionConfig& region, const CalibrationConfig& calibration, RowAxis axis) {
   const int nx = region.nx();
   const int ny = region.ny();
   const double x_end = region.origin_mm[0] + (nx - 1) * region.step_mm;
@@ -41,14 +44,36 @@ std::vector<Line> grid_lines(const RegionConfig& region, RowAxis axis) {
     l.index = i;
     if (axis == RowAxis::kY) {
       const double x = region.origin_mm[0] + i * region.step_mm;
-      l = {i, x, back ? y_end : region.origin_mm[1], x, back ? region.origin_mm[1] : y_end};
+      l.from = {x, back ? y_end : region.origin_mm[1]};
+      l.to = {x, back ? region.origin_mm[1] : y_end};
     } else {
       const double y = region.origin_mm[1] + i * region.step_mm;
-      l = {i, back ? x_end : region.origin_mm[0], y, back ? region.origin_mm[0] : x_end, y};
+      l.from = {back ? x_end : region.origin_mm[0], y};
+      l.to = {back ? region.origin_mm[0] : x_end, y};
     }
+    l.from_S_mm = stage_xy_mm(calibration, l.from[0], l.from[1]);
+    l.to_S_mm = stage_xy_mm(calibration, l.to[0], l.to[1]);
     lines.push_back(l);
   }
   return lines;
+}
+
+// The direction in S of the region's axis (unit): the stage's own without a registration.
+core::Vector3 region_axis_S(const CalibrationConfig& calibration, double dx, double dy) {
+  const Array2 o = stage_xy_mm(calibration, 0.0, 0.0);
+  const Array2 e = stage_xy_mm(calibration, dx, dy);
+  return core::Vector3(e[0] - o[0], e[1] - o[1], 0.0).normalized();
+}
+
+// A stored registration's surface, refitted from its contacts (the fit is deterministic).
+SurfaceRegistration refit(const std::vector<LatticeContact>& lattice) {
+  std::vector<SurfacePoint> points;
+  for (const auto& c : lattice)
+    if (c.contact_z_mm) points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+  if (points.size() < 3)
+    throw std::invalid_argument(fmt::format(
+        "continuous scan: the stored registration has {} contacts; the fit needs 3", points.size()));
+  return SurfaceRegistration{lattice, FittedSurface::fit(points), 0.0};
 }
 
 }  // namespace
@@ -88,33 +113,53 @@ double sliding_noise_gain(const core::RobotParameters& params, const core::Confi
 }
 
 RowAxis best_row_axis(const core::RobotParameters& params, const core::Configuration& psi,
-                      const core::Matrix3& R_BS, const core::Vector3& normal_S) {
+                      const core::Matrix3& R_BS, const core::Vector3& normal_S, const core::Vector3& x_axis_S,
+                      const core::Vector3& y_axis_S) {
   const auto gain = [&](const core::Vector3& axis_S) {
     const core::Vector3 t_S = (axis_S - axis_S.dot(normal_S) * normal_S).normalized();
     return sliding_noise_gain(params, psi, R_BS * normal_S, R_BS * t_S);
   };
-  return gain(core::Vector3::UnitY()) < gain(core::Vector3::UnitX()) ? RowAxis::kY : RowAxis::kX;
+  return gain(y_axis_S) < gain(x_axis_S) ? RowAxis::kY : RowAxis::kX;
+}
+
+ContinuousOptions continuous_options(const ScanConfig& config) {
+  ContinuousOptions o;
+  o.speed_mm_per_s = config.continuous.speed_mm_per_s;
+  o.bin_mm = config.continuous.bin_mm;
+  o.registration.registration_step_mm = config.continuous.registration_step_mm;
+  o.segments.max_depth_error_mm = config.continuous.max_depth_error_mm;
+  return o;
 }
 
 Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, const core::Configuration& psi,
-                                          const ContinuousOptions& options, const std::atomic<bool>* stop) {
+                                          const ContinuousOptions& options, const std::atomic<bool>* stop,
+                                          const ContinuousResume& resume, const ContinuousHooks& hooks) {
   options.validate();
-  if (config.calibration.sample_frame)
-    throw std::invalid_argument(
-        "continuous scan: a region in sample coordinates (calibration.registration) is "
-        "not supported yet");
   const auto started = rig.clock.now();
-  const auto stopped = [&] { return stop != nullptr && stop->load(); };
-  auto surface = register_surface(config, rig, psi, options.registration, stop);
-  if (!surface) return surface.error();
-  ContinuousResult out{std::move(*surface)};
+  const auto stopped = [&] {
+    return (stop != nullptr && stop->load()) || (hooks.hold_stop != nullptr && hooks.hold_stop->load());
+  };
+  const auto clock_s = [&] { return seconds(rig.clock.now()); };
+  std::optional<SurfaceRegistration> registered;
+  if (resume.lattice) {
+    registered = refit(*resume.lattice);
+  } else {
+    auto surface = register_surface(config, rig, psi, options.registration, stop);
+    if (!surface) return surface.error();
+    registered = std::move(*surface);
+  }
+  ContinuousResult out{.surface = std::move(*registered), .axis = RowAxis::kX, .lines = {}};
   out.registration_s = out.surface.elapsed_s;
   const FittedSurface& fit = out.surface.surface;
 
   const core::Matrix3 R_BS = config.geometry.R_BS();
-  const double cx = config.region.origin_mm[0] + 0.5 * config.region.size_mm[0];
-  const double cy = config.region.origin_mm[1] + 0.5 * config.region.size_mm[1];
-  out.axis = best_row_axis(config.robot.parameters, psi, R_BS, fit.normal_S(cx, cy));
+  const CalibrationConfig& calibration = config.calibration;
+  const Array2 centre = stage_xy_mm(calibration, config.region.origin_mm[0] + 0.5 * config.region.size_mm[0],
+                                    config.region.origin_mm[1] + 0.5 * config.region.size_mm[1]);
+  out.axis = resume.axis
+                 ? *resume.axis
+                 : best_row_axis(config.robot.parameters, psi, R_BS, fit.normal_S(centre[0], centre[1]),
+                                 region_axis_S(calibration, 1.0, 0.0), region_axis_S(calibration, 0.0, 1.0));
 
   const double depth = config.probe.depth_mm;
   const double clearance = config.probe.clearance_mm;
@@ -146,12 +191,29 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
     (void)lift();  // the failure is the error to report
     return e;
   };
+  // A hook's exception (a storage failure) leaves the tip out of the sample before it goes on.
+  const auto tell = [&](const auto& hook, const auto&... args) {
+    if (!hook) return;
+    try {
+      hook(args...);
+    } catch (...) {
+      (void)lift();
+      throw;
+    }
+  };
+  if (!resume.lattice) tell(hooks.on_registered, out.surface, out.axis);
 
-  const std::vector<Line> lines = grid_lines(config.region, out.axis);
+  std::vector<Line> lines = grid_lines(config.region, calibration, out.axis);
+  std::erase_if(lines, [&](const Line& l) { return resume.done_lines.contains(l.index); });
+  if (lines.empty()) {
+    out.duration_s = seconds(rig.clock.now() - started);
+    return out;
+  }
   // The baseline out of contact at psi, above the first line's start, as a probe's tare.
   std::optional<core::Vector3> tare;
   {
-    if (auto s = clear_above(lines.front().x0_mm, lines.front().y0_mm); !s) return fail(s.error());
+    if (auto s = clear_above(lines.front().from_S_mm[0], lines.front().from_S_mm[1]); !s)
+      return fail(s.error());
     auto tau = rig.robot.read_tau(config.tare.readings);
     if (!tau) return fail(tau.error());
     tare = tau->tau_N;
@@ -160,24 +222,43 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
   sliding.safety_force_limit_N = core::grams_to_newtons(config.probe.safety_force_limit_g);
   SlidingSegment segment(rig, config.robot.parameters, psi, R_BS, tare, sliding);
   segment.set_stop_request(stop);
+  segment.set_hold_stop(hooks.hold_stop);
 
   bool in_contact = false;
+  int previous = -2;
   for (const Line& line : lines) {
+    if (hooks.pause != nullptr && hooks.pause->load() && !stopped()) {
+      if (in_contact) {
+        if (auto s = lift(); !s) return fail(s.error());
+        in_contact = false;
+      }
+      tell(hooks.on_pause, true);
+      // An operator's pause has no deadline; the stop request (or a signal setting it) ends it.
+      while (hooks.pause->load() && !stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (!stopped()) tell(hooks.on_pause, false);
+    }
     if (stopped()) {
       out.stopped = true;
       break;
     }
-    const std::vector<RowWaypoint> waypoints =
-        segment_line(fit, line.x0_mm, line.y0_mm, line.x1_mm, line.y1_mm, depth, options.segments);
-    // Onto the line: a short move in contact from the previous line's end, else down from clear.
-    if (in_contact) {
+    const std::vector<RowWaypoint> waypoints = segment_line(
+        fit, line.from_S_mm[0], line.from_S_mm[1], line.to_S_mm[0], line.to_S_mm[1], depth, options.segments);
+    // Onto the line: a short move in contact from the neighbouring line's end, else down from
+    // clear (after a skipped, stored or lifted line).
+    if (in_contact && line.index == previous + 1) {
       if (auto s = rig.stage.move_to(mm_point(waypoints.front()), slide_feed); !s) return fail(s.error());
     } else {
+      if (in_contact) {
+        if (auto s = lift(); !s) return fail(s.error());
+      }
       if (auto s = put_down(waypoints.front()); !s) return fail(s.error());
       in_contact = true;
     }
+    previous = line.index;
     ContinuousLine result;
     result.index = line.index;
+    result.axis = out.axis;
+    result.started_s = clock_s();
     for (std::size_t k = 0; k + 1 < waypoints.size(); ++k) {
       const RowWaypoint& a = waypoints[k];
       const RowWaypoint& b = waypoints[k + 1];
@@ -188,6 +269,7 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
       result.readings.insert(result.readings.end(), slid->readings.begin(), slid->readings.end());
       if (slid->stopped) {
         out.stopped = true;
+        result.stopped = true;
         break;
       }
       if (slid->over_limit) {
@@ -198,6 +280,8 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
         break;
       }
     }
+    result.finished_s = clock_s();
+    if (!result.stopped) tell(hooks.on_line, result);
     out.lines.push_back(std::move(result));
     if (out.stopped || out.aborted) break;
   }
@@ -206,18 +290,55 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
   return out;
 }
 
-ContinuousBins bin_continuous(const ContinuousResult& result, const FieldGeometry& grid, double bin_mm,
-                              double depth_mm) {
-  if (!(depth_mm > 0.0)) throw std::invalid_argument(fmt::format("bin_continuous: depth {} mm", depth_mm));
-  ContinuousBins bins{ReadingBins(grid, bin_mm, result.axis), ReadingBins(grid, bin_mm, result.axis)};
-  for (const ContinuousLine& line : result.lines) {
-    for (const SlidingReading& r : line.readings) {
-      const core::Vector3 p = core::m_to_mm(r.p_SO_S);
-      bins.stiffness.add(p.x(), p.y(), r.normal_N / depth_mm);
-      if (r.normal_N > 0.0) bins.friction_ratio.add(p.x(), p.y(), r.friction_N / r.normal_N);
+std::vector<storage::ReadingRecord> reading_records(const ContinuousLine& line,
+                                                    const CalibrationConfig& calibration) {
+  std::vector<storage::ReadingRecord> out;
+  out.reserve(line.readings.size());
+  for (const SlidingReading& r : line.readings) {
+    storage::ReadingRecord rec;
+    rec.line_index = line.index;
+    rec.time_s = seconds(r.time);
+    const core::Vector3 p = core::m_to_mm(r.p_SO_S);
+    rec.stage_x_mm = p.x();
+    rec.stage_y_mm = p.y();
+    rec.stage_z_mm = p.z();
+    const Array2 k = scan_xy_mm(calibration, p.x(), p.y());
+    rec.x_mm = k[0];
+    rec.y_mm = k[1];
+    for (int i = 0; i < 3; ++i) {
+      rec.tau_g[static_cast<std::size_t>(i)] = core::newtons_to_grams(r.tau_N(i));
+      rec.force_n[static_cast<std::size_t>(i)] = r.F_T_B(i);
     }
+    rec.normal_force_n = r.normal_N;
+    rec.friction_force_n = r.friction_N;
+    rec.residual = r.residual;
+    rec.flags = r.held ? storage::sample_flags::kFeedHold : 0u;
+    out.push_back(rec);
+  }
+  return out;
+}
+
+ContinuousBins bin_readings(std::span<const storage::ReadingRecord> readings, const FieldGeometry& grid,
+                            double bin_mm, double depth_mm, RowAxis axis) {
+  if (!(depth_mm > 0.0)) throw std::invalid_argument(fmt::format("bin_readings: depth {} mm", depth_mm));
+  ContinuousBins bins{ReadingBins(grid, bin_mm, axis), ReadingBins(grid, bin_mm, axis)};
+  for (const storage::ReadingRecord& r : readings) {
+    if (r.flags != 0) continue;
+    bins.stiffness.add(r.x_mm, r.y_mm, r.normal_force_n / depth_mm);
+    if (r.normal_force_n > 0.0)
+      bins.friction_ratio.add(r.x_mm, r.y_mm, r.friction_force_n / r.normal_force_n);
   }
   return bins;
+}
+
+ContinuousBins bin_continuous(const ContinuousResult& result, const FieldGeometry& grid, double bin_mm,
+                              double depth_mm, const CalibrationConfig& calibration) {
+  std::vector<storage::ReadingRecord> all;
+  for (const ContinuousLine& line : result.lines) {
+    auto records = reading_records(line, calibration);
+    all.insert(all.end(), records.begin(), records.end());
+  }
+  return bin_readings(all, grid, bin_mm, depth_mm, result.axis);
 }
 
 }  // namespace palp::mapping

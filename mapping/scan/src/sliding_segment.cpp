@@ -1,6 +1,7 @@
 #include "palp/mapping/scan/sliding_segment.hpp"
 
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <utility>
 
@@ -152,8 +153,11 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
   // stage was seen standing at the end show no sliding.
   const auto t0 = track.first_time();
   const auto t1 = track.last_time();
+  auto last_report = out.reports.begin();
   for (const Arrived& a : arrived) {
     if (a.acted < t0 || a.acted > t1) continue;
+    while (std::next(last_report) != out.reports.end() && std::next(last_report)->time <= a.acted)
+      ++last_report;
     SlidingReading s;
     s.time = a.acted;
     s.p_SO_S = track.position_at(a.acted);
@@ -163,6 +167,7 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
     s.normal_N = a.normal_N;
     s.friction_N = a.friction_N;
     s.residual = a.residual;
+    s.held = last_report->motion == StageReport::Motion::kHeld;
     out.readings.push_back(s);
   }
   return out;

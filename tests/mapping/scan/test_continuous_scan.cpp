@@ -13,6 +13,7 @@
 #include "palp/mapping/scan/adaptive_map.hpp"
 #include "palp/mapping/scan/compare.hpp"
 #include "palp/mapping/scan/continuous_scan.hpp"
+#include "palp/mapping/scan/rig_factory.hpp"
 #include "test_scan_session_support.hpp"
 
 namespace palp::mapping {
@@ -66,7 +67,9 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
       score_peaks(map.peaks, balls, {.found_within_mm = c.found_within_mm, .false_beyond_mm = 3.0});
   EXPECT_EQ(score.found, static_cast<int>(balls.size()));
   EXPECT_EQ(score.false_peaks, 0);
-  if (balls.empty()) EXPECT_TRUE(map.peaks.empty());
+  if (balls.empty()) {
+    EXPECT_TRUE(map.peaks.empty());
+  }
 
   // The same config as a raster scan, timed the same way.
   testing::TempFolder folder;
@@ -122,6 +125,51 @@ TEST(ContinuousScan, TheForceLimitSkipsTheRestOfALineOrAbortsByPolicy) {
     EXPECT_TRUE(r->lines.back().over_limit) << "the scan ends with the line that tripped";
     EXPECT_FALSE(h.world().contact().contact.in_contact);
   }
+}
+
+TEST(ContinuousScan, ARegisteredSampleIsSlidAlongItsOwnAxesAndMappedInItsCoordinates) {
+  // The one-ball strip as a sample turned 90 deg on the stage: stage = (81, 18.5) + R(90 deg) k,
+  // so the sample's region [0, 6] x [0, 10] mm covers the same stage rectangle, and the ball
+  // (stage 75, 22.5) lies at sample (4, 6), grid point (2, 3).
+  std::string text = read_fixture("test_one_ball.toml");
+  text = testing::edit(text, "origin_mm = [71, 18.5]", "origin_mm = [0, 0]");
+  text = testing::edit(text, "size_mm = [10, 6]", "size_mm = [6, 10]");
+  ScanConfig config = parse_scan_config(text, "test");
+  core::SampleRegistration turned;
+  turned.theta_rad = core::deg_to_rad(90.0);
+  turned.p_origin_S_m = core::mm_to_m(Eigen::Vector2d(81.0, 18.5));
+  config.calibration.sample_frame = turned;
+  auto opened = open_rig(config);
+  ASSERT_TRUE(opened) << opened.error().describe();
+  const core::Configuration psi = *config.robot.configuration;
+  ASSERT_TRUE(opened->rig().robot.set_configuration(psi).has_value());
+  auto r = run_continuous(config, opened->rig(), psi, continuous_options(config), nullptr);
+  ASSERT_TRUE(r) << r.error().describe();
+  // Sliding along stage y resolves the friction; stage y is the sample's x.
+  EXPECT_EQ(r->axis, RowAxis::kX);
+  ASSERT_EQ(static_cast<int>(r->lines.size()), config.region.ny());
+  for (const ContinuousLine& line : r->lines) {
+    for (const auto& rec : reading_records(line, config.calibration)) {
+      EXPECT_NEAR(rec.y_mm, line.index * config.region.step_mm, 0.05) << "on its line, in sample coordinates";
+      const Array2 back = stage_xy_mm(config.calibration, rec.x_mm, rec.y_mm);
+      EXPECT_NEAR(back[0], rec.stage_x_mm, 1e-9);
+      EXPECT_NEAR(back[1], rec.stage_y_mm, 1e-9);
+    }
+  }
+  const ContinuousBins bins = bin_continuous(*r, region_geometry(config.region), config.continuous.bin_mm,
+                                             config.probe.depth_mm, config.calibration);
+  int best_ix = -1, best_iy = -1;
+  double best = -1.0;
+  for (const auto& g : bins.stiffness.records()) {
+    if (g.stiffness_n_per_mm > best) {
+      best = g.stiffness_n_per_mm;
+      best_ix = g.ix;
+      best_iy = g.iy;
+    }
+  }
+  EXPECT_EQ(best_ix, 2);
+  EXPECT_EQ(best_iy, 3);
+  EXPECT_EQ(bins.stiffness.records().size(), region_geometry(config.region).size());
 }
 
 TEST(ContinuousScan, AStopRequestEndsItLiftedClear) {

@@ -81,8 +81,8 @@ struct ContinuousRun {
   std::vector<Eigen::Vector2d> balls_stage_xy_mm;
   PeakScore score;
 };
+// The procedure's options are the config's [continuous] table (continuous_options).
 [[nodiscard]] ContinuousRun run_simulated_continuous(const ScanConfig& config,
-                                                     const ContinuousOptions& options = {},
                                                      const PeakMatchOptions& match = {});
 // As to_json(StrategyRun), with "samples", "lines", "row_axis" and "registration_s" instead of
 // "probes".

@@ -17,10 +17,20 @@
 // along the chord from base to tip, which the load cells hardly see (Eq. (30)), so the rows run
 // along the stage axis whose sliding direction the sensor resolves best (best_row_axis).
 //
-// The region is in stage coordinates (MPos); a scan registered to sample coordinates is not
-// supported here yet (throws std::invalid_argument).
+// With a registration (calibration.registration) the region, its lines and the readings' places
+// are in sample coordinates: a line's ends are taken to the stage through the registration (a
+// straight line on the sample is one on the stage), the row axis is the sample's, and each
+// reading's stage position is taken back to the sample.
+//
+// Resuming (ContinuousResume): a stored registration is refitted rather than searched again, and
+// the lines already stored are not slid again; a line cut short by a stop is never handed out
+// (ContinuousHooks::on_line), so a resumed scan slides exactly the lines it has not stored.
 
 #include <atomic>
+#include <functional>
+#include <optional>
+#include <set>
+#include <span>
 #include <vector>
 
 #include "palp/core/types.hpp"
@@ -31,6 +41,7 @@
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/sliding_segment.hpp"
 #include "palp/mapping/scan/surface_registration.hpp"
+#include "palp/storage/records.hpp"
 
 namespace palp::mapping {
 
@@ -44,21 +55,31 @@ struct ContinuousOptions {
   void validate() const;
 };
 
+// The options of the config's [continuous] table.
+ContinuousOptions continuous_options(const ScanConfig& config);
+
 // Noise gain of the point-contact-with-friction prior for contact normal n_n_B and sliding
 // direction n_t_B: the root-sum-square change of the sensed (normal, friction) per unit (1 N)
 // change of each backbone's force. Lower is better; very large where the two are not told apart.
 double sliding_noise_gain(const core::RobotParameters& params, const core::Configuration& psi,
                           const core::Vector3& n_n_B, const core::Vector3& n_t_B);
 
-// The stage axis (x or y) whose sliding direction has the lower sliding_noise_gain.
+// The region axis (x or y) whose sliding direction has the lower sliding_noise_gain; the axes'
+// directions in S are the stage's unless given (a registered sample's, rotated on the stage).
 RowAxis best_row_axis(const core::RobotParameters& params, const core::Configuration& psi,
-                      const core::Matrix3& R_BS, const core::Vector3& normal_S);
+                      const core::Matrix3& R_BS, const core::Vector3& normal_S,
+                      const core::Vector3& x_axis_S = core::Vector3::UnitX(),
+                      const core::Vector3& y_axis_S = core::Vector3::UnitY());
 
 struct ContinuousLine {
   int index = 0;  // grid column (rows along y) or row (rows along x)
+  RowAxis axis = RowAxis::kX;
   std::vector<SlidingReading> readings;
   int segments = 0;
   bool over_limit = false;  // a segment tripped the force limit (the rest of the line skipped)
+  bool stopped = false;     // the stop request cut it short (slid again on resume)
+  double started_s = 0.0;   // rig clock when the tip set off along it, s
+  double finished_s = 0.0;  // and when it ended
 };
 
 struct ContinuousResult {
@@ -72,20 +93,50 @@ struct ContinuousResult {
   [[nodiscard]] std::size_t readings() const;
 };
 
+// What a resumed scan already has.
+struct ContinuousResume {
+  std::optional<std::vector<LatticeContact>> lattice;  // set: the stored registration, refitted
+  std::optional<RowAxis> axis;                         // set: the axis its stored lines run along
+  std::set<int> done_lines;                            // lines stored: not slid again
+};
+
+// Told as the procedure goes; an exception from a hook (a storage failure) ends it, the tip
+// lifted clear first, and reaches the caller.
+struct ContinuousHooks {
+  // A fresh registration, before the first line.
+  std::function<void(const SurfaceRegistration&, RowAxis)> on_registered;
+  // A line that ended: slid to its end, or cut by the force limit. Not one the stop cut short.
+  std::function<void(const ContinuousLine&)> on_line;
+  // Set (by a HoldWatch) once a feed hold lasted too long: the procedure stops as on `stop`.
+  const std::atomic<bool>* hold_stop = nullptr;
+  // The operator's pause: seen between lines, where the tip is lifted clear and held until the
+  // pause is cleared or a stop comes; told (true, then false when it goes on).
+  const std::atomic<bool>* pause = nullptr;
+  std::function<void(bool paused)> on_pause;
+};
+
 // Runs the procedure. `psi` is held (already set) while sliding. Device failures come back as
 // the error, the tip lifted clear first where the stage still answers.
-devices::Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig,
-                                                   const core::Configuration& psi,
-                                                   const ContinuousOptions& options,
-                                                   const std::atomic<bool>* stop);
+devices::Expected<ContinuousResult> run_continuous(
+    const ScanConfig& config, Rig rig, const core::Configuration& psi, const ContinuousOptions& options,
+    const std::atomic<bool>* stop, const ContinuousResume& resume = {}, const ContinuousHooks& hooks = {});
+
+// The stored form of a line's readings: places in the scan's coordinates (through the
+// registration, if any) beside the stage's, grams for the load cells, sample_flags::kFeedHold on
+// those read while the stage stood in a feed hold.
+std::vector<storage::ReadingRecord> reading_records(const ContinuousLine& line,
+                                                    const CalibrationConfig& calibration);
 
 // The readings on the scan's grid: stiffness = normal force / probe depth (N/mm), and the
 // friction ratio (friction / normal, an estimate of mu) where the normal force is positive.
+// Flagged readings (a feed hold) are left out.
 struct ContinuousBins {
   ReadingBins stiffness;
   ReadingBins friction_ratio;
 };
+ContinuousBins bin_readings(std::span<const storage::ReadingRecord> readings, const FieldGeometry& grid,
+                            double bin_mm, double depth_mm, RowAxis axis);
 ContinuousBins bin_continuous(const ContinuousResult& result, const FieldGeometry& grid, double bin_mm,
-                              double depth_mm);
+                              double depth_mm, const CalibrationConfig& calibration = {});
 
 }  // namespace palp::mapping

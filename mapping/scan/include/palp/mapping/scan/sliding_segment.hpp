@@ -49,6 +49,9 @@ struct SlidingReading {
   double normal_N = 0.0;                         // F . n_n
   double friction_N = 0.0;                       // F . n_t
   double residual = 0.0;                         // SensedWrench::residual
+  // The stage last reported a feed hold before its force acted: the tip stood still, so the
+  // friction is static, not the sliding friction Eq. (21) expects along n_t.
+  bool held = false;
 };
 
 struct SlidingOutcome {
@@ -75,9 +78,13 @@ class SlidingSegment {
                                           const core::Vector3& normal_S);
 
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+  // A second flag that halts it as the stop request does (a feed hold that lasted too long).
+  void set_hold_stop(const std::atomic<bool>* hold_stop) { hold_stop_ = hold_stop; }
 
  private:
-  [[nodiscard]] bool stop_requested() const { return stop_ && stop_->load(); }
+  [[nodiscard]] bool stop_requested() const {
+    return (stop_ && stop_->load()) || (hold_stop_ && hold_stop_->load());
+  }
 
   Rig rig_;
   core::IntrinsicForceSensor sensor_;
@@ -86,6 +93,7 @@ class SlidingSegment {
   std::optional<core::Vector3> tare_tau_N_;
   SlidingOptions options_;
   const std::atomic<bool>* stop_ = nullptr;
+  const std::atomic<bool>* hold_stop_ = nullptr;
 };
 
 }  // namespace palp::mapping
