@@ -84,14 +84,16 @@ struct Records {
     k.fit.kappa = 1.17;
     k.fit.theta_c_rad = core::deg_to_rad(15.0);
     k.fit.points = 3;
-    kinematics = repo.insert(kinematics_record(k, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
+    kinematics = repo.insert(
+        kinematics_record(k, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
     LoadCellCalibrationResult c;
     c.mass_g = 200;
     c.readings = 10;
     c.channels[0] = {500.0, 900.0, 0.5, 5.7};
     c.channels[1] = {-10.0, 400.0, 0.48, 5.7};
     c.channels[2] = {300.0, 600.0, 0.66, 5.7};
-    cells = repo.insert(load_cells_record(c, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
+    cells = repo.insert(
+        load_cells_record(c, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
   }
 };
 
