@@ -138,6 +138,7 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
         for (const auto& l : scans) {
           json j = mapping::scan_json(l.scan);
           j["samples"] = l.sample_count;
+          j["readings"] = l.reading_count;
           list.push_back(std::move(j));
         }
         ctx.out << json{{"database", opts->db}, {"scans", list}}.dump() << "\n";
@@ -152,8 +153,10 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
       for (const auto& l : scans) {
         ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id,
                                l.scan.uuid.substr(0, 8), storage::to_string(l.scan.status), l.scan.started_at,
-                               fmt::format("{}/{}", l.sample_count, l.scan.planned_points), l.scan.strategy,
-                               l.scan.sample_name);
+                               l.reading_count > 0
+                                   ? fmt::format("{} rd", l.reading_count)
+                                   : fmt::format("{}/{}", l.sample_count, l.scan.planned_points),
+                               l.scan.strategy, l.scan.sample_name);
       }
     });
   });
@@ -220,6 +223,13 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       const auto samples = repo.list_samples(scan.id);
       const SampleSummary sum = summarize(samples);
       const auto maps = repo.list_maps(scan.id);
+      const auto lines = repo.list_lines(scan.id);
+      std::int64_t readings = 0;
+      std::size_t flagged_lines = 0;
+      for (const auto& l : lines) {
+        readings += l.reading_count;
+        flagged_lines += l.flags != 0 ? 1 : 0;
+      }
       if (opts->json) {
         json flags = json::object();
         for (const auto& [name, n] : sum.flag_counts) flags[name] = n;
@@ -247,6 +257,9 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         }
         json j = {{"scan", mapping::scan_json(scan)},
                   {"samples", samples.size()},
+                  {"lines", lines.size()},
+                  {"flagged_lines", flagged_lines},
+                  {"readings", readings},
                   {"summary",
                    {{"valid_samples", sum.valid},
                     {"flagged_samples", sum.flagged},
@@ -267,8 +280,13 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       ctx.out << fmt::format("  started     {}\n", scan.started_at);
       ctx.out << fmt::format("  finished    {}\n", scan.finished_at.empty() ? "-" : scan.finished_at);
       ctx.out << fmt::format("  strategy    {}\n", scan.strategy);
-      ctx.out << fmt::format("  samples     {} of {} planned ({} valid, {} flagged)\n", samples.size(),
-                             scan.planned_points, sum.valid, sum.flagged);
+      if (lines.empty()) {
+        ctx.out << fmt::format("  samples     {} of {} planned ({} valid, {} flagged)\n", samples.size(),
+                               scan.planned_points, sum.valid, sum.flagged);
+      } else {
+        ctx.out << fmt::format("  lines       {} slid along {} ({} flagged), {} readings\n", lines.size(),
+                               lines.front().axis, flagged_lines, readings);
+      }
       if (sum.valid > 0) {
         ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min,
                                sum.median, sum.max);
@@ -304,8 +322,8 @@ void register_export(CLI::App& app, CommandContext& ctx) {
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("export",
-                                     "Write the samples of a scan as CSV or JSON (units in the column "
-                                     "names)");
+                                     "Write the samples of a scan (the readings of a continuous one) as "
+                                     "CSV or JSON (units in the column names)");
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
   cmd->add_option("--out", opts->out, "output file (default: standard output)");
@@ -315,14 +333,22 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
-      const auto samples = repo.list_samples(scan.id);
+      const bool continuous = scan.strategy == mapping::to_string(mapping::Strategy::kContinuous);
+      const auto samples = continuous ? std::vector<storage::SampleRecord>{} : repo.list_samples(scan.id);
+      const auto readings = continuous ? repo.list_readings(scan.id) : std::vector<storage::ReadingRecord>{};
       std::ofstream file;
       if (!opts->out.empty()) {
         file.open(opts->out, std::ios::binary | std::ios::trunc);
         if (!file) throw UsageError(fmt::format("--out: cannot write '{}'", opts->out));
       }
       std::ostream& out = opts->out.empty() ? ctx.out : file;
-      if (opts->format == "csv") {
+      if (continuous) {
+        if (opts->format == "csv") {
+          mapping::write_readings_csv(out, readings);
+        } else {
+          mapping::write_readings_json(out, scan, readings);
+        }
+      } else if (opts->format == "csv") {
         mapping::write_samples_csv(out, samples);
       } else {
         mapping::write_samples_json(out, scan, samples);
@@ -331,7 +357,9 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
       if (!opts->out.empty()) {
         ctx.err << fmt::format("wrote {} of scan {} to {}\n",
-                               counted(static_cast<long long>(samples.size()), "sample"), scan.id, opts->out);
+                               continuous ? counted(static_cast<long long>(readings.size()), "reading")
+                                          : counted(static_cast<long long>(samples.size()), "sample"),
+                               scan.id, opts->out);
       }
     });
   });

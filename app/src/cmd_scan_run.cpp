@@ -21,6 +21,7 @@
 #include "map_report.hpp"
 #include "output_folder.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
+#include "palp/mapping/scan/continuous_session.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_run.hpp"
@@ -69,22 +70,24 @@ class ProgressReporter {
     const int probed = p.done - first_done_;
     const double rate = wall_s > 0.0 ? probed / wall_s : 0.0;
     const double eta = rate > 0.0 ? (p.planned - p.done) / rate : -1.0;
-    const std::string last = std::isnan(p.last_stiffness_n_per_mm)
+    const std::string last = p.counts_lines ? fmt::format("{} readings", p.readings)
+                             : std::isnan(p.last_stiffness_n_per_mm)
                                  ? std::string("flagged")
                                  : fmt::format("{:.3f} N/mm", p.last_stiffness_n_per_mm);
+    const char* unit = p.counts_lines ? "line" : "point";
     if (terminal_) {
       if (now - last_print_ < std::chrono::milliseconds(100) && p.done != p.planned) return;
       const int width = 30;
       const int filled = p.planned > 0 ? std::min(width, width * p.done / p.planned) : 0;
-      err_ << fmt::format("\r[{}{}] {}/{} {:.1f} pt/s ETA {} last {}   ", std::string(filled, '#'),
-                          std::string(width - filled, '.'), p.done, p.planned, rate, format_duration(eta),
-                          last)
+      err_ << fmt::format("\r[{}{}] {}/{} {:.1f} {}s/s ETA {} last {}   ", std::string(filled, '#'),
+                          std::string(width - filled, '.'), p.done, p.planned, rate, unit,
+                          format_duration(eta), last)
            << std::flush;
       dirty_ = true;
     } else {
       if (now - last_print_ < std::chrono::seconds(5) && p.done != p.planned) return;
-      err_ << fmt::format("palpate: {}/{} {}, {:.1f} points/s, ETA {}, last {}, physical time {}\n", p.done,
-                          p.planned, p.planned == 1 ? "point" : "points", rate, format_duration(eta), last,
+      err_ << fmt::format("palpate: {}/{} {}{}, {:.1f} {}s/s, ETA {}, last {}, physical time {}\n", p.done,
+                          p.planned, unit, p.planned == 1 ? "" : "s", rate, unit, format_duration(eta), last,
                           format_duration(p.physical_elapsed_s));
     }
     last_print_ = now;
@@ -205,15 +208,21 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
                          mapping::to_string(config->scan.strategy))
           << std::endl;
 
-  mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
   ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
+  const auto on_progress = [&](const mapping::ScanProgress& p) {
+    if (!opt.quiet) progress.update(p);
+  };
+  const bool continuous = config->scan.strategy == mapping::Strategy::kContinuous;
   mapping::ScanResult result;
   try {
     StopSignalScope signals;
-    result =
-        session.run(sequence, start.psi, StopSignalScope::requested(), [&](const mapping::ScanProgress& p) {
-          if (!opt.quiet) progress.update(p);
-        });
+    if (continuous) {
+      mapping::ContinuousSession session(*config, opened->rig(), *repo, scan_id);
+      result = session.run(start.psi, StopSignalScope::requested(), on_progress);
+    } else {
+      mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
+      result = session.run(sequence, start.psi, StopSignalScope::requested(), on_progress);
+    }
   } catch (const storage::StorageError& e) {
     progress.finish();
     return storage_failure(e, *repo, scan_id, opt.db_path, ctx);
@@ -221,10 +230,17 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   progress.finish();
 
   const auto status = repo->get_scan(scan_id)->status;
-  ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
-                         storage::to_string(status), counted(result.total_samples, "sample"),
-                         result.probed_this_run, result.physical_duration_s)
-          << std::endl;
+  if (continuous) {
+    ctx.out << fmt::format("scan {} {}: {}, {} slid this run, physical duration {:.1f} s", scan_id,
+                           storage::to_string(status), counted(result.total_samples, "reading"),
+                           counted(result.probed_this_run, "line"), result.physical_duration_s)
+            << std::endl;
+  } else {
+    ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
+                           storage::to_string(status), counted(result.total_samples, "sample"),
+                           result.probed_this_run, result.physical_duration_s)
+            << std::endl;
+  }
   switch (result.end) {
     case mapping::ScanEnd::kComplete: break;
     case mapping::ScanEnd::kInterrupted:
@@ -238,6 +254,9 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
           "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
           opt.db_path);
       return kExitDevice;
+    case mapping::ScanEnd::kNoSurface:
+      ctx.err << fmt::format("palpate: scan {} failed: {}\n", scan_id, result.failure);
+      return kExitFailure;
     case mapping::ScanEnd::kSafetyAbort:
       ctx.err << fmt::format("palpate: scan {} failed: force above the safety limit ({} g)\n", scan_id,
                              config->probe.safety_force_limit_g);

@@ -10,6 +10,8 @@ void print_map_report(const mapping::MapReport& report, std::ostream& out) {
   out << "map " << report.image.string() << "\n";
   if (!report.posterior_std_image.empty())
     out << "posterior std " << report.posterior_std_image.string() << "\n";
+  if (!report.friction_ratio_image.empty())
+    out << "friction ratio " << report.friction_ratio_image.string() << "\n";
   if (report.peaks.empty()) {
     out << "no peaks above the background\n";
     return;

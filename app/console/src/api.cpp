@@ -255,7 +255,7 @@ ApiResponse compare_maps(std::optional<storage::Database>& db,
     storage::Repository repo(*db);
     const std::optional<storage::ScanRecord> scan = repo.get_scan(*id);
     if (!scan) return error(404, fmt::format("{}: no scan {}", which, *id), which);
-    const auto samples = repo.list_samples(*id);
+    const auto samples = mapping::map_samples(repo, *scan);
     std::pair<double, double> range;
     try {
       if (auto known = map_cache().field_range(*id, samples.size())) {
@@ -419,6 +419,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
         l.scan.status = storage::live_status(db_path_, l.scan);
         json j = mapping::scan_json(l.scan);
         j["samples"] = l.sample_count;
+        j["readings"] = l.reading_count;
         list.push_back(std::move(j));
       }
     }
@@ -458,6 +459,8 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
     }
     return json_response(200, {{"scan", mapping::scan_json(*scan)},
                                {"samples", repo.count_samples(scan->id)},
+                               {"readings", repo.count_readings(scan->id)},
+                               {"lines", repo.list_lines(scan->id).size()},
                                {"events", events},
                                {"maps", maps},
                                {"config_text", scan->config_text}});
@@ -496,7 +499,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
   }
   if (parts.size() == 4 && parts[3] == "map.png") {
     const ColourRange range = colour_range_of(query);
-    const auto samples = repo.list_samples(scan->id);
+    const auto samples = mapping::map_samples(repo, *scan);
     try {
       mapping::MapImage image = map_image(*scan, samples, range);
       return {200,

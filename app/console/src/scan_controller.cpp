@@ -9,6 +9,7 @@
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
+#include "palp/mapping/scan/continuous_session.hpp"
 #include "palp/mapping/scan/scan_export.hpp"
 #include "palp/mapping/scan/scan_map.hpp"
 #include "palp/mapping/scan/scan_run.hpp"
@@ -286,26 +287,24 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
                                       {"delta", core::rad_to_deg(plan->psi.delta_rad)}};
     }
 
-    mapping::ScanSession session(config, rig_->rig(), *repo, id);
-    session.set_pause_request(&pause_);
-    session.set_event_listener(
-        [this, id](storage::EventLevel level, const std::string& kind, const std::string& message) {
-          hub_.event(id, storage::utc_now_iso8601(), storage::to_string(level), kind, message);
-          if (level == storage::EventLevel::kError) hub_.alarm(id, kind, message);
-          if (kind == "pause") hub_.state(id, "paused");
-          if (kind == "resume") hub_.state(id, "running");
-        });
+    const auto on_event = [this, id](storage::EventLevel level, const std::string& kind,
+                                     const std::string& message) {
+      hub_.event(id, storage::utc_now_iso8601(), storage::to_string(level), kind, message);
+      if (level == storage::EventLevel::kError) hub_.alarm(id, kind, message);
+      if (kind == "pause") hub_.state(id, "paused");
+      if (kind == "resume") hub_.state(id, "running");
+    };
     const auto wall_start = SteadyClock::now();
     auto last_map = wall_start;
     bool map_announced = false;
     int first_done = -1;
-    mapping::ScanResult result;
-    try {
-      result = session.run(*plan->sequence, plan->psi, stop_, [&](const mapping::ScanProgress& p) {
-        const auto now = SteadyClock::now();
-        if (first_done < 0) first_done = p.done - 1;
-        const double wall_s = std::chrono::duration<double>(now - wall_start).count();
-        const double rate = wall_s > 0.0 ? (p.done - first_done) / wall_s : 0.0;
+    const auto on_progress = [&](const mapping::ScanProgress& p) {
+      const auto now = SteadyClock::now();
+      if (first_done < 0) first_done = p.done - 1;
+      const double wall_s = std::chrono::duration<double>(now - wall_start).count();
+      const double rate = wall_s > 0.0 ? (p.done - first_done) / wall_s : 0.0;
+      // A continuous scan tells of whole lines (counts_lines), not of one probed point.
+      if (!p.counts_lines) {
         hub_.sample(id, {{"ix", p.ix},
                          {"iy", p.iy},
                          {"x_mm", p.x_mm},
@@ -313,22 +312,42 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
                          {"stiffness_n_per_mm", mapping::number_or_null(p.last_stiffness_n_per_mm)},
                          {"normal_force_n", mapping::number_or_null(p.normal_force_n)},
                          {"flags", p.flags}});
-        hub_.progress(id, {{"done", p.done},
-                           {"planned", p.planned},
-                           {"physical_elapsed_s", p.physical_elapsed_s},
-                           {"wall_elapsed_s", wall_s},
-                           {"points_per_s", rate},
-                           {"eta_s", rate > 0.0 ? json((p.planned - p.done) / rate) : json(nullptr)}});
-        std::lock_guard lock(mutex_);
+      }
+      json progress = {{"done", p.done},
+                       {"planned", p.planned},
+                       {"unit", p.counts_lines ? "lines" : "points"},
+                       {"physical_elapsed_s", p.physical_elapsed_s},
+                       {"wall_elapsed_s", wall_s},
+                       {"points_per_s", rate},
+                       {"eta_s", rate > 0.0 ? json((p.planned - p.done) / rate) : json(nullptr)}};
+      if (p.counts_lines) progress["readings"] = p.readings;
+      hub_.progress(id, progress);
+      std::lock_guard lock(mutex_);
+      if (!p.counts_lines) {
         status_["position_mm"] = {p.x_mm, p.y_mm, nullptr};
         status_["tip_force_n"] = mapping::number_or_null(p.normal_force_n);
-        // The first map once a few points are in, then one every few seconds.
-        if ((!map_announced && p.done >= 4) || now - last_map > std::chrono::seconds(3)) {
-          map_announced = true;
-          last_map = now;
-          hub_.map_ready(id, p.done);
-        }
-      });
+      }
+      // The first map once a few points (or a line) are in, then one every few seconds.
+      const int enough = p.counts_lines ? 1 : 4;
+      if ((!map_announced && p.done >= enough) || now - last_map > std::chrono::seconds(3)) {
+        map_announced = true;
+        last_map = now;
+        hub_.map_ready(id, p.done);
+      }
+    };
+    mapping::ScanResult result;
+    try {
+      if (config.scan.strategy == mapping::Strategy::kContinuous) {
+        mapping::ContinuousSession session(config, rig_->rig(), *repo, id);
+        session.set_pause_request(&pause_);
+        session.set_event_listener(on_event);
+        result = session.run(plan->psi, stop_, on_progress);
+      } else {
+        mapping::ScanSession session(config, rig_->rig(), *repo, id);
+        session.set_pause_request(&pause_);
+        session.set_event_listener(on_event);
+        result = session.run(*plan->sequence, plan->psi, stop_, on_progress);
+      }
     } catch (const storage::StorageError& e) {
       // The session has retracted the tip; the scan is marked interrupted if the database
       // lets it now, else the released run lock makes it show so.

@@ -28,6 +28,34 @@ std::string csv_cell(const json& v) {
   return v.dump();
 }
 
+template <typename Record, typename Col>
+void write_csv(std::ostream& out, const std::vector<Col>& cols, const std::vector<Record>& records) {
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i].name;
+  out << "\n";
+  for (const auto& r : records) {
+    for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << csv_cell(cols[i].value(r));
+    out << "\n";
+  }
+}
+
+template <typename Record, typename Col>
+json json_rows(const std::vector<Col>& cols, const std::vector<Record>& records) {
+  json rows = json::array();
+  for (const auto& r : records) {
+    json row = json::object();
+    for (const auto& c : cols) row[c.name] = c.value(r);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+template <typename Col>
+json column_names(const std::vector<Col>& cols) {
+  json names = json::array();
+  for (const auto& c : cols) names.push_back(c.name);
+  return names;
+}
+
 }  // namespace
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -96,27 +124,67 @@ const std::vector<Column>& export_columns() {
 }
 
 void write_samples_csv(std::ostream& out, const std::vector<SampleRecord>& samples) {
-  const auto& cols = export_columns();
-  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i].name;
-  out << "\n";
-  for (const auto& s : samples) {
-    for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << csv_cell(cols[i].value(s));
-    out << "\n";
-  }
+  write_csv(out, export_columns(), samples);
 }
 
 void write_samples_json(std::ostream& out, const storage::ScanRecord& scan,
                         const std::vector<SampleRecord>& samples) {
   const auto& cols = export_columns();
-  json names = json::array();
-  for (const auto& c : cols) names.push_back(c.name);
-  json rows = json::array();
-  for (const auto& s : samples) {
-    json row = json::object();
-    for (const auto& c : cols) row[c.name] = c.value(s);
-    rows.push_back(std::move(row));
-  }
-  out << json{{"scan", scan_json(scan)}, {"columns", names}, {"samples", rows}}.dump() << "\n";
+  out << json{{"scan", scan_json(scan)},
+              {"columns", column_names(cols)},
+              {"samples", json_rows(cols, samples)}}
+             .dump()
+      << "\n";
+}
+
+const std::vector<ReadingColumn>& reading_export_columns() {
+  using storage::ReadingRecord;
+  static const std::vector<ReadingColumn> columns = [] {
+    std::vector<ReadingColumn> c;
+    const auto real = [&c](const char* name, double ReadingRecord::*field) {
+      c.push_back({name, [field](const ReadingRecord& r) { return number_or_null(r.*field); }});
+    };
+    const auto element = [&c](const char* name, std::array<double, 3> ReadingRecord::*field, std::size_t i) {
+      c.push_back({name, [field, i](const ReadingRecord& r) { return number_or_null((r.*field)[i]); }});
+    };
+    c.push_back({"line_index", [](const ReadingRecord& r) { return json(r.line_index); }});
+    real("time_s", &ReadingRecord::time_s);
+    real("x_mm", &ReadingRecord::x_mm);
+    real("y_mm", &ReadingRecord::y_mm);
+    real("stage_x_mm", &ReadingRecord::stage_x_mm);
+    real("stage_y_mm", &ReadingRecord::stage_y_mm);
+    real("stage_z_mm", &ReadingRecord::stage_z_mm);
+    element("tau_1_g", &ReadingRecord::tau_g, 0);
+    element("tau_2_g", &ReadingRecord::tau_g, 1);
+    element("tau_3_g", &ReadingRecord::tau_g, 2);
+    element("force_x_n", &ReadingRecord::force_n, 0);
+    element("force_y_n", &ReadingRecord::force_n, 1);
+    element("force_z_n", &ReadingRecord::force_n, 2);
+    real("normal_force_n", &ReadingRecord::normal_force_n);
+    real("friction_force_n", &ReadingRecord::friction_force_n);
+    c.push_back({"friction_ratio", [](const ReadingRecord& r) {
+                   return r.normal_force_n > 0.0 ? number_or_null(r.friction_force_n / r.normal_force_n)
+                                                 : json(nullptr);
+                 }});
+    real("residual", &ReadingRecord::residual);
+    c.push_back({"flags", [](const ReadingRecord& r) { return json(r.flags); }});
+    return c;
+  }();
+  return columns;
+}
+
+void write_readings_csv(std::ostream& out, const std::vector<storage::ReadingRecord>& readings) {
+  write_csv(out, reading_export_columns(), readings);
+}
+
+void write_readings_json(std::ostream& out, const storage::ScanRecord& scan,
+                         const std::vector<storage::ReadingRecord>& readings) {
+  const auto& cols = reading_export_columns();
+  out << json{{"scan", scan_json(scan)},
+              {"columns", column_names(cols)},
+              {"readings", json_rows(cols, readings)}}
+             .dump()
+      << "\n";
 }
 
 json plan_json(const ScanConfig& cfg, const ScanPlan& plan) {

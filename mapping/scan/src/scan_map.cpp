@@ -13,6 +13,7 @@
 #include "palp/mapping/field/opencv.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/scan/adaptive_map.hpp"
+#include "palp/mapping/scan/continuous_map.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
 namespace palp::mapping {
@@ -114,6 +115,13 @@ std::string coordinates_label(const storage::ScanRecord& scan) {
   return "stage coordinates (unregistered)";
 }
 
+std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
+                                               const storage::ScanRecord& scan) {
+  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  return continuous_grid_samples(config, bin_stored(config, load_continuous(repository, scan.id)));
+}
+
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
                                const std::vector<storage::SampleRecord>& samples,
                                const MapImageOptions& options) {
@@ -157,7 +165,23 @@ PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
   const auto scan = repository.get_scan(request.scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
-  const auto samples = repository.list_samples(scan->id);
+  std::optional<ContinuousBins> bins;
+  std::vector<storage::SampleRecord> samples;
+  if (scan->strategy == to_string(Strategy::kContinuous)) {
+    // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
+    const ScanConfig config = parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
+    const StoredContinuous stored = load_continuous(repository, scan->id);
+    if (stored.readings.empty())
+      throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan->id));
+    bins = bin_stored(config, stored);
+    samples = continuous_grid_samples(config, *bins);
+    if (samples.empty())
+      throw NothingToMapError(
+          fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
+                      scan->id, stored.readings.size()));
+  } else {
+    samples = repository.list_samples(scan->id);
+  }
   BuiltMaps built = build_maps(*scan, samples, request.resolution_mm, request.colormap);
   ScanMaps& maps = built.maps;
   const StiffnessMap& map = maps.stiffness;
@@ -188,6 +212,37 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   report.image = files.image;
   report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
   report.peaks = map.peaks;
+
+  if (bins) {
+    // The friction ratio on the same grid and spline; its peaks would mean nothing, so none.
+    std::vector<GridRecord> records = bins->friction_ratio.records();
+    if (!records.empty()) {
+      MapOptions friction_options;
+      friction_options.resolution_mm = request.resolution_mm;
+      StiffnessMap friction = build_stiffness_map(
+          StiffnessGrid::from_records(bins->friction_ratio.geometry(), records), friction_options);
+      friction.peaks.clear();
+      HeatmapOptions friction_heatmap = heatmap;
+      friction_heatmap.title = "Friction ratio (friction / normal)" + title_tail;
+      friction_heatmap.colorbar_label = "friction / normal (-)";
+      friction_heatmap.contours = false;
+      std::filesystem::path friction_image = files.image;
+      friction_image.replace_extension();
+      friction_image += "_friction.png";
+      const MapFiles friction_files = write_map_files(friction, friction_image, friction_heatmap);
+      report.friction_ratio_map_id = repository.store_map(
+          map_record(scan->id, "friction_ratio", request.resolution_mm, friction_files), {});
+      report.friction_ratio_image = friction_files.image;
+      report.data_files.insert(report.data_files.end(),
+                               {friction_files.field_csv, friction_files.grid_csv, friction_files.field_raw,
+                                friction_files.field_raw_header});
+    }
+    std::filesystem::path bins_csv = files.image;
+    bins_csv.replace_extension();
+    bins_csv += "_bins.csv";
+    write_bins_csv(*bins, bins_csv);
+    report.data_files.push_back(bins_csv);
+  }
 
   if (maps.posterior) {
     HeatmapOptions std_heatmap = heatmap;

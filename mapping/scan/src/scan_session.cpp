@@ -11,31 +11,12 @@
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/hold_watch.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "session_device_hooks.hpp"
 
 namespace palp::mapping {
 namespace {
 
 double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
-
-// The session's hold watch and stop request on the devices, for as long as it runs.
-class DeviceHooks {
- public:
-  DeviceHooks(Rig rig, devices::HoldObserver* watch, const std::atomic<bool>* stop) : rig_(rig) {
-    rig_.stage.set_hold_observer(watch);
-    rig_.stage.set_stop_request(stop);
-    rig_.robot.set_stop_request(stop);
-  }
-  ~DeviceHooks() {
-    rig_.stage.set_hold_observer(nullptr);
-    rig_.stage.set_stop_request(nullptr);
-    rig_.robot.set_stop_request(nullptr);
-  }
-  DeviceHooks(const DeviceHooks&) = delete;
-  DeviceHooks& operator=(const DeviceHooks&) = delete;
-
- private:
-  Rig rig_;
-};
 
 }  // namespace
 
@@ -45,6 +26,7 @@ const char* to_string(ScanEnd end) {
     case ScanEnd::kInterrupted: return "interrupted";
     case ScanEnd::kDeviceFailure: return "device failure";
     case ScanEnd::kSafetyAbort: return "safety abort";
+    case ScanEnd::kNoSurface: return "no surface";
   }
   return "unknown";
 }
@@ -137,7 +119,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
         fmt::format("held for {:.1f} s, longer than scan.max_hold_s = {:g} s: the scan stops here",
                     watch.last_hold_s(), watch.max_hold_s()));
   };
-  DeviceHooks hooks(rig_, &watch, &stop);
+  detail::SessionDeviceHooks hooks(rig_, &watch, &stop);
   ProbeCycle cycle(config_, rig_, psi);
   cycle.set_stop_request(&stop);
   cycle.set_hold_stop(&watch.too_long());

@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/scan/continuous_session.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -66,6 +67,7 @@ class ScanHarness {
     scan.sample_name = config_.scan.sample_name;
     scan.config_text = config_.text;
     scan.software_version = "test";
+    scan.strategy = to_string(config_.scan.strategy);
     scan.planned_points = static_cast<std::int64_t>(plan_.points.size());
     scan_id_ = repo_->create_scan(scan);
   }
@@ -85,6 +87,12 @@ class ScanHarness {
   ScanResult run() {
     const std::atomic<bool> never{false};
     return run(never);
+  }
+  // A continuous scan's session (continuous_session.hpp) on the same rig and scan row.
+  ScanResult run_continuous(const std::atomic<bool>& stop,
+                            const ContinuousSession::ProgressCallback& on_progress = {}) {
+    ContinuousSession session(config_, opened_->rig(), *repo_, scan_id_);
+    return session.run(psi(), stop, on_progress);
   }
 
   core::Configuration psi() const { return *config_.robot.configuration; }

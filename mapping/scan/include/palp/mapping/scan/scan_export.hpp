@@ -1,5 +1,5 @@
 #pragma once
-// A stored scan as data: its record as JSON, its samples as CSV or JSON (units in the column
+// A stored scan as data: its record as JSON, its samples (a continuous scan's readings) as CSV or JSON (units in the column
 // names), its plan as JSON. Shared by `palpate scans/show/export/plan` and the console's API,
 // so both give the same columns.
 
@@ -35,6 +35,18 @@ void write_samples_csv(std::ostream& out, const std::vector<storage::SampleRecor
 // {"scan": scan_json, "columns": [...], "samples": [{column: value}, ...]}
 void write_samples_json(std::ostream& out, const storage::ScanRecord& scan,
                         const std::vector<storage::SampleRecord>& samples);
+
+// A continuous scan's readings the same way: one column set (line_index, time_s, x_mm, y_mm,
+// stage_*_mm, tau_*_g, force_*_n, normal_force_n, friction_force_n, friction_ratio, residual,
+// flags), one row per reading; JSON {"scan", "columns", "readings"}.
+struct ReadingColumn {
+  const char* name;
+  std::function<nlohmann::json(const storage::ReadingRecord&)> value;
+};
+const std::vector<ReadingColumn>& reading_export_columns();
+void write_readings_csv(std::ostream& out, const std::vector<storage::ReadingRecord>& readings);
+void write_readings_json(std::ostream& out, const storage::ScanRecord& scan,
+                         const std::vector<storage::ReadingRecord>& readings);
 
 // strategy, simulated, points, nx, ny, step_mm, bounding_box, stage_travel_mm, lateral_travel_mm,
 // tares, estimated_seconds, per_point_seconds, breakdown_seconds.

@@ -45,6 +45,9 @@ struct MapReport {
   // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
   std::int64_t posterior_std_map_id = 0;
   std::filesystem::path posterior_std_image;
+  // Continuous scans: the friction-ratio image (maps.kind "friction_ratio"); empty otherwise.
+  std::int64_t friction_ratio_map_id = 0;
+  std::filesystem::path friction_ratio_image;
 };
 
 // The coordinates a scan's samples, maps and peaks are in: "sample coordinates (registration
@@ -58,10 +61,16 @@ class NothingToMapError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Builds the map from the scan's samples, writes the image and grid files, stores the map
-// and its peaks. Throws std::invalid_argument for a scan without samples, a bad option or a
+// Builds the map from the scan's samples (a continuous scan's: its binned readings, plus the
+// friction-ratio map and the bins' CSV, continuous_map.hpp), writes the image and grid files,
+// stores the map and its peaks. Throws std::invalid_argument for a scan without samples, a bad option or a
 // map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
+
+// The samples a scan's map is made from: its probes, or for a continuous scan its readings
+// binned onto the grid (continuous_map.hpp), one sample per grid point with readings.
+std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
+                                               const storage::ScanRecord& scan);
 
 // How the console draws a map image: the colour range unset is the map's own; set, it is one
 // range shared by several images (maps compared side by side), in N/mm.

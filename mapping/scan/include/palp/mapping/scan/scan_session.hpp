@@ -38,9 +38,14 @@ struct ScanProgress {
   double normal_force_n = storage::kMissing;
   std::uint32_t flags = 0;
   bool paused = false;  // the stage is in a feed hold (told when it begins and ends)
+  // A continuous scan counts lines, not points: done and planned are lines, and `readings` the
+  // load-cell readings stored so far.
+  bool counts_lines = false;
+  std::int64_t readings = 0;
 };
 
-enum class ScanEnd { kComplete, kInterrupted, kDeviceFailure, kSafetyAbort };
+// kNoSurface: a continuous scan's surface registration found too few contacts to fit (failed).
+enum class ScanEnd { kComplete, kInterrupted, kDeviceFailure, kSafetyAbort, kNoSurface };
 const char* to_string(ScanEnd end);
 
 struct ScanResult {
@@ -49,6 +54,7 @@ struct ScanResult {
   int total_samples = 0;
   double physical_duration_s = 0.0;           // session clock time of this run
   std::optional<devices::DeviceError> error;  // for kDeviceFailure
+  std::string failure;                        // for kNoSurface: why
 };
 
 class ScanSession {

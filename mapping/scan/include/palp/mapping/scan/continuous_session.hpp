@@ -1,0 +1,65 @@
+#pragma once
+// A continuous (sliding) scan's session: runs the procedure of continuous_scan.hpp with its
+// results going into the database as they come, and ends with the scan marked complete,
+// interrupted (operator stop, device failure, a feed hold longer than scan.max_hold_s) or
+// failed (the force limit with probe.on_safety_limit = "abort", no surface to register).
+//
+// What is stored, and when (a kill -9 loses at most the line in progress):
+//   - the registration's lattice contacts, in one transaction once the surface is fitted, with
+//     a "registration" event giving the fit and its residual (and a warning for each point that
+//     found no contact, left out of the fit);
+//   - each line with all its readings in one transaction as the line ends (storage::LineRecord,
+//     storage::ReadingRecord), flagged safety_limit when it tripped the force limit (the rest
+//     of it skipped) and feed_hold when readings were taken during a hold (those are left out
+//     of the map).
+// Resuming refits the stored registration (no contact search) and slides only the lines not
+// stored, along the same axis.
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "palp/mapping/field/reading_bins.hpp"
+#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/storage/repository.hpp"
+
+namespace palp::mapping {
+
+class ContinuousSession {
+ public:
+  using ProgressCallback = ScanSession::ProgressCallback;
+  using EventCallback = ScanSession::EventCallback;
+
+  ContinuousSession(const ScanConfig& config, Rig rig, storage::Repository& repository, std::int64_t scan_id);
+
+  // Sets psi on the robot and runs until every line is stored, `stop` becomes true, a device
+  // fails or the safety policy aborts; sets the scan's status accordingly. ScanResult counts
+  // lines (probed_this_run: slid this run; total_samples: readings stored). Storage errors
+  // propagate (StorageError), the tip lifted clear first. Too few registration contacts to fit
+  // a surface end it kNoSurface, the scan failed.
+  ScanResult run(const core::Configuration& psi, const std::atomic<bool>& stop,
+                 const ProgressCallback& on_progress = {});
+
+  // While `pause` is set, the session lifts the tip clear after the line in progress and holds
+  // (logging "pause" and "resume"); a stop request ends the hold. Must outlive the session.
+  void set_pause_request(const std::atomic<bool>* pause) { pause_ = pause; }
+  void set_event_listener(EventCallback listener) { on_event_ = std::move(listener); }
+
+ private:
+  void log(storage::EventLevel level, const std::string& kind, const std::string& message);
+
+  const ScanConfig& config_;
+  Rig rig_;
+  storage::Repository& repository_;
+  std::int64_t scan_id_;
+  const std::atomic<bool>* pause_ = nullptr;
+  EventCallback on_event_;
+};
+
+// The lines a continuous scan of `config` slides (one per grid column for lines along y, one per
+// grid row for lines along x): for progress before the axis is known, the larger count.
+int continuous_line_count(const RegionConfig& region, RowAxis axis);
+
+}  // namespace palp::mapping

@@ -1,0 +1,228 @@
+// `palpate scan` with scan.strategy = "continuous": the readings stored line by line, the maps
+// (stiffness and friction ratio) at the end, show/scans/export of a continuous scan, and the
+// real executable killed with kill -9 mid-scan and resumed until it completes, losing no stored
+// line and sliding none twice.
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <regex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "test_cli_scan_support.hpp"
+#include "test_scan_e2e_support.hpp"
+
+namespace palp::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::Child;
+using testing::fixture;
+using testing::replace_once;
+using testing::run_cli;
+using testing::scan_status;
+using testing::ScratchDir;
+using testing::write_text;
+
+// The one-ball strip widened to 11 x 7 points at 2 mm (enough background for the peak finder),
+// as a continuous scan.
+std::string continuous_wide_one_ball() {
+  std::string text = fixture("test_one_ball.toml");
+  text = replace_once(text, "strategy = \"raster\"", "strategy = \"continuous\"");
+  text = replace_once(text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
+  text = replace_once(text, "size_mm = [10, 6]", "size_mm = [20, 12]");
+  return text;
+}
+
+struct StoredLine {
+  std::int64_t id = 0;
+  int index = 0;
+  std::int64_t readings = 0;
+};
+
+// The lines of scan 1 as stored, read with the repository (each with its reading count).
+std::vector<StoredLine> stored_lines(const std::string& db_path) {
+  storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
+  storage::Repository repo(db);
+  std::vector<StoredLine> out;
+  for (const auto& l : repo.list_lines(1)) out.push_back({l.id, l.line_index, l.reading_count});
+  return out;
+}
+
+TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
+  ScratchDir dir;
+  write_text(dir.file("c.toml"), continuous_wide_one_ball());
+  const std::string db = dir.file("scan.db");
+  const auto r = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("scan 1 started (77 points, continuous)"), std::string::npos) << r.out;
+  const std::regex done(R"(scan 1 complete: (\d+) readings, 11 lines slid this run)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, done)) << r.out;
+  const long readings = std::stol(m[1]);
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 15 mm/s and 80 Hz: about 60 a line";
+  EXPECT_TRUE(fs::exists(dir.file("scan_1.png")));
+  EXPECT_TRUE(fs::exists(dir.file("scan_1_friction.png")));
+  EXPECT_TRUE(fs::exists(dir.file("scan_1_bins.csv")));
+  EXPECT_NE(r.out.find("friction ratio " + dir.file("scan_1_friction.png")), std::string::npos) << r.out;
+  const std::regex peak(R"(\n\s+1\s+([0-9.]+)\s+([0-9.]+)\s)");
+  ASSERT_TRUE(std::regex_search(r.out, m, peak)) << r.out;
+  EXPECT_NEAR(std::stod(m[1]), 75.0, 0.5);
+  EXPECT_NEAR(std::stod(m[2]), 22.5, 0.5);
+  EXPECT_EQ(scan_status(db, 1), "complete");
+
+  const auto show = run_cli({"show", "1", "--db", db, "--json"});
+  ASSERT_EQ(show.code, 0) << show.err;
+  const json j = json::parse(show.out);
+  EXPECT_EQ(j["lines"], 11);
+  EXPECT_EQ(j["readings"], readings);
+  EXPECT_EQ(j["scan"]["strategy"], "continuous");
+  ASSERT_EQ(j["maps"].size(), 2u);
+  EXPECT_EQ(j["maps"][1]["kind"], "friction_ratio");
+  const auto text = run_cli({"show", "1", "--db", db});
+  EXPECT_NE(
+      text.out.find("lines       11 slid along y (0 flagged), " + std::to_string(readings) + " readings"),
+      std::string::npos)
+      << text.out;
+  const auto list = run_cli({"scans", "--db", db, "--json"});
+  EXPECT_EQ(json::parse(list.out)["scans"][0]["readings"], readings) << list.out;
+
+  // The export is the readings, a row each.
+  const auto csv = run_cli({"export", "1", "--format", "csv", "--db", db});
+  ASSERT_EQ(csv.code, 0) << csv.err;
+  EXPECT_EQ(csv.out.rfind("line_index,time_s,x_mm,y_mm,", 0), 0u) << csv.out.substr(0, 200);
+  EXPECT_EQ(std::count(csv.out.begin(), csv.out.end(), '\n'), readings + 1);
+  EXPECT_NE(csv.out.find("friction_force_n,friction_ratio,residual,flags"), std::string::npos);
+}
+
+TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyTheRest) {
+  // The registration takes about 200 of the stage's lines and each slid line about 4: a drop
+  // after 225 lands a few lines in. The fault is part of the stored config, so the resumed run's
+  // fresh simulator would drop again after as many lines, more than the rest needs.
+  std::string text = continuous_wide_one_ball();
+  text += "\n[simulator.faults.stage]\ndrop_after_lines = 225\n";
+  ScratchDir dir;
+  write_text(dir.file("c.toml"), text);
+  const std::string db = dir.file("scan.db");
+  const auto first = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"});
+  ASSERT_EQ(first.code, 3) << first.out << first.err;
+  EXPECT_NE(first.err.find("stage"), std::string::npos) << first.err;
+  EXPECT_NE(first.err.find("--resume 1"), std::string::npos) << first.err;
+  EXPECT_EQ(scan_status(db, 1), "interrupted");
+  const auto before = stored_lines(db);
+  ASSERT_GE(before.size(), 1u) << "the drop came after the registration and a line";
+  ASSERT_LT(before.size(), 11u);
+
+  const auto second = run_cli({"scan", "--resume", "1", "--db", db, "--quiet"});
+  ASSERT_EQ(second.code, 0) << second.err;
+  EXPECT_NE(second.out.find(std::to_string(11 - before.size()) + " lines slid this run"), std::string::npos)
+      << second.out;
+  EXPECT_EQ(scan_status(db, 1), "complete");
+  const auto after = stored_lines(db);
+  std::set<int> indices;
+  for (const auto& l : after) EXPECT_TRUE(indices.insert(l.index).second) << "line " << l.index;
+  EXPECT_EQ(indices.size(), 11u);
+  for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(after[i].id, before[i].id);
+  const auto show = run_cli({"show", "1", "--db", db, "--json"});
+  EXPECT_EQ(json::parse(show.out)["maps"].size(), 2u) << "the map is made once the resume completes";
+  storage::Database d = storage::Database::open(db, {storage::OpenOptions::Mode::kRead});
+  storage::Repository repo(d);
+  EXPECT_EQ(repo.list_surface_contacts(1).size(), 9u) << "registered once";
+  const auto events = repo.list_events(1);
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) {
+    return e.kind == "resume" && e.message.find("stored registration") != std::string::npos;
+  }));
+}
+
+TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice) {
+  // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm) as a continuous scan sliding at
+  // 1 mm/s: the registration takes about 0.3 s of wall time, the 10 lines about 2 s.
+  std::string text = fixture("test_kill_resume.toml");
+  text = replace_once(text, "strategy = \"raster\"", "strategy = \"continuous\"");
+  text += "\n[continuous]\nspeed_mm_per_s = 1\n";
+  ScratchDir dir;
+  write_text(dir.file("c.toml"), text);
+  const std::string db = dir.file("scan.db");
+  std::mt19937 rng(20261218);
+  std::uniform_int_distribution<int> delay_ms(100, 1200);
+
+  std::map<std::int64_t, StoredLine> seen;  // every line stored before a kill, by id
+  int kills = 0;
+  int killed_with_lines = 0;
+  int final_code = -1;
+  for (int run = 0; run < 16 && final_code != 0; ++run) {
+    const bool resume = !scan_status(db, 1).empty();
+    std::vector<std::string> args{PALP_PALPATE_EXE, "scan", "--db", db, "--no-map", "--quiet"};
+    if (resume) {
+      args.insert(args.end(), {"--resume", "1"});
+    } else {
+      args.insert(args.end(), {"--config", dir.file("c.toml")});
+    }
+    Child child(args, dir.file("run.out"), dir.file("run.err"));
+    const bool kill_this_run = run < 8;
+    // Every other killed run is first let store a line, so that kills land among the lines even
+    // when a loaded machine takes longer than the random delays to start a process.
+    if (kill_this_run && run % 2 == 1) {
+      const std::size_t lines_before = scan_status(db, 1).empty() ? 0 : stored_lines(db).size();
+      for (int waited = 0; waited < 1500 && child.wait_for(std::chrono::milliseconds(20)) == -1; ++waited) {
+        if (!scan_status(db, 1).empty() && stored_lines(db).size() > lines_before) break;
+      }
+    }
+    const int code =
+        child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng) / (run % 2 == 1 ? 3 : 1))
+                                     : std::chrono::seconds(120));
+    if (code == -1 && kill_this_run) {
+      ASSERT_EQ(child.kill9(), 128 + SIGKILL);
+      ++kills;
+      if (scan_status(db, 1).empty()) continue;
+      const auto lines = stored_lines(db);
+      std::set<int> indices;
+      for (const auto& l : lines) {
+        EXPECT_TRUE(indices.insert(l.index).second) << "line " << l.index << " twice after kill " << kills;
+        EXPECT_GT(l.readings, 0) << "a stored line has its readings";
+        seen[l.id] = l;
+      }
+      if (!lines.empty()) ++killed_with_lines;
+      if (scan_status(db, 1) == "complete") {
+        final_code = 0;
+        break;
+      }
+      continue;
+    }
+    final_code = code;
+    ASSERT_EQ(code, 0) << testing::read_text(dir.file("run.err"));
+  }
+  EXPECT_EQ(final_code, 0);
+  EXPECT_GE(kills, 3);
+  EXPECT_GT(seen.size(), 0u) << "some kills came after lines were stored";
+  EXPECT_EQ(scan_status(db, 1), "complete");
+  const auto lines = stored_lines(db);
+  std::map<std::int64_t, StoredLine> final_lines;
+  std::set<int> indices;
+  for (const auto& l : lines) {
+    final_lines[l.id] = l;
+    EXPECT_TRUE(indices.insert(l.index).second) << "line " << l.index << " twice";
+  }
+  EXPECT_EQ(indices.size(), 10u) << "one line per grid column";
+  for (const auto& [id, l] : seen) {
+    ASSERT_EQ(final_lines.count(id), 1u) << "line " << l.index << " (id " << id << ") lost";
+    EXPECT_EQ(final_lines[id].readings, l.readings) << "line " << l.index << " changed";
+  }
+  std::printf("kill -9 (continuous): %d kills, %d with lines stored, %zu lines seen before them\n", kills,
+              killed_with_lines, seen.size());
+}
+
+}  // namespace
+}  // namespace palp::app
