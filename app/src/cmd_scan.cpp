@@ -18,10 +18,12 @@
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/scan/continuous_scan.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/scan_export.hpp"
 #include "palp/mapping/scan/scan_map.hpp"
+#include "palp/mapping/scan/scan_start.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -64,9 +66,23 @@ std::string format_duration(double seconds) {
 void print_plan(CommandContext& ctx, const std::string& path, const mapping::ScanConfig& cfg,
                 const mapping::ScanPlan& plan, bool as_json) {
   const auto& d = plan.duration;
+  std::optional<mapping::ContinuousEstimate> sliding;
+  if (cfg.scan.strategy == mapping::Strategy::kContinuous)
+    sliding = mapping::estimate_continuous(cfg, mapping::choose_probing_configuration(cfg));
   if (as_json) {
     json j = mapping::plan_json(cfg, plan);
     j["config"] = path;
+    if (sliding) {
+      j["continuous"] = {{"lattice_points", sliding->lattice_points},
+                         {"lines", sliding->lines},
+                         {"row_axis", mapping::to_string(sliding->axis)},
+                         {"registration_s", sliding->registration_s},
+                         {"sliding_s", sliding->sliding_s},
+                         {"line_changes_s", sliding->line_changes_s},
+                         {"tare_s", sliding->tare_s},
+                         {"estimated_seconds", sliding->total_s}};
+      j["estimated_seconds"] = sliding->total_s;
+    }
     ctx.out << j.dump() << "\n";
     return;
   }
@@ -81,6 +97,17 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
   ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n",
                          cfg.probe.depth_mm, cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
                          mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
+  if (sliding) {
+    ctx.out << fmt::format("  sliding    {} along {} at {:g} mm/s, registration on {}\n",
+                           counted(sliding->lines, "line"), mapping::to_string(sliding->axis),
+                           cfg.continuous.speed_mm_per_s, counted(sliding->lattice_points, "lattice point"));
+    ctx.out << fmt::format("  estimate   {} (a raster would take {})\n", format_duration(sliding->total_s),
+                           format_duration(d.total_s));
+    ctx.out << fmt::format(
+        "             registration {:.0f} s, sliding {:.0f} s, line changes {:.0f} s, tare {:.0f} s\n",
+        sliding->registration_s, sliding->sliding_s, sliding->line_changes_s, sliding->tare_s);
+    return;
+  }
   ctx.out << fmt::format("  estimate   {} ({:.2f} s per point)\n", format_duration(d.total_s), d.per_point_s);
   ctx.out << fmt::format(
       "             lateral {:.0f} s, search {:.0f} s, indent {:.0f} s, retract {:.0f} s, "

@@ -107,6 +107,29 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   EXPECT_NE(csv.out.find("friction_force_n,friction_ratio,residual,flags"), std::string::npos);
 }
 
+TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
+  ScratchDir dir;
+  write_text(dir.file("c.toml"), continuous_wide_one_ball());
+  const auto r = run_cli({"plan", "--config", dir.file("c.toml"), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["strategy"], "continuous");
+  EXPECT_EQ(j["continuous"]["lines"], 11);
+  EXPECT_EQ(j["continuous"]["row_axis"], "y");
+  EXPECT_EQ(j["continuous"]["lattice_points"], 9) << "20 x 12 mm at 10 mm: 3 x 3, edges included";
+  EXPECT_DOUBLE_EQ(j["estimated_seconds"].get<double>(), j["continuous"]["estimated_seconds"].get<double>());
+  std::string raster_text = fixture("test_one_ball.toml");
+  raster_text = replace_once(raster_text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
+  raster_text = replace_once(raster_text, "size_mm = [10, 6]", "size_mm = [20, 12]");
+  write_text(dir.file("r.toml"), raster_text);
+  const json raster = json::parse(run_cli({"plan", "--config", dir.file("r.toml"), "--json"}).out);
+  EXPECT_LT(j["estimated_seconds"].get<double>(), 0.5 * raster["estimated_seconds"].get<double>());
+  const auto text = run_cli({"plan", "--config", dir.file("c.toml")});
+  EXPECT_NE(text.out.find("sliding    11 lines along y at 15 mm/s, registration on 9 lattice points"),
+            std::string::npos)
+      << text.out;
+}
+
 TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyTheRest) {
   // The registration takes about 200 of the stage's lines and each slid line about 4: a drop
   // after 225 lands a few lines in. The fault is part of the stored config, so the resumed run's

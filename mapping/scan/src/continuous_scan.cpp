@@ -11,6 +11,7 @@
 
 #include "palp/core/notation.hpp"
 #include "palp/core/statics.hpp"
+#include "palp/mapping/scan/planner.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -288,6 +289,57 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
   if (auto s = lift(); !s) return s.error();
   out.duration_s = seconds(rig.clock.now() - started);
   return out;
+}
+
+ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Configuration& psi) {
+  const ContinuousOptions options = continuous_options(config);
+  const StageLimits& stage = config.stage;
+  const ProbeConfig& probe = config.probe;
+  const CalibrationConfig& calibration = config.calibration;
+  ContinuousEstimate e;
+  const double reading_s = 1.0 / config.loadcells.rate_hz;
+  const double z_rate = stage.max_rate_mm_per_min[2];
+  const double z_accel = stage.acceleration_mm_per_s2[2];
+  const double approach = std::min(probe.approach_feed_mm_per_min, z_rate);
+  const double rapid = std::numeric_limits<double>::infinity();  // capped by each axis' max rate
+
+  const std::vector<LatticeContact> lattice =
+      registration_lattice(config.region, calibration, options.registration);
+  e.lattice_points = static_cast<int>(lattice.size());
+  const double steps = std::ceil(probe.clearance_mm / probe.approach_step_mm - 1e-9);
+  const double search_s = steps * (trapezoidal_move_s(probe.approach_step_mm, approach, z_accel) + reading_s);
+  const double lift_s = trapezoidal_move_s(probe.clearance_mm, z_rate, z_accel);
+  for (std::size_t i = 0; i < lattice.size(); ++i) {
+    if (i > 0) {
+      e.registration_s += stage_move_s({lattice[i - 1].stage_x_mm, lattice[i - 1].stage_y_mm, 0.0},
+                                       {lattice[i].stage_x_mm, lattice[i].stage_y_mm, 0.0}, stage, rapid);
+    }
+    e.registration_s += search_s + lift_s;
+  }
+  e.tare_s = config.tare.readings * reading_s;
+
+  const core::Matrix3 R_BS = config.geometry.R_BS();
+  const core::Vector3 normal_S = R_BS.transpose() * config.geometry.contact_normal_B;
+  e.axis = best_row_axis(config.robot.parameters, psi, R_BS, normal_S, region_axis_S(calibration, 1.0, 0.0),
+                         region_axis_S(calibration, 0.0, 1.0));
+  const std::vector<Line> lines = grid_lines(config.region, calibration, e.axis);
+  e.lines = static_cast<int>(lines.size());
+  const double slide_feed = std::min(core::per_s_to_per_min(options.speed_mm_per_s),
+                                     std::min(stage.max_rate_mm_per_min[0], stage.max_rate_mm_per_min[1]));
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const Line& l = lines[i];
+    e.sliding_s += stage_move_s({l.from_S_mm[0], l.from_S_mm[1], 0.0}, {l.to_S_mm[0], l.to_S_mm[1], 0.0},
+                                stage, slide_feed);
+    if (i + 1 < lines.size()) {
+      const Line& n = lines[i + 1];
+      e.line_changes_s += stage_move_s({l.to_S_mm[0], l.to_S_mm[1], 0.0},
+                                       {n.from_S_mm[0], n.from_S_mm[1], 0.0}, stage, slide_feed);
+    }
+  }
+  // Down onto the first line and up from the last.
+  e.line_changes_s += trapezoidal_move_s(probe.clearance_mm + probe.depth_mm, approach, z_accel) + lift_s;
+  e.total_s = e.registration_s + e.tare_s + e.sliding_s + e.line_changes_s;
+  return e;
 }
 
 std::vector<storage::ReadingRecord> reading_records(const ContinuousLine& line,

@@ -83,6 +83,13 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
       raster.duration_s, 100.0 * r->duration_s / raster.duration_s, score.found, balls.size(),
       score.max_error_mm, score.false_peaks);
   EXPECT_LE(r->duration_s, 0.1 * raster.duration_s);
+  // `palpate plan`'s estimate, made before anything moves, is close to the rig time.
+  const ContinuousEstimate estimate = estimate_continuous(h.config(), h.psi());
+  EXPECT_EQ(estimate.lines, static_cast<int>(r->lines.size()));
+  EXPECT_EQ(estimate.axis, r->axis);
+  EXPECT_EQ(estimate.lattice_points, static_cast<int>(r->surface.lattice.size()));
+  EXPECT_NEAR(estimate.total_s, r->duration_s, 0.15 * r->duration_s)
+      << "registration " << estimate.registration_s << " s estimated, " << r->registration_s << " s slid";
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -93,6 +93,24 @@ struct ContinuousResult {
   [[nodiscard]] std::size_t readings() const;
 };
 
+// The rig time of the procedure before it runs (`palpate plan`), from the stage's rates and
+// accelerations: the registration's lattice (a lateral move, a contact search from the
+// clearance and the lift at each point), the tare, and the lines (each a trapezoidal move at
+// the sliding speed, the step to the next line in contact). The lines' axis is the one
+// best_row_axis picks for the config's contact normal (a flat sample); a tilted or curved
+// sample adds segments and registration searches the estimate does not see.
+struct ContinuousEstimate {
+  int lattice_points = 0;
+  int lines = 0;
+  RowAxis axis = RowAxis::kX;
+  double registration_s = 0.0;
+  double sliding_s = 0.0;       // along the lines
+  double line_changes_s = 0.0;  // from each line's end to the next one's start
+  double tare_s = 0.0;
+  double total_s = 0.0;
+};
+ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Configuration& psi);
+
 // What a resumed scan already has.
 struct ContinuousResume {
   std::optional<std::vector<LatticeContact>> lattice;  // set: the stored registration, refitted
