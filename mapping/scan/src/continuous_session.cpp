@@ -122,26 +122,15 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
   progress.done = static_cast<int>(stored_lines.size());
   progress.readings = readings;
   if (resume.axis) progress.planned = continuous_line_count(config_.region, *resume.axis);
-  // Told from inside the stage's calls: a database failure is kept and raised once the stage
-  // call has returned, so that the driver is never left mid-exchange.
-  std::exception_ptr hold_log_failure;
+  detail::HoldEventLog hold_log([this](storage::EventLevel level, const std::string& kind,
+                                       const std::string& message) { log(level, kind, message); });
   HoldWatch watch(rig_.clock, config_.scan.max_hold_s, [&](bool held, double held_for_s) {
     progress.paused = held;
     progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;
-    try {
-      if (held) {
-        log(EventLevel::kInfo, "hold", "paused (feed hold)");
-      } else {
-        log(EventLevel::kInfo, "hold", fmt::format("resumed after a hold of {:.1f} s", held_for_s));
-      }
-    } catch (const storage::StorageError&) {
-      if (!hold_log_failure) hold_log_failure = std::current_exception();
-    }
+    hold_log.told(held, held_for_s);
     if (on_progress) on_progress(progress);
   });
-  const auto raise_hold_log_failure = [&] {
-    if (hold_log_failure) std::rethrow_exception(std::exchange(hold_log_failure, nullptr));
-  };
+  const auto raise_hold_log_failure = [&] { hold_log.raise_pending(); };
 
   ContinuousHooks hooks;
   hooks.hold_stop = &watch.too_long();

@@ -1,11 +1,20 @@
 #pragma once
-// A session's hold watch and stop request on the rig's devices, for as long as it runs: the
-// stage tells the watch of feed holds, and every device wait ends on the stop request.
+// What the scan sessions share around the devices: their hold watch and stop request on the
+// rig for as long as a session runs (the stage tells the watch of feed holds, and every device
+// wait ends on the stop request), and the events log of those holds.
 
 #include <atomic>
+#include <exception>
+#include <functional>
+#include <string>
+#include <utility>
+
+#include <fmt/format.h>
 
 #include "palp/devices/positioner.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/storage/records.hpp"
+#include "palp/storage/storage_error.hpp"
 
 namespace palp::mapping::detail {
 
@@ -26,6 +35,34 @@ class SessionDeviceHooks {
 
  private:
   Rig rig_;
+};
+
+// Logs a feed hold as it begins and ends. Told from inside the stage's calls: a database failure
+// is kept and raised by raise_pending() once the stage call has returned, so that the driver is
+// never left mid-exchange.
+class HoldEventLog {
+ public:
+  using Log = std::function<void(storage::EventLevel, const std::string& kind, const std::string& message)>;
+  explicit HoldEventLog(Log log) : log_(std::move(log)) {}
+
+  void told(bool held, double held_for_s) {
+    try {
+      if (held) {
+        log_(storage::EventLevel::kInfo, "hold", "paused (feed hold)");
+      } else {
+        log_(storage::EventLevel::kInfo, "hold", fmt::format("resumed after a hold of {:.1f} s", held_for_s));
+      }
+    } catch (const storage::StorageError&) {
+      if (!failure_) failure_ = std::current_exception();
+    }
+  }
+  void raise_pending() {
+    if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+  }
+
+ private:
+  Log log_;
+  std::exception_ptr failure_;
 };
 
 }  // namespace palp::mapping::detail
