@@ -73,11 +73,14 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
 nlohmann::json report_json(const storage::ScanRecord& scan, const mapping::MapReport& report) {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& f : report.data_files) files.push_back(f.string());
-  return {{"scan_id", scan.id},
-          {"map_id", report.map_id},
-          {"image", report.image.string()},
-          {"data_files", files},
-          {"peaks", report.peaks}};
+  nlohmann::json j = {{"scan_id", scan.id},
+                      {"map_id", report.map_id},
+                      {"image", report.image.string()},
+                      {"data_files", files},
+                      {"peaks", report.peaks}};
+  if (!report.posterior_std_image.empty()) j["posterior_std_image"] = report.posterior_std_image.string();
+  if (!report.friction_ratio_image.empty()) j["friction_ratio_image"] = report.friction_ratio_image.string();
+  return j;
 }
 
 storage::Database open_database(const std::string& path, storage::OpenOptions::Mode mode) {
@@ -101,7 +104,7 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     storage::Database reader = open_database(o.db, storage::OpenOptions::Mode::kRead);
     storage::Repository repo(reader);
     scan = find_scan(repo, o.id, o.db);
-    if (repo.count_samples(scan.id) == 0)
+    if (repo.count_samples(scan.id) == 0 && repo.count_readings(scan.id) == 0)
       throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
   }
   const mapping::ScanConfig config =

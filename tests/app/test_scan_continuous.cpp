@@ -99,6 +99,15 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   const auto list = run_cli({"scans", "--db", db, "--json"});
   EXPECT_EQ(json::parse(list.out)["scans"][0]["readings"], readings) << list.out;
 
+  // The map made again, elsewhere: both images and the bins.
+  const auto again = run_cli({"map", "1", "--db", db, "--out", dir.file("again.png"), "--json"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  const json remade = json::parse(again.out);
+  EXPECT_EQ(remade["friction_ratio_image"], dir.file("again_friction.png"));
+  EXPECT_TRUE(fs::exists(dir.file("again_friction.png")));
+  EXPECT_TRUE(fs::exists(dir.file("again_bins.csv")));
+  EXPECT_EQ(remade["peaks"].size(), 1u);
+
   // The export is the readings, a row each.
   const auto csv = run_cli({"export", "1", "--format", "csv", "--db", db});
   ASSERT_EQ(csv.code, 0) << csv.err;
