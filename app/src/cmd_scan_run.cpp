@@ -63,7 +63,7 @@ class ProgressReporter {
     if (!started_) {
       started_ = true;
       start_ = now;
-      first_done_ = p.done - 1;
+      first_done_ = p.done_at_start;
       last_print_ = now - std::chrono::hours(1);
     }
     const double wall_s = std::chrono::duration<double>(now - start_).count();

@@ -300,7 +300,7 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
     int first_done = -1;
     const auto on_progress = [&](const mapping::ScanProgress& p) {
       const auto now = SteadyClock::now();
-      if (first_done < 0) first_done = p.done - 1;
+      if (first_done < 0) first_done = p.done_at_start;
       const double wall_s = std::chrono::duration<double>(now - wall_start).count();
       const double rate = wall_s > 0.0 ? (p.done - first_done) / wall_s : 0.0;
       // A continuous scan tells of whole lines (counts_lines), not of one probed point.

@@ -120,6 +120,7 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
   ScanProgress progress;
   progress.counts_lines = true;
   progress.done = static_cast<int>(stored_lines.size());
+  progress.done_at_start = progress.done;
   progress.readings = readings;
   if (resume.axis) progress.planned = continuous_line_count(config_.region, *resume.axis);
   detail::HoldEventLog hold_log([this](storage::EventLevel level, const std::string& kind,

@@ -93,7 +93,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
                   core::rad_to_deg(psi.delta_rad)));
 
   bool tared_once = false;
-  ScanProgress progress{done, sequence.planned_points(), storage::kMissing, 0.0};
+  ScanProgress progress{done, sequence.planned_points(), done, storage::kMissing, 0.0};
   detail::HoldEventLog hold_log([this](storage::EventLevel level, const std::string& kind,
                                        const std::string& message) { log(level, kind, message); });
   HoldWatch watch(rig_.clock, config_.scan.max_hold_s, [&](bool held, double held_for_s) {

@@ -28,6 +28,7 @@ namespace palp::mapping {
 struct ScanProgress {
   int done = 0;  // points with a stored sample
   int planned = 0;
+  int done_at_start = 0;  // of them, stored before this run (a resumed scan's): for rates
   double last_stiffness_n_per_mm = storage::kMissing;
   double physical_elapsed_s = 0.0;  // session clock (simulated time for a simulator)
   // The sample just stored (after the first probe of a run): where, what it measured.
