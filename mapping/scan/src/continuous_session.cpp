@@ -219,8 +219,12 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
   result.physical_duration_s = elapsed_s(rig_.clock) - t0;
   if (!run) {
     if (run.error().kind == devices::DeviceErrorKind::kInterrupted && stop.load()) {
+      // A device wait the stop ended: in the registration (run again on resume unless it was
+      // stored), or on the way to a line.
       log(EventLevel::kWarning, "stop",
-          "stopped by the operator during the registration; it runs again on resume");
+          contacts.empty() && repository_.list_surface_contacts(scan_id_).empty()
+              ? "stopped by the operator during the registration; it runs again on resume"
+              : "stopped by the operator; the line in progress is slid again on resume");
       end_with(ScanEnd::kInterrupted, nullptr);
     } else {
       end_with(ScanEnd::kDeviceFailure, &run.error());

@@ -164,6 +164,27 @@ TEST(ContinuousSession, AStopBetweenLinesInterruptsAndResumeSlidesOnlyTheRest) {
   EXPECT_TRUE(has_event(h.repo(), h.scan_id(), "resume", storage::EventLevel::kInfo));
 }
 
+TEST(ContinuousSession, AStopDuringTheRegistrationStoresNothingAndResumeRegistersAgain) {
+  ScanHarness h(continuous_one_ball());
+  const std::atomic<bool> stop{true};
+  const ScanResult first = h.run_continuous(stop);
+  EXPECT_EQ(first.end, ScanEnd::kInterrupted);
+  EXPECT_EQ(h.status(), storage::ScanStatus::kInterrupted);
+  EXPECT_TRUE(h.repo().list_surface_contacts(h.scan_id()).empty());
+  EXPECT_TRUE(h.repo().list_lines(h.scan_id()).empty());
+  const auto events = h.repo().list_events(h.scan_id());
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) {
+    return e.kind == "stop" && e.message.find("during the registration") != std::string::npos;
+  }));
+  EXPECT_FALSE(h.world().contact().contact.in_contact);
+
+  h.open();
+  const std::atomic<bool> never{false};
+  ASSERT_EQ(h.run_continuous(never).end, ScanEnd::kComplete);
+  EXPECT_FALSE(h.repo().list_surface_contacts(h.scan_id()).empty());
+  EXPECT_EQ(static_cast<int>(h.repo().list_lines(h.scan_id()).size()), h.config().region.nx());
+}
+
 TEST(ContinuousSession, ALoadCellFailureMidLineLosesThatLineOnlyAndResumeRedoesIt) {
   ScanHarness h(continuous_one_ball());
   // Once the first line is stored, the board's connection drops at its next reading: in the
