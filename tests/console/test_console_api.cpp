@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -529,6 +531,205 @@ TEST(ConsoleServer, AnAdaptiveScansPosteriorStdIsServedAndSmallWhereItProbed) {
   EXPECT_EQ(get(port, "/api/scans/" + std::to_string(raster_id) + "/std.png").status, 404);
   EXPECT_EQ(get(port, "/api/scans/" + std::to_string(raster_id) + "/posterior").status, 404);
   EXPECT_EQ(get(port, "/api/scans/999/std.png").status, 404);
+}
+
+std::string replaced_once(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "'" << from << "' is not in the fixture";
+    return text;
+  }
+  return text.replace(at, from.size(), to);
+}
+
+// The one-ball strip widened to 11 x 7 points at 2 mm, as a continuous scan: 11 lines along y.
+std::string continuous_one_ball() {
+  std::string text =
+      replaced_once(fixture("test_one_ball.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
+  text = replaced_once(text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
+  return replaced_once(text, "size_mm = [10, 6]", "size_mm = [20, 12]");
+}
+
+std::vector<std::string> map_kinds(const json& scan) {
+  std::vector<std::string> kinds;
+  for (const auto& m : scan["maps"]) kinds.push_back(m["kind"]);
+  return kinds;
+}
+
+// A complete continuous scan once its friction-ratio map, made after the stiffness map, is in.
+json wait_for_both_maps(std::uint16_t port, std::int64_t id) {
+  json scan = wait_for_status(port, id, "complete");
+  for (int i = 0; i < 600 && !contains(map_kinds(scan), "friction_ratio"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    scan = json::parse(get(port, "/api/scans/" + std::to_string(id)).body);
+  }
+  return scan;
+}
+
+struct StoredLine {
+  std::int64_t id = 0;
+  int index = 0;
+  std::int64_t readings = 0;
+};
+
+std::vector<StoredLine> stored_lines(const std::string& db_path, std::int64_t scan_id) {
+  storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
+  std::vector<StoredLine> out;
+  for (const auto& l : storage::Repository(db).list_lines(scan_id))
+    out.push_back({l.id, l.line_index, l.reading_count});
+  return out;
+}
+
+// A continuous scan through the console: lines and readings stored, both maps made, the map
+// image drawn from the binned readings, progress told in lines with no per-point samples, and
+// the readings downloadable as `palpate export` writes them.
+TEST(ConsoleServer, RunsAContinuousScanAndServesItsMapsAndReadings) {
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  LiveSocket live(port);
+  const Reply started = post(port, "/api/scans", continuous_one_ball());
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  const std::string base = "/api/scans/" + std::to_string(id);
+  const json scan = wait_for_both_maps(port, id);
+  EXPECT_EQ(scan["scan"]["strategy"], "continuous");
+  const std::int64_t readings = scan["readings"];
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 15 mm/s and 80 Hz: about 60 a line";
+  EXPECT_EQ(scan["lines"], 11) << "one line along y per grid column";
+  EXPECT_EQ(scan["samples"], 0);
+  EXPECT_TRUE(contains(map_kinds(scan), "stiffness")) << scan["maps"].dump();
+  EXPECT_TRUE(contains(map_kinds(scan), "friction_ratio")) << scan["maps"].dump();
+  EXPECT_TRUE(std::filesystem::exists(dir / ("scan_" + std::to_string(id) + ".png")));
+  EXPECT_TRUE(std::filesystem::exists(dir / ("scan_" + std::to_string(id) + "_friction.png")));
+  const json list = json::parse(get(port, "/api/scans").body)["scans"];
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["readings"], readings);
+
+  const Reply png = get(port, base + "/map.png");
+  ASSERT_EQ(png.status, 200) << png.body;
+  EXPECT_EQ(png.header("Content-Type"), "image/png");
+  EXPECT_EQ(png.body.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  const auto [lo, hi] = range_header(png);
+  EXPECT_GT(hi, lo) << png.header("X-Palpate-Value-Range");
+  EXPECT_GT(lo, 0.0);
+  const Reply compared = get(port, "/api/compare?a=" + std::to_string(id) + "&b=" + std::to_string(id));
+  ASSERT_EQ(compared.status, 200) << compared.body;
+  EXPECT_EQ(json::parse(compared.body)["a"]["samples"], 77) << "a bin at every grid point";
+  EXPECT_EQ(get(port, base + "/std.png").status, 404);  // no posterior: not adaptive
+
+  // The live socket told lines, never a point's sample, and ended with every line and reading.
+  bool saw_sample = false, saw_complete = false;
+  json last_progress;
+  std::int64_t readings_before = 0;
+  for (int i = 0; i < 400 && !saw_complete; ++i) {
+    const auto m = live.read(std::chrono::seconds(5));
+    if (!m) break;
+    const json j = json::parse(*m);
+    if (j["type"] == "sample") saw_sample = true;
+    if (j["type"] == "progress") {
+      EXPECT_EQ(j["unit"], "lines") << j.dump();
+      EXPECT_EQ(j["planned"], 11) << j.dump();
+      EXPECT_GE(j["readings"].get<std::int64_t>(), readings_before) << j.dump();
+      readings_before = j["readings"];
+      last_progress = j;
+    }
+    if (j["type"] == "state" && j["state"] == "complete") saw_complete = true;
+  }
+  EXPECT_FALSE(saw_sample);
+  EXPECT_TRUE(saw_complete);
+  ASSERT_FALSE(last_progress.is_null()) << "no progress message";
+  EXPECT_EQ(last_progress["done"], 11) << last_progress.dump();
+  EXPECT_EQ(last_progress["readings"], readings) << last_progress.dump();
+
+  // The samples download of a continuous scan is its readings, a row each.
+  const Reply csv = get(port, base + "/samples?format=csv");
+  ASSERT_EQ(csv.status, 200) << csv.body;
+  EXPECT_EQ(csv.body.rfind("line_index,time_s,x_mm,y_mm,", 0), 0u) << csv.body.substr(0, 200);
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), readings + 1);
+  const Reply readings_json = get(port, base + "/samples?format=json");
+  ASSERT_EQ(readings_json.status, 200);
+  const json r = json::parse(readings_json.body);
+  EXPECT_EQ(r["readings"].size(), static_cast<std::size_t>(readings));
+  EXPECT_EQ(r["scan"]["id"], id);
+  EXPECT_EQ(get(port, base + "/samples?format=xml").status, 400);
+}
+
+// Pause, resume and stop of a continuous scan, then its resume from interrupted: the held scan
+// stores no line, the resumed one slides only the lines not stored, none twice.
+TEST(ConsoleServer, PausesStopsAndResumesAContinuousScanSlidingNoLineTwice) {
+  // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm, 10 lines) sliding at 1 mm/s, with the
+  // simulator's clock slowed to take about a second a line.
+  std::string config =
+      replaced_once(fixture("test_kill_resume.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
+  config = replaced_once(config, "factor = 35", "factor = 8");
+  config += "\n[continuous]\nspeed_mm_per_s = 1\n";
+  ScratchDir dir;
+  Server server(options_for(dir));
+  const auto port = server.port();
+  const Reply started = post(port, "/api/scans", config, as_client("A"));
+  ASSERT_EQ(started.status, 201) << started.body;
+  const std::int64_t id = json::parse(started.body)["id"];
+  const std::string base = "/api/scans/" + std::to_string(id);
+  const auto lines_now = [&] { return json::parse(get(port, base).body)["lines"].get<int>(); };
+  const auto wait_for_lines = [&](int n) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (lines_now() < n && std::chrono::steady_clock::now() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return lines_now();
+  };
+
+  ASSERT_GE(wait_for_lines(1), 1);
+  ASSERT_EQ(post(port, base + "/pause", "", as_client("A")).status, 200);
+  // The session holds once the line in progress is stored, and says so.
+  json scan = json::parse(get(port, base).body);
+  for (int i = 0; i < 300 && !contains(event_kinds(scan), "pause"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    scan = json::parse(get(port, base).body);
+  }
+  ASSERT_TRUE(contains(event_kinds(scan), "pause")) << scan["events"].dump();
+  EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused");
+  const int held_lines = lines_now();
+  const std::int64_t held_readings = json::parse(get(port, base).body)["readings"];
+  ASSERT_LT(held_lines, 9) << "too late to test a pause";
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(lines_now(), held_lines) << "a line slid while paused";
+  EXPECT_EQ(json::parse(get(port, base).body)["readings"], held_readings);
+  ASSERT_EQ(post(port, base + "/resume", "", as_client("A")).status, 200);
+  EXPECT_GT(wait_for_lines(held_lines + 1), held_lines) << "no line after the resume";
+  ASSERT_EQ(post(port, base + "/stop", "", as_client("A")).status, 200);
+  scan = wait_for_status(port, id, "interrupted");
+  const auto kinds = event_kinds(scan);
+  EXPECT_TRUE(contains(kinds, "pause"));
+  EXPECT_TRUE(contains(kinds, "resume"));
+  EXPECT_TRUE(contains(kinds, "stop"));
+  const auto before = stored_lines(dir.file("console.db"), id);
+  ASSERT_GE(before.size(), static_cast<std::size_t>(held_lines + 1));
+  ASSERT_LT(before.size(), 10u) << "it completed before the stop";
+  EXPECT_EQ(scan["lines"], before.size());
+
+  // Resumed from interrupted through the API: it completes with every line once, the lines
+  // stored before the stop unchanged, and its maps made.
+  const Reply resumed = post(port, base + "/resume", "", as_client("A"));
+  ASSERT_EQ(resumed.status, 200) << resumed.body;
+  scan = wait_for_both_maps(port, id);
+  const auto after = stored_lines(dir.file("console.db"), id);
+  std::set<int> indices;
+  for (const auto& l : after) {
+    EXPECT_TRUE(indices.insert(l.index).second) << "line " << l.index << " twice";
+    EXPECT_GT(l.readings, 0) << "line " << l.index;
+  }
+  EXPECT_EQ(indices.size(), 10u) << "one line per grid column";
+  ASSERT_GE(after.size(), before.size());
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    EXPECT_EQ(after[i].id, before[i].id);
+    EXPECT_EQ(after[i].index, before[i].index);
+    EXPECT_EQ(after[i].readings, before[i].readings);
+  }
+  EXPECT_EQ(scan["lines"], 10);
+  EXPECT_TRUE(contains(map_kinds(scan), "stiffness")) << scan["maps"].dump();
+  EXPECT_TRUE(contains(map_kinds(scan), "friction_ratio")) << scan["maps"].dump();
+  EXPECT_EQ(post(port, base + "/resume", "", as_client("A")).status, 409);  // complete
 }
 
 TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {

@@ -468,14 +468,25 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
   if (parts.size() == 4 && parts[3] == "samples") {
     const auto format = query.find("format");
     const std::string f = format == query.end() ? "json" : format->second;
-    const auto samples = repo.list_samples(scan->id);
-    std::ostringstream out;
-    if (f == "csv") {
-      mapping::write_samples_csv(out, samples);
-    } else if (f == "json") {
-      mapping::write_samples_json(out, *scan, samples);
-    } else {
+    if (f != "csv" && f != "json")
       return error(400, fmt::format("format: '{}' is not csv or json", f), "format");
+    // A continuous scan's data are its readings, as `palpate export` writes them.
+    const bool continuous = scan->strategy == mapping::to_string(mapping::Strategy::kContinuous);
+    std::ostringstream out;
+    if (continuous) {
+      const auto readings = repo.list_readings(scan->id);
+      if (f == "csv") {
+        mapping::write_readings_csv(out, readings);
+      } else {
+        mapping::write_readings_json(out, *scan, readings);
+      }
+    } else {
+      const auto samples = repo.list_samples(scan->id);
+      if (f == "csv") {
+        mapping::write_samples_csv(out, samples);
+      } else {
+        mapping::write_samples_json(out, *scan, samples);
+      }
     }
     return {200,
             f == "csv" ? "text/csv; charset=utf-8" : "application/json",
