@@ -311,8 +311,10 @@ function onLive(m) {
     case 'progress': {
       const pct = m.planned ? (100 * m.done / m.planned) : 0;
       $('progress-bar').style.width = pct.toFixed(1) + '%';
-      $('progress-text').textContent = `${m.done} / ${m.planned} points, ${m.points_per_s.toFixed(2)} points/s, ` +
-        `ETA ${fmtTime(m.eta_s)}, physical time ${fmtTime(m.physical_elapsed_s)}`;
+      const unit = m.unit || 'points';  // a continuous scan counts lines
+      $('progress-text').textContent = `${m.done} / ${m.planned} ${unit}, ${m.points_per_s.toFixed(2)} ${unit}/s, ` +
+        `ETA ${fmtTime(m.eta_s)}, physical time ${fmtTime(m.physical_elapsed_s)}` +
+        (typeof m.readings === 'number' ? `, ${m.readings} readings` : '');
       break;
     }
     case 'state':
@@ -354,7 +356,7 @@ async function refreshHistory() {
     tr.dataset.id = s.id;
     if (state.selected === s.id) tr.className = 'selected';
     [s.id, s.status, s.sample, s.operator, s.started_at.replace('T', ' ').slice(0, 19),
-      `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
+      s.strategy === 'continuous' ? `${s.readings} readings` : `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
       const td = document.createElement('td'); td.textContent = v; tr.appendChild(td);
     });
     const pick = document.createElement('input');
@@ -407,11 +409,14 @@ async function showScan(id) {
   const d = await api('GET', `/api/scans/${id}`);
   const s = d.scan;
   $('scan-detail').hidden = false;
-  $('detail-title').textContent = `Scan ${s.id}: ${s.sample || '(no sample name)'}, ${s.status}, ${d.samples} of ${s.planned_points} points`;
+  const continuous = s.strategy === 'continuous';  // lines of readings, no probed points
+  const counts = continuous ? `${d.lines} lines, ${d.readings} readings` : `${d.samples} of ${s.planned_points} points`;
+  $('detail-title').textContent = `Scan ${s.id}: ${s.sample || '(no sample name)'}, ${s.status}, ${counts}`;
   $('dl-csv').href = `/api/scans/${id}/samples?format=csv`;
   $('dl-json').href = `/api/scans/${id}/samples?format=json`;
   $('dl-png').href = `/api/scans/${id}/map.png`;
-  $('detail-map').src = d.samples > 0 ? `/api/scans/${id}/map.png?n=${d.samples}` : '';
+  const stored = continuous ? d.readings : d.samples;
+  $('detail-map').src = stored > 0 ? `/api/scans/${id}/map.png?n=${stored}` : '';
   const pb = $('peaks-table').querySelector('tbody');
   pb.innerHTML = '';
   const stiff = (d.maps || []).filter((m) => m.kind === 'stiffness').pop();
