@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """The operator console in a real browser (headless Chromium driven by Selenium): start a scan
-of a small simulated fixture picked from the console's configuration folder, watch progress and map appear, pause, resume, stop,
-find the scan in the history, open its map and download its CSV; compare two scans' maps at
-one colour scale; watch an adaptive scan's probe order and posterior std; and with a token, the page and
-the API answer 401 until it is given. Takes the README's screenshot on the way.
+of a small simulated fixture picked from the console's configuration folder, watch progress and
+map appear, pause, resume, stop, find the scan in the history, open its map and download its
+CSV; compare two scans' maps at one colour scale; watch an adaptive scan's probe order and
+posterior std; watch a continuous scan's progress in lines and readings and open its map; and
+with a token, the page and the API answer 401 until it is given. Takes the README's screenshot
+on the way.
 
 Usage: browser_test.py PALPATE FIXTURE SCREENSHOT
 """
@@ -245,6 +247,58 @@ def adaptive_live_view(folder, downloads):
         console.stop()
 
 
+def continuous_scan_progress(folder, downloads):
+    # A continuous scan started from the page: its progress counts lines and readings, and the
+    # history shows its lines, readings and map.
+    configs = os.path.join(folder, "configs")
+    os.makedirs(configs)
+    with open(os.path.join(os.path.dirname(FIXTURE), "test_one_ball.toml")) as f:
+        config = f.read()
+    for old, new in (('strategy = "raster"', 'strategy = "continuous"'),
+                     ("origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]"), ("size_mm = [10, 6]", "size_mm = [20, 12]")):
+        assert old in config, old
+        config = config.replace(old, new, 1)
+    with open(os.path.join(configs, "continuous.toml"), "w") as f:
+        f.write(config)
+    console = Console(folder, "--configs", configs)
+    driver = browser(downloads)
+    try:
+        driver.get(console.url)
+        wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
+        wait_for(driver, lambda d: "continuous.toml" in [o.text for o in Select(
+            d.find_element(By.ID, "config-pick")).options], "the configuration folder's list")
+        Select(driver.find_element(By.ID, "config-pick")).select_by_visible_text("continuous.toml")
+        wait_for(driver, lambda d: "strategy = \"continuous\"" in d.find_element(By.ID, "config-text").get_property("value"),
+                 "the picked configuration's text")
+        driver.find_element(By.ID, "btn-start").click()
+        progress = re.compile(r"^(\d+) / 11 lines, \d+\.\d\d lines/s, ETA .*, (\d+) readings$")
+        wait_for(driver, lambda d: (m := progress.match(text_of(d, "progress-text"))) and m.group(1) == "11",
+                 "the progress of all 11 lines")
+        deadline = time.time() + DEADLINE_S
+        while True:
+            with urllib.request.urlopen(console.url + "api/scans/1") as r:
+                scan = json.load(r)
+            if (scan["scan"]["status"] == "complete" and scan["maps"]) or time.time() > deadline:
+                break
+            time.sleep(0.2)
+        assert scan["scan"]["status"] == "complete", scan["scan"]
+        shown = int(progress.match(text_of(driver, "progress-text")).group(2))
+        assert shown == scan["readings"] > 0, (shown, scan["readings"])
+        driver.find_element(By.ID, "btn-refresh").click()
+        row_selector = (By.CSS_SELECTOR, "#history-table tbody tr[data-id='1']")
+        wait_for(driver, lambda d: f"{scan['readings']} readings" in d.find_element(*row_selector).text,
+                 "the scan's readings in the history")
+        click_fresh(driver, row_selector)
+        wait_for(driver, lambda d: f"11 lines, {scan['readings']} readings" in text_of(d, "detail-title"),
+                 "the scan's lines and readings in its detail")
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
+            "the continuous scan's map in the history")
+    finally:
+        driver.quit()
+        console.stop()
+
+
 def token_is_required(folder, downloads):
     env = {k: v for k, v in os.environ.items() if k != "PALPATE_TOKEN"}
     refused = subprocess.run([PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "0.0.0.0:0"],
@@ -269,7 +323,8 @@ def token_is_required(folder, downloads):
 def main():
     work = tempfile.mkdtemp(prefix="palp_browser_")
     try:
-        for test in (run_scan_from_the_page, compare_two_scans, adaptive_live_view, token_is_required):
+        for test in (run_scan_from_the_page, compare_two_scans, adaptive_live_view, continuous_scan_progress,
+                     token_is_required):
             folder = os.path.join(work, test.__name__)
             downloads = os.path.join(folder, "downloads")
             os.makedirs(downloads)
