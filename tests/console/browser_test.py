@@ -22,7 +22,7 @@ import urllib.request
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
-from selenium.common.exceptions import StaleElementReferenceException
+from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support import expected_conditions as EC
 from selenium.webdriver.support.ui import Select, WebDriverWait
@@ -90,6 +90,14 @@ def click_fresh(driver, locator, attempts=10):
     raise AssertionError(f"{locator} kept being re-rendered")
 
 
+def fresh_text(driver, locator):
+    """The text of the element `locator` finds; empty while the page re-renders it (or it is not there)."""
+    try:
+        return driver.find_element(*locator).text
+    except (StaleElementReferenceException, NoSuchElementException):
+        return ""
+
+
 def text_of(driver, element_id):
     return driver.find_element(By.ID, element_id).text
 
@@ -133,6 +141,10 @@ def run_scan_from_the_page(folder, downloads):
 
         driver.find_element(By.ID, "btn-pause").click()
         wait_for(driver, lambda d: text_of(d, "run-state") == "paused", "paused")
+        # The badge may say paused as soon as the request is taken (the rig's polled state); the
+        # session holds once the probe in progress is stored and its "pause" event is logged.
+        wait_for(driver, lambda d: " pause:" in text_of(d, "events"), "the session's pause event")
+        time.sleep(0.3)
         held = done_points(driver)[0]
         time.sleep(1.0)
         assert done_points(driver)[0] <= held + 1, "the scan kept probing while paused"
@@ -148,7 +160,7 @@ def run_scan_from_the_page(folder, downloads):
         # The history lists it; its map and CSV download.
         driver.find_element(By.ID, "btn-refresh").click()
         row_selector = (By.CSS_SELECTOR, "#history-table tbody tr[data-id='1']")
-        wait_for(driver, lambda d: "interrupted" in d.find_element(*row_selector).text,
+        wait_for(driver, lambda d: "interrupted" in fresh_text(d, row_selector),
                  "the interrupted scan in the history")
         click_fresh(driver, row_selector)
         wait_for(driver, lambda d: d.execute_script(
@@ -286,7 +298,7 @@ def continuous_scan_progress(folder, downloads):
         assert shown == scan["readings"] > 0, (shown, scan["readings"])
         driver.find_element(By.ID, "btn-refresh").click()
         row_selector = (By.CSS_SELECTOR, "#history-table tbody tr[data-id='1']")
-        wait_for(driver, lambda d: f"{scan['readings']} readings" in d.find_element(*row_selector).text,
+        wait_for(driver, lambda d: f"{scan['readings']} readings" in fresh_text(d, row_selector),
                  "the scan's readings in the history")
         click_fresh(driver, row_selector)
         wait_for(driver, lambda d: f"11 lines, {scan['readings']} readings" in text_of(d, "detail-title"),
