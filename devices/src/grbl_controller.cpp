@@ -833,7 +833,15 @@ Status GrblController::emergency_stop() {
   commanded_mm_.reset();
   if (auto w = transport_->write_byte(grbl_rt::kSoftReset); !w) return w;
   auto b = wait_for_banner(options_.reset_timeout);
+  if (b) {
+    // A banner already on its way when the reset went out (a controller that greets every new
+    // connection, as an Arduino reset by the port opening does) ends that wait before GRBL has
+    // seen the reset; a status report is answered after it, GRBL taking bytes in order.
+    auto st = status();
+    if (!st) b = st.error();
+  }
   pending_alarm_.reset();  // ALARM:3 is the expected consequence, reported as position lost
+  reset_seen_ = false;     // the reset's own banner, when the first one was the greeting
   return b;
 }
 

@@ -406,6 +406,26 @@ TEST(GrblController, EmergencyStopReportsPositionLostUntilHomed) {
   EXPECT_TRUE(rig.grbl->move_by(t, 100.0));
 }
 
+TEST(GrblController, EmergencyStopJustAfterAGreetingReturnsOnlyOnceTheResetIsHandled) {
+  // A controller that greets every new connection (an Arduino reset by the port opening, the
+  // simulator's servers): the greeting is still on its way when the reset goes out, and the
+  // reset's own alarm and banner come 200 ms later.
+  Rig rig;
+  rig.connect();
+  rig.fake->push(Chunk{kBanner});
+  rig.fake->expect_byte(grbl_rt::kSoftReset,
+                        {Chunk{"ALARM:3\r\n" + kBanner, std::chrono::milliseconds(200)}});
+  rig.fake->expect_byte(grbl_rt::kStatusQuery, {"<Alarm|MPos:8.000,6.000,2.000|FS:0,0>\r\n"});
+  auto s = rig.grbl->emergency_stop();
+  ASSERT_TRUE(s) << s.error().describe();
+  EXPECT_EQ(rig.fake->written_bytes(), std::string("\x18?", 2)) << "a status asked after the reset";
+  EXPECT_EQ(rig.fake->pending_chunks(), 0u) << "the reset's own alarm and banner were read";
+  EXPECT_GE(rig.fake->elapsed(), std::chrono::milliseconds(200));
+  EXPECT_TRUE(rig.grbl->position_lost());
+  // What follows is answered in turn: no stale banner or alarm is taken for a new reset.
+  ASSERT_TRUE(rig.grbl->unlock());
+}
+
 TEST(GrblController, HomeWithHomingDisabledIsError5) {
   auto fake = make_grbl_fake();
   fake->on_line("$H", {"error:5\r\n"});

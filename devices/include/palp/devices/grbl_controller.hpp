@@ -170,8 +170,9 @@ class GrblController {
   Status jog_cancel();
   Status feed_hold();
   Status resume();
-  // Soft reset (0x18) now, then waits for the banner. The position is lost (kPositionLost
-  // for moves) until home() succeeds.
+  // Soft reset (0x18) now, then waits for the banner and a status report (which GRBL answers
+  // only once it has handled the reset). The position is lost (kPositionLost for moves) until
+  // home() succeeds.
   Status emergency_stop();
   bool position_lost() const { return position_lost_; }
 
