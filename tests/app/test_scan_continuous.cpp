@@ -180,10 +180,10 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
 
 TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice) {
   // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm) as a continuous scan sliding at
-  // 1 mm/s: the registration takes about 0.3 s of wall time, the 10 lines about 2 s.
+  // 0.5 mm/s: the registration takes about 0.3 s of wall time, each of the 10 lines about 0.3 s.
   std::string text = fixture("test_kill_resume.toml");
   text = replace_once(text, "strategy = \"raster\"", "strategy = \"continuous\"");
-  text += "\n[continuous]\nspeed_mm_per_s = 1\n";
+  text += "\n[continuous]\nspeed_mm_per_s = 0.5\n";
   ScratchDir dir;
   write_text(dir.file("c.toml"), text);
   const std::string db = dir.file("scan.db");
@@ -212,11 +212,12 @@ TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice
         if (!scan_status(db, 1).empty() && stored_lines(db).size() > lines_before) break;
       }
     }
-    const int code =
+    int code =
         child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng) / (run % 2 == 1 ? 3 : 1))
                                      : std::chrono::seconds(120));
-    if (code == -1 && kill_this_run) {
-      ASSERT_EQ(child.kill9(), 128 + SIGKILL);
+    // The run may end by itself between the wait and the kill: then it is not a kill.
+    if (code == -1 && kill_this_run) code = child.kill9();
+    if (code == 128 + SIGKILL) {
       ++kills;
       if (scan_status(db, 1).empty()) continue;
       const auto lines = stored_lines(db);

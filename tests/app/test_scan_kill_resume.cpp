@@ -59,11 +59,12 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
         if (!scan_status(db, 1).empty() && stored_samples(db, 1).size() > before) break;
       }
     }
-    const int code =
+    int code =
         child.wait_for(kill_this_run ? std::chrono::milliseconds(delay_ms(rng) / (run % 2 == 1 ? 3 : 1))
                                      : std::chrono::seconds(60));
-    if (code == -1 && kill_this_run) {
-      ASSERT_EQ(child.kill9(), 128 + SIGKILL);
+    // The run may end by itself between the wait and the kill: then it is not a kill.
+    if (code == -1 && kill_this_run) code = child.kill9();
+    if (code == 128 + SIGKILL) {
       ++kills;
       if (scan_status(db, 1).empty()) continue;  // killed before the scan was recorded
       const auto samples = stored_samples(db, 1);
