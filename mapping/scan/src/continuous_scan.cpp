@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <Eigen/SVD>
 
+#include "clock_seconds.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/statics.hpp"
 #include "palp/mapping/scan/planner.hpp"
@@ -19,7 +20,7 @@ namespace {
 using devices::Expected;
 using devices::Status;
 
-double seconds(std::chrono::nanoseconds t) { return std::chrono::duration<double>(t).count(); }
+using detail::seconds;
 
 core::Vector3 mm_point(const RowWaypoint& w) { return core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, w.z_mm)); }
 

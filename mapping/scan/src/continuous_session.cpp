@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "clock_seconds.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/continuous_scan.hpp"
 #include "palp/mapping/scan/hold_watch.hpp"
@@ -17,7 +18,7 @@ namespace {
 
 using storage::EventLevel;
 
-double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+using detail::elapsed_s;
 
 RowAxis axis_from_string(const std::string& text) { return text == "y" ? RowAxis::kY : RowAxis::kX; }
 

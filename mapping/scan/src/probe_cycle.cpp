@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "clock_seconds.hpp"
 #include "palp/core/notation.hpp"
 #include "stoppable_wait.hpp"
 
@@ -30,7 +31,7 @@ constexpr int kSearchLeadSteps = 3;
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
 
-double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+using detail::elapsed_s;
 
 std::array<double, 3> to_grams(const core::Vector3& tau_N) {
   return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)),

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "clock_seconds.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/hold_watch.hpp"
 #include "palp/storage/storage_error.hpp"
@@ -16,7 +17,7 @@
 namespace palp::mapping {
 namespace {
 
-double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+using detail::elapsed_s;
 
 }  // namespace
 

@@ -5,10 +5,12 @@
 
 #include <fmt/format.h>
 
+#include "clock_seconds.hpp"
+
 namespace palp::mapping {
 namespace {
 
-double seconds(std::chrono::nanoseconds t) { return std::chrono::duration<double>(t).count(); }
+using detail::seconds;
 
 }  // namespace
 

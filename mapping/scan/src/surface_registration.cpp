@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "clock_seconds.hpp"
 #include "stoppable_wait.hpp"
 
 namespace palp::mapping {
@@ -33,7 +34,7 @@ int intervals(double size_mm, double step_mm) {
   return std::max(1, static_cast<int>(std::ceil(size_mm / step_mm - 1e-9)));
 }
 
-double elapsed_s(const devices::Clock& clock) { return std::chrono::duration<double>(clock.now()).count(); }
+using detail::elapsed_s;
 
 // A plane through the contacts found near (x, y), or nothing when fewer than 3 off one line.
 std::optional<double> predicted_contact(std::span<const LatticeContact> done, double x_mm, double y_mm,
