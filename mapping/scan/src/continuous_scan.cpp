@@ -307,8 +307,7 @@ ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Con
   const std::vector<LatticeContact> lattice =
       registration_lattice(config.region, calibration, options.registration);
   e.lattice_points = static_cast<int>(lattice.size());
-  const double steps = std::ceil(probe.clearance_mm / probe.approach_step_mm - 1e-9);
-  const double search_s = steps * (trapezoidal_move_s(probe.approach_step_mm, approach, z_accel) + reading_s);
+  const double search_s = contact_search_s(config);
   const double lift_s = trapezoidal_move_s(probe.clearance_mm, z_rate, z_accel);
   for (std::size_t i = 0; i < lattice.size(); ++i) {
     if (i > 0) {

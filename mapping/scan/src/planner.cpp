@@ -57,6 +57,14 @@ int tare_count(TarePolicy policy, int nx, int ny) {
   return 0;
 }
 
+double contact_search_s(const ScanConfig& config) {
+  const ProbeConfig& probe = config.probe;
+  const double feed = std::min(probe.approach_feed_mm_per_min, config.stage.max_rate_mm_per_min[2]);
+  const double steps = std::ceil(probe.clearance_mm / probe.approach_step_mm - 1e-9);
+  return steps * (trapezoidal_move_s(probe.approach_step_mm, feed, config.stage.acceleration_mm_per_s2[2]) +
+                  1.0 / config.loadcells.rate_hz);
+}
+
 ScanPlan plan_scan(const ScanConfig& config) {
   const RegionConfig& region = config.region;
   const StageLimits& stage = config.stage;
@@ -83,8 +91,7 @@ ScanPlan plan_scan(const ScanConfig& config) {
   const double z_rate = stage.max_rate_mm_per_min[2];
   const double z_accel = stage.acceleration_mm_per_s2[2];
   const double feed = std::min(probe.approach_feed_mm_per_min, z_rate);
-  const double steps = std::ceil(probe.clearance_mm / probe.approach_step_mm - 1e-9);
-  const double search_s = steps * (trapezoidal_move_s(probe.approach_step_mm, feed, z_accel) + reading_s);
+  const double search_s = contact_search_s(config);
   const double indent_s =
       trapezoidal_move_s(probe.depth_mm, feed, z_accel) + probe.settle_s + probe.readings * reading_s;
   const double retract_s = trapezoidal_move_s(probe.depth_mm + probe.clearance_mm, z_rate, z_accel);

@@ -72,6 +72,10 @@ double stage_move_s(const Array3& from_mm, const Array3& to_mm, const StageLimit
 // How many tares a raster of `plan`'s shape does under `policy`.
 int tare_count(TarePolicy policy, int nx, int ny);
 
+// One contact search as plan_scan estimates it: from the clearance down to contact in
+// probe.approach_step_mm steps at the approach feed, a load-cell reading after each.
+double contact_search_s(const ScanConfig& config);
+
 ScanPlan plan_scan(const ScanConfig& config);
 
 }  // namespace palp::mapping
