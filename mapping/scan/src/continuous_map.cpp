@@ -46,6 +46,14 @@ std::vector<storage::SampleRecord> continuous_grid_samples(const ScanConfig& con
   return out;
 }
 
+ContinuousMapInput continuous_map_input(storage::Repository& repository, const storage::ScanRecord& scan) {
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  const StoredContinuous stored = load_continuous(repository, scan.id);
+  ContinuousBins bins = bin_stored(config, stored);
+  std::vector<storage::SampleRecord> samples = continuous_grid_samples(config, bins);
+  return {std::move(bins), std::move(samples), stored.readings.size()};
+}
+
 void write_bins_csv(const ContinuousBins& bins, const std::filesystem::path& path) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(fmt::format("cannot write {}", path.string()));

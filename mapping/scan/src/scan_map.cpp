@@ -118,8 +118,7 @@ std::string coordinates_label(const storage::ScanRecord& scan) {
 std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
                                                const storage::ScanRecord& scan) {
   if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
-  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
-  return continuous_grid_samples(config, bin_stored(config, load_continuous(repository, scan.id)));
+  return continuous_map_input(repository, scan).samples;
 }
 
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
@@ -169,16 +168,15 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   std::vector<storage::SampleRecord> samples;
   if (scan->strategy == to_string(Strategy::kContinuous)) {
     // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
-    const ScanConfig config = parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id));
-    const StoredContinuous stored = load_continuous(repository, scan->id);
-    if (stored.readings.empty())
+    ContinuousMapInput input = continuous_map_input(repository, *scan);
+    if (input.readings == 0)
       throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan->id));
-    bins = bin_stored(config, stored);
-    samples = continuous_grid_samples(config, *bins);
-    if (samples.empty())
+    if (input.samples.empty())
       throw NothingToMapError(
           fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
-                      scan->id, stored.readings.size()));
+                      scan->id, input.readings));
+    bins = std::move(input.bins);
+    samples = std::move(input.samples);
   } else {
     samples = repository.list_samples(scan->id);
   }

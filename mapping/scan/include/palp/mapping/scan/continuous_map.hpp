@@ -35,6 +35,15 @@ ContinuousBins bin_stored(const ScanConfig& config, const StoredContinuous& stor
 std::vector<storage::SampleRecord> continuous_grid_samples(const ScanConfig& config,
                                                            const ContinuousBins& bins);
 
+// What a stored continuous scan's maps are made from: its bins and their grid samples (empty
+// before its first line, or when no reading lies on the grid).
+struct ContinuousMapInput {
+  ContinuousBins bins;
+  std::vector<storage::SampleRecord> samples;
+  std::size_t readings = 0;  // stored, flagged ones included
+};
+ContinuousMapInput continuous_map_input(storage::Repository& repository, const storage::ScanRecord& scan);
+
 // Writes the bins (ix, iy, x_mm, y_mm, count, mean and spread of the stiffness and of the
 // friction ratio) as CSV. Throws std::runtime_error naming a file that cannot be written.
 void write_bins_csv(const ContinuousBins& bins, const std::filesystem::path& path);
