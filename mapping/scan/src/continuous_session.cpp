@@ -99,14 +99,10 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
   }
   repository_.set_status(scan_id_, storage::ScanStatus::kRunning);
 
+  const detail::HoldEventLog::Log log_to = [this](storage::EventLevel level, const std::string& kind,
+                                                  const std::string& message) { log(level, kind, message); };
   const auto end_with = [&](ScanEnd end, const devices::DeviceError* error) {
-    result.end = end;
-    if (error) {
-      result.error = *error;
-      log(EventLevel::kError, "device", error->describe());
-    }
-    repository_.set_status(scan_id_, end == ScanEnd::kSafetyAbort ? storage::ScanStatus::kFailed
-                                                                  : storage::ScanStatus::kInterrupted);
+    detail::end_run_short(result, end, error, log_to, repository_, scan_id_);
   };
   auto set = rig_.robot.set_configuration(psi);
   if (!set) {
@@ -124,8 +120,7 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
   progress.done_at_start = progress.done;
   progress.readings = readings;
   if (resume.axis) progress.planned = continuous_line_count(config_.region, *resume.axis);
-  detail::HoldEventLog hold_log([this](storage::EventLevel level, const std::string& kind,
-                                       const std::string& message) { log(level, kind, message); });
+  detail::HoldEventLog hold_log(log_to);
   HoldWatch watch(rig_.clock, config_.scan.max_hold_s, [&](bool held, double held_for_s) {
     progress.paused = held;
     progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;

@@ -69,18 +69,14 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
   if (!stored.empty()) log(EventLevel::kInfo, "resume", fmt::format("resuming with {} stored samples", done));
   repository_.set_status(scan_id_, storage::ScanStatus::kRunning);
 
+  const detail::HoldEventLog::Log log_to = [this](storage::EventLevel level, const std::string& kind,
+                                                  const std::string& message) { log(level, kind, message); };
   auto fail = [&](ScanEnd end, const devices::DeviceError* error, ProbeCycle* cycle) {
     if (cycle) {
       // Leave the tip out of the sample if the stage still answers.
       if (auto s = cycle->retract(); !s) log(EventLevel::kWarning, "retract", s.error().describe());
     }
-    result.end = end;
-    if (error) {
-      result.error = *error;
-      log(EventLevel::kError, "device", error->describe());
-    }
-    repository_.set_status(scan_id_, end == ScanEnd::kSafetyAbort ? storage::ScanStatus::kFailed
-                                                                  : storage::ScanStatus::kInterrupted);
+    detail::end_run_short(result, end, error, log_to, repository_, scan_id_);
   };
 
   auto set = rig_.robot.set_configuration(psi);
@@ -95,8 +91,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
 
   bool tared_once = false;
   ScanProgress progress{done, sequence.planned_points(), done, storage::kMissing, 0.0};
-  detail::HoldEventLog hold_log([this](storage::EventLevel level, const std::string& kind,
-                                       const std::string& message) { log(level, kind, message); });
+  detail::HoldEventLog hold_log(log_to);
   HoldWatch watch(rig_.clock, config_.scan.max_hold_s, [&](bool held, double held_for_s) {
     progress.paused = held;
     progress.physical_elapsed_s = elapsed_s(rig_.clock) - t0;

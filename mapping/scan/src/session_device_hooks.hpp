@@ -13,7 +13,9 @@
 
 #include "palp/devices/positioner.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/scan_session.hpp"
 #include "palp/storage/records.hpp"
+#include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::mapping::detail {
@@ -64,5 +66,19 @@ class HoldEventLog {
   Log log_;
   std::exception_ptr failure_;
 };
+
+// Ends a run short of complete: the result says how (with the device error, logged), and the
+// scan is marked failed after a safety abort, else interrupted (resumable).
+inline void end_run_short(ScanResult& result, ScanEnd end, const devices::DeviceError* error,
+                          const HoldEventLog::Log& log, storage::Repository& repository,
+                          std::int64_t scan_id) {
+  result.end = end;
+  if (error) {
+    result.error = *error;
+    log(storage::EventLevel::kError, "device", error->describe());
+  }
+  repository.set_status(scan_id, end == ScanEnd::kSafetyAbort ? storage::ScanStatus::kFailed
+                                                              : storage::ScanStatus::kInterrupted);
+}
 
 }  // namespace palp::mapping::detail
