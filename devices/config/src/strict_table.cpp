@@ -16,11 +16,28 @@ bool Range::contains(double v) const {
   return above && below;
 }
 
+namespace {
+
+// Range::any() and the one-sided ranges stand for "no bound" with +-1e300: a bound that
+// large is not one a user chose, so a message names it only when a value went past it.
+bool unbounded(double b) { return std::abs(b) >= 1e299; }
+
+}  // namespace
+
 std::string Range::describe() const {
   const auto bound = [](double b) {
-    return std::abs(b) >= 1e299 ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{:g}", b);
+    return unbounded(b) ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{:g}", b);
   };
   return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", bound(lo), bound(hi), hi_open ? ")" : "]");
+}
+
+std::string Range::refusal(double v) const {
+  if (!unbounded(lo) && !unbounded(hi)) return fmt::format("must be in {}, got {:g}", describe(), v);
+  const bool too_low = lo_open ? !(v > lo) : !(v >= lo);
+  if (too_low) {
+    return fmt::format("must be {} {:g}, got {:g}", lo_open ? "above" : "at least", lo, v);
+  }
+  return fmt::format("must be {} {:g}, got {:g}", hi_open ? "below" : "at most", hi, v);
 }
 
 const char* type_name(const toml::node& n) {
@@ -78,7 +95,7 @@ std::optional<double> StrictTable::checked_number(const std::string& name,
   if (!n) return std::nullopt;
   const double v = to_number(*n, key(name));
   if (range && !range->contains(v)) {
-    throw ConfigError(key(name), fmt::format("must be in {}, got {:g}", range->describe(), v));
+    throw ConfigError(key(name), range->refusal(v));
   }
   return v;
 }
@@ -168,7 +185,7 @@ std::optional<std::array<double, N>> StrictTable::checked_numbers(const std::str
     const std::string element = fmt::format("{}[{}]", key(name), i);
     out[i] = to_number(*arr->get(i), element);
     if (range && !range->contains(out[i])) {
-      throw ConfigError(element, fmt::format("must be in {}, got {:g}", range->describe(), out[i]));
+      throw ConfigError(element, range->refusal(out[i]));
     }
   }
   return out;

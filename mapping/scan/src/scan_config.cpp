@@ -179,25 +179,40 @@ LoadCellCalibration read_loadcells(StrictTable t, const std::optional<devices::s
   return c;
 }
 
+// Physical ranges of the robot's build, wide enough for any continuum robot of this kind
+// (the paper's: L = 50 mm, r = 3 mm, NiTi tubes of 0.889 / 0.762 mm, E = 62 GPa), so that a
+// typing error (a length of 1e300 mm, a modulus in Pa instead of GPa) is refused with its key.
+// Up to 1 m of backbone: a longer one of such tubes buckles under its own actuation forces.
+const Range kRobotLengthMm{1.0, 1000.0};
+// The backbones' circle: within a 0.1 mm to 100 mm radius of the primary backbone.
+const Range kPitchRadiusMm{0.1, 100.0};
+// Tube diameters up to 20 mm; the inner one may be as thin as a wire's bore.
+const Range kTubeDiameterMm{0.0, 20.0, true, false};
+// Young's moduli up to 1200 GPa, diamond's: no backbone material is stiffer.
+const Range kYoungsModulusGpa{0.0, 1200.0, true, false};
+// The calibration gain of Eqs. (32)-(33) is near 1 (the paper's rig: 1.169); the model
+// refuses values outside [0.5, 2], and the key says so before it.
+const Range kKappa{0.5, 2.0};
+
 RobotSetup read_robot(StrictTable t) {
   RobotSetup r;
   core::RobotParameters& p = r.parameters;
-  const auto mm = [&](const char* name, double& field_m) {
-    field_m = core::mm_to_m(t.number(name, core::m_to_mm(field_m), Range::positive()));
+  const auto mm = [&](const char* name, double& field_m, Range range) {
+    field_m = core::mm_to_m(t.number(name, core::m_to_mm(field_m), range));
   };
-  mm("length_mm", p.length_m);
-  mm("pitch_radius_mm", p.pitch_radius_m);
+  mm("length_mm", p.length_m, kRobotLengthMm);
+  mm("pitch_radius_mm", p.pitch_radius_m, kPitchRadiusMm);
   p.division_angle_rad = core::deg_to_rad(
       t.number("division_angle_deg", core::rad_to_deg(p.division_angle_rad), {0.0, 180.0, true, true}));
   p.youngs_modulus_primary_pa = core::gpa_to_pa(t.number(
-      "youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), Range::positive()));
+      "youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), kYoungsModulusGpa));
   p.youngs_modulus_secondary_pa = core::gpa_to_pa(t.number(
-      "youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), Range::positive()));
-  mm("outer_diameter_primary_mm", p.outer_diameter_primary_m);
-  mm("inner_diameter_primary_mm", p.inner_diameter_primary_m);
-  mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m);
-  mm("inner_diameter_secondary_mm", p.inner_diameter_secondary_m);
-  p.kappa = t.number("kappa", p.kappa, Range::positive());
+      "youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), kYoungsModulusGpa));
+  mm("outer_diameter_primary_mm", p.outer_diameter_primary_m, kTubeDiameterMm);
+  mm("inner_diameter_primary_mm", p.inner_diameter_primary_m, kTubeDiameterMm);
+  mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m, kTubeDiameterMm);
+  mm("inner_diameter_secondary_mm", p.inner_diameter_secondary_m, kTubeDiameterMm);
+  p.kappa = t.number("kappa", p.kappa, kKappa);
   p.theta_c_rad = core::deg_to_rad(t.number("theta_c_deg", core::rad_to_deg(p.theta_c_rad), {-90.0, 90.0}));
   p.theta_L_min_rad = core::deg_to_rad(
       t.number("theta_l_min_deg", core::rad_to_deg(p.theta_L_min_rad), {0.0, 90.0, false, true}));
@@ -254,10 +269,10 @@ GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::Wo
   if (world) {
     g.stage_rpy_deg = t.numbers<3>("stage_rpy_deg", angle).value_or(world->robot.mount.rpy_deg);
     g.stage_origin_mm =
-        t.numbers<3>("stage_origin_mm", Range::any()).value_or(world->robot.mount.translation_mm);
+        t.numbers<3>("stage_origin_mm", kPosition).value_or(world->robot.mount.translation_mm);
   } else {
     g.stage_rpy_deg = t.required_numbers<3>("stage_rpy_deg", angle);
-    g.stage_origin_mm = t.required_numbers<3>("stage_origin_mm", Range::any());
+    g.stage_origin_mm = t.required_numbers<3>("stage_origin_mm", kPosition);
   }
   if (const auto n = t.numbers<3>("contact_normal", Range::any())) {
     const core::Vector3 v((*n)[0], (*n)[1], (*n)[2]);
@@ -275,8 +290,10 @@ GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::Wo
 // travel once the registration is known (check_region_in_travel).
 RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_frame) {
   RegionConfig r;
-  r.origin_mm = t.required_numbers<2>("origin_mm", Range::any());
-  r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative());
+  // Within the travel's own bound, in stage or in sample coordinates.
+  r.origin_mm = t.required_numbers<2>("origin_mm", kPosition);
+  // No wider than the widest travel a stage may have (+-100 m), in either frame.
+  r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative(2.0 * devices::kGrblMaxPositionMm));
   r.step_mm = t.number("step_mm", r.step_mm, {0.05, 50.0});
   r.safe_z_mm = t.required_number("safe_z_mm", Range::any());
   t.finish();
@@ -322,6 +339,10 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_
   return r;
 }
 
+// Forces the probe acts on: up to 10 kg, beyond the load cells of a tissue probe (a few kg)
+// and far beyond what tissue takes; a limit above them would never stop anything.
+const Range kProbeForceG{0.0, 10000.0, true, false};
+
 ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   ProbeConfig p;
   p.clearance_mm = t.number("clearance_mm", p.clearance_mm, {0.0, 50.0, true, false});
@@ -331,12 +352,12 @@ ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   require_resolvable(t, "approach_step_mm", p.approach_step_mm);
   p.search_range_mm = t.number("search_range_mm", p.search_range_mm, {0.0, 100.0, true, false});
   require_resolvable(t, "search_range_mm", p.search_range_mm);
-  p.contact_threshold_g = t.number("contact_threshold_g", p.contact_threshold_g, Range::positive());
+  p.contact_threshold_g = t.number("contact_threshold_g", p.contact_threshold_g, kProbeForceG);
   p.depth_mm = t.number("depth_mm", p.depth_mm, {0.0, 5.0, true, false});
   require_resolvable(t, "depth_mm", p.depth_mm);
   p.settle_s = t.number("settle_s", p.settle_s, {0.0, 60.0});
   p.readings = t.integer("readings", p.readings, 1, 1000);
-  p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, Range::positive());
+  p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, kProbeForceG);
   p.on_safety_limit = t.choice("on_safety_limit", "skip", {"skip", "abort"}) == "abort" ? SafetyPolicy::kAbort
                                                                                         : SafetyPolicy::kSkip;
   t.finish();
@@ -384,13 +405,33 @@ SessionConfig read_session(StrictTable t) {
   return s;
 }
 
-ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region) {
+ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, const StageLimits& stage) {
   ContinuousConfig c;
-  c.speed_mm_per_s = t.number("speed_mm_per_s", c.speed_mm_per_s, {0.0, 100.0, true, false});
-  // A bin wider than the step would give one reading to two grid points.
-  c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {0.0, region.step_mm, true, false});
+  // The slide is one feed move of X and Y: GRBL refuses a feed below its floor of 1 mm/min
+  // (after the registration, on every resume again), and the stage slides no faster than its
+  // X/Y max rate. Left out, the default is capped at that rate; given, a speed outside the
+  // two is refused here.
+  const double xy_rate_mm_per_min = std::min(stage.max_rate_mm_per_min[0], stage.max_rate_mm_per_min[1]);
+  const double stage_cap_mm_per_s = core::per_min_to_per_s(xy_rate_mm_per_min);
+  const Range speed{core::per_min_to_per_s(devices::kGrblMinFeedMmPerMin), kMaxSlidingSpeedMmPerS};
+  if (const auto given = t.number("speed_mm_per_s", speed)) {
+    if (*given > stage_cap_mm_per_s) {
+      throw ConfigError(
+          t.key("speed_mm_per_s"),
+          fmt::format("must be at most the stage's X/Y max rate ({:g} mm/min = {:g} mm/s), got {:g}",
+                      xy_rate_mm_per_min, stage_cap_mm_per_s, *given));
+    }
+    c.speed_mm_per_s = *given;
+  } else {
+    c.speed_mm_per_s = std::min(c.speed_mm_per_s, stage_cap_mm_per_s);
+  }
+  // A bin wider than the step would give one reading to two grid points; a bin narrower than
+  // the stage's resolution would sort readings by the rounding of their positions.
+  c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {kStageResolutionMm, region.step_mm});
   c.registration_step_mm = t.number("registration_step_mm", c.registration_step_mm, Range{0.5, 200.0});
-  c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {0.0, 5.0, true, false});
+  // At most the deepest indentation (probe.depth_mm <= 5 mm); at least what the stage can
+  // place the tip to: a finer tolerance only splits the lines into more segments.
+  c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {kStageResolutionMm, 5.0});
   t.finish();
   return c;
 }
@@ -569,7 +610,7 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
   cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
-  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region);
+  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region, cfg.stage);
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
   (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);

@@ -27,6 +27,9 @@ struct Range {
   static Range any() { return {-1e300, 1e300, false, false}; }
   bool contains(double v) const;
   std::string describe() const;  // "(0, 5]"
+  // Why `v` is refused, true to the bounds: "must be in (0, 5], got 7" when both are real
+  // bounds, else the side it broke: "must be above 0, got -1", "must be at most 1e+300, got 1e+308".
+  std::string refusal(double v) const;
 };
 
 // How a value of the wrong type is reported. kWithFound adds what was there ("must be a

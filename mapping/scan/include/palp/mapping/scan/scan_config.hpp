@@ -24,37 +24,37 @@
 // | loadcells.latency_ms                 | world's / 20            | ms        | how long after the force a reading arrives (HX711 at 80 Hz: about 20), [0, 1000]; readings younger than it are not averaged, sliding readings are placed back by it |
 // | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts - offset) * gain, != 0 |
 // | loadcells.offset_counts              | world's / required      | count     | |
-// | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II) |
-// | robot.pitch_radius_mm                | 3                       | mm        | r |
+// | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II), [1, 1000] |
+// | robot.pitch_radius_mm                | 3                       | mm        | r, [0.1, 100] |
 // | robot.division_angle_deg             | 120                     | deg       | beta |
-// | robot.youngs_modulus_primary_gpa     | 62                      | GPa       | E_p |
-// | robot.youngs_modulus_secondary_gpa   | 62                      | GPa       | E_s |
-// | robot.outer_diameter_primary_mm      | 0.889                   | mm        | d_op |
-// | robot.inner_diameter_primary_mm      | 0.762                   | mm        | d_ip |
-// | robot.outer_diameter_secondary_mm    | 0.889                   | mm        | d_os |
-// | robot.inner_diameter_secondary_mm    | 0.762                   | mm        | d_is |
-// | robot.kappa                          | 1.0                     | -         | calibration, Eqs. (32)-(33) (paper's rig: 1.169) |
+// | robot.youngs_modulus_primary_gpa     | 62                      | GPa       | E_p, (0, 1200] |
+// | robot.youngs_modulus_secondary_gpa   | 62                      | GPa       | E_s, (0, 1200] |
+// | robot.outer_diameter_primary_mm      | 0.889                   | mm        | d_op, (0, 20] |
+// | robot.inner_diameter_primary_mm      | 0.762                   | mm        | d_ip, (0, 20], < d_op |
+// | robot.outer_diameter_secondary_mm    | 0.889                   | mm        | d_os, (0, 20] |
+// | robot.inner_diameter_secondary_mm    | 0.762                   | mm        | d_is, (0, 20], < d_os |
+// | robot.kappa                          | 1.0                     | -         | calibration, Eqs. (32)-(33) (paper's rig: 1.169), [0.5, 2] |
 // | robot.theta_c_deg                    | 0                       | deg       | calibration theta_c (paper's rig: 15.21) |
 // | robot.theta_l_min_deg                | 0                       | deg       | most bent theta_L accepted |
 // | robot.configuration                  | "auto"                  | -         | "auto" (best sensing for the contact normal), or a table: |
 // | robot.configuration.theta_deg        | (required in the table) | deg       | theta_L held while probing, [theta_l_min_deg, 180], not within 2 deg of 90 (straight: rank 1) |
 // | robot.configuration.delta_deg        | (required in the table) | deg       | delta, [-360, 360] |
 // | geometry.stage_rpy_deg               | world's mount / required| deg       | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
-// | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B |
+// | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B, [-100000, 100000] |
 // | geometry.contact_normal              | R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip); normalised, not zero |
 // | region.origin_mm                     | (required)              | mm        | [x, y] of grid point (0, 0): stage MPos, or sample coordinates with a registration (below) |
-// | region.size_mm                       | (required)              | mm        | [width, height] >= 0; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
+// | region.size_mm                       | (required)              | mm        | [width, height] in [0, 200000]; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
 // | region.step_mm                       | 1.0                     | mm        | grid step, [0.05, 50] |
 // | region.safe_z_mm                     | (required)              | mm        | stage Z known to be clear of the sample: first lateral moves and first search start here |
 // | probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact height for lateral moves, (0, 50], >= 0.001 (the stage's resolution) |
 // | probe.approach_feed_mm_per_min       | 60                      | mm/min    | contact search and indentation feed, [1, stage Z max rate] |
 // | probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0, clearance_mm], >= 0.001 |
 // | probe.search_range_mm                | 10                      | mm        | search beyond the start before flagging no_contact, (0, 100], >= 0.001 |
-// | probe.contact_threshold_g            | 5                       | g         | sensed normal force that means contact, > 0 |
+// | probe.contact_threshold_g            | 5                       | g         | sensed normal force that means contact, (0, 10000] |
 // | probe.depth_mm                       | 0.5                     | mm        | indentation from contact, (0, 5], >= 0.001 |
 // | probe.settle_s                       | 0.2                     | s         | wait after indenting, [0, 60] |
 // | probe.readings                       | 8                       | -         | load-cell readings averaged, [1, 1000] |
-// | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g |
+// | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g, <= 10000 |
 // | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
 // | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
 // | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
@@ -67,10 +67,10 @@
 // | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
 // | scan.strategy                        | "raster"                | -         | "raster", "adaptive" or "continuous" (sliding palpation, continuous_scan.hpp) |
 // | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
-// | continuous.speed_mm_per_s            | 15                      | mm/s      | sliding speed along the lines, (0, 100] (capped at the stage's X/Y max rate) |
-// | continuous.bin_mm                    | 0.5                     | mm        | along-line bin of the map: a grid point's value is the mean of the readings within half a bin, (0, region.step_mm] |
+// | continuous.speed_mm_per_s            | 15                      | mm/s      | sliding speed along the lines, [1/60 (GRBL's 1 mm/min), 100], at most the stage's X/Y max rate (the default is capped at it) |
+// | continuous.bin_mm                    | 0.5                     | mm        | along-line bin of the map: a grid point's value is the mean of the readings within half a bin, [0.001, region.step_mm] |
 // | continuous.registration_step_mm      | 10                      | mm        | largest spacing of the surface registration's contact lattice, [0.5, 200] |
-// | continuous.max_depth_error_mm        | 0.05                    | mm        | lines are split into straight segments until the fitted surface departs from each by at most this, (0, 5] |
+// | continuous.max_depth_error_mm        | 0.05                    | mm        | lines are split into straight segments until the fitted surface departs from each by at most this, [0.001, 5] |
 //
 // "world's / X": from the simulated world when there is one, else X ("required": no default).
 
@@ -100,6 +100,9 @@ inline constexpr long long kMaxGridPoints = 4'000'000;
 // No motion step or distance of the probe cycle (probe.approach_step_mm, depth_mm,
 // clearance_mm, search_range_mm) may be below what the stage can move.
 inline constexpr double kStageResolutionMm = devices::kGrblResolutionMm;
+// The fastest slide of a continuous scan (continuous.speed_mm_per_s): the load cells' 80 Hz
+// then give a reading every 1.25 mm, already more than a 1 mm grid step.
+inline constexpr double kMaxSlidingSpeedMmPerS = 100.0;
 
 struct DevicesConfig {
   std::string stage = "sim";
