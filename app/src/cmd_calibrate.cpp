@@ -19,6 +19,7 @@
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "device_command.hpp"
+#include "flag_values.hpp"
 #include "operator_prompts.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/devices/pulley_loader.hpp"
@@ -62,8 +63,10 @@ void add_common(CLI::App& cmd, CommonOptions& o) {
                  "actuation unit URI instead of the config's (tcp://, serial://)");
   cmd.add_option("--loadcells", o.loadcells_uri, "load-cell board URI instead of the config's");
   cmd.add_option("--rig", o.rig,
-                 "the rig's name the record is stored under (default: the config's calibration.rig)");
-  cmd.add_option("--operator", o.operator_name, "who calibrates (default: the config's scan.operator)");
+                 "the rig's name the record is stored under (default: the config's calibration.rig)")
+      ->check(plain_name());
+  cmd.add_option("--operator", o.operator_name, "who calibrates (default: the config's scan.operator)")
+      ->check(plain_name());
   cmd.add_flag("--json", o.json, "print one JSON object");
 }
 
@@ -195,17 +198,17 @@ void register_kinematics(CLI::App& parent, CommandContext& ctx) {
          "without touching a device")
       ->check(CLI::ExistingFile);
   cmd->add_option("--steps", opt->steps, "theta_L steps from 90 deg down to robot.theta_l_min_deg")
-      ->check(CLI::Range(8, 1000))
+      ->check(integer_in(8, 1000))
       ->capture_default_str();
   cmd->add_option("--deltas-deg", opt->deltas_deg, "bending-plane angles delta at which the sweep is made")
       ->delimiter(',')
-      ->check(CLI::Range(-360.0, 360.0));
+      ->check(decimal_in(-360.0, 360.0));
   cmd->add_option("--tracker-noise-deg", opt->tracker_noise_deg,
                   "simulator only: the simulated tracker's orientation noise (std per axis)")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(decimal_in(0.0, 10.0))
       ->capture_default_str();
   cmd->add_option("--settle-s", opt->settle_s, "wait at each pose before measuring it")
-      ->check(CLI::Range(0.0, 60.0))
+      ->check(decimal_in(0.0, 60.0))
       ->capture_default_str();
   cmd->callback([opt, &ctx] { ctx.exit_code = run_kinematics(*opt, ctx); });
 }
@@ -306,13 +309,13 @@ void register_load_cells(CLI::App& parent, CommandContext& ctx) {
       "tcp://... of palpate sim); default: 'sim' with simulated load cells, else 'operator'");
   cmd->add_option("--mass-g", opt->mass_g, "the known mass hung on each backbone in turn (g)")
       ->required()
-      ->check(CLI::Range(0.001, 100000.0));
+      ->check(decimal_in(0.001, 100000.0));
   cmd->add_flag("--yes", opt->yes, "hang the masses as asked without confirming each (no terminal needed)");
   cmd->add_option("--readings", opt->readings, "readings averaged at each level (tare, loaded)")
-      ->check(CLI::Range(2, 100000))
+      ->check(integer_in(2, 100000))
       ->capture_default_str();
   cmd->add_option("--settle-s", opt->settle_s, "wait after a mass is hung or taken off")
-      ->check(CLI::Range(0.0, 600.0))
+      ->check(decimal_in(0.0, 600.0))
       ->capture_default_str();
   cmd->callback([opt, &ctx] { ctx.exit_code = run_load_cells(*opt, ctx); });
 }

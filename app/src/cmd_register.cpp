@@ -18,8 +18,11 @@
 #include "calibration_command.hpp"
 #include "cli.hpp"
 #include "database_command.hpp"
+#include "flag_values.hpp"
 #include "operator_prompts.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/core/printable_text.hpp"
+#include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/simulated_operator.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
@@ -48,19 +51,45 @@ struct RegisterOptions {
   bool json = false;
 };
 
-Eigen::Vector2d parse_pair(const std::string& flag, const std::string& text) {
+// "X,Y" in mm, each a decimal number within [lo_mm, hi_mm] (per axis).
+Eigen::Vector2d parse_pair(const std::string& flag, const std::string& text, const Eigen::Vector2d& lo_mm,
+                           const Eigen::Vector2d& hi_mm, const char* bounds_name) {
   const auto comma = text.find(',');
+  std::optional<double> x, y;
   if (comma != std::string::npos) {
-    try {
-      std::size_t used_x = 0, used_y = 0;
-      const std::string xs = text.substr(0, comma), ys = text.substr(comma + 1);
-      const double x = std::stod(xs, &used_x);
-      const double y = std::stod(ys, &used_y);
-      if (used_x == xs.size() && used_y == ys.size() && std::isfinite(x) && std::isfinite(y)) return {x, y};
-    } catch (const std::exception&) {  // std::stod's invalid_argument / out_of_range: refused below
+    x = parse_decimal(text.substr(0, comma));
+    y = parse_decimal(text.substr(comma + 1));
+  }
+  if (!x || !y) throw UsageError(fmt::format("{}: '{}' is not X,Y in mm", flag, core::printable(text)));
+  const Eigen::Vector2d v(*x, *y);
+  for (int a = 0; a < 2; ++a) {
+    if (v(a) < lo_mm(a) || v(a) > hi_mm(a)) {
+      throw UsageError(fmt::format("{}: '{}' is outside {}: x [{:g}, {:g}], y [{:g}, {:g}] mm", flag, text,
+                                   bounds_name, lo_mm.x(), hi_mm.x(), lo_mm.y(), hi_mm.y()));
     }
   }
-  throw UsageError(fmt::format("{}: '{}' is not X,Y in mm", flag, text));
+  return v;
+}
+
+// A mark's sample coordinates lie within what any stage can reach.
+Eigen::Vector2d parse_mark(const std::string& text) {
+  const Eigen::Vector2d reach(devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm);
+  return parse_pair("--mark", text, -reach, reach, "the stage positions GRBL takes");
+}
+
+// A stage position read with the tip over a mark lies within the stage's travel.
+Eigen::Vector2d parse_stage_position(const std::string& text, const mapping::StageLimits& stage) {
+  return parse_pair("--stage-mm", text, {stage.min_mm[0], stage.min_mm[1]},
+                    {stage.max_mm[0], stage.max_mm[1]}, "the stage's travel");
+}
+
+// A fit is stored only if it is finite and puts the marks inside the stage's travel.
+void require_usable_fit(const mapping::RegistrationResult& result, const mapping::StageLimits& stage,
+                        const char* source) {
+  if (const auto problem = mapping::registration_fit_problem(result, {stage.min_mm[0], stage.min_mm[1]},
+                                                             {stage.max_mm[0], stage.max_mm[1]})) {
+    throw UsageError(fmt::format("{}: {}; nothing stored", source, *problem));
+  }
 }
 
 // The marks' sample coordinates: --mark, or on the simulator the phantom's corners (its
@@ -68,7 +97,7 @@ Eigen::Vector2d parse_pair(const std::string& flag, const std::string& text) {
 std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping::ScanConfig& config,
                                       bool simulated) {
   std::vector<Eigen::Vector2d> marks;
-  for (const auto& m : opt.marks) marks.push_back(parse_pair("--mark", m));
+  for (const auto& m : opt.marks) marks.push_back(parse_mark(m));
   if (marks.empty() && simulated && config.world) {
     const auto& size = config.world->phantom.size_mm;
     marks = {{0.0, 0.0}, {size[0], 0.0}, {0.0, size[1]}};
@@ -149,8 +178,9 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
     }
     std::vector<mapping::RegistrationMark> marks;
     for (std::size_t i = 0; i < marks_mm.size(); ++i)
-      marks.push_back({marks_mm[i], parse_pair("--stage-mm", opt.stage_mm[i])});
+      marks.push_back({marks_mm[i], parse_stage_position(opt.stage_mm[i], config.stage)});
     const auto result = mapping::fit_registration_marks(std::move(marks), psi);
+    require_usable_fit(result, config.stage, "--stage-mm");
     const auto o = origin(opt, config, "--stage-mm");
     const std::int64_t id = store_calibration(opt.db, mapping::registration_record(result, o));
     print(ctx, result, id, o, opt.json);
@@ -192,6 +222,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
     }
     throw DeviceFailure(result.error());
   }
+  require_usable_fit(*result, config.stage, "register");
   const std::int64_t id = store_calibration(opt.db, mapping::registration_record(*result, o));
   print(ctx, *result, id, o, opt.json);
   return kExitOk;
@@ -222,14 +253,16 @@ void register_register_command(CLI::App& app, CommandContext& ctx) {
                   "X,Y: the stage position (mm) with the tip over each --mark, in their order: fit them "
                   "without touching a device");
   cmd->add_option("--rig", opt->rig,
-                  "the rig's name the record is stored under (default: the config's calibration.rig)");
-  cmd->add_option("--operator", opt->operator_name, "who registers (default: the config's scan.operator)");
+                  "the rig's name the record is stored under (default: the config's calibration.rig)")
+      ->check(plain_name());
+  cmd->add_option("--operator", opt->operator_name, "who registers (default: the config's scan.operator)")
+      ->check(plain_name());
   cmd->add_option("--sighting-noise-mm", opt->sighting_noise_mm,
                   "simulator only: the simulated operator's sighting error (std per axis)")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(decimal_in(0.0, 10.0))
       ->capture_default_str();
   cmd->add_option("--settle-s", opt->settle_s, "wait with the tip over a mark before reading the stage")
-      ->check(CLI::Range(0.0, 60.0))
+      ->check(decimal_in(0.0, 60.0))
       ->capture_default_str();
   cmd->add_flag("--json", opt->json, "print one JSON object");
   cmd->footer(

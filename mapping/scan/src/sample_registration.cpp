@@ -1,7 +1,10 @@
 #include "palp/mapping/scan/sample_registration.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
+
+#include <fmt/format.h>
 
 #include "palp/core/notation.hpp"
 #include "stoppable_wait.hpp"
@@ -38,6 +41,34 @@ RegistrationResult fit_registration_marks(std::vector<RegistrationMark> marks,
   r.marks = std::move(marks);
   r.psi = psi;
   return r;
+}
+
+std::optional<std::string> registration_fit_problem(const RegistrationResult& result,
+                                                    const Eigen::Vector2d& travel_min_mm,
+                                                    const Eigen::Vector2d& travel_max_mm) {
+  const core::SampleRegistration& reg = result.fit.registration;
+  const Eigen::Vector2d origin_mm = core::m_to_mm(reg.p_origin_S_m);
+  const bool residuals_finite = std::all_of(result.fit.residuals_m.begin(), result.fit.residuals_m.end(),
+                                            [](double r) { return std::isfinite(r); });
+  if (!std::isfinite(reg.theta_rad) || !origin_mm.allFinite() || !std::isfinite(result.fit.rms_m) ||
+      !residuals_finite) {
+    return fmt::format("the fit is not finite (origin ({:g}, {:g}) mm, rotation {:g} rad, rms {:g} mm)",
+                       origin_mm.x(), origin_mm.y(), reg.theta_rad, core::m_to_mm(result.fit.rms_m));
+  }
+  for (std::size_t i = 0; i < result.marks.size(); ++i) {
+    const Eigen::Vector2d s_mm = core::m_to_mm(reg.stage_xy_m(core::mm_to_m(result.marks[i].sample_mm)));
+    for (int a = 0; a < 2; ++a) {
+      if (s_mm(a) < travel_min_mm(a) - kRegistrationTravelSlackMm ||
+          s_mm(a) > travel_max_mm(a) + kRegistrationTravelSlackMm) {
+        return fmt::format(
+            "the fit puts mark {} ({:g}, {:g}) at stage ({:.3f}, {:.3f}) mm, outside the stage's travel "
+            "x [{:g}, {:g}], y [{:g}, {:g}] mm: the stage positions do not match the marks' layout",
+            i + 1, result.marks[i].sample_mm.x(), result.marks[i].sample_mm.y(), s_mm.x(), s_mm.y(),
+            travel_min_mm.x(), travel_max_mm.x(), travel_min_mm.y(), travel_max_mm.y());
+      }
+    }
+  }
+  return std::nullopt;
 }
 
 devices::Expected<RegistrationResult> run_sample_registration(devices::Positioner& stage,

@@ -6,6 +6,8 @@
 // from those positions (core::fit_sample_registration).
 
 #include <atomic>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -43,6 +45,18 @@ struct RegistrationOptions {
 // marks core::fit_sample_registration refuses.
 RegistrationResult fit_registration_marks(std::vector<RegistrationMark> marks,
                                           const core::Configuration& psi);
+
+// How far a mark's fitted stage position may lie outside the stage's travel: about a sighting
+// error. Beyond it, the stage positions do not fit the marks' layout.
+inline constexpr double kRegistrationTravelSlackMm = 1.0;
+
+// Why the fit must not be stored, or nothing: a rotation, origin or residual that is not
+// finite (positions that overflow the fit), or a mark whose fitted stage position lies more
+// than kRegistrationTravelSlackMm outside the stage's X/Y travel [travel_min_mm, travel_max_mm]
+// (stage positions inconsistent with the marks' spacing).
+std::optional<std::string> registration_fit_problem(const RegistrationResult& result,
+                                                    const Eigen::Vector2d& travel_min_mm,
+                                                    const Eigen::Vector2d& travel_max_mm);
 
 // Runs the procedure. A stop request, or a sighter that reports kInterrupted, ends it with
 // DeviceErrorKind::kInterrupted; device failures come back as the error. Throws
