@@ -241,28 +241,42 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
                            result.probed_this_run, result.physical_duration_s)
             << std::endl;
   }
+  // After the reason the run ended: a tip left in the sample is the operator's first concern.
+  const auto tell_tip = [&] {
+    if (!result.retract_error) return;
+    ctx.err << fmt::format(
+        "palpate: the retract failed ({}): the tip may still be on the sample; check the stage and "
+        "free the tip before resuming\n",
+        result.retract_error->describe());
+  };
   switch (result.end) {
     case mapping::ScanEnd::kComplete: break;
     case mapping::ScanEnd::kInterrupted:
+      tell_tip();
       ctx.err << fmt::format(
           "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
           opt.db_path);
       return kExitInterrupted;
     case mapping::ScanEnd::kDeviceFailure:
       ctx.err << "palpate: " << result.error->describe() << "\n";
+      tell_tip();
       ctx.err << fmt::format(
           "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
           opt.db_path);
       return kExitDevice;
     case mapping::ScanEnd::kNoSurface:
+      tell_tip();
       ctx.err << fmt::format("palpate: scan {} failed: {}\n", scan_id, result.failure);
       return kExitFailure;
     case mapping::ScanEnd::kSafetyAbort:
+      tell_tip();
       ctx.err << fmt::format("palpate: scan {} failed: force above the safety limit ({} g)\n", scan_id,
                              config->probe.safety_force_limit_g);
       return kExitFailure;
   }
 
+  // Without the map too, a scan that found no contact anywhere failed (exit 1, cli.cpp).
+  if (opt.no_map) mapping::require_something_to_map(*repo, scan_id);
   if (!opt.no_map) {
     mapping::MapRequest request;
     request.scan_id = scan_id;

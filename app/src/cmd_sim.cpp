@@ -20,8 +20,8 @@ namespace {
 
 namespace sim = palp::devices::sim;
 
-// "realtime", "instant" or "scaled:F" (F simulated seconds per wall second, in the range a
-// config's simulator.clock.factor has).
+// "realtime" or "scaled:F" (F simulated seconds per wall second, in the range a config's
+// simulator.clock.factor has). "instant" is refused (below).
 sim::ClockConfig parse_clock_flag(const std::string& text) {
   sim::ClockConfig c;
   if (text.rfind("scaled:", 0) == 0) {
@@ -46,10 +46,13 @@ sim::ClockConfig parse_clock_flag(const std::string& text) {
     return c;
   }
   if (text == "instant") {
-    c.mode = sim::ClockMode::kInstant;
-    return c;
+    // An instant clock moves only when its host sleeps on it; the hosts of a served world are
+    // other processes, which cannot, so its load cells would give one reading and then none.
+    throw UsageError(
+        "--clock instant: not for a served simulator: hosts in other processes cannot advance an instant "
+        "clock, so its load cells would go stale after one reading; use realtime or scaled:F");
   }
-  throw UsageError("--clock: '" + text + "' is not realtime, instant or scaled:F");
+  throw UsageError("--clock: '" + text + "' is not realtime or scaled:F");
 }
 
 std::string clock_name(const sim::ClockConfig& c) {
@@ -127,8 +130,8 @@ void register_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--max-seconds", flags->max_seconds, "stop by itself after this many wall-clock seconds");
   cmd->add_option(
       "--clock", flags->clock,
-      "realtime | scaled:F | instant (overrides [simulator.clock]; an instant clock in the config is "
-      "served as realtime, since hosts in other processes cannot advance it)");
+      "realtime | scaled:F (overrides [simulator.clock]; an instant clock in the config is served as "
+      "realtime, and --clock instant is refused, since hosts in other processes cannot advance it)");
   cmd->callback([flags, &ctx] { ctx.exit_code = run_sim(*flags, ctx); });
 }
 

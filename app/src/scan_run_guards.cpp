@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "device_command.hpp"
 #include "palp/mapping/scan/scan_run.hpp"
 
 namespace palp::app {
@@ -22,6 +23,8 @@ std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const Dev
   const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
     if (!now || *now == uri) return;
     if (now->empty()) throw UsageError(fmt::format("--{}: empty device URI", name));
+    // Checked before anything is written: a refused resume leaves no "device moved" event.
+    (void)parse_uri_flag(fmt::format("--{}", name).c_str(), *now);
     changes.push_back(fmt::format("{} {} -> {}", name, uri, *now));
     uri = *now;
   };

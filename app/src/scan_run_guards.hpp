@@ -26,8 +26,8 @@ struct DeviceUris {
 };
 
 // Points the stored config at the devices' new URIs; returns one line per change
-// ("stage tcp://a -> tcp://b"). Throws UsageError for an empty URI or a mix of the
-// built-in simulator and real devices.
+// ("stage tcp://a -> tcp://b"). Throws UsageError for an empty or malformed URI or a mix of
+// the built-in simulator and real devices.
 std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const DeviceUris& now);
 
 // Reports a database failure mid-scan, marks the scan interrupted if the database lets it

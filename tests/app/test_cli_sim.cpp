@@ -205,7 +205,7 @@ TEST(CliSim, AnExplicitClockIsServedAsAsked) {
 }
 
 void expect_signal_stops_it(int signal_number, int expected_code) {
-  PalpateChild child({"sim", "--config", kWorld, "--max-seconds", "30", "--clock", "instant"});
+  PalpateChild child({"sim", "--config", kWorld, "--max-seconds", "30", "--clock", "realtime"});
   ASSERT_TRUE(child.started());
   const DeviceLines d = read_device_lines(child);
   ASSERT_FALSE(d.stage.empty());

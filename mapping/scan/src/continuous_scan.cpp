@@ -190,7 +190,8 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
     return rig.stage.move_to(mm_point(w), config.probe.approach_feed_mm_per_min);
   };
   const auto fail = [&](const devices::DeviceError& e) -> Expected<ContinuousResult> {
-    (void)lift();  // the failure is the error to report
+    // The failure is the error to report; a lift that fails too is told apart.
+    if (auto s = lift(); !s && hooks.on_lift_failed) hooks.on_lift_failed(s.error());
     return e;
   };
   // A hook's exception (a storage failure) leaves the tip out of the sample before it goes on.

@@ -196,6 +196,11 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
     if (on_progress) on_progress(progress);
   };
 
+  hooks.on_lift_failed = [&](const devices::DeviceError& e) {
+    result.retract_error = e;
+    log(EventLevel::kWarning, "retract",
+        fmt::format("{}: the lift failed; the tip may still be on the sample", e.describe()));
+  };
   detail::SessionDeviceHooks device_hooks(rig_, &watch, &stop);
   devices::Expected<ContinuousResult> run =
       devices::make_error(devices::DeviceErrorKind::kInterrupted, "", "");

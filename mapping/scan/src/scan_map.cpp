@@ -46,9 +46,9 @@ struct BuiltMaps {
   std::string title_tail;  // " - <sample> - scan <id> - <date>"
 };
 
-BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
-                     double resolution_mm, const std::string& colormap) {
-  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan.id));
+// Throws NothingToMapError for samples of which not one was measured (every point flagged).
+void require_measured_point(const storage::ScanRecord& scan,
+                            const std::vector<storage::SampleRecord>& samples) {
   const auto measured = [](const storage::SampleRecord& s) {
     return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm);
   };
@@ -68,6 +68,12 @@ BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage:
                     "show {})",
                     scan.id, samples.size(), scan.id));
   }
+}
+
+BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
+                     double resolution_mm, const std::string& colormap) {
+  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan.id));
+  require_measured_point(scan, samples);
   // The grid geometry comes from the config the scan ran with, so points never probed
   // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
   const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
@@ -161,25 +167,40 @@ PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
   return out;
 }
 
+namespace {
+
+// The samples the map is made of (a continuous scan's binned readings, with their bins), or
+// NothingToMapError for a continuous scan with no reading on the grid.
+std::vector<storage::SampleRecord> samples_to_map(storage::Repository& repository,
+                                                  const storage::ScanRecord& scan,
+                                                  std::optional<ContinuousBins>* bins) {
+  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
+  // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
+  ContinuousMapInput input = continuous_map_input(repository, scan);
+  if (input.readings == 0)
+    throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan.id));
+  if (input.samples.empty())
+    throw NothingToMapError(
+        fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
+                    scan.id, input.readings));
+  if (bins) *bins = std::move(input.bins);
+  return std::move(input.samples);
+}
+
+}  // namespace
+
+void require_something_to_map(storage::Repository& repository, std::int64_t scan_id) {
+  const auto scan = repository.get_scan(scan_id);
+  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", scan_id));
+  const std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, nullptr);
+  if (!samples.empty()) require_measured_point(*scan, samples);
+}
+
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
   const auto scan = repository.get_scan(request.scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
   std::optional<ContinuousBins> bins;
-  std::vector<storage::SampleRecord> samples;
-  if (scan->strategy == to_string(Strategy::kContinuous)) {
-    // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
-    ContinuousMapInput input = continuous_map_input(repository, *scan);
-    if (input.readings == 0)
-      throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan->id));
-    if (input.samples.empty())
-      throw NothingToMapError(
-          fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
-                      scan->id, input.readings));
-    bins = std::move(input.bins);
-    samples = std::move(input.samples);
-  } else {
-    samples = repository.list_samples(scan->id);
-  }
+  std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, &bins);
   BuiltMaps built = build_maps(*scan, samples, request.resolution_mm, request.colormap);
   ScanMaps& maps = built.maps;
   const StiffnessMap& map = maps.stiffness;

@@ -74,7 +74,11 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
   auto fail = [&](ScanEnd end, const devices::DeviceError* error, ProbeCycle* cycle) {
     if (cycle) {
       // Leave the tip out of the sample if the stage still answers.
-      if (auto s = cycle->retract(); !s) log(EventLevel::kWarning, "retract", s.error().describe());
+      if (auto s = cycle->retract(); !s) {
+        result.retract_error = s.error();
+        log(EventLevel::kWarning, "retract",
+            fmt::format("{}: the retract failed; the tip may still be on the sample", s.error().describe()));
+      }
     }
     detail::end_run_short(result, end, error, log_to, repository_, scan_id_);
   };
@@ -112,6 +116,7 @@ ScanResult ScanSession::run(ProbeSequence& sequence, const core::Configuration& 
     while (true) {
       raise_hold_log_failure();
       if (auto held = hold_while_paused(stop, cycle); !held) {
+        result.retract_error = held.error();  // the retract for the pause is what failed
         fail(ScanEnd::kDeviceFailure, &held.error(), nullptr);
         break;
       }

@@ -131,10 +131,14 @@ struct ContinuousHooks {
   // pause is cleared or a stop comes; told (true, then false when it goes on).
   const std::atomic<bool>* pause = nullptr;
   std::function<void(bool paused)> on_pause;
+  // After a device failure, the lift that should have taken the tip out of the sample failed
+  // too: told with its error (the tip may still be on the sample).
+  std::function<void(const devices::DeviceError&)> on_lift_failed;
 };
 
 // Runs the procedure. `psi` is held (already set) while sliding. Device failures come back as
-// the error, the tip lifted clear first where the stage still answers.
+// the error, the tip lifted clear first where the stage still answers (else
+// hooks.on_lift_failed is told).
 devices::Expected<ContinuousResult> run_continuous(
     const ScanConfig& config, Rig rig, const core::Configuration& psi, const ContinuousOptions& options,
     const std::atomic<bool>* stop, const ContinuousResume& resume = {}, const ContinuousHooks& hooks = {});

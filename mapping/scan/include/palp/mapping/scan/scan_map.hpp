@@ -67,6 +67,10 @@ class NothingToMapError : public std::runtime_error {
 // map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
 
+// What make_scan_map refuses as NothingToMapError, checked without making the map (a scan run
+// with --no-map ends as a failure when it found no contact anywhere, as its map would).
+void require_something_to_map(storage::Repository& repository, std::int64_t scan_id);
+
 // The samples a scan's map is made from: its probes, or for a continuous scan its readings
 // binned onto the grid (continuous_map.hpp), one sample per grid point with readings.
 std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,

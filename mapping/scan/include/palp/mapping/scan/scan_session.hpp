@@ -56,6 +56,8 @@ struct ScanResult {
   double physical_duration_s = 0.0;           // session clock time of this run
   std::optional<devices::DeviceError> error;  // for kDeviceFailure
   std::string failure;                        // for kNoSurface: why
+  // The retract after the run ended short failed as well: the tip may still be on the sample.
+  std::optional<devices::DeviceError> retract_error;
 };
 
 class ScanSession {
