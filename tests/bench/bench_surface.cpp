@@ -1,6 +1,8 @@
 // Speed of the surface registration's fit: a thin-plate spline through a 10 x 5 lattice of
 // contact heights (10 mm over 90 x 40 mm, with noise, so cross-validation smooths), evaluated
-// on the 81 x 26 points of a 1 mm scan grid; and the split of one 80 mm row into segments.
+// on the 81 x 26 points of a 1 mm scan grid; the fit of large lattices (the paper's phantom at
+// 1 mm, 2,106 points, up to 10,000), whose time and memory must grow linearly; and the split
+// of one 80 mm row into segments.
 
 #include <benchmark/benchmark.h>
 
@@ -21,14 +23,15 @@ double curved_tilted(double x, double y) {
   return 24.0 + 0.035 * x - 0.026 * y - 0.8 * std::exp(-(dx * dx + dy * dy));
 }
 
-std::vector<SurfacePoint> lattice() {
+// nx x ny points over 90 x 40 mm.
+std::vector<SurfacePoint> lattice(int nx = 10, int ny = 5) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 0.02);
   std::vector<SurfacePoint> pts;
-  for (int j = 0; j < 5; ++j) {
-    for (int i = 0; i < 10; ++i) {
-      const double x = 10.0 * i;
-      const double y = 10.0 * j;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const double x = 90.0 * i / (nx - 1);
+      const double y = 40.0 * j / (ny - 1);
       pts.push_back({x, y, curved_tilted(x, y) + noise(rng)});
     }
   }
@@ -49,6 +52,25 @@ void BM_SurfaceFit(benchmark::State& state) {
   state.counters["evaluations"] = 81.0 * 26.0;
 }
 BENCHMARK(BM_SurfaceFit)->Unit(benchmark::kMicrosecond);
+
+// The fit alone, and 100 heights, of an nx x ny lattice.
+void BM_SurfaceFitLattice(benchmark::State& state) {
+  const std::vector<SurfacePoint> pts =
+      lattice(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  double sum = 0.0;
+  for (auto _ : state) {
+    const FittedSurface s = FittedSurface::fit(pts);
+    for (int k = 0; k < 100; ++k) sum += s.height_mm(0.9 * k, 0.4 * k);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["points"] = static_cast<double>(pts.size());
+}
+BENCHMARK(BM_SurfaceFitLattice)
+    ->Args({81, 26})
+    ->Args({50, 50})
+    ->Args({100, 100})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 void BM_SegmentRow(benchmark::State& state) {
   const FittedSurface s = FittedSurface::fit(lattice());

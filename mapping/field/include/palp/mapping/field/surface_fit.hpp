@@ -23,9 +23,25 @@
 // Coordinates are centred and scaled by the points' extent inside, so lambda and the kernel's
 // logarithm do not depend on the unit or on where the lattice sits on the stage.
 //
+// Memory and time stay linear in the number of points. The dense spline's solve holds several
+// n x n matrices (about 40 n^2 bytes: 240 MB for the 2,106 points of a 1 mm lattice over the
+// paper's phantom) and costs O(n^3), so up to SurfaceFitOptions::single_fit_max_points points
+// get the one spline above, and more points a partition of unity of local ones: the points'
+// bounding box is cut into a grid of equal tiles of about kPatchTilePoints points each; each
+// tile's surface is fitted as above (plane or spline, its own smoothing by cross-validation)
+// to the points within one tile of it on every side (a window three tiles wide), capped at
+// kPatchMaxPoints, the nearest first; and the surface is the weighted mean of the tiles'
+// surfaces, each weighted by a smooth bump over its tile and half a tile around it (zero at the
+// edge with a zero slope, so the blend has a continuous normal; the outermost tiles' weights
+// are extended outwards, so the surface extrapolates beyond the points as the edge tiles do).
+// Every local fit reproduces a plane exactly and the weights sum to one, so the blend does too.
+// The memory is the tiles' points (each point in about nine windows) and one local solve at a
+// time; a height costs the few tiles whose bumps cover it, not all the points.
+//
 // Stage convention (scan_config.hpp): +Z presses the sample into the tip, so z is the stage Z
 // at contact and a larger z is a surface further from the tip.
 
+#include <cstddef>
 #include <span>
 #include <string>
 #include <vector>
@@ -43,11 +59,20 @@ struct SurfacePoint {
   double z_mm = 0.0;
 };
 
+// The local fits of a large point set (see above): a tile holds about this many points, and a
+// local fit at most kPatchMaxPoints.
+inline constexpr int kPatchTilePoints = 9;
+inline constexpr int kPatchMaxPoints = 200;
+
 struct SurfaceFitOptions {
   // Fewer points than this get a plane. At least 4 (a thin plate needs 3 for its plane and one
   // more to bend); 6 leaves the smoothing something to trade against.
   int min_spline_points = 6;
-  // Throws std::invalid_argument naming surface_fit.min_spline_points and its value.
+  // More points than this are fitted by local splines; up to this many, by one (a few MB and
+  // a few tens of ms at 400). At least 4.
+  int single_fit_max_points = 400;
+  // Throws std::invalid_argument naming surface_fit.min_spline_points or
+  // surface_fit.single_fit_max_points and its value.
   void validate() const;
 };
 
@@ -69,25 +94,52 @@ class FittedSurface {
   // the tip, [0, 0, 1] for a level sample (geometry.contact_normal's default in S).
   [[nodiscard]] core::Vector3 normal_S(double x_mm, double y_mm) const;
 
+  // kSpline when a spline (or one of the local fits) bends, kPlane otherwise.
   [[nodiscard]] SurfaceKind kind() const { return kind_; }
-  [[nodiscard]] int points() const { return static_cast<int>(centres_.rows()); }
+  [[nodiscard]] int points() const { return points_; }
   // z_observed - z_fit at the points: root mean square and largest magnitude, mm.
   [[nodiscard]] double residual_rms_mm() const { return residual_rms_mm_; }
   [[nodiscard]] double residual_max_mm() const { return residual_max_mm_; }
-  // The smoothing lambda chosen (0 for a plane), in the scaled coordinates.
+  // The smoothing lambda chosen (0 for a plane), in the scaled coordinates; with local fits,
+  // their mean.
   [[nodiscard]] double smoothing() const { return smoothing_; }
 
+  // The fit's size: the local fits (1: one spline or plane through all the points), the most
+  // points any one of them was solved with (the solve's memory grows with its square), and the
+  // numbers the surface keeps to evaluate itself.
+  [[nodiscard]] int patches() const { return static_cast<int>(patches_.size()); }
+  [[nodiscard]] int largest_solve_points() const { return largest_solve_points_; }
+  [[nodiscard]] std::size_t stored_values() const;
+
  private:
+  // One plane or thin-plate spline in its own scaled coordinates u = (x - origin) / scale.
+  struct Patch {
+    SurfaceKind kind = SurfaceKind::kPlane;
+    Eigen::Vector2d origin_mm = Eigen::Vector2d::Zero();
+    double scale_mm = 1.0;
+    Eigen::MatrixX2d centres;                          // the points, scaled (n x 2)
+    Eigen::VectorXd weights;                           // kernel weights (spline only; empty for a plane)
+    Eigen::Vector3d affine = Eigen::Vector3d::Zero();  // z = a0 + a1 u + a2 v (mm)
+    double smoothing = 0.0;
+    [[nodiscard]] double height_mm(double x_mm, double y_mm) const;
+    [[nodiscard]] Eigen::Vector2d gradient(double x_mm, double y_mm) const;
+  };
+  static Patch fit_patch(const Eigen::MatrixX2d& xy_mm, const Eigen::VectorXd& z_mm,
+                         const SurfaceFitOptions& options);
+
   FittedSurface() = default;
-  // Scaled coordinates u = (x - origin) / scale.
-  [[nodiscard]] Eigen::Vector2d scaled(double x_mm, double y_mm) const;
+  // The tiles' blend weights at (x, y) and their slopes, for the tiles that cover it.
+  template <typename F>
+  void for_each_cover(double x_mm, double y_mm, F&& f) const;
 
   SurfaceKind kind_ = SurfaceKind::kPlane;
-  Eigen::Vector2d origin_mm_ = Eigen::Vector2d::Zero();
-  double scale_mm_ = 1.0;
-  Eigen::MatrixX2d centres_;  // the points, scaled (n x 2)
-  Eigen::VectorXd weights_;   // kernel weights (spline only; empty for a plane)
-  Eigen::Vector3d affine_;    // z = a0 + a1 u + a2 v (mm)
+  std::vector<Patch> patches_;  // tiles row-major (tiles_x_ per row); one: no blending
+  Eigen::Vector2d tiles_min_mm_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d tile_mm_ = Eigen::Vector2d::Ones();
+  int tiles_x_ = 1;
+  int tiles_y_ = 1;
+  int points_ = 0;
+  int largest_solve_points_ = 0;
   double residual_rms_mm_ = 0.0;
   double residual_max_mm_ = 0.0;
   double smoothing_ = 0.0;
