@@ -1,6 +1,7 @@
 // `palpate plan`: the raster plan of a configuration, without a device.
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -57,6 +58,22 @@ TEST(CliPlan, BadConfigsExitTwoWithTheKeyAndNothingOnStdout) {
   EXPECT_GE(checked, 35);
   const auto r = run_cli({"plan", "--config", kFixtures + "/bad_configs/unknown_key.toml"});
   EXPECT_NE(r.err.find("probe.depht_mm: unknown key"), std::string::npos) << r.err;
+}
+
+TEST(CliPlan, ARegistrationLatticeOverTheMaximumIsRefusedNamingTheKeyAndTheCount) {
+  testing::ScratchDir dir;
+  {
+    std::ofstream out(dir.file("c.toml"));
+    std::string text = testing::slurp(kFixtures + "/paper_phantom.toml");
+    text.replace(text.find("strategy = \"raster\""), std::string("strategy = \"raster\"").size(),
+                 "strategy = \"continuous\"");
+    out << text << "\n[continuous]\nregistration_step_mm = 0.5\n";
+  }
+  const auto r = run_cli({"plan", "--config", dir.file("c.toml"), "--json"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_NE(r.err.find("continuous.registration_step_mm: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("8211 points (161 x 51), more than the 2500 allowed"), std::string::npos) << r.err;
 }
 
 TEST(CliPlan, MissingOrAbsentConfigIsAUsageError) {

@@ -17,6 +17,7 @@
 #include "palp/devices/sim/world_config_toml.hpp"
 #include "palp/devices/uri.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
+#include "palp/mapping/scan/surface_registration.hpp"
 
 namespace palp::mapping {
 
@@ -384,12 +385,17 @@ SessionConfig read_session(StrictTable t) {
   return s;
 }
 
-ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region) {
+ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, Strategy strategy) {
   ContinuousConfig c;
   c.speed_mm_per_s = t.number("speed_mm_per_s", c.speed_mm_per_s, {0.0, 100.0, true, false});
   // A bin wider than the step would give one reading to two grid points.
   c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {0.0, region.step_mm, true, false});
   c.registration_step_mm = t.number("registration_step_mm", c.registration_step_mm, Range{0.5, 200.0});
+  // Only a continuous scan registers: a raster scan's region may be larger than a lattice.
+  if (strategy == Strategy::kContinuous) {
+    if (auto problem = registration_lattice_size_problem(region.size_mm, c.registration_step_mm))
+      throw ConfigError(t.key("registration_step_mm"), *problem);
+  }
   c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {0.0, 5.0, true, false});
   t.finish();
   return c;
@@ -569,7 +575,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
   cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
-  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region);
+  cfg.continuous =
+      read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region, cfg.scan.strategy);
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
   (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);

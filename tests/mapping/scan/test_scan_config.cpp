@@ -8,11 +8,13 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/surface_registration.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -465,6 +467,44 @@ TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
             "continuous.speed");
   EXPECT_EQ(expect_config_error(std::string(kMinimal) + "[scan]\nstrategy = \"sliding\"\n").key(),
             "scan.strategy");
+}
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(ScanConfig, ARegistrationLatticeOverTheMaximumIsRefusedWithItsSize) {
+  // The paper's phantom (80 x 25 mm) at 0.5 mm: 161 x 51 = 8,211 contact searches.
+  std::string text = read(kFixtures / "paper_phantom.toml");
+  text += "\n[continuous]\nregistration_step_mm = 0.5\n";
+  // A raster scan does not register: its region is bounded by region.size_mm alone.
+  EXPECT_NO_THROW(parse_scan_config(text));
+  text.replace(text.find("strategy = \"raster\""), std::string("strategy = \"raster\"").size(),
+               "strategy = \"continuous\"");
+  const auto e = expect_config_error(text);
+  EXPECT_EQ(e.key(), "continuous.registration_step_mm");
+  EXPECT_THAT(e.what(), ::testing::HasSubstr("8211 points (161 x 51)"));
+  EXPECT_THAT(e.what(), ::testing::HasSubstr("more than the 2500 allowed"));
+  EXPECT_THAT(e.what(), ::testing::HasSubstr("got 0.5"));
+  // The step it names is accepted, and gives at most the maximum.
+  const std::string what = e.what();
+  const auto at = what.find("at least ") + std::string("at least ").size();
+  const double suggested = std::stod(what.substr(at));
+  EXPECT_GT(suggested, 0.5);
+  std::string fits = text.substr(0, text.find("\n[continuous]"));
+  fits += "\n[continuous]\nregistration_step_mm = " + std::to_string(suggested) + "\n";
+  const ScanConfig c = parse_scan_config(fits);
+  EXPECT_LE(registration_lattice_points(c.region.size_mm, c.continuous.registration_step_mm),
+            kMaxRegistrationPoints);
+  EXPECT_GT(registration_lattice_points(c.region.size_mm, suggested - 0.1), kMaxRegistrationPoints)
+      << "the step named is the smallest to 0.1 mm";
+  // 1 mm over the phantom (2,106 points, as many as its raster) is within the bound.
+  std::string one_mm = read(kFixtures / "paper_phantom.toml");
+  one_mm += "\n[continuous]\nregistration_step_mm = 1\n";
+  EXPECT_EQ(registration_lattice_points(parse_scan_config(one_mm).region.size_mm, 1.0), 2106);
 }
 
 }  // namespace

@@ -69,7 +69,7 @@
 // | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
 // | continuous.speed_mm_per_s            | 15                      | mm/s      | sliding speed along the lines, (0, 100] (capped at the stage's X/Y max rate) |
 // | continuous.bin_mm                    | 0.5                     | mm        | along-line bin of the map: a grid point's value is the mean of the readings within half a bin, (0, region.step_mm] |
-// | continuous.registration_step_mm      | 10                      | mm        | largest spacing of the surface registration's contact lattice, [0.5, 200] |
+// | continuous.registration_step_mm      | 10                      | mm        | largest spacing of the surface registration's contact lattice, [0.5, 200]; a continuous scan's lattice over region.size_mm has at most 2,500 points |
 // | continuous.max_depth_error_mm        | 0.05                    | mm        | lines are split into straight segments until the fitted surface departs from each by at most this, (0, 5] |
 //
 // "world's / X": from the simulated world when there is one, else X ("required": no default).
