@@ -26,7 +26,12 @@ using detail::column_real;
 using detail::column_text;
 
 constexpr const char* kContactColumns =
-    "id, scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm";
+    "id, scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, recorded_at";
+
+constexpr const char* kInsertContact =
+    "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, "
+    "contact_z_mm, recorded_at) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, :stage_x_mm, "
+    ":stage_y_mm, :contact_z_mm, :recorded_at)";
 
 constexpr const char* kLineColumns =
     "id, scan_id, line_index, axis, segments, flags, started_s, finished_s, recorded_at";
@@ -95,6 +100,7 @@ SurfaceContactRecord read_contact(const SQLite::Statement& st) {
   c.stage_x_mm = column_real(st, "stage_x_mm");
   c.stage_y_mm = column_real(st, "stage_y_mm");
   c.contact_z_mm = column_real(st, "contact_z_mm");
+  c.recorded_at = column_text(st, "recorded_at");
   return c;
 }
 
@@ -110,6 +116,19 @@ LineRecord read_line(const SQLite::Statement& st) {
   l.finished_s = column_real(st, "finished_s");
   l.recorded_at = column_text(st, "recorded_at");
   return l;
+}
+
+void bind_contact(SQLite::Statement& st, std::int64_t scan_id, const SurfaceContactRecord& c) {
+  st.bind(":scan_id", static_cast<int64_t>(scan_id));
+  st.bind(":point_order", c.point_order);
+  st.bind(":ix", c.ix);
+  st.bind(":iy", c.iy);
+  st.bind(":x_mm", c.x_mm);
+  st.bind(":y_mm", c.y_mm);
+  st.bind(":stage_x_mm", c.stage_x_mm);
+  st.bind(":stage_y_mm", c.stage_y_mm);
+  bind_real(st, ":contact_z_mm", c.contact_z_mm);
+  st.bind(":recorded_at", utc_now_iso8601());
 }
 
 ReadingRecord read_reading(const SQLite::Statement& st) {
@@ -153,28 +172,32 @@ void Repository::store_surface_contacts(std::int64_t scan_id,
           fmt::format("{}: storing the surface contacts of scan {} failed: it already has {} contacts",
                       db_.path().string(), scan_id, n));
     }
-    SQLite::Statement st(
-        db_.sql(),
-        "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, "
-        "stage_y_mm, contact_z_mm) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, "
-        ":stage_x_mm, :stage_y_mm, :contact_z_mm)");
+    SQLite::Statement st(db_.sql(), kInsertContact);
     for (const SurfaceContactRecord& c : contacts) {
       st.reset();
-      st.bind(":scan_id", static_cast<int64_t>(scan_id));
-      st.bind(":point_order", c.point_order);
-      st.bind(":ix", c.ix);
-      st.bind(":iy", c.iy);
-      st.bind(":x_mm", c.x_mm);
-      st.bind(":y_mm", c.y_mm);
-      st.bind(":stage_x_mm", c.stage_x_mm);
-      st.bind(":stage_y_mm", c.stage_y_mm);
-      bind_real(st, ":contact_z_mm", c.contact_z_mm);
+      bind_contact(st, scan_id, c);
       st.exec();
     }
     txn.commit();
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(e, db_.path().string(),
                            fmt::format("storing the surface contacts of scan {}", scan_id));
+  }
+}
+
+std::int64_t Repository::insert_surface_contact(std::int64_t scan_id, const SurfaceContactRecord& contact) {
+  check_contact(contact, scan_id);
+  try {
+    // One statement, one implicit transaction: committed when exec returns, so a process
+    // killed during the next contact search keeps this one.
+    SQLite::Statement st(db_.sql(), kInsertContact);
+    bind_contact(st, scan_id, contact);
+    st.exec();
+    return db_.sql().getLastInsertRowid();
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(),
+                           fmt::format("storing surface contact {} (lattice point ({}, {})) of scan {}",
+                                       contact.point_order, contact.ix, contact.iy, scan_id));
   }
 }
 

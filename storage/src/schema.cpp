@@ -222,10 +222,20 @@ CREATE TABLE readings (
 CREATE INDEX readings_by_line ON readings (line_id, id);
 )sql";
 
+// Version 7: the registration's contacts are stored one by one as they are found, each in its
+// own transaction, and a resumed scan searches only the lattice points without a row (it refits
+// once the lattice is complete). recorded_at is each contact's commit time (NULL for contacts
+// stored by version 6, which wrote the whole lattice at once). The version is raised for the
+// change in meaning as much as for the column: an older palpate would take a partly stored
+// lattice for a whole registration, so it must refuse such a file rather than resume it.
+constexpr std::string_view kV7 = R"sql(
+ALTER TABLE surface_contacts ADD COLUMN recorded_at TEXT;
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7};
   return all;
 }
 

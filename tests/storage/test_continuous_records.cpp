@@ -1,5 +1,6 @@
-// Continuous scans: the surface registration's lattice contacts (stored once), and the slid
-// lines, each committed with all its readings in one transaction.
+// Continuous scans: the surface registration's lattice contacts (each committed on its own as
+// it is found, or a whole lattice at once as version 6 stored it), and the slid lines, each
+// committed with all its readings in one transaction.
 
 #include <signal.h>
 #include <sqlite3.h>
@@ -148,6 +149,87 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
     }
   }
   EXPECT_TRUE(repo.list_surface_contacts(id + 1).empty());
+}
+
+TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
+  TempDir dir;
+  Database db = Database::open(dir / "a.db");
+  Repository repo(db);
+  const auto id = repo.create_scan(continuous_scan());
+  // Another connection sees only what is committed.
+  SQLite::Database other((dir / "a.db").string(), SQLite::OPEN_READONLY);
+  const auto committed = [&] { return other.execAndGet("SELECT count(*) FROM surface_contacts").getInt(); };
+  for (int i = 0; i < 4; ++i) {
+    SurfaceContactRecord c = example_contact(i, i, 0);
+    if (i == 2) c.contact_z_mm = kMissing;  // no contact there: stored as such
+    const std::int64_t row = repo.insert_surface_contact(id, c);
+    EXPECT_GT(row, 0);
+    EXPECT_EQ(committed(), i + 1) << "contact " << i << " is committed when insert_surface_contact returns";
+  }
+  const auto out = repo.list_surface_contacts(id);
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_TRUE(std::isnan(out[2].contact_z_mm));
+  EXPECT_DOUBLE_EQ(out[3].contact_z_mm, example_contact(3, 3, 0).contact_z_mm);
+  for (const auto& c : out) EXPECT_FALSE(c.recorded_at.empty()) << "contact " << c.point_order;
+  // A point searched twice is refused and changes nothing.
+  try {
+    repo.insert_surface_contact(id, example_contact(1, 1, 0));
+    FAIL() << "expected StorageError";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
+    EXPECT_NE(std::string(e.what()).find("surface contact 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(committed(), 4);
+  SurfaceContactRecord bad = example_contact(4, 4, 0);
+  bad.stage_y_mm = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(repo.insert_surface_contact(id, bad), std::invalid_argument);
+  EXPECT_EQ(committed(), 4);
+}
+
+TEST(SurfaceContacts, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefore) {
+  TempDir dir;
+  const auto path = dir / "a.db";
+  std::int64_t id = 0;
+  {
+    Database db = Database::open(path);
+    Repository repo(db);
+    id = repo.create_scan(continuous_scan());
+  }
+  int told[2];
+  ASSERT_EQ(::pipe(told), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // The child stores contacts one by one, telling the parent after each, until it is killed.
+    ::close(told[0]);
+    Database db = Database::open(path);
+    Repository repo(db);
+    for (int i = 0; i < 100000; ++i) {
+      repo.insert_surface_contact(id, example_contact(i, i % 100, i / 100));
+      const char one = 1;
+      if (::write(told[1], &one, 1) != 1) ::_exit(2);
+    }
+    ::_exit(0);
+  }
+  ::close(told[1]);
+  // Killed once it has reported 5 contacts stored (it may have stored more since).
+  int reported = 0;
+  char byte = 0;
+  while (reported < 5 && ::read(told[0], &byte, 1) == 1) ++reported;
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ::close(told[0]);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the child stopped by itself";
+  ASSERT_EQ(reported, 5);
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  Repository repo(db);
+  const auto contacts = repo.list_surface_contacts(id);
+  ASSERT_GE(contacts.size(), 5u) << "every contact reported stored survives the kill";
+  for (std::size_t i = 0; i < contacts.size(); ++i) EXPECT_EQ(contacts[i].point_order, static_cast<int>(i));
+  // The resumed registration stores the point that was in progress.
+  const int next = static_cast<int>(contacts.size());
+  EXPECT_NO_THROW(repo.insert_surface_contact(id, example_contact(next, next % 100, next / 100)));
 }
 
 TEST(SurfaceContacts, StoredTwiceIsDuplicateAndStoresNothing) {

@@ -50,7 +50,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   TempDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 6);
+  EXPECT_EQ(latest_schema_version(), 7);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
@@ -128,7 +128,7 @@ TEST(Database, MigratesFromVersionFiveKeepingScansAndAddingContinuousTables) {
         "VALUES (1, 2, 1, 10.5, 70.5, 0, '2026-06-01T00:00:01.000Z')");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 6);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   for (const char* table : {"surface_contacts", "scan_lines", "readings"}) {
     EXPECT_TRUE(has_table(db.sql(), table)) << table;
   }
@@ -185,6 +185,36 @@ TEST(Database, MissingFileWithExistingModeIsNotFoundAndNotCreated) {
     EXPECT_EQ(e.sqlite_code(), SQLITE_CANTOPEN);
   }
   EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST(Database, MigratesFromVersionSixKeepingAWholeStoredRegistration) {
+  TempDir dir;
+  const auto path = dir / "v6.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 6);
+    ASSERT_EQ(pragma(raw, "user_version"), 6);
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, strategy, config_text, config_hash, software_version) "
+        "VALUES ('u-6', '2026-11-01T00:00:00.000Z', 'interrupted', 'continuous', 'a = 6', 'h', '0.0.6')");
+    raw.exec(
+        "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, "
+        "contact_z_mm) VALUES (1, 0, 0, 0, 10, 10, 10, 10, 23.5), (1, 1, 1, 0, 20, 10, 20, 10, NULL)");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), 7);
+  Repository repo(db);
+  const auto contacts = repo.list_surface_contacts(1);
+  ASSERT_EQ(contacts.size(), 2u);
+  EXPECT_DOUBLE_EQ(contacts[0].contact_z_mm, 23.5);
+  EXPECT_TRUE(std::isnan(contacts[1].contact_z_mm));
+  EXPECT_TRUE(contacts[0].recorded_at.empty()) << "version 6 kept no commit time";
+  SurfaceContactRecord next;
+  next.point_order = 2;
+  next.ix = 2;
+  next.x_mm = next.y_mm = next.stage_x_mm = next.stage_y_mm = 30.0;
+  repo.insert_surface_contact(1, next);
+  EXPECT_FALSE(repo.list_surface_contacts(1)[2].recorded_at.empty());
 }
 
 TEST(Database, NewerVersionIsRefusedAndFileLeftByteIdentical) {

@@ -114,7 +114,7 @@ struct SampleRecord {
 
 // One point of a continuous scan's surface registration lattice, as searched.
 struct SurfaceContactRecord {
-  std::int64_t id = 0;  // assigned by store_surface_contacts
+  std::int64_t id = 0;  // assigned by insert_surface_contact / store_surface_contacts
   std::int64_t scan_id = 0;
   int point_order = 0;  // 0-based order in which the lattice was searched
   int ix = 0;           // lattice column (x) index
@@ -126,6 +126,7 @@ struct SurfaceContactRecord {
   double stage_x_mm = kMissing;
   double stage_y_mm = kMissing;
   double contact_z_mm = kMissing;  // stage Z at contact; missing (NULL): no contact found there
+  std::string recorded_at;         // UTC wall time of the insert (set on insert; empty for older rows)
 };
 
 // One slid line of a continuous scan: a grid column (axis "y") or row (axis "x"), stored with

@@ -41,8 +41,16 @@ class Repository {
                          const std::string& message);
   std::vector<EventRecord> list_events(std::int64_t scan_id);
 
-  // Continuous scans (reading_repository.cpp). A resumed scan refits its surface from the
-  // stored contacts and redoes exactly the lines that have no row.
+  // Continuous scans (reading_repository.cpp). A resumed scan searches only the lattice
+  // points without a stored contact, refits its surface from the contacts once the lattice is
+  // complete, and redoes exactly the lines that have no row.
+  //
+  // Inserts and commits one lattice contact under `scan_id` (the record's scan_id is ignored)
+  // before returning its id: the registration stores each contact as it is found. A second
+  // contact with the same point_order throws StorageError(kDuplicate) and stores nothing; an
+  // unknown scan throws StorageError(kConstraint); a non-finite position or an infinite
+  // contact_z_mm throws std::invalid_argument naming the field.
+  std::int64_t insert_surface_contact(std::int64_t scan_id, const SurfaceContactRecord& contact);
   //
   // Stores a scan's surface registration lattice in one transaction, under `scan_id` (the
   // records' scan_id is ignored). A scan that already has contacts throws
