@@ -178,6 +178,84 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
   }));
 }
 
+struct StoredContact {
+  std::int64_t id = 0;
+  int order = 0;
+  double contact_z_mm = 0.0;
+};
+
+std::vector<StoredContact> stored_contacts(const std::string& db_path) {
+  storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
+  storage::Repository repo(db);
+  std::vector<StoredContact> out;
+  for (const auto& c : repo.list_surface_contacts(1)) out.push_back({c.id, c.point_order, c.contact_z_mm});
+  return out;
+}
+
+TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingAStoredContactAgain) {
+  // The one-ball strip with a 2 mm registration lattice (11 x 7 = 77 contact searches) on a
+  // clock scaled to 35 times real time: each search takes tens of milliseconds of wall time.
+  std::string text = continuous_wide_one_ball();
+  text = replace_once(text, "mode = \"instant\"", "mode = \"scaled\"\nfactor = 35");
+  text += "\n[continuous]\nregistration_step_mm = 2\n";
+  ScratchDir dir;
+  write_text(dir.file("c.toml"), text);
+  const std::string db = dir.file("scan.db");
+  {
+    Child first({PALP_PALPATE_EXE, "scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"},
+                dir.file("first.out"), dir.file("first.err"));
+    // Killed once a few contacts are stored (each row is committed as its search ends).
+    int code = -1;
+    while ((code = first.wait_for(std::chrono::milliseconds(5))) == -1) {
+      if (!scan_status(db, 1).empty() && stored_contacts(db).size() >= 5) break;
+    }
+    ASSERT_EQ(code, -1) << "the first run ended by itself: " << testing::read_text(dir.file("first.err"));
+    ASSERT_EQ(first.kill9(), 128 + SIGKILL);
+  }
+  const auto before = stored_contacts(db);
+  ASSERT_GE(before.size(), 5u);
+  ASSERT_LT(before.size(), 77u) << "the kill came during the registration";
+  EXPECT_TRUE(stored_lines(db).empty());
+
+  Child second({PALP_PALPATE_EXE, "scan", "--resume", "1", "--db", db}, dir.file("second.out"),
+               dir.file("second.err"));
+  ASSERT_EQ(second.wait_for(std::chrono::seconds(300)), 0) << testing::read_text(dir.file("second.err"));
+  EXPECT_EQ(scan_status(db, 1), "complete");
+  const auto after = stored_contacts(db);
+  ASSERT_EQ(after.size(), 77u);
+  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].order, static_cast<int>(i));
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    EXPECT_EQ(after[i].id, before[i].id) << "contact " << i << " stored again";
+    EXPECT_EQ(after[i].contact_z_mm, before[i].contact_z_mm) << "contact " << i << " changed";
+  }
+  // The resumed run says what it searched: only the points without a row.
+  const std::size_t rest = 77 - before.size();
+  storage::Database d = storage::Database::open(db, {storage::OpenOptions::Mode::kRead});
+  storage::Repository repo(d);
+  const auto events = repo.list_events(1);
+  const auto has = [&](const std::string& kind, const std::string& text) {
+    return std::any_of(events.begin(), events.end(), [&](const auto& e) {
+      return e.kind == kind && e.message.find(text) != std::string::npos;
+    });
+  };
+  EXPECT_TRUE(has("resume", std::to_string(before.size()) +
+                                " of 77 lattice contacts stored, searching the other " +
+                                std::to_string(rest)));
+  EXPECT_TRUE(has("registration",
+                  "77 of 77 lattice points found contact (" + std::to_string(rest) + " searched this run)"));
+  EXPECT_EQ(
+      std::count_if(events.begin(), events.end(), [](const auto& e) { return e.kind == "registration"; }), 1)
+      << "the surface is fitted once, when the lattice is complete";
+  EXPECT_EQ(stored_lines(db).size(), 11u);
+  // The map of the resumed scan finds the ball where the uninterrupted scan does.
+  const std::string out = testing::read_text(dir.file("second.out"));
+  const std::regex peak(R"(\n\s+1\s+([0-9.]+)\s+([0-9.]+)\s)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, peak)) << out;
+  EXPECT_NEAR(std::stod(m[1]), 75.0, 0.5);
+  EXPECT_NEAR(std::stod(m[2]), 22.5, 0.5);
+}
+
 TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice) {
   // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm) as a continuous scan sliding at
   // 0.5 mm/s: the registration takes about 0.3 s of wall time, each of the 10 lines about 0.3 s.

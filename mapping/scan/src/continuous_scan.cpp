@@ -67,17 +67,6 @@ core::Vector3 region_axis_S(const CalibrationConfig& calibration, double dx, dou
   return core::Vector3(e[0] - o[0], e[1] - o[1], 0.0).normalized();
 }
 
-// A stored registration's surface, refitted from its contacts (the fit is deterministic).
-SurfaceRegistration refit(const std::vector<LatticeContact>& lattice) {
-  std::vector<SurfacePoint> points;
-  for (const auto& c : lattice)
-    if (c.contact_z_mm) points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
-  if (points.size() < 3)
-    throw std::invalid_argument(fmt::format(
-        "continuous scan: the stored registration has {} contacts; the fit needs 3", points.size()));
-  return SurfaceRegistration{lattice, FittedSurface::fit(points), 0.0};
-}
-
 }  // namespace
 
 void ContinuousOptions::validate() const {
@@ -143,10 +132,15 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
   };
   const auto clock_s = [&] { return seconds(rig.clock.now()); };
   std::optional<SurfaceRegistration> registered;
-  if (resume.lattice) {
-    registered = refit(*resume.lattice);
+  const bool stored_whole =
+      !resume.contacts.empty() &&
+      resume.contacts.size() == static_cast<std::size_t>(registration_lattice_points(
+                                    config.region.size_mm, options.registration.registration_step_mm));
+  if (stored_whole) {
+    registered = fit_registration(resume.contacts, config.probe.search_range_mm);
   } else {
-    auto surface = register_surface(config, rig, psi, options.registration, stop);
+    auto surface =
+        register_surface(config, rig, psi, options.registration, stop, resume.contacts, hooks.on_contact);
     if (!surface) return surface.error();
     registered = std::move(*surface);
   }
@@ -203,7 +197,7 @@ Expected<ContinuousResult> run_continuous(const ScanConfig& config, Rig rig, con
       throw;
     }
   };
-  if (!resume.lattice) tell(hooks.on_registered, out.surface, out.axis);
+  if (!stored_whole) tell(hooks.on_registered, out.surface, out.axis);
 
   std::vector<Line> lines = grid_lines(config.region, calibration, out.axis);
   std::erase_if(lines, [&](const Line& l) { return resume.done_lines.contains(l.index); });

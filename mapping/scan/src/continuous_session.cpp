@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <exception>
+#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -22,29 +23,29 @@ using detail::elapsed_s;
 
 RowAxis axis_from_string(const std::string& text) { return text == "y" ? RowAxis::kY : RowAxis::kX; }
 
-std::vector<storage::SurfaceContactRecord> contact_records(const SurfaceRegistration& surface) {
-  std::vector<storage::SurfaceContactRecord> out;
-  out.reserve(surface.lattice.size());
-  for (std::size_t i = 0; i < surface.lattice.size(); ++i) {
-    const LatticeContact& c = surface.lattice[i];
-    storage::SurfaceContactRecord r;
-    r.point_order = static_cast<int>(i);
-    r.ix = c.ix;
-    r.iy = c.iy;
-    r.x_mm = c.x_mm;
-    r.y_mm = c.y_mm;
-    r.stage_x_mm = c.stage_x_mm;
-    r.stage_y_mm = c.stage_y_mm;
-    r.contact_z_mm = c.contact_z_mm.value_or(storage::kMissing);
-    out.push_back(r);
-  }
-  return out;
+storage::SurfaceContactRecord contact_record(std::size_t index, const LatticeContact& c) {
+  storage::SurfaceContactRecord r;
+  r.point_order = static_cast<int>(index);
+  r.ix = c.ix;
+  r.iy = c.iy;
+  r.x_mm = c.x_mm;
+  r.y_mm = c.y_mm;
+  r.stage_x_mm = c.stage_x_mm;
+  r.stage_y_mm = c.stage_y_mm;
+  r.contact_z_mm = c.contact_z_mm.value_or(storage::kMissing);
+  return r;
 }
 
 std::vector<LatticeContact> lattice_of(const std::vector<storage::SurfaceContactRecord>& records) {
   std::vector<LatticeContact> out;
   out.reserve(records.size());
   for (const auto& r : records) {
+    // Stored one by one in the lattice's order: the rows are its first points, none missing.
+    if (r.point_order != static_cast<int>(out.size())) {
+      throw std::invalid_argument(fmt::format(
+          "scan {}: stored registration contact {} follows {} contacts; the stored lattice has a gap",
+          r.scan_id, r.point_order, out.size()));
+    }
     LatticeContact c;
     c.ix = r.ix;
     c.iy = r.iy;
@@ -84,7 +85,9 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
 
   ContinuousResume resume;
   const auto contacts = repository_.list_surface_contacts(scan_id_);
-  if (!contacts.empty()) resume.lattice = lattice_of(contacts);
+  resume.contacts = lattice_of(contacts);
+  const long long lattice_points = registration_lattice_points(
+      config_.region.size_mm, continuous_options(config_).registration.registration_step_mm);
   const auto stored_lines = repository_.list_lines(scan_id_);
   std::int64_t readings = 0;
   for (const auto& l : stored_lines) {
@@ -92,10 +95,15 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
     readings += l.reading_count;
   }
   if (!stored_lines.empty()) resume.axis = axis_from_string(stored_lines.front().axis);
-  if (resume.lattice) {
+  if (static_cast<long long>(contacts.size()) == lattice_points) {
     log(EventLevel::kInfo, "resume",
         fmt::format("resuming with the stored registration ({} lattice points) and {} stored line{}",
                     contacts.size(), stored_lines.size(), stored_lines.size() == 1 ? "" : "s"));
+  } else if (!contacts.empty()) {
+    log(EventLevel::kInfo, "resume",
+        fmt::format("resuming the registration: {} of {} lattice contacts stored, searching the other {}",
+                    contacts.size(), lattice_points,
+                    lattice_points - static_cast<long long>(contacts.size())));
   }
   repository_.set_status(scan_id_, storage::ScanStatus::kRunning);
 
@@ -139,15 +147,22 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
       log(EventLevel::kInfo, "resume", "resumed by the operator");
     }
   };
+  bool registered = static_cast<long long>(contacts.size()) == lattice_points;
+  std::size_t contacts_stored = contacts.size();
+  hooks.on_contact = [&](std::size_t index, const LatticeContact& c) {
+    // Committed before the next search starts: a kill loses at most the search in progress.
+    repository_.insert_surface_contact(scan_id_, contact_record(index, c));
+    ++contacts_stored;
+  };
   hooks.on_registered = [&](const SurfaceRegistration& surface, RowAxis axis) {
     raise_hold_log_failure();
-    repository_.store_surface_contacts(scan_id_, contact_records(surface));
+    registered = true;
     const FittedSurface& fit = surface.surface;
     log(EventLevel::kInfo, "registration",
-        fmt::format("{} of {} lattice points found contact; {} fit, residual rms {:.3f} mm, max {:.3f} mm; "
-                    "lines along {}",
-                    surface.contacts(), surface.lattice.size(), kind_name(fit.kind()), fit.residual_rms_mm(),
-                    fit.residual_max_mm(), to_string(axis)));
+        fmt::format("{} of {} lattice points found contact ({} searched this run); {} fit, residual rms "
+                    "{:.3f} mm, max {:.3f} mm; lines along {}",
+                    surface.contacts(), surface.lattice.size(), surface.searched, kind_name(fit.kind()),
+                    fit.residual_rms_mm(), fit.residual_max_mm(), to_string(axis)));
     for (const LatticeContact& c : surface.lattice) {
       if (c.no_contact()) {
         log(EventLevel::kWarning, "flagged",
@@ -218,9 +233,11 @@ ScanResult ContinuousSession::run(const core::Configuration& psi, const std::ato
       // A device wait the stop ended: in the registration (run again on resume unless it was
       // stored), or on the way to a line.
       log(EventLevel::kWarning, "stop",
-          contacts.empty() && repository_.list_surface_contacts(scan_id_).empty()
-              ? "stopped by the operator during the registration; it runs again on resume"
-              : "stopped by the operator; the line in progress is slid again on resume");
+          registered
+              ? "stopped by the operator; the line in progress is slid again on resume"
+              : fmt::format("stopped by the operator during the registration; {} of {} lattice contacts "
+                            "are stored and a resume searches only the rest",
+                            contacts_stored, lattice_points));
       end_with(ScanEnd::kInterrupted, nullptr);
     } else {
       end_with(ScanEnd::kDeviceFailure, &run.error());

@@ -51,6 +51,30 @@ std::optional<double> predicted_contact(std::span<const LatticeContact> done, do
   return plane.height_mm(x_mm, y_mm);
 }
 
+// The stored contacts of an earlier run must be the lattice's first points: the same lattice
+// indices at the same stage positions (to a micrometre, as stored).
+void check_found_prefix(const std::vector<LatticeContact>& lattice, std::span<const LatticeContact> found,
+                        const SurfaceRegistrationOptions& options) {
+  if (found.size() > lattice.size()) {
+    throw std::invalid_argument(
+        fmt::format("surface registration: {} stored contacts for a lattice of {} points (continuous."
+                    "registration_step_mm = {:g})",
+                    found.size(), lattice.size(), options.registration_step_mm));
+  }
+  constexpr double kSameMm = 1e-3;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const LatticeContact& a = lattice[i];
+    const LatticeContact& b = found[i];
+    if (a.ix != b.ix || a.iy != b.iy || std::abs(a.stage_x_mm - b.stage_x_mm) > kSameMm ||
+        std::abs(a.stage_y_mm - b.stage_y_mm) > kSameMm) {
+      throw std::invalid_argument(fmt::format(
+          "surface registration: stored contact {} is lattice point ({}, {}) at stage ({:g}, {:g}) mm, "
+          "the lattice's point {} is ({}, {}) at ({:g}, {:g}) mm",
+          i, b.ix, b.iy, b.stage_x_mm, b.stage_y_mm, i, a.ix, a.iy, a.stage_x_mm, a.stage_y_mm));
+    }
+  }
+}
+
 bool tare_at(TarePolicy policy, std::size_t index, bool row_start) {
   switch (policy) {
     case TarePolicy::kEveryPoint: return true;
@@ -62,6 +86,34 @@ bool tare_at(TarePolicy policy, std::size_t index, bool row_start) {
 }
 
 }  // namespace
+
+long long registration_lattice_points(const std::array<double, 2>& size_mm, double step_mm) {
+  return (static_cast<long long>(intervals(size_mm[0], step_mm)) + 1) *
+         (static_cast<long long>(intervals(size_mm[1], step_mm)) + 1);
+}
+
+std::optional<std::string> registration_lattice_size_problem(const std::array<double, 2>& size_mm,
+                                                             double step_mm) {
+  const long long points = registration_lattice_points(size_mm, step_mm);
+  if (points <= kMaxRegistrationPoints) return std::nullopt;
+  // The steps at which an axis loses an interval are its size over a whole number: the
+  // smallest of those that fits is the smallest step that does.
+  double fits_mm = std::max(size_mm[0], size_mm[1]);
+  for (const double size : size_mm) {
+    for (int k = 1; k <= kMaxRegistrationPoints; ++k) {
+      const double step = size / k;
+      if (step >= step_mm && step < fits_mm &&
+          registration_lattice_points(size_mm, step) <= kMaxRegistrationPoints)
+        fits_mm = step;
+    }
+  }
+  const double suggested_mm = std::ceil(fits_mm * 10.0 - 1e-9) / 10.0;
+  return fmt::format(
+      "the registration lattice over region.size_mm = [{:g}, {:g}] would have {} points ({} x {}), more than "
+      "the {} allowed; use a step of at least {:g} mm, got {:g}",
+      size_mm[0], size_mm[1], points, intervals(size_mm[0], step_mm) + 1, intervals(size_mm[1], step_mm) + 1,
+      kMaxRegistrationPoints, suggested_mm, step_mm);
+}
 
 void SurfaceRegistrationOptions::validate() const {
   if (!(registration_step_mm >= 0.5 && registration_step_mm <= 200.0)) {
@@ -79,6 +131,8 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
                                                  const CalibrationConfig& calibration,
                                                  const SurfaceRegistrationOptions& options) {
   options.validate();
+  if (auto problem = registration_lattice_size_problem(region.size_mm, options.registration_step_mm))
+    throw std::invalid_argument("continuous.registration_step_mm: " + *problem);
   const int nx = intervals(region.size_mm[0], options.registration_step_mm);
   const int ny = intervals(region.size_mm[1], options.registration_step_mm);
   const double dx = nx > 0 ? region.size_mm[0] / nx : 0.0;
@@ -103,11 +157,36 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
   return lattice;
 }
 
+SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double search_range_mm) {
+  std::vector<SurfacePoint> points;
+  std::string misses;
+  int missed = 0;
+  for (const auto& c : lattice) {
+    if (c.contact_z_mm) {
+      points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+    } else if (++missed <= kNamedMisses) {
+      misses += fmt::format("{}({:g}, {:g})", misses.empty() ? "" : ", ", c.stage_x_mm, c.stage_y_mm);
+    }
+  }
+  if (points.size() < 3) {
+    throw SurfaceRegistrationFailed(fmt::format(
+        "surface registration: {} of {} lattice points found contact within probe.search_range_mm = {:g} mm "
+        "(none at stage {}{}); the surface fit needs at least 3",
+        points.size(), lattice.size(), search_range_mm, misses, missed > kNamedMisses ? ", ..." : ""));
+  }
+  FittedSurface surface = FittedSurface::fit(points);
+  return SurfaceRegistration{std::move(lattice), std::move(surface), 0.0, 0};
+}
+
 devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config, Rig rig,
                                                         const core::Configuration& psi,
                                                         const SurfaceRegistrationOptions& options,
-                                                        const std::atomic<bool>* stop) {
+                                                        const std::atomic<bool>* stop,
+                                                        std::span<const LatticeContact> found,
+                                                        const ContactFound& on_contact) {
   std::vector<LatticeContact> lattice = registration_lattice(config.region, config.calibration, options);
+  check_found_prefix(lattice, found, options);
+  for (std::size_t i = 0; i < found.size(); ++i) lattice[i].contact_z_mm = found[i].contact_z_mm;
   const double started_s = elapsed_s(rig.clock);
   // The devices' own waits (a move, an average of readings) end on the same request. Left set
   // afterwards, as a caller's session sets the same one (and there is no asking the devices
@@ -132,7 +211,8 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
   };
 
   const double radius_mm = kPredictionRadiusSteps * options.registration_step_mm;
-  for (std::size_t i = 0; i < lattice.size(); ++i) {
+  const std::size_t first = found.size();
+  for (std::size_t i = first; i < lattice.size(); ++i) {
     if (detail::stop_requested(stop)) {
       if (auto st = cycle.retract(); !st) return failed(st.error());
       return interrupted();
@@ -141,33 +221,29 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
     const bool row_start = i == 0 || lattice[i - 1].iy != c.iy;
     const std::optional<double> predicted = predicted_contact(
         std::span<const LatticeContact>(lattice.data(), i), c.stage_x_mm, c.stage_y_mm, radius_mm);
-    auto found =
-        cycle.find_contact(c.stage_x_mm, c.stage_y_mm, tare_at(config.tare.policy, i, row_start), predicted);
-    if (!found) return failed(found.error());
-    c.contact_z_mm = *found;
+    // A resumed search tares where it starts, as a first point does: the baseline of the run
+    // that stored the rest went with its process.
+    const bool tare =
+        tare_at(config.tare.policy, i, row_start) || (i == first && config.tare.policy != TarePolicy::kNever);
+    auto found_here = cycle.find_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted);
+    if (!found_here) return failed(found_here.error());
+    c.contact_z_mm = *found_here;
+    if (on_contact) {
+      try {
+        on_contact(i, c);
+      } catch (...) {
+        (void)cycle.retract();  // best effort: the hook's failure (storage) is the one to report
+        throw;
+      }
+    }
   }
   if (auto st = cycle.retract(); !st) return failed(st.error());
   if (detail::stop_requested(stop)) return interrupted();
 
-  std::vector<SurfacePoint> points;
-  std::string misses;
-  int missed = 0;
-  for (const auto& c : lattice) {
-    if (c.contact_z_mm) {
-      points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
-    } else if (++missed <= kNamedMisses) {
-      misses += fmt::format("{}({:g}, {:g})", misses.empty() ? "" : ", ", c.stage_x_mm, c.stage_y_mm);
-    }
-  }
-  if (points.size() < 3) {
-    throw SurfaceRegistrationFailed(fmt::format(
-        "surface registration: {} of {} lattice points found contact within probe.search_range_mm = {:g} mm "
-        "(none at stage {}{}); the surface fit needs at least 3",
-        points.size(), lattice.size(), config.probe.search_range_mm, misses,
-        missed > kNamedMisses ? ", ..." : ""));
-  }
-  FittedSurface surface = FittedSurface::fit(points);
-  return SurfaceRegistration{std::move(lattice), std::move(surface), elapsed_s(rig.clock) - started_s};
+  SurfaceRegistration r = fit_registration(std::move(lattice), config.probe.search_range_mm);
+  r.elapsed_s = elapsed_s(rig.clock) - started_s;
+  r.searched = static_cast<int>(r.lattice.size() - first);
+  return r;
 }
 
 }  // namespace palp::mapping

@@ -40,8 +40,10 @@ class CountingStage final : public devices::Positioner {
         return devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no reply (test)");
       stop_->store(true);
     }
-    const bool lateral = (p_S_m.head<2>() - last_target_m_.head<2>()).norm() > 1e-9;
+    const double moved_xy = (p_S_m.head<2>() - last_target_m_.head<2>()).norm();  // NaN: the first move
+    const bool lateral = moved_xy > 1e-9;
     last_target_m_ = p_S_m;
+    if (!(moved_xy <= 1e-9)) lateral_targets_mm.emplace_back(p_S_m.x() * 1e3, p_S_m.y() * 1e3);
     auto done = inner_.move_to(p_S_m, feed);
     if (lateral && in_contact && in_contact()) ++lateral_moves_in_contact_;
     return done;
@@ -71,7 +73,8 @@ class CountingStage final : public devices::Positioner {
   int moves() const { return moves_; }
   // Lateral moves that ended with the tip touching the sample: it was dragged through it.
   int lateral_moves_in_contact() const { return lateral_moves_in_contact_; }
-  std::function<bool()> in_contact;  // the truth, when set
+  std::function<bool()> in_contact;                 // the truth, when set
+  std::vector<Eigen::Vector2d> lateral_targets_mm;  // where each lateral move went, stage mm
 
  private:
   devices::Positioner& inner_;
@@ -263,6 +266,82 @@ TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
   ASSERT_FALSE(again);
   EXPECT_EQ(again.error().kind, devices::DeviceErrorKind::kInterrupted);
   EXPECT_EQ(idle.moves(), 0);
+}
+
+TEST(SurfaceRegistration, EachContactIsToldBeforeTheNextSearchAndAResumeSearchesOnlyTheRest) {
+  std::atomic<bool> stop{false};
+  ScanHarness h(read_fixture("paper_phantom.toml"));
+  CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &stop);
+  std::vector<LatticeContact> told;
+  std::vector<int> moves_when_told;
+  const auto keep = [&](std::size_t index, const LatticeContact& c) {
+    EXPECT_EQ(index, told.size()) << "told in the lattice's order";
+    told.push_back(c);
+    moves_when_told.push_back(stage.moves());
+    if (told.size() == 7) stop.store(true);  // the operator stops it after the seventh
+  };
+  auto first =
+      register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop, {}, keep);
+  ASSERT_FALSE(first);
+  EXPECT_EQ(first.error().kind, devices::DeviceErrorKind::kInterrupted);
+  ASSERT_EQ(told.size(), 7u) << "no search starts after the stop";
+  for (std::size_t i = 1; i < moves_when_told.size(); ++i)
+    EXPECT_GT(moves_when_told[i], moves_when_told[i - 1]) << "each search told before the next moves";
+
+  h.open();  // a new process: a fresh simulator
+  const std::atomic<bool> never{false};
+  CountingStage again(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &stop);
+  std::vector<std::size_t> searched;
+  auto resumed =
+      register_surface(h.config(), Rig{again, h.rig().robot, h.rig().clock}, h.psi(), {}, &never, told,
+                       [&](std::size_t index, const LatticeContact&) { searched.push_back(index); });
+  ASSERT_TRUE(resumed) << resumed.error().describe();
+  const SurfaceRegistration& r = *resumed;
+  ASSERT_EQ(r.lattice.size(), 36u);
+  EXPECT_EQ(r.searched, 36 - static_cast<int>(told.size()));
+  ASSERT_EQ(searched.size(), 36u - told.size());
+  EXPECT_EQ(searched.front(), told.size()) << "the search goes on from the first point not stored";
+  for (const LatticeContact& stored : told) {
+    for (const Eigen::Vector2d& target : again.lateral_targets_mm) {
+      EXPECT_GT((target - Eigen::Vector2d(stored.stage_x_mm, stored.stage_y_mm)).norm(), 1e-3)
+          << "the stage went to stored point (" << stored.ix << ", " << stored.iy << ") again";
+    }
+  }
+  for (std::size_t i = 0; i < told.size(); ++i) EXPECT_EQ(r.lattice[i].contact_z_mm, told[i].contact_z_mm);
+  EXPECT_EQ(r.contacts(), 36);
+  expect_surface_matches_truth(h, r);
+}
+
+TEST(SurfaceRegistration, StoredContactsThatAreNoPrefixOfTheLatticeAreRefusedBeforeAnyMove) {
+  std::atomic<bool> unused{false};
+  ScanHarness h(read_fixture("paper_phantom.toml"));
+  std::vector<LatticeContact> lattice = registration_lattice(h.config().region, h.config().calibration, {});
+  std::vector<LatticeContact> found(lattice.begin(), lattice.begin() + 3);
+  found[2].ix += 1;
+  CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &unused);
+  EXPECT_THROW((void)register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
+                                      &kNever, found),
+               std::invalid_argument);
+  lattice.push_back(lattice.back());
+  EXPECT_THROW((void)register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
+                                      &kNever, lattice),
+               std::invalid_argument);
+  EXPECT_EQ(stage.moves(), 0);
+}
+
+TEST(SurfaceRegistration, ALatticeOverTheMaximumIsRefusedWithItsSize) {
+  RegionConfig region;
+  region.size_mm = {150.0, 150.0};
+  // 301 x 301 = 90,601 contact searches at 0.5 mm.
+  EXPECT_EQ(registration_lattice_points(region.size_mm, 0.5), 90601);
+  try {
+    (void)registration_lattice(region, {}, {.registration_step_mm = 0.5});
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("continuous.registration_step_mm: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("90601 points (301 x 301)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(registration_lattice(region, {}, {.registration_step_mm = 3.125}).size(), 49u * 49u);
 }
 
 TEST(SurfaceRegistration, ADeviceFailureComesBackTyped) {

@@ -22,8 +22,9 @@
 // straight line on the sample is one on the stage), the row axis is the sample's, and each
 // reading's stage position is taken back to the sample.
 //
-// Resuming (ContinuousResume): a stored registration is refitted rather than searched again, and
-// the lines already stored are not slid again; a line cut short by a stop is never handed out
+// Resuming (ContinuousResume): the stored registration contacts are not searched again (a
+// complete lattice is refitted, a partial one searched on from the first point without a
+// contact), and the lines already stored are not slid again; a line cut short by a stop is never handed out
 // (ContinuousHooks::on_line), so a resumed scan slides exactly the lines it has not stored.
 
 #include <atomic>
@@ -113,15 +114,20 @@ ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Con
 
 // What a resumed scan already has.
 struct ContinuousResume {
-  std::optional<std::vector<LatticeContact>> lattice;  // set: the stored registration, refitted
-  std::optional<RowAxis> axis;                         // set: the axis its stored lines run along
-  std::set<int> done_lines;                            // lines stored: not slid again
+  // The registration's contacts stored so far, the lattice's first points in its order: all of
+  // them (refitted, nothing searched), some (the search goes on after them) or none.
+  std::vector<LatticeContact> contacts;
+  std::optional<RowAxis> axis;  // set: the axis its stored lines run along
+  std::set<int> done_lines;     // lines stored: not slid again
 };
 
 // Told as the procedure goes; an exception from a hook (a storage failure) ends it, the tip
 // lifted clear first, and reaches the caller.
 struct ContinuousHooks {
-  // A fresh registration, before the first line.
+  // Each lattice point as its contact search ends, before the next one starts (to be stored).
+  ContactFound on_contact;
+  // A registration whose lattice this run completed (not one refitted whole from storage),
+  // before the first line.
   std::function<void(const SurfaceRegistration&, RowAxis)> on_registered;
   // A line that ended: slid to its end, or cut by the force limit. Not one the stop cut short.
   std::function<void(const ContinuousLine&)> on_line;

@@ -4,16 +4,18 @@
 // interrupted (operator stop, device failure, a feed hold longer than scan.max_hold_s) or
 // failed (the force limit with probe.on_safety_limit = "abort", no surface to register).
 //
-// What is stored, and when (a kill -9 loses at most the line in progress):
-//   - the registration's lattice contacts, in one transaction once the surface is fitted, with
-//     a "registration" event giving the fit and its residual (and a warning for each point that
-//     found no contact, left out of the fit);
+// What is stored, and when (a kill -9 loses at most the contact search or the line in progress):
+//   - each of the registration's lattice contacts as its search ends, committed before the
+//     next search starts, and once the lattice is complete a "registration" event giving the
+//     fit and its residual (and a warning for each point that found no contact, left out of
+//     the fit);
 //   - each line with all its readings in one transaction as the line ends (storage::LineRecord,
 //     storage::ReadingRecord), flagged safety_limit when it tripped the force limit (the rest
 //     of it skipped) and feed_hold when readings were taken during a hold (those are left out
 //     of the map).
-// Resuming refits the stored registration (no contact search) and slides only the lines not
-// stored, along the same axis.
+// Resuming searches only the lattice points without a stored contact (none when the lattice is
+// complete), fits the surface once the lattice is, and slides only the lines not stored, along
+// the same axis.
 
 #include <atomic>
 #include <cstdint>

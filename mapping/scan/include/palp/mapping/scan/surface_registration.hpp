@@ -22,11 +22,16 @@
 // Options as they will be read from the scan config:
 // | key                              | default | unit | meaning |
 // |----------------------------------|---------|------|---------|
-// | continuous.registration_step_mm  | 10      | mm   | largest lattice spacing along x and y, [0.5, 200] |
+// | continuous.registration_step_mm  | 10      | mm   | largest lattice spacing along x and y, [0.5, 200]; at most kMaxRegistrationPoints points over the region |
 
+#include <array>
 #include <atomic>
+#include <cstddef>
+#include <functional>
 #include <optional>
+#include <span>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "palp/core/types.hpp"
@@ -36,6 +41,20 @@
 #include "palp/mapping/scan/scan_config.hpp"
 
 namespace palp::mapping {
+
+// The most points a registration lattice may have. The paper's phantom registers on 36 (10 mm
+// over 80 x 25 mm); at 1 mm the same region has 2,106, as many contact searches as its raster
+// scan probes points, and a registration finer than the map it serves buys nothing. 2,500 admits
+// that and bounds the registration to about an hour of rig time (each search is a slow approach).
+inline constexpr int kMaxRegistrationPoints = 2500;
+
+// The number of points registration_lattice gives for a region of `size_mm` at `step_mm`,
+// without building it (step_mm > 0).
+long long registration_lattice_points(const std::array<double, 2>& size_mm, double step_mm);
+// Why a lattice of `step_mm` over `size_mm` is refused (more than kMaxRegistrationPoints
+// points: the count, and the smallest step, to 0.1 mm, that fits), or nothing when it is not.
+std::optional<std::string> registration_lattice_size_problem(const std::array<double, 2>& size_mm,
+                                                             double step_mm);
 
 struct SurfaceRegistrationOptions {
   double registration_step_mm = 10.0;  // continuous.registration_step_mm
@@ -59,6 +78,7 @@ struct SurfaceRegistration {
   std::vector<LatticeContact> lattice;  // in the order searched
   FittedSurface surface;                // z(stage x, stage y) in S, through the contacts
   double elapsed_s = 0.0;               // rig clock time of the whole procedure
+  int searched = 0;                     // lattice points searched by this run (the rest were stored)
   [[nodiscard]] int contacts() const;
 };
 
@@ -70,7 +90,8 @@ class SurfaceRegistrationFailed : public std::runtime_error {
 };
 
 // The lattice points of `region` in serpentine order (even rows along +x, odd rows along -x).
-// Throws std::invalid_argument for invalid options.
+// Throws std::invalid_argument for invalid options, and for a lattice of more than
+// kMaxRegistrationPoints points (naming continuous.registration_step_mm and the count).
 std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
                                                  const CalibrationConfig& calibration,
                                                  const SurfaceRegistrationOptions& options);
@@ -82,9 +103,24 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
 // nothing fitted; device failures come back as the error (the stage retracted first where it
 // still answers). Throws SurfaceRegistrationFailed when fewer than 3 points found contact,
 // std::invalid_argument for invalid options before any device moves.
+//
+// Resuming: `found` are the first lattice points as an earlier run searched them (in the
+// lattice's order); they are not searched again and the search goes on from the next one
+// (tared there unless tare.policy is "never": a new process has no baseline). A `found` that is no prefix
+// of the lattice throws std::invalid_argument before any device moves. `on_contact` is told
+// each point as soon as its search ends (its index in the lattice), before the next search
+// starts: the caller stores it there. An exception from it ends the registration retracted and
+// reaches the caller.
+using ContactFound = std::function<void(std::size_t index, const LatticeContact& contact)>;
 devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config, Rig rig,
                                                         const core::Configuration& psi,
                                                         const SurfaceRegistrationOptions& options,
-                                                        const std::atomic<bool>* stop);
+                                                        const std::atomic<bool>* stop,
+                                                        std::span<const LatticeContact> found = {},
+                                                        const ContactFound& on_contact = {});
+
+// The surface through a whole lattice's contacts (a stored registration refitted: the fit is
+// deterministic). Throws SurfaceRegistrationFailed when fewer than 3 found contact.
+SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double search_range_mm);
 
 }  // namespace palp::mapping
