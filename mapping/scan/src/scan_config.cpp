@@ -17,6 +17,7 @@
 #include "palp/devices/sim/world_config_toml.hpp"
 #include "palp/devices/uri.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
+#include "palp/mapping/scan/surface_registration.hpp"
 
 namespace palp::mapping {
 
@@ -405,7 +406,8 @@ SessionConfig read_session(StrictTable t) {
   return s;
 }
 
-ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, const StageLimits& stage) {
+ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, const StageLimits& stage,
+                                 Strategy strategy) {
   ContinuousConfig c;
   // The slide is one feed move of X and Y: GRBL refuses a feed below its floor of 1 mm/min
   // (after the registration, on every resume again), and the stage slides no faster than its
@@ -429,6 +431,11 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
   // the stage's resolution would sort readings by the rounding of their positions.
   c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {kStageResolutionMm, region.step_mm});
   c.registration_step_mm = t.number("registration_step_mm", c.registration_step_mm, Range{0.5, 200.0});
+  // Only a continuous scan registers: a raster scan's region may be larger than a lattice.
+  if (strategy == Strategy::kContinuous) {
+    if (auto problem = registration_lattice_size_problem(region.size_mm, c.registration_step_mm))
+      throw ConfigError(t.key("registration_step_mm"), *problem);
+  }
   // At most the deepest indentation (probe.depth_mm <= 5 mm); at least what the stage can
   // place the tip to: a finer tolerance only splits the lines into more segments.
   c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {kStageResolutionMm, 5.0});
@@ -610,7 +617,8 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
   cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
   if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
-  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region, cfg.stage);
+  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region, cfg.stage,
+                                   cfg.scan.strategy);
   top.finish();
   // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
   (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);
