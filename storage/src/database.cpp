@@ -16,6 +16,7 @@
 #include <SQLiteCpp/Transaction.h>
 #include <fmt/format.h>
 
+#include "database_identity.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "schema.hpp"
 #include "sqlite_errors.hpp"
@@ -331,11 +332,17 @@ void Database::check_writable(const fs::path& path) {
 }
 
 Database::Database(std::unique_ptr<SQLite::Database> db, fs::path path, bool read_only)
-    : db_(std::move(db)), path_(std::move(path)), read_only_(read_only) {}
+    : db_(std::move(db)), path_(std::move(path)), read_only_(read_only) {
+  if (read_only_) return;
+  identity_ = std::make_unique<detail::DatabaseIdentity>(path_.string());
+  identity_->guard_commits(db_->getHandle());
+}
 Database::Database(Database&&) noexcept = default;
 Database& Database::operator=(Database&&) noexcept = default;
 Database::~Database() = default;
 
 int Database::schema_version() { return pragma_int(*db_, "user_version"); }
+
+bool Database::is_same_file() const { return !identity_ || identity_->still_same(); }
 
 }  // namespace palp::storage

@@ -1,6 +1,7 @@
 #include "palp/storage/run_lock.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "lock_files.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
 
@@ -50,15 +52,39 @@ StorageError lock_error(const std::string& path, const std::string& what) {
                       fmt::format("{}: {}: {}", path, what, std::strerror(errno)));
 }
 
+// The lock file's name: the database file's device and inode, so that every name of one
+// file (a symlink, a hard link, a relative path) meets the same lock. Nothing when the
+// database cannot be looked at.
+std::optional<std::string> lock_name(const std::string& db_path) {
+  struct stat st {};
+  if (::stat(db_path.c_str(), &st) != 0) return std::nullopt;
+  return fmt::format("scan-db-{}-{}.lock", static_cast<unsigned long long>(st.st_dev),
+                     static_cast<unsigned long long>(st.st_ino));
+}
+
+std::string existing_lock_name(const std::string& db_path) {
+  auto name = lock_name(db_path);
+  if (!name) throw lock_error(db_path, "cannot find the database file for its run lock");
+  return *name;
+}
+
 }  // namespace
 
-std::string ScanRunLock::lock_path(const std::string& db_path) { return db_path + ".lock"; }
+std::string ScanRunLock::lock_path(const std::string& db_path) {
+  return detail::lock_directory() + "/" + existing_lock_name(db_path);
+}
 
 std::optional<ScanRunLock> ScanRunLock::try_acquire(const std::string& db_path, std::int64_t scan_id,
                                                     RunLockHolder* holder) {
-  const std::string path = lock_path(db_path);
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw lock_error(path, "cannot open the run lock");
+  const std::string name = existing_lock_name(db_path);
+  const std::string path = detail::lock_directory() + "/" + name;
+  const int fd = detail::open_lock_file(name, true);
+  if (fd < 0) {
+    if (errno == ELOOP) throw lock_error(path, "the run lock is a symlink; refused");
+    if (errno == EINVAL || errno == EISDIR)
+      throw lock_error(path, "the run lock is not a regular file; refused");
+    throw lock_error(path, "cannot open the run lock");
+  }
   struct flock l = record_lock(F_WRLCK, scan_id);
   if (::fcntl(fd, F_OFD_SETLK, &l) != 0) {
     const int e = errno;
@@ -83,7 +109,9 @@ std::optional<ScanRunLock> ScanRunLock::try_acquire(const std::string& db_path, 
 }
 
 std::optional<RunLockHolder> ScanRunLock::holder(const std::string& db_path, std::int64_t scan_id) {
-  const int fd = ::open(lock_path(db_path).c_str(), O_RDONLY | O_CLOEXEC);
+  const auto name = lock_name(db_path);
+  if (!name) return std::nullopt;
+  const int fd = detail::open_lock_file(*name, false);
   if (fd < 0) return std::nullopt;
   struct flock l = record_lock(F_WRLCK, scan_id);
   std::optional<RunLockHolder> out;

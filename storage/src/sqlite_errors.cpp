@@ -15,6 +15,8 @@ StorageError::Kind kind_from_sqlite(int code, int extended_code) {
     case SQLITE_CANTOPEN: return StorageError::Kind::kNotFound;
     case SQLITE_READONLY: return StorageError::Kind::kReadOnly;
     case SQLITE_CONSTRAINT:
+      // The only commit hook is the one that refuses commits to a replaced file.
+      if (extended_code == SQLITE_CONSTRAINT_COMMITHOOK) return StorageError::Kind::kReplaced;
       return (extended_code == SQLITE_CONSTRAINT_UNIQUE || extended_code == SQLITE_CONSTRAINT_PRIMARYKEY)
                  ? StorageError::Kind::kDuplicate
                  : StorageError::Kind::kConstraint;
@@ -25,6 +27,12 @@ StorageError::Kind kind_from_sqlite(int code, int extended_code) {
 void rethrow_sqlite(const SQLite::Exception& e, const std::string& path, const std::string& doing) {
   const int code = e.getErrorCode();
   const int extended = e.getExtendedErrorCode();
+  if (kind_from_sqlite(code, extended) == StorageError::Kind::kReplaced) {
+    throw StorageError(StorageError::Kind::kReplaced, path, code, extended,
+                       fmt::format("{}: the database file was replaced or removed; {} was refused and "
+                                   "nothing more is written to it (SQLite code {}, extended {})",
+                                   path, doing, code, extended));
+  }
   throw StorageError(
       kind_from_sqlite(code, extended), path, code, extended,
       fmt::format("{}: {} failed: {} (SQLite code {}, extended {})", path, doing, e.what(), code, extended));

@@ -21,6 +21,7 @@ const char* to_string(StorageError::Kind kind) {
     case StorageError::Kind::kConstraint: return "constraint";
     case StorageError::Kind::kNoSuchRecord: return "no_such_record";
     case StorageError::Kind::kReadOnly: return "read_only";
+    case StorageError::Kind::kReplaced: return "replaced";
     case StorageError::Kind::kOther: return "other";
   }
   return "other";

@@ -90,8 +90,8 @@ class ReadOnlyMedia : public ::testing::Test {
     fs::create_directory(media_);
     const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db(), "--quiet", "--no-map"});
     ASSERT_EQ(r.code, 0) << r.err;
-    // The scan leaves the database and its run-lock file.
-    ASSERT_EQ(names_in(media_), (std::set<std::string>{"scan.db", "scan.db.lock"}));
+    // The scan leaves the database alone: its run lock lives in the lock folder.
+    ASSERT_EQ(names_in(media_), (std::set<std::string>{"scan.db"}));
     before_ = testing::read_text(db());
     ::palp::testing::make_read_only(media_);
   }
@@ -101,7 +101,7 @@ class ReadOnlyMedia : public ::testing::Test {
   }
   std::string db() const { return (media_ / "scan.db").string(); }
   void expect_untouched() {
-    EXPECT_EQ(names_in(media_), (std::set<std::string>{"scan.db", "scan.db.lock"}));
+    EXPECT_EQ(names_in(media_), (std::set<std::string>{"scan.db"}));
     EXPECT_EQ(testing::read_text(db()), before_);
   }
 

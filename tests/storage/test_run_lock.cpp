@@ -6,21 +6,32 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/storage/run_lock.hpp"
+#include "palp/storage/storage_error.hpp"
+#include "scoped_lock_dir.hpp"
 #include "scratch_dir.hpp"
+#include "temp_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
+using palp::testing::ScopedLockDir;
 using palp::testing::ScratchDir;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
 
 TEST(ScanRunLock, OneHolderAtATimeNamedByPidAndTime) {
   ScratchDir dir;
+  const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
+  testing::write_bytes(db, "");
   EXPECT_FALSE(ScanRunLock::holder(db, 1));  // no lock file yet
   RunLockHolder who;
   auto first = ScanRunLock::try_acquire(db, 1, &who);
@@ -41,7 +52,9 @@ TEST(ScanRunLock, OneHolderAtATimeNamedByPidAndTime) {
 
 TEST(ScanRunLock, ADeadHolderHoldsNothing) {
   ScratchDir dir;
+  const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
+  testing::write_bytes(db, "");
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
@@ -63,6 +76,89 @@ TEST(ScanRunLock, ADeadHolderHoldsNothing) {
   ::waitpid(child, &status, 0);
   EXPECT_FALSE(ScanRunLock::holder(db, 7));
   EXPECT_TRUE(ScanRunLock::try_acquire(db, 7, &who));
+}
+
+// Every name of one database file meets one lock: through a symlink or a hard link a second
+// process would otherwise run the same scan, and mark it interrupted while the first runs it.
+TEST(ScanRunLock, ASymlinkAndAHardLinkToTheDatabaseMeetTheSameLock) {
+  ScratchDir dir;
+  const ScopedLockDir locks(dir.file("locks"));
+  const std::string db = dir.file("scan.db");
+  testing::write_bytes(db, "");
+  const std::string hard = dir.file("hard.db");
+  const std::string soft = dir.file("soft.db");
+  fs::create_hard_link(db, hard);
+  fs::create_symlink(db, soft);
+  const std::string relative = fs::relative(db, fs::current_path()).string();
+
+  auto lock = ScanRunLock::try_acquire(db, 3, nullptr);
+  ASSERT_TRUE(lock);
+  for (const std::string& other : {hard, soft, relative}) {
+    RunLockHolder who;
+    EXPECT_FALSE(ScanRunLock::try_acquire(other, 3, &who)) << other;
+    EXPECT_EQ(who.pid, static_cast<long>(::getpid())) << other;
+    const auto h = ScanRunLock::holder(other, 3);
+    ASSERT_TRUE(h) << other;
+    EXPECT_EQ(h->pid, static_cast<long>(::getpid()));
+    ScanRecord running;
+    running.id = 3;
+    running.status = ScanStatus::kRunning;
+    EXPECT_EQ(live_status(other, running), ScanStatus::kRunning) << other;
+  }
+  lock.reset();
+  ScanRecord running;
+  running.id = 3;
+  running.status = ScanStatus::kRunning;
+  EXPECT_EQ(live_status(hard, running), ScanStatus::kInterrupted);
+  EXPECT_TRUE(ScanRunLock::try_acquire(soft, 3, nullptr));
+}
+
+// A symlink planted at the lock file's name would make the lock write into its target.
+TEST(ScanRunLock, ALockFileThatIsASymlinkIsRefusedAndItsTargetLeftAsItIs) {
+  ScratchDir dir;
+  const ScopedLockDir locks(dir.file("locks"));
+  const std::string db = dir.file("scan.db");
+  testing::write_bytes(db, "");
+  const std::string victim = dir.file("victim.txt");
+  const std::string text(400, 'v');
+  testing::write_bytes(victim, text);
+  const std::string lock_path = ScanRunLock::lock_path(db);
+  fs::create_directories(fs::path(lock_path).parent_path());
+  fs::create_symlink(victim, lock_path);
+  try {
+    (void)ScanRunLock::try_acquire(db, 1, nullptr);
+    ADD_FAILURE() << "a symlinked lock file was accepted";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(lock_path));
+    EXPECT_THAT(e.what(), HasSubstr("symlink"));
+  }
+  EXPECT_EQ(testing::read_bytes(victim), text);
+  EXPECT_FALSE(ScanRunLock::holder(db, 1));
+  // Nor is a lock file that is not a regular file.
+  fs::remove(lock_path);
+  fs::create_directory(lock_path);
+  try {
+    (void)ScanRunLock::try_acquire(db, 1, nullptr);
+    ADD_FAILURE() << "a folder was accepted as the lock file";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(lock_path));
+    EXPECT_THAT(e.what(), HasSubstr("not a regular file"));
+  }
+}
+
+// The old lock file beside the database ("<db>.lock") is never opened: a symlink there
+// leaves its target untouched.
+TEST(ScanRunLock, NothingIsWrittenBesideTheDatabase) {
+  ScratchDir dir;
+  const ScopedLockDir locks(dir.file("locks"));
+  const std::string db = dir.file("X.db");
+  testing::write_bytes(db, "");
+  const std::string victim = dir.file("victim.txt");
+  const std::string text(400, 'v');
+  testing::write_bytes(victim, text);
+  fs::create_symlink(victim, db + ".lock");
+  EXPECT_TRUE(ScanRunLock::try_acquire(db, 1, nullptr));
+  EXPECT_EQ(testing::read_bytes(victim), text);
 }
 
 }  // namespace

@@ -5,7 +5,9 @@
 // read-only and checked (SQLite header, application_id, user_version, quick_check);
 // only then is it reopened read-write and migrated. A file from a newer palpate, a
 // corrupt file, a foreign SQLite file or a locked one raises StorageError and is left
-// byte-identical. New files get WAL journaling, foreign keys ON and a busy timeout, and
+// byte-identical. A database opened for writing stays the file it was: once its name leads to
+// another file or none (moved over, removed), every commit is refused with
+// StorageError::Kind::kReplaced and nothing more is written. New files get WAL journaling, foreign keys ON and a busy timeout, and
 // their whole schema in one transaction. A hot journal left by a process killed while
 // writing a palpate file is rolled back before the file is looked at.
 
@@ -17,6 +19,10 @@
 #include <SQLiteCpp/Database.h>
 
 namespace palp::storage {
+
+namespace detail {
+class DatabaseIdentity;
+}
 
 // Written to PRAGMA application_id so that a palpate database can be told from any
 // other SQLite file: the ASCII bytes "PALP".
@@ -61,10 +67,15 @@ class Database {
   const std::filesystem::path& path() const { return path_; }
   bool read_only() const { return read_only_; }
   int schema_version();  // PRAGMA user_version
+  // False once the path no longer leads to the file this connection writes (it was moved over
+  // or removed); always true for a read-only connection. One stat.
+  bool is_same_file() const;
 
  private:
   Database(std::unique_ptr<SQLite::Database> db, std::filesystem::path path, bool read_only);
   static Database open_for_reading(const std::filesystem::path& path, const OpenOptions& options);
+  // Declared before db_: the connection's commit hook points at it, so it goes last.
+  std::unique_ptr<detail::DatabaseIdentity> identity_;
   std::unique_ptr<SQLite::Database> db_;
   std::filesystem::path path_;
   bool read_only_ = false;

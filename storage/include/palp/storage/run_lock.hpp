@@ -2,9 +2,12 @@
 // The run lock of a scan: the process that drives a scan's devices holds it, so a second
 // `palpate scan --resume` of the same scan is refused instead of commanding the same stage.
 //
-// One lock file beside the database ("<db>.lock") holds one record per scan id: an
+// One lock file per database file, in palpate's lock folder (lock_files.hpp: $PALPATE_LOCK_DIR,
+// else /run/lock/palpate) and named by the database file's device and inode, so that a symlink
+// or a hard link to the database meets the same lock. It holds one record per scan id: an
 // open-file-description lock (fcntl F_OFD_SETLK) on the record's byte range, and in it the
-// holder's pid and start time. The kernel drops the lock when the holder exits, however
+// holder's pid and start time. The lock file is never opened through a symlink, and a name
+// that is not a regular file is refused. The kernel drops the lock when the holder exits, however
 // it ends (kill -9, a crash, a lost power supply of the host aside), so a dead process never
 // holds a scan. A scan whose status says `running` but whose record is not locked was left
 // by a process that died: readers show it as interrupted, and a resume takes it over.
@@ -26,13 +29,15 @@ class ScanRunLock {
  public:
   // Takes scan `scan_id`'s lock for this process, or returns nothing and fills `holder`
   // when another process (or another lock in this one) holds it. Throws StorageError
-  // when the lock file cannot be created or locked for another reason.
+  // naming the lock file when the database cannot be found, or the lock file is a symlink,
+  // not a regular file, or cannot be created or locked for another reason.
   static std::optional<ScanRunLock> try_acquire(const std::string& db_path, std::int64_t scan_id,
                                                 RunLockHolder* holder);
   // Who holds scan `scan_id`'s lock, if anyone. Never creates the lock file; a file that
   // cannot be read answers "nobody known".
   static std::optional<RunLockHolder> holder(const std::string& db_path, std::int64_t scan_id);
-  // "<db>.lock".
+  // "<lock folder>/scan-db-<device>-<inode>.lock" of the database file. Throws StorageError
+  // when the database cannot be found.
   static std::string lock_path(const std::string& db_path);
 
   ScanRunLock(ScanRunLock&& other) noexcept;

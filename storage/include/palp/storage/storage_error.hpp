@@ -21,6 +21,7 @@ class StorageError : public std::runtime_error {
     kConstraint,    // another constraint (foreign key, check)
     kNoSuchRecord,  // e.g. a scan id that does not exist
     kReadOnly,      // a write the medium or the permissions forbid (the file or its folder)
+    kReplaced,      // the database's name leads to another file or none since it was opened
     kOther,
   };
 
