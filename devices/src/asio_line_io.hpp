@@ -96,6 +96,7 @@ class AsioLineIo {
 
   void close() {
     if (stream_) {
+      if (stream_->is_open()) before_close();
       boost::system::error_code ignored;
       stream_->close(ignored);  // close errors carry no information worth reporting
     }
@@ -103,6 +104,8 @@ class AsioLineIo {
   }
 
  protected:
+  // What a link undoes on its open stream before it closes.
+  virtual void before_close() {}
   virtual void cancel_pending() {
     if (stream_) {
       boost::system::error_code ignored;

@@ -19,6 +19,7 @@ const char* to_string(DeviceErrorKind kind) {
     case DeviceErrorKind::kStale: return "stale";
     case DeviceErrorKind::kPositionLost: return "position lost";
     case DeviceErrorKind::kInterrupted: return "interrupted";
+    case DeviceErrorKind::kInUse: return "in use";
   }
   return "unknown";
 }

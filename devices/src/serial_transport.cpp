@@ -1,5 +1,14 @@
 #include "palp/devices/serial_transport.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/ioctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <boost/asio/serial_port.hpp>
 
 #include "asio_line_io.hpp"
@@ -16,12 +25,59 @@ struct SerialTransport::Impl : detail::AsioLineIo<serial_port> {
            "&flow=" + to_string(settings.flow);
   }
 
+  // The port's descriptor, opened exclusively and in raw mode (as serial_port::open would
+  // set it), or -1 after filling `error`.
+  int open_exclusive(DeviceError& error) const {
+    const int fd = ::open(settings.path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+      const int e = errno;
+      error = make_error(e == EBUSY ? DeviceErrorKind::kInUse : DeviceErrorKind::kConnectFailed, device(),
+                         settings.path + ": " +
+                             (e == EBUSY ? "the port is in use (opened exclusively by another program)"
+                                         : std::string(std::strerror(e))));
+      return -1;
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int e = errno;
+      ::close(fd);
+      error =
+          make_error(e == EWOULDBLOCK ? DeviceErrorKind::kInUse : DeviceErrorKind::kConnectFailed, device(),
+                     settings.path + ": " +
+                         (e == EWOULDBLOCK ? "the port is in use (locked by another program)"
+                                           : "cannot lock the port: " + std::string(std::strerror(e))));
+      return -1;
+    }
+    termios tio{};
+    if (::ioctl(fd, TIOCEXCL) != 0 || ::tcgetattr(fd, &tio) != 0) {
+      const int e = errno;
+      ::close(fd);
+      error = make_error(DeviceErrorKind::kConnectFailed, device(),
+                         settings.path + ": not a serial port: " + std::strerror(e));
+      return -1;
+    }
+    ::cfmakeraw(&tio);
+    tio.c_iflag |= IGNPAR;
+    tio.c_cflag |= CREAD | CLOCAL;
+    if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
+      const int e = errno;
+      ::close(fd);
+      error = make_error(DeviceErrorKind::kConnectFailed, device(),
+                         settings.path + ": cannot set raw mode: " + std::strerror(e));
+      return -1;
+    }
+    return fd;
+  }
+
   Status open() {
     close();
+    DeviceError error;
+    const int fd = open_exclusive(error);
+    if (fd < 0) return error;
     stream_.emplace(io());
     boost::system::error_code ec;
-    stream_->open(settings.path, ec);
+    stream_->assign(fd, ec);
     if (ec) {
+      ::close(fd);
       close();
       return make_error(DeviceErrorKind::kConnectFailed, device(), settings.path + ": " + ec.message());
     }
@@ -43,6 +99,11 @@ struct SerialTransport::Impl : detail::AsioLineIo<serial_port> {
   }
 
   SerialSettings settings;
+
+ protected:
+  // The exclusive mode belongs to the tty, not to this descriptor: it would outlive the close
+  // (a pty's tty lives on while its master is open) and refuse the next open.
+  void before_close() override { ::ioctl(stream_->native_handle(), TIOCNXCL); }
 };
 
 Expected<std::unique_ptr<SerialTransport>> SerialTransport::open(const SerialSettings& settings,

@@ -21,6 +21,7 @@ enum class DeviceErrorKind {
   kStale,          // a streaming sensor stopped sending or repeats itself
   kPositionLost,   // stage position unknown (after a reset while moving, until homed)
   kInterrupted,    // stopped by the operator (SIGINT) or by stop()
+  kInUse,          // another process drives the device (its rig lock, an exclusive serial port)
 };
 
 const char* to_string(DeviceErrorKind kind);

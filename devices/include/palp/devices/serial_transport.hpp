@@ -17,7 +17,10 @@ struct SerialSettings {
 
 class SerialTransport final : public FramedTransport {
  public:
-  // kConnectFailed naming the port and the OS reason (no such device, permission, busy).
+  // Opens the port exclusively: TIOCEXCL (further opens fail with EBUSY, except for root) and
+  // an flock(LOCK_EX) on the device, which other careful programs honour too. kInUse when
+  // the port is locked or opened exclusively by another program; kConnectFailed naming the
+  // port and the OS reason otherwise (no such device, permission).
   static Expected<std::unique_ptr<SerialTransport>> open(const SerialSettings& settings,
                                                          const TransportOptions& options);
   ~SerialTransport() override;

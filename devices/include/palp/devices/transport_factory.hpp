@@ -42,7 +42,9 @@ class TransportOpener {
   virtual std::shared_ptr<Clock> do_clock(const DeviceUri& uri) const = 0;
 };
 
-// serial:// and tcp://; `sim` is kConnectFailed (no in-process simulator). Stateless.
+// serial:// and tcp://, each under its device's rig lock (rig_lock.hpp), held while the
+// transport lives: kInUse naming the holder when another process drives the device.
+// `sim` is kConnectFailed (no in-process simulator). Stateless.
 const TransportOpener& default_transport_opener();
 
 // default_transport_opener().open(uri, options).
