@@ -44,6 +44,15 @@ std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const Dev
 int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
                     const std::string& db_path, CommandContext& ctx) {
   ctx.err << "palpate: " << e.what() << "\n";
+  if (e.kind() == storage::StorageError::Kind::kReplaced) {
+    // Whatever is at the path now is someone else's file: nothing is written to it, and the
+    // scan cannot be resumed from it.
+    ctx.err << fmt::format(
+        "palpate: scan {} stopped with the tip retracted; the file now at {} was left as it is, and "
+        "the scan's records went with the file that was moved away or removed\n",
+        scan_id, db_path);
+    return kExitStorage;
+  }
   const bool marked = mapping::mark_interrupted_after_storage_failure(repo, scan_id, e.what());
   if (!marked) {
     ctx.err << fmt::format(

@@ -31,7 +31,8 @@ struct DeviceUris {
 std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const DeviceUris& now);
 
 // Reports a database failure mid-scan, marks the scan interrupted if the database lets it
-// now, names the resume; returns the exit code.
+// now, names the resume; returns the exit code. A database file that was replaced or removed
+// is not written to again.
 int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
                     const std::string& db_path, CommandContext& ctx);
 

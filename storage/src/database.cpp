@@ -339,7 +339,9 @@ Database::Database(std::unique_ptr<SQLite::Database> db, fs::path path, bool rea
 }
 Database::Database(Database&&) noexcept = default;
 Database& Database::operator=(Database&&) noexcept = default;
-Database::~Database() = default;
+Database::~Database() {
+  if (identity_ && db_ && !identity_->still_same()) identity_->retire(db_->getHandle());
+}
 
 int Database::schema_version() { return pragma_int(*db_, "user_version"); }
 

@@ -24,12 +24,26 @@ class DatabaseIdentity {
   // From now on every commit of `db` is refused (rolled back) once still_same() is false.
   // This object must outlive the connection's use.
   void guard_commits(sqlite3* db);
+  // Once the file was replaced or removed, before the connection `db` closes: SQLite would
+  // leave the -wal and -shm files (it checkpoints on close only an unmoved file), and the next
+  // reader of the file now at the path would replay them into it. So the WAL is checkpointed
+  // into the file it belongs to (where it went, if it was moved away), and those two files,
+  // when still the ones this connection made, are removed.
+  void retire(sqlite3* db) const;
 
  private:
+  struct FileId {
+    dev_t device = 0;
+    ino_t inode = 0;
+    bool known = false;
+  };
+  static FileId identify(const std::string& path);
+  friend int refuse_commit_if_replaced(void* identity);
+
   std::string path_;
-  dev_t device_ = 0;
-  ino_t inode_ = 0;
-  bool known_ = false;
+  FileId file_;
+  FileId wal_;  // "<path>-wal", once it exists
+  FileId shm_;  // "<path>-shm", once it exists
 };
 
 }  // namespace palp::storage::detail

@@ -63,8 +63,11 @@ TEST(DatabaseIdentity, AFileMovedOverTheDatabaseIsNeverWritten) {
     expect_replaced(repo, id);
     expect_replaced(repo, id);  // and every commit after
   }
-  // Closed now: the replacement is as it was, and it opens as the database it is.
+  // Closed now: the replacement is as it was, with no -wal of the scan's beside it to be
+  // replayed into it, and it opens as the database it is.
   EXPECT_EQ(testing::read_bytes(path), other_bytes);
+  EXPECT_FALSE(fs::exists(path + "-wal"));
+  EXPECT_FALSE(fs::exists(path + "-shm"));
   Database reopened = Database::open(path, {OpenOptions::Mode::kExisting});
   Repository repo(reopened);
   EXPECT_EQ(repo.list_scans().size(), 1u);

@@ -36,6 +36,7 @@ std::string rig_state_of(const devices::DeviceError& e) {
     case devices::DeviceErrorKind::kDisconnected:
     case devices::DeviceErrorKind::kConnectFailed:
     case devices::DeviceErrorKind::kTimeout: return "disconnected";
+    case devices::DeviceErrorKind::kInUse: return "in use";
     default: return "error";
   }
 }
@@ -154,7 +155,9 @@ void ScanController::open_rig_for(const mapping::ScanConfig& config, bool resume
     status_ = {{"state", rig_state_of(opened.error())},
                {"error", opened.error().describe()},
                {"devices", devices_json(config.devices)}};
-    throw ControlError(502, opened.error().describe());
+    // Another process drives the rig: a conflict the operator resolves, not a broken device.
+    const bool in_use = opened.error().kind == devices::DeviceErrorKind::kInUse;
+    throw ControlError(in_use ? 409 : 502, opened.error().describe());
   }
   rig_.emplace(std::move(*opened));
   rig_->stage->set_emergency_request(&emergency_);
