@@ -87,4 +87,9 @@ if(PALP_BUILD_TESTS AND EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_test.py $<TARGET_FILE:palpate>
                    ${PROJECT_SOURCE_DIR}/fixtures/test_kill_resume.toml ${CMAKE_BINARY_DIR}/console.png)
   set_tests_properties(console_browser PROPERTIES TIMEOUT 300)
+  # A page of another origin (another port of 127.0.0.1) tries to start a scan and to listen.
+  add_test(NAME console_browser_cross_origin
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_cross_origin_test.py
+                   $<TARGET_FILE:palpate> ${PROJECT_SOURCE_DIR}/fixtures/test_one_ball.toml)
+  set_tests_properties(console_browser_cross_origin PROPERTIES TIMEOUT 300)
 endif()

@@ -6,10 +6,13 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "cli.hpp"
+#include "palp/console/console_token.hpp"
+#include "palp/console/request_guard.hpp"
 #include "palp/console/server.hpp"
 #include "stop_signals.hpp"
 
@@ -22,9 +25,16 @@ struct ServeOptions {
   std::string token;
   std::optional<std::string> rig_config;
   std::optional<std::string> configs_dir;
+  std::vector<std::string> allowed_hosts;
+  std::size_t max_connections = 0;
+  bool generate_token = false;
 };
 
 int run_serve(const ServeOptions& opt, CommandContext& ctx) {
+  if (opt.generate_token) {
+    ctx.out << console::generate_token() << "\n";
+    return kExitOk;
+  }
   console::ServerOptions options;
   options.db_path = opt.db_path;
   try {
@@ -33,9 +43,26 @@ int run_serve(const ServeOptions& opt, CommandContext& ctx) {
     throw UsageError(e.what());
   }
   options.token = opt.token;
+  std::string token_source = "--token";
   if (options.token.empty()) {
-    if (const char* env = std::getenv("PALPATE_TOKEN")) options.token = env;
+    if (const char* env = std::getenv("PALPATE_TOKEN")) {
+      options.token = env;
+      token_source = "PALPATE_TOKEN";
+    }
   }
+  if (!options.token.empty()) {
+    if (const auto weakness = console::token_weakness(options.token)) {
+      throw UsageError(fmt::format("{}: the token {}; palpate serve --token-generate prints a strong one",
+                                   token_source, *weakness));
+    }
+  }
+  try {
+    console::served_host_names(options.listen.host, opt.allowed_hosts);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  options.allowed_hosts = opt.allowed_hosts;
+  options.max_connections = opt.max_connections;
   if (!console::is_loopback_host(options.listen.host) && options.token.empty()) {
     throw UsageError(fmt::format(
         "--listen {}: a console reachable from other computers needs a token: --token T or PALPATE_TOKEN",
@@ -64,8 +91,17 @@ void register_serve_command(CLI::App& app, CommandContext& ctx) {
       ->check(database_path_check());
   serve->add_option("--listen", opt->listen, "Address and port (port 0: a free one)")->capture_default_str();
   serve->add_option("--token", opt->token,
-                    "Token every request must carry (required for a non-loopback address; default "
-                    "$PALPATE_TOKEN)");
+                    "Token every request must carry, at least 16 characters, no spaces (required for a "
+                    "non-loopback address; default $PALPATE_TOKEN)");
+  serve->add_flag("--token-generate", opt->generate_token,
+                  "Print a strong random token (256 bits, URL-safe) for --token and exit");
+  serve->add_option("--allow-host", opt->allowed_hosts,
+                    "Another host name the page may be opened by (repeatable; the listen address, and "
+                    "for loopback 127.0.0.1, localhost and [::1], are always allowed)");
+  serve
+      ->add_option("--max-connections", opt->max_connections,
+                   "Open connections at most (default: half the descriptor limit, at most 256)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{65535}));
   serve
       ->add_option("--config", opt->rig_config,
                    "Scan configuration whose devices the rig panel opens at start")

@@ -317,15 +317,15 @@ def token_is_required(folder, downloads):
                              env=env, capture_output=True, text=True, timeout=30)
     assert refused.returncode == 2, (refused.returncode, refused.stderr)
     assert "token" in refused.stderr, refused.stderr
-    console = Console(folder, "--token", "bench-secret")
+    console = Console(folder, "--token", "bench-secret-0123456789")
     driver = browser(downloads)
     try:
         assert status_of(console.url) == 401
         assert status_of(console.url + "api/scans") == 401
-        assert status_of(console.url + "api/scans", {"Authorization": "Bearer bench-secret"}) == 200
+        assert status_of(console.url + "api/scans", {"Authorization": "Bearer bench-secret-0123456789"}) == 200
         driver.get(console.url)
         assert "token" in driver.find_element(By.TAG_NAME, "body").text
-        driver.get(console.url + "login?token=bench-secret")
+        driver.get(console.url + "login?token=bench-secret-0123456789")
         wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the page after login")
     finally:
         driver.quit()

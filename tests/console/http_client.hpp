@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <utility>  // before Boost.Asio, whose awaitable.hpp uses std::exchange without it
 
@@ -42,10 +43,13 @@ struct Reply {
 
 struct RequestOptions {
   std::string body;
-  std::string content_type = "application/toml";
+  std::string content_type = "application/toml";  // empty: none sent
   std::string authorization;
   std::string cookie;
-  std::string client = "test-client";
+  std::string client = "test-client";                        // the X-Palpate-Client header; empty: none sent
+  std::string host = "127.0.0.1";                            // the Host header
+  std::string origin;                                        // empty: none sent
+  std::vector<std::pair<std::string, std::string>> headers;  // more, as sent
 };
 
 inline RequestOptions as_client(std::string client) {
@@ -71,12 +75,14 @@ inline Reply request(std::uint16_t port, http::verb method, const std::string& t
   stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
   stream.expires_after(std::chrono::seconds(60));
   http::request<http::string_body> req(method, target, 11);
-  req.set(http::field::host, "127.0.0.1");
+  req.set(http::field::host, o.host);
   if (!o.authorization.empty()) req.set(http::field::authorization, o.authorization);
   if (!o.cookie.empty()) req.set(http::field::cookie, o.cookie);
   if (!o.client.empty()) req.set("X-Palpate-Client", o.client);
-  if (method == http::verb::post) {
-    req.set(http::field::content_type, o.content_type);
+  if (!o.origin.empty()) req.set(http::field::origin, o.origin);
+  for (const auto& [name, value] : o.headers) req.set(name, value);
+  if (method != http::verb::get && method != http::verb::head) {
+    if (!o.content_type.empty()) req.set(http::field::content_type, o.content_type);
     req.body() = o.body;
     req.prepare_payload();
   }
@@ -102,6 +108,29 @@ inline Reply post(std::uint16_t port, const std::string& target, const std::stri
                   RequestOptions o = {}) {
   o.body = body;
   return request(port, http::verb::post, target, o);
+}
+
+// The status of a WebSocket upgrade of /api/live sent with these Host and Origin headers (and
+// an Authorization, if not empty): 101 when the console takes it.
+inline int live_upgrade_status(std::uint16_t port, const std::string& host, const std::string& origin,
+                               const std::string& authorization = {}) {
+  net::io_context io;
+  beast::tcp_stream stream(io);
+  stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+  stream.expires_after(std::chrono::seconds(60));
+  http::request<http::empty_body> req(http::verb::get, "/api/live", 11);
+  req.set(http::field::host, host);
+  req.set(http::field::upgrade, "websocket");
+  req.set(http::field::connection, "Upgrade");
+  req.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+  req.set(http::field::sec_websocket_version, "13");
+  if (!origin.empty()) req.set(http::field::origin, origin);
+  if (!authorization.empty()) req.set(http::field::authorization, authorization);
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response_parser<http::empty_body> parser;
+  http::read_header(stream, buffer, parser);
+  return static_cast<int>(parser.get().result_int());
 }
 
 // A WebSocket client of /api/live.

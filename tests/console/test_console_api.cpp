@@ -106,7 +106,7 @@ TEST(ConsoleServer, RefusesAnAddressBeyondLoopbackWithoutAToken) {
 
 TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
   ScratchDir dir;
-  Server server(options_for(dir, "s3cret"));
+  Server server(options_for(dir, "s3cret-s3cret-s3cret"));
   const auto port = server.port();
   EXPECT_EQ(get(port, "/").status, 401);
   EXPECT_EQ(get(port, "/api/scans").status, 401);
@@ -114,17 +114,17 @@ TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
   EXPECT_EQ(post(port, "/api/scans", fixture("test_one_ball.toml")).status, 401);
   EXPECT_EQ(post(port, "/api/rig/estop", "").status, 401);
   EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer wrong")).status, 401);
-  EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer s3cret")).status, 200);
+  EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer s3cret-s3cret-s3cret")).status, 200);
   EXPECT_EQ(get(port, "/login?token=wrong").status, 401);
-  const Reply login = get(port, "/login?token=s3cret");
+  const Reply login = get(port, "/login?token=s3cret-s3cret-s3cret");
   EXPECT_EQ(login.status, 303);
   const std::string cookie = login.header("Set-Cookie");
-  ASSERT_NE(cookie.find("palpate_token=s3cret"), std::string::npos);
+  ASSERT_NE(cookie.find("palpate_token=s3cret-s3cret-s3cret"), std::string::npos);
   EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
-  EXPECT_EQ(get(port, "/", with_cookie("palpate_token=s3cret")).status, 200);
+  EXPECT_EQ(get(port, "/", with_cookie("palpate_token=s3cret-s3cret-s3cret")).status, 200);
   EXPECT_EQ(get(port, "/", with_cookie("other=1; palpate_token=nope")).status, 401);
   EXPECT_THROW(LiveSocket{port}, beast::system_error);  // the WebSocket too
-  LiveSocket allowed(port, "Bearer s3cret");
+  LiveSocket allowed(port, "Bearer s3cret-s3cret-s3cret");
 }
 
 TEST(ConsoleServer, UnknownIdsAndPathsAre404AndNoPathReachesAFile) {
@@ -277,13 +277,13 @@ TEST(ConsoleServer, RunsAScanAsTheCliDoesAndClientsLeavingMidStreamLoseNothing) 
     tcp::socket half(io);
     half.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
     net::write(
-        half,
-        net::buffer(std::string("POST /api/scans HTTP/1.1\r\nHost: x\r\nContent-Length: 5000\r\n\r\nabc")));
+        half, net::buffer(std::string("POST /api/scans HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Palpate-Client: t\r\n"
+                                      "Content-Type: application/toml\r\nContent-Length: 5000\r\n\r\nabc")));
     half.close();
     tcp::socket reader(io);
     reader.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
     net::write(reader, net::buffer("GET /api/scans/" + std::to_string(id) +
-                                   "/samples?format=json HTTP/1.1\r\nHost: x\r\n\r\n"));
+                                   "/samples?format=json HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
     char few[16];
     net::read(reader, net::buffer(few));
     reader.close();

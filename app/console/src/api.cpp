@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -48,6 +49,22 @@ bool same_secret(const std::string& a, const std::string& b) {
     diff |= static_cast<unsigned char>(x ^ y);
   }
   return diff == 0;
+}
+
+// Whether a Cookie header has this console's token cookie in it, right or wrong.
+bool carries_token_cookie(const std::string& cookies) {
+  const std::string prefix = std::string(kCookieName) + "=";
+  for (std::size_t at = cookies.find(prefix); at != std::string::npos; at = cookies.find(prefix, at + 1)) {
+    if (at == 0 || cookies[at - 1] == ' ' || cookies[at - 1] == ';') return true;
+  }
+  return false;
+}
+
+ApiResponse too_many_attempts(const std::string& address, std::chrono::seconds wait) {
+  ApiResponse r =
+      error(429, fmt::format("too many wrong tokens from {}: try again in {} s", address, wait.count()));
+  r.headers.emplace_back("Retry-After", std::to_string(wait.count()));
+  return r;
 }
 
 std::vector<std::string> split_path(const std::string& path) {
@@ -308,12 +325,13 @@ std::string percent_decode(const std::string& text) {
 }
 
 Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
-         ConfigFolder configs)
+         ConfigFolder configs, AuthThrottle::Now now)
     : db_path_(std::move(db_path)),
       token_(std::move(token)),
       controller_(controller),
       lease_(lease),
-      configs_(std::move(configs)) {}
+      configs_(std::move(configs)),
+      throttle_(std::move(now)) {}
 
 bool Api::authorized(const ApiRequest& request) const {
   if (token_.empty()) return true;
@@ -333,6 +351,25 @@ bool Api::authorized(const ApiRequest& request) const {
   return false;
 }
 
+std::optional<ApiResponse> Api::admit(const ApiRequest& request) {
+  if (token_.empty()) return std::nullopt;
+  if (const auto wait = throttle_.retry_after(request.remote_address)) {
+    return too_many_attempts(request.remote_address, *wait);
+  }
+  if (authorized(request)) {
+    throttle_.succeeded(request.remote_address);
+    return std::nullopt;
+  }
+  // A request with no token at all (a page opened before logging in) is no guess.
+  if (!request.authorization.empty() || carries_token_cookie(request.cookie))
+    throttle_.failed(request.remote_address);
+  ApiResponse r = error(401,
+                        "this console needs its token: open /login?token=TOKEN or send "
+                        "Authorization: Bearer TOKEN");
+  r.headers.emplace_back("WWW-Authenticate", "Bearer");
+  return r;
+}
+
 ApiResponse Api::handle(const ApiRequest& request) {
   const auto question = request.target.find('?');
   const std::string path = request.target.substr(0, question);
@@ -341,7 +378,12 @@ ApiResponse Api::handle(const ApiRequest& request) {
   try {
     if (path == "/login") {
       const auto token = query.find("token");
+      if (!token_.empty()) {
+        if (const auto wait = throttle_.retry_after(request.remote_address))
+          return too_many_attempts(request.remote_address, *wait);
+      }
       if (token_.empty() || (token != query.end() && same_secret(token->second, token_))) {
+        throttle_.succeeded(request.remote_address);
         ApiResponse r{303, "text/plain", "logged in\n", {{"Location", "/"}}};
         if (!token_.empty()) {
           r.headers.emplace_back("Set-Cookie", fmt::format("{}={}; Path=/; HttpOnly; SameSite=Strict",
@@ -349,15 +391,10 @@ ApiResponse Api::handle(const ApiRequest& request) {
         }
         return r;
       }
+      if (token != query.end()) throttle_.failed(request.remote_address);
       return error(401, "wrong or missing token");
     }
-    if (!authorized(request)) {
-      ApiResponse r = error(401,
-                            "this console needs its token: open /login?token=TOKEN or send "
-                            "Authorization: Bearer TOKEN");
-      r.headers.emplace_back("WWW-Authenticate", "Bearer");
-      return r;
-    }
+    if (auto refused = admit(request)) return std::move(*refused);
     if (!request.client.empty()) lease_.touch(request.client);
     if (request.method == "GET") return get(path, query, request);
     if (request.method == "POST") return post(path, request);

@@ -1,5 +1,6 @@
-// The network side of the console (Boost.Beast): the listener, one HTTP session per
-// connection (each request handed to Api), the WebSocket /api/live clients, the timer that
+// The network side of the console (Boost.Beast): the listener (capped connections, a back-off
+// when descriptors run out), one HTTP session per connection (each request's head checked by
+// the RequestGuard, then handed to Api), the WebSocket /api/live clients, the timer that
 // flushes the live events. Two I/O threads; the scan and the devices run on the controller's.
 
 #include "palp/console/server.hpp"
@@ -23,10 +24,14 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
 
 #include "palp/console/api.hpp"
+#include "palp/console/connection_limit.hpp"
+#include "palp/console/console_token.hpp"
 #include "palp/console/control_lease.hpp"
 #include "palp/console/live_hub.hpp"
+#include "palp/console/request_guard.hpp"
 #include "palp/console/scan_controller.hpp"
 
 namespace palp::console {
@@ -45,12 +50,22 @@ struct Shared {
   Api& api;
   LiveHub& hub;
   const ServerOptions& options;
+  const RequestGuard& guard;
 };
+
+using SlotPtr = std::unique_ptr<ConnectionSlots::Slot>;
+
+ApiResponse json_error(int status, const std::string& message) {
+  return {status, "application/json", nlohmann::json{{"error", message}}.dump(), {}};
+}
 
 class WsSession : public LiveClient, public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket socket, Shared shared)
-      : ws_(std::move(socket)), shared_(shared), queue_(shared.options.live_queue_messages) {}
+  WsSession(tcp::socket socket, Shared shared, SlotPtr slot)
+      : ws_(std::move(socket)),
+        shared_(shared),
+        queue_(shared.options.live_queue_messages),
+        slot_(std::move(slot)) {}
 
   void accept(const http::request<http::string_body>& request) {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
@@ -113,22 +128,65 @@ class WsSession : public LiveClient, public std::enable_shared_from_this<WsSessi
   beast::flat_buffer incoming_;
   bool writing_ = false;  // on the session's strand only
   std::atomic<bool> closed_{false};
+  SlotPtr slot_;
 };
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket socket, Shared shared) : stream_(std::move(socket)), shared_(shared) {}
+  HttpSession(tcp::socket socket, Shared shared, SlotPtr slot)
+      : stream_(std::move(socket)), shared_(shared), slot_(std::move(slot)) {
+    beast::error_code ec;
+    const auto peer = stream_.socket().remote_endpoint(ec);
+    if (!ec) remote_address_ = peer.address().to_string();
+  }
 
   void read() {
     parser_.emplace();
     parser_->body_limit(shared_.options.body_limit_bytes);
     parser_->header_limit(kHeaderLimitBytes);
     stream_.expires_after(kRequestTimeout);
-    http::async_read(stream_, buffer_, *parser_,
-                     [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
+    http::async_read_header(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_header(ec); });
   }
 
  private:
+  // The head is checked before the body is read: a refused request's body is never looked at.
+  void on_header(beast::error_code ec) {
+    if (ec == http::error::header_limit) {
+      send(json_error(431, fmt::format("request headers larger than {} bytes", kHeaderLimitBytes)), false);
+      return;
+    }
+    if (ec) {
+      on_read(ec);
+      return;
+    }
+    const auto& head = parser_->get();
+    const auto field = [&](auto name) -> std::optional<std::string_view> {
+      const auto it = head.find(name);
+      if (it == head.end()) return std::nullopt;
+      return std::string_view(it->value().data(), it->value().size());
+    };
+    RequestHead checked;
+    checked.method = std::string_view(head.method_string().data(), head.method_string().size());
+    checked.host = field(http::field::host);
+    checked.origin = field(http::field::origin);
+    checked.client = field("X-Palpate-Client");
+    checked.content_type = field(http::field::content_type);
+    checked.has_body = parser_->chunked() || parser_->content_length().value_or(0) > 0;
+    checked.websocket_upgrade = websocket::is_upgrade(head);
+    if (const auto refused = shared_.guard.check(checked)) {
+      send(json_error(refused->status, refused->message), false);
+      return;
+    }
+    if (parser_->is_done()) {
+      on_read({});
+      return;
+    }
+    http::async_read(stream_, buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code e, std::size_t) { self->on_read(e); });
+  }
+
   void on_read(beast::error_code ec) {
     if (ec == http::error::body_limit) {
       ApiResponse r{
@@ -152,6 +210,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     api_request.authorization = std::string(request[http::field::authorization]);
     api_request.cookie = std::string(request[http::field::cookie]);
     api_request.client = std::string(request["X-Palpate-Client"]);
+    api_request.remote_address = remote_address_;
 
     if (websocket::is_upgrade(request)) {
       const std::string path = api_request.target.substr(0, api_request.target.find('?'));
@@ -159,15 +218,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         send({404, "application/json", R"({"error":"the live events are at /api/live"})", {}}, false);
         return;
       }
-      if (!shared_.api.authorized(api_request)) {
-        send({401, "application/json", R"({"error":"this console needs its token"})", {}}, false);
+      if (auto refused = shared_.api.admit(api_request)) {
+        send(std::move(*refused), false);
         return;
       }
       stream_.expires_never();
       tcp::socket socket = stream_.release_socket();
       beast::error_code ignored;  // a socket that refuses the size keeps the kernel's
       socket.set_option(net::socket_base::send_buffer_size(shared_.options.live_send_buffer_bytes), ignored);
-      std::make_shared<WsSession>(std::move(socket), shared_)->accept(request);
+      std::make_shared<WsSession>(std::move(socket), shared_, std::move(slot_))->accept(request);
       return;
     }
     api_request.body = std::move(request.body());
@@ -220,7 +279,26 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::vector<char> drain_;
   std::size_t drained_ = 0;
   std::optional<http::request_parser<http::string_body>> parser_;
+  SlotPtr slot_;
+  std::string remote_address_;
 };
+
+// A connection over the cap: told so in a line it may never read (the socket is not waited
+// on), and closed.
+void refuse_over_cap(tcp::socket socket) {
+  static const std::string kAnswer = [] {
+    const std::string body = R"({"error":"too many open connections to this console: try again"})";
+    return fmt::format(
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: {}\r\n"
+        "Retry-After: 1\r\nConnection: close\r\n\r\n{}",
+        body.size(), body);
+  }();
+  beast::error_code ignored;
+  socket.non_blocking(true, ignored);
+  socket.write_some(net::buffer(kAnswer), ignored);
+  socket.shutdown(tcp::socket::shutdown_both, ignored);
+  socket.close(ignored);
+}
 
 }  // namespace
 
@@ -249,10 +327,13 @@ bool is_loopback_host(const std::string& host) {
 struct Server::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
+        host_names(served_host_names(options.listen.host, options.allowed_hosts)),
+        slots(options.max_connections > 0 ? options.max_connections : default_max_connections()),
         controller(options.db_path, options.software_version, hub, options.rig_config_path),
         api(options.db_path, options.token, controller, lease,
-            options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder()),
+            options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder(), options.auth_clock),
         acceptor(io),
+        accept_timer(io),
         flush_timer(io) {
     const tcp::endpoint endpoint(net::ip::make_address(options.listen.host), options.listen.port);
     acceptor.open(endpoint.protocol());
@@ -260,6 +341,7 @@ struct Server::Impl {
     acceptor.bind(endpoint);
     acceptor.listen(net::socket_base::max_listen_connections);
     bound_port = acceptor.local_endpoint().port();
+    guard.emplace(host_names, bound_port);
     accept();
     schedule_flush();
     for (int i = 0; i < 2; ++i) threads.emplace_back([this] { io.run(); });
@@ -272,6 +354,7 @@ struct Server::Impl {
     net::post(io, [this] {
       beast::error_code ignored;
       acceptor.close(ignored);
+      accept_timer.cancel();
       flush_timer.cancel();
     });
     io.stop();
@@ -281,10 +364,24 @@ struct Server::Impl {
 
   void accept() {
     acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
-      if (ec) {
-        if (ec == net::error::operation_aborted) return;
-      } else {
-        std::make_shared<HttpSession>(std::move(socket), Shared{api, hub, options})->read();
+      if (ec == net::error::operation_aborted) return;
+      if (ec && ec != net::error::connection_aborted) {
+        // Out of descriptors (or another failure that would recur at once): the pending
+        // connections wait in the backlog until a timer, longer each time, tries again.
+        accept_timer.expires_after(backoff.next());
+        accept_timer.async_wait([this](beast::error_code e) {
+          if (!e) accept();
+        });
+        return;
+      }
+      if (!ec) {
+        backoff.reset();
+        if (SlotPtr slot = slots.try_take()) {
+          std::make_shared<HttpSession>(std::move(socket), Shared{api, hub, options, *guard}, std::move(slot))
+              ->read();
+        } else {
+          refuse_over_cap(std::move(socket));
+        }
       }
       accept();
     });
@@ -301,12 +398,17 @@ struct Server::Impl {
   }
 
   ServerOptions options;
+  std::vector<std::string> host_names;
+  ConnectionSlots slots;
+  AcceptBackoff backoff;              // on the acceptor's handlers only, which run one at a time
+  std::optional<RequestGuard> guard;  // once the port is bound
   LiveHub hub;
   ControlLease lease;
   ScanController controller;
   Api api;
   net::io_context io;
   tcp::acceptor acceptor;
+  net::steady_timer accept_timer;
   net::steady_timer flush_timer;
   std::vector<std::thread> threads;
   std::atomic<bool> stopped{false};
@@ -319,6 +421,10 @@ Server::Server(ServerOptions options) {
         fmt::format("--listen {}: a console reachable from other computers needs a token (--token or "
                     "PALPATE_TOKEN)",
                     options.listen.host));
+  }
+  if (!options.token.empty()) {
+    if (const auto weakness = token_weakness(options.token))
+      throw std::invalid_argument(fmt::format("--token: the token {}", *weakness));
   }
   impl_ = std::make_unique<Impl>(std::move(options));
 }

@@ -5,10 +5,12 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "palp/console/auth_throttle.hpp"
 #include "palp/console/config_folder.hpp"
 #include "palp/console/control_lease.hpp"
 #include "palp/console/scan_controller.hpp"
@@ -19,9 +21,10 @@ struct ApiRequest {
   std::string method;  // "GET", "POST", ...
   std::string target;  // path and query, as sent
   std::string body;
-  std::string authorization;  // the Authorization header
-  std::string cookie;         // the Cookie header
-  std::string client;         // the X-Palpate-Client header (the page's random id)
+  std::string authorization;   // the Authorization header
+  std::string cookie;          // the Cookie header
+  std::string client;          // the X-Palpate-Client header (the page's random id)
+  std::string remote_address;  // the client's IP address (failed token attempts are counted by it)
 };
 
 struct ApiResponse {
@@ -37,10 +40,13 @@ const std::map<std::string, std::string_view, std::less<>>& embedded_assets();
 class Api {
  public:
   Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
-      ConfigFolder configs = {});
+      ConfigFolder configs = {}, AuthThrottle::Now now = &AuthThrottle::Clock::now);
 
   // With a token: the Authorization bearer or the palpate_token cookie carries it.
   bool authorized(const ApiRequest& request) const;
+  // nullopt when the request may be served; otherwise its answer: 401 without the token (a
+  // wrong one counted against the client's address), 429 while that address must wait.
+  std::optional<ApiResponse> admit(const ApiRequest& request);
   ApiResponse handle(const ApiRequest& request);
 
  private:
@@ -53,6 +59,7 @@ class Api {
   ScanController& controller_;
   ControlLease& lease_;
   ConfigFolder configs_;
+  AuthThrottle throttle_;
 };
 
 // "a%20b" -> "a b"; invalid escapes are kept as they are.

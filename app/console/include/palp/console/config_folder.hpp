@@ -22,9 +22,11 @@ class ConfigFolder {
   bool configured() const { return !dir_.empty(); }
   const std::filesystem::path& dir() const { return dir_; }
   // The regular files directly in the folder named NAME.toml (letters, digits, '.', '_', '-';
-  // not starting with '.'), sorted.
+  // not starting with '.'), sorted. A symlink is not listed, wherever it leads, nor a file
+  // with another name elsewhere (a hard link): only files that lie in the folder are.
   std::vector<std::string> list() const;
-  // The text of a listed file; nullopt when `name` is not listed. Throws std::runtime_error
+  // The text of a listed file, opened without following a symlink; nullopt when `name` is not
+  // listed (or is no longer a file that lies in the folder). Throws std::runtime_error
   // naming the file when it is larger than kMaxConfigFileBytes or cannot be read.
   std::optional<std::string> read(const std::string& name) const;
 

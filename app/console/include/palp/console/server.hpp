@@ -4,16 +4,22 @@
 // control API (start, pause, resume, stop) and the rig's (jog, home, unlock, emergency stop),
 // and pushes live events on the WebSocket /api/live. README "Operator console" lists the API.
 //
-// Security: it binds the loopback address unless told otherwise, and any other address needs
-// a token; with a token every request needs it (Authorization: Bearer, or the cookie that
-// /login?token= sets). Request bodies are limited, and no path of a request names a file.
+// Security (docs/console-security.md): it binds the loopback address unless told otherwise,
+// and any other address needs a token of at least 16 characters; with a token every request
+// needs it (Authorization: Bearer, or the cookie that /login?token= sets), and wrong tokens are
+// rate-limited per client address. Every request names a served Host; a state-changing one
+// carries X-Palpate-Client, no foreign Origin, and a TOML or JSON body (request_guard.hpp).
+// Connections are capped, request bodies and headers limited, and no path names a file.
 
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace palp::console {
 
@@ -31,7 +37,13 @@ bool is_loopback_host(const std::string& host);
 struct ServerOptions {
   std::string db_path = "palpate.db";
   ListenAddress listen;
-  std::string token;  // empty: no token (loopback only)
+  std::string token;  // empty: no token (loopback only); otherwise console_token.hpp's rules
+  // Host names the console answers to beyond its listen address (--allow-host).
+  std::vector<std::string> allowed_hosts;
+  // Open connections at most (HTTP and WebSocket); 0: default_max_connections().
+  std::size_t max_connections = 0;
+  // The clock of the wrong-token back-off (tests step it).
+  std::function<std::chrono::steady_clock::time_point()> auth_clock = &std::chrono::steady_clock::now;
   // Devices of this scan configuration are opened at start for the rig panel; without it the
   // rig is the one of the last scan started here.
   std::optional<std::string> rig_config_path;
@@ -49,8 +61,8 @@ struct ServerOptions {
 
 class Server {
  public:
-  // Checks the options (a non-loopback address without a token throws std::invalid_argument
-  // naming --token), binds the address (std::system_error if taken) and starts serving on
+  // Checks the options (a non-loopback address without a token, or a weak token, throws
+  // std::invalid_argument naming --token; a bad allowed host names --allow-host), binds the address (std::system_error if taken) and starts serving on
   // background threads.
   explicit Server(ServerOptions options);
   // Stops: a running scan is stopped (its tip retracted, the scan left interrupted), the
