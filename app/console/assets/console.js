@@ -19,7 +19,7 @@ async function api(method, path, body, contentType) {
   try { data = text ? JSON.parse(text) : null; } catch (e) { data = { error: text }; }
   if (!r.ok) {
     const err = new Error((data && data.error) || r.statusText);
-    err.status = r.status; err.key = data && data.key;
+    err.status = r.status; err.key = data && data.key; err.data = data;
     throw err;
   }
   return data;
@@ -56,6 +56,11 @@ function renderRig(rig) {
   $('btn-home').disabled = !idle;
   $('btn-unlock').disabled = !idle;
   if (rig.scan_id && state.scanId !== rig.scan_id) { state.scanId = rig.scan_id; }
+  if (rig.jog) {  // a jog's answer: the force sensed where it ended
+    state.forces.push({ t: performance.now() / 1000, f: rig.jog.tip_force_n });
+    state.forceSource = 'jog';
+    drawForces();
+  }
   // The live socket has the last word on a scan's state: a poll answered just before it
   // ended must not bring it back.
   if (rig.scan_id && !state.ended[rig.scan_id]) setRunState(rig.state);
@@ -81,7 +86,7 @@ function drawForces() {
   g.stroke();
   f.forEach((p) => g.fillRect(X(p.t) - 1.5, Y(p.f) - 1.5, 3, 3));
   g.fillStyle = '#111'; g.fillText(max.toFixed(2) + ' N', 4, 10);
-  $('rig-force').textContent = Math.abs(f[f.length - 1].f).toFixed(3) + ' N (last probe)';
+  $('rig-force').textContent = Math.abs(f[f.length - 1].f).toFixed(3) + ` N (${state.forceSource || 'last probe'})`;
 }
 
 async function pollRig() {
@@ -95,7 +100,11 @@ document.querySelectorAll('[data-jog]').forEach((b) => {
     const body = { x_mm: 0, y_mm: 0, z_mm: 0, feed_mm_per_min: 600 };
     body[axis + '_mm'] = step;
     try { renderRig(await api('POST', '/api/rig/jog', JSON.stringify(body))); markControl(true); }
-    catch (e) { controlError(e); }
+    catch (e) {
+      // Stopped by the force limit: the answer still tells where the stage stands.
+      if (e.data && e.data.jog) renderRig(e.data);
+      controlError(e);
+    }
   };
 });
 $('btn-home').onclick = async () => { try { renderRig(await api('POST', '/api/rig/home', '')); } catch (e) { controlError(e); } };
@@ -298,6 +307,7 @@ function onLive(m) {
   }
   switch (m.type) {
     case 'sample':
+      state.forceSource = 'last probe';
       for (const p of m.samples) {
         state.samples.push(p);
         if (p.normal_force_n !== null) state.forces.push({ t: performance.now() / 1000, f: p.normal_force_n });
@@ -324,6 +334,18 @@ function onLive(m) {
       if (['complete', 'interrupted', 'failed'].includes(m.state)) { refreshHistory(); pollRig(); }
       if (m.state === 'interrupted') message(`scan ${m.scan_id} interrupted: resume it from the history`);
       break;
+    case 'rig': {
+      // The forces a jog senses as it goes: the panel's force is live while the stage moves.
+      const now = performance.now() / 1000;
+      for (const r of m.readings) state.forces.push({ t: now, f: r.tip_force_n });
+      const last = m.readings[m.readings.length - 1];
+      if (last) {
+        state.forceSource = last.moving ? 'jogging' : 'jog';
+        $('rig-position').textContent = last.position_mm.map((v) => v.toFixed(2)).join(', ') + ' mm';
+      }
+      drawForces();
+      break;
+    }
     case 'alarm': showAlarm(`scan ${m.scan_id}: ${m.kind}: ${m.message}`); break;
     case 'event': m.events.forEach((e) => addEvent(e)); break;
     case 'map':

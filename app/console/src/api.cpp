@@ -567,9 +567,15 @@ ApiResponse Api::post(const std::string& path, const ApiRequest& request) {
     if (parts[2] == "jog") {
       const json j = json::parse(request.body);
       if (!j.is_object()) return error(400, "jog: the body must be a JSON object");
-      controller_.jog_mm(j.value("x_mm", 0.0), j.value("y_mm", 0.0), j.value("z_mm", 0.0),
-                         j.value("feed_mm_per_min", 600.0));
-      return json_response(200, controller_.rig_status());
+      const JogResult jog = controller_.jog_mm(j.value("x_mm", 0.0), j.value("y_mm", 0.0),
+                                               j.value("z_mm", 0.0), j.value("feed_mm_per_min", 600.0));
+      json answer = controller_.rig_status();
+      answer["jog"] = jog.jog;
+      if (!jog.force_limited) return json_response(200, answer);
+      // The stage stands where the limit stopped it: the answer says so, and where.
+      answer["error"] = jog.message;
+      answer["key"] = "probe.jog_force_limit_g";
+      return json_response(409, answer);
     }
     if (parts[2] == "home") {
       controller_.home();

@@ -84,6 +84,13 @@ void LiveHub::map_ready(std::int64_t scan_id, std::int64_t samples) {
   pending_.map_samples = samples;
 }
 
+void LiveHub::rig_reading(json reading) {
+  std::lock_guard lock(mutex_);
+  auto& readings = pending_.rig_readings;
+  if (readings.size() >= kMaxRigReadings) readings.erase(readings.begin());
+  readings.push_back(std::move(reading));
+}
+
 std::size_t LiveHub::flush() {
   std::vector<LiveMessage> messages;
   std::vector<std::shared_ptr<LiveClient>> clients;
@@ -91,23 +98,26 @@ std::size_t LiveHub::flush() {
     std::lock_guard lock(mutex_);
     Pending p = std::exchange(pending_, Pending{});
     clients = clients_;
-    if (!p.scan_id) return 0;
     const auto add = [&messages](const json& j) {
       messages.push_back(std::make_shared<std::string>(j.dump()));
     };
-    const std::int64_t id = *p.scan_id;
-    // Events first, so that the log shows a stop before the state that follows from it.
-    if (!p.events.empty()) add({{"type", "event"}, {"scan_id", id}, {"events", std::move(p.events)}});
-    if (!p.samples.empty()) add({{"type", "sample"}, {"scan_id", id}, {"samples", std::move(p.samples)}});
-    if (p.progress) {
-      json j = std::move(*p.progress);
-      j["type"] = "progress";
-      j["scan_id"] = id;
-      add(j);
+    if (!p.rig_readings.empty()) add({{"type", "rig"}, {"readings", std::move(p.rig_readings)}});
+    if (p.scan_id) {
+      const std::int64_t id = *p.scan_id;
+      // Events first, so that the log shows a stop before the state that follows from it.
+      if (!p.events.empty()) add({{"type", "event"}, {"scan_id", id}, {"events", std::move(p.events)}});
+      if (!p.samples.empty()) add({{"type", "sample"}, {"scan_id", id}, {"samples", std::move(p.samples)}});
+      if (p.progress) {
+        json j = std::move(*p.progress);
+        j["type"] = "progress";
+        j["scan_id"] = id;
+        add(j);
+      }
+      for (const auto& a : p.alarms) add(a);
+      if (p.state) add({{"type", "state"}, {"scan_id", id}, {"state", *p.state}});
+      if (p.map_samples) add({{"type", "map"}, {"scan_id", id}, {"samples", *p.map_samples}});
     }
-    for (const auto& a : p.alarms) add(a);
-    if (p.state) add({{"type", "state"}, {"scan_id", id}, {"state", *p.state}});
-    if (p.map_samples) add({{"type", "map"}, {"scan_id", id}, {"samples", *p.map_samples}});
+    if (messages.empty()) return 0;
   }
   std::vector<const LiveClient*> behind;
   for (const auto& client : clients) {

@@ -10,6 +10,7 @@
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/continuous_session.hpp"
+#include "palp/mapping/scan/guarded_jog.hpp"
 #include "palp/mapping/scan/scan_export.hpp"
 #include "palp/mapping/scan/scan_map.hpp"
 #include "palp/mapping/scan/scan_run.hpp"
@@ -54,16 +55,28 @@ json devices_json(const mapping::DevicesConfig& d) {
   return {{"stage", d.stage}, {"actuators", d.actuators}, {"loadcells", d.loadcells}};
 }
 
+std::optional<mapping::ScanConfig> load_rig_config(const std::optional<std::string>& path) {
+  if (!path) return std::nullopt;
+  return mapping::load_scan_config(*path);  // ConfigError
+}
+
 }  // namespace
 
 ScanController::ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                               std::optional<std::string> rig_config_path)
-    : db_path_(std::move(db_path)), version_(std::move(software_version)), hub_(hub) {
+                               std::optional<std::string> rig_config_path, ConfigFolder configs)
+    : ScanController(std::move(db_path), std::move(software_version), hub, load_rig_config(rig_config_path),
+                     std::move(configs)) {}
+
+ScanController::ScanController(std::string db_path, std::string software_version, LiveHub& hub,
+                               std::optional<mapping::ScanConfig> rig_config, ConfigFolder configs)
+    : db_path_(std::move(db_path)),
+      version_(std::move(software_version)),
+      hub_(hub),
+      allowlist_(rig_config, std::move(configs)) {
   status_ = {{"state", "no rig"}};
   worker_ = std::thread([this] { worker_loop(); });
-  if (rig_config_path) {
-    const mapping::ScanConfig config = mapping::load_scan_config(*rig_config_path);  // ConfigError
-    post([this, config] {
+  if (rig_config) {
+    post([this, config = *rig_config] {
       try {
         open_rig_for(config, false);
       } catch (const ControlError& e) {
@@ -75,6 +88,7 @@ ScanController::ScanController(std::string db_path, std::string software_version
 }
 
 ScanController::~ScanController() {
+  quitting_.store(true);
   stop_.store(true);
   pause_.store(false);
   {
@@ -148,6 +162,7 @@ void ScanController::poll_idle_rig() {
 void ScanController::open_rig_for(const mapping::ScanConfig& config, bool resume) {
   rig_.reset();  // a serial port is opened by one owner at a time
   rig_config_.reset();
+  jog_tare_.reset();
   auto opened = mapping::open_rig(config, nullptr, mapping::stage_open_options(resume));
   if (!opened) {
     std::lock_guard lock(mutex_);
@@ -185,6 +200,7 @@ json ScanController::rig_status() const {
 
 std::int64_t ScanController::start(const std::string& config_text) {
   mapping::ScanConfig config = parse_config(config_text, "POST /api/scans");
+  allowlist_.check(config.devices);
   // The calibration records it chooses ([calibration]), looked up by reading only.
   try {
     mapping::apply_calibrations_from_file(config, db_path_);
@@ -214,6 +230,7 @@ std::int64_t ScanController::resume(std::int64_t id) {
   if (scan->status == storage::ScanStatus::kComplete)
     throw ControlError(409, fmt::format("scan {} is already complete", id));
   mapping::ScanConfig config = parse_config(scan->config_text, fmt::format("scan {}", id));
+  allowlist_.check(config.devices);
   try {
     // The calibrations it started with, whatever is latest now.
     storage::Database reader = storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead});
@@ -418,7 +435,7 @@ void ScanController::require_idle_rig(const char* what) const {
   if (running_) throw ControlError(409, fmt::format("{}: scan {} is running", what, *running_));
 }
 
-void ScanController::jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min) {
+JogResult ScanController::jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min) {
   require_idle_rig("jog");
   for (const double d : {dx_mm, dy_mm, dz_mm, feed_mm_per_min}) {
     if (!std::isfinite(d)) throw ControlError(400, "jog: every distance and the feed must be finite numbers");
@@ -426,13 +443,111 @@ void ScanController::jog_mm(double dx_mm, double dy_mm, double dz_mm, double fee
   if (std::abs(dx_mm) > 50 || std::abs(dy_mm) > 50 || std::abs(dz_mm) > 10)
     throw ControlError(400, "jog: at most 50 mm in x and y and 10 mm in z at a time");
   if (feed_mm_per_min <= 0) throw ControlError(400, "jog: feed_mm_per_min must be positive");
+  JogResult result;
   on_worker([&] {
-    if (!rig_) throw ControlError(409, "jog: no rig is open");
-    const core::Vector3 d_S_m(core::mm_to_m(dx_mm), core::mm_to_m(dy_mm), core::mm_to_m(dz_mm));
-    if (auto s = rig_->stage->move_by(d_S_m, feed_mm_per_min); !s)
-      throw ControlError(502, s.error().describe());
-    poll_idle_rig();
+    result = jog_on_worker(core::Vector3(core::mm_to_m(dx_mm), core::mm_to_m(dy_mm), core::mm_to_m(dz_mm)),
+                           feed_mm_per_min);
   });
+  return result;
+}
+
+JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_mm_per_min) {
+  if (!rig_ || !rig_config_) throw ControlError(409, "jog: no rig is open");
+  {
+    std::lock_guard lock(mutex_);
+    if (position_lost_)
+      throw ControlError(502, "jog: the stage's position is lost since the emergency stop; home it first");
+  }
+  const mapping::ScanConfig& config = *rig_config_;
+  const auto device_failure = [](const devices::DeviceError& e) {
+    return ControlError(502, "jog: " + e.describe());
+  };
+  auto psi = rig_->robot->configuration();
+  if (!psi) throw device_failure(psi.error());
+  auto at = rig_->stage->position_m();
+  if (!at) throw device_failure(at.error());
+  const double z_mm = core::m_to_mm((*at)(2));
+  const bool clear_of_sample = z_mm <= config.region.safe_z_mm;
+  const bool retracts = mapping::GuardedJog::retracts(d_S_m);
+
+  if (!retracts && !mapping::jog_force_sensible_at(config, *psi)) {
+    if (!clear_of_sample) {
+      throw ControlError(
+          409,
+          fmt::format("jog: at the robot's configuration (theta_L {:.1f} deg, delta {:.1f} deg) the tip "
+                      "force along the contact normal cannot be sensed; retract (-z) to region.safe_z_mm "
+                      "({:g} mm) or above, where a jog takes the probing configuration first",
+                      core::rad_to_deg(psi->theta_L_rad), core::rad_to_deg(psi->delta_rad),
+                      config.region.safe_z_mm));
+    }
+    // As a scan does before it probes; the stage is clear of the sample here.
+    const core::Configuration probing = mapping::choose_probing_configuration(config);
+    if (auto s = rig_->robot->set_configuration(probing); !s) throw device_failure(s.error());
+    psi = probing;
+  }
+  const auto same_psi = [](const core::Configuration& a, const core::Configuration& b) {
+    constexpr double kTolerance_rad = 1e-4;
+    return std::abs(a.theta_L_rad - b.theta_L_rad) < kTolerance_rad &&
+           std::abs(a.delta_rad - b.delta_rad) < kTolerance_rad;
+  };
+  if (jog_tare_ && !same_psi(jog_tare_->psi, *psi)) jog_tare_.reset();
+  // Clear of the sample the baseline is taken afresh (the cells drift); below, the last one
+  // at this configuration serves, or none (the model's).
+  if (!retracts && clear_of_sample) {
+    auto baseline = rig_->robot->read_tau(config.tare.readings);
+    if (!baseline) throw device_failure(baseline.error());
+    jog_tare_ = JogTare{*psi, baseline->tau_N};
+  }
+
+  {
+    std::lock_guard lock(mutex_);
+    status_["state"] = "jogging";
+    status_["configuration_deg"] = {{"theta_L", core::rad_to_deg(psi->theta_L_rad)},
+                                    {"delta", core::rad_to_deg(psi->delta_rad)}};
+  }
+  mapping::GuardedJog jog(config, rig_->rig(), *psi,
+                          jog_tare_ ? std::optional<core::Vector3>(jog_tare_->tau_N) : std::nullopt);
+  jog.set_stop_request(&quitting_);
+  const auto position_json = [](const core::Vector3& p_S_m) {
+    return json::array({core::m_to_mm(p_S_m(0)), core::m_to_mm(p_S_m(1)), core::m_to_mm(p_S_m(2))});
+  };
+  auto outcome = jog.jog_by(d_S_m, feed_mm_per_min, [&](const mapping::JogReading& r) {
+    hub_.rig_reading({{"time_s", r.time_s},
+                      {"tip_force_n", r.force_N},
+                      {"position_mm", position_json(r.p_SO_S)},
+                      {"moving", r.moving}});
+    std::lock_guard lock(mutex_);
+    status_["tip_force_n"] = r.force_N;
+    status_["position_mm"] = position_json(r.p_SO_S);
+  });
+  if (!outcome) {
+    poll_idle_rig();
+    throw device_failure(outcome.error());
+  }
+  poll_idle_rig();
+
+  JogResult result;
+  const char* end = outcome->end == mapping::JogEnd::kForceLimit ? "force limit"
+                    : outcome->end == mapping::JogEnd::kStopped  ? "stopped"
+                                                                 : "done";
+  const core::Vector3 p_mm = core::m_to_mm(outcome->p_SO_S);
+  result.jog = {{"end", end},
+                {"watched", outcome->watched},
+                {"feed_mm_per_min", outcome->feed_mm_per_min},
+                {"position_mm", position_json(outcome->p_SO_S)},
+                {"tip_force_n", outcome->force_N},
+                {"peak_force_n", outcome->peak_force_N},
+                {"force_limit_g", config.probe.jog_force_limit_g}};
+  if (outcome->end == mapping::JogEnd::kForceLimit) {
+    result.force_limited = true;
+    result.message = fmt::format(
+        "jog stopped by the force limit: sensed {:.1f} g, over probe.jog_force_limit_g = {:g} g, at stage "
+        "({:.3f}, {:.3f}, {:.3f}) mm{}; retract (-z) to move on",
+        core::newtons_to_grams(std::max(outcome->peak_force_N, outcome->force_N)),
+        config.probe.jog_force_limit_g, p_mm(0), p_mm(1), p_mm(2),
+        outcome->feed_mm_per_min > 0.0 ? "" : " (it did not move)");
+  }
+  return result;
 }
 
 void ScanController::home() {

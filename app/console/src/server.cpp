@@ -249,7 +249,8 @@ bool is_loopback_host(const std::string& host) {
 struct Server::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
-        controller(options.db_path, options.software_version, hub, options.rig_config_path),
+        controller(options.db_path, options.software_version, hub, options.rig_config_path,
+                   options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder()),
         api(options.db_path, options.token, controller, lease,
             options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder()),
         acceptor(io),

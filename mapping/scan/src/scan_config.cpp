@@ -339,6 +339,8 @@ ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, Range::positive());
   p.on_safety_limit = t.choice("on_safety_limit", "skip", {"skip", "abort"}) == "abort" ? SafetyPolicy::kAbort
                                                                                         : SafetyPolicy::kSkip;
+  p.jog_force_limit_g = t.number(
+      "jog_force_limit_g", std::min(kDefaultJogForceLimitG, p.safety_force_limit_g / 2.0), Range::positive());
   t.finish();
   if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
     throw ConfigError(t.key("approach_feed_mm_per_min"),
@@ -349,6 +351,11 @@ ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
     throw ConfigError(t.key("approach_step_mm"),
                       fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)", p.approach_step_mm,
                                   p.clearance_mm));
+  }
+  if (p.jog_force_limit_g > p.safety_force_limit_g) {
+    throw ConfigError(t.key("jog_force_limit_g"),
+                      fmt::format("must be at most probe.safety_force_limit_g ({:g} g), got {:g}",
+                                  p.safety_force_limit_g, p.jog_force_limit_g));
   }
   if (p.safety_force_limit_g <= p.contact_threshold_g) {
     throw ConfigError(t.key("safety_force_limit_g"),

@@ -7,6 +7,8 @@
 //   {"type":"alarm","scan_id":N,"kind","message"}   device failures, safety aborts
 //   {"type":"event","scan_id":N,"events":[{at,level,kind,message}]}   the events log
 //   {"type":"map","scan_id":N,"samples":K}   the map image has new samples (GET map.png)
+//   {"type":"rig","readings":[{time_s,tip_force_n,position_mm,moving}]}   the forces a jog sensed
+//     since the last message (at most kMaxRigReadings, the latest), scan or none
 // Producers (the scan) never wait for a client: each client has a bounded queue, and one
 // that falls that far behind is dropped.
 
@@ -67,6 +69,9 @@ class LiveHub {
   void event(std::int64_t scan_id, const std::string& at, const std::string& level, const std::string& kind,
              const std::string& message);
   void map_ready(std::int64_t scan_id, std::int64_t samples);
+  // From a jog of the rig panel, of no scan.
+  void rig_reading(nlohmann::json reading);
+  static constexpr std::size_t kMaxRigReadings = 256;
 
   // Sends what gathered since the last flush to every client (one message per kind), drops
   // the clients that cannot take it; returns how many messages were sent to each client.
@@ -81,6 +86,7 @@ class LiveHub {
     std::vector<nlohmann::json> alarms;
     nlohmann::json events = nlohmann::json::array();
     std::optional<std::int64_t> map_samples;
+    nlohmann::json rig_readings = nlohmann::json::array();
   };
   mutable std::mutex mutex_;
   Pending pending_;

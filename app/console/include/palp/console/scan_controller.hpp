@@ -18,7 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "palp/console/config_folder.hpp"
 #include "palp/console/live_hub.hpp"
+#include "palp/console/rig_allowlist.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
@@ -38,28 +40,48 @@ class ControlError : public std::runtime_error {
   std::string key_;
 };
 
+// What a jog did. `jog`: {"end": "done|force limit|stopped", "watched", "feed_mm_per_min",
+// "position_mm", "tip_force_n" (sensed standing still at the end), "peak_force_n",
+// "force_limit_g"}.
+struct JogResult {
+  bool force_limited = false;  // stopped, or refused before moving, by probe.jog_force_limit_g
+  std::string message;         // when force_limited: what stopped it, where, and how to go on
+  nlohmann::json jog = nlohmann::json::object();
+};
+
 class ScanController {
  public:
+  // `rig_config_path` (--config) and `configs` (--configs) name the devices a scan started
+  // here may open besides the simulator (rig_allowlist.hpp).
   ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                 std::optional<std::string> rig_config_path = std::nullopt);
+                 std::optional<std::string> rig_config_path = std::nullopt, ConfigFolder configs = {});
   // Stops a running scan (left interrupted, tip retracted) and joins the worker.
   ~ScanController();
   ScanController(const ScanController&) = delete;
   ScanController& operator=(const ScanController&) = delete;
 
-  // Parses `config_text` with the strict scan-config reader (400 naming the key), refuses
-  // while a scan runs (409), opens the config's devices (502 if they fail), records the scan
+  // Parses `config_text` with the strict scan-config reader (400 naming the key), refuses a
+  // device that is not the operator's rig nor the simulator (403 naming the key, before
+  // anything connects), refuses while a scan runs (409), opens the config's devices (502 if they fail), records the scan
   // and starts its session. Returns the new scan's id once it runs.
   std::int64_t start(const std::string& config_text);
   // Resumes the paused running scan `id`, or continues an interrupted one (as `palpate scan
-  // --resume`). 404 unknown, 409 complete, running elsewhere, or another scan running.
+  // --resume`). 404 unknown, 409 complete, running elsewhere, or another scan running; 403
+  // for a stored configuration naming a device that is not allowed here (as start).
   std::int64_t resume(std::int64_t id);
   // The running scan `id` (409 if it is not the one running here).
   void pause(std::int64_t id);
   void stop(std::int64_t id);
 
   // Rig commands (409 while a scan runs or with no rig open; 502 for a device failure).
-  void jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min);
+  // A jog watches the sensed tip force and stops at probe.jog_force_limit_g of the rig's
+  // configuration (guarded_jog.hpp; a retract, -Z only, is never stopped by it), pushing each
+  // force as a live "rig" message. Where the robot's configuration cannot sense the force
+  // along the contact normal (the straight robot), a jog at or above region.safe_z_mm first
+  // takes the scan's probing configuration, and one below it is refused (409). Starting at
+  // or above region.safe_z_mm (clear of the sample) it takes a tare baseline, kept for
+  // later jogs at the same configuration.
+  JogResult jog_mm(double dx_mm, double dy_mm, double dz_mm, double feed_mm_per_min);
   void home();
   void unlock();
   // Always accepted, never waits: the stage driver resets the controller from inside the call
@@ -75,6 +97,8 @@ class ScanController {
   std::optional<std::int64_t> running_scan() const;
 
  private:
+  ScanController(std::string db_path, std::string software_version, LiveHub& hub,
+                 std::optional<mapping::ScanConfig> rig_config, ConfigFolder configs);
   // Runs `job` on the worker and waits for it (its exceptions come back here).
   void on_worker(std::function<void()> job);
   void post(std::function<void()> job);
@@ -83,10 +107,12 @@ class ScanController {
   void open_rig_for(const mapping::ScanConfig& config, bool resume);
   std::int64_t launch(mapping::ScanConfig config, std::optional<std::int64_t> resume_id);
   void require_idle_rig(const char* what) const;
+  JogResult jog_on_worker(const core::Vector3& d_S_m, double feed_mm_per_min);
 
   std::string db_path_;
   std::string version_;
   LiveHub& hub_;
+  RigAllowlist allowlist_;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
@@ -96,6 +122,12 @@ class ScanController {
   // Owned by the worker thread.
   std::optional<mapping::ScanConfig> rig_config_;
   std::optional<mapping::OpenedRig> rig_;
+  // The jogs' baseline tau, out of contact, and the configuration it was taken at.
+  struct JogTare {
+    core::Configuration psi;
+    core::Vector3 tau_N;
+  };
+  std::optional<JogTare> jog_tare_;
 
   // Shared state (mutex_).
   std::optional<std::int64_t> running_;
@@ -104,6 +136,7 @@ class ScanController {
   std::atomic<bool> stop_{false};
   std::atomic<bool> pause_{false};
   std::atomic<bool> emergency_{false};  // the stage driver's emergency request
+  std::atomic<bool> quitting_{false};   // the controller is going away: a jog halts
   bool position_lost_ = false;          // since an emergency stop, until homed
   std::thread worker_;
 };

@@ -56,6 +56,7 @@
 // | probe.readings                       | 8                       | -         | load-cell readings averaged, [1, 1000] |
 // | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g |
 // | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
+// | probe.jog_force_limit_g              | min(100, safety / 2)    | g         | sensed force that stops a jog of the console's rig panel, (0, safety_force_limit_g] |
 // | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
 // | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
 // | calibration.rig                      | "default"               | -         | the rig's name the calibration records were stored under |
@@ -170,7 +171,14 @@ struct ProbeConfig {
   int readings = 8;
   double safety_force_limit_g = 500.0;
   SafetyPolicy on_safety_limit = SafetyPolicy::kSkip;
+  // A jog from the console's rig panel stops when the sensed force passes this: lower than
+  // the scan's safety limit by default, since the operator drives the stage by hand.
+  double jog_force_limit_g = 100.0;
 };
+
+// probe.jog_force_limit_g when the file does not set it: 100 g, or half the safety limit
+// when that is lower.
+inline constexpr double kDefaultJogForceLimitG = 100.0;
 
 struct TareConfig {
   TarePolicy policy = TarePolicy::kEveryRow;
