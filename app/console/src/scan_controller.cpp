@@ -63,7 +63,7 @@ std::optional<mapping::ScanConfig> load_rig_config(const std::optional<std::stri
 }  // namespace
 
 ScanController::ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                               std::optional<std::string> rig_config_path, ConfigFolder configs)
+                               const std::optional<std::string>& rig_config_path, ConfigFolder configs)
     : ScanController(std::move(db_path), std::move(software_version), hub, load_rig_config(rig_config_path),
                      std::move(configs)) {}
 

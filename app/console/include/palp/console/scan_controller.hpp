@@ -54,7 +54,7 @@ class ScanController {
   // `rig_config_path` (--config) and `configs` (--configs) name the devices a scan started
   // here may open besides the simulator (rig_allowlist.hpp).
   ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                 std::optional<std::string> rig_config_path = std::nullopt, ConfigFolder configs = {});
+                 const std::optional<std::string>& rig_config_path = std::nullopt, ConfigFolder configs = {});
   // Stops a running scan (left interrupted, tip retracted) and joins the worker.
   ~ScanController();
   ScanController(const ScanController&) = delete;
