@@ -12,7 +12,7 @@ namespace palp::core {
 
 class ConfigError : public std::invalid_argument {
  public:
-  ConfigError(std::string key, std::string reason)
+  ConfigError(const std::string& key, const std::string& reason)
       : std::invalid_argument(printable(key) + ": " + printable(reason)),
         key_(printable(key)),
         reason_(printable(reason)) {}
