@@ -134,7 +134,10 @@ TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
   const std::string config = dir.file("wide.toml");
   testing::write_text(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm
   const std::string db = dir.file("scan.db");
-  ASSERT_EQ(run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 0);
+  // Off the phantom, no point touches anything: the scan says so (exit 1) and is stored.
+  const CliResult scan = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
+  ASSERT_EQ(scan.code, 1) << scan.err;
+  ASSERT_EQ(testing::scan_status(db, 1), "complete");
   // At 0.02 mm: 7501 x 7501 values.
   const CliResult r =
       run_cli({"map", "1", "--db", db, "--resolution-mm", "0.02", "--out", dir.file("m.png")});

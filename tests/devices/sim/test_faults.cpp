@@ -124,7 +124,9 @@ TEST(SimFaults, DroppedConnectionIsDisconnected) {
   expect_error([&] { return s->controller().send_command("G21"); }, DeviceErrorKind::kDisconnected, 2s);
   for (int i = 0; i < 200 && sim.open_tcp_connections() != 0; ++i) std::this_thread::sleep_for(1ms);
   EXPECT_EQ(sim.open_tcp_connections(), 0u);
-  // The fault was one-shot: a new connection works, the position was kept.
+  // The fault was one-shot: a new connection works, the position was kept. The dropped
+  // stage is let go first, since it holds the device's rig lock while it lives.
+  s.reset();
   auto t = stage(sim);
   ASSERT_TRUE(t);
   EXPECT_TRUE(t->move_by(mm(-1)).has_value());
