@@ -132,6 +132,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   if (!opt.no_map && !opt.map_out.empty()) check_output_file("--map-out", opt.map_out);
   std::optional<storage::ScanRunLock> run_lock;
   std::vector<std::string> device_changes;
+  std::optional<storage::ScanRecord> resumed;
   if (opt.resume_id) {
     // Looked up by reading only: a scan that is not there (an empty file has none) writes nothing.
     bool has_map = false;
@@ -164,7 +165,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     scan_id = scan->id;
     device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
     run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-    mapping::record_resume(*repo, *scan, device_changes);
+    resumed = *scan;
   } else {
     config.emplace(mapping::load_scan_config(opt.config_path));
     // Looked up by reading only, before any device or write: a missing record is a config error.
@@ -196,6 +197,9 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
     return kExitDevice;
   }
+  // Recorded once the devices are open: a resume refused at them (in use, unreachable) took
+  // over nothing and moved no device.
+  if (resumed) mapping::record_resume(*repo, *resumed, device_changes);
 
   if (!db) {
     db.emplace(storage::Database::open(opt.db_path));

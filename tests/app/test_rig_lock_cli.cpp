@@ -14,6 +14,8 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/rig_lock.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
 #include "scoped_lock_dir.hpp"
 #include "silent_tcp_device.hpp"
 #include "test_cli_scan_support.hpp"
@@ -137,6 +139,46 @@ TEST(RigLockCli, EveryDeviceCommandIsRefusedWhileAnotherProcessDrivesTheRig) {
     for (SilentDevice* d : {&stage, &actuators, &loadcells, &weights})
       EXPECT_FALSE(d->connected()) << name << " connected to " << d->uri();
   }
+}
+
+// A resume onto devices another process drives is refused at their rig locks, and the scan's
+// log says only that: no `devices` move and no take-over is recorded for a resume that did
+// not happen.
+TEST(RigLockCli, AResumeRefusedAtTheRigLockRecordsNoDeviceMove) {
+  ScratchDir dir;
+  const palp::testing::ScopedLockDir locks(dir.file("locks"));
+  const std::string config = dir.file("drop.toml");
+  write_text(config, fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n");
+  const std::string db = dir.file("scan.db");
+  ASSERT_EQ(testing::run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 3);
+  const auto event_kinds = [&] {
+    storage::Database d = storage::Database::open(db, {storage::OpenOptions::Mode::kRead});
+    std::vector<std::string> kinds;
+    for (const auto& e : storage::Repository(d).list_events(1)) kinds.push_back(e.kind);
+    return kinds;
+  };
+  const std::size_t before = event_kinds().size();
+  // This test process stands for the other one: it holds the three devices' locks.
+  std::vector<devices::RigLock> held;
+  for (const auto& [device, port] : {std::pair{"stage", 1}, {"actuators", 2}, {"loadcells", 3}}) {
+    const std::string address = "tcp://127.0.0.1:" + std::to_string(port);
+    auto lock = devices::RigLock::acquire(
+        devices::RigLock::tcp_key("127.0.0.1", static_cast<std::uint16_t>(port)), device, address);
+    ASSERT_TRUE(lock.has_value()) << lock.error().describe();
+    held.push_back(std::move(*lock));
+  }
+  const auto r = testing::run_exe({"scan", "--resume", "1", "--db", db, "--stage", "tcp://127.0.0.1:1",
+                                   "--actuators", "tcp://127.0.0.1:2", "--loadcells", "tcp://127.0.0.1:3"},
+                                  dir.file("resume"));
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("pid " + std::to_string(::getpid())));
+  const auto kinds = event_kinds();
+  ASSERT_GE(kinds.size(), before);
+  for (std::size_t i = before; i < kinds.size(); ++i) {
+    EXPECT_NE(kinds[i], "devices") << "a refused resume moved no device";
+    EXPECT_NE(kinds[i], "resume");
+  }
+  EXPECT_EQ(testing::scan_status(db, 1), "interrupted");
 }
 
 }  // namespace
