@@ -2,7 +2,7 @@
 // The operator console: an HTTP and WebSocket server in the process that runs the scans.
 // It serves the page (compiled in), the read-only API over the scan database, the scan
 // control API (start, pause, resume, stop) and the rig's (jog, home, unlock, emergency stop),
-// and pushes live events on the WebSocket /api/live. README "Operator console" lists the API.
+// and pushes live events on the WebSocket /api/live. docs/api.md lists the API.
 //
 // Security (docs/console-security.md): it binds the loopback address unless told otherwise,
 // and any other address needs a token of at least 16 characters; with a token every request
