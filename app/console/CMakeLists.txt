@@ -16,5 +16,5 @@ add_library(palp_console ${PALP_CONSOLE_SOURCES} ${PALP_CONSOLE_ASSETS_CPP})
 add_library(palp::console ALIAS palp_console)
 target_include_directories(palp_console PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(palp_console PUBLIC palp::scan nlohmann_json::nlohmann_json
+target_link_libraries(palp_console PUBLIC palp::scan palp::procedures nlohmann_json::nlohmann_json
                       PRIVATE Boost::headers Threads::Threads fmt::fmt palp_warnings)

@@ -7,10 +7,10 @@
 
 namespace palp::app {
 
-mapping::RecordOrigin record_origin(const std::optional<std::string>& rig,
-                                    const std::optional<std::string>& operator_name,
-                                    const mapping::ScanConfig& config, std::string source) {
-  mapping::RecordOrigin r;
+procedures::RecordOrigin record_origin(const std::optional<std::string>& rig,
+                                       const std::optional<std::string>& operator_name,
+                                       const scan::ScanConfig& config, std::string source) {
+  procedures::RecordOrigin r;
   r.rig = rig.value_or(config.calibration.rig);
   if (r.rig.empty()) throw UsageError("--rig: must not be empty");
   r.operator_name = operator_name.value_or(config.scan.operator_name);

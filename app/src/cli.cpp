@@ -20,7 +20,7 @@ int report_exception(std::ostream& err) {
   } catch (const UsageError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitUsage;
-  } catch (const mapping::NothingToMapError& e) {
+  } catch (const scan::NothingToMapError& e) {
     err << "palpate: " << e.what() << "\n";
     return kExitFailure;
   } catch (const DeviceFailure& e) {

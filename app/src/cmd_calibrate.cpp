@@ -26,11 +26,11 @@
 #include "palp/devices/sim/calibration_weights.hpp"
 #include "palp/devices/sim/optical_tracker.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/kinematic_calibration.hpp"
-#include "palp/mapping/scan/kinematic_measurements.hpp"
-#include "palp/mapping/scan/load_cell_calibration.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/procedures/calibration_records.hpp"
+#include "palp/mapping/procedures/kinematic_calibration.hpp"
+#include "palp/mapping/procedures/kinematic_measurements.hpp"
+#include "palp/mapping/procedures/load_cell_calibration.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
@@ -71,8 +71,8 @@ void add_common(CLI::App& cmd, CommonOptions& o) {
 }
 
 // The config, with the robot's device URIs the flags name; checked before any device.
-mapping::ScanConfig load_config(const CommonOptions& o) {
-  mapping::ScanConfig config = mapping::load_scan_config(o.config_path);
+scan::ScanConfig load_config(const CommonOptions& o) {
+  scan::ScanConfig config = scan::load_scan_config(o.config_path);
   const auto apply = [](const char* flag, std::string& uri, const std::optional<std::string>& now) {
     if (!now) return;
     if (now->empty()) throw UsageError(fmt::format("{}: empty device URI", flag));
@@ -86,12 +86,12 @@ mapping::ScanConfig load_config(const CommonOptions& o) {
   return config;
 }
 
-mapping::RecordOrigin origin(const CommonOptions& o, const mapping::ScanConfig& config, std::string source) {
+procedures::RecordOrigin origin(const CommonOptions& o, const scan::ScanConfig& config, std::string source) {
   return record_origin(o.rig, o.operator_name, config, std::move(source));
 }
 
-mapping::OpenedRobot open_robot(const mapping::ScanConfig& config) {
-  auto opened = mapping::open_robot_only(config);
+rig::OpenedRobot open_robot(const scan::ScanConfig& config) {
+  auto opened = rig::open_robot_only(config);
   if (!opened) throw DeviceFailure(opened.error());
   return std::move(*opened);
 }
@@ -116,8 +116,8 @@ struct KinematicsOptions {
   double settle_s = 0.5;
 };
 
-void print_kinematics(CommandContext& ctx, const mapping::KinematicCalibrationResult& r, std::int64_t id,
-                      const mapping::RecordOrigin& o, bool as_json) {
+void print_kinematics(CommandContext& ctx, const procedures::KinematicCalibrationResult& r, std::int64_t id,
+                      const procedures::RecordOrigin& o, bool as_json) {
   const double theta_c_deg = core::rad_to_deg(r.fit.theta_c_rad);
   const double rms_deg = core::rad_to_deg(r.fit.rms_rad);
   if (as_json) {
@@ -141,13 +141,14 @@ void print_kinematics(CommandContext& ctx, const mapping::KinematicCalibrationRe
 }
 
 int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
-  const mapping::ScanConfig config = load_config(opt.common);
+  const scan::ScanConfig config = load_config(opt.common);
   storage::Database::check_writable(opt.common.db);
   if (opt.measurements) {
     // The operator's measurements: no device is touched.
-    auto result = mapping::fit_kinematic_points(mapping::load_kinematic_measurements(*opt.measurements));
+    auto result =
+        procedures::fit_kinematic_points(procedures::load_kinematic_measurements(*opt.measurements));
     const auto o = origin(opt.common, config, *opt.measurements);
-    const std::int64_t id = store_calibration(opt.common.db, mapping::kinematics_record(result, o));
+    const std::int64_t id = store_calibration(opt.common.db, procedures::kinematics_record(result, o));
     print_kinematics(ctx, result, id, o, opt.common.json);
     return kExitOk;
   }
@@ -159,28 +160,28 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
   }
   std::vector<double> deltas;
   for (double d : opt.deltas_deg) deltas.push_back(core::deg_to_rad(d));
-  mapping::KinematicCalibrationOptions options;
+  procedures::KinematicCalibrationOptions options;
   options.poses =
-      mapping::default_kinematic_poses(config.robot.parameters.theta_L_min_rad, opt.steps, deltas);
+      procedures::default_kinematic_poses(config.robot.parameters.theta_L_min_rad, opt.steps, deltas);
   options.settle_s = opt.settle_s;
   const auto o = origin(opt.common, config, simulated ? "simulated tracker" : "prompt");
 
-  mapping::OpenedRobot opened = open_robot(config);
+  rig::OpenedRobot opened = open_robot(config);
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
   std::unique_ptr<devices::TipTracker> tracker;
-  std::unique_ptr<mapping::AngleReader> reader;
+  std::unique_ptr<procedures::AngleReader> reader;
   if (opened.simulator) {
     // The simulated rig's tracker measures its true robot; the fit sees only the measurements.
     tracker = std::make_unique<devices::sim::OpticalTracker>(opened.simulator->world(), opt.tracker_noise_deg,
                                                              opened.simulator->config().world.seed);
-    reader = std::make_unique<mapping::TrackerAngleReader>(*tracker);
+    reader = std::make_unique<procedures::TrackerAngleReader>(*tracker);
   } else {
     reader = std::make_unique<PromptAngleReader>(std::cin, ctx.err, StopSignalScope::requested());
   }
-  auto result = mapping::run_kinematic_calibration(*opened.robot, *opened.clock, *reader, options);
+  auto result = procedures::run_kinematic_calibration(*opened.robot, *opened.clock, *reader, options);
   if (!result) return failed(result.error(), ctx);
-  const std::int64_t id = store_calibration(opt.common.db, mapping::kinematics_record(*result, o));
+  const std::int64_t id = store_calibration(opt.common.db, procedures::kinematics_record(*result, o));
   print_kinematics(ctx, *result, id, o, opt.common.json);
   return kExitOk;
 }
@@ -224,8 +225,8 @@ struct LoadCellsOptions {
   double settle_s = 1.0;
 };
 
-void print_load_cells(CommandContext& ctx, const mapping::LoadCellCalibrationResult& r, std::int64_t id,
-                      const mapping::RecordOrigin& o, bool as_json) {
+void print_load_cells(CommandContext& ctx, const procedures::LoadCellCalibrationResult& r, std::int64_t id,
+                      const procedures::RecordOrigin& o, bool as_json) {
   json offsets = json::array(), gains = json::array(), noise = json::array();
   for (const auto& c : r.channels) {
     offsets.push_back(c.offset_counts);
@@ -253,11 +254,11 @@ void print_load_cells(CommandContext& ctx, const mapping::LoadCellCalibrationRes
 }
 
 int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
-  const mapping::ScanConfig config = load_config(opt.common);
+  const scan::ScanConfig config = load_config(opt.common);
   storage::Database::check_writable(opt.common.db);
   const bool simulated = config.devices.loadcells == "sim";
-  const std::string weights_uri = opt.weights.value_or(simulated ? "sim" : mapping::kOperatorWeights);
-  const bool by_operator = weights_uri == mapping::kOperatorWeights;
+  const std::string weights_uri = opt.weights.value_or(simulated ? "sim" : rig::kOperatorWeights);
+  const bool by_operator = weights_uri == rig::kOperatorWeights;
   if (weights_uri.empty()) throw UsageError("--weights: must not be empty");
   if (weights_uri == "sim" && !simulated)
     throw UsageError("--weights sim: the built-in simulator hangs the masses only on simulated load cells");
@@ -271,12 +272,12 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
                         weights_uri == "sim" ? "simulator"
                         : by_operator        ? "operator"
                                              : "pulley " + weights_uri);
-  mapping::LoadCellCalibrationOptions options;
+  procedures::LoadCellCalibrationOptions options;
   options.mass_g = opt.mass_g;
   options.readings = opt.readings;
   options.settle_s = opt.settle_s;
 
-  mapping::OpenedRobot opened = open_robot(config);
+  rig::OpenedRobot opened = open_robot(config);
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
   std::unique_ptr<devices::CalibrationWeights> weights;
@@ -290,9 +291,9 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
     weights = std::move(*pulley);
   }
   auto result =
-      mapping::run_load_cell_calibration(opened.robot->load_cells(), *weights, *opened.clock, options);
+      procedures::run_load_cell_calibration(opened.robot->load_cells(), *weights, *opened.clock, options);
   if (!result) return failed(result.error(), ctx);
-  const std::int64_t id = store_calibration(opt.common.db, mapping::load_cells_record(*result, o));
+  const std::int64_t id = store_calibration(opt.common.db, procedures::load_cells_record(*result, o));
   print_load_cells(ctx, *result, id, o, opt.common.json);
   return kExitOk;
 }

@@ -20,7 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "palp/mapping/scan/compare.hpp"
+#include "palp/mapping/compare/compare.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
@@ -41,24 +41,19 @@ struct Row {
   std::optional<int> probes;  // discrete strategies
   int samples = 0;
   double duration_s = 0.0;
-  mapping::PeakScore score;
+  compare::PeakScore score;
   std::vector<Eigen::Vector2d> balls;
   nlohmann::json json;
 };
 
-Row row_of(const mapping::StrategyRun& run) {
-  return {mapping::to_string(run.strategy),
-          run.probes,
-          run.probes,
-          run.duration_s,
-          run.score,
-          run.balls_stage_xy_mm,
-          mapping::to_json(run)};
+Row row_of(const compare::StrategyRun& run) {
+  return {scan::to_string(run.strategy), run.probes,           run.probes, run.duration_s, run.score,
+          run.balls_stage_xy_mm,         compare::to_json(run)};
 }
 
-Row row_of(const mapping::ContinuousRun& run) {
+Row row_of(const compare::ContinuousRun& run) {
   return {"continuous", std::nullopt,          run.samples,          run.duration_s,
-          run.score,    run.balls_stage_xy_mm, mapping::to_json(run)};
+          run.score,    run.balls_stage_xy_mm, compare::to_json(run)};
 }
 
 // "raster,adaptive": each known name once, in the order given.
@@ -137,9 +132,9 @@ void print_table(const std::vector<Row>& rows, std::ostream& out) {
 
 int run_compare(const CompareOptions& opt, CommandContext& ctx) {
   const std::vector<std::string> strategies = parse_strategies(opt.strategies);
-  const mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
+  const scan::ScanConfig config = scan::load_scan_config(opt.config_path);
   // Checked before anything runs, so that a bad [adaptive] table or real devices exit 2.
-  (void)mapping::simulated_variant(config, mapping::Strategy::kAdaptive);
+  (void)compare::simulated_variant(config, scan::Strategy::kAdaptive);
 
   std::optional<ScratchDirectory> scratch;
   std::filesystem::path db_path = opt.db_path;
@@ -148,22 +143,18 @@ int run_compare(const CompareOptions& opt, CommandContext& ctx) {
     db_path = scratch->path() / "compare.db";
   }
   std::vector<Row> rows;
-  {
-    storage::Database db = storage::Database::open(db_path);
-    storage::Repository repo(db);
-    try {
-      for (const std::string& name : strategies) {
-        if (name == "raster")
-          rows.push_back(row_of(mapping::run_simulated_strategy(config, mapping::Strategy::kRaster, repo)));
-        else if (name == "adaptive")
-          rows.push_back(row_of(mapping::run_simulated_strategy(config, mapping::Strategy::kAdaptive, repo)));
-        else
-          rows.push_back(row_of(mapping::run_simulated_continuous(config)));
-      }
-    } catch (const std::runtime_error& e) {
-      ctx.err << "palpate: compare: " << e.what() << "\n";
-      return kExitDevice;
+  try {
+    for (const std::string& name : strategies) {
+      if (name == "raster")
+        rows.push_back(row_of(compare::run_simulated_strategy(config, scan::Strategy::kRaster, db_path)));
+      else if (name == "adaptive")
+        rows.push_back(row_of(compare::run_simulated_strategy(config, scan::Strategy::kAdaptive, db_path)));
+      else
+        rows.push_back(row_of(compare::run_simulated_continuous(config, db_path)));
     }
+  } catch (const std::runtime_error& e) {
+    ctx.err << "palpate: compare: " << e.what() << "\n";
+    return kExitDevice;
   }
   if (opt.json) {
     nlohmann::json j{{"config", opt.config_path}};

@@ -47,10 +47,10 @@ void check_flags(const MapCommandOptions& o) {
                                  o.resolution_mm));
   }
   try {
-    (void)mapping::parse_colormap(o.colormap);
+    (void)field::parse_colormap(o.colormap);
   } catch (const std::invalid_argument&) {
     throw UsageError(fmt::format("--colormap: unknown colormap '{}' (choose one of {})", o.colormap,
-                                 mapping::colormap_choices()));
+                                 field::colormap_choices()));
   }
   if (!o.out.empty()) {
     const std::filesystem::path out(o.out);
@@ -70,7 +70,7 @@ storage::ScanRecord find_scan(storage::Repository& repo, const std::string& id, 
   return *scan;
 }
 
-nlohmann::json report_json(const storage::ScanRecord& scan, const mapping::MapReport& report) {
+nlohmann::json report_json(const storage::ScanRecord& scan, const scan::MapReport& report) {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& f : report.data_files) files.push_back(f.string());
   nlohmann::json j = {{"scan_id", scan.id},
@@ -107,37 +107,35 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
     if (repo.count_samples(scan.id) == 0 && repo.count_readings(scan.id) == 0)
       throw UsageError(fmt::format("ID: scan {} has no samples to map", scan.id));
   }
-  const mapping::ScanConfig config =
-      mapping::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  const scan::ScanConfig config = scan::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
   if (o.resolution_mm > config.region.step_mm) {
     throw UsageError(fmt::format("--resolution-mm: must not exceed the scan's {:g} mm grid step, got {:g}",
                                  config.region.step_mm, o.resolution_mm));
   }
-  if (mapping::map_value_count(config.region, o.resolution_mm) >
-      static_cast<double>(mapping::kMaxMapValues)) {
+  if (scan::map_value_count(config.region, o.resolution_mm) > static_cast<double>(scan::kMaxMapValues)) {
     throw UsageError(
         fmt::format("--resolution-mm: the map of scan {} at {:g} mm would have {:.0f} values, more "
                     "than the {} a map may have; use {:g} mm or coarser",
-                    scan.id, o.resolution_mm, mapping::map_value_count(config.region, o.resolution_mm),
-                    mapping::kMaxMapValues, mapping::finest_map_resolution_mm(config.region)));
+                    scan.id, o.resolution_mm, scan::map_value_count(config.region, o.resolution_mm),
+                    scan::kMaxMapValues, scan::finest_map_resolution_mm(config.region)));
   }
   storage::Database db = open_database(o.db, storage::OpenOptions::Mode::kExisting);
   storage::Repository repo(db);
 
-  mapping::MapRequest request;
+  scan::MapRequest request;
   request.scan_id = scan.id;
   request.image = o.out;
   request.default_directory = std::filesystem::absolute(o.db).parent_path();
   request.resolution_mm = o.resolution_mm;
   request.colormap = o.colormap;
-  mapping::MapReport report;
+  scan::MapReport report;
   try {
-    report = mapping::make_scan_map(repo, request);
+    report = scan::make_scan_map(repo, request);
   } catch (const storage::StorageError&) {
     throw;
   } catch (const std::invalid_argument&) {
     throw;
-  } catch (const mapping::NothingToMapError&) {
+  } catch (const scan::NothingToMapError&) {
     throw;
   } catch (const std::runtime_error& e) {
     // An image or grid file that cannot be written (a full disk, a read-only folder).
@@ -165,8 +163,7 @@ void register_map_commands(CLI::App& app, CommandContext& ctx) {
                   "image path (.png; default: scan_<ID>.png beside the database); the grid files "
                   "take its name with _map.csv, _grid.csv, _map.f32");
   cmd->add_option("--resolution-mm", o->resolution_mm, "spline evaluation step (mm)")->capture_default_str();
-  cmd->add_option("--colormap", o->colormap, "colormap: " + mapping::colormap_choices())
-      ->capture_default_str();
+  cmd->add_option("--colormap", o->colormap, "colormap: " + field::colormap_choices())->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: image, data files and peaks (strongest first)");
   cmd->callback([o, &ctx] { run_map(*o, ctx); });
 }

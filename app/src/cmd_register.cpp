@@ -25,11 +25,11 @@
 #include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/simulated_operator.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
-#include "palp/mapping/scan/sample_registration.hpp"
+#include "palp/mapping/procedures/calibration_records.hpp"
+#include "palp/mapping/procedures/sample_registration.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_start.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "stop_signals.hpp"
@@ -78,23 +78,23 @@ Eigen::Vector2d parse_mark(const std::string& text) {
 }
 
 // A stage position read with the tip over a mark lies within the stage's travel.
-Eigen::Vector2d parse_stage_position(const std::string& text, const mapping::StageLimits& stage) {
+Eigen::Vector2d parse_stage_position(const std::string& text, const scan::StageLimits& stage) {
   return parse_pair("--stage-mm", text, {stage.min_mm[0], stage.min_mm[1]},
                     {stage.max_mm[0], stage.max_mm[1]}, "the stage's travel");
 }
 
 // A fit is stored only if it is finite and puts the marks inside the stage's travel.
-void require_usable_fit(const mapping::RegistrationResult& result, const mapping::StageLimits& stage,
+void require_usable_fit(const procedures::RegistrationResult& result, const scan::StageLimits& stage,
                         const char* source) {
-  if (const auto problem = mapping::registration_fit_problem(result, {stage.min_mm[0], stage.min_mm[1]},
-                                                             {stage.max_mm[0], stage.max_mm[1]})) {
+  if (const auto problem = procedures::registration_fit_problem(result, {stage.min_mm[0], stage.min_mm[1]},
+                                                                {stage.max_mm[0], stage.max_mm[1]})) {
     throw UsageError(fmt::format("{}: {}; nothing stored", source, *problem));
   }
 }
 
 // The marks' sample coordinates: --mark, or on the simulator the phantom's corners (its
 // origin and the ends of its x and y edges, as an operator reads them off the sample).
-std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping::ScanConfig& config,
+std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const scan::ScanConfig& config,
                                       bool simulated) {
   std::vector<Eigen::Vector2d> marks;
   for (const auto& m : opt.marks) marks.push_back(parse_mark(m));
@@ -112,13 +112,13 @@ std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping:
   return marks;
 }
 
-mapping::RecordOrigin origin(const RegisterOptions& o, const mapping::ScanConfig& config,
-                             std::string source) {
+procedures::RecordOrigin origin(const RegisterOptions& o, const scan::ScanConfig& config,
+                                std::string source) {
   return record_origin(o.rig, o.operator_name, config, std::move(source));
 }
 
-void print(CommandContext& ctx, const mapping::RegistrationResult& r, std::int64_t id,
-           const mapping::RecordOrigin& o, bool as_json) {
+void print(CommandContext& ctx, const procedures::RegistrationResult& r, std::int64_t id,
+           const procedures::RecordOrigin& o, bool as_json) {
   const Eigen::Vector2d origin_mm = core::m_to_mm(r.fit.registration.p_origin_S_m);
   const double rotation_deg = core::rad_to_deg(r.fit.registration.theta_rad);
   const double rms_mm = core::m_to_mm(r.fit.rms_m);
@@ -160,15 +160,15 @@ void print(CommandContext& ctx, const mapping::RegistrationResult& r, std::int64
 }
 
 int run_register(const RegisterOptions& opt, CommandContext& ctx) {
-  mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
+  scan::ScanConfig config = scan::load_scan_config(opt.config_path);
   // The rig's other calibrations (a calibrated kinematics moves the tip), not a previous
   // registration: this one replaces it.
   config.calibration.registration = {};
-  mapping::apply_calibrations_from_file(config, opt.db);
+  scan::apply_calibrations_from_file(config, opt.db);
   storage::Database::check_writable(opt.db);
   const bool simulated = config.devices.stage == "sim";
   const std::vector<Eigen::Vector2d> marks_mm = marks_of(opt, config, simulated);
-  const core::Configuration psi = mapping::choose_probing_configuration(config);
+  const core::Configuration psi = scan::choose_probing_configuration(config);
 
   if (!opt.stage_mm.empty()) {
     // Stage positions read earlier (e.g. with `palpate stage position`): no device is touched.
@@ -176,13 +176,13 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
       throw UsageError(fmt::format("--stage-mm: {} given for {}", opt.stage_mm.size(),
                                    counted(static_cast<long long>(marks_mm.size()), "mark")));
     }
-    std::vector<mapping::RegistrationMark> marks;
+    std::vector<procedures::RegistrationMark> marks;
     for (std::size_t i = 0; i < marks_mm.size(); ++i)
       marks.push_back({marks_mm[i], parse_stage_position(opt.stage_mm[i], config.stage)});
-    const auto result = mapping::fit_registration_marks(std::move(marks), psi);
+    const auto result = procedures::fit_registration_marks(std::move(marks), psi);
     require_usable_fit(result, config.stage, "--stage-mm");
     const auto o = origin(opt, config, "--stage-mm");
-    const std::int64_t id = store_calibration(opt.db, mapping::registration_record(result, o));
+    const std::int64_t id = store_calibration(opt.db, procedures::registration_record(result, o));
     print(ctx, result, id, o, opt.json);
     return kExitOk;
   }
@@ -192,14 +192,14 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
         "each "
         "mark with --stage-mm X,Y");
   }
-  mapping::RegistrationOptions options;
+  procedures::RegistrationOptions options;
   options.marks_mm = marks_mm;
   options.psi = psi;
   options.safe_z_mm = config.region.safe_z_mm;
   options.settle_s = opt.settle_s;
   const auto o = origin(opt, config, simulated ? "simulated operator" : "prompt");
 
-  auto opened = mapping::open_rig(config);
+  auto opened = rig::open_rig(config);
   if (!opened) throw DeviceFailure(opened.error());
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
@@ -214,7 +214,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
         std::make_unique<PromptMarkSighter>(std::cin, ctx.err, StopSignalScope::requested(), *opened->stage);
   }
   auto result =
-      mapping::run_sample_registration(*opened->stage, *opened->robot, *opened->clock, *sighter, options);
+      procedures::run_sample_registration(*opened->stage, *opened->robot, *opened->clock, *sighter, options);
   if (!result) {
     if (result.error().kind == devices::DeviceErrorKind::kInterrupted) {
       ctx.err << "palpate: " << result.error().describe() << "\n";
@@ -223,7 +223,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
     throw DeviceFailure(result.error());
   }
   require_usable_fit(*result, config.stage, "register");
-  const std::int64_t id = store_calibration(opt.db, mapping::registration_record(*result, o));
+  const std::int64_t id = store_calibration(opt.db, procedures::registration_record(*result, o));
   print(ctx, *result, id, o, opt.json);
   return kExitOk;
 }

@@ -18,12 +18,12 @@
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "palp/mapping/field/peak_json.hpp"
-#include "palp/mapping/scan/continuous_scan.hpp"
-#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/maps/scan_export.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_export.hpp"
-#include "palp/mapping/scan/scan_map.hpp"
-#include "palp/mapping/scan/scan_start.hpp"
+#include "palp/mapping/scan/session/continuous_scan.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -63,19 +63,19 @@ std::string format_duration(double seconds) {
 
 // ---------------------------------------------------------------------------- plan
 
-void print_plan(CommandContext& ctx, const std::string& path, const mapping::ScanConfig& cfg,
-                const mapping::ScanPlan& plan, bool as_json) {
+void print_plan(CommandContext& ctx, const std::string& path, const scan::ScanConfig& cfg,
+                const scan::ScanPlan& plan, bool as_json) {
   const auto& d = plan.duration;
-  std::optional<mapping::ContinuousEstimate> sliding;
-  if (cfg.scan.strategy == mapping::Strategy::kContinuous)
-    sliding = mapping::estimate_continuous(cfg, mapping::choose_probing_configuration(cfg));
+  std::optional<scan::ContinuousEstimate> sliding;
+  if (cfg.scan.strategy == scan::Strategy::kContinuous)
+    sliding = scan::estimate_continuous(cfg, scan::choose_probing_configuration(cfg));
   if (as_json) {
-    json j = mapping::plan_json(cfg, plan);
+    json j = scan::plan_json(cfg, plan);
     j["config"] = path;
     if (sliding) {
       j["continuous"] = {{"lattice_points", sliding->lattice_points},
                          {"lines", sliding->lines},
-                         {"row_axis", mapping::to_string(sliding->axis)},
+                         {"row_axis", field::to_string(sliding->axis)},
                          {"registration_s", sliding->registration_s},
                          {"sliding_s", sliding->sliding_s},
                          {"line_changes_s", sliding->line_changes_s},
@@ -86,7 +86,7 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
     ctx.out << j.dump() << "\n";
     return;
   }
-  ctx.out << fmt::format("plan of {} ({}, {})\n", path, mapping::to_string(cfg.scan.strategy),
+  ctx.out << fmt::format("plan of {} ({}, {})\n", path, scan::to_string(cfg.scan.strategy),
                          cfg.devices.simulated ? "in-process simulator" : "real devices");
   ctx.out << fmt::format("  grid       {} x {} = {} at {:g} mm, serpentine rows along x\n", plan.nx, plan.ny,
                          counted(static_cast<long long>(plan.points.size()), "point"), plan.step_mm);
@@ -96,10 +96,10 @@ void print_plan(CommandContext& ctx, const std::string& path, const mapping::Sca
       cfg.calibration.registration.selected() ? "sample, through the registration" : "stage");
   ctx.out << fmt::format("  probe      depth {:g} mm, clearance {:g} mm, {}, tare {} ({})\n",
                          cfg.probe.depth_mm, cfg.probe.clearance_mm, counted(cfg.probe.readings, "reading"),
-                         mapping::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
+                         scan::to_string(cfg.tare.policy), counted(plan.tares, "tare"));
   if (sliding) {
     ctx.out << fmt::format("  sliding    {} along {} at {:g} mm/s, registration on {}\n",
-                           counted(sliding->lines, "line"), mapping::to_string(sliding->axis),
+                           counted(sliding->lines, "line"), field::to_string(sliding->axis),
                            cfg.continuous.speed_mm_per_s, counted(sliding->lattice_points, "lattice point"));
     ctx.out << fmt::format("  estimate   {} (a raster would take {})\n", format_duration(sliding->total_s),
                            format_duration(d.total_s));
@@ -129,8 +129,8 @@ void register_plan(CLI::App& app, CommandContext& ctx) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->callback([opts, &ctx] {
-    const mapping::ScanConfig cfg = mapping::load_scan_config(opts->config);  // ConfigError: exit 2
-    print_plan(ctx, opts->config, cfg, mapping::plan_scan(cfg), opts->json);
+    const scan::ScanConfig cfg = scan::load_scan_config(opts->config);  // ConfigError: exit 2
+    print_plan(ctx, opts->config, cfg, scan::plan_scan(cfg), opts->json);
   });
 }
 
@@ -163,7 +163,7 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
       if (opts->json) {
         json list = json::array();
         for (const auto& l : scans) {
-          json j = mapping::scan_json(l.scan);
+          json j = scan::scan_json(l.scan);
           j["samples"] = l.sample_count;
           j["readings"] = l.reading_count;
           list.push_back(std::move(j));
@@ -264,12 +264,12 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         for (const auto& m : maps) {
           json peaks = json::array();
           for (const auto& p : repo.list_peaks(m.id)) {
-            json peak = mapping::Peak{.x_mm = p.x_mm,
-                                      .y_mm = p.y_mm,
-                                      .stiffness_n_per_mm = p.stiffness_n_per_mm,
-                                      .prominence_n_per_mm = p.prominence_n_per_mm,
-                                      .area_mm2 = p.area_mm2,
-                                      .diameter_mm = p.diameter_mm};
+            json peak = field::Peak{.x_mm = p.x_mm,
+                                    .y_mm = p.y_mm,
+                                    .stiffness_n_per_mm = p.stiffness_n_per_mm,
+                                    .prominence_n_per_mm = p.prominence_n_per_mm,
+                                    .area_mm2 = p.area_mm2,
+                                    .diameter_mm = p.diameter_mm};
             peak["rank"] = p.rank;
             peaks.push_back(std::move(peak));
           }
@@ -282,7 +282,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                               {"created_at", m.created_at},
                               {"peaks", peaks}});
         }
-        json j = {{"scan", mapping::scan_json(scan)},
+        json j = {{"scan", scan::scan_json(scan)},
                   {"samples", samples.size()},
                   {"lines", lines.size()},
                   {"flagged_lines", flagged_lines},
@@ -291,9 +291,9 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                    {{"valid_samples", sum.valid},
                     {"flagged_samples", sum.flagged},
                     {"stiffness_n_per_mm",
-                     {{"min", mapping::number_or_null(sum.min)},
-                      {"median", mapping::number_or_null(sum.median)},
-                      {"max", mapping::number_or_null(sum.max)}}},
+                     {{"min", scan::number_or_null(sum.min)},
+                      {"median", scan::number_or_null(sum.median)},
+                      {"max", scan::number_or_null(sum.max)}}},
                     {"flags", flags}}},
                   {"maps", map_list}};
         ctx.out << j.dump() << "\n";
@@ -323,7 +323,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       }
       ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
       ctx.out << fmt::format("  calibration {}\n", calibration_ids_text(scan));
-      ctx.out << fmt::format("  coordinates {}\n", mapping::coordinates_label(scan));
+      ctx.out << fmt::format("  coordinates {}\n", scan::coordinates_label(scan));
       for (const auto& m : maps) {
         ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
                                m.image_path);
@@ -360,7 +360,7 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
       const storage::ScanRecord scan = find_scan(repo, opts->id, opts->db);
-      const bool continuous = scan.strategy == mapping::to_string(mapping::Strategy::kContinuous);
+      const bool continuous = scan.strategy == scan::to_string(scan::Strategy::kContinuous);
       const auto samples = continuous ? std::vector<storage::SampleRecord>{} : repo.list_samples(scan.id);
       const auto readings = continuous ? repo.list_readings(scan.id) : std::vector<storage::ReadingRecord>{};
       std::ofstream file;
@@ -371,14 +371,14 @@ void register_export(CLI::App& app, CommandContext& ctx) {
       std::ostream& out = opts->out.empty() ? ctx.out : file;
       if (continuous) {
         if (opts->format == "csv") {
-          mapping::write_readings_csv(out, readings);
+          scan::write_readings_csv(out, readings);
         } else {
-          mapping::write_readings_json(out, scan, readings);
+          scan::write_readings_json(out, scan, readings);
         }
       } else if (opts->format == "csv") {
-        mapping::write_samples_csv(out, samples);
+        scan::write_samples_csv(out, samples);
       } else {
-        mapping::write_samples_json(out, scan, samples);
+        scan::write_samples_json(out, scan, samples);
       }
       out.flush();
       if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));

@@ -20,17 +20,10 @@
 #include "cli.hpp"
 #include "map_report.hpp"
 #include "output_folder.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/continuous_session.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/calibration_choice.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_run.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/scan_start.hpp"
-#include "palp/storage/calibration_repository.hpp"
-#include "palp/storage/database.hpp"
-#include "palp/storage/repository.hpp"
-#include "palp/storage/run_lock.hpp"
+#include "palp/mapping/scan/session/scan_lifecycle.hpp"
 #include "scan_run_guards.hpp"
 #include "stop_signals.hpp"
 
@@ -49,7 +42,7 @@ class ProgressReporter {
  public:
   ProgressReporter(std::ostream& err, bool terminal) : err_(err), terminal_(terminal) {}
 
-  void update(const mapping::ScanProgress& p) {
+  void update(const scan::ScanProgress& p) {
     if (p.paused != paused_) {
       // A hold and its end are said at once, whatever the pace of the other lines.
       paused_ = p.paused;
@@ -125,124 +118,97 @@ struct ScanOptions {
 int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   // Everything that can be wrong with the input is checked before a device or the
   // database is touched: nothing is written for a bad config.
-  std::optional<storage::Database> db;
-  std::optional<storage::Repository> repo;
-  std::int64_t scan_id = 0;
-  std::optional<mapping::ScanConfig> config;
   if (!opt.no_map && !opt.map_out.empty()) check_output_file("--map-out", opt.map_out);
-  std::optional<storage::ScanRunLock> run_lock;
-  std::vector<std::string> device_changes;
-  std::optional<storage::ScanRecord> resumed;
-  if (opt.resume_id) {
-    // Looked up by reading only: a scan that is not there (an empty file has none) writes nothing.
-    bool has_map = false;
-    const auto scan = [&] {
-      storage::Database reader = storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kRead});
-      storage::Repository lookup(reader);
-      auto found = lookup.get_scan(*opt.resume_id);
-      if (found) has_map = !lookup.list_maps(found->id).empty();
-      return found;
-    }();
-    if (!scan) throw UsageError(fmt::format("--resume: no scan {} in {}", *opt.resume_id, opt.db_path));
-    if (scan->status == storage::ScanStatus::kComplete) {
-      if (!has_map) {
-        throw UsageError(
-            fmt::format("--resume: scan {} is already complete; make its map with: palpate map {} --db {}",
-                        scan->id, scan->id, opt.db_path));
-      }
-      throw UsageError(fmt::format("--resume: scan {} is already complete", *opt.resume_id));
+  const auto refused = [&](const scan::ScanRefused& e) -> UsageError {
+    if (e.reason() == scan::ScanRefused::Reason::kCompleteWithoutMap) {
+      return UsageError(fmt::format("--resume: {}; make its map with: palpate map {} --db {}", e.what(),
+                                    e.scan_id(), opt.db_path));
     }
-    db.emplace(storage::Database::open(opt.db_path, {storage::OpenOptions::Mode::kExisting}));
-    repo.emplace(*db);
-    config.emplace(mapping::parse_scan_config(scan->config_text, fmt::format("scan {}", scan->id)));
-    {
-      // The calibrations it started with, whatever is latest now.
-      storage::CalibrationRepository calibrations(*db);
-      mapping::apply_stored_calibrations(*config, calibrations, scan->kinematics_calibration_id,
-                                         scan->loadcells_calibration_id, scan->registration_calibration_id,
-                                         opt.db_path);
+    if (e.reason() == scan::ScanRefused::Reason::kBeingRun) return UsageError(e.what());
+    return UsageError(fmt::format("--resume: {}", e.what()));
+  };
+  std::optional<scan::ScanLifecycle> life;
+  try {
+    if (opt.resume_id) {
+      scan::ScanToResume stored = scan::find_scan_to_resume(opt.db_path, *opt.resume_id);
+      std::vector<std::string> changes =
+          move_devices(stored.config.devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
+      life.emplace(std::move(stored), std::move(changes), opt.db_path, PALP_VERSION);
+    } else {
+      scan::ScanConfig config = scan::load_scan_config(opt.config_path);
+      // Looked up by reading only, before any device or write: a missing record is a config error.
+      scan::apply_calibrations_from_file(config, opt.db_path);
+      life.emplace(std::move(config), opt.db_path, PALP_VERSION);
     }
-    scan_id = scan->id;
-    device_changes = move_devices(config->devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
-    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-    resumed = *scan;
-  } else {
-    config.emplace(mapping::load_scan_config(opt.config_path));
-    // Looked up by reading only, before any device or write: a missing record is a config error.
-    mapping::apply_calibrations_from_file(*config, opt.db_path);
+  } catch (const scan::ScanRefused& e) {
+    throw refused(e);
   }
-  const mapping::ScanStart start = mapping::prepare_scan(*config);
-  mapping::ProbeSequence& sequence = *start.sequence;
-
-  // A database on a read-only medium is refused before any device is touched.
-  if (!db) storage::Database::check_writable(opt.db_path);
-  if (!config->devices.named) {
+  const scan::ScanConfig& config = life->config();
+  if (!config.devices.named) {
     ctx.err << "palpate: no devices configured: using the built-in simulator\n";
-  } else if (config->devices.all_simulated()) {
+  } else if (config.devices.all_simulated()) {
     ctx.err << "palpate: using the built-in simulator\n";
   }
-  auto opened = mapping::open_rig(*config, nullptr, mapping::stage_open_options(opt.resume_id.has_value()));
-  if (!opened) {
-    ctx.err << "palpate: " << opened.error().describe() << "\n";
-    const auto kind = opened.error().kind;
+  std::optional<rig::OpenedRig> opened;
+  const auto open = [&](const scan::ScanConfig& c,
+                        const devices::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+    auto o = rig::open_rig(c, nullptr, stage);
+    if (!o) return o.error();
+    opened.emplace(std::move(*o));
+    return opened->rig();
+  };
+  devices::Expected<std::int64_t> begun = [&] {
+    try {
+      return life->begin(open);
+    } catch (const scan::ScanRefused& e) {
+      throw refused(e);
+    }
+  }();
+  if (!begun) {
+    ctx.err << "palpate: " << begun.error().describe() << "\n";
+    const auto kind = begun.error().kind;
     const bool unhomed = kind == devices::DeviceErrorKind::kAlarm ||
                          kind == devices::DeviceErrorKind::kDeviceError ||
                          kind == devices::DeviceErrorKind::kPositionLost;
-    if (opt.resume_id && opened.error().device == "stage" && unhomed) {
+    if (opt.resume_id && begun.error().device == "stage" && unhomed) {
       ctx.err << fmt::format(
           "palpate: the stage lost its position and could not be homed: home it "
           "(palpate stage home --stage {}), then resume\n",
-          config->devices.stage);
+          config.devices.stage);
     }
-    if (repo) repo->log_event(scan_id, storage::EventLevel::kError, "device", opened.error().describe());
     return kExitDevice;
   }
-  // Recorded once the devices are open: a resume refused at them (in use, unreachable) took
-  // over nothing and moved no device.
-  if (resumed) mapping::record_resume(*repo, *resumed, device_changes);
-
-  if (!db) {
-    db.emplace(storage::Database::open(opt.db_path));
-    repo.emplace(*db);
-    scan_id = mapping::record_new_scan(*repo, *config, sequence, PALP_VERSION);
-    run_lock.emplace(take_run_lock(opt.db_path, scan_id));
-  }
+  const std::int64_t scan_id = *begun;
   ctx.out << fmt::format("scan {} {} ({}, {})", scan_id, opt.resume_id ? "resumed" : "started",
-                         counted(sequence.planned_points(), "point"),
-                         mapping::to_string(config->scan.strategy))
+                         counted(life->start().sequence->planned_points(), "point"),
+                         scan::to_string(config.scan.strategy))
           << std::endl;
 
   ProgressReporter progress(ctx.err, isatty(STDERR_FILENO) == 1);
-  const auto on_progress = [&](const mapping::ScanProgress& p) {
+  const auto on_progress = [&](const scan::ScanProgress& p) {
     if (!opt.quiet) progress.update(p);
   };
-  const bool continuous = config->scan.strategy == mapping::Strategy::kContinuous;
-  mapping::ScanResult result;
-  try {
+  const bool continuous = config.scan.strategy == scan::Strategy::kContinuous;
+  scan::ScanOutcome outcome;
+  {
     StopSignalScope signals;
-    if (continuous) {
-      mapping::ContinuousSession session(*config, opened->rig(), *repo, scan_id);
-      result = session.run(start.psi, StopSignalScope::requested(), on_progress);
-    } else {
-      mapping::ScanSession session(*config, opened->rig(), *repo, scan_id);
-      result = session.run(sequence, start.psi, StopSignalScope::requested(), on_progress);
-    }
-  } catch (const storage::StorageError& e) {
-    progress.finish();
-    return storage_failure(e, *repo, scan_id, opt.db_path, ctx);
+    outcome = life->run({.stop = &StopSignalScope::requested(), .on_progress = on_progress});
   }
   progress.finish();
+  if (outcome.storage_failure)
+    return storage_failure(*outcome.storage_failure, outcome.marked_interrupted, scan_id, opt.db_path, ctx);
+  const scan::ScanResult& result = outcome.result;
 
-  const auto status = repo->get_scan(scan_id)->status;
+  const std::string status = life->stored_status();
   if (continuous) {
-    ctx.out << fmt::format("scan {} {}: {}, {} slid this run, physical duration {:.1f} s", scan_id,
-                           storage::to_string(status), counted(result.total_samples, "reading"),
-                           counted(result.probed_this_run, "line"), result.physical_duration_s)
+    ctx.out << fmt::format("scan {} {}: {}, {} slid this run, physical duration {:.1f} s", scan_id, status,
+                           counted(result.total_samples, "reading"), counted(result.probed_this_run, "line"),
+                           result.physical_duration_s)
             << std::endl;
   } else {
-    ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id,
-                           storage::to_string(status), counted(result.total_samples, "sample"),
-                           result.probed_this_run, result.physical_duration_s)
+    ctx.out << fmt::format("scan {} {}: {}, {} this run, physical duration {:.1f} s", scan_id, status,
+                           counted(result.total_samples, "sample"), result.probed_this_run,
+                           result.physical_duration_s)
             << std::endl;
   }
   // After the reason the run ended: a tip left in the sample is the operator's first concern.
@@ -254,52 +220,52 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
         result.retract_error->describe());
   };
   switch (result.end) {
-    case mapping::ScanEnd::kComplete: break;
-    case mapping::ScanEnd::kInterrupted:
+    case scan::ScanEnd::kComplete: break;
+    case scan::ScanEnd::kInterrupted:
       tell_tip();
       ctx.err << fmt::format(
           "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
           opt.db_path);
       return kExitInterrupted;
-    case mapping::ScanEnd::kDeviceFailure:
+    case scan::ScanEnd::kDeviceFailure:
       ctx.err << "palpate: " << result.error->describe() << "\n";
       tell_tip();
       ctx.err << fmt::format(
           "palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n", scan_id, scan_id,
           opt.db_path);
       return kExitDevice;
-    case mapping::ScanEnd::kNoSurface:
+    case scan::ScanEnd::kNoSurface:
       tell_tip();
       ctx.err << fmt::format("palpate: scan {} failed: {}\n", scan_id, result.failure);
       return kExitFailure;
-    case mapping::ScanEnd::kSafetyAbort:
+    case scan::ScanEnd::kSafetyAbort:
       tell_tip();
       ctx.err << fmt::format("palpate: scan {} failed: force above the safety limit ({} g)\n", scan_id,
-                             config->probe.safety_force_limit_g);
+                             config.probe.safety_force_limit_g);
       return kExitFailure;
   }
 
   // Without the map too, a scan that found no contact anywhere failed (exit 1, cli.cpp).
-  if (opt.no_map) mapping::require_something_to_map(*repo, scan_id);
+  if (opt.no_map) scan::require_something_to_map(life->repository(), scan_id);
   if (!opt.no_map) {
-    mapping::MapRequest request;
+    scan::MapRequest request;
     request.scan_id = scan_id;
     request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
     if (!opt.map_out.empty()) request.image = opt.map_out;
-    if (mapping::map_value_count(config->region, request.resolution_mm) >
-        static_cast<double>(mapping::kMaxMapValues)) {
+    if (scan::map_value_count(config.region, request.resolution_mm) >
+        static_cast<double>(scan::kMaxMapValues)) {
       // Making it would exhaust the memory after the scan is safely stored.
       ctx.err << fmt::format(
           "palpate: scan {} is complete, but its map at {:g} mm would have more than {} values; "
           "make it with: palpate map {} --db {} --resolution-mm {:g}\n",
-          scan_id, request.resolution_mm, mapping::kMaxMapValues, scan_id, opt.db_path,
-          mapping::finest_map_resolution_mm(config->region));
+          scan_id, request.resolution_mm, scan::kMaxMapValues, scan_id, opt.db_path,
+          scan::finest_map_resolution_mm(config.region));
       return kExitStorage;
     }
     try {
-      const mapping::MapReport report = mapping::make_scan_map(*repo, request);
+      const scan::MapReport report = life->make_map(request);
       print_map_report(report, ctx.out);
-    } catch (const mapping::NothingToMapError&) {
+    } catch (const scan::NothingToMapError&) {
       throw;  // the scan found no contact anywhere: cli.cpp says so, exit 1
     } catch (const std::runtime_error& e) {
       // A file that cannot be written (a full disk) or a map that cannot be stored: the scan

@@ -16,13 +16,13 @@
 #include "cli.hpp"
 #include "operator_tip_loader.hpp"
 #include "output_folder.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/procedures/calibration_records.hpp"
+#include "palp/mapping/procedures/validation.hpp"
+#include "palp/mapping/procedures/validation_plot.hpp"
+#include "palp/mapping/procedures/validation_record.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/validation.hpp"
 #include "palp/mapping/scan/validation_plan.hpp"
-#include "palp/mapping/scan/validation_plot.hpp"
-#include "palp/mapping/scan/validation_record.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "palp/storage/validation_repository.hpp"
@@ -47,13 +47,13 @@ struct ValidateOptions {
 int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   // Everything that can be wrong with the input is refused before a device or the database
   // is touched.
-  mapping::ScanConfig config = mapping::load_scan_config(opt.config_path);
-  mapping::apply_calibrations_from_file(config, opt.db_path);
-  const mapping::ValidationPlan plan =
-      opt.plan_path.empty() ? mapping::table_iv_plan() : mapping::load_validation_plan(opt.plan_path);
-  const std::string weights = opt.weights ? *opt.weights : mapping::default_weights(config);
+  scan::ScanConfig config = scan::load_scan_config(opt.config_path);
+  scan::apply_calibrations_from_file(config, opt.db_path);
+  const procedures::ValidationPlan plan =
+      opt.plan_path.empty() ? procedures::table_iv_plan() : procedures::load_validation_plan(opt.plan_path);
+  const std::string weights = opt.weights ? *opt.weights : rig::default_weights(config);
   if (weights.empty()) throw UsageError("--weights: must not be empty");
-  const bool by_operator = weights == mapping::kOperatorWeights;
+  const bool by_operator = weights == rig::kOperatorWeights;
   if (by_operator && !opt.yes && isatty(STDIN_FILENO) != 1) {
     throw UsageError(
         "validate: the operator hangs the weights and confirms each at a prompt, but standard input is not a "
@@ -65,7 +65,7 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   const std::filesystem::path image_folder = std::filesystem::absolute(opt.db_path).parent_path();
 
   if (config.devices.all_simulated()) ctx.err << "palpate: using the built-in simulator\n";
-  auto opened = mapping::open_validation_devices(config, weights);
+  auto opened = rig::open_validation_devices(config, weights);
   if (!opened) throw DeviceFailure(opened.error());
 
   StopSignalScope signals;
@@ -74,9 +74,9 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
     operator_loader =
         std::make_unique<OperatorTipLoader>(ctx.err, STDIN_FILENO, opt.yes, StopSignalScope::requested());
   devices::TipLoader& loader = opened->loader ? *opened->loader : *operator_loader;
-  mapping::ValidationRig rig{*opened->robot, loader, *opened->clock};
-  const mapping::ValidationOutcome outcome = mapping::run_validation(
-      plan, rig, StopSignalScope::requested(), [&](const mapping::ValidationStep& step) {
+  procedures::ValidationRig rig{*opened->robot, loader, *opened->clock};
+  const procedures::ValidationOutcome outcome = procedures::run_validation(
+      plan, rig, StopSignalScope::requested(), [&](const procedures::ValidationStep& step) {
         if (step.repeat == 0 && step.load == 0 && step.what.rfind("configuration", 0) == 0)
           ctx.err << "palpate: " << step.what << "\n";
       });
@@ -84,19 +84,19 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
     ctx.err << "palpate: taking the weights off failed: " << outcome.unload_error->describe()
             << "; take them off by hand\n";
   }
-  if (outcome.end == mapping::ValidationEnd::kInterrupted || StopSignalScope::requested().load()) {
+  if (outcome.end == procedures::ValidationEnd::kInterrupted || StopSignalScope::requested().load()) {
     ctx.err << "palpate: validation interrupted; nothing stored\n";
     return kExitInterrupted;
   }
-  if (outcome.end == mapping::ValidationEnd::kDeviceFailure) {
+  if (outcome.end == procedures::ValidationEnd::kDeviceFailure) {
     ctx.err << "palpate: validation stopped; nothing stored\n";
     throw DeviceFailure(*outcome.error);
   }
 
   storage::Database db = storage::Database::open(opt.db_path);
-  const mapping::CalibrationsInForce calibrations = mapping::calibration_ids_in_force(config);
+  const procedures::CalibrationsInForce calibrations = procedures::calibration_ids_in_force(config);
   const storage::ValidationRecord record =
-      mapping::validation_record(config, plan, outcome.summary, weights, calibrations, PALP_VERSION);
+      procedures::validation_record(config, plan, outcome.summary, weights, calibrations, PALP_VERSION);
   const std::string title = fmt::format("Force sensing, model kappa {:g}, theta_c {:g} deg",
                                         record.model_kappa, record.model_theta_c_deg);
   std::filesystem::path image_written;
@@ -104,10 +104,10 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   std::int64_t id = 0;
   try {
     id = repo.store_validation(
-        record, mapping::validation_row_records(outcome.rows), [&](std::int64_t new_id) {
+        record, procedures::validation_row_records(outcome.rows), [&](std::int64_t new_id) {
           image_written = opt.image.empty() ? image_folder / fmt::format("validation_{}.png", new_id)
                                             : std::filesystem::path(opt.image);
-          mapping::write_validation_plot(image_written, outcome.rows, outcome.summary, title);
+          procedures::write_validation_plot(image_written, outcome.rows, outcome.summary, title);
           return image_written.string();
         });
   } catch (const storage::StorageError&) {

@@ -6,7 +6,7 @@
 
 namespace palp::app {
 
-void print_map_report(const mapping::MapReport& report, std::ostream& out) {
+void print_map_report(const scan::MapReport& report, std::ostream& out) {
   out << "map " << report.image.string() << "\n";
   if (!report.posterior_std_image.empty())
     out << "posterior std " << report.posterior_std_image.string() << "\n";
@@ -19,7 +19,7 @@ void print_map_report(const mapping::MapReport& report, std::ostream& out) {
   out << fmt::format("{:>4} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "peak", "x_mm", "y_mm", "k_N_per_mm",
                      "prom_N_per_mm", "diam_mm");
   int rank = 1;
-  for (const mapping::Peak& p : report.peaks) {
+  for (const field::Peak& p : report.peaks) {
     out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.x_mm, p.y_mm,
                        p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
   }

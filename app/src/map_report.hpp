@@ -3,11 +3,11 @@
 
 #include <iosfwd>
 
-#include "palp/mapping/scan/scan_map.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
 
 namespace palp::app {
 
 // Human-readable: the image path and one line per peak.
-void print_map_report(const mapping::MapReport& report, std::ostream& out);
+void print_map_report(const scan::MapReport& report, std::ostream& out);
 
 }  // namespace palp::app

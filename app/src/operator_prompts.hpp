@@ -11,13 +11,13 @@
 #include "palp/devices/calibration_weights.hpp"
 #include "palp/devices/mark_sighter.hpp"
 #include "palp/devices/positioner.hpp"
-#include "palp/mapping/scan/kinematic_calibration.hpp"
+#include "palp/mapping/procedures/kinematic_calibration.hpp"
 
 namespace palp::app {
 
 bool stdin_is_terminal();
 
-class PromptAngleReader final : public mapping::AngleReader {
+class PromptAngleReader final : public procedures::AngleReader {
  public:
   PromptAngleReader(std::istream& in, std::ostream& out, const std::atomic<bool>& stop)
       : in_(in), out_(out), stop_(stop) {}

@@ -5,20 +5,10 @@
 #include <fmt/format.h>
 
 #include "device_command.hpp"
-#include "palp/mapping/scan/scan_run.hpp"
 
 namespace palp::app {
 
-storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan_id) {
-  storage::RunLockHolder who;
-  auto lock = storage::ScanRunLock::try_acquire(db_path, scan_id, &who);
-  if (lock) return std::move(*lock);
-  if (who.pid > 0)
-    throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
-  throw UsageError(fmt::format("scan {} is being run by another process", scan_id));
-}
-
-std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const DeviceUris& opt) {
+std::vector<std::string> move_devices(scan::DevicesConfig& devices, const DeviceUris& opt) {
   std::vector<std::string> changes;
   const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
     if (!now || *now == uri) return;
@@ -42,9 +32,9 @@ std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const Dev
 }
 
 // The database failed mid-scan (a lock held past the busy timeout, a full disk): the
-// session has retracted the tip. Marks the scan interrupted if the database lets it now;
-// if not, the run lock, released when this process ends, makes it show as interrupted.
-int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
+// session has retracted the tip. If the scan could not be marked interrupted, the run lock,
+// released when this process ends, makes it show so.
+int storage_failure(const storage::StorageError& e, bool marked, std::int64_t scan_id,
                     const std::string& db_path, CommandContext& ctx) {
   ctx.err << "palpate: " << e.what() << "\n";
   if (e.kind() == storage::StorageError::Kind::kReplaced) {
@@ -56,7 +46,6 @@ int storage_failure(const storage::StorageError& e, storage::Repository& repo, s
         scan_id, db_path);
     return kExitStorage;
   }
-  const bool marked = mapping::mark_interrupted_after_storage_failure(repo, scan_id, e.what());
   if (!marked) {
     ctx.err << fmt::format(
         "palpate: scan {} could not be marked interrupted; it shows as interrupted once this "

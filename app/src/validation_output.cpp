@@ -33,7 +33,7 @@ std::string calibration_text(const std::optional<std::int64_t>& id) {
 
 }  // namespace
 
-json validation_json(const storage::ValidationRecord& v, const std::vector<mapping::ValidationRow>& rows) {
+json validation_json(const storage::ValidationRecord& v, const std::vector<procedures::ValidationRow>& rows) {
   json j = record_json(v);
   json list = json::array();
   for (const auto& r : rows) {
@@ -51,7 +51,7 @@ json validation_json(const storage::ValidationRecord& v, const std::vector<mappi
 }
 
 void print_validation(std::ostream& out, const storage::ValidationRecord& v,
-                      const std::vector<mapping::ValidationRow>& rows) {
+                      const std::vector<procedures::ValidationRow>& rows) {
   out << fmt::format(
       "validation {}: {}, {} each (model kappa {:g}, theta_c {:g} deg; kinematics: {}, load cells: {})\n",
       v.id, counted(static_cast<long long>(rows.size()), "load"), counted(v.repeats, "repeat"), v.model_kappa,

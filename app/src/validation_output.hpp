@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "palp/mapping/scan/validation.hpp"
+#include "palp/mapping/procedures/validation.hpp"
 #include "palp/storage/validation_repository.hpp"
 
 namespace palp::app {
@@ -15,9 +15,9 @@ namespace palp::app {
 // JSON: validation_id, rows (theta_deg, delta_deg, direction_deg, load_g, actual_g [x, y],
 // sensed_g, error_g, spread_g), error_mean_g, error_std_g, image, repeats, model, calibration ids.
 nlohmann::json validation_json(const storage::ValidationRecord& v,
-                               const std::vector<mapping::ValidationRow>& rows);
+                               const std::vector<procedures::ValidationRow>& rows);
 void print_validation(std::ostream& out, const storage::ValidationRecord& v,
-                      const std::vector<mapping::ValidationRow>& rows);
+                      const std::vector<procedures::ValidationRow>& rows);
 void print_validation_list(std::ostream& out, const std::string& db_path,
                            const std::vector<storage::ValidationRecord>& list, bool as_json);
 

@@ -24,7 +24,7 @@ constexpr double kLocationToleranceMm = 0.5;
 
 // Prints the figures (for the report) and checks the acceptance for a phantom with balls.
 void expect_balls_found(const SimulatedScan& scan, const std::string& what) {
-  ASSERT_EQ(scan.end, mapping::ScanEnd::kComplete) << what;
+  ASSERT_EQ(scan.end, scan::ScanEnd::kComplete) << what;
   ASSERT_EQ(scan.balls.size(), 3u) << what << ": the fixture has the paper's three balls";
   EXPECT_EQ(scan.map.peaks.size(), 3u) << what << ": peaks " << nlohmann::json(scan.map.peaks).dump();
   const auto matches = match_balls(scan);
@@ -64,7 +64,7 @@ TEST(AcceptanceMap, UniformPhantomGivesNoPeak) {
   ScratchDir folder;
   const SimulatedScan scan =
       run_simulated_scan("uniform_phantom.toml", folder.file("scan.db"), folder.file("map.png"));
-  ASSERT_EQ(scan.end, mapping::ScanEnd::kComplete);
+  ASSERT_EQ(scan.end, scan::ScanEnd::kComplete);
   EXPECT_TRUE(scan.balls.empty());
   EXPECT_TRUE(scan.map.peaks.empty()) << nlohmann::json(scan.map.peaks).dump();
 }

@@ -17,11 +17,11 @@
 
 #include "map_report.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/planner.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/session/scan_session.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"  // ScratchDir
@@ -35,35 +35,34 @@ struct Ball {
 
 struct SimulatedScan {
   std::int64_t scan_id = 0;
-  mapping::ScanEnd end = mapping::ScanEnd::kComplete;
+  scan::ScanEnd end = scan::ScanEnd::kComplete;
   std::vector<Ball> balls;  // in the fixture's order
-  mapping::MapReport map;
+  scan::MapReport map;
 };
 
 // Runs `fixture` (a file in PALP_FIXTURES_DIR) into a new database `db` and writes the map to
 // `image`.
 inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::filesystem::path& db,
                                         const std::filesystem::path& image) {
-  const mapping::ScanConfig config =
-      mapping::load_scan_config(std::string(PALP_FIXTURES_DIR) + "/" + fixture);
-  const mapping::ScanPlan plan = mapping::plan_scan(config);
+  const scan::ScanConfig config = scan::load_scan_config(std::string(PALP_FIXTURES_DIR) + "/" + fixture);
+  const scan::ScanPlan plan = scan::plan_scan(config);
   if (!config.robot.configuration)
     throw std::runtime_error(fixture + ": the acceptance fixtures fix the configuration");
   SimulatedScan result;
   storage::Database database = storage::Database::open(db.string());
   storage::Repository repo(database);
   {
-    auto opened = mapping::open_rig(config);
+    auto opened = rig::open_rig(config);
     if (!opened) throw std::runtime_error("open_rig: " + opened.error().describe());
     storage::NewScan scan;
     scan.sample_name = config.scan.sample_name;
-    scan.strategy = mapping::to_string(config.scan.strategy);
+    scan.strategy = scan::to_string(config.scan.strategy);
     scan.config_text = config.text;
     scan.software_version = "acceptance";
     scan.planned_points = static_cast<std::int64_t>(plan.points.size());
     result.scan_id = repo.create_scan(scan);
-    auto sequence = mapping::make_probe_sequence(config, plan);
-    mapping::ScanSession session(config, opened->rig(), repo, result.scan_id);
+    auto sequence = scan::make_probe_sequence(config, plan);
+    scan::ScanSession session(config, opened->rig(), repo, result.scan_id);
     const std::atomic<bool> never{false};
     result.end = session.run(*sequence, *config.robot.configuration, never).end;
     // After the scan the robot holds the probing configuration the map was measured with.
@@ -73,10 +72,10 @@ inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::f
     for (std::size_t i = 0; i < centres.size(); ++i)
       result.balls.push_back({centres[i], inclusions[i].diameter_mm});
   }  // the simulator goes before the map is made, as in `palpate scan`
-  mapping::MapRequest request;
+  scan::MapRequest request;
   request.scan_id = result.scan_id;
   request.image = image;
-  result.map = mapping::make_scan_map(repo, request);
+  result.map = scan::make_scan_map(repo, request);
   return result;
 }
 

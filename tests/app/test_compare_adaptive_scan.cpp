@@ -48,10 +48,10 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   EXPECT_TRUE(repo.list_peaks(posterior_std.id).empty());
 
   // Again from the database, as `palpate map ID` does: the replayed posterior gives the same peaks.
-  mapping::MapRequest request;
+  scan::MapRequest request;
   request.scan_id = 1;
   request.image = dir.file("again.png");
-  const mapping::MapReport again = mapping::make_scan_map(repo, request);
+  const scan::MapReport again = scan::make_scan_map(repo, request);
   EXPECT_EQ(again.posterior_std_image.filename(), "again_std.png");
   EXPECT_TRUE(std::filesystem::exists(again.posterior_std_image));
   EXPECT_GT(again.posterior_std_map_id, again.map_id);

@@ -72,16 +72,16 @@ TEST_F(MapCommand, TheScansImageDecodesWithTitleAndColorbar) {
   ASSERT_FALSE(image.empty()) << "the PNG decodes";
   // The field of the fixture's region (80 x 25 mm from (10, 10)) at 0.1 mm, laid out as the
   // heatmap lays it out.
-  const mapping::FieldGeometry field{801, 251, 10.0, 10.0, 0.1};
-  mapping::HeatmapOptions options;
+  const field::FieldGeometry field{801, 251, 10.0, 10.0, 0.1};
+  field::HeatmapOptions options;
   options.title = "any title";
-  const mapping::HeatmapLayout layout = mapping::heatmap_layout(field, options);
+  const field::HeatmapLayout layout = field::heatmap_layout(field, options);
   EXPECT_EQ(image.size(), layout.image);
   EXPECT_GE(image.cols, 1000) << "big enough to read in a paper";
   EXPECT_GT(region_stddev(image, layout.title), 5.0) << "the title band carries text";
   // The colorbar runs through the whole colormap: its high end at the top, its low end at the bottom.
   EXPECT_GT(region_stddev(image, layout.colorbar), 30.0) << "the colorbar carries the colour scale";
-  const auto& lut = mapping::colormap_lut(mapping::Colormap::viridis);
+  const auto& lut = field::colormap_lut(field::Colormap::viridis);
   const int mid_x = layout.colorbar.x + layout.colorbar.width / 2;
   const cv::Vec3b top = image.at<cv::Vec3b>(layout.colorbar.y + 1, mid_x);
   const cv::Vec3b bottom = image.at<cv::Vec3b>(layout.colorbar.y + layout.colorbar.height - 2, mid_x);

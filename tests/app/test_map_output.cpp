@@ -129,7 +129,7 @@ std::string wide_scan_config(const std::string& stage_mm, const std::string& reg
 }
 
 TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
-  ASSERT_EQ(mapping::kMaxMapValues, 20'000'000);
+  ASSERT_EQ(scan::kMaxMapValues, 20'000'000);
   ScratchDir dir;
   const std::string config = dir.file("wide.toml");
   testing::write_text(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm

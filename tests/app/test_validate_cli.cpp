@@ -196,7 +196,7 @@ TEST(ValidateCli, TheOperatorsWeightsNeedATerminalOrYes) {
 // that names them (the [simulator] table gives the load cells' calibration).
 struct TcpRig {
   explicit TcpRig(const ScratchDir& dir) {
-    const mapping::ScanConfig fixture = mapping::load_scan_config(kCalibrated);
+    const scan::ScanConfig fixture = scan::load_scan_config(kCalibrated);
     devices::sim::SimulatorConfig config =
         devices::sim::simulator_config_from_toml(*fixture.simulator_table, "simulator");
     config.world.clock.mode = devices::sim::ClockMode::kRealtime;

@@ -15,7 +15,8 @@
 
 namespace {
 
-using namespace palp::mapping;
+using namespace palp::field;
+using namespace palp::adaptive;
 
 const CandidateGrid kGrid{80, 25, 1.0};  // 2,000 candidates
 constexpr int kObservations = 300;

@@ -16,8 +16,8 @@
 namespace {
 
 using namespace palp::core;
-using palp::mapping::FieldGeometry;
-using palp::mapping::ReadingBins;
+using palp::field::FieldGeometry;
+using palp::field::ReadingBins;
 
 constexpr int kReadings = 640;
 constexpr double kRowMm = 80.0;

@@ -12,7 +12,7 @@
 
 namespace {
 
-using namespace palp::mapping;
+using namespace palp::field;
 
 // Fit and evaluate: 81 x 26 grid (1 mm) to 801 x 251 values (0.1 mm). The upsampler (per-axis
 // weights and workspace) is built once, as for every map of one scan region.

@@ -17,11 +17,11 @@
 #include <benchmark/benchmark.h>
 
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/planner.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/session/scan_session.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 
@@ -43,7 +43,7 @@ std::string replace_once(std::string text, const std::string& from, const std::s
 
 void BM_ScanPaperPhantom(benchmark::State& state) {
   const std::string fixture = read_file(std::string(PALP_FIXTURES_DIR) + "/paper_phantom.toml");
-  const mapping::ScanConfig world_config = mapping::parse_scan_config(fixture, "paper_phantom.toml");
+  const scan::ScanConfig world_config = scan::parse_scan_config(fixture, "paper_phantom.toml");
   const auto folder =
       std::filesystem::temp_directory_path() / ("palp_bench_scan_" + std::to_string(::getpid()));
   std::filesystem::create_directories(folder);
@@ -62,31 +62,31 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
                         "actuators = \"" + sim->tcp_uri(devices::sim::kActuators) + "\"");
     text = replace_once(text, "loadcells = \"sim\"",
                         "loadcells = \"" + sim->tcp_uri(devices::sim::kLoadCells) + "\"");
-    const mapping::ScanConfig config = mapping::parse_scan_config(text, "bench");
-    const mapping::ScanPlan plan = mapping::plan_scan(config);
+    const scan::ScanConfig config = scan::parse_scan_config(text, "bench");
+    const scan::ScanPlan plan = scan::plan_scan(config);
     const auto db_path = folder / ("scan_" + std::to_string(runs) + ".db");
     std::filesystem::remove(db_path);
     state.ResumeTiming();
 
     const auto t0 = std::chrono::steady_clock::now();
-    auto rig = mapping::open_rig(config, sim->clock());
+    auto rig = rig::open_rig(config, sim->clock());
     if (!rig) {
       state.SkipWithError(rig.error().describe().c_str());
       break;
     }
-    std::optional<mapping::OpenedRig> opened(std::move(*rig));
+    std::optional<rig::OpenedRig> opened(std::move(*rig));
     storage::Database db = storage::Database::open(db_path);
     storage::Repository repo(db);
     storage::NewScan scan;
     scan.config_text = config.text;
     scan.planned_points = static_cast<std::int64_t>(plan.points.size());
     const std::int64_t id = repo.create_scan(scan);
-    auto sequence = mapping::make_probe_sequence(config, plan);
-    mapping::ScanSession session(config, opened->rig(), repo, id);
+    auto sequence = scan::make_probe_sequence(config, plan);
+    scan::ScanSession session(config, opened->rig(), repo, id);
     const std::atomic<bool> stop{false};
-    const mapping::ScanResult result = session.run(*sequence, *config.robot.configuration, stop);
+    const scan::ScanResult result = session.run(*sequence, *config.robot.configuration, stop);
     host_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (result.end != mapping::ScanEnd::kComplete ||
+    if (result.end != scan::ScanEnd::kComplete ||
         result.total_samples != static_cast<int>(plan.points.size())) {
       state.SkipWithError("scan did not complete");
       break;

@@ -15,7 +15,7 @@
 
 namespace {
 
-using namespace palp::mapping;
+using namespace palp::field;
 
 double curved_tilted(double x, double y) {
   const double dx = (x - 50.0) / 40.0;

@@ -127,9 +127,9 @@ TEST(SecConsoleDevices, TheDevicesOfConfigAndOfTheConfigsFolderAreAllowed) {
   EXPECT_EQ(json::parse(swapped.body).value("key", ""), "devices.loadcells") << swapped.body;
 }
 
-mapping::ScanConfig parsed(const std::string& stage, const std::string& actuators,
-                           const std::string& loadcells) {
-  return mapping::parse_scan_config(config_with_devices(stage, actuators, loadcells), "test");
+scan::ScanConfig parsed(const std::string& stage, const std::string& actuators,
+                        const std::string& loadcells) {
+  return scan::parse_scan_config(config_with_devices(stage, actuators, loadcells), "test");
 }
 
 TEST(SecConsoleDevices, ADeviceIsKnownByWhatItReachesNotByItsOptions) {
@@ -147,8 +147,7 @@ TEST(SecConsoleDevices, ADeviceIsKnownByWhatItReachesNotByItsOptions) {
     EXPECT_EQ(e.key(), "devices.loadcells");
     EXPECT_THAT(e.what(), HasSubstr("tcp://127.0.0.1:5003"));
   }
-  EXPECT_NO_THROW(
-      RigAllowlist().check(mapping::parse_scan_config(fixture("test_one_ball.toml"), "t").devices));
+  EXPECT_NO_THROW(RigAllowlist().check(scan::parse_scan_config(fixture("test_one_ball.toml"), "t").devices));
 }
 
 }  // namespace

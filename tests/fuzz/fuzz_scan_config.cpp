@@ -9,7 +9,7 @@
 #include <string>
 
 #include "palp/core/config_error.hpp"
-#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
 namespace {
@@ -17,17 +17,17 @@ namespace {
 // Planning is linear in the points; beyond this a run would be slow, not wrong.
 constexpr long long kPlannedPointsChecked = 20000;
 
-void check(const palp::mapping::ScanConfig& c) {
-  using palp::mapping::kMaxGridPoints;
+void check(const palp::scan::ScanConfig& c) {
+  using palp::scan::kMaxGridPoints;
   const long long points = static_cast<long long>(c.region.nx()) * c.region.ny();
   if (c.region.nx() < 1 || c.region.ny() < 1 || points > kMaxGridPoints) std::abort();
-  if (!(c.region.step_mm >= palp::mapping::kStageResolutionMm)) std::abort();
-  if (!(c.probe.approach_step_mm >= palp::mapping::kStageResolutionMm)) std::abort();
-  if (!(c.probe.depth_mm >= palp::mapping::kStageResolutionMm)) std::abort();
+  if (!(c.region.step_mm >= palp::scan::kStageResolutionMm)) std::abort();
+  if (!(c.probe.approach_step_mm >= palp::scan::kStageResolutionMm)) std::abort();
+  if (!(c.probe.depth_mm >= palp::scan::kStageResolutionMm)) std::abort();
   if (!(c.loadcells.rate_hz > 0.0)) std::abort();
-  if (!(c.scan.max_hold_s >= 0.0 && c.scan.max_hold_s <= palp::mapping::kMaxHoldLimitS)) std::abort();
+  if (!(c.scan.max_hold_s >= 0.0 && c.scan.max_hold_s <= palp::scan::kMaxHoldLimitS)) std::abort();
   if (points > kPlannedPointsChecked) return;
-  const palp::mapping::ScanPlan plan = palp::mapping::plan_scan(c);
+  const palp::scan::ScanPlan plan = palp::scan::plan_scan(c);
   if (static_cast<long long>(plan.points.size()) != points) std::abort();
   if (!std::isfinite(plan.duration.total_s) || plan.duration.total_s < 0.0) std::abort();
 }
@@ -37,7 +37,7 @@ void check(const palp::mapping::ScanConfig& c) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    check(palp::mapping::parse_scan_config(std::move(text), "fuzz.toml"));
+    check(palp::scan::parse_scan_config(std::move(text), "fuzz.toml"));
   } catch (const palp::core::ConfigError& e) {
     if (std::string(e.key()).empty()) std::abort();  // every refusal names a key
   }

@@ -2,16 +2,25 @@
 """Fails when a source file includes a header of a layer above its own, or a library its
 layer must not use. The layers, lowest first:
 
-  core            kinematics, statics, sensing           Eigen only
-  devices         drivers over transports                core, Boost.Asio
-  devices/config  strict TOML tables                     core, toml++
-  devices/sim     the physics simulator and emulators    devices, config, toml++
-  storage         SQLite schema and repositories         SQLiteCpp
-  mapping/field   map making                             core, OpenCV
-  mapping/adaptive adaptive sampling                     field, Eigen
-  mapping/scan    config, planners, probe cycle, sessions all of the above
-  app/console     the operator console (HTTP, WebSocket) scan, storage, field, devices, Boost.Beast
-  app             the palpate program                    everything
+  core              kinematics, statics, sensing             Eigen only
+  devices           drivers over transports                  core, Boost.Asio
+  devices/config    strict TOML tables                       core, toml++
+  devices/sim       the physics simulator and emulators      devices, config, toml++
+  storage           SQLite schema and repositories           SQLiteCpp
+  mapping/field     map making                               core, OpenCV
+  mapping/adaptive  adaptive sampling                        field, Eigen
+  mapping/scan      the scan's configuration                 adaptive, devices, config
+  mapping/rig       the rig's devices opened, the Rig        scan config, devices, the simulator
+  mapping/scan/probe    probe cycle, registration, sliding   rig, scan config, field, storage
+  mapping/scan/plan     planners, sequences, estimates       probe, adaptive
+  mapping/scan/maps     stored scans to map files            plan
+  mapping/scan/session  the lifecycle and the strategies     maps
+  mapping/procedures    calibration, registration, validation  session, rig
+  mapping/compare       strategies scored on the phantom     procedures, the simulator
+  app/console       the operator console (HTTP, WebSocket)   procedures and below, Boost.Beast
+  app               the palpate program                      everything
+
+Only rig, compare, app and tests may include the simulator (palp/devices/sim/).
 
 Usage: check_layers.py SOURCE_ROOT. Prints every violation and exits 1 if there is one.
 """
@@ -28,12 +37,19 @@ ROOMS = {
     "storage": "storage",
     "mapping/field": "field",
     "mapping/adaptive": "adaptive",
-    "mapping/scan": "scan",
+    "mapping/scan": "scan_config",
+    "mapping/rig": "rig",
+    "mapping/scan/probe": "probe",
+    "mapping/scan/plan": "plan",
+    "mapping/scan/maps": "maps",
+    "mapping/scan/session": "session",
+    "mapping/procedures": "procedures",
+    "mapping/compare": "compare",
     "app": "app",
     "app/console": "console",
 }
 
-# Room of an included project header, by its include path.
+# Room of an included project header, by its include path (first match wins).
 HEADER_ROOMS = [
     ("palp/devices/sim/", "sim"),
     ("palp/devices/", "devices"),
@@ -42,9 +58,23 @@ HEADER_ROOMS = [
     ("palp/storage/", "storage"),
     ("palp/mapping/field/", "field"),
     ("palp/mapping/adaptive/", "adaptive"),
-    ("palp/mapping/scan/", "scan"),
+    ("palp/mapping/rig/", "rig"),
+    ("palp/mapping/scan/probe/", "probe"),
+    ("palp/mapping/scan/plan/", "plan"),
+    ("palp/mapping/scan/maps/", "maps"),
+    ("palp/mapping/scan/session/", "session"),
+    ("palp/mapping/scan/", "scan_config"),
+    ("palp/mapping/procedures/", "procedures"),
+    ("palp/mapping/compare/", "compare"),
     ("palp/console/", "console"),
 ]
+
+_BASE = {"devices", "storage", "core"}
+_PROBE = {"probe", "scan_config", "rig", "field", "adaptive"} | _BASE
+_PLAN = {"plan"} | _PROBE
+_MAPS = {"maps"} | _PLAN
+_SESSION = {"session"} | _MAPS
+_PROCEDURES = {"procedures", "config"} | _SESSION
 
 ALLOWED = {
     "core": {"core"},
@@ -54,14 +84,23 @@ ALLOWED = {
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan": {"scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
-    # The console drives the rig through the scan's rig and the device interfaces, never a
+    "scan_config": {"scan_config", "adaptive", "field", "devices", "config", "core", "sim"},
+    "rig": {"rig", "scan_config", "devices", "sim", "config", "core"},
+    "probe": _PROBE,
+    "plan": _PLAN,
+    "maps": _MAPS,
+    "session": _SESSION,
+    "procedures": _PROCEDURES,
+    # Besides rig, the one room that reads the simulator: its phantom's truth scores the maps.
+    "compare": {"compare", "sim"} | _PROCEDURES,
+    # The console drives the rig through the rig room and the device interfaces, never a
     # simulator or a driver family directly.
-    "console": {"console", "scan", "adaptive", "field", "devices", "config", "storage", "core"},
-    "app": {"app", "console", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "console": {"console"} | _PROCEDURES,
+    "app": {"app", "console", "compare", "sim"} | _PROCEDURES,
 }
 
 # Third-party headers a room must not include.
+_SCAN_FORBIDDEN = ["CLI/", "palp/devices/grbl_", "sqlite", "SQLiteCpp/"]
 FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
@@ -72,8 +111,15 @@ FORBIDDEN_LIBRARIES = {
     "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
-    "scan": ["CLI/", "palp/devices/grbl_"],
-    "console": ["CLI/", "palp/devices/grbl_", "palp/devices/sim/"],
+    "scan_config": _SCAN_FORBIDDEN,
+    "rig": ["CLI/", "sqlite", "SQLiteCpp/"],
+    "probe": _SCAN_FORBIDDEN,
+    "plan": _SCAN_FORBIDDEN,
+    "maps": _SCAN_FORBIDDEN,
+    "session": _SCAN_FORBIDDEN,
+    "procedures": _SCAN_FORBIDDEN,
+    "compare": _SCAN_FORBIDDEN,
+    "console": ["CLI/", "palp/devices/grbl_"],
     "app": [],
 }
 

@@ -20,7 +20,8 @@ def run(tree: dict) -> subprocess.CompletedProcess:
 
 
 clean = run({"core/src/a.cpp": '#include "palp/core/a.hpp"\n#include <Eigen/Core>\n',
-             "mapping/scan/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n',
+             "mapping/rig/src/r.cpp": '#include "palp/devices/sim/simulator.hpp"\n',
+             "mapping/scan/session/src/s.cpp": '#include "palp/mapping/scan/maps/scan_map.hpp"\n',
              "devices/sim/src/w.cpp": '#include "palp/config/strict_table.hpp"\n',
              "devices/config/src/c.cpp": '#include "palp/core/config_error.hpp"\n#include <toml++/toml.h>\n'})
 assert clean.returncode == 0, clean.stdout
@@ -40,7 +41,17 @@ assert driver_config.returncode == 1, driver_config.stdout
 
 sideways = run({"mapping/field/src/f.cpp": '#include "palp/mapping/adaptive/gp_kernel.hpp"\n'})
 assert sideways.returncode == 1, sideways.stdout
-grbl_in_scan = run({"mapping/scan/src/s.cpp": '#include "palp/devices/grbl_stage.hpp"\n'})
-assert grbl_in_scan.returncode == 1 and "scan must not use palp/devices/grbl_stage.hpp" in grbl_in_scan.stdout, \
+grbl_in_scan = run({"mapping/scan/probe/src/s.cpp": '#include "palp/devices/grbl_stage.hpp"\n'})
+assert grbl_in_scan.returncode == 1 and "probe must not use palp/devices/grbl_stage.hpp" in grbl_in_scan.stdout, \
     grbl_in_scan.stdout
-print("test_check_layers: 7 passed, 0 failed")
+
+sim_in_session = run({"mapping/scan/session/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n'})
+assert sim_in_session.returncode == 1 and "session must not include palp/devices/sim/simulator.hpp" in \
+    sim_in_session.stdout, sim_in_session.stdout
+
+maps_up = run({"mapping/scan/maps/src/m.cpp": '#include "palp/mapping/scan/session/scan_session.hpp"\n'})
+assert maps_up.returncode == 1, maps_up.stdout
+
+scan_up_to_procedures = run({"mapping/scan/plan/src/p.cpp": '#include "palp/mapping/procedures/validation.hpp"\n'})
+assert scan_up_to_procedures.returncode == 1, scan_up_to_procedures.stdout
+print("test_check_layers: 10 passed, 0 failed")

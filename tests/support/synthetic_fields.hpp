@@ -9,7 +9,7 @@
 
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping::testing {
+namespace palp::field::testing {
 
 struct Bump {
   double x_mm, y_mm, amplitude_n_per_mm, sigma_mm;
@@ -66,4 +66,4 @@ inline FieldRecipe three_bumps(unsigned seed = 1) {
   return r;
 }
 
-}  // namespace palp::mapping::testing
+}  // namespace palp::field::testing

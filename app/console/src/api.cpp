@@ -15,10 +15,10 @@
 #include <nlohmann/json.hpp>
 
 #include "palp/core/config_error.hpp"
-#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/maps/scan_export.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_export.hpp"
-#include "palp/mapping/scan/scan_map.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -122,7 +122,7 @@ struct ColourRange {
 // the live map of a scan that has not moved, or the compare view, costs nothing.
 class MapCache {
  public:
-  std::optional<mapping::MapImage> find(std::int64_t scan_id, std::size_t samples, const ColourRange& range) {
+  std::optional<scan::MapImage> find(std::int64_t scan_id, std::size_t samples, const ColourRange& range) {
     std::lock_guard lock(mutex_);
     for (const auto& e : entries_) {
       if (e.scan_id == scan_id && e.samples == samples && e.range == range) return e.image;
@@ -138,7 +138,7 @@ class MapCache {
     }
     return std::nullopt;
   }
-  void put(std::int64_t scan_id, std::size_t samples, const ColourRange& range, mapping::MapImage image) {
+  void put(std::int64_t scan_id, std::size_t samples, const ColourRange& range, scan::MapImage image) {
     std::lock_guard lock(mutex_);
     // Images of older samples of this scan are stale.
     std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan_id && e.samples != samples; });
@@ -152,7 +152,7 @@ class MapCache {
     std::int64_t scan_id;
     std::size_t samples;
     ColourRange range;
-    mapping::MapImage image;
+    scan::MapImage image;
   };
   std::mutex mutex_;
   std::vector<Entry> entries_;
@@ -191,8 +191,8 @@ MapCache& map_cache() {
 // (each is a replay of the scan's samples into its Gaussian process).
 class PosteriorCache {
  public:
-  std::shared_ptr<const mapping::PosteriorImage> get(const storage::ScanRecord& scan,
-                                                     const std::vector<storage::SampleRecord>& samples) {
+  std::shared_ptr<const scan::PosteriorImage> get(const storage::ScanRecord& scan,
+                                                  const std::vector<storage::SampleRecord>& samples) {
     {
       std::lock_guard lock(mutex_);
       for (const auto& e : entries_) {
@@ -200,7 +200,7 @@ class PosteriorCache {
       }
     }
     auto image =
-        std::make_shared<const mapping::PosteriorImage>(mapping::render_scan_posterior_image(scan, samples));
+        std::make_shared<const scan::PosteriorImage>(scan::render_scan_posterior_image(scan, samples));
     std::lock_guard lock(mutex_);
     std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan.id; });
     if (entries_.size() >= kEntries) entries_.erase(entries_.begin());
@@ -213,7 +213,7 @@ class PosteriorCache {
   struct Entry {
     std::int64_t scan_id;
     std::size_t samples;
-    std::shared_ptr<const mapping::PosteriorImage> image;
+    std::shared_ptr<const scan::PosteriorImage> image;
   };
   std::mutex mutex_;
   std::vector<Entry> entries_;
@@ -225,14 +225,14 @@ PosteriorCache& posterior_cache() {
 }
 
 // The posterior on the scan's grid, row-major (values[iy * nx + ix]), and the probes in order.
-json posterior_json(const mapping::AdaptivePosterior& p) {
+json posterior_json(const adaptive::AdaptivePosterior& p) {
   const auto& g = p.std_n_per_mm.geometry;
   json probes = json::array();
   for (std::size_t i = 0; i < p.probes.size(); ++i) {
     probes.push_back({{"order", i},
                       {"ix", p.probes[i].ix},
                       {"iy", p.probes[i].iy},
-                      {"stiffness_n_per_mm", mapping::number_or_null(p.probes[i].stiffness_n_per_mm)}});
+                      {"stiffness_n_per_mm", scan::number_or_null(p.probes[i].stiffness_n_per_mm)}});
   }
   return {{"nx", g.nx},
           {"ny", g.ny},
@@ -243,13 +243,13 @@ json posterior_json(const mapping::AdaptivePosterior& p) {
           {"probes", probes}};
 }
 
-mapping::MapImage map_image(const storage::ScanRecord& scan,
-                            const std::vector<storage::SampleRecord>& samples, const ColourRange& range) {
+scan::MapImage map_image(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
+                         const ColourRange& range) {
   if (auto cached = map_cache().find(scan.id, samples.size(), range)) return std::move(*cached);
-  mapping::MapImageOptions options;
+  scan::MapImageOptions options;
   options.value_min_n_per_mm = range.min;
   options.value_max_n_per_mm = range.max;
-  mapping::MapImage image = mapping::render_scan_map_image(scan, samples, options);
+  scan::MapImage image = scan::render_scan_map_image(scan, samples, options);
   map_cache().put(scan.id, samples.size(), range, image);
   return image;
 }
@@ -272,16 +272,16 @@ ApiResponse compare_maps(std::optional<storage::Database>& db,
     storage::Repository repo(*db);
     const std::optional<storage::ScanRecord> scan = repo.get_scan(*id);
     if (!scan) return error(404, fmt::format("{}: no scan {}", which, *id), which);
-    const auto samples = mapping::map_samples(repo, *scan);
+    const auto samples = scan::map_samples(repo, *scan);
     std::pair<double, double> range;
     try {
       if (auto known = map_cache().field_range(*id, samples.size())) {
         range = *known;
       } else {
-        const mapping::MapImage image = map_image(*scan, samples, {});
+        const scan::MapImage image = map_image(*scan, samples, {});
         range = {image.field_min_n_per_mm, image.field_max_n_per_mm};
       }
-    } catch (const mapping::NothingToMapError& e) {
+    } catch (const scan::NothingToMapError& e) {
       return error(404, fmt::format("{}: {}", which, e.what()), which);
     } catch (const std::invalid_argument& e) {
       return error(404, fmt::format("{}: {}", which, e.what()), which);  // no samples yet
@@ -454,7 +454,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
       storage::Repository repo(*db);
       for (auto& l : repo.list_scans()) {
         l.scan.status = storage::live_status(db_path_, l.scan);
-        json j = mapping::scan_json(l.scan);
+        json j = scan::scan_json(l.scan);
         j["samples"] = l.sample_count;
         j["readings"] = l.reading_count;
         list.push_back(std::move(j));
@@ -494,7 +494,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
                       {"created_at", m.created_at},
                       {"peaks", peaks}});
     }
-    return json_response(200, {{"scan", mapping::scan_json(*scan)},
+    return json_response(200, {{"scan", scan::scan_json(*scan)},
                                {"samples", repo.count_samples(scan->id)},
                                {"readings", repo.count_readings(scan->id)},
                                {"lines", repo.list_lines(scan->id).size()},
@@ -508,21 +508,21 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
     if (f != "csv" && f != "json")
       return error(400, fmt::format("format: '{}' is not csv or json", f), "format");
     // A continuous scan's data are its readings, as `palpate export` writes them.
-    const bool continuous = scan->strategy == mapping::to_string(mapping::Strategy::kContinuous);
+    const bool continuous = scan->strategy == scan::to_string(scan::Strategy::kContinuous);
     std::ostringstream out;
     if (continuous) {
       const auto readings = repo.list_readings(scan->id);
       if (f == "csv") {
-        mapping::write_readings_csv(out, readings);
+        scan::write_readings_csv(out, readings);
       } else {
-        mapping::write_readings_json(out, *scan, readings);
+        scan::write_readings_json(out, *scan, readings);
       }
     } else {
       const auto samples = repo.list_samples(scan->id);
       if (f == "csv") {
-        mapping::write_samples_csv(out, samples);
+        scan::write_samples_csv(out, samples);
       } else {
-        mapping::write_samples_json(out, *scan, samples);
+        scan::write_samples_json(out, *scan, samples);
       }
     }
     return {200,
@@ -539,7 +539,7 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
               "image/png",
               std::string(posterior->png.begin(), posterior->png.end()),
               {{"Cache-Control", "no-cache"}}};
-    } catch (const mapping::NothingToMapError& e) {
+    } catch (const scan::NothingToMapError& e) {
       return error(404, e.what());
     } catch (const std::invalid_argument& e) {
       return error(404, e.what());  // a raster scan, or no samples yet
@@ -547,16 +547,16 @@ ApiResponse Api::get(const std::string& path, const std::map<std::string, std::s
   }
   if (parts.size() == 4 && parts[3] == "map.png") {
     const ColourRange range = colour_range_of(query);
-    const auto samples = mapping::map_samples(repo, *scan);
+    const auto samples = scan::map_samples(repo, *scan);
     try {
-      mapping::MapImage image = map_image(*scan, samples, range);
+      scan::MapImage image = map_image(*scan, samples, range);
       return {200,
               "image/png",
               std::string(image.png.begin(), image.png.end()),
               {{"Cache-Control", "no-cache"},
                {"X-Palpate-Value-Range",
                 fmt::format("{} {}", image.field_min_n_per_mm, image.field_max_n_per_mm)}}};
-    } catch (const mapping::NothingToMapError& e) {
+    } catch (const scan::NothingToMapError& e) {
       return error(404, e.what());
     } catch (const std::invalid_argument& e) {
       return error(404, e.what());  // no samples yet
@@ -569,8 +569,8 @@ ApiResponse Api::post(const std::string& path, const ApiRequest& request) {
   const auto parts = split_path(path);
   if (parts.size() < 2 || parts[0] != "api") return error(404, "no such API path");
   if (parts.size() == 2 && parts[1] == "plan") {
-    const mapping::ScanConfig config = mapping::parse_scan_config(request.body, "POST /api/plan");
-    return json_response(200, mapping::plan_json(config, mapping::plan_scan(config)));
+    const scan::ScanConfig config = scan::parse_scan_config(request.body, "POST /api/plan");
+    return json_response(200, scan::plan_json(config, scan::plan_scan(config)));
   }
   // The emergency stop is anyone's; everything else is the controlling client's.
   if (parts.size() == 3 && parts[1] == "rig" && parts[2] == "estop") {

@@ -22,7 +22,7 @@ std::string endpoint_of(const std::string& uri) {
 }
 
 void add_devices(std::set<std::string>& stage, std::set<std::string>& actuators,
-                 std::set<std::string>& loadcells, const mapping::DevicesConfig& d) {
+                 std::set<std::string>& loadcells, const scan::DevicesConfig& d) {
   if (auto e = endpoint_of(d.stage); !e.empty()) stage.insert(e);
   if (auto e = endpoint_of(d.actuators); !e.empty()) actuators.insert(e);
   if (auto e = endpoint_of(d.loadcells); !e.empty()) loadcells.insert(e);
@@ -30,7 +30,7 @@ void add_devices(std::set<std::string>& stage, std::set<std::string>& actuators,
 
 }  // namespace
 
-RigAllowlist::RigAllowlist(const std::optional<mapping::ScanConfig>& rig_config, ConfigFolder configs)
+RigAllowlist::RigAllowlist(const std::optional<scan::ScanConfig>& rig_config, ConfigFolder configs)
     : configs_(std::move(configs)) {
   if (rig_config)
     add_devices(started_with_.stage, started_with_.actuators, started_with_.loadcells, rig_config->devices);
@@ -44,7 +44,7 @@ RigAllowlist::Known RigAllowlist::known() const {
     try {
       const auto text = configs_.read(name);
       if (!text) continue;
-      const mapping::ScanConfig config = mapping::parse_scan_config(*text, name);
+      const scan::ScanConfig config = scan::parse_scan_config(*text, name);
       add_devices(k.stage, k.actuators, k.loadcells, config.devices);
     } catch (const std::invalid_argument&) {  // core::ConfigError among them
       continue;
@@ -55,7 +55,7 @@ RigAllowlist::Known RigAllowlist::known() const {
   return k;
 }
 
-void RigAllowlist::check(const mapping::DevicesConfig& devices) const {
+void RigAllowlist::check(const scan::DevicesConfig& devices) const {
   if (devices.simulated) return;
   const Known k = known();
   const auto require = [](const std::set<std::string>& allowed, const char* key, const std::string& uri) {

@@ -8,14 +8,13 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/continuous_session.hpp"
-#include "palp/mapping/scan/guarded_jog.hpp"
-#include "palp/mapping/scan/scan_export.hpp"
-#include "palp/mapping/scan/scan_map.hpp"
-#include "palp/mapping/scan/scan_run.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/scan_start.hpp"
+#include "palp/mapping/scan/maps/scan_export.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/plan/calibration_choice.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
+#include "palp/mapping/scan/session/guarded_jog.hpp"
+#include "palp/mapping/scan/session/scan_lifecycle.hpp"
+#include "palp/mapping/scan/session/scan_run.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
@@ -42,9 +41,9 @@ std::string rig_state_of(const devices::DeviceError& e) {
   }
 }
 
-mapping::ScanConfig parse_config(const std::string& text, const std::string& source) {
+scan::ScanConfig parse_config(const std::string& text, const std::string& source) {
   try {
-    return mapping::parse_scan_config(text, source);
+    return scan::parse_scan_config(text, source);
   } catch (const core::ConfigError& e) {
     throw ControlError(400, e.what(), e.key());
   } catch (const std::invalid_argument& e) {
@@ -52,13 +51,13 @@ mapping::ScanConfig parse_config(const std::string& text, const std::string& sou
   }
 }
 
-json devices_json(const mapping::DevicesConfig& d) {
+json devices_json(const scan::DevicesConfig& d) {
   return {{"stage", d.stage}, {"actuators", d.actuators}, {"loadcells", d.loadcells}};
 }
 
-std::optional<mapping::ScanConfig> load_rig_config(const std::optional<std::string>& path) {
+std::optional<scan::ScanConfig> load_rig_config(const std::optional<std::string>& path) {
   if (!path) return std::nullopt;
-  return mapping::load_scan_config(*path);  // ConfigError
+  return scan::load_scan_config(*path);  // ConfigError
 }
 
 }  // namespace
@@ -69,7 +68,7 @@ ScanController::ScanController(std::string db_path, std::string software_version
                      std::move(configs)) {}
 
 ScanController::ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                               std::optional<mapping::ScanConfig> rig_config, ConfigFolder configs)
+                               std::optional<scan::ScanConfig> rig_config, ConfigFolder configs)
     : db_path_(std::move(db_path)),
       version_(std::move(software_version)),
       hub_(hub),
@@ -160,11 +159,11 @@ void ScanController::poll_idle_rig() {
   for (auto it = update.begin(); it != update.end(); ++it) status_[it.key()] = it.value();
 }
 
-void ScanController::open_rig_for(const mapping::ScanConfig& config, bool resume) {
+void ScanController::open_rig_for(const scan::ScanConfig& config, bool resume) {
   rig_.reset();  // a serial port is opened by one owner at a time
   rig_config_.reset();
   jog_tare_.reset();
-  auto opened = mapping::open_rig(config, nullptr, mapping::stage_open_options(resume));
+  auto opened = rig::open_rig(config, nullptr, scan::stage_open_options(resume));
   if (!opened) {
     std::lock_guard lock(mutex_);
     status_ = {{"state", rig_state_of(opened.error())},
@@ -202,15 +201,15 @@ json ScanController::rig_status() const {
 }
 
 std::int64_t ScanController::start(const std::string& config_text) {
-  mapping::ScanConfig config = parse_config(config_text, "POST /api/scans");
+  scan::ScanConfig config = parse_config(config_text, "POST /api/scans");
   allowlist_.check(config.devices);
   // The calibration records it chooses ([calibration]), looked up by reading only.
   try {
-    mapping::apply_calibrations_from_file(config, db_path_);
+    scan::apply_calibrations_from_file(config, db_path_);
   } catch (const core::ConfigError& e) {
     throw ControlError(400, e.what(), e.key());
   }
-  return launch(std::move(config), std::nullopt);
+  return launch(scan::ScanLifecycle(std::move(config), db_path_, version_));  // ConfigError: 400 (Api)
 }
 
 std::int64_t ScanController::resume(std::int64_t id) {
@@ -221,34 +220,24 @@ std::int64_t ScanController::resume(std::int64_t id) {
       return id;
     }
   }
-  std::optional<storage::ScanRecord> scan;
+  std::optional<scan::ScanToResume> stored;
   try {
-    storage::Database reader = storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead});
-    storage::Repository lookup(reader);
-    scan = lookup.get_scan(id);
+    stored.emplace(scan::find_scan_to_resume(db_path_, id));
   } catch (const storage::StorageError& e) {
     if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
-  }
-  if (!scan) throw ControlError(404, fmt::format("no scan {}", id));
-  if (scan->status == storage::ScanStatus::kComplete)
-    throw ControlError(409, fmt::format("scan {} is already complete", id));
-  mapping::ScanConfig config = parse_config(scan->config_text, fmt::format("scan {}", id));
-  allowlist_.check(config.devices);
-  try {
-    // The calibrations it started with, whatever is latest now.
-    storage::Database reader = storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead});
-    storage::CalibrationRepository calibrations(reader);
-    mapping::apply_stored_calibrations(config, calibrations, scan->kinematics_calibration_id,
-                                       scan->loadcells_calibration_id, scan->registration_calibration_id,
-                                       db_path_);
+    throw ControlError(404, fmt::format("no scan {}", id));
+  } catch (const scan::ScanRefused& e) {
+    if (e.reason() == scan::ScanRefused::Reason::kNoScan)
+      throw ControlError(404, fmt::format("no scan {}", id));
+    throw ControlError(409, e.what());
   } catch (const core::ConfigError& e) {
     throw ControlError(400, e.what(), e.key());
   }
-  return launch(std::move(config), id);
+  allowlist_.check(stored->config.devices);
+  return launch(scan::ScanLifecycle(std::move(*stored), {}, db_path_, version_));
 }
 
-std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<std::int64_t> resume_id) {
-  mapping::ScanStart plan = mapping::prepare_scan(config);  // ConfigError: 400 (Api)
+std::int64_t ScanController::launch(scan::ScanLifecycle lifecycle) {
   {
     std::lock_guard lock(mutex_);
     if (running_) throw ControlError(409, fmt::format("scan {} is running", *running_));
@@ -258,39 +247,29 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
   }
   auto started = std::make_shared<std::promise<std::int64_t>>();
   auto started_future = started->get_future();
-  post([this, config = std::move(config), plan = std::make_shared<mapping::ScanStart>(std::move(plan)),
-        resume_id, started]() mutable {
-    std::optional<storage::Database> db;
-    std::optional<storage::Repository> repo;
-    std::optional<storage::ScanRunLock> run_lock;
+  post([this, life = std::make_shared<scan::ScanLifecycle>(std::move(lifecycle)), started]() mutable {
     std::int64_t id = 0;
     try {
-      if (resume_id) {
-        db.emplace(storage::Database::open(db_path_, {storage::OpenOptions::Mode::kExisting}));
-        repo.emplace(*db);
-        const auto scan = repo->get_scan(*resume_id);
-        if (!scan) throw ControlError(404, fmt::format("no scan {}", *resume_id));
-        storage::RunLockHolder who;
-        run_lock = storage::ScanRunLock::try_acquire(db_path_, *resume_id, &who);
-        if (!run_lock)
-          throw ControlError(409, fmt::format("scan {} is being run by pid {}", *resume_id, who.pid));
-        id = *resume_id;
-        open_rig_for(config, true);
-        mapping::record_resume(*repo, *scan, {});
-      } else {
-        storage::Database::check_writable(db_path_);
-        open_rig_for(config, false);
-        db.emplace(storage::Database::open(db_path_));
-        repo.emplace(*db);
-        id = mapping::record_new_scan(*repo, config, *plan->sequence, version_);
-        run_lock = storage::ScanRunLock::try_acquire(db_path_, id, nullptr);
-        if (!run_lock) throw ControlError(409, fmt::format("scan {} is being run by another process", id));
-      }
+      const auto open = [this](const scan::ScanConfig& config,
+                               const devices::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+        open_rig_for(config, stage.home_if_locked);  // ControlError 409 (in use) or 502
+        return rig_->rig();
+      };
+      auto begun = life->begin(open);
+      if (!begun) throw ControlError(502, begun.error().describe());
+      id = *begun;
       stop_.store(false);
       pause_.store(false);
       std::lock_guard lock(mutex_);
       running_ = id;
       launching_ = false;
+    } catch (const scan::ScanRefused& e) {
+      {
+        std::lock_guard lock(mutex_);
+        launching_ = false;
+      }
+      started->set_exception(std::make_exception_ptr(ControlError(409, e.what())));
+      return;
     } catch (...) {
       {
         std::lock_guard lock(mutex_);
@@ -303,8 +282,8 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
     hub_.state(id, "running");
     {
       std::lock_guard lock(mutex_);
-      status_["configuration_deg"] = {{"theta_L", core::rad_to_deg(plan->psi.theta_L_rad)},
-                                      {"delta", core::rad_to_deg(plan->psi.delta_rad)}};
+      status_["configuration_deg"] = {{"theta_L", core::rad_to_deg(life->start().psi.theta_L_rad)},
+                                      {"delta", core::rad_to_deg(life->start().psi.delta_rad)}};
     }
 
     const auto on_event = [this, id](storage::EventLevel level, const std::string& kind,
@@ -318,7 +297,7 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
     auto last_map = wall_start;
     bool map_announced = false;
     int first_done = -1;
-    const auto on_progress = [&](const mapping::ScanProgress& p) {
+    const auto on_progress = [&](const scan::ScanProgress& p) {
       const auto now = SteadyClock::now();
       if (first_done < 0) first_done = p.done_at_start;
       const double wall_s = std::chrono::duration<double>(now - wall_start).count();
@@ -329,8 +308,8 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
                          {"iy", p.iy},
                          {"x_mm", p.x_mm},
                          {"y_mm", p.y_mm},
-                         {"stiffness_n_per_mm", mapping::number_or_null(p.last_stiffness_n_per_mm)},
-                         {"normal_force_n", mapping::number_or_null(p.normal_force_n)},
+                         {"stiffness_n_per_mm", scan::number_or_null(p.last_stiffness_n_per_mm)},
+                         {"normal_force_n", scan::number_or_null(p.normal_force_n)},
                          {"flags", p.flags}});
       }
       json progress = {{"done", p.done},
@@ -345,7 +324,7 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
       std::lock_guard lock(mutex_);
       if (!p.counts_lines) {
         status_["position_mm"] = {p.x_mm, p.y_mm, nullptr};
-        status_["tip_force_n"] = mapping::number_or_null(p.normal_force_n);
+        status_["tip_force_n"] = scan::number_or_null(p.normal_force_n);
       }
       // The first map once a few points (or a line) are in, then one every few seconds.
       const int enough = p.counts_lines ? 1 : 4;
@@ -355,26 +334,12 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
         hub_.map_ready(id, p.done);
       }
     };
-    mapping::ScanResult result;
-    try {
-      if (config.scan.strategy == mapping::Strategy::kContinuous) {
-        mapping::ContinuousSession session(config, rig_->rig(), *repo, id);
-        session.set_pause_request(&pause_);
-        session.set_event_listener(on_event);
-        result = session.run(plan->psi, stop_, on_progress);
-      } else {
-        mapping::ScanSession session(config, rig_->rig(), *repo, id);
-        session.set_pause_request(&pause_);
-        session.set_event_listener(on_event);
-        result = session.run(*plan->sequence, plan->psi, stop_, on_progress);
-      }
-    } catch (const storage::StorageError& e) {
-      // The session has retracted the tip; the scan is marked interrupted if the database
-      // lets it now, else the released run lock makes it show so.
-      mapping::mark_interrupted_after_storage_failure(*repo, id, e.what());
-      hub_.alarm(id, "storage", e.what());
-      result.end = mapping::ScanEnd::kInterrupted;
-    }
+    const scan::ScanOutcome outcome =
+        life->run({.stop = &stop_, .pause = &pause_, .on_progress = on_progress, .on_event = on_event});
+    // The session has retracted the tip; the scan is marked interrupted if the database lets it
+    // now, else the released run lock makes it show so.
+    if (outcome.storage_failure) hub_.alarm(id, "storage", outcome.storage_failure->what());
+    const scan::ScanResult& result = outcome.result;
     if (emergency_.load()) {
       // The driver reset the stage inside the call the session was in, or the session ended
       // between stage calls: either way the stage is stopped now, and the scan's events say so.
@@ -383,30 +348,29 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
           stopped ? "emergency stop: the stage controller was reset; its position is lost until homed"
                   : "emergency stop: " + stopped.error().describe();
       try {
-        repo->log_event(id, storage::EventLevel::kError, "estop", message);
+        life->repository().log_event(id, storage::EventLevel::kError, "estop", message);
       } catch (const storage::StorageError& e) {
         hub_.alarm(id, "storage", e.what());
       }
       hub_.event(id, storage::utc_now_iso8601(), "error", "estop", message);
       hub_.alarm(id, "estop", message);
     }
-    if (result.end == mapping::ScanEnd::kComplete) {
-      mapping::MapRequest request;
-      request.scan_id = id;
+    if (result.end == scan::ScanEnd::kComplete && !outcome.storage_failure) {
+      scan::MapRequest request;
       request.default_directory = std::filesystem::absolute(db_path_).parent_path();
       try {
-        mapping::make_scan_map(*repo, request);
+        life->make_map(request);
       } catch (const std::exception& e) {
         // The scan itself is stored and complete; only its map is missing (palpate map ID).
-        repo->log_event(id, storage::EventLevel::kWarning, "map", e.what());
+        try {
+          life->repository().log_event(id, storage::EventLevel::kWarning, "map", e.what());
+        } catch (const storage::StorageError& s) {
+          hub_.alarm(id, "storage", s.what());
+        }
         hub_.event(id, storage::utc_now_iso8601(), "warning", "map", e.what());
       }
     }
-    std::string final_state = "interrupted";
-    try {
-      if (auto s = repo->get_scan(id)) final_state = storage::to_string(s->status);
-    } catch (const storage::StorageError&) {
-    }
+    const std::string final_state = life->stored_status();
     hub_.map_ready(id, result.total_samples);
     {
       std::lock_guard lock(mutex_);
@@ -414,6 +378,7 @@ std::int64_t ScanController::launch(mapping::ScanConfig config, std::optional<st
     }
     pause_.store(false);
     hub_.state(id, final_state);
+    life.reset();  // the run lock released before the next scan can start here
   });
   if (started_future.wait_for(std::chrono::minutes(2)) != std::future_status::ready)
     throw ControlError(504, "the devices did not come up within 2 minutes");
@@ -461,7 +426,7 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
     if (position_lost_)
       throw ControlError(502, "jog: the stage's position is lost since the emergency stop; home it first");
   }
-  const mapping::ScanConfig& config = *rig_config_;
+  const scan::ScanConfig& config = *rig_config_;
   const auto device_failure = [](const devices::DeviceError& e) {
     return ControlError(502, "jog: " + e.describe());
   };
@@ -471,9 +436,9 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
   if (!at) throw device_failure(at.error());
   const double z_mm = core::m_to_mm((*at)(2));
   const bool clear_of_sample = z_mm <= config.region.safe_z_mm;
-  const bool retracts = mapping::GuardedJog::retracts(d_S_m);
+  const bool retracts = scan::GuardedJog::retracts(d_S_m);
 
-  if (!retracts && !mapping::jog_force_sensible_at(config, *psi)) {
+  if (!retracts && !scan::jog_force_sensible_at(config, *psi)) {
     if (!clear_of_sample) {
       throw ControlError(
           409,
@@ -484,7 +449,7 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
                       config.region.safe_z_mm));
     }
     // As a scan does before it probes; the stage is clear of the sample here.
-    const core::Configuration probing = mapping::choose_probing_configuration(config);
+    const core::Configuration probing = scan::choose_probing_configuration(config);
     if (auto s = rig_->robot->set_configuration(probing); !s) throw device_failure(s.error());
     psi = probing;
   }
@@ -508,13 +473,13 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
     status_["configuration_deg"] = {{"theta_L", core::rad_to_deg(psi->theta_L_rad)},
                                     {"delta", core::rad_to_deg(psi->delta_rad)}};
   }
-  mapping::GuardedJog jog(config, rig_->rig(), *psi,
-                          jog_tare_ ? std::optional<core::Vector3>(jog_tare_->tau_N) : std::nullopt);
+  scan::GuardedJog jog(config, rig_->rig(), *psi,
+                       jog_tare_ ? std::optional<core::Vector3>(jog_tare_->tau_N) : std::nullopt);
   jog.set_stop_request(&quitting_);
   const auto position_json = [](const core::Vector3& p_S_m) {
     return json::array({core::m_to_mm(p_S_m(0)), core::m_to_mm(p_S_m(1)), core::m_to_mm(p_S_m(2))});
   };
-  auto outcome = jog.jog_by(d_S_m, feed_mm_per_min, [&](const mapping::JogReading& r) {
+  auto outcome = jog.jog_by(d_S_m, feed_mm_per_min, [&](const scan::JogReading& r) {
     hub_.rig_reading({{"time_s", r.time_s},
                       {"tip_force_n", r.force_N},
                       {"position_mm", position_json(r.p_SO_S)},
@@ -530,9 +495,9 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
   poll_idle_rig();
 
   JogResult result;
-  const char* end = outcome->end == mapping::JogEnd::kForceLimit ? "force limit"
-                    : outcome->end == mapping::JogEnd::kStopped  ? "stopped"
-                                                                 : "done";
+  const char* end = outcome->end == scan::JogEnd::kForceLimit ? "force limit"
+                    : outcome->end == scan::JogEnd::kStopped  ? "stopped"
+                                                              : "done";
   const core::Vector3 p_mm = core::m_to_mm(outcome->p_SO_S);
   result.jog = {{"end", end},
                 {"watched", outcome->watched},
@@ -541,7 +506,7 @@ JogResult ScanController::jog_on_worker(const core::Vector3& d_S_m, double feed_
                 {"tip_force_n", outcome->force_N},
                 {"peak_force_n", outcome->peak_force_N},
                 {"force_limit_g", config.probe.jog_force_limit_g}};
-  if (outcome->end == mapping::JogEnd::kForceLimit) {
+  if (outcome->end == scan::JogEnd::kForceLimit) {
     result.force_limited = true;
     result.message = fmt::format(
         "jog stopped by the force limit: sensed {:.1f} g, over probe.jog_force_limit_g = {:g} g, at stage "

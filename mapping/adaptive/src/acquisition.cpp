@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 namespace {
 
@@ -130,4 +130,4 @@ std::optional<Eigen::Index> select_candidate(const CandidateGrid& grid,
   return best;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

@@ -7,7 +7,7 @@
 
 #include "palp/core/notation.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 namespace {
 
@@ -84,7 +84,7 @@ AdaptivePlanner::AdaptivePlanner(const CandidateGrid& grid, const AdaptivePlanne
   seeds_remaining_ = static_cast<int>(seeds_.size());
 }
 
-Eigen::Index AdaptivePlanner::flat(GridIndex index) const {
+Eigen::Index AdaptivePlanner::flat(field::GridIndex index) const {
   require(index.ix >= 0 && index.iy >= 0 && index.ix < grid_.nx && index.iy < grid_.ny,
           "grid point (" + std::to_string(index.ix) + ", " + std::to_string(index.iy) + ") is outside the " +
               std::to_string(grid_.nx) + " x " + std::to_string(grid_.ny) + " grid");
@@ -95,9 +95,11 @@ Eigen::Vector2d AdaptivePlanner::position_m(Eigen::Index i) const {
   return posterior_.candidates_m().row(i).transpose();
 }
 
-bool AdaptivePlanner::probed(GridIndex index) const { return probed_[static_cast<std::size_t>(flat(index))]; }
+bool AdaptivePlanner::probed(field::GridIndex index) const {
+  return probed_[static_cast<std::size_t>(flat(index))];
+}
 
-void AdaptivePlanner::mark_probed(GridIndex index) {
+void AdaptivePlanner::mark_probed(field::GridIndex index) {
   const Eigen::Index i = flat(index);
   require(!probed_[static_cast<std::size_t>(i)], "grid point (" + std::to_string(index.ix) + ", " +
                                                      std::to_string(index.iy) + ") was already probed");
@@ -119,7 +121,7 @@ void AdaptivePlanner::build_model_after_seeds() {
   }
 }
 
-void AdaptivePlanner::observe(GridIndex index, double stiffness_n_per_mm) {
+void AdaptivePlanner::observe(field::GridIndex index, double stiffness_n_per_mm) {
   require(std::isfinite(stiffness_n_per_mm), "stiffness must be finite");
   mark_probed(index);
   const Eigen::Index i = flat(index);
@@ -134,7 +136,7 @@ void AdaptivePlanner::observe(GridIndex index, double stiffness_n_per_mm) {
   build_model_after_seeds();
 }
 
-void AdaptivePlanner::skip(GridIndex index) {
+void AdaptivePlanner::skip(field::GridIndex index) {
   mark_probed(index);
   build_model_after_seeds();
 }
@@ -207,7 +209,7 @@ void AdaptivePlanner::build_model() {
   observations_since_fit_ = 0;
 }
 
-std::optional<GridIndex> AdaptivePlanner::next() {
+std::optional<field::GridIndex> AdaptivePlanner::next() {
   if (pending_) {
     return pending_;
   }
@@ -216,7 +218,7 @@ std::optional<GridIndex> AdaptivePlanner::next() {
     stop_reason_ = AdaptiveStopReason::budget;
     return std::nullopt;
   }
-  for (const GridIndex& seed : seeds_) {
+  for (const field::GridIndex& seed : seeds_) {
     if (!probed_[static_cast<std::size_t>(flat(seed))]) {
       pending_ = seed;
       return pending_;
@@ -226,7 +228,7 @@ std::optional<GridIndex> AdaptivePlanner::next() {
   return pending_;
 }
 
-std::optional<GridIndex> AdaptivePlanner::choose() {
+std::optional<field::GridIndex> AdaptivePlanner::choose() {
   posterior_.sync(gp_);
   const Eigen::VectorXd std_dev = posterior_.standard_deviation();
   if (options_.stop_max_std_n_per_mm) {
@@ -254,7 +256,7 @@ std::optional<GridIndex> AdaptivePlanner::choose() {
     stop_reason_ = AdaptiveStopReason::exhausted;
     return std::nullopt;
   }
-  return GridIndex{grid_.ix(*best), grid_.iy(*best)};
+  return field::GridIndex{grid_.ix(*best), grid_.iy(*best)};
 }
 
 const CandidatePosterior& AdaptivePlanner::current_posterior(std::optional<CandidatePosterior>& scratch) {
@@ -281,4 +283,4 @@ Eigen::MatrixXd AdaptivePlanner::posterior_std_n_per_mm() {
   return Eigen::Map<const Eigen::MatrixXd>(s.data(), grid_.nx, grid_.ny);
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

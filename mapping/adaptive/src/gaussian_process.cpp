@@ -7,7 +7,7 @@
 
 #include "gp_cholesky.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 namespace detail {
 
@@ -246,4 +246,4 @@ GpFitResult GaussianProcess::fit(const GpFitOptions& options) {
   return result;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

@@ -2,7 +2,7 @@
 
 #include "palp/mapping/adaptive/gaussian_process.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 CandidatePosterior::CandidatePosterior(PointsM candidates_m) : candidates_m_(std::move(candidates_m)) {}
 
@@ -56,4 +56,4 @@ void CandidatePosterior::rebuild(const GaussianProcess& gp) {
       (gp.hyperparameters().signal_variance - k_cx.rowwise().squaredNorm().array()).cwiseMax(0.0).matrix();
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

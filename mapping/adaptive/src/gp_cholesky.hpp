@@ -4,7 +4,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-namespace palp::mapping::detail {
+namespace palp::adaptive::detail {
 
 struct JitteredCholesky {
   Eigen::LLT<Eigen::MatrixXd> llt;
@@ -16,4 +16,4 @@ struct JitteredCholesky {
 // is added to the diagonal until it succeeds. Throws std::runtime_error after that.
 [[nodiscard]] JitteredCholesky cholesky_with_jitter(const Eigen::MatrixXd& a, double scale);
 
-}  // namespace palp::mapping::detail
+}  // namespace palp::adaptive::detail

@@ -14,7 +14,7 @@
 
 #include "palp/mapping/adaptive/gaussian_process.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 namespace {
 
@@ -198,4 +198,4 @@ GpFitResult fit_hyperparameters(KernelType kernel, const Eigen::Ref<const Points
   return best;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

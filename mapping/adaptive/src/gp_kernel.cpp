@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 namespace {
 
@@ -104,4 +104,4 @@ Eigen::VectorXd GpKernel::column(const Eigen::Ref<const PointsM>& points_m,
   return (signal_variance_ * (1.0 + r5 + r5.square() / 3.0) * (-r5).exp()).matrix();
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

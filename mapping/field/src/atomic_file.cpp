@@ -11,7 +11,7 @@
 
 #include <fmt/format.h>
 
-namespace palp::mapping::detail {
+namespace palp::field::detail {
 
 namespace {
 
@@ -54,4 +54,4 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
   if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(path, what, errno, tmp);
 }
 
-}  // namespace palp::mapping::detail
+}  // namespace palp::field::detail

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -236,4 +236,4 @@ ScalarField upsample_bicubic(const ScalarField& grid, double resolution_mm) {
   return SplineUpsampler(grid.geometry, resolution_mm).upsample(grid);
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -58,4 +58,4 @@ const ColormapLut& colormap_lut(Colormap map) {
   return tables[static_cast<std::size_t>(map)];
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

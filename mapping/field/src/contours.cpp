@@ -1,6 +1,6 @@
 #include "palp/mapping/field/contours.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 void iso_segments(const ScalarField& field, double level, std::vector<Segment>& out) {
   const FieldGeometry& g = field.geometry;
@@ -68,4 +68,4 @@ std::vector<Segment> iso_segments(const ScalarField& field, double level) {
   return out;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -13,7 +13,7 @@
 
 #include "palp/mapping/field/atomic_file.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -215,4 +215,4 @@ ScalarField read_field_raw(const std::filesystem::path& data) {
   return field;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

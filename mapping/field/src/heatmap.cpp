@@ -11,7 +11,7 @@
 #include "palp/mapping/field/contours.hpp"
 #include "palp/mapping/field/ticks.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -377,4 +377,4 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
       path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), "image");
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -1,6 +1,6 @@
 #include "palp/mapping/field/peak_json.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 void to_json(nlohmann::json& j, const Peak& peak) {
   j = {{"x_mm", peak.x_mm},
@@ -11,4 +11,4 @@ void to_json(nlohmann::json& j, const Peak& peak) {
        {"diameter_mm", peak.diameter_mm}};
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -12,7 +12,7 @@
 
 #include "palp/core/config_error.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -274,4 +274,4 @@ std::vector<Peak> find_peaks(const ScalarField& measured, const PeakOptions& opt
   return peaks;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

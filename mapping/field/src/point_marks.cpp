@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace palp::mapping {
+namespace palp::field {
 
 void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options,
                       double grid_step_mm, std::span<const PointMark> marks) {
@@ -24,4 +24,4 @@ void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapO
   }
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::field {
 
 const char* to_string(RowAxis axis) { return axis == RowAxis::kX ? "x" : "y"; }
 
@@ -63,4 +63,4 @@ std::vector<GridRecord> ReadingBins::records(int min_count) const {
   return out;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -6,7 +6,7 @@
 
 #include <fmt/format.h>
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 // The stage cannot move less than its resolution (GRBL: 0.001 mm): a segment is never cut
@@ -108,4 +108,4 @@ std::vector<RowWaypoint> segment_line(const FittedSurface& surface, double x0_mm
   return out;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::field {
 
 void FieldGeometry::validate() const {
   if (nx < 1 || ny < 1) {
@@ -24,4 +24,4 @@ ScalarField::ScalarField(const FieldGeometry& g, double fill) : geometry(g) {
   values.assign(geometry.size(), fill);
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace palp::mapping {
+namespace palp::field {
 
 namespace {
 
@@ -105,4 +105,4 @@ void fill_masked_harmonic(ScalarField& field, const std::vector<bool>& known) {
   }
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -3,7 +3,7 @@
 #include "palp/mapping/field/bicubic_spline.hpp"
 #include "palp/mapping/field/grid_export.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 StiffnessMap build_stiffness_map(StiffnessGrid grid, const MapOptions& options) {
   options.peaks.validate();
@@ -47,4 +47,4 @@ MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& i
   return files;
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -10,7 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 // GCV candidates for n * lambda, relative to the kernel's largest eigenvalue: from practically
@@ -346,4 +346,4 @@ core::Vector3 FittedSurface::normal_S(double x_mm, double y_mm) const {
   return core::Vector3(-g(0), -g(1), 1.0).normalized();
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

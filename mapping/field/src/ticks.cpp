@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace palp::mapping {
+namespace palp::field {
 
 Ticks nice_ticks(double lo, double hi, int target) {
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
@@ -35,4 +35,4 @@ Ticks nice_ticks(double lo, double hi, int target) {
 
 std::string format_tick(double value, int decimals) { return fmt::format("{:.{}f}", value, decimals); }
 
-}  // namespace palp::mapping
+}  // namespace palp::field

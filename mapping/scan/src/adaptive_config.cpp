@@ -6,19 +6,19 @@
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 
 using config::Range;
 using config::StrictTable;
 
-AdaptivePlannerOptions default_adaptive_options() {
-  AdaptivePlannerOptions o;
+adaptive::AdaptivePlannerOptions default_adaptive_options() {
+  adaptive::AdaptivePlannerOptions o;
   o.seed_spacing_mm = 4.0;
   return o;
 }
 
-AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double grid_step_mm) {
-  AdaptivePlannerOptions o = default_adaptive_options();
+adaptive::AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double grid_step_mm) {
+  adaptive::AdaptivePlannerOptions o = default_adaptive_options();
   StrictTable t(table, "adaptive");
   o.budget_fraction = t.number("budget_fraction", o.budget_fraction, {0.0, 1.0, true, false});
   o.stop_max_std_n_per_mm = t.number("stop_max_std_n_per_mm", Range::positive());
@@ -28,7 +28,7 @@ AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double g
         t.key("seed_spacing_mm"),
         fmt::format("must be at least region.step_mm ({:g}), got {:g}", grid_step_mm, o.seed_spacing_mm));
   }
-  o.kernel = kernel_type_from_string(
+  o.kernel = adaptive::kernel_type_from_string(
       t.choice("kernel", std::string(to_string(o.kernel)), {"matern52", "squared_exponential"}));
   o.initial_length_scale_mm =
       t.number("initial_length_scale_mm", o.initial_length_scale_mm, Range::positive(100.0));
@@ -45,7 +45,7 @@ AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double g
   o.fit.length_scale_max_m = core::mm_to_m(l_max_mm);
   o.refit_every = t.integer("refit_every", o.refit_every, 1, 100000);
   o.max_fit_points = t.integer("max_fit_points", o.max_fit_points, 2, 5000);
-  AcquisitionOptions& a = o.acquisition;
+  adaptive::AcquisitionOptions& a = o.acquisition;
   a.straddle_z = t.number("straddle_z", a.straddle_z, Range::non_negative(10.0));
   a.peak_kappa = t.number("peak_kappa", a.peak_kappa, Range::non_negative(10.0));
   a.peak_window_mm = t.number("peak_window_mm", a.peak_window_mm, Range::non_negative(50.0));
@@ -58,8 +58,9 @@ AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double g
   return o;
 }
 
-AdaptivePlannerOptions parse_adaptive_options(const std::optional<toml::table>& table, double grid_step_mm) {
+adaptive::AdaptivePlannerOptions parse_adaptive_options(const std::optional<toml::table>& table,
+                                                        double grid_step_mm) {
   return parse_adaptive_options(table ? &*table : nullptr, grid_step_mm);
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::scan

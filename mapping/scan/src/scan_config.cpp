@@ -17,9 +17,9 @@
 #include "palp/devices/sim/world_config_toml.hpp"
 #include "palp/devices/uri.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
-#include "palp/mapping/scan/surface_registration.hpp"
+#include "palp/mapping/scan/registration_lattice.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 
 namespace {
 
@@ -636,4 +636,4 @@ ScanConfig load_scan_config(const std::filesystem::path& path) {
   return parse_scan_config(config::read_config_file(path, "configuration file"), path.string());
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::scan

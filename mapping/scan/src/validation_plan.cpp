@@ -9,7 +9,7 @@
 #include "palp/config/strict_table.hpp"
 #include "palp/core/config_error.hpp"
 
-namespace palp::mapping {
+namespace palp::procedures {
 namespace {
 
 using config::Range;
@@ -125,4 +125,4 @@ ValidationPlan load_validation_plan(const std::filesystem::path& path) {
   return parse_validation_plan(config::read_config_file(path, "plan file"), path.string());
 }
 
-}  // namespace palp::mapping
+}  // namespace palp::procedures

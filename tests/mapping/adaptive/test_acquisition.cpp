@@ -8,7 +8,7 @@
 #include "eigen_testing.hpp"
 #include "palp/mapping/adaptive/acquisition.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 namespace {
 
 Eigen::VectorXd field(const CandidateGrid& g, const auto& f) {
@@ -125,4 +125,4 @@ TEST(Acquisition, RobustThresholdIgnoresTheInclusions) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

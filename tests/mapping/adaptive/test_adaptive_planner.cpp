@@ -12,7 +12,7 @@
 #include "palp/mapping/field/peaks.hpp"
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 namespace {
 
 struct Bump {
@@ -128,18 +128,18 @@ std::vector<FoundPeak> local_peaks(const Eigen::MatrixXd& map, double step_mm) {
 
 // The map's own peak finder (peaks.hpp) on the posterior mean.
 std::vector<FoundPeak> map_peaks(const Eigen::MatrixXd& map, double step_mm) {
-  FieldGeometry geometry;
+  field::FieldGeometry geometry;
   geometry.nx = static_cast<int>(map.rows());
   geometry.ny = static_cast<int>(map.cols());
   geometry.step_mm = step_mm;
-  ScalarField field(geometry);
+  field::ScalarField field(geometry);
   for (int iy = 0; iy < geometry.ny; ++iy) {
     for (int ix = 0; ix < geometry.nx; ++ix) {
       field.at(ix, iy) = map(ix, iy);
     }
   }
   std::vector<FoundPeak> out;
-  for (const Peak& p : find_peaks(field)) {
+  for (const field::Peak& p : field::find_peaks(field)) {
     out.push_back({p.x_mm, p.y_mm});
   }
   return out;
@@ -191,7 +191,7 @@ RunResult run_adaptive(const Phantom& phantom, unsigned noise_seed, AdaptivePlan
   std::normal_distribution<double> noise(0.0, phantom.noise_n_per_mm);
   RunResult r;
   for (int guard = 0; guard < grid.size(); ++guard) {
-    const std::optional<GridIndex> next = planner.next();
+    const std::optional<field::GridIndex> next = planner.next();
     if (!next) break;
     EXPECT_FALSE(planner.probed(*next));
     planner.observe(*next, phantom.stiffness(next->ix * grid.step_mm, next->iy * grid.step_mm) + noise(rng));
@@ -256,4 +256,4 @@ TEST(AdaptivePlanner, TooFewProbesMissTheAccuracy) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

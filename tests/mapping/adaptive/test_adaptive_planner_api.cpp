@@ -8,20 +8,20 @@
 
 #include "palp/mapping/adaptive/adaptive_planner.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 namespace {
 
 const CandidateGrid kGrid{31, 16, 1.0};
 
-double field(GridIndex p) {
+double field(field::GridIndex p) {
   const double dx = p.ix - 12.3;
   const double dy = p.iy - 7.6;
   return 0.3 + 0.8 * std::exp(-(dx * dx + dy * dy) / (2.0 * 2.5 * 2.5)) +
          0.01 * std::sin(7.0 * p.ix + 3.0 * p.iy);
 }
 
-std::vector<GridIndex> run(AdaptivePlanner& planner, int max_steps) {
-  std::vector<GridIndex> chosen;
+std::vector<field::GridIndex> run(AdaptivePlanner& planner, int max_steps) {
+  std::vector<field::GridIndex> chosen;
   for (int i = 0; i < max_steps; ++i) {
     const auto next = planner.next();
     if (!next) break;
@@ -37,9 +37,9 @@ TEST(AdaptivePlannerApi, SeedsComeFirstAndCoverTheEdges) {
   AdaptivePlanner planner(kGrid, options);
   // x: 0, 5, ..., 30 (7); y: 0, 5, 10, 15 (4): the edges are on the lattice.
   ASSERT_EQ(planner.seed_count(), 28);
-  const std::vector<GridIndex> first = run(planner, 28);
+  const std::vector<field::GridIndex> first = run(planner, 28);
   std::set<std::pair<int, int>> seeds;
-  for (const GridIndex& p : first) {
+  for (const field::GridIndex& p : first) {
     EXPECT_EQ(p.ix % 5, 0);
     EXPECT_EQ(p.iy % 5, 0);
     seeds.insert({p.ix, p.iy});
@@ -81,7 +81,7 @@ TEST(AdaptivePlannerApi, StopsAtTheBudget) {
   options.budget_fraction = 0.2;
   AdaptivePlanner planner(kGrid, options);
   EXPECT_EQ(planner.budget(), static_cast<int>(0.2 * 31 * 16));
-  const std::vector<GridIndex> chosen = run(planner, 1000);
+  const std::vector<field::GridIndex> chosen = run(planner, 1000);
   EXPECT_EQ(static_cast<int>(chosen.size()), planner.budget());
   EXPECT_FALSE(planner.next());
   EXPECT_EQ(planner.stop_reason(), AdaptiveStopReason::budget);
@@ -91,17 +91,17 @@ TEST(AdaptivePlannerApi, StopsWhenTheUncertaintyIsLowEverywhere) {
   AdaptivePlannerOptions options;
   options.stop_max_std_n_per_mm = 1e3;  // met as soon as there is a model
   AdaptivePlanner planner(kGrid, options);
-  const std::vector<GridIndex> chosen = run(planner, 1000);
+  const std::vector<field::GridIndex> chosen = run(planner, 1000);
   EXPECT_EQ(static_cast<int>(chosen.size()), planner.seed_count());
   EXPECT_EQ(planner.stop_reason(), AdaptiveStopReason::uncertainty);
 }
 
 TEST(AdaptivePlannerApi, SkippedPointsAreNotPickedAgain) {
   AdaptivePlanner planner(kGrid, {});
-  const GridIndex first = *planner.next();
+  const field::GridIndex first = *planner.next();
   planner.skip(first);
   EXPECT_TRUE(planner.probed(first));
-  const GridIndex second = *planner.next();
+  const field::GridIndex second = *planner.next();
   EXPECT_NE(second, first);
   planner.observe(second, field(second));
   EXPECT_EQ(planner.probes(), 2);
@@ -110,13 +110,13 @@ TEST(AdaptivePlannerApi, SkippedPointsAreNotPickedAgain) {
 
 TEST(AdaptivePlannerApi, ReplayingObservationsReproducesTheChoices) {
   AdaptivePlanner original(kGrid, {});
-  const std::vector<GridIndex> full = run(original, 90);
+  const std::vector<field::GridIndex> full = run(original, 90);
   // Resume after 55 probes: replay them, then continue.
   AdaptivePlanner resumed(kGrid, {});
   for (int i = 0; i < 55; ++i) {
     resumed.observe(full[static_cast<std::size_t>(i)], field(full[static_cast<std::size_t>(i)]));
   }
-  const std::vector<GridIndex> rest = run(resumed, 35);
+  const std::vector<field::GridIndex> rest = run(resumed, 35);
   ASSERT_EQ(rest.size(), 35u);
   for (std::size_t i = 0; i < rest.size(); ++i) {
     EXPECT_EQ(rest[i], full[55 + i]) << "step " << 55 + i;
@@ -125,19 +125,19 @@ TEST(AdaptivePlannerApi, ReplayingObservationsReproducesTheChoices) {
 
 TEST(AdaptivePlannerApi, LookingAtTheMapsWhileSeedingDoesNotChangeTheChoices) {
   AdaptivePlanner quiet(kGrid, {});
-  const std::vector<GridIndex> expected = run(quiet, 50);
+  const std::vector<field::GridIndex> expected = run(quiet, 50);
   AdaptivePlanner watched(kGrid, {});
-  std::vector<GridIndex> chosen = run(watched, 10);
+  std::vector<field::GridIndex> chosen = run(watched, 10);
   EXPECT_EQ(watched.posterior_mean_n_per_mm().rows(), 31);
   EXPECT_GT(watched.posterior_std_n_per_mm().maxCoeff(), 0.0);
-  const std::vector<GridIndex> rest = run(watched, 40);
+  const std::vector<field::GridIndex> rest = run(watched, 40);
   chosen.insert(chosen.end(), rest.begin(), rest.end());
   EXPECT_EQ(chosen, expected);
 }
 
 TEST(AdaptivePlannerApi, PosteriorMapsCoverTheGridAndHonourTheData) {
   AdaptivePlanner planner(kGrid, {});
-  const std::vector<GridIndex> chosen = run(planner, 80);
+  const std::vector<field::GridIndex> chosen = run(planner, 80);
   const Eigen::MatrixXd mean = planner.posterior_mean_n_per_mm();
   const Eigen::MatrixXd std_dev = planner.posterior_std_n_per_mm();
   ASSERT_EQ(mean.rows(), 31);
@@ -145,7 +145,7 @@ TEST(AdaptivePlannerApi, PosteriorMapsCoverTheGridAndHonourTheData) {
   ASSERT_EQ(std_dev.rows(), 31);
   ASSERT_EQ(std_dev.cols(), 16);
   EXPECT_GE(std_dev.minCoeff(), 0.0);
-  for (const GridIndex& p : chosen) {
+  for (const field::GridIndex& p : chosen) {
     EXPECT_NEAR(mean(p.ix, p.iy), field(p), 0.05);
   }
   // The bump near (12.3, 7.6) is the map's maximum.
@@ -172,4 +172,4 @@ TEST(AdaptivePlannerApi, BadArgumentsThrow) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

@@ -12,7 +12,7 @@
 #include "palp/mapping/adaptive/gaussian_process.hpp"
 #include "palp/mapping/adaptive/gp_kernel.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 namespace {
 
 constexpr KernelType kKernels[] = {KernelType::squared_exponential, KernelType::matern52};
@@ -310,4 +310,4 @@ TEST(CandidatePosterior, IncrementalSyncMatchesFreshPrediction) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

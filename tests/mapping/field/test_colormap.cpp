@@ -4,7 +4,7 @@
 
 #include "palp/mapping/field/colormap.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 double luma(const cv::Vec3b& bgr) { return 0.114 * bgr[0] + 0.587 * bgr[1] + 0.299 * bgr[2]; }
@@ -52,4 +52,4 @@ TEST(Colormap, LightnessRisesAlongEveryMap) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

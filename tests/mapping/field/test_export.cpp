@@ -9,7 +9,7 @@
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "synthetic_fields.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 namespace fs = std::filesystem;
@@ -136,4 +136,4 @@ TEST(StiffnessMapPipeline, WritesImageAndDataFilesAndDescribesPeaks) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

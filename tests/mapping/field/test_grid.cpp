@@ -7,7 +7,7 @@
 
 #include "palp/mapping/field/stiffness_grid.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 std::vector<GridRecord> all_records(const FieldGeometry& g, double (*f)(double, double)) {
@@ -97,4 +97,4 @@ TEST(StiffnessGrid, RejectsBadInput) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

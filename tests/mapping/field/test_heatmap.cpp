@@ -8,7 +8,7 @@
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "synthetic_fields.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 // A three-inclusion map with two masked grid points, as a scan would give it.
@@ -160,4 +160,4 @@ TEST(Heatmap, TitleNamesSampleScanAndDate) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -9,7 +9,7 @@
 #include "palp/mapping/field/peaks.hpp"
 #include "synthetic_fields.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 using testing::Bump;
@@ -187,4 +187,4 @@ TEST(Peaks, RejectsBadOptionsAndMaps) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -11,7 +11,7 @@
 #include "palp/mapping/field/peaks.hpp"
 #include "synthetic_fields.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 using testing::FieldRecipe;
@@ -101,4 +101,4 @@ TEST(PeakLocation, SubSampleOffsetOfASmoothBumpIsRecovered) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

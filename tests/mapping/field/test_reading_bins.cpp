@@ -7,7 +7,7 @@
 
 #include "palp/mapping/field/reading_bins.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 const FieldGeometry kGrid{5, 3, 10.0, 20.0, 1.0};  // x 10..14, y 20..22
@@ -67,4 +67,4 @@ TEST(ReadingBins, RefusesABinWiderThanTheStepOrAPointOutsideTheGrid) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -11,7 +11,7 @@
 #include "palp/mapping/field/row_segments.hpp"
 #include "palp/mapping/field/surface_fit.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 template <typename F>
@@ -152,4 +152,4 @@ TEST(RowSegments, BadInputIsRefusedWithTheOffendingValue) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

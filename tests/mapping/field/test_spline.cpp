@@ -7,7 +7,7 @@
 
 #include "palp/mapping/field/bicubic_spline.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 ScalarField random_grid(const FieldGeometry& g, unsigned seed) {
@@ -200,4 +200,4 @@ TEST(BicubicSpline, RejectsBadArguments) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -13,7 +13,7 @@
 #include "eigen_testing.hpp"
 #include "palp/mapping/field/surface_fit.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 // A 10 x 5 lattice at 10 mm over [20, 110] x [5, 45], the registration's default step.
@@ -171,4 +171,4 @@ TEST(SurfaceFit, BadInputIsRefusedWithTheOffendingValue) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

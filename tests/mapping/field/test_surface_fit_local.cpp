@@ -16,7 +16,7 @@
 #include "eigen_testing.hpp"
 #include "palp/mapping/field/surface_fit.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 namespace {
 
 // nx x ny points over [0, 90] x [0, 40] mm.
@@ -151,4 +151,4 @@ TEST(SurfaceFitLocal, TheSingleFitsLimitIsCheckedWithItsKey) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::field

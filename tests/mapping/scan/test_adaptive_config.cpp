@@ -10,12 +10,12 @@
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
-#include "palp/mapping/scan/adaptive_sequence.hpp"
-#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/plan/adaptive_sequence.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 toml::table table_of(const std::string& text) { return toml::parse(text); }
@@ -31,11 +31,11 @@ safe_z_mm = 20
 )";
 
 TEST(AdaptiveConfig, AbsentTableGivesTheDocumentedDefaults) {
-  const AdaptivePlannerOptions o = parse_adaptive_options(nullptr, 1.0);
+  const adaptive::AdaptivePlannerOptions o = parse_adaptive_options(nullptr, 1.0);
   EXPECT_DOUBLE_EQ(o.budget_fraction, 0.25);
   EXPECT_FALSE(o.stop_max_std_n_per_mm.has_value());
   EXPECT_DOUBLE_EQ(o.seed_spacing_mm, 4.0);
-  EXPECT_EQ(o.kernel, KernelType::matern52);
+  EXPECT_EQ(o.kernel, adaptive::KernelType::matern52);
   EXPECT_DOUBLE_EQ(o.initial_length_scale_mm, 3.0);
   EXPECT_NEAR(o.fit.length_scale_min_m, 1e-3, 1e-15);
   EXPECT_NEAR(o.fit.length_scale_max_m, 30e-3, 1e-15);
@@ -70,12 +70,12 @@ threshold_mad_multiple = 3
 threshold_range_fraction = 0.2
 travel_penalty = 0
 )");
-  const AdaptivePlannerOptions o = parse_adaptive_options(&t, 1.0);
+  const adaptive::AdaptivePlannerOptions o = parse_adaptive_options(&t, 1.0);
   EXPECT_DOUBLE_EQ(o.budget_fraction, 0.2);
   ASSERT_TRUE(o.stop_max_std_n_per_mm.has_value());
   EXPECT_DOUBLE_EQ(*o.stop_max_std_n_per_mm, 0.01);
   EXPECT_DOUBLE_EQ(o.seed_spacing_mm, 6.0);
-  EXPECT_EQ(o.kernel, KernelType::squared_exponential);
+  EXPECT_EQ(o.kernel, adaptive::KernelType::squared_exponential);
   EXPECT_DOUBLE_EQ(o.initial_length_scale_mm, 2.5);
   EXPECT_NEAR(o.fit.length_scale_min_m, 0.8e-3, 1e-15);
   EXPECT_NEAR(o.fit.length_scale_max_m, 12e-3, 1e-15);
@@ -165,4 +165,4 @@ TEST(AdaptiveConfig, ScanConfigRejectsABadTableWithItsKey) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -11,23 +11,23 @@
 #include <gtest/gtest.h>
 
 #include "palp/mapping/scan/adaptive_config.hpp"
-#include "palp/mapping/scan/adaptive_sequence.hpp"
+#include "palp/mapping/scan/plan/adaptive_sequence.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
-const CandidateGrid kGrid{31, 11, 1.0};
+const adaptive::CandidateGrid kGrid{31, 11, 1.0};
 
 // A bump on a background with deterministic pseudo-noise (the same value every time a point is
 // asked for, as a stored sample would be).
-double field(const GridIndex& p) {
+double field(const field::GridIndex& p) {
   const double dx = p.ix - 20.0, dy = p.iy - 5.0;
   const double noise = 0.01 * std::sin(12.9898 * p.ix + 78.233 * p.iy);
   return 0.15 + 0.5 * std::exp(-(dx * dx + dy * dy) / (2.0 * 1.5 * 1.5)) + noise;
 }
 
-AdaptivePlannerOptions options() {
-  AdaptivePlannerOptions o = default_adaptive_options();
+adaptive::AdaptivePlannerOptions options() {
+  adaptive::AdaptivePlannerOptions o = default_adaptive_options();
   o.budget_fraction = 0.3;
   o.refit_every = 10;
   return o;
@@ -35,8 +35,8 @@ AdaptivePlannerOptions options() {
 
 // Runs a sequence to its end, feeding `value(point)`; returns the points in probe order.
 template <class Value>
-std::vector<GridIndex> run_to_end(AdaptiveSequence& s, Value value) {
-  std::vector<GridIndex> order;
+std::vector<field::GridIndex> run_to_end(AdaptiveSequence& s, Value value) {
+  std::vector<field::GridIndex> order;
   for (int guard = 0; guard < static_cast<int>(kGrid.size()); ++guard) {
     const auto p = s.next();
     if (!p) break;
@@ -50,10 +50,10 @@ TEST(AdaptiveSequence, ProbesItsBudgetOfDistinctPoints) {
   AdaptiveSequence s(kGrid, options());
   EXPECT_STREQ(s.strategy_name(), "adaptive");
   EXPECT_EQ(s.planned_points(), static_cast<int>(std::floor(0.3 * 31 * 11)));
-  const std::vector<GridIndex> order = run_to_end(s, field);
+  const std::vector<field::GridIndex> order = run_to_end(s, field);
   EXPECT_EQ(static_cast<int>(order.size()), s.planned_points());
-  EXPECT_EQ(std::set<GridIndex>(order.begin(), order.end()).size(), order.size());
-  EXPECT_EQ(s.planner().stop_reason(), AdaptiveStopReason::budget);
+  EXPECT_EQ(std::set<field::GridIndex>(order.begin(), order.end()).size(), order.size());
+  EXPECT_EQ(s.planner().stop_reason(), adaptive::AdaptiveStopReason::budget);
   EXPECT_FALSE(s.next().has_value());
 }
 
@@ -71,13 +71,13 @@ TEST(AdaptiveSequence, FlaggedPointIsSkippedNotModelled) {
   AdaptiveSequence s(kGrid, options());
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // Flag a seed and, later, a model-chosen point.
-  const GridIndex first = *s.next();
+  const field::GridIndex first = *s.next();
   s.observe(first, nan);
   EXPECT_EQ(s.planner().probes(), 1);
   EXPECT_EQ(s.planner().model().size(), 0);
   EXPECT_TRUE(s.planner().probed(first));
-  std::optional<GridIndex> flagged_later;
-  std::vector<GridIndex> order{first};
+  std::optional<field::GridIndex> flagged_later;
+  std::vector<field::GridIndex> order{first};
   for (int guard = 0; guard < 400; ++guard) {
     const auto p = s.next();
     if (!p) break;
@@ -91,7 +91,8 @@ TEST(AdaptiveSequence, FlaggedPointIsSkippedNotModelled) {
   }
   ASSERT_TRUE(flagged_later.has_value());
   EXPECT_EQ(static_cast<int>(order.size()), s.planned_points());  // skipped points count against the budget
-  EXPECT_EQ(std::set<GridIndex>(order.begin(), order.end()).size(), order.size());  // never chosen again
+  EXPECT_EQ(std::set<field::GridIndex>(order.begin(), order.end()).size(),
+            order.size());                                        // never chosen again
   EXPECT_EQ(s.planner().model().size(), s.planned_points() - 2);  // the two flagged ones are not modelled
   EXPECT_THROW(s.observe(first, 0.2), std::invalid_argument);     // already probed
   EXPECT_THROW(s.observe({31, 0}, 0.2), std::invalid_argument);   // outside the grid
@@ -100,7 +101,7 @@ TEST(AdaptiveSequence, FlaggedPointIsSkippedNotModelled) {
 TEST(AdaptiveSequence, StartsARowEveryNxProbes) {
   AdaptiveSequence s(kGrid, options());
   for (int i = 0; i < 3 * kGrid.nx + 2; ++i) {
-    const GridIndex p = *s.next();
+    const field::GridIndex p = *s.next();
     EXPECT_EQ(s.starts_row(p), i % kGrid.nx == 0) << "probe " << i;
     s.observe(p, field(p));
   }
@@ -109,19 +110,19 @@ TEST(AdaptiveSequence, StartsARowEveryNxProbes) {
 // What a resumed scan does: a fresh sequence gets the stored samples in probe order (some
 // flagged), then carries on; the whole order must equal the uninterrupted one.
 TEST(AdaptiveSequence, ReplayingAPrefixContinuesIdentically) {
-  const auto value = [](const GridIndex& p) {
+  const auto value = [](const field::GridIndex& p) {
     return (p.ix * 7 + p.iy * 3) % 41 == 0 ? std::numeric_limits<double>::quiet_NaN() : field(p);
   };
   AdaptiveSequence full(kGrid, options());
-  const std::vector<GridIndex> order = run_to_end(full, value);
+  const std::vector<field::GridIndex> order = run_to_end(full, value);
   ASSERT_GT(order.size(), 40u);
   const int seeds = full.planner().seed_count();
   for (const int k : {1, seeds - 1, seeds, seeds + 1, seeds + 13, static_cast<int>(order.size()) - 1}) {
     AdaptiveSequence resumed(kGrid, options());
     for (int i = 0; i < k; ++i)
       resumed.observe(order[static_cast<std::size_t>(i)], value(order[static_cast<std::size_t>(i)]));
-    std::vector<GridIndex> rest = run_to_end(resumed, value);
-    std::vector<GridIndex> whole(order.begin(), order.begin() + k);
+    std::vector<field::GridIndex> rest = run_to_end(resumed, value);
+    std::vector<field::GridIndex> whole(order.begin(), order.begin() + k);
     whole.insert(whole.end(), rest.begin(), rest.end());
     EXPECT_EQ(whole, order) << "resumed after " << k << " probes";
     EXPECT_LT((resumed.planner().posterior_mean_n_per_mm() - full.planner().posterior_mean_n_per_mm())
@@ -135,11 +136,11 @@ TEST(AdaptiveSequence, CandidateGridFollowsTheRegion) {
   RegionConfig region;
   region.size_mm = {30.0, 10.0};
   region.step_mm = 0.5;
-  const CandidateGrid g = candidate_grid(region);
+  const adaptive::CandidateGrid g = candidate_grid(region);
   EXPECT_EQ(g.nx, 61);
   EXPECT_EQ(g.ny, 21);
   EXPECT_DOUBLE_EQ(g.step_mm, 0.5);
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -11,18 +11,18 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/adaptive_map.hpp"
-#include "palp/mapping/scan/adaptive_sequence.hpp"
+#include "palp/mapping/scan/maps/adaptive_map.hpp"
+#include "palp/mapping/scan/plan/adaptive_sequence.hpp"
 #include "test_adaptive_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using adaptive_testing::fixture_text;
 using adaptive_testing::SimulatedScan;
 
 void expect_one_sample_per_point_in_order(const std::vector<storage::SampleRecord>& samples) {
-  std::set<GridIndex> points;
+  std::set<field::GridIndex> points;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     EXPECT_EQ(samples[i].probe_order, static_cast<std::int64_t>(i));
     EXPECT_EQ(samples[i].strategy, "adaptive");
@@ -31,8 +31,8 @@ void expect_one_sample_per_point_in_order(const std::vector<storage::SampleRecor
   EXPECT_EQ(points.size(), samples.size());
 }
 
-std::vector<ProbeRecord> probes_of(const std::vector<storage::SampleRecord>& samples) {
-  std::vector<ProbeRecord> out;
+std::vector<adaptive::ProbeRecord> probes_of(const std::vector<storage::SampleRecord>& samples) {
+  std::vector<adaptive::ProbeRecord> out;
   out.reserve(samples.size());
   for (const auto& s : samples) out.push_back({s.ix, s.iy, s.stiffness_n_per_mm});
   return out;
@@ -51,9 +51,9 @@ TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
   expect_one_sample_per_point_in_order(samples);
   EXPECT_EQ(scan.repo().get_scan(scan.scan_id())->status, storage::ScanStatus::kComplete);
   // The stored order is the strategy's own.
-  const std::vector<GridIndex>& order = sequence->planner().order();
+  const std::vector<field::GridIndex>& order = sequence->planner().order();
   for (std::size_t i = 0; i < samples.size(); ++i)
-    EXPECT_EQ((GridIndex{samples[i].ix, samples[i].iy}), order[i]);
+    EXPECT_EQ((field::GridIndex{samples[i].ix, samples[i].iy}), order[i]);
 }
 
 TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
@@ -65,7 +65,7 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
   ASSERT_EQ(first.end, ScanEnd::kInterrupted);
   ASSERT_EQ(first.total_samples, stop_at);
   EXPECT_EQ(scan.repo().get_scan(scan.scan_id())->status, storage::ScanStatus::kInterrupted);
-  const GridIndex live_next = *live->next();
+  const field::GridIndex live_next = *live->next();
 
   // A new process: fresh simulator, fresh strategy fed from the database by the session.
   scan.open();
@@ -85,8 +85,8 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
   const auto samples = scan.repo().list_samples(scan.scan_id());
   ASSERT_EQ(samples.size(), 100u);
   expect_one_sample_per_point_in_order(samples);
-  EXPECT_EQ((GridIndex{samples[static_cast<std::size_t>(stop_at)].ix,
-                       samples[static_cast<std::size_t>(stop_at)].iy}),
+  EXPECT_EQ((field::GridIndex{samples[static_cast<std::size_t>(stop_at)].ix,
+                              samples[static_cast<std::size_t>(stop_at)].iy}),
             live_next);
 }
 
@@ -100,8 +100,8 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
   const ScanMaps maps = build_scan_maps(scan.config(), samples);
   ASSERT_TRUE(maps.posterior.has_value());
   // The replayed posterior equals the live strategy's.
-  const AdaptivePosterior live =
-      posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
+  const adaptive::AdaptivePosterior live =
+      adaptive::posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
   for (std::size_t i = 0; i < live.mean_n_per_mm.values.size(); ++i) {
     ASSERT_NEAR(maps.posterior->mean_n_per_mm.values[i], live.mean_n_per_mm.values[i], 1e-9);
     ASSERT_NEAR(maps.posterior->std_n_per_mm.values[i], live.std_n_per_mm.values[i], 1e-9);
@@ -120,8 +120,8 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
     EXPECT_LT(best, 1.0) << "ball at " << b.transpose();
   }
   // The std is small where probed and larger in the gaps between probes.
-  const ScalarField& sd = maps.posterior->std_n_per_mm;
-  std::set<GridIndex> probed;
+  const field::ScalarField& sd = maps.posterior->std_n_per_mm;
+  std::set<field::GridIndex> probed;
   for (const auto& s : samples) probed.insert({s.ix, s.iy});
   double probed_max = 0.0, unprobed_max = 0.0;
   for (int iy = 0; iy < sd.geometry.ny; ++iy) {
@@ -139,23 +139,23 @@ TEST(AdaptiveSession, StdImageMarksTheProbedPoints) {
   const auto sequence = make_adaptive_sequence(scan.config());
   ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
   const auto samples = scan.repo().list_samples(scan.scan_id());
-  const AdaptivePosterior posterior =
-      posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
-  HeatmapOptions options;
+  const adaptive::AdaptivePosterior posterior =
+      adaptive::posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
+  field::HeatmapOptions options;
   options.title = "Posterior std: test";
-  const cv::Mat img = render_posterior_std(posterior, 0.1, options);
-  const ScalarField up = posterior_std_field(posterior, 0.1);
-  const HeatmapLayout layout = heatmap_layout(up.geometry, options);
+  const cv::Mat img = adaptive::render_posterior_std(posterior, 0.1, options);
+  const field::ScalarField up = adaptive::posterior_std_field(posterior, 0.1);
+  const field::HeatmapLayout layout = field::heatmap_layout(up.geometry, options);
   ASSERT_EQ(img.size(), layout.image);
   // A probed point's pixel is the marker's white; the std colormap (viridis) never is.
-  const FieldGeometry& g = posterior.std_n_per_mm.geometry;
+  const field::FieldGeometry& g = posterior.std_n_per_mm.geometry;
   const double y_top_mm = up.geometry.y0_mm + layout.map.height / layout.px_per_mm_y;
   auto pixel = [&](int ix, int iy) {
     const int px = static_cast<int>(layout.map.x + (g.x_mm(ix) - g.x0_mm) * layout.px_per_mm_x);
     const int py = static_cast<int>(layout.map.y + (y_top_mm - g.y_mm(iy)) * layout.px_per_mm_y);
     return img.at<cv::Vec3b>(py, px);
   };
-  std::set<GridIndex> probed;
+  std::set<field::GridIndex> probed;
   for (const auto& s : samples) probed.insert({s.ix, s.iy});
   int white_probed = 0, white_unprobed = 0, unprobed = 0;
   for (int iy = 0; iy < g.ny; ++iy) {
@@ -175,4 +175,4 @@ TEST(AdaptiveSession, StdImageMarksTheProbedPoints) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -9,21 +9,20 @@
 
 #include <gtest/gtest.h>
 
-#include "palp/mapping/scan/compare.hpp"
+#include "palp/mapping/compare/compare.hpp"
 #include "test_adaptive_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using adaptive_testing::fixture_text;
 using adaptive_testing::ScratchFolder;
 
-StrategyRun run_adaptive(const std::string& config_text, const std::string& label) {
+compare::StrategyRun run_adaptive(const std::string& config_text, const std::string& label) {
   ScratchFolder folder;
-  storage::Database db = storage::Database::open(folder.path() / "acceptance.db");
-  storage::Repository repo(db);
   const ScanConfig config = parse_scan_config(config_text, label);
-  StrategyRun run = run_simulated_strategy(config, Strategy::kAdaptive, repo);
+  compare::StrategyRun run = compare::run_simulated_strategy(config, Strategy::kAdaptive,
+                                                             (folder.path() / "acceptance.db").string());
   std::printf(
       "  %-28s %d balls: %d probes (%.1f%% of %d), %.0f s simulated, max error %.2f mm, %d missed, %d "
       "false\n",
@@ -40,7 +39,7 @@ TEST_P(AdaptiveAcceptance, EveryInclusionWithinOneMillimetreNoFalsePeakAQuarterO
   const std::string text = fixture_text(fixture);
   const ScanConfig config = parse_scan_config(text, fixture);
   const int raster_probes = config.region.nx() * config.region.ny();
-  const StrategyRun run = run_adaptive(text, fixture);
+  const compare::StrategyRun run = run_adaptive(text, fixture);
   EXPECT_EQ(run.end, ScanEnd::kComplete);
   ASSERT_GE(run.score.balls, 2);
   EXPECT_LE(4 * run.probes, raster_probes);
@@ -65,11 +64,11 @@ INSTANTIATE_TEST_SUITE_P(Simulator, AdaptiveAcceptance,
 TEST(AdaptiveAcceptanceControl, TooSmallABudgetMissesTheDeepBalls) {
   // The acceptance above is not automatic: with 5% of the raster (fewer probes than the seed
   // lattice) the weak deep balls are not located.
-  const StrategyRun run =
+  const compare::StrategyRun run =
       run_adaptive(fixture_text("adaptive_deep_phantom.toml") + "\n[adaptive]\nbudget_fraction = 0.05\n",
                    "deep phantom, 5% budget");
   EXPECT_TRUE(run.score.missed > 0 || run.score.false_peaks > 0 || run.score.max_error_mm > 1.0);
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

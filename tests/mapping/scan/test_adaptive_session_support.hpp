@@ -13,15 +13,15 @@
 
 #include <fmt/format.h>
 
-#include "palp/mapping/scan/adaptive_sequence.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/adaptive_sequence.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
+#include "palp/mapping/scan/session/scan_session.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
 
-namespace palp::mapping::adaptive_testing {
+namespace palp::scan::adaptive_testing {
 
 inline std::string fixture_text(const std::string& name) {
   std::ifstream in(std::filesystem::path(PALP_FIXTURES_DIR) / name);
@@ -49,7 +49,7 @@ class SimulatedScan {
 
   // A fresh rig on a fresh simulator (what a new process after a crash would get).
   void open() {
-    auto opened = open_rig(config_);
+    auto opened = rig::open_rig(config_);
     if (!opened) throw std::runtime_error(opened.error().describe());
     rig_.emplace(std::move(*opened));
   }
@@ -66,7 +66,7 @@ class SimulatedScan {
   const ScanConfig& config() const { return config_; }
   storage::Repository& repo() { return repo_; }
   std::int64_t scan_id() const { return scan_id_; }
-  OpenedRig& rig() { return *rig_; }
+  rig::OpenedRig& rig() { return *rig_; }
   const std::filesystem::path& folder() const { return folder_.path(); }
 
  private:
@@ -75,7 +75,7 @@ class SimulatedScan {
   storage::Database db_;
   storage::Repository repo_;
   std::int64_t scan_id_ = 0;
-  std::optional<OpenedRig> rig_;
+  std::optional<rig::OpenedRig> rig_;
 };
 
-}  // namespace palp::mapping::adaptive_testing
+}  // namespace palp::scan::adaptive_testing

@@ -7,13 +7,13 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
+#include "palp/mapping/procedures/calibration_records.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -80,27 +80,27 @@ struct Records {
   std::int64_t cells = 0;
 
   Records() {
-    KinematicCalibrationResult k;
+    procedures::KinematicCalibrationResult k;
     k.fit.kappa = 1.17;
     k.fit.theta_c_rad = core::deg_to_rad(15.0);
     k.fit.points = 3;
-    kinematics = repo.insert(
-        kinematics_record(k, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
-    LoadCellCalibrationResult c;
+    kinematics = repo.insert(procedures::kinematics_record(
+        k, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
+    procedures::LoadCellCalibrationResult c;
     c.mass_g = 200;
     c.readings = 10;
     c.channels[0] = {500.0, 900.0, 0.5, 5.7};
     c.channels[1] = {-10.0, 400.0, 0.48, 5.7};
     c.channels[2] = {300.0, 600.0, 0.66, 5.7};
-    cells = repo.insert(
-        load_cells_record(c, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
+    cells = repo.insert(procedures::load_cells_record(
+        c, {.rig = "default", .operator_name = "", .software_version = "t", .source = ""}));
   }
 };
 
 TEST(CalibrationConfig, LatestRecordsAreAppliedAndTheirIdsKept) {
   Records r;
   ScanConfig config = parse_scan_config(calibrated_text(), "t");
-  apply_calibrations(config, &r.repo, "c.db");
+  scan::apply_calibrations(config, &r.repo, "c.db");
   EXPECT_DOUBLE_EQ(config.robot.parameters.kappa, 1.17);
   EXPECT_NEAR(core::rad_to_deg(config.robot.parameters.theta_c_rad), 15.0, 1e-12);
   EXPECT_DOUBLE_EQ(config.loadcells.gain_g_per_count[2], 0.66);
@@ -114,7 +114,7 @@ TEST(CalibrationConfig, MissingWrongKindOrOtherRigIsAConfigError) {
   const auto error = [&](const std::string& text, storage::CalibrationRepository* repo) {
     ScanConfig config = parse_scan_config(text, "t");
     try {
-      apply_calibrations(config, repo, "c.db");
+      scan::apply_calibrations(config, repo, "c.db");
     } catch (const core::ConfigError& e) {
       EXPECT_EQ(config.robot.parameters.kappa, 1.0);  // nothing applied
       return std::string(e.what());
@@ -143,4 +143,4 @@ TEST(CalibrationConfig, MissingWrongKindOrOtherRigIsAConfigError) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

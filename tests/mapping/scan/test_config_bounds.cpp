@@ -12,7 +12,7 @@
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using ::testing::HasSubstr;
@@ -112,4 +112,4 @@ TEST(ConfigBounds, ProbeForcesHaveAnUpperBound) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

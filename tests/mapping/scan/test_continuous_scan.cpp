@@ -9,14 +9,14 @@
 #include <gtest/gtest.h>
 
 #include "palp/core/notation.hpp"
+#include "palp/mapping/compare/compare.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
-#include "palp/mapping/scan/adaptive_map.hpp"
-#include "palp/mapping/scan/compare.hpp"
-#include "palp/mapping/scan/continuous_scan.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/maps/adaptive_map.hpp"
+#include "palp/mapping/scan/session/continuous_scan.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::read_fixture;
@@ -28,7 +28,7 @@ TEST(ContinuousScan, RowsRunAcrossTheBendingPlane) {
   const core::Matrix3 R_BS = config.geometry.R_BS();
   const auto& params = config.robot.parameters;
   const core::Configuration psi = *config.robot.configuration;
-  EXPECT_EQ(best_row_axis(params, psi, R_BS, core::Vector3::UnitZ()), RowAxis::kY);
+  EXPECT_EQ(best_row_axis(params, psi, R_BS, core::Vector3::UnitZ()), field::RowAxis::kY);
   const core::Vector3 n_B = R_BS * core::Vector3::UnitZ();
   EXPECT_GT(sliding_noise_gain(params, psi, n_B, R_BS * core::Vector3::UnitX()),
             10.0 * sliding_noise_gain(params, psi, n_B, R_BS * core::Vector3::UnitY()));
@@ -57,14 +57,15 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
   EXPECT_FALSE(r->stopped);
   for (const auto& line : r->lines) EXPECT_FALSE(line.over_limit) << "line " << line.index;
 
-  const FieldGeometry grid = region_geometry(h.config().region);
+  const field::FieldGeometry grid = region_geometry(h.config().region);
   const ContinuousBins bins = bin_continuous(*r, grid, options.bin_mm, h.config().probe.depth_mm);
   const auto records = bins.stiffness.records();
   EXPECT_EQ(records.size(), grid.size()) << "every grid point has readings";
-  const StiffnessMap map = build_stiffness_map(StiffnessGrid::from_records(grid, records));
+  const field::StiffnessMap map =
+      field::build_stiffness_map(field::StiffnessGrid::from_records(grid, records));
   const auto balls = h.world().inclusion_stage_xy_mm();
-  const PeakScore score =
-      score_peaks(map.peaks, balls, {.found_within_mm = c.found_within_mm, .false_beyond_mm = 3.0});
+  const compare::PeakScore score =
+      compare::score_peaks(map.peaks, balls, {.found_within_mm = c.found_within_mm, .false_beyond_mm = 3.0});
   EXPECT_EQ(score.found, static_cast<int>(balls.size()));
   EXPECT_EQ(score.false_peaks, 0);
   if (balls.empty()) {
@@ -73,9 +74,8 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
 
   // The same config as a raster scan, timed the same way.
   testing::TempFolder folder;
-  storage::Database db = storage::Database::open(folder.path() / "raster.db");
-  storage::Repository repo(db);
-  const StrategyRun raster = run_simulated_strategy(h.config(), Strategy::kRaster, repo);
+  const compare::StrategyRun raster =
+      compare::run_simulated_strategy(h.config(), Strategy::kRaster, (folder.path() / "raster.db").string());
   std::printf(
       "%s: continuous %.1f s (registration %.1f s, %zu lines along %s, %zu readings), raster %.1f s "
       "(%.1f %%); %d of %zu balls, max error %.2f mm, %d false peaks\n",
@@ -146,14 +146,14 @@ TEST(ContinuousScan, ARegisteredSampleIsSlidAlongItsOwnAxesAndMappedInItsCoordin
   turned.theta_rad = core::deg_to_rad(90.0);
   turned.p_origin_S_m = core::mm_to_m(Eigen::Vector2d(81.0, 18.5));
   config.calibration.sample_frame = turned;
-  auto opened = open_rig(config);
+  auto opened = rig::open_rig(config);
   ASSERT_TRUE(opened) << opened.error().describe();
   const core::Configuration psi = *config.robot.configuration;
   ASSERT_TRUE(opened->rig().robot.set_configuration(psi).has_value());
   auto r = run_continuous(config, opened->rig(), psi, continuous_options(config), nullptr);
   ASSERT_TRUE(r) << r.error().describe();
   // Sliding along stage y resolves the friction; stage y is the sample's x.
-  EXPECT_EQ(r->axis, RowAxis::kX);
+  EXPECT_EQ(r->axis, field::RowAxis::kX);
   ASSERT_EQ(static_cast<int>(r->lines.size()), config.region.ny());
   for (const ContinuousLine& line : r->lines) {
     for (const auto& rec : reading_records(line, config.calibration)) {
@@ -204,4 +204,4 @@ TEST(ContinuousScan, OptionsAreCheckedWithTheirKey) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

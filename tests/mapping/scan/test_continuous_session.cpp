@@ -15,13 +15,13 @@
 
 #include <gtest/gtest.h>
 
-#include "palp/mapping/scan/compare.hpp"
-#include "palp/mapping/scan/continuous_map.hpp"
-#include "palp/mapping/scan/continuous_session.hpp"
-#include "palp/mapping/scan/scan_map.hpp"
+#include "palp/mapping/compare/compare.hpp"
+#include "palp/mapping/scan/maps/continuous_map.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/session/continuous_session.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::read_fixture;
@@ -100,7 +100,8 @@ TEST(ContinuousSession, TheStoredMapFindsTheBallsAndEstimatesTheFriction) {
   request.image = out.path() / "continuous.png";
   const MapReport report = make_scan_map(h.repo(), request);
   const auto balls = h.world().inclusion_stage_xy_mm();
-  const PeakScore score = score_peaks(report.peaks, balls, {.found_within_mm = 0.5, .false_beyond_mm = 3.0});
+  const compare::PeakScore score =
+      compare::score_peaks(report.peaks, balls, {.found_within_mm = 0.5, .false_beyond_mm = 3.0});
   EXPECT_EQ(score.found, static_cast<int>(balls.size()));
   EXPECT_EQ(score.false_peaks, 0);
   // The stored peaks are the report's.
@@ -289,7 +290,7 @@ TEST(ContinuousSession, AFeedHoldWhileSlidingFlagsItsReadingsAndLeavesThemOutOfT
   StoredContinuous unflagged = stored;
   std::erase_if(unflagged.readings, [](const auto& rd) { return rd.flags != 0; });
   const ContinuousBins without = bin_stored(h.config(), unflagged);
-  const FieldGeometry& g = with_hold.stiffness.geometry();
+  const field::FieldGeometry& g = with_hold.stiffness.geometry();
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
       EXPECT_EQ(with_hold.stiffness.count(ix, iy), without.stiffness.count(ix, iy));
@@ -369,4 +370,4 @@ TEST(ContinuousSession, NoSurfaceToRegisterMarksTheScanFailed) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -7,10 +7,10 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/mapping/scan/guarded_jog.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/session/guarded_jog.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using ::testing::HasSubstr;
@@ -62,4 +62,4 @@ TEST(SecJogConfig, AJogSensesTheForceExceptAlongTheAxisOfTheStraightRobot) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

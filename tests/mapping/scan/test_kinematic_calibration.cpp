@@ -13,13 +13,13 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/sim/optical_tracker.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/kinematic_calibration.hpp"
-#include "palp/mapping/scan/kinematic_measurements.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/procedures/kinematic_calibration.hpp"
+#include "palp/mapping/procedures/kinematic_measurements.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -32,9 +32,10 @@ ScanConfig rig_config(int seed) {
 }
 
 // Counts what the procedure asks of a reader, so a test can see every pose was measured.
-class CountingReader final : public AngleReader {
+class CountingReader final : public procedures::AngleReader {
  public:
-  explicit CountingReader(AngleReader& inner, const std::atomic<bool>* stop_after = nullptr, int limit = 0)
+  explicit CountingReader(procedures::AngleReader& inner, const std::atomic<bool>* stop_after = nullptr,
+                          int limit = 0)
       : inner_(inner), limit_(limit), stop_(stop_after) {}
   devices::Expected<double> actual_theta_L_rad(const core::Configuration& desired, int index,
                                                int count) override {
@@ -45,19 +46,19 @@ class CountingReader final : public AngleReader {
   int calls = 0;
 
  private:
-  AngleReader& inner_;
+  procedures::AngleReader& inner_;
   int limit_;
   const std::atomic<bool>* stop_;
 };
 
-KinematicCalibrationResult calibrate(int seed, double noise_deg = 0.2) {
+procedures::KinematicCalibrationResult calibrate(int seed, double noise_deg = 0.2) {
   const ScanConfig config = rig_config(seed);
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   EXPECT_TRUE(opened.has_value());
   devices::sim::OpticalTracker tracker(opened->simulator->world(), noise_deg,
                                        static_cast<std::uint64_t>(seed));
-  TrackerAngleReader reader(tracker);
-  auto result = run_kinematic_calibration(*opened->robot, *opened->clock, reader, {});
+  procedures::TrackerAngleReader reader(tracker);
+  auto result = procedures::run_kinematic_calibration(*opened->robot, *opened->clock, reader, {});
   EXPECT_TRUE(result.has_value()) << (result ? "" : result.error().describe());
   // Ends straight.
   EXPECT_NEAR(opened->simulator->world().psi().theta_L_rad, core::kTheta0, 1e-6);
@@ -88,11 +89,11 @@ TEST(KinematicCalibrationProcedure, CommandsByTheNominalModelWhateverTheConfigur
   const ScanConfig config = parse_scan_config(edit(read_fixture("paper_rig.toml"), "pitch_radius_mm = 3\n",
                                                    "pitch_radius_mm = 3\nkappa = 1.3\ntheta_c_deg = 5\n"),
                                               "paper_rig");
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   devices::sim::OpticalTracker tracker(opened->simulator->world(), 0.0, 1);
-  TrackerAngleReader reader(tracker);
-  auto r = run_kinematic_calibration(*opened->robot, *opened->clock, reader, {});
+  procedures::TrackerAngleReader reader(tracker);
+  auto r = procedures::run_kinematic_calibration(*opened->robot, *opened->clock, reader, {});
   ASSERT_TRUE(r.has_value());
   EXPECT_NEAR(r->fit.kappa, 1.169, 1e-3);
   EXPECT_NEAR(core::rad_to_deg(r->fit.theta_c_rad), 15.21, 0.05);
@@ -100,15 +101,15 @@ TEST(KinematicCalibrationProcedure, CommandsByTheNominalModelWhateverTheConfigur
 
 TEST(KinematicCalibrationProcedure, AStopEndsItStraightWithNothingFitted) {
   const ScanConfig config = rig_config(7);
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   devices::sim::OpticalTracker tracker(opened->simulator->world(), 0.2, 7);
-  TrackerAngleReader inner(tracker);
+  procedures::TrackerAngleReader inner(tracker);
   std::atomic<bool> stop{false};
   CountingReader reader(inner, &stop, 5);
-  KinematicCalibrationOptions options;
+  procedures::KinematicCalibrationOptions options;
   options.stop = &stop;
-  auto r = run_kinematic_calibration(*opened->robot, *opened->clock, reader, options);
+  auto r = procedures::run_kinematic_calibration(*opened->robot, *opened->clock, reader, options);
   ASSERT_FALSE(r.has_value());
   EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kInterrupted);
   EXPECT_EQ(reader.calls, 5);
@@ -116,18 +117,18 @@ TEST(KinematicCalibrationProcedure, AStopEndsItStraightWithNothingFitted) {
 }
 
 TEST(KinematicCalibrationProcedure, DefaultPlanSweepsFromStraightToThetaLMin) {
-  const auto poses = default_kinematic_poses(core::deg_to_rad(20.0), 8, {0.0, 1.0});
+  const auto poses = procedures::default_kinematic_poses(core::deg_to_rad(20.0), 8, {0.0, 1.0});
   ASSERT_EQ(poses.size(), 17u);
   EXPECT_DOUBLE_EQ(poses.front().theta_L_rad, core::kTheta0);
   EXPECT_NEAR(core::rad_to_deg(poses[8].theta_L_rad), 20.0, 1e-12);
   EXPECT_NEAR(core::rad_to_deg(poses[1].theta_L_rad), 81.25, 1e-12);
   EXPECT_DOUBLE_EQ(poses[9].delta_rad, 1.0);
-  EXPECT_THROW(default_kinematic_poses(0.0, 7), std::invalid_argument);
-  EXPECT_THROW(default_kinematic_poses(0.0, 8, {}), std::invalid_argument);
+  EXPECT_THROW(procedures::default_kinematic_poses(0.0, 7), std::invalid_argument);
+  EXPECT_THROW(procedures::default_kinematic_poses(0.0, 8, {}), std::invalid_argument);
 }
 
 TEST(KinematicMeasurements, ParsesColumnsInAnyOrder) {
-  const auto points = parse_kinematic_measurements(
+  const auto points = procedures::parse_kinematic_measurements(
       "# from the camera\nmeasured_deg, delta_deg ,desired_deg\n90.1,0,90\n\n82.4,120,80\n73,240,70\n",
       "m.csv");
   ASSERT_EQ(points.size(), 3u);
@@ -139,7 +140,7 @@ TEST(KinematicMeasurements, ParsesColumnsInAnyOrder) {
 TEST(KinematicMeasurements, ErrorsNameTheLine) {
   const auto message = [](const std::string& text) {
     try {
-      parse_kinematic_measurements(text, "m.csv");
+      procedures::parse_kinematic_measurements(text, "m.csv");
     } catch (const core::ConfigError& e) {
       return std::string(e.what());
     }
@@ -156,4 +157,4 @@ TEST(KinematicMeasurements, ErrorsNameTheLine) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

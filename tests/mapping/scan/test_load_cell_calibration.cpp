@@ -10,12 +10,12 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/sim/calibration_weights.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/load_cell_calibration.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/procedures/load_cell_calibration.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::read_fixture;
@@ -49,13 +49,14 @@ TEST(LoadCellCalibrationProcedure, RecoversPerChannelGainsAndOffsetsThroughTheDe
       testing::edit(read_fixture("paper_rig.toml"), "load_cell_g = 10", "load_cell_g = 10\ndrift_g = 0"),
       "paper_rig");
   ASSERT_EQ(config.loadcells.gain_g_per_count[0], 1.0);  // what the driver believes
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   auto& world = opened->simulator->world();
   devices::sim::SimulatedWeights weights(world);
-  LoadCellCalibrationOptions options;
+  procedures::LoadCellCalibrationOptions options;
   options.mass_g = 200.0;
-  auto r = run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
+  auto r =
+      procedures::run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
   ASSERT_TRUE(r.has_value()) << r.error().describe();
   const auto& truth = world.config().load_cells;
   // Out of contact and straight the cells carry the pretension only: the tare reads
@@ -75,16 +76,17 @@ TEST(LoadCellCalibrationProcedure, RecoversPerChannelGainsAndOffsetsThroughTheDe
 
 TEST(LoadCellCalibrationProcedure, AStopTakesTheMassOffAndReportsInterrupted) {
   const ScanConfig config = parse_scan_config(read_fixture("paper_rig.toml"), "paper_rig");
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   auto& world = opened->simulator->world();
   devices::sim::SimulatedWeights sim_weights(world);
   std::atomic<bool> stop{false};
   StoppingWeights weights(sim_weights, stop, 2);
-  LoadCellCalibrationOptions options;
+  procedures::LoadCellCalibrationOptions options;
   options.mass_g = 200.0;
   options.stop = &stop;
-  auto r = run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
+  auto r =
+      procedures::run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
   ASSERT_FALSE(r.has_value());
   EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kInterrupted);
   EXPECT_EQ(weights.hangs, 2);
@@ -94,7 +96,7 @@ TEST(LoadCellCalibrationProcedure, AStopTakesTheMassOffAndReportsInterrupted) {
 
 TEST(LoadCellCalibrationProcedure, AChannelThatDoesNotRespondIsNamed) {
   const ScanConfig config = parse_scan_config(read_fixture("paper_rig.toml"), "paper_rig");
-  auto opened = open_robot_only(config);
+  auto opened = rig::open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   // Masses that never arrive: an operator who confirmed without hanging anything.
   class Nothing final : public devices::CalibrationWeights {
@@ -102,16 +104,17 @@ TEST(LoadCellCalibrationProcedure, AChannelThatDoesNotRespondIsNamed) {
     devices::Status hang(int, double) override { return devices::ok(); }
     devices::Status remove(int) override { return devices::ok(); }
   } weights;
-  LoadCellCalibrationOptions options;
+  procedures::LoadCellCalibrationOptions options;
   options.mass_g = 200.0;
   options.readings = 200;
-  auto r = run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
+  auto r =
+      procedures::run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("channel 1"), std::string::npos) << r.error().message;
-  EXPECT_THROW(
-      (void)run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, {.mass_g = 0.0}),
-      std::invalid_argument);
+  EXPECT_THROW((void)procedures::run_load_cell_calibration(opened->robot->load_cells(), weights,
+                                                           *opened->clock, {.mass_g = 0.0}),
+               std::invalid_argument);
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

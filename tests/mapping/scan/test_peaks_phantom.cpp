@@ -11,7 +11,7 @@
 #include "palp/devices/sim/phantom.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using devices::sim::InclusionConfig;
@@ -36,12 +36,12 @@ PhantomConfig paper_strip(std::uint64_t seed, bool with_balls, double tilt_x_deg
 
 // The fixture's region, K [5, 85] x [5, 30] at 1 mm, with noise_fraction of the median as white
 // sensor noise.
-StiffnessMap scan(const Phantom& phantom, double noise_fraction, unsigned seed) {
-  const FieldGeometry g{81, 26, 5.0, 5.0, 1.0};
+field::StiffnessMap scan(const Phantom& phantom, double noise_fraction, unsigned seed) {
+  const field::FieldGeometry g{81, 26, 5.0, 5.0, 1.0};
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   const double background = phantom.stiffness_n_per_m(0.0025, 0.0025, kDepthM, kTipRadiusM) / 1000.0;
-  std::vector<GridRecord> records;
+  std::vector<field::GridRecord> records;
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
       const double k =
@@ -49,17 +49,17 @@ StiffnessMap scan(const Phantom& phantom, double noise_fraction, unsigned seed) 
       records.push_back({ix, iy, k + noise_fraction * background * noise(rng), false});
     }
   }
-  return build_stiffness_map(StiffnessGrid::from_records(g, records));
+  return field::build_stiffness_map(field::StiffnessGrid::from_records(g, records));
 }
 
-void expect_three_balls(const StiffnessMap& map, const Phantom& phantom, const std::string& what,
+void expect_three_balls(const field::StiffnessMap& map, const Phantom& phantom, const std::string& what,
                         double tolerance_mm) {
   ASSERT_EQ(map.peaks.size(), 3u) << what;
   std::vector<double> diameters;
   for (const auto& ball : phantom.config().inclusions) {
     double best = 1e9;
     double diameter = 0.0;
-    for (const Peak& p : map.peaks) {
+    for (const field::Peak& p : map.peaks) {
       const double d = std::hypot(p.x_mm - ball.x_mm, p.y_mm - ball.y_mm);
       if (d < best) best = d, diameter = p.diameter_mm;
     }
@@ -81,13 +81,13 @@ TEST(PeaksOnSimulatedPhantom, PaperStripGivesThreeRankedPeaks) {
 }
 
 TEST(PeaksOnSimulatedPhantom, MapFilesOfThePaperStrip) {
-  const StiffnessMap map = scan(Phantom(paper_strip(1, true)), 0.03, 1);
-  HeatmapOptions options;
-  options.title = map_title("paper phantom (simulated truth + 3 % noise)", "0", "2026-01-01");
-  const MapFiles files =
-      write_map_files(map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
+  const field::StiffnessMap map = scan(Phantom(paper_strip(1, true)), 0.03, 1);
+  field::HeatmapOptions options;
+  options.title = field::map_title("paper phantom (simulated truth + 3 % noise)", "0", "2026-01-01");
+  const field::MapFiles files = field::write_map_files(
+      map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
   const cv::Mat img = cv::imread(files.image.string());
-  EXPECT_EQ(img.size(), heatmap_layout(map.field.geometry, options).image);
+  EXPECT_EQ(img.size(), field::heatmap_layout(map.field.geometry, options).image);
 }
 
 TEST(PeaksOnSimulatedPhantom, UniformStripGivesNone) {
@@ -112,4 +112,4 @@ TEST(PeaksOnSimulatedPhantom, TiltedStripBehavesLikeTheFlatOne) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

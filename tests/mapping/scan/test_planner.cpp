@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "palp/mapping/scan/planner.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 ScanConfig small_config(const std::string& extra = "") {
@@ -145,4 +145,4 @@ TEST(Planner, PaperPhantomEstimateIsPlausible) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -157,4 +157,4 @@ TEST(ProbeCycle, TareStoresTheBaselineOutOfContact) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -20,10 +20,10 @@
 #include "palp/core/statics.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/mapping/scan/auto_configuration.hpp"
-#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/plan/auto_configuration.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using devices::DeviceErrorKind;
@@ -70,7 +70,7 @@ struct SpringRig {
     W_T_B.head<3>() = F_T_B();
     return core::actuation_forces(config.robot.parameters, psi, W_T_B) + core::Vector3::Constant(2.0);
   }
-  Rig rig() { return {stage, *robot, clock}; }
+  rig::Rig rig() { return {stage, *robot, clock}; }
   double threshold_n() const { return core::grams_to_newtons(config.probe.contact_threshold_g); }
 };
 
@@ -221,9 +221,9 @@ TEST(ProbeCycleOnFakes, AStopDuringTheReadingsEndsTheProbeRetracted) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 // find_contact: the probe's search without the indentation.
@@ -316,4 +316,4 @@ TEST(ProbeCycleFindContact, PositionerFailureComesBackTyped) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

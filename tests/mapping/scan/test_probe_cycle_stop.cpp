@@ -18,10 +18,10 @@
 #include "palp/core/statics.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/mapping/scan/auto_configuration.hpp"
-#include "palp/mapping/scan/probe_cycle.hpp"
+#include "palp/mapping/scan/plan/auto_configuration.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using devices::FakeActuationUnit;
@@ -58,7 +58,7 @@ struct SpringRig {
     W_T_B.head<3>() = k_n_per_mm * penetration_mm * config.geometry.contact_normal_B;
     return core::actuation_forces(config.robot.parameters, psi, W_T_B) + core::Vector3::Constant(2.0);
   }
-  Rig rig() { return {stage, *robot, clock}; }
+  rig::Rig rig() { return {stage, *robot, clock}; }
 };
 
 // Sets `flag` after `delay` on a thread of its own.
@@ -106,7 +106,7 @@ TEST(ProbeCycleStop, AStopRequestEndsTheSettling) {
   r.config.probe.settle_s = 1e6;  // on a wall clock: the stop must end it
   auto wall = devices::make_steady_clock();
   std::atomic<bool> stop{false};
-  ProbeCycle cycle(r.config, Rig{r.stage, *r.robot, *wall}, r.psi);
+  ProbeCycle cycle(r.config, rig::Rig{r.stage, *r.robot, *wall}, r.psi);
   cycle.set_stop_request(&stop);
   devices::Expected<ProbeOutcome> out = devices::DeviceError{};
   const auto t0 = std::chrono::steady_clock::now();
@@ -131,4 +131,4 @@ TEST(ProbeCycleStop, AStopRequestSetBeforeTheProbeMeasuresNothing) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

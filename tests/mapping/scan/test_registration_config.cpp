@@ -9,14 +9,14 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/mapping/scan/calibration_records.hpp"
-#include "palp/mapping/scan/sample_registration.hpp"
+#include "palp/mapping/procedures/calibration_records.hpp"
+#include "palp/mapping/procedures/sample_registration.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -35,15 +35,16 @@ std::string error_of(const std::string& text) {
 }
 
 // A record as `palpate register` stores it: the simulator's half turn about (95, 40) mm.
-RegistrationResult half_turn(double theta_deg = 60.0) {
+procedures::RegistrationResult half_turn(double theta_deg = 60.0) {
   core::Configuration psi;
   psi.theta_L_rad = core::deg_to_rad(theta_deg);
   psi.delta_rad = 0.0;
-  return fit_registration_marks({{{0, 0}, {95, 40}}, {{90, 0}, {5, 40}}, {{0, 35}, {95, 5}}}, psi);
+  return procedures::fit_registration_marks({{{0, 0}, {95, 40}}, {{90, 0}, {5, 40}}, {{0, 35}, {95, 5}}},
+                                            psi);
 }
 
-RecordOrigin test_origin() {
-  RecordOrigin o;
+procedures::RecordOrigin test_origin() {
+  procedures::RecordOrigin o;
   o.software_version = "t";
   return o;
 }
@@ -52,7 +53,9 @@ struct Records {
   TempFolder folder;
   storage::Database db = storage::Database::open(folder / "r.db");
   storage::CalibrationRepository repo{db};
-  std::int64_t add(const RegistrationResult& r) { return repo.insert(registration_record(r, test_origin())); }
+  std::int64_t add(const procedures::RegistrationResult& r) {
+    return repo.insert(procedures::registration_record(r, test_origin()));
+  }
 };
 
 TEST(RegistrationConfig, ChoiceIsReadAndBadOnesNameTheKey) {
@@ -80,7 +83,7 @@ TEST(RegistrationConfig, AppliedRecordMapsTheSampleRegionOntoTheStage) {
   Records r;
   const auto id = r.add(half_turn());
   ScanConfig config = parse_scan_config(registered_text(), "t");
-  apply_calibrations(config, &r.repo, "r.db");
+  scan::apply_calibrations(config, &r.repo, "r.db");
   ASSERT_TRUE(config.calibration.sample_frame.has_value());
   EXPECT_EQ(config.calibration.registration_id, id);
   // The grid's first point (5, 5) on the sample is at stage (90, 35), its last (85, 30) at (10, 10).
@@ -102,7 +105,7 @@ TEST(RegistrationConfig, SampleRegionBeyondTheTravelOrAnotherConfigurationIsRefu
   const auto error = [&](const std::string& text) {
     ScanConfig config = parse_scan_config(text, "t");
     try {
-      apply_calibrations(config, &r.repo, "r.db");
+      scan::apply_calibrations(config, &r.repo, "r.db");
     } catch (const core::ConfigError& e) {
       return std::string(e.what());
     }
@@ -126,13 +129,13 @@ TEST(RegistrationConfig, SampleRegionBeyondTheTravelOrAnotherConfigurationIsRefu
 
 TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
   Records r;
-  KinematicCalibrationResult k;
+  procedures::KinematicCalibrationResult k;
   k.fit.points = 3;
-  const auto kin = r.repo.insert(kinematics_record(k, test_origin()));
+  const auto kin = r.repo.insert(procedures::kinematics_record(k, test_origin()));
   ScanConfig config = parse_scan_config(
       edit(registered_text(), "registration = \"latest\"", "registration = " + std::to_string(kin)), "t");
   try {
-    apply_calibrations(config, &r.repo, "r.db");
+    scan::apply_calibrations(config, &r.repo, "r.db");
     FAIL() << "a kinematics record applied as a registration";
   } catch (const core::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("is a kinematics calibration, not registration"), std::string::npos)
@@ -143,13 +146,13 @@ TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
   broken.values_json = R"({"origin_mm":[1],"rotation_deg":0})";
   broken.measurements_json = R"({"theta_deg":60,"delta_deg":0})";
   CalibrationConfig c;
-  EXPECT_THROW(read_registration(broken, c), core::ConfigError);
+  EXPECT_THROW(scan::read_registration(broken, c), core::ConfigError);
   EXPECT_FALSE(c.sample_frame.has_value());
 }
 
 TEST(RegistrationConfig, RecordRoundTripsItsValues) {
-  const RegistrationResult fit = half_turn();
-  const storage::NewCalibration rec = registration_record(fit, test_origin());
+  const procedures::RegistrationResult fit = half_turn();
+  const storage::NewCalibration rec = procedures::registration_record(fit, test_origin());
   EXPECT_EQ(rec.kind, storage::CalibrationKind::kRegistration);
   storage::CalibrationRecord stored;
   stored.id = 7;
@@ -157,7 +160,7 @@ TEST(RegistrationConfig, RecordRoundTripsItsValues) {
   stored.quality_json = rec.quality_json;
   stored.measurements_json = rec.measurements_json;
   CalibrationConfig c;
-  read_registration(stored, c);
+  scan::read_registration(stored, c);
   ASSERT_TRUE(c.sample_frame.has_value());
   EXPECT_EQ(c.registration_id, 7);
   EXPECT_NEAR(std::abs(core::rad_to_deg(c.sample_frame->theta_rad)), 180.0, 1e-9);
@@ -168,4 +171,4 @@ TEST(RegistrationConfig, RecordRoundTripsItsValues) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

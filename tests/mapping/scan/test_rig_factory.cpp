@@ -6,11 +6,11 @@
 
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/devices/sim/world_config_toml.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -43,7 +43,7 @@ TEST(OpenRig, StageResetOnConnectAbortsWhatTheStageRunsElseItIsLeftAlone) {
     const ScanConfig config =
         parse_scan_config(tcp_config(sim, reset ? "\n[stage]\nreset_on_connect = true\n" : ""), "tcp.toml");
     EXPECT_EQ(config.devices.stage_reset_on_connect, reset);
-    auto rig = open_rig(config, sim.clock());
+    auto rig = rig::open_rig(config, sim.clock());
     ASSERT_TRUE(rig) << rig.error().describe();
     const auto st = world.status(devices::sim::Unit::kStage);
     if (reset) {
@@ -58,4 +58,4 @@ TEST(OpenRig, StageResetOnConnectAbortsWhatTheStageRunsElseItIsLeftAlone) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

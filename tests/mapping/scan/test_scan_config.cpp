@@ -13,10 +13,10 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/mapping/scan/probe/surface_registration.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/surface_registration.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 namespace fs = std::filesystem;
@@ -508,4 +508,4 @@ TEST(ScanConfig, ARegistrationLatticeOverTheMaximumIsRefusedWithItsSize) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

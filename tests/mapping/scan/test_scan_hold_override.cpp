@@ -15,7 +15,7 @@
 
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using namespace std::chrono_literals;
@@ -208,4 +208,4 @@ TEST(ScanHold, AStopDuringAHoldRetractsWithoutLosingThePositionAndAResumeComplet
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

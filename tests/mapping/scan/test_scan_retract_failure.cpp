@@ -8,7 +8,7 @@
 
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using ::testing::HasSubstr;
@@ -48,4 +48,4 @@ TEST(ScanRetractFailure, ADropAboveTheSampleSaysNothingOfTheTip) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

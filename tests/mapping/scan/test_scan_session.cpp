@@ -13,7 +13,7 @@
 
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -282,4 +282,4 @@ TEST(ScanSession, LoadCellDisconnectInterruptsWithADeviceError) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

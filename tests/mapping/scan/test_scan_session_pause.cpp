@@ -10,11 +10,11 @@
 #include <thread>
 #include <vector>
 
-#include "palp/mapping/scan/probe_sequence.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/plan/probe_sequence.hpp"
+#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::read_fixture;
@@ -90,4 +90,4 @@ TEST(ScanSessionPause, AStopEndsTheHoldInterrupted) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -21,18 +21,18 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/continuous_session.hpp"
-#include "palp/mapping/scan/planner.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
+#include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/scan_session.hpp"
-#include "palp/mapping/scan/sequence_factory.hpp"
+#include "palp/mapping/scan/session/continuous_session.hpp"
+#include "palp/mapping/scan/session/scan_session.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
 #include "sim_truth.hpp"
 
-namespace palp::mapping::testing {
+namespace palp::scan::testing {
 
 inline std::string read_fixture(const std::string& name) {
   const std::filesystem::path path = std::filesystem::path(PALP_FIXTURES_DIR) / name;
@@ -74,7 +74,7 @@ class ScanHarness {
 
   void open() {
     opened_.reset();  // the old simulator goes first: only one sim backend at a time
-    auto rig = open_rig(config_);
+    auto rig = rig::open_rig(config_);
     if (!rig) throw std::runtime_error("open_rig: " + rig.error().describe());
     opened_.emplace(std::move(*rig));
   }
@@ -98,7 +98,7 @@ class ScanHarness {
   core::Configuration psi() const { return *config_.robot.configuration; }
   const ScanConfig& config() const { return config_; }
   const ScanPlan& plan() const { return plan_; }
-  Rig rig() { return opened_->rig(); }
+  rig::Rig rig() { return opened_->rig(); }
   devices::sim::Simulator& sim() { return *opened_->simulator; }
   devices::sim::World& world() { return opened_->simulator->world(); }
   storage::Repository& repo() { return *repo_; }
@@ -118,7 +118,7 @@ class ScanHarness {
   TempFolder folder_;
   ScanConfig config_;
   ScanPlan plan_;
-  std::optional<OpenedRig> opened_;
+  std::optional<rig::OpenedRig> opened_;
   std::optional<storage::Database> db_;
   std::optional<storage::Repository> repo_;
   std::int64_t scan_id_ = 0;
@@ -138,4 +138,4 @@ inline void expect_one_sample_per_point(const std::vector<storage::SampleRecord>
     EXPECT_EQ(seen.count({p.ix, p.iy}), 1u) << "no sample at (" << p.ix << ", " << p.iy << ")";
 }
 
-}  // namespace palp::mapping::testing
+}  // namespace palp::scan::testing

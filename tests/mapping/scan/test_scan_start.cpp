@@ -6,13 +6,13 @@
 #include <gtest/gtest.h>
 
 #include "palp/core/notation.hpp"
-#include "palp/mapping/scan/auto_configuration.hpp"
-#include "palp/mapping/scan/scan_start.hpp"
+#include "palp/mapping/scan/plan/auto_configuration.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "test_adaptive_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using adaptive_testing::fixture_text;
@@ -63,4 +63,4 @@ TEST(ScanStart, RowRecordsTheConfigAndThePlannedPoints) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -13,11 +13,11 @@
 #include "palp/core/notation.hpp"
 #include "palp/core/wrench_prior.hpp"
 #include "palp/mapping/field/reading_bins.hpp"
-#include "palp/mapping/scan/probe_cycle.hpp"
-#include "palp/mapping/scan/sliding_segment.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
+#include "palp/mapping/scan/probe/sliding_segment.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -164,8 +164,9 @@ TEST(SlidingSegment, TheFrictionPriorSeparatesNormalForceAndFrictionInBothDirect
 // Where along a row the binned normal force peaks: the parabola through the largest bin and
 // its neighbours.
 double peak_x_mm(const SlidingOutcome& out, double x0_mm, double x1_mm, double y_mm) {
-  const FieldGeometry row{static_cast<int>(std::lround((x1_mm - x0_mm) / 0.5)) + 1, 1, x0_mm, y_mm, 0.5};
-  ReadingBins bins(row, 0.5);
+  const field::FieldGeometry row{static_cast<int>(std::lround((x1_mm - x0_mm) / 0.5)) + 1, 1, x0_mm, y_mm,
+                                 0.5};
+  field::ReadingBins bins(row, 0.5);
   for (const SlidingReading& r : out.readings) {
     const core::Vector3 p_mm = core::m_to_mm(r.p_SO_S);
     bins.add(p_mm.x(), y_mm, r.normal_N);
@@ -241,4 +242,4 @@ TEST(SlidingSegment, RefusesASegmentThatDoesNotSlide) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "eigen_testing.hpp"
-#include "palp/mapping/scan/stage_track.hpp"
+#include "palp/mapping/scan/probe/stage_track.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using std::chrono::milliseconds;
@@ -85,4 +85,4 @@ TEST(StageTrack, RefusesReportsOutOfOrderAndNonFinitePositions) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -13,10 +13,10 @@
 
 #include <gtest/gtest.h>
 
-#include "palp/mapping/scan/surface_registration.hpp"
+#include "palp/mapping/scan/probe/surface_registration.hpp"
 #include "test_scan_session_support.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 using testing::edit;
@@ -176,7 +176,7 @@ TEST(SurfaceRegistration, FlatPaperPhantomMatchesTheTruth) {
   const SurfaceRegistration r = registered(h);
   ASSERT_EQ(r.lattice.size(), 36u);
   EXPECT_EQ(r.contacts(), 36);
-  EXPECT_EQ(r.surface.kind(), SurfaceKind::kSpline);
+  EXPECT_EQ(r.surface.kind(), field::SurfaceKind::kSpline);
   EXPECT_EQ(r.surface.points(), 36);
   expect_surface_matches_truth(h, r);
   EXPECT_LT(r.surface.residual_rms_mm(), 0.05);
@@ -194,7 +194,7 @@ TEST(SurfaceRegistration, TiltedPhantomGivesTheTiltAndTheHeights) {
   CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &never);
   stage.in_contact = [&] { return h.world().contact().contact.in_contact; };
   auto registration =
-      register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
+      register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
   ASSERT_TRUE(registration) << registration.error().describe();
   const SurfaceRegistration& r = *registration;
   EXPECT_EQ(r.contacts(), 36);
@@ -254,7 +254,7 @@ TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
   std::atomic<bool> stop{false};
   ScanHarness h(read_fixture("paper_phantom.toml"));
   CountingStage stage(h.rig().stage, 40, CountingStage::Then::kStop, &stop);
-  const Rig rig{stage, h.rig().robot, h.rig().clock};
+  const rig::Rig rig{stage, h.rig().robot, h.rig().clock};
   auto r = register_surface(h.config(), rig, h.psi(), {}, &stop);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kInterrupted) << r.error().describe();
@@ -262,7 +262,7 @@ TEST(SurfaceRegistration, TheStopRequestEndsItInterruptedAndRetracted) {
   EXPECT_FALSE(h.world().contact().contact.in_contact);
   // A stop already set moves nothing.
   CountingStage idle(h.rig().stage, 1000, CountingStage::Then::kStop, &stop);
-  auto again = register_surface(h.config(), Rig{idle, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop);
+  auto again = register_surface(h.config(), rig::Rig{idle, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop);
   ASSERT_FALSE(again);
   EXPECT_EQ(again.error().kind, devices::DeviceErrorKind::kInterrupted);
   EXPECT_EQ(idle.moves(), 0);
@@ -280,8 +280,8 @@ TEST(SurfaceRegistration, EachContactIsToldBeforeTheNextSearchAndAResumeSearches
     moves_when_told.push_back(stage.moves());
     if (told.size() == 7) stop.store(true);  // the operator stops it after the seventh
   };
-  auto first =
-      register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop, {}, keep);
+  auto first = register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop,
+                                {}, keep);
   ASSERT_FALSE(first);
   EXPECT_EQ(first.error().kind, devices::DeviceErrorKind::kInterrupted);
   ASSERT_EQ(told.size(), 7u) << "no search starts after the stop";
@@ -293,7 +293,7 @@ TEST(SurfaceRegistration, EachContactIsToldBeforeTheNextSearchAndAResumeSearches
   CountingStage again(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &stop);
   std::vector<std::size_t> searched;
   auto resumed =
-      register_surface(h.config(), Rig{again, h.rig().robot, h.rig().clock}, h.psi(), {}, &never, told,
+      register_surface(h.config(), rig::Rig{again, h.rig().robot, h.rig().clock}, h.psi(), {}, &never, told,
                        [&](std::size_t index, const LatticeContact&) { searched.push_back(index); });
   ASSERT_TRUE(resumed) << resumed.error().describe();
   const SurfaceRegistration& r = *resumed;
@@ -319,11 +319,11 @@ TEST(SurfaceRegistration, StoredContactsThatAreNoPrefixOfTheLatticeAreRefusedBef
   std::vector<LatticeContact> found(lattice.begin(), lattice.begin() + 3);
   found[2].ix += 1;
   CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &unused);
-  EXPECT_THROW((void)register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
+  EXPECT_THROW((void)register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
                                       &kNever, found),
                std::invalid_argument);
   lattice.push_back(lattice.back());
-  EXPECT_THROW((void)register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
+  EXPECT_THROW((void)register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {},
                                       &kNever, lattice),
                std::invalid_argument);
   EXPECT_EQ(stage.moves(), 0);
@@ -348,10 +348,10 @@ TEST(SurfaceRegistration, ADeviceFailureComesBackTyped) {
   std::atomic<bool> unused{false};
   ScanHarness h(read_fixture("paper_phantom.toml"));
   CountingStage stage(h.rig().stage, 30, CountingStage::Then::kTimeout, &unused);
-  auto r = register_surface(h.config(), Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &kNever);
+  auto r = register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &kNever);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kTimeout) << r.error().describe();
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -13,12 +13,12 @@
 
 #include "palp/core/notation.hpp"
 #include "palp/devices/sim/simulator.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/procedures/validation.hpp"
+#include "palp/mapping/procedures/validation_plot.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/validation.hpp"
-#include "palp/mapping/scan/validation_plot.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 std::string fixture(const std::string& name) {
@@ -37,12 +37,14 @@ ScanConfig config_with_seed(const std::string& name, int seed) {
   return parse_scan_config(text, name);
 }
 
-ValidationOutcome validate(const ScanConfig& config, const ValidationPlan& plan = table_iv_plan()) {
-  auto devices = open_validation_devices(config, "sim");
+procedures::ValidationOutcome validate(const ScanConfig& config,
+                                       const procedures::ValidationPlan& plan = procedures::table_iv_plan()) {
+  auto devices = rig::open_validation_devices(config, "sim");
   EXPECT_TRUE(devices.has_value()) << (devices ? "" : devices.error().describe());
   if (!devices) return {};
   const std::atomic<bool> stop{false};
-  ValidationOutcome out = run_validation(plan, {*devices->robot, *devices->loader, *devices->clock}, stop);
+  procedures::ValidationOutcome out =
+      procedures::run_validation(plan, {*devices->robot, *devices->loader, *devices->clock}, stop);
   // Experiment I is out of contact: only the weights act on the tip.
   EXPECT_FALSE(devices->simulator->world().contact().contact.in_contact);
   EXPECT_EQ(devices->simulator->world().tip_load(), Eigen::Vector3d::Zero()) << "left loaded";
@@ -51,8 +53,8 @@ ValidationOutcome validate(const ScanConfig& config, const ValidationPlan& plan 
 
 TEST(Validation, ACalibratedModelIsWithinThePapersFiguresOnEverySeed) {
   for (int seed : {1, 2, 3, 4, 5}) {
-    const ValidationOutcome out = validate(config_with_seed("validate_calibrated.toml", seed));
-    ASSERT_EQ(out.end, ValidationEnd::kComplete) << (out.error ? out.error->describe() : "");
+    const procedures::ValidationOutcome out = validate(config_with_seed("validate_calibrated.toml", seed));
+    ASSERT_EQ(out.end, procedures::ValidationEnd::kComplete) << (out.error ? out.error->describe() : "");
     ASSERT_EQ(out.rows.size(), 18u);
     EXPECT_LE(std::abs(out.summary.error_mean_g), 0.34) << "seed " << seed;
     EXPECT_LE(out.summary.error_std_g, 0.83) << "seed " << seed;
@@ -63,9 +65,9 @@ TEST(Validation, ACalibratedModelIsWithinThePapersFiguresOnEverySeed) {
 }
 
 TEST(Validation, RowsAreTheAppliedLoadsAndTheirSensedAverages) {
-  const ValidationOutcome out = validate(config_with_seed("validate_calibrated.toml", 11));
-  ASSERT_EQ(out.end, ValidationEnd::kComplete);
-  const ValidationRow& r = out.rows[7];  // the second configuration's second load
+  const procedures::ValidationOutcome out = validate(config_with_seed("validate_calibrated.toml", 11));
+  ASSERT_EQ(out.end, procedures::ValidationEnd::kComplete);
+  const procedures::ValidationRow& r = out.rows[7];  // the second configuration's second load
   EXPECT_EQ(r.theta_deg, 30.0);
   EXPECT_EQ(r.delta_deg, -90.0);
   EXPECT_NEAR(r.load_g, 15.4, 1e-12);
@@ -79,32 +81,34 @@ TEST(Validation, RowsAreTheAppliedLoadsAndTheirSensedAverages) {
 }
 
 TEST(Validation, TheNominalModelOfAMiscalibratedRobotIsClearlyWorse) {
-  const ValidationOutcome calibrated = validate(config_with_seed("validate_calibrated.toml", 3));
-  const ValidationOutcome nominal = validate(config_with_seed("validate_nominal.toml", 3));
-  ASSERT_EQ(calibrated.end, ValidationEnd::kComplete);
-  ASSERT_EQ(nominal.end, ValidationEnd::kComplete);
-  const auto spread = [](const ValidationSummary& s) { return std::hypot(s.error_mean_g, s.error_std_g); };
+  const procedures::ValidationOutcome calibrated = validate(config_with_seed("validate_calibrated.toml", 3));
+  const procedures::ValidationOutcome nominal = validate(config_with_seed("validate_nominal.toml", 3));
+  ASSERT_EQ(calibrated.end, procedures::ValidationEnd::kComplete);
+  ASSERT_EQ(nominal.end, procedures::ValidationEnd::kComplete);
+  const auto spread = [](const procedures::ValidationSummary& s) {
+    return std::hypot(s.error_mean_g, s.error_std_g);
+  };
   EXPECT_GT(spread(nominal.summary), 3.0 * spread(calibrated.summary));
   EXPECT_GT(spread(nominal.summary), 0.83 + 0.34);  // outside the paper's figures
 }
 
 TEST(Validation, AStopTakesTheWeightsOffAndReturnsNothing) {
-  auto devices = open_validation_devices(config_with_seed("validate_calibrated.toml", 1), "sim");
+  auto devices = rig::open_validation_devices(config_with_seed("validate_calibrated.toml", 1), "sim");
   ASSERT_TRUE(devices.has_value());
   std::atomic<bool> stop{false};
   int steps = 0;
   bool loaded_at_stop = false;
-  const ValidationOutcome out =
-      run_validation(table_iv_plan(), {*devices->robot, *devices->loader, *devices->clock}, stop,
-                     [&](const ValidationStep& step) {
-                       // The fifth load of the first repeat: the fourth hangs now.
-                       if (++steps == 6 && step.load == 4) {
-                         loaded_at_stop = devices->simulator->world().tip_load().norm() > 0.0;
-                         stop = true;
-                       }
-                     });
+  const procedures::ValidationOutcome out = procedures::run_validation(
+      procedures::table_iv_plan(), {*devices->robot, *devices->loader, *devices->clock}, stop,
+      [&](const procedures::ValidationStep& step) {
+        // The fifth load of the first repeat: the fourth hangs now.
+        if (++steps == 6 && step.load == 4) {
+          loaded_at_stop = devices->simulator->world().tip_load().norm() > 0.0;
+          stop = true;
+        }
+      });
   EXPECT_TRUE(loaded_at_stop);
-  EXPECT_EQ(out.end, ValidationEnd::kInterrupted);
+  EXPECT_EQ(out.end, procedures::ValidationEnd::kInterrupted);
   EXPECT_TRUE(out.rows.empty());
   EXPECT_FALSE(out.unload_error.has_value());
   EXPECT_EQ(devices->simulator->world().tip_load(), Eigen::Vector3d::Zero());
@@ -131,14 +135,14 @@ class ScriptedLoader final : public devices::TipLoader {
 
 TEST(Validation, AFailingOrStoppedLoaderEndsItWithTheWeightsOff) {
   for (const auto kind : {devices::DeviceErrorKind::kTimeout, devices::DeviceErrorKind::kInterrupted}) {
-    auto devices = open_validation_devices(config_with_seed("validate_calibrated.toml", 1), "sim");
+    auto devices = rig::open_validation_devices(config_with_seed("validate_calibrated.toml", 1), "sim");
     ASSERT_TRUE(devices.has_value());
     ScriptedLoader loader(kind);
     const std::atomic<bool> stop{false};
-    const ValidationOutcome out =
-        run_validation(table_iv_plan(), {*devices->robot, loader, *devices->clock}, stop);
-    EXPECT_EQ(out.end, kind == devices::DeviceErrorKind::kTimeout ? ValidationEnd::kDeviceFailure
-                                                                  : ValidationEnd::kInterrupted);
+    const procedures::ValidationOutcome out = procedures::run_validation(
+        procedures::table_iv_plan(), {*devices->robot, loader, *devices->clock}, stop);
+    EXPECT_EQ(out.end, kind == devices::DeviceErrorKind::kTimeout ? procedures::ValidationEnd::kDeviceFailure
+                                                                  : procedures::ValidationEnd::kInterrupted);
     EXPECT_EQ(out.error.has_value(), kind == devices::DeviceErrorKind::kTimeout);
     EXPECT_TRUE(out.rows.empty());
     EXPECT_EQ(loader.applied_, 3);
@@ -149,39 +153,39 @@ TEST(Validation, AFailingOrStoppedLoaderEndsItWithTheWeightsOff) {
 TEST(Validation, ConfigurationsOutsideTheRobotsRangeAreRefusedBeforeAnythingMoves) {
   ScanConfig config = config_with_seed("validate_calibrated.toml", 1);
   config.robot.parameters.theta_L_min_rad = core::deg_to_rad(40.0);
-  auto devices = open_validation_devices(config, "sim");
+  auto devices = rig::open_validation_devices(config, "sim");
   ASSERT_TRUE(devices.has_value());
   const std::atomic<bool> stop{false};
-  EXPECT_THROW(
-      (void)run_validation(table_iv_plan(), {*devices->robot, *devices->loader, *devices->clock}, stop),
-      std::invalid_argument);
+  EXPECT_THROW((void)procedures::run_validation(procedures::table_iv_plan(),
+                                                {*devices->robot, *devices->loader, *devices->clock}, stop),
+               std::invalid_argument);
 }
 
 TEST(Validation, SummaryIsOverEveryComponent) {
-  ValidationRow a;
+  procedures::ValidationRow a;
   a.error_g = {1.0, 2.0};
-  ValidationRow b;
+  procedures::ValidationRow b;
   b.error_g = {3.0, -2.0};
-  const ValidationSummary s = summarize({a, b});
+  const procedures::ValidationSummary s = procedures::summarize({a, b});
   EXPECT_DOUBLE_EQ(s.error_mean_g, 1.0);
   EXPECT_DOUBLE_EQ(s.error_std_g, std::sqrt((0.0 + 1.0 + 4.0 + 9.0) / 3.0));
-  EXPECT_THROW((void)summarize({}), std::invalid_argument);
+  EXPECT_THROW((void)procedures::summarize({}), std::invalid_argument);
 }
 
 TEST(Validation, ThePlotIsAPng) {
-  ValidationRow a;
+  procedures::ValidationRow a;
   a.theta_deg = 60;
   a.actual_g = {5.0, -1.0};
   a.sensed_g = {5.2, -0.8};
-  ValidationRow b = a;
+  procedures::ValidationRow b = a;
   b.theta_deg = 30;
   b.actual_g = {40.0, 30.0};
   b.sensed_g = {39.0, 31.0};
-  const std::string png = render_validation_plot({a, b}, {0.1, 0.5}, "test");
+  const std::string png = procedures::render_validation_plot({a, b}, {0.1, 0.5}, "test");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
-  EXPECT_THROW((void)render_validation_plot({}, {}, "t"), std::invalid_argument);
+  EXPECT_THROW((void)procedures::render_validation_plot({}, {}, "t"), std::invalid_argument);
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -7,11 +7,11 @@
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/scan/validation_plan.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 namespace {
 
 TEST(ValidationPlan, TheDefaultIsTableIv) {
-  const ValidationPlan p = table_iv_plan();
+  const procedures::ValidationPlan p = procedures::table_iv_plan();
   ASSERT_EQ(p.configurations.size(), 3u);
   EXPECT_EQ(p.configurations[0].theta_deg, 60.0);
   EXPECT_EQ(p.configurations[0].delta_deg, 0.0);
@@ -31,7 +31,7 @@ TEST(ValidationPlan, TheDefaultIsTableIv) {
 }
 
 TEST(ValidationPlan, ReadsAPlanWithDefaultsAndPerConfigurationLoads) {
-  const ValidationPlan p = parse_validation_plan(R"(
+  const procedures::ValidationPlan p = procedures::parse_validation_plan(R"(
 repeats = 2
 readings = 8
 settle_s = 0.1
@@ -46,7 +46,7 @@ delta_deg = -45
 direction_deg = -170
 loads_g = [7.5]
 )",
-                                                 "plan.toml");
+                                                                         "plan.toml");
   EXPECT_EQ(p.repeats, 2);
   EXPECT_EQ(p.readings, 8);
   EXPECT_EQ(p.tare_readings, 32);
@@ -61,7 +61,7 @@ loads_g = [7.5]
 
 std::string key_of(const std::string& text) {
   try {
-    (void)parse_validation_plan(text, "plan.toml");
+    (void)procedures::parse_validation_plan(text, "plan.toml");
   } catch (const core::ConfigError& e) {
     return e.key();
   }
@@ -92,7 +92,7 @@ TEST(ValidationPlan, ErrorsNameTheDottedKey) {
 
 TEST(ValidationPlan, AMissingFileIsNamed) {
   try {
-    (void)load_validation_plan("/nonexistent/plan.toml");
+    (void)procedures::load_validation_plan("/nonexistent/plan.toml");
     FAIL() << "accepted";
   } catch (const core::ConfigError& e) {
     EXPECT_EQ(e.key(), "/nonexistent/plan.toml");
@@ -100,4 +100,4 @@ TEST(ValidationPlan, AMissingFileIsNamed) {
 }
 
 }  // namespace
-}  // namespace palp::mapping
+}  // namespace palp::scan

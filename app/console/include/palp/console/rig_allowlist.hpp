@@ -24,11 +24,11 @@ class RigAllowlist {
   RigAllowlist() = default;  // the simulator only
   // `rig_config`: the configuration of --config, if any; `configs`: the --configs folder, read
   // again at each check (the operator may add a file while the console runs).
-  RigAllowlist(const std::optional<mapping::ScanConfig>& rig_config, ConfigFolder configs);
+  RigAllowlist(const std::optional<scan::ScanConfig>& rig_config, ConfigFolder configs);
 
   // Throws ControlError(403) naming the first of devices.stage, devices.actuators and
   // devices.loadcells whose URI is not the simulator nor one of the operator's.
-  void check(const mapping::DevicesConfig& devices) const;
+  void check(const scan::DevicesConfig& devices) const;
 
  private:
   struct Known {

@@ -21,8 +21,9 @@
 #include "palp/console/config_folder.hpp"
 #include "palp/console/live_hub.hpp"
 #include "palp/console/rig_allowlist.hpp"
-#include "palp/mapping/scan/rig_factory.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/scan/session/scan_lifecycle.hpp"
 
 namespace palp::console {
 
@@ -98,14 +99,14 @@ class ScanController {
 
  private:
   ScanController(std::string db_path, std::string software_version, LiveHub& hub,
-                 std::optional<mapping::ScanConfig> rig_config, ConfigFolder configs);
+                 std::optional<scan::ScanConfig> rig_config, ConfigFolder configs);
   // Runs `job` on the worker and waits for it (its exceptions come back here).
   void on_worker(std::function<void()> job);
   void post(std::function<void()> job);
   void worker_loop();
   void poll_idle_rig();
-  void open_rig_for(const mapping::ScanConfig& config, bool resume);
-  std::int64_t launch(mapping::ScanConfig config, std::optional<std::int64_t> resume_id);
+  void open_rig_for(const scan::ScanConfig& config, bool resume);
+  std::int64_t launch(scan::ScanLifecycle lifecycle);
   void require_idle_rig(const char* what) const;
   JogResult jog_on_worker(const core::Vector3& d_S_m, double feed_mm_per_min);
 
@@ -120,8 +121,8 @@ class ScanController {
   bool quit_ = false;
 
   // Owned by the worker thread.
-  std::optional<mapping::ScanConfig> rig_config_;
-  std::optional<mapping::OpenedRig> rig_;
+  std::optional<scan::ScanConfig> rig_config_;
+  std::optional<rig::OpenedRig> rig_;
   // The jogs' baseline tau, out of contact, and the configuration it was taken at.
   struct JogTare {
     core::Configuration psi;

@@ -18,7 +18,7 @@
 
 #include <Eigen/Core>
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 struct CandidateGrid {
   int nx = 0;
@@ -74,4 +74,4 @@ struct LevelThreshold {
                                                            std::optional<Eigen::Index> current,
                                                            const AcquisitionOptions& options);
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

@@ -23,7 +23,7 @@
 #include "palp/mapping/adaptive/gaussian_process.hpp"
 #include "palp/mapping/field/grid_index.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 struct AdaptivePlannerOptions {
   KernelType kernel = KernelType::matern52;
@@ -51,21 +51,21 @@ class AdaptivePlanner {
 
   // The point to probe next, or std::nullopt when the scan should stop (see stop_reason()).
   // Asking again without observing returns the same point.
-  [[nodiscard]] std::optional<GridIndex> next();
+  [[nodiscard]] std::optional<field::GridIndex> next();
   // A measured stiffness at a grid point (any unprobed point, not only the one next() gave:
   // resume replays stored samples). Throws std::invalid_argument for a point outside the grid,
   // a point already probed or a non-finite value.
-  void observe(GridIndex index, double stiffness_n_per_mm);
+  void observe(field::GridIndex index, double stiffness_n_per_mm);
   // A point that was probed without a usable value (flagged): never picked again, not modelled.
-  void skip(GridIndex index);
+  void skip(field::GridIndex index);
 
   [[nodiscard]] AdaptiveStopReason stop_reason() const { return stop_reason_; }
   [[nodiscard]] int budget() const { return budget_; }
   [[nodiscard]] int probes() const { return static_cast<int>(order_.size()); }  // observed + skipped
   [[nodiscard]] int seed_count() const { return static_cast<int>(seeds_.size()); }
-  [[nodiscard]] const std::vector<GridIndex>& order() const { return order_; }  // in probing order
+  [[nodiscard]] const std::vector<field::GridIndex>& order() const { return order_; }  // in probing order
   [[nodiscard]] const CandidateGrid& grid() const { return grid_; }
-  [[nodiscard]] bool probed(GridIndex index) const;
+  [[nodiscard]] bool probed(field::GridIndex index) const;
 
   // Posterior of the current model on the whole grid, nx x ny, element (ix, iy); std is the
   // latent field's (no measurement noise). Both in N/mm. Before the seeds are complete, the
@@ -77,27 +77,27 @@ class AdaptivePlanner {
   [[nodiscard]] LevelThreshold level_threshold() const;
 
  private:
-  [[nodiscard]] Eigen::Index flat(GridIndex index) const;
+  [[nodiscard]] Eigen::Index flat(field::GridIndex index) const;
   [[nodiscard]] Eigen::Vector2d position_m(Eigen::Index flat_index) const;
-  void mark_probed(GridIndex index);
+  void mark_probed(field::GridIndex index);
   [[nodiscard]] GaussianProcess make_model() const;
   void refit_model(GaussianProcess& gp, int restarts) const;
   void build_model();
   void build_model_after_seeds();
   void refit(int restarts);
   [[nodiscard]] const CandidatePosterior& current_posterior(std::optional<CandidatePosterior>& scratch);
-  [[nodiscard]] std::optional<GridIndex> choose();
+  [[nodiscard]] std::optional<field::GridIndex> choose();
 
   CandidateGrid grid_;
   AdaptivePlannerOptions options_;
   int budget_ = 0;
-  std::vector<GridIndex> seeds_;
+  std::vector<field::GridIndex> seeds_;
   int seeds_remaining_ = 0;
   std::vector<bool> probed_;
-  std::vector<GridIndex> order_;
+  std::vector<field::GridIndex> order_;
   std::vector<Eigen::Index> observed_;  // flat indices of the modelled observations
   std::vector<double> observed_values_;
-  std::optional<GridIndex> pending_;
+  std::optional<field::GridIndex> pending_;
   AdaptiveStopReason stop_reason_ = AdaptiveStopReason::none;
   GaussianProcess gp_;
   CandidatePosterior posterior_;
@@ -105,4 +105,4 @@ class AdaptivePlanner {
   int observations_since_fit_ = 0;
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

@@ -20,7 +20,7 @@
 
 #include "palp/mapping/adaptive/gp_kernel.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 struct GpHyperparameters {
   double length_scale_x_m = 3e-3;
@@ -160,4 +160,4 @@ class CandidatePosterior {
   std::uint64_t revision_ = 0;
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

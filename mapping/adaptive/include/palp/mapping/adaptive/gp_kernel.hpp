@@ -14,7 +14,7 @@
 
 #include <Eigen/Core>
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 enum class KernelType { squared_exponential, matern52 };
 
@@ -63,4 +63,4 @@ class GpKernel {
   double signal_variance_;
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

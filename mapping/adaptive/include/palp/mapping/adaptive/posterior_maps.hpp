@@ -14,7 +14,7 @@
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
 
-namespace palp::mapping {
+namespace palp::adaptive {
 
 // One probe result, as the scan fed it to the strategy (a non-finite stiffness is a flagged
 // point without a value).
@@ -25,28 +25,29 @@ struct ProbeRecord {
 };
 
 struct AdaptivePosterior {
-  ScalarField mean_n_per_mm;        // on the scan grid (region origin and step)
-  ScalarField std_n_per_mm;         // of the latent field, >= 0
-  std::vector<ProbeRecord> probes;  // in probe order
+  field::ScalarField mean_n_per_mm;  // on the scan grid (region origin and step)
+  field::ScalarField std_n_per_mm;   // of the latent field, >= 0
+  std::vector<ProbeRecord> probes;   // in probe order
 };
 
 // The posterior of a planner that has seen exactly `probes_in_order`, on `grid` (the scan's
 // grid: the planner's nx x ny at the region's origin and step). Throws std::invalid_argument
 // when the planner's grid is not nx x ny.
-[[nodiscard]] AdaptivePosterior posterior_of(AdaptivePlanner& planner, const FieldGeometry& grid,
+[[nodiscard]] AdaptivePosterior posterior_of(AdaptivePlanner& planner, const field::FieldGeometry& grid,
                                              std::span<const ProbeRecord> probes_in_order);
 
 // The posterior mean as a complete grid, upsampled at options.resolution_mm, with its peaks.
-[[nodiscard]] StiffnessMap posterior_mean_map(const AdaptivePosterior& posterior,
-                                              const MapOptions& options = {});
+[[nodiscard]] field::StiffnessMap posterior_mean_map(const AdaptivePosterior& posterior,
+                                                     const field::MapOptions& options = {});
 
 // The posterior std upsampled at resolution_mm (bicubic, clipped at 0).
-[[nodiscard]] ScalarField posterior_std_field(const AdaptivePosterior& posterior, double resolution_mm);
+[[nodiscard]] field::ScalarField posterior_std_field(const AdaptivePosterior& posterior,
+                                                     double resolution_mm);
 
 // The std image: `options` with the colorbar labelled as a std, no iso-lines, and every probed
 // point marked (white dot; flagged points as a red cross).
 [[nodiscard]] cv::Mat render_posterior_std(const AdaptivePosterior& posterior, double resolution_mm,
-                                           HeatmapOptions options);
+                                           field::HeatmapOptions options);
 
 struct PosteriorStdFiles {
   std::filesystem::path image;      // <stem>.png
@@ -59,6 +60,6 @@ struct PosteriorStdFiles {
 // std::runtime_error naming a file that cannot be written.
 PosteriorStdFiles write_posterior_std_files(const AdaptivePosterior& posterior,
                                             const std::filesystem::path& image, double resolution_mm,
-                                            const HeatmapOptions& options);
+                                            const field::HeatmapOptions& options);
 
-}  // namespace palp::mapping
+}  // namespace palp::adaptive

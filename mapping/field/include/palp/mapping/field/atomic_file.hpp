@@ -7,9 +7,9 @@
 #include <filesystem>
 #include <string_view>
 
-namespace palp::mapping::detail {
+namespace palp::field::detail {
 
 // Throws std::runtime_error "cannot write <what> <path>: <reason>".
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes, std::string_view what);
 
-}  // namespace palp::mapping::detail
+}  // namespace palp::field::detail

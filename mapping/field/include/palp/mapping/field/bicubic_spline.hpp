@@ -16,7 +16,7 @@
 
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 // One axis: n uniform knots with spacing step, sampled at 0, r, 2r, ... up to (n - 1) * step.
 class CubicSplineAxis {
@@ -103,4 +103,4 @@ class SplineUpsampler {
 // Convenience: SplineUpsampler(grid.geometry, resolution_mm).upsample(grid).
 [[nodiscard]] ScalarField upsample_bicubic(const ScalarField& grid, double resolution_mm = 0.1);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

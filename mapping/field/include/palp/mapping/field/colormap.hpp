@@ -10,7 +10,7 @@
 
 #include "palp/mapping/field/opencv.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 enum class Colormap { viridis, magma, inferno, plasma, cividis, gray };
 
@@ -27,4 +27,4 @@ using ColormapLut = std::array<cv::Vec3b, 256>;
 // Entry 0 is the low end of the scale, entry 255 the high end. Thread-safe.
 [[nodiscard]] const ColormapLut& colormap_lut(Colormap map);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -7,7 +7,7 @@
 
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct Segment {
   double x0_mm, y0_mm, x1_mm, y1_mm;
@@ -18,4 +18,4 @@ struct Segment {
 void iso_segments(const ScalarField& field, double level, std::vector<Segment>& out);
 [[nodiscard]] std::vector<Segment> iso_segments(const ScalarField& field, double level);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -21,7 +21,7 @@
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_grid.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 void write_field_csv(const std::filesystem::path& path, const ScalarField& field);
 [[nodiscard]] ScalarField read_field_csv(const std::filesystem::path& path);
@@ -34,4 +34,4 @@ void write_field_raw(const std::filesystem::path& data, const ScalarField& field
                      const std::string& units = "N/mm");
 [[nodiscard]] ScalarField read_field_raw(const std::filesystem::path& data);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

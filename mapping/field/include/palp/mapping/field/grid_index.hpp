@@ -2,7 +2,7 @@
 // A point of a scan's grid by its column (x) and row (y) index; index (0, 0) is the region's
 // origin. Ordered, so that sets of probed points are cheap.
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct GridIndex {
   int ix = 0;
@@ -12,4 +12,4 @@ struct GridIndex {
   friend auto operator<=>(const GridIndex&, const GridIndex&) = default;  // NOLINT(modernize-use-nullptr)
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::field

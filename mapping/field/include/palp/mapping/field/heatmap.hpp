@@ -16,7 +16,7 @@
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_grid.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct HeatmapOptions {
   Colormap colormap = Colormap::viridis;
@@ -70,4 +70,4 @@ struct HeatmapLayout {
 // throws std::runtime_error naming the path if it cannot.
 void write_png(const std::filesystem::path& path, const cv::Mat& image);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -9,8 +9,8 @@
 
 #include "palp/mapping/field/peaks.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 void to_json(nlohmann::json& j, const Peak& peak);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

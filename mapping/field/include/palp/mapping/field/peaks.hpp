@@ -32,7 +32,7 @@
 
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct PeakOptions {
   // Detection scale: peaks are sought in the map smoothed by a Gaussian of this standard
@@ -79,4 +79,4 @@ struct Peak {
 // non-finite map.
 [[nodiscard]] std::vector<Peak> find_peaks(const ScalarField& map, const PeakOptions& options = {});
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -7,7 +7,7 @@
 
 #include "palp/mapping/field/heatmap.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct PointMark {
   double x_mm = 0.0;
@@ -21,4 +21,4 @@ struct PointMark {
 void draw_point_marks(cv::Mat& image, const FieldGeometry& field, const HeatmapOptions& options,
                       double grid_step_mm, std::span<const PointMark> marks);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

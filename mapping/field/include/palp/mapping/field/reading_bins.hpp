@@ -15,7 +15,7 @@
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_grid.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 // The stage axis the sliding lines run along.
 enum class RowAxis { kX, kY };
@@ -55,4 +55,4 @@ class ReadingBins {
   std::vector<Bin> bins_;
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::field

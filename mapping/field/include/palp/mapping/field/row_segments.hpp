@@ -22,7 +22,7 @@
 
 #include "palp/mapping/field/surface_fit.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct RowSegmentOptions {
   double max_depth_error_mm = 0.05;  // continuous.max_depth_error_mm
@@ -55,4 +55,4 @@ std::vector<RowWaypoint> segment_line(const FittedSurface& surface, double x0_mm
 double segment_depth_error_mm(const FittedSurface& surface, const RowWaypoint& a, const RowWaypoint& b,
                               double depth_mm, double sample_step_mm);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

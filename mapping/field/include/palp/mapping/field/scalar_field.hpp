@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace palp::mapping {
+namespace palp::field {
 
 // Sample (ix, iy) sits at (x0_mm + ix * step_mm, y0_mm + iy * step_mm).
 struct FieldGeometry {
@@ -46,4 +46,4 @@ struct ScalarField {
   [[nodiscard]] double* row(int iy) { return values.data() + index(0, iy); }
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -10,7 +10,7 @@
 
 #include "palp/mapping/field/scalar_field.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 // One probe result, as the scan stores it (grid indices, not positions).
 struct GridRecord {
@@ -58,4 +58,4 @@ class StiffnessGrid {
 // std::invalid_argument if no point is known.
 void fill_masked_harmonic(ScalarField& field, const std::vector<bool>& known);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

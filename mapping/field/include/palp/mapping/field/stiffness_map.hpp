@@ -13,7 +13,7 @@
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_grid.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct MapOptions {
   double resolution_mm = 0.1;  // spline evaluation step
@@ -53,4 +53,4 @@ struct MapFiles {
 MapFiles write_map_files(const StiffnessMap& map, const std::filesystem::path& image,
                          const HeatmapOptions& options);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

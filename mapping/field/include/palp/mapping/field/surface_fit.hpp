@@ -50,7 +50,7 @@
 
 #include "palp/core/types.hpp"
 
-namespace palp::mapping {
+namespace palp::field {
 
 // One contact point in S (mm).
 struct SurfacePoint {
@@ -145,4 +145,4 @@ class FittedSurface {
   double smoothing_ = 0.0;
 };
 
-}  // namespace palp::mapping
+}  // namespace palp::field

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace palp::mapping {
+namespace palp::field {
 
 struct Ticks {
   double step = 1.0;
@@ -17,4 +17,4 @@ struct Ticks {
 [[nodiscard]] Ticks nice_ticks(double lo, double hi, int target);
 [[nodiscard]] std::string format_tick(double value, int decimals);
 
-}  // namespace palp::mapping
+}  // namespace palp::field

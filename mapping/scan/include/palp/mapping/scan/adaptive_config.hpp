@@ -34,15 +34,16 @@
 
 #include "palp/mapping/adaptive/adaptive_planner.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 
 // The planner options of the defaults above.
-[[nodiscard]] AdaptivePlannerOptions default_adaptive_options();
+[[nodiscard]] adaptive::AdaptivePlannerOptions default_adaptive_options();
 
 // Reads the [adaptive] table (null or absent: the defaults). `grid_step_mm` is the region's step
 // (the seed spacing must not be finer). Throws core::ConfigError("adaptive.<key>", reason).
-[[nodiscard]] AdaptivePlannerOptions parse_adaptive_options(const toml::table* table, double grid_step_mm);
-[[nodiscard]] AdaptivePlannerOptions parse_adaptive_options(const std::optional<toml::table>& table,
-                                                            double grid_step_mm);
+[[nodiscard]] adaptive::AdaptivePlannerOptions parse_adaptive_options(const toml::table* table,
+                                                                      double grid_step_mm);
+[[nodiscard]] adaptive::AdaptivePlannerOptions parse_adaptive_options(const std::optional<toml::table>& table,
+                                                                      double grid_step_mm);
 
-}  // namespace palp::mapping
+}  // namespace palp::scan

@@ -89,7 +89,7 @@
 #include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/world_config.hpp"
 
-namespace palp::mapping {
+namespace palp::scan {
 
 using Array2 = std::array<double, 2>;
 using Array3 = std::array<double, 3>;
@@ -279,4 +279,4 @@ ScanConfig parse_scan_config(std::string text, std::string source = "<config>");
 // Reads the file and parses it; an unreadable file throws ConfigError(path, reason).
 ScanConfig load_scan_config(const std::filesystem::path& path);
 
-}  // namespace palp::mapping
+}  // namespace palp::scan

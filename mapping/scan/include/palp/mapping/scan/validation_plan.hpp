@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace palp::mapping {
+namespace palp::procedures {
 
 struct ValidationConfiguration {
   double theta_deg = 0.0;
@@ -49,4 +49,4 @@ ValidationPlan table_iv_plan();
 ValidationPlan parse_validation_plan(std::string text, std::string source);
 ValidationPlan load_validation_plan(const std::filesystem::path& path);
 
-}  // namespace palp::mapping
+}  // namespace palp::procedures

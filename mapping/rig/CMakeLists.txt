@@ -1,0 +1,9 @@
+# The rig: its devices opened from the configuration (real ones by URI, or the in-process
+# simulator), the Rig the procedures borrow, and the rig clock's waits. The only room outside
+# app/ and tests/ that knows the simulator exists.
+file(GLOB PALP_RIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(palp_rig ${PALP_RIG_SOURCES})
+add_library(palp::rig ALIAS palp_rig)
+target_include_directories(palp_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(palp_rig PUBLIC palp::scan_config palp::devices
+                      PRIVATE palp::devices_sim palp::config palp_warnings fmt::fmt)

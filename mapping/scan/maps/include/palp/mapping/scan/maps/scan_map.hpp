@@ -1,0 +1,118 @@
+#pragma once
+// Making the stiffness map of a stored scan: shared by `palpate map`, the end of a scan run
+// (`palpate scan`, the console) and the console's map images.
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "palp/mapping/adaptive/posterior_maps.hpp"
+#include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/storage/repository.hpp"
+
+namespace palp::scan {
+
+// The most values a map may have: 20 million, 160 MB as doubles and a few times that while it
+// is fitted, searched for peaks and written (a 447 x 447 mm scan at the default 0.1 mm). A finer
+// map of a larger scan is refused, naming a resolution that fits.
+inline constexpr long long kMaxMapValues = 20'000'000;
+
+// How many values the map of `region` has at `resolution_mm` (as the spline samples it).
+[[nodiscard]] double map_value_count(const RegionConfig& region, double resolution_mm);
+// The finest of 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, ... mm (and at last the grid step itself)
+// at which the map of `region` has at most kMaxMapValues values.
+[[nodiscard]] double finest_map_resolution_mm(const RegionConfig& region);
+
+struct MapRequest {
+  std::int64_t scan_id = 0;
+  std::filesystem::path image;                    // empty: scan_<ID>.png in default_directory
+  std::filesystem::path default_directory = ".";  // the database's folder
+  double resolution_mm = 0.1;
+  std::string colormap = "viridis";
+};
+
+struct MapReport {
+  std::int64_t map_id = 0;
+  std::filesystem::path image;
+  std::vector<std::filesystem::path> data_files;  // CSV and float32 grids
+  std::vector<field::Peak> peaks;                 // strongest first; `nlohmann::json j = peaks;` for output
+  // Adaptive scans: the posterior std image (maps.kind "posterior_std"); empty otherwise.
+  std::int64_t posterior_std_map_id = 0;
+  std::filesystem::path posterior_std_image;
+  // Continuous scans: the friction-ratio image (maps.kind "friction_ratio"); empty otherwise.
+  std::int64_t friction_ratio_map_id = 0;
+  std::filesystem::path friction_ratio_image;
+};
+
+// The coordinates a scan's samples, maps and peaks are in: "sample coordinates (registration
+// N)" for a scan run with a registration, else "stage coordinates (unregistered)".
+std::string coordinates_label(const storage::ScanRecord& scan);
+
+// A scan with samples but not one measured point (every point flagged, e.g. no contact
+// anywhere): nothing to map. The CLI reports it as a failure of the scan, not of the arguments.
+class NothingToMapError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Builds the map from the scan's samples (a continuous scan's: its binned readings, plus the
+// friction-ratio map and the bins' CSV, continuous_map.hpp), writes the image and grid files,
+// stores the map and its peaks. Throws std::invalid_argument for a scan without samples, a bad option or a
+// map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
+MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
+
+// What make_scan_map refuses as NothingToMapError, checked without making the map (a scan run
+// with --no-map ends as a failure when it found no contact anywhere, as its map would).
+void require_something_to_map(storage::Repository& repository, std::int64_t scan_id);
+
+// The samples a scan's map is made from: its probes, or for a continuous scan its readings
+// binned onto the grid (continuous_map.hpp), one sample per grid point with readings.
+std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
+                                               const storage::ScanRecord& scan);
+
+// How the console draws a map image: the colour range unset is the map's own; set, it is one
+// range shared by several images (maps compared side by side), in N/mm.
+struct MapImageOptions {
+  double resolution_mm = 0.1;
+  std::string colormap = "viridis";
+  std::optional<double> value_min_n_per_mm, value_max_n_per_mm;
+};
+
+struct MapImage {
+  std::vector<unsigned char> png;
+  // The map's own value range, whatever colour range it was drawn with.
+  double field_min_n_per_mm = 0.0;
+  double field_max_n_per_mm = 0.0;
+};
+
+// The same stiffness map of `scan` from `samples` (its samples so far, in probe order) as PNG
+// bytes, written and stored nowhere: the console's live, history and compare views. Throws as
+// make_scan_map does, and core::ConfigError ("value range") for a colour range that is not
+// finite or not increasing.
+MapImage render_scan_map_image(const storage::ScanRecord& scan,
+                               const std::vector<storage::SampleRecord>& samples,
+                               const MapImageOptions& options = {});
+
+// An adaptive scan's Gaussian-process posterior from `samples` (its samples so far, in probe
+// order), as its std image (the probed points marked) and the posterior on the scan's grid: the
+// console's live view of an adaptive scan. Throws NotAdaptiveError for a raster scan, else as
+// render_scan_map_image does.
+struct PosteriorImage {
+  std::vector<unsigned char> png;
+  adaptive::AdaptivePosterior posterior;
+};
+class NotAdaptiveError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
+                                           const std::vector<storage::SampleRecord>& samples,
+                                           double resolution_mm = 0.1);
+
+}  // namespace palp::scan

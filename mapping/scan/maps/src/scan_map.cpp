@@ -1,0 +1,286 @@
+#include "palp/mapping/scan/maps/scan_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <ostream>
+#include <stdexcept>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#include "palp/mapping/adaptive/posterior_maps.hpp"
+#include "palp/mapping/field/colormap.hpp"
+#include "palp/mapping/field/opencv.hpp"
+#include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/maps/adaptive_map.hpp"
+#include "palp/mapping/scan/maps/continuous_map.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+
+namespace palp::scan {
+
+double map_value_count(const RegionConfig& region, double resolution_mm) {
+  // Samples at 0, r, 2r, ... up to the last grid point along each axis (bicubic_spline.hpp).
+  const auto along = [&](int knots) {
+    return std::floor((knots - 1) * region.step_mm / resolution_mm + 1e-9) + 1.0;
+  };
+  return along(region.nx()) * along(region.ny());
+}
+
+double finest_map_resolution_mm(const RegionConfig& region) {
+  for (double decade = 0.01; decade < region.step_mm; decade *= 10.0) {
+    for (const double mantissa : {2.0, 5.0, 10.0}) {
+      const double r = decade * mantissa;
+      if (r < region.step_mm && map_value_count(region, r) <= static_cast<double>(kMaxMapValues)) return r;
+    }
+  }
+  return region.step_mm;
+}
+
+namespace {
+
+// The maps of a scan from its stored samples and the config it ran with, and the heatmap
+// options that title them.
+struct BuiltMaps {
+  ScanMaps maps;
+  field::HeatmapOptions heatmap;
+  std::string title_tail;  // " - <sample> - scan <id> - <date>"
+};
+
+// Throws NothingToMapError for samples of which not one was measured (every point flagged).
+void require_measured_point(const storage::ScanRecord& scan,
+                            const std::vector<storage::SampleRecord>& samples) {
+  const auto measured = [](const storage::SampleRecord& s) {
+    return s.flags == 0 && std::isfinite(s.stiffness_n_per_mm);
+  };
+  if (std::none_of(samples.begin(), samples.end(), measured)) {
+    const bool no_contact = std::all_of(samples.begin(), samples.end(), [](const storage::SampleRecord& s) {
+      return (s.flags & storage::sample_flags::kNoContact) != 0;
+    });
+    if (no_contact) {
+      throw NothingToMapError(
+          fmt::format("scan {}: no contact found at any of its {} points: check region.safe_z_mm and "
+                      "probe.search_range_mm "
+                      "against the sample height (the stage Z where the tip meets the sample)",
+                      scan.id, samples.size()));
+    }
+    throw NothingToMapError(
+        fmt::format("scan {}: every one of its {} points is flagged: nothing to map (see palpate "
+                    "show {})",
+                    scan.id, samples.size(), scan.id));
+  }
+}
+
+BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
+                     double resolution_mm, const std::string& colormap) {
+  if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan.id));
+  require_measured_point(scan, samples);
+  // The grid geometry comes from the config the scan ran with, so points never probed
+  // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  if (map_value_count(config.region, resolution_mm) > static_cast<double>(kMaxMapValues)) {
+    throw std::invalid_argument(
+        fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
+                    "{:g} mm or coarser",
+                    scan.id, resolution_mm, kMaxMapValues, finest_map_resolution_mm(config.region)));
+  }
+  field::MapOptions map_options;
+  map_options.resolution_mm = resolution_mm;
+  BuiltMaps built;
+  // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior
+  // mean on the same grid (model output everywhere, nothing masked), rebuilt by replaying the
+  // samples in probe order, plus the posterior std image (posterior_maps.hpp).
+  built.maps = build_scan_maps(config, samples, map_options);
+  built.heatmap.colormap = field::parse_colormap(colormap);
+  built.heatmap.title =
+      field::map_title(scan.sample_name, std::to_string(scan.id), scan.started_at.substr(0, 10));
+  built.title_tail = built.heatmap.title.substr(std::string_view("Stiffness map").size());
+  if (built.maps.posterior) built.heatmap.title = "Stiffness map (posterior mean)" + built.title_tail;
+  built.heatmap.frame_label = coordinates_label(scan);
+  return built;
+}
+
+// The database row of map files written for `scan_id` (stiffness or posterior std files).
+template <typename Files>
+storage::MapRecord map_record(std::int64_t scan_id, const char* kind, double resolution_mm,
+                              const Files& files) {
+  storage::MapRecord record;
+  record.scan_id = scan_id;
+  record.kind = kind;
+  record.resolution_mm = resolution_mm;
+  record.image_path = files.image.string();
+  record.grid_csv_path = files.field_csv.string();
+  record.grid_raw_path = files.field_raw.string();
+  return record;
+}
+
+}  // namespace
+
+std::string coordinates_label(const storage::ScanRecord& scan) {
+  if (scan.registration_calibration_id) {
+    return fmt::format("sample coordinates (registration {})", *scan.registration_calibration_id);
+  }
+  return "stage coordinates (unregistered)";
+}
+
+std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
+                                               const storage::ScanRecord& scan) {
+  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
+  return continuous_map_input(repository, scan).samples;
+}
+
+MapImage render_scan_map_image(const storage::ScanRecord& scan,
+                               const std::vector<storage::SampleRecord>& samples,
+                               const MapImageOptions& options) {
+  BuiltMaps built = build_maps(scan, samples, options.resolution_mm, options.colormap);
+  const field::StiffnessMap& map = built.maps.stiffness;
+  built.heatmap.value_min = options.value_min_n_per_mm;
+  built.heatmap.value_max = options.value_max_n_per_mm;
+  const cv::Mat image = field::render_heatmap(map.field, field::overlay_of(map),
+                                              field::heatmap_options_for(map, built.heatmap));
+  MapImage out;  // the field is not empty: render_heatmap refuses an empty one
+  const auto [lo, hi] = std::minmax_element(map.field.values.begin(), map.field.values.end());
+  out.field_min_n_per_mm = *lo;
+  out.field_max_n_per_mm = *hi;
+  if (!cv::imencode(".png", image, out.png)) {
+    throw std::runtime_error(fmt::format("the map image of scan {} could not be encoded", scan.id));
+  }
+  return out;
+}
+
+PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
+                                           const std::vector<storage::SampleRecord>& samples,
+                                           double resolution_mm) {
+  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+  if (config.scan.strategy != Strategy::kAdaptive) {
+    throw NotAdaptiveError(fmt::format("scan {} is a raster scan: it has no posterior", scan.id));
+  }
+  BuiltMaps built = build_maps(scan, samples, resolution_mm, "viridis");
+  if (!built.maps.posterior) {
+    throw NotAdaptiveError(fmt::format("scan {} has no posterior", scan.id));
+  }
+  field::HeatmapOptions options = built.heatmap;
+  options.title = "Posterior std" + built.title_tail;
+  const cv::Mat image = adaptive::render_posterior_std(*built.maps.posterior, resolution_mm, options);
+  PosteriorImage out;
+  if (!cv::imencode(".png", image, out.png)) {
+    throw std::runtime_error(fmt::format("the posterior std image of scan {} could not be encoded", scan.id));
+  }
+  out.posterior = std::move(*built.maps.posterior);
+  return out;
+}
+
+namespace {
+
+// The samples the map is made of (a continuous scan's binned readings, with their bins), or
+// NothingToMapError for a continuous scan with no reading on the grid.
+std::vector<storage::SampleRecord> samples_to_map(storage::Repository& repository,
+                                                  const storage::ScanRecord& scan,
+                                                  std::optional<ContinuousBins>* bins) {
+  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
+  // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
+  ContinuousMapInput input = continuous_map_input(repository, scan);
+  if (input.readings == 0)
+    throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan.id));
+  if (input.samples.empty())
+    throw NothingToMapError(
+        fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
+                    scan.id, input.readings));
+  if (bins) *bins = std::move(input.bins);
+  return std::move(input.samples);
+}
+
+}  // namespace
+
+void require_something_to_map(storage::Repository& repository, std::int64_t scan_id) {
+  const auto scan = repository.get_scan(scan_id);
+  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", scan_id));
+  const std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, nullptr);
+  if (!samples.empty()) require_measured_point(*scan, samples);
+}
+
+MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
+  const auto scan = repository.get_scan(request.scan_id);
+  if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
+  std::optional<ContinuousBins> bins;
+  std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, &bins);
+  BuiltMaps built = build_maps(*scan, samples, request.resolution_mm, request.colormap);
+  ScanMaps& maps = built.maps;
+  const field::StiffnessMap& map = maps.stiffness;
+  const field::HeatmapOptions& heatmap = built.heatmap;
+  const std::string& title_tail = built.title_tail;
+  std::filesystem::path image = request.image;
+  if (image.empty()) {
+    image = request.default_directory / fmt::format("scan_{}.png", scan->id);
+  }
+  const field::MapFiles files = field::write_map_files(map, image, heatmap);
+
+  const storage::MapRecord record = map_record(scan->id, "stiffness", request.resolution_mm, files);
+  std::vector<storage::PeakRecord> peaks;
+  for (std::size_t i = 0; i < map.peaks.size(); ++i) {
+    const auto& p = map.peaks[i];
+    storage::PeakRecord r;
+    r.rank = static_cast<int>(i) + 1;
+    r.x_mm = p.x_mm;
+    r.y_mm = p.y_mm;
+    r.stiffness_n_per_mm = p.stiffness_n_per_mm;
+    r.prominence_n_per_mm = p.prominence_n_per_mm;
+    r.area_mm2 = p.area_mm2;
+    r.diameter_mm = p.diameter_mm;
+    peaks.push_back(r);
+  }
+  MapReport report;
+  report.map_id = repository.store_map(record, peaks);
+  report.image = files.image;
+  report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
+  report.peaks = map.peaks;
+
+  if (bins) {
+    // The friction ratio on the same grid and spline; its peaks would mean nothing, so none.
+    std::vector<field::GridRecord> records = bins->friction_ratio.records();
+    if (!records.empty()) {
+      field::MapOptions friction_options;
+      friction_options.resolution_mm = request.resolution_mm;
+      field::StiffnessMap friction = field::build_stiffness_map(
+          field::StiffnessGrid::from_records(bins->friction_ratio.geometry(), records), friction_options);
+      friction.peaks.clear();
+      field::HeatmapOptions friction_heatmap = heatmap;
+      friction_heatmap.title = "Friction ratio (friction / normal)" + title_tail;
+      friction_heatmap.colorbar_label = "friction / normal (-)";
+      friction_heatmap.contours = false;
+      std::filesystem::path friction_image = files.image;
+      friction_image.replace_extension();
+      friction_image += "_friction.png";
+      const field::MapFiles friction_files =
+          field::write_map_files(friction, friction_image, friction_heatmap);
+      report.friction_ratio_map_id = repository.store_map(
+          map_record(scan->id, "friction_ratio", request.resolution_mm, friction_files), {});
+      report.friction_ratio_image = friction_files.image;
+      report.data_files.insert(report.data_files.end(),
+                               {friction_files.field_csv, friction_files.grid_csv, friction_files.field_raw,
+                                friction_files.field_raw_header});
+    }
+    std::filesystem::path bins_csv = files.image;
+    bins_csv.replace_extension();
+    bins_csv += "_bins.csv";
+    write_bins_csv(*bins, bins_csv);
+    report.data_files.push_back(bins_csv);
+  }
+
+  if (maps.posterior) {
+    field::HeatmapOptions std_heatmap = heatmap;
+    std_heatmap.title = "Posterior std" + title_tail;
+    std::filesystem::path std_image = files.image;
+    std_image.replace_extension();
+    std_image += "_std.png";
+    const adaptive::PosteriorStdFiles std_files =
+        adaptive::write_posterior_std_files(*maps.posterior, std_image, request.resolution_mm, std_heatmap);
+    report.posterior_std_map_id =
+        repository.store_map(map_record(scan->id, "posterior_std", request.resolution_mm, std_files), {});
+    report.posterior_std_image = std_files.image;
+    report.data_files.insert(report.data_files.end(),
+                             {std_files.field_csv, std_files.field_raw, std_files.field_raw_header});
+  }
+  return report;
+}
+
+}  // namespace palp::scan

@@ -1,0 +1,135 @@
+#pragma once
+// One probe of one grid point: lateral move at clearance, tare
+// out of contact when asked, contact search, indentation by the probe depth from contact,
+// settling, averaged readings, the contact wrench from the intrinsic sensor with the
+// frictionless point-contact prior along the known normal, stiffness = normal force /
+// depth, retraction.
+//
+// Contact is the stage Z where the sensed normal force crosses the contact threshold,
+// interpolated linearly between the last search step below it and the first above, and
+// the probe depth is measured from there. On soft tissue the crossing lies a
+// little past the untouched surface (Hertz: 3 g needs ~0.27 mm of a 1.5 mm tip in 90 kPa
+// silicone), so keep the threshold just above the sensing noise. The crossing is where the
+// force rises fastest, so it is located far more precisely than an extrapolated zero-force
+// point (a Hertz fit F^(2/3) ~ z to the few low-force search readings scatters the depth,
+// and so the stiffness, about five times more). Every point uses the
+// same definition, so stiffness values compare.
+//
+// A feed hold reported between the start of the indentation and the end of the readings
+// (the stage asked once more after them, since a stage standing still shows a hold only
+// when asked) makes the probe start over at its lateral position once the hold is
+// released: a sample whose indentation or settling was interrupted is never stored.
+//
+// Stage convention (scan_config.hpp): +Z presses the sample into the tip; "up" in this
+// file means towards the tip (+Z), retracting is -Z.
+
+#include <atomic>
+#include <memory>
+#include <optional>
+
+#include "palp/core/force_sensor.hpp"
+#include "palp/core/types.hpp"
+#include "palp/core/wrench_prior.hpp"
+#include "palp/devices/clock.hpp"
+#include "palp/devices/device_error.hpp"
+#include "palp/devices/positioner.hpp"
+#include "palp/devices/robot.hpp"
+#include "palp/mapping/rig/rig.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/storage/records.hpp"
+
+namespace palp::scan {
+
+// What one probe measured. Flags use storage::sample_flags.
+struct ProbeOutcome {
+  storage::SampleRecord sample;  // everything but scan_id, probe_order, strategy
+  bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
+  bool stopped = false;          // the stop request came mid-probe: nothing measured, tip retracted
+  int remeasured = 0;            // times the probe started over after a feed hold (header comment)
+};
+
+// The stage and robot a probe cycle drives, and the clock that times it. Capabilities
+// only: any controller family behind them probes the same way.
+class ProbeCycle {
+ public:
+  // `psi` is the configuration the robot holds while probing (already set).
+  ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Configuration& psi);
+
+  // Probes grid point (ix, iy) at stage (x_mm, y_mm). `tare` asks for a fresh baseline
+  // tau out of contact before the search. Device failures come back as the error; the
+  // stage is retracted first where it still answers.
+  devices::Expected<ProbeOutcome> probe(int ix, int iy, double x_mm, double y_mm, bool tare);
+
+  // The stage Z of contact at stage (x_mm, y_mm), without indenting: the same lateral move
+  // at clearance, tare and contact search as probe(), then the retraction. Empty: no contact
+  // within probe.search_range_mm. A prediction of the contact (e.g. extrapolated from the
+  // neighbours of a coarse lattice, where a tilted surface changes more between points than
+  // the clearance) lowers the lateral move to clearance_mm below it when that is lower, and
+  // starts the search just below it. The stop request ends it retracted with
+  // DeviceErrorKind::kInterrupted; a sensed force over probe.safety_force_limit_g during the
+  // search ends it retracted with kLimit, a saturated load cell with kSaturated.
+  devices::Expected<std::optional<double>> find_contact(double x_mm, double y_mm, bool tare,
+                                                        std::optional<double> predicted_contact_z_mm = {});
+
+  // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
+  // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
+  void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
+  // A second flag that stops the probe the same way (a feed hold that lasted too long).
+  void set_hold_stop(const std::atomic<bool>* stop) { hold_stop_ = stop; }
+
+  // Moves the stage to the clearance height (retract), e.g. after an interruption.
+  devices::Status retract();
+
+  const std::optional<core::Vector3>& tare_tau_N() const { return tare_tau_N_; }
+
+ private:
+  struct ForceReading {
+    core::Vector3 tau_N = core::Vector3::Zero();
+    core::Vector3 F_T_B = core::Vector3::Zero();  // sensed force on the tip
+    double normal_N = 0.0;                        // along the contact normal
+    double residual = 0.0;
+    bool saturated = false;
+  };
+  enum class SearchResult { kContact, kNoContact, kSafety, kSaturated, kStopped };
+  bool stop_requested() const { return (stop_ && stop_->load()) || (hold_stop_ && hold_stop_->load()); }
+  // One attempt; `held` is set when a hold came during the indentation or the readings
+  // (then nothing was measured and the tip is retracted).
+  devices::Expected<ProbeOutcome> probe_once(int ix, int iy, double x_mm, double y_mm, bool tare, bool* held);
+  // The outcome of a probe ended by a stop request, retracted.
+  devices::Expected<ProbeOutcome> stopped_outcome();
+  // A move that did not complete leaves the stage somewhere on its way.
+  devices::Status moved(devices::Status s);
+  devices::Status retract_once();
+  // Sleeps on the rig clock in short slices so that a stop request ends the wait; false if stopped.
+  bool settle(double seconds);
+
+  devices::Expected<ForceReading> read_force(int readings);
+  devices::Status move_z(double z_mm, double feed_mm_per_min);
+  devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
+  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
+                                                 ForceReading* at_contact);
+  // The lateral move at clearance to stage (x, y), the tare when asked (or when the policy
+  // wants a first one) and the contact search: what probe() and find_contact() share.
+  devices::Expected<SearchResult> approach(double stage_x_mm, double stage_y_mm, bool tare,
+                                           std::optional<double> predicted_contact_z_mm, double* contact_z_mm,
+                                           ForceReading* at_contact);
+  bool over_safety_limit(const ForceReading& r) const;
+  double clearance_z_mm() const;
+
+  const ScanConfig& config_;
+  rig::Rig rig_;
+  core::Configuration psi_;
+  core::IntrinsicForceSensor sensor_;
+  core::WrenchPrior prior_;
+  core::Vector3 normal_B_;
+  double travel_feed_mm_per_min_;
+  core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
+  bool position_known_ = false;
+  std::optional<double> last_contact_z_mm_;
+  std::optional<core::Vector3> tare_tau_N_;
+  const std::atomic<bool>* stop_ = nullptr;
+  const std::atomic<bool>* hold_stop_ = nullptr;
+  bool position_stale_ = false;  // a move ended early (abandoned in a hold): ask the stage
+};
+
+}  // namespace palp::scan

@@ -1,0 +1,367 @@
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "palp/core/notation.hpp"
+#include "palp/mapping/rig/clock_seconds.hpp"
+#include "palp/mapping/rig/stoppable_wait.hpp"
+
+namespace palp::scan {
+namespace {
+
+using devices::DeviceErrorKind;
+using devices::Expected;
+using devices::Status;
+namespace flags = storage::sample_flags;
+
+// The search reads fewer load-cell samples per step than the measurement: it only has to
+// see the threshold crossing; the indented measurement averages probe.readings.
+constexpr int kMaxSearchReadings = 4;
+// How far below the predicted contact a search starts, in search steps.
+constexpr int kSearchLeadSteps = 3;
+// How often the search backs off when it starts already in contact (surface higher than
+// predicted, e.g. a tilted sample).
+constexpr int kMaxBackoffs = 4;
+
+using rig::detail::elapsed_s;
+
+std::array<double, 3> to_grams(const core::Vector3& tau_N) {
+  return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)),
+          core::newtons_to_grams(tau_N(2))};
+}
+
+double travel_feed(const devices::Positioner& stage) {
+  const core::Vector3 rates = stage.max_rate_mm_per_min();
+  return std::min(rates(0), rates(1));
+}
+
+}  // namespace
+
+ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Configuration& psi)
+    : config_(config),
+      rig_(rig),
+      psi_(psi),
+      sensor_(config.robot.parameters),
+      prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
+      normal_B_(config.geometry.contact_normal_B.normalized()),
+      travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
+
+double ProbeCycle::clearance_z_mm() const {
+  if (last_contact_z_mm_) return *last_contact_z_mm_ - config_.probe.clearance_mm;
+  return config_.region.safe_z_mm;
+}
+
+Expected<ProbeCycle::ForceReading> ProbeCycle::read_force(int readings) {
+  auto tau = rig_.robot.read_tau(readings);
+  if (!tau) {
+    if (tau.error().kind == DeviceErrorKind::kSaturated) {
+      ForceReading r;
+      r.saturated = true;
+      return r;
+    }
+    return tau.error();
+  }
+  ForceReading r;
+  r.tau_N = tau->tau_N;
+  // Eq. (16)-(20) with the frictionless point-contact prior along the known normal; the
+  // baseline tau measured out of contact at the same psi (tare) replaces grad E.
+  const core::SensedWrench w = sensor_.sense(psi_, r.tau_N, prior_, tare_tau_N_);
+  r.F_T_B = w.force_B();
+  r.normal_N = normal_B_.dot(r.F_T_B);
+  r.residual = w.residual;
+  return r;
+}
+
+bool ProbeCycle::over_safety_limit(const ForceReading& r) const {
+  return core::newtons_to_grams(r.F_T_B.norm()) > config_.probe.safety_force_limit_g;
+}
+
+Status ProbeCycle::moved(Status s) {
+  if (!s && s.error().kind == DeviceErrorKind::kInterrupted) position_stale_ = true;
+  return s;
+}
+
+Status ProbeCycle::move_z(double z_mm, double feed_mm_per_min) {
+  core::Vector3 target = position_mm_;
+  target(2) = z_mm;
+  auto s = moved(rig_.stage.move_to(core::mm_to_m(target), feed_mm_per_min));
+  if (!s) return s;
+  position_mm_ = target;
+  return devices::ok();
+}
+
+Status ProbeCycle::move_xy_at(double x_mm, double y_mm, double z_mm) {
+  if (!position_known_ || position_stale_) {
+    auto p = rig_.stage.position_m();
+    if (!p) return p.error();
+    position_mm_ = core::m_to_mm(*p);
+    position_known_ = true;
+    position_stale_ = false;
+  }
+  // Retract first, then travel, so a lateral move never drags the tip through the sample.
+  if (position_mm_(2) > z_mm) {
+    if (auto s = move_z(z_mm, travel_feed_mm_per_min_); !s) return s;
+  }
+  const core::Vector3 target(x_mm, y_mm, z_mm);
+  auto s = moved(rig_.stage.move_to(core::mm_to_m(target), travel_feed_mm_per_min_));
+  if (!s) return s;
+  position_mm_ = target;
+  return devices::ok();
+}
+
+Status ProbeCycle::retract() {
+  auto s = retract_once();
+  // A retract held by the operator and given up for a stop: the stage stands free now.
+  if (!s && s.error().kind == DeviceErrorKind::kInterrupted) s = retract_once();
+  return s;
+}
+
+Status ProbeCycle::retract_once() {
+  if (!position_known_) return devices::ok();
+  if (position_stale_) {
+    auto p = rig_.stage.position_m();
+    if (!p) return p.error();
+    position_mm_ = core::m_to_mm(*p);
+    position_stale_ = false;
+  }
+  const double z = clearance_z_mm();
+  if (position_mm_(2) <= z) return devices::ok();
+  return move_z(z, travel_feed_mm_per_min_);
+}
+
+Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm, double* contact_z_mm,
+                                                              ForceReading* at_contact) {
+  const ProbeConfig& probe = config_.probe;
+  const int search_readings = std::min(probe.readings, kMaxSearchReadings);
+  const double threshold_N = core::grams_to_newtons(probe.contact_threshold_g);
+  const double z_max = core::m_to_mm(rig_.stage.travel_m().second(2));
+
+  double start = start_z_mm;
+  for (int backoff = 0; backoff <= kMaxBackoffs; ++backoff) {
+    if (stop_requested()) return SearchResult::kStopped;
+    if (auto s = move_z(start, travel_feed_mm_per_min_); !s) return s.error();
+    auto first = read_force(search_readings);
+    if (!first) return first.error();
+    if (first->saturated) return SearchResult::kSaturated;
+    if (over_safety_limit(*first)) return SearchResult::kSafety;
+    if (first->normal_N >= threshold_N) {
+      // Already in contact: the surface is higher than predicted. Back off and restart.
+      start -= probe.clearance_mm;
+      continue;
+    }
+    double z_prev = start;
+    double f_prev = first->normal_N;
+    const double z_end = std::min(start + probe.search_range_mm, z_max);
+    // The range bounds the number of steps, whatever the step: a step too small to change
+    // z in floating point ends the search instead of repeating the same position forever.
+    const double steps = std::ceil((z_end - start) / probe.approach_step_mm);
+    const long long max_steps =
+        std::isfinite(steps) ? static_cast<long long>(std::clamp(steps, 0.0, 1e15)) : 0;
+    for (long long step = 0; step < max_steps && z_prev + probe.approach_step_mm <= z_end + 1e-9; ++step) {
+      if (stop_requested()) return SearchResult::kStopped;
+      const double z = z_prev + probe.approach_step_mm;
+      if (!(z > z_prev)) break;
+      if (auto s = move_z(z, probe.approach_feed_mm_per_min); !s) return s.error();
+      auto r = read_force(search_readings);
+      if (!r) return r.error();
+      if (r->saturated) return SearchResult::kSaturated;
+      if (over_safety_limit(*r)) return SearchResult::kSafety;
+      if (r->normal_N >= threshold_N) {
+        const double fraction =
+            std::clamp((threshold_N - f_prev) / std::max(r->normal_N - f_prev, 1e-12), 0.0, 1.0);
+        *contact_z_mm = z_prev + fraction * (z - z_prev);
+        *at_contact = *r;
+        return SearchResult::kContact;
+      }
+      z_prev = z;
+      f_prev = r->normal_N;
+    }
+    return SearchResult::kNoContact;
+  }
+  return SearchResult::kNoContact;
+}
+
+Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, double stage_y_mm, bool tare,
+                                                        std::optional<double> predicted_contact_z_mm,
+                                                        double* contact_z_mm, ForceReading* at_contact) {
+  const ProbeConfig& probe = config_.probe;
+  double travel_z = clearance_z_mm();
+  if (predicted_contact_z_mm) {
+    const double z_min = core::m_to_mm(rig_.stage.travel_m().first(2));
+    travel_z = std::max(std::min(travel_z, *predicted_contact_z_mm - probe.clearance_mm), z_min);
+  }
+  if (auto st = move_xy_at(stage_x_mm, stage_y_mm, travel_z); !st) return st.error();
+
+  if (tare || (config_.tare.policy != TarePolicy::kNever && !tare_tau_N_)) {
+    auto baseline = rig_.robot.read_tau(config_.tare.readings);
+    if (!baseline) return baseline.error();
+    tare_tau_N_ = baseline->tau_N;
+  }
+
+  const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
+  const std::optional<double> expected = predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
+  const double start_z = expected ? *expected - lead_mm : config_.region.safe_z_mm;
+  return search_contact(start_z, contact_z_mm, at_contact);
+}
+
+Expected<std::optional<double>> ProbeCycle::find_contact(double x_mm, double y_mm, bool tare,
+                                                         std::optional<double> predicted_contact_z_mm) {
+  const auto interrupted = [this]() -> Expected<std::optional<double>> {
+    if (auto st = retract(); !st) return st.error();
+    return devices::make_error(DeviceErrorKind::kInterrupted, "probe", "contact search stopped, retracted");
+  };
+  double contact_z = 0.0;
+  ForceReading at_contact;
+  auto found = approach(x_mm, y_mm, tare, predicted_contact_z_mm, &contact_z, &at_contact);
+  if (!found) {
+    if (found.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return interrupted();
+    return found.error();
+  }
+  std::optional<double> result;
+  switch (*found) {
+    case SearchResult::kStopped: return interrupted();
+    case SearchResult::kSafety:
+    case SearchResult::kSaturated: {
+      if (auto st = retract(); !st) return st.error();
+      if (*found == SearchResult::kSaturated) {
+        return devices::make_error(
+            DeviceErrorKind::kSaturated, "loadcells",
+            fmt::format("saturated during the contact search at stage ({:g}, {:g}) mm", x_mm, y_mm));
+      }
+      return devices::make_error(
+          DeviceErrorKind::kLimit, "probe",
+          fmt::format("sensed force over probe.safety_force_limit_g = {:g} g during the contact search at "
+                      "stage ({:g}, {:g}) mm; retracted",
+                      config_.probe.safety_force_limit_g, x_mm, y_mm));
+    }
+    case SearchResult::kNoContact: break;
+    case SearchResult::kContact:
+      last_contact_z_mm_ = contact_z;
+      result = contact_z;
+      break;
+  }
+  if (auto st = retract(); !st) {
+    if (st.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return interrupted();
+    return st.error();
+  }
+  return result;
+}
+
+bool ProbeCycle::settle(double seconds_to_wait) {
+  return rig::detail::wait_unless_stopped(rig_.clock, seconds_to_wait, [this] { return stop_requested(); });
+}
+
+Expected<ProbeOutcome> ProbeCycle::stopped_outcome() {
+  ProbeOutcome out;
+  out.stopped = true;
+  if (auto st = retract(); !st) return st.error();
+  return out;
+}
+
+Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
+  const double started_s = elapsed_s(rig_.clock);
+  for (int remeasured = 0;; ++remeasured) {
+    bool held = false;
+    auto out = probe_once(ix, iy, x_mm, y_mm, tare, &held);
+    if (!out) {
+      // The devices gave up a wait for the stop (a held move, an average cut short).
+      if (out.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return stopped_outcome();
+      return out.error();
+    }
+    if (out->stopped || !held) {
+      out->sample.started_s = started_s;
+      out->remeasured = remeasured;
+      return out;
+    }
+    // Each new attempt follows an operator's hold and its release, so this ends with them.
+    if (stop_requested()) return stopped_outcome();
+  }
+}
+
+Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, double y_mm, bool tare,
+                                              bool* held) {
+  const ProbeConfig& probe = config_.probe;
+  ProbeOutcome out;
+  storage::SampleRecord& s = out.sample;
+  s.ix = ix;
+  s.iy = iy;
+  s.x_mm = x_mm;
+  s.y_mm = y_mm;
+  // The point is the sample's with a registration: the stage goes where it lies.
+  const Array2 stage_xy = stage_xy_mm(config_.calibration, x_mm, y_mm);
+  if (config_.calibration.sample_frame) {
+    s.stage_x_mm = stage_xy[0];
+    s.stage_y_mm = stage_xy[1];
+  }
+  s.theta_l_rad = psi_.theta_L_rad;
+  s.delta_rad = psi_.delta_rad;
+  s.started_s = elapsed_s(rig_.clock);
+
+  double contact_z = 0.0;
+  ForceReading at_contact;
+  auto found = approach(stage_xy[0], stage_xy[1], tare, std::nullopt, &contact_z, &at_contact);
+  if (!found) return found.error();
+  if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
+
+  auto finish = [&](std::uint32_t flag) -> Expected<ProbeOutcome> {
+    s.flags |= flag;
+    if (flag == flags::kSafetyLimit && probe.on_safety_limit == SafetyPolicy::kAbort) out.abort_scan = true;
+    if (auto st = retract(); !st) return st.error();
+    s.finished_s = elapsed_s(rig_.clock);
+    return out;
+  };
+  switch (*found) {
+    case SearchResult::kNoContact: return finish(flags::kNoContact);
+    case SearchResult::kSafety: return finish(flags::kSafetyLimit);
+    case SearchResult::kSaturated: return finish(flags::kSaturated);
+    case SearchResult::kStopped: {
+      out.stopped = true;
+      if (auto st = retract(); !st) return st.error();
+      return out;
+    }
+    case SearchResult::kContact: break;
+  }
+  s.contact_z_mm = contact_z;
+  last_contact_z_mm_ = contact_z;
+
+  // Indent by the probe depth from contact, settle, measure.
+  const std::uint64_t holds_before = rig_.stage.holds_seen();
+  if (auto st = move_z(contact_z + probe.depth_mm, probe.approach_feed_mm_per_min); !st) return st.error();
+  if (!settle(probe.settle_s)) {
+    out.stopped = true;
+    if (auto st = retract(); !st) return st.error();
+    return out;
+  }
+  auto r = read_force(probe.readings);
+  if (!r) return r.error();
+  if (auto still_held = rig_.stage.poll_hold(); !still_held) return still_held.error();
+  if (rig_.stage.holds_seen() != holds_before) {
+    // The indentation or the settling was interrupted: measure again (the retract waits
+    // for the operator's cycle start).
+    *held = true;
+    if (auto st = retract(); !st) return st.error();
+    return out;
+  }
+  if (r->saturated) return finish(flags::kSaturated);
+  if (over_safety_limit(*r)) return finish(flags::kSafetyLimit);
+
+  s.depth_mm = probe.depth_mm;
+  s.tau_contact_g = to_grams(r->tau_N);
+  s.force_n = {r->F_T_B(0), r->F_T_B(1), r->F_T_B(2)};
+  s.normal_force_n = r->normal_N;
+  s.stiffness_n_per_mm = r->normal_N / probe.depth_mm;
+  s.residual = r->residual;
+  if (auto st = retract(); !st) return st.error();
+  s.finished_s = elapsed_s(rig_.clock);
+  return out;
+}
+
+}  // namespace palp::scan
