@@ -1,11 +1,14 @@
-# The palpate command-line program. Each subcommand family lives in its own cmd_*.cpp.
-file(GLOB PALP_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER PALP_APP_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
-add_library(palp_app ${PALP_APP_SOURCES})
-add_library(palp::app ALIAS palp_app)
-target_include_directories(palp_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_definitions(palp_app PUBLIC PALP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(palp_app PUBLIC palp::scan palp::console CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+# The palpate program: main.cpp over the command line (app/cli, palp_cli), one cmd_*.cpp per
+# command group and the plumbing they share beside them.
+file(GLOB PALP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+# The operator's prompts (app/src) are being moved to devices/operator_io; until then they are
+# compiled into the command line, which is their only user.
+file(GLOB PALP_OPERATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(palp_cli ${PALP_CLI_SOURCES} ${PALP_OPERATOR_SOURCES})
+add_library(palp::cli ALIAS palp_cli)
+target_include_directories(palp_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(palp_cli PUBLIC PALP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(palp_cli PUBLIC palp::scan palp::console CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
                       PRIVATE palp_warnings)
-add_executable(palpate ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
-target_link_libraries(palpate PRIVATE palp::app palp_warnings)
+add_executable(palpate ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+target_link_libraries(palpate PRIVATE palp::cli palp_warnings)

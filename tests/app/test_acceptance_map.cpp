@@ -17,7 +17,7 @@
 
 #include "test_acceptance_support.hpp"
 
-namespace palp::app::testing {
+namespace palp::cli::testing {
 namespace {
 
 constexpr double kLocationToleranceMm = 0.5;
@@ -77,4 +77,4 @@ TEST(AcceptanceMap, TiltedPhantomGivesTheSameAsTheFlatOne) {
 }
 
 }  // namespace
-}  // namespace palp::app::testing
+}  // namespace palp::cli::testing

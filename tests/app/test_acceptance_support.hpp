@@ -26,7 +26,7 @@
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"  // ScratchDir
 
-namespace palp::app::testing {
+namespace palp::cli::testing {
 
 struct Ball {
   Eigen::Vector2d stage_xy_mm;
@@ -101,4 +101,4 @@ inline std::vector<PeakMatch> match_balls(const SimulatedScan& scan) {
   return out;
 }
 
-}  // namespace palp::app::testing
+}  // namespace palp::cli::testing

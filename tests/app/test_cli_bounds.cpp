@@ -16,7 +16,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::fixture;
@@ -220,4 +220,4 @@ TEST(CliBounds, AFailedRetractSaysTheTipMayStillBeOnTheSample) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

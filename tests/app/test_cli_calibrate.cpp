@@ -12,7 +12,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -189,4 +189,4 @@ TEST(CliCalibrate, ScansRecordTheCalibrationsTheyRanWith) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

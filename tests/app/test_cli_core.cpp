@@ -1,4 +1,4 @@
-// palpate analyze | statics | sense, driven in-process through palp::app::run.
+// palpate analyze | statics | sense, driven in-process through palp::cli::run.
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 
 #include "cli.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -225,4 +225,4 @@ TEST(CliCore, EverySubcommandHasHelp) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -16,7 +16,7 @@
 #include "test_scan_e2e_support.hpp"
 #include "unprivileged.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -172,4 +172,4 @@ TEST(CliPlurals, OneOfAnythingIsSingular) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

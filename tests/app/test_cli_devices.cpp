@@ -1,4 +1,4 @@
-// palpate stage ... / palpate robot ..., driven in-process through palp::app::run against a
+// palpate stage ... / palpate robot ..., driven in-process through palp::cli::run against a
 // simulator served on OS-chosen 127.0.0.1 ports. The CLI waits on a steady clock, so the
 // simulator runs on a scaled clock (5 simulated seconds per wall second): moves are real
 // motions, just quicker. Ground truth comes from the simulator's World.
@@ -20,7 +20,7 @@
 #include "palp/devices/transport_factory.hpp"
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 namespace sim = palp::devices::sim;
@@ -539,4 +539,4 @@ TEST(DeviceCliBuiltInSim, AnInstalledBackendIsUsedInstead) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

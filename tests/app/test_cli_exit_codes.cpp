@@ -1,4 +1,4 @@
-// One mapping from what went wrong to the exit code, in cli.cpp: the user's mistakes are 2,
+// One mapping from what went wrong to the exit code, in command_context.cpp: the user's mistakes are 2,
 // devices 3, storage 4, and palpate's own faults (a broken invariant) are internal errors with
 // exit 1, never passed off as the user's mistake.
 
@@ -13,7 +13,7 @@
 #include "cli.hpp"
 #include "palp/storage/storage_error.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 template <typename E>
@@ -65,4 +65,4 @@ TEST(CliExitCodes, ProgrammerErrorsAreInternalErrorsNotUsageErrors) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

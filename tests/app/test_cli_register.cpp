@@ -14,7 +14,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -192,4 +192,4 @@ TEST(CliRegister, SigintStoresNothing) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -15,7 +15,7 @@
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -259,4 +259,4 @@ TEST(CliExport, BadFormatOrUnwritableOutIsAUsageError) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

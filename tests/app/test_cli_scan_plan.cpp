@@ -9,7 +9,7 @@
 
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::run_cli;
@@ -96,4 +96,4 @@ TEST(CliPlan, HelpExitsZero) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -14,7 +14,7 @@
 #include "cli.hpp"
 #include "scratch_dir.hpp"
 
-namespace palp::app::testing {
+namespace palp::cli::testing {
 
 struct CliResult {
   int code = -1;
@@ -22,7 +22,7 @@ struct CliResult {
   std::string err;
 };
 
-// `opener`: the device opener an embedding program passes (palp::app::run).
+// `opener`: the device opener an embedding program passes (palp::cli::run).
 inline CliResult run_cli(std::vector<std::string> args, const devices::TransportOpener* opener = nullptr) {
   args.insert(args.begin(), "palpate");
   std::vector<const char*> argv;
@@ -31,7 +31,7 @@ inline CliResult run_cli(std::vector<std::string> args, const devices::Transport
   std::ostringstream out;
   std::ostringstream err;
   CliResult r;
-  r.code = palp::app::run(static_cast<int>(argv.size()), argv.data(), out, err, opener);
+  r.code = palp::cli::run(static_cast<int>(argv.size()), argv.data(), out, err, opener);
   r.out = out.str();
   r.err = err.str();
   return r;
@@ -44,4 +44,4 @@ inline std::string slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-}  // namespace palp::app::testing
+}  // namespace palp::cli::testing

@@ -11,7 +11,7 @@
 
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using ::testing::HasSubstr;
@@ -67,4 +67,4 @@ TEST(CliServe, TokenGeneratePrintsAStrongUrlSafeTokenEachTimeAnew) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -23,7 +23,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -327,4 +327,4 @@ TEST(CliSim, HelpDescribesTheDeviceLines) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -11,7 +11,7 @@
 
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::run_cli;
@@ -147,4 +147,4 @@ TEST(CompareCommand, HelpNamesTheFlags) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

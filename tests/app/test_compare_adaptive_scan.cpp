@@ -13,7 +13,7 @@
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::run_cli;
@@ -64,4 +64,4 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

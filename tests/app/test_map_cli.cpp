@@ -17,7 +17,7 @@
 #include "palp/mapping/field/opencv.hpp"
 #include "test_cli_scan_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -221,4 +221,4 @@ TEST_F(MapCommand, HelpNamesEveryOption) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

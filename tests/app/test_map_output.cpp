@@ -16,7 +16,7 @@
 #include "test_scan_e2e_support.hpp"
 #include "unprivileged.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -163,4 +163,4 @@ TEST(MapOutput, AScanWhoseMapWouldNotFitEndsCompleteWithTheResolutionToUse) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -21,7 +21,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using palp::testing::SilentDevice;
@@ -182,4 +182,4 @@ TEST(RigLockCli, AResumeRefusedAtTheRigLockRecordsNoDeviceMove) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -23,7 +23,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -336,4 +336,4 @@ TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

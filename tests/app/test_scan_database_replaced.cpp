@@ -16,7 +16,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -86,4 +86,4 @@ TEST(ScanDatabaseReplaced, TheDatabaseRemovedMidScanExits4AndIsNotMadeAgain) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -1,4 +1,4 @@
-// `palpate scan` end to end: in-process through palp::app::run on the built-in simulator,
+// `palpate scan` end to end: in-process through palp::cli::run on the built-in simulator,
 // every bad config, resume rules, an injected disconnect, and the real executable against
 // simulated servers over loopback TCP.
 
@@ -21,7 +21,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 // probe.contact_threshold_g of fixtures/test_one_ball.toml.
@@ -289,4 +289,4 @@ TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

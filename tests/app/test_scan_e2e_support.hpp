@@ -23,7 +23,7 @@
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Statement.h>
 
-namespace palp::app::testing {
+namespace palp::cli::testing {
 
 inline std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -207,4 +207,4 @@ inline std::string scan_status(const std::string& db_path, std::int64_t scan_id)
   return q.getColumn(0).getString();
 }
 
-}  // namespace palp::app::testing
+}  // namespace palp::cli::testing

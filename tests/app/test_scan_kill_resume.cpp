@@ -17,7 +17,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::Child;
@@ -106,4 +106,4 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

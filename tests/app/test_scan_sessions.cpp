@@ -22,7 +22,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using testing::Child;
@@ -351,4 +351,4 @@ TEST(ScanSessions, ResumeOfACompleteScanWithoutAMapSuggestsPalpateMap) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

@@ -19,7 +19,7 @@
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
 
-namespace palp::app {
+namespace palp::cli {
 namespace {
 
 using nlohmann::json;
@@ -252,4 +252,4 @@ TEST(ValidateCli, SigintTakesTheWeightsOffStoresNothingAndExits130) {
 }
 
 }  // namespace
-}  // namespace palp::app
+}  // namespace palp::cli

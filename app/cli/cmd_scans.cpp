@@ -1,0 +1,241 @@
+// `palpate scans` and `palpate show`: the scans in a database, and one scan's record, sample
+// summary, maps and peaks.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "database_command.hpp"
+#include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/scan/scan_export.hpp"
+#include "palp/mapping/scan/scan_map.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
+
+namespace palp::cli {
+namespace {
+
+using nlohmann::json;
+using storage::SampleRecord;
+
+// "kinematics 3, loadcells -": the calibration records a scan ran with.
+std::string calibration_ids_text(const storage::ScanRecord& s) {
+  const auto id = [](const std::optional<std::int64_t>& v) {
+    return v ? std::to_string(*v) : std::string("-");
+  };
+  return fmt::format("kinematics {}, loadcells {}, registration {}", id(s.kinematics_calibration_id),
+                     id(s.loadcells_calibration_id), id(s.registration_calibration_id));
+}
+
+void register_scans(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string db = kDefaultDb;
+    bool json = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("scans", "List the scans in a database, newest first");
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
+  cmd->add_flag("--json", opts->json, "print one JSON object");
+  cmd->callback([opts, &ctx] {
+    run_guarded(ctx, [&] {
+      storage::Database db = open_for_reading(opts->db);
+      storage::Repository repo(db);
+      auto scans = repo.list_scans();
+      for (auto& l : scans) l.scan.status = storage::live_status(opts->db, l.scan);
+      if (opts->json) {
+        json list = json::array();
+        for (const auto& l : scans) {
+          json j = mapping::scan_json(l.scan);
+          j["samples"] = l.sample_count;
+          j["readings"] = l.reading_count;
+          list.push_back(std::move(j));
+        }
+        ctx.out << json{{"database", opts->db}, {"scans", list}}.dump() << "\n";
+        return;
+      }
+      if (scans.empty()) {
+        ctx.out << fmt::format("no scans in {}\n", opts->db);
+        return;
+      }
+      ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "STATUS",
+                             "STARTED", "SAMPLES", "STRATEGY", "SAMPLE");
+      for (const auto& l : scans) {
+        ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id,
+                               l.scan.uuid.substr(0, 8), storage::to_string(l.scan.status), l.scan.started_at,
+                               l.reading_count > 0
+                                   ? fmt::format("{} rd", l.reading_count)
+                                   : fmt::format("{}/{}", l.sample_count, l.scan.planned_points),
+                               l.scan.strategy, l.scan.sample_name);
+      }
+    });
+  });
+}
+
+// ---------------------------------------------------------------------------- show
+
+struct SampleSummary {
+  std::size_t valid = 0;    // finite stiffness and no flag
+  std::size_t flagged = 0;  // any flag
+  double min = NAN;
+  double median = NAN;
+  double max = NAN;
+  std::vector<std::pair<std::string, std::size_t>> flag_counts;  // per flag, in bit order
+};
+
+SampleSummary summarize(const std::vector<SampleRecord>& samples) {
+  SampleSummary s;
+  std::vector<double> k;
+  for (const auto& name : storage::sample_flags::kNames) s.flag_counts.emplace_back(name, 0);
+  for (const auto& r : samples) {
+    if (r.flags != 0) ++s.flagged;
+    for (std::size_t bit = 0; bit < s.flag_counts.size(); ++bit) {
+      if (r.flags & (1u << bit)) ++s.flag_counts[bit].second;
+    }
+    if (r.flags == 0 && std::isfinite(r.stiffness_n_per_mm)) k.push_back(r.stiffness_n_per_mm);
+  }
+  s.valid = k.size();
+  if (!k.empty()) {
+    std::sort(k.begin(), k.end());
+    s.min = k.front();
+    s.max = k.back();
+    const std::size_t mid = k.size() / 2;
+    s.median = k.size() % 2 == 1 ? k[mid] : 0.5 * (k[mid - 1] + k[mid]);
+  }
+  return s;
+}
+
+void register_show(CLI::App& app, CommandContext& ctx) {
+  struct Options {
+    std::string id;
+    std::string db = kDefaultDb;
+    bool json = false;
+    bool config_text = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("show",
+                                     "Show one scan: its record, sample count, stiffness summary, maps "
+                                     "and peaks");
+  cmd->add_option("ID", opts->id, "scan id or UUID")->required();
+  cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
+  cmd->add_flag("--json", opts->json, "print one JSON object");
+  cmd->add_flag("--config-text", opts->config_text, "print only the configuration the scan ran with");
+  cmd->callback([opts, &ctx] {
+    run_guarded(ctx, [&] {
+      storage::Database db = open_for_reading(opts->db);
+      storage::Repository repo(db);
+      const storage::ScanRecord scan = scan_by_id_or_uuid(repo, opts->id, opts->db);
+      if (opts->config_text) {
+        ctx.out << scan.config_text;
+        if (!scan.config_text.empty() && scan.config_text.back() != '\n') ctx.out << "\n";
+        return;
+      }
+      const auto samples = repo.list_samples(scan.id);
+      const SampleSummary sum = summarize(samples);
+      const auto maps = repo.list_maps(scan.id);
+      const auto lines = repo.list_lines(scan.id);
+      std::int64_t readings = 0;
+      std::size_t flagged_lines = 0;
+      for (const auto& l : lines) {
+        readings += l.reading_count;
+        flagged_lines += l.flags != 0 ? 1 : 0;
+      }
+      if (opts->json) {
+        json flags = json::object();
+        for (const auto& [name, n] : sum.flag_counts) flags[name] = n;
+        json map_list = json::array();
+        for (const auto& m : maps) {
+          json peaks = json::array();
+          for (const auto& p : repo.list_peaks(m.id)) {
+            json peak = mapping::Peak{.x_mm = p.x_mm,
+                                      .y_mm = p.y_mm,
+                                      .stiffness_n_per_mm = p.stiffness_n_per_mm,
+                                      .prominence_n_per_mm = p.prominence_n_per_mm,
+                                      .area_mm2 = p.area_mm2,
+                                      .diameter_mm = p.diameter_mm};
+            peak["rank"] = p.rank;
+            peaks.push_back(std::move(peak));
+          }
+          map_list.push_back({{"id", m.id},
+                              {"kind", m.kind},
+                              {"resolution_mm", m.resolution_mm},
+                              {"image", m.image_path},
+                              {"grid_csv", m.grid_csv_path},
+                              {"grid_raw", m.grid_raw_path},
+                              {"created_at", m.created_at},
+                              {"peaks", peaks}});
+        }
+        json j = {{"scan", mapping::scan_json(scan)},
+                  {"samples", samples.size()},
+                  {"lines", lines.size()},
+                  {"flagged_lines", flagged_lines},
+                  {"readings", readings},
+                  {"summary",
+                   {{"valid_samples", sum.valid},
+                    {"flagged_samples", sum.flagged},
+                    {"stiffness_n_per_mm",
+                     {{"min", mapping::number_or_null(sum.min)},
+                      {"median", mapping::number_or_null(sum.median)},
+                      {"max", mapping::number_or_null(sum.max)}}},
+                    {"flags", flags}}},
+                  {"maps", map_list}};
+        ctx.out << j.dump() << "\n";
+        return;
+      }
+      ctx.out << fmt::format("scan {} ({})\n", scan.id, scan.uuid);
+      ctx.out << fmt::format("  status      {}\n", storage::to_string(scan.status));
+      ctx.out << fmt::format("  sample      {}\n", scan.sample_name);
+      ctx.out << fmt::format("  operator    {}\n", scan.operator_name);
+      if (!scan.notes.empty()) ctx.out << fmt::format("  notes       {}\n", scan.notes);
+      ctx.out << fmt::format("  started     {}\n", scan.started_at);
+      ctx.out << fmt::format("  finished    {}\n", scan.finished_at.empty() ? "-" : scan.finished_at);
+      ctx.out << fmt::format("  strategy    {}\n", scan.strategy);
+      if (lines.empty()) {
+        ctx.out << fmt::format("  samples     {} of {} planned ({} valid, {} flagged)\n", samples.size(),
+                               scan.planned_points, sum.valid, sum.flagged);
+      } else {
+        ctx.out << fmt::format("  lines       {} slid along {} ({} flagged), {} readings\n", lines.size(),
+                               lines.front().axis, flagged_lines, readings);
+      }
+      if (sum.valid > 0) {
+        ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min,
+                               sum.median, sum.max);
+      }
+      for (const auto& [name, n] : sum.flag_counts) {
+        if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);
+      }
+      ctx.out << fmt::format("  config      {} (palpate {})\n", scan.config_hash, scan.software_version);
+      ctx.out << fmt::format("  calibration {}\n", calibration_ids_text(scan));
+      ctx.out << fmt::format("  coordinates {}\n", mapping::coordinates_label(scan));
+      for (const auto& m : maps) {
+        ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
+                               m.image_path);
+        for (const auto& p : repo.list_peaks(m.id)) {
+          ctx.out << fmt::format(
+              "    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} N/mm, prominence {:.4f} N/mm, "
+              "diameter {:.2f} mm\n",
+              p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
+        }
+      }
+    });
+  });
+}
+
+}  // namespace
+
+void register_scans_commands(CLI::App& app, CommandContext& ctx) {
+  register_scans(app, ctx);
+  register_show(app, ctx);
+}
+
+}  // namespace palp::cli

@@ -1,0 +1,28 @@
+#include "map_report.hpp"
+
+#include <ostream>
+
+#include <fmt/format.h>
+
+namespace palp::cli {
+
+void print_map_report(const mapping::MapReport& report, std::ostream& out) {
+  out << "map " << report.image.string() << "\n";
+  if (!report.posterior_std_image.empty())
+    out << "posterior std " << report.posterior_std_image.string() << "\n";
+  if (!report.friction_ratio_image.empty())
+    out << "friction ratio " << report.friction_ratio_image.string() << "\n";
+  if (report.peaks.empty()) {
+    out << "no peaks above the background\n";
+    return;
+  }
+  out << fmt::format("{:>4} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "peak", "x_mm", "y_mm", "k_N_per_mm",
+                     "prom_N_per_mm", "diam_mm");
+  int rank = 1;
+  for (const mapping::Peak& p : report.peaks) {
+    out << fmt::format("{:>4} {:>8.2f} {:>8.2f} {:>12.3f} {:>12.3f} {:>10.2f}\n", rank++, p.x_mm, p.y_mm,
+                       p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
+  }
+}
+
+}  // namespace palp::cli

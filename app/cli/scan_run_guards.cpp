@@ -1,0 +1,71 @@
+#include "scan_run_guards.hpp"
+
+#include <ostream>
+
+#include <fmt/format.h>
+
+#include "device_command.hpp"
+#include "palp/mapping/scan/scan_run.hpp"
+
+namespace palp::cli {
+
+storage::ScanRunLock take_run_lock(const std::string& db_path, std::int64_t scan_id) {
+  storage::RunLockHolder who;
+  auto lock = storage::ScanRunLock::try_acquire(db_path, scan_id, &who);
+  if (lock) return std::move(*lock);
+  if (who.pid > 0)
+    throw UsageError(fmt::format("scan {} is being run by pid {} since {}", scan_id, who.pid, who.since));
+  throw UsageError(fmt::format("scan {} is being run by another process", scan_id));
+}
+
+std::vector<std::string> move_devices(mapping::DevicesConfig& devices, const DeviceUris& opt) {
+  std::vector<std::string> changes;
+  const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
+    if (!now || *now == uri) return;
+    if (now->empty()) throw UsageError(fmt::format("--{}: empty device URI", name));
+    // Checked before anything is written: a refused resume leaves no "device moved" event.
+    (void)parse_uri_flag(fmt::format("--{}", name).c_str(), *now);
+    changes.push_back(fmt::format("{} {} -> {}", name, uri, *now));
+    uri = *now;
+  };
+  apply("stage", devices.stage, opt.stage);
+  apply("actuators", devices.actuators, opt.actuators);
+  apply("loadcells", devices.loadcells, opt.loadcells);
+  const int sims = (devices.stage == "sim") + (devices.actuators == "sim") + (devices.loadcells == "sim");
+  if (sims != 0 && sims != 3) {
+    throw UsageError(
+        "--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
+  }
+  devices.simulated = sims == 3;
+  if (!changes.empty()) devices.named = true;
+  return changes;
+}
+
+// The database failed mid-scan (a lock held past the busy timeout, a full disk): the
+// session has retracted the tip. Marks the scan interrupted if the database lets it now;
+// if not, the run lock, released when this process ends, makes it show as interrupted.
+int storage_failure(const storage::StorageError& e, storage::Repository& repo, std::int64_t scan_id,
+                    const std::string& db_path, CommandContext& ctx) {
+  ctx.err << "palpate: " << e.what() << "\n";
+  if (e.kind() == storage::StorageError::Kind::kReplaced) {
+    // Whatever is at the path now is someone else's file: nothing is written to it, and the
+    // scan cannot be resumed from it.
+    ctx.err << fmt::format(
+        "palpate: scan {} stopped with the tip retracted; the file now at {} was left as it is, and "
+        "the scan's records went with the file that was moved away or removed\n",
+        scan_id, db_path);
+    return kExitStorage;
+  }
+  const bool marked = mapping::mark_interrupted_after_storage_failure(repo, scan_id, e.what());
+  if (!marked) {
+    ctx.err << fmt::format(
+        "palpate: scan {} could not be marked interrupted; it shows as interrupted once this "
+        "process has ended\n",
+        scan_id);
+  }
+  ctx.err << fmt::format("palpate: scan {} interrupted; continue with: palpate scan --resume {} --db {}\n",
+                         scan_id, scan_id, db_path);
+  return kExitStorage;
+}
+
+}  // namespace palp::cli
