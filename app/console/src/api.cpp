@@ -67,16 +67,6 @@ ApiResponse too_many_attempts(const std::string& address, std::chrono::seconds w
   return r;
 }
 
-std::vector<std::string> split_path(const std::string& path) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(path);
-  while (std::getline(in, part, '/')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
-
 std::map<std::string, std::string> parse_query(const std::string& query) {
   std::map<std::string, std::string> out;
   std::istringstream in(query);
@@ -305,6 +295,175 @@ ApiResponse compare_maps(std::optional<storage::Database>& db,
   return json_response(200, out);
 }
 
+// The scans' database, read as the reading commands read it: an absent file has no scans.
+std::optional<storage::Database> open_scans(const std::string& db_path) {
+  std::optional<storage::Database> db;
+  try {
+    db.emplace(storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead}));
+  } catch (const storage::StorageError& e) {
+    if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
+  }
+  return db;
+}
+
+// GET /api/scans/{id}...: `serve(repo, scan)` with the scan the id names, its status live, or
+// the 404 of a malformed or unknown id.
+template <typename Serve>
+ApiResponse with_scan(const std::string& db_path, const std::string& id_text, Serve&& serve) {
+  std::optional<storage::Database> db = open_scans(db_path);
+  const auto id = parse_id(id_text);
+  if (!id || !db) return error(404, fmt::format("no scan '{}'", id_text));
+  storage::Repository repo(*db);
+  auto scan = repo.get_scan(*id);
+  if (!scan) return error(404, fmt::format("no scan {}", *id));
+  scan->status = storage::live_status(db_path, *scan);
+  return std::forward<Serve>(serve)(repo, *scan);
+}
+
+// GET / and the page's files.
+ApiResponse asset(const std::string& path) {
+  const std::string name = path == "/" ? "/index.html" : path;
+  const auto& assets = embedded_assets();
+  const auto found = assets.find(name);
+  if (found == assets.end()) return error(404, "no such page");
+  return {200, content_type_of(name), std::string(found->second), {{"Cache-Control", "no-cache"}}};
+}
+
+// GET /api/scans
+ApiResponse scan_list(const std::string& db_path, ScanController& controller) {
+  std::optional<storage::Database> db = open_scans(db_path);
+  json list = json::array();
+  if (db) {
+    storage::Repository repo(*db);
+    for (auto& l : repo.list_scans()) {
+      l.scan.status = storage::live_status(db_path, l.scan);
+      json j = mapping::scan_json(l.scan);
+      j["samples"] = l.sample_count;
+      j["readings"] = l.reading_count;
+      list.push_back(std::move(j));
+    }
+  }
+  return json_response(
+      200, {{"scans", list},
+            {"running_here", controller.running_scan() ? json(*controller.running_scan()) : json(nullptr)}});
+}
+
+// GET /api/scans/{id}: the record, its counts, events, maps and peaks, and its configuration.
+ApiResponse scan_details(storage::Repository& repo, const storage::ScanRecord& scan) {
+  json events = json::array();
+  for (const auto& e : repo.list_events(scan.id)) {
+    events.push_back(
+        {{"at", e.time}, {"level", storage::to_string(e.level)}, {"kind", e.kind}, {"message", e.message}});
+  }
+  json maps = json::array();
+  for (const auto& m : repo.list_maps(scan.id)) {
+    json peaks = json::array();
+    for (const auto& p : repo.list_peaks(m.id)) {
+      peaks.push_back({{"rank", p.rank},
+                       {"x_mm", p.x_mm},
+                       {"y_mm", p.y_mm},
+                       {"stiffness_n_per_mm", p.stiffness_n_per_mm},
+                       {"prominence_n_per_mm", p.prominence_n_per_mm},
+                       {"diameter_mm", p.diameter_mm}});
+    }
+    maps.push_back({{"id", m.id},
+                    {"kind", m.kind},
+                    {"resolution_mm", m.resolution_mm},
+                    {"created_at", m.created_at},
+                    {"peaks", peaks}});
+  }
+  return json_response(200, {{"scan", mapping::scan_json(scan)},
+                             {"samples", repo.count_samples(scan.id)},
+                             {"readings", repo.count_readings(scan.id)},
+                             {"lines", repo.list_lines(scan.id).size()},
+                             {"events", events},
+                             {"maps", maps},
+                             {"config_text", scan.config_text}});
+}
+
+// GET /api/scans/{id}/samples?format=csv|json
+ApiResponse scan_samples(storage::Repository& repo, const storage::ScanRecord& scan,
+                         const std::map<std::string, std::string>& query) {
+  const auto format = query.find("format");
+  const std::string f = format == query.end() ? "json" : format->second;
+  if (f != "csv" && f != "json")
+    return error(400, fmt::format("format: '{}' is not csv or json", f), "format");
+  // A continuous scan's data are its readings, as `palpate export` writes them.
+  const bool continuous = scan.strategy == mapping::to_string(mapping::Strategy::kContinuous);
+  std::ostringstream out;
+  if (continuous) {
+    const auto readings = repo.list_readings(scan.id);
+    if (f == "csv") {
+      mapping::write_readings_csv(out, readings);
+    } else {
+      mapping::write_readings_json(out, scan, readings);
+    }
+  } else {
+    const auto samples = repo.list_samples(scan.id);
+    if (f == "csv") {
+      mapping::write_samples_csv(out, samples);
+    } else {
+      mapping::write_samples_json(out, scan, samples);
+    }
+  }
+  return {200,
+          f == "csv" ? "text/csv; charset=utf-8" : "application/json",
+          out.str(),
+          {{"Content-Disposition", fmt::format("attachment; filename=\"scan_{}.{}\"", scan.id, f)}}};
+}
+
+// GET /api/scans/{id}/std.png (`as_png`) and /posterior: an adaptive scan's posterior.
+ApiResponse scan_posterior(storage::Repository& repo, const storage::ScanRecord& scan, bool as_png) {
+  const auto samples = repo.list_samples(scan.id);
+  try {
+    const auto posterior = posterior_cache().get(scan, samples);
+    if (!as_png) return json_response(200, posterior_json(posterior->posterior));
+    return {200,
+            "image/png",
+            std::string(posterior->png.begin(), posterior->png.end()),
+            {{"Cache-Control", "no-cache"}}};
+  } catch (const mapping::NothingToMapError& e) {
+    return error(404, e.what());
+  } catch (const std::invalid_argument& e) {
+    return error(404, e.what());  // a raster scan, or no samples yet
+  }
+}
+
+// GET /api/scans/{id}/map.png?min=&max=
+ApiResponse scan_map(storage::Repository& repo, const storage::ScanRecord& scan,
+                     const std::map<std::string, std::string>& query) {
+  const ColourRange range = colour_range_of(query);
+  const auto samples = mapping::map_samples(repo, scan);
+  try {
+    const mapping::MapImage image = map_image(scan, samples, range);
+    return {200,
+            "image/png",
+            std::string(image.png.begin(), image.png.end()),
+            {{"Cache-Control", "no-cache"},
+             {"X-Palpate-Value-Range",
+              fmt::format("{} {}", image.field_min_n_per_mm, image.field_max_n_per_mm)}}};
+  } catch (const mapping::NothingToMapError& e) {
+    return error(404, e.what());
+  } catch (const std::invalid_argument& e) {
+    return error(404, e.what());  // no samples yet
+  }
+}
+
+// POST /api/rig/jog {x_mm, y_mm, z_mm, feed_mm_per_min}
+ApiResponse jog(ScanController& controller, const std::string& body) {
+  const json j = json::parse(body);
+  if (!j.is_object()) return error(400, "jog: the body must be a JSON object");
+  const JogResult jog = controller.jog_mm(j.value("x_mm", 0.0), j.value("y_mm", 0.0), j.value("z_mm", 0.0),
+                                          j.value("feed_mm_per_min", 600.0));
+  json answer = controller.rig_status();
+  answer["jog"] = jog.jog;
+  if (!jog.force_limited) return json_response(200, answer);
+  // The stage stands where the limit stopped it: the answer says so, and where.
+  answer["error"] = jog.message;
+  answer["key"] = "probe.jog_force_limit_g";
+  return json_response(409, answer);
+}
+
 }  // namespace
 
 std::string percent_decode(const std::string& text) {
@@ -324,6 +483,13 @@ std::string percent_decode(const std::string& text) {
   return out;
 }
 
+struct Api::Call {
+  const ApiRequest& request;
+  const std::string& path;  // without the query
+  const std::map<std::string, std::string>& query;
+  const PathParams& params;
+};
+
 Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
          ConfigFolder configs, AuthThrottle::Now now)
     : db_path_(std::move(db_path)),
@@ -331,7 +497,9 @@ Api::Api(std::string db_path, std::string token, ScanController& controller, Con
       controller_(controller),
       lease_(lease),
       configs_(std::move(configs)),
-      throttle_(std::move(now)) {}
+      throttle_(std::move(now)) {
+  add_routes();
+}
 
 bool Api::authorized(const ApiRequest& request) const {
   if (token_.empty()) return true;
@@ -396,9 +564,13 @@ ApiResponse Api::handle(const ApiRequest& request) {
     }
     if (auto refused = admit(request)) return std::move(*refused);
     if (!request.client.empty()) lease_.touch(request.client);
-    if (request.method == "GET") return get(path, query, request);
-    if (request.method == "POST") return post(path, request);
-    return error(405, fmt::format("method {} is not allowed", request.method));
+    const auto route = routes_.match(request.method, path);
+    if (route.outcome == RouteOutcome::kNoMethod)
+      return error(405, fmt::format("method {} is not allowed", request.method));
+    if (route.outcome == RouteOutcome::kNoPath) return error(404, "no such API path");
+    if (route.handler->needs_control && !lease_.claim(request.client))
+      return error(409, "another client controls the rig: this one can watch only");
+    return route.handler->serve(Call{request, path, query, route.params});
   } catch (const ControlError& e) {
     return error(e.http_status(), e.what(), e.key());
   } catch (const core::ConfigError& e) {
@@ -415,215 +587,124 @@ ApiResponse Api::handle(const ApiRequest& request) {
   }
 }
 
-ApiResponse Api::get(const std::string& path, const std::map<std::string, std::string>& query,
-                     const ApiRequest&) {
-  const auto parts = split_path(path);
-  if (parts.empty() || parts[0] != "api") {
-    const std::string name = path == "/" ? "/index.html" : path;
-    const auto& assets = embedded_assets();
-    const auto asset = assets.find(name);
-    if (asset == assets.end()) return error(404, "no such page");
-    return {200, content_type_of(name), std::string(asset->second), {{"Cache-Control", "no-cache"}}};
-  }
-  if (parts.size() == 2 && parts[1] == "rig") return json_response(200, controller_.rig_status());
-  if (parts.size() == 2 && parts[1] == "configs") {
-    return json_response(200,
-                         {{"folder", configs_.configured() ? json(configs_.dir().string()) : json(nullptr)},
-                          {"configs", configs_.list()}});
-  }
-  if (parts.size() == 3 && parts[1] == "configs") {
-    const std::string name = percent_decode(parts[2]);
-    auto text = configs_.read(name);
-    if (!text) return error(404, fmt::format("no configuration '{}' in the console's folder", name));
-    return json_response(200, {{"name", name}, {"text", std::move(*text)}});
-  }
-  const bool compare = parts.size() == 2 && parts[1] == "compare";
-  if (parts.size() < 2 || (parts[1] != "scans" && !compare)) return error(404, "no such API path");
+// The API, in the order the routes are tried. A GET under /api that no route takes is 404 "no
+// such API path"; any other GET is a page file. A POST that needs the control claims it (409
+// if another client holds it) before its handler runs, so a POST to an unknown path under
+// /api/SECTION claims it too, as it always has; the emergency stop and the plan are anyone's.
+void Api::add_routes() {
+  const auto anyone = [](std::function<ApiResponse(const Call&)> serve) {
+    return Route{false, std::move(serve)};
+  };
+  const auto controlling = [](std::function<ApiResponse(const Call&)> serve) {
+    return Route{true, std::move(serve)};
+  };
+  const auto no_api_path = [](const Call&) { return error(404, "no such API path"); };
+  // An action on /api/scans/{id}: the id checked first, then `act(id)`.
+  const auto on_scan = [](std::function<ApiResponse(std::int64_t)> act) {
+    return [act = std::move(act)](const Call& c) {
+      const auto id = parse_id(c.params["id"]);
+      if (!id) return error(404, fmt::format("no scan '{}'", c.params["id"]));
+      return act(*id);
+    };
+  };
+  // GET /api/scans/{id}/...: the scan looked up first (404 unless it is there), then `serve`.
+  const auto scan_view =
+      [this](
+          std::function<ApiResponse(storage::Repository&, const storage::ScanRecord&, const Call&)> serve) {
+        return Route{false, [this, serve = std::move(serve)](const Call& c) {
+                       return with_scan(db_path_, c.params["id"],
+                                        [&](storage::Repository& repo, const storage::ScanRecord& scan) {
+                                          return serve(repo, scan, c);
+                                        });
+                     }};
+      };
 
-  // The database is read as the reading commands read it: an absent file has no scans.
-  std::optional<storage::Database> db;
-  try {
-    db.emplace(storage::Database::open(db_path_, {storage::OpenOptions::Mode::kRead}));
-  } catch (const storage::StorageError& e) {
-    if (e.kind() != storage::StorageError::Kind::kNotFound) throw;
-  }
-  if (compare) return compare_maps(db, query);
-  if (parts.size() == 2) {
-    json list = json::array();
-    if (db) {
-      storage::Repository repo(*db);
-      for (auto& l : repo.list_scans()) {
-        l.scan.status = storage::live_status(db_path_, l.scan);
-        json j = mapping::scan_json(l.scan);
-        j["samples"] = l.sample_count;
-        j["readings"] = l.reading_count;
-        list.push_back(std::move(j));
-      }
-    }
-    return json_response(200, {{"scans", list},
-                               {"running_here", controller_.running_scan() ? json(*controller_.running_scan())
-                                                                           : json(nullptr)}});
-  }
-  const auto id = parse_id(parts[2]);
-  if (!id || !db) return error(404, fmt::format("no scan '{}'", parts[2]));
-  storage::Repository repo(*db);
-  auto scan = repo.get_scan(*id);
-  if (!scan) return error(404, fmt::format("no scan {}", *id));
-  scan->status = storage::live_status(db_path_, *scan);
+  routes_
+      .add("GET", "/api/rig",
+           anyone([this](const Call&) { return json_response(200, controller_.rig_status()); }))
+      .add("GET", "/api/configs", anyone([this](const Call&) {
+             return json_response(
+                 200, {{"folder", configs_.configured() ? json(configs_.dir().string()) : json(nullptr)},
+                       {"configs", configs_.list()}});
+           }))
+      .add("GET", "/api/configs/{name}", anyone([this](const Call& c) {
+             const std::string name = percent_decode(c.params["name"]);
+             auto text = configs_.read(name);
+             if (!text) return error(404, fmt::format("no configuration '{}' in the console's folder", name));
+             return json_response(200, {{"name", name}, {"text", std::move(*text)}});
+           }))
+      .add("GET", "/api/compare", anyone([this](const Call& c) {
+             std::optional<storage::Database> db = open_scans(db_path_);
+             return compare_maps(db, c.query);
+           }))
+      .add("GET", "/api/scans", anyone([this](const Call&) { return scan_list(db_path_, controller_); }))
+      .add("GET", "/api/scans/{id}",
+           scan_view([](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
+             return scan_details(repo, scan);
+           }))
+      .add("GET", "/api/scans/{id}/samples",
+           scan_view([](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
+             return scan_samples(repo, scan, c.query);
+           }))
+      .add("GET", "/api/scans/{id}/std.png",
+           scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
+             return scan_posterior(repo, scan, true);
+           }))
+      .add("GET", "/api/scans/{id}/posterior",
+           scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
+             return scan_posterior(repo, scan, false);
+           }))
+      .add("GET", "/api/scans/{id}/map.png",
+           scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
+             return scan_map(repo, scan, c.query);
+           }))
+      .add("GET", "/api/scans/{id}/{rest...}",
+           scan_view([](storage::Repository&, const storage::ScanRecord&, const Call&) {
+             return error(404, "no such API path");
+           }))
+      .add("GET", "/api/{rest...}", anyone(no_api_path))
+      .add("GET", "/{path...}", anyone([](const Call& c) { return asset(c.path); }));
 
-  if (parts.size() == 3) {
-    json events = json::array();
-    for (const auto& e : repo.list_events(scan->id)) {
-      events.push_back(
-          {{"at", e.time}, {"level", storage::to_string(e.level)}, {"kind", e.kind}, {"message", e.message}});
-    }
-    json maps = json::array();
-    for (const auto& m : repo.list_maps(scan->id)) {
-      json peaks = json::array();
-      for (const auto& p : repo.list_peaks(m.id)) {
-        peaks.push_back({{"rank", p.rank},
-                         {"x_mm", p.x_mm},
-                         {"y_mm", p.y_mm},
-                         {"stiffness_n_per_mm", p.stiffness_n_per_mm},
-                         {"prominence_n_per_mm", p.prominence_n_per_mm},
-                         {"diameter_mm", p.diameter_mm}});
-      }
-      maps.push_back({{"id", m.id},
-                      {"kind", m.kind},
-                      {"resolution_mm", m.resolution_mm},
-                      {"created_at", m.created_at},
-                      {"peaks", peaks}});
-    }
-    return json_response(200, {{"scan", mapping::scan_json(*scan)},
-                               {"samples", repo.count_samples(scan->id)},
-                               {"readings", repo.count_readings(scan->id)},
-                               {"lines", repo.list_lines(scan->id).size()},
-                               {"events", events},
-                               {"maps", maps},
-                               {"config_text", scan->config_text}});
-  }
-  if (parts.size() == 4 && parts[3] == "samples") {
-    const auto format = query.find("format");
-    const std::string f = format == query.end() ? "json" : format->second;
-    if (f != "csv" && f != "json")
-      return error(400, fmt::format("format: '{}' is not csv or json", f), "format");
-    // A continuous scan's data are its readings, as `palpate export` writes them.
-    const bool continuous = scan->strategy == mapping::to_string(mapping::Strategy::kContinuous);
-    std::ostringstream out;
-    if (continuous) {
-      const auto readings = repo.list_readings(scan->id);
-      if (f == "csv") {
-        mapping::write_readings_csv(out, readings);
-      } else {
-        mapping::write_readings_json(out, *scan, readings);
-      }
-    } else {
-      const auto samples = repo.list_samples(scan->id);
-      if (f == "csv") {
-        mapping::write_samples_csv(out, samples);
-      } else {
-        mapping::write_samples_json(out, *scan, samples);
-      }
-    }
-    return {200,
-            f == "csv" ? "text/csv; charset=utf-8" : "application/json",
-            out.str(),
-            {{"Content-Disposition", fmt::format("attachment; filename=\"scan_{}.{}\"", scan->id, f)}}};
-  }
-  if (parts.size() == 4 && (parts[3] == "std.png" || parts[3] == "posterior")) {
-    const auto samples = repo.list_samples(scan->id);
-    try {
-      const auto posterior = posterior_cache().get(*scan, samples);
-      if (parts[3] == "posterior") return json_response(200, posterior_json(posterior->posterior));
-      return {200,
-              "image/png",
-              std::string(posterior->png.begin(), posterior->png.end()),
-              {{"Cache-Control", "no-cache"}}};
-    } catch (const mapping::NothingToMapError& e) {
-      return error(404, e.what());
-    } catch (const std::invalid_argument& e) {
-      return error(404, e.what());  // a raster scan, or no samples yet
-    }
-  }
-  if (parts.size() == 4 && parts[3] == "map.png") {
-    const ColourRange range = colour_range_of(query);
-    const auto samples = mapping::map_samples(repo, *scan);
-    try {
-      mapping::MapImage image = map_image(*scan, samples, range);
-      return {200,
-              "image/png",
-              std::string(image.png.begin(), image.png.end()),
-              {{"Cache-Control", "no-cache"},
-               {"X-Palpate-Value-Range",
-                fmt::format("{} {}", image.field_min_n_per_mm, image.field_max_n_per_mm)}}};
-    } catch (const mapping::NothingToMapError& e) {
-      return error(404, e.what());
-    } catch (const std::invalid_argument& e) {
-      return error(404, e.what());  // no samples yet
-    }
-  }
-  return error(404, "no such API path");
-}
-
-ApiResponse Api::post(const std::string& path, const ApiRequest& request) {
-  const auto parts = split_path(path);
-  if (parts.size() < 2 || parts[0] != "api") return error(404, "no such API path");
-  if (parts.size() == 2 && parts[1] == "plan") {
-    const mapping::ScanConfig config = mapping::parse_scan_config(request.body, "POST /api/plan");
-    return json_response(200, mapping::plan_json(config, mapping::plan_scan(config)));
-  }
-  // The emergency stop is anyone's; everything else is the controlling client's.
-  if (parts.size() == 3 && parts[1] == "rig" && parts[2] == "estop") {
-    controller_.emergency_stop();
-    return json_response(200, {{"stopped", true}});
-  }
-  if (!lease_.claim(request.client))
-    return error(409, "another client controls the rig: this one can watch only");
-  if (parts.size() == 2 && parts[1] == "control") return json_response(200, {{"controller", true}});
-  if (parts.size() == 2 && parts[1] == "scans") {
-    const std::int64_t id = controller_.start(request.body);
-    return json_response(201, {{"id", id}});
-  }
-  if (parts.size() == 4 && parts[1] == "scans") {
-    const auto id = parse_id(parts[2]);
-    if (!id) return error(404, fmt::format("no scan '{}'", parts[2]));
-    if (parts[3] == "pause") {
-      controller_.pause(*id);
-      return json_response(200, {{"id", *id}, {"state", "pausing"}});
-    }
-    if (parts[3] == "resume") {
-      return json_response(200, {{"id", controller_.resume(*id)}, {"state", "running"}});
-    }
-    if (parts[3] == "stop") {
-      controller_.stop(*id);
-      return json_response(200, {{"id", *id}, {"state", "stopping"}});
-    }
-    return error(404, "no such API path");
-  }
-  if (parts.size() == 3 && parts[1] == "rig") {
-    if (parts[2] == "jog") {
-      const json j = json::parse(request.body);
-      if (!j.is_object()) return error(400, "jog: the body must be a JSON object");
-      const JogResult jog = controller_.jog_mm(j.value("x_mm", 0.0), j.value("y_mm", 0.0),
-                                               j.value("z_mm", 0.0), j.value("feed_mm_per_min", 600.0));
-      json answer = controller_.rig_status();
-      answer["jog"] = jog.jog;
-      if (!jog.force_limited) return json_response(200, answer);
-      // The stage stands where the limit stopped it: the answer says so, and where.
-      answer["error"] = jog.message;
-      answer["key"] = "probe.jog_force_limit_g";
-      return json_response(409, answer);
-    }
-    if (parts[2] == "home") {
-      controller_.home();
-      return json_response(200, controller_.rig_status());
-    }
-    if (parts[2] == "unlock") {
-      controller_.unlock();
-      return json_response(200, controller_.rig_status());
-    }
-  }
-  return error(404, "no such API path");
+  routes_
+      .add("POST", "/api/plan", anyone([](const Call& c) {
+             const mapping::ScanConfig config = mapping::parse_scan_config(c.request.body, "POST /api/plan");
+             return json_response(200, mapping::plan_json(config, mapping::plan_scan(config)));
+           }))
+      .add("POST", "/api/rig/estop", anyone([this](const Call&) {
+             controller_.emergency_stop();
+             return json_response(200, {{"stopped", true}});
+           }))
+      .add("POST", "/api/control", controlling([](const Call&) {
+             return json_response(200, {{"controller", true}});
+           }))
+      .add("POST", "/api/scans", controlling([this](const Call& c) {
+             const std::int64_t id = controller_.start(c.request.body);
+             return json_response(201, {{"id", id}});
+           }))
+      .add("POST", "/api/scans/{id}/pause", controlling(on_scan([this](std::int64_t id) {
+             controller_.pause(id);
+             return json_response(200, {{"id", id}, {"state", "pausing"}});
+           })))
+      .add("POST", "/api/scans/{id}/resume", controlling(on_scan([this](std::int64_t id) {
+             return json_response(200, {{"id", controller_.resume(id)}, {"state", "running"}});
+           })))
+      .add("POST", "/api/scans/{id}/stop", controlling(on_scan([this](std::int64_t id) {
+             controller_.stop(id);
+             return json_response(200, {{"id", id}, {"state", "stopping"}});
+           })))
+      .add("POST", "/api/scans/{id}/{action}",
+           controlling(on_scan([](std::int64_t) { return error(404, "no such API path"); })))
+      .add("POST", "/api/rig/jog",
+           controlling([this](const Call& c) { return jog(controller_, c.request.body); }))
+      .add("POST", "/api/rig/home", controlling([this](const Call&) {
+             controller_.home();
+             return json_response(200, controller_.rig_status());
+           }))
+      .add("POST", "/api/rig/unlock", controlling([this](const Call&) {
+             controller_.unlock();
+             return json_response(200, controller_.rig_status());
+           }))
+      .add("POST", "/api/{section}/{rest...}", controlling(no_api_path));
 }
 
 }  // namespace palp::console

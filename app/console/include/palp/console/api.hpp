@@ -1,9 +1,10 @@
 #pragma once
 // The console's requests and answers, apart from the network: the HTTP server hands each
-// request here (api.cpp routes it), so every rule (token, ids, limits, control) is checked in
-// one place. Paths select built-in assets or database records; none names a file.
+// request here (api.cpp's route table routes it), so every rule (token, ids, limits, control)
+// is checked in one place. Paths select built-in assets or database records; none names a file.
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include "palp/console/auth_throttle.hpp"
 #include "palp/console/config_folder.hpp"
 #include "palp/console/control_lease.hpp"
+#include "palp/console/route_table.hpp"
 #include "palp/console/scan_controller.hpp"
 
 namespace palp::console {
@@ -41,6 +43,9 @@ class Api {
  public:
   Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
       ConfigFolder configs = {}, AuthThrottle::Now now = &AuthThrottle::Clock::now);
+  // The routes' handlers hold this Api.
+  Api(const Api&) = delete;
+  Api& operator=(const Api&) = delete;
 
   // With a token: the Authorization bearer or the palpate_token cookie carries it.
   bool authorized(const ApiRequest& request) const;
@@ -50,9 +55,12 @@ class Api {
   ApiResponse handle(const ApiRequest& request);
 
  private:
-  ApiResponse get(const std::string& path, const std::map<std::string, std::string>& query,
-                  const ApiRequest& request);
-  ApiResponse post(const std::string& path, const ApiRequest& request);
+  struct Call;  // one request on its route: the request, its path, query and path parameters
+  struct Route {
+    bool needs_control = false;  // only the client holding the control lease (claimed on the way)
+    std::function<ApiResponse(const Call&)> serve;
+  };
+  void add_routes();
 
   std::string db_path_;
   std::string token_;
@@ -60,6 +68,7 @@ class Api {
   ControlLease& lease_;
   ConfigFolder configs_;
   AuthThrottle throttle_;
+  RouteTable<Route> routes_;
 };
 
 // "a%20b" -> "a b"; invalid escapes are kept as they are.
