@@ -102,52 +102,6 @@ std::string content_type_of(std::string_view name) {
   return "application/octet-stream";
 }
 
-// A colour range asked for (?min=&max=), in N/mm; none: the map's own.
-struct ColourRange {
-  std::optional<double> min, max;
-  bool operator==(const ColourRange&) const = default;
-};
-
-// The maps rendered for GET map.png, by scan, sample count and colour range: a page refreshing
-// the live map of a scan that has not moved, or the compare view, costs nothing.
-class MapCache {
- public:
-  std::optional<mapping::MapImage> find(std::int64_t scan_id, std::size_t samples, const ColourRange& range) {
-    std::lock_guard lock(mutex_);
-    for (const auto& e : entries_) {
-      if (e.scan_id == scan_id && e.samples == samples && e.range == range) return e.image;
-    }
-    return std::nullopt;
-  }
-  // The map's own value range from any image of it with these samples.
-  std::optional<std::pair<double, double>> field_range(std::int64_t scan_id, std::size_t samples) {
-    std::lock_guard lock(mutex_);
-    for (const auto& e : entries_) {
-      if (e.scan_id == scan_id && e.samples == samples)
-        return std::pair{e.image.field_min_n_per_mm, e.image.field_max_n_per_mm};
-    }
-    return std::nullopt;
-  }
-  void put(std::int64_t scan_id, std::size_t samples, const ColourRange& range, mapping::MapImage image) {
-    std::lock_guard lock(mutex_);
-    // Images of older samples of this scan are stale.
-    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan_id && e.samples != samples; });
-    if (entries_.size() >= kEntries) entries_.erase(entries_.begin());
-    entries_.push_back({scan_id, samples, range, std::move(image)});
-  }
-
- private:
-  static constexpr std::size_t kEntries = 16;
-  struct Entry {
-    std::int64_t scan_id;
-    std::size_t samples;
-    ColourRange range;
-    mapping::MapImage image;
-  };
-  std::mutex mutex_;
-  std::vector<Entry> entries_;
-};
-
 // A finite number in a query parameter, or a 400 naming it.
 std::optional<double> query_number(const std::map<std::string, std::string>& query, const std::string& name) {
   const auto it = query.find(name);
@@ -172,48 +126,6 @@ ColourRange colour_range_of(const std::map<std::string, std::string>& query) {
   return r;
 }
 
-MapCache& map_cache() {
-  static MapCache cache;
-  return cache;
-}
-
-// The posteriors of adaptive scans for GET std.png and posterior, by scan and sample count
-// (each is a replay of the scan's samples into its Gaussian process).
-class PosteriorCache {
- public:
-  std::shared_ptr<const mapping::PosteriorImage> get(const storage::ScanRecord& scan,
-                                                     const std::vector<storage::SampleRecord>& samples) {
-    {
-      std::lock_guard lock(mutex_);
-      for (const auto& e : entries_) {
-        if (e.scan_id == scan.id && e.samples == samples.size()) return e.image;
-      }
-    }
-    auto image =
-        std::make_shared<const mapping::PosteriorImage>(mapping::render_scan_posterior_image(scan, samples));
-    std::lock_guard lock(mutex_);
-    std::erase_if(entries_, [&](const Entry& e) { return e.scan_id == scan.id; });
-    if (entries_.size() >= kEntries) entries_.erase(entries_.begin());
-    entries_.push_back({scan.id, samples.size(), image});
-    return image;
-  }
-
- private:
-  static constexpr std::size_t kEntries = 4;
-  struct Entry {
-    std::int64_t scan_id;
-    std::size_t samples;
-    std::shared_ptr<const mapping::PosteriorImage> image;
-  };
-  std::mutex mutex_;
-  std::vector<Entry> entries_;
-};
-
-PosteriorCache& posterior_cache() {
-  static PosteriorCache cache;
-  return cache;
-}
-
 // The posterior on the scan's grid, row-major (values[iy * nx + ix]), and the probes in order.
 json posterior_json(const mapping::AdaptivePosterior& p) {
   const auto& g = p.std_n_per_mm.geometry;
@@ -233,21 +145,22 @@ json posterior_json(const mapping::AdaptivePosterior& p) {
           {"probes", probes}};
 }
 
-mapping::MapImage map_image(const storage::ScanRecord& scan,
-                            const std::vector<storage::SampleRecord>& samples, const ColourRange& range) {
-  if (auto cached = map_cache().find(scan.id, samples.size(), range)) return std::move(*cached);
-  mapping::MapImageOptions options;
-  options.value_min_n_per_mm = range.min;
-  options.value_max_n_per_mm = range.max;
-  mapping::MapImage image = mapping::render_scan_map_image(scan, samples, options);
-  map_cache().put(scan.id, samples.size(), range, image);
-  return image;
+// The map image of these samples at this colour range: the one kept, or rendered and kept.
+std::shared_ptr<const mapping::MapImage> map_image(RenderCaches& renders, const storage::ScanRecord& scan,
+                                                   const std::vector<storage::SampleRecord>& samples,
+                                                   const ColourRange& range) {
+  return renders.maps.get_or_render(scan.id, samples.size(), range, [&] {
+    mapping::MapImageOptions options;
+    options.value_min_n_per_mm = range.min;
+    options.value_max_n_per_mm = range.max;
+    return mapping::render_scan_map_image(scan, samples, options);
+  });
 }
 
 // GET /api/compare?a=ID&b=ID: each scan's map value range, the range covering both, and the
 // two map images drawn at that common range.
 ApiResponse compare_maps(std::optional<storage::Database>& db,
-                         const std::map<std::string, std::string>& query) {
+                         const std::map<std::string, std::string>& query, RenderCaches& renders) {
   json out;
   double lo = std::numeric_limits<double>::infinity();
   double hi = -lo;
@@ -265,12 +178,10 @@ ApiResponse compare_maps(std::optional<storage::Database>& db,
     const auto samples = mapping::map_samples(repo, *scan);
     std::pair<double, double> range;
     try {
-      if (auto known = map_cache().field_range(*id, samples.size())) {
-        range = *known;
-      } else {
-        const mapping::MapImage image = map_image(*scan, samples, {});
-        range = {image.field_min_n_per_mm, image.field_max_n_per_mm};
-      }
+      // The map's own value range, from any image of it with these samples.
+      std::shared_ptr<const mapping::MapImage> image = renders.maps.find_any(*id, samples.size());
+      if (!image) image = map_image(renders, *scan, samples, {});
+      range = {image->field_min_n_per_mm, image->field_max_n_per_mm};
     } catch (const mapping::NothingToMapError& e) {
       return error(404, fmt::format("{}: {}", which, e.what()), which);
     } catch (const std::invalid_argument& e) {
@@ -413,10 +324,12 @@ ApiResponse scan_samples(storage::Repository& repo, const storage::ScanRecord& s
 }
 
 // GET /api/scans/{id}/std.png (`as_png`) and /posterior: an adaptive scan's posterior.
-ApiResponse scan_posterior(storage::Repository& repo, const storage::ScanRecord& scan, bool as_png) {
+ApiResponse scan_posterior(RenderCaches& renders, storage::Repository& repo, const storage::ScanRecord& scan,
+                           bool as_png) {
   const auto samples = repo.list_samples(scan.id);
   try {
-    const auto posterior = posterior_cache().get(scan, samples);
+    const auto posterior = renders.posteriors.get_or_render(
+        scan.id, samples.size(), {}, [&] { return mapping::render_scan_posterior_image(scan, samples); });
     if (!as_png) return json_response(200, posterior_json(posterior->posterior));
     return {200,
             "image/png",
@@ -430,18 +343,18 @@ ApiResponse scan_posterior(storage::Repository& repo, const storage::ScanRecord&
 }
 
 // GET /api/scans/{id}/map.png?min=&max=
-ApiResponse scan_map(storage::Repository& repo, const storage::ScanRecord& scan,
+ApiResponse scan_map(RenderCaches& renders, storage::Repository& repo, const storage::ScanRecord& scan,
                      const std::map<std::string, std::string>& query) {
   const ColourRange range = colour_range_of(query);
   const auto samples = mapping::map_samples(repo, scan);
   try {
-    const mapping::MapImage image = map_image(scan, samples, range);
+    const auto image = map_image(renders, scan, samples, range);
     return {200,
             "image/png",
-            std::string(image.png.begin(), image.png.end()),
+            std::string(image->png.begin(), image->png.end()),
             {{"Cache-Control", "no-cache"},
              {"X-Palpate-Value-Range",
-              fmt::format("{} {}", image.field_min_n_per_mm, image.field_max_n_per_mm)}}};
+              fmt::format("{} {}", image->field_min_n_per_mm, image->field_max_n_per_mm)}}};
   } catch (const mapping::NothingToMapError& e) {
     return error(404, e.what());
   } catch (const std::invalid_argument& e) {
@@ -491,13 +404,14 @@ struct Api::Call {
 };
 
 Api::Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
-         ConfigFolder configs, AuthThrottle::Now now)
+         RenderCaches& renders, ConfigFolder configs, AuthThrottle::Now now)
     : db_path_(std::move(db_path)),
       token_(std::move(token)),
       controller_(controller),
       lease_(lease),
       configs_(std::move(configs)),
-      throttle_(std::move(now)) {
+      throttle_(std::move(now)),
+      renders_(renders) {
   add_routes();
 }
 
@@ -635,7 +549,7 @@ void Api::add_routes() {
            }))
       .add("GET", "/api/compare", anyone([this](const Call& c) {
              std::optional<storage::Database> db = open_scans(db_path_);
-             return compare_maps(db, c.query);
+             return compare_maps(db, c.query, renders_);
            }))
       .add("GET", "/api/scans", anyone([this](const Call&) { return scan_list(db_path_, controller_); }))
       .add("GET", "/api/scans/{id}",
@@ -648,15 +562,15 @@ void Api::add_routes() {
            }))
       .add("GET", "/api/scans/{id}/std.png",
            scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
-             return scan_posterior(repo, scan, true);
+             return scan_posterior(renders_, repo, scan, true);
            }))
       .add("GET", "/api/scans/{id}/posterior",
            scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
-             return scan_posterior(repo, scan, false);
+             return scan_posterior(renders_, repo, scan, false);
            }))
       .add("GET", "/api/scans/{id}/map.png",
            scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
-             return scan_map(repo, scan, c.query);
+             return scan_map(renders_, repo, scan, c.query);
            }))
       .add("GET", "/api/scans/{id}/{rest...}",
            scan_view([](storage::Repository&, const storage::ScanRecord&, const Call&) {

@@ -31,6 +31,7 @@
 #include "palp/console/console_token.hpp"
 #include "palp/console/control_lease.hpp"
 #include "palp/console/live_hub.hpp"
+#include "palp/console/render_cache.hpp"
 #include "palp/console/request_guard.hpp"
 #include "palp/console/scan_controller.hpp"
 
@@ -331,7 +332,7 @@ struct Server::Impl {
         slots(options.max_connections > 0 ? options.max_connections : default_max_connections()),
         controller(options.db_path, options.software_version, hub, options.rig_config_path,
                    options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder()),
-        api(options.db_path, options.token, controller, lease,
+        api(options.db_path, options.token, controller, lease, renders,
             options.configs_dir ? ConfigFolder(*options.configs_dir) : ConfigFolder(), options.auth_clock),
         acceptor(io),
         accept_timer(io),
@@ -406,6 +407,7 @@ struct Server::Impl {
   LiveHub hub;
   ControlLease lease;
   ScanController controller;
+  RenderCaches renders;  // the scans' images the API renders, kept across its requests
   Api api;
   net::io_context io;
   tcp::acceptor acceptor;

@@ -14,6 +14,7 @@
 #include "palp/console/auth_throttle.hpp"
 #include "palp/console/config_folder.hpp"
 #include "palp/console/control_lease.hpp"
+#include "palp/console/render_cache.hpp"
 #include "palp/console/route_table.hpp"
 #include "palp/console/scan_controller.hpp"
 
@@ -41,8 +42,9 @@ const std::map<std::string, std::string_view, std::less<>>& embedded_assets();
 
 class Api {
  public:
+  // `renders`: the server's images of the scans, kept across requests.
   Api(std::string db_path, std::string token, ScanController& controller, ControlLease& lease,
-      ConfigFolder configs = {}, AuthThrottle::Now now = &AuthThrottle::Clock::now);
+      RenderCaches& renders, ConfigFolder configs = {}, AuthThrottle::Now now = &AuthThrottle::Clock::now);
   // The routes' handlers hold this Api.
   Api(const Api&) = delete;
   Api& operator=(const Api&) = delete;
@@ -68,6 +70,7 @@ class Api {
   ControlLease& lease_;
   ConfigFolder configs_;
   AuthThrottle throttle_;
+  RenderCaches& renders_;
   RouteTable<Route> routes_;
 };
 
