@@ -60,13 +60,13 @@ ScanLifecycle::ScanLifecycle(ScanLifecycle&&) noexcept = default;
 ScanLifecycle& ScanLifecycle::operator=(ScanLifecycle&&) noexcept = default;
 ScanLifecycle::~ScanLifecycle() = default;
 
-devices::Expected<std::int64_t> ScanLifecycle::begin(const RigOpener& open_rig) {
+devices::Expected<std::int64_t> ScanLifecycle::begin(const RigOpener& opener) {
   if (resumed_) {
     database_ = std::make_unique<storage::Database>(
         storage::Database::open(db_path_, {storage::OpenOptions::Mode::kExisting}));
     repository_ = std::make_unique<storage::Repository>(*database_);
     run_lock_.emplace(take_scan_run_lock(db_path_, scan_id_));
-    auto opened = open_rig(*config_, stage_open_options(true));
+    auto opened = opener(*config_, stage_open_options(true));
     if (!opened) {
       repository_->log_event(scan_id_, storage::EventLevel::kError, "device", opened.error().describe());
       return opened.error();
@@ -79,7 +79,7 @@ devices::Expected<std::int64_t> ScanLifecycle::begin(const RigOpener& open_rig) 
   }
   // A database on a read-only medium is refused before any device is touched.
   storage::Database::check_writable(db_path_);
-  auto opened = open_rig(*config_, stage_open_options(false));
+  auto opened = opener(*config_, stage_open_options(false));
   if (!opened) return opened.error();
   rig_ = std::make_unique<rig::Rig>(*opened);
   database_ = std::make_unique<storage::Database>(storage::Database::open(db_path_));

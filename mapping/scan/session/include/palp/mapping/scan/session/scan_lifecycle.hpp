@@ -115,7 +115,7 @@ class ScanLifecycle {
   // Step 2. A device failure comes back as the error (logged in a resumed scan's events); a
   // read-only database throws StorageError before the rig is opened; ScanRefused(kBeingRun) when
   // another process runs the scan.
-  devices::Expected<std::int64_t> begin(const RigOpener& open_rig);
+  devices::Expected<std::int64_t> begin(const RigOpener& opener);
   // Step 3, after begin().
   ScanOutcome run(const ScanControls& controls);
   // Step 4: the map of the (complete) scan. Throws NothingToMapError, or std::runtime_error for a
