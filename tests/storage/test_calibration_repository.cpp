@@ -3,21 +3,24 @@
 
 #include <cmath>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
-using testing::read_bytes;
-using testing::TempDir;
+using ::palp::testing::read_file;
+using ::palp::testing::ScratchDir;
+using ::testing::HasSubstr;
 
 NewCalibration kinematics(const std::string& rig, double kappa) {
   NewCalibration c;
@@ -32,7 +35,7 @@ NewCalibration kinematics(const std::string& rig, double kappa) {
 }
 
 TEST(CalibrationRepository, InsertedRecordReadsBackWhole) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   CalibrationRepository repo(db);
   const std::int64_t id = repo.insert(kinematics("bench-1", 1.169));
@@ -45,13 +48,13 @@ TEST(CalibrationRepository, InsertedRecordReadsBackWhole) {
   EXPECT_EQ(got->rig, "bench-1");
   EXPECT_EQ(got->values_json, kinematics("bench-1", 1.169).values_json);
   EXPECT_EQ(got->quality_json, "{\"rms_deg\":0.2,\"r_squared\":0.999}");
-  EXPECT_NE(got->measurements_json.find("measured_deg"), std::string::npos);
+  EXPECT_THAT(got->measurements_json, HasSubstr("measured_deg"));
   EXPECT_EQ(got->created_at.size(), 24u) << got->created_at;
   EXPECT_FALSE(repo.get(id + 1).has_value());
 }
 
 TEST(CalibrationRepository, LatestIsTheNewestOfThatKindForThatRig) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   CalibrationRepository repo(db);
   const auto first = repo.insert(kinematics("bench-1", 1.1));
@@ -75,7 +78,7 @@ TEST(CalibrationRepository, LatestIsTheNewestOfThatKindForThatRig) {
 }
 
 TEST(CalibrationRepository, InvalidJsonOrNoRigStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   CalibrationRepository repo(db);
   NewCalibration bad = kinematics("bench-1", 1.0);
@@ -100,7 +103,7 @@ TEST(CalibrationRepository, KindNamesRoundTripAndUnknownIsRefused) {
 }
 
 TEST(CalibrationRepository, ScanKeepsTheCalibrationIdsItRanWith) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   CalibrationRepository calibrations(db);
   Repository repo(db);
@@ -120,7 +123,7 @@ TEST(CalibrationRepository, ScanKeepsTheCalibrationIdsItRanWith) {
 }
 
 TEST(CalibrationRepository, VersionTwoDatabaseUpgradesKeepingItsScans) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "v2.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -142,7 +145,7 @@ TEST(CalibrationRepository, VersionTwoDatabaseUpgradesKeepingItsScans) {
 }
 
 TEST(CalibrationRepository, VersionTwoDatabaseOpenedReadOnlyIsRefusedAndLeftUntouched) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "v2.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -150,13 +153,13 @@ TEST(CalibrationRepository, VersionTwoDatabaseOpenedReadOnlyIsRefusedAndLeftUnto
     migrate(raw, path.string(), 2);
     raw.exec("PRAGMA application_id = 1346456656");
   }
-  const std::string before = read_bytes(path);
+  const std::string before = read_file(path);
   EXPECT_THROW((void)Database::open(path, {.mode = OpenOptions::Mode::kReadOnly}), StorageError);
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(read_file(path), before);
 }
 
 TEST(CalibrationRepository, RegisteredScanKeepsItsRegistrationAndEachSamplesStagePosition) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   CalibrationRepository calibrations(db);
   Repository repo(db);
@@ -198,7 +201,7 @@ TEST(CalibrationRepository, RegisteredScanKeepsItsRegistrationAndEachSamplesStag
 }
 
 TEST(CalibrationRepository, VersionFourDatabaseUpgradesWithItsSamplesInStageCoordinates) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "v4.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);

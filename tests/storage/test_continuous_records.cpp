@@ -13,19 +13,23 @@
 #include <limits>
 #include <thread>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::storage {
 namespace {
 
-using testing::TempDir;
+using ::palp::testing::ScratchDir;
+using ::testing::HasSubstr;
 
 NewScan continuous_scan() {
   NewScan s;
@@ -115,7 +119,7 @@ TEST(SampleFlags, NamesCoverEveryBitWithFeedHoldLast) {
 }
 
 TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -152,7 +156,7 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
 }
 
 TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -177,7 +181,7 @@ TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    EXPECT_NE(std::string(e.what()).find("surface contact 1"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("surface contact 1")) << e.what();
   }
   EXPECT_EQ(committed(), 4);
   SurfaceContactRecord bad = example_contact(4, 4, 0);
@@ -187,7 +191,7 @@ TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
 }
 
 TEST(SurfaceContacts, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefore) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   std::int64_t id = 0;
   {
@@ -233,7 +237,7 @@ TEST(SurfaceContacts, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefo
 }
 
 TEST(SurfaceContacts, StoredTwiceIsDuplicateAndStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -245,14 +249,14 @@ TEST(SurfaceContacts, StoredTwiceIsDuplicateAndStoresNothing) {
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
     EXPECT_EQ(e.path(), (dir / "a.db").string());
-    EXPECT_NE(std::string(e.what()).find("scan " + std::to_string(id)), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("scan " + std::to_string(id))) << e.what();
   }
   EXPECT_EQ(repo.list_surface_contacts(id).size(), 2u);
   EXPECT_EQ(count_rows(db, "surface_contacts"), 2);
 }
 
 TEST(SurfaceContacts, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -271,7 +275,7 @@ TEST(SurfaceContacts, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
 }
 
 TEST(SurfaceContacts, UnknownScanViolatesForeignKey) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   try {
@@ -285,7 +289,7 @@ TEST(SurfaceContacts, UnknownScanViolatesForeignKey) {
 }
 
 TEST(SurfaceContacts, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -295,8 +299,8 @@ TEST(SurfaceContacts, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) 
     repo.store_surface_contacts(id, {example_contact(0, 0, 0), bad});
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("stage_y_mm"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("inf"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("stage_y_mm")) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("inf")) << e.what();
   }
   SurfaceContactRecord missing_x = example_contact(1, 1, 0);
   missing_x.x_mm = kMissing;
@@ -308,7 +312,7 @@ TEST(SurfaceContacts, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) 
 }
 
 TEST(Lines, LineAndReadingsRoundTripEveryField) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -345,7 +349,7 @@ TEST(Lines, LineAndReadingsRoundTripEveryField) {
 }
 
 TEST(Lines, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -368,7 +372,7 @@ TEST(Lines, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
 }
 
 TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -380,7 +384,7 @@ TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
     EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
     EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
-    EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("line 2")) << e.what();
   }
   EXPECT_EQ(repo.count_readings(id), 3);
   EXPECT_EQ(repo.list_lines(id).size(), 1u);
@@ -390,7 +394,7 @@ TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
 }
 
 TEST(Lines, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -404,7 +408,7 @@ TEST(Lines, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint) << e.what();
-    EXPECT_NE(std::string(e.what()).find("injected failure"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("injected failure")) << e.what();
   }
   EXPECT_EQ(count_rows(db, "scan_lines"), 0);
   EXPECT_EQ(count_rows(db, "readings"), 0);
@@ -414,7 +418,7 @@ TEST(Lines, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
 }
 
 TEST(Lines, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -439,8 +443,8 @@ TEST(Lines, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
       FAIL() << "expected std::invalid_argument";
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
-      EXPECT_NE(what.find(std::string(c.field) + " must be finite"), std::string::npos) << what;
-      EXPECT_NE(what.find("reading 1 of line 7"), std::string::npos) << what;
+      EXPECT_THAT(what, HasSubstr(std::string(c.field) + " must be finite"));
+      EXPECT_THAT(what, HasSubstr("reading 1 of line 7"));
     }
   }
   EXPECT_EQ(count_rows(db, "scan_lines"), 0);
@@ -448,7 +452,7 @@ TEST(Lines, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
 }
 
 TEST(Lines, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   try {
@@ -473,7 +477,7 @@ TEST(Lines, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
 }
 
 TEST(Lines, ListedInTheOrderStoredWithTheirReadingsInLineOrder) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -510,7 +514,7 @@ TEST(Lines, ListedInTheOrderStoredWithTheirReadingsInLineOrder) {
 }
 
 TEST(Lines, ListScansCountsReadingsBesideSamples) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   NewScan raster = continuous_scan();
@@ -534,7 +538,7 @@ TEST(Lines, ListScansCountsReadingsBesideSamples) {
 }
 
 TEST(Lines, DeletingAScanCascadesToContactsLinesAndReadings) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
@@ -553,7 +557,7 @@ TEST(Lines, DeletingAScanCascadesToContactsLinesAndReadings) {
 // A process killed while storing lines loses at most the line in progress: every stored line
 // has all its readings.
 TEST(Lines, KillNineLosesAtMostTheLineInProgress) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   std::int64_t id = 0;
   {
@@ -576,11 +580,9 @@ TEST(Lines, KillNineLosesAtMostTheLineInProgress) {
   {
     // Killed once a few lines are in, most likely in the middle of the next one.
     SQLite::Database watcher(path.string(), SQLite::OPEN_READONLY);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (watcher.execAndGet("SELECT count(*) FROM scan_lines").getInt() < 3 &&
-           std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
+    ::palp::testing::wait_until(
+        [&] { return watcher.execAndGet("SELECT count(*) FROM scan_lines").getInt() >= 3; },
+        ::palp::testing::kObservableDeadline, std::chrono::milliseconds(2));
   }
   ::kill(child, SIGKILL);
   int status = 0;

@@ -4,21 +4,24 @@
 
 #include <cmath>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
-using testing::read_bytes;
-using testing::TempDir;
-using testing::write_bytes;
+using ::palp::testing::read_file;
+using ::palp::testing::ScratchDir;
+using ::palp::testing::write_file;
+using ::testing::HasSubstr;
 
 int pragma(SQLite::Database& db, const std::string& name) { return db.execAndGet("PRAGMA " + name).getInt(); }
 
@@ -43,11 +46,11 @@ std::string make_closed_database(const std::filesystem::path& path) {
     scan.config_text = "x = 1";
     repo.create_scan(scan);
   }
-  return read_bytes(path);
+  return read_file(path);
 }
 
 TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
   EXPECT_EQ(latest_schema_version(), 7);
@@ -62,7 +65,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
 }
 
 TEST(Database, BusyTimeoutComesFromOptions) {
-  TempDir dir;
+  ScratchDir dir;
   OpenOptions options;
   options.busy_timeout = std::chrono::milliseconds(1234);
   Database db = Database::open(dir / "a.db", options);
@@ -70,7 +73,7 @@ TEST(Database, BusyTimeoutComesFromOptions) {
 }
 
 TEST(Database, ReopeningKeepsDataAndVersion) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   make_closed_database(path);
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
@@ -80,7 +83,7 @@ TEST(Database, ReopeningKeepsDataAndVersion) {
 }
 
 TEST(Database, MigratesFromVersionOneKeepingData) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "old.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -113,7 +116,7 @@ TEST(Database, MigratesFromVersionOneKeepingData) {
 }
 
 TEST(Database, MigratesFromVersionFiveKeepingScansAndAddingContinuousTables) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "v5.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -159,22 +162,22 @@ TEST(Database, MigratesFromVersionFiveKeepingScansAndAddingContinuousTables) {
 }
 
 TEST(Database, MigrateRejectsTargetOutsideKnownVersions) {
-  TempDir dir;
+  ScratchDir dir;
   SQLite::Database raw((dir / "a.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
   EXPECT_THROW(migrate(raw, "a.db", latest_schema_version() + 1), std::invalid_argument);
   EXPECT_THROW(migrate(raw, "a.db", -1), std::invalid_argument);
 }
 
 TEST(Database, EmptyExistingFileBecomesADatabase) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "empty.db";
-  write_bytes(path, "");
+  write_file(path, "");
   Database db = Database::open(path);
   EXPECT_EQ(db.schema_version(), latest_schema_version());
 }
 
 TEST(Database, MissingFileWithExistingModeIsNotFoundAndNotCreated) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "nope.db";
   try {
     Database::open(path, {.mode = OpenOptions::Mode::kExisting});
@@ -188,7 +191,7 @@ TEST(Database, MissingFileWithExistingModeIsNotFoundAndNotCreated) {
 }
 
 TEST(Database, MigratesFromVersionSixKeepingAWholeStoredRegistration) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "v6.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
@@ -218,30 +221,30 @@ TEST(Database, MigratesFromVersionSixKeepingAWholeStoredRegistration) {
 }
 
 TEST(Database, NewerVersionIsRefusedAndFileLeftByteIdentical) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "new.db";
   make_closed_database(path);
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE);
     raw.exec("PRAGMA user_version = 99");
   }
-  const std::string before = read_bytes(path);
+  const std::string before = read_file(path);
   try {
     Database::open(path);
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kNewerVersion);
     EXPECT_EQ(e.path(), path.string());
-    EXPECT_NE(std::string(e.what()).find("99"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("99")) << e.what();
   }
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(read_file(path), before);
 }
 
 TEST(Database, TextFileIsNotADatabaseAndLeftByteIdentical) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "notes.txt";
   const std::string text = "these are my notes, not a database\n";
-  write_bytes(path, text);
+  write_file(path, text);
   try {
     Database::open(path);
     FAIL() << "expected StorageError";
@@ -250,36 +253,36 @@ TEST(Database, TextFileIsNotADatabaseAndLeftByteIdentical) {
     EXPECT_EQ(e.sqlite_code(), SQLITE_NOTADB);
     EXPECT_EQ(e.path(), path.string());
   }
-  EXPECT_EQ(read_bytes(path), text);
+  EXPECT_EQ(read_file(path), text);
 }
 
 TEST(Database, ForeignSqliteFileIsRefusedAndLeftByteIdentical) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "other.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
     raw.exec("CREATE TABLE accounts (id INTEGER PRIMARY KEY, name TEXT)");
     raw.exec("INSERT INTO accounts (name) VALUES ('alice')");
   }
-  const std::string before = read_bytes(path);
+  const std::string before = read_file(path);
   try {
     Database::open(path);
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kNotADatabase);
   }
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(read_file(path), before);
 }
 
 TEST(Database, MalformedFileIsCorruptAndLeftByteIdentical) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "bad.db";
   std::string bytes = make_closed_database(path);
   const std::size_t page = 4096;
   ASSERT_GT(bytes.size(), 3 * page);
   // Keep the 100-byte header (so it still looks like ours) and smash the table pages.
   for (std::size_t i = page; i < bytes.size(); ++i) bytes[i] = static_cast<char>(0xA5);
-  write_bytes(path, bytes);
+  write_file(path, bytes);
   try {
     Database::open(path);
     FAIL() << "expected StorageError";
@@ -287,11 +290,11 @@ TEST(Database, MalformedFileIsCorruptAndLeftByteIdentical) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kCorrupt) << e.what();
     EXPECT_EQ(e.path(), path.string());
   }
-  EXPECT_EQ(read_bytes(path), bytes);
+  EXPECT_EQ(read_file(path), bytes);
 }
 
 TEST(Database, LockedFileGivesLockedErrorWithBusyCodeAndIsLeftByteIdentical) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "locked.db";
   const std::string before = make_closed_database(path);
   SQLite::Database holder(path.string(), SQLite::OPEN_READWRITE);
@@ -307,11 +310,11 @@ TEST(Database, LockedFileGivesLockedErrorWithBusyCodeAndIsLeftByteIdentical) {
     EXPECT_EQ(e.path(), path.string());
   }
   holder.exec("ROLLBACK");
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(read_file(path), before);
 }
 
 TEST(Database, ReadOnlyModeRefusesWrites) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   make_closed_database(path);
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kReadOnly});
@@ -359,7 +362,7 @@ void make_hot_journal_copy(const std::filesystem::path& source, const std::files
 }
 
 TEST(Database, FileKilledWhileBeingCreatedIsRolledBackAndCreated) {
-  TempDir dir;
+  ScratchDir dir;
   make_hot_journal_copy(dir / "live.db", dir / "crashed.db", 0);
   ASSERT_GT(std::filesystem::file_size(dir / "crashed.db"), 0u);
   // Read-only commands see an empty file rather than failing on the journal...
@@ -370,7 +373,7 @@ TEST(Database, FileKilledWhileBeingCreatedIsRolledBackAndCreated) {
     FAIL() << "an empty file opened as a palpate database";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kNotADatabase) << e.what();
-    EXPECT_NE(std::string(e.what()).find("an empty file"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("an empty file")) << e.what();
   }
   // ...and a writing command creates the database.
   Database db = Database::open(dir / "crashed.db");
@@ -379,16 +382,16 @@ TEST(Database, FileKilledWhileBeingCreatedIsRolledBackAndCreated) {
 }
 
 TEST(Database, HotJournalOfAForeignFileIsLeftAlone) {
-  TempDir dir;
+  ScratchDir dir;
   make_hot_journal_copy(dir / "live.db", dir / "foreign.db", 0x12345678);
-  const std::string before = read_bytes(dir / "foreign.db");
+  const std::string before = read_file(dir / "foreign.db");
   EXPECT_THROW((void)Database::open(dir / "foreign.db"), StorageError);
-  EXPECT_EQ(read_bytes(dir / "foreign.db"), before);
+  EXPECT_EQ(read_file(dir / "foreign.db"), before);
   EXPECT_TRUE(std::filesystem::exists(dir / "foreign.db-journal"));
 }
 
 TEST(Database, MigrationFromVersionZeroIsOneTransaction) {
-  TempDir dir;
+  ScratchDir dir;
   SQLite::Database raw((dir / "a.db").string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
   raw.exec("CREATE TABLE scans (oops)");  // the first step's CREATE TABLE scans fails
   raw.exec("PRAGMA user_version = 0");

@@ -7,17 +7,18 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
 namespace fs = std::filesystem;
+using ::palp::testing::ScratchDir;
 using ::testing::HasSubstr;
-using testing::TempDir;
 
 NewScan a_scan() {
   NewScan s;
@@ -48,11 +49,11 @@ void expect_replaced(Repository& repo, std::int64_t scan_id) {
 }
 
 TEST(DatabaseIdentity, AFileMovedOverTheDatabaseIsNeverWritten) {
-  TempDir dir;
+  ScratchDir dir;
   const std::string path = dir.file("scan.db");
   const std::string other = dir.file("other.db");
   make_other_database(other);
-  const std::string other_bytes = testing::read_bytes(other);
+  const std::string other_bytes = ::palp::testing::read_file(other);
   {
     Database db = Database::open(path);
     Repository repo(db);
@@ -65,7 +66,7 @@ TEST(DatabaseIdentity, AFileMovedOverTheDatabaseIsNeverWritten) {
   }
   // Closed now: the replacement is as it was, with no -wal of the scan's beside it to be
   // replayed into it, and it opens as the database it is.
-  EXPECT_EQ(testing::read_bytes(path), other_bytes);
+  EXPECT_EQ(::palp::testing::read_file(path), other_bytes);
   EXPECT_FALSE(fs::exists(path + "-wal"));
   EXPECT_FALSE(fs::exists(path + "-shm"));
   Database reopened = Database::open(path, {OpenOptions::Mode::kExisting});
@@ -74,7 +75,7 @@ TEST(DatabaseIdentity, AFileMovedOverTheDatabaseIsNeverWritten) {
 }
 
 TEST(DatabaseIdentity, ARemovedDatabaseTakesNoMoreCommits) {
-  TempDir dir;
+  ScratchDir dir;
   const std::string path = dir.file("scan.db");
   Database db = Database::open(path);
   Repository repo(db);
@@ -86,7 +87,7 @@ TEST(DatabaseIdentity, ARemovedDatabaseTakesNoMoreCommits) {
 }
 
 TEST(DatabaseIdentity, ASecondNameOfTheSameFileChangesNothing) {
-  TempDir dir;
+  ScratchDir dir;
   const std::string path = dir.file("scan.db");
   Database db = Database::open(path);
   Repository repo(db);

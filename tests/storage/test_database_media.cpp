@@ -10,10 +10,11 @@
 
 #include <SQLiteCpp/Database.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 #include "unprivileged.hpp"
 
 namespace palp::storage {
@@ -22,10 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 using ::palp::testing::kCannotDropPrivileges;
 using ::palp::testing::make_read_only;
+using ::palp::testing::read_file;
 using ::palp::testing::run_unprivileged;
-using testing::read_bytes;
-using testing::TempDir;
-using testing::write_bytes;
+using ::palp::testing::ScratchDir;
+using ::palp::testing::write_file;
 
 constexpr OpenOptions kRead{.mode = OpenOptions::Mode::kRead};
 
@@ -66,9 +67,9 @@ int refused_as_read_only(const fs::path& path, OpenOptions::Mode mode) {
 }
 
 TEST(DatabaseMedia, ReadModeOpensAnEmptyFileAsAnEmptyDatabaseWithoutWritingIt) {
-  TempDir dir;
+  ScratchDir dir;
   const fs::path empty = dir / "empty.db";
-  write_bytes(empty, "");
+  write_file(empty, "");
   {
     Database db = Database::open(empty, kRead);
     EXPECT_TRUE(db.read_only());
@@ -86,16 +87,16 @@ TEST(DatabaseMedia, ReadModeOpensAnEmptyFileAsAnEmptyDatabaseWithoutWritingIt) {
     SQLite::Database raw(tableless.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
     raw.exec("CREATE TABLE t (x); DROP TABLE t;");
   }
-  const std::string before = read_bytes(tableless);
+  const std::string before = read_file(tableless);
   {
     Database db = Database::open(tableless, kRead);
     EXPECT_TRUE(Repository(db).list_scans().empty());
   }
-  EXPECT_EQ(read_bytes(tableless), before);
+  EXPECT_EQ(read_file(tableless), before);
 }
 
 TEST(DatabaseMedia, ReadModeReadsAndMigratesLikeExistingWhenTheFileCanBeWritten) {
-  TempDir dir;
+  ScratchDir dir;
   const fs::path path = dir / "a.db";
   make_closed_database(path);
   EXPECT_EQ(count_scans_is_one(path), 0);
@@ -110,23 +111,23 @@ TEST(DatabaseMedia, ReadModeReadsAndMigratesLikeExistingWhenTheFileCanBeWritten)
 }
 
 TEST(DatabaseMedia, ReadModeReadsAClosedWalDatabaseInAReadOnlyFolder) {
-  TempDir dir;
+  ScratchDir dir;
   const fs::path folder = dir / "media";
   fs::create_directory(folder);
   const fs::path path = folder / "a.db";
   make_closed_database(path);
   ASSERT_EQ(names_in(folder), std::set<std::string>{"a.db"});
-  const std::string before = read_bytes(path);
+  const std::string before = read_file(path);
   make_read_only(folder);
   const int code = run_unprivileged([&] { return count_scans_is_one(path); });
   if (code == kCannotDropPrivileges) GTEST_SKIP() << "cannot run as an unprivileged user here";
   EXPECT_EQ(code, 0);
-  EXPECT_EQ(read_bytes(path), before);
+  EXPECT_EQ(read_file(path), before);
   EXPECT_EQ(names_in(folder), std::set<std::string>{"a.db"});
 }
 
 TEST(DatabaseMedia, ReadModeReadsAFileThatCannotBeWritten) {
-  TempDir dir;
+  ScratchDir dir;
   fs::permissions(dir.path(), fs::perms::all);  // the folder is writable by anyone
   const fs::path path = dir / "a.db";
   make_closed_database(path);
@@ -137,7 +138,7 @@ TEST(DatabaseMedia, ReadModeReadsAFileThatCannotBeWritten) {
 }
 
 TEST(DatabaseMedia, WritingToAReadOnlyFolderOrFileSaysReadOnly) {
-  TempDir dir;
+  ScratchDir dir;
   fs::permissions(dir.path(), fs::perms::all);
   const fs::path folder = dir / "media";
   fs::create_directory(folder);

@@ -9,20 +9,23 @@
 #include <regex>
 #include <set>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/hash.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
-using testing::TempDir;
+using ::palp::testing::ScratchDir;
+using ::testing::HasSubstr;
 
 NewScan example_scan() {
   NewScan s;
@@ -62,7 +65,7 @@ SampleRecord example_sample(std::int64_t scan_id, int ix, int iy, std::int64_t o
 }
 
 TEST(Repository, CreateScanStoresEverythingAsRunning) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -89,7 +92,7 @@ TEST(Repository, CreateScanStoresEverythingAsRunning) {
 }
 
 TEST(Repository, SetStatusSetsAndClearsFinishedTime) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -109,7 +112,7 @@ TEST(Repository, SetStatusSetsAndClearsFinishedTime) {
 }
 
 TEST(Repository, StatusCheckConstraintRejectsUnknownStatus) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -118,7 +121,7 @@ TEST(Repository, StatusCheckConstraintRejectsUnknownStatus) {
 }
 
 TEST(Repository, SampleRoundTripsEveryField) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -156,7 +159,7 @@ TEST(Repository, SampleRoundTripsEveryField) {
 }
 
 TEST(Repository, MissingMeasurementsAreNullAndReadBackAsNaN) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -175,7 +178,7 @@ TEST(Repository, MissingMeasurementsAreNullAndReadBackAsNaN) {
 }
 
 TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -187,7 +190,7 @@ TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
     EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
     EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
-    EXPECT_NE(std::string(e.what()).find("(4, 2)"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("(4, 2)")) << e.what();
   }
   EXPECT_EQ(repo.count_samples(id), 1);
   // The same grid point in another scan is fine.
@@ -196,7 +199,7 @@ TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
 }
 
 TEST(Repository, SampleForUnknownScanViolatesForeignKey) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   try {
@@ -210,7 +213,7 @@ TEST(Repository, SampleForUnknownScanViolatesForeignKey) {
 }
 
 TEST(Repository, DeletingAScanCascadesToItsRows) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -227,7 +230,7 @@ TEST(Repository, DeletingAScanCascadesToItsRows) {
 }
 
 TEST(Repository, SamplesListInProbeOrderAndCompletedPointsSorted) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -245,7 +248,7 @@ TEST(Repository, SamplesListInProbeOrderAndCompletedPointsSorted) {
 }
 
 TEST(Repository, EachInsertIsCommittedWhenItReturns) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   Database db = Database::open(path);
   Repository repo(db);
@@ -259,7 +262,7 @@ TEST(Repository, EachInsertIsCommittedWhenItReturns) {
 }
 
 TEST(Repository, SamplesSurviveKillNine) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "a.db";
   std::int64_t id = 0;
   {
@@ -291,7 +294,7 @@ TEST(Repository, SamplesSurviveKillNine) {
 }
 
 TEST(Repository, ListScansNewestFirstWithSampleCounts) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto a = repo.create_scan(example_scan());
@@ -309,7 +312,7 @@ TEST(Repository, ListScansNewestFirstWithSampleCounts) {
 }
 
 TEST(Repository, EventsAreLoggedInOrder) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -327,7 +330,7 @@ TEST(Repository, EventsAreLoggedInOrder) {
 }
 
 TEST(Repository, MapsAndPeaksRoundTrip) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
@@ -372,7 +375,7 @@ TEST(Repository, MapsAndPeaksRoundTrip) {
 }
 
 TEST(Repository, MapWithDuplicatePeakRankStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());

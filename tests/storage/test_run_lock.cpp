@@ -13,11 +13,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "palp/storage/run_lock.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scoped_lock_dir.hpp"
 #include "scratch_dir.hpp"
-#include "temp_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::storage {
 namespace {
@@ -31,7 +32,7 @@ TEST(ScanRunLock, OneHolderAtATimeNamedByPidAndTime) {
   ScratchDir dir;
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
-  testing::write_bytes(db, "");
+  ::palp::testing::write_file(db, "");
   EXPECT_FALSE(ScanRunLock::holder(db, 1));  // no lock file yet
   RunLockHolder who;
   auto first = ScanRunLock::try_acquire(db, 1, &who);
@@ -54,7 +55,7 @@ TEST(ScanRunLock, ADeadHolderHoldsNothing) {
   ScratchDir dir;
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
-  testing::write_bytes(db, "");
+  ::palp::testing::write_file(db, "");
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
@@ -64,11 +65,10 @@ TEST(ScanRunLock, ADeadHolderHoldsNothing) {
     ::_exit(0);
   }
   std::optional<RunLockHolder> h;
-  for (int i = 0; i < 500 && !h; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(::palp::testing::wait_until([&] {
     h = ScanRunLock::holder(db, 7);
-  }
-  ASSERT_TRUE(h);
+    return h.has_value();
+  })) << "the child never held the run lock";
   RunLockHolder who;
   EXPECT_FALSE(ScanRunLock::try_acquire(db, 7, &who));
   ::kill(child, SIGKILL);
@@ -84,7 +84,7 @@ TEST(ScanRunLock, ASymlinkAndAHardLinkToTheDatabaseMeetTheSameLock) {
   ScratchDir dir;
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
-  testing::write_bytes(db, "");
+  ::palp::testing::write_file(db, "");
   const std::string hard = dir.file("hard.db");
   const std::string soft = dir.file("soft.db");
   fs::create_hard_link(db, hard);
@@ -118,10 +118,10 @@ TEST(ScanRunLock, ALockFileThatIsASymlinkIsRefusedAndItsTargetLeftAsItIs) {
   ScratchDir dir;
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
-  testing::write_bytes(db, "");
+  ::palp::testing::write_file(db, "");
   const std::string victim = dir.file("victim.txt");
   const std::string text(400, 'v');
-  testing::write_bytes(victim, text);
+  ::palp::testing::write_file(victim, text);
   const std::string lock_path = ScanRunLock::lock_path(db);
   fs::create_directories(fs::path(lock_path).parent_path());
   fs::create_symlink(victim, lock_path);
@@ -132,7 +132,7 @@ TEST(ScanRunLock, ALockFileThatIsASymlinkIsRefusedAndItsTargetLeftAsItIs) {
     EXPECT_THAT(e.what(), HasSubstr(lock_path));
     EXPECT_THAT(e.what(), HasSubstr("symlink"));
   }
-  EXPECT_EQ(testing::read_bytes(victim), text);
+  EXPECT_EQ(::palp::testing::read_file(victim), text);
   EXPECT_FALSE(ScanRunLock::holder(db, 1));
   // Nor is a lock file that is not a regular file.
   fs::remove(lock_path);
@@ -152,13 +152,13 @@ TEST(ScanRunLock, NothingIsWrittenBesideTheDatabase) {
   ScratchDir dir;
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("X.db");
-  testing::write_bytes(db, "");
+  ::palp::testing::write_file(db, "");
   const std::string victim = dir.file("victim.txt");
   const std::string text(400, 'v');
-  testing::write_bytes(victim, text);
+  ::palp::testing::write_file(victim, text);
   fs::create_symlink(victim, db + ".lock");
   EXPECT_TRUE(ScanRunLock::try_acquire(db, 1, nullptr));
-  EXPECT_EQ(testing::read_bytes(victim), text);
+  EXPECT_EQ(::palp::testing::read_file(victim), text);
 }
 
 }  // namespace

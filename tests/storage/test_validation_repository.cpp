@@ -7,16 +7,17 @@
 
 #include <stdexcept>
 
+#include "fixtures.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "palp/storage/validation_repository.hpp"
-#include "temp_dir.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::storage {
 namespace {
 
-using testing::TempDir;
+using ::palp::testing::ScratchDir;
 
 ValidationRecord example_validation() {
   ValidationRecord v;
@@ -45,7 +46,7 @@ int64_t count(SQLite::Database& db, const char* table) {
 }
 
 TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "v.db");
   ValidationRepository repo(db);
   const std::int64_t id = repo.store_validation(
@@ -94,7 +95,7 @@ TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
 }
 
 TEST(ValidationRepository, AFailureWhilePlacingTheImageStoresNothing) {
-  TempDir dir;
+  ScratchDir dir;
   Database db = Database::open(dir / "v.db");
   ValidationRepository repo(db);
   EXPECT_THROW(
@@ -111,7 +112,7 @@ TEST(ValidationRepository, AFailureWhilePlacingTheImageStoresNothing) {
 }
 
 TEST(ValidationRepository, AVersionTwoDatabaseGainsTheTables) {
-  TempDir dir;
+  ScratchDir dir;
   const auto path = dir / "old.db";
   {
     SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
