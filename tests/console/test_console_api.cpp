@@ -2,6 +2,7 @@
 // ids, path traversal, body limits, bad JSON and TOML, clients that leave mid-stream, a second
 // controller, and scans started, paused, resumed and stopped through it on the simulator.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,12 +19,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "child_process.hpp"
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/config_folder.hpp"
 #include "palp/console/server.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -31,13 +35,10 @@ namespace {
 using nlohmann::json;
 using namespace palp::console::testing;
 using palp::testing::ScratchDir;
+using palp::testing::wait_until;
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
+using ::testing::HasSubstr;
 
 ServerOptions options_for(const ScratchDir& dir, const std::string& token = {}) {
   ServerOptions o;
@@ -51,17 +52,16 @@ ServerOptions options_for(const ScratchDir& dir, const std::string& token = {}) 
 // Polls GET /api/scans/ID until its status is `status` (or the deadline).
 json wait_for_status(std::uint16_t port, std::int64_t id, const std::string& status,
                      std::chrono::seconds deadline = std::chrono::seconds(120)) {
-  const auto end = std::chrono::steady_clock::now() + deadline;
   json scan;
-  while (std::chrono::steady_clock::now() < end) {
-    const Reply r = get(port, "/api/scans/" + std::to_string(id));
-    if (r.status == 200) {
-      scan = json::parse(r.body);
-      if (scan["scan"]["status"] == status && !(status == "complete" && scan["maps"].empty())) return scan;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ADD_FAILURE() << "scan " << id << " never became " << status << ": " << scan.dump();
+  const bool became = wait_until(
+      [&] {
+        const Reply r = get(port, "/api/scans/" + std::to_string(id));
+        if (r.status != 200) return false;
+        scan = json::parse(r.body);
+        return scan["scan"]["status"] == status && !(status == "complete" && scan["maps"].empty());
+      },
+      deadline, std::chrono::milliseconds(50));
+  if (!became) ADD_FAILURE() << "scan " << id << " never became " << status << ": " << scan.dump();
   return scan;
 }
 
@@ -82,7 +82,7 @@ TEST(ConsoleServer, PicksAFreePortAndServesThePage) {
   EXPECT_EQ(server.url(), "http://127.0.0.1:" + std::to_string(server.port()) + "/");
   const Reply page = get(server.port(), "/");
   EXPECT_EQ(page.status, 200);
-  EXPECT_NE(page.body.find("palpate console"), std::string::npos);
+  EXPECT_THAT(page.body, HasSubstr("palpate console"));
   EXPECT_EQ(get(server.port(), "/console.js").header("Content-Type"), "text/javascript; charset=utf-8");
   const Reply scans = get(server.port(), "/api/scans");
   EXPECT_EQ(scans.status, 200);
@@ -111,7 +111,7 @@ TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
   EXPECT_EQ(get(port, "/").status, 401);
   EXPECT_EQ(get(port, "/api/scans").status, 401);
   EXPECT_EQ(get(port, "/api/rig").status, 401);
-  EXPECT_EQ(post(port, "/api/scans", fixture("test_one_ball.toml")).status, 401);
+  EXPECT_EQ(post(port, "/api/scans", read_fixture("test_one_ball.toml")).status, 401);
   EXPECT_EQ(post(port, "/api/rig/estop", "").status, 401);
   EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer wrong")).status, 401);
   EXPECT_EQ(get(port, "/api/scans", with_authorization("Bearer s3cret-s3cret-s3cret")).status, 200);
@@ -119,8 +119,8 @@ TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
   const Reply login = get(port, "/login?token=s3cret-s3cret-s3cret");
   EXPECT_EQ(login.status, 303);
   const std::string cookie = login.header("Set-Cookie");
-  ASSERT_NE(cookie.find("palpate_token=s3cret-s3cret-s3cret"), std::string::npos);
-  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
+  ASSERT_THAT(cookie, HasSubstr("palpate_token=s3cret-s3cret-s3cret"));
+  EXPECT_THAT(cookie, HasSubstr("HttpOnly"));
   EXPECT_EQ(get(port, "/", with_cookie("palpate_token=s3cret-s3cret-s3cret")).status, 200);
   EXPECT_EQ(get(port, "/", with_cookie("other=1; palpate_token=nope")).status, 401);
   EXPECT_THROW(LiveSocket{port}, beast::system_error);  // the WebSocket too
@@ -145,7 +145,7 @@ TEST(ConsoleServer, UnknownIdsAndPathsAre404AndNoPathReachesAFile) {
         "/api/scans/1/../../../../etc/passwd"}) {
     const Reply r = get(port, target);
     EXPECT_EQ(r.status, 404) << target;
-    EXPECT_EQ(r.body.find("root:"), std::string::npos) << target;
+    EXPECT_THAT(r.body, ::testing::Not(HasSubstr("root:"))) << target;
   }
   EXPECT_EQ(get(port, "/api/scans").status, 200);
 }
@@ -156,7 +156,7 @@ TEST(ConsoleServer, ConfigFolderListsItsTomlFilesAndServesOnlyThose) {
   ScratchDir dir;
   const std::string folder = dir.file("configs");
   std::filesystem::create_directories(folder + "/nested");
-  const std::string text = fixture("test_kill_resume.toml");
+  const std::string text = read_fixture("test_kill_resume.toml");
   for (const std::string name :
        {"b_scan.toml", "a-rig_2.toml", ".hidden.toml", "notes.txt", "nested/c.toml"}) {
     std::ofstream(std::filesystem::path(folder) / name) << text;
@@ -182,13 +182,13 @@ TEST(ConsoleServer, ConfigFolderListsItsTomlFilesAndServesOnlyThose) {
         "/api/configs/%2E%2E%2Foutside.toml", "/api/configs/missing.toml", "/api/configs/b_scan.toml/x"}) {
     const Reply r = get(port, target);
     EXPECT_EQ(r.status, 404) << target << " " << r.body;
-    EXPECT_EQ(r.body.find("secret"), std::string::npos) << target;
+    EXPECT_THAT(r.body, ::testing::Not(HasSubstr("secret"))) << target;
   }
   // A file grown past the limit after listing is refused with its name, and the server goes on.
   std::ofstream(folder + "/b_scan.toml") << std::string(console::kMaxConfigFileBytes + 1, '#');
   const Reply big = get(port, "/api/configs/b_scan.toml");
   EXPECT_EQ(big.status, 500);
-  EXPECT_NE(big.body.find("b_scan.toml"), std::string::npos) << big.body;
+  EXPECT_THAT(big.body, HasSubstr("b_scan.toml"));
   EXPECT_EQ(get(port, "/api/configs").status, 200);
 }
 
@@ -214,7 +214,7 @@ TEST(ConsoleServer, OversizedBodiesAre413AndBadInputIs400WithTheKey) {
 
   const Reply bad_toml = post(port, "/api/scans", "[region\norigin_mm = ");
   EXPECT_EQ(bad_toml.status, 400);
-  std::string config = fixture("test_one_ball.toml");
+  std::string config = read_fixture("test_one_ball.toml");
   config.replace(config.find("depth_mm = 0.5"), 14, "depht_mm = 0.5");
   const Reply unknown_key = post(port, "/api/scans", config);
   EXPECT_EQ(unknown_key.status, 400);
@@ -225,7 +225,7 @@ TEST(ConsoleServer, OversizedBodiesAre413AndBadInputIs400WithTheKey) {
   EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": "far"})").status, 400);
   EXPECT_FALSE(std::filesystem::exists(dir / "console.db"));  // nothing written for bad input
 
-  const Reply plan = post(port, "/api/plan", fixture("test_one_ball.toml"));
+  const Reply plan = post(port, "/api/plan", read_fixture("test_one_ball.toml"));
   ASSERT_EQ(plan.status, 200) << plan.body;
   EXPECT_EQ(json::parse(plan.body)["points"], 24);
 }
@@ -235,7 +235,7 @@ TEST(ConsoleServer, RunsAScanAsTheCliDoesAndClientsLeavingMidStreamLoseNothing) 
   Server server(options_for(dir));
   const auto port = server.port();
   LiveSocket live(port);
-  const Reply started = post(port, "/api/scans", fixture("test_one_ball.toml"));
+  const Reply started = post(port, "/api/scans", read_fixture("test_one_ball.toml"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
   const json scan = wait_for_status(port, id, "complete");
@@ -297,27 +297,38 @@ TEST(ConsoleServer, PausesResumesStopsAndResumesAnInterruptedScanWithOneControll
   ScratchDir dir;
   Server server(options_for(dir));
   const auto port = server.port();
-  const Reply started = post(port, "/api/scans", fixture("test_kill_resume.toml"), as_client("A"));
+  const Reply started = post(port, "/api/scans", read_fixture("test_kill_resume.toml"), as_client("A"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
   const std::string base = "/api/scans/" + std::to_string(id);
 
-  EXPECT_EQ(post(port, "/api/scans", fixture("test_one_ball.toml"), as_client("A")).status, 409);
+  EXPECT_EQ(post(port, "/api/scans", read_fixture("test_one_ball.toml"), as_client("A")).status, 409);
   // Another client watches, and may not control.
   EXPECT_EQ(post(port, base + "/pause", "", as_client("B")).status, 409);
   EXPECT_EQ(post(port, base + "/stop", "", as_client("B")).status, 409);
   EXPECT_EQ(get(port, "/api/rig", as_client("B")).status, 200);
 
   ASSERT_EQ(post(port, base + "/pause", "", as_client("A")).status, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused");
-  const auto paused_at = json::parse(get(port, base).body)["samples"].get<int>();
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  EXPECT_EQ(json::parse(get(port, base).body)["samples"].get<int>(), paused_at);  // held
+  // The session holds once the probe in progress is stored, and says so (its "pause" event).
+  json held;
+  ASSERT_TRUE(wait_until([&] {
+    held = json::parse(get(port, base).body);
+    return contains(event_kinds(held), "pause");
+  })) << "the scan never paused: "
+      << held["events"].dump();
+  const auto paused_at = held["samples"].get<int>();
+  // Held: however often it is looked at, the rig says paused and no sample is added.
+  for (int look = 0; look < 20; ++look) {
+    EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused") << "look " << look;
+    EXPECT_EQ(json::parse(get(port, base).body)["samples"].get<int>(), paused_at) << "look " << look;
+  }
   EXPECT_EQ(post(port, "/api/rig/jog", R"({"x_mm": 1})", as_client("A")).status,
-            409);  // not while a scan runs
+            409);                                                                 // not while a scan runs
+  EXPECT_EQ(json::parse(get(port, base).body)["samples"].get<int>(), paused_at);  // still held
   ASSERT_EQ(post(port, base + "/resume", "", as_client("A")).status, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  // It probes again (one more sample), then is stopped.
+  ASSERT_TRUE(wait_until([&] { return json::parse(get(port, base).body)["samples"].get<int>() > paused_at; }))
+      << "no sample after the resume";
   ASSERT_EQ(post(port, base + "/stop", "", as_client("A")).status, 200);
   json scan = wait_for_status(port, id, "interrupted");
   const int stopped_at = scan["samples"];
@@ -346,27 +357,26 @@ TEST(ConsoleServer, EmergencyStopDuringAScanStopsTheStageAndInterruptsTheScan) {
   ScratchDir dir;
   Server server(options_for(dir));
   const auto port = server.port();
-  const Reply started = post(port, "/api/scans", fixture("test_kill_resume.toml"), as_client("A"));
+  const Reply started = post(port, "/api/scans", read_fixture("test_kill_resume.toml"), as_client("A"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
   const std::string base = "/api/scans/" + std::to_string(id);
-  while (json::parse(get(port, base).body)["samples"].get<int>() < 3)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(wait_until([&] { return json::parse(get(port, base).body)["samples"].get<int>() >= 3; }))
+      << "the scan stored no 3 samples";
   // Anyone may press it, the watching client too.
   const Reply pressed = post(port, "/api/rig/estop", "", as_client("B"));
   ASSERT_EQ(pressed.status, 200) << pressed.body;
   const int samples_at_press = json::parse(get(port, base).body)["samples"];
-  const json scan = wait_for_status(port, id, "interrupted", std::chrono::seconds(20));
+  const json scan = wait_for_status(port, id, "interrupted");
   EXPECT_LE(scan["samples"].get<int>(), samples_at_press + 1) << "it went on probing";
   // The events record the emergency stop (and, when it came during a stage move, the move
   // that ended with the position lost).
   EXPECT_TRUE(contains(event_kinds(scan), "estop")) << scan["events"].dump();
   json rig;
-  for (int i = 0; i < 100; ++i) {
+  wait_until([&] {
     rig = json::parse(get(port, "/api/rig").body);
-    if (rig["scan_id"].is_null() && rig["state"] == "position lost") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+    return rig["scan_id"].is_null() && rig["state"] == "position lost";
+  });
   EXPECT_EQ(rig["state"], "position lost") << rig.dump();
   EXPECT_TRUE(rig["scan_id"].is_null());
   // Nothing moves until homed: a jog is refused by the stage.
@@ -406,9 +416,9 @@ TEST(ConsoleServer, ComparesTwoScansMapsAtOneColourScale) {
   ScratchDir dir;
   Server server(options_for(dir));
   const auto port = server.port();
-  std::string stiffer = fixture("test_one_ball.toml");
+  std::string stiffer = read_fixture("test_one_ball.toml");
   stiffer.replace(stiffer.find("youngs_modulus_kpa = 90"), 23, "youngs_modulus_kpa = 180");
-  const std::int64_t a = run_to_completion(port, fixture("test_one_ball.toml"));
+  const std::int64_t a = run_to_completion(port, read_fixture("test_one_ball.toml"));
   const std::int64_t b = run_to_completion(port, stiffer);
   const std::string as = std::to_string(a), bs = std::to_string(b);
 
@@ -481,15 +491,15 @@ TEST(ConsoleServer, AnAdaptiveScansPosteriorStdIsServedAndSmallWhereItProbed) {
   ScratchDir dir;
   Server server(options_for(dir));
   const auto port = server.port();
-  const Reply started = post(port, "/api/scans", fixture("adaptive_small_phantom.toml"));
+  const Reply started = post(port, "/api/scans", read_fixture("adaptive_small_phantom.toml"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::string base = "/api/scans/" + json::parse(started.body)["id"].dump();
   // While it runs (or once it is done), as soon as samples are in.
   Reply live_std;
-  for (int i = 0; i < 600 && live_std.status != 200; ++i) {
+  wait_until([&] {
     live_std = get(port, base + "/std.png");
-    if (live_std.status != 200) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+    return live_std.status == 200;
+  });
   ASSERT_EQ(live_std.status, 200) << live_std.body;
   EXPECT_EQ(live_std.body.substr(1, 3), "PNG");
   const json scan = wait_for_status(port, json::parse(started.body)["id"], "complete");
@@ -524,7 +534,7 @@ TEST(ConsoleServer, AnAdaptiveScansPosteriorStdIsServedAndSmallWhereItProbed) {
   EXPECT_EQ(get(port, base + "/std.png").status, 200);
 
   // A raster scan has no posterior; an unknown scan none either.
-  const Reply raster = post(port, "/api/scans", fixture("test_one_ball.toml"));
+  const Reply raster = post(port, "/api/scans", read_fixture("test_one_ball.toml"));
   ASSERT_EQ(raster.status, 201) << raster.body;
   const std::int64_t raster_id = json::parse(raster.body)["id"];
   wait_for_status(port, raster_id, "complete");
@@ -545,7 +555,7 @@ std::string replaced_once(std::string text, const std::string& from, const std::
 // The one-ball strip widened to 11 x 7 points at 2 mm, as a continuous scan: 11 lines along y.
 std::string continuous_one_ball() {
   std::string text =
-      replaced_once(fixture("test_one_ball.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
+      replaced_once(read_fixture("test_one_ball.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
   text = replaced_once(text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
   return replaced_once(text, "size_mm = [10, 6]", "size_mm = [20, 12]");
 }
@@ -559,10 +569,11 @@ std::vector<std::string> map_kinds(const json& scan) {
 // A complete continuous scan once its friction-ratio map, made after the stiffness map, is in.
 json wait_for_both_maps(std::uint16_t port, std::int64_t id) {
   json scan = wait_for_status(port, id, "complete");
-  for (int i = 0; i < 600 && !contains(map_kinds(scan), "friction_ratio"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  wait_until([&] {
+    if (contains(map_kinds(scan), "friction_ratio")) return true;
     scan = json::parse(get(port, "/api/scans/" + std::to_string(id)).body);
-  }
+    return false;
+  });
   return scan;
 }
 
@@ -660,8 +671,8 @@ TEST(ConsoleServer, RunsAContinuousScanAndServesItsMapsAndReadings) {
 TEST(ConsoleServer, PausesStopsAndResumesAContinuousScanSlidingNoLineTwice) {
   // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm, 10 lines) sliding at 1 mm/s, with the
   // simulator's clock slowed to take about a second a line.
-  std::string config =
-      replaced_once(fixture("test_kill_resume.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
+  std::string config = replaced_once(read_fixture("test_kill_resume.toml"), "strategy = \"raster\"",
+                                     "strategy = \"continuous\"");
   config = replaced_once(config, "factor = 35", "factor = 8");
   config += "\n[continuous]\nspeed_mm_per_s = 1\n";
   ScratchDir dir;
@@ -673,28 +684,29 @@ TEST(ConsoleServer, PausesStopsAndResumesAContinuousScanSlidingNoLineTwice) {
   const std::string base = "/api/scans/" + std::to_string(id);
   const auto lines_now = [&] { return json::parse(get(port, base).body)["lines"].get<int>(); };
   const auto wait_for_lines = [&](int n) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (lines_now() < n && std::chrono::steady_clock::now() < end)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    wait_until([&] { return lines_now() >= n; });
     return lines_now();
   };
 
   ASSERT_GE(wait_for_lines(1), 1);
   ASSERT_EQ(post(port, base + "/pause", "", as_client("A")).status, 200);
   // The session holds once the line in progress is stored, and says so.
-  json scan = json::parse(get(port, base).body);
-  for (int i = 0; i < 300 && !contains(event_kinds(scan), "pause"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  json scan;
+  wait_until([&] {
     scan = json::parse(get(port, base).body);
-  }
-  ASSERT_TRUE(contains(event_kinds(scan), "pause")) << scan["events"].dump();
+    return contains(event_kinds(scan), "pause");
+  });
+  ASSERT_TRUE(contains(event_kinds(scan), "pause")) << "the scan never paused: " << scan["events"].dump();
   EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused");
   const int held_lines = lines_now();
   const std::int64_t held_readings = json::parse(get(port, base).body)["readings"];
   ASSERT_LT(held_lines, 9) << "too late to test a pause";
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  EXPECT_EQ(lines_now(), held_lines) << "a line slid while paused";
-  EXPECT_EQ(json::parse(get(port, base).body)["readings"], held_readings);
+  // Held: however often it is looked at, no line slides and no reading is added.
+  for (int look = 0; look < 20; ++look) {
+    EXPECT_EQ(json::parse(get(port, "/api/rig").body)["state"], "paused") << "look " << look;
+    EXPECT_EQ(lines_now(), held_lines) << "a line slid while paused (look " << look << ")";
+    EXPECT_EQ(json::parse(get(port, base).body)["readings"], held_readings) << "look " << look;
+  }
   ASSERT_EQ(post(port, base + "/resume", "", as_client("A")).status, 200);
   EXPECT_GT(wait_for_lines(held_lines + 1), held_lines) << "no line after the resume";
   ASSERT_EQ(post(port, base + "/stop", "", as_client("A")).status, 200);
@@ -735,10 +747,12 @@ TEST(ConsoleServer, PausesStopsAndResumesAContinuousScanSlidingNoLineTwice) {
 TEST(ConsoleServer, ShowsAScanRunByPalpateScanInAnotherProcess) {
   ScratchDir dir;
   Server server(options_for(dir));
-  const std::string command = std::string(PALP_PALPATE_EXE) + " scan --quiet --no-map --config " +
-                              PALP_FIXTURES_DIR + "/test_one_ball.toml --db " + dir.file("console.db") +
-                              " > /dev/null 2>&1";
-  ASSERT_EQ(std::system(command.c_str()), 0);
+  ::palp::testing::ChildProcess scan(
+      ::palp::testing::palpate_args({"scan", "--quiet", "--no-map", "--config",
+                                     ::palp::testing::fixture_path("test_one_ball.toml"), "--db",
+                                     dir.file("console.db")}),
+      dir.file("scan.out"), dir.file("scan.err"));
+  ASSERT_EQ(scan.wait_for(std::chrono::seconds(300)), 0) << ::palp::testing::read_file(dir.file("scan.err"));
   const json list = json::parse(get(server.port(), "/api/scans").body)["scans"];
   ASSERT_EQ(list.size(), 1u);
   EXPECT_EQ(list[0]["status"], "complete");
@@ -750,10 +764,14 @@ TEST(ConsoleServer, StopsCleanlyWhileAScanRuns) {
   std::int64_t id = 0;
   {
     Server server(options_for(dir));
-    const Reply started = post(server.port(), "/api/scans", fixture("test_kill_resume.toml"));
+    const Reply started = post(server.port(), "/api/scans", read_fixture("test_kill_resume.toml"));
     ASSERT_EQ(started.status, 201);
     id = json::parse(started.body)["id"];
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    // Destroyed while the scan is under way (a sample in, far from its 60).
+    ASSERT_TRUE(wait_until([&] {
+      return json::parse(get(server.port(), "/api/scans/" + std::to_string(id)).body)["samples"].get<int>() >=
+             1;
+    })) << "the scan stored no sample";
   }
   storage::Database db = storage::Database::open(dir.file("console.db"), {storage::OpenOptions::Mode::kRead});
   EXPECT_EQ(storage::Repository(db).get_scan(id)->status, storage::ScanStatus::kInterrupted);

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "listening_socket.hpp"
 #include "palp/console/rig_allowlist.hpp"
@@ -28,12 +29,7 @@ using palp::testing::ListeningSocket;
 using palp::testing::ScratchDir;
 using ::testing::HasSubstr;
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 void replace(std::string& text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -45,7 +41,7 @@ void replace(std::string& text, const std::string& from, const std::string& to) 
 // stage's travel and the load cells' calibration).
 std::string config_with_devices(const std::string& stage, const std::string& actuators,
                                 const std::string& loadcells) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   replace(text, "stage = \"sim\"", "stage = \"" + stage + "\"");
   replace(text, "actuators = \"sim\"", "actuators = \"" + actuators + "\"");
   replace(text, "loadcells = \"sim\"", "loadcells = \"" + loadcells + "\"");
@@ -86,7 +82,7 @@ TEST(SecConsoleDevices, APostedConfigNamingAnotherDeviceIsRefusedBeforeAnythingC
   EXPECT_TRUE(json::parse(get(server.port(), "/api/scans").body)["scans"].empty());
 
   // The in-process simulator is always allowed.
-  const Reply sim = post(server.port(), "/api/scans", fixture("test_one_ball.toml"));
+  const Reply sim = post(server.port(), "/api/scans", read_fixture("test_one_ball.toml"));
   EXPECT_EQ(sim.status, 201) << sim.body;
 }
 
@@ -148,7 +144,7 @@ TEST(SecConsoleDevices, ADeviceIsKnownByWhatItReachesNotByItsOptions) {
     EXPECT_THAT(e.what(), HasSubstr("tcp://127.0.0.1:5003"));
   }
   EXPECT_NO_THROW(
-      RigAllowlist().check(mapping::parse_scan_config(fixture("test_one_ball.toml"), "t").devices));
+      RigAllowlist().check(mapping::parse_scan_config(read_fixture("test_one_ball.toml"), "t").devices));
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/server.hpp"
 #include "palp/core/notation.hpp"
@@ -30,12 +31,7 @@ using namespace palp::console::testing;
 using palp::testing::ScratchDir;
 using ::testing::HasSubstr;
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 ServerOptions options_for(const ScratchDir& dir) {
   ServerOptions o;
@@ -134,7 +130,7 @@ TEST(SecJogForce, RepeatedZJogsIntoTheSampleStopAtTheForceLimitAndARetractStillR
   const auto port = server.port();
   // A scan first: it finds where the surface is (and leaves the robot at its probing
   // configuration, theta_L = 60 deg).
-  const Reply started = post(port, "/api/scans", fixture("test_one_ball.toml"), as_client("A"));
+  const Reply started = post(port, "/api/scans", read_fixture("test_one_ball.toml"), as_client("A"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
   wait_for_complete(port, id);
@@ -227,9 +223,9 @@ void write_file(const std::string& path, const std::string& text) {
 // jog, clear of the sample, first takes the probing configuration (theta_L = 60 deg).
 TEST(SecJogForce, TheForcesOfAJogArePushedLiveWhileTheStageMoves) {
   ScratchDir dir;
-  std::string config = fixture("test_one_ball.toml");
+  std::string config = read_fixture("test_one_ball.toml");
   const std::string instant = "mode = \"instant\"";
-  ASSERT_NE(config.find(instant), std::string::npos);
+  ASSERT_THAT(config, HasSubstr(instant));
   config.replace(config.find(instant), instant.size(), "mode = \"realtime\"");
   config += "\n[geometry]\ncontact_normal = [0, 0, 1]\n";
   write_file(dir.file("rig.toml"), config);

@@ -12,6 +12,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/server.hpp"
 #include "palp/devices/rig_lock.hpp"
@@ -28,12 +29,7 @@ using palp::testing::ScratchDir;
 using palp::testing::SilentDevice;
 using ::testing::HasSubstr;
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 std::string replace_once(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -53,7 +49,7 @@ TEST(ConsoleRigLock, AScanStartWhileAnotherProcessDrivesTheRigIs409NamingIt) {
     ASSERT_TRUE(lock);
     held.push_back(std::move(*lock));
   }
-  std::string config = fixture("test_one_ball.toml");
+  std::string config = read_fixture("test_one_ball.toml");
   config = replace_once(config, "stage = \"sim\"", "stage = \"" + stage.uri() + "\"");
   config = replace_once(config, "actuators = \"sim\"", "actuators = \"" + actuators.uri() + "\"");
   config = replace_once(config, "loadcells = \"sim\"", "loadcells = \"" + loadcells.uri() + "\"");

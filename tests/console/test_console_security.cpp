@@ -19,10 +19,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "expect_throws_message.hpp"
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/config_folder.hpp"
 #include "palp/console/server.hpp"
 #include "scratch_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -34,12 +37,7 @@ using ::testing::HasSubstr;
 
 const std::string kToken = "correct-horse-battery-staple";
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 ServerOptions options_for(const ScratchDir& dir, const std::string& token = {}) {
   ServerOptions o;
@@ -62,14 +60,14 @@ RequestOptions with_origin(std::string origin) {
   return o;
 }
 
-// The rig panel's stage position once the rig is open and idle (bounded polls).
+// The rig panel's stage position once the rig is open and idle.
 json idle_position_mm(std::uint16_t port) {
   json rig;
-  for (int i = 0; i < 600; ++i) {
-    rig = json::parse(get(port, "/api/rig").body);
-    if (rig.value("state", "") == "idle" && rig.contains("position_mm")) return rig["position_mm"];
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  if (::palp::testing::wait_until([&] {
+        rig = json::parse(get(port, "/api/rig").body);
+        return rig.value("state", "") == "idle" && rig.contains("position_mm");
+      }))
+    return rig["position_mm"];
   ADD_FAILURE() << "the rig never became idle: " << rig.dump();
   return rig;
 }
@@ -84,7 +82,7 @@ void expect_no_scan(std::uint16_t port) {
 TEST(SecHost, AForeignHostIsRefusedOnReadsAndControlAndTheStageDoesNotMove) {
   ScratchDir dir;
   ServerOptions o = options_for(dir);
-  o.rig_config_path = std::string(PALP_FIXTURES_DIR) + "/test_one_ball.toml";
+  o.rig_config_path = ::palp::testing::fixture_path("test_one_ball.toml");
   Server server(o);
   const auto port = server.port();
   const json before = idle_position_mm(port);
@@ -94,7 +92,7 @@ TEST(SecHost, AForeignHostIsRefusedOnReadsAndControlAndTheStageDoesNotMove) {
   EXPECT_EQ(read.status, 403);
   EXPECT_THAT(read.body, HasSubstr("evil.example"));
   EXPECT_THAT(read.body, HasSubstr("--allow-host"));
-  EXPECT_EQ(read.body.find("scans\""), std::string::npos);
+  EXPECT_THAT(read.body, ::testing::Not(HasSubstr("scans\"")));
   EXPECT_EQ(get(port, "/", with_host("evil.example:" + std::to_string(port))).status, 403);
   RequestOptions jog = with_host("evil.example");
   jog.content_type = "application/json";
@@ -129,12 +127,7 @@ TEST(SecHost, AnAllowedHostNameIsServed) {
   EXPECT_EQ(get(server.port(), "/api/scans", with_host("other.example")).status, 403);
   o.allowed_hosts = {"not a name"};
   o.listen.port = 0;
-  try {
-    Server refused(o);
-    ADD_FAILURE() << "a bad --allow-host was taken";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--allow-host"));
-  }
+  PALP_EXPECT_THROWS_MESSAGE(Server refused(o), std::invalid_argument, "--allow-host");
 }
 
 TEST(SecOrigin, AnotherOriginMayNotControlNorListenButMayLinkToThePage) {
@@ -144,7 +137,7 @@ TEST(SecOrigin, AnotherOriginMayNotControlNorListenButMayLinkToThePage) {
   const std::string own = "http://127.0.0.1:" + std::to_string(port);
   const std::string other_port = "http://127.0.0.1:" + std::to_string(port == 65535 ? 1 : port + 1);
   for (const std::string& origin : {other_port, std::string("http://evil.example"), std::string("null")}) {
-    const Reply r = post(port, "/api/scans", fixture("test_one_ball.toml"), with_origin(origin));
+    const Reply r = post(port, "/api/scans", read_fixture("test_one_ball.toml"), with_origin(origin));
     EXPECT_EQ(r.status, 403) << origin;
     EXPECT_THAT(r.body, HasSubstr("Origin")) << origin;
     EXPECT_EQ(post(port, "/api/rig/estop", "", with_origin(origin)).status, 403) << origin;
@@ -154,7 +147,7 @@ TEST(SecOrigin, AnotherOriginMayNotControlNorListenButMayLinkToThePage) {
   expect_no_scan(port);
   EXPECT_EQ(live_upgrade_status(port, "127.0.0.1", own), 101);
   EXPECT_EQ(live_upgrade_status(port, "127.0.0.1", "http://localhost:" + std::to_string(port)), 101);
-  const Reply started = post(port, "/api/plan", fixture("test_one_ball.toml"), with_origin(own));
+  const Reply started = post(port, "/api/plan", read_fixture("test_one_ball.toml"), with_origin(own));
   EXPECT_EQ(started.status, 200) << started.body;
 }
 
@@ -163,7 +156,7 @@ TEST(SecHeader, AControlRequestWithoutTheClientHeaderIsRefused) {
   Server server(options_for(dir));
   const auto port = server.port();
   for (const std::string path : {"/api/scans", "/api/plan", "/api/rig/estop", "/api/rig/home"}) {
-    const Reply r = post(port, path, fixture("test_one_ball.toml"), as_client(""));
+    const Reply r = post(port, path, read_fixture("test_one_ball.toml"), as_client(""));
     EXPECT_EQ(r.status, 403) << path;
     EXPECT_THAT(r.body, HasSubstr("X-Palpate-Client")) << path;
   }
@@ -187,15 +180,15 @@ TEST(SecContentType, OnlyTomlAndJsonBodiesAreTaken) {
         "multipart/form-data; boundary=b", ""}) {
     RequestOptions o;
     o.content_type = type;
-    const Reply r = post(port, "/api/scans", fixture("test_one_ball.toml"), o);
+    const Reply r = post(port, "/api/scans", read_fixture("test_one_ball.toml"), o);
     EXPECT_EQ(r.status, 415) << type;
     EXPECT_THAT(r.body, HasSubstr(type.empty() ? "got none" : type)) << type;
   }
   expect_no_scan(port);
   RequestOptions json_type;
   json_type.content_type = "application/json; charset=utf-8";
-  EXPECT_EQ(post(port, "/api/rig/home", "{}", json_type).status, 409);           // taken (and no rig)
-  const Reply started = post(port, "/api/plan", fixture("test_one_ball.toml"));  // application/toml
+  EXPECT_EQ(post(port, "/api/rig/home", "{}", json_type).status, 409);                // taken (and no rig)
+  const Reply started = post(port, "/api/plan", read_fixture("test_one_ball.toml"));  // application/toml
   EXPECT_EQ(started.status, 200) << started.body;
 }
 
@@ -257,12 +250,8 @@ TEST(SecThrottle, WrongTokensAreRateLimitedPerAddressAndTheRightOneWorksAfterThe
 TEST(SecToken, AWeakTokenIsRefused) {
   ScratchDir dir;
   for (const std::string weak : {" ", "a", "fifteen-chars-x", "sixteen chars-xx"}) {
-    try {
-      Server server(options_for(dir, weak));
-      ADD_FAILURE() << "'" << weak << "' was taken";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_THAT(e.what(), HasSubstr("--token")) << weak;
-    }
+    PALP_EXPECT_THROWS_MESSAGE(Server server(options_for(dir, weak)), std::invalid_argument, "--token")
+        << weak;
   }
   Server strong(options_for(dir, "sixteen-chars-xx"));
   EXPECT_EQ(get(strong.port(), "/api/scans", with_authorization("Bearer sixteen-chars-xx")).status, 200);
@@ -274,7 +263,7 @@ TEST(SecConfigFolder, ServesOnlyRegularFilesThatLieInTheFolder) {
   ScratchDir dir;
   const std::filesystem::path folder = dir.file("configs");
   std::filesystem::create_directories(folder);
-  const std::string text = fixture("test_one_ball.toml");
+  const std::string text = read_fixture("test_one_ball.toml");
   std::ofstream(folder / "real.toml") << text;
   const std::filesystem::path shadow = dir.file("shadow");
   std::ofstream(shadow) << "root:$6$secret-hash:19000:0:99999:7:::\n";
@@ -296,7 +285,7 @@ TEST(SecConfigFolder, ServesOnlyRegularFilesThatLieInTheFolder) {
   for (const std::string name : {"shadow.toml", "alias.toml", "up.toml", "hard.toml"}) {
     const Reply r = get(port, "/api/configs/" + name);
     EXPECT_EQ(r.status, 404) << name;
-    EXPECT_EQ(r.body.find("secret-hash"), std::string::npos) << name;
+    EXPECT_THAT(r.body, ::testing::Not(HasSubstr("secret-hash"))) << name;
   }
   EXPECT_EQ(json::parse(get(port, "/api/configs/real.toml").body)["text"], text);
 }

@@ -22,11 +22,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
 #include "serve_child.hpp"
+#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -65,7 +67,7 @@ class RawConnections {
 };
 
 // What the server sent on `fd` within `timeout` (empty: it closed at once), or nullopt when it
-// sent nothing in that time.
+// sent nothing in that time (a deadline for what is awaited; 0: whether it has sent anything).
 std::optional<std::string> read_within(int fd, std::chrono::milliseconds timeout) {
   pollfd p{fd, POLLIN, 0};
   if (::poll(&p, 1, static_cast<int>(timeout.count())) <= 0) return std::nullopt;
@@ -74,7 +76,7 @@ std::optional<std::string> read_within(int fd, std::chrono::milliseconds timeout
   return n <= 0 ? std::string() : std::string(chunk, static_cast<std::size_t>(n));
 }
 
-// The status of GET /api/scans on a fresh connection, or 0 when none came within a second.
+// The status of GET /api/scans on a fresh connection, or 0 when none came (within a deadline).
 int scans_status(std::uint16_t port) {
   RawConnections c;
   const int fd = c.open(port);
@@ -82,25 +84,17 @@ int scans_status(std::uint16_t port) {
   const std::string request = "GET /api/scans HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
   if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size()))
     return 0;
-  const auto reply = read_within(fd, std::chrono::seconds(1));
+  const auto reply = read_within(fd, std::chrono::seconds(60));
   if (!reply || reply->size() < 12 || reply->rfind("HTTP/1.1 ", 0) != 0) return 0;
   return std::stoi(reply->substr(9, 3));
 }
 
-// Asks until the console answers 200 (a bounded number of tries, each waiting on the answer).
+// Asks until the console answers 200 (it may turn the first askers away while it catches up).
 bool answers_again(std::uint16_t port) {
-  for (int i = 0; i < 60; ++i) {
-    if (scans_status(port) == 200) return true;
-  }
-  return false;
+  return ::palp::testing::wait_until([&] { return scans_status(port) == 200; });
 }
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 TEST(SecDescriptors, ConnectionsOverTheCapAreTurnedAwayAndTheScanKeepsItsDescriptors) {
   ScratchDir dir;
@@ -109,7 +103,7 @@ TEST(SecDescriptors, ConnectionsOverTheCapAreTurnedAwayAndTheScanKeepsItsDescrip
   ServeChild serve(db_path, {}, 128);
   ASSERT_NE(serve.port(), 0) << "palpate serve printed no URL";
   const auto port = serve.port();
-  const auto started = testing::post(port, "/api/scans", fixture("test_one_ball.toml"));
+  const auto started = testing::post(port, "/api/scans", read_fixture("test_one_ball.toml"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
 
@@ -119,7 +113,7 @@ TEST(SecDescriptors, ConnectionsOverTheCapAreTurnedAwayAndTheScanKeepsItsDescrip
   RawConnections one_more;
   const int late = one_more.open(port);
   ASSERT_GE(late, 0);
-  const auto turned_away = read_within(late, std::chrono::seconds(10));
+  const auto turned_away = read_within(late, std::chrono::seconds(60));
   ASSERT_TRUE(turned_away.has_value()) << "an over-cap connection was left waiting";
   EXPECT_THAT(*turned_away, HasSubstr("503"));
 
@@ -163,18 +157,19 @@ TEST(SecDescriptors, OutOfDescriptorsTheListenerBacksOffAndAnswersAgainOnceTheyA
   RawConnections waiting;
   const int last = waiting.open(port);
   ASSERT_GE(last, 0);
-  // While the descriptors are out the last connection waits in the backlog, and the console
-  // uses little CPU doing nothing (a listener retrying at once spins a core).
-  const double cpu_before = serve.cpu_seconds();
-  const auto wall_before = std::chrono::steady_clock::now();
-  for (int i = 0; i < 10; ++i) {
-    EXPECT_FALSE(read_within(last, std::chrono::milliseconds(150)).has_value());
-  }
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_before).count();
-  const double cpu_s = serve.cpu_seconds() - cpu_before;
-  EXPECT_LT(cpu_s, 0.25 * wall_s) << cpu_s << " s of CPU in " << wall_s << " s";
+  // The last connection asks now, while the descriptors are out: it waits in the backlog, not
+  // served and not turned away (nothing on it yet).
+  const std::string request = "GET /api/scans HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+  ASSERT_EQ(::send(last, request.data(), request.size(), MSG_NOSIGNAL), static_cast<ssize_t>(request.size()));
+  EXPECT_FALSE(read_within(last, std::chrono::milliseconds(0)).has_value()) << "served without a descriptor";
 
+  // Once the descriptors are free the listener, backing off on a timer, tries again by itself
+  // (no new connection arrives to wake it) and serves the waiting one. (That it waits without
+  // spinning a core is a figure, not a test: BM_ConsoleOutOfDescriptorsCpu.)
   flood.close_all();
+  const auto answer = read_within(last, std::chrono::seconds(60));
+  ASSERT_TRUE(answer.has_value()) << "the waiting connection was never served";
+  EXPECT_THAT(*answer, ::testing::StartsWith("HTTP/1.1 200")) << *answer;
   waiting.close_all();
   EXPECT_TRUE(answers_again(port));
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "expect_throws_message.hpp"
 #include "palp/console/request_guard.hpp"
 
 namespace palp::console {
@@ -64,12 +65,7 @@ TEST(RequestGuard, AllowedHostsAreAddedAndCheckedAsNames) {
   EXPECT_EQ(guard.check(get_with_host("scope.lab.example")), std::nullopt);
   EXPECT_TRUE(guard.check(get_with_host("other.lab.example")).has_value());
   for (const std::string bad : {"", "a b", "host:8080", "http://host", "-host", "ho/st"}) {
-    try {
-      served_host_names("127.0.0.1", {bad});
-      ADD_FAILURE() << "'" << bad << "' was allowed";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_THAT(e.what(), HasSubstr("--allow-host"));
-    }
+    PALP_EXPECT_THROWS_MESSAGE(served_host_names("127.0.0.1", {bad}), std::invalid_argument, "--allow-host");
   }
 }
 
