@@ -4,6 +4,7 @@
 #include <random>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/kinematic_calibration.hpp"
@@ -12,6 +13,8 @@
 
 namespace palp::core {
 namespace {
+
+using ::testing::HasSubstr;
 
 // Actual angles of a robot with (kappa, theta_c) commanded nominally: Eq. (32) solved.
 std::vector<double> actual_of(const std::vector<double>& desired, double kappa, double theta_c) {
@@ -62,13 +65,13 @@ TEST(KinematicCalibration, WarnsAboutPoorOrImplausibleFits) {
   const auto far = fit_kinematic_calibration(desired, actual_of(desired, 2.0, deg_to_rad(45.0)));
   const auto warnings = kinematic_fit_warnings(far);
   ASSERT_EQ(warnings.size(), 2u);
-  EXPECT_NE(warnings[0].find("kappa"), std::string::npos);
-  EXPECT_NE(warnings[1].find("theta_c"), std::string::npos);
+  EXPECT_THAT(warnings[0], HasSubstr("kappa"));
+  EXPECT_THAT(warnings[1], HasSubstr("theta_c"));
   auto scattered = actual_of(desired, 1.0, 0.0);
   for (std::size_t i = 0; i < scattered.size(); i += 2) scattered[i] += deg_to_rad(8.0);
   const auto poor = kinematic_fit_warnings(fit_kinematic_calibration(desired, scattered));
   ASSERT_FALSE(poor.empty());
-  EXPECT_NE(poor[0].find("poor fit"), std::string::npos);
+  EXPECT_THAT(poor[0], HasSubstr("poor fit"));
 }
 
 TEST(KinematicCalibration, RefusesWhatCannotBeFitted) {

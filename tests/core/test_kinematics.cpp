@@ -1,5 +1,6 @@
 #include "palp/core/kinematics.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,6 +16,7 @@ namespace palp::core {
 namespace {
 
 using testing::calibrated_parameters;
+using ::testing::HasSubstr;
 using testing::nominal_and_calibrated;
 using testing::random_bent_configuration;
 using testing::table_iii_parameters;
@@ -196,8 +198,8 @@ TEST(Kinematics, RejectsConfigurationsOutOfRange) {
     joint_jacobian(p, {-0.5, 0.0});
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("theta_L_rad"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("-0.5"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("theta_L_rad")) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("-0.5")) << e.what();
   }
   EXPECT_THROW(configuration_from_joints(p, Vector3(0, std::nan(""), 0)), std::invalid_argument);
 }

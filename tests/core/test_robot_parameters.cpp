@@ -1,5 +1,6 @@
 #include "palp/core/robot_parameters.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,8 @@
 
 namespace palp::core {
 namespace {
+
+using ::testing::HasSubstr;
 
 struct BadField {
   std::string key;
@@ -48,7 +51,7 @@ TEST(RobotParameters, ValidationNamesTheFieldAndValue) {
       ADD_FAILURE() << c.key << " accepted";
     } catch (const ConfigError& e) {
       EXPECT_EQ(e.key(), c.key);
-      EXPECT_NE(std::string(e.what()).find(c.value_text), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(c.value_text)) << e.what();
     }
   }
 }

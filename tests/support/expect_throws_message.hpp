@@ -9,6 +9,7 @@
 #include <exception>
 #include <regex>
 #include <string>
+#include <type_traits>
 
 #include <gtest/gtest.h>
 
@@ -36,8 +37,10 @@ template <typename E, typename Statement>
   try {
     statement();
   } catch (const std::exception& e) {
-    if (dynamic_cast<const E*>(&e) == nullptr)
-      return expected() << "another exception: \"" << e.what() << "\"";
+    if constexpr (!std::is_same_v<E, std::exception>) {
+      if (dynamic_cast<const E*>(&e) == nullptr)
+        return expected() << "another exception: \"" << e.what() << "\"";
+    }
     if (message_matches(e.what(), pattern)) return ::testing::AssertionSuccess();
     return expected() << "the message \"" << e.what() << "\"";
   } catch (...) {
