@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@ using testing::kIdleReport;
 using testing::kSettingsDump;
 using testing::make_grbl_fake;
 using Chunk = FakeTransport::Chunk;
+using ::testing::HasSubstr;
 
 struct Rig {
   FakeTransport* fake = nullptr;
@@ -112,7 +114,7 @@ TEST(GrblController, BootAlarmCodeIsReported) {
   auto s = rig.grbl->connect();
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, 1);
-  EXPECT_NE(s.error().message.find("hard limit"), std::string::npos);
+  EXPECT_THAT(s.error().message, HasSubstr("hard limit"));
 }
 
 TEST(GrblController, NoBannerIsTimeout) {
@@ -122,7 +124,7 @@ TEST(GrblController, NoBannerIsTimeout) {
   auto s = rig.grbl->connect();
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-  EXPECT_NE(s.error().message.find("banner"), std::string::npos);
+  EXPECT_THAT(s.error().message, HasSubstr("banner"));
 }
 
 TEST(GrblController, Grbl09BannerIsRefused) {
@@ -132,7 +134,7 @@ TEST(GrblController, Grbl09BannerIsRefused) {
   auto s = rig.grbl->connect();
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kProtocol);
-  EXPECT_NE(s.error().message.find("1.1 required"), std::string::npos);
+  EXPECT_THAT(s.error().message, HasSubstr("1.1 required"));
 }
 
 TEST(GrblController, Grbl09StatusReportIsRefused) {
@@ -140,7 +142,7 @@ TEST(GrblController, Grbl09StatusReportIsRefused) {
   auto s = rig.grbl->connect();
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kProtocol);
-  EXPECT_NE(s.error().message.find("0.9"), std::string::npos);
+  EXPECT_THAT(s.error().message, HasSubstr("0.9"));
 }
 
 TEST(GrblController, AbsoluteMoveSendsMachineCoordinatesAndDwellSync) {
@@ -182,7 +184,7 @@ TEST(GrblController, LimitsCheckedBeforeSending) {
   auto a = rig.grbl->move_to(far, 600.0);
   ASSERT_FALSE(a);
   EXPECT_EQ(a.error().kind, DeviceErrorKind::kLimit);
-  EXPECT_NE(a.error().message.find("Y target 150.500"), std::string::npos);
+  EXPECT_THAT(a.error().message, HasSubstr("Y target 150.500"));
   AxisTargets z;
   z.z_mm = 10.0;
   auto zero = rig.grbl->move_to(z, 0.0);
@@ -221,7 +223,7 @@ TEST(GrblController, ErrorReplyIsTypedWithCode) {
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kDeviceError);
   EXPECT_EQ(s.error().code, 20);
-  EXPECT_NE(s.error().message.find("unsupported or invalid g-code"), std::string::npos);
+  EXPECT_THAT(s.error().message, HasSubstr("unsupported or invalid g-code"));
   // The dwell went out with the move (one round trip); its reply was consumed, so the
   // next command's reply is its own.
   EXPECT_EQ(rig.fake->count_written("G4 P0"), 1u);
@@ -522,8 +524,7 @@ TEST(GrblController, NoReplyIsTimeoutNamingTheLine) {
   auto s = rig.grbl->send_command("$I", 300ms);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-  EXPECT_NE(s.error().describe().find("stage: timeout: no reply to '$I'"), std::string::npos)
-      << s.error().describe();
+  EXPECT_THAT(s.error().describe(), HasSubstr("stage: timeout: no reply to '$I'")) << s.error().describe();
   EXPECT_THROW((void)rig.grbl->send_command(std::string(90, 'G')), std::invalid_argument);
 }
 

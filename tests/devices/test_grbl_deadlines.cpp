@@ -2,6 +2,7 @@
 // floods lines cannot stretch the banner wait, and a TCP connect that never completes
 // is a connect timeout rather than a missing banner.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,11 +12,13 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/tcp_transport.hpp"
+#include "wait_until.hpp"
 
 namespace palp::devices {
 namespace {
@@ -24,8 +27,10 @@ using namespace std::chrono_literals;
 namespace asio = boost::asio;
 using asio::ip::tcp;
 using Wall = std::chrono::steady_clock;
+using ::testing::HasSubstr;
 
-// Accepts one client and writes noise lines at it until it goes (at most 10 s).
+// Accepts one client and writes noise lines at it, a burst every millisecond (the peer's
+// pace), until it goes or for at most a minute; then says the flood is over.
 class FloodServer {
  public:
   FloodServer() : acceptor_(io_, tcp::endpoint(asio::ip::address_v4::loopback(), 0)) {
@@ -33,14 +38,16 @@ class FloodServer {
       boost::system::error_code ec;
       tcp::socket s(io_);
       acceptor_.accept(s, ec);
-      if (ec) return;
-      const auto end = Wall::now() + 10s;
-      const std::string lines = "noise noise noise noise\r\nmore noise\r\n";
-      while (!stop_ && Wall::now() < end) {
-        asio::write(s, asio::buffer(lines), ec);
-        if (ec) return;
-        std::this_thread::sleep_for(1ms);
+      if (!ec) {
+        const auto end = Wall::now() + 60s;
+        const std::string lines = "noise noise noise noise\r\nmore noise\r\n";
+        while (!stop_ && Wall::now() < end) {
+          asio::write(s, asio::buffer(lines), ec);
+          if (ec) break;
+          std::this_thread::sleep_for(1ms);
+        }
       }
+      over_ = true;
     });
   }
   ~FloodServer() {
@@ -50,11 +57,14 @@ class FloodServer {
     thread_.join();
   }
   std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+  // The flood has ended (the minute is up, or the client went).
+  bool over() const { return over_; }
 
  private:
   asio::io_context io_;
   tcp::acceptor acceptor_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> over_{false};
   std::thread thread_;
 };
 
@@ -70,15 +80,14 @@ TEST(GrblDeadlines, FloodingPeerCannotStretchTheConnectWaits) {
     o.status_timeout = 400ms;
     o.reset_timeout = 800ms;
     GrblController grbl(std::move(*transport), nullptr, o);
-    const auto t0 = Wall::now();
     auto s = grbl.connect();
-    const auto took = Wall::now() - t0;
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-    EXPECT_NE(s.error().message.find("banner"), std::string::npos) << s.error().message;
-    // Without a reset: the '?' wait (twice at most) and then the banner wait.
-    const auto bound = reset ? o.reset_timeout : 2 * o.status_timeout + o.reset_timeout;
-    EXPECT_LT(took, bound + 400ms) << std::chrono::duration<double>(took).count() << " s";
+    EXPECT_THAT(s.error().message, HasSubstr("banner"));
+    // It gave up at its deadline (with a reset the banner wait; without, the '?' wait twice at
+    // most and then the banner wait) while the flood went on: the lines did not stretch it,
+    // or it would have waited out the flood's minute.
+    EXPECT_FALSE(server.over()) << "the connect waited out the whole flood (reset " << reset << ")";
   }
 }
 
@@ -108,18 +117,29 @@ TEST(GrblDeadlines, ConnectThatNeverCompletesIsAConnectTimeout) {
       for (int fd : fds) ::close(fd);
     }
   } closer{fillers};
-  std::this_thread::sleep_for(50ms);
+  // The queue is full once the kernel has completed a filler's handshake into it (a kernel that
+  // completes none leaves the connect below to show what it does: it is then skipped or fails
+  // on its message).
+  const auto one_connected = [&] {
+    for (const int fd : fillers) {
+      pollfd p{fd, POLLOUT, 0};
+      int error = 0;
+      socklen_t len = sizeof error;
+      if (::poll(&p, 1, 0) == 1 && (p.revents & POLLOUT) != 0 &&
+          ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &error, &len) == 0 && error == 0)
+        return true;
+    }
+    return false;
+  };
+  ::palp::testing::wait_until(one_connected);
   const std::string uri = "tcp://127.0.0.1:" + std::to_string(ep.port());
-  const auto t0 = Wall::now();
   auto stage = open_grbl_stage(uri);
-  const auto took = Wall::now() - t0;
   ASSERT_FALSE(stage);
   const auto& e = stage.error();
   if (e.kind != DeviceErrorKind::kTimeout)
     GTEST_SKIP() << "this kernel completed the connect: " << e.describe();
-  EXPECT_NE(e.message.find("connect timed out"), std::string::npos) << e.describe();
-  EXPECT_EQ(e.message.find("banner"), std::string::npos) << e.describe();
-  EXPECT_LT(took, TransportOptions{}.connect_timeout + 1s);
+  EXPECT_THAT(e.message, HasSubstr("connect timed out")) << e.describe();
+  EXPECT_THAT(e.message, ::testing::Not(HasSubstr("banner"))) << e.describe();
 }
 
 }  // namespace

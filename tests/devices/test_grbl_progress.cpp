@@ -2,6 +2,7 @@
 // touched: scripted GRBL peers that are slower than their settings, held by the operator,
 // stalled, silent, or just booted.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -22,6 +23,7 @@ using testing::kIdleReport;
 using testing::kSettingsDump;
 using Chunk = FakeTransport::Chunk;
 using Reply = FakeTransport::Reply;
+using ::testing::HasSubstr;
 
 // The report for poll number `n` (1 = connect's '?'); `done` answers the dwell with ok
 // after that report.
@@ -102,8 +104,8 @@ TEST(GrblProgress, FrozenPositionInRunIsAStallTimeoutWithoutReset) {
     auto s = rig.move_x(10.0);
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-    EXPECT_NE(s.error().message.find("stalled"), std::string::npos) << s.error().message;
-    EXPECT_NE(s.error().message.find("3.0 s"), std::string::npos) << s.error().message;
+    EXPECT_THAT(s.error().message, HasSubstr("stalled"));
+    EXPECT_THAT(s.error().message, HasSubstr("3.0 s"));
     EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
     // One report to start from, then 3 s of 200 ms polls with the position unchanged.
     EXPECT_EQ(rig.polls, 2 + 1 + 15);
@@ -277,7 +279,7 @@ TEST(GrblProgress, SilentControllerIsATimeoutWithoutReset) {
     auto s = rig.move_x(10.0);
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error().kind, DeviceErrorKind::kTimeout);
-    EXPECT_NE(s.error().message.find("not answering"), std::string::npos) << s.error().message;
+    EXPECT_THAT(s.error().message, HasSubstr("not answering"));
     EXPECT_EQ(rig.fake->count_written_byte(grbl_rt::kSoftReset), 0u);
   }
 }

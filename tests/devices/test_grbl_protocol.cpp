@@ -1,9 +1,12 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/devices/grbl_protocol.hpp"
 
 namespace palp::devices {
 namespace {
+
+using ::testing::HasSubstr;
 
 struct Case {
   const char* line;
@@ -97,7 +100,7 @@ TEST(GrblStatus, RefusesGrbl09AndMalformedReports) {
   auto old = parse_grbl_status("<Idle,MPos:0.000,0.000,0.000,WPos:0.000,0.000,0.000>");
   ASSERT_FALSE(old);
   EXPECT_EQ(old.error().kind, DeviceErrorKind::kProtocol);
-  EXPECT_NE(old.error().message.find("0.9"), std::string::npos);
+  EXPECT_THAT(old.error().message, HasSubstr("0.9"));
   for (const char* bad :
        {"<Idle>", "<Dancing|MPos:0,0,0>", "<Idle|MPos:0,0>", "<Idle|MPos:a,b,c>", "<Idle|MPos:nan,0,0>",
         "<Idle|MPos:0,0,0|Bf:x>", "<Hold:x|MPos:0,0,0>", "Idle|MPos:0,0,0", "<Idle|WCO:0,0,0>",
@@ -134,15 +137,15 @@ TEST(GrblCodes, ErrorsAndAlarmsCarryCodeAndMeaning) {
   const DeviceError e = grbl_error(9, "stage", "G1 X1 F100");
   EXPECT_EQ(e.kind, DeviceErrorKind::kDeviceError);
   EXPECT_EQ(e.code, 9);
-  EXPECT_NE(e.message.find("locked out during alarm"), std::string::npos);
-  EXPECT_NE(e.message.find("'G1 X1 F100'"), std::string::npos);
+  EXPECT_THAT(e.message, HasSubstr("locked out during alarm"));
+  EXPECT_THAT(e.message, HasSubstr("'G1 X1 F100'"));
   const DeviceError a = grbl_alarm(1, "stage");
   EXPECT_EQ(a.kind, DeviceErrorKind::kAlarm);
   EXPECT_EQ(a.code, 1);
-  EXPECT_NE(a.describe().find("hard limit"), std::string::npos);
+  EXPECT_THAT(a.describe(), HasSubstr("hard limit"));
   EXPECT_STREQ(grbl_error_meaning(15), "jog target exceeds machine travel; command ignored");
   EXPECT_STREQ(grbl_error_meaning(999), "unknown error code");
-  EXPECT_NE(std::string(grbl_alarm_meaning(3)).find("reset while in motion"), std::string::npos);
+  EXPECT_THAT(std::string(grbl_alarm_meaning(3)), HasSubstr("reset while in motion"));
   for (int c = 1; c <= 38; ++c)
     if (c < 18 || c > 19) {
       EXPECT_STRNE(grbl_error_meaning(c), "unknown error code") << c;

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,6 +13,7 @@ namespace {
 
 using namespace std::chrono_literals;
 using Chunk = FakeTransport::Chunk;
+using ::testing::HasSubstr;
 
 TEST(LoadCellLine, ParsesReadingsInfoAndRejectsJunk) {
   auto r = parse_load_cell_line("1023,-17,2048");
@@ -134,7 +136,7 @@ TEST(LoadCellBoard, AStopEndsAnAverageBetweenReadings) {
   auto a = board.average(40);
   ASSERT_FALSE(a);
   EXPECT_EQ(a.error().kind, DeviceErrorKind::kInterrupted);
-  EXPECT_NE(a.error().message.find("after 32 of 40 readings"), std::string::npos) << a.error().message;
+  EXPECT_THAT(a.error().message, HasSubstr("after 32 of 40 readings"));
   EXPECT_LE(clock->now(), 450ms + 50ms) << "stopped within a slice of the wait";
   // Without the stop the board reads on.
   stop = false;
@@ -155,7 +157,7 @@ TEST(LoadCellBoard, AStopCutsALongWaitForReadingsShort) {
   auto a = board.average(32);
   ASSERT_FALSE(a);
   EXPECT_EQ(a.error().kind, DeviceErrorKind::kInterrupted);
-  EXPECT_NE(a.error().message.find("after 0 of 32 readings"), std::string::npos) << a.error().message;
+  EXPECT_THAT(a.error().message, HasSubstr("after 0 of 32 readings"));
   EXPECT_LE(clock->now(), 2s + 50ms);
 }
 
@@ -168,7 +170,7 @@ TEST(LoadCellBoard, SaturationNamesTheChannel) {
   auto r = b.board->read_raw();
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kSaturated);
-  EXPECT_NE(r.error().message.find("load cell 2"), std::string::npos);
+  EXPECT_THAT(r.error().message, HasSubstr("load cell 2"));
   b.stream({{-2048, 0, 0}});
   EXPECT_EQ(b.board->read_raw().error().kind, DeviceErrorKind::kSaturated);
 }
@@ -193,7 +195,7 @@ TEST(LoadCellBoard, StuckReadingIsStale) {
   auto r = b.board->read_raw();
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kStale);
-  EXPECT_NE(r.error().message.find("repeated"), std::string::npos);
+  EXPECT_THAT(r.error().message, HasSubstr("repeated"));
 }
 
 TEST(LoadCellBoard, GarbageLinesSkippedButOnlyGarbageIsProtocolError) {

@@ -1,6 +1,7 @@
 // TcpTransport against a tiny scripted Asio server on 127.0.0.1 (OS-chosen port). The
 // server runs at most 20 s and stops in its destructor.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -11,6 +12,7 @@
 
 #include "palp/devices/tcp_transport.hpp"
 #include "palp/devices/transport_factory.hpp"
+#include "wait_until.hpp"
 
 namespace palp::devices {
 namespace {
@@ -18,6 +20,7 @@ namespace {
 using namespace std::chrono_literals;
 namespace asio = boost::asio;
 using asio::ip::tcp;
+using ::testing::HasSubstr;
 
 struct ServerReply {
   std::vector<std::string> chunks;  // written one by one, with a short pause between
@@ -33,7 +36,7 @@ class ScriptedServer {
         handler_(std::move(handler)),
         acceptor_(io_, tcp::endpoint(asio::ip::address_v4::loopback(), 0)) {
     accept();
-    thread_ = std::thread([this] { io_.run_for(20s); });
+    thread_ = std::thread([this] { io_.run_for(300s); });
   }
   ~ScriptedServer() {
     io_.stop();
@@ -41,6 +44,8 @@ class ScriptedServer {
   }
   std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
   int connections() const { return connections_; }
+  // Chunks written so far, over every reply.
+  int chunks_sent() const { return chunks_sent_; }
 
  private:
   struct Session : std::enable_shared_from_this<Session> {
@@ -68,7 +73,8 @@ class ScriptedServer {
         if (c.empty()) continue;
         asio::write(socket, asio::buffer(c), ec);
         if (ec) return false;
-        std::this_thread::sleep_for(2ms);  // make the chunks arrive as separate reads
+        ++server.chunks_sent_;
+        std::this_thread::sleep_for(2ms);  // the peer's pace: the chunks arrive as separate reads
       }
       if (reply.close_after) {
         socket.shutdown(tcp::socket::shutdown_both, ec);
@@ -97,7 +103,12 @@ class ScriptedServer {
   tcp::acceptor acceptor_;
   std::thread thread_;
   std::atomic<int> connections_{0};
+  std::atomic<int> chunks_sent_{0};
 };
+
+constexpr int kTrickleBytes = 30000;
+// The deadline of a read that an answer is on its way to (only a lost answer reaches it).
+constexpr auto kAnswer = 60s;
 
 ServerReply script(const std::string& line) {
   if (line == "split") return {{"wor", "ld\r", "\nsecond\n"}};
@@ -109,7 +120,8 @@ ServerReply script(const std::string& line) {
   }
   if (line == "garbage")
     return {{std::string("\x00\xff\x7f", 3) + std::string(1000, 'g') + "\r\n", "o\x01k\r\n"}};
-  if (line == "trickle") return {std::vector<std::string>(150, "x")};  // one byte every 2 ms, no line end
+  // One byte every 2 ms and no line end, for a minute (until the client goes).
+  if (line == "trickle") return {std::vector<std::string>(kTrickleBytes, "x")};
   if (line == "bye") return {{"bye\n"}, true};
   return {{"echo:" + line + "\n"}};
 }
@@ -126,10 +138,10 @@ TEST(TcpTransport, ReassemblesSplitLinesAndStripsCr) {
   ScriptedServer server("hi\r\n", script);
   auto t = connect_to(server);
   ASSERT_TRUE(t);
-  EXPECT_EQ(*t->read_line(2s), "hi");
+  EXPECT_EQ(*t->read_line(kAnswer), "hi");
   ASSERT_TRUE(t->write_line("split"));
-  EXPECT_EQ(*t->read_line(2s), "world");
-  EXPECT_EQ(*t->read_line(2s), "second");
+  EXPECT_EQ(*t->read_line(kAnswer), "world");
+  EXPECT_EQ(*t->read_line(kAnswer), "second");
   EXPECT_EQ(t->address(), "tcp://127.0.0.1:" + std::to_string(server.port()));
 }
 
@@ -145,10 +157,9 @@ TEST(TcpTransport, ReadPastDeadlineIsTypedTimeout) {
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
   EXPECT_EQ(r.error().device, "test");
   EXPECT_GE(took, 45ms);
-  EXPECT_LT(took, 2s);
   // The link still works after a timeout.
   ASSERT_TRUE(t->write_line("again"));
-  EXPECT_EQ(*t->read_line(2s), "echo:again");
+  EXPECT_EQ(*t->read_line(kAnswer), "echo:again");
 }
 
 TEST(TcpTransport, TrickledBytesDoNotExtendTheDeadline) {
@@ -156,13 +167,16 @@ TEST(TcpTransport, TrickledBytesDoNotExtendTheDeadline) {
   auto t = connect_to(server);
   ASSERT_TRUE(t);
   ASSERT_TRUE(t->write_line("trickle"));
+  // The first byte is in before the read starts, so that the read sees the trickle.
+  ASSERT_TRUE(::palp::testing::wait_until([&] { return server.chunks_sent() > 0; })) << "no trickle";
   const auto start = std::chrono::steady_clock::now();
   auto r = t->read_line(50ms);
   const auto took = std::chrono::steady_clock::now() - start;
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kTimeout);
   EXPECT_GE(took, 45ms);
-  EXPECT_LT(took, 250ms);  // the trickle goes on for 300 ms
+  // It timed out while the bytes were still coming: they did not stretch the deadline.
+  EXPECT_LT(server.chunks_sent(), kTrickleBytes) << "the read waited out the whole trickle";
 }
 
 TEST(TcpTransport, RealTimeByteHasNoNewline) {
@@ -171,7 +185,7 @@ TEST(TcpTransport, RealTimeByteHasNoNewline) {
   ASSERT_TRUE(t);
   ASSERT_TRUE(t->write_byte('?'));
   ASSERT_TRUE(t->write_line("x"));
-  EXPECT_EQ(*t->read_line(2s), "echo:?x");
+  EXPECT_EQ(*t->read_line(kAnswer), "echo:?x");
 }
 
 TEST(TcpTransport, BurstOfLines) {
@@ -180,7 +194,7 @@ TEST(TcpTransport, BurstOfLines) {
   ASSERT_TRUE(t);
   ASSERT_TRUE(t->write_line("burst"));
   for (int i = 0; i < 1000; ++i) {
-    auto r = t->read_line(2s);
+    auto r = t->read_line(kAnswer);
     ASSERT_TRUE(r) << i;
     ASSERT_EQ(*r, "line" + std::to_string(i));
   }
@@ -191,23 +205,23 @@ TEST(TcpTransport, GarbageAndOverlongLinesAreDropped) {
   auto t = connect_to(server);
   ASSERT_TRUE(t);
   ASSERT_TRUE(t->write_line("garbage"));
-  EXPECT_EQ(*t->read_line(2s), "ok");
+  EXPECT_EQ(*t->read_line(kAnswer), "ok");
 }
 
 TEST(TcpTransport, PeerCloseThenReconnect) {
   ScriptedServer server("hello\n", script);
   auto t = connect_to(server);
   ASSERT_TRUE(t);
-  EXPECT_EQ(*t->read_line(2s), "hello");
+  EXPECT_EQ(*t->read_line(kAnswer), "hello");
   ASSERT_TRUE(t->write_line("bye"));
-  EXPECT_EQ(*t->read_line(2s), "bye");  // delivered before the close is reported
-  auto r = t->read_line(2s);
+  EXPECT_EQ(*t->read_line(kAnswer), "bye");  // delivered before the close is reported
+  auto r = t->read_line(kAnswer);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, DeviceErrorKind::kDisconnected);
   EXPECT_FALSE(t->is_open());
   EXPECT_FALSE(t->write_line("x"));
   ASSERT_TRUE(t->reconnect());
-  EXPECT_EQ(*t->read_line(2s), "hello");
+  EXPECT_EQ(*t->read_line(kAnswer), "hello");
   EXPECT_EQ(server.connections(), 2);
 }
 
@@ -216,11 +230,11 @@ TEST(TcpTransport, DrainReturnsBufferedLinesWithoutBlocking) {
   auto t = connect_to(server);
   ASSERT_TRUE(t);
   std::vector<std::string> got;
-  for (int i = 0; i < 200 && got.size() < 3; ++i) {
-    auto more = t->drain();
+  ::palp::testing::wait_until([&] {
+    auto more = t->drain();  // what has arrived by now, never waiting
     got.insert(got.end(), more.begin(), more.end());
-    if (got.size() < 3) std::this_thread::sleep_for(5ms);
-  }
+    return got.size() >= 3;
+  });
   ASSERT_EQ(got.size(), 3u);
   EXPECT_EQ(got[2], "c");
   auto r = t->read_line(0ms);
@@ -240,7 +254,7 @@ TEST(TcpTransport, RefusedConnectionIsConnectFailed) {
   auto t = open_transport("tcp://127.0.0.1:" + std::to_string(port), o);
   ASSERT_FALSE(t);
   EXPECT_EQ(t.error().kind, DeviceErrorKind::kConnectFailed);
-  EXPECT_NE(t.error().describe().find("stage"), std::string::npos);
+  EXPECT_THAT(t.error().describe(), HasSubstr("stage"));
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/config_error.hpp"
@@ -6,6 +7,8 @@
 
 namespace palp::devices {
 namespace {
+
+using ::testing::HasSubstr;
 
 TEST(DeviceUri, ParsesTcp) {
   const DeviceUri u = parse_device_uri("tcp://127.0.0.1:5023");
@@ -40,7 +43,7 @@ void expect_rejected(const std::string& uri, const std::string& reason_part) {
     ADD_FAILURE() << uri << " was accepted";
   } catch (const core::ConfigError& e) {
     EXPECT_EQ(e.key(), uri.empty() ? "<empty>" : uri);
-    EXPECT_NE(std::string(e.what()).find(reason_part), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr(reason_part)) << e.what();
   }
 }
 
@@ -79,7 +82,7 @@ TEST(TransportFactory, SerialMissingPortIsConnectFailed) {
   auto t = open_transport("serial:///dev/palpate-no-such-tty", o);
   ASSERT_FALSE(t);
   EXPECT_EQ(t.error().kind, DeviceErrorKind::kConnectFailed);
-  EXPECT_NE(t.error().message.find("/dev/palpate-no-such-tty"), std::string::npos);
+  EXPECT_THAT(t.error().message, HasSubstr("/dev/palpate-no-such-tty"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/clock.hpp"
+#include "wait_until.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -14,11 +15,10 @@ using namespace std::chrono_literals;
 TEST(SimClock, InstantSleepAdvancesWithoutSleeping) {
   SimClock clock(ClockMode::kInstant);
   EXPECT_EQ(clock.now(), Clock::Duration::zero());
-  const auto wall0 = std::chrono::steady_clock::now();
+  // Had these slept, the test would not return within its timeout (ten minutes).
   clock.sleep_for(3600s);
   clock.sleep_for(250ms);
   EXPECT_EQ(clock.now(), Clock::Duration(3600s + 250ms));
-  EXPECT_LT(std::chrono::steady_clock::now() - wall0, 1s);
   EXPECT_TRUE(clock.advance_to(4000s));
   EXPECT_EQ(clock.now(), Clock::Duration(4000s));
   EXPECT_TRUE(clock.advance_to(1s));  // never goes back
@@ -28,8 +28,12 @@ TEST(SimClock, InstantSleepAdvancesWithoutSleeping) {
 TEST(SimClock, InstantWaitUntilWakesWhenAnotherThreadSleeps) {
   SimClock clock(ClockMode::kInstant);
   std::atomic<bool> reached{false};
-  std::thread waiter([&] { reached = clock.wait_until(Clock::Duration(100ms), 5s); });
-  std::this_thread::sleep_for(5ms);
+  std::atomic<bool> waiting{false};
+  std::thread waiter([&] {
+    waiting = true;
+    reached = clock.wait_until(Clock::Duration(100ms), 3600s);  // only the clock can end it
+  });
+  ASSERT_TRUE(::palp::testing::wait_until([&] { return waiting.load(); }));
   clock.sleep_for(50ms);
   EXPECT_FALSE(reached.load());
   clock.sleep_for(50ms);
@@ -42,13 +46,17 @@ TEST(SimClock, InstantWaitUntilTimesOutAndCanBeInterrupted) {
   EXPECT_FALSE(clock.wait_until(Clock::Duration(1s), 10ms));
   std::atomic<bool> done{false};
   std::thread waiter([&] {
-    clock.wait_until(Clock::Duration(1s), 10s);
+    clock.wait_until(Clock::Duration(1s), 3600s);  // only an interrupt (or the clock) ends it
     done = true;
   });
-  std::this_thread::sleep_for(5ms);
-  clock.interrupt_waiters();
+  // Interrupted (again, should the first come before it waits) until it has returned.
+  const bool interrupted = ::palp::testing::wait_until([&] {
+    clock.interrupt_waiters();
+    return done.load();
+  });
+  if (!interrupted) clock.advance_to(Clock::Duration(2s));  // lets it go, to fail below
   waiter.join();
-  EXPECT_TRUE(done.load());
+  EXPECT_TRUE(interrupted) << "interrupt_waiters() never woke the waiter";
   EXPECT_TRUE(clock.wait_until(Clock::Duration::zero(), 0ms));
 }
 
@@ -59,7 +67,10 @@ TEST(SimClock, ScaledRunsFasterThanTheWall) {
   const auto wall = std::chrono::steady_clock::now() - wall0;
   EXPECT_GE(clock.now(), Clock::Duration(2s));
   EXPECT_GE(wall, 2ms);
-  EXPECT_LT(wall, 1s);
+  // At least 10 ms of wall time (the wall passing, as the clock reads it): at least 10 s of it.
+  const Clock::Duration before = clock.now();
+  std::this_thread::sleep_for(10ms);
+  EXPECT_GE(clock.now() - before, Clock::Duration(9900ms));
   EXPECT_FALSE(clock.advance_to(Clock::Duration(1000s)));                // only instant mode jumps
   EXPECT_TRUE(clock.wait_until(clock.now() + Clock::Duration(1s), 2s));  // ~1 ms of wall time
 }

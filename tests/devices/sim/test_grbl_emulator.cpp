@@ -1,5 +1,6 @@
 // GRBL 1.1h emulator, byte level: what a host reads back for what it writes.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -13,6 +14,7 @@ namespace palp::devices::sim {
 namespace {
 
 using namespace std::chrono_literals;
+using ::testing::HasSubstr;
 
 constexpr const char* kBanner = "\r\nGrbl 1.1h ['$' for help]\r\n";
 constexpr const char* kUnlock = "[MSG:'$H'|'$X' to unlock]\r\n";
@@ -109,7 +111,7 @@ TEST(SimGrblEmulator, StatusReportFieldsAndRefreshCounters) {
   for (int i = 0; i < 20; ++i) wco += rig.status().find("|WCO:") != std::string::npos;
   EXPECT_EQ(wco, 2);  // every 10th report while idle
   EXPECT_EQ(rig.send("$10=0\n"), "ok\r\n");
-  EXPECT_NE(rig.status().find("|WPos:50.000,25.000,0.000|FS:0,0"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("|WPos:50.000,25.000,0.000|FS:0,0"));
 }
 
 TEST(SimGrblEmulator, RelativeMoveRunsAndDwellAnswersWhenDrained) {
@@ -126,7 +128,7 @@ TEST(SimGrblEmulator, RelativeMoveRunsAndDwellAnswersWhenDrained) {
   EXPECT_EQ(rig.status().substr(0, 29), "<Idle|MPos:51.000,25.000,0.00");
   // Absolute, machine coordinates, as the driver sends them.
   EXPECT_EQ(rig.send("G90 G53 G1 X10 Y5.5 Z2 F1200\nG4 P0\n"), "ok\r\nok\r\n");
-  EXPECT_NE(rig.status().find("MPos:10.000,5.500,2.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:10.000,5.500,2.000"));
 }
 
 TEST(SimGrblEmulator, StatusPollAfterSleepingSeesTheMoveDone) {
@@ -184,7 +186,7 @@ TEST(SimGrblEmulator, ResetWhileMovingIsAlarm3AndLocks) {
   EXPECT_EQ(rig.send("G0 X1\n"), "error:9\r\n");
   const std::string st = rig.status();
   EXPECT_EQ(st.substr(0, 7), "<Alarm|");
-  EXPECT_EQ(st.find("MPos:50.000"), std::string::npos);  // stopped part way
+  EXPECT_THAT(st, ::testing::Not(HasSubstr("MPos:50.000")));  // stopped part way
 }
 
 TEST(SimGrblEmulator, ResetWhileIdleKeepsStateAndPosition) {
@@ -192,9 +194,9 @@ TEST(SimGrblEmulator, ResetWhileIdleKeepsStateAndPosition) {
   rig.emu.take_output();
   rig.send("G91 G0 X3\nG4 P0\n");
   EXPECT_EQ(rig.send("\x18"), kBanner);
-  EXPECT_NE(rig.status().find("MPos:53.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:53.000,25.000,0.000"));
   // The parser's modes are reset (G90 again).
-  EXPECT_NE(rig.send("$G\n").find("G90"), std::string::npos);
+  EXPECT_THAT(rig.send("$G\n"), HasSubstr("G90"));
 }
 
 TEST(SimGrblEmulator, HoldThenResume) {
@@ -212,7 +214,7 @@ TEST(SimGrblEmulator, HoldThenResume) {
   rig.send("~");
   EXPECT_EQ(rig.status().substr(0, 5), "<Run|");
   EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
-  EXPECT_NE(rig.status().find("MPos:60.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:60.000"));
 }
 
 TEST(SimGrblEmulator, CycleStartIsIgnoredWhileDeceleratingAndNoLineRunsWhileHeld) {
@@ -234,7 +236,7 @@ TEST(SimGrblEmulator, CycleStartIsIgnoredWhileDeceleratingAndNoLineRunsWhileHeld
   EXPECT_EQ(rig.status().substr(0, 30), held.substr(0, 30));
   // Cycle start: the rest of the move runs, then both lines answer.
   EXPECT_EQ(rig.send("~"), "ok\r\nok\r\n");
-  EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("<Idle|MPos:60.000,25.000,0.000"));
 }
 
 TEST(SimGrblEmulator, HoldWhileIdleIsCompleteAtOnceAndKeepsTheNextMove) {
@@ -244,10 +246,10 @@ TEST(SimGrblEmulator, HoldWhileIdleIsCompleteAtOnceAndKeepsTheNextMove) {
   EXPECT_EQ(rig.status().substr(0, 8), "<Hold:0|");
   EXPECT_EQ(rig.send("G91 G0 X1\n"), "");
   rig.let_time_pass(2s);
-  EXPECT_NE(rig.status().find("<Hold:0|MPos:50.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("<Hold:0|MPos:50.000,25.000,0.000"));
   EXPECT_EQ(rig.send("~"), "ok\r\n");
   EXPECT_EQ(rig.send("G4 P0\n"), "ok\r\n");
-  EXPECT_NE(rig.status().find("<Idle|MPos:51.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("<Idle|MPos:51.000,25.000,0.000"));
 }
 
 TEST(SimGrblEmulator, TheOperatorsHoldDelaysTheDwellsOk) {
@@ -274,7 +276,7 @@ TEST(SimGrblEmulator, TheOperatorsHoldDelaysTheDwellsOk) {
   const Duration took = rig.world.now() - t0;
   EXPECT_GT(took, 1s + 4s);  // the move plus the hold
   EXPECT_LT(took, 1s + 4s + 300ms);
-  EXPECT_NE(rig.status().find("<Idle|MPos:60.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("<Idle|MPos:60.000,25.000,0.000"));
 }
 
 TEST(SimGrblEmulator, InputLagsAWriteAsInTheHostBuildOfGrbl) {
@@ -288,8 +290,8 @@ TEST(SimGrblEmulator, InputLagsAWriteAsInTheHostBuildOfGrbl) {
   rig.emu.advance();
   EXPECT_EQ(rig.emu.take_output(), "") << "the rest waits, however long";
   const std::string next = rig.send("?");  // the next write lets it in
-  EXPECT_NE(next.find("ok\r\n"), std::string::npos) << next;
-  EXPECT_NE(next.find("<Idle|MPos:"), std::string::npos) << next;
+  EXPECT_THAT(next, HasSubstr("ok\r\n"));
+  EXPECT_THAT(next, HasSubstr("<Idle|MPos:"));
   // One byte at a time, nothing lags.
   std::string answer;
   for (const char c : std::string("G4 P0\n")) answer += rig.send(std::string(1, c));
@@ -334,15 +336,15 @@ TEST(SimGrblEmulator, FeedOverridesChangeTheDurationNotTheEnd) {
   for (int i = 0; i < 5; ++i) rig.send("\x92");  // -10 % five times
   // Ov comes in the next report after a change (or the one after, when that one has WCO).
   const std::string st = rig.status() + rig.status();
-  EXPECT_NE(st.find("|Ov:50,100,100"), std::string::npos) << st;
+  EXPECT_THAT(st, HasSubstr("|Ov:50,100,100"));
   EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X20 F600")), 4.0 + 0.025, 0.01);
-  EXPECT_NE(rig.status().find("MPos:90.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:90.000,25.000,0.000"));
   rig.send("\x90\x93\x93\x94");  // 100 %, +1, +1, -1
-  EXPECT_NE((rig.status() + rig.status()).find("|Ov:101,100,100"), std::string::npos);
+  EXPECT_THAT((rig.status() + rig.status()), HasSubstr("|Ov:101,100,100"));
   for (int i = 0; i < 20; ++i) rig.send("\x92");
-  EXPECT_NE((rig.status() + rig.status()).find("|Ov:10,100,100"), std::string::npos);  // clamped
+  EXPECT_THAT((rig.status() + rig.status()), HasSubstr("|Ov:10,100,100"));  // clamped
   for (int i = 0; i < 30; ++i) rig.send("\x91");
-  EXPECT_NE((rig.status() + rig.status()).find("|Ov:200,100,100"), std::string::npos);
+  EXPECT_THAT((rig.status() + rig.status()), HasSubstr("|Ov:200,100,100"));
   EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X-20 F600")), 1.0 + 0.1, 0.01);  // 20 mm/s
   // Changed half way through a move: the move still ends on its target.
   rig.send("\x90");
@@ -352,15 +354,15 @@ TEST(SimGrblEmulator, FeedOverridesChangeTheDurationNotTheEnd) {
   const double mixed = secs_of(timed(rig, "G21")) + 1.0;
   EXPECT_GT(mixed, full + 0.9);
   EXPECT_LT(mixed, full + 1.1);
-  EXPECT_NE(rig.status().find("MPos:50.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:50.000,25.000,0.000"));
   // Rapids: 25 % of the max rate; feed moves ignore the rapid override.
   rig.send("\x90\x97");
-  EXPECT_NE((rig.status() + rig.status()).find("|Ov:100,25,100"), std::string::npos);
+  EXPECT_THAT((rig.status() + rig.status()), HasSubstr("|Ov:100,25,100"));
   EXPECT_NEAR(secs_of(timed(rig, "G91 G0 X20")), 20.0 / 12.5 + 12.5 / 200.0, 0.01);
   EXPECT_NEAR(secs_of(timed(rig, "G91 G1 X-20 F600")), 2.05, 0.01);
   // A reset restores 100 %.
   rig.send("\x18");
-  EXPECT_NE((rig.status() + rig.status()).find("|Ov:100,100,100"), std::string::npos);
+  EXPECT_THAT((rig.status() + rig.status()), HasSubstr("|Ov:100,100,100"));
 }
 
 TEST(SimGrblEmulator, MotionTimeScaleSlowsMotionButNotDwells) {
@@ -378,7 +380,7 @@ TEST(SimGrblEmulator, MotionTimeScaleSlowsMotionButNotDwells) {
   // The status reports the speed the machine really makes.
   slow_rig.send("G91 G1 X10 F600\n");
   slow_rig.let_time_pass(1s);
-  EXPECT_NE(slow_rig.status().find("|FS:200,0"), std::string::npos);
+  EXPECT_THAT(slow_rig.status(), HasSubstr("|FS:200,0"));
 }
 
 TEST(SimGrblEmulator, JogRunsCancelsAndRespectsTravel) {
@@ -392,13 +394,13 @@ TEST(SimGrblEmulator, JogRunsCancelsAndRespectsTravel) {
   rig.let_time_pass(1s);
   const std::string st = rig.status();
   EXPECT_EQ(st.substr(0, 6), "<Idle|");
-  EXPECT_EQ(st.find("MPos:55.000"), std::string::npos);  // cancelled before the end
+  EXPECT_THAT(st, ::testing::Not(HasSubstr("MPos:55.000")));  // cancelled before the end
   EXPECT_EQ(rig.send("$J=G91 X1000 F300\n"), "error:15\r\n");
   EXPECT_EQ(rig.send("$J=G91 X1\n"), "error:22\r\n");
   EXPECT_EQ(rig.send("$J=G91 G1 X1 F100\n"), "error:16\r\n");
   EXPECT_EQ(rig.send("$JG91X1F100\n"), "error:3\r\n");
   // The jog does not change the parser's distance mode.
-  EXPECT_NE(rig.send("$G\n").find("G90"), std::string::npos);
+  EXPECT_THAT(rig.send("$G\n"), HasSubstr("G90"));
 }
 
 TEST(SimGrblEmulator, HomingDisabledIsError5EnabledHomes) {
@@ -412,7 +414,7 @@ TEST(SimGrblEmulator, HomingDisabledIsError5EnabledHomes) {
   Rig rig(c);
   rig.emu.take_output();
   EXPECT_EQ(rig.send("$H\n"), "ok\r\n");
-  EXPECT_NE(rig.status().find("<Idle|MPos:0.000,0.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("<Idle|MPos:0.000,0.000,0.000"));
   EXPECT_GT(rig.world.now(), 1s);  // homing took its time
 }
 
@@ -420,17 +422,17 @@ TEST(SimGrblEmulator, SettingsDumpBuildInfoAndParserState) {
   Rig rig;
   rig.emu.take_output();
   const std::string dump = rig.send("$$\n");
-  EXPECT_NE(dump.find("$0=10\r\n"), std::string::npos);
-  EXPECT_NE(dump.find("$22=0\r\n"), std::string::npos);
-  EXPECT_NE(dump.find("$110=3000.000\r\n"), std::string::npos);
-  EXPECT_NE(dump.find("$122=100.000\r\n"), std::string::npos);
-  EXPECT_NE(dump.find("$130=100.000\r\n$131=50.000\r\n$132=40.000\r\nok\r\n"), std::string::npos);
+  EXPECT_THAT(dump, HasSubstr("$0=10\r\n"));
+  EXPECT_THAT(dump, HasSubstr("$22=0\r\n"));
+  EXPECT_THAT(dump, HasSubstr("$110=3000.000\r\n"));
+  EXPECT_THAT(dump, HasSubstr("$122=100.000\r\n"));
+  EXPECT_THAT(dump, HasSubstr("$130=100.000\r\n$131=50.000\r\n$132=40.000\r\nok\r\n"));
   EXPECT_EQ(rig.send("$I\n"), "[VER:1.1h.20190830:]\r\n[OPT:V,15,128]\r\nok\r\n");
   EXPECT_EQ(rig.send("$G\n"), "[GC:G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0]\r\nok\r\n");
   rig.send("G91 G1 F750\n");
   EXPECT_EQ(rig.send("$G\n"), "[GC:G1 G54 G17 G21 G91 G94 M5 M9 T0 F750 S0]\r\nok\r\n");
   EXPECT_EQ(rig.send("$110=500\n"), "ok\r\n");
-  EXPECT_NE(rig.send("$$\n").find("$110=500.000"), std::string::npos);
+  EXPECT_THAT(rig.send("$$\n"), HasSubstr("$110=500.000"));
   EXPECT_EQ(rig.send("$999=1\n"), "error:3\r\n");
   EXPECT_EQ(rig.send("$110=-5\n"), "error:4\r\n");
   EXPECT_EQ(rig.send("$20=1\n"), "error:10\r\n");  // soft limits need homing
@@ -466,7 +468,7 @@ TEST(SimGrblEmulator, FullPlannerHoldsBackTheOk) {
   for (std::size_t p = out.find("ok"); p != std::string::npos; p = out.find("ok", p + 1)) ++oks;
   EXPECT_EQ(oks, 15u);
   EXPECT_TRUE(rig.emu.waiting_for_motion());
-  EXPECT_NE(rig.status().find("|Bf:0,"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("|Bf:0,"));
   rig.send("\x18");  // don't wait in a unit test
 }
 
@@ -477,7 +479,7 @@ TEST(SimGrblEmulator, StateSurvivesReconnect) {
   rig.emu.connect();
   EXPECT_EQ(rig.emu.take_output(), kBanner);
   EXPECT_EQ(rig.send("1\n"), "error:1\r\n");  // "G9" was dropped: "1" alone has no letter
-  EXPECT_NE(rig.status().find("MPos:48.000,25.000,0.000"), std::string::npos);
+  EXPECT_THAT(rig.status(), HasSubstr("MPos:48.000,25.000,0.000"));
 }
 
 TEST(SimGrblEmulator, InjectedErrorSilenceGarbageAndDrop) {

@@ -1,6 +1,7 @@
 // The load-cell board emulator: one line per elapsed sample period, the board's format,
 // faults.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -13,6 +14,8 @@
 
 namespace palp::devices::sim {
 namespace {
+
+using ::testing::HasSubstr;
 
 std::vector<std::string> lines_of(const std::string& bytes) {
   std::vector<std::string> out;
@@ -99,7 +102,7 @@ TEST(SimLoadCellEmulator, SilentDropGarbageFaults) {
   rig.emu.take_output();  // info + reading 1
   const auto l = rig.after(10);
   ASSERT_EQ(l.size(), 4u);  // reading 2, garbage, readings 3 and 4, then the drop
-  EXPECT_EQ(l[0].find('@'), std::string::npos);
+  EXPECT_THAT(l[0], ::testing::Not(HasSubstr("@")));
   EXPECT_EQ(l[1], "@@");
   EXPECT_TRUE(rig.emu.take_disconnect_request());
 }

@@ -2,6 +2,7 @@
 // the load cells see through the true robot's statics, Eq. (15), and the driver that speaks
 // its protocol.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,8 @@
 
 namespace palp::devices::sim {
 namespace {
+
+using ::testing::HasSubstr;
 
 SimulatorConfig instant() {
   SimulatorConfig c;
@@ -85,7 +88,7 @@ TEST(Pulley, TheDriverReportsTheDevicesErrorAndRefusesAnotherDevice) {
   const Status s = loader->apply(5000.0, 0.0);
   ASSERT_FALSE(s.has_value());
   EXPECT_EQ(s.error().kind, DeviceErrorKind::kDeviceError);
-  EXPECT_NE(s.error().message.find("outside"), std::string::npos) << s.error().message;
+  EXPECT_THAT(s.error().message, HasSubstr("outside"));
   // A load-cell board where a pulley was expected: not a pulley.
   PulleyLoader wrong(sim.open_transport(kLoadCells), {"weights", std::chrono::milliseconds(300)});
   const Status c = wrong.connect();

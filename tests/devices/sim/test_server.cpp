@@ -1,6 +1,7 @@
 // Loopback TCP servers and in-process transports of the simulator: bytes on the wire,
 // one host per device, state across connections, clean shutdown.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <dirent.h>
@@ -12,11 +13,13 @@
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/devices/tcp_transport.hpp"
 #include "palp/devices/transport_factory.hpp"
+#include "wait_until.hpp"
 
 namespace palp::devices::sim {
 namespace {
 
 using namespace std::chrono_literals;
+using ::testing::HasSubstr;
 
 std::size_t thread_count() {
   std::size_t n = 0;
@@ -96,7 +99,7 @@ TEST(SimServer, ASecondHostIsRefusedWhileOneHoldsTheDeviceAndStateIsKeptAcrossCo
   EXPECT_EQ(sim.refused_tcp_connections(kStage), 1u);
   // The first host still has the device, undisturbed.
   ASSERT_TRUE(a->write_byte('?').has_value());
-  EXPECT_NE(line(*a).find("MPos:50.000,21.000,0.000"), std::string::npos);
+  EXPECT_THAT(line(*a), HasSubstr("MPos:50.000,21.000,0.000"));
   // Once it has gone, the next host gets the device with its state kept.
   a.reset();
   std::unique_ptr<TcpTransport> c;
@@ -111,7 +114,7 @@ TEST(SimServer, ASecondHostIsRefusedWhileOneHoldsTheDeviceAndStateIsKeptAcrossCo
   }
   ASSERT_TRUE(c) << "the device stayed busy after its host closed";
   ASSERT_TRUE(c->write_byte('?').has_value());
-  EXPECT_NE(line(*c).find("MPos:50.000,21.000,0.000"), std::string::npos);
+  EXPECT_THAT(line(*c), HasSubstr("MPos:50.000,21.000,0.000"));
 }
 
 TEST(SimServer, LoadCellStreamFollowsSimulatedTime) {
@@ -191,8 +194,8 @@ TEST(SimServer, StopJoinsThreadsAndClosesSockets) {
     line(*b);
     EXPECT_EQ(sim.open_tcp_connections(), 2u);
     a->close();
-    for (int i = 0; i < 200 && sim.open_tcp_connections() != 1; ++i) std::this_thread::sleep_for(1ms);
-    EXPECT_EQ(sim.open_tcp_connections(), 1u);
+    EXPECT_TRUE(::palp::testing::wait_until([&] { return sim.open_tcp_connections() == 1; }))
+        << sim.open_tcp_connections() << " connections open after one closed";
     sim.stop_tcp();
     EXPECT_FALSE(sim.tcp_running());
     auto r = b->read_line(1000ms);

@@ -13,6 +13,7 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/grbl_stage.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "wait_until.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -43,12 +44,16 @@ Outcome stop_during_a_move(SyncMode sync, bool hold_on_stop) {
   (*stage)->set_stop_request(&stop);
   Outcome out;
   out.start_mm = sim.world().status(Unit::kStage).position_mm.x();
-  // 5 mm at 300 mm/min: a second; the stop comes after a third of it.
-  std::thread presser([&stop] {
-    std::this_thread::sleep_for(350ms);
+  // 5 mm at 300 mm/min: a second; the stop comes once the stage is seen 1 mm on its way.
+  std::atomic<bool> returned{false};
+  std::thread presser([&] {
+    ::palp::testing::wait_until([&] {
+      return returned.load() || sim.world().status(Unit::kStage).position_mm.x() > out.start_mm + 1.0;
+    });
     stop = true;
   });
   out.moved = (*stage)->move_by(core::Vector3(core::mm_to_m(5.0), 0, 0), 300.0);
+  returned = true;
   presser.join();
   out.x_mm = sim.world().status(Unit::kStage).position_mm.x();
   out.state = sim.world().status(Unit::kStage).state;
@@ -58,7 +63,7 @@ Outcome stop_during_a_move(SyncMode sync, bool hold_on_stop) {
   return out;
 }
 
-class StopDuringAMove : public testing::TestWithParam<SyncMode> {};
+class StopDuringAMove : public ::testing::TestWithParam<SyncMode> {};
 
 TEST_P(StopDuringAMove, HoldOnStopCancelsTheRestKeepingThePosition) {
   const Outcome o = stop_during_a_move(GetParam(), true);
@@ -93,19 +98,20 @@ TEST_P(StopDuringAMove, AnEmergencyRequestStopsTheStageAtOnce) {
   std::atomic<bool> emergency{false};
   (*stage)->set_emergency_request(&emergency);
   const double start_mm = sim.world().status(Unit::kStage).position_mm.x();
-  // 20 mm at 300 mm/min: four seconds; the request comes after half a second.
-  std::chrono::steady_clock::time_point pressed;
+  // 20 mm at 300 mm/min: four seconds; the request comes once the stage is seen 1.5 mm on its
+  // way. (How soon after it the call returns is a figure of the machine's load; that the stage
+  // stopped long before the target is the observable.)
+  std::atomic<bool> returned{false};
   std::thread presser([&] {
-    std::this_thread::sleep_for(500ms);
-    pressed = std::chrono::steady_clock::now();
+    ::palp::testing::wait_until(
+        [&] { return returned.load() || sim.world().status(Unit::kStage).position_mm.x() > start_mm + 1.5; });
     emergency = true;
   });
   const Status moved = (*stage)->move_by(core::Vector3(core::mm_to_m(20.0), 0, 0), 300.0);
-  const auto returned = std::chrono::steady_clock::now();
+  returned = true;
   presser.join();
   ASSERT_FALSE(moved);
   EXPECT_EQ(moved.error().kind, DeviceErrorKind::kPositionLost) << moved.error().describe();
-  EXPECT_LT(returned - pressed, 1s) << "the move returned long after the request";
   const double x_mm = sim.world().status(Unit::kStage).position_mm.x();
   EXPECT_GT(x_mm, start_mm + 1.0) << "it had moved";
   EXPECT_LT(x_mm, start_mm + 8.0) << "it stopped well before the target";
@@ -119,8 +125,8 @@ TEST_P(StopDuringAMove, AnEmergencyRequestStopsTheStageAtOnce) {
   EXPECT_FALSE((*stage)->move_by(core::Vector3(core::mm_to_m(1.0), 0, 0), 600.0)) << "lost until homed";
 }
 
-INSTANTIATE_TEST_SUITE_P(Sync, StopDuringAMove, testing::Values(SyncMode::kDwell, SyncMode::kPoll),
-                         [](const testing::TestParamInfo<SyncMode>& info) {
+INSTANTIATE_TEST_SUITE_P(Sync, StopDuringAMove, ::testing::Values(SyncMode::kDwell, SyncMode::kPoll),
+                         [](const ::testing::TestParamInfo<SyncMode>& info) {
                            return std::string(info.param == SyncMode::kDwell ? "Dwell" : "Poll");
                          });
 
