@@ -15,7 +15,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-RequestGuard loopback_guard(std::vector<std::string> allowed = {}) {
+RequestGuard loopback_guard(const std::vector<std::string>& allowed = {}) {
   return RequestGuard(served_host_names("127.0.0.1", allowed), 8080);
 }
 
