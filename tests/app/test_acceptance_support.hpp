@@ -44,8 +44,7 @@ struct SimulatedScan {
 // `image`.
 inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::filesystem::path& db,
                                         const std::filesystem::path& image) {
-  const mapping::ScanConfig config =
-      mapping::load_scan_config(std::string(PALP_FIXTURES_DIR) + "/" + fixture);
+  const mapping::ScanConfig config = mapping::load_scan_config(::palp::testing::fixture_path(fixture));
   const mapping::ScanPlan plan = mapping::plan_scan(config);
   if (!config.robot.configuration)
     throw std::runtime_error(fixture + ": the acceptance fixtures fix the configuration");

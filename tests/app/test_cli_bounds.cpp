@@ -19,15 +19,15 @@
 namespace palp::app {
 namespace {
 
-using testing::fixture;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::run_exe;
 using testing::scan_status;
 using testing::ScratchDir;
-using testing::write_text;
+using testing::write_file;
 
 const std::string kRig = std::string(PALP_FIXTURES_DIR) + "/paper_rig.toml";
 const std::string kRegistered = std::string(PALP_FIXTURES_DIR) + "/paper_phantom_registered.toml";
@@ -106,10 +106,11 @@ TEST(CliBounds, ControlCharactersInNamesAreRefusedAndNeverPrintedRaw) {
 // The rig of the registered phantom with devices nothing answers: --stage-mm needs none.
 std::string offline_registered_rig(ScratchDir& dir) {
   const std::string text = replace_once(
-      fixture("paper_phantom_registered.toml"), "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"",
+      read_fixture("paper_phantom_registered.toml"),
+      "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"",
       "stage = \"tcp://127.0.0.1:1\"\nactuators = \"tcp://127.0.0.1:1\"\nloadcells = \"tcp://127.0.0.1:1\"");
   const std::string path = dir.file("rig.toml");
-  write_text(path, text);
+  write_file(path, text);
   return path;
 }
 
@@ -145,11 +146,11 @@ TEST(CliBounds, ARegistrationIsStoredOnlyIfItsFitIsFiniteAndInsideTheTravel) {
 
 // A config whose every point finds no contact (the search ends 12 mm above the surface).
 std::string no_contact_config(ScratchDir& dir) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "safe_z_mm = 22", "safe_z_mm = 10");
   text = replace_once(text, "search_range_mm = 15", "search_range_mm = 2");
   const std::string path = dir.file("far.toml");
-  write_text(path, text);
+  write_file(path, text);
   return path;
 }
 
@@ -172,15 +173,15 @@ TEST(CliBounds, AServedSimulatorRefusesAnInstantClock) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("--clock instant"));
   EXPECT_THAT(r.err, HasSubstr("stale"));
-  EXPECT_EQ(r.out.find("stage tcp://"), std::string::npos) << "nothing may be served";
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("stage tcp://"))) << "nothing may be served";
 }
 
 TEST(CliBounds, AResumeWithAMalformedDeviceUriWritesNothing) {
   ScratchDir dir;
   const std::string text =
-      fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
+      read_fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
   const std::string config = dir.file("drop.toml");
-  write_text(config, text);
+  write_file(config, text);
   const std::string db = dir.file("scan.db");
   ASSERT_EQ(run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 3);
   const auto events_now = [&] {
@@ -203,7 +204,7 @@ TEST(CliBounds, AFailedRetractSaysTheTipMayStillBeOnTheSample) {
   ScratchDir dir;
   const auto scan_dropping_after = [&](int lines) {
     const std::string config = dir.file("drop" + std::to_string(lines) + ".toml");
-    write_text(config, fixture("test_one_ball.toml") +
+    write_file(config, read_fixture("test_one_ball.toml") +
                            "\n[simulator.faults.stage]\ndrop_after_lines = " + std::to_string(lines) + "\n");
     return run_exe(
         {"scan", "--config", config, "--db", dir.file(std::to_string(lines) + ".db"), "--no-map", "--quiet"},

@@ -1,5 +1,6 @@
 // palpate analyze | statics | sense, driven in-process through palp::app::run.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@ namespace palp::app {
 namespace {
 
 using nlohmann::json;
+using ::testing::HasSubstr;
 
 struct Result {
   int exit_code = -1;
@@ -105,9 +107,9 @@ TEST(CliCore, AnalyzeStraightCaseIsRankOne) {
 TEST(CliCore, AnalyzeHumanOutputShowsTheMatrices) {
   const Result r = run_palpate({"analyze", "--theta-deg", "30", "--delta-deg", "45", "--length-mm", "55"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("-14.4304"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("26.6912"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("Insensible basis"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("-14.4304"));
+  EXPECT_THAT(r.out, HasSubstr("26.6912"));
+  EXPECT_THAT(r.out, HasSubstr("Insensible basis"));
 }
 
 // statics then sense with the matching prior returns the applied force to 1e-6 g.
@@ -211,7 +213,7 @@ TEST(CliCore, BadInputExitsTwoNamingTheFlagWithNothingOnStdout) {
     for (const auto& a : c.args) joined += a + " ";
     EXPECT_EQ(r.exit_code, kExitUsage) << joined << "\n" << r.err;
     EXPECT_TRUE(r.out.empty()) << joined << "\nstdout: " << r.out;
-    EXPECT_NE(r.err.find(c.flag), std::string::npos) << joined << "\nstderr: " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.flag)) << joined << "\nstderr: " << r.err;
   }
 }
 
@@ -219,8 +221,8 @@ TEST(CliCore, EverySubcommandHasHelp) {
   for (const char* sub : {"analyze", "statics", "sense"}) {
     const Result r = run_palpate({sub, "--help"});
     EXPECT_EQ(r.exit_code, 0) << sub;
-    EXPECT_NE(r.out.find("--length-mm"), std::string::npos) << sub << ": " << r.out;
-    EXPECT_NE(r.out.find("--theta-deg"), std::string::npos) << sub;
+    EXPECT_THAT(r.out, HasSubstr("--length-mm")) << sub << ": " << r.out;
+    EXPECT_THAT(r.out, HasSubstr("--theta-deg")) << sub;
   }
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -25,6 +26,7 @@ using ::palp::testing::names_in;
 using testing::ChildSetup;
 using testing::CliResult;
 using testing::ExeResult;
+using ::testing::HasSubstr;
 using testing::run_cli;
 using testing::ScratchDir;
 
@@ -46,7 +48,7 @@ TEST(CliDb, AnEmptyDbValueIsNamedByEveryCommand) {
     SCOPED_TRACE(args.front());
     const CliResult r = run_cli(args);
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("--db: must not be empty"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("--db: must not be empty"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
 }
@@ -54,7 +56,7 @@ TEST(CliDb, AnEmptyDbValueIsNamedByEveryCommand) {
 TEST(CliDb, AnEmptyFileIsAnEmptyDatabaseToEveryCommand) {
   ScratchDir dir;
   const std::string empty = dir.file("empty.db");
-  testing::write_text(empty, "");
+  testing::write_file(empty, "");
   CliResult r = run_cli({"scans", "--db", empty});
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, "no scans in " + empty + "\n");
@@ -69,7 +71,7 @@ TEST(CliDb, AnEmptyFileIsAnEmptyDatabaseToEveryCommand) {
     SCOPED_TRACE(args.front());
     r = run_cli(args);
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("no scan"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("no scan"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   EXPECT_EQ(fs::file_size(empty), 0u) << "looking at an empty file does not write it";
@@ -92,7 +94,7 @@ class ReadOnlyMedia : public ::testing::Test {
     ASSERT_EQ(r.code, 0) << r.err;
     // The scan leaves the database alone: its run lock lives in the lock folder.
     ASSERT_EQ(names_in(media_), (std::set<std::string>{"scan.db"}));
-    before_ = testing::read_text(db());
+    before_ = testing::read_file(db());
     ::palp::testing::make_read_only(media_);
   }
   ExeResult run(const std::vector<std::string>& args) {
@@ -102,7 +104,7 @@ class ReadOnlyMedia : public ::testing::Test {
   std::string db() const { return (media_ / "scan.db").string(); }
   void expect_untouched() {
     EXPECT_EQ(names_in(media_), (std::set<std::string>{"scan.db"}));
-    EXPECT_EQ(testing::read_text(db()), before_);
+    EXPECT_EQ(testing::read_file(db()), before_);
   }
 
   ScratchDir dir_;
@@ -114,12 +116,12 @@ TEST_F(ReadOnlyMedia, ReadingCommandsWork) {
   ExeResult r = run({"scans", "--db", db()});
   if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("24/24"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("24/24"));
   r = run({"scans", "--db", db(), "--json"});
   EXPECT_EQ(r.code, 0) << r.err;
   r = run({"show", "1", "--db", db()});
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("24 of 24 planned"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("24 of 24 planned"));
   r = run({"export", "1", "--format", "csv", "--db", db()});
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 25) << r.out;
@@ -141,7 +143,7 @@ TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
     if (r.code == testing::kChildSetupFailed)
       GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
     EXPECT_EQ(r.code, 4) << r.err;
-    EXPECT_NE(r.err.find("read-only"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("read-only"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   EXPECT_TRUE(fs::is_empty(out_folder));
@@ -151,23 +153,23 @@ TEST_F(ReadOnlyMedia, WritingCommandsSayTheMediumIsReadOnly) {
 TEST(CliPlurals, OneOfAnythingIsSingular) {
   ScratchDir dir;
   const std::string config = dir.file("one_point.toml");
-  testing::write_text(config, testing::replace_once(testing::fixture("test_one_ball.toml"),
+  testing::write_file(config, testing::replace_once(testing::read_fixture("test_one_ball.toml"),
                                                     "size_mm = [10, 6]", "size_mm = [0, 0]"));
   CliResult r = run_cli({"plan", "--config", config});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("1 x 1 = 1 point at"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("(1 tare)"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("1 x 1 = 1 point at"));
+  EXPECT_THAT(r.out, HasSubstr("(1 tare)"));
   const std::string db = dir.file("scan.db");
   r = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("(1 point, raster)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("1 sample, 1 this run"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("(1 point, raster)"));
+  EXPECT_THAT(r.out, HasSubstr("1 sample, 1 this run"));
   r = run_cli({"export", "1", "--format", "csv", "--db", db, "--out", dir.file("one.csv")});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("wrote 1 sample of scan 1"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("wrote 1 sample of scan 1"));
   for (const std::string& text : {r.out, r.err}) {
-    EXPECT_EQ(text.find("1 points"), std::string::npos) << text;
-    EXPECT_EQ(text.find("1 samples"), std::string::npos) << text;
+    EXPECT_THAT(text, ::testing::Not(HasSubstr("1 points")));
+    EXPECT_THAT(text, ::testing::Not(HasSubstr("1 samples")));
   }
 }
 

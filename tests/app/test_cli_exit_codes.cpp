@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "cli.hpp"
@@ -15,6 +16,8 @@
 
 namespace palp::app {
 namespace {
+
+using ::testing::HasSubstr;
 
 template <typename E>
 std::pair<int, std::string> report(const E& exception) {
@@ -38,8 +41,8 @@ TEST(CliExitCodes, DeviceFailuresAreThreeAndNameTheDevice) {
   const auto [code, text] = report(
       DeviceFailure(devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no answer to '?'")));
   EXPECT_EQ(code, kExitDevice);
-  EXPECT_NE(text.find("stage"), std::string::npos) << text;
-  EXPECT_NE(text.find("no answer to '?'"), std::string::npos) << text;
+  EXPECT_THAT(text, HasSubstr("stage"));
+  EXPECT_THAT(text, HasSubstr("no answer to '?'"));
   EXPECT_EQ(text.find('\n'), text.size() - 1) << "one line: " << text;
 }
 
@@ -48,7 +51,7 @@ TEST(CliExitCodes, ATargetRefusedBeforeSendingIsTheRequestsFault) {
       DeviceFailure(devices::make_error(devices::DeviceErrorKind::kLimit, "stage", "x 500 outside [0, 100]"),
                     "--x/--y/--z"));
   EXPECT_EQ(code, kExitUsage);
-  EXPECT_NE(text.find("check --x/--y/--z"), std::string::npos) << text;
+  EXPECT_THAT(text, HasSubstr("check --x/--y/--z"));
 }
 
 TEST(CliExitCodes, StorageErrorsAreFour) {
@@ -60,7 +63,7 @@ TEST(CliExitCodes, StorageErrorsAreFour) {
 TEST(CliExitCodes, ProgrammerErrorsAreInternalErrorsNotUsageErrors) {
   const auto [code, text] = report(std::logic_error("GrblController: null transport"));
   EXPECT_EQ(code, kExitFailure);
-  EXPECT_NE(text.find("internal error"), std::string::npos) << text;
+  EXPECT_THAT(text, HasSubstr("internal error"));
   EXPECT_EQ(report(std::runtime_error("unexpected")).first, kExitFailure);
 }
 

@@ -8,21 +8,24 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::app {
 namespace {
 
 using nlohmann::json;
-using testing::fixture;
+using ::testing::HasSubstr;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::ScratchDir;
-using testing::write_text;
+using testing::write_file;
 
 const std::string kRegistered = std::string(PALP_FIXTURES_DIR) + "/paper_phantom_registered.toml";
 
@@ -74,8 +77,7 @@ TEST(CliRegister, ThenTheScanFindsTheBallsAtTheirSampleCoordinates) {
   // No registration yet: the config's "latest" has nothing to find.
   const auto before = run_cli({"scan", "--config", kRegistered, "--db", db, "--no-map", "--quiet"});
   EXPECT_EQ(before.code, 2);
-  EXPECT_NE(before.err.find("calibration.registration: no registration calibration"), std::string::npos)
-      << before.err;
+  EXPECT_THAT(before.err, HasSubstr("calibration.registration: no registration calibration")) << before.err;
   ASSERT_EQ(run_cli({"register", "--config", kRegistered, "--db", db}).code, 0);
   const auto scan = run_cli({"scan", "--config", kRegistered, "--db", db, "--map-out", dir.file("map.png")});
   ASSERT_EQ(scan.code, 0) << scan.err;
@@ -117,7 +119,7 @@ TEST(CliRegister, ThenTheScanFindsTheBallsAtTheirSampleCoordinates) {
   EXPECT_NEAR(first["stage_x_mm"].get<double>(), 90.0, 1.0);
   EXPECT_NEAR(first["stage_y_mm"].get<double>(), 35.0, 1.0);
   const auto text = run_cli({"show", "1", "--db", db});
-  EXPECT_NE(text.out.find("coordinates sample coordinates (registration 1)"), std::string::npos) << text.out;
+  EXPECT_THAT(text.out, HasSubstr("coordinates sample coordinates (registration 1)"));
 }
 
 TEST(CliRegister, CoincidentMarksAreRefusedBeforeAnythingMoves) {
@@ -126,23 +128,24 @@ TEST(CliRegister, CoincidentMarksAreRefusedBeforeAnythingMoves) {
   const auto r =
       run_cli({"register", "--config", kRegistered, "--db", db, "--mark", "10,5", "--mark", "10.5,5"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("marks 1 and 2 coincide"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("marks 1 and 2 coincide"));
   const auto bad =
       run_cli({"register", "--config", kRegistered, "--db", db, "--mark", "10;5", "--mark", "1,1"});
   EXPECT_EQ(bad.code, 2);
-  EXPECT_NE(bad.err.find("--mark: '10;5' is not X,Y"), std::string::npos) << bad.err;
+  EXPECT_THAT(bad.err, HasSubstr("--mark: '10;5' is not X,Y")) << bad.err;
   EXPECT_FALSE(std::filesystem::exists(db));
 }
 
 TEST(CliRegister, StagePositionsGivenAreFittedWithoutADevice) {
   ScratchDir dir;
   const std::string db = dir.file("r.db");
-  std::string text = replace_once(
-      fixture("paper_phantom_registered.toml"), "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"",
-      "stage = \"tcp://127.0.0.1:1\"\nactuators = \"tcp://127.0.0.1:1\"\nloadcells = "
-      "\"tcp://127.0.0.1:1\"");
+  std::string text =
+      replace_once(read_fixture("paper_phantom_registered.toml"),
+                   "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"",
+                   "stage = \"tcp://127.0.0.1:1\"\nactuators = \"tcp://127.0.0.1:1\"\nloadcells = "
+                   "\"tcp://127.0.0.1:1\"");
   const std::string config = dir.file("rig.toml");
-  write_text(config, text);
+  write_file(config, text);
   // A real rig without a terminal: the flag that replaces the operator's sighting is named.
   testing::ChildSetup no_terminal;
   no_terminal.null_stdin = true;
@@ -150,11 +153,11 @@ TEST(CliRegister, StagePositionsGivenAreFittedWithoutADevice) {
       testing::run_exe({"register", "--config", config, "--db", db, "--mark", "0,0", "--mark", "90,0"},
                        dir.file("n"), std::chrono::seconds(30), no_terminal);
   EXPECT_EQ(none.code, 2) << none.err;
-  EXPECT_NE(none.err.find("--stage-mm"), std::string::npos) << none.err;
+  EXPECT_THAT(none.err, HasSubstr("--stage-mm"));
   const auto no_marks = testing::run_exe({"register", "--config", config, "--db", db}, dir.file("m"),
                                          std::chrono::seconds(30), no_terminal);
   EXPECT_EQ(no_marks.code, 2) << no_marks.err;
-  EXPECT_NE(no_marks.err.find("--mark X,Y"), std::string::npos) << no_marks.err;
+  EXPECT_THAT(no_marks.err, HasSubstr("--mark X,Y"));
   EXPECT_FALSE(std::filesystem::exists(db));
 
   // Rotated by +30 deg about the corner at (40, 20): stage = R k + o.
@@ -175,19 +178,22 @@ TEST(CliRegister, SigintStoresNothing) {
   ScratchDir dir;
   // Real time: each mark takes the stage's move and the settling.
   std::string text =
-      replace_once(fixture("paper_phantom_registered.toml"), "[simulator.clock]\nmode = \"instant\"",
+      replace_once(read_fixture("paper_phantom_registered.toml"), "[simulator.clock]\nmode = \"instant\"",
                    "[simulator.clock]\nmode = \"realtime\"");
   const std::string config = dir.file("realtime.toml");
-  write_text(config, text);
+  write_file(config, text);
   const std::string db = dir.file("r.db");
   testing::Child child({PALP_PALPATE_EXE, "register", "--config", config, "--db", db, "--settle-s", "5"},
                        dir.file("run.out"), dir.file("run.err"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  ASSERT_TRUE(child.running());
-  ::kill(child.pid(), SIGINT);
-  const int code = child.wait_for(std::chrono::seconds(30));
-  EXPECT_EQ(code, 130) << testing::read_text(dir.file("run.err"));
-  EXPECT_NE(testing::read_text(dir.file("run.err")).find("nothing stored"), std::string::npos);
+  // Once it handles SIGINT (a default-action SIGINT would end it too, but store nothing by luck).
+  ASSERT_TRUE(::palp::testing::wait_until([&] {
+    return child.catches(SIGINT) || child.wait_for(std::chrono::milliseconds(0)) != -1;
+  })) << "it never installed its SIGINT handler";
+  ASSERT_EQ(child.wait_for(std::chrono::milliseconds(0)), -1) << testing::read_file(dir.file("run.err"));
+  child.send(SIGINT);
+  const int code = child.wait_for(std::chrono::seconds(60));
+  EXPECT_EQ(code, 130) << testing::read_file(dir.file("run.err"));
+  EXPECT_THAT(testing::read_file(dir.file("run.err")), HasSubstr("nothing stored"));
   EXPECT_FALSE(std::filesystem::exists(db));
 }
 

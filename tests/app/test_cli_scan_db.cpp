@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -19,9 +20,10 @@ namespace palp::app {
 namespace {
 
 using nlohmann::json;
+using ::testing::HasSubstr;
+using testing::read_file;
 using testing::run_cli;
 using testing::ScratchDir;
-using testing::slurp;
 
 // Two scans: #1 complete with 6 samples (one flagged, one with no contact), #2 interrupted, empty.
 struct Fixture {
@@ -102,10 +104,10 @@ TEST(CliScans, TextTableHasOneRowPerScan) {
   Fixture f;
   const auto r = run_cli({"scans", "--db", f.db});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("STATUS"), std::string::npos);
-  EXPECT_NE(r.out.find("6/6"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("strip B"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("interrupted"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("STATUS"));
+  EXPECT_THAT(r.out, HasSubstr("6/6"));
+  EXPECT_THAT(r.out, HasSubstr("strip B"));
+  EXPECT_THAT(r.out, HasSubstr("interrupted"));
 }
 
 TEST(CliScans, MissingDatabaseIsAUsageErrorAndIsNotCreated) {
@@ -114,7 +116,7 @@ TEST(CliScans, MissingDatabaseIsAUsageErrorAndIsNotCreated) {
   const auto r = run_cli({"scans", "--db", db});
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(r.out.empty());
-  EXPECT_NE(r.err.find("--db"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--db"));
   EXPECT_FALSE(std::filesystem::exists(db));
 }
 
@@ -124,12 +126,12 @@ TEST(CliScans, NewerOrForeignDatabaseExitsFourAndIsLeftByteIdentical) {
     SQLite::Database raw(f.db, SQLite::OPEN_READWRITE);
     raw.exec("PRAGMA user_version = 42");
   }
-  const std::string before = slurp(f.db);
+  const std::string before = read_file(f.db);
   auto r = run_cli({"scans", "--db", f.db});
   EXPECT_EQ(r.code, 4);
-  EXPECT_NE(r.err.find("newer"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("newer"));
   EXPECT_TRUE(r.out.empty());
-  EXPECT_EQ(slurp(f.db), before);
+  EXPECT_EQ(read_file(f.db), before);
 
   const std::string text = f.dir.file("notes.txt");
   {
@@ -138,8 +140,8 @@ TEST(CliScans, NewerOrForeignDatabaseExitsFourAndIsLeftByteIdentical) {
   }
   r = run_cli({"show", "1", "--db", text});
   EXPECT_EQ(r.code, 4);
-  EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
-  EXPECT_EQ(slurp(text), "not a database\n");
+  EXPECT_THAT(r.err, HasSubstr(text));
+  EXPECT_EQ(read_file(text), "not a database\n");
 }
 
 TEST(CliShow, JsonHasCountSummaryFlagsAndPeaks) {
@@ -177,9 +179,9 @@ TEST(CliShow, ByUuidTextAndConfigText) {
   Fixture f;
   auto r = run_cli({"show", f.first_uuid, "--db", f.db});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("6 of 6 planned (4 valid, 2 flagged)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("median 0.2500"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("safety_limit: 1"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("6 of 6 planned (4 valid, 2 flagged)"));
+  EXPECT_THAT(r.out, HasSubstr("median 0.2500"));
+  EXPECT_THAT(r.out, HasSubstr("safety_limit: 1"));
   r = run_cli({"show", "1", "--db", f.db, "--config-text"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, "[region]\norigin_mm = [0, 0]\n");
@@ -191,7 +193,7 @@ TEST(CliShow, UnknownIdIsAUsageError) {
     const auto r = run_cli({"show", id, "--db", f.db});
     EXPECT_EQ(r.code, 2) << id;
     EXPECT_TRUE(r.out.empty());
-    EXPECT_NE(r.err.find(id), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(id));
   }
 }
 
@@ -237,7 +239,7 @@ TEST(CliExport, JsonToFileMatchesTheSamples) {
   const auto r = run_cli({"export", f.first_uuid, "--format", "json", "--out", out, "--db", f.db});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(r.out.empty());
-  const auto j = json::parse(slurp(out));
+  const auto j = json::parse(read_file(out));
   EXPECT_EQ(j["scan"]["id"].get<std::int64_t>(), f.first);
   ASSERT_EQ(j["samples"].size(), 6u);
   EXPECT_DOUBLE_EQ(j["samples"][0]["stiffness_n_per_mm"].get<double>(), 0.30);
@@ -251,11 +253,11 @@ TEST(CliExport, BadFormatOrUnwritableOutIsAUsageError) {
   Fixture f;
   auto r = run_cli({"export", "1", "--format", "xml", "--db", f.db});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--format"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--format"));
   EXPECT_TRUE(r.out.empty());
   r = run_cli({"export", "1", "--format", "csv", "--out", "/nonexistent/dir/x.csv", "--db", f.db});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--out"));
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +13,7 @@
 namespace palp::app {
 namespace {
 
+using ::testing::HasSubstr;
 using testing::run_cli;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
@@ -40,9 +42,9 @@ TEST(CliPlan, JsonForThePaperPhantom) {
 TEST(CliPlan, TextNamesGridRegionAndEstimate) {
   const auto r = run_cli({"plan", "--config", kFixtures + "/tilted_phantom.toml"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("81 x 26 = 2106 points"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("x 10 .. 90 mm, y 10 .. 35 mm"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("estimate"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("81 x 26 = 2106 points"));
+  EXPECT_THAT(r.out, HasSubstr("x 10 .. 90 mm, y 10 .. 35 mm"));
+  EXPECT_THAT(r.out, HasSubstr("estimate"));
 }
 
 TEST(CliPlan, BadConfigsExitTwoWithTheKeyAndNothingOnStdout) {
@@ -52,19 +54,19 @@ TEST(CliPlan, BadConfigsExitTwoWithTheKeyAndNothingOnStdout) {
     const auto r = run_cli({"plan", "--config", entry.path().string(), "--json"});
     EXPECT_EQ(r.code, 2);
     EXPECT_TRUE(r.out.empty()) << r.out;
-    EXPECT_NE(r.err.find("palpate: "), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("palpate: "));
     ++checked;
   }
   EXPECT_GE(checked, 35);
   const auto r = run_cli({"plan", "--config", kFixtures + "/bad_configs/unknown_key.toml"});
-  EXPECT_NE(r.err.find("probe.depht_mm: unknown key"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("probe.depht_mm: unknown key"));
 }
 
 TEST(CliPlan, ARegistrationLatticeOverTheMaximumIsRefusedNamingTheKeyAndTheCount) {
   testing::ScratchDir dir;
   {
     std::ofstream out(dir.file("c.toml"));
-    std::string text = testing::slurp(kFixtures + "/paper_phantom.toml");
+    std::string text = testing::read_file(kFixtures + "/paper_phantom.toml");
     text.replace(text.find("strategy = \"raster\""), std::string("strategy = \"raster\"").size(),
                  "strategy = \"continuous\"");
     out << text << "\n[continuous]\nregistration_step_mm = 0.5\n";
@@ -72,18 +74,18 @@ TEST(CliPlan, ARegistrationLatticeOverTheMaximumIsRefusedNamingTheKeyAndTheCount
   const auto r = run_cli({"plan", "--config", dir.file("c.toml"), "--json"});
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_NE(r.err.find("continuous.registration_step_mm: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("8211 points (161 x 51), more than the 2500 allowed"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("continuous.registration_step_mm: "));
+  EXPECT_THAT(r.err, HasSubstr("8211 points (161 x 51), more than the 2500 allowed"));
 }
 
 TEST(CliPlan, MissingOrAbsentConfigIsAUsageError) {
   auto r = run_cli({"plan"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--config"));
   EXPECT_TRUE(r.out.empty());
   r = run_cli({"plan", "--config", "/nonexistent/scan.toml"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--config"));
   EXPECT_TRUE(r.out.empty());
 }
 
@@ -91,7 +93,7 @@ TEST(CliPlan, HelpExitsZero) {
   for (const char* cmd : {"plan", "scans", "show", "export"}) {
     const auto r = run_cli({cmd, "--help"});
     EXPECT_EQ(r.code, 0) << cmd;
-    EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
+    EXPECT_THAT(r.out, HasSubstr("--")) << cmd;
   }
 }
 

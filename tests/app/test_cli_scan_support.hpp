@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "fixtures.hpp"
 #include "scratch_dir.hpp"
 
 namespace palp::app::testing {
@@ -39,9 +40,6 @@ inline CliResult run_cli(std::vector<std::string> args, const devices::Transport
 
 using ::palp::testing::ScratchDir;
 
-inline std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ::palp::testing::read_file;
 
 }  // namespace palp::app::testing

@@ -32,13 +32,13 @@ TEST(CliServe, AWeakTokenExits2NamingWhereItCameFrom) {
   for (const std::string weak : {" ", "a", "0123456789abcde", "0123456789 abcdef"}) {
     const auto r = run_cli({"serve", "--db", db, "--listen", "127.0.0.1:0", "--token", weak});
     EXPECT_EQ(r.code, 2) << "'" << weak << "'";
-    EXPECT_THAT(r.err, HasSubstr("--token")) << r.err;
-    EXPECT_THAT(r.err, HasSubstr("--token-generate")) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("--token"));
+    EXPECT_THAT(r.err, HasSubstr("--token-generate"));
   }
   TokenVariable variable(" ");
   const auto r = run_cli({"serve", "--db", db, "--listen", "127.0.0.1:0"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.err, HasSubstr("PALPATE_TOKEN")) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("PALPATE_TOKEN"));
 }
 
 TEST(CliServe, ABadAllowedHostExits2) {
@@ -46,7 +46,7 @@ TEST(CliServe, ABadAllowedHostExits2) {
   const auto r = run_cli(
       {"serve", "--db", dir.file("console.db"), "--listen", "127.0.0.1:0", "--allow-host", "lab pc:8080"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.err, HasSubstr("--allow-host")) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--allow-host"));
 }
 
 TEST(CliServe, TokenGeneratePrintsAStrongUrlSafeTokenEachTimeAnew) {

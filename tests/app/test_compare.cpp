@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -14,9 +15,10 @@
 namespace palp::app {
 namespace {
 
+using ::testing::HasSubstr;
+using testing::read_file;
 using testing::run_cli;
 using testing::ScratchDir;
-using testing::slurp;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 const std::string kSmall = kFixtures + "/adaptive_small_phantom.toml";
@@ -56,18 +58,18 @@ TEST(CompareCommand, TablePrintsBothStrategiesAndEveryBall) {
   const std::string db = dir.file("kept.db");
   const auto r = run_cli({"compare", "--config", kSmall, "--db", db});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("strategy"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\nraster "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\nadaptive "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("% of the probes"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("adaptive/raster"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\n1 "), std::string::npos) << r.out;  // ball rows
-  EXPECT_NE(r.out.find("\n2 "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("strategy"));
+  EXPECT_THAT(r.out, HasSubstr("\nraster "));
+  EXPECT_THAT(r.out, HasSubstr("\nadaptive "));
+  EXPECT_THAT(r.out, HasSubstr("% of the probes"));
+  EXPECT_THAT(r.out, HasSubstr("adaptive/raster"));
+  EXPECT_THAT(r.out, HasSubstr("\n1 "));  // ball rows
+  EXPECT_THAT(r.out, HasSubstr("\n2 "));
   // --db keeps both scans, complete, each with its own strategy.
   const auto scans = run_cli({"scans", "--db", db, "--json"});
   ASSERT_EQ(scans.code, 0) << scans.err;
-  EXPECT_NE(scans.out.find("raster"), std::string::npos) << scans.out;
-  EXPECT_NE(scans.out.find("adaptive"), std::string::npos) << scans.out;
+  EXPECT_THAT(scans.out, HasSubstr("raster"));
+  EXPECT_THAT(scans.out, HasSubstr("adaptive"));
 }
 
 TEST(CompareCommand, BadInputExitsTwoNamingTheProblem) {
@@ -75,15 +77,15 @@ TEST(CompareCommand, BadInputExitsTwoNamingTheProblem) {
   {
     const auto r = run_cli({"compare"});
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("--config"));
     EXPECT_TRUE(r.out.empty());
   }
   {
     const std::string bad = dir.file("bad_adaptive.toml");
-    std::ofstream(bad) << slurp(kSmall) << "\nthreshold = 3\n";  // lands in [adaptive]
+    std::ofstream(bad) << read_file(kSmall) << "\nthreshold = 3\n";  // lands in [adaptive]
     const auto r = run_cli({"compare", "--config", bad});
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("adaptive.threshold"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("adaptive.threshold"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   {
@@ -103,7 +105,7 @@ safe_z_mm = 15
 )";
     const auto r = run_cli({"compare", "--config", tcp});
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("devices"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("devices"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
 }
@@ -133,7 +135,7 @@ TEST(CompareCommand, BadStrategiesExitTwoNamingTheFlag) {
   for (const char* list : {"raster,bogus", "raster,raster", ""}) {
     const auto r = run_cli({"compare", "--config", kSmall, "--strategies", list});
     EXPECT_EQ(r.code, 2) << list;
-    EXPECT_NE(r.err.find("--strategies"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("--strategies"));
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
 }
@@ -141,9 +143,9 @@ TEST(CompareCommand, BadStrategiesExitTwoNamingTheFlag) {
 TEST(CompareCommand, HelpNamesTheFlags) {
   const auto r = run_cli({"compare", "--help"});
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.out.find("--config"), std::string::npos);
-  EXPECT_NE(r.out.find("--json"), std::string::npos);
-  EXPECT_NE(r.out.find("--strategies"), std::string::npos);
+  EXPECT_THAT(r.out, HasSubstr("--config"));
+  EXPECT_THAT(r.out, HasSubstr("--json"));
+  EXPECT_THAT(r.out, HasSubstr("--strategies"));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "map_report.hpp"
@@ -16,6 +17,7 @@
 namespace palp::app {
 namespace {
 
+using ::testing::HasSubstr;
 using testing::run_cli;
 using testing::ScratchDir;
 
@@ -25,9 +27,9 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   const auto r = run_cli({"scan", "--config", std::string(PALP_FIXTURES_DIR) + "/adaptive_small_phantom.toml",
                           "--db", db_path, "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("adaptive"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("100 samples"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("posterior std "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("adaptive"));
+  EXPECT_THAT(r.out, HasSubstr("100 samples"));
+  EXPECT_THAT(r.out, HasSubstr("posterior std "));
 
   storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kExisting});
   storage::Repository repo(db);

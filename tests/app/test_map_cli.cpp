@@ -3,6 +3,7 @@
 // `palpate scan` makes at the end, as a person would open it. Runs on one full simulated scan of
 // the paper phantom (2106 points, about a second on the instant clock).
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,6 +23,7 @@ namespace {
 
 using nlohmann::json;
 using testing::CliResult;
+using ::testing::HasSubstr;
 using testing::run_cli;
 using testing::ScratchDir;
 
@@ -55,7 +57,7 @@ CliResult* MapCommand::scan_ = nullptr;
 void expect_usage_error(const CliResult& r, const std::string& flag) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_NE(r.err.find(flag), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(flag));
 }
 
 double region_stddev(const cv::Mat& image, const cv::Rect& region) {
@@ -67,7 +69,7 @@ double region_stddev(const cv::Mat& image, const cv::Rect& region) {
 }
 
 TEST_F(MapCommand, TheScansImageDecodesWithTitleAndColorbar) {
-  EXPECT_NE(scan_->out.find("map " + scan_image()), std::string::npos) << scan_->out;
+  EXPECT_THAT(scan_->out, HasSubstr("map " + scan_image()));
   const cv::Mat image = cv::imread(scan_image(), cv::IMREAD_COLOR);
   ASSERT_FALSE(image.empty()) << "the PNG decodes";
   // The field of the fixture's region (80 x 25 mm from (10, 10)) at 0.1 mm, laid out as the
@@ -150,18 +152,18 @@ TEST_F(MapCommand, ShowListsTheStoredMapAndItsPeaks) {
   // The text listing names the map's image and a line per peak.
   const CliResult text = run_cli({"show", "1", "--db", db()});
   ASSERT_EQ(text.code, 0) << text.err;
-  EXPECT_NE(text.out.find(image), std::string::npos) << text.out;
-  EXPECT_NE(text.out.find("peak 1"), std::string::npos) << text.out;
+  EXPECT_THAT(text.out, HasSubstr(image));
+  EXPECT_THAT(text.out, HasSubstr("peak 1"));
 }
 
 TEST_F(MapCommand, TextListsThePeaksAndDefaultsTheImageBesideTheDatabase) {
   const CliResult r = run_cli({"map", "1", "--db", db()});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string image = (std::filesystem::path(db()).parent_path() / "scan_1.png").string();
-  EXPECT_NE(r.out.find("map " + image), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("map " + image));
   EXPECT_TRUE(std::filesystem::is_regular_file(image));
-  EXPECT_NE(r.out.find("prom_N_per_mm"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\n   1 "), std::string::npos) << "one line per peak, numbered: " << r.out;
+  EXPECT_THAT(r.out, HasSubstr("prom_N_per_mm"));
+  EXPECT_THAT(r.out, HasSubstr("\n   1 ")) << "one line per peak, numbered: " << r.out;
 }
 
 TEST_F(MapCommand, ResolutionAndColormapChangeTheOutput) {
@@ -209,14 +211,14 @@ TEST_F(MapCommand, AFileThatIsNotADatabaseExitsFour) {
   const CliResult r = run_cli({"map", "1", "--db", junk});
   EXPECT_EQ(r.code, 4) << r.err;
   EXPECT_TRUE(r.out.empty());
-  EXPECT_NE(r.err.find("junk.db"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("junk.db"));
 }
 
 TEST_F(MapCommand, HelpNamesEveryOption) {
   const CliResult r = run_cli({"map", "--help"});
   EXPECT_EQ(r.code, 0);
   for (const char* flag : {"--db", "--out", "--resolution-mm", "--colormap", "--json"}) {
-    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+    EXPECT_THAT(r.out, HasSubstr(flag)) << flag;
   }
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "map_report.hpp"
@@ -23,6 +24,7 @@ namespace fs = std::filesystem;
 using ::palp::testing::names_in;
 using testing::ChildSetup;
 using testing::CliResult;
+using ::testing::HasSubstr;
 using testing::run_cli;
 using testing::run_exe;
 using testing::ScratchDir;
@@ -33,12 +35,12 @@ const std::string kOneBall = kFixtures + "/test_one_ball.toml";
 TEST(MapOutput, ScanRefusesAMapFolderThatDoesNotExistBeforeScanning) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  testing::write_text(dir.file("a_file"), "not a folder");
+  testing::write_file(dir.file("a_file"), "not a folder");
   for (const std::string& image : {dir.file("no_such_folder/x.png"), dir.file("a_file/x.png")}) {
     SCOPED_TRACE(image);
     const CliResult r = run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", image, "--quiet"});
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("--map-out"));
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_FALSE(fs::exists(db)) << "nothing is written for a bad --map-out";
   }
@@ -47,7 +49,7 @@ TEST(MapOutput, ScanRefusesAMapFolderThatDoesNotExistBeforeScanning) {
   const CliResult r =
       run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("taken.png"), "--quiet"});
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--map-out"));
   EXPECT_FALSE(fs::exists(db));
 }
 
@@ -63,7 +65,7 @@ TEST(MapOutput, ScanRefusesAReadOnlyMapFolderBeforeScanning) {
       dir.file("run"), std::chrono::seconds(60), ChildSetup{.uid = ::palp::testing::unprivileged_user()});
   if (r.code == testing::kChildSetupFailed) GTEST_SKIP() << "cannot run palpate as an unprivileged user here";
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("--map-out"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--map-out"));
   EXPECT_FALSE(fs::exists(db)) << "nothing is written for a read-only --map-out";
   EXPECT_TRUE(fs::is_empty(read_only));
 }
@@ -76,14 +78,14 @@ TEST(MapOutput, AMapThatCannotBeWrittenAfterTheScanKeepsTheScanComplete) {
   const CliResult r =
       run_cli({"scan", "--config", kOneBall, "--db", db, "--map-out", dir.file("x.png"), "--quiet"});
   EXPECT_EQ(r.code, 4) << r.err;
-  EXPECT_NE(r.out.find("scan 1 complete: 24 samples"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("scan 1 complete: 24 samples"));
   EXPECT_EQ(testing::scan_status(db, 1), "complete");
-  EXPECT_NE(r.err.find("scan 1 is complete"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("x_map.csv"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("palpate map 1 --db " + db), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("scan 1 is complete"));
+  EXPECT_THAT(r.err, HasSubstr("x_map.csv"));
+  EXPECT_THAT(r.err, HasSubstr("palpate map 1 --db " + db));
   EXPECT_TRUE(fs::is_directory(dir / "x_map.csv"));
   for (const auto& name : names_in(dir.path())) {
-    EXPECT_EQ(name.find(".tmp"), std::string::npos) << "a temporary file was left behind: " << name;
+    EXPECT_THAT(name, ::testing::Not(HasSubstr(".tmp"))) << "a temporary file was left behind: " << name;
   }
   // The map can be made once the way is clear.
   fs::remove(dir / "x_map.csv");
@@ -104,7 +106,7 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
                          std::chrono::seconds(60), ChildSetup{.file_size_limit = 64LL * 1024});
   ASSERT_NE(r.code, testing::kChildSetupFailed);
   EXPECT_EQ(r.code, 4) << r.err;
-  EXPECT_NE(r.err.find("m.png"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("m.png"));
   EXPECT_TRUE(fs::is_empty(maps)) << "left behind: " << *names_in(maps).begin();
   // Nothing was recorded, and the map is made once there is room.
   const CliResult ok = run_cli({"map", "1", "--db", db, "--out", (maps / "m.png").string()});
@@ -116,7 +118,7 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
 // test_one_ball's world on a stage of `stage_mm` square, probing a region of `region_mm`
 // square at 50 mm, with a one-step contact search (most points find no surface: flagged).
 std::string wide_scan_config(const std::string& stage_mm, const std::string& region_mm) {
-  std::string text = testing::fixture("test_one_ball.toml");
+  std::string text = testing::read_fixture("test_one_ball.toml");
   text = testing::replace_once(
       text, "origin_mm = [71, 18.5]\nsize_mm = [10, 6]\nstep_mm = 2",
       "origin_mm = [0, 0]\nsize_mm = [" + region_mm + ", " + region_mm + "]\nstep_mm = 50");
@@ -132,7 +134,7 @@ TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
   ASSERT_EQ(mapping::kMaxMapValues, 20'000'000);
   ScratchDir dir;
   const std::string config = dir.file("wide.toml");
-  testing::write_text(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm
+  testing::write_file(config, wide_scan_config("200", "150"));  // 4 x 4 points over 150 mm
   const std::string db = dir.file("scan.db");
   // Off the phantom, no point touches anything: the scan says so (exit 1) and is stored.
   const CliResult scan = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
@@ -142,24 +144,24 @@ TEST(MapOutput, AMapOfTooManyValuesIsRefusedNamingAResolutionThatFits) {
   const CliResult r =
       run_cli({"map", "1", "--db", db, "--resolution-mm", "0.02", "--out", dir.file("m.png")});
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("--resolution-mm"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("56265001 values"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("use 0.05 mm or coarser"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--resolution-mm"));
+  EXPECT_THAT(r.err, HasSubstr("56265001 values"));
+  EXPECT_THAT(r.err, HasSubstr("use 0.05 mm or coarser"));
   EXPECT_FALSE(fs::exists(dir / "m.png"));
 }
 
 TEST(MapOutput, AScanWhoseMapWouldNotFitEndsCompleteWithTheResolutionToUse) {
   ScratchDir dir;
   const std::string config = dir.file("huge.toml");
-  testing::write_text(config, wide_scan_config("5000", "4500"));  // 91 x 91 points over 4.5 m
+  testing::write_file(config, wide_scan_config("5000", "4500"));  // 91 x 91 points over 4.5 m
   const std::string db = dir.file("scan.db");
   const CliResult r = run_cli({"scan", "--config", config, "--db", db, "--quiet"});
   EXPECT_EQ(r.code, 4) << r.err;
   EXPECT_EQ(testing::scan_status(db, 1), "complete");
-  EXPECT_NE(r.err.find("scan 1 is complete, but its map at 0.1 mm would have more than 20000000 values"),
-            std::string::npos)
+  EXPECT_THAT(r.err,
+              HasSubstr("scan 1 is complete, but its map at 0.1 mm would have more than 20000000 values"))
       << r.err;
-  EXPECT_NE(r.err.find("palpate map 1 --db " + db + " --resolution-mm 2"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("palpate map 1 --db " + db + " --resolution-mm 2"));
 }
 
 }  // namespace

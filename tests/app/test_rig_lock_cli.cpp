@@ -26,16 +26,16 @@ namespace {
 
 using palp::testing::SilentDevice;
 using testing::Child;
-using testing::fixture;
 using ::testing::HasSubstr;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::ScratchDir;
 using testing::stored_samples;
-using testing::write_text;
+using testing::write_file;
 
 // The three devices of test_one_ball.toml pointed at `uris`.
 std::string config_on(const std::map<std::string, std::string>& uris, const std::string& size) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + uris.at("stage") + "\"");
   text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + uris.at("actuators") + "\"");
   text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + uris.at("loadcells") + "\"");
@@ -50,23 +50,23 @@ std::string config_on(const std::map<std::string, std::string>& uris, const std:
 TEST(RigLockCli, ASecondScanOnTheSameDevicesExits3NamingTheFirst) {
   ScratchDir dir;
   const palp::testing::ScopedLockDir locks(dir.file("locks"));
-  std::string world = fixture("test_one_ball.toml");
+  std::string world = read_fixture("test_one_ball.toml");
   world = replace_once(world, "[simulator.clock]\nmode = \"instant\"",
                        "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   world += "\n[simulator.load_cells]\nrate_hz = 250\n";
-  write_text(dir.file("world.toml"), world);
+  write_file(dir.file("world.toml"), world);
   Child sim({PALP_PALPATE_EXE, "sim", "--config", dir.file("world.toml"), "--max-seconds", "120"},
             dir.file("sim.out"), dir.file("sim.err"));
   std::map<std::string, std::string> uris;
   const std::regex line(R"((stage|actuators|loadcells) (tcp://127\.0\.0\.1:[0-9]+))");
   while (uris.size() < 3 && sim.wait_for(std::chrono::milliseconds(20)) == -1) {
-    const std::string out = testing::read_text(dir.file("sim.out"));
+    const std::string out = testing::read_file(dir.file("sim.out"));
     for (std::sregex_iterator it(out.begin(), out.end(), line), end; it != end; ++it)
       uris[(*it)[1]] = (*it)[2];
   }
-  ASSERT_EQ(uris.size(), 3u) << testing::read_text(dir.file("sim.err"));
-  write_text(dir.file("first.toml"), config_on(uris, "[10, 6]"));
-  write_text(dir.file("second.toml"), config_on(uris, "[4, 2]"));
+  ASSERT_EQ(uris.size(), 3u) << testing::read_file(dir.file("sim.err"));
+  write_file(dir.file("first.toml"), config_on(uris, "[10, 6]"));
+  write_file(dir.file("second.toml"), config_on(uris, "[4, 2]"));
 
   const std::string first_db = dir.file("first.db");
   Child first(
@@ -75,7 +75,7 @@ TEST(RigLockCli, ASecondScanOnTheSameDevicesExits3NamingTheFirst) {
   // It drives the rig once its scan is recorded (the devices are opened first).
   while (first.wait_for(std::chrono::milliseconds(10)) == -1 && testing::scan_status(first_db, 1).empty()) {
   }
-  ASSERT_TRUE(first.running()) << testing::read_text(dir.file("first.err"));
+  ASSERT_TRUE(first.running()) << testing::read_file(dir.file("first.err"));
 
   const auto second = testing::run_exe(
       {"scan", "--config", dir.file("second.toml"), "--db", dir.file("second.db"), "--no-map", "--quiet"},
@@ -91,7 +91,7 @@ TEST(RigLockCli, ASecondScanOnTheSameDevicesExits3NamingTheFirst) {
   while (first.wait_for(std::chrono::milliseconds(10)) == -1 &&
          stored_samples(first_db, 1).size() <= before) {
   }
-  EXPECT_GT(stored_samples(first_db, 1).size(), before) << testing::read_text(dir.file("first.err"));
+  EXPECT_GT(stored_samples(first_db, 1).size(), before) << testing::read_file(dir.file("first.err"));
   first.stop();
   sim.stop();
 }
@@ -112,7 +112,7 @@ TEST(RigLockCli, EveryDeviceCommandIsRefusedWhileAnotherProcessDrivesTheRig) {
     ASSERT_TRUE(lock);
     held.push_back(std::move(*lock));
   }
-  write_text(
+  write_file(
       dir.file("rig.toml"),
       config_on({{"stage", stage.uri()}, {"actuators", actuators.uri()}, {"loadcells", loadcells.uri()}},
                 "[4, 2]"));
@@ -148,7 +148,8 @@ TEST(RigLockCli, AResumeRefusedAtTheRigLockRecordsNoDeviceMove) {
   ScratchDir dir;
   const palp::testing::ScopedLockDir locks(dir.file("locks"));
   const std::string config = dir.file("drop.toml");
-  write_text(config, fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n");
+  write_file(config,
+             read_fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n");
   const std::string db = dir.file("scan.db");
   ASSERT_EQ(testing::run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}).code, 3);
   const auto event_kinds = [&] {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -29,17 +30,18 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::Child;
-using testing::fixture;
+using ::testing::HasSubstr;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::scan_status;
 using testing::ScratchDir;
-using testing::write_text;
+using testing::write_file;
 
 // The one-ball strip widened to 11 x 7 points at 2 mm (enough background for the peak finder),
 // as a continuous scan.
 std::string continuous_wide_one_ball() {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "strategy = \"raster\"", "strategy = \"continuous\"");
   text = replace_once(text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [20, 12]");
@@ -63,11 +65,11 @@ std::vector<StoredLine> stored_lines(const std::string& db_path) {
 
 TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   ScratchDir dir;
-  write_text(dir.file("c.toml"), continuous_wide_one_ball());
+  write_file(dir.file("c.toml"), continuous_wide_one_ball());
   const std::string db = dir.file("scan.db");
   const auto r = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("scan 1 started (77 points, continuous)"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("scan 1 started (77 points, continuous)"));
   const std::regex done(R"(scan 1 complete: (\d+) readings, 11 lines slid this run)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, done)) << r.out;
@@ -76,7 +78,7 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   EXPECT_TRUE(fs::exists(dir.file("scan_1.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_friction.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_bins.csv")));
-  EXPECT_NE(r.out.find("friction ratio " + dir.file("scan_1_friction.png")), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("friction ratio " + dir.file("scan_1_friction.png")));
   const std::regex peak(R"(\n\s+1\s+([0-9.]+)\s+([0-9.]+)\s)");
   ASSERT_TRUE(std::regex_search(r.out, m, peak)) << r.out;
   EXPECT_NEAR(std::stod(m[1]), 75.0, 0.5);
@@ -92,9 +94,8 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   ASSERT_EQ(j["maps"].size(), 2u);
   EXPECT_EQ(j["maps"][1]["kind"], "friction_ratio");
   const auto text = run_cli({"show", "1", "--db", db});
-  EXPECT_NE(
-      text.out.find("lines       11 slid along y (0 flagged), " + std::to_string(readings) + " readings"),
-      std::string::npos)
+  EXPECT_THAT(text.out,
+              HasSubstr("lines       11 slid along y (0 flagged), " + std::to_string(readings) + " readings"))
       << text.out;
   const auto list = run_cli({"scans", "--db", db, "--json"});
   EXPECT_EQ(json::parse(list.out)["scans"][0]["readings"], readings) << list.out;
@@ -113,12 +114,12 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   ASSERT_EQ(csv.code, 0) << csv.err;
   EXPECT_EQ(csv.out.rfind("line_index,time_s,x_mm,y_mm,", 0), 0u) << csv.out.substr(0, 200);
   EXPECT_EQ(std::count(csv.out.begin(), csv.out.end(), '\n'), readings + 1);
-  EXPECT_NE(csv.out.find("friction_force_n,friction_ratio,residual,flags"), std::string::npos);
+  EXPECT_THAT(csv.out, HasSubstr("friction_force_n,friction_ratio,residual,flags"));
 }
 
 TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
   ScratchDir dir;
-  write_text(dir.file("c.toml"), continuous_wide_one_ball());
+  write_file(dir.file("c.toml"), continuous_wide_one_ball());
   const auto r = run_cli({"plan", "--config", dir.file("c.toml"), "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
@@ -127,15 +128,14 @@ TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
   EXPECT_EQ(j["continuous"]["row_axis"], "y");
   EXPECT_EQ(j["continuous"]["lattice_points"], 9) << "20 x 12 mm at 10 mm: 3 x 3, edges included";
   EXPECT_DOUBLE_EQ(j["estimated_seconds"].get<double>(), j["continuous"]["estimated_seconds"].get<double>());
-  std::string raster_text = fixture("test_one_ball.toml");
+  std::string raster_text = read_fixture("test_one_ball.toml");
   raster_text = replace_once(raster_text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
   raster_text = replace_once(raster_text, "size_mm = [10, 6]", "size_mm = [20, 12]");
-  write_text(dir.file("r.toml"), raster_text);
+  write_file(dir.file("r.toml"), raster_text);
   const json raster = json::parse(run_cli({"plan", "--config", dir.file("r.toml"), "--json"}).out);
   EXPECT_LT(j["estimated_seconds"].get<double>(), 0.5 * raster["estimated_seconds"].get<double>());
   const auto text = run_cli({"plan", "--config", dir.file("c.toml")});
-  EXPECT_NE(text.out.find("sliding    11 lines along y at 15 mm/s, registration on 9 lattice points"),
-            std::string::npos)
+  EXPECT_THAT(text.out, HasSubstr("sliding    11 lines along y at 15 mm/s, registration on 9 lattice points"))
       << text.out;
 }
 
@@ -146,12 +146,12 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
   std::string text = continuous_wide_one_ball();
   text += "\n[simulator.faults.stage]\ndrop_after_lines = 225\n";
   ScratchDir dir;
-  write_text(dir.file("c.toml"), text);
+  write_file(dir.file("c.toml"), text);
   const std::string db = dir.file("scan.db");
   const auto first = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"});
   ASSERT_EQ(first.code, 3) << first.out << first.err;
-  EXPECT_NE(first.err.find("stage"), std::string::npos) << first.err;
-  EXPECT_NE(first.err.find("--resume 1"), std::string::npos) << first.err;
+  EXPECT_THAT(first.err, HasSubstr("stage"));
+  EXPECT_THAT(first.err, HasSubstr("--resume 1"));
   EXPECT_EQ(scan_status(db, 1), "interrupted");
   const auto before = stored_lines(db);
   ASSERT_GE(before.size(), 1u) << "the drop came after the registration and a line";
@@ -159,7 +159,7 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
 
   const auto second = run_cli({"scan", "--resume", "1", "--db", db, "--quiet"});
   ASSERT_EQ(second.code, 0) << second.err;
-  EXPECT_NE(second.out.find(std::to_string(11 - before.size()) + " lines slid this run"), std::string::npos)
+  EXPECT_THAT(second.out, HasSubstr(std::to_string(11 - before.size()) + " lines slid this run"))
       << second.out;
   EXPECT_EQ(scan_status(db, 1), "complete");
   const auto after = stored_lines(db);
@@ -199,7 +199,7 @@ TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingASto
   text = replace_once(text, "mode = \"instant\"", "mode = \"scaled\"\nfactor = 35");
   text += "\n[continuous]\nregistration_step_mm = 2\n";
   ScratchDir dir;
-  write_text(dir.file("c.toml"), text);
+  write_file(dir.file("c.toml"), text);
   const std::string db = dir.file("scan.db");
   {
     Child first({PALP_PALPATE_EXE, "scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"},
@@ -209,7 +209,7 @@ TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingASto
     while ((code = first.wait_for(std::chrono::milliseconds(5))) == -1) {
       if (!scan_status(db, 1).empty() && stored_contacts(db).size() >= 5) break;
     }
-    ASSERT_EQ(code, -1) << "the first run ended by itself: " << testing::read_text(dir.file("first.err"));
+    ASSERT_EQ(code, -1) << "the first run ended by itself: " << testing::read_file(dir.file("first.err"));
     ASSERT_EQ(first.kill9(), 128 + SIGKILL);
   }
   const auto before = stored_contacts(db);
@@ -219,7 +219,7 @@ TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingASto
 
   Child second({PALP_PALPATE_EXE, "scan", "--resume", "1", "--db", db}, dir.file("second.out"),
                dir.file("second.err"));
-  ASSERT_EQ(second.wait_for(std::chrono::seconds(300)), 0) << testing::read_text(dir.file("second.err"));
+  ASSERT_EQ(second.wait_for(std::chrono::seconds(300)), 0) << testing::read_file(dir.file("second.err"));
   EXPECT_EQ(scan_status(db, 1), "complete");
   const auto after = stored_contacts(db);
   ASSERT_EQ(after.size(), 77u);
@@ -248,7 +248,7 @@ TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingASto
       << "the surface is fitted once, when the lattice is complete";
   EXPECT_EQ(stored_lines(db).size(), 11u);
   // The map of the resumed scan finds the ball where the uninterrupted scan does.
-  const std::string out = testing::read_text(dir.file("second.out"));
+  const std::string out = testing::read_file(dir.file("second.out"));
   const std::regex peak(R"(\n\s+1\s+([0-9.]+)\s+([0-9.]+)\s)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, peak)) << out;
@@ -259,11 +259,11 @@ TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingASto
 TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice) {
   // fixtures/test_kill_resume.toml (10 x 6 points at 1 mm) as a continuous scan sliding at
   // 0.5 mm/s: the registration takes about 0.3 s of wall time, each of the 10 lines about 0.3 s.
-  std::string text = fixture("test_kill_resume.toml");
+  std::string text = read_fixture("test_kill_resume.toml");
   text = replace_once(text, "strategy = \"raster\"", "strategy = \"continuous\"");
   text += "\n[continuous]\nspeed_mm_per_s = 0.5\n";
   ScratchDir dir;
-  write_text(dir.file("c.toml"), text);
+  write_file(dir.file("c.toml"), text);
   const std::string db = dir.file("scan.db");
   std::mt19937 rng(20261218);
   std::uniform_int_distribution<int> delay_ms(100, 1200);
@@ -313,7 +313,7 @@ TEST(ContinuousScanE2E, KilledAtRandomMomentsLosesNoStoredLineAndSlidesNoneTwice
       continue;
     }
     final_code = code;
-    ASSERT_EQ(code, 0) << testing::read_text(dir.file("run.err"));
+    ASSERT_EQ(code, 0) << testing::read_file(dir.file("run.err"));
   }
   EXPECT_EQ(final_code, 0);
   EXPECT_GE(kills, 3);

@@ -48,18 +48,18 @@ TEST(ScanDatabaseReplaced, AFileMovedOverTheDatabaseMidScanIsLeftAsItIsAndTheSca
   const std::string db = dir.file("scan.db");
   const std::string other = dir.file("other.db");
   make_other_database(other);
-  const std::string other_bytes = testing::read_text(other);
+  const std::string other_bytes = testing::read_file(other);
   Child scan({PALP_PALPATE_EXE, "scan", "--config", kConfig, "--db", db, "--no-map", "--quiet"},
              dir.file("scan.out"), dir.file("scan.err"));
   wait_for_samples(scan, db, 2);
   ASSERT_TRUE(scan.running()) << "the scan ended before the file was replaced";
   fs::rename(other, db);
   const int code = scan.wait_for(std::chrono::seconds(60));
-  const std::string err = testing::read_text(dir.file("scan.err"));
+  const std::string err = testing::read_file(dir.file("scan.err"));
   EXPECT_EQ(code, 4) << err;
   EXPECT_THAT(err, HasSubstr("the database file was replaced or removed"));
-  EXPECT_THAT(testing::read_text(dir.file("scan.out")), ::testing::Not(HasSubstr("complete")));
-  EXPECT_EQ(testing::read_text(db), other_bytes);
+  EXPECT_THAT(testing::read_file(dir.file("scan.out")), ::testing::Not(HasSubstr("complete")));
+  EXPECT_EQ(testing::read_file(db), other_bytes);
   // No -wal or -shm of the scan is left beside it to be replayed into it by the next reader.
   EXPECT_FALSE(fs::exists(db + "-wal"));
   EXPECT_FALSE(fs::exists(db + "-shm"));
@@ -79,7 +79,7 @@ TEST(ScanDatabaseReplaced, TheDatabaseRemovedMidScanExits4AndIsNotMadeAgain) {
   ASSERT_TRUE(scan.running()) << "the scan ended before the file was removed";
   fs::remove(db);
   const int code = scan.wait_for(std::chrono::seconds(60));
-  const std::string err = testing::read_text(dir.file("scan.err"));
+  const std::string err = testing::read_file(dir.file("scan.err"));
   EXPECT_EQ(code, 4) << err;
   EXPECT_THAT(err, HasSubstr("the database file was replaced or removed"));
   EXPECT_FALSE(fs::exists(db));

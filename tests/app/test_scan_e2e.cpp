@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/devices/sim/simulator.hpp"
@@ -20,22 +21,25 @@
 #include "sim_truth.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::app {
 namespace {
+
+using ::testing::HasSubstr;
 
 // probe.contact_threshold_g of fixtures/test_one_ball.toml.
 constexpr double kOneBallThresholdG = 3.0;
 
 namespace fs = std::filesystem;
-using testing::fixture;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::run_exe;
 using testing::scan_status;
 using testing::ScratchDir;
 using testing::stored_samples;
-using testing::write_text;
+using testing::write_file;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 
@@ -55,9 +59,9 @@ TEST(ScanE2E, SmallFixtureScansAndMaps) {
   const auto r =
       run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--map-out", png});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("scan 1 started (24 points, raster)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("scan 1 complete: 24 samples"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("map " + png), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("scan 1 started (24 points, raster)"));
+  EXPECT_THAT(r.out, HasSubstr("scan 1 complete: 24 samples"));
+  EXPECT_THAT(r.out, HasSubstr("map " + png));
   EXPECT_GT(fs::file_size(png), 1000u);
   EXPECT_EQ(scan_status(db, 1), "complete");
   expect_one_per_point(stored_samples(db, 1), 6, 4);
@@ -66,11 +70,11 @@ TEST(ScanE2E, SmallFixtureScansAndMaps) {
 TEST(ScanE2E, MapOfAWiderGridFindsTheBall) {
   // 11 x 7 points at 2 mm around the 6.34 mm ball (stage (75, 22.5)): enough background
   // for the map's peak finder (on the 6 x 4 grid the ball is a third of the points).
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "origin_mm = [71, 18.5]", "origin_mm = [65, 16.5]");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [20, 12]");
   ScratchDir dir;
-  write_text(dir.file("wide.toml"), text);
+  write_file(dir.file("wide.toml"), text);
   const auto r = run_cli({"scan", "--config", dir.file("wide.toml"), "--db", dir.file("scan.db"), "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir.file("scan_1.png"))) << "default map path beside the database";
@@ -87,7 +91,7 @@ TEST(ScanE2E, NoMapWritesOnlyTheDatabase) {
   const auto r =
       run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.out.find("map "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("map ")));
   EXPECT_FALSE(fs::exists(dir.file("scan_1.png")));
   EXPECT_EQ(stored_samples(db, 1).size(), 24u);
 }
@@ -106,13 +110,13 @@ TEST(ScanE2E, EveryBadConfigExitsTwoNamesTheKeyAndWritesNothing) {
     if (entry.path().extension() != ".toml") continue;
     SCOPED_TRACE(entry.path().filename().string());
     ++cases;
-    const std::string key = expected_key(testing::read_text(entry.path().string()));
+    const std::string key = expected_key(testing::read_file(entry.path().string()));
     ASSERT_FALSE(key.empty()) << "no '# expect:' line";
     ScratchDir dir;
     const std::string db = dir.file("scan.db");
     const auto r = run_cli({"scan", "--config", entry.path().string(), "--db", db, "--quiet"});
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find(key), std::string::npos) << "stderr: " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(key)) << "stderr: " << r.err;
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_FALSE(fs::exists(db)) << "a bad config must not create the database";
     EXPECT_TRUE(fs::is_empty(fs::path(db).parent_path())) << "nothing written beside it either";
@@ -127,15 +131,15 @@ TEST(ScanE2E, ResumeOfACompleteScanExitsTwo) {
       run_cli({"scan", "--config", kFixtures + "/test_one_ball.toml", "--db", db, "--no-map", "--quiet"})
           .code,
       0);
-  const std::string before = testing::read_text(db);
+  const std::string before = testing::read_file(db);
   const auto r = run_cli({"scan", "--resume", "1", "--db", db});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("complete"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--resume"));
+  EXPECT_THAT(r.err, HasSubstr("complete"));
   EXPECT_EQ(stored_samples(db, 1).size(), 24u);
   const auto unknown = run_cli({"scan", "--resume", "7", "--db", db});
   EXPECT_EQ(unknown.code, 2);
-  EXPECT_NE(unknown.err.find("--resume"), std::string::npos) << unknown.err;
+  EXPECT_THAT(unknown.err, HasSubstr("--resume"));
   const auto both =
       run_cli({"scan", "--resume", "1", "--config", kFixtures + "/test_one_ball.toml", "--db", db});
   EXPECT_EQ(both.code, 2) << "--config and --resume exclude each other";
@@ -145,15 +149,15 @@ TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
   // The fault is part of the stored config, so every resumed run (a fresh simulator)
   // drops again after as many lines: each run makes progress, the scan still completes.
   const std::string text =
-      fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
+      read_fixture("test_one_ball.toml") + "\n[simulator.faults.stage]\ndrop_after_lines = 150\n";
   ScratchDir dir;
   const std::string config = dir.file("drop.toml");
-  write_text(config, text);
+  write_file(config, text);
   const std::string db = dir.file("scan.db");
   const auto first = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(first.code, 3) << first.err;
-  EXPECT_NE(first.err.find("stage"), std::string::npos) << first.err;
-  EXPECT_NE(first.err.find("--resume 1"), std::string::npos) << first.err;
+  EXPECT_THAT(first.err, HasSubstr("stage"));
+  EXPECT_THAT(first.err, HasSubstr("--resume 1"));
   EXPECT_EQ(scan_status(db, 1), "interrupted");
   std::size_t done = stored_samples(db, 1).size();
   ASSERT_GT(done, 0u);
@@ -175,7 +179,7 @@ TEST(ScanE2E, InjectedStageDisconnectExitsThreeAndResumeCompletes) {
 // table supplies the stage, load-cell and mount defaults), a 3 x 2 grid, and faster load
 // cells so that wall-clock waits stay short.
 std::string tcp_config(const devices::sim::Simulator& sim) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim.tcp_uri(devices::sim::kStage) + "\"");
   text = replace_once(text, "actuators = \"sim\"",
                       "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
@@ -189,7 +193,7 @@ std::string tcp_config(const devices::sim::Simulator& sim) {
 // The world for a simulator served over TCP to another process: a scaled clock (the
 // child's drivers use the wall clock) and 250 Hz load cells.
 devices::sim::SimulatorConfig tcp_world() {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
                       "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
@@ -202,12 +206,12 @@ TEST(ScanE2E, ExecutableScansSimulatedServersOverLoopbackTcp) {
   sim.start_tcp();
   ScratchDir dir;
   const std::string config = dir.file("tcp.toml");
-  write_text(config, tcp_config(sim));
+  write_file(config, tcp_config(sim));
   const std::string db = dir.file("scan.db");
   const auto r = run_exe({"scan", "--config", config, "--db", db, "--no-map", "--quiet"}, dir.file("scan"),
                          std::chrono::seconds(60));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.err.find("built-in simulator"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("built-in simulator")));
   EXPECT_EQ(scan_status(db, 1), "complete");
   expect_one_per_point(stored_samples(db, 1), 3, 2);
   // The samples are the simulator's: contact heights at its surface.
@@ -230,21 +234,21 @@ TEST(ScanE2E, TcpDisconnectExitsThreeThenResumeReconnects) {
   sim.start_tcp();
   ScratchDir dir;
   const std::string config = dir.file("tcp.toml");
-  write_text(config, tcp_config(sim));
+  write_file(config, tcp_config(sim));
   const std::string db = dir.file("scan.db");
   devices::sim::LoadCellFaults drop;
   drop.drop_after_lines = 150;  // a few points into the scan
   sim.set_load_cell_faults(drop);
   const auto first = run_cli({"scan", "--config", config, "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(first.code, 3) << first.err;
-  EXPECT_NE(first.err.find("loadcells"), std::string::npos) << first.err;
+  EXPECT_THAT(first.err, HasSubstr("loadcells"));
   EXPECT_EQ(scan_status(db, 1), "interrupted");
   const std::size_t done = stored_samples(db, 1).size();
   EXPECT_LT(done, 6u);
   sim.clear_faults();
   const auto second = run_cli({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"});
   ASSERT_EQ(second.code, 0) << second.err;
-  EXPECT_NE(second.out.find("scan 1 resumed"), std::string::npos) << second.out;
+  EXPECT_THAT(second.out, HasSubstr("scan 1 resumed"));
   EXPECT_EQ(scan_status(db, 1), "complete");
   expect_one_per_point(stored_samples(db, 1), 3, 2);
 }
@@ -252,25 +256,24 @@ TEST(ScanE2E, TcpDisconnectExitsThreeThenResumeReconnects) {
 // `palpate sim` as a separate process serving the world, `palpate scan` against it.
 TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   ScratchDir dir;
-  std::string world = fixture("test_one_ball.toml");
+  std::string world = read_fixture("test_one_ball.toml");
   world = replace_once(world, "[simulator.clock]\nmode = \"instant\"",
                        "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   world += "\n[simulator.load_cells]\nrate_hz = 250\n";
-  write_text(dir.file("world.toml"), world);
+  write_file(dir.file("world.toml"), world);
   testing::Child sim({PALP_PALPATE_EXE, "sim", "--config", dir.file("world.toml"), "--max-seconds", "60"},
                      dir.file("sim.out"), dir.file("sim.err"));
-  // Wait (bounded) for its three "<device> tcp://..." lines.
+  // Its three "<device> tcp://..." lines (or its end).
   std::map<std::string, std::string> uris;
   const std::regex line(R"((stage|actuators|loadcells) (tcp://127\.0\.0\.1:[0-9]+))");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (uris.size() < 3 && std::chrono::steady_clock::now() < deadline) {
-    const std::string out = testing::read_text(dir.file("sim.out"));
+  ::palp::testing::wait_until([&] {
+    const std::string out = testing::read_file(dir.file("sim.out"));
     for (std::sregex_iterator it(out.begin(), out.end(), line), end; it != end; ++it)
       uris[(*it)[1]] = (*it)[2];
-    if (uris.size() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ASSERT_EQ(uris.size(), 3u) << testing::read_text(dir.file("sim.err"));
-  std::string text = fixture("test_one_ball.toml");
+    return uris.size() >= 3 || sim.wait_for(std::chrono::milliseconds(0)) != -1;
+  });
+  ASSERT_EQ(uris.size(), 3u) << testing::read_file(dir.file("sim.err"));
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + uris["stage"] + "\"");
   text = replace_once(text, "actuators = \"sim\"", "actuators = \"" + uris["actuators"] + "\"");
   text = replace_once(text, "loadcells = \"sim\"", "loadcells = \"" + uris["loadcells"] + "\"");
@@ -278,7 +281,7 @@ TEST(ScanE2E, ScanAgainstAPalpateSimChild) {
   text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
                       "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
-  write_text(dir.file("scan.toml"), text);
+  write_file(dir.file("scan.toml"), text);
   const auto r =
       run_exe({"scan", "--config", dir.file("scan.toml"), "--db", dir.file("scan.db"), "--no-map", "--quiet"},
               dir.file("scan"), std::chrono::seconds(60));

@@ -83,7 +83,7 @@ TEST(ScanKillResume, KilledAtRandomMomentsLosesAndDuplicatesNothing) {
       continue;
     }
     final_code = code;
-    ASSERT_EQ(code, 0) << testing::read_text(dir.file("run.err"));
+    ASSERT_EQ(code, 0) << testing::read_file(dir.file("run.err"));
   }
   EXPECT_EQ(final_code, 0);
   EXPECT_GE(kills, 3) << "the scan must have been killed several times";

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <SQLiteCpp/Database.h>
@@ -21,19 +22,21 @@
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::app {
 namespace {
 
 using testing::Child;
-using testing::fixture;
+using ::testing::HasSubstr;
+using testing::read_fixture;
 using testing::replace_once;
 using testing::run_cli;
 using testing::run_exe;
 using testing::scan_status;
 using testing::ScratchDir;
 using testing::stored_samples;
-using testing::write_text;
+using testing::write_file;
 
 const std::string kFixtures = PALP_FIXTURES_DIR;
 
@@ -55,21 +58,22 @@ class RunningScan {
     return a;
   }
 
-  // True once `samples` samples of scan 1 are stored (bounded wait).
+  // True once `samples` samples of scan 1 are stored; false if the child ended first or they
+  // never were.
   bool wait_for_samples(const std::string& db, std::size_t samples) {
-    for (int i = 0; i < 2000 && child_.running(); ++i) {
+    bool stored = false;
+    ::palp::testing::wait_until([&] {
       try {
-        if (!scan_status(db, 1).empty() && stored_samples(db, 1).size() >= samples) return true;
+        stored = !scan_status(db, 1).empty() && stored_samples(db, 1).size() >= samples;
       } catch (const SQLite::Exception&) {
         // the database is being created
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      if (child_.wait_for(std::chrono::milliseconds(0)) != -1) return false;
-    }
-    return false;
+      return stored || child_.wait_for(std::chrono::milliseconds(0)) != -1;
+    });
+    return stored;
   }
   Child& child() { return child_; }
-  std::string err() const { return testing::read_text(err_path_); }
+  std::string err() const { return testing::read_file(err_path_); }
 
  private:
   Child child_;
@@ -82,10 +86,10 @@ TEST(ScanSessions, SighupEndsAScanLikeSigterm) {
   RunningScan scan(dir, db);
   ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
   ::kill(scan.child().pid(), SIGHUP);
-  const int code = scan.child().wait_for(std::chrono::seconds(20));
+  const int code = scan.child().wait_for(std::chrono::seconds(60));
   EXPECT_EQ(code, 130) << scan.err();
   EXPECT_EQ(scan_status(db, 1), "interrupted");
-  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+  EXPECT_THAT(scan.err(), HasSubstr("palpate scan --resume 1"));
 }
 
 TEST(ScanSessions, ASecondDriverOfARunningScanIsRefusedNamingThePid) {
@@ -93,19 +97,20 @@ TEST(ScanSessions, ASecondDriverOfARunningScanIsRefusedNamingThePid) {
   const std::string db = dir.file("scan.db");
   // Three times the fixture's rows, so that the scan is still running while refused.
   const std::string config = dir.file("long.toml");
-  write_text(config, replace_once(fixture("test_kill_resume.toml"), "size_mm = [9, 5]", "size_mm = [9, 17]"));
+  write_file(config,
+             replace_once(read_fixture("test_kill_resume.toml"), "size_mm = [9, 5]", "size_mm = [9, 17]"));
   RunningScan scan(dir, db, {"--config", config});
   ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
   const std::size_t before = stored_samples(db, 1).size();
   const auto second = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
                               dir.file("second"), std::chrono::seconds(30));
   EXPECT_EQ(second.code, 2) << second.err;
-  EXPECT_NE(second.err.find("scan 1 is being run by pid " + std::to_string(scan.child().pid()) + " since "),
-            std::string::npos)
+  EXPECT_THAT(second.err,
+              HasSubstr("scan 1 is being run by pid " + std::to_string(scan.child().pid()) + " since "))
       << second.err;
   // The running scan shows as running while its process lives.
   const auto listed = run_cli({"scans", "--db", db});
-  EXPECT_NE(listed.out.find("running"), std::string::npos) << listed.out;
+  EXPECT_THAT(listed.out, HasSubstr("running"));
   EXPECT_GE(stored_samples(db, 1).size(), before);
   EXPECT_EQ(scan.child().wait_for(std::chrono::seconds(60)), 0) << scan.err();
   EXPECT_EQ(scan_status(db, 1), "complete");
@@ -122,12 +127,12 @@ TEST(ScanSessions, AScanLeftRunningByADeadProcessShowsInterruptedAndResumes) {
   ASSERT_EQ(scan_status(db, 1), "running");  // nothing could mark it
   const auto listed = run_cli({"scans", "--db", db});
   ASSERT_EQ(listed.code, 0) << listed.err;
-  EXPECT_NE(listed.out.find("interrupted"), std::string::npos) << listed.out;
-  EXPECT_EQ(listed.out.find("running"), std::string::npos) << listed.out;
+  EXPECT_THAT(listed.out, HasSubstr("interrupted"));
+  EXPECT_THAT(listed.out, ::testing::Not(HasSubstr("running")));
   const auto json = run_cli({"scans", "--db", db, "--json"});
-  EXPECT_NE(json.out.find("\"status\":\"interrupted\""), std::string::npos) << json.out;
+  EXPECT_THAT(json.out, HasSubstr("\"status\":\"interrupted\""));
   const auto shown = run_cli({"show", "1", "--db", db});
-  EXPECT_NE(shown.out.find("status      interrupted"), std::string::npos) << shown.out;
+  EXPECT_THAT(shown.out, HasSubstr("status      interrupted"));
   const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
                                dir.file("resume"), std::chrono::seconds(60));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
@@ -155,14 +160,19 @@ TEST(ScanSessions, ADatabaseFailureMidScanMarksItInterruptedWhenTheDatabaseAllow
   ASSERT_TRUE(scan.wait_for_samples(db, 2)) << scan.err();
   int code = -1;
   {
-    // Longer than the busy timeout (5 s), released while the scan retries marking the scan.
+    // Held until the scan's write has failed (past its busy timeout; it says so on stderr,
+    // after what it printed before the lock, before it tries to mark the scan), released
+    // while it tries.
     WriteLockHolder lock(db);
-    code = scan.child().wait_for(std::chrono::milliseconds(7000));
+    const std::size_t said_before = scan.err().size();
+    ASSERT_TRUE(::palp::testing::wait_until([&] {
+      return scan.err().size() > said_before || scan.child().wait_for(std::chrono::milliseconds(0)) != -1;
+    })) << "the scan neither failed nor ended while the database was locked";
   }
-  if (code == -1) code = scan.child().wait_for(std::chrono::seconds(20));
+  code = scan.child().wait_for(std::chrono::seconds(60));
   EXPECT_EQ(code, 4) << scan.err();
   EXPECT_EQ(scan_status(db, 1), "interrupted") << scan.err();
-  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+  EXPECT_THAT(scan.err(), HasSubstr("palpate scan --resume 1"));
 }
 
 TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
@@ -173,14 +183,14 @@ TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
   int code = -1;
   {
     WriteLockHolder lock(db);
-    code = scan.child().wait_for(std::chrono::seconds(30));
+    code = scan.child().wait_for(std::chrono::seconds(60));
   }
   EXPECT_EQ(code, 4) << scan.err();
-  EXPECT_NE(scan.err().find("could not be marked interrupted"), std::string::npos) << scan.err();
-  EXPECT_NE(scan.err().find("palpate scan --resume 1"), std::string::npos) << scan.err();
+  EXPECT_THAT(scan.err(), HasSubstr("could not be marked interrupted"));
+  EXPECT_THAT(scan.err(), HasSubstr("palpate scan --resume 1"));
   EXPECT_EQ(scan_status(db, 1), "running");
   const auto listed = run_cli({"scans", "--db", db});
-  EXPECT_NE(listed.out.find("interrupted"), std::string::npos) << listed.out;
+  EXPECT_THAT(listed.out, HasSubstr("interrupted"));
   const auto resumed = run_exe({"scan", "--resume", "1", "--db", db, "--no-map", "--quiet"},
                                dir.file("resume"), std::chrono::seconds(60));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
@@ -189,7 +199,7 @@ TEST(ScanSessions, ADatabaseThatStaysLockedLeavesAScanThatShowsInterrupted) {
 
 // The one-ball world served over TCP with a scaled clock (see test_scan_e2e.cpp).
 devices::sim::SimulatorConfig tcp_world() {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
                       "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text += "\n[simulator.load_cells]\nrate_hz = 250\n";
@@ -198,7 +208,7 @@ devices::sim::SimulatorConfig tcp_world() {
 }
 
 std::string tcp_config(const devices::sim::Simulator& sim) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim.tcp_uri(devices::sim::kStage) + "\"");
   text = replace_once(text, "actuators = \"sim\"",
                       "actuators = \"" + sim.tcp_uri(devices::sim::kActuators) + "\"");
@@ -216,7 +226,7 @@ TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
     devices::sim::Simulator first(tcp_world());
     first.start_tcp();
     const std::string config = dir.file("tcp.toml");
-    write_text(config, tcp_config(first));
+    write_file(config, tcp_config(first));
     devices::sim::LoadCellFaults drop;
     drop.drop_after_lines = 150;  // a few points into the scan
     first.set_load_cell_faults(drop);
@@ -252,7 +262,7 @@ TEST(ScanSessions, AResumeCanPointAtDevicesThatMoved) {
 
 // A world whose stage boots locked in alarm (homing enabled, $22=1) or not.
 devices::sim::SimulatorConfig homing_world(bool homing_enabled) {
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "[simulator.clock]\nmode = \"instant\"",
                       "[simulator.clock]\nmode = \"scaled\"\nfactor = 4");
   text = replace_once(
@@ -268,7 +278,7 @@ void interrupted_scan(const ScratchDir& dir, const std::string& db) {
   devices::sim::Simulator first(homing_world(true));
   first.start_tcp();
   const std::string config = dir.file("tcp.toml");
-  write_text(config, tcp_config(first));
+  write_file(config, tcp_config(first));
   devices::sim::LoadCellFaults drop;
   drop.drop_after_lines = 150;
   first.set_load_cell_faults(drop);
@@ -316,26 +326,26 @@ TEST(ScanSessions, AResumeRefusesAStageThatLostItsPositionAndCannotHome) {
   const std::size_t before = stored_samples(db, 1).size();
   const auto r = run_cli(resume_at(restarted, db));
   EXPECT_EQ(r.code, 3) << r.err;
-  EXPECT_NE(r.err.find("palpate stage home"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("palpate stage home"));
   EXPECT_EQ(stored_samples(db, 1).size(), before);
 }
 
 TEST(ScanSessions, AScanThatFoundNoContactAnywhereSaysSoAndExitsOne) {
   ScratchDir dir;
   const std::string db = dir.file("scan.db");
-  std::string text = fixture("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   text = replace_once(text, "safe_z_mm = 22", "safe_z_mm = 10");
   text = replace_once(text, "search_range_mm = 15", "search_range_mm = 2");  // ends 12 mm below the surface
   const std::string config = dir.file("far.toml");
-  write_text(config, text);
+  write_file(config, text);
   const auto r = run_cli({"scan", "--config", config, "--db", db, "--map-out", dir.file("map.png")});
   EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_NE(r.out.find("scan 1 complete"), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("no contact found at any"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("safe_z_mm"), std::string::npos) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("scan 1 complete"));
+  EXPECT_THAT(r.err, HasSubstr("no contact found at any"));
+  EXPECT_THAT(r.err, HasSubstr("safe_z_mm"));
   const auto map = run_cli({"map", "1", "--db", db});
   EXPECT_EQ(map.code, 1) << map.err;
-  EXPECT_NE(map.err.find("no contact found at any"), std::string::npos) << map.err;
+  EXPECT_THAT(map.err, HasSubstr("no contact found at any"));
 }
 
 TEST(ScanSessions, ResumeOfACompleteScanWithoutAMapSuggestsPalpateMap) {
@@ -347,7 +357,7 @@ TEST(ScanSessions, ResumeOfACompleteScanWithoutAMapSuggestsPalpateMap) {
       0);
   const auto r = run_cli({"scan", "--resume", "1", "--db", db});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("palpate map 1"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("palpate map 1"));
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -18,15 +19,17 @@
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::app {
 namespace {
 
 using nlohmann::json;
 using testing::CliResult;
+using ::testing::HasSubstr;
+using testing::read_file;
 using testing::run_cli;
 using testing::ScratchDir;
-using testing::slurp;
 
 const std::string kCalibrated = std::string(PALP_FIXTURES_DIR) + "/validate_calibrated.toml";
 const std::string kNominal = std::string(PALP_FIXTURES_DIR) + "/validate_nominal.toml";
@@ -41,8 +44,8 @@ class Child {
   void signal(int sig) const { ::kill(child_.pid(), sig); }
   // The exit code, or -1 if it is still running after `timeout`.
   int wait(std::chrono::seconds timeout) { return child_.wait_for(timeout); }
-  std::string err() const { return slurp(err_); }
-  std::string out() const { return slurp(out_); }
+  std::string err() const { return read_file(err_); }
+  std::string out() const { return read_file(out_); }
 
  private:
   static std::vector<std::string> with_exe(std::vector<std::string> args) {
@@ -83,7 +86,7 @@ TEST(ValidateCli, ACalibratedModelIsWithinThePapersFiguresAndIsStored) {
   EXPECT_TRUE(j.at("loadcells_calibration_id").is_null());
   const std::string image = j.at("image");
   EXPECT_EQ(std::filesystem::path(image).filename(), "validation_1.png");
-  EXPECT_EQ(slurp(image).substr(1, 3), "PNG");
+  EXPECT_EQ(read_file(image).substr(1, 3), "PNG");
 
   const CliResult list = run_cli({"validations", "--db", dir.file("v.db"), "--json"});
   ASSERT_EQ(list.code, 0) << list.err;
@@ -102,12 +105,12 @@ TEST(ValidateCli, PrintsATableLikeTableIv) {
   for (const char* text : {"theta_L = 60 deg, delta = 0 deg", "theta_L = 30 deg, delta = -90 deg",
                            "theta_L = 45 deg, delta = 135 deg", "actual force", "sensed average",
                            "error (actual - sensed) over 36 components", "fig13.png"}) {
-    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+    EXPECT_THAT(r.out, HasSubstr(text)) << text << "\n" << r.out;
   }
-  EXPECT_NE(r.out.find("    5.39    -0.36"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("    5.39    -0.36"));
   EXPECT_TRUE(std::filesystem::exists(dir / "fig13.png"));
   const CliResult list = run_cli({"validations", "--db", dir.file("v.db")});
-  EXPECT_NE(list.out.find("fig13.png"), std::string::npos) << list.out;
+  EXPECT_THAT(list.out, HasSubstr("fig13.png"));
 }
 
 TEST(ValidateCli, TheNominalModelOfTheMiscalibratedRobotReportsAClearlyLargerError) {
@@ -157,16 +160,16 @@ TEST(ValidateCli, ABadPlanIsRefusedNamingTheKeyBeforeAnythingIsWritten) {
   const CliResult r = run_cli(
       {"validate", "--config", kCalibrated, "--plan", dir.file("plan.toml"), "--db", dir.file("v.db")});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("repeats"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("repeats"));
   EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
   const CliResult image = run_cli({"validate", "--config", kCalibrated, "--db", dir.file("v.db"), "--image",
                                    dir.file("missing/fig.png")});
   EXPECT_EQ(image.code, 2);
-  EXPECT_NE(image.err.find("--image"), std::string::npos) << image.err;
+  EXPECT_THAT(image.err, HasSubstr("--image"));
   const CliResult weights =
       run_cli({"validate", "--config", kCalibrated, "--db", dir.file("v.db"), "--weights", "bogus://x"});
   EXPECT_EQ(weights.code, 2);
-  EXPECT_NE(weights.err.find("--weights"), std::string::npos) << weights.err;
+  EXPECT_THAT(weights.err, HasSubstr("--weights"));
   EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
 }
 
@@ -174,8 +177,8 @@ TEST(ValidateCli, TheOperatorsWeightsNeedATerminalOrYes) {
   ScratchDir dir;
   Child child({"validate", "--config", kCalibrated, "--weights", "operator", "--db", dir.file("v.db")}, dir);
   EXPECT_EQ(child.wait(std::chrono::seconds(30)), 2);
-  EXPECT_NE(child.err().find("--yes"), std::string::npos) << child.err();
-  EXPECT_NE(child.err().find("not a terminal"), std::string::npos) << child.err();
+  EXPECT_THAT(child.err(), HasSubstr("--yes"));
+  EXPECT_THAT(child.err(), HasSubstr("not a terminal"));
   EXPECT_FALSE(std::filesystem::exists(dir / "v.db"));
 
   // With --yes the instructions are printed and taken as done: nobody hangs anything on the
@@ -187,7 +190,7 @@ TEST(ValidateCli, TheOperatorsWeightsNeedATerminalOrYes) {
              dir.file("plan.toml"), "--db", dir.file("v.db"), "--json"},
             dir);
   ASSERT_EQ(yes.wait(std::chrono::seconds(60)), 0) << yes.err();
-  EXPECT_NE(yes.err().find("hang 20 g in total on the pulley"), std::string::npos) << yes.err();
+  EXPECT_THAT(yes.err(), HasSubstr("hang 20 g in total on the pulley"));
   const json j = json::parse(yes.out());
   EXPECT_NEAR(j["rows"][0]["error_g"][0].get<double>(), 20.0, 1.5);
 }
@@ -202,7 +205,7 @@ struct TcpRig {
     config.world.clock.mode = devices::sim::ClockMode::kRealtime;
     sim = std::make_unique<devices::sim::Simulator>(config);
     sim->start_tcp();
-    std::string text = slurp(kCalibrated);
+    std::string text = read_file(kCalibrated);
     const std::string devices = "stage = \"sim\"\nactuators = \"sim\"\nloadcells = \"sim\"\n";
     text.replace(text.find(devices), devices.size(),
                  "stage = \"" + sim->tcp_uri("stage") + "\"\nactuators = \"" + sim->tcp_uri("actuators") +
@@ -235,20 +238,18 @@ TEST(ValidateCli, SigintTakesTheWeightsOffStoresNothingAndExits130) {
                dir.file("v.db")},
               dir);
   // Wait until a weight hangs (the default plan takes about a minute in real time).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (rig.sim->world().tip_load().norm() == 0.0 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_GT(rig.sim->world().tip_load().norm(), 0.0) << child.err();
+  ASSERT_TRUE(::palp::testing::wait_until([&] { return rig.sim->world().tip_load().norm() != 0.0; }))
+      << "no weight ever hung: " << child.err();
   child.signal(SIGINT);
-  EXPECT_EQ(child.wait(std::chrono::seconds(20)), 130) << child.err();
-  EXPECT_NE(child.err().find("interrupted; nothing stored"), std::string::npos) << child.err();
+  EXPECT_EQ(child.wait(std::chrono::seconds(60)), 130) << child.err();
+  EXPECT_THAT(child.err(), HasSubstr("interrupted; nothing stored")) << child.err();
   EXPECT_EQ(rig.sim->world().tip_load(), Eigen::Vector3d::Zero());
   const CliResult list = run_cli({"validations", "--db", dir.file("v.db"), "--json"});
   if (list.code == 0) {
     EXPECT_TRUE(json::parse(list.out)["validations"].empty()) << list.out;
   }
   for (const auto& name : ::palp::testing::names_in(dir.path()))
-    EXPECT_EQ(name.find("validation_"), std::string::npos) << name;
+    EXPECT_THAT(name, ::testing::Not(HasSubstr("validation_")));
 }
 
 }  // namespace
