@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -6,6 +7,8 @@
 
 namespace palp::mapping {
 namespace {
+
+using ::testing::HasSubstr;
 
 double luma(const cv::Vec3b& bgr) { return 0.114 * bgr[0] + 0.587 * bgr[1] + 0.299 * bgr[2]; }
 
@@ -23,8 +26,8 @@ TEST(Colormap, ParsesEveryNameAndRejectsOthers) {
     (void)parse_colormap("jet");
     FAIL() << "jet accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("jet"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("cividis"), std::string::npos);
+    EXPECT_THAT(std::string(e.what()), HasSubstr("jet"));
+    EXPECT_THAT(std::string(e.what()), HasSubstr("cividis"));
   }
 }
 

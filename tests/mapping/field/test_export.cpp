@@ -1,27 +1,30 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "fixtures.hpp"
 #include "palp/mapping/field/bicubic_spline.hpp"
 #include "palp/mapping/field/grid_export.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "scratch_dir.hpp"
 #include "synthetic_fields.hpp"
 
 namespace palp::mapping {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::HasSubstr;
 
-fs::path temp(const std::string& name) { return fs::path(::testing::TempDir()) / name; }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+// A scratch folder of this test program's own, removed when it exits.
+fs::path temp(const std::string& name) {
+  static const ::palp::testing::ScratchDir dir;
+  return dir / name;
 }
+
+using ::palp::testing::read_file;
 
 ScalarField sample_field() { return upsample_bicubic(testing::make_field(testing::three_bumps(2)), 0.5); }
 
@@ -41,7 +44,7 @@ TEST(GridExport, FieldCsvRoundTrips) {
   for (std::size_t i = 0; i < f.values.size(); ++i)
     EXPECT_NEAR(back.values[i], f.values[i], 1e-6 * std::abs(f.values[i]));
   // Header: the corner cell, then x positions.
-  const std::string text = slurp(p);
+  const std::string text = read_file(p);
   EXPECT_EQ(text.rfind("y_mm\\x_mm,12.5,13,13.5,", 0), 0u) << text.substr(0, 60);
 }
 
@@ -50,7 +53,7 @@ TEST(GridExport, RawFloat32RoundTripsWithItsSidecar) {
   const fs::path p = temp("palp_field.f32");
   write_field_raw(p, f);
   EXPECT_EQ(fs::file_size(p), f.values.size() * 4);
-  const nlohmann::json header = nlohmann::json::parse(slurp(raw_sidecar_path(p)));
+  const nlohmann::json header = nlohmann::json::parse(read_file(raw_sidecar_path(p)));
   EXPECT_EQ(header.at("nx"), f.geometry.nx);
   EXPECT_EQ(header.at("ny"), f.geometry.ny);
   EXPECT_EQ(header.at("dtype"), "float32");
@@ -68,7 +71,7 @@ TEST(GridExport, GridCsvListsEveryPointWithItsState) {
       {0, 0, 0.2, false}, {1, 0, 0.3, true}, {2, 0, 0.4, false}, {0, 1, 0.5, false}, {2, 1, 0.6, false}};
   const fs::path p = temp("palp_grid.csv");
   write_grid_csv(p, StiffnessGrid::from_records(g, records));
-  std::istringstream lines(slurp(p));
+  std::istringstream lines(read_file(p));
   std::string line;
   std::vector<std::string> rows;
   while (std::getline(lines, line)) rows.push_back(line);
@@ -76,8 +79,8 @@ TEST(GridExport, GridCsvListsEveryPointWithItsState) {
   EXPECT_EQ(rows[0], "ix,iy,x_mm,y_mm,stiffness_n_per_mm,state");
   EXPECT_EQ(rows[1], "0,0,5,6,0.2,measured");
   EXPECT_EQ(rows[2].substr(0, 8), "1,0,6,6,");
-  EXPECT_NE(rows[2].find(",flagged"), std::string::npos);
-  EXPECT_NE(rows[5].find(",missing"), std::string::npos);  // (1, 1)
+  EXPECT_THAT(rows[2], HasSubstr(",flagged"));
+  EXPECT_THAT(rows[5], HasSubstr(",missing"));  // (1, 1)
 }
 
 TEST(GridExport, ReadersNameTheBadFile) {
@@ -87,8 +90,8 @@ TEST(GridExport, ReadersNameTheBadFile) {
     (void)read_field_csv(p);
     FAIL() << "bad CSV accepted";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("palp_bad.csv"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos);
+    EXPECT_THAT(std::string(e.what()), HasSubstr("palp_bad.csv"));
+    EXPECT_THAT(std::string(e.what()), HasSubstr("line 2"));
   }
   EXPECT_THROW((void)read_field_csv(temp("palp_does_not_exist.csv")), std::runtime_error);
   const fs::path raw = temp("palp_short.f32");

@@ -6,6 +6,7 @@
 #include "palp/mapping/field/bicubic_spline.hpp"
 #include "palp/mapping/field/heatmap.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "scratch_dir.hpp"
 #include "synthetic_fields.hpp"
 
 namespace palp::mapping {
@@ -68,7 +69,8 @@ TEST(Heatmap, WritesADecodableImageWithTitleColorbarContoursPeaksAndMaskedCells)
   ASSERT_EQ(img.size(), l.image);
   ASSERT_EQ(img.type(), CV_8UC3);
 
-  const std::filesystem::path path = std::filesystem::path(::testing::TempDir()) / "palp_heatmap_test.png";
+  const ::palp::testing::ScratchDir dir;
+  const std::filesystem::path path = dir / "palp_heatmap_test.png";
   write_png(path, img);
   const cv::Mat back = cv::imread(path.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(back.empty());

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/mapping/field/row_segments.hpp"
@@ -13,6 +14,8 @@
 
 namespace palp::mapping {
 namespace {
+
+using ::testing::HasSubstr;
 
 template <typename F>
 FittedSurface fit_lattice(F&& z) {
@@ -138,16 +141,15 @@ std::string message_of(double x0, double x1, double y, double depth, const RowSe
 }
 
 TEST(RowSegments, BadInputIsRefusedWithTheOffendingValue) {
-  EXPECT_NE(message_of(std::nan(""), 10, 5, 0.5).find("x0_mm = nan"), std::string::npos);
-  EXPECT_NE(message_of(0, INFINITY, 5, 0.5).find("x1_mm = inf"), std::string::npos);
-  EXPECT_NE(message_of(0, 10, std::nan(""), 0.5).find("y_mm = nan"), std::string::npos);
-  EXPECT_NE(message_of(0, 10, 5, -0.2).find("depth_mm = -0.2"), std::string::npos);
-  EXPECT_NE(message_of(0, 10, 5, 0.5, {.max_depth_error_mm = 0.0}).find("continuous.max_depth_error_mm = 0"),
-            std::string::npos);
-  EXPECT_NE(message_of(0, 10, 5, 0.5, {.max_depth_error_mm = std::nan("")})
-                .find("continuous.max_depth_error_mm = nan"),
-            std::string::npos);
-  EXPECT_NE(message_of(0, 10, 5, 0.5, {.sample_step_mm = -1}).find("sample_step_mm = -1"), std::string::npos);
+  EXPECT_THAT(message_of(std::nan(""), 10, 5, 0.5), HasSubstr("x0_mm = nan"));
+  EXPECT_THAT(message_of(0, INFINITY, 5, 0.5), HasSubstr("x1_mm = inf"));
+  EXPECT_THAT(message_of(0, 10, std::nan(""), 0.5), HasSubstr("y_mm = nan"));
+  EXPECT_THAT(message_of(0, 10, 5, -0.2), HasSubstr("depth_mm = -0.2"));
+  EXPECT_THAT(message_of(0, 10, 5, 0.5, {.max_depth_error_mm = 0.0}),
+              HasSubstr("continuous.max_depth_error_mm = 0"));
+  EXPECT_THAT(message_of(0, 10, 5, 0.5, {.max_depth_error_mm = std::nan("")}),
+              HasSubstr("continuous.max_depth_error_mm = nan"));
+  EXPECT_THAT(message_of(0, 10, 5, 0.5, {.sample_step_mm = -1}), HasSubstr("sample_step_mm = -1"));
   EXPECT_NO_THROW(RowSegmentOptions{}.validate());
 }
 

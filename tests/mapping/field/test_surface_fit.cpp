@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "eigen_testing.hpp"
@@ -15,6 +16,8 @@
 
 namespace palp::mapping {
 namespace {
+
+using ::testing::HasSubstr;
 
 // A 10 x 5 lattice at 10 mm over [20, 110] x [5, 45], the registration's default step.
 template <typename F>
@@ -154,20 +157,20 @@ std::string message_of(const std::vector<SurfacePoint>& pts, const SurfaceFitOpt
 }
 
 TEST(SurfaceFit, BadInputIsRefusedWithTheOffendingValue) {
-  EXPECT_NE(message_of({{0, 0, 1}, {1, 0, 1}}).find("2 points"), std::string::npos)
+  EXPECT_THAT(message_of({{0, 0, 1}, {1, 0, 1}}), HasSubstr("2 points"))
       << message_of({{0, 0, 1}, {1, 0, 1}});
-  EXPECT_NE(message_of({}).find("0 points"), std::string::npos);
+  EXPECT_THAT(message_of({}), HasSubstr("0 points"));
   std::vector<SurfacePoint> pts = lattice(tilted_plane);
   pts[3].z_mm = std::nan("");
   const std::string nan = message_of(pts);
-  EXPECT_NE(nan.find("point 3"), std::string::npos) << nan;
-  EXPECT_NE(nan.find("z_mm = nan"), std::string::npos) << nan;
+  EXPECT_THAT(nan, HasSubstr("point 3"));
+  EXPECT_THAT(nan, HasSubstr("z_mm = nan"));
   pts[3].z_mm = 1.0;
   pts[5].x_mm = INFINITY;
   const std::string inf = message_of(pts);
-  EXPECT_NE(inf.find("point 5: x_mm = inf"), std::string::npos) << inf;
+  EXPECT_THAT(inf, HasSubstr("point 5: x_mm = inf"));
   const std::string opt = message_of(lattice(tilted_plane), {.min_spline_points = 3});
-  EXPECT_NE(opt.find("surface_fit.min_spline_points = 3"), std::string::npos) << opt;
+  EXPECT_THAT(opt, HasSubstr("surface_fit.min_spline_points = 3"));
 }
 
 }  // namespace

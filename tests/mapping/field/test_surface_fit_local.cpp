@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "eigen_testing.hpp"
+#include "expect_throws_message.hpp"
 #include "palp/mapping/field/surface_fit.hpp"
 
 namespace palp::mapping {
@@ -142,12 +143,9 @@ TEST(SurfaceFitLocal, ManyPointsOnOneLineFitTheirLine) {
 }
 
 TEST(SurfaceFitLocal, TheSingleFitsLimitIsCheckedWithItsKey) {
-  try {
-    (void)FittedSurface::fit(grid(tilted_plane, 4, 4), {.single_fit_max_points = 3});
-    ADD_FAILURE() << "accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("surface_fit.single_fit_max_points = 3: must be at least 4"));
-  }
+  PALP_EXPECT_THROWS_MESSAGE((void)FittedSurface::fit(grid(tilted_plane, 4, 4), {.single_fit_max_points = 3}),
+                             std::invalid_argument,
+                             "surface_fit.single_fit_max_points = 3: must be at least 4");
 }
 
 }  // namespace

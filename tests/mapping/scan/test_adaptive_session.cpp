@@ -18,7 +18,7 @@
 namespace palp::mapping {
 namespace {
 
-using adaptive_testing::fixture_text;
+using adaptive_testing::read_fixture;
 using adaptive_testing::SimulatedScan;
 
 void expect_one_sample_per_point_in_order(const std::vector<storage::SampleRecord>& samples) {
@@ -39,7 +39,7 @@ std::vector<ProbeRecord> probes_of(const std::vector<storage::SampleRecord>& sam
 }
 
 TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
-  SimulatedScan scan(fixture_text("adaptive_small_phantom.toml"));
+  SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
   const auto sequence = make_adaptive_sequence(scan.config());
   ASSERT_EQ(sequence->planned_points(), 403 / 4);
   const ScanResult r = scan.run(*sequence);
@@ -57,7 +57,7 @@ TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
 }
 
 TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
-  SimulatedScan scan(fixture_text("adaptive_small_phantom.toml"));
+  SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
   const auto live = make_adaptive_sequence(scan.config());
   const int seeds = live->planner().seed_count();
   const int stop_at = seeds + 17;  // inside the model-driven part, after a refit
@@ -91,7 +91,7 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
 }
 
 TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
-  SimulatedScan scan(fixture_text("adaptive_small_phantom.toml"));
+  SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
   const auto sequence = make_adaptive_sequence(scan.config());
   ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
   const auto balls = scan.rig().simulator->world().inclusion_stage_xy_mm();
@@ -135,7 +135,7 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
 }
 
 TEST(AdaptiveSession, StdImageMarksTheProbedPoints) {
-  SimulatedScan scan(fixture_text("adaptive_small_phantom.toml"));
+  SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
   const auto sequence = make_adaptive_sequence(scan.config());
   ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
   const auto samples = scan.repo().list_samples(scan.scan_id());

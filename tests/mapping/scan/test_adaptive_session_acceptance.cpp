@@ -15,7 +15,7 @@
 namespace palp::mapping {
 namespace {
 
-using adaptive_testing::fixture_text;
+using adaptive_testing::read_fixture;
 using adaptive_testing::ScratchFolder;
 
 StrategyRun run_adaptive(const std::string& config_text, const std::string& label) {
@@ -37,7 +37,7 @@ class AdaptiveAcceptance : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(AdaptiveAcceptance, EveryInclusionWithinOneMillimetreNoFalsePeakAQuarterOfTheProbes) {
   const std::string fixture = GetParam();
-  const std::string text = fixture_text(fixture);
+  const std::string text = read_fixture(fixture);
   const ScanConfig config = parse_scan_config(text, fixture);
   const int raster_probes = config.region.nx() * config.region.ny();
   const StrategyRun run = run_adaptive(text, fixture);
@@ -66,7 +66,7 @@ TEST(AdaptiveAcceptanceControl, TooSmallABudgetMissesTheDeepBalls) {
   // The acceptance above is not automatic: with 5% of the raster (fewer probes than the seed
   // lattice) the weak deep balls are not located.
   const StrategyRun run =
-      run_adaptive(fixture_text("adaptive_deep_phantom.toml") + "\n[adaptive]\nbudget_fraction = 0.05\n",
+      run_adaptive(read_fixture("adaptive_deep_phantom.toml") + "\n[adaptive]\nbudget_fraction = 0.05\n",
                    "deep phantom, 5% budget");
   EXPECT_TRUE(run.score.missed > 0 || run.score.false_peaks > 0 || run.score.max_error_mm > 1.0);
 }

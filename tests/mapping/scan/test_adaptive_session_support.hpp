@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "fixtures.hpp"
 #include "palp/mapping/scan/adaptive_sequence.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -23,13 +24,7 @@
 
 namespace palp::mapping::adaptive_testing {
 
-inline std::string fixture_text(const std::string& name) {
-  std::ifstream in(std::filesystem::path(PALP_FIXTURES_DIR) / name);
-  if (!in) throw std::runtime_error("missing fixture " + name);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using ::palp::testing::read_fixture;
 
 using ScratchFolder = ::palp::testing::ScratchDir;
 

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/config_error.hpp"
@@ -17,6 +18,7 @@ namespace palp::mapping {
 namespace {
 
 using testing::edit;
+using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::TempFolder;
 
@@ -49,27 +51,22 @@ TEST(CalibrationConfig, LatestAndIdsAreRead) {
 }
 
 TEST(CalibrationConfig, BadChoicesAndConflictsNameTheKey) {
-  EXPECT_NE(error_of(edit(calibrated_text(), "kinematics = \"latest\"", "kinematics = \"newest\""))
-                .find("calibration.kinematics: must be \"latest\" or a calibration id"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(calibrated_text(), "loadcells = \"latest\"", "loadcells = 0"))
-                .find("calibration.loadcells"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(calibrated_text(), "loadcells = \"latest\"", "loadcells = 1.5"))
-                .find("calibration.loadcells"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(calibrated_text(), "rig = \"default\"", "rig = \"\"")).find("calibration.rig"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(calibrated_text(), "rig = \"default\"", "rig = \"a\"\ngains = 1"))
-                .find("calibration.gains"),
-            std::string::npos);
+  EXPECT_THAT(error_of(edit(calibrated_text(), "kinematics = \"latest\"", "kinematics = \"newest\"")),
+              HasSubstr("calibration.kinematics: must be \"latest\" or a calibration id"));
+  EXPECT_THAT(error_of(edit(calibrated_text(), "loadcells = \"latest\"", "loadcells = 0")),
+              HasSubstr("calibration.loadcells"));
+  EXPECT_THAT(error_of(edit(calibrated_text(), "loadcells = \"latest\"", "loadcells = 1.5")),
+              HasSubstr("calibration.loadcells"));
+  EXPECT_THAT(error_of(edit(calibrated_text(), "rig = \"default\"", "rig = \"\"")),
+              HasSubstr("calibration.rig"));
+  EXPECT_THAT(error_of(edit(calibrated_text(), "rig = \"default\"", "rig = \"a\"\ngains = 1")),
+              HasSubstr("calibration.gains"));
   const std::string both =
       error_of(edit(calibrated_text(), "pitch_radius_mm = 3\n", "pitch_radius_mm = 3\nkappa = 1.1\n"));
-  EXPECT_NE(both.find("calibration.kinematics: conflicts with robot.kappa"), std::string::npos) << both;
+  EXPECT_THAT(both, HasSubstr("calibration.kinematics: conflicts with robot.kappa"));
   const std::string cells = error_of(
       edit(calibrated_text(), "[calibration]", "[loadcells]\ngain_g_per_count = [1, 1, 1]\n\n[calibration]"));
-  EXPECT_NE(cells.find("calibration.loadcells: conflicts with loadcells.gain_g_per_count"), std::string::npos)
-      << cells;
+  EXPECT_THAT(cells, HasSubstr("calibration.loadcells: conflicts with loadcells.gain_g_per_count")) << cells;
 }
 
 struct Records {
@@ -121,25 +118,20 @@ TEST(CalibrationConfig, MissingWrongKindOrOtherRigIsAConfigError) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(error(calibrated_text(), nullptr)
-                .find("calibration.kinematics: no kinematics calibration of rig 'default'"),
-            std::string::npos);
-  EXPECT_NE(
+  EXPECT_THAT(error(calibrated_text(), nullptr),
+              HasSubstr("calibration.kinematics: no kinematics calibration of rig 'default'"));
+  EXPECT_THAT(
       error(edit(calibrated_text(), "kinematics = \"latest\"", "kinematics = " + std::to_string(r.cells)),
-            &r.repo)
-          .find("is a loadcells calibration, not kinematics"),
-      std::string::npos);
-  EXPECT_NE(error(edit(calibrated_text(), "kinematics = \"latest\"", "kinematics = 99"), &r.repo)
-                .find("no calibration 99"),
-            std::string::npos);
-  EXPECT_NE(
-      error(edit(calibrated_text(), "rig = \"default\"", "rig = \"bench\""), &r.repo).find("rig 'bench'"),
-      std::string::npos);
-  EXPECT_NE(error(edit(edit(calibrated_text(), "rig = \"default\"", "rig = \"bench\""),
-                       "kinematics = \"latest\"", "kinematics = " + std::to_string(r.kinematics)),
-                  &r.repo)
-                .find("belongs to rig 'default'"),
-            std::string::npos);
+            &r.repo),
+      HasSubstr("is a loadcells calibration, not kinematics"));
+  EXPECT_THAT(error(edit(calibrated_text(), "kinematics = \"latest\"", "kinematics = 99"), &r.repo),
+              HasSubstr("no calibration 99"));
+  EXPECT_THAT(error(edit(calibrated_text(), "rig = \"default\"", "rig = \"bench\""), &r.repo),
+              HasSubstr("rig 'bench'"));
+  EXPECT_THAT(error(edit(edit(calibrated_text(), "rig = \"default\"", "rig = \"bench\""),
+                         "kinematics = \"latest\"", "kinematics = " + std::to_string(r.kinematics)),
+                    &r.repo),
+              HasSubstr("belongs to rig 'default'"));
 }
 
 }  // namespace

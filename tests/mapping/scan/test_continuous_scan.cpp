@@ -6,8 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "expect_throws_message.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/scan/adaptive_map.hpp"
@@ -19,6 +21,7 @@
 namespace palp::mapping {
 namespace {
 
+using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::ScanHarness;
 
@@ -192,12 +195,7 @@ TEST(ContinuousScan, AStopRequestEndsItLiftedClear) {
 TEST(ContinuousScan, OptionsAreCheckedWithTheirKey) {
   ContinuousOptions o;
   o.speed_mm_per_s = 0.0;
-  try {
-    o.validate();
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("continuous.speed_mm_per_s"), std::string::npos) << e.what();
-  }
+  PALP_EXPECT_THROWS_MESSAGE(o.validate(), std::invalid_argument, "continuous.speed_mm_per_s");
   o = ContinuousOptions{};
   o.bin_mm = -1.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/mapping/scan/compare.hpp"
@@ -20,10 +21,12 @@
 #include "palp/mapping/scan/continuous_session.hpp"
 #include "palp/mapping/scan/scan_map.hpp"
 #include "test_scan_session_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::mapping {
 namespace {
 
+using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::ScanHarness;
 
@@ -337,12 +340,13 @@ TEST(ContinuousSession, AnOperatorsPauseHoldsLiftedClearBetweenLinesUntilResumed
     if (p.done != 2 || operator_thread.joinable()) return;
     pause.store(true);
     operator_thread = std::thread([&] {
-      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-      while (std::chrono::steady_clock::now() < deadline && !holding.load())
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      in_contact_while_paused = h.world().contact().contact.in_contact;
-      lines_while_paused = h.repo().list_lines(h.scan_id()).size();
+      EXPECT_TRUE(::palp::testing::wait_until([&] { return holding.load(); })) << "the session never held";
+      // However often it is looked at while held: the tip out, no line slid.
+      in_contact_while_paused = false;
+      for (int look = 0; look < 20; ++look) {
+        in_contact_while_paused = in_contact_while_paused || h.world().contact().contact.in_contact;
+        lines_while_paused = std::max(lines_while_paused, h.repo().list_lines(h.scan_id()).size());
+      }
       pause.store(false);
     });
   });
@@ -363,7 +367,7 @@ TEST(ContinuousSession, NoSurfaceToRegisterMarksTheScanFailed) {
   const std::atomic<bool> never{false};
   const ScanResult r = h.run_continuous(never);
   EXPECT_EQ(r.end, ScanEnd::kNoSurface);
-  EXPECT_NE(r.failure.find("the surface fit needs at least 3"), std::string::npos) << r.failure;
+  EXPECT_THAT(r.failure, HasSubstr("the surface fit needs at least 3"));
   EXPECT_EQ(h.status(), storage::ScanStatus::kFailed);
   EXPECT_TRUE(has_event(h.repo(), h.scan_id(), "registration", storage::EventLevel::kError));
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/config_error.hpp"
@@ -23,6 +24,7 @@ namespace palp::mapping {
 namespace {
 
 using testing::edit;
+using ::testing::HasSubstr;
 using testing::read_fixture;
 
 ScanConfig rig_config(int seed) {
@@ -145,14 +147,13 @@ TEST(KinematicMeasurements, ErrorsNameTheLine) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("desired_deg,measured_deg\n90,90\n80,abc\n70,71\n").find("m.csv:3"), std::string::npos);
-  EXPECT_NE(message("desired_deg,measured_deg\n90,90\n80\n70,71\n").find("m.csv:3: 1 cells"),
-            std::string::npos);
-  EXPECT_NE(message("desired_deg,angle\n90,90\n").find("m.csv:1: unknown column 'angle'"), std::string::npos);
-  EXPECT_NE(message("desired_deg,delta_deg\n90,0\n").find("m.csv:1"), std::string::npos);
-  EXPECT_NE(message("desired_deg,measured_deg\n90,90\n80,nan\n70,71\n").find("m.csv:3"), std::string::npos);
-  EXPECT_NE(message("desired_deg,measured_deg\n90,90\n").find("at least 3"), std::string::npos);
-  EXPECT_NE(message("").find("no header"), std::string::npos);
+  EXPECT_THAT(message("desired_deg,measured_deg\n90,90\n80,abc\n70,71\n"), HasSubstr("m.csv:3"));
+  EXPECT_THAT(message("desired_deg,measured_deg\n90,90\n80\n70,71\n"), HasSubstr("m.csv:3: 1 cells"));
+  EXPECT_THAT(message("desired_deg,angle\n90,90\n"), HasSubstr("m.csv:1: unknown column 'angle'"));
+  EXPECT_THAT(message("desired_deg,delta_deg\n90,0\n"), HasSubstr("m.csv:1"));
+  EXPECT_THAT(message("desired_deg,measured_deg\n90,90\n80,nan\n70,71\n"), HasSubstr("m.csv:3"));
+  EXPECT_THAT(message("desired_deg,measured_deg\n90,90\n"), HasSubstr("at least 3"));
+  EXPECT_THAT(message(""), HasSubstr("no header"));
 }
 
 }  // namespace

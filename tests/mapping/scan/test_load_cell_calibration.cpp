@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "palp/core/notation.hpp"
@@ -18,6 +19,7 @@
 namespace palp::mapping {
 namespace {
 
+using ::testing::HasSubstr;
 using testing::read_fixture;
 
 // Counts the masses asked for; stops after `limit` hangs when given a stop flag.
@@ -107,7 +109,7 @@ TEST(LoadCellCalibrationProcedure, AChannelThatDoesNotRespondIsNamed) {
   options.readings = 200;
   auto r = run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, options);
   ASSERT_FALSE(r.has_value());
-  EXPECT_NE(r.error().message.find("channel 1"), std::string::npos) << r.error().message;
+  EXPECT_THAT(r.error().message, HasSubstr("channel 1"));
   EXPECT_THROW(
       (void)run_load_cell_calibration(opened->robot->load_cells(), weights, *opened->clock, {.mass_g = 0.0}),
       std::invalid_argument);

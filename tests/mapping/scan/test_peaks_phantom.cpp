@@ -10,6 +10,7 @@
 
 #include "palp/devices/sim/phantom.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "scratch_dir.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -84,8 +85,8 @@ TEST(PeaksOnSimulatedPhantom, MapFilesOfThePaperStrip) {
   const StiffnessMap map = scan(Phantom(paper_strip(1, true)), 0.03, 1);
   HeatmapOptions options;
   options.title = map_title("paper phantom (simulated truth + 3 % noise)", "0", "2026-01-01");
-  const MapFiles files =
-      write_map_files(map, std::filesystem::path(::testing::TempDir()) / "palp_paper_strip.png", options);
+  const ::palp::testing::ScratchDir scratch;
+  const MapFiles files = write_map_files(map, scratch / "palp_paper_strip.png", options);
   const cv::Mat img = cv::imread(files.image.string());
   EXPECT_EQ(img.size(), heatmap_layout(map.field.geometry, options).image);
 }

@@ -4,6 +4,7 @@
 // F_T_B = k (z - z_surface) n for stage z past the surface, and the load cells read the
 // actuation forces that hold psi under it (Eq. (15)), so what the cycle finds is exact.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -31,6 +32,7 @@ using devices::FakeActuationUnit;
 using devices::FakeLoadCells;
 using devices::FakePositioner;
 namespace flags = storage::sample_flags;
+using ::testing::HasSubstr;
 
 struct SpringRig {
   double surface_z_mm;
@@ -285,8 +287,7 @@ TEST(ProbeCycleFindContact, TheSafetyLimitEndsItRetractedWithATypedError) {
   auto z = cycle.find_contact(40.0, 30.0, true);
   ASSERT_FALSE(z);
   EXPECT_EQ(z.error().kind, DeviceErrorKind::kLimit);
-  EXPECT_NE(z.error().message.find("probe.safety_force_limit_g = 500"), std::string::npos)
-      << z.error().describe();
+  EXPECT_THAT(z.error().message, HasSubstr("probe.safety_force_limit_g = 500")) << z.error().describe();
   EXPECT_NEAR(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm, 1e-9);
 }
 

@@ -20,6 +20,7 @@
 #include "palp/devices/robot.hpp"
 #include "palp/mapping/scan/auto_configuration.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
+#include "wait_until.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -61,18 +62,36 @@ struct SpringRig {
   Rig rig() { return {stage, *robot, clock}; }
 };
 
-// Sets `flag` after `delay` on a thread of its own.
-class DelayedStop {
+// Sets `flag` on a thread of its own once `begun()` says the wait to be stopped is under way.
+class StopOnceBegun {
  public:
-  DelayedStop(std::atomic<bool>& flag, std::chrono::milliseconds delay)
-      : thread_([&flag, delay] {
-          std::this_thread::sleep_for(delay);
+  template <typename Begun>
+  StopOnceBegun(std::atomic<bool>& flag, Begun begun)
+      : thread_([&flag, begun] {
+          EXPECT_TRUE(::palp::testing::wait_until(begun)) << "what was to be stopped never began";
           flag.store(true);
         }) {}
-  ~DelayedStop() { thread_.join(); }
+  ~StopOnceBegun() { thread_.join(); }
+  StopOnceBegun(const StopOnceBegun&) = delete;
+  StopOnceBegun& operator=(const StopOnceBegun&) = delete;
 
  private:
   std::thread thread_;
+};
+
+// The wall clock, saying when it has been asked to let time pass (a settling has begun).
+class WatchedWallClock final : public devices::Clock {
+ public:
+  Duration now() const override { return wall_->now(); }
+  void sleep_for(Duration d) override {
+    asked_to_sleep_ = true;
+    wall_->sleep_for(d);
+  }
+  bool asked_to_sleep() const { return asked_to_sleep_; }
+
+ private:
+  std::shared_ptr<devices::Clock> wall_ = devices::make_steady_clock();
+  std::atomic<bool> asked_to_sleep_{false};
 };
 
 TEST(ProbeCycleStop, AStepTooSmallToMoveZEndsTheSearchAsNoContact) {
@@ -92,8 +111,11 @@ TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
   ProbeCycle cycle(r.config, r.rig(), r.psi);
   cycle.set_stop_request(&stop);
   devices::Expected<ProbeOutcome> out = devices::DeviceError{};
+  // The stop comes from the operator's thread once the search is under way (100 steps down).
+  std::atomic<int> steps{0};
+  r.stage.on_moved([&](const core::Vector3&) { ++steps; });
   {
-    DelayedStop stopper(stop, std::chrono::milliseconds(50));
+    StopOnceBegun stopper(stop, [&] { return steps.load() >= 100; });
     out = cycle.probe(0, 0, 40.0, 30.0, true);
   }
   ASSERT_TRUE(out) << out.error().describe();
@@ -103,20 +125,19 @@ TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
 
 TEST(ProbeCycleStop, AStopRequestEndsTheSettling) {
   SpringRig r(12.0);
-  r.config.probe.settle_s = 1e6;  // on a wall clock: the stop must end it
-  auto wall = devices::make_steady_clock();
+  // On a wall clock, eleven days of it: only the stop can end it (or the test's timeout fails it).
+  r.config.probe.settle_s = 1e6;
+  WatchedWallClock wall;
   std::atomic<bool> stop{false};
-  ProbeCycle cycle(r.config, Rig{r.stage, *r.robot, *wall}, r.psi);
+  ProbeCycle cycle(r.config, Rig{r.stage, *r.robot, wall}, r.psi);
   cycle.set_stop_request(&stop);
   devices::Expected<ProbeOutcome> out = devices::DeviceError{};
-  const auto t0 = std::chrono::steady_clock::now();
   {
-    DelayedStop stopper(stop, std::chrono::milliseconds(100));
+    StopOnceBegun stopper(stop, [&] { return wall.asked_to_sleep(); });  // once it is settling
     out = cycle.probe(0, 0, 40.0, 30.0, true);
   }
   ASSERT_TRUE(out) << out.error().describe();
   EXPECT_TRUE(out->stopped);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
   EXPECT_LT(core::m_to_mm(r.stage.p_S_m().z()), 12.0);  // out of the sample
 }
 

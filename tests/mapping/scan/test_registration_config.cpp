@@ -5,8 +5,10 @@
 #include <cmath>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "expect_throws_message.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
@@ -20,6 +22,7 @@ namespace palp::mapping {
 namespace {
 
 using testing::edit;
+using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::TempFolder;
 
@@ -59,21 +62,18 @@ TEST(RegistrationConfig, ChoiceIsReadAndBadOnesNameTheKey) {
   const ScanConfig c = parse_scan_config(registered_text(), "t");
   EXPECT_EQ(c.calibration.registration.mode, CalibrationChoice::Mode::kLatest);
   EXPECT_FALSE(c.calibration.sample_frame.has_value());  // until the record is applied
-  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = \"newest\""))
-                .find("calibration.registration: must be \"latest\" or a calibration id"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = 0"))
-                .find("calibration.registration: a calibration id is at least 1"),
-            std::string::npos);
-  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = [1]"))
-                .find("calibration.registration"),
-            std::string::npos);
+  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = \"newest\"")),
+              HasSubstr("calibration.registration: must be \"latest\" or a calibration id"));
+  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = 0")),
+              HasSubstr("calibration.registration: a calibration id is at least 1"));
+  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = [1]")),
+              HasSubstr("calibration.registration"));
   // Without a registration the same region is the stage's, checked at once.
   const ScanConfig plain = parse_scan_config(read_fixture("paper_phantom.toml"), "t");
   EXPECT_FALSE(plain.calibration.registration.selected());
-  EXPECT_NE(error_of(edit(read_fixture("paper_phantom.toml"), "origin_mm = [10, 10]", "origin_mm = [30, 10]"))
-                .find("region.size_mm[0]: the region reaches x = 110 mm"),
-            std::string::npos);
+  EXPECT_THAT(
+      error_of(edit(read_fixture("paper_phantom.toml"), "origin_mm = [10, 10]", "origin_mm = [30, 10]")),
+      HasSubstr("region.size_mm[0]: the region reaches x = 110 mm"));
 }
 
 TEST(RegistrationConfig, AppliedRecordMapsTheSampleRegionOntoTheStage) {
@@ -110,18 +110,17 @@ TEST(RegistrationConfig, SampleRegionBeyondTheTravelOrAnotherConfigurationIsRefu
   };
   // Sample x = -10 is at stage x = 105 mm, past the travel's 100 mm.
   const std::string beyond = error(edit(registered_text(), "origin_mm = [5, 5]", "origin_mm = [-10, 5]"));
-  EXPECT_NE(beyond.find("region.size_mm: the region's corner at sample (-10, 5) mm is at stage x = 105 mm"),
-            std::string::npos)
+  EXPECT_THAT(beyond,
+              HasSubstr("region.size_mm: the region's corner at sample (-10, 5) mm is at stage x = 105 mm"))
       << beyond;
   const std::string other = error(edit(registered_text(), "theta_deg = 60", "theta_deg = 50"));
-  EXPECT_NE(
-      other.find("calibration.registration: registration 1 was made with the robot at theta_L = 60.00 deg"),
-      std::string::npos)
+  EXPECT_THAT(
+      other,
+      HasSubstr("calibration.registration: registration 1 was made with the robot at theta_L = 60.00 deg"))
       << other;
-  EXPECT_NE(error(edit(registered_text(), "registration = \"latest\"", "registration = 9"))
-                .find("calibration.registration: no calibration 9"),
-            std::string::npos);
-  EXPECT_NE(error(registered_text()).find("no error"), std::string::npos);
+  EXPECT_THAT(error(edit(registered_text(), "registration = \"latest\"", "registration = 9")),
+              HasSubstr("calibration.registration: no calibration 9"));
+  EXPECT_THAT(error(registered_text()), HasSubstr("no error"));
 }
 
 TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
@@ -131,13 +130,8 @@ TEST(RegistrationConfig, RecordOfAnotherKindOrWithBadValuesIsRefused) {
   const auto kin = r.repo.insert(kinematics_record(k, test_origin()));
   ScanConfig config = parse_scan_config(
       edit(registered_text(), "registration = \"latest\"", "registration = " + std::to_string(kin)), "t");
-  try {
-    apply_calibrations(config, &r.repo, "r.db");
-    FAIL() << "a kinematics record applied as a registration";
-  } catch (const core::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("is a kinematics calibration, not registration"), std::string::npos)
-        << e.what();
-  }
+  PALP_EXPECT_THROWS_MESSAGE(apply_calibrations(config, &r.repo, "r.db"), core::ConfigError,
+                             "is a kinematics calibration, not registration");
   storage::CalibrationRecord broken;
   broken.id = 3;
   broken.values_json = R"({"origin_mm":[1],"rotation_deg":0})";
@@ -163,8 +157,7 @@ TEST(RegistrationConfig, RecordRoundTripsItsValues) {
   EXPECT_NEAR(std::abs(core::rad_to_deg(c.sample_frame->theta_rad)), 180.0, 1e-9);
   EXPECT_NEAR(core::m_to_mm(c.sample_frame->p_origin_S_m.x()), 95.0, 1e-9);
   EXPECT_NEAR(core::rad_to_deg(c.registration_psi->theta_L_rad), 60.0, 1e-9);
-  EXPECT_NE(rec.measurements_json.find("\"stage_mm\":[5.0,40.0]"), std::string::npos)
-      << rec.measurements_json;
+  EXPECT_THAT(rec.measurements_json, HasSubstr("\"stage_mm\":[5.0,40.0]")) << rec.measurements_json;
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -20,6 +21,7 @@ namespace palp::mapping {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::HasSubstr;
 
 const fs::path kFixtures = PALP_FIXTURES_DIR;
 
@@ -262,15 +264,14 @@ TEST(ScanConfig, GridPointsAreBoundedByTheDocumentedMaximum) {
   EXPECT_EQ(static_cast<long long>(at_max.region.nx()) * at_max.region.ny(), kMaxGridPoints);
   const auto over = expect_config_error(large_stage_region(2000, 1999));
   EXPECT_EQ(over.key(), "region.size_mm");
-  EXPECT_NE(over.reason().find("2001 x 2000 = 4002000 grid points, more than the maximum of 4000000"),
-            std::string::npos)
+  EXPECT_THAT(over.reason(), HasSubstr("2001 x 2000 = 4002000 grid points, more than the maximum of 4000000"))
       << over.reason();
   // Counts whose product is beyond any int are refused, not wrapped around.
   const auto huge = expect_config_error(
       "[region]\norigin_mm = [0, 0]\nsize_mm = [99999, 99999]\nstep_mm = 0.05\nsafe_z_mm = 20\n"
       "[simulator.stage]\nmax_mm = [100000, 100000, 40]\n");
   EXPECT_EQ(huge.key(), "region.size_mm");
-  EXPECT_NE(huge.reason().find("more than the maximum"), std::string::npos) << huge.reason();
+  EXPECT_THAT(huge.reason(), HasSubstr("more than the maximum"));
 }
 
 TEST(ScanConfig, MotionStepsBelowTheStageResolutionAreRefused) {
@@ -279,7 +280,7 @@ TEST(ScanConfig, MotionStepsBelowTheStageResolutionAreRefused) {
     SCOPED_TRACE(key);
     const auto e = expect_config_error(std::string(kMinimal) + "[probe]\n" + key + " = 0.0009\n");
     EXPECT_EQ(e.key(), std::string("probe.") + key);
-    EXPECT_NE(e.reason().find("below the stage's resolution of 0.001 mm"), std::string::npos) << e.reason();
+    EXPECT_THAT(e.reason(), HasSubstr("below the stage's resolution of 0.001 mm"));
   }
   // The resolution itself is a valid step.
   const ScanConfig c = parse_scan_config(std::string(kMinimal) + "[probe]\napproach_step_mm = 0.001\n");
@@ -334,7 +335,7 @@ TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
     SCOPED_TRACE(line);
     const auto e = expect_config_error(std::string(kMinimal) + "[scan]\n" + line + "\n");
     EXPECT_EQ(e.key(), key);
-    EXPECT_NE(e.reason().find("control character"), std::string::npos) << e.reason();
+    EXPECT_THAT(e.reason(), HasSubstr("control character"));
   }
   // Notes may hold tabs and lines; any printable text (UTF-8 included) is fine everywhere.
   const ScanConfig c = parse_scan_config(std::string(kMinimal) +
@@ -390,7 +391,7 @@ TEST(ScanConfig, EveryBadConfigFixtureFailsWithItsKeyAndReason) {
                                            key.compare(key.size() - c.key.size(), c.key.size(), c.key) == 0 &&
                                            key[key.size() - c.key.size() - 1] == '/');
       EXPECT_TRUE(key_ok) << "key '" << key << "', expected '" << c.key << "' (" << e.what() << ")";
-      EXPECT_NE(e.reason().find(c.reason), std::string::npos)
+      EXPECT_THAT(e.reason(), HasSubstr(c.reason))
           << "reason '" << e.reason() << "' lacks '" << c.reason << "'";
     }
   }
@@ -469,16 +470,11 @@ TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
             "scan.strategy");
 }
 
-std::string read(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_file;
 
 TEST(ScanConfig, ARegistrationLatticeOverTheMaximumIsRefusedWithItsSize) {
   // The paper's phantom (80 x 25 mm) at 0.5 mm: 161 x 51 = 8,211 contact searches.
-  std::string text = read(kFixtures / "paper_phantom.toml");
+  std::string text = read_file(kFixtures / "paper_phantom.toml");
   text += "\n[continuous]\nregistration_step_mm = 0.5\n";
   // A raster scan does not register: its region is bounded by region.size_mm alone.
   EXPECT_NO_THROW(parse_scan_config(text));
@@ -502,7 +498,7 @@ TEST(ScanConfig, ARegistrationLatticeOverTheMaximumIsRefusedWithItsSize) {
   EXPECT_GT(registration_lattice_points(c.region.size_mm, suggested - 0.1), kMaxRegistrationPoints)
       << "the step named is the smallest to 0.1 mm";
   // 1 mm over the phantom (2,106 points, as many as its raster) is within the bound.
-  std::string one_mm = read(kFixtures / "paper_phantom.toml");
+  std::string one_mm = read_file(kFixtures / "paper_phantom.toml");
   one_mm += "\n[continuous]\nregistration_step_mm = 1\n";
   EXPECT_EQ(registration_lattice_points(parse_scan_config(one_mm).region.size_mm, 1.0), 2106);
 }

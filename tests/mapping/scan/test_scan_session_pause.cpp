@@ -13,6 +13,7 @@
 #include "palp/mapping/scan/probe_sequence.hpp"
 #include "palp/mapping/scan/sequence_factory.hpp"
 #include "test_scan_session_support.hpp"
+#include "wait_until.hpp"
 
 namespace palp::mapping {
 namespace {
@@ -43,12 +44,13 @@ TEST(ScanSessionPause, HoldsRetractedBetweenPointsUntilResumed) {
       operator_thread = std::thread([&] {
         // Once the session holds (it logged "pause"), it touches neither devices nor database:
         // the tip is out, nothing more is probed; then it resumes.
-        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-        while (std::chrono::steady_clock::now() < deadline && !holding.load())
-          std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        std::this_thread::sleep_for(std::chrono::milliseconds(200));
-        in_contact_while_paused = h.world().contact().contact.in_contact;
-        EXPECT_EQ(h.repo().count_samples(h.scan_id()), 5) << "probed while paused";
+        EXPECT_TRUE(::palp::testing::wait_until([&] { return holding.load(); })) << "the session never held";
+        // However often it is looked at while held.
+        in_contact_while_paused = false;
+        for (int look = 0; look < 20; ++look) {
+          in_contact_while_paused = in_contact_while_paused || h.world().contact().contact.in_contact;
+          EXPECT_EQ(h.repo().count_samples(h.scan_id()), 5) << "probed while paused (look " << look << ")";
+        }
         pause.store(false);
       });
     }
@@ -73,12 +75,16 @@ TEST(ScanSessionPause, AStopEndsTheHoldInterrupted) {
   std::atomic<bool> stop{false};
   std::atomic<bool> pause{false};
   session.set_pause_request(&pause);
+  std::atomic<bool> holding{false};
+  session.set_event_listener([&](storage::EventLevel, const std::string& kind, const std::string&) {
+    if (kind == "pause") holding.store(true);
+  });
   std::thread stopper;
   const ScanResult r = session.run(*sequence, h.psi(), stop, [&](const ScanProgress& p) {
     if (p.done == 3) {
       pause.store(true);
-      stopper = std::thread([&] {
-        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      stopper = std::thread([&] {  // the operator stops the held scan
+        EXPECT_TRUE(::palp::testing::wait_until([&] { return holding.load(); })) << "the session never held";
         stop.store(true);
       });
     }

@@ -20,6 +20,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/continuous_session.hpp"
 #include "palp/mapping/scan/planner.hpp"
@@ -34,12 +35,7 @@
 
 namespace palp::mapping::testing {
 
-inline std::string read_fixture(const std::string& name) {
-  const std::filesystem::path path = std::filesystem::path(PALP_FIXTURES_DIR) / name;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read fixture " + path.string());
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ::palp::testing::read_fixture;
 
 // Replaces the one occurrence of `from` (throws if it is absent, so a fixture edit that no
 // longer applies fails loudly instead of silently testing the unedited config).

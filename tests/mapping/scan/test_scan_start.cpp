@@ -15,11 +15,11 @@
 namespace palp::mapping {
 namespace {
 
-using adaptive_testing::fixture_text;
+using adaptive_testing::read_fixture;
 using adaptive_testing::ScratchFolder;
 
 TEST(ScanStart, RasterSequenceAndTheConfiguredConfiguration) {
-  const ScanConfig config = parse_scan_config(fixture_text("test_one_ball.toml"), "test_one_ball.toml");
+  const ScanConfig config = parse_scan_config(read_fixture("test_one_ball.toml"), "test_one_ball.toml");
   ASSERT_TRUE(config.robot.configuration);
   const ScanStart start = prepare_scan(config);
   ASSERT_NE(start.sequence, nullptr);
@@ -29,7 +29,7 @@ TEST(ScanStart, RasterSequenceAndTheConfiguredConfiguration) {
 }
 
 TEST(ScanStart, AutoIsTheBestSensingConfiguration) {
-  std::string text = fixture_text("test_one_ball.toml");
+  std::string text = read_fixture("test_one_ball.toml");
   const std::string held = "[robot.configuration]";
   const std::size_t from = text.find(held);
   ASSERT_NE(from, std::string::npos);
@@ -47,7 +47,7 @@ TEST(ScanStart, RowRecordsTheConfigAndThePlannedPoints) {
   ScratchFolder folder;
   storage::Database db = storage::Database::open(folder.path() / "start.db");
   storage::Repository repo(db);
-  const ScanConfig config = parse_scan_config(fixture_text("adaptive_small_phantom.toml"), "small");
+  const ScanConfig config = parse_scan_config(read_fixture("adaptive_small_phantom.toml"), "small");
   const ScanStart start = prepare_scan(config);
   const std::int64_t id = create_scan_row(repo, config, *start.sequence, "9.9.9");
   const auto scan = repo.get_scan(id);

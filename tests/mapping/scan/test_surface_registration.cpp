@@ -11,8 +11,10 @@
 #include <utility>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "expect_throws_message.hpp"
 #include "palp/mapping/scan/surface_registration.hpp"
 #include "test_scan_session_support.hpp"
 
@@ -21,6 +23,7 @@ namespace {
 
 using testing::edit;
 using testing::expected_contact_z_mm;
+using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::ScanHarness;
 
@@ -160,13 +163,8 @@ TEST(SurfaceRegistration, TheLatticeSpansTheRegionEdgesIncluded) {
 
 TEST(SurfaceRegistration, OptionsAreValidatedWithTheKey) {
   for (const double bad : {0.0, 0.4, 201.0, std::nan("")}) {
-    try {
-      SurfaceRegistrationOptions{.registration_step_mm = bad}.validate();
-      ADD_FAILURE() << bad << " accepted";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("continuous.registration_step_mm = "), std::string::npos)
-          << e.what();
-    }
+    PALP_EXPECT_THROWS_MESSAGE(SurfaceRegistrationOptions{.registration_step_mm = bad}.validate(),
+                               std::invalid_argument, "continuous.registration_step_mm = ");
   }
   EXPECT_NO_THROW(SurfaceRegistrationOptions{}.validate());
 }
@@ -244,8 +242,8 @@ TEST(SurfaceRegistration, TooFewContactsAreRefusedRetracted) {
     (void)register_surface(h.config(), h.rig(), h.psi(), {}, &kNever);
     ADD_FAILURE() << "no exception";
   } catch (const SurfaceRegistrationFailed& e) {
-    EXPECT_NE(std::string(e.what()).find("0 of 8 lattice points"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("probe.search_range_mm = 3"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("0 of 8 lattice points")) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("probe.search_range_mm = 3")) << e.what();
   }
   EXPECT_LE(h.stage_z_mm(), h.config().region.safe_z_mm + 1e-6);
 }
@@ -338,8 +336,8 @@ TEST(SurfaceRegistration, ALatticeOverTheMaximumIsRefusedWithItsSize) {
     (void)registration_lattice(region, {}, {.registration_step_mm = 0.5});
     ADD_FAILURE() << "accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("continuous.registration_step_mm: "), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("90601 points (301 x 301)"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("continuous.registration_step_mm: ")) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("90601 points (301 x 301)")) << e.what();
   }
   EXPECT_EQ(registration_lattice(region, {}, {.registration_step_mm = 3.125}).size(), 49u * 49u);
 }

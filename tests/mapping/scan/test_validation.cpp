@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "fixtures.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
@@ -21,15 +22,10 @@
 namespace palp::mapping {
 namespace {
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using ::palp::testing::read_fixture;
 
 ScanConfig config_with_seed(const std::string& name, int seed) {
-  std::string text = fixture(name);
+  std::string text = read_fixture(name);
   const std::string from = "seed = 11";
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos);

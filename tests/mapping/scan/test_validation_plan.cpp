@@ -1,5 +1,6 @@
 // The validation plan: the paper's Table IV by default, strict TOML otherwise.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <string>
@@ -9,6 +10,8 @@
 
 namespace palp::mapping {
 namespace {
+
+using ::testing::HasSubstr;
 
 TEST(ValidationPlan, TheDefaultIsTableIv) {
   const ValidationPlan p = table_iv_plan();
@@ -56,7 +59,7 @@ loads_g = [7.5]
   EXPECT_EQ(p.configurations[1].loads_g, (std::vector<double>{7.5}));
   EXPECT_EQ(p.configurations[1].theta_deg, 120.0);
   EXPECT_EQ(p.loads(), 3);
-  EXPECT_NE(p.text.find("repeats = 2"), std::string::npos);
+  EXPECT_THAT(p.text, HasSubstr("repeats = 2"));
 }
 
 std::string key_of(const std::string& text) {
