@@ -13,42 +13,16 @@ import http.server
 import json
 import os
 import re
-import shutil
-import subprocess
 import sys
-import tempfile
 import threading
 import urllib.error
 import urllib.request
 
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
+from browser_support import DEADLINE_S, Console, browser, run_in_scratch_folders, wait_for
 from selenium.webdriver.common.by import By
-from selenium.webdriver.support.ui import WebDriverWait
 
 PALPATE, CONFIG = sys.argv[1:3]
-DEADLINE_S = 60
 TOKEN = "cross-origin-test-token-0123456789"
-
-
-class Console:
-    """`palpate serve` on a free loopback port, stopped with SIGTERM."""
-
-    def __init__(self, folder, *args):
-        self.process = subprocess.Popen(
-            [PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.process.stdout.readline()
-        match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
-        if not match:
-            self.process.kill()
-            raise AssertionError(f"no URL printed: {line!r} {self.process.stderr.read()}")
-        self.url = match.group(1)
-
-    def stop(self):
-        self.process.terminate()
-        code = self.process.wait(timeout=30)
-        assert code == 0, f"palpate serve exited {code}: {self.process.stderr.read()}"
 
 
 class ForeignSite:
@@ -65,7 +39,7 @@ class ForeignSite:
     def stop(self):
         self.server.shutdown()
         self.server.server_close()
-        self.thread.join(timeout=30)
+        self.thread.join(timeout=DEADLINE_S)
 
 
 class QuietHandler(http.server.SimpleHTTPRequestHandler):
@@ -80,7 +54,7 @@ def api(console, method, path, body=None, headers=None):
     data = body.encode() if body is not None else None
     request = urllib.request.Request(console.url + path.lstrip("/"), data=data, method=method, headers=all_headers)
     try:
-        with urllib.request.urlopen(request, timeout=30) as r:
+        with urllib.request.urlopen(request, timeout=DEADLINE_S) as r:
             return r.status, json.load(r)
     except urllib.error.HTTPError as e:
         return e.code, e.read().decode()
@@ -117,22 +91,6 @@ input.value = {json.dumps(value)};
 document.getElementById('form').appendChild(input);
 </script>
 """
-
-
-def browser():
-    options = webdriver.ChromeOptions()
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--no-first-run", "--disable-extensions"):
-        options.add_argument(arg)
-    return webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
-
-
-def wait_for(driver, condition, what):
-    try:
-        return WebDriverWait(driver, DEADLINE_S, poll_frequency=0.2).until(condition)
-    except Exception:
-        raise AssertionError(f"timed out waiting for {what}; page says: "
-                             f"{driver.find_element(By.TAG_NAME, 'body').text[:2000]}")
 
 
 def attack(driver, site, console, config):
@@ -175,7 +133,7 @@ def attack(driver, site, console, config):
 
 
 def without_token(folder, site, config):
-    console = Console(folder)
+    console = Console(PALPATE, folder)
     driver = browser()
     try:
         attack(driver, site, console, config)
@@ -185,7 +143,7 @@ def without_token(folder, site, config):
 
 
 def with_token_after_login(folder, site, config):
-    console = Console(folder, "--token", TOKEN)
+    console = Console(PALPATE, folder, "--token", TOKEN)
     driver = browser()
     try:
         driver.get(console.url + "login?token=" + TOKEN)
@@ -200,21 +158,17 @@ def with_token_after_login(folder, site, config):
 def main():
     with open(CONFIG) as f:
         config = f.read()
-    work = tempfile.mkdtemp(prefix="palp_cross_origin_")
-    try:
-        for test in (without_token, with_token_after_login):
-            folder = os.path.join(work, test.__name__)
-            pages = os.path.join(folder, "site")
-            os.makedirs(pages)
-            site = ForeignSite(pages)
-            try:
-                test(folder, site, config)
-            finally:
-                site.stop()
-            print(f"{test.__name__}: passed")
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    return 0
+
+    def run(test, folder):
+        pages = os.path.join(folder, "site")
+        os.makedirs(pages)
+        site = ForeignSite(pages)
+        try:
+            test(folder, site, config)
+        finally:
+            site.stop()
+
+    return run_in_scratch_folders("palp_cross_origin_", (without_token, with_token_after_login), run)
 
 
 if __name__ == "__main__":

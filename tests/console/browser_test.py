@@ -15,40 +15,17 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 import urllib.error
 import urllib.request
 
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
+from browser_support import DEADLINE_S, Console, browser, run_in_scratch_folders, wait_for
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support import expected_conditions as EC
-from selenium.webdriver.support.ui import Select, WebDriverWait
+from selenium.webdriver.support.ui import Select
 
 PALPATE, FIXTURE, SCREENSHOT = sys.argv[1:4]
-DEADLINE_S = 60
-
-
-class Console:
-    """`palpate serve` on a free loopback port, stopped with SIGTERM."""
-
-    def __init__(self, folder, *args):
-        self.process = subprocess.Popen(
-            [PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.process.stdout.readline()
-        match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
-        if not match:
-            self.process.kill()
-            raise AssertionError(f"no URL printed: {line!r} {self.process.stderr.read()}")
-        self.url = match.group(1)
-
-    def stop(self):
-        self.process.terminate()
-        code = self.process.wait(timeout=30)
-        assert code == 0, f"palpate serve exited {code}: {self.process.stderr.read()}"
 
 
 def status_of(url, headers=None):
@@ -57,26 +34,6 @@ def status_of(url, headers=None):
             return r.status
     except urllib.error.HTTPError as e:
         return e.code
-
-
-def browser(downloads):
-    options = webdriver.ChromeOptions()
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--window-size=1400,1300", "--no-first-run", "--disable-extensions"):
-        options.add_argument(arg)
-    options.add_experimental_option("prefs", {"download.default_directory": downloads,
-                                              "download.prompt_for_download": False})
-    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
-    driver.execute_cdp_cmd("Page.setDownloadBehavior", {"behavior": "allow", "downloadPath": downloads})
-    return driver
-
-
-def wait_for(driver, condition, what, timeout=DEADLINE_S):
-    try:
-        return WebDriverWait(driver, timeout, poll_frequency=0.2).until(condition)
-    except Exception:
-        raise AssertionError(f"timed out waiting for {what}; page says: "
-                             f"{driver.find_element(By.TAG_NAME, 'body').text[:2000]}")
 
 
 def click_fresh(driver, locator, attempts=10):
@@ -102,6 +59,12 @@ def text_of(driver, element_id):
     return driver.find_element(By.ID, element_id).text
 
 
+def stored_samples(console, scan_id=1):
+    """The samples the API says scan `scan_id` has stored."""
+    with urllib.request.urlopen(f"{console.url}api/scans/{scan_id}", timeout=DEADLINE_S) as r:
+        return json.load(r)["samples"]
+
+
 def done_points(driver):
     m = re.match(r"(\d+) / (\d+) points", text_of(driver, "progress-text"))
     return (int(m.group(1)), int(m.group(2))) if m else (0, 0)
@@ -112,8 +75,8 @@ def run_scan_from_the_page(folder, downloads):
     configs = os.path.join(folder, "configs")
     os.makedirs(configs)
     shutil.copy(FIXTURE, os.path.join(configs, "small_scan.toml"))
-    console = Console(folder, "--configs", configs)
-    driver = browser(downloads)
+    console = Console(PALPATE, folder, "--configs", configs)
+    driver = browser(downloads, window_size="1400,1300")
     try:
         driver.get(console.url)
         wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
@@ -144,10 +107,13 @@ def run_scan_from_the_page(folder, downloads):
         # The badge may say paused as soon as the request is taken (the rig's polled state); the
         # session holds once the probe in progress is stored and its "pause" event is logged.
         wait_for(driver, lambda d: " pause:" in text_of(d, "events"), "the session's pause event")
-        time.sleep(0.3)
-        held = done_points(driver)[0]
-        time.sleep(1.0)
-        assert done_points(driver)[0] <= held + 1, "the scan kept probing while paused"
+        # Held from then on: what is stored stays as it was, and the page shows it so, however
+        # often it is looked at.
+        held = stored_samples(console)
+        wait_for(driver, lambda d: done_points(d)[0] == held, "the page showing the held scan's samples")
+        for look in range(20):
+            assert stored_samples(console) == held, f"the scan kept probing while paused (look {look})"
+            assert done_points(driver)[0] == held, f"the page shows progress while paused (look {look})"
         driver.find_element(By.ID, "btn-resume").click()
         wait_for(driver, lambda d: text_of(d, "run-state") == "running", "running again")
         wait_for(driver, lambda d: done_points(d)[0] > held + 1, "progress after resume")
@@ -197,8 +163,8 @@ def compare_two_scans(folder, downloads):
     for config in (one_ball, stiffer_path):
         subprocess.run([PALPATE, "scan", "--quiet", "--no-map", "--config", config,
                         "--db", os.path.join(folder, "console.db")], check=True, capture_output=True, timeout=120)
-    console = Console(folder)
-    driver = browser(downloads)
+    console = Console(PALPATE, folder)
+    driver = browser(downloads, window_size="1400,1300")
     try:
         driver.get(console.url)
         for scan_id in (1, 2):
@@ -234,8 +200,8 @@ def adaptive_live_view(folder, downloads):
     os.makedirs(configs)
     shutil.copy(os.path.join(os.path.dirname(FIXTURE), "adaptive_small_phantom.toml"),
                 os.path.join(configs, "adaptive.toml"))
-    console = Console(folder, "--configs", configs)
-    driver = browser(downloads)
+    console = Console(PALPATE, folder, "--configs", configs)
+    driver = browser(downloads, window_size="1400,1300")
     try:
         driver.get(console.url)
         wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
@@ -272,8 +238,8 @@ def continuous_scan_progress(folder, downloads):
         config = config.replace(old, new, 1)
     with open(os.path.join(configs, "continuous.toml"), "w") as f:
         f.write(config)
-    console = Console(folder, "--configs", configs)
-    driver = browser(downloads)
+    console = Console(PALPATE, folder, "--configs", configs)
+    driver = browser(downloads, window_size="1400,1300")
     try:
         driver.get(console.url)
         wait_for(driver, lambda d: text_of(d, "connection") == "connected", "the live socket")
@@ -317,8 +283,8 @@ def token_is_required(folder, downloads):
                              env=env, capture_output=True, text=True, timeout=30)
     assert refused.returncode == 2, (refused.returncode, refused.stderr)
     assert "token" in refused.stderr, refused.stderr
-    console = Console(folder, "--token", "bench-secret-0123456789")
-    driver = browser(downloads)
+    console = Console(PALPATE, folder, "--token", "bench-secret-0123456789")
+    driver = browser(downloads, window_size="1400,1300")
     try:
         assert status_of(console.url) == 401
         assert status_of(console.url + "api/scans") == 401
@@ -333,18 +299,13 @@ def token_is_required(folder, downloads):
 
 
 def main():
-    work = tempfile.mkdtemp(prefix="palp_browser_")
-    try:
-        for test in (run_scan_from_the_page, compare_two_scans, adaptive_live_view, continuous_scan_progress,
-                     token_is_required):
-            folder = os.path.join(work, test.__name__)
-            downloads = os.path.join(folder, "downloads")
-            os.makedirs(downloads)
-            test(folder, downloads)
-            print(f"{test.__name__}: passed")
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    return 0
+    def run(test, folder):
+        downloads = os.path.join(folder, "downloads")
+        os.makedirs(downloads)
+        test(folder, downloads)
+
+    return run_in_scratch_folders("palp_browser_", (run_scan_from_the_page, compare_two_scans, adaptive_live_view,
+                                                    continuous_scan_progress, token_is_required), run)
 
 
 if __name__ == "__main__":
