@@ -22,6 +22,7 @@
 #include "palp/console/server.hpp"
 #include "palp/core/notation.hpp"
 #include "scratch_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -42,33 +43,29 @@ ServerOptions options_for(const ScratchDir& dir) {
 }
 
 json wait_for_complete(std::uint16_t port, std::int64_t id) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   json scan;
-  while (std::chrono::steady_clock::now() < end) {
-    const Reply r = get(port, "/api/scans/" + std::to_string(id));
-    if (r.status == 200) {
-      scan = json::parse(r.body);
-      if (scan["scan"]["status"] == "complete" && !scan["maps"].empty()) return scan;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ADD_FAILURE() << "scan " << id << " never completed: " << scan.dump();
+  const bool completed = ::palp::testing::wait_until(
+      [&] {
+        const Reply r = get(port, "/api/scans/" + std::to_string(id));
+        if (r.status != 200) return false;
+        scan = json::parse(r.body);
+        return scan["scan"]["status"] == "complete" && !scan["maps"].empty();
+      },
+      std::chrono::seconds(120), std::chrono::milliseconds(50));
+  if (!completed) ADD_FAILURE() << "scan " << id << " never completed: " << scan.dump();
   return scan;
 }
 
 // Polls GET /api/rig until the rig is idle with a known position (its devices are open).
 json wait_for_idle_rig(std::uint16_t port) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   json rig;
-  while (std::chrono::steady_clock::now() < end) {
+  const bool idle = ::palp::testing::wait_until([&] {
     rig = json::parse(get(port, "/api/rig").body);
     const json& p = rig["position_mm"];
-    if (rig["state"] == "idle" && rig["scan_id"].is_null() && p.is_array() &&
-        std::all_of(p.begin(), p.end(), [](const json& v) { return v.is_number(); }))
-      return rig;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ADD_FAILURE() << "the rig never became idle: " << rig.dump();
+    return rig["state"] == "idle" && rig["scan_id"].is_null() && p.is_array() &&
+           std::all_of(p.begin(), p.end(), [](const json& v) { return v.is_number(); });
+  });
+  if (!idle) ADD_FAILURE() << "the rig never became idle: " << rig.dump();
   return rig;
 }
 

@@ -121,16 +121,15 @@ TEST(SecDescriptors, ConnectionsOverTheCapAreTurnedAwayAndTheScanKeepsItsDescrip
   // since the console has no connection to spare).
   std::optional<storage::ScanRecord> scan;
   std::size_t maps = 0;
-  for (int i = 0; i < 1200; ++i) {
-    {
-      storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
-      storage::Repository repo(db);
-      scan = repo.get_scan(id);
-      maps = repo.list_maps(id).size();
-    }
-    if (scan && scan->status != storage::ScanStatus::kRunning && maps > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  ::palp::testing::wait_until(
+      [&] {
+        storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
+        storage::Repository repo(db);
+        scan = repo.get_scan(id);
+        maps = repo.list_maps(id).size();
+        return scan && scan->status != storage::ScanStatus::kRunning && maps > 0;
+      },
+      std::chrono::seconds(120), std::chrono::milliseconds(100));
   ASSERT_TRUE(scan.has_value());
   EXPECT_EQ(scan->status, storage::ScanStatus::kComplete);
   EXPECT_EQ(maps, 1u);
