@@ -1,7 +1,6 @@
 // Every injected fault ends in its typed error within its timeout: the real drivers over
 // loopback TCP against a simulator told to misbehave. No hang, no crash, no leaked socket.
 
-#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -20,7 +19,6 @@ namespace palp::devices::sim {
 namespace {
 
 using namespace std::chrono_literals;
-using ::testing::HasSubstr;
 
 SimulatorConfig instant() {
   SimulatorConfig c;

@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "expect_throws_message.hpp"
@@ -21,7 +20,6 @@
 namespace palp::mapping {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::ScanHarness;
 
