@@ -135,6 +135,7 @@ TEST(SurfaceFit, ALevelSampleHasTheNormalAlongZ) {
 TEST(SurfaceFit, CollinearPointsFitTheirLineLevelAcrossIt) {
   // One lattice row (a region of zero height): the slope along it is known, across it not.
   std::vector<SurfacePoint> pts;
+  pts.reserve(10);
   for (int i = 0; i < 10; ++i) pts.push_back({20.0 + 10.0 * i, 30.0, 24.0 + 0.1 * i});
   const FittedSurface s = FittedSurface::fit(pts);
   EXPECT_EQ(s.kind(), SurfaceKind::kPlane);

@@ -461,7 +461,12 @@ TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
                                                                 {"max_depth_error_mm", "6"},
                                                                 {"speed_mm_per_s", "\"fast\""}};
   for (const auto& [key, value] : bad) {
-    const auto e = expect_config_error(std::string(kMinimal) + "[continuous]\n" + key + " = " + value + "\n");
+    std::string text = std::string(kMinimal) + "[continuous]\n";
+    text += key;
+    text += " = ";
+    text += value;
+    text += "\n";
+    const auto e = expect_config_error(text);
     EXPECT_EQ(e.key(), "continuous." + key) << value;
   }
   EXPECT_EQ(expect_config_error(std::string(kMinimal) + "[continuous]\nspeed = 5\n").key(),
