@@ -134,6 +134,7 @@ TEST(SurfaceFitLocal, TheBlendsGradientMatchesFiniteDifferences) {
 
 TEST(SurfaceFitLocal, ManyPointsOnOneLineFitTheirLine) {
   std::vector<SurfacePoint> pts;
+  pts.reserve(1000);
   for (int i = 0; i < 1000; ++i) pts.push_back({0.1 * i, 30.0, 24.0 + 0.01 * i});
   const FittedSurface s = FittedSurface::fit(pts);
   EXPECT_EQ(s.kind(), SurfaceKind::kPlane);
