@@ -17,10 +17,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/server.hpp"
 #include "palp/core/notation.hpp"
 #include "scratch_dir.hpp"
+#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -30,12 +32,7 @@ using namespace palp::console::testing;
 using palp::testing::ScratchDir;
 using ::testing::HasSubstr;
 
-std::string fixture(const std::string& name) {
-  std::ifstream in(std::string(PALP_FIXTURES_DIR) + "/" + name);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::palp::testing::read_fixture;
 
 ServerOptions options_for(const ScratchDir& dir) {
   ServerOptions o;
@@ -46,33 +43,29 @@ ServerOptions options_for(const ScratchDir& dir) {
 }
 
 json wait_for_complete(std::uint16_t port, std::int64_t id) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   json scan;
-  while (std::chrono::steady_clock::now() < end) {
-    const Reply r = get(port, "/api/scans/" + std::to_string(id));
-    if (r.status == 200) {
-      scan = json::parse(r.body);
-      if (scan["scan"]["status"] == "complete" && !scan["maps"].empty()) return scan;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ADD_FAILURE() << "scan " << id << " never completed: " << scan.dump();
+  const bool completed = ::palp::testing::wait_until(
+      [&] {
+        const Reply r = get(port, "/api/scans/" + std::to_string(id));
+        if (r.status != 200) return false;
+        scan = json::parse(r.body);
+        return scan["scan"]["status"] == "complete" && !scan["maps"].empty();
+      },
+      std::chrono::seconds(120), std::chrono::milliseconds(50));
+  if (!completed) ADD_FAILURE() << "scan " << id << " never completed: " << scan.dump();
   return scan;
 }
 
 // Polls GET /api/rig until the rig is idle with a known position (its devices are open).
 json wait_for_idle_rig(std::uint16_t port) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   json rig;
-  while (std::chrono::steady_clock::now() < end) {
+  const bool idle = ::palp::testing::wait_until([&] {
     rig = json::parse(get(port, "/api/rig").body);
     const json& p = rig["position_mm"];
-    if (rig["state"] == "idle" && rig["scan_id"].is_null() && p.is_array() &&
-        std::all_of(p.begin(), p.end(), [](const json& v) { return v.is_number(); }))
-      return rig;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ADD_FAILURE() << "the rig never became idle: " << rig.dump();
+    return rig["state"] == "idle" && rig["scan_id"].is_null() && p.is_array() &&
+           std::all_of(p.begin(), p.end(), [](const json& v) { return v.is_number(); });
+  });
+  if (!idle) ADD_FAILURE() << "the rig never became idle: " << rig.dump();
   return rig;
 }
 
@@ -134,7 +127,7 @@ TEST(SecJogForce, RepeatedZJogsIntoTheSampleStopAtTheForceLimitAndARetractStillR
   const auto port = server.port();
   // A scan first: it finds where the surface is (and leaves the robot at its probing
   // configuration, theta_L = 60 deg).
-  const Reply started = post(port, "/api/scans", fixture("test_one_ball.toml"), as_client("A"));
+  const Reply started = post(port, "/api/scans", read_fixture("test_one_ball.toml"), as_client("A"));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::int64_t id = json::parse(started.body)["id"];
   wait_for_complete(port, id);
@@ -227,9 +220,9 @@ void write_file(const std::string& path, const std::string& text) {
 // jog, clear of the sample, first takes the probing configuration (theta_L = 60 deg).
 TEST(SecJogForce, TheForcesOfAJogArePushedLiveWhileTheStageMoves) {
   ScratchDir dir;
-  std::string config = fixture("test_one_ball.toml");
+  std::string config = read_fixture("test_one_ball.toml");
   const std::string instant = "mode = \"instant\"";
-  ASSERT_NE(config.find(instant), std::string::npos);
+  ASSERT_THAT(config, HasSubstr(instant));
   config.replace(config.find(instant), instant.size(), "mode = \"realtime\"");
   config += "\n[geometry]\ncontact_normal = [0, 0, 1]\n";
   write_file(dir.file("rig.toml"), config);

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "expect_throws_message.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/compare/compare.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
@@ -192,12 +193,7 @@ TEST(ContinuousScan, AStopRequestEndsItLiftedClear) {
 TEST(ContinuousScan, OptionsAreCheckedWithTheirKey) {
   ContinuousOptions o;
   o.speed_mm_per_s = 0.0;
-  try {
-    o.validate();
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("continuous.speed_mm_per_s"), std::string::npos) << e.what();
-  }
+  PALP_EXPECT_THROWS_MESSAGE(o.validate(), std::invalid_argument, "continuous.speed_mm_per_s");
   o = ContinuousOptions{};
   o.bin_mm = -1.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
