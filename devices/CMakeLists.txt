@@ -9,4 +9,5 @@ target_link_libraries(palp_devices PUBLIC palp::core Boost::headers Threads::Thr
                       PRIVATE palp_warnings fmt::fmt)
 
 add_subdirectory(config)
+add_subdirectory(operator_io)
 add_subdirectory(sim)

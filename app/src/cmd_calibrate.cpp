@@ -20,9 +20,9 @@
 #include "database_command.hpp"
 #include "device_command.hpp"
 #include "flag_values.hpp"
-#include "operator_prompts.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/devices/pulley_loader.hpp"
+#include "palp/devices/operator_io/operator_prompts.hpp"
+#include "palp/devices/operator_io/pulley_loader.hpp"
 #include "palp/devices/sim/calibration_weights.hpp"
 #include "palp/devices/sim/optical_tracker.hpp"
 #include "palp/devices/sim/simulator.hpp"
@@ -152,7 +152,7 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
     return kExitOk;
   }
   const bool simulated = config.devices.actuators == "sim";
-  if (!simulated && !stdin_is_terminal()) {
+  if (!simulated && !devices::operator_io::stdin_is_terminal()) {
     throw UsageError(
         "calibrate kinematics: no tracker on this rig and no terminal to type the angles in: give "
         "--measurements FILE.csv");
@@ -169,14 +169,15 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
   std::unique_ptr<devices::TipTracker> tracker;
-  std::unique_ptr<mapping::AngleReader> reader;
+  std::unique_ptr<devices::operator_io::AngleReader> reader;
   if (opened.simulator) {
     // The simulated rig's tracker measures its true robot; the fit sees only the measurements.
     tracker = std::make_unique<devices::sim::OpticalTracker>(opened.simulator->world(), opt.tracker_noise_deg,
                                                              opened.simulator->config().world.seed);
     reader = std::make_unique<mapping::TrackerAngleReader>(*tracker);
   } else {
-    reader = std::make_unique<PromptAngleReader>(std::cin, ctx.err, StopSignalScope::requested());
+    reader = std::make_unique<devices::operator_io::PromptAngleReader>(std::cin, ctx.err,
+                                                                       StopSignalScope::requested());
   }
   auto result = mapping::run_kinematic_calibration(*opened.robot, *opened.clock, *reader, options);
   if (!result) return failed(result.error(), ctx);
@@ -262,7 +263,7 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   if (weights_uri == "sim" && !simulated)
     throw UsageError("--weights sim: the built-in simulator hangs the masses only on simulated load cells");
   if (!by_operator && weights_uri != "sim") (void)parse_uri_flag("--weights", weights_uri);
-  if (by_operator && !opt.yes && !stdin_is_terminal()) {
+  if (by_operator && !opt.yes && !devices::operator_io::stdin_is_terminal()) {
     throw UsageError(
         "calibrate loadcells: no terminal to confirm each mass on: give --yes (the masses are hung as "
         "asked, without confirming), or --weights URI for a pulley that hangs them");
@@ -279,13 +280,14 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   mapping::OpenedRobot opened = open_robot(config);
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
-  std::unique_ptr<devices::CalibrationWeights> weights;
+  std::unique_ptr<devices::operator_io::CalibrationWeights> weights;
   if (weights_uri == "sim" && opened.simulator) {
     weights = std::make_unique<devices::sim::SimulatedWeights>(opened.simulator->world());
   } else if (by_operator) {
-    weights = std::make_unique<OperatorWeights>(std::cin, ctx.err, StopSignalScope::requested(), !opt.yes);
+    weights = std::make_unique<devices::operator_io::OperatorWeights>(std::cin, ctx.err,
+                                                                      StopSignalScope::requested(), !opt.yes);
   } else {
-    auto pulley = devices::open_pulley_loader(weights_uri);
+    auto pulley = devices::operator_io::open_pulley_loader(weights_uri);
     if (!pulley) throw DeviceFailure(pulley.error());
     weights = std::move(*pulley);
   }

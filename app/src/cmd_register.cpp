@@ -19,10 +19,10 @@
 #include "cli.hpp"
 #include "database_command.hpp"
 #include "flag_values.hpp"
-#include "operator_prompts.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/printable_text.hpp"
 #include "palp/devices/motion_limits.hpp"
+#include "palp/devices/operator_io/operator_prompts.hpp"
 #include "palp/devices/sim/simulated_operator.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
@@ -186,7 +186,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
     print(ctx, result, id, o, opt.json);
     return kExitOk;
   }
-  if (!simulated && !stdin_is_terminal()) {
+  if (!simulated && !devices::operator_io::stdin_is_terminal()) {
     throw UsageError(
         "register: no terminal to sight the marks at: run it on a terminal, or give the stage position of "
         "each "
@@ -203,15 +203,15 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
   if (!opened) throw DeviceFailure(opened.error());
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
-  std::unique_ptr<devices::MarkSighter> sighter;
+  std::unique_ptr<devices::operator_io::MarkSighter> sighter;
   if (opened->simulator) {
     // The simulated operator sees where the phantom lies; the fit sees only the stage.
     sighter = std::make_unique<devices::sim::SimulatedOperator>(opened->simulator->world(), *opened->stage,
                                                                 opt.sighting_noise_mm,
                                                                 opened->simulator->config().world.seed);
   } else {
-    sighter =
-        std::make_unique<PromptMarkSighter>(std::cin, ctx.err, StopSignalScope::requested(), *opened->stage);
+    sighter = std::make_unique<devices::operator_io::PromptMarkSighter>(
+        std::cin, ctx.err, StopSignalScope::requested(), *opened->stage);
   }
   auto result =
       mapping::run_sample_registration(*opened->stage, *opened->robot, *opened->clock, *sighter, options);

@@ -14,8 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "operator_tip_loader.hpp"
 #include "output_folder.hpp"
+#include "palp/devices/operator_io/operator_tip_loader.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -69,11 +69,11 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   if (!opened) throw DeviceFailure(opened.error());
 
   StopSignalScope signals;
-  std::unique_ptr<devices::TipLoader> operator_loader;
+  std::unique_ptr<devices::operator_io::TipLoader> operator_loader;
   if (by_operator)
-    operator_loader =
-        std::make_unique<OperatorTipLoader>(ctx.err, STDIN_FILENO, opt.yes, StopSignalScope::requested());
-  devices::TipLoader& loader = opened->loader ? *opened->loader : *operator_loader;
+    operator_loader = std::make_unique<devices::operator_io::OperatorTipLoader>(
+        ctx.err, STDIN_FILENO, opt.yes, StopSignalScope::requested());
+  devices::operator_io::TipLoader& loader = opened->loader ? *opened->loader : *operator_loader;
   mapping::ValidationRig rig{*opened->robot, loader, *opened->clock};
   const mapping::ValidationOutcome outcome = mapping::run_validation(
       plan, rig, StopSignalScope::requested(), [&](const mapping::ValidationStep& step) {

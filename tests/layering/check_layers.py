@@ -5,7 +5,9 @@ layer must not use. The layers, lowest first:
   core            kinematics, statics, sensing           Eigen only
   devices         drivers over transports                core, Boost.Asio
   devices/config  strict TOML tables                     core, toml++
-  devices/sim     the physics simulator and emulators    devices, config, toml++
+  devices/operator_io the operator in the loop (weights, marks, angles; the terminal, the pulley)
+                                                         devices, core
+  devices/sim     the physics simulator and emulators    devices, operator_io, config, toml++
   storage         SQLite schema and repositories         SQLiteCpp
   mapping/field   map making                             core, OpenCV
   mapping/adaptive adaptive sampling                     field, Eigen
@@ -24,6 +26,7 @@ ROOMS = {
     "core": "core",
     "devices": "devices",
     "devices/config": "config",
+    "devices/operator_io": "operator_io",
     "devices/sim": "sim",
     "storage": "storage",
     "mapping/field": "field",
@@ -36,6 +39,7 @@ ROOMS = {
 # Room of an included project header, by its include path.
 HEADER_ROOMS = [
     ("palp/devices/sim/", "sim"),
+    ("palp/devices/operator_io/", "operator_io"),
     ("palp/devices/", "devices"),
     ("palp/core/", "core"),
     ("palp/config/", "config"),
@@ -50,15 +54,17 @@ ALLOWED = {
     "core": {"core"},
     "devices": {"devices", "core"},
     "config": {"config", "core"},
-    "sim": {"sim", "config", "devices", "core"},
+    "operator_io": {"operator_io", "devices", "core"},
+    "sim": {"sim", "config", "operator_io", "devices", "core"},
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan": {"scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "scan": {"scan", "adaptive", "field", "operator_io", "devices", "sim", "config", "storage", "core"},
     # The console drives the rig through the scan's rig and the device interfaces, never a
     # simulator or a driver family directly.
     "console": {"console", "scan", "adaptive", "field", "devices", "config", "storage", "core"},
-    "app": {"app", "console", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "app": {"app", "console", "scan", "adaptive", "field", "operator_io", "devices", "sim", "config", "storage",
+            "core"},
 }
 
 # Third-party headers a room must not include.
@@ -66,6 +72,7 @@ FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "config": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "operator_io": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],

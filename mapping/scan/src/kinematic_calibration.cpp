@@ -67,10 +67,9 @@ KinematicCalibrationResult fit_kinematic_points(std::vector<KinematicPoint> poin
   return result;
 }
 
-devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(devices::Robot& robot,
-                                                                        devices::Clock& clock,
-                                                                        AngleReader& reader,
-                                                                        KinematicCalibrationOptions options) {
+devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(
+    devices::Robot& robot, devices::Clock& clock, devices::operator_io::AngleReader& reader,
+    KinematicCalibrationOptions options) {
   // Commands by Eq. (1): the calibration measures what the nominal model does.
   core::RobotParameters nominal = robot.parameters();
   nominal.kappa = 1.0;

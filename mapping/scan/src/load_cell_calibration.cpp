@@ -53,7 +53,7 @@ devices::Expected<CountStats> read_counts(devices::LoadCells& cells, int channel
 }  // namespace
 
 devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
-    devices::LoadCells& cells, devices::CalibrationWeights& weights, devices::Clock& clock,
+    devices::LoadCells& cells, devices::operator_io::CalibrationWeights& weights, devices::Clock& clock,
     const LoadCellCalibrationOptions& options) {
   if (!(std::isfinite(options.mass_g) && options.mass_g > 0.0)) {
     throw std::invalid_argument(fmt::format("calibration mass must be > 0 g, got {:g}", options.mass_g));

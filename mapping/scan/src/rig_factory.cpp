@@ -5,7 +5,7 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/devices/device_factory.hpp"
-#include "palp/devices/pulley_loader.hpp"
+#include "palp/devices/operator_io/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace palp::mapping {
@@ -99,7 +99,7 @@ devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& c
   if (!robot) return robot.error();
   out.robot = std::move(*robot);
   if (weights != kOperatorWeights) {
-    auto pulley = devices::open_pulley_loader(weights, {}, opener);
+    auto pulley = devices::operator_io::open_pulley_loader(weights, {}, opener);
     if (!pulley) return pulley.error();
     out.loader = std::move(*pulley);
   }

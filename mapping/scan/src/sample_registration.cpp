@@ -73,7 +73,7 @@ std::optional<std::string> registration_fit_problem(const RegistrationResult& re
 
 devices::Expected<RegistrationResult> run_sample_registration(devices::Positioner& stage,
                                                               devices::Robot& robot, devices::Clock& clock,
-                                                              devices::MarkSighter& sighter,
+                                                              devices::operator_io::MarkSighter& sighter,
                                                               const RegistrationOptions& options) {
   std::vector<Eigen::Vector2d> marks_m;
   for (const auto& k : options.marks_mm) marks_m.push_back(core::mm_to_m(k));

@@ -9,10 +9,11 @@
 #include "eigen_testing.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/statics.hpp"
-#include "palp/devices/pulley_loader.hpp"
+#include "palp/devices/operator_io/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace palp::devices::sim {
+using operator_io::PulleyLoader;
 namespace {
 
 SimulatorConfig instant() {
@@ -22,7 +23,7 @@ SimulatorConfig instant() {
 }
 
 std::unique_ptr<PulleyLoader> connect(Simulator& sim) {
-  auto loader = open_pulley_loader("sim", {}, sim.opener());
+  auto loader = operator_io::open_pulley_loader("sim", {}, sim.opener());
   EXPECT_TRUE(loader.has_value()) << (loader ? "" : loader.error().describe());
   return loader ? std::move(*loader) : nullptr;
 }
@@ -98,7 +99,7 @@ TEST(Pulley, HangsAMassOnOneBackboneAndTakesItOff) {
   Simulator sim(instant());
   auto loader = connect(sim);
   ASSERT_TRUE(loader);
-  CalibrationWeights& weights = *loader;
+  operator_io::CalibrationWeights& weights = *loader;
   ASSERT_TRUE(weights.hang(1, 200.0).has_value());
   EXPECT_EQ(sim.world().hung_masses_g(), (std::array<double, 3>{0.0, 200.0, 0.0}));
   EXPECT_EQ(sim.world().tip_load(), Eigen::Vector3d::Zero()) << "not at the tip";
@@ -121,7 +122,7 @@ TEST(Pulley, HangsAMassOnOneBackboneAndTakesItOff) {
 TEST(Pulley, ServedOverTcpLikeTheOtherDevices) {
   Simulator sim(instant());
   sim.start_tcp();
-  auto loader = open_pulley_loader(sim.tcp_uri(kWeights));
+  auto loader = operator_io::open_pulley_loader(sim.tcp_uri(kWeights));
   ASSERT_TRUE(loader.has_value()) << loader.error().describe();
   ASSERT_TRUE((*loader)->apply(15.4, 0.0).has_value());
   EXPECT_NEAR(sim.world().tip_load().x(), core::grams_to_newtons(15.4), 1e-9);

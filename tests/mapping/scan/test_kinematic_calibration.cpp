@@ -32,9 +32,10 @@ ScanConfig rig_config(int seed) {
 }
 
 // Counts what the procedure asks of a reader, so a test can see every pose was measured.
-class CountingReader final : public AngleReader {
+class CountingReader final : public devices::operator_io::AngleReader {
  public:
-  explicit CountingReader(AngleReader& inner, const std::atomic<bool>* stop_after = nullptr, int limit = 0)
+  explicit CountingReader(devices::operator_io::AngleReader& inner,
+                          const std::atomic<bool>* stop_after = nullptr, int limit = 0)
       : inner_(inner), limit_(limit), stop_(stop_after) {}
   devices::Expected<double> actual_theta_L_rad(const core::Configuration& desired, int index,
                                                int count) override {
@@ -45,7 +46,7 @@ class CountingReader final : public AngleReader {
   int calls = 0;
 
  private:
-  AngleReader& inner_;
+  devices::operator_io::AngleReader& inner_;
   int limit_;
   const std::atomic<bool>* stop_;
 };

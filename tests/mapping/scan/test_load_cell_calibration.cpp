@@ -21,9 +21,9 @@ namespace {
 using testing::read_fixture;
 
 // Counts the masses asked for; stops after `limit` hangs when given a stop flag.
-class StoppingWeights final : public devices::CalibrationWeights {
+class StoppingWeights final : public devices::operator_io::CalibrationWeights {
  public:
-  StoppingWeights(devices::CalibrationWeights& inner, std::atomic<bool>& stop, int limit)
+  StoppingWeights(devices::operator_io::CalibrationWeights& inner, std::atomic<bool>& stop, int limit)
       : inner_(inner), stop_(stop), limit_(limit) {}
   devices::Status hang(int channel, double mass_g) override {
     if (++hangs >= limit_) stop_.store(true);
@@ -37,7 +37,7 @@ class StoppingWeights final : public devices::CalibrationWeights {
   int removes = 0;
 
  private:
-  devices::CalibrationWeights& inner_;
+  devices::operator_io::CalibrationWeights& inner_;
   std::atomic<bool>& stop_;
   int limit_;
 };
@@ -97,7 +97,7 @@ TEST(LoadCellCalibrationProcedure, AChannelThatDoesNotRespondIsNamed) {
   auto opened = open_robot_only(config);
   ASSERT_TRUE(opened.has_value());
   // Masses that never arrive: an operator who confirmed without hanging anything.
-  class Nothing final : public devices::CalibrationWeights {
+  class Nothing final : public devices::operator_io::CalibrationWeights {
    public:
     devices::Status hang(int, double) override { return devices::ok(); }
     devices::Status remove(int) override { return devices::ok(); }

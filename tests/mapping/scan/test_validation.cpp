@@ -111,7 +111,7 @@ TEST(Validation, AStopTakesTheWeightsOffAndReturnsNothing) {
 }
 
 // Whoever hangs the weights may fail or be stopped at any step: the weights come off.
-class ScriptedLoader final : public devices::TipLoader {
+class ScriptedLoader final : public devices::operator_io::TipLoader {
  public:
   explicit ScriptedLoader(devices::DeviceErrorKind fail_with) : fail_with_(fail_with) {}
   devices::Status apply(double, double) override {

@@ -8,7 +8,7 @@
 
 #include <cstdint>
 
-#include "palp/devices/mark_sighter.hpp"
+#include "palp/devices/operator_io/mark_sighter.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/sim/world.hpp"
 
@@ -16,7 +16,7 @@ namespace palp::devices::sim {
 
 inline constexpr double kDefaultSightingNoiseMm = 0.1;
 
-class SimulatedOperator final : public MarkSighter {
+class SimulatedOperator final : public operator_io::MarkSighter {
  public:
   // `world` and `stage` must outlive the operator. Throws std::invalid_argument for a
   // negative or non-finite noise.

@@ -14,24 +14,15 @@
 #include "palp/core/types.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
+#include "palp/devices/operator_io/angle_reader.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/tip_tracker.hpp"
 
 namespace palp::mapping {
 
-// Where the actual theta_L of a pose comes from. kInterrupted: the operator stopped.
-class AngleReader {
- public:
-  virtual ~AngleReader() = default;
-  // The actual theta_L (rad) of the robot standing at pose `index` (0-based) of `count`,
-  // commanded to `desired`.
-  virtual devices::Expected<double> actual_theta_L_rad(const core::Configuration& desired, int index,
-                                                       int count) = 0;
-};
-
 // Reads theta_L from a tip tracker: the mean of `measurements` poses of the end disk
 // (core::theta_L_from_end_disk).
-class TrackerAngleReader final : public AngleReader {
+class TrackerAngleReader final : public devices::operator_io::AngleReader {
  public:
   explicit TrackerAngleReader(devices::TipTracker& tracker, int measurements = 5);
   devices::Expected<double> actual_theta_L_rad(const core::Configuration& desired, int index,
@@ -76,9 +67,8 @@ KinematicCalibrationResult fit_kinematic_points(std::vector<KinematicPoint> poin
 // it with DeviceErrorKind::kInterrupted; device failures come back as the error. The robot
 // is driven straight at the end in every case (a failure there is reported if nothing
 // failed before).
-devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(devices::Robot& robot,
-                                                                        devices::Clock& clock,
-                                                                        AngleReader& reader,
-                                                                        KinematicCalibrationOptions options);
+devices::Expected<KinematicCalibrationResult> run_kinematic_calibration(
+    devices::Robot& robot, devices::Clock& clock, devices::operator_io::AngleReader& reader,
+    KinematicCalibrationOptions options);
 
 }  // namespace palp::mapping

@@ -1,7 +1,7 @@
 #pragma once
 // The load-cell calibration procedure: for each channel in turn, a tare (the mean counts
 // with nothing hung: the offset), then a known mass hung on that backbone (through
-// devices::CalibrationWeights: the operator, or the simulator), the mean counts under it,
+// devices::operator_io::CalibrationWeights: the operator, or the simulator), the mean counts under it,
 // and the gain grams = (counts - offset) * gain, i.e. gain = mass / (loaded - offset). The
 // reading noise is the standard deviation of one reading at the tare, in grams by the new
 // gain. Every reading comes through the LoadCells device. Masses are taken off again when
@@ -10,10 +10,10 @@
 #include <array>
 #include <atomic>
 
-#include "palp/devices/calibration_weights.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
 #include "palp/devices/load_cells.hpp"
+#include "palp/devices/operator_io/calibration_weights.hpp"
 
 namespace palp::mapping {
 
@@ -42,7 +42,7 @@ struct LoadCellCalibrationOptions {
 // change under the mass by more than 2 counts and 5 standard errors of the reading noise is a
 // kProtocol failure naming the channel.
 devices::Expected<LoadCellCalibrationResult> run_load_cell_calibration(
-    devices::LoadCells& cells, devices::CalibrationWeights& weights, devices::Clock& clock,
+    devices::LoadCells& cells, devices::operator_io::CalibrationWeights& weights, devices::Clock& clock,
     const LoadCellCalibrationOptions& options);
 
 }  // namespace palp::mapping

@@ -11,9 +11,9 @@
 #include "palp/devices/device_error.hpp"
 #include "palp/devices/device_factory.hpp"
 #include "palp/devices/load_cell_board.hpp"
+#include "palp/devices/operator_io/tip_loader.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/devices/tip_loader.hpp"
 #include "palp/mapping/scan/probe_cycle.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
@@ -59,7 +59,8 @@ struct ValidationDevices {
   std::shared_ptr<devices::Clock> clock;
   std::shared_ptr<devices::sim::Simulator> simulator;  // set when the devices are `sim`
   std::unique_ptr<devices::Robot> robot;
-  std::unique_ptr<devices::TipLoader> loader;  // null for kOperatorWeights: the caller supplies one
+  // Null for kOperatorWeights: the caller supplies one.
+  std::unique_ptr<devices::operator_io::TipLoader> loader;
 };
 
 // Weights hung by hand by the operator, who confirms each at a prompt.

@@ -16,7 +16,7 @@
 #include "palp/core/types.hpp"
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
-#include "palp/devices/mark_sighter.hpp"
+#include "palp/devices/operator_io/mark_sighter.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
 
@@ -63,7 +63,7 @@ std::optional<std::string> registration_fit_problem(const RegistrationResult& re
 // std::invalid_argument for unusable marks before any device moves.
 devices::Expected<RegistrationResult> run_sample_registration(devices::Positioner& stage,
                                                               devices::Robot& robot, devices::Clock& clock,
-                                                              devices::MarkSighter& sighter,
+                                                              devices::operator_io::MarkSighter& sighter,
                                                               const RegistrationOptions& options);
 
 }  // namespace palp::mapping

@@ -20,15 +20,15 @@
 
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
+#include "palp/devices/operator_io/tip_loader.hpp"
 #include "palp/devices/robot.hpp"
-#include "palp/devices/tip_loader.hpp"
 #include "palp/mapping/scan/validation_plan.hpp"
 
 namespace palp::mapping {
 
 struct ValidationRig {
   devices::Robot& robot;  // its parameters are the model the sensor believes
-  devices::TipLoader& loader;
+  devices::operator_io::TipLoader& loader;
   devices::Clock& clock;
 };
 

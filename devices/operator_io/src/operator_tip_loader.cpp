@@ -1,4 +1,4 @@
-#include "operator_tip_loader.hpp"
+#include "palp/devices/operator_io/operator_tip_loader.hpp"
 
 #include <poll.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 
 #include "palp/core/notation.hpp"
 
-namespace palp::app {
+namespace palp::devices::operator_io {
 namespace {
 
 constexpr int kPollSliceMs = 100;  // a stop request is seen within this
@@ -71,4 +71,4 @@ devices::Status OperatorTipLoader::remove() {
   return s;
 }
 
-}  // namespace palp::app
+}  // namespace palp::devices::operator_io

@@ -8,16 +8,16 @@
 #include <istream>
 #include <ostream>
 
-#include "palp/devices/calibration_weights.hpp"
-#include "palp/devices/mark_sighter.hpp"
+#include "palp/devices/operator_io/angle_reader.hpp"
+#include "palp/devices/operator_io/calibration_weights.hpp"
+#include "palp/devices/operator_io/mark_sighter.hpp"
 #include "palp/devices/positioner.hpp"
-#include "palp/mapping/scan/kinematic_calibration.hpp"
 
-namespace palp::app {
+namespace palp::devices::operator_io {
 
 bool stdin_is_terminal();
 
-class PromptAngleReader final : public mapping::AngleReader {
+class PromptAngleReader final : public AngleReader {
  public:
   PromptAngleReader(std::istream& in, std::ostream& out, const std::atomic<bool>& stop)
       : in_(in), out_(out), stop_(stop) {}
@@ -32,7 +32,7 @@ class PromptAngleReader final : public mapping::AngleReader {
 
 // Asks the operator to hang (and take off) the mass on each backbone; with `confirm` false
 // (--yes) it only says so and goes on after the settling time.
-class OperatorWeights final : public devices::CalibrationWeights {
+class OperatorWeights final : public CalibrationWeights {
  public:
   OperatorWeights(std::istream& in, std::ostream& out, const std::atomic<bool>& stop, bool confirm)
       : in_(in), out_(out), stop_(stop), confirm_(confirm) {}
@@ -50,7 +50,7 @@ class OperatorWeights final : public devices::CalibrationWeights {
 // The operator sighting a mark for the registration: asked to bring the tip over each mark,
 // jogging the stage from the prompt ("x 1.5", "y -0.2": mm through the stage's driver, at
 // the travel feed) until the mark is under the tip, then Enter.
-class PromptMarkSighter final : public devices::MarkSighter {
+class PromptMarkSighter final : public MarkSighter {
  public:
   PromptMarkSighter(std::istream& in, std::ostream& out, const std::atomic<bool>& stop,
                     devices::Positioner& stage)
@@ -64,4 +64,4 @@ class PromptMarkSighter final : public devices::MarkSighter {
   devices::Positioner& stage_;
 };
 
-}  // namespace palp::app
+}  // namespace palp::devices::operator_io

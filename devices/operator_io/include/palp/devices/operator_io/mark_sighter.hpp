@@ -11,7 +11,7 @@
 
 #include "palp/devices/device_error.hpp"
 
-namespace palp::devices {
+namespace palp::devices::operator_io {
 
 class MarkSighter {
  public:
@@ -21,4 +21,4 @@ class MarkSighter {
   virtual Status place_tip_over(const Eigen::Vector2d& p_K_m, int index, int count) = 0;
 };
 
-}  // namespace palp::devices
+}  // namespace palp::devices::operator_io

@@ -8,7 +8,7 @@
 
 #include "palp/devices/device_error.hpp"
 
-namespace palp::devices {
+namespace palp::devices::operator_io {
 
 class CalibrationWeights {
  public:
@@ -20,4 +20,4 @@ class CalibrationWeights {
   virtual Status remove(int channel) = 0;
 };
 
-}  // namespace palp::devices
+}  // namespace palp::devices::operator_io

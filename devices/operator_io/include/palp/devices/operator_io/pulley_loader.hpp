@@ -9,12 +9,12 @@
 #include <string>
 #include <string_view>
 
-#include "palp/devices/calibration_weights.hpp"
-#include "palp/devices/tip_loader.hpp"
+#include "palp/devices/operator_io/calibration_weights.hpp"
+#include "palp/devices/operator_io/tip_loader.hpp"
 #include "palp/devices/transport.hpp"
 #include "palp/devices/transport_factory.hpp"
 
-namespace palp::devices {
+namespace palp::devices::operator_io {
 
 struct PulleyOptions {
   std::string device = "weights";
@@ -48,4 +48,4 @@ Expected<std::unique_ptr<PulleyLoader>> open_pulley_loader(
     std::string_view uri, PulleyOptions options = {},
     const TransportOpener& opener = default_transport_opener());
 
-}  // namespace palp::devices
+}  // namespace palp::devices::operator_io

@@ -3,13 +3,13 @@
 // the calibrated weights on a pulley of the paper's Experiment I. The force is parallel to
 // the XY-plane of the base frame B, along (cos direction, sin direction, 0). Implemented by
 // the pulley driver (pulley_loader.hpp) for a rig that hangs the weights on command (the
-// simulator's), and by the palpate program for an operator who hangs them by hand.
+// simulator's), and by an operator who hangs them by hand (operator_tip_loader.hpp).
 //
 // Threading: not thread-safe; one owner calls it.
 
 #include "palp/devices/device_error.hpp"
 
-namespace palp::devices {
+namespace palp::devices::operator_io {
 
 class TipLoader {
  public:
@@ -22,4 +22,4 @@ class TipLoader {
   virtual Status remove() = 0;
 };
 
-}  // namespace palp::devices
+}  // namespace palp::devices::operator_io

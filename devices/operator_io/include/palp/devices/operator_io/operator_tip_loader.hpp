@@ -8,11 +8,11 @@
 #include <atomic>
 #include <ostream>
 
-#include "palp/devices/tip_loader.hpp"
+#include "palp/devices/operator_io/tip_loader.hpp"
 
-namespace palp::app {
+namespace palp::devices::operator_io {
 
-class OperatorTipLoader final : public devices::TipLoader {
+class OperatorTipLoader final : public TipLoader {
  public:
   // `input_fd`: where the confirmations are read (standard input, a terminal).
   OperatorTipLoader(std::ostream& prompt, int input_fd, bool confirmed, const std::atomic<bool>& stop);
@@ -30,4 +30,4 @@ class OperatorTipLoader final : public devices::TipLoader {
   bool loaded_ = true;  // unknown at first: the operator is asked to clear the pulley
 };
 
-}  // namespace palp::app
+}  // namespace palp::devices::operator_io

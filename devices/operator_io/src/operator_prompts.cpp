@@ -1,4 +1,4 @@
-#include "operator_prompts.hpp"
+#include "palp/devices/operator_io/operator_prompts.hpp"
 
 #include <unistd.h>
 
@@ -12,7 +12,7 @@
 
 #include "palp/core/notation.hpp"
 
-namespace palp::app {
+namespace palp::devices::operator_io {
 namespace {
 
 devices::DeviceError stopped_by_operator() {
@@ -115,4 +115,4 @@ devices::Status PromptMarkSighter::place_tip_over(const Eigen::Vector2d& p_K_m, 
   }
 }
 
-}  // namespace palp::app
+}  // namespace palp::devices::operator_io

@@ -1,4 +1,4 @@
-#include "palp/devices/pulley_loader.hpp"
+#include "palp/devices/operator_io/pulley_loader.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -7,7 +7,7 @@
 #include "palp/core/notation.hpp"
 #include "palp/devices/uri.hpp"
 
-namespace palp::devices {
+namespace palp::devices::operator_io {
 namespace {
 
 constexpr std::string_view kGreeting = "# palpate-pulley";
@@ -91,4 +91,4 @@ Expected<std::unique_ptr<PulleyLoader>> open_pulley_loader(std::string_view uri,
   return loader;
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::operator_io
