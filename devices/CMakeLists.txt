@@ -1,6 +1,8 @@
-# Drivers behind capability interfaces (GRBL stage, actuation unit, load-cell board) over
-# byte transports (Boost.Asio serial and TCP). The physics simulator is its own target in sim/;
-# the strict TOML reader it shares with the scan config is its own target in config/.
+# The devices' base: capability interfaces and Robot over them, the load-cell board's driver,
+# byte transports (Boost.Asio serial and TCP) and the rig lock. Above it, each its own target:
+# the GRBL family in grbl/, the operator in the loop in operator_io/, the factory that opens a
+# rig by URI in factory/, the physics simulator in sim/; the strict TOML reader the simulator
+# shares with the scan config in config/.
 file(GLOB PALP_DEVICES_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(palp_devices ${PALP_DEVICES_SOURCES})
 add_library(palp::devices ALIAS palp_devices)
@@ -9,5 +11,7 @@ target_link_libraries(palp_devices PUBLIC palp::core Boost::headers Threads::Thr
                       PRIVATE palp_warnings fmt::fmt)
 
 add_subdirectory(config)
+add_subdirectory(grbl)
 add_subdirectory(operator_io)
+add_subdirectory(factory)
 add_subdirectory(sim)

@@ -16,7 +16,7 @@
 #include "device_command.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/robot_parameters.hpp"
-#include "palp/devices/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl/grbl_actuation_unit.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 
@@ -96,9 +96,9 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f, bool look
   params.validate();
   const auto actuators_uri = parse_uri_flag("--actuators", f.actuators_uri);
   const auto loadcells_uri = parse_uri_flag("--loadcells", f.loadcells_uri);
-  devices::GrblActuationUnitOptions ao;
+  devices::grbl::GrblActuationUnitOptions ao;
   ao.grbl.boot_alarm =
-      devices::parse_boot_alarm_policy(f.boot_alarm.value_or(looks_only ? "report" : "unlock"));
+      devices::grbl::parse_boot_alarm_policy(f.boot_alarm.value_or(looks_only ? "report" : "unlock"));
   ao.grbl.reset_on_connect = f.reset;
   ao.default_feed_mm_per_min = f.feed_mm_per_min;
   devices::LoadCellOptions lo;
@@ -107,7 +107,8 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f, bool look
   connected.sim = std::make_unique<BuiltInSimulator>(
       ctx, std::initializer_list<const devices::DeviceUri*>{&actuators_uri, &loadcells_uri});
   // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
-  auto actuators = devices::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
+  auto actuators =
+      devices::grbl::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
   if (!actuators) {
     throw DeviceFailure(actuators.error());
     return connected;

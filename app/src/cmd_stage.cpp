@@ -14,7 +14,7 @@
 
 #include "cli.hpp"
 #include "device_command.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/transport_factory.hpp"
 #include "stop_signals.hpp"
 
@@ -74,18 +74,18 @@ void add_axes(CLI::App& cmd, StageFlags& f, const char* what) {
   cmd.add_option("--feed", f.feed_mm_per_min, "feed rate (mm/min)")->capture_default_str();
 }
 
-devices::GrblStageOptions stage_options(const StageFlags& f, const std::string& boot_alarm) {
-  devices::GrblStageOptions o;
-  o.grbl.boot_alarm = devices::parse_boot_alarm_policy(boot_alarm);
-  o.grbl.sync = f.sync == "poll" ? devices::SyncMode::kPoll : devices::SyncMode::kDwell;
+devices::grbl::GrblStageOptions stage_options(const StageFlags& f, const std::string& boot_alarm) {
+  devices::grbl::GrblStageOptions o;
+  o.grbl.boot_alarm = devices::grbl::parse_boot_alarm_policy(boot_alarm);
+  o.grbl.sync = f.sync == "poll" ? devices::grbl::SyncMode::kPoll : devices::grbl::SyncMode::kDwell;
   o.grbl.reset_on_connect = f.reset;
   o.grbl.hold_on_stop = f.stop_on_signal;
   o.default_feed_mm_per_min = f.feed_mm_per_min;
   return o;
 }
 
-devices::AxisTargets targets_of(const StageFlags& f, const char* command) {
-  devices::AxisTargets t;
+devices::grbl::AxisTargets targets_of(const StageFlags& f, const char* command) {
+  devices::grbl::AxisTargets t;
   t.x_mm = f.x;
   t.y_mm = f.y;
   t.z_mm = f.z;
@@ -98,12 +98,12 @@ devices::AxisTargets targets_of(const StageFlags& f, const char* command) {
 // After a reset GRBL does not repeat the alarm code; a controller still locked in alarm
 // (stopped while moving, hard limit, homing required) has no trusted position until homed
 // or unlocked, so that is reported as position lost too.
-void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, const devices::GrblSnapshot& s,
-                        bool as_json) {
+void print_stage_status(CommandContext& ctx, devices::grbl::GrblController& grbl,
+                        const devices::grbl::GrblSnapshot& s, bool as_json) {
   const auto& m = s.mpos_mm;
-  const bool lost = grbl.position_lost() || s.status.state == devices::GrblState::kAlarm;
+  const bool lost = grbl.position_lost() || s.status.state == devices::grbl::GrblState::kAlarm;
   if (as_json) {
-    json j{{"state", devices::to_string(s.status.state)},
+    json j{{"state", devices::grbl::to_string(s.status.state)},
            {"mpos_mm", {m[0], m[1], m[2]}},
            {"position_lost", lost},
            {"banner", grbl.banner()}};
@@ -116,8 +116,8 @@ void print_stage_status(CommandContext& ctx, devices::GrblController& grbl, cons
     if (!s.status.pins.empty()) j["pins"] = s.status.pins;
     ctx.out << j.dump() << "\n";
   } else {
-    ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::to_string(s.status.state), m[0],
-                           m[1], m[2], lost ? " (position lost: home or unlock)" : "");
+    ctx.out << fmt::format("{} X={:.3f} Y={:.3f} Z={:.3f} mm{}\n", devices::grbl::to_string(s.status.state),
+                           m[0], m[1], m[2], lost ? " (position lost: home or unlock)" : "");
   }
 }
 
@@ -136,8 +136,8 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
   if (!transport) {
     throw DeviceFailure(transport.error());
   }
-  devices::GrblStage stage(std::move(*transport), sim.opener().clock_for(uri),
-                           stage_options(f, report_alarm ? "refuse" : policy));
+  devices::grbl::GrblStage stage(std::move(*transport), sim.opener().clock_for(uri),
+                                 stage_options(f, report_alarm ? "refuse" : policy));
   auto& grbl = stage.controller();
   if (auto c = stage.connect(); !c) {
     // "report": the refused boot alarm is the answer, from the status connect() just read.
@@ -186,7 +186,7 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
       "unlock) unless --reset or --boot-alarm say so");
   add_stage_common(*status, *flags, true);
   status->callback([&ctx, flags] {
-    with_stage(ctx, *flags, "report", nullptr, [](devices::GrblController&) { return devices::ok(); });
+    with_stage(ctx, *flags, "report", nullptr, [](devices::grbl::GrblController&) { return devices::ok(); });
   });
 
   auto* move = stage->add_subcommand(
@@ -200,7 +200,7 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   move->callback([&ctx, flags] {
     const auto t = targets_of(*flags, "move");
     flags->stop_on_signal = true;
-    with_stage(ctx, *flags, "unlock", kAxesHint, [&](devices::GrblController& g) {
+    with_stage(ctx, *flags, "unlock", kAxesHint, [&](devices::grbl::GrblController& g) {
       return flags->relative ? g.move_by(t, flags->feed_mm_per_min) : g.move_to(t, flags->feed_mm_per_min);
     });
   });
@@ -208,14 +208,14 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   auto* home = stage->add_subcommand("home", "run the homing cycle ($H; needs homing enabled, $22=1)");
   add_stage_common(*home, *flags, false);
   home->callback([&ctx, flags] {
-    with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.home(); });
+    with_stage(ctx, *flags, "unlock", nullptr, [](devices::grbl::GrblController& g) { return g.home(); });
   });
 
   auto* unlock =
       stage->add_subcommand("unlock", "leave the alarm state ($X); the position is then trusted as is");
   add_stage_common(*unlock, *flags, false);
   unlock->callback([&ctx, flags] {
-    with_stage(ctx, *flags, "unlock", nullptr, [](devices::GrblController& g) { return g.unlock(); });
+    with_stage(ctx, *flags, "unlock", nullptr, [](devices::grbl::GrblController& g) { return g.unlock(); });
   });
 
   auto* jog = stage->add_subcommand("jog",
@@ -226,7 +226,7 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   jog->callback([&ctx, flags] {
     const auto t = targets_of(*flags, "jog");
     with_stage(ctx, *flags, "unlock", kAxesHint,
-               [&](devices::GrblController& g) { return g.jog(t, flags->feed_mm_per_min); });
+               [&](devices::grbl::GrblController& g) { return g.jog(t, flags->feed_mm_per_min); });
   });
 
   auto* stop = stage->add_subcommand(
@@ -244,8 +244,8 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
     if (!t) {
       throw DeviceFailure(t.error());
     }
-    devices::GrblControllerOptions o = devices::GrblStageOptions::default_grbl();
-    devices::GrblController grbl(std::move(*t), sim.opener().clock_for(uri), o);
+    devices::grbl::GrblControllerOptions o = devices::grbl::GrblStageOptions::default_grbl();
+    devices::grbl::GrblController grbl(std::move(*t), sim.opener().clock_for(uri), o);
     if (auto s = grbl.emergency_stop(); !s) {
       throw DeviceFailure(s.error());
     }

@@ -4,6 +4,7 @@ file(GLOB PALP_SCAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.
 add_library(palp_scan ${PALP_SCAN_SOURCES})
 add_library(palp::scan ALIAS palp_scan)
 target_include_directories(palp_scan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_scan PUBLIC palp::adaptive palp::field palp::devices palp::devices_operator_io palp::devices_sim palp::storage
+target_link_libraries(palp_scan PUBLIC palp::adaptive palp::field palp::devices palp::devices_factory
+                      palp::devices_operator_io palp::devices_sim palp::storage
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
                       PRIVATE palp::config palp_warnings fmt::fmt)

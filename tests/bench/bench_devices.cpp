@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace {
@@ -19,9 +19,10 @@ void BM_StageMoveSync(benchmark::State& state) {
   config.world.clock.mode = sim::ClockMode::kInstant;
   sim::Simulator simulator(config);
   simulator.start_tcp();
-  palp::devices::GrblStageOptions options;
-  options.grbl.sync = palp::devices::SyncMode::kDwell;
-  auto stage = palp::devices::open_grbl_stage(simulator.tcp_uri(sim::kStage), options, simulator.clock());
+  palp::devices::grbl::GrblStageOptions options;
+  options.grbl.sync = palp::devices::grbl::SyncMode::kDwell;
+  auto stage =
+      palp::devices::grbl::open_grbl_stage(simulator.tcp_uri(sim::kStage), options, simulator.clock());
   if (!stage) {
     state.SkipWithError(stage.error().describe().c_str());
     return;

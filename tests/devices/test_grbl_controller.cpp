@@ -2,10 +2,10 @@
 
 #include <cmath>
 
-#include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/grbl/grbl_controller.hpp"
 #include "test_grbl_fake.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 using namespace std::chrono_literals;
@@ -528,4 +528,4 @@ TEST(GrblController, NoReplyIsTimeoutNamingTheLine) {
 }
 
 }  // namespace
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

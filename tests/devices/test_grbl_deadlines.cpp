@@ -14,10 +14,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/tcp_transport.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 using namespace std::chrono_literals;
@@ -123,4 +123,4 @@ TEST(GrblDeadlines, ConnectThatNeverCompletesIsAConnectTimeout) {
 }
 
 }  // namespace
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "fake_transport.hpp"
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
 namespace palp::devices::testing {
 
@@ -21,9 +21,9 @@ inline const std::string kIdleReport = "<Idle|MPos:0.000,0.000,0.000|FS:0,0|WCO:
 inline std::unique_ptr<FakeTransport> make_grbl_fake(const std::string& device = "stage",
                                                      const std::string& report = kIdleReport) {
   auto fake = std::make_unique<FakeTransport>(device);
-  fake->on_byte(grbl_rt::kSoftReset, {kBanner});
+  fake->on_byte(grbl::grbl_rt::kSoftReset, {kBanner});
   fake->on_line("$$", {kSettingsDump});
-  fake->on_byte(grbl_rt::kStatusQuery, {report});
+  fake->on_byte(grbl::grbl_rt::kStatusQuery, {report});
   fake->responder([](const std::string& /*written*/, bool realtime) -> std::optional<FakeTransport::Reply> {
     if (realtime) return std::nullopt;
     return FakeTransport::Reply{"ok\r\n"};

@@ -10,10 +10,10 @@
 
 #include <fmt/format.h>
 
-#include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/grbl/grbl_controller.hpp"
 #include "test_grbl_fake.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 using namespace std::chrono_literals;
@@ -369,4 +369,4 @@ TEST(GrblConnect, ReportPolicyLeavesTheAlarm) {
 }
 
 }  // namespace
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

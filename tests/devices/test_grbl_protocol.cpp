@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 struct Case {
@@ -157,4 +157,4 @@ TEST(GrblFormat, ThreeDecimalsNoNegativeZero) {
 }
 
 }  // namespace
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

@@ -4,13 +4,14 @@
 
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_actuation_unit.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "test_grbl_fake.hpp"
 
 namespace palp::devices {
+using namespace grbl;
 namespace {
 
 using namespace std::chrono_literals;

@@ -3,17 +3,26 @@
 layer must not use. The layers, lowest first:
 
   core            kinematics, statics, sensing           Eigen only
-  devices         drivers over transports                core, Boost.Asio
+  devices         capability interfaces, transports,     core, Boost.Asio
+                  rig lock, the load-cell board
   devices/config  strict TOML tables                     core, toml++
-  devices/operator_io the operator in the loop (weights, marks, angles; the terminal, the pulley)
-                                                         devices, core
-  devices/sim     the physics simulator and emulators    devices, operator_io, config, toml++
+  devices/grbl    the GRBL 1.1 family (protocol, link,   devices, core
+                  controller, stage, actuation unit)
+  devices/operator_io the operator in the loop (weights, devices, core
+                  marks, angles; the terminal, the pulley)
+  devices/factory opens a rig by URI as capabilities     grbl, devices, core
+  devices/sim     the physics simulator and emulators    grbl, operator_io, devices, config, toml++
   storage         SQLite schema and repositories         SQLiteCpp
   mapping/field   map making                             core, OpenCV
   mapping/adaptive adaptive sampling                     field, Eigen
-  mapping/scan    config, planners, probe cycle, sessions all of the above
-  app/console     the operator console (HTTP, WebSocket) scan, storage, field, devices, Boost.Beast
+  mapping/scan    config, planners, probe cycle, sessions all of the above but devices/grbl
+  app/console     the operator console (HTTP, WebSocket) scan, storage, field, devices, factory,
+                                                         Boost.Beast
   app             the palpate program                    everything
+
+The device rooms go one way: grbl and operator_io sit on the base (devices) and never on each
+other; the factory, the one place that picks a driver family for a URI, sits on grbl and the
+base; nothing above the factory but the simulator (and the app) names a family.
 
 Usage: check_layers.py SOURCE_ROOT. Prints every violation and exits 1 if there is one.
 """
@@ -26,6 +35,8 @@ ROOMS = {
     "core": "core",
     "devices": "devices",
     "devices/config": "config",
+    "devices/grbl": "grbl",
+    "devices/factory": "factory",
     "devices/operator_io": "operator_io",
     "devices/sim": "sim",
     "storage": "storage",
@@ -40,6 +51,8 @@ ROOMS = {
 HEADER_ROOMS = [
     ("palp/devices/sim/", "sim"),
     ("palp/devices/operator_io/", "operator_io"),
+    ("palp/devices/grbl/", "grbl"),
+    ("palp/devices/factory/", "factory"),
     ("palp/devices/", "devices"),
     ("palp/core/", "core"),
     ("palp/config/", "config"),
@@ -54,17 +67,20 @@ ALLOWED = {
     "core": {"core"},
     "devices": {"devices", "core"},
     "config": {"config", "core"},
+    "grbl": {"grbl", "devices", "core"},
     "operator_io": {"operator_io", "devices", "core"},
-    "sim": {"sim", "config", "operator_io", "devices", "core"},
+    "factory": {"factory", "grbl", "devices", "core"},
+    "sim": {"sim", "config", "grbl", "operator_io", "devices", "core"},
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan": {"scan", "adaptive", "field", "operator_io", "devices", "sim", "config", "storage", "core"},
+    "scan": {"scan", "adaptive", "field", "factory", "operator_io", "devices", "sim", "config", "storage",
+             "core"},
     # The console drives the rig through the scan's rig and the device interfaces, never a
     # simulator or a driver family directly.
-    "console": {"console", "scan", "adaptive", "field", "devices", "config", "storage", "core"},
-    "app": {"app", "console", "scan", "adaptive", "field", "operator_io", "devices", "sim", "config", "storage",
-            "core"},
+    "console": {"console", "scan", "adaptive", "field", "factory", "devices", "config", "storage", "core"},
+    "app": {"app", "console", "scan", "adaptive", "field", "factory", "grbl", "operator_io", "devices", "sim",
+            "config", "storage", "core"},
 }
 
 # Third-party headers a room must not include.
@@ -72,15 +88,17 @@ FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "config": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "grbl": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "operator_io": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "factory": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
-    "scan": ["CLI/", "palp/devices/grbl_"],
-    "console": ["CLI/", "palp/devices/grbl_", "palp/devices/sim/"],
+    "scan": ["CLI/", "palp/devices/grbl/"],
+    "console": ["CLI/", "palp/devices/grbl/", "palp/devices/sim/"],
     "app": [],
 }
 

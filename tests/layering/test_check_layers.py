@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The layering check must be able to fail: a core file that includes a device header, a
 driver that includes toml++, and the config reader or a driver reaching past their rooms are
-all reported; a clean tree passes."""
+all reported, as are the device rooms reaching sideways or down past the factory (the base
+naming GRBL, GRBL and the operator rooms naming each other); a clean tree passes."""
 import pathlib
 import subprocess
 import sys
@@ -22,7 +23,12 @@ def run(tree: dict) -> subprocess.CompletedProcess:
 clean = run({"core/src/a.cpp": '#include "palp/core/a.hpp"\n#include <Eigen/Core>\n',
              "mapping/scan/src/s.cpp": '#include "palp/devices/sim/simulator.hpp"\n',
              "devices/sim/src/w.cpp": '#include "palp/config/strict_table.hpp"\n',
-             "devices/config/src/c.cpp": '#include "palp/core/config_error.hpp"\n#include <toml++/toml.h>\n'})
+             "devices/config/src/c.cpp": '#include "palp/core/config_error.hpp"\n#include <toml++/toml.h>\n',
+             "devices/grbl/src/g.cpp": '#include "palp/devices/transport.hpp"\n',
+             "devices/operator_io/src/o.cpp": '#include "palp/devices/positioner.hpp"\n',
+             "devices/factory/src/f.cpp": '#include "palp/devices/grbl/grbl_stage.hpp"\n',
+             "devices/sim/src/e.cpp": '#include "palp/devices/grbl/grbl_protocol.hpp"\n',
+             "mapping/scan/src/r.cpp": '#include "palp/devices/factory/device_factory.hpp"\n'})
 assert clean.returncode == 0, clean.stdout
 
 upward = run({"core/src/a.cpp": '#include "palp/devices/stage.hpp"\n'})
@@ -40,7 +46,19 @@ assert driver_config.returncode == 1, driver_config.stdout
 
 sideways = run({"mapping/field/src/f.cpp": '#include "palp/mapping/adaptive/gp_kernel.hpp"\n'})
 assert sideways.returncode == 1, sideways.stdout
-grbl_in_scan = run({"mapping/scan/src/s.cpp": '#include "palp/devices/grbl_stage.hpp"\n'})
-assert grbl_in_scan.returncode == 1 and "scan must not use palp/devices/grbl_stage.hpp" in grbl_in_scan.stdout, \
+grbl_in_scan = run({"mapping/scan/src/s.cpp": '#include "palp/devices/grbl/grbl_stage.hpp"\n'})
+assert grbl_in_scan.returncode == 1 and "scan must not use palp/devices/grbl/grbl_stage.hpp" in grbl_in_scan.stdout, \
     grbl_in_scan.stdout
-print("test_check_layers: 7 passed, 0 failed")
+base_grbl = run({"devices/src/d.cpp": '#include "palp/devices/grbl/grbl_stage.hpp"\n'})
+assert base_grbl.returncode == 1 and "devices must not include palp/devices/grbl/grbl_stage.hpp" in base_grbl.stdout, \
+    base_grbl.stdout
+grbl_operator = run({"devices/grbl/src/g.cpp": '#include "palp/devices/operator_io/tip_loader.hpp"\n'})
+assert grbl_operator.returncode == 1 and "grbl must not include" in grbl_operator.stdout, grbl_operator.stdout
+operator_grbl = run({"devices/operator_io/src/o.cpp": '#include "palp/devices/grbl/grbl_controller.hpp"\n'})
+assert operator_grbl.returncode == 1 and "operator_io must not include" in operator_grbl.stdout, operator_grbl.stdout
+grbl_factory = run({"devices/grbl/src/g.cpp": '#include "palp/devices/factory/device_factory.hpp"\n'})
+assert grbl_factory.returncode == 1 and "grbl must not include" in grbl_factory.stdout, grbl_factory.stdout
+grbl_in_console = run({"app/console/src/c.cpp": '#include "palp/devices/grbl/grbl_stage.hpp"\n'})
+assert grbl_in_console.returncode == 1 and "console must not use palp/devices/grbl/" in grbl_in_console.stdout, \
+    grbl_in_console.stdout
+print("test_check_layers: 12 passed, 0 failed")

@@ -10,12 +10,12 @@
 #include <cstdio>
 #include <utility>
 
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
 namespace palp::devices::sim {
 namespace {
 
-using enum GrblError;  // the error:N answers
+using enum grbl::GrblError;  // the error:N answers
 
 constexpr const char* kBanner = "\r\nGrbl 1.1h ['$' for help]\r\n";
 constexpr const char* kUnlockMessage = "[MSG:'$H'|'$X' to unlock]\r\n";
@@ -81,7 +81,7 @@ GrblEmulator::GrblEmulator(World& world, Unit unit, GrblEmulatorOptions options)
   boot_locked_ = c.homing_enabled;  // HOMING_INIT_LOCK
   reset_parser();
   if (options_.eeprom_restored_at_boot) {
-    emit(format_grbl_error(grbl_code(kSettingReadFail)));
+    emit(grbl::format_grbl_error(grbl::grbl_code(kSettingReadFail)));
     emit("\r\n[MSG:Restoring defaults]\r\n");
   }
   banner();
@@ -271,7 +271,7 @@ void GrblEmulator::realtime(std::uint8_t byte) {
       // Cycle start only when the hold is complete (protocol_exec_rt_system).
       if (st.state == StageState::kHold && st.hold_complete) world_.resume(unit_);
       break;
-    case grbl_rt::kJogCancel:
+    case grbl::grbl_rt::kJogCancel:
       if (st.state == StageState::kJog) world_.jog_cancel(unit_);
       break;
     default:
@@ -315,7 +315,7 @@ void GrblEmulator::soft_reset() {
   world_.soft_reset(unit_);
   (void)world_.take_alarm(unit_);  // ALARM:3 is printed here, in GRBL's order
   if (moving) {
-    emit(format_grbl_alarm(grbl_code(GrblAlarm::kAbortCycle)));
+    emit(grbl::format_grbl_alarm(grbl::grbl_code(grbl::GrblAlarm::kAbortCycle)));
     emit("\r\n");
   }
   rx_.clear();
@@ -352,11 +352,12 @@ void GrblEmulator::poll_alarm() {
 }
 
 void GrblEmulator::enter_alarm(int code) {
-  emit(format_grbl_alarm(code));
+  emit(grbl::format_grbl_alarm(code));
   emit("\r\n");
   blocked_ = Block::kNone;  // the waiting line never gets its answer (mc_reset aborts it)
   pending_move_.reset();
-  if (code == grbl_code(GrblAlarm::kHardLimit) || code == grbl_code(GrblAlarm::kSoftLimit)) {
+  if (code == grbl::grbl_code(grbl::GrblAlarm::kHardLimit) ||
+      code == grbl::grbl_code(grbl::GrblAlarm::kSoftLimit)) {
     // Hard/soft limit: GRBL's critical-event loop until the host resets.
     emit("[MSG:Reset to continue]\r\n");
     critical_ = true;
@@ -417,7 +418,7 @@ void GrblEmulator::execute_line(const std::string& raw) {
 
   int status = 0;
   if (overflow) {
-    status = grbl_code(kOverflow);
+    status = grbl::grbl_code(kOverflow);
   } else if (line.empty()) {
     status = 0;
   } else if (line[0] == '$') {
@@ -425,7 +426,7 @@ void GrblEmulator::execute_line(const std::string& raw) {
   } else {
     const StageStatus st = world_.status(unit_);
     if (locked(st) || st.state == StageState::kJog) {
-      status = grbl_code(kSystemGcLock);
+      status = grbl::grbl_code(kSystemGcLock);
     } else {
       status = execute_gcode(line, false);
     }
@@ -440,7 +441,7 @@ void GrblEmulator::answer(int status) {
   if (status == 0) {
     emit("ok\r\n");
   } else {
-    emit(format_grbl_error(status));
+    emit(grbl::format_grbl_error(status));
     emit("\r\n");
   }
   if (fault_state_.drop_due(faults_)) disconnect_request_ = true;
@@ -502,19 +503,19 @@ int GrblEmulator::execute_system(const std::string& line) {
   }
   const char c = line[1];
   if (c == 'J') {
-    if (!(idle || st.state == StageState::kJog) || alarm) return grbl_code(kIdleError);
-    if (line.size() < 3 || line[2] != '=') return grbl_code(kInvalidStatement);
+    if (!(idle || st.state == StageState::kJog) || alarm) return grbl::grbl_code(kIdleError);
+    if (line.size() < 3 || line[2] != '=') return grbl::grbl_code(kInvalidStatement);
     return execute_gcode(line.substr(3), true);
   }
   if (c == '$' || c == 'G' || c == 'C' || c == 'X') {
-    if (line.size() != 2) return grbl_code(kInvalidStatement);
+    if (line.size() != 2) return grbl::grbl_code(kInvalidStatement);
     switch (c) {
       case '$':
-        if (st.state == StageState::kRun || st.state == StageState::kHold) return grbl_code(kIdleError);
+        if (st.state == StageState::kRun || st.state == StageState::kHold) return grbl::grbl_code(kIdleError);
         report_settings();
         return 0;
       case 'G': report_gcode_modes(); return 0;
-      case 'C': return grbl_code(kInvalidStatement);  // check mode is not emulated
+      case 'C': return grbl::grbl_code(kInvalidStatement);  // check mode is not emulated
       case 'X':
         if (alarm) {
           world_.unlock(unit_);
@@ -522,20 +523,20 @@ int GrblEmulator::execute_system(const std::string& line) {
           emit("[MSG:Caution: Unlocked]\r\n");
         }
         return 0;
-      default: return grbl_code(kInvalidStatement);
+      default: return grbl::grbl_code(kInvalidStatement);
     }
   }
-  if (!(idle || alarm)) return grbl_code(kIdleError);
+  if (!(idle || alarm)) return grbl::grbl_code(kIdleError);
   switch (c) {
     case '#':
-      if (line.size() != 2) return grbl_code(kInvalidStatement);
+      if (line.size() != 2) return grbl::grbl_code(kInvalidStatement);
       report_parameters();
       return 0;
     case 'H': {
-      if (!homing_enabled()) return grbl_code(kSettingDisabled);
-      if (line.size() != 2) return grbl_code(kInvalidStatement);
+      if (!homing_enabled()) return grbl::grbl_code(kSettingDisabled);
+      if (line.size() != 2) return grbl::grbl_code(kInvalidStatement);
       const MoveResult r = world_.home(unit_);
-      if (r != MoveResult::kQueued) return grbl_code(kSystemGcLock);
+      if (r != MoveResult::kQueued) return grbl::grbl_code(kSystemGcLock);
       boot_locked_ = false;
       blocked_ = Block::kHoming;
       return kDeferred;
@@ -552,31 +553,31 @@ int GrblEmulator::execute_system(const std::string& line) {
         return 0;
       }
       if (line.size() >= 4 && (line[2] == '0' || line[2] == '1') && line[3] == '=') return 0;
-      return grbl_code(kInvalidStatement);
+      return grbl::grbl_code(kInvalidStatement);
     case 'R':
       if (line == "$RST=$" || line == "$RST=#" || line == "$RST=*") return 0;
-      return grbl_code(kInvalidStatement);
-    case 'S': return grbl_code(kInvalidStatement);  // sleep is not emulated
+      return grbl::grbl_code(kInvalidStatement);
+    case 'S': return grbl::grbl_code(kInvalidStatement);  // sleep is not emulated
     default: break;
   }
   std::size_t i = 1;
   double parameter = 0;
   double value = 0;
-  if (!read_grbl_float(line, i, parameter)) return grbl_code(kBadNumberFormat);
-  if (i >= line.size() || line[i] != '=') return grbl_code(kInvalidStatement);
+  if (!read_grbl_float(line, i, parameter)) return grbl::grbl_code(kBadNumberFormat);
+  if (i >= line.size() || line[i] != '=') return grbl::grbl_code(kInvalidStatement);
   ++i;
-  if (!read_grbl_float(line, i, value)) return grbl_code(kBadNumberFormat);
+  if (!read_grbl_float(line, i, value)) return grbl::grbl_code(kBadNumberFormat);
   if (i != line.size() || parameter > 255 || parameter != std::floor(parameter))
-    return grbl_code(kInvalidStatement);
+    return grbl::grbl_code(kInvalidStatement);
   return write_setting(static_cast<int>(parameter), value);
 }
 
 int GrblEmulator::write_setting(int number, double value) {
-  if (value < 0) return grbl_code(kNegativeValue);
-  if (!settings_.count(number)) return grbl_code(kInvalidStatement);
+  if (value < 0) return grbl::grbl_code(kNegativeValue);
+  if (!settings_.count(number)) return grbl::grbl_code(kInvalidStatement);
   if (integer_setting(number)) value = std::trunc(value);
-  if (number == 20 && value != 0 && !homing_enabled()) return grbl_code(kSoftLimitError);
-  if (number == 0 && value < 3) return grbl_code(kSettingStepPulseMin);
+  if (number == 20 && value != 0 && !homing_enabled()) return grbl::grbl_code(kSoftLimitError);
+  if (number == 0 && value < 3) return grbl::grbl_code(kSettingStepPulseMin);
   settings_[number] = value;
   if (number == 22 && value == 0) settings_[20] = 0;  // settings.c: homing off forces soft limits off
   // Motion constants stay those of the World's model; the values are kept for $$.

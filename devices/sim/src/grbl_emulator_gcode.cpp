@@ -8,12 +8,12 @@
 #include "palp/devices/sim/grbl_emulator.hpp"
 
 #include "grbl_number.hpp"
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
 namespace palp::devices::sim {
 namespace {
 
-using enum GrblError;  // the error:N answers
+using enum grbl::GrblError;  // the error:N answers
 
 struct Parsed {
   std::optional<int> motion;     // group 1: 0, 1, 80
@@ -41,93 +41,95 @@ int parse_block(const std::string& line, Parsed& b) {
   };
   while (i < line.size()) {
     const char letter = line[i];
-    if (letter < 'A' || letter > 'Z') return grbl_code(kExpectedCommandLetter);
+    if (letter < 'A' || letter > 'Z') return grbl::grbl_code(kExpectedCommandLetter);
     ++i;
     double value = 0;
-    if (!read_grbl_float(line, i, value)) return grbl_code(kBadNumberFormat);
+    if (!read_grbl_float(line, i, value)) return grbl::grbl_code(kBadNumberFormat);
     const int int_value = static_cast<int>(std::trunc(value));
     const int mantissa = static_cast<int>(std::lround(100 * (value - int_value)));
     if (letter == 'G') {
       if (mantissa != 0) {
         if (int_value == 38 || int_value == 43 || int_value == 59 || int_value == 28 || int_value == 30 ||
             int_value == 92) {
-          return grbl_code(kGcodeUnsupportedCommand);
+          return grbl::grbl_code(kGcodeUnsupportedCommand);
         }
-        return grbl_code(kGcodeCommandValueNotInteger);
+        return grbl::grbl_code(kGcodeCommandValueNotInteger);
       }
       switch (int_value) {
         case 0:
         case 1:
         case 80:
-          if (!group(1)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(1)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.motion = int_value;
           break;
         case 4:
         case 53:
-          if (!group(0)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(0)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.non_modal = int_value;
           break;
         case 90:
         case 91:
-          if (!group(3)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(3)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.distance = int_value;
           break;
         case 20:
         case 21:
-          if (!group(6)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(6)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.units = int_value;
           break;
         case 17:
-          if (!group(2)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(2)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         case 94:
-          if (!group(5)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(5)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         case 40:
-          if (!group(7)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(7)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         case 49:
-          if (!group(8)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(8)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         case 54:
-          if (!group(12)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(12)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         case 61:
-          if (!group(13)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(13)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.other_g = true;
           break;
         default:
-          return grbl_code(kGcodeUnsupportedCommand);  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
+          return grbl::grbl_code(
+              kGcodeUnsupportedCommand);  // arcs, probing, offsets, G18/G19, G93, G55-G59, ...
       }
     } else if (letter == 'M') {
-      if (mantissa != 0) return grbl_code(kGcodeCommandValueNotInteger);
+      if (mantissa != 0) return grbl::grbl_code(kGcodeCommandValueNotInteger);
       b.m_words = true;
       switch (int_value) {
         case 2:
         case 30:
-          if (!group(14)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(14)) return grbl::grbl_code(kGcodeModalGroupViolation);
           b.program_end = true;
           break;
         case 3:
         case 4:
         case 5:
-          if (!group(15)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(15)) return grbl::grbl_code(kGcodeModalGroupViolation);
           break;
         case 7:
         case 8:
         case 9:
-          if (!group(16)) return grbl_code(kGcodeModalGroupViolation);
+          if (!group(16)) return grbl::grbl_code(kGcodeModalGroupViolation);
           break;
-        default: return grbl_code(kGcodeUnsupportedCommand);  // M0/M1 pauses and the rest are not emulated
+        default:
+          return grbl::grbl_code(kGcodeUnsupportedCommand);  // M0/M1 pauses and the rest are not emulated
       }
     } else {
       const unsigned bit = 1u << (letter - 'A');
-      if (words_seen & bit) return grbl_code(kGcodeWordRepeated);
+      if (words_seen & bit) return grbl::grbl_code(kGcodeWordRepeated);
       words_seen |= bit;
       switch (letter) {
         case 'F': b.f = value; break;
@@ -143,10 +145,10 @@ int parse_block(const std::string& line, Parsed& b) {
         case 'K':
         case 'L':
         case 'R': b.arc_or_l_words = true; break;
-        default: return grbl_code(kGcodeUnsupportedCommand);
+        default: return grbl::grbl_code(kGcodeUnsupportedCommand);
       }
       if (value < 0 && (letter == 'F' || letter == 'N' || letter == 'P' || letter == 'S' || letter == 'T')) {
-        return grbl_code(kNegativeValue);
+        return grbl::grbl_code(kNegativeValue);
       }
     }
   }
@@ -158,7 +160,7 @@ int parse_block(const std::string& line, Parsed& b) {
 int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
   Parsed b;
   if (const int e = parse_block(line, b); e != 0) return e;
-  if (b.n && *b.n > 9999999) return grbl_code(kGcodeInvalidLineNumber);
+  if (b.n && *b.n > 9999999) return grbl::grbl_code(kGcodeInvalidLineNumber);
   const bool axis_words = b.axis[0] || b.axis[1] || b.axis[2];
 
   // The parser's position follows the machine once nothing is planned (after a hold,
@@ -184,10 +186,10 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
   if (jog) {
     // jog_execute: distance/units/G53 and F/N/XYZ only; the parser's modes stay untouched.
     if (b.motion || b.m_words || b.other_g || b.program_end || b.p || b.arc_or_l_words)
-      return grbl_code(kInvalidJogCommand);
-    if (b.non_modal && *b.non_modal != 53) return grbl_code(kInvalidJogCommand);
-    if (!b.f) return grbl_code(kGcodeUndefinedFeedRate);
-    if (!axis_words) return grbl_code(kGcodeNoAxisWords);
+      return grbl::grbl_code(kInvalidJogCommand);
+    if (b.non_modal && *b.non_modal != 53) return grbl::grbl_code(kInvalidJogCommand);
+    if (!b.f) return grbl::grbl_code(kGcodeUndefinedFeedRate);
+    if (!axis_words) return grbl::grbl_code(kGcodeNoAxisWords);
     PendingMove m{target_of(relative), *b.f * unit, MoveKind::kJog};
     if (st.planned_blocks >= kPlannerBlocks) {
       blocked_ = Block::kPlannerFull;
@@ -198,14 +200,14 @@ int GrblEmulator::execute_gcode(const std::string& line, bool jog) {
     return queue_motion(m);
   }
 
-  if (b.arc_or_l_words) return grbl_code(kGcodeUnusedWords);
-  if (b.p && !(b.non_modal && *b.non_modal == 4)) return grbl_code(kGcodeUnusedWords);
+  if (b.arc_or_l_words) return grbl::grbl_code(kGcodeUnusedWords);
+  if (b.p && !(b.non_modal && *b.non_modal == 4)) return grbl::grbl_code(kGcodeUnusedWords);
   const int motion = b.motion ? *b.motion : parser_.motion;
-  if (machine_coords && !(motion == 0 || motion == 1)) return grbl_code(kGcodeG53InvalidMotionMode);
-  if (motion == 80 && axis_words) return grbl_code(kGcodeAxisWordsExist);
-  if (b.non_modal && *b.non_modal == 4 && !b.p) return grbl_code(kGcodeValueWordMissing);
+  if (machine_coords && !(motion == 0 || motion == 1)) return grbl::grbl_code(kGcodeG53InvalidMotionMode);
+  if (motion == 80 && axis_words) return grbl::grbl_code(kGcodeAxisWordsExist);
+  if (b.non_modal && *b.non_modal == 4 && !b.p) return grbl::grbl_code(kGcodeValueWordMissing);
   const double feed = b.f ? *b.f * unit : parser_.feed_mm_per_min;
-  if (motion == 1 && axis_words && feed <= 0) return grbl_code(kGcodeUndefinedFeedRate);
+  if (motion == 1 && axis_words && feed <= 0) return grbl::grbl_code(kGcodeUndefinedFeedRate);
 
   std::optional<PendingMove> move;
   if (axis_words && (motion == 0 || motion == 1)) {
@@ -251,13 +253,13 @@ int GrblEmulator::queue_motion(const PendingMove& m) {
     case MoveResult::kQueued: parser_.position_mm = m.target_mm; return 0;
     case MoveResult::kSoftLimitAlarm:
       (void)world_.take_alarm(unit_);
-      enter_alarm(grbl_code(GrblAlarm::kSoftLimit));
+      enter_alarm(grbl::grbl_code(grbl::GrblAlarm::kSoftLimit));
       return kNoAnswer;
-    case MoveResult::kJogOutOfTravel: return grbl_code(kTravelExceeded);
-    case MoveResult::kLocked: return grbl_code(kSystemGcLock);
-    case MoveResult::kBadFeed: return grbl_code(kGcodeUndefinedFeedRate);
+    case MoveResult::kJogOutOfTravel: return grbl::grbl_code(kTravelExceeded);
+    case MoveResult::kLocked: return grbl::grbl_code(kSystemGcLock);
+    case MoveResult::kBadFeed: return grbl::grbl_code(kGcodeUndefinedFeedRate);
   }
-  return grbl_code(kGcodeUnsupportedCommand);
+  return grbl::grbl_code(kGcodeUnsupportedCommand);
 }
 
 }  // namespace palp::devices::sim

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -362,7 +362,7 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
   if (!inside && kind == MoveKind::kJog) return MoveResult::kJogOutOfTravel;
   if (!inside && config_.soft_limits) {
     stop_dead(t);
-    latch_alarm(t, grbl_code(GrblAlarm::kSoftLimit), false);
+    latch_alarm(t, grbl::grbl_code(grbl::GrblAlarm::kSoftLimit), false);
     return MoveResult::kSoftLimitAlarm;
   }
   Block b;
@@ -386,7 +386,7 @@ MoveResult StageModel::queue_move(Duration t, const Eigen::Vector3d& target, dou
       s_exit = std::min(s_exit, std::max(0.0, (bound - b.start_mm[i]) / u[i]));
     }
     b.fault_s_mm = s_exit;
-    b.fault_code = grbl_code(GrblAlarm::kHardLimit);
+    b.fault_code = grbl::grbl_code(grbl::GrblAlarm::kHardLimit);
     b.fault_position_lost = true;
   }
   if (!pending_faults_.empty() && !b.fault_s_mm) {
@@ -552,7 +552,7 @@ void StageModel::soft_reset(Duration t) {
   const Block* a = active_block(t);
   const bool moving = alarm_code_ == 0 && a && a->type != Block::Type::kDwell;
   stop_dead(t);
-  if (moving) latch_alarm(t, grbl_code(GrblAlarm::kAbortCycle), true);
+  if (moving) latch_alarm(t, grbl::grbl_code(grbl::GrblAlarm::kAbortCycle), true);
 }
 
 void StageModel::raise_alarm(Duration t, int code, bool position_lost) {

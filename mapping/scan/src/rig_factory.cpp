@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "palp/core/config_error.hpp"
-#include "palp/devices/device_factory.hpp"
+#include "palp/devices/factory/device_factory.hpp"
 #include "palp/devices/operator_io/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
@@ -45,7 +45,7 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
 }
 
 devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<devices::Clock> clock,
-                                      devices::PositionerOpenOptions stage_options) {
+                                      devices::factory::PositionerOpenOptions stage_options) {
   OpenedRig rig;
   if (uses_sim(config.devices)) {
     rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
@@ -59,10 +59,11 @@ devices::Expected<OpenedRig> open_rig(const ScanConfig& config, std::shared_ptr<
       rig.simulator ? rig.simulator->opener() : devices::default_transport_opener();
 
   stage_options.reset_on_connect = stage_options.reset_on_connect || config.devices.stage_reset_on_connect;
-  auto stage = devices::open_positioner(config.devices.stage, clock, opener, stage_options);
+  auto stage = devices::factory::open_positioner(config.devices.stage, clock, opener, stage_options);
   if (!stage) return stage.error();
   rig.stage = std::move(*stage);
-  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+  auto robot =
+      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
                                    config.robot.parameters, load_cell_options(config), clock, opener);
   if (!robot) return robot.error();
   rig.robot = std::move(*robot);
@@ -94,7 +95,8 @@ devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& c
   }
   const devices::TransportOpener& opener =
       out.simulator ? out.simulator->opener() : devices::default_transport_opener();
-  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+  auto robot =
+      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
                                    config.robot.parameters, load_cell_options(config), out.clock, opener);
   if (!robot) return robot.error();
   out.robot = std::move(*robot);
@@ -118,7 +120,8 @@ devices::Expected<OpenedRobot> open_robot_only(const ScanConfig& config,
   out.clock = clock;
   const devices::TransportOpener& opener =
       out.simulator ? out.simulator->opener() : devices::default_transport_opener();
-  auto robot = devices::open_robot(config.devices.actuators, config.devices.loadcells,
+  auto robot =
+      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
                                    config.robot.parameters, load_cell_options(config), clock, opener);
   if (!robot) return robot.error();
   out.robot = std::move(*robot);

@@ -28,8 +28,8 @@ void record_resume(storage::Repository& repository, const storage::ScanRecord& s
   }
 }
 
-devices::PositionerOpenOptions stage_open_options(bool resume) {
-  devices::PositionerOpenOptions options;
+devices::factory::PositionerOpenOptions stage_open_options(bool resume) {
+  devices::factory::PositionerOpenOptions options;
   options.home_if_locked = resume;
   return options;
 }

@@ -9,11 +9,12 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace palp::devices::sim {
+using namespace grbl;
 namespace {
 
 using namespace std::chrono_literals;

@@ -7,14 +7,16 @@
 #include <cmath>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/device_factory.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/factory/device_factory.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "sim_load_cell_options.hpp"
 
 namespace palp::devices::sim {
+using namespace grbl;
+using factory::open_robot;
 namespace {
 
 using namespace std::chrono_literals;

@@ -11,10 +11,11 @@
 #include <thread>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/sim/simulator.hpp"
 
 namespace palp::devices::sim {
+using namespace grbl;
 namespace {
 
 using namespace std::chrono_literals;

@@ -9,12 +9,13 @@
 #include <gtest/gtest.h>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "sim_load_cell_options.hpp"
 
 namespace palp::devices::sim {
+using namespace grbl;
 namespace {
 
 using namespace std::chrono_literals;

@@ -9,7 +9,7 @@
 
 #include "palp/devices/clock.hpp"
 #include "palp/devices/device_error.hpp"
-#include "palp/devices/device_factory.hpp"
+#include "palp/devices/factory/device_factory.hpp"
 #include "palp/devices/load_cell_board.hpp"
 #include "palp/devices/operator_io/tip_loader.hpp"
 #include "palp/devices/positioner.hpp"
@@ -52,7 +52,7 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config);
 // to do with a stage that comes up locked (a resume homes it).
 devices::Expected<OpenedRig> open_rig(const ScanConfig& config,
                                       std::shared_ptr<devices::Clock> clock = nullptr,
-                                      devices::PositionerOpenOptions stage = {});
+                                      devices::factory::PositionerOpenOptions stage = {});
 
 // The devices of a validation (`palpate validate`): the robot, and who hangs the weights.
 struct ValidationDevices {

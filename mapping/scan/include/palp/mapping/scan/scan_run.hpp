@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "palp/devices/device_factory.hpp"
+#include "palp/devices/factory/device_factory.hpp"
 #include "palp/mapping/scan/probe_sequence.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
@@ -28,7 +28,7 @@ void record_resume(storage::Repository& repository, const storage::ScanRecord& s
 
 // How a run opens the stage. A resumed scan's remaining points are positions in the frame it
 // started in: a stage that lost its position (reset, power cycle) is homed, never just unlocked.
-devices::PositionerOpenOptions stage_open_options(bool resume);
+devices::factory::PositionerOpenOptions stage_open_options(bool resume);
 
 // After the database failed mid-scan (a lock held past the busy timeout, a full disk): marks the
 // scan interrupted and logs `what`, if the database lets it now. False if it does not: the run

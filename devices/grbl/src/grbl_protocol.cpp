@@ -1,4 +1,4 @@
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
@@ -392,4 +392,4 @@ std::string format_grbl_number(double value) {
   return s;
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

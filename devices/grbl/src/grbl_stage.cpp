@@ -1,8 +1,8 @@
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 
 #include "palp/core/notation.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 GrblStage::GrblStage(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                      GrblStageOptions options)
@@ -91,4 +91,4 @@ Expected<std::unique_ptr<GrblStage>> open_grbl_stage(std::string_view uri, GrblS
   return stage;
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

@@ -10,10 +10,10 @@
 #include "palp/core/types.hpp"
 #include "palp/devices/actuation_unit.hpp"
 #include "palp/devices/clock.hpp"
-#include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/grbl/grbl_controller.hpp"
 #include "palp/devices/transport_factory.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 struct GrblActuationUnitOptions {
   GrblControllerOptions grbl = default_grbl();  // device "actuators", TravelSpan::kCentered
@@ -58,4 +58,4 @@ Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(
     const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener());
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

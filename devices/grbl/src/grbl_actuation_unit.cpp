@@ -1,8 +1,8 @@
-#include "palp/devices/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl/grbl_actuation_unit.hpp"
 
 #include "palp/core/notation.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 GrblActuationUnit::GrblActuationUnit(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
                                      GrblActuationUnitOptions options)
@@ -36,4 +36,4 @@ Expected<std::unique_ptr<GrblActuationUnit>> open_grbl_actuation_unit(std::strin
   return unit;
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

@@ -12,7 +12,7 @@
 
 #include "palp/devices/device_error.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 using AxisValues = std::array<double, 3>;  // X, Y, Z
 
@@ -178,4 +178,4 @@ inline constexpr std::size_t kGrblMaxLineLength = 80;
 // Formats a coordinate for a G-code word: fixed 3 decimals, no "-0.000".
 std::string format_grbl_number(double value);
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

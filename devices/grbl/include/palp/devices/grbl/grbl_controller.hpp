@@ -46,11 +46,11 @@
 #include <vector>
 
 #include "palp/devices/clock.hpp"
-#include "palp/devices/grbl_protocol.hpp"
+#include "palp/devices/grbl/grbl_protocol.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/transport.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 // What connect() does when the controller comes up in alarm (homing enabled, or an
 // alarm before the connection): send "$X", send "$H", or fail with kAlarm.
@@ -286,4 +286,4 @@ class GrblController {
   bool emergency_handled_ = false;  // this raising of *emergency_ has had its reset
 };
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

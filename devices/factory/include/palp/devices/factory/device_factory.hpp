@@ -16,7 +16,7 @@
 #include "palp/devices/robot.hpp"
 #include "palp/devices/transport_factory.hpp"
 
-namespace palp::devices {
+namespace palp::devices::factory {
 
 // What connecting a stage does when the controller comes up locked (in alarm: it was
 // reset, powered up with homing enabled, or stopped by a limit), i.e. its position is not
@@ -44,4 +44,4 @@ Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std:
                                             const std::shared_ptr<Clock>& clock = nullptr,
                                             const TransportOpener& opener = default_transport_opener());
 
-}  // namespace palp::devices
+}  // namespace palp::devices::factory

@@ -1,17 +1,17 @@
-#include "palp/devices/device_factory.hpp"
+#include "palp/devices/factory/device_factory.hpp"
 
-#include "palp/devices/grbl_actuation_unit.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_actuation_unit.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 
-namespace palp::devices {
+namespace palp::devices::factory {
 
 Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock,
                                                       const TransportOpener& opener,
                                                       PositionerOpenOptions options) {
-  GrblStageOptions grbl;
-  if (options.home_if_locked) grbl.grbl.boot_alarm = BootAlarmPolicy::kHome;
-  grbl.grbl.reset_on_connect = options.reset_on_connect;
-  auto stage = open_grbl_stage(uri, grbl, std::move(clock), opener);
+  grbl::GrblStageOptions stage_options;
+  if (options.home_if_locked) stage_options.grbl.boot_alarm = grbl::BootAlarmPolicy::kHome;
+  stage_options.grbl.reset_on_connect = options.reset_on_connect;
+  auto stage = grbl::open_grbl_stage(uri, stage_options, std::move(clock), opener);
   if (!stage) return stage.error();
   return std::unique_ptr<Positioner>(std::move(*stage));
 }
@@ -20,11 +20,11 @@ Expected<std::unique_ptr<Robot>> open_robot(std::string_view actuators_uri, std:
                                             core::RobotParameters params, LoadCellOptions load_cell_options,
                                             const std::shared_ptr<Clock>& clock,
                                             const TransportOpener& opener) {
-  auto act = open_grbl_actuation_unit(actuators_uri, {}, clock, opener);
+  auto act = grbl::open_grbl_actuation_unit(actuators_uri, {}, clock, opener);
   if (!act) return act.error();
   auto cells = open_load_cell_board(loadcells_uri, std::move(load_cell_options), clock, opener);
   if (!cells) return cells.error();
   return std::make_unique<Robot>(std::move(*act), std::move(*cells), params);
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::factory

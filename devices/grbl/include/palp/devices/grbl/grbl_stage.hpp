@@ -10,11 +10,11 @@
 
 #include "palp/core/types.hpp"
 #include "palp/devices/clock.hpp"
-#include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/grbl/grbl_controller.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/transport_factory.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 
 struct GrblStageOptions {
   GrblControllerOptions grbl = default_grbl();  // device "stage", TravelSpan::kPositive
@@ -78,4 +78,4 @@ Expected<std::unique_ptr<GrblStage>> open_grbl_stage(
     std::string_view uri, GrblStageOptions options = {}, const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener());
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

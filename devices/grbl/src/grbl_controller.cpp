@@ -1,4 +1,4 @@
-#include "palp/devices/grbl_controller.hpp"
+#include "palp/devices/grbl/grbl_controller.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 
 #include "palp/core/notation.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 // Dwell sync: GRBL answers a zero dwell only once every queued motion has finished.
@@ -845,4 +845,4 @@ Status GrblController::emergency_stop() {
   return b;
 }
 
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl
