@@ -5,13 +5,14 @@
 
 namespace palp::devices::factory {
 
-Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri, std::shared_ptr<Clock> clock,
+Expected<std::unique_ptr<Positioner>> open_positioner(std::string_view uri,
+                                                      const std::shared_ptr<Clock>& clock,
                                                       const TransportOpener& opener,
                                                       PositionerOpenOptions options) {
   grbl::GrblStageOptions stage_options;
   if (options.home_if_locked) stage_options.grbl.boot_alarm = grbl::BootAlarmPolicy::kHome;
   stage_options.grbl.reset_on_connect = options.reset_on_connect;
-  auto stage = grbl::open_grbl_stage(uri, stage_options, std::move(clock), opener);
+  auto stage = grbl::open_grbl_stage(uri, stage_options, clock, opener);
   if (!stage) return stage.error();
   return std::unique_ptr<Positioner>(std::move(*stage));
 }

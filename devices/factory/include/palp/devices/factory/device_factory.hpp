@@ -33,7 +33,7 @@ struct PositionerOpenOptions {
 // simulator's for `sim`), else `clock` (steady when null). Throws core::ConfigError on a
 // malformed URI; device failures come back as the error.
 Expected<std::unique_ptr<Positioner>> open_positioner(
-    std::string_view uri, std::shared_ptr<Clock> clock = nullptr,
+    std::string_view uri, const std::shared_ptr<Clock>& clock = nullptr,
     const TransportOpener& opener = default_transport_opener(), PositionerOpenOptions options = {});
 
 // Opens and connects both robot devices (actuators first). Throws core::ConfigError on a

@@ -1,23 +1,20 @@
 #pragma once
-// Driver for one GRBL 1.1 controller over a LineTransport. Used for the XYZ stage
-// (GrblStage) and for the robot's actuation unit (GrblActuationUnit). Works against real
+// Driver for one GRBL 1.1 controller: motion, holds, halts and the emergency stop, over the
+// link that speaks the bytes (grbl_link.hpp: the connect handshake, '?' and its report,
+// command answers, character-counting streaming, pushes, alarms and resets). Used for the XYZ
+// stage (GrblStage) and for the robot's actuation unit (GrblActuationUnit). Works against real
 // GRBL 1.1 firmware and the simulator's emulator alike.
 //
-// What goes on the wire (simulated emulators must accept exactly this):
-//   connect:      '?' and its report: the state is learnt without touching the controller
-//                 (a banner read on the way means it has just booted, e.g. a board that
-//                 resets when its port opens). 0x18 and the "Grbl 1.1x [...]" banner only
-//                 when asked (reset_on_connect) or when '?' gets no report; then "$X" or
-//                 "$H" per boot-alarm policy if the controller is locked; then "$$"
-//                 (deferred to the first motion while the controller runs or holds).
+// What goes on the wire from here, on top of the link's (simulated emulators must accept
+// exactly this):
 //   move_to:      "G90 G53 G1 X.. Y.. Z.. F.."   (absolute, machine coordinates = MPos)
 //   move_by:      "G91 G1 X.. Y.. Z.. F.."       (relative)
 //   completion:   SyncMode::kDwell: "G4 P0" and wait for its ok (the ok comes once the
 //                 planner has drained), with '?' every poll period meanwhile;
 //                 SyncMode::kPoll: clock.sleep_for(poll period) then '?' and read "<...>"
 //                 until Idle (never faster than 5 Hz).
-//   status:       '?' -> "<...>";  home: "$H"; unlock: "$X"; jog: "$J=G91 X.. F..";
-//                 jog cancel 0x85; feed hold '!'; resume '~'; emergency stop 0x18.
+//   home: "$H"; unlock: "$X"; jog: "$J=G91 X.. F.."; jog cancel 0x85; feed hold '!';
+//   resume '~'; emergency stop 0x18.
 // Numbers have 3 decimals. A move is waited for as long as it progresses: the reports
 // show the position changing, or a hold (the operator's decision). It times out only when
 // the position stays put outside a hold for stall_timeout, or when '?' goes unanswered for
@@ -27,6 +24,9 @@
 // stop request set, a held move is abandoned once the hold is complete (Hold:0): 0x18
 // then, which GRBL 1.1 takes without an alarm and without losing the position when no step
 // is being generated (mc_reset), and the move ends with kInterrupted.
+//
+// An alarm or an unexpected reset ends the call that meets it, whatever it waits for
+// (GrblLink::take_interruption): kAlarm with GRBL's code, or kProtocol with the position lost.
 //
 // An emergency request (set_emergency_request) is checked before every read of the controller's
 // answers, so within a poll period of any wait (a move, its completion, a command's ok): 0x18
@@ -46,25 +46,19 @@
 #include <vector>
 
 #include "palp/devices/clock.hpp"
+#include "palp/devices/grbl/grbl_link.hpp"
 #include "palp/devices/grbl/grbl_protocol.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/transport.hpp"
 
 namespace palp::devices::grbl {
 
-// What connect() does when the controller comes up in alarm (homing enabled, or an
-// alarm before the connection): send "$X", send "$H", or fail with kAlarm.
-// kReport connects and leaves the alarm as it is, for commands that only look.
-enum class BootAlarmPolicy { kUnlock, kHome, kRefuse, kReport };
 // How a move's completion is awaited.
 enum class SyncMode { kDwell, kPoll };
 // Where the reachable machine coordinates lie for travel $13x = T:
 //   kPositive [0, T] (HOMING_FORCE_SET_ORIGIN, the simulated stage), kNegative [-T, 0]
 //   (GRBL's default after homing), kCentered [-T/2, T/2] (the simulated actuators).
 enum class TravelSpan { kPositive, kNegative, kCentered };
-
-// "unlock"|"home"|"refuse"|"report", throws invalid_argument.
-BootAlarmPolicy parse_boot_alarm_policy(std::string_view text);
 
 struct GrblControllerOptions {
   std::string device = "stage";  // name in errors
@@ -97,12 +91,6 @@ struct AxisTargets {
   static AxisTargets all(const AxisValues& v) { return {v[0], v[1], v[2]}; }
 };
 
-// One status snapshot with the machine position resolved (WPos + remembered WCO).
-struct GrblSnapshot {
-  GrblStatus status;
-  AxisValues mpos_mm{0.0, 0.0, 0.0};
-};
-
 class GrblController {
  public:
   GrblController(std::unique_ptr<LineTransport> transport, std::shared_ptr<Clock> clock,
@@ -116,8 +104,8 @@ class GrblController {
   // (no report and no banner), kAlarm (policy kRefuse), kProtocol (not GRBL 1.1, e.g. a
   // 0.9 banner or report).
   Status connect();
-  const GrblSettings& settings() const { return settings_; }
-  const std::string& banner() const { return banner_; }
+  const GrblSettings& settings() const { return link_.settings(); }
+  const std::string& banner() const { return link_.banner(); }
   const GrblControllerOptions& options() const { return options_; }
   // Reachable machine-coordinate range of an axis (from $13x and the TravelSpan).
   std::pair<double, double> travel_range_mm(int axis) const;
@@ -174,30 +162,30 @@ class GrblController {
   // only once it has handled the reset). The position is lost (kPositionLost for moves) until
   // home() succeeds.
   Status emergency_stop();
-  bool position_lost() const { return position_lost_; }
+  bool position_lost() const { return link_.position_lost(); }
 
   // Holds (Hold or Door states) reported since connect(), each counted once.
-  std::uint64_t holds_seen() const { return holds_seen_; }
+  std::uint64_t holds_seen() const { return link_.holds_seen(); }
   // Held at the last report seen.
-  bool held() const { return held_; }
+  bool held() const { return link_.held(); }
   // Told of each hold and its end; null: nobody. Must outlive its registration.
-  void set_hold_observer(HoldObserver* observer) { hold_observer_ = observer; }
+  void set_hold_observer(HoldObserver* observer) { link_.set_hold_observer(observer); }
   // While *stop is true, a move held at Hold:0 is abandoned (header comment). Null: never.
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
   // When *request becomes true, the wait in progress (or the next call that waits) sends the
   // soft reset at once and fails with kPositionLost (header comment). Null: never. Must
   // outlive its registration.
-  void set_emergency_request(const std::atomic<bool>* request) { emergency_ = request; }
+  void set_emergency_request(const std::atomic<bool>* request) { link_.set_emergency_request(request); }
 
   // Last report seen (from polling or any interleaved push), if any.
-  const std::optional<GrblSnapshot>& last_snapshot() const { return last_; }
-  const std::optional<AxisValues>& last_wco_mm() const { return last_wco_; }
+  const std::optional<GrblSnapshot>& last_snapshot() const { return link_.last_snapshot(); }
+  const std::optional<AxisValues>& last_wco_mm() const { return link_.last_wco_mm(); }
   // Messages ([MSG:..]) and unknown lines seen, newest last (bounded history).
-  const std::vector<std::string>& messages() const { return messages_; }
+  const std::vector<std::string>& messages() const { return link_.messages(); }
   // Trapezoidal duration of a straight move of `distance_mm` at feed, with acceleration.
   static double move_duration_s(double distance_mm, double feed_mm_per_min, double accel_mm_per_s2);
 
-  LineTransport& transport() { return *transport_; }
+  LineTransport& transport() { return link_.transport(); }
   Clock& clock() { return *clock_; }
 
  private:
@@ -210,10 +198,9 @@ class GrblController {
   // The G-code line of a move and where it ends, after the checks done before sending.
   Expected<MoveLine> plan_move(const AxisTargets& words_mm, bool relative, double feed_mm_per_min);
   Status check_move(const AxisValues& to, const AxisTargets& moved, double feed_mm_per_min) const;
-  Status send_and_wait_ok(std::string_view line, std::chrono::nanoseconds timeout);
-  // The two halves of send_and_wait_ok, so that a move and its dwell can be sent together.
-  Status send_line(std::string_view line);
-  Status await_ok(std::string_view line, std::chrono::nanoseconds timeout);
+  // Where the axes are going: the last move's target while nothing has upset the controller
+  // since (link upsets), else the reported position.
+  Expected<AxisValues> start_of_next_move();
   // The ok of a motion line. GRBL parses no line while held, so a line sent during a hold
   // is answered only after cycle start: it asks '?' every poll period, waits on while the
   // reports show a hold (a stop gives the move up at Hold:0), else times out after
@@ -226,64 +213,22 @@ class GrblController {
   // kAlarm in alarm.
   Status judge_progress(const GrblSnapshot& s, std::optional<AxisValues>& last_mm, int& stalled_polls,
                         std::chrono::nanoseconds stall_timeout);
-  // The report of '?', once more if a banner came first (a controller that has just
-  // booted may have missed the first).
-  Expected<GrblSnapshot> probe();
-  // `$$` unless already read; deferred by connect() while the controller runs.
-  Status ensure_settings();
-  Status wait_for_banner(std::chrono::nanoseconds timeout);
-  // Reads one line and handles pushes; returns the classified answer (ok/error) if the
-  // line was one, otherwise nullopt with the push processed.
-  Expected<std::optional<GrblLine>> read_and_dispatch(std::chrono::nanoseconds timeout, std::string* storage);
-  Expected<std::optional<GrblLine>> read_asking(std::chrono::steady_clock::time_point deadline,
-                                                std::string* storage);
-  void note_push(const GrblLine& line, const std::string& text);
   DeviceError err(DeviceErrorKind kind, std::string message, int code = 0) const;
-  // A transport or parser error, named after this controller's device.
-  DeviceError relabel(DeviceError e) const;
-  // The pending ALARM:N code (0: none), cleared: an alarm is reported once only.
-  int take_pending_alarm();
-  // The pending alarm, taken, as a kAlarm error with `context`.
-  DeviceError take_alarm(std::string_view context);
-  Status read_settings();
-  Status handle_boot_alarm();
-  // Every report goes through here: hold counting and the observer.
-  void note_snapshot(const GrblSnapshot& snapshot);
-  void set_held(bool held);
   bool stop_requested() const { return stop_ && stop_->load(); }
   Status hold_if_stop_requested();
-  // Drops the motion held at Hold:0 (soft reset, banner), keeping the position unless the
-  // controller reports it lost.
+  // Drops the motion held at Hold:0 (GrblLink::reset_held_motion), keeping the position
+  // unless the controller reports it lost.
   Status drop_held_motion();
   // Cancels a move held at Hold:0 (drop_held_motion) and returns kInterrupted.
   Status abandon_held_move();
-  // True once per raising of the emergency request (re-armed when it is lowered).
-  bool take_emergency_request();
-  // The emergency stop an emergency request asks for, from inside `during`: kPositionLost.
-  DeviceError emergency_abort(std::string_view during);
 
-  std::unique_ptr<LineTransport> transport_;
-  std::shared_ptr<Clock> clock_;
   GrblControllerOptions options_;
-  GrblSettings settings_;
-  std::string banner_;
-  std::optional<GrblSnapshot> last_;
-  std::optional<AxisValues> last_wco_;
-  std::optional<int> pending_alarm_;  // ALARM:N seen and not yet reported
-  bool booted_locked_ = false;        // connect saw an alarm / '$X' message
-  bool position_lost_ = false;
-  bool reset_seen_ = false;  // unexpected banner
-  bool settings_read_ = false;
-  std::size_t reports_seen_ = 0;            // status reports dispatched as pushes
+  GrblLink link_;
+  std::shared_ptr<Clock> clock_;
   std::optional<AxisValues> commanded_mm_;  // last target, used when status is unavailable
-  std::vector<std::string> messages_;
-  std::uint64_t holds_seen_ = 0;
-  bool held_ = false;
-  bool stop_hold_sent_ = false;  // hold_on_stop: this move's feed hold went out
-  HoldObserver* hold_observer_ = nullptr;
+  std::uint64_t commanded_upsets_ = 0;      // link upsets when commanded_mm_ was set
+  bool stop_hold_sent_ = false;             // hold_on_stop: this move's feed hold went out
   const std::atomic<bool>* stop_ = nullptr;
-  const std::atomic<bool>* emergency_ = nullptr;
-  bool emergency_handled_ = false;  // this raising of *emergency_ has had its reset
 };
 
 }  // namespace palp::devices::grbl
