@@ -80,7 +80,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   }
   std::optional<rig::OpenedRig> opened;
   const auto open = [&](const scan::ScanConfig& c,
-                        const devices::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+                        const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
     auto o = rig::open_rig(c, nullptr, stage);
     if (!o) return o.error();
     opened.emplace(std::move(*o));

@@ -5,5 +5,5 @@ file(GLOB PALP_RIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c
 add_library(palp_rig ${PALP_RIG_SOURCES})
 add_library(palp::rig ALIAS palp_rig)
 target_include_directories(palp_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_rig PUBLIC palp::scan_config palp::devices
+target_link_libraries(palp_rig PUBLIC palp::scan_config palp::devices palp::devices_factory palp::devices_operator_io
                       PRIVATE palp::devices_sim palp::config palp_warnings fmt::fmt)

@@ -16,11 +16,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/tcp_transport.hpp"
 #include "wait_until.hpp"
 
-namespace palp::devices {
+namespace palp::devices::grbl {
 namespace {
 
 using namespace std::chrono_literals;
@@ -143,4 +143,4 @@ TEST(GrblDeadlines, ConnectThatNeverCompletesIsAConnectTimeout) {
 }
 
 }  // namespace
-}  // namespace palp::devices
+}  // namespace palp::devices::grbl

@@ -3,9 +3,15 @@
 layer must not use. The layers, lowest first:
 
   core              kinematics, statics, sensing             Eigen only
-  devices           drivers over transports                  core, Boost.Asio
+  devices           capability interfaces, transports,       core, Boost.Asio
+                    rig lock, the load-cell board
+  devices/grbl      the GRBL 1.1 family (protocol, link,     devices, core
+                    controller, stage, actuation unit)
+  devices/operator_io the operator in the loop (weights,     devices, core
+                    marks, angles; the terminal, the pulley)
+  devices/factory   opens a rig by URI as capabilities       grbl, devices, core
   devices/config    strict TOML tables                       core, toml++
-  devices/sim       the physics simulator and emulators      devices, config, toml++
+  devices/sim       the physics simulator and emulators      grbl, operator_io, devices, config, toml++
   storage           SQLite schema and repositories           SQLiteCpp
   mapping/field     map making                               core, OpenCV
   mapping/adaptive  adaptive sampling                        field, Eigen
@@ -20,7 +26,14 @@ layer must not use. The layers, lowest first:
   app/console       the operator console (HTTP, WebSocket)   procedures and below, Boost.Beast
   app               the palpate program                      everything
 
-Only rig, compare, app and tests may include the simulator (palp/devices/sim/).
+Only rig, compare, app and tests may include the simulator (palp/devices/sim/). The device rooms
+go one way: grbl and operator_io sit on the base (devices) and never on each other; the factory,
+the one place that picks a driver family for a URI, sits on grbl and the base; nothing above the
+factory but the simulator and the app names a family.
+
+The device rooms go one way: grbl and operator_io sit on the base (devices) and never on each
+other; the factory, the one place that picks a driver family for a URI, sits on grbl and the
+base; nothing above the factory but the simulator (and the app) names a family.
 
 Usage: check_layers.py SOURCE_ROOT. Prints every violation and exits 1 if there is one.
 """
@@ -33,6 +46,12 @@ ROOMS = {
     "core": "core",
     "devices": "devices",
     "devices/config": "config",
+    "devices/grbl": "grbl",
+    "devices/factory": "factory",
+    "devices/operator_io": "operator_io",
+    "devices/grbl": "grbl",
+    "devices/factory": "factory",
+    "devices/operator_io": "operator_io",
     "devices/sim": "sim",
     "storage": "storage",
     "mapping/field": "field",
@@ -52,6 +71,12 @@ ROOMS = {
 # Room of an included project header, by its include path (first match wins).
 HEADER_ROOMS = [
     ("palp/devices/sim/", "sim"),
+    ("palp/devices/operator_io/", "operator_io"),
+    ("palp/devices/grbl/", "grbl"),
+    ("palp/devices/factory/", "factory"),
+    ("palp/devices/operator_io/", "operator_io"),
+    ("palp/devices/grbl/", "grbl"),
+    ("palp/devices/factory/", "factory"),
     ("palp/devices/", "devices"),
     ("palp/core/", "core"),
     ("palp/config/", "config"),
@@ -69,7 +94,7 @@ HEADER_ROOMS = [
     ("palp/console/", "console"),
 ]
 
-_BASE = {"devices", "storage", "core"}
+_BASE = {"devices", "factory", "operator_io", "storage", "core"}
 _PROBE = {"probe", "scan_config", "rig", "field", "adaptive"} | _BASE
 _PLAN = {"plan"} | _PROBE
 _MAPS = {"maps"} | _PLAN
@@ -80,12 +105,15 @@ ALLOWED = {
     "core": {"core"},
     "devices": {"devices", "core"},
     "config": {"config", "core"},
-    "sim": {"sim", "config", "devices", "core"},
+    "grbl": {"grbl", "devices", "core"},
+    "operator_io": {"operator_io", "devices", "core"},
+    "factory": {"factory", "grbl", "devices", "core"},
+    "sim": {"sim", "config", "grbl", "operator_io", "devices", "core"},
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
     "scan_config": {"scan_config", "adaptive", "field", "devices", "config", "core", "sim"},
-    "rig": {"rig", "scan_config", "devices", "sim", "config", "core"},
+    "rig": {"rig", "scan_config", "devices", "factory", "operator_io", "sim", "config", "core"},
     "probe": _PROBE,
     "plan": _PLAN,
     "maps": _MAPS,
@@ -96,15 +124,21 @@ ALLOWED = {
     # The console drives the rig through the rig room and the device interfaces, never a
     # simulator or a driver family directly.
     "console": {"console"} | _PROCEDURES,
-    "app": {"app", "console", "compare", "sim"} | _PROCEDURES,
+    "app": {"app", "console", "compare", "sim", "grbl"} | _PROCEDURES,
 }
 
 # Third-party headers a room must not include.
-_SCAN_FORBIDDEN = ["CLI/", "palp/devices/grbl_", "sqlite", "SQLiteCpp/"]
+_SCAN_FORBIDDEN = ["CLI/", "sqlite", "SQLiteCpp/"]
 FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "config": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "grbl": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "operator_io": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "factory": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "grbl": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "operator_io": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "factory": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
@@ -112,14 +146,14 @@ FORBIDDEN_LIBRARIES = {
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
     "scan_config": _SCAN_FORBIDDEN,
-    "rig": ["CLI/", "sqlite", "SQLiteCpp/"],
+    "rig": ["CLI/", "sqlite", "SQLiteCpp/"],  # grbl is not in its rooms: it opens devices by URI
     "probe": _SCAN_FORBIDDEN,
     "plan": _SCAN_FORBIDDEN,
     "maps": _SCAN_FORBIDDEN,
     "session": _SCAN_FORBIDDEN,
     "procedures": _SCAN_FORBIDDEN,
     "compare": _SCAN_FORBIDDEN,
-    "console": ["CLI/", "palp/devices/grbl_"],
+    "console": ["CLI/", "palp/devices/grbl/", "palp/devices/sim/"],
     "app": [],
 }
 

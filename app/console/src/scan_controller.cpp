@@ -250,8 +250,9 @@ std::int64_t ScanController::launch(scan::ScanLifecycle lifecycle) {
   post([this, life = std::make_shared<scan::ScanLifecycle>(std::move(lifecycle)), started]() mutable {
     std::int64_t id = 0;
     try {
-      const auto open = [this](const scan::ScanConfig& config,
-                               const devices::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+      const auto open =
+          [this](const scan::ScanConfig& config,
+                 const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
         open_rig_for(config, stage.home_if_locked);  // ControlError 409 (in use) or 502
         return rig_->rig();
       };

@@ -97,7 +97,7 @@ struct SimulatedScan {
 void run_simulated(SimulatedScan& run, const scan::ScanConfig& cfg, const std::string& db_path) {
   run.life.emplace(cfg, db_path, "compare");
   const auto open = [&](const scan::ScanConfig& c,
-                        const devices::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+                        const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
     auto o = rig::open_rig(c, nullptr, stage);
     if (!o) return o.error();
     run.opened.emplace(std::move(*o));

@@ -11,11 +11,12 @@
 #include <thread>
 
 #include "palp/core/notation.hpp"
-#include "palp/devices/grbl_stage.hpp"
+#include "palp/devices/grbl/grbl_stage.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "wait_until.hpp"
 
 namespace palp::devices::sim {
+using namespace grbl;
 namespace {
 
 using namespace std::chrono_literals;

@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "palp/devices/device_error.hpp"
-#include "palp/devices/device_factory.hpp"
+#include "palp/devices/factory/device_factory.hpp"
 #include "palp/mapping/rig/rig.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
 #include "palp/mapping/scan/plan/scan_start.hpp"
@@ -94,8 +94,8 @@ class ScanLifecycle {
  public:
   // Opens (or hands out the already open) rig for the config; `stage` says how to treat a stage
   // that comes up locked (a resume homes it). May throw a front end's own error.
-  using RigOpener = std::function<devices::Expected<rig::Rig>(const ScanConfig& config,
-                                                              const devices::PositionerOpenOptions& stage)>;
+  using RigOpener = std::function<devices::Expected<rig::Rig>(
+      const ScanConfig& config, const devices::factory::PositionerOpenOptions& stage)>;
 
   // A new scan of `config` (calibrations applied) into the database at `db_path`.
   ScanLifecycle(ScanConfig config, std::string db_path, std::string software_version);
