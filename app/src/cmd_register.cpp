@@ -25,6 +25,7 @@
 #include "palp/devices/motion_limits.hpp"
 #include "palp/devices/sim/simulated_operator.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
 #include "palp/mapping/scan/calibration_records.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/sample_registration.hpp"
@@ -98,8 +99,9 @@ std::vector<Eigen::Vector2d> marks_of(const RegisterOptions& opt, const mapping:
                                       bool simulated) {
   std::vector<Eigen::Vector2d> marks;
   for (const auto& m : opt.marks) marks.push_back(parse_mark(m));
-  if (marks.empty() && simulated && config.world) {
-    const auto& size = config.world->phantom.size_mm;
+  const devices::sim::WorldConfig* world = rig::simulated_world(config);
+  if (marks.empty() && simulated && world) {
+    const auto& size = world->phantom.size_mm;
     marks = {{0.0, 0.0}, {size[0], 0.0}, {0.0, size[1]}};
   }
   if (marks.empty()) {

@@ -4,5 +4,5 @@ file(GLOB PALP_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c
 add_library(palp_devices_sim ${PALP_SIM_SOURCES})
 add_library(palp::devices_sim ALIAS palp_devices_sim)
 target_include_directories(palp_devices_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_devices_sim PUBLIC palp::devices tomlplusplus::tomlplusplus
-                      PRIVATE palp::config palp_warnings fmt::fmt)
+target_link_libraries(palp_devices_sim PUBLIC palp::devices palp::config tomlplusplus::tomlplusplus
+                      PRIVATE palp::config_reader palp_warnings fmt::fmt)

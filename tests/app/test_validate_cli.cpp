@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
@@ -197,8 +198,7 @@ TEST(ValidateCli, TheOperatorsWeightsNeedATerminalOrYes) {
 struct TcpRig {
   explicit TcpRig(const ScratchDir& dir) {
     const mapping::ScanConfig fixture = mapping::load_scan_config(kCalibrated);
-    devices::sim::SimulatorConfig config =
-        devices::sim::simulator_config_from_toml(*fixture.simulator_table, "simulator");
+    devices::sim::SimulatorConfig config = rig::simulator_config(fixture);
     config.world.clock.mode = devices::sim::ClockMode::kRealtime;
     sim = std::make_unique<devices::sim::Simulator>(config);
     sim->start_tcp();

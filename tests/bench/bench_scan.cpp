@@ -17,6 +17,7 @@
 #include <benchmark/benchmark.h>
 
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
 #include "palp/mapping/scan/planner.hpp"
 #include "palp/mapping/scan/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -53,8 +54,7 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
   double host_s = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
-    auto sim = std::make_unique<devices::sim::Simulator>(
-        devices::sim::simulator_config_from_toml(*world_config.simulator_table, "simulator"));
+    auto sim = std::make_unique<devices::sim::Simulator>(rig::simulator_config(world_config));
     sim->start_tcp();
     std::string text = fixture;
     text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim->tcp_uri(devices::sim::kStage) + "\"");

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "palp/config/config_file.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/in_process_transport.hpp"
 #include "palp/devices/sim/world_config_toml.hpp"
@@ -38,35 +39,20 @@ class SimTransportOpener final : public TransportOpener {
 
 SimulatorConfig simulator_config_from_toml(const toml::table& simulator_table, const std::string& prefix) {
   SimulatorConfig c;
-  // The world reader rejects unknown keys: hand it the table without `faults`.
-  toml::table world_table = simulator_table;
-  world_table.erase("faults");
-  c.world = world_config_from_toml(world_table, prefix);
+  c.world = world_config_from_toml(simulator_table, prefix, true);
   if (const auto* node = simulator_table.get("faults")) {
-    const auto* faults = node->as_table();
-    if (!faults) throw core::ConfigError(prefix + ".faults", "must be a table");
-    c.faults = fault_config_from_toml(*faults, prefix + ".faults");
+    // world_config_from_toml checked that it is a table.
+    c.faults = fault_config_from_toml(*node->as_table(), prefix + ".faults");
   }
   return c;
 }
 
 SimulatorConfig simulator_config_from_file(const std::string& path) {
-  toml::table file;
-  try {
-    file = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw core::ConfigError(
-        path, std::string(e.description()) + " (line " + std::to_string(e.source().begin.line) + ")");
-  }
-  const auto* node = file.get("simulator");
-  if (!node) {
-    SimulatorConfig c;
-    c.world.validate();
-    return c;
-  }
-  const auto* t = node->as_table();
-  if (!t) throw core::ConfigError("simulator", "must be a table");
-  return simulator_config_from_toml(*t, "simulator");
+  const config::Document document = config::parse_toml(config::read_config_file(path, "world file"), path);
+  if (const toml::table* t = simulator_table_of(document)) return simulator_config_from_toml(*t, "simulator");
+  SimulatorConfig c;
+  c.world.validate();
+  return c;
 }
 
 Simulator::Simulator(SimulatorConfig config, std::shared_ptr<SimClock> clock) : config_(std::move(config)) {

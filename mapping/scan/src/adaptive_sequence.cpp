@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include "palp/mapping/scan/adaptive_config.hpp"
-
 namespace palp::mapping {
 
 AdaptiveSequence::AdaptiveSequence(const CandidateGrid& grid, const AdaptivePlannerOptions& options)
@@ -28,8 +26,7 @@ CandidateGrid candidate_grid(const RegionConfig& region) {
 }
 
 std::unique_ptr<AdaptiveSequence> make_adaptive_sequence(const ScanConfig& config) {
-  return std::make_unique<AdaptiveSequence>(candidate_grid(config.region),
-                                            parse_adaptive_options(config.adaptive, config.region.step_mm));
+  return std::make_unique<AdaptiveSequence>(candidate_grid(config.region), config.adaptive);
 }
 
 }  // namespace palp::mapping

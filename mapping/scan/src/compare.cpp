@@ -10,6 +10,9 @@
 #include <fmt/format.h>
 
 #include "compare_maps.hpp"
+#include "palp/config/document.hpp"
+#include "palp/config/strict_table.hpp"
+#include "palp/config/toml_document.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/field/peak_json.hpp"
@@ -24,7 +27,9 @@ namespace {
 toml::table& subtable(toml::table& parent, const char* name) {
   if (!parent.contains(name)) parent.insert(name, toml::table{});
   toml::table* t = parent[name].as_table();
-  if (!t) throw core::ConfigError(name, "must be a table");
+  if (!t)
+    throw core::ConfigError(name,
+                            fmt::format("must be a table, got {}", config::type_name(*parent.get(name))));
   return *t;
 }
 
@@ -70,12 +75,8 @@ ScanConfig simulated_variant(const ScanConfig& config, Strategy strategy) {
     throw core::ConfigError("devices",
                             "compare runs on the in-process simulator: every device must be \"sim\"");
   }
-  toml::table root;
-  try {
-    root = toml::parse(config.text, config.source);
-  } catch (const toml::parse_error& e) {
-    throw core::ConfigError(config.source, e.description().data());
-  }
+  // The generated configuration is the file's, through the one entry point, with two keys set.
+  toml::table root = config::toml_root(config::parse_toml(config.text, config.source));
   subtable(root, "scan").insert_or_assign("strategy", std::string(to_string(strategy)));
   subtable(subtable(root, "simulator"), "clock").insert_or_assign("mode", std::string("instant"));
   std::ostringstream text;

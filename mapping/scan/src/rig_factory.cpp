@@ -7,20 +7,16 @@
 #include "palp/devices/device_factory.hpp"
 #include "palp/devices/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
 
 namespace palp::mapping {
 namespace {
 
-bool uses_sim(const DevicesConfig& d) {
-  return d.stage == "sim" || d.actuators == "sim" || d.loadcells == "sim";
-}
+// Resolved by the rig's configuration: all three devices are the simulator, or none is.
+bool uses_sim(const DevicesConfig& d) { return d.simulated; }
 
 devices::sim::SimulatorConfig simulator_config(const ScanConfig& config) {
-  if (config.simulator_table)
-    return devices::sim::simulator_config_from_toml(*config.simulator_table, "simulator");
-  devices::sim::SimulatorConfig sim;
-  if (config.world) sim.world = *config.world;
-  return sim;
+  return rig::simulator_config(config);
 }
 
 }  // namespace
@@ -35,9 +31,9 @@ devices::LoadCellOptions load_cell_options(const ScanConfig& config) {
     options.calibration[i].gain_g_per_count = config.loadcells.gain_g_per_count[i];
     options.calibration[i].offset_counts = config.loadcells.offset_counts[i];
   }
-  if (config.world) {
+  if (const devices::sim::WorldConfig* world = rig::simulated_world(config)) {
     // The simulated board's A/D range, so saturation is detected where it happens.
-    const int bits = config.world->load_cells.adc_bits;
+    const int bits = world->load_cells.adc_bits;
     options.adc_max = static_cast<std::int32_t>((std::int64_t{1} << (bits - 1)) - 1);
     options.adc_min = static_cast<std::int32_t>(-(std::int64_t{1} << (bits - 1)));
   }
@@ -76,7 +72,7 @@ std::string default_weights(const ScanConfig& config) {
 devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& config,
                                                              const std::string& weights) {
   ValidationDevices out;
-  if (weights == "sim" && !uses_sim(config.devices))
+  if (rig::is_simulator_uri(weights) && !uses_sim(config.devices))
     throw core::ConfigError("--weights",
                             "'sim' is the built-in simulator's pulley, but the devices are not simulated");
   if (weights != kOperatorWeights) {
@@ -109,7 +105,7 @@ devices::Expected<ValidationDevices> open_validation_devices(const ScanConfig& c
 devices::Expected<OpenedRobot> open_robot_only(const ScanConfig& config,
                                                std::shared_ptr<devices::Clock> clock) {
   OpenedRobot out;
-  if (config.devices.actuators == "sim" || config.devices.loadcells == "sim") {
+  if (uses_sim(config.devices)) {
     out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
     clock = out.simulator->clock();
   } else if (!clock) {

@@ -8,14 +8,13 @@
 #include <fmt/format.h>
 #include <Eigen/Geometry>
 
+#include "adaptive_config_toml.hpp"
 #include "palp/config/config_file.hpp"
+#include "palp/config/document.hpp"
 #include "palp/config/strict_table.hpp"
+#include "palp/config/toml_document.hpp"
 #include "palp/core/config_error.hpp"
-#include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
-#include "palp/devices/sim/simulator.hpp"
-#include "palp/devices/sim/world_config_toml.hpp"
-#include "palp/devices/uri.hpp"
 #include "palp/mapping/scan/adaptive_config.hpp"
 #include "palp/mapping/scan/surface_registration.hpp"
 
@@ -23,8 +22,11 @@ namespace palp::mapping {
 
 namespace {
 
+using config::Key;
+using config::KeyTable;
 using config::Range;
 using config::StrictTable;
+using config::Type;
 using core::ConfigError;
 
 // Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
@@ -39,23 +41,27 @@ int grid_count(double size_mm, double step_mm) {
   return static_cast<int>(grid_count_exact(size_mm, step_mm));
 }
 
-const Range kPosition{-devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm};
-const Range kFeed{devices::kGrblMinFeedMmPerMin, devices::kGrblMaxFeedMmPerMin};
-const Range kAcceleration{devices::kGrblMinAccelerationMmPerS2, devices::kGrblMaxAccelerationMmPerS2};
+constexpr Range kPosition{-devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm};
+constexpr Range kFeed{devices::kGrblMinFeedMmPerMin, devices::kGrblMaxFeedMmPerMin};
+// Forces the probe acts on: up to 10 kg, beyond the load cells of a tissue probe (a few kg)
+// and far beyond what tissue takes; a limit above them would never stop anything.
+constexpr Range kProbeForceG{0.0, 10000.0, true, false};
+
+#include "scan_config_keys.inc"
 
 // A distance the stage is asked to move in one go: a step below its resolution is no move at
 // all (a contact search in such steps would never advance).
-void require_resolvable(const StrictTable& t, const char* name, double mm) {
+void require_resolvable(const StrictTable& t, const Key& k, double mm) {
   if (mm < kStageResolutionMm) {
-    throw ConfigError(t.key(name), fmt::format("{:g} mm is below the stage's resolution of {:g} mm", mm,
-                                               kStageResolutionMm));
+    throw ConfigError(
+        t.key(k), fmt::format("{:g} mm is below the stage's resolution of {:g} mm", mm, kStageResolutionMm));
   }
 }
 
 // Text shown in listings, image titles and terminals, where a control character would act
 // (an escape sequence) or vanish (NUL). Notes may hold tabs and line breaks.
-std::string plain_text(StrictTable& t, const char* name, bool multiline) {
-  const std::string text = t.string(name, "");
+std::string plain_text(StrictTable& t, const Key& k, bool multiline) {
+  const std::string text = t.string_value(k);
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
     unsigned code = c;
@@ -70,7 +76,7 @@ std::string plain_text(StrictTable& t, const char* name, bool multiline) {
     }
     if (multiline && (c == '\t' || c == '\n')) control = false;
     if (control) {
-      throw ConfigError(t.key(name),
+      throw ConfigError(t.key(k),
                         fmt::format("must not contain a control character (U+{:04X} at byte {}){}", code, i,
                                     multiline ? "; tabs and line breaks are allowed" : ""));
     }
@@ -78,225 +84,16 @@ std::string plain_text(StrictTable& t, const char* name, bool multiline) {
   return text;
 }
 
-DevicesConfig read_devices(StrictTable t, int& simulated_count) {
-  DevicesConfig d;
-  simulated_count = 0;
-  std::string first_real;
-  for (auto [name, uri] : {std::pair{"stage", &d.stage}, std::pair{"actuators", &d.actuators},
-                           std::pair{"loadcells", &d.loadcells}}) {
-    *uri = t.string(name, "sim");
-    devices::DeviceUri parsed;
-    try {
-      parsed = devices::parse_device_uri(*uri);
-    } catch (const ConfigError& e) {
-      throw ConfigError(t.key(name), e.what());
-    }
-    if (parsed.scheme == devices::DeviceUri::Scheme::kSim) {
-      ++simulated_count;
-    } else if (first_real.empty()) {
-      first_real = name;
-    }
-  }
-  d.named = t.present();
-  t.finish();
-  d.simulated = simulated_count == 3;
-  if (simulated_count != 0 && simulated_count != 3) {
-    throw ConfigError(t.key(first_real),
-                      "cannot mix real devices with the in-process simulator: name all three "
-                      "devices, or none");
-  }
-  return d;
-}
-
-StageLimits read_stage(StrictTable t, const std::optional<devices::sim::WorldConfig>& world,
-                       bool stage_simulated, bool* reset_on_connect) {
-  *reset_on_connect = t.boolean("reset_on_connect").value_or(false);
-  if (stage_simulated) {
-    // The simulated stage's travel and rates are the world's: one place to set them.
-    for (const char* limit : {"min_mm", "max_mm", "max_rate_mm_per_min", "acceleration_mm_per_s2"}) {
-      if (t.has(limit)) {
-        throw ConfigError(t.key(limit),
-                          "not allowed with the simulated stage (devices.stage = \"sim\"): "
-                          "set simulator.stage instead");
-      }
-    }
-  }
-  StageLimits s;
-  if (world) {
-    s.min_mm = world->stage.min_mm;
-    s.max_mm = world->stage.max_mm;
-    s.max_rate_mm_per_min = world->stage.max_rate_mm_per_min;
-    s.acceleration_mm_per_s2 = world->stage.acceleration_mm_per_s2;
-    if (!t.present() || stage_simulated) {
-      t.finish();
-      return s;
-    }
-  }
-  const bool need = !world;
-  if (need) {
-    s.min_mm = t.required_numbers<3>("min_mm", kPosition);
-    s.max_mm = t.required_numbers<3>("max_mm", kPosition);
-  } else {
-    s.min_mm = t.numbers<3>("min_mm", kPosition).value_or(s.min_mm);
-    s.max_mm = t.numbers<3>("max_mm", kPosition).value_or(s.max_mm);
-  }
-  s.max_rate_mm_per_min = t.numbers<3>("max_rate_mm_per_min", kFeed).value_or(s.max_rate_mm_per_min);
-  s.acceleration_mm_per_s2 =
-      t.numbers<3>("acceleration_mm_per_s2", kAcceleration).value_or(s.acceleration_mm_per_s2);
-  t.finish();
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!(s.max_mm[i] > s.min_mm[i])) {
-      throw ConfigError(
-          fmt::format("{}[{}]", t.key("max_mm"), i),
-          fmt::format("must be above stage.min_mm[{}] ({:g}), got {:g}", i, s.min_mm[i], s.max_mm[i]));
-    }
-  }
-  return s;
-}
-
-LoadCellCalibration read_loadcells(StrictTable t, const std::optional<devices::sim::WorldConfig>& world) {
-  LoadCellCalibration c;
-  if (world) {
-    c.rate_hz = world->load_cells.rate_hz;
-    c.latency_ms = world->load_cells.latency_ms;
-    c.gain_g_per_count = world->load_cells.gain_g_per_count;
-    c.offset_counts = world->load_cells.offset_counts;
-  }
-  c.rate_hz = t.number("rate_hz", c.rate_hz, {devices::kLoadCellMinRateHz, devices::kLoadCellMaxRateHz});
-  c.latency_ms = t.number("latency_ms", c.latency_ms, {0.0, 1000.0});
-  if (world) {
-    c.gain_g_per_count = t.numbers<3>("gain_g_per_count", Range::any()).value_or(c.gain_g_per_count);
-    c.offset_counts = t.numbers<3>("offset_counts", Range::any()).value_or(c.offset_counts);
-  } else {
-    c.gain_g_per_count = t.required_numbers<3>("gain_g_per_count", Range::any());
-    c.offset_counts = t.required_numbers<3>("offset_counts", Range::any());
-  }
-  t.finish();
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (c.gain_g_per_count[i] == 0.0) {
-      throw ConfigError(fmt::format("{}[{}]", t.key("gain_g_per_count"), i), "must not be zero");
-    }
-  }
-  return c;
-}
-
-// Physical ranges of the robot's build, wide enough for any continuum robot of this kind
-// (the paper's: L = 50 mm, r = 3 mm, NiTi tubes of 0.889 / 0.762 mm, E = 62 GPa), so that a
-// typing error (a length of 1e300 mm, a modulus in Pa instead of GPa) is refused with its key.
-// Up to 1 m of backbone: a longer one of such tubes buckles under its own actuation forces.
-const Range kRobotLengthMm{1.0, 1000.0};
-// The backbones' circle: within a 0.1 mm to 100 mm radius of the primary backbone.
-const Range kPitchRadiusMm{0.1, 100.0};
-// Tube diameters up to 20 mm; the inner one may be as thin as a wire's bore.
-const Range kTubeDiameterMm{0.0, 20.0, true, false};
-// Young's moduli up to 1200 GPa, diamond's: no backbone material is stiffer.
-const Range kYoungsModulusGpa{0.0, 1200.0, true, false};
-// The calibration gain of Eqs. (32)-(33) is near 1 (the paper's rig: 1.169); the model
-// refuses values outside [0.5, 2], and the key says so before it.
-const Range kKappa{0.5, 2.0};
-
-RobotSetup read_robot(StrictTable t) {
-  RobotSetup r;
-  core::RobotParameters& p = r.parameters;
-  const auto mm = [&](const char* name, double& field_m, Range range) {
-    field_m = core::mm_to_m(t.number(name, core::m_to_mm(field_m), range));
-  };
-  mm("length_mm", p.length_m, kRobotLengthMm);
-  mm("pitch_radius_mm", p.pitch_radius_m, kPitchRadiusMm);
-  p.division_angle_rad = core::deg_to_rad(
-      t.number("division_angle_deg", core::rad_to_deg(p.division_angle_rad), {0.0, 180.0, true, true}));
-  p.youngs_modulus_primary_pa = core::gpa_to_pa(t.number(
-      "youngs_modulus_primary_gpa", core::pa_to_gpa(p.youngs_modulus_primary_pa), kYoungsModulusGpa));
-  p.youngs_modulus_secondary_pa = core::gpa_to_pa(t.number(
-      "youngs_modulus_secondary_gpa", core::pa_to_gpa(p.youngs_modulus_secondary_pa), kYoungsModulusGpa));
-  mm("outer_diameter_primary_mm", p.outer_diameter_primary_m, kTubeDiameterMm);
-  mm("inner_diameter_primary_mm", p.inner_diameter_primary_m, kTubeDiameterMm);
-  mm("outer_diameter_secondary_mm", p.outer_diameter_secondary_m, kTubeDiameterMm);
-  mm("inner_diameter_secondary_mm", p.inner_diameter_secondary_m, kTubeDiameterMm);
-  p.kappa = t.number("kappa", p.kappa, kKappa);
-  p.theta_c_rad = core::deg_to_rad(t.number("theta_c_deg", core::rad_to_deg(p.theta_c_rad), {-90.0, 90.0}));
-  p.theta_L_min_rad = core::deg_to_rad(
-      t.number("theta_l_min_deg", core::rad_to_deg(p.theta_L_min_rad), {0.0, 90.0, false, true}));
-  if (p.inner_diameter_primary_m >= p.outer_diameter_primary_m) {
-    throw ConfigError(t.key("inner_diameter_primary_mm"), "must be below robot.outer_diameter_primary_mm");
-  }
-  if (p.inner_diameter_secondary_m >= p.outer_diameter_secondary_m) {
-    throw ConfigError(t.key("inner_diameter_secondary_mm"),
-                      "must be below robot.outer_diameter_secondary_mm");
-  }
-  try {
-    p.validate();
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(t.prefix(), e.what());
-  }
-
-  if (const toml::node* n = t.node("configuration")) {
-    if (const auto text = n->value_exact<std::string>()) {
-      if (*text != "auto") {
-        throw ConfigError(
-            t.key("configuration"),
-            fmt::format("must be \"auto\" or a table with theta_deg and delta_deg, got \"{}\"", *text));
-      }
-    } else if (const toml::table* ct = n->as_table()) {
-      StrictTable c(ct, t.key("configuration"));
-      const double theta_deg = c.required_number("theta_deg", {0.0, 180.0});
-      const double delta_deg = c.required_number("delta_deg", {-360.0, 360.0});
-      c.finish();
-      if (std::abs(theta_deg - 90.0) < 2.0) {
-        throw ConfigError(
-            c.key("theta_deg"),
-            fmt::format("{:g} is within 2 deg of the straight configuration (90), where only one "
-                        "force direction is sensible",
-                        theta_deg));
-      }
-      r.configuration = core::Configuration{core::deg_to_rad(theta_deg), core::deg_to_rad(delta_deg)};
-      try {
-        core::validate_configuration(p, *r.configuration);
-      } catch (const std::invalid_argument& e) {
-        throw ConfigError(c.key("theta_deg"), e.what());
-      }
-    } else {
-      throw ConfigError(t.key("configuration"),
-                        fmt::format("must be \"auto\" or a table, got {}", config::type_name(*n)));
-    }
-  }
-  t.finish();
-  return r;
-}
-
-GeometryConfig read_geometry(StrictTable t, const std::optional<devices::sim::WorldConfig>& world) {
-  GeometryConfig g;
-  const Range angle{-360.0, 360.0};
-  if (world) {
-    g.stage_rpy_deg = t.numbers<3>("stage_rpy_deg", angle).value_or(world->robot.mount.rpy_deg);
-    g.stage_origin_mm =
-        t.numbers<3>("stage_origin_mm", kPosition).value_or(world->robot.mount.translation_mm);
-  } else {
-    g.stage_rpy_deg = t.required_numbers<3>("stage_rpy_deg", angle);
-    g.stage_origin_mm = t.required_numbers<3>("stage_origin_mm", kPosition);
-  }
-  if (const auto n = t.numbers<3>("contact_normal", Range::any())) {
-    const core::Vector3 v((*n)[0], (*n)[1], (*n)[2]);
-    if (!(v.norm() > 1e-9)) throw ConfigError(t.key("contact_normal"), "must not be the zero vector");
-    g.contact_normal_B = v.normalized();
-  } else {
-    // The sample's top face looks along +Z_S (stage +Z presses it into the tip).
-    g.contact_normal_B = g.R_BS() * core::Vector3::UnitZ();
-  }
-  t.finish();
-  return g;
-}
-
 // `in_stage_frame` false: the region is the sample's (a registration), checked against the
 // travel once the registration is known (check_region_in_travel).
 RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_frame) {
   RegionConfig r;
   // Within the travel's own bound, in stage or in sample coordinates.
-  r.origin_mm = t.required_numbers<2>("origin_mm", kPosition);
+  r.origin_mm = t.required_numbers<2>(kOriginMm);
   // No wider than the widest travel a stage may have (+-100 m), in either frame.
-  r.size_mm = t.required_numbers<2>("size_mm", Range::non_negative(2.0 * devices::kGrblMaxPositionMm));
-  r.step_mm = t.number("step_mm", r.step_mm, {0.05, 50.0});
-  r.safe_z_mm = t.required_number("safe_z_mm", Range::any());
+  r.size_mm = t.required_numbers<2>(kSizeMm);
+  r.step_mm = t.value(kStepMm);
+  r.safe_z_mm = t.required_number(kSafeZMm);
   t.finish();
   static constexpr const char* kAxis[] = {"x", "y"};
   std::array<double, 2> count{};
@@ -311,13 +108,13 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_
     }
     const double hi = lo + (count[i] - 1.0) * r.step_mm;
     if (lo < stage.min_mm[i] || lo > stage.max_mm[i]) {
-      throw ConfigError(fmt::format("{}[{}]", t.key("origin_mm"), i),
+      throw ConfigError(fmt::format("{}[{}]", t.key(kOriginMm), i),
                         fmt::format("{} = {:g} mm is outside the stage's travel [{:g}, {:g}] mm", kAxis[i],
                                     lo, stage.min_mm[i], stage.max_mm[i]));
     }
     if (hi > stage.max_mm[i]) {
       throw ConfigError(
-          fmt::format("{}[{}]", t.key("size_mm"), i),
+          fmt::format("{}[{}]", t.key(kSizeMm), i),
           fmt::format("the region reaches {} = {:g} mm, beyond the stage's travel [{:g}, {:g}] mm", kAxis[i],
                       hi, stage.min_mm[i], stage.max_mm[i]));
     }
@@ -327,60 +124,53 @@ RegionConfig read_region(StrictTable t, const StageLimits& stage, bool in_stage_
   const auto ny = static_cast<long long>(count[1]);
   if (nx * ny > kMaxGridPoints) {
     throw ConfigError(
-        t.key("size_mm"),
+        t.key(kSizeMm),
         fmt::format("{} x {} = {} grid points, more than the maximum of {} (a smaller region or a "
                     "larger region.step_mm)",
                     nx, ny, nx * ny, kMaxGridPoints));
   }
   if (r.safe_z_mm < stage.min_mm[2] || r.safe_z_mm > stage.max_mm[2]) {
-    throw ConfigError(t.key("safe_z_mm"),
-                      fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm", r.safe_z_mm,
-                                  stage.min_mm[2], stage.max_mm[2]));
+    throw ConfigError(t.key(kSafeZMm), fmt::format("{:g} mm is outside the stage's Z travel [{:g}, {:g}] mm",
+                                                   r.safe_z_mm, stage.min_mm[2], stage.max_mm[2]));
   }
   return r;
 }
 
-// Forces the probe acts on: up to 10 kg, beyond the load cells of a tissue probe (a few kg)
-// and far beyond what tissue takes; a limit above them would never stop anything.
-const Range kProbeForceG{0.0, 10000.0, true, false};
-
 ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
   ProbeConfig p;
-  p.clearance_mm = t.number("clearance_mm", p.clearance_mm, {0.0, 50.0, true, false});
-  require_resolvable(t, "clearance_mm", p.clearance_mm);
-  p.approach_feed_mm_per_min = t.number("approach_feed_mm_per_min", p.approach_feed_mm_per_min, kFeed);
-  p.approach_step_mm = t.number("approach_step_mm", p.approach_step_mm, Range::positive());
-  require_resolvable(t, "approach_step_mm", p.approach_step_mm);
-  p.search_range_mm = t.number("search_range_mm", p.search_range_mm, {0.0, 100.0, true, false});
-  require_resolvable(t, "search_range_mm", p.search_range_mm);
-  p.contact_threshold_g = t.number("contact_threshold_g", p.contact_threshold_g, kProbeForceG);
-  p.depth_mm = t.number("depth_mm", p.depth_mm, {0.0, 5.0, true, false});
-  require_resolvable(t, "depth_mm", p.depth_mm);
-  p.settle_s = t.number("settle_s", p.settle_s, {0.0, 60.0});
-  p.readings = t.integer("readings", p.readings, 1, 1000);
-  p.safety_force_limit_g = t.number("safety_force_limit_g", p.safety_force_limit_g, kProbeForceG);
-  p.on_safety_limit = t.choice("on_safety_limit", "skip", {"skip", "abort"}) == "abort" ? SafetyPolicy::kAbort
-                                                                                        : SafetyPolicy::kSkip;
-  p.jog_force_limit_g = t.number(
-      "jog_force_limit_g", std::min(kDefaultJogForceLimitG, p.safety_force_limit_g / 2.0), Range::positive());
+  p.clearance_mm = t.value(kClearanceMm);
+  require_resolvable(t, kClearanceMm, p.clearance_mm);
+  p.approach_feed_mm_per_min = t.value(kApproachFeed);
+  p.approach_step_mm = t.value(kApproachStep);
+  require_resolvable(t, kApproachStep, p.approach_step_mm);
+  p.search_range_mm = t.value(kSearchRange);
+  require_resolvable(t, kSearchRange, p.search_range_mm);
+  p.contact_threshold_g = t.value(kContactThreshold);
+  p.depth_mm = t.value(kDepthMm);
+  require_resolvable(t, kDepthMm, p.depth_mm);
+  p.settle_s = t.value(kSettleS);
+  p.readings = t.integer_value(kProbeReadings);
+  p.safety_force_limit_g = t.value(kSafetyLimit);
+  p.on_safety_limit = t.choice(kOnSafetyLimit) == "abort" ? SafetyPolicy::kAbort : SafetyPolicy::kSkip;
+  p.jog_force_limit_g =
+      t.number(kJogLimit).value_or(std::min(kDefaultJogForceLimitG, p.safety_force_limit_g / 2.0));
   t.finish();
   if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
-    throw ConfigError(t.key("approach_feed_mm_per_min"),
-                      fmt::format("{:g} is above the stage's Z max rate {:g} mm/min",
-                                  p.approach_feed_mm_per_min, stage.max_rate_mm_per_min[2]));
+    throw ConfigError(t.key(kApproachFeed),
+                      fmt::format("must be at most the stage's Z max rate ({:g} mm/min), got {:g}",
+                                  stage.max_rate_mm_per_min[2], p.approach_feed_mm_per_min));
   }
   if (p.approach_step_mm > p.clearance_mm) {
-    throw ConfigError(t.key("approach_step_mm"),
-                      fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)", p.approach_step_mm,
-                                  p.clearance_mm));
+    throw ConfigError(t.key(kApproachStep), fmt::format("{:g} mm is larger than probe.clearance_mm ({:g} mm)",
+                                                        p.approach_step_mm, p.clearance_mm));
   }
   if (p.jog_force_limit_g > p.safety_force_limit_g) {
-    throw ConfigError(t.key("jog_force_limit_g"),
+    throw ConfigError(t.key(kJogLimit),
                       fmt::format("must be at most probe.safety_force_limit_g ({:g} g), got {:g}",
                                   p.safety_force_limit_g, p.jog_force_limit_g));
   }
   if (p.safety_force_limit_g <= p.contact_threshold_g) {
-    throw ConfigError(t.key("safety_force_limit_g"),
+    throw ConfigError(t.key(kSafetyLimit),
                       fmt::format("{:g} g must be above probe.contact_threshold_g ({:g} g)",
                                   p.safety_force_limit_g, p.contact_threshold_g));
   }
@@ -389,26 +179,26 @@ ProbeConfig read_probe(StrictTable t, const StageLimits& stage) {
 
 TareConfig read_tare(StrictTable t) {
   TareConfig c;
-  const std::string policy = t.choice("policy", "every_row", {"every_point", "every_row", "once", "never"});
+  const std::string policy = t.choice(kTarePolicy);
   c.policy = policy == "every_point" ? TarePolicy::kEveryPoint
              : policy == "every_row" ? TarePolicy::kEveryRow
              : policy == "once"      ? TarePolicy::kOnce
                                      : TarePolicy::kNever;
-  c.readings = t.integer("readings", c.readings, 1, 1000);
+  c.readings = t.integer_value(kTareReadings);
   t.finish();
   return c;
 }
 
 SessionConfig read_session(StrictTable t) {
   SessionConfig s;
-  s.operator_name = plain_text(t, "operator", false);
-  s.sample_name = plain_text(t, "sample", false);
-  s.notes = plain_text(t, "notes", true);
-  const std::string strategy = t.choice("strategy", "raster", {"raster", "adaptive", "continuous"});
+  s.operator_name = plain_text(t, kOperator, false);
+  s.sample_name = plain_text(t, kSample, false);
+  s.notes = plain_text(t, kNotes, true);
+  const std::string strategy = t.choice(kStrategy);
   s.strategy = strategy == "adaptive"     ? Strategy::kAdaptive
                : strategy == "continuous" ? Strategy::kContinuous
                                           : Strategy::kRaster;
-  s.max_hold_s = t.number("max_hold_s", s.max_hold_s, Range{0.0, kMaxHoldLimitS});
+  s.max_hold_s = t.value(kMaxHoldS);
   t.finish();
   return s;
 }
@@ -422,11 +212,10 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
   // two is refused here.
   const double xy_rate_mm_per_min = std::min(stage.max_rate_mm_per_min[0], stage.max_rate_mm_per_min[1]);
   const double stage_cap_mm_per_s = core::per_min_to_per_s(xy_rate_mm_per_min);
-  const Range speed{core::per_min_to_per_s(devices::kGrblMinFeedMmPerMin), kMaxSlidingSpeedMmPerS};
-  if (const auto given = t.number("speed_mm_per_s", speed)) {
+  if (const auto given = t.number(kSpeed)) {
     if (*given > stage_cap_mm_per_s) {
       throw ConfigError(
-          t.key("speed_mm_per_s"),
+          t.key(kSpeed),
           fmt::format("must be at most the stage's X/Y max rate ({:g} mm/min = {:g} mm/s), got {:g}",
                       xy_rate_mm_per_min, stage_cap_mm_per_s, *given));
     }
@@ -436,35 +225,25 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
   }
   // A bin wider than the step would give one reading to two grid points; a bin narrower than
   // the stage's resolution would sort readings by the rounding of their positions.
-  c.bin_mm = t.number("bin_mm", std::min(c.bin_mm, region.step_mm), {kStageResolutionMm, region.step_mm});
-  c.registration_step_mm = t.number("registration_step_mm", c.registration_step_mm, Range{0.5, 200.0});
+  c.bin_mm = t.number(kBinMm).value_or(std::min(kBinMm.fallback, region.step_mm));
+  if (!(c.bin_mm >= kStageResolutionMm && c.bin_mm <= region.step_mm)) {
+    throw ConfigError(t.key(kBinMm), fmt::format("must be in [{:g}, {:g}], got {:g}", kStageResolutionMm,
+                                                 region.step_mm, c.bin_mm));
+  }
+  c.registration_step_mm = t.value(kRegistrationStep);
   // Only a continuous scan registers: a raster scan's region may be larger than a lattice.
   if (strategy == Strategy::kContinuous) {
     if (auto problem = registration_lattice_size_problem(region.size_mm, c.registration_step_mm))
-      throw ConfigError(t.key("registration_step_mm"), *problem);
+      throw ConfigError(t.key(kRegistrationStep), *problem);
   }
   // At most the deepest indentation (probe.depth_mm <= 5 mm); at least what the stage can
   // place the tip to: a finer tolerance only splits the lines into more segments.
-  c.max_depth_error_mm = t.number("max_depth_error_mm", c.max_depth_error_mm, {kStageResolutionMm, 5.0});
+  c.max_depth_error_mm = t.value(kMaxDepthError);
   t.finish();
   return c;
 }
 
 }  // namespace
-
-core::Matrix3 GeometryConfig::R_BS() const {
-  using Eigen::AngleAxisd;
-  const double roll = core::deg_to_rad(stage_rpy_deg[0]);
-  const double pitch = core::deg_to_rad(stage_rpy_deg[1]);
-  const double yaw = core::deg_to_rad(stage_rpy_deg[2]);
-  return (AngleAxisd(yaw, core::Vector3::UnitZ()) * AngleAxisd(pitch, core::Vector3::UnitY()) *
-          AngleAxisd(roll, core::Vector3::UnitX()))
-      .toRotationMatrix();
-}
-
-core::Vector3 GeometryConfig::p_BS_B() const {
-  return core::mm_to_m(core::Vector3(stage_origin_mm[0], stage_origin_mm[1], stage_origin_mm[2]));
-}
 
 int RegionConfig::nx() const { return grid_count(size_mm[0], step_mm); }
 int RegionConfig::ny() const { return grid_count(size_mm[1], step_mm); }
@@ -483,7 +262,7 @@ const char* to_string(TarePolicy policy) {
 
 namespace {
 
-CalibrationChoice read_choice(StrictTable& t, const char* name) {
+CalibrationChoice read_choice(StrictTable& t, const Key& name) {
   CalibrationChoice c;
   const toml::node* n = t.node(name);
   if (!n) return c;
@@ -494,7 +273,8 @@ CalibrationChoice read_choice(StrictTable& t, const char* name) {
     }
     c.mode = CalibrationChoice::Mode::kLatest;
   } else if (const auto id = n->value_exact<std::int64_t>()) {
-    if (*id < 1) throw ConfigError(t.key(name), fmt::format("a calibration id is at least 1, got {}", *id));
+    if (*id < 1)
+      throw ConfigError(t.key(name), fmt::format("must be a calibration id of at least 1, got {}", *id));
     c.mode = CalibrationChoice::Mode::kId;
     c.id = *id;
   } else {
@@ -522,11 +302,11 @@ void refuse_conflict(const toml::table& root, const char* choice_key, const char
 
 CalibrationConfig read_calibration(StrictTable t, const toml::table& root) {
   CalibrationConfig c;
-  if (t.has("rig")) c.rig = plain_text(t, "rig", false);
-  if (c.rig.empty()) throw ConfigError(t.key("rig"), "must not be empty");
-  c.kinematics = read_choice(t, "kinematics");
-  c.loadcells = read_choice(t, "loadcells");
-  c.registration = read_choice(t, "registration");
+  c.rig = plain_text(t, kCalibrationRig, false);
+  if (c.rig.empty()) throw ConfigError(t.key(kCalibrationRig), "must not be empty, got \"\"");
+  c.kinematics = read_choice(t, kKinematicsChoice);
+  c.loadcells = read_choice(t, kLoadCellsChoice);
+  c.registration = read_choice(t, kRegistrationChoice);
   t.finish();
   if (c.kinematics.selected())
     refuse_conflict(root, "calibration.kinematics", "robot", {"kappa", "theta_c_deg"});
@@ -588,52 +368,41 @@ const char* to_string(Strategy strategy) {
 }
 
 ScanConfig parse_scan_config(std::string text, std::string source) {
+  const config::Document document = config::parse_toml(std::move(text), std::move(source));
+  const toml::table& root = config::toml_root(document);
   ScanConfig cfg;
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    const auto& where = e.source().begin;
-    throw ConfigError(fmt::format("{}:{}:{}", source, where.line, where.column),
-                      fmt::format("TOML syntax error: {}", e.description()));
-  }
-  cfg.text = std::move(text);
-  cfg.source = std::move(source);
+  static_cast<rig::RigConfig&>(cfg) = rig::read_rig_config(document);
+  cfg.text = document.text();
+  cfg.source = document.source();
 
-  StrictTable top(&root, "");
-  int simulated = 0;
-  cfg.devices = read_devices(StrictTable(top.table("devices"), "devices"), simulated);
-  if (const toml::table* sim = top.table("simulator")) {
-    cfg.simulator_table = *sim;
-    // The whole [simulator] table, [simulator.faults] included, as the simulator reads it.
-    cfg.world = devices::sim::simulator_config_from_toml(*sim, "simulator").world;
-  } else if (simulated > 0) {
-    cfg.world = devices::sim::world_config_from_toml(toml::table{}, "simulator");
-  }
-  cfg.stage = read_stage(StrictTable(top.table("stage"), "stage"), cfg.world, cfg.devices.simulated,
-                         &cfg.devices.stage_reset_on_connect);
-  cfg.loadcells = read_loadcells(StrictTable(top.table("loadcells"), "loadcells"), cfg.world);
-  cfg.robot = read_robot(StrictTable(top.table("robot"), "robot"));
-  cfg.geometry = read_geometry(StrictTable(top.table("geometry"), "geometry"), cfg.world);
-  const toml::table* region = top.table("region");
+  StrictTable top(&root, root_table());
+  const toml::table* region = top.table(kRegionTableKey);
   if (!region) throw ConfigError("region", "required table is missing");
   const toml::node* registration = root["calibration"]["registration"].node();
-  cfg.region = read_region(StrictTable(region, "region"), cfg.stage, registration == nullptr);
-  cfg.probe = read_probe(StrictTable(top.table("probe"), "probe"), cfg.stage);
-  cfg.tare = read_tare(StrictTable(top.table("tare"), "tare"));
-  cfg.scan = read_session(StrictTable(top.table("scan"), "scan"));
-  cfg.calibration = read_calibration(StrictTable(top.table("calibration"), "calibration"), root);
-  if (const toml::table* adaptive = top.table("adaptive")) cfg.adaptive = *adaptive;
-  cfg.continuous = read_continuous(StrictTable(top.table("continuous"), "continuous"), cfg.region, cfg.stage,
-                                   cfg.scan.strategy);
+  cfg.region = read_region(StrictTable(region, kRegionTable), cfg.stage, registration == nullptr);
+  cfg.probe = read_probe(StrictTable(top.table(kProbeTableKey), kProbeTable), cfg.stage);
+  cfg.tare = read_tare(StrictTable(top.table(kTareTableKey), kTareTable));
+  cfg.scan = read_session(StrictTable(top.table(kScanTableKey), kScanTable));
+  cfg.calibration = read_calibration(StrictTable(top.table(kCalibrationTableKey), kCalibrationTable), root);
+  // Read once, here: `plan` and `scan` refuse a bad [adaptive] table before anything runs.
+  cfg.adaptive = read_adaptive_options(top.table(kAdaptiveTableKey), cfg.region.step_mm);
+  cfg.continuous = read_continuous(StrictTable(top.table(kContinuousTableKey), kContinuousTable), cfg.region,
+                                   cfg.stage, cfg.scan.strategy);
   top.finish();
-  // Checked here so that `plan` and `scan` refuse a bad [adaptive] table before anything runs.
-  (void)parse_adaptive_options(cfg.adaptive, cfg.region.step_mm);
   return cfg;
 }
 
 ScanConfig load_scan_config(const std::filesystem::path& path) {
   return parse_scan_config(config::read_config_file(path, "configuration file"), path.string());
+}
+
+std::vector<const config::KeyTable*> scan_config_key_tables() {
+  std::vector<const config::KeyTable*> tables = {&root_table()};
+  const std::vector<const config::KeyTable*> rig = rig::rig_key_tables();
+  tables.insert(tables.end(), rig.begin(), rig.end());
+  tables.insert(tables.end(), {&kRegionTable, &kProbeTable, &kTareTable, &kScanTable, &kCalibrationTable,
+                               &adaptive_key_table(), &kContinuousTable});
+  return tables;
 }
 
 }  // namespace palp::mapping

@@ -3,17 +3,21 @@
 #include <cmath>
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include "palp/config/config_file.hpp"
+#include "palp/config/document.hpp"
 #include "palp/config/strict_table.hpp"
+#include "palp/config/toml_document.hpp"
 #include "palp/core/config_error.hpp"
 
 namespace palp::mapping {
 namespace {
 
+using config::Key;
+using config::KeyTable;
 using config::Range;
 using config::StrictTable;
+using config::Type;
 using core::ConfigError;
 
 constexpr double kMaxLoadG = 2000.0;
@@ -23,6 +27,73 @@ constexpr int kMaxConfigurations = 50;
 constexpr double kStraightMarginDeg = 2.0;
 
 std::vector<double> table_iv_loads() { return {5.4, 15.4, 25.4, 35.4, 45.4, 55.4}; }
+
+constexpr Key kRepeats{.name = "repeats",
+                       .type = Type::kInteger,
+                       .range = {1.0, 100.0},
+                       .fallback = 3.0,
+                       .default_text = "3",
+                       .doc = "each load sensed this many times"};
+constexpr Key kReadings{.name = "readings",
+                        .type = Type::kInteger,
+                        .range = {1.0, 1000.0},
+                        .fallback = 16.0,
+                        .default_text = "16",
+                        .doc = "load-cell readings averaged per measurement"};
+constexpr Key kTareReadings{.name = "tare_readings",
+                            .type = Type::kInteger,
+                            .range = {1.0, 1000.0},
+                            .fallback = 32.0,
+                            .default_text = "32",
+                            .doc = "readings of the unloaded baseline (tare)"};
+constexpr Key kSettle{.name = "settle_s",
+                      .unit = "s",
+                      .range = Range::non_negative(60.0),
+                      .fallback = 0.5,
+                      .default_text = "0.5",
+                      .doc = "wait after hanging a load"};
+constexpr Key kLoads{.name = "loads_g",
+                     .type = Type::kList,
+                     .unit = "g",
+                     .range = {0.0, kMaxLoadG, true, false},
+                     .default_text = "5.4, 15.4, ..., 55.4",
+                     .doc = "the loads of every configuration that gives none",
+                     .range_note = "1 to 100 values"};
+constexpr Key kConfigurations{.name = "configurations",
+                              .type = Type::kTables,
+                              .default_text = "(required)",
+                              .doc = "the configurations psi and their force directions ([[configurations]])",
+                              .range_note = "1 to 50 tables"};
+constexpr Key kPlanKeys[] = {kRepeats, kReadings, kTareReadings, kSettle, kLoads, kConfigurations};
+constexpr KeyTable kPlanTable{
+    "", "a validation plan (`palpate validate --plan`): Experiment I; the default is Table IV", kPlanKeys};
+
+constexpr Key kThetaDeg{.name = "theta_deg",
+                        .unit = "deg",
+                        .range = {0.0, 180.0},
+                        .default_text = "(required)",
+                        .doc = "theta_L",
+                        .range_note = "not within 2 deg of 90 (straight: rank 1)"};
+constexpr Key kDeltaDeg{.name = "delta_deg",
+                        .unit = "deg",
+                        .range = {-360.0, 360.0},
+                        .default_text = "(required)",
+                        .doc = "delta"};
+constexpr Key kDirectionDeg{.name = "direction_deg",
+                            .unit = "deg",
+                            .range = {-360.0, 360.0},
+                            .default_text = "(required)",
+                            .doc = "the force's direction from the base x axis"};
+constexpr Key kConfigurationLoads{.name = "loads_g",
+                                  .type = Type::kList,
+                                  .unit = "g",
+                                  .range = {0.0, kMaxLoadG, true, false},
+                                  .default_text = "the file's loads_g",
+                                  .doc = "this configuration's loads",
+                                  .range_note = "1 to 100 values"};
+constexpr Key kConfigurationKeys[] = {kThetaDeg, kDeltaDeg, kDirectionDeg, kConfigurationLoads};
+constexpr KeyTable kConfigurationTable{"configurations", "one configuration ([[configurations]])",
+                                       kConfigurationKeys};
 
 std::vector<double> read_loads(const toml::node& node, const std::string& key) {
   const toml::array* array = node.as_array();
@@ -51,16 +122,16 @@ std::vector<double> read_loads(const toml::node& node, const std::string& key) {
 
 ValidationConfiguration read_configuration(StrictTable t, const std::vector<double>& default_loads) {
   ValidationConfiguration c;
-  c.theta_deg = t.required_number("theta_deg", {0.0, 180.0});
+  c.theta_deg = t.required_number(kThetaDeg);
   if (std::abs(c.theta_deg - 90.0) < kStraightMarginDeg)
-    throw ConfigError(t.key("theta_deg"),
+    throw ConfigError(t.key(kThetaDeg),
                       fmt::format("{:g} is within {:g} deg of straight (90), where only one force direction "
                                   "is sensible",
                                   c.theta_deg, kStraightMarginDeg));
-  c.delta_deg = t.required_number("delta_deg", {-360.0, 360.0});
-  c.direction_deg = t.required_number("direction_deg", {-360.0, 360.0});
-  if (const toml::node* loads = t.node("loads_g")) {
-    c.loads_g = read_loads(*loads, t.key("loads_g"));
+  c.delta_deg = t.required_number(kDeltaDeg);
+  c.direction_deg = t.required_number(kDirectionDeg);
+  if (const toml::node* loads = t.node(kConfigurationLoads)) {
+    c.loads_g = read_loads(*loads, t.key(kConfigurationLoads));
   } else {
     c.loads_g = default_loads;
   }
@@ -87,23 +158,17 @@ ValidationPlan table_iv_plan() {
 }
 
 ValidationPlan parse_validation_plan(std::string text, std::string source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    const auto& where = e.source().begin;
-    throw ConfigError(fmt::format("{}:{}:{}", source, where.line, where.column),
-                      fmt::format("TOML syntax error: {}", e.description()));
-  }
+  const config::Document document = config::parse_toml(std::move(text), std::move(source));
+  const toml::table& root = config::toml_root(document);
   ValidationPlan plan;
-  StrictTable top(&root, "");
-  plan.repeats = top.integer("repeats", 3, 1, 100);
-  plan.readings = top.integer("readings", 16, 1, 1000);
-  plan.tare_readings = top.integer("tare_readings", 32, 1, 1000);
-  plan.settle_s = top.number("settle_s", 0.5, Range::non_negative(60.0));
+  StrictTable top(&root, kPlanTable);
+  plan.repeats = top.integer_value(kRepeats);
+  plan.readings = top.integer_value(kReadings);
+  plan.tare_readings = top.integer_value(kTareReadings);
+  plan.settle_s = top.value(kSettle);
   std::vector<double> default_loads = table_iv_loads();
-  if (const toml::node* loads = top.node("loads_g")) default_loads = read_loads(*loads, "loads_g");
-  const toml::node* configurations = top.node("configurations");
+  if (const toml::node* loads = top.node(kLoads)) default_loads = read_loads(*loads, "loads_g");
+  const toml::node* configurations = top.node(kConfigurations);
   if (!configurations) throw ConfigError("configurations", "required: at least one [[configurations]] table");
   const toml::array* array = configurations->as_array();
   if (!array || !array->is_array_of_tables())
@@ -113,12 +178,17 @@ ValidationPlan parse_validation_plan(std::string text, std::string source) {
                                                     kMaxConfigurations, array->size()));
   for (std::size_t i = 0; i < array->size(); ++i) {
     plan.configurations.push_back(read_configuration(
-        StrictTable(array->get(i)->as_table(), fmt::format("configurations[{}]", i)), default_loads));
+        StrictTable(array->get(i)->as_table(), kConfigurationTable, fmt::format("configurations[{}]", i)),
+        default_loads));
   }
   top.finish();
-  plan.text = std::move(text);
-  plan.source = std::move(source);
+  plan.text = document.text();
+  plan.source = document.source();
   return plan;
+}
+
+std::vector<const config::KeyTable*> validation_plan_key_tables() {
+  return {&kPlanTable, &kConfigurationTable};
 }
 
 ValidationPlan load_validation_plan(const std::filesystem::path& path) {

@@ -18,8 +18,6 @@
 namespace palp::mapping {
 namespace {
 
-toml::table table_of(const std::string& text) { return toml::parse(text); }
-
 constexpr const char* kScan = R"(
 [scan]
 strategy = "adaptive"
@@ -31,7 +29,7 @@ safe_z_mm = 20
 )";
 
 TEST(AdaptiveConfig, AbsentTableGivesTheDocumentedDefaults) {
-  const AdaptivePlannerOptions o = parse_adaptive_options(nullptr, 1.0);
+  const AdaptivePlannerOptions o = parse_adaptive_options("", 1.0);
   EXPECT_DOUBLE_EQ(o.budget_fraction, 0.25);
   EXPECT_FALSE(o.stop_max_std_n_per_mm.has_value());
   EXPECT_DOUBLE_EQ(o.seed_spacing_mm, 4.0);
@@ -48,12 +46,11 @@ TEST(AdaptiveConfig, AbsentTableGivesTheDocumentedDefaults) {
   EXPECT_DOUBLE_EQ(o.acquisition.threshold_range_fraction, 0.1);
   EXPECT_DOUBLE_EQ(o.acquisition.travel_penalty, 0.05);
   // An empty table is the same as none.
-  const toml::table empty;
-  EXPECT_DOUBLE_EQ(parse_adaptive_options(&empty, 1.0).seed_spacing_mm, o.seed_spacing_mm);
+  EXPECT_DOUBLE_EQ(default_adaptive_options().seed_spacing_mm, o.seed_spacing_mm);
 }
 
 TEST(AdaptiveConfig, EveryKeyIsRead) {
-  const toml::table t = table_of(R"(
+  const std::string t = (R"(
 budget_fraction = 0.2
 stop_max_std_n_per_mm = 0.01
 seed_spacing_mm = 6
@@ -70,7 +67,7 @@ threshold_mad_multiple = 3
 threshold_range_fraction = 0.2
 travel_penalty = 0
 )");
-  const AdaptivePlannerOptions o = parse_adaptive_options(&t, 1.0);
+  const AdaptivePlannerOptions o = parse_adaptive_options(t, 1.0);
   EXPECT_DOUBLE_EQ(o.budget_fraction, 0.2);
   ASSERT_TRUE(o.stop_max_std_n_per_mm.has_value());
   EXPECT_DOUBLE_EQ(*o.stop_max_std_n_per_mm, 0.01);
@@ -114,9 +111,9 @@ TEST(AdaptiveConfig, BadTablesNameTheFullKey) {
       {"[nested]\nx = 1", "adaptive.nested"},
   };
   for (const auto& [text, key] : cases) {
-    const toml::table t = table_of(text);
+    const std::string& t = text;
     try {
-      (void)parse_adaptive_options(&t, 1.0);
+      (void)parse_adaptive_options(t, 1.0);
       ADD_FAILURE() << "no error for: " << text;
     } catch (const core::ConfigError& e) {
       EXPECT_EQ(e.key(), key) << text << ": " << e.what();
@@ -126,9 +123,9 @@ TEST(AdaptiveConfig, BadTablesNameTheFullKey) {
 }
 
 TEST(AdaptiveConfig, SeedSpacingIsCheckedAgainstTheRegionStep) {
-  const toml::table t = table_of("seed_spacing_mm = 1.5");
-  EXPECT_DOUBLE_EQ(parse_adaptive_options(&t, 1.0).seed_spacing_mm, 1.5);
-  EXPECT_THROW((void)parse_adaptive_options(&t, 2.0), core::ConfigError);
+  const std::string t = "seed_spacing_mm = 1.5";
+  EXPECT_DOUBLE_EQ(parse_adaptive_options(t, 1.0).seed_spacing_mm, 1.5);
+  EXPECT_THROW((void)parse_adaptive_options(t, 2.0), core::ConfigError);
 }
 
 TEST(AdaptiveConfig, FactoryBuildsTheAdaptiveSequenceFromTheScanConfig) {

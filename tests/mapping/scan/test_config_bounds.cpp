@@ -8,7 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "palp/config/strict_table.hpp"
+#include "palp/config/key_list.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 

@@ -63,7 +63,7 @@ TEST(RegistrationConfig, ChoiceIsReadAndBadOnesNameTheKey) {
                 .find("calibration.registration: must be \"latest\" or a calibration id"),
             std::string::npos);
   EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = 0"))
-                .find("calibration.registration: a calibration id is at least 1"),
+                .find("calibration.registration: must be a calibration id of at least 1, got 0"),
             std::string::npos);
   EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = [1]"))
                 .find("calibration.registration"),

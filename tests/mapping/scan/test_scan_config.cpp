@@ -13,6 +13,8 @@
 
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
+#include "palp/mapping/scan/adaptive_config.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/surface_registration.hpp"
 
@@ -46,14 +48,14 @@ TEST(ScanConfig, MinimalFileTakesDocumentedDefaults) {
   EXPECT_EQ(c.source, "minimal");
   EXPECT_TRUE(c.devices.simulated);
   EXPECT_EQ(c.devices.stage, "sim");
-  ASSERT_TRUE(c.world.has_value());
-  EXPECT_FALSE(c.simulator_table.has_value());
-  EXPECT_FALSE(c.adaptive.has_value());
+  ASSERT_NE(rig::simulated_world(c), nullptr);
+  EXPECT_FALSE(c.simulator->from_table);
+  EXPECT_DOUBLE_EQ(c.adaptive.seed_spacing_mm, default_adaptive_options().seed_spacing_mm);
   // Stage limits and load-cell calibration come from the simulated world.
-  EXPECT_EQ(c.stage.max_mm, c.world->stage.max_mm);
-  EXPECT_EQ(c.stage.acceleration_mm_per_s2, c.world->stage.acceleration_mm_per_s2);
-  EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, c.world->load_cells.rate_hz);
-  EXPECT_EQ(c.geometry.stage_rpy_deg, c.world->robot.mount.rpy_deg);
+  EXPECT_EQ(c.stage.max_mm, rig::simulated_world(c)->stage.max_mm);
+  EXPECT_EQ(c.stage.acceleration_mm_per_s2, rig::simulated_world(c)->stage.acceleration_mm_per_s2);
+  EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, rig::simulated_world(c)->load_cells.rate_hz);
+  EXPECT_EQ(c.geometry.stage_rpy_deg, rig::simulated_world(c)->robot.mount.rpy_deg);
   // Robot: Table II.
   EXPECT_DOUBLE_EQ(c.robot.parameters.length_m, 0.050);
   EXPECT_DOUBLE_EQ(c.robot.parameters.pitch_radius_m, 0.003);
@@ -138,9 +140,9 @@ seed_spacing_mm = 5
   EXPECT_EQ(c.scan.operator_name, "ada");
   EXPECT_EQ(c.scan.sample_name, "strip");
   EXPECT_EQ(c.scan.strategy, Strategy::kAdaptive);
-  ASSERT_TRUE(c.adaptive.has_value());
-  EXPECT_DOUBLE_EQ((*c.adaptive)["budget_fraction"].value_or(0.0), 0.25);
-  EXPECT_DOUBLE_EQ((*c.adaptive)["seed_spacing_mm"].value_or(0.0), 5.0);
+  // Read once, at load, into the planner's options.
+  EXPECT_DOUBLE_EQ(c.adaptive.budget_fraction, 0.25);
+  EXPECT_DOUBLE_EQ(c.adaptive.seed_spacing_mm, 5.0);
 }
 
 TEST(ScanConfig, ConfigurationAutoStringIsAccepted) {
@@ -169,7 +171,7 @@ stage_origin_mm = [50, -40, -47]
 )";
   const ScanConfig c = parse_scan_config(text);
   EXPECT_FALSE(c.devices.simulated);
-  EXPECT_FALSE(c.world.has_value());
+  EXPECT_EQ(rig::simulated_world(c), nullptr);
   EXPECT_DOUBLE_EQ(c.stage.max_mm[0], 200.0);
   EXPECT_DOUBLE_EQ(c.stage.max_rate_mm_per_min[2], 400.0);
   EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, 10.0);
@@ -189,8 +191,8 @@ max_mm = [120, 60, 40]
 )";
   const ScanConfig c = parse_scan_config(text);
   EXPECT_FALSE(c.devices.simulated);
-  ASSERT_TRUE(c.world.has_value());
-  ASSERT_TRUE(c.simulator_table.has_value());
+  ASSERT_NE(rig::simulated_world(c), nullptr);
+  ASSERT_TRUE(c.simulator->from_table);
   EXPECT_DOUBLE_EQ(c.stage.max_mm[0], 120.0);
 }
 
@@ -214,23 +216,24 @@ TEST(ScanConfig, FixturesParseWithTheExpectedWorld) {
     EXPECT_EQ(c.region.ny(), 26);
     EXPECT_DOUBLE_EQ(c.probe.depth_mm, 0.5);
     EXPECT_TRUE(c.devices.simulated);
-    ASSERT_TRUE(c.world.has_value());
+    ASSERT_NE(rig::simulated_world(c), nullptr);
     ASSERT_TRUE(c.robot.configuration.has_value());
     EXPECT_FALSE(c.text.empty());
   }
   const ScanConfig paper = load_scan_config(kFixtures / "paper_phantom.toml");
-  ASSERT_EQ(paper.world->phantom.inclusions.size(), 3u);
+  ASSERT_EQ(rig::simulated_world(paper)->phantom.inclusions.size(), 3u);
   std::vector<double> diameters;
-  for (const auto& b : paper.world->phantom.inclusions) {
+  for (const auto& b : rig::simulated_world(paper)->phantom.inclusions) {
     diameters.push_back(b.diameter_mm);
     EXPECT_DOUBLE_EQ(b.depth_mm, 0.5);
   }
   EXPECT_EQ(diameters, (std::vector<double>{6.34, 9.51, 12.69}));
-  EXPECT_TRUE(load_scan_config(kFixtures / "uniform_phantom.toml").world->phantom.inclusions.empty());
+  EXPECT_TRUE(
+      rig::simulated_world(load_scan_config(kFixtures / "uniform_phantom.toml"))->phantom.inclusions.empty());
   const ScanConfig tilted = load_scan_config(kFixtures / "tilted_phantom.toml");
-  EXPECT_EQ(tilted.world->phantom.inclusions.size(), 3u);
-  EXPECT_GE(std::abs(tilted.world->phantom.tilt_x_deg), 2.0);
-  EXPECT_LE(std::abs(tilted.world->phantom.tilt_x_deg), 5.0);
+  EXPECT_EQ(rig::simulated_world(tilted)->phantom.inclusions.size(), 3u);
+  EXPECT_GE(std::abs(rig::simulated_world(tilted)->phantom.tilt_x_deg), 2.0);
+  EXPECT_LE(std::abs(rig::simulated_world(tilted)->phantom.tilt_x_deg), 5.0);
 }
 
 TEST(ScanConfig, UnreadableFileNamesThePath) {
@@ -317,7 +320,7 @@ TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
                         "[simulator.clock]\nmode = \"scaled\"\nfactor = 0.001\n");
   EXPECT_DOUBLE_EQ(c.probe.approach_feed_mm_per_min, 1.0);
   EXPECT_DOUBLE_EQ(c.loadcells.rate_hz, 1000.0);
-  EXPECT_DOUBLE_EQ(c.world->clock.factor, 0.001);
+  EXPECT_DOUBLE_EQ(rig::simulated_world(c)->clock.factor, 0.001);
 }
 
 TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
@@ -401,7 +404,7 @@ TEST(ScanConfig, StageResetOnConnectIsOffByDefaultAndABoolean) {
   // Allowed with the simulated stage too: it is how the driver connects, not a limit.
   const ScanConfig on = parse_scan_config(std::string(kMinimal) + "[stage]\nreset_on_connect = true\n");
   EXPECT_TRUE(on.devices.stage_reset_on_connect);
-  EXPECT_EQ(on.stage.max_mm, on.world->stage.max_mm);
+  EXPECT_EQ(on.stage.max_mm, rig::simulated_world(on)->stage.max_mm);
   const ScanConfig off = parse_scan_config(std::string(kMinimal) + "[stage]\nreset_on_connect = false\n");
   EXPECT_FALSE(off.devices.stage_reset_on_connect);
   for (const char* bad : {"\"yes\"", "1", "[true]"}) {

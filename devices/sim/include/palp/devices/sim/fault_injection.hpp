@@ -49,8 +49,11 @@
 #include <optional>
 #include <regex>
 #include <string>
+#include <vector>
 
 #include <toml++/toml.h>
+
+#include "palp/config/key_list.hpp"
 
 namespace palp::devices::sim {
 
@@ -118,6 +121,8 @@ struct FaultConfig {
 FaultConfig fault_config_from_toml(const toml::table& table, const std::string& prefix = "simulator.faults");
 GrblFaults grbl_faults_from_toml(const toml::table& table, const std::string& prefix);
 LoadCellFaults load_cell_faults_from_toml(const toml::table& table, const std::string& prefix);
+// The key lists of [simulator.faults] and its subtables.
+std::vector<const config::KeyTable*> fault_key_tables();
 
 // The per-connection bookkeeping that turns a GrblFaults into decisions, line by line.
 class GrblFaultState {

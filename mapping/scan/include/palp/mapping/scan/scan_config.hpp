@@ -11,69 +11,10 @@
 // table is absent); it supplies defaults only when the devices are the simulator
 // ("sim") or a [simulator] table is given (e.g. simulated servers over TCP).
 //
-// | key                                  | default                 | unit      | meaning |
-// |--------------------------------------|-------------------------|-----------|---------|
-// | devices.stage                        | "sim"                   | URI       | XYZ stage: `serial:///dev/ttyUSB0?baud=115200`, `tcp://host:port` or `sim` |
-// | devices.actuators                    | "sim"                   | URI       | the robot's actuation unit (GRBL, X/Y/Z = backbones 1-3) |
-// | devices.loadcells                    | "sim"                   | URI       | the three-channel load-cell board |
-// | simulator.*                          | see sim/world_config.hpp|           | the simulated world (phantom, true robot, stage, noise) |
-// | stage.min_mm / stage.max_mm          | world's stage / required| mm        | travel of X, Y, Z (MPos), [-100000, 100000]; not allowed with a `sim` stage (set simulator.stage) |
-// | stage.max_rate_mm_per_min            | world's / [500]*3       | mm/min    | GRBL $110-$112, [1, 100000] |
-// | stage.acceleration_mm_per_s2         | world's / [10]*3        | mm/s^2    | GRBL $120-$122, [1, 100000] |
-// | loadcells.rate_hz                    | world's / 80            | Hz        | readings per second, [1, 1000] |
-// | loadcells.latency_ms                 | world's / 20            | ms        | how long after the force a reading arrives (HX711 at 80 Hz: about 20), [0, 1000]; readings younger than it are not averaged, sliding readings are placed back by it |
-// | loadcells.gain_g_per_count           | world's / required      | g/count   | grams = (counts - offset) * gain, != 0 |
-// | loadcells.offset_counts              | world's / required      | count     | |
-// | robot.length_mm                      | 50                      | mm        | L, primary backbone (Table II), [1, 1000] |
-// | robot.pitch_radius_mm                | 3                       | mm        | r, [0.1, 100] |
-// | robot.division_angle_deg             | 120                     | deg       | beta |
-// | robot.youngs_modulus_primary_gpa     | 62                      | GPa       | E_p, (0, 1200] |
-// | robot.youngs_modulus_secondary_gpa   | 62                      | GPa       | E_s, (0, 1200] |
-// | robot.outer_diameter_primary_mm      | 0.889                   | mm        | d_op, (0, 20] |
-// | robot.inner_diameter_primary_mm      | 0.762                   | mm        | d_ip, (0, 20], < d_op |
-// | robot.outer_diameter_secondary_mm    | 0.889                   | mm        | d_os, (0, 20] |
-// | robot.inner_diameter_secondary_mm    | 0.762                   | mm        | d_is, (0, 20], < d_os |
-// | robot.kappa                          | 1.0                     | -         | calibration, Eqs. (32)-(33) (paper's rig: 1.169), [0.5, 2] |
-// | robot.theta_c_deg                    | 0                       | deg       | calibration theta_c (paper's rig: 15.21) |
-// | robot.theta_l_min_deg                | 0                       | deg       | most bent theta_L accepted |
-// | robot.configuration                  | "auto"                  | -         | "auto" (best sensing for the contact normal), or a table: |
-// | robot.configuration.theta_deg        | (required in the table) | deg       | theta_L held while probing, [theta_l_min_deg, 180], not within 2 deg of 90 (straight: rank 1) |
-// | robot.configuration.delta_deg        | (required in the table) | deg       | delta, [-360, 360] |
-// | geometry.stage_rpy_deg               | world's mount / required| deg       | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
-// | geometry.stage_origin_mm             | world's mount / required| mm        | p_BS_B: origin of S in B, [-100000, 100000] |
-// | geometry.contact_normal              | R_BS [0, 0, 1]          | -         | unit contact normal in B (force of the tissue on the tip); normalised, not zero |
-// | region.origin_mm                     | (required)              | mm        | [x, y] of grid point (0, 0): stage MPos, or sample coordinates with a registration (below) |
-// | region.size_mm                       | (required)              | mm        | [width, height] in [0, 200000]; nx = floor(width / step) + 1; nx * ny <= 4,000,000 |
-// | region.step_mm                       | 1.0                     | mm        | grid step, [0.05, 50] |
-// | region.safe_z_mm                     | (required)              | mm        | stage Z known to be clear of the sample: first lateral moves and first search start here |
-// | probe.clearance_mm                   | 2.0                     | mm        | lift below the last contact height for lateral moves, (0, 50], >= 0.001 (the stage's resolution) |
-// | probe.approach_feed_mm_per_min       | 60                      | mm/min    | contact search and indentation feed, [1, stage Z max rate] |
-// | probe.approach_step_mm               | 0.05                    | mm        | contact search step, (0, clearance_mm], >= 0.001 |
-// | probe.search_range_mm                | 10                      | mm        | search beyond the start before flagging no_contact, (0, 100], >= 0.001 |
-// | probe.contact_threshold_g            | 5                       | g         | sensed normal force that means contact, (0, 10000] |
-// | probe.depth_mm                       | 0.5                     | mm        | indentation from contact, (0, 5], >= 0.001 |
-// | probe.settle_s                       | 0.2                     | s         | wait after indenting, [0, 60] |
-// | probe.readings                       | 8                       | -         | load-cell readings averaged, [1, 1000] |
-// | probe.safety_force_limit_g           | 500                     | g         | any sensed force above it stops, retracts, flags, > contact_threshold_g, <= 10000 |
-// | probe.on_safety_limit                | "skip"                  | -         | "skip" (flag the point, go on) or "abort" (end the scan as failed) |
-// | probe.jog_force_limit_g              | min(100, safety / 2)    | g         | sensed force that stops a jog of the console's rig panel, (0, safety_force_limit_g] |
-// | tare.policy                          | "every_row"             | -         | "every_point", "every_row", "once" or "never" |
-// | tare.readings                        | 16                      | -         | readings averaged for a tare, [1, 1000] |
-// | calibration.rig                      | "default"               | -         | the rig's name the calibration records were stored under |
-// | calibration.kinematics               | (none)                  | -         | "latest" or a record id: kappa, theta_c from `palpate calibrate kinematics` |
-// | calibration.loadcells                | (none)                  | -         | "latest" or a record id: gains, offsets from `palpate calibrate loadcells` |
-// | calibration.registration             | (none)                  | -         | "latest" or a record id from `palpate register`: the region, the samples and the maps are in sample coordinates |
-// | scan.operator                        | ""                      | -         | who runs the scan (no control characters) |
-// | scan.sample                          | ""                      | -         | sample name (image title, listings; no control characters) |
-// | scan.notes                           | ""                      | -         | free text (tabs and line breaks, no other control characters) |
-// | scan.strategy                        | "raster"                | -         | "raster", "adaptive" or "continuous" (sliding palpation, continuous_scan.hpp) |
-// | adaptive.*                           | (passed through)        |           | adaptive-sampling options, read by the adaptive strategy |
-// | continuous.speed_mm_per_s            | 15                      | mm/s      | sliding speed along the lines, [1/60 (GRBL's 1 mm/min), 100], at most the stage's X/Y max rate (the default is capped at it) |
-// | continuous.bin_mm                    | 0.5                     | mm        | along-line bin of the map: a grid point's value is the mean of the readings within half a bin, [0.001, region.step_mm] |
-// | continuous.registration_step_mm      | 10                      | mm        | largest spacing of the surface registration's contact lattice, [0.5, 200]; a continuous scan's lattice over region.size_mm has at most 2,500 points |
-// | continuous.max_depth_error_mm        | 0.05                    | mm        | lines are split into straight segments until the fitted surface departs from each by at most this, [0.001, 5] |
-//
-// "world's / X": from the simulated world when there is one, else X ("required": no default).
+// The keys of every table (name, type, unit, range, default, doc) are listed once, with the
+// readers: scan_config_key_tables(), printed in docs/configuration-reference.md. The rig's
+// tables ([devices], [stage], [loadcells], [robot], [geometry], [simulator]) are the rig's
+// (palp/mapping/rig/rig_config.hpp); a ScanConfig is a rig::RigConfig and the scan's own tables.
 
 #include <array>
 #include <cstdint>
@@ -81,18 +22,20 @@
 #include <optional>
 #include <string>
 
-#include <toml++/toml.h>
+#include <vector>
 
+#include "palp/config/key_list.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/sample_registration.hpp"
 #include "palp/core/types.hpp"
 #include "palp/devices/motion_limits.hpp"
-#include "palp/devices/sim/world_config.hpp"
+#include "palp/mapping/adaptive/adaptive_planner.hpp"
+#include "palp/mapping/rig/rig_config.hpp"
 
 namespace palp::mapping {
 
-using Array2 = std::array<double, 2>;
-using Array3 = std::array<double, 3>;
+using rig::Array2;
+using rig::Array3;
 
 // The most grid points (nx * ny) a region may have: 2000 x 2000, about two months of probing
 // at the paper's 1.4 s a point, and a plan of about 100 MB. A larger region is refused
@@ -105,45 +48,12 @@ inline constexpr double kStageResolutionMm = devices::kGrblResolutionMm;
 // then give a reading every 1.25 mm, already more than a 1 mm grid step.
 inline constexpr double kMaxSlidingSpeedMmPerS = 100.0;
 
-struct DevicesConfig {
-  std::string stage = "sim";
-  std::string actuators = "sim";
-  std::string loadcells = "sim";
-  bool simulated = true;  // all three are the in-process simulator (mixing is refused)
-  bool named = false;     // the file has a [devices] table (else the simulator by default)
-  // stage.reset_on_connect: soft-reset the stage when connecting (aborts whatever it runs);
-  // by default the driver learns its state with '?' and leaves it as it is.
-  bool stage_reset_on_connect = false;
-  bool all_simulated() const { return simulated; }
-};
-
-struct StageLimits {
-  Array3 min_mm{0.0, 0.0, 0.0};
-  Array3 max_mm{0.0, 0.0, 0.0};
-  Array3 max_rate_mm_per_min{500.0, 500.0, 500.0};
-  Array3 acceleration_mm_per_s2{10.0, 10.0, 10.0};
-};
-
-struct LoadCellCalibration {
-  double rate_hz = 80.0;
-  double latency_ms = 20.0;
-  Array3 gain_g_per_count{1.0, 1.0, 1.0};
-  Array3 offset_counts{0.0, 0.0, 0.0};
-};
-
-struct RobotSetup {
-  core::RobotParameters parameters;                  // SI, validated
-  std::optional<core::Configuration> configuration;  // empty: "auto"
-};
-
-struct GeometryConfig {
-  Array3 stage_rpy_deg{0.0, 0.0, 0.0};
-  Array3 stage_origin_mm{0.0, 0.0, 0.0};
-  core::Vector3 contact_normal_B = core::Vector3::UnitZ();  // unit length
-
-  core::Matrix3 R_BS() const;    // Rz(yaw) Ry(pitch) Rx(roll)
-  core::Vector3 p_BS_B() const;  // metres
-};
+// The rig's tables, read by the rig room (rig_config.hpp).
+using rig::DevicesConfig;
+using rig::GeometryConfig;
+using rig::LoadCellCalibration;
+using rig::RobotSetup;
+using rig::StageLimits;
 
 struct RegionConfig {
   Array2 origin_mm{0.0, 0.0};
@@ -254,23 +164,17 @@ Array2 scan_xy_mm(const CalibrationConfig& calibration, double stage_x_mm, doubl
 void check_region_in_travel(const RegionConfig& region, const StageLimits& stage,
                             const CalibrationConfig& calibration);
 
-struct ScanConfig {
+// The rig's tables (devices, stage, loadcells, robot, geometry, the simulator behind an
+// opaque pointer) and the scan's own, every one read once.
+struct ScanConfig : rig::RigConfig {
   std::string text;    // the file's exact text
   std::string source;  // file path or a label, for messages
-  DevicesConfig devices;
-  // The simulated world, when the devices are simulated or a [simulator] table is given.
-  std::optional<devices::sim::WorldConfig> world;
-  std::optional<toml::table> simulator_table;  // the raw [simulator] table, if given
-  StageLimits stage;
-  LoadCellCalibration loadcells;
-  RobotSetup robot;
-  GeometryConfig geometry;
   RegionConfig region;
   ProbeConfig probe;
   TareConfig tare;
   SessionConfig scan;
   CalibrationConfig calibration;
-  std::optional<toml::table> adaptive;  // the raw [adaptive] table, if given
+  AdaptivePlannerOptions adaptive;  // [adaptive], read at load (the defaults when absent)
   ContinuousConfig continuous;
 };
 
@@ -278,5 +182,9 @@ struct ScanConfig {
 ScanConfig parse_scan_config(std::string text, std::string source = "<config>");
 // Reads the file and parses it; an unreadable file throws ConfigError(path, reason).
 ScanConfig load_scan_config(const std::filesystem::path& path);
+
+// The key lists of every table a scan configuration may hold, the file's root first (the
+// rig's tables, the simulator's and the scan's, [adaptive] included).
+std::vector<const config::KeyTable*> scan_config_key_tables();
 
 }  // namespace palp::mapping

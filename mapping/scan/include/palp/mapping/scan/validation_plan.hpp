@@ -4,21 +4,14 @@
 // XY-plane, each sensed `repeats` times. The default is the paper's Table IV. A plan file
 // is strict TOML:
 //
-// | key                          | default       | unit | meaning |
-// |------------------------------|---------------|------|---------|
-// | repeats                      | 3             | -    | each load sensed this many times, [1, 100] |
-// | readings                     | 16            | -    | load-cell readings averaged per measurement, [1,
-// 1000] | | tare_readings                | 32            | -    | readings of the unloaded baseline (tare),
-// [1, 1000] | | settle_s                     | 0.5           | s    | wait after hanging a load, [0, 60] | |
-// loads_g                      | 5.4 .. 55.4   | g    | the loads of every configuration that gives none,
-// 1-100 values in (0, 2000] | | [[configurations]] theta_deg | (required)    | deg  | theta_L, [0, 180], not
-// within 2 deg of 90 (straight: rank 1) | |   delta_deg                  | (required)    | deg  | delta,
-// [-360, 360] | |   direction_deg              | (required)    | deg  | the force's direction from the base x
-// axis, [-360, 360] | |   loads_g                    | the file's    | g    | this configuration's loads |
+// The keys (name, type, unit, range, default, doc): validation_plan_key_tables(), printed in
+// docs/configuration-reference.md.
 
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "palp/config/key_list.hpp"
 
 namespace palp::mapping {
 
@@ -48,5 +41,8 @@ ValidationPlan table_iv_plan();
 // Throws core::ConfigError naming the dotted key ("configurations[1].theta_deg").
 ValidationPlan parse_validation_plan(std::string text, std::string source);
 ValidationPlan load_validation_plan(const std::filesystem::path& path);
+
+// The plan file's key lists (its root, then a [[configurations]] table).
+std::vector<const config::KeyTable*> validation_plan_key_tables();
 
 }  // namespace palp::mapping

@@ -1,0 +1,9 @@
+# The rig's configuration: devices, stage, load cells, robot model, geometry and the simulated
+# world, read once (rig_config.hpp). The only room outside app/ and tests/ that knows the
+# simulator exists.
+file(GLOB PALP_RIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(palp_rig ${PALP_RIG_SOURCES})
+add_library(palp::rig ALIAS palp_rig)
+target_include_directories(palp_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(palp_rig PUBLIC palp::core palp::config palp::devices palp::devices_sim
+                      PRIVATE palp::config_reader palp_warnings fmt::fmt)
