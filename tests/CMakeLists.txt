@@ -74,6 +74,12 @@ if(PALP_FUZZ)
   endforeach()
 endif()
 
+# docs/configuration-reference.md is generated from the key lists: the test fails when the
+# committed file and the generated text differ (and says how to regenerate it).
+add_executable(palp_config_reference ${CMAKE_CURRENT_SOURCE_DIR}/config_reference/print_config_reference.cpp)
+target_link_libraries(palp_config_reference PRIVATE palp::scan palp_warnings)
+add_test(NAME config_reference COMMAND palp_config_reference --check ${PROJECT_SOURCE_DIR}/docs/configuration-reference.md)
+
 # The include graph follows the layering (core <- devices <- devices/sim; storage;
 # field <- adaptive <- scan <- app); the check itself is tested on synthetic trees.
 find_package(Python3 COMPONENTS Interpreter)
