@@ -4,12 +4,13 @@ layer must not use. The layers, lowest first:
 
   core            kinematics, statics, sensing           Eigen only
   devices         drivers over transports                core, Boost.Asio
-  devices/config  strict TOML tables                     core, toml++
+  devices/config  key lists, parse_toml, strict tables   core, toml++ (in reader/ and src/ only)
   devices/sim     the physics simulator and emulators    devices, config, toml++
   storage         SQLite schema and repositories         SQLiteCpp
   mapping/field   map making                             core, OpenCV
   mapping/adaptive adaptive sampling                     field, Eigen
-  mapping/scan    config, planners, probe cycle, sessions all of the above
+  mapping/rig     the rig's configuration, the simulator devices, sim, config (no toml++)
+  mapping/scan    config, planners, probe cycle, sessions all of the above (no toml++)
   app/console     the operator console (HTTP, WebSocket) scan, storage, field, devices, Boost.Beast
   app             the palpate program                    everything
 
@@ -28,6 +29,7 @@ ROOMS = {
     "storage": "storage",
     "mapping/field": "field",
     "mapping/adaptive": "adaptive",
+    "mapping/rig": "rig",
     "mapping/scan": "scan",
     "app": "app",
     "app/console": "console",
@@ -42,6 +44,7 @@ HEADER_ROOMS = [
     ("palp/storage/", "storage"),
     ("palp/mapping/field/", "field"),
     ("palp/mapping/adaptive/", "adaptive"),
+    ("palp/mapping/rig/", "rig"),
     ("palp/mapping/scan/", "scan"),
     ("palp/console/", "console"),
 ]
@@ -54,11 +57,12 @@ ALLOWED = {
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan": {"scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "rig": {"rig", "sim", "devices", "config", "core"},
+    "scan": {"scan", "rig", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
     # The console drives the rig through the scan's rig and the device interfaces, never a
     # simulator or a driver family directly.
     "console": {"console", "scan", "adaptive", "field", "devices", "config", "storage", "core"},
-    "app": {"app", "console", "scan", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
+    "app": {"app", "console", "scan", "rig", "adaptive", "field", "devices", "sim", "config", "storage", "core"},
 }
 
 # Third-party headers a room must not include.
@@ -72,10 +76,19 @@ FORBIDDEN_LIBRARIES = {
     "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
-    "scan": ["CLI/", "palp/devices/grbl_"],
+    # The rig and the scan read configuration through palp::config_reader (StrictTable,
+    # toml_document.hpp), never toml++ itself.
+    "rig": ["CLI/", "toml++/", "opencv2/", "sqlite", "SQLiteCpp/", "palp/devices/grbl_"],
+    "scan": ["CLI/", "toml++/", "palp/devices/grbl_"],
     "console": ["CLI/", "palp/devices/grbl_", "palp/devices/sim/"],
     "app": [],
 }
+
+# Public headers (a room's include/ folder) of these rooms must not pull in toml++, directly or
+# through the config reader's headers: their users see configuration as data (key_list.hpp,
+# document.hpp), never a TOML tree.
+TOML_FREE_PUBLIC_HEADERS = {"config", "rig", "scan"}
+TOML_HEADERS = ["toml++/", "palp/config/strict_table.hpp", "palp/config/toml_document.hpp"]
 
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 
@@ -119,6 +132,10 @@ def main() -> int:
             for library in FORBIDDEN_LIBRARIES[room]:
                 if header.startswith(library):
                     violations.append(f"{relative}:{number}: {room} must not use {header}")
+            if room in TOML_FREE_PUBLIC_HEADERS and "/include/" in f"/{relative}":
+                for toml in TOML_HEADERS:
+                    if header.startswith(toml):
+                        violations.append(f"{relative}:{number}: a public header of {room} must not include {header}")
     for v in violations:
         print(v)
     print(f"check_layers: {checked} files, {len(violations)} violations")
