@@ -7,39 +7,8 @@
 // TOML keys (all optional; a missing table means no faults). Line counts are per
 // connection; "one-shot" faults disarm after firing so that a reconnect works again.
 //
-//   [simulator.faults.stage]          (same keys for [simulator.faults.actuators])
-//   | key                 | type    | meaning |
-//   |---------------------|---------|---------|
-//   | drop_after_lines    | int >=0 | close the connection after answering N lines (one-shot; 0 off) |
-//   | garbage_every_lines | int >=0 | send a garbage line before every Nth answer (0 off) |
-//   | garbage             | string  | the garbage bytes (default "\u0001\u00fe%$#garbage\r\n") |
-//   | response_delay_ms   | int >=0 | hold every output chunk back this long (wall clock) |
-//   | silent_match        | string  | ECMAScript regex: lines matching it get no answer at all |
-//   | silent_count        | int >=0 | how many lines to ignore (default 1; 0 = every match) |
-//   | error_match         | string  | regex: matching lines are answered error:N, not executed |
-//   | error_code          | int >0  | N (default 20) |
-//   | error_count         | int >=0 | how many times (default 1; 0 = every match) |
-//   | alarm_on_move       | int >=0 | the Nth move block started from now (1-based) raises ALARM (0 off) |
-//   | alarm_code          | int >0  | ALARM:N (default 1, hard limit: position lost) |
-//   | alarm_fraction      | float   | fraction of that move covered when it fires, [0, 1] (default 0.5) |
-//   | hold_match          | string  | regex: the operator presses feed hold after a matching line ... |
-//   | hold_count          | int >=0 | ... at its Nth match (default 1; one-shot) |
-//   | hold_delay_ms       | int >=0 | ... this long (simulated) after the line arrived (default 0) |
-//   | hold_release_ms     | int >=0 | and cycle start this long (simulated) after the hold (0: never, the host must send '~') |
-//   | feed_override       | int     | the operator keeps the feed override at N % (set again after every reset), [10, 200] (default 100) |
-//   | rapid_override      | int     | the same for the rapid override: 25, 50 or 100 (default 100) |
-//   | input_lags_a_write  | bool    | of each write from the host only its first byte is read at once, the rest when the host next writes (the host build of GRBL) |
-//
-//   [simulator.faults.loadcells]
-//   | key                 | type    | meaning |
-//   |---------------------|---------|---------|
-//   | drop_after_lines    | int >=0 | close the connection after sending N readings (one-shot) |
-//   | garbage_every_lines | int >=0 | a garbage line before every Nth reading |
-//   | garbage             | string  | as above |
-//   | response_delay_ms   | int >=0 | hold readings back this long (wall clock) |
-//   | silent_after_lines  | int >=0 | the stream goes silent after N readings on a connection (0 off) |
-//   | stuck               | bool    | the board repeats its last reading forever |
-//   | saturated_channel   | int 1-3 | that channel reads the ADC's positive end (0 off) |
+// The keys (name, type, unit, range, default, doc) are listed once, with the reader
+// (fault_injection.cpp, fault_key_tables()), and printed in docs/configuration-reference.md.
 //
 // Regex matching is done on the line as received, without its line end.
 

@@ -5,67 +5,9 @@
 // names carry them; the models convert to SI when they are built.
 //
 // TOML keys (parsed by world_config_from_toml, sim/world_config_toml.hpp). The table is
-// normally `[simulator]`; keys below are relative to it. Every key is optional.
-//
-// | key                                   | default            | unit     | meaning |
-// |---------------------------------------|--------------------|----------|---------|
-// | seed                                  | 1                  | -        | master seed (modulus field, noise) unless overridden below |
-// | clock.mode                            | "instant"          | -        | "realtime", "scaled" or "instant" |
-// | clock.factor                          | 1.0                | -        | simulated s per wall s (scaled mode), [0.001, 1e6] |
-// | stage.min_mm                          | [0, 0, 0]          | mm       | travel lower limits X, Y, Z (MPos, stage frame S), [-1e5, 1e5] |
-// | stage.max_mm                          | [100, 50, 40]      | mm       | travel upper limits (> min), [-1e5, 1e5] |
-// | stage.max_rate_mm_per_min             | [3000, 3000, 1200] | mm/min   | max rate per axis ($110-$112), [1, 100000] |
-// | stage.acceleration_mm_per_s2          | [200, 200, 100]    | mm/s^2   | acceleration per axis ($120-$122), [1, 100000] |
-// | stage.initial_mm                      | [50, 25, 0]        | mm       | position at power-up (inside travel) |
-// | stage.home_mm                         | [0, 0, 0]          | mm       | position reached by homing (inside travel) |
-// | stage.homing_feed_mm_per_min          | 1000               | mm/min   | homing speed, [1, 100000] |
-// | stage.homing_enabled                  | false              | -        | $22: boot locked in alarm until $H/$X (the emulator uses it) |
-// | stage.soft_limits                     | true               | -        | $20: a target outside travel raises ALARM:2 |
-// | stage.motion_time_scale               | 1                  | -        | motion takes this many times longer than rates/accelerations say, [1, 100] |
-// | actuators.*                           | see below          |          | same keys, the robot's actuation GRBL (X,Y,Z = q1,q2,q3) |
-// |   actuators.min_mm / max_mm           | [-6]*3 / [6]*3     | mm       | |
-// |   actuators.max_rate_mm_per_min       | [600]*3            | mm/min   | |
-// |   actuators.acceleration_mm_per_s2    | [100]*3            | mm/s^2   | |
-// |   actuators.initial_mm / home_mm      | [0]*3 / [0]*3      | mm       | q = 0 is the straight robot |
-// |   actuators.homing_feed_mm_per_min    | 300                | mm/min   | |
-// |   actuators.homing_enabled/soft_limits| false / true       | -        | |
-// | phantom.origin_mm                     | [0, 0, 0]          | mm       | sample corner (frame K origin) on the carriage, in S at MPos 0 |
-// | phantom.size_mm                       | [90, 35]           | mm       | block size along K's x and y, > 0 |
-// | phantom.thickness_mm                  | 15                 | mm       | block thickness at its centre, > 0 |
-// | phantom.tilt_x_deg                    | 0                  | deg      | surface rises along +x by tan(tilt_x), |tilt| < 30 |
-// | phantom.tilt_y_deg                    | 0                  | deg      | surface rises along +y by tan(tilt_y), |tilt| < 30 |
-// | phantom.youngs_modulus_kpa            | 90                 | kPa      | silicone E (Ecoflex 00-50 ~ 90), > 0 |
-// | phantom.poisson_ratio                 | 0.5                | -        | nu in [0, 0.5] |
-// | phantom.friction_coefficient          | 0.3                | -        | Coulomb mu, >= 0 |
-// | phantom.friction_velocity_mm_per_s    | 0.01               | mm/s     | regularisation of sign(v): mu F_n v/sqrt(v^2+v0^2), >= 1e-6 |
-// | phantom.thin_layer_chi_max            | 1.2                | -        | smooth saturation of chi = sqrt(R d)/h (Dimitriadis fit valid to ~1), > 0 |
-// | phantom.modulus_field.relative_std    | 0.03               | -        | std of E / E0 - 1, in [0, 0.3] |
-// | phantom.modulus_field.correlation_mm  | 3                  | mm       | Gaussian correlation length, >= 0.01 |
-// | phantom.modulus_field.modes           | 64                 | -        | random Fourier modes, 1..4096 |
-// | phantom.modulus_field.seed            | seed               | -        | |
-// | [[phantom.inclusions]] x_mm, y_mm     | (required)         | mm       | ball centre in K (inside the block) |
-// |   diameter_mm                         | (required)         | mm       | > 0 |
-// |   depth_mm                            | (required)         | mm       | top of the ball below the surface, >= 0; ball inside the block |
-// | robot.length_mm                       | 50                 | mm       | L (Table II) |
-// | robot.pitch_radius_mm                 | 3                  | mm       | r |
-// | robot.youngs_modulus_gpa              | 62                 | GPa      | E of all backbones |
-// | robot.backbone_outer_diameter_mm      | 0.889              | mm       | all backbones |
-// | robot.backbone_inner_diameter_mm      | 0.762              | mm       | all backbones |
-// | robot.kappa                           | 1.0                | -        | calibration (32)-(34) of the TRUE robot |
-// | robot.theta_c_deg                     | 0                  | deg      | calibration theta_c of the true robot |
-// | robot.tip_radius_mm                   | 1.5                | mm       | rigid sphere centred at the tip point T, > 0 |
-// | robot.mount.rpy_deg                   | [0, -90, 0]        | deg      | R_BS = Rz(yaw) Ry(pitch) Rx(roll): stage frame S in base frame B |
-// | robot.mount.translation_mm            | [52.8, -40, -47.3] | mm       | p_BS_B: origin of S in B |
-// | load_cells.rate_hz                    | 80                 | Hz       | readings per second, [1, 1000] |
-// | load_cells.latency_ms                 | 20                 | ms       | a reading leaves the board this long after the force it shows (HX711 filter settling plus serial), [0, 1000] |
-// | load_cells.adc_bits                   | 12                 | bit      | signed counts in [-2^(b-1), 2^(b-1) - 1], 8..24 |
-// | load_cells.gain_g_per_count           | [1, 1, 1]          | g/count  | counts = tau_g / gain + offset, != 0 |
-// | load_cells.offset_counts              | [0, 0, 0]          | count    | |
-// | load_cells.pretension_g               | 200                | g        | common-mode pretension on the three backbones |
-// | noise.load_cell_g                     | 10                 | g        | uniform noise half-width per reading (paper: +-10 g), >= 0 |
-// | noise.drift_g                         | 2                  | g        | slow drift amplitude per channel, >= 0 |
-// | noise.drift_period_s                  | 600                | s        | drift period, >= 1 |
-// | noise.seed                            | seed + 1           | -        | |
+// normally `[simulator]`. Every key is optional; the keys (name, type, unit, range, default,
+// doc) are listed once, with the reader (world_config_toml.cpp, world_key_tables()), and
+// printed in docs/configuration-reference.md. The defaults are the structs' below.
 //
 // With the defaults the robot held at theta_L = 60 deg, delta = 0 has its tip at about
 // (95, 40, 40) mm in S; the phantom's untilted surface touches the tip sphere at stage
