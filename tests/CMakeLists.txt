@@ -27,11 +27,12 @@ endfunction()
 if(PALP_BUILD_TESTS)
   palp_add_suite(palp_core_tests core palp::core)
   palp_add_suite(palp_devices_tests devices palp::devices palp::devices_grbl)
-  palp_add_suite(palp_sim_tests devices/sim palp::devices_sim palp::devices_factory)
+  palp_add_suite(palp_sim_tests devices/sim palp::devices_sim palp::devices_factory palp::config_reader)
   palp_add_suite(palp_storage_tests storage palp::storage)
   palp_add_suite(palp_field_tests mapping/field palp::field)
   palp_add_suite(palp_adaptive_tests mapping/adaptive palp::adaptive)
-  palp_add_suite(palp_scan_tests mapping/scan palp::scan palp::procedures palp::compare palp::config)
+  palp_add_suite(palp_rig_tests mapping/rig palp::rig palp::devices_sim palp::config_reader)
+  palp_add_suite(palp_scan_tests mapping/scan palp::scan palp::procedures palp::compare palp::devices_sim palp::config)
   palp_add_suite(palp_console_tests console palp::console Boost::headers)
   if(TARGET palp_console_tests)
     add_dependencies(palp_console_tests palpate)
@@ -72,6 +73,12 @@ if(PALP_FUZZ)
     add_dependencies(fuzz_targets ${fuzz_name})
   endforeach()
 endif()
+
+# docs/configuration-reference.md is generated from the key lists: the test fails when the
+# committed file and the generated text differ (and says how to regenerate it).
+add_executable(palp_config_reference ${CMAKE_CURRENT_SOURCE_DIR}/config_reference/print_config_reference.cpp)
+target_link_libraries(palp_config_reference PRIVATE palp::scan palp_warnings)
+add_test(NAME config_reference COMMAND palp_config_reference --check ${PROJECT_SOURCE_DIR}/docs/configuration-reference.md)
 
 # The include graph follows the layering (core <- devices <- devices/sim; storage;
 # field <- adaptive <- scan <- app); the check itself is tested on synthetic trees.

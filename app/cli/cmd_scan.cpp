@@ -121,7 +121,12 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   scan::ScanOutcome outcome;
   {
     StopSignalScope signals;
-    outcome = life->run({.stop = &StopSignalScope::requested(), .on_progress = on_progress});
+    outcome = life->run({.stop = &StopSignalScope::requested(),
+                         .on_progress = on_progress,
+                         .on_storage_failure = [&](const storage::StorageError& e) {
+                           progress.finish();
+                           ctx.err << "palpate: " << e.what() << std::endl;
+                         }});
   }
   progress.finish();
   if (outcome.storage_failure)

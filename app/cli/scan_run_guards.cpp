@@ -36,7 +36,6 @@ std::vector<std::string> move_devices(scan::DevicesConfig& devices, const Device
 // released when this process ends, makes it show so.
 int storage_failure(const storage::StorageError& e, bool marked, std::int64_t scan_id,
                     const std::string& db_path, CommandContext& ctx) {
-  ctx.err << "palpate: " << e.what() << "\n";
   if (e.kind() == storage::StorageError::Kind::kReplaced) {
     // Whatever is at the path now is someone else's file: nothing is written to it, and the
     // scan cannot be resumed from it.

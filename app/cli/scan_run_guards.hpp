@@ -25,7 +25,7 @@ struct DeviceUris {
 // the built-in simulator and real devices.
 std::vector<std::string> move_devices(scan::DevicesConfig& devices, const DeviceUris& now);
 
-// Reports a database failure mid-scan (the lifecycle has marked the scan interrupted where the
+// Reports a database failure mid-scan, its error already told (the lifecycle has marked the scan interrupted where the
 // database let it: `marked`), names the resume; returns the exit code. A database file that was
 // replaced or removed is not written to again.
 int storage_failure(const storage::StorageError& e, bool marked, std::int64_t scan_id,

@@ -8,9 +8,9 @@ file(GLOB PALP_SCAN_CONFIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 add_library(palp_scan_config ${PALP_SCAN_CONFIG_SOURCES})
 add_library(palp::scan_config ALIAS palp_scan_config)
 target_include_directories(palp_scan_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palp_scan_config PUBLIC palp::adaptive palp::core palp::devices palp::devices_sim
-                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-                      PRIVATE palp::config palp_warnings fmt::fmt)
+target_link_libraries(palp_scan_config PUBLIC palp::rig palp::adaptive palp::core palp::devices palp::config
+                      nlohmann_json::nlohmann_json
+                      PRIVATE palp::config_reader palp_warnings fmt::fmt)
 
 add_subdirectory(probe)
 add_subdirectory(plan)

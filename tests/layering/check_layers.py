@@ -112,8 +112,8 @@ ALLOWED = {
     "storage": {"storage"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
-    "scan_config": {"scan_config", "adaptive", "field", "devices", "config", "core", "sim"},
-    "rig": {"rig", "scan_config", "devices", "factory", "operator_io", "sim", "config", "core"},
+    "rig": {"rig", "devices", "factory", "operator_io", "sim", "config", "core"},
+    "scan_config": {"scan_config", "rig", "adaptive", "field", "devices", "config", "core"},
     "probe": _PROBE,
     "plan": _PLAN,
     "maps": _MAPS,
@@ -128,7 +128,9 @@ ALLOWED = {
 }
 
 # Third-party headers a room must not include.
-_SCAN_FORBIDDEN = ["CLI/", "sqlite", "SQLiteCpp/"]
+# The rig and the scan read configuration through palp::config_reader (StrictTable,
+# toml_document.hpp), never toml++ itself.
+_SCAN_FORBIDDEN = ["CLI/", "toml++/", "sqlite", "SQLiteCpp/"]
 FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
@@ -146,7 +148,7 @@ FORBIDDEN_LIBRARIES = {
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
     "scan_config": _SCAN_FORBIDDEN,
-    "rig": ["CLI/", "sqlite", "SQLiteCpp/"],  # grbl is not in its rooms: it opens devices by URI
+    "rig": ["CLI/", "toml++/", "opencv2/", "sqlite", "SQLiteCpp/"],  # grbl is not in its rooms: it opens devices by URI
     "probe": _SCAN_FORBIDDEN,
     "plan": _SCAN_FORBIDDEN,
     "maps": _SCAN_FORBIDDEN,
@@ -156,6 +158,18 @@ FORBIDDEN_LIBRARIES = {
     "console": ["CLI/", "palp/devices/grbl/", "palp/devices/sim/"],
     "app": [],
 }
+
+# Public headers (a room's include/ folder) of these rooms must not pull in toml++, directly or
+# through the config reader's headers: their users see configuration as data (key_list.hpp,
+# document.hpp), never a TOML tree.
+TOML_FREE_PUBLIC_HEADERS = {"config", "rig", "scan"}
+TOML_HEADERS = ["toml++/", "palp/config/strict_table.hpp", "palp/config/toml_document.hpp"]
+
+# Public headers (a room's include/ folder) of these rooms must not pull in toml++, directly or
+# through the config reader's headers: their users see configuration as data (key_list.hpp,
+# document.hpp), never a TOML tree.
+TOML_FREE_PUBLIC_HEADERS = {"config", "rig", "scan_config", "probe", "plan", "maps", "session"}
+TOML_HEADERS = ["toml++/", "palp/config/strict_table.hpp", "palp/config/toml_document.hpp"]
 
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 
@@ -199,6 +213,14 @@ def main() -> int:
             for library in FORBIDDEN_LIBRARIES[room]:
                 if header.startswith(library):
                     violations.append(f"{relative}:{number}: {room} must not use {header}")
+            if room in TOML_FREE_PUBLIC_HEADERS and "/include/" in f"/{relative}":
+                for toml in TOML_HEADERS:
+                    if header.startswith(toml):
+                        violations.append(f"{relative}:{number}: a public header of {room} must not include {header}")
+            if room in TOML_FREE_PUBLIC_HEADERS and "/include/" in f"/{relative}":
+                for toml in TOML_HEADERS:
+                    if header.startswith(toml):
+                        violations.append(f"{relative}:{number}: a public header of {room} must not include {header}")
     for v in violations:
         print(v)
     print(f"check_layers: {checked} files, {len(violations)} violations")

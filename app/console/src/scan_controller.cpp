@@ -335,11 +335,14 @@ std::int64_t ScanController::launch(scan::ScanLifecycle lifecycle) {
         hub_.map_ready(id, p.done);
       }
     };
-    const scan::ScanOutcome outcome =
-        life->run({.stop = &stop_, .pause = &pause_, .on_progress = on_progress, .on_event = on_event});
-    // The session has retracted the tip; the scan is marked interrupted if the database lets it
-    // now, else the released run lock makes it show so.
-    if (outcome.storage_failure) hub_.alarm(id, "storage", outcome.storage_failure->what());
+    const scan::ScanOutcome outcome = life->run(
+        {.stop = &stop_,
+         .pause = &pause_,
+         .on_progress = on_progress,
+         .on_event = on_event,
+         // The session has retracted the tip; the scan is marked interrupted next if the
+         // database lets it, else the released run lock makes it show so.
+         .on_storage_failure = [&](const storage::StorageError& e) { hub_.alarm(id, "storage", e.what()); }});
     const scan::ScanResult& result = outcome.result;
     if (emergency_.load()) {
       // The driver reset the stage inside the call the session was in, or the session ended

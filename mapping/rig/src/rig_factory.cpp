@@ -7,25 +7,17 @@
 #include "palp/devices/factory/device_factory.hpp"
 #include "palp/devices/operator_io/pulley_loader.hpp"
 #include "palp/devices/sim/simulator.hpp"
+#include "palp/mapping/rig/simulator_setup.hpp"
 
 namespace palp::rig {
 namespace {
 
-bool uses_sim(const scan::DevicesConfig& d) {
-  return d.stage == "sim" || d.actuators == "sim" || d.loadcells == "sim";
-}
-
-devices::sim::SimulatorConfig simulator_config(const scan::ScanConfig& config) {
-  if (config.simulator_table)
-    return devices::sim::simulator_config_from_toml(*config.simulator_table, "simulator");
-  devices::sim::SimulatorConfig sim;
-  if (config.world) sim.world = *config.world;
-  return sim;
-}
+// Resolved by the rig's configuration: all three devices are the simulator, or none is.
+bool uses_sim(const DevicesConfig& d) { return d.simulated; }
 
 }  // namespace
 
-devices::LoadCellOptions load_cell_options(const scan::ScanConfig& config) {
+devices::LoadCellOptions load_cell_options(const RigConfig& config) {
   devices::LoadCellOptions options;
   options.sample_period = std::chrono::duration_cast<std::chrono::nanoseconds>(
       std::chrono::duration<double>(1.0 / config.loadcells.rate_hz));
@@ -35,16 +27,16 @@ devices::LoadCellOptions load_cell_options(const scan::ScanConfig& config) {
     options.calibration[i].gain_g_per_count = config.loadcells.gain_g_per_count[i];
     options.calibration[i].offset_counts = config.loadcells.offset_counts[i];
   }
-  if (config.world) {
+  if (const devices::sim::WorldConfig* world = rig::simulated_world(config)) {
     // The simulated board's A/D range, so saturation is detected where it happens.
-    const int bits = config.world->load_cells.adc_bits;
+    const int bits = world->load_cells.adc_bits;
     options.adc_max = static_cast<std::int32_t>((std::int64_t{1} << (bits - 1)) - 1);
     options.adc_min = static_cast<std::int32_t>(-(std::int64_t{1} << (bits - 1)));
   }
   return options;
 }
 
-devices::Expected<OpenedRig> open_rig(const scan::ScanConfig& config, std::shared_ptr<devices::Clock> clock,
+devices::Expected<OpenedRig> open_rig(const RigConfig& config, std::shared_ptr<devices::Clock> clock,
                                       devices::factory::PositionerOpenOptions stage_options) {
   OpenedRig rig;
   if (uses_sim(config.devices)) {
@@ -70,14 +62,14 @@ devices::Expected<OpenedRig> open_rig(const scan::ScanConfig& config, std::share
   return rig;
 }
 
-std::string default_weights(const scan::ScanConfig& config) {
+std::string default_weights(const RigConfig& config) {
   return uses_sim(config.devices) ? "sim" : kOperatorWeights;
 }
 
-devices::Expected<ValidationDevices> open_validation_devices(const scan::ScanConfig& config,
+devices::Expected<ValidationDevices> open_validation_devices(const RigConfig& config,
                                                              const std::string& weights) {
   ValidationDevices out;
-  if (weights == "sim" && !uses_sim(config.devices))
+  if (rig::is_simulator_uri(weights) && !uses_sim(config.devices))
     throw core::ConfigError("--weights",
                             "'sim' is the built-in simulator's pulley, but the devices are not simulated");
   if (weights != kOperatorWeights) {
@@ -108,10 +100,10 @@ devices::Expected<ValidationDevices> open_validation_devices(const scan::ScanCon
   return out;
 }
 
-devices::Expected<OpenedRobot> open_robot_only(const scan::ScanConfig& config,
+devices::Expected<OpenedRobot> open_robot_only(const RigConfig& config,
                                                std::shared_ptr<devices::Clock> clock) {
   OpenedRobot out;
-  if (config.devices.actuators == "sim" || config.devices.loadcells == "sim") {
+  if (uses_sim(config.devices)) {
     out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
     clock = out.simulator->clock();
   } else if (!clock) {

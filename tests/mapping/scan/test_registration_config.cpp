@@ -65,12 +65,15 @@ TEST(RegistrationConfig, ChoiceIsReadAndBadOnesNameTheKey) {
   const ScanConfig c = parse_scan_config(registered_text(), "t");
   EXPECT_EQ(c.calibration.registration.mode, CalibrationChoice::Mode::kLatest);
   EXPECT_FALSE(c.calibration.sample_frame.has_value());  // until the record is applied
-  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = \"newest\"")),
-              HasSubstr("calibration.registration: must be \"latest\" or a calibration id"));
-  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = 0")),
-              HasSubstr("calibration.registration: a calibration id is at least 1"));
-  EXPECT_THAT(error_of(edit(registered_text(), "registration = \"latest\"", "registration = [1]")),
-              HasSubstr("calibration.registration"));
+  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = \"newest\""))
+                .find("calibration.registration: must be \"latest\" or a calibration id"),
+            std::string::npos);
+  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = 0"))
+                .find("calibration.registration: must be a calibration id of at least 1, got 0"),
+            std::string::npos);
+  EXPECT_NE(error_of(edit(registered_text(), "registration = \"latest\"", "registration = [1]"))
+                .find("calibration.registration"),
+            std::string::npos);
   // Without a registration the same region is the stage's, checked at once.
   const ScanConfig plain = parse_scan_config(read_fixture("paper_phantom.toml"), "t");
   EXPECT_FALSE(plain.calibration.registration.selected());
@@ -87,14 +90,14 @@ TEST(RegistrationConfig, AppliedRecordMapsTheSampleRegionOntoTheStage) {
   ASSERT_TRUE(config.calibration.sample_frame.has_value());
   EXPECT_EQ(config.calibration.registration_id, id);
   // The grid's first point (5, 5) on the sample is at stage (90, 35), its last (85, 30) at (10, 10).
-  const Array2 first = stage_xy_mm(config.calibration, 5.0, 5.0);
+  const rig::Array2 first = stage_xy_mm(config.calibration, 5.0, 5.0);
   EXPECT_NEAR(first[0], 90.0, 1e-9);
   EXPECT_NEAR(first[1], 35.0, 1e-9);
-  const Array2 last = stage_xy_mm(config.calibration, 85.0, 30.0);
+  const rig::Array2 last = stage_xy_mm(config.calibration, 85.0, 30.0);
   EXPECT_NEAR(last[0], 10.0, 1e-9);
   EXPECT_NEAR(last[1], 10.0, 1e-9);
   // Without a registration the point is the stage's.
-  const Array2 same = stage_xy_mm(CalibrationConfig{}, 5.0, 5.0);
+  const rig::Array2 same = stage_xy_mm(CalibrationConfig{}, 5.0, 5.0);
   EXPECT_EQ(same[0], 5.0);
   EXPECT_EQ(same[1], 5.0);
 }

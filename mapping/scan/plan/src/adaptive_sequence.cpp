@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include "palp/mapping/scan/adaptive_config.hpp"
-
 namespace palp::scan {
 
 AdaptiveSequence::AdaptiveSequence(const adaptive::CandidateGrid& grid,
@@ -29,8 +27,7 @@ adaptive::CandidateGrid candidate_grid(const RegionConfig& region) {
 }
 
 std::unique_ptr<AdaptiveSequence> make_adaptive_sequence(const ScanConfig& config) {
-  return std::make_unique<AdaptiveSequence>(candidate_grid(config.region),
-                                            parse_adaptive_options(config.adaptive, config.region.step_mm));
+  return std::make_unique<AdaptiveSequence>(candidate_grid(config.region), config.adaptive);
 }
 
 }  // namespace palp::scan

@@ -101,6 +101,7 @@ ScanOutcome ScanLifecycle::run(const ScanControls& controls) {
     // file now is someone else's: nothing is written to it.
     outcome.storage_failure = e;
     outcome.result.end = ScanEnd::kInterrupted;
+    if (controls.on_storage_failure) controls.on_storage_failure(e);
     if (e.kind() != storage::StorageError::Kind::kReplaced)
       outcome.marked_interrupted = mark_interrupted_after_storage_failure(*repository_, scan_id_, e.what());
   }

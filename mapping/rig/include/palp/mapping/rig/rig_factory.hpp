@@ -15,7 +15,7 @@
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/mapping/rig/rig.hpp"
-#include "palp/mapping/scan/scan_config.hpp"
+#include "palp/mapping/rig/rig_config.hpp"
 
 namespace palp::devices::sim {
 class Simulator;
@@ -39,18 +39,18 @@ struct OpenedRobot {
   std::shared_ptr<devices::sim::Simulator> simulator;  // set when a robot device is `sim`
   std::unique_ptr<devices::Robot> robot;
 };
-devices::Expected<OpenedRobot> open_robot_only(const scan::ScanConfig& config,
+devices::Expected<OpenedRobot> open_robot_only(const RigConfig& config,
                                                std::shared_ptr<devices::Clock> clock = nullptr);
 
 // Load-cell driver options from the configuration (calibration, rate, ADC range).
-devices::LoadCellOptions load_cell_options(const scan::ScanConfig& config);
+devices::LoadCellOptions load_cell_options(const RigConfig& config);
 
 // Connects stage, actuators and load cells. Device failures come back as the error
 // (naming the device); a malformed URI throws core::ConfigError. `clock` times devices
 // reached by URI (default: the wall clock); pass a simulator's clock when its servers
 // are reached over loopback TCP from the same process (tests, benchmarks). `stage`: what
 // to do with a stage that comes up locked (a resume homes it).
-devices::Expected<OpenedRig> open_rig(const scan::ScanConfig& config,
+devices::Expected<OpenedRig> open_rig(const RigConfig& config,
                                       std::shared_ptr<devices::Clock> clock = nullptr,
                                       devices::factory::PositionerOpenOptions stage = {});
 
@@ -68,13 +68,13 @@ inline constexpr const char* kOperatorWeights = "operator";
 
 // Who hangs the weights when nobody says: the simulator's pulley for simulated devices, else
 // the operator.
-std::string default_weights(const scan::ScanConfig& config);
+std::string default_weights(const RigConfig& config);
 
 // Connects the actuators and the load cells and, unless `weights` is kOperatorWeights, the
 // pulley at `weights` (`sim`: the in-process simulator's; tcp://: a `palpate sim`'s, ...).
 // Throws core::ConfigError("--weights", ...) for `sim` weights on a rig whose devices are not
 // the simulator, and for a malformed URI; device failures come back as the error.
-devices::Expected<ValidationDevices> open_validation_devices(const scan::ScanConfig& config,
+devices::Expected<ValidationDevices> open_validation_devices(const RigConfig& config,
                                                              const std::string& weights);
 
 }  // namespace palp::rig

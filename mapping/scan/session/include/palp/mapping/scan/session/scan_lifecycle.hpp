@@ -79,6 +79,9 @@ struct ScanControls {
   const std::atomic<bool>* pause = nullptr;  // optional: the operator's pause
   SessionCore::ProgressCallback on_progress;
   SessionCore::EventCallback on_event;
+  // A database failure that ended the run, told at once, before the scan is marked interrupted
+  // (a lock the operator can release then lets the mark through).
+  std::function<void(const storage::StorageError&)> on_storage_failure;
 };
 
 // How a run ended: the session's result, and a database failure that ended it.
