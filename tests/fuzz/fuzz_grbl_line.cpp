@@ -12,6 +12,7 @@
 #include "palp/devices/transport.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace palp::devices;
   using namespace palp::devices::grbl;
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
   LineFramer framer(256);
