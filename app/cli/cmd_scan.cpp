@@ -79,16 +79,9 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     ctx.err << "palpate: using the built-in simulator\n";
   }
   std::optional<rig::OpenedRig> opened;
-  const auto open = [&](const scan::ScanConfig& c,
-                        const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
-    auto o = rig::open_rig(c, nullptr, stage);
-    if (!o) return o.error();
-    opened.emplace(std::move(*o));
-    return opened->rig();
-  };
   devices::Expected<std::int64_t> begun = [&] {
     try {
-      return life->begin(open);
+      return life->begin(scan::open_rig_into(opened));
     } catch (const scan::ScanRefused& e) {
       throw refused(e);
     }

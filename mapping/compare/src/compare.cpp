@@ -97,14 +97,7 @@ struct SimulatedScan {
 
 void run_simulated(SimulatedScan& run, const scan::ScanConfig& cfg, const std::string& db_path) {
   run.life.emplace(cfg, db_path, "compare");
-  const auto open = [&](const scan::ScanConfig& c,
-                        const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
-    auto o = rig::open_rig(c, nullptr, stage);
-    if (!o) return o.error();
-    run.opened.emplace(std::move(*o));
-    return run.opened->rig();
-  };
-  auto begun = run.life->begin(open);
+  auto begun = run.life->begin(scan::open_rig_into(run.opened));
   if (!begun) throw std::runtime_error("simulator: " + begun.error().describe());
   const std::atomic<bool> stop{false};
   const scan::ScanOutcome outcome = run.life->run({.stop = &stop});

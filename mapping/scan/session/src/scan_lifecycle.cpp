@@ -125,4 +125,14 @@ std::string ScanLifecycle::stored_status() {
   return storage::to_string(storage::ScanStatus::kInterrupted);
 }
 
+ScanLifecycle::RigOpener open_rig_into(std::optional<rig::OpenedRig>& opened) {
+  return [&opened](const ScanConfig& config,
+                   const devices::factory::PositionerOpenOptions& stage) -> devices::Expected<rig::Rig> {
+    auto o = rig::open_rig(config, nullptr, stage);
+    if (!o) return o.error();
+    opened.emplace(std::move(*o));
+    return opened->rig();
+  };
+}
+
 }  // namespace palp::scan

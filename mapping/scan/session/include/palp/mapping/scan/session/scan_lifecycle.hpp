@@ -28,6 +28,7 @@
 #include "palp/devices/device_error.hpp"
 #include "palp/devices/factory/device_factory.hpp"
 #include "palp/mapping/rig/rig.hpp"
+#include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
 #include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -142,5 +143,9 @@ class ScanLifecycle {
   std::unique_ptr<storage::Repository> repository_;
   std::optional<storage::ScanRunLock> run_lock_;
 };
+
+// The opener of a front end that opens its own rig for the scan (the CLI, compare): open_rig
+// with the wall clock, what it opened kept in `opened` for as long as the caller needs it.
+ScanLifecycle::RigOpener open_rig_into(std::optional<rig::OpenedRig>& opened);
 
 }  // namespace palp::scan
