@@ -1,8 +1,14 @@
-// Speed of the intrinsic force sensor's hot path (target: under 1 microsecond per estimate).
+// Speed of the intrinsic force sensor's hot path (target: under 1 microsecond per estimate) and
+// of a probe curve's contact fit (under 50 microseconds per curve).
 
 #include <benchmark/benchmark.h>
 
+#include <random>
+#include <vector>
+
+#include "palp/core/contact_fit.hpp"
 #include "palp/core/force_sensor.hpp"
+#include "palp/core/indentation.hpp"
 #include "palp/core/kinematics.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/core/screw_analysis.hpp"
@@ -29,6 +35,27 @@ void BM_SenseWrench(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SenseWrench);
+
+// One probe's force-indentation curve (40 readings, paper-level noise) fitted for its contact
+// point and modulus (target: under 50 microseconds per curve).
+void BM_ContactFit(benchmark::State& state) {
+  IndentedSample sample;
+  sample.tip_radius_m = 1.5e-3;
+  sample.thickness_m = 15e-3;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> noise(-0.004, 0.004);
+  std::vector<CurvePoint> curve;
+  for (int i = 0; i < 40; ++i) {
+    const double z = 9.3e-3 + 1.4e-3 * i / 39;
+    curve.push_back({z, indentation_force_n(sample, 90e3, z - 10.0e-3) + noise(rng)});
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(curve.data());
+    ContactFit fit = fit_contact(curve, sample);
+    benchmark::DoNotOptimize(fit);
+  }
+}
+BENCHMARK(BM_ContactFit);
 
 void BM_TwistJacobian(benchmark::State& state) {
   const RobotParameters params = table_ii_parameters();

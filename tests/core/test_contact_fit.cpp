@@ -1,0 +1,151 @@
+#include "palp/core/contact_fit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "palp/core/indentation.hpp"
+
+namespace palp::core {
+namespace {
+
+IndentedSample silicone(double thickness_m) {
+  IndentedSample s;
+  s.tip_radius_m = 1.5e-3;
+  s.thickness_m = thickness_m;
+  return s;
+}
+
+// A stroke from `z0` to `z1` in `n` readings over a surface at z_c, with uniform noise of
+// half-width `noise_n` on a baseline `b`.
+std::vector<CurvePoint> curve(const IndentedSample& s, double e_pa, double z_c, double b, double z0,
+                              double z1, int n, double noise_n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-noise_n, noise_n);
+  std::vector<CurvePoint> out;
+  for (int i = 0; i < n; ++i) {
+    const double z = z0 + (z1 - z0) * i / (n - 1);
+    out.push_back({z, b + indentation_force_n(s, e_pa, z - z_c) + u(rng)});
+  }
+  return out;
+}
+
+TEST(ContactFit, RecoversContactAndModulusOfAnExactCurve) {
+  const IndentedSample s = silicone(15e-3);
+  const auto c = curve(s, 90e3, 10.3e-3, 0.004, 9.8e-3, 11.1e-3, 40, 0.0, 1);
+  const ContactFit fit = fit_contact(c, s);
+  ASSERT_TRUE(fit.fitted()) << to_string(fit.status);
+  EXPECT_NEAR(fit.z_contact_m, 10.3e-3, 1e-7);
+  EXPECT_NEAR(fit.modulus_pa, 90e3, 90.0);
+  EXPECT_NEAR(fit.baseline_n, 0.004, 1e-6);
+  EXPECT_LT(fit.rms_n, 1e-6);
+  EXPECT_GT(fit.contact_readings, 20);
+  EXPECT_NEAR(fit.max_depth_m, 0.8e-3, 1e-7);
+}
+
+// Noise of a few grams: each fit scatters, the fits centre on the truth, and the stated
+// uncertainty of the contact is the scatter's size.
+TEST(ContactFit, NoisyCurvesAreUnbiasedAndTheirUncertaintyIsHonest) {
+  const IndentedSample s = silicone(12e-3);
+  for (const double e : {30e3, 90e3, 200e3}) {
+    std::vector<double> moduli, errors_m, sigmas_m;
+    for (unsigned seed = 0; seed < 200; ++seed) {
+      const auto c = curve(s, e, 10.0e-3, -0.01, 9.3e-3, 10.75e-3, 48, 0.004, seed);
+      const ContactFit fit = fit_contact(c, s);
+      ASSERT_TRUE(fit.fitted()) << e << " seed " << seed << " " << to_string(fit.status);
+      moduli.push_back(fit.modulus_pa);
+      errors_m.push_back(fit.z_contact_m - 10.0e-3);
+      sigmas_m.push_back(fit.contact_sigma_m);
+    }
+    std::sort(moduli.begin(), moduli.end());
+    EXPECT_NEAR(moduli[moduli.size() / 2], e, 0.02 * e) << "median modulus at " << e;
+    double mean = 0.0, ms = 0.0, sigma = 0.0;
+    for (std::size_t i = 0; i < errors_m.size(); ++i) {
+      mean += errors_m[i] / errors_m.size();
+      ms += errors_m[i] * errors_m[i] / errors_m.size();
+      sigma += sigmas_m[i] / sigmas_m.size();
+    }
+    const double rms = std::sqrt(ms);
+    EXPECT_LT(std::abs(mean), 0.01e-3) << "contact bias at " << e;
+    EXPECT_LT(rms, 0.03e-3) << "contact scatter at " << e;
+    EXPECT_GT(sigma, 0.5 * rms) << e;
+    EXPECT_LT(sigma, 2.0 * rms) << e;
+  }
+}
+
+TEST(ContactFit, ACurveThatNeverRisesHasNoContact) {
+  const IndentedSample s = silicone(12e-3);
+  // The surface lies past the stroke's end: noise only.
+  const auto c = curve(s, 90e3, 20e-3, 0.0, 9.3e-3, 10.75e-3, 48, 0.004, 3);
+  const ContactFit fit = fit_contact(c, s);
+  EXPECT_EQ(fit.status, ContactFitStatus::kNoContact);
+}
+
+TEST(ContactFit, AContactAtTheLastReadingsIsNoContact) {
+  const IndentedSample s = silicone(12e-3);
+  // Touched only in the last 3 readings: too few to fit a law to.
+  const auto c = curve(s, 2e6, 10.7e-3, 0.0, 9.3e-3, 10.75e-3, 48, 0.0, 3);
+  ContactFitOptions options;
+  options.min_rise_n = 1e-4;
+  const ContactFit fit = fit_contact(c, s, options);
+  EXPECT_EQ(fit.status, ContactFitStatus::kNoContact);
+  EXPECT_LT(fit.contact_readings, options.min_contact_readings);
+}
+
+TEST(ContactFit, ACurveDrownedInNoiseIsTooNoisy) {
+  const IndentedSample s = silicone(12e-3);
+  // 30 kPa rises ~0.05 N over the stroke; +-0.1 N of noise hides its shape.
+  const auto c = curve(s, 30e3, 10.0e-3, 0.0, 9.3e-3, 10.75e-3, 48, 0.1, 5);
+  ContactFitOptions options;
+  options.min_rise_n = 0.0;
+  const ContactFit fit = fit_contact(c, s, options);
+  EXPECT_EQ(fit.status, ContactFitStatus::kTooNoisy) << to_string(fit.status) << " rms " << fit.rms_n;
+}
+
+TEST(ContactFit, TooShortACurveIsNoContact) {
+  const IndentedSample s = silicone(12e-3);
+  const std::vector<CurvePoint> c = {{1e-3, 0.0}, {1.1e-3, 0.01}};
+  EXPECT_EQ(fit_contact(c, s).status, ContactFitStatus::kNoContact);
+}
+
+TEST(ContactFit, ForceAtDepthIsReadOffTheMeasuredCurve) {
+  const IndentedSample s = silicone(15e-3);
+  const auto c = curve(s, 90e3, 10.3e-3, 0.004, 9.8e-3, 11.1e-3, 60, 0.0, 1);
+  const ContactFit fit = fit_contact(c, s);
+  ASSERT_TRUE(fit.fitted());
+  const double expected = indentation_force_n(s, 90e3, 0.5e-3);
+  EXPECT_NEAR(force_at_depth_n(c, fit, 0.5e-3, 0.1e-3), expected, 1e-4 * expected);
+  // Past the curve's end: not read off.
+  EXPECT_TRUE(std::isnan(force_at_depth_n(c, fit, 0.9e-3, 0.1e-3)));
+  ContactFit refused = fit;
+  refused.status = ContactFitStatus::kTooNoisy;
+  EXPECT_TRUE(std::isnan(force_at_depth_n(c, refused, 0.5e-3, 0.1e-3)));
+}
+
+// The measured curve, not the model: a curve stiffer at depth than Hertz (a hard inclusion
+// under the cover) reads its own force there, wherever the fit put the contact.
+TEST(ContactFit, ForceAtDepthFollowsTheDataWhereTheModelDoesNot) {
+  const IndentedSample s = silicone(15e-3);
+  const auto measured = [&](double z) {
+    const double extra = z > 10.72e-3 ? 300.0 * (z - 10.72e-3) : 0.0;  // +0.3 N/mm beyond 0.42 mm
+    return indentation_force_n(s, 90e3, z - 10.3e-3) + extra;
+  };
+  std::vector<CurvePoint> c;
+  for (int i = 0; i < 60; ++i) {
+    const double z = 9.8e-3 + 1.3e-3 * i / 59;
+    c.push_back({z, measured(z)});
+  }
+  const ContactFit fit = fit_contact(c, s);
+  ASSERT_TRUE(fit.fitted());
+  const double z_t = fit.z_contact_m + 0.5e-3;
+  const double model = fit.modulus_pa * force_per_modulus_m2(s, 0.5e-3);
+  const double read = force_at_depth_n(c, fit, 0.5e-3, 0.05e-3);
+  EXPECT_NEAR(read, measured(z_t) - fit.baseline_n, 2e-3 * measured(z_t));
+  EXPECT_GT(std::abs(read - model), 0.01 * read);  // the model alone would say otherwise
+}
+
+}  // namespace
+}  // namespace palp::core
