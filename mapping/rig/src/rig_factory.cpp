@@ -12,8 +12,32 @@
 namespace palp::rig {
 namespace {
 
-// Resolved by the rig's configuration: all three devices are the simulator, or none is.
-bool uses_sim(const DevicesConfig& d) { return d.simulated; }
+// What every opening of the rig's devices starts from, decided once by the configuration
+// (DevicesConfig::simulated): the simulator when the devices are simulated, the clock the
+// devices are timed by (the simulator's, else the caller's or the wall clock), and the opener of
+// their URIs (`sim` reaches this rig's own simulator, whatever else runs in the process).
+struct Assembly {
+  std::shared_ptr<devices::sim::Simulator> simulator;
+  std::shared_ptr<devices::Clock> clock;
+  const devices::TransportOpener* opener = &devices::default_transport_opener();
+};
+
+Assembly assemble(const RigConfig& config, std::shared_ptr<devices::Clock> clock) {
+  Assembly a;
+  if (config.devices.simulated) {
+    a.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
+    a.clock = a.simulator->clock();
+    a.opener = &a.simulator->opener();
+  } else {
+    a.clock = clock ? std::move(clock) : devices::make_steady_clock();
+  }
+  return a;
+}
+
+devices::Expected<std::unique_ptr<devices::Robot>> open_robot(const RigConfig& config, const Assembly& a) {
+  return devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
+                                      config.robot.parameters, load_cell_options(config), a.clock, *a.opener);
+}
 
 }  // namespace
 
@@ -38,86 +62,50 @@ devices::LoadCellOptions load_cell_options(const RigConfig& config) {
 
 devices::Expected<OpenedRig> open_rig(const RigConfig& config, std::shared_ptr<devices::Clock> clock,
                                       devices::factory::PositionerOpenOptions stage_options) {
-  OpenedRig rig;
-  if (uses_sim(config.devices)) {
-    rig.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
-    clock = rig.simulator->clock();
-  } else if (!clock) {
-    clock = devices::make_steady_clock();
-  }
-  rig.clock = clock;
-  // `sim` URIs reach this rig's own simulator, whatever else runs in the process.
-  const devices::TransportOpener& opener =
-      rig.simulator ? rig.simulator->opener() : devices::default_transport_opener();
-
+  Assembly a = assemble(config, std::move(clock));
   stage_options.reset_on_connect = stage_options.reset_on_connect || config.devices.stage_reset_on_connect;
-  auto stage = devices::factory::open_positioner(config.devices.stage, clock, opener, stage_options);
+  auto stage = devices::factory::open_positioner(config.devices.stage, a.clock, *a.opener, stage_options);
   if (!stage) return stage.error();
-  rig.stage = std::move(*stage);
-  auto robot =
-      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
-                                   config.robot.parameters, load_cell_options(config), clock, opener);
+  auto robot = open_robot(config, a);
   if (!robot) return robot.error();
-  rig.robot = std::move(*robot);
-  return rig;
+  return OpenedRig{std::move(a.clock), std::move(a.simulator), std::move(*stage), std::move(*robot)};
 }
 
 std::string default_weights(const RigConfig& config) {
-  return uses_sim(config.devices) ? "sim" : kOperatorWeights;
+  return config.devices.simulated ? "sim" : kOperatorWeights;
 }
 
 devices::Expected<ValidationDevices> open_validation_devices(const RigConfig& config,
                                                              const std::string& weights) {
-  ValidationDevices out;
-  if (rig::is_simulator_uri(weights) && !uses_sim(config.devices))
+  if (rig::is_simulator_uri(weights) && !config.devices.simulated)
     throw core::ConfigError("--weights",
                             "'sim' is the built-in simulator's pulley, but the devices are not simulated");
-  if (weights != kOperatorWeights) {
+  const bool by_operator = weights == kOperatorWeights;
+  if (!by_operator) {
     try {
       (void)devices::parse_device_uri(weights);  // a malformed URI is refused before anything opens
     } catch (const core::ConfigError& e) {
       throw core::ConfigError("--weights", e.what());
     }
   }
-  if (uses_sim(config.devices)) {
-    out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
-    out.clock = out.simulator->clock();
-  } else {
-    out.clock = devices::make_steady_clock();
-  }
-  const devices::TransportOpener& opener =
-      out.simulator ? out.simulator->opener() : devices::default_transport_opener();
-  auto robot =
-      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
-                                   config.robot.parameters, load_cell_options(config), out.clock, opener);
+  Assembly a = assemble(config, nullptr);
+  auto robot = open_robot(config, a);
   if (!robot) return robot.error();
-  out.robot = std::move(*robot);
-  if (weights != kOperatorWeights) {
-    auto pulley = devices::operator_io::open_pulley_loader(weights, {}, opener);
+  std::unique_ptr<devices::operator_io::TipLoader> loader;
+  if (!by_operator) {
+    auto pulley = devices::operator_io::open_pulley_loader(weights, {}, *a.opener);
     if (!pulley) return pulley.error();
-    out.loader = std::move(*pulley);
+    loader = std::move(*pulley);
   }
-  return out;
+  return ValidationDevices{std::move(a.clock), std::move(a.simulator), std::move(*robot), std::move(loader)};
 }
 
 devices::Expected<OpenedRobot> open_robot_only(const RigConfig& config,
                                                std::shared_ptr<devices::Clock> clock) {
-  OpenedRobot out;
-  if (uses_sim(config.devices)) {
-    out.simulator = std::make_shared<devices::sim::Simulator>(simulator_config(config));
-    clock = out.simulator->clock();
-  } else if (!clock) {
-    clock = devices::make_steady_clock();
-  }
-  out.clock = clock;
-  const devices::TransportOpener& opener =
-      out.simulator ? out.simulator->opener() : devices::default_transport_opener();
-  auto robot =
-      devices::factory::open_robot(config.devices.actuators, config.devices.loadcells,
-                                   config.robot.parameters, load_cell_options(config), clock, opener);
+  Assembly a = assemble(config, std::move(clock));
+  auto robot = open_robot(config, a);
   if (!robot) return robot.error();
-  out.robot = std::move(*robot);
-  return out;
+  return OpenedRobot{std::move(a.clock), std::move(a.simulator), std::move(*robot)};
 }
 
 }  // namespace palp::rig
