@@ -30,6 +30,7 @@
 #include "palp/mapping/procedures/kinematic_calibration.hpp"
 #include "palp/mapping/procedures/kinematic_measurements.hpp"
 #include "palp/mapping/procedures/load_cell_calibration.hpp"
+#include "palp/mapping/rig/device_uris.hpp"
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/calibration_repository.hpp"
@@ -73,16 +74,8 @@ void add_common(CLI::App& cmd, CommonOptions& o) {
 // The config, with the robot's device URIs the flags name; checked before any device.
 scan::ScanConfig load_config(const CommonOptions& o) {
   scan::ScanConfig config = scan::load_scan_config(o.config_path);
-  const auto apply = [](const char* flag, std::string& uri, const std::optional<std::string>& now) {
-    if (!now) return;
-    if (now->empty()) throw UsageError(fmt::format("{}: empty device URI", flag));
-    uri = *now;
-  };
-  apply("--actuators", config.devices.actuators, o.actuators_uri);
-  apply("--loadcells", config.devices.loadcells, o.loadcells_uri);
-  if ((config.devices.actuators == "sim") != (config.devices.loadcells == "sim")) {
-    throw UsageError("--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
-  }
+  (void)rig::move_devices(config.devices, {std::nullopt, o.actuators_uri, o.loadcells_uri},
+                          rig::DeviceScope::kRobot);
   return config;
 }
 
@@ -152,7 +145,7 @@ int run_kinematics(const KinematicsOptions& opt, CommandContext& ctx) {
     print_kinematics(ctx, result, id, o, opt.common.json);
     return kExitOk;
   }
-  const bool simulated = config.devices.actuators == "sim";
+  const bool simulated = config.devices.simulated;
   if (!simulated && !devices::operator_io::stdin_is_terminal()) {
     throw UsageError(
         "calibrate kinematics: no tracker on this rig and no terminal to type the angles in: give "
@@ -257,22 +250,23 @@ void print_load_cells(CommandContext& ctx, const procedures::LoadCellCalibration
 int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   const scan::ScanConfig config = load_config(opt.common);
   storage::Database::check_writable(opt.common.db);
-  const bool simulated = config.devices.loadcells == "sim";
-  const std::string weights_uri = opt.weights.value_or(simulated ? "sim" : rig::kOperatorWeights);
+  const bool simulated = config.devices.simulated;
+  const std::string weights_uri = opt.weights.value_or(rig::default_weights(config));
   const bool by_operator = weights_uri == rig::kOperatorWeights;
+  const bool by_simulator = rig::is_simulator_uri(weights_uri);
   if (weights_uri.empty()) throw UsageError("--weights: must not be empty");
-  if (weights_uri == "sim" && !simulated)
+  if (by_simulator && !simulated)
     throw UsageError("--weights sim: the built-in simulator hangs the masses only on simulated load cells");
-  if (!by_operator && weights_uri != "sim") (void)parse_uri_flag("--weights", weights_uri);
+  if (!by_operator && !by_simulator) (void)parse_uri_flag("--weights", weights_uri);
   if (by_operator && !opt.yes && !devices::operator_io::stdin_is_terminal()) {
     throw UsageError(
         "calibrate loadcells: no terminal to confirm each mass on: give --yes (the masses are hung as "
         "asked, without confirming), or --weights URI for a pulley that hangs them");
   }
   const auto o = origin(opt.common, config,
-                        weights_uri == "sim" ? "simulator"
-                        : by_operator        ? "operator"
-                                             : "pulley " + weights_uri);
+                        by_simulator  ? "simulator"
+                        : by_operator ? "operator"
+                                      : "pulley " + weights_uri);
   procedures::LoadCellCalibrationOptions options;
   options.mass_g = opt.mass_g;
   options.readings = opt.readings;
@@ -282,7 +276,7 @@ int run_load_cells(const LoadCellsOptions& opt, CommandContext& ctx) {
   StopSignalScope signals;
   options.stop = &StopSignalScope::requested();
   std::unique_ptr<devices::operator_io::CalibrationWeights> weights;
-  if (weights_uri == "sim" && opened.simulator) {
+  if (by_simulator && opened.simulator) {
     weights = std::make_unique<devices::sim::SimulatedWeights>(opened.simulator->world());
   } else if (by_operator) {
     weights = std::make_unique<devices::operator_io::OperatorWeights>(std::cin, ctx.err,

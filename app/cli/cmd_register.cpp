@@ -168,7 +168,7 @@ int run_register(const RegisterOptions& opt, CommandContext& ctx) {
   config.calibration.registration = {};
   scan::apply_calibrations_from_file(config, opt.db);
   storage::Database::check_writable(opt.db);
-  const bool simulated = config.devices.stage == "sim";
+  const bool simulated = config.devices.simulated;
   const std::vector<Eigen::Vector2d> marks_mm = marks_of(opt, config, simulated);
   const core::Configuration psi = scan::choose_probing_configuration(config);
 

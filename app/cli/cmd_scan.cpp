@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "map_report.hpp"
 #include "output_folder.hpp"
+#include "palp/mapping/rig/device_uris.hpp"
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/plan/calibration_choice.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -38,7 +39,7 @@ struct ScanOptions {
   bool no_map = false;
   std::string map_out;
   bool quiet = false;
-  // With --resume: the devices' URIs now (see DeviceUris).
+  // With --resume: the devices' URIs now (see rig::DeviceUris).
   std::optional<std::string> stage_uri;
   std::optional<std::string> actuators_uri;
   std::optional<std::string> loadcells_uri;
@@ -61,7 +62,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
     if (opt.resume_id) {
       scan::ScanToResume stored = scan::find_scan_to_resume(opt.db_path, *opt.resume_id);
       std::vector<std::string> changes =
-          move_devices(stored.config.devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
+          rig::move_devices(stored.config.devices, {opt.stage_uri, opt.actuators_uri, opt.loadcells_uri});
       life.emplace(std::move(stored), std::move(changes), opt.db_path, PALP_VERSION);
     } else {
       scan::ScanConfig config = scan::load_scan_config(opt.config_path);

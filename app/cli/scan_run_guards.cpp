@@ -4,32 +4,7 @@
 
 #include <fmt/format.h>
 
-#include "device_command.hpp"
-
 namespace palp::cli {
-
-std::vector<std::string> move_devices(scan::DevicesConfig& devices, const DeviceUris& opt) {
-  std::vector<std::string> changes;
-  const auto apply = [&](const char* name, std::string& uri, const std::optional<std::string>& now) {
-    if (!now || *now == uri) return;
-    if (now->empty()) throw UsageError(fmt::format("--{}: empty device URI", name));
-    // Checked before anything is written: a refused resume leaves no "device moved" event.
-    (void)parse_uri_flag(fmt::format("--{}", name).c_str(), *now);
-    changes.push_back(fmt::format("{} {} -> {}", name, uri, *now));
-    uri = *now;
-  };
-  apply("stage", devices.stage, opt.stage);
-  apply("actuators", devices.actuators, opt.actuators);
-  apply("loadcells", devices.loadcells, opt.loadcells);
-  const int sims = (devices.stage == "sim") + (devices.actuators == "sim") + (devices.loadcells == "sim");
-  if (sims != 0 && sims != 3) {
-    throw UsageError(
-        "--stage/--actuators/--loadcells: the simulator ('sim') cannot be mixed with real devices");
-  }
-  devices.simulated = sims == 3;
-  if (!changes.empty()) devices.named = true;
-  return changes;
-}
 
 // The database failed mid-scan (a lock held past the busy timeout, a full disk): the
 // session has retracted the tip. If the scan could not be marked interrupted, the run lock,

@@ -18,6 +18,8 @@
 #include "palp/devices/uri.hpp"
 #include "palp/mapping/rig/simulator_setup.hpp"
 
+#include "device_mix.hpp"
+
 namespace palp::rig {
 namespace {
 
@@ -277,31 +279,25 @@ constexpr KeyTable kGeometryTable{"geometry", "the stage frame S in the robot's 
 
 DevicesConfig read_devices(StrictTable t) {
   DevicesConfig d;
-  int simulated_count = 0;
-  std::string first_real;
-  for (auto [key, uri] : {std::pair{&kStageUri, &d.stage}, std::pair{&kActuatorsUri, &d.actuators},
-                          std::pair{&kLoadCellsUri, &d.loadcells}}) {
+  const std::pair<const Key*, std::string*> uris[] = {
+      {&kStageUri, &d.stage}, {&kActuatorsUri, &d.actuators}, {&kLoadCellsUri, &d.loadcells}};
+  detail::DeviceMix mix;
+  for (auto [key, uri] : uris) {
     *uri = t.string_value(*key);
-    devices::DeviceUri parsed;
     try {
-      parsed = devices::parse_device_uri(*uri);
+      mix.add(devices::parse_device_uri(*uri));
     } catch (const ConfigError& e) {
       throw ConfigError(t.key(*key), e.what());
-    }
-    if (parsed.scheme == devices::DeviceUri::Scheme::kSim) {
-      ++simulated_count;
-    } else if (first_real.empty()) {
-      first_real = key->name;
     }
   }
   d.named = t.present();
   t.finish();
-  d.simulated = simulated_count == 3;
-  if (simulated_count != 0 && simulated_count != 3) {
-    throw ConfigError(t.key(first_real),
+  if (mix.mixed()) {
+    throw ConfigError(t.key(*uris[mix.first_real()].first),
                       "cannot mix real devices with the in-process simulator: name all three "
                       "devices, or none");
   }
+  d.simulated = mix.all_simulated();
   return d;
 }
 
