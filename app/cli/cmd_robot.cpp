@@ -2,7 +2,6 @@
 // (status, set, read, tare). Units at this edge: mm, mm/min, degrees, grams-force.
 // Failures and `sim` URIs: device_command.hpp.
 
-#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -80,9 +79,10 @@ void add_robot_common(CLI::App& cmd, RobotFlags& f, bool looks_only) {
       ->delimiter(',');
 }
 
-// The robot and, for `sim` URIs, the simulator it talks to (declared first: destroyed last).
+// The robot and the opener of its URIs, for `sim` URIs with the simulator it talks to
+// (declared first: destroyed last).
 struct ConnectedRobot {
-  std::unique_ptr<BuiltInSimulator> sim;
+  rig::DeviceOpener opener;
   std::unique_ptr<devices::Robot> robot;
   devices::Robot* operator->() const { return robot.get(); }
   explicit operator bool() const { return robot != nullptr; }
@@ -104,16 +104,16 @@ ConnectedRobot connect_robot(CommandContext& ctx, const RobotFlags& f, bool look
   devices::LoadCellOptions lo;
   for (std::size_t i = 0; i < 3; ++i) lo.calibration[i] = {f.offsets_counts[i], f.gains_g_per_count[i]};
   ConnectedRobot connected;
-  connected.sim = std::make_unique<BuiltInSimulator>(
-      ctx, std::initializer_list<const devices::DeviceUri*>{&actuators_uri, &loadcells_uri});
+  connected.opener = command_opener(ctx, {actuators_uri, loadcells_uri});
   // The actuators' boot-alarm policy is a GRBL option: this command opens the GRBL unit itself.
-  auto actuators =
-      devices::grbl::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr, connected.sim->opener());
+  auto actuators = devices::grbl::open_grbl_actuation_unit(f.actuators_uri, ao, nullptr,
+                                                           connected.opener.transport_opener());
   if (!actuators) {
     throw DeviceFailure(actuators.error());
     return connected;
   }
-  auto cells = devices::open_load_cell_board(f.loadcells_uri, lo, nullptr, connected.sim->opener());
+  auto cells =
+      devices::open_load_cell_board(f.loadcells_uri, lo, nullptr, connected.opener.transport_opener());
   if (!cells) {
     throw DeviceFailure(cells.error());
     return connected;

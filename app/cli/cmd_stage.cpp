@@ -129,14 +129,14 @@ void with_stage(CommandContext& ctx, const StageFlags& f, const char* default_bo
   const auto uri = parse_uri_flag("--stage", f.uri);
   const std::string policy = f.boot_alarm.value_or(default_boot_alarm);
   const bool report_alarm = policy == "report";
-  BuiltInSimulator sim(ctx, {&uri});
+  const rig::DeviceOpener opener = command_opener(ctx, {uri});
   devices::TransportOptions topts;
   topts.device = "stage";
-  auto transport = sim.opener().open(uri, topts);
+  auto transport = opener.transport_opener().open(uri, topts);
   if (!transport) {
     throw DeviceFailure(transport.error());
   }
-  devices::grbl::GrblStage stage(std::move(*transport), sim.opener().clock_for(uri),
+  devices::grbl::GrblStage stage(std::move(*transport), opener.clock_for(uri),
                                  stage_options(f, report_alarm ? "refuse" : policy));
   auto& grbl = stage.controller();
   if (auto c = stage.connect(); !c) {
@@ -237,15 +237,15 @@ void register_stage_command(CLI::App& app, CommandContext& ctx) {
   stop->callback([&ctx, flags] {
     // No connect (it would reset and read settings first): open and reset at once.
     const auto uri = parse_uri_flag("--stage", flags->uri);
-    BuiltInSimulator sim(ctx, {&uri});
+    const rig::DeviceOpener opener = command_opener(ctx, {uri});
     devices::TransportOptions topts;
     topts.device = "stage";
-    auto t = sim.opener().open(uri, topts);
+    auto t = opener.transport_opener().open(uri, topts);
     if (!t) {
       throw DeviceFailure(t.error());
     }
     devices::grbl::GrblControllerOptions o = devices::grbl::GrblStageOptions::default_grbl();
-    devices::grbl::GrblController grbl(std::move(*t), sim.opener().clock_for(uri), o);
+    devices::grbl::GrblController grbl(std::move(*t), opener.clock_for(uri), o);
     if (auto s = grbl.emergency_stop(); !s) {
       throw DeviceFailure(s.error());
     }

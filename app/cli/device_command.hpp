@@ -3,7 +3,7 @@
 // failures: one line naming the device and the cause, exit 3. A target outside the travel
 // the controller reports is refused before anything is sent (kLimit): the device is fine
 // and the request is wrong, so that is a usage error, exit 2. `sim` URIs get a simulator
-// of the paper's rig inside this one process (BuiltInSimulator).
+// of the paper's rig inside this one process (device_opener, from the rig room).
 
 #include <initializer_list>
 #include <memory>
@@ -11,12 +11,8 @@
 
 #include "command_context.hpp"
 #include "palp/devices/device_error.hpp"
-#include "palp/devices/transport_factory.hpp"
 #include "palp/devices/uri.hpp"
-
-namespace palp::devices::sim {
-class Simulator;
-}
+#include "palp/mapping/rig/device_opener.hpp"
 
 namespace palp::cli {
 
@@ -34,22 +30,10 @@ inline constexpr const char* kExitCodesFooter =
 // A device URI flag; a malformed URI is a UsageError naming the flag.
 devices::DeviceUri parse_uri_flag(const char* flag, const std::string& text);
 
-// For the lifetime of one command: the opener of its device URIs. The embedding program's
-// (ctx.opener) if it passed one; otherwise, if a device URI is `sim`, the paper's world runs
-// in-process on an instant clock and serves it; otherwise the default opener.
-// Declare it before the devices: their transports must close before it goes.
-class BuiltInSimulator {
- public:
-  BuiltInSimulator(CommandContext& ctx, std::initializer_list<const devices::DeviceUri*> uris);
-  ~BuiltInSimulator();
-  BuiltInSimulator(const BuiltInSimulator&) = delete;
-  BuiltInSimulator& operator=(const BuiltInSimulator&) = delete;
-
-  const devices::TransportOpener& opener() const { return *opener_; }
-
- private:
-  std::unique_ptr<devices::sim::Simulator> simulator_;
-  const devices::TransportOpener* opener_ = &devices::default_transport_opener();
-};
+// For the lifetime of one command: the opener of its device URIs (rig::device_opener): the
+// embedding program's (ctx.opener) if it passed one, else a simulator of the command's own for
+// `sim` URIs (said on ctx.err), else the default opener. Declare it before the devices: their
+// transports must close before it goes.
+rig::DeviceOpener command_opener(CommandContext& ctx, std::initializer_list<devices::DeviceUri> uris);
 
 }  // namespace palp::cli
