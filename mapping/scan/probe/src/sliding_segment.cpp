@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "palp/core/wrench_prior.hpp"
-#include "palp/mapping/scan/probe/stage_track.hpp"
+#include "palp/mapping/scan/probe/streamed_move.hpp"
 
 namespace palp::scan {
 namespace {
@@ -16,15 +16,6 @@ namespace {
 using devices::DeviceErrorKind;
 using devices::Expected;
 using devices::StageReport;
-
-struct Arrived {
-  std::chrono::nanoseconds acted{0};
-  core::Vector3 tau_N = core::Vector3::Zero();
-  core::Vector3 F_T_B = core::Vector3::Zero();
-  double normal_N = 0.0;
-  double friction_N = 0.0;
-  double residual = 0.0;
-};
 
 }  // namespace
 
@@ -60,116 +51,37 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
   // Eq. (21): force in span{n_n, n_t}, no moment.
   const core::WrenchPrior prior = core::WrenchPrior::point_contact_with_friction(n_n_B, n_t_B);
 
+  const StreamedMoveOptions move_options{options_.report_period, options_.stall_timeout,
+                                         options_.safety_force_limit_N};
+  auto moved = streamed_move(
+      rig_, *start, to_S_m, feed_mm_per_min,
+      [&](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior, tare_tau_N_); }, move_options,
+      [this] { return stop_requested(); });
+  if (!moved) return moved.error();
+  if (moved->saturation) return *moved->saturation;
+
   SlidingOutcome out;
-  StageTrack track;
-  track.add(start->time, start->p_SO_S, true);
-  out.reports.push_back(*start);
-
-  devices::LoadCells& cells = rig_.robot.load_cells();
-  if (auto s = cells.start_stream(); !s) return s.error();
-  if (auto s = rig_.stage.start_move_to(to_S_m, feed_mm_per_min); !s) return s.error();
-
-  std::vector<Arrived> arrived;
-  const auto sense = [&](const devices::StampedLoadCellReading& r) {
-    Arrived a;
-    a.acted = r.acted;
-    a.tau_N = r.tau_n();
-    const core::SensedWrench w = sensor_.sense(psi_, a.tau_N, prior, tare_tau_N_);
-    a.F_T_B = w.force_B();
-    a.normal_N = a.F_T_B.dot(n_n_B);
-    a.friction_N = a.F_T_B.dot(n_t_B);
-    a.residual = w.residual;
-    return a;
-  };
-  auto next_report = rig_.clock.now() + options_.report_period;
-  std::chrono::nanoseconds unchanged{0};
-  bool moving = true;
-  const auto halt = [&]() -> devices::Status { return rig_.stage.halt(); };
-  while (moving) {
-    if (stop_requested()) {
-      out.stopped = true;
-      if (auto h = halt(); !h) return h.error();
-      break;
-    }
-    auto r = cells.next_reading();
-    if (!r) {
-      if (r.error().kind == DeviceErrorKind::kInterrupted) {
-        out.stopped = true;
-        if (auto h = halt(); !h) return h.error();
-        break;
-      }
-      (void)halt();  // the load-cell failure is the error to report
-      return r.error();
-    }
-    const Arrived a = sense(*r);
-    out.peak_force_N = std::max(out.peak_force_N, a.F_T_B.norm());
-    arrived.push_back(a);
-    if (a.F_T_B.norm() > options_.safety_force_limit_N) {
-      out.over_limit = true;
-      if (auto h = halt(); !h) return h.error();
-      break;
-    }
-    if (rig_.clock.now() < next_report) continue;
-    next_report = rig_.clock.now() + options_.report_period;
-    auto rep = rig_.stage.report();
-    if (!rep) {
-      (void)halt();
-      return rep.error();
-    }
-    if (rep->motion == StageReport::Motion::kAlarm)
-      return devices::make_error(DeviceErrorKind::kAlarm, "stage", "alarm while sliding");
-    const bool still = rep->motion == StageReport::Motion::kIdle;
-    if (!out.reports.empty() && rep->p_SO_S == out.reports.back().p_SO_S && !still &&
-        rep->motion != StageReport::Motion::kHeld) {
-      unchanged += options_.report_period;
-      if (unchanged >= options_.stall_timeout) {
-        (void)halt();
-        return devices::make_error(DeviceErrorKind::kTimeout, "stage",
-                                   fmt::format("no progress while sliding for {} s",
-                                               std::chrono::duration<double>(unchanged).count()));
-      }
-    } else {
-      unchanged = std::chrono::nanoseconds::zero();
-    }
-    track.add(rep->time, rep->p_SO_S, still);
-    out.reports.push_back(*rep);
-    moving = !still;
-  }
-  if (moving) {
-    // Halted: where it stopped ends the track.
-    auto rep = rig_.stage.report();
-    if (!rep) return rep.error();
-    track.add(rep->time, rep->p_SO_S, true);
-    out.reports.push_back(*rep);
-  } else {
-    // The readings of the last stretch are still on their way (the board's latency).
-    while (arrived.empty() || arrived.back().acted < track.last_time()) {
-      auto r = cells.next_reading();
-      if (!r) return r.error();
-      arrived.push_back(sense(*r));
-    }
-  }
+  out.reports = moved->reports;
+  out.over_limit = moved->over_limit;
+  out.stopped = moved->stopped;
+  out.peak_force_N = moved->peak_force_N;
   // Readings whose force acted while the stage moved; those before the start or after the
   // stage was seen standing at the end show no sliding.
-  const auto t0 = track.first_time();
-  const auto t1 = track.last_time();
   auto last_report = out.reports.begin();
-  for (const Arrived& a : arrived) {
-    if (a.acted < t0 || a.acted > t1) continue;
-    while (std::next(last_report) != out.reports.end() && std::next(last_report)->time <= a.acted)
-      ++last_report;
+  moved->for_each_on_track([&](const StreamedReading& a) {
+    while (std::next(last_report) != out.reports.end() && std::next(last_report)->time <= a.acted) ++last_report;
     SlidingReading s;
     s.time = a.acted;
-    s.p_SO_S = track.position_at(a.acted);
-    s.v_S = track.velocity_at(a.acted);
+    s.p_SO_S = moved->track.position_at(a.acted);
+    s.v_S = moved->track.velocity_at(a.acted);
     s.tau_N = a.tau_N;
-    s.F_T_B = a.F_T_B;
-    s.normal_N = a.normal_N;
-    s.friction_N = a.friction_N;
-    s.residual = a.residual;
+    s.F_T_B = a.wrench.force_B();
+    s.normal_N = s.F_T_B.dot(n_n_B);
+    s.friction_N = s.F_T_B.dot(n_t_B);
+    s.residual = a.wrench.residual;
     s.held = last_report->motion == StageReport::Motion::kHeld;
     out.readings.push_back(s);
-  }
+  });
   return out;
 }
 
