@@ -5,7 +5,7 @@
 #include <chrono>
 #include <ostream>
 
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 
 namespace palp::cli {
 

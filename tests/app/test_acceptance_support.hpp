@@ -19,9 +19,10 @@
 #include "palp/devices/sim/simulator.hpp"
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "test_cli_scan_support.hpp"  // ScratchDir
@@ -61,10 +62,9 @@ inline SimulatedScan run_simulated_scan(const std::string& fixture, const std::f
     scan.software_version = "acceptance";
     scan.planned_points = static_cast<std::int64_t>(plan.points.size());
     result.scan_id = repo.create_scan(scan);
-    auto sequence = scan::make_probe_sequence(config, plan);
-    scan::ScanSession session(config, opened->rig(), repo, result.scan_id);
+    scan::ScanStart start = scan::prepare_scan(config);
     const std::atomic<bool> never{false};
-    result.end = session.run(*sequence, *config.robot.configuration, never).end;
+    result.end = scan::make_session(config, opened->rig(), repo, result.scan_id)->run(start, never).end;
     // After the scan the robot holds the probing configuration the map was measured with.
     const auto& world = opened->simulator->world();
     const auto centres = world.inclusion_stage_xy_mm();

@@ -20,9 +20,10 @@
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/rig/simulator_setup.hpp"
 #include "palp/mapping/scan/plan/planner.hpp"
+#include "palp/mapping/scan/plan/scan_start.hpp"
 #include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 
@@ -81,10 +82,9 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     scan.config_text = config.text;
     scan.planned_points = static_cast<std::int64_t>(plan.points.size());
     const std::int64_t id = repo.create_scan(scan);
-    auto sequence = scan::make_probe_sequence(config, plan);
-    scan::ScanSession session(config, opened->rig(), repo, id);
+    scan::ScanStart start = scan::prepare_scan(config);
     const std::atomic<bool> stop{false};
-    const scan::ScanResult result = session.run(*sequence, *config.robot.configuration, stop);
+    const scan::ScanResult result = scan::make_session(config, opened->rig(), repo, id)->run(start, stop);
     host_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (result.end != scan::ScanEnd::kComplete ||
         result.total_samples != static_cast<int>(plan.points.size())) {

@@ -40,9 +40,8 @@ std::vector<adaptive::ProbeRecord> probes_of(const std::vector<storage::SampleRe
 
 TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
   SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
-  const auto sequence = make_adaptive_sequence(scan.config());
-  ASSERT_EQ(sequence->planned_points(), 403 / 4);
-  const ScanResult r = scan.run(*sequence);
+  ASSERT_EQ(scan.sequence().planned_points(), 403 / 4);
+  const ScanResult r = scan.run();
   EXPECT_EQ(r.end, ScanEnd::kComplete);
   EXPECT_EQ(r.total_samples, 100);
   EXPECT_GT(r.physical_duration_s, 0.0);
@@ -51,17 +50,17 @@ TEST(AdaptiveSession, StoresTheBudgetWithStrategyAndProbeOrder) {
   expect_one_sample_per_point_in_order(samples);
   EXPECT_EQ(scan.repo().get_scan(scan.scan_id())->status, storage::ScanStatus::kComplete);
   // The stored order is the strategy's own.
-  const std::vector<field::GridIndex>& order = sequence->planner().order();
+  const std::vector<field::GridIndex>& order = scan.sequence().planner().order();
   for (std::size_t i = 0; i < samples.size(); ++i)
     EXPECT_EQ((field::GridIndex{samples[i].ix, samples[i].iy}), order[i]);
 }
 
 TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
   SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
-  const auto live = make_adaptive_sequence(scan.config());
-  const int seeds = live->planner().seed_count();
+  const int seeds = scan.sequence().planner().seed_count();
   const int stop_at = seeds + 17;  // inside the model-driven part, after a refit
-  const ScanResult first = scan.run(*live, stop_at);
+  const ScanResult first = scan.run(stop_at);
+  AdaptiveSequence* live = &scan.sequence();
   ASSERT_EQ(first.end, ScanEnd::kInterrupted);
   ASSERT_EQ(first.total_samples, stop_at);
   EXPECT_EQ(scan.repo().get_scan(scan.scan_id())->status, storage::ScanStatus::kInterrupted);
@@ -78,8 +77,7 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
                 .maxCoeff(),
             1e-9);
 
-  const auto sequence = make_adaptive_sequence(scan.config());
-  const ScanResult second = scan.run(*sequence);  // the session replays the stored samples itself
+  const ScanResult second = scan.run();  // the session replays the stored samples itself
   EXPECT_EQ(second.end, ScanEnd::kComplete);
   EXPECT_EQ(second.probed_this_run, 100 - stop_at);
   const auto samples = scan.repo().list_samples(scan.scan_id());
@@ -92,16 +90,15 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
 
 TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
   SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
-  const auto sequence = make_adaptive_sequence(scan.config());
-  ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
-  const auto balls = scan.rig().simulator->world().inclusion_stage_xy_mm();
+  ASSERT_EQ(scan.run().end, ScanEnd::kComplete);
+  const auto balls = scan.world().inclusion_stage_xy_mm();
   const auto samples = scan.repo().list_samples(scan.scan_id());
 
   const ScanMaps maps = build_scan_maps(scan.config(), samples);
   ASSERT_TRUE(maps.posterior.has_value());
   // The replayed posterior equals the live strategy's.
-  const adaptive::AdaptivePosterior live =
-      adaptive::posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
+  const adaptive::AdaptivePosterior live = adaptive::posterior_of(
+      scan.sequence().planner(), region_geometry(scan.config().region), probes_of(samples));
   for (std::size_t i = 0; i < live.mean_n_per_mm.values.size(); ++i) {
     ASSERT_NEAR(maps.posterior->mean_n_per_mm.values[i], live.mean_n_per_mm.values[i], 1e-9);
     ASSERT_NEAR(maps.posterior->std_n_per_mm.values[i], live.std_n_per_mm.values[i], 1e-9);
@@ -136,11 +133,10 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
 
 TEST(AdaptiveSession, StdImageMarksTheProbedPoints) {
   SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
-  const auto sequence = make_adaptive_sequence(scan.config());
-  ASSERT_EQ(scan.run(*sequence).end, ScanEnd::kComplete);
+  ASSERT_EQ(scan.run().end, ScanEnd::kComplete);
   const auto samples = scan.repo().list_samples(scan.scan_id());
-  const adaptive::AdaptivePosterior posterior =
-      adaptive::posterior_of(sequence->planner(), region_geometry(scan.config().region), probes_of(samples));
+  const adaptive::AdaptivePosterior posterior = adaptive::posterior_of(
+      scan.sequence().planner(), region_geometry(scan.config().region), probes_of(samples));
   field::HeatmapOptions options;
   options.title = "Posterior std: test";
   const cv::Mat img = adaptive::render_posterior_std(posterior, 0.1, options);

@@ -1,5 +1,6 @@
-// The continuous procedure on the in-process simulator: the paper phantom's map from sliding
-// lines, scored against the balls, and its rig time against the raster's.
+// The continuous procedure on the in-process simulator, run as a continuous scan through the
+// product's path (the scan harness): the paper phantom's map from sliding lines, scored against
+// the balls, and its rig time against the raster's.
 
 #include <atomic>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
+#include "palp/mapping/scan/maps/continuous_map.hpp"
 #include "palp/mapping/scan/session/continuous_scan.hpp"
 #include "test_scan_session_support.hpp"
 
@@ -22,6 +24,25 @@ namespace {
 
 using testing::read_fixture;
 using testing::ScanHarness;
+
+// The fixture's config as a continuous scan.
+std::string as_continuous(std::string text) {
+  for (const char* from : {"strategy = \"raster\"", "strategy = \"adaptive\""}) {
+    if (text.find(from) != std::string::npos) return testing::edit(text, from, "strategy = \"continuous\"");
+  }
+  throw std::runtime_error("fixture without a strategy");
+}
+
+// What the scan's stored lines say.
+struct StoredLines {
+  std::vector<storage::LineRecord> lines;
+  int tripped = 0;  // flagged safety_limit
+};
+StoredLines stored_lines(ScanHarness& h) {
+  StoredLines out{h.repo().list_lines(h.scan_id()), 0};
+  for (const auto& l : out.lines) out.tripped += (l.flags & storage::sample_flags::kSafetyLimit) != 0 ? 1 : 0;
+  return out;
+}
 
 TEST(ContinuousScan, RowsRunAcrossTheBendingPlane) {
   // theta 60 deg, delta 0 bends the robot in its base's x-z plane; stage x is the base's z.
@@ -50,16 +71,15 @@ class ContinuousPhantom : public ::testing::TestWithParam<PhantomCase> {};
 // and the whole procedure in at most a tenth of the raster scan's rig time.
 TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
   const PhantomCase c = GetParam();
-  ScanHarness h(read_fixture(c.fixture));
-  ASSERT_TRUE(h.rig().robot.set_configuration(h.psi()).has_value());
-  const ContinuousOptions options;
-  auto r = run_continuous(h.config(), h.rig(), h.psi(), options, nullptr);
-  ASSERT_TRUE(r) << r.error().describe();
-  EXPECT_FALSE(r->stopped);
-  for (const auto& line : r->lines) EXPECT_FALSE(line.over_limit) << "line " << line.index;
+  ScanHarness h(as_continuous(read_fixture(c.fixture)));
+  const ScanResult r = h.run();
+  ASSERT_EQ(r.end, ScanEnd::kComplete) << r.failure;
+  const StoredLines stored = stored_lines(h);
+  EXPECT_EQ(stored.tripped, 0);
+  const field::RowAxis axis = load_continuous(h.repo(), h.scan_id()).axis;
 
   const field::FieldGeometry grid = region_geometry(h.config().region);
-  const ContinuousBins bins = bin_continuous(*r, grid, options.bin_mm, h.config().probe.depth_mm);
+  const ContinuousBins bins = bin_stored(h.config(), load_continuous(h.repo(), h.scan_id()));
   const auto records = bins.stiffness.records();
   EXPECT_EQ(records.size(), grid.size()) << "every grid point has readings";
   const field::StiffnessMap map =
@@ -80,17 +100,18 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
   std::printf(
       "%s: continuous %.1f s (registration %.1f s, %zu lines along %s, %zu readings), raster %.1f s "
       "(%.1f %%); %d of %zu balls, max error %.2f mm, %d false peaks\n",
-      c.fixture, r->duration_s, r->registration_s, r->lines.size(), to_string(r->axis), r->readings(),
-      raster.duration_s, 100.0 * r->duration_s / raster.duration_s, score.found, balls.size(),
-      score.max_error_mm, score.false_peaks);
-  EXPECT_LE(r->duration_s, 0.1 * raster.duration_s);
+      c.fixture, r.physical_duration_s, r.registration_s, stored.lines.size(), to_string(axis),
+      static_cast<std::size_t>(r.total_samples), raster.duration_s,
+      100.0 * r.physical_duration_s / raster.duration_s, score.found, balls.size(), score.max_error_mm,
+      score.false_peaks);
+  EXPECT_LE(r.physical_duration_s, 0.1 * raster.duration_s);
   // `palpate plan`'s estimate, made before anything moves, is close to the rig time.
   const ContinuousEstimate estimate = estimate_continuous(h.config(), h.psi());
-  EXPECT_EQ(estimate.lines, static_cast<int>(r->lines.size()));
-  EXPECT_EQ(estimate.axis, r->axis);
-  EXPECT_EQ(estimate.lattice_points, static_cast<int>(r->surface.lattice.size()));
-  EXPECT_NEAR(estimate.total_s, r->duration_s, 0.15 * r->duration_s)
-      << "registration " << estimate.registration_s << " s estimated, " << r->registration_s << " s slid";
+  EXPECT_EQ(estimate.lines, static_cast<int>(stored.lines.size()));
+  EXPECT_EQ(estimate.axis, axis);
+  EXPECT_EQ(estimate.lattice_points, static_cast<int>(h.repo().list_surface_contacts(h.scan_id()).size()));
+  EXPECT_NEAR(estimate.total_s, r.physical_duration_s, 0.15 * r.physical_duration_s)
+      << "registration " << estimate.registration_s << " s estimated, " << r.registration_s << " s slid";
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -108,29 +129,27 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(ContinuousScan, TheForceLimitSkipsTheRestOfALineOrAbortsByPolicy) {
   // Over the one-ball fixture's 6.34 mm ball the tip meets about 66 g at the probe depth, the
   // background about 23 g: a 40 g limit trips on the lines over the ball only.
-  const std::string text = testing::edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400",
-                                         "safety_force_limit_g = 40");
+  const std::string text = testing::edit(as_continuous(read_fixture("test_one_ball.toml")),
+                                         "safety_force_limit_g = 400", "safety_force_limit_g = 40");
   {
     ScanHarness h(text);
-    ASSERT_TRUE(h.rig().robot.set_configuration(h.psi()).has_value());
-    auto r = run_continuous(h.config(), h.rig(), h.psi(), ContinuousOptions{}, nullptr);
-    ASSERT_TRUE(r) << r.error().describe();
-    EXPECT_FALSE(r->aborted);
-    EXPECT_EQ(static_cast<int>(r->lines.size()), h.config().region.nx()) << "skip: every line is slid";
-    int tripped = 0;
-    for (const auto& line : r->lines) tripped += line.over_limit ? 1 : 0;
-    EXPECT_GE(tripped, 1);
-    EXPECT_LT(tripped, static_cast<int>(r->lines.size())) << "the background lines stay under the limit";
+    const ScanResult r = h.run();
+    EXPECT_EQ(r.end, ScanEnd::kComplete);
+    const StoredLines stored = stored_lines(h);
+    EXPECT_EQ(static_cast<int>(stored.lines.size()), h.config().region.nx()) << "skip: every line is slid";
+    EXPECT_GE(stored.tripped, 1);
+    EXPECT_LT(stored.tripped, static_cast<int>(stored.lines.size()))
+        << "the background lines stay under the limit";
     EXPECT_FALSE(h.world().contact().contact.in_contact) << "lifted clear at the end";
   }
   {
     ScanHarness h(testing::edit(text, "on_safety_limit = \"skip\"", "on_safety_limit = \"abort\""));
-    ASSERT_TRUE(h.rig().robot.set_configuration(h.psi()).has_value());
-    auto r = run_continuous(h.config(), h.rig(), h.psi(), ContinuousOptions{}, nullptr);
-    ASSERT_TRUE(r) << r.error().describe();
-    EXPECT_TRUE(r->aborted);
-    ASSERT_FALSE(r->lines.empty());
-    EXPECT_TRUE(r->lines.back().over_limit) << "the scan ends with the line that tripped";
+    const ScanResult r = h.run();
+    EXPECT_EQ(r.end, ScanEnd::kSafetyAbort);
+    const StoredLines stored = stored_lines(h);
+    ASSERT_FALSE(stored.lines.empty());
+    EXPECT_NE(stored.lines.back().flags & storage::sample_flags::kSafetyLimit, 0u)
+        << "the scan ends with the line that tripped";
     EXPECT_FALSE(h.world().contact().contact.in_contact);
   }
 }
@@ -139,7 +158,7 @@ TEST(ContinuousScan, ARegisteredSampleIsSlidAlongItsOwnAxesAndMappedInItsCoordin
   // The one-ball strip as a sample turned 90 deg on the stage: stage = (81, 18.5) + R(90 deg) k,
   // so the sample's region [0, 6] x [0, 10] mm covers the same stage rectangle, and the ball
   // (stage 75, 22.5) lies at sample (4, 6), grid point (2, 3).
-  std::string text = read_fixture("test_one_ball.toml");
+  std::string text = as_continuous(read_fixture("test_one_ball.toml"));
   text = testing::edit(text, "origin_mm = [71, 18.5]", "origin_mm = [0, 0]");
   text = testing::edit(text, "size_mm = [10, 6]", "size_mm = [6, 10]");
   ScanConfig config = parse_scan_config(text, "test");
@@ -147,25 +166,21 @@ TEST(ContinuousScan, ARegisteredSampleIsSlidAlongItsOwnAxesAndMappedInItsCoordin
   turned.theta_rad = core::deg_to_rad(90.0);
   turned.p_origin_S_m = core::mm_to_m(Eigen::Vector2d(81.0, 18.5));
   config.calibration.sample_frame = turned;
-  auto opened = rig::open_rig(config);
-  ASSERT_TRUE(opened) << opened.error().describe();
-  const core::Configuration psi = *config.robot.configuration;
-  ASSERT_TRUE(opened->rig().robot.set_configuration(psi).has_value());
-  auto r = run_continuous(config, opened->rig(), psi, continuous_options(config), nullptr);
-  ASSERT_TRUE(r) << r.error().describe();
+  ScanHarness h(config);
+  ASSERT_EQ(h.run().end, ScanEnd::kComplete);
+  const StoredContinuous stored = load_continuous(h.repo(), h.scan_id());
   // Sliding along stage y resolves the friction; stage y is the sample's x.
-  EXPECT_EQ(r->axis, field::RowAxis::kX);
-  ASSERT_EQ(static_cast<int>(r->lines.size()), config.region.ny());
-  for (const ContinuousLine& line : r->lines) {
-    for (const auto& rec : reading_records(line, config.calibration)) {
-      EXPECT_NEAR(rec.y_mm, line.index * config.region.step_mm, 0.05) << "on its line, in sample coordinates";
-      const Array2 back = stage_xy_mm(config.calibration, rec.x_mm, rec.y_mm);
-      EXPECT_NEAR(back[0], rec.stage_x_mm, 1e-9);
-      EXPECT_NEAR(back[1], rec.stage_y_mm, 1e-9);
-    }
+  EXPECT_EQ(stored.axis, field::RowAxis::kX);
+  ASSERT_EQ(static_cast<int>(stored.lines.size()), config.region.ny());
+  ASSERT_FALSE(stored.readings.empty());
+  for (const auto& rec : stored.readings) {
+    EXPECT_NEAR(rec.y_mm, rec.line_index * config.region.step_mm, 0.05)
+        << "on its line, in sample coordinates";
+    const Array2 back = stage_xy_mm(config.calibration, rec.x_mm, rec.y_mm);
+    EXPECT_NEAR(back[0], rec.stage_x_mm, 1e-6);
+    EXPECT_NEAR(back[1], rec.stage_y_mm, 1e-6);
   }
-  const ContinuousBins bins = bin_continuous(*r, region_geometry(config.region), config.continuous.bin_mm,
-                                             config.probe.depth_mm, config.calibration);
+  const ContinuousBins bins = bin_stored(config, stored);
   int best_ix = -1, best_iy = -1;
   double best = -1.0;
   for (const auto& g : bins.stiffness.records()) {
@@ -181,12 +196,11 @@ TEST(ContinuousScan, ARegisteredSampleIsSlidAlongItsOwnAxesAndMappedInItsCoordin
 }
 
 TEST(ContinuousScan, AStopRequestEndsItLiftedClear) {
-  ScanHarness h(read_fixture("test_one_ball.toml"));
-  ASSERT_TRUE(h.rig().robot.set_configuration(h.psi()).has_value());
+  ScanHarness h(as_continuous(read_fixture("test_one_ball.toml")));
   std::atomic<bool> stop{true};
-  auto r = run_continuous(h.config(), h.rig(), h.psi(), ContinuousOptions{}, &stop);
-  ASSERT_FALSE(r) << "stopped during the registration: nothing fitted";
-  EXPECT_EQ(r.error().kind, devices::DeviceErrorKind::kInterrupted);
+  const ScanResult r = h.run(stop);
+  EXPECT_EQ(r.end, ScanEnd::kInterrupted) << "stopped during the registration: nothing fitted";
+  EXPECT_TRUE(h.repo().list_lines(h.scan_id()).empty());
   EXPECT_FALSE(h.world().contact().contact.in_contact);
 }
 

@@ -19,7 +19,6 @@
 #include "palp/mapping/compare/compare.hpp"
 #include "palp/mapping/scan/maps/continuous_map.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
-#include "palp/mapping/scan/session/continuous_session.hpp"
 #include "test_scan_session_support.hpp"
 #include "wait_until.hpp"
 
@@ -324,20 +323,20 @@ TEST(ContinuousSession, AHoldLongerThanMaxHoldEndsTheScanInterruptedAndTheLineIs
 
 TEST(ContinuousSession, AnOperatorsPauseHoldsLiftedClearBetweenLinesUntilResumed) {
   ScanHarness h(continuous_one_ball());
-  ContinuousSession session(h.config(), h.rig(), h.repo(), h.scan_id());
   std::atomic<bool> stop{false};
   std::atomic<bool> pause{false};
-  session.set_pause_request(&pause);
+  ScanHarness::Controls controls;
+  controls.pause = &pause;
   std::vector<std::string> heard;  // on the session's thread
   std::atomic<bool> holding{false};
-  session.set_event_listener([&](storage::EventLevel, const std::string& kind, const std::string&) {
+  controls.on_event = [&](storage::EventLevel, const std::string& kind, const std::string&) {
     heard.push_back(kind);
     if (kind == "pause") holding.store(true);
-  });
+  };
   bool in_contact_while_paused = true;
   std::size_t lines_while_paused = 0;
   std::thread operator_thread;
-  const ScanResult r = session.run(h.psi(), stop, [&](const ScanProgress& p) {
+  controls.on_progress = [&](const ScanProgress& p) {
     if (p.done != 2 || operator_thread.joinable()) return;
     pause.store(true);
     operator_thread = std::thread([&] {
@@ -350,7 +349,8 @@ TEST(ContinuousSession, AnOperatorsPauseHoldsLiftedClearBetweenLinesUntilResumed
       }
       pause.store(false);
     });
-  });
+  };
+  const ScanResult r = h.run(stop, controls);
   operator_thread.join();
   EXPECT_FALSE(in_contact_while_paused) << "the tip stays in the sample while paused";
   EXPECT_EQ(lines_while_paused, 2u) << "slid while paused";

@@ -10,8 +10,6 @@
 #include <thread>
 #include <vector>
 
-#include "palp/mapping/scan/plan/probe_sequence.hpp"
-#include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "test_scan_session_support.hpp"
 #include "wait_until.hpp"
 
@@ -23,21 +21,20 @@ using testing::ScanHarness;
 
 TEST(ScanSessionPause, HoldsRetractedBetweenPointsUntilResumed) {
   ScanHarness h(read_fixture("test_one_ball.toml"));
-  auto sequence = make_probe_sequence(h.config(), h.plan());
-  ScanSession session(h.config(), h.rig(), h.repo(), h.scan_id());
   std::atomic<bool> stop{false};
   std::atomic<bool> pause{false};
-  session.set_pause_request(&pause);
+  ScanHarness::Controls controls;
+  controls.pause = &pause;
   std::vector<std::string> heard;  // on the session's thread
   std::atomic<bool> holding{false};
-  session.set_event_listener([&](storage::EventLevel, const std::string& kind, const std::string&) {
+  controls.on_event = [&](storage::EventLevel, const std::string& kind, const std::string&) {
     heard.push_back(kind);
     if (kind == "pause") holding.store(true);
-  });
+  };
   int held_at = -1;
   bool in_contact_while_paused = true;
   std::thread operator_thread;
-  const ScanResult r = session.run(*sequence, h.psi(), stop, [&](const ScanProgress& p) {
+  controls.on_progress = [&](const ScanProgress& p) {
     if (p.done == 5) {
       pause.store(true);
       held_at = p.done;
@@ -54,7 +51,8 @@ TEST(ScanSessionPause, HoldsRetractedBetweenPointsUntilResumed) {
         pause.store(false);
       });
     }
-  });
+  };
+  const ScanResult r = h.run(stop, controls);
   operator_thread.join();
   EXPECT_EQ(held_at, 5);
   EXPECT_FALSE(in_contact_while_paused) << "the tip stays in the sample while paused";
@@ -64,23 +62,26 @@ TEST(ScanSessionPause, HoldsRetractedBetweenPointsUntilResumed) {
   ASSERT_NE(pause_at, heard.end());
   EXPECT_NE(std::find(pause_at, heard.end(), "resume"), heard.end());
   EXPECT_EQ(heard.back(), "complete");
+  // The listener hears what the session stores, nothing else (the "start" event is the
+  // lifecycle's, stored when the scan was recorded).
   const auto stored = h.repo().list_events(h.scan_id());
-  EXPECT_EQ(stored.size(), heard.size());  // the listener hears what is stored, nothing else
+  ASSERT_FALSE(stored.empty());
+  EXPECT_EQ(stored.front().kind, "start");
+  EXPECT_EQ(stored.size(), heard.size() + 1);
 }
 
 TEST(ScanSessionPause, AStopEndsTheHoldInterrupted) {
   ScanHarness h(read_fixture("test_one_ball.toml"));
-  auto sequence = make_probe_sequence(h.config(), h.plan());
-  ScanSession session(h.config(), h.rig(), h.repo(), h.scan_id());
   std::atomic<bool> stop{false};
   std::atomic<bool> pause{false};
-  session.set_pause_request(&pause);
+  ScanHarness::Controls controls;
+  controls.pause = &pause;
   std::atomic<bool> holding{false};
-  session.set_event_listener([&](storage::EventLevel, const std::string& kind, const std::string&) {
+  controls.on_event = [&](storage::EventLevel, const std::string& kind, const std::string&) {
     if (kind == "pause") holding.store(true);
-  });
+  };
   std::thread stopper;
-  const ScanResult r = session.run(*sequence, h.psi(), stop, [&](const ScanProgress& p) {
+  controls.on_progress = [&](const ScanProgress& p) {
     if (p.done == 3) {
       pause.store(true);
       stopper = std::thread([&] {  // the operator stops the held scan
@@ -88,7 +89,8 @@ TEST(ScanSessionPause, AStopEndsTheHoldInterrupted) {
         stop.store(true);
       });
     }
-  });
+  };
+  const ScanResult r = h.run(stop, controls);
   stopper.join();
   EXPECT_EQ(r.end, ScanEnd::kInterrupted);
   EXPECT_EQ(r.total_samples, 3);

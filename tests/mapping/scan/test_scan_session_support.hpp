@@ -1,8 +1,9 @@
 #pragma once
-// Scan sessions on the in-process simulator for the probe-cycle and session tests: a scan
-// config from a fixture (with textual edits), the rig open_rig() builds for it (the
-// simulator included, so tests can read its ground truth), and a scan database in a
-// fresh temporary folder.
+// The one scan harness of the probe-cycle, session and strategy tests: a scan config from a
+// fixture (with textual edits), the rig open_rig() builds for it (the simulator included, so tests
+// can read its ground truth), and a scan database in a fresh temporary folder. The scan is
+// created, run and resumed through the product's own path (ScanLifecycle, scan_lifecycle.hpp):
+// the same rows, events and resume as `palpate scan`.
 
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -26,8 +28,8 @@
 #include "palp/mapping/scan/plan/planner.hpp"
 #include "palp/mapping/scan/plan/sequence_factory.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
-#include "palp/mapping/scan/session/continuous_session.hpp"
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/scan_lifecycle.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
@@ -50,46 +52,79 @@ inline std::string edit(std::string text, const std::string& from, const std::st
 
 using TempFolder = ::palp::testing::ScratchDir;
 
-// One scan: config, simulated rig, database, a scan row. `reopen_rig()` gives a fresh
-// simulator (as a new process would have) for resume tests.
+// One scan: config, simulated rig, database, the scan recorded by ScanLifecycle::begin. Each
+// run() after the first resumes the scan as a new `palpate scan --resume` would (a new lifecycle
+// on the stored scan); `open()` gives a fresh simulator first, as a new process would have. The
+// lifecycle is handed the harness's rig, so what a test does to the simulator before a run holds.
 class ScanHarness {
  public:
   explicit ScanHarness(const std::string& config_text)
-      : config_(parse_scan_config(config_text, "test")), plan_(plan_scan(config_)) {
+      : ScanHarness(parse_scan_config(config_text, "test")) {}
+  // A config the test changed after parsing (calibrations), kept in memory for every run.
+  explicit ScanHarness(ScanConfig config) : config_(std::move(config)), plan_(plan_scan(config_)) {
     open();
-    db_.emplace(storage::Database::open(folder_ / "scan.db"));
+    life_.emplace(config_, db_path().string(), "test");
+    auto id = life_->begin(opener());
+    if (!id) throw std::runtime_error("begin: " + id.error().describe());
+    scan_id_ = *id;
+    // The tests' own connection, to look at what the scan stored (from any thread).
+    db_.emplace(storage::Database::open(db_path()));
     repo_.emplace(*db_);
-    storage::NewScan scan;
-    scan.sample_name = config_.scan.sample_name;
-    scan.config_text = config_.text;
-    scan.software_version = "test";
-    scan.strategy = to_string(config_.scan.strategy);
-    scan.planned_points = static_cast<std::int64_t>(plan_.points.size());
-    scan_id_ = repo_->create_scan(scan);
   }
 
   void open() {
+    life_.reset();    // the lifecycle borrows the rig: it goes first
     opened_.reset();  // the old simulator goes first: only one sim backend at a time
     auto rig = rig::open_rig(config_);
     if (!rig) throw std::runtime_error("open_rig: " + rig.error().describe());
     opened_.emplace(std::move(*rig));
   }
 
-  ScanResult run(const std::atomic<bool>& stop, const ScanSession::ProgressCallback& on_progress = {}) {
-    auto sequence = make_probe_sequence(config_, plan_);
-    ScanSession session(config_, opened_->rig(), *repo_, scan_id_);
-    return session.run(*sequence, psi(), stop, on_progress);
+  // What a run is handed besides the stop (ScanControls).
+  struct Controls {
+    SessionCore::ProgressCallback on_progress;
+    const std::atomic<bool>* pause = nullptr;
+    SessionCore::EventCallback on_event;
+  };
+  ScanResult run(const std::atomic<bool>& stop, const SessionCore::ProgressCallback& on_progress = {}) {
+    Controls controls;
+    controls.on_progress = on_progress;
+    return run(stop, controls);
+  }
+  // A database failure mid-run is thrown (after the lifecycle has marked the scan, if it could).
+  ScanResult run(const std::atomic<bool>& stop, const Controls& controls) {
+    if (!life_) {
+      ran_.reset();  // its run lock goes with it
+      // A resume: the stored scan's row, with the config as the test made it (the stored text parses
+      // to the same); ScanRefused is find_scan_to_resume's, which would refuse a complete scan that a
+      // test runs again.
+      life_.emplace(ScanToResume{*repo_->get_scan(scan_id_), config_}, std::vector<std::string>{},
+                    db_path().string(), "test");
+      auto id = life_->begin(opener());
+      if (!id) throw std::runtime_error("begin: " + id.error().describe());
+    }
+    ScanControls scan_controls{.stop = &stop,
+                               .pause = controls.pause,
+                               .on_progress = controls.on_progress,
+                               .on_event = controls.on_event,
+                               .on_storage_failure = {}};
+    ScanOutcome outcome = life_->run(scan_controls);
+    ran_.emplace(std::move(*life_));  // its sequence stays for the test to look at
+    life_.reset();
+    if (outcome.storage_failure) throw *outcome.storage_failure;
+    return outcome.result;
   }
   ScanResult run() {
     const std::atomic<bool> never{false};
     return run(never);
   }
-  // A continuous scan's session (continuous_session.hpp) on the same rig and scan row.
+  // A continuous scan's run: the config's strategy is what runs.
   ScanResult run_continuous(const std::atomic<bool>& stop,
-                            const ContinuousSession::ProgressCallback& on_progress = {}) {
-    ContinuousSession session(config_, opened_->rig(), *repo_, scan_id_);
-    return session.run(psi(), stop, on_progress);
+                            const SessionCore::ProgressCallback& on_progress = {}) {
+    return run(stop, on_progress);
   }
+  // The probe sequence of the next run (before it), else of the last (until the next begins).
+  ProbeSequence& sequence() { return *(life_ ? life_->start() : ran_->start()).sequence; }
 
   core::Configuration psi() const { return *config_.robot.configuration; }
   const ScanConfig& config() const { return config_; }
@@ -111,10 +146,19 @@ class ScanHarness {
   }
 
  private:
+  ScanLifecycle::RigOpener opener() {
+    return [this](const ScanConfig&,
+                  const devices::factory::PositionerOpenOptions&) -> devices::Expected<rig::Rig> {
+      return opened_->rig();
+    };
+  }
+
   TempFolder folder_;
   ScanConfig config_;
   ScanPlan plan_;
   std::optional<rig::OpenedRig> opened_;
+  std::optional<ScanLifecycle> life_;  // the next run's (begun)
+  std::optional<ScanLifecycle> ran_;   // the last run's
   std::optional<storage::Database> db_;
   std::optional<storage::Repository> repo_;
   std::int64_t scan_id_ = 0;

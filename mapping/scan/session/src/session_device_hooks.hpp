@@ -13,7 +13,7 @@
 
 #include "palp/devices/positioner.hpp"
 #include "palp/mapping/scan/probe/probe_cycle.hpp"
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 #include "palp/storage/records.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"

@@ -20,7 +20,7 @@
 #include "palp/mapping/field/peaks.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/mapping/scan/session/continuous_scan.hpp"
-#include "palp/mapping/scan/session/scan_session.hpp"
+#include "palp/mapping/scan/session/session_core.hpp"
 #include "palp/storage/repository.hpp"
 
 namespace palp::compare {

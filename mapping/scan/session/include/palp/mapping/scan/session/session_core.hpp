@@ -1,9 +1,19 @@
 #pragma once
-// What the strategies' sessions share, written once: the scan they run for, the rig, the
-// database, the events log (stored, then told to a listener), the operator's pause on the rig
-// clock, what a run reports as it goes (ScanProgress) and how it ended (ScanResult). Raster and
-// adaptive probe points one by one (ScanSession, scan_session.hpp); continuous slides lines
-// (ContinuousSession, continuous_session.hpp). make_session picks the config's.
+// A scan's session, one run loop for every strategy: the scan it runs for, the rig, the database,
+// the events log (stored, then told to a listener), and the loop itself. Each turn it checks the
+// operator's stop, the operator's pause (the unit in progress finished, the tip taken out, a hold
+// on the rig clock, "pause" and "resume" logged) and the hold watch (a feed hold longer than
+// scan.max_hold_s ends the run, interrupted, once released), then asks its strategy
+// (session_strategy.hpp) for the next unit of work: a point for raster and adaptive
+// (point_strategy), a line for continuous (line_strategy). It ends the run complete, interrupted
+// (stop, device failure, a hold too long: resumable) or failed (safety abort, no surface), with
+// the tip taken out of the sample on every short end, and reports as it goes (ScanProgress) and
+// how it ended (ScanResult). make_session gives the config's strategy.
+//
+// Feed holds (hold_watch.hpp): the events log (kind "hold") and the progress callback
+// (ScanProgress::paused) say "paused (feed hold)" when one begins and "resumed" when it ends. A
+// stop during a hold gives the held move up (positioner.hpp) and retracts. Resuming: the strategy
+// reads what the scan stored before the run starts, and does only what is left.
 
 #include <atomic>
 #include <cstdint>
@@ -57,22 +67,25 @@ struct ScanResult {
   std::optional<devices::DeviceError> retract_error;
 };
 
-class SessionCore {
+class SessionStrategy;
+
+class SessionCore final {
  public:
   using ProgressCallback = std::function<void(const ScanProgress&)>;
   // Called with every event the session logs, after it is stored.
   using EventCallback =
       std::function<void(storage::EventLevel level, const std::string& kind, const std::string& message)>;
 
-  virtual ~SessionCore() = default;
+  SessionCore(const ScanConfig& config, rig::Rig rig, storage::Repository& repository, std::int64_t scan_id,
+              std::unique_ptr<SessionStrategy> strategy);
+  ~SessionCore();
   SessionCore(const SessionCore&) = delete;
   SessionCore& operator=(const SessionCore&) = delete;
 
   // Sets the probing configuration on the robot and runs the strategy on `start` until it ends:
   // all done, `stop` set, a device failure, the safety policy's abort; sets the scan's status
   // accordingly. Storage errors propagate (StorageError), the tip out of the sample first.
-  virtual ScanResult run(ScanStart& start, const std::atomic<bool>& stop,
-                         const ProgressCallback& on_progress = {}) = 0;
+  ScanResult run(ScanStart& start, const std::atomic<bool>& stop, const ProgressCallback& on_progress = {});
 
   // While `pause` is set, the session finishes the probe or line in progress, takes the tip out
   // of the sample and holds on the rig clock (logging "pause" and "resume"); a stop request ends
@@ -80,10 +93,7 @@ class SessionCore {
   void set_pause_request(const std::atomic<bool>* pause) { pause_ = pause; }
   void set_event_listener(EventCallback listener) { on_event_ = std::move(listener); }
 
- protected:
-  SessionCore(const ScanConfig& config, rig::Rig rig, storage::Repository& repository, std::int64_t scan_id)
-      : config_(config), rig_(rig), repository_(repository), scan_id_(scan_id) {}
-
+ private:
   // Stores the event, then tells the listener.
   void log(storage::EventLevel level, const std::string& kind, const std::string& message);
   bool pause_requested() const { return pause_ != nullptr && pause_->load(); }
@@ -94,9 +104,11 @@ class SessionCore {
   std::int64_t scan_id_;
   const std::atomic<bool>* pause_ = nullptr;
   EventCallback on_event_;
+  std::unique_ptr<SessionStrategy> strategy_;
 };
 
-// The session of the config's strategy for scan `scan_id`.
+// The session of scan `scan_id` with the config's strategy (the sequence it probes, or the lines
+// it slides, come from the ScanStart its run is handed).
 std::unique_ptr<SessionCore> make_session(const ScanConfig& config, rig::Rig rig,
                                           storage::Repository& repository, std::int64_t scan_id);
 

@@ -1,0 +1,90 @@
+#pragma once
+// Continuous (sliding): the procedure of continuous_scan.hpp as the session core's strategy. Its
+// preparation is the surface registration and the baseline out of contact; its units are the
+// lines, each stored with all its readings in one transaction as it ends.
+//
+// What is stored, and when (a kill -9 loses at most the contact search or the line in progress):
+//   - each of the registration's lattice contacts as its search ends, committed before the
+//     next search starts, and once the lattice is complete a "registration" event giving the
+//     fit and its residual (and a warning for each point that found no contact, left out of
+//     the fit);
+//   - each line with all its readings in one transaction as the line ends (storage::LineRecord,
+//     storage::ReadingRecord), flagged safety_limit when it tripped the force limit (the rest
+//     of it skipped) and feed_hold when readings were taken during a hold (those are left out
+//     of the map). A line the stop cut short is not stored: it is slid again on resume.
+// Resuming searches only the lattice points without a stored contact (none when the lattice is
+// complete), fits the surface once the lattice is, and slides only the lines not stored, along
+// the same axis. Too few registration contacts to fit a surface end the run kNoSurface, the scan
+// failed. ScanResult counts lines (probed_this_run: slid this run; total_samples: readings
+// stored).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "palp/devices/clock.hpp"
+#include "palp/mapping/field/row_segments.hpp"
+#include "palp/mapping/scan/plan/continuous_plan.hpp"
+#include "palp/mapping/scan/probe/sliding_segment.hpp"
+#include "palp/mapping/scan/probe/surface_registration.hpp"
+#include "palp/mapping/scan/session/continuous_scan.hpp"
+#include "palp/mapping/scan/session/session_strategy.hpp"
+
+namespace palp::scan::detail {
+
+class LineStrategy final : public SessionStrategy {
+ public:
+  void resume(SessionRun& run) override;
+  devices::Expected<StepEnd> prepare(SessionRun& run) override;
+  bool next(SessionRun& run) override;
+  devices::Expected<StepEnd> run_unit(SessionRun& run) override;
+  devices::Status finish(SessionRun& run) override;
+  devices::Status retract(SessionRun& run, Why why) override;
+
+  std::string paused_message() const override;
+  std::string retract_failed_message() const override;
+  std::string stopped_message(bool in_unit) const override;
+  std::string held_in_unit_note() const override;
+  std::string complete_message() const override;
+  void report(ScanResult& result) const override;
+
+ private:
+  // Lifts the tip clear of the surface where the stage stands.
+  devices::Status lift(SessionRun& run);
+  // Lifts, then moves clear above (x, y).
+  devices::Status clear_above(SessionRun& run, double x_mm, double y_mm);
+  // Puts the tip down at a line's first waypoint from clear above it.
+  devices::Status put_down(SessionRun& run, const field::RowWaypoint& w);
+  // Stores a line that ended (slid to its end, or cut by the force limit) with its readings.
+  void store_line(SessionRun& run, const ContinuousLine& line);
+  // The registration's event and warnings, once this run completed its lattice.
+  void log_registration(SessionRun& run);
+
+  ContinuousOptions options_;
+  // What the scan stored before this run.
+  std::vector<LatticeContact> stored_contacts_;
+  std::optional<field::RowAxis> stored_axis_;
+  std::set<int> done_lines_;
+  long long lattice_points_ = 0;
+  std::size_t contacts_stored_ = 0;
+  std::int64_t readings_ = 0;
+
+  devices::Clock::Duration started_{};
+  std::optional<SurfaceRegistration> surface_;  // once registered
+  field::RowAxis axis_ = field::RowAxis::kX;
+  std::vector<PlannedLine> lines_;  // the lines left to slide, in order
+  std::size_t next_line_ = 0;       // the one after the one next() picked
+  std::unique_ptr<SlidingSegment> segment_;
+  double travel_feed_ = 0.0;
+  double slide_feed_ = 0.0;
+  bool in_contact_ = false;
+  int previous_ = -2;  // the line slid last
+  int slid_ = 0;       // lines stored this run
+  double duration_s_ = 0.0;
+  std::string failure_;
+};
+
+}  // namespace palp::scan::detail
