@@ -26,7 +26,7 @@ using testing::read_fixture;
 using testing::ScanHarness;
 
 // The fixture's config as a continuous scan.
-std::string as_continuous(std::string text) {
+std::string as_continuous(const std::string& text) {
   for (const char* from : {"strategy = \"raster\"", "strategy = \"adaptive\""}) {
     if (text.find(from) != std::string::npos) return testing::edit(text, from, "strategy = \"continuous\"");
   }
