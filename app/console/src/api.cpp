@@ -175,7 +175,7 @@ ApiResponse compare_maps(std::optional<storage::Database>& db,
     storage::Repository repo(*db);
     const std::optional<storage::ScanRecord> scan = repo.get_scan(*id);
     if (!scan) return error(404, fmt::format("{}: no scan {}", which, *id), which);
-    const auto samples = scan::map_samples(repo, *scan);
+    const auto samples = scan::map_input(repo, *scan).samples;
     std::pair<double, double> range;
     try {
       // The map's own value range, from any image of it with these samples.
@@ -346,7 +346,7 @@ ApiResponse scan_posterior(RenderCaches& renders, storage::Repository& repo, con
 ApiResponse scan_map(RenderCaches& renders, storage::Repository& repo, const storage::ScanRecord& scan,
                      const std::map<std::string, std::string>& query) {
   const ColourRange range = colour_range_of(query);
-  const auto samples = scan::map_samples(repo, scan);
+  const auto samples = scan::map_input(repo, scan).samples;
   try {
     const auto image = map_image(renders, scan, samples, range);
     return {200,

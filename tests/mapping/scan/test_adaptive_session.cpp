@@ -94,7 +94,7 @@ TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
   const auto balls = scan.world().inclusion_stage_xy_mm();
   const auto samples = scan.repo().list_samples(scan.scan_id());
 
-  const ScanMaps maps = build_scan_maps(scan.config(), samples);
+  const ScanMaps maps = build_scan_maps(scan.config(), map_input(scan.config(), samples));
   ASSERT_TRUE(maps.posterior.has_value());
   // The replayed posterior equals the live strategy's.
   const adaptive::AdaptivePosterior live = adaptive::posterior_of(

@@ -28,9 +28,9 @@ adaptive::AdaptivePosterior adaptive_posterior(const ScanConfig& config,
   return adaptive::posterior_of(sequence->planner(), region_geometry(config.region), probes_in_order);
 }
 
-ScanMaps build_scan_maps(const ScanConfig& config, std::span<const storage::SampleRecord> samples,
-                         const field::MapOptions& options) {
-  if (config.scan.strategy == Strategy::kAdaptive) {
+ScanMaps build_scan_maps(const ScanConfig& config, const MapInput& input, const field::MapOptions& options) {
+  const std::vector<storage::SampleRecord>& samples = input.samples;
+  if (input.model == MapInput::Model::kPosterior) {
     std::vector<adaptive::ProbeRecord> probes;
     probes.reserve(samples.size());
     for (const auto& s : samples) probes.push_back({s.ix, s.iy, s.stiffness_n_per_mm});

@@ -70,13 +70,17 @@ void require_measured_point(const storage::ScanRecord& scan,
   }
 }
 
-BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage::SampleRecord>& samples,
+// The scan's config, as it ran: the grid geometry comes from it, so points never probed (an
+// interrupted scan, an adaptive one) show as missing rather than shrinking the map.
+ScanConfig config_of(const storage::ScanRecord& scan) {
+  return parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+}
+
+BuiltMaps build_maps(const storage::ScanRecord& scan, const ScanConfig& config, const MapInput& input,
                      double resolution_mm, const std::string& colormap) {
+  const std::vector<storage::SampleRecord>& samples = input.samples;
   if (samples.empty()) throw std::invalid_argument(fmt::format("scan {} has no samples to map", scan.id));
   require_measured_point(scan, samples);
-  // The grid geometry comes from the config the scan ran with, so points never probed
-  // (an interrupted scan, an adaptive one) show as missing rather than shrinking the map.
-  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
   if (map_value_count(config.region, resolution_mm) > static_cast<double>(kMaxMapValues)) {
     throw std::invalid_argument(
         fmt::format("the map of scan {} at {:g} mm would have more than {} values; make it at "
@@ -89,7 +93,7 @@ BuiltMaps build_maps(const storage::ScanRecord& scan, const std::vector<storage:
   // Raster: the measured grid (flagged and unprobed points masked). Adaptive: the GP posterior
   // mean on the same grid (model output everywhere, nothing masked), rebuilt by replaying the
   // samples in probe order, plus the posterior std image (posterior_maps.hpp).
-  built.maps = build_scan_maps(config, samples, map_options);
+  built.maps = build_scan_maps(config, input, map_options);
   built.heatmap.colormap = field::parse_colormap(colormap);
   built.heatmap.title =
       field::map_title(scan.sample_name, std::to_string(scan.id), scan.started_at.substr(0, 10));
@@ -122,16 +126,12 @@ std::string coordinates_label(const storage::ScanRecord& scan) {
   return "stage coordinates (unregistered)";
 }
 
-std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
-                                               const storage::ScanRecord& scan) {
-  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
-  return continuous_map_input(repository, scan).samples;
-}
-
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
                                const std::vector<storage::SampleRecord>& samples,
                                const MapImageOptions& options) {
-  BuiltMaps built = build_maps(scan, samples, options.resolution_mm, options.colormap);
+  const ScanConfig config = config_of(scan);
+  BuiltMaps built =
+      build_maps(scan, config, map_input(config, samples), options.resolution_mm, options.colormap);
   const field::StiffnessMap& map = built.maps.stiffness;
   built.heatmap.value_min = options.value_min_n_per_mm;
   built.heatmap.value_max = options.value_max_n_per_mm;
@@ -150,11 +150,12 @@ MapImage render_scan_map_image(const storage::ScanRecord& scan,
 PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
                                            const std::vector<storage::SampleRecord>& samples,
                                            double resolution_mm) {
-  const ScanConfig config = parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
-  if (config.scan.strategy != Strategy::kAdaptive) {
+  const ScanConfig config = config_of(scan);
+  const MapInput input = map_input(config, samples);
+  if (input.model != MapInput::Model::kPosterior) {
     throw NotAdaptiveError(fmt::format("scan {} is a raster scan: it has no posterior", scan.id));
   }
-  BuiltMaps built = build_maps(scan, samples, resolution_mm, "viridis");
+  BuiltMaps built = build_maps(scan, config, input, resolution_mm, "viridis");
   if (!built.maps.posterior) {
     throw NotAdaptiveError(fmt::format("scan {} has no posterior", scan.id));
   }
@@ -171,22 +172,15 @@ PosteriorImage render_scan_posterior_image(const storage::ScanRecord& scan,
 
 namespace {
 
-// The samples the map is made of (a continuous scan's binned readings, with their bins), or
 // NothingToMapError for a continuous scan with no reading on the grid.
-std::vector<storage::SampleRecord> samples_to_map(storage::Repository& repository,
-                                                  const storage::ScanRecord& scan,
-                                                  std::optional<ContinuousBins>* bins) {
-  if (scan.strategy != to_string(Strategy::kContinuous)) return repository.list_samples(scan.id);
-  // The readings binned onto the grid stand in for the probes (continuous_map.hpp).
-  ContinuousMapInput input = continuous_map_input(repository, scan);
+void require_binned_readings(const storage::ScanRecord& scan, const MapInput& input) {
+  if (!input.bins) return;
   if (input.readings == 0)
     throw NothingToMapError(fmt::format("scan {}: no sliding readings stored: nothing to map", scan.id));
   if (input.samples.empty())
     throw NothingToMapError(
         fmt::format("scan {}: none of its {} readings lies on the grid (or all were taken in a feed hold)",
                     scan.id, input.readings));
-  if (bins) *bins = std::move(input.bins);
-  return std::move(input.samples);
 }
 
 }  // namespace
@@ -194,16 +188,18 @@ std::vector<storage::SampleRecord> samples_to_map(storage::Repository& repositor
 void require_something_to_map(storage::Repository& repository, std::int64_t scan_id) {
   const auto scan = repository.get_scan(scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", scan_id));
-  const std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, nullptr);
-  if (!samples.empty()) require_measured_point(*scan, samples);
+  const MapInput input = map_input(repository, *scan);
+  require_binned_readings(*scan, input);
+  if (!input.samples.empty()) require_measured_point(*scan, input.samples);
 }
 
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request) {
   const auto scan = repository.get_scan(request.scan_id);
   if (!scan) throw std::invalid_argument(fmt::format("scan {} does not exist", request.scan_id));
-  std::optional<ContinuousBins> bins;
-  std::vector<storage::SampleRecord> samples = samples_to_map(repository, *scan, &bins);
-  BuiltMaps built = build_maps(*scan, samples, request.resolution_mm, request.colormap);
+  const MapInput input = map_input(repository, *scan);
+  require_binned_readings(*scan, input);
+  BuiltMaps built = build_maps(*scan, config_of(*scan), input, request.resolution_mm, request.colormap);
+  const std::optional<ContinuousBins>& bins = input.bins;
   ScanMaps& maps = built.maps;
   const field::StiffnessMap& map = maps.stiffness;
   const field::HeatmapOptions& heatmap = built.heatmap;

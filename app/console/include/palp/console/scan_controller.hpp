@@ -1,6 +1,6 @@
 #pragma once
 // The rig and the scan run by the console. One worker thread owns the devices (they are not
-// thread-safe): it runs the scan's session (the same ScanSession, rows and events as
+// thread-safe): it runs the scan's session (the same SessionCore, rows and events as
 // `palpate scan`) and the rig commands, and polls the idle stage for the rig panel. Requests
 // never wait on a device, except start and resume, which answer once the scan has started.
 

@@ -10,6 +10,7 @@
 #include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/scalar_field.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
+#include "palp/mapping/scan/maps/map_input.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
 
@@ -23,15 +24,14 @@ namespace palp::scan {
 // The scan's field geometry (region origin, step, nx x ny).
 [[nodiscard]] field::FieldGeometry region_geometry(const RegionConfig& region);
 
-// The maps of a stored scan of either strategy, from its configuration and its samples in probe
-// order (as Repository::list_samples returns them).
+// The maps of what a scan of `config` has to map (map_input.hpp): the measured grid, or the
+// posterior of the samples in probe order.
 struct ScanMaps {
   field::StiffnessMap stiffness;  // raster: the measured grid (flagged and unprobed points masked);
                                   // adaptive: the posterior mean (nothing masked)
   std::optional<adaptive::AdaptivePosterior> posterior;  // adaptive scans only
 };
-[[nodiscard]] ScanMaps build_scan_maps(const ScanConfig& config,
-                                       std::span<const storage::SampleRecord> samples,
+[[nodiscard]] ScanMaps build_scan_maps(const ScanConfig& config, const MapInput& input,
                                        const field::MapOptions& options = {});
 
 }  // namespace palp::scan

@@ -13,6 +13,7 @@
 
 #include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/peak_json.hpp"
+#include "palp/mapping/scan/maps/map_input.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/repository.hpp"
 
@@ -61,8 +62,8 @@ class NothingToMapError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Builds the map from the scan's samples (a continuous scan's: its binned readings, plus the
-// friction-ratio map and the bins' CSV, continuous_map.hpp), writes the image and grid files,
+// Builds the map from what the stored scan has to map (map_input.hpp: its samples, or a
+// continuous scan's binned readings, plus the friction-ratio map and the bins' CSV), writes the image and grid files,
 // stores the map and its peaks. Throws std::invalid_argument for a scan without samples, a bad option or a
 // map of more than kMaxMapValues values, NothingToMapError for one whose every point is flagged.
 MapReport make_scan_map(storage::Repository& repository, const MapRequest& request);
@@ -70,11 +71,6 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
 // What make_scan_map refuses as NothingToMapError, checked without making the map (a scan run
 // with --no-map ends as a failure when it found no contact anywhere, as its map would).
 void require_something_to_map(storage::Repository& repository, std::int64_t scan_id);
-
-// The samples a scan's map is made from: its probes, or for a continuous scan its readings
-// binned onto the grid (continuous_map.hpp), one sample per grid point with readings.
-std::vector<storage::SampleRecord> map_samples(storage::Repository& repository,
-                                               const storage::ScanRecord& scan);
 
 // How the console draws a map image: the colour range unset is the map's own; set, it is one
 // range shared by several images (maps compared side by side), in N/mm.
