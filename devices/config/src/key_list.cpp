@@ -99,7 +99,24 @@ std::string range_text(const Key& k) {
   return out.empty() ? "-" : out;
 }
 
+std::string fallback_shown(const Key& k) {
+  if (k.type == Type::kBoolean) return k.fallback_bool() ? "true" : "false";
+  const std::string one = fmt::format("{:g}", k.fallback);
+  if (k.type != Type::kNumbers) return one;
+  std::string out = "[";
+  for (int i = 0; i < k.size; ++i) out += (i == 0 ? "" : ", ") + one;
+  return out + "]";
+}
+
 }  // namespace
+
+std::string default_shown(const Key& key) {
+  if (!key.has_fallback()) return key.default_text.empty() ? "-" : std::string(key.default_text);
+  if (key.default_text.empty()) return fallback_shown(key);
+  std::string out(key.default_text);
+  if (const auto at = out.find("{}"); at != std::string::npos) out.replace(at, 2, fallback_shown(key));
+  return out;
+}
 
 std::string reference_markdown(std::string_view title, std::string_view intro,
                                std::span<const KeyTable* const> tables) {
@@ -110,9 +127,8 @@ std::string reference_markdown(std::string_view title, std::string_view intro,
     out += "| key | type | unit | range | default | meaning |\n";
     out += "|---|---|---|---|---|---|\n";
     for (const Key& k : t->keys) {
-      out +=
-          fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.name, describe(k.type, k.size), cell(k.unit),
-                      cell(range_text(k)), cell(k.default_text.empty() ? "-" : k.default_text), cell(k.doc));
+      out += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.name, describe(k.type, k.size),
+                         cell(k.unit), cell(range_text(k)), cell(default_shown(k)), cell(k.doc));
     }
   }
   return out;

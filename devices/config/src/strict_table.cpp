@@ -136,18 +136,8 @@ std::optional<std::string> StrictTable::string(const Key& k) {
   return *v;
 }
 
-namespace {
-
-std::string unquoted(std::string_view text) {
-  if (text.size() >= 2 && text.front() == '"' && text.back() == '"')
-    return std::string(text.substr(1, text.size() - 2));
-  return std::string(text);
-}
-
-}  // namespace
-
 std::string StrictTable::string_value(const Key& k) {
-  return string(k).value_or(unquoted(listed(k).default_text));
+  return string(k).value_or(std::string(listed(k).text_fallback()));
 }
 
 std::string StrictTable::choice(const Key& k) {

@@ -39,17 +39,6 @@ void require(bool ok, const std::string& what) {
 
 }  // namespace
 
-GpFitOptions AdaptivePlannerOptions::default_fit_options() {
-  GpFitOptions fit;
-  fit.isotropic = true;
-  fit.fit_mean = false;
-  fit.restarts = 3;
-  fit.max_evaluations = 40;
-  fit.length_scale_min_m = core::mm_to_m(1.0);
-  fit.length_scale_max_m = core::mm_to_m(30.0);
-  return fit;
-}
-
 AdaptivePlanner::AdaptivePlanner(const CandidateGrid& grid, const AdaptivePlannerOptions& options)
     : grid_(grid),
       options_(options),

@@ -25,11 +25,14 @@ using config::Type;
 // 5 mm lattices find every ball (the acquisition fills the gaps), even with such balls at the
 // centres of 5 mm lattice cells; at 15% the 5 mm lattice misses them and the 4 mm one does
 // not, so 4 mm (168 seeds on 81 x 26) is the default margin.
+//
+// The defaults are the planner's own (AdaptivePlannerOptions, which cannot see a key list), but
+// for the seed spacing: the planner's 5 mm is its callers' default, a scan's is this 4 mm.
+constexpr adaptive::AdaptivePlannerOptions kPlanner{};
 constexpr std::string_view kKernels[] = {"matern52", "squared_exponential"};
 constexpr Key kBudget{.name = "budget_fraction",
                       .range = {0.0, 1.0, true, false},
-                      .fallback = 0.25,
-                      .default_text = "0.25",
+                      .fallback = kPlanner.budget_fraction,
                       .doc = "probe budget as a fraction of the raster's nx * ny points, seeds included"};
 constexpr Key kStopStd{
     .name = "stop_max_std_n_per_mm",
@@ -41,7 +44,6 @@ constexpr Key kSeedSpacing{.name = "seed_spacing_mm",
                            .unit = "mm",
                            .range = {0.0, 50.0, true, false},
                            .fallback = 4.0,
-                           .default_text = "4",
                            .doc = "spacing of the coarse seed lattice probed first (edges included)",
                            .range_note = ">= region.step_mm"};
 constexpr Key kKernel{.name = "kernel",
@@ -52,66 +54,55 @@ constexpr Key kKernel{.name = "kernel",
 constexpr Key kInitialLength{.name = "initial_length_scale_mm",
                              .unit = "mm",
                              .range = Range::positive(100.0),
-                             .fallback = 3.0,
-                             .default_text = "3",
+                             .fallback = kPlanner.initial_length_scale_mm,
                              .doc = "first guess of the kernel's length scale"};
 constexpr Key kLengthMin{.name = "length_scale_min_mm",
                          .unit = "mm",
                          .range = Range::positive(1000.0),
-                         .fallback = 1.0,
-                         .default_text = "1",
+                         .fallback = core::m_to_mm(kPlanner.fit.length_scale_min_m),
                          .doc = "lower bound of the fitted length scale",
                          .range_note = "< length_scale_max_mm"};
 constexpr Key kLengthMax{.name = "length_scale_max_mm",
                          .unit = "mm",
                          .range = Range::positive(1000.0),
-                         .fallback = 30.0,
-                         .default_text = "30",
+                         .fallback = core::m_to_mm(kPlanner.fit.length_scale_max_m),
                          .doc = "upper bound of the fitted length scale"};
 constexpr Key kRefitEvery{
     .name = "refit_every",
     .type = Type::kInteger,
     .unit = "probes",
     .range = {1.0, 100000.0},
-    .fallback = 20.0,
-    .default_text = "20",
+    .fallback = kPlanner.refit_every,
     .doc = "hyperparameters refitted by marginal likelihood every this many observations"};
 constexpr Key kMaxFitPoints{.name = "max_fit_points",
                             .type = Type::kInteger,
                             .range = {2.0, 5000.0},
-                            .fallback = 250.0,
-                            .default_text = "250",
+                            .fallback = kPlanner.max_fit_points,
                             .doc = "observations used by a refit (evenly strided subset)"};
 constexpr Key kStraddleZ{.name = "straddle_z",
                          .range = Range::non_negative(10.0),
-                         .fallback = 1.96,
-                         .default_text = "1.96",
+                         .fallback = kPlanner.acquisition.straddle_z,
                          .doc = "level-set acquisition z sigma - abs(mu - threshold)"};
 constexpr Key kPeakKappa{.name = "peak_kappa",
                          .range = Range::non_negative(10.0),
-                         .fallback = 1.96,
-                         .default_text = "1.96",
+                         .fallback = kPlanner.acquisition.peak_kappa,
                          .doc = "peak acquisition mu + kappa sigma - local max"};
 constexpr Key kPeakWindow{.name = "peak_window_mm",
                           .unit = "mm",
                           .range = Range::non_negative(50.0),
-                          .fallback = 3.0,
-                          .default_text = "3",
+                          .fallback = kPlanner.acquisition.peak_window_mm,
                           .doc = "half-width of the neighbourhood of the local max"};
 constexpr Key kMadMultiple{.name = "threshold_mad_multiple",
                            .range = Range::non_negative(100.0),
-                           .fallback = 4.0,
-                           .default_text = "4",
+                           .fallback = kPlanner.acquisition.threshold_mad_multiple,
                            .doc = "inclusion threshold = median + max(this * 1.4826 MAD, ...)"};
 constexpr Key kRangeFraction{.name = "threshold_range_fraction",
                              .range = Range::non_negative(1.0),
-                             .fallback = 0.1,
-                             .default_text = "0.1",
+                             .fallback = kPlanner.acquisition.threshold_range_fraction,
                              .doc = "... range_fraction * (max - median))"};
 constexpr Key kTravelPenalty{.name = "travel_penalty",
                              .range = Range::non_negative(10.0),
-                             .fallback = 0.05,
-                             .default_text = "0.05",
+                             .fallback = kPlanner.acquisition.travel_penalty,
                              .doc = "fraction of the largest std per grid diagonal travelled"};
 constexpr Key kAdaptiveKeys[] = {kBudget,    kStopStd,    kSeedSpacing, kKernel,        kInitialLength,
                                  kLengthMin, kLengthMax,  kRefitEvery,  kMaxFitPoints,  kStraddleZ,

@@ -24,10 +24,9 @@ namespace {
 
 using config::Key;
 using config::KeyTable;
-using config::Range;
 using config::StrictTable;
-using config::Type;
 using core::ConfigError;
+using namespace keys;
 
 // Rounding slack when counting grid points (80 mm / 0.1 mm must give 801, not 800).
 constexpr double kGridTolerance = 1e-9;
@@ -41,13 +40,16 @@ int grid_count(double size_mm, double step_mm) {
   return static_cast<int>(grid_count_exact(size_mm, step_mm));
 }
 
-constexpr Range kPosition{-devices::kGrblMaxPositionMm, devices::kGrblMaxPositionMm};
-constexpr Range kFeed{devices::kGrblMinFeedMmPerMin, devices::kGrblMaxFeedMmPerMin};
-// Forces the probe acts on: up to 10 kg, beyond the load cells of a tissue probe (a few kg)
-// and far beyond what tissue takes; a limit above them would never stop anything.
-constexpr Range kProbeForceG{0.0, 10000.0, true, false};
-
-#include "scan_config_keys.inc"
+// The file's root: the rig's tables and the scan's.
+const KeyTable& root_table() {
+  static const std::vector<Key> keys = [] {
+    std::vector<Key> k(rig::rig_table_keys().begin(), rig::rig_table_keys().end());
+    k.insert(k.end(), std::begin(kScanRootKeys), std::end(kScanRootKeys));
+    return k;
+  }();
+  static const KeyTable table{"", "a scan configuration's tables", keys};
+  return table;
+}
 
 // A distance the stage is asked to move in one go: a step below its resolution is no move at
 // all (a contact search in such steps would never advance).
@@ -153,7 +155,7 @@ ProbeConfig read_probe(StrictTable t, const rig::StageLimits& stage) {
   p.safety_force_limit_g = t.value(kSafetyLimit);
   p.on_safety_limit = t.choice(kOnSafetyLimit) == "abort" ? SafetyPolicy::kAbort : SafetyPolicy::kSkip;
   p.jog_force_limit_g =
-      t.number(kJogLimit).value_or(std::min(kDefaultJogForceLimitG, p.safety_force_limit_g / 2.0));
+      t.number(kJogLimit).value_or(std::min(kJogLimit.fallback, p.safety_force_limit_g / 2.0));
   t.finish();
   if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
     throw ConfigError(t.key(kApproachFeed),

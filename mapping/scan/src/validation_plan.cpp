@@ -13,87 +13,16 @@
 namespace palp::procedures {
 namespace {
 
-using config::Key;
-using config::KeyTable;
-using config::Range;
 using config::StrictTable;
-using config::Type;
 using core::ConfigError;
+using namespace keys;
 
-constexpr double kMaxLoadG = 2000.0;
 constexpr int kMaxLoads = 100;
 constexpr int kMaxConfigurations = 50;
 // Within this of straight only one force direction is sensible (rank 1).
 constexpr double kStraightMarginDeg = 2.0;
 
 std::vector<double> table_iv_loads() { return {5.4, 15.4, 25.4, 35.4, 45.4, 55.4}; }
-
-constexpr Key kRepeats{.name = "repeats",
-                       .type = Type::kInteger,
-                       .range = {1.0, 100.0},
-                       .fallback = 3.0,
-                       .default_text = "3",
-                       .doc = "each load sensed this many times"};
-constexpr Key kReadings{.name = "readings",
-                        .type = Type::kInteger,
-                        .range = {1.0, 1000.0},
-                        .fallback = 16.0,
-                        .default_text = "16",
-                        .doc = "load-cell readings averaged per measurement"};
-constexpr Key kTareReadings{.name = "tare_readings",
-                            .type = Type::kInteger,
-                            .range = {1.0, 1000.0},
-                            .fallback = 32.0,
-                            .default_text = "32",
-                            .doc = "readings of the unloaded baseline (tare)"};
-constexpr Key kSettle{.name = "settle_s",
-                      .unit = "s",
-                      .range = Range::non_negative(60.0),
-                      .fallback = 0.5,
-                      .default_text = "0.5",
-                      .doc = "wait after hanging a load"};
-constexpr Key kLoads{.name = "loads_g",
-                     .type = Type::kList,
-                     .unit = "g",
-                     .range = {0.0, kMaxLoadG, true, false},
-                     .default_text = "5.4, 15.4, ..., 55.4",
-                     .doc = "the loads of every configuration that gives none",
-                     .range_note = "1 to 100 values"};
-constexpr Key kConfigurations{.name = "configurations",
-                              .type = Type::kTables,
-                              .default_text = "(required)",
-                              .doc = "the configurations psi and their force directions ([[configurations]])",
-                              .range_note = "1 to 50 tables"};
-constexpr Key kPlanKeys[] = {kRepeats, kReadings, kTareReadings, kSettle, kLoads, kConfigurations};
-constexpr KeyTable kPlanTable{
-    "", "a validation plan (`palpate validate --plan`): Experiment I; the default is Table IV", kPlanKeys};
-
-constexpr Key kThetaDeg{.name = "theta_deg",
-                        .unit = "deg",
-                        .range = {0.0, 180.0},
-                        .default_text = "(required)",
-                        .doc = "theta_L",
-                        .range_note = "not within 2 deg of 90 (straight: rank 1)"};
-constexpr Key kDeltaDeg{.name = "delta_deg",
-                        .unit = "deg",
-                        .range = {-360.0, 360.0},
-                        .default_text = "(required)",
-                        .doc = "delta"};
-constexpr Key kDirectionDeg{.name = "direction_deg",
-                            .unit = "deg",
-                            .range = {-360.0, 360.0},
-                            .default_text = "(required)",
-                            .doc = "the force's direction from the base x axis"};
-constexpr Key kConfigurationLoads{.name = "loads_g",
-                                  .type = Type::kList,
-                                  .unit = "g",
-                                  .range = {0.0, kMaxLoadG, true, false},
-                                  .default_text = "the file's loads_g",
-                                  .doc = "this configuration's loads",
-                                  .range_note = "1 to 100 values"};
-constexpr Key kConfigurationKeys[] = {kThetaDeg, kDeltaDeg, kDirectionDeg, kConfigurationLoads};
-constexpr KeyTable kConfigurationTable{"configurations", "one configuration ([[configurations]])",
-                                       kConfigurationKeys};
 
 std::vector<double> read_loads(const toml::node& node, const std::string& key) {
   const toml::array* array = node.as_array();

@@ -3,10 +3,12 @@
 // readers and the reference.
 
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "key_defaults.hpp"
 #include "palp/config/document.hpp"
 #include "palp/config/key_list.hpp"
 #include "palp/core/config_error.hpp"
@@ -127,6 +129,83 @@ TEST(RigConfig, TheRobotKeyListsDefaultsAreTheModelsDefaults) {
   EXPECT_DOUBLE_EQ(robot->at("kappa").fallback, p.kappa);
   EXPECT_DOUBLE_EQ(core::deg_to_rad(robot->at("theta_c_deg").fallback), p.theta_c_rad);
   EXPECT_DOUBLE_EQ(core::deg_to_rad(robot->at("theta_l_min_deg").fallback), p.theta_L_min_rad);
+}
+
+const config::KeyTable& rig_table(std::string_view name) {
+  for (const config::KeyTable* t : rig_key_tables()) {
+    if (t->name == name) return *t;
+  }
+  throw std::logic_error("no key list " + std::string(name));
+}
+
+constexpr const char* kRealDevices = R"(
+[devices]
+stage = "tcp://127.0.0.1:5023"
+actuators = "tcp://127.0.0.1:5024"
+loadcells = "serial:///dev/ttyUSB0"
+[stage]
+min_mm = [0, 0, 0]
+max_mm = [100, 50, 40]
+[loadcells]
+gain_g_per_count = [1, 1, 1]
+offset_counts = [0, 0, 0]
+[geometry]
+stage_rpy_deg = [0, -90, 0]
+stage_origin_mm = [50, -40, -47]
+)";
+
+// What a user sees: the defaults of a minimal file are the key lists', and so are the structs'.
+TEST(RigConfig, AMinimalFileReadsAsTheKeyListsDefaults) {
+  const RigConfig sim = read("");
+  EXPECT_EQ(sim.devices.stage, keys::kStageUri.text_fallback());
+  EXPECT_EQ(sim.devices.actuators, keys::kActuatorsUri.text_fallback());
+  EXPECT_EQ(sim.devices.loadcells, keys::kLoadCellsUri.text_fallback());
+  EXPECT_EQ(DevicesConfig{}.stage, keys::kStageUri.text_fallback());
+  EXPECT_EQ(sim.devices.stage_reset_on_connect, keys::kResetOnConnect.fallback_bool());
+  EXPECT_EQ(DevicesConfig{}.stage_reset_on_connect, keys::kResetOnConnect.fallback_bool());
+
+  // Without a simulated world the stage's rates and the board's timing are the lists' own.
+  const RigConfig real = read(kRealDevices);
+  const StageLimits s0;
+  const LoadCellCalibration l0;
+  EXPECT_EQ(real.stage.max_rate_mm_per_min, config::fallback_array<3>(keys::kMaxRate));
+  EXPECT_EQ(s0.max_rate_mm_per_min, config::fallback_array<3>(keys::kMaxRate));
+  EXPECT_EQ(real.stage.acceleration_mm_per_s2, config::fallback_array<3>(keys::kAccel));
+  EXPECT_EQ(s0.acceleration_mm_per_s2, config::fallback_array<3>(keys::kAccel));
+  testing::expect_key_defaults(rig_table("loadcells"),
+                               {{"rate_hz", {real.loadcells.rate_hz, l0.rate_hz}},
+                                {"latency_ms", {real.loadcells.latency_ms, l0.latency_ms}}});
+  testing::expect_key_defaults(
+      rig_table("stage"),
+      {{"reset_on_connect",
+        {static_cast<double>(real.devices.stage_reset_on_connect),
+         static_cast<double>(DevicesConfig{}.stage_reset_on_connect)}},
+       {"max_rate_mm_per_min", {real.stage.max_rate_mm_per_min[0], s0.max_rate_mm_per_min[0]}},
+       {"acceleration_mm_per_s2", {real.stage.acceleration_mm_per_s2[0], s0.acceleration_mm_per_s2[0]}}});
+
+  // [robot]: the model's defaults, in the file's units.
+  const core::RobotParameters& p = real.robot.parameters;
+  const core::RobotParameters p0;
+  const auto mm = [](double m) { return core::m_to_mm(m); };
+  const auto deg = [](double rad) { return core::rad_to_deg(rad); };
+  const auto gpa = [](double pa) { return core::pa_to_gpa(pa); };
+  testing::expect_key_defaults(
+      rig_table("robot"),
+      {{"length_mm", {mm(p.length_m), mm(p0.length_m)}},
+       {"pitch_radius_mm", {mm(p.pitch_radius_m), mm(p0.pitch_radius_m)}},
+       {"division_angle_deg", {deg(p.division_angle_rad), deg(p0.division_angle_rad)}},
+       {"youngs_modulus_primary_gpa", {gpa(p.youngs_modulus_primary_pa), gpa(p0.youngs_modulus_primary_pa)}},
+       {"youngs_modulus_secondary_gpa",
+        {gpa(p.youngs_modulus_secondary_pa), gpa(p0.youngs_modulus_secondary_pa)}},
+       {"outer_diameter_primary_mm", {mm(p.outer_diameter_primary_m), mm(p0.outer_diameter_primary_m)}},
+       {"inner_diameter_primary_mm", {mm(p.inner_diameter_primary_m), mm(p0.inner_diameter_primary_m)}},
+       {"outer_diameter_secondary_mm", {mm(p.outer_diameter_secondary_m), mm(p0.outer_diameter_secondary_m)}},
+       {"inner_diameter_secondary_mm", {mm(p.inner_diameter_secondary_m), mm(p0.inner_diameter_secondary_m)}},
+       {"kappa", {p.kappa, p0.kappa}},
+       {"theta_c_deg", {deg(p.theta_c_rad), deg(p0.theta_c_rad)}},
+       {"theta_l_min_deg", {deg(p.theta_L_min_rad), deg(p0.theta_L_min_rad)}}});
+  EXPECT_FALSE(real.robot.configuration.has_value());  // "auto"
+  EXPECT_EQ(keys::kConfiguration.text_fallback(), "auto");
 }
 
 TEST(RigConfig, EveryKeyListHasUniqueDocumentedKeys) {

@@ -6,6 +6,7 @@
 // (initialised from the key's default) and the configuration reference
 // (docs/configuration-reference.md, printed by tests/config_reference). No toml++ here.
 
+#include <array>
 #include <cstddef>
 #include <limits>
 #include <span>
@@ -51,14 +52,21 @@ std::string describe(Type type, int size);
 
 inline constexpr double kNoDefault = std::numeric_limits<double>::quiet_NaN();
 
+// A key's default is written once, in its Key: `fallback` for a number, an integer, a boolean
+// (0 or 1) or an array of equal numbers (each element's); `default_text` only for what a
+// number cannot say. The structs initialise their members from the Key (fallback_int(),
+// fallback_bool(), text_fallback()) and the reference prints the fallback (default_shown()).
 struct Key {
   std::string_view name;
   Type type = Type::kNumber;
   std::string_view unit = "-";
   Range range = Range::any();
-  double fallback = kNoDefault;   // the numeric default (kNoDefault: none, or not a number)
-  std::string_view default_text;  // the default as the reference shows it ("0.5", "\"sim\"", "(required)")
-  std::string_view doc;           // one line
+  double fallback = kNoDefault;  // the numeric default (kNoDefault: none, or not a number)
+  // The default as the reference shows it when the fallback cannot say it alone: a string or
+  // a choice with its quotes ("\"sim\""), "(required)", or a text around the fallback, which
+  // "{}" stands for ("world's / {}", "min({}, region.step_mm)"). Empty: the fallback as it is.
+  std::string_view default_text = {};
+  std::string_view doc = {};  // one line
   std::string_view range_note =
       {};        // checks beyond the range ("< outer_diameter_primary_mm"), or the choices
   int size = 0;  // kNumbers: the array's length
@@ -66,7 +74,29 @@ struct Key {
   // hand (the simulator's WorldConfig::validate).
   bool range_checked_on_read = true;
   std::span<const std::string_view> choices = {};  // kChoice
+
+  constexpr bool has_fallback() const { return fallback == fallback; }  // not NaN
+  constexpr int fallback_int() const { return static_cast<int>(fallback); }
+  constexpr bool fallback_bool() const { return fallback != 0.0; }
+  // A string's or a choice's default: default_text without its quotes.
+  constexpr std::string_view text_fallback() const {
+    if (default_text.size() >= 2 && default_text.front() == '"' && default_text.back() == '"')
+      return default_text.substr(1, default_text.size() - 2);
+    return default_text;
+  }
 };
+
+// A kNumbers key's default: every element its fallback.
+template <std::size_t N>
+constexpr std::array<double, N> fallback_array(const Key& key) {
+  std::array<double, N> out{};
+  out.fill(key.fallback);
+  return out;
+}
+
+// The default as the reference shows it: default_text with "{}" standing for the fallback
+// ("0.5", "[500, 500, 500]", "false", "world's / 80"), "-" when there is none.
+std::string default_shown(const Key& key);
 
 struct KeyTable {
   std::string_view name;  // dotted ("probe", "simulator.stage", "" for a file's root)

@@ -7,8 +7,9 @@
 // TOML keys (all optional; a missing table means no faults). Line counts are per
 // connection; "one-shot" faults disarm after firing so that a reconnect works again.
 //
-// The keys (name, type, unit, range, default, doc) are listed once, with the reader
-// (fault_injection.cpp, fault_key_tables()), and printed in docs/configuration-reference.md.
+// The keys (name, type, unit, range, default, doc) are listed once (fault_injection_keys.hpp,
+// fault_key_tables()), and printed in docs/configuration-reference.md; the structs below take
+// their defaults from them.
 //
 // Regex matching is done on the line as received, without its line end.
 
@@ -23,6 +24,7 @@
 #include <toml++/toml.h>
 
 #include "palp/config/key_list.hpp"
+#include "palp/devices/sim/fault_injection_keys.hpp"
 
 namespace palp::devices::sim {
 
@@ -44,37 +46,37 @@ class LinePattern {
 };
 
 struct GrblFaults {
-  std::size_t drop_after_lines = 0;
-  std::size_t garbage_every_lines = 0;
+  std::size_t drop_after_lines = static_cast<std::size_t>(fault_keys::kDrop.fallback);
+  std::size_t garbage_every_lines = static_cast<std::size_t>(fault_keys::kGarbageEvery.fallback);
   std::string garbage = kDefaultGarbage;
-  std::chrono::milliseconds response_delay{0};
+  std::chrono::milliseconds response_delay{fault_keys::kDelay.fallback_int()};
   LinePattern silent_match;
-  std::size_t silent_count = 1;
+  std::size_t silent_count = static_cast<std::size_t>(fault_keys::kSilentCount.fallback);
   LinePattern error_match;
-  int error_code = 20;
-  std::size_t error_count = 1;
-  std::size_t alarm_on_move = 0;
-  int alarm_code = 1;
-  double alarm_fraction = 0.5;
+  int error_code = fault_keys::kErrorCode.fallback_int();
+  std::size_t error_count = static_cast<std::size_t>(fault_keys::kErrorCount.fallback);
+  std::size_t alarm_on_move = static_cast<std::size_t>(fault_keys::kAlarmOnMove.fallback);
+  int alarm_code = fault_keys::kAlarmCode.fallback_int();
+  double alarm_fraction = fault_keys::kAlarmFraction.fallback;
   LinePattern hold_match;
-  std::size_t hold_count = 1;
-  std::chrono::milliseconds hold_delay{0};
-  std::chrono::milliseconds hold_release{0};
-  int feed_override = 100;
-  int rapid_override = 100;
-  bool input_lags_a_write = false;
+  std::size_t hold_count = static_cast<std::size_t>(fault_keys::kHoldCount.fallback);
+  std::chrono::milliseconds hold_delay{fault_keys::kHoldDelay.fallback_int()};
+  std::chrono::milliseconds hold_release{fault_keys::kHoldRelease.fallback_int()};
+  int feed_override = fault_keys::kFeedOverride.fallback_int();
+  int rapid_override = fault_keys::kRapidOverride.fallback_int();
+  bool input_lags_a_write = fault_keys::kInputLags.fallback_bool();
 
   bool any() const;
 };
 
 struct LoadCellFaults {
-  std::size_t drop_after_lines = 0;
-  std::size_t garbage_every_lines = 0;
+  std::size_t drop_after_lines = static_cast<std::size_t>(fault_keys::kDrop.fallback);
+  std::size_t garbage_every_lines = static_cast<std::size_t>(fault_keys::kGarbageEvery.fallback);
   std::string garbage = kDefaultGarbage;
-  std::chrono::milliseconds response_delay{0};
-  std::size_t silent_after_lines = 0;
-  bool stuck = false;
-  int saturated_channel = 0;  // 1..3, 0 = off
+  std::chrono::milliseconds response_delay{fault_keys::kDelay.fallback_int()};
+  std::size_t silent_after_lines = static_cast<std::size_t>(fault_keys::kSilentAfter.fallback);
+  bool stuck = fault_keys::kStuck.fallback_bool();
+  int saturated_channel = fault_keys::kSaturated.fallback_int();  // 1..3, 0 = off
 
   bool any() const;
 };

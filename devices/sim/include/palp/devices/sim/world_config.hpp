@@ -6,8 +6,10 @@
 //
 // TOML keys (parsed by world_config_from_toml, sim/world_config_toml.hpp). The table is
 // normally `[simulator]`. Every key is optional; the keys (name, type, unit, range, default,
-// doc) are listed once, with the reader (world_config_toml.cpp, world_key_tables()), and
-// printed in docs/configuration-reference.md. The defaults are the structs' below.
+// doc) are listed once (world_config_keys.hpp; world_key_tables()) and printed in
+// docs/configuration-reference.md. The structs below take their defaults from them, but for
+// the arrays that are not one number repeated (and the actuators', default_actuators_config()),
+// which the keys' texts show.
 //
 // With the defaults the robot held at theta_L = 60 deg, delta = 0 has its tip at about
 // (95, 40, 40) mm in S; the phantom's untilted surface touches the tip sphere at stage
@@ -20,14 +22,15 @@
 
 #include "palp/core/robot_parameters.hpp"
 #include "palp/devices/sim/clock.hpp"
+#include "palp/devices/sim/world_config_keys.hpp"
 
 namespace palp::devices::sim {
 
 using Array3 = std::array<double, 3>;
 
 struct ClockConfig {
-  ClockMode mode = ClockMode::kInstant;
-  double factor = 1.0;
+  ClockMode mode = ClockMode::kInstant;  // world_keys::kClockMode ("instant")
+  double factor = world_keys::kClockFactor.fallback;
 };
 
 // One GRBL-driven three-axis device: the XYZ stage or the robot's actuation unit.
@@ -37,13 +40,13 @@ struct AxesConfig {
   Array3 max_rate_mm_per_min{3000.0, 3000.0, 1200.0};
   Array3 acceleration_mm_per_s2{200.0, 200.0, 100.0};
   Array3 initial_mm{50.0, 25.0, 0.0};
-  Array3 home_mm{0.0, 0.0, 0.0};
+  Array3 home_mm = config::fallback_array<3>(world_keys::kHome);
   double homing_feed_mm_per_min = 1000.0;
-  bool homing_enabled = false;
-  bool soft_limits = true;
+  bool homing_enabled = world_keys::kHomingEnabled.fallback_bool();
+  bool soft_limits = world_keys::kSoftLimits.fallback_bool();
   // Motion takes this many times longer than the rates and accelerations above say (the
   // host build of GRBL runs its steppers slower than real time); dwells are not scaled.
-  double motion_time_scale = 1.0;
+  double motion_time_scale = world_keys::kTimeScale.fallback;
 
   // Throws palp::core::ConfigError("<prefix>.<key>", reason).
   void validate(const std::string& prefix) const;
@@ -60,23 +63,23 @@ struct InclusionConfig {
 };
 
 struct ModulusFieldConfig {
-  double relative_std = 0.03;
-  double correlation_mm = 3.0;
-  int modes = 64;
-  std::uint64_t seed = 1;
+  double relative_std = world_keys::kRelStd.fallback;
+  double correlation_mm = world_keys::kCorrelation.fallback;
+  int modes = world_keys::kModes.fallback_int();
+  std::uint64_t seed = static_cast<std::uint64_t>(world_keys::kSeed.fallback);  // simulator.seed's
 };
 
 struct PhantomConfig {
-  Array3 origin_mm{0.0, 0.0, 0.0};
+  Array3 origin_mm = config::fallback_array<3>(world_keys::kOrigin);
   std::array<double, 2> size_mm{90.0, 35.0};
-  double thickness_mm = 15.0;
-  double tilt_x_deg = 0.0;
-  double tilt_y_deg = 0.0;
-  double youngs_modulus_kpa = 90.0;
-  double poisson_ratio = 0.5;
-  double friction_coefficient = 0.3;
-  double friction_velocity_mm_per_s = 0.01;
-  double thin_layer_chi_max = 1.2;
+  double thickness_mm = world_keys::kThickness.fallback;
+  double tilt_x_deg = world_keys::kTiltX.fallback;
+  double tilt_y_deg = world_keys::kTiltY.fallback;
+  double youngs_modulus_kpa = world_keys::kModulus.fallback;
+  double poisson_ratio = world_keys::kPoisson.fallback;
+  double friction_coefficient = world_keys::kFriction.fallback;
+  double friction_velocity_mm_per_s = world_keys::kFrictionV.fallback;
+  double thin_layer_chi_max = world_keys::kChiMax.fallback;
   ModulusFieldConfig modulus_field;
   std::vector<InclusionConfig> inclusions;
 
@@ -89,14 +92,14 @@ struct RobotMountConfig {
 };
 
 struct RobotConfig {
-  double length_mm = 50.0;
-  double pitch_radius_mm = 3.0;
-  double youngs_modulus_gpa = 62.0;
-  double backbone_outer_diameter_mm = 0.889;
-  double backbone_inner_diameter_mm = 0.762;
-  double kappa = 1.0;
-  double theta_c_deg = 0.0;
-  double tip_radius_mm = 1.5;
+  double length_mm = world_keys::kLength.fallback;
+  double pitch_radius_mm = world_keys::kPitch.fallback;
+  double youngs_modulus_gpa = world_keys::kE.fallback;
+  double backbone_outer_diameter_mm = world_keys::kOd.fallback;
+  double backbone_inner_diameter_mm = world_keys::kId.fallback;
+  double kappa = world_keys::kKappa.fallback;
+  double theta_c_deg = world_keys::kThetaC.fallback;
+  double tip_radius_mm = world_keys::kTip.fallback;
   RobotMountConfig mount;
 
   // The TRUE robot's parameters in SI (core's RobotParameters).
@@ -105,27 +108,27 @@ struct RobotConfig {
 };
 
 struct LoadCellConfig {
-  double rate_hz = 80.0;
-  double latency_ms = 20.0;
-  int adc_bits = 12;
-  Array3 gain_g_per_count{1.0, 1.0, 1.0};
-  Array3 offset_counts{0.0, 0.0, 0.0};
-  double pretension_g = 200.0;
+  double rate_hz = world_keys::kRate.fallback;
+  double latency_ms = world_keys::kLatency.fallback;
+  int adc_bits = world_keys::kAdcBits.fallback_int();
+  Array3 gain_g_per_count = config::fallback_array<3>(world_keys::kGain);
+  Array3 offset_counts = config::fallback_array<3>(world_keys::kOffset);
+  double pretension_g = world_keys::kPretension.fallback;
 
   void validate(const std::string& prefix) const;
 };
 
 struct NoiseConfig {
-  double load_cell_g = 10.0;
-  double drift_g = 2.0;
-  double drift_period_s = 600.0;
-  std::uint64_t seed = 2;  // the TOML default is simulator.seed + 1
+  double load_cell_g = world_keys::kNoiseG.fallback;
+  double drift_g = world_keys::kDrift.fallback;
+  double drift_period_s = world_keys::kDriftPeriod.fallback;
+  std::uint64_t seed = static_cast<std::uint64_t>(world_keys::kSeed.fallback) + 1;  // simulator.seed + 1
 
   void validate(const std::string& prefix) const;
 };
 
 struct WorldConfig {
-  std::uint64_t seed = 1;
+  std::uint64_t seed = static_cast<std::uint64_t>(world_keys::kSeed.fallback);
   ClockConfig clock;
   AxesConfig stage = default_stage_config();
   AxesConfig actuators = default_actuators_config();

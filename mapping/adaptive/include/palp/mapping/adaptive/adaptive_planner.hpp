@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "palp/core/notation.hpp"
 #include "palp/mapping/adaptive/acquisition.hpp"
 #include "palp/mapping/adaptive/gaussian_process.hpp"
 #include "palp/mapping/field/grid_index.hpp"
@@ -39,7 +40,17 @@ struct AdaptivePlannerOptions {
   AcquisitionOptions acquisition;
 
   // Length scales between 1 and 30 mm, isotropic, mean fixed at the robust background.
-  [[nodiscard]] static GpFitOptions default_fit_options();
+  // constexpr, so that a configuration's key list can show these defaults.
+  [[nodiscard]] static constexpr GpFitOptions default_fit_options() {
+    GpFitOptions fit;
+    fit.isotropic = true;
+    fit.fit_mean = false;
+    fit.restarts = 3;
+    fit.max_evaluations = 40;
+    fit.length_scale_min_m = core::mm_to_m(1.0);
+    fit.length_scale_max_m = core::mm_to_m(30.0);
+    return fit;
+  }
 };
 
 enum class AdaptiveStopReason { none, budget, uncertainty, exhausted };

@@ -5,8 +5,8 @@
 // [simulator] table is given, the simulated world ([simulator], held behind SimulatorSetup:
 // simulator_setup.hpp). Read once, by read_rig_config, from the parsed file; a scan
 // configuration is this and the scan's own tables (scan_config.hpp). The keys of every table
-// are listed once (rig_key_tables(): name, type, unit, range, default, doc), in
-// docs/configuration-reference.md.
+// are listed once (rig_config_keys.hpp; rig_key_tables(): name, type, unit, range, default,
+// doc), in docs/configuration-reference.md; the structs below take their defaults from them.
 //
 // The rig room is the only one outside app/ and tests/ that knows the simulator exists: the
 // URI "sim" is resolved here (DevicesConfig::simulated) and the mixing of simulated and real
@@ -23,6 +23,7 @@
 #include "palp/config/key_list.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/types.hpp"
+#include "palp/mapping/rig/rig_config_keys.hpp"
 
 namespace palp::rig {
 
@@ -34,27 +35,28 @@ using Array3 = std::array<double, 3>;
 struct SimulatorSetup;
 
 struct DevicesConfig {
-  std::string stage = "sim";
-  std::string actuators = "sim";
-  std::string loadcells = "sim";
+  std::string stage{keys::kStageUri.text_fallback()};
+  std::string actuators{keys::kActuatorsUri.text_fallback()};
+  std::string loadcells{keys::kLoadCellsUri.text_fallback()};
   bool simulated = true;  // all three are the in-process simulator (mixing is refused)
   bool named = false;     // the file has a [devices] table (else the simulator by default)
   // stage.reset_on_connect: soft-reset the stage when connecting (aborts whatever it runs);
   // by default the driver learns its state with '?' and leaves it as it is.
-  bool stage_reset_on_connect = false;
+  bool stage_reset_on_connect = keys::kResetOnConnect.fallback_bool();
   bool all_simulated() const { return simulated; }
 };
 
 struct StageLimits {
   Array3 min_mm{0.0, 0.0, 0.0};
   Array3 max_mm{0.0, 0.0, 0.0};
-  Array3 max_rate_mm_per_min{500.0, 500.0, 500.0};
-  Array3 acceleration_mm_per_s2{10.0, 10.0, 10.0};
+  // Without a simulated world (whose stage's they are then):
+  Array3 max_rate_mm_per_min = config::fallback_array<3>(keys::kMaxRate);
+  Array3 acceleration_mm_per_s2 = config::fallback_array<3>(keys::kAccel);
 };
 
 struct LoadCellCalibration {
-  double rate_hz = 80.0;
-  double latency_ms = 20.0;
+  double rate_hz = keys::kRateHz.fallback;  // without a simulated world (its board's then)
+  double latency_ms = keys::kLatencyMs.fallback;
   Array3 gain_g_per_count{1.0, 1.0, 1.0};
   Array3 offset_counts{0.0, 0.0, 0.0};
 };

@@ -11,8 +11,9 @@
 // table is absent); it supplies defaults only when the devices are the simulator
 // ("sim") or a [simulator] table is given (e.g. simulated servers over TCP).
 //
-// The keys of every table (name, type, unit, range, default, doc) are listed once, with the
-// readers: scan_config_key_tables(), printed in docs/configuration-reference.md. The rig's
+// The keys of every table (name, type, unit, range, default, doc) are listed once
+// (scan_config_keys.hpp; every table: scan_config_key_tables()), printed in
+// docs/configuration-reference.md; the structs below take their defaults from them. The rig's
 // tables ([devices], [stage], [loadcells], [robot], [geometry], [simulator]) are the rig's
 // (palp/mapping/rig/rig_config.hpp); a ScanConfig is a rig::RigConfig and the scan's own tables.
 
@@ -31,6 +32,7 @@
 #include "palp/devices/motion_limits.hpp"
 #include "palp/mapping/adaptive/adaptive_planner.hpp"
 #include "palp/mapping/rig/rig_config.hpp"
+#include "palp/mapping/scan/scan_config_keys.hpp"
 
 namespace palp::scan {
 
@@ -41,12 +43,6 @@ using rig::Array3;
 // at the paper's 1.4 s a point, and a plan of about 100 MB. A larger region is refused
 // (region.size_mm) before anything is planned or written.
 inline constexpr long long kMaxGridPoints = 4'000'000;
-// No motion step or distance of the probe cycle (probe.approach_step_mm, depth_mm,
-// clearance_mm, search_range_mm) may be below what the stage can move.
-inline constexpr double kStageResolutionMm = devices::kGrblResolutionMm;
-// The fastest slide of a continuous scan (continuous.speed_mm_per_s): the load cells' 80 Hz
-// then give a reading every 1.25 mm, already more than a 1 mm grid step.
-inline constexpr double kMaxSlidingSpeedMmPerS = 100.0;
 
 // The rig's tables, read by the rig room (rig_config.hpp).
 using rig::DevicesConfig;
@@ -58,7 +54,7 @@ using rig::StageLimits;
 struct RegionConfig {
   rig::Array2 origin_mm{0.0, 0.0};
   rig::Array2 size_mm{0.0, 0.0};
-  double step_mm = 1.0;
+  double step_mm = keys::kStepMm.fallback;
   double safe_z_mm = 0.0;
 
   int nx() const;  // grid points along x: floor(size / step) + 1 (with a tolerance for rounding)
@@ -74,49 +70,43 @@ const char* to_string(TarePolicy policy);
 const char* to_string(Strategy strategy);
 
 struct ProbeConfig {
-  double clearance_mm = 2.0;
-  double approach_feed_mm_per_min = 60.0;
-  double approach_step_mm = 0.05;
-  double search_range_mm = 10.0;
-  double contact_threshold_g = 5.0;
-  double depth_mm = 0.5;
-  double settle_s = 0.2;
-  int readings = 8;
-  double safety_force_limit_g = 500.0;
-  SafetyPolicy on_safety_limit = SafetyPolicy::kSkip;
+  double clearance_mm = keys::kClearanceMm.fallback;
+  double approach_feed_mm_per_min = keys::kApproachFeed.fallback;
+  double approach_step_mm = keys::kApproachStep.fallback;
+  double search_range_mm = keys::kSearchRange.fallback;
+  double contact_threshold_g = keys::kContactThreshold.fallback;
+  double depth_mm = keys::kDepthMm.fallback;
+  double settle_s = keys::kSettleS.fallback;
+  int readings = keys::kProbeReadings.fallback_int();
+  double safety_force_limit_g = keys::kSafetyLimit.fallback;
+  SafetyPolicy on_safety_limit = SafetyPolicy::kSkip;  // keys::kOnSafetyLimit ("skip")
   // A jog from the console's rig panel stops when the sensed force passes this: lower than
-  // the scan's safety limit by default, since the operator drives the stage by hand.
-  double jog_force_limit_g = 100.0;
+  // the scan's safety limit by default, since the operator drives the stage by hand (when the
+  // file does not set it: 100 g, or half the safety limit when that is lower).
+  double jog_force_limit_g = keys::kJogLimit.fallback;
 };
-
-// probe.jog_force_limit_g when the file does not set it: 100 g, or half the safety limit
-// when that is lower.
-inline constexpr double kDefaultJogForceLimitG = 100.0;
 
 struct TareConfig {
-  TarePolicy policy = TarePolicy::kEveryRow;
-  int readings = 16;
+  TarePolicy policy = TarePolicy::kEveryRow;  // keys::kTarePolicy ("every_row")
+  int readings = keys::kTareReadings.fallback_int();
 };
-
-// The longest scan.max_hold_s: a day.
-inline constexpr double kMaxHoldLimitS = 86400.0;
 
 struct SessionConfig {
   std::string operator_name;
   std::string sample_name;
   std::string notes;
-  Strategy strategy = Strategy::kRaster;
+  Strategy strategy = Strategy::kRaster;  // keys::kStrategy ("raster")
   // A feed hold longer than this ends the scan (interrupted, resumable) once it is released.
-  double max_hold_s = 300.0;
+  double max_hold_s = keys::kMaxHoldS.fallback;
 };
 
 // [continuous]: the sliding-palpation strategy's options (read whatever the strategy, so that a
 // bad value is refused before anything runs).
 struct ContinuousConfig {
-  double speed_mm_per_s = 15.0;
-  double bin_mm = 0.5;
-  double registration_step_mm = 10.0;
-  double max_depth_error_mm = 0.05;
+  double speed_mm_per_s = keys::kSpeed.fallback;
+  double bin_mm = keys::kBinMm.fallback;
+  double registration_step_mm = keys::kRegistrationStep.fallback;
+  double max_depth_error_mm = keys::kMaxDepthError.fallback;
 };
 
 // Which calibration record ([calibration] kinematics / loadcells) a scan runs with.
@@ -139,7 +129,7 @@ struct CalibrationChoice {
 // maps and peaks are in sample coordinates. Its region is checked against the stage's travel
 // once the record is applied.
 struct CalibrationConfig {
-  std::string rig = "default";
+  std::string rig{keys::kCalibrationRig.text_fallback()};
   CalibrationChoice kinematics;
   CalibrationChoice loadcells;
   CalibrationChoice registration;

@@ -4,14 +4,15 @@
 // XY-plane, each sensed `repeats` times. The default is the paper's Table IV. A plan file
 // is strict TOML:
 //
-// The keys (name, type, unit, range, default, doc): validation_plan_key_tables(), printed in
-// docs/configuration-reference.md.
+// The keys (name, type, unit, range, default, doc): validation_plan_keys.hpp
+// (validation_plan_key_tables()), printed in docs/configuration-reference.md.
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "palp/config/key_list.hpp"
+#include "palp/mapping/scan/validation_plan_keys.hpp"
 
 namespace palp::procedures {
 
@@ -24,10 +25,10 @@ struct ValidationConfiguration {
 
 struct ValidationPlan {
   std::vector<ValidationConfiguration> configurations;
-  int repeats = 3;
-  int readings = 16;
-  int tare_readings = 32;
-  double settle_s = 0.5;
+  int repeats = keys::kRepeats.fallback_int();
+  int readings = keys::kReadings.fallback_int();
+  int tare_readings = keys::kTareReadings.fallback_int();
+  double settle_s = keys::kSettle.fallback;
   std::string text;    // the TOML it was read from, or the built-in plan's name
   std::string source;  // file name, or "Table IV"
 
