@@ -4,8 +4,10 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <random>
+#include <stdexcept>
 
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
@@ -69,7 +71,9 @@ constexpr const char* kSampleColumns =
     "tau_before_2_g, "
     "tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, theta_l_rad, delta_rad, "
     "force_x_n, force_y_n, force_z_n, normal_force_n, stiffness_n_per_mm, residual, flags, "
-    "probe_order, strategy, started_s, finished_s, recorded_at";
+    "probe_order, strategy, started_s, finished_s, recorded_at, contact_method, contact_sigma_mm, "
+    "modulus_kpa, "
+    "baseline_n, fit_rms_n";
 
 // The per-axis columns of a sample, as named in the samples table and as its parameters.
 constexpr std::array<const char*, 3> kTauBeforeColumns = {"tau_before_1_g", "tau_before_2_g",
@@ -111,6 +115,12 @@ SampleRecord read_sample(const SQLite::Statement& st) {
   s.started_s = column_real(st, "started_s");
   s.finished_s = column_real(st, "finished_s");
   s.recorded_at = column_text(st, "recorded_at");
+  s.contact_method =
+      st.getColumn("contact_method").isNull() ? "threshold" : column_text(st, "contact_method");
+  s.contact_sigma_mm = column_real(st, "contact_sigma_mm");
+  s.modulus_kpa = column_real(st, "modulus_kpa");
+  s.baseline_n = column_real(st, "baseline_n");
+  s.fit_rms_n = column_real(st, "fit_rms_n");
   return s;
 }
 
@@ -231,10 +241,11 @@ std::vector<ScanListing> Repository::list_scans() {
   }
 }
 
-std::int64_t Repository::insert_sample(const SampleRecord& s) {
+std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<CurveReadingRecord>& curve) {
   try {
-    // One statement in autocommit mode is one transaction: it is durable (WAL) when
-    // exec() returns, before the next probe starts.
+    // One transaction for the sample and its curve: durable (WAL) when it returns, before the
+    // next probe starts, and never a sample without its curve.
+    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
     SQLite::Statement st(
         db_.sql(),
         "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, depth_mm, "
@@ -242,12 +253,16 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
         "theta_l_rad, delta_rad, force_x_n, force_y_n, force_z_n, normal_force_n, "
         "stiffness_n_per_mm, residual, flags, probe_order, strategy, started_s, finished_s, "
-        "recorded_at) VALUES (:scan_id, :ix, :iy, :x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :contact_z_mm, "
+        "recorded_at, contact_method, contact_sigma_mm, modulus_kpa, baseline_n, fit_rms_n) VALUES "
+        "(:scan_id, "
+        ":ix, :iy, :x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :contact_z_mm, "
         ":depth_mm, "
         ":tau_before_1_g, :tau_before_2_g, :tau_before_3_g, :tau_contact_1_g, :tau_contact_2_g, "
         ":tau_contact_3_g, :theta_l_rad, :delta_rad, :force_x_n, :force_y_n, :force_z_n, "
         ":normal_force_n, :stiffness_n_per_mm, :residual, :flags, :probe_order, :strategy, "
-        ":started_s, :finished_s, :recorded_at)");
+        ":started_s, :finished_s, :recorded_at, :contact_method, :contact_sigma_mm, :modulus_kpa, "
+        ":baseline_n, "
+        ":fit_rms_n)");
     st.bind(":scan_id", static_cast<int64_t>(s.scan_id));
     st.bind(":ix", s.ix);
     st.bind(":iy", s.iy);
@@ -273,8 +288,40 @@ std::int64_t Repository::insert_sample(const SampleRecord& s) {
     bind_real(st, ":started_s", s.started_s);
     bind_real(st, ":finished_s", s.finished_s);
     st.bind(":recorded_at", s.recorded_at.empty() ? utc_now_iso8601() : s.recorded_at);
+    if (s.contact_method != "fit" && s.contact_method != "threshold")
+      throw std::invalid_argument(
+          fmt::format("sample: contact_method must be 'fit' or 'threshold', got '{}'", s.contact_method));
+    st.bind(":contact_method", s.contact_method);
+    bind_real(st, ":contact_sigma_mm", s.contact_sigma_mm);
+    bind_real(st, ":modulus_kpa", s.modulus_kpa);
+    bind_real(st, ":baseline_n", s.baseline_n);
+    bind_real(st, ":fit_rms_n", s.fit_rms_n);
     st.exec();
-    return db_.sql().getLastInsertRowid();
+    const std::int64_t id = db_.sql().getLastInsertRowid();
+    if (!curve.empty()) {
+      SQLite::Statement ins(
+          db_.sql(),
+          "INSERT INTO curve_readings (sample_id, time_s, stage_z_mm, tau_1_g, tau_2_g, tau_3_g, "
+          "normal_force_n) VALUES (?, ?, ?, ?, ?, ?, ?)");
+      for (const CurveReadingRecord& r : curve) {
+        if (!std::isfinite(r.time_s) || !std::isfinite(r.stage_z_mm) || !std::isfinite(r.normal_force_n) ||
+            !std::isfinite(r.tau_g[0]) || !std::isfinite(r.tau_g[1]) || !std::isfinite(r.tau_g[2]))
+          throw std::invalid_argument(fmt::format(
+              "sample ({}, {}): a curve reading is not finite (time_s {}, stage_z_mm {}, normal_force_n {})",
+              s.ix, s.iy, r.time_s, r.stage_z_mm, r.normal_force_n));
+        ins.bind(1, static_cast<int64_t>(id));
+        ins.bind(2, r.time_s);
+        ins.bind(3, r.stage_z_mm);
+        ins.bind(4, r.tau_g[0]);
+        ins.bind(5, r.tau_g[1]);
+        ins.bind(6, r.tau_g[2]);
+        ins.bind(7, r.normal_force_n);
+        ins.exec();
+        ins.reset();
+      }
+    }
+    txn.commit();
+    return id;
   } catch (const SQLite::Exception& e) {
     detail::rethrow_sqlite(
         e, db_.path().string(),

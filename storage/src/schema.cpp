@@ -232,10 +232,34 @@ constexpr std::string_view kV7 = R"sql(
 ALTER TABLE surface_contacts ADD COLUMN recorded_at TEXT;
 )sql";
 
+// Version 8: force-indentation curves. Each probe keeps its curve (curve_readings, stored in
+// the sample's own transaction), its contact is the point fitted to the curve, and its modulus
+// comes from a Hertz fit of it. contact_method says which contact a sample has: 'fit', or
+// 'threshold' for samples of older scans (NULL, read as 'threshold'), whose contact is the
+// threshold crossing.
+constexpr std::string_view kV8 = R"sql(
+ALTER TABLE samples ADD COLUMN contact_method TEXT CHECK (contact_method IN ('fit', 'threshold'));
+ALTER TABLE samples ADD COLUMN contact_sigma_mm REAL;
+ALTER TABLE samples ADD COLUMN modulus_kpa REAL;
+ALTER TABLE samples ADD COLUMN baseline_n REAL;
+ALTER TABLE samples ADD COLUMN fit_rms_n REAL;
+CREATE TABLE curve_readings (
+  id             INTEGER PRIMARY KEY,
+  sample_id      INTEGER NOT NULL REFERENCES samples(id) ON DELETE CASCADE,
+  time_s         REAL NOT NULL,
+  stage_z_mm     REAL NOT NULL,
+  tau_1_g        REAL NOT NULL,
+  tau_2_g        REAL NOT NULL,
+  tau_3_g        REAL NOT NULL,
+  normal_force_n REAL NOT NULL
+);
+CREATE INDEX curve_readings_by_sample ON curve_readings (sample_id, id);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8};
   return all;
 }
 

@@ -53,7 +53,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 7);
+  EXPECT_EQ(latest_schema_version(), 8);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
@@ -205,7 +205,7 @@ TEST(Database, MigratesFromVersionSixKeepingAWholeStoredRegistration) {
         "contact_z_mm) VALUES (1, 0, 0, 0, 10, 10, 10, 10, 23.5), (1, 1, 1, 0, 20, 10, 20, 10, NULL)");
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
-  EXPECT_EQ(db.schema_version(), 7);
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
   Repository repo(db);
   const auto contacts = repo.list_surface_contacts(1);
   ASSERT_EQ(contacts.size(), 2u);

@@ -25,10 +25,13 @@ inline constexpr std::uint32_t kDeviceError = 1u << 2;   // a device failed duri
 inline constexpr std::uint32_t kHighResidual = 1u << 3;  // the wrench fit disagrees with the prior
 inline constexpr std::uint32_t kSaturated = 1u << 4;     // a load cell reading at its range limit
 inline constexpr std::uint32_t kFeedHold = 1u << 5;  // read while the stage stood in a feed hold, not sliding
-inline constexpr std::uint32_t kAll = (1u << 6) - 1;
+// The force-indentation curve was too noisy for its contact point and modulus to mean anything
+// (core/contact_fit.hpp): stored with its curve, but no number.
+inline constexpr std::uint32_t kTooNoisy = 1u << 6;
+inline constexpr std::uint32_t kAll = (1u << 7) - 1;
 // Names in bit order, for summaries and exports ("safety_limit", "no_contact", ...).
-inline constexpr std::array<const char*, 6> kNames = {"safety_limit",  "no_contact", "device_error",
-                                                      "high_residual", "saturated",  "feed_hold"};
+inline constexpr std::array<const char*, 7> kNames = {
+    "safety_limit", "no_contact", "device_error", "high_residual", "saturated", "feed_hold", "too_noisy"};
 }  // namespace sample_flags
 
 // What the caller supplies to start a scan.
@@ -94,15 +97,27 @@ struct SampleRecord {
   // registration, whose x_mm, y_mm are that position.
   double stage_x_mm = kMissing;
   double stage_y_mm = kMissing;
-  double contact_z_mm = kMissing;  // stage Z where contact was detected
-  double depth_mm = kMissing;      // indentation actually applied from contact
+  // Stage Z of contact: with contact_method "fit" the contact point fitted to the probe's
+  // force-indentation curve (core/contact_fit.hpp); "threshold" (scans stored before curves)
+  // where the sensed force crossed probe.contact_threshold_g.
+  double contact_z_mm = kMissing;
+  std::string contact_method = "fit";
+  double contact_sigma_mm = kMissing;  // standard uncertainty of a fitted contact
+  double depth_mm = kMissing;          // indentation from contact the force is read at
   std::array<double, 3> tau_before_g{kMissing, kMissing, kMissing};   // out of contact (tare)
   std::array<double, 3> tau_contact_g{kMissing, kMissing, kMissing};  // averaged, indented
   double theta_l_rad = kMissing;  // psi = [theta_L, delta] held while probing
   double delta_rad = kMissing;
   std::array<double, 3> force_n{kMissing, kMissing, kMissing};  // sensed force F_T_B (N)
+  // The normal force at depth_mm past contact (over the curve's baseline when fitted), and it
+  // divided by depth_mm.
   double normal_force_n = kMissing;
   double stiffness_n_per_mm = kMissing;
+  // Young's modulus of a Hertz fit of the curve (core/indentation.hpp: the tip's sphere, the
+  // sample's Poisson ratio and thin-layer correction), kPa; missing without a curve.
+  double modulus_kpa = kMissing;
+  double baseline_n = kMissing;  // the curve's force before contact
+  double fit_rms_n = kMissing;   // residual RMS of the curve's fit
   double residual = kMissing;    // consistency of the wrench estimate (N m)
   std::uint32_t flags = 0;       // sample_flags bits
   std::int64_t probe_order = 0;  // 0-based order in which the point was probed/chosen
@@ -110,6 +125,25 @@ struct SampleRecord {
   double started_s = kMissing;  // session clock (simulated or physical) at start/end of the cycle
   double finished_s = kMissing;
   std::string recorded_at;  // UTC wall time of the insert (set by insert_sample)
+};
+
+// One load-cell reading of a probe's force-indentation curve (stored with its sample).
+struct CurveReadingRecord {
+  double time_s = 0.0;      // session clock when its force acted
+  double stage_z_mm = 0.0;  // stage Z then, on the stage's track
+  std::array<double, 3> tau_g{0.0, 0.0, 0.0};
+  double normal_force_n = 0.0;  // sensed, along the contact normal
+};
+
+// A curve reading with the sample it belongs to, for exports.
+struct ScanCurveReading {
+  std::int64_t sample_id = 0;
+  int ix = 0;
+  int iy = 0;
+  double x_mm = kMissing;  // the sample's point in the scan's coordinates
+  double y_mm = kMissing;
+  double contact_z_mm = kMissing;  // the sample's contact (missing: none found)
+  CurveReadingRecord reading;
 };
 
 // One point of a continuous scan's surface registration lattice, as searched.

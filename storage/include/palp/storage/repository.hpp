@@ -27,10 +27,16 @@ class Repository {
   // Newest first.
   std::vector<ScanListing> list_scans();
 
-  // Inserts and commits one sample; returns its id. A second sample for the same scan and
-  // grid point throws StorageError(kDuplicate) and stores nothing; an unknown scan id
-  // throws StorageError(kConstraint) (foreign key).
-  std::int64_t insert_sample(const SampleRecord& sample);
+  // Inserts and commits one sample with its force-indentation curve (empty: none), in one
+  // transaction; returns its id. A second sample for the same scan and grid point throws
+  // StorageError(kDuplicate) and stores nothing; an unknown scan id throws
+  // StorageError(kConstraint) (foreign key); a non-finite curve reading or a contact_method
+  // other than "fit" / "threshold" throws std::invalid_argument, and nothing is stored.
+  std::int64_t insert_sample(const SampleRecord& sample, const std::vector<CurveReadingRecord>& curve = {});
+  // A sample's curve in the order it was read (empty for samples stored without one).
+  std::vector<CurveReadingRecord> list_curve(std::int64_t sample_id);
+  // Every curve reading of a scan with its sample, in probe order then reading order.
+  std::vector<ScanCurveReading> list_scan_curves(std::int64_t scan_id);
   // In probe order.
   std::vector<SampleRecord> list_samples(std::int64_t scan_id);
   std::int64_t count_samples(std::int64_t scan_id);
