@@ -182,6 +182,7 @@ RobotSetup read_robot(StrictTable t) {
   p.kappa = t.number(kKappa).value_or(p.kappa);
   deg(kThetaC, p.theta_c_rad);
   deg(kThetaLMin, p.theta_L_min_rad);
+  r.tip_radius_m = core::mm_to_m(t.value(kTipRadius));
   if (p.inner_diameter_primary_m >= p.outer_diameter_primary_m) {
     throw ConfigError(
         t.key(kDip),

@@ -156,7 +156,15 @@ ProbeConfig read_probe(StrictTable t, const rig::StageLimits& stage) {
   p.on_safety_limit = t.choice(kOnSafetyLimit) == "abort" ? SafetyPolicy::kAbort : SafetyPolicy::kSkip;
   p.jog_force_limit_g =
       t.number(kJogLimit).value_or(std::min(kJogLimit.fallback, p.safety_force_limit_g / 2.0));
+  p.method = t.choice(kProbeMethod) == "curve" ? ProbeMethod::kCurve : ProbeMethod::kThreshold;
+  p.curve_feed_mm_per_min = t.value(kCurveFeed);
+  p.curve_lead_mm = t.value(kCurveLead);
   t.finish();
+  if (p.curve_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
+    throw ConfigError(t.key(kCurveFeed),
+                      fmt::format("must be at most the stage's Z max rate ({:g} mm/min), got {:g}",
+                                  stage.max_rate_mm_per_min[2], p.curve_feed_mm_per_min));
+  }
   if (p.approach_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
     throw ConfigError(t.key(kApproachFeed),
                       fmt::format("must be at most the stage's Z max rate ({:g} mm/min), got {:g}",
@@ -201,6 +209,15 @@ SessionConfig read_session(StrictTable t) {
                : strategy == "continuous" ? Strategy::kContinuous
                                           : Strategy::kRaster;
   s.max_hold_s = t.value(kMaxHoldS);
+  t.finish();
+  return s;
+}
+
+SampleConfig read_sample(StrictTable t) {
+  SampleConfig s;
+  s.thickness_mm = t.number(kThicknessMm);
+  s.poisson_ratio = t.value(kPoissonRatio);
+  s.bonded = t.boolean(kBonded).value_or(s.bonded);
   t.finish();
   return s;
 }
@@ -390,6 +407,7 @@ ScanConfig parse_scan_config(std::string text, std::string source) {
   cfg.adaptive = read_adaptive_options(top.table(kAdaptiveTableKey), cfg.region.step_mm);
   cfg.continuous = read_continuous(StrictTable(top.table(kContinuousTableKey), kContinuousTable), cfg.region,
                                    cfg.stage, cfg.scan.strategy);
+  cfg.sample = read_sample(StrictTable(top.table(kSampleTableKey), kSampleTable));
   top.finish();
   return cfg;
 }
@@ -403,8 +421,23 @@ std::vector<const config::KeyTable*> scan_config_key_tables() {
   const std::vector<const config::KeyTable*> rig = rig::rig_key_tables();
   tables.insert(tables.end(), rig.begin(), rig.end());
   tables.insert(tables.end(), {&kRegionTable, &kProbeTable, &kTareTable, &kScanTable, &kCalibrationTable,
-                               &adaptive_key_table(), &kContinuousTable});
+                               &adaptive_key_table(), &kContinuousTable, &kSampleTable});
   return tables;
+}
+
+}  // namespace palp::scan
+
+namespace palp::scan {
+
+const char* to_string(ProbeMethod method) { return method == ProbeMethod::kCurve ? "curve" : "threshold"; }
+
+core::IndentedSample ScanConfig::indented_sample() const {
+  core::IndentedSample s;
+  s.tip_radius_m = robot.tip_radius_m;
+  s.poisson_ratio = sample.poisson_ratio;
+  if (sample.thickness_mm) s.thickness_m = core::mm_to_m(*sample.thickness_mm);
+  s.bonded = sample.bonded;
+  return s;
 }
 
 }  // namespace palp::scan

@@ -203,7 +203,8 @@ TEST(RigConfig, AMinimalFileReadsAsTheKeyListsDefaults) {
        {"inner_diameter_secondary_mm", {mm(p.inner_diameter_secondary_m), mm(p0.inner_diameter_secondary_m)}},
        {"kappa", {p.kappa, p0.kappa}},
        {"theta_c_deg", {deg(p.theta_c_rad), deg(p0.theta_c_rad)}},
-       {"theta_l_min_deg", {deg(p.theta_L_min_rad), deg(p0.theta_L_min_rad)}}});
+       {"theta_l_min_deg", {deg(p.theta_L_min_rad), deg(p0.theta_L_min_rad)}},
+       {"tip_radius_mm", {mm(real.robot.tip_radius_m), mm(RobotSetup{}.tip_radius_m)}}});
   EXPECT_FALSE(real.robot.configuration.has_value());  // "auto"
   EXPECT_EQ(keys::kConfiguration.text_fallback(), "auto");
 }

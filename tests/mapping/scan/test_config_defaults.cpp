@@ -111,7 +111,16 @@ TEST(ConfigDefaults, AMinimalScanConfigurationReadsAsTheKeyListsDefaults) {
        {"readings", {static_cast<double>(c.probe.readings), static_cast<double>(p0.readings)}},
        {"safety_force_limit_g", {c.probe.safety_force_limit_g, p0.safety_force_limit_g}},
        // min(100, 500 / 2): the fallback, with the default safety limit.
-       {"jog_force_limit_g", {c.probe.jog_force_limit_g, p0.jog_force_limit_g}}});
+       {"jog_force_limit_g", {c.probe.jog_force_limit_g, p0.jog_force_limit_g}},
+       {"curve_feed_mm_per_min", {c.probe.curve_feed_mm_per_min, p0.curve_feed_mm_per_min}},
+       {"curve_lead_mm", {c.probe.curve_lead_mm, p0.curve_lead_mm}}});
+  EXPECT_EQ(to_string(c.probe.method), keys::kProbeMethod.text_fallback());
+  EXPECT_EQ(to_string(p0.method), keys::kProbeMethod.text_fallback());
+  expect_key_defaults(table_named("sample"),
+                      {{"poisson_ratio", {c.sample.poisson_ratio, SampleConfig{}.poisson_ratio}}});
+  EXPECT_FALSE(c.sample.thickness_mm) << "a half-space by default";
+  EXPECT_TRUE(c.sample.bonded);
+  EXPECT_EQ(c.robot.tip_radius_m, core::mm_to_m(1.5));
   EXPECT_EQ(to_string(c.probe.on_safety_limit), keys::kOnSafetyLimit.text_fallback());
   EXPECT_EQ(to_string(p0.on_safety_limit), keys::kOnSafetyLimit.text_fallback());
 

@@ -21,6 +21,7 @@
 
 #include "palp/config/document.hpp"
 #include "palp/config/key_list.hpp"
+#include "palp/core/notation.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/types.hpp"
 #include "palp/mapping/rig/rig_config_keys.hpp"
@@ -62,8 +63,9 @@ struct LoadCellCalibration {
 };
 
 struct RobotSetup {
-  core::RobotParameters parameters;                  // SI, validated
-  std::optional<core::Configuration> configuration;  // empty: "auto"
+  core::RobotParameters parameters;                                // SI, validated
+  double tip_radius_m = core::mm_to_m(keys::kTipRadius.fallback);  // for indentation fits
+  std::optional<core::Configuration> configuration;                // empty: "auto"
 };
 
 struct GeometryConfig {

@@ -216,8 +216,14 @@ inline constexpr Key kConfiguration{
     .default_text = "\"auto\"",
     .doc = "\"auto\" (best sensing for the contact normal) or a table [robot.configuration]",
     .range_note = "\"auto\" or a table"};
-inline constexpr Key kRobotKeys[] = {kLength, kPitch, kDivision, kEp,     kEs,        kDop,          kDip,
-                                     kDos,    kDis,   kKappa,    kThetaC, kThetaLMin, kConfiguration};
+inline constexpr Key kTipRadius{.name = "tip_radius_mm",
+                                .unit = "mm",
+                                .range = {0.05, 50.0},
+                                .fallback = 1.5,
+                                .doc = "radius of the tip's sphere, for the indentation (modulus) fit"};
+inline constexpr Key kRobotKeys[] = {kLength, kPitch,     kDivision,  kEp,           kEs,
+                                     kDop,    kDip,       kDos,       kDis,          kKappa,
+                                     kThetaC, kThetaLMin, kTipRadius, kConfiguration};
 inline constexpr KeyTable kRobotTable{
     "robot", "the robot's model (Table II), the one the force sensing believes", kRobotKeys};
 

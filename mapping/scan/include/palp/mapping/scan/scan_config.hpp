@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "palp/config/key_list.hpp"
+#include "palp/core/indentation.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/sample_registration.hpp"
 #include "palp/core/types.hpp"
@@ -64,10 +65,14 @@ struct RegionConfig {
 enum class SafetyPolicy { kSkip, kAbort };
 enum class TarePolicy { kEveryPoint, kEveryRow, kOnce, kNever };
 enum class Strategy { kRaster, kAdaptive, kContinuous };
+// How a probe measures (probe_cycle.hpp): a fitted force-indentation curve, or the reading at
+// depth_mm past the threshold crossing (the definition of scans stored before curves).
+enum class ProbeMethod { kCurve, kThreshold };
 
 const char* to_string(SafetyPolicy policy);
 const char* to_string(TarePolicy policy);
 const char* to_string(Strategy strategy);
+const char* to_string(ProbeMethod method);
 
 struct ProbeConfig {
   double clearance_mm = keys::kClearanceMm.fallback;
@@ -84,6 +89,20 @@ struct ProbeConfig {
   // the scan's safety limit by default, since the operator drives the stage by hand (when the
   // file does not set it: 100 g, or half the safety limit when that is lower).
   double jog_force_limit_g = keys::kJogLimit.fallback;
+  ProbeMethod method = ProbeMethod::kThreshold;  // keys::kProbeMethod ("threshold")
+  // The force-indentation curve (probe_cycle.hpp): one stroke at this constant feed while the
+  // load cells stream, from curve_lead_mm above the expected contact to depth_mm past it.
+  double curve_feed_mm_per_min = keys::kCurveFeed.fallback;
+  double curve_lead_mm = keys::kCurveLead.fallback;
+};
+
+// [sample]: what the modulus fit needs to know of the sample (core/indentation.hpp).
+struct SampleConfig {
+  // The layer over a rigid substrate (its thickness at the probed points); absent: a
+  // half-space, no thin-layer correction.
+  std::optional<double> thickness_mm;
+  double poisson_ratio = keys::kPoissonRatio.fallback;
+  bool bonded = true;  // keys::kBonded
 };
 
 struct TareConfig {
@@ -166,6 +185,10 @@ struct ScanConfig : rig::RigConfig {
   CalibrationConfig calibration;
   adaptive::AdaptivePlannerOptions adaptive;  // [adaptive], read at load (the defaults when absent)
   ContinuousConfig continuous;
+  SampleConfig sample;
+
+  // The indentation model of the probed sample: [sample] with [robot].tip_radius_mm.
+  core::IndentedSample indented_sample() const;
 };
 
 // Throws core::ConfigError. Syntax errors: key "<source>:<line>:<column>".

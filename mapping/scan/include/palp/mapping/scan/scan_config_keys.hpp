@@ -51,9 +51,11 @@ inline constexpr Key kAdaptiveTableKey{
     .name = "adaptive", .type = Type::kTable, .doc = "the adaptive (Gaussian-process) strategy's options"};
 inline constexpr Key kContinuousTableKey{
     .name = "continuous", .type = Type::kTable, .doc = "the continuous (sliding) strategy's options"};
-inline constexpr Key kScanRootKeys[] = {kRegionTableKey,    kProbeTableKey,       kTareTableKey,
-                                        kScanTableKey,      kCalibrationTableKey, kAdaptiveTableKey,
-                                        kContinuousTableKey};
+inline constexpr Key kSampleTableKey{
+    .name = "sample", .type = Type::kTable, .doc = "the sample's layer, for the modulus fit"};
+inline constexpr Key kScanRootKeys[] = {kRegionTableKey,     kProbeTableKey,       kTareTableKey,
+                                        kScanTableKey,       kCalibrationTableKey, kAdaptiveTableKey,
+                                        kContinuousTableKey, kSampleTableKey};
 
 inline constexpr Key kOriginMm{
     .name = "origin_mm",
@@ -119,13 +121,17 @@ inline constexpr Key kDepthMm{.name = "depth_mm",
                               .fallback = 0.5,
                               .doc = "indentation from contact",
                               .range_note = ">= 0.001"};
-inline constexpr Key kSettleS{
-    .name = "settle_s", .unit = "s", .range = {0.0, 60.0}, .fallback = 0.2, .doc = "wait after indenting"};
-inline constexpr Key kProbeReadings{.name = "readings",
-                                    .type = Type::kInteger,
-                                    .range = {1.0, 1000.0},
-                                    .fallback = 8.0,
-                                    .doc = "load-cell readings averaged"};
+inline constexpr Key kSettleS{.name = "settle_s",
+                              .unit = "s",
+                              .range = {0.0, 60.0},
+                              .fallback = 0.2,
+                              .doc = "threshold method: wait after indenting"};
+inline constexpr Key kProbeReadings{
+    .name = "readings",
+    .type = Type::kInteger,
+    .range = {1.0, 1000.0},
+    .fallback = 8.0,
+    .doc = "threshold method: load-cell readings averaged (the contact search reads up to 4 a step)"};
 inline constexpr Key kSafetyLimit{.name = "safety_force_limit_g",
                                   .unit = "g",
                                   .range = kProbeForceG,
@@ -144,9 +150,29 @@ inline constexpr Key kJogLimit{.name = "jog_force_limit_g",
                                .default_text = "min({}, safety_force_limit_g / 2)",
                                .doc = "a console jog towards the sample stops at this sensed force",
                                .range_note = "<= safety_force_limit_g"};
-inline constexpr Key kProbeKeys[] = {kClearanceMm,      kApproachFeed,  kApproachStep, kSearchRange,
-                                     kContactThreshold, kDepthMm,       kSettleS,      kProbeReadings,
-                                     kSafetyLimit,      kOnSafetyLimit, kJogLimit};
+inline constexpr std::string_view kProbeMethodChoices[] = {"curve", "threshold"};
+inline constexpr Key kProbeMethod{
+    .name = "method",
+    .type = Type::kChoice,
+    .default_text = "\"threshold\"",
+    .doc = "curve (fit each probe's force-indentation curve: docs/measurement.md) or threshold (read at "
+           "depth_mm past the threshold crossing)",
+    .choices = kProbeMethodChoices};
+inline constexpr Key kCurveFeed{.name = "curve_feed_mm_per_min",
+                                .unit = "mm/min",
+                                .range = {1.0, 1e5},
+                                .fallback = 70.0,
+                                .doc = "curve method: the constant feed of the indentation stroke",
+                                .range_note = "<= the stage's Z max rate"};
+inline constexpr Key kCurveLead{
+    .name = "curve_lead_mm",
+    .unit = "mm",
+    .range = {0.05, 5.0},
+    .fallback = 0.25,
+    .doc = "curve method: the stroke starts this far above the expected contact (the baseline)"};
+inline constexpr Key kProbeKeys[] = {
+    kClearanceMm,   kApproachFeed, kApproachStep,  kSearchRange, kContactThreshold, kDepthMm,   kSettleS,
+    kProbeReadings, kSafetyLimit,  kOnSafetyLimit, kJogLimit,    kProbeMethod,      kCurveFeed, kCurveLead};
 inline constexpr KeyTable kProbeTable{"probe", "one probe cycle: search, indent, read, retract", kProbeKeys};
 
 inline constexpr std::string_view kTareChoices[] = {"every_point", "every_row", "once", "never"};
@@ -251,6 +277,25 @@ inline constexpr Key kMaxDepthError{
 inline constexpr Key kContinuousKeys[] = {kSpeed, kBinMm, kRegistrationStep, kMaxDepthError};
 inline constexpr KeyTable kContinuousTable{
     "continuous", "the sliding-palpation strategy (read whatever the strategy)", kContinuousKeys};
+
+// [sample]: what the modulus fit needs to know of the sample (core/indentation.hpp).
+inline constexpr Key kThicknessMm{
+    .name = "thickness_mm",
+    .unit = "mm",
+    .range = Range::positive(1e4),
+    .default_text = "(a half-space)",
+    .doc = "the layer's thickness over a rigid substrate (the thin-layer correction)"};
+inline constexpr Key kPoissonRatio{.name = "poisson_ratio",
+                                   .range = {0.0, 0.5},
+                                   .fallback = 0.5,
+                                   .doc = "the sample's Poisson ratio (silicone and tissue: about 0.5)"};
+inline constexpr Key kBonded{.name = "bonded",
+                             .type = Type::kBoolean,
+                             .default_text = "true",
+                             .doc = "the layer is bonded to its substrate (cast on it), else it lies on it"};
+inline constexpr Key kSampleKeys[] = {kThicknessMm, kPoissonRatio, kBonded};
+inline constexpr KeyTable kSampleTable{
+    "sample", "the probed sample, for the modulus fit (docs/measurement.md)", kSampleKeys};
 
 }  // namespace keys
 }  // namespace palp::scan
