@@ -113,9 +113,10 @@ TEST(ContinuousSession, TheStoredMapFindsTheBallsAndEstimatesTheFriction) {
   ASSERT_FALSE(report.friction_ratio_image.empty());
   EXPECT_TRUE(std::filesystem::exists(report.friction_ratio_image));
   const auto maps = h.repo().list_maps(h.scan_id());
-  ASSERT_EQ(maps.size(), 2u);
+  ASSERT_EQ(maps.size(), 3u);
   EXPECT_EQ(maps[0].kind, "stiffness");
   EXPECT_EQ(maps[1].kind, "friction_ratio");
+  EXPECT_EQ(maps[2].kind, "modulus") << "E from each bin's force at the known depth";
   EXPECT_TRUE(h.repo().list_peaks(maps[1].id).empty()) << "a friction map has no peaks";
 
   // The friction ratio estimates the simulated phantom's mu (0.3) everywhere on the grid.

@@ -51,6 +51,10 @@ struct SpringRig {
     psi = best_sensing_configuration(config.robot.parameters, config.geometry.contact_normal_B);
     config.robot.configuration = psi;
     config.region.safe_z_mm = 5.0;
+    // These fakes read averages, they do not stream: the threshold method's search and
+    // indentation are what they test (the curve's stroke is tested on the simulator,
+    // test_probe_curve.cpp).
+    config.probe.method = ProbeMethod::kThreshold;
     config.tare.policy = TarePolicy::kOnce;
     auto cells = std::make_unique<FakeLoadCells>([this] {
       if (on_read) on_read();

@@ -126,6 +126,7 @@ TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
 TEST(ProbeCycleStop, AStopRequestEndsTheSettling) {
   SpringRig r(12.0);
   // On a wall clock, eleven days of it: only the stop can end it (or the test's timeout fails it).
+  r.config.probe.method = ProbeMethod::kThreshold;  // the settling is the threshold method's
   r.config.probe.settle_s = 1e6;
   WatchedWallClock wall;
   std::atomic<bool> stop{false};

@@ -46,8 +46,15 @@ void collect(ScanHarness& h, Scan& s) {
   s.events = h.repo().list_events(h.scan_id());
 }
 
-Scan scan_with(const devices::sim::GrblFaults& stage_faults,
-               const std::string& config = read_fixture("test_one_ball.toml")) {
+// The one-ball scan measured by the threshold method: its indentation, settling and readings
+// are the moments a hold is placed at below, and a point measured again after a hold reads the
+// same value (a curve measured again reads other noise, and fits to a slightly other number).
+std::string threshold_config() {
+  return edit(read_fixture("test_one_ball.toml"), "contact_threshold_g = 3",
+              "contact_threshold_g = 3\nmethod = \"threshold\"");
+}
+
+Scan scan_with(const devices::sim::GrblFaults& stage_faults, const std::string& config = threshold_config()) {
   ScanHarness h(config);
   h.sim().set_faults(devices::sim::kStage, stage_faults);
   Scan s;
@@ -59,9 +66,7 @@ Scan scan_with(const devices::sim::GrblFaults& stage_faults,
 
 // A settling long enough (3 s) that a hold pressed 2.5 s after the lateral move to a point
 // lands in it: after the move, the search and the indentation, before the readings.
-std::string long_settle_config() {
-  return edit(read_fixture("test_one_ball.toml"), "settle_s = 0.1", "settle_s = 3");
-}
+std::string long_settle_config() { return edit(threshold_config(), "settle_s = 0.1", "settle_s = 3"); }
 
 // The operator presses feed hold `delay` after the lateral move to grid point (2, 2)
 // (stage X 75, Y 22.5; its first line there) and cycle start `release` later (0: never).

@@ -24,7 +24,9 @@ ScanResult run_dropping_after(ScanHarness& h, int lines) {
 }
 
 TEST(ScanRetractFailure, ADropInContactSaysTheTipMayStillBeOnTheSample) {
-  ScanHarness h(read_fixture("test_one_ball.toml"));
+  // The threshold method, whose indentation the count of lines below is placed in.
+  ScanHarness h(testing::edit(read_fixture("test_one_ball.toml"), "contact_threshold_g = 3",
+                              "contact_threshold_g = 3\nmethod = \"threshold\""));
   // 150 lines: the drop comes during the second point's contact search, past contact.
   const ScanResult r = run_dropping_after(h, 150);
   ASSERT_EQ(r.end, ScanEnd::kDeviceFailure);

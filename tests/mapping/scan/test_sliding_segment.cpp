@@ -36,11 +36,14 @@ struct SlideFixture {
   double contact_z_mm = 0.0;
   std::optional<core::Vector3> tare;
 
-  explicit SlideFixture(const std::string& text) : h(text), cycle(h.config(), h.rig(), h.psi()) {
+  explicit SlideFixture(const std::string& text)
+      : h(edit(text, "contact_threshold_g = 3", "contact_threshold_g = 3\nmethod = \"threshold\"")),
+        cycle(h.config(), h.rig(), h.psi()) {
     if (auto s = h.rig().robot.set_configuration(h.psi()); !s) throw std::runtime_error(s.error().describe());
     probe_at(kRowStartX, kRowY);
   }
-  // Contact and the baseline from one discrete probe.
+  // Contact and the baseline from one discrete probe (the threshold method: the crossing, as a
+  // continuous scan's registration finds it, and a value even where the limit is set low).
   void probe_at(double x_mm, double y_mm) {
     auto o = cycle.probe(0, 0, x_mm, y_mm, true);
     if (!o) throw std::runtime_error(o.error().describe());

@@ -10,9 +10,11 @@
 
 #include <fmt/format.h>
 
+#include "palp/core/contact_fit.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/rig/clock_seconds.hpp"
 #include "palp/mapping/rig/stoppable_wait.hpp"
+#include "palp/mapping/scan/probe/streamed_move.hpp"
 
 namespace palp::scan {
 namespace {
@@ -31,7 +33,22 @@ constexpr int kSearchLeadSteps = 3;
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
 
+// The curve's stroke ends this far past depth_mm below the expected contact: room for the
+// read-off window around depth_mm (kReadOffHalfWindowMm), for a contact up to 0.2 mm deeper
+// than expected (a neighbour 1 mm away on a 5 degree slope is 0.09 mm off), and readings
+// where the force rises fastest, which place the contact best (on 90 kPa at 60 mm/min going
+// 0.3 mm rather than 0.15 mm past the depth takes the contact's scatter from 0.022 to 0.018 mm).
+constexpr double kStrokeOvershootMm = 0.3;
+// The force at depth_mm is read off the readings within this of it: at 120 mm/min and 80 Hz
+// a reading every 0.025 mm, so about 4 readings each side.
+constexpr double kReadOffHalfWindowMm = 0.05;
+// After a threshold search the contact lies above the crossing by the force's pre-indent: 3 g
+// needs 0.55 mm of a 1.5 mm tip in 30 kPa silicone, the softest phantom the tests hold. The
+// stroke starts this far (and curve_lead_mm) above the crossing.
+constexpr double kThresholdPreIndentMm = 0.6;
+
 using rig::detail::elapsed_s;
+using rig::detail::seconds;
 
 std::array<double, 3> to_grams(const core::Vector3& tau_N) {
   return {core::newtons_to_grams(tau_N(0)), core::newtons_to_grams(tau_N(1)),
@@ -50,6 +67,7 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
       rig_(rig),
       psi_(psi),
       sensor_(config.robot.parameters),
+      indented_(config.indented_sample()),
       prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
       normal_B_(config.geometry.contact_normal_B.normalized()),
       travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
@@ -69,8 +87,12 @@ Expected<ProbeCycle::ForceReading> ProbeCycle::read_force(int readings) {
     }
     return tau.error();
   }
+  return sense(tau->tau_N);
+}
+
+ProbeCycle::ForceReading ProbeCycle::sense(const core::Vector3& tau_N) const {
   ForceReading r;
-  r.tau_N = tau->tau_N;
+  r.tau_N = tau_N;
   // Eq. (16)-(20) with the frictionless point-contact prior along the known normal; the
   // baseline tau measured out of contact at the same psi (tare) replaces grad E.
   const core::SensedWrench w = sensor_.sense(psi_, r.tau_N, prior_, tare_tau_N_);
@@ -189,9 +211,8 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
   return SearchResult::kNoContact;
 }
 
-Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, double stage_y_mm, bool tare,
-                                                        std::optional<double> predicted_contact_z_mm,
-                                                        double* contact_z_mm, ForceReading* at_contact) {
+Status ProbeCycle::arrive(double stage_x_mm, double stage_y_mm, bool tare,
+                          std::optional<double> predicted_contact_z_mm) {
   const ProbeConfig& probe = config_.probe;
   double travel_z = clearance_z_mm();
   if (predicted_contact_z_mm) {
@@ -205,8 +226,14 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, doubl
     if (!baseline) return baseline.error();
     tare_tau_N_ = baseline->tau_N;
   }
+  return devices::ok();
+}
 
-  const double lead_mm = kSearchLeadSteps * probe.approach_step_mm;
+Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, double stage_y_mm, bool tare,
+                                                        std::optional<double> predicted_contact_z_mm,
+                                                        double* contact_z_mm, ForceReading* at_contact) {
+  if (auto st = arrive(stage_x_mm, stage_y_mm, tare, predicted_contact_z_mm); !st) return st.error();
+  const double lead_mm = kSearchLeadSteps * config_.probe.approach_step_mm;
   const std::optional<double> expected = predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
   const double start_z = expected ? *expected - lead_mm : config_.region.safe_z_mm;
   return search_contact(start_z, contact_z_mm, at_contact);
@@ -286,6 +313,15 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
   }
 }
 
+Expected<ProbeOutcome> ProbeCycle::finish(ProbeOutcome out, std::uint32_t flag) {
+  out.sample.flags |= flag;
+  if (flag == flags::kSafetyLimit && config_.probe.on_safety_limit == SafetyPolicy::kAbort)
+    out.abort_scan = true;
+  if (auto st = retract(); !st) return st.error();
+  out.sample.finished_s = elapsed_s(rig_.clock);
+  return out;
+}
+
 Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, double y_mm, bool tare,
                                               bool* held) {
   const ProbeConfig& probe = config_.probe;
@@ -304,6 +340,19 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   s.theta_l_rad = psi_.theta_L_rad;
   s.delta_rad = psi_.delta_rad;
   s.started_s = elapsed_s(rig_.clock);
+  s.contact_method = probe.method == ProbeMethod::kCurve ? "fit" : "threshold";
+
+  // The curve around the neighbour's fitted contact, without a search.
+  if (probe.method == ProbeMethod::kCurve && last_contact_z_mm_) {
+    const double expected = *last_contact_z_mm_;
+    if (auto st = arrive(stage_xy[0], stage_xy[1], tare, std::nullopt); !st) return st.error();
+    if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
+    bool conclusive = false;
+    auto measured = measure_curve(out, expected - probe.curve_lead_mm,
+                                  expected + probe.depth_mm + kStrokeOvershootMm, &conclusive, held);
+    if (!measured || conclusive || *held || measured->stopped) return measured;
+    tare = false;  // just taken
+  }
 
   double contact_z = 0.0;
   ForceReading at_contact;
@@ -311,17 +360,10 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   if (!found) return found.error();
   if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
 
-  auto finish = [&](std::uint32_t flag) -> Expected<ProbeOutcome> {
-    s.flags |= flag;
-    if (flag == flags::kSafetyLimit && probe.on_safety_limit == SafetyPolicy::kAbort) out.abort_scan = true;
-    if (auto st = retract(); !st) return st.error();
-    s.finished_s = elapsed_s(rig_.clock);
-    return out;
-  };
   switch (*found) {
-    case SearchResult::kNoContact: return finish(flags::kNoContact);
-    case SearchResult::kSafety: return finish(flags::kSafetyLimit);
-    case SearchResult::kSaturated: return finish(flags::kSaturated);
+    case SearchResult::kNoContact: return finish(std::move(out), flags::kNoContact);
+    case SearchResult::kSafety: return finish(std::move(out), flags::kSafetyLimit);
+    case SearchResult::kSaturated: return finish(std::move(out), flags::kSaturated);
     case SearchResult::kStopped: {
       out.stopped = true;
       if (auto st = retract(); !st) return st.error();
@@ -329,6 +371,130 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
     }
     case SearchResult::kContact: break;
   }
+  if (probe.method == ProbeMethod::kThreshold) return measure_at_threshold(std::move(out), contact_z, held);
+
+  // The crossing triggers the curve: the contact lies above it by the force's pre-indent.
+  bool conclusive = false;
+  auto measured = measure_curve(std::move(out), contact_z - kThresholdPreIndentMm - probe.curve_lead_mm,
+                                contact_z + probe.depth_mm + kStrokeOvershootMm, &conclusive, held);
+  if (!measured || conclusive || *held || measured->stopped) return measured;
+  // Even around the crossing the curve did not show its contact: nothing to fit.
+  return finish(std::move(*measured), flags::kNoContact);
+}
+
+Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
+                                                 bool* conclusive, bool* held) {
+  const ProbeConfig& probe = config_.probe;
+  storage::SampleRecord& s = out.sample;
+  *conclusive = false;
+  const double z_max = core::m_to_mm(rig_.stage.travel_m().second(2));
+  to_z_mm = std::min(to_z_mm, z_max);
+  if (auto st = move_z(from_z_mm, travel_feed_mm_per_min_); !st) return st.error();
+  const std::uint64_t holds_before = rig_.stage.holds_seen();
+  auto start = rig_.stage.report();
+  if (!start) return start.error();
+  core::Vector3 to_S_m = core::mm_to_m(position_mm_);
+  to_S_m(2) = core::mm_to_m(to_z_mm);
+  StreamedMoveOptions options;
+  options.safety_force_limit_N = core::grams_to_newtons(probe.safety_force_limit_g);
+  auto moved = streamed_move(
+      rig_, *start, to_S_m, probe.curve_feed_mm_per_min,
+      [this](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior_, tare_tau_N_); }, options,
+      [this] { return stop_requested(); });
+  position_stale_ = true;  // the stroke may have ended anywhere on its way
+  if (!moved) return moved.error();
+  if (moved->stopped) {
+    out.stopped = true;
+    if (auto st = retract(); !st) return st.error();
+    return out;
+  }
+  // A halt at the force limit is a feed hold of our own: it ends the curve, flagged, whatever
+  // the stage reports of holds.
+  const bool halted = moved->saturation || moved->over_limit;
+  if (!halted) {
+    if (auto still_held = rig_.stage.poll_hold(); !still_held) return still_held.error();
+    if (rig_.stage.holds_seen() != holds_before) {
+      // The stroke was interrupted: measure again (the retract waits for the cycle start).
+      *held = true;
+      if (auto st = retract(); !st) return st.error();
+      return out;
+    }
+  }
+
+  std::vector<core::CurvePoint> points;
+  std::vector<ForceReading> forces;
+  points.reserve(moved->readings.size());
+  forces.reserve(moved->readings.size());
+  out.curve.reserve(moved->readings.size());
+  moved->for_each_on_track([&](const StreamedReading& r) {
+    const ForceReading f = sense(r.tau_N);
+    const double z_m = moved->track.position_at(r.acted)(2);
+    points.push_back({z_m, f.normal_N});
+    forces.push_back(f);
+    out.curve.push_back({seconds(r.acted), core::m_to_mm(z_m), to_grams(r.tau_N), f.normal_N});
+  });
+  if (halted) {
+    *conclusive = true;
+    return finish(std::move(out), moved->saturation ? flags::kSaturated : flags::kSafetyLimit);
+  }
+
+  core::ContactFitOptions fit_options;
+  fit_options.min_rise_n = core::grams_to_newtons(probe.contact_threshold_g);
+  // A contact more uncertain than a fifth of the depth leaves the modulus uncertain by about a
+  // third (dE / E ~ 1.5 dz / d): too noisy to report.
+  fit_options.max_contact_sigma_m = 0.2 * core::mm_to_m(probe.depth_mm);
+  const core::ContactFit fit = core::fit_contact(points, indented_, fit_options);
+  const double depth_m = core::mm_to_m(probe.depth_mm);
+  const double window_m = core::mm_to_m(kReadOffHalfWindowMm);
+  // The stroke holds the contact when it has baseline before it and reaches the depth past it.
+  const double z_from_m = core::mm_to_m(from_z_mm);
+  const bool placed = fit.status != core::ContactFitStatus::kNoContact &&
+                      fit.z_contact_m - z_from_m >= 0.5 * core::mm_to_m(probe.curve_lead_mm) &&
+                      fit.z_contact_m + depth_m + window_m <= core::mm_to_m(to_z_mm) + 1e-9;
+  if (!placed) {
+    // Missed: the caller searches and strokes again from where this one ended.
+    out.curve.clear();
+    return out;
+  }
+  *conclusive = true;
+  s.contact_z_mm = core::m_to_mm(fit.z_contact_m);
+  s.contact_sigma_mm = core::m_to_mm(fit.contact_sigma_m);
+  s.baseline_n = fit.baseline_n;
+  s.fit_rms_n = fit.rms_n;
+  if (!fit.fitted()) return finish(std::move(out), flags::kTooNoisy);
+  last_contact_z_mm_ = s.contact_z_mm;
+
+  const double force_n = core::force_at_depth_n(points, fit, depth_m, window_m);
+  if (!std::isfinite(force_n)) return finish(std::move(out), flags::kTooNoisy);
+  // tau and the force vector: the readings in the read-off window, averaged.
+  core::Vector3 tau = core::Vector3::Zero();
+  core::Vector3 F = core::Vector3::Zero();
+  double residual = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (std::abs(points[i].z_m - (fit.z_contact_m + depth_m)) > window_m) continue;
+    tau += forces[i].tau_N;
+    F += forces[i].F_T_B;
+    residual += forces[i].residual;
+    ++n;
+  }
+  if (n > 0) {
+    s.tau_contact_g = to_grams(tau / n);
+    s.force_n = {F(0) / n, F(1) / n, F(2) / n};
+    s.residual = residual / n;
+  }
+  s.depth_mm = probe.depth_mm;
+  s.normal_force_n = force_n;
+  s.stiffness_n_per_mm = force_n / probe.depth_mm;
+  s.modulus_kpa = fit.modulus_pa * 1e-3;
+  if (auto st = retract(); !st) return st.error();
+  s.finished_s = elapsed_s(rig_.clock);
+  return out;
+}
+
+Expected<ProbeOutcome> ProbeCycle::measure_at_threshold(ProbeOutcome out, double contact_z, bool* held) {
+  const ProbeConfig& probe = config_.probe;
+  storage::SampleRecord& s = out.sample;
   s.contact_z_mm = contact_z;
   last_contact_z_mm_ = contact_z;
 
@@ -350,8 +516,8 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
     if (auto st = retract(); !st) return st.error();
     return out;
   }
-  if (r->saturated) return finish(flags::kSaturated);
-  if (over_safety_limit(*r)) return finish(flags::kSafetyLimit);
+  if (r->saturated) return finish(std::move(out), flags::kSaturated);
+  if (over_safety_limit(*r)) return finish(std::move(out), flags::kSafetyLimit);
 
   s.depth_mm = probe.depth_mm;
   s.tau_contact_g = to_grams(r->tau_N);

@@ -13,7 +13,6 @@
 namespace palp::scan {
 namespace {
 
-using devices::DeviceErrorKind;
 using devices::Expected;
 using devices::StageReport;
 
@@ -55,8 +54,8 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
                                          options_.safety_force_limit_N};
   auto moved = streamed_move(
       rig_, *start, to_S_m, feed_mm_per_min,
-      [&](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior, tare_tau_N_); }, move_options,
-      [this] { return stop_requested(); });
+      [&](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior, tare_tau_N_); },
+      move_options, [this] { return stop_requested(); });
   if (!moved) return moved.error();
   if (moved->saturation) return *moved->saturation;
 
@@ -69,7 +68,8 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
   // stage was seen standing at the end show no sliding.
   auto last_report = out.reports.begin();
   moved->for_each_on_track([&](const StreamedReading& a) {
-    while (std::next(last_report) != out.reports.end() && std::next(last_report)->time <= a.acted) ++last_report;
+    while (std::next(last_report) != out.reports.end() && std::next(last_report)->time <= a.acted)
+      ++last_report;
     SlidingReading s;
     s.time = a.acted;
     s.p_SO_S = moved->track.position_at(a.acted);

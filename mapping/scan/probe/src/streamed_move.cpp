@@ -10,8 +10,8 @@ using devices::DeviceErrorKind;
 using devices::Expected;
 using devices::StageReport;
 
-Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const StageReport& start, const core::Vector3& to_S_m,
-                                            double feed_mm_per_min,
+Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const StageReport& start,
+                                            const core::Vector3& to_S_m, double feed_mm_per_min,
                                             const SenseTau& sense, const StreamedMoveOptions& options,
                                             const std::function<bool()>& stop) {
   StreamedMoveOutcome out;

@@ -61,7 +61,7 @@ devices::Expected<StepEnd> PointStrategy::run_unit(SessionRun& run) {
   sample.scan_id = run.scan_id;
   sample.probe_order = order_++;
   sample.strategy = sequence.strategy_name();
-  run.repository.insert_sample(sample);  // committed before the next probe starts
+  run.repository.insert_sample(sample, outcome->curve);  // with its curve, committed before the next probe
   ++done_;
   ++probed_;
   sequence.observe(point, sample.stiffness_n_per_mm);

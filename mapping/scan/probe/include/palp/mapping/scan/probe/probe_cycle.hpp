@@ -1,11 +1,23 @@
 #pragma once
-// One probe of one grid point: lateral move at clearance, tare
-// out of contact when asked, contact search, indentation by the probe depth from contact,
-// settling, averaged readings, the contact wrench from the intrinsic sensor with the
-// frictionless point-contact prior along the known normal, stiffness = normal force /
-// depth, retraction.
+// One probe of one grid point: lateral move at clearance, tare out of contact when asked, the
+// force-indentation curve, the contact point and modulus fitted to it, retraction.
 //
-// Contact is the stage Z where the sensed normal force crosses the contact threshold,
+// The curve (probe.method = "curve", the default) is one stroke at probe.curve_feed while the
+// load cells stream, each reading placed on the stage's track at the time its force acted
+// (streamed_move.hpp) and sensed with the frictionless point-contact prior along the known
+// normal. It runs from probe.curve_lead_mm above the expected contact to depth_mm past it (and
+// a little more, kStrokeOvershootMm): the expected contact is the last fitted one (the
+// neighbour's), so that most points need no search at all. When there is none, or the stroke
+// missed the contact (too little baseline before it, or the depth not reached), the threshold
+// search below finds it first and the stroke runs again around it: the threshold is only the
+// trigger. core/contact_fit.hpp then fits the contact point, the baseline and Young's
+// modulus; normal_force_n is the force at exactly depth_mm past the fitted contact, read off
+// the curve, and stiffness that over depth_mm. A curve without contact is flagged no_contact, a
+// curve cut short by the safety limit safety_limit (or saturated), a curve too noisy to fit
+// too_noisy: each keeps its curve and gets no number.
+//
+// probe.method = "threshold" is the definition of scans stored before curves:
+// contact is the stage Z where the sensed normal force crosses the contact threshold,
 // interpolated linearly between the last search step below it and the first above, and
 // the probe depth is measured from there. On soft tissue the crossing lies a
 // little past the untouched surface (Hertz: 3 g needs ~0.27 mm of a 1.5 mm tip in 90 kPa
@@ -14,6 +26,9 @@
 // point (a Hertz fit F^(2/3) ~ z to the few low-force search readings scatters the depth,
 // and so the stiffness, about five times more). Every point uses the
 // same definition, so stiffness values compare.
+//
+// In the threshold method, the probe indents by depth_mm from that crossing, settles and
+// averages probe.readings.
 //
 // A feed hold reported between the start of the indentation and the end of the readings
 // (the stage asked once more after them, since a stage standing still shows a hold only
@@ -26,6 +41,7 @@
 #include <atomic>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "palp/core/force_sensor.hpp"
 #include "palp/core/types.hpp"
@@ -42,10 +58,11 @@ namespace palp::scan {
 
 // What one probe measured. Flags use storage::sample_flags.
 struct ProbeOutcome {
-  storage::SampleRecord sample;  // everything but scan_id, probe_order, strategy
-  bool abort_scan = false;       // safety limit hit with on_safety_limit = "abort"
-  bool stopped = false;          // the stop request came mid-probe: nothing measured, tip retracted
-  int remeasured = 0;            // times the probe started over after a feed hold (header comment)
+  storage::SampleRecord sample;                    // everything but scan_id, probe_order, strategy
+  std::vector<storage::CurveReadingRecord> curve;  // the curve method's force-indentation curve
+  bool abort_scan = false;                         // safety limit hit with on_safety_limit = "abort"
+  bool stopped = false;  // the stop request came mid-probe: nothing measured, tip retracted
+  int remeasured = 0;    // times the probe started over after a feed hold (header comment)
 };
 
 // The stage and robot a probe cycle drives, and the clock that times it. Capabilities
@@ -61,7 +78,8 @@ class ProbeCycle {
   devices::Expected<ProbeOutcome> probe(int ix, int iy, double x_mm, double y_mm, bool tare);
 
   // The stage Z of contact at stage (x_mm, y_mm), without indenting: the same lateral move
-  // at clearance, tare and contact search as probe(), then the retraction. Empty: no contact
+  // at clearance, tare and contact search as probe() (the threshold crossing), then the
+  // retraction. Empty: no contact
   // within probe.search_range_mm. A prediction of the contact (e.g. extrapolated from the
   // neighbours of a coarse lattice, where a tilted surface changes more between points than
   // the clearance) lowers the lateral move to clearance_mm below it when that is lower, and
@@ -103,7 +121,21 @@ class ProbeCycle {
   // Sleeps on the rig clock in short slices so that a stop request ends the wait; false if stopped.
   bool settle(double seconds);
 
+  // The sensed force of one averaged reading, or of one streamed tau.
+  ForceReading sense(const core::Vector3& tau_N) const;
   devices::Expected<ForceReading> read_force(int readings);
+  // The curve method from where approach() left the stage (lateral move and tare done): the
+  // stroke from `from_z_mm` to `to_z_mm`, the fit, the sample's numbers. `conclusive` is false
+  // when the stroke missed the contact (the caller searches and strokes again).
+  devices::Expected<ProbeOutcome> measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
+                                                bool* conclusive, bool* held);
+  // The threshold method's indentation, settling and readings from the crossing.
+  devices::Expected<ProbeOutcome> measure_at_threshold(ProbeOutcome out, double contact_z_mm, bool* held);
+  // The lateral move at clearance and the tare (what every probe starts with).
+  devices::Status arrive(double stage_x_mm, double stage_y_mm, bool tare,
+                         std::optional<double> predicted_contact_z_mm);
+  // Retracts, stamps the end and returns `out` with `flag` set.
+  devices::Expected<ProbeOutcome> finish(ProbeOutcome out, std::uint32_t flag);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
   devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
@@ -120,6 +152,7 @@ class ProbeCycle {
   rig::Rig rig_;
   core::Configuration psi_;
   core::IntrinsicForceSensor sensor_;
+  core::IndentedSample indented_;
   core::WrenchPrior prior_;
   core::Vector3 normal_B_;
   double travel_feed_mm_per_min_;

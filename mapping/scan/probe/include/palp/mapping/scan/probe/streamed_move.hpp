@@ -63,8 +63,8 @@ using SenseTau = std::function<core::SensedWrench(const core::Vector3& tau_N)>;
 // the load cells stream; `stop` (may be empty) is asked between readings. Device failures come
 // back as the error, the stage halted first where it still answers.
 devices::Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const devices::StageReport& start,
-                                                     const core::Vector3& to_S_m,
-                                                     double feed_mm_per_min, const SenseTau& sense,
+                                                     const core::Vector3& to_S_m, double feed_mm_per_min,
+                                                     const SenseTau& sense,
                                                      const StreamedMoveOptions& options,
                                                      const std::function<bool()>& stop);
 

@@ -1,0 +1,142 @@
+// The curve method of the probe cycle on the simulator, against the simulated world's truth:
+// the fitted contact point against the untouched surface, Young's modulus against the local
+// modulus, the stiffness at the true depth against Hertz + Dimitriadis there. Uniform phantoms
+// of 30, 90 and 200 kPa, 10 to 25 mm thick, with the paper's load-cell noise (+-10 g).
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "palp/core/notation.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
+#include "test_scan_session_support.hpp"
+
+namespace palp::scan {
+namespace {
+
+using testing::edit;
+using testing::read_fixture;
+using testing::ScanHarness;
+namespace flags = storage::sample_flags;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+struct CurveStats {
+  int measured = 0;
+  int flagged = 0;
+  double contact_rms_mm = 0.0;
+  double contact_mean_mm = 0.0;
+  double modulus_ratio = 0.0;     // median of fitted E / the simulator's local E
+  double stiffness_ratio = 0.0;   // median of stiffness / the simulator's force at 0.5 mm over 0.5 mm
+  double contact_sigma_mm = 0.0;  // median stated uncertainty
+  double seconds_per_point = 0.0;
+};
+
+// A uniform phantom of `modulus_kpa` and `thickness_mm`, tilted by `tilt_x_deg`, probed on an
+// 8 x 4 mm grid (45 points) with the default curve settings, [sample] telling its thickness.
+CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg = 0.0) {
+  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
+  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
+  text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(thickness_mm));
+  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = " + std::to_string(tilt_x_deg));
+  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
+  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
+  text = edit(text, "thickness_mm  = 15", "thickness_mm  = " + std::to_string(thickness_mm));  // [sample]
+  ScanHarness h(text);
+  ProbeCycle cycle(h.config(), h.rig(), h.psi());
+  EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
+  const devices::sim::World& world = h.world();
+  const Eigen::Vector2d sample_origin = world.stage_xy_over_sample_mm(Eigen::Vector2d::Zero());
+  const double radius_m = world.config().robot.tip_radius_mm * 1e-3;
+  std::vector<double> dz, e_ratio, k_ratio, sigma, seconds;
+  CurveStats out;
+  for (const auto& p : h.plan().points) {
+    auto o = cycle.probe(p.ix, p.iy, p.x_mm, p.y_mm, p.ix == 0);
+    EXPECT_TRUE(o) << o.error().describe();
+    if (!o) break;
+    if (o->sample.flags != 0) {
+      ++out.flagged;
+      continue;
+    }
+    const Eigen::Vector2d p_K_mm = sample_origin - Eigen::Vector2d(p.x_mm, p.y_mm);
+    const double x_m = p_K_mm.x() * 1e-3;
+    const double y_m = p_K_mm.y() * 1e-3;
+    dz.push_back(o->sample.contact_z_mm - world.contact_stage_z_mm({p.x_mm, p.y_mm}));
+    e_ratio.push_back(o->sample.modulus_kpa * 1e3 / world.phantom().modulus_pa(x_m, y_m));
+    const double k_true = world.phantom().normal_force_n(x_m, y_m, 0.5e-3, radius_m) / 0.5;
+    k_ratio.push_back(o->sample.stiffness_n_per_mm / k_true);
+    sigma.push_back(o->sample.contact_sigma_mm);
+    seconds.push_back(o->sample.finished_s - o->sample.started_s);
+    EXPECT_EQ(o->sample.contact_method, "fit");
+    EXPECT_FALSE(o->curve.empty());
+  }
+  out.measured = static_cast<int>(dz.size());
+  for (const double d : dz) {
+    out.contact_rms_mm += d * d / dz.size();
+    out.contact_mean_mm += d / dz.size();
+  }
+  out.contact_rms_mm = std::sqrt(out.contact_rms_mm);
+  out.modulus_ratio = median(e_ratio);
+  out.stiffness_ratio = median(k_ratio);
+  out.contact_sigma_mm = median(sigma);
+  out.seconds_per_point = median(seconds);
+  std::printf(
+      "%g kPa, %g mm, tilt %g deg: %d measured, %d flagged; contact rms %.4f mm (mean %+.4f, stated %.4f); "
+      "E ratio %.4f, stiffness ratio %.4f; %.2f s a point\n",
+      modulus_kpa, thickness_mm, tilt_x_deg, out.measured, out.flagged, out.contact_rms_mm,
+      out.contact_mean_mm, out.contact_sigma_mm, out.modulus_ratio, out.stiffness_ratio,
+      out.seconds_per_point);
+  return out;
+}
+
+void expect_true_to_the_sample(const CurveStats& s) {
+  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
+  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.03) << "median Young's modulus against the local truth";
+  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.03) << "median stiffness at 0.5 mm against Hertz + Dimitriadis";
+  // The stated uncertainty is the scatter's size.
+  EXPECT_GT(s.contact_sigma_mm, 0.5 * s.contact_rms_mm);
+  EXPECT_LT(s.contact_sigma_mm, 2.0 * s.contact_rms_mm);
+}
+
+// On 30 kPa the force at 0.5 mm is 2.6 g against about 1 g of noise a reading: the contact
+// scatters about 0.05 mm, the stiffness read at depth with it (measured: E 1.01, stiffness 0.96).
+TEST(ProbeCurve, SoftThinSilicone) {
+  const CurveStats s = probe_uniform(30.0, 10.0);
+  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
+  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.03);
+  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.06);
+  EXPECT_LT(s.contact_rms_mm, 0.08);
+}
+
+TEST(ProbeCurve, MediumSilicone) {
+  const CurveStats s = probe_uniform(90.0, 15.0);
+  expect_true_to_the_sample(s);
+  EXPECT_LT(s.contact_rms_mm, 0.03);
+}
+
+TEST(ProbeCurve, StiffThickSilicone) {
+  const CurveStats s = probe_uniform(200.0, 25.0);
+  expect_true_to_the_sample(s);
+  EXPECT_LT(s.contact_rms_mm, 0.02);
+}
+
+// 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, but the
+// contact comes out 0.04 mm high and E 5 % low (measured): the tilted surface pushes the tip off
+// the known normal, which the point-contact prior does not model yet.
+TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
+  const CurveStats s = probe_uniform(200.0, 25.0, 5.0);
+  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
+  EXPECT_LT(s.contact_rms_mm, 0.06);
+  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.08);
+  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.05);
+}
+
+}  // namespace
+}  // namespace palp::scan
