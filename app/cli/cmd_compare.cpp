@@ -44,16 +44,18 @@ struct Row {
   compare::PeakScore score;
   std::vector<Eigen::Vector2d> balls;
   nlohmann::json json;
+  compare::ModulusSummary modulus;
 };
 
 Row row_of(const compare::StrategyRun& run) {
-  return {scan::to_string(run.strategy), run.probes,           run.probes, run.duration_s, run.score,
-          run.balls_stage_xy_mm,         compare::to_json(run)};
+  return {
+      scan::to_string(run.strategy), run.probes, run.probes, run.duration_s, run.score, run.balls_stage_xy_mm,
+      compare::to_json(run),         run.modulus};
 }
 
 Row row_of(const compare::ContinuousRun& run) {
-  return {"continuous", std::nullopt,          run.samples,          run.duration_s,
-          run.score,    run.balls_stage_xy_mm, compare::to_json(run)};
+  return {"continuous", std::nullopt,          run.samples,           run.duration_s,
+          run.score,    run.balls_stage_xy_mm, compare::to_json(run), run.modulus};
 }
 
 // "raster,adaptive": each known name once, in the order given.
@@ -126,6 +128,30 @@ void print_table(const std::vector<Row>& rows, std::ostream& out) {
   for (std::size_t i = 0; i < first.balls.size(); ++i) {
     out << fmt::format("{:<5} {:>8.2f} {:>8.2f}", i + 1, first.balls[i].x(), first.balls[i].y());
     for (const Row& r : rows) out << fmt::format(" {:>16}", error_cell(r.score.errors_mm[i]));
+    out << "\n";
+  }
+  // Both numbers of the map: stiffness at the true depth and Young's modulus (docs/measurement.md).
+  out << fmt::format("{:<11} {:>16}", "strategy", "median_E_kPa");
+  for (std::size_t i = 0; i < first.balls.size(); ++i)
+    out << fmt::format(" {:>14}", fmt::format("ball{}_E_kPa", i + 1));
+  out << "\n";
+  for (const Row& r : rows) {
+    out << fmt::format(
+        "{:<11} {:>16}", r.name,
+        std::isfinite(r.modulus.median_kpa) ? fmt::format("{:.1f}", r.modulus.median_kpa) : "-");
+    for (const auto& ball : first.balls) {
+      // The modulus peak nearest the ball, within 2 mm.
+      std::string cell = "-";
+      double best = 2.0;
+      for (const field::Peak& p : r.modulus.peaks) {
+        const double d = std::hypot(p.x_mm - ball.x(), p.y_mm - ball.y());
+        if (d < best) {
+          best = d;
+          cell = fmt::format("{:.1f}", p.stiffness_n_per_mm);
+        }
+      }
+      out << fmt::format(" {:>14}", cell);
+    }
     out << "\n";
   }
 }

@@ -1,4 +1,5 @@
-// `palpate export`: the samples of a scan (the readings of a continuous one) as CSV or JSON.
+// `palpate export`: the samples of a scan (the readings of a continuous one), or with --curves
+// its probes' force-indentation curves, as CSV or JSON.
 
 #include <fstream>
 #include <memory>
@@ -23,6 +24,7 @@ void register_export_command(CLI::App& app, CommandContext& ctx) {
     std::string format;
     std::string out;
     std::string db = kDefaultDb;
+    bool curves = false;
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("export",
@@ -31,6 +33,9 @@ void register_export_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("ID", opts->id, "scan id or UUID")->required();
   cmd->add_option("--format", opts->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
   cmd->add_option("--out", opts->out, "output file (default: standard output)");
+  cmd->add_flag(
+      "--curves", opts->curves,
+      "the probes' force-indentation curves, one row per load-cell reading (not for continuous scans)");
   cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
@@ -38,6 +43,11 @@ void register_export_command(CLI::App& app, CommandContext& ctx) {
       storage::Repository repo(db);
       const storage::ScanRecord scan = scan_by_id_or_uuid(repo, opts->id, opts->db);
       const bool continuous = scan.strategy == scan::to_string(scan::Strategy::kContinuous);
+      if (opts->curves && continuous)
+        throw UsageError(
+            fmt::format("--curves: scan {} is continuous: its lines have readings, not probe curves "
+                        "(export it without --curves)",
+                        scan.id));
       const auto samples = continuous ? std::vector<storage::SampleRecord>{} : repo.list_samples(scan.id);
       const auto readings = continuous ? repo.list_readings(scan.id) : std::vector<storage::ReadingRecord>{};
       std::ofstream file;
@@ -46,6 +56,21 @@ void register_export_command(CLI::App& app, CommandContext& ctx) {
         if (!file) throw UsageError(fmt::format("--out: cannot write '{}'", opts->out));
       }
       std::ostream& out = opts->out.empty() ? ctx.out : file;
+      if (opts->curves) {
+        const auto curves = repo.list_scan_curves(scan.id);
+        if (opts->format == "csv") {
+          scan::write_curves_csv(out, curves);
+        } else {
+          scan::write_curves_json(out, scan, curves);
+        }
+        out.flush();
+        if (!out) throw UsageError(fmt::format("--out: writing '{}' failed", opts->out));
+        if (!opts->out.empty())
+          ctx.err << fmt::format("wrote {} of scan {} to {}\n",
+                                 counted(static_cast<long long>(curves.size()), "curve reading"), scan.id,
+                                 opts->out);
+        return;
+      }
       if (continuous) {
         if (opts->format == "csv") {
           scan::write_readings_csv(out, readings);

@@ -80,6 +80,9 @@ nlohmann::json report_json(const storage::ScanRecord& scan, const scan::MapRepor
                       {"peaks", report.peaks}};
   if (!report.posterior_std_image.empty()) j["posterior_std_image"] = report.posterior_std_image.string();
   if (!report.friction_ratio_image.empty()) j["friction_ratio_image"] = report.friction_ratio_image.string();
+  j["contact"] = report.contact;
+  j["modulus"] = report.modulus ? scan::modulus_json(*report.modulus) : nlohmann::json(nullptr);
+  if (!report.contact_image.empty()) j["contact_image"] = report.contact_image.string();
   return j;
 }
 

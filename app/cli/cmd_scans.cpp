@@ -154,8 +154,34 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         json flags = json::object();
         for (const auto& [name, n] : sum.flag_counts) flags[name] = n;
         json map_list = json::array();
+        json modulus = nullptr;
+        std::vector<double> moduli;
+        for (const auto& smp : samples)
+          if (smp.flags == 0 && std::isfinite(smp.modulus_kpa)) moduli.push_back(smp.modulus_kpa);
+        std::sort(moduli.begin(), moduli.end());
+        if (!moduli.empty()) {
+          modulus = {{"image", nullptr},
+                     {"min_kpa", moduli.front()},
+                     {"median_kpa", moduli[moduli.size() / 2]},
+                     {"max_kpa", moduli.back()},
+                     {"peaks", json::array()}};
+        }
         for (const auto& m : maps) {
           json peaks = json::array();
+          if (m.kind == "modulus" && !modulus.is_null()) {
+            // The newest modulus map's image and peaks (their values are in kPa).
+            modulus["image"] = m.image_path;
+            modulus["peaks"] = json::array();
+            for (const auto& p : repo.list_peaks(m.id)) {
+              modulus["peaks"].push_back({{"rank", p.rank},
+                                          {"x_mm", p.x_mm},
+                                          {"y_mm", p.y_mm},
+                                          {"modulus_kpa", p.stiffness_n_per_mm},
+                                          {"prominence_kpa", p.prominence_n_per_mm},
+                                          {"area_mm2", p.area_mm2},
+                                          {"diameter_mm", p.diameter_mm}});
+            }
+          }
           for (const auto& p : repo.list_peaks(m.id)) {
             json peak = field::Peak{.x_mm = p.x_mm,
                                     .y_mm = p.y_mm,
@@ -175,20 +201,26 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                               {"created_at", m.created_at},
                               {"peaks", peaks}});
         }
-        json j = {{"scan", scan::scan_json(scan)},
-                  {"samples", samples.size()},
-                  {"lines", lines.size()},
-                  {"flagged_lines", flagged_lines},
-                  {"readings", readings},
-                  {"summary",
-                   {{"valid_samples", sum.valid},
-                    {"flagged_samples", sum.flagged},
-                    {"stiffness_n_per_mm",
-                     {{"min", scan::number_or_null(sum.min)},
-                      {"median", scan::number_or_null(sum.median)},
-                      {"max", scan::number_or_null(sum.max)}}},
-                    {"flags", flags}}},
-                  {"maps", map_list}};
+        json j = {
+            {"scan", scan::scan_json(scan)},
+            {"samples", samples.size()},
+            {"lines", lines.size()},
+            {"flagged_lines", flagged_lines},
+            {"readings", readings},
+            {"summary",
+             {{"valid_samples", sum.valid},
+              {"flagged_samples", sum.flagged},
+              {"stiffness_n_per_mm",
+               {{"min", scan::number_or_null(sum.min)},
+                {"median", scan::number_or_null(sum.median)},
+                {"max", scan::number_or_null(sum.max)}}},
+              {"flags", flags}}},
+            {"contact", std::any_of(samples.begin(), samples.end(),
+                                    [](const storage::SampleRecord& x) { return x.contact_method == "fit"; })
+                            ? "fit"
+                            : "threshold"},
+            {"modulus", modulus},
+            {"maps", map_list}};
         ctx.out << j.dump() << "\n";
         return;
       }
@@ -211,6 +243,17 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min,
                                sum.median, sum.max);
       }
+      {
+        std::vector<double> moduli;
+        for (const auto& smp : samples)
+          if (smp.flags == 0 && std::isfinite(smp.modulus_kpa)) moduli.push_back(smp.modulus_kpa);
+        std::sort(moduli.begin(), moduli.end());
+        if (!moduli.empty()) {
+          ctx.out << fmt::format(
+              "  modulus     min {:.1f}  median {:.1f}  max {:.1f} kPa (Hertz fit of each curve)\n",
+              moduli.front(), moduli[moduli.size() / 2], moduli.back());
+        }
+      }
       for (const auto& [name, n] : sum.flag_counts) {
         if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);
       }
@@ -220,11 +263,13 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       for (const auto& m : maps) {
         ctx.out << fmt::format("  map {}       {} at {:g} mm: {}\n", m.id, m.kind, m.resolution_mm,
                                m.image_path);
+        const bool kpa = m.kind == "modulus";
         for (const auto& p : repo.list_peaks(m.id)) {
           ctx.out << fmt::format(
-              "    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} N/mm, prominence {:.4f} N/mm, "
+              "    peak {}    x {:.2f} mm, y {:.2f} mm, {:.4f} {}, prominence {:.4f} {}, "
               "diameter {:.2f} mm\n",
-              p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, p.prominence_n_per_mm, p.diameter_mm);
+              p.rank, p.x_mm, p.y_mm, p.stiffness_n_per_mm, kpa ? "kPa" : "N/mm", p.prominence_n_per_mm,
+              kpa ? "kPa" : "N/mm", p.diameter_mm);
         }
       }
     });

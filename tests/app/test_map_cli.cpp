@@ -100,7 +100,16 @@ TEST_F(MapCommand, JsonNamesTheImageAndThePeaksStrongestFirst) {
   EXPECT_EQ(j.at("image").get<std::string>(), image);
   EXPECT_EQ(j.at("scan_id").get<int>(), 1);
   EXPECT_TRUE(std::filesystem::is_regular_file(image));
-  ASSERT_EQ(j.at("data_files").size(), 4u);
+  // The stiffness map's four files, then the modulus map's and the contact topography's (the
+  // fixture fits each probe's curve).
+  ASSERT_EQ(j.at("data_files").size(), 12u);
+  EXPECT_EQ(j.at("contact").get<std::string>(), "fit");
+  const json& modulus = j.at("modulus");
+  EXPECT_TRUE(std::filesystem::is_regular_file(modulus.at("image").get<std::string>()));
+  EXPECT_NEAR(modulus.at("median_kpa").get<double>(), 90.0, 4.0) << "the simulated silicone is 90 kPa";
+  ASSERT_EQ(modulus.at("peaks").size(), 3u) << "the three balls on the modulus map too";
+  for (const auto& p : modulus.at("peaks")) EXPECT_GT(p.at("modulus_kpa").get<double>(), 300.0);
+  EXPECT_TRUE(std::filesystem::is_regular_file(j.at("contact_image").get<std::string>()));
   for (const auto& f : j.at("data_files")) {
     EXPECT_TRUE(std::filesystem::is_regular_file(f.get<std::string>())) << f;
     EXPECT_GT(std::filesystem::file_size(f.get<std::string>()), 0u) << f;

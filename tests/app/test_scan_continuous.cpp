@@ -91,8 +91,9 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   EXPECT_EQ(j["lines"], 11);
   EXPECT_EQ(j["readings"], readings);
   EXPECT_EQ(j["scan"]["strategy"], "continuous");
-  ASSERT_EQ(j["maps"].size(), 2u);
+  ASSERT_EQ(j["maps"].size(), 3u);
   EXPECT_EQ(j["maps"][1]["kind"], "friction_ratio");
+  EXPECT_EQ(j["maps"][2]["kind"], "modulus");  // from each bin's force at the known depth
   const auto text = run_cli({"show", "1", "--db", db});
   EXPECT_THAT(text.out,
               HasSubstr("lines       11 slid along y (0 flagged), " + std::to_string(readings) + " readings"))
@@ -168,7 +169,7 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
   EXPECT_EQ(indices.size(), 11u);
   for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(after[i].id, before[i].id);
   const auto show = run_cli({"show", "1", "--db", db, "--json"});
-  EXPECT_EQ(json::parse(show.out)["maps"].size(), 2u) << "the map is made once the resume completes";
+  EXPECT_EQ(json::parse(show.out)["maps"].size(), 3u) << "the maps are made once the resume completes";
   storage::Database d = storage::Database::open(db, {storage::OpenOptions::Mode::kRead});
   storage::Repository repo(d);
   EXPECT_EQ(repo.list_surface_contacts(1).size(), 9u) << "registered once";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -110,6 +111,22 @@ void run_simulated(SimulatedScan& run, const scan::ScanConfig& cfg, const std::s
   }
 }
 
+// The modulus map of `input`'s samples on the scan's grid, as `palpate map` makes it.
+ModulusSummary modulus_of(const scan::ScanConfig& cfg, scan::MapInput input) {
+  ModulusSummary out;
+  input.bins.reset();
+  std::vector<double> values;
+  for (storage::SampleRecord& s : input.samples) {
+    s.stiffness_n_per_mm = s.modulus_kpa;
+    if (s.flags == 0 && std::isfinite(s.modulus_kpa)) values.push_back(s.modulus_kpa);
+  }
+  if (values.empty()) return out;
+  std::sort(values.begin(), values.end());
+  out.median_kpa = values[values.size() / 2];
+  out.peaks = scan::build_scan_maps(cfg, input).stiffness.peaks;
+  return out;
+}
+
 }  // namespace
 
 StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strategy strategy,
@@ -132,6 +149,7 @@ StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strateg
   run.peaks =
       scan::build_scan_maps(sim.life->config(), scan::map_input(sim.life->config(), samples)).stiffness.peaks;
   run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.modulus = modulus_of(sim.life->config(), scan::map_input(sim.life->config(), samples));
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
 }
@@ -156,11 +174,24 @@ ContinuousRun run_simulated_continuous(const scan::ScanConfig& config, const std
   run.peaks =
       field::build_stiffness_map(field::StiffnessGrid::from_records(grid, bins.stiffness.records())).peaks;
   run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.modulus = modulus_of(cfg, scan::map_input(repository, *repository.get_scan(sim.life->scan_id())));
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
 }
 
 namespace {
+
+nlohmann::json modulus_json(const ModulusSummary& m) {
+  nlohmann::json peaks = nlohmann::json::array();
+  for (const field::Peak& p : m.peaks)
+    peaks.push_back({{"x_mm", p.x_mm},
+                     {"y_mm", p.y_mm},
+                     {"modulus_kpa", p.stiffness_n_per_mm},
+                     {"diameter_mm", p.diameter_mm}});
+  return {
+      {"median_kpa", std::isfinite(m.median_kpa) ? nlohmann::json(m.median_kpa) : nlohmann::json(nullptr)},
+      {"peaks", peaks}};
+}
 
 nlohmann::json score_json(const PeakScore& score, const std::vector<field::Peak>& found) {
   nlohmann::json errors = nlohmann::json::array();
@@ -187,6 +218,7 @@ nlohmann::json to_json(const ContinuousRun& run) {
   j["duration_s"] = run.duration_s;
   j["registration_s"] = run.registration_s;
   j["host_s"] = run.host_s;
+  j["modulus"] = modulus_json(run.modulus);
   return j;
 }
 
@@ -195,6 +227,7 @@ nlohmann::json to_json(const StrategyRun& run) {
   j["probes"] = run.probes;
   j["duration_s"] = run.duration_s;
   j["host_s"] = run.host_s;
+  j["modulus"] = modulus_json(run.modulus);
   return j;
 }
 

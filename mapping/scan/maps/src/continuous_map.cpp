@@ -1,10 +1,13 @@
 #include "palp/mapping/scan/maps/continuous_map.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "palp/core/indentation.hpp"
+#include "palp/core/notation.hpp"
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
 
 namespace palp::scan {
@@ -26,6 +29,8 @@ std::vector<storage::SampleRecord> continuous_grid_samples(const ScanConfig& con
                                                            const ContinuousBins& bins) {
   std::vector<storage::SampleRecord> out;
   const field::FieldGeometry& g = bins.stiffness.geometry();
+  const core::IndentedSample sample = config.indented_sample();
+  const double depth_m = core::mm_to_m(config.probe.depth_mm);
   std::int64_t order = 0;
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
@@ -38,6 +43,9 @@ std::vector<storage::SampleRecord> continuous_grid_samples(const ScanConfig& con
       s.depth_mm = config.probe.depth_mm;
       s.stiffness_n_per_mm = bins.stiffness.mean(ix, iy);
       s.normal_force_n = s.stiffness_n_per_mm * config.probe.depth_mm;
+      // A line has no curve to fit: E is the one that gives its force at the known depth.
+      const double e_pa = core::modulus_from_force_pa(sample, s.normal_force_n, depth_m);
+      if (std::isfinite(e_pa) && e_pa > 0.0) s.modulus_kpa = e_pa * 1e-3;
       s.probe_order = order++;
       s.strategy = "continuous";
       out.push_back(s);

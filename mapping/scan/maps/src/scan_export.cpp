@@ -112,6 +112,11 @@ const std::vector<Column>& export_columns() {
     element("force_z_n", &SampleRecord::force_n, 2);
     real("normal_force_n", &SampleRecord::normal_force_n);
     real("stiffness_n_per_mm", &SampleRecord::stiffness_n_per_mm);
+    real("modulus_kpa", &SampleRecord::modulus_kpa);
+    c.push_back({"contact_method", [](const SampleRecord& s) { return json(s.contact_method); }});
+    real("contact_sigma_mm", &SampleRecord::contact_sigma_mm);
+    real("baseline_n", &SampleRecord::baseline_n);
+    real("fit_rms_n", &SampleRecord::fit_rms_n);
     real("residual", &SampleRecord::residual);
     c.push_back({"flags", [](const SampleRecord& s) { return json(s.flags); }});
     c.push_back({"strategy", [](const SampleRecord& s) { return json(s.strategy); }});
@@ -183,6 +188,38 @@ void write_readings_json(std::ostream& out, const storage::ScanRecord& scan,
   out << json{{"scan", scan_json(scan)},
               {"columns", column_names(cols)},
               {"readings", json_rows(cols, readings)}}
+             .dump()
+      << "\n";
+}
+
+const std::vector<CurveColumn>& curve_export_columns() {
+  using storage::ScanCurveReading;
+  static const std::vector<CurveColumn> cols = {
+      {"sample_id", [](const ScanCurveReading& c) { return json(c.sample_id); }},
+      {"ix", [](const ScanCurveReading& c) { return json(c.ix); }},
+      {"iy", [](const ScanCurveReading& c) { return json(c.iy); }},
+      {"x_mm", [](const ScanCurveReading& c) { return number_or_null(c.x_mm); }},
+      {"y_mm", [](const ScanCurveReading& c) { return number_or_null(c.y_mm); }},
+      {"z_mm", [](const ScanCurveReading& c) { return number_or_null(c.reading.stage_z_mm); }},
+      {"indentation_mm",
+       [](const ScanCurveReading& c) { return number_or_null(c.reading.stage_z_mm - c.contact_z_mm); }},
+      {"time_s", [](const ScanCurveReading& c) { return number_or_null(c.reading.time_s); }},
+      {"tau_1_g", [](const ScanCurveReading& c) { return number_or_null(c.reading.tau_g[0]); }},
+      {"tau_2_g", [](const ScanCurveReading& c) { return number_or_null(c.reading.tau_g[1]); }},
+      {"tau_3_g", [](const ScanCurveReading& c) { return number_or_null(c.reading.tau_g[2]); }},
+      {"normal_force_n", [](const ScanCurveReading& c) { return number_or_null(c.reading.normal_force_n); }},
+  };
+  return cols;
+}
+
+void write_curves_csv(std::ostream& out, const std::vector<storage::ScanCurveReading>& curves) {
+  write_csv(out, curve_export_columns(), curves);
+}
+
+void write_curves_json(std::ostream& out, const storage::ScanRecord& scan,
+                       const std::vector<storage::ScanCurveReading>& curves) {
+  const auto& cols = curve_export_columns();
+  out << json{{"scan", scan_json(scan)}, {"columns", column_names(cols)}, {"curves", json_rows(cols, curves)}}
              .dump()
       << "\n";
 }

@@ -119,6 +119,23 @@ storage::MapRecord map_record(std::int64_t scan_id, const char* kind, double res
 
 }  // namespace
 
+nlohmann::json modulus_json(const ModulusMap& map) {
+  nlohmann::json peaks = nlohmann::json::array();
+  for (const field::Peak& p : map.peaks) {
+    peaks.push_back({{"x_mm", p.x_mm},
+                     {"y_mm", p.y_mm},
+                     {"modulus_kpa", p.stiffness_n_per_mm},
+                     {"prominence_kpa", p.prominence_n_per_mm},
+                     {"area_mm2", p.area_mm2},
+                     {"diameter_mm", p.diameter_mm}});
+  }
+  return {{"image", map.image.string()},
+          {"min_kpa", map.min_kpa},
+          {"median_kpa", map.median_kpa},
+          {"max_kpa", map.max_kpa},
+          {"peaks", peaks}};
+}
+
 std::string coordinates_label(const storage::ScanRecord& scan) {
   if (scan.registration_calibration_id) {
     return fmt::format("sample coordinates (registration {})", *scan.registration_calibration_id);
@@ -260,6 +277,76 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     bins_csv += "_bins.csv";
     write_bins_csv(*bins, bins_csv);
     report.data_files.push_back(bins_csv);
+  }
+
+  // The samples' own numbers on the same grid: Young's modulus (with its peaks) and the fitted
+  // contact heights (a topography), each a map of its own beside the stiffness map.
+  const ScanConfig config = config_of(*scan);
+  report.contact = std::any_of(input.samples.begin(), input.samples.end(),
+                               [](const storage::SampleRecord& s) { return s.contact_method == "fit"; })
+                       ? "fit"
+                       : "threshold";
+  const auto side_map =
+      [&](double storage::SampleRecord::*field, const char* suffix, const std::string& title,
+          const std::string& unit_label,
+          bool with_peaks) -> std::optional<std::pair<field::StiffnessMap, field::MapFiles>> {
+    MapInput side = input;
+    side.bins.reset();
+    bool any = false;
+    for (storage::SampleRecord& s : side.samples) {
+      s.stiffness_n_per_mm = s.*field;
+      any = any || (std::isfinite(s.*field) && s.flags == 0);
+    }
+    if (!any) return std::nullopt;
+    field::MapOptions options;
+    options.resolution_mm = request.resolution_mm;
+    ScanMaps side_maps = build_scan_maps(config, side, options);
+    if (!with_peaks) side_maps.stiffness.peaks.clear();
+    field::HeatmapOptions side_heatmap = heatmap;
+    side_heatmap.title = title + title_tail;
+    side_heatmap.colorbar_label = unit_label;
+    side_heatmap.contours = with_peaks;
+    std::filesystem::path side_image = files.image;
+    side_image.replace_extension();
+    side_image += suffix;
+    field::MapFiles side_files = field::write_map_files(side_maps.stiffness, side_image, side_heatmap);
+    report.data_files.insert(report.data_files.end(), {side_files.field_csv, side_files.grid_csv,
+                                                       side_files.field_raw, side_files.field_raw_header});
+    return std::pair{std::move(side_maps.stiffness), std::move(side_files)};
+  };
+  if (auto modulus = side_map(&storage::SampleRecord::modulus_kpa, "_modulus.png", "Young's modulus",
+                              "Young's modulus (kPa)", true)) {
+    ModulusMap m;
+    m.image = modulus->second.image;
+    m.peaks = modulus->first.peaks;
+    // Stored as the stiffness map's are; the map's kind says their values are in kPa.
+    std::vector<storage::PeakRecord> modulus_peaks;
+    for (std::size_t i = 0; i < m.peaks.size(); ++i) {
+      const auto& p = m.peaks[i];
+      modulus_peaks.push_back({.rank = static_cast<int>(i) + 1,
+                               .x_mm = p.x_mm,
+                               .y_mm = p.y_mm,
+                               .stiffness_n_per_mm = p.stiffness_n_per_mm,
+                               .prominence_n_per_mm = p.prominence_n_per_mm,
+                               .area_mm2 = p.area_mm2,
+                               .diameter_mm = p.diameter_mm});
+    }
+    m.map_id = repository.store_map(map_record(scan->id, "modulus", request.resolution_mm, modulus->second),
+                                    modulus_peaks);
+    std::vector<double> values;
+    for (const storage::SampleRecord& s : input.samples)
+      if (s.flags == 0 && std::isfinite(s.modulus_kpa)) values.push_back(s.modulus_kpa);
+    std::sort(values.begin(), values.end());
+    m.min_kpa = values.front();
+    m.max_kpa = values.back();
+    m.median_kpa = values[values.size() / 2];
+    report.modulus = std::move(m);
+  }
+  if (report.contact == "fit" && !bins) {
+    if (auto contact = side_map(&storage::SampleRecord::contact_z_mm, "_contact.png",
+                                "Contact height (stage Z)", "fitted contact, stage Z (mm)", false)) {
+      report.contact_image = contact->second.image;
+    }
   }
 
   if (maps.posterior) {

@@ -9,6 +9,7 @@
 // peak left unpaired is false (farther than false_beyond_mm from every ball, or a second peak on
 // a ball that already has one: either would be read as another inclusion).
 
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -44,6 +45,13 @@ struct PeakScore {
                                     std::span<const Eigen::Vector2d> balls_stage_xy_mm,
                                     const PeakMatchOptions& options = {});
 
+// Young's modulus on the same grid (docs/measurement.md): the median of the measured points and
+// the modulus map's peaks (values in kPa). Empty (NaN median) when no point has a modulus.
+struct ModulusSummary {
+  double median_kpa = std::numeric_limits<double>::quiet_NaN();
+  std::vector<field::Peak> peaks;
+};
+
 struct StrategyRun {
   scan::Strategy strategy = scan::Strategy::kRaster;
   scan::ScanEnd end = scan::ScanEnd::kComplete;
@@ -53,6 +61,7 @@ struct StrategyRun {
   std::vector<field::Peak> peaks;
   std::vector<Eigen::Vector2d> balls_stage_xy_mm;  // ground truth
   PeakScore score;
+  ModulusSummary modulus;
 };
 
 // `config` with scan.strategy set and the simulator's clock made instant, text included (the
@@ -82,6 +91,7 @@ struct ContinuousRun {
   std::vector<field::Peak> peaks;
   std::vector<Eigen::Vector2d> balls_stage_xy_mm;
   PeakScore score;
+  ModulusSummary modulus;
 };
 // The procedure's options are the config's [continuous] table (continuous_options).
 [[nodiscard]] ContinuousRun run_simulated_continuous(const scan::ScanConfig& config,
@@ -92,7 +102,8 @@ struct ContinuousRun {
 [[nodiscard]] nlohmann::json to_json(const ContinuousRun& run);
 
 // {"probes", "duration_s", "host_s", "peaks_found", "max_error_mm", "false_peaks", "missed",
-//  "balls", "errors_mm": [per ball, null when unpaired], "peaks": [...]}
+//  "balls", "errors_mm": [per ball, null when unpaired], "peaks": [...],
+//  "modulus": {"median_kpa", "peaks": [{"x_mm", "y_mm", "modulus_kpa", "diameter_mm"}]}}
 [[nodiscard]] nlohmann::json to_json(const StrategyRun& run);
 
 }  // namespace palp::compare

@@ -48,6 +48,19 @@ void write_readings_csv(std::ostream& out, const std::vector<storage::ReadingRec
 void write_readings_json(std::ostream& out, const storage::ScanRecord& scan,
                          const std::vector<storage::ReadingRecord>& readings);
 
+// A scan's force-indentation curves (`palpate export ID --curves`): one row per load-cell
+// reading of each probe's curve: sample_id, ix, iy, x_mm, y_mm, z_mm (the stage Z when the
+// force acted), indentation_mm (z_mm minus the sample's contact; empty without one), time_s
+// (session clock), tau_1_g, tau_2_g, tau_3_g, normal_force_n. JSON {"scan", "columns", "curves"}.
+struct CurveColumn {
+  const char* name;
+  std::function<nlohmann::json(const storage::ScanCurveReading&)> value;
+};
+const std::vector<CurveColumn>& curve_export_columns();
+void write_curves_csv(std::ostream& out, const std::vector<storage::ScanCurveReading>& curves);
+void write_curves_json(std::ostream& out, const storage::ScanRecord& scan,
+                       const std::vector<storage::ScanCurveReading>& curves);
+
 // strategy, simulated, points, nx, ny, step_mm, bounding_box, stage_travel_mm, lateral_travel_mm,
 // tares, estimated_seconds, per_point_seconds, breakdown_seconds.
 nlohmann::json plan_json(const ScanConfig& config, const ScanPlan& plan);

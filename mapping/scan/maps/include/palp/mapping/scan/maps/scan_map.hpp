@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "palp/mapping/adaptive/posterior_maps.hpp"
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/maps/map_input.hpp"
@@ -38,6 +40,21 @@ struct MapRequest {
   std::string colormap = "viridis";
 };
 
+// Young's modulus on the stiffness map's grid and spline (docs/measurement.md), in kPa: for the
+// scans whose samples carry one (fitted curves; continuous bins from the force at the known
+// depth).
+struct ModulusMap {
+  std::int64_t map_id = 0;  // maps.kind "modulus"
+  std::filesystem::path image;
+  double min_kpa = 0.0;  // over the measured points
+  double median_kpa = 0.0;
+  double max_kpa = 0.0;
+  std::vector<field::Peak> peaks;  // strongest first; values in kPa (stiffness_n_per_mm holds kPa)
+};
+// {"image", "min_kpa", "median_kpa", "max_kpa", "peaks": [{"x_mm", "y_mm", "modulus_kpa",
+// "prominence_kpa", "area_mm2", "diameter_mm"}]}
+nlohmann::json modulus_json(const ModulusMap& map);
+
 struct MapReport {
   std::int64_t map_id = 0;
   std::filesystem::path image;
@@ -49,6 +66,13 @@ struct MapReport {
   // Continuous scans: the friction-ratio image (maps.kind "friction_ratio"); empty otherwise.
   std::int64_t friction_ratio_map_id = 0;
   std::filesystem::path friction_ratio_image;
+  // "fit": the samples' contact is the fitted contact point; "threshold": the threshold crossing
+  // (probe.method = "threshold", or a scan stored before curves: no modulus, and on soft
+  // silicone a stiffness 1.6-3.2 times that at the true depth).
+  std::string contact = "fit";
+  std::optional<ModulusMap> modulus;
+  // The fitted contact heights on the same grid (stage Z, mm): a topography of the surface.
+  std::filesystem::path contact_image;
 };
 
 // The coordinates a scan's samples, maps and peaks are in: "sample coordinates (registration
