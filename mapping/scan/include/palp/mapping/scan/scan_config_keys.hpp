@@ -155,8 +155,9 @@ inline constexpr Key kProbeMethod{
     .name = "method",
     .type = Type::kChoice,
     .default_text = "\"threshold\"",
-    .doc = "curve (fit each probe's force-indentation curve: docs/measurement.md) or threshold (read at "
-           "depth_mm past the threshold crossing)",
+    .doc =
+        "curve (fit each probe's force-indentation curve: docs/measurement.md) or threshold (read at "
+        "depth_mm past the threshold crossing)",
     .choices = kProbeMethodChoices};
 inline constexpr Key kCurveFeed{.name = "curve_feed_mm_per_min",
                                 .unit = "mm/min",
