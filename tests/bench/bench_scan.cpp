@@ -58,6 +58,9 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     auto sim = std::make_unique<devices::sim::Simulator>(rig::simulator_config(world_config));
     sim->start_tcp();
     std::string text = fixture;
+    // The threshold method: with the curve method, the stroke's load-cell stream from these
+    // instant-clock servers goes stale ("no reading within 500 ms") and the scan fails.
+    text = replace_once(text, "method = \"curve\"", "method = \"threshold\"");
     text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim->tcp_uri(devices::sim::kStage) + "\"");
     text = replace_once(text, "actuators = \"sim\"",
                         "actuators = \"" + sim->tcp_uri(devices::sim::kActuators) + "\"");
@@ -88,7 +91,9 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     host_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (result.end != scan::ScanEnd::kComplete ||
         result.total_samples != static_cast<int>(plan.points.size())) {
-      state.SkipWithError("scan did not complete");
+      const std::string why = std::string("scan did not complete: ") + scan::to_string(result.end) +
+                              (result.error ? ": " + result.error->describe() : std::string());
+      state.SkipWithError(why.c_str());
       break;
     }
     physical_s = result.physical_duration_s;
