@@ -567,10 +567,12 @@ std::vector<std::string> map_kinds(const json& scan) {
 }
 
 // A complete continuous scan once its friction-ratio map, made after the stiffness map, is in.
+// A continuous scan's run ends with its maps: stiffness, friction ratio, then Young's modulus
+// (from each bin's force at the known depth), the last thing the run does.
 json wait_for_both_maps(std::uint16_t port, std::int64_t id) {
   json scan = wait_for_status(port, id, "complete");
   wait_until([&] {
-    if (contains(map_kinds(scan), "friction_ratio")) return true;
+    if (contains(map_kinds(scan), "friction_ratio") && contains(map_kinds(scan), "modulus")) return true;
     scan = json::parse(get(port, "/api/scans/" + std::to_string(id)).body);
     return false;
   });
