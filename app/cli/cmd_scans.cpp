@@ -142,6 +142,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       }
       const auto samples = repo.list_samples(scan.id);
       const SampleSummary sum = summarize(samples);
+      const std::optional<scan::ModulusRange> moduli = scan::measured_modulus_range(samples);
       const auto maps = repo.list_maps(scan.id);
       const auto lines = repo.list_lines(scan.id);
       std::int64_t readings = 0;
@@ -155,15 +156,11 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         for (const auto& [name, n] : sum.flag_counts) flags[name] = n;
         json map_list = json::array();
         json modulus = nullptr;
-        std::vector<double> moduli;
-        for (const auto& smp : samples)
-          if (smp.flags == 0 && std::isfinite(smp.modulus_kpa)) moduli.push_back(smp.modulus_kpa);
-        std::sort(moduli.begin(), moduli.end());
-        if (!moduli.empty()) {
+        if (moduli) {
           modulus = {{"image", nullptr},
-                     {"min_kpa", moduli.front()},
-                     {"median_kpa", moduli[moduli.size() / 2]},
-                     {"max_kpa", moduli.back()},
+                     {"min_kpa", moduli->min_kpa},
+                     {"median_kpa", moduli->median_kpa},
+                     {"max_kpa", moduli->max_kpa},
                      {"peaks", json::array()}};
         }
         for (const auto& m : maps) {
@@ -243,16 +240,10 @@ void register_show(CLI::App& app, CommandContext& ctx) {
         ctx.out << fmt::format("  stiffness   min {:.4f}  median {:.4f}  max {:.4f} N/mm\n", sum.min,
                                sum.median, sum.max);
       }
-      {
-        std::vector<double> moduli;
-        for (const auto& smp : samples)
-          if (smp.flags == 0 && std::isfinite(smp.modulus_kpa)) moduli.push_back(smp.modulus_kpa);
-        std::sort(moduli.begin(), moduli.end());
-        if (!moduli.empty()) {
-          ctx.out << fmt::format(
-              "  modulus     min {:.1f}  median {:.1f}  max {:.1f} kPa (Hertz fit of each curve)\n",
-              moduli.front(), moduli[moduli.size() / 2], moduli.back());
-        }
+      if (moduli) {
+        ctx.out << fmt::format(
+            "  modulus     min {:.1f}  median {:.1f}  max {:.1f} kPa (Hertz fit of each curve)\n",
+            moduli->min_kpa, moduli->median_kpa, moduli->max_kpa);
       }
       for (const auto& [name, n] : sum.flag_counts) {
         if (n > 0) ctx.out << fmt::format("  flag        {}: {}\n", name, n);

@@ -20,6 +20,7 @@
 #include "palp/mapping/rig/rig_factory.hpp"
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
 #include "palp/mapping/scan/maps/continuous_map.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
 #include "palp/mapping/scan/session/scan_lifecycle.hpp"
 
 namespace palp::compare {
@@ -114,15 +115,11 @@ void run_simulated(SimulatedScan& run, const scan::ScanConfig& cfg, const std::s
 // The modulus map of `input`'s samples on the scan's grid, as `palpate map` makes it.
 ModulusSummary modulus_of(const scan::ScanConfig& cfg, scan::MapInput input) {
   ModulusSummary out;
+  const std::optional<scan::ModulusRange> range = scan::measured_modulus_range(input.samples);
+  if (!range) return out;
+  out.median_kpa = range->median_kpa;
   input.bins.reset();
-  std::vector<double> values;
-  for (storage::SampleRecord& s : input.samples) {
-    s.stiffness_n_per_mm = s.modulus_kpa;
-    if (s.flags == 0 && std::isfinite(s.modulus_kpa)) values.push_back(s.modulus_kpa);
-  }
-  if (values.empty()) return out;
-  std::sort(values.begin(), values.end());
-  out.median_kpa = values[values.size() / 2];
+  for (storage::SampleRecord& s : input.samples) s.stiffness_n_per_mm = s.modulus_kpa;
   out.peaks = scan::build_scan_maps(cfg, input).stiffness.peaks;
   return out;
 }

@@ -117,7 +117,32 @@ storage::MapRecord map_record(std::int64_t scan_id, const char* kind, double res
   return record;
 }
 
+// The peaks of a map as the database stores them, ranked strongest first.
+std::vector<storage::PeakRecord> peak_records(const std::vector<field::Peak>& peaks) {
+  std::vector<storage::PeakRecord> out;
+  for (std::size_t i = 0; i < peaks.size(); ++i) {
+    const field::Peak& p = peaks[i];
+    out.push_back({.rank = static_cast<int>(i) + 1,
+                   .x_mm = p.x_mm,
+                   .y_mm = p.y_mm,
+                   .stiffness_n_per_mm = p.stiffness_n_per_mm,
+                   .prominence_n_per_mm = p.prominence_n_per_mm,
+                   .area_mm2 = p.area_mm2,
+                   .diameter_mm = p.diameter_mm});
+  }
+  return out;
+}
+
 }  // namespace
+
+std::optional<ModulusRange> measured_modulus_range(const std::vector<storage::SampleRecord>& samples) {
+  std::vector<double> values;
+  for (const storage::SampleRecord& s : samples)
+    if (s.flags == 0 && std::isfinite(s.modulus_kpa)) values.push_back(s.modulus_kpa);
+  if (values.empty()) return std::nullopt;
+  std::sort(values.begin(), values.end());
+  return ModulusRange{values.front(), values[values.size() / 2], values.back()};
+}
 
 nlohmann::json modulus_json(const ModulusMap& map) {
   nlohmann::json peaks = nlohmann::json::array();
@@ -228,21 +253,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   const field::MapFiles files = field::write_map_files(map, image, heatmap);
 
   const storage::MapRecord record = map_record(scan->id, "stiffness", request.resolution_mm, files);
-  std::vector<storage::PeakRecord> peaks;
-  for (std::size_t i = 0; i < map.peaks.size(); ++i) {
-    const auto& p = map.peaks[i];
-    storage::PeakRecord r;
-    r.rank = static_cast<int>(i) + 1;
-    r.x_mm = p.x_mm;
-    r.y_mm = p.y_mm;
-    r.stiffness_n_per_mm = p.stiffness_n_per_mm;
-    r.prominence_n_per_mm = p.prominence_n_per_mm;
-    r.area_mm2 = p.area_mm2;
-    r.diameter_mm = p.diameter_mm;
-    peaks.push_back(r);
-  }
   MapReport report;
-  report.map_id = repository.store_map(record, peaks);
+  report.map_id = repository.store_map(record, peak_records(map.peaks));
   report.image = files.image;
   report.data_files = {files.field_csv, files.grid_csv, files.field_raw, files.field_raw_header};
   report.peaks = map.peaks;
@@ -320,26 +332,13 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     m.image = modulus->second.image;
     m.peaks = modulus->first.peaks;
     // Stored as the stiffness map's are; the map's kind says their values are in kPa.
-    std::vector<storage::PeakRecord> modulus_peaks;
-    for (std::size_t i = 0; i < m.peaks.size(); ++i) {
-      const auto& p = m.peaks[i];
-      modulus_peaks.push_back({.rank = static_cast<int>(i) + 1,
-                               .x_mm = p.x_mm,
-                               .y_mm = p.y_mm,
-                               .stiffness_n_per_mm = p.stiffness_n_per_mm,
-                               .prominence_n_per_mm = p.prominence_n_per_mm,
-                               .area_mm2 = p.area_mm2,
-                               .diameter_mm = p.diameter_mm});
-    }
     m.map_id = repository.store_map(map_record(scan->id, "modulus", request.resolution_mm, modulus->second),
-                                    modulus_peaks);
-    std::vector<double> values;
-    for (const storage::SampleRecord& s : input.samples)
-      if (s.flags == 0 && std::isfinite(s.modulus_kpa)) values.push_back(s.modulus_kpa);
-    std::sort(values.begin(), values.end());
-    m.min_kpa = values.front();
-    m.max_kpa = values.back();
-    m.median_kpa = values[values.size() / 2];
+                                    peak_records(m.peaks));
+    if (const std::optional<ModulusRange> range = measured_modulus_range(input.samples)) {
+      m.min_kpa = range->min_kpa;
+      m.median_kpa = range->median_kpa;
+      m.max_kpa = range->max_kpa;
+    }
     report.modulus = std::move(m);
   }
   if (report.contact == "fit" && !bins) {

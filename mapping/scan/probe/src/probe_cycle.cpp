@@ -87,15 +87,18 @@ Expected<ProbeCycle::ForceReading> ProbeCycle::read_force(int readings) {
     }
     return tau.error();
   }
-  return sense(tau->tau_N);
+  return reading(tau->tau_N, sense_wrench(tau->tau_N));
 }
 
-ProbeCycle::ForceReading ProbeCycle::sense(const core::Vector3& tau_N) const {
-  ForceReading r;
-  r.tau_N = tau_N;
+core::SensedWrench ProbeCycle::sense_wrench(const core::Vector3& tau_N) const {
   // Eq. (16)-(20) with the frictionless point-contact prior along the known normal; the
   // baseline tau measured out of contact at the same psi (tare) replaces grad E.
-  const core::SensedWrench w = sensor_.sense(psi_, r.tau_N, prior_, tare_tau_N_);
+  return sensor_.sense(psi_, tau_N, prior_, tare_tau_N_);
+}
+
+ProbeCycle::ForceReading ProbeCycle::reading(const core::Vector3& tau_N, const core::SensedWrench& w) const {
+  ForceReading r;
+  r.tau_N = tau_N;
   r.F_T_B = w.force_B();
   r.normal_N = normal_B_.dot(r.F_T_B);
   r.residual = w.residual;
@@ -399,7 +402,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   options.safety_force_limit_N = core::grams_to_newtons(probe.safety_force_limit_g);
   auto moved = streamed_move(
       rig_, *start, to_S_m, probe.curve_feed_mm_per_min,
-      [this](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior_, tare_tau_N_); }, options,
+      [this](const core::Vector3& tau_N) { return sense_wrench(tau_N); }, options,
       [this] { return stop_requested(); });
   position_stale_ = true;  // the stroke may have ended anywhere on its way
   if (!moved) return moved.error();
@@ -427,7 +430,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   forces.reserve(moved->readings.size());
   out.curve.reserve(moved->readings.size());
   moved->for_each_on_track([&](const StreamedReading& r) {
-    const ForceReading f = sense(r.tau_N);
+    const ForceReading f = reading(r.tau_N, r.wrench);
     const double z_m = moved->track.position_at(r.acted)(2);
     points.push_back({z_m, f.normal_N});
     forces.push_back(f);

@@ -51,6 +51,15 @@ struct ModulusMap {
   double max_kpa = 0.0;
   std::vector<field::Peak> peaks;  // strongest first; values in kPa (stiffness_n_per_mm holds kPa)
 };
+// The moduli of the measured (unflagged) samples that have one: min, median (the upper middle
+// one) and max, kPa. Empty when none has.
+struct ModulusRange {
+  double min_kpa = 0.0;
+  double median_kpa = 0.0;
+  double max_kpa = 0.0;
+};
+std::optional<ModulusRange> measured_modulus_range(const std::vector<storage::SampleRecord>& samples);
+
 // {"image", "min_kpa", "median_kpa", "max_kpa", "peaks": [{"x_mm", "y_mm", "modulus_kpa",
 // "prominence_kpa", "area_mm2", "diameter_mm"}]}
 nlohmann::json modulus_json(const ModulusMap& map);

@@ -121,8 +121,9 @@ class ProbeCycle {
   // Sleeps on the rig clock in short slices so that a stop request ends the wait; false if stopped.
   bool settle(double seconds);
 
-  // The sensed force of one averaged reading, or of one streamed tau.
-  ForceReading sense(const core::Vector3& tau_N) const;
+  // The sensed wrench of tau (an averaged reading, or one streamed tau), and the reading it makes.
+  core::SensedWrench sense_wrench(const core::Vector3& tau_N) const;
+  ForceReading reading(const core::Vector3& tau_N, const core::SensedWrench& w) const;
   devices::Expected<ForceReading> read_force(int readings);
   // The curve method from where approach() left the stage (lateral move and tare done): the
   // stroke from `from_z_mm` to `to_z_mm`, the fit, the sample's numbers. `conclusive` is false
