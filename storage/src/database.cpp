@@ -343,6 +343,24 @@ Database::~Database() {
   if (identity_ && db_ && !identity_->still_same()) identity_->retire(db_->getHandle());
 }
 
+StatementLoan::~StatementLoan() {
+  // A reset can only fail by repeating the error of the step that failed; that error has
+  // already reached the borrower.
+  static_cast<void>(st_->tryReset());
+  try {
+    st_->clearBindings();
+  } catch (const SQLite::Exception&) {  // NOLINT(bugprone-empty-catch)
+    // sqlite3_clear_bindings always returns SQLITE_OK; a destructor must not throw anyway.
+  }
+}
+
+StatementLoan Database::cached(const std::string& sql) {
+  auto it = statements_.find(sql);
+  if (it == statements_.end())
+    it = statements_.emplace(sql, std::make_unique<SQLite::Statement>(*db_, sql)).first;
+  return StatementLoan(*it->second);
+}
+
 int Database::schema_version() { return pragma_int(*db_, "user_version"); }
 
 bool Database::is_same_file() const { return !identity_ || identity_->still_same(); }

@@ -221,10 +221,11 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
     // The line row and its readings commit together: a process killed before the commit
     // leaves neither, so a resume redoes the line whole.
     SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement st(db_.sql(),
-                         "INSERT INTO scan_lines (scan_id, line_index, axis, segments, flags, started_s, "
-                         "finished_s, recorded_at) VALUES (:scan_id, :line_index, :axis, :segments, :flags, "
-                         ":started_s, :finished_s, :recorded_at)");
+    StatementLoan line_insert = db_.cached(
+        "INSERT INTO scan_lines (scan_id, line_index, axis, segments, flags, started_s, "
+        "finished_s, recorded_at) VALUES (:scan_id, :line_index, :axis, :segments, :flags, "
+        ":started_s, :finished_s, :recorded_at)");
+    SQLite::Statement& st = *line_insert;
     st.bind(":scan_id", static_cast<int64_t>(line.scan_id));
     st.bind(":line_index", line.line_index);
     st.bind(":axis", line.axis);
@@ -235,13 +236,14 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
     st.bind(":recorded_at", line.recorded_at.empty() ? utc_now_iso8601() : line.recorded_at);
     st.exec();
     const std::int64_t line_id = db_.sql().getLastInsertRowid();
-    SQLite::Statement rd(db_.sql(),
-                         "INSERT INTO readings (line_id, time_s, x_mm, y_mm, stage_x_mm, stage_y_mm, "
-                         "stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, force_y_n, force_z_n, "
-                         "normal_force_n, friction_force_n, residual, flags) VALUES (:line_id, :time_s, "
-                         ":x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :stage_z_mm, :tau_1_g, :tau_2_g, "
-                         ":tau_3_g, :force_x_n, :force_y_n, :force_z_n, :normal_force_n, "
-                         ":friction_force_n, :residual, :flags)");
+    StatementLoan reading_insert = db_.cached(
+        "INSERT INTO readings (line_id, time_s, x_mm, y_mm, stage_x_mm, stage_y_mm, "
+        "stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, force_y_n, force_z_n, "
+        "normal_force_n, friction_force_n, residual, flags) VALUES (:line_id, :time_s, "
+        ":x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :stage_z_mm, :tau_1_g, :tau_2_g, "
+        ":tau_3_g, :force_x_n, :force_y_n, :force_z_n, :normal_force_n, "
+        ":friction_force_n, :residual, :flags)");
+    SQLite::Statement& rd = *reading_insert;
     for (const ReadingRecord& r : readings) {
       rd.reset();
       rd.bind(":line_id", static_cast<int64_t>(line_id));

@@ -246,8 +246,7 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     // One transaction for the sample and its curve: durable (WAL) when it returns, before the
     // next probe starts, and never a sample without its curve.
     SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement st(
-        db_.sql(),
+    StatementLoan sample_insert = db_.cached(
         "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, depth_mm, "
         "tau_before_1_g, "
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
@@ -263,6 +262,7 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
         ":started_s, :finished_s, :recorded_at, :contact_method, :contact_sigma_mm, :modulus_kpa, "
         ":baseline_n, "
         ":fit_rms_n)");
+    SQLite::Statement& st = *sample_insert;
     st.bind(":scan_id", static_cast<int64_t>(s.scan_id));
     st.bind(":ix", s.ix);
     st.bind(":iy", s.iy);
@@ -299,10 +299,10 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     st.exec();
     const std::int64_t id = db_.sql().getLastInsertRowid();
     if (!curve.empty()) {
-      SQLite::Statement ins(
-          db_.sql(),
+      StatementLoan curve_insert = db_.cached(
           "INSERT INTO curve_readings (sample_id, time_s, stage_z_mm, tau_1_g, tau_2_g, tau_3_g, "
           "normal_force_n) VALUES (?, ?, ?, ?, ?, ?, ?)");
+      SQLite::Statement& ins = *curve_insert;
       for (const CurveReadingRecord& r : curve) {
         if (!std::isfinite(r.time_s) || !std::isfinite(r.stage_z_mm) || !std::isfinite(r.normal_force_n) ||
             !std::isfinite(r.tau_g[0]) || !std::isfinite(r.tau_g[1]) || !std::isfinite(r.tau_g[2]))

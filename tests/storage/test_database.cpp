@@ -400,5 +400,57 @@ TEST(Database, MigrationFromVersionZeroIsOneTransaction) {
   EXPECT_FALSE(has_table(raw, "samples"));  // nothing of the failed migration stayed
 }
 
+NewScan two_point_scan() {
+  NewScan scan;
+  scan.config_text = "[region]\n";
+  scan.planned_points = 2;
+  return scan;
+}
+
+TEST(Database, ALentStatementIsResetAndUnboundWhenItsLoanEnds) {
+  ScratchDir dir;
+  Database db = Database::open(dir / "a.db");
+  Repository repo(db);
+  repo.create_scan(two_point_scan());
+  {
+    StatementLoan count = db.cached("SELECT count(*) FROM scans");
+    ASSERT_TRUE(count->executeStep());  // left on its row: the loan's end must reset it
+    EXPECT_EQ(count->getColumn(0).getInt(), 1);
+  }
+  repo.create_scan(two_point_scan());
+  {
+    StatementLoan count = db.cached("SELECT count(*) FROM scans");
+    ASSERT_TRUE(count->executeStep()) << "the statement was not reset";
+    EXPECT_EQ(count->getColumn(0).getInt(), 2);
+  }
+  {
+    StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
+    is_null->bind(1, 7);
+    ASSERT_TRUE(is_null->executeStep());
+    EXPECT_EQ(is_null->getColumn(0).getInt(), 0);
+  }
+  StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
+  ASSERT_TRUE(is_null->executeStep());
+  EXPECT_EQ(is_null->getColumn(0).getInt(), 1) << "the last loan's binding was left behind";
+}
+
+TEST(Database, AFailedInsertOnALentStatementHoldsNoLockAndTheNextInsertWorks) {
+  ScratchDir dir;
+  Database db = Database::open(dir / "a.db");
+  Repository repo(db);
+  const auto id = repo.create_scan(two_point_scan());
+  SampleRecord s;
+  s.scan_id = id;
+  s.stiffness_n_per_mm = 0.3;
+  repo.insert_sample(s);
+  EXPECT_THROW(repo.insert_sample(s), StorageError);  // the same grid point again
+  // Another process's connection, which would give up at once on a lock still held.
+  SQLite::Database other((dir / "a.db").string(), SQLite::OPEN_READWRITE, 0);
+  EXPECT_NO_THROW(other.exec("BEGIN IMMEDIATE; COMMIT;"));
+  s.ix = 1;
+  EXPECT_NO_THROW(repo.insert_sample(s));
+  EXPECT_EQ(repo.count_samples(id), 2);
+}
+
 }  // namespace
 }  // namespace palp::storage

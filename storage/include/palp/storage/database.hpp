@@ -15,8 +15,10 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <unordered_map>
 
 #include <SQLiteCpp/Database.h>
+#include <SQLiteCpp/Statement.h>
 
 namespace palp::storage {
 
@@ -43,6 +45,25 @@ struct OpenOptions {
   bool sync_full = false;
 };
 
+// A statement prepared once on its connection and lent out again and again. Preparing the
+// 34-column sample insert took about 220,000 instructions, two thirds of what storing a sample
+// costs, so the statements of the commit path (a sample, its curve, a line and its readings, an
+// event) are kept. The loan resets the statement and clears its bindings when it ends, however
+// it ends, so a statement never holds a lock or an old value past its use.
+class StatementLoan {
+ public:
+  explicit StatementLoan(SQLite::Statement& st) : st_(&st) {}
+  StatementLoan(const StatementLoan&) = delete;
+  StatementLoan& operator=(const StatementLoan&) = delete;
+  ~StatementLoan();
+  SQLite::Statement& operator*() { return *st_; }
+  SQLite::Statement* operator->() { return st_; }
+
+ private:
+  SQLite::Statement* st_;
+};
+
+// A Database, like its connection's lent statements, is used by one thread at a time.
 class Database {
  public:
   // Throws StorageError (see storage_error.hpp). Writing modes first check that the file and
@@ -64,6 +85,8 @@ class Database {
   ~Database();
 
   SQLite::Database& sql() { return *db_; }
+  // The statement for `sql`, prepared on first use (throws SQLite::Exception as preparing does).
+  StatementLoan cached(const std::string& sql);
   const std::filesystem::path& path() const { return path_; }
   bool read_only() const { return read_only_; }
   int schema_version();  // PRAGMA user_version
@@ -77,6 +100,8 @@ class Database {
   // Declared before db_: the connection's commit hook points at it, so it goes last.
   std::unique_ptr<detail::DatabaseIdentity> identity_;
   std::unique_ptr<SQLite::Database> db_;
+  // After db_: the statements are finalised before their connection closes.
+  std::unordered_map<std::string, std::unique_ptr<SQLite::Statement>> statements_;
   std::filesystem::path path_;
   bool read_only_ = false;
 };
