@@ -12,6 +12,9 @@ namespace {
 
 // A wait for readings is sliced this finely while a stop may come (a batch at 1 Hz lasts 32 s).
 constexpr std::chrono::milliseconds kStopSlice{50};
+// How long an overdue reading is waited for on the transport before the clock sleeps on: a
+// simulated board behind a loopback socket answers within tens of microseconds.
+constexpr std::chrono::milliseconds kOverdueWait{2};
 
 }  // namespace
 
@@ -109,6 +112,7 @@ Expected<std::optional<RawCounts>> LoadCellBoard::read_raw_within(std::chrono::n
 
 Status LoadCellBoard::start_stream() {
   transport_->drain();
+  last_arrival_.reset();
   return ok();
 }
 
@@ -122,15 +126,22 @@ Expected<StampedLoadCellReading> LoadCellBoard::next_reading() {
       std::max<std::chrono::nanoseconds>(options_.read_timeout, 8 * options_.sample_period);
   const auto wall_deadline = std::chrono::steady_clock::now() + options_.read_timeout;
   const auto rig_start = clock_->now();
+  const auto due = last_arrival_.value_or(rig_start) + options_.sample_period + slice;
   while (true) {
     if (stop_requested()) return err(DeviceErrorKind::kInterrupted, "stopped while streaming readings");
-    auto r = read_raw_within(std::chrono::nanoseconds::zero());
+    // Overdue: a board on a wall clock sends within its period, but a simulated one on an
+    // instant clock behind a socket may still be sending while the host's sleeps run its clock
+    // on; a short wait on the wall clock lets the reading arrive (stamped when it is due)
+    // instead of the clock running hundreds of milliseconds past it.
+    const bool overdue = clock_->now() >= due;
+    auto r = read_raw_within(overdue ? kOverdueWait : std::chrono::nanoseconds::zero());
     if (!r) return r.error();
     if (*r) {
       StampedLoadCellReading s;
       s.tau_g = to_grams(**r);
       s.arrived = clock_->now();
       s.acted = s.arrived - options_.latency;
+      last_arrival_ = s.arrived;
       return s;
     }
     if (clock_->now() - rig_start >= silence_limit || std::chrono::steady_clock::now() >= wall_deadline)

@@ -1,7 +1,9 @@
 // BM_ScanPaperPhantom: the whole 1 mm raster of the paper phantom (81 x 26 = 2106 points)
 // against the instant-clock simulator over loopback TCP, drivers on the simulator's clock,
 // every sample committed to a scan database in a temporary file. Reports host time per
-// point (target < 1 ms) and the simulated physical duration of the scan.
+// point and the simulated physical duration of the scan, for each probe method: the
+// threshold (target < 1 ms a point) and the curve, whose stroke streams about 80 readings a
+// point through the load cells' socket.
 
 #include <unistd.h>
 
@@ -43,7 +45,7 @@ std::string replace_once(std::string text, const std::string& from, const std::s
   return text.replace(at, from.size(), to);
 }
 
-void BM_ScanPaperPhantom(benchmark::State& state) {
+void BM_ScanPaperPhantom(benchmark::State& state, const char* method) {
   const std::string fixture = read_file(std::string(PALP_FIXTURES_DIR) + "/paper_phantom.toml");
   const scan::ScanConfig world_config = scan::parse_scan_config(fixture, "paper_phantom.toml");
   const auto folder =
@@ -58,9 +60,7 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     auto sim = std::make_unique<devices::sim::Simulator>(rig::simulator_config(world_config));
     sim->start_tcp();
     std::string text = fixture;
-    // The threshold method: with the curve method, the stroke's load-cell stream from these
-    // instant-clock servers goes stale ("no reading within 500 ms") and the scan fails.
-    text = replace_once(text, "method = \"curve\"", "method = \"threshold\"");
+    text = replace_once(text, "method = \"curve\"", "method = \"" + std::string(method) + "\"");
     text = replace_once(text, "stage = \"sim\"", "stage = \"" + sim->tcp_uri(devices::sim::kStage) + "\"");
     text = replace_once(text, "actuators = \"sim\"",
                         "actuators = \"" + sim->tcp_uri(devices::sim::kActuators) + "\"");
@@ -113,6 +113,7 @@ void BM_ScanPaperPhantom(benchmark::State& state) {
     state.counters["physical_s_per_point"] = physical_s / points;
   }
 }
-BENCHMARK(BM_ScanPaperPhantom)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(BM_ScanPaperPhantom, threshold, "threshold")->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(BM_ScanPaperPhantom, curve, "curve")->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace

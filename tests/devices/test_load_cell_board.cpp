@@ -184,6 +184,22 @@ TEST(LoadCellBoard, SilentStreamIsStale) {
   EXPECT_EQ(r.error().device, "loadcells");
 }
 
+// A simulated board behind a socket on an instant clock: its reading is still on its way while
+// the host's sleeps run the clock on. Once the reading is overdue the board waits for it on the
+// transport rather than running the clock past it into a stale error.
+TEST(LoadCellBoard, AStreamedReadingOnItsWayIsWaitedForNotDeclaredStale) {
+  Board b;
+  ASSERT_TRUE(b.board->start_stream());
+  b.fake->push(Chunk{"5,6,7\r\n", 1ms});  // readable only after 1 ms of waiting on the transport
+  const auto t0 = b.clock->now();
+  auto r = b.board->next_reading();
+  ASSERT_TRUE(r) << r.error().describe();
+  // Stamped about when it was due (a period after the stream started), not hundreds of ms on.
+  const LoadCellOptions o;
+  EXPECT_LE(r->arrived - t0, o.sample_period + o.sample_period / 4);
+  EXPECT_EQ(r->acted, r->arrived - o.latency);
+}
+
 TEST(LoadCellBoard, StuckReadingIsStale) {
   LoadCellOptions o;
   o.stale_repeat_limit = 5;

@@ -59,8 +59,10 @@ class LoadCellBoard final : public LoadCells {
   Status tare(int n) override;
   Status start_stream() override;
   // Polls without waiting on the transport and sleeps an eighth of a period on the clock
-  // between polls; kStale after read_timeout (wall or rig time, at least 8 periods) without
-  // a reading, kInterrupted on a stop request.
+  // between polls; once a reading is overdue (the clock a period and a slice past the last
+  // one), waits for it on the transport a little instead (kOverdueWait): kStale after
+  // read_timeout (wall or rig time, at least 8 periods) without a reading, kInterrupted on a
+  // stop request.
   Expected<StampedLoadCellReading> next_reading() override;
   void set_stop_request(const std::atomic<bool>* stop) override { stop_ = stop; }
   // With the channel tared and a known mass on it: gain = mass / (mean - offset). kProtocol
@@ -89,6 +91,8 @@ class LoadCellBoard final : public LoadCells {
   std::string info_;
   std::optional<RawCounts> last_raw_;
   int repeats_ = 0;
+  // When the stream's last reading arrived (rig clock); empty before its first.
+  std::optional<std::chrono::nanoseconds> last_arrival_;
   const std::atomic<bool>* stop_ = nullptr;
 };
 
