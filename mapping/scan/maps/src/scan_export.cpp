@@ -1,9 +1,11 @@
 #include "palp/mapping/scan/maps/scan_export.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -201,8 +203,7 @@ const std::vector<CurveColumn>& curve_export_columns() {
       {"x_mm", [](const ScanCurveReading& c) { return number_or_null(c.x_mm); }},
       {"y_mm", [](const ScanCurveReading& c) { return number_or_null(c.y_mm); }},
       {"z_mm", [](const ScanCurveReading& c) { return number_or_null(c.reading.stage_z_mm); }},
-      {"indentation_mm",
-       [](const ScanCurveReading& c) { return number_or_null(c.reading.stage_z_mm - c.contact_z_mm); }},
+      {"indentation_mm", [](const ScanCurveReading& c) { return number_or_null(indentation_mm(c)); }},
       {"time_s", [](const ScanCurveReading& c) { return number_or_null(c.reading.time_s); }},
       {"tau_1_g", [](const ScanCurveReading& c) { return number_or_null(c.reading.tau_g[0]); }},
       {"tau_2_g", [](const ScanCurveReading& c) { return number_or_null(c.reading.tau_g[1]); }},
@@ -210,6 +211,40 @@ const std::vector<CurveColumn>& curve_export_columns() {
       {"normal_force_n", [](const ScanCurveReading& c) { return number_or_null(c.reading.normal_force_n); }},
   };
   return cols;
+}
+
+double indentation_mm(const storage::ScanCurveReading& c) { return c.reading.stage_z_mm - c.contact_z_mm; }
+
+const std::vector<CurveColumn>& curve_reading_columns() {
+  using storage::ScanCurveReading;
+  // The export's reading columns, the stage Z named as the stage's (a single curve has no
+  // sample columns beside it to tell which Z it is).
+  static const std::vector<CurveColumn> cols = [] {
+    std::vector<CurveColumn> c;
+    for (const CurveColumn& column : curve_export_columns()) {
+      const std::string_view name = column.name;
+      if (name == "sample_id" || name == "ix" || name == "iy" || name == "x_mm" || name == "y_mm") continue;
+      c.push_back(name == "z_mm" ? CurveColumn{"stage_z_mm", column.value} : column);
+    }
+    // time first, as the curve was read
+    std::stable_partition(c.begin(), c.end(),
+                          [](const CurveColumn& k) { return std::string_view(k.name) == "time_s"; });
+    return c;
+  }();
+  return cols;
+}
+
+json curve_rows(const std::vector<CurveColumn>& columns,
+                const std::vector<storage::ScanCurveReading>& curves) {
+  return json_rows(columns, curves);
+}
+
+json column_names(const std::vector<CurveColumn>& columns) { return column_names<CurveColumn>(columns); }
+
+json sample_row(const SampleRecord& sample) {
+  json row = json::object();
+  for (const Column& c : export_columns()) row[c.name] = c.value(sample);
+  return row;
 }
 
 void write_curves_csv(std::ostream& out, const std::vector<storage::ScanCurveReading>& curves) {

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "palp/mapping/adaptive/posterior_maps.hpp"
+#include "palp/mapping/field/bicubic_spline.hpp"
 #include "palp/mapping/field/colormap.hpp"
 #include "palp/mapping/field/opencv.hpp"
 #include "palp/mapping/field/stiffness_map.hpp"
@@ -133,6 +134,37 @@ std::vector<storage::PeakRecord> peak_records(const std::vector<field::Peak>& pe
   return out;
 }
 
+// The Young's modulus map's title and colour bar, in the files and in the console's images.
+constexpr const char* kModulusTitle = "Young's modulus";
+constexpr const char* kModulusLabel = "Young's modulus (kPa)";
+
+// `input` with each sample's value to map (stiffness_n_per_mm) replaced by its `field`: the maps
+// of the samples' other numbers on the same grid. Empty when no measured sample has one.
+std::optional<MapInput> with_values_of(const MapInput& input, double storage::SampleRecord::*field) {
+  MapInput side = input;
+  side.bins.reset();
+  bool any = false;
+  for (storage::SampleRecord& s : side.samples) {
+    s.stiffness_n_per_mm = s.*field;
+    any = any || (std::isfinite(s.*field) && s.flags == 0);
+  }
+  if (!any) return std::nullopt;
+  return side;
+}
+
+MapImageArea area_of(const field::FieldGeometry& g, const field::HeatmapLayout& layout) {
+  return {.image_width_px = layout.image.width,
+          .image_height_px = layout.image.height,
+          .left_px = layout.map.x,
+          .top_px = layout.map.y,
+          .width_px = layout.map.width,
+          .height_px = layout.map.height,
+          .x_min_mm = g.x0_mm,
+          .x_max_mm = g.x0_mm + layout.map.width / layout.px_per_mm_x,
+          .y_min_mm = g.y0_mm,
+          .y_max_mm = g.y0_mm + layout.map.height / layout.px_per_mm_y};
+}
+
 }  // namespace
 
 std::optional<ModulusRange> measured_modulus_range(const std::vector<storage::SampleRecord>& samples) {
@@ -168,21 +200,45 @@ std::string coordinates_label(const storage::ScanRecord& scan) {
   return "stage coordinates (unregistered)";
 }
 
+MapImageArea map_image_area(const storage::ScanRecord& scan, const MapImageOptions& options) {
+  const ScanConfig config = config_of(scan);
+  // The grid as the spline samples it, laid out as render_heatmap lays out any field of it.
+  const field::FieldGeometry g =
+      field::SplineUpsampler(region_geometry(config.region), options.resolution_mm).output_geometry();
+  return area_of(g, field::heatmap_layout(g, field::HeatmapOptions{}));
+}
+
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
                                const std::vector<storage::SampleRecord>& samples,
                                const MapImageOptions& options) {
   const ScanConfig config = config_of(scan);
-  BuiltMaps built =
-      build_maps(scan, config, map_input(config, samples), options.resolution_mm, options.colormap);
+  MapInput input = map_input(config, samples);
+  const bool modulus = options.quantity == MapQuantity::kModulus;
+  if (modulus) {
+    std::optional<MapInput> moduli = with_values_of(input, &storage::SampleRecord::modulus_kpa);
+    if (!moduli) {
+      throw NothingToMapError(fmt::format(
+          "scan {}: none of its {} points has a measured Young's modulus (the modulus is fitted to "
+          "a probe's curve: probe.method = \"curve\"): no modulus map",
+          scan.id, samples.size()));
+    }
+    input = std::move(*moduli);
+  }
+  BuiltMaps built = build_maps(scan, config, input, options.resolution_mm, options.colormap);
   const field::StiffnessMap& map = built.maps.stiffness;
+  if (modulus) {
+    built.heatmap.title = kModulusTitle + built.title_tail;
+    built.heatmap.colorbar_label = kModulusLabel;
+  }
   built.heatmap.value_min = options.value_min_n_per_mm;
   built.heatmap.value_max = options.value_max_n_per_mm;
-  const cv::Mat image = field::render_heatmap(map.field, field::overlay_of(map),
-                                              field::heatmap_options_for(map, built.heatmap));
+  const field::HeatmapOptions heatmap = field::heatmap_options_for(map, built.heatmap);
+  const cv::Mat image = field::render_heatmap(map.field, field::overlay_of(map), heatmap);
   MapImage out;  // the field is not empty: render_heatmap refuses an empty one
   const auto [lo, hi] = std::minmax_element(map.field.values.begin(), map.field.values.end());
   out.field_min_n_per_mm = *lo;
   out.field_max_n_per_mm = *hi;
+  out.area = area_of(map.field.geometry, field::heatmap_layout(map.field.geometry, heatmap));
   if (!cv::imencode(".png", image, out.png)) {
     throw std::runtime_error(fmt::format("the map image of scan {} could not be encoded", scan.id));
   }
@@ -302,17 +358,11 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
       [&](double storage::SampleRecord::*field, const char* suffix, const std::string& title,
           const std::string& unit_label,
           bool with_peaks) -> std::optional<std::pair<field::StiffnessMap, field::MapFiles>> {
-    MapInput side = input;
-    side.bins.reset();
-    bool any = false;
-    for (storage::SampleRecord& s : side.samples) {
-      s.stiffness_n_per_mm = s.*field;
-      any = any || (std::isfinite(s.*field) && s.flags == 0);
-    }
-    if (!any) return std::nullopt;
+    const std::optional<MapInput> side = with_values_of(input, field);
+    if (!side) return std::nullopt;
     field::MapOptions options;
     options.resolution_mm = request.resolution_mm;
-    ScanMaps side_maps = build_scan_maps(config, side, options);
+    ScanMaps side_maps = build_scan_maps(config, *side, options);
     if (!with_peaks) side_maps.stiffness.peaks.clear();
     field::HeatmapOptions side_heatmap = heatmap;
     side_heatmap.title = title + title_tail;
@@ -326,8 +376,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
                                                        side_files.field_raw, side_files.field_raw_header});
     return std::pair{std::move(side_maps.stiffness), std::move(side_files)};
   };
-  if (auto modulus = side_map(&storage::SampleRecord::modulus_kpa, "_modulus.png", "Young's modulus",
-                              "Young's modulus (kPa)", true)) {
+  if (auto modulus =
+          side_map(&storage::SampleRecord::modulus_kpa, "_modulus.png", kModulusTitle, kModulusLabel, true)) {
     ModulusMap m;
     m.image = modulus->second.image;
     m.peaks = modulus->first.peaks;

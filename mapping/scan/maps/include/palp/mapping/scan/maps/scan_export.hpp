@@ -57,6 +57,18 @@ struct CurveColumn {
   std::function<nlohmann::json(const storage::ScanCurveReading&)> value;
 };
 const std::vector<CurveColumn>& curve_export_columns();
+// A curve reading's indentation: its stage Z past its sample's contact, mm (NaN without a
+// contact). The one conversion of the curve export and the console's curve of one sample.
+double indentation_mm(const storage::ScanCurveReading& c);
+// The columns of a reading within one sample's curve (the console's curve view): time_s,
+// stage_z_mm, indentation_mm, tau_1_g, tau_2_g, tau_3_g, normal_force_n.
+const std::vector<CurveColumn>& curve_reading_columns();
+// Rows of `columns` (curve_export_columns or curve_reading_columns), one per reading.
+nlohmann::json curve_rows(const std::vector<CurveColumn>& columns,
+                          const std::vector<storage::ScanCurveReading>& curves);
+nlohmann::json column_names(const std::vector<CurveColumn>& columns);
+// One sample as a row of export_columns (the console's curve view names it so).
+nlohmann::json sample_row(const storage::SampleRecord& sample);
 void write_curves_csv(std::ostream& out, const std::vector<storage::ScanCurveReading>& curves);
 void write_curves_json(std::ostream& out, const storage::ScanRecord& scan,
                        const std::vector<storage::ScanCurveReading>& curves);

@@ -105,25 +105,55 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
 // with --no-map ends as a failure when it found no contact anywhere, as its map would).
 void require_something_to_map(storage::Repository& repository, std::int64_t scan_id);
 
+// What a map image shows: the stiffness (N/mm), or the Young's modulus map make_scan_map writes
+// beside it (kPa; `<image>_modulus.png`).
+enum class MapQuantity { kStiffness, kModulus };
+
 // How the console draws a map image: the colour range unset is the map's own; set, it is one
-// range shared by several images (maps compared side by side), in N/mm.
+// range shared by several images (maps compared side by side), in the quantity's unit (N/mm,
+// or kPa for the modulus).
 struct MapImageOptions {
   double resolution_mm = 0.1;
   std::string colormap = "viridis";
+  MapQuantity quantity = MapQuantity::kStiffness;
   std::optional<double> value_min_n_per_mm, value_max_n_per_mm;
+};
+
+// Where the map lies in a map image (pixels from the top left; the title, axes and colour bar
+// around it) and the scan coordinates its edges stand for: what turns a click on the image
+// into a point of the scan.
+struct MapImageArea {
+  int image_width_px = 0;
+  int image_height_px = 0;
+  int left_px = 0;
+  int top_px = 0;
+  int width_px = 0;
+  int height_px = 0;
+  double x_min_mm = 0.0;  // at the map's left edge
+  double x_max_mm = 0.0;  // right edge
+  double y_min_mm = 0.0;  // bottom edge
+  double y_max_mm = 0.0;  // top edge
+  bool operator==(const MapImageArea&) const = default;
 };
 
 struct MapImage {
   std::vector<unsigned char> png;
-  // The map's own value range, whatever colour range it was drawn with.
+  // The map's own value range, whatever colour range it was drawn with (kPa for the modulus).
   double field_min_n_per_mm = 0.0;
   double field_max_n_per_mm = 0.0;
+  MapImageArea area;
 };
 
-// The same stiffness map of `scan` from `samples` (its samples so far, in probe order) as PNG
-// bytes, written and stored nowhere: the console's live, history and compare views. Throws as
-// make_scan_map does, and core::ConfigError ("value range") for a colour range that is not
-// finite or not increasing.
+// The area of any map image of `scan` drawn with `options`: it depends on the scan's region
+// only, so it is known before there is anything to map. Throws core::ConfigError for a stored
+// config that no longer parses.
+MapImageArea map_image_area(const storage::ScanRecord& scan, const MapImageOptions& options = {});
+
+// The same stiffness (or modulus) map of `scan` from `samples` (its samples so far, in probe
+// order) as PNG bytes, written and stored nowhere: the console's live, history and compare
+// views. Throws as make_scan_map does (NothingToMapError too for a modulus map of samples none
+// of which has a measured modulus), and core::ConfigError ("value range") for a colour range
+// that is not finite or not increasing.
 MapImage render_scan_map_image(const storage::ScanRecord& scan,
                                const std::vector<storage::SampleRecord>& samples,
                                const MapImageOptions& options = {});
