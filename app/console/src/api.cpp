@@ -10,11 +10,13 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <variant>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "palp/core/config_error.hpp"
+#include "palp/mapping/scan/maps/sample_curve.hpp"
 #include "palp/mapping/scan/maps/scan_export.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
 #include "palp/mapping/scan/plan/planner.hpp"
@@ -148,13 +150,44 @@ json posterior_json(const adaptive::AdaptivePosterior& p) {
 // The map image of these samples at this colour range: the one kept, or rendered and kept.
 std::shared_ptr<const scan::MapImage> map_image(RenderCaches& renders, const storage::ScanRecord& scan,
                                                 const std::vector<storage::SampleRecord>& samples,
-                                                const ColourRange& range) {
-  return renders.maps.get_or_render(scan.id, samples.size(), range, [&] {
+                                                const ColourRange& range,
+                                                scan::MapQuantity quantity = scan::MapQuantity::kStiffness) {
+  auto& cache = quantity == scan::MapQuantity::kModulus ? renders.modulus_maps : renders.maps;
+  return cache.get_or_render(scan.id, samples.size(), range, [&] {
     scan::MapImageOptions options;
+    options.quantity = quantity;
     options.value_min_n_per_mm = range.min;
     options.value_max_n_per_mm = range.max;
     return scan::render_scan_map_image(scan, samples, options);
   });
+}
+
+// A grid index in a query parameter (0 to a million), or a 400 naming it.
+std::optional<int> query_index(const std::map<std::string, std::string>& query, const std::string& name) {
+  const auto it = query.find(name);
+  if (it == query.end()) return std::nullopt;
+  const std::string& text = it->second;
+  if (text.empty() || text.size() > 7 ||
+      !std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
+    throw ControlError(400, fmt::format("{}: '{}' is not a grid index", name, text), name);
+  return std::stoi(text);
+}
+
+// ?ix=I&iy=J (that grid point) or ?x_mm=X&y_mm=Y (the sample nearest it): each pair whole.
+scan::CurveWhere curve_where_of(const std::map<std::string, std::string>& query) {
+  const std::optional<int> ix = query_index(query, "ix"), iy = query_index(query, "iy");
+  const std::optional<double> x = query_number(query, "x_mm"), y = query_number(query, "y_mm");
+  const auto refuse = [](const char* key) {
+    return ControlError(400, fmt::format("{}: a curve is asked for by ix and iy, or by x_mm and y_mm", key),
+                        key);
+  };
+  if ((ix || iy) && (x || y)) throw refuse("ix");
+  if (ix || iy) {
+    if (!ix || !iy) throw refuse(ix ? "iy" : "ix");
+    return storage::GridIndex{*ix, *iy};
+  }
+  if (!x || !y) throw refuse(x ? "y_mm" : "x_mm");
+  return scan::PointMm{*x, *y};
 }
 
 // GET /api/compare?a=ID&b=ID: each scan's map value range, the range covering both, and the
@@ -283,7 +316,25 @@ ApiResponse scan_details(storage::Repository& repo, const storage::ScanRecord& s
                     {"created_at", m.created_at},
                     {"peaks", peaks}});
   }
+  // What the page needs to draw the map and its switch: where the map lies in its image (a
+  // click to a point of the scan) and the range of the measured moduli (none: no modulus map).
+  json area = nullptr;
+  json modulus = nullptr;
+  try {
+    const scan::MapImageArea a = scan::map_image_area(scan);
+    area = {{"image_px", {a.image_width_px, a.image_height_px}},
+            {"map_px", {a.left_px, a.top_px, a.width_px, a.height_px}},
+            {"x_mm", {a.x_min_mm, a.x_max_mm}},
+            {"y_mm", {a.y_min_mm, a.y_max_mm}}};
+    if (const auto range = scan::measured_modulus_range(scan::map_input(repo, scan).samples)) {
+      modulus = {{"min_kpa", range->min_kpa}, {"median_kpa", range->median_kpa}, {"max_kpa", range->max_kpa}};
+    }
+  } catch (const core::ConfigError&) {
+    // A stored configuration this version no longer reads: the scan is listed, not mapped.
+  }
   return json_response(200, {{"scan", scan::scan_json(scan)},
+                             {"map_area", area},
+                             {"modulus", modulus},
                              {"samples", repo.count_samples(scan.id)},
                              {"readings", repo.count_readings(scan.id)},
                              {"lines", repo.list_lines(scan.id).size()},
@@ -342,13 +393,13 @@ ApiResponse scan_posterior(RenderCaches& renders, storage::Repository& repo, con
   }
 }
 
-// GET /api/scans/{id}/map.png?min=&max=
+// GET /api/scans/{id}/map.png?min=&max= and modulus.png (`quantity`)
 ApiResponse scan_map(RenderCaches& renders, storage::Repository& repo, const storage::ScanRecord& scan,
-                     const std::map<std::string, std::string>& query) {
+                     const std::map<std::string, std::string>& query, scan::MapQuantity quantity) {
   const ColourRange range = colour_range_of(query);
   const auto samples = scan::map_input(repo, scan).samples;
   try {
-    const auto image = map_image(renders, scan, samples, range);
+    const auto image = map_image(renders, scan, samples, range, quantity);
     return {200,
             "image/png",
             std::string(image->png.begin(), image->png.end()),
@@ -360,6 +411,19 @@ ApiResponse scan_map(RenderCaches& renders, storage::Repository& repo, const sto
   } catch (const std::invalid_argument& e) {
     return error(404, e.what());  // no samples yet
   }
+}
+
+// GET /api/scans/{id}/curve?ix=&iy= or ?x_mm=&y_mm=: one sample's force-indentation curve.
+ApiResponse scan_curve(storage::Repository& repo, const storage::ScanRecord& scan,
+                       const std::map<std::string, std::string>& query) {
+  const scan::CurveWhere where = curve_where_of(query);
+  const std::optional<scan::SampleCurve> curve = scan::find_sample_curve(repo, scan, where);
+  if (!curve) {
+    if (const auto* at = std::get_if<storage::GridIndex>(&where))
+      return error(404, fmt::format("scan {} has no sample at ix {}, iy {}", scan.id, at->ix, at->iy));
+    return error(404, fmt::format("scan {} has no samples yet", scan.id));
+  }
+  return json_response(200, scan::sample_curve_json(scan, *curve));
 }
 
 // POST /api/rig/jog {x_mm, y_mm, z_mm, feed_mm_per_min}
@@ -570,7 +634,15 @@ void Api::add_routes() {
            }))
       .add("GET", "/api/scans/{id}/map.png",
            scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
-             return scan_map(renders_, repo, scan, c.query);
+             return scan_map(renders_, repo, scan, c.query, scan::MapQuantity::kStiffness);
+           }))
+      .add("GET", "/api/scans/{id}/modulus.png",
+           scan_view([this](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
+             return scan_map(renders_, repo, scan, c.query, scan::MapQuantity::kModulus);
+           }))
+      .add("GET", "/api/scans/{id}/curve",
+           scan_view([](storage::Repository& repo, const storage::ScanRecord& scan, const Call& c) {
+             return scan_curve(repo, scan, c.query);
            }))
       .add("GET", "/api/scans/{id}/{rest...}",
            scan_view([](storage::Repository&, const storage::ScanRecord&, const Call&) {

@@ -1,5 +1,5 @@
 #pragma once
-// The images the console renders from a scan's samples (GET map.png, std.png, posterior, and
+// The images the console renders from a scan's samples (GET map.png, modulus.png, std.png, posterior, and
 // the value ranges of GET /api/compare), kept so that a page refreshing the view of a scan that
 // has not moved, or the compare view, costs nothing. The server owns one RenderCaches, shared by
 // its requests (no image is kept process-wide).
@@ -83,6 +83,9 @@ struct ColourRange {
 struct RenderCaches {
   // GET map.png, by colour range; and the maps' own value ranges for GET /api/compare.
   ScanRenderCache<ColourRange, scan::MapImage> maps{16};
+  // GET modulus.png, by colour range (kPa): kept apart, so that the compare view's value ranges
+  // are always a stiffness map's.
+  ScanRenderCache<ColourRange, scan::MapImage> modulus_maps{8};
   // GET std.png and posterior: each a replay of an adaptive scan's samples into its Gaussian
   // process.
   ScanRenderCache<std::monostate, scan::PosteriorImage> posteriors{4};
