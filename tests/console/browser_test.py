@@ -3,7 +3,8 @@
 of a small simulated fixture picked from the console's configuration folder, watch progress and
 map appear, pause, resume, stop, find the scan in the history, open its map and download its
 CSV; compare two scans' maps at one colour scale; watch an adaptive scan's probe order and
-posterior std; watch a continuous scan's progress in lines and readings and open its map; and
+posterior std; watch a continuous scan's progress in lines and readings and open its map; click
+a point of a curve scan's map for its force-indentation curve and switch to its modulus map; and
 with a token, the page and the API answer 401 until it is given. Takes the README's screenshot
 on the way.
 
@@ -21,6 +22,7 @@ import urllib.request
 
 from browser_support import DEADLINE_S, Console, browser, run_in_scratch_folders, wait_for
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
+from selenium.webdriver.common.actions.action_builder import ActionBuilder
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support import expected_conditions as EC
 from selenium.webdriver.support.ui import Select
@@ -133,6 +135,8 @@ def run_scan_from_the_page(folder, downloads):
             "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
             "the scan's map in the history")
         assert not driver.find_element(By.ID, "btn-detail-resume").get_attribute("hidden")
+        # Its probes crossed a threshold, fitted no curve: no modulus map to switch to.
+        assert not driver.find_element(By.ID, "map-kind-modulus").is_enabled()
         driver.find_element(By.ID, "dl-csv").click()
         csv = os.path.join(downloads, "scan_1.csv")
         deadline = time.time() + DEADLINE_S
@@ -277,6 +281,76 @@ def continuous_scan_progress(folder, downloads):
         console.stop()
 
 
+def curve_view(folder, downloads):
+    # A scan that fits its curves (by `palpate scan`, 3 x 2 points): clicking a point of its map
+    # opens that point's force-indentation curve, and the switch shows its modulus map.
+    with open(os.path.join(os.path.dirname(FIXTURE), "uniform_phantom.toml")) as f:
+        config = f.read()
+    assert "size_mm = [80, 25]" in config
+    config_path = os.path.join(folder, "curves.toml")
+    with open(config_path, "w") as f:
+        f.write(config.replace("size_mm = [80, 25]", "size_mm = [2, 1]", 1))
+    subprocess.run([PALPATE, "scan", "--quiet", "--no-map", "--config", config_path,
+                    "--db", os.path.join(folder, "console.db")], check=True, capture_output=True, timeout=120)
+    console = Console(PALPATE, folder)
+    driver = browser(downloads, window_size="1400,1300")
+    try:
+        driver.get(console.url)
+        row_selector = (By.CSS_SELECTOR, "#history-table tbody tr[data-id='1']")
+        wait_for(driver, lambda d: "complete" in fresh_text(d, row_selector), "the curve scan in the history")
+        click_fresh(driver, row_selector)
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
+            "the scan's map in the history")
+        stiffness_src = driver.find_element(By.ID, "detail-map").get_attribute("src")
+        assert "/api/scans/1/map.png" in stiffness_src, stiffness_src
+        assert text_of(driver, "map-unit") == "colour bar in N/mm", text_of(driver, "map-unit")
+        assert driver.find_element(By.ID, "map-kind-modulus").is_enabled()
+
+        # A click a tenth of the map's height above its bottom edge, half way across: the grid
+        # point (1, 0) at x 11, y 10 mm is the nearest.
+        with urllib.request.urlopen(console.url + "api/scans/1") as r:
+            area = json.load(r)["map_area"]
+        x, y = driver.execute_script("""
+            const [area, img] = [arguments[0], document.getElementById('detail-map')];
+            img.scrollIntoView({block: 'center'});
+            const r = img.getBoundingClientRect(), s = r.width / area.image_px[0];
+            const [left, top, width, height] = area.map_px;
+            return [r.left + (left + 0.5 * width) * s, r.top + (top + 0.9 * height) * s];""", area)
+        actions = ActionBuilder(driver)
+        actions.pointer_action.move_to_location(int(x), int(y)).click()
+        actions.perform()
+        wait_for(driver, lambda d: int(d.find_element(By.ID, "curve-plot").get_attribute("data-readings")) > 0,
+                 "the clicked point's curve")
+        with urllib.request.urlopen(console.url + "api/scans/1/curve?ix=1&iy=0") as r:
+            curve = json.load(r)
+        plotted = int(driver.find_element(By.ID, "curve-plot").get_attribute("data-readings"))
+        assert plotted == len(curve["readings"]) > 10, (plotted, len(curve["readings"]))
+        assert len(driver.find_elements(By.CSS_SELECTOR, "#curve-plot circle.reading")) == plotted
+        assert "ix 1, iy 0" in text_of(driver, "curve-point"), text_of(driver, "curve-point")
+        modulus_kpa = curve["sample"]["modulus_kpa"]
+        assert text_of(driver, "curve-modulus") == f"{modulus_kpa:.1f} kPa", (text_of(driver, "curve-modulus"), modulus_kpa)
+        assert "N/mm at 0.50 mm depth" in text_of(driver, "curve-stiffness"), text_of(driver, "curve-stiffness")
+        assert "fitted to the curve" in text_of(driver, "curve-contact"), text_of(driver, "curve-contact")
+
+        # The switch: the modulus map, its colour bar in kPa, and back.
+        driver.find_element(By.ID, "map-kind-modulus").click()
+        wait_for(driver, lambda d: "/api/scans/1/modulus.png" in d.find_element(By.ID, "detail-map").get_attribute("src"),
+                 "the modulus map's source")
+        wait_for(driver, lambda d: d.execute_script(
+            "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
+            "the modulus map image")
+        assert text_of(driver, "map-unit") == "colour bar in kPa", text_of(driver, "map-unit")
+        assert driver.find_element(By.ID, "dl-png").get_attribute("href").endswith("/api/scans/1/modulus.png")
+        driver.find_element(By.ID, "map-kind-stiffness").click()
+        wait_for(driver, lambda d: d.find_element(By.ID, "detail-map").get_attribute("src") == stiffness_src,
+                 "the stiffness map again")
+        assert text_of(driver, "map-unit") == "colour bar in N/mm", text_of(driver, "map-unit")
+    finally:
+        driver.quit()
+        console.stop()
+
+
 def token_is_required(folder, downloads):
     env = {k: v for k, v in os.environ.items() if k != "PALPATE_TOKEN"}
     refused = subprocess.run([PALPATE, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "0.0.0.0:0"],
@@ -305,7 +379,7 @@ def main():
         test(folder, downloads)
 
     return run_in_scratch_folders("palp_browser_", (run_scan_from_the_page, compare_two_scans, adaptive_live_view,
-                                                    continuous_scan_progress, token_is_required), run)
+                                                    continuous_scan_progress, curve_view, token_is_required), run)
 
 
 if __name__ == "__main__":

@@ -436,9 +436,15 @@ async function showScan(id) {
   $('detail-title').textContent = `Scan ${s.id}: ${s.sample || '(no sample name)'}, ${s.status}, ${counts}`;
   $('dl-csv').href = `/api/scans/${id}/samples?format=csv`;
   $('dl-json').href = `/api/scans/${id}/samples?format=json`;
-  $('dl-png').href = `/api/scans/${id}/map.png`;
   const stored = continuous ? d.readings : d.samples;
-  $('detail-map').src = stored > 0 ? `/api/scans/${id}/map.png?n=${stored}` : '';
+  if (!state.detail || state.detail.id !== id) $('curve-view').hidden = true;
+  const kind = d.modulus && state.detail && state.detail.kind === 'modulus' ? 'modulus' : 'stiffness';
+  state.detail = { id, stored, kind, area: d.map_area, modulus: d.modulus };
+  $('map-kind-modulus').disabled = !d.modulus;
+  $('map-kind-modulus').parentElement.title = d.modulus
+    ? `Young's modulus ${d.modulus.min_kpa.toFixed(1)} .. ${d.modulus.max_kpa.toFixed(1)} kPa over the measured points`
+    : 'no modulus map: no point of this scan has a fitted Young\'s modulus (probe.method = "curve")';
+  showDetailMap(kind);
   const pb = $('peaks-table').querySelector('tbody');
   pb.innerHTML = '';
   const stiff = (d.maps || []).filter((m) => m.kind === 'stiffness').pop();
@@ -454,6 +460,102 @@ async function showScan(id) {
   const resumable = s.status === 'interrupted';
   $('btn-detail-resume').hidden = !resumable;
   $('btn-detail-resume').onclick = () => control('resume', id);
+}
+
+// ---- the stiffness or the modulus map of the scan in the detail view, and a point's curve
+const kMapKinds = { stiffness: { image: 'map.png', unit: 'N/mm' }, modulus: { image: 'modulus.png', unit: 'kPa' } };
+function showDetailMap(kind) {
+  const det = state.detail;
+  det.kind = kind;
+  $('map-kind-' + kind).checked = true;
+  const image = `/api/scans/${det.id}/${kMapKinds[kind].image}`;
+  $('dl-png').href = image;
+  $('detail-map').src = det.stored > 0 ? `${image}?n=${det.stored}` : '';
+  $('map-unit').dataset.unit = kMapKinds[kind].unit;
+  $('map-unit').textContent = `colour bar in ${kMapKinds[kind].unit}`;
+}
+for (const kind of Object.keys(kMapKinds)) {
+  $('map-kind-' + kind).onchange = () => { if (state.detail) showDetailMap(kind); };
+}
+
+// A click on the map, to the point of the scan under it (map_area: where the map lies in the
+// image and the coordinates of its edges); clicks on the title, axes or colour bar are none.
+$('detail-map').onclick = (ev) => {
+  const a = state.detail && state.detail.area;
+  if (!a) return;
+  const r = ev.currentTarget.getBoundingClientRect();
+  const px = (ev.clientX - r.left) * a.image_px[0] / r.width, py = (ev.clientY - r.top) * a.image_px[1] / r.height;
+  const [left, top, width, height] = a.map_px;
+  const fx = (px - left) / width, fy = (py - top) / height;
+  if (fx < -0.02 || fx > 1.02 || fy < -0.02 || fy > 1.02) return;
+  const clamp = (f) => Math.min(1, Math.max(0, f));
+  showCurve(state.detail.id, a.x_mm[0] + clamp(fx) * (a.x_mm[1] - a.x_mm[0]),
+    a.y_mm[1] - clamp(fy) * (a.y_mm[1] - a.y_mm[0]));
+};
+
+const fixed = (v, digits) => (v === null || v === undefined ? '-' : v.toFixed(digits));
+
+async function showCurve(id, x_mm, y_mm) {
+  let c;
+  try { c = await api('GET', `/api/scans/${id}/curve?x_mm=${x_mm.toFixed(3)}&y_mm=${y_mm.toFixed(3)}`); }
+  catch (e) { message(e.message); return; }
+  const s = c.sample;
+  $('curve-view').hidden = false;
+  $('curve-title').textContent = `scan ${id}, grid point (${s.ix}, ${s.iy}): normal force against indentation from the ` +
+    (c.contact === 'fit' ? 'fitted contact (at 0)' : 'contact');
+  $('curve-point').textContent = `ix ${s.ix}, iy ${s.iy} at ${fixed(s.x_mm, 2)}, ${fixed(s.y_mm, 2)} mm`;
+  $('curve-stiffness').textContent = `${fixed(s.stiffness_n_per_mm, 3)} N/mm at ${fixed(s.depth_mm, 2)} mm depth ` +
+    `(${fixed(s.normal_force_n, 3)} N)`;
+  $('curve-modulus').textContent = s.modulus_kpa === null ? '- (no modulus fitted)' : `${s.modulus_kpa.toFixed(1)} kPa`;
+  $('curve-contact').textContent = c.contact === 'fit'
+    ? `z ${fixed(s.contact_z_mm, 3)} mm ± ${fixed(s.contact_sigma_mm, 3)} mm, fitted to the curve`
+    : `z ${fixed(s.contact_z_mm, 3)} mm, the threshold crossing (probe.contact_threshold_g): no curve stored`;
+  $('curve-fit').textContent = c.contact === 'fit'
+    ? `baseline ${fixed(s.baseline_n, 4)} N, residual RMS ${fixed(s.fit_rms_n, 4)} N, ${c.readings.length} readings` : '-';
+  $('curve-flags').textContent = c.flag_names.length ? c.flag_names.join(', ') : 'none';
+  drawCurve(c);
+}
+
+// The curve as SVG: normal force (N) against indentation (mm), the fitted contact at 0 and the
+// depth the stiffness is read at.
+function drawCurve(c) {
+  const svg = $('curve-plot'), ns = 'http://www.w3.org/2000/svg';
+  svg.innerHTML = '';
+  const add = (tag, attrs, text) => {
+    const e = document.createElementNS(ns, tag);
+    for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+    if (text !== undefined) e.textContent = text;
+    svg.appendChild(e);
+    return e;
+  };
+  const pts = c.readings.filter((r) => r.indentation_mm !== null && r.normal_force_n !== null);
+  svg.dataset.readings = String(pts.length);
+  const W = 440, H = 300, L = 56, R = 12, T = 12, B = 40;
+  if (!pts.length) {
+    add('text', { x: W / 2, y: H / 2, 'text-anchor': 'middle' }, 'no curve stored for this point');
+    return;
+  }
+  const depth = c.sample.depth_mm;
+  const xs = pts.map((r) => r.indentation_mm).concat([0, depth || 0]), fs = pts.map((r) => r.normal_force_n).concat([0]);
+  const x0 = Math.min(...xs), x1 = Math.max(...xs), f0 = Math.min(...fs), f1 = Math.max(...fs);
+  const X = (v) => L + (v - x0) / ((x1 - x0) || 1) * (W - L - R), Y = (v) => H - B - (v - f0) / ((f1 - f0) || 1) * (H - T - B);
+  add('line', { class: 'axis', x1: L, y1: H - B, x2: W - R, y2: H - B });
+  add('line', { class: 'axis', x1: L, y1: T, x2: L, y2: H - B });
+  add('text', { x: L, y: H - B + 14, 'text-anchor': 'middle' }, x0.toFixed(2));
+  add('text', { x: W - R, y: H - B + 14, 'text-anchor': 'end' }, x1.toFixed(2));
+  add('text', { x: (L + W - R) / 2, y: H - 6, 'text-anchor': 'middle' }, 'indentation (mm)');
+  add('text', { x: L - 4, y: H - B, 'text-anchor': 'end' }, f0.toFixed(3));
+  add('text', { x: L - 4, y: T + 8, 'text-anchor': 'end' }, f1.toFixed(3));
+  add('text', { x: 14, y: (T + H - B) / 2, 'text-anchor': 'middle', transform: `rotate(-90 14 ${(T + H - B) / 2})` },
+    'normal force (N)');
+  if (c.contact === 'fit') {
+    add('line', { class: 'contact', x1: X(0), y1: T, x2: X(0), y2: H - B });
+    add('text', { x: X(0) + 3, y: T + 10 }, 'contact');
+  }
+  if (depth) add('line', { class: 'depth', x1: X(depth), y1: T, x2: X(depth), y2: H - B });
+  add('polyline', { points: pts.map((r) => `${X(r.indentation_mm).toFixed(1)},${Y(r.normal_force_n).toFixed(1)}`).join(' '),
+    fill: 'none', stroke: '#93c5fd' });
+  for (const r of pts) add('circle', { class: 'reading', cx: X(r.indentation_mm).toFixed(1), cy: Y(r.normal_force_n).toFixed(1), r: 2 });
 }
 
 setRunState(null);
