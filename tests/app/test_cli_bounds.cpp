@@ -204,7 +204,8 @@ TEST(CliBounds, AFailedRetractSaysTheTipMayStillBeOnTheSample) {
   ScratchDir dir;
   const auto scan_dropping_after = [&](int lines) {
     const std::string config = dir.file("drop" + std::to_string(lines) + ".toml");
-    write_file(config, read_fixture("test_one_ball.toml") +
+    // The threshold method's search: its lines are what 150 and 142 count.
+    write_file(config, ::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")) +
                            "\n[simulator.faults.stage]\ndrop_after_lines = " + std::to_string(lines) + "\n");
     return run_exe(
         {"scan", "--config", config, "--db", dir.file(std::to_string(lines) + ".db"), "--no-map", "--quiet"},

@@ -86,7 +86,8 @@ TEST(CliRegister, ThenTheScanFindsTheBallsAtTheirSampleCoordinates) {
   const json s = json::parse(show.out);
   EXPECT_EQ(s["scan"]["calibrations"]["registration"], 1);
   EXPECT_EQ(s["scan"]["coordinates"], "sample");
-  ASSERT_EQ(s["maps"].size(), 1u);
+  ASSERT_EQ(s["maps"].size(), 2u);  // stiffness, then the curves' modulus
+  ASSERT_EQ(s["maps"][0]["kind"], "stiffness");
   const json& peaks = s["maps"][0]["peaks"];
   ASSERT_GE(peaks.size(), 3u) << peaks.dump();
   // The balls lie at x = 20, 45, 70 mm, y = 17.5 mm on the sample.

@@ -2,6 +2,7 @@
 // with the posterior-mean map (with peaks) and the posterior-std image, both stored in the maps
 // table; making the map again from the database (what `palpate map ID` does) gives the same peaks.
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -34,7 +35,7 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
   storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kExisting});
   storage::Repository repo(db);
   const auto maps = repo.list_maps(1);
-  ASSERT_EQ(maps.size(), 2u);
+  ASSERT_EQ(maps.size(), 3u);  // the stiffness, its posterior std and the curves' modulus
   std::set<std::string> kinds;
   for (const auto& m : maps) {
     kinds.insert(m.kind);
@@ -42,9 +43,12 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
     EXPECT_TRUE(std::filesystem::exists(m.grid_csv_path)) << m.grid_csv_path;
     EXPECT_TRUE(std::filesystem::exists(m.grid_raw_path)) << m.grid_raw_path;
   }
-  EXPECT_EQ(kinds, (std::set<std::string>{"stiffness", "posterior_std"}));
-  const auto& stiffness = maps[0].kind == "stiffness" ? maps[0] : maps[1];
-  const auto& posterior_std = maps[0].kind == "stiffness" ? maps[1] : maps[0];
+  EXPECT_EQ(kinds, (std::set<std::string>{"stiffness", "posterior_std", "modulus"}));
+  const auto of_kind = [&](const std::string& kind) {
+    return *std::find_if(maps.begin(), maps.end(), [&](const auto& m) { return m.kind == kind; });
+  };
+  const auto stiffness = of_kind("stiffness");
+  const auto posterior_std = of_kind("posterior_std");
   const auto peaks = repo.list_peaks(stiffness.id);
   EXPECT_EQ(peaks.size(), 2u);  // the fixture's two balls
   EXPECT_TRUE(repo.list_peaks(posterior_std.id).empty());
@@ -62,7 +66,7 @@ TEST(AdaptiveScanMaps, ScanStoresPosteriorMeanAndStdMaps) {
     EXPECT_NEAR(again.peaks[i].x_mm, peaks[i].x_mm, 1e-9);
     EXPECT_NEAR(again.peaks[i].y_mm, peaks[i].y_mm, 1e-9);
   }
-  EXPECT_EQ(repo.list_maps(1).size(), 4u);
+  EXPECT_EQ(repo.list_maps(1).size(), 6u);  // three more rows: stiffness, posterior std, modulus
 }
 
 }  // namespace

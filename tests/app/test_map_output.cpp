@@ -111,8 +111,14 @@ TEST(MapOutput, MapOnAFullDiskLeavesNoTruncatedFile) {
   // Nothing was recorded, and the map is made once there is room.
   const CliResult ok = run_cli({"map", "1", "--db", db, "--out", (maps / "m.png").string()});
   EXPECT_EQ(ok.code, 0) << ok.err;
-  EXPECT_EQ(names_in(maps),
-            (std::set<std::string>{"m.png", "m_grid.csv", "m_map.csv", "m_map.f32", "m_map.f32.json"}));
+  // The stiffness map, the modulus map and the fitted contacts' topography, each with its grids.
+  std::set<std::string> expected;
+  for (const std::string stem : {"m", "m_modulus", "m_contact"}) {
+    expected.insert(stem + ".png");
+    for (const char* grid : {"_grid.csv", "_map.csv", "_map.f32", "_map.f32.json"})
+      expected.insert(stem + grid);
+  }
+  EXPECT_EQ(names_in(maps), expected);
 }
 
 // test_one_ball's world on a stage of `stage_mm` square, probing a region of `region_mm`

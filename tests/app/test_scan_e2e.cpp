@@ -186,7 +186,10 @@ std::string tcp_config(const devices::sim::Simulator& sim) {
   text = replace_once(text, "loadcells = \"sim\"",
                       "loadcells = \"" + sim.tcp_uri(devices::sim::kLoadCells) + "\"");
   text = replace_once(text, "size_mm = [10, 6]", "size_mm = [4, 2]");  // 3 x 2 points
-  text += "\n[simulator.load_cells]\nrate_hz = 250\n";
+  // The served world runs 4 times faster than the child's wall clock: its load cells' 20 ms
+  // of latency are 5 ms of the child's time, which stamps each reading by it (a curve's
+  // readings 15 ms early would sit 0.07 mm shallow on the stroke).
+  text += "\n[simulator.load_cells]\nrate_hz = 250\n\n[loadcells]\nlatency_ms = 5\n";
   return text;
 }
 
@@ -219,8 +222,8 @@ TEST(ScanE2E, ExecutableScansSimulatedServersOverLoopbackTcp) {
   storage::Repository repo(database);
   for (const auto& s : repo.list_samples(1)) {
     EXPECT_EQ(s.flags, 0u);
-    // Contact is the threshold crossing: past the untouched surface by at most the
-    // threshold's indentation of the soft background (less over the stiffer ball).
+    // Contact is the fitted contact point: at the untouched surface, and never as deep as the
+    // threshold crossing's indentation of the soft background.
     const Eigen::Vector2d xy(s.x_mm, s.y_mm);
     EXPECT_GE(s.contact_z_mm, sim.world().contact_stage_z_mm(xy) - 0.05);
     EXPECT_LE(s.contact_z_mm,

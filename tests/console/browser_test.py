@@ -135,8 +135,9 @@ def run_scan_from_the_page(folder, downloads):
             "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
             "the scan's map in the history")
         assert not driver.find_element(By.ID, "btn-detail-resume").get_attribute("hidden")
-        # Its probes crossed a threshold, fitted no curve: no modulus map to switch to.
-        assert not driver.find_element(By.ID, "map-kind-modulus").is_enabled()
+        # Its probes fitted their curves (the default method): its modulus map can be switched to.
+        wait_for(driver, lambda d: d.find_element(By.ID, "map-kind-modulus").is_enabled(),
+                 "the modulus switch of a scan that fitted its curves")
         driver.find_element(By.ID, "dl-csv").click()
         csv = os.path.join(downloads, "scan_1.csv")
         deadline = time.time() + DEADLINE_S

@@ -58,7 +58,12 @@ json wait_for_status(std::uint16_t port, std::int64_t id, const std::string& sta
         const Reply r = get(port, "/api/scans/" + std::to_string(id));
         if (r.status != 200) return false;
         scan = json::parse(r.body);
-        return scan["scan"]["status"] == status && !(status == "complete" && scan["maps"].empty());
+        if (scan["scan"]["status"] != status) return false;
+        if (status != "complete") return true;
+        // Complete once its maps are made and the rig is free again (a curve scan stores its
+        // modulus map after its stiffness map).
+        const Reply rig = get(port, "/api/rig");
+        return !scan["maps"].empty() && rig.status == 200 && json::parse(rig.body)["scan_id"].is_null();
       },
       deadline, std::chrono::milliseconds(50));
   if (!became) ADD_FAILURE() << "scan " << id << " never became " << status << ": " << scan.dump();
@@ -491,7 +496,9 @@ TEST(ConsoleServer, AnAdaptiveScansPosteriorStdIsServedAndSmallWhereItProbed) {
   ScratchDir dir;
   Server server(options_for(dir));
   const auto port = server.port();
-  const Reply started = post(port, "/api/scans", read_fixture("adaptive_small_phantom.toml"));
+  // The threshold method's stiffness, whose scatter the std's contrast below was set for.
+  const Reply started = post(
+      port, "/api/scans", palp::testing::with_threshold_method(read_fixture("adaptive_small_phantom.toml")));
   ASSERT_EQ(started.status, 201) << started.body;
   const std::string base = "/api/scans/" + json::parse(started.body)["id"].dump();
   // While it runs (or once it is done), as soon as samples are in.

@@ -57,7 +57,8 @@ std::string small_curve_scan() {
 
 // The one-ball strip (threshold contacts) on 3 x 2 points at 2 mm.
 std::string small_threshold_scan() {
-  return replaced_once(read_fixture("test_one_ball.toml"), "size_mm = [10, 6]", "size_mm = [4, 2]");
+  return replaced_once(palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")),
+                       "size_mm = [10, 6]", "size_mm = [4, 2]");
 }
 
 // Starts the scan and waits until it is complete with its maps made; its id.

@@ -127,12 +127,13 @@ TEST(SecDescriptors, ConnectionsOverTheCapAreTurnedAwayAndTheScanKeepsItsDescrip
         storage::Repository repo(db);
         scan = repo.get_scan(id);
         maps = repo.list_maps(id).size();
-        return scan && scan->status != storage::ScanStatus::kRunning && maps > 0;
+        // Its stiffness map and its curves' modulus map, stored one after the other.
+        return scan && scan->status != storage::ScanStatus::kRunning && maps >= 2;
       },
       std::chrono::seconds(120), std::chrono::milliseconds(100));
   ASSERT_TRUE(scan.has_value());
   EXPECT_EQ(scan->status, storage::ScanStatus::kComplete);
-  EXPECT_EQ(maps, 1u);
+  EXPECT_EQ(maps, 2u);
   {
     storage::Database db = storage::Database::open(db_path, {storage::OpenOptions::Mode::kRead});
     for (const auto& e : storage::Repository(db).list_events(id))

@@ -34,4 +34,16 @@ inline std::string read_fixture(const std::string& name) {
   return read_file(path);
 }
 
+// `text` with its [probe] table set to the threshold method (contact at the crossing, the force
+// read at depth_mm past it), for the suites whose subject is the contact search or a policy
+// timed by it. Throws when the text has no [probe] table.
+inline std::string with_threshold_method(std::string text) {
+  const std::string curve = "method = \"curve\"";
+  if (const auto at = text.find(curve); at != std::string::npos)
+    return text.replace(at, curve.size(), "method = \"threshold\"");
+  const auto probe = text.find("[probe]\n");
+  if (probe == std::string::npos) throw std::runtime_error("with_threshold_method: no [probe] table");
+  return text.insert(probe + 8, "method = \"threshold\"\n");
+}
+
 }  // namespace palp::testing

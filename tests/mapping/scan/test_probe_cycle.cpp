@@ -45,8 +45,10 @@ struct CycleFixture {
   }
 };
 
+// The threshold method's contact: where the search's force crosses the threshold (the curve
+// method's fitted contact is held to the true surface in test_probe_curve.cpp).
 TEST(ProbeCycle, ContactHeightMatchesTheFlatSurface) {
-  CycleFixture f(read_fixture("test_one_ball.toml"));
+  CycleFixture f(::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")));
   // Background points of the fixture (x = 81 is 6 mm from the ball), then far from the ball.
   for (const auto& [x, y] : {std::pair{81.0, 18.5}, {81.0, 24.5}, {60.0, 15.0}, {60.0, 30.0}}) {
     const ProbeOutcome o = f.probe(0, 0, x, y);
@@ -58,8 +60,8 @@ TEST(ProbeCycle, ContactHeightMatchesTheFlatSurface) {
 
 TEST(ProbeCycle, TiltedSurfaceIsFoundByTheSearch) {
   // 8 deg along x and 5 along y: 0.28 mm of height per 2 mm step in x, 2 mm across the grid.
-  const std::string text = edit(read_fixture("test_one_ball.toml"), "poisson_ratio = 0.5",
-                                "poisson_ratio = 0.5\ntilt_x_deg = 8\ntilt_y_deg = 5");
+  const std::string text = edit(::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")),
+                                "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 8\ntilt_y_deg = 5");
   CycleFixture f(text);
   double lowest = 1e9;
   double highest = -1e9;

@@ -91,8 +91,9 @@ TEST(ScanSession, StiffnessOverTheInclusionIsClearlyAboveTheBackground) {
 }
 
 TEST(ScanSession, TiltedSurfaceIsFollowedAcrossTheGrid) {
-  const std::string text = edit(read_fixture("test_one_ball.toml"), "poisson_ratio = 0.5",
-                                "poisson_ratio = 0.5\ntilt_x_deg = 6\ntilt_y_deg = 4");
+  // The search's contact (the threshold method), against the threshold crossing's height.
+  const std::string text = edit(::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")),
+                                "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 6\ntilt_y_deg = 4");
   ScanHarness h(text);
   ASSERT_EQ(h.run().end, ScanEnd::kComplete);
   const Eigen::Vector2d ball = smallest_ball_xy(h.world());
@@ -180,8 +181,10 @@ TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
 }
 
 TEST(ScanSession, SafetyLimitAbortEndsTheScanFailed) {
-  std::string text =
-      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25");
+  // The policy, on the threshold method (whose flagged sample keeps the crossing's height; the
+  // curve's refusals are in test_probe_curve_refusals.cpp).
+  std::string text = edit(::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")),
+                          "safety_force_limit_g = 400", "safety_force_limit_g = 25");
   text = edit(text, "on_safety_limit = \"skip\"", "on_safety_limit = \"abort\"");
   ScanHarness h(text);
   const ScanResult r = h.run();
@@ -243,7 +246,7 @@ TEST(ScanSession, ResumingACompleteScanProbesNothing) {
 TEST(ScanSession, StageDisconnectInterruptsWithADeviceErrorThenResumes) {
   ScanHarness h(read_fixture("test_one_ball.toml"));
   devices::sim::GrblFaults drop;
-  drop.drop_after_lines = 400;  // some way into the scan
+  drop.drop_after_lines = 150;  // some way into the scan (a curve point is 5 or 6 lines)
   h.sim().set_faults(devices::sim::kStage, drop);
   const ScanResult first = h.run();
   ASSERT_EQ(first.end, ScanEnd::kDeviceFailure);

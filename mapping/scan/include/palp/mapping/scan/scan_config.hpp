@@ -89,7 +89,7 @@ struct ProbeConfig {
   // the scan's safety limit by default, since the operator drives the stage by hand (when the
   // file does not set it: 100 g, or half the safety limit when that is lower).
   double jog_force_limit_g = keys::kJogLimit.fallback;
-  ProbeMethod method = ProbeMethod::kThreshold;  // keys::kProbeMethod ("threshold")
+  ProbeMethod method = ProbeMethod::kCurve;  // keys::kProbeMethod ("curve")
   // The force-indentation curve (probe_cycle.hpp): one stroke at this constant feed while the
   // load cells stream, from curve_lead_mm above the expected contact to depth_mm past it.
   double curve_feed_mm_per_min = keys::kCurveFeed.fallback;

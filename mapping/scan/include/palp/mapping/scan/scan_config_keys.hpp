@@ -154,7 +154,7 @@ inline constexpr std::string_view kProbeMethodChoices[] = {"curve", "threshold"}
 inline constexpr Key kProbeMethod{
     .name = "method",
     .type = Type::kChoice,
-    .default_text = "\"threshold\"",
+    .default_text = "\"curve\"",
     .doc =
         "curve (fit each probe's force-indentation curve: docs/measurement.md) or threshold (read at "
         "depth_mm past the threshold crossing)",
