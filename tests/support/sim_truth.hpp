@@ -23,4 +23,28 @@ inline double expected_contact_z_mm(devices::sim::World& world, const Eigen::Vec
   return world.contact_stage_z_mm(stage_xy_mm) + depth_m * 1e3;
 }
 
+// The sample point (frame K, m) under the tip with the stage at (x, y) mm: the stage carries
+// the sample, so K moves opposite to it (World::stage_xy_over_sample_mm inverted). Depends on the
+// robot's current q, as the tip's place does.
+inline Eigen::Vector2d sample_xy_under_tip_m(const devices::sim::World& world,
+                                             const Eigen::Vector2d& stage_xy_mm) {
+  return (world.stage_xy_over_sample_mm(Eigen::Vector2d::Zero()) - stage_xy_mm) * 1e-3;
+}
+
+// The simulator's local Young's modulus under the tip at stage (x, y) mm.
+inline double local_modulus_pa(const devices::sim::World& world, const Eigen::Vector2d& stage_xy_mm) {
+  const Eigen::Vector2d k = sample_xy_under_tip_m(world, stage_xy_mm);
+  return world.phantom().modulus_pa(k.x(), k.y());
+}
+
+// The stiffness a probe `depth_mm` past the true surface at stage (x, y) must read: the
+// simulator's normal force there (Hertz with the Dimitriadis finite-thickness correction, the
+// balls included) over the depth, N/mm.
+inline double true_stiffness_n_per_mm(const devices::sim::World& world, const Eigen::Vector2d& stage_xy_mm,
+                                      double depth_mm) {
+  const Eigen::Vector2d k = sample_xy_under_tip_m(world, stage_xy_mm);
+  const double radius_m = world.config().robot.tip_radius_mm * 1e-3;
+  return world.phantom().normal_force_n(k.x(), k.y(), depth_mm * 1e-3, radius_m) / depth_mm;
+}
+
 }  // namespace palp::testing

@@ -53,8 +53,6 @@ CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_
   ProbeCycle cycle(h.config(), h.rig(), h.psi());
   EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
   const devices::sim::World& world = h.world();
-  const Eigen::Vector2d sample_origin = world.stage_xy_over_sample_mm(Eigen::Vector2d::Zero());
-  const double radius_m = world.config().robot.tip_radius_mm * 1e-3;
   std::vector<double> dz, e_ratio, k_ratio, sigma, seconds;
   CurveStats out;
   for (const auto& p : h.plan().points) {
@@ -65,13 +63,11 @@ CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_
       ++out.flagged;
       continue;
     }
-    const Eigen::Vector2d p_K_mm = sample_origin - Eigen::Vector2d(p.x_mm, p.y_mm);
-    const double x_m = p_K_mm.x() * 1e-3;
-    const double y_m = p_K_mm.y() * 1e-3;
-    dz.push_back(o->sample.contact_z_mm - world.contact_stage_z_mm({p.x_mm, p.y_mm}));
-    e_ratio.push_back(o->sample.modulus_kpa * 1e3 / world.phantom().modulus_pa(x_m, y_m));
-    const double k_true = world.phantom().normal_force_n(x_m, y_m, 0.5e-3, radius_m) / 0.5;
-    k_ratio.push_back(o->sample.stiffness_n_per_mm / k_true);
+    const Eigen::Vector2d p_S_mm(p.x_mm, p.y_mm);
+    dz.push_back(o->sample.contact_z_mm - world.contact_stage_z_mm(p_S_mm));
+    e_ratio.push_back(o->sample.modulus_kpa * 1e3 / palp::testing::local_modulus_pa(world, p_S_mm));
+    k_ratio.push_back(o->sample.stiffness_n_per_mm /
+                      palp::testing::true_stiffness_n_per_mm(world, p_S_mm, 0.5));
     sigma.push_back(o->sample.contact_sigma_mm);
     seconds.push_back(o->sample.finished_s - o->sample.started_s);
     EXPECT_EQ(o->sample.contact_method, "fit");
