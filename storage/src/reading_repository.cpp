@@ -26,12 +26,13 @@ using detail::column_real;
 using detail::column_text;
 
 constexpr const char* kContactColumns =
-    "id, scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, recorded_at";
+    "id, scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, contact_sigma_mm, "
+    "recorded_at";
 
 constexpr const char* kInsertContact =
     "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, "
-    "contact_z_mm, recorded_at) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, :stage_x_mm, "
-    ":stage_y_mm, :contact_z_mm, :recorded_at)";
+    "contact_z_mm, contact_sigma_mm, recorded_at) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, "
+    ":stage_x_mm, :stage_y_mm, :contact_z_mm, :contact_sigma_mm, :recorded_at)";
 
 constexpr const char* kLineColumns =
     "id, scan_id, line_index, axis, segments, flags, started_s, finished_s, recorded_at";
@@ -65,6 +66,10 @@ void check_contact(const SurfaceContactRecord& c, std::int64_t scan_id) {
   if (std::isinf(c.contact_z_mm)) {
     throw std::invalid_argument(
         fmt::format("{}: contact_z_mm must be finite or missing (no contact), got {}", what, c.contact_z_mm));
+  }
+  if (std::isinf(c.contact_sigma_mm) || c.contact_sigma_mm < 0.0) {
+    throw std::invalid_argument(fmt::format("{}: contact_sigma_mm must be finite and >= 0 or missing, got {}",
+                                            what, c.contact_sigma_mm));
   }
 }
 
@@ -100,6 +105,7 @@ SurfaceContactRecord read_contact(const SQLite::Statement& st) {
   c.stage_x_mm = column_real(st, "stage_x_mm");
   c.stage_y_mm = column_real(st, "stage_y_mm");
   c.contact_z_mm = column_real(st, "contact_z_mm");
+  c.contact_sigma_mm = column_real(st, "contact_sigma_mm");
   c.recorded_at = column_text(st, "recorded_at");
   return c;
 }
@@ -128,6 +134,7 @@ void bind_contact(SQLite::Statement& st, std::int64_t scan_id, const SurfaceCont
   st.bind(":stage_x_mm", c.stage_x_mm);
   st.bind(":stage_y_mm", c.stage_y_mm);
   bind_real(st, ":contact_z_mm", c.contact_z_mm);
+  bind_real(st, ":contact_sigma_mm", c.contact_sigma_mm);
   st.bind(":recorded_at", utc_now_iso8601());
 }
 

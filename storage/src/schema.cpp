@@ -256,10 +256,17 @@ CREATE TABLE curve_readings (
 CREATE INDEX curve_readings_by_sample ON curve_readings (sample_id, id);
 )sql";
 
+// Version 9: a continuous scan with probe.method = "curve" registers its surface through contacts
+// fitted to curves; each keeps the fit's stated uncertainty (NULL: a threshold crossing, no
+// contact, or a contact stored before).
+constexpr std::string_view kV9 = R"sql(
+ALTER TABLE surface_contacts ADD COLUMN contact_sigma_mm REAL;
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8, kV9};
   return all;
 }
 

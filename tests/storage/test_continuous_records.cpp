@@ -126,6 +126,7 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
   std::vector<SurfaceContactRecord> in = {example_contact(2, 1, 1), example_contact(0, 0, 0),
                                           example_contact(1, 1, 0)};
   in[0].contact_z_mm = kMissing;           // no contact at (1, 1)
+  in[1].contact_sigma_mm = 0.0125;         // a contact fitted to its curve; (1, 0) a crossing
   for (auto& c : in) c.scan_id = id + 99;  // ignored: the argument names the scan
   repo.store_surface_contacts(id, in);
   EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM surface_contacts WHERE contact_z_mm IS NULL").getInt(),
@@ -150,6 +151,11 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
       EXPECT_TRUE(std::isnan(c.contact_z_mm));
     } else {
       EXPECT_DOUBLE_EQ(c.contact_z_mm, expected.contact_z_mm);
+    }
+    if (order == 0) {
+      EXPECT_DOUBLE_EQ(c.contact_sigma_mm, 0.0125);
+    } else {
+      EXPECT_TRUE(std::isnan(c.contact_sigma_mm)) << "no sigma stored as NULL";
     }
   }
   EXPECT_TRUE(repo.list_surface_contacts(id + 1).empty());

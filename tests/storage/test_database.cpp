@@ -53,7 +53,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 8);
+  EXPECT_EQ(latest_schema_version(), 9);
   EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
   EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);

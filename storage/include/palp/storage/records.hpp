@@ -160,7 +160,10 @@ struct SurfaceContactRecord {
   double stage_x_mm = kMissing;
   double stage_y_mm = kMissing;
   double contact_z_mm = kMissing;  // stage Z at contact; missing (NULL): no contact found there
-  std::string recorded_at;         // UTC wall time of the insert (set on insert; empty for older rows)
+  // A contact fitted to a force-indentation curve: its stated standard uncertainty, mm. Missing
+  // (NULL) for a threshold crossing, no contact, or a row stored before schema version 9.
+  double contact_sigma_mm = kMissing;
+  std::string recorded_at;  // UTC wall time of the insert (set on insert; empty for older rows)
 };
 
 // One slid line of a continuous scan: a grid column (axis "y") or row (axis "x"), stored with
