@@ -110,20 +110,28 @@ SurfaceRegistration registered(ScanHarness& h, const SurfaceRegistrationOptions&
   return std::move(*r);
 }
 
+// Where the registration's contact lies at stage (x, y): the untouched surface for contacts
+// fitted to curves (probe.method = "curve"), the threshold crossing (sim_truth.hpp) otherwise.
+double contact_truth_mm(ScanHarness& h, double x, double y) {
+  if (h.config().probe.method == ProbeMethod::kCurve) return h.world().contact_stage_z_mm({x, y});
+  return expected_contact_z_mm(h.world(), {x, y}, h.config().probe.contact_threshold_g);
+}
+
 // The contact heights and the fitted surface against the simulator's contact definition
-// (sim_truth.hpp) away from the balls. 0.08 mm is the probe cycle's own contact accuracy
-// (test_probe_cycle.cpp: +-10 g of noise on a 3 g threshold, 0.05 mm steps; here up to
-// 0.07 mm); the smoothed fit stays within the same bound at and between the lattice points
-// (measured 0.035 to 0.07 mm, depending on how much smoothing cross-validation finds in 36
-// noisy heights).
+// away from the balls, within 0.08 mm. For threshold crossings that is the probe cycle's own
+// contact accuracy (test_probe_cycle.cpp: +-10 g of noise on a 3 g threshold, 0.05 mm steps;
+// here up to 0.07 mm); the smoothed fit stays within the same bound at and between the lattice
+// points (measured 0.035 to 0.07 mm, depending on how much smoothing cross-validation finds in
+// 36 noisy heights). Fitted contacts scatter 0.025 mm RMS on 90 kPa (test_probe_curve.cpp): the
+// same bound is about 3 sigma for them (measured up to 0.071 mm).
 void expect_surface_matches_truth(ScanHarness& h, const SurfaceRegistration& r) {
-  const double threshold_g = h.config().probe.contact_threshold_g;
+  constexpr double kWithinMm = 0.08;
   int compared = 0;
   for (const auto& c : r.lattice) {
     if (c.no_contact() || !clear_of_balls(h.world(), c.stage_x_mm, c.stage_y_mm, 3.0)) continue;
-    const double truth = expected_contact_z_mm(h.world(), {c.stage_x_mm, c.stage_y_mm}, threshold_g);
-    EXPECT_NEAR(*c.contact_z_mm, truth, 0.08) << "lattice (" << c.ix << ", " << c.iy << ")";
-    EXPECT_NEAR(r.surface.height_mm(c.stage_x_mm, c.stage_y_mm), truth, 0.08);
+    const double truth = contact_truth_mm(h, c.stage_x_mm, c.stage_y_mm);
+    EXPECT_NEAR(*c.contact_z_mm, truth, kWithinMm) << "lattice (" << c.ix << ", " << c.iy << ")";
+    EXPECT_NEAR(r.surface.height_mm(c.stage_x_mm, c.stage_y_mm), truth, kWithinMm);
     ++compared;
   }
   EXPECT_GE(compared, 10);
@@ -131,7 +139,7 @@ void expect_surface_matches_truth(ScanHarness& h, const SurfaceRegistration& r) 
   for (double x = 12.5; x < 90.0; x += 5.0) {
     for (double y = 12.0; y < 35.0; y += 5.0) {
       if (!clear_of_balls(h.world(), x, y, 4.0)) continue;
-      EXPECT_NEAR(r.surface.height_mm(x, y), expected_contact_z_mm(h.world(), {x, y}, threshold_g), 0.08)
+      EXPECT_NEAR(r.surface.height_mm(x, y), contact_truth_mm(h, x, y), kWithinMm)
           << "between lattice points at (" << x << ", " << y << ")";
       ++between;
     }
@@ -178,8 +186,26 @@ TEST(SurfaceRegistration, FlatPaperPhantomMatchesTheTruth) {
   EXPECT_EQ(r.surface.points(), 36);
   expect_surface_matches_truth(h, r);
   EXPECT_LT(r.surface.residual_rms_mm(), 0.05);
+  // Each contact fitted to its curve, with the fit's uncertainty: about the scatter.
+  const RegistrationAccuracy accuracy = registration_accuracy(r);
+  ASSERT_TRUE(accuracy.contact_sigma_median_mm);
+  EXPECT_GT(*accuracy.contact_sigma_median_mm, 0.005);
+  EXPECT_LT(*accuracy.contact_sigma_median_mm, 0.05);
+  EXPECT_EQ(accuracy.contacts, 36);
   EXPECT_GT(r.elapsed_s, 1.0) << "36 searches take rig time";
   // Retracted at the end: nothing touches the tip.
+  EXPECT_FALSE(h.world().contact().contact.in_contact);
+}
+
+// The threshold method registers the crossings, as scans did before curves.
+TEST(SurfaceRegistration, FlatPaperPhantomWithThresholdContactsMatchesTheCrossings) {
+  ScanHarness h(edit(read_fixture("paper_phantom.toml"), "method = \"curve\"", "method = \"threshold\""));
+  const SurfaceRegistration r = registered(h);
+  EXPECT_EQ(r.contacts(), 36);
+  for (const auto& c : r.lattice) EXPECT_FALSE(c.contact_sigma_mm) << "a crossing states no sigma";
+  expect_surface_matches_truth(h, r);
+  EXPECT_LT(r.surface.residual_rms_mm(), 0.05);
+  EXPECT_FALSE(registration_accuracy(r).contact_sigma_median_mm);
   EXPECT_FALSE(h.world().contact().contact.in_contact);
 }
 

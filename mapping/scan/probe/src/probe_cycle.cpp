@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -296,11 +297,12 @@ Expected<ProbeOutcome> ProbeCycle::stopped_outcome() {
   return out;
 }
 
-Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
+template <typename Attempt>
+Expected<ProbeOutcome> ProbeCycle::until_not_held(const Attempt& attempt) {
   const double started_s = elapsed_s(rig_.clock);
   for (int remeasured = 0;; ++remeasured) {
     bool held = false;
-    auto out = probe_once(ix, iy, x_mm, y_mm, tare, &held);
+    auto out = attempt(&held);
     if (!out) {
       // The devices gave up a wait for the stop (a held move, an average cut short).
       if (out.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return stopped_outcome();
@@ -314,6 +316,48 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
     // Each new attempt follows an operator's hold and its release, so this ends with them.
     if (stop_requested()) return stopped_outcome();
   }
+}
+
+Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_mm, bool tare) {
+  return until_not_held([&](bool* held) { return probe_once(ix, iy, x_mm, y_mm, tare, held); });
+}
+
+Expected<ProbeCycle::FittedContact> ProbeCycle::fitted_contact(double stage_x_mm, double stage_y_mm,
+                                                               bool tare,
+                                                               std::optional<double> predicted_contact_z_mm) {
+  if (config_.probe.method != ProbeMethod::kCurve)
+    throw std::logic_error("ProbeCycle::fitted_contact: probe.method is not \"curve\"");
+  auto out = until_not_held([&](bool* held) {
+    ProbeOutcome o;
+    o.sample.contact_method = "fit";
+    return probe_at_stage(std::move(o), {stage_x_mm, stage_y_mm}, tare, predicted_contact_z_mm, held);
+  });
+  if (!out) return out.error();
+  if (out->stopped) {
+    return devices::make_error(DeviceErrorKind::kInterrupted, "probe", "contact search stopped, retracted");
+  }
+  const storage::SampleRecord& s = out->sample;
+  // As find_contact: a force over the limit or a saturated cell ends the search with an error,
+  // whatever probe.on_safety_limit says of a sample.
+  if ((s.flags & flags::kSaturated) != 0) {
+    return devices::make_error(
+        DeviceErrorKind::kSaturated, "loadcells",
+        fmt::format("saturated during the contact curve at stage ({:g}, {:g}) mm", stage_x_mm, stage_y_mm));
+  }
+  if ((s.flags & flags::kSafetyLimit) != 0) {
+    return devices::make_error(
+        DeviceErrorKind::kLimit, "probe",
+        fmt::format("sensed force over probe.safety_force_limit_g = {:g} g during the contact curve at "
+                    "stage ({:g}, {:g}) mm; retracted",
+                    config_.probe.safety_force_limit_g, stage_x_mm, stage_y_mm));
+  }
+  FittedContact c;
+  c.flags = s.flags;
+  if (s.flags == 0 && std::isfinite(s.contact_z_mm)) {
+    c.contact_z_mm = s.contact_z_mm;
+    c.contact_sigma_mm = s.contact_sigma_mm;
+  }
+  return c;
 }
 
 Expected<ProbeOutcome> ProbeCycle::finish(ProbeOutcome out, std::uint32_t flag) {
@@ -344,11 +388,19 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   s.delta_rad = psi_.delta_rad;
   s.started_s = elapsed_s(rig_.clock);
   s.contact_method = probe.method == ProbeMethod::kCurve ? "fit" : "threshold";
+  return probe_at_stage(std::move(out), stage_xy, tare, std::nullopt, held);
+}
 
-  // The curve around the neighbour's fitted contact, without a search.
-  if (probe.method == ProbeMethod::kCurve && last_contact_z_mm_) {
-    const double expected = *last_contact_z_mm_;
-    if (auto st = arrive(stage_xy[0], stage_xy[1], tare, std::nullopt); !st) return st.error();
+Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
+                                                  std::optional<double> predicted_contact_z_mm, bool* held) {
+  const ProbeConfig& probe = config_.probe;
+  storage::SampleRecord& s = out.sample;
+  // The curve around the predicted contact, or the neighbour's fitted one, without a search.
+  const std::optional<double> expected_contact =
+      predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
+  if (probe.method == ProbeMethod::kCurve && expected_contact) {
+    const double expected = *expected_contact;
+    if (auto st = arrive(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm); !st) return st.error();
     if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
     bool conclusive = false;
     auto measured = measure_curve(out, expected - probe.curve_lead_mm,
@@ -359,7 +411,7 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
 
   double contact_z = 0.0;
   ForceReading at_contact;
-  auto found = approach(stage_xy[0], stage_xy[1], tare, std::nullopt, &contact_z, &at_contact);
+  auto found = approach(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm, &contact_z, &at_contact);
   if (!found) return found.error();
   if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
 

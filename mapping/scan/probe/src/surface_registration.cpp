@@ -8,11 +8,13 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "palp/mapping/rig/clock_seconds.hpp"
 #include "palp/mapping/rig/stoppable_wait.hpp"
+#include "palp/storage/records.hpp"
 
 namespace palp::scan {
 namespace {
@@ -122,6 +124,64 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
   return lattice;
 }
 
+storage::SurfaceContactRecord contact_record(std::size_t index, const LatticeContact& c) {
+  storage::SurfaceContactRecord r;
+  r.point_order = static_cast<int>(index);
+  r.ix = c.ix;
+  r.iy = c.iy;
+  r.x_mm = c.x_mm;
+  r.y_mm = c.y_mm;
+  r.stage_x_mm = c.stage_x_mm;
+  r.stage_y_mm = c.stage_y_mm;
+  r.contact_z_mm = c.contact_z_mm.value_or(storage::kMissing);
+  r.contact_sigma_mm = c.contact_sigma_mm.value_or(storage::kMissing);
+  return r;
+}
+
+std::vector<LatticeContact> lattice_of(const std::vector<storage::SurfaceContactRecord>& records) {
+  std::vector<LatticeContact> out;
+  out.reserve(records.size());
+  for (const auto& r : records) {
+    // Stored one by one in the lattice's order: the rows are its first points, none missing.
+    if (r.point_order != static_cast<int>(out.size())) {
+      throw std::invalid_argument(fmt::format(
+          "scan {}: stored registration contact {} follows {} contacts; the stored lattice has a gap",
+          r.scan_id, r.point_order, out.size()));
+    }
+    LatticeContact c;
+    c.ix = r.ix;
+    c.iy = r.iy;
+    c.x_mm = r.x_mm;
+    c.y_mm = r.y_mm;
+    c.stage_x_mm = r.stage_x_mm;
+    c.stage_y_mm = r.stage_y_mm;
+    if (std::isfinite(r.contact_z_mm)) c.contact_z_mm = r.contact_z_mm;
+    if (std::isfinite(r.contact_z_mm) && std::isfinite(r.contact_sigma_mm))
+      c.contact_sigma_mm = r.contact_sigma_mm;
+    out.push_back(c);
+  }
+  return out;
+}
+
+RegistrationAccuracy registration_accuracy(const SurfaceRegistration& registration) {
+  RegistrationAccuracy a;
+  a.lattice_points = static_cast<int>(registration.lattice.size());
+  a.contacts = registration.contacts();
+  a.residual_rms_mm = registration.surface.residual_rms_mm();
+  a.residual_max_mm = registration.surface.residual_max_mm();
+  std::vector<double> sigma;
+  for (const auto& c : registration.lattice) {
+    if (c.contact_z_mm && c.contact_sigma_mm) sigma.push_back(*c.contact_sigma_mm);
+  }
+  if (!sigma.empty()) {
+    std::sort(sigma.begin(), sigma.end());
+    const std::size_t mid = sigma.size() / 2;
+    a.contact_sigma_median_mm = sigma.size() % 2 == 1 ? sigma[mid] : 0.5 * (sigma[mid - 1] + sigma[mid]);
+    a.contact_sigma_max_mm = sigma.back();
+  }
+  return a;
+}
+
 SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double search_range_mm) {
   std::vector<field::SurfacePoint> points;
   std::string misses;
@@ -151,7 +211,10 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
                                                         const ContactFound& on_contact) {
   std::vector<LatticeContact> lattice = registration_lattice(config.region, config.calibration, options);
   check_found_prefix(lattice, found, options);
-  for (std::size_t i = 0; i < found.size(); ++i) lattice[i].contact_z_mm = found[i].contact_z_mm;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    lattice[i].contact_z_mm = found[i].contact_z_mm;
+    lattice[i].contact_sigma_mm = found[i].contact_sigma_mm;
+  }
   const double started_s = elapsed_s(rig.clock);
   // The devices' own waits (a move, an average of readings) end on the same request. Left set
   // afterwards, as a caller's session sets the same one (and there is no asking the devices
@@ -176,6 +239,7 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
   };
 
   const double radius_mm = kPredictionRadiusSteps * options.registration_step_mm;
+  const bool fitted = config.probe.method == ProbeMethod::kCurve;
   const std::size_t first = found.size();
   for (std::size_t i = first; i < lattice.size(); ++i) {
     if (rig::detail::stop_requested(stop)) {
@@ -190,9 +254,17 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
     // that stored the rest went with its process.
     const bool tare =
         tare_at(config.tare.policy, i, row_start) || (i == first && config.tare.policy != TarePolicy::kNever);
-    auto found_here = cycle.find_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted);
-    if (!found_here) return failed(found_here.error());
-    c.contact_z_mm = *found_here;
+    if (fitted) {
+      auto fitted_here = cycle.fitted_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted);
+      if (!fitted_here) return failed(fitted_here.error());
+      c.contact_z_mm = fitted_here->contact_z_mm;
+      if (c.contact_z_mm) c.contact_sigma_mm = fitted_here->contact_sigma_mm;
+      c.too_noisy = (fitted_here->flags & storage::sample_flags::kTooNoisy) != 0;
+    } else {
+      auto found_here = cycle.find_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted);
+      if (!found_here) return failed(found_here.error());
+      c.contact_z_mm = *found_here;
+    }
     if (on_contact) {
       try {
         on_contact(i, c);

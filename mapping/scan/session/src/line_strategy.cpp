@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include <fmt/format.h>
@@ -29,42 +30,6 @@ field::RowAxis axis_from_string(const std::string& text) {
 // grid row for lines along x).
 int line_count(const RegionConfig& region, field::RowAxis axis) {
   return axis == field::RowAxis::kY ? region.nx() : region.ny();
-}
-
-storage::SurfaceContactRecord contact_record(std::size_t index, const LatticeContact& c) {
-  storage::SurfaceContactRecord r;
-  r.point_order = static_cast<int>(index);
-  r.ix = c.ix;
-  r.iy = c.iy;
-  r.x_mm = c.x_mm;
-  r.y_mm = c.y_mm;
-  r.stage_x_mm = c.stage_x_mm;
-  r.stage_y_mm = c.stage_y_mm;
-  r.contact_z_mm = c.contact_z_mm.value_or(storage::kMissing);
-  return r;
-}
-
-std::vector<LatticeContact> lattice_of(const std::vector<storage::SurfaceContactRecord>& records) {
-  std::vector<LatticeContact> out;
-  out.reserve(records.size());
-  for (const auto& r : records) {
-    // Stored one by one in the lattice's order: the rows are its first points, none missing.
-    if (r.point_order != static_cast<int>(out.size())) {
-      throw std::invalid_argument(fmt::format(
-          "scan {}: stored registration contact {} follows {} contacts; the stored lattice has a gap",
-          r.scan_id, r.point_order, out.size()));
-    }
-    LatticeContact c;
-    c.ix = r.ix;
-    c.iy = r.iy;
-    c.x_mm = r.x_mm;
-    c.y_mm = r.y_mm;
-    c.stage_x_mm = r.stage_x_mm;
-    c.stage_y_mm = r.stage_y_mm;
-    if (std::isfinite(r.contact_z_mm)) c.contact_z_mm = r.contact_z_mm;
-    out.push_back(c);
-  }
-  return out;
 }
 
 const char* kind_name(field::SurfaceKind kind) {
@@ -164,13 +129,29 @@ devices::Expected<StepEnd> LineStrategy::prepare(SessionRun& run) {
 void LineStrategy::log_registration(SessionRun& run) {
   const SurfaceRegistration& surface = *surface_;
   const field::FittedSurface& fit = surface.surface;
+  const RegistrationAccuracy accuracy = registration_accuracy(surface);
+  const bool fitted = run.config.probe.method == ProbeMethod::kCurve;
+  std::string contacts = "contacts at the threshold crossing (probe.method = \"threshold\")";
+  if (fitted) {
+    contacts = "contacts fitted to force-indentation curves (probe.method = \"curve\")";
+    if (accuracy.contact_sigma_median_mm) {
+      contacts += fmt::format(", their stated sigma median {:.3f} mm, max {:.3f} mm",
+                              *accuracy.contact_sigma_median_mm, *accuracy.contact_sigma_max_mm);
+    }
+  }
   run.log(EventLevel::kInfo, "registration",
-          fmt::format("{} of {} lattice points found contact ({} searched this run); {} fit, residual rms "
-                      "{:.3f} mm, max {:.3f} mm; lines along {}",
-                      surface.contacts(), surface.lattice.size(), surface.searched, kind_name(fit.kind()),
-                      fit.residual_rms_mm(), fit.residual_max_mm(), to_string(axis_)));
+          fmt::format("{} of {} lattice points found contact ({} searched this run), {}; {} fit, the "
+                      "contacts' residual to it rms {:.3f} mm, max {:.3f} mm; lines along {}",
+                      surface.contacts(), surface.lattice.size(), surface.searched, contacts,
+                      kind_name(fit.kind()), accuracy.residual_rms_mm, accuracy.residual_max_mm,
+                      to_string(axis_)));
   for (const LatticeContact& c : surface.lattice) {
-    if (c.no_contact()) {
+    if (c.no_contact() && c.too_noisy) {
+      run.log(EventLevel::kWarning, "flagged",
+              fmt::format("registration point ({:g}, {:g}) mm: its curve was too noisy to fit a contact; "
+                          "left out of the fit",
+                          c.x_mm, c.y_mm));
+    } else if (c.no_contact()) {
       run.log(EventLevel::kWarning, "flagged",
               fmt::format("registration point ({:g}, {:g}) mm found no contact within probe.search_range_mm; "
                           "left out of the fit",

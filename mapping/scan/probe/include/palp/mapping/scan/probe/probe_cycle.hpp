@@ -39,6 +39,7 @@
 // file means towards the tip (+Z), retracting is -Z.
 
 #include <atomic>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -89,6 +90,22 @@ class ProbeCycle {
   devices::Expected<std::optional<double>> find_contact(double x_mm, double y_mm, bool tare,
                                                         std::optional<double> predicted_contact_z_mm = {});
 
+  // The contact at stage (x_mm, y_mm) fitted to a force-indentation curve, for a coarse lattice
+  // (the surface registration with probe.method = "curve"): probe()'s own curve and fit, the
+  // stroke first around the prediction (else the last fitted contact) and, when that misses,
+  // around the threshold crossing of a search started below it. The prediction lowers the
+  // lateral move as find_contact's does. `contact_z_mm` is empty when the curve was refused
+  // (flags: no_contact, too_noisy); a hold during a stroke strokes again. The stop request, the
+  // force limit and a saturated cell end it retracted with the errors find_contact gives. Throws
+  // std::logic_error when probe.method is not "curve".
+  struct FittedContact {
+    std::optional<double> contact_z_mm;  // stage Z of the fitted contact
+    double contact_sigma_mm = 0.0;       // its standard uncertainty (the fit's)
+    std::uint32_t flags = 0;             // storage::sample_flags of a refused curve
+  };
+  devices::Expected<FittedContact> fitted_contact(double stage_x_mm, double stage_y_mm, bool tare,
+                                                  std::optional<double> predicted_contact_z_mm = {});
+
   // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
   // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
@@ -113,6 +130,13 @@ class ProbeCycle {
   // One attempt; `held` is set when a hold came during the indentation or the readings
   // (then nothing was measured and the tip is retracted).
   devices::Expected<ProbeOutcome> probe_once(int ix, int iy, double x_mm, double y_mm, bool tare, bool* held);
+  // The probe from the lateral move on, at a stage position, the contact expected at the
+  // prediction when there is one (else at the last fitted contact).
+  devices::Expected<ProbeOutcome> probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
+                                                 std::optional<double> predicted_contact_z_mm, bool* held);
+  // `attempt(&held)` again after each hold, timed from the first (probe()'s remeasurement).
+  template <typename Attempt>
+  devices::Expected<ProbeOutcome> until_not_held(const Attempt& attempt);
   // The outcome of a probe ended by a stop request, retracted.
   devices::Expected<ProbeOutcome> stopped_outcome();
   // A move that did not complete leaves the stage somewhere on its way.

@@ -1,17 +1,25 @@
 #pragma once
-// The sample's surface before sliding over it: contact searches (ProbeCycle::find_contact, no
-// indentation) on a coarse lattice over the scan region, in serpentine order, and a smooth
-// surface (FittedSurface: a plane for few points, a thin-plate spline otherwise) through the
-// contact heights in the stage frame S. Lattice points that find no contact within
-// probe.search_range_mm (off the sample, a hole) are flagged and left out of the fit.
+// The sample's surface before sliding over it: a contact at each point of a coarse lattice over
+// the scan region, in serpentine order, and a smooth surface (FittedSurface: a plane for few
+// points, a thin-plate spline otherwise) through the contact heights in the stage frame S.
+// Lattice points that find no contact within probe.search_range_mm (off the sample, a hole) are
+// flagged and left out of the fit.
 //
 // The lattice spans the whole region, edges included: along each axis ceil(size / step)
 // intervals of equal length (at most the step), so a size that is no multiple of the step
 // gets a slightly finer lattice rather than a gap at the far edge.
 //
-// Contact is the probe cycle's: the stage Z where the sensed normal force crosses
-// probe.contact_threshold_g, a little past the untouched surface on soft tissue (the same
-// offset everywhere on a uniform sample, so slopes and relative heights are the surface's).
+// With probe.method = "curve" each contact is fitted to a force-indentation curve
+// (ProbeCycle::fitted_contact: the raster probe's own stroke and fit), so the surface is the
+// untouched one and the lines slide probe.depth_mm below it. A point whose curve is refused
+// (no_contact, too_noisy) is flagged and left out of the fit like a point without contact, not
+// replaced by its threshold crossing, which lies deeper by the pre-indent (0.2-0.55 mm on
+// silicone) and would bend the surface there.
+//
+// With probe.method = "threshold" contact is the threshold search's (ProbeCycle::find_contact,
+// no indentation): the stage Z where the sensed normal force crosses probe.contact_threshold_g,
+// a little past the untouched surface on soft tissue (the same offset everywhere on a uniform
+// sample, so slopes and relative heights are the surface's).
 //
 // Each search starts just below a prediction of its contact, a plane through the contacts
 // already found within 2.5 lattice steps (when there are 3 not on one line), and travels
@@ -40,6 +48,7 @@
 #include "palp/mapping/scan/probe/probe_cycle.hpp"
 #include "palp/mapping/scan/registration_lattice.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
+#include "palp/storage/records.hpp"
 
 namespace palp::scan {
 
@@ -57,7 +66,9 @@ struct LatticeContact {
   double y_mm = 0.0;
   double stage_x_mm = 0.0;  // where the stage went for it
   double stage_y_mm = 0.0;
-  std::optional<double> contact_z_mm;  // stage Z at contact; empty: no contact (flagged)
+  std::optional<double> contact_z_mm;      // stage Z at contact; empty: no contact (flagged)
+  std::optional<double> contact_sigma_mm;  // a fitted contact's standard uncertainty
+  bool too_noisy = false;                  // its curve showed contact but was too noisy to fit
   [[nodiscard]] bool no_contact() const { return !contact_z_mm; }
 };
 
@@ -105,6 +116,27 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
                                                         const std::atomic<bool>* stop,
                                                         std::span<const LatticeContact> found = {},
                                                         const ContactFound& on_contact = {});
+
+// A lattice point's stored form (its index in the lattice's order), and a scan's stored
+// points back as the lattice's first points (a contact stored before schema version 9 has no
+// sigma). lattice_of throws std::invalid_argument for rows with a gap in their order.
+storage::SurfaceContactRecord contact_record(std::size_t index, const LatticeContact& c);
+std::vector<LatticeContact> lattice_of(const std::vector<storage::SurfaceContactRecord>& records);
+
+// How closely the registered surface is known, as the scan's events and `palpate show --json`
+// report it. The residual is the contacts' to the fitted surface (the smoothing spline chosen
+// by cross-validation, or the plane): on a smooth sample about the contacts' own scatter. The
+// sigma is the stated uncertainty of the contacts fitted to curves (none for threshold
+// crossings, nor for contacts stored without one).
+struct RegistrationAccuracy {
+  int lattice_points = 0;
+  int contacts = 0;
+  double residual_rms_mm = 0.0;
+  double residual_max_mm = 0.0;
+  std::optional<double> contact_sigma_median_mm;
+  std::optional<double> contact_sigma_max_mm;
+};
+RegistrationAccuracy registration_accuracy(const SurfaceRegistration& registration);
 
 // The surface through a whole lattice's contacts (a stored registration refitted: the fit is
 // deterministic). Throws SurfaceRegistrationFailed when fewer than 3 found contact.
