@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -19,6 +20,8 @@
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/maps/scan_export.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/probe/surface_registration.hpp"
+#include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
@@ -113,6 +116,46 @@ SampleSummary summarize(const std::vector<SampleRecord>& samples) {
     s.median = k.size() % 2 == 1 ? k[mid] : 0.5 * (k[mid - 1] + k[mid]);
   }
   return s;
+}
+
+// A continuous scan's surface registration as stored: its lattice contacts refitted (the fit is
+// deterministic) and how closely the surface goes through them; null without stored contacts.
+json registration_json(storage::Repository& repo, const storage::ScanRecord& scan) {
+  const auto records = repo.list_surface_contacts(scan.id);
+  if (records.empty()) return nullptr;
+  std::string contact = "threshold";
+  try {
+    const scan::ScanConfig config =
+        scan::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+    if (config.probe.method == scan::ProbeMethod::kCurve) contact = "fit";
+  } catch (const std::exception&) {
+    contact = "unknown";  // a config this build no longer reads: the contacts are still shown
+  }
+  json j = {{"lattice_points_stored", records.size()},
+            {"contact", contact},
+            {"contacts", nullptr},
+            {"surface", nullptr},
+            {"residual_rms_mm", nullptr},
+            {"residual_max_mm", nullptr},
+            {"contact_sigma_median_mm", nullptr},
+            {"contact_sigma_max_mm", nullptr},
+            {"residual_of",
+             "the stored contact heights (stage Z, mm) to the surface refitted through them (thin-plate "
+             "spline smoothed by cross-validation, or a plane for few points)"},
+            {"contact_sigma_of", "the stated standard uncertainty of each contact fitted to its curve, mm"}};
+  try {
+    const scan::SurfaceRegistration r = scan::fit_registration(scan::lattice_of(records), 0.0);
+    const scan::RegistrationAccuracy a = scan::registration_accuracy(r);
+    j["contacts"] = a.contacts;
+    j["surface"] = field::to_string(r.surface.kind());
+    j["residual_rms_mm"] = a.residual_rms_mm;
+    j["residual_max_mm"] = a.residual_max_mm;
+    if (a.contact_sigma_median_mm) j["contact_sigma_median_mm"] = *a.contact_sigma_median_mm;
+    if (a.contact_sigma_max_mm) j["contact_sigma_max_mm"] = *a.contact_sigma_max_mm;
+  } catch (const scan::SurfaceRegistrationFailed&) {
+    // Too few contacts (a failed or partly stored registration): nothing to fit.
+  }
+  return j;
 }
 
 void register_show(CLI::App& app, CommandContext& ctx) {
@@ -217,6 +260,7 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                             ? "fit"
                             : "threshold"},
             {"modulus", modulus},
+            {"registration", registration_json(repo, scan)},
             {"maps", map_list}};
         ctx.out << j.dump() << "\n";
         return;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -94,6 +95,14 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   ASSERT_EQ(j["maps"].size(), 3u);
   EXPECT_EQ(j["maps"][1]["kind"], "friction_ratio");
   EXPECT_EQ(j["maps"][2]["kind"], "modulus");  // from each bin's force at the known depth
+  // The registration: the threshold method's crossings, refitted from the stored contacts.
+  const json& reg = j["registration"];
+  EXPECT_EQ(reg["contact"], "threshold") << show.out;
+  EXPECT_EQ(reg["lattice_points_stored"], 9);
+  EXPECT_EQ(reg["contacts"], 9);
+  ASSERT_TRUE(reg["residual_rms_mm"].is_number()) << show.out;
+  EXPECT_LT(reg["residual_rms_mm"].get<double>(), 0.1);
+  EXPECT_TRUE(reg["contact_sigma_median_mm"].is_null()) << "a crossing states no sigma";
   const auto text = run_cli({"show", "1", "--db", db});
   EXPECT_THAT(text.out,
               HasSubstr("lines       11 slid along y (0 flagged), " + std::to_string(readings) + " readings"))
@@ -116,6 +125,42 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   EXPECT_EQ(csv.out.rfind("line_index,time_s,x_mm,y_mm,", 0), 0u) << csv.out.substr(0, 200);
   EXPECT_EQ(std::count(csv.out.begin(), csv.out.end(), '\n'), readings + 1);
   EXPECT_THAT(csv.out, HasSubstr("friction_force_n,friction_ratio,residual,flags"));
+}
+
+// With curves the registration fits each contact: the event and `show --json` say so, with the
+// contacts' stated sigma and their residual to the surface.
+TEST(ContinuousScanE2E, ACurveScanRegistersFittedContactsAndReportsTheirAccuracy) {
+  ScratchDir dir;
+  write_file(dir.file("c.toml"),
+             replace_once(continuous_wide_one_ball(), "[probe]\n", "[probe]\nmethod = \"curve\"\n"));
+  const std::string db = dir.file("scan.db");
+  const auto r = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet", "--no-map"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  {
+    storage::Database database = storage::Database::open(db, {storage::OpenOptions::Mode::kRead});
+    storage::Repository repo(database);
+    const auto events = repo.list_events(1);
+    const auto reg =
+        std::find_if(events.begin(), events.end(), [](const auto& e) { return e.kind == "registration"; });
+    ASSERT_NE(reg, events.end());
+    EXPECT_THAT(reg->message,
+                HasSubstr("contacts fitted to force-indentation curves (probe.method = \"curve\")"));
+    EXPECT_THAT(reg->message, HasSubstr("their stated sigma median "));
+    EXPECT_THAT(reg->message, HasSubstr("the contacts' residual to it rms "));
+    for (const auto& c : repo.list_surface_contacts(1)) EXPECT_TRUE(std::isfinite(c.contact_sigma_mm));
+  }
+  const auto show = run_cli({"show", "1", "--db", db, "--json"});
+  ASSERT_EQ(show.code, 0) << show.err;
+  const json reg = json::parse(show.out)["registration"];
+  EXPECT_EQ(reg["contact"], "fit") << show.out;
+  EXPECT_EQ(reg["contacts"], 9);
+  ASSERT_TRUE(reg["contact_sigma_median_mm"].is_number()) << show.out;
+  EXPECT_GT(reg["contact_sigma_median_mm"].get<double>(), 0.0);
+  EXPECT_LT(reg["contact_sigma_median_mm"].get<double>(), 0.1);
+  EXPECT_GE(reg["contact_sigma_max_mm"].get<double>(), reg["contact_sigma_median_mm"].get<double>());
+  ASSERT_TRUE(reg["residual_rms_mm"].is_number());
+  EXPECT_LT(reg["residual_rms_mm"].get<double>(), 0.1);
+  EXPECT_THAT(reg["residual_of"].get<std::string>(), HasSubstr("refitted"));
 }
 
 TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
