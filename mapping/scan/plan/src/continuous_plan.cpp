@@ -117,7 +117,11 @@ ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Con
       e.registration_s += stage_move_s({lattice[i - 1].stage_x_mm, lattice[i - 1].stage_y_mm, 0.0},
                                        {lattice[i].stage_x_mm, lattice[i].stage_y_mm, 0.0}, stage, rapid);
     }
-    e.registration_s += search_s + lift_s;
+    // The curve method fits each contact: the lattice is too coarse for a neighbour's contact
+    // to place the stroke, so each point is searched and then stroked around its crossing.
+    e.registration_s += search_s;
+    if (probe.method == ProbeMethod::kCurve) e.registration_s += curve_stroke_s(config, true);
+    e.registration_s += lift_s;
   }
   e.tare_s = config.tare.readings * reading_s;
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "palp/core/notation.hpp"
+#include "palp/mapping/scan/probe/probe_cycle.hpp"
 
 namespace palp::scan {
 
@@ -63,6 +64,14 @@ double contact_search_s(const ScanConfig& config) {
   const double steps = std::ceil(probe.clearance_mm / probe.approach_step_mm - 1e-9);
   return steps * (trapezoidal_move_s(probe.approach_step_mm, feed, config.stage.acceleration_mm_per_s2[2]) +
                   1.0 / config.loadcells.rate_hz);
+}
+
+double curve_stroke_s(const ScanConfig& config, bool after_search) {
+  const ProbeConfig& probe = config.probe;
+  const double feed = std::min(probe.curve_feed_mm_per_min, config.stage.max_rate_mm_per_min[2]);
+  const double length_mm = probe.curve_lead_mm + (after_search ? kThresholdPreIndentMm : 0.0) +
+                           probe.depth_mm + kStrokeOvershootMm;
+  return trapezoidal_move_s(length_mm, feed, config.stage.acceleration_mm_per_s2[2]);
 }
 
 ScanPlan plan_scan(const ScanConfig& config) {

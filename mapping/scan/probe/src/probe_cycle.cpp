@@ -34,19 +34,9 @@ constexpr int kSearchLeadSteps = 3;
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
 
-// The curve's stroke ends this far past depth_mm below the expected contact: room for the
-// read-off window around depth_mm (kReadOffHalfWindowMm), for a contact up to 0.2 mm deeper
-// than expected (a neighbour 1 mm away on a 5 degree slope is 0.09 mm off), and readings
-// where the force rises fastest, which place the contact best (on 90 kPa at 60 mm/min going
-// 0.3 mm rather than 0.15 mm past the depth takes the contact's scatter from 0.022 to 0.018 mm).
-constexpr double kStrokeOvershootMm = 0.3;
 // The force at depth_mm is read off the readings within this of it: at 120 mm/min and 80 Hz
 // a reading every 0.025 mm, so about 4 readings each side.
 constexpr double kReadOffHalfWindowMm = 0.05;
-// After a threshold search the contact lies above the crossing by the force's pre-indent: 3 g
-// needs 0.55 mm of a 1.5 mm tip in 30 kPa silicone, the softest phantom the tests hold. The
-// stroke starts this far (and curve_lead_mm) above the crossing.
-constexpr double kThresholdPreIndentMm = 0.6;
 
 using rig::detail::elapsed_s;
 using rig::detail::seconds;

@@ -75,6 +75,10 @@ int tare_count(TarePolicy policy, int nx, int ny);
 // One contact search as plan_scan estimates it: from the clearance down to contact in
 // probe.approach_step_mm steps at the approach feed, a load-cell reading after each.
 double contact_search_s(const ScanConfig& config);
+// The curve method's stroke (probe_cycle.hpp): curve_lead_mm above the expected contact to
+// kStrokeOvershootMm past the depth at curve_feed; `after_search` starts it kThresholdPreIndentMm
+// higher still, above a threshold crossing.
+double curve_stroke_s(const ScanConfig& config, bool after_search);
 
 ScanPlan plan_scan(const ScanConfig& config);
 
