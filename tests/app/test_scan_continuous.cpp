@@ -64,9 +64,10 @@ std::vector<StoredLine> stored_lines(const std::string& db_path) {
   return out;
 }
 
+// The threshold method's registration (the curve's is ACurveScanRegistersFittedContacts...).
 TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   ScratchDir dir;
-  write_file(dir.file("c.toml"), continuous_wide_one_ball());
+  write_file(dir.file("c.toml"), ::palp::testing::with_threshold_method(continuous_wide_one_ball()));
   const std::string db = dir.file("scan.db");
   const auto r = run_cli({"scan", "--config", dir.file("c.toml"), "--db", db, "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -189,7 +190,7 @@ TEST(ContinuousScanE2E, AStageDisconnectMidLinesInterruptsAndResumeSlidesOnlyThe
   // The registration takes about 200 of the stage's lines and each slid line about 4: a drop
   // after 225 lands a few lines in. The fault is part of the stored config, so the resumed run's
   // fresh simulator would drop again after as many lines, more than the rest needs.
-  std::string text = continuous_wide_one_ball();
+  std::string text = ::palp::testing::with_threshold_method(continuous_wide_one_ball());  // its lines counted
   text += "\n[simulator.faults.stage]\ndrop_after_lines = 225\n";
   ScratchDir dir;
   write_file(dir.file("c.toml"), text);
