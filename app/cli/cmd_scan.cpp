@@ -116,7 +116,9 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   {
     StopSignalScope signals;
     outcome = life->run({.stop = &StopSignalScope::requested(),
+                         .pause = nullptr,
                          .on_progress = on_progress,
+                         .on_event = {},
                          .on_storage_failure = [&](const storage::StorageError& e) {
                            progress.finish();
                            ctx.err << "palpate: " << e.what() << std::endl;

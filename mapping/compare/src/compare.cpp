@@ -102,7 +102,8 @@ void run_simulated(SimulatedScan& run, const scan::ScanConfig& cfg, const std::s
   auto begun = run.life->begin(scan::open_rig_into(run.opened));
   if (!begun) throw std::runtime_error("simulator: " + begun.error().describe());
   const std::atomic<bool> stop{false};
-  const scan::ScanOutcome outcome = run.life->run({.stop = &stop});
+  const scan::ScanOutcome outcome = run.life->run(
+      {.stop = &stop, .pause = nullptr, .on_progress = {}, .on_event = {}, .on_storage_failure = {}});
   if (outcome.storage_failure) throw std::runtime_error(outcome.storage_failure->what());
   run.result = outcome.result;
   if (run.result.end != scan::ScanEnd::kComplete) {
