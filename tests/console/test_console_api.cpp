@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.hpp"
+#include "console_scans.hpp"
 #include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/config_folder.hpp"
@@ -39,36 +40,6 @@ using palp::testing::wait_until;
 
 using ::palp::testing::read_fixture;
 using ::testing::HasSubstr;
-
-ServerOptions options_for(const ScratchDir& dir, const std::string& token = {}) {
-  ServerOptions o;
-  o.db_path = dir.file("console.db");
-  o.listen = {"127.0.0.1", 0};
-  o.token = token;
-  o.software_version = "test";
-  return o;
-}
-
-// Polls GET /api/scans/ID until its status is `status` (or the deadline).
-json wait_for_status(std::uint16_t port, std::int64_t id, const std::string& status,
-                     std::chrono::seconds deadline = std::chrono::seconds(120)) {
-  json scan;
-  const bool became = wait_until(
-      [&] {
-        const Reply r = get(port, "/api/scans/" + std::to_string(id));
-        if (r.status != 200) return false;
-        scan = json::parse(r.body);
-        if (scan["scan"]["status"] != status) return false;
-        if (status != "complete") return true;
-        // Complete once its maps are made and the rig is free again (a curve scan stores its
-        // modulus map after its stiffness map).
-        const Reply rig = get(port, "/api/rig");
-        return !scan["maps"].empty() && rig.status == 200 && json::parse(rig.body)["scan_id"].is_null();
-      },
-      deadline, std::chrono::milliseconds(50));
-  if (!became) ADD_FAILURE() << "scan " << id << " never became " << status << ": " << scan.dump();
-  return scan;
-}
 
 std::vector<std::string> event_kinds(const json& scan) {
   std::vector<std::string> kinds;
@@ -405,14 +376,6 @@ std::pair<double, double> range_header(const Reply& r) {
   std::pair<double, double> range{0.0, 0.0};
   in >> range.first >> range.second;
   return range;
-}
-
-std::int64_t run_to_completion(std::uint16_t port, const std::string& config) {
-  const Reply started = post(port, "/api/scans", config);
-  EXPECT_EQ(started.status, 201) << started.body;
-  const std::int64_t id = json::parse(started.body)["id"];
-  wait_for_status(port, id, "complete");
-  return id;
 }
 
 // Two scans side by side: GET /api/compare gives each map's value range and the range covering

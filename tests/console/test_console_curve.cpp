@@ -15,13 +15,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "console_scans.hpp"
 #include "fixtures.hpp"
 #include "http_client.hpp"
 #include "palp/console/server.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "scratch_dir.hpp"
-#include "wait_until.hpp"
 
 namespace palp::console {
 namespace {
@@ -30,16 +30,7 @@ using nlohmann::json;
 using namespace palp::console::testing;
 using palp::testing::read_fixture;
 using palp::testing::ScratchDir;
-using palp::testing::wait_until;
 using ::testing::HasSubstr;
-
-ServerOptions options_for(const ScratchDir& dir) {
-  ServerOptions o;
-  o.db_path = dir.file("console.db");
-  o.listen = {"127.0.0.1", 0};
-  o.software_version = "test";
-  return o;
-}
 
 std::string replaced_once(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -59,25 +50,6 @@ std::string small_curve_scan() {
 std::string small_threshold_scan() {
   return replaced_once(palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")),
                        "size_mm = [10, 6]", "size_mm = [4, 2]");
-}
-
-// Starts the scan and waits until it is complete with its maps made; its id.
-std::int64_t run_to_completion(std::uint16_t port, const std::string& config) {
-  const Reply started = post(port, "/api/scans", config);
-  EXPECT_EQ(started.status, 201) << started.body;
-  if (started.status != 201) return 0;
-  const std::int64_t id = json::parse(started.body)["id"];
-  json scan;
-  const bool done = wait_until(
-      [&] {
-        const Reply r = get(port, "/api/scans/" + std::to_string(id));
-        if (r.status != 200) return false;
-        scan = json::parse(r.body);
-        return scan["scan"]["status"] == "complete" && !scan["maps"].empty();
-      },
-      std::chrono::seconds(120), std::chrono::milliseconds(50));
-  EXPECT_TRUE(done) << "scan " << id << " never completed with its maps: " << scan.dump();
-  return id;
 }
 
 json json_of(const Reply& r) { return json::parse(r.body); }
