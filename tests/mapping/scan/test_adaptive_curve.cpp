@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "median.hpp"
 #include "sim_truth.hpp"
 #include "test_scan_session_support.hpp"
 
@@ -20,10 +21,7 @@ using testing::edit;
 using testing::read_fixture;
 using testing::ScanHarness;
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? NAN : v[v.size() / 2];
-}
+using ::palp::testing::median;
 
 struct AdaptiveCurve {
   int probes = 0;
@@ -73,7 +71,7 @@ void expect_adaptive_reads_the_sample(const AdaptiveCurve& a, double tolerance) 
 
 // The softest: each point's contact scatters 0.05 mm (the load cells' noise against 2.6 g at
 // 0.5 mm), its modulus about 15 %, so the median of 38 points is only good to about 6 % (measured:
-// E 0.955, stiffness 1.005; the raster's 45 points 1.009 and 0.957). The 3 % wanted here needs a
+// E 0.952, stiffness 0.995; the raster's 45 points 1.009 and 0.957). The 3 % wanted here needs a
 // better contact on soft silicone first.
 TEST(AdaptiveCurve, SoftThinSilicone) { expect_adaptive_reads_the_sample(scan_uniform(30.0, 10.0), 0.06); }
 TEST(AdaptiveCurve, MediumSilicone) { expect_adaptive_reads_the_sample(scan_uniform(90.0, 15.0), 0.03); }

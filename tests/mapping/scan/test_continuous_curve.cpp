@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "median.hpp"
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
 #include "palp/mapping/scan/maps/continuous_map.hpp"
 #include "sim_truth.hpp"
@@ -25,12 +26,7 @@ using testing::edit;
 using testing::read_fixture;
 using testing::ScanHarness;
 
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t mid = v.size() / 2;
-  return v.size() % 2 == 1 ? v[mid] : 0.5 * (v[mid - 1] + v[mid]);
-}
+using ::palp::testing::median;
 
 // The grid points of a finished continuous scan, as a discrete probe would have stored them.
 std::vector<storage::SampleRecord> continuous_samples(ScanHarness& h) {

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "median.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/scan/probe/probe_cycle.hpp"
 #include "test_scan_session_support.hpp"
@@ -22,11 +23,7 @@ using testing::read_fixture;
 using testing::ScanHarness;
 namespace flags = storage::sample_flags;
 
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using ::palp::testing::median;
 
 struct CurveStats {
   int measured = 0;
