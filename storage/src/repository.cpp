@@ -343,6 +343,19 @@ std::vector<SampleRecord> Repository::list_samples(std::int64_t scan_id) {
   }
 }
 
+std::optional<std::string> Repository::first_contact_method(std::int64_t scan_id) {
+  try {
+    SQLite::Statement st(
+        db_.sql(), "SELECT contact_method FROM samples WHERE scan_id = ? ORDER BY probe_order, id LIMIT 1");
+    st.bind(1, static_cast<int64_t>(scan_id));
+    if (!st.executeStep()) return std::nullopt;
+    return st.getColumn(0).getString();
+  } catch (const SQLite::Exception& e) {
+    detail::rethrow_sqlite(e, db_.path().string(),
+                           fmt::format("reading how scan {} found its contacts", scan_id));
+  }
+}
+
 std::int64_t Repository::count_samples(std::int64_t scan_id) {
   try {
     SQLite::Statement st(db_.sql(), "SELECT count(*) AS sample_count FROM samples WHERE scan_id = :scan_id");

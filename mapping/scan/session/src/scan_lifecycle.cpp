@@ -1,7 +1,8 @@
 #include "palp/mapping/scan/session/scan_lifecycle.hpp"
 
+#include <optional>
+#include <string>
 #include <utility>
-#include <vector>
 
 #include <fmt/format.h>
 
@@ -26,10 +27,8 @@ ScanToResume find_scan_to_resume(const std::string& db_path, std::int64_t scan_i
   ScanToResume out{*found, parse_scan_config(found->config_text, fmt::format("scan {}", found->id))};
   // A resumed scan measures as its stored samples did: one made before the curve method was the
   // default (its file names no probe.method) goes on at the threshold, not half and half.
-  const std::vector<storage::SampleRecord> stored = lookup.list_samples(found->id);
-  if (!stored.empty())
-    out.config.probe.method =
-        stored.front().contact_method == "threshold" ? ProbeMethod::kThreshold : ProbeMethod::kCurve;
+  if (const std::optional<std::string> method = lookup.first_contact_method(found->id))
+    out.config.probe.method = *method == "threshold" ? ProbeMethod::kThreshold : ProbeMethod::kCurve;
   // The calibrations it started with, whatever is latest now.
   storage::CalibrationRepository calibrations(reader);
   apply_stored_calibrations(out.config, calibrations, found->kinematics_calibration_id,

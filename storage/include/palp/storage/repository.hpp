@@ -40,6 +40,9 @@ class Repository {
   // In probe order.
   std::vector<SampleRecord> list_samples(std::int64_t scan_id);
   std::int64_t count_samples(std::int64_t scan_id);
+  // How the scan's first stored sample found its contact ("fit" or "threshold"); empty when it
+  // has none. One row read, for a resume that must go on as the scan began.
+  std::optional<std::string> first_contact_method(std::int64_t scan_id);
   // Grid points that already have a sample (for resume), sorted by (ix, iy).
   std::vector<GridIndex> completed_points(std::int64_t scan_id);
 
