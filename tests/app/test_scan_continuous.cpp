@@ -242,7 +242,9 @@ std::vector<StoredContact> stored_contacts(const std::string& db_path) {
 TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingAStoredContactAgain) {
   // The one-ball strip with a 2 mm registration lattice (11 x 7 = 77 contact searches) on a
   // clock scaled to 35 times real time: each search takes tens of milliseconds of wall time.
-  std::string text = continuous_wide_one_ball();
+  // The threshold method's searches: on a wall-driven clock a loaded machine can delay the
+  // curve's readings enough to refuse a fitted contact, and this test counts every point.
+  std::string text = ::palp::testing::with_threshold_method(continuous_wide_one_ball());
   text = replace_once(text, "mode = \"instant\"", "mode = \"scaled\"\nfactor = 35");
   text += "\n[continuous]\nregistration_step_mm = 2\n";
   ScratchDir dir;
