@@ -258,6 +258,8 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
   // At most the deepest indentation (probe.depth_mm <= 5 mm); at least what the stage can
   // place the tip to: a finer tolerance only splits the lines into more segments.
   c.max_depth_error_mm = t.value(kMaxDepthError);
+  c.tare_interval_s = t.value(kTareInterval);
+  c.tare_readings = t.integer_value(kLineTareReadings);
   t.finish();
   return c;
 }

@@ -142,11 +142,15 @@ TEST(ConfigDefaults, AMinimalScanConfigurationReadsAsTheKeyListsDefaults) {
 
   // The simulated stage's 3000 mm/min does not cap the 15 mm/s; a 1 mm step does not narrow the bin.
   const ContinuousConfig k0;
-  expect_key_defaults(table_named("continuous"),
-                      {{"speed_mm_per_s", {c.continuous.speed_mm_per_s, k0.speed_mm_per_s}},
-                       {"bin_mm", {c.continuous.bin_mm, k0.bin_mm}},
-                       {"registration_step_mm", {c.continuous.registration_step_mm, k0.registration_step_mm}},
-                       {"max_depth_error_mm", {c.continuous.max_depth_error_mm, k0.max_depth_error_mm}}});
+  expect_key_defaults(
+      table_named("continuous"),
+      {{"speed_mm_per_s", {c.continuous.speed_mm_per_s, k0.speed_mm_per_s}},
+       {"bin_mm", {c.continuous.bin_mm, k0.bin_mm}},
+       {"registration_step_mm", {c.continuous.registration_step_mm, k0.registration_step_mm}},
+       {"max_depth_error_mm", {c.continuous.max_depth_error_mm, k0.max_depth_error_mm}},
+       {"tare_interval_s", {c.continuous.tare_interval_s, k0.tare_interval_s}},
+       {"tare_readings",
+        {static_cast<double>(c.continuous.tare_readings), static_cast<double>(k0.tare_readings)}}});
 }
 
 TEST(ConfigDefaults, AnAbsentAdaptiveTableReadsAsItsKeyListsDefaults) {

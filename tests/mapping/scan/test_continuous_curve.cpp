@@ -72,12 +72,13 @@ class ContinuousCurveUniform : public ::testing::TestWithParam<UniformCase> {};
 // threshold crossings as the surface the lines slid 0.17 (200 kPa) to 0.55 mm (30 kPa) too deep
 // and read E 1.56 to 2 times too high.
 //
-// Measured (seed 7): 200 kPa E and stiffness ratio 0.9995, contacts 0.008 mm RMS; 90 kPa 1.060,
-// 0.024 mm; 30 kPa 1.116, 0.051 mm. The 3 % asked of the soft ones is not reached, and not for
-// want of depth (the readings' median true depth is 0.496 and 0.513 mm): their normal force at
-// the true depth reads 14 % (30 kPa) and 3 % (90 kPa) high. On 30 kPa that is the load cells'
-// drift since the one baseline taken before the lines (with simulator.noise.drift_g = 0 it
-// reads 0.9985); the contacts' scatter is the curve fit's own (test_probe_curve.cpp).
+// Measured (seed 7), with a baseline of 64 readings just clear of the surface at the end of the
+// first line to end 15 s after the last one (continuous.tare_interval_s, tare_readings), that
+// line's forces sensed with the baseline interpolated in time between the two: 200 kPa E and
+// stiffness ratio 1.003, contacts 0.008 mm RMS; 90 kPa 1.024, 0.024 mm; 30 kPa 0.988, 0.051 mm.
+// With the one baseline before the lines the load cells' drift since then read 1.116 on 30 kPa
+// and 1.060 on 90 kPa. What is left on 90 kPa is depth: the 15 contacts' mean lies 0.010 mm deep
+// and the readings 0.513 mm past the true surface.
 TEST_P(ContinuousCurveUniform, SlidesAtTheProbeDepthBelowTheTrueSurface) {
   const UniformCase c = GetParam();
   std::string text =
@@ -129,8 +130,8 @@ TEST_P(ContinuousCurveUniform, SlidesAtTheProbeDepthBelowTheTrueSurface) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Silicones, ContinuousCurveUniform,
-                         ::testing::Values(UniformCase{30.0, 10.0, 0.15, 0.06},
-                                           UniformCase{90.0, 15.0, 0.08, 0.03},
+                         ::testing::Values(UniformCase{30.0, 10.0, 0.03, 0.06},
+                                           UniformCase{90.0, 15.0, 0.03, 0.03},
                                            UniformCase{200.0, 25.0, 0.03, 0.02}),
                          [](const auto& info) {
                            return "E" + std::to_string(static_cast<int>(info.param.modulus_kpa)) + "kPa";
@@ -141,13 +142,11 @@ INSTANTIATE_TEST_SUITE_P(Silicones, ContinuousCurveUniform,
 // peak modulus over each ball (the largest grid point within 1.5 mm of its centre) and the
 // background (the median of the grid points at least 4 mm beyond every ball's edge).
 //
-// Measured (seed 7): the continuous peaks 0.885, 0.905 and 0.919 of the raster's (6.34, 9.51,
-// 12.69 mm), the background 0.966 (86.2 against 89.2 kPa); with the threshold crossings as the
-// surface 1.63 to 1.72 and 1.99. The 10 % and 3 % asked are not reached: over a ball the two are
-// different estimates of a non-Hertzian contact (the raster's E is fitted to the curve's shape
-// over its stroke, the line's is the one that gives its force at the one depth), and the
-// background is off by the sliding force's own error (ContinuousCurveUniform: the load cells'
-// drift since the one baseline before the lines).
+// Measured (seed 7): the continuous peaks 0.894, 0.903 and 0.925 of the raster's (6.34, 9.51,
+// 12.69 mm), the background 1.004 (89.6 against 89.2 kPa; 0.966 with one baseline before the
+// lines); with the threshold crossings as the surface 1.63 to 1.72 and 1.99. Over a ball the two
+// are different estimates of a non-Hertzian contact (the raster's E is fitted to the curve's
+// shape over its stroke, the line's is the one that gives its force at the one depth).
 TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground) {
   std::string text = read_fixture("paper_phantom.toml");
   // y 12.5 to 22.5 mm over the balls' row at 17.5 mm, the whole length: 81 x 11 points.
@@ -195,7 +194,7 @@ TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground
   }
   std::printf("background: raster %.1f kPa, continuous %.1f kPa (%.3f)\n", r.background_kpa, c.background_kpa,
               c.background_kpa / r.background_kpa);
-  EXPECT_NEAR(c.background_kpa / r.background_kpa, 1.0, 0.05);
+  EXPECT_NEAR(c.background_kpa / r.background_kpa, 1.0, 0.03);
 }
 
 }  // namespace

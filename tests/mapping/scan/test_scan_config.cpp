@@ -442,13 +442,16 @@ TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
   const ScanConfig c = parse_scan_config(std::string(kMinimal) +
                                          "[scan]\nstrategy = \"continuous\"\n"
                                          "[continuous]\nspeed_mm_per_s = 5\nbin_mm = 1\n"
-                                         "registration_step_mm = 4\nmax_depth_error_mm = 0.02\n");
+                                         "registration_step_mm = 4\nmax_depth_error_mm = 0.02\n"
+                                         "tare_interval_s = 0\ntare_readings = 128\n");
   EXPECT_EQ(c.scan.strategy, Strategy::kContinuous);
   EXPECT_STREQ(to_string(c.scan.strategy), "continuous");
   EXPECT_DOUBLE_EQ(c.continuous.speed_mm_per_s, 5.0);
   EXPECT_DOUBLE_EQ(c.continuous.bin_mm, 1.0);
   EXPECT_DOUBLE_EQ(c.continuous.registration_step_mm, 4.0);
   EXPECT_DOUBLE_EQ(c.continuous.max_depth_error_mm, 0.02);
+  EXPECT_DOUBLE_EQ(c.continuous.tare_interval_s, 0.0);
+  EXPECT_EQ(c.continuous.tare_readings, 128);
   // A grid finer than the default bin gets the step as its bin.
   const ScanConfig fine = parse_scan_config(
       std::string(kMinimal).replace(std::string(kMinimal).find("safe_z_mm"), 0, "step_mm = 0.2\n"));

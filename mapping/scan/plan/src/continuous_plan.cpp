@@ -92,6 +92,8 @@ ContinuousOptions continuous_options(const ScanConfig& config) {
   o.bin_mm = config.continuous.bin_mm;
   o.registration.registration_step_mm = config.continuous.registration_step_mm;
   o.segments.max_depth_error_mm = config.continuous.max_depth_error_mm;
+  o.tare_interval_s = config.continuous.tare_interval_s;
+  o.tare_readings = config.continuous.tare_readings;
   return o;
 }
 
@@ -133,14 +135,30 @@ ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Con
   e.lines = static_cast<int>(lines.size());
   const double slide_feed = std::min(core::per_s_to_per_min(options.speed_mm_per_s),
                                      std::min(stage.max_rate_mm_per_min[0], stage.max_rate_mm_per_min[1]));
+  double since_tare_s = 0.0;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const PlannedLine& l = lines[i];
     e.sliding_s += stage_move_s({l.from_S_mm[0], l.from_S_mm[1], 0.0}, {l.to_S_mm[0], l.to_S_mm[1], 0.0},
                                 stage, slide_feed);
+    // The move in contact onto the next line, or after a line that ends tare_interval_s after the
+    // last baseline: up just clear, the baseline, over, and down at the approach feed.
+    since_tare_s += stage_move_s({l.from_S_mm[0], l.from_S_mm[1], 0.0}, {l.to_S_mm[0], l.to_S_mm[1], 0.0},
+                                 stage, slide_feed);
+    const bool hop = since_tare_s >= options.tare_interval_s;
+    const double hover_mm = kHoverGapMm + probe.depth_mm;
+    if (hop) {
+      e.line_changes_s += trapezoidal_move_s(hover_mm, z_rate, z_accel) + options.tare_readings * reading_s;
+      since_tare_s = 0.0;
+    }
     if (i + 1 < lines.size()) {
       const PlannedLine& n = lines[i + 1];
-      e.line_changes_s += stage_move_s({l.to_S_mm[0], l.to_S_mm[1], 0.0},
-                                       {n.from_S_mm[0], n.from_S_mm[1], 0.0}, stage, slide_feed);
+      const Array3 end{l.to_S_mm[0], l.to_S_mm[1], 0.0};
+      const Array3 next{n.from_S_mm[0], n.from_S_mm[1], 0.0};
+      const double change_s =
+          hop ? stage_move_s(end, next, stage, rapid) + trapezoidal_move_s(hover_mm, approach, z_accel)
+              : stage_move_s(end, next, stage, slide_feed);
+      e.line_changes_s += change_s;
+      since_tare_s += change_s;
     }
   }
   // Down onto the first line and up from the last.

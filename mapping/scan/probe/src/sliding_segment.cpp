@@ -79,10 +79,22 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
     s.normal_N = s.F_T_B.dot(n_n_B);
     s.friction_N = s.F_T_B.dot(n_t_B);
     s.residual = a.wrench.residual;
+    s.n_n_B = n_n_B;
+    s.n_t_B = n_t_B;
     s.held = last_report->motion == StageReport::Motion::kHeld;
     out.readings.push_back(s);
   });
   return out;
+}
+
+void SlidingSegment::resense(SlidingReading& reading, const core::Vector3& tare_tau_N) const {
+  const core::WrenchPrior prior =
+      core::WrenchPrior::point_contact_with_friction(reading.n_n_B, reading.n_t_B);
+  const core::SensedWrench w = sensor_.sense(psi_, reading.tau_N, prior, tare_tau_N);
+  reading.F_T_B = w.force_B();
+  reading.normal_N = reading.F_T_B.dot(reading.n_n_B);
+  reading.friction_N = reading.F_T_B.dot(reading.n_t_B);
+  reading.residual = w.residual;
 }
 
 }  // namespace palp::scan

@@ -115,12 +115,11 @@ devices::Expected<StepEnd> LineStrategy::prepare(SessionRun& run) {
   // The baseline out of contact at psi, above the first line's start, as a probe's tare.
   if (auto s = clear_above(run, lines_.front().from_S_mm[0], lines_.front().from_S_mm[1]); !s)
     return s.error();
-  auto tau = run.rig.robot.read_tau(config.tare.readings);
-  if (!tau) return tau.error();
   SlidingOptions sliding = options_.sliding;
   sliding.safety_force_limit_N = core::grams_to_newtons(config.probe.safety_force_limit_g);
   segment_ = std::make_unique<SlidingSegment>(run.rig, config.robot.parameters, run.psi,
-                                              config.geometry.R_BS(), tau->tau_N, sliding);
+                                              config.geometry.R_BS(), std::nullopt, sliding);
+  if (auto s = take_tare(run); !s) return s.error();
   segment_->set_stop_request(&run.stop);
   segment_->set_hold_stop(&run.hold_stop);
   return StepEnd::kDone;
@@ -173,8 +172,46 @@ devices::Status LineStrategy::lift(SessionRun& run) {
   if (!p) return p.error();
   const core::Vector3 p_mm = core::m_to_mm(*p);
   const double z_clear = surface_->surface.height_mm(p_mm.x(), p_mm.y()) - run.config.probe.clearance_mm;
-  return run.rig.stage.move_to(core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_clear))),
-                               travel_feed_);
+  auto s = run.rig.stage.move_to(
+      core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_clear))), travel_feed_);
+  if (s) hovering_ = false;
+  return s;
+}
+
+devices::Status LineStrategy::take_tare(SessionRun& run) {
+  const double before_s = seconds(run.rig.clock.now());
+  auto tau = run.rig.robot.read_tau(options_.tare_readings);
+  if (!tau) return tau.error();
+  tare_tau_N_ = tau->tau_N;
+  tare_time_s_ = 0.5 * (before_s + seconds(run.rig.clock.now()));
+  tare_stale_ = false;
+  segment_->set_tare(tare_tau_N_);
+  return devices::Done{};
+}
+
+devices::Status LineStrategy::hover_and_retare(SessionRun& run, ContinuousLine& line) {
+  auto p = run.rig.stage.position_m();
+  if (!p) return p.error();
+  const core::Vector3 p_mm = core::m_to_mm(*p);
+  const double z_hover = surface_->surface.height_mm(p_mm.x(), p_mm.y()) - kHoverGapMm;
+  if (auto s = run.rig.stage.move_to(
+          core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_hover))), travel_feed_);
+      !s)
+    return s;
+  in_contact_ = false;
+  hovering_ = true;
+  const core::Vector3 start_tau_N = tare_tau_N_;
+  const double start_s = tare_time_s_;
+  if (auto s = take_tare(run); !s) return s;
+  // The drift between two baselines tare_interval_s apart is close to linear: the simulator's, 2 g
+  // over 600 s, bends from a line by under 0.01 g in 15 s. The lines stored since the last
+  // baseline keep it: interpolating needs the next, and a line is stored as it ends.
+  const double span_s = tare_time_s_ - start_s;
+  for (SlidingReading& r : line.readings) {
+    const double w = span_s > 0.0 ? std::clamp((seconds(r.time) - start_s) / span_s, 0.0, 1.0) : 1.0;
+    segment_->resense(r, start_tau_N + w * (tare_tau_N_ - start_tau_N));
+  }
+  return devices::Done{};
 }
 
 devices::Status LineStrategy::clear_above(SessionRun& run, double x_mm, double y_mm) {
@@ -185,6 +222,19 @@ devices::Status LineStrategy::clear_above(SessionRun& run, double x_mm, double y
 
 devices::Status LineStrategy::put_down(SessionRun& run, const field::RowWaypoint& w) {
   if (auto s = clear_above(run, w.x_mm, w.y_mm); !s) return s;
+  if (tare_stale_) {
+    if (auto s = take_tare(run); !s) return s;
+  }
+  tare_stale_ = true;
+  return run.rig.stage.move_to(mm_point(w), run.config.probe.approach_feed_mm_per_min);
+}
+
+devices::Status LineStrategy::hop_down(SessionRun& run, const field::RowWaypoint& w) {
+  const double z_hover = surface_->surface.height_mm(w.x_mm, w.y_mm) - kHoverGapMm;
+  if (auto s = run.rig.stage.move_to(core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, z_hover)), travel_feed_); !s)
+    return s;
+  hovering_ = false;
+  tare_stale_ = true;
   return run.rig.stage.move_to(mm_point(w), run.config.probe.approach_feed_mm_per_min);
 }
 
@@ -199,8 +249,11 @@ devices::Expected<StepEnd> LineStrategy::run_unit(SessionRun& run) {
   // clear (after a skipped, stored or lifted line).
   if (in_contact_ && line.index == previous_ + 1) {
     if (auto s = run.rig.stage.move_to(mm_point(waypoints.front()), slide_feed_); !s) return s.error();
+  } else if (hovering_ && line.index == previous_ + 1) {
+    if (auto s = hop_down(run, waypoints.front()); !s) return s.error();
+    in_contact_ = true;
   } else {
-    if (in_contact_) {
+    if (in_contact_ || hovering_) {
       if (auto s = lift(run); !s) return s.error();
     }
     if (auto s = put_down(run, waypoints.front()); !s) return s.error();
@@ -234,6 +287,9 @@ devices::Expected<StepEnd> LineStrategy::run_unit(SessionRun& run) {
   }
   result.finished_s = seconds(run.rig.clock.now());
   if (result.stopped) return StepEnd::kStopped;  // slid again on resume
+  if (!result.over_limit && result.finished_s - tare_time_s_ >= options_.tare_interval_s) {
+    if (auto s = hover_and_retare(run, result); !s) return s.error();
+  }
   store_line(run, result);
   if (aborted) {
     run.log(EventLevel::kError, "safety",
@@ -290,7 +346,7 @@ devices::Status LineStrategy::retract(SessionRun& run, Why why) {
   // Before the surface is fitted there is nothing to lift clear of: the registration retracts
   // the tip itself.
   if (!surface_) return devices::Done{};
-  if (why == Why::kPause && !in_contact_) return devices::Done{};
+  if (why == Why::kPause && !in_contact_ && !hovering_) return devices::Done{};
   auto s = lift(run);
   if (s) in_contact_ = false;
   return s;

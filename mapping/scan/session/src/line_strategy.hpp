@@ -56,8 +56,17 @@ class LineStrategy final : public SessionStrategy {
   devices::Status lift(SessionRun& run);
   // Lifts, then moves clear above (x, y).
   devices::Status clear_above(SessionRun& run, double x_mm, double y_mm);
-  // Puts the tip down at a line's first waypoint from clear above it.
+  // Puts the tip down at a line's first waypoint from clear above it, taking a baseline there
+  // first when the tip has touched since the last one.
   devices::Status put_down(SessionRun& run, const field::RowWaypoint& w);
+  // From the baseline just clear of the last line's end to the next line's first waypoint.
+  devices::Status hop_down(SessionRun& run, const field::RowWaypoint& w);
+  // Lifts just clear of the surface at the line's end, takes a baseline and senses the line's
+  // readings again with the baseline interpolated in time between its start's and this one.
+  devices::Status hover_and_retare(SessionRun& run, ContinuousLine& line);
+  // A baseline out of contact where the tip is (continuous.tare_readings averaged), for the
+  // segments that follow.
+  devices::Status take_tare(SessionRun& run);
   // Stores a line that ended (slid to its end, or cut by the force limit) with its readings.
   void store_line(SessionRun& run, const ContinuousLine& line);
   // The registration's event and warnings, once this run completed its lattice.
@@ -81,6 +90,13 @@ class LineStrategy final : public SessionStrategy {
   double travel_feed_ = 0.0;
   double slide_feed_ = 0.0;
   bool in_contact_ = false;
+  // Just clear of the surface above the last line's end, where its closing baseline was taken.
+  bool hovering_ = false;
+  // The last baseline out of contact at psi: tau, and when it was read (rig clock, s); stale
+  // once the tip has touched the sample since.
+  core::Vector3 tare_tau_N_ = core::Vector3::Zero();
+  double tare_time_s_ = 0.0;
+  bool tare_stale_ = true;
   int previous_ = -2;  // the line slid last
   int slid_ = 0;       // lines stored this run
   double duration_s_ = 0.0;

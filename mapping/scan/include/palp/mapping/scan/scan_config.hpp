@@ -126,6 +126,8 @@ struct ContinuousConfig {
   double bin_mm = keys::kBinMm.fallback;
   double registration_step_mm = keys::kRegistrationStep.fallback;
   double max_depth_error_mm = keys::kMaxDepthError.fallback;
+  double tare_interval_s = keys::kTareInterval.fallback;
+  int tare_readings = static_cast<int>(keys::kLineTareReadings.fallback);
 };
 
 // Which calibration record ([calibration] kinematics / loadcells) a scan runs with.

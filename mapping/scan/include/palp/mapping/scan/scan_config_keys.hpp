@@ -275,7 +275,24 @@ inline constexpr Key kMaxDepthError{
     .fallback = 0.05,
     .doc =
         "lines are split into straight segments until the fitted surface departs from each by at most this"};
-inline constexpr Key kContinuousKeys[] = {kSpeed, kBinMm, kRegistrationStep, kMaxDepthError};
+inline constexpr Key kTareInterval{
+    .name = "tare_interval_s",
+    .unit = "s",
+    .range = {0.0, 86400.0},
+    .fallback = 15.0,
+    .doc =
+        "the first line to end this long after the last baseline lifts just clear for a new one (0: every "
+        "line): the load cells' drift (docs/measurement.md)"};
+inline constexpr Key kLineTareReadings{
+    .name = "tare_readings",
+    .type = Type::kInteger,
+    .range = {1.0, 1000.0},
+    .fallback = 64.0,
+    .doc =
+        "readings averaged for a baseline between lines: the baselines' own noise sets what the lines' "
+        "forces are known to, so a few long ones beat many short ones"};
+inline constexpr Key kContinuousKeys[] = {kSpeed,         kBinMm,        kRegistrationStep,
+                                          kMaxDepthError, kTareInterval, kLineTareReadings};
 inline constexpr KeyTable kContinuousTable{
     "continuous", "the sliding-palpation strategy (read whatever the strategy)", kContinuousKeys};
 

@@ -14,12 +14,20 @@
 
 namespace palp::scan {
 
+// How far above the fitted surface the baseline between two lines is taken: 6 times the scatter
+// of the softest silicone's fitted contacts (0.05 mm on 30 kPa), so the tip is surely free of the
+// sample, yet a climb of only 0.8 mm from the probe depth and back.
+inline constexpr double kHoverGapMm = 0.3;
+
 struct ContinuousOptions {
   double speed_mm_per_s = 15.0;  // sliding speed along the lines
   double bin_mm = 0.5;           // along-line bin of the map (ReadingBins)
   SurfaceRegistrationOptions registration;
   field::RowSegmentOptions segments;
   SlidingOptions sliding;  // safety_force_limit_N is taken from probe.safety_force_limit_g
+  // The first line to end this long (s) after the last baseline lifts just clear for a new one.
+  double tare_interval_s = 15.0;
+  int tare_readings = 64;  // averaged for each of those baselines
   // Throws std::invalid_argument naming the key (continuous.speed_mm_per_s, continuous.bin_mm).
   void validate() const;
 };

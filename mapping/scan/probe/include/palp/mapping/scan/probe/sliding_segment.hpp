@@ -49,6 +49,9 @@ struct SlidingReading {
   double normal_N = 0.0;                         // F . n_n
   double friction_N = 0.0;                       // F . n_t
   double residual = 0.0;                         // SensedWrench::residual
+  // The prior's axes it was sensed with, Eq. (21): contact normal and sliding direction in B.
+  core::Vector3 n_n_B = core::Vector3::UnitZ();
+  core::Vector3 n_t_B = core::Vector3::UnitX();
   // The stage last reported a feed hold before its force acted: the tip stood still, so the
   // friction is static, not the sliding friction Eq. (21) expects along n_t.
   bool held = false;
@@ -76,6 +79,12 @@ class SlidingSegment {
   // first where it still answers).
   devices::Expected<SlidingOutcome> slide(const core::Vector3& to_S_m, double feed_mm_per_min,
                                           const core::Vector3& normal_S);
+
+  // The baseline the next slide() senses with (a new one taken out of contact).
+  void set_tare(const core::Vector3& tare_tau_N) { tare_tau_N_ = tare_tau_N; }
+  // Senses `reading` again from its tau with `tare_tau_N` as the baseline, with the prior it was
+  // read with: its force, normal, friction and residual change, nothing else.
+  void resense(SlidingReading& reading, const core::Vector3& tare_tau_N) const;
 
   void set_stop_request(const std::atomic<bool>* stop) { stop_ = stop; }
   // A second flag that halts it as the stop request does (a feed hold that lasted too long).
