@@ -14,6 +14,16 @@ target_compile_definitions(palp_test_support PUBLIC
   PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
   PALP_PALPATE_EXE="$<TARGET_FILE:palpate>")
 
+# The throwaway PostgreSQL 15 cluster of the suites that also run on PostgreSQL: started once
+# before the first of their tests and stopped after the last (and by its watchdog when ctest is
+# interrupted). The tests find it through PALP_TEST_PG_STATE (tests/support/pg_test_server.hpp).
+set(PALP_PG_STATE ${CMAKE_BINARY_DIR}/pg_cluster)
+add_test(NAME pg_cluster_start COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster.sh start ${PALP_PG_STATE})
+add_test(NAME pg_cluster_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster.sh stop ${PALP_PG_STATE})
+set_tests_properties(pg_cluster_start PROPERTIES FIXTURES_SETUP pg_cluster TIMEOUT 120)
+set_tests_properties(pg_cluster_stop PROPERTIES FIXTURES_CLEANUP pg_cluster TIMEOUT 60)
+set(PALP_PG_SUITES palp_storage_tests palp_app_tests)
+
 function(palp_add_suite name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
@@ -21,14 +31,19 @@ function(palp_add_suite name folder)
   endif()
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARGN} palp_test_support GTest::gtest_main palp_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(name IN_LIST PALP_PG_SUITES)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED pg_cluster
+                         ENVIRONMENT PALP_TEST_PG_STATE=${PALP_PG_STATE})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 if(PALP_BUILD_TESTS)
   palp_add_suite(palp_core_tests core palp::core)
   palp_add_suite(palp_devices_tests devices palp::devices palp::devices_grbl)
   palp_add_suite(palp_sim_tests devices/sim palp::devices_sim palp::devices_factory palp::config_reader)
-  palp_add_suite(palp_storage_tests storage palp::storage)
+  palp_add_suite(palp_storage_tests storage palp::storage palp::storage_sqlite palp::storage_pg)
   palp_add_suite(palp_field_tests mapping/field palp::field)
   palp_add_suite(palp_adaptive_tests mapping/adaptive palp::adaptive)
   palp_add_suite(palp_rig_tests mapping/rig palp::rig palp::devices_sim palp::config_reader)
@@ -37,7 +52,7 @@ if(PALP_BUILD_TESTS)
   if(TARGET palp_console_tests)
     add_dependencies(palp_console_tests palpate)
   endif()
-  palp_add_suite(palp_app_tests app palp::cli)
+  palp_add_suite(palp_app_tests app palp::cli palp::storage_sqlite palp::storage_pg)
   if(TARGET palp_app_tests)
     add_dependencies(palp_app_tests palpate)
   endif()

@@ -1,21 +1,19 @@
 // The continuous-scan part of Repository: the surface registration's lattice contacts, and
 // the slid lines with their readings.
 
-#include <sqlite3.h>
-
 #include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include <SQLiteCpp/Statement.h>
-#include <SQLiteCpp/Transaction.h>
 #include <fmt/format.h>
 
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sql/connection.hpp"
+#include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "refusal_codes.hpp"
 #include "sql_values.hpp"
-#include "sqlite_errors.hpp"
 
 namespace palp::storage {
 
@@ -32,7 +30,7 @@ constexpr const char* kContactColumns =
 constexpr const char* kInsertContact =
     "INSERT INTO surface_contacts (scan_id, point_order, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, "
     "contact_z_mm, contact_sigma_mm, recorded_at) VALUES (:scan_id, :point_order, :ix, :iy, :x_mm, :y_mm, "
-    ":stage_x_mm, :stage_y_mm, :contact_z_mm, :contact_sigma_mm, :recorded_at)";
+    ":stage_x_mm, :stage_y_mm, :contact_z_mm, :contact_sigma_mm, :recorded_at) RETURNING id";
 
 constexpr const char* kLineColumns =
     "id, scan_id, line_index, axis, segments, flags, started_s, finished_s, recorded_at";
@@ -93,13 +91,13 @@ void check_reading(const ReadingRecord& r, std::size_t index, const LineRecord& 
   require_finite(r.residual, "residual", what);
 }
 
-SurfaceContactRecord read_contact(const SQLite::Statement& st) {
+SurfaceContactRecord read_contact(const sql::Statement& st) {
   SurfaceContactRecord c;
-  c.id = st.getColumn("id").getInt64();
-  c.scan_id = st.getColumn("scan_id").getInt64();
-  c.point_order = st.getColumn("point_order").getInt();
-  c.ix = st.getColumn("ix").getInt();
-  c.iy = st.getColumn("iy").getInt();
+  c.id = st.column("id").int64();
+  c.scan_id = st.column("scan_id").int64();
+  c.point_order = st.column("point_order").int32();
+  c.ix = st.column("ix").int32();
+  c.iy = st.column("iy").int32();
   c.x_mm = column_real(st, "x_mm");
   c.y_mm = column_real(st, "y_mm");
   c.stage_x_mm = column_real(st, "stage_x_mm");
@@ -110,21 +108,21 @@ SurfaceContactRecord read_contact(const SQLite::Statement& st) {
   return c;
 }
 
-LineRecord read_line(const SQLite::Statement& st) {
+LineRecord read_line(const sql::Statement& st) {
   LineRecord l;
-  l.id = st.getColumn("id").getInt64();
-  l.scan_id = st.getColumn("scan_id").getInt64();
-  l.line_index = st.getColumn("line_index").getInt();
+  l.id = st.column("id").int64();
+  l.scan_id = st.column("scan_id").int64();
+  l.line_index = st.column("line_index").int32();
   l.axis = column_text(st, "axis");
-  l.segments = st.getColumn("segments").getInt();
-  l.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
+  l.segments = st.column("segments").int32();
+  l.flags = static_cast<std::uint32_t>(st.column("flags").int64());
   l.started_s = column_real(st, "started_s");
   l.finished_s = column_real(st, "finished_s");
   l.recorded_at = column_text(st, "recorded_at");
   return l;
 }
 
-void bind_contact(SQLite::Statement& st, std::int64_t scan_id, const SurfaceContactRecord& c) {
+void bind_contact(sql::Statement& st, std::int64_t scan_id, const SurfaceContactRecord& c) {
   st.bind(":scan_id", static_cast<int64_t>(scan_id));
   st.bind(":point_order", c.point_order);
   st.bind(":ix", c.ix);
@@ -138,11 +136,11 @@ void bind_contact(SQLite::Statement& st, std::int64_t scan_id, const SurfaceCont
   st.bind(":recorded_at", utc_now_iso8601());
 }
 
-ReadingRecord read_reading(const SQLite::Statement& st) {
+ReadingRecord read_reading(const sql::Statement& st) {
   ReadingRecord r;
-  r.id = st.getColumn("id").getInt64();
-  r.line_id = st.getColumn("line_id").getInt64();
-  r.line_index = st.getColumn("line_index").getInt();
+  r.id = st.column("id").int64();
+  r.line_id = st.column("line_id").int64();
+  r.line_index = st.column("line_index").int32();
   r.time_s = column_real(st, "time_s");
   r.x_mm = column_real(st, "x_mm");
   r.y_mm = column_real(st, "y_mm");
@@ -156,7 +154,7 @@ ReadingRecord read_reading(const SQLite::Statement& st) {
   r.normal_force_n = column_real(st, "normal_force_n");
   r.friction_force_n = column_real(st, "friction_force_n");
   r.residual = column_real(st, "residual");
-  r.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
+  r.flags = static_cast<std::uint32_t>(st.column("flags").int64());
   return r;
 }
 
@@ -166,29 +164,29 @@ void Repository::store_surface_contacts(std::int64_t scan_id,
                                         const std::vector<SurfaceContactRecord>& contacts) {
   for (const SurfaceContactRecord& c : contacts) check_contact(c, scan_id);
   try {
-    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
+    sql::Transaction txn(db_.connection());
     // Checked, not left to the unique key: contacts stored again with other point orders
     // would otherwise mix two registrations.
-    SQLite::Statement existing(
-        db_.sql(), "SELECT count(*) AS contact_count FROM surface_contacts WHERE scan_id = :scan_id");
+    sql::Statement existing =
+        db_.prepare("SELECT count(*) AS contact_count FROM surface_contacts WHERE scan_id = :scan_id");
     existing.bind(":scan_id", static_cast<int64_t>(scan_id));
-    existing.executeStep();
-    if (const std::int64_t n = existing.getColumn("contact_count").getInt64(); n > 0) {
+    existing.step();
+    if (const std::int64_t n = existing.column("contact_count").int64(); n > 0) {
       throw StorageError(
-          StorageError::Kind::kDuplicate, db_.path().string(), SQLITE_CONSTRAINT, SQLITE_CONSTRAINT_UNIQUE,
+          StorageError::Kind::kDuplicate, db_.name(), detail::kSqliteConstraint,
+          detail::kSqliteConstraintUnique,
           fmt::format("{}: storing the surface contacts of scan {} failed: it already has {} contacts",
-                      db_.path().string(), scan_id, n));
+                      db_.name(), scan_id, n));
     }
-    SQLite::Statement st(db_.sql(), kInsertContact);
+    sql::Statement st = db_.prepare(kInsertContact);
     for (const SurfaceContactRecord& c : contacts) {
       st.reset();
       bind_contact(st, scan_id, c);
-      st.exec();
+      st.insert_id();
     }
     txn.commit();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(),
-                           fmt::format("storing the surface contacts of scan {}", scan_id));
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), fmt::format("storing the surface contacts of scan {}", scan_id));
   }
 }
 
@@ -197,28 +195,28 @@ std::int64_t Repository::insert_surface_contact(std::int64_t scan_id, const Surf
   try {
     // One statement, one implicit transaction: committed when exec returns, so a process
     // killed during the next contact search keeps this one.
-    SQLite::Statement st(db_.sql(), kInsertContact);
+    sql::Statement st = db_.prepare(kInsertContact);
     bind_contact(st, scan_id, contact);
-    st.exec();
-    return db_.sql().getLastInsertRowid();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(),
-                           fmt::format("storing surface contact {} (lattice point ({}, {})) of scan {}",
-                                       contact.point_order, contact.ix, contact.iy, scan_id));
+    return st.insert_id();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(),
+                 fmt::format("storing surface contact {} (lattice point ({}, {})) of scan {}",
+                             contact.point_order, contact.ix, contact.iy, scan_id));
   }
 }
 
 std::vector<SurfaceContactRecord> Repository::list_surface_contacts(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM surface_contacts WHERE scan_id = :scan_id "
-                                                "ORDER BY point_order",
-                                                kContactColumns));
+    sql::Statement st =
+        db_.prepare(fmt::format("SELECT {} FROM surface_contacts WHERE scan_id = :scan_id "
+                                "ORDER BY point_order",
+                                kContactColumns));
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<SurfaceContactRecord> out;
-    while (st.executeStep()) out.push_back(read_contact(st));
+    while (st.step()) out.push_back(read_contact(st));
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing surface contacts");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing surface contacts");
   }
 }
 
@@ -227,12 +225,12 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
   try {
     // The line row and its readings commit together: a process killed before the commit
     // leaves neither, so a resume redoes the line whole.
-    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    StatementLoan line_insert = db_.cached(
+    sql::Transaction txn(db_.connection());
+    sql::StatementLoan line_insert = db_.cached(
         "INSERT INTO scan_lines (scan_id, line_index, axis, segments, flags, started_s, "
         "finished_s, recorded_at) VALUES (:scan_id, :line_index, :axis, :segments, :flags, "
-        ":started_s, :finished_s, :recorded_at)");
-    SQLite::Statement& st = *line_insert;
+        ":started_s, :finished_s, :recorded_at) RETURNING id");
+    sql::Statement& st = *line_insert;
     st.bind(":scan_id", static_cast<int64_t>(line.scan_id));
     st.bind(":line_index", line.line_index);
     st.bind(":axis", line.axis);
@@ -241,16 +239,15 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
     bind_real(st, ":started_s", line.started_s);
     bind_real(st, ":finished_s", line.finished_s);
     st.bind(":recorded_at", line.recorded_at.empty() ? utc_now_iso8601() : line.recorded_at);
-    st.exec();
-    const std::int64_t line_id = db_.sql().getLastInsertRowid();
-    StatementLoan reading_insert = db_.cached(
+    const std::int64_t line_id = st.insert_id();
+    sql::StatementLoan reading_insert = db_.cached(
         "INSERT INTO readings (line_id, time_s, x_mm, y_mm, stage_x_mm, stage_y_mm, "
         "stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, force_y_n, force_z_n, "
         "normal_force_n, friction_force_n, residual, flags) VALUES (:line_id, :time_s, "
         ":x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :stage_z_mm, :tau_1_g, :tau_2_g, "
         ":tau_3_g, :force_x_n, :force_y_n, :force_z_n, :normal_force_n, "
         ":friction_force_n, :residual, :flags)");
-    SQLite::Statement& rd = *reading_insert;
+    sql::Statement& rd = *reading_insert;
     for (const ReadingRecord& r : readings) {
       rd.reset();
       rd.bind(":line_id", static_cast<int64_t>(line_id));
@@ -272,59 +269,58 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
     }
     txn.commit();
     return line_id;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(),
-                           fmt::format("storing line {} of scan {} ({} readings)", line.line_index,
-                                       line.scan_id, readings.size()));
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(),
+                 fmt::format("storing line {} of scan {} ({} readings)", line.line_index, line.scan_id,
+                             readings.size()));
   }
 }
 
 std::vector<LineRecord> Repository::list_lines(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(
-        db_.sql(), fmt::format("SELECT {}, (SELECT count(*) FROM readings WHERE readings.line_id = "
-                               "scan_lines.id) AS reading_count FROM scan_lines WHERE scan_id = :scan_id "
-                               "ORDER BY id",
-                               kLineColumns));
+    sql::Statement st =
+        db_.prepare(fmt::format("SELECT {}, (SELECT count(*) FROM readings WHERE readings.line_id = "
+                                "scan_lines.id) AS reading_count FROM scan_lines WHERE scan_id = :scan_id "
+                                "ORDER BY id",
+                                kLineColumns));
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<LineRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       LineRecord l = read_line(st);
-      l.reading_count = st.getColumn("reading_count").getInt64();
+      l.reading_count = st.column("reading_count").int64();
       out.push_back(std::move(l));
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing lines");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing lines");
   }
 }
 
 std::vector<ReadingRecord> Repository::list_readings(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(
-        db_.sql(), fmt::format("SELECT {} FROM readings JOIN scan_lines ON readings.line_id = scan_lines.id "
-                               "WHERE scan_lines.scan_id = :scan_id ORDER BY scan_lines.id, readings.id",
-                               kReadingColumns));
+    sql::Statement st =
+        db_.prepare(fmt::format("SELECT {} FROM readings JOIN scan_lines ON readings.line_id = scan_lines.id "
+                                "WHERE scan_lines.scan_id = :scan_id ORDER BY scan_lines.id, readings.id",
+                                kReadingColumns));
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<ReadingRecord> out;
-    while (st.executeStep()) out.push_back(read_reading(st));
+    while (st.step()) out.push_back(read_reading(st));
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing readings");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing readings");
   }
 }
 
 std::int64_t Repository::count_readings(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(
-        db_.sql(),
+    sql::Statement st = db_.prepare(
         "SELECT count(*) AS reading_count FROM readings JOIN scan_lines ON readings.line_id = "
         "scan_lines.id WHERE scan_lines.scan_id = :scan_id");
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
-    st.executeStep();
-    return st.getColumn("reading_count").getInt64();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "counting readings");
+    st.step();
+    return st.column("reading_count").int64();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "counting readings");
   }
 }
 

@@ -1,7 +1,5 @@
 #include "palp/storage/repository.hpp"
 
-#include <sqlite3.h>
-
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -9,14 +7,14 @@
 #include <random>
 #include <stdexcept>
 
-#include <SQLiteCpp/Statement.h>
-#include <SQLiteCpp/Transaction.h>
 #include <fmt/format.h>
 
 #include "palp/storage/hash.hpp"
+#include "palp/storage/sql/connection.hpp"
+#include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "refusal_codes.hpp"
 #include "sql_values.hpp"
-#include "sqlite_errors.hpp"
 
 namespace palp::storage {
 
@@ -31,23 +29,23 @@ constexpr const char* kScanColumns =
     "config_hash, software_version, planned_points, kinematics_calibration_id, loadcells_calibration_id, "
     "registration_calibration_id";
 
-std::optional<std::int64_t> column_id(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  if (c.isNull()) return std::nullopt;
-  return c.getInt64();
+std::optional<std::int64_t> column_id(const sql::Statement& st, const char* name) {
+  const sql::Column c = st.column(name);
+  if (c.is_null()) return std::nullopt;
+  return c.int64();
 }
 
-void bind_id(SQLite::Statement& st, const char* name, const std::optional<std::int64_t>& id) {
+void bind_id(sql::Statement& st, const char* name, const std::optional<std::int64_t>& id) {
   if (id) {
     st.bind(name, static_cast<int64_t>(*id));
   } else {
-    st.bind(name);
+    st.bind_null(name);
   }
 }
 
-ScanRecord read_scan(const SQLite::Statement& st) {
+ScanRecord read_scan(const sql::Statement& st) {
   ScanRecord r;
-  r.id = st.getColumn("id").getInt64();
+  r.id = st.column("id").int64();
   r.uuid = column_text(st, "uuid");
   r.started_at = column_text(st, "started_at");
   r.finished_at = column_text(st, "finished_at");
@@ -59,7 +57,7 @@ ScanRecord read_scan(const SQLite::Statement& st) {
   r.config_text = column_text(st, "config_text");
   r.config_hash = column_text(st, "config_hash");
   r.software_version = column_text(st, "software_version");
-  r.planned_points = st.getColumn("planned_points").getInt64();
+  r.planned_points = st.column("planned_points").int64();
   r.kinematics_calibration_id = column_id(st, "kinematics_calibration_id");
   r.loadcells_calibration_id = column_id(st, "loadcells_calibration_id");
   r.registration_calibration_id = column_id(st, "registration_calibration_id");
@@ -87,12 +85,12 @@ constexpr std::array<const char*, 3> kTauContactParameters = {":tau_contact_1_g"
                                                               ":tau_contact_3_g"};
 constexpr std::array<const char*, 3> kForceParameters = {":force_x_n", ":force_y_n", ":force_z_n"};
 
-SampleRecord read_sample(const SQLite::Statement& st) {
+SampleRecord read_sample(const sql::Statement& st) {
   SampleRecord s;
-  s.id = st.getColumn("id").getInt64();
-  s.scan_id = st.getColumn("scan_id").getInt64();
-  s.ix = st.getColumn("ix").getInt();
-  s.iy = st.getColumn("iy").getInt();
+  s.id = st.column("id").int64();
+  s.scan_id = st.column("scan_id").int64();
+  s.ix = st.column("ix").int32();
+  s.iy = st.column("iy").int32();
   s.x_mm = column_real(st, "x_mm");
   s.y_mm = column_real(st, "y_mm");
   s.stage_x_mm = column_real(st, "stage_x_mm");
@@ -109,14 +107,13 @@ SampleRecord read_sample(const SQLite::Statement& st) {
   s.normal_force_n = column_real(st, "normal_force_n");
   s.stiffness_n_per_mm = column_real(st, "stiffness_n_per_mm");
   s.residual = column_real(st, "residual");
-  s.flags = static_cast<std::uint32_t>(st.getColumn("flags").getInt64());
-  s.probe_order = st.getColumn("probe_order").getInt64();
+  s.flags = static_cast<std::uint32_t>(st.column("flags").int64());
+  s.probe_order = st.column("probe_order").int64();
   s.strategy = column_text(st, "strategy");
   s.started_s = column_real(st, "started_s");
   s.finished_s = column_real(st, "finished_s");
   s.recorded_at = column_text(st, "recorded_at");
-  s.contact_method =
-      st.getColumn("contact_method").isNull() ? "threshold" : column_text(st, "contact_method");
+  s.contact_method = st.column("contact_method").is_null() ? "threshold" : column_text(st, "contact_method");
   s.contact_sigma_mm = column_real(st, "contact_sigma_mm");
   s.modulus_kpa = column_real(st, "modulus_kpa");
   s.baseline_n = column_real(st, "baseline_n");
@@ -151,14 +148,13 @@ Repository::Repository(Database& db) : db_(db) {}
 
 std::int64_t Repository::create_scan(const NewScan& scan) {
   try {
-    SQLite::Statement st(
-        db_.sql(),
+    sql::Statement st = db_.prepare(
         "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
         "config_text, config_hash, software_version, planned_points, kinematics_calibration_id, "
         "loadcells_calibration_id, registration_calibration_id) "
         "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
         ":config_text, :config_hash, :software_version, :planned_points, "
-        ":kinematics_calibration_id, :loadcells_calibration_id, :registration_calibration_id)");
+        ":kinematics_calibration_id, :loadcells_calibration_id, :registration_calibration_id) RETURNING id");
     st.bind(":uuid", random_uuid_v4());
     st.bind(":started_at", utc_now_iso8601());
     st.bind(":operator", scan.operator_name);
@@ -172,72 +168,70 @@ std::int64_t Repository::create_scan(const NewScan& scan) {
     bind_id(st, ":kinematics_calibration_id", scan.kinematics_calibration_id);
     bind_id(st, ":loadcells_calibration_id", scan.loadcells_calibration_id);
     bind_id(st, ":registration_calibration_id", scan.registration_calibration_id);
-    st.exec();
-    return db_.sql().getLastInsertRowid();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "creating a scan");
+    return st.insert_id();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "creating a scan");
   }
 }
 
 void Repository::set_status(std::int64_t scan_id, ScanStatus status) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "UPDATE scans SET status = :status, finished_at = :finished_at WHERE id = :scan_id");
+    sql::Statement st =
+        db_.prepare("UPDATE scans SET status = :status, finished_at = :finished_at WHERE id = :scan_id");
     st.bind(":status", to_string(status));
     if (status == ScanStatus::kRunning) {
-      st.bind(":finished_at");
+      st.bind_null(":finished_at");
     } else {
       st.bind(":finished_at", utc_now_iso8601());
     }
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     if (st.exec() == 0) {
-      throw StorageError(StorageError::Kind::kNoSuchRecord, db_.path().string(), SQLITE_OK, SQLITE_OK,
-                         fmt::format("{}: no scan with id {}", db_.path().string(), scan_id));
+      throw StorageError(StorageError::Kind::kNoSuchRecord, db_.name(), detail::kSqliteOk, detail::kSqliteOk,
+                         fmt::format("{}: no scan with id {}", db_.name(), scan_id));
     }
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "setting a scan's status");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "setting a scan's status");
   }
 }
 
 std::optional<ScanRecord> Repository::get_scan(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE id = :scan_id", kScanColumns));
+    sql::Statement st = db_.prepare(fmt::format("SELECT {} FROM scans WHERE id = :scan_id", kScanColumns));
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
-    if (!st.executeStep()) return std::nullopt;
+    if (!st.step()) return std::nullopt;
     return read_scan(st);
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "reading a scan");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "reading a scan");
   }
 }
 
 std::optional<ScanRecord> Repository::find_scan_by_uuid(const std::string& uuid) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM scans WHERE uuid = :uuid", kScanColumns));
+    sql::Statement st = db_.prepare(fmt::format("SELECT {} FROM scans WHERE uuid = :uuid", kScanColumns));
     st.bind(":uuid", uuid);
-    if (!st.executeStep()) return std::nullopt;
+    if (!st.step()) return std::nullopt;
     return read_scan(st);
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "reading a scan");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "reading a scan");
   }
 }
 
 std::vector<ScanListing> Repository::list_scans() {
   try {
-    SQLite::Statement st(db_.sql(),
-                         fmt::format("SELECT {}, (SELECT count(*) FROM samples WHERE samples.scan_id = "
-                                     "scans.id) AS sample_count, (SELECT count(*) FROM readings JOIN "
-                                     "scan_lines ON readings.line_id = scan_lines.id WHERE "
-                                     "scan_lines.scan_id = scans.id) AS reading_count FROM scans "
-                                     "ORDER BY id DESC",
-                                     kScanColumns));
+    sql::Statement st =
+        db_.prepare(fmt::format("SELECT {}, (SELECT count(*) FROM samples WHERE samples.scan_id = "
+                                "scans.id) AS sample_count, (SELECT count(*) FROM readings JOIN "
+                                "scan_lines ON readings.line_id = scan_lines.id WHERE "
+                                "scan_lines.scan_id = scans.id) AS reading_count FROM scans "
+                                "ORDER BY id DESC",
+                                kScanColumns));
     std::vector<ScanListing> out;
-    while (st.executeStep()) {
-      out.push_back(
-          {read_scan(st), st.getColumn("sample_count").getInt64(), st.getColumn("reading_count").getInt64()});
+    while (st.step()) {
+      out.push_back({read_scan(st), st.column("sample_count").int64(), st.column("reading_count").int64()});
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing scans");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing scans");
   }
 }
 
@@ -245,8 +239,8 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
   try {
     // One transaction for the sample and its curve: durable (WAL) when it returns, before the
     // next probe starts, and never a sample without its curve.
-    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    StatementLoan sample_insert = db_.cached(
+    sql::Transaction txn(db_.connection());
+    sql::StatementLoan sample_insert = db_.cached(
         "INSERT INTO samples (scan_id, ix, iy, x_mm, y_mm, stage_x_mm, stage_y_mm, contact_z_mm, depth_mm, "
         "tau_before_1_g, "
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
@@ -261,8 +255,8 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
         ":normal_force_n, :stiffness_n_per_mm, :residual, :flags, :probe_order, :strategy, "
         ":started_s, :finished_s, :recorded_at, :contact_method, :contact_sigma_mm, :modulus_kpa, "
         ":baseline_n, "
-        ":fit_rms_n)");
-    SQLite::Statement& st = *sample_insert;
+        ":fit_rms_n) RETURNING id");
+    sql::Statement& st = *sample_insert;
     st.bind(":scan_id", static_cast<int64_t>(s.scan_id));
     st.bind(":ix", s.ix);
     st.bind(":iy", s.iy);
@@ -296,13 +290,12 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     bind_real(st, ":modulus_kpa", s.modulus_kpa);
     bind_real(st, ":baseline_n", s.baseline_n);
     bind_real(st, ":fit_rms_n", s.fit_rms_n);
-    st.exec();
-    const std::int64_t id = db_.sql().getLastInsertRowid();
+    const std::int64_t id = st.insert_id();
     if (!curve.empty()) {
-      StatementLoan curve_insert = db_.cached(
+      sql::StatementLoan curve_insert = db_.cached(
           "INSERT INTO curve_readings (sample_id, time_s, stage_z_mm, tau_1_g, tau_2_g, tau_3_g, "
           "normal_force_n) VALUES (?, ?, ?, ?, ?, ?, ?)");
-      SQLite::Statement& ins = *curve_insert;
+      sql::Statement& ins = *curve_insert;
       for (const CurveReadingRecord& r : curve) {
         if (!std::isfinite(r.time_s) || !std::isfinite(r.stage_z_mm) || !std::isfinite(r.normal_force_n) ||
             !std::isfinite(r.tau_g[0]) || !std::isfinite(r.tau_g[1]) || !std::isfinite(r.tau_g[2]))
@@ -322,98 +315,96 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     }
     txn.commit();
     return id;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(
-        e, db_.path().string(),
-        fmt::format("storing the sample of scan {} at grid point ({}, {})", s.scan_id, s.ix, s.iy));
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(),
+                 fmt::format("storing the sample of scan {} at grid point ({}, {})", s.scan_id, s.ix, s.iy));
   }
 }
 
 std::vector<SampleRecord> Repository::list_samples(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), fmt::format("SELECT {} FROM samples WHERE scan_id = :scan_id "
-                                                "ORDER BY probe_order, id",
-                                                kSampleColumns));
+    sql::Statement st =
+        db_.prepare(fmt::format("SELECT {} FROM samples WHERE scan_id = :scan_id "
+                                "ORDER BY probe_order, id",
+                                kSampleColumns));
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<SampleRecord> out;
-    while (st.executeStep()) out.push_back(read_sample(st));
+    while (st.step()) out.push_back(read_sample(st));
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing samples");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing samples");
   }
 }
 
 std::optional<std::string> Repository::first_contact_method(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(
-        db_.sql(), "SELECT contact_method FROM samples WHERE scan_id = ? ORDER BY probe_order, id LIMIT 1");
+    sql::Statement st =
+        db_.prepare("SELECT contact_method FROM samples WHERE scan_id = ? ORDER BY probe_order, id LIMIT 1");
     st.bind(1, static_cast<int64_t>(scan_id));
-    if (!st.executeStep()) return std::nullopt;
-    return st.getColumn(0).getString();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(),
-                           fmt::format("reading how scan {} found its contacts", scan_id));
+    if (!st.step()) return std::nullopt;
+    return st.column(0).text();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), fmt::format("reading how scan {} found its contacts", scan_id));
   }
 }
 
 std::int64_t Repository::count_samples(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), "SELECT count(*) AS sample_count FROM samples WHERE scan_id = :scan_id");
+    sql::Statement st = db_.prepare("SELECT count(*) AS sample_count FROM samples WHERE scan_id = :scan_id");
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
-    st.executeStep();
-    return st.getColumn("sample_count").getInt64();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "counting samples");
+    st.step();
+    return st.column("sample_count").int64();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "counting samples");
   }
 }
 
 std::vector<GridIndex> Repository::completed_points(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(), "SELECT ix, iy FROM samples WHERE scan_id = :scan_id ORDER BY ix, iy");
+    sql::Statement st = db_.prepare("SELECT ix, iy FROM samples WHERE scan_id = :scan_id ORDER BY ix, iy");
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<GridIndex> out;
-    while (st.executeStep()) {
-      out.push_back({st.getColumn("ix").getInt(), st.getColumn("iy").getInt()});
+    while (st.step()) {
+      out.push_back({st.column("ix").int32(), st.column("iy").int32()});
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing completed grid points");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing completed grid points");
   }
 }
 
 std::int64_t Repository::log_event(std::optional<std::int64_t> scan_id, EventLevel level,
                                    const std::string& kind, const std::string& message) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "INSERT INTO events (scan_id, time, level, kind, message) "
-                         "VALUES (:scan_id, :time, :level, :kind, :message)");
+    sql::Statement st = db_.prepare(
+        "INSERT INTO events (scan_id, time, level, kind, message) "
+        "VALUES (:scan_id, :time, :level, :kind, :message) RETURNING id");
     if (scan_id) {
       st.bind(":scan_id", static_cast<int64_t>(*scan_id));
     } else {
-      st.bind(":scan_id");
+      st.bind_null(":scan_id");
     }
     st.bind(":time", utc_now_iso8601());
     st.bind(":level", to_string(level));
     st.bind(":kind", kind);
     st.bind(":message", message);
-    st.exec();
-    return db_.sql().getLastInsertRowid();
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "logging an event");
+    return st.insert_id();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "logging an event");
   }
 }
 
 std::vector<EventRecord> Repository::list_events(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "SELECT id, scan_id, time, level, kind, message FROM events "
-                         "WHERE scan_id = :scan_id ORDER BY id");
+    sql::Statement st = db_.prepare(
+        "SELECT id, scan_id, time, level, kind, message FROM events "
+        "WHERE scan_id = :scan_id ORDER BY id");
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<EventRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       EventRecord e;
-      e.id = st.getColumn("id").getInt64();
-      e.scan_id = st.getColumn("scan_id").getInt64();
+      e.id = st.column("id").int64();
+      e.scan_id = st.column("scan_id").int64();
       e.time = column_text(st, "time");
       e.level = event_level_from_string(column_text(st, "level"));
       e.kind = column_text(st, "kind");
@@ -421,18 +412,18 @@ std::vector<EventRecord> Repository::list_events(std::int64_t scan_id) {
       out.push_back(std::move(e));
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing events");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing events");
   }
 }
 
 std::int64_t Repository::store_map(const MapRecord& map, const std::vector<PeakRecord>& peaks) {
   try {
-    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement st(db_.sql(),
-                         "INSERT INTO maps (scan_id, kind, resolution_mm, image_path, grid_csv_path, "
-                         "grid_raw_path, created_at) VALUES (:scan_id, :kind, :resolution_mm, :image_path, "
-                         ":grid_csv_path, :grid_raw_path, :created_at)");
+    sql::Transaction txn(db_.connection());
+    sql::Statement st = db_.prepare(
+        "INSERT INTO maps (scan_id, kind, resolution_mm, image_path, grid_csv_path, "
+        "grid_raw_path, created_at) VALUES (:scan_id, :kind, :resolution_mm, :image_path, "
+        ":grid_csv_path, :grid_raw_path, :created_at) RETURNING id");
     st.bind(":scan_id", static_cast<int64_t>(map.scan_id));
     st.bind(":kind", map.kind);
     st.bind(":resolution_mm", map.resolution_mm);
@@ -440,12 +431,11 @@ std::int64_t Repository::store_map(const MapRecord& map, const std::vector<PeakR
     st.bind(":grid_csv_path", map.grid_csv_path);
     st.bind(":grid_raw_path", map.grid_raw_path);
     st.bind(":created_at", utc_now_iso8601());
-    st.exec();
-    const std::int64_t map_id = db_.sql().getLastInsertRowid();
-    SQLite::Statement pk(db_.sql(),
-                         "INSERT INTO peaks (map_id, rank, x_mm, y_mm, stiffness_n_per_mm, "
-                         "prominence_n_per_mm, area_mm2, diameter_mm) VALUES (:map_id, :rank, :x_mm, :y_mm, "
-                         ":stiffness_n_per_mm, :prominence_n_per_mm, :area_mm2, :diameter_mm)");
+    const std::int64_t map_id = st.insert_id();
+    sql::Statement pk = db_.prepare(
+        "INSERT INTO peaks (map_id, rank, x_mm, y_mm, stiffness_n_per_mm, "
+        "prominence_n_per_mm, area_mm2, diameter_mm) VALUES (:map_id, :rank, :x_mm, :y_mm, "
+        ":stiffness_n_per_mm, :prominence_n_per_mm, :area_mm2, :diameter_mm)");
     for (const PeakRecord& p : peaks) {
       pk.reset();
       pk.bind(":map_id", static_cast<int64_t>(map_id));
@@ -460,24 +450,24 @@ std::int64_t Repository::store_map(const MapRecord& map, const std::vector<PeakR
     }
     txn.commit();
     return map_id;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "storing a map");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "storing a map");
   }
 }
 
 std::vector<MapRecord> Repository::list_maps(std::int64_t scan_id) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "SELECT id, scan_id, kind, resolution_mm, image_path, grid_csv_path, "
-                         "grid_raw_path, created_at FROM maps WHERE scan_id = :scan_id ORDER BY id");
+    sql::Statement st = db_.prepare(
+        "SELECT id, scan_id, kind, resolution_mm, image_path, grid_csv_path, "
+        "grid_raw_path, created_at FROM maps WHERE scan_id = :scan_id ORDER BY id");
     st.bind(":scan_id", static_cast<int64_t>(scan_id));
     std::vector<MapRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       MapRecord m;
-      m.id = st.getColumn("id").getInt64();
-      m.scan_id = st.getColumn("scan_id").getInt64();
+      m.id = st.column("id").int64();
+      m.scan_id = st.column("scan_id").int64();
       m.kind = column_text(st, "kind");
-      m.resolution_mm = st.getColumn("resolution_mm").getDouble();
+      m.resolution_mm = st.column("resolution_mm").real();
       m.image_path = column_text(st, "image_path");
       m.grid_csv_path = column_text(st, "grid_csv_path");
       m.grid_raw_path = column_text(st, "grid_raw_path");
@@ -485,34 +475,34 @@ std::vector<MapRecord> Repository::list_maps(std::int64_t scan_id) {
       out.push_back(std::move(m));
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing maps");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing maps");
   }
 }
 
 std::vector<PeakRecord> Repository::list_peaks(std::int64_t map_id) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "SELECT id, map_id, rank, x_mm, y_mm, stiffness_n_per_mm, prominence_n_per_mm, "
-                         "area_mm2, diameter_mm FROM peaks WHERE map_id = :map_id ORDER BY rank");
+    sql::Statement st = db_.prepare(
+        "SELECT id, map_id, rank, x_mm, y_mm, stiffness_n_per_mm, prominence_n_per_mm, "
+        "area_mm2, diameter_mm FROM peaks WHERE map_id = :map_id ORDER BY rank");
     st.bind(":map_id", static_cast<int64_t>(map_id));
     std::vector<PeakRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       PeakRecord p;
-      p.id = st.getColumn("id").getInt64();
-      p.map_id = st.getColumn("map_id").getInt64();
-      p.rank = st.getColumn("rank").getInt();
-      p.x_mm = st.getColumn("x_mm").getDouble();
-      p.y_mm = st.getColumn("y_mm").getDouble();
-      p.stiffness_n_per_mm = st.getColumn("stiffness_n_per_mm").getDouble();
-      p.prominence_n_per_mm = st.getColumn("prominence_n_per_mm").getDouble();
-      p.area_mm2 = st.getColumn("area_mm2").getDouble();
-      p.diameter_mm = st.getColumn("diameter_mm").getDouble();
+      p.id = st.column("id").int64();
+      p.map_id = st.column("map_id").int64();
+      p.rank = st.column("rank").int32();
+      p.x_mm = st.column("x_mm").real();
+      p.y_mm = st.column("y_mm").real();
+      p.stiffness_n_per_mm = st.column("stiffness_n_per_mm").real();
+      p.prominence_n_per_mm = st.column("prominence_n_per_mm").real();
+      p.area_mm2 = st.column("area_mm2").real();
+      p.diameter_mm = st.column("diameter_mm").real();
       out.push_back(p);
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing peaks");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing peaks");
   }
 }
 

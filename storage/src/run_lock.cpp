@@ -11,7 +11,11 @@
 #include <fmt/format.h>
 
 #include "lock_files.hpp"
+#include "palp/storage/database.hpp"
+#include "palp/storage/postgres/pg_database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sql/connection.hpp"
+#include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
 
 namespace palp::storage {
@@ -68,6 +72,43 @@ std::string existing_lock_name(const std::string& db_path) {
   return *name;
 }
 
+// The advisory lock of a scan: two 32-bit keys, the schema's hash and the scan id, in the
+// server's database of the connection. pg_locks shows such a lock with objsubid 2.
+constexpr const char* kTryAdvisoryLock = "SELECT pg_try_advisory_lock(hashtext(current_schema()), ?)";
+constexpr const char* kAdvisoryHolder =
+    "SELECT a.application_name, to_char(a.backend_start AT TIME ZONE 'UTC', "
+    "'YYYY-MM-DD\"T\"HH24:MI:SS.MS\"Z\"') FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
+    "WHERE l.locktype = 'advisory' AND l.granted AND l.objsubid = 2 AND l.database = (SELECT oid FROM "
+    "pg_database WHERE datname = current_database()) AND l.classid::bigint = "
+    "(hashtext(current_schema())::bigint & 4294967295) AND l.objid::bigint = ?";
+
+RunLockHolder holder_from(sql::Statement& st) {
+  RunLockHolder h;
+  long pid = 0;
+  if (std::sscanf(st.column(0).text().c_str(), "palpate pid %ld", &pid) == 1) h.pid = pid;
+  h.since = st.column(1).text();
+  return h;
+}
+
+void check_lockable_scan_id(const std::string& target, std::int64_t scan_id) {
+  if (scan_id < 0 || scan_id > 0x7FFFFFFF) {
+    throw StorageError(StorageError::Kind::kOther, target, 0, 0,
+                       fmt::format("{}: scan id {} has no run lock (outside a 32-bit key)", target, scan_id));
+  }
+}
+
+std::optional<RunLockHolder> advisory_holder(sql::Connection& c, const std::string& target,
+                                             std::int64_t scan_id) {
+  try {
+    sql::Statement st = c.prepare(kAdvisoryHolder);
+    st.bind(1, scan_id);
+    if (!st.step()) return std::nullopt;
+    return holder_from(st);
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, target, fmt::format("looking up who holds the run lock of scan {}", scan_id));
+  }
+}
+
 }  // namespace
 
 std::string ScanRunLock::lock_path(const std::string& db_path) {
@@ -76,6 +117,23 @@ std::string ScanRunLock::lock_path(const std::string& db_path) {
 
 std::optional<ScanRunLock> ScanRunLock::try_acquire(const std::string& db_path, std::int64_t scan_id,
                                                     RunLockHolder* holder) {
+  if (is_postgres_uri(db_path)) {
+    const std::string target = postgres::display_name(db_path);
+    check_lockable_scan_id(target, scan_id);
+    std::unique_ptr<sql::Connection> session = postgres::connect(
+        db_path, fmt::format("palpate pid {} scan {}", static_cast<long>(::getpid()), scan_id));
+    bool taken = false;
+    try {
+      sql::Statement st = session->prepare(kTryAdvisoryLock);
+      st.bind(1, scan_id);
+      taken = st.step() && st.column(0).int64() == 1;
+    } catch (const sql::Error& e) {
+      sql::rethrow(e, target, fmt::format("taking the run lock of scan {}", scan_id));
+    }
+    if (taken) return ScanRunLock(std::move(session), scan_id);
+    if (holder) *holder = advisory_holder(*session, target, scan_id).value_or(RunLockHolder{});
+    return std::nullopt;
+  }
   const std::string name = existing_lock_name(db_path);
   const std::string path = detail::lock_directory() + "/" + name;
   const int fd = detail::open_lock_file(name, true);
@@ -109,6 +167,12 @@ std::optional<ScanRunLock> ScanRunLock::try_acquire(const std::string& db_path, 
 }
 
 std::optional<RunLockHolder> ScanRunLock::holder(const std::string& db_path, std::int64_t scan_id) {
+  if (is_postgres_uri(db_path)) {
+    const std::string target = postgres::display_name(db_path);
+    if (scan_id < 0 || scan_id > 0x7FFFFFFF) return std::nullopt;
+    std::unique_ptr<sql::Connection> c = postgres::connect(db_path, "palpate run lock reader");
+    return advisory_holder(*c, target, scan_id);
+  }
   const auto name = lock_name(db_path);
   if (!name) return std::nullopt;
   const int fd = detail::open_lock_file(*name, false);
@@ -120,7 +184,12 @@ std::optional<RunLockHolder> ScanRunLock::holder(const std::string& db_path, std
   return out;
 }
 
-ScanRunLock::ScanRunLock(ScanRunLock&& other) noexcept : fd_(other.fd_), scan_id_(other.scan_id_) {
+ScanRunLock::ScanRunLock(int fd, std::int64_t scan_id) : fd_(fd), scan_id_(scan_id) {}
+ScanRunLock::ScanRunLock(std::unique_ptr<sql::Connection> session, std::int64_t scan_id)
+    : session_(std::move(session)), scan_id_(scan_id) {}
+
+ScanRunLock::ScanRunLock(ScanRunLock&& other) noexcept
+    : fd_(other.fd_), session_(std::move(other.session_)), scan_id_(other.scan_id_) {
   other.fd_ = -1;
 }
 
@@ -128,6 +197,7 @@ ScanRunLock& ScanRunLock::operator=(ScanRunLock&& other) noexcept {
   if (this != &other) {
     release();
     fd_ = other.fd_;
+    session_ = std::move(other.session_);
     scan_id_ = other.scan_id_;
     other.fd_ = -1;
   }
@@ -137,6 +207,18 @@ ScanRunLock& ScanRunLock::operator=(ScanRunLock&& other) noexcept {
 ScanRunLock::~ScanRunLock() { release(); }
 
 void ScanRunLock::release() {
+  if (session_) {
+    // Let go at once: the server would drop it with the connection too, but only once it has
+    // noticed the connection end, after this returns.
+    try {
+      sql::Statement st = session_->prepare("SELECT pg_advisory_unlock(hashtext(current_schema()), ?)");
+      st.bind(1, scan_id_);
+      st.step();
+    } catch (const sql::Error&) {  // NOLINT(bugprone-empty-catch)
+      // A connection already lost holds nothing any more.
+    }
+    session_.reset();
+  }
   if (fd_ < 0) return;
   // Blank the record first, so that a reader never names a process that has let go.
   const std::string blank(static_cast<std::size_t>(kRecordBytes), ' ');

@@ -5,29 +5,28 @@
 #include <cmath>
 #include <string>
 
-#include <SQLiteCpp/Statement.h>
-
 #include "palp/storage/records.hpp"
+#include "palp/storage/sql/statement.hpp"
 
 namespace palp::storage::detail {
 
 // NaN means "no value" in memory and NULL in the table.
-inline void bind_real(SQLite::Statement& st, const char* name, double value) {
+inline void bind_real(sql::Statement& st, const char* name, double value) {
   if (std::isnan(value)) {
-    st.bind(name);
+    st.bind_null(name);
   } else {
     st.bind(name, value);
   }
 }
 
-inline double column_real(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  return c.isNull() ? kMissing : c.getDouble();
+inline double column_real(const sql::Statement& st, const char* name) {
+  const sql::Column c = st.column(name);
+  return c.is_null() ? kMissing : c.real();
 }
 
-inline std::string column_text(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  return c.isNull() ? std::string() : c.getString();
+inline std::string column_text(const sql::Statement& st, const char* name) {
+  const sql::Column c = st.column(name);
+  return c.is_null() ? std::string() : c.text();
 }
 
 }  // namespace palp::storage::detail

@@ -1,26 +1,25 @@
 #include "palp/storage/validation_repository.hpp"
 
-#include <SQLiteCpp/Statement.h>
-#include <SQLiteCpp/Transaction.h>
-
 #include "palp/storage/repository.hpp"
-#include "sqlite_errors.hpp"
+#include "palp/storage/sql/connection.hpp"
+#include "palp/storage/sql/error.hpp"
+#include "refusal_codes.hpp"
 
 namespace palp::storage {
 namespace {
 
-void bind_optional_id(SQLite::Statement& st, const char* name, const std::optional<std::int64_t>& id) {
+void bind_optional_id(sql::Statement& st, const char* name, const std::optional<std::int64_t>& id) {
   if (id) {
     st.bind(name, static_cast<int64_t>(*id));
   } else {
-    st.bind(name);
+    st.bind_null(name);
   }
 }
 
-std::optional<std::int64_t> column_optional_id(const SQLite::Statement& st, const char* name) {
-  const SQLite::Column c = st.getColumn(name);
-  if (c.isNull()) return std::nullopt;
-  return c.getInt64();
+std::optional<std::int64_t> column_optional_id(const sql::Statement& st, const char* name) {
+  const sql::Column c = st.column(name);
+  if (c.is_null()) return std::nullopt;
+  return c.int64();
 }
 
 constexpr const char* kValidationColumns =
@@ -28,23 +27,23 @@ constexpr const char* kValidationColumns =
     "kinematics_calibration_id, loadcells_calibration_id, model_kappa, model_theta_c_deg, repeats, "
     "error_mean_g, error_std_g, image_path";
 
-ValidationRecord read_validation(const SQLite::Statement& st) {
+ValidationRecord read_validation(const sql::Statement& st) {
   ValidationRecord r;
-  r.id = st.getColumn("id").getInt64();
-  r.created_at = st.getColumn("created_at").getString();
-  r.operator_name = st.getColumn("operator").getString();
-  r.software_version = st.getColumn("software_version").getString();
-  r.config_text = st.getColumn("config_text").getString();
-  r.plan_text = st.getColumn("plan_text").getString();
-  r.weights = st.getColumn("weights").getString();
+  r.id = st.column("id").int64();
+  r.created_at = st.column("created_at").text();
+  r.operator_name = st.column("operator").text();
+  r.software_version = st.column("software_version").text();
+  r.config_text = st.column("config_text").text();
+  r.plan_text = st.column("plan_text").text();
+  r.weights = st.column("weights").text();
   r.kinematics_calibration_id = column_optional_id(st, "kinematics_calibration_id");
   r.loadcells_calibration_id = column_optional_id(st, "loadcells_calibration_id");
-  r.model_kappa = st.getColumn("model_kappa").getDouble();
-  r.model_theta_c_deg = st.getColumn("model_theta_c_deg").getDouble();
-  r.repeats = st.getColumn("repeats").getInt();
-  r.error_mean_g = st.getColumn("error_mean_g").getDouble();
-  r.error_std_g = st.getColumn("error_std_g").getDouble();
-  r.image_path = st.getColumn("image_path").getString();
+  r.model_kappa = st.column("model_kappa").real();
+  r.model_theta_c_deg = st.column("model_theta_c_deg").real();
+  r.repeats = st.column("repeats").int32();
+  r.error_mean_g = st.column("error_mean_g").real();
+  r.error_std_g = st.column("error_std_g").real();
+  r.image_path = st.column("image_path").text();
   return r;
 }
 
@@ -56,14 +55,14 @@ std::int64_t ValidationRepository::store_validation(
     const ValidationRecord& v, const std::vector<ValidationRowRecord>& rows,
     const std::function<std::string(std::int64_t)>& image_path) {
   try {
-    SQLite::Transaction txn(db_.sql(), SQLite::TransactionBehavior::IMMEDIATE);
-    SQLite::Statement st(db_.sql(),
-                         "INSERT INTO validations (created_at, operator, software_version, config_text, "
-                         "plan_text, weights, kinematics_calibration_id, loadcells_calibration_id, "
-                         "model_kappa, model_theta_c_deg, repeats, error_mean_g, error_std_g, image_path) "
-                         "VALUES (:created_at, :operator, :software_version, :config_text, :plan_text, "
-                         ":weights, :kinematics_calibration_id, :loadcells_calibration_id, :model_kappa, "
-                         ":model_theta_c_deg, :repeats, :error_mean_g, :error_std_g, :image_path)");
+    sql::Transaction txn(db_.connection());
+    sql::Statement st = db_.prepare(
+        "INSERT INTO validations (created_at, operator, software_version, config_text, "
+        "plan_text, weights, kinematics_calibration_id, loadcells_calibration_id, "
+        "model_kappa, model_theta_c_deg, repeats, error_mean_g, error_std_g, image_path) "
+        "VALUES (:created_at, :operator, :software_version, :config_text, :plan_text, "
+        ":weights, :kinematics_calibration_id, :loadcells_calibration_id, :model_kappa, "
+        ":model_theta_c_deg, :repeats, :error_mean_g, :error_std_g, :image_path) RETURNING id");
     st.bind(":created_at", utc_now_iso8601());
     st.bind(":operator", v.operator_name);
     st.bind(":software_version", v.software_version);
@@ -78,10 +77,8 @@ std::int64_t ValidationRepository::store_validation(
     st.bind(":error_mean_g", v.error_mean_g);
     st.bind(":error_std_g", v.error_std_g);
     st.bind(":image_path", v.image_path);
-    st.exec();
-    const std::int64_t id = db_.sql().getLastInsertRowid();
-    SQLite::Statement row(
-        db_.sql(),
+    const std::int64_t id = st.insert_id();
+    sql::Statement row = db_.prepare(
         "INSERT INTO validation_rows (validation_id, row_index, theta_deg, delta_deg, "
         "direction_deg, load_g, actual_x_g, actual_y_g, sensed_x_g, sensed_y_g, error_x_g, "
         "error_y_g, spread_x_g, spread_y_g) VALUES (:validation_id, :row_index, :theta_deg, "
@@ -106,80 +103,80 @@ std::int64_t ValidationRepository::store_validation(
       row.exec();
     }
     if (image_path) {
-      SQLite::Statement image(db_.sql(), "UPDATE validations SET image_path = :image_path WHERE id = :id");
+      sql::Statement image = db_.prepare("UPDATE validations SET image_path = :image_path WHERE id = :id");
       image.bind(":image_path", image_path(id));
       image.bind(":id", static_cast<int64_t>(id));
       image.exec();
     }
     txn.commit();
     return id;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "storing a validation");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "storing a validation");
   }
 }
 
 std::optional<ValidationRecord> ValidationRepository::get_validation(std::int64_t id) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         std::string("SELECT ") + kValidationColumns +
-                             ", (SELECT count(*) FROM validation_rows WHERE validation_id = validations.id) "
-                             "AS row_count FROM validations WHERE id = :id");
+    sql::Statement st =
+        db_.prepare(std::string("SELECT ") + kValidationColumns +
+                    ", (SELECT count(*) FROM validation_rows WHERE validation_id = validations.id) "
+                    "AS row_count FROM validations WHERE id = :id");
     st.bind(":id", static_cast<int64_t>(id));
-    if (!st.executeStep()) return std::nullopt;
+    if (!st.step()) return std::nullopt;
     ValidationRecord r = read_validation(st);
-    r.rows = st.getColumn("row_count").getInt();
+    r.rows = st.column("row_count").int32();
     return r;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "reading a validation");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "reading a validation");
   }
 }
 
 std::vector<ValidationRowRecord> ValidationRepository::list_rows(std::int64_t validation_id) {
   try {
-    SQLite::Statement st(db_.sql(),
-                         "SELECT row_index, theta_deg, delta_deg, direction_deg, load_g, actual_x_g, "
-                         "actual_y_g, sensed_x_g, sensed_y_g, error_x_g, error_y_g, spread_x_g, spread_y_g "
-                         "FROM validation_rows WHERE validation_id = :id ORDER BY row_index");
+    sql::Statement st = db_.prepare(
+        "SELECT row_index, theta_deg, delta_deg, direction_deg, load_g, actual_x_g, "
+        "actual_y_g, sensed_x_g, sensed_y_g, error_x_g, error_y_g, spread_x_g, spread_y_g "
+        "FROM validation_rows WHERE validation_id = :id ORDER BY row_index");
     st.bind(":id", static_cast<int64_t>(validation_id));
     std::vector<ValidationRowRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       ValidationRowRecord r;
-      r.row_index = st.getColumn("row_index").getInt();
-      r.theta_deg = st.getColumn("theta_deg").getDouble();
-      r.delta_deg = st.getColumn("delta_deg").getDouble();
-      r.direction_deg = st.getColumn("direction_deg").getDouble();
-      r.load_g = st.getColumn("load_g").getDouble();
-      r.actual_x_g = st.getColumn("actual_x_g").getDouble();
-      r.actual_y_g = st.getColumn("actual_y_g").getDouble();
-      r.sensed_x_g = st.getColumn("sensed_x_g").getDouble();
-      r.sensed_y_g = st.getColumn("sensed_y_g").getDouble();
-      r.error_x_g = st.getColumn("error_x_g").getDouble();
-      r.error_y_g = st.getColumn("error_y_g").getDouble();
-      r.spread_x_g = st.getColumn("spread_x_g").getDouble();
-      r.spread_y_g = st.getColumn("spread_y_g").getDouble();
+      r.row_index = st.column("row_index").int32();
+      r.theta_deg = st.column("theta_deg").real();
+      r.delta_deg = st.column("delta_deg").real();
+      r.direction_deg = st.column("direction_deg").real();
+      r.load_g = st.column("load_g").real();
+      r.actual_x_g = st.column("actual_x_g").real();
+      r.actual_y_g = st.column("actual_y_g").real();
+      r.sensed_x_g = st.column("sensed_x_g").real();
+      r.sensed_y_g = st.column("sensed_y_g").real();
+      r.error_x_g = st.column("error_x_g").real();
+      r.error_y_g = st.column("error_y_g").real();
+      r.spread_x_g = st.column("spread_x_g").real();
+      r.spread_y_g = st.column("spread_y_g").real();
       out.push_back(r);
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "reading validation rows");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "reading validation rows");
   }
 }
 
 std::vector<ValidationRecord> ValidationRepository::list_validations() {
   try {
-    SQLite::Statement st(db_.sql(),
-                         std::string("SELECT ") + kValidationColumns +
-                             ", (SELECT count(*) FROM validation_rows WHERE validation_id = validations.id) "
-                             "AS row_count FROM validations ORDER BY id DESC");
+    sql::Statement st =
+        db_.prepare(std::string("SELECT ") + kValidationColumns +
+                    ", (SELECT count(*) FROM validation_rows WHERE validation_id = validations.id) "
+                    "AS row_count FROM validations ORDER BY id DESC");
     std::vector<ValidationRecord> out;
-    while (st.executeStep()) {
+    while (st.step()) {
       ValidationRecord r = read_validation(st);
-      r.rows = st.getColumn("row_count").getInt();
+      r.rows = st.column("row_count").int32();
       out.push_back(std::move(r));
     }
     return out;
-  } catch (const SQLite::Exception& e) {
-    detail::rethrow_sqlite(e, db_.path().string(), "listing validations");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), "listing validations");
   }
 }
 

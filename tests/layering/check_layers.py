@@ -12,7 +12,10 @@ layer must not use. The layers, lowest first:
   devices/factory   opens a rig by URI as capabilities       grbl, devices, core
   devices/config    strict TOML tables                       core, toml++
   devices/sim       the physics simulator and emulators      grbl, operator_io, devices, config, toml++
-  storage           SQLite schema and repositories           SQLiteCpp
+  storage/sql       the neutral SQL seam, StorageError       nothing
+  storage/sqlite    the SQLite backend                       sql, SQLiteCpp
+  storage/postgres  the PostgreSQL backend                   sql, libpq
+  storage           repositories, run lock, open by target   sql, the backends (repositories: the seam only)
   mapping/field     map making                               core, OpenCV
   mapping/adaptive  adaptive sampling                        field, Eigen
   mapping/scan      the scan's configuration                 adaptive, devices, config
@@ -54,6 +57,9 @@ ROOMS = {
     "devices/operator_io": "operator_io",
     "devices/sim": "sim",
     "storage": "storage",
+    "storage/sql": "storage_sql",
+    "storage/sqlite": "storage_sqlite",
+    "storage/postgres": "storage_pg",
     "mapping/field": "field",
     "mapping/adaptive": "adaptive",
     "mapping/scan": "scan_config",
@@ -80,6 +86,11 @@ HEADER_ROOMS = [
     ("palp/devices/", "devices"),
     ("palp/core/", "core"),
     ("palp/config/", "config"),
+    # The storage error sits with the seam, below every storage room, and is seen by all.
+    ("palp/storage/storage_error.hpp", "storage_error"),
+    ("palp/storage/sql/", "storage_sql"),
+    ("palp/storage/sqlite/", "storage_sqlite"),
+    ("palp/storage/postgres/", "storage_pg"),
     ("palp/storage/", "storage"),
     ("palp/mapping/field/", "field"),
     ("palp/mapping/adaptive/", "adaptive"),
@@ -94,7 +105,7 @@ HEADER_ROOMS = [
     ("palp/console/", "console"),
 ]
 
-_BASE = {"devices", "factory", "operator_io", "storage", "core"}
+_BASE = {"devices", "factory", "operator_io", "storage", "storage_error", "core"}
 _PROBE = {"probe", "scan_config", "rig", "field", "adaptive"} | _BASE
 _PLAN = {"plan"} | _PROBE
 _MAPS = {"maps"} | _PLAN
@@ -109,7 +120,10 @@ ALLOWED = {
     "operator_io": {"operator_io", "devices", "core"},
     "factory": {"factory", "grbl", "devices", "core"},
     "sim": {"sim", "config", "grbl", "operator_io", "devices", "core"},
-    "storage": {"storage"},
+    "storage_sql": {"storage_sql", "storage_error"},
+    "storage_sqlite": {"storage_sqlite", "storage_sql", "storage_error"},
+    "storage_pg": {"storage_pg", "storage_sql", "storage_error"},
+    "storage": {"storage", "storage_sql", "storage_sqlite", "storage_pg", "storage_error"},
     "field": {"field", "core"},
     "adaptive": {"adaptive", "field", "core"},
     "rig": {"rig", "devices", "factory", "operator_io", "sim", "config", "core"},
@@ -130,7 +144,10 @@ ALLOWED = {
 # Third-party headers a room must not include.
 # The rig and the scan read configuration through palp::config_reader (StrictTable,
 # toml_document.hpp), never toml++ itself.
-_SCAN_FORBIDDEN = ["CLI/", "toml++/", "sqlite", "SQLiteCpp/"]
+# Above storage nothing talks SQL: no SQL library, no seam (palp/storage/sql/), no backend.
+_SQL = ["sqlite", "SQLiteCpp/", "libpq", "pqxx/", "palp/storage/sql/", "palp/storage/sqlite/",
+        "palp/storage/postgres/"]
+_SCAN_FORBIDDEN = ["CLI/", "toml++/"] + _SQL
 FORBIDDEN_LIBRARIES = {
     "core": ["boost/", "opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "nlohmann/", "fmt/", "CLI/"],
     "devices": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
@@ -142,7 +159,12 @@ FORBIDDEN_LIBRARIES = {
     "operator_io": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "factory": ["opencv2/", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "sim": ["opencv2/", "sqlite", "SQLiteCpp/", "CLI/"],
-    "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/"],
+    "storage_sql": ["opencv2/", "toml++/", "boost/asio", "CLI/", "sqlite", "SQLiteCpp/", "libpq", "pqxx/"],
+    "storage_sqlite": ["opencv2/", "toml++/", "boost/asio", "CLI/", "libpq", "pqxx/"],
+    "storage_pg": ["opencv2/", "toml++/", "boost/asio", "CLI/", "sqlite", "SQLiteCpp/"],
+    # The repositories and the run lock reach SQL through the seam only (database.cpp, which
+    # includes the backends' own headers, picks one).
+    "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/", "sqlite", "SQLiteCpp/", "libpq", "pqxx/"],
     "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
     # The scan drives devices through their capability interfaces only: a new controller family
@@ -155,8 +177,8 @@ FORBIDDEN_LIBRARIES = {
     "session": _SCAN_FORBIDDEN,
     "procedures": _SCAN_FORBIDDEN,
     "compare": _SCAN_FORBIDDEN,
-    "console": ["CLI/", "palp/devices/grbl/", "palp/devices/sim/"],
-    "app": [],
+    "console": ["CLI/", "palp/devices/grbl/", "palp/devices/sim/"] + _SQL,
+    "app": _SQL,
 }
 
 # Public headers (a room's include/ folder) of these rooms must not pull in toml++, directly or

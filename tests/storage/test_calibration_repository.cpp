@@ -12,8 +12,10 @@
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sqlite/sqlite_database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scratch_dir.hpp"
+#include "storage_backends.hpp"
 
 namespace palp::storage {
 namespace {
@@ -34,9 +36,10 @@ NewCalibration kinematics(const std::string& rig, double kappa) {
   return c;
 }
 
-TEST(CalibrationRepository, InsertedRecordReadsBackWhole) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+class CalibrationRepositoryTest : public ::palp::testing::OnBothBackends {};
+
+TEST_P(CalibrationRepositoryTest, InsertedRecordReadsBackWhole) {
+  Database db = Database::open(target("a.db"));
   CalibrationRepository repo(db);
   const std::int64_t id = repo.insert(kinematics("bench-1", 1.169));
   const auto got = repo.get(id);
@@ -53,9 +56,8 @@ TEST(CalibrationRepository, InsertedRecordReadsBackWhole) {
   EXPECT_FALSE(repo.get(id + 1).has_value());
 }
 
-TEST(CalibrationRepository, LatestIsTheNewestOfThatKindForThatRig) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(CalibrationRepositoryTest, LatestIsTheNewestOfThatKindForThatRig) {
+  Database db = Database::open(target("a.db"));
   CalibrationRepository repo(db);
   const auto first = repo.insert(kinematics("bench-1", 1.1));
   const auto other_rig = repo.insert(kinematics("bench-2", 1.3));
@@ -77,9 +79,8 @@ TEST(CalibrationRepository, LatestIsTheNewestOfThatKindForThatRig) {
   EXPECT_EQ(all.back().id, first);
 }
 
-TEST(CalibrationRepository, InvalidJsonOrNoRigStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(CalibrationRepositoryTest, InvalidJsonOrNoRigStoresNothing) {
+  Database db = Database::open(target("a.db"));
   CalibrationRepository repo(db);
   NewCalibration bad = kinematics("bench-1", 1.0);
   bad.values_json = "{kappa: 1";
@@ -102,9 +103,8 @@ TEST(CalibrationRepository, KindNamesRoundTripAndUnknownIsRefused) {
   EXPECT_THROW(calibration_kind_from_string("gains"), std::invalid_argument);
 }
 
-TEST(CalibrationRepository, ScanKeepsTheCalibrationIdsItRanWith) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(CalibrationRepositoryTest, ScanKeepsTheCalibrationIdsItRanWith) {
+  Database db = Database::open(target("a.db"));
   CalibrationRepository calibrations(db);
   Repository repo(db);
   const auto kin = calibrations.insert(kinematics("bench-1", 1.169));
@@ -158,9 +158,8 @@ TEST(CalibrationRepository, VersionTwoDatabaseOpenedReadOnlyIsRefusedAndLeftUnto
   EXPECT_EQ(read_file(path), before);
 }
 
-TEST(CalibrationRepository, RegisteredScanKeepsItsRegistrationAndEachSamplesStagePosition) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(CalibrationRepositoryTest, RegisteredScanKeepsItsRegistrationAndEachSamplesStagePosition) {
+  Database db = Database::open(target("a.db"));
   CalibrationRepository calibrations(db);
   Repository repo(db);
   NewCalibration reg;
@@ -225,6 +224,8 @@ TEST(CalibrationRepository, VersionFourDatabaseUpgradesWithItsSamplesInStageCoor
   EXPECT_TRUE(std::isnan(samples[0].stage_x_mm));  // unregistered: x_mm is the stage's
   EXPECT_TRUE(std::isnan(samples[0].stage_y_mm));
 }
+
+PALP_ON_BOTH_BACKENDS(CalibrationRepositoryTest);
 
 }  // namespace
 }  // namespace palp::storage

@@ -16,19 +16,18 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <SQLiteCpp/Database.h>
-
 #include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scratch_dir.hpp"
+#include "sql_query.hpp"
+#include "storage_backends.hpp"
 #include "wait_until.hpp"
 
 namespace palp::storage {
 namespace {
 
-using ::palp::testing::ScratchDir;
 using ::testing::HasSubstr;
 
 NewScan continuous_scan() {
@@ -91,7 +90,7 @@ std::vector<ReadingRecord> example_readings(int line, int n) {
 }
 
 int count_rows(Database& db, const std::string& table) {
-  return db.sql().execAndGet("SELECT count(*) FROM " + table).getInt();
+  return ::palp::testing::query_int(db, "SELECT count(*) FROM " + table);
 }
 
 void expect_same_reading(const ReadingRecord& out, const ReadingRecord& in) {
@@ -111,6 +110,9 @@ void expect_same_reading(const ReadingRecord& out, const ReadingRecord& in) {
   EXPECT_EQ(out.flags, in.flags);
 }
 
+class LinesTest : public ::palp::testing::OnBothBackends {};
+class SurfaceContactsTest : public ::palp::testing::OnBothBackends {};
+
 TEST(SampleFlags, NamesCoverEveryBitWithFeedHoldLast) {
   EXPECT_EQ(sample_flags::kAll, (1u << sample_flags::kNames.size()) - 1);
   EXPECT_EQ(sample_flags::kFeedHold, 1u << 5);
@@ -118,9 +120,8 @@ TEST(SampleFlags, NamesCoverEveryBitWithFeedHoldLast) {
   EXPECT_EQ(sample_flags::kAll & sample_flags::kFeedHold, sample_flags::kFeedHold);
 }
 
-TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, RoundTripByPointOrderWithAMissingContactAsNull) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   std::vector<SurfaceContactRecord> in = {example_contact(2, 1, 1), example_contact(0, 0, 0),
@@ -129,8 +130,8 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
   in[1].contact_sigma_mm = 0.0125;         // a contact fitted to its curve; (1, 0) a crossing
   for (auto& c : in) c.scan_id = id + 99;  // ignored: the argument names the scan
   repo.store_surface_contacts(id, in);
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM surface_contacts WHERE contact_z_mm IS NULL").getInt(),
-            1);
+  EXPECT_EQ(
+      ::palp::testing::query_int(db, "SELECT count(*) FROM surface_contacts WHERE contact_z_mm IS NULL"), 1);
   const auto out = repo.list_surface_contacts(id);
   ASSERT_EQ(out.size(), 3u);
   for (int order = 0; order < 3; ++order) {
@@ -161,14 +162,13 @@ TEST(SurfaceContacts, RoundTripByPointOrderWithAMissingContactAsNull) {
   EXPECT_TRUE(repo.list_surface_contacts(id + 1).empty());
 }
 
-TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, EachContactIsCommittedOnItsOwnAsItIsInserted) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   // Another connection sees only what is committed.
-  SQLite::Database other((dir / "a.db").string(), SQLite::OPEN_READONLY);
-  const auto committed = [&] { return other.execAndGet("SELECT count(*) FROM surface_contacts").getInt(); };
+  Database other = Database::open(target("a.db"), {.mode = OpenOptions::Mode::kRead});
+  const auto committed = [&] { return count_rows(other, "surface_contacts"); };
   for (int i = 0; i < 4; ++i) {
     SurfaceContactRecord c = example_contact(i, i, 0);
     if (i == 2) c.contact_z_mm = kMissing;  // no contact there: stored as such
@@ -196,9 +196,8 @@ TEST(SurfaceContacts, EachContactIsCommittedOnItsOwnAsItIsInserted) {
   EXPECT_EQ(committed(), 4);
 }
 
-TEST(SurfaceContacts, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefore) {
-  ScratchDir dir;
-  const auto path = dir / "a.db";
+TEST_P(SurfaceContactsTest, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefore) {
+  const std::string path = target("a.db");
   std::int64_t id = 0;
   {
     Database db = Database::open(path);
@@ -242,9 +241,8 @@ TEST(SurfaceContacts, KillNineDuringTheRegistrationKeepsEveryContactInsertedBefo
   EXPECT_NO_THROW(repo.insert_surface_contact(id, example_contact(next, next % 100, next / 100)));
 }
 
-TEST(SurfaceContacts, StoredTwiceIsDuplicateAndStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, StoredTwiceIsDuplicateAndStoresNothing) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   repo.store_surface_contacts(id, {example_contact(0, 0, 0), example_contact(1, 1, 0)});
@@ -254,16 +252,15 @@ TEST(SurfaceContacts, StoredTwiceIsDuplicateAndStoresNothing) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    EXPECT_EQ(e.path(), (dir / "a.db").string());
+    EXPECT_EQ(e.path(), target("a.db"));
     EXPECT_THAT(std::string(e.what()), HasSubstr("scan " + std::to_string(id))) << e.what();
   }
   EXPECT_EQ(repo.list_surface_contacts(id).size(), 2u);
   EXPECT_EQ(count_rows(db, "surface_contacts"), 2);
 }
 
-TEST(SurfaceContacts, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   try {
@@ -272,7 +269,7 @@ TEST(SurfaceContacts, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
   }
   EXPECT_EQ(count_rows(db, "surface_contacts"), 0);
   // Nothing stored, so the registration can still be stored.
@@ -280,23 +277,21 @@ TEST(SurfaceContacts, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
   EXPECT_EQ(repo.list_surface_contacts(id).size(), 1u);
 }
 
-TEST(SurfaceContacts, UnknownScanViolatesForeignKey) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, UnknownScanViolatesForeignKey) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   try {
     repo.store_surface_contacts(42, {example_contact(0, 0, 0)});
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
   }
   EXPECT_EQ(count_rows(db, "surface_contacts"), 0);
 }
 
-TEST(SurfaceContacts, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(SurfaceContactsTest, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   SurfaceContactRecord bad = example_contact(1, 1, 0);
@@ -317,9 +312,8 @@ TEST(SurfaceContacts, NonFinitePositionIsRefusedNamingTheFieldAndStoresNothing) 
   EXPECT_EQ(count_rows(db, "surface_contacts"), 0);
 }
 
-TEST(Lines, LineAndReadingsRoundTripEveryField) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, LineAndReadingsRoundTripEveryField) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   LineRecord line = example_line(id, 4);
@@ -354,9 +348,8 @@ TEST(Lines, LineAndReadingsRoundTripEveryField) {
   EXPECT_EQ(repo.count_readings(id), 3);
 }
 
-TEST(Lines, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   LineRecord line = example_line(id, 0);
@@ -366,7 +359,7 @@ TEST(Lines, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
   line.finished_s = kMissing;
   line.recorded_at = "2026-12-01T00:00:00.000Z";
   repo.insert_line(line, {});
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM scan_lines WHERE started_s IS NULL").getInt(), 1);
+  EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM scan_lines WHERE started_s IS NULL"), 1);
   const auto lines = repo.list_lines(id);
   ASSERT_EQ(lines.size(), 1u);
   EXPECT_EQ(lines[0].axis, "x");
@@ -377,9 +370,8 @@ TEST(Lines, MissingLineTimesAreNullAndAnEmptyLineIsStored) {
   EXPECT_EQ(repo.count_readings(id), 0);
 }
 
-TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, DuplicateLineIsDuplicateAndStoresNothing) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   repo.insert_line(example_line(id, 2), example_readings(2, 3));
@@ -388,8 +380,8 @@ TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
     EXPECT_THAT(std::string(e.what()), HasSubstr("line 2")) << e.what();
   }
   EXPECT_EQ(repo.count_readings(id), 3);
@@ -399,16 +391,24 @@ TEST(Lines, DuplicateLineIsDuplicateAndStoresNothing) {
   EXPECT_NO_THROW(repo.insert_line(example_line(other, 2), example_readings(2, 1)));
 }
 
-TEST(Lines, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   // Fails the third reading of a line, after the line row and two readings went in.
-  db.sql().exec(
-      "CREATE TEMP TRIGGER third_reading_fails BEFORE INSERT ON readings "
-      "WHEN (SELECT count(*) FROM readings WHERE line_id = NEW.line_id) >= 2 "
-      "BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
+  if (on_sqlite()) {
+    db.connection().exec(
+        "CREATE TEMP TRIGGER third_reading_fails BEFORE INSERT ON readings "
+        "WHEN (SELECT count(*) FROM readings WHERE line_id = NEW.line_id) >= 2 "
+        "BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
+  } else {
+    db.connection().exec(
+        "CREATE FUNCTION third_reading_fails() RETURNS trigger LANGUAGE plpgsql AS $$ BEGIN "
+        "IF (SELECT count(*) FROM readings WHERE line_id = NEW.line_id) >= 2 THEN "
+        "RAISE EXCEPTION 'injected failure' USING ERRCODE = 'check_violation'; END IF; RETURN NEW; END $$; "
+        "CREATE TRIGGER third_reading_fails BEFORE INSERT ON readings FOR EACH ROW "
+        "EXECUTE FUNCTION third_reading_fails()");
+  }
   try {
     repo.insert_line(example_line(id, 0), example_readings(0, 4));
     FAIL() << "expected StorageError";
@@ -423,9 +423,8 @@ TEST(Lines, ALineWhoseReadingFailsLeavesNeitherLineNorReadings) {
   EXPECT_EQ(repo.count_readings(id), 2);
 }
 
-TEST(Lines, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   struct Case {
@@ -457,16 +456,15 @@ TEST(Lines, NonFiniteReadingIsRefusedNamingTheFieldBeforeAnythingIsWritten) {
   EXPECT_EQ(count_rows(db, "readings"), 0);
 }
 
-TEST(Lines, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   try {
     repo.insert_line(example_line(42, 0), example_readings(0, 2));
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
   }
   const auto id = repo.create_scan(continuous_scan());
   LineRecord diagonal = example_line(id, 0);
@@ -476,15 +474,14 @@ TEST(Lines, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_CHECK);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_CHECK);
   }
   EXPECT_EQ(count_rows(db, "scan_lines"), 0);
   EXPECT_EQ(count_rows(db, "readings"), 0);
 }
 
-TEST(Lines, ListedInTheOrderStoredWithTheirReadingsInLineOrder) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, ListedInTheOrderStoredWithTheirReadingsInLineOrder) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   const auto other = repo.create_scan(continuous_scan());
@@ -519,9 +516,8 @@ TEST(Lines, ListedInTheOrderStoredWithTheirReadingsInLineOrder) {
   EXPECT_EQ(repo.count_readings(other + 1), 0);
 }
 
-TEST(Lines, ListScansCountsReadingsBesideSamples) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, ListScansCountsReadingsBesideSamples) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   NewScan raster = continuous_scan();
   raster.strategy = "raster";
@@ -543,9 +539,8 @@ TEST(Lines, ListScansCountsReadingsBesideSamples) {
   EXPECT_EQ(list[1].reading_count, 0);
 }
 
-TEST(Lines, DeletingAScanCascadesToContactsLinesAndReadings) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(LinesTest, DeletingAScanCascadesToContactsLinesAndReadings) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(continuous_scan());
   const auto kept = repo.create_scan(continuous_scan());
@@ -553,7 +548,7 @@ TEST(Lines, DeletingAScanCascadesToContactsLinesAndReadings) {
     repo.store_surface_contacts(scan, {example_contact(0, 0, 0), example_contact(1, 1, 0)});
     repo.insert_line(example_line(scan, 0), example_readings(0, 3));
   }
-  db.sql().exec("DELETE FROM scans WHERE id = " + std::to_string(id));
+  db.connection().exec("DELETE FROM scans WHERE id = " + std::to_string(id));
   EXPECT_EQ(count_rows(db, "surface_contacts"), 2);
   EXPECT_EQ(count_rows(db, "scan_lines"), 1);
   EXPECT_EQ(count_rows(db, "readings"), 3);
@@ -562,9 +557,8 @@ TEST(Lines, DeletingAScanCascadesToContactsLinesAndReadings) {
 
 // A process killed while storing lines loses at most the line in progress: every stored line
 // has all its readings.
-TEST(Lines, KillNineLosesAtMostTheLineInProgress) {
-  ScratchDir dir;
-  const auto path = dir / "a.db";
+TEST_P(LinesTest, KillNineLosesAtMostTheLineInProgress) {
+  const std::string path = target("a.db");
   std::int64_t id = 0;
   {
     Database db = Database::open(path);
@@ -585,10 +579,9 @@ TEST(Lines, KillNineLosesAtMostTheLineInProgress) {
   }
   {
     // Killed once a few lines are in, most likely in the middle of the next one.
-    SQLite::Database watcher(path.string(), SQLite::OPEN_READONLY);
-    ::palp::testing::wait_until(
-        [&] { return watcher.execAndGet("SELECT count(*) FROM scan_lines").getInt() >= 3; },
-        ::palp::testing::kObservableDeadline, std::chrono::milliseconds(2));
+    Database watcher = Database::open(path, {.mode = OpenOptions::Mode::kRead});
+    ::palp::testing::wait_until([&] { return count_rows(watcher, "scan_lines") >= 3; },
+                                ::palp::testing::kObservableDeadline, std::chrono::milliseconds(2));
   }
   ::kill(child, SIGKILL);
   int status = 0;
@@ -608,6 +601,9 @@ TEST(Lines, KillNineLosesAtMostTheLineInProgress) {
   const int next = static_cast<int>(lines.size());
   EXPECT_NO_THROW(repo.insert_line(example_line(id, next), example_readings(next, kReadingsPerLine)));
 }
+
+PALP_ON_BOTH_BACKENDS(LinesTest);
+PALP_ON_BOTH_BACKENDS(SurfaceContactsTest);
 
 }  // namespace
 }  // namespace palp::storage

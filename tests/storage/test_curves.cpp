@@ -12,7 +12,10 @@
 #include "expect_throws_message.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sqlite/sqlite_database.hpp"
 #include "scratch_dir.hpp"
+#include "sql_query.hpp"
+#include "storage_backends.hpp"
 
 namespace palp::storage {
 namespace {
@@ -55,9 +58,10 @@ SampleRecord fitted_sample(std::int64_t scan_id, int ix, int order) {
   return s;
 }
 
-TEST(Curves, AreStoredWithTheirSampleAndReadBackInOrder) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "c.db");
+class CurvesTest : public ::palp::testing::OnBothBackends {};
+
+TEST_P(CurvesTest, AreStoredWithTheirSampleAndReadBackInOrder) {
+  Database db = Database::open(target("c.db"));
   Repository repo(db);
   const std::int64_t scan = new_scan(repo);
   const auto c0 = curve(40, 23.25);
@@ -93,9 +97,8 @@ TEST(Curves, AreStoredWithTheirSampleAndReadBackInOrder) {
   EXPECT_DOUBLE_EQ(joined.back().reading.stage_z_mm, 24.05);
 }
 
-TEST(Curves, ANonFiniteReadingStoresNeitherTheSampleNorItsCurve) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "c.db");
+TEST_P(CurvesTest, ANonFiniteReadingStoresNeitherTheSampleNorItsCurve) {
+  Database db = Database::open(target("c.db"));
   Repository repo(db);
   const std::int64_t scan = new_scan(repo);
   auto bad = curve(10, 23.0);
@@ -103,15 +106,14 @@ TEST(Curves, ANonFiniteReadingStoresNeitherTheSampleNorItsCurve) {
   PALP_EXPECT_THROWS_MESSAGE(repo.insert_sample(fitted_sample(scan, 0, 0), bad), std::invalid_argument,
                              "a curve reading is not finite");
   EXPECT_EQ(repo.count_samples(scan), 0);
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM curve_readings").getInt(), 0);
+  EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM curve_readings"), 0);
   // The point can be stored afterwards: nothing of the failed insert is left.
   repo.insert_sample(fitted_sample(scan, 0, 0), curve(10, 23.0));
   EXPECT_EQ(repo.count_samples(scan), 1);
 }
 
-TEST(Curves, AContactMethodOtherThanFitOrThresholdIsRefused) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "c.db");
+TEST_P(CurvesTest, AContactMethodOtherThanFitOrThresholdIsRefused) {
+  Database db = Database::open(target("c.db"));
   Repository repo(db);
   const std::int64_t scan = new_scan(repo);
   SampleRecord s = fitted_sample(scan, 0, 0);
@@ -121,14 +123,13 @@ TEST(Curves, AContactMethodOtherThanFitOrThresholdIsRefused) {
   EXPECT_EQ(repo.count_samples(scan), 0);
 }
 
-TEST(Curves, DeletingAScanDeletesItsCurves) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "c.db");
+TEST_P(CurvesTest, DeletingAScanDeletesItsCurves) {
+  Database db = Database::open(target("c.db"));
   Repository repo(db);
   const std::int64_t scan = new_scan(repo);
   repo.insert_sample(fitted_sample(scan, 0, 0), curve(5, 23.0));
-  db.sql().exec("DELETE FROM scans WHERE id = " + std::to_string(scan));
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM curve_readings").getInt(), 0);
+  db.connection().exec("DELETE FROM scans WHERE id = " + std::to_string(scan));
+  EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM curve_readings"), 0);
 }
 
 // A database from before curves (version 7): its samples read as threshold contacts without a
@@ -159,6 +160,8 @@ TEST(Curves, ADatabaseFromBeforeCurvesKeepsItsSamplesAndTakesCurves) {
   const std::int64_t id = repo.insert_sample(fitted_sample(1, 1, 1), curve(4, 23.0));
   EXPECT_EQ(repo.list_curve(id).size(), 4u);
 }
+
+PALP_ON_BOTH_BACKENDS(CurvesTest);
 
 }  // namespace
 }  // namespace palp::storage

@@ -12,8 +12,10 @@
 #include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sqlite/sqlite_database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scratch_dir.hpp"
+#include "sql_query.hpp"
 
 namespace palp::storage {
 namespace {
@@ -24,9 +26,12 @@ using ::palp::testing::write_file;
 using ::testing::HasSubstr;
 
 int pragma(SQLite::Database& db, const std::string& name) { return db.execAndGet("PRAGMA " + name).getInt(); }
+int pragma(Database& db, const std::string& name) {
+  return static_cast<int>(::palp::testing::query_int(db, "PRAGMA " + name));
+}
 
-std::string sqlite_string(SQLite::Database& db, const std::string& sql) {
-  return db.execAndGet(sql).getString();
+std::string sqlite_string(Database& db, const std::string& sql) {
+  return ::palp::testing::query_text(db, sql);
 }
 
 bool has_table(SQLite::Database& db, const std::string& name) {
@@ -34,6 +39,13 @@ bool has_table(SQLite::Database& db, const std::string& name) {
   st.bind(1, name);
   st.executeStep();
   return st.getColumn(0).getInt() == 1;
+}
+
+bool has_table(Database& db, const std::string& name) {
+  sql::Statement st = db.prepare("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?");
+  st.bind(1, name);
+  st.step();
+  return st.column(0).int64() == 1;
 }
 
 // Builds a database, closes it (so its WAL is checkpointed into the main file) and
@@ -54,13 +66,13 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
   EXPECT_EQ(latest_schema_version(), 9);
-  EXPECT_EQ(sqlite_string(db.sql(), "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(pragma(db.sql(), "foreign_keys"), 1);
-  EXPECT_EQ(pragma(db.sql(), "application_id"), kApplicationId);
-  EXPECT_GT(pragma(db.sql(), "busy_timeout"), 0);
+  EXPECT_EQ(sqlite_string(db, "PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(pragma(db, "foreign_keys"), 1);
+  EXPECT_EQ(pragma(db, "application_id"), kApplicationId);
+  EXPECT_GT(pragma(db, "busy_timeout"), 0);
   for (const char* table : {"scans", "samples", "events", "maps", "peaks", "calibrations", "validations",
                             "surface_contacts", "scan_lines", "readings"}) {
-    EXPECT_TRUE(has_table(db.sql(), table)) << table;
+    EXPECT_TRUE(has_table(db, table)) << table;
   }
 }
 
@@ -69,7 +81,7 @@ TEST(Database, BusyTimeoutComesFromOptions) {
   OpenOptions options;
   options.busy_timeout = std::chrono::milliseconds(1234);
   Database db = Database::open(dir / "a.db", options);
-  EXPECT_EQ(pragma(db.sql(), "busy_timeout"), 1234);
+  EXPECT_EQ(pragma(db, "busy_timeout"), 1234);
 }
 
 TEST(Database, ReopeningKeepsDataAndVersion) {
@@ -99,10 +111,10 @@ TEST(Database, MigratesFromVersionOneKeepingData) {
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_TRUE(has_table(db.sql(), "maps"));
-  EXPECT_TRUE(has_table(db.sql(), "peaks"));
-  EXPECT_TRUE(has_table(db.sql(), "validations"));
-  EXPECT_TRUE(has_table(db.sql(), "validation_rows"));
+  EXPECT_TRUE(has_table(db, "maps"));
+  EXPECT_TRUE(has_table(db, "peaks"));
+  EXPECT_TRUE(has_table(db, "validations"));
+  EXPECT_TRUE(has_table(db, "validation_rows"));
   Repository repo(db);
   const auto scan = repo.get_scan(1);
   ASSERT_TRUE(scan.has_value());
@@ -133,11 +145,11 @@ TEST(Database, MigratesFromVersionFiveKeepingScansAndAddingContinuousTables) {
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
   EXPECT_EQ(db.schema_version(), latest_schema_version());
   for (const char* table : {"surface_contacts", "scan_lines", "readings"}) {
-    EXPECT_TRUE(has_table(db.sql(), table)) << table;
+    EXPECT_TRUE(has_table(db, table)) << table;
   }
-  EXPECT_EQ(sqlite_string(db.sql(),
-                          "SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = 'readings'"),
-            "readings_by_line");
+  EXPECT_EQ(
+      sqlite_string(db, "SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = 'readings'"),
+      "readings_by_line");
   Repository repo(db);
   const auto scans = repo.list_scans();
   ASSERT_EQ(scans.size(), 1u);
@@ -413,25 +425,25 @@ TEST(Database, ALentStatementIsResetAndUnboundWhenItsLoanEnds) {
   Repository repo(db);
   repo.create_scan(two_point_scan());
   {
-    StatementLoan count = db.cached("SELECT count(*) FROM scans");
-    ASSERT_TRUE(count->executeStep());  // left on its row: the loan's end must reset it
-    EXPECT_EQ(count->getColumn(0).getInt(), 1);
+    sql::StatementLoan count = db.cached("SELECT count(*) FROM scans");
+    ASSERT_TRUE(count->step());  // left on its row: the loan's end must reset it
+    EXPECT_EQ(count->column(0).int64(), 1);
   }
   repo.create_scan(two_point_scan());
   {
-    StatementLoan count = db.cached("SELECT count(*) FROM scans");
-    ASSERT_TRUE(count->executeStep()) << "the statement was not reset";
-    EXPECT_EQ(count->getColumn(0).getInt(), 2);
+    sql::StatementLoan count = db.cached("SELECT count(*) FROM scans");
+    ASSERT_TRUE(count->step()) << "the statement was not reset";
+    EXPECT_EQ(count->column(0).int64(), 2);
   }
   {
-    StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
+    sql::StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
     is_null->bind(1, 7);
-    ASSERT_TRUE(is_null->executeStep());
-    EXPECT_EQ(is_null->getColumn(0).getInt(), 0);
+    ASSERT_TRUE(is_null->step());
+    EXPECT_EQ(is_null->column(0).int64(), 0);
   }
-  StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
-  ASSERT_TRUE(is_null->executeStep());
-  EXPECT_EQ(is_null->getColumn(0).getInt(), 1) << "the last loan's binding was left behind";
+  sql::StatementLoan is_null = db.cached("SELECT ?1 IS NULL");
+  ASSERT_TRUE(is_null->step());
+  EXPECT_EQ(is_null->column(0).int64(), 1) << "the last loan's binding was left behind";
 }
 
 TEST(Database, AFailedInsertOnALentStatementHoldsNoLockAndTheNextInsertWorks) {

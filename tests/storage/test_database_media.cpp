@@ -13,6 +13,7 @@
 #include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sqlite/sqlite_database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scratch_dir.hpp"
 #include "unprivileged.hpp"

@@ -12,19 +12,19 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <SQLiteCpp/Database.h>
-
 #include "fixtures.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/hash.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "scratch_dir.hpp"
+#include "sql_query.hpp"
+#include "storage_backends.hpp"
 
 namespace palp::storage {
 namespace {
 
-using ::palp::testing::ScratchDir;
 using ::testing::HasSubstr;
 
 NewScan example_scan() {
@@ -64,9 +64,10 @@ SampleRecord example_sample(std::int64_t scan_id, int ix, int iy, std::int64_t o
   return s;
 }
 
-TEST(Repository, CreateScanStoresEverythingAsRunning) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+class RepositoryTest : public ::palp::testing::OnBothBackends {};
+
+TEST_P(RepositoryTest, CreateScanStoresEverythingAsRunning) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   const auto scan = repo.get_scan(id);
@@ -91,9 +92,8 @@ TEST(Repository, CreateScanStoresEverythingAsRunning) {
   EXPECT_FALSE(repo.get_scan(id + 100).has_value());
 }
 
-TEST(Repository, SetStatusSetsAndClearsFinishedTime) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, SetStatusSetsAndClearsFinishedTime) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   repo.set_status(id, ScanStatus::kInterrupted);
@@ -111,18 +111,16 @@ TEST(Repository, SetStatusSetsAndClearsFinishedTime) {
   }
 }
 
-TEST(Repository, StatusCheckConstraintRejectsUnknownStatus) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, StatusCheckConstraintRejectsUnknownStatus) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
-  EXPECT_THROW(db.sql().exec("UPDATE scans SET status = 'paused' WHERE id = " + std::to_string(id)),
-               SQLite::Exception);
+  EXPECT_THROW(db.connection().exec("UPDATE scans SET status = 'paused' WHERE id = " + std::to_string(id)),
+               sql::Error);
 }
 
-TEST(Repository, SampleRoundTripsEveryField) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, SampleRoundTripsEveryField) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   SampleRecord in = example_sample(id, 2, 1, 5);
@@ -158,9 +156,8 @@ TEST(Repository, SampleRoundTripsEveryField) {
   EXPECT_FALSE(s.recorded_at.empty());
 }
 
-TEST(Repository, MissingMeasurementsAreNullAndReadBackAsNaN) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, MissingMeasurementsAreNullAndReadBackAsNaN) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   SampleRecord s;
@@ -169,7 +166,8 @@ TEST(Repository, MissingMeasurementsAreNullAndReadBackAsNaN) {
   s.iy = 0;
   s.flags = sample_flags::kNoContact;
   repo.insert_sample(s);
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM samples WHERE stiffness_n_per_mm IS NULL").getInt(), 1);
+  EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM samples WHERE stiffness_n_per_mm IS NULL"),
+            1);
   const auto back = repo.list_samples(id);
   ASSERT_EQ(back.size(), 1u);
   EXPECT_TRUE(std::isnan(back[0].stiffness_n_per_mm));
@@ -177,9 +175,8 @@ TEST(Repository, MissingMeasurementsAreNullAndReadBackAsNaN) {
   EXPECT_EQ(back[0].flags, sample_flags::kNoContact);
 }
 
-TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, DuplicateGridPointFailsLoudlyAndStoresNothing) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   repo.insert_sample(example_sample(id, 4, 2, 0));
@@ -188,8 +185,8 @@ TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
     EXPECT_THAT(std::string(e.what()), HasSubstr("(4, 2)")) << e.what();
   }
   EXPECT_EQ(repo.count_samples(id), 1);
@@ -198,23 +195,21 @@ TEST(Repository, DuplicateGridPointFailsLoudlyAndStoresNothing) {
   EXPECT_NO_THROW(repo.insert_sample(example_sample(other, 4, 2, 0)));
 }
 
-TEST(Repository, SampleForUnknownScanViolatesForeignKey) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, SampleForUnknownScanViolatesForeignKey) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   try {
     repo.insert_sample(example_sample(42, 0, 0, 0));
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
   }
-  EXPECT_EQ(db.sql().execAndGet("SELECT count(*) FROM samples").getInt(), 0);
+  EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM samples"), 0);
 }
 
-TEST(Repository, DeletingAScanCascadesToItsRows) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, DeletingAScanCascadesToItsRows) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   repo.insert_sample(example_sample(id, 0, 0, 0));
@@ -223,15 +218,14 @@ TEST(Repository, DeletingAScanCascadesToItsRows) {
   map.scan_id = id;
   map.image_path = "m.png";
   repo.store_map(map, {PeakRecord{.rank = 1}});
-  db.sql().exec("DELETE FROM scans WHERE id = " + std::to_string(id));
+  db.connection().exec("DELETE FROM scans WHERE id = " + std::to_string(id));
   for (const char* table : {"samples", "events", "maps", "peaks"}) {
-    EXPECT_EQ(db.sql().execAndGet(std::string("SELECT count(*) FROM ") + table).getInt(), 0) << table;
+    EXPECT_EQ(::palp::testing::query_int(db, std::string("SELECT count(*) FROM ") + table), 0) << table;
   }
 }
 
-TEST(Repository, SamplesListInProbeOrderAndCompletedPointsSorted) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, SamplesListInProbeOrderAndCompletedPointsSorted) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   // Serpentine-like order: (0,0) (1,0) (1,1) (0,1)
@@ -247,23 +241,21 @@ TEST(Repository, SamplesListInProbeOrderAndCompletedPointsSorted) {
   EXPECT_EQ(done, expected);
 }
 
-TEST(Repository, EachInsertIsCommittedWhenItReturns) {
-  ScratchDir dir;
-  const auto path = dir / "a.db";
+TEST_P(RepositoryTest, EachInsertIsCommittedWhenItReturns) {
+  const std::string path = target("a.db");
   Database db = Database::open(path);
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
-  SQLite::Database reader(path.string(), SQLite::OPEN_READONLY);
+  Database reader = Database::open(path, {.mode = OpenOptions::Mode::kRead});
   for (int i = 0; i < 3; ++i) {
     repo.insert_sample(example_sample(id, i, 0, i));
     // A second connection only sees committed data.
-    EXPECT_EQ(reader.execAndGet("SELECT count(*) FROM samples").getInt(), i + 1);
+    EXPECT_EQ(::palp::testing::query_int(reader, "SELECT count(*) FROM samples"), i + 1);
   }
 }
 
-TEST(Repository, SamplesSurviveKillNine) {
-  ScratchDir dir;
-  const auto path = dir / "a.db";
+TEST_P(RepositoryTest, SamplesSurviveKillNine) {
+  const std::string path = target("a.db");
   std::int64_t id = 0;
   {
     Database db = Database::open(path);
@@ -293,9 +285,8 @@ TEST(Repository, SamplesSurviveKillNine) {
   EXPECT_EQ(unique.size(), static_cast<std::size_t>(kInserted));
 }
 
-TEST(Repository, ListScansNewestFirstWithSampleCounts) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, ListScansNewestFirstWithSampleCounts) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto a = repo.create_scan(example_scan());
   const auto b = repo.create_scan(example_scan());
@@ -311,9 +302,8 @@ TEST(Repository, ListScansNewestFirstWithSampleCounts) {
   EXPECT_NE(list[0].scan.uuid, list[1].scan.uuid);
 }
 
-TEST(Repository, EventsAreLoggedInOrder) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, EventsAreLoggedInOrder) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   repo.log_event(id, EventLevel::kInfo, "start", "scan started");
@@ -329,9 +319,8 @@ TEST(Repository, EventsAreLoggedInOrder) {
   EXPECT_THROW(repo.log_event(id + 9, EventLevel::kInfo, "x", "y"), StorageError);
 }
 
-TEST(Repository, MapsAndPeaksRoundTrip) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, MapsAndPeaksRoundTrip) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   MapRecord map;
@@ -374,9 +363,8 @@ TEST(Repository, MapsAndPeaksRoundTrip) {
   EXPECT_DOUBLE_EQ(back[1].area_mm2, 20.0);
 }
 
-TEST(Repository, MapWithDuplicatePeakRankStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "a.db");
+TEST_P(RepositoryTest, MapWithDuplicatePeakRankStoresNothing) {
+  Database db = Database::open(target("a.db"));
   Repository repo(db);
   const auto id = repo.create_scan(example_scan());
   MapRecord map;
@@ -394,6 +382,8 @@ TEST(Hash, Fnv1aMatchesPublishedVectors) {
   EXPECT_EQ(config_hash("a"), "fnv1a64:af63dc4c8601ec8c");
   EXPECT_NE(config_hash("a = 1\n"), config_hash("a = 2\n"));
 }
+
+PALP_ON_BOTH_BACKENDS(RepositoryTest);
 
 }  // namespace
 }  // namespace palp::storage

@@ -10,9 +10,12 @@
 #include "fixtures.hpp"
 #include "palp/storage/calibration_repository.hpp"
 #include "palp/storage/database.hpp"
+#include "palp/storage/sqlite/sqlite_database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "palp/storage/validation_repository.hpp"
 #include "scratch_dir.hpp"
+#include "sql_query.hpp"
+#include "storage_backends.hpp"
 
 namespace palp::storage {
 namespace {
@@ -41,13 +44,14 @@ std::vector<ValidationRowRecord> example_rows() {
   return rows;
 }
 
-int64_t count(SQLite::Database& db, const char* table) {
-  return db.execAndGet(std::string("SELECT count(*) FROM ") + table).getInt64();
+int64_t count(Database& db, const char* table) {
+  return ::palp::testing::query_int(db, std::string("SELECT count(*) FROM ") + table);
 }
 
-TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "v.db");
+class ValidationRepositoryTest : public ::palp::testing::OnBothBackends {};
+
+TEST_P(ValidationRepositoryTest, StoresAndReadsAValidationWithItsRows) {
+  Database db = Database::open(target("v.db"));
   ValidationRepository repo(db);
   const std::int64_t id = repo.store_validation(
       example_validation(), example_rows(),
@@ -66,7 +70,7 @@ TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
   EXPECT_DOUBLE_EQ(rows[1].load_g, 15.4);
   EXPECT_DOUBLE_EQ(rows[1].sensed_y_g, -1.1);
   EXPECT_DOUBLE_EQ(rows[0].spread_y_g, 0.2);
-  EXPECT_TRUE(db.sql().execAndGet("SELECT kinematics_calibration_id IS NULL FROM validations").getInt());
+  EXPECT_TRUE(::palp::testing::query_int(db, "SELECT kinematics_calibration_id IS NULL FROM validations"));
 
   CalibrationRepository calibrations(db);
   NewCalibration kinematics;
@@ -94,21 +98,20 @@ TEST(ValidationRepository, StoresAndReadsAValidationWithItsRows) {
   EXPECT_EQ(repo.list_validations().size(), 2u);
 }
 
-TEST(ValidationRepository, AFailureWhilePlacingTheImageStoresNothing) {
-  ScratchDir dir;
-  Database db = Database::open(dir / "v.db");
+TEST_P(ValidationRepositoryTest, AFailureWhilePlacingTheImageStoresNothing) {
+  Database db = Database::open(target("v.db"));
   ValidationRepository repo(db);
   EXPECT_THROW(
       repo.store_validation(example_validation(), example_rows(),
                             [](std::int64_t) -> std::string { throw std::runtime_error("disk full"); }),
       std::runtime_error);
-  EXPECT_EQ(count(db.sql(), "validations"), 0);
-  EXPECT_EQ(count(db.sql(), "validation_rows"), 0);
+  EXPECT_EQ(count(db, "validations"), 0);
+  EXPECT_EQ(count(db, "validation_rows"), 0);
   // A duplicate row index breaks the unique key: nothing of the validation stays either.
   auto rows = example_rows();
   rows[1].row_index = 0;
   EXPECT_THROW(repo.store_validation(example_validation(), rows), StorageError);
-  EXPECT_EQ(count(db.sql(), "validations"), 0);
+  EXPECT_EQ(count(db, "validations"), 0);
 }
 
 TEST(ValidationRepository, AVersionTwoDatabaseGainsTheTables) {
@@ -123,11 +126,13 @@ TEST(ValidationRepository, AVersionTwoDatabaseGainsTheTables) {
   }
   Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(count(db.sql(), "scans"), 1);
+  EXPECT_EQ(count(db, "scans"), 1);
   ValidationRepository repo(db);
   EXPECT_TRUE(repo.list_validations().empty());
   EXPECT_GT(repo.store_validation(example_validation(), example_rows()), 0);
 }
+
+PALP_ON_BOTH_BACKENDS(ValidationRepositoryTest);
 
 }  // namespace
 }  // namespace palp::storage

@@ -11,14 +11,24 @@
 // it ends (kill -9, a crash, a lost power supply of the host aside), so a dead process never
 // holds a scan. A scan whose status says `running` but whose record is not locked was left
 // by a process that died: readers show it as interrupted, and a resume takes it over.
+//
+// On a PostgreSQL database the lock is a session advisory lock of the server, keyed by the
+// schema and the scan id, held on a connection of its own that the lock keeps open: the server
+// drops it when that connection ends, however the holder ends (a lost network too, once the
+// server notices). The holder's pid travels in the connection's application_name.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
 #include "palp/storage/records.hpp"
 
 namespace palp::storage {
+
+namespace sql {
+class Connection;
+}
 
 struct RunLockHolder {
   long pid = 0;       // 0 if the holder has not written its record yet
@@ -27,6 +37,7 @@ struct RunLockHolder {
 
 class ScanRunLock {
  public:
+  // `db_path` is the database's target: a file's path or a PostgreSQL URI.
   // Takes scan `scan_id`'s lock for this process, or returns nothing and fills `holder`
   // when another process (or another lock in this one) holds it. Throws StorageError
   // naming the lock file when the database cannot be found, or the lock file is a symlink,
@@ -37,7 +48,7 @@ class ScanRunLock {
   // cannot be read answers "nobody known".
   static std::optional<RunLockHolder> holder(const std::string& db_path, std::int64_t scan_id);
   // "<lock folder>/scan-db-<device>-<inode>.lock" of the database file. Throws StorageError
-  // when the database cannot be found.
+  // when the database cannot be found. (A file's lock only: a PostgreSQL lock has no file.)
   static std::string lock_path(const std::string& db_path);
 
   ScanRunLock(ScanRunLock&& other) noexcept;
@@ -47,9 +58,11 @@ class ScanRunLock {
   ~ScanRunLock();  // releases the lock
 
  private:
-  ScanRunLock(int fd, std::int64_t scan_id) : fd_(fd), scan_id_(scan_id) {}
+  ScanRunLock(int fd, std::int64_t scan_id);
+  ScanRunLock(std::unique_ptr<sql::Connection> session, std::int64_t scan_id);
   void release();
   int fd_ = -1;
+  std::unique_ptr<sql::Connection> session_;  // holds the advisory lock while open
   std::int64_t scan_id_ = 0;
 };
 
