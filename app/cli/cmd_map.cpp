@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "database_command.hpp"
 #include "map_report.hpp"
 #include "output_folder.hpp"
 #include "palp/mapping/field/colormap.hpp"
@@ -128,7 +129,7 @@ void run_map(const MapCommandOptions& o, CommandContext& ctx) {
   scan::MapRequest request;
   request.scan_id = scan.id;
   request.image = o.out;
-  request.default_directory = std::filesystem::absolute(o.db).parent_path();
+  request.default_directory = folder_beside(o.db);
   request.resolution_mm = o.resolution_mm;
   request.colormap = o.colormap;
   scan::MapReport report;

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "commands.hpp"
+#include "database_command.hpp"
 #include "map_report.hpp"
 #include "output_folder.hpp"
 #include "palp/mapping/rig/device_uris.hpp"
@@ -180,7 +181,7 @@ int run_scan(const ScanOptions& opt, CommandContext& ctx) {
   if (!opt.no_map) {
     scan::MapRequest request;
     request.scan_id = scan_id;
-    request.default_directory = std::filesystem::absolute(opt.db_path).parent_path();
+    request.default_directory = folder_beside(opt.db_path);
     if (!opt.map_out.empty()) request.image = opt.map_out;
     if (scan::map_value_count(config.region, request.resolution_mm) >
         static_cast<double>(scan::kMaxMapValues)) {
@@ -225,7 +226,7 @@ void register_scan_command(CLI::App& app, CommandContext& ctx) {
   auto* resume =
       scan->add_option("--resume", opt->resume_id, "Continue the interrupted scan ID with its stored config");
   config->excludes(resume);
-  scan->add_option("--db", opt->db_path, "Scan database (SQLite)")
+  scan->add_option("--db", opt->db_path, "Scan database: an SQLite file, or a postgresql:// URI")
       ->capture_default_str()
       ->check(database_path_check());
   scan->add_flag("--no-map", opt->no_map, "Do not make the stiffness map at the end");

@@ -86,7 +86,7 @@ void register_serve_command(CLI::App& app, CommandContext& ctx) {
   auto opt = std::make_shared<ServeOptions>();
   CLI::App* serve = app.add_subcommand(
       "serve", "Serve the operator console (web page and API) to run and watch scans from a browser");
-  serve->add_option("--db", opt->db_path, "Scan database (SQLite)")
+  serve->add_option("--db", opt->db_path, "Scan database: an SQLite file, or a postgresql:// URI")
       ->capture_default_str()
       ->check(database_path_check());
   serve->add_option("--listen", opt->listen, "Address and port (port 0: a free one)")->capture_default_str();

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "database_command.hpp"
 #include "output_folder.hpp"
 #include "palp/devices/operator_io/operator_tip_loader.hpp"
 #include "palp/mapping/procedures/calibration_records.hpp"
@@ -62,7 +63,7 @@ int run_validate(const ValidateOptions& opt, CommandContext& ctx) {
   }
   if (!opt.image.empty()) check_output_file("--image", opt.image);
   storage::Database::check_writable(opt.db_path);
-  const std::filesystem::path image_folder = std::filesystem::absolute(opt.db_path).parent_path();
+  const std::filesystem::path image_folder = folder_beside(opt.db_path);
 
   if (config.devices.all_simulated()) ctx.err << "palpate: using the built-in simulator\n";
   auto opened = rig::open_validation_devices(config, weights);
@@ -143,7 +144,7 @@ void register_validate_commands(CLI::App& app, CommandContext& ctx) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--plan", opt->plan_path, "Plan (TOML): configurations, loads, repeats (default: Table IV)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--db", opt->db_path, "Database (SQLite)")
+  cmd->add_option("--db", opt->db_path, "Database: an SQLite file, or a postgresql:// URI")
       ->capture_default_str()
       ->check(database_path_check());
   cmd->add_option("--image", opt->image,
@@ -160,7 +161,7 @@ void register_validate_commands(CLI::App& app, CommandContext& ctx) {
   auto db_path = std::make_shared<std::string>("palpate.db");
   auto as_json = std::make_shared<bool>(false);
   CLI::App* list = app.add_subcommand("validations", "List the stored validations, newest first");
-  list->add_option("--db", *db_path, "Database (SQLite)")
+  list->add_option("--db", *db_path, "Database: an SQLite file, or a postgresql:// URI")
       ->capture_default_str()
       ->check(database_path_check());
   list->add_flag("--json", *as_json, "print one JSON object");

@@ -46,7 +46,8 @@ int report_exception(std::ostream& err) {
 
 CLI::Validator database_path_check() {
   return CLI::Validator(
-      [](const std::string& value) { return value.empty() ? std::string("must not be empty") : ""; }, "FILE");
+      [](const std::string& value) { return value.empty() ? std::string("must not be empty") : ""; },
+      "FILE|URI");
 }
 
 std::string counted(long long count, const std::string& singular, const std::string& plural) {

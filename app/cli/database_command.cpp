@@ -33,6 +33,11 @@ storage::Database open_for_reading(const std::string& path) {
   return storage::Database::open(path, options);
 }
 
+std::filesystem::path folder_beside(const std::string& db) {
+  if (storage::is_postgres_uri(db)) return std::filesystem::current_path();
+  return std::filesystem::absolute(db).parent_path();
+}
+
 storage::ScanRecord scan_by_id_or_uuid(storage::Repository& repo, const std::string& id,
                                        const std::string& db) {
   const bool numeric =

@@ -1,6 +1,7 @@
 #pragma once
 // What the commands that read the database share (scans, show, export, calibrations).
 
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -20,6 +21,10 @@ void run_guarded(CommandContext& ctx, const std::function<void()>& body);
 // Commands that only read: they work on a read-only medium, and an empty file is an empty
 // database to them.
 storage::Database open_for_reading(const std::string& path);
+
+// Where files that go with the database (maps, images) are written when not named: beside an
+// SQLite file; the current folder for a PostgreSQL database.
+std::filesystem::path folder_beside(const std::string& db);
 
 // The scan `id` names, by its numeric id or its UUID, with its live status (a scan another
 // process is running shows as running); throws UsageError "ID: no scan 'X' in DB".
