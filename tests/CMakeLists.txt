@@ -23,6 +23,9 @@ add_test(NAME pg_cluster_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_clu
 set_tests_properties(pg_cluster_start PROPERTIES FIXTURES_SETUP pg_cluster TIMEOUT 120)
 set_tests_properties(pg_cluster_stop PROPERTIES FIXTURES_CLEANUP pg_cluster TIMEOUT 60)
 set(PALP_PG_SUITES palp_storage_tests palp_app_tests)
+# The watchdog that stops a cluster whose starter ended (ctest interrupted).
+add_test(NAME pg_cluster_watchdog COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster_watchdog_test.sh)
+set_tests_properties(pg_cluster_watchdog PROPERTIES TIMEOUT 120)
 
 function(palp_add_suite name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
