@@ -165,12 +165,12 @@ FORBIDDEN_LIBRARIES = {
     # The repositories and the run lock reach SQL through the seam only (database.cpp, which
     # includes the backends' own headers, picks one).
     "storage": ["opencv2/", "toml++/", "boost/asio", "CLI/", "sqlite", "SQLiteCpp/", "libpq", "pqxx/"],
-    "field": ["boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
-    "adaptive": ["opencv2/", "boost/asio", "toml++/", "sqlite", "SQLiteCpp/", "CLI/"],
+    "field": ["boost/asio", "toml++/", "CLI/"] + _SQL,
+    "adaptive": ["opencv2/", "boost/asio", "toml++/", "CLI/"] + _SQL,
     # The scan drives devices through their capability interfaces only: a new controller family
     # is a new driver and emulator, never an edit of the scan.
     "scan_config": _SCAN_FORBIDDEN,
-    "rig": ["CLI/", "toml++/", "opencv2/", "sqlite", "SQLiteCpp/"],  # grbl is not in its rooms: it opens devices by URI
+    "rig": ["CLI/", "toml++/", "opencv2/"] + _SQL,  # grbl is not in its rooms: it opens devices by URI
     "probe": _SCAN_FORBIDDEN,
     "plan": _SCAN_FORBIDDEN,
     "maps": _SCAN_FORBIDDEN,

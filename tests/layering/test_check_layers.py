@@ -87,4 +87,20 @@ assert toml_in_config_header.returncode == 1, toml_in_config_header.stdout
 rig_up = run({"mapping/rig/src/r.cpp": '#include "palp/mapping/scan/scan_config.hpp"\n'})
 assert rig_up.returncode == 1 and "rig must not include palp/mapping/scan/scan_config.hpp" in rig_up.stdout, \
     rig_up.stdout
-print("test_check_layers: 20 passed, 0 failed")
+seam_in_session = run({"mapping/scan/session/src/s.cpp": '#include "palp/storage/sql/statement.hpp"\n'})
+assert seam_in_session.returncode == 1 and "session must not use palp/storage/sql/statement.hpp" in \
+    seam_in_session.stdout, seam_in_session.stdout
+libpq_in_cli = run({"app/cli/c.cpp": "#include <libpq-fe.h>\n"})
+assert libpq_in_cli.returncode == 1 and "app must not use libpq-fe.h" in libpq_in_cli.stdout, libpq_in_cli.stdout
+sqlite_in_repositories = run({"storage/src/r.cpp": "#include <SQLiteCpp/Statement.h>\n"})
+assert sqlite_in_repositories.returncode == 1, sqlite_in_repositories.stdout
+backend_below_seam = run({"storage/sql/src/s.cpp": '#include "palp/storage/sqlite/sqlite_database.hpp"\n'})
+assert backend_below_seam.returncode == 1 and "storage_sql must not include" in backend_below_seam.stdout, \
+    backend_below_seam.stdout
+backends_apart = run({"storage/postgres/src/p.cpp": '#include "palp/storage/sqlite/sqlite_database.hpp"\n'})
+assert backends_apart.returncode == 1 and "storage_pg must not include" in backends_apart.stdout, \
+    backends_apart.stdout
+error_everywhere = run({"mapping/scan/session/src/s.cpp": '#include "palp/storage/storage_error.hpp"\n',
+                        "storage/sqlite/src/e.cpp": '#include "palp/storage/storage_error.hpp"\n'})
+assert error_everywhere.returncode == 0, error_everywhere.stdout
+print("test_check_layers: 26 passed, 0 failed")
