@@ -147,6 +147,31 @@ TEST(PgDatabase, TheRightPasswordFromPgpasswordConnects) {
   EXPECT_EQ(db.schema_version(), latest_schema_version());
 }
 
+TEST(PgDatabase, ARoleThatMayNotWriteIsRefusedBeforeAScanStarts) {
+  PALP_REQUIRE_PG_SERVER();
+  PgScratchSchema schema;  // palpate_pw may look at it but not create in it
+  schema.exec("GRANT USAGE ON SCHEMA " + schema.name() + " TO palpate_pw");
+  const ScopedEnv password("PGPASSWORD", "right-password");
+  const std::string uri = "postgresql://palpate_pw@127.0.0.1:" + ::palp::testing::pg_port() +
+                          "/palpate_test?options=-csearch_path%3D" + schema.name();
+  try {
+    Database::check_writable(uri);
+    FAIL() << "a role without CREATE passed the check";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kReadOnly);
+    EXPECT_THAT(std::string(e.what()), HasSubstr("may not create tables")) << e.what();
+  }
+  // Created by its owner, the database is still not the reader's to write.
+  { Database db = Database::open(schema.uri()); }
+  schema.exec("GRANT SELECT ON ALL TABLES IN SCHEMA " + schema.name() + " TO palpate_pw");
+  PALP_EXPECT_THROWS_MESSAGE(Database::check_writable(uri), StorageError, "may not store scans");
+  Database reader = Database::open(uri, {.mode = OpenOptions::Mode::kRead});
+  EXPECT_EQ(Repository(reader).list_scans().size(), 0u);
+  // Given the right, it passes.
+  schema.exec("GRANT INSERT, UPDATE ON ALL TABLES IN SCHEMA " + schema.name() + " TO palpate_pw");
+  EXPECT_NO_THROW(Database::check_writable(uri));
+}
+
 TEST(PgDatabase, AnUnreachableServerNamesHostAndPort) {
   std::uint16_t port = 0;
   {

@@ -276,6 +276,20 @@ void check_writable(const std::string& uri) {
   try {
     const Inspection info = inspect(*c);
     refuse_foreign_or_newer(info, name);
+    // What the role may do there, asked of the server rather than found out by a write after
+    // the devices moved: create the tables in an empty schema, else add a scan and its samples.
+    sql::Statement may = c->prepare(
+        info.marker
+            ? "SELECT has_table_privilege(quote_ident(current_schema()) || '.scans', 'INSERT, UPDATE') "
+              "AND has_table_privilege(quote_ident(current_schema()) || '.samples', 'INSERT')"
+            : "SELECT has_schema_privilege(current_schema(), 'CREATE')");
+    if (!may.step() || may.column(0).int64() != 1) {
+      throw StorageError(
+          Kind::kReadOnly, name, 0, 0,
+          fmt::format("{}: cannot write the database: the role may not {} in schema {} (read-only "
+                      "for it); nothing written",
+                      name, info.marker ? "store scans" : "create tables", info.schema));
+    }
   } catch (const sql::Error& e) {
     sql::rethrow(e, name, "checking the database");
   }

@@ -27,8 +27,8 @@ struct Opened {
 
 // Database::open for a URI (database.hpp says what each mode does). Throws StorageError.
 Opened open(const std::string& uri, const OpenOptions& options);
-// Connects and checks the database as opening it for writing would, and writes nothing.
-// Throws StorageError.
+// Connects and checks the database as opening it for writing would, and that the role may write
+// there (StorageError::Kind::kReadOnly if not); writes nothing. Throws StorageError.
 void check_writable(const std::string& uri);
 // A connection that checks nothing of the schema (the run lock holds its advisory lock on one),
 // shown to the server as `application_name`. Throws StorageError.
