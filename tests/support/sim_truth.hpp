@@ -17,18 +17,18 @@ inline double expected_contact_z_mm(devices::sim::World& world, const Eigen::Vec
   const auto& phantom = world.config().phantom;
   const double e_star =
       phantom.youngs_modulus_kpa * 1e3 / (1.0 - phantom.poisson_ratio * phantom.poisson_ratio);
-  const double radius_m = world.config().robot.tip_radius_mm * 1e-3;
+  const double radius_m = world.phantom().effective_radius_m(world.config().robot.tip_radius_mm * 1e-3);
   const double force_n = contact_threshold_g * 9.80665e-3;
   const double depth_m = std::pow(force_n / (4.0 / 3.0 * e_star * std::sqrt(radius_m)), 2.0 / 3.0);
   return world.contact_stage_z_mm(stage_xy_mm) + depth_m * 1e3;
 }
 
 // The sample point (frame K, m) under the tip with the stage at (x, y) mm: the stage carries
-// the sample, so K moves opposite to it (World::stage_xy_over_sample_mm inverted). Depends on the
-// robot's current q, as the tip's place does.
+// the sample, so K moves opposite to it, turned by the sample's yaw (World::sample_xy_under_tip_mm).
+// Depends on the robot's current q, as the tip's place does.
 inline Eigen::Vector2d sample_xy_under_tip_m(const devices::sim::World& world,
                                              const Eigen::Vector2d& stage_xy_mm) {
-  return (world.stage_xy_over_sample_mm(Eigen::Vector2d::Zero()) - stage_xy_mm) * 1e-3;
+  return world.sample_xy_under_tip_mm(stage_xy_mm) * 1e-3;
 }
 
 // The simulator's local Young's modulus under the tip at stage (x, y) mm.

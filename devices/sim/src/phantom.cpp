@@ -11,13 +11,18 @@ namespace palp::devices::sim {
 
 using core::mm_to_m;
 
-Phantom::Phantom(const PhantomConfig& config) : config_(config) {
-  config_.validate("simulator.phantom");
-  slope_x_ = std::tan(core::deg_to_rad(config_.tilt_x_deg));
-  slope_y_ = std::tan(core::deg_to_rad(config_.tilt_y_deg));
+Phantom::Phantom(const PhantomConfig& config)
+    : config_((config.validate("simulator.phantom"), config)), surface_(config_) {
   for (const auto& b : config_.inclusions) {
-    inclusions_.push_back(
-        {{mm_to_m(b.x_mm), mm_to_m(b.y_mm)}, mm_to_m(b.diameter_mm) / 2, mm_to_m(b.depth_mm)});
+    Inclusion i;
+    i.centre_K_m = {mm_to_m(b.x_mm), mm_to_m(b.y_mm)};
+    i.radius_m = mm_to_m(b.diameter_mm) / 2;
+    i.depth_m = mm_to_m(b.depth_mm);
+    i.axis_K = surface_.normal_K(i.centre_K_m.x(), i.centre_K_m.y());
+    const Eigen::Vector3d place(i.centre_K_m.x(), i.centre_K_m.y(),
+                                surface_.height_m(i.centre_K_m.x(), i.centre_K_m.y()));
+    i.centre3_K_m = place - (i.depth_m + i.radius_m) * i.axis_K;
+    inclusions_.push_back(i);
   }
   // Random Fourier modes: wave vectors ~ N(0, 1/l^2) per component give the Gaussian
   // covariance sigma^2 exp(-r^2 / (2 l^2)) (spectral representation of a stationary field).
@@ -35,13 +40,14 @@ bool Phantom::inside_footprint(double x, double y) const {
   return x >= 0 && y >= 0 && x <= mm_to_m(config_.size_mm[0]) && y <= mm_to_m(config_.size_mm[1]);
 }
 
-double Phantom::surface_height_m(double x, double y) const {
-  return mm_to_m(config_.thickness_mm) + slope_x_ * (x - mm_to_m(config_.size_mm[0]) / 2) +
-         slope_y_ * (y - mm_to_m(config_.size_mm[1]) / 2);
-}
+double Phantom::surface_height_m(double x, double y) const { return surface_.height_m(x, y); }
 
-Eigen::Vector3d Phantom::surface_normal_K() const {
-  return Eigen::Vector3d(-slope_x_, -slope_y_, 1.0).normalized();
+Eigen::Vector3d Phantom::surface_normal_K(double x, double y) const { return surface_.normal_K(x, y); }
+
+double Phantom::effective_radius_m(double sphere_radius_m) const {
+  const Eigen::Vector2d k = surface_.principal_curvatures_per_m();
+  const double inv_r = 1.0 / sphere_radius_m;
+  return 1.0 / std::sqrt((inv_r + k.x()) * (inv_r + k.y()));
 }
 
 double Phantom::field(double x, double y) const {
@@ -59,14 +65,15 @@ double Phantom::modulus_pa(double x, double y) const {
 double Phantom::layer_thickness_m(double x, double y) const {
   const double top = surface_height_m(x, y);
   double h = top;  // the block's local thickness over its rigid base
+  const Eigen::Vector3d p(x, y, top);
   for (const auto& b : inclusions_) {
-    const double rho = std::hypot(x - b.centre_K_m.x(), y - b.centre_K_m.y());
+    // Across and along the ball's axis: h(rho) = h0 + R_b - sqrt(R_b^2 - rho^2) on a level top
+    // (phantom-physics.md), the distance along the axis from the ball's surface up to p.
+    const Eigen::Vector3d w = p - b.centre3_K_m;
+    const double along = w.dot(b.axis_K);
+    const double rho = (w - along * b.axis_K).norm();
     if (rho >= b.radius_m) continue;
-    // Ball top is depth below the surface at the ball's axis; h(rho) = h0 + R_b - sqrt(R_b^2 - rho^2)
-    // for an untilted surface (phantom-physics.md), measured vertically.
-    const double ball_top = surface_height_m(b.centre_K_m.x(), b.centre_K_m.y()) - b.depth_m;
-    const double ball_z = ball_top - b.radius_m + std::sqrt(b.radius_m * b.radius_m - rho * rho);
-    h = std::min(h, top - ball_z);
+    h = std::min(h, along - std::sqrt(b.radius_m * b.radius_m - rho * rho));
   }
   return std::max(h, 1e-6);
 }
@@ -92,8 +99,9 @@ double Phantom::normal_force_n(double x, double y, double depth_m, double sphere
   if (depth_m <= 0) return 0.0;
   const double nu = config_.poisson_ratio;
   const double e_star = modulus_pa(x, y) / (1.0 - nu * nu);
-  const double chi = std::sqrt(sphere_radius_m * depth_m) / layer_thickness_m(x, y);
-  return hertz_force_n(e_star, sphere_radius_m, depth_m) *
+  const double r_eff = effective_radius_m(sphere_radius_m);
+  const double chi = std::sqrt(r_eff * depth_m) / layer_thickness_m(x, y);
+  return hertz_force_n(e_star, r_eff, depth_m) *
          dimitriadis_factor(saturate_chi(chi, config_.thin_layer_chi_max));
 }
 
@@ -103,25 +111,25 @@ double Phantom::stiffness_n_per_m(double x, double y, double depth_m, double sph
 
 PhantomContact Phantom::contact(const Eigen::Vector3d& c, double radius, const Eigen::Vector3d& v) const {
   PhantomContact out;
-  const Eigen::Vector3d n = surface_normal_K();
+  // The foot of the sphere's centre on the top and the signed distance along its normal;
+  // the deepest point of the sphere is c - R n.
+  const SurfaceFoot foot = surface_.project(c);
+  const Eigen::Vector3d& n = foot.normal_K;
   out.normal_K = n;
-  // Signed distance of the sphere centre from the top plane; the deepest point of the
-  // sphere is c - R n, its foot on the plane is the contact point.
-  const Eigen::Vector3d p0(0.0, 0.0, surface_height_m(0.0, 0.0));
-  const double dist = (c - p0).dot(n);
-  const Eigen::Vector3d foot = c - dist * n;
-  out.point_K_m = foot.head<2>();
-  if (!inside_footprint(foot.x(), foot.y())) return out;  // off the block: nothing to touch
-  const double d = radius - dist;
+  out.point_K_m = foot.point_K_m.head<2>();
+  if (!inside_footprint(foot.point_K_m.x(), foot.point_K_m.y()))
+    return out;  // off the block: nothing to touch
+  const double d = radius - foot.distance_m;
   if (d <= 0) return out;
   out.in_contact = true;
   out.penetration_m = d;
-  out.modulus_pa = modulus_pa(foot.x(), foot.y());
-  out.layer_thickness_m = layer_thickness_m(foot.x(), foot.y());
-  out.chi = std::sqrt(radius * d) / out.layer_thickness_m;
+  out.modulus_pa = modulus_pa(out.point_K_m.x(), out.point_K_m.y());
+  out.layer_thickness_m = layer_thickness_m(out.point_K_m.x(), out.point_K_m.y());
+  const double r_eff = effective_radius_m(radius);
+  out.chi = std::sqrt(r_eff * d) / out.layer_thickness_m;
   out.thin_layer_factor = dimitriadis_factor(saturate_chi(out.chi, config_.thin_layer_chi_max));
   const double nu = config_.poisson_ratio;
-  out.normal_force_n = hertz_force_n(out.modulus_pa / (1.0 - nu * nu), radius, d) * out.thin_layer_factor;
+  out.normal_force_n = hertz_force_n(out.modulus_pa / (1.0 - nu * nu), r_eff, d) * out.thin_layer_factor;
   // Coulomb friction opposing the sphere's sliding velocity in the tangent plane.
   const Eigen::Vector3d v_t = v - v.dot(n) * n;
   const double v0 = mm_to_m(config_.friction_velocity_mm_per_s);

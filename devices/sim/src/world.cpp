@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Geometry>
+
 #include "palp/core/notation.hpp"
 
 namespace palp::devices::sim {
@@ -22,7 +24,9 @@ World::World(WorldConfig config, std::shared_ptr<SimClock> clock)
       actuators_(config_.actuators, "simulator.actuators"),
       phantom_(config_.phantom),
       robot_(config_.robot),
-      load_cells_(config_.load_cells, config_.noise) {}
+      load_cells_(config_.load_cells, config_.noise),
+      R_SK_(Eigen::AngleAxisd(core::deg_to_rad(config_.phantom.yaw_deg), Eigen::Vector3d::UnitZ())
+                .toRotationMatrix()) {}
 
 Duration World::note_command() {
   const Duration t = std::max(clock_->now(), last_command_);
@@ -185,9 +189,9 @@ ContactTruth World::contact_locked(Duration t) const {
   c.psi = robot_.configuration(q_m);
   const Eigen::Vector3d p_ST_S = robot_.p_ST_S(q_m);
   c.p_ST_S_mm = core::m_to_mm(p_ST_S);
-  // K is parallel to S and fixed to the carriage: p_KT_K = p_ST_S - (MPos + origin).
+  // K is fixed to the carriage, turned by the yaw: p_KT_K = R_KS (p_ST_S - (MPos + origin)).
   const Eigen::Vector3d p_SK_S_mm = c.stage_mm + vec(config_.phantom.origin_mm);
-  c.p_KT_K_mm = c.p_ST_S_mm - p_SK_S_mm;
+  c.p_KT_K_mm = R_SK_.transpose() * (c.p_ST_S_mm - p_SK_S_mm);
   // Velocity of the tip relative to the sample (friction direction): the stage's velocity
   // analytically, the tip's from the actuator velocity through the kinematics.
   Eigen::Vector3d v_tip_S = Eigen::Vector3d::Zero();
@@ -198,10 +202,11 @@ ContactTruth World::contact_locked(Duration t) const {
     v_tip_S = (robot_.p_ST_S(q2_m) - p_ST_S) / h;
   }
   const Eigen::Vector3d v_rel_S = v_tip_S - core::mm_to_m(stage_.velocity_mm_per_s(t));
-  c.contact = phantom_.contact(core::mm_to_m(c.p_KT_K_mm), robot_.tip_radius_m(), v_rel_S);
-  const Eigen::Matrix3d& R_BS = robot_.X_BS().linear();
-  c.F_T_B = R_BS * c.contact.force_K;
-  c.normal_B = R_BS * c.contact.normal_K;
+  c.contact =
+      phantom_.contact(core::mm_to_m(c.p_KT_K_mm), robot_.tip_radius_m(), R_SK_.transpose() * v_rel_S);
+  const Eigen::Matrix3d R_BK = robot_.X_BS().linear() * R_SK_;
+  c.F_T_B = R_BK * c.contact.force_K;
+  c.normal_B = R_BK * c.contact.normal_K;
   c.F_load_T_B = F_load_T_B_;
   core::Vector6 W_T_B = core::Vector6::Zero();
   // Contact at T and the pulley's thread tied at T: pure forces, no moment (the paper's
@@ -229,7 +234,17 @@ Eigen::Vector3d World::tip_in_stage_mm() const { return contact().p_ST_S_mm; }
 
 Eigen::Vector2d World::stage_xy_over_sample_mm(const Eigen::Vector2d& p_K_mm) const {
   const Eigen::Vector3d tip = tip_in_stage_mm();
-  return tip.head<2>() - Eigen::Vector2d(config_.phantom.origin_mm[0], config_.phantom.origin_mm[1]) - p_K_mm;
+  const Eigen::Vector2d p_K_S_mm = R_SK_.topLeftCorner<2, 2>() * p_K_mm;
+  return tip.head<2>() - Eigen::Vector2d(config_.phantom.origin_mm[0], config_.phantom.origin_mm[1]) -
+         p_K_S_mm;
+}
+
+Eigen::Vector2d World::sample_xy_under_tip_mm(const Eigen::Vector2d& stage_xy_mm) const {
+  const Eigen::Vector3d tip = tip_in_stage_mm();
+  const Eigen::Vector2d p_S_mm = tip.head<2>() -
+                                 Eigen::Vector2d(config_.phantom.origin_mm[0], config_.phantom.origin_mm[1]) -
+                                 stage_xy_mm;
+  return R_SK_.topLeftCorner<2, 2>().transpose() * p_S_mm;
 }
 
 std::vector<Eigen::Vector2d> World::inclusion_stage_xy_mm() const {
@@ -241,14 +256,21 @@ std::vector<Eigen::Vector2d> World::inclusion_stage_xy_mm() const {
 double World::contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const {
   const Eigen::Vector3d tip = tip_in_stage_mm();
   const Eigen::Vector3d o = vec(config_.phantom.origin_mm);
-  const Eigen::Vector3d n = phantom_.surface_normal_K();
-  const double R_mm = core::m_to_mm(robot_.tip_radius_m());
-  const double h0_mm = core::m_to_mm(phantom_.surface_height_m(0, 0));
-  const double cx = tip.x() - o.x() - stage_xy_mm.x();
-  const double cy = tip.y() - o.y() - stage_xy_mm.y();
-  // Sphere touches the plane: (c_K - p0) . n = R, p0 = (0, 0, h0).
-  const double cz = h0_mm + (R_mm - n.x() * cx - n.y() * cy) / n.z();
-  return tip.z() - o.z() - cz;
+  const double R_m = robot_.tip_radius_m();
+  // The sphere's centre in K: its x, y do not depend on the stage's Z (the yaw is about z).
+  const Eigen::Vector2d c_xy_m = core::mm_to_m(sample_xy_under_tip_mm(stage_xy_mm));
+  const PhantomSurface& top = phantom_.surface();
+  // The centre's height at which it is R from the top along the normal: R / n_z above the
+  // top is exact on a plane; on a curved top a few Newton steps on the signed distance
+  // (whose derivative along z is n_z at the foot) settle it.
+  double cz_m = top.height_m(c_xy_m.x(), c_xy_m.y()) + R_m / top.normal_K(c_xy_m.x(), c_xy_m.y()).z();
+  for (int i = 0; i < 8; ++i) {
+    const SurfaceFoot foot = top.project({c_xy_m.x(), c_xy_m.y(), cz_m});
+    const double step = (R_m - foot.distance_m) / foot.normal_K.z();
+    cz_m += step;
+    if (std::abs(step) < 1e-12) break;
+  }
+  return tip.z() - o.z() - core::m_to_mm(cz_m);
 }
 
 }  // namespace palp::devices::sim

@@ -1,6 +1,7 @@
 #include "palp/devices/sim/world_config.hpp"
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include <fmt/format.h>
@@ -8,6 +9,7 @@
 #include "palp/core/config_error.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/devices/motion_limits.hpp"
+#include "palp/devices/sim/phantom_surface.hpp"
 
 namespace palp::devices::sim {
 namespace {
@@ -41,6 +43,22 @@ void all_in_range(const Array3& a, double lo, double hi, const std::string& key)
 }
 
 }  // namespace
+
+const char* to_string(SurfaceShape shape) {
+  switch (shape) {
+    case SurfaceShape::kCylinder: return "cylinder";
+    case SurfaceShape::kDome: return "dome";
+    case SurfaceShape::kPlane: break;
+  }
+  return "plane";
+}
+
+SurfaceShape parse_surface_shape(std::string_view name) {
+  for (const SurfaceShape s : {SurfaceShape::kPlane, SurfaceShape::kCylinder, SurfaceShape::kDome}) {
+    if (name == to_string(s)) return s;
+  }
+  throw std::invalid_argument(fmt::format("unknown surface \"{}\" (plane, cylinder or dome)", name));
+}
 
 AxesConfig default_stage_config() { return AxesConfig{}; }
 
@@ -92,13 +110,30 @@ void PhantomConfig::validate(const std::string& p) const {
   at_least(modulus_field.correlation_mm, 0.01, p + ".modulus_field.correlation_mm");
   require(modulus_field.modes >= 1 && modulus_field.modes <= 4096, p + ".modulus_field.modes",
           fmt::format("must be in [1, 4096], got {}", modulus_field.modes));
-  // The top plane must stay above the bottom over the whole footprint.
-  const double rise = std::abs(std::tan(core::deg_to_rad(tilt_x_deg))) * size_mm[0] / 2 +
-                      std::abs(std::tan(core::deg_to_rad(tilt_y_deg))) * size_mm[1] / 2;
-  require(rise < thickness_mm, p + ".tilt_x_deg",
-          fmt::format("the tilted surface leaves the block (rise {} mm >= "
-                      "thickness {} mm)",
-                      rise, thickness_mm));
+  in_range(yaw_deg, -360.0, 360.0, p + ".yaw_deg");
+  positive(surface_radius_mm, p + ".surface_radius_mm");
+  // A curved top must cover the whole footprint: R beyond its farthest point from the centre.
+  if (surface != SurfaceShape::kPlane) {
+    const bool dome = surface == SurfaceShape::kDome;
+    const double reach_mm = dome ? std::hypot(size_mm[0] / 2, size_mm[1] / 2) : size_mm[0] / 2;
+    require(surface_radius_mm > reach_mm, p + ".surface_radius_mm",
+            fmt::format("{} mm is too small for the sample: a {} must reach {:g} mm from the centre ({})",
+                        surface_radius_mm, to_string(surface), reach_mm,
+                        dome ? "the half-diagonal" : "half of size_mm[0]"));
+  }
+  // The top must stay above the bottom over the whole footprint.
+  const PhantomSurface top(*this);
+  const double lowest_mm = core::m_to_mm(top.lowest_corner_height_m());
+  if (surface == SurfaceShape::kPlane) {
+    require(lowest_mm > 0.0, p + ".tilt_x_deg",
+            fmt::format("the tilted surface leaves the block (rise {} mm >= thickness {} mm)",
+                        thickness_mm - lowest_mm, thickness_mm));
+  } else {
+    require(lowest_mm > 0.0, p + ".surface_radius_mm",
+            fmt::format(
+                "{} mm: the curved, tilted surface leaves the block (it falls {:g} mm >= thickness {} mm)",
+                surface_radius_mm, thickness_mm - lowest_mm, thickness_mm));
+  }
   for (std::size_t i = 0; i < inclusions.size(); ++i) {
     const auto& b = inclusions[i];
     const std::string k = fmt::format("{}.inclusions[{}]", p, i);
@@ -111,12 +146,15 @@ void PhantomConfig::validate(const std::string& p) const {
     require(
         finite(b.y_mm) && b.y_mm - r >= 0 && b.y_mm + r <= size_mm[1], k + ".y_mm",
         fmt::format("ball [{}, {}] must lie inside the block [0, {}]", b.y_mm - r, b.y_mm + r, size_mm[1]));
-    const double local_thickness = thickness_mm +
-                                   std::tan(core::deg_to_rad(tilt_x_deg)) * (b.x_mm - size_mm[0] / 2) +
-                                   std::tan(core::deg_to_rad(tilt_y_deg)) * (b.y_mm - size_mm[1] / 2);
-    require(b.depth_mm + b.diameter_mm <= local_thickness, k + ".depth_mm",
-            fmt::format("depth + diameter = {} mm exceeds the local thickness {} mm",
-                        b.depth_mm + b.diameter_mm, local_thickness));
+    // The ball lies along the top's normal at its place (phantom.hpp): its bottom is
+    // (depth + r) n_z + r below the top there.
+    const double bx = core::mm_to_m(b.x_mm), by = core::mm_to_m(b.y_mm);
+    const double local_thickness = core::m_to_mm(top.height_m(bx, by));
+    const double reach = (b.depth_mm + r) * top.normal_K(bx, by).z() + r;
+    require(
+        reach <= local_thickness, k + ".depth_mm",
+        fmt::format("depth + diameter = {} mm (reaching {:g} mm down) exceeds the local thickness {:g} mm",
+                    b.depth_mm + b.diameter_mm, reach, local_thickness));
   }
 }
 

@@ -63,6 +63,9 @@ void read_phantom(const toml::table& t, const std::string& p, PhantomConfig& c) 
   c.thickness_mm = r.number(kThickness).value_or(c.thickness_mm);
   c.tilt_x_deg = r.number(kTiltX).value_or(c.tilt_x_deg);
   c.tilt_y_deg = r.number(kTiltY).value_or(c.tilt_y_deg);
+  c.yaw_deg = r.number(kYaw).value_or(c.yaw_deg);
+  if (r.has(kSurface)) c.surface = parse_surface_shape(r.choice(kSurface));
+  c.surface_radius_mm = r.number(kSurfaceRadius).value_or(c.surface_radius_mm);
   c.youngs_modulus_kpa = r.number(kModulus).value_or(c.youngs_modulus_kpa);
   c.poisson_ratio = r.number(kPoisson).value_or(c.poisson_ratio);
   c.friction_coefficient = r.number(kFriction).value_or(c.friction_coefficient);

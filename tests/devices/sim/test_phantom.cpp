@@ -88,7 +88,7 @@ TEST(Phantom, TiltChangesSurfaceHeightAndNormal) {
   EXPECT_NEAR(p.surface_height_m(45e-3 + dx, 17.5e-3 + dy) - p.surface_height_m(45e-3, 17.5e-3),
               std::tan(3.0 * std::numbers::pi / 180) * dx - std::tan(2.0 * std::numbers::pi / 180) * dy,
               1e-12);
-  const Eigen::Vector3d n = p.surface_normal_K();
+  const Eigen::Vector3d n = p.surface_normal_K(50e-3, 20e-3);
   EXPECT_NEAR(n.norm(), 1.0, 1e-12);
   EXPECT_LT(n.x(), 0.0);
   EXPECT_GT(n.y(), 0.0);

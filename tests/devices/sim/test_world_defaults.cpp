@@ -104,6 +104,8 @@ TEST(WorldDefaults, EmptySimulatorTablesReadAsTheKeyListsDefaults) {
        {"thickness_mm", {ph.thickness_mm, ph0.thickness_mm}},
        {"tilt_x_deg", {ph.tilt_x_deg, ph0.tilt_x_deg}},
        {"tilt_y_deg", {ph.tilt_y_deg, ph0.tilt_y_deg}},
+       {"yaw_deg", {ph.yaw_deg, ph0.yaw_deg}},
+       {"surface_radius_mm", {ph.surface_radius_mm, ph0.surface_radius_mm}},
        {"youngs_modulus_kpa", {ph.youngs_modulus_kpa, ph0.youngs_modulus_kpa}},
        {"poisson_ratio", {ph.poisson_ratio, ph0.poisson_ratio}},
        {"friction_coefficient", {ph.friction_coefficient, ph0.friction_coefficient}},
@@ -111,6 +113,8 @@ TEST(WorldDefaults, EmptySimulatorTablesReadAsTheKeyListsDefaults) {
        {"thin_layer_chi_max", {ph.thin_layer_chi_max, ph0.thin_layer_chi_max}}});
   EXPECT_EQ(ph.origin_mm, config::fallback_array<3>(table_named("simulator.phantom").at("origin_mm")));
   EXPECT_TRUE(shows(table_named("simulator.phantom").at("size_mm").default_text, ph.size_mm));
+  EXPECT_EQ(table_named("simulator.phantom").at("surface").text_fallback(), to_string(ph.surface));
+  EXPECT_EQ(ph0.surface, ph.surface);
   expect_key_defaults(
       table_named("simulator.phantom.modulus_field"),
       {{"relative_std", {ph.modulus_field.relative_std, ph0.modulus_field.relative_std}},

@@ -3,15 +3,29 @@
 // its ground truth. SI units (m, Pa, N) everywhere in this interface; K-frame coordinates.
 //
 // Geometry: a block [0, size_x] x [0, size_y] in K's xy, its bottom at z = 0, its top a
-// plane through (size_x/2, size_y/2, thickness) rising along +x by tan(tilt_x) and along +y
-// by tan(tilt_y). Spherical steel inclusions (rigid) sit below the surface.
+// height field through (size_x/2, size_y/2, thickness) rising along +x by tan(tilt_x) and
+// along +y by tan(tilt_y), less the sag of a cylinder or dome (phantom_surface.hpp). K is the
+// sample's own frame: the world turns it by yaw about its corner on the carriage, so the
+// block's edges, balls, texture and tilt all turn with it. Spherical steel inclusions
+// (rigid) sit below the surface, their tops `depth` below it along its normal (Inclusion).
+//
+// Contact with a curved top: the depth d is the sphere's overlap along the local normal at
+// the foot nearest its centre (PhantomSurface::project), and Hertz's R is the effective
+// radius of the pair, 1 / sqrt((1/R + k1)(1/R + k2)) with k1, k2 the top's principal
+// curvatures (exact for a dome, sphere on sphere; the usual equivalent radius of the mildly
+// elliptic contact of a sphere on a cylinder, whose shape factor is within a percent of 1 at
+// R / R_cyl of a few percent). Over a ball the layer is measured along the ball's axis, so its
+// thinnest point is at the ball's place on the top whatever the slope there (measured
+// vertically it would sit R_b tan(slope) up the slope: a millimetre at 10 degrees); the block's
+// own thickness, which only matters far from the balls, stays vertical.
 //
 // Contact (phantom-physics.md): a rigid sphere of radius R indenting the surface by d,
 //   F_n = (4/3) E* sqrt(R) d^(3/2) * f(chi),   E* = E / (1 - nu^2)       (Hertz)
 //   f(chi) = 1 + 1.133 chi + 1.283 chi^2 + 0.769 chi^3 + 0.0975 chi^4  (Dimitriadis 2002)
 //   chi = sqrt(R d) / h, h the local layer thickness: over a ball of radius R_b whose top is
-//   h0 below the surface, h(rho) = h0 + R_b - sqrt(R_b^2 - rho^2) (measured vertically),
-//   else the block's local thickness. The Dimitriadis polynomial is a fit for chi <~ 1; we
+//   h0 below the surface, h(rho) = h0 + R_b - sqrt(R_b^2 - rho^2), rho and h measured across
+//   and along the ball's axis (the top's normal at its place; vertical on a level top), else
+//   the block's local thickness (vertical). The Dimitriadis polynomial is a fit for chi <~ 1; we
 //   saturate chi smoothly at chi_max: chi_eff = chi / (1 + (chi/chi_max)^4)^(1/4).
 // E is the local modulus E0 (1 + g(x, y)) with g a smooth Gaussian random field (seeded sum
 // of random Fourier modes: zero mean, std relative_std, correlation exp(-r^2 / (2 l^2))).
@@ -23,17 +37,23 @@
 
 #include <Eigen/Core>
 
+#include "palp/devices/sim/phantom_surface.hpp"
 #include "palp/devices/sim/world_config.hpp"
 
 namespace palp::devices::sim {
 
+// A ball lies under the point of the top at its configured x, y (its place on the sample, what
+// a map should show), its top `depth` below that point along the top's normal there; on a flat,
+// level top that is straight below, as before.
 struct Inclusion {
-  Eigen::Vector2d centre_K_m = Eigen::Vector2d::Zero();  // x, y in K
+  Eigen::Vector2d centre_K_m = Eigen::Vector2d::Zero();  // x, y in K: the top's point over the ball
   double radius_m = 0.0;
-  double depth_m = 0.0;  // top below the surface
+  double depth_m = 0.0;                                   // top below the surface, along axis_K
+  Eigen::Vector3d axis_K = Eigen::Vector3d::UnitZ();      // the top's normal at centre_K_m
+  Eigen::Vector3d centre3_K_m = Eigen::Vector3d::Zero();  // (depth + radius) below it along axis_K
 };
 
-// Result of a contact evaluation, all expressed in K (axes parallel to the stage frame S).
+// Result of a contact evaluation, all expressed in K (the sample's frame: S turned by the yaw).
 struct PhantomContact {
   bool in_contact = false;
   double penetration_m = 0.0;                                  // d >= 0
@@ -54,14 +74,18 @@ class Phantom {
 
   // --- ground truth ----------------------------------------------------------------------
   bool inside_footprint(double x_m, double y_m) const;
-  double surface_height_m(double x_m, double y_m) const;  // z of the top plane in K
-  Eigen::Vector3d surface_normal_K() const;               // outward unit normal of the plane
-  double modulus_pa(double x_m, double y_m) const;        // local E
-  double field(double x_m, double y_m) const;             // E / E0 - 1
+  double surface_height_m(double x_m, double y_m) const;           // z of the top in K
+  Eigen::Vector3d surface_normal_K(double x_m, double y_m) const;  // outward unit normal there
+  const PhantomSurface& surface() const { return surface_; }
+  // Hertz's radius for a sphere of radius R on this top (R itself on a plane).
+  double effective_radius_m(double sphere_radius_m) const;
+  double modulus_pa(double x_m, double y_m) const;  // local E
+  double field(double x_m, double y_m) const;       // E / E0 - 1
   double layer_thickness_m(double x_m, double y_m) const;
   const std::vector<Inclusion>& inclusions() const { return inclusions_; }
   // F_n / d for a sphere of radius R indenting by d at (x, y), in N/m (the stiffness a probe
-  // of depth d reports): the normal-indentation model above with E and h taken at (x, y).
+  // of depth d reports): the normal-indentation model above with E and h taken at (x, y)
+  // and the effective radius of the sphere on the top.
   double stiffness_n_per_m(double x_m, double y_m, double depth_m, double sphere_radius_m) const;
   double normal_force_n(double x_m, double y_m, double depth_m, double sphere_radius_m) const;
 
@@ -85,7 +109,7 @@ class Phantom {
   PhantomConfig config_;
   std::vector<Inclusion> inclusions_;
   std::vector<Mode> modes_;
-  double slope_x_ = 0.0, slope_y_ = 0.0;
+  PhantomSurface surface_;
 };
 
 }  // namespace palp::devices::sim

@@ -17,8 +17,9 @@
 //
 // Physics at time t: q(t) from the actuators -> psi (core::configuration_from_joints) ->
 // tip T (core::tip_pose) -> into the stage frame by X_SB -> into the sample frame K by the
-// stage position(t) and phantom.origin_mm -> sphere/phantom contact (Hertz + Dimitriadis +
-// Coulomb friction with the relative velocity) -> F_T_B = R_BS F_K (K is parallel to S),
+// stage position(t), phantom.origin_mm and the sample's yaw on the carriage (R_SK = Rz(yaw),
+// about K's origin) -> sphere/phantom contact (Hertz + Dimitriadis + Coulomb friction with
+// the relative velocity) -> F_T_B = R_BS R_SK F_K,
 // W_T_B = [F_T_B + F_load_T_B; 0] (F_load_T_B: weights hung on the tip through a pulley)
 // -> tau = core::actuation_forces(psi, W_T_B) (Eq. (15)) -> load cells.
 // Everything is a function of (t, commands, seed): the same query at the same time gives
@@ -59,7 +60,7 @@ struct ContactTruth {
   Eigen::Vector3d stage_mm = Eigen::Vector3d::Zero();    // stage MPos
   Eigen::Vector3d p_ST_S_mm = Eigen::Vector3d::Zero();   // tip in the stage frame
   Eigen::Vector3d p_KT_K_mm = Eigen::Vector3d::Zero();   // tip in the sample frame
-  PhantomContact contact;                                // in K (parallel to S)
+  PhantomContact contact;                                // in K (S turned by the yaw)
   Eigen::Vector3d F_T_B = Eigen::Vector3d::Zero();       // contact force on the tip, base frame, N
   Eigen::Vector3d F_load_T_B = Eigen::Vector3d::Zero();  // the pulley's pure force on the tip, N
   Eigen::Vector3d normal_B = Eigen::Vector3d::UnitZ();   // surface normal in B
@@ -134,8 +135,10 @@ class World {
   Eigen::Vector3d tau_true_n() const;       // Eq. (15) at now, no pretension/noise
   Eigen::Vector3d tip_in_stage_mm() const;  // p_ST_S at now (depends on q only)
   // Stage MPos x, y at which the tip is above the sample point (x_K, y_K), for the current q:
-  // MPos_xy = p_ST_xy - origin_xy - p_K_xy.
+  // MPos_xy = p_ST_xy - origin_xy - (R_SK p_K)_xy.
   Eigen::Vector2d stage_xy_over_sample_mm(const Eigen::Vector2d& p_K_mm) const;
+  // Its inverse: the sample point (K, mm) under the tip with the stage at MPos x, y.
+  Eigen::Vector2d sample_xy_under_tip_mm(const Eigen::Vector2d& stage_xy_mm) const;
   std::vector<Eigen::Vector2d> inclusion_stage_xy_mm() const;  // each ball's centre
   // Stage Z at which the tip sphere just touches the surface at stage (x, y), current q.
   double contact_stage_z_mm(const Eigen::Vector2d& stage_xy_mm) const;
@@ -159,6 +162,7 @@ class World {
   Phantom phantom_;
   RobotModel robot_;
   LoadCellModel load_cells_;
+  Eigen::Matrix3d R_SK_ = Eigen::Matrix3d::Identity();  // the sample's yaw on the carriage
   // tau_n plus the weight of the hung masses: what the cells are loaded with.
   Eigen::Vector3d cell_load_n(const ContactTruth& c) const;
 

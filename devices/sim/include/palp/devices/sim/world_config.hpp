@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "palp/core/robot_parameters.hpp"
@@ -69,12 +70,21 @@ struct ModulusFieldConfig {
   std::uint64_t seed = static_cast<std::uint64_t>(world_keys::kSeed.fallback);  // simulator.seed's
 };
 
+// The shape of the phantom's top (world_keys::kSurface).
+enum class SurfaceShape { kPlane, kCylinder, kDome };
+const char* to_string(SurfaceShape shape);  // "plane", "cylinder", "dome"
+// Throws std::invalid_argument for another name.
+SurfaceShape parse_surface_shape(std::string_view name);
+
 struct PhantomConfig {
   Array3 origin_mm = config::fallback_array<3>(world_keys::kOrigin);
   std::array<double, 2> size_mm{90.0, 35.0};
   double thickness_mm = world_keys::kThickness.fallback;
   double tilt_x_deg = world_keys::kTiltX.fallback;
   double tilt_y_deg = world_keys::kTiltY.fallback;
+  double yaw_deg = world_keys::kYaw.fallback;
+  SurfaceShape surface = SurfaceShape::kPlane;  // world_keys::kSurface ("plane")
+  double surface_radius_mm = world_keys::kSurfaceRadius.fallback;
   double youngs_modulus_kpa = world_keys::kModulus.fallback;
   double poisson_ratio = world_keys::kPoisson.fallback;
   double friction_coefficient = world_keys::kFriction.fallback;

@@ -155,7 +155,7 @@ inline constexpr Key kThickness{.name = "thickness_mm",
                                 .unit = "mm",
                                 .range = Range::positive(),
                                 .fallback = 15.0,
-                                .doc = "block thickness at its centre",
+                                .doc = "block thickness at its centre (the top's height there)",
                                 .range_checked_on_read = false};
 inline constexpr Key kTiltX{.name = "tilt_x_deg",
                             .unit = "deg",
@@ -169,6 +169,34 @@ inline constexpr Key kTiltY{.name = "tilt_y_deg",
                             .fallback = 0.0,
                             .doc = "surface rises along +y by tan(tilt_y)",
                             .range_checked_on_read = false};
+inline constexpr Key kYaw{.name = "yaw_deg",
+                          .unit = "deg",
+                          .range = {-360.0, 360.0},
+                          .fallback = 0.0,
+                          .doc =
+                              "the sample turned on the carriage about its corner (K's origin), "
+                              "counter-clockwise seen from above: K's x is S's x turned by yaw",
+                          .range_checked_on_read = false};
+inline constexpr std::string_view kSurfaceShapes[] = {"plane", "cylinder", "dome"};
+inline constexpr Key kSurface{.name = "surface",
+                              .type = Type::kChoice,
+                              .default_text = "\"plane\"",
+                              .doc =
+                                  "the top's shape: a plane, a cylinder (its axis along K's y) or a dome "
+                                  "(a sphere cap), the curved ones highest over the block's centre",
+                              .choices = kSurfaceShapes};
+inline constexpr Key kSurfaceRadius{
+    .name = "surface_radius_mm",
+    .unit = "mm",
+    .range = Range::positive(),
+    .fallback = 60.0,
+    .doc =
+        "the cylinder's or the dome's radius (unused for a plane); the top falls by R - sqrt(R^2 - r^2) "
+        "at r from the centre (r along K's x for a cylinder), on top of the tilt",
+    .range_note =
+        "> the farthest footprint point from the centre (along x for a cylinder); the top above "
+        "the bottom everywhere",
+    .range_checked_on_read = false};
 inline constexpr Key kModulus{.name = "youngs_modulus_kpa",
                               .unit = "kPa",
                               .range = Range::positive(),
@@ -203,8 +231,9 @@ inline constexpr Key kModulusField{.name = "modulus_field",
 inline constexpr Key kInclusions{.name = "inclusions",
                                  .type = Type::kTables,
                                  .doc = "hard balls in the block ([[simulator.phantom.inclusions]])"};
-inline constexpr Key kPhantomKeys[] = {kOrigin,  kSize,     kThickness, kTiltX,  kTiltY,        kModulus,
-                                       kPoisson, kFriction, kFrictionV, kChiMax, kModulusField, kInclusions};
+inline constexpr Key kPhantomKeys[] = {kOrigin,   kSize,      kThickness,     kTiltX,        kTiltY,
+                                       kYaw,      kSurface,   kSurfaceRadius, kModulus,      kPoisson,
+                                       kFriction, kFrictionV, kChiMax,        kModulusField, kInclusions};
 
 inline constexpr Key kRelStd{.name = "relative_std",
                              .range = {0.0, 0.3},
