@@ -1,6 +1,7 @@
 #include "palp/mapping/field/surface_fit.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -21,6 +22,9 @@ constexpr int kSmoothingCandidatesPerDecade = 4;
 // A plane's third column (the spread across the points' line) below this fraction of the
 // largest counts as collinear.
 constexpr double kRankThreshold = 1e-9;
+// A spline through fewer points than this keeps a linear trend: twice the quadratic's six
+// terms, so that the spline is still left as many degrees of freedom as the trend takes.
+constexpr Eigen::Index kQuadraticTrendMinPoints = 12;
 
 // The thin-plate kernel r^2 log r, written with r^2 (no square root).
 double kernel(double r2) { return r2 > 0.0 ? 0.5 * r2 * std::log(r2) : 0.0; }
@@ -45,6 +49,54 @@ void check_point(const SurfacePoint& p, std::size_t index) {
   check("x_mm", p.x_mm);
   check("y_mm", p.y_mm);
   check("z_mm", p.z_mm);
+}
+
+// A smoothing spline over the trend whose terms are P's columns (n x p, full rank), kernel K:
+// the GCV-chosen mu = n lambda, its GCV score, the kernel weights and the trend's coefficients.
+struct SplineSolve {
+  double score = std::numeric_limits<double>::infinity();
+  double mu = 0.0;
+  Eigen::VectorXd weights;
+  Eigen::VectorXd trend;
+};
+
+SplineSolve solve_spline(const Eigen::MatrixXd& P, const Eigen::MatrixXd& K, const Eigen::VectorXd& z) {
+  const Eigen::Index n = P.rows();
+  const Eigen::Index p = P.cols();
+  // The kernel on the complement of the polynomials (P^T w = 0): w = Q2 c.
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(P);
+  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd Q2 = Q.rightCols(n - p);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Q2.transpose() * K * Q2);
+  // The thin-plate kernel is conditionally positive definite: negative eigenvalues are
+  // rounding only.
+  const Eigen::VectorXd d = eig.eigenvalues().cwiseMax(0.0);
+  const Eigen::VectorXd y = eig.eigenvectors().transpose() * (Q2.transpose() * z);
+  const double d_max = std::max(d.maxCoeff(), std::numeric_limits<double>::min());
+
+  // Generalised cross-validation: residual z - f = mu Q2 V (D + mu)^-1 y, trace(I - A) =
+  // sum mu / (d + mu), mu = n lambda. Largest mu first, so ties keep the smoother fit.
+  SplineSolve out;
+  const int candidates =
+      static_cast<int>((kSmoothingHighestDecade - kSmoothingLowestDecade) * kSmoothingCandidatesPerDecade) +
+      1;
+  for (int k = candidates - 1; k >= 0; --k) {
+    const double mu = d_max * std::pow(10.0, kSmoothingLowestDecade +
+                                                 static_cast<double>(k) / kSmoothingCandidatesPerDecade);
+    const Eigen::ArrayXd shrink = mu / (d.array() + mu);
+    const double residual2 = (shrink * y.array()).square().sum();
+    const double trace = shrink.sum();
+    const double score = static_cast<double>(n) * residual2 / (trace * trace);
+    if (score < out.score) {
+      out.score = score;
+      out.mu = mu;
+    }
+  }
+  const Eigen::VectorXd c = y.array() / (d.array() + out.mu);
+  out.weights = Q2 * (eig.eigenvectors() * c);
+  // (K + mu I) w + P a = z.
+  out.trend = qr.solve(z - K * out.weights - out.mu * out.weights);
+  return out;
 }
 
 }  // namespace
@@ -82,7 +134,7 @@ FittedSurface::Patch FittedSurface::fit_patch(const Eigen::MatrixX2d& xy, const 
 
   if (!spline) {
     s.kind = SurfaceKind::kPlane;
-    s.affine = plane.solve(z);
+    s.trend.head<3>() = plane.solve(z);
     s.centres.resize(0, 2);  // a plane keeps no points
     return s;
   }
@@ -95,41 +147,36 @@ FittedSurface::Patch FittedSurface::fit_patch(const Eigen::MatrixX2d& xy, const 
       K(j, i) = k;
     }
   }
-  // The kernel on the complement of the polynomials (P^T w = 0): w = Q2 c.
-  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(P);
-  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(n, n);
-  const Eigen::MatrixXd Q2 = Q.rightCols(n - 3);
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Q2.transpose() * K * Q2);
-  // The thin-plate kernel is conditionally positive definite: negative eigenvalues are
-  // rounding only.
-  const Eigen::VectorXd d = eig.eigenvalues().cwiseMax(0.0);
-  const Eigen::VectorXd y = eig.eigenvectors().transpose() * (Q2.transpose() * z);
-  const double d_max = std::max(d.maxCoeff(), std::numeric_limits<double>::min());
-
-  // Generalised cross-validation: residual z - f = mu Q2 V (D + mu)^-1 y, trace(I - A) =
-  // sum mu / (d + mu), mu = n lambda. Largest mu first, so ties keep the smoother fit.
-  double best_mu = 0.0;
-  double best_score = std::numeric_limits<double>::infinity();
-  const int candidates =
-      static_cast<int>((kSmoothingHighestDecade - kSmoothingLowestDecade) * kSmoothingCandidatesPerDecade) +
-      1;
-  for (int k = candidates - 1; k >= 0; --k) {
-    const double mu = d_max * std::pow(10.0, kSmoothingLowestDecade +
-                                                 static_cast<double>(k) / kSmoothingCandidatesPerDecade);
-    const Eigen::ArrayXd shrink = mu / (d.array() + mu);
-    const double residual2 = (shrink * y.array()).square().sum();
-    const double trace = shrink.sum();
-    const double score = static_cast<double>(n) * residual2 / (trace * trace);
-    if (score < best_score) {
-      best_score = score;
-      best_mu = mu;
-    }
+  // The quadratic trend's terms the points can tell apart from those already in, given enough
+  // points that the kernel keeps as many degrees of freedom as the trend has terms.
+  Eigen::MatrixXd Pq = P;
+  std::array<int, 6> term{0, 1, 2, -1, -1, -1};  // trend index of each column of Pq
+  for (int q = 3; q < 6 && n >= kQuadraticTrendMinPoints; ++q) {
+    const Eigen::ArrayXd u = s.centres.col(0).array();
+    const Eigen::ArrayXd v = s.centres.col(1).array();
+    const Eigen::VectorXd column = q == 3 ? (u * u).matrix() : q == 4 ? (u * v).matrix() : (v * v).matrix();
+    Eigen::MatrixXd wider(n, Pq.cols() + 1);
+    wider << Pq, column;
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> check(wider.rows(), wider.cols());
+    check.setThreshold(kRankThreshold);
+    check.compute(wider);
+    if (check.rank() != wider.cols()) continue;
+    term[static_cast<std::size_t>(Pq.cols())] = q;
+    Pq = std::move(wider);
   }
-  const Eigen::VectorXd c = y.array() / (d.array() + best_mu);
-  s.weights = Q2 * (eig.eigenvectors() * c);
-  // (K + mu I) w + P a = z.
-  s.affine = qr.solve(z - K * s.weights - best_mu * s.weights);
-  s.smoothing = best_mu / static_cast<double>(n);
+  // The trend cross-validation prefers: on a plane (or noise about one) the linear one, whose
+  // three extra degrees of freedom would only follow the noise; on a curved sample the
+  // quadratic one (its score falls by the curvature the linear spline cannot follow at the
+  // edges). Ties keep the linear trend.
+  SplineSolve best = solve_spline(P, K, z);
+  if (Pq.cols() > P.cols()) {
+    SplineSolve quadratic = solve_spline(Pq, K, z);
+    if (quadratic.score < best.score) best = std::move(quadratic);
+  }
+  s.weights = std::move(best.weights);
+  for (Eigen::Index i = 0; i < best.trend.size(); ++i)
+    s.trend(term[static_cast<std::size_t>(i)]) = best.trend(i);
+  s.smoothing = best.mu / static_cast<double>(n);
   return s;
 }
 
@@ -256,15 +303,16 @@ FittedSurface FittedSurface::fit(std::span<const SurfacePoint> points_S_mm,
 std::size_t FittedSurface::stored_values() const {
   std::size_t values = 0;
   for (const Patch& p : patches_) {
-    // The points, their weights, the plane and the patch's frame.
-    values += static_cast<std::size_t>(p.centres.size() + p.weights.size()) + 3 + 3;
+    // The points, their weights, the trend and the patch's frame.
+    values += static_cast<std::size_t>(p.centres.size() + p.weights.size()) + 6 + 3;
   }
   return values;
 }
 
 double FittedSurface::Patch::height_mm(double x_mm, double y_mm) const {
   const Eigen::Vector2d u = (Eigen::Vector2d(x_mm, y_mm) - origin_mm) / scale_mm;
-  double h = affine(0) + affine(1) * u(0) + affine(2) * u(1);
+  double h = trend(0) + trend(1) * u(0) + trend(2) * u(1) + trend(3) * u(0) * u(0) + trend(4) * u(0) * u(1) +
+             trend(5) * u(1) * u(1);
   for (Eigen::Index i = 0; i < weights.size(); ++i) {
     h += weights(i) * kernel((u - centres.row(i).transpose()).squaredNorm());
   }
@@ -273,7 +321,8 @@ double FittedSurface::Patch::height_mm(double x_mm, double y_mm) const {
 
 Eigen::Vector2d FittedSurface::Patch::gradient(double x_mm, double y_mm) const {
   const Eigen::Vector2d u = (Eigen::Vector2d(x_mm, y_mm) - origin_mm) / scale_mm;
-  Eigen::Vector2d g(affine(1), affine(2));
+  Eigen::Vector2d g(trend(1) + 2.0 * trend(3) * u(0) + trend(4) * u(1),
+                    trend(2) + trend(4) * u(0) + 2.0 * trend(5) * u(1));
   for (Eigen::Index i = 0; i < weights.size(); ++i) {
     const Eigen::Vector2d du = u - centres.row(i).transpose();
     g += weights(i) * kernel_slope_factor(du.squaredNorm()) * du;

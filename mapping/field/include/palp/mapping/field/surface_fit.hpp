@@ -10,11 +10,22 @@
 //
 // Otherwise a thin-plate spline with a smoothing term: it minimises
 //   (1/n) sum (z_i - f(x_i, y_i))^2 + lambda * integral (f_xx^2 + 2 f_xy^2 + f_yy^2),
-// the bending energy of a thin plate. Why this one: it needs no grid (lattice points without
+// the bending energy of a thin plate, here on top of a quadratic trend that the energy does not
+// penalise: f = a0 + a1 u + a2 v + a3 u^2 + a4 u v + a5 v^2 + sum w_i phi(|u - u_i|), with the
+// weights orthogonal to all six terms. Why this one: it needs no grid (lattice points without
 // contact simply drop out, and a registered sample's lattice need not be aligned with S), it
-// reproduces planes exactly (a tilted sample costs nothing), it is the smoothest surface
+// reproduces planes and quadrics exactly (a tilted sample costs nothing, and a curved one,
+// whose cap is a quadric to within r^4 / (8 R^3), costs only that), it is the smoothest surface
 // through scattered points in the sense above, and for a lattice of tens to a few hundred
-// points the dense solve costs microseconds to milliseconds. lambda is chosen by generalised
+// points the dense solve costs microseconds to milliseconds. Why the quadratic trend: the plain
+// spline (a linear trend) flattens towards the lattice's edges, where its natural boundary
+// conditions let it bend no more; on a dome or a cylinder of 40 to 60 mm radius sampled on a
+// 10 mm lattice that left it 0.13 to 0.30 mm off the surface near the outermost points,
+// several times the lines' depth tolerance; with the trend, 0.004 to 0.037 mm. Which trend a
+// fit takes is cross-validation's choice (below): a noisy plane keeps the linear one, whose
+// spline it fits as well as before. A quadratic term the points cannot tell from the others
+// (two rows of points say nothing of v^2) is left out, and fewer than 12 points keep the
+// linear trend. lambda is chosen by generalised
 // cross-validation (Craven and Wahba): it minimises n |z - f|^2 / trace(I - A(lambda))^2 over a
 // log-spaced range, so noisy contact heights are smoothed to about their noise (the residual
 // is then near the noise) and exact ones are interpolated. With the eigen-decomposition of
@@ -112,14 +123,16 @@ class FittedSurface {
   [[nodiscard]] std::size_t stored_values() const;
 
  private:
-  // One plane or thin-plate spline in its own scaled coordinates u = (x - origin) / scale.
+  // One plane or thin-plate spline (over its quadratic trend) in its own scaled coordinates
+  // u = (x - origin) / scale.
   struct Patch {
     SurfaceKind kind = SurfaceKind::kPlane;
     Eigen::Vector2d origin_mm = Eigen::Vector2d::Zero();
     double scale_mm = 1.0;
-    Eigen::MatrixX2d centres;                          // the points, scaled (n x 2)
-    Eigen::VectorXd weights;                           // kernel weights (spline only; empty for a plane)
-    Eigen::Vector3d affine = Eigen::Vector3d::Zero();  // z = a0 + a1 u + a2 v (mm)
+    Eigen::MatrixX2d centres;  // the points, scaled (n x 2)
+    Eigen::VectorXd weights;   // kernel weights (spline only; empty for a plane)
+    // z = a0 + a1 u + a2 v + a3 u^2 + a4 u v + a5 v^2 (mm); a plane's a3..a5 are 0.
+    Eigen::Matrix<double, 6, 1> trend = Eigen::Matrix<double, 6, 1>::Zero();
     double smoothing = 0.0;
     [[nodiscard]] double height_mm(double x_mm, double y_mm) const;
     [[nodiscard]] Eigen::Vector2d gradient(double x_mm, double y_mm) const;
