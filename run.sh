@@ -10,7 +10,7 @@ here=$(pwd)
 jobs=${PALP_JOBS:-2}
 
 packages=(cmake ninja-build g++ clang libclang-rt-14-dev clang-format clang-tidy ccache pkg-config
-  libeigen3-dev libboost-dev libsqlite3-dev libsqlitecpp-dev libpq-dev libpqxx-dev postgresql-15
+  libeigen3-dev libboost-dev libsqlite3-dev libsqlitecpp-dev libpq-dev postgresql-15
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libnlopt-cxx-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -269,7 +269,11 @@ TEST_P(SurfaceContactsTest, RepeatedPointOrderRollsBackTheContactsBeforeIt) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23505"));
+    }
   }
   EXPECT_EQ(count_rows(db, "surface_contacts"), 0);
   // Nothing stored, so the registration can still be stored.
@@ -285,7 +289,11 @@ TEST_P(SurfaceContactsTest, UnknownScanViolatesForeignKey) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23503"));
+    }
   }
   EXPECT_EQ(count_rows(db, "surface_contacts"), 0);
 }
@@ -380,8 +388,12 @@ TEST_P(LinesTest, DuplicateLineIsDuplicateAndStoresNothing) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23505"));
+    }
     EXPECT_THAT(std::string(e.what()), HasSubstr("line 2")) << e.what();
   }
   EXPECT_EQ(repo.count_readings(id), 3);
@@ -464,7 +476,11 @@ TEST_P(LinesTest, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23503"));
+    }
   }
   const auto id = repo.create_scan(continuous_scan());
   LineRecord diagonal = example_line(id, 0);
@@ -474,7 +490,11 @@ TEST_P(LinesTest, UnknownScanViolatesForeignKeyAndBadAxisTheCheck) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_CHECK);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_CHECK);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23514"));
+    }
   }
   EXPECT_EQ(count_rows(db, "scan_lines"), 0);
   EXPECT_EQ(count_rows(db, "readings"), 0);

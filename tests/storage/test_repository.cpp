@@ -185,8 +185,12 @@ TEST_P(RepositoryTest, DuplicateGridPointFailsLoudlyAndStoresNothing) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kDuplicate);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT);
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_UNIQUE);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23505"));
+    }
     EXPECT_THAT(std::string(e.what()), HasSubstr("(4, 2)")) << e.what();
   }
   EXPECT_EQ(repo.count_samples(id), 1);
@@ -203,7 +207,11 @@ TEST_P(RepositoryTest, SampleForUnknownScanViolatesForeignKey) {
     FAIL() << "expected StorageError";
   } catch (const StorageError& e) {
     EXPECT_EQ(e.kind(), StorageError::Kind::kConstraint);
-    if (on_sqlite()) EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    if (on_sqlite()) {
+      EXPECT_EQ(e.sqlite_extended_code(), SQLITE_CONSTRAINT_FOREIGNKEY);
+    } else {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("SQLSTATE 23503"));
+    }
   }
   EXPECT_EQ(::palp::testing::query_int(db, "SELECT count(*) FROM samples"), 0);
 }

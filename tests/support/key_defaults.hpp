@@ -36,8 +36,9 @@ inline void expect_key_defaults(const config::KeyTable& table,
     }
     // To a few ulps: a default in other units than the file's goes through a conversion.
     EXPECT_DOUBLE_EQ(it->second.read, k.fallback) << k.name << ": the reader's default";
-    if (!not_the_struct.contains(k.name))
+    if (!not_the_struct.contains(k.name)) {
       EXPECT_DOUBLE_EQ(it->second.constructed, k.fallback) << k.name << ": the struct's default";
+    }
   }
   for (const auto& [name, value] : seen)
     EXPECT_NE(table.find(name), nullptr) << name << " is not in the list";
