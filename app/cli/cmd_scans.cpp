@@ -44,17 +44,19 @@ std::string calibration_ids_text(const storage::ScanRecord& s) {
 void register_scans(CLI::App& app, CommandContext& ctx) {
   struct Options {
     std::string db = kDefaultDb;
+    std::optional<std::string> rig;
     bool json = false;
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("scans", "List the scans in a database, newest first");
   cmd->add_option("--db", opts->db, "scan database")->capture_default_str()->check(database_path_check());
+  cmd->add_option("--rig", opts->rig, "only the scans this rig ran (its [scan] rig)");
   cmd->add_flag("--json", opts->json, "print one JSON object");
   cmd->callback([opts, &ctx] {
     run_guarded(ctx, [&] {
       storage::Database db = open_for_reading(opts->db);
       storage::Repository repo(db);
-      auto scans = repo.list_scans();
+      auto scans = repo.list_scans(opts->rig);
       for (auto& l : scans) l.scan.status = storage::live_status(opts->db, l.scan);
       if (opts->json) {
         json list = json::array();
@@ -68,18 +70,19 @@ void register_scans(CLI::App& app, CommandContext& ctx) {
         return;
       }
       if (scans.empty()) {
-        ctx.out << fmt::format("no scans in {}\n", opts->db);
+        ctx.out << (opts->rig ? fmt::format("no scans of rig {} in {}\n", *opts->rig, opts->db)
+                              : fmt::format("no scans in {}\n", opts->db));
         return;
       }
-      ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "STATUS",
-                             "STARTED", "SAMPLES", "STRATEGY", "SAMPLE");
+      ctx.out << fmt::format("{:>4}  {:<8}  {:<12}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", "ID", "UUID", "RIG",
+                             "STATUS", "STARTED", "SAMPLES", "STRATEGY", "SAMPLE");
       for (const auto& l : scans) {
-        ctx.out << fmt::format("{:>4}  {:<8}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id,
-                               l.scan.uuid.substr(0, 8), storage::to_string(l.scan.status), l.scan.started_at,
-                               l.reading_count > 0
-                                   ? fmt::format("{} rd", l.reading_count)
-                                   : fmt::format("{}/{}", l.sample_count, l.scan.planned_points),
-                               l.scan.strategy, l.scan.sample_name);
+        ctx.out << fmt::format(
+            "{:>4}  {:<8}  {:<12}  {:<11}  {:<24}  {:>11}  {:<8}  {}\n", l.scan.id, l.scan.uuid.substr(0, 8),
+            l.scan.rig.empty() ? "-" : l.scan.rig, storage::to_string(l.scan.status), l.scan.started_at,
+            l.reading_count > 0 ? fmt::format("{} rd", l.reading_count)
+                                : fmt::format("{}/{}", l.sample_count, l.scan.planned_points),
+            l.scan.strategy, l.scan.sample_name);
       }
     });
   });
@@ -267,6 +270,8 @@ void register_show(CLI::App& app, CommandContext& ctx) {
       }
       ctx.out << fmt::format("scan {} ({})\n", scan.id, scan.uuid);
       ctx.out << fmt::format("  status      {}\n", storage::to_string(scan.status));
+      ctx.out << fmt::format("  rig         {}\n",
+                             scan.rig.empty() ? "- (stored before rigs were named)" : scan.rig);
       ctx.out << fmt::format("  sample      {}\n", scan.sample_name);
       ctx.out << fmt::format("  operator    {}\n", scan.operator_name);
       if (!scan.notes.empty()) ctx.out << fmt::format("  notes       {}\n", scan.notes);

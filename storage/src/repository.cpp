@@ -25,7 +25,7 @@ using detail::column_real;
 using detail::column_text;
 
 constexpr const char* kScanColumns =
-    "id, uuid, started_at, finished_at, status, operator, sample, notes, strategy, config_text, "
+    "id, uuid, started_at, finished_at, status, rig, operator, sample, notes, strategy, config_text, "
     "config_hash, software_version, planned_points, kinematics_calibration_id, loadcells_calibration_id, "
     "registration_calibration_id";
 
@@ -50,6 +50,7 @@ ScanRecord read_scan(const sql::Statement& st) {
   r.started_at = column_text(st, "started_at");
   r.finished_at = column_text(st, "finished_at");
   r.status = scan_status_from_string(column_text(st, "status"));
+  r.rig = column_text(st, "rig");
   r.operator_name = column_text(st, "operator");
   r.sample_name = column_text(st, "sample");
   r.notes = column_text(st, "notes");
@@ -149,14 +150,15 @@ Repository::Repository(Database& db) : db_(db) {}
 std::int64_t Repository::create_scan(const NewScan& scan) {
   try {
     sql::Statement st = db_.prepare(
-        "INSERT INTO scans (uuid, started_at, status, operator, sample, notes, strategy, "
+        "INSERT INTO scans (uuid, started_at, status, rig, operator, sample, notes, strategy, "
         "config_text, config_hash, software_version, planned_points, kinematics_calibration_id, "
         "loadcells_calibration_id, registration_calibration_id) "
-        "VALUES (:uuid, :started_at, 'running', :operator, :sample, :notes, :strategy, "
+        "VALUES (:uuid, :started_at, 'running', :rig, :operator, :sample, :notes, :strategy, "
         ":config_text, :config_hash, :software_version, :planned_points, "
         ":kinematics_calibration_id, :loadcells_calibration_id, :registration_calibration_id) RETURNING id");
     st.bind(":uuid", random_uuid_v4());
     st.bind(":started_at", utc_now_iso8601());
+    st.bind(":rig", scan.rig);
     st.bind(":operator", scan.operator_name);
     st.bind(":sample", scan.sample_name);
     st.bind(":notes", scan.notes);
@@ -216,15 +218,16 @@ std::optional<ScanRecord> Repository::find_scan_by_uuid(const std::string& uuid)
   }
 }
 
-std::vector<ScanListing> Repository::list_scans() {
+std::vector<ScanListing> Repository::list_scans(const std::optional<std::string>& rig) {
   try {
     sql::Statement st =
         db_.prepare(fmt::format("SELECT {}, (SELECT count(*) FROM samples WHERE samples.scan_id = "
                                 "scans.id) AS sample_count, (SELECT count(*) FROM readings JOIN "
                                 "scan_lines ON readings.line_id = scan_lines.id WHERE "
                                 "scan_lines.scan_id = scans.id) AS reading_count FROM scans "
-                                "ORDER BY id DESC",
-                                kScanColumns));
+                                "{}ORDER BY id DESC",
+                                kScanColumns, rig ? "WHERE rig = :rig " : ""));
+    if (rig) st.bind(":rig", *rig);
     std::vector<ScanListing> out;
     while (st.step()) {
       out.push_back({read_scan(st), st.column("sample_count").int64(), st.column("reading_count").int64()});

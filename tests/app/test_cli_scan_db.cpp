@@ -37,6 +37,7 @@ struct Fixture {
     storage::Database database = storage::Database::open(db);
     storage::Repository repo(database);
     storage::NewScan s;
+    s.rig = "bench-1";
     s.operator_name = "ada";
     s.sample_name = "strip A";
     s.config_text = "[region]\norigin_mm = [0, 0]\n";
@@ -79,6 +80,7 @@ struct Fixture {
                                              .area_mm2 = 3.0,
                                              .diameter_mm = 2.0}});
     s.sample_name = "strip B";
+    s.rig = "bench-2";
     second = repo.create_scan(s);
     repo.set_status(second, storage::ScanStatus::kInterrupted);
     first_uuid = repo.get_scan(first)->uuid;
@@ -108,6 +110,38 @@ TEST(CliScans, TextTableHasOneRowPerScan) {
   EXPECT_THAT(r.out, HasSubstr("6/6"));
   EXPECT_THAT(r.out, HasSubstr("strip B"));
   EXPECT_THAT(r.out, HasSubstr("interrupted"));
+}
+
+TEST(CliScans, EachScanNamesItsRigAndRigFilters) {
+  Fixture f;
+  const auto all = run_cli({"scans", "--db", f.db});
+  ASSERT_EQ(all.code, 0) << all.err;
+  EXPECT_THAT(all.out, HasSubstr("RIG"));
+  EXPECT_THAT(all.out, HasSubstr("bench-1"));
+  EXPECT_THAT(all.out, HasSubstr("bench-2"));
+  const auto text = run_cli({"scans", "--db", f.db, "--rig", "bench-2"});
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("strip B"));
+  EXPECT_THAT(text.out, ::testing::Not(HasSubstr("strip A")));
+  const auto r = run_cli({"scans", "--db", f.db, "--rig", "bench-1", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  ASSERT_EQ(j["scans"].size(), 1u);
+  EXPECT_EQ(j["scans"][0]["id"].get<std::int64_t>(), f.first);
+  EXPECT_EQ(j["scans"][0]["rig"], "bench-1");
+  const auto none = run_cli({"scans", "--db", f.db, "--rig", "bench-9"});
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_THAT(none.out, HasSubstr("no scans of rig bench-9"));
+}
+
+TEST(CliShow, SaysWhichRigRanTheScan) {
+  Fixture f;
+  const auto text = run_cli({"show", std::to_string(f.second), "--db", f.db});
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("rig         bench-2"));
+  const auto r = run_cli({"show", std::to_string(f.first), "--db", f.db, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["scan"]["rig"], "bench-1") << r.out;
 }
 
 TEST(CliScans, MissingDatabaseIsAUsageErrorAndIsNotCreated) {

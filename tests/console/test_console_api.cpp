@@ -103,6 +103,28 @@ TEST(ConsoleServer, WithATokenEveryRequestNeedsIt) {
   LiveSocket allowed(port, "Bearer s3cret-s3cret-s3cret");
 }
 
+TEST(ConsoleServer, TheHistoryListSaysWhichRigRanEachScan) {
+  ScratchDir dir;
+  {
+    storage::Database db = storage::Database::open(dir.file("console.db"));
+    storage::Repository repo(db);
+    storage::NewScan scan;
+    scan.config_text = "x = 1";
+    scan.rig = "bench-7";
+    repo.create_scan(scan);
+    scan.rig = "bench-8";
+    repo.create_scan(scan);
+  }
+  Server server(options_for(dir));
+  const Reply r = get(server.port(), "/api/scans");
+  ASSERT_EQ(r.status, 200);
+  const json scans = json::parse(r.body)["scans"];
+  ASSERT_EQ(scans.size(), 2u);
+  EXPECT_EQ(scans[0]["rig"], "bench-8");
+  EXPECT_EQ(scans[1]["rig"], "bench-7");
+  EXPECT_THAT(get(server.port(), "/console.js").body, HasSubstr("s.rig"));
+}
+
 TEST(ConsoleServer, UnknownIdsAndPathsAre404AndNoPathReachesAFile) {
   ScratchDir dir;
   {

@@ -65,7 +65,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 9);
+  EXPECT_EQ(latest_schema_version(), 10);
   EXPECT_EQ(sqlite_string(db, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db, "foreign_keys"), 1);
   EXPECT_EQ(pragma(db, "application_id"), kApplicationId);
@@ -230,6 +230,32 @@ TEST(Database, MigratesFromVersionSixKeepingAWholeStoredRegistration) {
   next.x_mm = next.y_mm = next.stage_x_mm = next.stage_y_mm = 30.0;
   repo.insert_surface_contact(1, next);
   EXPECT_FALSE(repo.list_surface_contacts(1)[2].recorded_at.empty());
+}
+
+TEST(Database, MigratesFromVersionNineKeepingScansWithoutARig) {
+  ScratchDir dir;
+  const auto path = dir / "v9.db";
+  {
+    SQLite::Database raw(path.string(), SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    migrate(raw, path.string(), 9);
+    ASSERT_EQ(pragma(raw, "user_version"), 9);
+    raw.exec(
+        "INSERT INTO scans (uuid, started_at, status, config_text, config_hash, software_version) "
+        "VALUES ('u-9', '2026-12-01T00:00:00.000Z', 'complete', 'a = 9', 'h', '0.0.9')");
+  }
+  Database db = Database::open(path, {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+  Repository repo(db);
+  const auto old = repo.find_scan_by_uuid("u-9");
+  ASSERT_TRUE(old.has_value());
+  EXPECT_EQ(old->rig, "") << "which rig ran a scan stored before version 10 is not known";
+  NewScan scan;
+  scan.rig = "bench-2";
+  scan.config_text = "a = 10";
+  const auto id = repo.create_scan(scan);
+  EXPECT_EQ(repo.get_scan(id)->rig, "bench-2");
+  ASSERT_EQ(repo.list_scans("bench-2").size(), 1u);
+  EXPECT_EQ(repo.list_scans("").size(), 1u);
 }
 
 TEST(Database, NewerVersionIsRefusedAndFileLeftByteIdentical) {

@@ -220,6 +220,31 @@ TEST(PgDatabase, ANewerSchemaIsRefusedAndLeftUntouched) {
   EXPECT_EQ(schema.query_int("SELECT version FROM " + schema.name() + ".palpate_schema"), 99);
 }
 
+TEST(PgDatabase, MigratesFromVersionNineKeepingScansWithoutARig) {
+  PALP_REQUIRE_PG_SERVER();
+  PgScratchSchema schema;
+  { Database db = Database::open(schema.uri()); }
+  // Version 9 as its migration left it: no rig column, no index on it.
+  const std::string s = schema.name();
+  schema.exec("DROP INDEX " + s + ".scans_by_rig; ALTER TABLE " + s + ".scans DROP COLUMN rig; UPDATE " + s +
+              ".palpate_schema SET version = 9");
+  schema.exec("INSERT INTO " + s +
+              ".scans (uuid, started_at, status, config_text, config_hash, software_version) VALUES ('u-9', "
+              "'2026-12-01T00:00:00.000Z', 'complete', 'a = 9', 'h', '0.0.9')");
+  Database db = Database::open(schema.uri(), {.mode = OpenOptions::Mode::kExisting});
+  EXPECT_EQ(db.schema_version(), latest_schema_version());
+  EXPECT_EQ(schema.query_int("SELECT version FROM " + s + ".palpate_schema"), latest_schema_version());
+  Repository repo(db);
+  const auto old = repo.find_scan_by_uuid("u-9");
+  ASSERT_TRUE(old.has_value());
+  EXPECT_EQ(old->rig, "");
+  NewScan scan = small_scan();
+  scan.rig = "bench-2";
+  const auto id = repo.create_scan(scan);
+  EXPECT_EQ(repo.get_scan(id)->rig, "bench-2");
+  EXPECT_EQ(repo.list_scans("bench-2").size(), 1u);
+}
+
 TEST(PgDatabase, AnEmptySchemaIsCreatedOnlyByAWriter) {
   PALP_REQUIRE_PG_SERVER();
   PgScratchSchema schema;

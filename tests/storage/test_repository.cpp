@@ -310,6 +310,28 @@ TEST_P(RepositoryTest, ListScansNewestFirstWithSampleCounts) {
   EXPECT_NE(list[0].scan.uuid, list[1].scan.uuid);
 }
 
+TEST_P(RepositoryTest, EachScanKeepsItsRigAndTheListingFiltersByRig) {
+  Database db = Database::open(target("a.db"));
+  Repository repo(db);
+  NewScan on_a = example_scan();
+  on_a.rig = "rig-a";
+  NewScan on_b = example_scan();
+  on_b.rig = "rig-b";
+  const auto a1 = repo.create_scan(on_a);
+  const auto b1 = repo.create_scan(on_b);
+  const auto a2 = repo.create_scan(on_a);
+  EXPECT_EQ(repo.get_scan(b1)->rig, "rig-b");
+  EXPECT_EQ(repo.find_scan_by_uuid(repo.get_scan(a1)->uuid)->rig, "rig-a");
+  const auto only_a = repo.list_scans("rig-a");
+  ASSERT_EQ(only_a.size(), 2u);
+  EXPECT_EQ(only_a[0].scan.id, a2);
+  EXPECT_EQ(only_a[1].scan.id, a1);
+  EXPECT_EQ(only_a[0].scan.rig, "rig-a");
+  EXPECT_EQ(repo.list_scans("rig-b").size(), 1u);
+  EXPECT_TRUE(repo.list_scans("rig-c").empty());
+  EXPECT_EQ(repo.list_scans().size(), 3u);
+}
+
 TEST_P(RepositoryTest, EventsAreLoggedInOrder) {
   Database db = Database::open(target("a.db"));
   Repository repo(db);

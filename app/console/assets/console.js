@@ -377,7 +377,7 @@ async function refreshHistory() {
     const tr = document.createElement('tr');
     tr.dataset.id = s.id;
     if (state.selected === s.id) tr.className = 'selected';
-    [s.id, s.status, s.sample, s.operator, s.started_at.replace('T', ' ').slice(0, 19),
+    [s.id, s.status, s.rig || '-', s.sample, s.operator, s.started_at.replace('T', ' ').slice(0, 19),
       s.strategy === 'continuous' ? `${s.readings} readings` : `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
       const td = document.createElement('td'); td.textContent = v; tr.appendChild(td);
     });

@@ -1,5 +1,7 @@
 #include "palp/mapping/scan/scan_config.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -199,8 +201,17 @@ TareConfig read_tare(StrictTable t) {
   return c;
 }
 
+// The default rig name: the computer that drives the rig is the rig as a lab tells them apart.
+std::string host_name() {
+  std::array<char, 256> buffer{};
+  if (::gethostname(buffer.data(), buffer.size() - 1) != 0 || buffer[0] == '\0') return "localhost";
+  return buffer.data();
+}
+
 SessionConfig read_session(StrictTable t) {
   SessionConfig s;
+  s.rig = t.string(kScanRig) ? plain_text(t, kScanRig, false) : host_name();
+  if (s.rig.empty()) throw ConfigError(t.key(kScanRig), "must not be empty, got \"\"");
   s.operator_name = plain_text(t, kOperator, false);
   s.sample_name = plain_text(t, kSample, false);
   s.notes = plain_text(t, kNotes, true);

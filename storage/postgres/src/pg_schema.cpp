@@ -219,10 +219,16 @@ CREATE TABLE curve_readings (
 CREATE INDEX curve_readings_by_sample ON curve_readings (sample_id, id);
 )sql";
 
+// Version 10, as the SQLite migration 10: the rig that ran each scan (empty: stored before).
+constexpr std::string_view kV10 = R"sql(
+ALTER TABLE scans ADD COLUMN rig TEXT NOT NULL DEFAULT '';
+CREATE INDEX scans_by_rig ON scans (rig, id);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV9};
+  static const std::vector<std::string_view> all = {kV9, kV10};
   return all;
 }
 

@@ -263,10 +263,17 @@ constexpr std::string_view kV9 = R"sql(
 ALTER TABLE surface_contacts ADD COLUMN contact_sigma_mm REAL;
 )sql";
 
+// Version 10: several rigs write scans into one database, and each scan names the rig that ran
+// it ([scan] rig). Scans stored before have none (empty text): which rig ran them is not known.
+constexpr std::string_view kV10 = R"sql(
+ALTER TABLE scans ADD COLUMN rig TEXT NOT NULL DEFAULT '';
+CREATE INDEX scans_by_rig ON scans (rig, id);
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8, kV9};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8, kV9, kV10};
   return all;
 }
 

@@ -1,6 +1,9 @@
 // The scan configuration: defaults, the fixtures, and every bad-config case.
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -78,6 +81,9 @@ TEST(ScanConfig, MinimalFileTakesDocumentedDefaults) {
   EXPECT_EQ(c.tare.readings, 16);
   EXPECT_EQ(c.scan.strategy, Strategy::kRaster);
   EXPECT_EQ(c.scan.operator_name, "");
+  std::array<char, 256> host{};
+  ASSERT_EQ(::gethostname(host.data(), host.size() - 1), 0);
+  EXPECT_EQ(c.scan.rig, host.data()) << "a scan names the computer that ran it when [scan] rig is not set";
 }
 
 TEST(ScanConfig, DefaultContactNormalIsStageZInBaseFrame) {
@@ -119,6 +125,7 @@ readings = 4
 [tare]
 policy = "every_point"
 [scan]
+rig = "bench-3"
 operator = "ada"
 sample = "strip"
 notes = "n"
@@ -139,6 +146,7 @@ seed_spacing_mm = 5
   EXPECT_EQ(c.probe.on_safety_limit, SafetyPolicy::kAbort);
   EXPECT_EQ(c.probe.readings, 4);
   EXPECT_EQ(c.tare.policy, TarePolicy::kEveryPoint);
+  EXPECT_EQ(c.scan.rig, "bench-3");
   EXPECT_EQ(c.scan.operator_name, "ada");
   EXPECT_EQ(c.scan.sample_name, "strip");
   EXPECT_EQ(c.scan.strategy, Strategy::kAdaptive);
@@ -333,6 +341,7 @@ TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
       {"notes = \"a\\u007fb\"", "scan.notes"},
       {"notes = \"a\\u0085b\"", "scan.notes"},  // C1 control (NEL)
       {"notes = \"a\\rb\"", "scan.notes"},
+      {"rig = \"a\\u001bb\"", "scan.rig"},
   };
   for (const auto& [line, key] : bad) {
     SCOPED_TRACE(line);
@@ -345,6 +354,12 @@ TEST(ScanConfig, ScanStringsRefuseControlCharacters) {
                                          "[scan]\noperator = \"Zoë Ångström\"\nnotes = \"a\\tb\\nc\"\n");
   EXPECT_EQ(c.scan.operator_name, "Zoë Ångström");
   EXPECT_EQ(c.scan.notes, "a\tb\nc");
+}
+
+TEST(ScanConfig, AnEmptyRigNameIsRefused) {
+  const auto e = expect_config_error(std::string(kMinimal) + "[scan]\nrig = \"\"\n");
+  EXPECT_EQ(e.key(), "scan.rig");
+  EXPECT_THAT(e.reason(), HasSubstr("must not be empty"));
 }
 
 TEST(ScanConfig, AnArrayOfOneElementIsCountedInTheSingular) {

@@ -53,6 +53,8 @@ TEST(ScanStart, RowRecordsTheConfigAndThePlannedPoints) {
   const auto scan = repo.get_scan(id);
   ASSERT_TRUE(scan);
   EXPECT_EQ(scan->status, storage::ScanStatus::kRunning);
+  EXPECT_FALSE(config.scan.rig.empty());
+  EXPECT_EQ(scan->rig, config.scan.rig);
   EXPECT_EQ(scan->operator_name, config.scan.operator_name);
   EXPECT_EQ(scan->sample_name, config.scan.sample_name);
   EXPECT_EQ(scan->notes, config.scan.notes);

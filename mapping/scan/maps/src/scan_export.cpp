@@ -68,6 +68,7 @@ json scan_json(const storage::ScanRecord& s) {
           {"status", storage::to_string(s.status)},
           {"started_at", s.started_at},
           {"finished_at", s.finished_at.empty() ? json(nullptr) : json(s.finished_at)},
+          {"rig", s.rig},
           {"operator", s.operator_name},
           {"sample", s.sample_name},
           {"notes", s.notes},

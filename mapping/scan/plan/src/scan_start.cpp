@@ -25,6 +25,7 @@ ScanStart prepare_scan(const ScanConfig& config) {
 std::int64_t create_scan_row(storage::Repository& repository, const ScanConfig& config,
                              const ProbeSequence& sequence, std::string_view software_version) {
   storage::NewScan scan;
+  scan.rig = config.scan.rig;
   scan.operator_name = config.scan.operator_name;
   scan.sample_name = config.scan.sample_name;
   scan.notes = config.scan.notes;

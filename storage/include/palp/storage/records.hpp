@@ -36,6 +36,7 @@ inline constexpr std::array<const char*, 7> kNames = {
 
 // What the caller supplies to start a scan.
 struct NewScan {
+  std::string rig;  // the rig that runs the scan ([scan] rig): several share one database
   std::string operator_name;
   std::string sample_name;
   std::string notes;
@@ -56,6 +57,7 @@ struct ScanRecord {
   std::string started_at;   // UTC, ISO 8601 with milliseconds: 2026-12-12T05:21:33.123Z
   std::string finished_at;  // empty while running
   ScanStatus status = ScanStatus::kRunning;
+  std::string rig;  // the rig that ran it; empty for scans stored before schema version 10
   std::string operator_name;
   std::string sample_name;
   std::string notes;

@@ -24,8 +24,8 @@ class Repository {
   void set_status(std::int64_t scan_id, ScanStatus status);
   std::optional<ScanRecord> get_scan(std::int64_t scan_id);
   std::optional<ScanRecord> find_scan_by_uuid(const std::string& uuid);
-  // Newest first.
-  std::vector<ScanListing> list_scans();
+  // Newest first; with a rig, only the scans that rig ran.
+  std::vector<ScanListing> list_scans(const std::optional<std::string>& rig = std::nullopt);
 
   // Inserts and commits one sample with its force-indentation curve (empty: none), in one
   // transaction; returns its id. A second sample for the same scan and grid point throws

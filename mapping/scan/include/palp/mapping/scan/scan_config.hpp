@@ -111,6 +111,7 @@ struct TareConfig {
 };
 
 struct SessionConfig {
+  std::string rig;  // keys::kScanRig; the host name when the config names none
   std::string operator_name;
   std::string sample_name;
   std::string notes;

@@ -217,7 +217,12 @@ inline constexpr Key kMaxHoldS{
     .range = {0.0, kMaxHoldLimitS},
     .fallback = 300.0,
     .doc = "a feed hold longer than this ends the scan once released (0: any hold)"};
-inline constexpr Key kScanKeys[] = {kOperator, kSample, kNotes, kStrategy, kMaxHoldS};
+inline constexpr Key kScanRig{.name = "rig",
+                              .type = Type::kString,
+                              .default_text = "the host name",
+                              .doc = "the rig's name stored with each scan, for several rigs on one database",
+                              .range_note = "not empty, no control characters"};
+inline constexpr Key kScanKeys[] = {kScanRig, kOperator, kSample, kNotes, kStrategy, kMaxHoldS};
 inline constexpr KeyTable kScanTable{"scan", "the session", kScanKeys};
 
 inline constexpr Key kCalibrationRig{.name = "rig",
