@@ -12,6 +12,7 @@ target_link_libraries(palp_test_support PUBLIC palp::devices Eigen3::Eigen GTest
                       PRIVATE palp_warnings)
 target_compile_definitions(palp_test_support PUBLIC
   PALP_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
+  PALP_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   PALP_PALPATE_EXE="$<TARGET_FILE:palpate>")
 
 # The throwaway PostgreSQL 15 cluster of the suites that also run on PostgreSQL: started once

@@ -4,6 +4,8 @@
 #                                   socket in that folder and an OS-chosen 127.0.0.1 port, and
 #                                   write STATE_DIR/uri (the test role's URI) and STATE_DIR/dir
 #   pg_cluster.sh stop STATE_DIR    stop it (immediate) and remove its folder
+#   pg_cluster.sh crash STATE_DIR   stop it as a lost server does (immediate), keeping its data
+#   pg_cluster.sh restart STATE_DIR start a crashed cluster again, on the same port
 # The server refuses to run as root, so as root it runs as the postgres system user. A watchdog
 # stops the cluster when the process that started it (ctest) ends, so an interrupted run leaves
 # no server behind. Roles: palpate_test (trust on 127.0.0.1; owns the database palpate_test) and
@@ -26,9 +28,23 @@ stop_cluster() {
   rm -f "$state/dir" "$state/uri" "$state/port"
 }
 
+server_options() {
+  echo "-c listen_addresses=127.0.0.1 -c port=$1 -c unix_socket_directories=$2 -c fsync=off -c max_connections=200"
+}
+
 case "$cmd" in
   stop)
     stop_cluster
+    ;;
+  crash)
+    dir=$(cat "$state/dir")
+    "${run_as[@]}" "$bin/pg_ctl" -D "$dir/data" -m immediate -w stop >/dev/null
+    ;;
+  restart)
+    dir=$(cat "$state/dir")
+    port=$(cat "$state/port")
+    "${run_as[@]}" "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 60 -o "$(server_options "$port" "$dir")" \
+      start >/dev/null
     ;;
   start)
     stop_cluster
@@ -48,7 +64,7 @@ HBA
       # A port the OS chose free a moment ago; another process may take it first, so retry.
       port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
       if "${run_as[@]}" "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 60 \
-        -o "-c listen_addresses=127.0.0.1 -c port=$port -c unix_socket_directories=$dir -c fsync=off -c max_connections=200" \
+        -o "$(server_options "$port" "$dir")" \
         start >/dev/null 2>&1; then
         started=yes
         break
@@ -72,7 +88,7 @@ SQL
     echo "pg_cluster.sh: PostgreSQL 15 on 127.0.0.1:$port (socket and data in $dir)"
     ;;
   *)
-    echo "usage: pg_cluster.sh start|stop STATE_DIR" >&2
+    echo "usage: pg_cluster.sh start|stop|crash|restart STATE_DIR" >&2
     exit 2
     ;;
 esac
