@@ -15,7 +15,6 @@
 #include <utility>
 #include <vector>
 
-#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -38,15 +37,14 @@ using ::testing::HasSubstr;
 using testing::run_exe;
 using testing::ScratchDir;
 
-constexpr std::size_t kPoints = 60;       // fixtures/test_kill_resume.toml: 10 x 6 points
-constexpr std::size_t kLongPoints = 180;  // the same grid 18 rows high
+constexpr std::size_t kLongPoints = 180;  // fixtures/test_kill_resume.toml's grid, 18 rows high
 
-// The fixture's scan run by rig `rig`, its grid `rows` high (6 or 18).
-std::string rig_config(const ScratchDir& dir, const std::string& rig, int rows) {
+// The fixture's scan run by rig `rig`, its grid 18 rows high: several seconds of scanning, far
+// longer than a second process takes to start.
+std::string rig_config(const ScratchDir& dir, const std::string& rig) {
   std::string text = testing::read_fixture("test_kill_resume.toml");
   text = testing::replace_once(text, "[scan]\n", "[scan]\nrig = \"" + rig + "\"\n");
-  if (rows != 6)
-    text = testing::replace_once(text, "size_mm = [9, 5]", fmt::format("size_mm = [9, {}]", rows - 1));
+  text = testing::replace_once(text, "size_mm = [9, 5]", "size_mm = [9, 17]");
   const std::string path = dir.file(rig + ".toml");
   testing::write_file(path, text);
   return path;
@@ -96,10 +94,10 @@ TEST(CliPostgresRigs, TwoRigsScanIntoOneDatabaseAtOnce) {
     storage::Database db = storage::Database::open(uri);
   }
   Child a(
-      {PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-a", 6), "--no-map", "--quiet"},
+      {PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-a"), "--no-map", "--quiet"},
       dir.file("a.out"), dir.file("a.err"));
   Child b(
-      {PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-b", 6), "--no-map", "--quiet"},
+      {PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-b"), "--no-map", "--quiet"},
       dir.file("b.out"), dir.file("b.err"));
   // At once: both scans exist, and each has samples, while neither has finished.
   EXPECT_TRUE(::palp::testing::wait_until([&] {
@@ -109,8 +107,8 @@ TEST(CliPostgresRigs, TwoRigsScanIntoOneDatabaseAtOnce) {
   }));
   const auto both_running = stored_scans(uri);
   ASSERT_EQ(both_running.size(), 2u);
-  EXPECT_LT(both_running[0].samples.size(), kPoints) << "the scans ran one after the other";
-  EXPECT_LT(both_running[1].samples.size(), kPoints) << "the scans ran one after the other";
+  EXPECT_LT(both_running[0].samples.size(), kLongPoints) << "the scans ran one after the other";
+  EXPECT_LT(both_running[1].samples.size(), kLongPoints) << "the scans ran one after the other";
   EXPECT_EQ(a.wait_for(std::chrono::seconds(180)), 0) << testing::read_file(dir.file("a.err"));
   EXPECT_EQ(b.wait_for(std::chrono::seconds(180)), 0) << testing::read_file(dir.file("b.err"));
 
@@ -121,7 +119,7 @@ TEST(CliPostgresRigs, TwoRigsScanIntoOneDatabaseAtOnce) {
     SCOPED_TRACE(s.scan.rig);
     rigs.insert(s.scan.rig);
     EXPECT_EQ(s.scan.status, storage::ScanStatus::kComplete);
-    EXPECT_EQ(distinct_points(s.samples).size(), kPoints);
+    EXPECT_EQ(distinct_points(s.samples).size(), kLongPoints);
     for (const auto& sample : s.samples) EXPECT_EQ(sample.scan_id, s.scan.id);
   }
   EXPECT_EQ(rigs, (std::set<std::string>{"rig-a", "rig-b"}));
@@ -132,7 +130,7 @@ TEST(CliPostgresRigs, TwoRigsScanIntoOneDatabaseAtOnce) {
   const auto listed = json::parse(only_b.out)["scans"];
   ASSERT_EQ(listed.size(), 1u);
   EXPECT_EQ(listed[0]["rig"], "rig-b");
-  EXPECT_EQ(listed[0]["samples"].get<std::size_t>(), kPoints);
+  EXPECT_EQ(listed[0]["samples"].get<std::size_t>(), kLongPoints);
 }
 
 // A PostgreSQL cluster of one test, stopped and removed whatever happens.
@@ -174,8 +172,8 @@ TEST(CliPostgresRigs, AServerLostMidScanExitsFourKeepsWhatWasCommittedAndResumes
   const std::string& uri = cluster.uri();
   std::set<std::int64_t> committed;
   {
-    Child child({PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-lost", 18),
-                 "--no-map", "--quiet"},
+    Child child({PALP_PALPATE_EXE, "scan", "--db", uri, "--config", rig_config(dir, "rig-lost"), "--no-map",
+                 "--quiet"},
                 dir.file("run.out"), dir.file("run.err"));
     ASSERT_TRUE(::palp::testing::wait_until(
         [&] { return sample_count(uri) >= 5 || child.wait_for(std::chrono::milliseconds(0)) != -1; }));
