@@ -167,13 +167,17 @@ bool LineStrategy::next(SessionRun& /*run*/) {
   return true;
 }
 
-devices::Status LineStrategy::lift(SessionRun& run) {
+devices::Status LineStrategy::rise_above_surface(SessionRun& run, double gap_mm) {
   auto p = run.rig.stage.position_m();
   if (!p) return p.error();
   const core::Vector3 p_mm = core::m_to_mm(*p);
-  const double z_clear = surface_->surface.height_mm(p_mm.x(), p_mm.y()) - run.config.probe.clearance_mm;
-  auto s = run.rig.stage.move_to(
-      core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_clear))), travel_feed_);
+  const double z = surface_->surface.height_mm(p_mm.x(), p_mm.y()) - gap_mm;
+  return run.rig.stage.move_to(core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z))),
+                               travel_feed_);
+}
+
+devices::Status LineStrategy::lift(SessionRun& run) {
+  auto s = rise_above_surface(run, run.config.probe.clearance_mm);
   if (s) hovering_ = false;
   return s;
 }
@@ -190,14 +194,7 @@ devices::Status LineStrategy::take_tare(SessionRun& run) {
 }
 
 devices::Status LineStrategy::hover_and_retare(SessionRun& run, ContinuousLine& line) {
-  auto p = run.rig.stage.position_m();
-  if (!p) return p.error();
-  const core::Vector3 p_mm = core::m_to_mm(*p);
-  const double z_hover = surface_->surface.height_mm(p_mm.x(), p_mm.y()) - kHoverGapMm;
-  if (auto s = run.rig.stage.move_to(
-          core::mm_to_m(core::Vector3(p_mm.x(), p_mm.y(), std::min(p_mm.z(), z_hover))), travel_feed_);
-      !s)
-    return s;
+  if (auto s = rise_above_surface(run, kHoverGapMm); !s) return s;
   in_contact_ = false;
   hovering_ = true;
   const core::Vector3 start_tau_N = tare_tau_N_;

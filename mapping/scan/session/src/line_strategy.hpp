@@ -52,6 +52,8 @@ class LineStrategy final : public SessionStrategy {
   void report(ScanResult& result) const override;
 
  private:
+  // Raises the tip to `gap_mm` above the fitted surface where the stage stands (never lowers it).
+  devices::Status rise_above_surface(SessionRun& run, double gap_mm);
   // Lifts the tip clear of the surface where the stage stands.
   devices::Status lift(SessionRun& run);
   // Lifts, then moves clear above (x, y).
