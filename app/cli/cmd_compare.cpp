@@ -13,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -20,7 +21,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "palp/core/config_error.hpp"
 #include "palp/mapping/compare/compare.hpp"
+#include "palp/mapping/scan/plan/calibration_choice.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
@@ -48,14 +51,13 @@ struct Row {
 };
 
 Row row_of(const compare::StrategyRun& run) {
-  return {
-      scan::to_string(run.strategy), run.probes, run.probes, run.duration_s, run.score, run.balls_stage_xy_mm,
-      compare::to_json(run),         run.modulus};
+  return {scan::to_string(run.strategy), run.probes, run.probes, run.duration_s, run.score, run.balls_xy_mm,
+          compare::to_json(run),         run.modulus};
 }
 
 Row row_of(const compare::ContinuousRun& run) {
-  return {"continuous", std::nullopt,          run.samples,           run.duration_s,
-          run.score,    run.balls_stage_xy_mm, compare::to_json(run), run.modulus};
+  return {"continuous", std::nullopt,    run.samples,           run.duration_s,
+          run.score,    run.balls_xy_mm, compare::to_json(run), run.modulus};
 }
 
 // "raster,adaptive": each known name once, in the order given.
@@ -158,7 +160,19 @@ void print_table(const std::vector<Row>& rows, std::ostream& out) {
 
 int run_compare(const CompareOptions& opt, CommandContext& ctx) {
   const std::vector<std::string> strategies = parse_strategies(opt.strategies);
-  const scan::ScanConfig config = scan::load_scan_config(opt.config_path);
+  scan::ScanConfig config = scan::load_scan_config(opt.config_path);
+  // A sample registered with `palpate register` (a turned or curved sample's region is the
+  // sample's) and calibrations live in the database the scans go to: a scratch one has none.
+  const scan::CalibrationConfig& chosen = config.calibration;
+  for (const auto& [key, choice] : {std::pair{"calibration.registration", chosen.registration},
+                                    std::pair{"calibration.kinematics", chosen.kinematics},
+                                    std::pair{"calibration.loadcells", chosen.loadcells}}) {
+    if (choice.selected() && opt.db_path.empty())
+      throw core::ConfigError(key,
+                              "chooses a stored record: give --db with the database that holds it "
+                              "(for a registration, the one `palpate register --db` wrote)");
+  }
+  scan::apply_calibrations_from_file(config, opt.db_path);
   // Checked before anything runs, so that a bad [adaptive] table or real devices exit 2.
   (void)compare::simulated_variant(config, scan::Strategy::kAdaptive);
 

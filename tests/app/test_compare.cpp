@@ -131,6 +131,34 @@ TEST(CompareCommand, ContinuousPalpationInATenthOfTheRastersTime) {
   EXPECT_LE(continuous.at("max_error_mm").get<double>(), 0.5);
 }
 
+// A turned, curved sample whose region is the sample's: compare takes the registration from the
+// database `palpate register` wrote, and scores the peaks where the balls lie on the sample
+// ((12, 15) and (27, 15)). Without the registration the region was read as stage coordinates,
+// off the sample: every strategy missed both balls (and the raster searched 29 s a point).
+TEST(CompareCommand, ARegisteredSampleIsComparedInItsOwnCoordinates) {
+  ScratchDir dir;
+  const std::string config = kFixtures + "/curved_phantom.toml";
+  const std::string db = dir.file("curved.db");
+  {
+    const auto r = run_cli({"compare", "--config", config, "--strategies", "raster"});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("calibration.registration: chooses a stored record: give --db"));
+    EXPECT_EQ(r.out, "");
+  }
+  ASSERT_EQ(run_cli({"register", "--config", config, "--db", db}).code, 0);
+  const auto r =
+      run_cli({"compare", "--config", config, "--db", db, "--strategies", "raster,continuous", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* strategy : {"raster", "continuous"}) {
+    const auto& s = j.at(strategy);
+    EXPECT_EQ(s.at("peaks_found").get<int>(), 2) << strategy;
+    EXPECT_EQ(s.at("missed").get<int>(), 0) << strategy;
+    EXPECT_EQ(s.at("false_peaks").get<int>(), 0) << strategy;
+    EXPECT_LE(s.at("max_error_mm").get<double>(), 0.5) << strategy;
+  }
+}
+
 TEST(CompareCommand, BadStrategiesExitTwoNamingTheFlag) {
   for (const char* list : {"raster,bogus", "raster,raster", ""}) {
     const auto r = run_cli({"compare", "--config", kSmall, "--strategies", list});

@@ -37,21 +37,21 @@ toml::table& subtable(toml::table& parent, const char* name) {
 
 }  // namespace
 
-PeakScore score_peaks(std::span<const field::Peak> peaks, std::span<const Eigen::Vector2d> balls_stage_xy_mm,
+PeakScore score_peaks(std::span<const field::Peak> peaks, std::span<const Eigen::Vector2d> balls_xy_mm,
                       const PeakMatchOptions& options) {
   PeakScore s;
   s.peaks_found = static_cast<int>(peaks.size());
-  s.balls = static_cast<int>(balls_stage_xy_mm.size());
-  s.errors_mm.assign(balls_stage_xy_mm.size(), std::nullopt);
+  s.balls = static_cast<int>(balls_xy_mm.size());
+  s.errors_mm.assign(balls_xy_mm.size(), std::nullopt);
   struct Pair {
     double distance_mm;
     std::size_t ball;
     std::size_t peak;
   };
   std::vector<Pair> pairs;
-  for (std::size_t b = 0; b < balls_stage_xy_mm.size(); ++b) {
+  for (std::size_t b = 0; b < balls_xy_mm.size(); ++b) {
     for (std::size_t p = 0; p < peaks.size(); ++p) {
-      const double d = (Eigen::Vector2d(peaks[p].x_mm, peaks[p].y_mm) - balls_stage_xy_mm[b]).norm();
+      const double d = (Eigen::Vector2d(peaks[p].x_mm, peaks[p].y_mm) - balls_xy_mm[b]).norm();
       if (d <= options.false_beyond_mm) pairs.push_back({d, b, p});
     }
   }
@@ -84,7 +84,14 @@ scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strateg
   std::ostringstream text;
   text << "# " << config.source << ", strategy \"" << to_string(strategy) << "\", instant simulated clock\n"
        << toml::toml_formatter(root) << "\n";
-  return scan::parse_scan_config(text.str(), fmt::format("{} ({})", config.source, to_string(strategy)));
+  scan::ScanConfig variant =
+      scan::parse_scan_config(text.str(), fmt::format("{} ({})", config.source, to_string(strategy)));
+  // The stored records already applied to `config` (calibration_choice.hpp writes these).
+  variant.calibration = config.calibration;
+  variant.robot.parameters = config.robot.parameters;
+  variant.loadcells.gain_g_per_count = config.loadcells.gain_g_per_count;
+  variant.loadcells.offset_counts = config.loadcells.offset_counts;
+  return variant;
 }
 
 namespace {
@@ -125,6 +132,17 @@ ModulusSummary modulus_of(const scan::ScanConfig& cfg, scan::MapInput input) {
   return out;
 }
 
+// The simulator's ball centres where the scan's map places them: through the registration's
+// inverse when the scan's region is the sample's.
+std::vector<Eigen::Vector2d> balls_in_scan_frame(const scan::ScanConfig& cfg, const SimulatedScan& sim) {
+  std::vector<Eigen::Vector2d> out;
+  for (const Eigen::Vector2d& b : sim.opened->simulator->world().inclusion_stage_xy_mm()) {
+    const rig::Array2 xy = scan::scan_xy_mm(cfg.calibration, b.x(), b.y());
+    out.emplace_back(xy[0], xy[1]);
+  }
+  return out;
+}
+
 }  // namespace
 
 StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strategy strategy,
@@ -138,7 +156,7 @@ StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strateg
   run.end = sim.result.end;
   // The balls' stage XY depend on the robot's pose (the tip's place): read them now that the
   // session holds psi, not at power-up (straight robot).
-  run.balls_stage_xy_mm = sim.opened->simulator->world().inclusion_stage_xy_mm();
+  run.balls_xy_mm = balls_in_scan_frame(sim.life->config(), sim);
   run.probes = sim.result.total_samples;
   run.duration_s = sim.result.physical_duration_s;
   // Mapped as `palpate map` maps the stored scan: an adaptive scan's posterior mean from its
@@ -146,7 +164,7 @@ StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strateg
   const auto samples = sim.life->repository().list_samples(sim.life->scan_id());
   run.peaks =
       scan::build_scan_maps(sim.life->config(), scan::map_input(sim.life->config(), samples)).stiffness.peaks;
-  run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.score = score_peaks(run.peaks, run.balls_xy_mm, match);
   run.modulus = modulus_of(sim.life->config(), scan::map_input(sim.life->config(), samples));
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
@@ -159,7 +177,7 @@ ContinuousRun run_simulated_continuous(const scan::ScanConfig& config, const std
   SimulatedScan sim;
   run_simulated(sim, cfg, db_path);
   ContinuousRun run;
-  run.balls_stage_xy_mm = sim.opened->simulator->world().inclusion_stage_xy_mm();
+  run.balls_xy_mm = balls_in_scan_frame(sim.life->config(), sim);
   storage::Repository& repository = sim.life->repository();
   const scan::StoredContinuous stored = scan::load_continuous(repository, sim.life->scan_id());
   run.samples = static_cast<int>(stored.readings.size());
@@ -171,7 +189,7 @@ ContinuousRun run_simulated_continuous(const scan::ScanConfig& config, const std
   const scan::ContinuousBins bins = scan::bin_stored(cfg, stored);
   run.peaks =
       field::build_stiffness_map(field::StiffnessGrid::from_records(grid, bins.stiffness.records())).peaks;
-  run.score = score_peaks(run.peaks, run.balls_stage_xy_mm, match);
+  run.score = score_peaks(run.peaks, run.balls_xy_mm, match);
   run.modulus = modulus_of(cfg, scan::map_input(repository, *repository.get_scan(sim.life->scan_id())));
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;

@@ -42,7 +42,7 @@ struct PeakScore {
 };
 
 [[nodiscard]] PeakScore score_peaks(std::span<const field::Peak> peaks,
-                                    std::span<const Eigen::Vector2d> balls_stage_xy_mm,
+                                    std::span<const Eigen::Vector2d> balls_xy_mm,
                                     const PeakMatchOptions& options = {});
 
 // Young's modulus on the same grid (docs/measurement.md): the median of the measured points and
@@ -59,7 +59,8 @@ struct StrategyRun {
   double duration_s = 0.0;  // simulated physical duration of the scan
   double host_s = 0.0;      // wall time on this computer (scan and map)
   std::vector<field::Peak> peaks;
-  std::vector<Eigen::Vector2d> balls_stage_xy_mm;  // ground truth
+  // Ground truth, in the scan's coordinates (the sample's when the scan runs with a registration).
+  std::vector<Eigen::Vector2d> balls_xy_mm;  // as StrategyRun's
   PeakScore score;
   ModulusSummary modulus;
 };
@@ -89,7 +90,7 @@ struct ContinuousRun {
   double registration_s = 0.0;  // of it, the surface registration
   double host_s = 0.0;
   std::vector<field::Peak> peaks;
-  std::vector<Eigen::Vector2d> balls_stage_xy_mm;
+  std::vector<Eigen::Vector2d> balls_xy_mm;
   PeakScore score;
   ModulusSummary modulus;
 };
