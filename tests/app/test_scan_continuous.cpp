@@ -76,7 +76,7 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, done)) << r.out;
   const long readings = std::stol(m[1]);
-  EXPECT_GT(readings, 11 * 40) << "12 mm at 15 mm/s and 80 Hz: about 60 a line";
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 30 mm/s and 80 Hz: about 30 a line";
   EXPECT_TRUE(fs::exists(dir.file("scan_1.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_friction.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_bins.csv")));
@@ -182,7 +182,7 @@ TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
   const json raster = json::parse(run_cli({"plan", "--config", dir.file("r.toml"), "--json"}).out);
   EXPECT_LT(j["estimated_seconds"].get<double>(), 0.5 * raster["estimated_seconds"].get<double>());
   const auto text = run_cli({"plan", "--config", dir.file("c.toml")});
-  EXPECT_THAT(text.out, HasSubstr("sliding    11 lines along y at 15 mm/s, registration on 9 lattice points"))
+  EXPECT_THAT(text.out, HasSubstr("sliding    11 lines along y at 30 mm/s, registration on 9 lattice points"))
       << text.out;
 }
 

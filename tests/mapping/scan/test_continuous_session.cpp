@@ -63,7 +63,7 @@ TEST(ContinuousSession, StoresTheRegistrationAndEveryLineWithItsReadings) {
     EXPECT_EQ(lines[i].line_index, static_cast<int>(i));
     EXPECT_EQ(lines[i].axis, "y");
     EXPECT_EQ(lines[i].flags, 0u);
-    EXPECT_GT(lines[i].reading_count, 20) << "6 mm at 15 mm/s and 80 Hz";
+    EXPECT_GT(lines[i].reading_count, 20) << "6 mm at 30 mm/s and 80 Hz";
     EXPECT_LT(lines[i].started_s, lines[i].finished_s);
     readings += lines[i].reading_count;
   }
@@ -251,13 +251,13 @@ TEST(ContinuousSession, TheForceLimitFlagsTheLineAndAbortsByPolicy) {
   }
 }
 
-// The operator presses feed hold `delay` after the `nth` move at the sliding feed (F900: 15 mm/s;
+// The operator presses feed hold `delay` after the `nth` move at the sliding feed (F1800: 30 mm/s;
 // the 1st slides line 0, the 2nd steps over to line 1, the 3rd slides line 1) arrives,
 // and cycle start `release` later.
 devices::sim::GrblFaults hold_while_sliding(std::size_t nth, std::chrono::milliseconds delay,
                                             std::chrono::milliseconds release) {
   devices::sim::GrblFaults f;
-  f.hold_match = devices::sim::LinePattern("G1.*F900");
+  f.hold_match = devices::sim::LinePattern("G1.*F1800");
   f.hold_count = nth;
   f.hold_delay = delay;
   f.hold_release = release;
@@ -267,7 +267,7 @@ devices::sim::GrblFaults hold_while_sliding(std::size_t nth, std::chrono::millis
 TEST(ContinuousSession, AFeedHoldWhileSlidingFlagsItsReadingsAndLeavesThemOutOfTheMap) {
   using namespace std::chrono_literals;
   ScanHarness h(continuous_one_ball());
-  h.sim().set_faults(devices::sim::kStage, hold_while_sliding(3, 150ms, 1000ms));
+  h.sim().set_faults(devices::sim::kStage, hold_while_sliding(3, 100ms, 1000ms));
   const std::atomic<bool> never{false};
   bool told_paused = false;
   const ScanResult r = h.run_continuous(never, [&](const ScanProgress& p) { told_paused |= p.paused; });
@@ -305,7 +305,7 @@ TEST(ContinuousSession, AFeedHoldWhileSlidingFlagsItsReadingsAndLeavesThemOutOfT
 TEST(ContinuousSession, AHoldLongerThanMaxHoldEndsTheScanInterruptedAndTheLineIsSlidAgain) {
   using namespace std::chrono_literals;
   ScanHarness h(testing::edit(continuous_one_ball(), "[scan]\n", "[scan]\nmax_hold_s = 0.5\n"));
-  h.sim().set_faults(devices::sim::kStage, hold_while_sliding(3, 150ms, 2000ms));
+  h.sim().set_faults(devices::sim::kStage, hold_while_sliding(3, 100ms, 2000ms));
   const std::atomic<bool> never{false};
   const ScanResult first = h.run_continuous(never);
   EXPECT_EQ(first.end, ScanEnd::kInterrupted);

@@ -255,8 +255,10 @@ inline constexpr Key kSpeed{
     .name = "speed_mm_per_s",
     .unit = "mm/s",
     .range = {devices::kGrblMinFeedMmPerMin / 60.0, kMaxSlidingSpeedMmPerS},
-    .fallback = 15.0,
-    .doc = "sliding speed along the lines (the default is capped at the stage's X/Y max rate)",
+    .fallback = 30.0,
+    .doc =
+        "sliding speed along the lines (the default is capped at the stage's X/Y max rate; at 80 Hz a "
+        "reading every 0.375 mm, so that every 0.5 mm bin gets one)",
     .range_note = "<= the stage's X/Y max rate"};
 inline constexpr Key kBinMm{
     .name = "bin_mm",

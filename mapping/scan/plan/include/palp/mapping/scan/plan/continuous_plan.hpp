@@ -20,7 +20,7 @@ namespace palp::scan {
 inline constexpr double kHoverGapMm = 0.3;
 
 struct ContinuousOptions {
-  double speed_mm_per_s = 15.0;  // sliding speed along the lines
+  double speed_mm_per_s = 30.0;  // sliding speed along the lines
   double bin_mm = 0.5;           // along-line bin of the map (ReadingBins)
   SurfaceRegistrationOptions registration;
   field::RowSegmentOptions segments;
