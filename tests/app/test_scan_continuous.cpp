@@ -76,7 +76,7 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, done)) << r.out;
   const long readings = std::stol(m[1]);
-  EXPECT_GT(readings, 11 * 40) << "12 mm at 30 mm/s and 80 Hz: about 30 a line";
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 30 mm/s and 80 Hz: about 30 a line, more with the ramps";
   EXPECT_TRUE(fs::exists(dir.file("scan_1.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_friction.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_bins.csv")));

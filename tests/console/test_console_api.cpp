@@ -600,7 +600,7 @@ TEST(ConsoleServer, RunsAContinuousScanAndServesItsMapsAndReadings) {
   const json scan = wait_for_both_maps(port, id);
   EXPECT_EQ(scan["scan"]["strategy"], "continuous");
   const std::int64_t readings = scan["readings"];
-  EXPECT_GT(readings, 11 * 40) << "12 mm at 15 mm/s and 80 Hz: about 60 a line";
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 30 mm/s and 80 Hz: about 30 a line, more with the ramps";
   EXPECT_EQ(scan["lines"], 11) << "one line along y per grid column";
   EXPECT_EQ(scan["samples"], 0);
   EXPECT_TRUE(contains(map_kinds(scan), "stiffness")) << scan["maps"].dump();
