@@ -23,7 +23,7 @@ add_test(NAME pg_cluster_start COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cl
 add_test(NAME pg_cluster_stop COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster.sh stop ${PALP_PG_STATE})
 set_tests_properties(pg_cluster_start PROPERTIES FIXTURES_SETUP pg_cluster TIMEOUT 120)
 set_tests_properties(pg_cluster_stop PROPERTIES FIXTURES_CLEANUP pg_cluster TIMEOUT 60)
-set(PALP_PG_SUITES palp_storage_tests palp_app_tests)
+set(PALP_PG_SUITES palp_storage_tests palp_app_tests palp_console_tests)
 # The watchdog that stops a cluster whose starter ended (ctest interrupted).
 add_test(NAME pg_cluster_watchdog COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/support/pg_cluster_watchdog_test.sh)
 set_tests_properties(pg_cluster_watchdog PROPERTIES TIMEOUT 120)
@@ -52,7 +52,7 @@ if(PALP_BUILD_TESTS)
   palp_add_suite(palp_adaptive_tests mapping/adaptive palp::adaptive)
   palp_add_suite(palp_rig_tests mapping/rig palp::rig palp::devices_sim palp::config_reader)
   palp_add_suite(palp_scan_tests mapping/scan palp::scan palp::procedures palp::compare palp::devices_sim palp::config)
-  palp_add_suite(palp_console_tests console palp::console Boost::headers)
+  palp_add_suite(palp_console_tests console palp::console palp::storage_pg Boost::headers)
   if(TARGET palp_console_tests)
     add_dependencies(palp_console_tests palpate)
   endif()
@@ -118,4 +118,10 @@ if(PALP_BUILD_TESTS AND EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_cross_origin_test.py
                    $<TARGET_FILE:palpate> ${PROJECT_SOURCE_DIR}/fixtures/test_one_ball.toml)
   set_tests_properties(console_browser_cross_origin PROPERTIES TIMEOUT 300)
+  # Two rigs' scans in one PostgreSQL schema of the test cluster, one still running in another process.
+  add_test(NAME console_browser_rigs
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console/browser_rigs_test.py $<TARGET_FILE:palpate>
+                   ${PROJECT_SOURCE_DIR}/fixtures/test_kill_resume.toml ${CMAKE_BINARY_DIR}/console_rigs.png)
+  set_tests_properties(console_browser_rigs PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED pg_cluster
+                       ENVIRONMENT PALP_TEST_PG_STATE=${PALP_PG_STATE})
 endif()

@@ -18,11 +18,12 @@ DEADLINE_S = 60
 
 
 class Console:
-    """`palpate serve` on a free loopback port, stopped with SIGTERM."""
+    """`palpate serve` on a free loopback port, stopped with SIGTERM; its database `db`, else a
+    file in `folder`."""
 
-    def __init__(self, palpate, folder, *args):
+    def __init__(self, palpate, folder, *args, db=None):
         self.process = subprocess.Popen(
-            [palpate, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
+            [palpate, "serve", "--db", db or os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.process.stdout.readline()
         match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)

@@ -368,19 +368,68 @@ function connect() {
 }
 
 // ---- history
+// The stored count that a scan's map is drawn from: its samples, or a continuous scan's readings.
+const storedOf = (s) => (s.strategy === 'continuous' ? s.readings : s.samples);
+
+// A scan that another process runs (another rig, or a `palpate scan` beside the console): the
+// console hears of it only through what it stores, so its progress is the rows counted.
+function elsewhereCell(s) {
+  const p = s.progress, div = document.createElement('div');
+  div.className = 'elsewhere';
+  div.dataset.done = String(p.done);
+  const bar = document.createElement('div'), fill = document.createElement('div');
+  bar.className = 'progress';
+  fill.style.width = (p.planned ? (100 * p.done / p.planned) : 0).toFixed(1) + '%';
+  bar.appendChild(fill);
+  const text = document.createElement('span');
+  text.className = 'elsewhere-text';
+  text.textContent = `${p.done} / ${p.planned === null ? '?' : p.planned} ${p.unit}` +
+    (p.unit === 'lines' ? `, ${p.readings} readings` : '') + ', running elsewhere';
+  div.append(bar, text);
+  return div;
+}
+
+function fillRigFilter(rigs) {
+  const pick = $('history-rig'), chosen = pick.value;
+  const shown = Array.from(pick.options).slice(1).map((o) => o.value);
+  if (shown.join('\n') === rigs.join('\n')) return;
+  pick.length = 1;
+  for (const rig of rigs) {
+    const o = document.createElement('option');
+    o.value = rig; o.textContent = rig;
+    pick.appendChild(o);
+  }
+  pick.value = rigs.includes(chosen) ? chosen : '';
+}
+
+// Every 5 s, and every second while a listed scan runs elsewhere (nothing else tells of it).
+let historyTimer = null;
 async function refreshHistory() {
+  clearTimeout(historyTimer);
+  historyTimer = setTimeout(refreshHistory, 5000);
+  const rig = $('history-rig').value;
   let d;
-  try { d = await api('GET', '/api/scans'); } catch (e) { return; }
+  try { d = await api('GET', '/api/scans' + (rig ? '?rig=' + encodeURIComponent(rig) : '')); } catch (e) { return; }
+  if (rig !== $('history-rig').value) return;  // the filter changed meanwhile: its own answer follows
+  fillRigFilter(d.rigs || []);
   const tb = $('history-table').querySelector('tbody');
   tb.innerHTML = '';
+  let elsewhere = false;
   for (const s of d.scans) {
     const tr = document.createElement('tr');
     tr.dataset.id = s.id;
+    tr.dataset.rig = s.rig || '';
     if (state.selected === s.id) tr.className = 'selected';
     [s.id, s.status, s.rig || '-', s.sample, s.operator, s.started_at.replace('T', ' ').slice(0, 19),
       s.strategy === 'continuous' ? `${s.readings} readings` : `${s.samples}/${s.planned_points}`, s.strategy].forEach((v) => {
       const td = document.createElement('td'); td.textContent = v; tr.appendChild(td);
     });
+    if (s.running_elsewhere && s.progress) {
+      elsewhere = true;
+      const points = tr.children[6];
+      points.textContent = '';
+      points.appendChild(elsewhereCell(s));
+    }
     const pick = document.createElement('input');
     pick.type = 'checkbox'; pick.className = 'compare-pick'; pick.dataset.id = s.id;
     pick.checked = state.compare.includes(s.id);
@@ -388,10 +437,16 @@ async function refreshHistory() {
     const td = document.createElement('td'); td.appendChild(pick); tr.insertBefore(td, tr.firstChild);
     tr.onclick = () => showScan(s.id);
     tb.appendChild(tr);
+    // The scan in the detail view, grown or ended since it was drawn: drawn again, its map
+    // as far as it goes.
+    const det = state.detail;
+    if (det && det.id === s.id && (det.stored !== storedOf(s) || det.status !== s.status)) showScan(s.id);
   }
   $('btn-compare').disabled = state.compare.length !== 2;
   if (d.running_here && !state.liveId) startLive(d.running_here);
+  if (elsewhere) { clearTimeout(historyTimer); historyTimer = setTimeout(refreshHistory, 1000); }
 }
+$('history-rig').onchange = refreshHistory;
 $('btn-refresh').onclick = refreshHistory;
 
 // ---- two scans' maps side by side, at the colour range covering both
@@ -439,7 +494,7 @@ async function showScan(id) {
   const stored = continuous ? d.readings : d.samples;
   if (!state.detail || state.detail.id !== id) $('curve-view').hidden = true;
   const kind = d.modulus && state.detail && state.detail.kind === 'modulus' ? 'modulus' : 'stiffness';
-  state.detail = { id, stored, kind, area: d.map_area, modulus: d.modulus };
+  state.detail = { id, stored, kind, area: d.map_area, modulus: d.modulus, status: s.status };
   $('map-kind-modulus').disabled = !d.modulus;
   $('map-kind-modulus').parentElement.title = d.modulus
     ? `Young's modulus ${d.modulus.min_kpa.toFixed(1)} .. ${d.modulus.max_kpa.toFixed(1)} kPa over the measured points`
@@ -564,5 +619,4 @@ pollRig();
 refreshHistory();
 setInterval(pollRig, 2000);
 setInterval(drawForces, 1000);  // the strip chart scrolls on between samples
-setInterval(refreshHistory, 5000);
 loadConfigFolder();

@@ -9,12 +9,14 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <variant>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "palp/console/stored_progress.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/scan/maps/sample_curve.hpp"
 #include "palp/mapping/scan/maps/scan_export.hpp"
@@ -273,23 +275,37 @@ ApiResponse asset(const std::string& path) {
   return {200, content_type_of(name), std::string(found->second), {{"Cache-Control", "no-cache"}}};
 }
 
-// GET /api/scans
-ApiResponse scan_list(const std::string& db_path, ScanController& controller) {
+// GET /api/scans[?rig=NAME]: the scans (of that rig only, with one), each with its status live
+// and, while it runs, its progress as its stored rows tell it; the rigs that have scans in the
+// database, whatever the filter; and the scan this console runs.
+ApiResponse scan_list(const std::string& db_path, ScanController& controller,
+                      const std::map<std::string, std::string>& query) {
+  const auto rig = query.find("rig");
+  const std::optional<std::int64_t> here = controller.running_scan();
   std::optional<storage::Database> db = open_scans(db_path);
   json list = json::array();
+  std::set<std::string> rigs;
   if (db) {
     storage::Repository repo(*db);
+    // One query for the list and the rigs: filtering it here costs less than a second query.
     for (auto& l : repo.list_scans()) {
+      if (!l.scan.rig.empty()) rigs.insert(l.scan.rig);
+      if (rig != query.end() && l.scan.rig != rig->second) continue;
       l.scan.status = storage::live_status(db_path, l.scan);
+      const bool running = l.scan.status == storage::ScanStatus::kRunning;
       json j = scan::scan_json(l.scan);
       j["samples"] = l.sample_count;
       j["readings"] = l.reading_count;
+      j["running_elsewhere"] = running && here != l.scan.id;
+      j["progress"] =
+          running ? stored_progress(repo, l.scan, l.sample_count, l.reading_count) : json(nullptr);
       list.push_back(std::move(j));
     }
   }
-  return json_response(
-      200, {{"scans", list},
-            {"running_here", controller.running_scan() ? json(*controller.running_scan()) : json(nullptr)}});
+  return json_response(200, {{"scans", list},
+                             {"rigs", rigs},
+                             {"rig", rig != query.end() ? json(rig->second) : json(nullptr)},
+                             {"running_here", here ? json(*here) : json(nullptr)}});
 }
 
 // GET /api/scans/{id}: the record, its counts, events, maps and peaks, and its configuration.
@@ -332,11 +348,16 @@ ApiResponse scan_details(storage::Repository& repo, const storage::ScanRecord& s
   } catch (const core::ConfigError&) {
     // A stored configuration this version no longer reads: the scan is listed, not mapped.
   }
+  const std::int64_t samples = repo.count_samples(scan.id);
+  const std::int64_t readings = repo.count_readings(scan.id);
   return json_response(200, {{"scan", scan::scan_json(scan)},
+                             {"progress", scan.status == storage::ScanStatus::kRunning
+                                              ? stored_progress(repo, scan, samples, readings)
+                                              : json(nullptr)},
                              {"map_area", area},
                              {"modulus", modulus},
-                             {"samples", repo.count_samples(scan.id)},
-                             {"readings", repo.count_readings(scan.id)},
+                             {"samples", samples},
+                             {"readings", readings},
                              {"lines", repo.list_lines(scan.id).size()},
                              {"events", events},
                              {"maps", maps},
@@ -615,7 +636,8 @@ void Api::add_routes() {
              std::optional<storage::Database> db = open_scans(db_path_);
              return compare_maps(db, c.query, renders_);
            }))
-      .add("GET", "/api/scans", anyone([this](const Call&) { return scan_list(db_path_, controller_); }))
+      .add("GET", "/api/scans",
+           anyone([this](const Call& c) { return scan_list(db_path_, controller_, c.query); }))
       .add("GET", "/api/scans/{id}",
            scan_view([](storage::Repository& repo, const storage::ScanRecord& scan, const Call&) {
              return scan_details(repo, scan);
