@@ -8,8 +8,10 @@
 #   pg_cluster.sh restart STATE_DIR start a crashed cluster again, on the same port
 # The server refuses to run as root, so as root it runs as the postgres system user. A watchdog
 # stops the cluster when the process that started it (ctest) ends, so an interrupted run leaves
-# no server behind. Roles: palpate_test (trust on 127.0.0.1; owns the database palpate_test) and
-# palpate_pw (password 'right-password', scram-sha-256), for the wrong-password test.
+# no server behind. The server runs with fsync off (the suites need no durability against a
+# power cut) unless PALP_PG_FSYNC=on, as a benchmark of commits wants it. Roles: palpate_test
+# (trust on 127.0.0.1; owns the database palpate_test) and palpate_pw (password
+# 'right-password', scram-sha-256), for the wrong-password test.
 set -euo pipefail
 cmd=${1:?start or stop}
 state=${2:?state folder}
@@ -29,7 +31,7 @@ stop_cluster() {
 }
 
 server_options() {
-  echo "-c listen_addresses=127.0.0.1 -c port=$1 -c unix_socket_directories=$2 -c fsync=off -c max_connections=200"
+  echo "-c listen_addresses=127.0.0.1 -c port=$1 -c unix_socket_directories=$2 -c fsync=${PALP_PG_FSYNC:-off} -c max_connections=200"
 }
 
 case "$cmd" in
