@@ -8,7 +8,9 @@
 #include <chrono>
 #include <csignal>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -19,6 +21,7 @@
 #include "palp/console/server.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
 #include "scoped_lock_dir.hpp"
 #include "storage_backends.hpp"
 #include "wait_until.hpp"
@@ -167,6 +170,67 @@ TEST_P(ConsoleRigs, AScanAnotherProcessWritesShowsItsGrowingProgressThenInterrup
   EXPECT_FALSE(ended["running_elsewhere"].get<bool>());
   EXPECT_TRUE(ended["progress"].is_null());
   EXPECT_GE(ended["samples"].get<std::int64_t>(), later["progress"]["done"].get<std::int64_t>());
+}
+
+// A continuous scan counts its lines: of the lines along the axis of its first line (one per
+// grid column along y), none planned while no line is stored (the axis is chosen then).
+TEST_P(ConsoleRigs, AContinuousScanRunningElsewhereCountsItsStoredLines) {
+  const ScopedLockDir locks(dir().file("locks"));
+  std::string config = palp::testing::read_fixture("test_kill_resume.toml");  // a 10 x 6 grid
+  const std::string raster = "strategy = \"raster\"";
+  ASSERT_NE(config.find(raster), std::string::npos);
+  config.replace(config.find(raster), raster.size(), "strategy = \"continuous\"");
+  storage::Database db = storage::Database::open(target());
+  storage::Repository repo(db);
+  storage::NewScan scan;
+  scan.rig = "rig-c";
+  scan.strategy = "continuous";
+  scan.config_text = config;
+  scan.planned_points = 60;
+  const std::int64_t id = repo.create_scan(scan);
+  // This process runs it, as far as the console can tell: it holds the scan's run lock.
+  std::optional<storage::ScanRunLock> lock = storage::ScanRunLock::try_acquire(target(), id, nullptr);
+  ASSERT_TRUE(lock.has_value());
+  const auto server = serve();
+  const auto shown = [&] { return scans_of(server->port(), "/api/scans?rig=rig-c")["scans"].at(0); };
+
+  const json registering = shown();
+  EXPECT_EQ(registering["status"], "running");
+  EXPECT_TRUE(registering["running_elsewhere"].get<bool>());
+  EXPECT_EQ(registering["progress"],
+            json({{"done", 0}, {"planned", nullptr}, {"unit", "lines"}, {"readings", 0}}));
+
+  for (int index = 0; index < 2; ++index) {
+    storage::LineRecord line;
+    line.scan_id = id;
+    line.line_index = index;
+    line.axis = "y";
+    line.segments = 1;
+    line.started_s = index;
+    line.finished_s = index + 0.5;
+    std::vector<storage::ReadingRecord> readings(5);
+    for (auto& r : readings) {
+      r.time_s = index;
+      r.x_mm = r.stage_x_mm = 45.0 + index;
+      r.y_mm = r.stage_y_mm = 19.0;
+      r.stage_z_mm = 24.0;
+      r.tau_g = {1.0, 2.0, 3.0};
+      r.force_n = {0.1, 0.0, 0.4};
+      r.normal_force_n = 0.4;
+      r.friction_force_n = 0.1;
+      r.residual = 0.0;
+    }
+    repo.insert_line(line, readings);
+  }
+  EXPECT_EQ(shown()["progress"], json({{"done", 2}, {"planned", 10}, {"unit", "lines"}, {"readings", 10}}));
+  const Reply details = get(server->port(), "/api/scans/" + std::to_string(id));
+  ASSERT_EQ(details.status, 200) << details.body;
+  EXPECT_EQ(json::parse(details.body)["progress"]["done"], 2);
+
+  lock.reset();  // the process that ran it is gone, its scan still `running` in the table
+  const json left = shown();
+  EXPECT_EQ(left["status"], "interrupted");
+  EXPECT_TRUE(left["progress"].is_null());
 }
 
 PALP_ON_BOTH_BACKENDS(ConsoleRigs);
