@@ -14,7 +14,7 @@ import signal
 import subprocess
 import sys
 
-from browser_support import DEADLINE_S, Console, browser, run_in_scratch_folders, wait_for
+from browser_support import DEADLINE_S, Console, browser, click_fresh, run_in_scratch_folders, wait_for
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select
@@ -121,16 +121,18 @@ def two_rigs_one_database(folder):
         choose_rig(driver, "rig-b")
         wait_for(driver, lambda d: [r[1] for r in rows(d)] == ["rig-b"] and elsewhere_done(d) is not None,
                  "rig B's scan only, running elsewhere")
-        b_id = rows(driver)[0][0]
-        first = elsewhere_done(driver)
+        # (The page draws its rows anew each second: each look is a wait for a whole one.)
+        b_id, _, _, points = wait_for(driver, lambda d: next(iter(rows(d)), None), "rig B's row")
+        assert f"/ {LONG_POINTS} points" in points, points
+        first = wait_for(driver, lambda d: (elsewhere_done(d),) if elsewhere_done(d) is not None else None,
+                         "rig B's progress")[0]
         assert first < LONG_POINTS, first
-        assert f"/ {LONG_POINTS} points" in rows(driver)[0][3], rows(driver)
         # The page goes on counting the other process's samples as they are stored: no reload.
         wait_for(driver, lambda d: (elsewhere_done(d) or 0) > first, "rig B's progress advancing in the page")
         assert long_scan.poll() is None, "rig B's scan ended before the test watched it"
 
         # Its map, as far as it goes, and drawn again as it grows.
-        driver.find_element(By.CSS_SELECTOR, f"#history-table tbody tr[data-id='{b_id}']").click()
+        click_fresh(driver, (By.CSS_SELECTOR, f"#history-table tbody tr[data-id='{b_id}']"))
         wait_for(driver, lambda d: detail_map_samples(d) > 0 and d.execute_script(
             "const i = document.getElementById('detail-map'); return i.complete && i.naturalWidth > 0;"),
             "the map of the scan running elsewhere")

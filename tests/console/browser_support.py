@@ -6,9 +6,11 @@ import re
 import shutil
 import subprocess
 import tempfile
+import time
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
+from selenium.common.exceptions import StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
 
@@ -63,6 +65,17 @@ def wait_for(driver, condition, what, timeout=DEADLINE_S):
     except Exception:
         raise AssertionError(f"timed out waiting for {what}; page says: "
                              f"{driver.find_element(By.TAG_NAME, 'body').text[:2000]}")
+
+
+def click_fresh(driver, locator, attempts=10):
+    """Clicks the element `locator` finds, finding it again if the page re-rendered it."""
+    for _ in range(attempts):
+        try:
+            driver.find_element(*locator).click()
+            return
+        except StaleElementReferenceException:
+            time.sleep(0.1)
+    raise AssertionError(f"{locator} kept being re-rendered")
 
 
 def run_in_scratch_folders(prefix, tests, run):

@@ -20,7 +20,7 @@ import time
 import urllib.error
 import urllib.request
 
-from browser_support import DEADLINE_S, Console, browser, run_in_scratch_folders, wait_for
+from browser_support import DEADLINE_S, Console, browser, click_fresh, run_in_scratch_folders, wait_for
 from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 from selenium.webdriver.common.actions.action_builder import ActionBuilder
 from selenium.webdriver.common.by import By
@@ -36,17 +36,6 @@ def status_of(url, headers=None):
             return r.status
     except urllib.error.HTTPError as e:
         return e.code
-
-
-def click_fresh(driver, locator, attempts=10):
-    """Clicks the element `locator` finds, finding it again if the page re-rendered it."""
-    for _ in range(attempts):
-        try:
-            driver.find_element(*locator).click()
-            return
-        except StaleElementReferenceException:
-            time.sleep(0.1)
-    raise AssertionError(f"{locator} kept being re-rendered")
 
 
 def fresh_text(driver, locator):
