@@ -30,6 +30,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "pg_private_cluster.hpp"
+#include "sliding_reading.hpp"
 
 namespace {
 
@@ -161,21 +162,8 @@ std::vector<storage::CurveReadingRecord> curve_of(int readings) {
 
 std::vector<storage::ReadingRecord> line_readings(int count) {
   std::vector<storage::ReadingRecord> readings;
-  for (int i = 0; i < count; ++i) {
-    storage::ReadingRecord r;
-    r.time_s = 0.02 * i;
-    r.x_mm = 45.0 + 0.06 * i;
-    r.y_mm = 19.0;
-    r.stage_x_mm = r.x_mm;
-    r.stage_y_mm = r.y_mm;
-    r.stage_z_mm = 24.8;
-    r.tau_g = {40.0, 41.0, 42.0};
-    r.force_n = {0.05, 0.01, 0.4};
-    r.normal_force_n = 0.4;
-    r.friction_force_n = 0.05;
-    r.residual = 0.0001;
-    readings.push_back(r);
-  }
+  for (int i = 0; i < count; ++i)
+    readings.push_back(testing::sliding_reading(0.02 * i, 45.0 + 0.06 * i, 19.0));
   return readings;
 }
 
@@ -200,21 +188,21 @@ void reporting_errors(benchmark::State& state, Body&& body) {
   }
 }
 
-void commit_samples(benchmark::State& state, Backend backend) {
-  const int curve_readings = static_cast<int>(state.range(0));
-  const auto target = target_for(
-      backend, std::string("bench_sample_") + name_of(backend) + "_" + std::to_string(curve_readings), state);
+// `commit(repo, scan_id, n)` timed once an iteration, n = 0, 1, ..., into a new scan of
+// `strategy` in a database of its own, `name`; then the median and the p99.
+template <typename Commit>
+void timed_commits(benchmark::State& state, Backend backend, const std::string& name,
+                   const std::string& strategy, Commit&& commit) {
+  const auto target = target_for(backend, name + "_" + name_of(backend), state);
   if (!target) return;
   storage::Database db = storage::Database::open(target->path, target->options);
   storage::Repository repo(db);
-  const std::int64_t scan_id = new_scan(repo, "raster");
-  const auto curve = curve_of(curve_readings);
+  const std::int64_t scan_id = new_scan(repo, strategy);
   std::vector<double> seconds;
   int n = 0;
   for (auto _ : state) {
-    const storage::SampleRecord sample = sample_at(scan_id, n++);
     const auto start = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(repo.insert_sample(sample, curve));
+    commit(repo, scan_id, n++);
     const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
     state.SetIterationTime(took.count());
     seconds.push_back(took.count());
@@ -222,30 +210,27 @@ void commit_samples(benchmark::State& state, Backend backend) {
   report(state, std::move(seconds));
 }
 
+void commit_samples(benchmark::State& state, Backend backend) {
+  const int curve_readings = static_cast<int>(state.range(0));
+  const auto curve = curve_of(curve_readings);
+  timed_commits(state, backend, "bench_sample_" + std::to_string(curve_readings), "raster",
+                [&](storage::Repository& repo, std::int64_t scan_id, int n) {
+                  benchmark::DoNotOptimize(repo.insert_sample(sample_at(scan_id, n), curve));
+                });
+}
+
 void commit_lines(benchmark::State& state, Backend backend) {
-  const int count = static_cast<int>(state.range(0));
-  const auto target = target_for(backend, std::string("bench_line_") + name_of(backend), state);
-  if (!target) return;
-  storage::Database db = storage::Database::open(target->path, target->options);
-  storage::Repository repo(db);
-  const std::int64_t scan_id = new_scan(repo, "continuous");
-  const auto readings = line_readings(count);
-  std::vector<double> seconds;
-  int n = 0;
-  for (auto _ : state) {
-    storage::LineRecord line;
-    line.scan_id = scan_id;
-    line.line_index = n++;
-    line.segments = 1;
-    line.started_s = n;
-    line.finished_s = n + 3.0;
-    const auto start = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(repo.insert_line(line, readings));
-    const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
-    state.SetIterationTime(took.count());
-    seconds.push_back(took.count());
-  }
-  report(state, std::move(seconds));
+  const auto readings = line_readings(static_cast<int>(state.range(0)));
+  timed_commits(state, backend, "bench_line", "continuous",
+                [&](storage::Repository& repo, std::int64_t scan_id, int n) {
+                  storage::LineRecord line;
+                  line.scan_id = scan_id;
+                  line.line_index = n;
+                  line.segments = 1;
+                  line.started_s = n;
+                  line.finished_s = n + 3.0;
+                  benchmark::DoNotOptimize(repo.insert_line(line, readings));
+                });
 }
 
 void BM_CommitSample(benchmark::State& state, Backend backend) {

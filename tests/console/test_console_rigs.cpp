@@ -23,6 +23,7 @@
 #include "palp/storage/repository.hpp"
 #include "palp/storage/run_lock.hpp"
 #include "scoped_lock_dir.hpp"
+#include "sliding_reading.hpp"
 #include "storage_backends.hpp"
 #include "wait_until.hpp"
 
@@ -208,18 +209,9 @@ TEST_P(ConsoleRigs, AContinuousScanRunningElsewhereCountsItsStoredLines) {
     line.segments = 1;
     line.started_s = index;
     line.finished_s = index + 0.5;
-    std::vector<storage::ReadingRecord> readings(5);
-    for (auto& r : readings) {
-      r.time_s = index;
-      r.x_mm = r.stage_x_mm = 45.0 + index;
-      r.y_mm = r.stage_y_mm = 19.0;
-      r.stage_z_mm = 24.0;
-      r.tau_g = {1.0, 2.0, 3.0};
-      r.force_n = {0.1, 0.0, 0.4};
-      r.normal_force_n = 0.4;
-      r.friction_force_n = 0.1;
-      r.residual = 0.0;
-    }
+    std::vector<storage::ReadingRecord> readings;
+    for (int k = 0; k < 5; ++k)
+      readings.push_back(palp::testing::sliding_reading(index + 0.1 * k, 45.0 + index, 19.0 + k));
     repo.insert_line(line, readings);
   }
   EXPECT_EQ(shown()["progress"], json({{"done", 2}, {"planned", 10}, {"unit", "lines"}, {"readings", 10}}));
