@@ -153,6 +153,7 @@ storage::SampleRecord sample_at(std::int64_t scan_id, int n) {
 
 std::vector<storage::CurveReadingRecord> curve_of(int readings) {
   std::vector<storage::CurveReadingRecord> curve;
+  curve.reserve(static_cast<std::size_t>(readings));
   for (int i = 0; i < readings; ++i) {
     const double z = 23.8 + 0.0125 * i;
     curve.push_back({0.01 * i, z, {1.0 + i, 2.0 + i, 3.0 + i}, std::max(0.0, 0.76 * (z - 24.31))});
@@ -162,6 +163,7 @@ std::vector<storage::CurveReadingRecord> curve_of(int readings) {
 
 std::vector<storage::ReadingRecord> line_readings(int count) {
   std::vector<storage::ReadingRecord> readings;
+  readings.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i)
     readings.push_back(testing::sliding_reading(0.02 * i, 45.0 + 0.06 * i, 19.0));
   return readings;

@@ -210,6 +210,7 @@ TEST_P(ConsoleRigs, AContinuousScanRunningElsewhereCountsItsStoredLines) {
     line.started_s = index;
     line.finished_s = index + 0.5;
     std::vector<storage::ReadingRecord> readings;
+    readings.reserve(5);
     for (int k = 0; k < 5; ++k)
       readings.push_back(palp::testing::sliding_reading(index + 0.1 * k, 45.0 + index, 19.0 + k));
     repo.insert_line(line, readings);
