@@ -6,9 +6,11 @@ import re
 import shutil
 import subprocess
 import tempfile
+import time
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
+from selenium.common.exceptions import StaleElementReferenceException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
 
@@ -18,11 +20,12 @@ DEADLINE_S = 60
 
 
 class Console:
-    """`palpate serve` on a free loopback port, stopped with SIGTERM."""
+    """`palpate serve` on a free loopback port, stopped with SIGTERM; its database `db`, else a
+    file in `folder`."""
 
-    def __init__(self, palpate, folder, *args):
+    def __init__(self, palpate, folder, *args, db=None):
         self.process = subprocess.Popen(
-            [palpate, "serve", "--db", os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
+            [palpate, "serve", "--db", db or os.path.join(folder, "console.db"), "--listen", "127.0.0.1:0", *args],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.process.stdout.readline()
         match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
@@ -62,6 +65,17 @@ def wait_for(driver, condition, what, timeout=DEADLINE_S):
     except Exception:
         raise AssertionError(f"timed out waiting for {what}; page says: "
                              f"{driver.find_element(By.TAG_NAME, 'body').text[:2000]}")
+
+
+def click_fresh(driver, locator, attempts=10):
+    """Clicks the element `locator` finds, finding it again if the page re-rendered it."""
+    for _ in range(attempts):
+        try:
+            driver.find_element(*locator).click()
+            return
+        except StaleElementReferenceException:
+            time.sleep(0.1)
+    raise AssertionError(f"{locator} kept being re-rendered")
 
 
 def run_in_scratch_folders(prefix, tests, run):
