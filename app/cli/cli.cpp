@@ -31,6 +31,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
   register_calibration_commands(app, ctx);
   register_calibrate_command(app, ctx);
   register_register_command(app, ctx);
+  register_db_commands(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -23,5 +23,6 @@ void register_serve_command(CLI::App& app, CommandContext& ctx);         // serv
 void register_calibration_commands(CLI::App& app, CommandContext& ctx);  // calibrations, calibration show
 void register_calibrate_command(CLI::App& app, CommandContext& ctx);     // calibrate kinematics|loadcells
 void register_register_command(CLI::App& app, CommandContext& ctx);      // register (the sample's frame)
+void register_db_commands(CLI::App& app, CommandContext& ctx);           // db push (a rig's file to a lab's)
 
 }  // namespace palp::cli

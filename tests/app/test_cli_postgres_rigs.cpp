@@ -22,6 +22,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "pg_private_cluster.hpp"
 #include "pg_test_server.hpp"
 #include "test_cli_scan_support.hpp"
 #include "test_scan_e2e_support.hpp"
@@ -32,6 +33,7 @@ namespace {
 
 using nlohmann::json;
 using ::palp::testing::PgScratchSchema;
+using ::palp::testing::PrivateCluster;
 using testing::Child;
 using ::testing::HasSubstr;
 using testing::run_exe;
@@ -132,38 +134,6 @@ TEST(CliPostgresRigs, TwoRigsScanIntoOneDatabaseAtOnce) {
   EXPECT_EQ(listed[0]["rig"], "rig-b");
   EXPECT_EQ(listed[0]["samples"].get<std::size_t>(), kLongPoints);
 }
-
-// A PostgreSQL cluster of one test, stopped and removed whatever happens.
-class PrivateCluster {
- public:
-  explicit PrivateCluster(const ScratchDir& dir) : state_(dir.file("pg_state")) {
-    // The watchdog watches this test process: killed, it leaves no server behind either.
-    run("PALP_PG_WATCH_PID=" + std::to_string(::getpid()) + " '" + script() + "' start '" + state_ +
-        "' >/dev/null");
-    uri_ = testing::read_file(state_ + "/uri");
-    while (!uri_.empty() && (uri_.back() == '\n')) uri_.pop_back();
-    port_ = testing::read_file(state_ + "/port");
-    while (!port_.empty() && (port_.back() == '\n')) port_.pop_back();
-  }
-  ~PrivateCluster() { std::system(("'" + script() + "' stop '" + state_ + "' >/dev/null 2>&1").c_str()); }
-  PrivateCluster(const PrivateCluster&) = delete;
-  PrivateCluster& operator=(const PrivateCluster&) = delete;
-
-  const std::string& uri() const { return uri_; }
-  const std::string& port() const { return port_; }
-  // The server lost as a crash or a pulled cable loses it: no goodbye to its clients.
-  void crash() { run("'" + script() + "' crash '" + state_ + "'"); }
-  void restart() { run("'" + script() + "' restart '" + state_ + "'"); }
-
- private:
-  static std::string script() { return std::string(PALP_TESTS_DIR) + "/support/pg_cluster.sh"; }
-  static void run(const std::string& command) {
-    if (std::system(command.c_str()) != 0) throw std::runtime_error("failed: " + command);
-  }
-  std::string state_;
-  std::string uri_;
-  std::string port_;
-};
 
 TEST(CliPostgresRigs, AServerLostMidScanExitsFourKeepsWhatWasCommittedAndResumes) {
   PALP_REQUIRE_PG_SERVER();  // the private cluster needs what the shared one needs
