@@ -134,7 +134,7 @@ std::vector<Row> missing_rows(Database& source, Database& target, const TableSpe
 }  // namespace
 
 Pusher::Pusher(Database& source, Database& target, Options options)
-    : source_(source), target_(target), options_(std::move(options)) {
+    : source_(source), target_(target), options_(options) {
   if (same_database(source, target)) {
     throw std::invalid_argument(
         fmt::format("the push's source and target are one database ({}): nothing to copy", target.name()));

@@ -3,6 +3,7 @@
 // read from one database and written to another value for value (times, texts and doubles
 // exactly as stored), so that a pushed row is the source's row but for its ids. A row's parent id
 // (its scan, sample, line or map) is kept apart, since it differs between the two databases.
+// The repositories store a line's readings and a probe's curve through RowBatch too.
 
 #include <cstdint>
 #include <optional>

@@ -12,6 +12,7 @@
 #include "palp/storage/sql/connection.hpp"
 #include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "push_rows.hpp"
 #include "refusal_codes.hpp"
 #include "sql_values.hpp"
 
@@ -42,9 +43,7 @@ constexpr const char* kReadingColumns =
     "force_y_n, force_z_n, normal_force_n, friction_force_n, residual, readings.flags AS flags";
 
 constexpr std::array<const char*, 3> kTauColumns = {"tau_1_g", "tau_2_g", "tau_3_g"};
-constexpr std::array<const char*, 3> kTauParameters = {":tau_1_g", ":tau_2_g", ":tau_3_g"};
 constexpr std::array<const char*, 3> kForceColumns = {"force_x_n", "force_y_n", "force_z_n"};
-constexpr std::array<const char*, 3> kForceParameters = {":force_x_n", ":force_y_n", ":force_z_n"};
 
 // A record's value for a NOT NULL column: NaN would be bound as NULL and infinity stored as
 // if measured, so either is refused before anything is written.
@@ -134,6 +133,20 @@ void bind_contact(sql::Statement& st, std::int64_t scan_id, const SurfaceContact
   bind_real(st, ":contact_z_mm", c.contact_z_mm);
   bind_real(st, ":contact_sigma_mm", c.contact_sigma_mm);
   st.bind(":recorded_at", utc_now_iso8601());
+}
+
+// A reading as the columns of detail::readings_table() take it.
+detail::Row reading_row(const ReadingRecord& r) {
+  detail::Row row;
+  row.values = {r.time_s,         r.x_mm,
+                r.y_mm,           r.stage_x_mm,
+                r.stage_y_mm,     r.stage_z_mm,
+                r.tau_g[0],       r.tau_g[1],
+                r.tau_g[2],       r.force_n[0],
+                r.force_n[1],     r.force_n[2],
+                r.normal_force_n, r.friction_force_n,
+                r.residual,       static_cast<std::int64_t>(r.flags)};
+  return row;
 }
 
 ReadingRecord read_reading(const sql::Statement& st) {
@@ -240,33 +253,10 @@ std::int64_t Repository::insert_line(const LineRecord& line, const std::vector<R
     bind_real(st, ":finished_s", line.finished_s);
     st.bind(":recorded_at", line.recorded_at.empty() ? utc_now_iso8601() : line.recorded_at);
     const std::int64_t line_id = st.insert_id();
-    sql::StatementLoan reading_insert = db_.cached(
-        "INSERT INTO readings (line_id, time_s, x_mm, y_mm, stage_x_mm, stage_y_mm, "
-        "stage_z_mm, tau_1_g, tau_2_g, tau_3_g, force_x_n, force_y_n, force_z_n, "
-        "normal_force_n, friction_force_n, residual, flags) VALUES (:line_id, :time_s, "
-        ":x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :stage_z_mm, :tau_1_g, :tau_2_g, "
-        ":tau_3_g, :force_x_n, :force_y_n, :force_z_n, :normal_force_n, "
-        ":friction_force_n, :residual, :flags)");
-    sql::Statement& rd = *reading_insert;
-    for (const ReadingRecord& r : readings) {
-      rd.reset();
-      rd.bind(":line_id", static_cast<int64_t>(line_id));
-      rd.bind(":time_s", r.time_s);
-      rd.bind(":x_mm", r.x_mm);
-      rd.bind(":y_mm", r.y_mm);
-      rd.bind(":stage_x_mm", r.stage_x_mm);
-      rd.bind(":stage_y_mm", r.stage_y_mm);
-      rd.bind(":stage_z_mm", r.stage_z_mm);
-      for (std::size_t i = 0; i < 3; ++i) {
-        rd.bind(kTauParameters[i], r.tau_g[i]);
-        rd.bind(kForceParameters[i], r.force_n[i]);
-      }
-      rd.bind(":normal_force_n", r.normal_force_n);
-      rd.bind(":friction_force_n", r.friction_force_n);
-      rd.bind(":residual", r.residual);
-      rd.bind(":flags", static_cast<int64_t>(r.flags));
-      rd.exec();
-    }
+    // Many readings to a statement: a line's 150 readings take two round trips to a server, not 150.
+    detail::RowBatch batch(db_, detail::readings_table());
+    for (const ReadingRecord& r : readings) batch.add(line_id, reading_row(r));
+    batch.flush();
     txn.commit();
     return line_id;
   } catch (const sql::Error& e) {

@@ -13,6 +13,7 @@
 #include "palp/storage/sql/connection.hpp"
 #include "palp/storage/sql/error.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "push_rows.hpp"
 #include "refusal_codes.hpp"
 #include "sql_values.hpp"
 
@@ -294,28 +295,19 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     bind_real(st, ":baseline_n", s.baseline_n);
     bind_real(st, ":fit_rms_n", s.fit_rms_n);
     const std::int64_t id = st.insert_id();
-    if (!curve.empty()) {
-      sql::StatementLoan curve_insert = db_.cached(
-          "INSERT INTO curve_readings (sample_id, time_s, stage_z_mm, tau_1_g, tau_2_g, tau_3_g, "
-          "normal_force_n) VALUES (?, ?, ?, ?, ?, ?, ?)");
-      sql::Statement& ins = *curve_insert;
-      for (const CurveReadingRecord& r : curve) {
-        if (!std::isfinite(r.time_s) || !std::isfinite(r.stage_z_mm) || !std::isfinite(r.normal_force_n) ||
-            !std::isfinite(r.tau_g[0]) || !std::isfinite(r.tau_g[1]) || !std::isfinite(r.tau_g[2]))
-          throw std::invalid_argument(fmt::format(
-              "sample ({}, {}): a curve reading is not finite (time_s {}, stage_z_mm {}, normal_force_n {})",
-              s.ix, s.iy, r.time_s, r.stage_z_mm, r.normal_force_n));
-        ins.bind(1, static_cast<int64_t>(id));
-        ins.bind(2, r.time_s);
-        ins.bind(3, r.stage_z_mm);
-        ins.bind(4, r.tau_g[0]);
-        ins.bind(5, r.tau_g[1]);
-        ins.bind(6, r.tau_g[2]);
-        ins.bind(7, r.normal_force_n);
-        ins.exec();
-        ins.reset();
-      }
+    // Many readings to a statement: a probe's 80-reading curve takes one round trip to a server.
+    detail::RowBatch batch(db_, detail::curve_readings_table());
+    for (const CurveReadingRecord& r : curve) {
+      if (!std::isfinite(r.time_s) || !std::isfinite(r.stage_z_mm) || !std::isfinite(r.normal_force_n) ||
+          !std::isfinite(r.tau_g[0]) || !std::isfinite(r.tau_g[1]) || !std::isfinite(r.tau_g[2]))
+        throw std::invalid_argument(fmt::format(
+            "sample ({}, {}): a curve reading is not finite (time_s {}, stage_z_mm {}, normal_force_n {})",
+            s.ix, s.iy, r.time_s, r.stage_z_mm, r.normal_force_n));
+      detail::Row row;
+      row.values = {r.time_s, r.stage_z_mm, r.tau_g[0], r.tau_g[1], r.tau_g[2], r.normal_force_n};
+      batch.add(id, row);
     }
+    batch.flush();
     txn.commit();
     return id;
   } catch (const sql::Error& e) {

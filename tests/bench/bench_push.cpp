@@ -22,6 +22,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/postgres/pg_database.hpp"
 #include "palp/storage/push.hpp"
+#include "palp/storage/repository.hpp"
 #include "pg_private_cluster.hpp"
 #include "pg_test_server.hpp"
 #include "pushed_scans.hpp"
@@ -127,6 +128,46 @@ void BM_Push(benchmark::State& state, Kind kind) {
     state.counters["rows_per_s"] = static_cast<double>(rows) * runs / seconds;
   }
 }
+// BM_StoreOnServer: what a scan run with `--db postgresql://...` stores on the same server, through
+// the repositories: a sample with its 80-reading curve, or a line with its 250 readings, each in
+// its transaction. Reports milliseconds per sample or line.
+void BM_StoreOnServer(benchmark::State& state, Kind kind) {
+  BenchServer& server = BenchServer::get();
+  if (server.uri().empty()) {
+    state.SkipWithError(server.why().c_str());
+    return;
+  }
+  constexpr int kSamples = 300;
+  constexpr int kLines = 44;
+  double seconds = 0.0;
+  int runs = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    storage::Database lab = storage::Database::open(server.new_schema());
+    storage::Repository repo(lab);
+    const std::int64_t id = repo.create_scan(palp::testing::new_scan("bench", "raster", kSamples));
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (kind == Kind::kRaster) {
+      palp::testing::store_raster_samples(repo, id, 20, 0, kSamples, 80);
+    } else {
+      palp::testing::store_lines(repo, id, 0, kLines, 250);
+    }
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++runs;
+  }
+  if (runs > 0) {
+    const int groups = kind == Kind::kRaster ? kSamples : kLines;
+    state.counters[kind == Kind::kRaster ? "ms_per_sample" : "ms_per_line"] = 1e3 * seconds / (runs * groups);
+  }
+}
+BENCHMARK_CAPTURE(BM_StoreOnServer, sample_with_80_reading_curve, Kind::kRaster)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
+BENCHMARK_CAPTURE(BM_StoreOnServer, line_of_250_readings, Kind::kContinuous)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
+
 BENCHMARK_CAPTURE(BM_Push, raster_2106_samples, Kind::kRaster)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(BM_Push, continuous_11000_readings, Kind::kContinuous)
     ->Unit(benchmark::kMillisecond)
