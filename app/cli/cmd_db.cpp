@@ -96,6 +96,14 @@ void print_pass(std::ostream& out, const storage::PushPass& pass, bool all) {
   if (pass.calibrations_added > 0) out << counted(pass.calibrations_added, "calibration") << " added\n";
 }
 
+bool changed(const storage::PushPass& pass) {
+  if (pass.calibrations_added > 0) return true;
+  for (const auto& s : pass.scans) {
+    if (s.created || s.scan_row_updated || s.added.total() > 0) return true;
+  }
+  return false;
+}
+
 void run_push(CommandContext& ctx, const PushOptions& o) {
   if (o.to.empty()) throw UsageError("--to: the lab database to push into is required");
   std::error_code ec;
@@ -136,7 +144,8 @@ void run_push(CommandContext& ctx, const PushOptions& o) {
   bool first = true;
   storage::follow(pusher, std::chrono::milliseconds(static_cast<long long>(o.interval_s * 1000.0)),
                   StopSignalScope::requested(), [&](const storage::PushPass& pass) {
-                    report(pass, first);
+                    // The first pass says where every scan stands; later ones only what changed.
+                    if (first || changed(pass)) report(pass, first);
                     first = false;
                   });
   // Stopped by a signal, as asked: what was committed is in the lab database.
