@@ -168,6 +168,13 @@ std::optional<std::int64_t> Pusher::target_calibration(const std::optional<std::
 
 PushPass Pusher::push() {
   PushPass pass;
+  // One round trip, so that a pass with nothing new (which reads only the source) still finds a
+  // lost server.
+  try {
+    target_.connection().exec("SELECT 1");
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, target_.name(), "reaching the database");
+  }
   const auto add = [&](std::int64_t id) { pass.scans.push_back(push_scan(id)); };
   try {
     if (options_.scan_id) {

@@ -177,7 +177,46 @@ TEST(CliDbPush, ALostServerExitsFourAndTheRigsFileIsOnlyRead) {
                              std::chrono::seconds(120));
   ASSERT_EQ(rerun.code, 0) << rerun.err;
   expect_exact_copy(rig, cluster.uri());
+
+  // A follower that loses the server ends the same way (it does not retry by itself).
+  {
+    Child follow(::palp::testing::palpate_args(
+                     {"db", "push", "--db", rig, "--to", cluster.uri(), "--follow", "--interval", "0.05"}),
+                 dir.file("f.out"), dir.file("f.err"));
+    ASSERT_TRUE(::palp::testing::wait_until([&] {
+      return !testing::read_file(dir.file("f.out")).empty() ||
+             follow.wait_for(std::chrono::milliseconds(0)) != -1;
+    })) << "the follower printed nothing";
+    cluster.crash();
+    EXPECT_EQ(follow.wait_for(std::chrono::seconds(120)), 4) << testing::read_file(dir.file("f.err"));
+  }
   EXPECT_EQ(file_bytes(rig), before);
+}
+
+TEST(CliDbPush, SigintEndsAPushAtACommitAndARerunCompletesIt) {
+  PALP_REQUIRE_PG_SERVER();
+  PgScratchSchema schema;
+  ScratchDir dir;
+  const std::string rig = dir.file("rig.db");
+  store_big_rig_file(rig);
+  { storage::Database created = storage::Database::open(schema.uri()); }
+  {
+    // One sample or line a transaction: hundreds of commits, and a signal ends it at the next.
+    Child push(::palp::testing::palpate_args(
+                   {"db", "push", "--db", rig, "--to", schema.uri(), "--rows-per-commit", "1"}),
+               dir.file("i.out"), dir.file("i.err"));
+    ASSERT_TRUE(::palp::testing::wait_until(
+        [&] { return groups_in(schema) >= 1 || push.wait_for(std::chrono::milliseconds(0)) != -1; }));
+    push.send(SIGINT);
+    EXPECT_EQ(push.wait_for(std::chrono::seconds(60)), 130) << testing::read_file(dir.file("i.err"));
+  }
+  EXPECT_LT(groups_in(schema), kBigRigGroups);
+  EXPECT_EQ(schema.query_int("SELECT count(*) FROM " + schema.name() + ".scans WHERE status = 'complete'"), 0)
+      << "a scan says complete before its rows are in";
+  const auto rerun = run_exe({"db", "push", "--db", rig, "--to", schema.uri()}, dir.file("rerun"),
+                             std::chrono::seconds(120));
+  ASSERT_EQ(rerun.code, 0) << rerun.err;
+  expect_exact_copy(rig, schema.uri());
 }
 
 // The fixture's scan, its grid 18 rows high (180 points): several seconds of scanning.

@@ -17,6 +17,7 @@
 #include "palp/storage/database.hpp"
 #include "palp/storage/push.hpp"
 #include "palp/storage/repository.hpp"
+#include "palp/storage/run_lock.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "pushed_scans.hpp"
 #include "storage_backends.hpp"
@@ -229,6 +230,38 @@ TEST_P(Push, AnotherScanUnderTheSameUuidIsRefused) {
     EXPECT_THAT(e.what(), HasSubstr(uuid));
   }
   EXPECT_EQ(labs.count_samples(other), 0);
+}
+
+TEST_P(Push, AScanAnotherPushHoldsIsSkippedAndTakenUpLater) {
+  {
+    Database rig = Database::open(rig_file());
+    ::palp::testing::store_raster_scan(rig, "rig-i", 3, 6, 2, ScanStatus::kComplete);
+  }
+  Database source = open_source(rig_file());
+  Database lab = Database::open(target("lab.db"));
+  Pusher::Options options;
+  options.rows_per_transaction = 2;
+  const std::atomic<bool> stop{true};
+  options.stop = &stop;
+  Pusher(source, lab, options).push();  // the scan is in the lab, with its first rows
+  Repository labs(lab);
+  const std::int64_t id = labs.list_scans().at(0).scan.id;
+  const std::int64_t before = labs.count_samples(id);
+  {
+    RunLockHolder holder;
+    const auto other = ScanRunLock::try_acquire(target("lab.db"), id, &holder);  // the other push
+    ASSERT_TRUE(other);
+    const PushPass skipped = Pusher(source, lab).push();
+    ASSERT_EQ(skipped.scans.size(), 1u);
+    ASSERT_TRUE(skipped.scans[0].held_by);
+    EXPECT_EQ(skipped.scans[0].added.total(), 0);
+    EXPECT_EQ(labs.count_samples(id), before);
+  }
+  const PushPass taken = Pusher(source, lab).push();
+  ASSERT_EQ(taken.scans.size(), 1u);
+  EXPECT_FALSE(taken.scans[0].held_by);
+  EXPECT_EQ(taken.scans[0].added.samples, 6 - before);
+  expect_all_scans_copied(source, lab);
 }
 
 TEST_P(Push, TheSourceFileIsOnlyRead) {

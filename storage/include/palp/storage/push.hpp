@@ -94,7 +94,8 @@ class Pusher {
   Pusher& operator=(const Pusher&) = delete;
 
   // One pass: copies what the target lacks. Throws StorageError (the target or the source lost,
-  // refused, ...); what was committed before stays. A scan of this uuid in the target that is
+  // refused, ...); what was committed before stays. Every pass reaches the target at least once,
+  // so a pass with nothing to copy still finds a lost server. A scan of this uuid in the target that is
   // not the same scan (another start time or configuration) throws StorageError(kConstraint).
   PushPass push();
 
