@@ -175,7 +175,12 @@ PushPass Pusher::push() {
   } catch (const sql::Error& e) {
     sql::rethrow(e, target_.name(), "reaching the database");
   }
-  const auto add = [&](std::int64_t id) { pass.scans.push_back(push_scan(id)); };
+  const auto add = [&](std::int64_t id) {
+    pass.scans.push_back(push_scan(id));
+    // A stop ends the pass at a scan's next commit (push_scan returns there), or after a scan
+    // that had nothing to commit.
+    if (options_.stop != nullptr && options_.stop->load()) throw Stopped{};
+  };
   try {
     if (options_.scan_id) {
       add(*options_.scan_id);
@@ -185,14 +190,12 @@ PushPass Pusher::push() {
       for (const Row& r : detail::read_rows(source_, detail::calibrations_table(), 0))
         target_calibration(r.id, added);
       calibrations_added_ += added;
-      // A stop ends the pass at its next commit, not before: a scan with nothing new costs a row.
       for (const Row& r : detail::read_rows(source_, detail::scans_table(), 0)) add(r.id);
     }
   } catch (const Stopped&) {
-    // The pass ends at a commit; what it committed is in the target.
+    // What the pass committed is in the target.
     pass.stopped = true;
   }
-  if (options_.stop != nullptr && options_.stop->load()) pass.stopped = true;
   pass.calibrations_added = calibrations_added_;
   calibrations_added_ = 0;
   return pass;
