@@ -23,6 +23,7 @@
 #include "pg_private_cluster.hpp"
 #include "pg_test_server.hpp"
 #include "pushed_scans.hpp"
+#include "scratch_dir.hpp"
 #include "test_scan_e2e_support.hpp"
 #include "wait_until.hpp"
 
