@@ -31,8 +31,8 @@ namespace palp::cli {
 namespace {
 
 using nlohmann::json;
-using ::palp::testing::PgScratchSchema;
 using ::palp::testing::PgPrivateCluster;
+using ::palp::testing::PgScratchSchema;
 using ::palp::testing::ScratchDir;
 using testing::Child;
 using ::testing::HasSubstr;
