@@ -37,9 +37,11 @@ struct CurveStats {
 };
 
 // A uniform phantom of `modulus_kpa` and `thickness_mm`, tilted by `tilt_x_deg`, probed on an
-// 8 x 4 mm grid (45 points) with the default curve settings, [sample] telling its thickness.
-CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg = 0.0) {
+// 8 x 4 mm grid (45 points) with the default curve settings, [sample] telling its thickness;
+// `seed` seeds the simulator (its noise, drift and modulus field).
+CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed) {
   std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
+  text = edit(text, "seed = 7", "seed = " + std::to_string(seed));
   text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
   text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(thickness_mm));
   text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = " + std::to_string(tilt_x_deg));
@@ -81,54 +83,79 @@ CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_
   out.contact_sigma_mm = median(sigma);
   out.seconds_per_point = median(seconds);
   std::printf(
-      "%g kPa, %g mm, tilt %g deg: %d measured, %d flagged; contact rms %.4f mm (mean %+.4f, stated %.4f); "
+      "seed %2d, %g kPa, %g mm, tilt %g deg: %d measured, %d flagged; contact rms %.4f mm (mean %+.4f, "
+      "stated %.4f); "
       "E ratio %.4f, stiffness ratio %.4f; %.2f s a point\n",
-      modulus_kpa, thickness_mm, tilt_x_deg, out.measured, out.flagged, out.contact_rms_mm,
+      seed, modulus_kpa, thickness_mm, tilt_x_deg, out.measured, out.flagged, out.contact_rms_mm,
       out.contact_mean_mm, out.contact_sigma_mm, out.modulus_ratio, out.stiffness_ratio,
       out.seconds_per_point);
   return out;
 }
 
-void expect_true_to_the_sample(const CurveStats& s) {
-  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
-  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.03) << "median Young's modulus against the local truth";
-  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.03) << "median stiffness at 0.5 mm against Hertz + Dimitriadis";
-  // The stated uncertainty is the scatter's size.
-  EXPECT_GT(s.contact_sigma_mm, 0.5 * s.contact_rms_mm);
-  EXPECT_LT(s.contact_sigma_mm, 2.0 * s.contact_rms_mm);
+// One scan's medians scatter with its noise as much as the 3 % allows (on 90 kPa the
+// stiffness of 2 seeds in 10 lies 4.5 % low, at seed 7 0.973): a single seed passes or fails by
+// its draw. So each case runs the seeds below and holds the median over them, the estimator's
+// bias, to the tolerance, and each seed to a wider band, its scatter.
+constexpr int kSeeds[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+
+struct Tolerances {
+  double median_within;  // |median over the seeds of the scans' median ratio - 1|
+  double each_within;    // |one scan's median ratio - 1|
+  double stiffness_median_within;
+  double stiffness_each_within;
+  double contact_rms_below_mm;  // the median over the seeds of each scan's contact RMS
+};
+
+void expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double tilt_x_deg,
+                               const Tolerances& t, bool stated_sigma_is_the_scatter = true) {
+  std::vector<double> e, k, rms;
+  for (const int seed : kSeeds) {
+    const CurveStats s = probe_uniform(modulus_kpa, thickness_mm, tilt_x_deg, seed);
+    EXPECT_GE(s.measured, 40) << "seed " << seed << ", flagged " << s.flagged;
+    EXPECT_NEAR(s.modulus_ratio, 1.0, t.each_within) << "seed " << seed;
+    EXPECT_NEAR(s.stiffness_ratio, 1.0, t.stiffness_each_within) << "seed " << seed;
+    if (stated_sigma_is_the_scatter) {
+      EXPECT_GT(s.contact_sigma_mm, 0.5 * s.contact_rms_mm) << "seed " << seed;
+      EXPECT_LT(s.contact_sigma_mm, 2.0 * s.contact_rms_mm) << "seed " << seed;
+    }
+    e.push_back(s.modulus_ratio);
+    k.push_back(s.stiffness_ratio);
+    rms.push_back(s.contact_rms_mm);
+  }
+  std::printf(
+      "%g kPa, tilt %g deg, over %zu seeds: median E ratio %.4f, stiffness ratio %.4f, contact rms %.4f mm\n",
+      modulus_kpa, tilt_x_deg, e.size(), median(e), median(k), median(rms));
+  EXPECT_NEAR(median(e), 1.0, t.median_within) << "median Young's modulus against the local truth";
+  EXPECT_NEAR(median(k), 1.0, t.stiffness_median_within)
+      << "median stiffness at 0.5 mm against Hertz + Dimitriadis";
+  EXPECT_LT(median(rms), t.contact_rms_below_mm) << "fitted contacts against the untouched surface";
 }
 
 // On 30 kPa the force at 0.5 mm is 2.6 g against about 1 g of noise a reading: the contact
-// scatters about 0.05 mm, the stiffness read at depth with it (measured: E 1.01, stiffness 0.96).
+// scatters about 0.05 mm, the stiffness read at depth with it. Measured over the 10 seeds:
+// E 1.004 (0.985 to 1.033), stiffness 1.023 (0.953 to 1.060), contact rms 0.057 mm.
 TEST(ProbeCurve, SoftThinSilicone) {
-  const CurveStats s = probe_uniform(30.0, 10.0);
-  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
-  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.03);
-  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.06);
-  EXPECT_LT(s.contact_rms_mm, 0.08);
+  expect_true_to_the_sample(30.0, 10.0, 0.0, {0.03, 0.05, 0.03, 0.07, 0.08});
 }
 
+// Measured: E 0.989 (0.975 to 0.998), stiffness 0.983 (0.954 to 1.014), contact rms 0.0234 mm.
 TEST(ProbeCurve, MediumSilicone) {
-  const CurveStats s = probe_uniform(90.0, 15.0);
-  expect_true_to_the_sample(s);
-  EXPECT_LT(s.contact_rms_mm, 0.03);
+  expect_true_to_the_sample(90.0, 15.0, 0.0, {0.03, 0.04, 0.03, 0.06, 0.03});
 }
 
+// Measured: E 0.988 (0.979 to 0.992), stiffness 0.988 (0.981 to 1.002), contact rms 0.0114 mm.
 TEST(ProbeCurve, StiffThickSilicone) {
-  const CurveStats s = probe_uniform(200.0, 25.0);
-  expect_true_to_the_sample(s);
-  EXPECT_LT(s.contact_rms_mm, 0.02);
+  expect_true_to_the_sample(200.0, 25.0, 0.0, {0.03, 0.04, 0.03, 0.04, 0.02});
 }
 
 // 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, but the
-// contact comes out 0.04 mm high and E 5 % low (measured): the tilted surface pushes the tip off
-// the known normal, which the point-contact prior does not model yet.
+// contact comes out 0.04 mm high and E 5 % low (measured over the seeds: E 0.949, 0.943 to 0.959;
+// stiffness 0.970; contact rms 0.040 mm, its mean -0.038 mm): the friction of the tilted surface
+// during the vertical stroke, which the frictionless prior along the configured normal does not
+// model; the stated uncertainty is the scatter's, not this bias.
 TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
-  const CurveStats s = probe_uniform(200.0, 25.0, 5.0);
-  EXPECT_GE(s.measured, 40) << "flagged " << s.flagged;
-  EXPECT_LT(s.contact_rms_mm, 0.06);
-  EXPECT_NEAR(s.modulus_ratio, 1.0, 0.08);
-  EXPECT_NEAR(s.stiffness_ratio, 1.0, 0.05);
+  expect_true_to_the_sample(200.0, 25.0, 5.0, {0.08, 0.08, 0.05, 0.06, 0.06},
+                            /*stated_sigma_is_the_scatter=*/false);
 }
 
 }  // namespace
