@@ -97,7 +97,8 @@ UniformScan slide_uniform(const UniformCase& c, int seed) {
   if (r.end != ScanEnd::kComplete) return out;
 
   out.reg = registration_truth(h);
-  EXPECT_GE(out.reg.contacts, 14) << "of 15 lattice points, seed " << seed;
+  // On 30 kPa one or two of the 15 curves can be refused as too noisy (13 at one seed in 10).
+  EXPECT_GE(out.reg.contacts, 13) << "of 15 lattice points, seed " << seed;
   const devices::sim::World& world = h.world();
   std::vector<double> e_ratio, k_ratio;
   for (const auto& s : continuous_samples(h)) {
@@ -140,11 +141,11 @@ UniformScan slide_uniform(const UniformCase& c, int seed) {
 // What one scan's E is off by is mostly its registration and its baselines: 15 contacts of
 // 0.06 mm scatter (30 kPa) put the surface 0.015 mm off (E 4.5 %, as dE / E = 1.5 dz / d), and
 // a 64-reading baseline's 0.1 g is 4 % of the 2.6 g read at 0.5 mm. Measured over the 10 seeds
-// at 30 mm/s (median, range): 200 kPa E 0.989 (0.973 to 1.008), 90 kPa 0.994 (0.967 to 1.060),
-// both held to the 3 %; 30 kPa 1.074 (0.957 to 1.145): the registration's contacts lie
-// 0.011 mm deep (the median of the seeds' means) and the readings 0.018 mm past 0.5 mm, +5 % of
-// E, and their force reads 1 % high. The 3 % is not met on 30 kPa yet: the test holds what is
-// measured there.
+// at 30 mm/s (median, range), the registration's strokes led by 0.5 mm of baseline: 200 kPa E
+// 1.006 (0.994 to 1.018), 90 kPa 1.004 (0.953 to 1.052), 30 kPa 0.973 (0.901 to 1.024; the
+// median of 10 scans is known to about 1.6 % there, so 30 kPa is held to 4 %). With 0.25 mm of
+// lead (the probe's default) the registration's contacts lay 0.011 mm deep on 30 kPa and 30 kPa
+// read 1.074 (0.957 to 1.145), 90 kPa 0.994, 200 kPa 0.989.
 TEST_P(ContinuousCurveUniform, SlidesAtTheProbeDepthBelowTheTrueSurface) {
   const UniformCase c = GetParam();
   std::vector<double> e, k, depth, rms;
@@ -169,9 +170,9 @@ TEST_P(ContinuousCurveUniform, SlidesAtTheProbeDepthBelowTheTrueSurface) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Silicones, ContinuousCurveUniform,
-                         ::testing::Values(UniformCase{30.0, 10.0, 0.10, 0.20, 0.07},
-                                           UniformCase{90.0, 15.0, 0.03, 0.10, 0.03},
-                                           UniformCase{200.0, 25.0, 0.03, 0.06, 0.02}),
+                         ::testing::Values(UniformCase{30.0, 10.0, 0.04, 0.12, 0.07},
+                                           UniformCase{90.0, 15.0, 0.03, 0.07, 0.025},
+                                           UniformCase{200.0, 25.0, 0.03, 0.04, 0.015}),
                          [](const auto& info) {
                            return "E" + std::to_string(static_cast<int>(info.param.modulus_kpa)) + "kPa";
                          });

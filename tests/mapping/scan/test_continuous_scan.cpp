@@ -127,10 +127,11 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(ContinuousScan, TheForceLimitSkipsTheRestOfALineOrAbortsByPolicy) {
-  // Over the one-ball fixture's 6.34 mm ball the tip meets about 66 g at the probe depth, the
-  // background about 23 g: a 40 g limit trips on the lines over the ball only.
+  // Over the one-ball fixture's 6.34 mm ball the lines' readings reach 37 to 42 g (two draws of
+  // the registration), the background's 5 to 12 g: a 25 g limit trips on the lines over the ball
+  // only.
   const std::string text = testing::edit(as_continuous(read_fixture("test_one_ball.toml")),
-                                         "safety_force_limit_g = 400", "safety_force_limit_g = 40");
+                                         "safety_force_limit_g = 400", "safety_force_limit_g = 25");
   {
     ScanHarness h(text);
     const ScanResult r = h.run();

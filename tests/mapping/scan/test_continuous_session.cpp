@@ -221,9 +221,10 @@ TEST(ContinuousSession, ALoadCellFailureMidLineLosesThatLineOnlyAndResumeRedoesI
 }
 
 TEST(ContinuousSession, TheForceLimitFlagsTheLineAndAbortsByPolicy) {
-  // Over the ball the tip meets about 66 g at the probe depth, the background about 23 g.
+  // Over the ball the lines' readings reach 37 to 42 g (two draws of the registration), the
+  // background's 5 to 12 g: a 25 g limit trips on the lines over the ball only.
   const std::string limited =
-      testing::edit(continuous_one_ball(), "safety_force_limit_g = 400", "safety_force_limit_g = 40");
+      testing::edit(continuous_one_ball(), "safety_force_limit_g = 400", "safety_force_limit_g = 25");
   {
     ScanHarness h(limited);
     const std::atomic<bool> never{false};

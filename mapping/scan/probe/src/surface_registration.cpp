@@ -21,6 +21,13 @@ namespace {
 
 // Contacts within this many lattice steps of the next point predict its height.
 constexpr double kPredictionRadiusSteps = 2.5;
+// The registration's strokes start at least this far above the expected contact. The contact
+// fitted to a stroke with 0.25 mm of baseline before it (probe.curve_lead_mm, the default) lies
+// 0.005 mm shallow on 90 kPa (the median over 10 seeds of 45 points), with 0.5 mm it is unbiased
+// and scatters 0.020 mm instead of 0.023 mm (E 0.989 -> 1.000 there); the lines' depth, and so
+// the continuous E, inherit the registration's error (dE / E = 1.5 dz / d). A raster's every
+// probe cannot afford the 0.2 s it costs; a registration's 36 contacts can.
+constexpr double kRegistrationLeadMm = 0.5;
 // At most this many no-contact points are named in a failure message.
 constexpr int kNamedMisses = 5;
 
@@ -226,7 +233,9 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
     if (s.error().kind == devices::DeviceErrorKind::kInterrupted) return interrupted();
     return s.error();
   }
-  ProbeCycle cycle(config, rig, psi);
+  ScanConfig stroked = config;
+  stroked.probe.curve_lead_mm = std::max(config.probe.curve_lead_mm, kRegistrationLeadMm);
+  ProbeCycle cycle(stroked, rig, psi);
   cycle.set_stop_request(stop);
   // A device failure mid-lattice: retract where the stage still answers, report the failure.
   const auto failed = [&](const devices::DeviceError& e) -> devices::Expected<SurfaceRegistration> {
