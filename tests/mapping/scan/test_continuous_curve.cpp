@@ -178,63 +178,100 @@ INSTANTIATE_TEST_SUITE_P(Silicones, ContinuousCurveUniform,
                          });
 
 // The paper phantom's strip around its three balls (y 12.5 to 22.5 mm, the whole length: the
-// raster's 891 probes take 1 s of host time), raster and continuous on the same region: the
-// peak modulus over each ball (the largest grid point within 1.5 mm of its centre) and the
-// background (the median of the grid points at least 4 mm beyond every ball's edge).
-//
-// Measured (seed 7): the continuous peaks 0.894, 0.903 and 0.925 of the raster's (6.34, 9.51,
-// 12.69 mm), the background 1.004 (89.6 against 89.2 kPa; 0.966 with one baseline before the
-// lines); with the threshold crossings as the surface 1.63 to 1.72 and 1.99. Over a ball the two
-// are different estimates of a non-Hertzian contact (the raster's E is fitted to the curve's
-// shape over its stroke, the line's is the one that gives its force at the one depth).
-TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground) {
+// raster's 891 probes take a third of a second of host time), raster and continuous on the same
+// region: the peak modulus over each ball (the largest grid point within 1.5 mm of its centre)
+// and the background (the median of the grid points at least 4 mm beyond every ball's edge).
+struct StripModuli {
+  std::vector<double> ball_ratio;  // continuous / raster peak, per ball
+  double background_ratio = NAN;
+};
+
+StripModuli paper_strip(int seed) {
   std::string text = read_fixture("paper_phantom.toml");
+  text = edit(text, "seed = 7", "seed = " + std::to_string(seed));
   // y 12.5 to 22.5 mm over the balls' row at 17.5 mm, the whole length: 81 x 11 points.
   text = edit(text, "origin_mm = [10, 10]", "origin_mm = [10, 12.5]");
   text = edit(text, "size_mm = [80, 25]", "size_mm = [80, 10]");
   ScanHarness raster(text);
-  ASSERT_EQ(raster.run().end, ScanEnd::kComplete);
+  StripModuli out;
+  EXPECT_EQ(raster.run().end, ScanEnd::kComplete) << "seed " << seed;
   ScanHarness continuous(edit(text, "strategy = \"raster\"", "strategy = \"continuous\""));
   const ScanResult rc = continuous.run();
-  ASSERT_EQ(rc.end, ScanEnd::kComplete) << rc.failure;
+  EXPECT_EQ(rc.end, ScanEnd::kComplete) << "seed " << seed << ": " << rc.failure;
   const RegistrationTruth reg = registration_truth(continuous);
 
   const auto balls = raster.world().inclusion_stage_xy_mm();
   const auto& inclusions = raster.world().config().phantom.inclusions;
-  ASSERT_EQ(balls.size(), 3u);
+  EXPECT_EQ(balls.size(), 3u);
   const auto score = [&](const std::vector<storage::SampleRecord>& samples) {
     struct Score {
       std::vector<double> peak_kpa;
       double background_kpa = NAN;
-    } out;
-    out.peak_kpa.assign(balls.size(), 0.0);
+    } sc;
+    sc.peak_kpa.assign(balls.size(), 0.0);
     std::vector<double> background;
     for (const auto& s : samples) {
       if (s.flags != 0 || !std::isfinite(s.modulus_kpa)) continue;
       bool far = true;
       for (std::size_t b = 0; b < balls.size(); ++b) {
         const double d = (Eigen::Vector2d(s.x_mm, s.y_mm) - balls[b]).norm();
-        if (d <= 1.5) out.peak_kpa[b] = std::max(out.peak_kpa[b], s.modulus_kpa);
+        if (d <= 1.5) sc.peak_kpa[b] = std::max(sc.peak_kpa[b], s.modulus_kpa);
         if (d < 0.5 * inclusions[b].diameter_mm + 4.0) far = false;
       }
       if (far) background.push_back(s.modulus_kpa);
     }
-    out.background_kpa = median(background);
-    return out;
+    sc.background_kpa = median(background);
+    return sc;
   };
   const auto r = score(raster.samples());
   const auto c = score(continuous_samples(continuous));
   std::printf(
-      "paper strip: registration %.1f s, %d contacts %.4f mm rms from the true surface (mean %+.4f)\n",
-      rc.registration_s, reg.contacts, reg.rms_mm, reg.mean_mm);
+      "seed %2d, paper strip: registration %.1f s, %d contacts %.4f mm rms from the true surface (mean "
+      "%+.4f)",
+      seed, rc.registration_s, reg.contacts, reg.rms_mm, reg.mean_mm);
   for (std::size_t b = 0; b < balls.size(); ++b) {
-    std::printf("ball %.2f mm: peak modulus raster %.1f kPa, continuous %.1f kPa (%.3f)\n",
-                inclusions[b].diameter_mm, r.peak_kpa[b], c.peak_kpa[b], c.peak_kpa[b] / r.peak_kpa[b]);
-    EXPECT_NEAR(c.peak_kpa[b] / r.peak_kpa[b], 1.0, 0.13) << "ball " << inclusions[b].diameter_mm << " mm";
+    out.ball_ratio.push_back(c.peak_kpa[b] / r.peak_kpa[b]);
+    std::printf("; ball %.2f mm %.1f / %.1f kPa (%.3f)", inclusions[b].diameter_mm, c.peak_kpa[b],
+                r.peak_kpa[b], out.ball_ratio.back());
   }
-  std::printf("background: raster %.1f kPa, continuous %.1f kPa (%.3f)\n", r.background_kpa, c.background_kpa,
-              c.background_kpa / r.background_kpa);
-  EXPECT_NEAR(c.background_kpa / r.background_kpa, 1.0, 0.03);
+  out.background_ratio = c.background_kpa / r.background_kpa;
+  std::printf("; background %.1f / %.1f kPa (%.3f)\n", c.background_kpa, r.background_kpa,
+              out.background_ratio);
+  return out;
+}
+
+// Over a ball the two are different estimates of a non-Hertzian contact (the raster's E is
+// fitted to the curve's shape over its stroke, the line's is the one that gives its force at the
+// one depth); one scan's draw moves its ratios by several per cent, so the test holds the median
+// over 10 seeds to the 10 % (balls) and 3 % (background), and each seed to 20 % and 8 %.
+//
+// Measured (median over the seeds, range): the continuous peaks 0.918 (0.883 to 0.952), 0.949
+// (0.894 to 0.992) and 0.991 (0.909 to 1.174) of the raster's for the 6.34, 9.51 and 12.69 mm
+// balls, the background 1.024 (1.004 to 1.067). The 18 registration contacts lie 0.011 mm deep
+// (median of the seeds' means; +0.000 on a uniform 90 kPa sample): the lattice's rows at y 12.5
+// and 22.5 mm pass within the 12.69 mm ball's radius, where a fitted contact lies deep, so the
+// lines slide deeper there (the 1.174). With the threshold crossings as the surface the peaks
+// read 1.63 to 1.99 of the raster's.
+TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground) {
+  std::vector<std::vector<double>> per_ball(3);
+  std::vector<double> background;
+  for (const int seed : kSeeds) {
+    const StripModuli m = paper_strip(seed);
+    ASSERT_EQ(m.ball_ratio.size(), per_ball.size());
+    for (std::size_t b = 0; b < per_ball.size(); ++b) {
+      EXPECT_NEAR(m.ball_ratio[b], 1.0, 0.20) << "seed " << seed << ", ball " << b;
+      per_ball[b].push_back(m.ball_ratio[b]);
+    }
+    EXPECT_NEAR(m.background_ratio, 1.0, 0.08) << "seed " << seed;
+    background.push_back(m.background_ratio);
+  }
+  for (std::size_t b = 0; b < per_ball.size(); ++b) {
+    std::printf("ball %zu over %zu seeds: continuous / raster peak modulus %.3f\n", b, per_ball[b].size(),
+                median(per_ball[b]));
+    EXPECT_NEAR(median(per_ball[b]), 1.0, 0.10) << "ball " << b;
+  }
+  std::printf("background over %zu seeds: %.3f\n", background.size(), median(background));
+  EXPECT_NEAR(median(background), 1.0, 0.03);
 }
 
 }  // namespace
