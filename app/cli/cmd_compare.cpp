@@ -23,7 +23,6 @@
 #include "commands.hpp"
 #include "palp/core/config_error.hpp"
 #include "palp/mapping/compare/compare.hpp"
-#include "palp/mapping/scan/plan/calibration_choice.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
 #include "palp/storage/repository.hpp"
@@ -160,7 +159,7 @@ void print_table(const std::vector<Row>& rows, std::ostream& out) {
 
 int run_compare(const CompareOptions& opt, CommandContext& ctx) {
   const std::vector<std::string> strategies = parse_strategies(opt.strategies);
-  scan::ScanConfig config = scan::load_scan_config(opt.config_path);
+  const scan::ScanConfig config = scan::load_scan_config(opt.config_path);
   // A sample registered with `palpate register` (a turned or curved sample's region is the
   // sample's) and calibrations live in the database the scans go to: a scratch one has none.
   const scan::CalibrationConfig& chosen = config.calibration;
@@ -172,9 +171,9 @@ int run_compare(const CompareOptions& opt, CommandContext& ctx) {
                               "chooses a stored record: give --db with the database that holds it "
                               "(for a registration, the one `palpate register --db` wrote)");
   }
-  scan::apply_calibrations_from_file(config, opt.db_path);
-  // Checked before anything runs, so that a bad [adaptive] table or real devices exit 2.
-  (void)compare::simulated_variant(config, scan::Strategy::kAdaptive);
+  // Checked before anything runs, so that a bad [adaptive] table, real devices or a record the
+  // database lacks exit 2.
+  (void)compare::simulated_variant(config, scan::Strategy::kAdaptive, opt.db_path);
 
   std::optional<ScratchDirectory> scratch;
   std::filesystem::path db_path = opt.db_path;

@@ -21,6 +21,7 @@
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
 #include "palp/mapping/scan/maps/continuous_map.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/plan/calibration_choice.hpp"
 #include "palp/mapping/scan/session/scan_lifecycle.hpp"
 
 namespace palp::compare {
@@ -72,7 +73,8 @@ PeakScore score_peaks(std::span<const field::Peak> peaks, std::span<const Eigen:
   return s;
 }
 
-scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strategy strategy) {
+scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strategy strategy,
+                                   const std::string& db_path) {
   if (!config.devices.all_simulated()) {
     throw core::ConfigError("devices",
                             "compare runs on the in-process simulator: every device must be \"sim\"");
@@ -86,11 +88,7 @@ scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strateg
        << toml::toml_formatter(root) << "\n";
   scan::ScanConfig variant =
       scan::parse_scan_config(text.str(), fmt::format("{} ({})", config.source, to_string(strategy)));
-  // The stored records already applied to `config` (calibration_choice.hpp writes these).
-  variant.calibration = config.calibration;
-  variant.robot.parameters = config.robot.parameters;
-  variant.loadcells.gain_g_per_count = config.loadcells.gain_g_per_count;
-  variant.loadcells.offset_counts = config.loadcells.offset_counts;
+  scan::apply_calibrations_from_file(variant, db_path);
   return variant;
 }
 
@@ -148,7 +146,7 @@ std::vector<Eigen::Vector2d> balls_in_scan_frame(const scan::ScanConfig& cfg, co
 StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strategy strategy,
                                    const std::string& db_path, const PeakMatchOptions& match) {
   const auto t0 = std::chrono::steady_clock::now();
-  const scan::ScanConfig cfg = simulated_variant(config, strategy);
+  const scan::ScanConfig cfg = simulated_variant(config, strategy, db_path);
   SimulatedScan sim;
   run_simulated(sim, cfg, db_path);
   StrategyRun run;
@@ -173,7 +171,7 @@ StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strateg
 ContinuousRun run_simulated_continuous(const scan::ScanConfig& config, const std::string& db_path,
                                        const PeakMatchOptions& match) {
   const auto t0 = std::chrono::steady_clock::now();
-  const scan::ScanConfig cfg = simulated_variant(config, scan::Strategy::kContinuous);
+  const scan::ScanConfig cfg = simulated_variant(config, scan::Strategy::kContinuous, db_path);
   SimulatedScan sim;
   run_simulated(sim, cfg, db_path);
   ContinuousRun run;

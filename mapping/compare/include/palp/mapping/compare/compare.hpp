@@ -60,15 +60,18 @@ struct StrategyRun {
   double host_s = 0.0;      // wall time on this computer (scan and map)
   std::vector<field::Peak> peaks;
   // Ground truth, in the scan's coordinates (the sample's when the scan runs with a registration).
-  std::vector<Eigen::Vector2d> balls_xy_mm;  // as StrategyRun's
+  std::vector<Eigen::Vector2d> balls_xy_mm;
   PeakScore score;
   ModulusSummary modulus;
 };
 
 // `config` with scan.strategy set and the simulator's clock made instant, text included (the
-// stored config describes what ran). Throws core::ConfigError if the devices are not all the
-// in-process simulator.
-[[nodiscard]] scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strategy strategy);
+// stored config describes what ran), and the stored records its [calibration] chooses applied
+// from the database at `db_path` (scan/plan/calibration_choice.hpp; a registered sample's
+// region is the sample's). Throws core::ConfigError if the devices are not all the in-process
+// simulator, or for a chosen record that database does not hold.
+[[nodiscard]] scan::ScanConfig simulated_variant(const scan::ScanConfig& config, scan::Strategy strategy,
+                                                 const std::string& db_path);
 
 // Runs one scan of `config` (see simulated_variant) through the scan's lifecycle into the
 // database at `db_path` and scores its map. Throws std::runtime_error if the simulator cannot be
@@ -90,7 +93,7 @@ struct ContinuousRun {
   double registration_s = 0.0;  // of it, the surface registration
   double host_s = 0.0;
   std::vector<field::Peak> peaks;
-  std::vector<Eigen::Vector2d> balls_xy_mm;
+  std::vector<Eigen::Vector2d> balls_xy_mm;  // as StrategyRun's
   PeakScore score;
   ModulusSummary modulus;
 };
