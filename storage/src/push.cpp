@@ -1,9 +1,11 @@
 #include "palp/storage/push.hpp"
 
+#include <array>
 #include <filesystem>
 #include <initializer_list>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 #include <thread>
 #include <utility>
 
@@ -24,14 +26,26 @@ using detail::RowBatch;
 using detail::TableSpec;
 using detail::Value;
 
-// Columns of scans_table() the push reads or maps.
-constexpr std::size_t kUuid = 0;
-constexpr std::size_t kStartedAt = 1;
-constexpr std::size_t kStatus = 3;
-constexpr std::size_t kRig = 4;
-constexpr std::size_t kConfigHash = 10;
-constexpr std::size_t kFirstCalibration = 13;
-constexpr std::size_t kCalibrations = 3;
+// The columns of scans_table() the push reads or maps, found by name.
+struct ScanColumns {
+  std::size_t uuid, started_at, status, rig, config_hash;
+  std::array<std::size_t, 3> calibrations;  // kinematics, load cells, registration
+};
+
+const ScanColumns& scan_columns() {
+  static const ScanColumns c = [] {
+    const TableSpec& s = detail::scans_table();
+    const auto at = [&](std::string_view name) { return detail::column_of(s, name); };
+    return ScanColumns{
+        at("uuid"),
+        at("started_at"),
+        at("status"),
+        at("rig"),
+        at("config_hash"),
+        {at("kinematics_calibration_id"), at("loadcells_calibration_id"), at("registration_calibration_id")}};
+  }();
+  return c;
+}
 
 const std::string& text_of(const Row& row, std::size_t column) {
   static const std::string empty;
@@ -208,11 +222,12 @@ ScanPush Pusher::push_scan(std::int64_t source_id) {
     throw StorageError(StorageError::Kind::kNoSuchRecord, source_.name(), detail::kSqliteOk,
                        detail::kSqliteOk, fmt::format("{}: no scan with id {}", source_.name(), source_id));
   }
+  const ScanColumns& col = scan_columns();
   ScanPush out;
-  out.uuid = text_of(*scan, kUuid);
-  out.rig = text_of(*scan, kRig);
+  out.uuid = text_of(*scan, col.uuid);
+  out.rig = text_of(*scan, col.rig);
   out.source_id = source_id;
-  out.status = scan_status_from_string(text_of(*scan, kStatus));
+  out.status = scan_status_from_string(text_of(*scan, col.status));
   ScanRecord as_record;
   as_record.id = source_id;
   as_record.status = out.status;
@@ -228,7 +243,7 @@ ScanPush Pusher::push_scan(std::int64_t source_id) {
   // The scan row as the target is to have it: the source's, its calibration ids the target's.
   Row wanted = *scan;
   std::int64_t calibrations_added = 0;
-  for (std::size_t i = kFirstCalibration; i < kFirstCalibration + kCalibrations; ++i) {
+  for (const std::size_t i : col.calibrations) {
     const auto* id = std::get_if<std::int64_t>(&wanted.values[i]);
     const auto mapped =
         target_calibration(id ? std::optional<std::int64_t>(*id) : std::nullopt, calibrations_added);
@@ -236,25 +251,25 @@ ScanPush Pusher::push_scan(std::int64_t source_id) {
   }
   calibrations_added_ += calibrations_added;
 
-  std::optional<Row> existing = detail::find_row(target_, scans, "uuid", wanted.values[kUuid]);
+  std::optional<Row> existing = detail::find_row(target_, scans, "uuid", wanted.values[col.uuid]);
   try {
     if (!existing) {
       Row first = wanted;
       // Not complete before its last row is in.
       if (out.status == ScanStatus::kComplete)
-        first.values[kStatus] = std::string(to_string(ScanStatus::kInterrupted));
+        first.values[col.status] = std::string(to_string(ScanStatus::kInterrupted));
       first.id = detail::insert_row(target_, scans, 0, first);
       existing = first;
       out.created = true;
-    } else if (text_of(*existing, kStartedAt) != text_of(wanted, kStartedAt) ||
-               text_of(*existing, kConfigHash) != text_of(wanted, kConfigHash)) {
+    } else if (text_of(*existing, col.started_at) != text_of(wanted, col.started_at) ||
+               text_of(*existing, col.config_hash) != text_of(wanted, col.config_hash)) {
       throw StorageError(StorageError::Kind::kConstraint, target_.name(), detail::kSqliteConstraint,
                          detail::kSqliteConstraintUnique,
                          fmt::format("{}: scan {} there is another scan than scan {} of {} (started {} with "
                                      "config {}, not {} with {}): nothing of it was pushed",
                                      target_.name(), out.uuid, source_id, source_.name(),
-                                     text_of(*existing, kStartedAt), text_of(*existing, kConfigHash),
-                                     text_of(wanted, kStartedAt), text_of(wanted, kConfigHash)));
+                                     text_of(*existing, col.started_at), text_of(*existing, col.config_hash),
+                                     text_of(wanted, col.started_at), text_of(wanted, col.config_hash)));
     }
   } catch (const sql::Error& e) {
     sql::rethrow(e, target_.name(), fmt::format("copying scan {}", out.uuid));

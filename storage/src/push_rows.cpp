@@ -1,5 +1,7 @@
 #include "push_rows.hpp"
 
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 #include "palp/storage/sql/error.hpp"
@@ -79,6 +81,12 @@ std::string insert_sql(const TableSpec& spec, std::size_t rows, bool returning) 
 }
 
 }  // namespace
+
+std::size_t column_of(const TableSpec& spec, std::string_view name) {
+  for (std::size_t i = 0; i < spec.columns.size(); ++i)
+    if (name == spec.columns[i].name) return i;
+  throw std::logic_error(fmt::format("table {} has no copied column {}", spec.table, name));
+}
 
 const TableSpec& scans_table() {
   static const TableSpec spec{"scans",

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -33,7 +34,7 @@ struct TableSpec {
 };
 
 // The tables of a scan, and the calibrations they name.
-const TableSpec& scans_table();  // the calibration ids are columns 13 to 15, ids of the database
+const TableSpec& scans_table();  // its calibration ids are ids of the database it is read from
 const TableSpec& samples_table();
 const TableSpec& curve_readings_table();
 const TableSpec& surface_contacts_table();
@@ -43,6 +44,9 @@ const TableSpec& events_table();
 const TableSpec& maps_table();
 const TableSpec& peaks_table();
 const TableSpec& calibrations_table();
+
+// The index in spec.columns of the column `name`; throws std::logic_error when it has none.
+std::size_t column_of(const TableSpec& spec, std::string_view name);
 
 using Value = std::variant<std::monostate, std::int64_t, double, std::string>;  // monostate: NULL
 
