@@ -89,19 +89,11 @@ void print_pass(std::ostream& out, const storage::PushPass& pass, bool all) {
                          s.rig.empty() ? "-" : s.rig, s.held_by->pid);
       continue;
     }
-    if (!all && !s.created && !s.scan_row_updated && s.added.total() == 0) continue;
+    if (!all && !s.changed()) continue;
     out << fmt::format("scan {} ({}, {}){}: {}\n", s.uuid, s.rig.empty() ? "-" : s.rig,
                        storage::to_string(s.status), s.created ? ", new" : "", rows_text(s.added));
   }
   if (pass.calibrations_added > 0) out << counted(pass.calibrations_added, "calibration") << " added\n";
-}
-
-bool changed(const storage::PushPass& pass) {
-  if (pass.calibrations_added > 0) return true;
-  for (const auto& s : pass.scans) {
-    if (s.created || s.scan_row_updated || s.added.total() > 0) return true;
-  }
-  return false;
 }
 
 void run_push(CommandContext& ctx, const PushOptions& o) {
@@ -145,7 +137,7 @@ void run_push(CommandContext& ctx, const PushOptions& o) {
   storage::follow(pusher, std::chrono::milliseconds(static_cast<long long>(o.interval_s * 1000.0)),
                   StopSignalScope::requested(), [&](const storage::PushPass& pass) {
                     // The first pass says where every scan stands; later ones only what changed.
-                    if (first || changed(pass)) report(pass, first);
+                    if (first || pass.changed()) report(pass, first);
                     first = false;
                   });
   // Stopped by a signal, as asked: what was committed is in the lab database.

@@ -17,6 +17,7 @@
 // The source is only read. An SQLite source is opened read-only and may be written meanwhile by
 // the scan that runs on it (WAL): each pass copies what that scan has committed so far.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -62,12 +63,19 @@ struct ScanPush {
   // Another process holds the scan in the target (another push): nothing of it was copied.
   std::optional<RunLockHolder> held_by;
   PushedRows added;
+  // The pass wrote something of this scan into the target.
+  bool changed() const { return created || scan_row_updated || added.total() > 0; }
 };
 
 struct PushPass {
   std::vector<ScanPush> scans;  // in the source's id order
   std::int64_t calibrations_added = 0;
   bool stopped = false;  // Options::stop ended the pass before it had copied everything
+  // The pass wrote something into the target.
+  bool changed() const {
+    return calibrations_added > 0 ||
+           std::any_of(scans.begin(), scans.end(), [](const ScanPush& s) { return s.changed(); });
+  }
 };
 
 class Pusher {
