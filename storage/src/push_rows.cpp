@@ -364,19 +364,12 @@ void RowBatch::add(std::int64_t parent_id, const Row& row) {
 void RowBatch::flush() {
   if (pending_.empty()) return;
   const std::string sql = insert_sql(spec_, pending_.size(), false);
-  // The full batch's statement is kept; a shorter last one is prepared for its one use.
-  const auto run = [&](sql::Statement& st) {
-    int index = 1;
-    for (const auto& [parent, row] : pending_) index = bind_row(st, index, spec_, parent, row);
-    st.exec();
-  };
-  if (pending_.size() == kRowsPerStatement) {
-    sql::StatementLoan st = db_.cached(sql);
-    run(*st);
-  } else {
-    sql::Statement st = db_.prepare(sql);
-    run(st);
-  }
+  // Kept, whatever its size: at most kRowsPerStatement statements a table, and a probe's curve
+  // (some 80 readings) is a shorter one at every sample.
+  sql::StatementLoan st = db_.cached(sql);
+  int index = 1;
+  for (const auto& [parent, row] : pending_) index = bind_row(*st, index, spec_, parent, row);
+  st->exec();
   inserted_ += static_cast<std::int64_t>(pending_.size());
   pending_.clear();
 }
