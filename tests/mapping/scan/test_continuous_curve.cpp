@@ -66,11 +66,6 @@ struct UniformCase {
 
 class ContinuousCurveUniform : public ::testing::TestWithParam<UniformCase> {};
 
-// One scan's median scatters with its draw of noise and drift as much as the tolerance, so each
-// case runs these seeds and holds the median over them (the estimator's bias) to median_within
-// and each scan to each_within (its scatter).
-constexpr int kSeeds[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
-
 struct UniformScan {
   RegistrationTruth reg;
   double true_depth_mm = 0.0;
@@ -82,7 +77,7 @@ struct UniformScan {
 UniformScan slide_uniform(const UniformCase& c, int seed) {
   std::string text =
       edit(read_fixture("uniform_phantom.toml"), "strategy = \"raster\"", "strategy = \"continuous\"");
-  text = edit(text, "seed = 7", "seed = " + std::to_string(seed));
+  text = testing::with_seed(text, seed);
   text = edit(text, "size_mm = [80, 25]", "size_mm = [20, 10]");
   text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(c.modulus_kpa));
   text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(c.thickness_mm));
@@ -149,7 +144,7 @@ UniformScan slide_uniform(const UniformCase& c, int seed) {
 TEST_P(ContinuousCurveUniform, SlidesAtTheProbeDepthBelowTheTrueSurface) {
   const UniformCase c = GetParam();
   std::vector<double> e, k, depth, rms;
-  for (const int seed : kSeeds) {
+  for (const int seed : testing::kSeeds) {
     const UniformScan s = slide_uniform(c, seed);
     EXPECT_NEAR(s.e, 1.0, c.each_within) << "seed " << seed << ": median modulus against the local truth";
     EXPECT_NEAR(s.k, 1.0, c.each_within)
@@ -188,7 +183,7 @@ struct StripModuli {
 
 StripModuli paper_strip(int seed) {
   std::string text = read_fixture("paper_phantom.toml");
-  text = edit(text, "seed = 7", "seed = " + std::to_string(seed));
+  text = testing::with_seed(text, seed);
   // y 12.5 to 22.5 mm over the balls' row at 17.5 mm, the whole length: 81 x 11 points.
   text = edit(text, "origin_mm = [10, 10]", "origin_mm = [10, 12.5]");
   text = edit(text, "size_mm = [80, 25]", "size_mm = [80, 10]");
@@ -255,7 +250,7 @@ StripModuli paper_strip(int seed) {
 TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground) {
   std::vector<std::vector<double>> per_ball(3);
   std::vector<double> background;
-  for (const int seed : kSeeds) {
+  for (const int seed : testing::kSeeds) {
     const StripModuli m = paper_strip(seed);
     ASSERT_EQ(m.ball_ratio.size(), per_ball.size());
     for (std::size_t b = 0; b < per_ball.size(); ++b) {

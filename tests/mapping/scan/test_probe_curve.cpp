@@ -41,7 +41,7 @@ struct CurveStats {
 // `seed` seeds the simulator (its noise, drift and modulus field).
 CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed) {
   std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
-  text = edit(text, "seed = 7", "seed = " + std::to_string(seed));
+  text = testing::with_seed(text, seed);
   text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
   text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(thickness_mm));
   text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = " + std::to_string(tilt_x_deg));
@@ -92,11 +92,8 @@ CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_
   return out;
 }
 
-// One scan's medians scatter with its noise as much as the 3 % allows (on 90 kPa the
-// stiffness of 2 seeds in 10 lies 4.5 % low, at seed 7 0.973): a single seed passes or fails by
-// its draw. So each case runs the seeds below and holds the median over them, the estimator's
-// bias, to the tolerance, and each seed to a wider band, its scatter.
-constexpr int kSeeds[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+// Over testing::kSeeds: one scan's medians scatter as much as the 3 % allows (on 90 kPa
+// the stiffness of 2 seeds in 10 lies 4.5 % low, at seed 7 0.973).
 
 struct Tolerances {
   double median_within;  // |median over the seeds of the scans' median ratio - 1|
@@ -109,7 +106,7 @@ struct Tolerances {
 void expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double tilt_x_deg,
                                const Tolerances& t, bool stated_sigma_is_the_scatter = true) {
   std::vector<double> e, k, rms;
-  for (const int seed : kSeeds) {
+  for (const int seed : testing::kSeeds) {
     const CurveStats s = probe_uniform(modulus_kpa, thickness_mm, tilt_x_deg, seed);
     EXPECT_GE(s.measured, 40) << "seed " << seed << ", flagged " << s.flagged;
     EXPECT_NEAR(s.modulus_ratio, 1.0, t.each_within) << "seed " << seed;

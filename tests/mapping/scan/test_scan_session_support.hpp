@@ -50,6 +50,17 @@ inline std::string edit(std::string text, const std::string& from, const std::st
   return text;
 }
 
+// The simulator seeds a statistical test runs (its noise, drift and modulus field): one scan's
+// medians scatter with their draw as much as the tolerances they are held to, so such a test
+// holds the median over these seeds (the estimator's bias) to the tolerance, and each seed to a
+// wider band (its scatter).
+inline constexpr int kSeeds[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+
+// A fixture's text with its [simulator] seed (`seed = 7` in the fixtures) set to `seed`.
+inline std::string with_seed(const std::string& text, int seed) {
+  return edit(text, "seed = 7", "seed = " + std::to_string(seed));
+}
+
 using TempFolder = ::palp::testing::ScratchDir;
 
 // One scan: config, simulated rig, database, the scan recorded by ScanLifecycle::begin. Each
