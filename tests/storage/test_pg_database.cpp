@@ -24,6 +24,7 @@
 #include "palp/storage/sqlite/sqlite_database.hpp"
 #include "palp/storage/storage_error.hpp"
 #include "pg_test_server.hpp"
+#include "run_lock_contract.hpp"
 #include "sql_query.hpp"
 #include "wait_until.hpp"
 
@@ -274,24 +275,12 @@ TEST(PgDatabase, AReadingConnectionWritesNothing) {
 TEST(PgRunLock, OneHolderAtATimeNamedByPid) {
   PALP_REQUIRE_PG_SERVER();
   PgScratchSchema schema;
-  const std::string& db = schema.uri();
-  EXPECT_FALSE(ScanRunLock::holder(db, 1));
-  RunLockHolder who;
-  auto first = ScanRunLock::try_acquire(db, 1, &who);
-  ASSERT_TRUE(first);
-  EXPECT_FALSE(ScanRunLock::try_acquire(db, 1, &who));
-  EXPECT_EQ(who.pid, static_cast<long>(::getpid()));
-  EXPECT_FALSE(who.since.empty());
-  const auto h = ScanRunLock::holder(db, 1);
-  ASSERT_TRUE(h);
-  EXPECT_EQ(h->pid, static_cast<long>(::getpid()));
-  // Another scan, and the same scan id in another schema, are independent.
-  EXPECT_TRUE(ScanRunLock::try_acquire(db, 2, &who));
-  PgScratchSchema other;
-  EXPECT_TRUE(ScanRunLock::try_acquire(other.uri(), 1, &who));
-  first.reset();
-  EXPECT_FALSE(ScanRunLock::holder(db, 1));
-  EXPECT_TRUE(ScanRunLock::try_acquire(db, 1, &who));
+  testing::expect_one_holder_at_a_time(schema.uri(), [] {
+    // The same scan id in another schema is independent too.
+    PgScratchSchema other;
+    RunLockHolder who;
+    EXPECT_TRUE(ScanRunLock::try_acquire(other.uri(), 1, &who));
+  });
 }
 
 TEST(PgRunLock, ADeadHolderHoldsNothingOnceItsConnectionIsGone) {

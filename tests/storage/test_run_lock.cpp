@@ -16,6 +16,7 @@
 #include "fixtures.hpp"
 #include "palp/storage/run_lock.hpp"
 #include "palp/storage/storage_error.hpp"
+#include "run_lock_contract.hpp"
 #include "scoped_lock_dir.hpp"
 #include "scratch_dir.hpp"
 #include "wait_until.hpp"
@@ -33,22 +34,8 @@ TEST(ScanRunLock, OneHolderAtATimeNamedByPidAndTime) {
   const ScopedLockDir locks(dir.file("locks"));
   const std::string db = dir.file("scan.db");
   ::palp::testing::write_file(db, "");
-  EXPECT_FALSE(ScanRunLock::holder(db, 1));  // no lock file yet
-  RunLockHolder who;
-  auto first = ScanRunLock::try_acquire(db, 1, &who);
-  ASSERT_TRUE(first);
-  // A second taker is refused, even in the same process, and learns who holds it.
-  EXPECT_FALSE(ScanRunLock::try_acquire(db, 1, &who));
-  EXPECT_EQ(who.pid, static_cast<long>(::getpid()));
-  EXPECT_FALSE(who.since.empty());
-  const auto h = ScanRunLock::holder(db, 1);
-  ASSERT_TRUE(h);
-  EXPECT_EQ(h->pid, static_cast<long>(::getpid()));
-  // Another scan of the same database is independent.
-  EXPECT_TRUE(ScanRunLock::try_acquire(db, 2, &who));
-  first.reset();
-  EXPECT_FALSE(ScanRunLock::holder(db, 1));
-  EXPECT_TRUE(ScanRunLock::try_acquire(db, 1, &who));
+  // No lock file yet.
+  testing::expect_one_holder_at_a_time(db);
 }
 
 TEST(ScanRunLock, ADeadHolderHoldsNothing) {
