@@ -145,13 +145,16 @@ TEST(ProbeCurve, StiffThickSilicone) {
   expect_true_to_the_sample(200.0, 25.0, 0.0, {0.03, 0.04, 0.03, 0.04, 0.02});
 }
 
-// 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, but the
-// contact comes out 0.04 mm high and E 5 % low (measured over the seeds: E 0.949, 0.943 to 0.959;
-// stiffness 0.970; contact rms 0.040 mm, its mean -0.038 mm): the friction of the tilted surface
-// during the vertical stroke, which the frictionless prior along the configured normal does not
-// model; the stated uncertainty is the scatter's, not this bias.
+// 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, and each
+// stroke is sensed along the normal of the plane through the contacts around it
+// (contact_slope.hpp). Measured over the seeds: E 0.970 (0.964 to 0.984), stiffness 0.989
+// (0.975 to 1.014); along the configured (level) normal they were 0.949 and 0.970, which the
+// median bounds here refuse. The contact still comes out 0.04 mm high (rms 0.041 mm, its mean
+// -0.038 mm) with the simulator's friction (mu 0.3) and 0.012 mm without it: the stroke's
+// friction against the slope, which a prior with its direction resolves too poorly to use
+// (contact_slope.hpp); the stated uncertainty is the scatter's, not this bias.
 TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
-  expect_true_to_the_sample(200.0, 25.0, 5.0, {0.08, 0.08, 0.05, 0.06, 0.06},
+  expect_true_to_the_sample(200.0, 25.0, 5.0, {0.04, 0.06, 0.025, 0.05, 0.06},
                             /*stated_sigma_is_the_scatter=*/false);
 }
 

@@ -61,7 +61,19 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
       indented_(config.indented_sample()),
       prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
       normal_B_(config.geometry.contact_normal_B.normalized()),
+      configured_prior_(prior_),
       travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
+
+void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm) {
+  const std::optional<core::Vector3> n_S = slope_.normal_S(stage_x_mm, stage_y_mm);
+  if (!n_S) {
+    prior_ = configured_prior_;
+    normal_B_ = config_.geometry.contact_normal_B.normalized();
+    return;
+  }
+  normal_B_ = config_.geometry.R_BS() * *n_S;
+  prior_ = core::WrenchPrior::frictionless_normal(normal_B_);
+}
 
 double ProbeCycle::clearance_z_mm() const {
   if (last_contact_z_mm_) return *last_contact_z_mm_ - config_.probe.clearance_mm;
@@ -388,6 +400,7 @@ Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2
   // The curve around the predicted contact, or the neighbour's fitted one, without a search.
   const std::optional<double> expected_contact =
       predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
+  aim_prior(stage_xy[0], stage_xy[1]);
   if (probe.method == ProbeMethod::kCurve && expected_contact) {
     const double expected = *expected_contact;
     if (auto st = arrive(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm); !st) return st.error();
@@ -508,6 +521,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   s.fit_rms_n = fit.rms_n;
   if (!fit.fitted()) return finish(std::move(out), flags::kTooNoisy);
   last_contact_z_mm_ = s.contact_z_mm;
+  slope_.add(position_mm_(0), position_mm_(1), s.contact_z_mm);
 
   const double force_n = core::force_at_depth_n(points, fit, depth_m, window_m);
   if (!std::isfinite(force_n)) return finish(std::move(out), flags::kTooNoisy);

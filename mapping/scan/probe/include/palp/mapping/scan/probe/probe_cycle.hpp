@@ -52,6 +52,7 @@
 #include "palp/devices/positioner.hpp"
 #include "palp/devices/robot.hpp"
 #include "palp/mapping/rig/rig.hpp"
+#include "palp/mapping/scan/probe/contact_slope.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
 
@@ -183,6 +184,9 @@ class ProbeCycle {
                                            ForceReading* at_contact);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
+  // The prior for a stroke at stage (x_mm, y_mm): along the local normal the fitted contacts
+  // around it give, with the stroke's friction (contact_slope.hpp); else the configured normal.
+  void aim_prior(double stage_x_mm, double stage_y_mm);
 
   const ScanConfig& config_;
   rig::Rig rig_;
@@ -191,6 +195,8 @@ class ProbeCycle {
   core::IndentedSample indented_;
   core::WrenchPrior prior_;
   core::Vector3 normal_B_;
+  const core::WrenchPrior configured_prior_;
+  ContactSlope slope_;  // the fitted contacts so far, stage frame
   double travel_feed_mm_per_min_;
   core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
   bool position_known_ = false;
