@@ -53,11 +53,26 @@ TEST(ContactSlope, ALevelSampleStaysLevel) {
   EXPECT_LE(tilted, 6) << "of 200 level patches";
 }
 
-TEST(ContactSlope, OneLineOrTooFewContactsGiveNoPlane) {
+TEST(ContactSlope, OneLineGivesItsSlopeAlongItAndLevelAcross) {
+  const auto n = raster_on_plane(0.1, 0.0, 30, 1, 0.0).normal_S(15.0, 1.0);
+  ASSERT_TRUE(n) << "the first row is a line";
+  EXPECT_NEAR((*n - core::Vector3(-0.1, 0.0, 1.0).normalized()).norm(), 0.0, 1e-12);
+  EXPECT_FALSE(raster_on_plane(0.0, 0.0, 30, 1, 0.02).normal_S(15.0, 1.0)) << "a level line";
+}
+
+TEST(ContactSlope, TooFewOrBunchedContactsGiveNoNormal) {
   const double g = 0.1;
-  EXPECT_FALSE(raster_on_plane(g, 0.0, 30, 1, 0.0).normal_S(15.0, 1.0)) << "the first row is a line";
-  EXPECT_FALSE(raster_on_plane(g, g, 3, 3, 0.0).normal_S(1.0, 1.0)) << "9 contacts, fewer than kNeighbours";
+  EXPECT_FALSE(raster_on_plane(g, g, 4, 1, 0.0).normal_S(1.0, 1.0))
+      << "4 contacts, fewer than kMinNeighbours";
+  EXPECT_TRUE(raster_on_plane(g, g, 5, 1, 0.0).normal_S(2.0, 1.0)) << "5 on a line";
+  ContactSlope bunched;
+  for (int k = 0; k < 20; ++k) bunched.add(0.01 * (k % 5), 0.01 * (k / 5), 10.0 + 0.001 * k);
+  EXPECT_FALSE(bunched.normal_S(0.0, 0.0)) << "20 contacts within 0.05 mm";
   EXPECT_TRUE(raster_on_plane(g, g, 4, 3, 0.0).normal_S(2.0, 3.0)) << "three rows of 4 span a plane";
+  ContactSlope lattice;  // a registration's, 10 mm apart
+  for (int iy = 0; iy < 3; ++iy)
+    for (int ix = 0; ix < 5; ++ix) lattice.add(10.0 * ix, 10.0 * iy, 10.0 + g * 10.0 * ix);
+  EXPECT_FALSE(lattice.normal_S(20.0, 10.0)) << "no contact within kRadiusMm but the point's own";
 }
 
 TEST(ContactSlope, AStepIsNoPlane) {

@@ -145,16 +145,16 @@ TEST(ProbeCurve, StiffThickSilicone) {
   expect_true_to_the_sample(200.0, 25.0, 0.0, {0.03, 0.04, 0.03, 0.04, 0.02});
 }
 
-// 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, and each
-// stroke is sensed along the normal of the plane through the contacts around it
-// (contact_slope.hpp). Measured over the seeds: E 0.970 (0.964 to 0.984), stiffness 0.989
-// (0.975 to 1.014); along the configured (level) normal they were 0.949 and 0.970, which the
-// median bounds here refuse. The contact still comes out 0.04 mm high (rms 0.041 mm, its mean
-// -0.038 mm) with the simulator's friction (mu 0.3) and 0.012 mm without it: the stroke's
-// friction against the slope, which a prior with its direction resolves too poorly to use
-// (contact_slope.hpp); the stated uncertainty is the scatter's, not this bias.
+// 5 degrees along x: 0.09 mm from one point to the next. The surface is followed, and once 5
+// contacts lie around a point its stroke runs along the normal of the plane through them and is
+// sensed along it (contact_slope.hpp). Measured over the seeds: E 0.976 (0.970 to 0.990),
+// stiffness 0.989 (0.968 to 1.005), contact rms 0.023 mm (0.020 to 0.027; its mean -0.014 mm,
+// the first strokes' vertical ones 0.04 mm high). Vertical strokes sensed along the configured
+// normal gave 0.949, 0.970 and 0.041 mm, which these bounds refuse: the stroke's friction
+// against the slope reads as normal force (simulator without friction: 0.012 mm). The stated
+// uncertainty is the scatter's, not the first strokes' bias.
 TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
-  expect_true_to_the_sample(200.0, 25.0, 5.0, {0.04, 0.06, 0.025, 0.05, 0.06},
+  expect_true_to_the_sample(200.0, 25.0, 5.0, {0.04, 0.05, 0.025, 0.05, 0.03},
                             /*stated_sigma_is_the_scatter=*/false);
 }
 

@@ -66,6 +66,7 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
 
 void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm) {
   const std::optional<core::Vector3> n_S = slope_.normal_S(stage_x_mm, stage_y_mm);
+  stroke_normal_S_ = core::Vector3::UnitZ();
   if (!n_S) {
     prior_ = configured_prior_;
     normal_B_ = config_.geometry.contact_normal_B.normalized();
@@ -73,6 +74,7 @@ void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm) {
   }
   normal_B_ = config_.geometry.R_BS() * *n_S;
   prior_ = core::WrenchPrior::frictionless_normal(normal_B_);
+  stroke_normal_S_ = *n_S;
 }
 
 double ProbeCycle::clearance_z_mm() const {
@@ -447,12 +449,29 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   *conclusive = false;
   const double z_max = core::m_to_mm(rig_.stage.travel_m().second(2));
   to_z_mm = std::min(to_z_mm, z_max);
-  if (auto st = move_z(from_z_mm, travel_feed_mm_per_min_); !st) return st.error();
+  // The stroke runs along the surface's normal (contact_slope.hpp: a vertical stroke on a slope
+  // slides, and the friction reads as normal force) over the stage Z range asked for, through
+  // the point itself where it reads the force at depth (kStrokeOvershootMm before its end), so
+  // that the number lands where a vertical stroke's would. The press coordinate of the curve is
+  // the distance along it from its start.
+  const core::Vector3 n_S = stroke_normal_S_;
+  const core::Vector3 point_S_m(core::mm_to_m(position_mm_(0)), core::mm_to_m(position_mm_(1)),
+                                core::mm_to_m(to_z_mm - kStrokeOvershootMm));
+  const core::Vector3 from_S_m = point_S_m + ((core::mm_to_m(from_z_mm) - point_S_m(2)) / n_S.z()) * n_S;
+  const double stroke_m = core::mm_to_m(to_z_mm - from_z_mm) / n_S.z();
+  const core::Vector3 to_S_m = from_S_m + stroke_m * n_S;
+  {
+    const core::Vector3 from_mm = core::m_to_mm(from_S_m);
+    if (from_mm.head<2>() != position_mm_.head<2>()) {
+      if (auto st = moved(rig_.stage.move_to(from_S_m, travel_feed_mm_per_min_)); !st) return st.error();
+      position_mm_ = from_mm;
+    } else if (auto st = move_z(from_z_mm, travel_feed_mm_per_min_); !st) {
+      return st.error();
+    }
+  }
   const std::uint64_t holds_before = rig_.stage.holds_seen();
   auto start = rig_.stage.report();
   if (!start) return start.error();
-  core::Vector3 to_S_m = core::mm_to_m(position_mm_);
-  to_S_m(2) = core::mm_to_m(to_z_mm);
   StreamedMoveOptions options;
   options.safety_force_limit_N = core::grams_to_newtons(probe.safety_force_limit_g);
   auto moved = streamed_move(
@@ -486,10 +505,10 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   out.curve.reserve(moved->readings.size());
   moved->for_each_on_track([&](const StreamedReading& r) {
     const ForceReading f = reading(r.tau_N, r.wrench);
-    const double z_m = moved->track.position_at(r.acted)(2);
-    points.push_back({z_m, f.normal_N});
+    const core::Vector3 p_S_m = moved->track.position_at(r.acted);
+    points.push_back({(p_S_m - from_S_m).dot(n_S), f.normal_N});
     forces.push_back(f);
-    out.curve.push_back({seconds(r.acted), core::m_to_mm(z_m), to_grams(r.tau_N), f.normal_N});
+    out.curve.push_back({seconds(r.acted), core::m_to_mm(p_S_m(2)), to_grams(r.tau_N), f.normal_N});
   });
   if (halted) {
     *conclusive = true;
@@ -505,23 +524,27 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   const double depth_m = core::mm_to_m(probe.depth_mm);
   const double window_m = core::mm_to_m(kReadOffHalfWindowMm);
   // The stroke holds the contact when it has baseline before it and reaches the depth past it.
-  const double z_from_m = core::mm_to_m(from_z_mm);
   const bool placed = fit.status != core::ContactFitStatus::kNoContact &&
-                      fit.z_contact_m - z_from_m >= 0.5 * core::mm_to_m(probe.curve_lead_mm) &&
-                      fit.z_contact_m + depth_m + window_m <= core::mm_to_m(to_z_mm) + 1e-9;
+                      fit.z_contact_m >= 0.5 * core::mm_to_m(probe.curve_lead_mm) &&
+                      fit.z_contact_m + depth_m + window_m <= stroke_m + 1e-9;
   if (!placed) {
     // Missed: the caller searches and strokes again from where this one ended.
     out.curve.clear();
     return out;
   }
   *conclusive = true;
-  s.contact_z_mm = core::m_to_mm(fit.z_contact_m);
+  // The contact's stage Z at the point itself: the stroke met the surface s_c along n from its
+  // start, beside the point by the stroke's lateral offset there, over which the surface's
+  // height changes by its gradient -n_xy / n_z.
+  const core::Vector3 contact_S_m = from_S_m + fit.z_contact_m * n_S;
+  const Eigen::Vector2d beside_m = contact_S_m.head<2>() - point_S_m.head<2>();
+  s.contact_z_mm = core::m_to_mm(contact_S_m(2) + beside_m.dot(n_S.head<2>()) / n_S.z());
   s.contact_sigma_mm = core::m_to_mm(fit.contact_sigma_m);
   s.baseline_n = fit.baseline_n;
   s.fit_rms_n = fit.rms_n;
   if (!fit.fitted()) return finish(std::move(out), flags::kTooNoisy);
   last_contact_z_mm_ = s.contact_z_mm;
-  slope_.add(position_mm_(0), position_mm_(1), s.contact_z_mm);
+  slope_.add(core::m_to_mm(point_S_m(0)), core::m_to_mm(point_S_m(1)), s.contact_z_mm);
 
   const double force_n = core::force_at_depth_n(points, fit, depth_m, window_m);
   if (!std::isfinite(force_n)) return finish(std::move(out), flags::kTooNoisy);

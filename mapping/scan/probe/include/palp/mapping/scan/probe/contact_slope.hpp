@@ -2,17 +2,19 @@
 // The surface's local normal where the next stroke goes, from the contacts already fitted
 // around it: a least-squares plane z(x, y) through the nearest of them, in the stage frame S.
 //
-// The probe's prior is the contact force's direction (Eq. (21) without its friction term). The
-// configured normal is the level sample's; on a sample tilted by 5 degrees a prior along it reads
-// the modulus 5 % low, along the neighbours' plane 3 % low (200 kPa, 10 seeds: 0.949 -> 0.970,
-// the stiffness 0.970 -> 0.989). Adding the friction of the vertical stroke against the slope to
-// the prior (force in the plane of the normal and the stroke's tangent) was measured worse: the
-// load cells resolve that tangent poorly, and a third of the curves came out too noisy to fit.
+// A vertical stroke on a slope slides down it, and the friction reads as normal force through
+// a frictionless prior: on a sample tilted by 5 degrees the modulus came out 5 % low and the
+// contact 0.04 mm high (200 kPa, 10 seeds). Where this gives a normal, the probe strokes along it
+// and senses along it (Eq. (21) without its friction term): 0.976 and 0.023 mm RMS, most of that
+// the scan's first strokes, still vertical. Adding the friction's direction to the prior of a
+// vertical stroke instead was measured worse: the load cells resolve it poorly, and a third of
+// the curves came out too noisy to fit.
 //
 // One neighbour's contact is uncertain by about 0.02 mm, 1.2 degrees over 1 mm, so the plane
-// takes kNeighbours of them and is used only when they spread at least kMinSpreadMm in every
-// direction (the first row of a raster is one line: the configured normal until the next),
-// and only when the slope stands out of the contacts' scatter.
+// takes up to kNeighbours of them and is used only when they spread at least kMinSpreadMm in every
+// direction; spread along one direction only (a raster's first row) they give the slope along
+// it and level across. Either is used only when the slope stands out of the contacts' scatter
+// (a level sample keeps its vertical strokes).
 
 #include <optional>
 #include <vector>
@@ -24,7 +26,15 @@ namespace palp::scan {
 class ContactSlope {
  public:
   static constexpr int kNeighbours = 12;
-  static constexpr double kMinSpreadMm = 0.5;  // RMS distance from their centroid, each axis
+  // Fewer will do at a scan's start (a line of 5 over 4 mm fixes its slope to a degree on
+  // 200 kPa); the significance test below keeps their noise out.
+  static constexpr int kMinNeighbours = 5;
+  static constexpr double kMinSpreadMm = 0.5;
+  // Only contacts this close count: a raster's and a refinement's 1 mm neighbours. A surface
+  // registration's lattice (10 mm) strokes vertically throughout, all its contacts alike:
+  // its first few stroked vertically and the rest along a normal mixes two biases on a slope
+  // (on 8 degrees the fitted surface's gradient came out 0.005 off).
+  static constexpr double kRadiusMm = 3.0;  // RMS distance from their centroid, each axis
   // A level sample stays level: the slope counts only this many standard deviations from zero
   // (on 30 kPa the contacts scatter 0.06 mm, a plane through 12 of them tilts ~0.8 degrees at
   // random, and sensing along it moves the stiffness by 1 %). With the scatter estimated from

@@ -5,7 +5,8 @@
 // The curve (probe.method = "curve", the default) is one stroke at probe.curve_feed while the
 // load cells stream, each reading placed on the stage's track at the time its force acted
 // (streamed_move.hpp) and sensed with the frictionless point-contact prior along the known
-// normal. It runs from probe.curve_lead_mm above the expected contact to depth_mm past it (and
+// normal: vertical and along the configured normal, or, on a slope the fitted contacts around
+// the point show (contact_slope.hpp), along their plane's normal. It runs from probe.curve_lead_mm above the expected contact to depth_mm past it (and
 // a little more, kStrokeOvershootMm): the expected contact is the last fitted one (the
 // neighbour's), so that most points need no search at all. When there is none, or the stroke
 // missed the contact (too little baseline before it, or the depth not reached), the threshold
@@ -184,8 +185,8 @@ class ProbeCycle {
                                            ForceReading* at_contact);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
-  // The prior for a stroke at stage (x_mm, y_mm): along the local normal the fitted contacts
-  // around it give, with the stroke's friction (contact_slope.hpp); else the configured normal.
+  // The stroke's direction and prior at stage (x_mm, y_mm): along the local normal the fitted
+  // contacts around it give (contact_slope.hpp); else vertical, sensed along the configured normal.
   void aim_prior(double stage_x_mm, double stage_y_mm);
 
   const ScanConfig& config_;
@@ -196,7 +197,8 @@ class ProbeCycle {
   core::WrenchPrior prior_;
   core::Vector3 normal_B_;
   const core::WrenchPrior configured_prior_;
-  ContactSlope slope_;  // the fitted contacts so far, stage frame
+  ContactSlope slope_;                                      // the fitted contacts so far, stage frame
+  core::Vector3 stroke_normal_S_ = core::Vector3::UnitZ();  // the stroke's direction (aim_prior)
   double travel_feed_mm_per_min_;
   core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
   bool position_known_ = false;
