@@ -158,5 +158,29 @@ TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
                             /*stated_sigma_is_the_scatter=*/false);
 }
 
+// A sloped stroke moves sideways by its length times the slope: at the edge of the stage's
+// travel it would leave it, and the stage would refuse the move. There it strokes vertically.
+TEST(ProbeCurve, AStrokeAtTheEdgeOfTheTravelStaysInside) {
+  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
+  text = edit(text, "origin_mm = [10, 10]", "origin_mm = [92, 10]");      // the last column at x = 100
+  text = edit(text, "origin_mm = [0, 0, 0]", "origin_mm = [-10, 0, 0]");  // the block under it
+  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 5");
+  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = 200");
+  text = edit(text, "thickness_mm = 15", "thickness_mm = 25");
+  text = edit(text, "thickness_mm  = 15", "thickness_mm  = 25");
+  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
+  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
+  ScanHarness h(text);
+  ProbeCycle cycle(h.config(), h.rig(), h.psi());
+  EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
+  int measured_at_edge = 0;
+  for (const auto& p : h.plan().points) {
+    auto o = cycle.probe(p.ix, p.iy, p.x_mm, p.y_mm, p.ix == 0);
+    ASSERT_TRUE(o) << "(" << p.x_mm << ", " << p.y_mm << "): " << o.error().describe();
+    if (p.x_mm >= 100.0 - 1e-9 && o->sample.flags == 0) ++measured_at_edge;
+  }
+  EXPECT_EQ(measured_at_edge, 5) << "the column at the travel's end";
+}
+
 }  // namespace
 }  // namespace palp::scan

@@ -64,8 +64,10 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
       configured_prior_(prior_),
       travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
 
-void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm) {
-  const std::optional<core::Vector3> n_S = slope_.normal_S(stage_x_mm, stage_y_mm);
+void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm, bool follow_slope) {
+  std::optional<core::Vector3> n_S;
+  if (follow_slope) n_S = slope_.normal_S(stage_x_mm, stage_y_mm);
+  if (n_S && !stroke_stays_in_travel(stage_x_mm, stage_y_mm, *n_S)) n_S.reset();
   stroke_normal_S_ = core::Vector3::UnitZ();
   if (!n_S) {
     prior_ = configured_prior_;
@@ -334,7 +336,8 @@ Expected<ProbeCycle::FittedContact> ProbeCycle::fitted_contact(double stage_x_mm
   auto out = until_not_held([&](bool* held) {
     ProbeOutcome o;
     o.sample.contact_method = "fit";
-    return probe_at_stage(std::move(o), {stage_x_mm, stage_y_mm}, tare, predicted_contact_z_mm, held);
+    return probe_at_stage(std::move(o), {stage_x_mm, stage_y_mm}, tare, predicted_contact_z_mm, held,
+                          /*follow_slope=*/false);
   });
   if (!out) return out.error();
   if (out->stopped) {
@@ -392,17 +395,32 @@ Expected<ProbeOutcome> ProbeCycle::probe_once(int ix, int iy, double x_mm, doubl
   s.delta_rad = psi_.delta_rad;
   s.started_s = elapsed_s(rig_.clock);
   s.contact_method = probe.method == ProbeMethod::kCurve ? "fit" : "threshold";
-  return probe_at_stage(std::move(out), stage_xy, tare, std::nullopt, held);
+  return probe_at_stage(std::move(out), stage_xy, tare, std::nullopt, held, /*follow_slope=*/true);
+}
+
+bool ProbeCycle::stroke_stays_in_travel(double stage_x_mm, double stage_y_mm,
+                                        const core::Vector3& n_S) const {
+  // The stroke's lateral reach either side of the point: its whole length, lead to overshoot,
+  // with room for a contact found after a threshold search.
+  const ProbeConfig& probe = config_.probe;
+  const double length_mm = probe.curve_lead_mm + kThresholdPreIndentMm + probe.depth_mm + kStrokeOvershootMm;
+  const double reach_mm = length_mm * n_S.head<2>().norm() / n_S.z();
+  const auto [lo_m, hi_m] = rig_.stage.travel_m();
+  const core::Vector3 lo = core::m_to_mm(lo_m);
+  const core::Vector3 hi = core::m_to_mm(hi_m);
+  return stage_x_mm - reach_mm >= lo(0) && stage_x_mm + reach_mm <= hi(0) && stage_y_mm - reach_mm >= lo(1) &&
+         stage_y_mm + reach_mm <= hi(1);
 }
 
 Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
-                                                  std::optional<double> predicted_contact_z_mm, bool* held) {
+                                                  std::optional<double> predicted_contact_z_mm, bool* held,
+                                                  bool follow_slope) {
   const ProbeConfig& probe = config_.probe;
   storage::SampleRecord& s = out.sample;
   // The curve around the predicted contact, or the neighbour's fitted one, without a search.
   const std::optional<double> expected_contact =
       predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
-  aim_prior(stage_xy[0], stage_xy[1]);
+  aim_prior(stage_xy[0], stage_xy[1], follow_slope);
   if (probe.method == ProbeMethod::kCurve && expected_contact) {
     const double expected = *expected_contact;
     if (auto st = arrive(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm); !st) return st.error();

@@ -145,8 +145,11 @@ class ProbeCycle {
   devices::Expected<ProbeOutcome> probe_once(int ix, int iy, double x_mm, double y_mm, bool tare, bool* held);
   // The probe from the lateral move on, at a stage position, the contact expected at the
   // prediction when there is one (else at the last fitted contact).
+  // `follow_slope`: stroke along the local normal where the contacts around show one (a grid
+  // point's probe); a registration's contact strokes vertically (contact_slope.hpp).
   devices::Expected<ProbeOutcome> probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
-                                                 std::optional<double> predicted_contact_z_mm, bool* held);
+                                                 std::optional<double> predicted_contact_z_mm, bool* held,
+                                                 bool follow_slope);
   // `attempt(&held)` again after each hold, timed from the first (probe()'s remeasurement).
   template <typename Attempt>
   devices::Expected<ProbeOutcome> until_not_held(const Attempt& attempt);
@@ -187,7 +190,10 @@ class ProbeCycle {
   double clearance_z_mm() const;
   // The stroke's direction and prior at stage (x_mm, y_mm): along the local normal the fitted
   // contacts around it give (contact_slope.hpp); else vertical, sensed along the configured normal.
-  void aim_prior(double stage_x_mm, double stage_y_mm);
+  void aim_prior(double stage_x_mm, double stage_y_mm, bool follow_slope);
+  // Whether a stroke along n_S at stage (x, y) stays inside the stage's travel (it moves
+  // laterally by its length times the slope); if not, it strokes vertically.
+  bool stroke_stays_in_travel(double stage_x_mm, double stage_y_mm, const core::Vector3& n_S) const;
 
   const ScanConfig& config_;
   rig::Rig rig_;
