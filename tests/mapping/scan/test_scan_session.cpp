@@ -234,6 +234,43 @@ TEST(ScanSession, StopInterruptsAndResumeCompletesWithoutDuplicates) {
   EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "resume"; }));
 }
 
+// On a slope a probe strokes along the normal of the contacts fitted around it (contact_slope.hpp),
+// and a resumed scan's first probes have the stored ones: without them its first five strokes
+// went vertically and their contacts came out 0.029 mm high on average, as a scan's very first
+// do (with them 0.001 mm).
+TEST(ScanSession, AResumedScanOnASlopeStrokesAlongItFromItsFirstProbe) {
+  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
+  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = 200");
+  text = edit(text, "thickness_mm = 15", "thickness_mm = 25");
+  text = edit(text, "thickness_mm  = 15", "thickness_mm  = 25");
+  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 5");
+  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
+  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
+  ScanHarness h(text);
+  std::atomic<bool> stop{false};
+  const ScanResult first = h.run(stop, [&](const ScanProgress& p) {
+    if (p.done == 22) stop.store(true);
+  });
+  ASSERT_EQ(first.end, ScanEnd::kInterrupted);
+  h.open();
+  const std::atomic<bool> no_stop{false};
+  ASSERT_EQ(h.run(no_stop).end, ScanEnd::kComplete);
+  const auto samples = h.samples();
+  ASSERT_EQ(samples.size(), 45u);
+  double mean_mm = 0.0;
+  int n = 0;
+  for (const auto& s : samples) {
+    if (s.probe_order < 22 || s.probe_order >= 27) continue;  // the resumed run's first five
+    ASSERT_EQ(s.flags, 0u);
+    mean_mm += s.contact_z_mm - h.world().contact_stage_z_mm({s.x_mm, s.y_mm});
+    ++n;
+  }
+  ASSERT_EQ(n, 5);
+  mean_mm /= n;
+  std::printf("the resumed run's first five contacts: %+.4f mm from the true surface on average\n", mean_mm);
+  EXPECT_NEAR(mean_mm, 0.0, 0.02);
+}
+
 TEST(ScanSession, ResumingACompleteScanProbesNothing) {
   ScanHarness h(read_fixture("test_one_ball.toml"));
   ASSERT_EQ(h.run().end, ScanEnd::kComplete);

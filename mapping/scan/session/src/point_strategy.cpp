@@ -1,5 +1,7 @@
 #include "point_strategy.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace palp::scan::detail {
@@ -15,6 +17,14 @@ void PointStrategy::resume(SessionRun& run) {
   // Every stored sample, in probe order, goes back into the sequence.
   const auto stored = run.repository.list_samples(run.scan_id);
   for (const auto& s : stored) sequence.observe({s.ix, s.iy}, s.stiffness_n_per_mm);
+  // Their fitted contacts give the surface's slope to the probes that go on around them.
+  stored_contacts_.clear();
+  for (const auto& s : stored) {
+    if (s.flags != 0 || s.contact_method != "fit" || !std::isfinite(s.contact_z_mm)) continue;
+    const bool sample_frame = run.config.calibration.sample_frame.has_value();
+    stored_contacts_.push_back(
+        {sample_frame ? s.stage_x_mm : s.x_mm, sample_frame ? s.stage_y_mm : s.y_mm, s.contact_z_mm});
+  }
   order_ = stored.empty() ? 0 : stored.back().probe_order + 1;
   done_ = static_cast<int>(stored.size());
   if (!stored.empty())
@@ -28,6 +38,7 @@ devices::Expected<StepEnd> PointStrategy::prepare(SessionRun& run) {
   cycle_ = std::make_unique<ProbeCycle>(run.config, run.rig, run.psi);
   cycle_->set_stop_request(&run.stop);
   cycle_->set_hold_stop(&run.hold_stop);
+  for (const core::Vector3& c : stored_contacts_) cycle_->remember_contact(c(0), c(1), c(2));
   return StepEnd::kDone;
 }
 

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "palp/mapping/scan/plan/probe_sequence.hpp"
 #include "palp/mapping/scan/probe/probe_cycle.hpp"
@@ -40,6 +41,7 @@ class PointStrategy final : public SessionStrategy {
   int done_ = 0;                           // samples stored, this run's and before
   int probed_ = 0;                         // this run's
   bool tared_once_ = false;
+  std::vector<core::Vector3> stored_contacts_;  // a resumed run's fitted contacts, stage (x, y, z) mm
 };
 
 // The stage position (mm) of grid point (ix, iy) of the region.

@@ -125,6 +125,12 @@ class ProbeCycle {
   // A second flag that stops the probe the same way (a feed hold that lasted too long).
   void set_hold_stop(const std::atomic<bool>* stop) { hold_stop_ = stop; }
 
+  // A contact fitted before this cycle (by the run a resume goes on from), at stage (x_mm, y_mm)
+  // and stage Z z_mm: it shows the surface's slope to the probes around it (contact_slope.hpp).
+  void remember_contact(double stage_x_mm, double stage_y_mm, double contact_z_mm) {
+    slope_.add(stage_x_mm, stage_y_mm, contact_z_mm);
+  }
+
   // Moves the stage to the clearance height (retract), e.g. after an interruption.
   devices::Status retract();
 
