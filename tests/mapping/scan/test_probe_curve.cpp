@@ -40,14 +40,10 @@ struct CurveStats {
 // 8 x 4 mm grid (45 points) with the default curve settings, [sample] telling its thickness;
 // `seed` seeds the simulator (its noise, drift and modulus field).
 CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed) {
-  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
-  text = testing::with_seed(text, seed);
-  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
-  text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(thickness_mm));
-  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = " + std::to_string(tilt_x_deg));
-  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
-  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
-  text = edit(text, "thickness_mm  = 15", "thickness_mm  = " + std::to_string(thickness_mm));  // [sample]
+  const std::string text =
+      testing::with_seed(testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), modulus_kpa,
+                                                        thickness_mm, tilt_x_deg),
+                         seed);
   ScanHarness h(text);
   ProbeCycle cycle(h.config(), h.rig(), h.psi());
   EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
@@ -161,15 +157,9 @@ TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
 // A sloped stroke moves sideways by its length times the slope: at the edge of the stage's
 // travel it would leave it, and the stage would refuse the move. There it strokes vertically.
 TEST(ProbeCurve, AStrokeAtTheEdgeOfTheTravelStaysInside) {
-  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
+  std::string text = testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), 200.0, 25.0, 5.0);
   text = edit(text, "origin_mm = [10, 10]", "origin_mm = [92, 10]");      // the last column at x = 100
   text = edit(text, "origin_mm = [0, 0, 0]", "origin_mm = [-10, 0, 0]");  // the block under it
-  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 5");
-  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = 200");
-  text = edit(text, "thickness_mm = 15", "thickness_mm = 25");
-  text = edit(text, "thickness_mm  = 15", "thickness_mm  = 25");
-  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
-  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
   ScanHarness h(text);
   ProbeCycle cycle(h.config(), h.rig(), h.psi());
   EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));

@@ -239,14 +239,7 @@ TEST(ScanSession, StopInterruptsAndResumeCompletesWithoutDuplicates) {
 // went vertically and their contacts came out 0.029 mm high on average, as a scan's very first
 // do (with them 0.001 mm).
 TEST(ScanSession, AResumedScanOnASlopeStrokesAlongItFromItsFirstProbe) {
-  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
-  text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = 200");
-  text = edit(text, "thickness_mm = 15", "thickness_mm = 25");
-  text = edit(text, "thickness_mm  = 15", "thickness_mm  = 25");
-  text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = 5");
-  text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
-  text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
-  ScanHarness h(text);
+  ScanHarness h(testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), 200.0, 25.0, 5.0));
   std::atomic<bool> stop{false};
   const ScanResult first = h.run(stop, [&](const ScanProgress& p) {
     if (p.done == 22) stop.store(true);
