@@ -29,12 +29,12 @@ class ContactSlope {
   // Fewer will do at a scan's start (a line of 5 over 4 mm fixes its slope to a degree on
   // 200 kPa); the significance test below keeps their noise out.
   static constexpr int kMinNeighbours = 5;
-  static constexpr double kMinSpreadMm = 0.5;
+  static constexpr double kMinSpreadMm = 0.5;  // RMS distance from their centroid, each axis
   // Only contacts this close count: a raster's and a refinement's 1 mm neighbours. A surface
   // registration's lattice (10 mm) strokes vertically throughout, all its contacts alike:
   // its first few stroked vertically and the rest along a normal mixes two biases on a slope
   // (on 8 degrees the fitted surface's gradient came out 0.005 off).
-  static constexpr double kRadiusMm = 3.0;  // RMS distance from their centroid, each axis
+  static constexpr double kRadiusMm = 3.0;
   // A level sample stays level: the slope counts only this many standard deviations from zero
   // (on 30 kPa the contacts scatter 0.06 mm, a plane through 12 of them tilts ~0.8 degrees at
   // random, and sensing along it moves the stiffness by 1 %). With the scatter estimated from
