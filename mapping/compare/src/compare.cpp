@@ -160,10 +160,10 @@ StrategyRun run_simulated_strategy(const scan::ScanConfig& config, scan::Strateg
   // Mapped as `palpate map` maps the stored scan: an adaptive scan's posterior mean from its
   // samples replayed into the planner, a raster's measured grid.
   const auto samples = sim.life->repository().list_samples(sim.life->scan_id());
-  run.peaks =
-      scan::build_scan_maps(sim.life->config(), scan::map_input(sim.life->config(), samples)).stiffness.peaks;
+  const scan::MapInput input = scan::map_input(sim.life->config(), samples);
+  run.peaks = scan::build_scan_maps(sim.life->config(), input).stiffness.peaks;
   run.score = score_peaks(run.peaks, run.balls_xy_mm, match);
-  run.modulus = modulus_of(sim.life->config(), scan::map_input(sim.life->config(), samples));
+  run.modulus = modulus_of(sim.life->config(), input);
   run.host_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
 }

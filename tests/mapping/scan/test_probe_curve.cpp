@@ -41,9 +41,7 @@ struct CurveStats {
 // `seed` seeds the simulator (its noise, drift and modulus field).
 CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed) {
   const std::string text =
-      testing::with_seed(testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), modulus_kpa,
-                                                        thickness_mm, tilt_x_deg),
-                         seed);
+      testing::with_seed(testing::small_uniform_phantom(modulus_kpa, thickness_mm, tilt_x_deg), seed);
   ScanHarness h(text);
   ProbeCycle cycle(h.config(), h.rig(), h.psi());
   EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
@@ -157,7 +155,7 @@ TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
 // A sloped stroke moves sideways by its length times the slope: at the edge of the stage's
 // travel it would leave it, and the stage would refuse the move. There it strokes vertically.
 TEST(ProbeCurve, AStrokeAtTheEdgeOfTheTravelStaysInside) {
-  std::string text = testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), 200.0, 25.0, 5.0);
+  std::string text = testing::small_uniform_phantom(200.0, 25.0, 5.0);
   text = edit(text, "origin_mm = [10, 10]", "origin_mm = [92, 10]");      // the last column at x = 100
   text = edit(text, "origin_mm = [0, 0, 0]", "origin_mm = [-10, 0, 0]");  // the block under it
   ScanHarness h(text);

@@ -239,7 +239,7 @@ TEST(ScanSession, StopInterruptsAndResumeCompletesWithoutDuplicates) {
 // went vertically and their contacts came out 0.029 mm high on average, as a scan's very first
 // do (with them 0.001 mm).
 TEST(ScanSession, AResumedScanOnASlopeStrokesAlongItFromItsFirstProbe) {
-  ScanHarness h(testing::small_uniform_phantom(read_fixture("uniform_phantom.toml"), 200.0, 25.0, 5.0));
+  ScanHarness h(testing::small_uniform_phantom(200.0, 25.0, 5.0));
   std::atomic<bool> stop{false};
   const ScanResult first = h.run(stop, [&](const ScanProgress& p) {
     if (p.done == 22) stop.store(true);

@@ -64,9 +64,8 @@ inline std::string with_seed(const std::string& text, int seed) {
 // fixtures/uniform_phantom.toml cut to an 8 x 4 mm region (45 points), its silicone of
 // `modulus_kpa` and `thickness_mm` ([sample] told the same), tilted by `tilt_x_deg` about y,
 // searched from 8 mm over 25 mm.
-inline std::string small_uniform_phantom(const std::string& fixture_text, double modulus_kpa,
-                                         double thickness_mm, double tilt_x_deg) {
-  std::string text = edit(fixture_text, "size_mm = [80, 25]", "size_mm = [8, 4]");
+inline std::string small_uniform_phantom(double modulus_kpa, double thickness_mm, double tilt_x_deg) {
+  std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [8, 4]");
   text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
   text = edit(text, "thickness_mm = 15", "thickness_mm = " + std::to_string(thickness_mm));
   text = edit(text, "poisson_ratio = 0.5", "poisson_ratio = 0.5\ntilt_x_deg = " + std::to_string(tilt_x_deg));

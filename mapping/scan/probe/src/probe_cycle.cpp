@@ -61,22 +61,16 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
       indented_(config.indented_sample()),
       prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
       normal_B_(config.geometry.contact_normal_B.normalized()),
-      configured_prior_(prior_),
       travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
 
 void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm, bool follow_slope) {
   std::optional<core::Vector3> n_S;
   if (follow_slope) n_S = slope_.normal_S(stage_x_mm, stage_y_mm);
   if (n_S && !stroke_stays_in_travel(stage_x_mm, stage_y_mm, *n_S)) n_S.reset();
-  stroke_normal_S_ = core::Vector3::UnitZ();
-  if (!n_S) {
-    prior_ = configured_prior_;
-    normal_B_ = config_.geometry.contact_normal_B.normalized();
-    return;
-  }
-  normal_B_ = config_.geometry.R_BS() * *n_S;
+  stroke_normal_S_ = n_S.value_or(core::Vector3::UnitZ());
+  normal_B_ =
+      n_S ? core::Vector3(config_.geometry.R_BS() * *n_S) : config_.geometry.contact_normal_B.normalized();
   prior_ = core::WrenchPrior::frictionless_normal(normal_B_);
-  stroke_normal_S_ = *n_S;
 }
 
 double ProbeCycle::clearance_z_mm() const {
@@ -122,11 +116,13 @@ Status ProbeCycle::moved(Status s) {
 }
 
 Status ProbeCycle::move_z(double z_mm, double feed_mm_per_min) {
-  core::Vector3 target = position_mm_;
-  target(2) = z_mm;
-  auto s = moved(rig_.stage.move_to(core::mm_to_m(target), feed_mm_per_min));
+  return move_to_mm({position_mm_(0), position_mm_(1), z_mm}, feed_mm_per_min);
+}
+
+Status ProbeCycle::move_to_mm(const core::Vector3& target_mm, double feed_mm_per_min) {
+  auto s = moved(rig_.stage.move_to(core::mm_to_m(target_mm), feed_mm_per_min));
   if (!s) return s;
-  position_mm_ = target;
+  position_mm_ = target_mm;
   return devices::ok();
 }
 
@@ -473,20 +469,14 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   // that the number lands where a vertical stroke's would. The press coordinate of the curve is
   // the distance along it from its start.
   const core::Vector3 n_S = stroke_normal_S_;
-  const core::Vector3 point_S_m(core::mm_to_m(position_mm_(0)), core::mm_to_m(position_mm_(1)),
-                                core::mm_to_m(to_z_mm - kStrokeOvershootMm));
-  const core::Vector3 from_S_m = point_S_m + ((core::mm_to_m(from_z_mm) - point_S_m(2)) / n_S.z()) * n_S;
+  const core::Vector3 point_mm(position_mm_(0), position_mm_(1), to_z_mm - kStrokeOvershootMm);
+  core::Vector3 from_mm = point_mm + ((from_z_mm - point_mm(2)) / n_S.z()) * n_S;
+  from_mm(2) = from_z_mm;
+  if (auto st = move_to_mm(from_mm, travel_feed_mm_per_min_); !st) return st.error();
+  const core::Vector3 point_S_m = core::mm_to_m(point_mm);
+  const core::Vector3 from_S_m = core::mm_to_m(from_mm);
   const double stroke_m = core::mm_to_m(to_z_mm - from_z_mm) / n_S.z();
   const core::Vector3 to_S_m = from_S_m + stroke_m * n_S;
-  {
-    const core::Vector3 from_mm = core::m_to_mm(from_S_m);
-    if (from_mm.head<2>() != position_mm_.head<2>()) {
-      if (auto st = moved(rig_.stage.move_to(from_S_m, travel_feed_mm_per_min_)); !st) return st.error();
-      position_mm_ = from_mm;
-    } else if (auto st = move_z(from_z_mm, travel_feed_mm_per_min_); !st) {
-      return st.error();
-    }
-  }
   const std::uint64_t holds_before = rig_.stage.holds_seen();
   auto start = rig_.stage.report();
   if (!start) return start.error();
@@ -562,7 +552,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   s.fit_rms_n = fit.rms_n;
   if (!fit.fitted()) return finish(std::move(out), flags::kTooNoisy);
   last_contact_z_mm_ = s.contact_z_mm;
-  slope_.add(core::m_to_mm(point_S_m(0)), core::m_to_mm(point_S_m(1)), s.contact_z_mm);
+  slope_.add(point_mm(0), point_mm(1), s.contact_z_mm);
 
   const double force_n = core::force_at_depth_n(points, fit, depth_m, window_m);
   if (!std::isfinite(force_n)) return finish(std::move(out), flags::kTooNoisy);

@@ -19,9 +19,9 @@ void PointStrategy::resume(SessionRun& run) {
   for (const auto& s : stored) sequence.observe({s.ix, s.iy}, s.stiffness_n_per_mm);
   // Their fitted contacts give the surface's slope to the probes that go on around them.
   stored_contacts_.clear();
+  const bool sample_frame = run.config.calibration.sample_frame.has_value();
   for (const auto& s : stored) {
     if (s.flags != 0 || s.contact_method != "fit" || !std::isfinite(s.contact_z_mm)) continue;
-    const bool sample_frame = run.config.calibration.sample_frame.has_value();
     stored_contacts_.push_back(
         {sample_frame ? s.stage_x_mm : s.x_mm, sample_frame ? s.stage_y_mm : s.y_mm, s.contact_z_mm});
   }

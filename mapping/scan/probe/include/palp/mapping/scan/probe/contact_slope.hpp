@@ -46,7 +46,6 @@ class ContactSlope {
 
   // A fitted contact at stage (x_mm, y_mm), stage Z z_mm.
   void add(double x_mm, double y_mm, double z_mm);
-  void clear() { points_.clear(); }
   [[nodiscard]] std::size_t size() const { return points_.size(); }
 
   // The unit normal in S towards the tip, normalise(-dz/dx, -dz/dy, 1) (as

@@ -6,7 +6,8 @@
 // load cells stream, each reading placed on the stage's track at the time its force acted
 // (streamed_move.hpp) and sensed with the frictionless point-contact prior along the known
 // normal: vertical and along the configured normal, or, on a slope the fitted contacts around
-// the point show (contact_slope.hpp), along their plane's normal. It runs from probe.curve_lead_mm above the expected contact to depth_mm past it (and
+// the point show (contact_slope.hpp), along their plane's normal. It runs from
+// probe.curve_lead_mm above the expected contact to depth_mm past it (and
 // a little more, kStrokeOvershootMm): the expected contact is the last fitted one (the
 // neighbour's), so that most points need no search at all. When there is none, or the stroke
 // missed the contact (too little baseline before it, or the depth not reached), the threshold
@@ -184,6 +185,7 @@ class ProbeCycle {
   // Retracts, stamps the end and returns `out` with `flag` set.
   devices::Expected<ProbeOutcome> finish(ProbeOutcome out, std::uint32_t flag);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
+  devices::Status move_to_mm(const core::Vector3& target_mm, double feed_mm_per_min);
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
   devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
                                                  ForceReading* at_contact);
@@ -208,7 +210,6 @@ class ProbeCycle {
   core::IndentedSample indented_;
   core::WrenchPrior prior_;
   core::Vector3 normal_B_;
-  const core::WrenchPrior configured_prior_;
   ContactSlope slope_;                                      // the fitted contacts so far, stage frame
   core::Vector3 stroke_normal_S_ = core::Vector3::UnitZ();  // the stroke's direction (aim_prior)
   double travel_feed_mm_per_min_;
