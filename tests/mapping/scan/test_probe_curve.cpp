@@ -19,7 +19,6 @@ namespace palp::scan {
 namespace {
 
 using testing::edit;
-using testing::read_fixture;
 using testing::ScanHarness;
 namespace flags = storage::sample_flags;
 
