@@ -66,7 +66,8 @@ TEST(ContactSlope, TooFewOrBunchedContactsGiveNoNormal) {
       << "4 contacts, fewer than kMinNeighbours";
   EXPECT_TRUE(raster_on_plane(g, g, 5, 1, 0.0).normal_S(2.0, 1.0)) << "5 on a line";
   ContactSlope bunched;
-  for (int k = 0; k < 20; ++k) bunched.add(0.01 * (k % 5), 0.01 * (k / 5), 10.0 + 0.001 * k);
+  for (int iy = 0; iy < 4; ++iy)  // a 5 x 4 patch 0.01 mm apart
+    for (int ix = 0; ix < 5; ++ix) bunched.add(0.01 * ix, 0.01 * iy, 10.0 + 0.001 * (5 * iy + ix));
   EXPECT_FALSE(bunched.normal_S(0.0, 0.0)) << "20 contacts within 0.05 mm";
   EXPECT_TRUE(raster_on_plane(g, g, 4, 3, 0.0).normal_S(2.0, 3.0)) << "three rows of 4 span a plane";
   ContactSlope lattice;  // a registration's, 10 mm apart
