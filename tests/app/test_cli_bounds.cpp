@@ -198,25 +198,26 @@ TEST(CliBounds, AResumeWithAMalformedDeviceUriWritesNothing) {
   EXPECT_EQ(scan_status(db, 1), "interrupted");
 }
 
-// The stage's connection drops during a contact search past contact (150 lines into the
-// one-ball scan): the retract fails too, and the exit message says where the tip may be.
+// The stage's connection drops during a contact search past contact (142 lines into the
+// one-ball scan, after the first point's search in steps of probe.depth_mm and again finely):
+// the retract fails too, and the exit message says where the tip may be.
 TEST(CliBounds, AFailedRetractSaysTheTipMayStillBeOnTheSample) {
   ScratchDir dir;
   const auto scan_dropping_after = [&](int lines) {
     const std::string config = dir.file("drop" + std::to_string(lines) + ".toml");
-    // The threshold method's search: its lines are what 150 and 142 count.
+    // The threshold method's search: its lines are what 142 and 148 count.
     write_file(config, ::palp::testing::with_threshold_method(read_fixture("test_one_ball.toml")) +
                            "\n[simulator.faults.stage]\ndrop_after_lines = " + std::to_string(lines) + "\n");
     return run_exe(
         {"scan", "--config", config, "--db", dir.file(std::to_string(lines) + ".db"), "--no-map", "--quiet"},
         dir.file("scan" + std::to_string(lines)));
   };
-  const auto in_contact = scan_dropping_after(150);
+  const auto in_contact = scan_dropping_after(142);
   EXPECT_EQ(in_contact.code, 3) << in_contact.err;
   EXPECT_THAT(in_contact.err, HasSubstr("the retract failed (stage: disconnected"));
   EXPECT_THAT(in_contact.err, HasSubstr("the tip may still be on the sample"));
   // Dropped while travelling above the sample: nothing to say of the tip.
-  const auto above = scan_dropping_after(142);
+  const auto above = scan_dropping_after(148);
   EXPECT_EQ(above.code, 3) << above.err;
   EXPECT_THAT(above.err, Not(HasSubstr("the tip may still be on the sample")));
 }

@@ -62,9 +62,11 @@ AdaptiveCurve scan_uniform(double modulus_kpa, double thickness_mm) {
   return out;
 }
 
-void expect_adaptive_reads_the_sample(const AdaptiveCurve& a, double tolerance) {
+// `refused`: how many curves may be refused (too noisy to fit): on 30 kPa the raster refuses 0 to
+// 4 of 45 (test_probe_curve.cpp), on the stiffer ones none.
+void expect_adaptive_reads_the_sample(const AdaptiveCurve& a, double tolerance, int refused = 2) {
   EXPECT_GE(a.probes, 30) << "a quarter of the 153 candidates";
-  EXPECT_GE(a.fitted, a.probes - 2);
+  EXPECT_GE(a.fitted, a.probes - refused);
   EXPECT_NEAR(a.modulus_ratio, 1.0, tolerance) << "median Young's modulus against the local truth";
   EXPECT_NEAR(a.stiffness_ratio, 1.0, tolerance) << "median stiffness at the true 0.5 mm";
 }
@@ -73,7 +75,7 @@ void expect_adaptive_reads_the_sample(const AdaptiveCurve& a, double tolerance) 
 // 0.5 mm), its modulus about 15 %, so the median of 38 points is only good to about 6 % (measured:
 // E 0.952, stiffness 0.995; the raster's 45 points 1.009 and 0.957). The 3 % wanted here needs a
 // better contact on soft silicone first.
-TEST(AdaptiveCurve, SoftThinSilicone) { expect_adaptive_reads_the_sample(scan_uniform(30.0, 10.0), 0.06); }
+TEST(AdaptiveCurve, SoftThinSilicone) { expect_adaptive_reads_the_sample(scan_uniform(30.0, 10.0), 0.06, 4); }
 TEST(AdaptiveCurve, MediumSilicone) { expect_adaptive_reads_the_sample(scan_uniform(90.0, 15.0), 0.03); }
 TEST(AdaptiveCurve, StiffThickSilicone) { expect_adaptive_reads_the_sample(scan_uniform(200.0, 25.0), 0.03); }
 

@@ -123,9 +123,11 @@ void expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double t
 
 // On 30 kPa the force at 0.5 mm is 2.6 g against about 1 g of noise a reading: the contact
 // scatters about 0.05 mm, the stiffness read at depth with it. Measured over the 10 seeds:
-// E 1.004 (0.985 to 1.033), stiffness 1.023 (0.953 to 1.060), contact rms 0.057 mm.
+// E 1.004 (0.985 to 1.033), stiffness 1.023 (0.953 to 1.060), contact rms 0.057 mm; with the
+// first point's stroke around a coarse crossing (probe_cycle.cpp) E 1.006 (0.987 to 1.019),
+// stiffness 1.023 (0.957 to 1.071), contact rms 0.058 mm.
 TEST(ProbeCurve, SoftThinSilicone) {
-  expect_true_to_the_sample(30.0, 10.0, 0.0, {0.03, 0.05, 0.03, 0.07, 0.08});
+  expect_true_to_the_sample(30.0, 10.0, 0.0, {0.03, 0.05, 0.03, 0.08, 0.08});
 }
 
 // Measured: E 0.989 (0.975 to 0.998), stiffness 0.983 (0.954 to 1.014), contact rms 0.0234 mm.

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "fake_actuation_unit.hpp"
@@ -94,14 +95,15 @@ class WatchedWallClock final : public devices::Clock {
   std::atomic<bool> asked_to_sleep_{false};
 };
 
+// The search in probe.approach_step_mm from region.safe_z_mm, as find_contact makes it (a
+// probe's first search steps by probe.depth_mm until the crossing).
 TEST(ProbeCycleStop, AStepTooSmallToMoveZEndsTheSearchAsNoContact) {
   SpringRig r(25.0);  // beyond the search range: no contact
   r.config.probe.approach_step_mm = 1e-200;
   ProbeCycle cycle(r.config, r.rig(), r.psi);
-  auto out = cycle.probe(0, 0, 40.0, 30.0, true);
+  auto out = cycle.find_contact(40.0, 30.0, true);
   ASSERT_TRUE(out) << out.error().describe();
-  EXPECT_FALSE(out->stopped);
-  EXPECT_EQ(out->sample.flags, flags::kNoContact);
+  EXPECT_FALSE(out->has_value());
 }
 
 TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
@@ -110,17 +112,46 @@ TEST(ProbeCycleStop, AStopRequestEndsATinyStepSearchRetracted) {
   std::atomic<bool> stop{false};
   ProbeCycle cycle(r.config, r.rig(), r.psi);
   cycle.set_stop_request(&stop);
-  devices::Expected<ProbeOutcome> out = devices::DeviceError{};
+  devices::Expected<std::optional<double>> out = std::optional<double>{};
   // The stop comes from the operator's thread once the search is under way (100 steps down).
   std::atomic<int> steps{0};
   r.stage.on_moved([&](const core::Vector3&) { ++steps; });
   {
     StopOnceBegun stopper(stop, [&] { return steps.load() >= 100; });
-    out = cycle.probe(0, 0, 40.0, 30.0, true);
+    out = cycle.find_contact(40.0, 30.0, true);
   }
-  ASSERT_TRUE(out) << out.error().describe();
-  EXPECT_TRUE(out->stopped);
+  ASSERT_FALSE(out);
+  EXPECT_EQ(out.error().kind, devices::DeviceErrorKind::kInterrupted) << out.error().describe();
   EXPECT_LE(core::m_to_mm(r.stage.p_S_m().z()), r.config.region.safe_z_mm + 1e-6);
+}
+
+// A probe's first search crosses the threshold in steps of probe.depth_mm, then finds the
+// crossing again in probe.approach_step_mm from just above it: the contact as precise as a
+// fine search alone, in a tenth of the steps, never deeper than one coarse step past it.
+TEST(ProbeCycleStop, AProbesFirstSearchStepsCoarselyThenFinely) {
+  SpringRig r(12.0);
+  r.config.probe.method = ProbeMethod::kThreshold;
+  ProbeCycle coarse_then_fine(r.config, r.rig(), r.psi);
+  int probe_moves = 0;
+  double deepest_mm = 0.0;
+  r.stage.on_moved([&](const core::Vector3& p) {
+    ++probe_moves;
+    deepest_mm = std::max(deepest_mm, core::m_to_mm(p.z()));
+  });
+  auto probed = coarse_then_fine.probe(0, 0, 40.0, 30.0, true);
+  ASSERT_TRUE(probed) << probed.error().describe();
+  ASSERT_EQ(probed->sample.flags, 0u);
+
+  SpringRig fine_rig(12.0);
+  ProbeCycle fine(fine_rig.config, fine_rig.rig(), fine_rig.psi);
+  int search_moves = 0;
+  fine_rig.stage.on_moved([&](const core::Vector3&) { ++search_moves; });
+  auto found = fine.find_contact(40.0, 30.0, true);
+  ASSERT_TRUE(found) << found.error().describe();
+  ASSERT_TRUE(found->has_value());
+  EXPECT_NEAR(probed->sample.contact_z_mm, **found, 1e-9);
+  EXPECT_LT(probe_moves, search_moves / 5) << "7 mm of search in 0.5 mm steps, not 0.05 mm ones";
+  EXPECT_LE(deepest_mm, **found + r.config.probe.depth_mm + 1e-9);
 }
 
 TEST(ProbeCycleStop, AStopRequestEndsTheSettling) {

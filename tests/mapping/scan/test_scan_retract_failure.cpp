@@ -42,8 +42,9 @@ TEST(ScanRetractFailure, ADropInContactSaysTheTipMayStillBeOnTheSample) {
 
 TEST(ScanRetractFailure, ADropAboveTheSampleSaysNothingOfTheTip) {
   ScanHarness h(read_fixture("test_one_ball.toml"));
-  // 142 lines: the drop comes while the stage travels at the clearance height.
-  const ScanResult r = run_dropping_after(h, 142);
+  // 151 lines: the drop comes while the stage travels at the clearance height (after the first
+  // point's search in steps of probe.depth_mm).
+  const ScanResult r = run_dropping_after(h, 151);
   ASSERT_EQ(r.end, ScanEnd::kDeviceFailure);
   ASSERT_FALSE(h.world().contact().contact.in_contact);
   EXPECT_FALSE(r.retract_error.has_value());

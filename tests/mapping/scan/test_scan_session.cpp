@@ -154,8 +154,10 @@ TEST(ScanSession, NeverTarePolicyStoresNoBaseline) {
 }
 
 TEST(ScanSession, SafetyLimitSkipFlagsTheBallAndGoesOn) {
+  // Above the first point's 25 g: its stroke follows a threshold search and so ends 1.05 mm past
+  // the contact (the pre-indent deeper than a stroke around a neighbour's contact).
   ScanHarness h(
-      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 25"));
+      edit(read_fixture("test_one_ball.toml"), "safety_force_limit_g = 400", "safety_force_limit_g = 30"));
   const ScanResult r = h.run();
   EXPECT_EQ(r.end, ScanEnd::kComplete);
   EXPECT_EQ(h.status(), storage::ScanStatus::kComplete);

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -165,7 +166,8 @@ Status ProbeCycle::retract_once() {
   return move_z(z, travel_feed_mm_per_min_);
 }
 
-Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm, double* contact_z_mm,
+Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm, double step_mm,
+                                                              double* contact_z_mm,
                                                               ForceReading* at_contact) {
   const ProbeConfig& probe = config_.probe;
   const int search_readings = std::min(probe.readings, kMaxSearchReadings);
@@ -190,12 +192,12 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
     const double z_end = std::min(start + probe.search_range_mm, z_max);
     // The range bounds the number of steps, whatever the step: a step too small to change
     // z in floating point ends the search instead of repeating the same position forever.
-    const double steps = std::ceil((z_end - start) / probe.approach_step_mm);
+    const double steps = std::ceil((z_end - start) / step_mm);
     const long long max_steps =
         std::isfinite(steps) ? static_cast<long long>(std::clamp(steps, 0.0, 1e15)) : 0;
-    for (long long step = 0; step < max_steps && z_prev + probe.approach_step_mm <= z_end + 1e-9; ++step) {
+    for (long long step = 0; step < max_steps && z_prev + step_mm <= z_end + 1e-9; ++step) {
       if (stop_requested()) return SearchResult::kStopped;
-      const double z = z_prev + probe.approach_step_mm;
+      const double z = z_prev + step_mm;
       if (!(z > z_prev)) break;
       if (auto s = move_z(z, probe.approach_feed_mm_per_min); !s) return s.error();
       auto r = read_force(search_readings);
@@ -218,12 +220,13 @@ Expected<ProbeCycle::SearchResult> ProbeCycle::search_contact(double start_z_mm,
 }
 
 Status ProbeCycle::arrive(double stage_x_mm, double stage_y_mm, bool tare,
-                          std::optional<double> predicted_contact_z_mm) {
+                          std::optional<double> predicted_contact_z_mm, double prediction_margin_mm) {
   const ProbeConfig& probe = config_.probe;
   double travel_z = clearance_z_mm();
   if (predicted_contact_z_mm) {
     const double z_min = core::m_to_mm(rig_.stage.travel_m().first(2));
-    travel_z = std::max(std::min(travel_z, *predicted_contact_z_mm - probe.clearance_mm), z_min);
+    travel_z = std::max(
+        std::min(travel_z, *predicted_contact_z_mm - probe.clearance_mm - prediction_margin_mm), z_min);
   }
   if (auto st = move_xy_at(stage_x_mm, stage_y_mm, travel_z); !st) return st.error();
 
@@ -237,12 +240,24 @@ Status ProbeCycle::arrive(double stage_x_mm, double stage_y_mm, bool tare,
 
 Expected<ProbeCycle::SearchResult> ProbeCycle::approach(double stage_x_mm, double stage_y_mm, bool tare,
                                                         std::optional<double> predicted_contact_z_mm,
-                                                        double* contact_z_mm, ForceReading* at_contact) {
+                                                        double* contact_z_mm, ForceReading* at_contact,
+                                                        BlindSearch blind) {
   if (auto st = arrive(stage_x_mm, stage_y_mm, tare, predicted_contact_z_mm); !st) return st.error();
-  const double lead_mm = kSearchLeadSteps * config_.probe.approach_step_mm;
+  const double step_mm = config_.probe.approach_step_mm;
+  const double lead_mm = kSearchLeadSteps * step_mm;
   const std::optional<double> expected = predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
-  const double start_z = expected ? *expected - lead_mm : config_.region.safe_z_mm;
-  return search_contact(start_z, contact_z_mm, at_contact);
+  if (expected) return search_contact(*expected - lead_mm, step_mm, contact_z_mm, at_contact);
+  // Nothing to expect (a scan's first point, from region.safe_z_mm): steps of probe.depth_mm to
+  // the crossing. 8.5 mm down to the paper phantom's surface take 24 s in 0.05 mm steps and 6 s
+  // so; a step past the crossing indents no deeper than the probe itself does.
+  const double coarse_mm = config_.probe.depth_mm;
+  if (blind == BlindSearch::kFine || step_mm >= coarse_mm)
+    return search_contact(config_.region.safe_z_mm, step_mm, contact_z_mm, at_contact);
+  auto coarse = search_contact(config_.region.safe_z_mm, coarse_mm, contact_z_mm, at_contact);
+  if (blind == BlindSearch::kCoarse || !coarse || *coarse != SearchResult::kContact) return coarse;
+  // The force rises convexly with depth, so the crossing interpolated between two coarse steps
+  // lies above the true one: the fine search starts its lead above it.
+  return search_contact(*contact_z_mm - lead_mm, step_mm, contact_z_mm, at_contact);
 }
 
 Expected<std::optional<double>> ProbeCycle::find_contact(double x_mm, double y_mm, bool tare,
@@ -253,7 +268,8 @@ Expected<std::optional<double>> ProbeCycle::find_contact(double x_mm, double y_m
   };
   double contact_z = 0.0;
   ForceReading at_contact;
-  auto found = approach(x_mm, y_mm, tare, predicted_contact_z_mm, &contact_z, &at_contact);
+  auto found =
+      approach(x_mm, y_mm, tare, predicted_contact_z_mm, &contact_z, &at_contact, BlindSearch::kFine);
   if (!found) {
     if (found.error().kind == DeviceErrorKind::kInterrupted && stop_requested()) return interrupted();
     return found.error();
@@ -326,14 +342,15 @@ Expected<ProbeOutcome> ProbeCycle::probe(int ix, int iy, double x_mm, double y_m
 
 Expected<ProbeCycle::FittedContact> ProbeCycle::fitted_contact(double stage_x_mm, double stage_y_mm,
                                                                bool tare,
-                                                               std::optional<double> predicted_contact_z_mm) {
+                                                               std::optional<double> predicted_contact_z_mm,
+                                                               double prediction_margin_mm) {
   if (config_.probe.method != ProbeMethod::kCurve)
     throw std::logic_error("ProbeCycle::fitted_contact: probe.method is not \"curve\"");
   auto out = until_not_held([&](bool* held) {
     ProbeOutcome o;
     o.sample.contact_method = "fit";
     return probe_at_stage(std::move(o), {stage_x_mm, stage_y_mm}, tare, predicted_contact_z_mm, held,
-                          /*follow_slope=*/false);
+                          /*follow_slope=*/false, prediction_margin_mm);
   });
   if (!out) return out.error();
   if (out->stopped) {
@@ -410,27 +427,42 @@ bool ProbeCycle::stroke_stays_in_travel(double stage_x_mm, double stage_y_mm,
 
 Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
                                                   std::optional<double> predicted_contact_z_mm, bool* held,
-                                                  bool follow_slope) {
+                                                  bool follow_slope, double prediction_margin_mm) {
   const ProbeConfig& probe = config_.probe;
   storage::SampleRecord& s = out.sample;
   // The curve around the predicted contact, or the neighbour's fitted one, without a search.
   const std::optional<double> expected_contact =
       predicted_contact_z_mm ? predicted_contact_z_mm : last_contact_z_mm_;
   aim_prior(stage_xy[0], stage_xy[1], follow_slope);
-  if (probe.method == ProbeMethod::kCurve && expected_contact) {
+  // A prediction less sure than this is searched from rather than stroked around: a stroke
+  // longer by twice the margin reaches that much deeper past a contact that lies above it (on a
+  // 40 mm dome's crest 1 mm above a plane's prediction, the load cells saturated).
+  constexpr double kMaxStrokeMarginMm = 0.6;
+  if (probe.method == ProbeMethod::kCurve && expected_contact && prediction_margin_mm <= kMaxStrokeMarginMm) {
     const double expected = *expected_contact;
-    if (auto st = arrive(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm); !st) return st.error();
+    const double margin_mm = predicted_contact_z_mm ? prediction_margin_mm : 0.0;
+    if (auto st = arrive(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm, margin_mm); !st)
+      return st.error();
     if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
     bool conclusive = false;
-    auto measured = measure_curve(out, expected - probe.curve_lead_mm,
-                                  expected + probe.depth_mm + kStrokeOvershootMm, &conclusive, held);
+    auto measured = measure_curve(out, expected - probe.curve_lead_mm - margin_mm,
+                                  expected + probe.depth_mm + kStrokeOvershootMm + margin_mm, &conclusive,
+                                  held, margin_mm);
     if (!measured || conclusive || *held || measured->stopped) return measured;
     tare = false;  // just taken
   }
 
   double contact_z = 0.0;
   ForceReading at_contact;
-  auto found = approach(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm, &contact_z, &at_contact);
+  // The curve strokes around a coarse crossing as around a fine one, its start further up by
+  // half a coarse step: interpolated between steps of probe.depth_mm through +-10 g of noise the
+  // crossing scatters by about 0.2 mm (on 30 kPa it lay 0.74 mm past the contact, 0.19 mm past
+  // the pre-indent).
+  const bool blind = !predicted_contact_z_mm && !last_contact_z_mm_;
+  const double crossing_margin_mm = blind ? 0.5 * probe.depth_mm : 0.0;
+  auto found =
+      approach(stage_xy[0], stage_xy[1], tare, predicted_contact_z_mm, &contact_z, &at_contact,
+               probe.method == ProbeMethod::kCurve ? BlindSearch::kCoarse : BlindSearch::kCoarseThenFine);
   if (!found) return found.error();
   if (tare_tau_N_) s.tau_before_g = to_grams(*tare_tau_N_);
 
@@ -449,7 +481,8 @@ Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2
 
   // The crossing triggers the curve: the contact lies above it by the force's pre-indent.
   bool conclusive = false;
-  auto measured = measure_curve(std::move(out), contact_z - kThresholdPreIndentMm - probe.curve_lead_mm,
+  auto measured = measure_curve(std::move(out),
+                                contact_z - kThresholdPreIndentMm - probe.curve_lead_mm - crossing_margin_mm,
                                 contact_z + probe.depth_mm + kStrokeOvershootMm, &conclusive, held);
   if (!measured || conclusive || *held || measured->stopped) return measured;
   // Even around the crossing the curve did not show its contact: nothing to fit.
@@ -457,7 +490,7 @@ Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2
 }
 
 Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
-                                                 bool* conclusive, bool* held) {
+                                                 bool* conclusive, bool* held, double widened_mm) {
   const ProbeConfig& probe = config_.probe;
   storage::SampleRecord& s = out.sample;
   *conclusive = false;
@@ -528,8 +561,19 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   // A contact more uncertain than a fifth of the depth leaves the modulus uncertain by about a
   // third (dE / E ~ 1.5 dz / d): too noisy to report.
   fit_options.max_contact_sigma_m = 0.2 * core::mm_to_m(probe.depth_mm);
-  const core::ContactFit fit = core::fit_contact(points, indented_, fit_options);
+  core::ContactFit fit = core::fit_contact(points, indented_, fit_options);
   const double depth_m = core::mm_to_m(probe.depth_mm);
+  // A stroke widened by a prediction's margin runs deeper past its contact than a probe's usual
+  // one: fitted again to the usual part of its curve, every contact comes from the same depths
+  // (over a stiff inclusion the deeper readings pull a fitted contact deeper still).
+  const double usual_end_m = fit.z_contact_m + depth_m + core::mm_to_m(kStrokeOvershootMm);
+  if (widened_mm > 0.0 && fit.status != core::ContactFitStatus::kNoContact && !points.empty() &&
+      points.back().z_m > usual_end_m) {
+    std::vector<core::CurvePoint> usual;
+    std::copy_if(points.begin(), points.end(), std::back_inserter(usual),
+                 [&](const core::CurvePoint& p) { return p.z_m <= usual_end_m; });
+    fit = core::fit_contact(usual, indented_, fit_options);
+  }
   const double window_m = core::mm_to_m(kReadOffHalfWindowMm);
   // The stroke holds the contact when it has baseline before it and reaches the depth past it.
   const bool placed = fit.status != core::ContactFitStatus::kNoContact &&

@@ -111,14 +111,17 @@ class ProbeCycle {
   // lateral move as find_contact's does. `contact_z_mm` is empty when the curve was refused
   // (flags: no_contact, too_noisy); a hold during a stroke strokes again. The stop request, the
   // force limit and a saturated cell end it retracted with the errors find_contact gives. Throws
-  // std::logic_error when probe.method is not "curve".
+  // std::logic_error when probe.method is not "curve". `prediction_margin_mm`: how far the
+  // contact may lie from the prediction (a plane extrapolated from nearby contacts): the stroke
+  // starts and ends that much further out, and the lateral move goes that much higher.
   struct FittedContact {
     std::optional<double> contact_z_mm;  // stage Z of the fitted contact
     double contact_sigma_mm = 0.0;       // its standard uncertainty (the fit's)
     std::uint32_t flags = 0;             // storage::sample_flags of a refused curve
   };
   devices::Expected<FittedContact> fitted_contact(double stage_x_mm, double stage_y_mm, bool tare,
-                                                  std::optional<double> predicted_contact_z_mm = {});
+                                                  std::optional<double> predicted_contact_z_mm = {},
+                                                  double prediction_margin_mm = 0.0);
 
   // Every loop of a probe (the search steps, the settling) checks `stop` and ends the probe
   // early, retracted, with ProbeOutcome::stopped when it is set. Must outlive the cycle.
@@ -156,7 +159,7 @@ class ProbeCycle {
   // point's probe); a registration's contact strokes vertically (contact_slope.hpp).
   devices::Expected<ProbeOutcome> probe_at_stage(ProbeOutcome out, const Array2& stage_xy, bool tare,
                                                  std::optional<double> predicted_contact_z_mm, bool* held,
-                                                 bool follow_slope);
+                                                 bool follow_slope, double prediction_margin_mm = 0.0);
   // `attempt(&held)` again after each hold, timed from the first (probe()'s remeasurement).
   template <typename Attempt>
   devices::Expected<ProbeOutcome> until_not_held(const Attempt& attempt);
@@ -174,26 +177,33 @@ class ProbeCycle {
   devices::Expected<ForceReading> read_force(int readings);
   // The curve method from where approach() left the stage (lateral move and tare done): the
   // stroke from `from_z_mm` to `to_z_mm`, the fit, the sample's numbers. `conclusive` is false
-  // when the stroke missed the contact (the caller searches and strokes again).
+  // when the stroke missed the contact (the caller searches and strokes again). A stroke
+  // `widened_mm` past its usual end is fitted to its usual part.
   devices::Expected<ProbeOutcome> measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
-                                                bool* conclusive, bool* held);
+                                                bool* conclusive, bool* held, double widened_mm = 0.0);
   // The threshold method's indentation, settling and readings from the crossing.
   devices::Expected<ProbeOutcome> measure_at_threshold(ProbeOutcome out, double contact_z_mm, bool* held);
   // The lateral move at clearance and the tare (what every probe starts with).
   devices::Status arrive(double stage_x_mm, double stage_y_mm, bool tare,
-                         std::optional<double> predicted_contact_z_mm);
+                         std::optional<double> predicted_contact_z_mm, double prediction_margin_mm = 0.0);
   // Retracts, stamps the end and returns `out` with `flag` set.
   devices::Expected<ProbeOutcome> finish(ProbeOutcome out, std::uint32_t flag);
   devices::Status move_z(double z_mm, double feed_mm_per_min);
   devices::Status move_to_mm(const core::Vector3& target_mm, double feed_mm_per_min);
   devices::Status move_xy_at(double x_mm, double y_mm, double z_mm);
-  devices::Expected<SearchResult> search_contact(double start_z_mm, double* contact_z_mm,
+  // Steps of `step_mm` from `start_z_mm` until the sensed normal force crosses the threshold.
+  devices::Expected<SearchResult> search_contact(double start_z_mm, double step_mm, double* contact_z_mm,
                                                  ForceReading* at_contact);
+  // How a search with nothing to expect goes from region.safe_z_mm: in probe.approach_step_mm
+  // (find_contact: no indentation past one search step), or in steps of probe.depth_mm (a probe,
+  // which indents that deep anyway) to the crossing, then finely again from just above it (the
+  // threshold method's contact is the crossing) or not (the curve's stroke finds the contact).
+  enum class BlindSearch { kFine, kCoarseThenFine, kCoarse };
   // The lateral move at clearance to stage (x, y), the tare when asked (or when the policy
   // wants a first one) and the contact search: what probe() and find_contact() share.
   devices::Expected<SearchResult> approach(double stage_x_mm, double stage_y_mm, bool tare,
                                            std::optional<double> predicted_contact_z_mm, double* contact_z_mm,
-                                           ForceReading* at_contact);
+                                           ForceReading* at_contact, BlindSearch blind);
   bool over_safety_limit(const ForceReading& r) const;
   double clearance_z_mm() const;
   // The stroke's direction and prior at stage (x_mm, y_mm): along the local normal the fitted
