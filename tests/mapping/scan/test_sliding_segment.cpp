@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "palp/mapping/field/reading_bins.hpp"
 #include "palp/mapping/scan/probe/probe_cycle.hpp"
 #include "palp/mapping/scan/probe/sliding_segment.hpp"
+#include "palp/mapping/scan/probe/streamed_move.hpp"
 #include "test_scan_session_support.hpp"
 
 namespace palp::scan {
@@ -185,22 +188,30 @@ double peak_x_mm(const SlidingOutcome& out, double x0_mm, double x1_mm, double y
 
 TEST(SlidingSegment, ABallShowsWhereItIsWhicheverWayTheRowRuns) {
   // Over the 6.34 mm ball: forth and back at 10 mm/s the 20 ms latency would shift the peak
-  // by 0.2 mm each way if the readings were not placed back by it.
-  SlideFixture f(fixture());
-  const auto balls = f.h.world().inclusion_stage_xy_mm();
-  ASSERT_EQ(balls.size(), 3u);
-  const Eigen::Vector2d& ball = balls[0];
-  const double x0 = ball.x() - 10.0;
-  const double x1 = ball.x() + 10.0;
-  f.probe_at(x0, ball.y());
-  f.press_at(x0, ball.y());
-  const SlidingOutcome forth = f.slide_to(x1, SlidingOptions{}, ball.y());
-  const SlidingOutcome back = f.slide_to(x0, SlidingOptions{}, ball.y());
-  const double peak_forth = peak_x_mm(forth, x0, x1, ball.y());
-  const double peak_back = peak_x_mm(back, x0, x1, ball.y());
-  EXPECT_NEAR(peak_forth, ball.x(), 0.5);
-  EXPECT_NEAR(peak_back, ball.x(), 0.5);
-  EXPECT_NEAR(peak_forth, peak_back, 0.25) << "the two directions must agree";
+  // by 0.2 mm each way if the readings were not placed back by it. One row's peak scatters by
+  // about 0.15 mm with the noise: the mean over five seeds tells the two apart.
+  double sum_apart_mm = 0.0;
+  const int seeds[] = {7, 8, 9, 10, 11};
+  for (const int seed : seeds) {
+    SlideFixture f(edit(fixture(), "seed = 7", "seed = " + std::to_string(seed)));
+    const auto balls = f.h.world().inclusion_stage_xy_mm();
+    ASSERT_EQ(balls.size(), 3u);
+    const Eigen::Vector2d& ball = balls[0];
+    const double x0 = ball.x() - 10.0;
+    const double x1 = ball.x() + 10.0;
+    f.probe_at(x0, ball.y());
+    f.press_at(x0, ball.y());
+    const SlidingOutcome forth = f.slide_to(x1, SlidingOptions{}, ball.y());
+    const SlidingOutcome back = f.slide_to(x0, SlidingOptions{}, ball.y());
+    const double peak_forth = peak_x_mm(forth, x0, x1, ball.y());
+    const double peak_back = peak_x_mm(back, x0, x1, ball.y());
+    EXPECT_NEAR(peak_forth, ball.x(), 0.5) << "seed " << seed;
+    EXPECT_NEAR(peak_back, ball.x(), 0.5) << "seed " << seed;
+    std::printf("seed %d: peak forth %.3f mm, back %.3f mm, ball at %.3f mm\n", seed, peak_forth, peak_back,
+                ball.x());
+    sum_apart_mm += peak_forth - peak_back;
+  }
+  EXPECT_LT(std::abs(sum_apart_mm) / std::size(seeds), 0.2) << "the two directions must agree";
 }
 
 TEST(SlidingSegment, TheForceLimitHaltsTheStageAtOnceAndKeepsItsPosition) {
@@ -242,6 +253,62 @@ TEST(SlidingSegment, RefusesASegmentThatDoesNotSlide) {
                std::invalid_argument);
   EXPECT_THROW((void)s.slide(here + core::Vector3(0.01, 0, 0), kFeed, core::Vector3(0, 0, 2)),
                std::invalid_argument);
+}
+
+TEST(StreamedMove, PredictsAMovesTimeAsGrblPlansIt) {
+  rig::StageLimits limits;
+  limits.max_rate_mm_per_min = {3000.0, 3000.0, 1200.0};
+  limits.acceleration_mm_per_s2 = {200.0, 200.0, 100.0};
+  const auto seconds = [&](const core::Vector3& d_mm, double feed) {
+    return std::chrono::duration<double>(predicted_move_time(core::mm_to_m(d_mm), feed, limits)).count();
+  };
+  // 25 mm at 38 mm/s: a trapezoid, 25 / 38 + 38 / 200 s.
+  EXPECT_NEAR(seconds({0.0, 25.0, 0.0}, 2280.0), 25.0 / 38.0 + 38.0 / 200.0, 1e-9);
+  // 1 mm never reaches 38 mm/s: a triangle, 2 sqrt(1 / 200) s.
+  EXPECT_NEAR(seconds({1.0, 0.0, 0.0}, 2280.0), 2.0 * std::sqrt(1.0 / 200.0), 1e-9);
+  // Along Z the slower axis' rate and acceleration cap it (1200 mm/min, 100 mm/s^2).
+  EXPECT_NEAR(seconds({0.0, 0.0, 10.0}, 3000.0), 10.0 / 20.0 + 20.0 / 100.0, 1e-9);
+  // Diagonally each axis' share caps the move: 3-4-5 in x and z, z takes 0.8 of it.
+  const double rate = std::min(50.0, 20.0 / 0.8);
+  const double accel = std::min(200.0 / 0.6, 100.0 / 0.8);
+  EXPECT_NEAR(seconds({30.0, 0.0, 40.0}, 6000.0), 50.0 / rate + rate / accel, 1e-9);
+  EXPECT_EQ(predicted_move_time(core::Vector3::Zero(), 600.0, limits).count(), 0);
+}
+
+// With the stage's limits the status polls are timed to the predicted end: the report that sees
+// the stage standing comes kEndMargin after it, not up to a period (100 ms) later.
+TEST(SlidingSegment, WithTheStagesLimitsTheEndIsSeenJustAfterItCame) {
+  const auto end_seen_after_s = [](bool with_limits, double to_x_mm) {
+    SlideFixture f(fixture());
+    f.press_at(kRowStartX);
+    SlidingOptions options;
+    if (with_limits) options.stage = f.h.config().stage;
+    const SlidingOutcome out = f.slide_to(to_x_mm, options);
+    // The truth: when the simulated stage stopped (its position no longer changing).
+    const auto& reports = out.reports;
+    const auto first = reports.front().time;
+    const auto last = reports.back().time;
+    std::chrono::nanoseconds stopped = last;
+    for (auto t = first; t < last; t += std::chrono::milliseconds(1)) {
+      if ((f.h.world().contact_at(t).stage_mm - f.h.world().contact_at(last).stage_mm).norm() < 1e-6) {
+        stopped = t;
+        break;
+      }
+    }
+    return std::chrono::duration<double>(last - stopped).count();
+  };
+  double with_sum = 0.0, without_sum = 0.0;
+  const double ends_mm[] = {kRowEndX, kRowEndX - 3.3, kRowEndX - 7.1, kRowEndX - 11.9};
+  for (const double x : ends_mm) {
+    const double with = end_seen_after_s(true, x);
+    const double without = end_seen_after_s(false, x);
+    std::printf("slide to x = %.1f mm: end seen %.0f ms after it came with the limits, %.0f ms without\n", x,
+                with * 1e3, without * 1e3);
+    EXPECT_LE(with, 0.035) << "to x = " << x;
+    with_sum += with;
+    without_sum += without;
+  }
+  EXPECT_LT(with_sum, without_sum) << "the polls on a plain grid see the end later";
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "palp/core/notation.hpp"
 #include "palp/core/wrench_prior.hpp"
 #include "palp/mapping/scan/probe/streamed_move.hpp"
 
@@ -15,6 +16,9 @@ namespace {
 
 using devices::Expected;
 using devices::StageReport;
+
+// Below this share of the sliding feed a reading taken in a hold stood in it.
+constexpr double kHeldSpeedFraction = 0.2;
 
 }  // namespace
 
@@ -51,7 +55,7 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
   const core::WrenchPrior prior = core::WrenchPrior::point_contact_with_friction(n_n_B, n_t_B);
 
   const StreamedMoveOptions move_options{options_.report_period, options_.stall_timeout,
-                                         options_.safety_force_limit_N};
+                                         options_.safety_force_limit_N, options_.stage};
   auto moved = streamed_move(
       rig_, *start, to_S_m, feed_mm_per_min,
       [&](const core::Vector3& tau_N) { return sensor_.sense(psi_, tau_N, prior, tare_tau_N_); },
@@ -59,6 +63,7 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
   if (!moved) return moved.error();
   if (moved->saturation) return *moved->saturation;
 
+  const double feed_m_per_s = core::mm_to_m(core::per_min_to_per_s(feed_mm_per_min));
   SlidingOutcome out;
   out.reports = moved->reports;
   out.over_limit = moved->over_limit;
@@ -81,7 +86,11 @@ Expected<SlidingOutcome> SlidingSegment::slide(const core::Vector3& to_S_m, doub
     s.residual = a.wrench.residual;
     s.n_n_B = n_n_B;
     s.n_t_B = n_t_B;
-    s.held = last_report->motion == StageReport::Motion::kHeld;
+    // Held: the stage reported a hold and stood (or crept) then. The report that ends a hold
+    // comes up to a period after the release, when the stage is sliding again (1 mm of it at
+    // 200 mm/s^2): those readings slide, and the grid point there keeps them.
+    s.held =
+        last_report->motion == StageReport::Motion::kHeld && s.v_S.norm() < kHeldSpeedFraction * feed_m_per_s;
     out.readings.push_back(s);
   });
   return out;

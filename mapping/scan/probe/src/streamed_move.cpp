@@ -1,14 +1,40 @@
 #include "palp/mapping/scan/probe/streamed_move.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
+
+#include "palp/core/notation.hpp"
 
 namespace palp::scan {
 
 using devices::DeviceErrorKind;
 using devices::Expected;
 using devices::StageReport;
+
+std::chrono::nanoseconds predicted_move_time(const core::Vector3& distance_S_m, double feed_mm_per_min,
+                                             const rig::StageLimits& limits) {
+  const core::Vector3 d_mm = core::m_to_mm(distance_S_m);
+  const double length_mm = d_mm.norm();
+  if (!(length_mm > 0.0)) return std::chrono::nanoseconds::zero();
+  double rate_mm_per_s = core::per_min_to_per_s(feed_mm_per_min);
+  double accel_mm_per_s2 = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {
+    const double share = std::abs(d_mm(i)) / length_mm;
+    if (share <= 0.0) continue;
+    rate_mm_per_s = std::min(rate_mm_per_s, core::per_min_to_per_s(limits.max_rate_mm_per_min[i]) / share);
+    accel_mm_per_s2 = std::min(accel_mm_per_s2, limits.acceleration_mm_per_s2[i] / share);
+  }
+  if (!(rate_mm_per_s > 0.0) || !(accel_mm_per_s2 > 0.0) || !std::isfinite(accel_mm_per_s2))
+    return std::chrono::nanoseconds::zero();
+  const double ramps_mm = rate_mm_per_s * rate_mm_per_s / accel_mm_per_s2;  // accelerating and braking
+  const double t_s = length_mm <= ramps_mm
+                         ? 2.0 * std::sqrt(length_mm / accel_mm_per_s2)
+                         : 2.0 * rate_mm_per_s / accel_mm_per_s2 + (length_mm - ramps_mm) / rate_mm_per_s;
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(t_s));
+}
 
 Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const StageReport& start,
                                             const core::Vector3& to_S_m, double feed_mm_per_min,
@@ -31,6 +57,20 @@ Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const StageReport& st
     return a.wrench.force_B().norm();
   };
   auto next_report = rig.clock.now() + options.report_period;
+  std::optional<std::chrono::nanoseconds> predicted_end;
+  if (options.stage) {
+    // The poll grid shifted so that one poll falls just after the predicted end, the first
+    // between a half and one and a half periods from now.
+    const std::chrono::nanoseconds period = options.report_period;
+    predicted_end =
+        rig.clock.now() + predicted_move_time(to_S_m - start.p_SO_S, feed_mm_per_min, *options.stage);
+    const std::chrono::nanoseconds until_poll = *predicted_end + kEndMargin - rig.clock.now();
+    if (period.count() > 0) {
+      std::chrono::nanoseconds first = until_poll % period;
+      if (first < period / 2) first += period;
+      next_report = rig.clock.now() + first;
+    }
+  }
   std::chrono::nanoseconds unchanged{0};
   bool moving = true;
   while (moving) {
@@ -92,8 +132,14 @@ Expected<StreamedMoveOutcome> streamed_move(rig::Rig& rig, const StageReport& st
     out.track.add(rep->time, rep->p_SO_S, true);
     out.reports.push_back(*rep);
   } else {
-    // The readings of the last stretch are still on their way (the board's latency).
-    while (out.readings.empty() || out.readings.back().acted < out.track.last_time()) {
+    // The readings of the last stretch are still on their way (the board's latency): those up to
+    // the predicted end are the last that show the stage moving, when it ended as predicted (its
+    // last report moving came before that end; after a hold it came later, and so did the end).
+    const std::size_t n = out.reports.size();
+    const bool as_predicted = predicted_end && n >= 2 && out.reports[n - 2].time <= *predicted_end;
+    const std::chrono::nanoseconds covered =
+        as_predicted ? std::min(*predicted_end, out.track.last_time()) : out.track.last_time();
+    while (out.readings.empty() || out.readings.back().acted < covered) {
       auto r = cells.next_reading();
       if (!r) return r.error();
       arrive(*r);

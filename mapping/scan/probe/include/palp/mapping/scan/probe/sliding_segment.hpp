@@ -38,6 +38,7 @@ struct SlidingOptions {
   std::chrono::nanoseconds report_period = std::chrono::milliseconds(100);
   std::chrono::nanoseconds stall_timeout = std::chrono::seconds(2);
   double safety_force_limit_N = 5.0;
+  std::optional<rig::StageLimits> stage;  // times the status polls (streamed_move.hpp)
 };
 
 struct SlidingReading {

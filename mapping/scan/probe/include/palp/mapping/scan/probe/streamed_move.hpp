@@ -11,6 +11,17 @@
 // stop request halts it the same way (stopped). The deadline never fires while the stage
 // reports progress: kTimeout when its reports stay unchanged for stall_timeout while it should
 // be moving.
+//
+// With the stage's rates and accelerations (options.stage) the polls keep their period but are
+// timed so that one falls kEndMargin after the end a trapezoidal profile predicts (GRBL's own
+// planner: the feed and the acceleration capped by each axis' limits along the direction): the
+// end is seen about 60 ms sooner on average than on a grid from the start, 5 s over the paper
+// phantom's 81 lines. A move that takes longer is seen one period later, as without them. The
+// sliding lines use it: they brake over 4 mm (0.2 s at 40 mm/s and 200 mm/s^2), which the
+// track's cubic follows between a report while braking and the one standing at the end. An
+// indentation stroke does not: it stops within 12 ms from 70 mm/min, so the last report, 15 ms
+// after the end, would make the cubic brake over the whole period before it and place the
+// stroke's deepest readings 0.01 mm short (the stiffness of 30 kPa silicone read 4 % high).
 
 #include <atomic>
 #include <chrono>
@@ -23,15 +34,26 @@
 #include "palp/devices/device_error.hpp"
 #include "palp/devices/positioner.hpp"
 #include "palp/mapping/rig/rig.hpp"
+#include "palp/mapping/rig/rig_config.hpp"
 #include "palp/mapping/scan/probe/stage_track.hpp"
 
 namespace palp::scan {
+
+// After the predicted end, the poll that should see the stage standing: the reply's own half
+// round trip and the controller's few milliseconds from "ok" to its first step.
+inline constexpr std::chrono::milliseconds kEndMargin{15};
 
 struct StreamedMoveOptions {
   std::chrono::nanoseconds report_period = std::chrono::milliseconds(100);
   std::chrono::nanoseconds stall_timeout = std::chrono::seconds(2);
   double safety_force_limit_N = 5.0;
+  std::optional<rig::StageLimits> stage;  // times the polls to the predicted end (header comment)
 };
+
+// The time a straight move of `distance_S_m` from rest to rest takes at `feed_mm_per_min` on a
+// stage of `limits`, as GRBL plans it (header comment); zero for no distance.
+std::chrono::nanoseconds predicted_move_time(const core::Vector3& distance_S_m, double feed_mm_per_min,
+                                             const rig::StageLimits& limits);
 
 struct StreamedReading {
   std::chrono::nanoseconds acted{0};            // when its force acted (rig clock)
