@@ -20,6 +20,7 @@
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/maps/scan_export.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/plan/continuous_plan.hpp"
 #include "palp/mapping/scan/probe/surface_registration.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/database.hpp"
@@ -127,10 +128,10 @@ json registration_json(storage::Repository& repo, const storage::ScanRecord& sca
   const auto records = repo.list_surface_contacts(scan.id);
   if (records.empty()) return nullptr;
   std::string contact = "threshold";
+  std::optional<scan::ScanConfig> config;
   try {
-    const scan::ScanConfig config =
-        scan::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
-    if (config.probe.method == scan::ProbeMethod::kCurve) contact = "fit";
+    config = scan::parse_scan_config(scan.config_text, fmt::format("scan {}", scan.id));
+    if (config->probe.method == scan::ProbeMethod::kCurve) contact = "fit";
   } catch (const std::exception&) {
     contact = "unknown";  // a config this build no longer reads: the contacts are still shown
   }
@@ -147,7 +148,12 @@ json registration_json(storage::Repository& repo, const storage::ScanRecord& sca
              "spline smoothed by cross-validation, or a plane for few points)"},
             {"contact_sigma_of", "the stated standard uncertainty of each contact fitted to its curve, mm"}};
   try {
-    const scan::SurfaceRegistration r = scan::fit_registration(scan::lattice_of(records), 0.0);
+    const scan::SurfaceRegistrationOptions options =
+        config ? scan::continuous_options(*config).registration : scan::SurfaceRegistrationOptions{};
+    const scan::SurfaceRegistration r =
+        config ? scan::fit_registration(scan::lattice_of(records), 0.0, &config->region, &config->calibration,
+                                        &options)
+               : scan::fit_registration(scan::lattice_of(records), 0.0);
     const scan::RegistrationAccuracy a = scan::registration_accuracy(r);
     j["contacts"] = a.contacts;
     j["surface"] = field::to_string(r.surface.kind());

@@ -76,7 +76,7 @@ TEST(ContinuousScanE2E, ScansStoresTheReadingsAndMakesBothMaps) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, done)) << r.out;
   const long readings = std::stol(m[1]);
-  EXPECT_GT(readings, 11 * 40) << "12 mm at 30 mm/s and 80 Hz: about 30 a line, more with the ramps";
+  EXPECT_GT(readings, 11 * 40) << "12 mm at 38 mm/s and 80 Hz: about 25 a line, more with the ramps";
   EXPECT_TRUE(fs::exists(dir.file("scan_1.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_friction.png")));
   EXPECT_TRUE(fs::exists(dir.file("scan_1_bins.csv")));
@@ -182,7 +182,7 @@ TEST(ContinuousScanE2E, PlanEstimatesTheSlidingAgainstTheRaster) {
   const json raster = json::parse(run_cli({"plan", "--config", dir.file("r.toml"), "--json"}).out);
   EXPECT_LT(j["estimated_seconds"].get<double>(), 0.5 * raster["estimated_seconds"].get<double>());
   const auto text = run_cli({"plan", "--config", dir.file("c.toml")});
-  EXPECT_THAT(text.out, HasSubstr("sliding    11 lines along y at 30 mm/s, registration on 9 lattice points"))
+  EXPECT_THAT(text.out, HasSubstr("sliding    11 lines along y at 38 mm/s, registration on 9 lattice points"))
       << text.out;
 }
 
@@ -240,13 +240,14 @@ std::vector<StoredContact> stored_contacts(const std::string& db_path) {
 }
 
 TEST(ContinuousScanE2E, KilledDuringTheRegistrationResumesItWithoutSearchingAStoredContactAgain) {
-  // The one-ball strip with a 2 mm registration lattice (11 x 7 = 77 contact searches) on a
+  // The one-ball strip with a 2 mm registration lattice, the full one (11 x 7 = 77 contact
+  // searches; an adaptive registration's plane needs 8), on a
   // clock scaled to 35 times real time: each search takes tens of milliseconds of wall time.
   // The threshold method's searches: on a wall-driven clock a loaded machine can delay the
   // curve's readings enough to refuse a fitted contact, and this test counts every point.
   std::string text = ::palp::testing::with_threshold_method(continuous_wide_one_ball());
   text = replace_once(text, "mode = \"instant\"", "mode = \"scaled\"\nfactor = 35");
-  text += "\n[continuous]\nregistration_step_mm = 2\n";
+  text += "\n[continuous]\nregistration_step_mm = 2\nregistration = \"lattice\"\n";
   ScratchDir dir;
   write_file(dir.file("c.toml"), text);
   const std::string db = dir.file("scan.db");

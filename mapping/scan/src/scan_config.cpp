@@ -261,6 +261,7 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
                                                  region.step_mm, c.bin_mm));
   }
   c.registration_step_mm = t.value(kRegistrationStep);
+  c.adaptive_registration = t.choice(kRegistrationMode) == "adaptive";
   // Only a continuous scan registers: a raster scan's region may be larger than a lattice.
   if (strategy == Strategy::kContinuous) {
     if (auto problem = registration_lattice_size_problem(region.size_mm, c.registration_step_mm))

@@ -63,12 +63,14 @@ TEST(ContinuousScan, RowsRunAcrossTheBendingPlane) {
 struct PhantomCase {
   const char* fixture;
   double found_within_mm;  // every ball's peak within this
+  double max_rig_s = 0.0;  // the whole procedure within this much rig time (when set)
 };
 
 class ContinuousPhantom : public ::testing::TestWithParam<PhantomCase> {};
 
 // Every ball found within the case's distance, no false peak (none at all on a uniform block),
-// and the whole procedure in at most a tenth of the raster scan's rig time.
+// and the whole procedure in at most a tenth of the raster scan's rig time; the paper phantom's,
+// with the fixture's defaults, in at most 2 minutes.
 TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
   const PhantomCase c = GetParam();
   ScanHarness h(as_continuous(read_fixture(c.fixture)));
@@ -105,6 +107,9 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
       100.0 * r.physical_duration_s / raster.duration_s, score.found, balls.size(), score.max_error_mm,
       score.false_peaks);
   EXPECT_LE(r.physical_duration_s, 0.1 * raster.duration_s);
+  if (c.max_rig_s > 0.0) {
+    EXPECT_LE(r.physical_duration_s, c.max_rig_s) << "with the default settings";
+  }
   // `palpate plan`'s estimate, made before anything moves, is close to the rig time.
   const ContinuousEstimate estimate = estimate_continuous(h.config(), h.psi());
   EXPECT_EQ(estimate.lines, static_cast<int>(stored.lines.size()));
@@ -116,7 +121,7 @@ TEST_P(ContinuousPhantom, FindsTheBallsInATenthOfTheRastersRigTime) {
 
 INSTANTIATE_TEST_SUITE_P(
     Phantoms, ContinuousPhantom,
-    ::testing::Values(PhantomCase{"paper_phantom.toml", 0.5}, PhantomCase{"tilted_phantom.toml", 0.5},
+    ::testing::Values(PhantomCase{"paper_phantom.toml", 0.5, 120.0}, PhantomCase{"tilted_phantom.toml", 0.5},
                       PhantomCase{"uniform_phantom.toml", 0.5}, PhantomCase{"random_phantom_1.toml", 1.0},
                       PhantomCase{"random_phantom_2.toml", 1.0}, PhantomCase{"random_phantom_3.toml", 1.0},
                       PhantomCase{"random_phantom_4.toml", 1.0}, PhantomCase{"random_phantom_5.toml", 1.0}),

@@ -252,13 +252,13 @@ TEST(ContinuousSession, TheForceLimitFlagsTheLineAndAbortsByPolicy) {
   }
 }
 
-// The operator presses feed hold `delay` after the `nth` move at the sliding feed (F1800: 30 mm/s;
+// The operator presses feed hold `delay` after the `nth` move at the sliding feed (F2280: 38 mm/s;
 // the 1st slides line 0, the 2nd steps over to line 1, the 3rd slides line 1) arrives,
 // and cycle start `release` later.
 devices::sim::GrblFaults hold_while_sliding(std::size_t nth, std::chrono::milliseconds delay,
                                             std::chrono::milliseconds release) {
   devices::sim::GrblFaults f;
-  f.hold_match = devices::sim::LinePattern("G1.*F1800");
+  f.hold_match = devices::sim::LinePattern("G1.*F2280");
   f.hold_count = nth;
   f.hold_delay = delay;
   f.hold_release = release;
@@ -298,7 +298,8 @@ TEST(ContinuousSession, AFeedHoldWhileSlidingFlagsItsReadingsAndLeavesThemOutOfT
   for (int iy = 0; iy < g.ny; ++iy) {
     for (int ix = 0; ix < g.nx; ++ix) {
       EXPECT_EQ(with_hold.stiffness.count(ix, iy), without.stiffness.count(ix, iy));
-      EXPECT_GT(with_hold.stiffness.count(ix, iy), 0) << "the hold's line still covers its points";
+      EXPECT_GT(with_hold.stiffness.count(ix, iy), 0)
+          << "the hold's line still covers its points: (" << ix << ", " << iy << ")";
     }
   }
 }

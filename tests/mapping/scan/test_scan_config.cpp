@@ -450,7 +450,8 @@ TEST(ScanConfig, MaxHoldIsBoundedSeconds) {
 TEST(ScanConfig, ContinuousStrategyAndItsKeys) {
   const ScanConfig plain = parse_scan_config(kMinimal);
   EXPECT_EQ(plain.scan.strategy, Strategy::kRaster);
-  EXPECT_DOUBLE_EQ(plain.continuous.speed_mm_per_s, 30.0);
+  EXPECT_DOUBLE_EQ(plain.continuous.speed_mm_per_s, 38.0);
+  EXPECT_TRUE(plain.continuous.adaptive_registration);
   EXPECT_DOUBLE_EQ(plain.continuous.bin_mm, 0.5);
   EXPECT_DOUBLE_EQ(plain.continuous.registration_step_mm, 10.0);
   EXPECT_DOUBLE_EQ(plain.continuous.max_depth_error_mm, 0.05);

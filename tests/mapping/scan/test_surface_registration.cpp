@@ -14,6 +14,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "counting_stage.hpp"
 #include "expect_throws_message.hpp"
 #include "palp/mapping/scan/probe/surface_registration.hpp"
 #include "test_scan_session_support.hpp"
@@ -21,73 +22,12 @@
 namespace palp::scan {
 namespace {
 
+using testing::CountingStage;
 using testing::edit;
 using testing::expected_contact_z_mm;
 using ::testing::HasSubstr;
 using testing::read_fixture;
 using testing::ScanHarness;
-
-// Forwards to the simulated stage; after `after_moves` moves it sets `stop`, or makes every
-// later move fail with a timeout.
-class CountingStage final : public devices::Positioner {
- public:
-  enum class Then { kStop, kTimeout };
-  CountingStage(devices::Positioner& inner, int after_moves, Then then, std::atomic<bool>* stop)
-      : inner_(inner), after_(after_moves), then_(then), stop_(stop) {}
-
-  devices::Status connect() override { return inner_.connect(); }
-  devices::Expected<core::Vector3> position_m() override { return inner_.position_m(); }
-  devices::Status move_to(const core::Vector3& p_S_m, double feed) override {
-    if (++moves_ > after_) {
-      if (then_ == Then::kTimeout)
-        return devices::make_error(devices::DeviceErrorKind::kTimeout, "stage", "no reply (test)");
-      stop_->store(true);
-    }
-    const double moved_xy = (p_S_m.head<2>() - last_target_m_.head<2>()).norm();  // NaN: the first move
-    const bool lateral = moved_xy > 1e-9;
-    last_target_m_ = p_S_m;
-    if (!(moved_xy <= 1e-9)) lateral_targets_mm.emplace_back(p_S_m.x() * 1e3, p_S_m.y() * 1e3);
-    auto done = inner_.move_to(p_S_m, feed);
-    if (lateral && in_contact && in_contact()) ++lateral_moves_in_contact_;
-    return done;
-  }
-  devices::Status move_by(const core::Vector3& d_S_m, double feed) override {
-    return inner_.move_by(d_S_m, feed);
-  }
-  devices::Status start_move_to(const core::Vector3& p_S_m, double feed) override {
-    return inner_.start_move_to(p_S_m, feed);
-  }
-  devices::Expected<devices::StageReport> report() override { return inner_.report(); }
-  devices::Status halt() override { return inner_.halt(); }
-  std::pair<core::Vector3, core::Vector3> travel_m() const override { return inner_.travel_m(); }
-  core::Vector3 max_rate_mm_per_min() const override { return inner_.max_rate_mm_per_min(); }
-  devices::Status feed_hold() override { return inner_.feed_hold(); }
-  devices::Status resume() override { return inner_.resume(); }
-  devices::Status home() override { return inner_.home(); }
-  devices::Status unlock() override { return inner_.unlock(); }
-  devices::Status emergency_stop() override { return inner_.emergency_stop(); }
-  std::uint64_t holds_seen() const override { return inner_.holds_seen(); }
-  devices::Expected<bool> poll_hold() override { return inner_.poll_hold(); }
-  void set_hold_observer(devices::HoldObserver* observer) override { inner_.set_hold_observer(observer); }
-  void set_stop_request(const std::atomic<bool>* stop) override { inner_.set_stop_request(stop); }
-  void set_emergency_request(const std::atomic<bool>* request) override {
-    inner_.set_emergency_request(request);
-  }
-  int moves() const { return moves_; }
-  // Lateral moves that ended with the tip touching the sample: it was dragged through it.
-  int lateral_moves_in_contact() const { return lateral_moves_in_contact_; }
-  std::function<bool()> in_contact;                 // the truth, when set
-  std::vector<Eigen::Vector2d> lateral_targets_mm;  // where each lateral move went, stage mm
-
- private:
-  devices::Positioner& inner_;
-  int after_;
-  Then then_;
-  std::atomic<bool>* stop_;
-  int moves_ = 0;
-  int lateral_moves_in_contact_ = 0;
-  core::Vector3 last_target_m_ = core::Vector3::Constant(std::nan(""));
-};
 
 // The stop request the procedure leaves set on the devices must outlive them: a flag of the
 // whole test program, or one declared before the harness.
@@ -104,7 +44,10 @@ bool clear_of_balls(devices::sim::World& world, double x, double y, double margi
   return true;
 }
 
-SurfaceRegistration registered(ScanHarness& h, const SurfaceRegistrationOptions& options = {}) {
+// The full lattice whatever the sample (continuous.registration = "lattice").
+const SurfaceRegistrationOptions kFullLattice{.mode = RegistrationMode::kLattice};
+
+SurfaceRegistration registered(ScanHarness& h, const SurfaceRegistrationOptions& options = kFullLattice) {
   auto r = register_surface(h.config(), h.rig(), h.psi(), options, &kNever);
   if (!r) throw std::runtime_error(r.error().describe());
   return std::move(*r);
@@ -217,19 +160,14 @@ TEST(SurfaceRegistration, TiltedPhantomGivesTheTiltAndTheHeights) {
   ScanHarness h(text);
   CountingStage stage(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &never);
   stage.in_contact = [&] { return h.world().contact().contact.in_contact; };
-  auto registration =
-      register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &never);
+  auto registration = register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(),
+                                       kFullLattice, &never);
   ASSERT_TRUE(registration) << registration.error().describe();
   const SurfaceRegistration& r = *registration;
   EXPECT_EQ(r.contacts(), 36);
   EXPECT_EQ(stage.lateral_moves_in_contact(), 0) << "a lateral move dragged the tip through the sample";
   expect_surface_matches_truth(h, r);
-  // The slope, from the truth at two points clear of the balls.
-  const auto slope = [&](double x0, double x1, double y0, double y1) {
-    return (h.world().contact_stage_z_mm({x1, y1}) - h.world().contact_stage_z_mm({x0, y0})) /
-           std::hypot(x1 - x0, y1 - y0);
-  };
-  const Eigen::Vector2d truth(slope(30.0, 35.0, 33.0, 33.0), slope(32.0, 32.0, 30.0, 34.0));
+  const Eigen::Vector2d truth = testing::true_gradient_at_32_32(h.world());
   const Eigen::Vector2d g = r.surface.gradient(32.0, 32.0);
   EXPECT_GT(std::abs(truth.x()), 0.1) << "the tilt must show";
   EXPECT_NEAR(g.x(), truth.x(), 0.005);
@@ -265,7 +203,7 @@ TEST(SurfaceRegistration, TooFewContactsAreRefusedRetracted) {
   text = edit(text, "safe_z_mm = 15", "safe_z_mm = 22");  // 3 mm reach the surface on the sample
   ScanHarness h(text);
   try {
-    (void)register_surface(h.config(), h.rig(), h.psi(), {}, &kNever);
+    (void)register_surface(h.config(), h.rig(), h.psi(), kFullLattice, &kNever);
     ADD_FAILURE() << "no exception";
   } catch (const SurfaceRegistrationFailed& e) {
     EXPECT_THAT(std::string(e.what()), HasSubstr("0 of 8 lattice points")) << e.what();
@@ -304,8 +242,8 @@ TEST(SurfaceRegistration, EachContactIsToldBeforeTheNextSearchAndAResumeSearches
     moves_when_told.push_back(stage.moves());
     if (told.size() == 7) stop.store(true);  // the operator stops it after the seventh
   };
-  auto first = register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(), {}, &stop,
-                                {}, keep);
+  auto first = register_surface(h.config(), rig::Rig{stage, h.rig().robot, h.rig().clock}, h.psi(),
+                                kFullLattice, &stop, {}, keep);
   ASSERT_FALSE(first);
   EXPECT_EQ(first.error().kind, devices::DeviceErrorKind::kInterrupted);
   ASSERT_EQ(told.size(), 7u) << "no search starts after the stop";
@@ -316,9 +254,9 @@ TEST(SurfaceRegistration, EachContactIsToldBeforeTheNextSearchAndAResumeSearches
   const std::atomic<bool> never{false};
   CountingStage again(h.rig().stage, 1 << 30, CountingStage::Then::kStop, &stop);
   std::vector<std::size_t> searched;
-  auto resumed =
-      register_surface(h.config(), rig::Rig{again, h.rig().robot, h.rig().clock}, h.psi(), {}, &never, told,
-                       [&](std::size_t index, const LatticeContact&) { searched.push_back(index); });
+  auto resumed = register_surface(
+      h.config(), rig::Rig{again, h.rig().robot, h.rig().clock}, h.psi(), kFullLattice, &never, told,
+      [&](std::size_t index, const LatticeContact&) { searched.push_back(index); });
   ASSERT_TRUE(resumed) << resumed.error().describe();
   const SurfaceRegistration& r = *resumed;
   ASSERT_EQ(r.lattice.size(), 36u);

@@ -91,6 +91,9 @@ ContinuousOptions continuous_options(const ScanConfig& config) {
   o.speed_mm_per_s = config.continuous.speed_mm_per_s;
   o.bin_mm = config.continuous.bin_mm;
   o.registration.registration_step_mm = config.continuous.registration_step_mm;
+  o.registration.mode =
+      config.continuous.adaptive_registration ? RegistrationMode::kAdaptive : RegistrationMode::kLattice;
+  o.registration.plane_tolerance_mm = config.continuous.max_depth_error_mm;
   o.segments.max_depth_error_mm = config.continuous.max_depth_error_mm;
   o.tare_interval_s = config.continuous.tare_interval_s;
   o.tare_readings = config.continuous.tare_readings;
@@ -110,7 +113,7 @@ ContinuousEstimate estimate_continuous(const ScanConfig& config, const core::Con
   const double rapid = std::numeric_limits<double>::infinity();  // capped by each axis' max rate
 
   const std::vector<LatticeContact> lattice =
-      registration_lattice(config.region, calibration, options.registration);
+      coarse_lattice(config.region, calibration, options.registration);
   e.lattice_points = static_cast<int>(lattice.size());
   const double search_s = contact_search_s(config);
   const double lift_s = trapezoidal_move_s(probe.clearance_mm, z_rate, z_accel);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "palp/mapping/rig/clock_seconds.hpp"
 #include "palp/mapping/rig/stoppable_wait.hpp"
@@ -38,19 +39,75 @@ devices::DeviceError interrupted() {
 
 using rig::detail::elapsed_s;
 
-// A plane through the contacts found near (x, y), or nothing when fewer than 3 off one line.
-std::optional<double> predicted_contact(std::span<const LatticeContact> done, double x_mm, double y_mm,
-                                        double radius_mm) {
-  std::vector<field::SurfacePoint> near;
+// A plane through the contacts found near (x, y) and how far off it may be there, or nothing
+// when fewer than 3 off one line.
+struct Prediction {
+  double z_mm = 0.0;
+  double margin_mm = 0.0;  // kPredictionSigmas standard errors of the plane at (x, y)
+};
+// The stroke starts and ends this many of the prediction's standard errors further out: a plane
+// through the scouts, 5 mm apart, is 0.24 mm uncertain 40 mm away on 90 kPa silicone.
+constexpr double kPredictionSigmas = 3.0;
+// The largest margin a prediction is given: the lateral move goes that much higher (a stroke
+// around a prediction with a margin over 0.6 mm is a search instead, probe_cycle.cpp).
+constexpr double kMaxPredictionMarginMm = 3.0;
+// A contact without a stated sigma (a threshold crossing) scatters about this much.
+constexpr double kUnstatedSigmaMm = 0.03;
+
+std::optional<Prediction> predicted_contact(std::span<const LatticeContact> done, double x_mm, double y_mm,
+                                            double radius_mm) {
+  std::vector<const LatticeContact*> near;
   for (const auto& c : done) {
     if (!c.contact_z_mm) continue;
-    if (std::hypot(c.stage_x_mm - x_mm, c.stage_y_mm - y_mm) <= radius_mm)
-      near.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+    if (std::hypot(c.stage_x_mm - x_mm, c.stage_y_mm - y_mm) <= radius_mm) near.push_back(&c);
   }
   if (near.size() < 3) return std::nullopt;
-  const field::FittedSurface plane =
-      field::FittedSurface::fit(near, {.min_spline_points = std::numeric_limits<int>::max()});
-  return plane.height_mm(x_mm, y_mm);
+  // z = a + b (x - x0) + c (y - y0) about the point itself: the intercept's variance is the
+  // prediction's.
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(near.size()), 3);
+  Eigen::VectorXd z(static_cast<Eigen::Index>(near.size()));
+  std::vector<double> sigmas;
+  for (std::size_t i = 0; i < near.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    A(k, 0) = 1.0;
+    A(k, 1) = near[i]->stage_x_mm - x_mm;
+    A(k, 2) = near[i]->stage_y_mm - y_mm;
+    z(k) = *near[i]->contact_z_mm;
+    sigmas.push_back(near[i]->contact_sigma_mm.value_or(kUnstatedSigmaMm));
+  }
+  const Eigen::Matrix3d normal = A.transpose() * A;
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
+  // On one line: no slope across it, no prediction.
+  if (lu.rank() < 3 || lu.rcond() < 1e-12) return std::nullopt;
+  const Eigen::Vector3d coef = lu.solve(A.transpose() * z);
+  std::nth_element(sigmas.begin(), sigmas.begin() + static_cast<std::ptrdiff_t>(sigmas.size() / 2),
+                   sigmas.end());
+  // The contacts' own scatter, or the plane's misfit to them where the surface bends.
+  double sigma_mm = sigmas[sigmas.size() / 2];
+  if (near.size() > 3) {
+    const double misfit_mm = std::sqrt((A * coef - z).squaredNorm() / static_cast<double>(near.size() - 3));
+    sigma_mm = std::max(sigma_mm, misfit_mm);
+  }
+  const double standard_error_mm = sigma_mm * std::sqrt(std::max(0.0, lu.inverse()(0, 0)));
+  return Prediction{coef(0), std::min(kPredictionSigmas * standard_error_mm, kMaxPredictionMarginMm)};
+}
+
+// After a coarse lattice whose contacts lie off a plane (a curved sample), the smooth surface
+// through all the contacts so far: a plane through the nearest ones misses a bend by millimetres
+// (a 40 mm cylinder rises 2.2 mm from its edge to 4.7 mm off its crest, 9.3 mm in). Its margin
+// adds half of what it and that plane disagree by, the bend it models.
+std::optional<Prediction> curved_prediction(std::span<const LatticeContact> done, double x_mm, double y_mm,
+                                            double radius_mm) {
+  std::vector<field::SurfacePoint> points;
+  for (const auto& c : done) {
+    if (c.contact_z_mm) points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+  }
+  const std::optional<Prediction> plane = predicted_contact(done, x_mm, y_mm, radius_mm);
+  if (points.size() < 3) return plane;
+  const double z_mm = field::FittedSurface::fit(points).height_mm(x_mm, y_mm);
+  const double plane_margin_mm = plane ? plane->margin_mm : kMaxPredictionMarginMm;
+  const double bend_mm = plane ? std::abs(z_mm - plane->z_mm) : kMaxPredictionMarginMm;
+  return Prediction{z_mm, std::min(plane_margin_mm + 0.5 * bend_mm, kMaxPredictionMarginMm)};
 }
 
 // The stored contacts of an earlier run must be the lattice's first points: the same lattice
@@ -77,6 +134,59 @@ void check_found_prefix(const std::vector<LatticeContact>& lattice, std::span<co
   }
 }
 
+LatticeContact with_stage_xy(LatticeContact c, const CalibrationConfig& calibration) {
+  const Array2 stage = stage_xy_mm(calibration, c.x_mm, c.y_mm);
+  c.stage_x_mm = stage[0];
+  c.stage_y_mm = stage[1];
+  return c;
+}
+
+// A lattice of nx x ny intervals over the region, serpentine along x (or along y).
+std::vector<LatticeContact> lattice_with(const RegionConfig& region, const CalibrationConfig& calibration,
+                                         int nx, int ny, bool along_y) {
+  const double dx = nx > 0 ? region.size_mm[0] / nx : 0.0;
+  const double dy = ny > 0 ? region.size_mm[1] / ny : 0.0;
+  const int inner_n = along_y ? ny : nx;
+  const int outer_n = along_y ? nx : ny;
+  std::vector<LatticeContact> lattice;
+  lattice.reserve(static_cast<std::size_t>(nx + 1) * static_cast<std::size_t>(ny + 1));
+  for (int outer = 0; outer <= outer_n; ++outer) {
+    for (int k = 0; k <= inner_n; ++k) {
+      const int inner = outer % 2 == 0 ? k : inner_n - k;
+      LatticeContact c;
+      c.ix = along_y ? outer : inner;
+      c.iy = along_y ? inner : outer;
+      c.run = outer;
+      // The far edge exactly, not origin + n * (size / n) with its rounding.
+      c.x_mm = c.ix == nx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + c.ix * dx;
+      c.y_mm = c.iy == ny ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + c.iy * dy;
+      const Array2 stage = stage_xy_mm(calibration, c.x_mm, c.y_mm);
+      c.stage_x_mm = stage[0];
+      c.stage_y_mm = stage[1];
+      lattice.push_back(c);
+    }
+  }
+  return lattice;
+}
+
+// The full lattice's points that the coarse one has not searched, after it, in their order (a
+// run of their own each, after the coarse runs).
+void append_rest(std::vector<LatticeContact>& points, const std::vector<LatticeContact>& full) {
+  constexpr double kSameMm = 1e-6;
+  const std::size_t coarse = points.size();
+  const int runs = coarse == 0 ? 0 : points.back().run + 1;
+  for (LatticeContact c : full) {
+    const bool searched = std::any_of(points.begin(), points.begin() + static_cast<std::ptrdiff_t>(coarse),
+                                      [&](const LatticeContact& p) {
+                                        return std::abs(p.stage_x_mm - c.stage_x_mm) < kSameMm &&
+                                               std::abs(p.stage_y_mm - c.stage_y_mm) < kSameMm;
+                                      });
+    if (searched) continue;
+    c.run += runs;
+    points.push_back(c);
+  }
+}
+
 bool tare_at(TarePolicy policy, std::size_t index, bool row_start) {
   switch (policy) {
     case TarePolicy::kEveryPoint: return true;
@@ -94,6 +204,10 @@ void SurfaceRegistrationOptions::validate() const {
     throw std::invalid_argument(
         fmt::format("continuous.registration_step_mm = {}: must be in [0.5, 200] mm", registration_step_mm));
   }
+  if (!(plane_tolerance_mm > 0.0 && std::isfinite(plane_tolerance_mm))) {
+    throw std::invalid_argument(
+        fmt::format("continuous.max_depth_error_mm = {}: must be positive", plane_tolerance_mm));
+  }
 }
 
 int SurfaceRegistration::contacts() const {
@@ -107,28 +221,127 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
   options.validate();
   if (auto problem = registration_lattice_size_problem(region.size_mm, options.registration_step_mm))
     throw std::invalid_argument("continuous.registration_step_mm: " + *problem);
+  return lattice_with(region, calibration,
+                      registration_intervals(region.size_mm[0], options.registration_step_mm),
+                      registration_intervals(region.size_mm[1], options.registration_step_mm),
+                      /*along_y=*/false);
+}
+
+std::vector<LatticeContact> coarse_lattice(const RegionConfig& region, const CalibrationConfig& calibration,
+                                           const SurfaceRegistrationOptions& options) {
+  std::vector<LatticeContact> full = registration_lattice(region, calibration, options);
   const int nx = registration_intervals(region.size_mm[0], options.registration_step_mm);
   const int ny = registration_intervals(region.size_mm[1], options.registration_step_mm);
-  const double dx = nx > 0 ? region.size_mm[0] / nx : 0.0;
-  const double dy = ny > 0 ? region.size_mm[1] / ny : 0.0;
-  std::vector<LatticeContact> lattice;
-  lattice.reserve(static_cast<std::size_t>(nx + 1) * static_cast<std::size_t>(ny + 1));
-  for (int iy = 0; iy <= ny; ++iy) {
-    for (int k = 0; k <= nx; ++k) {
-      const int ix = iy % 2 == 0 ? k : nx - k;
-      LatticeContact c;
-      c.ix = ix;
-      c.iy = iy;
-      // The far edge exactly, not origin + n * (size / n) with its rounding.
-      c.x_mm = ix == nx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + ix * dx;
-      c.y_mm = iy == ny ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + iy * dy;
-      const Array2 stage = stage_xy_mm(calibration, c.x_mm, c.y_mm);
-      c.stage_x_mm = stage[0];
-      c.stage_y_mm = stage[1];
-      lattice.push_back(c);
-    }
+  // A region less than two steps across along an axis has no bend to see along it (and no room
+  // for the scouts): its full lattice is as coarse.
+  if (options.mode == RegistrationMode::kLattice || nx < 2 || ny < 2) return full;
+  const double coarse_step_mm = kCoarseFactor * options.registration_step_mm;
+  const int cx = std::min(nx, std::max(2, registration_intervals(region.size_mm[0], coarse_step_mm)));
+  const int cy = std::min(ny, std::max(2, registration_intervals(region.size_mm[1], coarse_step_mm)));
+  if (cx == nx && cy == ny) return full;
+  // Two adjacent edges of the coarse lattice and the corner opposite them (header comment), so
+  // that the path ends at the region's origin, where the first line starts (planned_lines).
+  const double dx = region.size_mm[0] / cx;
+  const double dy = region.size_mm[1] / cy;
+  const auto node = [&](int ix, int iy, int run) {
+    LatticeContact c;
+    c.ix = ix;
+    c.iy = iy;
+    c.run = run;
+    // The far edge exactly, not origin + n * (size / n) with its rounding.
+    c.x_mm = ix == cx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + ix * dx;
+    c.y_mm = iy == cy ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + iy * dy;
+    return with_stage_xy(c, calibration);
+  };
+  std::vector<LatticeContact> coarse;
+  coarse.push_back(node(cx, 0, 0));
+  // The two scouts: kScoutMm from the first point along the first edge, then as far across
+  // (inside the region: the first point is a corner of it).
+  LatticeContact s1 = coarse.front();
+  s1.y_mm += kScoutMm;
+  LatticeContact s2 = s1;
+  s2.x_mm -= kScoutMm;
+  coarse.push_back(with_stage_xy(s1, calibration));
+  coarse.push_back(with_stage_xy(s2, calibration));
+  for (int iy = 1; iy <= cy; ++iy) coarse.push_back(node(cx, iy, 0));
+  for (int ix = cx - 1; ix >= 0; --ix) coarse.push_back(node(ix, cy, 1));
+  coarse.push_back(node(0, 0, 2));
+  return coarse;
+}
+
+PlaneCheck check_plane(std::span<const LatticeContact> coarse, double tolerance_mm) {
+  PlaneCheck check;
+  std::vector<std::size_t> used;
+  for (std::size_t i = 0; i < coarse.size(); ++i) {
+    if (coarse[i].no_contact()) return check;  // a hole, an edge off the sample: not one plane
+    used.push_back(i);
   }
-  return lattice;
+  check.contacts = static_cast<int>(used.size());
+  if (used.size() < 4) return check;  // 3 points lie on a plane whatever the surface
+  const auto tolerance = [&](std::size_t i) {
+    return std::max(tolerance_mm, 3.0 * coarse[i].contact_sigma_mm.value_or(0.0));
+  };
+  const auto plane_through = [&](const std::vector<std::size_t>& which) {
+    std::vector<field::SurfacePoint> points;
+    points.reserve(which.size());
+    for (const std::size_t i : which)
+      points.push_back({coarse[i].stage_x_mm, coarse[i].stage_y_mm, *coarse[i].contact_z_mm});
+    return field::FittedSurface::fit(points, {.min_spline_points = std::numeric_limits<int>::max()});
+  };
+  const auto residual = [&](const field::FittedSurface& plane, std::size_t i) {
+    return *coarse[i].contact_z_mm - plane.height_mm(coarse[i].stage_x_mm, coarse[i].stage_y_mm);
+  };
+  const auto worst_of = [&](const field::FittedSurface& plane, const std::vector<std::size_t>& which,
+                            double* max_mm) {
+    std::size_t worst = which.front();
+    double worst_ratio = -1.0;
+    *max_mm = 0.0;
+    for (const std::size_t i : which) {
+      const double r = std::abs(residual(plane, i));
+      *max_mm = std::max(*max_mm, r);
+      if (r / tolerance(i) > worst_ratio) {
+        worst_ratio = r / tolerance(i);
+        worst = i;
+      }
+    }
+    return std::pair{worst, worst_ratio};
+  };
+  const field::FittedSurface all = plane_through(used);
+  const auto [worst, ratio] = worst_of(all, used, &check.max_residual_mm);
+  if (ratio <= 1.0) {
+    check.on_plane = true;
+    return check;
+  }
+  // One contact off the plane of at least 5 others that lie on it (header comment).
+  constexpr std::size_t kMinOthers = 5;
+  if (used.size() - 1 < kMinOthers) return check;
+  std::vector<std::size_t> others;
+  for (const std::size_t i : used) {
+    if (i != worst) others.push_back(i);
+  }
+  const field::FittedSurface plane = plane_through(others);
+  double others_max_mm = 0.0;
+  const auto [worst_other, other_ratio] = worst_of(plane, others, &others_max_mm);
+  (void)worst_other;
+  if (other_ratio > 1.0) return check;
+  check.on_plane = true;
+  check.left_out = worst;
+  check.left_out_mm = residual(plane, worst);
+  check.max_residual_mm = others_max_mm;
+  return check;
+}
+
+std::vector<LatticeContact> registration_points(const RegionConfig& region,
+                                                const CalibrationConfig& calibration,
+                                                const SurfaceRegistrationOptions& options,
+                                                std::span<const LatticeContact> found) {
+  std::vector<LatticeContact> points = coarse_lattice(region, calibration, options);
+  const std::size_t coarse = points.size();
+  std::vector<LatticeContact> full = registration_lattice(region, calibration, options);
+  if (coarse == full.size() || found.size() < coarse) return points;
+  if (check_plane(found.first(coarse), options.plane_tolerance_mm).on_plane) return points;
+  append_rest(points, full);
+  return points;
 }
 
 storage::SurfaceContactRecord contact_record(std::size_t index, const LatticeContact& c) {
@@ -189,13 +402,24 @@ RegistrationAccuracy registration_accuracy(const SurfaceRegistration& registrati
   return a;
 }
 
-SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double search_range_mm) {
+SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double search_range_mm,
+                                     const RegionConfig* region, const CalibrationConfig* calibration,
+                                     const SurfaceRegistrationOptions* options) {
+  std::optional<PlaneCheck> coarse;
+  if (region && calibration && options) {
+    const std::size_t n = coarse_lattice(*region, *calibration, *options).size();
+    const std::size_t full = registration_lattice(*region, *calibration, *options).size();
+    if (n < full && lattice.size() >= n)
+      coarse = check_plane(std::span<const LatticeContact>(lattice).first(n), options->plane_tolerance_mm);
+  }
   std::vector<field::SurfacePoint> points;
   std::string misses;
   int missed = 0;
-  for (const auto& c : lattice) {
+  for (std::size_t i = 0; i < lattice.size(); ++i) {
+    const LatticeContact& c = lattice[i];
     if (c.contact_z_mm) {
-      points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
+      if (!(coarse && coarse->on_plane && coarse->left_out == i))
+        points.push_back({c.stage_x_mm, c.stage_y_mm, *c.contact_z_mm});
     } else if (++missed <= kNamedMisses) {
       misses += fmt::format("{}({:g}, {:g})", misses.empty() ? "" : ", ", c.stage_x_mm, c.stage_y_mm);
     }
@@ -206,8 +430,11 @@ SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double
         "(none at stage {}{}); the surface fit needs at least 3",
         points.size(), lattice.size(), search_range_mm, misses, missed > kNamedMisses ? ", ..." : ""));
   }
-  field::FittedSurface surface = field::FittedSurface::fit(points);
-  return SurfaceRegistration{std::move(lattice), std::move(surface), 0.0, 0};
+  field::SurfaceFitOptions fit_options;
+  if (coarse && coarse->on_plane) fit_options.min_spline_points = std::numeric_limits<int>::max();
+  field::FittedSurface surface = field::FittedSurface::fit(points, fit_options);
+  SurfaceRegistration r{std::move(lattice), std::move(surface), coarse, 0.0, 0};
+  return r;
 }
 
 devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config, rig::Rig rig,
@@ -216,7 +443,9 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
                                                         const std::atomic<bool>* stop,
                                                         std::span<const LatticeContact> found,
                                                         const ContactFound& on_contact) {
-  std::vector<LatticeContact> lattice = registration_lattice(config.region, config.calibration, options);
+  std::vector<LatticeContact> lattice =
+      registration_points(config.region, config.calibration, options, found);
+  const std::size_t coarse_n = coarse_lattice(config.region, config.calibration, options).size();
   check_found_prefix(lattice, found, options);
   for (std::size_t i = 0; i < found.size(); ++i) {
     lattice[i].contact_z_mm = found[i].contact_z_mm;
@@ -247,7 +476,10 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
     return e;
   };
 
-  const double radius_mm = kPredictionRadiusSteps * options.registration_step_mm;
+  // The coarse lattice's points lie kCoarseFactor steps apart (or more): its predictions reach
+  // as far.
+  const double step_mm = options.registration_step_mm;
+  const std::size_t full_n = registration_lattice(config.region, config.calibration, options).size();
   const bool fitted = config.probe.method == ProbeMethod::kCurve;
   const std::size_t first = found.size();
   for (std::size_t i = first; i < lattice.size(); ++i) {
@@ -255,16 +487,24 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
       if (auto st = cycle.retract(); !st) return failed(st.error());
       return interrupted();
     }
+    const bool in_coarse = i < coarse_n && coarse_n < full_n;
+    const double radius_mm = kPredictionRadiusSteps * (in_coarse ? kCoarseFactor * step_mm : step_mm);
     LatticeContact& c = lattice[i];
-    const bool row_start = i == 0 || lattice[i - 1].iy != c.iy;
-    const std::optional<double> predicted = predicted_contact(
-        std::span<const LatticeContact>(lattice.data(), i), c.stage_x_mm, c.stage_y_mm, radius_mm);
+    const bool row_start = i == 0 || lattice[i - 1].run != c.run;
+    const std::span<const LatticeContact> done(lattice.data(), i);
+    const bool dense_after_coarse = i >= coarse_n && coarse_n < full_n;
+    const std::optional<Prediction> prediction =
+        dense_after_coarse ? curved_prediction(done, c.stage_x_mm, c.stage_y_mm, radius_mm)
+                           : predicted_contact(done, c.stage_x_mm, c.stage_y_mm, radius_mm);
+    const std::optional<double> predicted =
+        prediction ? std::optional<double>(prediction->z_mm) : std::optional<double>();
     // A resumed search tares where it starts, as a first point does: the baseline of the run
     // that stored the rest went with its process.
     const bool tare =
         tare_at(config.tare.policy, i, row_start) || (i == first && config.tare.policy != TarePolicy::kNever);
     if (fitted) {
-      auto fitted_here = cycle.fitted_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted);
+      auto fitted_here = cycle.fitted_contact(c.stage_x_mm, c.stage_y_mm, tare, predicted,
+                                              prediction ? prediction->margin_mm : 0.0);
       if (!fitted_here) return failed(fitted_here.error());
       c.contact_z_mm = fitted_here->contact_z_mm;
       if (c.contact_z_mm) c.contact_sigma_mm = fitted_here->contact_sigma_mm;
@@ -282,11 +522,18 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
         throw;
       }
     }
+    // The coarse lattice searched and its contacts off one plane: the rest of the full one.
+    if (i + 1 == coarse_n && coarse_n < full_n &&
+        !check_plane(std::span<const LatticeContact>(lattice).first(coarse_n), options.plane_tolerance_mm)
+             .on_plane) {
+      append_rest(lattice, registration_lattice(config.region, config.calibration, options));
+    }
   }
   if (auto st = cycle.retract(); !st) return failed(st.error());
   if (rig::detail::stop_requested(stop)) return interrupted();
 
-  SurfaceRegistration r = fit_registration(std::move(lattice), config.probe.search_range_mm);
+  SurfaceRegistration r = fit_registration(std::move(lattice), config.probe.search_range_mm, &config.region,
+                                           &config.calibration, &options);
   r.elapsed_s = elapsed_s(rig.clock) - started_s;
   r.searched = static_cast<int>(r.lattice.size() - first);
   return r;

@@ -42,8 +42,10 @@ void LineStrategy::resume(SessionRun& run) {
   const auto contacts = run.repository.list_surface_contacts(run.scan_id);
   stored_contacts_ = lattice_of(contacts);
   contacts_stored_ = contacts.size();
-  lattice_points_ = registration_lattice_points(
-      run.config.region.size_mm, continuous_options(run.config).registration.registration_step_mm);
+  lattice_points_ = static_cast<long long>(registration_points(run.config.region, run.config.calibration,
+                                                               continuous_options(run.config).registration,
+                                                               stored_contacts_)
+                                               .size());
   const auto stored_lines = run.repository.list_lines(run.scan_id);
   for (const auto& l : stored_lines) {
     done_lines_.insert(l.line_index);
@@ -77,7 +79,8 @@ devices::Expected<StepEnd> LineStrategy::prepare(SessionRun& run) {
       !stored_contacts_.empty() && static_cast<long long>(stored_contacts_.size()) == lattice_points_;
   try {
     if (stored_whole) {
-      surface_ = fit_registration(stored_contacts_, config.probe.search_range_mm);
+      surface_ = fit_registration(stored_contacts_, config.probe.search_range_mm, &config.region,
+                                  &config.calibration, &options_.registration);
     } else {
       const ContactFound on_contact = [&](std::size_t index, const LatticeContact& c) {
         // Committed before the next search starts: a kill loses at most the search in progress.
@@ -117,6 +120,7 @@ devices::Expected<StepEnd> LineStrategy::prepare(SessionRun& run) {
     return s.error();
   SlidingOptions sliding = options_.sliding;
   sliding.safety_force_limit_N = core::grams_to_newtons(config.probe.safety_force_limit_g);
+  sliding.stage = config.stage;
   segment_ = std::make_unique<SlidingSegment>(run.rig, config.robot.parameters, run.psi,
                                               config.geometry.R_BS(), std::nullopt, sliding);
   if (auto s = take_tare(run); !s) return s.error();
@@ -138,12 +142,36 @@ void LineStrategy::log_registration(SessionRun& run) {
                               *accuracy.contact_sigma_median_mm, *accuracy.contact_sigma_max_mm);
     }
   }
+  std::string coarse;
+  if (surface.coarse) {
+    const PlaneCheck& check = *surface.coarse;
+    const double tolerance_mm = run.config.continuous.max_depth_error_mm;
+    coarse = check.on_plane
+                 ? fmt::format(
+                       "; the coarse lattice's {} contacts lie on one plane (within {:.3f} mm, "
+                       "continuous.max_depth_error_mm = {:g} or 3 sigmas): the plane is the surface",
+                       check.contacts, check.max_residual_mm, tolerance_mm)
+                 : fmt::format(
+                       "; the coarse lattice's contacts do not lie on one plane within "
+                       "continuous.max_depth_error_mm = {:g} mm (or 3 sigmas): the full lattice searched",
+                       tolerance_mm);
+  }
   run.log(EventLevel::kInfo, "registration",
-          fmt::format("{} of {} lattice points found contact ({} searched this run), {}; {} fit, the "
+          fmt::format("{} of {} lattice points found contact ({} searched this run), {}{}; {} fit, the "
                       "contacts' residual to it rms {:.3f} mm, max {:.3f} mm; lines along {}",
-                      surface.contacts(), surface.lattice.size(), surface.searched, contacts,
+                      surface.contacts(), surface.lattice.size(), surface.searched, contacts, coarse,
                       kind_name(fit.kind()), accuracy.residual_rms_mm, accuracy.residual_max_mm,
                       to_string(axis_)));
+  if (surface.coarse && surface.coarse->left_out) {
+    const LatticeContact& c = surface.lattice[*surface.coarse->left_out];
+    run.log(
+        EventLevel::kWarning, "flagged",
+        fmt::format("registration point ({:g}, {:g}) mm: its contact lies {:.3f} mm {} the plane through the "
+                    "others, left out of it (a stiff inclusion under a shallow layer fits a deeper contact; "
+                    "continuous.registration = \"lattice\" follows it instead)",
+                    c.x_mm, c.y_mm, std::abs(surface.coarse->left_out_mm),
+                    surface.coarse->left_out_mm > 0.0 ? "below" : "above"));
+  }
   for (const LatticeContact& c : surface.lattice) {
     if (c.no_contact() && c.too_noisy) {
       run.log(EventLevel::kWarning, "flagged",
@@ -200,8 +228,9 @@ devices::Status LineStrategy::hover_and_retare(SessionRun& run, ContinuousLine& 
   const core::Vector3 start_tau_N = tare_tau_N_;
   const double start_s = tare_time_s_;
   if (auto s = take_tare(run); !s) return s;
-  // The drift between two baselines tare_interval_s apart is close to linear: the simulator's, 2 g
-  // over 600 s, bends from a line by under 0.01 g in 15 s. The lines stored since the last
+  // The drift between two baselines tare_interval_s apart is close to linear: the simulator's
+  // (2 g, a 600 s period) bends from a line by 0.025 g in 30 s, a thirtieth of a 64-reading
+  // baseline's own noise (0.7 g per cell). The lines stored since the last
   // baseline keep it: interpolating needs the next, and a line is stored as it ends.
   const double span_s = tare_time_s_ - start_s;
   for (SlidingReading& r : line.readings) {
@@ -223,6 +252,10 @@ devices::Status LineStrategy::put_down(SessionRun& run, const field::RowWaypoint
     if (auto s = take_tare(run); !s) return s;
   }
   tare_stale_ = true;
+  // In at the approach feed from just above the surface, as between lines (hop_down).
+  const double z_hover = surface_->surface.height_mm(w.x_mm, w.y_mm) - kHoverGapMm;
+  if (auto s = run.rig.stage.move_to(core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, z_hover)), travel_feed_); !s)
+    return s;
   return run.rig.stage.move_to(mm_point(w), run.config.probe.approach_feed_mm_per_min);
 }
 

@@ -255,10 +255,10 @@ inline constexpr Key kSpeed{
     .name = "speed_mm_per_s",
     .unit = "mm/s",
     .range = {devices::kGrblMinFeedMmPerMin / 60.0, kMaxSlidingSpeedMmPerS},
-    .fallback = 30.0,
+    .fallback = 38.0,
     .doc =
         "sliding speed along the lines (the default is capped at the stage's X/Y max rate; at 80 Hz a "
-        "reading every 0.375 mm, so that every 0.5 mm bin gets one)",
+        "reading every 0.475 mm, so that every 0.5 mm bin gets one, on a board up to 5 % slow too)",
     .range_note = "<= the stage's X/Y max rate"};
 inline constexpr Key kBinMm{
     .name = "bin_mm",
@@ -275,18 +275,28 @@ inline constexpr Key kRegistrationStep{.name = "registration_step_mm",
                                        .fallback = 10.0,
                                        .doc = "largest spacing of the surface registration's contact lattice",
                                        .range_note = "a lattice of at most 2,500 points"};
+inline constexpr std::string_view kRegistrationChoices[] = {"adaptive", "lattice"};
+inline constexpr Key kRegistrationMode{
+    .name = "registration",
+    .type = Type::kChoice,
+    .default_text = "\"adaptive\"",
+    .doc =
+        "adaptive (a coarse lattice first; the full one only where its contacts do not lie on one plane "
+        "within max_depth_error_mm) or lattice (the full lattice at registration_step_mm)",
+    .choices = kRegistrationChoices};
 inline constexpr Key kMaxDepthError{
     .name = "max_depth_error_mm",
     .unit = "mm",
     .range = {kStageResolutionMm, 5.0},
     .fallback = 0.05,
     .doc =
-        "lines are split into straight segments until the fitted surface departs from each by at most this"};
+        "lines are split into straight segments until the fitted surface departs from each by at most this; "
+        "an adaptive registration's coarse contacts lie this close to their plane"};
 inline constexpr Key kTareInterval{
     .name = "tare_interval_s",
     .unit = "s",
     .range = {0.0, 86400.0},
-    .fallback = 15.0,
+    .fallback = 30.0,
     .doc =
         "the first line to end this long after the last baseline lifts just clear for a new one (0: every "
         "line): the load cells' drift (docs/measurement.md)"};
@@ -298,7 +308,7 @@ inline constexpr Key kLineTareReadings{
     .doc =
         "readings averaged for a baseline between lines: the baselines' own noise sets what the lines' "
         "forces are known to, so a few long ones beat many short ones"};
-inline constexpr Key kContinuousKeys[] = {kSpeed,         kBinMm,        kRegistrationStep,
+inline constexpr Key kContinuousKeys[] = {kSpeed,         kBinMm,        kRegistrationStep, kRegistrationMode,
                                           kMaxDepthError, kTareInterval, kLineTareReadings};
 inline constexpr KeyTable kContinuousTable{
     "continuous", "the sliding-palpation strategy (read whatever the strategy)", kContinuousKeys};

@@ -20,13 +20,13 @@ namespace palp::scan {
 inline constexpr double kHoverGapMm = 0.3;
 
 struct ContinuousOptions {
-  double speed_mm_per_s = 30.0;  // sliding speed along the lines
+  double speed_mm_per_s = 38.0;  // sliding speed along the lines
   double bin_mm = 0.5;           // along-line bin of the map (ReadingBins)
   SurfaceRegistrationOptions registration;
   field::RowSegmentOptions segments;
   SlidingOptions sliding;  // safety_force_limit_N is taken from probe.safety_force_limit_g
   // The first line to end this long (s) after the last baseline lifts just clear for a new one.
-  double tare_interval_s = 15.0;
+  double tare_interval_s = 30.0;
   int tare_readings = 64;  // averaged for each of those baselines
   // Throws std::invalid_argument naming the key (continuous.speed_mm_per_s, continuous.bin_mm).
   void validate() const;
@@ -64,8 +64,9 @@ std::vector<PlannedLine> planned_lines(const RegionConfig& region, const Calibra
 core::Vector3 region_axis_S(const CalibrationConfig& calibration, double dx, double dy);
 
 // The rig time of the procedure before it runs (`palpate plan`), from the stage's rates and
-// accelerations: the registration's lattice (a lateral move, a contact search from the
-// clearance and the lift at each point), the tare, and the lines (each a trapezoidal move at
+// accelerations: the registration's lattice (an adaptive registration's coarse one, as on a flat
+// sample; a lateral move, a contact search from the clearance and the lift at each point), the
+// tare, and the lines (each a trapezoidal move at
 // the sliding speed, the step to the next line in contact). The lines' axis is the one
 // best_row_axis picks for the config's contact normal (a flat sample); a tilted or curved
 // sample adds segments and registration searches the estimate does not see.
