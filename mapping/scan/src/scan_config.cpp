@@ -161,7 +161,15 @@ ProbeConfig read_probe(StrictTable t, const rig::StageLimits& stage) {
   p.method = t.choice(kProbeMethod) == "curve" ? ProbeMethod::kCurve : ProbeMethod::kThreshold;
   p.curve_feed_mm_per_min = t.value(kCurveFeed);
   p.curve_lead_mm = t.value(kCurveLead);
+  p.curve_contact_sigma_mm = t.value(kCurveContactSigma);
+  p.curve_min_feed_mm_per_min =
+      t.number(kCurveMinFeed).value_or(std::min(kCurveMinFeed.fallback, p.curve_feed_mm_per_min));
   t.finish();
+  if (p.curve_min_feed_mm_per_min > p.curve_feed_mm_per_min) {
+    throw ConfigError(t.key(kCurveMinFeed),
+                      fmt::format("must be at most curve_feed_mm_per_min ({:g}), got {:g}",
+                                  p.curve_feed_mm_per_min, p.curve_min_feed_mm_per_min));
+  }
   if (p.curve_feed_mm_per_min > stage.max_rate_mm_per_min[2]) {
     throw ConfigError(t.key(kCurveFeed),
                       fmt::format("must be at most the stage's Z max rate ({:g} mm/min), got {:g}",

@@ -113,7 +113,10 @@ TEST(ConfigDefaults, AMinimalScanConfigurationReadsAsTheKeyListsDefaults) {
        // min(100, 500 / 2): the fallback, with the default safety limit.
        {"jog_force_limit_g", {c.probe.jog_force_limit_g, p0.jog_force_limit_g}},
        {"curve_feed_mm_per_min", {c.probe.curve_feed_mm_per_min, p0.curve_feed_mm_per_min}},
-       {"curve_lead_mm", {c.probe.curve_lead_mm, p0.curve_lead_mm}}});
+       {"curve_lead_mm", {c.probe.curve_lead_mm, p0.curve_lead_mm}},
+       {"curve_contact_sigma_mm", {c.probe.curve_contact_sigma_mm, p0.curve_contact_sigma_mm}},
+       // min(3, curve_feed_mm_per_min): the fallback, with the default feed.
+       {"curve_min_feed_mm_per_min", {c.probe.curve_min_feed_mm_per_min, p0.curve_min_feed_mm_per_min}}});
   EXPECT_EQ(to_string(c.probe.method), keys::kProbeMethod.text_fallback());
   EXPECT_EQ(to_string(p0.method), keys::kProbeMethod.text_fallback());
   expect_key_defaults(table_named("sample"),

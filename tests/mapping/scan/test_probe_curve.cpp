@@ -38,9 +38,12 @@ struct CurveStats {
 // A uniform phantom of `modulus_kpa` and `thickness_mm`, tilted by `tilt_x_deg`, probed on an
 // 8 x 4 mm grid (45 points) with the default curve settings, [sample] telling its thickness;
 // `seed` seeds the simulator (its noise, drift and modulus field).
-CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed) {
-  const std::string text =
-      testing::with_seed(testing::small_uniform_phantom(modulus_kpa, thickness_mm, tilt_x_deg), seed);
+// `probe_keys` go into its [probe] table.
+CurveStats probe_uniform(double modulus_kpa, double thickness_mm, double tilt_x_deg, int seed,
+                         const std::string& probe_keys = "") {
+  std::string text = testing::small_uniform_phantom(modulus_kpa, thickness_mm, tilt_x_deg);
+  if (!probe_keys.empty()) text = edit(text, "depth_mm = 0.5\n", "depth_mm = 0.5\n" + probe_keys + "\n");
+  text = testing::with_seed(text, seed);
   ScanHarness h(text);
   ProbeCycle cycle(h.config(), h.rig(), h.psi());
   EXPECT_TRUE(h.rig().robot.set_configuration(h.psi()));
@@ -96,11 +99,20 @@ struct Tolerances {
   double contact_rms_below_mm;  // the median over the seeds of each scan's contact RMS
 };
 
-void expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double tilt_x_deg,
-                               const Tolerances& t, bool stated_sigma_is_the_scatter = true) {
-  std::vector<double> e, k, rms;
+// The medians over the seeds, as they were measured.
+struct SeedMedians {
+  double modulus_ratio = 0.0;
+  double stiffness_ratio = 0.0;
+  double contact_rms_mm = 0.0;
+  double seconds_per_point = 0.0;
+};
+
+SeedMedians expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double tilt_x_deg,
+                                      const Tolerances& t, bool stated_sigma_is_the_scatter = true,
+                                      const std::string& probe_keys = "") {
+  std::vector<double> e, k, rms, seconds;
   for (const int seed : testing::kSeeds) {
-    const CurveStats s = probe_uniform(modulus_kpa, thickness_mm, tilt_x_deg, seed);
+    const CurveStats s = probe_uniform(modulus_kpa, thickness_mm, tilt_x_deg, seed, probe_keys);
     EXPECT_GE(s.measured, 40) << "seed " << seed << ", flagged " << s.flagged;
     EXPECT_NEAR(s.modulus_ratio, 1.0, t.each_within) << "seed " << seed;
     EXPECT_NEAR(s.stiffness_ratio, 1.0, t.stiffness_each_within) << "seed " << seed;
@@ -111,14 +123,17 @@ void expect_true_to_the_sample(double modulus_kpa, double thickness_mm, double t
     e.push_back(s.modulus_ratio);
     k.push_back(s.stiffness_ratio);
     rms.push_back(s.contact_rms_mm);
+    seconds.push_back(s.seconds_per_point);
   }
   std::printf(
-      "%g kPa, tilt %g deg, over %zu seeds: median E ratio %.4f, stiffness ratio %.4f, contact rms %.4f mm\n",
-      modulus_kpa, tilt_x_deg, e.size(), median(e), median(k), median(rms));
+      "%g kPa, tilt %g deg, over %zu seeds: median E ratio %.4f, stiffness ratio %.4f, contact rms %.4f mm, "
+      "%.2f s a point\n",
+      modulus_kpa, tilt_x_deg, e.size(), median(e), median(k), median(rms), median(seconds));
   EXPECT_NEAR(median(e), 1.0, t.median_within) << "median Young's modulus against the local truth";
   EXPECT_NEAR(median(k), 1.0, t.stiffness_median_within)
       << "median stiffness at 0.5 mm against Hertz + Dimitriadis";
   EXPECT_LT(median(rms), t.contact_rms_below_mm) << "fitted contacts against the untouched surface";
+  return {median(e), median(k), median(rms), median(seconds)};
 }
 
 // On 30 kPa the force at 0.5 mm is 2.6 g against about 1 g of noise a reading: the contact
@@ -151,6 +166,61 @@ TEST(ProbeCurve, StiffThickSilicone) {
 TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
   expect_true_to_the_sample(200.0, 25.0, 5.0, {0.04, 0.05, 0.025, 0.05, 0.03},
                             /*stated_sigma_is_the_scatter=*/false);
+}
+
+// probe.curve_contact_sigma_mm: the strokes slow until the fitted contacts are known to 0.015 mm
+// (stroke_feed.hpp), and the contacts come within 0.02 mm RMS of the surface where the default
+// feed leaves them at 0.058 (30 kPa) and 0.023 mm (90 kPa). Measured over the 10 seeds: 30 kPa
+// 0.0164 mm, E 1.002, stiffness 1.005, 21.6 s a point (1.6 at the default feed); 90 kPa
+// 0.0148 mm, E 1.001, stiffness 1.009, 3.1 s a point; 200 kPa, known to 0.011 mm at 70 mm/min,
+// strokes at it: 0.0110 mm, 1.6 s a point.
+TEST(ProbeCurve, AContactTargetSlowsTheStrokesUntilTheContactsAreKnownToIt) {
+  const std::string target = "curve_contact_sigma_mm = 0.015";
+  const SeedMedians soft =
+      expect_true_to_the_sample(30.0, 10.0, 0.0, {0.03, 0.05, 0.03, 0.06, 0.02}, true, target);
+  const SeedMedians medium =
+      expect_true_to_the_sample(90.0, 15.0, 0.0, {0.03, 0.04, 0.03, 0.05, 0.02}, true, target);
+  const SeedMedians stiff =
+      expect_true_to_the_sample(200.0, 25.0, 0.0, {0.03, 0.04, 0.03, 0.04, 0.02}, true, target);
+  // Slower where the sample is softer; the stiff one's strokes at the configured feed.
+  EXPECT_GT(soft.seconds_per_point, 3.0 * medium.seconds_per_point);
+  EXPECT_GT(medium.seconds_per_point, 1.3 * stiff.seconds_per_point);
+  EXPECT_LT(stiff.seconds_per_point, 2.0);
+}
+
+// The same through a whole raster scan, stored: its session keeps one feed across the points,
+// each stored curve holds the readings its slower stroke took, and the scan takes the time.
+TEST(ProbeCurve, AScanWithAContactTargetStoresItsSlowerCurves) {
+  const std::string text = testing::small_uniform_phantom(30.0, 10.0, 0.0);
+  struct Stored {
+    double stated_sigma_mm = 0.0;
+    double readings_per_curve = 0.0;
+    double duration_s = 0.0;
+  };
+  const auto scan = [](const std::string& config) {
+    ScanHarness h(config);
+    const ScanResult r = h.run();
+    EXPECT_EQ(r.end, ScanEnd::kComplete) << r.failure;
+    std::vector<double> sigma, readings;
+    for (const auto& s : h.samples()) {
+      if (s.flags != 0) continue;
+      sigma.push_back(s.contact_sigma_mm);
+      readings.push_back(static_cast<double>(h.repo().list_curve(s.id).size()));
+    }
+    EXPECT_GE(sigma.size(), 40u);
+    return Stored{median(sigma), median(readings), r.physical_duration_s};
+  };
+  const Stored fast = scan(text);
+  const Stored slow =
+      scan(edit(text, "depth_mm = 0.5\n", "depth_mm = 0.5\ncurve_contact_sigma_mm = 0.015\n"));
+  std::printf(
+      "30 kPa, 45 points: stated contact %.4f -> %.4f mm, %.0f -> %.0f readings a curve, %.0f -> %.0f s\n",
+      fast.stated_sigma_mm, slow.stated_sigma_mm, fast.readings_per_curve, slow.readings_per_curve,
+      fast.duration_s, slow.duration_s);
+  EXPECT_GT(fast.stated_sigma_mm, 0.04);
+  EXPECT_LT(slow.stated_sigma_mm, 0.018);
+  EXPECT_GT(slow.readings_per_curve, 8.0 * fast.readings_per_curve);
+  EXPECT_GT(slow.duration_s, 5.0 * fast.duration_s);
 }
 
 // A sloped stroke moves sideways by its length times the slope: at the edge of the stage's

@@ -298,6 +298,24 @@ TEST(ScanConfig, MotionStepsBelowTheStageResolutionAreRefused) {
   EXPECT_DOUBLE_EQ(c.probe.approach_step_mm, 0.001);
 }
 
+// The curve's contact target (stroke_feed.hpp): off unless asked, its slowest stroke no
+// faster than its fastest.
+TEST(ScanConfig, TheCurvesContactTargetAndItsSlowestFeed) {
+  const ScanConfig off = parse_scan_config(std::string(kMinimal));
+  EXPECT_EQ(off.probe.curve_contact_sigma_mm, 0.0);
+  EXPECT_EQ(off.probe.curve_min_feed_mm_per_min, 3.0);
+  const ScanConfig on = parse_scan_config(
+      std::string(kMinimal) + "[probe]\ncurve_contact_sigma_mm = 0.015\ncurve_feed_mm_per_min = 2\n");
+  EXPECT_EQ(on.probe.curve_contact_sigma_mm, 0.015);
+  EXPECT_EQ(on.probe.curve_min_feed_mm_per_min, 2.0) << "min(3, curve_feed_mm_per_min)";
+  const auto slow = expect_config_error(
+      std::string(kMinimal) + "[probe]\ncurve_feed_mm_per_min = 20\ncurve_min_feed_mm_per_min = 30\n");
+  EXPECT_EQ(slow.key(), "probe.curve_min_feed_mm_per_min");
+  EXPECT_THAT(slow.reason(), HasSubstr("must be at most curve_feed_mm_per_min (20), got 30"));
+  EXPECT_EQ(expect_config_error(std::string(kMinimal) + "[probe]\ncurve_contact_sigma_mm = -0.01\n").key(),
+            "probe.curve_contact_sigma_mm");
+}
+
 TEST(ScanConfig, FeedsRatesAndClockFactorsHaveSaneRanges) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"[probe]\napproach_feed_mm_per_min = 0.5\n", "probe.approach_feed_mm_per_min"},

@@ -66,6 +66,8 @@ double contact_search_s(const ScanConfig& config) {
                   1.0 / config.loadcells.rate_hz);
 }
 
+// At probe.curve_feed_mm_per_min: a contact target (probe.curve_contact_sigma_mm) can only slow
+// the strokes, by as much as the sample asks, so with one this is the shortest they take.
 double curve_stroke_s(const ScanConfig& config, bool after_search) {
   const ProbeConfig& probe = config.probe;
   const double feed = std::min(probe.curve_feed_mm_per_min, config.stage.max_rate_mm_per_min[2]);

@@ -62,7 +62,9 @@ ProbeCycle::ProbeCycle(const ScanConfig& config, rig::Rig rig, const core::Confi
       indented_(config.indented_sample()),
       prior_(core::WrenchPrior::frictionless_normal(config.geometry.contact_normal_B)),
       normal_B_(config.geometry.contact_normal_B.normalized()),
-      travel_feed_mm_per_min_(travel_feed(rig.stage)) {}
+      travel_feed_mm_per_min_(travel_feed(rig.stage)),
+      stroke_feed_(config.probe.curve_feed_mm_per_min, config.probe.curve_min_feed_mm_per_min,
+                   config.probe.curve_contact_sigma_mm) {}
 
 void ProbeCycle::aim_prior(double stage_x_mm, double stage_y_mm, bool follow_slope) {
   std::optional<core::Vector3> n_S;
@@ -515,8 +517,9 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   if (!start) return start.error();
   StreamedMoveOptions options;
   options.safety_force_limit_N = core::grams_to_newtons(probe.safety_force_limit_g);
+  const double feed_mm_per_min = stroke_feed_.feed_mm_per_min();
   auto moved = streamed_move(
-      rig_, *start, to_S_m, probe.curve_feed_mm_per_min,
+      rig_, *start, to_S_m, feed_mm_per_min,
       [this](const core::Vector3& tau_N) { return sense_wrench(tau_N); }, options,
       [this] { return stop_requested(); });
   position_stale_ = true;  // the stroke may have ended anywhere on its way
@@ -592,6 +595,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   const Eigen::Vector2d beside_m = contact_S_m.head<2>() - point_S_m.head<2>();
   s.contact_z_mm = core::m_to_mm(contact_S_m(2) + beside_m.dot(n_S.head<2>()) / n_S.z());
   s.contact_sigma_mm = core::m_to_mm(fit.contact_sigma_m);
+  stroke_feed_.add(feed_mm_per_min, s.contact_sigma_mm);
   s.baseline_n = fit.baseline_n;
   s.fit_rms_n = fit.rms_n;
   if (!fit.fitted()) return finish(std::move(out), flags::kTooNoisy);

@@ -94,6 +94,10 @@ struct ProbeConfig {
   // load cells stream, from curve_lead_mm above the expected contact to depth_mm past it.
   double curve_feed_mm_per_min = keys::kCurveFeed.fallback;
   double curve_lead_mm = keys::kCurveLead.fallback;
+  // The stroke slows, not below curve_min_feed_mm_per_min, until a fitted contact's stated
+  // uncertainty is about curve_contact_sigma_mm (stroke_feed.hpp); 0: always curve_feed.
+  double curve_contact_sigma_mm = keys::kCurveContactSigma.fallback;
+  double curve_min_feed_mm_per_min = keys::kCurveMinFeed.fallback;
 };
 
 // [sample]: what the modulus fit needs to know of the sample (core/indentation.hpp).

@@ -171,9 +171,26 @@ inline constexpr Key kCurveLead{
     .range = {0.05, 5.0},
     .fallback = 0.25,
     .doc = "curve method: the stroke starts this far above the expected contact (the baseline)"};
-inline constexpr Key kProbeKeys[] = {
-    kClearanceMm,   kApproachFeed, kApproachStep,  kSearchRange, kContactThreshold, kDepthMm,   kSettleS,
-    kProbeReadings, kSafetyLimit,  kOnSafetyLimit, kJogLimit,    kProbeMethod,      kCurveFeed, kCurveLead};
+inline constexpr Key kCurveContactSigma{
+    .name = "curve_contact_sigma_mm",
+    .unit = "mm",
+    .range = {0.0, 1.0},
+    .fallback = 0.0,
+    .doc =
+        "curve method: strokes slow down (to curve_min_feed_mm_per_min) until a fitted contact is known to "
+        "about this; 0: every stroke at curve_feed_mm_per_min (docs/measurement.md)"};
+inline constexpr Key kCurveMinFeed{
+    .name = "curve_min_feed_mm_per_min",
+    .unit = "mm/min",
+    .range = {0.5, 1e5},
+    .fallback = 3.0,
+    .default_text = "min({}, curve_feed_mm_per_min)",
+    .doc = "curve method: the slowest stroke curve_contact_sigma_mm may ask for",
+    .range_note = "<= curve_feed_mm_per_min"};
+inline constexpr Key kProbeKeys[] = {kClearanceMm,      kApproachFeed,  kApproachStep,      kSearchRange,
+                                     kContactThreshold, kDepthMm,       kSettleS,           kProbeReadings,
+                                     kSafetyLimit,      kOnSafetyLimit, kJogLimit,          kProbeMethod,
+                                     kCurveFeed,        kCurveLead,     kCurveContactSigma, kCurveMinFeed};
 inline constexpr KeyTable kProbeTable{"probe", "one probe cycle: search, indent, read, retract", kProbeKeys};
 
 inline constexpr std::string_view kTareChoices[] = {"every_point", "every_row", "once", "never"};

@@ -55,6 +55,7 @@
 #include "palp/devices/robot.hpp"
 #include "palp/mapping/rig/rig.hpp"
 #include "palp/mapping/scan/probe/contact_slope.hpp"
+#include "palp/mapping/scan/probe/stroke_feed.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 #include "palp/storage/records.hpp"
 
@@ -223,6 +224,7 @@ class ProbeCycle {
   ContactSlope slope_;                                      // the fitted contacts so far, stage frame
   core::Vector3 stroke_normal_S_ = core::Vector3::UnitZ();  // the stroke's direction (aim_prior)
   double travel_feed_mm_per_min_;
+  StrokeFeed stroke_feed_;  // the curve's stroke feed, slowed to probe.curve_contact_sigma_mm
   core::Vector3 position_mm_ = core::Vector3::Zero();  // last commanded stage position
   bool position_known_ = false;
   std::optional<double> last_contact_z_mm_;
