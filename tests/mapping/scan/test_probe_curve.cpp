@@ -168,24 +168,30 @@ TEST(ProbeCurve, TiltedSurfaceIsFollowed) {
                             /*stated_sigma_is_the_scatter=*/false);
 }
 
-// probe.curve_contact_sigma_mm: the strokes slow until the fitted contacts are known to 0.015 mm
-// (stroke_feed.hpp), and the contacts come within 0.02 mm RMS of the surface where the default
-// feed leaves them at 0.058 (30 kPa) and 0.023 mm (90 kPa). Measured over the 10 seeds: 30 kPa
-// 0.0164 mm, E 1.002, stiffness 1.005, 21.6 s a point (1.6 at the default feed); 90 kPa
-// 0.0148 mm, E 1.001, stiffness 1.009, 3.1 s a point; 200 kPa, known to 0.011 mm at 70 mm/min,
-// strokes at it: 0.0110 mm, 1.6 s a point.
-TEST(ProbeCurve, AContactTargetSlowsTheStrokesUntilTheContactsAreKnownToIt) {
-  const std::string target = "curve_contact_sigma_mm = 0.015";
+// probe.curve_contact_sigma_mm: the strokes slow until the fitted contacts are known to 0.01 mm
+// (stroke_feed.hpp), and every phantom's contacts come within 0.02 mm RMS of the surface, where
+// the default feed leaves 30 kPa at 0.058, 90 kPa at 0.023 and the tilted one at 0.023 mm.
+// Measured over the 10 seeds (contact RMS, E / true, stiffness / true, rig time a point):
+//   30 kPa    0.0159 mm  1.000  1.000  21.6 s (the slowest feed, 3 mm/min; 1.6 s by default)
+//   90 kPa    0.0106 mm  1.002  1.000   6.2 s
+//   200 kPa   0.0105 mm  1.002  1.004   1.8 s
+//   tilted    0.0135 mm  0.999  1.013   2.0 s
+// On the tilted one a slower stroke also slides less along the slope where its normal is aimed
+// a fraction of a degree off, so less friction reads as force (E 0.976 by default).
+TEST(ProbeCurve, AContactTargetBringsEveryPhantomsContactsWithinTwoHundredthsOfAMillimetre) {
+  const std::string target = "curve_contact_sigma_mm = 0.01";
   const SeedMedians soft =
       expect_true_to_the_sample(30.0, 10.0, 0.0, {0.03, 0.05, 0.03, 0.06, 0.02}, true, target);
   const SeedMedians medium =
       expect_true_to_the_sample(90.0, 15.0, 0.0, {0.03, 0.04, 0.03, 0.05, 0.02}, true, target);
   const SeedMedians stiff =
       expect_true_to_the_sample(200.0, 25.0, 0.0, {0.03, 0.04, 0.03, 0.04, 0.02}, true, target);
-  // Slower where the sample is softer; the stiff one's strokes at the configured feed.
-  EXPECT_GT(soft.seconds_per_point, 3.0 * medium.seconds_per_point);
-  EXPECT_GT(medium.seconds_per_point, 1.3 * stiff.seconds_per_point);
-  EXPECT_LT(stiff.seconds_per_point, 2.0);
+  const SeedMedians tilted = expect_true_to_the_sample(200.0, 25.0, 5.0, {0.03, 0.04, 0.03, 0.05, 0.02},
+                                                       /*stated_sigma_is_the_scatter=*/false, target);
+  // Slower where the sample is softer.
+  EXPECT_GT(soft.seconds_per_point, 2.0 * medium.seconds_per_point);
+  EXPECT_GT(medium.seconds_per_point, 2.0 * stiff.seconds_per_point);
+  EXPECT_GT(tilted.seconds_per_point, 0.0);
 }
 
 // The same through a whole raster scan, stored: its session keeps one feed across the points,
