@@ -9,10 +9,10 @@
 // the target even where it falls slower than sqrt(f) (measured on 30 kPa silicone with the
 // paper's noise: 0.058 mm at 70 mm/min, 0.030 at 12, 0.020 at 5, an exponent of 0.40).
 //
-// The target is a property of the sample: on 90 kPa at 70 mm/min the contact is known to
-// 0.023 mm, on 30 kPa to 0.058 mm, so a target of 0.02 mm costs a 90 kPa stroke 1.3 times its
-// time and a 30 kPa one about 20 times. With no target (0) every stroke runs at the
-// configured feed.
+// What a target costs depends on the sample: at 70 mm/min the contact is known to 0.011 mm on
+// 200 kPa, 0.023 mm on 90 kPa and 0.058 mm on 30 kPa, so 0.02 mm costs a 90 kPa stroke about 1.3
+// times its time and a 30 kPa one 14 times (5 mm/min). With no target (0) every stroke runs at
+// the configured feed.
 
 #include <array>
 #include <cstddef>
