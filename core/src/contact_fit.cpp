@@ -127,7 +127,8 @@ ContactFit fit_contact(std::span<const CurvePoint> curve, const IndentedSample& 
   out.contact_sigma_m =
       curvature > 0.0 ? std::sqrt(2.0 * sigma2 / curvature) : std::numeric_limits<double>::infinity();
   const bool noisy =
-      out.rms_n > options.max_relative_rms * rise_n || !(out.contact_sigma_m <= options.max_contact_sigma_m);
+      out.rms_n / std::sqrt(static_cast<double>(out.contact_readings)) > options.max_relative_rms * rise_n ||
+      !(out.contact_sigma_m <= options.max_contact_sigma_m);
   out.status = noisy ? ContactFitStatus::kTooNoisy : ContactFitStatus::kFitted;
   return out;
 }

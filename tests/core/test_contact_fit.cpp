@@ -105,6 +105,24 @@ TEST(ContactFit, ACurveDrownedInNoiseIsTooNoisy) {
   EXPECT_EQ(fit.status, ContactFitStatus::kTooNoisy) << to_string(fit.status) << " rms " << fit.rms_n;
 }
 
+// Each reading as noisy as that of a curve the residual rule refuses (its RMS a third of the
+// rise), but 25 times as many of them, as a slow stroke takes: the contact is known to a few
+// micrometres and the curve is fitted. With 48 such readings it is refused.
+TEST(ContactFit, ManyNoisyReadingsPlaceTheContactAndAreFitted) {
+  const IndentedSample s = silicone(12e-3);
+  const double rise_n = indentation_force_n(s, 30e3, 0.75e-3);
+  const double noise_n = 0.6 * rise_n;  // uniform: RMS 0.35 of the rise
+  const auto few = curve(s, 30e3, 10.0e-3, 0.0, 9.3e-3, 10.75e-3, 48, noise_n, 3);
+  EXPECT_EQ(fit_contact(few, s).status, ContactFitStatus::kTooNoisy);
+  const auto many = curve(s, 30e3, 10.0e-3, 0.0, 9.3e-3, 10.75e-3, 1200, noise_n, 3);
+  const ContactFit fit = fit_contact(many, s);
+  ASSERT_TRUE(fit.fitted()) << to_string(fit.status) << ", rms " << fit.rms_n << " N, rise " << rise_n
+                            << " N";
+  EXPECT_GT(fit.rms_n, 0.25 * rise_n) << "each reading as noisy as the refused curve's";
+  EXPECT_NEAR(fit.z_contact_m, 10.0e-3, 3.0 * fit.contact_sigma_m + 1e-6);
+  EXPECT_NEAR(fit.modulus_pa, 30e3, 0.2 * 30e3);  // one draw of such noise: 33 kPa
+}
+
 TEST(ContactFit, TooShortACurveIsNoContact) {
   const IndentedSample s = silicone(12e-3);
   const std::vector<CurvePoint> c = {{1e-3, 0.0}, {1.1e-3, 0.01}};

@@ -270,6 +270,7 @@ ContinuousConfig read_continuous(StrictTable t, const RegionConfig& region, cons
   }
   c.registration_step_mm = t.value(kRegistrationStep);
   c.adaptive_registration = t.choice(kRegistrationMode) == "adaptive";
+  c.registration_contact_sigma_mm = t.value(kRegistrationContactSigma);
   // Only a continuous scan registers: a raster scan's region may be larger than a lattice.
   if (strategy == Strategy::kContinuous) {
     if (auto problem = registration_lattice_size_problem(region.size_mm, c.registration_step_mm))

@@ -129,7 +129,13 @@ TEST(AdaptiveRegistration, ABendAMissingContactOrTooFewContactsAreNoPlane) {
 
   std::vector<LatticeContact> missing = coarse_with([](double, double) { return 23.5; });
   missing[3].contact_z_mm.reset();
-  EXPECT_FALSE(check_plane(missing, 0.05).on_plane);
+  EXPECT_FALSE(check_plane(missing, 0.05).on_plane) << "a hole, or an edge off the sample";
+  // A curve too noisy to fit touched the surface: the others' plane stands.
+  std::vector<LatticeContact> noisy = missing;
+  noisy[3].too_noisy = true;
+  const PlaneCheck with_noisy = check_plane(noisy, 0.05);
+  EXPECT_TRUE(with_noisy.on_plane);
+  EXPECT_EQ(with_noisy.contacts, static_cast<int>(noisy.size()) - 1);
   const std::vector<LatticeContact> three = {contact_at(0, 0, 1), contact_at(10, 0, 1), contact_at(0, 10, 1)};
   EXPECT_FALSE(check_plane(three, 0.05).on_plane) << "three points lie on a plane whatever the surface";
 }

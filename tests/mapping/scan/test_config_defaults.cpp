@@ -150,6 +150,8 @@ TEST(ConfigDefaults, AMinimalScanConfigurationReadsAsTheKeyListsDefaults) {
       {{"speed_mm_per_s", {c.continuous.speed_mm_per_s, k0.speed_mm_per_s}},
        {"bin_mm", {c.continuous.bin_mm, k0.bin_mm}},
        {"registration_step_mm", {c.continuous.registration_step_mm, k0.registration_step_mm}},
+       {"registration_contact_sigma_mm",
+        {c.continuous.registration_contact_sigma_mm, k0.registration_contact_sigma_mm}},
        {"max_depth_error_mm", {c.continuous.max_depth_error_mm, k0.max_depth_error_mm}},
        {"tare_interval_s", {c.continuous.tare_interval_s, k0.tare_interval_s}},
        {"tare_readings",

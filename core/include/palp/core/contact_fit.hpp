@@ -38,8 +38,11 @@ struct ContactFitOptions {
   double min_rise_n = 0.03;
   // Fewest readings past the fitted contact point.
   int min_contact_readings = 6;
-  // Refusals: residual RMS over the fitted force at the deepest reading, and the contact
-  // point's standard uncertainty, m.
+  // Refusals: the residual RMS over the square root of the readings past the contact (what the
+  // curve's force is known to), over the fitted force at the deepest reading; and the contact
+  // point's standard uncertainty, m. The residual alone would refuse a slow stroke's curve for
+  // each reading's noise however many readings place its contact: on 30 kPa silicone with 1.5
+  // times the paper's noise, curves whose contacts were known to 0.03 mm.
   double max_relative_rms = 0.25;
   double max_contact_sigma_m = 0.05e-3;
 };

@@ -94,6 +94,7 @@ ContinuousOptions continuous_options(const ScanConfig& config) {
   o.registration.mode =
       config.continuous.adaptive_registration ? RegistrationMode::kAdaptive : RegistrationMode::kLattice;
   o.registration.plane_tolerance_mm = config.continuous.max_depth_error_mm;
+  o.registration.contact_sigma_mm = config.continuous.registration_contact_sigma_mm;
   o.segments.max_depth_error_mm = config.continuous.max_depth_error_mm;
   o.tare_interval_s = config.continuous.tare_interval_s;
   o.tare_readings = config.continuous.tare_readings;

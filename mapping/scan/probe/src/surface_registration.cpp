@@ -208,6 +208,10 @@ void SurfaceRegistrationOptions::validate() const {
     throw std::invalid_argument(
         fmt::format("continuous.max_depth_error_mm = {}: must be positive", plane_tolerance_mm));
   }
+  if (!(contact_sigma_mm >= 0.0 && std::isfinite(contact_sigma_mm))) {
+    throw std::invalid_argument(fmt::format(
+        "continuous.registration_contact_sigma_mm = {}: must be zero or positive", contact_sigma_mm));
+  }
 }
 
 int SurfaceRegistration::contacts() const {
@@ -273,6 +277,8 @@ PlaneCheck check_plane(std::span<const LatticeContact> coarse, double tolerance_
   PlaneCheck check;
   std::vector<std::size_t> used;
   for (std::size_t i = 0; i < coarse.size(); ++i) {
+    // A curve too noisy to fit touched the surface: it tells nothing of the plane, and no more.
+    if (coarse[i].too_noisy) continue;
     if (coarse[i].no_contact()) return check;  // a hole, an edge off the sample: not one plane
     used.push_back(i);
   }
@@ -464,6 +470,11 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
   }
   ScanConfig stroked = config;
   stroked.probe.curve_lead_mm = std::max(config.probe.curve_lead_mm, kRegistrationLeadMm);
+  // The tighter of the probe's contact target and the registration's (0: none).
+  const double probe_target = config.probe.curve_contact_sigma_mm;
+  stroked.probe.curve_contact_sigma_mm = probe_target > 0.0 && options.contact_sigma_mm > 0.0
+                                             ? std::min(probe_target, options.contact_sigma_mm)
+                                             : std::max(probe_target, options.contact_sigma_mm);
   ProbeCycle cycle(stroked, rig, psi);
   cycle.set_stop_request(stop);
   // A device failure mid-lattice: retract where the stage still answers, report the failure.

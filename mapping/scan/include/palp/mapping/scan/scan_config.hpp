@@ -131,6 +131,7 @@ struct ContinuousConfig {
   double bin_mm = keys::kBinMm.fallback;
   double registration_step_mm = keys::kRegistrationStep.fallback;
   bool adaptive_registration = true;  // registration = "adaptive" (else "lattice")
+  double registration_contact_sigma_mm = keys::kRegistrationContactSigma.fallback;
   double max_depth_error_mm = keys::kMaxDepthError.fallback;
   double tare_interval_s = keys::kTareInterval.fallback;
   int tare_readings = static_cast<int>(keys::kLineTareReadings.fallback);

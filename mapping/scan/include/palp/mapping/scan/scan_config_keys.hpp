@@ -301,6 +301,14 @@ inline constexpr Key kRegistrationMode{
         "adaptive (a coarse lattice first; the full one only where its contacts do not lie on one plane "
         "within max_depth_error_mm) or lattice (the full lattice at registration_step_mm)",
     .choices = kRegistrationChoices};
+inline constexpr Key kRegistrationContactSigma{
+    .name = "registration_contact_sigma_mm",
+    .unit = "mm",
+    .range = {0.0, 1.0},
+    .fallback = 0.03,
+    .doc =
+        "the registration's strokes slow down until its contacts are known to about this, the lines' "
+        "depth resting on them (as probe.curve_contact_sigma_mm; the tighter of the two; 0: the probe's)"};
 inline constexpr Key kMaxDepthError{
     .name = "max_depth_error_mm",
     .unit = "mm",
@@ -325,8 +333,9 @@ inline constexpr Key kLineTareReadings{
     .doc =
         "readings averaged for a baseline between lines: the baselines' own noise sets what the lines' "
         "forces are known to, so a few long ones beat many short ones"};
-inline constexpr Key kContinuousKeys[] = {kSpeed,         kBinMm,        kRegistrationStep, kRegistrationMode,
-                                          kMaxDepthError, kTareInterval, kLineTareReadings};
+inline constexpr Key kContinuousKeys[] = {
+    kSpeed,         kBinMm,        kRegistrationStep, kRegistrationMode, kRegistrationContactSigma,
+    kMaxDepthError, kTareInterval, kLineTareReadings};
 inline constexpr KeyTable kContinuousTable{
     "continuous", "the sliding-palpation strategy (read whatever the strategy)", kContinuousKeys};
 

@@ -99,6 +99,11 @@ struct SurfaceRegistrationOptions {
   double registration_step_mm = 10.0;                   // continuous.registration_step_mm
   RegistrationMode mode = RegistrationMode::kAdaptive;  // continuous.registration
   double plane_tolerance_mm = 0.05;                     // continuous.max_depth_error_mm
+  // continuous.registration_contact_sigma_mm: the strokes slow until their contacts are known to
+  // this (stroke_feed.hpp). On 90 kPa silicone they are at the default feed (0.023 mm); on
+  // 30 kPa with 1.5 times the paper's noise the plane through contacts of 0.06 mm put the lines'
+  // depth off enough to lose 1 mm deep balls.
+  double contact_sigma_mm = 0.03;
   // Throws std::invalid_argument naming continuous.registration_step_mm or
   // continuous.max_depth_error_mm and its value.
   void validate() const;
