@@ -449,7 +449,7 @@ Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2
     bool conclusive = false;
     auto measured = measure_curve(out, expected - probe.curve_lead_mm - margin_mm,
                                   expected + probe.depth_mm + kStrokeOvershootMm + margin_mm, &conclusive,
-                                  held, margin_mm);
+                                  held, /*widened=*/margin_mm > 0.0);
     if (!measured || conclusive || *held || measured->stopped) return measured;
     tare = false;  // just taken
   }
@@ -492,7 +492,7 @@ Expected<ProbeOutcome> ProbeCycle::probe_at_stage(ProbeOutcome out, const Array2
 }
 
 Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
-                                                 bool* conclusive, bool* held, double widened_mm) {
+                                                 bool* conclusive, bool* held, bool widened) {
   const ProbeConfig& probe = config_.probe;
   storage::SampleRecord& s = out.sample;
   *conclusive = false;
@@ -570,7 +570,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
   // one: fitted again to the usual part of its curve, every contact comes from the same depths
   // (over a stiff inclusion the deeper readings pull a fitted contact deeper still).
   const double usual_end_m = fit.z_contact_m + depth_m + core::mm_to_m(kStrokeOvershootMm);
-  if (widened_mm > 0.0 && fit.status != core::ContactFitStatus::kNoContact && !points.empty() &&
+  if (widened && fit.status != core::ContactFitStatus::kNoContact && !points.empty() &&
       points.back().z_m > usual_end_m) {
     std::vector<core::CurvePoint> usual;
     std::copy_if(points.begin(), points.end(), std::back_inserter(usual),

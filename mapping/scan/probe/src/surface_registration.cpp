@@ -141,30 +141,29 @@ LatticeContact with_stage_xy(LatticeContact c, const CalibrationConfig& calibrat
   return c;
 }
 
-// A lattice of nx x ny intervals over the region, serpentine along x (or along y).
+// Node (ix, iy) of a lattice of nx x ny equal intervals over the region, on serpentine run `run`.
+LatticeContact lattice_node(const RegionConfig& region, const CalibrationConfig& calibration, int nx, int ny,
+                            int ix, int iy, int run) {
+  LatticeContact c;
+  c.ix = ix;
+  c.iy = iy;
+  c.run = run;
+  // The far edge exactly, not origin + n * (size / n) with its rounding.
+  c.x_mm = ix == nx ? region.origin_mm[0] + region.size_mm[0]
+                    : region.origin_mm[0] + ix * (region.size_mm[0] / nx);
+  c.y_mm = iy == ny ? region.origin_mm[1] + region.size_mm[1]
+                    : region.origin_mm[1] + iy * (region.size_mm[1] / ny);
+  return with_stage_xy(c, calibration);
+}
+
+// The whole lattice of nx x ny intervals over the region, serpentine along x.
 std::vector<LatticeContact> lattice_with(const RegionConfig& region, const CalibrationConfig& calibration,
-                                         int nx, int ny, bool along_y) {
-  const double dx = nx > 0 ? region.size_mm[0] / nx : 0.0;
-  const double dy = ny > 0 ? region.size_mm[1] / ny : 0.0;
-  const int inner_n = along_y ? ny : nx;
-  const int outer_n = along_y ? nx : ny;
+                                         int nx, int ny) {
   std::vector<LatticeContact> lattice;
   lattice.reserve(static_cast<std::size_t>(nx + 1) * static_cast<std::size_t>(ny + 1));
-  for (int outer = 0; outer <= outer_n; ++outer) {
-    for (int k = 0; k <= inner_n; ++k) {
-      const int inner = outer % 2 == 0 ? k : inner_n - k;
-      LatticeContact c;
-      c.ix = along_y ? outer : inner;
-      c.iy = along_y ? inner : outer;
-      c.run = outer;
-      // The far edge exactly, not origin + n * (size / n) with its rounding.
-      c.x_mm = c.ix == nx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + c.ix * dx;
-      c.y_mm = c.iy == ny ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + c.iy * dy;
-      const Array2 stage = stage_xy_mm(calibration, c.x_mm, c.y_mm);
-      c.stage_x_mm = stage[0];
-      c.stage_y_mm = stage[1];
-      lattice.push_back(c);
-    }
+  for (int iy = 0; iy <= ny; ++iy) {
+    for (int k = 0; k <= nx; ++k)
+      lattice.push_back(lattice_node(region, calibration, nx, ny, iy % 2 == 0 ? k : nx - k, iy, iy));
   }
   return lattice;
 }
@@ -227,8 +226,7 @@ std::vector<LatticeContact> registration_lattice(const RegionConfig& region,
     throw std::invalid_argument("continuous.registration_step_mm: " + *problem);
   return lattice_with(region, calibration,
                       registration_intervals(region.size_mm[0], options.registration_step_mm),
-                      registration_intervals(region.size_mm[1], options.registration_step_mm),
-                      /*along_y=*/false);
+                      registration_intervals(region.size_mm[1], options.registration_step_mm));
 }
 
 std::vector<LatticeContact> coarse_lattice(const RegionConfig& region, const CalibrationConfig& calibration,
@@ -245,17 +243,8 @@ std::vector<LatticeContact> coarse_lattice(const RegionConfig& region, const Cal
   if (cx == nx && cy == ny) return full;
   // Two adjacent edges of the coarse lattice and the corner opposite them (header comment), so
   // that the path ends at the region's origin, where the first line starts (planned_lines).
-  const double dx = region.size_mm[0] / cx;
-  const double dy = region.size_mm[1] / cy;
   const auto node = [&](int ix, int iy, int run) {
-    LatticeContact c;
-    c.ix = ix;
-    c.iy = iy;
-    c.run = run;
-    // The far edge exactly, not origin + n * (size / n) with its rounding.
-    c.x_mm = ix == cx ? region.origin_mm[0] + region.size_mm[0] : region.origin_mm[0] + ix * dx;
-    c.y_mm = iy == cy ? region.origin_mm[1] + region.size_mm[1] : region.origin_mm[1] + iy * dy;
-    return with_stage_xy(c, calibration);
+    return lattice_node(region, calibration, cx, cy, ix, iy, run);
   };
   std::vector<LatticeContact> coarse;
   coarse.push_back(node(cx, 0, 0));
@@ -337,6 +326,19 @@ PlaneCheck check_plane(std::span<const LatticeContact> coarse, double tolerance_
   return check;
 }
 
+namespace {
+
+// The coarse lattice's size where an adaptive registration searches one first (coarser than the
+// full lattice); nothing where it searches the full one.
+std::optional<std::size_t> coarse_size(const RegionConfig& region, const CalibrationConfig& calibration,
+                                       const SurfaceRegistrationOptions& options) {
+  const std::size_t coarse = coarse_lattice(region, calibration, options).size();
+  if (coarse < registration_lattice(region, calibration, options).size()) return coarse;
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::vector<LatticeContact> registration_points(const RegionConfig& region,
                                                 const CalibrationConfig& calibration,
                                                 const SurfaceRegistrationOptions& options,
@@ -413,10 +415,9 @@ SurfaceRegistration fit_registration(std::vector<LatticeContact> lattice, double
                                      const SurfaceRegistrationOptions* options) {
   std::optional<PlaneCheck> coarse;
   if (region && calibration && options) {
-    const std::size_t n = coarse_lattice(*region, *calibration, *options).size();
-    const std::size_t full = registration_lattice(*region, *calibration, *options).size();
-    if (n < full && lattice.size() >= n)
-      coarse = check_plane(std::span<const LatticeContact>(lattice).first(n), options->plane_tolerance_mm);
+    const std::optional<std::size_t> n = coarse_size(*region, *calibration, *options);
+    if (n && lattice.size() >= *n)
+      coarse = check_plane(std::span<const LatticeContact>(lattice).first(*n), options->plane_tolerance_mm);
   }
   std::vector<field::SurfacePoint> points;
   std::string misses;
@@ -451,7 +452,7 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
                                                         const ContactFound& on_contact) {
   std::vector<LatticeContact> lattice =
       registration_points(config.region, config.calibration, options, found);
-  const std::size_t coarse_n = coarse_lattice(config.region, config.calibration, options).size();
+  const std::optional<std::size_t> coarse_n = coarse_size(config.region, config.calibration, options);
   check_found_prefix(lattice, found, options);
   for (std::size_t i = 0; i < found.size(); ++i) {
     lattice[i].contact_z_mm = found[i].contact_z_mm;
@@ -490,7 +491,6 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
   // The coarse lattice's points lie kCoarseFactor steps apart (or more): its predictions reach
   // as far.
   const double step_mm = options.registration_step_mm;
-  const std::size_t full_n = registration_lattice(config.region, config.calibration, options).size();
   const bool fitted = config.probe.method == ProbeMethod::kCurve;
   const std::size_t first = found.size();
   for (std::size_t i = first; i < lattice.size(); ++i) {
@@ -498,12 +498,12 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
       if (auto st = cycle.retract(); !st) return failed(st.error());
       return interrupted();
     }
-    const bool in_coarse = i < coarse_n && coarse_n < full_n;
+    const bool in_coarse = coarse_n && i < *coarse_n;
     const double radius_mm = kPredictionRadiusSteps * (in_coarse ? kCoarseFactor * step_mm : step_mm);
     LatticeContact& c = lattice[i];
     const bool row_start = i == 0 || lattice[i - 1].run != c.run;
     const std::span<const LatticeContact> done(lattice.data(), i);
-    const bool dense_after_coarse = i >= coarse_n && coarse_n < full_n;
+    const bool dense_after_coarse = coarse_n && i >= *coarse_n;
     const std::optional<Prediction> prediction =
         dense_after_coarse ? curved_prediction(done, c.stage_x_mm, c.stage_y_mm, radius_mm)
                            : predicted_contact(done, c.stage_x_mm, c.stage_y_mm, radius_mm);
@@ -534,8 +534,8 @@ devices::Expected<SurfaceRegistration> register_surface(const ScanConfig& config
       }
     }
     // The coarse lattice searched and its contacts off one plane: the rest of the full one.
-    if (i + 1 == coarse_n && coarse_n < full_n &&
-        !check_plane(std::span<const LatticeContact>(lattice).first(coarse_n), options.plane_tolerance_mm)
+    if (coarse_n && i + 1 == *coarse_n &&
+        !check_plane(std::span<const LatticeContact>(lattice).first(*coarse_n), options.plane_tolerance_mm)
              .on_plane) {
       append_rest(lattice, registration_lattice(config.region, config.calibration, options));
     }

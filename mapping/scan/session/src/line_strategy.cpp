@@ -252,19 +252,19 @@ devices::Status LineStrategy::put_down(SessionRun& run, const field::RowWaypoint
     if (auto s = take_tare(run); !s) return s;
   }
   tare_stale_ = true;
-  // In at the approach feed from just above the surface, as between lines (hop_down).
-  const double z_hover = surface_->surface.height_mm(w.x_mm, w.y_mm) - kHoverGapMm;
-  if (auto s = run.rig.stage.move_to(core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, z_hover)), travel_feed_); !s)
-    return s;
-  return run.rig.stage.move_to(mm_point(w), run.config.probe.approach_feed_mm_per_min);
+  return descend_onto(run, w);
 }
 
 devices::Status LineStrategy::hop_down(SessionRun& run, const field::RowWaypoint& w) {
+  hovering_ = false;
+  tare_stale_ = true;
+  return descend_onto(run, w);
+}
+
+devices::Status LineStrategy::descend_onto(SessionRun& run, const field::RowWaypoint& w) {
   const double z_hover = surface_->surface.height_mm(w.x_mm, w.y_mm) - kHoverGapMm;
   if (auto s = run.rig.stage.move_to(core::mm_to_m(core::Vector3(w.x_mm, w.y_mm, z_hover)), travel_feed_); !s)
     return s;
-  hovering_ = false;
-  tare_stale_ = true;
   return run.rig.stage.move_to(mm_point(w), run.config.probe.approach_feed_mm_per_min);
 }
 

@@ -63,6 +63,9 @@ class LineStrategy final : public SessionStrategy {
   devices::Status put_down(SessionRun& run, const field::RowWaypoint& w);
   // From the baseline just clear of the last line's end to the next line's first waypoint.
   devices::Status hop_down(SessionRun& run, const field::RowWaypoint& w);
+  // Over the waypoint kHoverGapMm above the fitted surface, then in onto it at the approach feed
+  // (put_down and hop_down end so).
+  devices::Status descend_onto(SessionRun& run, const field::RowWaypoint& w);
   // Lifts just clear of the surface at the line's end, takes a baseline and senses the line's
   // readings again with the baseline interpolated in time between its start's and this one.
   devices::Status hover_and_retare(SessionRun& run, ContinuousLine& line);

@@ -179,9 +179,9 @@ class ProbeCycle {
   // The curve method from where approach() left the stage (lateral move and tare done): the
   // stroke from `from_z_mm` to `to_z_mm`, the fit, the sample's numbers. `conclusive` is false
   // when the stroke missed the contact (the caller searches and strokes again). A stroke
-  // `widened_mm` past its usual end is fitted to its usual part.
+  // `widened` past its usual end by a prediction's margin is fitted to its usual part.
   devices::Expected<ProbeOutcome> measure_curve(ProbeOutcome out, double from_z_mm, double to_z_mm,
-                                                bool* conclusive, bool* held, double widened_mm = 0.0);
+                                                bool* conclusive, bool* held, bool widened = false);
   // The threshold method's indentation, settling and readings from the crossing.
   devices::Expected<ProbeOutcome> measure_at_threshold(ProbeOutcome out, double contact_z_mm, bool* held);
   // The lateral move at clearance and the tare (what every probe starts with).
