@@ -46,6 +46,32 @@ Linear solve_at(std::span<const CurvePoint> curve, const IndentedSample& sample,
   return out;
 }
 
+// (C) at z_c, refused or not by `options` (the header's rules), with z_c's uncertainty `sigma_m`.
+ContactFit judged(std::span<const CurvePoint> curve, const IndentedSample& sample, double z_c, double z_max,
+                  double sigma_m, const ContactFitOptions& options) {
+  ContactFit out;
+  const Linear at = solve_at(curve, sample, z_c);
+  out.z_contact_m = z_c;
+  out.baseline_n = at.baseline_n;
+  out.modulus_pa = at.modulus_pa;
+  const double n = static_cast<double>(curve.size());
+  out.rms_n = std::sqrt(at.rss / n);
+  out.max_depth_m = z_max - z_c;
+  for (const CurvePoint& p : curve) out.contact_readings += p.z_m > z_c ? 1 : 0;
+  out.contact_sigma_m = sigma_m;
+
+  const double rise_n = at.modulus_pa * force_per_modulus_m2(sample, out.max_depth_m);
+  if (!(rise_n >= options.min_rise_n) || out.contact_readings < options.min_contact_readings) {
+    out.status = ContactFitStatus::kNoContact;
+    return out;
+  }
+  const bool noisy =
+      out.rms_n / std::sqrt(static_cast<double>(out.contact_readings)) > options.max_relative_rms * rise_n ||
+      !(out.contact_sigma_m <= options.max_contact_sigma_m);
+  out.status = noisy ? ContactFitStatus::kTooNoisy : ContactFitStatus::kFitted;
+  return out;
+}
+
 }  // namespace
 
 const char* to_string(ContactFitStatus status) {
@@ -105,32 +131,30 @@ ContactFit fit_contact(std::span<const CurvePoint> curve, const IndentedSample& 
     }
   }
   const double z_c = 0.5 * (lo + hi);
-  const Linear at = solve_at(curve, sample, z_c);
-  out.z_contact_m = z_c;
-  out.baseline_n = at.baseline_n;
-  out.modulus_pa = at.modulus_pa;
-  const double n = static_cast<double>(curve.size());
-  out.rms_n = std::sqrt(at.rss / n);
-  out.max_depth_m = z_max - z_c;
-  for (const CurvePoint& p : curve) out.contact_readings += p.z_m > z_c ? 1 : 0;
-
-  const double rise_n = at.modulus_pa * force_per_modulus_m2(sample, out.max_depth_m);
-  if (!(rise_n >= options.min_rise_n) || out.contact_readings < options.min_contact_readings) {
-    out.status = ContactFitStatus::kNoContact;
-    return out;
-  }
   // Profile likelihood: RSS(z) ~ RSS_min + RSS'' (z - z_c)^2 / 2 and a unit rise of RSS / sigma^2
   // is one standard uncertainty, so sigma_zc^2 = 2 sigma^2 / RSS'' with sigma^2 = RSS / (n - 3).
   const double h = std::max(1e-3 * (z_max - z_min), 1e-7);
-  const double curvature = (rss(z_c + h) - 2.0 * at.rss + rss(z_c - h)) / (h * h);
-  const double sigma2 = at.rss / std::max(n - 3.0, 1.0);
-  out.contact_sigma_m =
+  const double at_rss = rss(z_c);
+  const double curvature = (rss(z_c + h) - 2.0 * at_rss + rss(z_c - h)) / (h * h);
+  const double sigma2 = at_rss / std::max(static_cast<double>(curve.size()) - 3.0, 1.0);
+  const double sigma_m =
       curvature > 0.0 ? std::sqrt(2.0 * sigma2 / curvature) : std::numeric_limits<double>::infinity();
-  const bool noisy =
-      out.rms_n / std::sqrt(static_cast<double>(out.contact_readings)) > options.max_relative_rms * rise_n ||
-      !(out.contact_sigma_m <= options.max_contact_sigma_m);
-  out.status = noisy ? ContactFitStatus::kTooNoisy : ContactFitStatus::kFitted;
-  return out;
+  return judged(curve, sample, z_c, z_max, sigma_m, options);
+}
+
+ContactFit fit_at_contact(std::span<const CurvePoint> curve, const IndentedSample& sample, double z_contact_m,
+                          double contact_sigma_m, const ContactFitOptions& options) {
+  sample.validate();
+  if (!std::isfinite(z_contact_m))
+    throw std::invalid_argument("contact fit: the given contact is not finite");
+  double z_max = -std::numeric_limits<double>::infinity();
+  for (const CurvePoint& p : curve) {
+    if (!std::isfinite(p.z_m) || !std::isfinite(p.force_n))
+      throw std::invalid_argument("contact fit: a curve reading is not finite");
+    z_max = std::max(z_max, p.z_m);
+  }
+  if (static_cast<int>(curve.size()) < options.min_contact_readings + 2) return {};
+  return judged(curve, sample, z_contact_m, z_max, contact_sigma_m, options);
 }
 
 double force_at_depth_n(std::span<const CurvePoint> curve, const ContactFit& fit, double depth_m,

@@ -165,5 +165,37 @@ TEST(ContactFit, ForceAtDepthFollowsTheDataWhereTheModelDoesNot) {
   EXPECT_GT(std::abs(read - model), 0.01 * read);  // the model alone would say otherwise
 }
 
+// With the contact given (a scan's surface through its contacts), the baseline and the modulus
+// are the linear part of the fit: exact on an exact curve, and a contact given 0.02 mm late
+// makes the modulus read high by about 1.5 x 0.02 / 0.8 of the deepest indentation.
+TEST(ContactFitAtContact, GivesTheModulusAndBaselineAtTheContactItIsGiven) {
+  const IndentedSample s = silicone(15e-3);
+  const auto c = curve(s, 90e3, 10.3e-3, 0.004, 9.8e-3, 11.1e-3, 40, 0.0, 1);
+  const ContactFit at = fit_at_contact(c, s, 10.3e-3, 3e-6);
+  ASSERT_TRUE(at.fitted()) << to_string(at.status);
+  EXPECT_NEAR(at.modulus_pa, 90e3, 1.0);
+  EXPECT_NEAR(at.baseline_n, 0.004, 1e-9);
+  EXPECT_DOUBLE_EQ(at.z_contact_m, 10.3e-3);
+  EXPECT_DOUBLE_EQ(at.contact_sigma_m, 3e-6);
+  EXPECT_NEAR(force_at_depth_n(c, at, 0.5e-3, 0.05e-3), indentation_force_n(s, 90e3, 0.5e-3), 1e-6);
+  const ContactFit late = fit_at_contact(c, s, 10.32e-3, 3e-6);
+  ASSERT_TRUE(late.fitted());
+  EXPECT_GT(late.modulus_pa, 1.02 * 90e3);
+  EXPECT_LT(late.modulus_pa, 1.10 * 90e3);
+}
+
+TEST(ContactFitAtContact, RefusesACurveWithoutContactAndAFiniteContactIsRequired) {
+  const IndentedSample s = silicone(15e-3);
+  // Baseline only: the surface lies beyond the stroke.
+  const auto flat = curve(s, 90e3, 12e-3, 0.004, 9.8e-3, 11.1e-3, 40, 0.002, 2);
+  EXPECT_EQ(fit_at_contact(flat, s, 10.3e-3, 3e-6).status, ContactFitStatus::kNoContact);
+  const auto c = curve(s, 90e3, 10.3e-3, 0.004, 9.8e-3, 11.1e-3, 40, 0.0, 1);
+  EXPECT_THROW((void)fit_at_contact(c, s, std::nan(""), 3e-6), std::invalid_argument);
+  // A stated uncertainty above the limit is refused as fit_contact refuses it.
+  ContactFitOptions options;
+  options.max_contact_sigma_m = 1e-5;
+  EXPECT_EQ(fit_at_contact(c, s, 10.3e-3, 2e-5, options).status, ContactFitStatus::kTooNoisy);
+}
+
 }  // namespace
 }  // namespace palp::core

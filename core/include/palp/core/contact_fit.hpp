@@ -67,6 +67,15 @@ struct ContactFit {
 ContactFit fit_contact(std::span<const CurvePoint> curve, const IndentedSample& sample,
                        const ContactFitOptions& options = {});
 
+// (C) with its contact point given instead of fitted: the baseline and the modulus of `curve`
+// with z_c = `z_contact_m` (a contact the surface through a scan's fitted contacts places,
+// stiffness_surface.hpp), solved in closed form as fit_contact solves them at each candidate.
+// Refused as fit_contact refuses (kNoContact: the rise or the readings past z_c too few;
+// kTooNoisy: the residual too large); contact_sigma_m is `contact_sigma_m` as given.
+// Allocation-free. Throws std::invalid_argument as fit_contact does, and for a non-finite z_c.
+ContactFit fit_at_contact(std::span<const CurvePoint> curve, const IndentedSample& sample, double z_contact_m,
+                          double contact_sigma_m, const ContactFitOptions& options = {});
+
 // The force over the baseline at exactly `depth_m` past the fitted contact, read off the
 // measured curve (not the model): a quadratic least-squares fit of the readings within
 // `half_window_m` of z_c + depth, evaluated there. NaN when the fit was refused, the curve
