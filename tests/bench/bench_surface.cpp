@@ -2,7 +2,8 @@
 // contact heights (10 mm over 90 x 40 mm, with noise, so cross-validation smooths), evaluated
 // on the 81 x 26 points of a 1 mm scan grid; the fit of large lattices (the paper's phantom at
 // 1 mm, 2,106 points, up to 10,000), whose time and memory must grow linearly; and the split
-// of one 80 mm row into segments.
+// of one 80 mm row into segments; and the surface through a raster scan's fitted contacts
+// (contact_surface.hpp) for the paper phantom's 2,106 points.
 
 #include <benchmark/benchmark.h>
 
@@ -10,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "palp/mapping/field/contact_surface.hpp"
 #include "palp/mapping/field/row_segments.hpp"
 #include "palp/mapping/field/surface_fit.hpp"
 
@@ -83,5 +85,21 @@ void BM_SegmentRow(benchmark::State& state) {
   state.counters["waypoints"] = static_cast<double>(waypoints);
 }
 BENCHMARK(BM_SegmentRow)->Unit(benchmark::kMicrosecond);
+
+// The polynomial surface a completed raster reads its points at: 81 x 26 contacts 1 mm apart
+// with 0.025 mm of scatter and a few far off (every degree from 4 down is fitted and clipped).
+void BM_ContactSurface(benchmark::State& state) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.025);
+  std::vector<SurfacePoint> pts;
+  for (int j = 0; j < 26; ++j)
+    for (int i = 0; i < 81; ++i)
+      pts.push_back({10.0 + i, 10.0 + j, 12.0 + 0.01 * i + noise(rng) + ((i * 7 + j) % 97 == 0 ? 0.2 : 0.0)});
+  for (auto _ : state) {
+    ContactSurface s = ContactSurface::fit(pts);
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK(BM_ContactSurface)->Unit(benchmark::kMillisecond);
 
 }  // namespace
