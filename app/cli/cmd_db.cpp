@@ -55,6 +55,7 @@ json pass_json(const storage::PushPass& pass) {
               {"status", storage::to_string(s.status)},
               {"created", s.created},
               {"scan_row_updated", s.scan_row_updated},
+              {"samples_updated", s.samples_updated},
               {"added", rows_json(s.added)},
               {"held_by_pid", nullptr}};
     if (s.held_by) j["held_by_pid"] = s.held_by->pid;
@@ -90,8 +91,12 @@ void print_pass(std::ostream& out, const storage::PushPass& pass, bool all) {
       continue;
     }
     if (!all && !s.changed()) continue;
+    std::string rows = rows_text(s.added);
+    if (s.samples_updated > 0)
+      rows += fmt::format("{}{} read again at the surface", rows.empty() ? "" : "; ",
+                          counted(s.samples_updated, "sample"));
     out << fmt::format("scan {} ({}, {}){}: {}\n", s.uuid, s.rig.empty() ? "-" : s.rig,
-                       storage::to_string(s.status), s.created ? ", new" : "", rows_text(s.added));
+                       storage::to_string(s.status), s.created ? ", new" : "", rows);
   }
   if (pass.calibrations_added > 0) out << counted(pass.calibrations_added, "calibration") << " added\n";
 }

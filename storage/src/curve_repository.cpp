@@ -40,7 +40,8 @@ std::vector<CurveReadingRecord> Repository::list_curve(std::int64_t sample_id) {
 std::vector<ScanCurveReading> Repository::list_scan_curves(std::int64_t scan_id) {
   try {
     sql::Statement st = db_.prepare(
-        "SELECT s.id, s.ix, s.iy, s.x_mm AS x_mm, s.y_mm AS y_mm, s.contact_z_mm AS "
+        "SELECT s.id, s.ix, s.iy, s.x_mm AS x_mm, s.y_mm AS y_mm, COALESCE(s.surface_z_mm, s.contact_z_mm) "
+        "AS "
         "contact_z_mm, c.time_s, c.stage_z_mm, c.tau_1_g, "
         "c.tau_2_g, c.tau_3_g, c.normal_force_n FROM curve_readings c JOIN samples s ON "
         "s.id = c.sample_id WHERE s.scan_id = ? ORDER BY s.probe_order, s.id, c.id");

@@ -3,6 +3,7 @@
 #include <array>
 #include <filesystem>
 #include <initializer_list>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <string_view>
@@ -61,7 +62,9 @@ bool same_database(const Database& a, const Database& b) {
 }
 
 // What of a source scan a pass copies, in one text: its row, and the count and largest id of
-// each table under it. Rows are only ever added under a scan, so an equal text means nothing new.
+// each table under it. Rows are only ever added under a scan, so an equal text means nothing new;
+// the one update of rows under it, its samples read at the surface, comes before its status
+// turns complete, so the text changes with it.
 std::string scan_state(Database& source, std::int64_t scan_id, const Row& scan) {
   std::string state = detail::values_of(scan);
   try {
@@ -141,6 +144,23 @@ std::vector<Row> missing_rows(Database& source, Database& target, const TableSpe
     } else {
       out.push_back(std::move(r));
     }
+  }
+  return out;
+}
+
+// The rows of `spec` under the source's scan that the target's scan has under the same key
+// (TableSpec::key) but with other values, each with the target row's id.
+std::vector<std::pair<std::int64_t, Row>> changed_rows(Database& source, Database& target,
+                                                       const TableSpec& spec, std::int64_t source_id,
+                                                       std::int64_t target_id) {
+  std::map<std::string, const Row*> have;
+  const std::vector<Row> theirs = detail::read_rows(target, spec, target_id);
+  for (const Row& r : theirs) have.emplace(detail::key_of(spec, r), &r);
+  std::vector<std::pair<std::int64_t, Row>> out;
+  for (Row& r : detail::read_rows(source, spec, source_id)) {
+    const auto it = have.find(detail::key_of(spec, r));
+    if (it != have.end() && detail::values_of(*it->second) != detail::values_of(r))
+      out.emplace_back(it->second->id, std::move(r));
   }
   return out;
 }
@@ -330,6 +350,15 @@ bool Pusher::copy_rows(ScanPush& out, const Row& existing, const Row& wanted) {
         txns.close_group(1 + kids.size(), all);
       }
     };
+    // Samples matched by their grid point but read again since (the curves are as they were).
+    if (!fresh) {
+      for (const auto& [target_row, r] : changed_rows(source_, target_, detail::samples_table(), sid, tid)) {
+        txns.open();
+        detail::update_row(target_, detail::samples_table(), target_row, r);
+        ++out.samples_updated;
+        txns.close_group(1, all);
+      }
+    }
     copy_parents(detail::samples_table(), detail::curve_readings_table(), curves, out.added.samples);
     copy_parents(detail::lines_table(), detail::readings_table(), readings, out.added.lines);
     copy_parents(detail::maps_table(), detail::peaks_table(), peaks, out.added.maps);

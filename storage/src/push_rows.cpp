@@ -146,7 +146,9 @@ const TableSpec& samples_table() {
                                {"contact_sigma_mm", kR},
                                {"modulus_kpa", kR},
                                {"baseline_n", kR},
-                               {"fit_rms_n", kR}},
+                               {"fit_rms_n", kR},
+                               {"surface_z_mm", kR},
+                               {"surface_sigma_mm", kR}},
                               {0, 1}};
   return spec;
 }

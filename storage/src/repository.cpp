@@ -73,7 +73,7 @@ constexpr const char* kSampleColumns =
     "force_x_n, force_y_n, force_z_n, normal_force_n, stiffness_n_per_mm, residual, flags, "
     "probe_order, strategy, started_s, finished_s, recorded_at, contact_method, contact_sigma_mm, "
     "modulus_kpa, "
-    "baseline_n, fit_rms_n";
+    "baseline_n, fit_rms_n, surface_z_mm, surface_sigma_mm";
 
 // The per-axis columns of a sample, as named in the samples table and as its parameters.
 constexpr std::array<const char*, 3> kTauBeforeColumns = {"tau_before_1_g", "tau_before_2_g",
@@ -120,6 +120,8 @@ SampleRecord read_sample(const sql::Statement& st) {
   s.modulus_kpa = column_real(st, "modulus_kpa");
   s.baseline_n = column_real(st, "baseline_n");
   s.fit_rms_n = column_real(st, "fit_rms_n");
+  s.surface_z_mm = column_real(st, "surface_z_mm");
+  s.surface_sigma_mm = column_real(st, "surface_sigma_mm");
   return s;
 }
 
@@ -250,7 +252,8 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
         "tau_before_2_g, tau_before_3_g, tau_contact_1_g, tau_contact_2_g, tau_contact_3_g, "
         "theta_l_rad, delta_rad, force_x_n, force_y_n, force_z_n, normal_force_n, "
         "stiffness_n_per_mm, residual, flags, probe_order, strategy, started_s, finished_s, "
-        "recorded_at, contact_method, contact_sigma_mm, modulus_kpa, baseline_n, fit_rms_n) VALUES "
+        "recorded_at, contact_method, contact_sigma_mm, modulus_kpa, baseline_n, fit_rms_n, surface_z_mm, "
+        "surface_sigma_mm) VALUES "
         "(:scan_id, "
         ":ix, :iy, :x_mm, :y_mm, :stage_x_mm, :stage_y_mm, :contact_z_mm, "
         ":depth_mm, "
@@ -259,7 +262,7 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
         ":normal_force_n, :stiffness_n_per_mm, :residual, :flags, :probe_order, :strategy, "
         ":started_s, :finished_s, :recorded_at, :contact_method, :contact_sigma_mm, :modulus_kpa, "
         ":baseline_n, "
-        ":fit_rms_n) RETURNING id");
+        ":fit_rms_n, :surface_z_mm, :surface_sigma_mm) RETURNING id");
     sql::Statement& st = *sample_insert;
     st.bind(":scan_id", static_cast<int64_t>(s.scan_id));
     st.bind(":ix", s.ix);
@@ -294,6 +297,8 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
     bind_real(st, ":modulus_kpa", s.modulus_kpa);
     bind_real(st, ":baseline_n", s.baseline_n);
     bind_real(st, ":fit_rms_n", s.fit_rms_n);
+    bind_real(st, ":surface_z_mm", s.surface_z_mm);
+    bind_real(st, ":surface_sigma_mm", s.surface_sigma_mm);
     const std::int64_t id = st.insert_id();
     // Many readings to a statement: a probe's 80-reading curve takes one round trip to a server.
     detail::RowBatch batch(db_, detail::curve_readings_table());
@@ -313,6 +318,45 @@ std::int64_t Repository::insert_sample(const SampleRecord& s, const std::vector<
   } catch (const sql::Error& e) {
     sql::rethrow(e, db_.name(),
                  fmt::format("storing the sample of scan {} at grid point ({}, {})", s.scan_id, s.ix, s.iy));
+  }
+}
+
+void Repository::update_sample_readings(std::int64_t scan_id, const std::vector<SampleRecord>& samples) {
+  try {
+    sql::Transaction txn(db_.connection());
+    sql::StatementLoan update = db_.cached(
+        "UPDATE samples SET surface_z_mm = :surface_z_mm, surface_sigma_mm = :surface_sigma_mm, "
+        "normal_force_n = :normal_force_n, stiffness_n_per_mm = :stiffness_n_per_mm, modulus_kpa = "
+        ":modulus_kpa, "
+        "baseline_n = :baseline_n, fit_rms_n = :fit_rms_n WHERE id = :id AND scan_id = :scan_id");
+    sql::Statement& st = *update;
+    for (const SampleRecord& s : samples) {
+      for (const auto& [name, v] :
+           {std::pair{"surface_z_mm", s.surface_z_mm}, std::pair{"surface_sigma_mm", s.surface_sigma_mm},
+            std::pair{"normal_force_n", s.normal_force_n},
+            std::pair{"stiffness_n_per_mm", s.stiffness_n_per_mm}, std::pair{"modulus_kpa", s.modulus_kpa},
+            std::pair{"baseline_n", s.baseline_n}, std::pair{"fit_rms_n", s.fit_rms_n}})
+        if (std::isinf(v))
+          throw std::invalid_argument(
+              fmt::format("sample {}: {} must be finite or missing, got {}", s.id, name, v));
+      st.reset();
+      st.bind(":id", static_cast<int64_t>(s.id));
+      st.bind(":scan_id", static_cast<int64_t>(scan_id));
+      bind_real(st, ":surface_z_mm", s.surface_z_mm);
+      bind_real(st, ":surface_sigma_mm", s.surface_sigma_mm);
+      bind_real(st, ":normal_force_n", s.normal_force_n);
+      bind_real(st, ":stiffness_n_per_mm", s.stiffness_n_per_mm);
+      bind_real(st, ":modulus_kpa", s.modulus_kpa);
+      bind_real(st, ":baseline_n", s.baseline_n);
+      bind_real(st, ":fit_rms_n", s.fit_rms_n);
+      if (st.exec() != 1)
+        throw StorageError(StorageError::Kind::kNoSuchRecord, db_.name(), detail::kSqliteOk,
+                           detail::kSqliteOk,
+                           fmt::format("{}: scan {} has no sample {}", db_.name(), scan_id, s.id));
+    }
+    txn.commit();
+  } catch (const sql::Error& e) {
+    sql::rethrow(e, db_.name(), fmt::format("updating the samples of scan {}", scan_id));
   }
 }
 

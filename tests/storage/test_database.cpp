@@ -65,7 +65,7 @@ TEST(Database, NewFileHasCurrentSchemaWalForeignKeysAndApplicationId) {
   ScratchDir dir;
   Database db = Database::open(dir / "a.db");
   EXPECT_EQ(db.schema_version(), latest_schema_version());
-  EXPECT_EQ(latest_schema_version(), 10);
+  EXPECT_EQ(latest_schema_version(), 11);
   EXPECT_EQ(sqlite_string(db, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(pragma(db, "foreign_keys"), 1);
   EXPECT_EQ(pragma(db, "application_id"), kApplicationId);

@@ -225,9 +225,10 @@ TEST(PgDatabase, MigratesFromVersionNineKeepingScansWithoutARig) {
   PALP_REQUIRE_PG_SERVER();
   PgScratchSchema schema;
   { Database db = Database::open(schema.uri()); }
-  // Version 9 as its migration left it: no rig column, no index on it.
+  // Version 9 as its migration left it: no rig column, no index on it, no surface columns.
   const std::string s = schema.name();
-  schema.exec("DROP INDEX " + s + ".scans_by_rig; ALTER TABLE " + s + ".scans DROP COLUMN rig; UPDATE " + s +
+  schema.exec("DROP INDEX " + s + ".scans_by_rig; ALTER TABLE " + s + ".scans DROP COLUMN rig; ALTER TABLE " +
+              s + ".samples DROP COLUMN surface_z_mm, DROP COLUMN surface_sigma_mm; UPDATE " + s +
               ".palpate_schema SET version = 9");
   schema.exec("INSERT INTO " + s +
               ".scans (uuid, started_at, status, config_text, config_hash, software_version) VALUES ('u-9', "
@@ -244,6 +245,9 @@ TEST(PgDatabase, MigratesFromVersionNineKeepingScansWithoutARig) {
   const auto id = repo.create_scan(scan);
   EXPECT_EQ(repo.get_scan(id)->rig, "bench-2");
   EXPECT_EQ(repo.list_scans("bench-2").size(), 1u);
+  EXPECT_EQ(schema.query_int("SELECT count(surface_z_mm) + count(surface_sigma_mm) FROM " + s + ".samples"),
+            0)
+      << "version 11's columns are there";
 }
 
 TEST(PgDatabase, AnEmptySchemaIsCreatedOnlyByAWriter) {

@@ -5,10 +5,12 @@
 // source file is never written.
 
 #include <atomic>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -133,6 +135,69 @@ TEST_P(Push, ARunningScanArrivesAsItGrowsAndCompletesLast) {
   EXPECT_EQ(pass.scans[1].added.readings, 4 * 30);
   EXPECT_EQ(labs.find_scan_by_uuid(uuid)->status, ScanStatus::kComplete);
   expect_all_scans_copied(source, lab);
+}
+
+// A raster scan reads its samples again at the surface through its contacts as it completes
+// (mapping/scan/maps/stiffness_surface.hpp): a pass that copied them while it ran updates
+// them, curves untouched, and says how many.
+TEST_P(Push, SamplesReadAgainAtTheSurfaceAreUpdatedInTheTarget) {
+  std::int64_t raster = 0;
+  {
+    Database rig = Database::open(rig_file());
+    raster = ::palp::testing::store_raster_scan(rig, "rig-s", 5, 10, 4, ScanStatus::kRunning);
+  }
+  Database lab = Database::open(target("lab.db"));
+  Database source = open_source(rig_file());
+  Pusher pusher(source, lab);
+  pusher.push();
+  {
+    Database rig = Database::open(rig_file());
+    Repository repo(rig);
+    std::vector<SampleRecord> read = repo.list_samples(raster);
+    read.resize(7);
+    for (SampleRecord& s : read) {
+      s.surface_z_mm = 12.345;
+      s.surface_sigma_mm = 0.004;
+      s.stiffness_n_per_mm = 0.25;
+      s.modulus_kpa = 88.5;
+    }
+    repo.update_sample_readings(raster, read);
+    repo.set_status(raster, ScanStatus::kComplete);
+  }
+  const PushPass pass = pusher.push();
+  ASSERT_EQ(pass.scans.size(), 1u);
+  EXPECT_EQ(pass.scans[0].samples_updated, 7);
+  EXPECT_EQ(pass.scans[0].added.samples, 0);
+  EXPECT_EQ(pass.scans[0].added.curve_readings, 0);
+  EXPECT_TRUE(pass.scans[0].changed());
+  Repository labs(lab);
+  const auto copied =
+      labs.list_samples(labs.find_scan_by_uuid(Repository(source).get_scan(raster)->uuid)->id);
+  ASSERT_EQ(copied.size(), 10u);
+  EXPECT_DOUBLE_EQ(copied[3].surface_z_mm, 12.345);
+  EXPECT_DOUBLE_EQ(copied[3].modulus_kpa, 88.5);
+  EXPECT_TRUE(std::isnan(copied[8].surface_z_mm));
+  expect_all_scans_copied(source, lab);
+  EXPECT_EQ(pusher.push().scans.at(0).samples_updated, 0) << "a second pass finds nothing new";
+}
+
+// Updating a sample the scan does not have stores nothing.
+TEST_P(Push, UpdatingAnotherScansSampleIsRefused) {
+  Database rig = Database::open(rig_file());
+  const std::int64_t a = ::palp::testing::store_raster_scan(rig, "rig-s", 3, 3, 2, ScanStatus::kComplete);
+  const std::int64_t b = ::palp::testing::store_raster_scan(rig, "rig-s", 3, 3, 2, ScanStatus::kComplete);
+  Repository repo(rig);
+  std::vector<SampleRecord> of_b = repo.list_samples(b);
+  std::vector<SampleRecord> mixed = repo.list_samples(a);
+  for (SampleRecord& s : mixed) s.modulus_kpa = 1.0;
+  mixed.push_back(of_b.front());
+  try {
+    repo.update_sample_readings(a, mixed);
+    FAIL() << "another scan's sample was updated";
+  } catch (const StorageError& e) {
+    EXPECT_EQ(e.kind(), StorageError::Kind::kNoSuchRecord);
+  }
+  for (const SampleRecord& s : repo.list_samples(a)) EXPECT_NE(s.modulus_kpa, 1.0) << "nothing stored";
 }
 
 TEST_P(Push, APassCutBetweenCommitsLeavesWholeGroupsAndNeverComplete) {

@@ -225,10 +225,16 @@ ALTER TABLE scans ADD COLUMN rig TEXT NOT NULL DEFAULT '';
 CREATE INDEX scans_by_rig ON scans (rig, id);
 )sql";
 
+// Version 11, as the SQLite migration 11: the surface through a scan's fitted contacts.
+constexpr std::string_view kV11 = R"sql(
+ALTER TABLE samples ADD COLUMN surface_z_mm DOUBLE PRECISION;
+ALTER TABLE samples ADD COLUMN surface_sigma_mm DOUBLE PRECISION;
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV9, kV10};
+  static const std::vector<std::string_view> all = {kV9, kV10, kV11};
   return all;
 }
 

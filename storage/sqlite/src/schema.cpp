@@ -270,10 +270,21 @@ ALTER TABLE scans ADD COLUMN rig TEXT NOT NULL DEFAULT '';
 CREATE INDEX scans_by_rig ON scans (rig, id);
 )sql";
 
+// Version 11: the surface through a raster or adaptive scan's fitted contacts
+// (mapping/scan/maps/stiffness_surface.hpp). surface_z_mm is its stage Z at the sample's point
+// and surface_sigma_mm its standard uncertainty there; when set, the sample's normal force,
+// stiffness, modulus, baseline and fit residual are read at that contact from its curve, while
+// contact_z_mm stays the curve's own fitted contact. NULL: the numbers are read at contact_z_mm
+// (no surface held, a threshold scan, a continuous scan, or a sample stored before).
+constexpr std::string_view kV11 = R"sql(
+ALTER TABLE samples ADD COLUMN surface_z_mm REAL;
+ALTER TABLE samples ADD COLUMN surface_sigma_mm REAL;
+)sql";
+
 }  // namespace
 
 const std::vector<std::string_view>& migrations() {
-  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8, kV9, kV10};
+  static const std::vector<std::string_view> all = {kV1, kV2, kV3, kV4, kV5, kV6, kV7, kV8, kV9, kV10, kV11};
   return all;
 }
 

@@ -60,11 +60,14 @@ struct ScanPush {
   ScanStatus status = ScanStatus::kRunning;  // the source's, as the target now says
   bool created = false;                      // the scan was new in the target
   bool scan_row_updated = false;             // the target's scan row changed (e.g. its status)
+  // Samples the target had whose numbers the source has since read again (at the surface
+  // through the scan's contacts, as a raster or adaptive scan does when it completes).
+  std::int64_t samples_updated = 0;
   // Another process holds the scan in the target (another push): nothing of it was copied.
   std::optional<RunLockHolder> held_by;
   PushedRows added;
   // The pass wrote something of this scan into the target.
-  bool changed() const { return created || scan_row_updated || added.total() > 0; }
+  bool changed() const { return created || scan_row_updated || samples_updated > 0 || added.total() > 0; }
 };
 
 struct PushPass {

@@ -105,7 +105,12 @@ struct SampleRecord {
   double contact_z_mm = kMissing;
   std::string contact_method = "fit";
   double contact_sigma_mm = kMissing;  // standard uncertainty of a fitted contact
-  double depth_mm = kMissing;          // indentation from contact the force is read at
+  // The surface through the scan's fitted contacts at this point (stage Z) and its standard
+  // uncertainty (mapping/scan/maps/stiffness_surface.hpp). Set: normal_force_n, stiffness,
+  // modulus, baseline and fit residual are read at it from the curve; missing: at contact_z_mm.
+  double surface_z_mm = kMissing;
+  double surface_sigma_mm = kMissing;
+  double depth_mm = kMissing;  // indentation from contact the force is read at
   std::array<double, 3> tau_before_g{kMissing, kMissing, kMissing};   // out of contact (tare)
   std::array<double, 3> tau_contact_g{kMissing, kMissing, kMissing};  // averaged, indented
   double theta_l_rad = kMissing;  // psi = [theta_L, delta] held while probing
@@ -144,7 +149,9 @@ struct ScanCurveReading {
   int iy = 0;
   double x_mm = kMissing;  // the sample's point in the scan's coordinates
   double y_mm = kMissing;
-  double contact_z_mm = kMissing;  // the sample's contact (missing: none found)
+  // The contact the sample's numbers were read at: its surface_z_mm when set, else its
+  // contact_z_mm (missing: none found).
+  double contact_z_mm = kMissing;
   CurveReadingRecord reading;
 };
 

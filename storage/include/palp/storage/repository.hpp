@@ -37,6 +37,12 @@ class Repository {
   std::vector<CurveReadingRecord> list_curve(std::int64_t sample_id);
   // Every curve reading of a scan with its sample, in probe order then reading order.
   std::vector<ScanCurveReading> list_scan_curves(std::int64_t scan_id);
+  // Stores, in one transaction, what the surface through a scan's contacts reads at each of
+  // `samples` (by id): surface_z_mm, surface_sigma_mm, normal_force_n, stiffness_n_per_mm,
+  // modulus_kpa, baseline_n, fit_rms_n; the rest of each row stays as probed. A sample id that
+  // is not the scan's throws StorageError(kNoSuchRecord) and stores nothing; an infinite value
+  // throws std::invalid_argument naming the sample and the field.
+  void update_sample_readings(std::int64_t scan_id, const std::vector<SampleRecord>& samples);
   // In probe order.
   std::vector<SampleRecord> list_samples(std::int64_t scan_id);
   std::int64_t count_samples(std::int64_t scan_id);

@@ -26,6 +26,6 @@ struct OpenOptions {
 
 // The schema version this build writes and understands, on every backend. Each backend keeps
 // its own ordered migrations up to it (PostgreSQL starts at version 9, the first it knew).
-inline constexpr int kSchemaVersion = 10;
+inline constexpr int kSchemaVersion = 11;
 
 }  // namespace palp::storage
