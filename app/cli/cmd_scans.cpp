@@ -20,6 +20,7 @@
 #include "palp/mapping/field/peak_json.hpp"
 #include "palp/mapping/scan/maps/scan_export.hpp"
 #include "palp/mapping/scan/maps/scan_map.hpp"
+#include "palp/mapping/scan/maps/stiffness_surface.hpp"
 #include "palp/mapping/scan/plan/continuous_plan.hpp"
 #include "palp/mapping/scan/probe/surface_registration.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
@@ -250,27 +251,23 @@ void register_show(CLI::App& app, CommandContext& ctx) {
                               {"created_at", m.created_at},
                               {"peaks", peaks}});
         }
-        json j = {
-            {"scan", scan::scan_json(scan)},
-            {"samples", samples.size()},
-            {"lines", lines.size()},
-            {"flagged_lines", flagged_lines},
-            {"readings", readings},
-            {"summary",
-             {{"valid_samples", sum.valid},
-              {"flagged_samples", sum.flagged},
-              {"stiffness_n_per_mm",
-               {{"min", scan::number_or_null(sum.min)},
-                {"median", scan::number_or_null(sum.median)},
-                {"max", scan::number_or_null(sum.max)}}},
-              {"flags", flags}}},
-            {"contact", std::any_of(samples.begin(), samples.end(),
-                                    [](const storage::SampleRecord& x) { return x.contact_method == "fit"; })
-                            ? "fit"
-                            : "threshold"},
-            {"modulus", modulus},
-            {"registration", registration_json(repo, scan)},
-            {"maps", map_list}};
+        json j = {{"scan", scan::scan_json(scan)},
+                  {"samples", samples.size()},
+                  {"lines", lines.size()},
+                  {"flagged_lines", flagged_lines},
+                  {"readings", readings},
+                  {"summary",
+                   {{"valid_samples", sum.valid},
+                    {"flagged_samples", sum.flagged},
+                    {"stiffness_n_per_mm",
+                     {{"min", scan::number_or_null(sum.min)},
+                      {"median", scan::number_or_null(sum.median)},
+                      {"max", scan::number_or_null(sum.max)}}},
+                    {"flags", flags}}},
+                  {"contact", scan::contact_kind(samples)},
+                  {"modulus", modulus},
+                  {"registration", registration_json(repo, scan)},
+                  {"maps", map_list}};
         ctx.out << j.dump() << "\n";
         return;
       }

@@ -12,9 +12,13 @@ void print_map_report(const scan::MapReport& report, std::ostream& out) {
     out << "posterior std " << report.posterior_std_image.string() << "\n";
   if (!report.friction_ratio_image.empty())
     out << "friction ratio " << report.friction_ratio_image.string() << "\n";
-  out << (report.contact == "fit" ? "contact: the point fitted to each force-indentation curve\n"
-                                  : "contact: the threshold crossing (probe.method = \"threshold\", or a "
-                                    "scan stored before curves)\n");
+  if (report.contact == "surface") {
+    out << "contact: the surface through the points fitted to the force-indentation curves\n";
+  } else if (report.contact == "fit") {
+    out << "contact: the point fitted to each force-indentation curve\n";
+  } else {
+    out << "contact: the threshold crossing (probe.method = \"threshold\", or a scan stored before curves)\n";
+  }
   if (!report.contact_image.empty()) out << "contact height " << report.contact_image.string() << "\n";
   if (report.peaks.empty()) {
     out << "no peaks above the background\n";

@@ -103,7 +103,8 @@ TEST_F(MapCommand, JsonNamesTheImageAndThePeaksStrongestFirst) {
   // The stiffness map's four files, then the modulus map's and the contact topography's (the
   // fixture fits each probe's curve).
   ASSERT_EQ(j.at("data_files").size(), 12u);
-  EXPECT_EQ(j.at("contact").get<std::string>(), "fit");
+  EXPECT_EQ(j.at("contact").get<std::string>(), "surface")
+      << "read at the surface through the fitted contacts";
   const json& modulus = j.at("modulus");
   EXPECT_TRUE(std::filesystem::is_regular_file(modulus.at("image").get<std::string>()));
   EXPECT_NEAR(modulus.at("median_kpa").get<double>(), 90.0, 4.0) << "the simulated silicone is 90 kPa";

@@ -1,7 +1,7 @@
 // Adaptive palpation with the curve method reads the same numbers as the raster: on uniform
 // phantoms of 30, 90 and 200 kPa (10 to 25 mm thick, the paper's load-cell noise) the median
 // Young's modulus of an adaptive scan is within 3 % of the simulator's local modulus, and its
-// stiffness at the true 0.5 mm within 3 % (30 kPa: 6 %, as the raster in test_probe_curve.cpp).
+// stiffness at the true 0.5 mm within 3 % (30 kPa: the median over 10 seeds).
 
 #include <algorithm>
 #include <cmath>
@@ -31,7 +31,7 @@ struct AdaptiveCurve {
 };
 
 // An adaptive scan of a 16 x 8 mm patch (153 candidates, a quarter of them probed).
-AdaptiveCurve scan_uniform(double modulus_kpa, double thickness_mm) {
+AdaptiveCurve scan_uniform(double modulus_kpa, double thickness_mm, int seed = 7) {
   std::string text = edit(read_fixture("uniform_phantom.toml"), "size_mm = [80, 25]", "size_mm = [16, 8]");
   text = edit(text, "strategy = \"raster\"", "strategy = \"adaptive\"");
   text = edit(text, "youngs_modulus_kpa = 90", "youngs_modulus_kpa = " + std::to_string(modulus_kpa));
@@ -39,7 +39,7 @@ AdaptiveCurve scan_uniform(double modulus_kpa, double thickness_mm) {
   text = edit(text, "thickness_mm  = 15", "thickness_mm  = " + std::to_string(thickness_mm));  // [sample]
   text = edit(text, "safe_z_mm = 15", "safe_z_mm = 8");
   text = edit(text, "search_range_mm = 15", "search_range_mm = 25");
-  ScanHarness h(text);
+  ScanHarness h(testing::with_seed(text, seed));
   EXPECT_EQ(h.run().end, ScanEnd::kComplete);
   // The truth under the tip where it probed: the tip's place depends on the robot's pose, which
   // the scan held at psi.
@@ -71,11 +71,28 @@ void expect_adaptive_reads_the_sample(const AdaptiveCurve& a, double tolerance, 
   EXPECT_NEAR(a.stiffness_ratio, 1.0, tolerance) << "median stiffness at the true 0.5 mm";
 }
 
-// The softest: each point's contact scatters 0.05 mm (the load cells' noise against 2.6 g at
-// 0.5 mm), its modulus about 15 %, so the median of 38 points is only good to about 6 % (measured:
-// E 0.952, stiffness 0.995; the raster's 45 points 1.009 and 0.957). The 3 % wanted here needs a
-// better contact on soft silicone first.
-TEST(AdaptiveCurve, SoftThinSilicone) { expect_adaptive_reads_the_sample(scan_uniform(30.0, 10.0), 0.06, 4); }
+// The softest: each point's contact scatters 0.06 mm (the load cells' noise against 2.6 g at
+// 0.5 mm), so its numbers are read at the surface through all the scan's contacts
+// (stiffness_surface.hpp); but the 35 or so points an adaptive scan probes place that surface only
+// to about 0.02 mm, and one scan's median moves with it: over the 10 seeds E 0.936 to 1.047 and
+// the stiffness 0.885 to 1.074 (seed 7 the lowest: its contacts lie 0.03 mm high together). So
+// the medians over the seeds are held to 3 %, each scan to 10 % and 15 %.
+TEST(AdaptiveCurve, SoftThinSilicone) {
+  std::vector<double> e, k;
+  for (const int seed : testing::kSeeds) {
+    const AdaptiveCurve a = scan_uniform(30.0, 10.0, seed);
+    EXPECT_GE(a.probes, 30) << "seed " << seed;
+    EXPECT_GE(a.fitted, a.probes - 4) << "seed " << seed;
+    EXPECT_NEAR(a.modulus_ratio, 1.0, 0.10) << "seed " << seed;
+    EXPECT_NEAR(a.stiffness_ratio, 1.0, 0.15) << "seed " << seed;
+    e.push_back(a.modulus_ratio);
+    k.push_back(a.stiffness_ratio);
+  }
+  std::printf("adaptive, 30 kPa over %zu seeds: E ratio %.4f, stiffness ratio %.4f\n", e.size(), median(e),
+              median(k));
+  EXPECT_NEAR(median(e), 1.0, 0.03) << "median Young's modulus against the local truth";
+  EXPECT_NEAR(median(k), 1.0, 0.03) << "median stiffness at the true 0.5 mm";
+}
 TEST(AdaptiveCurve, MediumSilicone) { expect_adaptive_reads_the_sample(scan_uniform(90.0, 15.0), 0.03); }
 TEST(AdaptiveCurve, StiffThickSilicone) { expect_adaptive_reads_the_sample(scan_uniform(200.0, 25.0), 0.03); }
 

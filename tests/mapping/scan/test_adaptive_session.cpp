@@ -88,8 +88,12 @@ TEST(AdaptiveSession, ResumeContinuesWhereTheInterruptedStrategyStopped) {
             live_next);
 }
 
+// With probe.method = "threshold", whose numbers stay as probed: a curve scan's are read again at
+// the surface through its contacts as it completes (stiffness_surface.hpp), and its map is the
+// posterior of those, no longer the live planner's.
 TEST(AdaptiveSession, MapsOfTheStoredScanAreThePosterior) {
-  SimulatedScan scan(read_fixture("adaptive_small_phantom.toml"));
+  SimulatedScan scan(testing::edit(read_fixture("adaptive_small_phantom.toml"), "[probe]\n",
+                                   "[probe]\nmethod = \"threshold\"\n"));
   ASSERT_EQ(scan.run().end, ScanEnd::kComplete);
   const auto balls = scan.world().inclusion_stage_xy_mm();
   const auto samples = scan.repo().list_samples(scan.scan_id());

@@ -177,27 +177,23 @@ INSTANTIATE_TEST_SUITE_P(Silicones, ContinuousCurveUniform,
                            return "E" + std::to_string(static_cast<int>(info.param.modulus_kpa)) + "kPa";
                          });
 
-// The paper phantom's strip around its three balls (y 12.5 to 22.5 mm, the whole length: the
-// raster's 891 probes take a third of a second of host time), raster and continuous on the same
-// region: the peak modulus over each ball (the largest grid point within 1.5 mm of its centre)
-// and the background (the median of the grid points at least 4 mm beyond every ball's edge).
-struct StripModuli {
+// The paper phantom, raster and continuous with the default settings (the raster's 2,106 probes
+// take about a second of host time): the peak modulus over each ball (the largest grid point
+// within 1.5 mm of its centre) and the background (the median of the grid points at least 4 mm
+// beyond every ball's edge).
+struct PaperModuli {
   std::vector<double> ball_ratio;  // continuous / raster peak, per ball
   double background_ratio = NAN;
 };
 
-StripModuli paper_strip(int seed) {
+PaperModuli paper_moduli(int seed) {
   std::string text = read_fixture("paper_phantom.toml");
   text = testing::with_seed(text, seed);
-  // y 12.5 to 22.5 mm over the balls' row at 17.5 mm, the whole length: 81 x 11 points.
-  text = edit(text, "origin_mm = [10, 10]", "origin_mm = [10, 12.5]");
-  text = edit(text, "size_mm = [80, 25]", "size_mm = [80, 10]");
   ScanHarness raster(text);
-  StripModuli out;
+  PaperModuli out;
   EXPECT_EQ(raster.run().end, ScanEnd::kComplete) << "seed " << seed;
-  // Its moduli as good as its depth: the full registration lattice (surface_registration.hpp).
-  ScanHarness continuous(edit(text, "strategy = \"raster\"", "strategy = \"continuous\"") +
-                         "\n[continuous]\nregistration = \"lattice\"\n");
+  // The default registration (adaptive: a plane through a coarse lattice's edges and corner).
+  ScanHarness continuous(edit(text, "strategy = \"raster\"", "strategy = \"continuous\""));
   const ScanResult rc = continuous.run();
   EXPECT_EQ(rc.end, ScanEnd::kComplete) << "seed " << seed << ": " << rc.failure;
   const RegistrationTruth reg = registration_truth(continuous);
@@ -228,7 +224,7 @@ StripModuli paper_strip(int seed) {
   const auto r = score(raster.samples());
   const auto c = score(continuous_samples(continuous));
   std::printf(
-      "seed %2d, paper strip: registration %.1f s, %d contacts %.4f mm rms from the true surface (mean "
+      "seed %2d, paper phantom: registration %.1f s, %d contacts %.4f mm rms from the true surface (mean "
       "%+.4f)",
       seed, rc.registration_s, reg.contacts, reg.rms_mm, reg.mean_mm);
   for (std::size_t b = 0; b < balls.size(); ++b) {
@@ -243,22 +239,25 @@ StripModuli paper_strip(int seed) {
 }
 
 // Over a ball the two are different estimates of a non-Hertzian contact (the raster's E is
-// fitted to the curve's shape over its stroke, the line's is the one that gives its force at the
-// one depth); one scan's draw moves its ratios by several per cent, so the test holds the median
-// over 10 seeds to the 10 % (balls) and 3 % (background), and each seed to 20 % and 8 %.
+// fitted to the curve's shape over its stroke at the surface through its contacts,
+// stiffness_surface.hpp; the line's is the one that gives its force at the one depth below its
+// registered plane); one scan's draw moves its ratios by several per cent, so the test holds the
+// median over 10 seeds to the 10 % (balls) and 3 % (background), and each seed to 20 %
+// and 8 %.
 //
-// Measured (median over the seeds, range): the continuous peaks 0.918 (0.883 to 0.952), 0.949
-// (0.894 to 0.992) and 0.991 (0.909 to 1.174) of the raster's for the 6.34, 9.51 and 12.69 mm
-// balls, the background 1.024 (1.004 to 1.067). The 18 registration contacts lie 0.011 mm deep
-// (median of the seeds' means; +0.000 on a uniform 90 kPa sample): the lattice's rows at y 12.5
-// and 22.5 mm pass within the 12.69 mm ball's radius, where a fitted contact lies deep, so the
-// lines slide deeper there (the 1.174). With the threshold crossings as the surface the peaks
-// read 1.63 to 1.99 of the raster's.
+// Measured (median over the seeds, range): the continuous peaks 0.955 (0.904 to 1.016), 0.972
+// (0.874 to 1.027) and 0.957 (0.837 to 1.066) of the raster's for the 6.34, 9.51 and 12.69 mm
+// balls, the background 1.014 (0.952 to 1.067). What moves a seed is the registration's plane,
+// through 8 contacts: its mean error against the true surface goes with the ratios (seed 2: 0.014
+// mm high, the lines shallower, 0.84 to 0.95; seed 4: 0.016 mm deep, 1.02 to 1.07). With the
+// raster's curves read each at its own contact the continuous peaks of seed 7 read 0.85 to 0.87
+// of the raster's (those contacts lie 0.06 to 0.11 mm deep over the balls); with the threshold
+// crossings as the surface 1.63 to 1.99.
 TEST(ContinuousCurvePaper, ModuliAgreeWithTheRastersOverTheBallsAndTheBackground) {
   std::vector<std::vector<double>> per_ball(3);
   std::vector<double> background;
   for (const int seed : testing::kSeeds) {
-    const StripModuli m = paper_strip(seed);
+    const PaperModuli m = paper_moduli(seed);
     ASSERT_EQ(m.ball_ratio.size(), per_ball.size());
     for (std::size_t b = 0; b < per_ball.size(); ++b) {
       EXPECT_NEAR(m.ball_ratio[b], 1.0, 0.20) << "seed " << seed << ", ball " << b;

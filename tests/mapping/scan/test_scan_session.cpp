@@ -226,9 +226,14 @@ TEST(ScanSession, StopInterruptsAndResumeCompletesWithoutDuplicates) {
   EXPECT_EQ(h.status(), storage::ScanStatus::kComplete);
   const auto after = h.samples();
   expect_one_sample_per_point(after, h.plan());
+  // The same rows, probed once: each keeps its curve's contact, and with the scan complete its
+  // numbers are read at the surface through all 24 contacts (stiffness_surface.hpp); a stopped
+  // scan's are read at their own contacts.
   for (std::size_t i = 0; i < before.size(); ++i) {
     EXPECT_EQ(after[i].id, before[i].id);
-    EXPECT_DOUBLE_EQ(after[i].stiffness_n_per_mm, before[i].stiffness_n_per_mm);
+    EXPECT_DOUBLE_EQ(after[i].contact_z_mm, before[i].contact_z_mm);
+    EXPECT_TRUE(std::isnan(before[i].surface_z_mm));
+    EXPECT_TRUE(std::isfinite(after[i].surface_z_mm));
   }
   for (std::size_t i = 0; i < after.size(); ++i)
     EXPECT_EQ(after[i].probe_order, static_cast<std::int64_t>(i));

@@ -39,7 +39,8 @@ std::optional<SampleCurve> find_sample_curve(storage::Repository& repository, co
   // A continuous scan's grid points are bins of readings, not stored samples (id 0): no curve.
   if (s.id != 0) {
     for (const storage::CurveReadingRecord& r : repository.list_curve(s.id))
-      curve.readings.push_back({s.id, s.ix, s.iy, s.x_mm, s.y_mm, s.contact_z_mm, r});
+      curve.readings.push_back({s.id, s.ix, s.iy, s.x_mm, s.y_mm,
+                                std::isfinite(s.surface_z_mm) ? s.surface_z_mm : s.contact_z_mm, r});
   }
   curve.fitted_contact = s.contact_method == "fit" && !curve.readings.empty();
   return curve;
@@ -53,7 +54,9 @@ nlohmann::json sample_curve_json(const storage::ScanRecord& scan, const SampleCu
   return {{"scan_id", scan.id},
           {"sample", sample_row(curve.sample)},
           {"flag_names", flags},
-          {"contact", curve.fitted_contact ? "fit" : "threshold_crossing"},
+          {"contact", !curve.fitted_contact                      ? "threshold_crossing"
+                      : std::isfinite(curve.sample.surface_z_mm) ? "surface"
+                                                                 : "fit"},
           {"columns", column_names(columns)},
           {"readings", curve_rows(columns, curve.readings)}};
 }

@@ -118,6 +118,8 @@ const std::vector<Column>& export_columns() {
     real("modulus_kpa", &SampleRecord::modulus_kpa);
     c.push_back({"contact_method", [](const SampleRecord& s) { return json(s.contact_method); }});
     real("contact_sigma_mm", &SampleRecord::contact_sigma_mm);
+    real("surface_z_mm", &SampleRecord::surface_z_mm);
+    real("surface_sigma_mm", &SampleRecord::surface_sigma_mm);
     real("baseline_n", &SampleRecord::baseline_n);
     real("fit_rms_n", &SampleRecord::fit_rms_n);
     real("residual", &SampleRecord::residual);

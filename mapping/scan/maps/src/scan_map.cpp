@@ -15,6 +15,7 @@
 #include "palp/mapping/field/stiffness_map.hpp"
 #include "palp/mapping/scan/maps/adaptive_map.hpp"
 #include "palp/mapping/scan/maps/continuous_map.hpp"
+#include "palp/mapping/scan/maps/stiffness_surface.hpp"
 #include "palp/mapping/scan/scan_config.hpp"
 
 namespace palp::scan {
@@ -350,10 +351,7 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   // The samples' own numbers on the same grid: Young's modulus (with its peaks) and the fitted
   // contact heights (a topography), each a map of its own beside the stiffness map.
   const ScanConfig config = config_of(*scan);
-  report.contact = std::any_of(input.samples.begin(), input.samples.end(),
-                               [](const storage::SampleRecord& s) { return s.contact_method == "fit"; })
-                       ? "fit"
-                       : "threshold";
+  report.contact = contact_kind(input.samples);
   const auto side_map =
       [&](double storage::SampleRecord::*field, const char* suffix, const std::string& title,
           const std::string& unit_label,
@@ -391,7 +389,7 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     }
     report.modulus = std::move(m);
   }
-  if (report.contact == "fit" && !bins) {
+  if (report.contact != "threshold" && !bins) {
     if (auto contact = side_map(&storage::SampleRecord::contact_z_mm, "_contact.png",
                                 "Contact height (stage Z)", "fitted contact, stage Z (mm)", false)) {
       report.contact_image = contact->second.image;

@@ -35,10 +35,6 @@ constexpr int kSearchLeadSteps = 3;
 // predicted, e.g. a tilted sample).
 constexpr int kMaxBackoffs = 4;
 
-// The force at depth_mm is read off the readings within this of it: at 120 mm/min and 80 Hz
-// a reading every 0.025 mm, so about 4 readings each side.
-constexpr double kReadOffHalfWindowMm = 0.05;
-
 using rig::detail::elapsed_s;
 using rig::detail::seconds;
 

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "palp/mapping/scan/maps/stiffness_surface.hpp"
+
 namespace palp::scan::detail {
 
 using storage::EventLevel;
@@ -100,6 +102,12 @@ devices::Expected<StepEnd> PointStrategy::run_unit(SessionRun& run) {
 }
 
 devices::Status PointStrategy::finish(SessionRun& /*run*/) { return devices::Done{}; }
+
+void PointStrategy::conclude(SessionRun& run) {
+  if (run.repository.count_samples(run.scan_id) == 0) return;
+  const StiffnessSurface surface = store_surface_readings(run.repository, run.scan_id, run.config);
+  run.log(EventLevel::kInfo, "surface", describe(surface));
+}
 
 devices::Status PointStrategy::retract(SessionRun& /*run*/, Why /*why*/) {
   if (!cycle_) return devices::Done{};  // nothing moved yet

@@ -25,6 +25,7 @@ class PointStrategy final : public SessionStrategy {
   bool next(SessionRun& run) override;
   devices::Expected<StepEnd> run_unit(SessionRun& run) override;
   devices::Status finish(SessionRun& run) override;
+  void conclude(SessionRun& run) override;
   devices::Status retract(SessionRun& run, Why why) override;
 
   std::string paused_message() const override;

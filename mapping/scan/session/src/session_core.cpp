@@ -170,6 +170,7 @@ ScanResult SessionCore::run(ScanStart& start, const std::atomic<bool>& stop,
           ended(devices::Expected<StepEnd>(s.error()));
           break;
         }
+        strategy.conclude(run);
         repository_.set_status(scan_id_, storage::ScanStatus::kComplete);
         log(EventLevel::kInfo, "complete", strategy.complete_message());
         result.end = ScanEnd::kComplete;

@@ -74,6 +74,10 @@ const char* to_string(TarePolicy policy);
 const char* to_string(Strategy strategy);
 const char* to_string(ProbeMethod method);
 
+// A curve's force at depth_mm is read off its readings within this of that depth: at 120 mm/min
+// and 80 Hz a reading every 0.025 mm, so about 4 readings each side.
+inline constexpr double kReadOffHalfWindowMm = 0.05;
+
 struct ProbeConfig {
   double clearance_mm = keys::kClearanceMm.fallback;
   double approach_feed_mm_per_min = keys::kApproachFeed.fallback;

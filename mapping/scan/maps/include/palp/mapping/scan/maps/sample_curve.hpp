@@ -44,7 +44,7 @@ std::optional<SampleCurve> find_sample_curve(storage::Repository& repository, co
                                              const CurveWhere& where);
 
 // {"scan_id", "sample": the sample as export_columns name it, "flag_names": [...], "contact":
-// "fit" | "threshold_crossing", "columns": curve_reading_columns' names, "readings": [...]}.
+// "surface" | "fit" | "threshold_crossing" (where its numbers were read), "columns": curve_reading_columns' names, "readings": [...]}.
 nlohmann::json sample_curve_json(const storage::ScanRecord& scan, const SampleCurve& curve);
 
 }  // namespace palp::scan

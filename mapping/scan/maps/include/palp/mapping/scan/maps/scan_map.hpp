@@ -75,9 +75,10 @@ struct MapReport {
   // Continuous scans: the friction-ratio image (maps.kind "friction_ratio"); empty otherwise.
   std::int64_t friction_ratio_map_id = 0;
   std::filesystem::path friction_ratio_image;
-  // "fit": the samples' contact is the fitted contact point; "threshold": the threshold crossing
-  // (probe.method = "threshold", or a scan stored before curves: no modulus, and on soft
-  // silicone a stiffness 1.6-3.2 times that at the true depth).
+  // "surface": the numbers are read at the surface through the fitted contacts
+  // (stiffness_surface.hpp); "fit": at each curve's fitted contact point; "threshold": at the
+  // threshold crossing (probe.method = "threshold", or a scan stored before curves: no modulus,
+  // and on soft silicone a stiffness 1.6-3.2 times that at the true depth).
   std::string contact = "fit";
   std::optional<ModulusMap> modulus;
   // The fitted contact heights on the same grid (stage Z, mm): a topography of the surface.

@@ -59,6 +59,11 @@ class SessionStrategy {
   virtual devices::Expected<StepEnd> run_unit(SessionRun& run) = 0;
   // After the last unit, before the scan is marked complete (continuous: the tip lifted clear).
   virtual devices::Status finish(SessionRun& run) = 0;
+  // After finish, before the scan is marked complete: what the stored numbers need from all
+  // its units (raster, adaptive: read again at the surface through their contacts,
+  // stiffness_surface.hpp). Not for a run ended short: a resumed adaptive scan replays its
+  // stored numbers into the planner, and must meet them as they were probed.
+  virtual void conclude(SessionRun& /*run*/) {}
 
   // Takes the tip out of the sample: for the operator's pause, or as the run ends short.
   enum class Why { kPause, kEnd };
