@@ -92,12 +92,12 @@ void expect_true_at_the_surface(double modulus_kpa, double thickness_mm, double 
 
 // A 12 x 8 mm raster (117 points): the surface's uncertainty is about one contact's scatter
 // times sqrt(terms / points), so on 30 kPa, whose contacts scatter 0.058 mm, the 45 points of
-// the 8 x 4 mm raster leave it 0.021 mm off (median over the seeds) and these 117 points 0.014.
+// the 8 x 4 mm raster leave it 0.021 mm off (median over the seeds) and these 117 points 0.012.
 // Measured (surface RMS, each curve's own contact RMS, median E / true, stiffness / true):
-//   30 kPa, 10 mm     0.0136 mm  0.058 mm  1.006  1.003
-//   90 kPa, 15 mm     0.0043 mm  0.024 mm  0.989  0.992
-//   200 kPa, 25 mm    0.0028 mm  0.011 mm  0.989  0.990
-//   200 kPa, tilted   0.0130 mm  0.022 mm  0.973  0.985
+//   30 kPa, 10 mm     0.0121 mm  0.058 mm  1.008  0.994
+//   90 kPa, 15 mm     0.0043 mm  0.024 mm  0.987  0.990
+//   200 kPa, 25 mm    0.0027 mm  0.011 mm  0.989  0.990
+//   200 kPa, tilted   0.0130 mm  0.022 mm  0.979  0.990
 // On the tilted one the raster's first row strokes vertically (no neighbours yet to give the
 // slope) and friction on the slope reads as normal force: those contacts lie 0.03 mm high and
 // tilt the surface a little; its modulus is low by the same friction (0.976 with each curve's

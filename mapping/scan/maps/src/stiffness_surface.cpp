@@ -96,8 +96,19 @@ StiffnessSurface read_at_surface(const ScanConfig& config, const std::vector<sto
       curve.push_back({core::mm_to_m(r.stage_z_mm) / n_z, r.normal_force_n});
     const double z_surface_mm = surface.height_mm(x, y);
     const double sigma_mm = surface.height_sigma_mm(x, y);
-    const core::ContactFit fit = core::fit_at_contact(curve, indented, core::mm_to_m(z_surface_mm) / n_z,
-                                                      core::mm_to_m(sigma_mm), options);
+    // contact_z_mm and the surface are heights at the point, and on a slope a stroke along the
+    // normal meets the sample beside it (probe_cycle.cpp): the curve's own contact, found again
+    // in its own coordinates, moved by the difference of the two heights along the stroke (n_z
+    // of it; 1 for a vertical stroke, which differs by 0.003 mm for 0.06 mm at 18 degrees). Put
+    // at the height itself, the contact of a stroke 18 degrees off vertical came 0.05 mm late.
+    const core::ContactFit own = core::fit_contact(curve, indented, options);
+    if (own.status == core::ContactFitStatus::kNoContact) {
+      ++out.unread;
+      continue;
+    }
+    const double contact_m = own.z_contact_m + core::mm_to_m(z_surface_mm - s.contact_z_mm) * n_z;
+    const core::ContactFit fit =
+        core::fit_at_contact(curve, indented, contact_m, core::mm_to_m(sigma_mm), options);
     const double force_n = core::force_at_depth_n(curve, fit, depth_m, window_m);
     if (!fit.fitted() || !std::isfinite(force_n)) {
       ++out.unread;

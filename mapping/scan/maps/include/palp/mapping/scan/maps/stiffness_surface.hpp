@@ -9,7 +9,7 @@
 // phantom's balls), so "the force 0.5 mm past contact" was read 0.55 mm or more past the surface
 // there, while a continuous scan slides 0.5 mm below a registered surface: the two strategies'
 // peak moduli over the balls were 13 to 15 % apart. The scan's contacts together place its
-// surface to 0.014 mm on 30 kPa (117 points), 0.004 mm on 90 kPa, and within 0.003 mm of the
+// surface to 0.012 mm on 30 kPa (117 points), 0.004 mm on 90 kPa, and within 0.003 mm of the
 // paper phantom's top over its balls; the peaks are then 9 to 11 % apart (the rest is the
 // stroke's force over a ball against the sliding tip's at the same depth, measured at the true
 // contact: 4.6 % above the simulator's static force and 3 % below it).
@@ -18,7 +18,8 @@
 // surface_sigma_mm say where its numbers were read. With the contact given, the modulus is the
 // Hertz fit of the curve at that contact (core::fit_at_contact) and the stiffness the force at
 // depth_mm past it (core::force_at_depth_n), the curve's press coordinate taken along the
-// surface's normal (a stroke along it moves in Z by n_z of its length).
+// surface's normal (a stroke along it moves in Z by n_z of its length), the contact the curve's
+// own moved along it by the difference of the two heights at the point.
 //
 // The surface goes through the fitted contacts of the points whose modulus is near the scan's
 // median (kMaxSurfaceModulusRatio); every fitted point is read at it. It is not used (every
