@@ -3,14 +3,20 @@
 // the untouched surface, Young's modulus against the local modulus, the stiffness at 0.5 mm
 // against Hertz + Dimitriadis there. The uniform phantoms of test_probe_curve.cpp (8 x 4 mm, 45
 // points, the paper's noise) widened to 12 x 8 mm, over the 10 seeds, with the default settings.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "median.hpp"
+#include "palp/mapping/field/grid_export.hpp"
+#include "palp/mapping/scan/maps/scan_map.hpp"
 #include "sim_truth.hpp"
 #include "test_scan_session_support.hpp"
 
@@ -114,6 +120,53 @@ TEST(SurfaceContacts, StiffThickSilicone) {
 }
 TEST(SurfaceContacts, TiltedSurface) {
   expect_true_at_the_surface(200.0, 25.0, 5.0, {0.02, 0.04, 0.06}, kRegion);
+}
+
+// The map's contact topography is the surface where the points were read at it: each curve's own
+// contact scatters 0.06 mm on 30 kPa and would draw dips over hard inclusions that the sample does
+// not have. Its grid CSV holds surface_z_mm at every read point; the scan's event log says how the
+// surface was fitted.
+TEST(SurfaceContacts, TheContactTopographyIsTheSurfaceTheNumbersWereReadAt) {
+  ScanHarness h(testing::with_seed(testing::small_uniform_phantom(30.0, 10.0, 0.0), 3));
+  ASSERT_EQ(h.run().end, ScanEnd::kComplete);
+  const auto events = h.repo().list_events(h.scan_id());
+  ASSERT_TRUE(std::any_of(events.begin(), events.end(), [](const storage::EventRecord& e) {
+    return e.kind == "surface" && e.message.find("polynomial of degree") != std::string::npos;
+  }));
+  testing::TempFolder dir;
+  MapRequest request;
+  request.scan_id = h.scan_id();
+  request.image = dir / "map.png";
+  const MapReport report = make_scan_map(h.repo(), request);
+  EXPECT_EQ(report.contact, "surface");
+  ASSERT_FALSE(report.contact_image.empty());
+  const auto grid = std::find_if(report.data_files.begin(), report.data_files.end(), [](const auto& f) {
+    return f.filename().string().find("_contact_grid.csv") != std::string::npos;
+  });
+  ASSERT_NE(grid, report.data_files.end());
+  std::map<std::pair<int, int>, double> height;
+  std::ifstream in(*grid);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string ix, iy, x, y, z;
+    std::getline(row, ix, ',');
+    std::getline(row, iy, ',');
+    std::getline(row, x, ',');
+    std::getline(row, y, ',');
+    std::getline(row, z, ',');
+    height[{std::stoi(ix), std::stoi(iy)}] = std::stod(z);
+  }
+  int read = 0;
+  for (const storage::SampleRecord& s : h.samples()) {
+    if (!std::isfinite(s.surface_z_mm)) continue;
+    ++read;
+    ASSERT_TRUE(height.count({s.ix, s.iy}));
+    EXPECT_NEAR(height.at({s.ix, s.iy}), s.surface_z_mm, 1e-5);  // written to 0.01 um
+    EXPECT_NE(s.surface_z_mm, s.contact_z_mm);
+  }
+  EXPECT_GE(read, 40);
 }
 
 }  // namespace

@@ -352,11 +352,12 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   // contact heights (a topography), each a map of its own beside the stiffness map.
   const ScanConfig config = config_of(*scan);
   report.contact = contact_kind(input.samples);
+  const MapInput* side_source = &input;  // the samples a side map is made of
   const auto side_map =
       [&](double storage::SampleRecord::*field, const char* suffix, const std::string& title,
           const std::string& unit_label,
           bool with_peaks) -> std::optional<std::pair<field::StiffnessMap, field::MapFiles>> {
-    const std::optional<MapInput> side = with_values_of(input, field);
+    const std::optional<MapInput> side = with_values_of(*side_source, field);
     if (!side) return std::nullopt;
     field::MapOptions options;
     options.resolution_mm = request.resolution_mm;
@@ -390,8 +391,19 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     report.modulus = std::move(m);
   }
   if (report.contact != "threshold" && !bins) {
-    if (auto contact = side_map(&storage::SampleRecord::contact_z_mm, "_contact.png",
-                                "Contact height (stage Z)", "fitted contact, stage Z (mm)", false)) {
+    // Where the numbers were read: the surface through the contacts where a point was read at it
+    // (each curve's own contact lies deep over a hard inclusion, a dip the sample does not have).
+    MapInput heights = input;
+    for (storage::SampleRecord& s : heights.samples)
+      if (std::isfinite(s.surface_z_mm)) s.contact_z_mm = s.surface_z_mm;
+    side_source = &heights;
+    if (auto contact =
+            side_map(&storage::SampleRecord::contact_z_mm, "_contact.png",
+                     report.contact == "surface" ? "Contact height at the surface (stage Z)"
+                                                 : "Contact height (stage Z)",
+                     report.contact == "surface" ? "surface through the fitted contacts, stage Z (mm)"
+                                                 : "fitted contact, stage Z (mm)",
+                     false)) {
       report.contact_image = contact->second.image;
     }
   }
