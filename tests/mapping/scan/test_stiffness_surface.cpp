@@ -159,5 +159,27 @@ TEST(StiffnessSurface, FlaggedSamplesAndShortCurvesKeepWhatTheyHave) {
   EXPECT_GE(surface.unread, 1);
 }
 
+// Points much harder than the scan's median (a cover over an inclusion, whose contacts lie deep)
+// are read at the surface but do not shape it.
+TEST(StiffnessSurface, ContactsOverHarderSpotsAreReadButDoNotShapeTheSurface) {
+  const ScanConfig config = uniform_config();
+  Synthetic s = synthetic(config, level, 90.0, 0.003, 6);
+  int harder = 0;
+  for (storage::SampleRecord& r : s.samples) {
+    if (r.flags != 0 || r.ix < 3 || r.ix > 5 || r.iy < 1 || r.iy > 3) continue;
+    r.modulus_kpa *= 5.0;
+    r.contact_z_mm += 0.1;
+    ++harder;
+  }
+  ASSERT_EQ(harder, 9);
+  const StiffnessSurface surface = read_at_surface(config, s.samples, s.curve_of());
+  ASSERT_TRUE(surface.held) << surface.reason;
+  EXPECT_EQ(surface.inclusion_contacts, harder);
+  EXPECT_EQ(surface.contacts, static_cast<int>(s.samples.size()) - harder);
+  EXPECT_EQ(surface.read, static_cast<int>(s.samples.size()));
+  for (const storage::SampleRecord& u : surface.updated) EXPECT_NEAR(u.surface_z_mm, 12.0, 0.005);
+  EXPECT_NE(describe(surface).find("9 over harder spots"), std::string::npos) << describe(surface);
+}
+
 }  // namespace
 }  // namespace palp::scan
