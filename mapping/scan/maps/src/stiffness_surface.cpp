@@ -99,8 +99,9 @@ StiffnessSurface read_at_surface(const ScanConfig& config, const std::vector<sto
     // contact_z_mm and the surface are heights at the point, and on a slope a stroke along the
     // normal meets the sample beside it (probe_cycle.cpp): the curve's own contact, found again
     // in its own coordinates, moved by the difference of the two heights along the stroke (n_z
-    // of it; 1 for a vertical stroke, which differs by 0.003 mm for 0.06 mm at 18 degrees). Put
-    // at the height itself, the contact of a stroke 18 degrees off vertical came 0.05 mm late.
+    // of it; 1 / n_z for a vertical stroke: 0.006 mm apart for 0.06 mm at 18 degrees). Put at
+    // the height itself, the contact of a stroke 18 degrees off vertical would lie about 0.05 mm
+    // off (the half millimetre the stroke runs beside the point, times the slope).
     const core::ContactFit own = core::fit_contact(curve, indented, options);
     if (own.status == core::ContactFitStatus::kNoContact) {
       ++out.unread;
