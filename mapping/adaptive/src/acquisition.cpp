@@ -1,5 +1,7 @@
 #include "palp/mapping/adaptive/acquisition.hpp"
 
+#include "palp/mapping/field/median.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,16 +11,6 @@
 namespace palp::adaptive {
 
 namespace {
-
-double median_of(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  double m = *mid;
-  if (v.size() % 2 == 0) {
-    m = 0.5 * (m + *std::max_element(v.begin(), mid));
-  }
-  return m;
-}
 
 void check_size(const CandidateGrid& grid, Eigen::Index size, const char* what) {
   if (size != grid.size()) {
@@ -44,11 +36,11 @@ LevelThreshold robust_level_threshold(const Eigen::Ref<const Eigen::VectorXd>& o
   }
   std::vector<double> v(observations.data(), observations.data() + observations.size());
   LevelThreshold out;
-  out.background = median_of(v);
+  out.background = field::median(v);
   for (double& x : v) {
     x = std::abs(x - out.background);
   }
-  const double robust_sigma = 1.4826 * median_of(v);  // MAD scaled to a normal's sigma
+  const double robust_sigma = 1.4826 * field::median(v);  // MAD scaled to a normal's sigma
   const double range = observations.maxCoeff() - out.background;
   out.threshold = out.background + std::max(options.threshold_mad_multiple * robust_sigma,
                                             options.threshold_range_fraction * range);

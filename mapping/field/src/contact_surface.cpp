@@ -1,5 +1,7 @@
 #include "palp/mapping/field/contact_surface.hpp"
 
+#include "palp/mapping/field/median.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -22,14 +24,6 @@ struct Design {
   Eigen::VectorXd z;
 };
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
-
 // Weighted least squares of the first `terms` columns; the residuals of every point.
 Eigen::VectorXd solve_weighted(const Design& d, Eigen::Index terms, const Eigen::VectorXd& w,
                                Eigen::VectorXd* residuals) {
@@ -47,7 +41,7 @@ Eigen::VectorXd solve_weighted(const Design& d, Eigen::Index terms, const Eigen:
 double robust_scale(const Eigen::VectorXd& r) {
   std::vector<double> a(static_cast<std::size_t>(r.size()));
   for (Eigen::Index i = 0; i < r.size(); ++i) a[static_cast<std::size_t>(i)] = std::abs(r(i));
-  return kMadToSigma * median_of(std::move(a));
+  return kMadToSigma * median(std::move(a));
 }
 
 // Least squares over the points within clip_sigmas robust deviations of the fit, from those in
@@ -147,9 +141,8 @@ ContactSurface ContactSurface::fit(std::span<const SurfacePoint> points,
   const double rss_top = weighted_rss(r, w);
   const double n_eff = w.sum();
   int chosen = top;
-  for (int deg = 0; deg < top; ++deg) {
+  for (int deg = 1; deg < top; ++deg) {  // a plane at least: a scan's region is never one point
     const int terms = terms_of_degree(s.powers_, deg);
-    if (deg == 0 && top > 0) continue;  // a plane at least: a scan's region is never one point
     Eigen::VectorXd rd;
     solve_weighted(d, terms, w, &rd);
     const double df1 = top_terms - terms;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "palp/mapping/field/median.hpp"
 #include "palp/mapping/field/opencv.hpp"
 
 #include "palp/core/config_error.hpp"
@@ -17,14 +18,6 @@ namespace palp::field {
 namespace {
 
 constexpr double kMadToSigma = 1.4826;  // MAD of a normal distribution is 0.6745 sigma
-
-double median_of(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  double m = *mid;
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), mid));
-  return m;
-}
 
 void check_map(const ScalarField& map) {
   map.geometry.validate();
@@ -129,11 +122,11 @@ void PeakOptions::validate() const {
 Background estimate_background(const ScalarField& map, double k_mad) {
   check_map(map);
   Background bg;
-  bg.median_n_per_mm = median_of(map.values);
+  bg.median_n_per_mm = median(map.values);
   std::vector<double> deviation(map.values.size());
   std::transform(map.values.begin(), map.values.end(), deviation.begin(),
                  [&](double v) { return std::abs(v - bg.median_n_per_mm); });
-  bg.sigma_mad_n_per_mm = kMadToSigma * median_of(std::move(deviation));
+  bg.sigma_mad_n_per_mm = kMadToSigma * median(std::move(deviation));
   bg.threshold_n_per_mm = bg.median_n_per_mm + k_mad * bg.sigma_mad_n_per_mm;
   return bg;
 }

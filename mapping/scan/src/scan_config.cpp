@@ -463,4 +463,13 @@ core::IndentedSample ScanConfig::indented_sample() const {
   return s;
 }
 
+core::ContactFitOptions ScanConfig::curve_fit_options() const {
+  core::ContactFitOptions o;
+  o.min_rise_n = core::grams_to_newtons(probe.contact_threshold_g);
+  // A contact more uncertain than a fifth of the depth leaves the modulus uncertain by about a
+  // third (dE / E ~ 1.5 dz / d): too noisy to report.
+  o.max_contact_sigma_m = 0.2 * core::mm_to_m(probe.depth_mm);
+  return o;
+}
+
 }  // namespace palp::scan

@@ -352,12 +352,11 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
   // contact heights (a topography), each a map of its own beside the stiffness map.
   const ScanConfig config = config_of(*scan);
   report.contact = contact_kind(input.samples);
-  const MapInput* side_source = &input;  // the samples a side map is made of
   const auto side_map =
-      [&](double storage::SampleRecord::*field, const char* suffix, const std::string& title,
-          const std::string& unit_label,
+      [&](const MapInput& source, double storage::SampleRecord::*field, const char* suffix,
+          const std::string& title, const std::string& unit_label,
           bool with_peaks) -> std::optional<std::pair<field::StiffnessMap, field::MapFiles>> {
-    const std::optional<MapInput> side = with_values_of(*side_source, field);
+    const std::optional<MapInput> side = with_values_of(source, field);
     if (!side) return std::nullopt;
     field::MapOptions options;
     options.resolution_mm = request.resolution_mm;
@@ -375,8 +374,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
                                                        side_files.field_raw, side_files.field_raw_header});
     return std::pair{std::move(side_maps.stiffness), std::move(side_files)};
   };
-  if (auto modulus =
-          side_map(&storage::SampleRecord::modulus_kpa, "_modulus.png", kModulusTitle, kModulusLabel, true)) {
+  if (auto modulus = side_map(input, &storage::SampleRecord::modulus_kpa, "_modulus.png", kModulusTitle,
+                              kModulusLabel, true)) {
     ModulusMap m;
     m.image = modulus->second.image;
     m.peaks = modulus->first.peaks;
@@ -396,9 +395,8 @@ MapReport make_scan_map(storage::Repository& repository, const MapRequest& reque
     MapInput heights = input;
     for (storage::SampleRecord& s : heights.samples)
       if (std::isfinite(s.surface_z_mm)) s.contact_z_mm = s.surface_z_mm;
-    side_source = &heights;
     if (auto contact =
-            side_map(&storage::SampleRecord::contact_z_mm, "_contact.png",
+            side_map(heights, &storage::SampleRecord::contact_z_mm, "_contact.png",
                      report.contact == "surface" ? "Contact height at the surface (stage Z)"
                                                  : "Contact height (stage Z)",
                      report.contact == "surface" ? "surface through the fitted contacts, stage Z (mm)"

@@ -8,6 +8,7 @@
 #include "palp/core/contact_fit.hpp"
 #include "palp/core/notation.hpp"
 #include "palp/mapping/field/contact_surface.hpp"
+#include "palp/mapping/field/median.hpp"
 
 namespace palp::scan {
 namespace {
@@ -20,13 +21,6 @@ double stage_y(const storage::SampleRecord& s) { return std::isfinite(s.stage_y_
 bool fitted(const storage::SampleRecord& s) {
   return s.flags == 0 && s.contact_method == "fit" && std::isfinite(s.contact_z_mm) &&
          std::isfinite(stage_x(s)) && std::isfinite(stage_y(s));
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 StiffnessSurface not_held(StiffnessSurface out, std::string reason) {
@@ -49,7 +43,7 @@ StiffnessSurface read_at_surface(const ScanConfig& config, const std::vector<sto
   std::vector<double> moduli;
   for (const storage::SampleRecord& s : samples)
     if (fitted(s) && std::isfinite(s.modulus_kpa)) moduli.push_back(s.modulus_kpa);
-  const double modulus_limit_kpa = kMaxSurfaceModulusRatio * median_of(moduli);
+  const double modulus_limit_kpa = kMaxSurfaceModulusRatio * field::median(moduli);
   std::vector<field::SurfacePoint> points;
   std::vector<double> sigmas;
   for (const storage::SampleRecord& s : samples) {
@@ -69,7 +63,7 @@ StiffnessSurface read_at_surface(const ScanConfig& config, const std::vector<sto
   out.degree = surface.degree();
   out.outliers = surface.outliers();
   out.scatter_mm = surface.residual_scale_mm();
-  out.contact_sigma_mm = median_of(sigmas);
+  out.contact_sigma_mm = field::median(sigmas);
   if (!(out.scatter_mm <= kMaxScatterRatio * out.contact_sigma_mm))
     return not_held(out,
                     fmt::format("the contacts scatter {:.4f} mm about the smoothest surface through them, "
@@ -79,9 +73,7 @@ StiffnessSurface read_at_surface(const ScanConfig& config, const std::vector<sto
   out.held = true;
 
   const core::IndentedSample indented = config.indented_sample();
-  core::ContactFitOptions options;  // as the probe cycle fits its curves
-  options.min_rise_n = core::grams_to_newtons(config.probe.contact_threshold_g);
-  options.max_contact_sigma_m = 0.2 * core::mm_to_m(config.probe.depth_mm);
+  const core::ContactFitOptions options = config.curve_fit_options();  // as the probe cycle fits
   const double depth_m = core::mm_to_m(config.probe.depth_mm);
   const double window_m = core::mm_to_m(kReadOffHalfWindowMm);
   std::vector<core::CurvePoint> curve;

@@ -555,11 +555,7 @@ Expected<ProbeOutcome> ProbeCycle::measure_curve(ProbeOutcome out, double from_z
     return finish(std::move(out), moved->saturation ? flags::kSaturated : flags::kSafetyLimit);
   }
 
-  core::ContactFitOptions fit_options;
-  fit_options.min_rise_n = core::grams_to_newtons(probe.contact_threshold_g);
-  // A contact more uncertain than a fifth of the depth leaves the modulus uncertain by about a
-  // third (dE / E ~ 1.5 dz / d): too noisy to report.
-  fit_options.max_contact_sigma_m = 0.2 * core::mm_to_m(probe.depth_mm);
+  const core::ContactFitOptions fit_options = config_.curve_fit_options();
   core::ContactFit fit = core::fit_contact(points, indented_, fit_options);
   const double depth_m = core::mm_to_m(probe.depth_mm);
   // A stroke widened by a prediction's margin runs deeper past its contact than a probe's usual

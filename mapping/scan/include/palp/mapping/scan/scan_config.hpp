@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "palp/config/key_list.hpp"
+#include "palp/core/contact_fit.hpp"
 #include "palp/core/indentation.hpp"
 #include "palp/core/robot_parameters.hpp"
 #include "palp/core/sample_registration.hpp"
@@ -202,6 +203,9 @@ struct ScanConfig : rig::RigConfig {
 
   // The indentation model of the probed sample: [sample] with [robot].tip_radius_mm.
   core::IndentedSample indented_sample() const;
+  // How a probe's force-indentation curve is fitted and refused: the rise of
+  // probe.contact_threshold_g, and a contact more uncertain than a fifth of probe.depth_mm.
+  core::ContactFitOptions curve_fit_options() const;
 };
 
 // Throws core::ConfigError. Syntax errors: key "<source>:<line>:<column>".
